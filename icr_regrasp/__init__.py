@@ -1,0 +1,39 @@
+"""icr_regrasp — regrasp planning on planar polygons with switching graphs.
+
+The data flows one way: polygon → grasp pieces → nodes → switching graph →
+margins → plans → output.  Names are resolved lazily (PEP 562) so that
+``import icr_regrasp`` and ``icr-regrasp --help`` stay fast; heavy modules
+(cvxpy, matplotlib, dask) are imported only by the functions that use them.
+"""
+
+from importlib import import_module
+
+__version__ = "0.1.0"
+
+# public name -> module that defines it
+_EXPORTS = {
+    "errors": ["IcrRegraspError", "InvalidInputError", "InvalidPolygonError", "NoRegraspSequence",
+               "NotForceClosure", "PlanFormatError", "ShapeFileError", "SolverError",
+               "TooLargeError"],
+    "tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
+    "polygon": ["Polygon", "load_shape"],
+    "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
+    "nodes": ["NodeSet", "connected_nodes"],
+    "switching": ["SwitchingGraph", "switching_graph"],
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'icr_regrasp' has no attribute {name!r}")
+    value = getattr(import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

@@ -1,0 +1,180 @@
+"""The ``icr-regrasp`` command line.
+
+Every sub-command is a function ``_cmd_NAME(args)`` registered in
+:func:`_parser`; errors from the package become a one-line message on stderr
+and exit code 2 (bad input) or 3 (no regrasp sequence), never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_SEQUENCE = 0, 2, 3
+TABLE_ANGLES = (10.0, 15.0, 20.0)
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_OK
+    from .errors import IcrRegraspError, NoRegraspSequence
+
+    try:
+        return int(args.func(args) or EXIT_OK)
+    except NoRegraspSequence as err:
+        print(f"icr-regrasp: no regrasp sequence: {err}", file=sys.stderr)
+        return EXIT_NO_SEQUENCE
+    except IcrRegraspError as err:
+        print(f"icr-regrasp: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as err:
+        print(f"icr-regrasp: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("icr-regrasp: interrupted", file=sys.stderr)
+        return 130
+
+
+# ------------------------------------------------------------ helpers
+class _Parser(argparse.ArgumentParser):
+    """argparse with exit code 2 and a one-line message (its default is the same code)."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {message}\n")
+
+
+def _float(text):
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def _pair(text):
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected U,W (two numbers), got {text!r}")
+    return (_float(parts[0]), _float(parts[1]))
+
+
+def _add_shape(p):
+    p.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    p.add_argument("--half-angle", type=_float, default=15.0, metavar="DEG",
+                   help="friction-cone half-angle in degrees (default 15)")
+
+
+def _load(args):
+    from .polygon import load_shape
+
+    return load_shape(args.shape)
+
+
+def _graph(args):
+    from .switching import switching_graph
+
+    return switching_graph(_load(args), args.half_angle)
+
+
+def format_table(rows, *, title=None) -> str:
+    """Rows of :meth:`SwitchingGraph.table_row` as the paper's Table I layout."""
+    head = f"{'shape':<14}{'n':>6}{'#node':>8}{'#edge':>8}{'#CC':>6}{'t_nodes(ms)':>13}{'t_edges(ms)':>13}"
+    lines = ([title] if title else []) + [head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['shape']:<14}{r['n']:>6}{r['num_nodes']:>8}{r['num_edges']:>8}"
+                     f"{r['num_components']:>6}{1e3 * r['time_nodes']:>13.1f}{1e3 * r['time_edges']:>13.1f}")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------ commands
+def _cmd_graph(args):
+    sg = _graph(args)
+    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(sg.to_dict(), fh, indent=1)
+        print(f"wrote {args.json}")
+    if args.graphml:
+        sg.to_graphml(args.graphml)
+        print(f"wrote {args.graphml}")
+    return EXIT_OK
+
+
+def _cmd_tables(args):
+    from .shapes import benchmark_names
+    from .switching import switching_graph
+    from .polygon import load_shape
+
+    shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
+    polys = [load_shape(s) for s in shapes]
+    for k, a in enumerate(args.half_angles):
+        rows = [switching_graph(p, a).table_row() for p in polys]
+        print(format_table(rows, title=f"Table {'I' * (k + 1) if k < 3 else k + 1}: half-angle {a:g}°"))
+        print()
+    return EXIT_OK
+
+
+def _cmd_demo(args):
+    from .switching import switching_graph
+    from .polygon import load_shape
+
+    shape = args.shape
+    poly = load_shape(shape)
+    print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
+    sg = switching_graph(poly, args.half_angle)
+    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    return EXIT_OK
+
+
+def _cmd_bench(args):
+    from .bench import run_bench
+
+    run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat)
+    return EXIT_OK
+
+
+def _parser():
+    p = _Parser(prog="icr-regrasp",
+                description="Regrasp planning for a three-fingered hand on planar polygons.")
+    p.add_argument("--version", action="version", version=_version())
+    sub = p.add_subparsers(parser_class=_Parser, metavar="COMMAND")
+
+    g = sub.add_parser("graph", help="build the switching graph; print a Table I row")
+    _add_shape(g)
+    g.add_argument("--json", metavar="FILE", help="write the graph as JSON")
+    g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
+    g.set_defaults(func=_cmd_graph)
+
+    t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
+    t.add_argument("--shapes", nargs="*", help="shape specs (default: the built-in benchmark shapes)")
+    t.add_argument("--half-angles", nargs="*", type=_float, default=list(TABLE_ANGLES), metavar="DEG")
+    t.set_defaults(func=_cmd_tables)
+
+    d = sub.add_parser("demo", help="run the main job on a built-in shape")
+    d.add_argument("--shape", default="builtin:star-128")
+    d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG")
+    d.set_defaults(func=_cmd_demo)
+
+    b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
+    b.add_argument("--quick", action="store_true", help="a short smoke run")
+    b.add_argument("--sizes", nargs="*", type=int, default=None)
+    b.add_argument("--repeat", type=int, default=None)
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def _version():
+    from . import __version__
+
+    return f"icr-regrasp {__version__}"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

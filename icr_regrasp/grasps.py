@@ -1,0 +1,463 @@
+"""All two-finger force-closure grasps, exactly, as convex pieces ``G_ij``.
+
+For contacts ``p`` on edge ``E_i`` and ``q`` on ``E_j`` (``d = q - p``) the
+grasp is force closure iff ``d`` and ``-d`` lie strictly inside the friction
+cones (compressive) or ``-d`` and ``d`` do (expansive).  With the local
+coordinates ``u = L_i + s``, ``w = L_j + r`` each case is four linear
+inequalities in ``(s, r)``; clipped to the cell ``[0, l_i] × [0, l_j]`` they
+give one convex polygon.  The clipping is vectorised over all candidate edge
+pairs (Sutherland–Hodgman on padded arrays, written by hand because no
+library clips millions of tiny polygons by half-planes in one call).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .polygon import Polygon
+from .tolerance import DEFAULT_TOLERANCE, Tolerance
+
+__all__ = [
+    "COMPRESSIVE", "EXPANSIVE", "KIND_NAMES",
+    "GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure",
+]
+
+COMPRESSIVE, EXPANSIVE = 0, 1
+KIND_NAMES = ("compressive", "expansive")
+_MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
+_CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
+
+
+def half_angle(half_angle_deg=None, mu=None) -> float:
+    """The friction-cone half-angle in radians, from degrees or from μ = tan α.
+
+    Raises
+    ------
+    InvalidInputError
+        If neither or both are given, or the value is outside (0°, 90°) / μ ≤ 0.
+
+    Examples
+    --------
+    >>> round(math.degrees(half_angle(mu=1.0)), 6)
+    45.0
+    """
+    if (half_angle_deg is None) == (mu is None):
+        raise InvalidInputError("give exactly one of half_angle_deg and mu")
+    if half_angle_deg is not None:
+        a = _as_float(half_angle_deg, "half_angle_deg")
+        if not 0.0 < a < 90.0:
+            raise InvalidInputError(f"half_angle_deg must be in (0, 90) degrees, got {a!r}")
+        return math.radians(a)
+    m = _as_float(mu, "mu")
+    if not (m > 0.0 and math.isfinite(m)):
+        raise InvalidInputError(f"mu must be a positive finite number, got {m!r}")
+    return math.atan(m)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One convex force-closure piece, inside grid cell ``(i, j)``.
+
+    Attributes
+    ----------
+    index : int
+        Position in :attr:`GraspSet.pieces`.
+    cell : tuple of int
+        ``(i, j)``: first finger on edge ``E_i``, second on ``E_j``.
+    kind : str
+        ``"compressive"`` or ``"expansive"``.
+    vertices : ndarray, shape (k, 2)
+        Counter-clockwise vertices ``(u, w)`` in grasp space.
+    halfplanes : ndarray, shape (4, 3)
+        Rows ``(a, b, c)``: the grasp is force closure where ``a u + b w + c > 0``
+        for all four rows (and ``(u, w)`` lies in the cell).
+    """
+
+    index: int
+    cell: tuple
+    kind: str
+    vertices: np.ndarray
+    halfplanes: np.ndarray
+
+    @property
+    def area(self) -> float:
+        """Area of the piece."""
+        return _shoelace(self.vertices[None])[0]
+
+    @property
+    def bounds(self) -> tuple:
+        """``(umin, wmin, umax, wmax)``."""
+        lo, hi = self.vertices.min(0), self.vertices.max(0)
+        return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+    def to_shapely(self):
+        """The piece as a :class:`shapely.Polygon`."""
+        import shapely
+
+        return shapely.Polygon(self.vertices)
+
+
+class GraspSet:
+    """The exact two-finger force-closure set of a polygon, as convex pieces.
+
+    Build it with :func:`grasp_set`.  Pieces are stored in padded arrays for
+    vectorised use (``local``, ``counts``) and offered as :class:`Piece`
+    objects (``pieces``).  Pieces are sorted by cell ``(i, j)`` then kind.
+    """
+
+    def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes):
+        self.polygon = polygon
+        self.alpha = float(alpha)
+        self.tolerance = tolerance
+        self.cells = cells
+        self.kinds = kinds
+        self.local = local
+        self.counts = counts
+        self.halfplanes = halfplanes
+
+    @property
+    def half_angle_deg(self) -> float:
+        """Friction-cone half-angle in degrees."""
+        return math.degrees(self.alpha)
+
+    @property
+    def num_pieces(self) -> int:
+        """Number of convex pieces."""
+        return len(self.cells)
+
+    @cached_property
+    def origins(self) -> np.ndarray:
+        """``(L_i, L_j)`` of each piece's cell, shape (P, 2)."""
+        L = self.polygon.cumulative
+        return np.stack([L[self.cells[:, 0]], L[self.cells[:, 1]]], axis=1)
+
+    @cached_property
+    def vertices(self) -> np.ndarray:
+        """Global ``(u, w)`` vertices, padded with NaN, shape (P, 8, 2)."""
+        return self.local + self.origins[:, None, :]
+
+    @cached_property
+    def areas(self) -> np.ndarray:
+        """Area of each piece."""
+        return _shoelace(self.local, self.counts)
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """``(umin, wmin, umax, wmax)`` of each piece, shape (P, 4)."""
+        v = self.vertices
+        return np.concatenate([np.nanmin(v, axis=1), np.nanmax(v, axis=1)], axis=1)
+
+    @cached_property
+    def pieces(self) -> list:
+        """The pieces as :class:`Piece` objects."""
+        return [Piece(k, (int(c[0]), int(c[1])), KIND_NAMES[int(t)],
+                      self.vertices[k, : self.counts[k]].copy(), self.halfplanes[k])
+                for k, (c, t) in enumerate(zip(self.cells, self.kinds))]
+
+    @cached_property
+    def _cell_keys(self) -> np.ndarray:
+        return self.cells[:, 0].astype(np.int64) * self.polygon.n + self.cells[:, 1]
+
+    def pieces_in_cell(self, i: int, j: int) -> np.ndarray:
+        """Indices of the pieces in cell ``(i, j)`` (zero, one or two)."""
+        key = int(i) * self.polygon.n + int(j)
+        lo, hi = np.searchsorted(self._cell_keys, [key, key + 1])
+        return np.arange(lo, hi)
+
+    def locate(self, u, w) -> np.ndarray:
+        """Index of the piece holding each grasp strictly, or -1 (vectorised).
+
+        ``u`` and ``w`` are arc lengths (any real, taken mod ``L``).  A grasp is
+        held strictly when all four force-closure inequalities hold with the
+        margin ``tolerance.fc(L)``.  A finger exactly at a vertex may use the
+        cone of either incident edge.
+        """
+        P = self.polygon
+        u = np.mod(np.asarray(u, dtype=float), P.perimeter)
+        w = np.mod(np.asarray(w, dtype=float), P.perimeter)
+        u, w = np.broadcast_arrays(u, w)
+        shape = u.shape
+        u, w = u.ravel(), w.ravel()
+        out = np.full(u.shape, -1, dtype=np.int64)
+        if self.num_pieces == 0:
+            return out.reshape(shape)
+        iu, su = P.edge_of(u)
+        iw, sw = P.edge_of(w)
+        tol = self.tolerance.length(P.perimeter)
+        cand = [(iu, iw)]
+        at_u, at_w = su <= tol, sw <= tol
+        cand += [((iu - 1) % P.n, iw), (iu, (iw - 1) % P.n), ((iu - 1) % P.n, (iw - 1) % P.n)]
+        use = [np.ones_like(at_u), at_u, at_w, at_u & at_w]
+        eps = self.tolerance.fc(P.perimeter)
+        for (ci, cj), m in zip(cand, use):
+            todo = m & (out < 0)
+            if not todo.any():
+                continue
+            keys = ci[todo].astype(np.int64) * P.n + cj[todo]
+            lo = np.searchsorted(self._cell_keys, keys, side="left")
+            hi = np.searchsorted(self._cell_keys, keys, side="right")
+            idx = np.flatnonzero(todo)
+            for off in (0, 1):
+                k = lo + off
+                ok = k < hi
+                kk = np.where(ok, k, 0)
+                # unwrap u, w to the cell's own copy (a vertex on the seam is at L, not 0)
+                L0 = self.origins[kk]
+                uu = u[idx] + P.perimeter * np.round((L0[:, 0] - u[idx]) / P.perimeter)
+                ww = w[idx] + P.perimeter * np.round((L0[:, 1] - w[idx]) / P.perimeter)
+                H = self.halfplanes[kk]
+                g = H[:, :, 0] * uu[:, None] + H[:, :, 1] * ww[:, None] + H[:, :, 2]
+                hit = ok & np.all(g > eps, axis=1) & (out[idx] < 0)
+                out[idx[hit]] = kk[hit]
+        return out.reshape(shape)
+
+    def contains(self, u, w) -> np.ndarray:
+        """True where ``(u, w)`` is strictly force closure (vectorised)."""
+        return self.locate(u, w) >= 0
+
+    def __repr__(self) -> str:
+        return (f"GraspSet({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
+                f"pieces={self.num_pieces})")
+
+
+def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
+              tolerance: Tolerance | None = None) -> GraspSet:
+    """Compute all force-closure pieces of a polygon.
+
+    Parameters
+    ----------
+    polygon : Polygon
+        The object.
+    half_angle_deg : float, optional
+        Friction-cone half-angle α in degrees, in (0, 90).
+    mu : float, optional
+        Friction coefficient μ = tan α (instead of ``half_angle_deg``).
+    tolerance : Tolerance, optional
+        Defaults to the polygon's tolerance.
+
+    Returns
+    -------
+    GraspSet
+
+    Examples
+    --------
+    >>> from icr_regrasp import Polygon
+    >>> G = grasp_set(Polygon([[0, 0], [2, 0], [2, 1], [0, 1]]), 10)
+    >>> sorted({p.cell for p in G.pieces})
+    [(0, 2), (1, 3), (2, 0), (3, 1)]
+    """
+    alpha = half_angle(half_angle_deg, mu)
+    tol = tolerance or polygon.tolerance
+    n = polygon.n
+    nrm, tng, V = polygon.normals, polygon.tangents, polygon.vertices
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    cplus = sa * nrm + ca * tng     # (n, 2)
+    cminus = sa * nrm - ca * tng
+    cos2a = math.cos(2 * alpha)
+    L = polygon.perimeter
+    lens = polygon.edge_lengths
+    eps_len = tol.length(L)
+
+    out = []
+    rows = max(1, _CHUNK // n)
+    for r0 in range(0, n, rows):
+        i_rows = np.arange(r0, min(n, r0 + rows))
+        # pre-filter: the angle between n_i and -n_j is at most 2α
+        dots = -(nrm[i_rows] @ nrm.T)
+        ii, jj = np.nonzero(dots >= cos2a - 1e-12)
+        ii = i_rows[ii]
+        keep = ii != jj
+        ii, jj = ii[keep], jj[keep]
+        if len(ii) == 0:
+            continue
+        # coefficients of d·c = K + r (t_j·c) - s (t_i·c) for c in c_i±, c_j±
+        dv = V[jj] - V[ii]
+        C = np.stack([cplus[ii], cminus[ii], cplus[jj], cminus[jj]], axis=1)  # (B,4,2)
+        K = np.einsum("bk,bmk->bm", dv, C)
+        A_s = -np.einsum("bk,bmk->bm", tng[ii], C)   # coefficient of s
+        A_r = np.einsum("bk,bmk->bm", tng[jj], C)    # coefficient of r
+        li, lj = lens[ii], lens[jj]
+        for kind, sign in ((COMPRESSIVE, np.array([1, 1, -1, -1.0])),
+                           (EXPANSIVE, np.array([-1, -1, 1, 1.0]))):
+            a_s, a_r, k0 = A_s * sign, A_r * sign, K * sign
+            # values at the four cell corners (0,0) (l_i,0) (l_i,l_j) (0,l_j)
+            g = np.stack([k0, k0 + a_s * li[:, None], k0 + a_s * li[:, None] + a_r * lj[:, None],
+                          k0 + a_r * lj[:, None]], axis=2)  # (B, 4 constraints, 4 corners)
+            empty = np.any(np.all(g <= eps_len * 0, axis=2), axis=1)
+            cand = np.flatnonzero(~empty)
+            if len(cand) == 0:
+                continue
+            poly = np.full((len(cand), _MAXV, 2), np.nan)
+            poly[:, 0] = 0.0
+            poly[:, 1, 0], poly[:, 1, 1] = li[cand], 0.0
+            poly[:, 2, 0], poly[:, 2, 1] = li[cand], lj[cand]
+            poly[:, 3, 0], poly[:, 3, 1] = 0.0, lj[cand]
+            cnt = np.full(len(cand), 4)
+            for m in range(4):
+                cuts = np.any(g[cand, m] < 0, axis=1) & (cnt >= 3)
+                if cuts.any():
+                    sub = np.flatnonzero(cuts)
+                    p2, c2 = _clip(poly[sub], cnt[sub],
+                                   np.stack([a_s[cand[sub], m], a_r[cand[sub], m]], 1),
+                                   k0[cand[sub], m])
+                    poly[sub], cnt[sub] = p2, c2
+            poly, cnt = _dedupe(poly, cnt, eps_len)
+            area = _shoelace(poly, cnt)
+            per = _perimeters(poly, cnt)
+            ok = (cnt >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
+            sel = cand[ok]
+            if len(sel) == 0:
+                continue
+            # half-planes in global coordinates: a u + b w + c > 0
+            Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
+            H = np.stack([a_s[sel], a_r[sel],
+                          k0[sel] - a_s[sel] * Li[:, None] - a_r[sel] * Lj[:, None]], axis=2)
+            out.append((ii[sel], jj[sel], np.full(len(sel), kind, np.int8), poly[ok], cnt[ok], H))
+
+    if out:
+        ci = np.concatenate([o[0] for o in out])
+        cj = np.concatenate([o[1] for o in out])
+        kd = np.concatenate([o[2] for o in out])
+        order = np.lexsort((kd, cj, ci))
+        cells = np.stack([ci, cj], axis=1)[order]
+        kinds = kd[order]
+        local = np.concatenate([o[3] for o in out])[order]
+        counts = np.concatenate([o[4] for o in out])[order]
+        H = np.concatenate([o[5] for o in out])[order]
+    else:
+        cells = np.zeros((0, 2), np.int64)
+        kinds = np.zeros(0, np.int8)
+        local = np.zeros((0, _MAXV, 2))
+        counts = np.zeros(0, np.int64)
+        H = np.zeros((0, 4, 3))
+    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H)
+
+
+def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, tolerance=None):
+    """Direct two-finger force-closure test of grasps ``(u, w)`` (vectorised).
+
+    Evaluates the cone conditions of DESIGN.md on the contact points, without
+    the pieces.  A finger exactly at a vertex may use either incident edge's
+    cone.  This is the reference that :meth:`GraspSet.contains` agrees with.
+
+    Examples
+    --------
+    >>> from icr_regrasp import Polygon
+    >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    >>> is_force_closure(P, [1.0, 1.0], [4.0, 4.5], 10).tolist()   # opposite points; skewed
+    [True, False]
+    """
+    alpha = half_angle(half_angle_deg, mu)
+    tol = tolerance or polygon.tolerance
+    L = polygon.perimeter
+    u = np.mod(np.asarray(u, dtype=float), L)
+    w = np.mod(np.asarray(w, dtype=float), L)
+    u, w = np.broadcast_arrays(u, w)
+    p, q = polygon.point_at(u), polygon.point_at(w)
+    d = q - p
+    iu, su = polygon.edge_of(u)
+    iw, sw = polygon.edge_of(w)
+    eps = tol.fc(L)
+    at_u, at_w = su <= tol.length(L), sw <= tol.length(L)
+    res = np.zeros(u.shape, bool)
+    for du in (0, 1):
+        for dw in (0, 1):
+            ei = np.where(at_u, (iu - du) % polygon.n, iu) if du else iu
+            ej = np.where(at_w, (iw - dw) % polygon.n, iw) if dw else iw
+            res |= _cones_ok(polygon, d, ei, ej, alpha, eps)
+    res &= np.hypot(d[..., 0], d[..., 1]) > eps
+    return res
+
+
+def _cones_ok(polygon, d, ei, ej, alpha, eps):
+    n_i, n_j = polygon.normals[ei], polygon.normals[ej]
+    t_i, t_j = polygon.tangents[ei], polygon.tangents[ej]
+    ca, sa = math.cos(alpha), math.sin(alpha)
+
+    def inside(x, nn, tt):
+        return ((x * (sa * nn + ca * tt)).sum(-1) > eps) & ((x * (sa * nn - ca * tt)).sum(-1) > eps)
+
+    comp = inside(d, n_i, t_i) & inside(-d, n_j, t_j)
+    expa = inside(-d, n_i, t_i) & inside(d, n_j, t_j)
+    return comp | expa
+
+
+# ---------------------------------------------------------------- helpers
+def _as_float(x, what):
+    if isinstance(x, bool):
+        raise InvalidInputError(f"{what} must be a number, got {x!r}")
+    try:
+        return float(x)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"{what} must be a number, got {x!r}") from err
+
+
+def _clip(poly, cnt, a, c):
+    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
+    B, M, _ = poly.shape
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    f = np.einsum("bmk,bk->bm", np.nan_to_num(poly), a) + c[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    fn = np.take_along_axis(f, nxt, axis=1)
+    pn = np.take_along_axis(poly, nxt[..., None], axis=1)
+    inside = valid & (f >= 0)
+    cross = valid & (((f > 0) & (fn < 0)) | ((f < 0) & (fn > 0)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(cross, f / (f - fn), 0.0)
+    ipt = poly + t[..., None] * (pn - poly)
+    emit = inside.astype(np.int64) + cross
+    start = np.cumsum(emit, axis=1) - emit
+    out = np.full((B, M if M >= _MAXV else M + 1, 2), np.nan)
+    b = np.broadcast_to(np.arange(B)[:, None], (B, M))
+    out[b[inside], start[inside]] = poly[inside]
+    pos = start + inside
+    out[b[cross], pos[cross]] = ipt[cross]
+    return out[:, :_MAXV], emit.sum(axis=1)
+
+
+def _dedupe(poly, cnt, eps):
+    """Drop vertices within ``eps`` (L∞) of the previous kept one (cyclic)."""
+    B, M, _ = poly.shape
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    pn = np.take_along_axis(poly, nxt[..., None], axis=1)
+    close = valid & (np.abs(pn - poly).max(axis=2) <= eps) & (cnt[:, None] > 1)
+    if not close.any():
+        return poly, cnt
+    keep = valid & ~close
+    order = np.argsort(~keep, axis=1, kind="stable")
+    out = np.take_along_axis(poly, order[..., None], axis=1)
+    newcnt = keep.sum(axis=1)
+    out[k[None, :] >= newcnt[:, None]] = np.nan
+    return out, newcnt
+
+
+def _shoelace(poly, cnt=None):
+    """Areas of CCW polygons padded with NaN (vectorised)."""
+    p = np.nan_to_num(poly)
+    if cnt is None:
+        cnt = np.full(len(p), p.shape[1])
+    M = p.shape[1]
+    k = np.arange(M)
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    pn = np.take_along_axis(p, nxt[..., None], axis=1)
+    valid = k[None, :] < cnt[:, None]
+    cross = p[..., 0] * pn[..., 1] - pn[..., 0] * p[..., 1]
+    return 0.5 * np.where(valid, cross, 0.0).sum(axis=1)
+
+
+def _perimeters(poly, cnt):
+    p = np.nan_to_num(poly)
+    M = p.shape[1]
+    k = np.arange(M)
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    pn = np.take_along_axis(p, nxt[..., None], axis=1)
+    valid = k[None, :] < cnt[:, None]
+    return np.where(valid, np.hypot(*(pn - p).transpose(2, 0, 1)), 0.0).sum(axis=1)

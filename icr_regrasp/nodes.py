@@ -1,0 +1,276 @@
+"""Connected grasp sets (the nodes of the switching graph).
+
+Pieces in neighbouring cells are joined when their closures share a boundary
+segment of positive length on the common cell line (``u = L_{i+1}`` or
+``w = L_{j+1}``, seams included).  The decision uses the pieces' own
+intervals on that line, computed in exact local coordinates (clipping keeps
+``s = l_i`` bit-exact on the cell side), so it never depends on a polygon
+union.  Components come from :func:`scipy.sparse.csgraph.connected_components`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+from .grasps import GraspSet
+
+__all__ = ["NodeSet", "Portal", "connected_nodes", "merge_arcs"]
+
+
+@dataclass(frozen=True)
+class Portal:
+    """A shared boundary segment between two joined pieces.
+
+    ``axis`` 0: the pieces meet across the line ``u = line`` (piece ``a`` on the
+    left, ``b`` on the right); 1: across ``w = line`` (``a`` below, ``b`` above).
+    ``lo, hi`` bound the segment in the other coordinate.  Coordinates are
+    those of piece ``a``'s cell; ``b``'s copy is shifted by ``-L`` along
+    ``axis`` when the portal lies on the seam (``line == L``).
+    """
+
+    a: int
+    b: int
+    axis: int
+    line: float
+    lo: float
+    hi: float
+
+
+class NodeSet:
+    """The partition of the pieces into connected sets on the torus.
+
+    Attributes
+    ----------
+    grasps : GraspSet
+    piece_node : ndarray of int, shape (P,)
+        Node id of each piece.  Nodes are numbered in the order of their
+        first piece (by cell, then kind).
+    portals : ndarray, shape (Q, 6)
+        Rows ``(a, b, axis, line, lo, hi)`` as in :class:`Portal`.
+    offsets : ndarray of int, shape (P, 2)
+        Lift of each piece to the plane: piece ``k`` of a node sits at
+        ``vertices + offsets[k] * L`` in one connected copy of its node.
+    """
+
+    def __init__(self, grasps: GraspSet):
+        self.grasps = grasps
+        P = grasps.num_pieces
+        self.portals = _portals(grasps)
+        a = self.portals[:, 0].astype(np.int64)
+        b = self.portals[:, 1].astype(np.int64)
+        adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
+        ncomp, labels = connected_components(adj, directed=False)
+        # renumber by first piece so ids are deterministic
+        first = np.full(ncomp, P, dtype=np.int64)
+        np.minimum.at(first, labels, np.arange(P))
+        rank = np.empty(ncomp, dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(ncomp)
+        self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
+        self.num_nodes = int(ncomp) if P else 0
+        self._adj = adj
+
+    # ----------------------------------------------------------- per node
+    @cached_property
+    def node_pieces(self) -> list:
+        """Piece indices of each node."""
+        order = np.argsort(self.piece_node, kind="stable")
+        cuts = np.searchsorted(self.piece_node[order], np.arange(1, self.num_nodes))
+        return np.split(order, cuts)
+
+    @cached_property
+    def areas(self) -> np.ndarray:
+        """Area of each node."""
+        return np.bincount(self.piece_node, weights=self.grasps.areas, minlength=self.num_nodes)
+
+    @cached_property
+    def u_arcs(self) -> list:
+        """Projection of each node on the u axis, as arcs ``(start, end)``."""
+        b = self.grasps.bounds
+        return merge_arcs(self.piece_node, b[:, 0], b[:, 2], self.num_nodes,
+                          self.grasps.polygon.perimeter, self._eps)
+
+    @cached_property
+    def w_arcs(self) -> list:
+        """Projection of each node on the w axis, as arcs ``(start, end)``."""
+        b = self.grasps.bounds
+        return merge_arcs(self.piece_node, b[:, 1], b[:, 3], self.num_nodes,
+                          self.grasps.polygon.perimeter, self._eps)
+
+    @property
+    def _eps(self) -> float:
+        return self.grasps.tolerance.length(self.grasps.polygon.perimeter)
+
+    @cached_property
+    def _lift(self):
+        """Offsets of the pieces and, per node, whether it winds around the torus.
+
+        One BFS over the piece adjacency (from a virtual root joined to the
+        first piece of every node), then the seam shifts summed along the tree
+        by pointer doubling, so no Python loop runs over the pieces.
+        """
+        P = self.grasps.num_pieces
+        L = self.grasps.polygon.perimeter
+        wraps = np.zeros(self.num_nodes, dtype=bool)
+        if P == 0:
+            return np.zeros((0, 2), np.int64), wraps
+        a = self.portals[:, 0].astype(np.int64)
+        b = self.portals[:, 1].astype(np.int64)
+        axis = self.portals[:, 2].astype(np.int64)
+        seam = self.portals[:, 3] >= L - self._eps
+        s = np.zeros((len(a), 2), np.int64)
+        s[np.flatnonzero(seam), axis[seam]] = 1
+        roots = np.array([p[0] for p in self.node_pieces], dtype=np.int64)
+        rows = np.r_[a, b, np.full(len(roots), P)]
+        cols = np.r_[b, a, roots]
+        adj = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(P + 1, P + 1)).tocsr()
+        _order, pred = breadth_first_order(adj, P, directed=False)
+        pred = pred[:P].copy()
+        top = pred == P
+        pred[top] = np.flatnonzero(top)
+        # shift of the tree edge pred[k] -> k
+        code = coo_matrix((np.r_[np.arange(1, len(a) + 1), -np.arange(1, len(a) + 1)],
+                           (np.r_[a, b], np.r_[b, a])), shape=(P, P)).tocsr()
+        c = np.asarray(code[pred, np.arange(P)]).ravel().astype(np.int64)
+        step = np.zeros((P, 2), np.int64)
+        nz = c != 0
+        step[nz] = np.sign(c[nz])[:, None] * s[np.abs(c[nz]) - 1]
+        off, anc = step, pred
+        while True:  # invariant: off[k] = shifts from k up to anc[k]
+            off = off + off[anc]
+            nxt = anc[anc]
+            if np.array_equal(nxt, anc):
+                break
+            anc = nxt
+        bad = np.any(off[a] + s != off[b], axis=1)
+        wraps[self.piece_node[a[bad]]] = True
+        return off, wraps
+
+    @property
+    def offsets(self) -> np.ndarray:
+        return self._lift[0]
+
+    @property
+    def wraps(self) -> np.ndarray:
+        """True for nodes that wind around the torus (no single planar copy)."""
+        return self._lift[1]
+
+    def node_geometry(self, node: int):
+        """The node as a shapely (Multi)Polygon in the fundamental square [0, L)²."""
+        import shapely
+
+        polys = [self.grasps.pieces[k].to_shapely() for k in self.node_pieces[node]]
+        return shapely.union_all(polys)
+
+    def portal(self, k: int) -> Portal:
+        a, b, axis, line, lo, hi = self.portals[k]
+        return Portal(int(a), int(b), int(axis), float(line), float(lo), float(hi))
+
+
+def connected_nodes(grasps: GraspSet) -> NodeSet:
+    """Partition the pieces of a grasp set into nodes (connected sets)."""
+    return NodeSet(grasps)
+
+
+def merge_arcs(labels, lo, hi, nlabels, L, eps):
+    """Union of intervals ``[lo, hi] ⊂ [0, L]`` per label, as arcs on the circle.
+
+    Returns a list (one entry per label) of arcs ``(start, end)`` with
+    ``0 <= start < L`` and ``start < end <= start + L``; an arc that crosses the
+    seam has ``end > L``; the whole circle is ``(0.0, L)``.  Intervals closer
+    than ``eps`` are merged.
+
+    Examples
+    --------
+    >>> merge_arcs(np.array([0, 0, 0, 1]), np.array([0., 2, 8, 3]), np.array([1., 3, 10, 4]),
+    ...            2, 10.0, 1e-9)
+    [[(2.0, 3.0), (8.0, 11.0)], [(3.0, 4.0)]]
+    """
+    out = [[] for _ in range(nlabels)]
+    if len(labels) == 0:
+        return out
+    span = 3.0 * L
+    klo = lo + labels * span
+    khi = hi + labels * span
+    order = np.lexsort((klo,))
+    klo, khi, lab = klo[order], khi[order], labels[order]
+    run = np.maximum.accumulate(khi)
+    new = np.ones(len(klo), bool)
+    new[1:] = (klo[1:] > run[:-1] + eps) | (lab[1:] != lab[:-1])
+    starts = np.flatnonzero(new)
+    ends = np.r_[starts[1:], len(klo)] - 1
+    for s, e in zip(starts, ends):
+        g = int(lab[s])
+        out[g].append([float(klo[s] - g * span), float(run[e] - g * span)])
+    for g, arcs in enumerate(out):
+        if len(arcs) > 1 and arcs[0][0] <= eps and arcs[-1][1] >= L - eps:
+            first = arcs.pop(0)
+            arcs[-1][1] = first[1] + L
+        if len(arcs) == 1 and arcs[0][1] - arcs[0][0] >= L - eps:
+            arcs[0] = [0.0, L]
+        out[g] = [(a, min(b, a + L)) for a, b in arcs]
+    return out
+
+
+def _side_intervals(G: GraspSet):
+    """Each piece's interval on its four cell sides (NaN where it does not touch)."""
+    P = G.num_pieces
+    lens = G.polygon.edge_lengths
+    li = lens[G.cells[:, 0]][:, None]
+    lj = lens[G.cells[:, 1]][:, None]
+    s, r = G.local[..., 0], G.local[..., 1]
+    eps = G.tolerance.length(G.polygon.perimeter)
+
+    def interval(on, coord):
+        lo = np.where(on, coord, np.inf).min(axis=1)
+        hi = np.where(on, coord, -np.inf).max(axis=1)
+        bad = ~np.isfinite(lo)
+        lo[bad], hi[bad] = np.nan, np.nan
+        return lo, hi
+
+    with np.errstate(invalid="ignore"):
+        right = interval(np.abs(s - li) <= eps, r)
+        left = interval(np.abs(s) <= eps, r)
+        top = interval(np.abs(r - lj) <= eps, s)
+        bottom = interval(np.abs(r) <= eps, s)
+    return right, left, top, bottom, P
+
+
+def _portals(G: GraspSet) -> np.ndarray:
+    right, left, top, bottom, P = _side_intervals(G)
+    if P == 0:
+        return np.zeros((0, 6))
+    n = G.polygon.n
+    L = G.polygon.cumulative
+    keys = G.cells[:, 0] * n + G.cells[:, 1]
+    eps = G.tolerance.length(G.polygon.perimeter)
+    rows = []
+    for axis, (mine, theirs) in enumerate(((right, left), (top, bottom))):
+        has = np.flatnonzero(~np.isnan(mine[0]))
+        i, j = G.cells[has, 0], G.cells[has, 1]
+        if axis == 0:
+            nk = ((i + 1) % n) * n + j
+        else:
+            nk = i * n + (j + 1) % n
+        lo = np.searchsorted(keys, nk, side="left")
+        hi = np.searchsorted(keys, nk, side="right")
+        for off in (0, 1):
+            q = lo + off
+            ok = q < hi
+            a, q = has[ok], q[ok]
+            olo = np.maximum(mine[0][a], theirs[0][q])
+            ohi = np.minimum(mine[1][a], theirs[1][q])
+            good = ohi - olo > eps
+            a, q, olo, ohi = a[good], q[good], olo[good], ohi[good]
+            if axis == 0:
+                line = L[G.cells[a, 0] + 1]
+                base = L[G.cells[a, 1]]
+            else:
+                line = L[G.cells[a, 1] + 1]
+                base = L[G.cells[a, 0]]
+            rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
+    return np.concatenate(rows) if rows else np.zeros((0, 6))

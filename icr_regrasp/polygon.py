@@ -1,0 +1,349 @@
+"""Simple polygons: validation, arc-length parametrisation and file input.
+
+The polygon is the first link of the data flow
+polygon → grasp pieces → nodes → switching graph → margins → plans.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InvalidPolygonError, ShapeFileError
+from .tolerance import DEFAULT_TOLERANCE, Tolerance
+
+__all__ = ["Polygon", "load_shape"]
+
+
+@dataclass(frozen=True, eq=False)
+class Polygon:
+    """A simple polygon, counter-clockwise, with arc-length coordinates.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (n, 2)
+        The vertices in order.  A closed ring (last vertex equal to the first)
+        is accepted and the closing vertex dropped; a clockwise ring is
+        reversed while the given first vertex stays ``v_0``.
+    name : str, optional
+        A label used in tables and file output.
+    tolerance : Tolerance, optional
+        Tolerances used to validate the ring (relative to its size).
+
+    Raises
+    ------
+    InvalidPolygonError
+        If the values are not finite, there are fewer than 3 distinct
+        vertices, a vertex repeats, an edge has zero length, or the ring is
+        not simple.
+
+    Examples
+    --------
+    >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    >>> P.n, P.perimeter
+    (4, 6.0)
+    >>> P.point_at(2.5)
+    array([2. , 0.5])
+    >>> Polygon([[0, 0], [0, 1], [2, 1], [2, 0]]).vertices.tolist()   # clockwise in, CCW out
+    [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]
+    """
+
+    vertices: np.ndarray
+    name: str = "polygon"
+    tolerance: Tolerance = field(default=DEFAULT_TOLERANCE, repr=False)
+
+    def __post_init__(self):
+        v = _validated_ring(self.vertices, self.tolerance)
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+
+    # ------------------------------------------------------------------ input
+    @classmethod
+    def from_file(cls, path, *, name=None, tolerance=DEFAULT_TOLERANCE) -> "Polygon":
+        """Read a polygon from a JSON, CSV or WKT file.
+
+        JSON is ``{"vertices": [[x, y], ...]}`` (as in the benchmark shapes) or
+        a bare list of pairs; CSV is one ``x,y`` per line (a header line is
+        skipped); WKT is a ``POLYGON`` without holes or a ``LINEARRING``.
+
+        Raises
+        ------
+        ShapeFileError
+            If the file is missing, unreadable or malformed.
+        InvalidPolygonError
+            If the file holds a ring that is not a simple polygon.
+        """
+        p = Path(os.fspath(path))
+        try:
+            text = p.read_text(encoding="utf-8")
+        except FileNotFoundError as err:
+            raise ShapeFileError(f"shape file not found: {str(p)!r}") from err
+        except (OSError, UnicodeDecodeError) as err:
+            raise ShapeFileError(f"cannot read shape file {str(p)!r}: {err}") from err
+        return cls.from_text(text, fmt=_format_of(p, text), name=name or p.stem,
+                             tolerance=tolerance, source=str(p))
+
+    @classmethod
+    def from_text(cls, text, *, fmt="json", name="polygon", tolerance=DEFAULT_TOLERANCE,
+                  source="<text>") -> "Polygon":
+        """Parse a polygon from the text of a JSON, CSV or WKT file (``fmt``)."""
+        parsers = {"json": _parse_json, "csv": _parse_csv, "wkt": _parse_wkt}
+        if fmt not in parsers:
+            raise ShapeFileError(f"unknown shape format {fmt!r}; expected one of {sorted(parsers)}")
+        verts, file_name = parsers[fmt](text, source)
+        return cls(verts, name=file_name or name, tolerance=tolerance)
+
+    # ------------------------------------------------------------- geometry
+    @property
+    def n(self) -> int:
+        """Number of vertices (= number of edges)."""
+        return len(self.vertices)
+
+    @cached_property
+    def edge_vectors(self) -> np.ndarray:
+        """``v_{i+1} - v_i`` for each edge, shape (n, 2)."""
+        v = self.vertices
+        return np.roll(v, -1, axis=0) - v
+
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        """Edge lengths ``l_i``, shape (n,)."""
+        return np.hypot(self.edge_vectors[:, 0], self.edge_vectors[:, 1])
+
+    @cached_property
+    def cumulative(self) -> np.ndarray:
+        """Arc length at each vertex, ``L_0 = 0 … L_n = L``, shape (n + 1,)."""
+        c = np.concatenate([[0.0], np.cumsum(self.edge_lengths)])
+        return c
+
+    @property
+    def perimeter(self) -> float:
+        """Perimeter ``L``."""
+        return float(self.cumulative[-1])
+
+    @cached_property
+    def tangents(self) -> np.ndarray:
+        """Unit tangents ``t_i``, shape (n, 2)."""
+        return self.edge_vectors / self.edge_lengths[:, None]
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        """Inward unit normals ``n_i`` (``t_i`` rotated by +90°), shape (n, 2)."""
+        t = self.tangents
+        return np.stack([-t[:, 1], t[:, 0]], axis=1)
+
+    @cached_property
+    def diameter(self) -> float:
+        """Largest extent of the bounding box (a scale for tolerances)."""
+        return float(np.ptp(self.vertices, axis=0).max())
+
+    def edge_of(self, u):
+        """Edge index and local offset of arc length(s) ``u`` (taken mod ``L``).
+
+        Returns ``(i, s)`` with ``L_i <= u mod L < L_{i+1}`` and ``s = u mod L - L_i``.
+
+        Examples
+        --------
+        >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+        >>> P.edge_of([0.5, 2.0, 6.5])
+        (array([0, 1, 0]), array([0.5, 0. , 0.5]))
+        """
+        u = np.mod(np.asarray(u, dtype=float), self.perimeter)
+        i = np.searchsorted(self.cumulative, u, side="right") - 1
+        i = np.clip(i, 0, self.n - 1)
+        return i, u - self.cumulative[i]
+
+    def point_at(self, u) -> np.ndarray:
+        """Contact point(s) at arc length ``u`` (any real, taken mod ``L``)."""
+        i, s = self.edge_of(u)
+        return self.vertices[i] + s[..., None] * self.tangents[i]
+
+    def contact(self, u):
+        """Describe a contact: ``(edge index, fraction along the edge, x, y)``."""
+        i, s = self.edge_of(float(u))
+        x, y = self.vertices[int(i)] + float(s) * self.tangents[int(i)]
+        return int(i), float(s / self.edge_lengths[int(i)]), float(x), float(y)
+
+    # -------------------------------------------------------- transformations
+    def transformed(self, *, angle=0.0, scale=1.0, shift=(0.0, 0.0), first=0) -> "Polygon":
+        """A rotated (radians), scaled, shifted copy whose ``v_0`` is vertex ``first``."""
+        c, s = np.cos(angle), np.sin(angle)
+        R = np.array([[c, -s], [s, c]])
+        v = np.roll(self.vertices, -first, axis=0) @ R.T * scale + np.asarray(shift, float)
+        return Polygon(v, name=self.name, tolerance=self.tolerance)
+
+    def to_shapely(self):
+        """The polygon as a :class:`shapely.Polygon`."""
+        import shapely
+
+        return shapely.Polygon(self.vertices)
+
+    def to_dict(self) -> dict:
+        """JSON-ready ``{"name": ..., "vertices": [[x, y], ...]}``."""
+        return {"name": self.name, "vertices": self.vertices.tolist()}
+
+    def __repr__(self) -> str:
+        return f"Polygon(name={self.name!r}, n={self.n}, perimeter={self.perimeter:.6g})"
+
+
+def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
+    """Load a shape given as a file path, ``builtin:NAME`` or a :class:`Polygon`.
+
+    Examples
+    --------
+    >>> load_shape("builtin:star-128").n
+    128
+    """
+    if isinstance(spec, Polygon):
+        return spec
+    s = os.fspath(spec)
+    if s.startswith("builtin:"):
+        from .shapes import builtin
+
+        return builtin(s[len("builtin:"):], tolerance=tolerance)
+    return Polygon.from_file(s, tolerance=tolerance)
+
+
+# ---------------------------------------------------------------- helpers
+def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
+    try:
+        v = np.array(vertices, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InvalidPolygonError(f"vertices must be numbers in an (n, 2) array: {err}") from err
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise InvalidPolygonError(f"vertices must have shape (n, 2), got {v.shape}")
+    if not np.all(np.isfinite(v)):
+        k = int(np.argwhere(~np.isfinite(v))[0, 0])
+        raise InvalidPolygonError(f"vertex {k} is not finite: {v[k].tolist()}")
+    if len(v) >= 2 and np.array_equal(v[0], v[-1]):
+        v = v[:-1]
+    scale = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
+    eps = tol.geometry_rel * max(scale, np.finfo(float).tiny)
+    n_distinct = len(np.unique(np.round(v / eps), axis=0)) if scale > 0 else min(len(v), 1)
+    if n_distinct < 3:
+        raise InvalidPolygonError(f"a polygon needs at least 3 distinct vertices, got {n_distinct}")
+    seg = np.roll(v, -1, axis=0) - v
+    lengths = np.hypot(seg[:, 0], seg[:, 1])
+    short = np.flatnonzero(lengths <= eps)
+    if len(short):
+        k = int(short[0])
+        raise InvalidPolygonError(
+            f"edge {k} has zero length: vertex {k} {v[k].tolist()} repeats as vertex {(k + 1) % len(v)}")
+    centred = v - v.mean(axis=0)
+    if np.linalg.svd(centred, compute_uv=False)[-1] <= eps * np.sqrt(len(v)):
+        raise InvalidPolygonError("the polygon has zero area: all vertices lie on one line")
+    _check_simple(v, eps)
+    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    if area2 < 0:  # clockwise: reverse, keeping v_0
+        v = np.concatenate([v[:1], v[:0:-1]])
+    return np.ascontiguousarray(v)
+
+
+def _check_simple(v: np.ndarray, eps: float) -> None:
+    """Refuse self-intersecting and self-touching rings (shapely does the test)."""
+    import shapely
+
+    ring = shapely.LinearRing(v)
+    if ring.is_simple:
+        # shapely treats touching within float precision as simple; also refuse
+        # non-adjacent edges closer than eps (self-touching rings).
+        _check_clearance(v, eps)
+        return
+    reason = shapely.is_valid_reason(shapely.Polygon(v))
+    raise InvalidPolygonError(f"the ring is not simple (it crosses or touches itself): {reason}")
+
+
+def _check_clearance(v: np.ndarray, eps: float) -> None:
+    import shapely
+
+    n = len(v)
+    if n <= 3:
+        return
+    segs = shapely.linestrings(np.stack([v, np.roll(v, -1, axis=0)], axis=1))
+    tree = shapely.STRtree(segs)
+    a, b = tree.query(segs, predicate="dwithin", distance=eps)
+    keep = (a < b) & ((b - a) % n != 1) & ((a - b) % n != 1)
+    if np.any(keep):
+        i, j = int(a[keep][0]), int(b[keep][0])
+        raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet")
+
+
+def _format_of(p: Path, text: str) -> str:
+    ext = p.suffix.lower()
+    if ext == ".json":
+        return "json"
+    if ext in (".csv", ".txt", ".xy"):
+        return "csv"
+    if ext == ".wkt":
+        return "wkt"
+    head = text.lstrip()[:20].upper()
+    if head.startswith(("{", "[")):
+        return "json"
+    if head.startswith(("POLYGON", "LINEARRING", "MULTIPOLYGON", "LINESTRING")):
+        return "wkt"
+    return "csv"
+
+
+def _parse_json(text, source):
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ShapeFileError(f"{source}: not valid JSON: {err}") from err
+    name = None
+    if isinstance(data, dict):
+        if "vertices" not in data:
+            raise ShapeFileError(f"{source}: JSON object has no 'vertices' key")
+        name = data.get("name") if isinstance(data.get("name"), str) else None
+        data = data["vertices"]
+    if not isinstance(data, list) or not all(
+            isinstance(p, (list, tuple)) and len(p) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
+            for p in data):
+        raise ShapeFileError(f"{source}: 'vertices' must be a list of [x, y] number pairs")
+    return data, name
+
+
+def _parse_csv(text, source):
+    rows = []
+    for k, row in enumerate(csv.reader(io.StringIO(text))):
+        cells = [c.strip() for c in row if c.strip() != ""]
+        if not cells or cells[0].startswith("#"):
+            continue
+        if len(cells) != 2:
+            raise ShapeFileError(f"{source}: line {k + 1}: expected 'x,y', got {','.join(row)!r}")
+        try:
+            rows.append([float(cells[0]), float(cells[1])])
+        except ValueError as err:
+            if not rows:  # a header line
+                continue
+            raise ShapeFileError(f"{source}: line {k + 1}: not numbers: {','.join(row)!r}") from err
+    if not rows:
+        raise ShapeFileError(f"{source}: no 'x,y' rows found")
+    return rows, None
+
+
+def _parse_wkt(text, source):
+    import shapely
+    from shapely.errors import ShapelyError
+
+    try:
+        g = shapely.from_wkt(text.strip())
+    except (ShapelyError, ValueError) as err:
+        raise ShapeFileError(f"{source}: malformed WKT: {err}") from err
+    if g.geom_type == "Polygon":
+        if len(g.interiors):
+            raise ShapeFileError(f"{source}: the polygon has {len(g.interiors)} hole(s); "
+                                 "only simple polygons without holes are supported")
+        coords = np.asarray(g.exterior.coords)
+    elif g.geom_type in ("LinearRing", "LineString"):
+        coords = np.asarray(g.coords)
+    else:
+        raise ShapeFileError(f"{source}: expected one POLYGON or LINEARRING, got {g.geom_type}")
+    return coords, None

@@ -1,0 +1,265 @@
+"""The switching graph: nodes joined when their projections overlap.
+
+Nodes ``a`` and ``b`` are joined iff their projections on the u axis, or on
+the w axis, overlap in an arc of positive length.  The overlaps are found
+with the paper's sweep over interval endpoints (endpoints sorted, a heap of
+the active intervals keyed by the high endpoint): ``O(m log m + m k)``.
+Arcs that cross the seam are split into two intervals of ``[0, L]`` first.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from functools import cached_property
+
+import networkx as nx
+import numpy as np
+
+from .grasps import GraspSet, grasp_set
+from .nodes import NodeSet
+from .polygon import Polygon, load_shape
+
+__all__ = ["SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
+
+AXES = ("u", "w")
+
+
+def sweep_overlaps(arcs, L, eps):
+    """Pairs of labels whose arcs overlap in positive length, by a sweep.
+
+    Parameters
+    ----------
+    arcs : list of list of (start, end)
+        Arcs per label, as returned by :func:`icr_regrasp.nodes.merge_arcs`.
+    L : float
+        Circumference of the circle.
+    eps : float
+        Overlaps of length ``<= eps`` do not count.
+
+    Returns
+    -------
+    dict
+        ``{(a, b): [(start, end), ...]}`` with ``a < b``, the overlap arcs
+        merged (an overlap across the seam is one arc with ``end > L``).
+
+    Examples
+    --------
+    >>> sweep_overlaps([[(0.0, 2.0)], [(1.0, 3.0)], [(9.0, 10.5)]], 10.0, 1e-9)
+    {(0, 1): [(1.0, 2.0)], (0, 2): [(0.0, 0.5)]}
+    """
+    items = []
+    for lab, alist in enumerate(arcs):
+        for s, e in alist:
+            if e > L + eps:
+                items.append((s, L, lab))
+                items.append((0.0, e - L, lab))
+            else:
+                items.append((s, min(e, L), lab))
+    items = [it for it in items if it[1] - it[0] > eps]
+    items.sort()
+    active = []  # heap of (hi, lo, label)
+    pieces = {}
+    for lo, hi, lab in items:
+        while active and active[0][0] <= lo + eps:
+            heapq.heappop(active)
+        for ahi, _alo, alab in active:
+            if alab != lab:
+                top = min(hi, ahi)
+                if top - lo > eps:
+                    key = (alab, lab) if alab < lab else (lab, alab)
+                    pieces.setdefault(key, []).append((lo, top))
+        heapq.heappush(active, (hi, lo, lab))
+    out = {}
+    for key in sorted(pieces):
+        out[key] = _merge_on_circle(pieces[key], L, eps)
+    return out
+
+
+class SwitchingGraph:
+    """Grasp pieces, nodes and the switching graph of a polygon.
+
+    Build it with :func:`switching_graph`.
+
+    Attributes
+    ----------
+    polygon : Polygon
+    grasps : GraspSet
+        The convex force-closure pieces.
+    nodes : NodeSet
+        The connected sets.
+    graph : networkx.Graph
+        Nodes ``0 … m-1`` with attributes ``area``, ``u_arcs``, ``w_arcs``,
+        ``pieces``, ``wraps``; edges with ``axes`` (``["u"]``, ``["w"]`` or
+        both) and ``u_overlap`` / ``w_overlap`` (lists of arcs).
+    timings : dict
+        ``{"nodes": seconds, "edges": seconds}`` (pieces + nodes; the sweep).
+    """
+
+    def __init__(self, polygon, grasps, nodes, graph, timings):
+        self.polygon = polygon
+        self.grasps = grasps
+        self.nodes = nodes
+        self.graph = graph
+        self.timings = timings
+
+    @property
+    def perimeter(self) -> float:
+        return self.polygon.perimeter
+
+    @property
+    def half_angle_deg(self) -> float:
+        return self.grasps.half_angle_deg
+
+    @property
+    def num_nodes(self) -> int:
+        return self.graph.number_of_nodes()
+
+    @property
+    def num_edges(self) -> int:
+        return self.graph.number_of_edges()
+
+    @cached_property
+    def components(self) -> list:
+        """Connected components of the switching graph, as sorted lists of nodes."""
+        return sorted((sorted(c) for c in nx.connected_components(self.graph)), key=lambda c: c[0])
+
+    @property
+    def num_components(self) -> int:
+        return len(self.components)
+
+    @cached_property
+    def _component_of(self) -> dict:
+        return {v: k for k, comp in enumerate(self.components) for v in comp}
+
+    def component_of(self, node: int) -> int:
+        """Index (into :attr:`components`) of the component holding ``node``."""
+        return self._component_of[node]
+
+    def node_at(self, u, w):
+        """The node holding grasp ``(u, w)``, or ``None`` if it is not force closure.
+
+        Examples
+        --------
+        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+        >>> sg.node_at(1.0, 4.0), sg.node_at(1.0, 4.5)
+        (0, None)
+        """
+        k = int(self.grasps.locate(float(u), float(w)))
+        return None if k < 0 else int(self.nodes.piece_node[k])
+
+    def nodes_at(self, u, w) -> np.ndarray:
+        """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
+        k = self.grasps.locate(u, w)
+        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
+
+    def table_row(self) -> dict:
+        """The paper's Table I row: #node, #edge, #CC and the two times (seconds)."""
+        return {"shape": self.polygon.name, "n": self.polygon.n,
+                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
+                "num_edges": self.num_edges, "num_components": self.num_components,
+                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
+
+    def to_dict(self) -> dict:
+        """A JSON-ready description of the graph (see the CLI's ``--json``)."""
+        g = self.graph
+        return {
+            "format": "icr-regrasp-graph/1",
+            "shape": self.polygon.name,
+            "perimeter": self.perimeter,
+            "half_angle_deg": self.half_angle_deg,
+            "num_vertices": self.polygon.n,
+            "num_pieces": self.grasps.num_pieces,
+            "num_nodes": self.num_nodes,
+            "num_edges": self.num_edges,
+            "num_components": self.num_components,
+            "time_nodes": self.timings["nodes"],
+            "time_edges": self.timings["edges"],
+            "nodes": [{"id": v, "area": d["area"], "u_arcs": d["u_arcs"], "w_arcs": d["w_arcs"],
+                       "num_pieces": len(d["pieces"]), "wraps": d["wraps"],
+                       "component": self.component_of(v)}
+                      for v, d in g.nodes(data=True)],
+            "edges": [{"a": a, "b": b, "axes": d["axes"], "u_overlap": d["u_overlap"],
+                       "w_overlap": d["w_overlap"]} for a, b, d in g.edges(data=True)],
+        }
+
+    def to_graphml(self, path) -> None:
+        """Write the graph as GraphML (list attributes become JSON strings)."""
+        import json
+
+        h = nx.Graph()
+        for v, d in self.graph.nodes(data=True):
+            h.add_node(v, area=d["area"], u_arcs=json.dumps(d["u_arcs"]),
+                       w_arcs=json.dumps(d["w_arcs"]), num_pieces=len(d["pieces"]))
+        for a, b, d in self.graph.edges(data=True):
+            h.add_edge(a, b, axes=",".join(d["axes"]), u_overlap=json.dumps(d["u_overlap"]),
+                       w_overlap=json.dumps(d["w_overlap"]))
+        nx.write_graphml(h, path)
+
+    def __repr__(self) -> str:
+        return (f"SwitchingGraph({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
+                f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components})")
+
+
+def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None) -> SwitchingGraph:
+    """Build the pieces, the nodes and the switching graph of a polygon.
+
+    Parameters
+    ----------
+    polygon : Polygon or str
+        The object, or a shape spec (file path or ``builtin:NAME``).
+    half_angle_deg : float, optional
+        Friction-cone half-angle α in degrees.
+    mu : float, optional
+        Friction coefficient μ = tan α (instead of ``half_angle_deg``).
+    tolerance : Tolerance, optional
+
+    Returns
+    -------
+    SwitchingGraph
+
+    Examples
+    --------
+    >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+    >>> sg.num_nodes, sg.num_edges, sg.num_components
+    (4, 0, 4)
+    """
+    if not isinstance(polygon, Polygon):
+        polygon = load_shape(polygon)
+    t0 = time.perf_counter()
+    G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance)
+    N = NodeSet(G)
+    u_arcs, w_arcs = N.u_arcs, N.w_arcs
+    t1 = time.perf_counter()
+    L = polygon.perimeter
+    eps = G.tolerance.length(L)
+    ou = sweep_overlaps(u_arcs, L, eps)
+    ow = sweep_overlaps(w_arcs, L, eps)
+    graph = nx.Graph()
+    areas = N.areas
+    wraps = N.wraps
+    for v in range(N.num_nodes):
+        graph.add_node(v, area=float(areas[v]), u_arcs=[list(a) for a in u_arcs[v]],
+                       w_arcs=[list(a) for a in w_arcs[v]], pieces=N.node_pieces[v].tolist(),
+                       wraps=bool(wraps[v]))
+    for key in sorted(set(ou) | set(ow)):
+        axes = [ax for ax, o in zip(AXES, (ou, ow)) if key in o]
+        graph.add_edge(*key, axes=axes, u_overlap=[list(a) for a in ou.get(key, [])],
+                       w_overlap=[list(a) for a in ow.get(key, [])])
+    t2 = time.perf_counter()
+    return SwitchingGraph(polygon, G, N, graph, {"nodes": t1 - t0, "edges": t2 - t1})
+
+
+def _merge_on_circle(intervals, L, eps):
+    intervals = sorted(intervals)
+    merged = []
+    for lo, hi in intervals:
+        if merged and lo <= merged[-1][1] + eps:
+            merged[-1][1] = max(merged[-1][1], hi)
+        else:
+            merged.append([lo, hi])
+    if len(merged) > 1 and merged[0][0] <= eps and merged[-1][1] >= L - eps:
+        first = merged.pop(0)
+        merged[-1][1] = first[1] + L
+    return [(float(a), float(min(b, a + L))) for a, b in merged]

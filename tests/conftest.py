@@ -1,0 +1,44 @@
+"""Shared fixtures: known-answer shapes in one place."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import icr_regrasp as ir  # noqa: E402
+
+BENCHMARK_SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
+ANGLES = [10.0, 15.0, 20.0]
+
+# A non-convex L-shape and a "C" with a deep notch: expansive pieces exist on these.
+L_SHAPE = [[0, 0], [4, 0], [4, 1], [1, 1], [1, 3], [0, 3]]
+C_SHAPE = [[0, 0], [5, 0], [5, 4], [0, 4], [0, 3], [4, 3], [4, 1], [0, 1]]
+
+
+@pytest.fixture(scope="session")
+def benchmark_polygons():
+    return {n: ir.load_shape(f"builtin:{n}") for n in BENCHMARK_SHAPES}
+
+
+@pytest.fixture(scope="session")
+def small_shapes():
+    """Small shapes of every kind (convex, non-convex, parallel edges, wrapping nodes)."""
+    return {
+        "rectangle": ir.Polygon([[0, 0], [2, 0], [2, 1], [0, 1]], name="rectangle"),
+        "triangle": ir.load_shape("builtin:triangle"),
+        "hexagon": ir.load_shape("builtin:regular-6"),
+        "lshape": ir.Polygon(L_SHAPE, name="lshape"),
+        "cshape": ir.Polygon(C_SHAPE, name="cshape"),
+        "star-40": ir.load_shape("builtin:star-40"),
+        "gear-48": ir.load_shape("builtin:gear-48"),
+        "circle-40": ir.load_shape("builtin:regular-40"),
+        "blob-60": ir.load_shape("builtin:blob-60"),
+    }
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

@@ -1,0 +1,61 @@
+import json
+
+import numpy as np
+import pytest
+
+import icr_regrasp as ir
+
+
+def test_rectangle_arclength():
+    P = ir.Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    assert P.perimeter == 6.0
+    assert P.cumulative.tolist() == [0, 2, 3, 5, 6]
+    assert np.allclose(P.normals, [[0, 1], [-1, 0], [0, -1], [1, 0]])
+    assert np.allclose(P.point_at([0.5, 2.5, 4.0, 6.5]), [[0.5, 0], [2, 0.5], [1, 1], [0.5, 0]])
+
+
+def test_clockwise_and_closed_rings():
+    cw = ir.Polygon([[0, 0], [0, 1], [2, 1], [2, 0], [0, 0]])
+    assert cw.vertices.tolist() == [[0, 0], [2, 0], [2, 1], [0, 1]]
+
+
+@pytest.mark.parametrize("verts, match", [
+    ([[0, 0], [1, 1]], "at least 3 distinct"),
+    ([[0, 0], [1, 0], [1, 0], [0, 1]], "zero length"),
+    ([[0, 0], [1, 1], [1, 0], [0, 1]], "not simple"),
+    ([[0, 0], [1, np.nan], [0, 1]], "not finite"),
+    ([[0, 0], [1, 0], [2, 0]], "zero area"),
+    ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "shape"),
+])
+def test_refuses_bad_rings(verts, match):
+    with pytest.raises(ir.InvalidPolygonError, match=match):
+        ir.Polygon(verts)
+
+
+def test_file_formats(tmp_path):
+    v = [[0, 0], [3, 0], [3, 1], [0, 2]]
+    (tmp_path / "a.json").write_text(json.dumps({"vertices": v}))
+    (tmp_path / "b.json").write_text(json.dumps(v))
+    (tmp_path / "c.csv").write_text("x,y\n" + "\n".join(f"{x},{y}" for x, y in v))
+    (tmp_path / "d.wkt").write_text("POLYGON ((0 0, 3 0, 3 1, 0 2, 0 0))")
+    for f in ("a.json", "b.json", "c.csv", "d.wkt"):
+        P = ir.Polygon.from_file(tmp_path / f)
+        assert P.vertices.tolist() == v, f
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(ir.ShapeFileError, match="not found"):
+        ir.Polygon.from_file(tmp_path / "missing.json")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(ir.ShapeFileError, match="not valid JSON"):
+        ir.Polygon.from_file(tmp_path / "bad.json")
+    (tmp_path / "hole.wkt").write_text(
+        "POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (1 1, 2 1, 2 2, 1 2, 1 1))")
+    with pytest.raises(ir.ShapeFileError, match="hole"):
+        ir.Polygon.from_file(tmp_path / "hole.wkt")
+
+
+def test_builtins():
+    assert ir.load_shape("builtin:star-128").n == 128
+    with pytest.raises(ir.InvalidInputError, match="unknown built-in shape 'nope'"):
+        ir.load_shape("builtin:nope")
