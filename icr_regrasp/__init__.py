@@ -20,6 +20,7 @@ _EXPORTS = {
     "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
     "nodes": ["NodeSet", "connected_nodes"],
     "switching": ["SwitchingGraph", "switching_graph"],
+    "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 

@@ -154,6 +154,20 @@ class SwitchingGraph:
         k = self.grasps.locate(u, w)
         return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
 
+    def icr(self, u, w):
+        """ICR size at grasp(s) ``(u, w)``: half-side of the largest square in G (0 outside).
+
+        Examples
+        --------
+        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+        >>> round(float(sg.icr(1.0, 4.0)), 6)
+        0.088163
+        """
+        from .icr import icr_size
+
+        out = icr_size(self, u, w)
+        return float(out) if np.ndim(out) == 0 else out
+
     def table_row(self) -> dict:
         """The paper's Table I row: #node, #edge, #CC and the two times (seconds)."""
         return {"shape": self.polygon.name, "n": self.polygon.n,
