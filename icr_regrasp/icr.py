@@ -78,7 +78,7 @@ def icr_size(sg, u, w) -> np.ndarray:
     >>> sg = ir.switching_graph("builtin:rectangle", 10)
     >>> # bottom–top band |u + w − 5| < tan α: at its centre line the L∞ square
     >>> # touches the band's edges at half-side tan(α)/2
-    >>> float(icr_size(sg, 1.0, 4.0)) == math.tan(math.radians(10)) / 2
+    >>> abs(float(icr_size(sg, 1.0, 4.0)) - math.tan(math.radians(10)) / 2) < 1e-12
     True
     """
     u = np.asarray(u, float)
