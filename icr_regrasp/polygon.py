@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InvalidPolygonError, ShapeFileError
+from .errors import InvalidInputError, InvalidPolygonError, ShapeFileError
 from .tolerance import DEFAULT_TOLERANCE, Tolerance
 
 __all__ = ["Polygon", "load_shape"]
@@ -203,7 +203,11 @@ def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
     """
     if isinstance(spec, Polygon):
         return spec
-    s = os.fspath(spec)
+    try:
+        s = os.fsdecode(spec)
+    except TypeError as err:
+        raise InvalidInputError(
+            f"a shape is a file path, 'builtin:NAME' or a Polygon, got {type(spec).__name__}") from err
     if s.startswith("builtin:"):
         from .shapes import builtin
 
@@ -217,6 +221,8 @@ def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
         v = np.array(vertices, dtype=float)
     except (TypeError, ValueError) as err:
         raise InvalidPolygonError(f"vertices must be numbers in an (n, 2) array: {err}") from err
+    if v.size == 0:
+        raise InvalidPolygonError("a polygon needs at least 3 distinct vertices, got 0")
     if v.ndim != 2 or v.shape[1] != 2:
         raise InvalidPolygonError(f"vertices must have shape (n, 2), got {v.shape}")
     if not np.all(np.isfinite(v)):
@@ -226,7 +232,9 @@ def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
         v = v[:-1]
     scale = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
     eps = tol.geometry_rel * max(scale, np.finfo(float).tiny)
-    n_distinct = len(np.unique(np.round(v / eps), axis=0)) if scale > 0 else min(len(v), 1)
+    keys = np.round(v / eps) if scale > 0 else np.zeros_like(v)
+    uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    n_distinct = len(uniq)
     if n_distinct < 3:
         raise InvalidPolygonError(f"a polygon needs at least 3 distinct vertices, got {n_distinct}")
     seg = np.roll(v, -1, axis=0) - v
@@ -236,6 +244,13 @@ def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
         k = int(short[0])
         raise InvalidPolygonError(
             f"edge {k} has zero length: vertex {k} {v[k].tolist()} repeats as vertex {(k + 1) % len(v)}")
+    inverse = np.asarray(inverse).ravel()
+    again = np.flatnonzero(first[inverse] != np.arange(len(v)))
+    if len(again):  # a vertex revisited (adjacent repeats were zero-length edges above)
+        k = int(again[0])
+        raise InvalidPolygonError(
+            f"vertex {k} {v[k].tolist()} repeats vertex {int(first[inverse[k]])}; "
+            "only a closing vertex may repeat the first")
     centred = v - v.mean(axis=0)
     if np.linalg.svd(centred, compute_uv=False)[-1] <= eps * np.sqrt(len(v)):
         raise InvalidPolygonError("the polygon has zero area: all vertices lie on one line")
@@ -296,21 +311,63 @@ def _parse_json(text, source):
         data = json.loads(text)
     except json.JSONDecodeError as err:
         raise ShapeFileError(f"{source}: not valid JSON: {err}") from err
+    except RecursionError as err:
+        raise ShapeFileError(f"{source}: not valid JSON: nested too deeply") from err
     name = None
     if isinstance(data, dict):
-        if "vertices" not in data:
-            raise ShapeFileError(f"{source}: JSON object has no 'vertices' key")
         name = data.get("name") if isinstance(data.get("name"), str) else None
-        data = data["vertices"]
+        if "vertices" in data:
+            data = data["vertices"]
+        elif "coordinates" in data:  # GeoJSON-like {"type": "Polygon", "coordinates": [ring]}
+            kind = data.get("type")
+            if kind not in ("Polygon", "LineString", "LinearRing", "MultiPolygon"):
+                raise ShapeFileError(f"{source}: expected a GeoJSON Polygon, got type {kind!r}")
+            data = data["coordinates"]
+        else:
+            raise ShapeFileError(f"{source}: JSON object has no 'vertices' key")
+    data = _single_ring(data, source)
     if not isinstance(data, list) or not all(
             isinstance(p, (list, tuple)) and len(p) == 2
             and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
             for p in data):
         raise ShapeFileError(f"{source}: 'vertices' must be a list of [x, y] number pairs")
-    return data, name
+    try:
+        return [[float(x), float(y)] for x, y in data], name
+    except OverflowError as err:
+        raise ShapeFileError(f"{source}: a coordinate is too large for a float: {err}") from err
+
+
+def _depth(x):
+    """Nesting depth of the first element chain of a JSON value (a pair is 1)."""
+    d = 0
+    while isinstance(x, list) and x:
+        d, x = d + 1, x[0]
+    return d
+
+
+def _single_ring(data, source):
+    """Unwrap ``[ring]`` / ``[[ring]]`` (GeoJSON nesting); refuse holes and several parts."""
+    for level, what in ((3, "rings"), (4, "parts")):
+        if _depth(data) == level:
+            if len(data) != 1:
+                detail = ("a polygon with holes" if what == "rings" else "multi-part geometry")
+                raise ShapeFileError(
+                    f"{source}: the JSON holds {len(data)} {what} ({detail}); "
+                    "only one simple polygon without holes is supported")
+            data = data[0]
+            if what == "parts":
+                return _single_ring(data, source)
+    return data
 
 
 def _parse_csv(text, source):
+    try:
+        return _csv_rows(text, source), None
+    except csv.Error as err:
+        raise ShapeFileError(f"{source}: malformed CSV: {err}") from err
+
+
+def _csv_rows(text, source):
     rows = []
     for k, row in enumerate(csv.reader(io.StringIO(text))):
         cells = [c.strip() for c in row if c.strip() != ""]
@@ -326,7 +383,7 @@ def _parse_csv(text, source):
             raise ShapeFileError(f"{source}: line {k + 1}: not numbers: {','.join(row)!r}") from err
     if not rows:
         raise ShapeFileError(f"{source}: no 'x,y' rows found")
-    return rows, None
+    return rows
 
 
 def _parse_wkt(text, source):
@@ -334,9 +391,18 @@ def _parse_wkt(text, source):
     from shapely.errors import ShapelyError
 
     try:
-        g = shapely.from_wkt(text.strip())
+        with np.errstate(invalid="ignore"):
+            g = shapely.from_wkt(text.strip())
     except (ShapelyError, ValueError) as err:
         raise ShapeFileError(f"{source}: malformed WKT: {err}") from err
+    if g is None:
+        raise ShapeFileError(f"{source}: malformed WKT: no geometry")
+    if g.geom_type in ("MultiPolygon", "GeometryCollection", "MultiLineString"):
+        parts = len(g.geoms)
+        if parts != 1:
+            raise ShapeFileError(f"{source}: the WKT holds {parts} parts ({g.geom_type}); "
+                                 "only one simple polygon without holes is supported")
+        g = g.geoms[0]
     if g.geom_type == "Polygon":
         if len(g.interiors):
             raise ShapeFileError(f"{source}: the polygon has {len(g.interiors)} hole(s); "
@@ -346,4 +412,6 @@ def _parse_wkt(text, source):
         coords = np.asarray(g.coords)
     else:
         raise ShapeFileError(f"{source}: expected one POLYGON or LINEARRING, got {g.geom_type}")
+    if g.has_z:
+        raise ShapeFileError(f"{source}: coordinates must be 2-D (x y); the WKT has a Z value")
     return coords, None
