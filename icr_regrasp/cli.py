@@ -58,6 +58,16 @@ def _float(text):
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
 
 
+def _max_edges(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 3:
+        raise argparse.ArgumentTypeError(f"must be at least 3, got {value}")
+    return value
+
+
 def _pair(text):
     parts = text.split(",")
     if len(parts) != 2:
@@ -80,7 +90,10 @@ def _load(args):
 def _graph(args):
     from .switching import switching_graph
 
-    return switching_graph(_load(args), args.half_angle)
+    from .grasps import MAX_EDGES
+
+    return switching_graph(_load(args), args.half_angle,
+                           max_edges=getattr(args, "max_edges", MAX_EDGES))
 
 
 def format_table(rows, *, title=None) -> str:
@@ -115,7 +128,7 @@ def _cmd_tables(args):
     shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
     polys = [load_shape(s) for s in shapes]
     for k, a in enumerate(args.half_angles):
-        rows = [switching_graph(p, a).table_row() for p in polys]
+        rows = [switching_graph(p, a, max_edges=args.max_edges).table_row() for p in polys]
         print(format_table(rows, title=f"Table {'I' * (k + 1) if k < 3 else k + 1}: half-angle {a:g}°"))
         print()
     return EXIT_OK
@@ -150,11 +163,15 @@ def _parser():
     _add_shape(g)
     g.add_argument("--json", metavar="FILE", help="write the graph as JSON")
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
+    g.add_argument("--max-edges", type=_max_edges, default=5000, metavar="N",
+                   help="refuse polygons with more than N edges (default 5000)")
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
     t.add_argument("--shapes", nargs="*", help="shape specs (default: the built-in benchmark shapes)")
     t.add_argument("--half-angles", nargs="*", type=_float, default=list(TABLE_ANGLES), metavar="DEG")
+    t.add_argument("--max-edges", type=_max_edges, default=5000, metavar="N",
+                   help="refuse polygons with more than N edges (default 5000)")
     t.set_defaults(func=_cmd_tables)
 
     d = sub.add_parser("demo", help="run the main job on a built-in shape")

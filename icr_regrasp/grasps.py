@@ -18,19 +18,20 @@ from functools import cached_property
 
 import numpy as np
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, TooLargeError
 from .polygon import Polygon
 from .tolerance import DEFAULT_TOLERANCE, Tolerance
 
 __all__ = [
-    "COMPRESSIVE", "EXPANSIVE", "KIND_NAMES",
-    "GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure",
+    "COMPRESSIVE", "EXPANSIVE", "KIND_NAMES", "MAX_EDGES",
+    "GraspSet", "Piece", "check_size", "grasp_set", "half_angle", "is_force_closure",
 ]
 
 COMPRESSIVE, EXPANSIVE = 0, 1
 KIND_NAMES = ("compressive", "expansive")
 _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
 _CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
+MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
 
 def half_angle(half_angle_deg=None, mu=None) -> float:
@@ -149,8 +150,8 @@ class GraspSet:
     @cached_property
     def bounds(self) -> np.ndarray:
         """``(umin, wmin, umax, wmax)`` of each piece, shape (P, 4)."""
-        v = self.vertices
-        return np.concatenate([np.nanmin(v, axis=1), np.nanmax(v, axis=1)], axis=1)
+        v = self.vertices  # NaN padding: fmin/fmax ignore it without copying
+        return np.concatenate([np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)], axis=1)
 
     @cached_property
     def pieces(self) -> list:
@@ -226,7 +227,7 @@ class GraspSet:
 
 
 def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
-              tolerance: Tolerance | None = None) -> GraspSet:
+              tolerance: Tolerance | None = None, max_edges=MAX_EDGES) -> GraspSet:
     """Compute all force-closure pieces of a polygon.
 
     Parameters
@@ -239,10 +240,20 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         Friction coefficient μ = tan α (instead of ``half_angle_deg``).
     tolerance : Tolerance, optional
         Defaults to the polygon's tolerance.
+    max_edges : int or None, default 5000
+        Refuse polygons with more edges than this (the work grows like
+        ``n**2``); ``None`` means no limit.
 
     Returns
     -------
     GraspSet
+
+    Raises
+    ------
+    InvalidInputError
+        If the half-angle or μ is out of range.
+    TooLargeError
+        If the polygon has more than ``max_edges`` edges.
 
     Examples
     --------
@@ -252,6 +263,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     [(0, 2), (1, 3), (2, 0), (3, 1)]
     """
     alpha = half_angle(half_angle_deg, mu)
+    check_size(polygon, max_edges)
     tol = tolerance or polygon.tolerance
     n = polygon.n
     nrm, tng, V = polygon.normals, polygon.tangents, polygon.vertices
@@ -298,6 +310,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             poly[:, 2, 0], poly[:, 2, 1] = li[cand], lj[cand]
             poly[:, 3, 0], poly[:, 3, 1] = 0.0, lj[cand]
             cnt = np.full(len(cand), 4)
+            clipped = np.zeros(len(cand), bool)
             for m in range(4):
                 cuts = np.any(g[cand, m] < 0, axis=1) & (cnt >= 3)
                 if cuts.any():
@@ -306,10 +319,16 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
                                    np.stack([a_s[cand[sub], m], a_r[cand[sub], m]], 1),
                                    k0[cand[sub], m])
                     poly[sub], cnt[sub] = p2, c2
-            poly, cnt = _dedupe(poly, cnt, eps_len)
-            area = _shoelace(poly, cnt)
-            per = _perimeters(poly, cnt)
-            ok = (cnt >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
+                    clipped[sub] = True
+            # whole cells need no clean-up; only clipped polygons are de-duplicated and measured
+            ok = np.ones(len(cand), bool)
+            cl = np.flatnonzero(clipped)
+            if len(cl):
+                pc, cc = _dedupe(poly[cl], cnt[cl], eps_len)
+                poly[cl], cnt[cl] = pc, cc
+                area = _shoelace(pc, cc)
+                per = _perimeters(pc, cc)
+                ok[cl] = (cc >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
             sel = cand[ok]
             if len(sel) == 0:
                 continue
@@ -385,6 +404,26 @@ def _cones_ok(polygon, d, ei, ej, alpha, eps):
     comp = inside(d, n_i, t_i) & inside(-d, n_j, t_j)
     expa = inside(-d, n_i, t_i) & inside(d, n_j, t_j)
     return comp | expa
+
+
+def check_size(polygon: Polygon, max_edges=MAX_EDGES) -> None:
+    """Raise :class:`TooLargeError` if the polygon has more than ``max_edges`` edges.
+
+    Examples
+    --------
+    >>> from icr_regrasp import Polygon
+    >>> check_size(Polygon([[0, 0], [1, 0], [1, 1], [0, 1]]), 3)
+    Traceback (most recent call last):
+    ...
+    icr_regrasp.errors.TooLargeError: polygon has 4 edges, more than max_edges=3; pass max_edges=4 or more (CLI: --max-edges) to allow it
+    """
+    if max_edges is None:
+        return
+    if isinstance(max_edges, bool) or not isinstance(max_edges, (int, np.integer)) or max_edges < 3:
+        raise InvalidInputError(f"max_edges must be an integer >= 3 or None, got {max_edges!r}")
+    if polygon.n > max_edges:
+        raise TooLargeError(f"polygon has {polygon.n} edges, more than max_edges={max_edges}; "
+                            f"pass max_edges={polygon.n} or more (CLI: --max-edges) to allow it")
 
 
 # ---------------------------------------------------------------- helpers

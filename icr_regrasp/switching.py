@@ -17,7 +17,7 @@ from functools import cached_property
 import networkx as nx
 import numpy as np
 
-from .grasps import GraspSet, grasp_set
+from .grasps import MAX_EDGES, GraspSet, grasp_set
 from .nodes import NodeSet
 from .polygon import Polygon, load_shape
 
@@ -216,7 +216,8 @@ class SwitchingGraph:
                 f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components})")
 
 
-def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None) -> SwitchingGraph:
+def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
+                    max_edges=MAX_EDGES) -> SwitchingGraph:
     """Build the pieces, the nodes and the switching graph of a polygon.
 
     Parameters
@@ -228,6 +229,9 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None) ->
     mu : float, optional
         Friction coefficient μ = tan α (instead of ``half_angle_deg``).
     tolerance : Tolerance, optional
+    max_edges : int or None, default 5000
+        Refuse polygons with more edges than this before any work is done
+        (raises :class:`~icr_regrasp.errors.TooLargeError`); ``None``: no limit.
 
     Returns
     -------
@@ -242,7 +246,7 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None) ->
     if not isinstance(polygon, Polygon):
         polygon = load_shape(polygon)
     t0 = time.perf_counter()
-    G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance)
+    G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance, max_edges=max_edges)
     N = NodeSet(G)
     u_arcs, w_arcs = N.u_arcs, N.w_arcs
     t1 = time.perf_counter()
