@@ -115,7 +115,7 @@ def _draw_cone(ax, polygon, u, alpha, color, *, scale=0.18):
 
 def _draw_finger(ax, xy, finger, *, free=False, hollow=False, size=9):
     color = _FREE if free else FINGER_COLORS.get(int(finger), "k")
-    (line,) = ax.plot([xy[0]], [xy[1]], marker="o", ms=size, linestyle="none",
+    (line,) = ax.plot([xy[0]], [xy[1]], marker="o", ms=size, linestyle="none", color=color,
                       markerfacecolor="white" if hollow else color, markeredgecolor=color,
                       markeredgewidth=1.5, zorder=6, gid=f"finger {int(finger)}")
     ax.annotate(str(int(finger)), xy, xytext=(6, 6), textcoords="offset points",

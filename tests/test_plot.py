@@ -1,0 +1,342 @@
+"""Figures render headless and show what they should (pieces, nodes, cones, panels)."""
+
+import io
+import json
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import icr_regrasp as ir  # noqa: E402
+from icr_regrasp import plot  # noqa: E402
+from icr_regrasp.errors import InvalidInputError, PlanFormatError  # noqa: E402
+
+
+def hand_plan(sg, *, robust=True):
+    """A valid plan made by hand: align (1, 2), switch keep 1 / release 2 / place 3, align (1, 3).
+
+    The switch sits on a u-overlap of a switching edge; every grasp is checked
+    with the library's own ``nodes_at``.
+    """
+    L = sg.perimeter
+    ws = np.linspace(0, L, 2000, endpoint=False)
+    for a, b, d in sg.graph.edges(data=True):
+        for s, e in d["u_overlap"]:
+            c = 0.5 * (s + e) % L
+            na = sg.nodes_at(np.full_like(ws, c), ws)
+            ia, ib = np.flatnonzero(na == a), np.flatnonzero(na == b)
+            if len(ia) == 0 or len(ib) == 0:
+                continue
+            wa, wb = float(ws[ia[len(ia) // 2]]), float(ws[ib[len(ib) // 2]])
+            u0 = c
+            for du in np.linspace(0.2, 0.01, 20) * (e - s):
+                us = np.linspace(c - du, c, 30)
+                if np.all(sg.nodes_at(us, np.full_like(us, wa)) == a):
+                    u0 = float(c - du)
+                    break
+            wb2 = wb
+            for dw in np.linspace(0.05, 0.001, 20) * L:
+                wsx = np.linspace(wb, wb + dw, 30)
+                if np.all(sg.nodes_at(np.full_like(wsx, c), wsx) == b):
+                    wb2 = float(wb + dw)
+                    break
+            t = 0.005 * L if robust else None
+            return {"format": "icr-regrasp-plan/1", "perimeter": L,
+                    "half_angle_deg": sg.half_angle_deg, "objective": "fewest",
+                    "start": {"1": u0, "2": wa}, "goal": {"u": c, "w": wb2},
+                    "robustness": t,
+                    "steps": [
+                        {"kind": "align", "fingers": [1, 2], "path": [[u0, wa], [c, wa]]},
+                        {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": wb,
+                         "margin": t, "squares": [[c, wa, t], [c, wb, t]] if robust else None},
+                        {"kind": "align", "fingers": [1, 3], "path": [[c, wb], [c, wb2]]}]}
+    raise AssertionError("no u-overlap edge to make a plan from")
+
+
+@pytest.fixture(scope="module")
+def star():
+    return ir.switching_graph("builtin:star-40", 20)
+
+
+@pytest.fixture(scope="module")
+def star_plan(star):
+    return hand_plan(star)
+
+
+def _by_gid(ax, gid, kind="collections"):
+    return [a for a in getattr(ax, kind) if a.get_gid() == gid]
+
+
+def _rendered(fig):
+    """The figure as an RGBA array (also proves it draws without error)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=40)
+    buf.seek(0)
+    from PIL import Image
+
+    return np.asarray(Image.open(buf).convert("RGB"))
+
+
+def _not_blank(fig):
+    img = _rendered(fig)
+    assert img.shape[0] > 20 and img.shape[1] > 20
+    colours = np.unique(img.reshape(-1, 3), axis=0)
+    assert len(colours) > 10
+    return img
+
+
+# ------------------------------------------------------------------ grasps
+def test_plot_grasp_draws_object_two_cones_and_line_of_action():
+    P = ir.Polygon([[0, 0], [2, 0], [2, 1], [0, 1]], name="rect")
+    fig = plot.plot_grasp(P, 1.0, 4.0, 10)
+    ax = fig.axes[0]
+    assert len(_by_gid(ax, "cone", "patches")) == 2
+    assert len(_by_gid(ax, "object", "patches")) == 1
+    assert len(_by_gid(ax, "line of action", "lines")) == 1
+    assert "force closure" in ax.get_title() and "not" not in ax.get_title()
+    assert len(_by_gid(ax, "finger 1", "lines")) == len(_by_gid(ax, "finger 2", "lines")) == 1
+    _not_blank(fig)
+
+
+def test_plot_grasp_cone_is_a_wedge_of_the_half_angle_around_the_inward_normal():
+    P = ir.Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    cone = _by_gid(plot.plot_grasp(P, 1.0, 4.0, 30).axes[0], "cone", "patches")[0]
+    apex, left, right = cone.get_xy()[:3]
+    assert np.allclose(apex, [1.0, 0.0])
+    for side in (left, right):
+        d = side - apex
+        angle = np.degrees(np.arctan2(abs(d[0]), d[1]))  # from the inward normal (0, 1)
+        assert angle == pytest.approx(30.0)
+
+
+def test_plot_grasp_says_when_not_force_closure():
+    fig = plot.plot_grasp("builtin:rectangle", 1.0, 4.5, 10)
+    assert "not force closure" in fig.axes[0].get_title()
+
+
+def test_plot_grasps_one_panel_per_grasp_into_given_axes():
+    fig = plot.plot_grasps("builtin:rectangle", [(1, 4), (1, 4.5), (0.5, 3.5)], 10, ncols=2)
+    assert len(fig.axes) == 3
+    assert all(len(_by_gid(ax, "cone", "patches")) == 2 for ax in fig.axes)
+    with pytest.raises(InvalidInputError, match="at least one grasp"):
+        plot.plot_grasps("builtin:rectangle", [], 10)
+
+
+def test_plot_grasp_into_existing_axes(star):
+    fig = plot.plot_grasps(star.polygon, [(1, 2)], 20)
+    again = plot.plot_grasp(star.polygon, 3.0, 100.0, 20, ax=fig.axes[0])
+    assert again is fig and len(fig.axes) == 1
+
+
+# ------------------------------------------------------------- grasp space
+@pytest.mark.parametrize("spec,angle", [("builtin:rectangle", 10), ("builtin:star-40", 20),
+                                        ("builtin:blob-60", 15), ("builtin:gear-48", 10)])
+def test_grasp_space_draws_every_piece_coloured_by_node(spec, angle):
+    sg = ir.switching_graph(spec, angle)
+    fig = plot.plot_grasp_space(sg)
+    ax = fig.axes[0]
+    (pieces,) = _by_gid(ax, "pieces")
+    assert len(pieces.get_paths()) == sg.grasps.num_pieces
+    colours = {tuple(c) for c in np.round(pieces.get_facecolors(), 6)}
+    assert len(colours) == min(sg.num_nodes, 20)
+    assert len(_by_gid(ax, "seams", "patches")) == 1
+    assert ax.get_xlim()[1] == pytest.approx(1.01 * sg.perimeter)
+    _not_blank(fig)
+
+
+def test_grasp_space_of_a_larger_shape_is_one_collection():
+    sg = ir.switching_graph("builtin:blob-300", 15)
+    (pieces,) = _by_gid(plot.plot_grasp_space(sg).axes[0], "pieces")
+    assert len(pieces.get_paths()) == sg.grasps.num_pieces > 1000
+
+
+def test_grasp_space_marks_grasp_squares_cells_and_voronoi(star):
+    L = star.perimeter
+    seg = np.array([[[1.0, 2.0], [3.0, 4.0]], [[5.0, 5.0], [6.0, 7.0]]])
+    fig = plot.plot_grasp_space(star, grasp=(L + 5.0, 20.0),
+                                squares=[(100.0, 200.0, 3.0), (1.0, 200.0, 3.0)],
+                                voronoi=seg, cells=True)
+    ax = fig.axes[0]
+    (g,) = _by_gid(ax, "grasp", "lines")
+    assert np.allclose(g.get_xydata(), [[5.0, 20.0]])  # taken mod L
+    sq = _by_gid(ax, "squares", "patches")
+    assert len(sq) == 3  # the second square crosses the seam u = 0 and is drawn twice
+    assert {round(p.get_width(), 9) for p in sq} == {6.0}
+    (vor,) = _by_gid(ax, "voronoi")
+    assert len(vor.get_segments()) == 2
+    (cells,) = _by_gid(ax, "cells")
+    assert len(cells.get_segments()) == 2 * (star.polygon.n - 1)
+
+
+def test_grasp_space_cells_default_off_for_many_edges():
+    sg = ir.switching_graph("builtin:blob-60", 15)
+    assert not _by_gid(plot.plot_grasp_space(sg).axes[0], "cells")
+
+
+# ------------------------------------------------------------- projections
+def test_projections_show_both_nodes_their_bars_and_the_overlap(star):
+    a, b, d = next(iter(star.graph.edges(data=True)))
+    fig = plot.plot_projections(star, a, b)
+    ax = fig.axes[0]
+    na, nb = _by_gid(ax, "node a")[0], _by_gid(ax, "node b")[0]
+    assert len(na.get_paths()) == len(star.nodes.node_pieces[a])
+    assert len(nb.get_paths()) == len(star.nodes.node_pieces[b])
+    assert _by_gid(ax, "u proj a") and _by_gid(ax, "u proj b")
+    assert _by_gid(ax, "w proj a", "patches") and _by_gid(ax, "w proj b", "patches")
+    ov = _by_gid(ax, "u overlap") + _by_gid(ax, "w overlap", "patches")
+    assert ov
+    assert "overlap on" in ax.get_title()
+    _not_blank(fig)
+
+
+def test_projections_of_non_neighbours_and_bad_node(star):
+    g = star.graph
+    pair = next((a, b) for a in g for b in g if a < b and not g.has_edge(a, b))
+    fig = plot.plot_projections(star, *pair)
+    assert "no overlap" in fig.axes[0].get_title()
+    assert not _by_gid(fig.axes[0], "u overlap")
+    with pytest.raises(InvalidInputError, match="no node"):
+        plot.plot_projections(star, 0, star.num_nodes)
+
+
+def test_arc_spans_split_at_the_seam():
+    assert plot._arc_spans([(8.0, 12.0)], 10.0) == [(8.0, 2.0), (0.0, 2.0)]
+    assert plot._arc_spans([(0.0, 10.0)], 10.0) == [(0.0, 10.0)]
+
+
+# --------------------------------------------------------- switching graph
+def test_switching_graph_nodes_edges_and_components(star):
+    fig = plot.plot_switching_graph(star)
+    ax = fig.axes[0]
+    (nodes,) = _by_gid(ax, "graph nodes")
+    assert len(nodes.get_offsets()) == star.num_nodes
+    colours = {tuple(c) for c in np.round(nodes.get_facecolors(), 6)}
+    assert len(colours) == star.num_components
+    sizes = nodes.get_sizes()
+    assert sizes.max() > sizes.min()
+    (edges,) = _by_gid(ax, "graph edges")
+    assert len(edges.get_paths()) == star.num_edges
+    assert f"{star.num_components} components" in ax.get_title()
+    _not_blank(fig)
+
+
+# ------------------------------------------------------------- storyboard
+def test_storyboard_one_panel_per_step(star, star_plan):
+    fig = plot.plot_storyboard(star.polygon, star_plan)
+    assert len(fig.axes) == len(star_plan["steps"]) == 3
+    align, switch, align2 = fig.axes
+    assert _by_gid(align, "path 1", "lines") and _by_gid(align, "path 2", "lines")
+    assert "align fingers 1 and 2" in align.get_title()
+    assert "keep 1, release 2, place 3" in switch.get_title()
+    assert _by_gid(switch, "release", "patches") and _by_gid(switch, "place", "patches")
+    assert len(_by_gid(switch, "contact region", "lines")) == 3
+    assert _by_gid(align2, "path 3", "lines")
+    # the free finger is drawn off the object, greyed
+    (free,) = _by_gid(align, "finger 3", "lines")
+    assert free.get_color() == plot._FREE
+    assert not star.polygon.to_shapely().contains(
+        __import__("shapely").Point(free.get_xydata()[0]))
+    # cones at the grasp each step ends in
+    assert all(len(_by_gid(ax, "cone", "patches")) == 2 for ax in fig.axes)
+    _not_blank(fig)
+
+
+def test_storyboard_accepts_objects_and_files_and_draws_empty_plans(star, star_plan, tmp_path):
+    class Plan:
+        def to_dict(self):
+            return star_plan
+
+    assert len(plot.plot_storyboard(star.polygon, Plan()).axes) == 3
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(star_plan))
+    assert len(plot.plot_storyboard(star.polygon, path).axes) == 3
+    empty = dict(star_plan, steps=[])
+    fig = plot.plot_storyboard(star.polygon, empty)
+    assert len(fig.axes) == 1 and "nothing to do" in fig.axes[0].get_title()
+
+
+def test_storyboard_follows_a_path_across_the_seam():
+    P = ir.load_shape("builtin:rectangle")  # perimeter 6
+    plan = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "start": {"1": 5.9, "2": 2.6},
+            "steps": [{"kind": "align", "fingers": [1, 2], "path": [[5.9, 2.6], [6.1, 2.4]]}]}
+    (line,) = _by_gid(plot.plot_storyboard(P, plan).axes[0], "path 1", "lines")
+    xy = line.get_xydata()
+    assert np.allclose(xy[0], P.point_at(5.9)) and np.allclose(xy[-1], P.point_at(0.1))
+    assert any(np.allclose(p, [0.0, 0.0]) for p in xy)  # passes the vertex v_0
+    assert np.ptp(xy[:, 0]) < 0.2  # short way round, not around the whole object
+
+
+@pytest.mark.parametrize("change,match", [
+    ({"format": "other"}, "not a plan"),
+    ({"perimeter": 1.0}, "wrong shape"),
+    ({"steps": [{"kind": "hop"}]}, "unknown kind"),
+    ({"steps": [{"kind": "switch", "keep": 1}]}, "lacks"),
+    ({"steps": [{"kind": "switch", "keep": 1, "release": 3, "place": 2, "at": 1.0}]},
+     "does not fit"),
+    ({"steps": [{"kind": "align", "fingers": [1, 3], "path": [[1, 2]]}]}, "are grasping"),
+])
+def test_storyboard_rejects_bad_plans(star, star_plan, change, match):
+    with pytest.raises(PlanFormatError, match=match):
+        plot.plot_storyboard(star.polygon, dict(star_plan, **change))
+    with pytest.raises(PlanFormatError, match="dict"):
+        plot.plot_storyboard(star.polygon, [1, 2])
+
+
+def test_storyboard_with_a_real_plan_when_the_planner_exists(star):
+    planner = pytest.importorskip("icr_regrasp.planner")
+    if not hasattr(planner, "plan_regrasp"):
+        pytest.skip("planner has no plan_regrasp yet")
+    sp = hand_plan(star)
+    start = (sp["start"]["1"], sp["start"]["2"])
+    goal = (sp["goal"]["u"], sp["goal"]["w"])
+    plan = planner.plan_regrasp(star, start=start, goal=goal, objective="fewest")
+    d = plan.to_dict()
+    fig = plot.plot_storyboard(star.polygon, plan)
+    assert len(fig.axes) == max(1, len(d["steps"]))
+
+
+# -------------------------------------------------------------- animation
+def test_plan_frames_slide_and_switch(star, star_plan):
+    fr = plot.plan_frames(star.polygon, star_plan, frames_per_step=6, hold=2)
+    assert len(fr) == 2 + 3 * 6 + 2
+    assert fr[0]["on"] == {1: True, 2: True, 3: False}
+    assert fr[-1]["on"] == {1: True, 2: False, 3: True}
+    P = star.polygon
+    assert np.allclose(fr[-1]["fingers"][3], P.point_at(star_plan["goal"]["w"]))
+    # during the switch finger 1 never moves
+    sw = [f for f in fr if f["step"] == 1]
+    assert len({f["fingers"][1] for f in sw}) == 1
+
+
+def test_animate_plan_writes_a_gif(star, star_plan, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "sub" / "plan.gif"
+    fig = plot.animate_plan(star.polygon, star_plan, out, fps=10, frames_per_step=4)
+    assert fig.axes and out.exists()
+    with Image.open(out) as im:
+        # Pillow merges identical consecutive frames (the held start and goal)
+        n = len(plot.plan_frames(star.polygon, star_plan, frames_per_step=4))
+        assert 3 * 4 <= im.n_frames <= n
+
+
+def test_animate_plan_refuses_unknown_types_and_mp4_without_ffmpeg(star, star_plan, tmp_path,
+                                                                 monkeypatch):
+    with pytest.raises(InvalidInputError, match="use .gif or .mp4"):
+        plot.animate_plan(star.polygon, star_plan, tmp_path / "a.avi")
+    monkeypatch.setattr(plot.shutil, "which", lambda name: None)
+    with pytest.raises(InvalidInputError, match="needs ffmpeg"):
+        plot.animate_plan(star.polygon, star_plan, tmp_path / "a.mp4")
+
+
+def test_import_is_cheap():
+    import subprocess
+    import sys
+
+    code = ("import sys, icr_regrasp.plot; "
+            "print(any(m.startswith('matplotlib') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
