@@ -287,7 +287,8 @@ def _check_clearance(v: np.ndarray, eps: float) -> None:
     keep = (a < b) & ((b - a) % n != 1) & ((a - b) % n != 1)
     if np.any(keep):
         i, j = int(a[keep][0]), int(b[keep][0])
-        raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet")
+        raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet "
+                                  f"(closer than {eps:.3g})")
 
 
 def _format_of(p: Path, text: str) -> str:
