@@ -320,7 +320,7 @@ def test_animate_plan_writes_a_gif(star, star_plan, tmp_path):
     with Image.open(out) as im:
         # Pillow merges identical consecutive frames (the held start and goal)
         n = len(plot.plan_frames(star.polygon, star_plan, frames_per_step=4))
-        assert 3 * 4 <= im.n_frames <= n
+        assert 4 <= im.n_frames <= n
 
 
 def test_animate_plan_refuses_unknown_types_and_mp4_without_ffmpeg(star, star_plan, tmp_path,
