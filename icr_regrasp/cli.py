@@ -117,6 +117,10 @@ def _cmd_graph(args):
     if args.graphml:
         sg.to_graphml(args.graphml)
         print(f"wrote {args.graphml}")
+    if getattr(args, "plot", None):
+        from .plot import plot_grasp_space
+
+        _save_figure(plot_grasp_space(sg), args.plot)
     return EXIT_OK
 
 
@@ -143,7 +147,98 @@ def _cmd_demo(args):
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    _demo_pictures(sg, getattr(args, "out_dir", None) or ".")
     return EXIT_OK
+
+
+def _cmd_animate(args):
+    from .plot import animate_plan, _plan_dict
+
+    _need_matplotlib()
+    poly = _load(args)
+    plan = _plan_dict(args.plan, poly)
+    deg = args.half_angle if args.half_angle is not None else plan.get("half_angle_deg")
+    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg)
+    print(f"wrote {args.out} ({len(plan['steps'])} steps)")
+    return EXIT_OK
+
+
+# ------------------------------------------------------------ pictures
+def _need_matplotlib():
+    import importlib.util
+
+    from .errors import InvalidInputError
+
+    if importlib.util.find_spec("matplotlib") is None:
+        raise InvalidInputError("pictures need matplotlib: pip install 'icr_regrasp[plot]'")
+
+
+def _save_figure(fig, path):
+    """Save a figure (PNG, SVG, PDF … by suffix) and say where."""
+    import os
+
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def _demo_grasps(sg):
+    """A start and a goal grasp far apart (in graph hops) in the largest component."""
+    import networkx as nx
+    import numpy as np
+
+    comp = max(sg.components, key=len)
+    a = comp[0]
+    hops = nx.single_source_shortest_path_length(sg.graph.subgraph(comp), a)
+    b = max(comp, key=lambda v: (hops[v], -v))
+    G, N = sg.grasps, sg.nodes
+
+    def inside(v):  # vertex mean of the node's largest (convex) piece: strictly inside
+        k = max(N.node_pieces[v], key=lambda k: G.areas[k])
+        return tuple(float(x) for x in np.nanmean(G.vertices[k, : G.counts[k]], axis=0))
+
+    return inside(a), inside(b)
+
+
+def _demo_pictures(sg, out_dir):
+    """The demo's regrasp storyboard (or the grasp space without a planner)."""
+    import importlib.util
+    import os
+
+    if importlib.util.find_spec("matplotlib") is None:
+        print("(pictures skipped: pip install 'icr_regrasp[plot]' for the storyboard)")
+        return
+    from .errors import IcrRegraspError
+    from .plot import plot_grasp_space, plot_storyboard
+
+    if sg.num_nodes == 0:
+        print("no force-closure grasp: nothing to draw")
+        return
+    start, goal = _demo_grasps(sg)
+    name = sg.polygon.name
+    try:
+        from .planner import plan_regrasp
+    except ImportError:
+        plan_regrasp = None
+    if plan_regrasp is not None:
+        try:
+            plan = plan_regrasp(sg, start=start, goal=goal, objective="fewest")
+        except IcrRegraspError as err:
+            print(f"no demo plan from {start} to {goal}: {err}")
+        else:
+            d = plan.to_dict() if hasattr(plan, "to_dict") else plan
+            print(f"regrasp from (u, w) = ({start[0]:.4g}, {start[1]:.4g}) to "
+                  f"({goal[0]:.4g}, {goal[1]:.4g}): {len(d['steps'])} steps")
+            path = os.path.join(out_dir, f"{name}-storyboard.png")
+            _save_figure(plot_storyboard(sg.polygon, d), path)
+            print(f"the storyboard of this regrasp is {os.path.abspath(path)}")
+            return
+    else:
+        print("(the planner is not available: drawing the grasp space only)")
+    path = os.path.join(out_dir, f"{name}-grasp-space.png")
+    _save_figure(plot_grasp_space(sg, grasp=start), path)
+    print(f"the grasp-space picture is {os.path.abspath(path)}")
 
 
 def _cmd_bench(args):
@@ -165,6 +260,7 @@ def _parser():
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
     g.add_argument("--max-edges", type=_max_edges, default=5000, metavar="N",
                    help="refuse polygons with more than N edges (default 5000)")
+    g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node)")
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
@@ -177,7 +273,18 @@ def _parser():
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128")
     d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG")
+    d.add_argument("--out-dir", default=".", metavar="DIR",
+                   help="where to write the storyboard picture (default: here)")
     d.set_defaults(func=_cmd_demo)
+
+    an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
+    an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
+    an.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    an.add_argument("--half-angle", type=_float, default=None, metavar="DEG",
+                    help="friction-cone half-angle (default: the plan's)")
+    an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
+    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.set_defaults(func=_cmd_animate)
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
     b.add_argument("--quick", action="store_true", help="a short smoke run")

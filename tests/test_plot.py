@@ -340,3 +340,42 @@ def test_import_is_cheap():
             "print(any(m.startswith('matplotlib') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# --------------------------------------------------------------------- CLI
+def test_cli_graph_plot_writes_a_png(tmp_path, capsys):
+    from icr_regrasp.cli import main
+
+    out = tmp_path / "pics" / "gs.png"
+    assert main(["graph", "builtin:star-40", "--half-angle", "20", "--plot", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+def test_cli_animate_writes_a_gif_and_reports_bad_plans(star, star_plan, tmp_path, capsys):
+    from icr_regrasp.cli import main
+
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(star_plan))
+    out = tmp_path / "plan.gif"
+    assert main(["animate", str(plan), "builtin:star-40", "--out", str(out), "--fps", "5"]) == 0
+    assert out.exists() and "3 steps" in capsys.readouterr().out
+    assert main(["animate", str(plan), "builtin:star-128", "--out", str(out)]) == 2
+    assert "wrong shape" in capsys.readouterr().err
+    plan.write_text("{not json")
+    assert main(["animate", str(plan), "builtin:star-40", "--out", str(out)]) == 2
+    assert "cannot read plan" in capsys.readouterr().err
+    plan.write_text(json.dumps(star_plan))
+    assert main(["animate", str(plan), "builtin:star-40", "--out", str(tmp_path / "a.txt")]) == 2
+    assert "use .gif or .mp4" in capsys.readouterr().err
+
+
+def test_cli_demo_writes_a_picture_and_says_where(tmp_path, capsys):
+    from icr_regrasp.cli import main
+
+    assert main(["demo", "--shape", "builtin:star-40", "--out-dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    pngs = list(tmp_path.glob("*.png"))
+    assert len(pngs) == 1 and str(pngs[0]) in out
+    if "storyboard" not in pngs[0].name:
+        assert "planner is not available" in out or "no demo plan" in out
