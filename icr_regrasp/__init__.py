@@ -20,6 +20,8 @@ _EXPORTS = {
     "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
     "nodes": ["NodeSet", "connected_nodes"],
     "switching": ["SwitchingGraph", "switching_graph"],
+    "plot": ["plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
+             "plot_switching_graph", "plot_storyboard", "animate_plan"],
     "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
