@@ -31,6 +31,7 @@ COMPRESSIVE, EXPANSIVE = 0, 1
 KIND_NAMES = ("compressive", "expansive")
 _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
 _CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
+_ANGLE_SLACK = 1e-12  # cosine slack of the pre-filter (dimensionless; exact clipping decides)
 MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
 
@@ -111,7 +112,8 @@ class GraspSet:
     objects (``pieces``).  Pieces are sorted by cell ``(i, j)`` then kind.
     """
 
-    def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes):
+    def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes,
+                 whole=None):
         self.polygon = polygon
         self.alpha = float(alpha)
         self.tolerance = tolerance
@@ -120,6 +122,9 @@ class GraspSet:
         self.local = local
         self.counts = counts
         self.halfplanes = halfplanes
+        # True where the piece is its whole cell (no half-plane cuts it): on long
+        # thin-edged outlines most pieces are, and their measures are closed-form
+        self.whole = np.zeros(len(cells), bool) if whole is None else whole
 
     @property
     def half_angle_deg(self) -> float:
@@ -145,13 +150,22 @@ class GraspSet:
     @cached_property
     def areas(self) -> np.ndarray:
         """Area of each piece."""
-        return _shoelace(self.local, self.counts)
+        lens = self.polygon.edge_lengths
+        out = lens[self.cells[:, 0]] * lens[self.cells[:, 1]]
+        cut = np.flatnonzero(~self.whole)
+        out[cut] = _shoelace(self.local[cut], self.counts[cut])
+        return out
 
     @cached_property
     def bounds(self) -> np.ndarray:
         """``(umin, wmin, umax, wmax)`` of each piece, shape (P, 4)."""
-        v = self.vertices  # NaN padding: fmin/fmax ignore it without copying
-        return np.concatenate([np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)], axis=1)
+        L = self.polygon.cumulative
+        i, j = self.cells[:, 0], self.cells[:, 1]
+        out = np.stack([L[i], L[j], L[i + 1], L[j + 1]], axis=1)
+        cut = np.flatnonzero(~self.whole)
+        v = self.local[cut] + self.origins[cut, None, :]  # NaN padding: fmin/fmax skip it
+        out[cut] = np.concatenate([np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)], axis=1)
+        return out
 
     @cached_property
     def pieces(self) -> list:
@@ -275,35 +289,55 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     lens = polygon.edge_lengths
     eps_len = tol.length(L)
 
+    # Pair quantities from dense (rows × n) products, gathered once through the
+    # pre-filter mask: cheaper than gathering per-pair vectors.
+    Vn, Vt = nrm @ V.T, tng @ V.T           # [i, j] = v_j·n_i, v_j·t_i
+    TN, TT = tng @ nrm.T, tng @ tng.T       # [i, j] = t_i·n_j, t_i·t_j
+    dVn, dVt = np.diag(Vn).copy(), np.diag(Vt).copy()
     out = []
     rows = max(1, _CHUNK // n)
     for r0 in range(0, n, rows):
-        i_rows = np.arange(r0, min(n, r0 + rows))
-        # pre-filter: the angle between n_i and -n_j is at most 2α
-        dots = -(nrm[i_rows] @ nrm.T)
-        ii, jj = np.nonzero(dots >= cos2a - 1e-12)
-        ii = i_rows[ii]
-        keep = ii != jj
-        ii, jj = ii[keep], jj[keep]
+        sl = slice(r0, min(n, r0 + rows))
+        # pre-filter: the angle between n_i and -n_j is at most 2α (widened by
+        # _ANGLE_SLACK so that rounding never drops a pair; clipping decides)
+        mask = -(nrm[sl] @ nrm.T) >= cos2a - _ANGLE_SLACK
+        diag = np.arange(sl.start, sl.stop)
+        mask[diag - r0, diag] = False          # i = j is never force closure
+        ii, jj = np.nonzero(mask)              # row-major, like mask-indexing below
+        ii += r0
         if len(ii) == 0:
             continue
-        # coefficients of d·c = K + r (t_j·c) - s (t_i·c) for c in c_i±, c_j±
-        dv = V[jj] - V[ii]
-        C = np.stack([cplus[ii], cminus[ii], cplus[jj], cminus[jj]], axis=1)  # (B,4,2)
-        K = np.einsum("bk,bmk->bm", dv, C)
-        A_s = -np.einsum("bk,bmk->bm", tng[ii], C)   # coefficient of s
-        A_r = np.einsum("bk,bmk->bm", tng[jj], C)    # coefficient of r
+        dni = Vn[sl][mask] - dVn[ii]            # (v_j - v_i)·n_i
+        dti = Vt[sl][mask] - dVt[ii]            # (v_j - v_i)·t_i
+        dnj = dVn[jj] - Vn.T[sl][mask]          # (v_j - v_i)·n_j
+        dtj = dVt[jj] - Vt.T[sl][mask]          # (v_j - v_i)·t_j
+        tinj = TN[sl][mask]                     # t_i·n_j
+        tjni = TN.T[sl][mask]                   # t_j·n_i
+        titj = TT[sl][mask]
+        # d·c = K + r (t_j·c) - s (t_i·c) for c in (c_i+, c_i-, c_j+, c_j-); columns
+        # 2 and 3 carry the compressive sign (-d inside C_j); expansive is the negation
+        K = np.stack([sa * dni + ca * dti, sa * dni - ca * dti,
+                      -(sa * dnj + ca * dtj), -(sa * dnj - ca * dtj)], axis=1)
+        ones = np.full(len(ii), ca)
+        A_s = np.stack([-ones, ones, sa * tinj + ca * titj, sa * tinj - ca * titj], axis=1)
+        A_r = np.stack([sa * tjni + ca * titj, sa * tjni - ca * titj, -ones, ones], axis=1)
         li, lj = lens[ii], lens[jj]
-        for kind, sign in ((COMPRESSIVE, np.array([1, 1, -1, -1.0])),
-                           (EXPANSIVE, np.array([-1, -1, 1, 1.0]))):
-            a_s, a_r, k0 = A_s * sign, A_r * sign, K * sign
-            # values at the four cell corners (0,0) (l_i,0) (l_i,l_j) (0,l_j)
-            g = np.stack([k0, k0 + a_s * li[:, None], k0 + a_s * li[:, None] + a_r * lj[:, None],
-                          k0 + a_r * lj[:, None]], axis=2)  # (B, 4 constraints, 4 corners)
-            empty = np.any(np.all(g <= eps_len * 0, axis=2), axis=1)
-            cand = np.flatnonzero(~empty)
+        # extreme values of each constraint over the cell's corners
+        gs, gr = A_s * li[:, None], A_r * lj[:, None]
+        gmax = K + np.maximum(gs, 0) + np.maximum(gr, 0)
+        gmin = K + np.minimum(gs, 0) + np.minimum(gr, 0)
+        for kind, sign in ((COMPRESSIVE, 1.0), (EXPANSIVE, -1.0)):
+            # a constraint that fails at all four corners empties the cell;
+            # one that fails at some corner cuts it
+            if sign > 0:
+                cand = np.flatnonzero(~np.any(gmax <= 0, axis=1))
+                cutting = gmin[cand] < 0
+            else:
+                cand = np.flatnonzero(~np.any(gmin >= 0, axis=1))
+                cutting = gmax[cand] > 0
             if len(cand) == 0:
                 continue
+            a_s, a_r, k0 = sign * A_s[cand], sign * A_r[cand], sign * K[cand]
             poly = np.full((len(cand), _MAXV, 2), np.nan)
             poly[:, 0] = 0.0
             poly[:, 1, 0], poly[:, 1, 1] = li[cand], 0.0
@@ -312,12 +346,11 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             cnt = np.full(len(cand), 4)
             clipped = np.zeros(len(cand), bool)
             for m in range(4):
-                cuts = np.any(g[cand, m] < 0, axis=1) & (cnt >= 3)
+                cuts = cutting[:, m] & (cnt >= 3)
                 if cuts.any():
                     sub = np.flatnonzero(cuts)
                     p2, c2 = _clip(poly[sub], cnt[sub],
-                                   np.stack([a_s[cand[sub], m], a_r[cand[sub], m]], 1),
-                                   k0[cand[sub], m])
+                                   np.stack([a_s[sub, m], a_r[sub, m]], 1), k0[sub, m])
                     poly[sub], cnt[sub] = p2, c2
                     clipped[sub] = True
             # whole cells need no clean-up; only clipped polygons are de-duplicated and measured
@@ -334,9 +367,10 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
                 continue
             # half-planes in global coordinates: a u + b w + c > 0
             Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
-            H = np.stack([a_s[sel], a_r[sel],
-                          k0[sel] - a_s[sel] * Li[:, None] - a_r[sel] * Lj[:, None]], axis=2)
-            out.append((ii[sel], jj[sel], np.full(len(sel), kind, np.int8), poly[ok], cnt[ok], H))
+            a_s, a_r, k0 = a_s[ok], a_r[ok], k0[ok]
+            H = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
+            out.append((ii[sel], jj[sel], np.full(len(sel), kind, np.int8), poly[ok], cnt[ok], H,
+                        ~clipped[ok]))
 
     if out:
         ci = np.concatenate([o[0] for o in out])
@@ -348,13 +382,15 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         local = np.concatenate([o[3] for o in out])[order]
         counts = np.concatenate([o[4] for o in out])[order]
         H = np.concatenate([o[5] for o in out])[order]
+        whole = np.concatenate([o[6] for o in out])[order]
     else:
         cells = np.zeros((0, 2), np.int64)
         kinds = np.zeros(0, np.int8)
         local = np.zeros((0, _MAXV, 2))
         counts = np.zeros(0, np.int64)
         H = np.zeros((0, 4, 3))
-    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H)
+        whole = np.zeros(0, bool)
+    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole)
 
 
 def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, tolerance=None):

@@ -217,26 +217,35 @@ def merge_arcs(labels, lo, hi, nlabels, L, eps):
 
 
 def _side_intervals(G: GraspSet):
-    """Each piece's interval on its four cell sides (NaN where it does not touch)."""
+    """Each piece's interval on its four cell sides (NaN where it does not touch).
+
+    Whole-cell pieces cover their sides entirely; only the clipped ones are
+    measured from their vertices.
+    """
     P = G.num_pieces
     lens = G.polygon.edge_lengths
-    li = lens[G.cells[:, 0]][:, None]
-    lj = lens[G.cells[:, 1]][:, None]
-    s, r = G.local[..., 0], G.local[..., 1]
-    eps = G.tolerance.length(G.polygon.perimeter)
+    li = lens[G.cells[:, 0]]
+    lj = lens[G.cells[:, 1]]
+    zero = np.zeros(P)
+    right, left, top, bottom = ((zero.copy(), lj.copy()), (zero.copy(), lj.copy()),
+                                (zero.copy(), li.copy()), (zero.copy(), li.copy()))
+    cut = np.flatnonzero(~G.whole)
+    if len(cut):
+        s = G.local[cut, :, 0]
+        r = G.local[cut, :, 1]
+        eps = G.tolerance.length(G.polygon.perimeter)
 
-    def interval(on, coord):
-        lo = np.where(on, coord, np.inf).min(axis=1)
-        hi = np.where(on, coord, -np.inf).max(axis=1)
-        bad = ~np.isfinite(lo)
-        lo[bad], hi[bad] = np.nan, np.nan
-        return lo, hi
+        def interval(side, on, coord):
+            # NaN marks vertices off the side; fmin/fmax skip NaN, all-NaN rows stay NaN
+            c = np.where(on, coord, np.nan)
+            side[0][cut] = np.fmin.reduce(c, axis=1)
+            side[1][cut] = np.fmax.reduce(c, axis=1)
 
-    with np.errstate(invalid="ignore"):
-        right = interval(np.abs(s - li) <= eps, r)
-        left = interval(np.abs(s) <= eps, r)
-        top = interval(np.abs(r - lj) <= eps, s)
-        bottom = interval(np.abs(r) <= eps, s)
+        with np.errstate(invalid="ignore"):
+            interval(right, np.abs(s - li[cut, None]) <= eps, r)
+            interval(left, np.abs(s) <= eps, r)
+            interval(top, np.abs(r - lj[cut, None]) <= eps, s)
+            interval(bottom, np.abs(r) <= eps, s)
     return right, left, top, bottom, P
 
 

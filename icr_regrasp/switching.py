@@ -91,7 +91,7 @@ class SwitchingGraph:
         The connected sets.
     graph : networkx.Graph
         Nodes ``0 … m-1`` with attributes ``area``, ``u_arcs``, ``w_arcs``,
-        ``pieces``, ``wraps``; edges with ``axes`` (``["u"]``, ``["w"]`` or
+        ``pieces`` (``nodes.wraps`` tells which wind around the torus); edges with ``axes`` (``["u"]``, ``["w"]`` or
         both) and ``u_overlap`` / ``w_overlap`` (lists of arcs).
     timings : dict
         ``{"nodes": seconds, "edges": seconds}`` (pieces + nodes; the sweep).
@@ -191,7 +191,7 @@ class SwitchingGraph:
             "time_nodes": self.timings["nodes"],
             "time_edges": self.timings["edges"],
             "nodes": [{"id": v, "area": d["area"], "u_arcs": d["u_arcs"], "w_arcs": d["w_arcs"],
-                       "num_pieces": len(d["pieces"]), "wraps": d["wraps"],
+                       "num_pieces": len(d["pieces"]), "wraps": bool(self.nodes.wraps[v]),
                        "component": self.component_of(v)}
                       for v, d in g.nodes(data=True)],
             "edges": [{"a": a, "b": b, "axes": d["axes"], "u_overlap": d["u_overlap"],
@@ -256,11 +256,9 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
     ow = sweep_overlaps(w_arcs, L, eps)
     graph = nx.Graph()
     areas = N.areas
-    wraps = N.wraps
     for v in range(N.num_nodes):
         graph.add_node(v, area=float(areas[v]), u_arcs=[list(a) for a in u_arcs[v]],
-                       w_arcs=[list(a) for a in w_arcs[v]], pieces=N.node_pieces[v].tolist(),
-                       wraps=bool(wraps[v]))
+                       w_arcs=[list(a) for a in w_arcs[v]], pieces=N.node_pieces[v].tolist())
     for key in sorted(set(ou) | set(ow)):
         axes = [ax for ax, o in zip(AXES, (ou, ow)) if key in o]
         graph.add_edge(*key, axes=axes, u_overlap=[list(a) for a in ou.get(key, [])],
