@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# CI smoke: every benchmark runs in its quick mode (figures are printed, never asserted).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+icr-regrasp bench --quick
+for b in benchmarks/bench_*.py; do
+  [ "$b" = benchmarks/bench_build.py ] && continue
+  echo "+ python $b --quick"
+  python "$b" --quick
+done

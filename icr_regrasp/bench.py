@@ -1,0 +1,149 @@
+"""Speed figures for the graph build (``icr-regrasp bench``).
+
+Prints medians, ratios against a plain per-pair reference implementation run
+in the same process, the peak memory of a large build, and the growth
+exponent of the build time over n.  Benchmarks print; they never assert.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+import tracemalloc
+
+import numpy as np
+
+__all__ = ["run_bench", "reference_pieces", "median_time"]
+
+
+def median_time(fn, repeat: int) -> float:
+    """Median wall-clock seconds of ``fn()`` over ``repeat`` runs (after one warm-up)."""
+    fn()
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts)
+
+
+def reference_pieces(polygon, half_angle_deg):
+    """Force-closure pieces by a plain loop over every edge pair (the yardstick).
+
+    Scalar Python: for each ordered pair (i, j) and each kind, build the four
+    half-planes and clip the cell rectangle with them one at a time.  Returns
+    the number of non-empty pieces and their total area.
+    """
+    a = math.radians(half_angle_deg)
+    ca, sa = math.cos(a), math.sin(a)
+    V = polygon.vertices.tolist()
+    T = polygon.tangents.tolist()
+    N = polygon.normals.tolist()
+    lens = polygon.edge_lengths.tolist()
+    n = polygon.n
+    eps = polygon.tolerance.length(polygon.perimeter)  # same "thinner than eps is empty" rule
+    count, area = 0, 0.0
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            dv = (V[j][0] - V[i][0], V[j][1] - V[i][1])
+            cs = [(sa * N[i][0] + ca * T[i][0], sa * N[i][1] + ca * T[i][1]),
+                  (sa * N[i][0] - ca * T[i][0], sa * N[i][1] - ca * T[i][1]),
+                  (sa * N[j][0] + ca * T[j][0], sa * N[j][1] + ca * T[j][1]),
+                  (sa * N[j][0] - ca * T[j][0], sa * N[j][1] - ca * T[j][1])]
+            for kind_sign in (1.0, -1.0):
+                poly = [(0.0, 0.0), (lens[i], 0.0), (lens[i], lens[j]), (0.0, lens[j])]
+                for m, c in enumerate(cs):
+                    sg = kind_sign * (1.0 if m < 2 else -1.0)
+                    k0 = sg * (dv[0] * c[0] + dv[1] * c[1])
+                    a_s = -sg * (T[i][0] * c[0] + T[i][1] * c[1])
+                    a_r = sg * (T[j][0] * c[0] + T[j][1] * c[1])
+                    poly = _clip_one(poly, a_s, a_r, k0)
+                    if len(poly) < 3:
+                        break
+                if len(poly) >= 3:
+                    ar = 0.5 * sum(poly[k][0] * poly[k - 1][1] - poly[k - 1][0] * poly[k][1]
+                                   for k in range(len(poly)))
+                    per = sum(math.dist(poly[k], poly[k - 1]) for k in range(len(poly)))
+                    if 2 * abs(ar) > eps * per:
+                        count += 1
+                        area += abs(ar)
+    return count, area
+
+
+def _clip_one(poly, a_s, a_r, k0):
+    out = []
+    m = len(poly)
+    for k in range(m):
+        p, q = poly[k], poly[(k + 1) % m]
+        fp = a_s * p[0] + a_r * p[1] + k0
+        fq = a_s * q[0] + a_r * q[1] + k0
+        if fp >= 0:
+            out.append(p)
+        if (fp > 0 > fq) or (fp < 0 < fq):
+            t = fp / (fp - fq)
+            out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
+    return out
+
+
+def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
+    """Run the build benchmark and print the figures."""
+    from .polygon import load_shape
+    from .switching import switching_graph
+
+    repeat = repeat or (3 if quick else 15)
+    out("icr-regrasp bench — medians on this machine (no assertions)")
+    out("")
+    # 1. the paper's tables shapes, whole build
+    out(f"{'shape':<12}{'n':>6}{'alpha':>7}{'#pieces':>9}{'build ms':>10}")
+    names = ["star-128", "blob-300"] if quick else ["star-128", "gear-200", "blob-256", "blob-300"]
+    for name in names:
+        P = load_shape(f"builtin:{name}")
+        for alpha in (10.0, 15.0, 20.0):
+            t = median_time(lambda: switching_graph(P, alpha), repeat)
+            npieces = switching_graph(P, alpha).grasps.num_pieces
+            out(f"{name:<12}{P.n:>6}{alpha:>7g}{npieces:>9}{1e3 * t:>10.2f}")
+    out("")
+    # 2. ratio to the per-pair reference, same shape, same process
+    from .grasps import grasp_set
+
+    ref_name = "star-128" if quick else "blob-300"
+    P = load_shape(f"builtin:{ref_name}")
+    t_ref = median_time(lambda: reference_pieces(P, 20.0), 1 if quick else 3)
+    t_vec = median_time(lambda: grasp_set(P, 20.0), repeat)
+    t_all = median_time(lambda: switching_graph(P, 20.0), repeat)
+    cnt, _area = reference_pieces(P, 20.0)
+    out(f"reference (per-pair loop, pieces only) on {ref_name} at 20°: {1e3 * t_ref:.1f} ms, "
+        f"{cnt} pieces (vectorised: {grasp_set(P, 20.0).num_pieces})")
+    out(f"vectorised pieces {1e3 * t_vec:.2f} ms  -> {t_ref / t_vec:.0f}x faster; "
+        f"whole build (pieces+nodes+edges) {1e3 * t_all:.2f} ms -> {t_ref / t_all:.0f}x")
+    out("")
+    # 3. growth with n and the memory of a large build
+    sizes = sizes or ([128, 256, 512] if quick else [128, 256, 512, 1024, 2048])
+    ts = []
+    out(f"{'n':>6}{'#pieces':>10}{'build s':>10}")
+    for n in sizes:
+        P = load_shape(f"builtin:blob-{n}") if n not in (256, 300) else _family_blob(n)
+        t = median_time(lambda: switching_graph(P, 20.0, max_edges=None), 1 if n >= 1024 else 3)
+        ts.append(t)
+        out(f"{n:>6}{switching_graph(P, 20.0, max_edges=None).grasps.num_pieces:>10}{t:>10.3f}")
+    if len(sizes) >= 2:
+        k = np.polyfit(np.log(sizes), np.log(ts), 1)[0]
+        out(f"fitted exponent of build time over n = {sizes[0]}…{sizes[-1]}: {k:.2f} "
+            "(pieces grow like n² on smooth outlines)")
+    big = 512 if quick else 2000
+    P = _family_blob(big)
+    tracemalloc.start()
+    switching_graph(P, 20.0, max_edges=None)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    out(f"peak traced memory of the n={big} build at 20°: {peak / 2**20:.0f} MiB")
+
+
+def _family_blob(n):
+    from .polygon import Polygon
+    from .shapes import blob
+
+    return Polygon(blob(n), name=f"blob-{n}")
