@@ -91,3 +91,22 @@ def test_mu_equals_half_angle():
     a = ir.grasp_set(P, mu=math.tan(math.radians(15)))
     b = ir.grasp_set(P, 15)
     assert a.num_pieces == b.num_pieces
+
+
+@pytest.mark.parametrize("alpha", [5.0, 10.0, 20.0, 29.0])
+def test_regular_hexagon_known_answer(alpha):
+    # Unit-side regular hexagon: only opposite (parallel) edges i, i+3 can hold it
+    # while α < 30° (other normals differ by ≥ 60° > 2α).  Opposite edges are
+    # h = √3 apart and run in opposite senses, so with s, r the offsets along
+    # them the contacts face each other when s + r = 1; force closure iff
+    # |s + r − 1| < δ = h·tan α.  On [0,1]² that band has area 1 − (1 − δ)²
+    # (δ < 1).  Each piece is its own node; projections of distinct nodes meet
+    # only at vertices, so there are no switching edges: (6, 0, 6).
+    P = ir.load_shape("builtin:regular-6")
+    sg = ir.switching_graph(P, alpha)
+    G = sg.grasps
+    assert sorted(p.cell for p in G.pieces) == [(i, (i + 3) % 6) for i in range(6)]
+    d = math.sqrt(3) * math.tan(math.radians(alpha))
+    for p in G.pieces:
+        assert p.area == pytest.approx(1 - (1 - d) ** 2, rel=1e-9)
+    assert (sg.num_nodes, sg.num_edges, sg.num_components) == (6, 0, 6)
