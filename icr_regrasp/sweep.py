@@ -1,0 +1,441 @@
+"""Experiments: Table I–III rows over many shapes and half-angles, on Dask.
+
+:func:`sweep` builds the switching graph of every (shape, half-angle) pair
+and returns one row per pair: ``#node``, ``#edge``, ``#CC``, the two build
+times and, with ``margins=True``, statistics of the optimal-switch margins
+(from :func:`icr_regrasp.switch.switch_margins`, when that is importable).
+
+* **One task per (shape, angle)**, run on dask.distributed: a
+  ``LocalCluster`` over the machine's cores by default (processes, one thread
+  each), an existing cluster with ``scheduler="tcp://HOST:PORT"`` or
+  ``client=``, or in this process with ``scheduler="synchronous"``.  A task
+  receives the shape's vertices, never a file path, so remote workers need no
+  files (only ``icr_regrasp`` installed).
+* **Nothing is lost**: rows are appended to the CSV ``out`` (and flushed) as
+  they finish; ``resume=True`` keeps the finished rows of an existing CSV and
+  runs only the missing and the failed pairs.
+* **Nothing is dropped**: a task that raises is retried ``retries`` times and
+  then reported as a row with ``status="failed"`` and the error message.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import IcrRegraspError, InvalidInputError
+from .polygon import Polygon
+from .tolerance import DEFAULT_TOLERANCE
+
+__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results", "margins_available"]
+
+ROW_FIELDS = [
+    "shape", "n", "perimeter", "half_angle_deg",
+    "num_nodes", "num_edges", "num_components", "time_nodes", "time_edges",
+    "num_switches", "margin_min", "margin_median", "margin_max", "margin_infeasible",
+    "time_margins", "margin_status", "status", "error",
+]
+"""Columns of a sweep row (and of the CSV), in order.
+
+``margin_*`` are absolute lengths (divide by ``perimeter`` for relative
+values); ``num_switches`` counts the (edge, axis) switches with a finite
+margin, ``margin_infeasible`` those reported infeasible; ``margin_status`` is
+empty (margins not asked for), ``"ok"`` or ``"unavailable"`` (no
+``switch_margins`` in the worker's icr_regrasp).  ``status`` is ``"ok"`` or
+``"failed"`` (then ``error`` holds the message).  ``status`` comes after every
+number, so a row cut short by a hard kill is recognised and run again.
+"""
+
+_INT = {"n", "num_nodes", "num_edges", "num_components", "num_switches", "margin_infeasible"}
+_FLOAT = {"perimeter", "half_angle_deg", "time_nodes", "time_edges", "margin_min",
+          "margin_median", "margin_max", "time_margins"}
+_STATUSES = ("ok", "failed")
+
+
+# ---------------------------------------------------------------- the task
+def margins_available() -> bool:
+    """Whether :func:`icr_regrasp.switch.switch_margins` can be imported here."""
+    try:
+        from .switch import switch_margins  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
+    """One sweep row: build the switching graph of one shape at one half-angle.
+
+    This is what a Dask worker runs.  Errors propagate (the caller retries
+    and reports them), except a failure of the margin computation, which
+    keeps the counts and marks the row failed with the message.
+
+    Examples
+    --------
+    >>> row = run_task("square", [[0, 0], [1, 0], [1, 1], [0, 1]], 10.0)
+    >>> row["num_nodes"], row["num_edges"], row["num_components"], row["status"]
+    (4, 0, 4, 'ok')
+    """
+    from .switching import switching_graph
+
+    poly = Polygon(vertices, name=name)
+    sg = switching_graph(poly, float(half_angle_deg))
+    row = _empty_row(name, half_angle_deg)
+    row.update(sg.table_row())
+    row["perimeter"] = poly.perimeter
+    row["status"] = "ok"
+    if margins:
+        try:
+            row.update(_margin_stats(sg))
+        except Exception as err:  # reported in the row, never hidden
+            row.update(status="failed", margin_status="error",
+                       error=f"margins: {type(err).__name__}: {err}")
+    return row
+
+
+def _margin_stats(sg) -> dict:
+    try:
+        from .switch import switch_margins
+    except ImportError:
+        return {"margin_status": "unavailable"}
+    t0 = time.perf_counter()
+    res = switch_margins(sg)
+    seconds = time.perf_counter() - t0
+    vals = np.array([r.value for r in res.values() if r.status != "infeasible"], dtype=float)
+    out = {"num_switches": int(len(vals)), "margin_infeasible": int(len(res) - len(vals)),
+           "time_margins": seconds, "margin_status": "ok"}
+    if len(vals):
+        out.update(margin_min=float(vals.min()), margin_median=float(np.median(vals)),
+                   margin_max=float(vals.max()))
+    return out
+
+
+def _empty_row(name, angle) -> dict:
+    row = dict.fromkeys(ROW_FIELDS)
+    row.update(shape=name, half_angle_deg=float(angle), margin_status="", error="")
+    return row
+
+
+def _failed_row(name, angle, message, n=None, perimeter=None) -> dict:
+    row = _empty_row(name, angle)
+    row.update(status="failed", error=message, n=n, perimeter=perimeter)
+    return row
+
+
+# ---------------------------------------------------------------- shapes
+class _Job:
+    """One shape of a sweep: a name and its vertices, or the error that loading it gave."""
+
+    __slots__ = ("name", "vertices", "error")
+
+    def __init__(self, name, vertices=None, error=None):
+        self.name, self.vertices, self.error = str(name), vertices, error
+
+
+def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
+    """Expand shape specs into ``(name, vertices)`` jobs, in order.
+
+    A spec is ``builtin:FAMILY`` (the family at each of ``sizes``, default
+    :data:`~icr_regrasp.shapes.DEFAULT_SIZES`), ``builtin:NAME``, a folder
+    (every shape file in it, see :func:`~icr_regrasp.shapeio.load_folder`), a
+    shape file, a :class:`~icr_regrasp.polygon.Polygon`, or a pair
+    ``(name, vertices)`` (not validated here: a bad ring fails in its task).
+
+    Returns a list of ``(name, vertices_or_None, error_or_None)``: a file in a
+    folder that cannot be read gives its error instead of vertices, so the
+    sweep reports it.
+
+    Raises
+    ------
+    InvalidInputError
+        For an unknown ``builtin:`` name, a path that does not exist, an
+        unreadable single file, or two shapes with the same name.
+
+    Examples
+    --------
+    >>> [name for name, _, _ in resolve_shapes(["builtin:star", "builtin:square"], sizes=[16, 32])]
+    ['star-16', 'star-32', 'square']
+    """
+    from .shapeio import read_shape, shape_files
+    from .shapes import FAMILIES, builtin, family_members
+
+    if isinstance(shapes, (str, os.PathLike, Polygon)):
+        shapes = [shapes]
+    jobs = []
+    for spec in shapes:
+        if isinstance(spec, Polygon):
+            jobs.append(_Job(spec.name, spec.vertices))
+        elif isinstance(spec, (tuple, list)) and len(spec) == 2 and isinstance(spec[0], str):
+            jobs.append(_Job(spec[0], np.asarray(spec[1], dtype=float).tolist()))
+        elif isinstance(spec, (str, os.PathLike)):
+            s = os.fsdecode(spec)
+            if s.startswith("builtin:"):
+                key = s[len("builtin:"):]
+                names = family_members(key, sizes) if key in FAMILIES else [key]
+                jobs += [_Job(nm, builtin(nm, tolerance=tolerance).vertices) for nm in names]
+            elif Path(s).is_dir():
+                files = shape_files(s)
+                if not files:
+                    raise InvalidInputError(f"no shape files in folder {s!r}")
+                for f in files:
+                    try:
+                        jobs.append(_Job(f.stem, read_shape(f, name=f.stem, tolerance=tolerance).vertices))
+                    except IcrRegraspError as err:
+                        jobs.append(_Job(f.stem, error=f"{type(err).__name__}: {err}"))
+            elif Path(s).exists():
+                P = read_shape(s, tolerance=tolerance)
+                jobs.append(_Job(P.name, P.vertices))
+            else:
+                raise InvalidInputError(f"no such shape file or folder: {s!r} "
+                                        "(use builtin:NAME or builtin:FAMILY for built-in shapes)")
+        else:
+            raise InvalidInputError(f"a sweep shape is a spec string, a Polygon or (name, vertices), "
+                                    f"got {type(spec).__name__}")
+    seen, dups = set(), set()
+    for j in jobs:
+        (dups if j.name in seen else seen).add(j.name)
+    if dups:
+        raise InvalidInputError(f"two shapes share the name(s) {sorted(dups)}; rows are keyed by name")
+    return [(j.name, None if j.vertices is None else np.asarray(j.vertices).tolist(), j.error)
+            for j in jobs]
+
+
+# ---------------------------------------------------------------- CSV
+def read_results(path) -> list[dict]:
+    """The complete rows of a sweep CSV, typed (ints, floats, ``None`` for empty).
+
+    A row whose ``status`` is neither ``"ok"`` nor ``"failed"`` (cut short by
+    a kill) is left out.
+    """
+    rows = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        for raw in csv.DictReader(fh):
+            if raw.get("status") not in _STATUSES:
+                continue
+            row = dict.fromkeys(ROW_FIELDS)
+            for k, v in raw.items():
+                if k is None or k not in row:
+                    continue
+                row[k] = _typed(k, v)
+            rows.append(row)
+    return rows
+
+
+def _typed(key, text):
+    if text is None:
+        return None
+    if key in _INT or key in _FLOAT:
+        if text == "":
+            return None
+        try:
+            return int(text) if key in _INT else float(text)
+        except ValueError:
+            return None
+    return text
+
+
+class _Writer:
+    """Appends rows to the CSV, flushed to disk after each row."""
+
+    def __init__(self, path, *, keep=()):
+        self.path = Path(path)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:  # header + kept rows, atomically
+            w = csv.DictWriter(fh, fieldnames=ROW_FIELDS, extrasaction="ignore")
+            w.writeheader()
+            for r in keep:
+                w.writerow(_csv_row(r))
+        os.replace(tmp, self.path)
+        self.fh = open(self.path, "a", newline="", encoding="utf-8")
+        self.w = csv.DictWriter(self.fh, fieldnames=ROW_FIELDS, extrasaction="ignore")
+
+    def write(self, row):
+        self.w.writerow(_csv_row(row))
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+
+    def close(self):
+        self.fh.close()
+
+
+def _csv_row(row):
+    return {k: ("" if row.get(k) is None else (repr(row[k]) if isinstance(row[k], float) else row[k]))
+            for k in ROW_FIELDS}
+
+
+def _key(name, angle):
+    return (str(name), round(float(angle), 9))
+
+
+# ---------------------------------------------------------------- the sweep
+def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler=None,
+          workers=None, retries=2, margins=False, sizes=None, progress=False,
+          tolerance=DEFAULT_TOLERANCE) -> list[dict]:
+    """Table I–III rows for every (shape, half-angle) pair, computed on Dask.
+
+    Parameters
+    ----------
+    shapes : list
+        Shape specs, see :func:`resolve_shapes`.
+    half_angles : list of float
+        Friction-cone half-angles in degrees.
+    out : path, optional
+        CSV file; rows are appended as they finish.  Without ``resume`` an
+        existing file is replaced.
+    resume : bool, default False
+        Keep the ``ok`` rows already in ``out`` and run only the other pairs
+        (failed rows and rows cut short are run again).
+    client : dask.distributed.Client, optional
+        Use this client (it is not closed).
+    scheduler : str, optional
+        ``"tcp://HOST:PORT"`` of a running cluster, or ``"synchronous"`` to
+        run every task in this process, one after the other.
+    workers : int, optional
+        Workers of the LocalCluster started when neither ``client`` nor
+        ``scheduler`` is given (default: the number of cores).
+    retries : int, default 2
+        Times a failed task is tried again before it is reported.
+    margins : bool, default False
+        Add optimal-switch margin statistics (left empty, with
+        ``margin_status="unavailable"``, if ``switch_margins`` is missing).
+    sizes : list of int, optional
+        The ``n`` of each family given as ``builtin:FAMILY``.
+    progress : bool, default False
+        Show a tqdm progress bar on stderr.
+
+    Returns
+    -------
+    list of dict
+        One row per pair (fields :data:`ROW_FIELDS`), in the order shapes ×
+        angles; rows kept by ``resume`` included.
+
+    Raises
+    ------
+    InvalidInputError
+        For bad specs, an angle outside (0°, 90°), or ``resume`` without ``out``.
+
+    Examples
+    --------
+    >>> rows = sweep(["builtin:square", "builtin:star-32"], [10, 20], scheduler="synchronous")
+    >>> [(r["shape"], r["half_angle_deg"], r["num_components"]) for r in rows]
+    [('square', 10.0, 4), ('square', 20.0, 4), ('star-32', 10.0, 18), ('star-32', 20.0, 6)]
+    """
+    from .grasps import half_angle
+
+    angles = [float(a) for a in half_angles]
+    if not angles:
+        raise InvalidInputError("give at least one half-angle")
+    for a in angles:
+        half_angle(a)  # validates (0, 90)
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise InvalidInputError(f"retries must be an integer >= 0, got {retries!r}")
+    if resume and out is None:
+        raise InvalidInputError("resume needs the CSV file given as out")
+    if scheduler is not None and client is not None:
+        raise InvalidInputError("give either client or scheduler, not both")
+    jobs = resolve_shapes(shapes, sizes=sizes, tolerance=tolerance)
+    pairs = [(name, verts, err, a) for name, verts, err in jobs for a in angles]
+
+    done = {}
+    if resume and Path(out).exists():
+        done = {_key(r["shape"], r["half_angle_deg"]): r
+                for r in read_results(out) if r["status"] == "ok"}
+    writer = _Writer(out, keep=list(done.values())) if out is not None else None
+    results = dict(done)
+    todo = [p for p in pairs if _key(p[0], p[3]) not in done]
+    bar = _progress(len(todo), progress)
+
+    def finish(row):
+        results[_key(row["shape"], row["half_angle_deg"])] = row
+        if writer is not None:
+            writer.write(row)
+        bar.update(1)
+
+    try:
+        runnable = []
+        for name, verts, err, a in todo:
+            if err is not None:
+                finish(_failed_row(name, a, err))
+            else:
+                runnable.append((name, verts, a))
+        if runnable:
+            if scheduler == "synchronous":
+                _run_synchronous(runnable, margins, retries, finish)
+            else:
+                _run_dask(runnable, margins, retries, finish, client=client,
+                          scheduler=scheduler, workers=workers)
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()
+    return [results[_key(name, a)] for name, _v, _e, a in pairs]
+
+
+def _progress(total, show):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr, disable=not show,
+                dynamic_ncols=True)
+
+
+def _describe(err, attempts):
+    return f"{type(err).__name__}: {err} (after {attempts} attempt{'s' if attempts > 1 else ''})"
+
+
+def _run_synchronous(tasks, margins, retries, finish):
+    for name, verts, a in tasks:
+        for attempt in range(1, retries + 2):
+            try:
+                row = run_task(name, verts, a, margins)
+                break
+            except KeyboardInterrupt:
+                raise
+            except Exception as err:  # retried, then reported as a failed row
+                if attempt == retries + 1:
+                    row = _failed_row(name, a, _describe(err, attempt), n=len(verts))
+        finish(row)
+
+
+def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    own_cluster = own_client = None
+    try:
+        if client is None:
+            if scheduler is not None:
+                client = own_client = Client(scheduler)
+            else:
+                n = int(workers) if workers else (os.cpu_count() or 1)
+                if n < 1:
+                    raise InvalidInputError(f"workers must be >= 1, got {workers!r}")
+                own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.CRITICAL)
+                client = own_client = Client(own_cluster)
+        futures = {}
+        for name, verts, a in tasks:
+            fut = client.submit(run_task, name, verts, a, margins, retries=retries, pure=False,
+                                key=f"icr-sweep-{name}-{a!r}-{time.monotonic_ns()}")
+            futures[fut] = (name, verts, a)
+        try:
+            for fut in as_completed(list(futures)):
+                name, verts, a = futures.pop(fut)
+                if fut.status == "finished":
+                    row = fut.result()
+                else:
+                    err = fut.exception()
+                    row = _failed_row(name, a, _describe(err, retries + 1), n=len(verts))
+                fut.release()
+                finish(row)
+        finally:
+            if futures:
+                client.cancel(list(futures))
+    finally:
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
