@@ -189,8 +189,9 @@ class GraspSet:
 
         ``u`` and ``w`` are arc lengths (any real, taken mod ``L``).  A grasp is
         held strictly when all four force-closure inequalities hold with the
-        margin ``tolerance.fc(L)``.  A finger exactly at a vertex may use the
-        cone of either incident edge.
+        margin ``tolerance.fc(L)``.  A finger at a vertex (within
+        ``tolerance.length(L)`` on either side of it) may use the cone of either
+        incident edge.
         """
         P = self.polygon
         u = np.mod(np.asarray(u, dtype=float), P.perimeter)
@@ -204,9 +205,9 @@ class GraspSet:
         iu, su = P.edge_of(u)
         iw, sw = P.edge_of(w)
         tol = self.tolerance.length(P.perimeter)
-        cand = [(iu, iw)]
-        at_u, at_w = su <= tol, sw <= tol
-        cand += [((iu - 1) % P.n, iw), (iu, (iw - 1) % P.n), ((iu - 1) % P.n, (iw - 1) % P.n)]
+        ou, at_u = _other_edge(P, iu, su, tol)
+        ow, at_w = _other_edge(P, iw, sw, tol)
+        cand = [(iu, iw), (ou, iw), (iu, ow), (ou, ow)]
         use = [np.ones_like(at_u), at_u, at_w, at_u & at_w]
         eps = self.tolerance.fc(P.perimeter)
         for (ci, cj), m in zip(cand, use):
@@ -397,8 +398,9 @@ def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, to
     """Direct two-finger force-closure test of grasps ``(u, w)`` (vectorised).
 
     Evaluates the cone conditions of DESIGN.md on the contact points, without
-    the pieces.  A finger exactly at a vertex may use either incident edge's
-    cone.  This is the reference that :meth:`GraspSet.contains` agrees with.
+    the pieces.  A finger at a vertex (within the length tolerance on either
+    side of it) may use either incident edge's cone.  This is the reference
+    that :meth:`GraspSet.contains` agrees with.
 
     Examples
     --------
@@ -418,15 +420,28 @@ def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, to
     iu, su = polygon.edge_of(u)
     iw, sw = polygon.edge_of(w)
     eps = tol.fc(L)
-    at_u, at_w = su <= tol.length(L), sw <= tol.length(L)
+    ou, _ = _other_edge(polygon, iu, su, tol.length(L))
+    ow, _ = _other_edge(polygon, iw, sw, tol.length(L))
     res = np.zeros(u.shape, bool)
-    for du in (0, 1):
-        for dw in (0, 1):
-            ei = np.where(at_u, (iu - du) % polygon.n, iu) if du else iu
-            ej = np.where(at_w, (iw - dw) % polygon.n, iw) if dw else iw
+    for ei in (iu, ou):
+        for ej in (iw, ow):
             res |= _cones_ok(polygon, d, ei, ej, alpha, eps)
     res &= np.hypot(d[..., 0], d[..., 1]) > eps
     return res
+
+
+def _other_edge(polygon, i, s, tol):
+    """The other edge incident to the vertex a contact is at (within ``tol``), else ``i``.
+
+    A contact within ``tol`` after vertex ``v_i`` is at ``v_i`` (other edge
+    ``i - 1``); one within ``tol`` before ``v_{i+1}`` is at ``v_{i+1}`` (other edge
+    ``i + 1``), so that rounding on either side of a vertex, and across the seam,
+    gives the same answer.
+    """
+    start = s <= tol
+    end = ~start & (s >= polygon.edge_lengths[i] - tol)
+    other = np.where(start, i - 1, np.where(end, i + 1, i)) % polygon.n
+    return other, start | end
 
 
 def _cones_ok(polygon, d, ei, ej, alpha, eps):
