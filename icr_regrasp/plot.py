@@ -3,7 +3,8 @@
 Every function returns a :class:`matplotlib.figure.Figure`; those that draw
 one panel also accept ``ax=`` to draw into an existing axes.  Figures are built
 without :mod:`matplotlib.pyplot` (no global figure registry, no GUI backend), so
-they work headless; save them with ``fig.savefig("file.png")``.  matplotlib
+they work headless; save them with ``fig.savefig("file.png")``, or call
+:func:`use_pyplot` first to get pyplot-managed figures (``plt.show()``).  matplotlib
 is imported inside the functions so that ``import icr_regrasp`` stays cheap.
 
 Artists carry a ``gid`` naming what they show (``"object"``, ``"cone"``,
@@ -30,7 +31,7 @@ import numpy as np
 
 from .errors import InvalidInputError, PlanFormatError
 
-__all__ = ["FINGER_COLORS", "plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
+__all__ = ["FINGER_COLORS", "use_pyplot", "plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
            "plot_switching_graph", "plot_storyboard", "animate_plan", "plan_frames"]
 
 #: Colours of fingers 1, 2 and 3.
@@ -40,29 +41,65 @@ _OBJECT_FACE, _OBJECT_EDGE = "0.88", "0.25"
 PLAN_FORMAT = "icr-regrasp-plan/1"
 
 
+_USE_PYPLOT = [False]
+
+
 # ------------------------------------------------------------------ basics
-def _figure(ax=None, *, figsize=(6.0, 6.0)):
-    """``(fig, ax)``: the given axes' figure, or a new Agg-backed figure."""
-    if ax is not None:
-        return ax.figure, ax
+def use_pyplot(flag=True) -> bool:
+    """Register new figures with :mod:`matplotlib.pyplot` (for ``plt.show()``, notebooks).
+
+    By default the figures are standalone (Agg canvas, no pyplot state), which
+    suits scripts and servers; after ``use_pyplot()`` they are made with
+    :func:`matplotlib.pyplot.figure`, so ``plt.show()`` shows them.
+
+    Parameters
+    ----------
+    flag : bool, optional
+        True to use pyplot, False for standalone figures.
+
+    Returns
+    -------
+    bool
+        The previous setting.
+
+    Examples
+    --------
+    >>> previous = use_pyplot(False)
+    >>> previous
+    False
+    """
+    old = _USE_PYPLOT[0]
+    _USE_PYPLOT[0] = bool(flag)
+    return old
+
+
+def _new_figure(figsize):
+    if _USE_PYPLOT[0]:
+        import matplotlib.pyplot as plt
+
+        return plt.figure(figsize=figsize, layout="constrained")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
+    return fig
+
+
+def _figure(ax=None, *, figsize=(6.0, 6.0)):
+    """``(fig, ax)``: the given axes' figure, or a new figure."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = _new_figure(figsize)
     return fig, fig.add_subplot()
 
 
 def _grid(n, *, ncols=None, size=3.2):
     """A figure with ``n`` axes on a grid (unused grid cells are not created)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     n = max(int(n), 1)
     ncols = int(ncols or min(n, 4))
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(size * ncols, size * nrows + 0.3), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _new_figure((size * ncols, size * nrows + 0.3))
     axes = [fig.add_subplot(nrows, ncols, k + 1) for k in range(n)]
     return fig, axes
 
@@ -118,8 +155,9 @@ def _draw_finger(ax, xy, finger, *, free=False, hollow=False, size=9):
     (line,) = ax.plot([xy[0]], [xy[1]], marker="o", ms=size, linestyle="none", color=color,
                       markerfacecolor="white" if hollow else color, markeredgecolor=color,
                       markeredgewidth=1.5, zorder=6, gid=f"finger {int(finger)}")
-    ax.annotate(str(int(finger)), xy, xytext=(6, 6), textcoords="offset points",
-                fontsize=8, color=color, zorder=7)
+    if not hollow:
+        ax.annotate(str(int(finger)), xy, xytext=(6, 6), textcoords="offset points",
+                    fontsize=8, color=color, zorder=7)
     return line
 
 
@@ -701,7 +739,8 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         _draw_step(ax, polygon, dict(st, _index=k), states[k], states[k + 1], alpha)
     if title is None:
         n_sw = sum(s["kind"] == "switch" for s in steps)
-        title = f"{polygon.name}: {len(steps)} steps, {n_sw} finger switches"
+        title = (f"{polygon.name}: {len(steps)} step{'s' * (len(steps) != 1)}, {n_sw} finger "
+                 f"switch{'es' * (n_sw != 1)}")
         if plan.get("robustness") is not None:
             title += f", robustness {float(plan['robustness']):.3g}"
     fig.suptitle(title, fontsize=10)
