@@ -248,6 +248,46 @@ def _cmd_bench(args):
     return EXIT_OK
 
 
+def _cmd_sweep(args):
+    from .errors import InvalidInputError
+    from .sweep import format_tables, margins_available, sweep
+
+    if args.resume and not args.out:
+        raise InvalidInputError("--resume needs --out FILE.csv (the results to resume)")
+    scheduler = "synchronous" if args.synchronous else args.scheduler
+    if args.margins and not margins_available():
+        print("icr-regrasp: note: icr_regrasp.switch.switch_margins is not available; "
+              "the margin columns stay empty", file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        rows = sweep(args.shapes, args.half_angles, out=args.out, resume=args.resume,
+                     scheduler=scheduler, workers=args.workers, retries=args.retries,
+                     margins=args.margins, sizes=args.sizes, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        if args.out:
+            print(f"icr-regrasp: finished rows are in {args.out}; run again with --resume",
+                  file=sys.stderr)
+        raise
+    seconds = time.perf_counter() - t0
+    print(format_tables(rows, margins=args.margins))
+    failed = [r for r in rows if r["status"] != "ok"]
+    unavailable = sum(r.get("margin_status") == "unavailable" for r in rows)
+    print(f"\n{len(rows)} rows ({len(rows) - len(failed)} ok, {len(failed)} failed) "
+          f"in {seconds:.1f} s" + (f"; written to {args.out}" if args.out else ""))
+    if unavailable:
+        print(f"margins: switch_margins unavailable on the workers for {unavailable} rows; "
+              "margin columns left empty")
+    if args.plots:
+        from .sweep_plots import write_plots
+
+        if len(failed) < len(rows):
+            for path in write_plots(rows, args.plots):
+                print(f"wrote {path}")
+        else:
+            print("no plots: every row failed", file=sys.stderr)
+    return EXIT_OK
+
+
 def _parser():
     p = _Parser(prog="icr-regrasp",
                 description="Regrasp planning for a three-fingered hand on planar polygons.")
@@ -291,6 +331,31 @@ def _parser():
     b.add_argument("--sizes", nargs="*", type=int, default=None)
     b.add_argument("--repeat", type=int, default=None)
     b.set_defaults(func=_cmd_bench)
+
+    sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")
+    sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
+                    help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
+                         "builtin:FAMILY (regular, star, gear, blob, ellipse at --sizes)")
+    sw.add_argument("--half-angles", nargs="+", type=_float, default=list(TABLE_ANGLES),
+                    metavar="DEG", help="half-angles in degrees (default 10 15 20)")
+    sw.add_argument("--sizes", nargs="+", type=int, default=None, metavar="N",
+                    help="n for each builtin:FAMILY (default 32 64 128 256)")
+    sw.add_argument("--out", metavar="FILE.csv", help="write rows here as they finish")
+    sw.add_argument("--resume", action="store_true",
+                    help="keep the ok rows already in --out and run only the rest")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask cluster")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="workers of the local Dask cluster (default: the number of cores)")
+    where.add_argument("--synchronous", action="store_true",
+                       help="no cluster: run the tasks one by one in this process")
+    sw.add_argument("--retries", type=int, default=2, metavar="K",
+                    help="retry a failed task K times before reporting it (default 2)")
+    sw.add_argument("--margins", action="store_true",
+                    help="add optimal-switch margin statistics (needs icr_regrasp.switch)")
+    sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
     return p
 
 

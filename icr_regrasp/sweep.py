@@ -33,7 +33,8 @@ from .errors import IcrRegraspError, InvalidInputError
 from .polygon import Polygon
 from .tolerance import DEFAULT_TOLERANCE
 
-__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results", "margins_available"]
+__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results", "margins_available",
+           "format_tables"]
 
 ROW_FIELDS = [
     "shape", "n", "perimeter", "half_angle_deg",
@@ -439,3 +440,48 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def format_tables(rows, *, margins=False) -> str:
+    """Rows as Table I–III style text, one table per half-angle.
+
+    With ``margins``, the columns ``#sw`` (switches with a margin) and the
+    smallest, median and largest margin relative to the perimeter are added.
+    A failed row shows its error.
+
+    Examples
+    --------
+    >>> rows = sweep(["builtin:square"], [10], scheduler="synchronous")
+    >>> print(format_tables(rows))   # doctest: +ELLIPSIS
+    Table I: half-angle 10°
+    shape              n   #node   #edge   #CC  t_nodes(ms)  t_edges(ms)
+    ---...
+    square             4       4       0     4 ...
+    """
+    angles = list(dict.fromkeys(r["half_angle_deg"] for r in rows))
+    out = []
+    for k, a in enumerate(angles):
+        head = (f"{'shape':<16}{'n':>5}{'#node':>8}{'#edge':>8}{'#CC':>6}"
+                f"{'t_nodes(ms)':>13}{'t_edges(ms)':>13}")
+        if margins:
+            head += f"{'#sw':>6}{'t*min/L':>10}{'t*med/L':>10}{'t*max/L':>10}"
+        roman = ("I", "II", "III")[k] if k < 3 else str(k + 1)
+        out += [f"Table {roman}: half-angle {a:g}°", head, "-" * len(head)]
+        for r in (r for r in rows if r["half_angle_deg"] == a):
+            if r["status"] != "ok" and r.get("num_nodes") is None:
+                out.append(f"{r['shape']:<16}  FAILED: {r['error']}")
+                continue
+            line = (f"{r['shape']:<16}{r['n']:>5}{r['num_nodes']:>8}{r['num_edges']:>8}"
+                    f"{r['num_components']:>6}{1e3 * r['time_nodes']:>13.1f}"
+                    f"{1e3 * r['time_edges']:>13.1f}")
+            if margins:
+                L = r["perimeter"]
+                rel = [("" if r.get(f) is None else f"{r[f] / L:.3e}")
+                       for f in ("margin_min", "margin_median", "margin_max")]
+                sw = "" if r.get("num_switches") is None else r["num_switches"]
+                line += f"{sw:>6}" + "".join(f"{x:>10}" for x in rel)
+            if r["status"] != "ok":
+                line += f"  FAILED: {r['error']}"
+            out.append(line)
+        out.append("")
+    return "\n".join(out).rstrip("\n")
