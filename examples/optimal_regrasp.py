@@ -1,0 +1,84 @@
+"""An optimal (most robust) regrasp: the plan whose smallest ICR margin is largest.
+
+    python examples/optimal_regrasp.py [OUT_DIR]
+
+Plans a robust regrasp between two far-apart grasps of a built-in star,
+prints it step by step, checks it, and writes the plan JSON, a storyboard PNG
+and an animated GIF into OUT_DIR (default: the current folder).  Exits 0 with a
+message if this installation has no planner or no robust objective yet.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import networkx as nx
+
+import icr_regrasp as ir
+
+
+def far_apart_grasps(sg):
+    """Two grasps strictly inside nodes that are far apart in one component."""
+    comp = max(sg.components, key=len)
+    hops = nx.single_source_shortest_path_length(sg.graph.subgraph(comp), comp[0])
+    a, b = comp[0], max(comp, key=lambda v: hops[v])
+    G = sg.grasps
+
+    def inside(node):  # the vertex mean of the node's largest piece (convex: inside)
+        k = max(sg.nodes.node_pieces[node], key=lambda k: G.areas[k])
+        return tuple(float(x) for x in G.pieces[k].vertices.mean(axis=0))
+
+    return inside(a), inside(b)
+
+
+def main(out_dir="."):
+    try:
+        from icr_regrasp.planner import plan_regrasp
+    except ImportError:
+        print("this icr_regrasp has no planner (icr_regrasp.planner.plan_regrasp) yet: "
+              "nothing to do")
+        return 0
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sg = ir.switching_graph("builtin:star-128", half_angle_deg=20)
+    start, goal = far_apart_grasps(sg)
+    print(f"start (u, w) = ({start[0]:.2f}, {start[1]:.2f}), goal ({goal[0]:.2f}, {goal[1]:.2f})")
+    try:
+        plan = plan_regrasp(sg, start=start, goal=goal, objective="robust")
+    except ImportError as err:  # the optimal switch it needs is not there yet
+        print(f"the robust objective is not available here ({err}): nothing to do")
+        return 0
+    except (ir.InvalidInputError, NotImplementedError) as err:
+        if "robust" not in str(err) and "objective" not in str(err):
+            raise
+        print(f"the robust objective is not available here ({err}): nothing to do")
+        return 0
+    d = plan.to_dict()
+    fewest = plan_regrasp(sg, start=start, goal=goal, objective="fewest").to_dict()
+    switches = [s for s in d["steps"] if s["kind"] == "switch"]
+    print(f"robust plan: {len(d['steps'])} steps, {len(switches)} switches, "
+          f"robustness {d['robustness']}")
+    print(f"fewest-switch plan: {sum(s['kind'] == 'switch' for s in fewest['steps'])} switches")
+    for k, st in enumerate(d["steps"], 1):
+        if st["kind"] == "align":
+            print(f"  {k}. align fingers {st['fingers']} along {len(st['path'])} points")
+        else:
+            print(f"  {k}. switch: keep {st['keep']}, release {st['release']}, place "
+                  f"{st['place']} at {st['at']:.2f} (margin {st['margin']})")
+    check = getattr(ir, "check_plan", None)
+    if check is not None:
+        check(sg, plan)
+        print("the plan passes ir.check_plan")
+
+    from icr_regrasp.plot import animate_plan, plot_storyboard
+
+    (out / "robust-plan.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
+    plot_storyboard(sg.polygon, d).savefig(out / "robust-storyboard.png", dpi=90)
+    animate_plan(sg.polygon, d, out / "robust-plan.gif", fps=12, frames_per_step=8)
+    for name in ("robust-plan.json", "robust-storyboard.png", "robust-plan.gif"):
+        print(f"wrote {out / name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:2]))

@@ -1,0 +1,38 @@
+"""A small parameter sweep: Table I-III rows over shapes and half-angles, with plots.
+
+    python examples/sweep.py [OUT_DIR]
+
+Runs :func:`icr_regrasp.sweep.sweep` over three shape sizes of two families at
+three half-angles, in this process (``scheduler="synchronous"``; leave it out
+to run on a local Dask cluster), writes ``sweep.csv`` and the sweep plots into
+OUT_DIR (default: the current folder) and prints the tables.  Exits 0 with a
+message if this installation has no ``icr_regrasp.sweep`` yet.
+"""
+
+import sys
+from pathlib import Path
+
+
+def main(out_dir="."):
+    try:
+        from icr_regrasp.sweep import format_tables, sweep
+    except ImportError:
+        print("this icr_regrasp has no icr_regrasp.sweep yet: nothing to do")
+        return 0
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    shapes = [f"builtin:{family}-{n}" for family in ("star", "blob") for n in (32, 64, 128)]
+    rows = sweep(shapes, [10, 15, 20], out=out / "sweep.csv", scheduler="synchronous")
+    print(format_tables(rows))
+    print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
+    try:
+        from icr_regrasp.sweep_plots import write_plots
+    except ImportError:
+        return 0
+    for path in write_plots(rows, out):
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:2]))
