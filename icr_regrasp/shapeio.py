@@ -64,8 +64,8 @@ def read_shape(path, *, name=None, tolerance=DEFAULT_TOLERANCE) -> Polygon:
 def load_folder(path, *, tolerance=DEFAULT_TOLERANCE) -> list[Polygon]:
     """Every shape in a folder (JSON, CSV, WKT, SVG), sorted by file name.
 
-    Each polygon is named after its file (without the suffix), so the names
-    are unique within the folder.
+    Each polygon is named after its file (without the suffix), even when the
+    file holds a name of its own, so the names are unique within the folder.
 
     Raises
     ------
@@ -87,7 +87,11 @@ def load_folder(path, *, tolerance=DEFAULT_TOLERANCE) -> list[Polygon]:
     files = shape_files(path)
     if not files:
         raise ShapeFileError(f"no shape files ({', '.join(SHAPE_SUFFIXES)}) in {str(path)!r}")
-    return [read_shape(f, name=f.stem, tolerance=tolerance) for f in files]
+    out = []
+    for f in files:
+        P = read_shape(f, name=f.stem, tolerance=tolerance)
+        out.append(P if P.name == f.stem else Polygon(P.vertices, name=f.stem, tolerance=tolerance))
+    return out
 
 
 # ---------------------------------------------------------------- SVG
