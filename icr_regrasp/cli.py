@@ -222,6 +222,12 @@ def _demo_pictures(sg, out_dir):
     except ImportError:
         plan_regrasp = None
     if plan_regrasp is not None:
+        try:  # the planner's own pick (a query needing at least two switches) when it has one
+            from .planner import example_query
+
+            start, goal = example_query(sg) or (start, goal)
+        except ImportError:
+            pass
         try:
             plan = plan_regrasp(sg, start=start, goal=goal, objective="fewest")
         except IcrRegraspError as err:
