@@ -316,8 +316,9 @@ def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, 
     squares : sequence of (u, w, t), optional
         ICR squares: axis-aligned, centre ``(u, w)``, half-side ``t`` (drawn on
         the torus, so a square crossing a seam reappears on the other side).
-    voronoi : array_like, shape (k, 2, 2), optional
-        Segments (for instance L∞ Voronoi edges) to draw.
+    voronoi : array_like, shape (k, 2, 2), or VoronoiDiagram(s), optional
+        Segments to draw, for instance L∞ Voronoi edges: an array of
+        segments, or objects with an ``edges`` array (one or a list).
     cells : bool, optional
         Draw the cell lines ``u = L_i`` and ``w = L_j`` (default: when the
         polygon has at most 40 edges).
@@ -367,6 +368,11 @@ def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, 
                                        edgecolor="k", linewidth=1.2, gid="squares", zorder=5))
             ax.plot([u], [w], marker="+", color="k", ms=6, gid="square centre", zorder=5)
     if voronoi is not None:
+        if hasattr(voronoi, "edges"):  # a VoronoiDiagram
+            voronoi = voronoi.edges
+        elif isinstance(voronoi, (list, tuple)) and voronoi and hasattr(voronoi[0], "edges"):
+            voronoi = np.concatenate([np.asarray(d.edges, float).reshape(-1, 2, 2)
+                                      for d in voronoi])
         seg = np.asarray(voronoi, dtype=float).reshape(-1, 2, 2)
         ax.add_collection(LineCollection(seg, colors="tab:red", linewidths=0.8, gid="voronoi",
                                          zorder=4))

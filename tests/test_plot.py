@@ -379,3 +379,24 @@ def test_cli_demo_writes_a_picture_and_says_where(tmp_path, capsys):
     assert len(pngs) == 1 and str(pngs[0]) in out
     if "storyboard" not in pngs[0].name:
         assert "planner is not available" in out or "no demo plan" in out
+
+
+def test_grasp_space_takes_voronoi_diagrams(star):
+    class Diagram:
+        def __init__(self, k):
+            self.edges = np.full((k, 2, 2), 1.0)
+
+    (vor,) = _by_gid(plot.plot_grasp_space(star, voronoi=Diagram(3)).axes[0], "voronoi")
+    assert len(vor.get_segments()) == 3
+    (vor,) = _by_gid(plot.plot_grasp_space(star, voronoi=[Diagram(2), Diagram(4)]).axes[0],
+                     "voronoi")
+    assert len(vor.get_segments()) == 6
+
+
+def test_grasp_space_with_a_real_voronoi_diagram_when_it_exists(star):
+    voronoi = pytest.importorskip("icr_regrasp.voronoi")
+    if not hasattr(voronoi, "linf_voronoi"):
+        pytest.skip("no linf_voronoi yet")
+    vd = voronoi.linf_voronoi(star, 0)
+    (vor,) = _by_gid(plot.plot_grasp_space(star, voronoi=vd).axes[0], "voronoi")
+    assert len(vor.get_segments()) == vd.num_edges
