@@ -25,6 +25,7 @@ import logging
 import os
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -415,7 +416,7 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
                 if n < 1:
                     raise InvalidInputError(f"workers must be >= 1, got {workers!r}")
                 own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.CRITICAL)
+                                           dashboard_address=":0", silence_logs=logging.CRITICAL)
                 client = own_client = Client(own_cluster)
         futures = {}
         for name, verts, a in tasks:
@@ -485,3 +486,19 @@ def format_tables(rows, *, margins=False) -> str:
             out.append(line)
         out.append("")
     return "\n".join(out).rstrip("\n")
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as :func:`sweep`.
+
+    The package exports the function ``icr_regrasp.sweep``, and Python's import
+    system sets the package attribute of the same name to this module once
+    ``icr_regrasp.sweep`` is imported; making the module callable keeps
+    ``ir.sweep(...)`` working whichever of the two the attribute holds.
+    """
+
+    def __call__(self, *args, **kwargs):
+        return sweep(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

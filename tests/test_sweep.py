@@ -1,0 +1,290 @@
+"""Sweeps: Dask cluster vs synchronous, failures reported, resume after an interruption."""
+
+import csv
+import importlib
+import sys
+import types
+
+import numpy as np
+import pytest
+
+import icr_regrasp as ir
+sw = importlib.import_module("icr_regrasp.sweep")
+from icr_regrasp.cli import main
+
+from conftest import L_SHAPE
+
+BOWTIE = ("bowtie", [[0, 0], [1, 1], [1, 0], [0, 1]])
+SHAPES = ["builtin:square", "builtin:star-32", ("lshape", L_SHAPE), "builtin:gear-32"]
+ANGLES = [10.0, 20.0]
+COUNTS = ("n", "num_nodes", "num_edges", "num_components")
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=":0", silence_logs=50)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def _expected(spec, angle):
+    """The library's own graph for one pair, built directly (no sweep machinery)."""
+    P = ir.Polygon(spec[1], name=spec[0]) if isinstance(spec, tuple) else ir.load_shape(spec)
+    return ir.switching_graph(P, angle).table_row()
+
+
+def test_cluster_and_synchronous_agree_and_failures_are_reported(client, tmp_path):
+    shapes = SHAPES + [BOWTIE]
+    dist = ir.sweep(shapes, ANGLES, client=client, retries=1, out=tmp_path / "d.csv")
+    sync = ir.sweep(shapes, ANGLES, scheduler="synchronous", retries=1)
+    assert [(r["shape"], r["half_angle_deg"]) for r in dist] == \
+        [(r["shape"], r["half_angle_deg"]) for r in sync]
+    assert len(dist) == len(shapes) * len(ANGLES)
+    for d, s in zip(dist, sync):
+        assert [d[k] for k in COUNTS + ("status",)] == [s[k] for k in COUNTS + ("status",)]
+    for spec, d in zip([s for s in shapes for _ in ANGLES], dist):
+        if spec is BOWTIE:
+            assert d["status"] == "failed" and d["num_nodes"] is None
+            assert "InvalidPolygonError" in d["error"] and "not simple" in d["error"]
+            assert "after 2 attempts" in d["error"]
+        else:
+            ref = _expected(spec, d["half_angle_deg"])
+            assert [d[k] for k in COUNTS] == [ref[k] for k in COUNTS] and d["status"] == "ok"
+            assert d["time_nodes"] > 0 and d["time_edges"] > 0
+    on_disk = sw.read_results(tmp_path / "d.csv")
+    assert sorted((r["shape"], r["half_angle_deg"], r["num_edges"], r["status"]) for r in on_disk) == \
+        sorted((r["shape"], r["half_angle_deg"], r["num_edges"], r["status"]) for r in dist)
+
+
+def test_a_task_failing_once_is_retried_on_the_cluster(client, tmp_path, monkeypatch):
+    marker = tmp_path / "failed-once"
+    real = sw.run_task
+
+    def flaky(name, vertices, angle, margins=False):  # pickled by value for the workers
+        import os
+
+        if name == "star-32" and not os.path.exists(marker):
+            open(marker, "w").close()
+            raise RuntimeError("transient worker trouble")
+        return real(name, vertices, angle, margins)
+
+    monkeypatch.setattr(sw, "run_task", flaky)
+    rows = ir.sweep(["builtin:star-32", "builtin:square"], [15.0], client=client, retries=1)
+    assert marker.exists() and [r["status"] for r in rows] == ["ok", "ok"]
+
+    def always(name, vertices, angle, margins=False):
+        raise RuntimeError(f"broken {name}")
+
+    monkeypatch.setattr(sw, "run_task", always)
+    rows = ir.sweep(["builtin:square"], [15.0], client=client, retries=2)
+    assert rows[0]["status"] == "failed"
+    assert rows[0]["error"] == "RuntimeError: broken square (after 3 attempts)"
+
+
+def test_own_local_cluster(tmp_path):
+    rows = ir.sweep(["builtin:star-32", "builtin:square"], [10.0], workers=2)
+    assert [r["num_components"] for r in rows] == \
+        [_expected(s, 10.0)["num_components"] for s in ("builtin:star-32", "builtin:square")]
+
+
+def test_synchronous_retries(monkeypatch):
+    calls = []
+    real = sw.run_task
+
+    def flaky(name, vertices, angle, margins=False):
+        calls.append(name)
+        if calls.count(name) == 1:
+            raise RuntimeError("first try fails")
+        return real(name, vertices, angle, margins)
+
+    monkeypatch.setattr(sw, "run_task", flaky)
+    rows = ir.sweep(["builtin:square"], [10.0], scheduler="synchronous", retries=1)
+    assert rows[0]["status"] == "ok" and calls == ["square", "square"]
+    calls.clear()
+    rows = ir.sweep(["builtin:square"], [10.0], scheduler="synchronous", retries=0)
+    assert rows[0]["status"] == "failed"
+    assert rows[0]["error"] == "RuntimeError: first try fails (after 1 attempt)"
+
+
+def _pairs(path):
+    with open(path, newline="") as fh:
+        return [(r["shape"], float(r["half_angle_deg"]), r["status"]) for r in csv.DictReader(fh)]
+
+
+def test_interrupted_sweep_resumes_with_only_the_missing_rows(tmp_path, monkeypatch):
+    out = tmp_path / "results.csv"
+    real = sw.run_task
+    calls = []
+
+    def interrupt_third(name, vertices, angle, margins=False):
+        calls.append((name, angle))
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(name, vertices, angle, margins)
+
+    monkeypatch.setattr(sw, "run_task", interrupt_third)
+    shapes = ["builtin:square", "builtin:star-32", "builtin:triangle"]
+    with pytest.raises(KeyboardInterrupt):
+        ir.sweep(shapes, ANGLES, out=out, scheduler="synchronous")
+    assert _pairs(out) == [("square", 10.0, "ok"), ("square", 20.0, "ok")]  # nothing lost
+    with open(out, "a") as fh:  # a row cut short by a hard kill
+        fh.write("star-32,32,554.7,10.0,3")
+
+    def counting(name, vertices, angle, margins=False):
+        calls.append((name, angle))
+        return real(name, vertices, angle, margins)
+
+    calls.clear()
+    monkeypatch.setattr(sw, "run_task", counting)
+    rows = ir.sweep(shapes, ANGLES, out=out, resume=True, scheduler="synchronous")
+    assert sorted(calls) == [("star-32", 10.0), ("star-32", 20.0),
+                             ("triangle", 10.0), ("triangle", 20.0)]
+    assert [(r["shape"], r["half_angle_deg"]) for r in rows] == \
+        [(s, a) for s in ("square", "star-32", "triangle") for a in ANGLES]
+    assert sorted(_pairs(out)) == sorted((r["shape"], r["half_angle_deg"], "ok") for r in rows)
+    # resuming a complete file runs nothing
+    calls.clear()
+    again = ir.sweep(shapes, ANGLES, out=out, resume=True, scheduler="synchronous")
+    assert calls == [] and [r["num_edges"] for r in again] == [r["num_edges"] for r in rows]
+
+
+def test_resume_runs_failed_rows_again_and_keeps_other_rows(tmp_path, monkeypatch):
+    out = tmp_path / "r.csv"
+    monkeypatch.setattr(sw, "run_task", lambda *a, **k: (_ for _ in ()).throw(OSError("disk")))
+    ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous", retries=0)
+    assert _pairs(out) == [("square", 10.0, "failed")]
+    monkeypatch.undo()
+    ir.sweep(["builtin:triangle"], [10.0], out=tmp_path / "other.csv", scheduler="synchronous")
+    with open(out, "a") as fh, open(tmp_path / "other.csv") as other:
+        fh.write(other.read().splitlines()[1] + "\n")  # a row of another shape
+    rows = ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    assert rows[0]["status"] == "ok"
+    assert sorted(_pairs(out)) == [("square", 10.0, "ok"), ("triangle", 10.0, "ok")]
+
+
+def test_without_resume_the_file_is_replaced(tmp_path):
+    out = tmp_path / "r.csv"
+    out.write_text("junk\n")
+    ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
+    assert _pairs(out) == [("square", 10.0, "ok")]
+
+
+def test_specs_folders_and_families(tmp_path):
+    (tmp_path / "good.wkt").write_text("POLYGON ((0 0, 4 0, 4 1, 1 1, 1 3, 0 3, 0 0))")
+    (tmp_path / "broken.json").write_text("{not json")
+    rows = ir.sweep([tmp_path, "builtin:star"], [15.0], sizes=[16, 24], scheduler="synchronous")
+    assert [r["shape"] for r in rows] == ["broken", "good", "star-16", "star-24"]
+    broken = rows[0]
+    assert broken["status"] == "failed" and "ShapeFileError" in broken["error"]
+    assert rows[1]["num_nodes"] == _expected(("good", L_SHAPE), 15.0)["num_nodes"]
+    assert [r["n"] for r in rows[2:]] == [16, 24]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(shapes=["builtin:nope-3"]), "unknown built-in shape"),
+    (dict(shapes=["/no/such/dir"]), "no such shape file or folder"),
+    (dict(shapes=["builtin:square", ("square", [[0, 0], [1, 0], [0, 1]])]), "share the name"),
+    (dict(half_angles=[95]), r"in \(0, 90\)"),
+    (dict(half_angles=[]), "at least one half-angle"),
+    (dict(resume=True), "resume needs"),
+    (dict(retries=-1), "retries must be"),
+    (dict(shapes=[42]), "a sweep shape is"),
+])
+def test_bad_arguments(kwargs, match):
+    args = dict(shapes=["builtin:square"], half_angles=[10.0], scheduler="synchronous") | kwargs
+    with pytest.raises(ir.InvalidInputError, match=match):
+        ir.sweep(args.pop("shapes"), args.pop("half_angles"), **args)
+
+
+# ------------------------------------------------------------------ margins
+def _fake_switch(monkeypatch, values=None, error=None):
+    mod = types.ModuleType("icr_regrasp.switch")
+
+    def switch_margins(sg, **kw):
+        if error:
+            raise error
+        return {(0, k, "u"): types.SimpleNamespace(value=v, status=st) for k, (v, st) in enumerate(values)}
+
+    mod.switch_margins = switch_margins
+    monkeypatch.setitem(sys.modules, "icr_regrasp.switch", mod)
+
+
+def test_margin_statistics(monkeypatch):
+    _fake_switch(monkeypatch, [(0.5, "optimal"), (0.1, "optimal_inaccurate"), (0.3, "optimal"),
+                               (0.0, "infeasible"), (0.9, "optimal")])
+    r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
+    assert (r["num_switches"], r["margin_infeasible"]) == (4, 1)
+    assert (r["margin_min"], r["margin_median"], r["margin_max"]) == (0.1, 0.4, 0.9)
+    assert r["margin_status"] == "ok" and r["time_margins"] >= 0 and r["status"] == "ok"
+
+
+def test_margins_unavailable_or_failing(monkeypatch):
+    monkeypatch.setitem(sys.modules, "icr_regrasp.switch", None)  # import fails
+    assert not sw.margins_available()
+    r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
+    assert r["margin_status"] == "unavailable" and r["margin_min"] is None and r["status"] == "ok"
+    _fake_switch(monkeypatch, error=ir.SolverError("CLARABEL failed"))
+    r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
+    assert r["status"] == "failed" and r["num_nodes"] == _expected("builtin:star-32", 20.0)["num_nodes"]
+    assert r["error"] == "margins: SolverError: CLARABEL failed"
+
+
+@pytest.mark.skipif(not sw.margins_available(), reason="icr_regrasp.switch not importable yet")
+def test_real_margins_match_switch_margins():
+    from icr_regrasp.switch import switch_margins
+
+    r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
+    vals = [x.value for x in switch_margins(ir.switching_graph("builtin:star-32", 20.0)).values()
+            if x.status != "infeasible"]
+    assert r["num_switches"] == len(vals)
+    assert r["margin_min"] == pytest.approx(min(vals)) and r["margin_max"] == pytest.approx(max(vals))
+
+
+# ------------------------------------------------------------------ CLI and tables
+def test_cli_sweep(tmp_path, capsys):
+    out, plots = tmp_path / "res.csv", tmp_path / "plots"
+    rc = main(["sweep", "--shapes", "builtin:star", "builtin:square", "--sizes", "16", "32",
+               "--half-angles", "10", "20", "--synchronous", "--out", str(out),
+               "--plots", str(plots), "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0 and "Table I: half-angle 10°" in text and "Table II: half-angle 20°" in text
+    assert "6 rows (6 ok, 0 failed)" in text
+    assert len(sw.read_results(out)) == 6
+    assert sorted(p.name for p in plots.iterdir()) == ["counts_vs_angle.png", "counts_vs_n.png",
+                                                       "time_vs_n.png"]
+    rc = main(["sweep", "--shapes", "builtin:square", "--half-angles", "10", "--synchronous",
+               "--out", str(out), "--resume", "--no-progress"])
+    assert rc == 0 and "1 rows (1 ok, 0 failed)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--shapes", "builtin:square", "--resume"], "--resume needs --out"),
+    (["--shapes", "nowhere.json"], "no such shape file"),
+])
+def test_cli_sweep_errors(argv, match, capsys):
+    assert main(["sweep", *argv, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--shapes", "builtin:square", "--workers", "2", "--synchronous"], "not allowed with"),
+    (["--half-angles", "10"], "required"),
+])
+def test_cli_sweep_usage_errors(argv, match, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", *argv])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+def test_format_tables_shows_failures():
+    rows = ir.sweep(["builtin:square", BOWTIE], [10.0], scheduler="synchronous", retries=0)
+    text = sw.format_tables(rows, margins=True)
+    assert "square" in text and "bowtie" in text and "FAILED: InvalidPolygonError" in text
+    assert "t*min/L" in text
