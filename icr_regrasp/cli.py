@@ -15,6 +15,7 @@ import time
 __all__ = ["main"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_SEQUENCE = 0, 2, 3
+EXIT_PROBLEMS = 1          # ``check``: the plan has problems
 TABLE_ANGLES = (10.0, 15.0, 20.0)
 
 
@@ -147,8 +148,48 @@ def _cmd_demo(args):
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    _demo_plan(sg)
     _demo_pictures(sg, getattr(args, "out_dir", None) or ".")
     return EXIT_OK
+
+
+def _demo_plan(sg):
+    """Plan and print a regrasp needing at least two switches (picked automatically)."""
+    from .checker import check_plan
+    from .planner import example_query, plan_regrasp
+
+    query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
+    if query is None:
+        print("no two grasps of this shape are joined by a switch: no demo plan")
+        return
+    start, goal = query
+    print(f"\nregrasp from (u, w) = ({start[0]:.6g}, {start[1]:.6g}) to ({goal[0]:.6g}, {goal[1]:.6g})")
+    plan = plan_regrasp(sg, start, goal)
+    print(plan.describe(sg.polygon))
+    print(f"independent check: {check_plan(sg.polygon, sg.half_angle_deg, plan)}")
+
+
+def _cmd_plan(args):
+    from .planner import plan_regrasp
+
+    sg = _graph(args)
+    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
+    print(plan.describe(sg.polygon))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            fh.write(plan.to_json())
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def _cmd_check(args):
+    from .checker import check_plan
+
+    with open(args.plan, encoding="utf-8") as fh:
+        text = fh.read()
+    report = check_plan(_load(args), args.half_angle, text)
+    print(report)
+    return EXIT_OK if report.ok else EXIT_PROBLEMS
 
 
 def _cmd_animate(args):
@@ -322,6 +363,22 @@ def _parser():
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
     d.set_defaults(func=_cmd_demo)
+
+    pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
+    _add_shape(pl)
+    pl.add_argument("--start", type=_pair, required=True, metavar="U,W",
+                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free)")
+    pl.add_argument("--goal", type=_pair, required=True, metavar="U,W",
+                    help="goal grasp (either finger on either position)")
+    pl.add_argument("--objective", choices=["fewest", "robust"], default="fewest",
+                    help="fewest switches (default) or the largest smallest switch margin")
+    pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
+    pl.set_defaults(func=_cmd_plan)
+
+    ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
+    ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
+    _add_shape(ck)
+    ck.set_defaults(func=_cmd_check)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")

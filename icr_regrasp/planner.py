@@ -305,21 +305,15 @@ def example_query(sg, *, min_switches=2):
         return None
     dist = shortest_path(R.adj, unweighted=True, directed=False)
     dist[~np.isfinite(dist)] = -1
-    a, b = np.unravel_index(np.argmax(dist), dist.shape)
-    # distance counted with mirrors: a grasp in a is also its mirror
-    best = None
-    for x in range(sg.num_nodes):
+    a = int(np.unravel_index(np.argmax(dist), dist.shape)[0])
+    sa = R.best_point(a)
+    for x in np.argsort(-dist[a], kind="stable")[:10]:   # the farthest nodes first
         if dist[a, x] < min_switches:
-            continue
-        sa, ga = R.best_point(int(a)), R.best_point(int(x))
-        try:
-            n = plan_regrasp(sg, sa, ga).num_switches
-        except NoRegraspSequence:
-            continue
-        if n >= min_switches and (best is None or n > best[0]):
-            best = (n, sa, ga)
-    del b
-    return None if best is None else (best[1], best[2])
+            break
+        ga = R.best_point(int(x))
+        if plan_regrasp(sg, sa, ga).num_switches >= min_switches:
+            return sa, ga
+    return None
 
 
 # ============================================================ cached routes
