@@ -73,15 +73,15 @@ def use_pyplot(flag=True) -> bool:
     return old
 
 
-def _new_figure(figsize):
+def _new_figure(figsize, layout="constrained"):
     if _USE_PYPLOT[0]:
         import matplotlib.pyplot as plt
 
-        return plt.figure(figsize=figsize, layout="constrained")
+        return plt.figure(figsize=figsize, layout=layout)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize, layout="constrained")
+    fig = Figure(figsize=figsize, layout=layout)
     FigureCanvasAgg(fig)
     return fig
 
@@ -762,7 +762,8 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
     polygon : Polygon or str
     plan : dict or Plan
     frames_per_step : int, optional
-        Frames for each align or switch step.
+        Frames for each align or switch step (an align step that does not
+        move gets two).
     hold : int, optional
         Extra frames at the start and the end.
 
@@ -803,9 +804,11 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
             pts = np.vstack([[before[f1], before[f2]], np.asarray(st["path"], float).reshape(-1, 2)])
             seg = np.abs(np.diff(pts, axis=0)).max(axis=1)
             cum = np.r_[0.0, np.cumsum(seg)]
-            s = np.linspace(0.0, cum[-1], n) if cum[-1] > 0 else np.zeros(n)
-            uu = np.interp(s, cum, pts[:, 0]) if cum[-1] > 0 else np.full(n, pts[-1, 0])
-            ww = np.interp(s, cum, pts[:, 1]) if cum[-1] > 0 else np.full(n, pts[-1, 1])
+            if cum[-1] > 0:
+                s = np.linspace(0.0, cum[-1], n)
+                uu, ww = np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])
+            else:  # nothing moves: a short pause
+                uu, ww = np.full(2, pts[-1, 0]), np.full(2, pts[-1, 1])
             free = ({1, 2, 3} - {f1, f2}).pop()
             for a, b in zip(uu, ww):
                 pos = {f1: polygon.point_at(a), f2: polygon.point_at(b), free: park}
@@ -869,7 +872,12 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
     polygon = _as_polygon(polygon)
     plan = _plan_dict(plan, polygon)
     frames = plan_frames(polygon, plan, frames_per_step=frames_per_step)
-    fig, ax = _figure(None, figsize=(4.5, 4.8))
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4.5, 4.8))  # no layout engine: it would re-run on every frame
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.02, 0.02, 0.96, 0.86))
     _draw_object(ax, polygon)
     deg = half_angle_deg if half_angle_deg is not None else plan.get("half_angle_deg")
     dots, labels = {}, {}
