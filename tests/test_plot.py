@@ -299,16 +299,33 @@ def test_storyboard_with_a_real_plan_when_the_planner_exists(star):
 
 
 # -------------------------------------------------------------- animation
-def test_plan_frames_slide_and_switch(star, star_plan):
-    fr = plot.plan_frames(star.polygon, star_plan, frames_per_step=6, hold=2)
-    assert len(fr) == 2 + 3 * 6 + 2
+RECT_PLAN = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10.0,
+             "start": {"1": 1.0, "2": 4.0},
+             "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]},
+                       {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9},
+                       {"kind": "align", "fingers": [1, 3], "path": [[1.2, 3.9], [1.0, 4.1]]},
+                       {"kind": "align", "fingers": [1, 3], "path": [[1.0, 4.1]]}]}
+
+
+def test_plan_frames_slide_and_switch():
+    P = ir.load_shape("builtin:rectangle")
+    assert ir.is_force_closure(P, [1.0, 1.2, 1.2, 1.0], [4.0, 3.8, 3.9, 4.1], 10).all()
+    fr = plot.plan_frames(P, RECT_PLAN, frames_per_step=6, hold=2)
+    assert len(fr) == 2 + 3 * 6 + 2 + 2  # the last align does not move: two frames
     assert fr[0]["on"] == {1: True, 2: True, 3: False}
     assert fr[-1]["on"] == {1: True, 2: False, 3: True}
-    P = star.polygon
-    assert np.allclose(fr[-1]["fingers"][3], P.point_at(star_plan["goal"]["w"]))
-    # during the switch finger 1 never moves
+    assert np.allclose(fr[-1]["fingers"][3], P.point_at(4.1))
+    assert np.allclose(fr[-1]["fingers"][1], P.point_at(1.0))
+    # the align slides along the boundary: finger 1 on the bottom edge, 2 on the top
+    slide = [f for f in fr if f["step"] == 0]
+    assert np.allclose([f["fingers"][1][1] for f in slide], 0.0)
+    assert np.allclose([f["fingers"][2][1] for f in slide], 1.0)
+    assert slide[-1]["fingers"][1][0] == pytest.approx(1.2)
+    # during the switch finger 1 never moves, 3 comes in, then 2 leaves
     sw = [f for f in fr if f["step"] == 1]
     assert len({f["fingers"][1] for f in sw}) == 1
+    assert sw[0]["on"] == {1: True, 2: True, 3: False}
+    assert sw[-1]["on"] == {1: True, 2: False, 3: True}
 
 
 def test_animate_plan_writes_a_gif(star, star_plan, tmp_path):
