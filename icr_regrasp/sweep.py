@@ -89,7 +89,8 @@ def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
     sg = switching_graph(poly, float(half_angle_deg))
     row = _empty_row(name, half_angle_deg)
     row.update(sg.table_row())
-    row["perimeter"] = poly.perimeter
+    # the requested angle names the row (the graph's own value went through radians)
+    row.update(half_angle_deg=float(half_angle_deg), perimeter=poly.perimeter)
     row["status"] = "ok"
     if margins:
         try:
