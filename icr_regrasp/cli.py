@@ -148,8 +148,8 @@ def _cmd_demo(args):
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
-    _demo_plan(sg)
-    _demo_pictures(sg, getattr(args, "out_dir", None) or ".")
+    plan = _demo_plan(sg)
+    _demo_pictures(sg, getattr(args, "out_dir", None) or ".", plan)
     return EXIT_OK
 
 
@@ -161,12 +161,13 @@ def _demo_plan(sg):
     query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
     if query is None:
         print("no two grasps of this shape are joined by a switch: no demo plan")
-        return
+        return None
     start, goal = query
     print(f"\nregrasp from (u, w) = ({start[0]:.6g}, {start[1]:.6g}) to ({goal[0]:.6g}, {goal[1]:.6g})")
     plan = plan_regrasp(sg, start, goal)
     print(plan.describe(sg.polygon))
     print(f"independent check: {check_plan(sg.polygon, sg.half_angle_deg, plan)}")
+    return plan
 
 
 def _cmd_plan(args):
@@ -179,6 +180,11 @@ def _cmd_plan(args):
         with open(args.json, "w", encoding="utf-8") as fh:
             fh.write(plan.to_json())
         print(f"wrote {args.json}")
+    if getattr(args, "plot", None):
+        from .plot import plot_storyboard
+
+        _need_matplotlib()
+        _save_figure(plot_storyboard(sg.polygon, plan), args.plot)
     return EXIT_OK
 
 
@@ -242,49 +248,29 @@ def _demo_grasps(sg):
     return inside(a), inside(b)
 
 
-def _demo_pictures(sg, out_dir):
-    """The demo's regrasp storyboard (or the grasp space without a planner)."""
+def _demo_pictures(sg, out_dir, plan=None):
+    """The storyboard of the demo's regrasp ``plan`` (the grasp space when there is none)."""
     import importlib.util
     import os
 
     if importlib.util.find_spec("matplotlib") is None:
         print("(pictures skipped: pip install 'icr_regrasp[plot]' for the storyboard)")
         return
-    from .errors import IcrRegraspError
     from .plot import plot_grasp_space, plot_storyboard
 
     if sg.num_nodes == 0:
         print("no force-closure grasp: nothing to draw")
         return
-    start, goal = _demo_grasps(sg)
     name = sg.polygon.name
-    try:
-        from .planner import plan_regrasp
-    except ImportError:
-        plan_regrasp = None
-    if plan_regrasp is not None:
-        try:  # the planner's own pick (a query needing at least two switches) when it has one
-            from .planner import example_query
-
-            start, goal = example_query(sg) or (start, goal)
-        except ImportError:
-            pass
-        try:
-            plan = plan_regrasp(sg, start=start, goal=goal, objective="fewest")
-        except IcrRegraspError as err:
-            print(f"no demo plan from {start} to {goal}: {err}")
-        else:
-            d = plan.to_dict() if hasattr(plan, "to_dict") else plan
-            print(f"regrasp from (u, w) = ({start[0]:.4g}, {start[1]:.4g}) to "
-                  f"({goal[0]:.4g}, {goal[1]:.4g}): {len(d['steps'])} steps")
-            path = os.path.join(out_dir, f"{name}-storyboard.png")
-            _save_figure(plot_storyboard(sg.polygon, d), path)
-            print(f"the storyboard of this regrasp is {os.path.abspath(path)}")
-            return
-    else:
-        print("(the planner is not available: drawing the grasp space only)")
+    if plan is not None:
+        d = plan.to_dict() if hasattr(plan, "to_dict") else plan
+        path = os.path.join(out_dir, f"{name}-storyboard.png")
+        _save_figure(plot_storyboard(sg.polygon, d), path)
+        print(f"the storyboard of this regrasp ({len(d['steps'])} steps) is "
+              f"{os.path.abspath(path)}")
+        return
     path = os.path.join(out_dir, f"{name}-grasp-space.png")
-    _save_figure(plot_grasp_space(sg, grasp=start), path)
+    _save_figure(plot_grasp_space(sg, grasp=_demo_grasps(sg)[0]), path)
     print(f"the grasp-space picture is {os.path.abspath(path)}")
 
 
@@ -373,6 +359,7 @@ def _parser():
     pl.add_argument("--objective", choices=["fewest", "robust"], default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
     pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
+    pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
     pl.set_defaults(func=_cmd_plan)
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")

@@ -417,3 +417,19 @@ def test_grasp_space_with_a_real_voronoi_diagram_when_it_exists(star):
     vd = voronoi.linf_voronoi(star, 0)
     (vor,) = _by_gid(plot.plot_grasp_space(star, voronoi=vd).axes[0], "voronoi")
     assert len(vor.get_segments()) == vd.num_edges
+
+
+def test_cli_plan_plot_writes_a_storyboard(tmp_path, capsys):
+    pytest.importorskip("icr_regrasp.planner")
+    from icr_regrasp.cli import _parser, main
+
+    if not hasattr(_parser().parse_args(["plan", "x", "--start", "1,2", "--goal", "3,4"]), "plot"):
+        pytest.skip("no plan --plot")
+    sg = ir.switching_graph("builtin:star-40", 20)
+    plan = hand_plan(sg)
+    start = f"{plan['start']['1']},{plan['start']['2']}"
+    goal = f"{plan['goal']['u']},{plan['goal']['w']}"
+    out = tmp_path / "story.png"
+    assert main(["plan", "builtin:star-40", "--half-angle", "20", "--start", start, "--goal", goal,
+                 "--plot", str(out)]) == 0
+    assert out.stat().st_size > 1000 and f"wrote {out}" in capsys.readouterr().out
