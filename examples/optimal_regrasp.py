@@ -67,8 +67,7 @@ def main(out_dir="."):
                   f"{st['place']} at {st['at']:.2f} (margin {st['margin']})")
     check = getattr(ir, "check_plan", None)
     if check is not None:
-        check(sg, plan)
-        print("the plan passes ir.check_plan")
+        print(f"independent check: {check(sg.polygon, sg.half_angle_deg, plan)}")
 
     from icr_regrasp.plot import animate_plan, plot_storyboard
 
