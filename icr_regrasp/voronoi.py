@@ -1,0 +1,642 @@
+"""The L∞ Voronoi diagram (medial axis) of a node, and the Section VIII-B switch search.
+
+``size(v)`` inside a node is the lower envelope of the distance functions
+``f_e(v) = d∞(v, e)`` of the node's boundary segments ``e`` (replicated by
+``±L`` on the torus, exactly as :func:`icr_regrasp.icr.icr_size` does).  Each
+``f_e`` is convex and piecewise linear: the maximum of at most six planes
+``l_{e,m}(v) = m·v − max(m·a, m·b)`` with ``m ∈ {±x̂, ±ŷ, ±m_e}``, ``‖m‖₁ = 1``.
+
+The diagram is computed exactly, piece by piece (each piece of a node is a
+convex polygon).  A *Voronoi edge* is a maximal segment on which two
+different features ``e ≠ e'`` tie and are minimal, with fixed active facets
+``m, m'``: it lies on the line ``l_{e,m} = l_{e',m'}``, inside the piece,
+inside the two facet cones (where ``m`` is the active facet of ``e`` and
+``m'`` of ``e'``), minus the open intervals where some third feature is
+strictly smaller.  Each of these sets is an interval of the line (the third
+feature's sublevel set ``{f_g < l_{e,m}}`` is convex), so every edge is found
+by one-dimensional clipping — no sampling.  Size is linear along each edge
+(it equals ``l_{e,m}`` there).  Features are pruned per piece by distance
+bounds: ``max_piece size <= U = min_e max_vertices f_e`` (``f_e`` is convex,
+so its maximum over a convex piece is at a vertex), and a feature whose
+lower bound ``max_m min_vertices l_{e,m}`` exceeds ``U`` is never minimal
+in the piece.
+
+Degenerate L∞ bisectors (two points sharing a coordinate, a segment and its
+own endpoint) are 2-dimensional because two features share a *plane*; no
+crease exists between coincident planes, so such a tie region contributes no
+edge and the envelope is linear across it: that is the tie-break (the region
+is absorbed by its neighbours' edges).
+
+Why the search over the edges is exact (Section VIII-B): along the line
+``u = c`` in node ``a`` the size is piecewise linear; within the region where
+one feature ``e`` is minimal it equals the convex ``f_e``, so a local maximum
+lies where the minimal feature changes — on a Voronoi edge — or at the line's
+ends (the node boundary, size 0).  A point where the envelope passes from a
+plane of ``e`` to a plane of ``e' ≠ e`` lies on the crease of those two
+planes with both active and minimal, which is exactly a Voronoi edge above.
+Hence ``g_a(c) = max_w size(c, w)`` is the upper envelope of the linear
+functions that the Voronoi edges define over their ``u``-intervals, and
+``max_c min(g_a, g_b) = max over pairs (i, j) of max_c min(A_i(c), B_j(c))``
+because ``min(max_i A_i, max_j B_j) = max_{i,j} min(A_i, B_j)``.  For one
+pair on the common subinterval the optimum is at a subinterval end, at the
+crossing of the two linear functions, or where one of them peaks below the
+other (for linear pieces the peaks are subinterval ends): the five rules.
+
+This module is hand-written: no maintained Python package computes L∞
+segment Voronoi diagrams (CGAL's ``Segment_Delaunay_graph_Linf_2`` is C++).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .icr import _SHIFTS, node_boundary
+
+__all__ = ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"]
+
+_AXIS_INDEX = {"u": 0, "w": 1}
+_CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+
+
+@dataclass
+class VoronoiDiagram:
+    """The L∞ Voronoi diagram (medial axis) of one node's boundary.
+
+    Attributes
+    ----------
+    node : int
+        The node.
+    perimeter : float
+        ``L``; coordinates are cell coordinates in ``[0, L]²``.
+    sites : ndarray, shape (F, 2, 2)
+        The boundary segments replicated by ``±L`` (the features); site
+        ``k`` is boundary segment ``k % K`` of :func:`node_boundary` shifted
+        by ``L * _SHIFTS[k // K]``.
+    edges : ndarray, shape (E, 2, 2)
+        Voronoi edge pieces (each in one piece of the node, with fixed
+        active facets), endpoints in cell coordinates.
+    sizes : ndarray, shape (E, 2)
+        ``size`` at the two endpoints; size is linear along each edge.
+    edge_sites : ndarray of int, shape (E, 2)
+        The two sites that tie along each edge.
+    edge_piece : ndarray of int, shape (E,)
+        The piece that holds each edge.
+    vertices : ndarray, shape (V, 2)
+        The distinct edge endpoints (Voronoi vertices and the breakpoints
+        where an active facet or the piece changes).
+    edge_vertices : ndarray of int, shape (E, 2)
+        Indices of each edge's endpoints into ``vertices``.
+    stats : dict
+        ``pieces``, ``sites_per_piece`` (mean after pruning), ``candidates``
+        (crease lines clipped), ``seconds``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> vd = linf_voronoi(sg, 0)
+    >>> bool(vd.sizes.max() > 0) and vd.num_edges > 0
+    True
+    """
+
+    node: int
+    perimeter: float
+    sites: np.ndarray
+    edges: np.ndarray
+    sizes: np.ndarray
+    edge_sites: np.ndarray
+    edge_piece: np.ndarray
+    vertices: np.ndarray
+    edge_vertices: np.ndarray
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def num_edges(self) -> int:
+        return len(self.edges)
+
+    def branches(self, axis: str = "u", arcs=None):
+        """The edges as linear functions of the coordinate ``c`` on ``axis``.
+
+        Parameters
+        ----------
+        axis : {"u", "w"}
+            The shared coordinate.
+        arcs : list of (start, end), optional
+            Keep only edges whose ``c``-interval meets these arcs (ends may
+            exceed ``L`` for an arc across the seam).
+
+        Returns
+        -------
+        ndarray, shape (k, 6)
+            Rows ``(c0, c1, s0, s1, x0, x1)`` with ``c0 <= c1``: size goes
+            linearly from ``s0`` to ``s1`` and the other coordinate from
+            ``x0`` to ``x1`` as ``c`` goes from ``c0`` to ``c1``.  An edge
+            with ``c0 == c1`` is a point carrying its larger size.
+        """
+        k = _axis(axis)
+        e, s = self.edges, self.sizes
+        c0, c1 = e[:, 0, k], e[:, 1, k]
+        x0, x1 = e[:, 0, 1 - k], e[:, 1, 1 - k]
+        flip = c1 < c0
+        rows = np.stack([np.where(flip, c1, c0), np.where(flip, c0, c1),
+                         np.where(flip, s[:, 1], s[:, 0]), np.where(flip, s[:, 0], s[:, 1]),
+                         np.where(flip, x1, x0), np.where(flip, x0, x1)], axis=1)
+        point = rows[:, 1] <= rows[:, 0]
+        if point.any():
+            hi = np.where(rows[point, 3] > rows[point, 2], rows[point, 5], rows[point, 4])
+            top = np.maximum(rows[point, 2], rows[point, 3])
+            rows[point, 2], rows[point, 3] = top, top
+            rows[point, 4], rows[point, 5] = hi, hi
+        if arcs is not None:
+            keep = np.zeros(len(rows), bool)
+            for lo, hi in _arcs_on_line(arcs, self.perimeter):
+                keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
+            rows = rows[keep]
+        return rows
+
+    def best_on_line(self, c, axis: str = "u"):
+        """``g(c) = max`` of size over the node on the line ``axis = c`` (vectorised).
+
+        Returns ``(value, other)``: the largest size and the other coordinate
+        where it is attained (``value`` 0 and ``other`` NaN where the line
+        misses the diagram).
+
+        Examples
+        --------
+        >>> import icr_regrasp as ir, math
+        >>> sg = ir.switching_graph("builtin:rectangle", 10)
+        >>> g, w = linf_voronoi(sg, 0).best_on_line([1.0], "u")
+        >>> abs(g[0] - math.tan(math.radians(10)) / 2) < 1e-12
+        True
+        """
+        c = np.mod(np.atleast_1d(np.asarray(c, float)), self.perimeter)
+        rows = self.branches(axis)
+        val, oth = _envelope_at(rows, c)
+        # c == 0 and c == L are the same line
+        seam = c == 0.0
+        if seam.any():
+            v2, o2 = _envelope_at(rows, np.full(int(seam.sum()), self.perimeter))
+            better = v2 > val[seam]
+            val[np.flatnonzero(seam)[better]] = v2[better]
+            oth[np.flatnonzero(seam)[better]] = o2[better]
+        return val, oth
+
+
+def linf_voronoi(sg, node: int) -> VoronoiDiagram:
+    """The exact L∞ Voronoi diagram of a node's boundary (cached on ``sg``).
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    node : int
+
+    Returns
+    -------
+    VoronoiDiagram
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> vd = linf_voronoi(sg, 0)
+    >>> vd.edges.shape[1:], vd.sizes.shape[1:]
+    ((2, 2), (2,))
+    """
+    if not 0 <= int(node) < sg.num_nodes:
+        raise InvalidInputError(f"node {node} does not exist (the graph has {sg.num_nodes} nodes)")
+    cache = sg.__dict__.setdefault("_voronoi_cache", {})
+    node = int(node)
+    if node not in cache:
+        cache[node] = _build(sg, node)
+    return cache[node]
+
+
+def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
+    """The optimal switch of edge ``(a, b)`` along ``axis`` by the Voronoi-edge search.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    a, b : int
+        The nodes (``a`` left, ``b`` entered).
+    axis : {"u", "w"}
+        The shared (kept) coordinate.
+    **kw
+        Accepted for interface compatibility with the LP method (ignored).
+
+    Returns
+    -------
+    SwitchResult
+        ``stats`` has ``method="voronoi"``, ``voronoi_edges`` (the branches
+        of both nodes that cross the overlap), ``pairs`` (branch pairs
+        evaluated), ``num_lps`` 0 and ``seconds``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:regular-6", 15)
+    >>> a, b = next(iter(sg.graph.edges))
+    >>> ax = sg.graph.edges[a, b]["axes"][0]
+    >>> r = voronoi_switch(sg, a, b, ax)
+    >>> r.value > 0 and abs(float(sg.icr(*r.center_a)) - r.value) < 1e-9 * sg.perimeter
+    True
+    """
+    from .switch import SwitchResult
+
+    t0 = time.perf_counter()
+    k = _axis(axis)
+    a, b = int(a), int(b)
+    if not sg.graph.has_edge(a, b) or axis not in sg.graph.edges[a, b]["axes"]:
+        raise InvalidInputError(f"nodes {a} and {b} have no {axis}-overlap (not a switching edge "
+                                f"on that axis)")
+    L = sg.perimeter
+    arcs = sg.graph.edges[a, b][f"{axis}_overlap"]
+    ra = linf_voronoi(sg, a).branches(axis, arcs)
+    rb = linf_voronoi(sg, b).branches(axis, arcs)
+    value, c, xa, xb, npairs = _best_pair(ra, rb, L)
+    stats = {"method": "voronoi", "solver": None, "num_lps": 0,
+             "voronoi_edges": int(len(ra) + len(rb)), "pairs": int(npairs)}
+    if not value > 0:
+        stats["seconds"] = time.perf_counter() - t0
+        return SwitchResult(a, b, axis, float("nan"), float("nan"), (np.nan, np.nan),
+                            (np.nan, np.nan), status="infeasible", stats=stats)
+    c = float(np.mod(c, L))
+    ca = [0.0, 0.0]
+    cb = [0.0, 0.0]
+    ca[k], cb[k] = c, c
+    ca[1 - k], cb[1 - k] = float(np.mod(xa, L)), float(np.mod(xb, L))
+    stats["seconds"] = time.perf_counter() - t0
+    return SwitchResult(a, b, axis, float(value), c, tuple(ca), tuple(cb), status="optimal",
+                        stats=stats)
+
+
+# ---------------------------------------------------------------- the search
+
+def _axis(axis):
+    if axis not in _AXIS_INDEX:
+        raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
+    return _AXIS_INDEX[axis]
+
+
+def _arcs_on_line(arcs, L):
+    """Arcs of the circle as closed intervals of ``[0, L]`` (split at the seam)."""
+    out = []
+    for lo, hi in arcs:
+        lo, hi = float(lo), float(hi)
+        if hi > L:
+            out.append((lo, L))
+            out.append((0.0, hi - L))
+        else:
+            out.append((lo, hi))
+    return out
+
+
+def _lin(rows, c):
+    """Value and other coordinate of branch rows at ``c`` (broadcasting, clipped)."""
+    c0, c1 = rows[..., 0], rows[..., 1]
+    span = c1 - c0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lam = np.where(span > 0, (c - c0) / np.where(span > 0, span, 1.0), 0.0)
+    lam = np.clip(lam, 0.0, 1.0)
+    return (rows[..., 2] + lam * (rows[..., 3] - rows[..., 2]),
+            rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
+
+
+def _envelope_at(rows, c):
+    """Upper envelope of the branches at points ``c``: (value, other)."""
+    c = np.asarray(c, float)
+    val = np.zeros(len(c))
+    oth = np.full(len(c), np.nan)
+    if len(rows) == 0 or len(c) == 0:
+        return val, oth
+    step = max(1, _CHUNK // len(rows))
+    for s in range(0, len(c), step):
+        cc = c[s:s + step, None]
+        inside = (rows[None, :, 0] <= cc) & (cc <= rows[None, :, 1])
+        v, x = _lin(rows[None], cc)
+        v = np.where(inside, v, -np.inf)
+        j = np.argmax(v, axis=1)
+        best = v[np.arange(len(cc)), j]
+        ok = best > 0
+        val[s:s + step] = np.where(ok, best, 0.0)
+        oth[s:s + step] = np.where(ok, x[np.arange(len(cc)), j], np.nan)
+    return val, oth
+
+
+def _best_pair(ra, rb, L):
+    """``max_c min(g_a(c), g_b(c))`` over all branch pairs, with its point.
+
+    Returns ``(value, c, x_a, x_b, pairs_evaluated)``.
+    """
+    if len(ra) == 0 or len(rb) == 0:
+        return 0.0, np.nan, np.nan, np.nan, 0
+    # incumbent (a valid lower bound): both envelopes at the ends of the top branches
+    top = 32
+    pts = []
+    for rows in (ra, rb):
+        mx = np.maximum(rows[:, 2], rows[:, 3])
+        sel = np.argsort(-mx)[:top]
+        pts.append(rows[sel, 0])
+        pts.append(rows[sel, 1])
+    pts = np.unique(np.concatenate(pts))
+    va, xa = _envelope_at(ra, pts)
+    vb, xb = _envelope_at(rb, pts)
+    m = np.minimum(va, vb)
+    i0 = int(np.argmax(m))
+    best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
+    # only pairs whose peaks both beat the incumbent can improve it
+    ia = np.flatnonzero(np.maximum(ra[:, 2], ra[:, 3]) > best[0])
+    ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
+    npairs = 0
+    if len(ia) and len(ib):
+        A, B = ra[ia], rb[ib]
+        step = max(1, _CHUNK // (8 * len(B)))
+        for s in range(0, len(A), step):
+            Ai = A[s:s + step, None, :]
+            Bj = B[None, :, :]
+            lo = np.maximum(Ai[..., 0], Bj[..., 0])
+            hi = np.minimum(Ai[..., 1], Bj[..., 1])
+            ok = lo <= hi
+            if not ok.any():
+                continue
+            ii, jj = np.nonzero(ok)
+            npairs += len(ii)
+            Ar, Br = A[s + ii], B[jj]
+            lo, hi = lo[ii, jj], hi[ii, jj]
+            # the five rules for linear pieces: the two ends, the crossing
+            al, _ = _lin(Ar, lo)
+            ah, _ = _lin(Ar, hi)
+            bl, _ = _lin(Br, lo)
+            bh, _ = _lin(Br, hi)
+            dl, dh = al - bl, ah - bh
+            cross = (dl * dh < 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
+            cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
+            va_, xa_ = _lin(Ar[:, None, :], cand)
+            vb_, xb_ = _lin(Br[:, None, :], cand)
+            mm = np.minimum(va_, vb_)
+            flat = int(np.argmax(mm))
+            r, q = divmod(flat, 3)
+            if mm[r, q] > best[0]:
+                best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+    return best[0], best[1], best[2], best[3], npairs
+
+
+# --------------------------------------------------------------- the diagram
+
+def _facets(rep, rel):
+    """Facet normals (F, 6, 2), offsets (F, 6) and a mask of non-duplicate facets."""
+    a, b = rep[:, 0], rep[:, 1]
+    e = b - a
+    me = np.stack([-e[:, 1], e[:, 0]], axis=1)
+    me = me / np.maximum(np.abs(me).sum(1, keepdims=True), np.finfo(float).tiny)
+    F = len(rep)
+    nrm = np.empty((F, 6, 2))
+    nrm[:, 0] = (1.0, 0.0)
+    nrm[:, 1] = (-1.0, 0.0)
+    nrm[:, 2] = (0.0, 1.0)
+    nrm[:, 3] = (0.0, -1.0)
+    nrm[:, 4] = me
+    nrm[:, 5] = -me
+    h = np.maximum(np.einsum("fmk,fk->fm", nrm, a), np.einsum("fmk,fk->fm", nrm, b))
+    ok = np.ones((F, 6), bool)
+    for k in (4, 5):   # m_e of an axis-parallel segment repeats an axis facet
+        ok[:, k] = ~np.any(np.abs(nrm[:, k:k + 1, :] - nrm[:, :4, :]).sum(-1) <= rel, axis=1)
+    return nrm, h, ok
+
+
+def _clip_line(A, B, v0, d, tol, rel):
+    """Interval ``[t_lo, t_hi]`` of ``v0 + t d`` with ``A x <= B`` (rows padded with 0).
+
+    A constraint parallel to the line holds if it holds within ``tol``.
+    """
+    alpha = np.einsum("ckx,cx->ck", A, d)
+    beta = B - np.einsum("ckx,cx->ck", A, v0)
+    par = np.abs(alpha) <= rel
+    # the slack only decides lines along a constraint (a crease on the piece's side)
+    bad = np.any(par & (beta < -tol), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = beta / np.where(par, 1.0, alpha)
+    t_hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
+    t_lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
+    t_lo = np.where(bad, np.inf, t_lo)
+    return t_lo, t_hi
+
+
+def _build(sg, node):
+    t_start = time.perf_counter()
+    G, N = sg.grasps, sg.nodes
+    L = sg.perimeter
+    tol = G.tolerance.length(L)
+    rel = G.tolerance.rel
+    segs = node_boundary(sg, node)
+    K = len(segs)
+    pieces = np.asarray(N.node_pieces[node], dtype=np.int64)
+    # pieces as padded convex polygons (pad by repeating the first vertex)
+    V = G.vertices[pieces]
+    cnt = G.counts[pieces]
+    M = V.shape[1]
+    valid = np.arange(M)[None, :] < cnt[:, None]
+    V = np.where(valid[..., None], V, V[:, :1, :])
+    D = np.roll(V, -1, axis=1) - V
+    x, y = V[..., 0], V[..., 1]
+    orient = np.sign(np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1))
+    nin = np.stack([-D[..., 1], D[..., 0]], axis=-1) * orient[:, None, None]
+    nl = np.linalg.norm(nin, axis=-1, keepdims=True)
+    PA = np.where(nl > 0, -nin / np.where(nl > 0, nl, 1.0), 0.0)      # PA x <= PB
+    PB = np.einsum("pkx,pkx->pk", PA, V)
+    cen = np.einsum("pk,pkx->px", valid, V) / cnt[:, None]             # inside the piece
+    rad = np.abs(V - cen[:, None, :]).max(axis=(1, 2))
+    bmin, bmax = V.min(1), V.max(1)
+    # sites: the boundary replicated by ±L, those within reach of the node
+    rep = (segs[None] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
+    smin, smax = rep.min(1), rep.max(1)
+    reach = L / 2
+    near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)
+    site_id = np.flatnonzero(near)
+    R = rep[near]
+    Rmin, Rmax = smin[near], smax[near]
+    nrm, h, fok = _facets(R, rel)
+    F = len(R)
+    n = len(pieces)
+    empty = _empty(node, L, rep, t_start, n)
+    if F == 0 or n == 0:
+        return empty
+    # --- per piece: sites within the bound U_p (bbox gaps, then exact vertex values)
+    rows_p, rows_f = [], []
+    step = max(1, _CHUNK // (4 * F))
+    for s in range(0, n, step):
+        lo, hi = bmin[s:s + step, None, :], bmax[s:s + step, None, :]
+        gap = np.maximum(np.maximum(smin[near][None] - hi, lo - smax[near][None]), 0.0).max(-1)
+        kk = min(4, F)
+        nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
+        c = cen[s:s + step]
+        fc = (np.einsum("pkmx,px->pkm", nrm[nearest], c) - h[nearest]).max(-1)
+        U0 = np.maximum(fc, 0.0).min(1) + rad[s:s + step]
+        p_, f_ = np.nonzero(gap <= U0[:, None] + tol)
+        rows_p.append(p_ + s)
+        rows_f.append(f_)
+    qp = np.concatenate(rows_p)
+    qf = np.concatenate(rows_f)
+    vals = np.einsum("qmx,qvx->qmv", nrm[qf], V[qp]) - h[qf][:, :, None]     # (Q, 6, M)
+    fv = np.maximum(vals.max(1), 0.0)                                       # f at vertices
+    ub = fv.max(1)                                                          # max of f on piece
+    U = np.full(n, np.inf)
+    np.minimum.at(U, qp, ub)
+    lb = np.maximum(vals.min(2).max(1), 0.0)
+    keep = lb <= U[qp] + tol
+    qp, qf, vals, ub, lb = qp[keep], qf[keep], vals[keep], ub[keep], lb[keep]
+    vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
+    fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
+    # a facet can be active in the piece only if it beats each other facet somewhere
+    fmask &= np.all((vals[:, :, None, :] - vals[:, None, :, :]).max(-1) >= -tol, axis=2)
+    Q = len(qp)
+    # --- pairs of sites in the same piece (qp is sorted by piece)
+    start = np.searchsorted(qp, np.arange(n))
+    size = np.bincount(qp, minlength=n)
+    rank = np.arange(Q) - start[qp]
+    npart = size[qp] - 1 - rank
+    I = np.repeat(np.arange(Q), npart)
+    J = I + 1 + (np.arange(len(I)) - np.repeat(np.cumsum(npart) - npart, npart))
+    # the two sites must be able to tie: neither is above the other on the whole piece
+    ok = (lb[I] <= ub[J] + tol) & (lb[J] <= ub[I] + tol)
+    I, J = I[ok], J[ok]
+    # facet pairs whose crease meets the piece at a level in [max lb, U]
+    pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
+    i, j = I[pi_], J[pi_]
+    diff = vals[i, mi] - vals[j, mj]                                    # (n, M)
+    good = ((diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
+            & (vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol))
+    i, j, mi, mj = i[good], j[good], mi[good], mj[good]
+    ncand = len(i)
+    # group the candidates by the number of sites of their piece (less padding)
+    order = np.argsort(size[qp[i]], kind="stable")
+    i, j, mi, mj = i[order], j[order], mi[order], mj[order]
+    out = []
+    s = 0
+    while s < ncand:
+        g = int(size[qp[i[min(ncand - 1, s + 4096)]]])
+        e = min(ncand, s + max(4096, _CHUNK // (12 * g)))
+        out.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
+                            PA, PB, cen, start, size, tol, rel))
+        s = e
+    edges = [o for o in out if o is not None and len(o[0])]
+    if not edges:
+        return empty
+    E = np.concatenate([o[0] for o in edges])
+    S = np.concatenate([o[1] for o in edges])
+    ES = np.concatenate([o[2] for o in edges])
+    EP = np.concatenate([o[3] for o in edges])
+    ES = site_id[ES]
+    EP = pieces[EP]
+    # vertices: endpoints merged on a tol grid; an edge found twice (two facet
+    # pairs of the same sites on one line, or both sides of a portal) is kept once
+    ends = E.reshape(-1, 2)
+    key = np.round(ends / max(tol, np.finfo(float).tiny)).astype(np.int64)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    _, once = np.unique(np.sort(inv, axis=1), axis=0, return_index=True)
+    once = np.sort(once)
+    E, S, ES, EP, inv = E[once], S[once], ES[once], EP[once], inv[once]
+    verts = ends[first]
+    stats = {"pieces": n, "sites_per_piece": Q / n, "candidates": int(ncand),
+             "seconds": time.perf_counter() - t_start}
+    return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats)
+
+
+def _empty(node, L, rep, t_start, n):
+    return VoronoiDiagram(node, L, rep, np.zeros((0, 2, 2)), np.zeros((0, 2)),
+                          np.zeros((0, 2), np.int64), np.zeros(0, np.int64), np.zeros((0, 2)),
+                          np.zeros((0, 2), np.int64),
+                          {"pieces": n, "sites_per_piece": 0.0, "candidates": 0,
+                           "seconds": time.perf_counter() - t_start})
+
+
+def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, start, size,
+             tol, rel):
+    """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
+    fi, fj, p = qf[i], qf[j], qp[i]
+    npl, hp = nrm[fi, mi], h[fi, mi]
+    nq, hq = nrm[fj, mj], h[fj, mj]
+    g = npl - nq
+    gn = np.linalg.norm(g, axis=1)
+    # planes whose gradients differ by less than rel: no crease (a kink of slope < rel)
+    ok = gn > rel
+    if not ok.any():
+        return None
+    sel = np.flatnonzero(ok)
+    i, j, mi, mj, fi, fj, p = i[sel], j[sel], mi[sel], mj[sel], fi[sel], fj[sel], p[sel]
+    npl, hp, g, gn = npl[sel], hp[sel], g[sel], gn[sel]
+    d = np.stack([-g[:, 1], g[:, 0]], axis=1) / gn[:, None]
+    v0 = g * ((hp - hq[sel]) / gn ** 2)[:, None]
+    v0 = v0 + np.einsum("cx,cx->c", cen[p] - v0, d)[:, None] * d      # foot of the centroid
+    # constraints: inside the piece; facet mi active for f_i, mj for f_j
+    Ai = nrm[fi] - nrm[fi, mi][:, None, :]
+    Bi = h[fi] - h[fi, mi][:, None]
+    Aj = nrm[fj] - nrm[fj, mj][:, None, :]
+    Bj = h[fj] - h[fj, mj][:, None]
+    A = np.concatenate([PA[p], Ai, Aj], axis=1)
+    B = np.concatenate([PB[p], Bi, Bj], axis=1)
+    t_lo, t_hi = _clip_line(A, B, v0, d, tol, rel)
+    live = t_hi - t_lo > tol
+    if not live.any():
+        return None
+    sel = np.flatnonzero(live)
+    i, j, fi, fj, p = i[sel], j[sel], fi[sel], fj[sel], p[sel]
+    npl, hp, v0, d, t_lo, t_hi = npl[sel], hp[sel], v0[sel], d[sel], t_lo[sel], t_hi[sel]
+    C = len(sel)
+    # subtract the open intervals where another site of the piece is strictly smaller;
+    # a site whose distance bound on the segment exceeds the crease's top cannot be
+    pa = v0 + t_lo[:, None] * d
+    pb = v0 + t_hi[:, None] * d
+    top = np.maximum(np.einsum("cx,cx->c", npl, pa), np.einsum("cx,cx->c", npl, pb)) - hp
+    cc = np.repeat(np.arange(C), size[p])
+    gq = start[p][cc] + (np.arange(len(cc)) - np.repeat(np.cumsum(size[p]) - size[p], size[p]))
+    gf = qf[gq]
+    lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
+    gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
+    near = (np.maximum(gap, lbq[gq]) < top[cc] - tol) & (gf != fi[cc]) & (gf != fj[cc])
+    cc, gf = cc[near], gf[near]
+    dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
+    dh = h[gf] - hp[cc][:, None]
+    alpha = np.einsum("nmx,nx->nm", dn, d[cc])
+    beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
+    par = np.abs(alpha) <= rel
+    never = np.any(par & (beta <= tol), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = beta / np.where(par, 1.0, alpha)
+    hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
+    lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
+    lo = np.maximum(lo, t_lo[cc])
+    hi = np.minimum(hi, t_hi[cc])
+    live = ~never & (lo < hi)
+    cc, lo, hi = cc[live], lo[live], hi[live]
+    # per candidate: the removed intervals sorted, the running max of their ends, the gaps
+    cnt = np.bincount(cc, minlength=C)
+    kmax = int(cnt.max()) if C else 0
+    order = np.lexsort((lo, cc))
+    cc, lo, hi = cc[order], lo[order], hi[order]
+    slot = np.arange(len(cc)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    LO = np.full((C, kmax), np.inf)
+    HI = np.full((C, kmax), -np.inf)
+    LO[cc, slot] = lo
+    HI[cc, slot] = hi
+    HI = np.maximum.accumulate(HI, axis=1) if kmax else HI
+    gs = np.concatenate([t_lo[:, None], np.maximum(HI, t_lo[:, None])], axis=1)   # (C, k+1)
+    ge = np.concatenate([LO, t_hi[:, None]], axis=1)
+    keep = np.isfinite(ge)                      # a gap ends at a real interval or at t_hi
+    ge = np.minimum(ge, t_hi[:, None])
+    keep &= ge - gs > tol
+    rr, kk = np.nonzero(keep)
+    ta, tb = gs[rr, kk], ge[rr, kk]
+    pa = v0[rr] + ta[:, None] * d[rr]
+    pb = v0[rr] + tb[:, None] * d[rr]
+    E = np.stack([pa, pb], axis=1)
+    sz = np.stack([np.einsum("cx,cx->c", npl[rr], pa) - hp[rr],
+                   np.einsum("cx,cx->c", npl[rr], pb) - hp[rr]], axis=1)
+    return E, sz, np.stack([fi[rr], fj[rr]], axis=1), p[rr]
