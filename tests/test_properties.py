@@ -138,11 +138,14 @@ def test_every_plan_passes_the_checker(P, alpha, seed):
     assume(len(ok) >= 2)
     for a, b in rng.choice(ok, size=(5, 2)):
         start, goal = (float(u[a]), float(w[a])), (float(u[b]), float(w[b]))
-        same = sg.component_of(int(nodes[a])) == sg.component_of(int(nodes[b]))
+        # the goal is reached with either finger on either position
+        mirror = sg.node_at(goal[1], goal[0])
+        same = sg.component_of(int(nodes[a])) in {
+            sg.component_of(int(nodes[b])), sg.component_of(mirror)}
         if not same:
             with pytest.raises(ir.NoRegraspSequence):
                 ir.plan_regrasp(sg, start=start, goal=goal)
             continue
         plan = ir.plan_regrasp(sg, start=start, goal=goal)
         report = ir.check_plan(P, alpha, plan)
-        assert report is None or bool(getattr(report, "ok", report))
+        assert report.ok, str(report)
