@@ -66,6 +66,23 @@ def _figure(ncols, width=4.2, height=3.4):
     return fig, [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
 
 
+def _scale_counts(ax, values):
+    """Symmetric-log y when the counts span more than two decades (0 stays drawable)."""
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if len(v) and v.max() > 100 * max(v[v > 0].min() if np.any(v > 0) else 1.0, 1.0):
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylim(bottom=0)
+
+
+def _n_axis(ax, ns):
+    """Log x axis labelled with the sizes themselves (when there are few)."""
+    ax.set_xscale("log")
+    ns = sorted({int(n) for n in ns if n})
+    if 0 < len(ns) <= 12:
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.set_xticks([], minor=True)
+
+
 def _legend(ax, max_entries=40):
     handles, labels = ax.get_legend_handles_labels()
     if labels:
@@ -98,6 +115,7 @@ def plot_counts_vs_angle(rows):
                     ls="-" if k < 20 else "--", label=s)
         ax.set_xlabel("half-angle α (°)")
         ax.set_ylabel(label)
+        _scale_counts(ax, [r[key] for r in rows])
         ax.grid(alpha=0.3)
     _legend(axes[0])
     fig.suptitle("Switching graph against the friction half-angle")
@@ -138,9 +156,10 @@ def plot_counts_vs_n(rows):
             k = angles.index(a)
             ax.plot(x, y, marker="osD^v"[k % 5], ms=3, lw=1, ls=styles[k % 4],
                     color=f"C{fams.index(fam) % 10}", label=f"{fam}, {a:g}°")
-        ax.set_xscale("log")
+        _n_axis(ax, [r["n"] for r in rows])
         ax.set_xlabel("n (edges)")
         ax.set_ylabel(label)
+        _scale_counts(ax, [r[key] for r in rows])
         ax.grid(alpha=0.3, which="both")
     _legend(axes[0])
     fig.suptitle("Switching graph against the number of edges")
@@ -179,7 +198,7 @@ def plot_time_vs_n(rows):
             ax.scatter(n, t, s=10, color=colour)
             xs = np.geomspace(n[n > 0].min(), n.max(), 50)
             ax.plot(xs, c * xs ** ex, color=colour, lw=1, label=f"{a:g}°: t ∝ n^{ex:.2f}")
-        ax.set_xscale("log")
+        _n_axis(ax, [r["n"] for r in rows])
         ax.set_yscale("log")
         ax.set_xlabel("n (edges)")
         ax.set_ylabel("time (s)")
