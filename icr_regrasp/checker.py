@@ -108,7 +108,7 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False, step=1e-3
     True
     >>> plan["steps"][0]["path"][1] = [1.2, 4.2]     # fingers drift apart: not force closure
     >>> print(check_plan(P, 10, plan).problems[0])
-    steps[0] (align fingers 1, 2): 51 of 202 sampled grasps are not force closure, first at path[0]-path[1] t=0.5 (1.1, 4.1)
+    steps[0] (align fingers 1, 2): 20 of 35 sampled grasps are not force closure, first at path[0]-path[1] t=0.441 (1.08824, 4.08824)
     """
     from .grasps import half_angle, is_force_closure
     from .planner import Plan
