@@ -73,7 +73,7 @@ def main(out_dir="."):
 
     (out / "robust-plan.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
     plot_storyboard(sg.polygon, d).savefig(out / "robust-storyboard.png", dpi=90)
-    animate_plan(sg.polygon, d, out / "robust-plan.gif", fps=12, frames_per_step=8)
+    animate_plan(sg.polygon, d, out / "robust-plan.gif", fps=8, frames_per_step=5, dpi=60)
     for name in ("robust-plan.json", "robust-storyboard.png", "robust-plan.gif"):
         print(f"wrote {out / name}")
     return 0

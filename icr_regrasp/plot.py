@@ -625,7 +625,7 @@ def _step_title(k, st):
 def _draw_region(ax, polygon, c, t, color):
     """An independent contact region: the boundary within ±t of arc length c."""
     xy = _boundary_path(polygon, c - t, c + t)
-    ax.plot(xy[:, 0], xy[:, 1], color=color, linewidth=5, alpha=0.45, solid_capstyle="butt",
+    ax.plot(xy[:, 0], xy[:, 1], color=color, linewidth=8, alpha=0.5, solid_capstyle="butt",
             gid="contact region", zorder=4)
 
 
