@@ -2,11 +2,11 @@
 
     python examples/sweep.py [OUT_DIR]
 
-Runs :func:`icr_regrasp.sweep.sweep` over three shape sizes of two families at
+Runs :func:`icr_regrasp.experiments.sweep` over three shape sizes of two families at
 three half-angles, in this process (``scheduler="synchronous"``; leave it out
 to run on a local Dask cluster), writes ``sweep.csv`` and the sweep plots into
 OUT_DIR (default: the current folder) and prints the tables.  Exits 0 with a
-message if this installation has no ``icr_regrasp.sweep`` yet.
+message if this installation has no ``icr_regrasp.experiments`` yet.
 """
 
 import sys
@@ -15,9 +15,9 @@ from pathlib import Path
 
 def main(out_dir="."):
     try:
-        from icr_regrasp.sweep import format_tables, sweep
+        from icr_regrasp.experiments import format_tables, sweep
     except ImportError:
-        print("this icr_regrasp has no icr_regrasp.sweep yet: nothing to do")
+        print("this icr_regrasp has no icr_regrasp.experiments yet: nothing to do")
         return 0
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

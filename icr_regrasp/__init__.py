@@ -25,7 +25,7 @@ _EXPORTS = {
     "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
     "planner": ["Plan", "plan_regrasp", "example_query", "path_clearance"],
     "checker": ["CheckReport", "PlanCheckError", "check_plan"],
-    "sweep": ["sweep", "read_results"],
+    "experiments": ["sweep", "read_results"],
     "shapeio": ["load_folder", "read_svg", "from_image"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}

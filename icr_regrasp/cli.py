@@ -283,7 +283,7 @@ def _cmd_bench(args):
 
 def _cmd_sweep(args):
     from .errors import InvalidInputError
-    from .sweep import format_tables, margins_available, sweep
+    from .experiments import format_tables, margins_available, sweep
 
     if args.resume and not args.out:
         raise InvalidInputError("--resume needs --out FILE.csv (the results to resume)")

@@ -128,8 +128,8 @@ class GraspSet:
 
     @property
     def half_angle_deg(self) -> float:
-        """Friction-cone half-angle in degrees."""
-        return math.degrees(self.alpha)
+        """Friction-cone half-angle in degrees (as given, when given in degrees)."""
+        return getattr(self, "_deg", None) or math.degrees(self.alpha)
 
     @property
     def num_pieces(self) -> int:
@@ -391,7 +391,10 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         counts = np.zeros(0, np.int64)
         H = np.zeros((0, 4, 3))
         whole = np.zeros(0, bool)
-    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole)
+    G = GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole)
+    if half_angle_deg is not None:  # report the angle as given, not via radians
+        G._deg = float(half_angle_deg)
+    return G
 
 
 def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, tolerance=None):

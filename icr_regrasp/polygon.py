@@ -212,6 +212,10 @@ def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
         from .shapes import builtin
 
         return builtin(s[len("builtin:"):], tolerance=tolerance)
+    if s.lower().endswith(".svg"):
+        from .shapeio import read_svg
+
+        return read_svg(s, tolerance=tolerance)
     return Polygon.from_file(s, tolerance=tolerance)
 
 

@@ -1,4 +1,4 @@
-"""Plots of sweep results (rows of :func:`icr_regrasp.sweep.sweep` or its CSV).
+"""Plots of sweep results (rows of :func:`icr_regrasp.experiments.sweep` or its CSV).
 
 * :func:`plot_counts_vs_angle` — #node, #edge and #CC against the half-angle, one line per shape;
 * :func:`plot_counts_vs_n` — the same against n, one line per (family, half-angle);

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-sw = importlib.import_module("icr_regrasp.sweep")
+sw = importlib.import_module("icr_regrasp.experiments")
 from icr_regrasp.cli import main
 
 from conftest import L_SHAPE

@@ -25,7 +25,6 @@ import logging
 import os
 import sys
 import time
-import types
 from pathlib import Path
 
 import numpy as np
@@ -488,18 +487,3 @@ def format_tables(rows, *, margins=False) -> str:
         out.append("")
     return "\n".join(out).rstrip("\n")
 
-
-class _CallableModule(types.ModuleType):
-    """This module, callable as :func:`sweep`.
-
-    The package exports the function ``icr_regrasp.sweep``, and Python's import
-    system sets the package attribute of the same name to this module once
-    ``icr_regrasp.sweep`` is imported; making the module callable keeps
-    ``ir.sweep(...)`` working whichever of the two the attribute holds.
-    """
-
-    def __call__(self, *args, **kwargs):
-        return sweep(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
