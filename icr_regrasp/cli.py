@@ -31,13 +31,13 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or EXIT_OK)
     except NoRegraspSequence as err:
-        print(f"icr-regrasp: no regrasp sequence: {err}", file=sys.stderr)
+        print(f"icr-regrasp: no regrasp sequence: {_one_line(err)}", file=sys.stderr)
         return EXIT_NO_SEQUENCE
     except IcrRegraspError as err:
-        print(f"icr-regrasp: error: {err}", file=sys.stderr)
+        print(f"icr-regrasp: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as err:
-        print(f"icr-regrasp: error: {err}", file=sys.stderr)
+        print(f"icr-regrasp: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("icr-regrasp: interrupted", file=sys.stderr)
@@ -45,6 +45,11 @@ def main(argv=None) -> int:
 
 
 # ------------------------------------------------------------ helpers
+def _one_line(err) -> str:
+    """An error message on one line, whatever the library that wrote it."""
+    return " ".join(str(err).split())
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with exit code 2 and a one-line message (its default is the same code)."""
 

@@ -295,6 +295,11 @@ def _check_clearance(v: np.ndarray, eps: float) -> None:
                                   f"(closer than {eps:.3g})")
 
 
+def _one_line(err) -> str:
+    """A library's error message on one line (GEOS ends its messages with a newline)."""
+    return " ".join(str(err).split())
+
+
 def _format_of(p: Path, text: str) -> str:
     ext = p.suffix.lower()
     if ext == ".json":
@@ -315,7 +320,7 @@ def _parse_json(text, source):
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
-        raise ShapeFileError(f"{source}: not valid JSON: {err}") from err
+        raise ShapeFileError(f"{source}: not valid JSON: {_one_line(err)}") from err
     except RecursionError as err:
         raise ShapeFileError(f"{source}: not valid JSON: nested too deeply") from err
     name = None
@@ -369,7 +374,7 @@ def _parse_csv(text, source):
     try:
         return _csv_rows(text, source), None
     except csv.Error as err:
-        raise ShapeFileError(f"{source}: malformed CSV: {err}") from err
+        raise ShapeFileError(f"{source}: malformed CSV: {_one_line(err)}") from err
 
 
 def _csv_rows(text, source):
@@ -399,7 +404,7 @@ def _parse_wkt(text, source):
         with np.errstate(invalid="ignore"):
             g = shapely.from_wkt(text.strip())
     except (ShapelyError, ValueError) as err:
-        raise ShapeFileError(f"{source}: malformed WKT: {err}") from err
+        raise ShapeFileError(f"{source}: malformed WKT: {_one_line(err)}") from err
     if g is None:
         raise ShapeFileError(f"{source}: malformed WKT: no geometry")
     if g.geom_type in ("MultiPolygon", "GeometryCollection", "MultiLineString"):

@@ -307,6 +307,9 @@ def test_csv_nan_is_a_polygon_error():
     ("", "<text>: malformed WKT: ParseException: Expected word but encountered end of stream"),
     ("garbage", "<text>: malformed WKT: ParseException: Unknown type: 'GARBAGE'"),
     ("POINT (1 2)", "<text>: expected one POLYGON or LINEARRING, got Point"),
+    # GEOS ends this message with a newline: the message stays on one line
+    ("POLYGON ((0 0))", "<text>: malformed WKT: IllegalArgumentException: "
+                        "point array must contain 0 or >1 elements"),
     ("POLYGON ((0 0, 9 0, 9 9, 0 9, 0 0), (1 1, 2 1, 2 2, 1 2, 1 1))",
      "<text>: the polygon has 1 hole(s); only simple polygons without holes are supported"),
     ("MULTIPOLYGON (((0 0, 1 0, 0 1, 0 0)), ((5 5, 6 5, 5 6, 5 5)))",
