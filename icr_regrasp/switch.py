@@ -304,6 +304,7 @@ class _Context:
         G, P = sg.grasps, sg.polygon
         self.n, self.L = P.n, P.perimeter
         self.cum = P.cumulative
+        self._cum = self.cum.tolist()
         self.tol = G.tolerance.length(self.L)
         swap = axis == "w"
         cells = G.cells[:, ::-1] if swap else G.cells
@@ -328,6 +329,8 @@ class _Context:
         self._rows = {}
 
     def X(self, k):
+        if isinstance(k, (int, np.integer)):
+            return self._cum[k % self.n] + (k // self.n) * self.L
         k = np.asarray(k)
         return self.cum[k % self.n] + (k // self.n) * self.L
 
@@ -449,9 +452,19 @@ class _Stack:
         import cvxpy as cp
         from scipy import sparse
 
-        nv = [G.shape[1] for G, _ in probs]
+        nv = np.array([G.shape[1] for G, _ in probs])
+        nr = np.array([len(hh) for _, hh in probs])
         off = np.r_[0, np.cumsum(nv)]
-        Gs = sparse.block_diag([sparse.csr_matrix(G) for G, _ in probs], format="csr")
+        roff = np.r_[0, np.cumsum(nr)]
+        # one COO matrix for the block-diagonal stack (scipy.sparse.block_diag is slow
+        # for many tiny blocks)
+        vals = np.concatenate([G.ravel() for G, _ in probs])
+        rows = np.concatenate([np.repeat(np.arange(roff[k], roff[k + 1]), nv[k])
+                               for k in range(len(probs))])
+        cols = np.concatenate([np.tile(np.arange(off[k], off[k + 1]), nr[k])
+                               for k in range(len(probs))])
+        nzm = vals != 0
+        Gs = sparse.csr_matrix((vals[nzm], (rows[nzm], cols[nzm])), shape=(roff[-1], off[-1]))
         h = np.concatenate([hh for _, hh in probs])
         z = cp.Variable(int(off[-1]))
         tidx = off[1:] - 1
@@ -543,6 +556,10 @@ def _node_blocks(ctx, task, node, i0, i1):
     span = 1
     while span < n and float(ctx.X(span) - ctx.X(1)) <= 2 * tau:
         span += 1
+    # the largest half-side a square centred in the arc fits into the columns
+    xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
+    xc = min(max(0.5 * (xl + xr), task.s), task.e)
+    xfit = min(xc - xl, xr - xc)
     out = []
     for r0, r1 in _runs(rows, n, span):
         for j0 in range(r0, r1 + 1):
@@ -550,6 +567,11 @@ def _node_blocks(ctx, task, node, i0, i1):
                 break
             j1 = j0
             while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
+                # a square in the block is no larger than half the block: skip blocks that
+                # cannot beat the incumbent of an earlier round
+                if min(xfit, 0.5 * (ctx.X(j1 + 1) - ctx.X(j0))) <= task.best:
+                    j1 += 1
+                    continue
                 key = (node, i0, i1, j0, j1)
                 if key not in task._v:
                     box = (max(float(ctx.X(i0)), task.s), min(float(ctx.X(i1 + 1)), task.e),
