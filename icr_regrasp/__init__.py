@@ -23,6 +23,8 @@ _EXPORTS = {
     "plot": ["plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
              "plot_switching_graph", "plot_storyboard", "animate_plan"],
     "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
+    "switch": ["SwitchResult", "optimal_switch", "switch_margins"],
+    "voronoi": ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"],
     "planner": ["Plan", "plan_regrasp", "example_query", "path_clearance"],
     "checker": ["CheckReport", "PlanCheckError", "check_plan"],
     "experiments": ["sweep", "read_results"],

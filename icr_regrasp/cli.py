@@ -279,6 +279,40 @@ def _demo_pictures(sg, out_dir, plan=None):
     print(f"the grasp-space picture is {os.path.abspath(path)}")
 
 
+def _cmd_margins(args):
+    import csv
+
+    from .switch import switch_margins
+
+    sg = _graph(args)
+    t0 = time.perf_counter()
+    res = switch_margins(sg, method=args.method, solver=args.solver)
+    total = time.perf_counter() - t0
+    head = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds"]
+    rows = []
+    for (a, b, axis), r in res.items():
+        (c, xa, t), (_c, xb, _t) = r.squares()
+        rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
+                     r.stats.get("seconds", "")])
+    print(f"{sg.polygon.name}: {len(rows)} switches (edge, axis), half-angle {args.half_angle:g}°, "
+          f"method {args.method}, {total:.3f} s")
+    print(f"{'a':>5}{'b':>5} {'axis':<5}{'t*':>12}  {'square a [c, x_a, t]':<36}"
+          f"{'square b [c, x_b, t]':<36}{'LPs':>6}{'ms':>9}")
+    for a, b, axis, t, c, xa, xb, st, lps, sec in rows:
+        sq_a = f"[{c:.6g}, {xa:.6g}, {t:.6g}]"
+        sq_b = f"[{c:.6g}, {xb:.6g}, {t:.6g}]"
+        ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
+        flag = "" if st == "optimal" else f"  ({st})"
+        print(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{lps!s:>6}{ms}{flag}")
+    if args.csv:
+        with open(args.csv, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(head)
+            w.writerows(rows)
+        print(f"wrote {args.csv}")
+    return EXIT_OK
+
+
 def _cmd_bench(args):
     from .bench import run_bench
 
@@ -380,6 +414,15 @@ def _parser():
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
     an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
     an.set_defaults(func=_cmd_animate)
+
+    mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
+    _add_shape(mg)
+    mg.add_argument("--method", choices=["lp", "voronoi"], default="lp",
+                    help="exact method: block LPs (default) or the L-infinity Voronoi search")
+    mg.add_argument("--solver", default="CLARABEL", metavar="NAME",
+                    help="cvxpy LP solver for --method lp (default CLARABEL)")
+    mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
+    mg.set_defaults(func=_cmd_margins)
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
     b.add_argument("--quick", action="store_true", help="a short smoke run")
