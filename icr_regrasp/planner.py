@@ -242,8 +242,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
     g = _grasp_arg(goal, "goal")
     R = _routes(sg)
     L = sg.perimeter
-    sp = [int(k) for k in sg.grasps.locate([s[0], s[1]], [s[1], s[0]])]
-    gp = [int(k) for k in sg.grasps.locate([g[0], g[1]], [g[1], g[0]])]
+    found = sg.grasps.locate([s[0], s[1], g[0], g[1]], [s[1], s[0], g[1], g[0]])
+    sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
     if sp[0] < 0:
         raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
                               "force closure")
@@ -269,9 +269,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
             f"the start ({s[0]:.6g}, {s[1]:.6g}) lies in node(s) {sorted(set(s_nodes))} of "
             f"component(s) {cs} and the goal ({g[0]:.6g}, {g[1]:.6g}) in node(s) "
             f"{sorted(set(g_nodes))} of component(s) {cg} of the switching graph")
-    starts = [(sp[0], (1, 2), _lift(sg, sp[0], (s[0], s[1]))),
-              (sp[1], (2, 1), _lift(sg, sp[1], (s[1], s[0])))]
-    goals = [(gp[0], _lift(sg, gp[0], (g[0], g[1]))), (gp[1], _lift(sg, gp[1], (g[1], g[0])))]
+    lifted = _lift_many(sg, np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
+    starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
+    goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
     chain = R.shortest(d_s, d_g, int(D), sw, starts, goals)
     steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
     rob = None
@@ -374,6 +374,12 @@ class _Routes:
         self.adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]],
                                                        np.r_[ed[:, 1], ed[:, 0]])), shape=(m, m))
         self._switch = None
+        self._nbrs = None
+        # exact clearance of the centre-gate segments (same order as base_w)
+        nodes_q = N.piece_node[self.pa].astype(np.int64)
+        ca = _segment_clearance_by_node(sg, nodes_q, C[self.pa], self.gate_a)
+        cb = _segment_clearance_by_node(sg, nodes_q, C[self.pb], self.gate_b)
+        self.gate_seg_clear = np.r_[ca, ca, cb, cb]
         self.seconds = {"routes": time.perf_counter() - t0}
 
     # ------------------------------------------------------------ switches
@@ -395,65 +401,107 @@ class _Routes:
 
     # ---------------------------------------------------------------- BFS
     def layers(self, s_nodes, g_nodes, edge_ok=None):
-        """Breadth-first distances from the start nodes and from the goal nodes."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import shortest_path
+        """Breadth-first distances (switch counts) from the start nodes and from the goal nodes."""
+        if edge_ok is None:
+            nbrs = self.nbrs
+        else:
+            nbrs = [[] for _ in range(self.sg.num_nodes)]
+            for a, b in edge_ok:
+                nbrs[a].append(b)
+                nbrs[b].append(a)
+        return _bfs(nbrs, set(s_nodes)), _bfs(nbrs, set(g_nodes))
 
-        adj = self.adj
-        if edge_ok is not None:
-            m = self.sg.num_nodes
-            ed = np.array(sorted(edge_ok), dtype=np.int64).reshape(-1, 2)
-            adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]],
-                                                      np.r_[ed[:, 1], ed[:, 0]])), shape=(m, m))
-        ds = shortest_path(adj, unweighted=True, directed=False, indices=sorted(set(s_nodes)))
-        dg = shortest_path(adj, unweighted=True, directed=False, indices=sorted(set(g_nodes)))
-        return np.atleast_2d(ds).min(0), np.atleast_2d(dg).min(0)
+    @property
+    def nbrs(self):
+        if self._nbrs is None:
+            self._nbrs = [list(self.sg.graph.neighbors(v)) for v in range(self.sg.num_nodes)]
+        return self._nbrs
 
     # ------------------------------------------------------------ Dijkstra
+    def _static(self, sw):
+        """The point graph for one switch table, as a CSR matrix built once.
+
+        Vertices: piece centres, gates, directed switch vertices (a→b, b→a),
+        a source joined to every centre and every centre joined to a sink (those
+        weights are infinite until a query sets its start and goal).  Also the
+        exact clearance of every static segment, per CSR entry.
+        """
+        if sw.static is not None:
+            return sw.static
+        from scipy.sparse import coo_matrix
+
+        P, Q, C = self.P, self.Q, self.centre
+        S = len(sw.a)
+        V = P + Q + 2 * S
+        src, snk = V, V + 1
+        vid = P + Q + np.arange(2 * S)
+        pa, pb = np.r_[sw.pa, sw.pb], np.r_[sw.pb, sw.pa]
+        va, vb = np.r_[sw.va, sw.vb].reshape(-1, 2), np.r_[sw.vb, sw.va].reshape(-1, 2)
+        ks = np.arange(P)
+        rows = np.r_[self.base_r, pa, vid, np.full(P, src), ks]
+        cols = np.r_[self.base_c, vid, pb, ks, np.full(P, snk)]
+        w = np.r_[self.base_w, np.abs(va - C[pa]).sum(1), np.abs(vb - C[pb]).sum(1),
+                  np.full(2 * P, np.inf)]
+        # exact clearance of the static segments
+        nodes = self.sg.nodes.piece_node
+        sw_p0 = np.r_[C[sw.pa], C[sw.pb]].reshape(-1, 2)
+        sw_p1 = np.r_[sw.va, sw.vb].reshape(-1, 2)
+        sw_n = nodes[np.r_[sw.pa, sw.pb]].astype(np.int64)
+        sclr = _segment_clearance_by_node(self.sg, sw_n, sw_p0, sw_p1)
+        sa_, sb_ = sclr[:S], sclr[S:]
+        clr = np.r_[self.gate_seg_clear, np.r_[sa_, sb_], np.r_[sb_, sa_], np.full(2 * P, np.inf)]
+        m = coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                       shape=(V + 2, V + 2)).tocsr()
+        m.sort_indices()
+        perm = m.data.astype(np.int64) - 1          # CSR entry -> COO entry
+        row_of = np.repeat(np.arange(V + 2), np.diff(m.indptr))
+        vnode = np.r_[self.vnode, np.zeros(2 * S + 2, np.int64)]
+        st = {"V": V, "indptr": m.indptr, "indices": m.indices, "data": w[perm],
+              "clear": clr[perm], "rows": row_of, "cols": m.indices.astype(np.int64),
+              "vnode": vnode, "src_pos": m.indptr[src] + np.arange(P),
+              "snk_pos": None, "va": va, "vb": vb, "pa": pa, "pb": pb}
+        # position of entry (k -> sink) for each centre k: the last entry of row k
+        st["snk_pos"] = m.indptr[1:P + 1] - 1
+        st["keys"] = row_of * (V + 2) + st["cols"]     # sorted: CSR order
+        sw.static = st
+        return st
+
     def shortest(self, d_s, d_g, D, sw, starts, goals):
         """Least-travel vertex chain with exactly ``D`` switches (Dijkstra on the layers)."""
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
+        st = self._static(sw)
         P, Q = self.P, self.Q
+        V = st["V"]
         on = np.isfinite(d_s) & np.isfinite(d_g) & (d_s + d_g == D)
         S = len(sw.a)
-        # directed switch vertices: a -> b and b -> a
-        sa = np.r_[sw.a, sw.b]
-        sb = np.r_[sw.b, sw.a]
-        pa = np.r_[sw.pa, sw.pb]
-        pb = np.r_[sw.pb, sw.pa]
-        wa = np.r_[sw.wa_travel, sw.wb_travel]
-        wb = np.r_[sw.wb_travel, sw.wa_travel]
-        ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1) if S else np.zeros(0, bool)
+        sa, sb = np.r_[sw.a, sw.b], np.r_[sw.b, sw.a]
+        ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1)
         if sw.ok is not None:
             ok_sw &= np.r_[sw.ok, sw.ok]
-        V = P + Q + 2 * S
-        src, snk = V, V + 1
-        vid = P + Q + np.arange(2 * S)
-        allowed = np.r_[on[self.vnode], ok_sw, True, True]
-        r = [self.base_r, pa, vid]
-        c = [self.base_c, vid, pb]
-        w = [self.base_w, wa, wb]
+        allowed = np.r_[on[st["vnode"][:P + Q]], ok_sw, True, True]
+        data = st["data"].copy()
+        data[~(allowed[st["rows"]] & allowed[st["cols"]])] = np.inf
         for k, _f, v in starts:
-            r.append([src]), c.append([k]), w.append([np.abs(v - self.centre[k]).sum()])
+            data[st["src_pos"][k]] = np.abs(v - self.centre[k]).sum()
         for k, v in goals:
-            r.append([k]), c.append([snk]), w.append([np.abs(v - self.centre[k]).sum()])
-        r, c, w = np.concatenate(r), np.concatenate(c), np.concatenate(w)
-        keep = allowed[r] & allowed[c]
-        mat = csr_matrix((w[keep], (r[keep], c[keep])), shape=(V + 2, V + 2))
-        dist, pred = dijkstra(mat, directed=True, indices=src, return_predecessors=True)
-        if not np.isfinite(dist[snk]):  # pragma: no cover - BFS said reachable
+            data[st["snk_pos"][k]] = np.abs(v - self.centre[k]).sum()
+        mat = csr_matrix((data, st["indices"], st["indptr"]), shape=(V + 2, V + 2))
+        dist, pred = dijkstra(mat, directed=True, indices=V, return_predecessors=True)
+        del S
+        if not np.isfinite(dist[V + 1]):  # pragma: no cover - BFS said reachable
             raise NoRegraspSequence("no route through the pieces (internal inconsistency)")
-        chain = [snk]
-        while chain[-1] != src:
+        chain = [V + 1]
+        while chain[-1] != V:
             chain.append(int(pred[chain[-1]]))
         chain.reverse()
         return chain
 
     # --------------------------------------------------------------- steps
     def steps(self, chain, sw, starts, goals, *, robust):
-        """Turn a vertex chain into align and switch steps."""
+        """Turn a vertex chain into align and switch steps (with their clearances)."""
+        st_ = self._static(sw)
         P, Q, L = self.P, self.Q, self.L
         S = len(sw.a)
         first = chain[1]
@@ -461,14 +509,18 @@ class _Routes:
         free = ({1, 2, 3} - set(fingers)).pop()
         fingers = list(fingers)
         steps = []
-        pts, node_pts = [np.asarray(v0, float)], None
         cur, shift = k0, np.zeros(2)
-        pts.append(self.centre[cur] + shift)
-        del node_pts
-        for x in chain[2:]:
+        pts = [np.asarray(v0, float), self.centre[cur] + shift]
+        ends = [(cur, np.asarray(v0, float), self.centre[cur].copy())]   # segments to measure
+        clr = math.inf
+        # static clearance of every consecutive pair of the chain (one lookup for all)
+        ch = np.asarray(chain[1:], np.int64)
+        pos = np.searchsorted(st_["keys"], ch[:-1] * (st_["V"] + 2) + ch[1:])
+        pair_clr = st_["clear"][np.minimum(pos, len(st_["keys"]) - 1)].tolist()
+        for i, x in enumerate(chain[2:]):
+            if x < P + Q + 2 * S:
+                clr = min(clr, pair_clr[i])
             if x < P:
-                if x != cur:  # pragma: no cover - the graph only joins a piece to its gates
-                    raise RuntimeError("route left its piece")
                 continue
             if x < P + Q:
                 q = x - P
@@ -484,43 +536,81 @@ class _Routes:
                 continue
             if x < P + Q + 2 * S:
                 s = x - P - Q
-                fwd = s < S
                 e = s % S
-                va, vb = (sw.va[e], sw.vb[e]) if fwd else (sw.vb[e], sw.va[e])
-                pb = int(sw.pb[e] if fwd else sw.pa[e])
-                node = int(sw.a[e] if fwd else sw.b[e])
+                va, vb, pb = st_["va"][s], st_["vb"][s], int(st_["pb"][s])
                 pts.append(va + shift)
-                steps.append(self._align(fingers, pts, node))
+                steps.append(self._align(fingers, pts, cur, clr, ends))
                 ax = int(sw.axis[e])
                 keep, release = (fingers[0], fingers[1]) if ax == 0 else (fingers[1], fingers[0])
                 oth = 1 - ax
-                st = {"kind": "switch", "keep": keep, "release": release, "place": free,
-                      "at": float(np.mod(vb[oth], L)), "margin": None, "squares": None}
+                stp = {"kind": "switch", "keep": keep, "release": release, "place": free,
+                       "at": float(np.mod(vb[oth], L)), "margin": None, "squares": None}
                 if robust:
                     t = float(sw.margin[e])
                     c = float(np.mod(va[ax], L))
-                    st["margin"] = t
-                    st["squares"] = [[c, float(np.mod(va[oth], L)), t],
-                                     [c, float(np.mod(vb[oth], L)), t]]
-                steps.append(st)
+                    stp["margin"] = t
+                    stp["squares"] = [[c, float(np.mod(va[oth], L)), t],
+                                      [c, float(np.mod(vb[oth], L)), t]]
+                steps.append(stp)
                 fingers[oth], free = free, release
                 cur, shift = pb, np.zeros(2)
                 pts = [np.asarray(vb, float), self.centre[cur].copy()]
+                ends, clr = [], math.inf     # the segment (vb, centre) comes with the next pair
                 continue
             # the sink
-            gk, gv = next((k, v) for k, v in goals if k == cur)
+            gv = next(v for k, v in goals if k == cur)
             pts.append(np.asarray(gv, float) + shift)
-        steps.append(self._align(fingers, pts, int(self.sg.nodes.piece_node[cur])))
+            ends.append((cur, self.centre[cur].copy(), np.asarray(gv, float)))
+        steps.append(self._align(fingers, pts, cur, clr, ends))
         return steps
 
-    def _align(self, fingers, pts, node):
+    def _align(self, fingers, pts, piece, clr, ends):
+        """An align step; ``clr`` covers the static segments, ``ends`` are measured now."""
+        if ends:
+            nodes = np.full(len(ends), int(self.sg.nodes.piece_node[piece]))
+            p0 = np.array([e[1] for e in ends])
+            p1 = np.array([e[2] for e in ends])
+            clr = min(clr, float(_segment_clearance_by_node(self.sg, nodes, p0, p1).min()))
         path = np.asarray(pts, float)
         keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
         path = path[keep]
         path = path - self.L * np.floor(path[0] / self.L)
-        clr = path_clearance(self.sg, node, path)
         return {"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
                 "path": path.tolist(), "clearance": float(clr)}
+
+
+def _bfs(nbrs, sources):
+    """Breadth-first hop counts from a set of sources (inf where unreachable)."""
+    dist = np.full(len(nbrs), np.inf)
+    frontier = list(sources)
+    for v in frontier:
+        dist[v] = 0
+    d = 0
+    while frontier:
+        d += 1
+        nxt = []
+        for v in frontier:
+            for w in nbrs[v]:
+                if dist[w] == np.inf:
+                    dist[w] = d
+                    nxt.append(w)
+        frontier = nxt
+    return dist
+
+
+def _segment_clearance_by_node(sg, nodes, p0, p1):
+    """Exact clearance of each segment ``p0[k] p1[k]`` w.r.t. the boundary of ``nodes[k]``."""
+    L = sg.perimeter
+    out = np.zeros(len(p0))
+    if len(p0) == 0:
+        return out
+    base = np.floor(p0 / L) * L
+    p0, p1 = p0 - base, p1 - base
+    order = np.argsort(nodes, kind="stable")
+    cuts = np.flatnonzero(np.diff(nodes[order])) + 1
+    for idx in np.split(order, cuts):
+        out[idx] = _node_geom(sg, int(nodes[idx[0]])).segment_clearance(p0[idx], p1[idx])
+    return out
 
 
 @dataclass
@@ -538,14 +628,7 @@ class _SwitchTable:
     margin: np.ndarray | None = None
     ok: np.ndarray | None = None
     centre: np.ndarray | None = None
-
-    @property
-    def wa_travel(self):
-        return np.abs(self.va - self.centre[self.pa]).sum(1)
-
-    @property
-    def wb_travel(self):
-        return np.abs(self.vb - self.centre[self.pb]).sum(1)
+    static: dict | None = None
 
     @classmethod
     def from_sampling(cls, R):

@@ -1,0 +1,76 @@
+"""Benchmark: fewest-switch regrasp queries on a 300-edge shape (issue 3, item 6).
+
+Target: once the switching graph is built, a fewest-switch query (steps
+included) in at most 5 ms median on builtin:blob-300.  Prints medians and the
+ratio against the graph build measured in the same process.
+
+Run: ``python benchmarks/bench_planner.py [--shape builtin:blob-300] [--half-angle 15]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+import icr_regrasp as ir
+
+
+def _median_time(fn, repeat):
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shape", default="builtin:blob-300")
+    ap.add_argument("--half-angle", type=float, default=15.0)
+    ap.add_argument("--queries", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args(argv)
+
+    poly = ir.load_shape(args.shape)
+    build = _median_time(lambda: ir.switching_graph(poly, args.half_angle), args.repeat)
+    sg = ir.switching_graph(poly, args.half_angle)
+    print(f"{args.shape} at {args.half_angle:g} deg: {poly.n} edges, {sg.grasps.num_pieces} pieces, "
+          f"{sg.num_nodes} nodes, {sg.num_edges} switching edges")
+    print(f"graph build (median of {args.repeat}): {1e3 * build:.1f} ms")
+
+    rng = np.random.default_rng(0)
+    L = poly.perimeter
+    pts = rng.random((50 * args.queries, 2)) * L
+    pts = pts[sg.grasps.contains(pts[:, 0], pts[:, 1])][: 2 * args.queries]
+    pairs = list(zip(pts[0::2], pts[1::2]))
+
+    t0 = time.perf_counter()
+    ir.plan_regrasp(sg, pairs[0][0], pairs[0][1])          # builds the per-graph caches
+    first = time.perf_counter() - t0
+    print(f"first query (builds centres, gates, switch points, boundaries): {1e3 * first:.1f} ms")
+
+    times, switches = [], []
+    for s, g in pairs:
+        t0 = time.perf_counter()
+        try:
+            plan = ir.plan_regrasp(sg, s, g)
+        except ir.NoRegraspSequence:
+            continue
+        times.append(time.perf_counter() - t0)
+        switches.append(plan.num_switches)
+    med = statistics.median(times)
+    print(f"fewest-switch query, steps included (median of {len(times)}): {1e3 * med:.2f} ms "
+          f"(p90 {1e3 * np.percentile(times, 90):.2f} ms); switches per plan: "
+          f"median {statistics.median(switches):g}, max {max(switches)}")
+    print(f"ratio query / graph build: {med / build:.4f}")
+    check = _median_time(lambda: ir.check_plan(poly, args.half_angle, plan), args.repeat)
+    print(f"check_plan of the last plan (median): {1e3 * check:.2f} ms")
+    print(f"target <= 5 ms median: {'met' if med <= 5e-3 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()
