@@ -1,0 +1,294 @@
+"""Tests of the optimal switch (block LPs): certificates, brute force, erosion, known answers."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import icr_regrasp as ir
+import oracle
+from icr_regrasp.icr import node_boundary
+
+# A "T": bottom edge y = 0 (x in [0, 4]); left shoulder y = 1 over x in [0, 1]; a tower of
+# height 3 over x in [1, 3]; right shoulder y = 1 over x in [3, 4].
+T_SHAPE = [[0, 0], [4, 0], [4, 1], [3, 1], [3, 3], [1, 3], [1, 1], [0, 1]]
+
+
+@pytest.fixture(scope="module")
+def tee():
+    return ir.switching_graph(ir.Polygon(T_SHAPE, name="tee"), 10)
+
+
+@pytest.fixture(scope="module")
+def star40():
+    return ir.switching_graph("builtin:star-40", 15)
+
+
+@pytest.fixture(scope="module")
+def star40_margins(star40):
+    return ir.switch_margins(star40)
+
+
+@pytest.fixture(scope="module")
+def blob60():
+    return ir.switching_graph("builtin:blob-60", 20)
+
+
+def _tee_nodes(sg):
+    cum = sg.polygon.cumulative
+    a = sg.node_at(0.5, cum[6] + 0.5)       # bottom x shoulder-left: band |x - x'| < tan α
+    b = sg.node_at(2.0, cum[4] + 1.0)       # bottom x tower top: band |x - x'| < 3 tan α
+    return a, b
+
+
+def test_known_answer_tee(tee):
+    # Hand-solved: with the first finger at x = c on the bottom and r the arc length along
+    # the left shoulder (x' = 1 - r), node a is {|c + r - 1| < δ, 0 <= r <= 1}, δ = tan α,
+    # whose largest square has half-side δ/2 (a 45° band of L∞ width δ).  Along the tower
+    # top (x' = 3 - r_b, r_b in [0, 2]) node b at c < 1 allows t <= (3δ - 1 + c)/3 (the
+    # square pushed against r_b = 2), which reaches δ/2 at c = 1 - 1.5 δ.  Node a keeps δ/2
+    # while r = 1 - c >= δ/2.  So t* = tan(α)/2, attained for c in [1 - 1.5 δ, 1 - δ/2].
+    a, b = _tee_nodes(tee)
+    assert tee.graph.has_edge(a, b)
+    d = math.tan(math.radians(10))
+    res = ir.optimal_switch(tee, a, b, axis="u")
+    tol = 1e-9 * tee.perimeter
+    assert res.status == "optimal"
+    assert res.value == pytest.approx(d / 2, abs=tol)
+    assert 1 - 1.5 * d - tol <= res.kept <= 1 - d / 2 + tol
+    assert res.center_a[0] == res.center_b[0] == res.kept
+    assert tee.node_at(*res.center_a) == a and tee.node_at(*res.center_b) == b
+    # the other direction of the same edge gives the same margin
+    assert ir.optimal_switch(tee, b, a).value == pytest.approx(d / 2, abs=tol)
+
+
+def test_squares_format(tee):
+    a, b = _tee_nodes(tee)
+    res = ir.optimal_switch(tee, a, b)
+    (c1, xa, t1), (c2, xb, t2) = res.squares()
+    assert c1 == c2 == res.kept and t1 == t2 == res.value
+    assert (xa, xb) == (res.center_a[1], res.center_b[1])
+
+
+def _certify(sg, key, res):
+    a, b, axis = key
+    L = sg.perimeter
+    tol = 1e-9 * L
+    assert res.status == "optimal"
+    t = res.value
+    assert t > 0
+    k = 0 if axis == "u" else 1
+    assert res.center_a[k] == res.center_b[k] == res.kept
+    arcs = sg.graph.edges[a, b][f"{axis}_overlap"]
+    assert any(s - tol <= res.kept <= e + tol or s - tol <= res.kept + L <= e + tol
+               for s, e in arcs)
+    assert sg.node_at(*res.center_a) == a and sg.node_at(*res.center_b) == b
+    sizes = ir.icr_size(sg, [res.center_a[0], res.center_b[0]], [res.center_a[1], res.center_b[1]])
+    assert sizes.min() >= t - tol
+    # dense direct force-closure check of both squares, shrunk by 1e-9 L
+    h = t - 1e-9 * L
+    g = np.linspace(-h, h, 41)
+    U, W = np.meshgrid(g, g, indexing="ij")
+    verts = sg.polygon.vertices
+    for cu, cw in (res.center_a, res.center_b):
+        assert oracle.force_closure(verts, cu + U, cw + W, sg.half_angle_deg).all()
+
+
+def test_all_edges_certified_star40(star40, star40_margins):
+    assert len(star40_margins) == sum(len(d["axes"]) for _, _, d in star40.graph.edges(data=True))
+    for key, res in star40_margins.items():
+        _certify(star40, key, res)
+        assert res.stats["method"] == "lp" and res.stats["num_lps"] >= 1
+
+
+@pytest.mark.parametrize("name,angle", [("lshape", 20), ("cshape", 25), ("gear-48", 15)])
+def test_sampled_edges_certified(small_shapes, name, angle):
+    sg = ir.switching_graph(small_shapes[name], angle)
+    keys = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]][:12]
+    if not keys:
+        pytest.skip("no switching edge")
+    res = ir.switch_margins(sg, edges=keys)
+    for key in keys:
+        _certify(sg, key, res[key])
+
+
+def _brute(sg, a, b, axis, m_c=48, m_w=4000):
+    """max over sampled c of min(max_w size_a, max_w size_b) by the exact size formula."""
+    L = sg.perimeter
+    best = 0.0
+    for s, e in sg.graph.edges[a, b][f"{axis}_overlap"]:
+        cs = np.linspace(s, e, m_c + 2)[1:-1]
+        ws = (np.arange(m_w) + 0.5) * L / m_w
+        C, W = np.meshgrid(cs, ws, indexing="ij")
+        U, V = (C, W) if axis == "u" else (W, C)
+        size = ir.icr_size(sg, U, V)
+        nodes = sg.nodes_at(U, V)
+        fa = np.where(nodes == a, size, 0).max(1)
+        fb = np.where(nodes == b, size, 0).max(1)
+        best = max(best, float(np.minimum(fa, fb).max()))
+    return best
+
+
+@pytest.mark.parametrize("which", [0, 7, 19, 33])
+def test_optimal_against_brute_force(star40, star40_margins, which):
+    keys = sorted(star40_margins)
+    key = keys[which % len(keys)]
+    res = star40_margins[key]
+    sample = _brute(star40, *key)
+    tol = 1e-9 * star40.perimeter
+    assert res.value >= sample - tol                       # never below a feasible sample
+    assert res.value <= sample * 1.05 + 0.01                # and close to the best sample
+
+
+def test_brute_force_blob(blob60):
+    keys = [(a, b, ax) for a, b, d in blob60.graph.edges(data=True) for ax in d["axes"]][:4]
+    res = ir.switch_margins(blob60, edges=keys)
+    for key in keys:
+        sample = _brute(blob60, *key, m_c=32, m_w=3000)
+        assert res[key].value >= sample - 1e-9 * blob60.perimeter
+        assert res[key].value <= sample * 1.05 + 0.02
+
+
+# ------------------------------------------------------------- erosion and bisection
+def _lifted_boundary(sg, node):
+    """The node's boundary segments in one planar lift (nodes here do not wrap)."""
+    import shapely
+
+    G, N = sg.grasps, sg.nodes
+    L = sg.perimeter
+    polys = [shapely.Polygon(G.vertices[k, :G.counts[k]] + N.offsets[k] * L)
+             for k in N.node_pieces[node]]
+    geom = shapely.union_all(polys).buffer(0)
+    return geom
+
+
+def _eroded_projection(geom, t, axis, L):
+    """Intervals of the u (or w) projection of geom eroded by the L∞ square of half-side t."""
+    import shapely
+
+    rings = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
+    cuts = []
+    for poly in rings:
+        for ring in [poly.exterior, *poly.interiors]:
+            c = np.asarray(ring.coords)
+            for p, q in zip(c[:-1], c[1:]):
+                pts = [p + d for d in ((t, t), (t, -t), (-t, t), (-t, -t))]
+                pts += [q + d for d in ((t, t), (t, -t), (-t, t), (-t, -t))]
+                cuts.append(shapely.MultiPoint(pts).convex_hull)
+    er = geom.difference(shapely.union_all(cuts))
+    k = 0 if axis == "u" else 1
+    out = []
+    parts = [] if er.is_empty else ([er] if er.geom_type == "Polygon" else list(er.geoms))
+    for p in parts:
+        if p.area <= 0:
+            continue
+        b = p.bounds
+        out.append((b[k], b[k + 2]))
+    return out
+
+
+def _overlaps(ia, ib, L):
+    for a0, a1 in ia:
+        for b0, b1 in ib:
+            for sh in (-2 * L, -L, 0.0, L, 2 * L):
+                if min(a1, b1 + sh) - max(a0, b0 + sh) > 0:
+                    return True
+    return False
+
+
+@pytest.mark.parametrize("shape,angle,count", [("star-40", 15, 3), ("gear-48", 20, 3)])
+def test_erosion_bisection(shape, angle, count):
+    sg = ir.switching_graph(f"builtin:{shape}", angle)
+    L = sg.perimeter
+    keys = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]
+            if not (sg.nodes.wraps[a] or sg.nodes.wraps[b])][::7][:count]
+    res = ir.switch_margins(sg, edges=keys)
+    for a, b, ax in keys:
+        ga, gb = _lifted_boundary(sg, a), _lifted_boundary(sg, b)
+        lo, hi = 0.0, 0.5 * L
+        while hi - lo > 1e-6 * L:
+            mid = 0.5 * (lo + hi)
+            ok = _overlaps(_eroded_projection(ga, mid, ax, L), _eroded_projection(gb, mid, ax, L), L)
+            lo, hi = (mid, hi) if ok else (lo, mid)
+        assert res[(a, b, ax)].value == pytest.approx(lo, abs=3e-6 * L)
+
+
+# ------------------------------------------------------------- solvers and errors
+@pytest.mark.parametrize("solver", ["HIGHS", "ECOS"])
+def test_other_solvers_agree(tee, solver):
+    a, b = _tee_nodes(tee)
+    ref = ir.optimal_switch(tee, a, b)
+    res = ir.optimal_switch(tee, a, b, solver=solver)
+    assert res.stats["solver"] == solver
+    assert res.value == pytest.approx(ref.value, abs=1e-8 * tee.perimeter)
+
+
+def test_scs_is_certified(tee):
+    a, b = _tee_nodes(tee)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = ir.optimal_switch(tee, a, b, solver="SCS", eps_abs=1e-9, eps_rel=1e-9)
+    assert res.value <= res.stats["certified"] + 1e-8 * tee.perimeter
+    assert res.value == pytest.approx(math.tan(math.radians(10)) / 2, abs=1e-6)
+
+
+def test_inaccurate_warns_and_is_verified(tee, monkeypatch):
+    import icr_regrasp.switch as sw
+
+    real = sw._Stack._solve_chunk
+
+    def fake(self, probs):
+        out = real(self, probs)
+        self.status = "optimal_inaccurate"
+        return [z + np.r_[np.zeros(len(z) - 1), 1e-3] for z in out]   # overshoot t a little
+    monkeypatch.setattr(sw._Stack, "_solve_chunk", fake)
+    a, b = _tee_nodes(tee)
+    with pytest.warns(RuntimeWarning, match="inaccurate"):
+        res = ir.optimal_switch(tee, a, b)
+    assert res.status == "optimal_inaccurate"
+    assert res.value <= res.stats["certified"] + 1e-12
+
+
+def test_solver_error_names_solver(tee):
+    a, b = _tee_nodes(tee)
+    with pytest.raises(ir.SolverError, match="NOSUCHSOLVER"):
+        ir.optimal_switch(tee, a, b, solver="NOSUCHSOLVER")
+    with pytest.raises(ir.SolverError, match="CLARABEL"):
+        ir.optimal_switch(tee, a, b, no_such_option=3)
+
+
+def test_bad_edges(tee):
+    a, b = _tee_nodes(tee)
+    with pytest.raises(ir.InvalidInputError, match="not a switching edge"):
+        ir.optimal_switch(tee, a, a)
+    with pytest.raises(ir.InvalidInputError, match="axis"):
+        ir.optimal_switch(tee, a, b, axis="x")
+    with pytest.raises(ir.InvalidInputError, match="method"):
+        ir.optimal_switch(tee, a, b, method="simplex")
+    res = ir.optimal_switch(tee, a, b, axis="w")       # this edge overlaps only along u
+    assert res.status == "infeasible" and math.isnan(res.value)
+
+
+def test_margins_subset_matches_full(star40, star40_margins):
+    keys = sorted(star40_margins)[:3]
+    sub = ir.switch_margins(star40, edges=keys)
+    for k in keys:
+        assert sub[k].value == pytest.approx(star40_margins[k].value, abs=1e-9 * star40.perimeter)
+    pairs = ir.switch_margins(star40, edges=[keys[0][:2]])
+    assert set(pairs) == {(keys[0][0], keys[0][1], ax)
+                          for ax in star40.graph.edges[keys[0][:2]]["axes"]}
+
+
+def test_cli_margins(tmp_path, capsys):
+    from icr_regrasp.cli import main
+
+    out = tmp_path / "m.csv"
+    assert main(["margins", "builtin:star-40", "--half-angle", "15", "--csv", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "switches" in text and "LPs" in text
+    rows = out.read_text().splitlines()
+    assert rows[0].split(",")[:4] == ["a", "b", "axis", "t"]
+    assert len(rows) == 61
+    assert main(["margins", "builtin:star-40", "--solver", "NOSUCHSOLVER"]) == 2
+    assert "NOSUCHSOLVER" in capsys.readouterr().err
