@@ -273,6 +273,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
     chain = R.shortest(d_s, d_g, int(D), sw, starts, goals)
+    if objective == "robust":
+        chain = R.widest_aligns(chain, sw, starts, goals)
     steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
     rob = None
     if objective == "robust":
@@ -497,6 +499,74 @@ class _Routes:
             chain.append(int(pred[chain[-1]]))
         chain.reverse()
         return chain
+
+    def widest_aligns(self, chain, sw, starts, goals):
+        """Re-route every align step of a chain for the largest clearance, then least travel.
+
+        Between its fixed ends (the start, switch points, the goal) each align
+        step takes the path of the point graph whose smallest segment clearance
+        is largest (the path in a maximum spanning tree: scipy's minimum spanning
+        tree of ``max + 1 - clearance``), and among those the least travel
+        (Dijkstra on the segments at least that clear).
+        """
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
+
+        st = self._static(sw)
+        P, Q, V = self.P, self.Q, st["V"]
+        N = self.sg.nodes
+        cut = [i for i, x in enumerate(chain) if x >= P + Q]     # source, switches, sink
+        out = [chain[0]]
+        for i0, i1 in zip(cut[:-1], cut[1:]):
+            x, y = chain[i0], chain[i1]
+            k_in, k_out = chain[i0 + 1], chain[i1 - 1]
+            node = int(N.piece_node[k_in])
+            clr = st["clear"].copy()
+            data = st["data"].copy()
+            if x == V:
+                v = next(v for k, _f, v in starts if k == k_in)
+                pos = st["src_pos"][k_in]
+                clr[pos] = _segment_clearance_by_node(self.sg, np.array([node]), v[None],
+                                                      self.centre[k_in][None])[0]
+                data[pos] = np.abs(v - self.centre[k_in]).sum()
+            if y == V + 1:
+                v = next(v for k, v in goals if k == k_out)
+                pos = st["snk_pos"][k_out]
+                clr[pos] = _segment_clearance_by_node(self.sg, np.array([node]),
+                                                      self.centre[k_out][None], v[None])[0]
+                data[pos] = np.abs(v - self.centre[k_out]).sum()
+            inside = np.zeros(V + 2, bool)
+            inside[:P + Q] = st["vnode"][:P + Q] == node
+            inside[[x, y]] = True
+            m = inside[st["rows"]] & inside[st["cols"]] & np.isfinite(data)
+            m &= ~((st["rows"] == V) & (st["cols"] != k_in)) & ~((st["cols"] == V + 1) & (st["rows"] != k_out))
+            m &= ~((st["rows"] == x) & (st["cols"] != k_in)) & ~((st["cols"] == y) & (st["rows"] != k_out))
+            top = float(clr[m].max()) + 1.0      # costs top - clearance are all >= 1
+            cost = top - clr
+            tree = minimum_spanning_tree(csr_matrix((cost[m], (st["rows"][m], st["cols"][m])),
+                                                    shape=(V + 2, V + 2)))
+            _o, pred = breadth_first_order(tree, x, directed=False, return_predecessors=True)
+            beta, z = math.inf, y
+            while z != x:
+                pz = int(pred[z])
+                if pz < 0:  # pragma: no cover - the least-travel chain connects x and y
+                    beta = -math.inf
+                    break
+                beta = min(beta, top - float(tree[min(pz, z), max(pz, z)] or tree[max(pz, z), min(pz, z)]))
+                z = pz
+            keep = m & (clr >= beta - self.eps)
+            w = np.where(keep, data, np.inf)
+            _d, pr = dijkstra(csr_matrix((w, st["indices"], st["indptr"]), shape=(V + 2, V + 2)),
+                              directed=True, indices=x, return_predecessors=True)
+            seg = [y]
+            while seg[-1] != x:
+                nxt = int(pr[seg[-1]])
+                if nxt < 0:  # pragma: no cover - keep the least-travel route
+                    seg = chain[i0:i1 + 1][::-1]
+                    break
+                seg.append(nxt)
+            out.extend(seg[::-1][1:])
+        return out
 
     # --------------------------------------------------------------- steps
     def steps(self, chain, sw, starts, goals, *, robust):
