@@ -1,0 +1,243 @@
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+import icr_regrasp as ir
+from conftest import ANGLES, BENCHMARK_SHAPES
+from icr_regrasp.icr import icr_size, linf_distance_to_segments
+from icr_regrasp.voronoi import linf_voronoi, voronoi_switch
+from oracle import force_closure
+
+
+@lru_cache(maxsize=None)
+def graph(name, alpha):
+    return ir.switching_graph(f"builtin:{name}", alpha)
+
+
+def _brute_line(sg, node, c, axis, m=20001):
+    """max of icr_size over the node on the line axis = c: a grid, then a refinement."""
+    L = sg.perimeter
+    X = np.linspace(0.0, L, m, endpoint=False)
+    best = 0.0
+    for _ in range(3):
+        C = np.full_like(X, c % L)
+        u, w = (C, X % L) if axis == "u" else (X % L, C)
+        s = icr_size(sg, u, w)
+        s[sg.nodes_at(u, w) != node] = 0.0
+        k = int(np.argmax(s))
+        best = max(best, float(s[k]))
+        h = X[1] - X[0]
+        X = np.linspace(X[k] - h, X[k] + h, 2001)
+    return best
+
+
+def _sample_edges(sg, k):
+    items = sorted((a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"])
+    if len(items) <= k:
+        return items
+    return [items[int(i)] for i in np.linspace(0, len(items) - 1, k).round()]
+
+
+# ------------------------------------------------------------- known diagram
+
+def test_rectangle_band_hexagon_by_hand():
+    # bottom–top band of the 2×1 rectangle: the piece {|u + w − 5| < t} ∩ [0,2]×[3,5],
+    # t = tan α, a hexagon.  Its L∞ medial axis: the centre segment at size t/2 and,
+    # at each end, three branches to the three corners of the hexagon's end.
+    sg = graph("rectangle", 10.0)
+    t = math.tan(math.radians(10.0))
+    vd = linf_voronoi(sg, 0)
+    a, b = (t / 2, 5 - t / 2), (2 - t / 2, 3 + t / 2)
+    want = {(a, b): (t / 2, t / 2),
+            (b, (2.0, 3.0 + t)): (t / 2, 0.0), (b, (2.0 - t, 3.0)): (t / 2, 0.0),
+            (b, (2.0, 3.0)): (t / 2, 0.0),
+            (a, (t, 5.0)): (t / 2, 0.0), (a, (0.0, 5.0 - t)): (t / 2, 0.0),
+            (a, (0.0, 5.0)): (t / 2, 0.0)}
+    got = {}
+    for e, s in zip(vd.edges, vd.sizes):
+        p, q = tuple(np.round(e[0], 9)), tuple(np.round(e[1], 9))
+        if p > q:
+            p, q, s = q, p, s[::-1]
+        got[(p, q)] = tuple(np.round(s, 9))
+    ref = {}
+    for (p, q), s in want.items():
+        p, q = tuple(np.round(p, 9)), tuple(np.round(q, 9))
+        if p > q:
+            p, q, s = q, p, s[::-1]
+        ref[(p, q)] = tuple(np.round(s, 9))
+    assert got == ref
+    assert len(vd.vertices) == 8
+    # the edge endpoints index the vertices
+    assert np.allclose(vd.vertices[vd.edge_vertices], vd.edges, atol=1e-12)
+
+
+def test_rectangle_best_on_line_by_hand():
+    sg = graph("rectangle", 10.0)
+    t = math.tan(math.radians(10.0))
+    vd = linf_voronoi(sg, 0)
+    c = np.array([0.25 * t, 0.5 * t, 1.0, 2 - 0.25 * t, 2.5])
+    g, w = vd.best_on_line(c, "u")
+    # near an end the best square is on the corner branch towards (0, 5): size = c
+    assert np.allclose(g, [0.25 * t, 0.5 * t, 0.5 * t, 0.25 * t, 0.0], atol=1e-12)
+    assert np.isnan(w[-1]) and np.allclose(w[2], 4.0, atol=1e-12)
+
+
+# ------------------------------------------------- diagram against brute force
+
+LINE_CASES = [("rectangle", 10.0), ("regular-6", 15.0), ("lshape", 20.0), ("cshape", 15.0),
+              ("star-40", 15.0), ("gear-48", 30.0), ("regular-40", 20.0), ("blob-60", 10.0),
+              ("blob-300", 15.0)]
+
+
+def _poly(name):
+    from conftest import C_SHAPE, L_SHAPE
+    if name == "lshape":
+        return ir.Polygon(L_SHAPE, name="lshape")
+    if name == "cshape":
+        return ir.Polygon(C_SHAPE, name="cshape")
+    return f"builtin:{name}"
+
+
+@lru_cache(maxsize=None)
+def graph_any(name, alpha):
+    return ir.switching_graph(_poly(name), alpha)
+
+
+@pytest.mark.parametrize("name, alpha", LINE_CASES)
+def test_best_on_line_matches_brute_force(name, alpha):
+    # g(c) = max over the node's line of icr_size: attained where reported, never beaten
+    sg = graph_any(name, alpha)
+    L = sg.perimeter
+    rng = np.random.default_rng(7)
+    nodes = rng.choice(sg.num_nodes, size=min(3, sg.num_nodes), replace=False)
+    for v in nodes.tolist():
+        vd = linf_voronoi(sg, v)
+        for axis in ("u", "w"):
+            arcs = sg.graph.nodes[v][f"{axis}_arcs"]
+            s, e = arcs[0]
+            for c in (s + (e - s) * np.array([0.13, 0.5, 0.91])).tolist():
+                g, x = vd.best_on_line(c, axis)
+                bf = _brute_line(sg, v, c, axis)
+                assert g[0] > 0
+                cu, cw = (c % L, x[0] % L) if axis == "u" else (x[0] % L, c % L)
+                assert abs(float(icr_size(sg, cu, cw)) - g[0]) <= 1e-12 * L
+                assert sg.node_at(cu, cw) == v
+                assert bf <= g[0] + 1e-12 * L
+                assert bf >= g[0] - 1e-6 * L           # the grid comes close
+
+
+@pytest.mark.parametrize("name, alpha", [("star-40", 15.0), ("blob-60", 10.0),
+                                         ("regular-40", 15.0), ("cshape", 20.0)])
+def test_edges_are_ties_of_two_sites_at_the_size(name, alpha):
+    sg = graph_any(name, alpha)
+    L = sg.perimeter
+    rng = np.random.default_rng(3)
+    for v in range(min(sg.num_nodes, 4)):
+        vd = linf_voronoi(sg, v)
+        assert vd.num_edges > 0
+        lam = rng.random(vd.num_edges)
+        pts = vd.edges[:, 0] + lam[:, None] * (vd.edges[:, 1] - vd.edges[:, 0])
+        lin = vd.sizes[:, 0] + lam * (vd.sizes[:, 1] - vd.sizes[:, 0])
+        exact = icr_size(sg, pts[:, 0], pts[:, 1])
+        inner = lin > 1e-6 * L
+        # size is linear along each edge piece and equals the exact formula
+        assert np.all(np.abs(exact[inner] - lin[inner]) <= 1e-12 * L)
+        # both sites are at that distance (a tie of two different sites)
+        for k in np.flatnonzero(inner)[:200]:
+            d = [linf_distance_to_segments(pts[k], vd.sites[s])[0] for s in vd.edge_sites[k]]
+            assert vd.edge_sites[k, 0] != vd.edge_sites[k, 1]
+            assert np.allclose(d, lin[k], atol=1e-12 * L)
+
+
+def test_winding_node_uses_the_torus():
+    # the one node of the 40-gon winds around the torus: squares cross the seams
+    sg = graph("regular-40", 15.0)
+    assert sg.nodes.wraps[0]
+    vd = linf_voronoi(sg, 0)
+    L = sg.perimeter
+    g, x = vd.best_on_line([0.0, L / 3], "u")
+    assert np.allclose(g, [_brute_line(sg, 0, 0.0, "u"), _brute_line(sg, 0, L / 3, "u")],
+                       atol=1e-6 * L)
+    assert np.all(np.abs(icr_size(sg, [0.0, L / 3], x) - g) <= 1e-12 * L)
+
+
+# --------------------------------------------------------------- the switch
+
+def _certify(sg, r):
+    """Both squares: exact size formula and a dense direct force-closure sample."""
+    L = sg.perimeter
+    verts = sg.polygon.vertices
+    alpha = sg.half_angle_deg
+    assert sg.node_at(*r.center_a) == r.a and sg.node_at(*r.center_b) == r.b
+    for cen in (r.center_a, r.center_b):
+        assert float(icr_size(sg, *cen)) >= r.value - 1e-9 * L
+        k = np.linspace(-1.0, 1.0, 15) * r.value * (1 - 1e-6)
+        U, W = np.meshgrid(cen[0] + k, cen[1] + k, indexing="ij")
+        assert force_closure(verts, U, W, alpha).all()
+    kept = 0 if r.axis == "u" else 1
+    assert r.center_a[kept] == r.center_b[kept] == r.kept
+    sq = r.squares()
+    assert sq[0][0] == sq[1][0] == r.kept and sq[0][2] == r.value
+
+
+@pytest.mark.parametrize("name, alpha", [("rectangle", 20.0), ("regular-6", 15.0),
+                                         ("blob-60", 10.0), ("cshape", 20.0)])
+def test_switch_against_brute_force(name, alpha):
+    # independent of the LP: max over a grid of c of min(max_w size_a, max_w size_b)
+    sg = graph_any(name, alpha)
+    L = sg.perimeter
+    for a, b, ax in _sample_edges(sg, 2):
+        r = voronoi_switch(sg, a, b, ax)
+        assert r.status == "optimal" and r.stats["method"] == "voronoi"
+        _certify(sg, r)
+        arcs = sg.graph.edges[a, b][f"{ax}_overlap"]
+        s, e = arcs[0]
+        cs = np.r_[np.linspace(s, e, 13)[1:-1], r.kept, r.kept + L]
+        cs = cs[(cs >= s) & (cs <= e)]
+        bf = max(min(_brute_line(sg, a, c, ax, 2001), _brute_line(sg, b, c, ax, 2001))
+                 for c in cs)
+        assert bf <= r.value + 1e-12 * L
+        assert bf >= r.value - 1e-6 * L
+
+
+@pytest.mark.parametrize("name", BENCHMARK_SHAPES)
+@pytest.mark.parametrize("alpha", ANGLES)
+def test_switch_agrees_with_lp(name, alpha):
+    switch = pytest.importorskip("icr_regrasp.switch")
+    if not hasattr(switch, "switch_margins"):
+        pytest.skip("the LP method is not available")
+    sg = graph(name, alpha)
+    L = sg.perimeter
+    edges = _sample_edges(sg, 2)
+    lp = switch.switch_margins(sg, method="lp", edges=edges)
+    for key in edges:
+        r = voronoi_switch(sg, *key)
+        assert abs(r.value - lp[key].value) <= 1e-9 * L, (key, r.value, lp[key].value)
+        _certify(sg, r)
+
+
+def test_optimal_switch_dispatches_to_voronoi():
+    switch = pytest.importorskip("icr_regrasp.switch")
+    sg = graph("blob-60", 10.0)
+    a, b = sorted(sg.graph.edges())[0]
+    res = switch.optimal_switch(sg, a, b, method="voronoi")
+    best = max((voronoi_switch(sg, a, b, ax) for ax in sg.graph.edges[a, b]["axes"]),
+               key=lambda r: r.value)
+    assert res.value == best.value and res.stats["method"] == "voronoi"
+
+
+def test_diagram_is_cached_and_reused():
+    sg = graph_any("star-40", 15.0)
+    assert linf_voronoi(sg, 1) is linf_voronoi(sg, 1)
+
+
+def test_bad_input():
+    sg = graph("rectangle", 10.0)      # four nodes, no switching edges
+    with pytest.raises(ir.InvalidInputError, match="no u-overlap"):
+        voronoi_switch(sg, 0, 1, "u")
+    with pytest.raises(ir.InvalidInputError, match="axis must be 'u' or 'w'"):
+        voronoi_switch(sg, 0, 1, "x")
+    with pytest.raises(ir.InvalidInputError, match="node 9 does not exist"):
+        linf_voronoi(sg, 9)
