@@ -1,0 +1,105 @@
+"""Benchmark: all switching margins with the Voronoi method (one L∞ diagram per node).
+
+Usage::
+
+    python benchmarks/bench_voronoi.py                # blob-300 at 15° (target: <= 5 s)
+    python benchmarks/bench_voronoi.py --lp           # also the LP method, and the agreement
+    python benchmarks/bench_voronoi.py --full --lp    # every benchmark shape at 10°, 15°, 20°
+
+Times are medians over ``--repeat`` runs, each on a fresh switching graph (so
+the diagrams are rebuilt).  As a yardstick of the machine's speed in this
+process, the reference run evaluates ``icr_size`` at 20 000 points of the same
+graph; the ratio margins / reference makes runs on a loaded machine comparable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import icr_regrasp as ir  # noqa: E402
+from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
+from icr_regrasp.voronoi import linf_voronoi, voronoi_switch  # noqa: E402
+
+SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
+ANGLES = [10.0, 15.0, 20.0]
+
+
+def _items(sg):
+    return [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+
+
+def run_voronoi(spec, alpha):
+    sg = ir.switching_graph(spec, alpha)
+    for v in range(sg.num_nodes):          # the boundaries belong to the graph, not the method
+        node_boundary(sg, v)
+    t0 = time.perf_counter()
+    for v in range(sg.num_nodes):
+        linf_voronoi(sg, v)
+    t1 = time.perf_counter()
+    res = {key: voronoi_switch(sg, *key) for key in _items(sg)}
+    t2 = time.perf_counter()
+    return sg, res, t1 - t0, t2 - t1
+
+
+def reference(sg, m=20000):
+    rng = np.random.default_rng(0)
+    u, w = rng.random(m) * sg.perimeter, rng.random(m) * sg.perimeter
+    t0 = time.perf_counter()
+    icr_size(sg, u, w)
+    return time.perf_counter() - t0
+
+
+def bench(name, alpha, repeat, with_lp):
+    spec = f"builtin:{name}"
+    builds, searches, refs = [], [], []
+    for _ in range(repeat):
+        sg, res, tb, ts = run_voronoi(spec, alpha)
+        builds.append(tb)
+        searches.append(ts)
+        refs.append(reference(sg))
+    total = [b + s for b, s in zip(builds, searches)]
+    per_edge = statistics.median(r.stats["seconds"] for r in res.values())
+    edges = statistics.median(r.stats["voronoi_edges"] for r in res.values())
+    L = sg.perimeter
+    certified = 0
+    for r in res.values():
+        s = icr_size(sg, np.array([r.center_a[0], r.center_b[0]]),
+                     np.array([r.center_a[1], r.center_b[1]]))
+        certified += bool(s.min() >= r.value - 1e-9 * L)
+    line = (f"{name:9s} {alpha:4.0f}°  items {len(res):5d}  total {statistics.median(total):6.3f} s"
+            f"  (diagrams {statistics.median(builds):6.3f} s, search {statistics.median(searches):6.3f} s)"
+            f"  median/edge {1e3 * per_edge:6.2f} ms  branches/edge {edges:6.0f}"
+            f"  certified {certified}/{len(res)}"
+            f"  ratio total/ref {statistics.median(total) / statistics.median(refs):6.1f}")
+    if with_lp:
+        from icr_regrasp.switch import switch_margins
+
+        t0 = time.perf_counter()
+        lp = switch_margins(sg, method="lp")
+        tlp = time.perf_counter() - t0
+        diff = max(abs(lp[k].value - res[k].value) for k in res) / L
+        line += f"  LP {tlp:7.2f} s (vor/LP {statistics.median(total) / tlp:5.3f})  max|Δ|/L {diff:.1e}"
+    print(line, flush=True)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--full", action="store_true", help="every benchmark shape and angle")
+    ap.add_argument("--lp", action="store_true", help="also run the LP method and compare")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    cases = [(s, a) for s in SHAPES for a in ANGLES] if args.full else [("blob-300", 15.0)]
+    for name, alpha in cases:
+        bench(name, alpha, args.repeat, args.lp)
+
+
+if __name__ == "__main__":
+    main()
