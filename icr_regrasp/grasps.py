@@ -31,6 +31,7 @@ COMPRESSIVE, EXPANSIVE = 0, 1
 KIND_NAMES = ("compressive", "expansive")
 _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
 _CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
+_DENSE_BYTES = 1 << 29  # up to this, the n × n pair products are made once (n <= 4096)
 _ANGLE_SLACK = 1e-12  # cosine slack of the pre-filter (dimensionless; exact clipping decides)
 MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
@@ -291,10 +292,25 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     eps_len = tol.length(L)
 
     # Pair quantities from dense (rows × n) products, gathered once through the
-    # pre-filter mask: cheaper than gathering per-pair vectors.
-    Vn, Vt = nrm @ V.T, tng @ V.T           # [i, j] = v_j·n_i, v_j·t_i
-    TN, TT = tng @ nrm.T, tng @ tng.T       # [i, j] = t_i·n_j, t_i·t_j
-    dVn, dVt = np.diag(Vn).copy(), np.diag(Vt).copy()
+    # pre-filter mask: cheaper than gathering per-pair vectors.  The four n × n
+    # products are made once while they fit in _DENSE_BYTES; beyond that (large
+    # n) each chunk of rows makes its own, so memory stays bounded by _CHUNK.
+    dense = 4 * 8 * n * n <= _DENSE_BYTES
+    if dense:
+        Vn, Vt = nrm @ V.T, tng @ V.T           # [i, j] = v_j·n_i, v_j·t_i
+        TN, TT = tng @ nrm.T, tng @ tng.T       # [i, j] = t_i·n_j, t_i·t_j
+        dVn, dVt = np.diag(Vn).copy(), np.diag(Vt).copy()
+    else:
+        dVn = np.einsum("ik,ik->i", nrm, V)     # v_i·n_i
+        dVt = np.einsum("ik,ik->i", tng, V)     # v_i·t_i
+
+    def blocks(sl):
+        """Rows ``sl`` of v_j·n_i, v_j·t_i, v_i·n_j, v_i·t_j, t_i·n_j, t_j·n_i, t_i·t_j."""
+        if dense:
+            return Vn[sl], Vt[sl], Vn.T[sl], Vt.T[sl], TN[sl], TN.T[sl], TT[sl]
+        return (nrm[sl] @ V.T, tng[sl] @ V.T, V[sl] @ nrm.T, V[sl] @ tng.T,
+                tng[sl] @ nrm.T, nrm[sl] @ tng.T, tng[sl] @ tng.T)
+
     out = []
     rows = max(1, _CHUNK // n)
     for r0 in range(0, n, rows):
@@ -308,13 +324,14 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         ii += r0
         if len(ii) == 0:
             continue
-        dni = Vn[sl][mask] - dVn[ii]            # (v_j - v_i)·n_i
-        dti = Vt[sl][mask] - dVt[ii]            # (v_j - v_i)·t_i
-        dnj = dVn[jj] - Vn.T[sl][mask]          # (v_j - v_i)·n_j
-        dtj = dVt[jj] - Vt.T[sl][mask]          # (v_j - v_i)·t_j
-        tinj = TN[sl][mask]                     # t_i·n_j
-        tjni = TN.T[sl][mask]                   # t_j·n_i
-        titj = TT[sl][mask]
+        b_vn, b_vt, b_vnT, b_vtT, b_tn, b_tnT, b_tt = blocks(sl)
+        dni = b_vn[mask] - dVn[ii]              # (v_j - v_i)·n_i
+        dti = b_vt[mask] - dVt[ii]              # (v_j - v_i)·t_i
+        dnj = dVn[jj] - b_vnT[mask]             # (v_j - v_i)·n_j
+        dtj = dVt[jj] - b_vtT[mask]             # (v_j - v_i)·t_j
+        tinj = b_tn[mask]                       # t_i·n_j
+        tjni = b_tnT[mask]                      # t_j·n_i
+        titj = b_tt[mask]                       # t_i·t_j
         # d·c = K + r (t_j·c) - s (t_i·c) for c in (c_i+, c_i-, c_j+, c_j-); columns
         # 2 and 3 carry the compressive sign (-d inside C_j); expansive is the negation
         K = np.stack([sa * dni + ca * dti, sa * dni - ca * dti,

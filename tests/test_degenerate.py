@@ -264,3 +264,21 @@ def test_far_from_the_origin(small_shapes, shift):
     a = ir.switching_graph(P, 15)
     b = ir.switching_graph(P.transformed(shift=(shift, 0.5 * shift)), 15)
     assert counts(b) == counts(a)
+
+
+# ------------------------------------------------------------ large inputs
+def test_bounded_memory_path_agrees(small_shapes, monkeypatch):
+    # Large n computes the pair products per chunk of rows instead of n × n at once;
+    # force that path (and tiny chunks) on small shapes: the pieces are identical.
+    import icr_regrasp.grasps as grasps
+
+    for name in ("gear-48", "cshape", "blob-60"):
+        P = small_shapes[name]
+        ref = ir.grasp_set(P, 20)
+        with monkeypatch.context() as m:
+            m.setattr(grasps, "_DENSE_BYTES", 0)
+            m.setattr(grasps, "_CHUNK", 7 * P.n)
+            got = ir.grasp_set(P, 20)
+        np.testing.assert_array_equal(got.cells, ref.cells)
+        np.testing.assert_array_equal(got.kinds, ref.kinds)
+        np.testing.assert_allclose(got.areas, ref.areas, rtol=1e-12, atol=1e-15 * P.perimeter**2)
