@@ -35,6 +35,7 @@ on the first query and cached on the :class:`SwitchingGraph`.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import json
 import math
@@ -546,14 +547,21 @@ class _Routes:
             tree = minimum_spanning_tree(csr_matrix((cost[m], (st["rows"][m], st["cols"][m])),
                                                     shape=(V + 2, V + 2)))
             _o, pred = breadth_first_order(tree, x, directed=False, return_predecessors=True)
-            beta, z = math.inf, y
-            while z != x:
-                pz = int(pred[z])
-                if pz < 0:  # pragma: no cover - the least-travel chain connects x and y
-                    beta = -math.inf
-                    break
-                beta = min(beta, top - float(tree[min(pz, z), max(pz, z)] or tree[max(pz, z), min(pz, z)]))
-                z = pz
+            tp = [y]
+            while tp[-1] != x and tp[-1] >= 0:
+                tp.append(int(pred[tp[-1]]))
+            if tp[-1] != x:  # pragma: no cover - the least-travel chain connects x and y
+                out.extend(chain[i0 + 1:i1 + 1])
+                continue
+            tp = np.asarray(tp[::-1], np.int64)
+            # the bottleneck of the tree path: each hop is a masked entry in one direction
+            W = V + 2
+            c_best = np.full(len(tp) - 1, -np.inf)
+            for fwd in (tp[:-1] * W + tp[1:], tp[1:] * W + tp[:-1]):
+                pos = np.minimum(np.searchsorted(st["keys"], fwd), len(st["keys"]) - 1)
+                hit = (st["keys"][pos] == fwd) & m[pos]
+                c_best = np.maximum(c_best, np.where(hit, clr[pos], -np.inf))
+            beta = float(c_best.min())
             keep = m & (clr >= beta - self.eps)
             w = np.where(keep, data, np.inf)
             _d, pr = dijkstra(csr_matrix((w, st["indices"], st["indptr"]), shape=(V + 2, V + 2)),
@@ -842,7 +850,9 @@ def _robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solv
                                  edges=sorted({(a, b) for a, b, _ in todo}), **solver_opts)
             for key, val in res.items():
                 cache[(int(key[0]), int(key[1]), key[2])] = val
-    ub = _margin_upper_bounds(sg, recs)
+    ub = sg.__dict__.get("_planner_margin_ub")
+    if ub is None:
+        ub = sg.__dict__["_planner_margin_ub"] = _margin_upper_bounds(sg, recs)
     by_node = {}
     for rec in recs:
         by_node.setdefault(rec[0], []).append(rec)
@@ -895,7 +905,17 @@ def _robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solv
     stats["bottleneck"] = None if B == math.inf else float(B)
     stats["margins_computed"] = len(cache) - before
     stats["margins_cached"] = len(cache)
-    table = _table_from_results(sg, R, [(rec, cache[rec]) for rec in usable])
+    # one table over every edge and axis (the exact squares where a margin is known,
+    # else the sampled switch points), rebuilt only when new margins arrive; the
+    # usable rows are selected by a mask so the point graph is built once
+    full = sg.__dict__.get("_planner_robust_table")
+    if full is None or full[2] != len(cache):
+        known = frozenset(r for r in recs if r in cache and _value(cache[r]) > 0)
+        full = (known, _table_from_results(sg, R, recs, cache, known), len(cache))
+        sg.__dict__["_planner_robust_table"] = full
+    use = set(usable)
+    R._static(full[1])                       # built once, shared by the masked copies
+    table = dataclasses.replace(full[1], ok=np.array([r in use for r in recs], bool))
     return table, {(a, b) for a, b, _ in usable}, stats
 
 
@@ -917,26 +937,29 @@ def _margin_upper_bounds(sg, recs):
     return out
 
 
-def _table_from_results(sg, R, items):
+def _table_from_results(sg, R, recs, cache, known):
+    """The switch table with the optimal squares of the ``known`` rows (sampled elsewhere)."""
     Gs = sg.grasps
-    if not items:
-        z = np.zeros(0, np.int64)
-        return _SwitchTable(z, z, z, np.zeros((0, 2)), np.zeros((0, 2)), z, z, np.zeros(0),
-                            margin=np.zeros(0), centre=R.centre)
-    A = np.array([r[0] for r, _ in items])
-    B = np.array([r[1] for r, _ in items])
-    AX = np.array([_AXES.index(r[2]) for r, _ in items])
-    ca = np.array([res.center_a for _, res in items], float)
-    cb = np.array([res.center_b for _, res in items], float)
-    swap = np.array([res.a != r[0] for r, res in items])   # result stored as (b, a)
-    ca[swap], cb[swap] = cb[swap].copy(), ca[swap].copy()
-    pa = Gs.locate(ca[:, 0], ca[:, 1])
-    pb = Gs.locate(cb[:, 0], cb[:, 1])
-    if np.any(pa < 0) or np.any(pb < 0):  # pragma: no cover - the solver certifies its squares
-        raise InvalidInputError("an optimal switch square centre is not strictly force closure")
-    t = np.array([float(res.value) for _, res in items])
-    return _SwitchTable(A, B, AX, _lift_many(sg, pa, ca), _lift_many(sg, pb, cb), pa, pb, t,
-                        margin=t, centre=R.centre)
+    base = R.switch_points()
+    rows = [i for i, r in enumerate(recs) if r in known]
+    va, vb = base.va.copy(), base.vb.copy()
+    pa, pb = base.pa.copy(), base.pb.copy()
+    t = np.full(len(recs), np.nan)
+    if rows:
+        res = [cache[recs[i]] for i in rows]
+        ca = np.array([r.center_a for r in res], float)
+        cb = np.array([r.center_b for r in res], float)
+        swap = np.array([r.a != recs[i][0] for i, r in zip(rows, res)])   # stored as (b, a)
+        ca[swap], cb[swap] = cb[swap].copy(), ca[swap].copy()
+        ka = Gs.locate(ca[:, 0], ca[:, 1])
+        kb = Gs.locate(cb[:, 0], cb[:, 1])
+        if np.any(ka < 0) or np.any(kb < 0):  # pragma: no cover - the solver certifies its squares
+            raise InvalidInputError("an optimal switch square centre is not strictly force closure")
+        rows = np.array(rows)
+        va[rows], vb[rows] = _lift_many(sg, ka, ca), _lift_many(sg, kb, cb)
+        pa[rows], pb[rows] = ka, kb
+        t[rows] = [float(r.value) for r in res]
+    return _SwitchTable(base.a, base.b, base.axis, va, vb, pa, pb, t, margin=t, centre=R.centre)
 
 
 # ================================================================ geometry
