@@ -320,6 +320,7 @@ class _Context:
         vals = np.stack([self.hx * cx[:, None] + self.hy * cy[:, None] + self.hc
                          for cx, cy in corners])
         self.redundant = np.all(vals >= 0, axis=0)          # (P, 4): holds on the whole cell
+        self.full = self.redundant.all(axis=1)               # the piece is its whole cell
         self.cells = cells
         node = sg.nodes.piece_node
         n = self.n
@@ -327,6 +328,8 @@ class _Context:
         order = np.argsort(key, kind="stable")
         self.order, self.key = order, key[order]
         self._rows = {}
+        self._full_rows = {}
+        self._blocks = {}
 
     def X(self, k):
         if isinstance(k, (int, np.integer)):
@@ -349,6 +352,23 @@ class _Context:
             lo, hi = np.searchsorted(self.key, [base, base + self.n])
             self._rows[key] = np.unique(self.key[lo:hi] - base)
         return self._rows[key]
+
+    def full_rows_of(self, node, col):
+        """Rows of column ``col`` whose cell is entirely force closure (one full piece of ``node``)."""
+        key = (node, col)
+        if key not in self._full_rows:
+            base = (np.int64(node) * self.n + col) * self.n
+            lo, hi = np.searchsorted(self.key, [base, base + self.n])
+            sel = self.full[self.order[lo:hi]]
+            self._full_rows[key] = np.unique(self.key[lo:hi][sel] - base)
+        return self._full_rows[key]
+
+    def block(self, node, i0, i1, j0, j1):
+        """Cached rows of a block without the arc rows (see :func:`_block_rows`)."""
+        key = (node, i0, i1, j0, j1)
+        if key not in self._blocks:
+            self._blocks[key] = _block_rows(self, node, i0, i1, j0, j1)
+        return self._blocks[key]
 
     def pieces_at(self, node, cols, rows):
         """Pieces of ``node`` in fundamental cells (cols, rows): (first, count) arrays."""
@@ -374,7 +394,7 @@ def _runs(rows, n, span):
     return runs
 
 
-def _block_rows(ctx, node, i0, i1, j0, j1, s, e):
+def _block_rows(ctx, node, i0, i1, j0, j1):
     """Rows (G, h) with G @ (x, y, t) <= h for every piece choice of one block; [] if none."""
     ii = np.arange(i0, i1 + 1)
     jj = np.arange(j0, j1 + 1)
@@ -392,9 +412,9 @@ def _block_rows(ctx, node, i0, i1, j0, j1, s, e):
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
     first_x, last_x = (IX == i0)[:, None], (IX == i1)[:, None]
     first_y, last_y = (IY == j0)[:, None], (IY == j1)[:, None]
-    bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1], [-1, 0, 0], [1, 0, 0]])
+    bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
     bh = np.array([-float(ctx.X(i0)), float(ctx.X(i1 + 1)), -float(ctx.X(j0)),
-                   float(ctx.X(j1 + 1)), -s, e])
+                   float(ctx.X(j1 + 1))])
     out = []
     for sel in choices:
         p = ctx.order[sel]
@@ -560,28 +580,46 @@ def _node_blocks(ctx, task, node, i0, i1):
     xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
     xc = min(max(0.5 * (xl + xr), task.s), task.e)
     xfit = min(xc - xl, xr - xc)
-    out = []
+    full = set(np.intersect1d(
+        rows, _common(ctx.full_rows_of(node, col % n) for col in range(i0, i1 + 1))).tolist())
+    arc = (np.array([[-1.0, 0, 0], [1, 0, 0]]), np.array([-task.s, task.e]))
+    out, seen = [], set()
     for r0, r1 in _runs(rows, n, span):
         for j0 in range(r0, r1 + 1):
             if j0 - r0 >= n:
                 break
             j1 = j0
             while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
+                # dominance: when the last row and the next one are whole force-closure
+                # cells, the block extended by that row allows every square of this one
+                # (no rows change but the looser bound); likewise downwards
+                a0, a1 = j0, j1
+                while a1 + 1 <= r1 and (a1 % n) in full and ((a1 + 1) % n) in full:
+                    a1 += 1
+                while a0 - 1 >= r0 and (a0 % n) in full and ((a0 - 1) % n) in full:
+                    a0 -= 1
+                j1 += 1
+                key = (node, i0, i1, a0, a1)
+                if key in seen:
+                    continue
+                seen.add(key)
                 # a square in the block is no larger than half the block: skip blocks that
                 # cannot beat the incumbent of an earlier round
-                if min(xfit, 0.5 * (ctx.X(j1 + 1) - ctx.X(j0))) <= task.best:
-                    j1 += 1
+                if min(xfit, 0.5 * (ctx.X(a1 + 1) - ctx.X(a0))) <= task.best:
                     continue
-                key = (node, i0, i1, j0, j1)
                 if key not in task._v:
-                    box = (max(float(ctx.X(i0)), task.s), min(float(ctx.X(i1 + 1)), task.e),
-                           float(ctx.X(j0)), float(ctx.X(j1 + 1)))
-                    task._v[key] = [[G, h, None, box] for G, h in
-                                    _block_rows(ctx, node, i0, i1, j0, j1, task.s, task.e)]
+                    box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
+                    task._v[key] = [[np.vstack([G, arc[0]]), np.r_[h, arc[1]], None, box]
+                                    for G, h in ctx.block(node, i0, i1, a0, a1)]
                     task.blocks += len(task._v[key])
-                for item in task._v[key]:
-                    out.append(item)
-                j1 += 1
+                out.extend(task._v[key])
+    return out
+
+
+def _common(arrays):
+    out = None
+    for a in arrays:
+        out = a if out is None else np.intersect1d(out, a, assume_unique=True)
     return out
 
 
