@@ -196,8 +196,13 @@ def _cmd_plan(args):
 def _cmd_check(args):
     from .checker import check_plan
 
-    with open(args.plan, encoding="utf-8") as fh:
-        text = fh.read()
+    from .errors import PlanFormatError
+
+    try:
+        with open(args.plan, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as err:
+        raise PlanFormatError(f"cannot read plan file {args.plan!r}: {err}") from err
     report = check_plan(_load(args), args.half_angle, text)
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS

@@ -141,3 +141,18 @@ def test_real_entry_point_no_traceback(tmp_path):
         assert r.returncode == 2
         assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1
         assert r.stderr.startswith("icr-regrasp: error: ")
+
+
+def test_check_unreadable_plan_file(capsys, tmp_path):
+    # the plan-format and start/goal messages belong to the planner's tests; here only
+    # that a binary or missing plan file is bad input, not a traceback
+    junk = tmp_path / "junk.json"
+    junk.write_bytes(b"\x89PNG\r\n\x1a\n\xff\x00")
+    code, _out, err = _run(capsys, "check", str(junk), "builtin:rectangle", "--half-angle", "10")
+    assert code == 2
+    _one_line_error(err, f"cannot read plan file '{junk}': 'utf-8' codec can't decode byte 0x89 "
+                         "in position 0: invalid start byte")
+    missing = tmp_path / "missing.json"
+    code, _out, err = _run(capsys, "check", str(missing), "builtin:rectangle", "--half-angle", "10")
+    assert code == 2
+    _one_line_error(err, f"[Errno 2] No such file or directory: '{missing}'")
