@@ -307,3 +307,104 @@ def test_cli_demo_plans(capsys, tmp_path):
     out = capsys.readouterr().out
     assert rc == 0 and "switch" in out and "independent check: OK" in out
     assert math.isfinite(len(out))
+
+
+# ------------------------------------------------------------ robust plans
+def switch_edges_of(sg, plan):
+    """(a, b, axis) of every switch of a plan, from the grasps before and after it."""
+    pos = {1: plan.start["1"], 2: plan.start["2"]}
+    fingers = None
+    out = []
+    for st in plan.steps:
+        if st["kind"] == "align":
+            fingers = st["fingers"]
+            pos.update(zip(fingers, st["path"][-1]))
+        else:
+            f, g = fingers
+            axis = "u" if st["keep"] == f else "w"
+            before = (pos[f], pos[g])
+            after = (pos[f], st["at"]) if axis == "u" else (st["at"], pos[g])
+            out.append((sg.node_at(*before), sg.node_at(*after), axis))
+            pos[st["place"]] = st["at"]
+    return out
+
+
+@pytest.mark.parametrize("spec,alpha", [("builtin:gear-48", 20.0), ("builtin:star-40", 20.0)])
+def test_robust_plans(graphs, spec, alpha):
+    sg = graphs(spec, alpha)
+    L = sg.perimeter
+    rng = np.random.default_rng(11)
+    g = oracle_grasps(sg.polygon, alpha, rng, 24)
+    batch = {}
+    checked = 0
+    for start, goal in zip(g[0::2], g[1::2]):
+        try:
+            fewest = ir.plan_regrasp(sg, start, goal)
+        except ir.NoRegraspSequence:
+            with pytest.raises(ir.NoRegraspSequence):
+                ir.plan_regrasp(sg, start, goal, objective="robust")
+            continue
+        lazy = ir.plan_regrasp(sg, start, goal, objective="robust", margins="lazy")
+        rep = ir.check_plan(sg.polygon, alpha, lazy.to_json())
+        assert rep.ok, rep.problems
+        if lazy.num_switches:
+            assert rep.num_square_points > 0
+            ms = [s["margin"] for s in lazy.steps if s["kind"] == "switch"]
+            assert lazy.robustness == min(ms) and all(
+                s["squares"] is not None for s in lazy.steps if s["kind"] == "switch")
+            # the fewest-switch plan with its switches at their best squares is no more robust
+            best = [ir.optimal_switch(sg, a, b, axis=ax).value for a, b, ax in switch_edges_of(sg, fewest)]
+            assert lazy.robustness >= min(best) - 1e-9 * L
+            checked += 1
+        else:
+            assert lazy.robustness is None
+        assert lazy.num_switches >= fewest.num_switches
+        batch[(tuple(start), tuple(goal))] = lazy
+    assert checked > 0
+    # margins computed all at once give the same plans' robustness and switch counts
+    fresh = ir.switching_graph(sg.polygon, alpha)
+    for (start, goal), lazy in batch.items():
+        b = ir.plan_regrasp(fresh, start, goal, objective="robust", margins="batch")
+        assert b.num_switches == lazy.num_switches
+        if lazy.robustness is not None:
+            assert b.robustness == pytest.approx(lazy.robustness, abs=1e-9 * L)
+        assert ir.check_plan(fresh.polygon, alpha, b).ok
+
+
+def test_robust_is_the_widest_bottleneck(graphs):
+    """Independent oracle: the largest bottleneck over all node paths (by brute force over
+    thresholds of the exact margins) equals the robust plan's robustness."""
+    import networkx as nx
+
+    sg = graphs("builtin:gear-48", 20.0)
+    m = ir.switch_margins(sg)
+    L = sg.perimeter
+    rng = np.random.default_rng(12)
+    g = oracle_grasps(sg.polygon, 20.0, rng, 12)
+    for start, goal in zip(g[0::2], g[1::2]):
+        plan = ir.plan_regrasp(sg, start, goal, objective="robust")
+        S = {sg.node_at(*start), sg.node_at(start[1], start[0])}
+        T = {sg.node_at(*goal), sg.node_at(goal[1], goal[0])}
+        if S & T:
+            assert plan.num_switches == 0
+            continue
+        best = -1.0
+        for t in sorted({r.value for r in m.values()}, reverse=True):
+            h = nx.Graph([(a, b) for (a, b, _ax), r in m.items() if r.value >= t])
+            if any(s in h and q in h and nx.has_path(h, s, q) for s in S for q in T):
+                best = t
+                break
+        assert plan.robustness == pytest.approx(best, abs=1e-9 * L)
+
+
+def test_cli_plan_robust(tmp_path, capsys, graphs):
+    sg = graphs("builtin:gear-48", 20.0)
+    s, g = ir.example_query(sg)
+    out = tmp_path / "robust.json"
+    rc = main(["plan", "builtin:gear-48", "--half-angle", "20", "--start", f"{s[0]!r},{s[1]!r}",
+               "--goal", f"{g[0]!r},{g[1]!r}", "--objective", "robust", "--json", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "robustness" in text and "margin" in text
+    assert main(["check", str(out), "builtin:gear-48", "--half-angle", "20"]) == 0
+    d = json.loads(out.read_text())
+    assert d["objective"] == "robust" and d["robustness"] > 0
