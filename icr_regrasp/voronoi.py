@@ -170,7 +170,7 @@ class VoronoiDiagram:
         >>> import icr_regrasp as ir, math
         >>> sg = ir.switching_graph("builtin:rectangle", 10)
         >>> g, w = linf_voronoi(sg, 0).best_on_line([1.0], "u")
-        >>> abs(g[0] - math.tan(math.radians(10)) / 2) < 1e-12
+        >>> bool(abs(g[0] - math.tan(math.radians(10)) / 2) < 1e-12)
         True
         """
         c = np.mod(np.atleast_1d(np.asarray(c, float)), self.perimeter)
@@ -238,7 +238,7 @@ def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
     Examples
     --------
     >>> import icr_regrasp as ir
-    >>> sg = ir.switching_graph("builtin:regular-6", 15)
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
     >>> a, b = next(iter(sg.graph.edges))
     >>> ax = sg.graph.edges[a, b]["axes"][0]
     >>> r = voronoi_switch(sg, a, b, ax)

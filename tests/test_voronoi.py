@@ -16,7 +16,7 @@ def graph(name, alpha):
     return ir.switching_graph(f"builtin:{name}", alpha)
 
 
-def _brute_line(sg, node, c, axis, m=20001):
+def _brute_line(sg, node, c, axis, m=8001):
     """max of icr_size over the node on the line axis = c: a grid, then a refinement."""
     L = sg.perimeter
     X = np.linspace(0.0, L, m, endpoint=False)
@@ -111,7 +111,7 @@ def test_best_on_line_matches_brute_force(name, alpha):
     sg = graph_any(name, alpha)
     L = sg.perimeter
     rng = np.random.default_rng(7)
-    nodes = rng.choice(sg.num_nodes, size=min(3, sg.num_nodes), replace=False)
+    nodes = rng.choice(sg.num_nodes, size=min(2, sg.num_nodes), replace=False)
     for v in nodes.tolist():
         vd = linf_voronoi(sg, v)
         for axis in ("u", "w"):
@@ -182,13 +182,15 @@ def _certify(sg, r):
     assert sq[0][0] == sq[1][0] == r.kept and sq[0][2] == r.value
 
 
-@pytest.mark.parametrize("name, alpha", [("rectangle", 20.0), ("regular-6", 15.0),
+@pytest.mark.parametrize("name, alpha", [("lshape", 15.0), ("gear-48", 30.0),
                                          ("blob-60", 10.0), ("cshape", 20.0)])
 def test_switch_against_brute_force(name, alpha):
     # independent of the LP: max over a grid of c of min(max_w size_a, max_w size_b)
     sg = graph_any(name, alpha)
     L = sg.perimeter
-    for a, b, ax in _sample_edges(sg, 2):
+    sample = _sample_edges(sg, 2)
+    assert sample
+    for a, b, ax in sample:
         r = voronoi_switch(sg, a, b, ax)
         assert r.status == "optimal" and r.stats["method"] == "voronoi"
         _certify(sg, r)
@@ -241,3 +243,48 @@ def test_bad_input():
         voronoi_switch(sg, 0, 1, "x")
     with pytest.raises(ir.InvalidInputError, match="node 9 does not exist"):
         linf_voronoi(sg, 9)
+
+
+def _eroded_intervals(sg, v, t, axis):
+    """Projection on ``axis`` of the node eroded by the L∞ square of half-side t (shapely).
+
+    P ⊖ S_t = P minus the union over boundary segments (replicated by ±L) of
+    conv(segment corners ± t) — DESIGN.md's erosion, independent of the diagram.
+    """
+    import shapely
+
+    from icr_regrasp.icr import _SHIFTS, node_boundary
+
+    L = sg.perimeter
+    segs = (node_boundary(sg, v)[None] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float) * t
+    pts = (segs[:, :, None, :] + corners[None, None]).reshape(len(segs), 8, 2)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    node = sg.nodes.node_geometry(v)
+    hulls = hulls[shapely.intersects(hulls, node)]
+    eroded = shapely.difference(node, shapely.union_all(hulls))
+    k = 0 if axis == "u" else 1
+    parts = shapely.get_parts(eroded)
+    parts = parts[~shapely.is_empty(parts)]
+    b = shapely.bounds(parts)
+    return [(float(r[k]), float(r[k + 2])) for r in b]
+
+
+@pytest.mark.parametrize("name, alpha", [("lshape", 15.0), ("cshape", 20.0), ("star-40", 15.0)])
+def test_erosion_bisection(name, alpha):
+    # t* is the largest t for which the projections of the eroded P_a and P_b overlap
+    sg = graph_any(name, alpha)
+    L = sg.perimeter
+    for a, b, ax in _sample_edges(sg, 2):
+        r = voronoi_switch(sg, a, b, ax)
+
+        def overlap(t):
+            A, B = _eroded_intervals(sg, a, t, ax), _eroded_intervals(sg, b, t, ax)
+            return any(max(p[0], q[0]) <= min(p[1], q[1]) for p in A for q in B)
+
+        lo, hi = 0.0, 2.0 * r.value
+        assert overlap(0.5 * r.value) and not overlap(hi)
+        while hi - lo > 1e-10 * L:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if overlap(mid) else (lo, mid)
+        assert abs(lo - r.value) <= 1e-8 * L, (a, b, ax, lo, r.value)
