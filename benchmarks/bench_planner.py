@@ -33,6 +33,8 @@ def main(argv=None):
     ap.add_argument("--half-angle", type=float, default=15.0)
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--robust", action="store_true",
+                    help="also time robust queries after computing all margins in one batch")
     args = ap.parse_args(argv)
 
     poly = ir.load_shape(args.shape)
@@ -70,6 +72,18 @@ def main(argv=None):
     check = _median_time(lambda: ir.check_plan(poly, args.half_angle, plan), args.repeat)
     print(f"check_plan of the last plan (median): {1e3 * check:.2f} ms")
     print(f"target <= 5 ms median: {'met' if med <= 5e-3 else 'NOT met'}")
+    if args.robust:
+        t0 = time.perf_counter()
+        ir.plan_regrasp(sg, pairs[0][0], pairs[0][1], objective="robust", margins="batch")
+        print(f"first robust query (all margins in one batch): {time.perf_counter() - t0:.2f} s")
+        rt = []
+        for s, g in pairs[1:51]:
+            t0 = time.perf_counter()
+            ir.plan_regrasp(sg, s, g, objective="robust")
+            rt.append(time.perf_counter() - t0)
+        rmed = statistics.median(rt)
+        print(f"robust query afterwards (median of {len(rt)}): {1e3 * rmed:.2f} ms; "
+              f"ratio robust / fewest: {rmed / med:.2f}")
 
 
 if __name__ == "__main__":
