@@ -27,6 +27,7 @@ __all__ = ["SwitchResult", "optimal_switch", "switch_margins"]
 
 AXES = ("u", "w")
 METHODS = ("lp", "voronoi")
+LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
 
 
 @dataclass
@@ -91,7 +92,9 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver="CLARAB
         ``"lp"``: branch and bound over block LPs (this module);
         ``"voronoi"``: the L∞ Voronoi-edge search of :mod:`icr_regrasp.voronoi`.
     solver : str, default "CLARABEL"
-        Any installed cvxpy LP solver (``"CLARABEL"``, ``"HIGHS"``, ``"ECOS"``, ``"SCS"``, …).
+        Any installed cvxpy LP solver (``"CLARABEL"``, ``"HIGHS"``, ``"ECOS"``, ``"SCS"``, …),
+        or ``"LINPROG"``: the same LPs solved by :func:`scipy.optimize.linprog`
+        (HiGHS) directly, without cvxpy.
     **solver_opts
         Passed to ``cvxpy.Problem.solve``.
 
@@ -470,22 +473,8 @@ class _Stack:
 
     def _solve_chunk(self, probs):
         import cvxpy as cp
-        from scipy import sparse
 
-        nv = np.array([G.shape[1] for G, _ in probs])
-        nr = np.array([len(hh) for _, hh in probs])
-        off = np.r_[0, np.cumsum(nv)]
-        roff = np.r_[0, np.cumsum(nr)]
-        # one COO matrix for the block-diagonal stack (scipy.sparse.block_diag is slow
-        # for many tiny blocks)
-        vals = np.concatenate([G.ravel() for G, _ in probs])
-        rows = np.concatenate([np.repeat(np.arange(roff[k], roff[k + 1]), nv[k])
-                               for k in range(len(probs))])
-        cols = np.concatenate([np.tile(np.arange(off[k], off[k + 1]), nr[k])
-                               for k in range(len(probs))])
-        nzm = vals != 0
-        Gs = sparse.csr_matrix((vals[nzm], (rows[nzm], cols[nzm])), shape=(roff[-1], off[-1]))
-        h = np.concatenate([hh for _, hh in probs])
+        Gs, h, off = _assemble(probs)
         z = cp.Variable(int(off[-1]))
         tidx = off[1:] - 1
         prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [Gs @ z <= h])
@@ -507,6 +496,55 @@ class _Stack:
                               f"bounded problem")
         zv = z.value
         return [zv[off[k]:off[k + 1]] for k in range(len(probs))]
+
+
+class _LinprogStack(_Stack):
+    """The same stacked LPs solved by :func:`scipy.optimize.linprog` (HiGHS), without cvxpy.
+
+    Chosen with ``solver="LINPROG"``; ``**solver_opts`` go to linprog's
+    ``options`` (e.g. ``presolve=False``, ``dual_feasibility_tolerance=1e-10``).
+    """
+
+    def _solve_chunk(self, probs):
+        from scipy.optimize import linprog
+
+        Gs, h, off = _assemble(probs)
+        c = np.zeros(int(off[-1]))
+        c[off[1:] - 1] = -1.0
+        opts = dict(self.opts)
+        method = opts.pop("method", "highs")
+        try:
+            res = linprog(c, A_ub=Gs, b_ub=h, bounds=(None, None), method=method,
+                          options=opts or None)
+        except (ValueError, TypeError) as err:
+            raise SolverError(f"LP solver LINPROG ({method}) rejected the problem or its options "
+                              f"{sorted(opts)}: {err}") from err
+        self.solves += 1
+        if res.status != 0 or res.x is None:
+            raise SolverError(f"LP solver LINPROG ({method}) returned status {res.status} "
+                              f"({res.message}) on a feasible, bounded problem")
+        return [res.x[off[k]:off[k + 1]] for k in range(len(probs))]
+
+
+def _assemble(probs):
+    """Block-diagonal stack of problems (G_k, h_k): one CSR matrix, the rhs, variable offsets."""
+    from scipy import sparse
+
+    nv = np.array([G.shape[1] for G, _ in probs])
+    nr = np.array([len(hh) for _, hh in probs])
+    off = np.r_[0, np.cumsum(nv)]
+    roff = np.r_[0, np.cumsum(nr)]
+    # one COO matrix for the block-diagonal stack (scipy.sparse.block_diag is slow
+    # for many tiny blocks)
+    vals = np.concatenate([G.ravel() for G, _ in probs])
+    rows = np.concatenate([np.repeat(np.arange(roff[k], roff[k + 1]), nv[k])
+                           for k in range(len(probs))])
+    cols = np.concatenate([np.tile(np.arange(off[k], off[k + 1]), nr[k])
+                           for k in range(len(probs))])
+    nzm = vals != 0
+    Gs = sparse.csr_matrix((vals[nzm], (rows[nzm], cols[nzm])), shape=(roff[-1], off[-1]))
+    h = np.concatenate([hh for _, hh in probs])
+    return Gs, h, off
 
 
 def _polish(G, h, z, tol):
@@ -643,7 +681,7 @@ def _with_floor(G, h, z0, tol):
 def _solve_tasks(sg, tasks, solver, opts):
     """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
     ctxs = {}
-    stack = _Stack(solver, opts)
+    stack = _LinprogStack(solver, opts) if solver == LINPROG else _Stack(solver, opts)
     P = sg.polygon
     tol = sg.grasps.tolerance.length(P.perimeter)
     tau0 = 0.5 * float(P.edge_lengths.min()) * (1 - 1e-9)
