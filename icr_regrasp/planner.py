@@ -478,7 +478,6 @@ class _Routes:
         P, Q = self.P, self.Q
         V = st["V"]
         on = np.isfinite(d_s) & np.isfinite(d_g) & (d_s + d_g == D)
-        S = len(sw.a)
         sa, sb = np.r_[sw.a, sw.b], np.r_[sw.b, sw.a]
         ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1)
         if sw.ok is not None:
@@ -492,7 +491,6 @@ class _Routes:
             data[st["snk_pos"][k]] = np.abs(v - self.centre[k]).sum()
         mat = csr_matrix((data, st["indices"], st["indptr"]), shape=(V + 2, V + 2))
         dist, pred = dijkstra(mat, directed=True, indices=V, return_predecessors=True)
-        del S
         if not np.isfinite(dist[V + 1]):  # pragma: no cover - BFS said reachable
             raise NoRegraspSequence("no route through the pieces (internal inconsistency)")
         chain = [V + 1]
@@ -1012,11 +1010,6 @@ def _chebyshev_centres(G):
         best[bad, :2] = np.nanmean(v, axis=1)
         best[bad, 2] = 0.0
     return best[:, :2].copy(), best[:, 2].copy()
-
-
-def _lift(sg, k, v):
-    """The copy of grasp ``v`` (mod L) that lies in piece ``k``'s cell."""
-    return _lift_many(sg, np.array([k]), np.asarray(v, float)[None])[0]
 
 
 def _lift_many(sg, ks, v):
