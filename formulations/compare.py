@@ -1,0 +1,200 @@
+"""Compare every formulation of the optimal switch on the same edges.
+
+``python -m formulations.compare [--shapes …] [--half-angles 10 15 20]
+[--solvers …] [--formulations …] [--sample N] [--erosion-sample N]
+[--out DIR] [--tol 1e-9]``
+
+For each (shape, half-angle) it builds the switching graph once and runs
+every formulation on the same switching edges (all of them, or ``--sample``
+of them, taken evenly).  The reference value ``t*`` of an edge is that of
+``--reference`` (``lp/CLARABEL`` by default).  It prints, per formulation:
+edges solved, failures, worst ``|t − t*|/L``, median and total seconds, LPs
+per edge; names every edge where a formulation disagrees with the reference
+by more than its promised accuracy; and writes ``compare.csv`` plus two
+plots (time against n; error distribution) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import statistics
+import sys
+import warnings
+from pathlib import Path
+
+from . import available
+
+__all__ = ["main", "run"]
+
+
+def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=None,
+        erosion_sample=6, out=print):
+    """Run ``formulations`` on the edges of every (shape, angle); return the rows."""
+    import icr_regrasp as ir
+
+    rows = []
+    for spec in shapes:
+        poly = ir.load_shape(spec)
+        for alpha in half_angles:
+            sg = ir.switching_graph(poly, alpha)
+            edges = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+            edges = _evenly(edges, sample)
+            if not edges:
+                out(f"{poly.name} at {alpha:g}°: no switching edges")
+                continue
+            results = {}
+            for f in formulations:
+                mine = _evenly(edges, erosion_sample) if f.family == "erosion" else edges
+                try:
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        results[f.name] = f.solve(sg, mine)
+                except Exception as err:  # a formulation failing is a result of the comparison
+                    results[f.name] = {e: err for e in mine}
+            ref = results.get(reference, {})
+            L = sg.perimeter
+            for f in formulations:
+                for e, r in results[f.name].items():
+                    row = {"shape": poly.name, "n": poly.n, "half_angle_deg": alpha,
+                           "perimeter": L, "formulation": f.name, "a": e[0], "b": e[1],
+                           "axis": e[2]}
+                    if isinstance(r, Exception):
+                        row.update(status="error", error=f"{type(r).__name__}: {r}")
+                    else:
+                        row.update(status=r.status, t=r.value, c=r.kept,
+                                   seconds=r.stats.get("seconds"), num_lps=r.stats.get("num_lps"),
+                                   certified=r.stats.get("certified"))
+                        rr = ref.get(e)
+                        if rr is not None and not isinstance(rr, Exception) and _ok(r) and _ok(rr):
+                            row["error_rel"] = abs(r.value - rr.value) / L
+                            row["disagrees"] = row["error_rel"] > max(f.tolerance_rel, 1e-9)
+                    rows.append(row)
+    return rows
+
+
+def summary(rows, formulations) -> str:
+    """The comparison table and the list of disagreeing edges."""
+    head = (f"{'formulation':<16}{'edges':>7}{'failed':>8}{'worst |t-t*|/L':>16}"
+            f"{'median s':>11}{'total s':>10}{'LPs/edge':>10}")
+    lines = [head, "-" * len(head)]
+    for f in formulations:
+        mine = [r for r in rows if r["formulation"] == f.name]
+        ok = [r for r in mine if r["status"] in ("optimal", "optimal_inaccurate")]
+        errs = [r["error_rel"] for r in ok if r.get("error_rel") is not None]
+        secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
+        lps = [r["num_lps"] for r in ok if r.get("num_lps")]
+        worst = f"{max(errs):.2e}" if errs else "-"
+        lines.append(f"{f.name:<16}{len(ok):>7}{len(mine) - len(ok):>8}{worst:>16}"
+                     f"{(statistics.median(secs) if secs else math.nan):>11.4f}"
+                     f"{sum(secs):>10.2f}{(statistics.median(lps) if lps else 0):>10.0f}")
+    bad = [r for r in rows if r.get("disagrees")]
+    failed = [r for r in rows if r["status"] not in ("optimal", "optimal_inaccurate")]
+    lines.append("")
+    if bad:
+        lines.append(f"{len(bad)} edge(s) where a formulation disagrees with the reference:")
+        for r in bad:
+            lines.append(f"  {r['formulation']:<14} {r['shape']} {r['half_angle_deg']:g}° "
+                         f"edge ({r['a']}, {r['b']}) {r['axis']}: |t-t*|/L = {r['error_rel']:.2e}")
+    else:
+        lines.append("all formulations agree with the reference within their stated accuracy")
+    for r in failed:
+        lines.append(f"  not solved: {r['formulation']} {r['shape']} {r['half_angle_deg']:g}° "
+                     f"edge ({r['a']}, {r['b']}) {r['axis']}: {r['status']} {r.get('error', '')}")
+    return "\n".join(lines)
+
+
+def write_csv(rows, path):
+    fields = ["shape", "n", "half_angle_deg", "perimeter", "formulation", "a", "b", "axis",
+              "status", "t", "c", "error_rel", "disagrees", "certified", "seconds", "num_lps",
+              "error"]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def write_plots(rows, folder):
+    """Time against n (log-log) and the error distribution; returns the paths."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    folder = Path(folder)
+    names = sorted({r["formulation"] for r in rows})
+    fig = Figure(figsize=(6, 4))
+    ax = fig.add_subplot()
+    for name in names:
+        per = {}
+        for r in rows:
+            if r["formulation"] == name and r.get("seconds") is not None:
+                per.setdefault(r["n"], []).append(r["seconds"])
+        if per:
+            ns = sorted(per)
+            ax.loglog(ns, [statistics.median(per[n]) for n in ns], "o-", label=name)
+    ax.set_xlabel("n (edges of the polygon)")
+    ax.set_ylabel("median seconds per switch")
+    ax.legend(fontsize=7)
+    p1 = folder / "time_vs_n.png"
+    fig.savefig(p1, dpi=110)
+    fig = Figure(figsize=(6, 4))
+    ax = fig.add_subplot()
+    for name in names:
+        e = [r["error_rel"] for r in rows if r["formulation"] == name and r.get("error_rel") is not None]
+        if e:
+            ax.hist(np.log10(np.maximum(e, 1e-17)), bins=30, histtype="step", label=name)
+    ax.set_xlabel("log10 |t − t*| / L (1e-17 = exact)")
+    ax.set_ylabel("edges")
+    ax.legend(fontsize=7)
+    p2 = folder / "error_distribution.png"
+    fig.savefig(p2, dpi=110)
+    return [p1, p2]
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m formulations.compare", description=__doc__.split("\n\n")[0])
+    p.add_argument("--shapes", nargs="*", default=None,
+                   help="shape specs (default: the four built-in benchmark shapes)")
+    p.add_argument("--half-angles", nargs="*", type=float, default=[10.0, 15.0, 20.0])
+    p.add_argument("--solvers", nargs="*", default=None, help="LP solvers to include (default: all installed)")
+    p.add_argument("--formulations", nargs="*", default=None,
+                   help="families to run: lp linprog voronoi erosion (default: all)")
+    p.add_argument("--reference", default="lp/CLARABEL")
+    p.add_argument("--sample", type=int, default=None, help="edges per graph (default: all)")
+    p.add_argument("--erosion-sample", type=int, default=6,
+                   help="edges per graph for the (slow) erosion bisection")
+    p.add_argument("--out", default="compare-out", help="folder for compare.csv and the plots")
+    args = p.parse_args(argv)
+    from icr_regrasp.shapes import benchmark_names
+
+    shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
+    include = tuple(args.formulations or ("lp", "linprog", "voronoi", "erosion"))
+    forms = available(args.solvers, include=include)
+    if args.reference not in [f.name for f in forms]:
+        print(f"reference {args.reference!r} is not among the formulations run", file=sys.stderr)
+        return 2
+    print(f"formulations: {', '.join(f.name for f in forms)}; reference {args.reference}")
+    rows = run(shapes, args.half_angles, forms, reference=args.reference, sample=args.sample,
+               erosion_sample=args.erosion_sample)
+    print(summary(rows, forms))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(rows, out / "compare.csv")
+    paths = write_plots(rows, out)
+    print(f"wrote {out / 'compare.csv'}, " + ", ".join(str(q) for q in paths))
+    return 0
+
+
+def _ok(r):
+    return r.status in ("optimal", "optimal_inaccurate") and r.value == r.value
+
+
+def _evenly(items, k):
+    if not k or k >= len(items):
+        return list(items)
+    step = len(items) / k
+    return [items[int(i * step)] for i in range(k)]
+
+
+if __name__ == "__main__":
+    sys.exit(main())
