@@ -93,6 +93,9 @@ class VoronoiDiagram:
     stats : dict
         ``pieces``, ``sites_per_piece`` (mean after pruning), ``candidates``
         (crease lines clipped), ``seconds``.
+    eps : float
+        The value tolerance of the construction (``Tolerance.fc(L)``); an edge
+        counts on the line ``c`` when its ``c``-interval is within ``eps``.
 
     Examples
     --------
@@ -113,6 +116,7 @@ class VoronoiDiagram:
     vertices: np.ndarray
     edge_vertices: np.ndarray
     stats: dict = field(default_factory=dict)
+    eps: float = 0.0
 
     @property
     def num_edges(self) -> int:
@@ -175,11 +179,11 @@ class VoronoiDiagram:
         """
         c = np.mod(np.atleast_1d(np.asarray(c, float)), self.perimeter)
         rows = self.branches(axis)
-        val, oth = _envelope_at(rows, c)
+        val, oth = _envelope_at(rows, c, self.eps)
         # c == 0 and c == L are the same line
-        seam = c == 0.0
+        seam = c <= self.eps
         if seam.any():
-            v2, o2 = _envelope_at(rows, np.full(int(seam.sum()), self.perimeter))
+            v2, o2 = _envelope_at(rows, c[seam] + self.perimeter, self.eps)
             better = v2 > val[seam]
             val[np.flatnonzero(seam)[better]] = v2[better]
             oth[np.flatnonzero(seam)[better]] = o2[better]
@@ -257,7 +261,8 @@ def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
     arcs = sg.graph.edges[a, b][f"{axis}_overlap"]
     ra = linf_voronoi(sg, a).branches(axis, arcs)
     rb = linf_voronoi(sg, b).branches(axis, arcs)
-    value, c, xa, xb, npairs = _best_pair(ra, rb, L)
+    eps = sg.grasps.tolerance.fc(L)
+    value, c, xa, xb, npairs = _best_pair(ra, rb, L, eps)
     stats = {"method": "voronoi", "solver": None, "num_lps": 0,
              "voronoi_edges": int(len(ra) + len(rb)), "pairs": int(npairs)}
     if not value > 0:
@@ -306,8 +311,13 @@ def _lin(rows, c):
             rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
 
 
-def _envelope_at(rows, c):
-    """Upper envelope of the branches at points ``c``: (value, other)."""
+def _envelope_at(rows, c, eps):
+    """Upper envelope of the branches at points ``c``: (value, other).
+
+    A branch counts at ``c`` when ``c`` is within ``eps`` of its interval (it
+    is then evaluated at its nearer end: a point within ``eps`` of the line,
+    whose size differs by at most ``eps`` — size is 1-Lipschitz).
+    """
     c = np.asarray(c, float)
     val = np.zeros(len(c))
     oth = np.full(len(c), np.nan)
@@ -316,7 +326,7 @@ def _envelope_at(rows, c):
     step = max(1, _CHUNK // len(rows))
     for s in range(0, len(c), step):
         cc = c[s:s + step, None]
-        inside = (rows[None, :, 0] <= cc) & (cc <= rows[None, :, 1])
+        inside = (rows[None, :, 0] <= cc + eps) & (cc - eps <= rows[None, :, 1])
         v, x = _lin(rows[None], cc)
         v = np.where(inside, v, -np.inf)
         j = np.argmax(v, axis=1)
@@ -327,13 +337,17 @@ def _envelope_at(rows, c):
     return val, oth
 
 
-def _best_pair(ra, rb, L):
+def _best_pair(ra, rb, L, eps):
     """``max_c min(g_a(c), g_b(c))`` over all branch pairs, with its point.
 
     Returns ``(value, c, x_a, x_b, pairs_evaluated)``.
     """
     if len(ra) == 0 or len(rb) == 0:
         return 0.0, np.nan, np.nan, np.nan, 0
+    # c = 0 and c = L are one line: branches that start at the seam also end-to-end at L
+    shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
+    ra = np.concatenate([ra, ra[ra[:, 0] <= eps] + shift])
+    rb = np.concatenate([rb, rb[rb[:, 0] <= eps] + shift])
     # incumbent (a valid lower bound): both envelopes at the ends of the top branches
     top = 32
     pts = []
@@ -343,8 +357,8 @@ def _best_pair(ra, rb, L):
         pts.append(rows[sel, 0])
         pts.append(rows[sel, 1])
     pts = np.unique(np.concatenate(pts))
-    va, xa = _envelope_at(ra, pts)
-    vb, xb = _envelope_at(rb, pts)
+    va, xa = _envelope_at(ra, pts, eps)
+    vb, xb = _envelope_at(rb, pts, eps)
     m = np.minimum(va, vb)
     i0 = int(np.argmax(m))
     best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
@@ -360,13 +374,14 @@ def _best_pair(ra, rb, L):
             Bj = B[None, :, :]
             lo = np.maximum(Ai[..., 0], Bj[..., 0])
             hi = np.minimum(Ai[..., 1], Bj[..., 1])
-            ok = lo <= hi
+            ok = lo <= hi + eps
             if not ok.any():
                 continue
             ii, jj = np.nonzero(ok)
             npairs += len(ii)
             Ar, Br = A[s + ii], B[jj]
             lo, hi = lo[ii, jj], hi[ii, jj]
+            lo = np.minimum(lo, hi)
             # the five rules for linear pieces: the two ends, the crossing
             al, _ = _lin(Ar, lo)
             ah, _ = _lin(Ar, hi)
@@ -389,7 +404,7 @@ def _best_pair(ra, rb, L):
 
 # --------------------------------------------------------------- the diagram
 
-def _facets(rep, rel):
+def _facets(rep):
     """Facet normals (F, 6, 2), offsets (F, 6) and a mask of non-duplicate facets."""
     a, b = rep[:, 0], rep[:, 1]
     e = b - a
@@ -405,21 +420,23 @@ def _facets(rep, rel):
     nrm[:, 5] = -me
     h = np.maximum(np.einsum("fmk,fk->fm", nrm, a), np.einsum("fmk,fk->fm", nrm, b))
     ok = np.ones((F, 6), bool)
-    for k in (4, 5):   # m_e of an axis-parallel segment repeats an axis facet
-        ok[:, k] = ~np.any(np.abs(nrm[:, k:k + 1, :] - nrm[:, :4, :]).sum(-1) <= rel, axis=1)
+    for k in (4, 5):   # m_e of an axis-parallel segment repeats an axis facet (exactly)
+        ok[:, k] = ~np.any(np.all(nrm[:, k:k + 1, :] == nrm[:, :4, :], axis=-1), axis=1)
     return nrm, h, ok
 
 
-def _clip_line(A, B, v0, d, tol, rel):
+def _clip_line(A, B, v0, d, vtol, athr):
     """Interval ``[t_lo, t_hi]`` of ``v0 + t d`` with ``A x <= B`` (rows padded with 0).
 
-    A constraint parallel to the line holds if it holds within ``tol``.
+    A constraint that changes by less than ``vtol`` over the piece
+    (``|alpha| <= athr``) is parallel to the line: it holds if it holds within
+    ``vtol`` (so a crease on the piece's side is kept).
     """
     alpha = np.einsum("ckx,cx->ck", A, d)
     beta = B - np.einsum("ckx,cx->ck", A, v0)
-    par = np.abs(alpha) <= rel
+    par = np.abs(alpha) <= athr[:, None]
     # the slack only decides lines along a constraint (a crease on the piece's side)
-    bad = np.any(par & (beta < -tol), axis=1)
+    bad = np.any(par & (beta < -vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = beta / np.where(par, 1.0, alpha)
     t_hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
@@ -432,8 +449,8 @@ def _build(sg, node):
     t_start = time.perf_counter()
     G, N = sg.grasps, sg.nodes
     L = sg.perimeter
-    tol = G.tolerance.length(L)
-    rel = G.tolerance.rel
+    tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
+    vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
     segs = node_boundary(sg, node)
     K = len(segs)
     pieces = np.asarray(N.node_pieces[node], dtype=np.int64)
@@ -452,6 +469,7 @@ def _build(sg, node):
     PB = np.einsum("pkx,pkx->pk", PA, V)
     cen = np.einsum("pk,pkx->px", valid, V) / cnt[:, None]             # inside the piece
     rad = np.abs(V - cen[:, None, :]).max(axis=(1, 2))
+    diam = np.maximum(2.0 * np.linalg.norm(V - cen[:, None, :], axis=-1).max(1), tol)
     bmin, bmax = V.min(1), V.max(1)
     # sites: the boundary replicated by ±L, those within reach of the node
     rep = (segs[None] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
@@ -461,10 +479,10 @@ def _build(sg, node):
     site_id = np.flatnonzero(near)
     R = rep[near]
     Rmin, Rmax = smin[near], smax[near]
-    nrm, h, fok = _facets(R, rel)
+    nrm, h, fok = _facets(R)
     F = len(R)
     n = len(pieces)
-    empty = _empty(node, L, rep, t_start, n)
+    empty = _empty(node, L, rep, t_start, n, vtol)
     if F == 0 or n == 0:
         return empty
     # --- per piece: sites within the bound U_p (bbox gaps, then exact vertex values)
@@ -523,7 +541,7 @@ def _build(sg, node):
         g = int(size[qp[i[min(ncand - 1, s + 4096)]]])
         e = min(ncand, s + max(4096, _CHUNK // (12 * g)))
         out.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
-                            PA, PB, cen, start, size, tol, rel))
+                            PA, PB, cen, diam, start, size, vtol))
         s = e
     edges = [o for o in out if o is not None and len(o[0])]
     if not edges:
@@ -546,27 +564,27 @@ def _build(sg, node):
     verts = ends[first]
     stats = {"pieces": n, "sites_per_piece": Q / n, "candidates": int(ncand),
              "seconds": time.perf_counter() - t_start}
-    return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats)
+    return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats, vtol)
 
 
-def _empty(node, L, rep, t_start, n):
+def _empty(node, L, rep, t_start, n, vtol):
     return VoronoiDiagram(node, L, rep, np.zeros((0, 2, 2)), np.zeros((0, 2)),
                           np.zeros((0, 2), np.int64), np.zeros(0, np.int64), np.zeros((0, 2)),
                           np.zeros((0, 2), np.int64),
                           {"pieces": n, "sites_per_piece": 0.0, "candidates": 0,
-                           "seconds": time.perf_counter() - t_start})
+                           "seconds": time.perf_counter() - t_start}, vtol)
 
 
-def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, start, size,
-             tol, rel):
+def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
+             vtol):
     """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
     fi, fj, p = qf[i], qf[j], qp[i]
     npl, hp = nrm[fi, mi], h[fi, mi]
     nq, hq = nrm[fj, mj], h[fj, mj]
     g = npl - nq
     gn = np.linalg.norm(g, axis=1)
-    # planes whose gradients differ by less than rel: no crease (a kink of slope < rel)
-    ok = gn > rel
+    # planes that differ by less than vtol over the piece: no crease there
+    ok = gn * diam[p] > vtol
     if not ok.any():
         return None
     sel = np.flatnonzero(ok)
@@ -582,12 +600,13 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, start, 
     Bj = h[fj] - h[fj, mj][:, None]
     A = np.concatenate([PA[p], Ai, Aj], axis=1)
     B = np.concatenate([PB[p], Bi, Bj], axis=1)
-    t_lo, t_hi = _clip_line(A, B, v0, d, tol, rel)
-    live = t_hi - t_lo > tol
+    athr = vtol / diam[p]
+    t_lo, t_hi = _clip_line(A, B, v0, d, vtol, athr)
+    live = t_hi - t_lo > vtol
     if not live.any():
         return None
     sel = np.flatnonzero(live)
-    i, j, fi, fj, p = i[sel], j[sel], fi[sel], fj[sel], p[sel]
+    i, j, fi, fj, p, athr = i[sel], j[sel], fi[sel], fj[sel], p[sel], athr[sel]
     npl, hp, v0, d, t_lo, t_hi = npl[sel], hp[sel], v0[sel], d[sel], t_lo[sel], t_hi[sel]
     C = len(sel)
     # subtract the open intervals where another site of the piece is strictly smaller;
@@ -600,14 +619,14 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, start, 
     gf = qf[gq]
     lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
     gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
-    near = (np.maximum(gap, lbq[gq]) < top[cc] - tol) & (gf != fi[cc]) & (gf != fj[cc])
+    near = (np.maximum(gap, lbq[gq]) < top[cc] + vtol) & (gf != fi[cc]) & (gf != fj[cc])
     cc, gf = cc[near], gf[near]
     dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
     dh = h[gf] - hp[cc][:, None]
     alpha = np.einsum("nmx,nx->nm", dn, d[cc])
     beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    par = np.abs(alpha) <= rel
-    never = np.any(par & (beta <= tol), axis=1)
+    par = np.abs(alpha) <= athr[cc][:, None]
+    never = np.any(par & (beta <= vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = beta / np.where(par, 1.0, alpha)
     hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
@@ -631,7 +650,7 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, start, 
     ge = np.concatenate([LO, t_hi[:, None]], axis=1)
     keep = np.isfinite(ge)                      # a gap ends at a real interval or at t_hi
     ge = np.minimum(ge, t_hi[:, None])
-    keep &= ge - gs > tol
+    keep &= ge - gs > vtol
     rr, kk = np.nonzero(keep)
     ta, tb = gs[rr, kk], ge[rr, kk]
     pa = v0[rr] + ta[:, None] * d[rr]
