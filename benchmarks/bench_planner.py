@@ -16,15 +16,7 @@ import time
 import numpy as np
 
 import icr_regrasp as ir
-
-
-def _median_time(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+from icr_regrasp.bench import median_time
 
 
 def main(argv=None):
@@ -35,10 +27,13 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--robust", action="store_true",
                     help="also time robust queries after computing all margins in one batch")
+    ap.add_argument("--quick", action="store_true", help="a short smoke run (CI)")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.queries, args.repeat = 30, 2
 
     poly = ir.load_shape(args.shape)
-    build = _median_time(lambda: ir.switching_graph(poly, args.half_angle), args.repeat)
+    build = median_time(lambda: ir.switching_graph(poly, args.half_angle), args.repeat)
     sg = ir.switching_graph(poly, args.half_angle)
     print(f"{args.shape} at {args.half_angle:g} deg: {poly.n} edges, {sg.grasps.num_pieces} pieces, "
           f"{sg.num_nodes} nodes, {sg.num_edges} switching edges")
@@ -69,7 +64,7 @@ def main(argv=None):
           f"(p90 {1e3 * np.percentile(times, 90):.2f} ms); switches per plan: "
           f"median {statistics.median(switches):g}, max {max(switches)}")
     print(f"ratio query / graph build: {med / build:.4f}")
-    check = _median_time(lambda: ir.check_plan(poly, args.half_angle, plan), args.repeat)
+    check = median_time(lambda: ir.check_plan(poly, args.half_angle, plan), args.repeat)
     print(f"check_plan of the last plan (median): {1e3 * check:.2f} ms")
     print(f"target <= 5 ms median: {'met' if med <= 5e-3 else 'NOT met'}")
     if args.robust:

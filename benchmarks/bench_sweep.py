@@ -20,7 +20,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--sizes", type=int, nargs="+", default=[32, 64, 128, 256])
+    ap.add_argument("--quick", action="store_true", help="a short smoke run (CI)")
     args = ap.parse_args()
+    if args.quick:
+        args.repeat, args.sizes = 1, [32, 64]
     from dask.distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
