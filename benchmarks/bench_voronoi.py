@@ -74,11 +74,12 @@ def bench(name, alpha, repeat, with_lp):
         s = icr_size(sg, np.array([r.center_a[0], r.center_b[0]]),
                      np.array([r.center_a[1], r.center_b[1]]))
         certified += bool(s.min() >= r.value - 1e-9 * L)
-    line = (f"{name:9s} {alpha:4.0f}°  items {len(res):5d}  total {statistics.median(total):6.3f} s"
-            f"  (diagrams {statistics.median(builds):6.3f} s, search {statistics.median(searches):6.3f} s)"
+    tot, tb, ts = (statistics.median(x) for x in (total, builds, searches))
+    line = (f"{name:9s} {alpha:4.0f}°  items {len(res):5d}  total {tot:6.3f} s"
+            f"  (diagrams {tb:6.3f} s, search {ts:6.3f} s)"
             f"  median/edge {1e3 * per_edge:6.2f} ms  branches/edge {edges:6.0f}"
             f"  certified {certified}/{len(res)}"
-            f"  ratio total/ref {statistics.median(total) / statistics.median(refs):6.1f}")
+            f"  ratio total/ref {tot / statistics.median(refs):6.1f}")
     if with_lp:
         from icr_regrasp.switch import switch_margins
 
@@ -86,7 +87,7 @@ def bench(name, alpha, repeat, with_lp):
         lp = switch_margins(sg, method="lp")
         tlp = time.perf_counter() - t0
         diff = max(abs(lp[k].value - res[k].value) for k in res) / L
-        line += f"  LP {tlp:7.2f} s (vor/LP {statistics.median(total) / tlp:5.3f})  max|Δ|/L {diff:.1e}"
+        line += f"  LP {tlp:7.2f} s (vor/LP {tot / tlp:5.3f})  max|Δ|/L {diff:.1e}"
     print(line, flush=True)
 
 

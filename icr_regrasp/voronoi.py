@@ -42,6 +42,13 @@ pair on the common subinterval the optimum is at a subinterval end, at the
 crossing of the two linear functions, or where one of them peaks below the
 other (for linear pieces the peaks are subinterval ends): the five rules.
 
+No planar lift is needed, so nodes that wind around the torus are handled
+like any other: each piece is treated in its own cell coordinates against the
+node's boundary replicated by ``±L`` in both coordinates — the same sites that
+:func:`icr_regrasp.icr.icr_size` uses, so the diagram's sizes are the exact
+size formula's.  Edges are split where a piece ends; across a portal the
+envelope is continuous, so the split pieces join up.
+
 This module is hand-written: no maintained Python package computes L∞
 segment Voronoi diagrams (CGAL's ``Segment_Delaunay_graph_Linf_2`` is C++).
 """
@@ -73,9 +80,10 @@ class VoronoiDiagram:
     perimeter : float
         ``L``; coordinates are cell coordinates in ``[0, L]²``.
     sites : ndarray, shape (F, 2, 2)
-        The boundary segments replicated by ``±L`` (the features); site
-        ``k`` is boundary segment ``k % K`` of :func:`node_boundary` shifted
-        by ``L * _SHIFTS[k // K]``.
+        The boundary segments replicated by ``±L`` (the features); with
+        ``K`` segments from :func:`node_boundary`, site ``k`` is segment
+        ``k % K`` shifted by ``L * (a, b)``, ``(a, b)`` the ``k // K``-th of
+        ``{-1, 0, 1}²`` in row-major order.
     edges : ndarray, shape (E, 2, 2)
         Voronoi edge pieces (each in one piece of the node, with fixed
         active facets), endpoints in cell coordinates.
@@ -452,7 +460,6 @@ def _build(sg, node):
     tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
     vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
     segs = node_boundary(sg, node)
-    K = len(segs)
     pieces = np.asarray(N.node_pieces[node], dtype=np.int64)
     # pieces as padded convex polygons (pad by repeating the first vertex)
     V = G.vertices[pieces]
