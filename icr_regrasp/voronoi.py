@@ -496,8 +496,10 @@ def _build(sg, node):
     rows_p, rows_f = [], []
     step = max(1, _CHUNK // (4 * F))
     for s in range(0, n, step):
-        lo, hi = bmin[s:s + step, None, :], bmax[s:s + step, None, :]
-        gap = np.maximum(np.maximum(smin[near][None] - hi, lo - smax[near][None]), 0.0).max(-1)
+        lo, hi = bmin[s:s + step, :, None], bmax[s:s + step, :, None]
+        gap = np.maximum(np.maximum(Rmin[None, :, 0] - hi[:, 0], lo[:, 0] - Rmax[None, :, 0]),
+                         np.maximum(Rmin[None, :, 1] - hi[:, 1], lo[:, 1] - Rmax[None, :, 1]))
+        np.maximum(gap, 0.0, out=gap)
         kk = min(4, F)
         nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
         c = cen[s:s + step]
