@@ -96,8 +96,11 @@ def main(argv=None):
     ap.add_argument("--full", action="store_true", help="every benchmark shape and angle")
     ap.add_argument("--lp", action="store_true", help="also run the LP method and compare")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="a short smoke run (CI): star-128 at 15°, once")
     args = ap.parse_args(argv)
     cases = [(s, a) for s in SHAPES for a in ANGLES] if args.full else [("blob-300", 15.0)]
+    if args.quick:
+        cases, args.repeat = [("star-128", 15.0)], 1
     for name, alpha in cases:
         bench(name, alpha, args.repeat, args.lp)
 
