@@ -181,7 +181,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, out / "compare.csv")
     paths = write_plots(rows, out)
-    print(f"wrote {out / 'compare.csv'}, " + ", ".join(str(q) for q in paths))
+    for q in [out / "compare.csv", *paths]:
+        print(f"wrote {q.resolve()}")
     return 0
 
 
