@@ -14,9 +14,15 @@ from dataclasses import dataclass
 __all__ = ["Formulation", "available", "LP_SOLVERS"]
 
 # cvxpy solvers that accept LPs, in the order they are tried; only the installed
-# ones are used.  OSQP is a QP solver that also takes LPs (to low accuracy).
+# ones are used.  OSQP (a QP solver that also takes LPs) runs only when asked for
+# by name: on these LPs it stops at its iteration limit.
 LP_SOLVERS = ("CLARABEL", "HIGHS", "ECOS", "SCS", "SCIPY", "GLOP", "GLPK", "CBC", "PDLP",
               "MOSEK", "GUROBI", "CPLEX", "XPRESS", "COPT", "OSQP")
+_ON_REQUEST = {"OSQP"}
+# first-order (ADMM / PDHG) solvers promise less than the interior-point and
+# simplex ones: measured worst |t - t*| / L on the benchmark shapes is 7.7e-6 for
+# SCS at its default eps (and 2e-7 at eps 1e-10, 100x slower)
+_FIRST_ORDER = {"SCS": 1e-5, "OSQP": 1e-5, "PDLP": 1e-5}
 
 
 @dataclass(frozen=True)
@@ -74,8 +80,8 @@ def available(solvers=None, *, include=("lp", "linprog", "voronoi", "erosion")) 
     out = []
     if "lp" in include:
         for s in LP_SOLVERS:
-            if s in installed and (want is None or s in want):
-                out.append(Formulation(f"lp/{s}", "lp", s))
+            if s in installed and (s in want if want is not None else s not in _ON_REQUEST):
+                out.append(Formulation(f"lp/{s}", "lp", s, _FIRST_ORDER.get(s, 1e-9)))
     if "linprog" in include and (want is None or "LINPROG" in want or "HIGHS" in want):
         out.append(Formulation("linprog/HIGHS", "linprog", "LINPROG"))
     if "voronoi" in include:

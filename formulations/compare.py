@@ -76,7 +76,7 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
 
 def summary(rows, formulations) -> str:
     """The comparison table and the list of disagreeing edges."""
-    head = (f"{'formulation':<16}{'edges':>7}{'failed':>8}{'worst |t-t*|/L':>16}"
+    head = (f"{'formulation':<16}{'accuracy':>9}{'edges':>7}{'failed':>8}{'worst |t-t*|/L':>16}"
             f"{'median s':>11}{'total s':>10}{'LPs/edge':>10}")
     lines = [head, "-" * len(head)]
     for f in formulations:
@@ -86,7 +86,7 @@ def summary(rows, formulations) -> str:
         secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
         lps = [r["num_lps"] for r in ok if r.get("num_lps")]
         worst = f"{max(errs):.2e}" if errs else "-"
-        lines.append(f"{f.name:<16}{len(ok):>7}{len(mine) - len(ok):>8}{worst:>16}"
+        lines.append(f"{f.name:<16}{f.tolerance_rel:>9.0e}{len(ok):>7}{len(mine) - len(ok):>8}{worst:>16}"
                      f"{(statistics.median(secs) if secs else math.nan):>11.4f}"
                      f"{sum(secs):>10.2f}{(statistics.median(lps) if lps else 0):>10.0f}")
     bad = [r for r in rows if r.get("disagrees")]
@@ -98,7 +98,8 @@ def summary(rows, formulations) -> str:
             lines.append(f"  {r['formulation']:<14} {r['shape']} {r['half_angle_deg']:g}° "
                          f"edge ({r['a']}, {r['b']}) {r['axis']}: |t-t*|/L = {r['error_rel']:.2e}")
     else:
-        lines.append("all formulations agree with the reference within their stated accuracy")
+        lines.append("all formulations agree with the reference within their stated accuracy "
+                     "(the 'accuracy' column, relative to L)")
     for r in failed:
         lines.append(f"  not solved: {r['formulation']} {r['shape']} {r['half_angle_deg']:g}° "
                      f"edge ({r['a']}, {r['b']}) {r['axis']}: {r['status']} {r.get('error', '')}")
