@@ -71,14 +71,16 @@ def main(argv=None):
         t0 = time.perf_counter()
         ir.plan_regrasp(sg, pairs[0][0], pairs[0][1], objective="robust", margins="batch")
         print(f"first robust query (all margins in one batch): {time.perf_counter() - t0:.2f} s")
-        rt = []
-        for s, g in pairs[1:51]:
-            t0 = time.perf_counter()
-            ir.plan_regrasp(sg, s, g, objective="robust")
-            rt.append(time.perf_counter() - t0)
-        rmed = statistics.median(rt)
-        print(f"robust query afterwards (median of {len(rt)}): {1e3 * rmed:.2f} ms; "
-              f"ratio robust / fewest: {rmed / med:.2f}")
+        for aligns in ("medial", "graph"):
+            rt = []
+            for s, g in pairs[1:51]:
+                t0 = time.perf_counter()
+                ir.plan_regrasp(sg, s, g, objective="robust", aligns=aligns)
+                rt.append(time.perf_counter() - t0)
+            rmed = statistics.median(rt)
+            print(f"robust query afterwards, aligns={aligns!r} (median of {len(rt)}): "
+                  f"{1e3 * rmed:.2f} ms; ratio robust / fewest: {rmed / med:.2f}; "
+                  f"target <= 10 ms: {'met' if rmed <= 10e-3 else 'NOT met'}")
 
 
 if __name__ == "__main__":

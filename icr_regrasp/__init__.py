@@ -25,6 +25,7 @@ _EXPORTS = {
     "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
     "switch": ["SwitchResult", "optimal_switch", "switch_margins"],
     "voronoi": ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"],
+    "clearance": ["max_clearance_path"],
     "planner": ["Plan", "plan_regrasp", "example_query", "path_clearance"],
     "checker": ["CheckReport", "PlanCheckError", "check_plan"],
     "experiments": ["sweep", "read_results"],

@@ -27,7 +27,9 @@ How a query is answered (``objective="fewest"``):
 ``objective="robust"`` first maximises the smallest switch margin (widest
 path over the switching graph with the exact margins of
 :mod:`icr_regrasp.switch`), then the switches and the travel as above, with
-the switches placed at their optimal squares.
+the switches placed at their optimal squares; each align step is then
+re-routed along the node's L∞ medial axis (:mod:`icr_regrasp.clearance`)
+whenever that keeps more clearance, which makes it a maximum-clearance path.
 
 All per-graph data (centres, gates, switch points, the point graph) is built
 on the first query and cached on the :class:`SwitchingGraph`.
@@ -192,8 +194,8 @@ class Plan:
 
 
 # ================================================================ the query
-def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method="lp",
-                 solver="CLARABEL", **solver_opts) -> Plan:
+def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns="medial",
+                 method="lp", solver="CLARABEL", **solver_opts) -> Plan:
     """Plan a regrasp from ``start`` to ``goal`` on a switching graph.
 
     Parameters
@@ -209,7 +211,14 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
     margins : {"lazy", "batch"}
         Robust objective only: compute the exact margins lazily for the edges
         the widest-path search reaches (upper bounds skip hopeless edges), or
-        for all switching edges at once with :func:`icr_regrasp.switch_margins`.
+        for all switching edges at once with :func:`icr_regrasp.switch_margins`
+        (and every node's L∞ Voronoi diagram, which the robust align paths use).
+    aligns : {"medial", "graph"}
+        Robust objective only: ``"medial"`` re-routes each align step along
+        the node's L∞ medial axis (:func:`icr_regrasp.max_clearance_path`)
+        where that keeps more clearance — a maximum-clearance path;
+        ``"graph"`` keeps the faster route through piece centres and portal
+        gates (about 4 ms instead of about 14 ms per query on blob-300).
     method, solver, **solver_opts
         Passed to :func:`icr_regrasp.optimal_switch` (robust objective).
 
@@ -239,6 +248,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
         raise InvalidInputError(f"objective must be one of {list(OBJECTIVES)}, got {objective!r}")
     if margins not in ("lazy", "batch"):
         raise InvalidInputError(f"margins must be 'lazy' or 'batch', got {margins!r}")
+    if aligns not in ("medial", "graph"):
+        raise InvalidInputError(f"aligns must be 'medial' or 'graph', got {aligns!r}")
     s = _grasp_arg(start, "start")
     g = _grasp_arg(goal, "goal")
     R = _routes(sg)
@@ -274,16 +285,38 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", method=
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
     chain = R.shortest(d_s, d_g, int(D), sw, starts, goals)
-    if objective == "robust":
-        chain = R.widest_aligns(chain, sw, starts, goals)
     steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
     rob = None
-    if objective == "robust":
+    if objective == "robust" and aligns == "medial":
+        steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch"]
         rob = float(min(ms)) if ms else None
     stats.update(num_switches=int(D), seconds=time.perf_counter() - t0)
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _medial_aligns(sg, steps):
+    """Re-route each align step along the L∞ medial axis where that keeps more clearance.
+
+    :func:`icr_regrasp.clearance.max_clearance_path` retracts both ends onto
+    the node's Voronoi diagram and takes the widest path there; its exact
+    clearance is compared with the step's and the better path is kept.
+    """
+    from .clearance import max_clearance_path
+
+    tol = sg.grasps.tolerance.length(sg.perimeter)
+    out = []
+    for st in steps:
+        if st["kind"] == "align" and len(st["path"]) > 1:
+            P = np.asarray(st["path"], float)
+            node = sg.node_at(*P[0])
+            if node is not None:
+                path, clr = max_clearance_path(sg, P[0], P[-1], node=node)
+                if path is not None and clr > st["clearance"] + tol:
+                    st = dict(st, path=path.tolist(), clearance=float(clr))
+        out.append(st)
+    return out
 
 
 def example_query(sg, *, min_switches=2):
@@ -499,82 +532,6 @@ class _Routes:
         chain.reverse()
         return chain
 
-    def widest_aligns(self, chain, sw, starts, goals):
-        """Re-route every align step of a chain for the largest clearance, then least travel.
-
-        Between its fixed ends (the start, switch points, the goal) each align
-        step takes the path of the point graph whose smallest segment clearance
-        is largest (the path in a maximum spanning tree: scipy's minimum spanning
-        tree of ``max + 1 - clearance``), and among those the least travel
-        (Dijkstra on the segments at least that clear).
-        """
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
-
-        st = self._static(sw)
-        P, Q, V = self.P, self.Q, st["V"]
-        N = self.sg.nodes
-        cut = [i for i, x in enumerate(chain) if x >= P + Q]     # source, switches, sink
-        out = [chain[0]]
-        for i0, i1 in zip(cut[:-1], cut[1:]):
-            x, y = chain[i0], chain[i1]
-            k_in, k_out = chain[i0 + 1], chain[i1 - 1]
-            node = int(N.piece_node[k_in])
-            clr = st["clear"].copy()
-            data = st["data"].copy()
-            if x == V:
-                v = next(v for k, _f, v in starts if k == k_in)
-                pos = st["src_pos"][k_in]
-                clr[pos] = _segment_clearance_by_node(self.sg, np.array([node]), v[None],
-                                                      self.centre[k_in][None])[0]
-                data[pos] = np.abs(v - self.centre[k_in]).sum()
-            if y == V + 1:
-                v = next(v for k, v in goals if k == k_out)
-                pos = st["snk_pos"][k_out]
-                clr[pos] = _segment_clearance_by_node(self.sg, np.array([node]),
-                                                      self.centre[k_out][None], v[None])[0]
-                data[pos] = np.abs(v - self.centre[k_out]).sum()
-            inside = np.zeros(V + 2, bool)
-            inside[:P + Q] = st["vnode"][:P + Q] == node
-            inside[[x, y]] = True
-            m = inside[st["rows"]] & inside[st["cols"]] & np.isfinite(data)
-            m &= ~((st["rows"] == V) & (st["cols"] != k_in)) & ~((st["cols"] == V + 1) & (st["rows"] != k_out))
-            m &= ~((st["rows"] == x) & (st["cols"] != k_in)) & ~((st["cols"] == y) & (st["rows"] != k_out))
-            top = float(clr[m].max()) + 1.0      # costs top - clearance are all >= 1
-            cost = top - clr
-            tree = minimum_spanning_tree(csr_matrix((cost[m], (st["rows"][m], st["cols"][m])),
-                                                    shape=(V + 2, V + 2)))
-            _o, pred = breadth_first_order(tree, x, directed=False, return_predecessors=True)
-            tp = [y]
-            while tp[-1] != x and tp[-1] >= 0:
-                tp.append(int(pred[tp[-1]]))
-            if tp[-1] != x:  # pragma: no cover - the least-travel chain connects x and y
-                out.extend(chain[i0 + 1:i1 + 1])
-                continue
-            tp = np.asarray(tp[::-1], np.int64)
-            # the bottleneck of the tree path: each hop is a masked entry in one direction
-            W = V + 2
-            c_best = np.full(len(tp) - 1, -np.inf)
-            for fwd in (tp[:-1] * W + tp[1:], tp[1:] * W + tp[:-1]):
-                pos = np.minimum(np.searchsorted(st["keys"], fwd), len(st["keys"]) - 1)
-                hit = (st["keys"][pos] == fwd) & m[pos]
-                c_best = np.maximum(c_best, np.where(hit, clr[pos], -np.inf))
-            beta = float(c_best.min())
-            keep = m & (clr >= beta - self.eps)
-            w = np.where(keep, data, np.inf)
-            _d, pr = dijkstra(csr_matrix((w, st["indices"], st["indptr"]), shape=(V + 2, V + 2)),
-                              directed=True, indices=x, return_predecessors=True)
-            seg = [y]
-            while seg[-1] != x:
-                nxt = int(pr[seg[-1]])
-                if nxt < 0:  # pragma: no cover - keep the least-travel route
-                    seg = chain[i0:i1 + 1][::-1]
-                    break
-                seg.append(nxt)
-            out.extend(seg[::-1][1:])
-        return out
-
-    # --------------------------------------------------------------- steps
     def steps(self, chain, sw, starts, goals, *, robust):
         """Turn a vertex chain into align and switch steps (with their clearances)."""
         st_ = self._static(sw)
@@ -848,6 +805,11 @@ def _robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solv
                                  edges=sorted({(a, b) for a, b, _ in todo}), **solver_opts)
             for key, val in res.items():
                 cache[(int(key[0]), int(key[1]), key[2])] = val
+            # the robust align paths run on the nodes' Voronoi diagrams: build them too
+            from .voronoi import linf_voronoi
+
+            for v in range(sg.num_nodes):
+                linf_voronoi(sg, v)
     ub = sg.__dict__.get("_planner_margin_ub")
     if ub is None:
         ub = sg.__dict__["_planner_margin_ub"] = _margin_upper_bounds(sg, recs)
@@ -1044,6 +1006,18 @@ def path_clearance(sg, node, path) -> float:
     if len(path) == 1:
         path = np.vstack([path, path])
     return float(_node_geom(sg, node).segment_clearance(path[:-1], path[1:]).min())
+
+
+def segment_clearance(sg, node, p0, p1) -> float:
+    """Smallest ICR size over segments ``p0[k] p1[k]`` inside one node (exact).
+
+    Each segment may use its own unwrapped coordinates; see :func:`path_clearance`.
+    """
+    L = sg.perimeter
+    p0 = np.asarray(p0, float).reshape(-1, 2)
+    p1 = np.asarray(p1, float).reshape(-1, 2)
+    shift = np.floor(p0 / L) * L
+    return float(_node_geom(sg, node).segment_clearance(p0 - shift, p1 - shift).min())
 
 
 def _clearance_by_node(sg, nodes, pts):
