@@ -85,3 +85,17 @@ def test_robust_plans_use_it_and_pass_the_checker():
 def test_different_nodes_give_none():
     sg = ir.switching_graph("builtin:rectangle", 10)
     assert max_clearance_path(sg, (1.0, 4.0), (4.0, 1.0)) == (None, 0.0)
+
+
+def test_aligns_option():
+    sg = ir.switching_graph("builtin:star-40", 20)
+    start, goal = ir.example_query(sg, min_switches=1)
+    fast = ir.plan_regrasp(sg, start, goal, objective="robust", margins="batch", aligns="graph")
+    best = ir.plan_regrasp(sg, start, goal, objective="robust", margins="batch")
+    assert ir.check_plan(sg.polygon, 20, fast).ok and ir.check_plan(sg.polygon, 20, best).ok
+    assert best.robustness == pytest.approx(fast.robustness, abs=1e-12)
+    ca = [s["clearance"] for s in fast.steps if s["kind"] == "align"]
+    cb = [s["clearance"] for s in best.steps if s["kind"] == "align"]
+    assert all(b >= a - 1e-9 * sg.perimeter for a, b in zip(ca, cb))
+    with pytest.raises(ir.InvalidInputError, match="aligns must be 'medial' or 'graph', got 'x'"):
+        ir.plan_regrasp(sg, start, goal, objective="robust", aligns="x")
