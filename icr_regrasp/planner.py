@@ -287,8 +287,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
     chain = R.shortest(d_s, d_g, int(D), sw, starts, goals)
     steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
     rob = None
-    if objective == "robust" and aligns == "medial":
-        steps = _medial_aligns(sg, steps)
+    if objective == "robust":
+        if aligns == "medial":
+            steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch"]
         rob = float(min(ms)) if ms else None
     stats.update(num_switches=int(D), seconds=time.perf_counter() - t0)
