@@ -18,6 +18,8 @@ import numpy as np
 
 __all__ = ["max_clearance_path"]
 
+_CACHE_SIZE = 4096      # cached paths per switching graph
+
 
 def max_clearance_path(sg, p, q, *, node=None):
     """A path from grasp ``p`` to grasp ``q`` inside one node with the largest clearance.
@@ -50,9 +52,6 @@ def max_clearance_path(sg, p, q, *, node=None):
     >>> bool(c >= min(sg.icr(0.2, 4.75), sg.icr(1.8, 3.15)) - 1e-12)
     True
     """
-    from .planner import path_clearance, segment_clearance
-    from .voronoi import linf_voronoi
-
     L = sg.perimeter
     eps = sg.grasps.tolerance.length(L)
     p = np.asarray(p, float)
@@ -61,6 +60,26 @@ def max_clearance_path(sg, p, q, *, node=None):
         node = sg.node_at(*p)
         if node is None or sg.node_at(*q) != node:
             return None, 0.0
+    # whole paths are cached per node and end points (switch squares recur across queries)
+    cache = sg.__dict__.setdefault("_clearance_path_cache", {})
+    key = (int(node), *np.round(np.mod(p, L) / eps).astype(np.int64).tolist(),
+           *np.round(np.mod(q, L) / eps).astype(np.int64).tolist())
+    if key in cache:
+        offsets, clr = cache[key]
+        return (None, 0.0) if offsets is None else (p + offsets, clr)
+    path, clr = _max_clearance_path(sg, p, q, int(node))
+    if len(cache) >= _CACHE_SIZE:   # bounded: random starts and goals would grow it forever
+        cache.clear()
+    cache[key] = (None if path is None else path - p, clr)
+    return path, clr
+
+
+def _max_clearance_path(sg, p, q, node):
+    from .planner import path_clearance, segment_clearance
+    from .voronoi import linf_voronoi
+
+    L = sg.perimeter
+    eps = sg.grasps.tolerance.length(L)
     vd = linf_voronoi(sg, int(node))
     if vd.num_edges == 0:
         return None, 0.0
@@ -89,11 +108,10 @@ def max_clearance_path(sg, p, q, *, node=None):
     if B is None:
         return None, 0.0
     route = _shortest(ea, eb, ln, w >= B - eps, V + 2, P_, Q_)
-    pts = [p, p + _wrap(xp - p, L)]
-    for v in route[1:]:
-        pts.append(pts[-1] + _wrap(pos[v] - pts[-1], L))
-    pts.append(pts[-1] + _wrap(q - pts[-1], L))
-    path = _dedupe(np.array(pts), eps)
+    # unwrapped polyline: p, then minimal-image steps through the route, then q
+    stops = np.vstack([np.mod(p, L), pos[route], np.mod(q, L)])   # route starts at x_p
+    steps = _wrap(np.diff(stops, axis=0), L)
+    path = _dedupe(p + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)]), eps)
     # Along the diagram's edges size is linear, so the interior of the route
     # keeps the bottleneck B exactly; only the retraction and attachment
     # segments at both ends are measured (exactly) here.
@@ -215,6 +233,17 @@ def _retract(sg, vd, net, p):
     L = sg.perimeter
     eps = sg.grasps.tolerance.length(L)
     x0 = np.mod(p, L)
+    rkey = tuple(np.round(x0 / eps).astype(np.int64).tolist())
+    memo = net.setdefault("retract", {})
+    if rkey in memo:
+        return memo[rkey]
+    if len(memo) >= _CACHE_SIZE:
+        memo.clear()
+    memo[rkey] = out = _retract_point(sg, vd, net, x0, L, eps)
+    return out
+
+
+def _retract_point(sg, vd, net, x0, L, eps):
     normals, h = _facets(vd, net)
     gv = normals @ x0 - h                    # (F, 6) facet values at p
     d = gv.max(axis=1)

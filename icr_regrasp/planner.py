@@ -218,7 +218,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
         the node's L∞ medial axis (:func:`icr_regrasp.max_clearance_path`)
         where that keeps more clearance — a maximum-clearance path;
         ``"graph"`` keeps the faster route through piece centres and portal
-        gates (about 4 ms instead of about 14 ms per query on blob-300).
+        gates (about 4 ms instead of about 9 ms per query on blob-300).
     method, solver, **solver_opts
         Passed to :func:`icr_regrasp.optimal_switch` (robust objective).
 
@@ -307,12 +307,14 @@ def _medial_aligns(sg, steps):
     from .clearance import max_clearance_path
 
     tol = sg.grasps.tolerance.length(sg.perimeter)
+    firsts = [st["path"][0] for st in steps if st["kind"] == "align"]
+    nodes = iter(sg.nodes_at(*np.asarray(firsts, float).T).tolist() if firsts else [])
     out = []
     for st in steps:
+        node = next(nodes) if st["kind"] == "align" else -1
         if st["kind"] == "align" and len(st["path"]) > 1:
             P = np.asarray(st["path"], float)
-            node = sg.node_at(*P[0])
-            if node is not None:
+            if node >= 0:
                 path, clr = max_clearance_path(sg, P[0], P[-1], node=node)
                 if path is not None and clr > st["clearance"] + tol:
                     st = dict(st, path=path.tolist(), clearance=float(clr))
