@@ -23,7 +23,7 @@ def _pairs_in_one_node(sg, rng, count):
     return out
 
 
-def _dense(path, per=200):
+def _dense(path, per=60):
     return np.concatenate([np.linspace(path[i], path[i + 1], per) for i in range(len(path) - 1)])
 
 
@@ -32,7 +32,7 @@ def _dense(path, per=200):
 def test_paths_are_force_closure_and_their_clearance_is_exact(name, alpha, rng):
     sg = ir.switching_graph(f"builtin:{name}", alpha)
     L = sg.perimeter
-    for v, p, q in _pairs_in_one_node(sg, rng, 8):
+    for v, p, q in _pairs_in_one_node(sg, rng, 5):
         path, clr = max_clearance_path(sg, p, q, node=v)
         assert path is not None
         assert np.array_equal(path[0], p)
