@@ -144,7 +144,7 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False, step=1e-3
 
     if abs(p.perimeter - L) > tol:
         probs.append(f"perimeter: the plan is for perimeter {p.perimeter!r}, the object has {L!r}")
-    if abs(p.half_angle_deg - alpha) > 1e-9 * max(1.0, alpha):
+    if abs(p.half_angle_deg - alpha) > polygon.tolerance.rel * max(1.0, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
     pos = {1: p.start["1"], 2: p.start["2"]}            # finger -> arc length
     grasp = [1, 2]
@@ -260,7 +260,7 @@ def _check_squares(where, st, pos, kp, rl, at, L, step, grid, fc, probs, rep, sa
                      f"({pos[rl]!r})")
     if not same(xb, at):
         probs.append(f"{where}: squares[1] is centred at {xb!r}, not where the placed finger goes ({at!r})")
-    if not (abs(ta - m) <= 1e-9 * L and abs(tb - m) <= 1e-9 * L):
+    if not (same(ta, m) and same(tb, m)):
         probs.append(f"{where}: square half-sides ({ta!r}, {tb!r}) differ from the margin {m!r}")
     n = max(grid, int(math.ceil(2 * m / (step * L))) + 1)
     off = np.linspace(-m, m, n + 2)[1:-1]           # the open square

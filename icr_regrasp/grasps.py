@@ -32,7 +32,6 @@ KIND_NAMES = ("compressive", "expansive")
 _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
 _CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
 _DENSE_BYTES = 1 << 29  # up to this, the n × n pair products are made once (n <= 4096)
-_ANGLE_SLACK = 1e-12  # cosine slack of the pre-filter (dimensionless; exact clipping decides)
 MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
 
@@ -316,8 +315,8 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     for r0 in range(0, n, rows):
         sl = slice(r0, min(n, r0 + rows))
         # pre-filter: the angle between n_i and -n_j is at most 2α (widened by
-        # _ANGLE_SLACK so that rounding never drops a pair; clipping decides)
-        mask = -(nrm[sl] @ nrm.T) >= cos2a - _ANGLE_SLACK
+        # tolerance.angle_slack so that rounding never drops a pair; clipping decides)
+        mask = -(nrm[sl] @ nrm.T) >= cos2a - tol.angle_slack
         diag = np.arange(sl.start, sl.stop)
         mask[diag - r0, diag] = False          # i = j is never force closure
         ii, jj = np.nonzero(mask)              # row-major, like mask-indexing below

@@ -684,7 +684,7 @@ def _solve_tasks(sg, tasks, solver, opts):
     stack = _LinprogStack(solver, opts) if solver == LINPROG else _Stack(solver, opts)
     P = sg.polygon
     tol = sg.grasps.tolerance.length(P.perimeter)
-    tau0 = 0.5 * float(P.edge_lengths.min()) * (1 - 1e-9)
+    tau0 = 0.5 * float(P.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
     for tk in tasks:
         tk.tau = min(tau0, 0.5 * P.perimeter)
     pending = list(tasks)

@@ -29,6 +29,10 @@ class Tolerance:
     geometry_rel : float, default 1e-10
         Tolerance for validating the polygon itself (coincident vertices,
         zero-length edges, touching edges), as a fraction of its diameter.
+    angle_slack : float, default 1e-12
+        Slack on the cosine of the 2α normal pre-filter (dimensionless): a
+        pair of edges within it of the limit is still clipped, so rounding
+        never drops a piece; the exact clipping decides.
 
     Examples
     --------
@@ -40,6 +44,7 @@ class Tolerance:
     rel: float = 1e-9
     fc_rel: float = 1e-12
     geometry_rel: float = 1e-10
+    angle_slack: float = 1e-12
 
     def length(self, perimeter: float) -> float:
         """Absolute length tolerance for an object of perimeter ``perimeter``."""
