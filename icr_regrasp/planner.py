@@ -194,8 +194,8 @@ class Plan:
 
 
 # ================================================================ the query
-def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns="medial",
-                 method="lp", solver="CLARABEL", **solver_opts) -> Plan:
+def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="lazy",
+                 aligns="medial", method="lp", solver="CLARABEL", **solver_opts) -> Plan:
     """Plan a regrasp from ``start`` to ``goal`` on a switching graph.
 
     Parameters
@@ -208,6 +208,12 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
     objective : {"fewest", "robust"}
         ``"fewest"``: fewest switches, then least travel.  ``"robust"``: the
         largest smallest switch margin, then fewest switches, then least travel.
+    weight : str or callable, optional
+        ``"fewest"`` only, networkx-style: the cost of a switch along a
+        switching edge is the edge attribute of that name (1 where missing),
+        or ``weight(a, b, data)``; a callable returning ``None`` forbids the
+        edge.  The plan then minimises the total cost instead of the count
+        (ties by travel).  Costs must be non-negative.
     margins : {"lazy", "batch"}
         Robust objective only: compute the exact margins lazily for the edges
         the widest-path search reaches (upper bounds skip hopeless edges), or
@@ -250,6 +256,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
         raise InvalidInputError(f"margins must be 'lazy' or 'batch', got {margins!r}")
     if aligns not in ("medial", "graph"):
         raise InvalidInputError(f"aligns must be 'medial' or 'graph', got {aligns!r}")
+    if weight is not None and objective != "fewest":
+        raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
     s = _grasp_arg(start, "start")
     g = _grasp_arg(goal, "goal")
     R = _routes(sg)
@@ -272,11 +280,19 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
         sw, edge_ok, rstats = _robust_switches(sg, R, s_nodes, g_nodes, margins=margins,
                                                method=method, solver=solver, **solver_opts)
         stats.update(rstats)
-    d_s, d_g = R.layers(s_nodes, g_nodes, edge_ok)
+    costs = None
+    if weight is not None:
+        costs = _edge_costs(sg, weight)
+        edge_ok = set(costs)
+    d_s, d_g = R.layers(s_nodes, g_nodes, edge_ok, costs)
     D = float(np.min(d_s[g_nodes]))
     if not np.isfinite(D):
         cs = sorted({sg.component_of(v) for v in s_nodes})
         cg = sorted({sg.component_of(v) for v in g_nodes})
+        if costs is not None and set(cs) & set(cg):
+            raise NoRegraspSequence(
+                f"the start ({s[0]:.6g}, {s[1]:.6g}) and the goal ({g[0]:.6g}, {g[1]:.6g}) are "
+                "in one component, but the weight forbids every route between them")
         raise NoRegraspSequence(
             f"the start ({s[0]:.6g}, {s[1]:.6g}) lies in node(s) {sorted(set(s_nodes))} of "
             f"component(s) {cs} and the goal ({g[0]:.6g}, {g[1]:.6g}) in node(s) "
@@ -284,7 +300,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
     lifted = _lift_many(sg, np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
-    chain = R.shortest(d_s, d_g, int(D), sw, starts, goals)
+    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
     steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
     rob = None
     if objective == "robust":
@@ -292,9 +308,36 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", margins="lazy", aligns=
             steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch"]
         rob = float(min(ms)) if ms else None
-    stats.update(num_switches=int(D), seconds=time.perf_counter() - t0)
+    stats.update(num_switches=sum(st["kind"] == "switch" for st in steps),
+                 seconds=time.perf_counter() - t0)
+    if costs is not None:
+        stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _edge_costs(sg, weight):
+    """``{(a, b): cost}`` (both orders) from a networkx-style ``weight`` (name or callable)."""
+    if callable(weight):
+        fn = weight
+    elif isinstance(weight, str):
+        def fn(a, b, d):
+            return d.get(weight, 1)
+    else:
+        raise InvalidInputError(f"weight must be an edge attribute name or a callable, got {weight!r}")
+    out = {}
+    for a, b, d in sg.graph.edges(data=True):
+        c = fn(a, b, d)
+        if c is None:
+            continue
+        try:
+            c = float(c)
+        except (TypeError, ValueError) as err:
+            raise InvalidInputError(f"weight of edge ({a}, {b}) is not a number: {c!r}") from err
+        if not (c >= 0 and np.isfinite(c)):
+            raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, got {c!r}")
+        out[(a, b)] = out[(b, a)] = c
+    return out
 
 
 def _medial_aligns(sg, steps):
@@ -439,8 +482,26 @@ class _Routes:
         return (float(np.mod(c[k, 0], self.L)), float(np.mod(c[k, 1], self.L)))
 
     # ---------------------------------------------------------------- BFS
-    def layers(self, s_nodes, g_nodes, edge_ok=None):
-        """Breadth-first distances (switch counts) from the start nodes and from the goal nodes."""
+    def layers(self, s_nodes, g_nodes, edge_ok=None, costs=None):
+        """Distances from the start nodes and from the goal nodes.
+
+        Switch counts (breadth first), or with ``costs`` (``{(a, b): cost}``,
+        both orders) the least total cost (scipy's Dijkstra).
+        """
+        if costs is not None:
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import dijkstra
+
+            n = self.sg.num_nodes
+            keys = list(costs)
+            a = np.array([k[0] for k in keys], np.int64)
+            b = np.array([k[1] for k in keys], np.int64)
+            # zero costs would vanish from a sparse matrix: a tiny positive stands in
+            c = np.maximum(np.array([costs[k] for k in keys], float), np.finfo(float).tiny)
+            m = coo_matrix((c, (a, b)), shape=(n, n)).tocsr()
+            d_s = dijkstra(m, directed=True, indices=sorted(set(s_nodes)), min_only=True)
+            d_g = dijkstra(m.T.tocsr(), directed=True, indices=sorted(set(g_nodes)), min_only=True)
+            return d_s, d_g
         if edge_ok is None:
             nbrs = self.nbrs
         else:
@@ -505,17 +566,26 @@ class _Routes:
         sw.static = st
         return st
 
-    def shortest(self, d_s, d_g, D, sw, starts, goals):
-        """Least-travel vertex chain with exactly ``D`` switches (Dijkstra on the layers)."""
+    def shortest(self, d_s, d_g, D, sw, starts, goals, costs=None):
+        """Least-travel vertex chain with exactly ``D`` switches (Dijkstra on the layers).
+
+        With ``costs`` the layers are those of the least total switch cost ``D``.
+        """
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
         st = self._static(sw)
         P, Q = self.P, self.Q
         V = st["V"]
-        on = np.isfinite(d_s) & np.isfinite(d_g) & (d_s + d_g == D)
         sa, sb = np.r_[sw.a, sw.b], np.r_[sw.b, sw.a]
-        ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1)
+        if costs is None:
+            on = np.isfinite(d_s) & np.isfinite(d_g) & (d_s + d_g == D)
+            ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1)
+        else:  # real-valued costs: equal up to rounding
+            tol = self.sg.grasps.tolerance.rel * max(1.0, abs(D))
+            on = np.isfinite(d_s) & np.isfinite(d_g) & (np.abs(d_s + d_g - D) <= tol)
+            c = np.array([costs.get((int(x), int(y)), np.inf) for x, y in zip(sa, sb)])
+            ok_sw = on[sa] & on[sb] & np.isfinite(c) & (np.abs(d_s[sb] - d_s[sa] - c) <= tol)
         if sw.ok is not None:
             ok_sw &= np.r_[sw.ok, sw.ok]
         allowed = np.r_[on[st["vnode"][:P + Q]], ok_sw, True, True]

@@ -408,3 +408,86 @@ def test_cli_plan_robust(tmp_path, capsys, graphs):
     assert main(["check", str(out), "builtin:gear-48", "--half-angle", "20"]) == 0
     d = json.loads(out.read_text())
     assert d["objective"] == "robust" and d["robustness"] > 0
+
+
+# ------------------------------------------------------------- networkx-style weight=
+def _bfs_cost(sg, s_nodes, g_nodes, cost):
+    """Least total switch cost by a plain Dijkstra over (node) written here."""
+    import heapq
+
+    dist = {v: 0.0 for v in s_nodes}
+    heap = [(0.0, v) for v in s_nodes]
+    while heap:
+        d, v = heapq.heappop(heap)
+        if d > dist.get(v, float("inf")):
+            continue
+        for w in sg.graph.neighbors(v):
+            c = cost(v, w, sg.graph.edges[v, w])
+            if c is None:
+                continue
+            if d + c < dist.get(w, float("inf")):
+                dist[w] = d + c
+                heapq.heappush(heap, (d + c, w))
+    return min(dist.get(v, float("inf")) for v in g_nodes)
+
+
+def test_weight_attribute_and_callable():
+    sg = ir.switching_graph("builtin:star-128", 20)
+    start, goal = ir.example_query(sg, min_switches=2)
+    base = ir.plan_regrasp(sg, start, goal)
+    for a, b, d in sg.graph.edges(data=True):
+        d["unit"] = 1.0
+    same = ir.plan_regrasp(sg, start, goal, weight="unit")
+    assert same.num_switches == base.num_switches
+    assert ir.check_plan(sg.polygon, 20, same).ok
+
+    # a cost that prefers w-axis switches: the plan's total equals an independent Dijkstra
+    def cost(a, b, d):
+        return 1.0 if "w" in d["axes"] else 5.0
+
+    plan = ir.plan_regrasp(sg, start, goal, weight=cost)
+    assert ir.check_plan(sg.polygon, 20, plan).ok
+    s_nodes = {sg.node_at(*start), sg.node_at(start[1], start[0])}
+    g_nodes = {sg.node_at(*goal), sg.node_at(goal[1], goal[0])}
+    assert plan.stats["cost"] == pytest.approx(_bfs_cost(sg, s_nodes, g_nodes, cost))
+
+
+def test_weight_forbidding_edges():
+    sg = ir.switching_graph("builtin:star-128", 20)
+    start, goal = ir.example_query(sg, min_switches=2)
+    s_nodes = {sg.node_at(*start), sg.node_at(start[1], start[0])}
+    g_nodes = {sg.node_at(*goal), sg.node_at(goal[1], goal[0])}
+
+    def only_u(a, b, d):           # forbid the edges that overlap on the w axis only
+        return 1.0 if "u" in d["axes"] else None
+
+    best = _bfs_cost(sg, s_nodes, g_nodes, only_u)
+    if np.isfinite(best):
+        plan = ir.plan_regrasp(sg, start, goal, weight=only_u)
+        assert plan.stats["cost"] == pytest.approx(best)
+        assert plan.num_switches == round(best)
+        assert ir.check_plan(sg.polygon, 20, plan).ok
+    else:
+        with pytest.raises(ir.NoRegraspSequence, match="the weight forbids every route"):
+            ir.plan_regrasp(sg, start, goal, weight=only_u)
+    with pytest.raises(ir.NoRegraspSequence, match="the weight forbids every route"):
+        ir.plan_regrasp(sg, start, goal, weight=lambda a, b, d: None)
+
+
+@pytest.mark.parametrize("weight, match", [
+    (lambda a, b, d: -1.0, "must be finite and >= 0, got -1.0"),
+    (lambda a, b, d: "x", "is not a number: 'x'"),
+    (3, "weight must be an edge attribute name or a callable, got 3"),
+])
+def test_weight_errors(weight, match):
+    sg = ir.switching_graph("builtin:star-128", 20)
+    start, goal = ir.example_query(sg, min_switches=1)
+    with pytest.raises(ir.InvalidInputError, match=match):
+        ir.plan_regrasp(sg, start, goal, weight=weight)
+
+
+def test_weight_only_with_fewest():
+    sg = ir.switching_graph("builtin:star-128", 20)
+    start, goal = ir.example_query(sg, min_switches=1)
+    with pytest.raises(ir.InvalidInputError, match="weight= goes with objective='fewest'"):
+        ir.plan_regrasp(sg, start, goal, objective="robust", weight="unit")
