@@ -191,14 +191,7 @@ def _tree(net):
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import minimum_spanning_tree
 
-        a, b, w, n = net["a"], net["b"], net["w"], net["nv"]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        order = np.lexsort((-w, hi, lo))          # for repeated pairs keep the widest
-        lo, hi, w = lo[order], hi[order], w[order]
-        first = np.ones(len(lo), bool)
-        first[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
-        keep = first & (lo != hi)
-        lo, hi, w = lo[keep], hi[keep], w[keep]
+        lo, hi, w, n = net["a"], net["b"], net["w"], net["nv"]   # unique pairs, lo < hi
         cost = (w.max() - w) + 1.0 if len(w) else w   # a max spanning tree is a min one here
         mst = minimum_spanning_tree(coo_matrix((cost, (lo, hi)), shape=(n, n))).tocoo()
         top = (w.max() + 1.0) if len(w) else 0.0
