@@ -278,15 +278,9 @@ def _retract_point(sg, vd, net, x0, L, eps):
 def _facets(vd, net):
     """Facet normals (‖m‖₁ = 1) and support values of every site (cached per node)."""
     if "facets" not in net:
-        a, b = vd.sites[:, 0], vd.sites[:, 1]
-        e = b - a
-        m_e = np.stack([-e[:, 1], e[:, 0]], axis=1)
-        m_e = m_e / np.maximum(np.abs(m_e).sum(1, keepdims=True), np.finfo(float).tiny)
-        ax = np.broadcast_to
-        normals = np.stack([ax([1.0, 0.0], a.shape), ax([-1.0, 0.0], a.shape),
-                            ax([0.0, 1.0], a.shape), ax([0.0, -1.0], a.shape), m_e, -m_e], axis=1)
-        h = np.maximum(np.einsum("smk,sk->sm", normals, a), np.einsum("smk,sk->sm", normals, b))
-        net["facets"] = (np.ascontiguousarray(normals), h)
+        from .icr import segment_facets
+
+        net["facets"] = segment_facets(vd.sites)
     return net["facets"]
 
 

@@ -52,14 +52,7 @@ def linf_distance_to_segments(points, segments) -> np.ndarray:
     s = np.asarray(segments, float).reshape(-1, 2, 2)
     if len(s) == 0:
         return np.full(len(p), np.inf)
-    a, b = s[:, 0], s[:, 1]
-    e = b - a
-    m_e = np.stack([-e[:, 1], e[:, 0]], axis=1)
-    m_e = m_e / np.maximum(np.abs(m_e).sum(1, keepdims=True), np.finfo(float).tiny)
-    normals = np.stack([np.broadcast_to([1.0, 0.0], a.shape), np.broadcast_to([-1.0, 0.0], a.shape),
-                        np.broadcast_to([0.0, 1.0], a.shape), np.broadcast_to([0.0, -1.0], a.shape),
-                        m_e, -m_e], axis=1)                       # (S, 6, 2), ‖m‖₁ = 1
-    h = np.maximum(np.einsum("smk,sk->sm", normals, a), np.einsum("smk,sk->sm", normals, b))
+    normals, h = segment_facets(s)
     out = np.empty(len(p))
     step = max(1, (1 << 22) // (6 * len(s)))
     for k in range(0, len(p), step):
@@ -67,6 +60,25 @@ def linf_distance_to_segments(points, segments) -> np.ndarray:
         g = np.einsum("smk,pk->psm", normals, q) - h[None]
         out[k:k + step] = np.maximum(g.max(axis=2), 0.0).min(axis=1)
     return out
+
+
+def segment_facets(segments):
+    """Facet normals and support values of each segment ⊕ unit L∞ square.
+
+    Returns ``normals`` (S, 6, 2) — ``±x̂, ±ŷ, ±m_e`` with ``‖m‖₁ = 1`` — and
+    ``h`` (S, 6) ``= max(m·a, m·b)``, so that ``d∞(v, e) = max(0, max_m m·v − h)``.
+    """
+    s = np.asarray(segments, float).reshape(-1, 2, 2)
+    a, b = s[:, 0], s[:, 1]
+    e = b - a
+    m_e = np.stack([-e[:, 1], e[:, 0]], axis=1)
+    m_e = m_e / np.maximum(np.abs(m_e).sum(1, keepdims=True), np.finfo(float).tiny)
+    normals = np.empty((len(s), 6, 2))
+    normals[:, 0], normals[:, 1] = (1.0, 0.0), (-1.0, 0.0)
+    normals[:, 2], normals[:, 3] = (0.0, 1.0), (0.0, -1.0)
+    normals[:, 4], normals[:, 5] = m_e, -m_e
+    h = np.maximum(np.einsum("smk,sk->sm", normals, a), np.einsum("smk,sk->sm", normals, b))
+    return normals, h
 
 
 def icr_size(sg, u, w) -> np.ndarray:

@@ -61,7 +61,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InvalidInputError
-from .icr import _SHIFTS, node_boundary
+from .icr import _SHIFTS, node_boundary, segment_facets
 
 __all__ = ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"]
 
@@ -414,19 +414,8 @@ def _best_pair(ra, rb, L, eps):
 
 def _facets(rep):
     """Facet normals (F, 6, 2), offsets (F, 6) and a mask of non-duplicate facets."""
-    a, b = rep[:, 0], rep[:, 1]
-    e = b - a
-    me = np.stack([-e[:, 1], e[:, 0]], axis=1)
-    me = me / np.maximum(np.abs(me).sum(1, keepdims=True), np.finfo(float).tiny)
-    F = len(rep)
-    nrm = np.empty((F, 6, 2))
-    nrm[:, 0] = (1.0, 0.0)
-    nrm[:, 1] = (-1.0, 0.0)
-    nrm[:, 2] = (0.0, 1.0)
-    nrm[:, 3] = (0.0, -1.0)
-    nrm[:, 4] = me
-    nrm[:, 5] = -me
-    h = np.maximum(np.einsum("fmk,fk->fm", nrm, a), np.einsum("fmk,fk->fm", nrm, b))
+    nrm, h = segment_facets(rep)
+    F = len(nrm)
     ok = np.ones((F, 6), bool)
     for k in (4, 5):   # m_e of an axis-parallel segment repeats an axis facet (exactly)
         ok[:, k] = ~np.any(np.all(nrm[:, k:k + 1, :] == nrm[:, :4, :], axis=-1), axis=1)
