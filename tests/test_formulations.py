@@ -1,12 +1,8 @@
 """The formulations/ workbench: one interface, all formulations agree."""
 
 import csv
-import sys
-from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
 from formulations import Formulation, available  # noqa: E402

@@ -151,67 +151,21 @@ def test_brute_force_blob(blob60):
 
 
 # ------------------------------------------------------------- erosion and bisection
-def _lifted_boundary(sg, node):
-    """The node's boundary segments in one planar lift (nodes here do not wrap)."""
-    import shapely
-
-    G, N = sg.grasps, sg.nodes
-    L = sg.perimeter
-    polys = [shapely.Polygon(G.vertices[k, :G.counts[k]] + N.offsets[k] * L)
-             for k in N.node_pieces[node]]
-    geom = shapely.union_all(polys).buffer(0)
-    return geom
-
-
-def _eroded_projection(geom, t, axis, L):
-    """Intervals of the u (or w) projection of geom eroded by the L∞ square of half-side t."""
-    import shapely
-
-    rings = [geom] if geom.geom_type == "Polygon" else list(geom.geoms)
-    cuts = []
-    for poly in rings:
-        for ring in [poly.exterior, *poly.interiors]:
-            c = np.asarray(ring.coords)
-            for p, q in zip(c[:-1], c[1:]):
-                pts = [p + d for d in ((t, t), (t, -t), (-t, t), (-t, -t))]
-                pts += [q + d for d in ((t, t), (t, -t), (-t, t), (-t, -t))]
-                cuts.append(shapely.MultiPoint(pts).convex_hull)
-    er = geom.difference(shapely.union_all(cuts))
-    k = 0 if axis == "u" else 1
-    out = []
-    parts = [] if er.is_empty else ([er] if er.geom_type == "Polygon" else list(er.geoms))
-    for p in parts:
-        if p.area <= 0:
-            continue
-        b = p.bounds
-        out.append((b[k], b[k + 2]))
-    return out
-
-
-def _overlaps(ia, ib, L):
-    for a0, a1 in ia:
-        for b0, b1 in ib:
-            for sh in (-2 * L, -L, 0.0, L, 2 * L):
-                if min(a1, b1 + sh) - max(a0, b0 + sh) > 0:
-                    return True
-    return False
-
-
 @pytest.mark.parametrize("shape,angle,count", [("star-40", 15, 3), ("gear-48", 20, 3)])
 def test_erosion_bisection(shape, angle, count):
+    # DESIGN.md's cross-check 2 (shapely erosion of both nodes by the L∞ square,
+    # bisection on t), from the formulations workbench; it shares no code with the LPs
+    from formulations.erosion import erosion_switch
+
     sg = ir.switching_graph(f"builtin:{shape}", angle)
     L = sg.perimeter
     keys = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]
             if not (sg.nodes.wraps[a] or sg.nodes.wraps[b])][::7][:count]
     res = ir.switch_margins(sg, edges=keys)
     for a, b, ax in keys:
-        ga, gb = _lifted_boundary(sg, a), _lifted_boundary(sg, b)
-        lo, hi = 0.0, 0.5 * L
-        while hi - lo > 1e-6 * L:
-            mid = 0.5 * (lo + hi)
-            ok = _overlaps(_eroded_projection(ga, mid, ax, L), _eroded_projection(gb, mid, ax, L), L)
-            lo, hi = (mid, hi) if ok else (lo, mid)
-        assert res[(a, b, ax)].value == pytest.approx(lo, abs=3e-6 * L)
+        ero = erosion_switch(sg, a, b, ax, rel=1e-6)
+        assert ero.status == "optimal"
+        assert res[(a, b, ax)].value == pytest.approx(ero.value, abs=3e-6 * L)
 
 
 # ------------------------------------------------------------- solvers and errors
