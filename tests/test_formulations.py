@@ -4,10 +4,10 @@ import csv
 
 import pytest
 
-import icr_regrasp as ir  # noqa: E402
-from formulations import Formulation, available  # noqa: E402
-from formulations.compare import main  # noqa: E402
-from formulations.erosion import erosion_switch  # noqa: E402
+import icr_regrasp as ir
+from formulations import Formulation, available
+from formulations.compare import main
+from formulations.erosion import erosion_switch
 
 
 def test_available_lists_every_family():

@@ -8,7 +8,6 @@ import pytest
 
 import icr_regrasp as ir
 import oracle
-from icr_regrasp.icr import node_boundary
 
 # A "T": bottom edge y = 0 (x in [0, 4]); left shoulder y = 1 over x in [0, 1]; a tower of
 # height 3 over x in [1, 3]; right shoulder y = 1 over x in [3, 4].
