@@ -1086,11 +1086,10 @@ def segment_clearance(sg, node, p0, p1) -> float:
 
     Each segment may use its own unwrapped coordinates; see :func:`path_clearance`.
     """
-    L = sg.perimeter
     p0 = np.asarray(p0, float).reshape(-1, 2)
     p1 = np.asarray(p1, float).reshape(-1, 2)
-    shift = np.floor(p0 / L) * L
-    return float(_node_geom(sg, node).segment_clearance(p0 - shift, p1 - shift).min())
+    nodes = np.full(len(p0), int(node), dtype=np.int64)
+    return float(_segment_clearance_by_node(sg, nodes, p0, p1).min())
 
 
 def _clearance_by_node(sg, nodes, pts):
