@@ -26,7 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
 from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
-from icr_regrasp.voronoi import linf_voronoi, voronoi_switch  # noqa: E402
+from icr_regrasp.margins import voronoi_switch  # noqa: E402
+from icr_regrasp.voronoi import linf_voronoi  # noqa: E402
 
 SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
 ANGLES = [10.0, 15.0, 20.0]
@@ -81,7 +82,7 @@ def bench(name, alpha, repeat, with_lp):
             f"  certified {certified}/{len(res)}"
             f"  ratio total/ref {tot / statistics.median(refs):6.1f}")
     if with_lp:
-        from icr_regrasp.switch import switch_margins
+        from icr_regrasp.margins import switch_margins
 
         t0 = time.perf_counter()
         lp = switch_margins(sg, method="lp")

@@ -65,10 +65,25 @@ from docutils.statemachine import StringList  # noqa: E402
 
 
 def _modules():
-    """Every public module of the package (new modules are documented automatically)."""
-    names = sorted(m.name for m in pkgutil.iter_modules(icr_regrasp.__path__)
-                   if not m.name.startswith("_"))
+    """Every public module and sub-package module (new modules are documented automatically)."""
+    names = sorted(m.name[len("icr_regrasp."):]
+                   for m in pkgutil.walk_packages(icr_regrasp.__path__, "icr_regrasp.")
+                   if not any(part.startswith("_") for part in m.name.split(".")))
     return names
+
+
+def _reexported(name):
+    """Names a module lists in ``__all__`` but defines elsewhere (documented where defined)."""
+    import importlib
+
+    mod = importlib.import_module(f"icr_regrasp.{name}")
+    out = []
+    for attr in getattr(mod, "__all__", []):
+        obj = getattr(mod, attr, None)
+        where = getattr(obj, "__module__", None)
+        if where and where != mod.__name__ and where.startswith("icr_regrasp"):
+            out.append(attr)
+    return out
 
 
 class ApiModules(Directive):
@@ -81,7 +96,11 @@ class ApiModules(Directive):
         for name in _modules():
             title = f"``icr_regrasp.{name}``"
             lines += [title, "-" * len(title), "",
-                      f".. automodule:: icr_regrasp.{name}", "   :members:", ""]
+                      f".. automodule:: icr_regrasp.{name}", "   :members:"]
+            skip = _reexported(name)
+            if skip:
+                lines.append(f"   :exclude-members: {', '.join(skip)}")
+            lines.append("")
         node = nodes.section()
         node.document = self.state.document
         self.state.nested_parse(StringList(lines, source="icr-api-modules"), 0, node,
@@ -116,7 +135,7 @@ class GraphTable(Directive):
     required_arguments = 1
 
     def run(self):
-        from icr_regrasp.cli import format_table
+        from icr_regrasp.report import format_table
         from icr_regrasp.shapes import benchmark_names
         from icr_regrasp.switching import switching_graph
 

@@ -32,12 +32,8 @@ def far_apart_grasps(sg):
 
 
 def main(out_dir="."):
-    try:
-        from icr_regrasp.planner import plan_regrasp
-    except ImportError:
-        print("this icr_regrasp has no planner (icr_regrasp.planner.plan_regrasp) yet: "
-              "nothing to do")
-        return 0
+    from icr_regrasp import plan_regrasp
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sg = ir.switching_graph("builtin:star-128", half_angle_deg=20)

@@ -14,21 +14,16 @@ from pathlib import Path
 
 
 def main(out_dir="."):
-    try:
-        from icr_regrasp.experiments import format_tables, sweep
-    except ImportError:
-        print("this icr_regrasp has no icr_regrasp.experiments yet: nothing to do")
-        return 0
+    from icr_regrasp.experiments import sweep
+    from icr_regrasp.report import format_tables
+    from icr_regrasp.sweep_plots import write_plots
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     shapes = [f"builtin:{family}-{n}" for family in ("star", "blob") for n in (32, 64, 128)]
     rows = sweep(shapes, [10, 15, 20], out=out / "sweep.csv", scheduler="synchronous")
     print(format_tables(rows))
     print(f"wrote {out / 'sweep.csv'} ({len(rows)} rows)")
-    try:
-        from icr_regrasp.sweep_plots import write_plots
-    except ImportError:
-        return 0
     for path in write_plots(rows, out):
         print(f"wrote {path}")
     return 0

@@ -157,7 +157,8 @@ def main(argv=None) -> int:
     p.add_argument("--shapes", nargs="*", default=None,
                    help="shape specs (default: the four built-in benchmark shapes)")
     p.add_argument("--half-angles", nargs="*", type=float, default=[10.0, 15.0, 20.0])
-    p.add_argument("--solvers", nargs="*", default=None, help="LP solvers to include (default: all installed)")
+    p.add_argument("--solvers", nargs="*", default=None,
+                   help="LP solvers to include (default: all installed)")
     p.add_argument("--formulations", nargs="*", default=None,
                    help="families to run: lp linprog voronoi erosion (default: all)")
     p.add_argument("--reference", default="lp/CLARABEL")

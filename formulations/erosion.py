@@ -68,11 +68,11 @@ def _overlap(ia, ib, L):
 def erosion_switch(sg, a, b, axis, *, rel=1e-7):
     """Optimal switch of edge ``(a, b)`` on ``axis`` by erosion and bisection.
 
-    Returns a :class:`icr_regrasp.switch.SwitchResult` whose value is the
+    Returns a :class:`icr_regrasp.margins.SwitchResult` whose value is the
     bisection's lower end (within ``rel · L`` of ``t*``); nodes that wind
     around the torus have no planar lift and give status ``"unsupported"``.
     """
-    from icr_regrasp.switch import SwitchResult
+    from icr_regrasp.margins import SwitchResult
 
     t0 = time.perf_counter()
     L = sg.perimeter

@@ -13,23 +13,24 @@ __version__ = "0.1.0"
 # public name -> module that defines it
 _EXPORTS = {
     "errors": ["IcrRegraspError", "InvalidInputError", "InvalidPolygonError", "NoRegraspSequence",
-               "NotForceClosure", "PlanFormatError", "ShapeFileError", "SolverError",
-               "TooLargeError"],
+               "NotForceClosure", "PlanFormatError", "PlanCheckError", "ShapeFileError",
+               "SolverError", "TooLargeError", "InternalError"],
     "tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
-    "polygon": ["Polygon", "load_shape"],
+    "polygon": ["Polygon"],
     "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
     "nodes": ["NodeSet", "connected_nodes"],
     "switching": ["SwitchingGraph", "switching_graph"],
     "plot": ["plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
              "plot_switching_graph", "plot_storyboard", "animate_plan"],
     "icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
-    "switch": ["SwitchResult", "optimal_switch", "switch_margins"],
-    "voronoi": ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"],
-    "clearance": ["max_clearance_path"],
-    "planner": ["Plan", "plan_regrasp", "example_query", "path_clearance"],
-    "checker": ["CheckReport", "PlanCheckError", "check_plan"],
+    "margins": ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch"],
+    "voronoi": ["VoronoiDiagram", "linf_voronoi"],
+    "clearance": ["max_clearance_path", "path_clearance"],
+    "plan": ["Plan"],
+    "planning": ["plan_regrasp", "example_query"],
+    "checker": ["CheckReport", "check_plan"],
     "experiments": ["sweep", "read_results"],
-    "shapeio": ["load_folder", "read_svg", "from_image"],
+    "shapeio": ["load_shape", "load_folder", "read_svg", "from_image"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 

@@ -14,6 +14,12 @@ import tracemalloc
 
 import numpy as np
 
+from .grasps import grasp_set
+from .polygon import Polygon
+from .shapeio import load_shape
+from .shapes import blob
+from .switching import switching_graph
+
 __all__ = ["run_bench", "reference_pieces", "median_time"]
 
 
@@ -90,9 +96,6 @@ def _clip_one(poly, a_s, a_r, k0):
 
 def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
     """Run the build benchmark and print the figures."""
-    from .polygon import load_shape
-    from .switching import switching_graph
-
     repeat = repeat or (3 if quick else 15)
     out("icr-regrasp bench — medians on this machine (no assertions)")
     out("")
@@ -107,7 +110,6 @@ def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
             out(f"{name:<12}{P.n:>6}{alpha:>7g}{npieces:>9}{1e3 * t:>10.2f}")
     out("")
     # 2. ratio to the per-pair reference, same shape, same process
-    from .grasps import grasp_set
 
     ref_name = "star-128" if quick else "blob-300"
     P = load_shape(f"builtin:{ref_name}")
@@ -143,7 +145,5 @@ def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
 
 
 def _family_blob(n):
-    from .polygon import Polygon
-    from .shapes import blob
 
     return Polygon(blob(n), name=f"blob-{n}")

@@ -19,15 +19,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InvalidInputError, PlanFormatError
+from .errors import InvalidInputError, PlanCheckError, PlanFormatError
+from .grasps import half_angle, is_force_closure
+from .plan import Plan
 
-__all__ = ["CheckReport", "PlanCheckError", "check_plan"]
+__all__ = ["CheckReport", "check_plan"]
 
 _MAX_REPORTED = 5   # failing samples listed per step
-
-
-class PlanCheckError(InvalidInputError):
-    """A plan failed :func:`check_plan` (raised with ``raise_on_error=True``)."""
 
 
 @dataclass
@@ -76,7 +74,7 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False, step=1e-3
     half_angle_deg : float
         Friction-cone half-angle in degrees.
     plan : Plan, dict or str
-        The plan (a :class:`~icr_regrasp.planner.Plan`, its dict, or JSON text).
+        The plan (a :class:`~icr_regrasp.plan.Plan`, its dict, or JSON text).
     raise_on_error : bool, default False
         Raise :class:`PlanCheckError` listing the problems instead of returning.
     step : float, default 1e-3
@@ -110,9 +108,6 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False, step=1e-3
     >>> print(check_plan(P, 10, plan).problems[0])
     steps[0] (align fingers 1, 2): 20 of 35 sampled grasps are not force closure, first at path[0]-path[1] t=0.441 (1.08824, 4.08824)
     """
-    from .grasps import half_angle, is_force_closure
-    from .planner import Plan
-
     if isinstance(plan, Plan):
         p = plan
     elif isinstance(plan, (str, bytes, bytearray)):

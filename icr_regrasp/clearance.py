@@ -15,8 +15,19 @@ Every returned path is re-measured with the exact segment clearance.
 from __future__ import annotations
 
 import numpy as np
+import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
-__all__ = ["max_clearance_path"]
+from ._graphs import widest_bottleneck
+from ._linf import point_segment_distance, segment_facets, segment_segment_distance
+from ._torus import base_copy, replicate, wrap_diff
+from .icr import node_boundary
+from .voronoi import linf_voronoi
+
+__all__ = ["max_clearance_path", "path_clearance", "segment_clearance", "clearance_by_node",
+           "segment_clearance_by_node"]
 
 _CACHE_SIZE = 4096      # cached paths per switching graph
 
@@ -61,7 +72,7 @@ def max_clearance_path(sg, p, q, *, node=None):
         if node is None or sg.node_at(*q) != node:
             return None, 0.0
     # whole paths are cached per node and end points (switch squares recur across queries)
-    cache = sg.__dict__.setdefault("_clearance_path_cache", {})
+    cache = sg.cache("clearance_paths")
     key = (int(node), *np.round(np.mod(p, L) / eps).astype(np.int64).tolist(),
            *np.round(np.mod(q, L) / eps).astype(np.int64).tolist())
     if key in cache:
@@ -75,9 +86,6 @@ def max_clearance_path(sg, p, q, *, node=None):
 
 
 def _max_clearance_path(sg, p, q, node):
-    from .planner import path_clearance, segment_clearance
-    from .voronoi import linf_voronoi
-
     L = sg.perimeter
     eps = sg.grasps.tolerance.length(L)
     vd = linf_voronoi(sg, int(node))
@@ -95,22 +103,22 @@ def _max_clearance_path(sg, p, q, node):
             ea.append([idx])
             eb.append([net["vid"][vd.edge_vertices[k, end]]])
             w.append([min(s_, float(vd.sizes[k, end]))])
-            ln.append([float(np.abs(_wrap(vd.edges[k, end] - x, L)).sum())])
+            ln.append([float(np.abs(wrap_diff(vd.edges[k, end] - x, L)).sum())])
     if kp == kq:  # both on one edge: straight along it
         ea.append([P_]), eb.append([Q_]), w.append([min(sp, sq)])
-        ln.append([float(np.abs(_wrap(xq - xp, L)).sum())])
+        ln.append([float(np.abs(wrap_diff(xq - xp, L)).sum())])
     ea, eb = np.concatenate(ea), np.concatenate(eb)
     w, ln = np.concatenate(w), np.concatenate(ln)
     pos = np.vstack([net["pos"], xp, xq])
     # widest bottleneck (a path in the maximum spanning tree), then the shortest
     # path that keeps it
-    B = _bottleneck(net, ea[len(net["a"]):], eb[len(net["a"]):], w[len(net["w"]):], P_, Q_)
+    B = _bottleneck(net, ea, eb, w, P_, Q_)
     if B is None:
         return None, 0.0
     route = _shortest(ea, eb, ln, w >= B - eps, V + 2, P_, Q_)
     # unwrapped polyline: p, then minimal-image steps through the route, then q
     stops = np.vstack([np.mod(p, L), pos[route], np.mod(q, L)])   # route starts at x_p
-    steps = _wrap(np.diff(stops, axis=0), L)
+    steps = wrap_diff(np.diff(stops, axis=0), L)
     path = _dedupe(p + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)]), eps)
     # Along the diagram's edges size is linear, so the interior of the route
     # keeps the bottleneck B exactly; only the retraction and attachment
@@ -124,13 +132,13 @@ def _max_clearance_path(sg, p, q, node):
 
 def _network(sg, vd):
     """The diagram as a weighted graph on torus-identified vertices (cached per node)."""
-    cache = sg.__dict__.setdefault("_clearance_network_cache", {})
+    cache = sg.cache("clearance_networks")
     if vd.node in cache:
         return cache[vd.node]
     L = sg.perimeter
-    eps = sg.grasps.tolerance.length(L)
-    key = np.round(np.mod(vd.vertices, L) / (10 * eps)).astype(np.int64)
-    key[key == np.round(L / (10 * eps))] = 0
+    merge = sg.grasps.tolerance.merge_rel * L
+    key = np.round(np.mod(vd.vertices, L) / merge).astype(np.int64)
+    key[key == np.round(L / merge)] = 0
     _, vid = np.unique(key, axis=0, return_inverse=True)
     vid = np.asarray(vid).ravel()
     a, b = vid[vd.edge_vertices[:, 0]], vid[vd.edge_vertices[:, 1]]
@@ -152,60 +160,37 @@ def _network(sg, vd):
     return net
 
 
-def _bottleneck(net, xa, xb, xw, s, t):
+def _bottleneck(net, ea, eb, w, s, t):
     """Largest min-weight over paths from ``s`` to ``t`` (None if unconnected).
 
-    The static diagram's maximum spanning tree is cached per node; the few
-    attachment edges ``(xa, xb, xw)`` of ``s`` and ``t`` are added here, and a
-    widest path runs through an attachment, a tree path and an attachment.
+    ``ea, eb, w`` are the static diagram's edges (the first ``len(net["a"])``)
+    followed by the attachment edges of ``s`` and ``t``; the static adjacency
+    is cached per node.
     """
-    from scipy.sparse.csgraph import breadth_first_order
+    m = len(net["a"])
+    if "adj" not in net:
+        adj = {}
+        for k, (a, b) in enumerate(zip(net["a"].tolist(), net["b"].tolist())):
+            adj.setdefault(a, []).append((b, k))
+            adj.setdefault(b, []).append((a, k))
+        net["adj"] = adj
+    adj = net["adj"]
+    extra = {}
+    for k in range(m, len(ea)):
+        a, b = int(ea[k]), int(eb[k])
+        extra.setdefault(a, []).append((b, k))
+        extra.setdefault(b, []).append((a, k))
 
-    tree, weight = _tree(net)
-    att = {}
-    direct = -np.inf
-    for a, b, w in zip(xa.tolist(), xb.tolist(), xw.tolist()):
-        if {a, b} == {s, t}:
-            direct = max(direct, w)
-        elif a in (s, t):
-            att.setdefault(a, []).append((b, w))
-    best = direct
-    for i, wi in att.get(s, []):
-        _, pred = breadth_first_order(tree, i, directed=True, return_predecessors=True)
-        for j, wj in att.get(t, []):
-            if j != i and pred[j] < 0:
-                continue
-            m = min(wi, wj)
-            v = j
-            while v != i and m > best:
-                u = int(pred[v])
-                m = min(m, weight[(min(u, v), max(u, v))])
-                v = u
-            best = max(best, m)
-    return None if best == -np.inf else float(best)
+    def edges_of(v):
+        return adj.get(v, []) + extra.get(v, [])
 
-
-def _tree(net):
-    """Maximum spanning tree of the static diagram graph and its edge weights (cached)."""
-    if "tree" not in net:
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import minimum_spanning_tree
-
-        lo, hi, w, n = net["a"], net["b"], net["w"], net["nv"]   # unique pairs, lo < hi
-        cost = (w.max() - w) + 1.0 if len(w) else w   # a max spanning tree is a min one here
-        mst = minimum_spanning_tree(coo_matrix((cost, (lo, hi)), shape=(n, n))).tocoo()
-        top = (w.max() + 1.0) if len(w) else 0.0
-        net["weight"] = {(min(u, v), max(u, v)): top - c
-                         for u, v, c in zip(mst.row.tolist(), mst.col.tolist(), mst.data.tolist())}
-        net["tree"] = (mst + mst.T).tocsr()  # symmetric: a directed search sees both ways
-    return net["tree"], net["weight"]
+    wl = w.tolist()
+    B = widest_bottleneck(edges_of, [s], [t], wl.__getitem__, positive=False)
+    return None if B is None else float(B)
 
 
 def _shortest(ea, eb, ln, use, n, s, t):
     """Shortest path (scipy's Dijkstra) from ``s`` to ``t`` over the edges ``use``."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
-
     # zero-length edges would vanish from a sparse matrix: give them a tiny length
     val = np.maximum(ln[use], np.finfo(float).tiny)
     g = csr_matrix((val, (ea[use], eb[use])), shape=(n, n))
@@ -269,7 +254,7 @@ def _retract_point(sg, vd, net, x0, L, eps):
     # the diagram's edge nearest to the point reached
     A, B = vd.edges[:, 0], vd.edges[:, 1]
     ab = B - A
-    ax_ = _wrap(x[None, :] - A, L)
+    ax_ = wrap_diff(x[None, :] - A, L)
     t = np.clip((ax_ * ab).sum(1) / np.maximum((ab * ab).sum(1), np.finfo(float).tiny), 0, 1)
     dist = np.abs(ax_ - t[:, None] * ab).max(axis=1)
     return np.mod(x, L), int(np.argmin(dist)), s0 + s_tie
@@ -278,15 +263,8 @@ def _retract_point(sg, vd, net, x0, L, eps):
 def _facets(vd, net):
     """Facet normals (‖m‖₁ = 1) and support values of every site (cached per node)."""
     if "facets" not in net:
-        from .icr import segment_facets
-
         net["facets"] = segment_facets(vd.sites)
     return net["facets"]
-
-
-def _wrap(d, L):
-    """Minimal-image difference on the torus."""
-    return d - L * np.round(d / L)
 
 
 def _dedupe(path, eps):
@@ -294,3 +272,115 @@ def _dedupe(path, eps):
     keep[1:] = np.abs(np.diff(path, axis=0)).max(axis=1) > eps
     keep[-1] = True
     return path[keep]
+
+
+# ============================================================ exact clearance
+def path_clearance(sg, node, path) -> float:
+    """Smallest ICR size along a polyline inside a node (exact).
+
+    ``size`` is the L∞ distance to the node's boundary; along a segment its
+    minimum is the L∞ distance between the segment and the nearest boundary
+    segment, which for two segments that do not meet is attained at an
+    endpoint of one of them (the Minkowski difference of two segments is a
+    parallelogram whose boundary is made of such endpoint-to-segment pairs).
+    The boundary is replicated by ``±L`` (the torus).
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> c = path_clearance(sg, 0, [[1.0, 4.0], [1.0, 4.0]])
+    >>> abs(c - sg.icr(1.0, 4.0)) < 1e-12
+    True
+    """
+    L = sg.perimeter
+    path = np.asarray(path, float).reshape(-1, 2)
+    path = path - base_copy(path[0], L)
+    if len(path) == 1:
+        path = np.vstack([path, path])
+    return float(_node_geom(sg, node).segment_clearance(path[:-1], path[1:]).min())
+
+
+def segment_clearance(sg, node, p0, p1) -> float:
+    """Smallest ICR size over segments ``p0[k] p1[k]`` inside one node (exact).
+
+    Each segment may use its own unwrapped coordinates; see :func:`path_clearance`.
+    """
+    p0 = np.asarray(p0, float).reshape(-1, 2)
+    p1 = np.asarray(p1, float).reshape(-1, 2)
+    nodes = np.full(len(p0), int(node), dtype=np.int64)
+    return float(segment_clearance_by_node(sg, nodes, p0, p1).min())
+
+
+def clearance_by_node(sg, nodes, pts):
+    """L∞ distance of each point to the boundary of the given node (exact)."""
+    out = np.zeros(len(pts))
+    if len(pts) == 0:
+        return out
+    order = np.argsort(nodes, kind="stable")
+    cuts = np.flatnonzero(np.diff(nodes[order])) + 1
+    for idx in np.split(order, cuts):
+        out[idx] = _node_geom(sg, int(nodes[idx[0]])).point_clearance(pts[idx])
+    return out
+
+
+def _node_geom(sg, node) -> "_NodeGeom":
+    cache = sg.cache("node_geometry")
+    g = cache.get(node)
+    if g is None:
+        g = cache[node] = _NodeGeom(node_boundary(sg, node), sg.perimeter,
+                                    sg.grasps.tolerance.length(sg.perimeter))
+    return g
+
+
+class _NodeGeom:
+    """A node's boundary replicated by ``±L``, indexed for exact L∞ distance queries.
+
+    The L∞ distance to the nearest boundary *endpoint* (a k-d tree with the
+    ∞-norm) bounds the distance ``r`` to the boundary from above; only the
+    segments whose bounding boxes meet the query's box grown by ``r`` (an
+    STRtree query) can be nearer, and those are measured exactly.
+    """
+
+    def __init__(self, segs, L, eps):
+        self.rep = replicate(segs, L)
+        self.eps = eps
+        self.tree = shapely.STRtree(shapely.linestrings(self.rep))
+        self.kd = cKDTree(self.rep.reshape(-1, 2))
+
+    def _pairs(self, lo, hi, r):
+        boxes = shapely.box(lo[:, 0] - r, lo[:, 1] - r, hi[:, 0] + r, hi[:, 1] + r)
+        return self.tree.query(boxes)
+
+    def point_clearance(self, pts):
+        """L∞ distance from each point to the boundary (exact)."""
+        pts = np.asarray(pts, float).reshape(-1, 2)
+        r = self.kd.query(pts, p=np.inf)[0]
+        qi, si = self._pairs(pts, pts, r + self.eps)
+        out = r.copy()
+        np.minimum.at(out, qi, point_segment_distance(pts[qi], self.rep[si]))
+        return out
+
+    def segment_clearance(self, p0, p1):
+        """L∞ distance from each segment ``p0[k] p1[k]`` to the boundary (exact)."""
+        r = np.minimum(self.kd.query(p0, p=np.inf)[0], self.kd.query(p1, p=np.inf)[0])
+        qi, si = self._pairs(np.minimum(p0, p1), np.maximum(p0, p1), r + self.eps)
+        d = segment_segment_distance(np.stack([p0[qi], p1[qi]], 1), self.rep[si])
+        out = r.copy()
+        np.minimum.at(out, qi, d)
+        return out
+
+
+def segment_clearance_by_node(sg, nodes, p0, p1):
+    """Exact clearance of each segment ``p0[k] p1[k]`` w.r.t. the boundary of ``nodes[k]``."""
+    L = sg.perimeter
+    out = np.zeros(len(p0))
+    if len(p0) == 0:
+        return out
+    base = base_copy(p0, L)
+    p0, p1 = p0 - base, p1 - base
+    order = np.argsort(nodes, kind="stable")
+    cuts = np.flatnonzero(np.diff(nodes[order])) + 1
+    for idx in np.split(order, cuts):
+        out[idx] = _node_geom(sg, int(nodes[idx[0]])).segment_clearance(p0[idx], p1[idx])
+    return out

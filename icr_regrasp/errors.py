@@ -16,7 +16,9 @@ __all__ = [
     "NotForceClosure",
     "NoRegraspSequence",
     "PlanFormatError",
+    "PlanCheckError",
     "SolverError",
+    "InternalError",
     "TooLargeError",
 ]
 
@@ -49,9 +51,39 @@ class PlanFormatError(InvalidInputError):
     """A plan file does not match the ``icr-regrasp-plan/1`` format."""
 
 
+class PlanCheckError(InvalidInputError):
+    """A plan failed :func:`~icr_regrasp.checker.check_plan` (raised with ``raise_on_error=True``)."""
+
+
 class SolverError(IcrRegraspError):
     """An optimisation solver failed; the message names the solver."""
 
 
 class TooLargeError(InvalidInputError):
     """The input exceeds a configured size limit (see ``max_edges``)."""
+
+
+class InternalError(IcrRegraspError, RuntimeError):
+    """An internal consistency check failed: a bug in icr_regrasp, not bad input.
+
+    Please report it with the input that triggered it.
+    """
+
+
+def check_option(name, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise :class:`InvalidInputError`.
+
+    The one checker of string options (``method=``, ``objective=``, ``axis=`` …).
+
+    Examples
+    --------
+    >>> check_option("method", "lp", ("lp", "voronoi"))
+    'lp'
+    >>> check_option("method", "simplex", ("lp", "voronoi"))
+    Traceback (most recent call last):
+    ...
+    icr_regrasp.errors.InvalidInputError: method must be one of ['lp', 'voronoi'], got 'simplex'
+    """
+    if isinstance(value, str) and value in choices:
+        return value
+    raise InvalidInputError(f"{name} must be one of {list(choices)}, got {value!r}")

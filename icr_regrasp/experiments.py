@@ -3,7 +3,7 @@
 :func:`sweep` builds the switching graph of every (shape, half-angle) pair
 and returns one row per pair: ``#node``, ``#edge``, ``#CC``, the two build
 times and, with ``margins=True``, statistics of the optimal-switch margins
-(from :func:`icr_regrasp.switch.switch_margins`, when that is importable).
+(from :func:`icr_regrasp.margins.switch_margins`).
 
 * **One task per (shape, angle)**, run on dask.distributed: a
   ``LocalCluster`` over the machine's cores by default (processes, one thread
@@ -30,11 +30,15 @@ from pathlib import Path
 import numpy as np
 
 from .errors import IcrRegraspError, InvalidInputError
+from .grasps import half_angle
+from .margins import switch_margins
 from .polygon import Polygon
+from .shapeio import read_shape, shape_files
+from .shapes import FAMILIES, builtin, family_members
+from .switching import switching_graph
 from .tolerance import DEFAULT_TOLERANCE
 
-__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results", "margins_available",
-           "format_tables"]
+__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results"]
 
 ROW_FIELDS = [
     "shape", "n", "perimeter", "half_angle_deg",
@@ -47,8 +51,7 @@ ROW_FIELDS = [
 ``margin_*`` are absolute lengths (divide by ``perimeter`` for relative
 values); ``num_switches`` counts the (edge, axis) switches with a finite
 margin, ``margin_infeasible`` those reported infeasible; ``margin_status`` is
-empty (margins not asked for), ``"ok"`` or ``"unavailable"`` (no
-``switch_margins`` in the worker's icr_regrasp).  ``status`` is ``"ok"`` or
+empty (margins not asked for) or ``"ok"``.  ``status`` is ``"ok"`` or
 ``"failed"`` (then ``error`` holds the message).  ``status`` comes after every
 number, so a row cut short by a hard kill is recognised and run again.
 """
@@ -60,15 +63,6 @@ _STATUSES = ("ok", "failed")
 
 
 # ---------------------------------------------------------------- the task
-def margins_available() -> bool:
-    """Whether :func:`icr_regrasp.switch.switch_margins` can be imported here."""
-    try:
-        from .switch import switch_margins  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
     """One sweep row: build the switching graph of one shape at one half-angle.
 
@@ -82,8 +76,6 @@ def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
     >>> row["num_nodes"], row["num_edges"], row["num_components"], row["status"]
     (4, 0, 4, 'ok')
     """
-    from .switching import switching_graph
-
     poly = Polygon(vertices, name=name)
     sg = switching_graph(poly, float(half_angle_deg))
     row = _empty_row(name, half_angle_deg)
@@ -101,10 +93,6 @@ def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
 
 
 def _margin_stats(sg) -> dict:
-    try:
-        from .switch import switch_margins
-    except ImportError:
-        return {"margin_status": "unavailable"}
     t0 = time.perf_counter()
     res = switch_margins(sg)
     seconds = time.perf_counter() - t0
@@ -163,9 +151,6 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
     >>> [name for name, _, _ in resolve_shapes(["builtin:star", "builtin:square"], sizes=[16, 32])]
     ['star-16', 'star-32', 'square']
     """
-    from .shapeio import read_shape, shape_files
-    from .shapes import FAMILIES, builtin, family_members
-
     if isinstance(shapes, (str, os.PathLike, Polygon)):
         shapes = [shapes]
     jobs = []
@@ -303,8 +288,7 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     retries : int, default 2
         Times a failed task is tried again before it is reported.
     margins : bool, default False
-        Add optimal-switch margin statistics (left empty, with
-        ``margin_status="unavailable"``, if ``switch_margins`` is missing).
+        Add optimal-switch margin statistics.
     sizes : list of int, optional
         The ``n`` of each family given as ``builtin:FAMILY``.
     progress : bool, default False
@@ -327,8 +311,6 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     >>> [(r["shape"], r["half_angle_deg"], r["num_components"]) for r in rows]
     [('square', 10.0, 4), ('square', 20.0, 4), ('star-32', 10.0, 18), ('star-32', 20.0, 6)]
     """
-    from .grasps import half_angle
-
     angles = [float(a) for a in half_angles]
     if not angles:
         raise InvalidInputError("give at least one half-angle")
@@ -442,48 +424,4 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
         if own_cluster is not None:
             own_cluster.close()
 
-
-def format_tables(rows, *, margins=False) -> str:
-    """Rows as Table I–III style text, one table per half-angle.
-
-    With ``margins``, the columns ``#sw`` (switches with a margin) and the
-    smallest, median and largest margin relative to the perimeter are added.
-    A failed row shows its error.
-
-    Examples
-    --------
-    >>> rows = sweep(["builtin:square"], [10], scheduler="synchronous")
-    >>> print(format_tables(rows))   # doctest: +ELLIPSIS
-    Table I: half-angle 10°
-    shape              n   #node   #edge   #CC  t_nodes(ms)  t_edges(ms)
-    ---...
-    square             4       4       0     4 ...
-    """
-    angles = list(dict.fromkeys(r["half_angle_deg"] for r in rows))
-    out = []
-    for k, a in enumerate(angles):
-        head = (f"{'shape':<16}{'n':>5}{'#node':>8}{'#edge':>8}{'#CC':>6}"
-                f"{'t_nodes(ms)':>13}{'t_edges(ms)':>13}")
-        if margins:
-            head += f"{'#sw':>6}{'t*min/L':>10}{'t*med/L':>10}{'t*max/L':>10}"
-        roman = ("I", "II", "III")[k] if k < 3 else str(k + 1)
-        out += [f"Table {roman}: half-angle {a:g}°", head, "-" * len(head)]
-        for r in (r for r in rows if r["half_angle_deg"] == a):
-            if r["status"] != "ok" and r.get("num_nodes") is None:
-                out.append(f"{r['shape']:<16}  FAILED: {r['error']}")
-                continue
-            line = (f"{r['shape']:<16}{r['n']:>5}{r['num_nodes']:>8}{r['num_edges']:>8}"
-                    f"{r['num_components']:>6}{1e3 * r['time_nodes']:>13.1f}"
-                    f"{1e3 * r['time_edges']:>13.1f}")
-            if margins:
-                L = r["perimeter"]
-                rel = [("" if r.get(f) is None else f"{r[f] / L:.3e}")
-                       for f in ("margin_min", "margin_median", "margin_max")]
-                sw = "" if r.get("num_switches") is None else r["num_switches"]
-                line += f"{sw:>6}" + "".join(f"{x:>10}" for x in rel)
-            if r["status"] != "ok":
-                line += f"  FAILED: {r['error']}"
-            out.append(line)
-        out.append("")
-    return "\n".join(out).rstrip("\n")
 

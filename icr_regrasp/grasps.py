@@ -18,9 +18,10 @@ from functools import cached_property
 
 import numpy as np
 
+from ._torus import lift_near
 from .errors import InvalidInputError, TooLargeError
 from .polygon import Polygon
-from .tolerance import DEFAULT_TOLERANCE, Tolerance
+from .tolerance import Tolerance
 
 __all__ = [
     "COMPRESSIVE", "EXPANSIVE", "KIND_NAMES", "MAX_EDGES",
@@ -113,9 +114,12 @@ class GraspSet:
     """
 
     def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes,
-                 whole=None):
+                 whole=None, *, half_angle_deg=None):
         self.polygon = polygon
         self.alpha = float(alpha)
+        # the angle as given, when given in degrees (not recomputed through radians)
+        self._half_angle_deg = math.degrees(self.alpha) if half_angle_deg is None \
+            else float(half_angle_deg)
         self.tolerance = tolerance
         self.cells = cells
         self.kinds = kinds
@@ -129,7 +133,7 @@ class GraspSet:
     @property
     def half_angle_deg(self) -> float:
         """Friction-cone half-angle in degrees (as given, when given in degrees)."""
-        return getattr(self, "_deg", None) or math.degrees(self.alpha)
+        return self._half_angle_deg
 
     @property
     def num_pieces(self) -> int:
@@ -236,6 +240,19 @@ class GraspSet:
         """True where ``(u, w)`` is strictly force closure (vectorised)."""
         return self.locate(u, w) >= 0
 
+    def lift(self, pieces, v) -> np.ndarray:
+        """The copies ``v + kL`` of grasps ``v`` (K, 2) nearest to the cells of ``pieces`` (K,).
+
+        Grasp-space points are unwrapped (any reals, taken mod ``L``); this puts
+        each point into the cell copy of the piece that holds it, so that
+        segments from the piece's own points stay inside one cell copy.
+        """
+        cum = self.polygon.cumulative
+        ks = np.asarray(pieces)
+        mid = 0.5 * (self.origins[ks] + np.stack([cum[self.cells[ks, 0] + 1],
+                                                  cum[self.cells[ks, 1] + 1]], 1))
+        return lift_near(v, mid, self.polygon.perimeter)
+
     def __repr__(self) -> str:
         return (f"GraspSet({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
                 f"pieces={self.num_pieces})")
@@ -283,8 +300,6 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     n = polygon.n
     nrm, tng, V = polygon.normals, polygon.tangents, polygon.vertices
     ca, sa = math.cos(alpha), math.sin(alpha)
-    cplus = sa * nrm + ca * tng     # (n, 2)
-    cminus = sa * nrm - ca * tng
     cos2a = math.cos(2 * alpha)
     L = polygon.perimeter
     lens = polygon.edge_lengths
@@ -407,10 +422,8 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         counts = np.zeros(0, np.int64)
         H = np.zeros((0, 4, 3))
         whole = np.zeros(0, bool)
-    G = GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole)
-    if half_angle_deg is not None:  # report the angle as given, not via radians
-        G._deg = float(half_angle_deg)
-    return G
+    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole,
+                    half_angle_deg=half_angle_deg)
 
 
 def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, tolerance=None):

@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["node_boundary", "linf_distance_to_segments", "icr_size"]
+from ._linf import linf_distance_to_segments
+from ._torus import replicate
 
-_SHIFTS = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)], dtype=float)
+__all__ = ["node_boundary", "linf_distance_to_segments", "icr_size", "piece_centres"]
 
 
 def node_boundary(sg, node: int) -> np.ndarray:
     """Boundary segments of a node, shape (k, 2, 2), in cell coordinates ``[0, L]²``.
 
     The boundary is every edge of every piece of the node, less the parts
-    shared with a joined neighbour (the portals).  Cached on ``sg``.
+    shared with a joined neighbour (the portals).  Cached on ``sg``
+    (``sg.cache("boundaries")``).
 
     Examples
     --------
@@ -30,55 +32,10 @@ def node_boundary(sg, node: int) -> np.ndarray:
     >>> node_boundary(sg, 0).shape      # a hexagonal piece: six boundary edges
     (6, 2, 2)
     """
-    cache = sg.__dict__.setdefault("_icr_boundary_cache", {})
+    cache = sg.cache("boundaries")
     if node not in cache:
         cache.update(_all_boundaries(sg))
     return cache[node]
-
-
-def linf_distance_to_segments(points, segments) -> np.ndarray:
-    """L∞ distance from each point to the nearest of the segments (exact, vectorised).
-
-    ``d∞(v, e) = max(0, max_m (m·v − max(m·a, m·b)) / ‖m‖₁)`` over
-    ``m ∈ {±x̂, ±ŷ, ±m_e}`` (the facet normals of the segment ⊕ unit square).
-
-    Examples
-    --------
-    >>> seg = np.array([[[0.0, 0.0], [2.0, 2.0]]])
-    >>> linf_distance_to_segments(np.array([[2.0, 0.0], [3.0, 2.0]]), seg).tolist()
-    [1.0, 1.0]
-    """
-    p = np.asarray(points, float).reshape(-1, 2)
-    s = np.asarray(segments, float).reshape(-1, 2, 2)
-    if len(s) == 0:
-        return np.full(len(p), np.inf)
-    normals, h = segment_facets(s)
-    out = np.empty(len(p))
-    step = max(1, (1 << 22) // (6 * len(s)))
-    for k in range(0, len(p), step):
-        q = p[k:k + step]
-        g = np.einsum("smk,pk->psm", normals, q) - h[None]
-        out[k:k + step] = np.maximum(g.max(axis=2), 0.0).min(axis=1)
-    return out
-
-
-def segment_facets(segments):
-    """Facet normals and support values of each segment ⊕ unit L∞ square.
-
-    Returns ``normals`` (S, 6, 2) — ``±x̂, ±ŷ, ±m_e`` with ``‖m‖₁ = 1`` — and
-    ``h`` (S, 6) ``= max(m·a, m·b)``, so that ``d∞(v, e) = max(0, max_m m·v − h)``.
-    """
-    s = np.asarray(segments, float).reshape(-1, 2, 2)
-    a, b = s[:, 0], s[:, 1]
-    e = b - a
-    m_e = np.stack([-e[:, 1], e[:, 0]], axis=1)
-    m_e = m_e / np.maximum(np.abs(m_e).sum(1, keepdims=True), np.finfo(float).tiny)
-    normals = np.empty((len(s), 6, 2))
-    normals[:, 0], normals[:, 1] = (1.0, 0.0), (-1.0, 0.0)
-    normals[:, 2], normals[:, 3] = (0.0, 1.0), (0.0, -1.0)
-    normals[:, 4], normals[:, 5] = m_e, -m_e
-    h = np.maximum(np.einsum("smk,sk->sm", normals, a), np.einsum("smk,sk->sm", normals, b))
-    return normals, h
 
 
 def icr_size(sg, u, w) -> np.ndarray:
@@ -105,7 +62,7 @@ def icr_size(sg, u, w) -> np.ndarray:
         sel = nodes == v
         segs = node_boundary(sg, int(v))
         pts = np.stack([uu[sel], ww[sel]], axis=1)
-        rep = (segs[None, :, :, :] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
+        rep = replicate(segs, L)
         # only copies near the points matter; keep those within reach of the box
         lo, hi = pts.min(0), pts.max(0)
         smin, smax = rep.min(1), rep.max(1)
@@ -113,6 +70,59 @@ def icr_size(sg, u, w) -> np.ndarray:
         near = np.all((smax >= lo - reach) & (smin <= hi + reach), axis=1)
         out[sel] = linf_distance_to_segments(pts, rep[near])
     return out.reshape(shape)
+
+
+def piece_centres(G):
+    """L∞ Chebyshev centre of every piece: the centre of the largest axis-aligned square.
+
+    Returns ``(centres (P, 2), half-sides (P,))``.
+
+    Maximise ``t`` s.t. ``α_m·v + β_m − t‖α_m‖₁ ≥ 0`` for the four force-closure
+    half-planes and the four cell sides: a 3-variable LP with 8 constraints per
+    piece, solved for all pieces at once by enumerating the 56 vertex triples
+    (written by hand: no library solves thousands of tiny LPs in one call).
+    """
+    P = G.num_pieces
+    if P == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    cum = G.polygon.cumulative
+    H = G.halfplanes                                   # a u + b w + c > 0
+    i, j = G.cells[:, 0], G.cells[:, 1]
+    box = np.zeros((P, 4, 3))
+    box[:, 0] = np.stack([np.ones(P), np.zeros(P), -cum[i]], 1)
+    box[:, 1] = np.stack([-np.ones(P), np.zeros(P), cum[i + 1]], 1)
+    box[:, 2] = np.stack([np.zeros(P), np.ones(P), -cum[j]], 1)
+    box[:, 3] = np.stack([np.zeros(P), -np.ones(P), cum[j + 1]], 1)
+    A = np.concatenate([H, box], axis=1)               # (P, 8, 3)
+    n1 = np.abs(A[..., :2]).sum(-1, keepdims=True)
+    A = np.where(n1 > 0, A / np.where(n1 > 0, n1, 1.0), A)
+    # rows of the equality system: α·v − t = −β   (variables u, w, t)
+    M = np.concatenate([A[..., :2], -np.ones((P, 8, 1))], axis=-1)
+    rhs = -A[..., 2]
+    tri = np.array([(p, q, r) for p in range(8) for q in range(p + 1, 8) for r in range(q + 1, 8)])
+    Ms = M[:, tri]                                     # (P, 56, 3, 3)
+    bs = rhs[:, tri]                                   # (P, 56, 3)
+    # Cramer's rule on all triples at once (rows are normalised, so |det| is O(1))
+    c0, c1, c2 = Ms[..., 0], Ms[..., 1], Ms[..., 2]    # columns, each (P, 56, 3)
+    det = np.einsum("...k,...k->...", c0, np.cross(c1, c2))
+    okd = det != 0          # singular triples are no vertex; near-singular ones fail `feas`
+    dd = np.where(okd, det, 1.0)
+    x = np.stack([np.einsum("...k,...k->...", bs, np.cross(c1, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(bs, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(c1, bs))], axis=-1) / dd[..., None]
+    slack = np.einsum("pmk,ptk->ptm", A[..., :2], x[..., :2]) + A[..., 2][:, None, :] \
+        - x[..., 2:3]
+    tol = G.tolerance.length(G.polygon.perimeter)
+    feas = okd & np.all(slack >= -tol, axis=-1) & (x[..., 2] > 0)
+    score = np.where(feas, x[..., 2], -np.inf)
+    k = np.argmax(score, axis=1)
+    best = x[np.arange(P), k]
+    bad = ~np.isfinite(score[np.arange(P), k])
+    if np.any(bad):  # pragma: no cover - positive-area pieces always have a vertex
+        v = G.vertices[bad]
+        best[bad, :2] = np.nanmean(v, axis=1)
+        best[bad, 2] = 0.0
+    return best[:, :2].copy(), best[:, 2].copy()
 
 
 def _all_boundaries(sg) -> dict:

@@ -17,9 +17,10 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from ._torus import merge_arcs
 from .grasps import GraspSet
 
-__all__ = ["NodeSet", "Portal", "connected_nodes", "merge_arcs"]
+__all__ = ["NodeSet", "Portal", "connected_nodes"]
 
 
 @dataclass(frozen=True)
@@ -174,46 +175,6 @@ class NodeSet:
 def connected_nodes(grasps: GraspSet) -> NodeSet:
     """Partition the pieces of a grasp set into nodes (connected sets)."""
     return NodeSet(grasps)
-
-
-def merge_arcs(labels, lo, hi, nlabels, L, eps):
-    """Union of intervals ``[lo, hi] ⊂ [0, L]`` per label, as arcs on the circle.
-
-    Returns a list (one entry per label) of arcs ``(start, end)`` with
-    ``0 <= start < L`` and ``start < end <= start + L``; an arc that crosses the
-    seam has ``end > L``; the whole circle is ``(0.0, L)``.  Intervals closer
-    than ``eps`` are merged.
-
-    Examples
-    --------
-    >>> merge_arcs(np.array([0, 0, 0, 1]), np.array([0., 2, 8, 3]), np.array([1., 3, 10, 4]),
-    ...            2, 10.0, 1e-9)
-    [[(2.0, 3.0), (8.0, 11.0)], [(3.0, 4.0)]]
-    """
-    out = [[] for _ in range(nlabels)]
-    if len(labels) == 0:
-        return out
-    span = 3.0 * L
-    klo = lo + labels * span
-    khi = hi + labels * span
-    order = np.lexsort((klo,))
-    klo, khi, lab = klo[order], khi[order], labels[order]
-    run = np.maximum.accumulate(khi)
-    new = np.ones(len(klo), bool)
-    new[1:] = (klo[1:] > run[:-1] + eps) | (lab[1:] != lab[:-1])
-    starts = np.flatnonzero(new)
-    ends = np.r_[starts[1:], len(klo)] - 1
-    for s, e in zip(starts, ends):
-        g = int(lab[s])
-        out[g].append([float(klo[s] - g * span), float(run[e] - g * span)])
-    for g, arcs in enumerate(out):
-        if len(arcs) > 1 and arcs[0][0] <= eps and arcs[-1][1] >= L - eps:
-            first = arcs.pop(0)
-            arcs[-1][1] = first[1] + L
-        if len(arcs) == 1 and arcs[0][1] - arcs[0][0] >= L - eps:
-            arcs[0] = [0.0, L]
-        out[g] = [(a, min(b, a + L)) for a, b in arcs]
-    return out
 
 
 def _side_intervals(G: GraspSet):

@@ -30,6 +30,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidInputError, PlanFormatError
+from .grasps import half_angle, is_force_closure
+from .plan import Plan, read_plan
+from .polygon import Polygon
+from .shapeio import load_shape
 
 __all__ = ["FINGER_COLORS", "use_pyplot", "plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
            "plot_switching_graph", "plot_storyboard", "animate_plan", "plan_frames"]
@@ -38,7 +42,6 @@ __all__ = ["FINGER_COLORS", "use_pyplot", "plot_grasp", "plot_grasps", "plot_gra
 FINGER_COLORS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
 _FREE = "0.6"
 _OBJECT_FACE, _OBJECT_EDGE = "0.88", "0.25"
-PLAN_FORMAT = "icr-regrasp-plan/1"
 
 
 _USE_PYPLOT = [False]
@@ -105,7 +108,6 @@ def _grid(n, *, ncols=None, size=3.2):
 
 
 def _as_polygon(polygon):
-    from .polygon import Polygon, load_shape
 
     return polygon if isinstance(polygon, Polygon) else load_shape(polygon)
 
@@ -163,7 +165,7 @@ def _draw_finger(ax, xy, finger, *, free=False, hollow=False, size=9):
 
 def _parking(polygon):
     """Where a free finger is drawn: off the object, upper right."""
-    lo, hi = polygon.vertices.min(0), polygon.vertices.max(0)
+    hi = polygon.vertices.max(0)
     d = polygon.diameter
     return np.array([hi[0] + 0.12 * d, hi[1] + 0.12 * d])
 
@@ -220,8 +222,6 @@ def plot_grasp(polygon, u, w, half_angle_deg, *, ax=None, fingers=(1, 2), title=
     >>> sum(p.get_gid() == "cone" for p in fig.axes[0].patches)
     2
     """
-    from .grasps import half_angle, is_force_closure
-
     polygon = _as_polygon(polygon)
     alpha = half_angle(half_angle_deg)
     fig, ax = _figure(ax, figsize=(4.5, 4.5))
@@ -551,39 +551,19 @@ def plot_switching_graph(sg, *, ax=None, seed=0, title=None):
 # ------------------------------------------------------------------- plans
 def _plan_dict(plan, polygon=None) -> dict:
     """The plan as a dict in the plan format, checked lightly."""
-    if hasattr(plan, "to_dict"):
-        plan = plan.to_dict()
-    if isinstance(plan, (str, Path)):
-        import json
-
+    if isinstance(plan, Path) or (isinstance(plan, str) and not plan.lstrip().startswith("{")):
         try:
-            plan = json.loads(Path(plan).read_text(encoding="utf-8"))
+            plan = Path(plan).read_text(encoding="utf-8")
         except (OSError, ValueError) as err:
             raise PlanFormatError(f"cannot read plan {str(plan)!r}: {err}") from err
-    if not isinstance(plan, dict):
-        raise PlanFormatError(f"a plan is a dict in the {PLAN_FORMAT} format, got "
-                              f"{type(plan).__name__}")
-    if plan.get("format") != PLAN_FORMAT:
-        raise PlanFormatError(f"not a plan: format is {plan.get('format')!r}, "
-                              f"expected {PLAN_FORMAT!r}")
-    for key in ("start", "steps"):
-        if key not in plan:
-            raise PlanFormatError(f"plan has no {key!r}")
-    if polygon is not None and "perimeter" in plan:
+    if hasattr(plan, "to_dict") and not isinstance(plan, Plan):
+        plan = plan.to_dict()          # plan-like objects
+    plan = read_plan(plan).to_dict()
+    if polygon is not None:
         L = polygon.perimeter
-        if abs(float(plan["perimeter"]) - L) > 1e-6 * max(L, 1.0):
+        if not polygon.tolerance.same_value(float(plan["perimeter"]), L):
             raise PlanFormatError(f"the plan is for a perimeter of {float(plan['perimeter']):.6g},"
                                   f" this shape has {L:.6g}: wrong shape?")
-    for k, st in enumerate(plan["steps"]):
-        kind = st.get("kind") if isinstance(st, dict) else None
-        need = {"align": ("fingers", "path"), "switch": ("keep", "release", "place", "at")}
-        if kind not in need:
-            raise PlanFormatError(f"step {k}: unknown kind {kind!r}")
-        missing = [x for x in need[kind] if x not in st]
-        if missing:
-            raise PlanFormatError(f"step {k} ({kind}) lacks {', '.join(missing)}")
-        if kind == "align" and len(st["path"]) < 1:
-            raise PlanFormatError(f"step {k}: empty align path")
     return plan
 
 
@@ -720,14 +700,14 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
     >>> import icr_regrasp as ir
     >>> P = ir.load_shape("builtin:rectangle")          # 2 x 1, perimeter 6
     >>> plan = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10,
-    ...         "start": {"1": 1.0, "2": 4.0},
+    ...         "objective": "fewest", "start": {"1": 1.0, "2": 4.0},
+    ...         "goal": {"u": 1.2, "w": 3.9}, "robustness": None,
     ...         "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]},
-    ...                   {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9}]}
+    ...                   {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9,
+    ...                    "margin": None, "squares": None}]}
     >>> len(plot_storyboard(P, plan).axes)
     2
     """
-    from .grasps import half_angle
-
     polygon = _as_polygon(polygon)
     plan = _plan_dict(plan, polygon)
     deg = half_angle_deg if half_angle_deg is not None else plan.get("half_angle_deg")
@@ -775,7 +755,9 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
 
     Examples
     --------
-    >>> plan = {"format": "icr-regrasp-plan/1", "start": {"1": 1.0, "2": 4.0},
+    >>> plan = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10,
+    ...         "objective": "fewest", "start": {"1": 1.0, "2": 4.0},
+    ...         "goal": {"u": 1.2, "w": 3.8}, "robustness": None,
     ...         "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]}]}
     >>> fr = plan_frames("builtin:rectangle", plan, frames_per_step=5, hold=1)
     >>> len(fr), sorted(fr[0]["fingers"])

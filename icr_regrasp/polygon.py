@@ -1,4 +1,4 @@
-"""Simple polygons: validation, arc-length parametrisation and file input.
+"""Simple polygons: validation and arc-length parametrisation.
 
 The polygon is the first link of the data flow
 polygon → grasp pieces → nodes → switching graph → margins → plans.
@@ -6,9 +6,6 @@ polygon → grasp pieces → nodes → switching graph → margins → plans.
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -16,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InvalidInputError, InvalidPolygonError, ShapeFileError
+from ._formats import format_of, parse_text
+from .errors import InvalidPolygonError, ShapeFileError
 from .tolerance import DEFAULT_TOLERANCE, Tolerance
 
-__all__ = ["Polygon", "load_shape"]
+__all__ = ["Polygon"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,17 +85,14 @@ class Polygon:
             raise ShapeFileError(f"shape file not found: {str(p)!r}") from err
         except (OSError, UnicodeDecodeError) as err:
             raise ShapeFileError(f"cannot read shape file {str(p)!r}: {err}") from err
-        return cls.from_text(text, fmt=_format_of(p, text), name=name or p.stem,
+        return cls.from_text(text, fmt=format_of(p, text), name=name or p.stem,
                              tolerance=tolerance, source=str(p))
 
     @classmethod
     def from_text(cls, text, *, fmt="json", name="polygon", tolerance=DEFAULT_TOLERANCE,
                   source="<text>") -> "Polygon":
         """Parse a polygon from the text of a JSON, CSV or WKT file (``fmt``)."""
-        parsers = {"json": _parse_json, "csv": _parse_csv, "wkt": _parse_wkt}
-        if fmt not in parsers:
-            raise ShapeFileError(f"unknown shape format {fmt!r}; expected one of {sorted(parsers)}")
-        verts, file_name = parsers[fmt](text, source)
+        verts, file_name = parse_text(text, fmt, source)
         return cls(verts, name=file_name or name, tolerance=tolerance)
 
     # ------------------------------------------------------------- geometry
@@ -193,32 +188,6 @@ class Polygon:
         return f"Polygon(name={self.name!r}, n={self.n}, perimeter={self.perimeter:.6g})"
 
 
-def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
-    """Load a shape given as a file path, ``builtin:NAME`` or a :class:`Polygon`.
-
-    Examples
-    --------
-    >>> load_shape("builtin:star-128").n
-    128
-    """
-    if isinstance(spec, Polygon):
-        return spec
-    try:
-        s = os.fsdecode(spec)
-    except TypeError as err:
-        raise InvalidInputError(
-            f"a shape is a file path, 'builtin:NAME' or a Polygon, got {type(spec).__name__}") from err
-    if s.startswith("builtin:"):
-        from .shapes import builtin
-
-        return builtin(s[len("builtin:"):], tolerance=tolerance)
-    if s.lower().endswith(".svg"):
-        from .shapeio import read_svg
-
-        return read_svg(s, tolerance=tolerance)
-    return Polygon.from_file(s, tolerance=tolerance)
-
-
 # ---------------------------------------------------------------- helpers
 def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
     try:
@@ -293,135 +262,3 @@ def _check_clearance(v: np.ndarray, eps: float) -> None:
         i, j = int(a[keep][0]), int(b[keep][0])
         raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet "
                                   f"(closer than {eps:.3g})")
-
-
-def _one_line(err) -> str:
-    """A library's error message on one line (GEOS ends its messages with a newline)."""
-    return " ".join(str(err).split())
-
-
-def _format_of(p: Path, text: str) -> str:
-    ext = p.suffix.lower()
-    if ext == ".json":
-        return "json"
-    if ext in (".csv", ".txt", ".xy"):
-        return "csv"
-    if ext == ".wkt":
-        return "wkt"
-    head = text.lstrip()[:20].upper()
-    if head.startswith(("{", "[")):
-        return "json"
-    if head.startswith(("POLYGON", "LINEARRING", "MULTIPOLYGON", "LINESTRING")):
-        return "wkt"
-    return "csv"
-
-
-def _parse_json(text, source):
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ShapeFileError(f"{source}: not valid JSON: {_one_line(err)}") from err
-    except RecursionError as err:
-        raise ShapeFileError(f"{source}: not valid JSON: nested too deeply") from err
-    name = None
-    if isinstance(data, dict):
-        name = data.get("name") if isinstance(data.get("name"), str) else None
-        if "vertices" in data:
-            data = data["vertices"]
-        elif "coordinates" in data:  # GeoJSON-like {"type": "Polygon", "coordinates": [ring]}
-            kind = data.get("type")
-            if kind not in ("Polygon", "LineString", "LinearRing", "MultiPolygon"):
-                raise ShapeFileError(f"{source}: expected a GeoJSON Polygon, got type {kind!r}")
-            data = data["coordinates"]
-        else:
-            raise ShapeFileError(f"{source}: JSON object has no 'vertices' key")
-    data = _single_ring(data, source)
-    if not isinstance(data, list) or not all(
-            isinstance(p, (list, tuple)) and len(p) == 2
-            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
-            for p in data):
-        raise ShapeFileError(f"{source}: 'vertices' must be a list of [x, y] number pairs")
-    try:
-        return [[float(x), float(y)] for x, y in data], name
-    except OverflowError as err:
-        raise ShapeFileError(f"{source}: a coordinate is too large for a float: {err}") from err
-
-
-def _depth(x):
-    """Nesting depth of the first element chain of a JSON value (a pair is 1)."""
-    d = 0
-    while isinstance(x, list) and x:
-        d, x = d + 1, x[0]
-    return d
-
-
-def _single_ring(data, source):
-    """Unwrap ``[ring]`` / ``[[ring]]`` (GeoJSON nesting); refuse holes and several parts."""
-    for level, what in ((3, "rings"), (4, "parts")):
-        if _depth(data) == level:
-            if len(data) != 1:
-                detail = ("a polygon with holes" if what == "rings" else "multi-part geometry")
-                raise ShapeFileError(
-                    f"{source}: the JSON holds {len(data)} {what} ({detail}); "
-                    "only one simple polygon without holes is supported")
-            data = data[0]
-            if what == "parts":
-                return _single_ring(data, source)
-    return data
-
-
-def _parse_csv(text, source):
-    try:
-        return _csv_rows(text, source), None
-    except csv.Error as err:
-        raise ShapeFileError(f"{source}: malformed CSV: {_one_line(err)}") from err
-
-
-def _csv_rows(text, source):
-    rows = []
-    for k, row in enumerate(csv.reader(io.StringIO(text))):
-        cells = [c.strip() for c in row if c.strip() != ""]
-        if not cells or cells[0].startswith("#"):
-            continue
-        if len(cells) != 2:
-            raise ShapeFileError(f"{source}: line {k + 1}: expected 'x,y', got {','.join(row)!r}")
-        try:
-            rows.append([float(cells[0]), float(cells[1])])
-        except ValueError as err:
-            if not rows:  # a header line
-                continue
-            raise ShapeFileError(f"{source}: line {k + 1}: not numbers: {','.join(row)!r}") from err
-    if not rows:
-        raise ShapeFileError(f"{source}: no 'x,y' rows found")
-    return rows
-
-
-def _parse_wkt(text, source):
-    import shapely
-    from shapely.errors import ShapelyError
-
-    try:
-        with np.errstate(invalid="ignore"):
-            g = shapely.from_wkt(text.strip())
-    except (ShapelyError, ValueError) as err:
-        raise ShapeFileError(f"{source}: malformed WKT: {_one_line(err)}") from err
-    if g is None:
-        raise ShapeFileError(f"{source}: malformed WKT: no geometry")
-    if g.geom_type in ("MultiPolygon", "GeometryCollection", "MultiLineString"):
-        parts = len(g.geoms)
-        if parts != 1:
-            raise ShapeFileError(f"{source}: the WKT holds {parts} parts ({g.geom_type}); "
-                                 "only one simple polygon without holes is supported")
-        g = g.geoms[0]
-    if g.geom_type == "Polygon":
-        if len(g.interiors):
-            raise ShapeFileError(f"{source}: the polygon has {len(g.interiors)} hole(s); "
-                                 "only simple polygons without holes are supported")
-        coords = np.asarray(g.exterior.coords)
-    elif g.geom_type in ("LinearRing", "LineString"):
-        coords = np.asarray(g.coords)
-    else:
-        raise ShapeFileError(f"{source}: expected one POLYGON or LINEARRING, got {g.geom_type}")
-    if g.has_z:
-        raise ShapeFileError(f"{source}: coordinates must be 2-D (x y); the WKT has a Z value")
-    return coords, None

@@ -28,13 +28,36 @@ import numpy as np
 
 from .errors import InvalidInputError, InvalidPolygonError, ShapeFileError
 from .polygon import Polygon
+from .shapes import builtin
 from .tolerance import DEFAULT_TOLERANCE
 
-__all__ = ["SHAPE_SUFFIXES", "shape_files", "read_shape", "load_folder", "read_svg",
+__all__ = ["SHAPE_SUFFIXES", "load_shape", "shape_files", "read_shape", "load_folder", "read_svg",
            "svg_path_rings", "from_image", "resample_ring"]
 
 SHAPE_SUFFIXES = (".json", ".csv", ".txt", ".xy", ".wkt", ".svg")
 """File name endings that :func:`load_folder` reads (other files are ignored)."""
+
+
+def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
+    """Load a shape given as a file path, ``builtin:NAME`` or a :class:`Polygon`.
+
+    Examples
+    --------
+    >>> load_shape("builtin:star-128").n
+    128
+    """
+    if isinstance(spec, Polygon):
+        return spec
+    try:
+        s = os.fsdecode(spec)
+    except TypeError as err:
+        raise InvalidInputError(
+            f"a shape is a file path, 'builtin:NAME' or a Polygon, got {type(spec).__name__}") from err
+    if s.startswith("builtin:"):
+        return builtin(s[len("builtin:"):], tolerance=tolerance)
+    if s.lower().endswith(".svg"):
+        return read_svg(s, tolerance=tolerance)
+    return Polygon.from_file(s, tolerance=tolerance)
 
 
 # ---------------------------------------------------------------- folders

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidInputError
+from .shapes import family_of
 
 __all__ = ["fit_exponent", "plot_counts_vs_angle", "plot_counts_vs_n", "plot_time_vs_n",
            "write_plots", "COUNTS"]
@@ -123,7 +124,6 @@ def plot_counts_vs_angle(rows):
 
 
 def _group(row):
-    from .shapes import family_of
 
     fam, _ = family_of(row["shape"])
     return fam or "other"

@@ -10,16 +10,19 @@ Arcs that cross the seam are split into two intervals of ``[0, L]`` first.
 from __future__ import annotations
 
 import heapq
-import math
 import time
 from functools import cached_property
 
 import networkx as nx
 import numpy as np
 
-from .grasps import MAX_EDGES, GraspSet, grasp_set
+from ._torus import merge_on_circle
+from .errors import InternalError
+from .grasps import MAX_EDGES, grasp_set
+from .icr import icr_size
 from .nodes import NodeSet
-from .polygon import Polygon, load_shape
+from .polygon import Polygon
+from .shapeio import load_shape
 
 __all__ = ["SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
 
@@ -32,7 +35,7 @@ def sweep_overlaps(arcs, L, eps):
     Parameters
     ----------
     arcs : list of list of (start, end)
-        Arcs per label, as returned by :func:`icr_regrasp.nodes.merge_arcs`.
+        Arcs per label, as returned by :func:`icr_regrasp._torus.merge_arcs`.
     L : float
         Circumference of the circle.
     eps : float
@@ -73,7 +76,7 @@ def sweep_overlaps(arcs, L, eps):
         heapq.heappush(active, (hi, lo, lab))
     out = {}
     for key in sorted(pieces):
-        out[key] = _merge_on_circle(pieces[key], L, eps)
+        out[key] = merge_on_circle(pieces[key], L, eps)
     return out
 
 
@@ -91,11 +94,33 @@ class SwitchingGraph:
         The connected sets.
     graph : networkx.Graph
         Nodes ``0 … m-1`` with attributes ``area``, ``u_arcs``, ``w_arcs``,
-        ``pieces`` (``nodes.wraps`` tells which wind around the torus); edges with ``axes`` (``["u"]``, ``["w"]`` or
+        ``pieces`` (``nodes.wraps`` tells which wind around the torus); edges with
+        ``axes`` (``["u"]``, ``["w"]`` or
         both) and ``u_overlap`` / ``w_overlap`` (lists of arcs).
     timings : dict
         ``{"nodes": seconds, "edges": seconds}`` (pieces + nodes; the sweep).
+
+    Notes
+    -----
+    Results derived from the graph (node boundaries, Voronoi diagrams, the
+    planner's route data, switch margins …) are memoised in one declared
+    cache, :meth:`cache`, under the keys of :attr:`CACHE_KEYS`;
+    :meth:`clear_cache` empties it (e.g. to time a cold query).  The graph
+    itself is never changed after it is built.
     """
+
+    #: the keys of the declared cache and what each holds
+    CACHE_KEYS = {
+        "boundaries": "icr: boundary segments of each node",
+        "voronoi": "voronoi: the L∞ Voronoi diagram of each node",
+        "node_geometry": "clearance: each node's boundary indexed for exact L∞ distances",
+        "clearance_paths": "clearance: maximum-clearance paths by node and end points (bounded)",
+        "clearance_networks": "clearance: each node's diagram as a weighted graph",
+        "routes": "planning: centres, gates, switch points and the point graph",
+        "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
+        "margin_bounds": "planning: cheap upper bounds of every switch margin",
+        "robust_table": "planning: the switch table with the known optimal squares",
+    }
 
     def __init__(self, polygon, grasps, nodes, graph, timings):
         self.polygon = polygon
@@ -103,6 +128,31 @@ class SwitchingGraph:
         self.nodes = nodes
         self.graph = graph
         self.timings = timings
+        self._cache = {}
+
+    def cache(self, key: str) -> dict:
+        """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`), created empty on first use.
+
+        Examples
+        --------
+        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+        >>> sg.cache("voronoi")
+        {}
+        >>> sg.cache("nonsense")
+        Traceback (most recent call last):
+        ...
+        icr_regrasp.errors.InternalError: undeclared cache key 'nonsense'; declared: ...
+        """
+        if key not in self.CACHE_KEYS:
+            raise InternalError(f"undeclared cache key {key!r}; declared: {sorted(self.CACHE_KEYS)}")
+        return self._cache.setdefault(key, {})
+
+    def clear_cache(self, key=None) -> None:
+        """Empty the cache (every key, or only ``key``)."""
+        if key is None:
+            self._cache.clear()
+        else:
+            self.cache(key).clear()
 
     @property
     def perimeter(self) -> float:
@@ -163,8 +213,6 @@ class SwitchingGraph:
         >>> round(float(sg.icr(1.0, 4.0)), 6)
         0.088163
         """
-        from .icr import icr_size
-
         out = icr_size(self, u, w)
         return float(out) if np.ndim(out) == 0 else out
 
@@ -265,17 +313,3 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
                        w_overlap=[list(a) for a in ow.get(key, [])])
     t2 = time.perf_counter()
     return SwitchingGraph(polygon, G, N, graph, {"nodes": t1 - t0, "edges": t2 - t1})
-
-
-def _merge_on_circle(intervals, L, eps):
-    intervals = sorted(intervals)
-    merged = []
-    for lo, hi in intervals:
-        if merged and lo <= merged[-1][1] + eps:
-            merged[-1][1] = max(merged[-1][1], hi)
-        else:
-            merged.append([lo, hi])
-    if len(merged) > 1 and merged[0][0] <= eps and merged[-1][1] >= L - eps:
-        first = merged.pop(0)
-        merged[-1][1] = first[1] + L
-    return [(float(a), float(min(b, a + L))) for a, b in merged]

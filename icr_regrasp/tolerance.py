@@ -33,6 +33,24 @@ class Tolerance:
         Slack on the cosine of the 2α normal pre-filter (dimensionless): a
         pair of edges within it of the limit is still clipped, so rounding
         never drops a piece; the exact clipping decides.
+    value_rel : float, default 1e-9
+        Relative tolerance for comparing dimensionless numbers that are not
+        lengths: a plan's half-angle against the one asked for, sums of
+        switch costs in weighted queries (``|a - b| <= value_rel * max(1, |a|)``).
+    certify_rel : float, default 1e-8
+        Largest amount, as a fraction of ``L``, by which an LP's margin may
+        exceed the exact size of its own squares before it is reduced to the
+        certified value and flagged ``optimal_inaccurate``.
+    active_rel : float, default 1e-6
+        A constraint of a solved LP counts as active (for the vertex polish)
+        when its slack is at most ``active_rel * L``.
+    solver_rel : float, default 1e-10
+        Gap and feasibility tolerances handed to the LP solver (Clarabel's
+        ``tol_gap_abs`` is ``solver_rel * L``; ``tol_gap_rel`` and
+        ``tol_feas`` are ``solver_rel``).
+    merge_rel : float, default 1e-8
+        Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``
+        are one vertex of its graph.
 
     Examples
     --------
@@ -45,6 +63,11 @@ class Tolerance:
     fc_rel: float = 1e-12
     geometry_rel: float = 1e-10
     angle_slack: float = 1e-12
+    value_rel: float = 1e-9
+    certify_rel: float = 1e-8
+    active_rel: float = 1e-6
+    solver_rel: float = 1e-10
+    merge_rel: float = 1e-8
 
     def length(self, perimeter: float) -> float:
         """Absolute length tolerance for an object of perimeter ``perimeter``."""
@@ -53,6 +76,10 @@ class Tolerance:
     def fc(self, perimeter: float) -> float:
         """Absolute margin for the strict force-closure inequalities."""
         return self.fc_rel * perimeter
+
+    def same_value(self, a: float, b: float) -> bool:
+        """Whether two dimensionless values agree within ``value_rel``."""
+        return abs(a - b) <= self.value_rel * max(1.0, abs(a))
 
 
 DEFAULT_TOLERANCE = Tolerance()

@@ -1,4 +1,4 @@
-"""The L∞ Voronoi diagram (medial axis) of a node, and the Section VIII-B switch search.
+"""The L∞ Voronoi diagram (medial axis) of a node.
 
 ``size(v)`` inside a node is the lower envelope of the distance functions
 ``f_e(v) = d∞(v, e)`` of the node's boundary segments ``e`` (replicated by
@@ -27,7 +27,9 @@ crease exists between coincident planes, so such a tie region contributes no
 edge and the envelope is linear across it: that is the tie-break (the region
 is absorbed by its neighbours' edges).
 
-Why the search over the edges is exact (Section VIII-B): along the line
+The Section VIII-B switch search over these edges is
+:func:`icr_regrasp.margins.voronoi_switch`.  Why the search over the edges is
+exact (Section VIII-B): along the line
 ``u = c`` in node ``a`` the size is piecewise linear; within the region where
 one feature ``e`` is minimal it equals the convex ``f_e``, so a local maximum
 lies where the minimal feature changes — on a Voronoi edge — or at the line's
@@ -60,10 +62,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._linf import segment_facets
+from ._torus import replicate, split_at_seam
 from .errors import InvalidInputError
-from .icr import _SHIFTS, node_boundary, segment_facets
+from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "voronoi_switch"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -165,7 +169,7 @@ class VoronoiDiagram:
             rows[point, 4], rows[point, 5] = hi, hi
         if arcs is not None:
             keep = np.zeros(len(rows), bool)
-            for lo, hi in _arcs_on_line(arcs, self.perimeter):
+            for lo, hi in split_at_seam(arcs, self.perimeter):
                 keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
             rows = rows[keep]
         return rows
@@ -187,11 +191,11 @@ class VoronoiDiagram:
         """
         c = np.mod(np.atleast_1d(np.asarray(c, float)), self.perimeter)
         rows = self.branches(axis)
-        val, oth = _envelope_at(rows, c, self.eps)
+        val, oth = envelope_at(rows, c, self.eps)
         # c == 0 and c == L are the same line
         seam = c <= self.eps
         if seam.any():
-            v2, o2 = _envelope_at(rows, c[seam] + self.perimeter, self.eps)
+            v2, o2 = envelope_at(rows, c[seam] + self.perimeter, self.eps)
             better = v2 > val[seam]
             val[np.flatnonzero(seam)[better]] = v2[better]
             oth[np.flatnonzero(seam)[better]] = o2[better]
@@ -220,71 +224,11 @@ def linf_voronoi(sg, node: int) -> VoronoiDiagram:
     """
     if not 0 <= int(node) < sg.num_nodes:
         raise InvalidInputError(f"node {node} does not exist (the graph has {sg.num_nodes} nodes)")
-    cache = sg.__dict__.setdefault("_voronoi_cache", {})
+    cache = sg.cache("voronoi")
     node = int(node)
     if node not in cache:
         cache[node] = _build(sg, node)
     return cache[node]
-
-
-def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
-    """The optimal switch of edge ``(a, b)`` along ``axis`` by the Voronoi-edge search.
-
-    Parameters
-    ----------
-    sg : SwitchingGraph
-    a, b : int
-        The nodes (``a`` left, ``b`` entered).
-    axis : {"u", "w"}
-        The shared (kept) coordinate.
-    **kw
-        Accepted for interface compatibility with the LP method (ignored).
-
-    Returns
-    -------
-    SwitchResult
-        ``stats`` has ``method="voronoi"``, ``voronoi_edges`` (the branches
-        of both nodes that cross the overlap), ``pairs`` (branch pairs
-        evaluated), ``num_lps`` 0 and ``seconds``.
-
-    Examples
-    --------
-    >>> import icr_regrasp as ir
-    >>> sg = ir.switching_graph("builtin:star-40", 15)
-    >>> a, b = next(iter(sg.graph.edges))
-    >>> ax = sg.graph.edges[a, b]["axes"][0]
-    >>> r = voronoi_switch(sg, a, b, ax)
-    >>> r.value > 0 and abs(float(sg.icr(*r.center_a)) - r.value) < 1e-9 * sg.perimeter
-    True
-    """
-    from .switch import SwitchResult
-
-    t0 = time.perf_counter()
-    k = _axis(axis)
-    a, b = int(a), int(b)
-    if not sg.graph.has_edge(a, b) or axis not in sg.graph.edges[a, b]["axes"]:
-        raise InvalidInputError(f"nodes {a} and {b} have no {axis}-overlap (not a switching edge "
-                                f"on that axis)")
-    L = sg.perimeter
-    arcs = sg.graph.edges[a, b][f"{axis}_overlap"]
-    ra = linf_voronoi(sg, a).branches(axis, arcs)
-    rb = linf_voronoi(sg, b).branches(axis, arcs)
-    eps = sg.grasps.tolerance.fc(L)
-    value, c, xa, xb, npairs = _best_pair(ra, rb, L, eps)
-    stats = {"method": "voronoi", "solver": None, "num_lps": 0,
-             "voronoi_edges": int(len(ra) + len(rb)), "pairs": int(npairs)}
-    if not value > 0:
-        stats["seconds"] = time.perf_counter() - t0
-        return SwitchResult(a, b, axis, float("nan"), float("nan"), (np.nan, np.nan),
-                            (np.nan, np.nan), status="infeasible", stats=stats)
-    c = float(np.mod(c, L))
-    ca = [0.0, 0.0]
-    cb = [0.0, 0.0]
-    ca[k], cb[k] = c, c
-    ca[1 - k], cb[1 - k] = float(np.mod(xa, L)), float(np.mod(xb, L))
-    stats["seconds"] = time.perf_counter() - t0
-    return SwitchResult(a, b, axis, float(value), c, tuple(ca), tuple(cb), status="optimal",
-                        stats=stats)
 
 
 # ---------------------------------------------------------------- the search
@@ -295,20 +239,7 @@ def _axis(axis):
     return _AXIS_INDEX[axis]
 
 
-def _arcs_on_line(arcs, L):
-    """Arcs of the circle as closed intervals of ``[0, L]`` (split at the seam)."""
-    out = []
-    for lo, hi in arcs:
-        lo, hi = float(lo), float(hi)
-        if hi > L:
-            out.append((lo, L))
-            out.append((0.0, hi - L))
-        else:
-            out.append((lo, hi))
-    return out
-
-
-def _lin(rows, c):
+def branch_values(rows, c):
     """Value and other coordinate of branch rows at ``c`` (broadcasting, clipped)."""
     c0, c1 = rows[..., 0], rows[..., 1]
     span = c1 - c0
@@ -319,7 +250,7 @@ def _lin(rows, c):
             rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
 
 
-def _envelope_at(rows, c, eps):
+def envelope_at(rows, c, eps):
     """Upper envelope of the branches at points ``c``: (value, other).
 
     A branch counts at ``c`` when ``c`` is within ``eps`` of its interval (it
@@ -335,7 +266,7 @@ def _envelope_at(rows, c, eps):
     for s in range(0, len(c), step):
         cc = c[s:s + step, None]
         inside = (rows[None, :, 0] <= cc + eps) & (cc - eps <= rows[None, :, 1])
-        v, x = _lin(rows[None], cc)
+        v, x = branch_values(rows[None], cc)
         v = np.where(inside, v, -np.inf)
         j = np.argmax(v, axis=1)
         best = v[np.arange(len(cc)), j]
@@ -344,73 +275,6 @@ def _envelope_at(rows, c, eps):
         oth[s:s + step] = np.where(ok, x[np.arange(len(cc)), j], np.nan)
     return val, oth
 
-
-def _best_pair(ra, rb, L, eps):
-    """``max_c min(g_a(c), g_b(c))`` over all branch pairs, with its point.
-
-    Returns ``(value, c, x_a, x_b, pairs_evaluated)``.
-    """
-    if len(ra) == 0 or len(rb) == 0:
-        return 0.0, np.nan, np.nan, np.nan, 0
-    # c = 0 and c = L are one line: branches that start at the seam also end-to-end at L
-    shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
-    ra = np.concatenate([ra, ra[ra[:, 0] <= eps] + shift])
-    rb = np.concatenate([rb, rb[rb[:, 0] <= eps] + shift])
-    # incumbent (a valid lower bound): both envelopes at the ends of the top branches
-    top = 32
-    pts = []
-    for rows in (ra, rb):
-        mx = np.maximum(rows[:, 2], rows[:, 3])
-        sel = np.argsort(-mx)[:top]
-        pts.append(rows[sel, 0])
-        pts.append(rows[sel, 1])
-    pts = np.unique(np.concatenate(pts))
-    va, xa = _envelope_at(ra, pts, eps)
-    vb, xb = _envelope_at(rb, pts, eps)
-    m = np.minimum(va, vb)
-    i0 = int(np.argmax(m))
-    best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
-    # only pairs whose peaks both beat the incumbent can improve it
-    ia = np.flatnonzero(np.maximum(ra[:, 2], ra[:, 3]) > best[0])
-    ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
-    npairs = 0
-    if len(ia) and len(ib):
-        A, B = ra[ia], rb[ib]
-        step = max(1, _CHUNK // (8 * len(B)))
-        for s in range(0, len(A), step):
-            Ai = A[s:s + step, None, :]
-            Bj = B[None, :, :]
-            lo = np.maximum(Ai[..., 0], Bj[..., 0])
-            hi = np.minimum(Ai[..., 1], Bj[..., 1])
-            ok = lo <= hi + eps
-            if not ok.any():
-                continue
-            ii, jj = np.nonzero(ok)
-            npairs += len(ii)
-            Ar, Br = A[s + ii], B[jj]
-            lo, hi = lo[ii, jj], hi[ii, jj]
-            lo = np.minimum(lo, hi)
-            # the five rules for linear pieces: the two ends, the crossing
-            al, _ = _lin(Ar, lo)
-            ah, _ = _lin(Ar, hi)
-            bl, _ = _lin(Br, lo)
-            bh, _ = _lin(Br, hi)
-            dl, dh = al - bl, ah - bh
-            cross = (dl * dh < 0)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
-            cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
-            va_, xa_ = _lin(Ar[:, None, :], cand)
-            vb_, xb_ = _lin(Br[:, None, :], cand)
-            mm = np.minimum(va_, vb_)
-            flat = int(np.argmax(mm))
-            r, q = divmod(flat, 3)
-            if mm[r, q] > best[0]:
-                best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
-    return best[0], best[1], best[2], best[3], npairs
-
-
-# --------------------------------------------------------------- the diagram
 
 def _facets(rep):
     """Facet normals (F, 6, 2), offsets (F, 6) and a mask of non-duplicate facets."""
@@ -468,7 +332,7 @@ def _build(sg, node):
     diam = np.maximum(2.0 * np.linalg.norm(V - cen[:, None, :], axis=-1).max(1), tol)
     bmin, bmax = V.min(1), V.max(1)
     # sites: the boundary replicated by ±L, those within reach of the node
-    rep = (segs[None] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
+    rep = replicate(segs, L)
     smin, smax = rep.min(1), rep.max(1)
     reach = L / 2
     near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)

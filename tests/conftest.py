@@ -1,15 +1,9 @@
 """Shared fixtures: known-answer shapes in one place."""
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-sys.path.insert(0, str(Path(__file__).parent.parent))  # the formulations/ workbench
-
-import icr_regrasp as ir  # noqa: E402
+import icr_regrasp as ir
 
 BENCHMARK_SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
 ANGLES = [10.0, 15.0, 20.0]

@@ -5,9 +5,9 @@ import json
 
 import numpy as np
 import pytest
+from oracle import force_closure
 
 import icr_regrasp as ir
-from oracle import force_closure
 
 
 @pytest.fixture(scope="module")

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from oracle import force_closure
 
 import icr_regrasp as ir
 from icr_regrasp.clearance import max_clearance_path
-from oracle import force_closure
 
 
 def _pairs_in_one_node(sg, rng, count):
@@ -97,5 +97,5 @@ def test_aligns_option():
     ca = [s["clearance"] for s in fast.steps if s["kind"] == "align"]
     cb = [s["clearance"] for s in best.steps if s["kind"] == "align"]
     assert all(b >= a - 1e-9 * sg.perimeter for a, b in zip(ca, cb))
-    with pytest.raises(ir.InvalidInputError, match="aligns must be 'medial' or 'graph', got 'x'"):
+    with pytest.raises(ir.InvalidInputError, match=r"aligns must be one of \['medial', 'graph'\], got 'x'"):
         ir.plan_regrasp(sg, start, goal, objective="robust", aligns="x")

@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 import pytest
+from oracle import contact, force_closure
 
 import icr_regrasp as ir
 from icr_regrasp.shapes import rectangle, regular
-from oracle import contact, force_closure
 
 DECISIVE = 1e-9   # oracle margin (fraction of L) below which a grasp is marginal
 AT_VERTEX = ir.DEFAULT_TOLERANCE.rel   # the documented snap distance to a vertex (fraction of L)

@@ -2,17 +2,16 @@
 
 import csv
 import importlib
-import sys
 import types
 
-import numpy as np
 import pytest
+from conftest import L_SHAPE
 
 import icr_regrasp as ir
-sw = importlib.import_module("icr_regrasp.experiments")
 from icr_regrasp.cli import main
+from icr_regrasp.report import format_tables
 
-from conftest import L_SHAPE
+sw = importlib.import_module("icr_regrasp.experiments")
 
 BOWTIE = ("bowtie", [[0, 0], [1, 1], [1, 0], [0, 1]])
 SHAPES = ["builtin:square", "builtin:star-32", ("lshape", L_SHAPE), "builtin:gear-32"]
@@ -203,15 +202,12 @@ def test_bad_arguments(kwargs, match):
 
 # ------------------------------------------------------------------ margins
 def _fake_switch(monkeypatch, values=None, error=None):
-    mod = types.ModuleType("icr_regrasp.switch")
-
     def switch_margins(sg, **kw):
         if error:
             raise error
         return {(0, k, "u"): types.SimpleNamespace(value=v, status=st) for k, (v, st) in enumerate(values)}
 
-    mod.switch_margins = switch_margins
-    monkeypatch.setitem(sys.modules, "icr_regrasp.switch", mod)
+    monkeypatch.setattr(sw, "switch_margins", switch_margins)
 
 
 def test_margin_statistics(monkeypatch):
@@ -223,20 +219,15 @@ def test_margin_statistics(monkeypatch):
     assert r["margin_status"] == "ok" and r["time_margins"] >= 0 and r["status"] == "ok"
 
 
-def test_margins_unavailable_or_failing(monkeypatch):
-    monkeypatch.setitem(sys.modules, "icr_regrasp.switch", None)  # import fails
-    assert not sw.margins_available()
-    r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
-    assert r["margin_status"] == "unavailable" and r["margin_min"] is None and r["status"] == "ok"
+def test_margins_failing(monkeypatch):
     _fake_switch(monkeypatch, error=ir.SolverError("CLARABEL failed"))
     r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
     assert r["status"] == "failed" and r["num_nodes"] == _expected("builtin:star-32", 20.0)["num_nodes"]
     assert r["error"] == "margins: SolverError: CLARABEL failed"
 
 
-@pytest.mark.skipif(not sw.margins_available(), reason="icr_regrasp.switch not importable yet")
 def test_real_margins_match_switch_margins():
-    from icr_regrasp.switch import switch_margins
+    from icr_regrasp.margins import switch_margins
 
     r = ir.sweep(["builtin:star-32"], [20.0], scheduler="synchronous", margins=True)[0]
     vals = [x.value for x in switch_margins(ir.switching_graph("builtin:star-32", 20.0)).values()
@@ -285,6 +276,6 @@ def test_cli_sweep_usage_errors(argv, match, capsys):
 
 def test_format_tables_shows_failures():
     rows = ir.sweep(["builtin:square", BOWTIE], [10.0], scheduler="synchronous", retries=0)
-    text = sw.format_tables(rows, margins=True)
+    text = format_tables(rows, margins=True)
     assert "square" in text and "bowtie" in text and "FAILED: InvalidPolygonError" in text
     assert "t*min/L" in text

@@ -2,10 +2,10 @@ import math
 
 import numpy as np
 import pytest
-
-import icr_regrasp as ir
 from conftest import ANGLES, BENCHMARK_SHAPES
 from oracle import force_closure
+
+import icr_regrasp as ir
 
 
 @pytest.mark.parametrize("name", BENCHMARK_SHAPES)
@@ -49,7 +49,7 @@ def test_rectangle_known_pieces():
     assert sorted(p.cell for p in G.pieces) == [(0, 2), (1, 3), (2, 0), (3, 1)]
     areas = {p.cell: p.area for p in G.pieces}
     assert areas[(0, 2)] == pytest.approx(2 * 2 * t - t * t, rel=1e-12)
-    # right–left: height 1, gap 2: |y1 - y2| < 2 tan α on [0,1]²: area 2·(2t) − (2t)²... 
+    # right–left: height 1, gap 2: |y1 - y2| < 2 tan α on [0,1]²: area 2·(2t) − (2t)²...
     # = 1 − (1 − 2t)² when 2t < 1
     assert areas[(1, 3)] == pytest.approx(1 - (1 - 2 * t) ** 2, rel=1e-12)
     assert all(p.kind == "compressive" for p in G.pieces)

@@ -1,14 +1,13 @@
 import numpy as np
 import pytest
+from oracle import grid_components
 
 import icr_regrasp as ir
-from oracle import grid_components
 
 
 def _partition_agrees(sg, labels, centres):
     """Every grid component lies in one node, and no node is split between two
     large grid components.  Samples near the boundary are skipped."""
-    L = sg.perimeter
     U, W = np.meshgrid(centres, centres, indexing="ij")
     nodes = sg.nodes_at(U, W)
     fc = labels > 0

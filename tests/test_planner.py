@@ -6,10 +6,10 @@ from collections import deque
 
 import numpy as np
 import pytest
+from oracle import force_closure
 
 import icr_regrasp as ir
 from icr_regrasp.cli import main
-from oracle import force_closure
 
 # (shape spec, half-angle, number of random queries)
 CASES = [

@@ -253,14 +253,15 @@ def test_storyboard_accepts_objects_and_files_and_draws_empty_plans(star, star_p
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(star_plan))
     assert len(plot.plot_storyboard(star.polygon, path).axes) == 3
-    empty = dict(star_plan, steps=[])
-    fig = plot.plot_storyboard(star.polygon, empty)
-    assert len(fig.axes) == 1 and "nothing to do" in fig.axes[0].get_title()
+    with pytest.raises(PlanFormatError, match="non-empty list of steps"):
+        plot.plot_storyboard(star.polygon, dict(star_plan, steps=[]))
 
 
 def test_storyboard_follows_a_path_across_the_seam():
     P = ir.load_shape("builtin:rectangle")  # perimeter 6
-    plan = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "start": {"1": 5.9, "2": 2.6},
+    plan = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10.0,
+            "objective": "fewest", "start": {"1": 5.9, "2": 2.6}, "goal": {"u": 0.1, "w": 2.4},
+            "robustness": None,
             "steps": [{"kind": "align", "fingers": [1, 2], "path": [[5.9, 2.6], [6.1, 2.4]]}]}
     (line,) = _by_gid(plot.plot_storyboard(P, plan).axes[0], "path 1", "lines")
     xy = line.get_xydata()
@@ -270,29 +271,26 @@ def test_storyboard_follows_a_path_across_the_seam():
 
 
 @pytest.mark.parametrize("change,match", [
-    ({"format": "other"}, "not a plan"),
+    ({"format": "other"}, "format: expected 'icr-regrasp-plan/1'"),
     ({"perimeter": 1.0}, "wrong shape"),
-    ({"steps": [{"kind": "hop"}]}, "unknown kind"),
-    ({"steps": [{"kind": "switch", "keep": 1}]}, "lacks"),
-    ({"steps": [{"kind": "switch", "keep": 1, "release": 3, "place": 2, "at": 1.0}]},
-     "does not fit"),
+    ({"steps": [{"kind": "hop"}]}, "kind: expected 'align' or 'switch'"),
+    ({"steps": [{"kind": "switch", "keep": 1}]}, r"steps\[0\].release: missing"),
+    ({"steps": [{"kind": "switch", "keep": 1, "release": 3, "place": 2, "at": 1.0, "margin": None,
+                 "squares": None}]}, "does not fit"),
     ({"steps": [{"kind": "align", "fingers": [1, 3], "path": [[1, 2]]}]}, "are grasping"),
 ])
 def test_storyboard_rejects_bad_plans(star, star_plan, change, match):
     with pytest.raises(PlanFormatError, match=match):
         plot.plot_storyboard(star.polygon, dict(star_plan, **change))
-    with pytest.raises(PlanFormatError, match="dict"):
+    with pytest.raises(PlanFormatError, match="expected a JSON object, got list"):
         plot.plot_storyboard(star.polygon, [1, 2])
 
 
-def test_storyboard_with_a_real_plan_when_the_planner_exists(star):
-    planner = pytest.importorskip("icr_regrasp.planner")
-    if not hasattr(planner, "plan_regrasp"):
-        pytest.skip("planner has no plan_regrasp yet")
+def test_storyboard_with_a_real_plan(star):
     sp = hand_plan(star)
     start = (sp["start"]["1"], sp["start"]["2"])
     goal = (sp["goal"]["u"], sp["goal"]["w"])
-    plan = planner.plan_regrasp(star, start=start, goal=goal, objective="fewest")
+    plan = ir.plan_regrasp(star, start=start, goal=goal, objective="fewest")
     d = plan.to_dict()
     fig = plot.plot_storyboard(star.polygon, plan)
     assert len(fig.axes) == max(1, len(d["steps"]))
@@ -300,9 +298,11 @@ def test_storyboard_with_a_real_plan_when_the_planner_exists(star):
 
 # -------------------------------------------------------------- animation
 RECT_PLAN = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10.0,
-             "start": {"1": 1.0, "2": 4.0},
+             "objective": "fewest", "start": {"1": 1.0, "2": 4.0}, "goal": {"u": 1.0, "w": 4.1},
+             "robustness": None,
              "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]},
-                       {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9},
+                       {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9,
+                        "margin": None, "squares": None},
                        {"kind": "align", "fingers": [1, 3], "path": [[1.2, 3.9], [1.0, 4.1]]},
                        {"kind": "align", "fingers": [1, 3], "path": [[1.0, 4.1]]}]}
 
@@ -381,7 +381,7 @@ def test_cli_animate_writes_a_gif_and_reports_bad_plans(star, star_plan, tmp_pat
     assert "wrong shape" in capsys.readouterr().err
     plan.write_text("{not json")
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(out)]) == 2
-    assert "cannot read plan" in capsys.readouterr().err
+    assert "not valid JSON" in capsys.readouterr().err
     plan.write_text(json.dumps(star_plan))
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(tmp_path / "a.txt")]) == 2
     assert "use .gif or .mp4" in capsys.readouterr().err
@@ -410,21 +410,16 @@ def test_grasp_space_takes_voronoi_diagrams(star):
     assert len(vor.get_segments()) == 6
 
 
-def test_grasp_space_with_a_real_voronoi_diagram_when_it_exists(star):
-    voronoi = pytest.importorskip("icr_regrasp.voronoi")
-    if not hasattr(voronoi, "linf_voronoi"):
-        pytest.skip("no linf_voronoi yet")
-    vd = voronoi.linf_voronoi(star, 0)
+def test_grasp_space_with_a_real_voronoi_diagram(star):
+    vd = ir.linf_voronoi(star, 0)
     (vor,) = _by_gid(plot.plot_grasp_space(star, voronoi=vd).axes[0], "voronoi")
     assert len(vor.get_segments()) == vd.num_edges
 
 
 def test_cli_plan_plot_writes_a_storyboard(tmp_path, capsys):
-    pytest.importorskip("icr_regrasp.planner")
     from icr_regrasp.cli import _parser, main
 
-    if not hasattr(_parser().parse_args(["plan", "x", "--start", "1,2", "--goal", "3,4"]), "plot"):
-        pytest.skip("no plan --plot")
+    assert hasattr(_parser().parse_args(["plan", "x", "--start", "1,2", "--goal", "3,4"]), "plot")
     sg = ir.switching_graph("builtin:star-40", 20)
     plan = hand_plan(sg)
     start = f"{plan['start']['1']},{plan['start']['2']}"

@@ -7,7 +7,6 @@
 * every plan passes the independent checker (only once ``ir.plan_regrasp`` exists).
 """
 
-import importlib.util
 import math
 
 import numpy as np
@@ -16,10 +15,10 @@ import shapely
 import shapely.errors
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-
-import icr_regrasp as ir
 from oracle import force_closure
 from test_degenerate import inside_points, vertex_oracle
+
+import icr_regrasp as ir
 
 BUDGET = settings(max_examples=25, deadline=None, derandomize=True,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
@@ -120,11 +119,6 @@ def test_larger_half_angle_keeps_grasps(P, alpha, more, seed):
     assert H.areas.sum() >= G.areas.sum() * (1 - 1e-12)
 
 
-_HAS_PLANNER = (importlib.util.find_spec("icr_regrasp.planner") is not None
-                and importlib.util.find_spec("icr_regrasp.checker") is not None)
-
-
-@pytest.mark.skipif(not _HAS_PLANNER, reason="icr_regrasp.planner / checker not built yet")
 @settings(max_examples=10, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(P=polygons, alpha=st.floats(10.0, 40.0), seed=st.integers(0, 2**32 - 1))

@@ -4,10 +4,11 @@ import math
 import warnings
 
 import numpy as np
+import oracle
 import pytest
 
 import icr_regrasp as ir
-import oracle
+from icr_regrasp.margins import backends
 
 # A "T": bottom edge y = 0 (x in [0, 4]); left shoulder y = 1 over x in [0, 1]; a tower of
 # height 3 over x in [1, 3]; right shoulder y = 1 over x in [3, 4].
@@ -186,19 +187,22 @@ def test_scs_is_certified(tee):
     assert res.value == pytest.approx(math.tan(math.radians(10)) / 2, abs=1e-6)
 
 
-def test_inaccurate_warns_and_is_verified(tee, monkeypatch):
-    import icr_regrasp.switch as sw
+class _OvershootingStack(backends.LinprogStack):
+    """A fake back-end: scipy's answers with every t a little too large, flagged inaccurate."""
 
-    real = sw._Stack._solve_chunk
-
-    def fake(self, probs):
-        out = real(self, probs)
+    def _solve_chunk(self, probs):
+        out = super()._solve_chunk(probs)
         self.status = "optimal_inaccurate"
-        return [z + np.r_[np.zeros(len(z) - 1), 1e-3] for z in out]   # overshoot t a little
-    monkeypatch.setattr(sw._Stack, "_solve_chunk", fake)
+        return [z + np.r_[np.zeros(len(z) - 1), 1e-3] for z in out]
+
+
+backends.register_backend("FAKE_OVERSHOOT", _OvershootingStack)
+
+
+def test_inaccurate_warns_and_is_verified(tee):
     a, b = _tee_nodes(tee)
     with pytest.warns(RuntimeWarning, match="inaccurate"):
-        res = ir.optimal_switch(tee, a, b)
+        res = ir.optimal_switch(tee, a, b, solver="FAKE_OVERSHOOT")
     assert res.status == "optimal_inaccurate"
     assert res.value <= res.stats["certified"] + 1e-12
 

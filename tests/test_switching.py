@@ -1,11 +1,9 @@
-import math
 
-import numpy as np
 import pytest
-
-import icr_regrasp as ir
 from conftest import ANGLES, BENCHMARK_SHAPES
 from oracle import brute_force_edges
+
+import icr_regrasp as ir
 
 
 @pytest.mark.parametrize("name", BENCHMARK_SHAPES)

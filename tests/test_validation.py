@@ -7,10 +7,10 @@ import re
 
 import numpy as np
 import pytest
+from oracle import force_closure
 
 import icr_regrasp as ir
 from icr_regrasp.grasps import MAX_EDGES, check_size
-from oracle import force_closure
 
 
 def _exact(message):

@@ -1,14 +1,16 @@
+import importlib
 import math
 from functools import lru_cache
 
 import numpy as np
 import pytest
+from conftest import ANGLES, BENCHMARK_SHAPES
+from oracle import force_closure
 
 import icr_regrasp as ir
-from conftest import ANGLES, BENCHMARK_SHAPES
 from icr_regrasp.icr import icr_size, linf_distance_to_segments
-from icr_regrasp.voronoi import linf_voronoi, voronoi_switch
-from oracle import force_closure
+from icr_regrasp.margins import voronoi_switch
+from icr_regrasp.voronoi import linf_voronoi
 
 
 @lru_cache(maxsize=None)
@@ -207,9 +209,7 @@ def test_switch_against_brute_force(name, alpha):
 @pytest.mark.parametrize("name", BENCHMARK_SHAPES)
 @pytest.mark.parametrize("alpha", ANGLES)
 def test_switch_agrees_with_lp(name, alpha):
-    switch = pytest.importorskip("icr_regrasp.switch")
-    if not hasattr(switch, "switch_margins"):
-        pytest.skip("the LP method is not available")
+    switch = importlib.import_module("icr_regrasp.margins")
     sg = graph(name, alpha)
     L = sg.perimeter
     edges = _sample_edges(sg, 2)
@@ -221,7 +221,7 @@ def test_switch_agrees_with_lp(name, alpha):
 
 
 def test_optimal_switch_dispatches_to_voronoi():
-    switch = pytest.importorskip("icr_regrasp.switch")
+    switch = importlib.import_module("icr_regrasp.margins")
     sg = graph("blob-60", 10.0)
     a, b = sorted(sg.graph.edges())[0]
     res = switch.optimal_switch(sg, a, b, method="voronoi")
@@ -253,10 +253,11 @@ def _eroded_intervals(sg, v, t, axis):
     """
     import shapely
 
-    from icr_regrasp.icr import _SHIFTS, node_boundary
+    from icr_regrasp._torus import replicate
+    from icr_regrasp.icr import node_boundary
 
     L = sg.perimeter
-    segs = (node_boundary(sg, v)[None] + L * _SHIFTS[:, None, None, :]).reshape(-1, 2, 2)
+    segs = replicate(node_boundary(sg, v), L)
     corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float) * t
     pts = (segs[:, :, None, :] + corners[None, None]).reshape(len(segs), 8, 2)
     hulls = shapely.convex_hull(shapely.multipoints(pts))

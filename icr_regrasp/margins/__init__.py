@@ -1,0 +1,179 @@
+"""Switch margins: the optimal finger switch of every switching edge.
+
+:func:`optimal_switch` and :func:`switch_margins` choose a method
+(``"lp"``: exact block LPs through cvxpy, Clarabel by default, or scipy's
+linprog; ``"voronoi"``: the paper's Voronoi-edge search) and return
+:class:`SwitchResult` objects.  The package's parts:
+
+* :mod:`.result` — :class:`SwitchResult` and the certification of every
+  result's squares by the exact size formula;
+* :mod:`.backends` — the solver back-ends (stacked LPs, status map);
+* :mod:`.lp` — the branch and bound over blocks of grid cells;
+* :mod:`.voronoi_search` — the Section VIII-B search.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InvalidInputError, check_option
+from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
+from .lp import Task, solve_tasks
+from .result import AXES, SwitchResult, certify, infeasible
+from .voronoi_search import voronoi_margins, voronoi_switch
+
+__all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
+           "LINPROG", "DEFAULT_SOLVER"]
+
+METHODS = ("lp", "voronoi")
+
+
+def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT_SOLVER,
+                   **solver_opts) -> SwitchResult:
+    """The exact optimal switch of the switching edge ``(a, b)``.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    a, b : int
+        Nodes joined by a switching edge; ``center_a`` lies in ``a``.
+    axis : {"u", "w"}, optional
+        The shared coordinate; by default the better of the edge's overlapping axes.
+    method : {"lp", "voronoi"}, default "lp"
+        ``"lp"``: branch and bound over block LPs (:mod:`icr_regrasp.margins.lp`);
+        ``"voronoi"``: the L∞ Voronoi-edge search (:func:`voronoi_switch`).
+    solver : str, default "CLARABEL"
+        Any installed cvxpy LP solver (``"CLARABEL"``, ``"HIGHS"``, ``"ECOS"``, ``"SCS"``, …),
+        or ``"LINPROG"``: the same LPs solved by :func:`scipy.optimize.linprog`
+        (HiGHS) directly, without cvxpy.
+    **solver_opts
+        Passed to ``cvxpy.Problem.solve``.
+
+    Returns
+    -------
+    SwitchResult
+        ``status`` is ``"infeasible"`` (value ``nan``) when the requested axis
+        does not overlap.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``(a, b)`` is not a switching edge or an option is unknown.
+    SolverError
+        If the solver fails (the message names it).
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> a, b = next(iter(sg.graph.edges()))
+    >>> res = optimal_switch(sg, a, b)
+    >>> res.status, res.value > 0
+    ('optimal', True)
+    >>> bool(min(sg.icr(*res.center_a), sg.icr(*res.center_b)) >= res.value - 1e-9 * sg.perimeter)
+    True
+    """
+    axes = _edge_axes(sg, a, b, axis)
+    res = switch_margins(sg, method=method, solver=solver, edges=[(a, b, ax) for ax in axes]
+                         if axes else [], **solver_opts) if axes else {}
+    if not res:
+        return infeasible(a, b, axis, {"method": method, "solver": solver, "num_lps": 0,
+                                       "seconds": 0.0})
+    out = [res[(a, b, ax)] for ax in axes]
+    return max(out, key=lambda r: -np.inf if r.status == "infeasible" else r.value)
+
+
+def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solver_opts) -> dict:
+    """Optimal switches of all (or the given) switching edges and their axes.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    method, solver, **solver_opts
+        As in :func:`optimal_switch`.
+    edges : iterable, optional
+        Pairs ``(a, b)`` (every overlapping axis) or triples ``(a, b, axis)``;
+        default all edges of ``sg.graph``.
+
+    Returns
+    -------
+    dict
+        ``{(a, b, axis): SwitchResult}``.  With the LP method the LPs of all
+        edges are stacked into a few solver calls; ``stats["seconds"]`` is the
+        edge's share of the batch time and ``stats["batch_seconds"]`` the total.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> m = switch_margins(sg)
+    >>> len(m) == sum(len(d["axes"]) for _, _, d in sg.graph.edges(data=True))
+    True
+    """
+    check_option("method", method, METHODS)
+    items = _items(sg, edges)
+    if method == "voronoi":
+        return voronoi_margins(sg, items)
+    if not isinstance(solver, str) or not solver:
+        raise InvalidInputError(f"solver must be a cvxpy solver name, got {solver!r}")
+    solver = solver.upper()
+    opts = solver_defaults(solver, sg.grasps.tolerance, sg.perimeter)
+    opts.update(solver_opts)
+    t0 = time.perf_counter()
+    L = sg.perimeter
+    tasks = []
+    for a, b, ax in items:
+        d = sg.graph.edges[a, b]
+        for s, e in d[f"{ax}_overlap"]:
+            tasks.append(Task((a, b, ax), a, b, float(s), float(e)))
+    stack = solve_tasks(sg, tasks, solver, opts) if tasks else None
+    total = time.perf_counter() - t0
+    share = total / max(len(items), 1)
+    out = {}
+    for a, b, ax in items:
+        mine = [tk for tk in tasks if tk.key == (a, b, ax)]
+        best = max(mine, key=lambda tk: tk.best) if mine else None
+        stats = {"method": "lp", "solver": solver, "num_lps": sum(tk.num_lps for tk in mine),
+                 "num_solves": stack.solves if stack else 0, "blocks": sum(tk.blocks for tk in mine),
+                 "rounds": max((tk.rounds for tk in mine), default=0), "seconds": share,
+                 "batch_seconds": total}
+        if best is None or best.z is None or not best.best > 0:
+            out[(a, b, ax)] = infeasible(a, b, ax, stats)
+            continue
+        c, ya, yb, t = (float(v) for v in best.z)
+        ca = (c % L, ya % L) if ax == "u" else (ya % L, c % L)
+        cb = (c % L, yb % L) if ax == "u" else (yb % L, c % L)
+        out[(a, b, ax)] = certify(sg, SwitchResult(a, b, ax, t, c % L, ca, cb,
+                                                     stack.status, stats))
+    return out
+
+
+# ---------------------------------------------------------------- helpers
+def _edge_axes(sg, a, b, axis):
+    for v in (a, b):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InvalidInputError(f"nodes must be integers, got {v!r}")
+    if not sg.graph.has_edge(a, b) or a == b:
+        raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
+    axes = list(sg.graph.edges[a, b]["axes"])
+    if axis is None:
+        return axes
+    check_option("axis", axis, AXES)
+    return [axis] if axis in axes else []
+
+
+def _items(sg, edges):
+    if edges is None:
+        return [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+    items = []
+    for e in edges:
+        e = tuple(e)
+        if len(e) == 2:
+            items.extend((e[0], e[1], ax) for ax in _edge_axes(sg, e[0], e[1], None))
+        elif len(e) == 3:
+            items.extend((e[0], e[1], ax) for ax in _edge_axes(sg, e[0], e[1], e[2]))
+        else:
+            raise InvalidInputError(f"edges must be pairs (a, b) or triples (a, b, axis), got {e!r}")
+    return items

@@ -1,0 +1,388 @@
+"""The LP method: branch and bound over blocks of grid cells, one LP per block pair.
+
+For a switching edge (a, b) with a u-overlap, the optimal switch maximises the
+margin ``t`` over grasps ``v_a`` in node ``a`` and ``v_b`` in node ``b`` that
+share their first coordinate ``c``, such that both axis-aligned squares of
+half-side ``t`` centred at ``v_a`` and ``v_b`` lie in the grasp set (likewise
+with the second coordinate shared for a w-overlap).  A square meets a block of
+grid cells; for a fixed block the problem is one LP, and a branch and bound
+over blocks, with single-block LPs as upper bounds and an enumeration radius
+that is doubled until it exceeds the optimum, finds the exact optimum.
+``docs/formulations.md`` states the formulation and proves it exact.
+Independent LPs are stacked into one solver call (:mod:`.backends`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .backends import make_stack
+
+__all__ = ["Task", "solve_tasks"]
+
+_TOP_FIRST = 2          # pairs per task solved before pruning by the incumbent
+
+
+class _Context:
+    """Per-(graph, axis) geometry: pieces seen with x = shared coordinate."""
+
+    def __init__(self, sg, axis):
+        G, P = sg.grasps, sg.polygon
+        self.n, self.L = P.n, P.perimeter
+        self.cum = P.cumulative
+        self._cum = self.cum.tolist()
+        self.tol = G.tolerance.length(self.L)
+        swap = axis == "w"
+        cells = G.cells[:, ::-1] if swap else G.cells
+        H = G.halfplanes
+        hx, hy = (H[..., 1], H[..., 0]) if swap else (H[..., 0], H[..., 1])
+        hc = H[..., 2]
+        nrm = np.abs(hx) + np.abs(hy)
+        nrm = np.where(nrm > 0, nrm, 1.0)
+        self.hx, self.hy, self.hc = hx / nrm, hy / nrm, hc / nrm
+        x0, x1 = self.cum[cells[:, 0]], self.cum[cells[:, 0] + 1]
+        y0, y1 = self.cum[cells[:, 1]], self.cum[cells[:, 1] + 1]
+        corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+        vals = np.stack([self.hx * cx[:, None] + self.hy * cy[:, None] + self.hc
+                         for cx, cy in corners])
+        self.redundant = np.all(vals >= 0, axis=0)          # (P, 4): holds on the whole cell
+        self.full = self.redundant.all(axis=1)               # the piece is its whole cell
+        self.cells = cells
+        node = sg.nodes.piece_node
+        n = self.n
+        key = (node.astype(np.int64) * n + cells[:, 0]) * n + cells[:, 1]
+        order = np.argsort(key, kind="stable")
+        self.order, self.key = order, key[order]
+        self._rows = {}
+        self._full_rows = {}
+        self._blocks = {}
+
+    def X(self, k):
+        if isinstance(k, (int, np.integer)):
+            return self._cum[k % self.n] + (k // self.n) * self.L
+        k = np.asarray(k)
+        return self.cum[k % self.n] + (k // self.n) * self.L
+
+    def cell_of(self, x):
+        """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x."""
+        q = math.floor(x / self.L)
+        r = x - q * self.L
+        k = int(np.searchsorted(self.cum, r, side="right")) - 1
+        return min(max(k, 0), self.n - 1) + q * self.n
+
+    def rows_of(self, node, col):
+        """Sorted fundamental rows of the cells in column ``col`` holding a piece of ``node``."""
+        key = (node, col)
+        if key not in self._rows:
+            base = (np.int64(node) * self.n + col) * self.n
+            lo, hi = np.searchsorted(self.key, [base, base + self.n])
+            self._rows[key] = np.unique(self.key[lo:hi] - base)
+        return self._rows[key]
+
+    def full_rows_of(self, node, col):
+        """Rows of column ``col`` whose cell is entirely force closure (one full piece of ``node``)."""
+        key = (node, col)
+        if key not in self._full_rows:
+            base = (np.int64(node) * self.n + col) * self.n
+            lo, hi = np.searchsorted(self.key, [base, base + self.n])
+            sel = self.full[self.order[lo:hi]]
+            self._full_rows[key] = np.unique(self.key[lo:hi][sel] - base)
+        return self._full_rows[key]
+
+    def block(self, node, i0, i1, j0, j1):
+        """Cached rows of a block without the arc rows (see :func:`_block_rows`)."""
+        key = (node, i0, i1, j0, j1)
+        if key not in self._blocks:
+            self._blocks[key] = _block_rows(self, node, i0, i1, j0, j1)
+        return self._blocks[key]
+
+    def pieces_at(self, node, cols, rows):
+        """Pieces of ``node`` in fundamental cells (cols, rows): (first, count) arrays."""
+        k = (np.int64(node) * self.n + cols) * self.n + rows
+        lo = np.searchsorted(self.key, k, side="left")
+        hi = np.searchsorted(self.key, k, side="right")
+        return lo, hi - lo
+
+
+def _runs(rows, n, span):
+    """Maximal runs of consecutive rows on the circle of n rows, as unwrapped (start, end)."""
+    if len(rows) == 0:
+        return []
+    if len(rows) == n:
+        return [(r, r + span) for r in range(n)]   # whole circle: every start, bounded length
+    brk = np.flatnonzero(np.diff(rows) != 1)
+    starts = np.r_[rows[0], rows[brk + 1]]
+    ends = np.r_[rows[brk], rows[-1]]
+    runs = list(zip(starts.tolist(), ends.tolist()))
+    if len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
+        first = runs.pop(0)
+        runs[-1] = (runs[-1][0], first[1] + n)
+    return runs
+
+
+def _block_rows(ctx, node, i0, i1, j0, j1):
+    """Rows (G, h) with G @ (x, y, t) <= h for every piece choice of one block; [] if none."""
+    ii = np.arange(i0, i1 + 1)
+    jj = np.arange(j0, j1 + 1)
+    IX, IY = np.meshgrid(ii, jj, indexing="ij")
+    IX, IY = IX.ravel(), IY.ravel()
+    n, L = ctx.n, ctx.L
+    first, count = ctx.pieces_at(node, IX % n, IY % n)
+    if np.any(count == 0):
+        return []
+    choices = [first]
+    for m in np.flatnonzero(count > 1):      # a cell with two pieces of the node: either one
+        choices = [np.where(np.arange(len(first)) == m, c + d, c) for c in choices for d in (0, 1)]
+    X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
+    Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
+    sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
+    first_x, last_x = (IX == i0)[:, None], (IX == i1)[:, None]
+    first_y, last_y = (IY == j0)[:, None], (IY == j1)[:, None]
+    bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
+    bh = np.array([-float(ctx.X(i0)), float(ctx.X(i1 + 1)), -float(ctx.X(j0)),
+                   float(ctx.X(j1 + 1))])
+    out = []
+    for sel in choices:
+        p = ctx.order[sel]
+        hx, hy = ctx.hx[p], ctx.hy[p]
+        hc = ctx.hc[p] - hx * sx - hy * sy
+        xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
+        yvar = np.where(hy > 0, first_y, np.where(hy < 0, last_y, False))
+        xfix = np.where(hx > 0, X0, X1)
+        yfix = np.where(hy > 0, Y0, Y1)
+        cx = np.where(xvar, hx, 0.0)
+        cy = np.where(yvar, hy, 0.0)
+        ct = -(np.abs(cx) + np.abs(cy))
+        k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
+        keep = ~ctx.redundant[p]
+        const = keep & (ct == 0)
+        if np.any(k[const] < -ctx.tol):
+            continue                      # a fixed corner outside the piece: no square here
+        use = keep & (ct != 0)
+        Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
+        out.append((np.vstack([Gm, bound]), np.r_[k[use], bh]))
+    return out
+
+
+def _floor(G, h, z0):
+    """A value of t feasible at (x, y...) = z0 for rows G z <= h (every t coefficient >= 0)."""
+    gt = G[:, -1]
+    rest = h - G[:, :-1] @ z0
+    pos = gt > 0
+    lim = rest[pos] / gt[pos]
+    return float(lim.min()) if len(lim) else 0.0
+
+
+def _polish(G, h, z, tol, active):
+    """Exact vertex from the active rows of a solved LP, if it is feasible and no worse."""
+    slack = h - G @ z
+    act = slack <= active
+    if act.sum() < G.shape[1]:
+        return z
+    A = G[act]
+    if np.linalg.matrix_rank(A) < G.shape[1]:
+        return z
+    zz = np.linalg.lstsq(A, h[act], rcond=None)[0]
+    if np.all(G @ zz <= h + tol * 1e-3) and zz[-1] >= z[-1] - tol:
+        return zz
+    return z
+
+
+class Task:
+    """One switching edge, one axis, one overlap arc."""
+
+    def __init__(self, key, a, b, s, e):
+        self.key, self.a, self.b, self.s, self.e = key, a, b, s, e
+        self.tau = None
+        self.best = -np.inf
+        self.z = None
+        self.num_lps = 0
+        self.blocks = 0
+        self.rounds = 0
+        self.done = False
+        self._v = {}            # block key -> (G, h, V)
+
+
+def _enumerate(ctx, task, node):
+    """Blocks of ``node`` for the task's arc and tau: {(i0, i1): [(jkey, G, h), ...]}."""
+    s, e, tau, tol = task.s, task.e, task.tau, ctx.tol
+    out = {}
+    ks, ke = ctx.cell_of(s), ctx.cell_of(e)
+    # i0 as far left as a block with X(i1) - X(i0+1) <= 2 tau reaching past s allows
+    i0 = ks
+    while i0 - 1 >= ks - ctx.n and float(ctx.X(ks) - ctx.X(i0)) <= 2 * tau:
+        i0 -= 1
+    for a0 in range(i0, ke + 1):
+        if float(ctx.X(a0)) >= e - tol:
+            break
+        a1 = a0
+        while True:
+            if a1 > a0 and float(ctx.X(a1) - ctx.X(a0 + 1)) > 2 * tau:
+                break
+            if a1 - a0 >= ctx.n:
+                break
+            if float(ctx.X(a1 + 1)) > s + tol:
+                lst = _node_blocks(ctx, task, node, a0, a1)
+                if lst:
+                    out[(a0, a1)] = lst
+            a1 += 1
+    return out
+
+
+def _node_blocks(ctx, task, node, i0, i1):
+    n, tau = ctx.n, task.tau
+    rows = None
+    for col in range(i0, i1 + 1):
+        r = ctx.rows_of(node, col % n)
+        rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
+        if len(rows) == 0:
+            return []
+    span = 1
+    while span < n and float(ctx.X(span) - ctx.X(1)) <= 2 * tau:
+        span += 1
+    # the largest half-side a square centred in the arc fits into the columns
+    xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
+    xc = min(max(0.5 * (xl + xr), task.s), task.e)
+    xfit = min(xc - xl, xr - xc)
+    full = set(np.intersect1d(
+        rows, _common(ctx.full_rows_of(node, col % n) for col in range(i0, i1 + 1))).tolist())
+    arc = (np.array([[-1.0, 0, 0], [1, 0, 0]]), np.array([-task.s, task.e]))
+    out, seen = [], set()
+    for r0, r1 in _runs(rows, n, span):
+        for j0 in range(r0, r1 + 1):
+            if j0 - r0 >= n:
+                break
+            j1 = j0
+            while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
+                # dominance: when the last row and the next one are whole force-closure
+                # cells, the block extended by that row allows every square of this one
+                # (no rows change but the looser bound); likewise downwards
+                a0, a1 = j0, j1
+                while a1 + 1 <= r1 and (a1 % n) in full and ((a1 + 1) % n) in full:
+                    a1 += 1
+                while a0 - 1 >= r0 and (a0 % n) in full and ((a0 - 1) % n) in full:
+                    a0 -= 1
+                j1 += 1
+                key = (node, i0, i1, a0, a1)
+                if key in seen:
+                    continue
+                seen.add(key)
+                # a square in the block is no larger than half the block: skip blocks that
+                # cannot beat the incumbent of an earlier round
+                if min(xfit, 0.5 * (ctx.X(a1 + 1) - ctx.X(a0))) <= task.best:
+                    continue
+                if key not in task._v:
+                    box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
+                    task._v[key] = [[np.vstack([G, arc[0]]), np.r_[h, arc[1]], None, box]
+                                    for G, h in ctx.block(node, i0, i1, a0, a1)]
+                    task.blocks += len(task._v[key])
+                out.extend(task._v[key])
+    return out
+
+
+def _common(arrays):
+    out = None
+    for a in arrays:
+        out = a if out is None else np.intersect1d(out, a, assume_unique=True)
+    return out
+
+
+def _pair_problem(ga, ha, gb, hb):
+    """Rows on (c, y_a, y_b, t) from two block row sets on (x, y, t)."""
+    A = np.zeros((len(ha), 4))
+    A[:, 0], A[:, 1], A[:, 3] = ga[:, 0], ga[:, 1], ga[:, 2]
+    B = np.zeros((len(hb), 4))
+    B[:, 0], B[:, 2], B[:, 3] = gb[:, 0], gb[:, 1], gb[:, 2]
+    return np.vstack([A, B]), np.r_[ha, hb]
+
+
+def _with_floor(G, h, z0, tol):
+    """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
+    fl = _floor(G, h, np.asarray(z0, float)) - tol
+    row = np.zeros((1, G.shape[1]))
+    row[0, -1] = -1.0
+    return np.vstack([G, row]), np.r_[h, -fl]
+
+
+def solve_tasks(sg, tasks, solver, opts):
+    """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
+    ctxs = {}
+    stack = make_stack(solver, opts)
+    P = sg.polygon
+    tol = sg.grasps.tolerance.length(P.perimeter)
+    active = sg.grasps.tolerance.active_rel * P.perimeter
+    tau0 = 0.5 * float(P.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
+    for tk in tasks:
+        tk.tau = min(tau0, 0.5 * P.perimeter)
+    pending = list(tasks)
+    while pending:
+        # 1. enumerate blocks, single-block LPs (upper bounds V)
+        enum = {}
+        todo = []
+        for tk in pending:
+            axis = tk.key[2]
+            ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context(sg, axis))
+            ea = _enumerate(ctx, tk, tk.a)
+            eb = _enumerate(ctx, tk, tk.b)
+            enum[id(tk)] = (ea, eb)
+            for lst in list(ea.values()) + list(eb.values()):
+                for item in lst:
+                    if item[2] is None:
+                        todo.append(item)
+                        tk.num_lps += 1
+        if todo:
+            probs = [_with_floor(G, h, ((bx[0] + bx[1]) / 2, (bx[2] + bx[3]) / 2), tol)
+                     for G, h, _, bx in todo]
+            for item, z in zip(todo, stack.solve(probs)):
+                item[2] = float(z[-1])
+        # 2. candidate pairs per task, sorted by the upper bound min(V_a, V_b)
+        cands = {}
+        for tk in pending:
+            ea, eb = enum[id(tk)]
+            lst = []
+            for rk in ea.keys() & eb.keys():
+                A, B = ea[rk], eb[rk]
+                va = np.array([it[2] for it in A])
+                vb = np.array([it[2] for it in B])
+                ub = np.minimum(va[:, None], vb[None, :])
+                ia, ib = np.nonzero(ub > max(tk.best, 0.0))
+                for p, q in zip(ia.tolist(), ib.tolist()):
+                    lst.append((float(ub[p, q]), A[p], B[q]))
+            lst.sort(key=lambda x: -x[0])
+            cands[id(tk)] = lst
+        # 3. the best few pairs of every task first, then all pairs above the incumbent
+        for phase in (0, 1):
+            batch, owner = [], []
+            for tk in pending:
+                lst = cands[id(tk)]
+                if phase == 0:
+                    take, cands[id(tk)] = lst[:_TOP_FIRST], lst[_TOP_FIRST:]
+                else:
+                    take = [c for c in lst if c[0] > tk.best]
+                for ub, A, B in take:
+                    z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
+                    batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1]), z0, tol))
+                    owner.append(tk)
+            if not batch:
+                continue
+            for tk, (G, h), z in zip(owner, batch, stack.solve(batch)):
+                tk.num_lps += 1
+                if z[-1] > tk.best:
+                    tk.best, tk.z, tk.G, tk.h = float(z[-1]), z, G, h
+        # 4. exactness: every pair of squares with t <= tau was enumerated
+        nxt = []
+        for tk in pending:
+            tk.rounds += 1
+            if tk.best < tk.tau - tol or tk.tau >= 0.5 * P.perimeter:
+                tk.done = True
+            else:
+                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), 0.5 * P.perimeter)
+                nxt.append(tk)
+        pending = nxt
+    for tk in tasks:
+        if tk.z is not None:
+            tk.z = _polish(tk.G, tk.h, tk.z, ctxs[tk.key[2]].tol, active)
+            tk.best = float(tk.z[-1])
+    return stack

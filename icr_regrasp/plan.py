@@ -1,0 +1,262 @@
+"""Regrasp plans and their file format ``icr-regrasp-plan/1``.
+
+:class:`Plan` is what the planner returns and what the checker, the pictures
+and the command line read; the format (DESIGN.md, "Plans") is written by
+:meth:`Plan.to_dict` and read and validated by :meth:`Plan.from_dict` — the
+one reader of plan files in the package.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import PlanFormatError
+
+__all__ = ["PLAN_FORMAT", "OBJECTIVES", "Plan", "read_plan"]
+
+PLAN_FORMAT = "icr-regrasp-plan/1"
+OBJECTIVES = ("fewest", "robust")
+
+
+@dataclass
+class Plan:
+    """A regrasp plan in the ``icr-regrasp-plan/1`` format (DESIGN.md, "Plans").
+
+    Attributes
+    ----------
+    perimeter, half_angle_deg : float
+        The object's perimeter ``L`` and the friction-cone half-angle.
+    objective : {"fewest", "robust"}
+    start : dict
+        ``{"1": u, "2": w}``: finger 1 at ``u``, finger 2 at ``w``, finger 3 free.
+    goal : dict
+        ``{"u": u, "w": w}``: the two grasping fingers end on these positions
+        (either finger on either position).
+    robustness : float or None
+        The smallest switch margin (robust plans with a switch), else ``None``.
+    steps : list of dict
+        ``{"kind": "align", "fingers": [f, g], "path": [[x_f, x_g], ...],
+        "clearance": s}`` or ``{"kind": "switch", "keep": k, "release": r,
+        "place": p, "at": x, "margin": t | None, "squares": [[c, x_r, t],
+        [c, x, t]] | None}``.
+    stats : dict
+        Query statistics (not written to JSON).
+
+    Examples
+    --------
+    >>> p = Plan(6.0, 10.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.5, "w": 3.5}, None,
+    ...          [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.5, 3.5]]}])
+    >>> p.num_switches, p.travel
+    (0, 1.0)
+    >>> Plan.from_json(p.to_json()) == p
+    True
+    """
+
+    perimeter: float
+    half_angle_deg: float
+    objective: str
+    start: dict
+    goal: dict
+    robustness: float | None
+    steps: list
+    stats: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def num_switches(self) -> int:
+        """Number of finger switches."""
+        return sum(1 for s in self.steps if s["kind"] == "switch")
+
+    @property
+    def travel(self) -> float:
+        """Total finger travel: ``sum |Δ|`` of both fingers along every align path."""
+        tot = 0.0
+        for s in self.steps:
+            if s["kind"] == "align" and len(s["path"]) > 1:
+                tot += float(np.abs(np.diff(np.asarray(s["path"], float), axis=0)).sum())
+        return tot
+
+    def to_dict(self) -> dict:
+        """The JSON-ready plan (exactly the DESIGN.md fields, plus step extras)."""
+        return {"format": PLAN_FORMAT, "perimeter": float(self.perimeter),
+                "half_angle_deg": float(self.half_angle_deg), "objective": self.objective,
+                "start": {k: float(v) for k, v in self.start.items()},
+                "goal": {k: float(v) for k, v in self.goal.items()},
+                "robustness": None if self.robustness is None else float(self.robustness),
+                "steps": [dict(s) for s in self.steps]}
+
+    def to_json(self, *, indent=1) -> str:
+        """The plan as JSON text."""
+        return json.dumps(self.to_dict(), indent=indent)
+
+    @classmethod
+    def from_dict(cls, data) -> "Plan":
+        """Read and validate a plan dict.
+
+        Raises
+        ------
+        PlanFormatError
+            If a field is missing or malformed; the message names the field.
+        """
+        return read_plan(data)
+
+    @classmethod
+    def from_json(cls, text) -> "Plan":
+        """Read and validate a plan from JSON text (see :meth:`from_dict`).
+
+        Examples
+        --------
+        >>> Plan.from_json('{"format": "icr-regrasp-plan/2"}')
+        Traceback (most recent call last):
+        ...
+        icr_regrasp.errors.PlanFormatError: format: expected 'icr-regrasp-plan/1', got 'icr-regrasp-plan/2'
+        """
+        try:
+            data = json.loads(text)
+        except (json.JSONDecodeError, TypeError) as err:
+            raise PlanFormatError(f"not valid JSON: {err}") from err
+        except RecursionError as err:
+            raise PlanFormatError("not valid JSON: nested too deeply") from err
+        return read_plan(data)
+
+    def describe(self, polygon) -> str:
+        """A numbered list a person can follow (contacts as edge + fraction and x, y)."""
+        def where(x):
+            e, f, px, py = polygon.contact(x)
+            return f"edge {e} at {f:.3f} (x={px:.4g}, y={py:.4g})"
+
+        L = self.perimeter
+        head = (f"plan ({self.objective}): {self.num_switches} switch(es), travel {self.travel:.4g}"
+                + ("" if self.robustness is None else f", robustness {self.robustness:.4g}")
+                + f"; perimeter {L:.6g}, half-angle {self.half_angle_deg:g} deg")
+        lines = [head, f"start: finger 1 on {where(self.start['1'])}, finger 2 on "
+                       f"{where(self.start['2'])}, finger 3 free"]
+        for k, s in enumerate(self.steps, 1):
+            if s["kind"] == "align":
+                f, g = s["fingers"]
+                (a0, b0), (a1, b1) = s["path"][0], s["path"][-1]
+                clr = s.get("clearance")
+                extra = "" if clr is None else f", clearance {clr:.3g}"
+                lines.append(
+                    f"{k:>3}. align fingers {f} and {g} ({len(s['path'])} path points{extra}):\n"
+                    f"       finger {f} slides from {where(a0)} to {where(a1)}\n"
+                    f"       finger {g} slides from {where(b0)} to {where(b1)}")
+            else:
+                m = s.get("margin")
+                extra = "" if m is None else f" (margin {m:.3g})"
+                lines.append(
+                    f"{k:>3}. switch{extra}: keep finger {s['keep']}, place finger {s['place']} on "
+                    f"{where(s['at'])}, then release finger {s['release']}")
+        lines.append(f"goal reached: grasp at arc lengths {self.goal['u']:.6g} and {self.goal['w']:.6g}")
+        return "\n".join(lines)
+
+
+def read_plan(data) -> Plan:
+    """A :class:`Plan` from a plan, its dict or its JSON text (validated).
+
+    Raises
+    ------
+    PlanFormatError
+        If a field is missing or malformed; the message names the field.
+    """
+    if isinstance(data, Plan):
+        return data
+    if isinstance(data, (str, bytes, bytearray)):
+        return Plan.from_json(data)
+    return _parse_plan(data)
+
+
+def _num(x, where, *, positive=False):
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+        raise PlanFormatError(f"{where}: expected a finite number, got {x!r}")
+    if positive and x <= 0:
+        raise PlanFormatError(f"{where}: expected a positive number, got {x!r}")
+    return float(x)
+
+
+def _finger(x, where):
+    if isinstance(x, bool) or x not in (1, 2, 3):
+        raise PlanFormatError(f"{where}: expected a finger 1, 2 or 3, got {x!r}")
+    return int(x)
+
+
+def _parse_plan(data) -> Plan:
+    if not isinstance(data, dict):
+        raise PlanFormatError(f"plan: expected a JSON object, got {type(data).__name__}")
+    if data.get("format") != PLAN_FORMAT:
+        raise PlanFormatError(f"format: expected {PLAN_FORMAT!r}, got {data.get('format')!r}")
+    for key in ("perimeter", "half_angle_deg", "objective", "start", "goal", "robustness", "steps"):
+        if key not in data:
+            raise PlanFormatError(f"{key}: missing")
+    L = _num(data["perimeter"], "perimeter", positive=True)
+    a = _num(data["half_angle_deg"], "half_angle_deg", positive=True)
+    if a >= 90:
+        raise PlanFormatError(f"half_angle_deg: expected a value in (0, 90), got {a!r}")
+    obj = data["objective"]
+    if obj not in OBJECTIVES:
+        raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {obj!r}")
+    start, goal = data["start"], data["goal"]
+    if not isinstance(start, dict) or set(start) != {"1", "2"}:
+        raise PlanFormatError(f"start: expected {{\"1\": u, \"2\": w}}, got {start!r}")
+    if not isinstance(goal, dict) or set(goal) != {"u", "w"}:
+        raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}}, got {goal!r}")
+    start = {k: _num(start[k], f"start.{k}") for k in ("1", "2")}
+    goal = {k: _num(goal[k], f"goal.{k}") for k in ("u", "w")}
+    rob = data["robustness"]
+    rob = None if rob is None else _num(rob, "robustness")
+    steps = data["steps"]
+    if not isinstance(steps, list) or not steps:
+        raise PlanFormatError("steps: expected a non-empty list of steps")
+    out = []
+    for k, st in enumerate(steps):
+        w = f"steps[{k}]"
+        if not isinstance(st, dict):
+            raise PlanFormatError(f"{w}: expected an object, got {st!r}")
+        kind = st.get("kind")
+        if kind == "align":
+            f = st.get("fingers")
+            if not isinstance(f, list) or len(f) != 2:
+                raise PlanFormatError(f"{w}.fingers: expected two fingers, got {f!r}")
+            f = [_finger(f[0], f"{w}.fingers[0]"), _finger(f[1], f"{w}.fingers[1]")]
+            if f[0] == f[1]:
+                raise PlanFormatError(f"{w}.fingers: two different fingers needed, got {f!r}")
+            path = st.get("path")
+            if not isinstance(path, list) or not path:
+                raise PlanFormatError(f"{w}.path: expected a non-empty list of [u, w] points")
+            pts = []
+            for m, p in enumerate(path):
+                if not isinstance(p, list) or len(p) != 2:
+                    raise PlanFormatError(f"{w}.path[{m}]: expected [u, w], got {p!r}")
+                pts.append([_num(p[0], f"{w}.path[{m}][0]"), _num(p[1], f"{w}.path[{m}][1]")])
+            new = dict(st)
+            new.update(fingers=f, path=pts)
+            if "clearance" in st and st["clearance"] is not None:
+                new["clearance"] = _num(st["clearance"], f"{w}.clearance")
+            out.append(new)
+        elif kind == "switch":
+            for key in ("keep", "release", "place", "at", "margin", "squares"):
+                if key not in st:
+                    raise PlanFormatError(f"{w}.{key}: missing")
+            ks = [_finger(st[key], f"{w}.{key}") for key in ("keep", "release", "place")]
+            if len(set(ks)) != 3:
+                raise PlanFormatError(f"{w}: keep, release and place must be three different "
+                                      f"fingers, got {ks}")
+            new = dict(st)
+            new.update(keep=ks[0], release=ks[1], place=ks[2], at=_num(st["at"], f"{w}.at"))
+            new["margin"] = None if st["margin"] is None else _num(st["margin"], f"{w}.margin")
+            sq = st["squares"]
+            if sq is not None:
+                if not isinstance(sq, list) or len(sq) != 2 or not all(
+                        isinstance(s, list) and len(s) == 3 for s in sq):
+                    raise PlanFormatError(f"{w}.squares: expected [[c, x_a, t], [c, x_b, t]], "
+                                          f"got {sq!r}")
+                sq = [[_num(v, f"{w}.squares[{i}][{j}]") for j, v in enumerate(s)]
+                      for i, s in enumerate(sq)]
+            new["squares"] = sq
+            out.append(new)
+        else:
+            raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {kind!r}")
+    return Plan(L, a, obj, start, goal, rob, out)

@@ -1,0 +1,10 @@
+"""Regrasp planning over the switching graph.
+
+* :mod:`.query` — :func:`plan_regrasp` and :func:`example_query`;
+* :mod:`.routes` — piece centres, portal gates, switch points, the point graph;
+* :mod:`.robust` — the widest path with lazy exact switch margins.
+"""
+
+from .query import ALIGNS, MARGINS, example_query, plan_regrasp
+
+__all__ = ["plan_regrasp", "example_query", "MARGINS", "ALIGNS"]

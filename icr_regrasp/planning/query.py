@@ -1,0 +1,259 @@
+"""Regrasp queries: :func:`plan_regrasp` and :func:`example_query`.
+
+A plan moves a three-fingered hand from a start grasp to a goal grasp with
+two primitives (DESIGN.md, "Plans"): *finger aligning* (the two grasping
+fingers slide inside one node) and *finger switching* (along a switching
+edge, the free finger is placed so that it grasps with the kept finger, then
+the other finger is released).
+
+How a query is answered (``objective="fewest"``):
+
+1. Breadth-first search over the switching graph from the start's two nodes
+   (the grasp ``(u, w)`` and its mirror ``(w, u)``) and from the goal's two
+   nodes gives the fewest switches ``D`` and the nodes on some shortest route.
+2. Align paths run through piece centres and portal gates, switches happen at
+   sampled switch points (:mod:`.routes`).
+3. Dijkstra (scipy) over these points, restricted to the breadth-first
+   layers, minimises the total finger travel (sum of ``|Δu| + |Δw|`` along
+   the align paths) among the routes with ``D`` switches.
+
+``objective="robust"`` first maximises the smallest switch margin (widest
+path over the switching graph with the exact margins of
+:mod:`icr_regrasp.margins`, :mod:`.robust`), then the switches and the
+travel as above, with the switches placed at their optimal squares; each
+align step is then re-routed along the node's L∞ medial axis
+(:func:`icr_regrasp.max_clearance_path`) whenever that keeps more clearance,
+which makes it a maximum-clearance path.
+
+All per-graph data is built on the first query and kept in the graph's cache.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from scipy.sparse.csgraph import shortest_path
+
+from ..clearance import max_clearance_path
+from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
+from ..margins import DEFAULT_SOLVER
+from ..plan import OBJECTIVES, Plan
+from .robust import robust_switches
+from .routes import routes
+
+__all__ = ["plan_regrasp", "example_query", "MARGINS", "ALIGNS"]
+
+MARGINS = ("lazy", "batch")
+ALIGNS = ("medial", "graph")
+
+
+def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="lazy",
+                 aligns="medial", method="lp", solver=DEFAULT_SOLVER, **solver_opts) -> Plan:
+    """Plan a regrasp from ``start`` to ``goal`` on a switching graph.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    start : (float, float)
+        ``(u, w)``: finger 1 at arc length ``u``, finger 2 at ``w``, finger 3 free.
+    goal : (float, float)
+        The goal grasp; reached with either finger on either position.
+    objective : {"fewest", "robust"}
+        ``"fewest"``: fewest switches, then least travel.  ``"robust"``: the
+        largest smallest switch margin, then fewest switches, then least travel.
+    weight : str or callable, optional
+        ``"fewest"`` only, networkx-style: the cost of a switch along a
+        switching edge is the edge attribute of that name (1 where missing),
+        or ``weight(a, b, data)``; a callable returning ``None`` forbids the
+        edge.  The plan then minimises the total cost instead of the count
+        (ties by travel).  Costs must be non-negative.
+    margins : {"lazy", "batch"}
+        Robust objective only: compute the exact margins lazily for the edges
+        the widest-path search reaches (upper bounds skip hopeless edges), or
+        for all switching edges at once with :func:`icr_regrasp.switch_margins`
+        (and every node's L∞ Voronoi diagram, which the robust align paths use).
+    aligns : {"medial", "graph"}
+        Robust objective only: ``"medial"`` re-routes each align step along
+        the node's L∞ medial axis (:func:`icr_regrasp.max_clearance_path`)
+        where that keeps more clearance — a maximum-clearance path;
+        ``"graph"`` keeps the faster route through piece centres and portal
+        gates (about 4 ms instead of about 9 ms per query on blob-300).
+    method, solver, **solver_opts
+        Passed to :func:`icr_regrasp.optimal_switch` (robust objective).
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    NotForceClosure
+        If the start or the goal is not strictly force closure.
+    NoRegraspSequence
+        If start and goal lie in different components of the switching graph.
+    InvalidInputError
+        For a malformed grasp or an unknown objective.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> plan = plan_regrasp(sg, (1.0, 4.0), (1.2, 3.8))
+    >>> plan.num_switches, [s["kind"] for s in plan.steps]
+    (0, ['align'])
+    """
+    t0 = time.perf_counter()
+    check_option("objective", objective, OBJECTIVES)
+    check_option("margins", margins, MARGINS)
+    check_option("aligns", aligns, ALIGNS)
+    if weight is not None and objective != "fewest":
+        raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
+    s = _grasp_arg(start, "start")
+    g = _grasp_arg(goal, "goal")
+    R = routes(sg)
+    L = sg.perimeter
+    found = sg.grasps.locate([s[0], s[1], g[0], g[1]], [s[1], s[0], g[1], g[0]])
+    sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
+    if sp[0] < 0:
+        raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
+                              "force closure")
+    if gp[0] < 0:
+        raise NotForceClosure(f"the goal grasp (u, w) = ({g[0]!r}, {g[1]!r}) is not strictly "
+                              "force closure")
+    pn = sg.nodes.piece_node
+    s_nodes, g_nodes = [int(pn[k]) for k in sp], [int(pn[k]) for k in gp]
+    stats = {"objective": objective}
+    if objective == "fewest":
+        edge_ok = None
+        sw = R.switch_points()
+    else:
+        sw, edge_ok, rstats = robust_switches(sg, R, s_nodes, g_nodes, margins=margins,
+                                               method=method, solver=solver, **solver_opts)
+        stats.update(rstats)
+    costs = None
+    if weight is not None:
+        costs = _edge_costs(sg, weight)
+        edge_ok = set(costs)
+    d_s, d_g = R.layers(s_nodes, g_nodes, edge_ok, costs)
+    D = float(np.min(d_s[g_nodes]))
+    if not np.isfinite(D):
+        cs = sorted({sg.component_of(v) for v in s_nodes})
+        cg = sorted({sg.component_of(v) for v in g_nodes})
+        if costs is not None and set(cs) & set(cg):
+            raise NoRegraspSequence(
+                f"the start ({s[0]:.6g}, {s[1]:.6g}) and the goal ({g[0]:.6g}, {g[1]:.6g}) are "
+                "in one component, but the weight forbids every route between them")
+        raise NoRegraspSequence(
+            f"the start ({s[0]:.6g}, {s[1]:.6g}) lies in node(s) {sorted(set(s_nodes))} of "
+            f"component(s) {cs} and the goal ({g[0]:.6g}, {g[1]:.6g}) in node(s) "
+            f"{sorted(set(g_nodes))} of component(s) {cg} of the switching graph")
+    lifted = sg.grasps.lift(np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
+    starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
+    goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
+    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
+    steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
+    rob = None
+    if objective == "robust":
+        if aligns == "medial":
+            steps = _medial_aligns(sg, steps)
+        ms = [st["margin"] for st in steps if st["kind"] == "switch"]
+        rob = float(min(ms)) if ms else None
+    stats.update(num_switches=sum(st["kind"] == "switch" for st in steps),
+                 seconds=time.perf_counter() - t0)
+    if costs is not None:
+        stats["cost"] = D
+    return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
+                {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _edge_costs(sg, weight):
+    """``{(a, b): cost}`` (both orders) from a networkx-style ``weight`` (name or callable)."""
+    if callable(weight):
+        fn = weight
+    elif isinstance(weight, str):
+        def fn(a, b, d):
+            return d.get(weight, 1)
+    else:
+        raise InvalidInputError(f"weight must be an edge attribute name or a callable, got {weight!r}")
+    out = {}
+    for a, b, d in sg.graph.edges(data=True):
+        c = fn(a, b, d)
+        if c is None:
+            continue
+        try:
+            c = float(c)
+        except (TypeError, ValueError) as err:
+            raise InvalidInputError(f"weight of edge ({a}, {b}) is not a number: {c!r}") from err
+        if not (c >= 0 and np.isfinite(c)):
+            raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, got {c!r}")
+        out[(a, b)] = out[(b, a)] = c
+    return out
+
+
+def _medial_aligns(sg, steps):
+    """Re-route each align step along the L∞ medial axis where that keeps more clearance.
+
+    :func:`icr_regrasp.clearance.max_clearance_path` retracts both ends onto
+    the node's Voronoi diagram and takes the widest path there; its exact
+    clearance is compared with the step's and the better path is kept.
+    """
+    tol = sg.grasps.tolerance.length(sg.perimeter)
+    firsts = [st["path"][0] for st in steps if st["kind"] == "align"]
+    nodes = iter(sg.nodes_at(*np.asarray(firsts, float).T).tolist() if firsts else [])
+    out = []
+    for st in steps:
+        node = next(nodes) if st["kind"] == "align" else -1
+        if st["kind"] == "align" and len(st["path"]) > 1:
+            P = np.asarray(st["path"], float)
+            if node >= 0:
+                path, clr = max_clearance_path(sg, P[0], P[-1], node=node)
+                if path is not None and clr > st["clearance"] + tol:
+                    st = dict(st, path=path.tolist(), clearance=float(clr))
+        out.append(st)
+    return out
+
+
+def example_query(sg, *, min_switches=2):
+    """A start and a goal in one component needing at least ``min_switches`` switches.
+
+    Picks the component with the longest breadth-first distance, a node at
+    each end, and the best-clearance piece centre of each node; returns
+    ``(start, goal)`` or ``None`` if no pair is that far apart.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> s, g = example_query(sg)
+    >>> plan_regrasp(sg, s, g).num_switches >= 2
+    True
+    """
+    R = routes(sg)
+    if sg.num_nodes == 0:
+        return None
+    dist = shortest_path(R.adj, unweighted=True, directed=False)
+    dist[~np.isfinite(dist)] = -1
+    a = int(np.unravel_index(np.argmax(dist), dist.shape)[0])
+    sa = R.best_point(a)
+    for x in np.argsort(-dist[a], kind="stable")[:10]:   # the farthest nodes first
+        if dist[a, x] < min_switches:
+            break
+        ga = R.best_point(int(x))
+        if plan_regrasp(sg, sa, ga).num_switches >= min_switches:
+            return sa, ga
+    return None
+
+
+def _grasp_arg(x, what):
+    try:
+        u, w = x
+        u, w = float(u), float(w)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"{what} must be a pair of numbers (u, w), got {x!r}") from err
+    if not (math.isfinite(u) and math.isfinite(w)):
+        raise InvalidInputError(f"{what} must be finite, got ({u!r}, {w!r})")
+    return (u, w)
+
+
