@@ -23,9 +23,9 @@ from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanF
 from .experiments import sweep
 from .grasps import MAX_EDGES
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
-from .plan import OBJECTIVES
+from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
-from .plot import _plan_dict, animate_plan, plot_grasp_space, plot_storyboard
+from .plot import animate_plan, plot_grasp_space, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
     format_margins,
@@ -192,13 +192,16 @@ def _cmd_plan(args):
     return EXIT_OK
 
 
-def _cmd_check(args):
+def _read_plan_text(path):
     try:
-        with open(args.plan, encoding="utf-8") as fh:
-            text = fh.read()
+        with open(path, encoding="utf-8") as fh:
+            return fh.read()
     except UnicodeDecodeError as err:
-        raise PlanFormatError(f"cannot read plan file {args.plan!r}: {err}") from err
-    report = check_plan(_load(args), args.half_angle, text)
+        raise PlanFormatError(f"cannot read plan file {path!r}: {err}") from err
+
+
+def _cmd_check(args):
+    report = check_plan(_load(args), args.half_angle, _read_plan_text(args.plan))
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS
 
@@ -206,10 +209,10 @@ def _cmd_check(args):
 def _cmd_animate(args):
     _need_matplotlib()
     poly = _load(args)
-    plan = _plan_dict(args.plan, poly)
-    deg = args.half_angle if args.half_angle is not None else plan.get("half_angle_deg")
+    plan = read_plan(_read_plan_text(args.plan))
+    deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
     animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg)
-    print(f"wrote {args.out} ({len(plan['steps'])} steps)")
+    print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK
 
 

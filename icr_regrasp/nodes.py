@@ -215,7 +215,7 @@ def _portals(G: GraspSet) -> np.ndarray:
     if P == 0:
         return np.zeros((0, 6))
     n = G.polygon.n
-    L = G.polygon.cumulative
+    cum = G.polygon.cumulative
     keys = G.cells[:, 0] * n + G.cells[:, 1]
     eps = G.tolerance.length(G.polygon.perimeter)
     rows = []
@@ -237,10 +237,10 @@ def _portals(G: GraspSet) -> np.ndarray:
             good = ohi - olo > eps
             a, q, olo, ohi = a[good], q[good], olo[good], ohi[good]
             if axis == 0:
-                line = L[G.cells[a, 0] + 1]
-                base = L[G.cells[a, 1]]
+                line = cum[G.cells[a, 0] + 1]
+                base = cum[G.cells[a, 1]]
             else:
-                line = L[G.cells[a, 1] + 1]
-                base = L[G.cells[a, 0]]
+                line = cum[G.cells[a, 1] + 1]
+                base = cum[G.cells[a, 0]]
             rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
     return np.concatenate(rows) if rows else np.zeros((0, 6))

@@ -13,6 +13,7 @@ import pytest  # noqa: E402
 import icr_regrasp as ir  # noqa: E402
 from icr_regrasp import plot  # noqa: E402
 from icr_regrasp.errors import InvalidInputError, PlanFormatError  # noqa: E402
+from icr_regrasp.plot import _base, figures, plans  # noqa: E402
 
 
 def hand_plan(sg, *, robust=True):
@@ -203,8 +204,8 @@ def test_projections_of_non_neighbours_and_bad_node(star):
 
 
 def test_arc_spans_split_at_the_seam():
-    assert plot._arc_spans([(8.0, 12.0)], 10.0) == [(8.0, 2.0), (0.0, 2.0)]
-    assert plot._arc_spans([(0.0, 10.0)], 10.0) == [(0.0, 10.0)]
+    assert figures._arc_spans([(8.0, 12.0)], 10.0) == [(8.0, 2.0), (0.0, 2.0)]
+    assert figures._arc_spans([(0.0, 10.0)], 10.0) == [(0.0, 10.0)]
 
 
 # --------------------------------------------------------- switching graph
@@ -236,7 +237,7 @@ def test_storyboard_one_panel_per_step(star, star_plan):
     assert _by_gid(align2, "path 3", "lines")
     # the free finger is drawn off the object, greyed
     (free,) = _by_gid(align, "finger 3", "lines")
-    assert free.get_color() == plot._FREE
+    assert free.get_color() == _base._FREE
     assert not star.polygon.to_shapely().contains(
         __import__("shapely").Point(free.get_xydata()[0]))
     # cones at the grasp each step ends in
@@ -344,7 +345,7 @@ def test_animate_plan_refuses_unknown_types_and_mp4_without_ffmpeg(star, star_pl
                                                                  monkeypatch):
     with pytest.raises(InvalidInputError, match="use .gif or .mp4"):
         plot.animate_plan(star.polygon, star_plan, tmp_path / "a.avi")
-    monkeypatch.setattr(plot.shutil, "which", lambda name: None)
+    monkeypatch.setattr(plans.shutil, "which", lambda name: None)
     with pytest.raises(InvalidInputError, match="needs ffmpeg"):
         plot.animate_plan(star.polygon, star_plan, tmp_path / "a.mp4")
 

@@ -29,14 +29,14 @@ class _Context:
     """Per-(graph, axis) geometry: pieces seen with x = shared coordinate."""
 
     def __init__(self, sg, axis):
-        G, P = sg.grasps, sg.polygon
-        self.n, self.L = P.n, P.perimeter
-        self.cum = P.cumulative
+        gs, poly = sg.grasps, sg.polygon
+        self.n, self.L = poly.n, poly.perimeter
+        self.cum = poly.cumulative
         self._cum = self.cum.tolist()
-        self.tol = G.tolerance.length(self.L)
+        self.tol = gs.tolerance.length(self.L)
         swap = axis == "w"
-        cells = G.cells[:, ::-1] if swap else G.cells
-        H = G.halfplanes
+        cells = gs.cells[:, ::-1] if swap else gs.cells
+        H = gs.halfplanes
         hx, hy = (H[..., 1], H[..., 0]) if swap else (H[..., 0], H[..., 1])
         hc = H[..., 2]
         nrm = np.abs(hx) + np.abs(hy)
@@ -310,12 +310,12 @@ def solve_tasks(sg, tasks, solver, opts):
     """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
     ctxs = {}
     stack = make_stack(solver, opts)
-    P = sg.polygon
-    tol = sg.grasps.tolerance.length(P.perimeter)
-    active = sg.grasps.tolerance.active_rel * P.perimeter
-    tau0 = 0.5 * float(P.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
+    poly = sg.polygon
+    tol = sg.grasps.tolerance.length(poly.perimeter)
+    active = sg.grasps.tolerance.active_rel * poly.perimeter
+    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
     for tk in tasks:
-        tk.tau = min(tau0, 0.5 * P.perimeter)
+        tk.tau = min(tau0, 0.5 * poly.perimeter)
     pending = list(tasks)
     while pending:
         # 1. enumerate blocks, single-block LPs (upper bounds V)
@@ -375,10 +375,10 @@ def solve_tasks(sg, tasks, solver, opts):
         nxt = []
         for tk in pending:
             tk.rounds += 1
-            if tk.best < tk.tau - tol or tk.tau >= 0.5 * P.perimeter:
+            if tk.best < tk.tau - tol or tk.tau >= 0.5 * poly.perimeter:
                 tk.done = True
             else:
-                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), 0.5 * P.perimeter)
+                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), 0.5 * poly.perimeter)
                 nxt.append(tk)
         pending = nxt
     for tk in tasks:

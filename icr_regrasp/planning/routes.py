@@ -199,7 +199,7 @@ class Routes:
             on = np.isfinite(d_s) & np.isfinite(d_g) & (d_s + d_g == D)
             ok_sw = on[sa] & on[sb] & (d_s[sb] == d_s[sa] + 1)
         else:  # real-valued costs: equal up to rounding
-            tol = self.sg.grasps.tolerance.rel * max(1.0, abs(D))
+            tol = self.sg.grasps.tolerance.value_rel * max(1.0, abs(D))
             on = np.isfinite(d_s) & np.isfinite(d_g) & (np.abs(d_s + d_g - D) <= tol)
             c = np.array([costs.get((int(x), int(y)), np.inf) for x, y in zip(sa, sb)])
             ok_sw = on[sa] & on[sb] & np.isfinite(c) & (np.abs(d_s[sb] - d_s[sa] - c) <= tol)

@@ -95,6 +95,31 @@ def _certify(sg, key, res):
         assert oracle.force_closure(verts, cu + U, cw + W, sg.half_angle_deg).all()
 
 
+# ------------------------------------------------------------- the margin contract
+@pytest.mark.parametrize("method,solver", [("lp", "CLARABEL"), ("lp", "LINPROG"),
+                                           ("voronoi", None)])
+def test_margin_contract(small_shapes, method, solver):
+    """Every method keeps one contract: same keys, same values (1e-9 L), certified squares
+    in the right nodes on the shared coordinate, 'infeasible' only with nan, stats named."""
+    sg = ir.switching_graph(small_shapes["gear-48"], 20)
+    ref = ir.switch_margins(sg)
+    opts = {} if solver is None else {"solver": solver}
+    res = ir.switch_margins(sg, method=method, **opts)
+    assert set(res) == set(ref)
+    L = sg.perimeter
+    for key, r in res.items():
+        assert isinstance(r, ir.SwitchResult) and (r.a, r.b, r.axis) == key
+        assert r.stats["method"] == method and "seconds" in r.stats and "num_lps" in r.stats
+        assert r.status in ("optimal", "optimal_inaccurate", "infeasible")
+        if r.status == "infeasible":
+            assert math.isnan(r.value) and ref[key].status == "infeasible"
+            continue
+        assert r.value == pytest.approx(ref[key].value, abs=1e-9 * L)
+        _certify(sg, key, r)
+        one = ir.optimal_switch(sg, key[0], key[1], axis=key[2], method=method, **opts)
+        assert one.value == pytest.approx(r.value, abs=1e-9 * L)
+
+
 def test_all_edges_certified_star40(star40, star40_margins):
     assert len(star40_margins) == sum(len(d["axes"]) for _, _, d in star40.graph.edges(data=True))
     for key, res in star40_margins.items():
