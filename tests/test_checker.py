@@ -68,7 +68,7 @@ def test_point_outside_force_closure(case):
     a = st["path"][0]
     st["path"].insert(1, [a[0] + 0.25 * d["perimeter"], a[1]])
     p = problems(sg, d)
-    assert any("sampled grasps are not force closure" in x for x in p)
+    assert any("path[0]-path[1]" in x and "not force closure" in x for x in p)
 
 
 def test_thin_excursion_between_samples_is_caught(case):
@@ -180,14 +180,20 @@ def test_raise_on_error_and_bad_input(case):
         ir.check_plan(sg.polygon, 95, d)
 
 
-def test_vertex_crossings_are_sampled():
-    from icr_regrasp.checker import _samples
+def test_vertex_crossings_are_found():
+    """The split points of a segment: every vertex and vertex-zone line it crosses, once."""
+    from icr_regrasp.checker import _Cones
 
     P = ir.load_shape("builtin:regular-6")
     L = P.perimeter
-    path = np.array([[0.5, 3.5], [2.5, 5.5 + L]])
-    u, w, _seg, _t = _samples(path, P.cumulative, L, 0.5)
-    for x in (1.0, 2.0):
-        assert np.any(np.isclose(u, x))
-    for x in (4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0):
-        assert np.any(np.isclose(w, x))
+    geo = _Cones(P, np.radians(15))
+    lo, hi = np.array([0.5, 3.5, 2.0, -7.25]), np.array([2.5, 5.5 + L, 2.0, 1.0 + 2 * L])
+    k, M = geo.crossings(geo.vmarks, lo, hi)
+    for j in range(len(lo)):
+        brute = [x + m * L for m in range(-3, 5) for x in P.cumulative[:-1] if lo[j] < x + m * L < hi[j]]
+        assert np.allclose(np.sort(M[k == j]), sorted(brute))
+    assert sorted(M[k == 0].tolist()) == pytest.approx([1.0, 2.0])
+    assert np.sum(k == 1) == 8 and np.sum(k == 2) == 0
+    k, M = geo.crossings(geo.zmarks, lo[:1], hi[:1])
+    z = P.tolerance.length(L)
+    assert M.tolist() == pytest.approx([1 - z, 1, 1 + z, 2 - z, 2, 2 + z], abs=1e-15)
