@@ -600,7 +600,7 @@ class _Cones:
             return 1, (c + gap / 2, x - gap / 2, "both fingers at the same place")
 
         def breaks(y):
-            k, M = self.crossings(self.vmarks, np.array([y - s]), np.array([y + s]))
+            _, M = self.crossings(self.vmarks, np.array([y - s]), np.array([y + s]))
             br = np.concatenate([[y - s], M, [y + s]])
             mid = 0.5 * (br[:-1] + br[1:])
             i, off, _ = self.locate(mid)
@@ -628,9 +628,9 @@ class _Cones:
                 a, b = np.argwhere(~okb)[0]
                 worst = F[a, b].min(-1).max(-1)                                   # (2, 2) corners
                 cu, cw = np.unravel_index(int(np.argmin(worst)), worst.shape)
-                return tested, (float(ub[r0 + a + cu]), float(wb[b + cw]),
-                                f"its part with the first finger on edge {int(iu[r0 + a])} and the second "
-                                f"on edge {int(iw[b])} leaves force closure near")
+                what = (f"its part with the first finger on edge {int(iu[r0 + a])} and the second "
+                        f"on edge {int(iw[b])} leaves force closure near")
+                return tested, (float(ub[r0 + a + cu]), float(wb[b + cw]), what)
             case = okc.argmax(-1)                                                 # (R, KW)
             Fa = np.take_along_axis(F, case[:, :, None, None, None, None], axis=4)[:, :, :, :, 0]
             # Fa: (R, KW, u-end, w-end, 4) for the accepted case of each box
