@@ -9,8 +9,8 @@ release a grasping one, that consecutive steps agree on where the fingers
 are, that the plan starts at its start and ends at its goal (either finger on
 either goal position) and that ``robustness`` is the smallest margin.
 
-**Method.**  A grasp ``(u, w)`` with the first finger on edge ``E_i`` and the second on
-``E_j`` (a *cell*) is force closure iff, with ``d = q - p`` and
+**Method.**  A grasp ``(u, w)`` with the first finger on edge ``E_i`` and
+the second on ``E_j`` (a *cell*) is force closure iff, with ``d = q - p`` and
 ``c_k± = sin α n_k ± cos α t_k``, the four values ``f`` of one case are
 positive: compressive ``d·c_i+, d·c_i-, -d·c_j+, -d·c_j-``, expansive
 ``-d·c_i+, -d·c_i-, d·c_j+, d·c_j-``.  Inside a cell ``p`` and ``q`` are
@@ -21,67 +21,75 @@ expansive ``d·n_i < 0``.
 
 *Align paths*.  Each straight segment (unwrapped coordinates) is split at
 every parameter where a finger crosses a vertex ``u ≡ L_k`` or the edge of a
-vertex zone ``u ≡ L_k ± δ`` (below); both fingers, the path points, the split
-points and the segment ends included.  A split point or path point is tested
-as a point.  On an open sub-segment each finger stays on one edge and in or
-out of one vertex zone, so every ``f`` is affine in the segment parameter:
-the open sub-segment lies in ``{f > 0}`` iff ``f ≥ 0`` at both ends and not
-both are zero.  It is force closure iff some admissible cone choice and case
-holds there; when no single one holds on the whole sub-segment, the union of
-their open intervals (computed from the affine functions) must cover it.
-Every point of the path is thus decided, none is sampled; a failure reports
-the first failing parameter of the path (segment and ``t``) and the grasp.
+vertex zone ``u ≡ L_k ± δ`` (below), for both fingers.  The path points and
+the split points are tested as points.  On an open sub-segment each finger
+stays on one edge and inside or outside one vertex zone, so every ``f`` is
+affine in the segment parameter: the open sub-segment lies in ``{f > 0}``
+iff ``f ≥ 0`` at both ends and not both are zero (with ``f - ε`` for ``f``,
+below).  It is force closure iff some admissible cone choice and case holds
+there; when no single one holds on the whole sub-segment (only possible in
+a vertex zone, where two cones are admissible), the union of their open
+intervals, computed from the affine functions, must cover it.  Every point
+of the path is thus decided and none is sampled; a failure reports the
+first failing parameter of the path (segment and ``t``) and the grasp.
 
-*Squares* (robust switches): the open square ``(c - s, c + s) × (x - s,
+*Squares* (robust switches).  The open square ``(c - s, c + s) × (x - s,
 x + s)`` (it may wrap across the seam) is cut by the vertex arc lengths into
 open boxes (one cell each), open cell-line segments (one finger exactly at a
-vertex) and cell-line crossings (both fingers at vertices).  An affine ``f``
-is positive on an open box iff it is non-negative at the box's four corners
-(a non-constant affine function that is ``≥ 0`` on a closed box is positive
-inside it), so a box is inside one case's open convex set iff its four
-corners satisfy that case with ``≥``; corners on the boundary of G are
-allowed, since the certified size is the L∞ distance to that boundary.  The
-box is connected and the two cases' sets are disjoint open sets, so the box
-lies in their union iff it lies in one of them: that is the test, and it is
-exact.  A cell-line segment is force closure iff one of its two neighbouring
-boxes' (accepted) inequalities is positive on it: ``≥ 0`` at its ends (known
-from the box) and not both zero; a crossing point iff one of its four
-neighbouring boxes' inequalities is positive at it.  A square whose two
-coordinate ranges meet on the circle (``|c - x|_circ < 2s``) contains a
-grasp with both fingers at one place and is rejected at once.
+vertex) and cell-line crossings (both fingers at vertices).  A non-constant
+affine ``f`` that is ``≥ 0`` on a closed box is positive inside it, so a box
+lies in one case's open convex set iff its four corners satisfy that case
+with ``≥`` — corners on the boundary of G are allowed, since a certified
+size is the L∞ distance to that boundary.  The box is connected and the two
+cases' sets are disjoint open sets, so the box lies in their union iff it
+lies in one of them: that is the test, and it is exact.  Once every box
+passes, a point on a cell line ``u = L_k`` (the finger at ``v_k``, with the
+cone of either incident edge) is force closure iff the accepted case of the
+box on its left or on its right is positive there; that case is ``≥ 0`` at
+the segment's ends (they are box corners), so it is positive on the whole
+open segment unless some ``f`` vanishes at both ends, and the other case
+cannot hold there (it would hold on part of the box).  So a cell-line
+segment passes iff one neighbouring box has no ``f`` zero at both of its
+ends, and a crossing point iff one of its four neighbouring boxes has every
+``f`` positive there.  A square whose two coordinate ranges meet on the
+circle (``|c - x|_circ < 2s``) contains a grasp with both fingers at one
+place and is rejected at once.
 
-**Conventions and tolerances.**  The tolerance object of the polygon (:class:`~icr_regrasp.tolerance.Tolerance`,
-relative to the perimeter ``L``) is used in exactly three places, all forced
-by floating point:
+**Conventions and tolerances.**  The polygon's tolerance object
+(:class:`~icr_regrasp.tolerance.Tolerance`, relative to the perimeter ``L``)
+is used in exactly three places, all forced by floating point:
 
-* *Vertices* — the convention of :func:`icr_regrasp.grasps.is_force_closure`:
-  a finger within ``δ = Tolerance.length(L)`` of a vertex (on either side,
-  across the seam too) may use either incident edge's cone, so a computed
-  arc length that rounds to just past a vertex is not misread.  On paths it
-  is applied at every point (split points and the ``±δ`` zones around each
-  vertex, exactly as the direct test would at each point); inside squares
-  only the exact-vertex rule is used (cell lines), which is the stricter
-  choice.
-* *Strictness on paths* — as in the direct test, ``f > ε`` with
-  ``ε = Tolerance.fc(L)`` counts as positive at points and on sub-segments,
-  so the path check is the direct test applied at every point of the path
-  (up to the rounding of the affine values, about ``1e-16 L``).  The same
-  ``ε`` decides "not both zero" on square cell lines and the strict test at
-  square crossing points.
+* *Vertices* — a contact at a vertex has no unique normal; the convention is
+  that of :func:`icr_regrasp.grasps.is_force_closure`: a finger within
+  ``δ = Tolerance.length(L)`` of a vertex (on either side, across the seam
+  too) may use either incident edge's cone, so an arc length that rounds to
+  just past a vertex is not misread.  On paths it is applied at every point
+  (the split points, and the ``±δ`` zones around each vertex as sub-segments
+  of their own), exactly as the direct test would at each point.  Inside
+  squares only exact vertices (the cell lines) get both cones, which is the
+  stricter choice.
+* *Strictness* — as in the direct test, ``f > ε`` with
+  ``ε = Tolerance.fc(L)`` counts as positive at path points and on path
+  sub-segments, so the path check is the direct test applied at every point
+  of the path (up to the rounding of the affine values, about ``1e-16 L``).
+  The same ``ε`` decides "not zero" on square cell lines and at square
+  crossing points.
 * *Square size* — a square is tested with its half-side reduced by
-  ``Tolerance.length(L)``: the certified size is computed in floating point
+  ``Tolerance.length(L)``: a certified size is computed in floating point
   (LPs, then the exact size formula) and is exact only to that tolerance.
   A square more than that larger than the true size is rejected.
 
 **Work bounds.**  The work is proportional to the number of path points,
 plus the vertex and zone lines the paths cross (a path whose fingers travel
-``k L`` in all crosses about ``3 k n`` of them; about 0.025 s per ``L`` of
-travel for ``n = 5000``), plus the cells the squares meet.  Before any
+``k L`` in all crosses about ``3 k n`` of them; about 0.01 s per ``L`` of
+travel for ``n = 5000``), plus the cells the squares meet (a square whose
+two coordinate ranges overlap is rejected at once, so at most about
+``(n/2)²`` boxes; a few seconds for ``n = 5000``).  Before any
 geometry the plan is refused with :class:`~icr_regrasp.errors.TooLargeError`
 (or :class:`~icr_regrasp.errors.PlanFormatError` for an impossible value)
 when a position is farther than ``MAX_COORDINATE · L`` (1000 L) from 0 —
 farther out, the rounding of an unwrapped arc length (about ``1e-16`` of its
-size) reaches the strictness margin ``ε`` —, an align step's fingers travel
+size) approaches the strictness margin ``ε`` —, an align step's fingers travel
 more than ``MAX_STEP_TRAVEL · L`` (100 L, both fingers' ``sum |Δ|``), the
 whole plan's more than ``MAX_PLAN_TRAVEL · L`` (200 L), the plan has more
 than ``MAX_PATH_POINTS`` (10⁶) path points or ``MAX_STEPS`` (10⁵) steps, or
@@ -328,9 +336,9 @@ def _check_bounds(p, L):
     def position(x, where):
         v = _number(x, where)
         if abs(v) > far:
-            raise TooLargeError(f"{where}: {v!r} is farther than {MAX_COORDINATE}·L = {far:.6g} from 0; "
-                                "an arc length that large cannot be rounded to within the length "
-                                "tolerance (give positions mod L, or unwrapped by a few L)")
+            raise TooLargeError(f"{where}: {v!r} is farther than {MAX_COORDINATE}·L = {far:.6g} from 0, "
+                                "the checker's limit: the rounding of so large an arc length approaches "
+                                "the strictness margin (give positions mod L, or unwrapped by a few L)")
         return v
 
     def half_side(x, where):
