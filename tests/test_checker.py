@@ -474,7 +474,7 @@ def test_exact_checker_agrees_with_dense_oracle_on_random_segments(name):
             passed += 1
             continue
         failed += 1
-        t = 1.0 if "path[1]" in p[0] and "-path[1]" not in p[0] else reported_t(p[0])
+        t = reported_t(p[0])
         assert dense[s < t - 1e-9].all()        # nothing fails before the reported parameter
         near = a + (t + np.array([0.0, 1e-12, 1e-10, 1e-8]))[:, None] * (b - a)
         assert not force_closure(P.vertices, near[:, 0], near[:, 1], alpha).all()
