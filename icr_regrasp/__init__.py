@@ -17,6 +17,7 @@ _EXPORTS = {
                "TooLargeError"],
     "tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
     "polygon": ["Polygon", "load_shape"],
+    "hand": ["Hand", "PlanarKinematics", "circular_distance"],
     "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
     "nodes": ["NodeSet", "connected_nodes"],
     "switching": ["SwitchingGraph", "switching_graph"],
