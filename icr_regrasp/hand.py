@@ -46,6 +46,7 @@ HAND_FORMAT = "icr-regrasp-hand/1"
 """The ``format`` field of a hand file."""
 
 _TWO_PI = 2.0 * math.pi
+_IK_REFINE = 9  # ik() samples a redundant joint 9 times as densely as the reach computation
 
 
 def circular_distance(a, b, perimeter):
@@ -537,9 +538,12 @@ class Hand:
         Two links: the two elbow solutions of the analytic inverse
         kinematics.  Three links: the first joint is redundant; the angles it
         may take (so that the last two links can still reach) form two
-        intervals, found in closed form and intersected with its limit;
-        ``redundancy_samples`` values are taken on each, and the last two
-        links are solved analytically for each.  Of the admissible solutions
+        intervals, found in closed form and intersected with its limit; their
+        ends and ``9 * redundancy_samples`` evenly spread values are taken on
+        each, and the last two links are solved analytically for each.  The
+        reach computation uses the ends and ``redundancy_samples`` of these
+        values, so ``ik`` finds a solution wherever that computation did.
+        Of the admissible solutions
         the one farthest from its joint limits is returned (ties: the first,
         elbow angle positive first).
 
@@ -553,18 +557,24 @@ class Hand:
         f = _check_finger(finger)
         u = _finite_number(u, "u")
         p = self._palm.point_at(np.array([u]))
-        cand, ok, margin = self._candidates(f, p)
+        cand, ok, margin = self._candidates(f, p, refine=_IK_REFINE)
         order = np.argsort(-np.where(ok[0], margin[0], -np.inf), kind="stable")
-        for c in order:
-            if not ok[0, c]:
-                break
-            q = cand[0, c]
-            if not self._kin.link_collision or self._clear(f, q[None, :])[0]:
-                return tuple(float(a) for a in q)
-        return None
+        order = order[ok[0, order]]
+        if not len(order):
+            return None
+        q = cand[0, order]
+        if self._kin.link_collision:
+            q = q[self._clear(f, q)]
+            if not len(q):
+                return None
+        return tuple(float(a) for a in q[0])
 
-    def _candidates(self, f, p):
+    def _candidates(self, f, p, refine=1):
         """Candidate joint solutions for tip targets ``p`` (m, 2).
+
+        ``refine`` (odd) multiplies the samples of a redundant first joint; the
+        refined samples include the unrefined ones, so a point found reachable
+        without refinement is found reachable with it.
 
         Returns ``(angles (m, C, J), ok (m, C), margin (m, C))``: ok means
         finite and within the joint limits; angles are mapped into the limits.
@@ -590,9 +600,8 @@ class Hand:
             valid = (clo <= 1 + slack) & (chi >= -1 - slack)
             d0 = np.arccos(np.clip(chi, -1, 1))
             d1 = np.arccos(np.clip(clo, -1, 1))
-            K = kin.redundancy_samples
-            t = (np.arange(K) + 0.5) / K if K > 1 else np.array([0.5])
-            t = np.concatenate([[0.0, 1.0], t]) if K > 1 else t
+            K = kin.redundancy_samples * refine
+            t = np.concatenate([[0.0, 1.0], (np.arange(K) + 0.5) / K])
             pieces = []
             for sgn in (1.0, -1.0):
                 lo_, hi_ = (phi + d0, phi + d1) if sgn > 0 else (phi - d1, phi - d0)
@@ -645,10 +654,14 @@ class Hand:
         if not self._kin.link_collision:
             return ok.any(axis=1)
         found = np.zeros(len(p), dtype=bool)
-        for c in range(cand.shape[1]):
-            todo = np.flatnonzero(~found & ok[:, c])
-            if len(todo):
-                found[todo] = self._clear(f, cand[todo, c])
+        C = cand.shape[1]
+        step = 8  # candidate columns tested together (fewer shapely calls)
+        for c0 in range(0, C, step):
+            sub = ok[:, c0:c0 + step] & ~found[:, None]
+            rows, cols = np.nonzero(sub)
+            if len(rows):
+                clear = self._clear(f, cand[rows, c0 + cols])
+                found[rows[clear]] = True
         return found
 
     def _kinematic_reach(self, f):

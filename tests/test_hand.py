@@ -1,0 +1,515 @@
+"""Hands: reachable arcs, forbidden arcs, separation, planar kinematics, the hand JSON format."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import icr_regrasp as ir
+from icr_regrasp.errors import InvalidInputError
+from icr_regrasp.hand import HAND_FORMAT, Hand, circular_distance
+
+L_SHAPE = [[0, 0], [4, 0], [4, 1], [1, 1], [1, 3], [0, 3]]   # perimeter 14
+
+
+@pytest.fixture(scope="module")
+def rect():
+    return ir.load_shape("builtin:rectangle")                 # [0, 2] x [0, 1], L = 6
+
+
+@pytest.fixture(scope="module")
+def lshape():
+    return ir.Polygon(L_SHAPE, name="lshape")
+
+
+# ------------------------------------------------------------------ free hand
+def test_free_hand_reaches_everywhere():
+    h = Hand.free()
+    assert h.is_free and not h.is_bound and h.kind == "arcs"
+    b = h.bind(6.0)
+    assert b.is_free and b.perimeter == 6.0 and b.min_separation == 0.0
+    for f in (1, 2, 3):
+        assert b.reach_of(f).tolist() == [[0.0, 6.0]]
+        assert b.reach_fraction(f) == 1.0
+        assert b.reaches(f, np.linspace(-7, 13, 41)).all()
+    assert Hand(None, perimeter=6.0).is_free
+    assert Hand({1: [(0, 6)], 2: [(3, 3 - 1e-12)]}, perimeter=6.0).is_free   # full arcs
+    assert not Hand({1: [(0, 5)]}, perimeter=6.0).is_free
+    assert not Hand(min_separation=0.1).is_free
+    assert b.pair_boxes(1, 2).tolist() == [[0.0, 6.0, 0.0, 6.0]]
+
+
+def test_free_hand_binds_to_a_polygon(rect):
+    assert Hand.free().bind(rect).reach_of(2).tolist() == [[0.0, 6.0]]
+    h = Hand.free(perimeter=6.0)
+    assert h.bind(rect) is h
+
+
+# -------------------------------------------------------------- normalisation
+def test_arcs_are_sorted_merged_and_split_at_the_seam():
+    h = Hand({1: [(5.0, 1.0), (2.0, 3.0), (2.5, 4.0)],
+              2: [(1.0, 2.0), (2.0, 2.5)],            # touching arcs merge
+              3: [(4.0, 4.0), (6.0, 0.5)]},           # a point is dropped; end L ≡ 0
+             perimeter=6.0)
+    assert h.reach_of(1).tolist() == [[0.0, 1.0], [2.0, 4.0], [5.0, 6.0]]
+    assert h.reach_of(2).tolist() == [[1.0, 2.5]]
+    assert h.reach_of(3).tolist() == [[0.0, 0.5]]
+    assert h.reaches(1, [6.0, 0.0, -0.5, 1.5, 4.0, 11.5]).tolist() == [
+        True, True, True, False, True, True]
+    assert h.reaches(2, 2.5) is True and h.reaches(2, 2.6) is False
+    assert h.reach_fraction(1) == pytest.approx(4 / 6)
+
+
+def test_arcs_within_tolerance_of_each_other_or_of_the_ends_merge():
+    L = 6.0
+    eps = ir.DEFAULT_TOLERANCE.length(L)
+    h = Hand({1: [(eps / 2, 1.0), (1.0 + eps / 2, 2.0), (3.0, L + eps / 2)]}, perimeter=L)
+    assert h.reach_of(1).tolist() == [[0.0, 2.0], [3.0, L]]
+
+
+def test_reach_arrays_are_read_only_and_the_hand_is_immutable():
+    h = Hand({1: [(1, 2)]}, perimeter=6.0)
+    with pytest.raises(ValueError):
+        h.reach_of(1)[0, 0] = 0.0
+    with pytest.raises(AttributeError):
+        h._d = 1.0
+    with pytest.raises(AttributeError):
+        h.min_separation = 1.0
+
+
+def test_forbidden_arcs_are_removed_from_every_finger():
+    h = Hand({1: [(0.0, 3.0)], 2: [(5.0, 2.0)]}, forbidden=[(5.5, 0.5), (1.0, 1.5)],
+             perimeter=6.0)
+    assert h.reach_of(1).tolist() == [[0.5, 1.0], [1.5, 3.0]]
+    assert h.reach_of(2).tolist() == [[0.5, 1.0], [1.5, 2.0], [5.0, 5.5]]
+    assert h.reach_of(3).tolist() == [[0.5, 1.0], [1.5, 5.5]]
+    assert h.base_reach_of(1).tolist() == [[0.0, 3.0]]
+    assert h.forbidden.tolist() == [[0.0, 0.5], [1.0, 1.5], [5.5, 6.0]]
+    assert not h.reaches(3, [0.25, 1.25, 5.75]).any()
+    assert Hand(forbidden=[(0, 6)], perimeter=6).reach_of(1).shape == (0, 2)
+
+
+def test_pair_boxes_are_the_products_of_the_arcs():
+    h = Hand({1: [(5, 1)], 2: [(2, 3)]}, perimeter=6)
+    assert h.pair_boxes(1, 2).tolist() == [[0, 1, 2, 3], [5, 6, 2, 3]]
+    assert h.pair_boxes(2, 1).tolist() == [[2, 3, 0, 1], [2, 3, 5, 6]]
+    assert Hand(forbidden=[(0, 6)], perimeter=6).pair_boxes(1, 3).shape == (0, 4)
+
+
+arc = st.tuples(st.floats(0, 10), st.floats(0, 10))
+
+
+@settings(max_examples=60, deadline=None)
+@given(reach=st.lists(arc, max_size=5), forbidden=st.lists(arc, max_size=3))
+def test_normalised_arcs_are_the_same_set(reach, forbidden):
+    L = 10.0
+    h = Hand({1: reach}, forbidden=forbidden, perimeter=L)
+    r = h.reach_of(1)
+    assert np.all(r[:, 1] > r[:, 0]) and np.all(r[1:, 0] > r[:-1, 1])   # sorted, disjoint
+    assert np.all(r >= 0) and np.all(r <= L)
+
+    def member(arcs, u):
+        out = np.zeros(len(u), bool)
+        for s, e in arcs:
+            out |= (s <= u) & (u <= e) if s <= e else (u >= s) | (u <= e)
+        return out
+
+    u = np.linspace(0, L, 2001)[:-1] + 0.00123    # avoid the endpoints
+    want = member(reach, u) & ~member(forbidden, u)      # [] reaches nothing
+    got = h.reaches(1, u)
+    # pieces of zero length are dropped; everything else agrees
+    assert np.array_equal(got, want)
+
+
+# ----------------------------------------------------------------- separation
+def test_circular_distance_and_separation():
+    assert circular_distance(1.0, 9.0, 10.0) == 2.0
+    assert circular_distance(-1.0, 21.0, 10.0) == 2.0
+    np.testing.assert_allclose(circular_distance([0, 3], [5, 9], 10), [5, 4])
+    h = Hand(min_separation=1.5, perimeter=6.0)
+    assert h.separated(0.5, 5.5) is False
+    assert h.separated([0.5, 0.5], [2.0, 1.5]).tolist() == [True, False]
+
+
+def test_separation_is_checked_against_the_perimeter():
+    Hand(min_separation=1.99, perimeter=6.0)
+    with pytest.raises(InvalidInputError, match=r"min_separation must be < L/3 = 2.*got 2\.0"):
+        Hand(min_separation=2.0, perimeter=6.0)
+    unbound = Hand(min_separation=2.5)
+    with pytest.raises(InvalidInputError, match="min_separation must be < L/3"):
+        unbound.bind(6.0)
+    assert unbound.bind(14.0).min_separation == 2.5
+
+
+# -------------------------------------------------------------------- errors
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(reach={4: [(0, 1)]}), r"unknown finger 4; the fingers are 1, 2, 3"),
+    (dict(reach={0: [(0, 1)]}), r"unknown finger 0"),
+    (dict(reach={"1": [(0, 1)]}), r"unknown finger '1'"),
+    (dict(reach={True: [(0, 1)]}), r"unknown finger True"),
+    (dict(reach=[(0, 1)]), r"reach must be a mapping"),
+    (dict(reach={1: [(0, 1, 2)]}), r"arc 0 of finger 1 must be a \(start, end\) pair"),
+    (dict(reach={1: "01"}), r"finger 1 must be a list of \(start, end\) pairs"),
+    (dict(reach={1: [(0, float("nan"))]}), r"the end of arc 0 of finger 1 must be finite, got nan"),
+    (dict(reach={2: [(float("inf"), 1)]}), r"the start of arc 0 of finger 2 must be finite"),
+    (dict(reach={2: [(0, "a")]}), r"must be a number, got 'a'"),
+    (dict(reach={1: [(0, 1), (-0.5, 2)]}, perimeter=6.0),
+     r"arc 1 of finger 1 \[-0.5, 2.0\] is outside \[0, L\] = \[0, 6\]"),
+    (dict(reach={3: [(5, 6.5)]}, perimeter=6.0), r"arc 0 of finger 3 \[5.0, 6.5\] is outside"),
+    (dict(forbidden=[(7, 1)], perimeter=6.0), r"arc 0 of forbidden arcs \[7.0, 1.0\] is outside"),
+    (dict(forbidden=[(0, float("nan"))]), r"forbidden arcs must be finite"),
+    (dict(min_separation=-0.1), r"min_separation must be >= 0, got -0.1"),
+    (dict(min_separation=float("nan")), r"min_separation must be finite, got nan"),
+    (dict(min_separation=None), r"min_separation must be a number, got None"),
+    (dict(perimeter=0.0), r"perimeter must be > 0, got 0.0"),
+    (dict(perimeter=float("inf")), r"perimeter must be finite"),
+    (dict(tolerance=1e-9), r"tolerance must be a Tolerance"),
+])
+def test_bad_arcs_hands_are_refused(kwargs, match):
+    with pytest.raises(InvalidInputError, match=match):
+        Hand(**kwargs)
+
+
+def test_queries_need_a_bound_hand_and_a_known_finger():
+    h = Hand({1: [(0, 1)]})
+    with pytest.raises(InvalidInputError, match=r"reach_of needs a hand bound to an object"):
+        h.reach_of(1)
+    with pytest.raises(InvalidInputError, match=r"unknown finger 5"):
+        h.bind(6.0).reach_of(5)
+    with pytest.raises(InvalidInputError, match=r"ik needs a planar hand"):
+        h.bind(6.0).ik(1, 0.5)
+
+
+# ----------------------------------------------------------- planar: oracle
+def oracle_reach(palm, base, links, limits, collision, u):
+    """Independent point-wise reachability of a 2-link finger at arc lengths ``u``.
+
+    Law-of-cosines IK (both elbows), limits by trying q + 2πk, and collision
+    by the DE-9IM relation of each link with the object (the tip link stopped
+    just short of the fingertip, which lies on the boundary).
+    """
+    P = palm.to_shapely()
+    L = palm.perimeter
+    l1, l2 = links
+    out = np.zeros(len(u), bool)
+    for k, p in enumerate(palm.point_at(u)):
+        d = p - base
+        r = math.hypot(*d)
+        if r > l1 + l2 + 1e-12 * L or r < abs(l1 - l2) - 1e-12 * L:
+            continue
+        c = min(1.0, max(-1.0, (r * r - l1 * l1 - l2 * l2) / (2 * l1 * l2)))
+        for q2 in (math.acos(c), -math.acos(c)):
+            q1 = math.atan2(d[1], d[0]) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+            if limits is not None and not all(
+                    lim is None or any(lim[0] <= q + 2 * math.pi * j <= lim[1] for j in range(-3, 4))
+                    for q, lim in zip((q1, q2), limits)):
+                continue
+            if collision:
+                e = base + l1 * np.array([math.cos(q1), math.sin(q1)])
+                trim = p + (e - p) * 1e-7
+                if any(shapely.relate(shapely.LineString([a, b]), P)[0] != "F"
+                       for a, b in ((base, e), (e, trim))):
+                    continue
+            out[k] = True
+            break
+    return out
+
+
+PLANAR_CASES = {
+    "annulus": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)],
+                    link_collision=False),
+    "collision": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)]),
+    "limits": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)],
+                   joint_limits=[[(-math.pi, 0.5), (-2.5, 2.5)], [None, (0.3, 2.8)],
+                                 [(-1.5, 0.2), None]]),
+    "posed": dict(pose=(0.5, -0.25, 0.4), bases=[(2.5, 2.7), (5, -1), (-1.5, 4)],
+                  links=[(2, 1.5), (2.5, 2), (3, 1)],
+                  joint_limits=[None, [(0.5, 3.0), (-2.8, 2.8)], None]),
+}
+
+
+@pytest.fixture(scope="module")
+def planar_hands(lshape):
+    return {k: Hand.planar(lshape, resolution=512, **kw) for k, kw in PLANAR_CASES.items()}
+
+
+@pytest.mark.parametrize("case", sorted(PLANAR_CASES))
+def test_planar_reach_agrees_with_pointwise_ik(case, planar_hands):
+    h = planar_hands[case]
+    kw = PLANAR_CASES[case]
+    L = h.perimeter
+    u = (np.arange(1400) + 0.37) * (L / 1400)           # dense, off the vertices
+    lims = kw.get("joint_limits")
+    delta = 1e-6 * L
+    for f in (1, 2, 3):
+        base = np.array(kw["bases"][f - 1], float)
+        args = (h.palm_polygon, base, kw["links"][f - 1], None if lims is None else lims[f - 1],
+                kw.get("link_collision", True))
+        truth = oracle_reach(*args, u)
+        got = h.reaches(f, u)
+        # conservative: every sample inside a returned arc is reachable
+        assert not np.any(got & ~truth), (f, u[got & ~truth])
+        # complete up to the bracketing: no reachable sample is left out
+        assert not np.any(truth & ~got), (f, u[truth & ~got])
+        arcs = h.reach_of(f)
+        assert len(arcs)
+        # each endpoint is a transition of the oracle (reachable inside, not outside),
+        # except where an arc continues across the seam
+        lo, hi = arcs[:, 0], arcs[:, 1]
+        inside = np.concatenate([lo + delta, hi - delta])
+        assert oracle_reach(*args, inside).all()
+        seam = arcs[0, 0] == 0.0 and arcs[-1, 1] == L
+        outside = [x - delta for x in lo if not (seam and x == 0.0)] + \
+                  [x + delta for x in hi if not (seam and x == L)]
+        assert not oracle_reach(*args, np.array(outside)).any()
+
+
+def test_planar_annulus_endpoints_are_closed_form(planar_hands):
+    h = planar_hands["annulus"]
+    palm = h.palm_polygon
+    for f in (1, 2, 3):
+        b = np.array(h.kinematics.bases[f - 1])
+        l1, l2 = h.kinematics.links[f - 1]
+        for x in h.reach_of(f).ravel():
+            if x in (0.0, h.perimeter) or np.any(np.isclose(x, palm.cumulative)):
+                continue
+            r = np.linalg.norm(palm.point_at(x) - b)
+            assert min(abs(r - (l1 + l2)), abs(r - abs(l1 - l2))) <= 1e-12 * h.perimeter
+
+
+@pytest.mark.parametrize("case", sorted(PLANAR_CASES))
+def test_ik_lands_on_the_contact_within_limits_and_clear_of_the_object(case, planar_hands):
+    h = planar_hands[case]
+    kw = PLANAR_CASES[case]
+    P = h.palm_polygon.to_shapely()
+    tol = 1e-9 * h.perimeter
+    for f in (1, 2, 3):
+        arcs = h.reach_of(f)
+        us = np.concatenate([arcs.ravel(), [np.mean(a) for a in arcs]])
+        for u in us:
+            q = h.ik(f, u)
+            assert q is not None, (f, u)
+            pts = h.forward(f, q)
+            assert np.linalg.norm(pts[-1] - h.palm_polygon.point_at(u)) <= tol
+            lims = (kw.get("joint_limits") or [None] * 3)[f - 1]
+            for qj, lim in zip(q, lims or [None] * len(q)):
+                if lim is not None:
+                    assert lim[0] <= qj <= lim[1]
+            if kw.get("link_collision", True):
+                for a, b in zip(pts[:-1], pts[1:]):
+                    inner = shapely.LineString([a, b]).intersection(P.buffer(-tol * 10))
+                    assert inner.length <= tol * 10
+    # a point no finger reaches has no solution
+    far = Hand.planar(h.polygon, bases=[(-5, -5), (9, 9), (9, -5)], links=[(1, 1)] * 3,
+                      pose=kw.get("pose", (0, 0, 0)))
+    assert far.reach_of(1).shape == (0, 2) and far.ik(1, 2.0) is None
+
+
+def test_object_pose_rotates_then_translates(lshape):
+    th = 0.7
+    h = Hand.planar(lshape, pose=(3.0, -2.0, th), bases=[(10, 10)] * 3, links=[(1, 1)] * 3)
+    R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    np.testing.assert_allclose(h.palm_polygon.vertices, lshape.vertices @ R.T + [3.0, -2.0])
+    np.testing.assert_allclose(h.palm_polygon.cumulative, lshape.cumulative)
+    assert h.kinematics.pose == (3.0, -2.0, th)
+
+
+def test_three_link_fingers_reach_their_annulus_and_solve_near_its_edge():
+    P = ir.load_shape("builtin:regular-6")
+    links = [(1, 1, 0.8), (0.5, 2, 0.5), (1.5, 0.3, 0.4)]
+    bases = [(0, -2), (2, 1), (-2, 1)]
+    h = Hand.planar(P, bases=bases, links=links, link_collision=False)
+    L = h.perimeter
+    u = np.linspace(0, L, 1201)
+    for f in (1, 2, 3):
+        r = np.hypot(*(h.palm_polygon.point_at(u) - bases[f - 1]).T)
+        r_max = sum(links[f - 1])
+        r_min = max(0.0, 2 * max(links[f - 1]) - r_max)
+        assert np.array_equal(h.reaches(f, u), (r >= r_min) & (r <= r_max))
+        arcs = h.reach_of(f)
+        near_edges = np.concatenate([arcs.ravel(), arcs[:, 0] + 1e-9 * L, arcs[:, 1] - 1e-9 * L])
+        for x in np.concatenate([near_edges, u[h.reaches(f, u)][::10]]):
+            q = h.ik(f, x)
+            assert q is not None and len(q) == 3
+            assert np.linalg.norm(h.forward(f, q)[-1] - h.palm_polygon.point_at(x)) <= 1e-9 * L
+
+
+def test_three_link_fingers_with_limits_and_collisions_are_certified():
+    """Every sample of R_f has an IK solution, checked independently (FK, limits, shapely)."""
+    P = ir.load_shape("builtin:regular-6")
+    lims = [[(0, math.pi), (-1, 1), (-1, 1)], None, [(2, 4), (-2, 0), None]]
+    h = Hand.planar(P, bases=[(0, -2), (2, 1), (-2, 1)],
+                    links=[(1, 1, 0.8), (0.5, 2, 0.5), (1.5, 0.3, 0.4)], joint_limits=lims,
+                    resolution=256, redundancy_samples=8)
+    L = h.perimeter
+    S = h.palm_polygon.to_shapely()
+    u = (np.arange(240) + 0.5) * (L / 240)          # off the vertices (links through a vertex
+    #                                                 touch it only up to rounding)
+    for f in (1, 2):
+        assert h.reach_fraction(f) > 0.05
+        for x in u[h.reaches(f, u)]:
+            q = h.ik(f, x)
+            assert q is not None
+            pts = h.forward(f, q)
+            assert np.linalg.norm(pts[-1] - h.palm_polygon.point_at(x)) <= 1e-9 * L
+            for qj, lim in zip(q, lims[f - 1] or [None] * 3):
+                assert lim is None or lim[0] <= qj <= lim[1]
+            trim = pts[-1] + (pts[-2] - pts[-1]) * 1e-7
+            segs = list(zip(pts[:-2], pts[1:-1])) + [(pts[-2], trim)]
+            assert all(shapely.relate(shapely.LineString([a, b]), S)[0] == "F" for a, b in segs)
+
+
+def test_planar_hand_with_forbidden_arcs_and_separation(lshape):
+    h = Hand.planar(lshape, forbidden=[(13.0, 1.0)], min_separation=0.5,
+                    **PLANAR_CASES["annulus"])
+    free = Hand.planar(lshape, **PLANAR_CASES["annulus"])
+    for f in (1, 2, 3):
+        np.testing.assert_array_equal(h.base_reach_of(f), free.reach_of(f))
+        assert not h.reaches(f, [13.5, 0.0, 0.5]).any()
+    assert h.min_separation == 0.5 and h.kind == "planar" and not h.is_free
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(links=[(1, -1), (1, 1), (1, 1)]), r"link 2 of finger 1 must have a positive length, got -1"),
+    (dict(links=[(1, 1), (0, 1), (1, 1)]), r"link 1 of finger 2 must have a positive length"),
+    (dict(links=[(1, 1), (1, 1)]), r"links must list 3 fingers"),
+    (dict(links=[(1, 1), (1,), (1, 1)]), r"finger 2 must have 2 or 3 link lengths, got \(1,\)"),
+    (dict(links=[(1, 1), (1, 1), (1, 1, 1, 1)]), r"finger 3 must have 2 or 3 link lengths"),
+    (dict(links=[(1, float("nan")), (1, 1), (1, 1)]), r"link 2 of finger 1 must be finite, got nan"),
+    (dict(bases=[(5, 5), (5, 5)]), r"bases must list 3 fingers"),
+    (dict(bases=[(5, 5), (5, 5), (5,)]), r"the base of finger 3 must be an \(x, y\) pair"),
+    (dict(bases=[(5, 5), (5, float("inf")), (5, 5)]), r"the base of finger 2 must be finite"),
+    (dict(bases=[(5, 5), (0.5, 0.5), (5, 5)]),
+     r"the base of finger 2 \[0.5, 0.5\] is inside the object"),
+    (dict(bases=[(2.0, 0.5), (5, 5), (5, 5)]), r"the base of finger 1 \[2.0, 0.5\] is inside"),
+    (dict(bases=[(5, 5), (5, 5), (5, 5)], pose=(4, 4, 0)), r"the base of finger 1 .* is inside"),
+    (dict(pose=(0, 0)), r"pose must be \(x, y, theta\)"),
+    (dict(pose=(0, 0, float("nan"))), r"pose\[2\] must be finite"),
+    (dict(joint_limits=[None, None]), r"joint_limits must list 3 fingers"),
+    (dict(joint_limits=[[(0, 1)], None, None]), r"finger 1 has 2 joints; its joint limits must"),
+    (dict(joint_limits=[[(1, 0), None], None, None]),
+     r"the limit of joint 1 of finger 1 has lo > hi: \[1.0, 0.0\]"),
+    (dict(joint_limits=[None, [None, (0, float("nan"))], None]),
+     r"the limit of joint 2 of finger 2 must be finite"),
+    (dict(link_collision="yes"), r"link_collision must be True or False"),
+    (dict(resolution=4), r"resolution must be an integer >= 16, got 4"),
+    (dict(redundancy_samples=0), r"redundancy_samples must be an integer >= 1"),
+    (dict(min_separation=2.0), r"min_separation must be < L/3 = 2"),
+    (dict(min_separation=-1.0), r"min_separation must be >= 0"),
+    (dict(forbidden=[(0, 7)]), r"arc 0 of forbidden arcs \[0.0, 7.0\] is outside"),
+])
+def test_bad_planar_hands_are_refused(kwargs, match, rect):
+    base = dict(bases=[(1, -1), (3, 0.5), (1, 2)], links=[(1, 1)] * 3)
+    with pytest.raises(InvalidInputError, match=match):
+        Hand.planar(rect, **{**base, **kwargs})
+
+
+def test_planar_queries_check_their_arguments(planar_hands):
+    h = planar_hands["annulus"]
+    with pytest.raises(InvalidInputError, match=r"unknown finger 0"):
+        h.ik(0, 1.0)
+    with pytest.raises(InvalidInputError, match=r"u must be finite, got nan"):
+        h.ik(1, float("nan"))
+    with pytest.raises(InvalidInputError, match=r"finger 1 has 2 joints; expected 2 finite angles"):
+        h.forward(1, (0.1, 0.2, 0.3))
+    with pytest.raises(InvalidInputError, match=r"ik needs a planar hand"):
+        Hand.free(perimeter=6).ik(1, 1.0)
+
+
+def test_a_planar_hand_binds_to_another_object(rect, planar_hands):
+    h = planar_hands["annulus"]
+    assert h.bind(h.polygon) is h and h.bind(h.perimeter) is h
+    r = Hand.planar(rect, bases=[(1, -1), (3, 0.5), (1, 2)], links=[(1, 1)] * 3,
+                    link_collision=False)
+    big = r.bind(rect.transformed(scale=1.2))
+    assert big.perimeter == pytest.approx(7.2) and big.kinematics == r.kinematics
+    with pytest.raises(InvalidInputError, match=r"needs the polygon itself"):
+        r.bind(7.2)
+
+
+# ---------------------------------------------------------------------- JSON
+def test_arcs_hand_json_round_trip(tmp_path, rect):
+    h = Hand({1: [(5, 1)], 3: [(2, 4)]}, forbidden=[(3, 3.5)], min_separation=0.25,
+             perimeter=6.0)
+    d = h.to_dict()
+    assert d == {"format": HAND_FORMAT, "kind": "arcs",
+                 "reach": {"1": [[0.0, 1.0], [5.0, 6.0]], "3": [[2.0, 4.0]]},
+                 "forbidden": [[3.0, 3.5]], "min_separation": 0.25, "perimeter": 6.0}
+    path = tmp_path / "hand.json"
+    h.to_json(path)
+    back = Hand.from_file(path, rect)
+    assert back.to_dict() == d
+    for f in (1, 2, 3):
+        np.testing.assert_array_equal(back.reach_of(f), h.reach_of(f))
+    assert Hand.from_json(json.dumps(d)).perimeter == 6.0          # the recorded perimeter
+    unbound = Hand({2: [(5, 1)]}, min_separation=0.5)
+    assert Hand.from_dict(unbound.to_dict()).to_dict() == unbound.to_dict()
+    assert Hand.from_dict(unbound.to_dict(), rect).reach_of(2).tolist() == [[0, 1], [5, 6]]
+
+
+def test_planar_hand_json_round_trip_in_degrees(tmp_path, lshape, planar_hands):
+    h = planar_hands["limits"]
+    d = h.to_dict()
+    assert d["kind"] == "planar" and d["angle_unit"] == "degrees"
+    assert d["joint_limits"][0][0] == pytest.approx([-180.0, math.degrees(0.5)])
+    assert d["joint_limits"][1][0] is None
+    path = tmp_path / "hand.json"
+    h.to_json(path)
+    back = Hand.from_file(path, lshape)
+    for f in (1, 2, 3):
+        np.testing.assert_allclose(back.reach_of(f), h.reach_of(f), atol=1e-9 * h.perimeter)
+    for a, b in zip(back.kinematics.joint_limits, h.kinematics.joint_limits):
+        for x, y in zip(a, b):
+            assert (x is None and y is None) or np.allclose(x, y, rtol=1e-14)
+    posed = planar_hands["posed"]
+    assert posed.to_dict()["pose"] == pytest.approx([0.5, -0.25, math.degrees(0.4)])
+    rad = {**posed.to_dict(), "angle_unit": "radians", "pose": [0.5, -0.25, 0.4],
+           "joint_limits": [None, [[0.5, 3.0], [-2.8, 2.8]], None]}
+    np.testing.assert_allclose(Hand.from_dict(rad, lshape).reach_of(2), posed.reach_of(2),
+                               atol=1e-9 * posed.perimeter)
+
+
+@pytest.mark.parametrize("data, match", [
+    ([], r"a hand file holds a JSON object, got list"),
+    ({"format": "icr-regrasp-hand/2"}, r"format must be 'icr-regrasp-hand/1', got 'icr-regrasp-hand/2'"),
+    ({"format": HAND_FORMAT, "kind": "magic"}, r"kind must be 'arcs' or 'planar', got 'magic'"),
+    ({"format": HAND_FORMAT, "reech": {}}, r"unknown keys for a 'arcs' hand: \['reech'\]"),
+    ({"format": HAND_FORMAT, "reach": {"4": [[0, 1]]}}, r"unknown finger '4' in reach"),
+    ({"format": HAND_FORMAT, "reach": [[0, 1]]}, r"reach must be an object"),
+    ({"format": HAND_FORMAT, "reach": {"1": [[0, 7]]}}, r"arc 0 of finger 1 \[0.0, 7.0\] is outside"),
+    ({"format": HAND_FORMAT, "reach": {"1": [[0, "x"]]}}, r"must be a number, got 'x'"),
+    ({"format": HAND_FORMAT, "min_separation": 3}, r"min_separation must be < L/3"),
+    ({"format": HAND_FORMAT, "perimeter": 7.0}, r"made for an object of perimeter 7.0"),
+    ({"format": HAND_FORMAT, "kind": "planar", "bases": [], "links": []}, r"needs 'pose'"),
+    ({"format": HAND_FORMAT, "kind": "planar", "pose": [0, 0, 0], "bases": [[5, 5]] * 3,
+      "links": [[1, 1]] * 3, "angle_unit": "grad"}, r"angle_unit must be 'degrees' or 'radians'"),
+    ({"format": HAND_FORMAT, "kind": "planar", "pose": [0, 0, 0], "bases": [[5, 5]] * 3,
+      "links": [[1, -1]] * 3}, r"link 2 of finger 1 must have a positive length"),
+])
+def test_bad_hand_files_are_refused(data, match, rect, tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(InvalidInputError, match=match) as info:
+        Hand.from_file(path, rect)
+    assert str(info.value).startswith(str(path)) and "\n" not in str(info.value)
+
+
+def test_unreadable_hand_files_are_refused(tmp_path, rect):
+    with pytest.raises(InvalidInputError, match=r"hand file not found"):
+        Hand.from_file(tmp_path / "nope.json", rect)
+    p = tmp_path / "broken.json"
+    p.write_text("{not json")
+    with pytest.raises(InvalidInputError, match=r"broken.json: not valid JSON"):
+        Hand.from_file(p, rect)
+    planar = {"format": HAND_FORMAT, "kind": "planar", "pose": [0, 0, 0],
+              "bases": [[5, 5]] * 3, "links": [[1, 1]] * 3}
+    with pytest.raises(InvalidInputError, match=r"a planar hand needs the object"):
+        Hand.from_dict(planar)
+
+
+def test_hand_is_exported():
+    assert ir.Hand is Hand and ir.circular_distance is circular_distance
