@@ -643,9 +643,14 @@ class Hand:
         if len(q) == 0:
             return np.zeros(0, dtype=bool)
         pts = self._chain_points(f, q)
-        segs = np.stack([pts[:, :-1], pts[:, 1:]], axis=2).reshape(-1, 2, 2)
-        hit = shapely.intersects(shapely.linestrings(segs), self._shrunk)
-        return ~hit.reshape(len(q), -1).any(axis=1)
+        clear = np.ones(len(q), dtype=bool)
+        for j in range(pts.shape[1] - 2, -1, -1):       # the tip link first: it hits most often
+            k = np.flatnonzero(clear)
+            if not len(k):
+                break
+            segs = shapely.linestrings(np.stack([pts[k, j], pts[k, j + 1]], axis=1))
+            clear[k[shapely.intersects(segs, self._shrunk)]] = False
+        return clear
 
     def _feasible(self, f, u):
         """Point-wise reachability of arc lengths ``u`` by finger ``f`` (limits and collisions)."""
@@ -655,13 +660,14 @@ class Hand:
             return ok.any(axis=1)
         found = np.zeros(len(p), dtype=bool)
         C = cand.shape[1]
-        step = 8  # candidate columns tested together (fewer shapely calls)
-        for c0 in range(0, C, step):
+        c0, step = 0, 1
+        while c0 < C:  # columns in growing batches: most points are settled by the first ones
             sub = ok[:, c0:c0 + step] & ~found[:, None]
             rows, cols = np.nonzero(sub)
             if len(rows):
                 clear = self._clear(f, cand[rows, c0 + cols])
                 found[rows[clear]] = True
+            c0, step = c0 + step, min(2 * step, 16)
         return found
 
     def _kinematic_reach(self, f):
@@ -760,6 +766,15 @@ class Hand:
         except (OSError, UnicodeDecodeError) as err:
             raise InvalidInputError(f"cannot read hand file {str(p)!r}: {err}") from err
         return cls.from_json(text, polygon, source=str(p), tolerance=tolerance)
+
+    def __eq__(self, other):
+        """Hands are equal when their ``to_dict()`` descriptions are."""
+        if not isinstance(other, Hand):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    def __hash__(self):
+        return hash(json.dumps(self.to_dict(), sort_keys=True))
 
     def __repr__(self) -> str:
         if self._L is None:

@@ -442,7 +442,8 @@ def test_arcs_hand_json_round_trip(tmp_path, rect):
     path = tmp_path / "hand.json"
     h.to_json(path)
     back = Hand.from_file(path, rect)
-    assert back.to_dict() == d
+    assert back.to_dict() == d and back == h and hash(back) == hash(h)
+    assert back != h.bind(12.0) and back != Hand.free(perimeter=6.0)
     for f in (1, 2, 3):
         np.testing.assert_array_equal(back.reach_of(f), h.reach_of(f))
     assert Hand.from_json(json.dumps(d)).perimeter == 6.0          # the recorded perimeter
