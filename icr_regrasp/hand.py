@@ -727,9 +727,23 @@ class Hand:
             out["perimeter"] = self._L
         return out
 
-    def to_json(self, path=None, *, indent=2) -> str:
-        """The hand as JSON text; also written to ``path`` when given."""
-        text = json.dumps(self.to_dict(), indent=indent)
+    def to_json(self, path=None) -> str:
+        """The hand as JSON text (one field a line); also written to ``path`` when given.
+
+        Examples
+        --------
+        >>> print(Hand({1: [(5, 1)]}, perimeter=6).to_json())
+        {
+          "format": "icr-regrasp-hand/1",
+          "kind": "arcs",
+          "reach": {"1": [[0.0, 1.0], [5.0, 6.0]]},
+          "forbidden": [],
+          "min_separation": 0.0,
+          "perimeter": 6.0
+        }
+        """
+        fields = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in self.to_dict().items()]
+        text = "{\n" + ",\n".join(fields) + "\n}"
         if path is not None:
             Path(os.fspath(path)).write_text(text + "\n", encoding="utf-8")
         return text
