@@ -217,6 +217,27 @@ class Hand:
     def __setattr__(self, name, value):
         raise AttributeError(f"a Hand is immutable; cannot set {name!r}")
 
+    def __getstate__(self):
+        state = {k: getattr(self, k) for k in self.__slots__}
+        for k, v in state.items():
+            if isinstance(v, MappingProxyType):
+                state[k] = dict(v)
+        return state
+
+    def __setstate__(self, state):
+        import shapely
+
+        for k, v in state.items():
+            object.__setattr__(self, k, MappingProxyType(v) if isinstance(v, dict) else v)
+        for k in ("_base", "_reach"):
+            if state[k] is not None:
+                for a in state[k].values():
+                    a.setflags(write=False)
+        if state["_forb"] is not None:
+            state["_forb"].setflags(write=False)
+        if state["_shrunk"] is not None:
+            shapely.prepare(state["_shrunk"])
+
     def __delattr__(self, name):
         raise AttributeError(f"a Hand is immutable; cannot delete {name!r}")
 

@@ -512,5 +512,22 @@ def test_unreadable_hand_files_are_refused(tmp_path, rect):
         Hand.from_dict(planar)
 
 
+def test_hands_pickle_and_copy(planar_hands):
+    import copy
+    import pickle
+
+    for h in (Hand({1: [(5, 1)]}, forbidden=[(2, 3)], perimeter=6.0), Hand.free(),
+              planar_hands["limits"]):
+        for back in (pickle.loads(pickle.dumps(h)), copy.deepcopy(h)):
+            assert back == h and back.kind == h.kind
+            if h.is_bound:
+                np.testing.assert_array_equal(back.reach_of(1), h.reach_of(1))
+                assert not back.reach_of(1).flags.writeable
+            if h.kind == "planar":
+                assert back.ik(1, 5.0) == h.ik(1, 5.0)
+            with pytest.raises(AttributeError):
+                back._d = 3.0
+
+
 def test_hand_is_exported():
     assert ir.Hand is Hand and ir.circular_distance is circular_distance
