@@ -34,10 +34,10 @@ from types import MappingProxyType
 import numpy as np
 
 from .errors import InvalidInputError
-from .polygon import Polygon, load_shape
+from .polygon import load_shape
 from .tolerance import DEFAULT_TOLERANCE, Tolerance
 
-__all__ = ["Hand", "PlanarKinematics", "circular_distance", "FINGERS", "HAND_FORMAT"]
+__all__ = ["FINGERS", "HAND_FORMAT", "Hand", "PlanarKinematics", "circular_distance"]
 
 FINGERS = (1, 2, 3)
 """The names of the three fingers."""
@@ -158,8 +158,8 @@ class Hand:
     True
     """
 
-    __slots__ = ("_given", "_given_forbidden", "_d", "_L", "_tol", "_base", "_forb", "_reach",
-                 "_kin", "_polygon", "_palm", "_shrunk")
+    __slots__ = ("_L", "_base", "_d", "_forb", "_given", "_given_forbidden", "_kin", "_palm",
+                 "_polygon", "_reach", "_shrunk", "_tol")
 
     def __init__(self, reach=None, *, forbidden=(), min_separation=0.0, perimeter=None,
                  tolerance=DEFAULT_TOLERANCE):
@@ -242,7 +242,7 @@ class Hand:
         raise AttributeError(f"a Hand is immutable; cannot delete {name!r}")
 
     @classmethod
-    def free(cls, *, perimeter=None, tolerance=DEFAULT_TOLERANCE) -> "Hand":
+    def free(cls, *, perimeter=None, tolerance=DEFAULT_TOLERANCE) -> Hand:
         """Three free-flying point fingers: each reaches everywhere, no separation.
 
         Examples
@@ -252,7 +252,7 @@ class Hand:
         """
         return cls(None, perimeter=perimeter, tolerance=tolerance)
 
-    def bind(self, polygon) -> "Hand":
+    def bind(self, polygon) -> Hand:
         """This hand for an object: a :class:`~icr_regrasp.polygon.Polygon` (or its perimeter).
 
         An arcs hand is normalised and validated against the perimeter L; a
@@ -291,7 +291,7 @@ class Hand:
     @classmethod
     def planar(cls, polygon, *, bases, links, pose=(0.0, 0.0, 0.0), joint_limits=None,
                link_collision=True, forbidden=(), min_separation=0.0, resolution=2048,
-               redundancy_samples=16, tolerance=None) -> "Hand":
+               redundancy_samples=16, tolerance=None) -> Hand:
         """Three planar serial fingers of two or three links, with bases in the palm frame.
 
         Parameters
@@ -770,7 +770,7 @@ class Hand:
         return text
 
     @classmethod
-    def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None) -> "Hand":
+    def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None) -> Hand:
         """Read an ``icr-regrasp-hand/1`` dict; bound to ``polygon`` when given.
 
         A planar hand needs ``polygon``.  A ``perimeter`` recorded in the data
@@ -779,7 +779,7 @@ class Hand:
         return _from_dict(cls, data, polygon, source, tolerance)
 
     @classmethod
-    def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None) -> "Hand":
+    def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None) -> Hand:
         """Parse an ``icr-regrasp-hand/1`` JSON text (see :meth:`from_dict`)."""
         try:
             data = json.loads(text)
@@ -791,7 +791,7 @@ class Hand:
         return cls.from_dict(data, polygon, source=source, tolerance=tolerance)
 
     @classmethod
-    def from_file(cls, path, polygon=None, *, tolerance=None) -> "Hand":
+    def from_file(cls, path, polygon=None, *, tolerance=None) -> Hand:
         """Read a hand file (``icr-regrasp-hand/1`` JSON; see :meth:`from_dict`)."""
         p = Path(os.fspath(path))
         try:
@@ -1081,7 +1081,7 @@ def _bracket(feasible, arcs, h, eps):
     """Reachable sub-arcs of ``arcs``: grid of step ≤ h, bisection to eps, rounded inward."""
     grids, owner = [], []
     for k, (a, b) in enumerate(arcs):
-        n = max(8, int(math.ceil((b - a) / h)))
+        n = max(8, math.ceil((b - a) / h))
         grids.append(np.linspace(a, b, n + 1))
         owner.append(np.full(n + 1, k))
     u = np.concatenate(grids)
@@ -1142,11 +1142,11 @@ def _from_dict(cls, data, polygon, source, tolerance):
     tol = tolerance if tolerance is not None else (poly.tolerance if poly is not None
                                                    else DEFAULT_TOLERANCE)
     recorded = data.get("perimeter")
-    if recorded is not None and poly is not None:
-        if not _is_number(recorded) or abs(float(recorded) - poly.perimeter) > tol.length(
-                poly.perimeter):
-            raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
-                      f"this object's is {poly.perimeter:.12g}")
+    if recorded is not None and poly is not None and (
+            not _is_number(recorded)
+            or abs(float(recorded) - poly.perimeter) > tol.length(poly.perimeter)):
+        raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
+                  f"this object's is {poly.perimeter:.12g}")
     try:
         if kind == "arcs":
             reach = data.get("reach", {})

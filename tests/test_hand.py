@@ -1,5 +1,6 @@
 """Hands: reachable arcs, forbidden arcs, separation, planar kinematics, the hand JSON format."""
 
+import itertools
 import json
 import math
 
@@ -147,27 +148,27 @@ def test_separation_is_checked_against_the_perimeter():
 
 # -------------------------------------------------------------------- errors
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(reach={4: [(0, 1)]}), r"unknown finger 4; the fingers are 1, 2, 3"),
-    (dict(reach={0: [(0, 1)]}), r"unknown finger 0"),
-    (dict(reach={"1": [(0, 1)]}), r"unknown finger '1'"),
-    (dict(reach={True: [(0, 1)]}), r"unknown finger True"),
-    (dict(reach=[(0, 1)]), r"reach must be a mapping"),
-    (dict(reach={1: [(0, 1, 2)]}), r"arc 0 of finger 1 must be a \(start, end\) pair"),
-    (dict(reach={1: "01"}), r"finger 1 must be a list of \(start, end\) pairs"),
-    (dict(reach={1: [(0, float("nan"))]}), r"the end of arc 0 of finger 1 must be finite, got nan"),
-    (dict(reach={2: [(float("inf"), 1)]}), r"the start of arc 0 of finger 2 must be finite"),
-    (dict(reach={2: [(0, "a")]}), r"must be a number, got 'a'"),
-    (dict(reach={1: [(0, 1), (-0.5, 2)]}, perimeter=6.0),
+    ({"reach": {4: [(0, 1)]}}, r"unknown finger 4; the fingers are 1, 2, 3"),
+    ({"reach": {0: [(0, 1)]}}, r"unknown finger 0"),
+    ({"reach": {"1": [(0, 1)]}}, r"unknown finger '1'"),
+    ({"reach": {True: [(0, 1)]}}, r"unknown finger True"),
+    ({"reach": [(0, 1)]}, r"reach must be a mapping"),
+    ({"reach": {1: [(0, 1, 2)]}}, r"arc 0 of finger 1 must be a \(start, end\) pair"),
+    ({"reach": {1: "01"}}, r"finger 1 must be a list of \(start, end\) pairs"),
+    ({"reach": {1: [(0, float("nan"))]}}, r"the end of arc 0 of finger 1 must be finite, got nan"),
+    ({"reach": {2: [(float("inf"), 1)]}}, r"the start of arc 0 of finger 2 must be finite"),
+    ({"reach": {2: [(0, "a")]}}, r"must be a number, got 'a'"),
+    ({"reach": {1: [(0, 1), (-0.5, 2)]}, "perimeter": 6.0},
      r"arc 1 of finger 1 \[-0.5, 2.0\] is outside \[0, L\] = \[0, 6\]"),
-    (dict(reach={3: [(5, 6.5)]}, perimeter=6.0), r"arc 0 of finger 3 \[5.0, 6.5\] is outside"),
-    (dict(forbidden=[(7, 1)], perimeter=6.0), r"arc 0 of forbidden arcs \[7.0, 1.0\] is outside"),
-    (dict(forbidden=[(0, float("nan"))]), r"forbidden arcs must be finite"),
-    (dict(min_separation=-0.1), r"min_separation must be >= 0, got -0.1"),
-    (dict(min_separation=float("nan")), r"min_separation must be finite, got nan"),
-    (dict(min_separation=None), r"min_separation must be a number, got None"),
-    (dict(perimeter=0.0), r"perimeter must be > 0, got 0.0"),
-    (dict(perimeter=float("inf")), r"perimeter must be finite"),
-    (dict(tolerance=1e-9), r"tolerance must be a Tolerance"),
+    ({"reach": {3: [(5, 6.5)]}, "perimeter": 6.0}, r"arc 0 of finger 3 \[5.0, 6.5\] is outside"),
+    ({"forbidden": [(7, 1)], "perimeter": 6.0}, r"arc 0 of forbidden arcs \[7.0, 1.0\] is outside"),
+    ({"forbidden": [(0, float("nan"))]}, r"forbidden arcs must be finite"),
+    ({"min_separation": -0.1}, r"min_separation must be >= 0, got -0.1"),
+    ({"min_separation": float("nan")}, r"min_separation must be finite, got nan"),
+    ({"min_separation": None}, r"min_separation must be a number, got None"),
+    ({"perimeter": 0.0}, r"perimeter must be > 0, got 0.0"),
+    ({"perimeter": float("inf")}, r"perimeter must be finite"),
+    ({"tolerance": 1e-9}, r"tolerance must be a Tolerance"),
 ])
 def test_bad_arcs_hands_are_refused(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):
@@ -220,15 +221,15 @@ def oracle_reach(palm, base, links, limits, collision, u):
 
 
 PLANAR_CASES = {
-    "annulus": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)],
-                    link_collision=False),
-    "collision": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)]),
-    "limits": dict(bases=[(2.5, 2.5), (5, -1), (-1, 4)], links=[(2, 1.5), (2.5, 2), (3, 1)],
-                   joint_limits=[[(-math.pi, 0.5), (-2.5, 2.5)], [None, (0.3, 2.8)],
-                                 [(-1.5, 0.2), None]]),
-    "posed": dict(pose=(0.5, -0.25, 0.4), bases=[(2.5, 2.7), (5, -1), (-1.5, 4)],
-                  links=[(2, 1.5), (2.5, 2), (3, 1)],
-                  joint_limits=[None, [(0.5, 3.0), (-2.8, 2.8)], None]),
+    "annulus": {"bases": [(2.5, 2.5), (5, -1), (-1, 4)], "links": [(2, 1.5), (2.5, 2), (3, 1)],
+                    "link_collision": False},
+    "collision": {"bases": [(2.5, 2.5), (5, -1), (-1, 4)], "links": [(2, 1.5), (2.5, 2), (3, 1)]},
+    "limits": {"bases": [(2.5, 2.5), (5, -1), (-1, 4)], "links": [(2, 1.5), (2.5, 2), (3, 1)],
+                   "joint_limits": [[(-math.pi, 0.5), (-2.5, 2.5)], [None, (0.3, 2.8)],
+                                 [(-1.5, 0.2), None]]},
+    "posed": {"pose": (0.5, -0.25, 0.4), "bases": [(2.5, 2.7), (5, -1), (-1.5, 4)],
+                  "links": [(2, 1.5), (2.5, 2), (3, 1)],
+                  "joint_limits": [None, [(0.5, 3.0), (-2.8, 2.8)], None]},
 }
 
 
@@ -300,7 +301,7 @@ def test_ik_lands_on_the_contact_within_limits_and_clear_of_the_object(case, pla
                 if lim is not None:
                     assert lim[0] <= qj <= lim[1]
             if kw.get("link_collision", True):
-                for a, b in zip(pts[:-1], pts[1:]):
+                for a, b in itertools.pairwise(pts):
                     inner = shapely.LineString([a, b]).intersection(P.buffer(-tol * 10))
                     assert inner.length <= tol * 10
     # a point no finger reaches has no solution
@@ -359,7 +360,7 @@ def test_three_link_fingers_with_limits_and_collisions_are_certified():
             for qj, lim in zip(q, lims[f - 1] or [None] * 3):
                 assert lim is None or lim[0] <= qj <= lim[1]
             trim = pts[-1] + (pts[-2] - pts[-1]) * 1e-7
-            segs = list(zip(pts[:-2], pts[1:-1])) + [(pts[-2], trim)]
+            segs = [*itertools.pairwise(pts[:-1]), (pts[-2], trim)]
             assert all(shapely.relate(shapely.LineString([a, b]), S)[0] == "F" for a, b in segs)
 
 
@@ -374,36 +375,36 @@ def test_planar_hand_with_forbidden_arcs_and_separation(lshape):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(links=[(1, -1), (1, 1), (1, 1)]), r"link 2 of finger 1 must have a positive length, got -1"),
-    (dict(links=[(1, 1), (0, 1), (1, 1)]), r"link 1 of finger 2 must have a positive length"),
-    (dict(links=[(1, 1), (1, 1)]), r"links must list 3 fingers"),
-    (dict(links=[(1, 1), (1,), (1, 1)]), r"finger 2 must have 2 or 3 link lengths, got \(1,\)"),
-    (dict(links=[(1, 1), (1, 1), (1, 1, 1, 1)]), r"finger 3 must have 2 or 3 link lengths"),
-    (dict(links=[(1, float("nan")), (1, 1), (1, 1)]), r"link 2 of finger 1 must be finite, got nan"),
-    (dict(bases=[(5, 5), (5, 5)]), r"bases must list 3 fingers"),
-    (dict(bases=[(5, 5), (5, 5), (5,)]), r"the base of finger 3 must be an \(x, y\) pair"),
-    (dict(bases=[(5, 5), (5, float("inf")), (5, 5)]), r"the base of finger 2 must be finite"),
-    (dict(bases=[(5, 5), (0.5, 0.5), (5, 5)]),
+    ({"links": [(1, -1), (1, 1), (1, 1)]}, r"link 2 of finger 1 must have a positive length, got -1"),
+    ({"links": [(1, 1), (0, 1), (1, 1)]}, r"link 1 of finger 2 must have a positive length"),
+    ({"links": [(1, 1), (1, 1)]}, r"links must list 3 fingers"),
+    ({"links": [(1, 1), (1,), (1, 1)]}, r"finger 2 must have 2 or 3 link lengths, got \(1,\)"),
+    ({"links": [(1, 1), (1, 1), (1, 1, 1, 1)]}, r"finger 3 must have 2 or 3 link lengths"),
+    ({"links": [(1, float("nan")), (1, 1), (1, 1)]}, r"link 2 of finger 1 must be finite, got nan"),
+    ({"bases": [(5, 5), (5, 5)]}, r"bases must list 3 fingers"),
+    ({"bases": [(5, 5), (5, 5), (5,)]}, r"the base of finger 3 must be an \(x, y\) pair"),
+    ({"bases": [(5, 5), (5, float("inf")), (5, 5)]}, r"the base of finger 2 must be finite"),
+    ({"bases": [(5, 5), (0.5, 0.5), (5, 5)]},
      r"the base of finger 2 \[0.5, 0.5\] is inside the object"),
-    (dict(bases=[(2.0, 0.5), (5, 5), (5, 5)]), r"the base of finger 1 \[2.0, 0.5\] is inside"),
-    (dict(bases=[(5, 5), (5, 5), (5, 5)], pose=(4, 4, 0)), r"the base of finger 1 .* is inside"),
-    (dict(pose=(0, 0)), r"pose must be \(x, y, theta\)"),
-    (dict(pose=(0, 0, float("nan"))), r"pose\[2\] must be finite"),
-    (dict(joint_limits=[None, None]), r"joint_limits must list 3 fingers"),
-    (dict(joint_limits=[[(0, 1)], None, None]), r"finger 1 has 2 joints; its joint limits must"),
-    (dict(joint_limits=[[(1, 0), None], None, None]),
+    ({"bases": [(2.0, 0.5), (5, 5), (5, 5)]}, r"the base of finger 1 \[2.0, 0.5\] is inside"),
+    ({"bases": [(5, 5), (5, 5), (5, 5)], "pose": (4, 4, 0)}, r"the base of finger 1 .* is inside"),
+    ({"pose": (0, 0)}, r"pose must be \(x, y, theta\)"),
+    ({"pose": (0, 0, float("nan"))}, r"pose\[2\] must be finite"),
+    ({"joint_limits": [None, None]}, r"joint_limits must list 3 fingers"),
+    ({"joint_limits": [[(0, 1)], None, None]}, r"finger 1 has 2 joints; its joint limits must"),
+    ({"joint_limits": [[(1, 0), None], None, None]},
      r"the limit of joint 1 of finger 1 has lo > hi: \[1.0, 0.0\]"),
-    (dict(joint_limits=[None, [None, (0, float("nan"))], None]),
+    ({"joint_limits": [None, [None, (0, float("nan"))], None]},
      r"the limit of joint 2 of finger 2 must be finite"),
-    (dict(link_collision="yes"), r"link_collision must be True or False"),
-    (dict(resolution=4), r"resolution must be an integer >= 16, got 4"),
-    (dict(redundancy_samples=0), r"redundancy_samples must be an integer >= 1"),
-    (dict(min_separation=2.0), r"min_separation must be < L/3 = 2"),
-    (dict(min_separation=-1.0), r"min_separation must be >= 0"),
-    (dict(forbidden=[(0, 7)]), r"arc 0 of forbidden arcs \[0.0, 7.0\] is outside"),
+    ({"link_collision": "yes"}, r"link_collision must be True or False"),
+    ({"resolution": 4}, r"resolution must be an integer >= 16, got 4"),
+    ({"redundancy_samples": 0}, r"redundancy_samples must be an integer >= 1"),
+    ({"min_separation": 2.0}, r"min_separation must be < L/3 = 2"),
+    ({"min_separation": -1.0}, r"min_separation must be >= 0"),
+    ({"forbidden": [(0, 7)]}, r"arc 0 of forbidden arcs \[0.0, 7.0\] is outside"),
 ])
 def test_bad_planar_hands_are_refused(kwargs, match, rect):
-    base = dict(bases=[(1, -1), (3, 0.5), (1, 2)], links=[(1, 1)] * 3)
+    base = {"bases": [(1, -1), (3, 0.5), (1, 2)], "links": [(1, 1)] * 3}
     with pytest.raises(InvalidInputError, match=match):
         Hand.planar(rect, **{**base, **kwargs})
 
