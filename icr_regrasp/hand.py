@@ -341,9 +341,15 @@ class Hand:
         those arcs further: every arc is sampled on a grid of step
         ``L / resolution``, each change between reachable and unreachable
         neighbours is bisected to ``tolerance.length(L)``, and the endpoint
-        kept is the reachable end of the final bracket (rounded inward).  A
-        reachable or unreachable stretch shorter than a grid step between two
-        samples of the other kind is not resolved.
+        kept is the reachable end of the final bracket (rounded inward).  For
+        two-link fingers the samples also include the places where a joint
+        meets a limit, link 1 sweeps over a vertex or its end crosses an
+        edge, link 2 is parallel to the tip's edge, or the tip passes a vertex
+        (all circle–segment roots) and the middle of every
+        stretch between two of them, so those events are never missed however
+        coarse the grid.  Otherwise (link 2 sweeping over a vertex, and
+        three-link fingers) a reachable or unreachable stretch shorter than a
+        grid step between two samples of the other kind is not resolved.
 
         Examples
         --------
@@ -704,7 +710,54 @@ class Hand:
         arcs = _normalise(arcs, L, eps, f"finger {f}", check=False)
         if not kin.needs_bracketing or not len(arcs):
             return arcs
-        return _bracket(lambda u: self._feasible(f, u), arcs, L / kin.resolution, eps)
+        knots = self._knots(f)
+        return _bracket(lambda u: self._feasible(f, u), arcs, L / kin.resolution, eps, knots)
+
+    def _knots(self, f):
+        """Arc lengths where the reachability of a two-link finger may change (closed form).
+
+        Every event that is a fixed angle θ of joint 1 puts the tip on the
+        circle of radius l2 about ``b + l1·(cos θ, sin θ)``: joint 1 at a limit;
+        with collisions, link 1 sweeping over a vertex (θ towards the vertex)
+        or its end crossing an edge.  Joint 2 at a limit θ puts the tip on the
+        circle of radius ``sqrt(l1² + l2² + 2·l1·l2·cos θ)`` about ``b``.  With
+        collisions, link 2 parallel to the edge the tip is on (the tip on the
+        circle of radius l1 about ``b ± l2·t_i``, on edge i only), and the tip
+        passing a vertex, are events too.  Not covered: link 2 sweeping over
+        a vertex (left to the grid).  Three-link fingers have no knots.
+        """
+        kin = self._kin
+        links = kin.links[f - 1]
+        if len(links) != 2:
+            return np.zeros(0)
+        palm = self._palm
+        l1, l2 = links
+        b = np.asarray(kin.bases[f - 1], float)
+        angles, radii = [], []
+        for j, lim in enumerate(kin.joint_limits[f - 1]):
+            if lim is None or lim[1] - lim[0] >= _TWO_PI:
+                continue
+            if j == 0:
+                angles += list(lim)
+            else:
+                radii += [math.sqrt(max(0.0, l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(th)))
+                          for th in lim]
+        out = [np.zeros(0)]
+        if kin.link_collision:
+            d = palm.vertices - b
+            near = np.hypot(d[:, 0], d[:, 1]) <= l1
+            angles += np.arctan2(d[near, 1], d[near, 0]).tolist()
+            elbows = _circle_crossings(palm, [b], [l1])
+            e = palm.point_at(elbows) - b if len(elbows) else np.zeros((0, 2))
+            angles += np.arctan2(e[:, 1], e[:, 0]).tolist()
+            out.append(palm.cumulative[:-1])
+            for sgn in (1.0, -1.0):
+                out.append(_circle_crossings(palm, b + sgn * l2 * palm.tangents,
+                                             np.full(palm.n, l1), own_edge=True))
+        centres = [b + l1 * np.array([math.cos(th), math.sin(th)]) for th in angles]
+        out.append(_circle_crossings(palm, centres, [l2] * len(centres)))
+        out.append(_circle_crossings(palm, [b] * len(radii), radii))
+        return np.concatenate(out)
 
     # --------------------------------------------------------------------- JSON
     def to_dict(self) -> dict:
@@ -1077,13 +1130,52 @@ def _annulus_arcs(palm, b, r_min, r_max, eps):
     return out
 
 
-def _bracket(feasible, arcs, h, eps):
-    """Reachable sub-arcs of ``arcs``: grid of step ≤ h, bisection to eps, rounded inward."""
+def _circle_crossings(palm, centres, radii, *, own_edge=False):
+    """Arc lengths where the boundary meets the circles ``|p − c| = r`` (closed form).
+
+    Vectorised over edges; with ``own_edge`` circle k is met with edge k only.
+    """
+    A, T, lens = palm.vertices, palm.tangents, palm.edge_lengths
+    C = np.asarray(centres, dtype=float).reshape(-1, 2)
+    R = np.asarray(radii, dtype=float).reshape(-1)
+    if not len(C):
+        return np.zeros(0)
+    if own_edge:
+        w = A - C                                            # (n, 2): circle k vs edge k
+        idx = np.arange(len(A))
+    else:
+        w = (A[None, :, :] - C[:, None, :]).reshape(-1, 2)   # (k * n, 2)
+        idx = np.tile(np.arange(len(A)), len(C))
+        R = np.repeat(R, len(A))
+    beta = np.einsum("ij,ij->i", T[idx], w)
+    gamma = np.einsum("ij,ij->i", w, w)
+    disc = beta ** 2 - gamma + R ** 2
+    sq = np.sqrt(np.maximum(disc, 0.0))
+    out = []
+    for s in (-beta - sq, -beta + sq):
+        m = (disc >= 0) & (s > 0) & (s < lens[idx])
+        out.append(palm.cumulative[idx[m]] + s[m])
+    return np.concatenate(out)
+
+
+def _bracket(feasible, arcs, h, eps, knots=()):
+    """Reachable sub-arcs of ``arcs``: grid of step ≤ h, bisection to eps, rounded inward.
+
+    ``knots`` are arc lengths where reachability may change (e.g. joint-limit
+    crossings): each is sampled, and so is the middle of every stretch between
+    consecutive knots, so a stretch shorter than the grid step is not missed.
+    """
+    knots = np.asarray(knots, dtype=float)
     grids, owner = [], []
     for k, (a, b) in enumerate(arcs):
         n = max(8, math.ceil((b - a) / h))
-        grids.append(np.linspace(a, b, n + 1))
-        owner.append(np.full(n + 1, k))
+        g = np.linspace(a, b, n + 1)
+        inner = np.sort(knots[(knots > a) & (knots < b)])
+        if len(inner):
+            ends = np.concatenate([[a], inner, [b]])
+            g = np.unique(np.concatenate([g, inner, 0.5 * (ends[1:] + ends[:-1])]))
+        grids.append(g)
+        owner.append(np.full(len(g), k))
     u = np.concatenate(grids)
     own = np.concatenate(owner)
     ok = feasible(u)

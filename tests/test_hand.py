@@ -269,6 +269,64 @@ def test_planar_reach_agrees_with_pointwise_ik(case, planar_hands):
         assert not oracle_reach(*args, np.array(outside)).any()
 
 
+# Found by random search: a joint-1 limit cuts a gap narrower than a grid step (star),
+# and a reachable stretch narrower than a grid step between collisions (L-shape).
+NARROW_CASES = {
+    "limit-gap": ("star", 3, {
+        "bases": [(2.508, -2.971), (3.186, -0.474), (-1.997, -3.222)],
+        "links": [(2.829, 2.269), (2.719, 0.936), (1.6512637267205834, 2.3085875925826187)],
+        "joint_limits": [None, None, [(1.0734187973081672, 2.8273961358582387), None]],
+        "link_collision": False}),
+    "collision-sliver": ("lshape", 1, {
+        "bases": [(-1.3714809434338795, 2.5791123691094686), (5.226, 3.712), (5.067, 0.737)],
+        "links": [(2.501586939947403, 0.670358546314646), (1.102, 1.582), (1.903, 1.943)],
+        "joint_limits": [[(-3.2235596470916272, 1.632274059371598),
+                       (2.546073255778686, 3.377504266764761)], None, None]}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NARROW_CASES))
+def test_closed_form_events_resolve_features_finer_than_the_grid(case, lshape):
+    shape, f, kw = NARROW_CASES[case]
+    poly = lshape if shape == "lshape" else ir.load_shape("builtin:star-40").transformed(scale=0.03)
+    h = Hand.planar(poly, resolution=16, **kw)        # grid step L/16, far coarser than the feature
+    L = h.perimeter
+    u = (np.arange(3000) + 0.37) * (L / 3000)
+    lims = kw.get("joint_limits")
+    truth = oracle_reach(h.palm_polygon, np.array(kw["bases"][f - 1]), kw["links"][f - 1],
+                         None if lims is None else lims[f - 1], kw.get("link_collision", True), u)
+    got = h.reaches(f, u)
+    assert np.array_equal(got, truth)
+    widths = np.diff(h.reach_of(f), axis=1).ravel()
+    gaps = np.diff(h.reach_of(f).ravel())[1::2]
+    assert min(widths.min(), gaps.min() if len(gaps) else L) < L / 16 / 1.4
+
+
+def test_random_two_link_hands_agree_with_the_oracle(lshape):
+    rng = np.random.default_rng(2026)
+    hex2 = ir.load_shape("builtin:regular-6").transformed(scale=2)
+    S = {id(p): p.to_shapely() for p in (lshape, hex2)}
+    for trial in range(6):
+        poly = (lshape, hex2)[trial % 2]
+        lo, hi = poly.vertices.min(0) - 2, poly.vertices.max(0) + 2
+        bases = []
+        while len(bases) < 3:
+            b = rng.uniform(lo, hi)
+            if S[id(poly)].distance(shapely.Point(b)) > 1e-3:
+                bases.append(tuple(b))
+        links = [tuple(rng.uniform(0.5, 3, 2)) for _ in range(3)]
+        lims = [[None if rng.random() < 0.3 else (a, a + rng.uniform(0.5, 5))
+                 for a in rng.uniform(-4, 4, 2)] for _ in range(3)]
+        coll = trial % 3 != 2
+        h = Hand.planar(poly, bases=bases, links=links, joint_limits=lims, link_collision=coll,
+                        resolution=64)
+        u = (np.arange(500) + rng.random()) * (h.perimeter / 500)
+        for f in (1, 2, 3):
+            truth = oracle_reach(h.palm_polygon, np.array(bases[f - 1]), links[f - 1],
+                                 lims[f - 1], coll, u)
+            assert np.array_equal(h.reaches(f, u), truth), (trial, f)
+
+
 def test_planar_annulus_endpoints_are_closed_form(planar_hands):
     h = planar_hands["annulus"]
     palm = h.palm_polygon
