@@ -378,7 +378,7 @@ class Hand:
 
         x, y, theta = kin.pose
         palm = poly.transformed(angle=theta, shift=(x, y))
-        L = palm.perimeter
+        L = poly.perimeter  # arc lengths of the object itself (the palm copy agrees to rounding)
         eps = tol.length(L)
         shp = palm.to_shapely()
         for f, b in zip(FINGERS, kin.bases):

@@ -374,6 +374,7 @@ def test_object_pose_rotates_then_translates(lshape):
     R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     np.testing.assert_allclose(h.palm_polygon.vertices, lshape.vertices @ R.T + [3.0, -2.0])
     np.testing.assert_allclose(h.palm_polygon.cumulative, lshape.cumulative)
+    assert h.perimeter == lshape.perimeter
     assert h.kinematics.pose == (3.0, -2.0, th)
 
 
