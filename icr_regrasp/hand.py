@@ -591,9 +591,12 @@ class Hand:
             return None
         q = cand[0, order]
         if self._kin.link_collision:
-            q = q[self._clear(f, q)]
-            if not len(q):
-                return None
+            step = 32  # candidates tested together, best margin first
+            for k in range(0, len(q), step):
+                clear = np.flatnonzero(self._clear(f, q[k:k + step]))
+                if len(clear):
+                    return tuple(float(a) for a in q[k + clear[0]])
+            return None
         return tuple(float(a) for a in q[0])
 
     def _candidates(self, f, p, refine=1):
