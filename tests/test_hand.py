@@ -327,6 +327,21 @@ def test_random_two_link_hands_agree_with_the_oracle(lshape):
             assert np.array_equal(h.reaches(f, u), truth), (trial, f)
 
 
+def test_planar_reach_on_the_star_agrees_with_pointwise_ik():
+    P = ir.load_shape("builtin:star-128")
+    kw = {"pose": (10.0, 20.0, 0.3), "bases": [(0, -130), (140, 90), (-150, 80)],
+          "links": [(110, 90), (120, 60), (100, 100)],
+          "joint_limits": [[(0, math.pi), (-2.6, 2.6)], None, [None, (0.2, 3.0)]]}
+    h = Hand.planar(P, resolution=256, **kw)
+    L = h.perimeter
+    u = (np.arange(900) + 0.41) * (L / 900)
+    for f in (1, 2, 3):
+        truth = oracle_reach(h.palm_polygon, np.array(kw["bases"][f - 1], float),
+                             kw["links"][f - 1], kw["joint_limits"][f - 1], True, u)
+        assert 0.05 < truth.mean() < 0.95
+        assert np.array_equal(h.reaches(f, u), truth), f
+
+
 def test_planar_annulus_endpoints_are_closed_form(planar_hands):
     h = planar_hands["annulus"]
     palm = h.palm_polygon
