@@ -569,10 +569,10 @@ class Hand:
         ends and ``9 * redundancy_samples`` evenly spread values are taken on
         each, and the last two links are solved analytically for each.  The
         reach computation uses the ends and ``redundancy_samples`` of these
-        values, so ``ik`` finds a solution wherever that computation did.
-        Of the admissible solutions
-        the one farthest from its joint limits is returned (ties: the first,
-        elbow angle positive first).
+        values, so ``ik`` finds a solution at every point where that
+        computation found one.  Of the admissible solutions the one farthest
+        from its joint limits is returned (ties: the first, elbow angle
+        positive first).
 
         Returns
         -------
