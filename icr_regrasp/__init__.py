@@ -17,6 +17,7 @@ _EXPORTS = {
                "SolverError", "TooLargeError", "InternalError"],
     "tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
     "polygon": ["Polygon"],
+    "hand": ["Hand", "PlanarKinematics", "circular_distance"],
     "grasps": ["GraspSet", "Piece", "grasp_set", "half_angle", "is_force_closure"],
     "nodes": ["NodeSet", "connected_nodes"],
     "switching": ["SwitchingGraph", "switching_graph"],
