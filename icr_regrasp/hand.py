@@ -253,7 +253,7 @@ class Hand:
         return cls(None, perimeter=perimeter, tolerance=tolerance)
 
     def bind(self, polygon) -> Hand:
-        """This hand for an object: a :class:`~icr_regrasp.polygon.Polygon` (or its perimeter).
+        """Bind the hand to an object: a :class:`~icr_regrasp.polygon.Polygon` (or its perimeter).
 
         An arcs hand is normalised and validated against the perimeter L; a
         planar hand is recomputed for a different polygon (its kinematics
@@ -262,7 +262,7 @@ class Hand:
 
         Examples
         --------
-        >>> from icr_regrasp.polygon import load_shape
+        >>> from icr_regrasp.shapeio import load_shape
         >>> Hand({1: [(0.5, 1.5)]}).bind(load_shape("builtin:rectangle")).reach_of(1).tolist()
         [[0.5, 1.5]]
         """
@@ -297,7 +297,7 @@ class Hand:
         Parameters
         ----------
         polygon : Polygon or str
-            The object (anything :func:`~icr_regrasp.polygon.load_shape` accepts).
+            The object (anything :func:`~icr_regrasp.shapeio.load_shape` accepts).
         bases : sequence of 3 (x, y)
             The base of each finger in the palm frame; must lie outside the
             placed object.
@@ -353,7 +353,7 @@ class Hand:
 
         Examples
         --------
-        >>> from icr_regrasp.polygon import load_shape
+        >>> from icr_regrasp.shapeio import load_shape
         >>> P = load_shape("builtin:rectangle")          # [0, 2] x [0, 1]
         >>> h = Hand.planar(P, bases=[(1, -1), (3, 0.5), (1, 2)],
         ...                 links=[(1, 1), (1, 1), (1, 1)], link_collision=False)
