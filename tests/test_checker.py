@@ -187,7 +187,7 @@ def test_raise_on_error_and_bad_input(case):
 
 def test_vertex_crossings_are_found():
     """The split points of a segment: every vertex and vertex-zone line it crosses, once."""
-    from icr_regrasp.checker import _Cones
+    from icr_regrasp._cones import Cones as _Cones
 
     P = ir.load_shape("builtin:regular-6")
     L = P.perimeter
@@ -508,7 +508,7 @@ def test_exact_squares_agree_with_dense_oracle(name):
 
 
 def test_uncovered_interval_union():
-    from icr_regrasp.checker import _uncovered
+    from icr_regrasp._cones import _uncovered
 
     one = np.ones(4)
     # row 0 positive on (-inf, 0.6), row 1 on (0.4, inf): together they cover (0, 1)
