@@ -459,6 +459,8 @@ def _parser():
     sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
+    from .explore import add_parser as _add_explore  # icr_regrasp/explore: the interactive page
+    _add_explore(sub)
     return p
 
 

@@ -1,0 +1,213 @@
+"""The explore web server: a Starlette app over :class:`~icr_regrasp.explore.api.Explorer`.
+
+Routes: ``GET /`` (the page), ``GET /static/...`` (its scripts and styles, all
+shipped in the package), ``GET /api/info`` and ``POST /api/graph``,
+``/api/grasp``, ``/api/plan``, ``/api/check``, ``/api/example`` (JSON in, JSON
+out).  A refused request answers ``{"error": {"type": ..., "message": ...}}``
+with a 4xx status (5xx for a bug) and writes one log line; no traceback ever
+reaches the client.  The work runs in Starlette's thread pool.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import socket
+import threading
+from pathlib import Path
+
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.middleware import Middleware
+from starlette.middleware.trustedhost import TrustedHostMiddleware
+from starlette.responses import FileResponse, JSONResponse, Response
+from starlette.routing import Mount, Route
+from starlette.staticfiles import StaticFiles
+
+import icr_regrasp as ir
+
+from .api import ExploreError, Explorer
+
+__all__ = ["create_app", "serve", "free_port", "ServerThread", "LOCAL_HOSTS", "STATIC"]
+
+STATIC = Path(__file__).resolve().parent / "static"
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+log = logging.getLogger("icr_regrasp.explore")
+
+_STATUS = [(ir.TooLargeError, 413), (ir.NotForceClosure, 422), (ir.NoRegraspSequence, 409),
+           (ir.IcrRegraspError, 422)]
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())[:2000]
+
+
+def _error(request, status, kind, message) -> JSONResponse:
+    message = _one_line(message)
+    line = f"{request.method} {request.url.path} -> {status} {kind}: {message}"
+    (log.error if status >= 500 else log.warning)(line)
+    return JSONResponse({"error": {"type": kind, "message": message}}, status_code=status)
+
+
+async def _body(request, limit):
+    """The decoded JSON object of a request, refusing bodies over ``limit`` bytes."""
+    size = request.headers.get("content-length")
+    if size is not None and size.isdigit() and int(size) > limit:
+        raise ExploreError(f"the request is {int(size)} bytes, more than the limit of {limit}",
+                           status=413, kind="TooLarge")
+    chunks, total = [], 0
+    async for chunk in request.stream():
+        total += len(chunk)
+        if total > limit:
+            raise ExploreError(f"the request is more than the limit of {limit} bytes",
+                               status=413, kind="TooLarge")
+        chunks.append(chunk)
+    raw = b"".join(chunks)
+    try:
+        data = json.loads(raw.decode("utf-8")) if raw.strip() else {}
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ExploreError(f"the request body is not valid JSON: {err}", kind="BadJSON") from None
+    except RecursionError:
+        raise ExploreError("the request body is not valid JSON: nested too deeply",
+                           kind="BadJSON") from None
+    if not isinstance(data, dict):
+        raise ExploreError("the request body must be a JSON object", kind="BadJSON")
+    return data
+
+
+def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starlette:
+    """The ASGI app.
+
+    Parameters
+    ----------
+    explorer : Explorer, optional
+        The state (default: a new :class:`Explorer` with its defaults).
+    allowed_hosts : list of str, optional
+        Accepted ``Host`` headers (default: any).  The command line passes the
+        local names when it binds to localhost, which keeps other web sites
+        from reaching the API through DNS rebinding.
+    """
+    ex = explorer or Explorer()
+    limit = ex.max_upload_bytes + 64 * 1024   # room for the JSON around an upload
+
+    def endpoint(method):
+        async def handle(request):
+            try:
+                body = await _body(request, limit)
+                out = await run_in_threadpool(method, body)
+                return JSONResponse(out)
+            except ExploreError as err:
+                return _error(request, err.status, err.kind, err)
+            except ir.IcrRegraspError as err:
+                status = next(s for cls, s in _STATUS if isinstance(err, cls))
+                return _error(request, status, type(err).__name__, err)
+            except Exception as err:   # a bug: say so in one line, keep serving
+                return _error(request, 500, "InternalError",
+                              f"internal error ({type(err).__name__}: {err})")
+        return handle
+
+    async def info(request):
+        return JSONResponse(ex.info())
+
+    async def index(request):
+        return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})
+
+    async def not_found(request, exc):
+        if request.url.path.startswith("/api/"):
+            return _error(request, 404, "NotFound", f"no API route {request.url.path[:100]}")
+        return Response("not found", status_code=404, media_type="text/plain")
+
+    async def bad_method(request, exc):
+        return _error(request, 405, "MethodNotAllowed",
+                      f"{request.method} is not allowed on {request.url.path[:100]}")
+
+    routes = [Route("/", index), Route("/api/info", info),
+              *(Route(f"/api/{name}", endpoint(getattr(ex, name)), methods=["POST"])
+                for name in ("graph", "grasp", "plan", "check", "example")),
+              Mount("/static", app=StaticFiles(directory=STATIC), name="static")]
+    middleware = ([Middleware(TrustedHostMiddleware, allowed_hosts=list(allowed_hosts))]
+                  if allowed_hosts else [])
+    app = Starlette(routes=routes, middleware=middleware,
+                    exception_handlers={404: not_found, 405: bad_method})
+    app.state.explorer = ex
+    return app
+
+
+def free_port(host="127.0.0.1") -> int:
+    """A TCP port that is free on ``host`` right now."""
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+def bind(host, port) -> socket.socket:
+    """A listening socket on ``host:port`` (port 0: any free port)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    s = socket.socket(family, socket.SOCK_STREAM)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        s.bind((host, port))
+    except OSError:
+        s.close()
+        raise
+    s.listen(128)
+    return s
+
+
+def _config(app, host, log_level):
+    import uvicorn
+
+    return uvicorn.Config(app, host=host, log_level=log_level, access_log=False,
+                          lifespan="off", timeout_graceful_shutdown=2)
+
+
+def serve(app, sock, *, log_level="info", on_started=None) -> None:
+    """Run ``app`` on the bound socket ``sock`` until interrupted (uvicorn)."""
+    import uvicorn
+
+    server = uvicorn.Server(_config(app, sock.getsockname()[0], log_level))
+    if on_started is not None:
+        def wait():
+            while not server.started and not server.should_exit:
+                threading.Event().wait(0.05)
+            if server.started:
+                on_started()
+        threading.Thread(target=wait, daemon=True).start()
+    server.run(sockets=[sock])
+
+
+class ServerThread:
+    """The app served by uvicorn in a background thread (for tests and scripts).
+
+    Examples
+    --------
+    >>> with ServerThread(create_app()) as srv:          # doctest: +SKIP
+    ...     print(srv.url)
+    http://127.0.0.1:54321/
+    """
+
+    def __init__(self, app, host="127.0.0.1", port=0, log_level="warning"):
+        import uvicorn
+
+        self.sock = bind(host, port)
+        self.host, self.port = host, self.sock.getsockname()[1]
+        self.url = f"http://{host}:{self.port}/"
+        self.server = uvicorn.Server(_config(app, host, log_level))
+        self.server.install_signal_handlers = lambda: None   # not the main thread
+        self.thread = threading.Thread(target=self.server.run, kwargs={"sockets": [self.sock]},
+                                       daemon=True)
+
+    def __enter__(self):
+        self.thread.start()
+        for _ in range(200):
+            if self.server.started:
+                break
+            threading.Event().wait(0.025)
+        else:
+            raise RuntimeError("the explore server did not start")
+        return self
+
+    def __exit__(self, *exc):
+        self.server.should_exit = True
+        self.thread.join(timeout=10)
+        self.sock.close()

@@ -1,0 +1,397 @@
+// The three linked SVG views: the object, grasp space and the switching graph.
+// Each view draws its static layers when a graph arrives (setData) and its overlay from
+// the app's "display" description on every change (render).
+
+import { arcPoints, cone, fmt, mod, nodeColour, pointAt, project } from "./geom.js";
+
+const NS = "http://www.w3.org/2000/svg";
+
+export function el(tag, attrs = {}, parent = null) {
+  const e = document.createElementNS(NS, tag);
+  for (const [k, v] of Object.entries(attrs)) if (v !== null && v !== undefined) e.setAttribute(k, v);
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+function clear(g) { while (g.firstChild) g.removeChild(g.firstChild); }
+
+export function svgPoint(svg, evt) {
+  const p = svg.createSVGPoint();
+  p.x = evt.clientX; p.y = evt.clientY;
+  return p.matrixTransform(svg.getScreenCTM().inverse());
+}
+
+const pathOf = (pts, close = false) =>
+  pts.map((p, k) => `${k ? "L" : "M"}${p[0].toFixed(3)},${(-p[1]).toFixed(3)}`).join("") + (close ? "Z" : "");
+
+// ================================================================== object view
+export class ObjectView {
+  constructor(svg, app) {
+    this.svg = svg; this.app = app; this.S = null; this.drag = null;
+    svg.addEventListener("pointermove", (e) => this.onMove(e));
+    svg.addEventListener("pointerleave", () => { if (this.hover) clear(this.hover); });
+    svg.addEventListener("pointerdown", (e) => this.onDown(e));
+    svg.addEventListener("pointerup", (e) => this.onUp(e));
+  }
+
+  setData(S) {
+    this.S = S;
+    const svg = this.svg;
+    clear(svg);
+    const [x0, y0, x1, y1] = S.bbox, m = 0.14 * S.diag;
+    svg.setAttribute("viewBox", `${x0 - m} ${-y1 - m} ${x1 - x0 + 2 * m} ${y1 - y0 + 2 * m}`);
+    this.U = S.diag / 100;
+    const U = this.U;
+    this.base = el("g", { id: "object-base" }, svg);
+    el("path", { d: pathOf(S.V, true), class: "object", "stroke-width": 0.35 * U, id: "object-outline" }, this.base);
+    if (S.n <= 400) {
+      const dots = S.V.map(([x, y]) => `M${x},${-y}m-${0.3 * U},0a${0.3 * U},${0.3 * U} 0 1,0 ${0.6 * U},0a${0.3 * U},${0.3 * U} 0 1,0 -${0.6 * U},0`).join("");
+      el("path", { d: dots, class: "vertex" }, this.base);
+    }
+    const v0 = S.V[0];
+    el("text", { x: v0[0] + U, y: -v0[1] - U, "font-size": 2.6 * U, class: "axis-label" }, this.base).textContent = "u = 0";
+    this.nodeArcs = el("g", { id: "object-node-arcs" }, svg);
+    this.regions = el("g", { id: "object-regions" }, svg);
+    this.cones = el("g", { id: "object-cones" }, svg);
+    this.actions = el("g", { id: "object-actions" }, svg);
+    this.fingers = el("g", { id: "object-fingers" }, svg);
+    this.handLayer = el("g", { id: "hand-layer" }, svg);   // a hand overlay draws here
+    this.hover = el("g", { id: "object-hover" }, svg);
+    this.drawLayer = el("g", { id: "object-draw" }, svg);
+  }
+
+  render(d) {
+    const S = this.S, U = this.U;
+    if (!S) return;
+    [this.regions, this.cones, this.actions, this.fingers].forEach(clear);
+    for (const r of d.regions || []) {
+      el("path", { d: pathOf(arcPoints(S, r.a, r.b)), class: `region f${r.id}`,
+                   "stroke-width": 2.0 * U, "data-finger": r.id }, this.regions);
+    }
+    for (const a of d.actions || []) {
+      const p = pointAt(S, a.u), q = pointAt(S, a.w);
+      el("line", { x1: p[0], y1: -p[1], x2: q[0], y2: -q[1], "stroke-width": 0.4 * U,
+                   class: `action ${a.ok ? "" : "bad"} ${a.cls || ""}` }, this.actions);
+    }
+    for (const f of d.fingers || []) {
+      if (f.u === null || f.u === undefined) continue;
+      if (!f.ghost) {
+        const [p, a, b] = cone(S, f.u, 12 * U);
+        el("path", { d: pathOf([p, a, b], true), class: `cone f${f.id}`, "stroke-width": 0.25 * U }, this.cones);
+      }
+      const p = pointAt(S, f.u);
+      const c = el("circle", { cx: p[0], cy: -p[1], r: 1.6 * U, class: `finger f${f.id} ${f.ghost ? "ghost" : ""}`,
+                               "stroke-width": 0.35 * U, "data-finger": f.id }, this.fingers);
+      c.dataset.drag = f.drag || "";
+      // the label sits outside the object, along the outward normal
+      const [i] = edgeIndex(S, f.u);
+      const nn = S.normals[i];
+      el("text", { x: p[0] - 4.2 * U * nn[0] - 1.1 * U, y: -(p[1] - 4.2 * U * nn[1]) + 1.1 * U,
+                   "font-size": 3.2 * U, class: `finger-label f${f.id}` }, this.fingers).textContent = `${f.id}`;
+    }
+    this.renderDraw(d.drawing);
+  }
+
+  renderDraw(pts) {
+    clear(this.drawLayer);
+    if (!pts) return;
+    const U = this.U;
+    if (pts.length > 1) el("path", { d: pathOf(pts, false), class: "draw-line", "stroke-width": 0.3 * U }, this.drawLayer);
+    for (const p of pts) el("circle", { cx: p[0], cy: -p[1], r: 0.9 * U, class: "draw-pt" }, this.drawLayer);
+  }
+
+  showNodeArcs(arcs) {
+    clear(this.nodeArcs);
+    if (!arcs || !this.S) return;
+    for (const [a, b] of arcs) {
+      el("path", { d: pathOf(arcPoints(this.S, a, b)), class: "node-arc", "stroke-width": 1.1 * this.U }, this.nodeArcs);
+    }
+  }
+
+  local(e) { const p = svgPoint(this.svg, e); return [p.x, -p.y]; }
+
+  onMove(e) {
+    if (!this.S || this.app.drawing) return;
+    const [x, y] = this.local(e);
+    const pr = project(this.S, x, y);
+    if (this.drag) {
+      this.app.dragFinger(this.drag, pr.u, false);
+      return;
+    }
+    clear(this.hover);
+    if (pr.dist > 8 * this.U) return;
+    const U = this.U, S = this.S;
+    const [p, a, b] = cone(S, pr.u, 12 * U);
+    el("path", { d: pathOf([p, a, b], true), class: "cone", "stroke-width": 0.25 * U }, this.hover);
+    const v = S.V[pr.edge], w = S.V[(pr.edge + 1) % S.n];
+    el("line", { x1: v[0], y1: -v[1], x2: w[0], y2: -w[1], class: "edge-hl", "stroke-width": 0.7 * U }, this.hover);
+    el("circle", { cx: pr.x, cy: -pr.y, r: 0.8 * U, class: "hover-pt" }, this.hover);
+    this.app.hoverContact(pr);
+  }
+
+  onDown(e) {
+    if (!this.S) return;
+    const t = e.target;
+    if (this.app.drawing) {
+      this.app.addDrawVertex(this.local(e));
+      return;
+    }
+    if (t.classList && t.classList.contains("finger") && t.dataset.drag) {
+      this.drag = t.dataset.drag;
+      this.svg.setPointerCapture(e.pointerId);
+      e.preventDefault();
+      return;
+    }
+    const [x, y] = this.local(e);
+    const pr = project(this.S, x, y);
+    if (pr.dist <= 8 * this.U) this.app.clickContact(pr.u);
+  }
+
+  onUp(e) {
+    if (this.drag) {
+      const [x, y] = this.local(e);
+      this.app.dragFinger(this.drag, project(this.S, x, y).u, true);
+      this.drag = null;
+    }
+  }
+}
+
+function edgeIndex(S, u) {
+  const x = mod(u, S.L);
+  let lo = 0, hi = S.n - 1;
+  while (lo < hi) { const m = (lo + hi + 1) >> 1; if (S.cum[m] <= x) lo = m; else hi = m - 1; }
+  return [lo];
+}
+
+// ================================================================== grasp space
+export class SpaceView {
+  constructor(svg, app) {
+    this.svg = svg; this.app = app; this.L = null;
+    svg.addEventListener("click", (e) => {
+      if (!this.L) return;
+      const [u, w] = this.local(e);
+      if (u >= 0 && u < this.L && w >= 0 && w < this.L) this.app.setGrasp(u, w);
+    });
+    svg.addEventListener("mousemove", (e) => {
+      if (!this.L) return;
+      const [u, w] = this.local(e);
+      const node = e.target.dataset ? e.target.dataset.node : undefined;
+      this.app.hoverSpace(u, w, node === undefined ? null : Number(node));
+    });
+    svg.addEventListener("mouseleave", () => this.app.hoverSpace(null, null, null));
+  }
+
+  local(e) { const p = svgPoint(this.svg, e); return [p.x, this.L - p.y]; }
+
+  setData(data) {
+    const svg = this.svg, L = data.polygon.perimeter, U = L / 100;
+    this.L = L; this.U = U;
+    clear(svg);
+    svg.setAttribute("viewBox", `${-9 * U} ${-3 * U} ${113 * U} ${113 * U}`);
+    const defs = el("defs", {}, svg);
+    const cp = el("clipPath", { id: "torus-clip" }, defs);
+    el("rect", { x: 0, y: 0, width: L, height: L }, cp);
+    el("rect", { x: 0, y: 0, width: L, height: L, class: "torus", "stroke-width": 0.2 * U }, svg);
+    const S = this.app.shape;
+    if (S.n <= 80) {
+      const grid = S.cum.slice(1, -1).map((c) => `M${c},0V${L}M0,${L - c}H${L}`).join("");
+      el("path", { d: grid, class: "grid", "stroke-width": 0.12 * U }, svg);
+    }
+    // pieces, one path per node
+    const P = data.geometry.pieces, per = new Map();
+    let off = 0;
+    for (let k = 0; k < P.counts.length; k++) {
+      const c = P.counts[k];
+      let d = "";
+      for (let j = 0; j < c; j++) {
+        const x = P.coords[off + 2 * j], y = L - P.coords[off + 2 * j + 1];
+        d += `${j ? "L" : "M"}${x},${y}`;
+      }
+      off += 2 * c;
+      const v = P.node[k];
+      per.set(v, (per.get(v) || "") + d + "Z");
+    }
+    this.pieces = el("g", { class: "pieces", id: "space-pieces" }, svg);
+    this.nodePaths = new Map();
+    for (const [v, d] of [...per.entries()].sort((a, b) => a[0] - b[0])) {
+      this.nodePaths.set(v, el("path", { d, fill: nodeColour(v), "data-node": v, "stroke-width": 0.15 * U }, this.pieces));
+    }
+    const labels = el("g", { id: "space-labels" }, svg);
+    const nodes = data.geometry.nodes, fs = nodes.length > 120 ? 1.6 * U : 2.6 * U;
+    for (const nd of nodes) {
+      el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
+                   "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels).textContent = nd.id;
+    }
+    const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
+    el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle" }, ax).textContent = "u: finger 1 (arc length)";
+    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = "w: finger 2";
+    el("text", { x: 0, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = "0";
+    el("text", { x: L, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
+    el("text", { x: -1.2 * U, y: 0.8 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = "L";
+    this.overlay = el("g", { id: "space-overlay", "clip-path": "url(#torus-clip)" }, svg);
+    this.markers = el("g", { id: "space-markers" }, svg);
+    this.handLayer = el("g", { id: "space-hand-layer" }, svg);   // reachable rectangles of a hand
+  }
+
+  highlight(node) {
+    if (!this.pieces) return;
+    this.pieces.classList.toggle("dim", node !== null && node !== undefined);
+    for (const [v, p] of this.nodePaths) p.classList.toggle("hl", v === node);
+  }
+
+  // copies of a point shifted by multiples of L so that every copy near the square shows
+  copies(u, w, r = 0) {
+    const L = this.L, out = [];
+    const u0 = mod(u, L), w0 = mod(w, L);
+    for (const du of [-L, 0, L]) for (const dw of [-L, 0, L]) {
+      const x = u0 + du, y = w0 + dw;
+      if (x + r >= 0 && x - r <= L && y + r >= 0 && y - r <= L) out.push([x, y, du, dw]);
+    }
+    return out;
+  }
+
+  render(d) {
+    if (!this.L) return;
+    const L = this.L, U = this.U;
+    clear(this.overlay); clear(this.markers);
+    for (const t of d.trajectory || []) {
+      // draw the unwrapped polyline with every shift that makes part of it visible
+      const sh = [-2 * L, -L, 0, L, 2 * L];
+      for (const du of sh) for (const dw of sh) {
+        const pts = t.points.map(([a, b]) => [a + du, b + dw]);
+        if (!pts.some(([a, b]) => a >= -1 && a <= L + 1 && b >= -1 && b <= L + 1)) continue;
+        el("path", { d: pts.map(([a, b], k) => `${k ? "L" : "M"}${a},${L - b}`).join(""),
+                     class: `trajectory ${t.jump ? "jump" : ""}`, "stroke-width": 0.35 * U }, this.overlay);
+      }
+    }
+    for (const q of d.squares || []) {
+      for (const [x, y] of this.copies(q.u, q.w, q.s)) {
+        el("rect", { x: x - q.s, y: L - y - q.s, width: 2 * q.s, height: 2 * q.s,
+                     class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U }, this.overlay);
+      }
+    }
+    for (const [key, p] of [["start", d.start], ["goal", d.goal]]) {
+      if (!p) continue;
+      const x = mod(p[0], L), y = L - mod(p[1], L);
+      el("circle", { cx: x, cy: y, r: 1.3 * U, class: `endpoint ${key}`, "stroke-width": 0.3 * U, id: `space-${key}` }, this.markers);
+      el("text", { x: x + 1.8 * U, y: y - 1.2 * U, "font-size": 3 * U, class: `endpoint-label` }, this.markers).textContent = key === "start" ? "S" : "G";
+    }
+    if (d.point) {
+      const x = mod(d.point.u, L), y = L - mod(d.point.w, L);
+      if (d.mirror) {
+        el("circle", { cx: mod(d.point.w, L), cy: L - mod(d.point.u, L), r: 0.8 * U, class: "marker mirror",
+                       "stroke-width": 0.2 * U, id: "space-mirror" }, this.markers);
+      }
+      el("path", { d: `M${x - 2 * U},${y}H${x + 2 * U}M${x},${y - 2 * U}V${y + 2 * U}`, stroke: "#111",
+                   "stroke-width": 0.3 * U }, this.markers);
+      el("circle", { cx: x, cy: y, r: 0.9 * U, class: `marker ${d.point.ok ? "" : "bad"}`,
+                     "stroke-width": 0.25 * U, id: "space-grasp" }, this.markers);
+    }
+  }
+}
+
+// ================================================================== switching graph
+export class GraphView {
+  constructor(svg, app) { this.svg = svg; this.app = app; this.pos = null; }
+
+  setData(data) {
+    const svg = this.svg;
+    clear(svg);
+    svg.setAttribute("viewBox", "-4 -4 108 108");
+    const nodes = data.geometry.nodes, edges = data.geometry.edges, L = data.polygon.perimeter;
+    this.pos = layout(nodes, edges, L);
+    const n = nodes.length;
+    const r = n > 200 ? 0.9 : n > 80 ? 1.4 : 2.2;
+    this.r = r;
+    const eg = el("g", { id: "graph-edges" }, svg);
+    this.edgeEls = new Map();
+    for (const e of edges) {
+      const a = this.pos[e.a], b = this.pos[e.b];
+      const cls = e.axes.length === 2 ? "uw" : e.axes[0];
+      this.edgeEls.set(`${Math.min(e.a, e.b)}-${Math.max(e.a, e.b)}`,
+        el("line", { x1: a[0], y1: a[1], x2: b[0], y2: b[1], class: `gedge ${cls}`, "stroke-width": n > 200 ? 0.15 : 0.3 }, eg));
+    }
+    const ng = el("g", { id: "graph-nodes" }, svg);
+    this.nodeEls = new Map();
+    for (const nd of nodes) {
+      const p = this.pos[nd.id];
+      const c = el("circle", { cx: p[0], cy: p[1], r, fill: nodeColour(nd.id), class: "gnode",
+                               "stroke-width": r * 0.25, "data-node": nd.id }, ng);
+      c.addEventListener("mouseenter", () => this.app.hoverNode(nd.id));
+      c.addEventListener("mouseleave", () => this.app.hoverNode(null));
+      c.addEventListener("click", () => this.app.setGrasp(nd.label[0], nd.label[1]));
+      const t = el("title", {}, c);
+      t.textContent = `node ${nd.id}: ${nd.num_pieces} pieces, degree ${nd.degree}, component ${nd.component}`;
+      this.nodeEls.set(nd.id, c);
+    }
+    if (n <= 120) {
+      const lg = el("g", { id: "graph-labels" }, svg);
+      for (const nd of nodes) {
+        const p = this.pos[nd.id];
+        el("text", { x: p[0], y: p[1], "font-size": r * 1.05, class: "glabel" }, lg).textContent = nd.id;
+      }
+    }
+    const leg = el("g", { class: "legend", "font-size": 2.6 }, svg);
+    el("text", { x: 0, y: 103 }, leg).textContent =
+      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · edge colour: u overlap (red), w (blue), both (violet)`;
+  }
+
+  render(d) {
+    if (!this.nodeEls) return;
+    const route = new Set(d.route || []);
+    for (const [v, c] of this.nodeEls) {
+      c.classList.toggle("cur", v === d.node);
+      c.classList.toggle("route", route.has(v));
+      c.classList.toggle("hl", v === d.hover);
+      c.setAttribute("r", v === d.node || v === d.hover ? this.r * 1.5 : this.r);
+    }
+    const redges = new Set();
+    const rr = d.route || [];
+    for (let k = 1; k < rr.length; k++) redges.add(`${Math.min(rr[k - 1], rr[k])}-${Math.max(rr[k - 1], rr[k])}`);
+    for (const [key, e] of this.edgeEls) e.classList.toggle("route", redges.has(key));
+  }
+}
+
+// A deterministic force-directed layout (Fruchterman–Reingold), started from the nodes'
+// places in grasp space, scaled into [0, 100]².
+function layout(nodes, edges, L) {
+  const n = nodes.length;
+  const idx = new Map(nodes.map((nd, k) => [nd.id, k]));
+  const x = new Float64Array(n), y = new Float64Array(n);
+  nodes.forEach((nd, k) => { x[k] = nd.label[0] / L; y[k] = 1 - nd.label[1] / L; });
+  const E = edges.map((e) => [idx.get(e.a), idx.get(e.b)]);
+  const kk = Math.sqrt(1 / Math.max(n, 1)), iters = n > 300 ? 120 : 250;
+  const dx = new Float64Array(n), dy = new Float64Array(n);
+  let temp = 0.1;
+  for (let it = 0; it < iters; it++) {
+    dx.fill(0); dy.fill(0);
+    for (let i = 0; i < n; i++) {
+      for (let j = i + 1; j < n; j++) {
+        let ex = x[i] - x[j], ey = y[i] - y[j];
+        let d2 = ex * ex + ey * ey;
+        if (d2 < 1e-12) { ex = 1e-3 * ((i * 7 + j) % 5 - 2); ey = 1e-3; d2 = ex * ex + ey * ey; }
+        const f = (kk * kk) / d2;
+        dx[i] += ex * f; dy[i] += ey * f; dx[j] -= ex * f; dy[j] -= ey * f;
+      }
+      // a weak pull to the centre keeps components together
+      dx[i] += (0.5 - x[i]) * 0.3 * kk; dy[i] += (0.5 - y[i]) * 0.3 * kk;
+    }
+    for (const [a, b] of E) {
+      const ex = x[a] - x[b], ey = y[a] - y[b];
+      const d = Math.sqrt(ex * ex + ey * ey) + 1e-9, f = d / kk;
+      dx[a] -= ex * f; dy[a] -= ey * f; dx[b] += ex * f; dy[b] += ey * f;
+    }
+    for (let i = 0; i < n; i++) {
+      const d = Math.sqrt(dx[i] * dx[i] + dy[i] * dy[i]) + 1e-12, s = Math.min(d, temp) / d;
+      x[i] += dx[i] * s; y[i] += dy[i] * s;
+    }
+    temp *= 0.985;
+  }
+  let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+  for (let i = 0; i < n; i++) { x0 = Math.min(x0, x[i]); x1 = Math.max(x1, x[i]); y0 = Math.min(y0, y[i]); y1 = Math.max(y1, y[i]); }
+  const sc = 96 / Math.max(x1 - x0, y1 - y0, 1e-9);
+  const ox = (100 - sc * (x1 - x0)) / 2, oy = (100 - sc * (y1 - y0)) / 2;
+  const pos = {};
+  nodes.forEach((nd, k) => { pos[nd.id] = [ox + sc * (x[k] - x0), oy + sc * (y[k] - y0)]; });
+  return pos;
+}
