@@ -56,7 +56,7 @@ _FORMATS = ("json", "csv", "wkt", "svg")
 _NAME = re.compile(r"^[a-z]+(-[0-9]{1,7})?$")
 
 
-class ExploreError(ValueError):
+class ExploreError(ir.InvalidInputError):
     """A request the explorer cannot answer; ``status`` is the HTTP status to send."""
 
     def __init__(self, message, status=400, kind="BadRequest"):

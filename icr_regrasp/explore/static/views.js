@@ -48,8 +48,15 @@ export class ObjectView {
       const dots = S.V.map(([x, y]) => `M${x},${-y}m-${0.3 * U},0a${0.3 * U},${0.3 * U} 0 1,0 ${0.6 * U},0a${0.3 * U},${0.3 * U} 0 1,0 -${0.6 * U},0`).join("");
       el("path", { d: dots, class: "vertex" }, this.base);
     }
-    const v0 = S.V[0];
-    el("text", { x: v0[0] + U, y: -v0[1] - U, "font-size": 2.6 * U, class: "axis-label" }, this.base).textContent = "u = 0";
+    // u = 0 at v_0: a tick outside the object, along the outward bisector of its two normals
+    const v0 = S.V[0], na = S.normals[S.n - 1], nb = S.normals[0];
+    let ox = -(na[0] + nb[0]), oy = -(na[1] + nb[1]);
+    const on = Math.hypot(ox, oy) || 1; ox /= on; oy /= on;
+    el("line", { x1: v0[0], y1: -v0[1], x2: v0[0] + 3 * U * ox, y2: -(v0[1] + 3 * U * oy),
+                 stroke: "#555", "stroke-width": 0.3 * U }, this.base);
+    el("text", { x: v0[0] + 4 * U * ox, y: -(v0[1] + 4 * U * oy), "font-size": 2.6 * U, class: "axis-label",
+                 "text-anchor": ox > 0.3 ? "start" : ox < -0.3 ? "end" : "middle",
+                 "dominant-baseline": "central" }, this.base).textContent = "u = 0";
     this.nodeArcs = el("g", { id: "object-node-arcs" }, svg);
     this.regions = el("g", { id: "object-regions" }, svg);
     this.cones = el("g", { id: "object-cones" }, svg);
@@ -66,7 +73,7 @@ export class ObjectView {
     [this.regions, this.cones, this.actions, this.fingers].forEach(clear);
     for (const r of d.regions || []) {
       el("path", { d: pathOf(arcPoints(S, r.a, r.b)), class: `region f${r.id}`,
-                   "stroke-width": 2.0 * U, "data-finger": r.id }, this.regions);
+                   "stroke-width": 2.6 * U, "data-finger": r.id }, this.regions);
     }
     for (const a of d.actions || []) {
       const p = pointAt(S, a.u), q = pointAt(S, a.w);
@@ -214,7 +221,9 @@ export class SpaceView {
     this.pieces = el("g", { class: "pieces", id: "space-pieces" }, svg);
     this.nodePaths = new Map();
     for (const [v, d] of [...per.entries()].sort((a, b) => a[0] - b[0])) {
-      this.nodePaths.set(v, el("path", { d, fill: nodeColour(v), "data-node": v, "stroke-width": 0.15 * U }, this.pieces));
+      // a stroke in the node's colour keeps thin slivers visible
+      this.nodePaths.set(v, el("path", { d, fill: nodeColour(v), stroke: nodeColour(v), "data-node": v,
+                                         "stroke-width": 0.3 * U }, this.pieces));
     }
     const labels = el("g", { id: "space-labels" }, svg);
     const nodes = data.geometry.nodes, fs = nodes.length > 120 ? 1.6 * U : 2.6 * U;
@@ -226,7 +235,7 @@ export class SpaceView {
     el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle" }, ax).textContent = "u: finger 1 (arc length)";
     el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = "w: finger 2";
     el("text", { x: 0, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = "0";
-    el("text", { x: L, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
+    el("text", { x: L, y: L + 3.5 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
     el("text", { x: -1.2 * U, y: 0.8 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = "L";
     this.overlay = el("g", { id: "space-overlay", "clip-path": "url(#torus-clip)" }, svg);
     this.markers = el("g", { id: "space-markers" }, svg);
@@ -331,9 +340,9 @@ export class GraphView {
         el("text", { x: p[0], y: p[1], "font-size": r * 1.05, class: "glabel" }, lg).textContent = nd.id;
       }
     }
-    const leg = el("g", { class: "legend", "font-size": 2.6 }, svg);
-    el("text", { x: 0, y: 103 }, leg).textContent =
-      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · edge colour: u overlap (red), w (blue), both (violet)`;
+    document.getElementById("graph-legend").textContent =
+      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s); ` +
+      "an edge joins nodes whose projections overlap on u (red), w (blue) or both (violet)";
   }
 
   render(d) {
@@ -352,15 +361,54 @@ export class GraphView {
   }
 }
 
-// A deterministic force-directed layout (Fruchterman–Reingold), started from the nodes'
-// places in grasp space, scaled into [0, 100]².
+// A deterministic force-directed layout (Fruchterman–Reingold) of each component, started
+// from the nodes' places in grasp space; the components are packed in rows, larger first.
 function layout(nodes, edges, L) {
+  const comps = new Map();
+  for (const nd of nodes) {
+    if (!comps.has(nd.component)) comps.set(nd.component, []);
+    comps.get(nd.component).push(nd);
+  }
+  const groups = [...comps.values()].sort((a, b) => b.length - a.length || a[0].id - b[0].id);
+  const boxes = groups.map((g) => {
+    const ids = new Set(g.map((nd) => nd.id));
+    const es = edges.filter((e) => ids.has(e.a) && ids.has(e.b));
+    return { nodes: g, pos: relax(g, es, L), size: Math.sqrt(g.length) };
+  });
+  // rows of boxes whose side grows like sqrt(#nodes)
+  const total = boxes.reduce((s, b) => s + b.size * b.size, 0);
+  const width = Math.max(boxes[0] ? boxes[0].size : 1, Math.sqrt(total) * 1.15);
+  let x = 0, y = 0, rowH = 0;
+  const placed = [];
+  for (const b of boxes) {
+    if (x > 0 && x + b.size > width + 1e-9) { x = 0; y += rowH; rowH = 0; }
+    placed.push([b, x, y]); x += b.size; rowH = Math.max(rowH, b.size);
+  }
+  const H = y + rowH, W = Math.max(...placed.map(([b, bx]) => bx + b.size));
+  const sc = 100 / Math.max(W, H);
+  const offx = (100 - sc * W) / 2, offy = (100 - sc * H) / 2;
+  const pos = {};
+  for (const [b, bx, by] of placed) {
+    const pad = b.nodes.length === 1 ? 0.5 : 0.08;
+    for (const nd of b.nodes) {
+      const [px, py] = b.pos.get(nd.id);
+      pos[nd.id] = [offx + sc * (bx + b.size * (pad + (1 - 2 * pad) * px)),
+                    offy + sc * (by + b.size * (pad + (1 - 2 * pad) * py))];
+    }
+  }
+  return pos;
+}
+
+// positions in [0, 1]² of one component's nodes
+function relax(nodes, edges, L) {
   const n = nodes.length;
   const idx = new Map(nodes.map((nd, k) => [nd.id, k]));
   const x = new Float64Array(n), y = new Float64Array(n);
   nodes.forEach((nd, k) => { x[k] = nd.label[0] / L; y[k] = 1 - nd.label[1] / L; });
+  const out = new Map();
+  if (n === 1) { out.set(nodes[0].id, [0.5, 0.5]); return out; }
   const E = edges.map((e) => [idx.get(e.a), idx.get(e.b)]);
-  const kk = Math.sqrt(1 / Math.max(n, 1)), iters = n > 300 ? 120 : 250;
+  const kk = Math.sqrt(1 / n), iters = n > 300 ? 120 : 250;
   const dx = new Float64Array(n), dy = new Float64Array(n);
   let temp = 0.1;
   for (let it = 0; it < iters; it++) {
@@ -373,8 +421,7 @@ function layout(nodes, edges, L) {
         const f = (kk * kk) / d2;
         dx[i] += ex * f; dy[i] += ey * f; dx[j] -= ex * f; dy[j] -= ey * f;
       }
-      // a weak pull to the centre keeps components together
-      dx[i] += (0.5 - x[i]) * 0.3 * kk; dy[i] += (0.5 - y[i]) * 0.3 * kk;
+      dx[i] += (0.5 - x[i]) * 0.3 * kk; dy[i] += (0.5 - y[i]) * 0.3 * kk;   // a weak pull inward
     }
     for (const [a, b] of E) {
       const ex = x[a] - x[b], ey = y[a] - y[b];
@@ -389,9 +436,8 @@ function layout(nodes, edges, L) {
   }
   let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
   for (let i = 0; i < n; i++) { x0 = Math.min(x0, x[i]); x1 = Math.max(x1, x[i]); y0 = Math.min(y0, y[i]); y1 = Math.max(y1, y[i]); }
-  const sc = 96 / Math.max(x1 - x0, y1 - y0, 1e-9);
-  const ox = (100 - sc * (x1 - x0)) / 2, oy = (100 - sc * (y1 - y0)) / 2;
-  const pos = {};
-  nodes.forEach((nd, k) => { pos[nd.id] = [ox + sc * (x[k] - x0), oy + sc * (y[k] - y0)]; });
-  return pos;
+  const sc = 1 / Math.max(x1 - x0, y1 - y0, 1e-9);
+  const ox = (1 - sc * (x1 - x0)) / 2, oy = (1 - sc * (y1 - y0)) / 2;
+  nodes.forEach((nd, k) => out.set(nd.id, [ox + sc * (x[k] - x0), oy + sc * (y[k] - y0)]));
+  return out;
 }

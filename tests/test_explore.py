@@ -1,0 +1,604 @@
+"""``icr-regrasp explore``: the JSON API against the library, its errors, and the page in Chromium.
+
+API tests use Starlette's TestClient (no browser).  Browser tests drive the
+page with Playwright and the system's Chromium (``/usr/bin/chromium``); they
+skip with the reason when either is missing, unless ``ICR_EXPLORE_REQUIRE_BROWSER=1``
+(CI), where a missing browser is a failure.  Screenshots of every view go
+into ``$ICR_EXPLORE_ARTIFACTS`` (default: a pytest temporary folder).
+"""
+
+import json
+import logging
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import warnings
+
+import numpy as np
+import pytest
+
+with warnings.catch_warnings():      # starlette's note on httpx versions is not ours
+    warnings.simplefilter("ignore")
+    from starlette.testclient import TestClient
+
+import icr_regrasp as ir
+from icr_regrasp.cli import main
+from icr_regrasp.explore import shots
+from icr_regrasp.explore.api import Explorer, polygon_from_spec
+from icr_regrasp.explore.server import ServerThread, create_app
+
+ROOT = Path(__file__).resolve().parents[1]
+LOCAL = ["127.0.0.1", "localhost"]
+
+
+@pytest.fixture(scope="module")
+def explorer():
+    return Explorer("builtin:star-128", 20.0, max_edges=1000, max_upload_bytes=64 * 1024)
+
+
+@pytest.fixture(scope="module")
+def client(explorer):
+    with TestClient(create_app(explorer, allowed_hosts=LOCAL), base_url="http://127.0.0.1",
+                    raise_server_exceptions=False) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def star():
+    return ir.switching_graph("builtin:star-128", 20)
+
+
+def _err(res, status, kind, pattern):
+    assert res.status_code == status, res.text
+    body = res.json()
+    assert set(body) == {"error"} and body["error"]["type"] == kind, body
+    assert re.search(pattern, body["error"]["message"]), body["error"]["message"]
+    assert "Traceback" not in res.text
+    return body["error"]["message"]
+
+
+# ============================================================ the API against the library
+def test_info_names_defaults_and_limits(client, explorer):
+    info = client.get("/api/info").json()
+    assert info["default"] == {"shape_id": explorer.default_shape_id, "half_angle_deg": 20.0}
+    assert info["limits"] == {"max_edges": 1000, "max_upload_bytes": 64 * 1024}
+    assert "star-128" in info["builtins"] and info["hand"] is None
+
+
+@pytest.mark.parametrize("shape, deg", [("builtin:star-128", 20), ("builtin:gear-48", 15),
+                                        ("builtin:rectangle", 10)])
+def test_graph_answer_is_the_librarys_graph(client, shape, deg):
+    g = client.post("/api/graph", json={"shape": shape, "half_angle_deg": deg}).json()
+    sg = ir.switching_graph(shape, deg)
+    s = g["summary"]
+    assert (s["n"], s["num_pieces"], s["num_nodes"], s["num_edges"], s["num_components"]) == \
+        (sg.polygon.n, sg.grasps.num_pieces, sg.num_nodes, sg.num_edges, sg.num_components)
+    assert np.allclose(g["polygon"]["vertices"], sg.polygon.vertices)
+    assert g["polygon"]["perimeter"] == pytest.approx(sg.perimeter, rel=1e-15)
+    pieces = g["geometry"]["pieces"]
+    assert pieces["node"] == sg.nodes.piece_node.tolist()
+    assert pieces["counts"] == sg.grasps.counts.tolist()
+    assert len(pieces["coords"]) == 2 * sum(pieces["counts"])
+    # every node's label point lies in that node, so the page can name it
+    for nd in g["geometry"]["nodes"]:
+        assert sg.node_at(*nd["label"]) == nd["id"]
+        assert nd["u_arcs"] == sg.graph.nodes[nd["id"]]["u_arcs"]
+    edges = {(e["a"], e["b"]): e["axes"] for e in g["geometry"]["edges"]}
+    assert edges == {(a, b): d["axes"] for a, b, d in sg.graph.edges(data=True)}
+    assert g["hand"] is None
+
+
+def test_grasp_answers_match_node_at_icr_and_the_direct_test(client, explorer, star):
+    rng = np.random.default_rng(3)
+    L = star.perimeter
+    s, g = ir.example_query(star)
+    grasps = [s, g, (s[1], s[0])] + [tuple(x) for x in rng.uniform(0, L, (25, 2))]
+    sid = explorer.default_shape_id
+    n_fc = 0
+    for u, w in grasps:
+        a = client.post("/api/grasp", json={"shape_id": sid, "half_angle_deg": 20,
+                                            "u": u, "w": w}).json()
+        assert a["node"] == star.node_at(u, w)
+        assert a["mirror_node"] == star.node_at(w, u)
+        assert a["direct_test"] == bool(ir.is_force_closure(star.polygon, u, w, 20))
+        assert a["force_closure"] == (a["node"] is not None)
+        if a["force_closure"]:
+            n_fc += 1
+            assert a["icr_size"] == pytest.approx(star.icr(u, w), rel=1e-12)
+            t = a["icr_size"]
+            assert a["regions"] == [pytest.approx([u - t, u + t]), pytest.approx([w - t, w + t])]
+            assert a["message"].startswith(f"({u:.4g}, {w:.4g}) is force closure: node {a['node']}")
+        else:
+            assert a["icr_size"] == 0 and a["regions"] is None
+            assert "is not force closure" in a["message"]
+        e, f, x, y = star.polygon.contact(u)
+        assert a["contacts"][0]["edge"] == e and a["contacts"][0]["x"] == pytest.approx(x)
+    assert n_fc >= 3
+
+
+@pytest.mark.parametrize("objective", ["fewest", "robust"])
+def test_plan_answer_is_the_librarys_plan_and_the_checker_agrees(client, objective):
+    shape, deg = "builtin:gear-48", 20
+    sg = ir.switching_graph(shape, deg)
+    start, goal = ir.example_query(sg)
+    a = client.post("/api/plan", json={"shape": shape, "half_angle_deg": deg, "start": list(start),
+                                       "goal": list(goal), "objective": objective}).json()
+    plan = ir.plan_regrasp(sg, start, goal, objective=objective)
+    assert a["plan"] == json.loads(plan.to_json())
+    assert a["text"] == plan.describe(sg.polygon)          # what `icr-regrasp plan` prints
+    report = ir.check_plan(sg.polygon, deg, plan)
+    assert a["check"]["ok"] is report.ok is True
+    assert a["check"]["text"] == str(report)
+    assert a["num_switches"] == plan.num_switches >= 2
+    assert len(a["moments"]) == len(plan.steps)
+    for st, m in zip(plan.steps, a["moments"]):
+        assert m["kind"] == st["kind"]
+        if st["kind"] == "switch":
+            assert m["place_at"] == st["at"] and m["three"][str(st["place"])] == st["at"]
+            assert m["size_before"] == pytest.approx(sg.icr(m["keep_at"], m["release_at"]))
+            assert m["from_node"] == sg.node_at(m["keep_at"], m["release_at"])
+            if objective == "robust":
+                assert min(m["size_before"], m["size_after"]) >= st["margin"] * (1 - 1e-6)
+
+
+def test_check_endpoint_finds_a_broken_plan(client):
+    sg = ir.switching_graph("builtin:rectangle", 10)
+    plan = ir.plan_regrasp(sg, (1.0, 4.0), (1.2, 3.8)).to_dict()
+    ok = client.post("/api/check", json={"shape": "builtin:rectangle", "half_angle_deg": 10,
+                                         "plan": plan}).json()
+    assert ok["check"]["ok"] is True
+    plan["steps"][0]["path"][-1] = [1.2, 4.2]
+    bad = client.post("/api/check", json={"shape": "builtin:rectangle", "half_angle_deg": 10,
+                                          "plan": plan}).json()["check"]
+    assert bad["ok"] is False and bad["text"].startswith("PROBLEMS")
+    assert bad["problems"] == ir.check_plan(sg.polygon, 10, plan).problems
+
+
+def test_example_query_is_the_librarys(client, star):
+    q = client.post("/api/example", json={}).json()
+    assert (tuple(q["start"]), tuple(q["goal"])) == ir.example_query(star)
+
+
+@pytest.mark.parametrize("spec, name, n", [
+    ({"text": "0,0\n2,0\n2,1\n0,1\n", "filename": "box.csv"}, "box", 4),
+    ({"text": '{"vertices": [[0,0],[3,0],[0,2]]}', "format": "json"}, "uploaded", 3),
+    ({"text": "POLYGON ((0 0, 4 0, 4 1, 0 1, 0 0))", "filename": "bar.wkt"}, "bar", 4),
+    ({"text": '<svg><path d="M 0 0 h 3 v 2 h -3 z"/></svg>', "filename": "card.svg"}, "card", 4),
+    ({"vertices": [[0, 0], [2, 0], [1, 1.5]], "name": "tri"}, "tri", 3),
+])
+def test_uploads_are_content_in_any_format(client, spec, name, n):
+    g = client.post("/api/graph", json={"shape": spec, "half_angle_deg": 15}).json()
+    assert g["polygon"]["name"] == name and g["summary"]["n"] == n
+
+
+# ============================================================ bad input: one clear message
+def test_bad_upload_says_why(client):
+    _err(client.post("/api/graph", json={"shape": {"text": "{not json", "filename": "x.json"}}),
+         422, "ShapeFileError", r"^x\.json: not valid JSON: Expecting property name")
+    _err(client.post("/api/graph", json={"shape": {"text": "0,0\n1,1\n1,0\n0,1\n",
+                                                  "format": "csv"}}),
+         422, "InvalidPolygonError", r"not simple|intersect|self")
+    _err(client.post("/api/graph", json={"shape": {"text": "<svg><g/></svg>", "format": "svg"}}),
+         422, "ShapeFileError", r"no closed outline")
+    _err(client.post("/api/graph", json={"shape": {
+        "text": '<!DOCTYPE svg [<!ENTITY a "aaaa">]><svg><path d="M0 0h1v1z"/></svg>',
+        "format": "svg"}}), 422, "ShapeFileError", r"DOCTYPE or ENTITY declaration is refused")
+    _err(client.post("/api/graph", json={"shape": {"text": "x", "format": "docx"}}),
+         400, "BadRequest", r"unknown shape format 'docx'")
+
+
+def test_huge_uploads_and_polygons_are_refused(client):
+    big = "0,0\n" * 20000                          # 80 kB > the 64 kB limit
+    _err(client.post("/api/graph", json={"shape": {"text": big, "format": "csv"}}),
+         413, "TooLarge", r"^the upload is 78 kB, more than the limit of 64 kB$")
+    _err(client.post("/api/graph", content=b'{"shape": "' + b"x" * 200_000 + b'"}',
+                     headers={"content-type": "application/json"}),
+         413, "TooLarge", r"more than the limit of \d+")
+    _err(client.post("/api/graph", json={"shape": "builtin:blob-5000"}),
+         413, "TooLargeError", r"builtin:blob-5000 has 5000 edges, more than max_edges=1000")
+    ring = [[np.cos(t), np.sin(t)] for t in np.linspace(0, 2 * np.pi, 1200, endpoint=False)]
+    _err(client.post("/api/graph", json={"shape": {"vertices": ring}}),
+         413, "TooLargeError", r"1200 vertices, more than max_edges=1000")
+
+
+def test_no_file_path_is_ever_read(client, tmp_path):
+    f = tmp_path / "secret.json"
+    f.write_text('{"vertices": [[0,0],[1,0],[0,1]]}')
+    for spec in (str(f), {"builtin": "../../etc/passwd"}, {"builtin": str(f)}):
+        _err(client.post("/api/graph", json={"shape": spec}), 400, "BadRequest",
+             r"file paths are not read|unknown built-in shape")
+    with pytest.raises(Exception, match="file paths are not read"):
+        polygon_from_spec(str(f))
+
+
+def test_not_force_closure_and_no_sequence_are_clear(client, explorer):
+    sid = explorer.default_shape_id
+    _err(client.post("/api/plan", json={"shape_id": sid, "start": [1.0, 2.0], "goal": [3.0, 4.0]}),
+         422, "NotForceClosure", r"^the start grasp \(u, w\) = \(1\.0, 2\.0\) is not strictly force closure$")
+    # the rectangle's bottom-top and left-right grasps: no switch joins them
+    _err(client.post("/api/plan", json={"shape": "builtin:rectangle", "half_angle_deg": 10,
+                                        "start": [1.0, 4.0], "goal": [2.5, 5.5]}),
+         409, "NoRegraspSequence", r"^the start \(1, 4\) lies in node\(s\) .* of component\(s\)")
+
+
+@pytest.mark.parametrize("body, status, kind, pattern", [
+    (b"{not json", 400, "BadJSON", r"^the request body is not valid JSON: Expecting property name"),
+    (b"[1, 2]", 400, "BadJSON", r"must be a JSON object"),
+    (b"\xff\xfe", 400, "BadJSON", r"not valid JSON"),
+    (b'{"u": 1}', 400, "BadRequest", r"^missing field 'w'$"),
+    (b'{"u": "1", "w": 2}', 400, "BadRequest", r"^'u' must be a finite number, got a string$"),
+    (b'{"u": 1, "w": 2, "half_angle_deg": 95}', 400, "BadRequest", r"must be in \(0, 90\) degrees"),
+    (b'{"u": 1, "w": 2, "shape_id": "0123"}', 404, "UnknownShape", r"unknown shape_id '0123'"),
+    (b'{"u": 1, "w": 2, "shape": 5}', 400, "BadRequest", r"'shape' must be a string or an object"),
+])
+def test_bad_queries_get_a_json_error(client, body, status, kind, pattern):
+    _err(client.post("/api/grasp", content=body, headers={"content-type": "application/json"}),
+         status, kind, pattern)
+
+
+def test_bad_plan_requests(client):
+    _err(client.post("/api/plan", json={"start": [1, 2]}), 400, "BadRequest", r"missing field 'goal'")
+    _err(client.post("/api/plan", json={"start": [1, 2], "goal": [1, "x"]}), 400, "BadRequest",
+         r"'goal' must be a grasp \[u, w\]")
+    _err(client.post("/api/plan", json={"start": [1, 2], "goal": [3, 4], "objective": "fast"}),
+         400, "BadRequest", r"'objective' must be 'fewest' or 'robust'")
+    _err(client.post("/api/check", json={"plan": {"format": "x"}}), 422, "PlanFormatError", r"format")
+
+
+def test_routes_hosts_and_the_one_log_line(client, caplog):
+    _err(client.get("/api/nothing"), 404, "NotFound", r"no API route /api/nothing")
+    _err(client.get("/api/plan"), 405, "MethodNotAllowed", r"GET is not allowed")
+    assert client.get("/").text.startswith("<!doctype html>")
+    assert 'from "./views.js"' in client.get("/static/app.js").text   # a plain ES module
+    assert client.get("/static/app.js").headers["content-type"].startswith(("text/javascript",
+                                                                              "application/javascript"))
+    other = TestClient(client.app, base_url="http://evil.example")
+    assert other.get("/api/info").status_code == 400          # DNS rebinding: host refused
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="icr_regrasp.explore"):
+        client.post("/api/graph", json={"shape": {"text": "{bad", "format": "json"}})
+    lines = [r.getMessage() for r in caplog.records if r.name == "icr_regrasp.explore"]
+    assert len(lines) == 1 and "\n" not in lines[0]
+    assert lines[0].startswith("POST /api/graph -> 422 ShapeFileError: uploaded JSON: not valid JSON")
+    assert all(r.exc_info is None for r in caplog.records)
+
+
+def test_internal_errors_keep_the_server_serving(explorer, caplog):
+    class Broken(Explorer):
+        def grasp(self, body):
+            raise RuntimeError("boom")
+
+    with TestClient(create_app(Broken()), raise_server_exceptions=False) as c, \
+            caplog.at_level(logging.ERROR, logger="icr_regrasp.explore"):
+        _err(c.post("/api/grasp", json={}), 500, "InternalError", r"^internal error \(RuntimeError: boom\)$")
+        assert c.get("/api/info").status_code == 200
+    assert [r.getMessage() for r in caplog.records] == [
+        "POST /api/grasp -> 500 InternalError: internal error (RuntimeError: boom)"]
+
+
+def test_concurrent_tabs_do_not_disturb_each_other(client, explorer):
+    """Two shapes and two angles at once, many times: every answer is the library's."""
+    want = {}
+    jobs = [("builtin:star-128", 20.0), ("builtin:star-128", 16.0), ("builtin:gear-48", 20.0),
+            ("builtin:star-40", 12.0)]
+    for shape, deg in jobs:
+        sg = ir.switching_graph(shape, deg)
+        q = ir.example_query(sg, min_switches=1)
+        want[(shape, deg)] = (sg.num_nodes, q, sg.node_at(*q[0]), sg.icr(*q[0]),
+                              ir.plan_regrasp(sg, *q).to_dict())
+    errors = []
+
+    def tab(shape, deg):
+        try:
+            for _ in range(4):
+                nn, q, node, size, plan = want[(shape, deg)]
+                g = client.post("/api/graph", json={"shape": shape, "half_angle_deg": deg}).json()
+                assert g["summary"]["num_nodes"] == nn
+                a = client.post("/api/grasp", json={"shape_id": g["shape_id"], "half_angle_deg": deg,
+                                                    "u": q[0][0], "w": q[0][1]}).json()
+                assert a["node"] == node and a["icr_size"] == pytest.approx(size)
+                p = client.post("/api/plan", json={"shape_id": g["shape_id"], "half_angle_deg": deg,
+                                                   "start": list(q[0]), "goal": list(q[1])}).json()
+                assert p["plan"] == json.loads(json.dumps(plan)) and p["check"]["ok"]
+        except Exception as err:   # pragma: no cover - reported below
+            errors.append(f"{shape} {deg}: {err!r}")
+
+    threads = [threading.Thread(target=tab, args=j) for j in jobs * 2]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+
+
+# ============================================================ the command line
+def test_explore_is_a_cli_command(capsys):
+    with pytest.raises(SystemExit) as ex:
+        main(["explore", "--help"])
+    assert ex.value.code == 0
+    out = capsys.readouterr().out
+    for opt in ("--half-angle", "--port", "--no-browser", "--host", "--max-edges", "[shape]"):
+        assert opt in out
+    assert main(["explore", "missing-shape.json", "--no-browser"]) == 2
+    assert capsys.readouterr().err == "icr-regrasp: error: shape file not found: 'missing-shape.json'\n"
+    assert main(["explore", "--half-angle", "95", "--no-browser"]) == 2
+    assert "(0, 90) degrees" in capsys.readouterr().err
+
+
+def test_explore_serves_on_a_free_port_and_warns_off_localhost():
+    import httpx
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-m", "icr_regrasp", "explore", "builtin:star-40",
+                             "--port", "0", "--no-browser", "--host", "0.0.0.0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()
+        m = re.search(r"serving builtin:star-40 at 20 deg on (http://127\.0\.0\.1:(\d+)/)", line)
+        assert m, line
+        r = httpx.get(m.group(1) + "api/info", timeout=10)
+        assert r.status_code == 200 and r.json()["default"]["half_angle_deg"] == 20.0
+    finally:
+        proc.terminate()
+        _, err = proc.communicate(timeout=20)
+    assert "warning: listening on 0.0.0.0: anyone who can reach this machine" in err
+    assert "Traceback" not in err
+
+
+# ============================================================ in a real browser
+MISSING = shots.browser_missing()
+REQUIRE = os.environ.get("ICR_EXPLORE_REQUIRE_BROWSER") == "1"
+
+
+@pytest.fixture(scope="module")
+def artefacts(tmp_path_factory):
+    d = os.environ.get("ICR_EXPLORE_ARTIFACTS")
+    path = Path(d) if d else tmp_path_factory.mktemp("explore-screenshots")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@pytest.fixture(scope="module")
+def served():
+    if MISSING:
+        if REQUIRE:
+            pytest.fail(f"browser tests required but {MISSING}")
+        pytest.skip(f"browser tests skipped: {MISSING}")
+    from playwright.sync_api import sync_playwright
+
+    ex = Explorer("builtin:star-128", 20.0)
+    with ServerThread(create_app(ex, allowed_hosts=LOCAL)) as srv, sync_playwright() as pw:
+        browser = shots.launch(pw)
+        try:
+            yield srv, browser
+        finally:
+            browser.close()
+
+
+@pytest.fixture
+def page(served):
+    srv, browser = served
+    pg = shots.open_page(browser, srv.url)
+    problems = []
+    pg.on("pageerror", lambda e: problems.append(str(e)))
+    yield pg
+    pg.close()
+    assert problems == [], problems
+
+
+def _box(page, sel):
+    return page.locator(sel).bounding_box()
+
+
+def _inside(inner, outer, slack=1.0):
+    return (inner["x"] >= outer["x"] - slack and inner["y"] >= outer["y"] - slack
+            and inner["x"] + inner["width"] <= outer["x"] + outer["width"] + slack
+            and inner["y"] + inner["height"] <= outer["y"] + outer["height"] + slack)
+
+
+def test_page_draws_the_three_views(page, star):
+    assert "star-128: 128 edges" in page.inner_text("#summary")
+    assert f"{star.num_nodes} nodes, {star.num_edges} switching edges" in page.inner_text("#summary")
+    assert page.locator("#space-pieces path").count() == star.num_nodes
+    assert page.locator("#graph-nodes circle").count() == star.num_nodes
+    assert page.locator("#graph-edges line").count() == star.num_edges
+    assert page.locator("#hand-layer").count() == 1
+    view = _box(page, "#object-view")
+    outline = _box(page, "#object-outline")
+    assert _inside(outline, view) and outline["width"] > 0.4 * view["width"] * 0.5
+    space = _box(page, "#space-view")
+    for v in (0, star.num_nodes - 1):
+        assert _inside(_box(page, f"#space-pieces path[data-node='{v}']"), space)
+    # a node's label sits on its pieces: the page hit-tests the label point to that node
+    nd = page.evaluate("() => window.explore.data.geometry.nodes[5]")
+    x, y = shots.to_screen(page, "space-view", nd["label"][0], star.perimeter - nd["label"][1])
+    hit = page.evaluate("([x, y]) => document.elementsFromPoint(x, y).map(e => e.dataset.node)"
+                        ".filter(v => v !== undefined)", [x, y])
+    assert hit[0] == "5"
+
+
+def test_clicking_two_boundary_points_sets_a_grasp(page, star):
+    P = star.polygon
+    (u, w), _ = ir.example_query(star)
+    for x in (u, w):
+        px, py = P.point_at(x)
+        page.mouse.click(*shots.to_screen(page, "object-view", px, -py))
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    a = page.evaluate("() => window.explore.grasp.answer")
+    assert abs(a["u"] - u) < 0.5 and abs(a["w"] - w) < 0.5        # within a pixel or so
+    assert a["node"] == star.node_at(a["u"], a["w"]) is not None
+    assert a["icr_size"] == pytest.approx(star.icr(a["u"], a["w"]), rel=1e-9)
+    info = page.inner_text("#grasp-info")
+    assert info.startswith("force closure") and f"node {a['node']}" in info
+    shown = float(re.search(r"ICR size ([0-9.e+-]+)", info).group(1))
+    assert shown == pytest.approx(a["icr_size"], rel=1e-3)
+    # the fingers are drawn where the contacts are, with cones and ICR arcs
+    for k, x in ((1, a["u"]), (2, a["w"])):
+        px, py = P.point_at(x)
+        sx, sy = shots.to_screen(page, "object-view", px, -py)
+        b = _box(page, f"#object-fingers circle[data-finger='{k}']")
+        assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
+    assert page.locator("#object-cones path").count() == 2
+    assert page.locator("#object-regions path").count() == 2
+    assert page.locator("#object-actions line.bad").count() == 0
+    # the same grasp is marked in grasp space, with its ICR square
+    gx, gy = shots.to_screen(page, "space-view", a["u"], star.perimeter - a["w"])
+    b = _box(page, "#space-grasp")
+    assert abs(b["x"] + b["width"] / 2 - gx) < 2 and abs(b["y"] + b["height"] / 2 - gy) < 2
+    assert page.locator("#space-overlay rect.square").count() >= 1
+    # dragging finger 2 slides it along the boundary and updates the answer
+    b = _box(page, "#object-fingers circle[data-finger='2']")
+    page.mouse.move(b["x"] + b["width"] / 2, b["y"] + b["height"] / 2)
+    page.mouse.down()
+    qx, qy = P.point_at(a["w"] + 2.0)
+    page.mouse.move(*shots.to_screen(page, "object-view", qx, -qy), steps=5)
+    page.mouse.up()
+    page.wait_for_function(f"() => window.explore.grasp.answer && Math.abs(window.explore.grasp.answer.w - {a['w']}) > 0.5")
+    b2 = page.evaluate("() => window.explore.grasp.answer")
+    assert b2["u"] == pytest.approx(a["u"]) and b2["w"] == pytest.approx(a["w"] + 2.0, abs=0.6)
+    assert b2["node"] == star.node_at(b2["u"], b2["w"])
+
+
+def test_a_grasp_that_is_not_force_closure(page, star):
+    P = star.polygon
+    u = 5.0
+    w = u + 1.0                            # two contacts on the same edge: never force closure
+    for x in (u, w):
+        px, py = P.point_at(x)
+        page.mouse.click(*shots.to_screen(page, "object-view", px, -py))
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    assert page.inner_text("#grasp-info").startswith("not force closure")
+    assert page.locator("#object-actions line.bad").count() == 1
+    page.click("#set-start")
+    assert page.locator("#message.error").inner_text().startswith("the start must be force closure")
+
+
+def test_hovering_a_graph_node_highlights_its_grasp_set(page):
+    page.hover("#graph-nodes circle[data-node='7']")
+    assert "dim" in page.get_attribute("#space-pieces", "class")
+    assert "hl" in page.get_attribute("#space-pieces path[data-node='7']", "class")
+    assert page.locator("#object-node-arcs path").count() >= 1
+    assert page.inner_text("#graph-info").startswith("node 7:")
+    page.mouse.move(1, 1)
+    assert "dim" not in page.get_attribute("#space-pieces", "class")
+
+
+def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
+    page.select_option("#builtin", "star-40")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+    sg = ir.switching_graph("builtin:star-40", 20)
+    L = sg.perimeter
+    start, goal = ir.example_query(sg)
+    for which, (u, w) in (("start", start), ("goal", goal)):
+        page.mouse.click(*shots.to_screen(page, "space-view", u, L - w))
+        page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+        page.click(f"#set-{which}")
+    s = page.evaluate("() => window.explore.start")
+    g = page.evaluate("() => window.explore.goal")
+    px = 2 * L / _box(page, "#space-view")["height"]        # two pixels of grasp space
+    assert np.allclose(s, start, atol=px) and np.allclose(g, goal, atol=px)
+    page.check("input[name=objective][value=robust]")
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    plan = ir.plan_regrasp(sg, tuple(s), tuple(g), objective="robust")
+    report = ir.check_plan(sg.polygon, 20, plan)
+    assert page.inner_text("#verdict") == f"independent check: {report}"
+    assert page.get_attribute("#verdict", "class") == "ok"
+    assert page.inner_text("#plan-steps").rstrip("\n") == plan.describe(sg.polygon)
+    n = len(plan.steps)
+    assert page.inner_text("#step-label") == f"start ({n} steps)"
+    shown_switch = False
+    for k in range(1, n + 1):
+        page.click("#forward")
+        st = plan.steps[k - 1]
+        label = page.inner_text("#step-label")
+        assert label.startswith(f"step {k} / {n}: {st['kind']}")
+        assert page.inner_text("#plan-steps .cur").lstrip().startswith(f"{k}. {st['kind']}")
+        fingers = page.locator("#object-fingers circle")
+        if st["kind"] == "switch":
+            assert fingers.count() == 3                   # the three-finger moment
+            assert page.locator("#object-cones path").count() == 3
+            assert page.locator("#space-overlay rect.square").count() >= 2
+            # the placed finger is drawn at the switch's contact
+            px, py = sg.polygon.point_at(st["at"])
+            sx, sy = shots.to_screen(page, "object-view", px, -py)
+            b = _box(page, f"#object-fingers circle[data-finger='{st['place']}']")
+            assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
+            if not shown_switch:
+                shots.save_views(page, artefacts, prefix="explore-robust-switch")
+                shown_switch = True
+        else:
+            assert fingers.count() == 2
+            f, gg = st["fingers"]
+            px, py = sg.polygon.point_at(st["path"][-1][0])
+            sx, sy = shots.to_screen(page, "object-view", px, -py)
+            b = _box(page, f"#object-fingers circle[data-finger='{f}']")
+            assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
+    assert shown_switch
+    page.click("#forward")                                  # stays on the last step
+    assert page.inner_text("#step-label").startswith(f"step {n} / {n}")
+    page.click("#back")
+    assert page.inner_text("#step-label").startswith(f"step {n - 1} / {n}")
+    page.click("#first")
+    assert page.inner_text("#step-label") == f"start ({n} steps)"
+    # the route is highlighted in the graph, the trajectory drawn in grasp space
+    assert page.locator("#graph-nodes circle.route").count() >= plan.num_switches + 1
+    assert page.locator("#space-overlay path.trajectory").count() >= len(plan.steps)
+    # download: the plan JSON, which the checker accepts
+    href = page.get_attribute("#download", "href")
+    text = page.evaluate("(h) => fetch(h).then(r => r.text())", href)
+    assert json.loads(text) == json.loads(plan.to_json())
+    assert ir.check_plan(sg.polygon, 20, text).ok
+    # play runs to the end
+    page.click("#play")
+    page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing",
+                           timeout=60000)
+
+
+def test_bad_upload_shows_the_message_and_the_page_keeps_working(page, artefacts):
+    page.set_input_files("#upload", files=[{"name": "broken.json", "mimeType": "application/json",
+                                            "buffer": b'{"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}'}])
+    msg = page.locator("#message.error")
+    msg.wait_for()
+    assert msg.inner_text().startswith("InvalidPolygonError: ")
+    page.set_input_files("#upload", files=[{"name": "junk.csv", "mimeType": "text/csv",
+                                            "buffer": b"a;b\nc;d\n"}])
+    page.wait_for_function("() => document.getElementById('message').textContent.includes('junk.csv')")
+    assert page.inner_text("#message").startswith("ShapeFileError: junk.csv: ")
+    shots.save_views(page, artefacts, prefix="explore-bad-upload")
+    assert page.inner_text("#summary").startswith("star-128: 128 edges")    # still the old shape
+    page.set_input_files("#upload", files=[{"name": "card.svg", "mimeType": "image/svg+xml",
+                                            "buffer": b'<svg><rect x="0" y="0" width="30" height="20"/></svg>'}])
+    page.wait_for_function("() => window.explore.data.polygon.name === 'card'")
+    assert page.inner_text("#message") == "loaded card.svg"
+    assert page.inner_text("#summary").startswith("card: 4 edges")
+
+
+def test_slider_rebuilds_and_drawing_a_polygon(page):
+    page.evaluate("() => { const s = document.getElementById('angle'); s.value = 15; "
+                  "s.dispatchEvent(new Event('input')); s.dispatchEvent(new Event('change')); }")
+    page.wait_for_function("() => window.explore.data.half_angle_deg === 15")
+    sg = ir.switching_graph("builtin:star-128", 15)
+    assert f"{sg.num_nodes} nodes, {sg.num_edges} switching edges" in page.inner_text("#summary")
+    assert page.inner_text("#angle-value") == "15°"
+    page.click("#draw")
+    for x, y in [(-40, -30), (40, -30), (40, 30), (-40, 30)]:
+        page.mouse.click(*shots.to_screen(page, "object-view", x, -y))
+    assert page.locator("#object-draw circle").count() == 4
+    page.click("#draw-finish")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'drawn'")
+    assert page.inner_text("#summary").startswith("drawn: 4 edges")
+    assert page.inner_text("#message") == "drew a polygon with 4 vertices"
+
+
+def test_screenshots_of_every_view(page, artefacts):
+    shots.show_plan(page, objective="fewest", step=2)
+    paths = shots.save_views(page, artefacts)
+    for p in paths:
+        assert p.stat().st_size > 5000, p
+    print(f"screenshots in {artefacts}")
