@@ -7,6 +7,7 @@ skip with the reason when either is missing, unless ``ICR_EXPLORE_REQUIRE_BROWSE
 into ``$ICR_EXPLORE_ARTIFACTS`` (default: a pytest temporary folder).
 """
 
+import base64
 import json
 import logging
 import os
@@ -83,7 +84,10 @@ def test_graph_answer_is_the_librarys_graph(client, shape, deg):
     pieces = g["geometry"]["pieces"]
     assert pieces["node"] == sg.nodes.piece_node.tolist()
     assert pieces["counts"] == sg.grasps.counts.tolist()
-    assert len(pieces["coords"]) == 2 * sum(pieces["counts"])
+    xy = np.frombuffer(base64.b64decode(pieces["coords"]), "<f4").reshape(-1, 2)
+    V = sg.grasps.vertices
+    want = V[np.arange(V.shape[1])[None, :] < sg.grasps.counts[:, None]]
+    assert xy.shape == want.shape and np.allclose(xy, want, rtol=1e-6, atol=1e-6 * sg.perimeter)
     # every node's label point lies in that node, so the page can name it
     for nd in g["geometry"]["nodes"]:
         assert sg.node_at(*nd["label"]) == nd["id"]

@@ -28,6 +28,7 @@ Examples
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import math
 import re
@@ -194,18 +195,18 @@ def graph_answer(sg, shape_id=None) -> dict:
     """The polygon, the graph summary and the geometry the page draws.
 
     ``geometry.pieces`` holds every convex piece as flat arrays: ``node[k]``,
-    ``counts[k]`` (vertices of piece ``k``) and ``coords`` (``u, w`` pairs of all
-    pieces in order, rounded for drawing).  ``nodes`` lists each node with its
+    ``counts[k]`` (vertices of piece ``k``) and ``coords``: the ``u, w`` pairs of
+    all pieces' vertices in order, as base64 of little-endian float32 (for
+    drawing; compact and quick to send and decode).  ``nodes`` lists each node with its
     projections (``u_arcs``, ``w_arcs``), component, area and a ``label``
     point strictly inside it; ``edges`` the switching edges with their overlaps.
     """
     P, G, N = sg.polygon, sg.grasps, sg.nodes
     L = P.perimeter
-    digits = max(0, 6 - int(math.ceil(math.log10(max(L, 1e-300)))))
     counts = G.counts[: G.num_pieces].astype(int)
     V = G.vertices
     mask = np.arange(V.shape[1])[None, :] < counts[:, None]
-    coords = np.round(V[mask], digits).ravel().tolist() if G.num_pieces else []
+    coords = base64.b64encode(V[mask].astype("<f4").tobytes()).decode("ascii")
     areas = G.areas
     nodes = []
     for v, d in sg.graph.nodes(data=True):
@@ -310,24 +311,40 @@ def _report(r):
 
 def _moments(sg, d):
     pos = {1: float(d["start"]["1"]), 2: float(d["start"]["2"]), 3: None}
-    out = []
+    out, probes = [], []
     for st in d["steps"]:
         if st["kind"] == "align":
             f, g = st["fingers"]
             pos[f], pos[g] = (float(x) for x in st["path"][-1])
-            out.append({"kind": "align", "fingers": dict(_keys(pos)),
-                        "node": sg.node_at(*st["path"][len(st["path"]) // 2])})
+            out.append({"kind": "align", "fingers": dict(_keys(pos))})
+            probes.append(st["path"][len(st["path"]) // 2])
         else:
             k, r, p = st["keep"], st["release"], st["place"]
             c, xr, xp = pos[k], pos[r], float(st["at"])
-            s0, s1 = (float(s) for s in sg.icr([c, c], [xr, xp]))
             out.append({"kind": "switch", "keep_at": c, "release_at": xr, "place_at": xp,
-                        "size_before": s0, "size_after": s1,
-                        "from_node": sg.node_at(c, xr), "to_node": sg.node_at(c, xp),
                         "three": {str(k): c, str(r): xr, str(p): xp}})
+            probes += [(c, xr), (c, xp)]
             pos[p], pos[r] = xp, None
             out[-1]["fingers"] = dict(_keys(pos))
+    if not probes:
+        return out
+    q = np.asarray(probes, float)
+    nodes = sg.nodes_at(q[:, 0], q[:, 1])
+    sizes = np.asarray(sg.icr(q[:, 0], q[:, 1]), float).reshape(-1)
+    j = 0
+    for m in out:       # the probes, in order: one per align, two per switch
+        if m["kind"] == "align":
+            m["node"] = _node(nodes[j])
+            j += 1
+        else:
+            m.update(from_node=_node(nodes[j]), to_node=_node(nodes[j + 1]),
+                     size_before=float(sizes[j]), size_after=float(sizes[j + 1]))
+            j += 2
     return out
+
+
+def _node(v):
+    return None if v < 0 else int(v)
 
 
 def _keys(pos):

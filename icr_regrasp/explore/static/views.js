@@ -206,13 +206,16 @@ export class SpaceView {
     }
     // pieces, one path per node
     const P = data.geometry.pieces, per = new Map();
+    const raw = atob(P.coords), bytes = new Uint8Array(raw.length);
+    for (let k = 0; k < raw.length; k++) bytes[k] = raw.charCodeAt(k);
+    const xy = new Float32Array(bytes.buffer);       // little-endian float32 u, w pairs
     let off = 0;
     for (let k = 0; k < P.counts.length; k++) {
       const c = P.counts[k];
       let d = "";
       for (let j = 0; j < c; j++) {
-        const x = P.coords[off + 2 * j], y = L - P.coords[off + 2 * j + 1];
-        d += `${j ? "L" : "M"}${x},${y}`;
+        const x = xy[off + 2 * j], y = L - xy[off + 2 * j + 1];
+        d += `${j ? "L" : "M"}${x.toFixed(3)},${y.toFixed(3)}`;
       }
       off += 2 * c;
       const v = P.node[k];
