@@ -30,7 +30,7 @@ def main(out_dir):
             page = shots.open_page(browser, srv.url)
             shots.show_plan(page, objective="robust", step=2)
             page.mouse.move(1, 1)
-            for path in shots.save_views(page, out_dir):
+            for path in shots.save_views(page, out_dir, panels=False):
                 print(f"wrote {path}")
         finally:
             browser.close()

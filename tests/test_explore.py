@@ -516,6 +516,13 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     assert page.inner_text("#plan-steps").rstrip("\n") == plan.describe(sg.polygon)
     n = len(plan.steps)
     assert page.inner_text("#step-label") == f"start ({n} steps)"
+    page.click("#forward")
+    pre = _box(page, "#plan-steps")
+    heads = page.locator("#plan-steps span[data-step]")
+    assert heads.count() == n
+    for k in range(n):          # every step's line starts at the left, none pushed off-screen
+        assert heads.nth(k).bounding_box()["x"] < pre["x"] + 40
+    page.click("#first")
     shown_switch = False
     for k in range(1, n + 1):
         page.click("#forward")

@@ -73,13 +73,13 @@ def show_plan(page, *, objective="robust", step=2, timeout=60000):
         page.click("#forward")
 
 
-def save_views(page, folder, prefix="explore"):
-    """Screenshots of the whole page and of each view; returns the paths written."""
+def save_views(page, folder, prefix="explore", *, panels=True):
+    """Screenshots of the whole page and (``panels``) of each view; returns the paths written."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = [folder / f"{prefix}.png"]
     page.screenshot(path=str(out[0]), full_page=True)
-    for name, sel in PANELS.items():
+    for name, sel in (PANELS.items() if panels else ()):
         p = folder / f"{prefix}-{name}.png"
         page.locator(sel).screenshot(path=str(p))
         out.append(p)

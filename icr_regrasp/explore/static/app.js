@@ -136,9 +136,11 @@ class App {
 
   // ------------------------------------------------------------ drawing a polygon
   startDrawing() { this.drawing = []; $("draw-tools").hidden = false; $("draw").classList.add("on");
+    $("object-view").classList.add("drawing");
     this.say("click the vertices of a simple polygon in the object view, then finish"); this.refresh(); }
   addDrawVertex(p) { this.drawing.push(p); this.refresh(); }
-  stopDrawing() { this.drawing = null; $("draw-tools").hidden = true; $("draw").classList.remove("on"); this.refresh(); }
+  stopDrawing() { this.drawing = null; $("draw-tools").hidden = true; $("draw").classList.remove("on");
+    $("object-view").classList.remove("drawing"); this.refresh(); }
   async finishDrawing() {
     const v = this.drawing || [];
     if (v.length < 3) { this.say("a polygon needs at least 3 vertices", true); return; }
@@ -266,6 +268,7 @@ class App {
   display() {
     const d = { fingers: [], actions: [], regions: [], squares: [], trajectory: [],
                 start: this.start, goal: this.goal, drawing: this.drawing, point: null, route: [] };
+    if (this.drawing) return d;                 // only the polygon being drawn
     if (this.plan) d.trajectory = this.trajectory();
     if (this.plan && this.viewing) { this.planDisplay(d); return d; }
     if (this.pendingFirst !== null) d.fingers.push({ id: 1, u: this.pendingFirst });

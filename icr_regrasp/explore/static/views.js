@@ -103,7 +103,7 @@ export class ObjectView {
     clear(this.drawLayer);
     if (!pts) return;
     const U = this.U;
-    if (pts.length > 1) el("path", { d: pathOf(pts, false), class: "draw-line", "stroke-width": 0.3 * U }, this.drawLayer);
+    if (pts.length > 1) el("path", { d: pathOf(pts, pts.length > 2), class: "draw-line", "stroke-width": 0.3 * U }, this.drawLayer);
     for (const p of pts) el("circle", { cx: p[0], cy: -p[1], r: 0.9 * U, class: "draw-pt" }, this.drawLayer);
   }
 
@@ -344,8 +344,8 @@ export class GraphView {
       }
     }
     document.getElementById("graph-legend").textContent =
-      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s); ` +
-      "an edge joins nodes whose projections overlap on u (red), w (blue) or both (violet)";
+      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
+      "projections overlap on u (red), w (blue), both (violet)";
   }
 
   render(d) {
