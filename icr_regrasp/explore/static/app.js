@@ -130,7 +130,7 @@ class App {
     $("graph-info").textContent = nd
       ? `node ${v}: ${nd.num_pieces} pieces, area ${fmt(nd.area)}, degree ${nd.degree}, component ${nd.component}` +
         `${nd.wraps ? ", winds around the torus" : ""}; violet arcs on the object: where finger 1 can be (u projection)`
-      : "";
+      : this.graph.legend;
     this.refresh();
   }
 
@@ -353,7 +353,7 @@ class App {
     const g = this.grasp, gi = $("grasp-info");
     let html = "";
     if (this.plan && this.viewing) {
-      html = `plan playback · ${$("step-label").textContent}`;
+      html = `plan playback · ${$("step-label").textContent}<br>${this.momentText()}`;
     } else if (g && g.answer) {
       const a = g.answer;
       html = a.force_closure
@@ -368,6 +368,21 @@ class App {
     }
     gi.innerHTML = html + (this.contactText ? `<br><span style="color:#667">${this.contactText}</span>` : "");
     $("space-info").textContent = this.spaceText || "";
+  }
+
+  momentText() {
+    const k = this.pos, P = this.plan.plan;
+    if (k === 0) return `start: finger 1 at ${fmt(P.start["1"], 5)}, finger 2 at ${fmt(P.start["2"], 5)}, finger 3 free`;
+    const st = P.steps[k - 1], m = this.plan.moments[k - 1];
+    if (st.kind === "align") {
+      return `fingers ${st.fingers[0]} and ${st.fingers[1]} slide inside node ${m.node}; ` +
+             `clearance ${fmt(st.clearance)} all along (the violet dashed square)`;
+    }
+    const s0 = st.squares ? st.squares[0][2] : m.size_before, s1 = st.squares ? st.squares[1][2] : m.size_after;
+    return `finger ${st.keep} kept at ${fmt(m.keep_at, 5)}, finger ${st.place} placed at ${fmt(m.place_at, 5)}, ` +
+           `then finger ${st.release} released from ${fmt(m.release_at, 5)} · node ${m.from_node} → ${m.to_node}, ` +
+           (st.margin !== null && st.margin !== undefined ? `margin ${fmt(st.margin)}, ` : "") +
+           `ICR squares of half-side ${fmt(s0)} (before) and ${fmt(s1)} (after, green)`;
   }
 
   refresh() {

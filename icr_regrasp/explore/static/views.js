@@ -343,9 +343,9 @@ export class GraphView {
         el("text", { x: p[0], y: p[1], "font-size": r * 1.05, class: "glabel" }, lg).textContent = nd.id;
       }
     }
-    document.getElementById("graph-legend").textContent =
-      `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
-      "projections overlap on u (red), w (blue), both (violet)";
+    this.legend = `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
+      "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)";
+    document.getElementById("graph-info").textContent = this.legend;
   }
 
   render(d) {
