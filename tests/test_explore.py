@@ -272,6 +272,16 @@ def test_routes_hosts_and_the_one_log_line(client, caplog):
     assert all(r.exc_info is None for r in caplog.records)
 
 
+def test_non_finite_numbers_become_null():
+    class Odd(Explorer):
+        def example(self, body):
+            return {"start": [float("nan"), 1.0], "goal": None, "x": float("inf")}
+
+    with TestClient(create_app(Odd())) as c:
+        assert c.post("/api/example", json={}).json() == {"start": [None, 1.0], "goal": None,
+                                                           "x": None}
+
+
 def test_internal_errors_keep_the_server_serving(explorer, caplog):
     class Broken(Explorer):
         def grasp(self, body):
@@ -508,7 +518,9 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     assert np.allclose(s, start, atol=px) and np.allclose(g, goal, atol=px)
     page.check("input[name=objective][value=robust]")
     page.click("#plan")
+    page.wait_for_selector("#busy:not([hidden])", timeout=5000)   # the margins take > 0.2 s
     page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    assert page.locator("#busy").is_hidden()
     plan = ir.plan_regrasp(sg, tuple(s), tuple(g), objective="robust")
     report = ir.check_plan(sg.polygon, 20, plan)
     assert page.inner_text("#verdict") == f"independent check: {report}"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import socket
 import threading
 from pathlib import Path
@@ -38,6 +39,25 @@ _STATUS = [(ir.TooLargeError, 413), (ir.NotForceClosure, 422), (ir.NoRegraspSequ
            (ir.IcrRegraspError, 422)]
 
 
+def _finite(x):
+    """``x`` with every NaN or infinite float replaced by ``None`` (JSON has neither)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
+
+
+class _JSON(JSONResponse):
+    def render(self, content) -> bytes:
+        try:
+            return json.dumps(content, allow_nan=False, separators=(",", ":")).encode("utf-8")
+        except ValueError:      # a non-finite float somewhere: send null there
+            return json.dumps(_finite(content), separators=(",", ":")).encode("utf-8")
+
+
 def _one_line(text) -> str:
     return " ".join(str(text).split())[:2000]
 
@@ -46,7 +66,7 @@ def _error(request, status, kind, message) -> JSONResponse:
     message = _one_line(message)
     line = f"{request.method} {request.url.path} -> {status} {kind}: {message}"
     (log.error if status >= 500 else log.warning)(line)
-    return JSONResponse({"error": {"type": kind, "message": message}}, status_code=status)
+    return _JSON({"error": {"type": kind, "message": message}}, status_code=status)
 
 
 async def _body(request, limit):
@@ -95,7 +115,7 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
             try:
                 body = await _body(request, limit)
                 out = await run_in_threadpool(method, body)
-                return JSONResponse(out)
+                return _JSON(out)
             except ExploreError as err:
                 return _error(request, err.status, err.kind, err)
             except ir.IcrRegraspError as err:
@@ -107,7 +127,7 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
         return handle
 
     async def info(request):
-        return JSONResponse(ex.info())
+        return _JSON(ex.info())
 
     async def index(request):
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-cache"})

@@ -52,6 +52,7 @@ class App {
     const sel = $("builtin");
     sel.value = this.info.builtins.includes(data.polygon.name) ? data.polygon.name : "";
     this.object.setData(this.shape); this.space.setData(data); this.graph.setData(data);
+    this.object.renderHand(data.hand); this.space.renderHand(data.hand);
     const s = data.summary;
     $("summary").textContent = `${data.polygon.name}: ${s.n} edges, perimeter L = ${fmt(data.polygon.perimeter, 6)}, ` +
       `half-angle ${data.half_angle_deg}° · ${s.num_pieces} pieces, ${s.num_nodes} nodes, ${s.num_edges} switching edges, ` +

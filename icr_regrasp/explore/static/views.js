@@ -99,6 +99,10 @@ export class ObjectView {
     this.renderDraw(d.drawing);
   }
 
+  // A hand overlay (reachable arcs per finger, finger links) draws into #hand-layer from the
+  // "hand" field of the answers; there is none yet, so the layer stays empty.
+  renderHand(hand) { clear(this.handLayer); if (!hand) return; }
+
   renderDraw(pts) {
     clear(this.drawLayer);
     if (!pts) return;
@@ -244,6 +248,9 @@ export class SpaceView {
     this.markers = el("g", { id: "space-markers" }, svg);
     this.handLayer = el("g", { id: "space-hand-layer" }, svg);   // reachable rectangles of a hand
   }
+
+  // the grasp space of a hand (reachable rectangles R_f × R_g) would draw here; none yet
+  renderHand(hand) { clear(this.handLayer); if (!hand) return; }
 
   highlight(node) {
     if (!this.pieces) return;
