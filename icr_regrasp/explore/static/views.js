@@ -233,8 +233,10 @@ export class SpaceView {
                                          "stroke-width": 0.3 * U }, this.pieces));
     }
     const labels = el("g", { id: "space-labels" }, svg);
-    const nodes = data.geometry.nodes, fs = nodes.length > 120 ? 1.6 * U : 2.6 * U;
-    for (const nd of nodes) {
+    // label every node of a small graph; of a large one, the 60 largest (hover names the rest)
+    const nodes = data.geometry.nodes, fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
+    const shown = nodes.length > 80 ? [...nodes].sort((a, b) => b.area - a.area).slice(0, 60) : nodes;
+    for (const nd of shown) {
       el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
                    "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels).textContent = nd.id;
     }
