@@ -364,6 +364,18 @@ def test_explore_serves_on_a_free_port_and_warns_off_localhost():
     assert "Traceback" not in err
 
 
+def test_browser_missing_says_why(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "playwright" else real(name, *a))
+    assert shots.browser_missing().startswith("the playwright Python package is not installed")
+    monkeypatch.setattr(importlib.util, "find_spec", real)
+    monkeypatch.setattr(shots, "chromium_path", lambda: None)
+    assert shots.browser_missing().startswith("no Chromium found")
+
+
 # ============================================================ in a real browser
 MISSING = shots.browser_missing()
 REQUIRE = os.environ.get("ICR_EXPLORE_REQUIRE_BROWSER") == "1"
