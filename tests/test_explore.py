@@ -490,6 +490,36 @@ def test_clicking_two_boundary_points_sets_a_grasp(page, star):
     assert b2["node"] == star.node_at(b2["u"], b2["w"])
 
 
+def test_the_wheel_zooms_grasp_space_about_the_cursor(page, star):
+    (u, w), _ = ir.example_query(star)
+    L = star.perimeter
+    page.mouse.click(*shots.to_screen(page, "space-view", u, L - w))
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    a = page.evaluate("() => window.explore.grasp.answer")
+    def square():   # the on-screen side of the ICR square (without its outline)
+        return page.evaluate("() => document.querySelector('#space-overlay rect.square')"
+                             ".getBoundingClientRect().width")
+
+    w0 = square()
+    cross = _box(page, "#space-grasp")
+    assert page.locator("#space-reset").is_hidden()
+    for _ in range(6):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.space.zoom > 3.8")
+    z = page.evaluate("() => window.explore.space.zoom")
+    assert z == pytest.approx(1.25 ** 6)
+    assert square() == pytest.approx(w0 * z, rel=0.02)            # the square grows with the zoom
+    b = _box(page, "#space-grasp")                           # the grasp stays under the cursor
+    assert abs(b["x"] - cross["x"]) < 3 and abs(b["width"] - cross["width"]) < 1
+    gx, gy = shots.to_screen(page, "space-view", a["u"], L - a["w"])
+    assert abs(b["x"] + b["width"] / 2 - gx) < 1.5 and abs(b["y"] + b["height"] / 2 - gy) < 1.5
+    assert page.inner_text("#space-reset").startswith("reset zoom (3.8×)")
+    page.click("#space-reset")
+    assert page.evaluate("() => window.explore.space.zoom") == 1
+    assert page.locator("#space-reset").is_hidden()
+    assert square() == pytest.approx(w0, rel=0.02)
+
+
 def test_a_grasp_that_is_not_force_closure(page, star):
     P = star.polygon
     u = 5.0

@@ -190,23 +190,54 @@ export class SpaceView {
       this.app.hoverSpace(u, w, node === undefined ? null : Number(node));
     });
     svg.addEventListener("mouseleave", () => this.app.hoverSpace(null, null, null));
+    // the wheel zooms about the cursor (small ICR squares become visible); "reset zoom" undoes it
+    svg.addEventListener("wheel", (e) => {
+      if (!this.L) return;
+      e.preventDefault();
+      const p = svgPoint(svg, e);
+      this.zoomAt(p.x, p.y, this.zoom * (e.deltaY < 0 ? 1.25 : 0.8));
+    }, { passive: false });
+    const reset = document.getElementById("space-reset");
+    if (reset) reset.addEventListener("click", () => this.zoomAt(0, 0, 1));
   }
 
   local(e) { const p = svgPoint(this.svg, e); return [p.x, this.L - p.y]; }
+
+  zoomAt(x, y, z) {
+    z = Math.min(500, Math.max(1, z));
+    const [x0, y0, w] = this.box, k = this.zoom / z;
+    this.box = z === 1 ? this.home.slice() : [x - (x - x0) * k, y - (y - y0) * k, w * k];
+    this.zoom = z;
+    this.applyZoom();
+  }
+
+  applyZoom() {
+    const [x0, y0, w] = this.box, z = this.zoom;
+    this.svg.setAttribute("viewBox", `${x0} ${y0} ${w} ${w}`);
+    for (const t of this.labelEls) {
+      t.setAttribute("font-size", this.labelSize / z);
+      t.setAttribute("stroke-width", 0.5 * this.U / z);
+    }
+    const reset = document.getElementById("space-reset");
+    if (reset) { reset.hidden = z === 1; reset.textContent = `reset zoom (${z.toFixed(z < 10 ? 1 : 0)}×)`; }
+    if (this.last) this.render(this.last);
+  }
 
   setData(data) {
     const svg = this.svg, L = data.polygon.perimeter, U = L / 100;
     this.L = L; this.U = U;
     clear(svg);
+    this.home = [-9 * U, -3 * U, 113 * U];
+    this.box = this.home.slice(); this.zoom = 1; this.last = null;
     svg.setAttribute("viewBox", `${-9 * U} ${-3 * U} ${113 * U} ${113 * U}`);
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: "torus-clip" }, defs);
     el("rect", { x: 0, y: 0, width: L, height: L }, cp);
-    el("rect", { x: 0, y: 0, width: L, height: L, class: "torus", "stroke-width": 0.2 * U }, svg);
+    el("rect", { x: 0, y: 0, width: L, height: L, class: "torus", "stroke-width": 1 }, svg);
     const S = this.app.shape;
     if (S.n <= 80) {
       const grid = S.cum.slice(1, -1).map((c) => `M${c},0V${L}M0,${L - c}H${L}`).join("");
-      el("path", { d: grid, class: "grid", "stroke-width": 0.12 * U }, svg);
+      el("path", { d: grid, class: "grid", "stroke-width": 0.6 }, svg);
     }
     // pieces, one path per node
     const P = data.geometry.pieces, per = new Map();
@@ -228,17 +259,20 @@ export class SpaceView {
     this.pieces = el("g", { class: "pieces", id: "space-pieces" }, svg);
     this.nodePaths = new Map();
     for (const [v, d] of [...per.entries()].sort((a, b) => a[0] - b[0])) {
-      // a stroke in the node's colour keeps thin slivers visible
+      // a stroke in the node's colour (1.2 screen pixels at any zoom) keeps thin slivers visible
       this.nodePaths.set(v, el("path", { d, fill: nodeColour(v), stroke: nodeColour(v), "data-node": v,
-                                         "stroke-width": 0.3 * U }, this.pieces));
+                                         "stroke-width": 1.2 }, this.pieces));
     }
     const labels = el("g", { id: "space-labels" }, svg);
     // label every node of a small graph; of a large one, the 60 largest (hover names the rest)
     const nodes = data.geometry.nodes, fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
     const shown = nodes.length > 80 ? [...nodes].sort((a, b) => b.area - a.area).slice(0, 60) : nodes;
+    this.labelSize = fs; this.labelEls = [];
     for (const nd of shown) {
-      el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
-                   "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels).textContent = nd.id;
+      const t = el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
+                             "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels);
+      t.textContent = nd.id;
+      this.labelEls.push(t);
     }
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
     el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle" }, ax).textContent = "u: finger 1 (arc length)";
@@ -273,7 +307,8 @@ export class SpaceView {
 
   render(d) {
     if (!this.L) return;
-    const L = this.L, U = this.U;
+    this.last = d;
+    const L = this.L, U = this.U / this.zoom;     // marker sizes stay the same on screen
     clear(this.overlay); clear(this.markers);
     for (const t of d.trajectory || []) {
       // draw the unwrapped polyline with every shift that makes part of it visible
