@@ -518,6 +518,19 @@ def test_the_wheel_zooms_grasp_space_about_the_cursor(page, star):
     assert page.evaluate("() => window.explore.space.zoom") == 1
     assert page.locator("#space-reset").is_hidden()
     assert square() == pytest.approx(w0, rel=0.02)
+    # the object view zooms the same way: the boundary grows, the finger marks do not
+    f1 = _box(page, "#object-fingers circle[data-finger='1']")
+    outline = _box(page, "#object-outline")
+    page.mouse.move(f1["x"] + f1["width"] / 2, f1["y"] + f1["height"] / 2)
+    for _ in range(4):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.object.zoom > 2.4")
+    f2 = _box(page, "#object-fingers circle[data-finger='1']")
+    assert f2["width"] == pytest.approx(f1["width"], abs=1)
+    assert abs(f2["x"] - f1["x"]) < 3 and abs(f2["y"] - f1["y"]) < 3     # still under the cursor
+    assert _box(page, "#object-outline")["width"] > 2 * outline["width"]
+    page.click("#object-reset")
+    assert page.evaluate("() => window.explore.object.zoom") == 1
 
 
 def test_a_grasp_that_is_not_force_closure(page, star):

@@ -32,6 +32,14 @@ export class ObjectView {
     svg.addEventListener("pointerleave", () => { if (this.hover) clear(this.hover); });
     svg.addEventListener("pointerdown", (e) => this.onDown(e));
     svg.addEventListener("pointerup", (e) => this.onUp(e));
+    svg.addEventListener("wheel", (e) => {
+      if (!this.S) return;
+      e.preventDefault();
+      const p = svgPoint(svg, e);
+      this.zoomAt(p.x, p.y, this.zoom * (e.deltaY < 0 ? 1.25 : 0.8));
+    }, { passive: false });
+    const reset = document.getElementById("object-reset");
+    if (reset) reset.addEventListener("click", () => this.zoomAt(0, 0, 1));
   }
 
   setData(S) {
@@ -39,13 +47,32 @@ export class ObjectView {
     const svg = this.svg;
     clear(svg);
     const [x0, y0, x1, y1] = S.bbox, m = 0.14 * S.diag;
-    svg.setAttribute("viewBox", `${x0 - m} ${-y1 - m} ${x1 - x0 + 2 * m} ${y1 - y0 + 2 * m}`);
+    this.home = [x0 - m, -y1 - m, x1 - x0 + 2 * m, y1 - y0 + 2 * m];
+    this.box = this.home.slice(); this.zoom = 1; this.last = null;
+    svg.setAttribute("viewBox", this.box.join(" "));
     this.U = S.diag / 100;
-    const U = this.U;
     this.base = el("g", { id: "object-base" }, svg);
+    this.drawBase();
+    this.nodeArcs = el("g", { id: "object-node-arcs" }, svg);
+    this.regions = el("g", { id: "object-regions" }, svg);
+    this.cones = el("g", { id: "object-cones" }, svg);
+    this.actions = el("g", { id: "object-actions" }, svg);
+    this.fingers = el("g", { id: "object-fingers" }, svg);
+    this.handLayer = el("g", { id: "hand-layer" }, svg);   // a hand overlay draws here
+    this.hover = el("g", { id: "object-hover" }, svg);
+    this.drawLayer = el("g", { id: "object-draw" }, svg);
+  }
+
+  // sizes of marks in user units: the same on screen at every zoom
+  get u() { return this.U / (this.zoom || 1); }
+
+  drawBase() {
+    const S = this.S, U = this.u;
+    clear(this.base);
     el("path", { d: pathOf(S.V, true), class: "object", "stroke-width": 0.35 * U, id: "object-outline" }, this.base);
     if (S.n <= 400) {
-      const dots = S.V.map(([x, y]) => `M${x},${-y}m-${0.3 * U},0a${0.3 * U},${0.3 * U} 0 1,0 ${0.6 * U},0a${0.3 * U},${0.3 * U} 0 1,0 -${0.6 * U},0`).join("");
+      const r = 0.3 * U;
+      const dots = S.V.map(([x, y]) => `M${x},${-y}m-${r},0a${r},${r} 0 1,0 ${2 * r},0a${r},${r} 0 1,0 -${2 * r},0`).join("");
       el("path", { d: dots, class: "vertex" }, this.base);
     }
     // u = 0 at v_0: a tick outside the object, along the outward bisector of its two normals
@@ -57,19 +84,24 @@ export class ObjectView {
     el("text", { x: v0[0] + 4 * U * ox, y: -(v0[1] + 4 * U * oy), "font-size": 2.6 * U, class: "axis-label",
                  "text-anchor": ox > 0.3 ? "start" : ox < -0.3 ? "end" : "middle",
                  "dominant-baseline": "central" }, this.base).textContent = "u = 0";
-    this.nodeArcs = el("g", { id: "object-node-arcs" }, svg);
-    this.regions = el("g", { id: "object-regions" }, svg);
-    this.cones = el("g", { id: "object-cones" }, svg);
-    this.actions = el("g", { id: "object-actions" }, svg);
-    this.fingers = el("g", { id: "object-fingers" }, svg);
-    this.handLayer = el("g", { id: "hand-layer" }, svg);   // a hand overlay draws here
-    this.hover = el("g", { id: "object-hover" }, svg);
-    this.drawLayer = el("g", { id: "object-draw" }, svg);
+  }
+
+  zoomAt(x, y, z) {
+    z = Math.min(200, Math.max(1, z));
+    const [x0, y0, w, h] = this.box, k = this.zoom / z;
+    this.box = z === 1 ? this.home.slice() : [x - (x - x0) * k, y - (y - y0) * k, w * k, h * k];
+    this.zoom = z;
+    this.svg.setAttribute("viewBox", this.box.join(" "));
+    this.drawBase();
+    const reset = document.getElementById("object-reset");
+    if (reset) { reset.hidden = z === 1; reset.textContent = `reset zoom (${z.toFixed(z < 10 ? 1 : 0)}×)`; }
+    if (this.last) this.render(this.last);
   }
 
   render(d) {
-    const S = this.S, U = this.U;
+    const S = this.S, U = this.u;
     if (!S) return;
+    this.last = d;
     [this.regions, this.cones, this.actions, this.fingers].forEach(clear);
     for (const r of d.regions || []) {
       el("path", { d: pathOf(arcPoints(S, r.a, r.b)), class: `region f${r.id}`,
@@ -106,7 +138,7 @@ export class ObjectView {
   renderDraw(pts) {
     clear(this.drawLayer);
     if (!pts) return;
-    const U = this.U;
+    const U = this.u;
     if (pts.length > 1) el("path", { d: pathOf(pts, pts.length > 2), class: "draw-line", "stroke-width": 0.3 * U }, this.drawLayer);
     for (const p of pts) el("circle", { cx: p[0], cy: -p[1], r: 0.9 * U, class: "draw-pt" }, this.drawLayer);
   }
@@ -115,7 +147,7 @@ export class ObjectView {
     clear(this.nodeArcs);
     if (!arcs || !this.S) return;
     for (const [a, b] of arcs) {
-      el("path", { d: pathOf(arcPoints(this.S, a, b)), class: "node-arc", "stroke-width": 1.1 * this.U }, this.nodeArcs);
+      el("path", { d: pathOf(arcPoints(this.S, a, b)), class: "node-arc", "stroke-width": 1.1 * this.u }, this.nodeArcs);
     }
   }
 
@@ -130,8 +162,8 @@ export class ObjectView {
       return;
     }
     clear(this.hover);
-    if (pr.dist > 8 * this.U) return;
-    const U = this.U, S = this.S;
+    if (pr.dist > 8 * this.u) return;
+    const U = this.u, S = this.S;
     const [p, a, b] = cone(S, pr.u, 12 * U);
     el("path", { d: pathOf([p, a, b], true), class: "cone", "stroke-width": 0.25 * U }, this.hover);
     const v = S.V[pr.edge], w = S.V[(pr.edge + 1) % S.n];
@@ -155,7 +187,7 @@ export class ObjectView {
     }
     const [x, y] = this.local(e);
     const pr = project(this.S, x, y);
-    if (pr.dist <= 8 * this.U) this.app.clickContact(pr.u);
+    if (pr.dist <= 8 * this.u) this.app.clickContact(pr.u);
   }
 
   onUp(e) {
