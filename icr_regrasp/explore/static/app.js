@@ -112,8 +112,7 @@ class App {
   }
 
   hoverContact(pr) {
-    const [i, s] = [pr.edge, pr.u - this.shape.cum[pr.edge]];
-    $("space-info").dataset.contact = "";
+    const i = pr.edge, s = pr.u - this.shape.cum[i];
     this.contactText = `hover: edge ${i} at ${fmt(s / this.shape.lens[i], 3)}, u = ${fmt(pr.u, 5)}`;
     this.showInfo();
   }

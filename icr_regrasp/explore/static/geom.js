@@ -102,4 +102,9 @@ export function nodeColour(id) {
   return `hsl(${(id * 137.508) % 360}, 62%, ${id % 2 ? 58 : 66}%)`;
 }
 
-export const fmt = (x, d = 4) => (x === null || x === undefined) ? "–" : Number(x).toPrecision(d).replace(/\.?0+$/, "");
+// x with d significant digits, trailing zeros after the decimal point dropped
+export function fmt(x, d = 4) {
+  if (x === null || x === undefined) return "–";
+  const t = Number(x).toPrecision(d);
+  return t.includes("e") || !t.includes(".") ? t : t.replace(/0+$/, "").replace(/\.$/, "");
+}
