@@ -23,6 +23,8 @@ import warnings
 import numpy as np
 import pytest
 
+pytest.importorskip("httpx", reason="the API tests use Starlette's TestClient, which needs httpx")
+
 with warnings.catch_warnings():      # starlette's note on httpx versions is not ours
     warnings.simplefilter("ignore")
     from starlette.testclient import TestClient
