@@ -42,8 +42,8 @@ def rebuilds(repeat):
     rows = []
     for base in (15.0, 20.0):
         angles = iter([base + 1e-4 * k for k in range(1, 4 * repeat + 2)])   # always a cache miss
-        api = _median_ms(lambda: ex.graph({"half_angle_deg": next(angles)}), repeat)
-        enc = _median_ms(lambda: json.dumps(ex.graph({"half_angle_deg": next(angles)})), repeat)
+        api = _median_ms(lambda a=angles: ex.graph({"half_angle_deg": next(a)}), repeat)
+        enc = _median_ms(lambda a=angles: json.dumps(ex.graph({"half_angle_deg": next(a)})), repeat)
         n = ex.graph({"half_angle_deg": base})["summary"]["num_pieces"]
         rows.append((base, n, api, enc))
     return rows

@@ -15,10 +15,8 @@ import re
 import subprocess
 import sys
 import threading
-import time
-from pathlib import Path
-
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,7 +120,7 @@ def test_grasp_answers_match_node_at_icr_and_the_direct_test(client, explorer, s
         else:
             assert a["icr_size"] == 0 and a["regions"] is None
             assert "is not force closure" in a["message"]
-        e, f, x, y = star.polygon.contact(u)
+        e, _f, x, _y = star.polygon.contact(u)
         assert a["contacts"][0]["edge"] == e and a["contacts"][0]["x"] == pytest.approx(x)
     assert n_fc >= 3
 
@@ -321,7 +319,7 @@ def test_concurrent_tabs_do_not_disturb_each_other(client, explorer):
                 p = client.post("/api/plan", json={"shape_id": g["shape_id"], "half_angle_deg": deg,
                                                    "start": list(q[0]), "goal": list(q[1])}).json()
                 assert p["plan"] == json.loads(json.dumps(plan)) and p["check"]["ok"]
-        except Exception as err:   # pragma: no cover - reported below
+        except Exception as err:  # noqa: BLE001 - reported below
             errors.append(f"{shape} {deg}: {err!r}")
 
     threads = [threading.Thread(target=tab, args=j) for j in jobs * 2]
@@ -614,7 +612,7 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
                 shown_switch = True
         else:
             assert fingers.count() == 2
-            f, gg = st["fingers"]
+            f = st["fingers"][0]
             px, py = sg.polygon.point_at(st["path"][-1][0])
             sx, sy = shots.to_screen(page, "object-view", px, -py)
             b = _box(page, f"#object-fingers circle[data-finger='{f}']")

@@ -41,9 +41,19 @@ import numpy as np
 import icr_regrasp as ir
 from icr_regrasp.grasps import KIND_NAMES, check_size
 
-__all__ = ["BUILTINS", "DEFAULT_SHAPE", "DEFAULT_HALF_ANGLE", "ExploreError", "Explorer",
-           "graph_answer", "grasp_answer", "plan_answer", "check_answer", "polygon_from_spec",
-           "shape_id_of"]
+__all__ = [
+    "BUILTINS",
+    "DEFAULT_HALF_ANGLE",
+    "DEFAULT_SHAPE",
+    "ExploreError",
+    "Explorer",
+    "check_answer",
+    "graph_answer",
+    "grasp_answer",
+    "plan_answer",
+    "polygon_from_spec",
+    "shape_id_of",
+]
 
 DEFAULT_SHAPE = "builtin:star-128"
 DEFAULT_HALF_ANGLE = 20.0
@@ -353,7 +363,7 @@ def _keys(pos):
 
 # ----------------------------------------------------------------- state
 class _Entry:
-    __slots__ = ("sg", "lock", "error")
+    __slots__ = ("error", "lock", "sg")
 
     def __init__(self):
         self.sg = None

@@ -29,7 +29,7 @@ import icr_regrasp as ir
 
 from .api import ExploreError, Explorer
 
-__all__ = ["create_app", "serve", "free_port", "ServerThread", "LOCAL_HOSTS", "STATIC"]
+__all__ = ["LOCAL_HOSTS", "STATIC", "ServerThread", "create_app", "free_port", "serve"]
 
 STATIC = Path(__file__).resolve().parent / "static"
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
@@ -121,7 +121,7 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
             except ir.IcrRegraspError as err:
                 status = next(s for cls, s in _STATUS if isinstance(err, cls))
                 return _error(request, status, type(err).__name__, err)
-            except Exception as err:   # a bug: say so in one line, keep serving
+            except Exception as err:  # noqa: BLE001 - a bug: say so in one line, keep serving
                 return _error(request, 500, "InternalError",
                               f"internal error ({type(err).__name__}: {err})")
         return handle

@@ -12,8 +12,17 @@ import os
 import shutil
 from pathlib import Path
 
-__all__ = ["BROWSER_ARGS", "chromium_path", "browser_missing", "launch", "open_page",
-           "to_screen", "show_plan", "save_views", "PANELS"]
+__all__ = [
+    "BROWSER_ARGS",
+    "PANELS",
+    "browser_missing",
+    "chromium_path",
+    "launch",
+    "open_page",
+    "save_views",
+    "show_plan",
+    "to_screen",
+]
 
 BROWSER_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
                 "--disable-component-update", "--disable-sync", "--no-first-run"]
