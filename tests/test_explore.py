@@ -566,7 +566,10 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     for which, (u, w) in (("start", start), ("goal", goal)):
         page.mouse.click(*shots.to_screen(page, "space-view", u, L - w))
         page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
-        page.click(f"#set-{which}")
+        if which == "start":
+            page.click("#set-start")
+        else:
+            page.keyboard.press("g")                     # the goal by its key
     s = page.evaluate("() => window.explore.start")
     g = page.evaluate("() => window.explore.goal")
     px = 2 * L / _box(page, "#space-view")["height"]        # two pixels of grasp space

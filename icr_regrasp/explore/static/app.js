@@ -427,6 +427,8 @@ class App {
     document.addEventListener("keydown", (e) => {
       if (e.key === "Escape" && this.drawing) { this.stopDrawing(); this.say(""); }
       if (e.target.tagName === "INPUT" && e.target.type !== "radio") return;
+      if (e.key === "s" && !e.ctrlKey && !e.metaKey) this.setEndpoint("start");
+      if (e.key === "g" && !e.ctrlKey && !e.metaKey) this.setEndpoint("goal");
       if (e.key === "ArrowRight" && this.plan) this.go(this.pos + 1);
       if (e.key === "ArrowLeft" && this.plan) this.go(this.pos - 1);
     });
