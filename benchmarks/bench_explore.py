@@ -17,6 +17,7 @@ Prints medians:
 
 import argparse
 import json
+import os
 import statistics
 import time
 
@@ -91,7 +92,9 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
     args = ap.parse_args(argv)
     repeat = 3 if args.quick else 11
-    print(f"icr-regrasp explore: medians of {repeat} runs")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"icr-regrasp explore: medians of {repeat} runs ({os.cpu_count()} cores, "
+          f"load average {load:.1f}: figures grow with other work on the machine)")
     for deg, n, api, enc in rebuilds(repeat):
         print(f"graph rebuild, {SHAPE} at {deg:g}° ({n} pieces): API answer {api:.1f} ms, "
               f"with JSON encoding {enc:.1f} ms   (target <= 100 ms)")
