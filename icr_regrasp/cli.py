@@ -21,6 +21,7 @@ from .bench import run_bench
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
 from .experiments import sweep
+from .explore import add_parser as add_explore_parser
 from .grasps import MAX_EDGES
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
@@ -391,6 +392,7 @@ def _parser():
     sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
+    add_explore_parser(sub)        # icr_regrasp/explore: the interactive page
     return p
 
 
