@@ -14,7 +14,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "errors": ["IcrRegraspError", "InvalidInputError", "InvalidPolygonError", "NoRegraspSequence",
                "NotForceClosure", "PlanFormatError", "PlanCheckError", "ShapeFileError",
-               "SolverError", "TooLargeError", "InternalError"],
+               "SolverError", "TooLargeError", "OutputLockedError", "InternalError"],
     "tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
     "polygon": ["Polygon"],
     "hand": ["Hand", "PlanarKinematics", "circular_distance"],

@@ -11,15 +11,81 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ShapeFileError
+from .errors import ShapeFileError, TooLargeError
 
-__all__ = ["FORMATS", "format_of", "parse_text"]
+__all__ = ["FORMATS", "MAX_FILE_BYTES", "format_of", "max_file_bytes", "parse_text", "read_text_file"]
 
 FORMATS = ("json", "csv", "wkt")
+
+MAX_FILE_BYTES = 64 * 2**20
+"""Default size limit of an input file (shape, plan, sweep CSV): 64 MiB.
+
+Override it with ``max_bytes=`` where a reader takes it, or for every reader
+(and the command line) with the environment variable
+``ICR_REGRASP_MAX_FILE_BYTES`` (a number of bytes; ``0`` means no limit).
+"""
+
+_MAX_BYTES_ENV = "ICR_REGRASP_MAX_FILE_BYTES"
+
+
+def max_file_bytes(max_bytes=None):
+    """The file size limit in force: ``max_bytes``, else the environment's, else the default.
+
+    ``None`` is returned for no limit (``max_bytes=0`` or the variable set to ``0``).
+
+    Examples
+    --------
+    >>> max_file_bytes(1000)
+    1000
+    """
+    if max_bytes is None:
+        text = os.environ.get(_MAX_BYTES_ENV, "").strip()
+        if not text:
+            return MAX_FILE_BYTES
+        try:
+            max_bytes = int(text)
+        except ValueError:
+            raise TooLargeError(f"{_MAX_BYTES_ENV} must be a number of bytes, "
+                                f"got {text[:40]!r}") from None
+    if isinstance(max_bytes, bool) or not isinstance(max_bytes, int) or max_bytes < 0:
+        raise TooLargeError(f"max_bytes must be an integer >= 0, got {max_bytes!r}")
+    return max_bytes or None
+
+
+def read_text_file(path, what="file", *, max_bytes=None, error=ShapeFileError) -> str:
+    """The UTF-8 text of a file, refused beyond the size limit (see :data:`MAX_FILE_BYTES`).
+
+    Raises
+    ------
+    ShapeFileError (or ``error``)
+        If the file is missing, unreadable or not UTF-8 text.
+    TooLargeError
+        If the file is larger than the limit.
+    """
+    limit = max_file_bytes(max_bytes)
+    label = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read() if limit is None else fh.read(limit + 1)
+    except FileNotFoundError as err:
+        raise error(f"{what} not found: {label!r}") from err
+    except IsADirectoryError as err:
+        raise error(f"{what} {label!r} is a folder, not a file") from err
+    except OSError as err:
+        raise error(f"cannot read {what} {label!r}: {err.strerror or err}") from err
+    if limit is not None and len(data) > limit:
+        raise TooLargeError(f"{what} {label!r} is larger than the limit of {limit} bytes; set "
+                            f"{_MAX_BYTES_ENV} to a larger number of bytes (0: no limit) to read it")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(f"cannot read {what} {label!r}: not UTF-8 text ({err.reason} at byte "
+                    f"{err.start})") from err
 
 
 def parse_text(text, fmt, source="<text>"):
@@ -65,6 +131,8 @@ def _parse_json(text, source):
         raise ShapeFileError(f"{source}: not valid JSON: {_one_line(err)}") from err
     except RecursionError as err:
         raise ShapeFileError(f"{source}: not valid JSON: nested too deeply") from err
+    except ValueError as err:  # e.g. an integer with more digits than Python converts
+        raise ShapeFileError(f"{source}: not valid JSON: {_one_line(err)[:200]}") from err
     name = None
     if isinstance(data, dict):
         name = data.get("name") if isinstance(data.get("name"), str) else None
@@ -119,20 +187,33 @@ def _parse_csv(text, source):
         raise ShapeFileError(f"{source}: malformed CSV: {_one_line(err)}") from err
 
 
+def _is_number(cell):
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
 def _csv_rows(text, source):
+    """The ``x,y`` rows; only a first line holding no number at all is a header."""
     rows = []
+    first = True
     for k, row in enumerate(csv.reader(io.StringIO(text))):
         cells = [c.strip() for c in row if c.strip() != ""]
         if not cells or cells[0].startswith("#"):
             continue
+        shown = _clip_text(",".join(row))
+        if first and not any(_is_number(c) or any("0" <= ch <= "9" for ch in c) for c in cells):
+            first = False  # a header line such as "x,y"
+            continue
+        first = False
         if len(cells) != 2:
-            raise ShapeFileError(f"{source}: line {k + 1}: expected 'x,y', got {','.join(row)!r}")
+            raise ShapeFileError(f"{source}: line {k + 1}: expected 'x,y', got {shown!r}")
         try:
             rows.append([float(cells[0]), float(cells[1])])
         except ValueError as err:
-            if not rows:  # a header line
-                continue
-            raise ShapeFileError(f"{source}: line {k + 1}: not numbers: {','.join(row)!r}") from err
+            raise ShapeFileError(f"{source}: line {k + 1}: not numbers: {shown!r}") from err
     if not rows:
         raise ShapeFileError(f"{source}: no 'x,y' rows found")
     return rows
@@ -167,6 +248,11 @@ def _parse_wkt(text, source):
     if g.has_z:
         raise ShapeFileError(f"{source}: coordinates must be 2-D (x y); the WKT has a Z value")
     return coords, None
+
+
+def _clip_text(text, limit=80):
+    """``text`` cut to ``limit`` characters (an echoed input never floods a message)."""
+    return text if len(text) <= limit else text[:limit] + "…"
 
 
 def _one_line(err) -> str:

@@ -14,7 +14,8 @@ import tracemalloc
 
 import numpy as np
 
-from .grasps import grasp_set
+from .errors import InvalidInputError, TooLargeError
+from .grasps import MAX_EDGES, check_work, grasp_set
 from .polygon import Polygon
 from .shapeio import load_shape
 from .shapes import blob
@@ -94,8 +95,34 @@ def _clip_one(poly, a_s, a_r, k0):
     return out
 
 
-def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
-    """Run the build benchmark and print the figures."""
+def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print):
+    """Run the build benchmark and print the figures.
+
+    ``sizes`` (the n of the growth figure, each in 3 … ``MAX_EDGES``) and
+    ``repeat`` (>= 1) are checked before anything runs; with ``max_work``,
+    a size whose build would examine more candidate edge pairs (see
+    :func:`~icr_regrasp.grasps.estimate_work`) is refused before the build.
+
+    Raises
+    ------
+    InvalidInputError
+        For a size or repeat count out of range.
+    TooLargeError
+        For a size beyond ``MAX_EDGES`` or ``max_work``.
+    """
+    if repeat is not None and (isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1):
+        raise InvalidInputError(f"repeat must be an integer >= 1, got {repeat!r}")
+    if sizes is not None:
+        sizes = list(sizes)
+        for n in sizes:
+            if isinstance(n, bool) or not isinstance(n, int) or n < 3:
+                raise InvalidInputError(f"a bench size is an integer >= 3, got {n!r}")
+            if n > MAX_EDGES:
+                raise TooLargeError(f"bench size {n} is larger than {MAX_EDGES} edges")
+        if not sizes:
+            raise InvalidInputError("give at least one bench size")
+        for n in sizes:   # before any timing: a refused size fails fast
+            check_work(_family_blob(n), 20.0, max_work)
     repeat = repeat or (3 if quick else 15)
     out("icr-regrasp bench — medians on this machine (no assertions)")
     out("")

@@ -103,9 +103,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import PlanCheckError, PlanFormatError, TooLargeError
+from .errors import InvalidInputError, PlanCheckError, PlanFormatError, TooLargeError
 from .grasps import half_angle
 from .plan import Plan
+from .polygon import Polygon
 
 __all__ = ["CheckReport", "check_plan"]
 
@@ -216,6 +217,9 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
         p = Plan.from_dict(plan)
     else:
         raise PlanFormatError(f"plan: expected a Plan, a dict or JSON text, got {type(plan).__name__}")
+    if not isinstance(polygon, Polygon):
+        raise InvalidInputError(f"polygon must be a Polygon (icr_regrasp.load_shape gives one), "
+                                f"got {type(polygon).__name__}")
     alpha_rad = half_angle(half_angle_deg)             # validates the angle
     alpha = float(half_angle_deg)
     L = polygon.perimeter

@@ -10,18 +10,22 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib.util
 import json
 import os
+import re
 import sys
 import time
+import warnings
 
 from . import __version__
+from ._formats import read_text_file
 from .bench import run_bench
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
 from .experiments import sweep
-from .grasps import MAX_EDGES
+from .grasps import MAX_EDGES, MAX_WORK, check_work, half_angle
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
@@ -47,47 +51,147 @@ EXIT_PROBLEMS = 1          # ``check``: the plan has problems
 TABLE_ANGLES = (10.0, 15.0, 20.0)
 
 
+DEBUG_ENV = "ICR_REGRASP_DEBUG"   # set to 1: unexpected exceptions propagate (tracebacks)
+
+
 def main(argv=None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    Files are written before anything is printed; a closed stdout (``| head``)
+    ends the command quietly.  Every error is one line on stderr: exit 2 for
+    bad input (also for a numerical overflow, which would make the answer
+    wrong), 3 for no regrasp sequence, 130 when interrupted.
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_OK
     try:
-        return int(args.func(args) or EXIT_OK)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            code = int(args.func(args) or EXIT_OK)
+        numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+        for w in caught:
+            if w not in numeric:
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        if numeric:
+            _fail(f"error: numerical problem ({numeric[0].message}); the numbers of the input "
+                  "are out of range for a reliable answer")
+            return EXIT_BAD_INPUT
+        return code
     except NoRegraspSequence as err:
-        print(f"icr-regrasp: no regrasp sequence: {_one_line(err)}", file=sys.stderr)
+        _fail(f"no regrasp sequence: {_one_line(err)}")
         return EXIT_NO_SEQUENCE
     except IcrRegraspError as err:
-        print(f"icr-regrasp: error: {_one_line(err)}", file=sys.stderr)
+        _fail(f"error: {_one_line(err)}")
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        return _closed_stdout()
     except OSError as err:
-        print(f"icr-regrasp: error: {_one_line(err)}", file=sys.stderr)
+        if err.errno == errno.EPIPE:
+            return _closed_stdout()
+        _fail(f"error: {_one_line(err)}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("icr-regrasp: interrupted", file=sys.stderr)
+        _fail("interrupted")
         return 130
+    except Exception as err:  # a bug: one line, not a traceback (ICR_REGRASP_DEBUG=1 shows it)
+        if os.environ.get(DEBUG_ENV):
+            raise
+        _fail(f"internal error: {type(err).__name__}: {_one_line(err)} "
+              f"(please report it with the input; {DEBUG_ENV}=1 shows the traceback)")
+        return EXIT_BAD_INPUT
+
+
+def _fail(message):
+    try:
+        print(f"icr-regrasp: {message}", file=sys.stderr)
+    except (OSError, ValueError):  # stderr closed too
+        pass
+
+
+def _closed_stdout():
+    """stdout was closed by the reader (``| head``): stop quietly; the files are written."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())   # so that the exit flush does not fail again
+    except (OSError, ValueError, AttributeError):
+        pass
+    return EXIT_OK
 
 
 # ------------------------------------------------------------ helpers
+MAX_MESSAGE = 400   # characters of an error line (echoed input is cut)
+_NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|bool_|str_)\w*\(([^()]*)\)")
+
+
 def _one_line(err) -> str:
-    """An error message on one line, whatever the library that wrote it."""
-    return " ".join(str(err).split())
+    """An error message on one line, without numpy reprs, at most :data:`MAX_MESSAGE` long."""
+    text = " ".join(_NUMPY_REPR.sub(r"\1", str(err)).split())
+    return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE] + "… (message cut)"
+
+
+_NEGATIVE = re.compile(r"^-(?:\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with exit code 2 and a one-line message (its default is the same code)."""
+    """argparse with exit code 2 and a one-line message (its default is the same code).
+
+    Values starting with a minus sign that look like numbers (``--start -5,-2``,
+    ``--half-angle -inf``) are values, not options.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
 
     def error(self, message):
-        self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {_one_line(message)}\n")
 
 
 def _float(text):
     try:
         return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a number: {_clip(text)!r}") from None
+
+
+def _clip(text, limit=60):
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _half_angle(text):
+    value = _float(text)
+    try:
+        half_angle(value)
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return value
+
+
+def _int_at_least(low, what="an integer"):
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not {what}: {_clip(text)!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        return value
+    return parse
+
+
+def _scheduler(text):
+    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?", text):
+        raise argparse.ArgumentTypeError(f"expected a Dask scheduler address like "
+                                         f"tcp://HOST:PORT, got {_clip(text)!r}")
+    return text
+
+
+def _unique(values):
+    """``values`` without repeats, in order (``--half-angles 10 10`` is one angle)."""
+    return list(dict.fromkeys(values))
 
 
 def _max_edges(text):
@@ -110,43 +214,60 @@ def _pair(text):
 def _add_max_edges(p):
     p.add_argument("--max-edges", type=_max_edges, default=MAX_EDGES, metavar="N",
                    help=f"refuse polygons with more than N edges (default {MAX_EDGES})")
+    p.add_argument("--max-work", type=_int_at_least(1), default=MAX_WORK, metavar="PAIRS",
+                   help="refuse builds that would examine more than PAIRS candidate edge pairs "
+                        f"(estimated before building; default {MAX_WORK})")
 
 
 def _add_shape(p):
     p.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
-    p.add_argument("--half-angle", type=_float, default=15.0, metavar="DEG",
+    p.add_argument("--half-angle", type=_half_angle, default=15.0, metavar="DEG",
                    help="friction-cone half-angle in degrees (default 15)")
+    _add_max_edges(p)
 
 
 def _load(args):
-    return load_shape(args.shape)
+    return load_shape(args.shape, max_edges=getattr(args, "max_edges", MAX_EDGES))
 
 
 def _graph(args):
-    return switching_graph(_load(args), args.half_angle,
-                           max_edges=getattr(args, "max_edges", MAX_EDGES))
+    poly = _load(args)
+    max_edges = getattr(args, "max_edges", MAX_EDGES)
+    if max_edges is not None and poly.n <= max_edges:
+        check_work(poly, args.half_angle, getattr(args, "max_work", MAX_WORK))
+    return switching_graph(poly, args.half_angle, max_edges=max_edges)
 
 
 # ------------------------------------------------------------ commands
 def _cmd_graph(args):
+    if getattr(args, "plot", None):
+        _check_figure_path(args.plot)
     sg = _graph(args)
-    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    wrote = []   # files first: a closed stdout never loses them
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(sg.to_dict(), fh, indent=1)
-        print(f"wrote {args.json}")
+            json.dump(sg.to_dict(timings=not args.no_timings), fh, indent=1)
+        wrote.append(args.json)
     if args.graphml:
         sg.to_graphml(args.graphml)
-        print(f"wrote {args.graphml}")
+        wrote.append(args.graphml)
     if getattr(args, "plot", None):
-        _save_figure(plot_grasp_space(sg), args.plot)
+        wrote.append(_save_figure(plot_grasp_space(sg), args.plot, say=False))
+    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
+    for path in wrote:
+        print(f"wrote {path}")
     return EXIT_OK
 
 
 def _cmd_tables(args):
     shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
-    polys = [load_shape(s) for s in shapes]
-    for k, a in enumerate(args.half_angles):
+    polys = [load_shape(s, max_edges=args.max_edges) for s in shapes]
+    angles = _unique(args.half_angles)
+    for p in polys:
+        for a in angles:
+            if p.n <= args.max_edges:
+                check_work(p, a, args.max_work)
+    for k, a in enumerate(angles):
         rows = [switching_graph(p, a, max_edges=args.max_edges).table_row() for p in polys]
         print(format_table(rows, title=table_title(k, a)))
         print()
@@ -155,7 +276,8 @@ def _cmd_tables(args):
 
 def _cmd_demo(args):
     shape = args.shape
-    poly = load_shape(shape)
+    poly = load_shape(shape, max_edges=MAX_EDGES)
+    check_work(poly, args.half_angle, MAX_WORK)
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
@@ -179,25 +301,27 @@ def _demo_plan(sg):
 
 
 def _cmd_plan(args):
+    if getattr(args, "plot", None):
+        _need_matplotlib()
+        _check_figure_path(args.plot)
     sg = _graph(args)
     plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
-    print(plan.describe(sg.polygon))
+    wrote = []   # files first: a closed stdout never loses them
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             fh.write(plan.to_json())
-        print(f"wrote {args.json}")
+        wrote.append(args.json)
     if getattr(args, "plot", None):
-        _need_matplotlib()
-        _save_figure(plot_storyboard(sg.polygon, plan), args.plot)
+        wrote.append(_save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False))
+    print(plan.describe(sg.polygon))
+    for path in wrote:
+        print(f"wrote {path}")
     return EXIT_OK
 
 
 def _read_plan_text(path):
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.read()
-    except UnicodeDecodeError as err:
-        raise PlanFormatError(f"cannot read plan file {path!r}: {err}") from err
+    """The text of a plan file (size-limited like every input file)."""
+    return read_text_file(path, "plan file", error=PlanFormatError)
 
 
 def _cmd_check(args):
@@ -208,6 +332,8 @@ def _cmd_check(args):
 
 def _cmd_animate(args):
     _need_matplotlib()
+    if os.path.isdir(args.out) or os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
+        raise InvalidInputError(f"--out must be a .gif or .mp4 file, got {args.out!r}")
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
@@ -222,12 +348,37 @@ def _need_matplotlib():
         raise InvalidInputError("pictures need matplotlib: pip install 'icr_regrasp[plot]'")
 
 
-def _save_figure(fig, path):
-    """Save a figure (PNG, SVG, PDF … by suffix) and say where."""
+def _check_figure_path(path):
+    """Refuse a picture path that is a folder or has an unknown suffix (before any work)."""
+    if os.path.isdir(path) or path.endswith(("/", os.sep)):
+        raise InvalidInputError(f"--plot needs a file name (e.g. picture.png), {path!r} is a folder")
+    suffix = os.path.splitext(path)[1].lower().lstrip(".")
+    if suffix and suffix not in _FIGURE_TYPES:
+        raise InvalidInputError(f"cannot draw a picture as {path!r}: the suffix .{suffix} is not "
+                                f"one of {', '.join('.' + t for t in _FIGURE_TYPES)}")
+
+
+_FIGURE_TYPES = ("png", "svg", "pdf", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp", "svgz",
+                 "pgf", "raw", "rgba")
+
+
+def _save_figure(fig, path, *, say=True):
+    """Save a figure (PNG, SVG, PDF … by suffix; ``.png`` added when there is none)."""
+    _check_figure_path(path)
+    if not os.path.splitext(path)[1]:
+        path = path + ".png"
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fig.savefig(path, dpi=110)
-    print(f"wrote {path}")
+    if say:
+        print(f"wrote {path}")
+    return path
+
+
+def _safe_name(name) -> str:
+    """A file-name stem made from a shape name: letters, digits, ``._-`` only, never a path."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", str(name)).strip("._")[:80]
+    return stem or "shape"
 
 
 def _demo_pictures(sg, out_dir, plan=None):
@@ -238,7 +389,7 @@ def _demo_pictures(sg, out_dir, plan=None):
     if sg.num_nodes == 0:
         print("no force-closure grasp: nothing to draw")
         return
-    name = sg.polygon.name
+    name = _safe_name(sg.polygon.name)
     if plan is not None:
         d = plan.to_dict() if hasattr(plan, "to_dict") else plan
         path = os.path.join(out_dir, f"{name}-storyboard.png")
@@ -267,19 +418,22 @@ def _cmd_margins(args):
 
 
 def _cmd_bench(args):
-    run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat)
+    run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat, max_work=args.max_work)
     return EXIT_OK
 
 
 def _cmd_sweep(args):
     if args.resume and not args.out:
         raise InvalidInputError("--resume needs --out FILE.csv (the results to resume)")
+    if args.out and os.path.isdir(args.out):
+        raise InvalidInputError(f"--out needs a file name (e.g. results.csv), {args.out!r} is a folder")
     scheduler = "synchronous" if args.synchronous else args.scheduler
     t0 = time.perf_counter()
     try:
-        rows = sweep(args.shapes, args.half_angles, out=args.out, resume=args.resume,
+        rows = sweep(args.shapes, _unique(args.half_angles), out=args.out, resume=args.resume,
                      scheduler=scheduler, workers=args.workers, retries=args.retries,
-                     margins=args.margins, sizes=args.sizes, progress=not args.no_progress)
+                     margins=args.margins, sizes=args.sizes, progress=not args.no_progress,
+                     max_edges=args.max_edges, max_work=args.max_work)
     except KeyboardInterrupt:
         if args.out:
             print(f"icr-regrasp: finished rows are in {args.out}; run again with --resume",
@@ -308,20 +462,22 @@ def _parser():
     g = sub.add_parser("graph", help="build the switching graph; print a Table I row")
     _add_shape(g)
     g.add_argument("--json", metavar="FILE", help="write the graph as JSON")
+    g.add_argument("--no-timings", action="store_true",
+                   help="leave the build times out of --json (byte-identical between runs)")
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
-    _add_max_edges(g)
     g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node)")
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
     t.add_argument("--shapes", nargs="*", help="shape specs (default: the built-in benchmark shapes)")
-    t.add_argument("--half-angles", nargs="*", type=_float, default=list(TABLE_ANGLES), metavar="DEG")
+    t.add_argument("--half-angles", nargs="+", type=_half_angle, default=list(TABLE_ANGLES),
+                   metavar="DEG")
     _add_max_edges(t)
     t.set_defaults(func=_cmd_tables)
 
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128")
-    d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG")
+    d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
     d.set_defaults(func=_cmd_demo)
@@ -346,10 +502,12 @@ def _parser():
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
     an.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
-    an.add_argument("--half-angle", type=_float, default=None, metavar="DEG",
+    an.add_argument("--half-angle", type=_half_angle, default=None, metavar="DEG",
                     help="friction-cone half-angle (default: the plan's)")
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
-    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--fps", type=_int_at_least(1), default=20,
+                    help="frames per second (default 20)")
+    _add_max_edges(an)
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
@@ -363,33 +521,38 @@ def _parser():
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
     b.add_argument("--quick", action="store_true", help="a short smoke run")
-    b.add_argument("--sizes", nargs="*", type=int, default=None)
-    b.add_argument("--repeat", type=int, default=None)
+    b.add_argument("--sizes", nargs="+", type=_int_at_least(3), default=None, metavar="N",
+                   help=f"polygon sizes n of the growth figure (3 … {MAX_EDGES})")
+    b.add_argument("--repeat", type=_int_at_least(1), default=None, metavar="K")
+    b.add_argument("--max-work", type=_int_at_least(1), default=MAX_WORK, metavar="PAIRS",
+                   help=f"refuse --sizes whose build exceeds PAIRS candidate pairs (default {MAX_WORK})")
     b.set_defaults(func=_cmd_bench)
 
     sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")
     sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
                     help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
                          "builtin:FAMILY (regular, star, gear, blob, ellipse at --sizes)")
-    sw.add_argument("--half-angles", nargs="+", type=_float, default=list(TABLE_ANGLES),
+    sw.add_argument("--half-angles", nargs="+", type=_half_angle, default=list(TABLE_ANGLES),
                     metavar="DEG", help="half-angles in degrees (default 10 15 20)")
-    sw.add_argument("--sizes", nargs="+", type=int, default=None, metavar="N",
+    sw.add_argument("--sizes", nargs="+", type=_int_at_least(3), default=None, metavar="N",
                     help="n for each builtin:FAMILY (default 32 64 128 256)")
     sw.add_argument("--out", metavar="FILE.csv", help="write rows here as they finish")
     sw.add_argument("--resume", action="store_true",
                     help="keep the ok rows already in --out and run only the rest")
     where = sw.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask cluster")
-    where.add_argument("--workers", type=int, metavar="N",
+    where.add_argument("--scheduler", type=_scheduler, metavar="tcp://HOST:PORT",
+                       help="an existing Dask cluster")
+    where.add_argument("--workers", type=_int_at_least(1), metavar="N",
                        help="workers of the local Dask cluster (default: the number of cores)")
     where.add_argument("--synchronous", action="store_true",
                        help="no cluster: run the tasks one by one in this process")
-    sw.add_argument("--retries", type=int, default=2, metavar="K",
+    sw.add_argument("--retries", type=_int_at_least(0), default=2, metavar="K",
                     help="retry a failed task K times before reporting it (default 2)")
     sw.add_argument("--margins", action="store_true",
                     help="add optimal-switch margin statistics")
     sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_max_edges(sw)
     sw.set_defaults(func=_cmd_sweep)
     return p
 

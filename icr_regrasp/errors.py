@@ -20,6 +20,7 @@ __all__ = [
     "SolverError",
     "InternalError",
     "TooLargeError",
+    "OutputLockedError",
 ]
 
 
@@ -61,6 +62,10 @@ class SolverError(IcrRegraspError):
 
 class TooLargeError(InvalidInputError):
     """The input exceeds a configured size limit (see ``max_edges``)."""
+
+
+class OutputLockedError(InvalidInputError):
+    """Another process is writing the same output file (e.g. two sweeps on one ``--out``)."""
 
 
 class InternalError(IcrRegraspError, RuntimeError):

@@ -15,12 +15,19 @@ times and, with ``margins=True``, statistics of the optimal-switch margins
   they finish; ``resume=True`` keeps the finished rows of an existing CSV and
   runs only the missing and the failed pairs.
 * **Nothing is dropped**: a task that raises is retried ``retries`` times and
-  then reported as a row with ``status="failed"`` and the error message.
+  then reported as a row with ``status="failed"`` and the error message.  Bad
+  input (an invalid ring, a shape over ``max_edges`` or ``max_work``) fails the
+  same way every time: it is reported at once, never retried.
+* **One writer per file**: the sweep holds a lock on ``out`` (the file
+  ``out.lock`` beside it) from before ``resume`` reads it until the last row
+  is written; a second sweep on the same ``out`` is refused
+  (:class:`~icr_regrasp.errors.OutputLockedError`).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import logging
 import os
 import sys
@@ -29,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import IcrRegraspError, InvalidInputError
-from .grasps import half_angle
+from ._formats import read_text_file
+from .errors import IcrRegraspError, InvalidInputError, OutputLockedError, ShapeFileError
+from .grasps import MAX_EDGES, check_work, half_angle
 from .margins import switch_margins
 from .polygon import Polygon
 from .shapeio import read_shape, shape_files
@@ -63,12 +71,14 @@ _STATUSES = ("ok", "failed")
 
 
 # ---------------------------------------------------------------- the task
-def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
+def run_task(name, vertices, half_angle_deg, margins=False, *, max_edges=MAX_EDGES,
+             max_work=None) -> dict:
     """One sweep row: build the switching graph of one shape at one half-angle.
 
-    This is what a Dask worker runs.  Errors propagate (the caller retries
-    and reports them), except a failure of the margin computation, which
-    keeps the counts and marks the row failed with the message.
+    This is what a Dask worker runs.  Bad input (an error of this package:
+    the same on every attempt) gives a failed row at once; other errors
+    propagate (the caller retries and reports them); a failure of the margin
+    computation keeps the counts and marks the row failed with the message.
 
     Examples
     --------
@@ -76,8 +86,14 @@ def run_task(name, vertices, half_angle_deg, margins=False) -> dict:
     >>> row["num_nodes"], row["num_edges"], row["num_components"], row["status"]
     (4, 0, 4, 'ok')
     """
-    poly = Polygon(vertices, name=name)
-    sg = switching_graph(poly, float(half_angle_deg))
+    try:
+        poly = Polygon(vertices, name=name)
+        if max_edges is None or poly.n <= max_edges:
+            check_work(poly, float(half_angle_deg), max_work)
+        sg = switching_graph(poly, float(half_angle_deg), max_edges=max_edges)
+    except IcrRegraspError as err:  # deterministic: retrying gives the same answer
+        return _failed_row(name, half_angle_deg, f"{type(err).__name__}: {err} (not retried: "
+                           "the input gives this error every time)", n=len(vertices))
     row = _empty_row(name, half_angle_deg)
     row.update(sg.table_row())
     # the requested angle names the row (the graph's own value went through radians)
@@ -127,7 +143,7 @@ class _Job:
         self.name, self.vertices, self.error = str(name), vertices, error
 
 
-def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
+def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE, max_edges=None) -> list:
     """Expand shape specs into ``(name, vertices)`` jobs, in order.
 
     A spec is ``builtin:FAMILY`` (the family at each of ``sizes``, default
@@ -163,8 +179,10 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
             s = os.fsdecode(spec)
             if s.startswith("builtin:"):
                 key = s[len("builtin:"):]
-                names = family_members(key, sizes) if key in FAMILIES else [key]
-                jobs += [_Job(nm, builtin(nm, tolerance=tolerance).vertices) for nm in names]
+                names = (family_members(key, sizes, max_edges=max_edges) if key in FAMILIES
+                         else [key])
+                jobs += [_Job(nm, builtin(nm, tolerance=tolerance, max_edges=max_edges).vertices)
+                         for nm in names]
             elif Path(s).is_dir():
                 files = shape_files(s)
                 if not files:
@@ -193,23 +211,59 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
 
 
 # ---------------------------------------------------------------- CSV
-def read_results(path) -> list[dict]:
+_REQUIRED = ("shape", "half_angle_deg", "status")
+_OK_NUMBERS = ("n", "num_nodes", "num_edges", "num_components")
+
+
+def read_results(path, *, max_bytes=None) -> list[dict]:
     """The complete rows of a sweep CSV, typed (ints, floats, ``None`` for empty).
 
     A row whose ``status`` is neither ``"ok"`` nor ``"failed"`` (cut short by
-    a kill) is left out.
+    a kill), or whose shape, half-angle or (for ``ok`` rows) counts do not
+    parse, is left out (so a resumed sweep runs it again).
+
+    Raises
+    ------
+    ShapeFileError
+        If the file is not a sweep's CSV (its header lacks the sweep columns),
+        is binary, or is malformed CSV.
+    TooLargeError
+        If the file is larger than the input size limit (64 MiB by default).
     """
-    rows = []
-    with open(path, newline="", encoding="utf-8") as fh:
-        for raw in csv.DictReader(fh):
-            if raw.get("status") not in _STATUSES:
+    text = read_text_file(path, "sweep results file", max_bytes=max_bytes)
+    label = str(path)
+    if "\x00" in text:
+        raise ShapeFileError(f"{label!r} is not a sweep's CSV (it holds binary data)")
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    try:
+        header = reader.fieldnames or []
+        missing = [f for f in _REQUIRED if f not in header]
+        if missing:
+            raise ShapeFileError(
+                f"{label!r} is not a sweep's CSV: its first line lacks the column(s) "
+                f"{', '.join(missing)} (refusing to overwrite it; choose another --out)")
+        rows = []
+        old = csv.field_size_limit()
+        csv.field_size_limit(max(old, len(text) + 1))
+        try:
+            raws = list(reader)
+        finally:
+            csv.field_size_limit(old)
+    except csv.Error as err:
+        raise ShapeFileError(f"{label!r} is not a readable sweep CSV: {err}") from err
+    for raw in raws:
+        if raw.get("status") not in _STATUSES:
+            continue
+        row = dict.fromkeys(ROW_FIELDS)
+        for k, v in raw.items():
+            if k is None or k not in row or not isinstance(v, str):
                 continue
-            row = dict.fromkeys(ROW_FIELDS)
-            for k, v in raw.items():
-                if k is None or k not in row:
-                    continue
-                row[k] = _typed(k, v)
-            rows.append(row)
+            row[k] = _typed(k, v)
+        if not row["shape"] or row["half_angle_deg"] is None or not np.isfinite(row["half_angle_deg"]):
+            continue
+        if row["status"] == "ok" and any(row[k] is None for k in _OK_NUMBERS):
+            continue
+        rows.append(row)
     return rows
 
 
@@ -226,18 +280,68 @@ def _typed(key, text):
     return text
 
 
+class _Lock:
+    """An exclusive lock on the results file ``path`` (the file ``path.lock``, flock'ed).
+
+    The operating system releases it when the process ends, however it ends.
+    The lock file is removed on release; a writer that locked a lock file
+    removed meanwhile tries again, so two writers never both hold the lock.
+    """
+
+    def __init__(self, path):
+        self.path = Path(str(path) + ".lock")
+        self.fd = None
+        try:
+            import fcntl
+        except ImportError:  # no flock (Windows): no lock
+            return
+        for _ in range(100):
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                raise OutputLockedError(
+                    f"another sweep is writing {str(path)!r} (it holds {str(self.path)!r}); "
+                    "wait for it to finish or choose another --out") from None
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                self.fd = fd
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
+                return
+            os.close(fd)  # the file was removed by the writer that just finished: again
+        raise OutputLockedError(f"cannot lock {str(self.path)!r}")
+
+    def release(self):
+        if self.fd is not None:
+            try:
+                os.unlink(self.path)
+            except FileNotFoundError:
+                pass
+            os.close(self.fd)
+            self.fd = None
+
+
 class _Writer:
     """Appends rows to the CSV, flushed to disk after each row."""
 
     def __init__(self, path, *, keep=()):
         self.path = Path(path)
         tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:  # header + kept rows, atomically
-            w = csv.DictWriter(fh, fieldnames=ROW_FIELDS, extrasaction="ignore")
-            w.writeheader()
-            for r in keep:
-                w.writerow(_csv_row(r))
-        os.replace(tmp, self.path)
+        try:
+            with open(tmp, "w", newline="", encoding="utf-8") as fh:  # header + kept rows, atomically
+                w = csv.DictWriter(fh, fieldnames=ROW_FIELDS, extrasaction="ignore")
+                w.writeheader()
+                for r in keep:
+                    w.writerow(_csv_row(r))
+            os.replace(tmp, self.path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         self.fh = open(self.path, "a", newline="", encoding="utf-8")
         self.w = csv.DictWriter(self.fh, fieldnames=ROW_FIELDS, extrasaction="ignore")
 
@@ -262,7 +366,7 @@ def _key(name, angle):
 # ---------------------------------------------------------------- the sweep
 def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler=None,
           workers=None, retries=2, margins=False, sizes=None, progress=False,
-          tolerance=DEFAULT_TOLERANCE) -> list[dict]:
+          tolerance=DEFAULT_TOLERANCE, max_edges=MAX_EDGES, max_work=None) -> list[dict]:
     """Table I–III rows for every (shape, half-angle) pair, computed on Dask.
 
     Parameters
@@ -293,6 +397,12 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
         The ``n`` of each family given as ``builtin:FAMILY``.
     progress : bool, default False
         Show a tqdm progress bar on stderr.
+    max_edges : int or None, default 5000
+        Shapes with more edges give failed rows (``builtin:FAMILY-N`` sizes
+        beyond it are refused before anything is generated).
+    max_work : int or None
+        Pairs whose :func:`~icr_regrasp.grasps.estimate_work` exceeds this
+        many candidate edge pairs give failed rows (``None``: no limit).
 
     Returns
     -------
@@ -304,6 +414,10 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     ------
     InvalidInputError
         For bad specs, an angle outside (0°, 90°), or ``resume`` without ``out``.
+    OutputLockedError
+        If another sweep is writing ``out``.
+    ShapeFileError
+        If ``resume`` and ``out`` exists but is not a sweep's CSV.
 
     Examples
     --------
@@ -311,7 +425,10 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     >>> [(r["shape"], r["half_angle_deg"], r["num_components"]) for r in rows]
     [('square', 10.0, 4), ('square', 20.0, 4), ('star-32', 10.0, 18), ('star-32', 20.0, 6)]
     """
-    angles = [float(a) for a in half_angles]
+    try:
+        angles = list(dict.fromkeys(float(a) for a in half_angles))  # a repeat is one angle
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"half_angles must be numbers: {err}") from err
     if not angles:
         raise InvalidInputError("give at least one half-angle")
     for a in angles:
@@ -322,9 +439,25 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
         raise InvalidInputError("resume needs the CSV file given as out")
     if scheduler is not None and client is not None:
         raise InvalidInputError("give either client or scheduler, not both")
-    jobs = resolve_shapes(shapes, sizes=sizes, tolerance=tolerance)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InvalidInputError(f"workers must be an integer >= 1, got {workers!r}")
+    if out is not None and Path(out).is_dir():
+        raise InvalidInputError(f"out must be a file, {os.fspath(out)!r} is a folder")
+    jobs = resolve_shapes(shapes, sizes=sizes, tolerance=tolerance, max_edges=max_edges)
     pairs = [(name, verts, err, a) for name, verts, err in jobs for a in angles]
 
+    lock = _Lock(out) if out is not None else None
+    try:
+        return _sweep_locked(pairs, out, resume, client, scheduler, workers, retries, margins,
+                             progress, {"max_edges": max_edges, "max_work": max_work})
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _sweep_locked(pairs, out, resume, client, scheduler, workers, retries, margins, progress,
+                  limits):
     done = {}
     if resume and Path(out).exists():
         done = {_key(r["shape"], r["half_angle_deg"]): r
@@ -349,9 +482,9 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
                 runnable.append((name, verts, a))
         if runnable:
             if scheduler == "synchronous":
-                _run_synchronous(runnable, margins, retries, finish)
+                _run_synchronous(runnable, margins, retries, finish, limits)
             else:
-                _run_dask(runnable, margins, retries, finish, client=client,
+                _run_dask(runnable, margins, retries, finish, limits, client=client,
                           scheduler=scheduler, workers=workers)
     finally:
         bar.close()
@@ -371,11 +504,11 @@ def _describe(err, attempts):
     return f"{type(err).__name__}: {err} (after {attempts} attempt{'s' if attempts > 1 else ''})"
 
 
-def _run_synchronous(tasks, margins, retries, finish):
+def _run_synchronous(tasks, margins, retries, finish, limits):
     for name, verts, a in tasks:
         for attempt in range(1, retries + 2):
             try:
-                row = run_task(name, verts, a, margins)
+                row = run_task(name, verts, a, margins, **limits)
                 break
             except KeyboardInterrupt:
                 raise
@@ -385,14 +518,18 @@ def _run_synchronous(tasks, margins, retries, finish):
         finish(row)
 
 
-def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
+def _run_dask(tasks, margins, retries, finish, limits, *, client, scheduler, workers):
     from dask.distributed import Client, LocalCluster, as_completed
 
     own_cluster = own_client = None
     try:
         if client is None:
             if scheduler is not None:
-                client = own_client = Client(scheduler)
+                try:
+                    client = own_client = Client(scheduler, timeout="10s")
+                except (OSError, ValueError, TypeError) as err:
+                    raise InvalidInputError(f"cannot reach the Dask scheduler {scheduler!r}: "
+                                            f"{type(err).__name__}: {err}") from err
             else:
                 n = int(workers) if workers else (os.cpu_count() or 1)
                 if n < 1:
@@ -402,7 +539,8 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
                 client = own_client = Client(own_cluster)
         futures = {}
         for name, verts, a in tasks:
-            fut = client.submit(run_task, name, verts, a, margins, retries=retries, pure=False,
+            fut = client.submit(run_task, name, verts, a, margins, **limits, retries=retries,
+                                pure=False,
                                 key=f"icr-sweep-{name}-{a!r}-{time.monotonic_ns()}")
             futures[fut] = (name, verts, a)
         try:
@@ -418,10 +556,19 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
         finally:
             if futures:
                 client.cancel(list(futures))
+    except KeyboardInterrupt:
+        _quiet_dask()  # workers and the scheduler report the interruption: not to the user
+        raise
     finally:
         if own_client is not None:
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def _quiet_dask():
+    """Silence distributed's loggers while an interrupted cluster shuts down."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 

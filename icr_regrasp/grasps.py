@@ -25,6 +25,7 @@ from .tolerance import Tolerance
 
 __all__ = [
     "COMPRESSIVE", "EXPANSIVE", "KIND_NAMES", "MAX_EDGES",
+    "MAX_WORK", "estimate_work", "check_work",
     "GraspSet", "Piece", "check_size", "grasp_set", "half_angle", "is_force_closure",
 ]
 
@@ -507,6 +508,79 @@ def check_size(polygon: Polygon, max_edges=MAX_EDGES) -> None:
     if polygon.n > max_edges:
         raise TooLargeError(f"polygon has {polygon.n} edges, more than max_edges={max_edges}; "
                             f"pass max_edges={polygon.n} or more (CLI: --max-edges) to allow it")
+
+
+MAX_WORK = 400_000
+"""Default work limit of the command line: candidate edge pairs after the 2α pre-filter.
+
+About 1 s per 100,000 pairs on smooth outlines and up to 15 s (and 1 GB) per
+100,000 on outlines with many sharp corners such as gears, whose many nodes
+give many switching edges.  ``builtin:blob-300`` at 20° has 20,078 pairs,
+``builtin:gear-1000`` at 20° 222,250 and ``builtin:gear-2000`` 890,000.
+"""
+
+
+def estimate_work(polygon: Polygon, half_angle_deg) -> dict:
+    """The size of a build, estimated from the edge normals before any building.
+
+    ``pairs`` is the number of ordered edge pairs ``(i, j)`` that pass the 2α
+    pre-filter of :func:`grasp_set` (the angle between ``n_i`` and ``-n_j``
+    at most 2α), counted exactly by sorting the normals' directions
+    (``O(n log n)`` time, ``O(n)`` memory); ``pieces`` bounds the number of
+    force-closure pieces (two kinds per pair) and ``edges`` the number of
+    switching edges (pairs of pieces sharing an edge of the polygon).
+
+    Examples
+    --------
+    >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    >>> estimate_work(P, 10)
+    {'pairs': 4, 'pieces': 8, 'edges': 8}
+    """
+    alpha = half_angle(half_angle_deg)
+    nrm = polygon.normals
+    theta = np.mod(np.arctan2(nrm[:, 1], nrm[:, 0]), 2 * np.pi)
+    slack = polygon.tolerance.angle_slack
+    beta = math.acos(max(-1.0, min(1.0, math.cos(2 * alpha) - slack)))
+    opposite = np.sort(np.mod(theta + np.pi, 2 * np.pi))
+    ring = np.concatenate([opposite - 2 * np.pi, opposite, opposite + 2 * np.pi])
+    per_edge = (np.searchsorted(ring, theta + beta, side="right")
+                - np.searchsorted(ring, theta - beta, side="left"))
+    per_edge = np.minimum(per_edge, polygon.n - 1)   # i = j is never a pair
+    pairs = int(per_edge.sum())
+    pieces = 2 * per_edge.astype(np.int64)
+    return {"pairs": pairs, "pieces": 2 * pairs, "edges": int((pieces * (pieces - 1)).sum())}
+
+
+def check_work(polygon: Polygon, half_angle_deg, max_work=MAX_WORK) -> dict:
+    """Refuse a build whose :func:`estimate_work` exceeds ``max_work`` candidate pairs.
+
+    Returns the estimate.  ``max_work=None`` means no limit (the estimate is
+    still returned).
+
+    Raises
+    ------
+    TooLargeError
+        If the estimated pairs exceed ``max_work``; the message says what to change.
+
+    Examples
+    --------
+    >>> from icr_regrasp import Polygon
+    >>> check_work(Polygon([[0, 0], [2, 0], [2, 1], [0, 1]]), 10, max_work=3)
+    Traceback (most recent call last):
+    ...
+    icr_regrasp.errors.TooLargeError: polygon at half-angle 10°: the build would examine 4 candidate edge pairs (up to 8 pieces), more than max_work=3; pass max_work=4 or more (CLI: --max-work), or use a smaller half-angle or fewer edges
+    """
+    if max_work is not None and (isinstance(max_work, bool) or not isinstance(max_work, (int, np.integer))
+                                 or max_work < 1):
+        raise InvalidInputError(f"max_work must be an integer >= 1 or None, got {max_work!r}")
+    est = estimate_work(polygon, half_angle_deg)
+    if max_work is not None and est["pairs"] > max_work:
+        raise TooLargeError(
+            f"{polygon.name} at half-angle {float(half_angle_deg):g}°: the build would examine "
+            f"{est['pairs']} candidate edge pairs (up to {est['pieces']} pieces), more than "
+            f"max_work={max_work}; pass max_work={est['pairs']} or more (CLI: --max-work), "
+            "or use a smaller half-angle or fewer edges")
+    return est
 
 
 # ---------------------------------------------------------------- helpers

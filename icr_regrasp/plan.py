@@ -116,10 +116,10 @@ class Plan:
         """
         try:
             data = json.loads(text)
-        except (json.JSONDecodeError, TypeError) as err:
-            raise PlanFormatError(f"not valid JSON: {err}") from err
         except RecursionError as err:
             raise PlanFormatError("not valid JSON: nested too deeply") from err
+        except (ValueError, TypeError) as err:  # JSONDecodeError, or a too-long integer
+            raise PlanFormatError(f"not valid JSON: {_short(err)}") from err
         return read_plan(data)
 
     def describe(self, polygon) -> str:
@@ -169,9 +169,31 @@ def read_plan(data) -> Plan:
     return _parse_plan(data)
 
 
+def _short(value, limit=80) -> str:
+    """``value`` as text cut to ``limit`` characters (echoed input never floods a message)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10 ** 40:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = " ".join(str(value).split())
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _shown(value) -> str:
+    """A short ``repr`` of a value from a plan file, for messages."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return _short(value)
+    try:
+        return _short(repr(value))
+    except ValueError:  # e.g. a container holding an integer too long to print
+        return f"a {type(value).__name__}"
+
+
 def _num(x, where, *, positive=False):
-    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-        raise PlanFormatError(f"{where}: expected a finite number, got {x!r}")
+    try:
+        ok = not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+    except OverflowError:  # an integer too large for a float
+        ok = False
+    if not ok:
+        raise PlanFormatError(f"{where}: expected a finite number, got {_shown(x)}")
     if positive and x <= 0:
         raise PlanFormatError(f"{where}: expected a positive number, got {x!r}")
     return float(x)
@@ -179,7 +201,7 @@ def _num(x, where, *, positive=False):
 
 def _finger(x, where):
     if isinstance(x, bool) or x not in (1, 2, 3):
-        raise PlanFormatError(f"{where}: expected a finger 1, 2 or 3, got {x!r}")
+        raise PlanFormatError(f"{where}: expected a finger 1, 2 or 3, got {_shown(x)}")
     return int(x)
 
 
@@ -187,22 +209,22 @@ def _parse_plan(data) -> Plan:
     if not isinstance(data, dict):
         raise PlanFormatError(f"plan: expected a JSON object, got {type(data).__name__}")
     if data.get("format") != PLAN_FORMAT:
-        raise PlanFormatError(f"format: expected {PLAN_FORMAT!r}, got {data.get('format')!r}")
+        raise PlanFormatError(f"format: expected {PLAN_FORMAT!r}, got {_shown(data.get('format'))}")
     for key in ("perimeter", "half_angle_deg", "objective", "start", "goal", "robustness", "steps"):
         if key not in data:
             raise PlanFormatError(f"{key}: missing")
     L = _num(data["perimeter"], "perimeter", positive=True)
     a = _num(data["half_angle_deg"], "half_angle_deg", positive=True)
     if a >= 90:
-        raise PlanFormatError(f"half_angle_deg: expected a value in (0, 90), got {a!r}")
+        raise PlanFormatError(f"half_angle_deg: expected a value in (0, 90), got {_shown(a)}")
     obj = data["objective"]
     if obj not in OBJECTIVES:
-        raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {obj!r}")
+        raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {_shown(obj)}")
     start, goal = data["start"], data["goal"]
     if not isinstance(start, dict) or set(start) != {"1", "2"}:
-        raise PlanFormatError(f"start: expected {{\"1\": u, \"2\": w}}, got {start!r}")
+        raise PlanFormatError(f"start: expected {{\"1\": u, \"2\": w}}, got {_shown(start)}")
     if not isinstance(goal, dict) or set(goal) != {"u", "w"}:
-        raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}}, got {goal!r}")
+        raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}}, got {_shown(goal)}")
     start = {k: _num(start[k], f"start.{k}") for k in ("1", "2")}
     goal = {k: _num(goal[k], f"goal.{k}") for k in ("u", "w")}
     rob = data["robustness"]
@@ -214,22 +236,22 @@ def _parse_plan(data) -> Plan:
     for k, st in enumerate(steps):
         w = f"steps[{k}]"
         if not isinstance(st, dict):
-            raise PlanFormatError(f"{w}: expected an object, got {st!r}")
+            raise PlanFormatError(f"{w}: expected an object, got {_shown(st)}")
         kind = st.get("kind")
         if kind == "align":
             f = st.get("fingers")
             if not isinstance(f, list) or len(f) != 2:
-                raise PlanFormatError(f"{w}.fingers: expected two fingers, got {f!r}")
+                raise PlanFormatError(f"{w}.fingers: expected two fingers, got {_shown(f)}")
             f = [_finger(f[0], f"{w}.fingers[0]"), _finger(f[1], f"{w}.fingers[1]")]
             if f[0] == f[1]:
-                raise PlanFormatError(f"{w}.fingers: two different fingers needed, got {f!r}")
+                raise PlanFormatError(f"{w}.fingers: two different fingers needed, got {_shown(f)}")
             path = st.get("path")
             if not isinstance(path, list) or not path:
                 raise PlanFormatError(f"{w}.path: expected a non-empty list of [u, w] points")
             pts = []
             for m, p in enumerate(path):
                 if not isinstance(p, list) or len(p) != 2:
-                    raise PlanFormatError(f"{w}.path[{m}]: expected [u, w], got {p!r}")
+                    raise PlanFormatError(f"{w}.path[{m}]: expected [u, w], got {_shown(p)}")
                 pts.append([_num(p[0], f"{w}.path[{m}][0]"), _num(p[1], f"{w}.path[{m}][1]")])
             new = dict(st)
             new.update(fingers=f, path=pts)
@@ -252,11 +274,11 @@ def _parse_plan(data) -> Plan:
                 if not isinstance(sq, list) or len(sq) != 2 or not all(
                         isinstance(s, list) and len(s) == 3 for s in sq):
                     raise PlanFormatError(f"{w}.squares: expected [[c, x_a, t], [c, x_b, t]], "
-                                          f"got {sq!r}")
+                                          f"got {_shown(sq)}")
                 sq = [[_num(v, f"{w}.squares[{i}][{j}]") for j, v in enumerate(s)]
                       for i, s in enumerate(sq)]
             new["squares"] = sq
             out.append(new)
         else:
-            raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {kind!r}")
+            raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {_shown(kind)}")
     return Plan(L, a, obj, start, goal, rob, out)

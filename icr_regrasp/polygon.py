@@ -13,11 +13,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ._formats import format_of, parse_text
-from .errors import InvalidPolygonError, ShapeFileError
+from ._formats import format_of, parse_text, read_text_file
+from .errors import InvalidPolygonError
 from .tolerance import DEFAULT_TOLERANCE, Tolerance
 
-__all__ = ["Polygon"]
+__all__ = ["Polygon", "SIZE_RANGE"]
+
+SIZE_RANGE = (1e-100, 1e100)
+"""The accepted sizes (largest extent of the bounding box) of a polygon.
+
+Validation (distinct vertices, zero area, simplicity, orientation) works on
+the vertices translated and scaled to unit size, so it is right at any
+scale; the grasp computations square lengths, so sizes outside this range
+(where squares overflow or underflow a float) are refused with a message
+instead of giving a wrong graph.  Rescale such a shape (every result scales
+with it).
+"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,27 +75,27 @@ class Polygon:
 
     # ------------------------------------------------------------------ input
     @classmethod
-    def from_file(cls, path, *, name=None, tolerance=DEFAULT_TOLERANCE) -> "Polygon":
+    def from_file(cls, path, *, name=None, tolerance=DEFAULT_TOLERANCE,
+                  max_bytes=None) -> "Polygon":
         """Read a polygon from a JSON, CSV or WKT file.
 
         JSON is ``{"vertices": [[x, y], ...]}`` (as in the benchmark shapes) or
-        a bare list of pairs; CSV is one ``x,y`` per line (a header line is
-        skipped); WKT is a ``POLYGON`` without holes or a ``LINEARRING``.
+        a bare list of pairs; CSV is one ``x,y`` per line (a first line holding
+        no number is a header and skipped); WKT is a ``POLYGON`` without holes
+        or a ``LINEARRING``.  Files larger than ``max_bytes`` (default
+        :data:`~icr_regrasp._formats.MAX_FILE_BYTES`, 64 MiB) are refused.
 
         Raises
         ------
         ShapeFileError
             If the file is missing, unreadable or malformed.
+        TooLargeError
+            If the file is larger than the size limit.
         InvalidPolygonError
             If the file holds a ring that is not a simple polygon.
         """
         p = Path(os.fspath(path))
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError as err:
-            raise ShapeFileError(f"shape file not found: {str(p)!r}") from err
-        except (OSError, UnicodeDecodeError) as err:
-            raise ShapeFileError(f"cannot read shape file {str(p)!r}: {err}") from err
+        text = read_text_file(p, "shape file", max_bytes=max_bytes)
         return cls.from_text(text, fmt=format_of(p, text), name=name or p.stem,
                              tolerance=tolerance, source=str(p))
 
@@ -203,14 +214,28 @@ def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
         raise InvalidPolygonError(f"vertex {k} is not finite: {v[k].tolist()}")
     if len(v) >= 2 and np.array_equal(v[0], v[-1]):
         v = v[:-1]
-    scale = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
-    eps = tol.geometry_rel * max(scale, np.finfo(float).tiny)
-    keys = np.round(v / eps) if scale > 0 else np.zeros_like(v)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    scale = float(np.max(hi / 2 - lo / 2) * 2) if len(v) else 0.0  # halves: no overflow
+    if scale > 0 and not SIZE_RANGE[0] <= scale <= SIZE_RANGE[1]:
+        raise InvalidPolygonError(
+            f"the polygon's size {scale:.3g} is outside the supported range "
+            f"[{SIZE_RANGE[0]:.0e}, {SIZE_RANGE[1]:.0e}] (lengths would over- or underflow when "
+            "squared); rescale its coordinates")
+    # every product below is computed on the ring translated and scaled to unit size
+    unit = (v - (lo / 2 + hi / 2)) / scale if scale > 0 else np.zeros_like(v)
+    eps = tol.geometry_rel
+    keys = np.round(unit / eps)
     uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     n_distinct = len(uniq)
     if n_distinct < 3:
+        exact = len(np.unique(v, axis=0))
+        if exact >= 3:
+            raise InvalidPolygonError(
+                f"the polygon is too thin for its size: its {exact} distinct vertices merge into "
+                f"{n_distinct} at the geometry tolerance ({eps:.3g} of the size {scale:.3g}); "
+                "its extent across is below that tolerance")
         raise InvalidPolygonError(f"a polygon needs at least 3 distinct vertices, got {n_distinct}")
-    seg = np.roll(v, -1, axis=0) - v
+    seg = np.roll(unit, -1, axis=0) - unit
     lengths = np.hypot(seg[:, 0], seg[:, 1])
     short = np.flatnonzero(lengths <= eps)
     if len(short):
@@ -224,31 +249,37 @@ def _validated_ring(vertices, tol: Tolerance) -> np.ndarray:
         raise InvalidPolygonError(
             f"vertex {k} {v[k].tolist()} repeats vertex {int(first[inverse[k]])}; "
             "only a closing vertex may repeat the first")
-    centred = v - v.mean(axis=0)
+    centred = unit - unit.mean(axis=0)
     if np.linalg.svd(centred, compute_uv=False)[-1] <= eps * np.sqrt(len(v)):
         raise InvalidPolygonError("the polygon has zero area: all vertices lie on one line")
-    _check_simple(v, eps)
-    area2 = float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+    _check_simple(unit, eps, v, scale)
+    area2 = float(np.sum(unit[:, 0] * np.roll(unit[:, 1], -1) - np.roll(unit[:, 0], -1) * unit[:, 1]))
     if area2 < 0:  # clockwise: reverse, keeping v_0
         v = np.concatenate([v[:1], v[:0:-1]])
     return np.ascontiguousarray(v)
 
 
-def _check_simple(v: np.ndarray, eps: float) -> None:
-    """Refuse self-intersecting and self-touching rings (shapely does the test)."""
+def _check_simple(v: np.ndarray, eps: float, user: np.ndarray, scale: float) -> None:
+    """Refuse self-intersecting and self-touching rings (shapely does the test).
+
+    ``v`` is the ring at unit size (decided on), ``user`` the same ring as given
+    (for the location in the message), ``scale`` its size.
+    """
     import shapely
 
     ring = shapely.LinearRing(v)
     if ring.is_simple:
         # shapely treats touching within float precision as simple; also refuse
         # non-adjacent edges closer than eps (self-touching rings).
-        _check_clearance(v, eps)
+        _check_clearance(v, eps, scale)
         return
-    reason = shapely.is_valid_reason(shapely.Polygon(v))
+    reason = shapely.is_valid_reason(shapely.Polygon(user))
+    if reason.startswith("Valid"):
+        reason = shapely.is_valid_reason(shapely.Polygon(v)) + " (at unit size)"
     raise InvalidPolygonError(f"the ring is not simple (it crosses or touches itself): {reason}")
 
 
-def _check_clearance(v: np.ndarray, eps: float) -> None:
+def _check_clearance(v: np.ndarray, eps: float, scale: float) -> None:
     import shapely
 
     n = len(v)
@@ -261,4 +292,4 @@ def _check_clearance(v: np.ndarray, eps: float) -> None:
     if np.any(keep):
         i, j = int(a[keep][0]), int(b[keep][0])
         raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet "
-                                  f"(closer than {eps:.3g})")
+                                  f"(closer than {eps * scale:.3g})")

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._formats import read_text_file
 from .errors import InvalidInputError, InvalidPolygonError, ShapeFileError
 from .polygon import Polygon
 from .shapes import builtin
@@ -38,8 +39,12 @@ SHAPE_SUFFIXES = (".json", ".csv", ".txt", ".xy", ".wkt", ".svg")
 """File name endings that :func:`load_folder` reads (other files are ignored)."""
 
 
-def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
+def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE, max_edges=None) -> Polygon:
     """Load a shape given as a file path, ``builtin:NAME`` or a :class:`Polygon`.
+
+    ``max_edges`` refuses a ``builtin:FAMILY-N`` with more edges before it is
+    generated (files are refused above 64 MiB, see
+    :data:`~icr_regrasp._formats.MAX_FILE_BYTES`).
 
     Examples
     --------
@@ -54,7 +59,7 @@ def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
         raise InvalidInputError(
             f"a shape is a file path, 'builtin:NAME' or a Polygon, got {type(spec).__name__}") from err
     if s.startswith("builtin:"):
-        return builtin(s[len("builtin:"):], tolerance=tolerance)
+        return builtin(s[len("builtin:"):], tolerance=tolerance, max_edges=max_edges)
     if s.lower().endswith(".svg"):
         return read_svg(s, tolerance=tolerance)
     return Polygon.from_file(s, tolerance=tolerance)
@@ -291,18 +296,26 @@ def _svg_text(source):
     if isinstance(source, str) and source.lstrip().startswith("<"):
         return source, "<svg text>"
     p = Path(os.fspath(source))
-    try:
-        return p.read_text(encoding="utf-8"), str(p)
-    except FileNotFoundError as err:
-        raise ShapeFileError(f"shape file not found: {str(p)!r}") from err
-    except (OSError, UnicodeDecodeError) as err:
-        raise ShapeFileError(f"cannot read shape file {str(p)!r}: {err}") from err
+    return read_text_file(p, "shape file"), str(p)
 
 
-def _walk(elem, matrix, found, want_id, segs, label):
+def _walk(root, matrix, found, want_id, segs, label):
+    """Visit the elements in document order (an explicit stack: any nesting depth)."""
+    stack = [(root, matrix)]
+    while stack:
+        elem, m = stack.pop()
+        m = _visit(elem, m, found, segs, label)
+        if m is not None:
+            stack.extend((child, m) for child in reversed(list(elem)))
+
+
+def _visit(elem, matrix, found, segs, label):
+    """Record the outline of one element; its children's matrix, or ``None`` to skip them."""
+    if not isinstance(elem.tag, str):  # comments, processing instructions
+        return None
     tag = elem.tag.rsplit("}", 1)[-1]
     if tag in _SKIP:
-        return
+        return None
     matrix = matrix @ _transform(elem.get("transform", ""), label)
     rings = None
     try:
@@ -319,10 +332,10 @@ def _walk(elem, matrix, found, want_id, segs, label):
     except ValueError as err:
         raise ShapeFileError(f"{label}: malformed <{tag}>: {err}") from err
     if rings is not None:
-        rings = [r @ matrix[:2, :2].T + matrix[:2, 2] for r in rings if len(r) >= 3]
+        with np.errstate(over="ignore", invalid="ignore"):  # non-finite values: Polygon refuses
+            rings = [r @ matrix[:2, :2].T + matrix[:2, 2] for r in rings if len(r) >= 3]
         found.append((elem.get("id"), rings))
-    for child in elem:
-        _walk(child, matrix, found, want_id, segs, label)
+    return matrix
 
 
 def _length(text, label):

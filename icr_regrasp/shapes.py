@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import json
 import numbers
+import re
 from importlib import resources
 
 import numpy as np
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, TooLargeError
 from .polygon import Polygon
 from .tolerance import DEFAULT_TOLERANCE
 
@@ -51,13 +52,18 @@ def builtin_names() -> list[str]:
     return benchmark_names() + ["rectangle", "square", "triangle"] + [f"{f}-N" for f in FAMILIES]
 
 
-def builtin(name: str, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
+def builtin(name: str, *, tolerance=DEFAULT_TOLERANCE, max_edges=None) -> Polygon:
     """A built-in shape by name.
+
+    ``FAMILY-N`` takes ``N`` in ASCII digits.  With ``max_edges``, a family
+    member with more edges is refused before its vertices are generated.
 
     Raises
     ------
     InvalidInputError
         If the name is unknown.
+    TooLargeError
+        If ``N`` exceeds ``max_edges``.
 
     Examples
     --------
@@ -66,6 +72,8 @@ def builtin(name: str, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
     >>> builtin("regular-6").perimeter
     6.0...
     """
+    if not isinstance(name, str):
+        raise InvalidInputError(f"a built-in shape name is a string, got {type(name).__name__}")
     if name in benchmark_names():
         f = resources.files("icr_regrasp") / "data" / "shapes" / f"{name}.json"
         data = json.loads(f.read_text(encoding="utf-8"))
@@ -76,10 +84,14 @@ def builtin(name: str, *, tolerance=DEFAULT_TOLERANCE) -> Polygon:
         return Polygon(rectangle(1.0, 1.0), name=name, tolerance=tolerance)
     if name == "triangle":
         return Polygon(regular(3), name=name, tolerance=tolerance)
-    family, _, count = name.rpartition("-")
-    if family in FAMILIES and count.isdigit() and int(count) >= 3:
-        return Polygon(FAMILIES[family](int(count)), name=name, tolerance=tolerance)
-    raise InvalidInputError(f"unknown built-in shape {name!r}; known: {', '.join(builtin_names())}")
+    family, n = family_of(name)
+    if family is not None and n >= 3:
+        if max_edges is not None and n > max_edges:
+            raise TooLargeError(f"builtin:{name} has {n} edges, more than max_edges={max_edges}; "
+                                f"pass max_edges={n} or more (CLI: --max-edges) to allow it")
+        return Polygon(FAMILIES[family](n), name=name, tolerance=tolerance)
+    shown = name if len(name) <= 60 else name[:60] + "…"
+    raise InvalidInputError(f"unknown built-in shape {shown!r}; known: {', '.join(builtin_names())}")
 
 
 def family_of(name: str):
@@ -91,18 +103,23 @@ def family_of(name: str):
     (('star', 64), ('blob', 256), (None, None))
     """
     family, _, count = str(name).rpartition("-")
-    if family in FAMILIES and count.isdigit():
+    if family in FAMILIES and _DIGITS.fullmatch(count):
         return family, int(count)
     return None, None
 
 
-def family_members(family: str, sizes=None) -> list[str]:
+_DIGITS = re.compile(r"[0-9]{1,18}")   # ASCII digits only (not '³' or '٣'); at most 10**18
+
+
+def family_members(family: str, sizes=None, *, max_edges=None) -> list[str]:
     """The built-in names ``FAMILY-N`` for each ``N`` in ``sizes`` (default :data:`DEFAULT_SIZES`).
 
     Raises
     ------
     InvalidInputError
         If the family is unknown or a size is not an integer >= 3.
+    TooLargeError
+        If a size exceeds ``max_edges`` (checked before anything is generated).
 
     Examples
     --------
@@ -112,7 +129,14 @@ def family_members(family: str, sizes=None) -> list[str]:
     if family not in FAMILIES:
         raise InvalidInputError(f"unknown shape family {family!r}; known: {', '.join(FAMILIES)}")
     sizes = DEFAULT_SIZES if sizes is None else sizes
-    return [f"{family}-{_count(n)}" for n in sizes]
+    out = []
+    for n in sizes:
+        name = f"{family}-{_count(n)}"
+        if max_edges is not None and int(n) > max_edges:
+            raise TooLargeError(f"builtin:{name} has {n} edges, more than max_edges={max_edges}; "
+                                f"pass max_edges={n} or more (CLI: --max-edges) to allow it")
+        out.append(name)
+    return out
 
 
 def rectangle(width=2.0, height=1.0) -> np.ndarray:

@@ -17,7 +17,7 @@ import networkx as nx
 import numpy as np
 
 from ._torus import merge_on_circle
-from .errors import InternalError
+from .errors import InternalError, InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .icr import icr_size
 from .nodes import NodeSet
@@ -196,11 +196,16 @@ class SwitchingGraph:
         >>> sg.node_at(1.0, 4.0), sg.node_at(1.0, 4.5)
         (0, None)
         """
-        k = int(self.grasps.locate(float(u), float(w)))
+        k = int(self.grasps.locate(_scalar(u, "u"), _scalar(w, "w")))
         return None if k < 0 else int(self.nodes.piece_node[k])
 
     def nodes_at(self, u, w) -> np.ndarray:
         """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
+        try:
+            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
+        except (TypeError, ValueError) as err:
+            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
+                                    f"{err}") from err
         k = self.grasps.locate(u, w)
         return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
 
@@ -223,10 +228,15 @@ class SwitchingGraph:
                 "num_edges": self.num_edges, "num_components": self.num_components,
                 "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
 
-    def to_dict(self) -> dict:
-        """A JSON-ready description of the graph (see the CLI's ``--json``)."""
+    def to_dict(self, *, timings=True) -> dict:
+        """A JSON-ready description of the graph (see the CLI's ``--json``).
+
+        ``timings=False`` leaves out ``time_nodes`` and ``time_edges`` (the only
+        fields that differ between two builds of one graph), so the output of
+        two runs can be compared byte for byte.
+        """
         g = self.graph
-        return {
+        out = {
             "format": "icr-regrasp-graph/1",
             "shape": self.polygon.name,
             "perimeter": self.perimeter,
@@ -245,6 +255,9 @@ class SwitchingGraph:
             "edges": [{"a": a, "b": b, "axes": d["axes"], "u_overlap": d["u_overlap"],
                        "w_overlap": d["w_overlap"]} for a, b, d in g.edges(data=True)],
         }
+        if not timings:
+            del out["time_nodes"], out["time_edges"]
+        return out
 
     def to_graphml(self, path) -> None:
         """Write the graph as GraphML (list attributes become JSON strings)."""
@@ -262,6 +275,17 @@ class SwitchingGraph:
     def __repr__(self) -> str:
         return (f"SwitchingGraph({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
                 f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components})")
+
+
+def _scalar(x, what) -> float:
+    """``x`` as a float for :meth:`SwitchingGraph.node_at` (one grasp; arrays go to ``nodes_at``)."""
+    if isinstance(x, (bool, np.bool_, str, bytes)) or np.ndim(x) != 0:
+        raise InvalidInputError(f"node_at takes one grasp: {what} must be a number, got "
+                                f"{type(x).__name__} (use nodes_at for arrays)")
+    try:
+        return float(x)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise InvalidInputError(f"node_at: {what} must be a number, got {type(x).__name__}") from err
 
 
 def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,

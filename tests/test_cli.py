@@ -53,9 +53,9 @@ def files(tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["graph", "{missing}"], "shape file not found: '{missing}'"),
-    (["graph", "{dir}"], "cannot read shape file '{dir}': [Errno 21] Is a directory: '{dir}'"),
-    (["graph", "{junk}"], "cannot read shape file '{junk}': 'utf-8' codec can't decode byte 0x89 "
-                          "in position 0: invalid start byte"),
+    (["graph", "{dir}"], "shape file '{dir}' is a folder, not a file"),
+    (["graph", "{junk}"], "cannot read shape file '{junk}': not UTF-8 text (invalid start byte at "
+                          "byte 0)"),
     (["graph", "{bad_json}"], "{bad_json}: not valid JSON: Expecting property name enclosed in "
                               "double quotes: line 1 column 2 (char 1)"),
     (["graph", "{bowtie}"],
@@ -69,14 +69,14 @@ def files(tmp_path):
     (["graph", "builtin:square", "--half-angle", "abc"],
      "argument --half-angle: not a number: 'abc'"),
     (["graph", "builtin:square", "--half-angle", "95"],
-     "half_angle_deg must be in (0, 90) degrees, got 95.0"),
+     "argument --half-angle: half_angle_deg must be in (0, 90) degrees, got 95.0"),
     (["graph", "builtin:square", "--half-angle", "0"],
-     "half_angle_deg must be in (0, 90) degrees, got 0.0"),
+     "argument --half-angle: half_angle_deg must be in (0, 90) degrees, got 0.0"),
     (["graph", "builtin:square", "--half-angle", "nan"],
-     "half_angle_deg must be in (0, 90) degrees, got nan"),
+     "argument --half-angle: half_angle_deg must be in (0, 90) degrees, got nan"),
     (["graph", "builtin:square", "--half-angle"], "argument --half-angle: expected one argument"),
     (["graph", "builtin:star-40", "--max-edges", "30"],
-     "polygon has 40 edges, more than max_edges=30; pass max_edges=40 or more "
+     "builtin:star-40 has 40 edges, more than max_edges=30; pass max_edges=40 or more "
      "(CLI: --max-edges) to allow it"),
     (["graph", "builtin:square", "--max-edges", "abc"], "argument --max-edges: not an integer: 'abc'"),
     (["graph", "builtin:square", "--max-edges", "2"], "argument --max-edges: must be at least 3, got 2"),
@@ -85,13 +85,14 @@ def files(tmp_path):
     (["tables", "--shapes", "builtin:square", "--half-angles", "abc"],
      "argument --half-angles: not a number: 'abc'"),
     (["tables", "--shapes", "builtin:square", "--half-angles", "10", "90"],
-     "half_angle_deg must be in (0, 90) degrees, got 90.0"),
+     "argument --half-angles: half_angle_deg must be in (0, 90) degrees, got 90.0"),
     (["tables", "--shapes", "builtin:star-40", "--max-edges", "39"],
-     "polygon has 40 edges, more than max_edges=39; pass max_edges=40 or more "
+     "builtin:star-40 has 40 edges, more than max_edges=39; pass max_edges=40 or more "
      "(CLI: --max-edges) to allow it"),
     (["demo", "--shape", "{bowtie}"],
      "the ring is not simple (it crosses or touches itself): Self-intersection[0.5 0.5]"),
-    (["demo", "--half-angle", "100"], "half_angle_deg must be in (0, 90) degrees, got 100.0"),
+    (["demo", "--half-angle", "100"],
+     "argument --half-angle: half_angle_deg must be in (0, 90) degrees, got 100.0"),
     (["demo", "--half-angle", "x"], "argument --half-angle: not a number: 'x'"),
 ])
 def test_bad_input_exit_2(capsys, files, argv, message):
@@ -150,9 +151,9 @@ def test_check_unreadable_plan_file(capsys, tmp_path):
     junk.write_bytes(b"\x89PNG\r\n\x1a\n\xff\x00")
     code, _out, err = _run(capsys, "check", str(junk), "builtin:rectangle", "--half-angle", "10")
     assert code == 2
-    _one_line_error(err, f"cannot read plan file '{junk}': 'utf-8' codec can't decode byte 0x89 "
-                         "in position 0: invalid start byte")
+    _one_line_error(err, f"cannot read plan file '{junk}': not UTF-8 text (invalid start byte "
+                         "at byte 0)")
     missing = tmp_path / "missing.json"
     code, _out, err = _run(capsys, "check", str(missing), "builtin:rectangle", "--half-angle", "10")
     assert code == 2
-    _one_line_error(err, f"[Errno 2] No such file or directory: '{missing}'")
+    _one_line_error(err, f"plan file not found: '{missing}'")

@@ -50,7 +50,7 @@ def test_cluster_and_synchronous_agree_and_failures_are_reported(client, tmp_pat
         if spec is BOWTIE:
             assert d["status"] == "failed" and d["num_nodes"] is None
             assert "InvalidPolygonError" in d["error"] and "not simple" in d["error"]
-            assert "after 2 attempts" in d["error"]
+            assert "not retried" in d["error"]   # bad input fails the same way every time
         else:
             ref = _expected(spec, d["half_angle_deg"])
             assert [d[k] for k in COUNTS] == [ref[k] for k in COUNTS] and d["status"] == "ok"
@@ -64,19 +64,19 @@ def test_a_task_failing_once_is_retried_on_the_cluster(client, tmp_path, monkeyp
     marker = tmp_path / "failed-once"
     real = sw.run_task
 
-    def flaky(name, vertices, angle, margins=False):  # pickled by value for the workers
+    def flaky(name, vertices, angle, margins=False, **limits):  # pickled by value for the workers
         import os
 
         if name == "star-32" and not os.path.exists(marker):
             open(marker, "w").close()
             raise RuntimeError("transient worker trouble")
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", flaky)
     rows = ir.sweep(["builtin:star-32", "builtin:square"], [15.0], client=client, retries=1)
     assert marker.exists() and [r["status"] for r in rows] == ["ok", "ok"]
 
-    def always(name, vertices, angle, margins=False):
+    def always(name, vertices, angle, margins=False, **limits):
         raise RuntimeError(f"broken {name}")
 
     monkeypatch.setattr(sw, "run_task", always)
@@ -95,11 +95,11 @@ def test_synchronous_retries(monkeypatch):
     calls = []
     real = sw.run_task
 
-    def flaky(name, vertices, angle, margins=False):
+    def flaky(name, vertices, angle, margins=False, **limits):
         calls.append(name)
         if calls.count(name) == 1:
             raise RuntimeError("first try fails")
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", flaky)
     rows = ir.sweep(["builtin:square"], [10.0], scheduler="synchronous", retries=1)
@@ -120,11 +120,11 @@ def test_interrupted_sweep_resumes_with_only_the_missing_rows(tmp_path, monkeypa
     real = sw.run_task
     calls = []
 
-    def interrupt_third(name, vertices, angle, margins=False):
+    def interrupt_third(name, vertices, angle, margins=False, **limits):
         calls.append((name, angle))
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", interrupt_third)
     shapes = ["builtin:square", "builtin:star-32", "builtin:triangle"]
@@ -134,9 +134,9 @@ def test_interrupted_sweep_resumes_with_only_the_missing_rows(tmp_path, monkeypa
     with open(out, "a") as fh:  # a row cut short by a hard kill
         fh.write("star-32,32,554.7,10.0,3")
 
-    def counting(name, vertices, angle, margins=False):
+    def counting(name, vertices, angle, margins=False, **limits):
         calls.append((name, angle))
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     calls.clear()
     monkeypatch.setattr(sw, "run_task", counting)

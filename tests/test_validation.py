@@ -201,7 +201,7 @@ def test_missing_file(tmp_path):
 
 
 def test_directory(tmp_path):
-    msg = f"cannot read shape file {str(tmp_path)!r}: [Errno 21] Is a directory: {str(tmp_path)!r}"
+    msg = f"shape file {str(tmp_path)!r} is a folder, not a file"
     with pytest.raises(ir.ShapeFileError, match=_exact(msg)):
         ir.load_shape(tmp_path)
 
@@ -223,8 +223,7 @@ def test_no_permission(tmp_path):
 def test_binary_junk(tmp_path):
     p = tmp_path / "junk.json"
     p.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00junk")
-    msg = (f"cannot read shape file {str(p)!r}: 'utf-8' codec can't decode byte 0x89 "
-           "in position 0: invalid start byte")
+    msg = f"cannot read shape file {str(p)!r}: not UTF-8 text (invalid start byte at byte 0)"
     with pytest.raises(ir.ShapeFileError, match=_exact(msg)):
         ir.Polygon.from_file(p)
 

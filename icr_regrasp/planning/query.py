@@ -40,6 +40,7 @@ from ..clearance import max_clearance_path
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..margins import DEFAULT_SOLVER
 from ..plan import OBJECTIVES, Plan
+from ..switching import SwitchingGraph
 from .robust import robust_switches
 from .routes import routes
 
@@ -105,6 +106,10 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     (0, ['align'])
     """
     t0 = time.perf_counter()
+    if not isinstance(sg, SwitchingGraph):
+        hint = (" (build it with icr_regrasp.switching_graph(polygon, half_angle_deg))"
+                if hasattr(sg, "vertices") else "")
+        raise InvalidInputError(f"sg must be a SwitchingGraph, got {type(sg).__name__}{hint}")
     check_option("objective", objective, OBJECTIVES)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
@@ -247,13 +252,29 @@ def example_query(sg, *, min_switches=2):
 
 
 def _grasp_arg(x, what):
+    bad = InvalidInputError(f"{what} must be a pair of numbers (u, w), got {_shown(x)}")
+    if isinstance(x, (str, bytes, dict)) or np.ndim(x) != 1:
+        raise bad
     try:
         u, w = x
-        u, w = float(u), float(w)
     except (TypeError, ValueError) as err:
-        raise InvalidInputError(f"{what} must be a pair of numbers (u, w), got {x!r}") from err
+        raise bad from err
+    if any(isinstance(c, (bool, np.bool_, str, bytes)) for c in (u, w)):
+        raise bad
+    try:
+        u, w = float(u), float(w)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise bad from err
     if not (math.isfinite(u) and math.isfinite(w)):
         raise InvalidInputError(f"{what} must be finite, got ({u!r}, {w!r})")
     return (u, w)
+
+
+def _shown(x) -> str:
+    try:
+        text = repr(x)
+    except ValueError:
+        text = type(x).__name__
+    return text if len(text) <= 80 else text[:80] + "…"
 
 
