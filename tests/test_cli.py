@@ -157,3 +157,234 @@ def test_check_unreadable_plan_file(capsys, tmp_path):
     code, _out, err = _run(capsys, "check", str(missing), "builtin:rectangle", "--half-angle", "10")
     assert code == 2
     _one_line_error(err, f"plan file not found: '{missing}'")
+
+
+# ------------------------------------------------------------ hardening (every class a test)
+def _err_line(capsys, *argv, code=2):
+    got, out, err = _run(capsys, *argv)
+    assert got == code, (got, out, err)
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    return err
+
+
+def test_closed_stdout_keeps_the_file_and_exits_quietly(tmp_path):
+    out = tmp_path / "p.json"
+    cmd = [sys.executable, "-m", "icr_regrasp", "plan", "builtin:star-128", "--half-angle", "20",
+           "--start", "1,2", "--goal", "3,4", "--json", str(out)]
+    # the shell's `| head -0`: the reader closes the pipe before anything is printed
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipe" not in err
+    assert proc.returncode in (0, 2, 3)
+    if proc.returncode == 0:
+        assert json.loads(out.read_text())["format"] == "icr-regrasp-plan/1"
+
+
+def test_files_are_written_before_printing(capsys, tmp_path, monkeypatch):
+    out = tmp_path / "g.json"
+    import builtins
+
+    real_print = builtins.print
+
+    def closed(*a, **k):
+        if k.get("file") is None:
+            raise BrokenPipeError(32, "Broken pipe")
+        real_print(*a, **k)
+
+    monkeypatch.setattr(builtins, "print", closed)
+    monkeypatch.setattr("icr_regrasp.cli._closed_stdout", lambda: 0)
+    code = main(["graph", "builtin:square", "--half-angle", "10", "--json", str(out)])
+    assert code == 0 and json.loads(out.read_text())["num_nodes"] == 4
+
+
+def test_graph_json_without_timings_is_byte_identical(capsys, tmp_path):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    for p in (a, b):
+        assert _run(capsys, "graph", "builtin:star-128", "--half-angle", "20", "--json", str(p),
+                    "--no-timings")[0] == 0
+    assert a.read_bytes() == b.read_bytes()
+    assert "time_nodes" not in json.loads(a.read_text())
+
+
+def test_negative_numbers_need_no_equals_sign(capsys):
+    code, out, err = _run(capsys, "plan", "builtin:rectangle", "--half-angle", "10",
+                          "--start", "-5,-2", "--goal", "1.2,3.8")   # -5, -2 is 1, 4 mod 6
+    assert code == 0 and "plan (fewest)" in out
+    err = _err_line(capsys, "graph", "builtin:square", "--half-angle", "-inf")
+    assert "half_angle_deg must be in (0, 90) degrees, got -inf" in err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["graph", "builtin:star-³"], "unknown built-in shape 'star-³'"),
+    (["graph", "builtin:star-٣"], "unknown built-in shape 'star-٣'"),
+    (["graph", "builtin:star-10000000"], "builtin:star-10000000 has 10000000 edges, more than "
+                                         "max_edges=5000"),
+    (["graph", "builtin:star-99999999999"], "more than max_edges=5000"),
+    (["graph", "builtin:square", "--half-angle", "10", "--plot", "out.xyz"],
+     "the suffix .xyz is not one of"),
+    (["graph", "builtin:gear-2000", "--half-angle", "20"],
+     "gear-2000 at half-angle 20°: the build would examine 890000 candidate edge pairs"),
+    (["graph", "builtin:gear-2000", "--half-angle", "20", "--max-work", "10"],
+     "pass max_work=890000 or more (CLI: --max-work)"),
+    (["animate", "{plan}", "builtin:rectangle", "--out", "a.gif", "--fps", "0"],
+     "argument --fps: must be at least 1, got 0"),
+    (["animate", "{plan}", "builtin:rectangle", "--out", "a.gif", "--fps", "-1"],
+     "argument --fps: must be at least 1, got -1"),
+    (["animate", "{plan}", "builtin:rectangle", "--out", "a.gif", "--half-angle", "95"],
+     "argument --half-angle: half_angle_deg must be in (0, 90) degrees, got 95.0"),
+    (["sweep", "--shapes", "builtin:square", "--scheduler", "not a url"],
+     "argument --scheduler: expected a Dask scheduler address"),
+    (["sweep", "--shapes", "builtin:square", "--workers", "0"],
+     "argument --workers: must be at least 1, got 0"),
+    (["bench", "--repeat=-1"], "argument --repeat: must be at least 1, got -1"),
+    (["bench", "--sizes", "0"], "argument --sizes: must be at least 3, got 0"),
+    (["bench", "--sizes", "100000000000"], "bench size 100000000000 is larger than 5000 edges"),
+    (["tables", "--half-angles"], "argument --half-angles: expected at least one argument"),
+    (["sweep", "--shapes", "builtin:square", "--out", "{dir}", "--synchronous"],
+     "--out needs a file name (e.g. results.csv)"),
+    (["graph", "builtin:square", "--half-angle", "10", "--plot", "{dir}"],
+     "--plot needs a file name (e.g. picture.png)"),
+    (["sweep", "--shapes", "builtin:star", "--sizes", "10000000", "--synchronous"],
+     "builtin:star-10000000 has 10000000 edges, more than max_edges=5000"),
+])
+def test_listed_inputs_give_one_line(capsys, tmp_path, argv, message):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(_PLAN))
+    argv = [a.format(plan=plan, dir=tmp_path) for a in argv]
+    err = _err_line(capsys, *argv)
+    assert message in err, err
+
+
+_PLAN = {"format": "icr-regrasp-plan/1", "perimeter": 6.0, "half_angle_deg": 10.0,
+         "objective": "fewest", "start": {"1": 1.0, "2": 4.0}, "goal": {"u": 3.8, "w": 1.2},
+         "robustness": None,
+         "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]}]}
+
+
+@pytest.mark.parametrize("edit, message", [
+    ({"half_angle_deg": 0}, "half_angle_deg: expected a positive number"),
+    ({"half_angle_deg": 90}, "half_angle_deg: expected a value in (0, 90)"),
+    ({"half_angle_deg": True}, "half_angle_deg: expected a finite number, got True"),
+    ({"objective": "best"}, "objective: expected one of"),
+    ({"steps": []}, "steps: expected a non-empty list"),
+    ({"steps": [{"kind": "switch", "keep": "1", "release": 2, "place": 3, "at": 1.0,
+                 "margin": None, "squares": None}]}, "steps[0].keep: expected a finger"),
+    ({"perimeter": 10 ** 400}, "perimeter: expected a finite number, got an integer of 401 digits"),
+])
+def test_animate_and_check_use_the_one_plan_reader(capsys, tmp_path, edit, message):
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(_PLAN | edit))
+    for cmd in (["animate", str(plan), "builtin:rectangle", "--out", str(tmp_path / "a.gif")],
+                ["check", str(plan), "builtin:rectangle", "--half-angle", "10"]):
+        err = _err_line(capsys, *cmd)
+        assert message in err, err
+    bad = tmp_path / "nan.json"
+    bad.write_text(json.dumps(_PLAN).replace('"at"', '"at"').replace("1.2, 3.8", "NaN, 3.8"))
+    assert "expected a finite number, got nan" in _err_line(
+        capsys, "check", str(bad), "builtin:rectangle", "--half-angle", "10")
+
+
+def test_huge_integers_and_deep_nesting(capsys, tmp_path):
+    shape = tmp_path / "big.json"
+    shape.write_text("[[" + "9" * 5000 + ", 0], [1, 0], [0, 1]]")
+    assert "not valid JSON" in _err_line(capsys, "graph", str(shape))
+    plan = tmp_path / "big-plan.json"
+    plan.write_text(json.dumps(_PLAN).replace("6.0", "9" * 5000))
+    assert "not valid JSON" in _err_line(capsys, "check", str(plan), "builtin:rectangle")
+    svg = tmp_path / "deep.svg"
+    svg.write_text("<svg>" + "<g>" * 1000 + '<rect width="2" height="1"/>' + "</g>" * 1000
+                   + "</svg>")
+    code, out, err = _run(capsys, "graph", str(svg), "--half-angle", "10")
+    assert code == 0 and "Traceback" not in err
+
+
+def test_file_size_cap(capsys, tmp_path, monkeypatch):
+    shape = tmp_path / "square.csv"
+    shape.write_text("0,0\n1,0\n1,1\n0,1\n")
+    monkeypatch.setenv("ICR_REGRASP_MAX_FILE_BYTES", "10")
+    err = _err_line(capsys, "graph", str(shape))
+    assert "is larger than the limit of 10 bytes; set ICR_REGRASP_MAX_FILE_BYTES" in err
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(_PLAN))
+    assert "larger than the limit" in _err_line(capsys, "check", str(plan), "builtin:rectangle")
+    monkeypatch.setenv("ICR_REGRASP_MAX_FILE_BYTES", "0")   # 0: no limit
+    assert _run(capsys, "graph", str(shape), "--half-angle", "10")[0] == 0
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+def test_endless_file_is_refused(capsys):
+    assert "larger than the limit" in _err_line(capsys, "graph", "/dev/zero")
+
+
+def test_demo_names_stay_inside_out_dir(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    evil = tmp_path / "evil.json"
+    outside = tmp_path / "outside"
+    evil.write_text(json.dumps({"name": f"../outside/{tmp_path}/x\nrm -rf",
+                                "vertices": [[0, 0], [2, 0], [2, 1], [0, 1]]}))
+    out_dir = tmp_path / "pictures"
+    code, out, err = _run(capsys, "demo", "--shape", str(evil), "--half-angle", "10",
+                          "--out-dir", str(out_dir))
+    assert code == 0 and not outside.exists()
+    written = [p for p in tmp_path.rglob("*.png")]
+    assert written and all(p.parent == out_dir for p in written)
+    assert all("\n" not in p.name and ".." not in p.name for p in written)
+
+
+def test_plot_without_suffix_says_the_real_file(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    target = tmp_path / "space"
+    code, out, err = _run(capsys, "graph", "builtin:square", "--half-angle", "10",
+                          "--plot", str(target))
+    assert code == 0 and f"wrote {target}.png" in out and (tmp_path / "space.png").exists()
+
+
+def test_messages_are_capped_and_free_of_numpy_reprs(capsys, tmp_path):
+    from icr_regrasp.cli import MAX_MESSAGE, _one_line
+
+    assert _one_line("got np.float64(1.5) and np.int64(3)") == "got 1.5 and 3"
+    assert len(_one_line("x" * 10 ** 5)) <= MAX_MESSAGE + 20
+    shape = tmp_path / "long.csv"
+    shape.write_text("0,0\n" + "1," * 100000 + "\n")
+    err = _err_line(capsys, "graph", str(shape))
+    assert len(err) < 600
+
+
+def test_runtime_warnings_are_not_an_exit_0(capsys, monkeypatch):
+    import warnings
+
+    def noisy(args):
+        warnings.warn("overflow encountered in multiply", RuntimeWarning)
+        return 0
+
+    monkeypatch.setattr("icr_regrasp.cli._cmd_graph", noisy)
+    err = _err_line(capsys, "graph", "builtin:square")
+    assert "numerical problem (overflow encountered in multiply)" in err
+
+
+def test_unexpected_exception_is_one_line(capsys, monkeypatch):
+    def broken(args):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr("icr_regrasp.cli._cmd_graph", broken)
+    monkeypatch.delenv("ICR_REGRASP_DEBUG", raising=False)
+    err = _err_line(capsys, "graph", "builtin:square")
+    assert err.startswith("icr-regrasp: internal error: ZeroDivisionError: division by zero")
+
+
+def test_sweep_duplicate_angles_and_max_edges(capsys, tmp_path):
+    out = tmp_path / "r.csv"
+    code, text, err = _run(capsys, "sweep", "--shapes", "builtin:square", "--half-angles", "10",
+                           "10", "--synchronous", "--no-progress", "--out", str(out))
+    assert code == 0 and "1 rows (1 ok, 0 failed)" in text
+    code, text, err = _run(capsys, "sweep", "--shapes", "builtin:star-40", "--half-angles", "10",
+                           "--synchronous", "--no-progress", "--max-edges", "30")
+    assert code == 2 and "pass max_edges=40 or more (CLI: --max-edges)" in err
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_tables_duplicate_angles(capsys):
+    code, out, err = _run(capsys, "tables", "--shapes", "builtin:square", "--half-angles", "10", "10")
+    assert code == 0 and out.count("square") == 1

@@ -279,3 +279,111 @@ def test_format_tables_shows_failures():
     text = format_tables(rows, margins=True)
     assert "square" in text and "bowtie" in text and "FAILED: InvalidPolygonError" in text
     assert "t*min/L" in text
+
+
+# ---------------------------------------------------------------- hardening
+def test_a_second_writer_on_one_out_is_refused(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    first = sw._Lock(out)              # a sweep is running on r.csv
+    try:
+        with pytest.raises(ir.OutputLockedError, match="another sweep is writing"):
+            ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
+        with pytest.raises(ir.OutputLockedError):   # resume reads under the lock too
+            ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+        code = main(["sweep", "--shapes", "builtin:square", "--synchronous", "--no-progress",
+                     "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "another sweep is writing" in err
+    finally:
+        first.release()
+    rows = ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
+    assert rows[0]["status"] == "ok" and not (tmp_path / "r.csv.lock").exists()
+
+
+def test_two_concurrent_sweeps_never_lose_rows(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.csv"
+    cmd = [sys.executable, "-m", "icr_regrasp", "sweep", "--shapes", "builtin:star",
+           "--sizes", "16", "24", "32", "40", "--half-angles", "10", "15", "20", "--synchronous",
+           "--no-progress", "--out", str(out)]
+    procs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+    codes = sorted(c for c, _ in results)
+    assert codes in ([0, 0], [0, 2])
+    for c, err in results:
+        assert "Traceback" not in err
+        if c == 2:
+            assert "another sweep is writing" in err and err.count("\n") == 1
+    assert len(sw.read_results(out)) == 12
+
+
+@pytest.mark.parametrize("content, match", [
+    ("0,0\n1,0\n0,1\n", "is not a sweep's CSV"),                          # the user's shape CSV
+    (b"\x89PNG\r\n\x1a\n\x00\x00", "not UTF-8 text"),                      # binary
+    ("shape,half_angle_deg,status\n\x00x,1,ok\n", "binary data"),
+])
+def test_resume_refuses_a_file_that_is_not_a_sweep_csv(tmp_path, content, match):
+    out = tmp_path / "r.csv"
+    (out.write_bytes if isinstance(content, bytes) else out.write_text)(content)
+    before = out.read_bytes()
+    with pytest.raises(ir.ShapeFileError, match=match):
+        ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    assert out.read_bytes() == before   # untouched
+
+
+def test_resume_survives_bad_rows_and_huge_fields(tmp_path):
+    out = tmp_path / "r.csv"
+    ir.sweep(["builtin:square", "builtin:triangle"], [10.0], out=out, scheduler="synchronous")
+    with open(out, "a") as fh:
+        fh.write("star-32,,,,,,,,,,,,,,,,ok,\n")                      # missing fields
+        fh.write("star-32,x,y,10.0,a,b,c,,,,,,,,,,ok,\n")              # non-numeric fields
+        fh.write(",,,,,,,,,,,,,,,,ok,\n")                              # no shape
+        fh.write("big," + "9" * 200_000 + ",,,,,,,,,,,,,,,failed,\n")   # a huge field
+    for _ in range(2):   # a bad row never re-crashes a later resume
+        rows = ir.sweep(["builtin:square", "builtin:triangle", "builtin:star-32"], [10.0],
+                        out=out, resume=True, scheduler="synchronous")
+        assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
+    assert sorted(r["shape"] for r in sw.read_results(out)) == ["square", "star-32", "triangle"]
+
+
+def test_bad_input_is_not_retried(monkeypatch):
+    calls = []
+    real = sw.switching_graph
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(sw, "switching_graph", counting)
+    big = ("big", ir.load_shape("builtin:star-40").vertices.tolist())
+    rows = ir.sweep([BOWTIE, big], [10.0],
+                    scheduler="synchronous", retries=2, max_edges=30)
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    assert all("not retried" in r["error"] for r in rows)
+    assert "max_edges=30" in rows[1]["error"] and calls == []
+
+
+def test_work_limit_gives_a_failed_row_before_building():
+    rows = ir.sweep(["builtin:star-64"], [20.0], scheduler="synchronous", max_work=10)
+    assert rows[0]["status"] == "failed" and "pass max_work=" in rows[0]["error"]
+
+
+def test_out_folder_and_workers_are_refused(tmp_path):
+    with pytest.raises(ir.InvalidInputError, match="is a folder"):
+        ir.sweep(["builtin:square"], [10.0], out=tmp_path, scheduler="synchronous")
+    assert not list(tmp_path.glob("*.tmp"))
+    with pytest.raises(ir.InvalidInputError, match="workers must be an integer >= 1"):
+        ir.sweep(["builtin:square"], [10.0], workers=0)
+
+
+def test_duplicate_angles_are_one_row():
+    rows = ir.sweep(["builtin:square"], [10, 10.0, 20], scheduler="synchronous")
+    assert [r["half_angle_deg"] for r in rows] == [10.0, 20.0]
+
+
+def test_unreachable_scheduler_is_bad_input():
+    with pytest.raises(ir.InvalidInputError, match="cannot reach the Dask scheduler"):
+        ir.sweep(["builtin:square"], [10.0], scheduler="tcp://127.0.0.1:9")
