@@ -363,7 +363,7 @@ def test_bad_input_is_not_retried(monkeypatch):
                     scheduler="synchronous", retries=2, max_edges=30)
     assert [r["status"] for r in rows] == ["failed", "failed"]
     assert all("not retried" in r["error"] for r in rows)
-    assert "max_edges=30" in rows[1]["error"] and calls == []
+    assert "max_edges=30" in rows[1]["error"] and calls == [1]   # one attempt, not 3
 
 
 def test_work_limit_gives_a_failed_row_before_building():
