@@ -209,6 +209,9 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
     >>> print(check_plan(P, 10, plan).problems[0])   # from t = tan(10°) / 0.4 on, exactly
     steps[0] (align fingers 1, 2): the grasp (1.08816349035, 4.08816349035) at path[0]-path[1] t=0.440817451756 is not force closure (the first such point of the path)
     """
+    if not isinstance(polygon, Polygon):
+        raise InvalidInputError(f"polygon must be a Polygon (icr_regrasp.load_shape gives one), "
+                                f"got {type(polygon).__name__}")
     if isinstance(plan, Plan):
         p = plan
     elif isinstance(plan, (str, bytes, bytearray)):
@@ -217,9 +220,6 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
         p = Plan.from_dict(plan)
     else:
         raise PlanFormatError(f"plan: expected a Plan, a dict or JSON text, got {type(plan).__name__}")
-    if not isinstance(polygon, Polygon):
-        raise InvalidInputError(f"polygon must be a Polygon (icr_regrasp.load_shape gives one), "
-                                f"got {type(polygon).__name__}")
     alpha_rad = half_angle(half_angle_deg)             # validates the angle
     alpha = float(half_angle_deg)
     L = polygon.perimeter

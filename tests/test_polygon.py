@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
+from icr_regrasp.polygon import SIZE_RANGE
 
 
 def test_rectangle_arclength():
@@ -59,3 +60,34 @@ def test_builtins():
     assert ir.load_shape("builtin:star-128").n == 128
     with pytest.raises(ir.InvalidInputError, match="unknown built-in shape 'nope'"):
         ir.load_shape("builtin:nope")
+
+
+# ------------------------------------------------ extreme coordinate scales
+@pytest.mark.parametrize("k", [-300, -200, -160, -101, -100, -50, -10, 0, 10, 50, 99, 100, 153, 200, 300])
+def test_rectangles_at_any_scale_are_right_or_refused(k):
+    """A 2×1 rectangle has 4 nodes at 10°: at every scale, or a clear refusal (never 0 nodes)."""
+    scale = 10.0 ** k
+    verts = np.array([[0, 0], [2, 0], [2, 1], [0, 1]]) * scale
+    lo, hi = SIZE_RANGE
+    if not lo <= 2 * scale <= hi:
+        with pytest.raises(ir.InvalidPolygonError, match="outside the supported range"):
+            ir.Polygon(verts)
+        return
+    P = ir.Polygon(verts)
+    assert P.vertices.tolist() == verts.tolist()       # the user's vertices, the user's units
+    assert P.perimeter == pytest.approx(6 * scale)
+    sg = ir.switching_graph(P, 10)
+    assert (sg.num_nodes, sg.num_edges, sg.num_components) == (4, 0, 4)
+
+
+def test_orientation_and_validation_at_unit_size():
+    tiny = np.array([[0, 0], [0, 1], [2, 1], [2, 0]]) * 1e-90       # clockwise, tiny
+    assert ir.Polygon(tiny).vertices.tolist() == (np.array([[0, 0], [2, 0], [2, 1], [0, 1]])
+                                               * 1e-90).tolist()
+    with pytest.raises(ir.InvalidPolygonError, match="not simple"):
+        ir.Polygon(np.array([[0, 0], [1, 1], [1, 0], [0, 1]]) * 1e90)
+
+
+def test_thin_shape_message_says_thin():
+    with pytest.raises(ir.InvalidPolygonError, match="too thin for its size: its 4 distinct vertices"):
+        ir.Polygon([[0, 0], [1e6, 0], [1e6, 1e-6], [0, 1e-6]])

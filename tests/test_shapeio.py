@@ -211,3 +211,43 @@ def test_image_errors(tmp_path):
 def test_resample_ring_is_even_in_arc_length():
     pts = shapeio.resample_ring([[0, 0], [4, 0], [4, 2], [0, 2], [0, 0]], 12)
     assert np.allclose(np.hypot(*np.diff(np.vstack([pts, pts[:1]]), axis=0).T), 1.0)
+
+
+# ------------------------------------------------ hardening
+def test_csv_header_only_without_numbers():
+    from icr_regrasp import Polygon, ShapeFileError
+
+    assert Polygon.from_text("x,y\n0,0\n1,0\n0,1\n", fmt="csv").n == 3
+    with pytest.raises(ShapeFileError, match=r"line 1: not numbers: '0,O'"):
+        Polygon.from_text("0,O\n1,0\n1,1\n0,1\n", fmt="csv")
+    with pytest.raises(ShapeFileError, match=r"line 2: not numbers: 'x,y'"):
+        Polygon.from_text("0,0\nx,y\n1,0\n0,1\n", fmt="csv")
+
+
+def test_svg_nesting_of_any_depth():
+    from icr_regrasp.shapeio import read_svg
+
+    svg = "<svg>" + '<g transform="translate(1 0)">' * 5000 + '<rect width="2" height="1"/>' \
+        + "</g>" * 5000 + "</svg>"
+    P = read_svg(svg)
+    assert P.n == 4 and P.vertices[:, 0].min() == 5000.0
+
+
+def test_builtin_digits_are_ascii_and_sizes_are_checked_before_generation():
+    from icr_regrasp import InvalidInputError, TooLargeError, load_shape
+
+    for name in ("star-³", "star-٣", "star-3.0", "star-+3"):
+        with pytest.raises(InvalidInputError, match="unknown built-in shape"):
+            load_shape(f"builtin:{name}")
+    with pytest.raises(TooLargeError, match="has 100000000000 edges, more than max_edges=5000"):
+        load_shape("builtin:gear-100000000000", max_edges=5000)
+
+
+def test_file_size_limit(tmp_path):
+    from icr_regrasp import Polygon, TooLargeError
+
+    p = tmp_path / "sq.csv"
+    p.write_text("0,0\n1,0\n1,1\n0,1\n")
+    with pytest.raises(TooLargeError, match="larger than the limit of 8 bytes"):
+        Polygon.from_file(p, max_bytes=8)
+    assert Polygon.from_file(p, max_bytes=0).n == 4     # 0: no limit

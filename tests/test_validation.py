@@ -338,3 +338,80 @@ def test_file_source_in_message(tmp_path):
     p.write_text("0,0\n1,0\nx,y,z\n")
     with pytest.raises(ir.ShapeFileError, match=_exact(f"{p}: line 3: expected 'x,y', got 'x,y,z'")):
         ir.Polygon.from_file(p)
+
+
+# ---------------------------------------------------------------- API misuse
+@pytest.fixture(scope="module")
+def rect_graph():
+    return ir.switching_graph("builtin:rectangle", 10)
+
+
+def test_plan_regrasp_needs_a_switching_graph(rect_graph):
+    P = rect_graph.polygon
+    with pytest.raises(ir.InvalidInputError, match="sg must be a SwitchingGraph, got Polygon "
+                                                   r"\(build it with icr_regrasp.switching_graph"):
+        ir.plan_regrasp(P, (1.0, 4.0), (1.2, 3.8))
+    with pytest.raises(ir.InvalidInputError, match="sg must be a SwitchingGraph, got NoneType"):
+        ir.plan_regrasp(None, (1.0, 4.0), (1.2, 3.8))
+
+
+@pytest.mark.parametrize("start", ["14", (True, 4), (1, False), b"14", {"u": 1, "w": 4},
+                                   np.array([[1.0, 4.0]]), (1.0, 4.0, 5.0), ("1", 4)])
+def test_plan_regrasp_refuses_grasps_that_are_not_two_numbers(rect_graph, start):
+    with pytest.raises(ir.InvalidInputError, match="start must be a pair of numbers"):
+        ir.plan_regrasp(rect_graph, start, (1.2, 3.8))
+
+
+def test_check_plan_needs_a_polygon():
+    from icr_regrasp.checker import check_plan
+
+    with pytest.raises(ir.InvalidInputError, match="polygon must be a Polygon"):
+        check_plan(None, 10, {"format": "icr-regrasp-plan/1"})
+
+
+@pytest.mark.parametrize("u, w", [("a", 1), (np.array([1.0, 2.0]), np.array([4.0, 4.5])),
+                                  (True, 4.0), (None, 1)])
+def test_node_at_takes_one_grasp(rect_graph, u, w):
+    with pytest.raises(ir.InvalidInputError, match="node_at"):
+        rect_graph.node_at(u, w)
+
+
+def test_nodes_at_refuses_non_numbers(rect_graph):
+    with pytest.raises(ir.InvalidInputError, match="nodes_at needs numbers"):
+        rect_graph.nodes_at(["a"], [1.0])
+    assert rect_graph.nodes_at(np.array([1.0, 1.0]), np.array([4.0, 4.5])).tolist() == [0, -1]
+
+
+def test_work_estimate_is_exact_for_the_pre_filter():
+    """The estimate counts exactly the pairs the build's 2α pre-filter keeps."""
+    from icr_regrasp.grasps import estimate_work
+
+    for spec, deg in (("builtin:star-128", 20), ("builtin:gear-200", 10), ("builtin:blob-300", 15),
+                      ("builtin:rectangle", 10)):
+        P = ir.load_shape(spec)
+        nrm = P.normals
+        mask = -(nrm @ nrm.T) >= np.cos(2 * np.radians(deg)) - P.tolerance.angle_slack
+        np.fill_diagonal(mask, False)
+        assert estimate_work(P, deg)["pairs"] == int(mask.sum())
+
+
+def test_check_work_refuses_early_with_what_to_change():
+    from icr_regrasp.grasps import check_work
+
+    P = ir.load_shape("builtin:gear-2000")
+    with pytest.raises(ir.TooLargeError, match=r"pass max_work=890000 or more \(CLI: --max-work\)"):
+        check_work(P, 20)
+    assert check_work(P, 20, None)["pairs"] == 890000
+
+
+def test_bench_arguments_fail_fast():
+    from icr_regrasp.bench import run_bench
+
+    with pytest.raises(ir.InvalidInputError, match="repeat must be an integer >= 1"):
+        run_bench(repeat=-1)
+    with pytest.raises(ir.InvalidInputError, match="a bench size is an integer >= 3, got 0"):
+        run_bench(sizes=[0])
+    with pytest.raises(ir.TooLargeError, match="larger than 5000 edges"):
+        run_bench(sizes=[10 ** 11])
+    with pytest.raises(ir.TooLargeError, match="pass max_work="):
+        run_bench(sizes=[2000], max_work=1000)
