@@ -387,3 +387,28 @@ def test_duplicate_angles_are_one_row():
 def test_unreachable_scheduler_is_bad_input():
     with pytest.raises(ir.InvalidInputError, match="cannot reach the Dask scheduler"):
         ir.sweep(["builtin:square"], [10.0], scheduler="tcp://127.0.0.1:9")
+
+
+def test_dask_sweep_interrupted_by_sigint_to_the_parent_is_quiet(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r.csv"
+    cmd = [sys.executable, "-m", "icr_regrasp", "sweep", "--shapes", "builtin:blob", "--sizes",
+           "200", "300", "400", "500", "600", "700", "800", "900", "--half-angles", "10", "15",
+           "20", "--workers", "1", "--no-progress", "--margins", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if out.exists() and len(out.read_text().splitlines()) >= 2:   # one row finished
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)   # to the parent only, not to its workers
+    err = proc.communicate(timeout=120)[1]
+    assert "Traceback" not in err, err
+    if proc.returncode == 130:
+        assert err.splitlines()[-1] == "icr-regrasp: interrupted" and len(err.splitlines()) <= 2
+    assert sw.read_results(out)   # the finished rows are kept
