@@ -124,11 +124,12 @@ def _closed_stdout():
 # ------------------------------------------------------------ helpers
 MAX_MESSAGE = 400   # characters of an error line (echoed input is cut)
 _NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|bool_|str_)\w*\(([^()]*)\)")
+_NUMPY_ARRAY = re.compile(r"\barray\((\[[^()]*\])(?:, dtype=\w+)?\)")
 
 
 def _one_line(err) -> str:
     """An error message on one line, without numpy reprs, at most :data:`MAX_MESSAGE` long."""
-    text = " ".join(_NUMPY_REPR.sub(r"\1", str(err)).split())
+    text = " ".join(_NUMPY_ARRAY.sub(r"\1", _NUMPY_REPR.sub(r"\1", str(err))).split())
     return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE] + "… (message cut)"
 
 

@@ -232,6 +232,8 @@ def read_results(path, *, max_bytes=None) -> list[dict]:
     """
     text = read_text_file(path, "sweep results file", max_bytes=max_bytes)
     label = str(path)
+    if not text.strip():   # an empty file holds no rows
+        return []
     if "\x00" in text:
         raise ShapeFileError(f"{label!r} is not a sweep's CSV (it holds binary data)")
     reader = csv.DictReader(io.StringIO(text, newline=""))

@@ -345,6 +345,7 @@ def test_messages_are_capped_and_free_of_numpy_reprs(capsys, tmp_path):
     from icr_regrasp.cli import MAX_MESSAGE, _one_line
 
     assert _one_line("got np.float64(1.5) and np.int64(3)") == "got 1.5 and 3"
+    assert _one_line("got array([1., 2.]) and array([1, 2], dtype=int8)") == "got [1., 2.] and [1, 2]"
     assert len(_one_line("x" * 10 ** 5)) <= MAX_MESSAGE + 20
     shape = tmp_path / "long.csv"
     shape.write_text("0,0\n" + "1," * 100000 + "\n")

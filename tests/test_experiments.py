@@ -334,6 +334,13 @@ def test_resume_refuses_a_file_that_is_not_a_sweep_csv(tmp_path, content, match)
     assert out.read_bytes() == before   # untouched
 
 
+def test_resume_of_an_empty_file_runs_everything(tmp_path):
+    out = tmp_path / "r.csv"
+    out.write_text("")
+    rows = ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    assert rows[0]["status"] == "ok" and len(sw.read_results(out)) == 1
+
+
 def test_resume_survives_bad_rows_and_huge_fields(tmp_path):
     out = tmp_path / "r.csv"
     ir.sweep(["builtin:square", "builtin:triangle"], [10.0], out=out, scheduler="synchronous")
