@@ -67,6 +67,56 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_OK
+    real_stdout = sys.stdout
+    sys.stdout = _PipeGuard(real_stdout)
+    try:
+        return _run(args)
+    finally:
+        sys.stdout = real_stdout
+
+
+class _PipeGuard:
+    """stdout that goes quiet when the reader closes the pipe (``| head``); the command goes on.
+
+    So the files a command writes after printing are still written, and the
+    exit flush never fails.
+    """
+
+    def __init__(self, inner):
+        self._inner, self._closed = inner, False
+
+    def _quiet(self):
+        self._closed = True
+        _closed_stdout()
+
+    def write(self, text):
+        if not self._closed:
+            try:
+                return self._inner.write(text)
+            except BrokenPipeError:
+                self._quiet()
+            except OSError as err:
+                if err.errno != errno.EPIPE:
+                    raise
+                self._quiet()
+        return len(text)
+
+    def flush(self):
+        if not self._closed:
+            try:
+                self._inner.flush()
+            except BrokenPipeError:
+                self._quiet()
+            except OSError as err:
+                if err.errno != errno.EPIPE:
+                    raise
+                self._quiet()
+
+    def __getattr__(self, name):
+        return getattr(self._inner, name)
+
+
+def _run(args):
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
@@ -409,11 +459,12 @@ def _cmd_margins(args):
     res = switch_margins(sg, method=args.method, solver=args.solver)
     total = time.perf_counter() - t0
     rows = margin_rows(res)
+    if args.csv:   # files first: a closed stdout never loses them
+        write_csv(args.csv, MARGIN_FIELDS, rows)
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
                                      f"half-angle {args.half_angle:g}°, method {args.method}, "
                                      f"{total:.3f} s"))
     if args.csv:
-        write_csv(args.csv, MARGIN_FIELDS, rows)
         print(f"wrote {args.csv}")
     return EXIT_OK
 
@@ -441,13 +492,16 @@ def _cmd_sweep(args):
                   file=sys.stderr)
         raise
     seconds = time.perf_counter() - t0
-    print(format_tables(rows, margins=args.margins))
     failed = [r for r in rows if r["status"] != "ok"]
+    plots = []   # files first: a closed stdout never loses them
+    if args.plots and len(failed) < len(rows):
+        plots = write_plots(rows, args.plots)
+    print(format_tables(rows, margins=args.margins))
     print(f"\n{len(rows)} rows ({len(rows) - len(failed)} ok, {len(failed)} failed) "
           f"in {seconds:.1f} s" + (f"; written to {args.out}" if args.out else ""))
     if args.plots:
         if len(failed) < len(rows):
-            for path in write_plots(rows, args.plots):
+            for path in plots:
                 print(f"wrote {path}")
         else:
             print("no plots: every row failed", file=sys.stderr)

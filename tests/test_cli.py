@@ -389,3 +389,15 @@ def test_sweep_duplicate_angles_and_max_edges(capsys, tmp_path):
 def test_tables_duplicate_angles(capsys):
     code, out, err = _run(capsys, "tables", "--shapes", "builtin:square", "--half-angles", "10", "10")
     assert code == 0 and out.count("square") == 1
+
+
+def test_stdout_closed_midway_still_writes_the_files(tmp_path):
+    pytest.importorskip("matplotlib")
+    cmd = [sys.executable, "-m", "icr_regrasp", "demo", "--shape", "builtin:star-40",
+           "--out-dir", str(tmp_path)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    proc.stdout.readline()             # `| head -1`: one line, then the reader is gone
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0 and err == ""
+    assert list(tmp_path.glob("*.png"))   # the picture written after the pipe closed
