@@ -383,8 +383,6 @@ def _cmd_check(args):
 
 def _cmd_animate(args):
     _need_matplotlib()
-    if os.path.isdir(args.out) or os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
-        raise InvalidInputError(f"--out must be a .gif or .mp4 file, got {args.out!r}")
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
