@@ -104,9 +104,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._cones import Cones
-from .errors import PlanCheckError, PlanFormatError, TooLargeError
+from .errors import InvalidInputError, PlanCheckError, PlanFormatError, TooLargeError
 from .grasps import half_angle
 from .plan import Plan
+from .polygon import Polygon
 
 __all__ = ["CheckReport", "check_plan"]
 
@@ -208,6 +209,9 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
     >>> print(check_plan(P, 10, plan).problems[0])   # from t = tan(10°) / 0.4 on, exactly
     steps[0] (align fingers 1, 2): the grasp (1.08816349035, 4.08816349035) at path[0]-path[1] t=0.440817451756 is not force closure (the first such point of the path)
     """
+    if not isinstance(polygon, Polygon):
+        raise InvalidInputError(f"polygon must be a Polygon (icr_regrasp.load_shape gives one), "
+                                f"got {type(polygon).__name__}")
     if isinstance(plan, Plan):
         p = plan
     elif isinstance(plan, (str, bytes, bytearray)):

@@ -50,7 +50,7 @@ def test_cluster_and_synchronous_agree_and_failures_are_reported(client, tmp_pat
         if spec is BOWTIE:
             assert d["status"] == "failed" and d["num_nodes"] is None
             assert "InvalidPolygonError" in d["error"] and "not simple" in d["error"]
-            assert "after 2 attempts" in d["error"]
+            assert "not retried" in d["error"]   # bad input fails the same way every time
         else:
             ref = _expected(spec, d["half_angle_deg"])
             assert [d[k] for k in COUNTS] == [ref[k] for k in COUNTS] and d["status"] == "ok"
@@ -64,19 +64,19 @@ def test_a_task_failing_once_is_retried_on_the_cluster(client, tmp_path, monkeyp
     marker = tmp_path / "failed-once"
     real = sw.run_task
 
-    def flaky(name, vertices, angle, margins=False):  # pickled by value for the workers
+    def flaky(name, vertices, angle, margins=False, **limits):  # pickled by value for the workers
         import os
 
         if name == "star-32" and not os.path.exists(marker):
             open(marker, "w").close()
             raise RuntimeError("transient worker trouble")
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", flaky)
     rows = ir.sweep(["builtin:star-32", "builtin:square"], [15.0], client=client, retries=1)
     assert marker.exists() and [r["status"] for r in rows] == ["ok", "ok"]
 
-    def always(name, vertices, angle, margins=False):
+    def always(name, vertices, angle, margins=False, **limits):
         raise RuntimeError(f"broken {name}")
 
     monkeypatch.setattr(sw, "run_task", always)
@@ -95,11 +95,11 @@ def test_synchronous_retries(monkeypatch):
     calls = []
     real = sw.run_task
 
-    def flaky(name, vertices, angle, margins=False):
+    def flaky(name, vertices, angle, margins=False, **limits):
         calls.append(name)
         if calls.count(name) == 1:
             raise RuntimeError("first try fails")
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", flaky)
     rows = ir.sweep(["builtin:square"], [10.0], scheduler="synchronous", retries=1)
@@ -120,11 +120,11 @@ def test_interrupted_sweep_resumes_with_only_the_missing_rows(tmp_path, monkeypa
     real = sw.run_task
     calls = []
 
-    def interrupt_third(name, vertices, angle, margins=False):
+    def interrupt_third(name, vertices, angle, margins=False, **limits):
         calls.append((name, angle))
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     monkeypatch.setattr(sw, "run_task", interrupt_third)
     shapes = ["builtin:square", "builtin:star-32", "builtin:triangle"]
@@ -134,9 +134,9 @@ def test_interrupted_sweep_resumes_with_only_the_missing_rows(tmp_path, monkeypa
     with open(out, "a") as fh:  # a row cut short by a hard kill
         fh.write("star-32,32,554.7,10.0,3")
 
-    def counting(name, vertices, angle, margins=False):
+    def counting(name, vertices, angle, margins=False, **limits):
         calls.append((name, angle))
-        return real(name, vertices, angle, margins)
+        return real(name, vertices, angle, margins, **limits)
 
     calls.clear()
     monkeypatch.setattr(sw, "run_task", counting)
@@ -279,3 +279,143 @@ def test_format_tables_shows_failures():
     text = format_tables(rows, margins=True)
     assert "square" in text and "bowtie" in text and "FAILED: InvalidPolygonError" in text
     assert "t*min/L" in text
+
+
+# ---------------------------------------------------------------- hardening
+def test_a_second_writer_on_one_out_is_refused(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    first = sw._Lock(out)              # a sweep is running on r.csv
+    try:
+        with pytest.raises(ir.OutputLockedError, match="another sweep is writing"):
+            ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
+        with pytest.raises(ir.OutputLockedError):   # resume reads under the lock too
+            ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+        code = main(["sweep", "--shapes", "builtin:square", "--synchronous", "--no-progress",
+                     "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "another sweep is writing" in err
+    finally:
+        first.release()
+    rows = ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
+    assert rows[0]["status"] == "ok" and not (tmp_path / "r.csv.lock").exists()
+
+
+def test_two_concurrent_sweeps_never_lose_rows(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.csv"
+    cmd = [sys.executable, "-m", "icr_regrasp", "sweep", "--shapes", "builtin:star",
+           "--sizes", "16", "24", "32", "40", "--half-angles", "10", "15", "20", "--synchronous",
+           "--no-progress", "--out", str(out)]
+    procs = [subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+    codes = sorted(c for c, _ in results)
+    assert codes in ([0, 0], [0, 2])
+    for c, err in results:
+        assert "Traceback" not in err
+        if c == 2:
+            assert "another sweep is writing" in err and err.count("\n") == 1
+    assert len(sw.read_results(out)) == 12
+
+
+@pytest.mark.parametrize("content, match", [
+    ("0,0\n1,0\n0,1\n", "is not a sweep's CSV"),                          # the user's shape CSV
+    (b"\x89PNG\r\n\x1a\n\x00\x00", "not UTF-8 text"),                      # binary
+    ("shape,half_angle_deg,status\n\x00x,1,ok\n", "binary data"),
+])
+def test_resume_refuses_a_file_that_is_not_a_sweep_csv(tmp_path, content, match):
+    out = tmp_path / "r.csv"
+    (out.write_bytes if isinstance(content, bytes) else out.write_text)(content)
+    before = out.read_bytes()
+    with pytest.raises(ir.ShapeFileError, match=match):
+        ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    assert out.read_bytes() == before   # untouched
+
+
+def test_resume_of_an_empty_file_runs_everything(tmp_path):
+    out = tmp_path / "r.csv"
+    out.write_text("")
+    rows = ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    assert rows[0]["status"] == "ok" and len(sw.read_results(out)) == 1
+
+
+def test_resume_survives_bad_rows_and_huge_fields(tmp_path):
+    out = tmp_path / "r.csv"
+    ir.sweep(["builtin:square", "builtin:triangle"], [10.0], out=out, scheduler="synchronous")
+    with open(out, "a") as fh:
+        fh.write("star-32,,,,,,,,,,,,,,,,ok,\n")                      # missing fields
+        fh.write("star-32,x,y,10.0,a,b,c,,,,,,,,,,ok,\n")              # non-numeric fields
+        fh.write(",,,,,,,,,,,,,,,,ok,\n")                              # no shape
+        fh.write("big," + "9" * 200_000 + ",,,,,,,,,,,,,,,failed,\n")   # a huge field
+    for _ in range(2):   # a bad row never re-crashes a later resume
+        rows = ir.sweep(["builtin:square", "builtin:triangle", "builtin:star-32"], [10.0],
+                        out=out, resume=True, scheduler="synchronous")
+        assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
+    assert sorted(r["shape"] for r in sw.read_results(out)) == ["square", "star-32", "triangle"]
+
+
+def test_bad_input_is_not_retried(monkeypatch):
+    calls = []
+    real = sw.switching_graph
+
+    def counting(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(sw, "switching_graph", counting)
+    big = ("big", ir.load_shape("builtin:star-40").vertices.tolist())
+    rows = ir.sweep([BOWTIE, big], [10.0],
+                    scheduler="synchronous", retries=2, max_edges=30)
+    assert [r["status"] for r in rows] == ["failed", "failed"]
+    assert all("not retried" in r["error"] for r in rows)
+    assert "max_edges=30" in rows[1]["error"] and calls == [1]   # one attempt, not 3
+
+
+def test_work_limit_gives_a_failed_row_before_building():
+    rows = ir.sweep(["builtin:star-64"], [20.0], scheduler="synchronous", max_work=10)
+    assert rows[0]["status"] == "failed" and "pass max_work=" in rows[0]["error"]
+
+
+def test_out_folder_and_workers_are_refused(tmp_path):
+    with pytest.raises(ir.InvalidInputError, match="is a folder"):
+        ir.sweep(["builtin:square"], [10.0], out=tmp_path, scheduler="synchronous")
+    assert not list(tmp_path.glob("*.tmp"))
+    with pytest.raises(ir.InvalidInputError, match="workers must be an integer >= 1"):
+        ir.sweep(["builtin:square"], [10.0], workers=0)
+
+
+def test_duplicate_angles_are_one_row():
+    rows = ir.sweep(["builtin:square"], [10, 10.0, 20], scheduler="synchronous")
+    assert [r["half_angle_deg"] for r in rows] == [10.0, 20.0]
+
+
+def test_unreachable_scheduler_is_bad_input():
+    with pytest.raises(ir.InvalidInputError, match="cannot reach the Dask scheduler"):
+        ir.sweep(["builtin:square"], [10.0], scheduler="tcp://127.0.0.1:9")
+
+
+def test_dask_sweep_interrupted_by_sigint_to_the_parent_is_quiet(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r.csv"
+    cmd = [sys.executable, "-m", "icr_regrasp", "sweep", "--shapes", "builtin:blob", "--sizes",
+           "200", "300", "400", "500", "600", "700", "800", "900", "--half-angles", "10", "15",
+           "20", "--workers", "1", "--no-progress", "--margins", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if out.exists() and len(out.read_text().splitlines()) >= 2:   # one row finished
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)   # to the parent only, not to its workers
+    err = proc.communicate(timeout=120)[1]
+    assert "Traceback" not in err, err
+    if proc.returncode == 130:
+        assert err.splitlines()[-1] == "icr-regrasp: interrupted" and len(err.splitlines()) <= 2
+    assert sw.read_results(out)   # the finished rows are kept
