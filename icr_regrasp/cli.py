@@ -189,6 +189,8 @@ def _cmd_plan(args):
     if getattr(args, "plot", None):
         _need_matplotlib()
         _save_figure(plot_storyboard(sg.polygon, plan), args.plot)
+        root, ext = os.path.splitext(args.plot)
+        _save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext or '.png'}")
     return EXIT_OK
 
 
@@ -211,7 +213,8 @@ def _cmd_animate(args):
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
-    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg)
+    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
+                 size=args.size)
     print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK
 
@@ -335,7 +338,9 @@ def _parser():
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
     pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
-    pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
+    pl.add_argument("--plot", metavar="FILE.png",
+                    help="draw the plan: its storyboard in FILE.png and the plan over the grasp "
+                         "space in FILE-grasp-space.png")
     pl.set_defaults(func=_cmd_plan)
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
@@ -350,6 +355,9 @@ def _parser():
                     help="friction-cone half-angle (default: the plan's)")
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
     an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--dpi", type=int, default=100, help="dots per inch (default 100)")
+    an.add_argument("--size", type=_pair, default=(4.5, 4.8), metavar="W,H",
+                    help="frame size in inches (default 4.5,4.8; pixels = inches x dpi)")
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")

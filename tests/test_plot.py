@@ -141,11 +141,43 @@ def test_grasp_space_draws_every_piece_coloured_by_node(spec, angle):
     ax = fig.axes[0]
     (pieces,) = _by_gid(ax, "pieces")
     assert len(pieces.get_paths()) == sg.grasps.num_pieces
-    colours = {tuple(c) for c in np.round(pieces.get_facecolors(), 6)}
-    assert len(colours) == min(sg.num_nodes, 20)
+    face = np.round(pieces.get_facecolors(), 6)
+    # every piece has its node's colour: pieces of one node share it
+    node_colour = {}
+    for k, v in enumerate(sg.nodes.piece_node):
+        node_colour.setdefault(int(v), tuple(face[k]))
+        assert node_colour[int(v)] == tuple(face[k])
+    # neighbours in the switching graph never share a colour, nor do touching nodes
+    for a, b in sg.graph.edges:
+        assert node_colour[a] != node_colour[b]
+    colour, adj = figures.node_colouring(sg)
+    for a, b in adj.edges:
+        assert node_colour[a] != node_colour[b]
+    assert len(set(node_colour.values())) == len(set(colour.tolist())) <= 10
+    # one label per node, at a point of the node's own piece
+    texts = [t for t in ax.texts if t.get_gid() == "node label"]
+    assert sorted(int(t.get_text()) for t in texts) == list(range(sg.num_nodes))
     assert len(_by_gid(ax, "seams", "patches")) == 1
     assert ax.get_xlim()[1] == pytest.approx(1.01 * sg.perimeter)
     _not_blank(fig)
+
+
+def test_node_colouring_separates_nodes_that_come_close_in_the_picture():
+    shapely = pytest.importorskip("shapely")
+    sg = ir.switching_graph("builtin:star-40", 20)
+    colour, _ = figures.node_colouring(sg, gap=0.02)
+    G, N = sg.grasps, sg.nodes
+    union = [shapely.unary_union([shapely.Polygon(q) for q in figures._piece_verts(G, N.node_pieces[v])])
+             for v in range(sg.num_nodes)]
+    for a in range(sg.num_nodes):
+        for b in range(a + 1, sg.num_nodes):
+            if union[a].distance(union[b]) <= 0.02 * sg.perimeter:
+                assert colour[a] != colour[b], (a, b)
+
+
+def test_grasp_space_labels_and_small_nodes_are_optional(star):
+    ax = plot.plot_grasp_space(star, labels=False).axes[0]
+    assert not [t for t in ax.texts if t.get_gid() == "node label"]
 
 
 def test_grasp_space_of_a_larger_shape_is_one_collection():
@@ -226,7 +258,7 @@ def test_switching_graph_nodes_edges_and_components(star):
 
 # ------------------------------------------------------------- storyboard
 def test_storyboard_one_panel_per_step(star, star_plan):
-    fig = plot.plot_storyboard(star.polygon, star_plan)
+    fig = plot.plot_storyboard(star.polygon, star_plan, fold=False)
     assert len(fig.axes) == len(star_plan["steps"]) == 3
     align, switch, align2 = fig.axes
     assert _by_gid(align, "path 1", "lines") and _by_gid(align, "path 2", "lines")
@@ -242,6 +274,8 @@ def test_storyboard_one_panel_per_step(star, star_plan):
         __import__("shapely").Point(free.get_xydata()[0]))
     # cones at the grasp each step ends in
     assert all(len(_by_gid(ax, "cone", "patches")) == 2 for ax in fig.axes)
+    # no marker of v0 in a storyboard
+    assert not any(_by_gid(ax, "v0", "lines") for ax in fig.axes)
     _not_blank(fig)
 
 
@@ -250,10 +284,10 @@ def test_storyboard_accepts_objects_and_files_and_draws_empty_plans(star, star_p
         def to_dict(self):
             return star_plan
 
-    assert len(plot.plot_storyboard(star.polygon, Plan()).axes) == 3
+    assert len(plot.plot_storyboard(star.polygon, Plan(), fold=False).axes) == 3
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(star_plan))
-    assert len(plot.plot_storyboard(star.polygon, path).axes) == 3
+    assert len(plot.plot_storyboard(star.polygon, path, fold=False).axes) == 3
     with pytest.raises(PlanFormatError, match="non-empty list of steps"):
         plot.plot_storyboard(star.polygon, dict(star_plan, steps=[]))
 
