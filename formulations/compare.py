@@ -116,40 +116,94 @@ def write_csv(rows, path):
         w.writerows(rows)
 
 
-def write_plots(rows, folder):
-    """Time against n (log-log) and the error distribution; returns the paths."""
-    import numpy as np
-    from matplotlib.figure import Figure
+def write_plots(rows, folder, *, reference="lp/CLARABEL"):
+    """Time against n (log-log) and the errors against ``reference``; returns the paths.
 
+    The error plot has one row per formulation (the reference itself, which
+    would only compare with itself, is left out); each edge is a dot at
+    ``|t - t*| / L`` on a log axis, and exact agreement sits at the ``0`` column
+    left of the axis break.
+    """
     folder = Path(folder)
+    p1, p2 = folder / "time_vs_n.png", folder / "error_distribution.png"
+    time_figure(rows).savefig(p1, dpi=110)
+    error_figure(rows, reference=reference).savefig(p2, dpi=110)
+    return [p1, p2]
+
+
+def time_figure(rows):
+    """Median seconds per switch against n, one line per formulation (legend outside)."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     names = sorted({r["formulation"] for r in rows})
-    fig = Figure(figsize=(6, 4))
+    fig = Figure(figsize=(7.5, 4), layout="constrained")
     ax = fig.add_subplot()
-    for name in names:
+    markers = "osD^v<>phX*"
+    medians = []
+    for k, name in enumerate(names):
         per = {}
         for r in rows:
             if r["formulation"] == name and r.get("seconds") is not None:
                 per.setdefault(r["n"], []).append(r["seconds"])
         if per:
             ns = sorted(per)
-            ax.loglog(ns, [statistics.median(per[n]) for n in ns], "o-", label=name)
+            medians += [statistics.median(per[n]) for n in ns]
+            ax.loglog(ns, [statistics.median(per[n]) for n in ns], marker=markers[k % 11],
+                      ms=4, lw=1, color=f"C{k % 10}", ls="-" if k < 10 else "--", label=name)
+    ns = sorted({int(r["n"]) for r in rows})
+    if 0 < len(ns) <= 12:
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.set_xticks([], minor=True)
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    secs = [m for m in medians if m > 0]
+    narrow = bool(secs) and math.log10(max(secs) / min(secs)) < 2
+    ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0) if narrow else (1.0,)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+    ax.grid(alpha=0.3)
     ax.set_xlabel("n (edges of the polygon)")
     ax.set_ylabel("median seconds per switch")
-    ax.legend(fontsize=7)
-    p1 = folder / "time_vs_n.png"
-    fig.savefig(p1, dpi=110)
-    fig = Figure(figsize=(6, 4))
+    ax.set_title("Time per optimal switch")
+    if ax.get_legend_handles_labels()[1]:
+        fig.legend(loc="outside right upper", fontsize="small", frameon=False)
+    return fig
+
+
+def error_figure(rows, *, reference="lp/CLARABEL"):
+    """``|t - t*| / L`` of every edge, one row per formulation but the reference."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    names = sorted({r["formulation"] for r in rows})
+    others = [n for n in names if n != reference]
+    fig = Figure(figsize=(7.5, 0.9 + 0.38 * max(len(others), 1)), layout="constrained")
     ax = fig.add_subplot()
-    for name in names:
-        e = [r["error_rel"] for r in rows if r["formulation"] == name and r.get("error_rel") is not None]
-        if e:
-            ax.hist(np.log10(np.maximum(e, 1e-17)), bins=30, histtype="step", label=name)
-    ax.set_xlabel("log10 |t − t*| / L (1e-17 = exact)")
-    ax.set_ylabel("edges")
-    ax.legend(fontsize=7)
-    p2 = folder / "error_distribution.png"
-    fig.savefig(p2, dpi=110)
-    return [p1, p2]
+    errs = {n: np.array([r["error_rel"] for r in rows if r["formulation"] == n
+                         and r.get("error_rel") is not None], dtype=float) for n in others}
+    pos = np.concatenate([e[e > 0] for e in errs.values()] + [np.ones(1) * 1e-12])
+    lo = math.floor(math.log10(pos.min())) - 1  # the column of exact zeros
+    rng = np.random.default_rng(0)
+    for k, name in enumerate(others):
+        e = errs[name]
+        if not len(e):
+            continue
+        x = np.where(e > 0, np.log10(np.where(e > 0, e, 1.0)), lo)
+        y = k + rng.uniform(-0.25, 0.25, len(e))
+        ax.scatter(x, y, s=9, alpha=0.6, color=f"C{k % 10}", linewidths=0)
+        ax.plot([np.log10(e.max()) if e.max() > 0 else lo] * 2, [k - 0.35, k + 0.35],
+                color="k", lw=1)
+    ax.set_yticks(range(len(others)), others)
+    ax.set_ylim(len(others) - 0.5, -0.5)
+    hi = math.ceil(float(np.log10(pos.max())))
+    ticks = list(range(lo + 1, hi + 1, max(1, (hi - lo) // 8)))
+    ax.set_xticks([lo, *ticks], ["0", *(f"1e{t}" for t in ticks)])
+    ax.axvline(lo + 0.5, color="0.7", lw=0.8, ls=":")
+    ax.set_xlim(lo - 0.6, hi + 0.3)
+    ax.grid(alpha=0.3, axis="x")
+    ax.set_xlabel("|t − t*| / L against the reference (log scale; 0: exact; bar: worst)")
+    ax.set_title(f"Agreement with {reference}, edge by edge")
+    return fig
 
 
 def main(argv=None) -> int:
@@ -182,7 +236,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, out / "compare.csv")
-    paths = write_plots(rows, out)
+    paths = write_plots(rows, out, reference=args.reference)
     for q in [out / "compare.csv", *paths]:
         print(f"wrote {q.resolve()}")
     return 0

@@ -60,7 +60,7 @@ def _ok(rows):
     return rows
 
 
-def _figure(ncols, width=4.2, height=3.4):
+def _figure(ncols, width=4.0, height=3.4):
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(width * ncols, height), layout="constrained")
@@ -68,27 +68,59 @@ def _figure(ncols, width=4.2, height=3.4):
 
 
 def _scale_counts(ax, values):
-    """Symmetric-log y when the counts span more than two decades (0 stays drawable)."""
+    """Counts: integer ticks; symmetric-log y when they span more than two decades."""
+    from matplotlib.ticker import MaxNLocator, NullFormatter
+
     v = np.asarray([x for x in values if x is not None], dtype=float)
     if len(v) and v.max() > 100 * max(v[v > 0].min() if np.any(v > 0) else 1.0, 1.0):
         ax.set_yscale("symlog", linthresh=1.0)
         ax.set_ylim(bottom=0)
+        ax.yaxis.set_minor_formatter(NullFormatter())
+    else:
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        if len(v) and v.max() - v.min() < 2:  # a flat line: show the integers around it
+            ax.set_ylim(max(v.min() - 1, -0.05), v.max() + 1)
 
 
 def _n_axis(ax, ns):
     """Log x axis labelled with the sizes themselves (when there are few)."""
+    from matplotlib.ticker import NullFormatter
+
     ax.set_xscale("log")
     ns = sorted({int(n) for n in ns if n})
     if 0 < len(ns) <= 12:
         ax.set_xticks(ns, [str(n) for n in ns])
         ax.set_xticks([], minor=True)
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
-def _legend(ax, max_entries=40):
+def _time_axis(ax, values):
+    """Log y axis of seconds with plain labels: 1-2-5 steps over a narrow range, else decades."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_yscale("log")
+    v = np.asarray([x for x in values if x is not None and x > 0], dtype=float)
+    narrow = len(v) and np.log10(v.max() / v.min()) < 2
+    ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0) if narrow else (1.0,)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+def _legend(fig, ax, max_entries=40):
+    """One legend for the figure, right of the panels (outside the data)."""
     handles, labels = ax.get_legend_handles_labels()
     if labels:
-        ax.legend(handles[:max_entries], labels[:max_entries], fontsize="x-small",
-                  ncols=2 if len(labels) > 12 else 1)
+        fig.legend(handles[:max_entries], labels[:max_entries], fontsize="small",
+                   loc="outside right upper", ncols=2 if len(labels) > 16 else 1,
+                   frameon=False)
+
+
+def _axes_legend(ax):
+    """A legend under one panel (outside its data)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if labels:
+        ax.legend(handles, labels, fontsize="small", loc="upper center",
+                  bbox_to_anchor=(0.5, -0.2), ncols=1, frameon=False)
 
 
 def plot_counts_vs_angle(rows):
@@ -114,11 +146,14 @@ def plot_counts_vs_angle(rows):
             x, y = np.array(pts, dtype=float).T
             ax.plot(x, y, marker="o", ms=3, lw=1, color=cmap(k % 20),
                     ls="-" if k < 20 else "--", label=s)
+        angles = sorted({float(r["half_angle_deg"]) for r in rows})
+        if len(angles) <= 12:
+            ax.set_xticks(angles, [f"{a:g}" for a in angles])
         ax.set_xlabel("half-angle α (°)")
         ax.set_ylabel(label)
         _scale_counts(ax, [r[key] for r in rows])
         ax.grid(alpha=0.3)
-    _legend(axes[0])
+    _legend(fig, axes[0])
     fig.suptitle("Switching graph against the friction half-angle")
     return fig
 
@@ -161,7 +196,7 @@ def plot_counts_vs_n(rows):
         ax.set_ylabel(label)
         _scale_counts(ax, [r[key] for r in rows])
         ax.grid(alpha=0.3, which="both")
-    _legend(axes[0])
+    _legend(fig, axes[0])
     fig.suptitle("Switching graph against the number of edges")
     return fig
 
@@ -199,12 +234,12 @@ def plot_time_vs_n(rows):
             xs = np.geomspace(n[n > 0].min(), n.max(), 50)
             ax.plot(xs, c * xs ** ex, color=colour, lw=1, label=f"{a:g}°: t ∝ n^{ex:.2f}")
         _n_axis(ax, [r["n"] for r in rows])
-        ax.set_yscale("log")
+        _time_axis(ax, [r.get(key) for r in rows])
         ax.set_xlabel("n (edges)")
         ax.set_ylabel("time (s)")
         ax.set_title(title)
-        ax.grid(alpha=0.3, which="both")
-        _legend(ax)
+        ax.grid(alpha=0.3, which="major")
+        _axes_legend(ax)
     fig.suptitle("Build time against n")
     return fig
 

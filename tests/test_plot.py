@@ -463,3 +463,243 @@ def test_cli_plan_plot_writes_a_storyboard(tmp_path, capsys):
     assert main(["plan", "builtin:star-40", "--half-angle", "20", "--start", start, "--goal", goal,
                  "--plot", str(out)]) == 0
     assert out.stat().st_size > 1000 and f"wrote {out}" in capsys.readouterr().out
+
+
+# ------------------------------------------------ pictures fit for a paper
+def comb():
+    """A comb: a spine 1.5 thick with five teeth 0.8 wide (thin parts everywhere)."""
+    pts = [(0, 0), (10, 0), (10, 6), (9.2, 6), (9.2, 1.5)]
+    for x in (7.2, 5.2, 3.2):
+        pts += [(x + 0.8, 1.5), (x + 0.8, 6), (x, 6), (x, 1.5)]
+    pts += [(0.8, 1.5), (0.8, 6), (0, 6)]
+    return ir.Polygon(pts, name="comb")
+
+
+@pytest.fixture(scope="module")
+def comb_sg():
+    return ir.switching_graph(comb(), 20)
+
+
+@pytest.fixture(scope="module")
+def comb_plan(comb_sg):
+    return ir.plan_regrasp(comb_sg, *ir.example_query(comb_sg), objective="robust").to_dict()
+
+
+@pytest.mark.parametrize("shape", [comb(), ir.Polygon([[0, 0], [20, 0], [20, 1], [0, 1]]),
+                                   "builtin:star-128", "builtin:gear-48"])
+def test_cones_stay_inside_the_object_even_in_thin_parts(shape):
+    shapely = pytest.importorskip("shapely")
+    P = plot._base._as_polygon(shape)
+    body = P.to_shapely()
+    for u in np.linspace(0, P.perimeter, 97, endpoint=False):
+        for scale in (0.12, 0.18):
+            tri = _base._cone_triangle(P, u, np.radians(20), scale=scale)
+            cone = shapely.Polygon(tri)
+            assert cone.difference(body).area <= 1e-9 * P.perimeter * P.diameter
+            # and leaves room: at most a share of the way across the part along the normal
+            n = _base._normal_at(P, u)
+            tip = (tri[1] + tri[2]) / 2
+            room = _base._ray_room(P, tri[0], n, 10 * P.diameter)
+            assert np.linalg.norm(tip - tri[0]) <= _base._ROOM_SHARE * room * (1 + 1e-9)
+
+
+def test_release_and_place_arrows_do_not_cross_the_object(comb_sg, comb_plan):
+    shapely = pytest.importorskip("shapely")
+    P = comb_sg.polygon
+    interior = P.to_shapely().buffer(-1e-9 * P.perimeter)
+    fig = plot.plot_storyboard(P, comb_plan, fold=False)
+    arrows = [a for ax in fig.axes for a in ax.patches if a.get_gid() in ("release", "place")]
+    assert len(arrows) == 2 * sum(s["kind"] == "switch" for s in comb_plan["steps"]) > 0
+    for a in arrows:
+        seg = shapely.LineString(a._posA_posB)
+        assert not seg.intersects(interior)
+        assert seg.length > 0
+
+
+def test_storyboard_line_of_action_uses_no_finger_colour_and_has_a_legend(comb_sg, comb_plan):
+    from matplotlib.colors import to_rgba
+
+    fig = plot.plot_storyboard(comb_sg.polygon, comb_plan)
+    fingers = {to_rgba(c) for c in plot.FINGER_COLORS.values()}
+    lines = [ln for ax in fig.axes for ln in _by_gid(ax, "line of action", "lines")]
+    assert len(lines) == len(fig.axes)
+    assert all(to_rgba(ln.get_color()) not in fingers for ln in lines)
+    (legend,) = fig.legends
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert {"finger 1", "finger 2", "finger 3", "line of action"} <= set(labels)
+    assert any("contact region" in t for t in labels) and any("cone" in t for t in labels)
+
+
+def test_contact_regions_show_even_when_tiny(star):
+    sp = hand_plan(star)
+    sw = dict(sp["steps"][1], margin=1e-6 * star.perimeter)
+    sw["squares"] = [[c, w, 1e-6 * star.perimeter] for c, w, _ in sw["squares"]]
+    sp = dict(sp, steps=[sp["steps"][0], sw, sp["steps"][2]], robustness=sw["margin"])
+    fig = plot.plot_storyboard(star.polygon, sp, fold=False)
+    regions = _by_gid(fig.axes[1], "contact region", "lines")
+    (finger,) = _by_gid(fig.axes[1], "finger 1", "lines")
+    assert len(regions) == 3
+    for r in regions:  # round ends wider than a finger's marker: a visible halo
+        assert r.get_solid_capstyle() == "round"
+        assert r.get_linewidth() > finger.get_markersize()
+
+
+def test_storyboard_folds_steps_where_nothing_visibly_moves(star):
+    sp = hand_plan(star)
+    (u0, wa), (c, _) = sp["steps"][0]["path"]
+    tiny = 1e-4 * star.perimeter
+    steps = [{"kind": "align", "fingers": [1, 2], "path": [[u0, wa], [u0 + tiny, wa]]},
+             {"kind": "align", "fingers": [1, 2], "path": [[u0 + tiny, wa], [c, wa]]},
+             *sp["steps"][1:]]
+    sp = dict(sp, steps=steps)
+    fig = plot.plot_storyboard(star.polygon, sp)
+    titles = [ax.get_title() for ax in fig.axes]
+    panels = plans._panels(star.polygon, steps, _base._states(sp))
+    assert len(fig.axes) == len(panels) < len(steps)
+    assert any("1. fingers 1 and 2 align slightly" in t for t in titles)
+    assert len(plot.plot_storyboard(star.polygon, sp, fold=False).axes) == len(steps)
+
+
+@pytest.mark.parametrize("shape,cols", [(ir.Polygon([[0, 0], [20, 0], [20, 1], [0, 1]]), 1),
+                                        (ir.Polygon([[0, 0], [1, 0], [1, 20], [0, 20]]), 3)])
+def test_storyboard_grid_follows_the_shape(shape, cols):
+    L = shape.perimeter
+    steps = [{"kind": "align", "fingers": [1, 2], "path": [[0.1 * L, 0.6 * L], [0.1 * L, 0.6 * L]]}
+             ] * 3
+    plan = {"format": "icr-regrasp-plan/1", "perimeter": L, "half_angle_deg": 10.0,
+            "objective": "fewest", "start": {"1": 0.1 * L, "2": 0.6 * L},
+            "goal": {"u": 0.1 * L, "w": 0.6 * L}, "robustness": None, "steps": steps}
+    fig = plot.plot_storyboard(shape, plan, fold=False)
+    ncols = fig.axes[0].get_subplotspec().get_gridspec().ncols
+    assert ncols == cols
+
+
+def test_plot_grasp_explains_the_arc_length_origin():
+    ax = plot.plot_grasp("builtin:rectangle", 1.0, 4.0, 10).axes[0]
+    assert _by_gid(ax, "v0", "lines")
+    assert [t.get_text() for t in ax.texts if t.get_gid() == "v0 label"] == ["u = 0"]
+
+
+def test_plan_trace_follows_the_fingers_through_switches_and_mirror_order():
+    plan = {"start": {"1": 1.0, "2": 4.0},
+            "steps": [{"kind": "align", "fingers": [2, 1], "path": [[4.0, 1.0], [3.8, 1.2]]},
+                      {"kind": "switch", "keep": 2, "release": 1, "place": 3, "at": 0.5},
+                      {"kind": "align", "fingers": [3, 2], "path": [[0.5, 3.8], [0.4, 3.9]]}]}
+    trace = _base._plan_trace(plan)
+    assert [k for k, _, _ in trace] == ["align", "switch", "align"]
+    assert np.allclose(trace[0][2], [[1.0, 4.0], [1.0, 4.0], [1.2, 3.8]])   # (u, w) = (f1, f2)
+    assert np.allclose(trace[1][2], [[1.2, 3.8], [0.5, 3.8]])               # 3 takes 1's u
+    assert np.allclose(trace[2][2][-1], [0.4, 3.9])
+
+
+def test_grasp_space_draws_the_plan_where_its_grasps_are(star):
+    sp = hand_plan(star)
+    # the same plan with its last align written in the mirror order (w, u)
+    last = sp["steps"][2]
+    mirror = dict(last, fingers=[3, 1], path=[[w, u] for u, w in last["path"]])
+    for plan in (sp, dict(sp, steps=[*sp["steps"][:2], mirror])):
+        ax = plot.plot_grasp_space(star, plan=plan).axes[0]
+        aligns = _by_gid(ax, "plan align", "lines")
+        assert len(aligns) == 2
+        pts = np.vstack([ln.get_xydata() for ln in aligns])
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        nodes = star.nodes_at(pts[:, 0], pts[:, 1])
+        assert (nodes >= 0).all()        # every drawn point of an align path is a grasp
+        (sw,) = _by_gid(ax, "plan switch", "patches")
+        a, b = sw._posA_posB
+        assert a[0] == pytest.approx(b[0])  # the kept finger's coordinate stays
+        (goal,) = _by_gid(ax, "plan goal", "lines")
+        assert np.allclose(goal.get_xydata()[0], np.mod(last["path"][-1], star.perimeter))
+        assert "1 switch" in ax.get_title()
+
+
+def test_plot_helpers_on_the_torus():
+    xy = figures._on_torus([[9.0, 5.0], [11.0, 5.0]], 10.0, step=0.5)
+    assert np.isnan(xy).any()                       # broken at the seam
+    finite = xy[np.isfinite(xy).all(axis=1)]
+    assert finite[:, 0].min() >= 0 and finite[:, 0].max() < 10
+    assert figures._count(1, "component") == "1 component"
+    assert figures._count(2, "switch", "switches") == "2 switches"
+
+
+def test_projections_zoom_on_the_two_nodes(star):
+    a, b = next(iter(star.graph.edges))
+    ax = plot.plot_projections(star, a, b).axes[0]
+    x0, x1 = ax.get_xlim()
+    bx = figures._node_boxes(star)[[a, b]]
+    assert x1 - x0 < 0.9 * star.perimeter
+    assert x0 <= bx[:, 0].min() and bx[:, 2].max() <= x1
+    assert all(x0 <= t <= x1 for t in ax.get_xticks())
+    assert ax.get_legend() is not None
+
+
+def test_switching_graph_title_grammar():
+    sg = ir.switching_graph("builtin:rectangle", 10)
+    sg1 = ir.switching_graph("builtin:star-40", 20)
+    t = plot.plot_switching_graph(sg).axes[0].get_title()
+    assert "0 edges" in t and "4 components" in t
+    t1 = plot.plot_switching_graph(sg1).axes[0].get_title()
+    if sg1.num_components == 1:
+        assert "1 component" in t1 and "components" not in t1
+
+
+def test_animation_frames_never_pass_through_the_object(comb_sg, comb_plan):
+    shapely = pytest.importorskip("shapely")
+    P = comb_sg.polygon
+    interior = P.to_shapely().buffer(-1e-9 * P.perimeter)
+    frames = plot.plan_frames(P, comb_plan, frames_per_step=8, hold=1)
+    for f in (1, 2, 3):
+        track = [(fr["fingers"][f], fr["on"][f], fr["u"][f]) for fr in frames]
+        for xy, on, u in track:
+            if on:   # on the object: exactly at its arc length, on the boundary
+                assert np.allclose(xy, P.point_at(u))
+            else:
+                assert not interior.contains(shapely.Point(xy))
+        # an off-object finger moves in straight steps that stay outside
+        for (p, on_p, _), (q, on_q, _) in zip(track[:-1], track[1:]):
+            if not (on_p and on_q) and p != q and np.hypot(*np.subtract(p, q)) < P.diameter:
+                assert not shapely.LineString([p, q]).intersects(interior)
+
+
+def test_animate_plan_draws_cones_and_takes_dpi_and_size(star, star_plan, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "plan.gif"
+    fig = plot.animate_plan(star.polygon, star_plan, out, frames_per_step=2, dpi=50,
+                            size=(4.0, 3.0))
+    assert len(_by_gid(fig.axes[0], "cone", "patches")) == 3
+    assert sum(p.get_visible() for p in _by_gid(fig.axes[0], "cone", "patches")) == 2
+    with Image.open(out) as im:
+        assert im.size == (200, 150)
+    with pytest.raises(InvalidInputError, match="size must be"):
+        plot.animate_plan(star.polygon, star_plan, out, size=3)
+    with pytest.raises(InvalidInputError, match="must be positive"):
+        plot.animate_plan(star.polygon, star_plan, out, dpi=0)
+
+
+def test_cli_plan_plot_also_draws_the_plan_over_grasp_space(tmp_path, capsys):
+    from icr_regrasp.cli import main
+
+    sg = ir.switching_graph("builtin:star-40", 20)
+    plan = hand_plan(sg)
+    start = f"{plan['start']['1']},{plan['start']['2']}"
+    goal = f"{plan['goal']['u']},{plan['goal']['w']}"
+    out = tmp_path / "story.png"
+    assert main(["plan", "builtin:star-40", "--half-angle", "20", "--start", start, "--goal", goal,
+                 "--plot", str(out)]) == 0
+    gs = tmp_path / "story-grasp-space.png"
+    assert gs.stat().st_size > 1000 and f"wrote {gs}" in capsys.readouterr().out
+
+
+def test_cli_animate_dpi_and_size(star, star_plan, tmp_path):
+    from PIL import Image
+
+    from icr_regrasp.cli import main
+
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(star_plan))
+    out = tmp_path / "plan.gif"
+    assert main(["animate", str(plan), "builtin:star-40", "--out", str(out), "--dpi", "40",
+                 "--size", "5,4"]) == 0
+    with Image.open(out) as im:
+        assert im.size == (200, 160)

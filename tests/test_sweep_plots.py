@@ -80,3 +80,76 @@ def test_plots_of_a_real_sweep():
     k = sp.fit_exponent([r["n"] for r in rows if r["half_angle_deg"] == 10],
                         [r["time_nodes"] for r in rows if r["half_angle_deg"] == 10])[0]
     assert fig.axes[0].get_legend_handles_labels()[1][0] == f"10°: t ∝ n^{k:.2f}"
+
+
+def _inside(inner, outer):
+    return (inner.x0 >= outer.x0 - 0.5 and inner.y0 >= outer.y0 - 0.5
+            and inner.x1 <= outer.x1 + 0.5 and inner.y1 <= outer.y1 + 0.5)
+
+
+@pytest.mark.parametrize("fn", [sp.plot_counts_vs_angle, sp.plot_counts_vs_n, sp.plot_time_vs_n])
+def test_sweep_plot_legends_sit_outside_the_data_and_nothing_is_clipped(fn):
+    fig = fn(_rows())
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    r = fig.canvas.get_renderer()
+    page = fig.bbox
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert legends
+    for lg in legends:
+        box = lg.get_window_extent(r)
+        assert _inside(box, page)                       # not clipped
+        for ax in fig.axes:                             # and over no panel's data
+            assert not box.overlaps(ax.get_window_extent(r))
+    for ax in fig.axes:
+        assert _inside(ax.get_tightbbox(r), page)       # tick and axis labels not clipped
+
+
+def test_count_axes_have_integer_ticks_and_the_angles_as_ticks():
+    rows = _rows()
+    fig = sp.plot_counts_vs_angle(rows)
+    cc = fig.axes[2]
+    assert all(float(t).is_integer() for t in cc.get_yticks())
+    assert list(fig.axes[0].get_xticks()) == [10.0, 20.0]
+
+
+def test_time_axis_labels_are_plain_numbers():
+    fig = sp.plot_time_vs_n(_rows())
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    labels = [t.get_text() for ax in fig.axes for t in ax.get_yticklabels() if t.get_text()]
+    assert labels and all("times" not in s and "\\" not in s and "$" not in s for s in labels)
+    for s in labels:
+        float(s)
+
+
+def _compare_rows():
+    rows = []
+    for name, err in (("lp/CLARABEL", 0.0), ("lp/HIGHS", 1e-12), ("voronoi", 0.0)):
+        for n in (16, 32):
+            for k in range(5):
+                rows.append({"formulation": name, "n": n, "seconds": 1e-3 * n * (k + 1),
+                             "error_rel": err * (k + 1)})
+    return rows
+
+
+def test_compare_error_plot_leaves_out_the_self_comparison_and_shows_exact_agreement():
+    compare = pytest.importorskip("formulations.compare")
+    fig = compare.error_figure(_compare_rows(), reference="lp/CLARABEL")
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["lp/HIGHS", "voronoi"]
+    zero = ax.get_xticks()[0]
+    assert ax.get_xticklabels()[0].get_text() == "0"
+    xs = np.concatenate([c.get_offsets()[:, 0] for c in ax.collections])
+    assert (xs == zero).sum() == 10                       # voronoi: exact on every edge
+    assert np.allclose(sorted(xs[xs != zero]), np.log10(1e-12 * np.arange(1, 6)).repeat(2))
+
+
+def test_compare_time_plot_has_its_legend_outside(tmp_path):
+    compare = pytest.importorskip("formulations.compare")
+    fig = compare.time_figure(_compare_rows())
+    assert fig.legends and fig.axes[0].get_legend() is None
+    paths = compare.write_plots(_compare_rows(), tmp_path)
+    assert all(p.stat().st_size > 1000 for p in paths)

@@ -151,17 +151,16 @@ def _figure(ax=None, *, figsize=(6.0, 6.0)):
     return fig, fig.add_subplot()
 
 
-def _grid(n, *, ncols=None, size=3.2, aspect=1.0, legend=0.0):
+def _grid(n, *, ncols=None, size=3.2, aspect=1.0):
     """A figure with ``n`` axes on a grid (unused grid cells are not created).
 
-    ``aspect`` is a panel's width over its height (the panels keep their
-    area); ``legend`` adds that many inches at the bottom for a legend.
+    ``aspect`` is a panel's width over its height (the panels keep their area).
     """
     n = max(int(n), 1)
     ncols = int(ncols or _fit_columns(n, aspect))
     nrows = math.ceil(n / ncols)
     pw, ph = size * math.sqrt(aspect), size / math.sqrt(aspect)
-    fig = _new_figure((pw * ncols, (ph + 0.35) * nrows + 0.3 + legend))
+    fig = _new_figure((pw * ncols, (ph + 0.35) * nrows + 0.3))
     axes = [fig.add_subplot(nrows, ncols, k + 1) for k in range(n)]
     return fig, axes
 
@@ -230,15 +229,25 @@ def _normal_at(polygon, u):
     return polygon.normals[int(i)]
 
 
-def _ray_room(polygon, p, d, reach):
+#: Probe distance (a fraction of the diameter) telling on which side of the boundary a ray
+#: from a contact starts.
+_PROBE = 1e-6
+
+
+def _ray_room(polygon, p, d, reach, *, inside=True):
     """How far the ray ``p + s d`` (``0 < s <= reach``) runs before it meets the boundary again.
 
     ``p`` is on the boundary; points of the boundary at ``p`` itself (within the
-    length tolerance) do not count.  Returns ``reach`` when the ray meets nothing.
+    length tolerance) do not count.  Returns ``reach`` when the ray meets
+    nothing, and 0 when the ray does not start into the object (``inside``)
+    or out of it (``inside=False``).
     """
     import shapely
 
     d = np.asarray(d, float) / np.linalg.norm(d)
+    probe = p + _PROBE * polygon.diameter * d
+    if not shapely.Polygon(polygon.vertices).covers(shapely.Point(probe)) == inside:
+        return 0.0  # the ray leaves on the wrong side at once (a contact at a corner)
     ray = shapely.LineString([p, p + reach * d])
     hit = ray.intersection(shapely.LinearRing(polygon.vertices))
     pts = shapely.get_coordinates(hit)
@@ -304,7 +313,7 @@ def _approach(polygon, u, *, scale=0.12):
     p = polygon.point_at(float(u))
     out = -_normal_at(polygon, u)
     r = scale * polygon.diameter
-    r = min(r, _ROOM_SHARE * _ray_room(polygon, p, out, 4 * r) * 2)
+    r = min(r, 2 * _ROOM_SHARE * _ray_room(polygon, p, out, 4 * r, inside=False))
     gap = 0.08 * r
     return p + gap * out, p + r * out
 

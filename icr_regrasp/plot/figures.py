@@ -234,11 +234,21 @@ def _draw_plan(ax, plan, L):
                     path_effects=halo, solid_capstyle="round")
         else:
             n_sw += 1
-            a, b = np.mod(pts, L)
-            ax.add_patch(FancyArrowPatch(a, b, arrowstyle="-|>", mutation_scale=10, color="k",
-                                         linestyle="--", linewidth=1.0, zorder=7,
+            # a switch is a jump: drawn the short way round the torus, broken at a seam
+            a = pts[0]
+            b = a + (np.mod(pts[1] - a + L / 2, L) - L / 2)
+            xy = _on_torus([a, b], L)
+            parts = np.split(xy, np.flatnonzero(np.isnan(xy[:, 0])))
+            parts = [q[np.isfinite(q[:, 0])] for q in parts]
+            parts = [q for q in parts if len(q) >= 2]
+            for q in parts[:-1]:
+                ax.plot(q[[0, -1], 0], q[[0, -1], 1], color="k", linestyle="--", linewidth=1.0,
+                        zorder=7, gid="plan switch")
+            q = parts[-1]
+            ax.add_patch(FancyArrowPatch(q[0], q[-1], arrowstyle="-|>", mutation_scale=10,
+                                         color="k", linestyle="--", linewidth=1.0, zorder=7,
                                          gid="plan switch", shrinkA=0, shrinkB=0))
-            mid = 0.5 * (a + b)
+            mid = q[len(q) // 2]
             ax.annotate(f"S{n_sw}", mid, xytext=(4, 2), textcoords="offset points", fontsize=7,
                         zorder=8, gid="plan switch label", path_effects=halo)
     start = np.mod(trace[0][2][0], L) if trace else None
@@ -280,7 +290,8 @@ def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, 
         start as a circle and the end as a star.  Coordinates follow the
         fingers: ``u`` is the start's finger 1, ``w`` its finger 2, and a
         placed finger takes the released one's coordinate, so paths given in
-        either finger order are drawn where they belong.
+        either finger order are drawn where they belong.  A switch is a jump,
+        drawn the short way round the torus.
     labels : bool, optional
         Write each node's id on its largest piece (default: up to 150 nodes).
     ax : matplotlib.axes.Axes, optional

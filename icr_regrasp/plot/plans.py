@@ -83,14 +83,13 @@ def _panels(polygon, steps, states):
 
 
 def _fold_note(main, folded, steps):
-    if not folded:
-        return ""
-    parts = []
+    """Title lines naming the folded steps: ``"(1. fingers 1, 2 align slightly)"``."""
+    lines = []
     for k in folded:
         f = sorted(int(x) for x in steps[k]["fingers"])
-        parts.append(f"{'then ' if k > main else ''}{k + 1}. fingers {f[0]} and {f[1]} "
-                     "align slightly")
-    return "\n(" + "; ".join(parts) + ")"
+        lines.append(f"({'then ' if k > main else ''}{k + 1}. fingers {f[0]} and {f[1]} "
+                     "align slightly)")
+    return "".join("\n" + x for x in lines)
 
 
 #: Line width (points) of a contact region: wider than a finger's marker, so a region
@@ -162,20 +161,23 @@ def _draw_step(ax, polygon, st, before, after, alpha, end):
             _draw_cone(ax, polygon, end[f], alpha, FINGER_COLORS.get(f, "k"), scale=0.12)
 
 
-def _legend_handles(robust, cones):
+def _legend_handles(kinds, robust, cones):
+    """Legend entries for what the panels show (``kinds``: the kinds of step drawn)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     dot = dict(marker="o", linestyle="none", ms=7)
     h = [Line2D([], [], color=FINGER_COLORS[f], label=f"finger {f}", **dot) for f in (1, 2, 3)]
-    h += [Line2D([], [], color="0.3", markerfacecolor="white", label="where it was", **dot),
-          Line2D([], [], color=_FREE, label="free finger (off the object)", **dot),
-          Line2D([], [], color="0.3", linewidth=2.5, label="contact path (align)"),
-          Line2D([], [], color=LINE_OF_ACTION, linewidth=1, label="line of action"),
-          Line2D([], [], color="0.45", linestyle=":", linewidth=1,
-                 label="line of action before the switch"),
-          Line2D([], [], color="0.3", marker=r"$\rightarrow$", linestyle="none", ms=9,
-                 label="released (out) / placed (in)")]
+    h.append(Line2D([], [], color="0.3", markerfacecolor="white", label="where it was", **dot))
+    if "align" in kinds:
+        h += [Line2D([], [], color=_FREE, label="free finger (off the object)", **dot),
+              Line2D([], [], color="0.3", linewidth=2.5, label="contact path (align)")]
+    h.append(Line2D([], [], color=LINE_OF_ACTION, linewidth=1, label="line of action"))
+    if "switch" in kinds:
+        h += [Line2D([], [], color="0.45", linestyle=":", linewidth=1,
+                     label="line of action before the switch"),
+              Line2D([], [], color="0.3", marker=r"$\rightarrow$", linestyle="none", ms=9,
+                     label="released (out) / placed (in)")]
     if robust:
         h.append(Line2D([], [], color="0.3", linewidth=7, alpha=0.35, solid_capstyle="round",
                         label="contact region ±t (at least a halo)"))
@@ -258,24 +260,27 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         panels = _panels(polygon, steps, states)
     else:
         panels = [(k, []) for k in range(len(steps))]
-    fig, axes = _grid(len(panels), ncols=ncols, aspect=_panel_aspect(polygon),
-                      legend=0.55 if legend else 0.0)
+    fig, axes = _grid(len(panels), ncols=ncols, aspect=_panel_aspect(polygon))
+    kinds = {steps[m]["kind"] for m, _ in panels}
+    robust = any(steps[m].get("squares") for m, _ in panels)
+    handles = _legend_handles(kinds, robust, alpha is not None) if legend and steps else []
+    ncol_legend = max(2, min(len(handles), int(fig.get_figwidth() / 2.2)))
+    if handles:  # room for the legend: its rows at the width of the figure
+        fig.set_figheight(fig.get_figheight() + 0.17 * -(-len(handles) // ncol_legend) + 0.1)
     if not steps:
         ax = axes[0]
         _draw_object(ax, polygon)
         for f, x in states[0].items():
             _draw_finger(ax, polygon.point_at(x), f)
         ax.set_title("the start is the goal: nothing to do", fontsize=8)
-    robust = False
     for ax, (main, folded) in zip(axes, panels):
         st = steps[main]
-        robust |= bool(st.get("squares"))
         last = max([main, *folded])
         _draw_step(ax, polygon, st, states[main], states[main + 1], alpha, states[last + 1])
         ax.set_title(_step_title(main, st) + _fold_note(main, folded, steps), fontsize=8)
-    if legend:
-        fig.legend(handles=_legend_handles(robust, alpha is not None), loc="outside lower center",
-                   ncols=5, fontsize=7, frameon=False)
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncols=ncol_legend, fontsize=7,
+                   frameon=False)
     if title is None:
         n_sw = sum(s["kind"] == "switch" for s in steps)
         title = (f"{polygon.name}: {len(steps)} step{'s' * (len(steps) != 1)}, {n_sw} finger "
