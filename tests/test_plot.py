@@ -539,9 +539,9 @@ def test_contact_regions_show_even_when_tiny(star):
     regions = _by_gid(fig.axes[1], "contact region", "lines")
     (finger,) = _by_gid(fig.axes[1], "finger 1", "lines")
     assert len(regions) == 3
-    for r in regions:  # round ends wider than a finger's marker: a visible halo
+    for r in regions:  # round ends as wide as a finger's disc: a visible dot at least
         assert r.get_solid_capstyle() == "round"
-        assert r.get_linewidth() > finger.get_markersize()
+        assert r.get_linewidth() >= finger.get_markersize()
 
 
 def test_storyboard_folds_steps_where_nothing_visibly_moves(star):

@@ -9,7 +9,9 @@ is imported inside the functions so that ``import icr_regrasp`` stays cheap.
 
 Artists carry a ``gid`` naming what they show (``"object"``, ``"cone"``,
 ``"line of action"``, ``"pieces"``, ``"cells"``, ``"seams"``, ``"grasp"``,
-``"squares"``, ``"voronoi"``, ``"finger 1"`` …), which is what the tests read.
+``"squares"``, ``"voronoi"``, ``"finger 1"``, ``"node label"``, ``"plan align"``,
+``"plan switch"``, ``"release"``, ``"place"``, ``"contact region"`` …), which is
+what the tests read.
 
 Examples
 --------
@@ -21,9 +23,17 @@ Examples
 ['pieces']
 """
 
-from ._base import FINGER_COLORS, use_pyplot
-from .figures import plot_grasp, plot_grasp_space, plot_grasps, plot_projections, plot_switching_graph
+from ._base import FINGER_COLORS, LINE_OF_ACTION, use_pyplot
+from .figures import (
+    node_colouring,
+    plot_grasp,
+    plot_grasp_space,
+    plot_grasps,
+    plot_projections,
+    plot_switching_graph,
+)
 from .plans import animate_plan, plan_frames, plot_storyboard
 
-__all__ = ["FINGER_COLORS", "use_pyplot", "plot_grasp", "plot_grasps", "plot_grasp_space",
-           "plot_projections", "plot_switching_graph", "plot_storyboard", "animate_plan", "plan_frames"]
+__all__ = ["FINGER_COLORS", "LINE_OF_ACTION", "use_pyplot", "plot_grasp", "plot_grasps",
+           "plot_grasp_space", "node_colouring", "plot_projections", "plot_switching_graph",
+           "plot_storyboard", "animate_plan", "plan_frames"]

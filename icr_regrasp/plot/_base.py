@@ -304,7 +304,11 @@ def _draw_cone(ax, polygon, u, alpha, color, *, scale=0.18):
     return patch
 
 
-def _approach(polygon, u, *, scale=0.12):
+#: Diameter (points) of a finger's disc with its edge, as drawn by :func:`_draw_finger`.
+_FINGER_POINTS = 10.5
+
+
+def _approach(polygon, u, *, scale=0.16):
     """``(near, far)``: a short straight approach to the contact at ``u`` from outside.
 
     Along the outward normal, at most ``scale`` times the diameter and
@@ -318,15 +322,37 @@ def _approach(polygon, u, *, scale=0.12):
     return p + gap * out, p + r * out
 
 
-def _draw_finger(ax, xy, finger, *, free=False, hollow=False, size=9):
+def _draw_finger(ax, xy, finger, *, free=False, hollow=False, size=9, outward=None):
+    """A finger at ``xy``; with ``outward`` (a unit vector) its disc touches the boundary there.
+
+    The disc is then shifted by its radius along ``outward`` (in points, so at
+    any zoom), so the finger sits against the object instead of over it, and
+    a thin part stays visible; its data position stays the contact point.
+    """
+    from matplotlib.transforms import ScaledTranslation
+
     color = _FREE if free else FINGER_COLORS.get(int(finger), "k")
+    transform, label = ax.transData, np.array([6.0, 6.0])
+    if outward is not None:
+        d = np.asarray(outward, float) / np.linalg.norm(outward)
+        r = (size + 1.5) / 2  # points: the radius with the edge
+        transform = transform + ScaledTranslation(*(d * r / 72), ax.figure.dpi_scale_trans)
+        side = np.array([-d[1], d[0]])  # beside the disc, clear of an approach arrow
+        label = d * r + side * (r + 5) + np.array([0.0, -3.0])
     (line,) = ax.plot([xy[0]], [xy[1]], marker="o", ms=size, linestyle="none", color=color,
                       markerfacecolor="white" if hollow else color, markeredgecolor=color,
-                      markeredgewidth=1.5, zorder=6, gid=f"finger {int(finger)}")
+                      markeredgewidth=1.5, zorder=6, gid=f"finger {int(finger)}",
+                      transform=transform)
     if not hollow:
-        ax.annotate(str(int(finger)), xy, xytext=(6, 6), textcoords="offset points",
-                    fontsize=8, color=color, zorder=7)
+        ax.annotate(str(int(finger)), xy, xytext=tuple(label), textcoords="offset points",
+                    fontsize=8, color=color, zorder=7, ha="center" if outward is not None
+                    else "left", gid=f"finger {int(finger)} label")
     return line
+
+
+def _outward(polygon, u):
+    """The outward unit normal at arc length ``u``."""
+    return -_normal_at(polygon, u)
 
 
 def _parking(polygon):

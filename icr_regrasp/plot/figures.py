@@ -17,6 +17,8 @@ from ._base import (
     _draw_object,
     _figure,
     _grid,
+    _outward,
+    _panel_aspect,
     _plan_dict,
     _plan_trace,
 )
@@ -61,7 +63,8 @@ def plot_grasp(polygon, u, w, half_angle_deg, *, ax=None, fingers=(1, 2), title=
     """
     polygon = _as_polygon(polygon)
     alpha = half_angle(half_angle_deg)
-    fig, ax = _figure(ax, figsize=(4.5, 4.5))
+    fig, ax = _figure(ax, figsize=(4.5 * min(_panel_aspect(polygon), 1.6) ** 0.5,
+                                   4.5 / min(_panel_aspect(polygon), 1.6) ** 0.5))
     _draw_object(ax, polygon, origin=True)
     fc = bool(is_force_closure(polygon, float(u), float(w), half_angle_deg))
     p, q = polygon.point_at(float(u)), polygon.point_at(float(w))
@@ -72,8 +75,8 @@ def plot_grasp(polygon, u, w, half_angle_deg, *, ax=None, fingers=(1, 2), title=
     ax.plot([p[0] - ext[0], q[0] + ext[0]], [p[1] - ext[1], q[1] + ext[1]],
             linestyle="--" if not fc else "-", color=LINE_OF_ACTION if fc else "tab:red",
             linewidth=1.2, zorder=4, gid="line of action")
-    for xy, f in zip((p, q), fingers):
-        _draw_finger(ax, xy, f)
+    for xy, pos, f in zip((p, q), (u, w), fingers):
+        _draw_finger(ax, xy, f, outward=_outward(polygon, pos))
     if title is None:
         title = f"(u, w) = ({float(u):.3g}, {float(w):.3g}): " + ("force closure" if fc
                                                                else "not force closure")
@@ -107,7 +110,7 @@ def plot_grasps(polygon, grasps, half_angle_deg, *, ncols=None, titles=None):
     grasps = [tuple(map(float, g)) for g in grasps]
     if not grasps:
         raise InvalidInputError("plot_grasps needs at least one grasp (u, w)")
-    fig, axes = _grid(len(grasps), ncols=ncols)
+    fig, axes = _grid(len(grasps), ncols=ncols, aspect=_panel_aspect(polygon))
     for k, (ax, (u, w)) in enumerate(zip(axes, grasps)):
         plot_grasp(polygon, u, w, half_angle_deg, ax=ax,
                    title=None if titles is None else titles[k])

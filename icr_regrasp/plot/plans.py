@@ -10,6 +10,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..grasps import half_angle
 from ._base import (
+    _FINGER_POINTS,
     _FREE,
     FINGER_COLORS,
     LINE_OF_ACTION,
@@ -21,6 +22,7 @@ from ._base import (
     _draw_finger,
     _draw_object,
     _grid,
+    _outward,
     _panel_aspect,
     _parking,
     _plan_dict,
@@ -92,16 +94,16 @@ def _fold_note(main, folded, steps):
     return "".join("\n" + x for x in lines)
 
 
-#: Line width (points) of a contact region: wider than a finger's marker, so a region
-#: too small to see at the object's scale still shows as a halo around the finger.
-_REGION_WIDTH = 15
+#: Line width (points) of a contact region: as wide as a finger's disc, so a region too
+#: small to see at the object's scale still shows as a dot where the finger touches.
+_REGION_WIDTH = 9
 
 
 def _draw_region(ax, polygon, c, t, color):
     """An independent contact region: the boundary within ±t of arc length c.
 
     Drawn as a bold arc with round ends, so that a region too small to see
-    at the scale of the object still shows as a halo around the finger.
+    at the scale of the object still shows as a dot at the contact.
     """
     xy = _boundary_path(polygon, c - t, c + t)
     ax.plot(xy[:, 0], xy[:, 1], color=color, linewidth=_REGION_WIDTH, alpha=0.35,
@@ -127,8 +129,9 @@ def _draw_step(ax, polygon, st, before, after, alpha, end):
             xy = np.vstack(pts)
             ax.plot(xy[:, 0], xy[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=2.5,
                     gid=f"path {f}", zorder=5, solid_capstyle="round")
-            _draw_finger(ax, polygon.point_at(start[f]), f, hollow=True, size=6)
-            _draw_finger(ax, polygon.point_at(after[f]), f)
+            _draw_finger(ax, polygon.point_at(start[f]), f, hollow=True, size=6,
+                         outward=_outward(polygon, start[f]))
+            _draw_finger(ax, polygon.point_at(after[f]), f, outward=_outward(polygon, after[f]))
         p, q = polygon.point_at(after[f1]), polygon.point_at(after[f2])
         ax.plot([p[0], q[0]], [p[1], q[1]], color=LINE_OF_ACTION, linewidth=1, zorder=3,
                 gid="line of action")
@@ -147,27 +150,31 @@ def _draw_step(ax, polygon, st, before, after, alpha, end):
             _draw_region(ax, polygon, c, t, FINGER_COLORS.get(keep, "k"))
             _draw_region(ax, polygon, wa, t, FINGER_COLORS.get(rel, "k"))
             _draw_region(ax, polygon, wb, t, FINGER_COLORS.get(place, "k"))
-        _draw_finger(ax, pk, keep)
-        _draw_finger(ax, pr, rel, hollow=True)
-        _draw_finger(ax, pp, place)
+        _draw_finger(ax, pk, keep, outward=_outward(polygon, before[keep]))
+        _draw_finger(ax, pr, rel, hollow=True, outward=_outward(polygon, before[rel]))
+        _draw_finger(ax, pp, place, outward=_outward(polygon, after[place]))
         for u, f, gid in ((before[rel], rel, "release"), (after[place], place, "place")):
             near, far = _approach(polygon, u)
             a, b = (near, far) if gid == "release" else (far, near)
+            # the arrow starts (release) or ends (place) clear of the finger's disc
+            gap = _FINGER_POINTS + 1
             ax.add_patch(FancyArrowPatch(a, b, arrowstyle="-|>", mutation_scale=9,
                                          color=FINGER_COLORS.get(f, "k"), linewidth=1.2,
-                                         shrinkA=0, shrinkB=0, gid=gid, zorder=6))
+                                         shrinkA=gap if gid == "release" else 0,
+                                         shrinkB=gap if gid == "place" else 0,
+                                         gid=gid, zorder=6))
     if alpha is not None:
         for f in sorted(end):
             _draw_cone(ax, polygon, end[f], alpha, FINGER_COLORS.get(f, "k"), scale=0.12)
 
 
-def _legend_handles(kinds, robust, cones):
+def _legend_handles(kinds, robust, cones, fingers=(1, 2, 3)):
     """Legend entries for what the panels show (``kinds``: the kinds of step drawn)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     dot = dict(marker="o", linestyle="none", ms=7)
-    h = [Line2D([], [], color=FINGER_COLORS[f], label=f"finger {f}", **dot) for f in (1, 2, 3)]
+    h = [Line2D([], [], color=FINGER_COLORS[f], label=f"finger {f}", **dot) for f in fingers]
     h.append(Line2D([], [], color="0.3", markerfacecolor="white", label="where it was", **dot))
     if "align" in kinds:
         h += [Line2D([], [], color=_FREE, label="free finger (off the object)", **dot),
@@ -180,7 +187,7 @@ def _legend_handles(kinds, robust, cones):
                      label="released (out) / placed (in)")]
     if robust:
         h.append(Line2D([], [], color="0.3", linewidth=7, alpha=0.35, solid_capstyle="round",
-                        label="contact region ±t (at least a halo)"))
+                        label="contact region ±t (bold arc)"))
     if cones:
         h.append(Patch(facecolor="0.3", alpha=0.25, edgecolor="0.3",
                        label="friction cones (end of step)"))
@@ -263,7 +270,8 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
     fig, axes = _grid(len(panels), ncols=ncols, aspect=_panel_aspect(polygon))
     kinds = {steps[m]["kind"] for m, _ in panels}
     robust = any(steps[m].get("squares") for m, _ in panels)
-    handles = _legend_handles(kinds, robust, alpha is not None) if legend and steps else []
+    used = sorted({f for state in states for f in state})
+    handles = _legend_handles(kinds, robust, alpha is not None, used) if legend and steps else []
     ncol_legend = max(2, min(len(handles), int(fig.get_figwidth() / 2.2)))
     if handles:  # room for the legend: its rows at the width of the figure
         fig.set_figheight(fig.get_figheight() + 0.17 * -(-len(handles) // ncol_legend) + 0.1)
@@ -271,7 +279,7 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         ax = axes[0]
         _draw_object(ax, polygon)
         for f, x in states[0].items():
-            _draw_finger(ax, polygon.point_at(x), f)
+            _draw_finger(ax, polygon.point_at(x), f, outward=_outward(polygon, x))
         ax.set_title("the start is the goal: nothing to do", fontsize=8)
     for ax, (main, folded) in zip(axes, panels):
         st = steps[main]
