@@ -44,7 +44,7 @@ def _step_title(k, st):
 
 #: An align step whose contacts move less than this fraction of the object's
 #: diameter in the plane is folded into a neighbouring panel of the storyboard.
-_VISIBLE_MOVE = 0.02
+_VISIBLE_MOVE = 0.05
 
 
 def _align_travel(polygon, st, before):
@@ -208,7 +208,7 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
     :data:`FINGER_COLORS` and the line of action :data:`LINE_OF_ACTION`;
     friction cones are drawn at the grasp each panel ends in, scaled to the
     room inside the object so they never poke through a thin part.  An align
-    step that moves nothing visibly (less than 2 % of the object's size) is
+    step that moves nothing visibly (less than 5 % of the object's size) is
     folded into the next panel and named in its title.  The grid of panels is
     fitted to the object's aspect ratio and the number of panels.
 
