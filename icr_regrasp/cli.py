@@ -356,8 +356,9 @@ def _parser():
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
     an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
     an.add_argument("--dpi", type=int, default=100, help="dots per inch (default 100)")
-    an.add_argument("--size", type=_pair, default=(4.5, 4.8), metavar="W,H",
-                    help="frame size in inches (default 4.5,4.8; pixels = inches x dpi)")
+    an.add_argument("--size", type=_pair, default=None, metavar="W,H",
+                    help="frame size in inches (default: 4.5 wide, the height fitted to the "
+                         "shape; pixels = inches x dpi)")
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")

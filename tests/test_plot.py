@@ -328,7 +328,9 @@ def test_storyboard_with_a_real_plan(star):
     plan = ir.plan_regrasp(star, start=start, goal=goal, objective="fewest")
     d = plan.to_dict()
     fig = plot.plot_storyboard(star.polygon, plan)
-    assert len(fig.axes) == max(1, len(d["steps"]))
+    panels = plans._panels(star.polygon, d["steps"], _base._states(d)) if d["steps"] else [0]
+    assert len(fig.axes) == len(panels) <= max(1, len(d["steps"]))
+    assert len(plot.plot_storyboard(star.polygon, plan, fold=False).axes) == max(1, len(d["steps"]))
 
 
 # -------------------------------------------------------------- animation

@@ -285,7 +285,13 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         st = steps[main]
         last = max([main, *folded])
         _draw_step(ax, polygon, st, states[main], states[main + 1], alpha, states[last + 1])
-        ax.set_title(_step_title(main, st) + _fold_note(main, folded, steps), fontsize=8)
+    titles = [_step_title(m, steps[m]) + _fold_note(m, folded, steps) for m, folded in panels]
+    lines = max((t.count("\n") for t in titles), default=0)
+    if lines:  # room for the extra title lines of every row
+        rows = axes[0].get_subplotspec().get_gridspec().nrows
+        fig.set_figheight(fig.get_figheight() + 0.14 * lines * rows)
+    for ax, t in zip(axes, titles):  # titles of one height: the layout then makes room for all
+        ax.set_title("\n" * (lines - t.count("\n")) + t, fontsize=8)
     if handles:
         fig.legend(handles=handles, loc="outside lower center", ncols=ncol_legend, fontsize=7,
                    frameon=False)
@@ -392,7 +398,7 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
 
 
 def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
-                 dpi=100, size=(4.5, 4.8)):
+                 dpi=100, size=None):
     """Write an animation of a plan: the fingers slide along align paths and switch.
 
     Fingers on the object are filled and carry their friction cones; a finger
@@ -415,7 +421,9 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
     dpi : int, optional
         Dots per inch of the frames.
     size : (float, float), optional
-        Width and height of the frames in inches (pixels = inches × dpi).
+        Width and height of the frames in inches (pixels = inches × dpi);
+        default 4.5 inches wide (4.5 high for a tall object) with the
+        height fitted to the object.
 
     Returns
     -------
@@ -437,6 +445,10 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
     if ext not in (".gif", ".mp4"):
         raise InvalidInputError(f"cannot write an animation as {ext or 'a file without suffix'!r};"
                                 " use .gif or .mp4")
+    polygon = _as_polygon(polygon)
+    if size is None:
+        aspect = _panel_aspect(polygon)
+        size = (4.5, 4.5 / aspect + 0.5) if aspect >= 1 else (4.5 * aspect, 5.0)
     try:
         width, height = (float(x) for x in size)
     except (TypeError, ValueError) as err:
@@ -447,7 +459,6 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
                           or not animation.writers.is_available("ffmpeg")):
         raise InvalidInputError("writing .mp4 needs ffmpeg on PATH (not found); write a .gif "
                                 "instead")
-    polygon = _as_polygon(polygon)
     plan = _plan_dict(plan, polygon)
     frames = plan_frames(polygon, plan, frames_per_step=frames_per_step)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
