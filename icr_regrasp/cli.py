@@ -364,7 +364,11 @@ def _cmd_plan(args):
             fh.write(plan.to_json())
         wrote.append(args.json)
     if getattr(args, "plot", None):
-        wrote.append(_save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False))
+        story = _save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False)
+        root, ext = os.path.splitext(story)
+        wrote.append(story)
+        wrote.append(_save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext}",
+                                  say=False))
     print(plan.describe(sg.polygon))
     for path in wrote:
         print(f"wrote {path}")
@@ -387,7 +391,8 @@ def _cmd_animate(args):
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
-    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg)
+    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
+                 size=args.size)
     print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK
 
@@ -545,7 +550,9 @@ def _parser():
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
     pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
-    pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
+    pl.add_argument("--plot", metavar="FILE.png",
+                    help="draw the plan: its storyboard in FILE.png and the plan over the grasp "
+                         "space in FILE-grasp-space.png")
     pl.set_defaults(func=_cmd_plan)
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
@@ -561,6 +568,11 @@ def _parser():
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
     an.add_argument("--fps", type=_int_at_least(1), default=20,
                     help="frames per second (default 20)")
+    an.add_argument("--dpi", type=_int_at_least(10), default=100,
+                    help="dots per inch (default 100)")
+    an.add_argument("--size", type=_pair, default=None, metavar="W,H",
+                    help="frame size in inches (default: 4.5 wide, the height fitted to the "
+                         "shape; pixels = inches x dpi)")
     _add_max_edges(an)
     an.set_defaults(func=_cmd_animate)
 
