@@ -98,3 +98,38 @@ def brute_force_edges(arcs_per_node, L, eps):
             if overlap_len(arcs_per_node[a], arcs_per_node[b]) > eps:
                 edges.add((a, b))
     return edges
+
+
+def mask_components(mask):
+    """Label a boolean m×m grid on the torus (8-connectivity, wrap-around), 0 = outside."""
+    lab, k = ndimage.label(mask, structure=np.ones((3, 3)))
+    m = mask.shape[0]
+    parent = list(range(k + 1))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    def join(a, b):
+        if a and b:
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+
+    for t in range(m):
+        for dt in (-1, 0, 1):
+            join(lab[m - 1, t], lab[0, (t + dt) % m])
+            join(lab[t, m - 1], lab[(t + dt) % m, 0])
+    roots = np.array([find(x) for x in range(k + 1)])
+    return roots[lab]
+
+
+def in_arcs(arcs, L, u):
+    """Whether arc lengths u lie on closed arcs [(s, e), ...] (s > e wraps), by comparisons."""
+    u = np.mod(np.asarray(u, float), L)
+    out = np.zeros(u.shape, bool)
+    for s, e in arcs:
+        out |= ((u >= s) & (u <= e)) if s <= e else ((u >= s) | (u <= e))
+    return out

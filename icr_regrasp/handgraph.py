@@ -1,0 +1,734 @@
+"""Hand-aware grasp sets and switching graph: fingers labelled, reach and separation exact.
+
+With a :class:`~icr_regrasp.hand.Hand` the fingers are no longer
+interchangeable.  For each pair of fingers ``f < g`` (``u`` = f's position,
+``w`` = g's) the grasp space is
+
+    G_fg = {(u, w) ∈ G : u ∈ R_f, w ∈ R_g, |u − w|_circ ≥ d}.
+
+Every convex piece of ``G`` is clipped, exactly and for all pieces at once, by
+the rectangles ``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear
+cases of the separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``,
+which together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
+union of convex pieces: a :class:`PairGraspSet` (a :class:`GraspSet`), whose
+nodes come from the same portal rule (:class:`PairNodeSet`).  A node of the
+labelled graph is a pair and a connected set of ``G_fg``.
+
+A switch keeps ``f`` at ``c``, releases ``g`` at ``x`` and places ``h`` at ``y``:
+``(c, x)`` in a node of ``{f, g}``, ``(c, y)`` in a node of ``{f, h}``, and
+``|x − y|_circ ≥ d``.  For two convex pieces ``A`` and ``B`` the cross-sections
+``[x_lo(c), x_hi(c)]`` and ``[y_lo(c), y_hi(c)]`` have concave upper and convex
+lower ends, piecewise linear with breaks at the pieces' vertices.  A separated
+choice with ``d ≤ x − y ≤ L − d`` exists at ``c`` iff ``x_hi − y_lo ≥ d`` and
+``x_lo − y_hi ≤ L − d``: two concave conditions, so the feasible ``c`` form one
+interval, found exactly from the values at the break points (linear in
+between; the other case likewise).  An edge exists iff, for some pair of
+pieces, that interval is longer than the length tolerance (with the conditions
+held by the tolerance margin, so that the witness switch is strictly inside
+both pieces).  With ``d = 0`` the separation is void and the edges are the
+projection overlaps of the unconstrained graph, found by the same sweep.
+"""
+
+from __future__ import annotations
+
+import time
+
+import networkx as nx
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ._torus import merge_on_circle
+from .errors import InternalError, InvalidInputError
+from .grasps import MAX_EDGES, GraspSet, _dedupe, _perimeters, _shoelace, grasp_set
+from .hand import FINGERS, Hand
+from .nodes import NodeSet, _side_intervals
+from .polygon import Polygon
+from .shapeio import load_shape
+from .switching import sweep_overlaps
+from .switching import switching_graph as _free_switching_graph
+
+__all__ = ["PAIRS", "HandSwitchingGraph", "PairGraspSet", "PairNodeSet", "PairSpace",
+           "hand_switching_graph", "kept_axes", "pair_grasp_set", "switch_intervals",
+           "switching_graph"]
+
+PAIRS = ((1, 2), (1, 3), (2, 3))
+"""The finger pairs ``(f, g)``, ``f < g``: in ``G_fg`` u is f's position and w is g's."""
+
+_MAXV = 16   # a piece (<= 8 vertices) clipped by 4 box lines and 2 band lines
+_CHUNK = 20000   # piece pairs examined at once by the switch intervals
+
+
+def kept_axes(f):
+    """The two pairs holding finger ``f`` and f's axis (0 = u, 1 = w) in each.
+
+    Examples
+    --------
+    >>> kept_axes(2)
+    (((1, 2), 1), ((2, 3), 0))
+    """
+    out = tuple((p, p.index(f)) for p in PAIRS if f in p)
+    return out
+
+
+# ------------------------------------------------------------------ pieces
+class PairGraspSet(GraspSet):
+    """The pieces of ``G_fg``: pieces of ``G`` clipped by ``R_f × R_g`` and the band.
+
+    Attributes (besides those of :class:`GraspSet`)
+    -----------------------------------------------
+    pair : tuple of int
+        ``(f, g)``.
+    base : GraspSet
+        The unconstrained pieces.
+    source : ndarray of int
+        The piece of ``base`` each clipped piece comes from (sorted).
+    extra : ndarray, shape (P, 6, 3)
+        The hand's rows ``a u + b w + c ≥ 0`` (the reach rectangle, then the
+        separation case; rows ``(0, 0, L)`` where there is none).  The
+        ``halfplanes`` are the force-closure rows of the source piece.
+    """
+
+    def __init__(self, base, pair, source, local, counts, whole, extra):
+        super().__init__(base.polygon, base.alpha, base.tolerance, base.cells[source],
+                         base.kinds[source], local, counts, base.halfplanes[source], whole,
+                         half_angle_deg=base.half_angle_deg)
+        self.pair = tuple(pair)
+        self.base = base
+        self.source = source
+        self.extra = extra
+
+    def locate(self, u, w) -> np.ndarray:
+        """Index of the clipped piece holding each grasp, or -1 (vectorised).
+
+        Strictly force closure (as :meth:`GraspSet.locate`) and inside the
+        reach rectangle and the separation case of the piece (closed, to the
+        length tolerance).
+        """
+        P = self.polygon
+        L = P.perimeter
+        u = np.asarray(u, dtype=float)
+        w = np.asarray(w, dtype=float)
+        u, w = np.broadcast_arrays(u, w)
+        shape = u.shape
+        u, w = u.ravel(), w.ravel()
+        out = np.full(u.shape, -1, dtype=np.int64)
+        if self.num_pieces == 0:
+            return out.reshape(shape)
+        k0 = self.base.locate(u, w)
+        eps = self.tolerance.length(L)
+        lo = np.searchsorted(self.source, k0, side="left")
+        hi = np.searchsorted(self.source, k0, side="right")
+        top = int(np.max(hi - lo)) if len(lo) else 0
+        org = self.base.origins[np.maximum(k0, 0)]
+        uu = np.mod(u, L)
+        ww = np.mod(w, L)
+        uu = uu + L * np.round((org[:, 0] - uu) / L)
+        ww = ww + L * np.round((org[:, 1] - ww) / L)
+        for off in range(top):
+            k = lo + off
+            ok = (k0 >= 0) & (k < hi) & (out < 0)
+            kk = np.where(ok, k, 0)
+            E = self.extra[kk]
+            g = E[:, :, 0] * uu[:, None] + E[:, :, 1] * ww[:, None] + E[:, :, 2]
+            hit = ok & np.all(g >= -eps, axis=1)
+            out[hit] = kk[hit]
+        return out.reshape(shape)
+
+
+def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
+    """Clip every piece of ``G`` by ``R_f × R_g`` and the separation band (vectorised).
+
+    Examples
+    --------
+    >>> from icr_regrasp.shapeio import load_shape
+    >>> P = load_shape("builtin:rectangle")
+    >>> G = grasp_set(P, 10)
+    >>> pair_grasp_set(G, Hand.free(perimeter=P.perimeter), 1, 2).num_pieces == G.num_pieces
+    True
+    >>> h = Hand({1: [(0.0, 1.0)]}, perimeter=P.perimeter)
+    >>> pair_grasp_set(G, h, 1, 2).num_pieces    # finger 1 only on the left half of the bottom
+    1
+    """
+    P = G.polygon
+    L = P.perimeter
+    eps = G.tolerance.length(L)
+    d = hand.min_separation
+    cum = P.cumulative
+    boxes = hand.pair_boxes(f, g)
+    n_p = G.num_pieces
+    empty = PairGraspSet(G, (f, g), np.zeros(0, np.int64), np.zeros((0, _MAXV, 2)),
+                         np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 6, 3)))
+    if n_p == 0 or not len(boxes):
+        return empty
+    i, j = G.cells[:, 0], G.cells[:, 1]
+    cell = np.stack([cum[i], cum[i + 1], cum[j], cum[j + 1]], axis=1)
+    # (piece, box) candidates: the reach rectangle meets the cell in positive area
+    ks, bs = [], []
+    step = max(1, (1 << 22) // max(1, len(boxes)))
+    for k0 in range(0, n_p, step):
+        c = cell[k0:k0 + step, None, :]
+        b = boxes[None, :, :]
+        ulo, uhi = np.maximum(c[..., 0], b[..., 0]), np.minimum(c[..., 1], b[..., 1])
+        wlo, whi = np.maximum(c[..., 2], b[..., 2]), np.minimum(c[..., 3], b[..., 3])
+        kk, bb = np.nonzero((uhi - ulo > eps) & (whi - wlo > eps))
+        ks.append(kk + k0)
+        bs.append(bb)
+    ks, bs = np.concatenate(ks), np.concatenate(bs)
+    rect = np.stack([np.maximum(cell[ks, 0], boxes[bs, 0]), np.minimum(cell[ks, 1], boxes[bs, 1]),
+                     np.maximum(cell[ks, 2], boxes[bs, 2]), np.minimum(cell[ks, 3], boxes[bs, 3])],
+                    axis=1)
+    cases = [-1] if d == 0 else [0, 1]
+    rows_k, rows_rect, rows_case = [], [], []
+    for case in cases:
+        if case < 0:
+            keep = np.ones(len(ks), bool)
+        else:
+            lo_d, hi_d = rect[:, 0] - rect[:, 3], rect[:, 1] - rect[:, 2]   # range of u - w
+            if case == 1:
+                lo_d, hi_d = -hi_d, -lo_d
+            keep = (hi_d >= d) & (lo_d <= L - d)
+        rows_k.append(ks[keep])
+        rows_rect.append(rect[keep])
+        rows_case.append(np.full(int(keep.sum()), case))
+    ks = np.concatenate(rows_k)
+    rect = np.concatenate(rows_rect)
+    case = np.concatenate(rows_case)
+    order = np.lexsort((case, rect[:, 2], rect[:, 0], ks))
+    ks, rect, case = ks[order], rect[order], case[order]
+    m = len(ks)
+    if m == 0:
+        return empty
+    org = G.origins[ks]
+    poly = np.full((m, _MAXV, 2), np.nan)
+    poly[:, :G.local.shape[1]] = G.local[ks]
+    cnt = G.counts[ks].copy()
+    changed = np.zeros(m, bool)
+    # the rows in local coordinates (s, r) = (u, w) - origin: a_s s + a_r r + c >= 0
+    du = org[:, 0] - org[:, 1]
+    zeros, ones = np.zeros(m), np.ones(m)
+    loc = [(ones, zeros, -(rect[:, 0] - org[:, 0])), (-ones, zeros, rect[:, 1] - org[:, 0]),
+           (zeros, ones, -(rect[:, 2] - org[:, 1])), (zeros, -ones, rect[:, 3] - org[:, 1])]
+    sgn = np.where(case == 1, -1.0, 1.0)
+    band = case >= 0
+    loc += [(sgn, -sgn, np.where(band, sgn * du - d, L)), (-sgn, sgn, np.where(band, L - d - sgn * du, L))]
+    # a rectangle side on its cell's side cuts nothing (and cum[i + 1] - cum[i] may differ
+    # from the edge length in the last bit): only sides inside the cell are rows
+    cellk = cell[ks]
+    act = [rect[:, 0] > cellk[:, 0], rect[:, 1] < cellk[:, 1], rect[:, 2] > cellk[:, 2],
+           rect[:, 3] < cellk[:, 3], band, band]
+    loc = [(np.where(on, a, 0.0), np.where(on, b, 0.0), np.where(on, c, L))
+           for on, (a, b, c) in zip(act, loc)]
+    for a_s, a_r, c in loc:
+        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly), np.stack([a_s, a_r], 1)) + c[:, None]
+        valid = np.arange(_MAXV)[None, :] < cnt[:, None]
+        cuts = np.any(valid & (val < 0), axis=1) & (cnt >= 3)
+        if cuts.any():
+            sub = np.flatnonzero(cuts)
+            p2, c2 = _clip(poly[sub], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
+            poly[sub], cnt[sub] = p2, c2
+            changed[sub] = True
+    ok = cnt >= 3
+    cl = np.flatnonzero(changed & ok)
+    if len(cl):
+        pc, cc = _dedupe(poly[cl], cnt[cl], eps)
+        poly[cl], cnt[cl] = pc, cc
+        area = _shoelace(pc, cc)
+        per = _perimeters(pc, cc)
+        ok[cl] = (cc >= 3) & (2 * area > eps * np.maximum(per, eps))
+    sel = np.flatnonzero(ok)
+    # global rows of the hand: reach rectangle, separation case
+    ex = np.zeros((m, 6, 3))
+    ex[:, 0] = np.stack([ones, zeros, -rect[:, 0]], 1)
+    ex[:, 1] = np.stack([-ones, zeros, rect[:, 1]], 1)
+    ex[:, 2] = np.stack([zeros, ones, -rect[:, 2]], 1)
+    ex[:, 3] = np.stack([zeros, -ones, rect[:, 3]], 1)
+    ex[:, 4] = np.where(band[:, None], np.stack([sgn, -sgn, np.full(m, -d)], 1), [0.0, 0.0, L])
+    ex[:, 5] = np.where(band[:, None], np.stack([-sgn, sgn, np.full(m, L - d)], 1), [0.0, 0.0, L])
+    whole = G.whole[ks] & ~changed
+    return PairGraspSet(G, (f, g), ks[sel], poly[sel], cnt[sel], whole[sel], ex[sel])
+
+
+def _clip(poly, cnt, a, c):
+    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
+    B, M, _ = poly.shape
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    f = np.einsum("bmk,bk->bm", np.nan_to_num(poly), a) + c[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    fn = np.take_along_axis(f, nxt, axis=1)
+    pn = np.take_along_axis(poly, nxt[..., None], axis=1)
+    inside = valid & (f >= 0)
+    cross = valid & (((f > 0) & (fn < 0)) | ((f < 0) & (fn > 0)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(cross, f / (f - fn), 0.0)
+    ipt = poly + t[..., None] * (pn - poly)
+    emit = inside.astype(np.int64) + cross
+    if np.any(emit.sum(axis=1) > M):  # pragma: no cover - convexity bounds the count
+        raise InternalError("a clipped piece has more vertices than its padding")
+    start = np.cumsum(emit, axis=1) - emit
+    out = np.full((B, M, 2), np.nan)
+    b = np.broadcast_to(np.arange(B)[:, None], (B, M))
+    out[b[inside], start[inside]] = poly[inside]
+    pos = start + inside
+    out[b[cross], pos[cross]] = ipt[cross]
+    return out, emit.sum(axis=1)
+
+
+# ------------------------------------------------------------------- nodes
+class PairNodeSet(NodeSet):
+    """The nodes of ``G_fg``: the portal rule of :class:`NodeSet`, any number of pieces a cell."""
+
+    def __init__(self, grasps: PairGraspSet):
+        self.grasps = grasps
+        P = grasps.num_pieces
+        self.portals = _portals_any(grasps)
+        a = self.portals[:, 0].astype(np.int64)
+        b = self.portals[:, 1].astype(np.int64)
+        adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
+        ncomp, labels = connected_components(adj, directed=False)
+        first = np.full(ncomp, P, dtype=np.int64)
+        np.minimum.at(first, labels, np.arange(P))
+        rank = np.empty(ncomp, dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(ncomp)
+        self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
+        self.num_nodes = int(ncomp) if P else 0
+        self._adj = adj
+
+
+def _portals_any(G) -> np.ndarray:
+    """:func:`icr_regrasp.nodes._portals` for cells holding any number of pieces."""
+    right, left, top, bottom, P = _side_intervals(G)
+    if P == 0:
+        return np.zeros((0, 6))
+    n = G.polygon.n
+    cum = G.polygon.cumulative
+    keys = G.cells[:, 0] * n + G.cells[:, 1]
+    eps = G.tolerance.length(G.polygon.perimeter)
+    ukeys, mult = np.unique(keys, return_counts=True)
+    top_mult = int(mult.max())
+    rows = []
+    for axis, (mine, theirs) in enumerate(((right, left), (top, bottom))):
+        has = np.flatnonzero(~np.isnan(mine[0]))
+        i, j = G.cells[has, 0], G.cells[has, 1]
+        nk = ((i + 1) % n) * n + j if axis == 0 else i * n + (j + 1) % n
+        lo = np.searchsorted(keys, nk, side="left")
+        hi = np.searchsorted(keys, nk, side="right")
+        for off in range(top_mult):
+            q = lo + off
+            ok = q < hi
+            a, q = has[ok], q[ok]
+            good_side = ~np.isnan(theirs[0][q])
+            a, q = a[good_side], q[good_side]
+            olo = np.maximum(mine[0][a], theirs[0][q])
+            ohi = np.minimum(mine[1][a], theirs[1][q])
+            good = ohi - olo > eps
+            a, q, olo, ohi = a[good], q[good], olo[good], ohi[good]
+            if axis == 0:
+                line, base = cum[G.cells[a, 0] + 1], cum[G.cells[a, 1]]
+            else:
+                line, base = cum[G.cells[a, 1] + 1], cum[G.cells[a, 0]]
+            rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
+    return np.concatenate(rows) if rows else np.zeros((0, 6))
+
+
+class PairSpace:
+    """One finger pair's grasp space: pieces, nodes, and its first global node id."""
+
+    def __init__(self, pair, grasps, nodes, offset):
+        self.pair = tuple(pair)
+        self.grasps = grasps
+        self.nodes = nodes
+        self.offset = int(offset)
+
+    @property
+    def num_nodes(self) -> int:
+        return self.nodes.num_nodes
+
+    def nodes_at(self, u, w) -> np.ndarray:
+        """Global node ids holding grasps ``(u, w)`` of this pair, -1 where none."""
+        k = self.grasps.locate(u, w)
+        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)] + self.offset, -1)
+
+
+# ------------------------------------------------------------------- edges
+def _cross(V, cnt, axis, c):
+    """Cross-sections ``[lo, hi]`` of padded convex polygons ``V`` (K, M, 2) at ``coord[axis] = c``.
+
+    ``c`` has shape (K, T); returns ``(lo, hi)`` of shape (K, T) (NaN where the line misses).
+    """
+    K, M, _ = V.shape
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    W = np.take_along_axis(V, nxt[..., None], axis=1)
+    xa, xb = V[:, None, :, axis], W[:, None, :, axis]
+    ya, yb = V[:, None, :, 1 - axis], W[:, None, :, 1 - axis]
+    cc = c[:, :, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (cc - xa) / (xb - xa)
+        ok = valid[:, None, :] & (xb != xa) & (t >= 0) & (t <= 1)
+        y = ya + np.clip(t, 0, 1) * (yb - ya)
+        on_v = valid[:, None, :] & (xa == cc)
+    lo = np.minimum(np.where(ok, y, np.inf).min(-1), np.where(on_v, ya, np.inf).min(-1))
+    hi = np.maximum(np.where(ok, y, -np.inf).max(-1), np.where(on_v, ya, -np.inf).max(-1))
+    bad = ~np.isfinite(lo)
+    lo[bad], hi[bad] = np.nan, np.nan
+    return lo, hi
+
+
+def _superlevel(cs, vals, m0):
+    """``[lo, hi]`` where a concave piecewise-linear function (values at sorted ``cs``) is >= m0."""
+    pos = vals >= m0
+    anyp = pos.any(axis=1)
+    T = cs.shape[1]
+    k1 = np.argmax(pos, axis=1)
+    k2 = T - 1 - np.argmax(pos[:, ::-1], axis=1)
+    r = np.arange(len(cs))
+
+    def cross(ka, kb):
+        ca, cb, va, vb = cs[r, ka], cs[r, kb], vals[r, ka], vals[r, kb]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(vb != va, (m0 - va) / (vb - va), 0.0)
+        return ca + np.clip(t, 0, 1) * (cb - ca)
+
+    lo = np.where(k1 > 0, cross(np.maximum(k1 - 1, 0), k1), cs[r, 0])
+    hi = np.where(k2 < T - 1, cross(k2, np.minimum(k2 + 1, T - 1)), cs[r, T - 1])
+    lo = np.where(anyp, lo, np.nan)
+    hi = np.where(anyp, hi, np.nan)
+    return lo, hi
+
+
+def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
+    """For piece pairs ``(A[k], B[k])``: the ``c`` interval of separated switches and a witness.
+
+    ``A`` are pieces of ``GA`` with the kept finger on axis ``axA``, ``B`` of
+    ``GB`` on ``axB``.  Returns ``(lo, hi, witness)``: the longest of the two
+    separation cases' intervals of ``c`` (NaN where empty) and, per pair,
+    ``(c, x, y)`` at its middle with ``x`` strictly inside ``A``'s cross-section,
+    ``y`` inside ``B``'s and ``d ≤ |x − y|_circ``.
+    """
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    K = len(A)
+    out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
+    wit = np.full((K, 3), np.nan)
+    for k0 in range(0, K, chunk):
+        a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
+        VA, VB = GA.vertices[a], GB.vertices[b]
+        ca, cb = GA.counts[a], GB.counts[b]
+        ba, bb = GA.bounds[a], GB.bounds[b]
+        c_lo = np.maximum(ba[:, axA], bb[:, axB])
+        c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+        brk = np.concatenate([VA[:, :, axA], VB[:, :, axB], c_lo[:, None], c_hi[:, None]], axis=1)
+        brk = np.where(np.isnan(brk), c_hi[:, None], brk)
+        brk = np.sort(np.clip(brk, c_lo[:, None], c_hi[:, None]), axis=1)
+        xlo, xhi = _cross(VA, ca, axA, brk)
+        ylo, yhi = _cross(VB, cb, axB, brk)
+        best_lo = np.full(len(a), np.nan)
+        best_hi = np.full(len(a), np.nan)
+        best_case = np.zeros(len(a), np.int64)
+        for case in (0, 1):
+            if case == 0:
+                g1, g2 = xhi - ylo - d, (L - d) - (xlo - yhi)
+            else:
+                g1, g2 = yhi - xlo - d, (L - d) - (ylo - xhi)
+            g1 = np.nan_to_num(g1, nan=-np.inf)
+            g2 = np.nan_to_num(g2, nan=-np.inf)
+            l1, h1 = _superlevel(brk, g1, eps)
+            l2, h2 = _superlevel(brk, g2, eps)
+            lo, hi = np.fmax(l1, l2), np.fmin(h1, h2)
+            lo = np.where(np.isnan(l1) | np.isnan(l2), np.nan, lo)
+            better = (hi - lo > np.nan_to_num(best_hi - best_lo, nan=-np.inf))
+            better &= ~np.isnan(lo)
+            best_lo = np.where(better, lo, best_lo)
+            best_hi = np.where(better, hi, best_hi)
+            best_case = np.where(better, case, best_case)
+        good = best_hi - best_lo > eps
+        best_lo[~good] = np.nan
+        best_hi[~good] = np.nan
+        sl = slice(k0, k0 + len(a))
+        out_lo[sl], out_hi[sl] = best_lo, best_hi
+        g = np.flatnonzero(good)
+        if len(g):
+            c = 0.5 * (best_lo[g] + best_hi[g])
+            x0, x1 = _cross(VA[g], ca[g], axA, c[:, None])
+            y0, y1 = _cross(VB[g], cb[g], axB, c[:, None])
+            x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
+            sg = np.where(best_case[g] == 0, 1.0, -1.0)
+            # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
+            dlo = np.where(sg > 0, x0 - y1, y0 - x1)
+            dhi = np.where(sg > 0, x1 - y0, y1 - x0)
+            delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
+            # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
+            xl = np.maximum(x0, y0 + sg * delta)
+            xh = np.minimum(x1, y1 + sg * delta)
+            x = 0.5 * (xl + xh)
+            wit[k0 + g] = np.stack([c, x, x - sg * delta], axis=1)
+    return out_lo, out_hi, wit
+
+
+def _candidate_pairs(SA, axA, SB, axB, eps):
+    """Piece pairs of two pair spaces whose kept-finger ranges overlap in positive length."""
+    GA, GB = SA.grasps, SB.grasps
+    ea, eb = GA.cells[:, axA], GB.cells[:, axB]
+    ob = np.argsort(eb, kind="stable")
+    lo = np.searchsorted(eb[ob], ea, side="left")
+    hi = np.searchsorted(eb[ob], ea, side="right")
+    cnt = hi - lo
+    A = np.repeat(np.arange(len(ea)), cnt)
+    start = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) if len(cnt) else np.zeros(0, int)
+    B = ob[np.arange(len(A)) + start] if len(A) else np.zeros(0, np.int64)
+    ba, bb = GA.bounds, GB.bounds
+    ov = np.minimum(ba[A, 2 + axA], bb[B, 2 + axB]) - np.maximum(ba[A, axA], bb[B, axB])
+    keep = ov > eps
+    return A[keep], B[keep]
+
+
+# ------------------------------------------------------------------- graph
+class HandSwitchingGraph:
+    """The labelled switching graph of a polygon for a hand.
+
+    Build it with :func:`switching_graph` (``hand=``) or :func:`hand_switching_graph`.
+
+    Attributes
+    ----------
+    polygon : Polygon
+    hand : Hand
+        Bound to the polygon.
+    grasps : GraspSet
+        The unconstrained pieces of ``G``.
+    spaces : dict
+        ``{(f, g): PairSpace}`` for the pairs of :data:`PAIRS`.
+    graph : networkx.Graph
+        Nodes ``0 … m-1`` (the pairs' nodes in the order of :data:`PAIRS`) with
+        ``pair`` (``[f, g]``), ``fingers`` (same), ``local`` (the node's id in
+        its pair space), ``area``, ``u_arcs``, ``w_arcs``, ``pieces``; edges with
+        ``keep`` (the kept finger), ``fingers`` (``{node: [f, g]}``: the pair
+        of each end), ``overlap`` (the arcs of the kept finger's position
+        where a separated switch exists) and, when decided from pieces,
+        ``witness`` (``[c, x, y]``: kept, the lower node's other finger,
+        the higher node's other finger).
+    timings : dict
+        ``{"nodes": seconds, "edges": seconds}``.
+    """
+
+    #: the keys of the declared cache and what each holds
+    CACHE_KEYS = {
+        "witnesses": "planning: one exact switch (c, x, y) and its pieces per labelled edge",
+        "align": "planning: per pair space, piece centres and the piece graph",
+    }
+
+    def __init__(self, polygon, hand, grasps, spaces, graph, timings):
+        self.polygon = polygon
+        self.hand = hand
+        self.grasps = grasps
+        self.spaces = spaces
+        self.graph = graph
+        self.timings = timings
+        self._cache = {}
+
+    def cache(self, key: str) -> dict:
+        """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`)."""
+        if key not in self.CACHE_KEYS:
+            raise InternalError(f"undeclared cache key {key!r}; declared: {sorted(self.CACHE_KEYS)}")
+        return self._cache.setdefault(key, {})
+
+    def clear_cache(self, key=None) -> None:
+        """Empty the cache (every key, or only ``key``)."""
+        if key is None:
+            self._cache.clear()
+        else:
+            self.cache(key).clear()
+
+    @property
+    def perimeter(self) -> float:
+        return self.polygon.perimeter
+
+    @property
+    def half_angle_deg(self) -> float:
+        return self.grasps.half_angle_deg
+
+    @property
+    def num_nodes(self) -> int:
+        return self.graph.number_of_nodes()
+
+    @property
+    def num_edges(self) -> int:
+        return self.graph.number_of_edges()
+
+    @property
+    def components(self) -> list:
+        """Connected components, as sorted lists of nodes."""
+        if "_components" not in self._cache:
+            self._cache["_components"] = sorted(
+                (sorted(c) for c in nx.connected_components(self.graph)), key=lambda c: c[0])
+        return self._cache["_components"]
+
+    @property
+    def num_components(self) -> int:
+        return len(self.components)
+
+    def component_of(self, node: int) -> int:
+        """Index (into :attr:`components`) of the component holding ``node``."""
+        if "_component_of" not in self._cache:
+            self._cache["_component_of"] = {v: k for k, c in enumerate(self.components) for v in c}
+        return self._cache["_component_of"][node]
+
+    def space_of(self, node: int) -> PairSpace:
+        """The pair space holding a global node id."""
+        return self.spaces[tuple(self.graph.nodes[node]["pair"])]
+
+    def node_at(self, pair, u, w):
+        """The node of ``pair`` holding grasp ``(u, w)`` (u: the lower finger's position), or None.
+
+        Examples
+        --------
+        >>> sg = switching_graph("builtin:rectangle", 10, hand=Hand.free())
+        >>> sg.node_at((1, 3), 1.0, 4.0), sg.node_at((2, 3), 1.0, 4.5)
+        (4, None)
+        """
+        f, g = _check_pair(pair)
+        v = int(self.spaces[(f, g)].nodes_at(float(u), float(w)))
+        return None if v < 0 else v
+
+    def table_row(self) -> dict:
+        """The Table I row of the labelled graph (see :meth:`SwitchingGraph.table_row`)."""
+        return {"shape": self.polygon.name, "n": self.polygon.n,
+                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
+                "num_edges": self.num_edges, "num_components": self.num_components,
+                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
+
+    def to_dict(self) -> dict:
+        """A JSON-ready description of the labelled graph."""
+        g = self.graph
+        return {
+            "format": "icr-regrasp-graph/1",
+            "shape": self.polygon.name,
+            "perimeter": self.perimeter,
+            "half_angle_deg": self.half_angle_deg,
+            "hand": self.hand.to_dict(),
+            "num_vertices": self.polygon.n,
+            "num_pieces": {f"{f}{h}": s.grasps.num_pieces for (f, h), s in self.spaces.items()},
+            "num_nodes": self.num_nodes,
+            "num_edges": self.num_edges,
+            "num_components": self.num_components,
+            "time_nodes": self.timings["nodes"],
+            "time_edges": self.timings["edges"],
+            "nodes": [{"id": v, "pair": d["pair"], "area": d["area"], "u_arcs": d["u_arcs"],
+                       "w_arcs": d["w_arcs"], "num_pieces": len(d["pieces"]),
+                       "component": self.component_of(v)} for v, d in g.nodes(data=True)],
+            "edges": [{"a": a, "b": b, "keep": d["keep"], "pair_a": d["fingers"][a],
+                       "pair_b": d["fingers"][b], "overlap": d["overlap"]}
+                      for a, b, d in g.edges(data=True)],
+        }
+
+    def __repr__(self) -> str:
+        return (f"HandSwitchingGraph({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
+                f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components}, "
+                f"{self.hand!r})")
+
+
+def _check_pair(pair):
+    try:
+        f, g = (int(x) for x in pair)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"a finger pair is two fingers (f, g), got {pair!r}") from err
+    if f not in FINGERS or g not in FINGERS or f == g:
+        raise InvalidInputError(f"a finger pair is two different fingers of 1, 2, 3, got {pair!r}")
+    return (min(f, g), max(f, g))
+
+
+def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, tolerance=None,
+                         max_edges=MAX_EDGES) -> HandSwitchingGraph:
+    """Build the labelled pieces, nodes and switching graph for ``hand``.
+
+    Parameters are those of :func:`switching_graph`; ``hand`` is bound to
+    the polygon first (:meth:`Hand.bind`).
+
+    Examples
+    --------
+    >>> sg = hand_switching_graph("builtin:rectangle", 10, hand=Hand.free())
+    >>> sg.num_nodes, sg.num_edges   # the 4 free nodes once per pair; each joins its copies
+    (12, 12)
+    """
+    if not isinstance(polygon, Polygon):
+        polygon = load_shape(polygon)
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    hand = hand.bind(polygon)
+    t0 = time.perf_counter()
+    G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance, max_edges=max_edges)
+    L = polygon.perimeter
+    eps = G.tolerance.length(L)
+    spaces, off = {}, 0
+    graph = nx.Graph()
+    for pair in PAIRS:
+        PG = pair_grasp_set(G, hand, *pair)
+        N = PairNodeSet(PG)
+        S = spaces[pair] = PairSpace(pair, PG, N, off)
+        areas, ua, wa = N.areas, N.u_arcs, N.w_arcs
+        for v in range(N.num_nodes):
+            graph.add_node(off + v, pair=list(pair), fingers=list(pair), local=v,
+                           area=float(areas[v]), u_arcs=[list(a) for a in ua[v]],
+                           w_arcs=[list(a) for a in wa[v]], pieces=N.node_pieces[v].tolist())
+        off += S.num_nodes
+    t1 = time.perf_counter()
+    d = hand.min_separation
+    for f in FINGERS:
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = spaces[p1], spaces[p2]
+        if d == 0:
+            arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
+            arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
+            m1 = len(arcs1)
+            for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
+                if a < m1 <= b:
+                    ga, gb = S1.offset + a, S2.offset + (b - m1)
+                    graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
+                                   overlap=[list(x) for x in arcs])
+            continue
+        A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
+        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d)
+        good = np.flatnonzero(~np.isnan(lo))
+        na = S1.nodes.piece_node[A[good]] + S1.offset
+        nb = S2.nodes.piece_node[B[good]] + S2.offset
+        found = {}
+        for k, x, y in zip(good.tolist(), na.tolist(), nb.tolist()):
+            found.setdefault((x, y), []).append(k)
+        for (x, y), ks in sorted(found.items()):
+            ks = np.array(ks)
+            best = ks[np.argmax(hi[ks] - lo[ks])]
+            arcs = merge_on_circle([(float(lo[k]), float(hi[k])) for k in ks], L, eps)
+            c, wx, wy = wit[best].tolist()
+            graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
+                           overlap=[list(a) for a in arcs], witness=[c, wx, wy],
+                           witness_pieces=[int(A[best]), int(B[best])])
+    t2 = time.perf_counter()
+    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
+
+
+def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
+                    max_edges=MAX_EDGES, hand=None):
+    """The switching graph; with ``hand`` the labelled graph of that hand.
+
+    ``hand=None`` is :func:`icr_regrasp.switching.switching_graph` unchanged
+    (a :class:`~icr_regrasp.switching.SwitchingGraph`); a
+    :class:`~icr_regrasp.hand.Hand` gives a :class:`HandSwitchingGraph`
+    (:func:`hand_switching_graph`), where ``Hand.free()`` has every node of
+    the unconstrained graph once per finger pair.
+
+    Examples
+    --------
+    >>> switching_graph("builtin:rectangle", 10).num_nodes
+    4
+    >>> h = Hand({1: [(0.0, 1.0)]}, min_separation=0.5)
+    >>> switching_graph("builtin:rectangle", 10, hand=h).num_nodes
+    6
+    """
+    if hand is None:
+        return _free_switching_graph(polygon, half_angle_deg, mu=mu, tolerance=tolerance,
+                                     max_edges=max_edges)
+    return hand_switching_graph(polygon, half_angle_deg, hand=hand, mu=mu, tolerance=tolerance,
+                                max_edges=max_edges)
+
