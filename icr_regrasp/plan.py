@@ -1,9 +1,16 @@
-"""Regrasp plans and their file format ``icr-regrasp-plan/1``.
+"""Regrasp plans and their file formats ``icr-regrasp-plan/1`` and ``/2``.
 
 :class:`Plan` is what the planner returns and what the checker, the pictures
 and the command line read; the format (DESIGN.md, "Plans") is written by
 :meth:`Plan.to_dict` and read and validated by :meth:`Plan.from_dict` — the
 one reader of plan files in the package.
+
+Format ``/2`` adds the hand: ``"hand"`` (an ``icr-regrasp-hand/1`` dict or
+null), a start naming any two fingers (``{"1": u, "3": w}``) and a goal that
+may name its fingers (``{"2": u, "3": w}``) instead of ``{"u": u, "w": w}``.  A
+plan that records a hand is written as ``/2``; one without a hand, starting
+with fingers 1 and 2 and an unnamed goal, is written as ``/1`` (it is one),
+so that readers of ``/1`` keep reading it.  Both are read.
 """
 
 from __future__ import annotations
@@ -16,9 +23,11 @@ import numpy as np
 
 from .errors import PlanFormatError
 
-__all__ = ["PLAN_FORMAT", "OBJECTIVES", "Plan", "read_plan"]
+__all__ = ["PLAN_FORMAT", "PLAN_FORMAT_HAND", "PLAN_FORMATS", "OBJECTIVES", "Plan", "read_plan"]
 
 PLAN_FORMAT = "icr-regrasp-plan/1"
+PLAN_FORMAT_HAND = "icr-regrasp-plan/2"
+PLAN_FORMATS = (PLAN_FORMAT, PLAN_FORMAT_HAND)
 OBJECTIVES = ("fewest", "robust")
 
 
@@ -45,6 +54,8 @@ class Plan:
         [c, x, t]] | None}``.
     stats : dict
         Query statistics (not written to JSON).
+    hand : dict or None
+        The hand the plan was made for (``icr-regrasp-hand/1`` dict), format ``/2``.
 
     Examples
     --------
@@ -64,6 +75,7 @@ class Plan:
     robustness: float | None
     steps: list
     stats: dict = field(default_factory=dict, compare=False, repr=False)
+    hand: dict | None = None
 
     @property
     def num_switches(self) -> int:
@@ -81,12 +93,16 @@ class Plan:
 
     def to_dict(self) -> dict:
         """The JSON-ready plan (exactly the DESIGN.md fields, plus step extras)."""
-        return {"format": PLAN_FORMAT, "perimeter": float(self.perimeter),
-                "half_angle_deg": float(self.half_angle_deg), "objective": self.objective,
-                "start": {k: float(v) for k, v in self.start.items()},
-                "goal": {k: float(v) for k, v in self.goal.items()},
-                "robustness": None if self.robustness is None else float(self.robustness),
-                "steps": [dict(s) for s in self.steps]}
+        v1 = self.hand is None and set(self.start) == {"1", "2"} and set(self.goal) == {"u", "w"}
+        out = {"format": PLAN_FORMAT if v1 else PLAN_FORMAT_HAND, "perimeter": float(self.perimeter),
+               "half_angle_deg": float(self.half_angle_deg), "objective": self.objective,
+               "start": {k: float(v) for k, v in self.start.items()},
+               "goal": {k: float(v) for k, v in self.goal.items()},
+               "robustness": None if self.robustness is None else float(self.robustness),
+               "steps": [dict(s) for s in self.steps]}
+        if not v1:
+            out["hand"] = self.hand
+        return out
 
     def to_json(self, *, indent=1) -> str:
         """The plan as JSON text."""
@@ -109,10 +125,10 @@ class Plan:
 
         Examples
         --------
-        >>> Plan.from_json('{"format": "icr-regrasp-plan/2"}')
+        >>> Plan.from_json('{"format": "icr-regrasp-plan/3"}')
         Traceback (most recent call last):
         ...
-        icr_regrasp.errors.PlanFormatError: format: expected 'icr-regrasp-plan/1', got 'icr-regrasp-plan/2'
+        icr_regrasp.errors.PlanFormatError: format: expected 'icr-regrasp-plan/1' or ...
         """
         try:
             data = json.loads(text)
@@ -132,8 +148,10 @@ class Plan:
         head = (f"plan ({self.objective}): {self.num_switches} switch(es), travel {self.travel:.4g}"
                 + ("" if self.robustness is None else f", robustness {self.robustness:.4g}")
                 + f"; perimeter {L:.6g}, half-angle {self.half_angle_deg:g} deg")
-        lines = [head, f"start: finger 1 on {where(self.start['1'])}, finger 2 on "
-                       f"{where(self.start['2'])}, finger 3 free"]
+        (f1, x1), (f2, x2) = sorted(self.start.items())
+        f3 = ({"1", "2", "3"} - {f1, f2}).pop()
+        lines = [head, f"start: finger {f1} on {where(x1)}, finger {f2} on {where(x2)}, "
+                       f"finger {f3} free"]
         for k, s in enumerate(self.steps, 1):
             if s["kind"] == "align":
                 f, g = s["fingers"]
@@ -150,7 +168,12 @@ class Plan:
                 lines.append(
                     f"{k:>3}. switch{extra}: keep finger {s['keep']}, place finger {s['place']} on "
                     f"{where(s['at'])}, then release finger {s['release']}")
-        lines.append(f"goal reached: grasp at arc lengths {self.goal['u']:.6g} and {self.goal['w']:.6g}")
+        if set(self.goal) == {"u", "w"}:
+            lines.append(f"goal reached: grasp at arc lengths {self.goal['u']:.6g} and "
+                         f"{self.goal['w']:.6g}")
+        else:
+            lines.append("goal reached: " + ", ".join(f"finger {f} at {x:.6g}"
+                                                      for f, x in sorted(self.goal.items())))
         return "\n".join(lines)
 
 
@@ -186,8 +209,10 @@ def _finger(x, where):
 def _parse_plan(data) -> Plan:
     if not isinstance(data, dict):
         raise PlanFormatError(f"plan: expected a JSON object, got {type(data).__name__}")
-    if data.get("format") != PLAN_FORMAT:
-        raise PlanFormatError(f"format: expected {PLAN_FORMAT!r}, got {data.get('format')!r}")
+    fmt = data.get("format")
+    if fmt not in PLAN_FORMATS:
+        raise PlanFormatError(f"format: expected {PLAN_FORMAT!r} or {PLAN_FORMAT_HAND!r}, "
+                              f"got {fmt!r}")
     for key in ("perimeter", "half_angle_deg", "objective", "start", "goal", "robustness", "steps"):
         if key not in data:
             raise PlanFormatError(f"{key}: missing")
@@ -199,12 +224,26 @@ def _parse_plan(data) -> Plan:
     if obj not in OBJECTIVES:
         raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {obj!r}")
     start, goal = data["start"], data["goal"]
-    if not isinstance(start, dict) or set(start) != {"1", "2"}:
-        raise PlanFormatError(f"start: expected {{\"1\": u, \"2\": w}}, got {start!r}")
-    if not isinstance(goal, dict) or set(goal) != {"u", "w"}:
-        raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}}, got {goal!r}")
-    start = {k: _num(start[k], f"start.{k}") for k in ("1", "2")}
-    goal = {k: _num(goal[k], f"goal.{k}") for k in ("u", "w")}
+    hand = None
+    if fmt == PLAN_FORMAT:
+        if not isinstance(start, dict) or set(start) != {"1", "2"}:
+            raise PlanFormatError(f"start: expected {{\"1\": u, \"2\": w}}, got {start!r}")
+        if not isinstance(goal, dict) or set(goal) != {"u", "w"}:
+            raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}}, got {goal!r}")
+    else:
+        two = ({"1", "2"}, {"1", "3"}, {"2", "3"})
+        if not isinstance(start, dict) or set(start) not in two:
+            raise PlanFormatError(f"start: expected two fingers {{\"f\": u, \"g\": w}}, got {start!r}")
+        if not isinstance(goal, dict) or (set(goal) != {"u", "w"} and set(goal) not in two):
+            raise PlanFormatError(f"goal: expected {{\"u\": u, \"w\": w}} or two fingers "
+                                  f"{{\"f\": u, \"g\": w}}, got {goal!r}")
+        if "hand" not in data:
+            raise PlanFormatError("hand: missing (a hand dict or null)")
+        hand = data["hand"]
+        if hand is not None and not isinstance(hand, dict):
+            raise PlanFormatError(f"hand: expected a hand object or null, got {hand!r}")
+    start = {k: _num(start[k], f"start.{k}") for k in sorted(start)}
+    goal = {k: _num(goal[k], f"goal.{k}") for k in sorted(goal)}
     rob = data["robustness"]
     rob = None if rob is None else _num(rob, "robustness")
     steps = data["steps"]
@@ -259,4 +298,4 @@ def _parse_plan(data) -> Plan:
             out.append(new)
         else:
             raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {kind!r}")
-    return Plan(L, a, obj, start, goal, rob, out)
+    return Plan(L, a, obj, start, goal, rob, out, hand=hand)

@@ -38,8 +38,10 @@ from scipy.sparse.csgraph import shortest_path
 
 from ..clearance import max_clearance_path
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
+from ..handgraph import HandSwitchingGraph
 from ..margins import DEFAULT_SOLVER
 from ..plan import OBJECTIVES, Plan
+from .handplan import plan_with_hand
 from .robust import robust_switches
 from .routes import routes
 
@@ -55,11 +57,15 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
 
     Parameters
     ----------
-    sg : SwitchingGraph
-    start : (float, float)
-        ``(u, w)``: finger 1 at arc length ``u``, finger 2 at ``w``, finger 3 free.
-    goal : (float, float)
-        The goal grasp; reached with either finger on either position.
+    sg : SwitchingGraph or HandSwitchingGraph
+        With a hand's graph (``switching_graph(..., hand=)``) the plan is
+        made by :func:`~icr_regrasp.planning.handplan.plan_with_hand`.
+    start : (float, float) or dict
+        ``(u, w)``: finger 1 at arc length ``u``, finger 2 at ``w``, finger 3
+        free; with a hand also ``{f: u, g: w}`` naming the two fingers.
+    goal : (float, float) or dict
+        The goal grasp; reached with either finger on either position (with
+        a hand: any two fingers), or with a hand ``{f: u, g: w}`` naming them.
     objective : {"fewest", "robust"}
         ``"fewest"``: fewest switches, then least travel.  ``"robust"``: the
         largest smallest switch margin, then fewest switches, then least travel.
@@ -106,6 +112,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     """
     t0 = time.perf_counter()
     check_option("objective", objective, OBJECTIVES)
+    if isinstance(sg, HandSwitchingGraph):   # a hand: labelled fingers (planning/handplan.py)
+        return plan_with_hand(sg, start, goal, objective=objective, weight=weight)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
     if weight is not None and objective != "fewest":

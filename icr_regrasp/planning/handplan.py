@@ -1,0 +1,430 @@
+"""Regrasp plans for a hand: labelled fingers, reach and separation (the ``hand=`` graphs).
+
+:func:`plan_with_hand` answers :func:`~icr_regrasp.plan_regrasp` on a
+:class:`~icr_regrasp.handgraph.HandSwitchingGraph`:
+
+1. The start names its two fingers (``{1: u, 3: w}``; a pair ``(u, w)`` is
+   fingers 1 and 2); it is located in the pair space of those fingers.  The
+   goal names its fingers too, or not (``(u, w)``: any two fingers, either
+   on either position), which gives up to six goal nodes.
+2. Breadth-first search (or Dijkstra with ``weight=``) over the labelled graph
+   gives the fewest switches (least total cost) and one shortest route.
+3. Every switch of the route happens at an exact witness ``(c, x, y)`` of its
+   edge (:func:`icr_regrasp.handgraph.switch_intervals`): the kept finger at
+   ``c``, the released one at ``x`` and the placed one at ``y``, strictly
+   inside both pieces and at least ``d`` apart.
+4. Every align path runs from its entry to its exit through piece centres
+   (the mean of a clipped piece's vertices, inside it) and portal midpoints,
+   the least L1 travel over the node's piece graph (scipy's Dijkstra).  Each
+   straight segment joins two points of one closed convex piece of ``G_fg``,
+   one of them inside it, so every point of it is strictly force closure,
+   reachable by both fingers and separated.
+
+The travel is least inside each align step; across steps the switch points
+are the witnesses (not re-optimised).
+
+When no plan exists, :class:`~icr_regrasp.errors.NoRegraspSequence` says
+which constraint cut the way: the start or goal outside a finger's reach or
+too close, or, when both are admissible but not connected, whether the
+same query is solvable with the reach only, the separation only, or free
+fingers (each such graph built only for this message).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+
+import numpy as np
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure
+from ..hand import FINGERS, Hand
+from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
+from ..plan import Plan
+
+__all__ = ["plan_with_hand", "parse_fingers"]
+
+
+def parse_fingers(x, what, *, named_only=False):
+    """``{finger: position}`` from a dict naming two fingers, or a pair ``(u, w)``.
+
+    A pair is fingers 1 and 2 for a start (``named_only``) and ``None``
+    (unnamed) for a goal; returns ``(mapping or None, (u, w))``.
+
+    Examples
+    --------
+    >>> parse_fingers({3: 1.5, "1": 2.0}, "start")
+    ({1: 2.0, 3: 1.5}, (2.0, 1.5))
+    >>> parse_fingers((1.0, 2.0), "goal")
+    (None, (1.0, 2.0))
+    """
+    if isinstance(x, dict):
+        out = {}
+        for k, v in x.items():
+            try:
+                f = int(k)
+            except (TypeError, ValueError) as err:
+                raise InvalidInputError(f"{what}: unknown finger {k!r}; the fingers are 1, 2, 3") \
+                    from err
+            if isinstance(k, bool) or f not in FINGERS or str(k).strip() != str(f):
+                raise InvalidInputError(f"{what}: unknown finger {k!r}; the fingers are 1, 2, 3")
+            out[f] = _finite(v, f"{what} position of finger {f}")
+        if len(out) != 2:
+            raise InvalidInputError(f"{what} must name two different fingers, got {x!r}")
+        out = dict(sorted(out.items()))
+        return out, tuple(out.values())
+    try:
+        u, w = x
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"{what} must be a pair (u, w) or {{finger: position}}, "
+                                f"got {x!r}") from err
+    u, w = _finite(u, what), _finite(w, what)
+    if named_only:
+        return {1: u, 2: w}, (u, w)
+    return None, (u, w)
+
+
+def _finite(v, what):
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise InvalidInputError(f"{what} must be a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise InvalidInputError(f"{what} must be finite, got {v!r}")
+    return v
+
+
+def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=True) -> Plan:
+    """Plan a regrasp on a labelled (hand) switching graph; see the module documentation.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10, hand=ir.Hand.free())
+    >>> p = plan_with_hand(sg, {1: 1.0, 3: 4.0}, (1.2, 3.8))
+    >>> p.num_switches, p.steps[0]["fingers"]
+    (0, [1, 3])
+
+    ``explain=False`` skips building the comparison graphs of the
+    :class:`NoRegraspSequence` message.
+    """
+    t0 = time.perf_counter()
+    if objective != "fewest":
+        raise InvalidInputError(f"objective={objective!r} is not available with a hand; "
+                                "use objective='fewest'")
+    L = sg.perimeter
+    hand = sg.hand
+    sname, s = parse_fingers(start, "start", named_only=True)
+    gname, g = parse_fingers(goal, "goal")
+    spair = tuple(sname)
+    s_node, s_piece = _locate(sg, spair, s)
+    if s_node < 0:
+        _refuse(sg, "start", sname, s)
+    goals = []   # (node, piece, point in the pair's (u, w))
+    if gname is not None:
+        gpair = tuple(gname)
+        k = _locate(sg, gpair, g)
+        if k[0] < 0:
+            _refuse(sg, "goal", gname, g)
+        goals.append((k[0], k[1], np.array(g, float)))
+    else:
+        for pair in PAIRS:
+            for pt in (g, g[::-1]):
+                k = _locate(sg, pair, pt)
+                if k[0] >= 0:
+                    goals.append((k[0], k[1], np.array(pt, float)))
+        if not goals:
+            _refuse(sg, "goal", None, g)
+    adj = _adjacency(sg, weight)
+    g_nodes = sorted({x[0] for x in goals})
+    if weight is None:
+        dist, pred = dijkstra(adj, directed=False, indices=s_node, unweighted=True,
+                              return_predecessors=True)
+    else:
+        dist, pred = dijkstra(adj, directed=True, indices=s_node, return_predecessors=True)
+    D = min(dist[v] for v in g_nodes)
+    if not np.isfinite(D):
+        if not explain:
+            raise NoRegraspSequence(f"no regrasp sequence from the start {_fmt(sname)}")
+        _unreachable(sg, sname, s, gname, g, weight is not None)
+    target = min(g_nodes, key=lambda v: (dist[v], v))
+    route = [target]
+    while route[-1] != s_node:
+        route.append(int(pred[route[-1]]))
+    route.reverse()
+    goal_piece, goal_pt = next((k, p) for v, k, p in goals if v == target)
+    steps = []
+    cur_piece, cur_pt = s_piece, np.array(s, float)
+    for a, b in zip(route[:-1], route[1:]):
+        (pa, xa), (pb, xb), sw = _switch(sg, a, b)
+        steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
+        steps.append(sw)
+        cur_piece, cur_pt = pb, xb
+    steps.append(_align(sg, target, cur_piece, cur_pt, goal_piece, goal_pt))
+    stats = {"objective": objective, "num_switches": len(route) - 1,
+             "seconds": time.perf_counter() - t0}
+    if weight is not None:
+        stats["cost"] = float(D)
+    gdict = ({"u": g[0], "w": g[1]} if gname is None else {str(f): x for f, x in gname.items()})
+    return Plan(float(L), float(sg.half_angle_deg), objective,
+                {str(f): x for f, x in sname.items()}, gdict, None, steps, stats,
+                hand=hand.to_dict())
+
+
+# ------------------------------------------------------------- locating
+def _locate(sg, pair, pt):
+    S = sg.spaces[pair]
+    k = int(S.grasps.locate(float(pt[0]), float(pt[1])))
+    if k < 0:
+        return -1, -1
+    return int(S.nodes.piece_node[k]) + S.offset, k
+
+
+def _why(sg, pair, pt):
+    """Why grasp ``pt`` of ``pair`` is not in ``G_fg`` (a phrase), or None."""
+    hand, L = sg.hand, sg.perimeter
+    f, g = pair
+    out = []
+    for fin, x in ((f, pt[0]), (g, pt[1])):
+        if not hand.reaches(fin, x):
+            out.append(f"finger {fin} cannot reach {x:.6g} (it reaches "
+                       f"{_arcs(hand.reach_of(fin))})")
+    if not hand.separated(pt[0], pt[1]):
+        dd = min(abs(pt[0] - pt[1]) % L, L - abs(pt[0] - pt[1]) % L)
+        out.append(f"fingers {f} and {g} are {dd:.6g} apart, less than the minimum separation "
+                   f"{hand.min_separation:.6g}")
+    return "; ".join(out) or None
+
+
+def _arcs(arcs):
+    if not len(arcs):
+        return "nothing"
+    return ", ".join(f"[{a:.6g}, {b:.6g}]" for a, b in arcs)
+
+
+def _refuse(sg, what, named, pt):
+    if sg.grasps.locate(float(pt[0]), float(pt[1])) < 0:
+        raise NotForceClosure(f"the {what} grasp ({pt[0]!r}, {pt[1]!r}) is not strictly force closure")
+    if named is not None:
+        pair = tuple(named)
+        why = _why(sg, pair, pt) or "it lies on the boundary of the hand's grasp set"
+        raise NoRegraspSequence(f"the {what} {_fmt(named)} cannot be held by this hand: {why}")
+    reasons = []
+    for pair in PAIRS:
+        for p in (pt, pt[::-1]):
+            reasons.append(f"fingers {pair[0]} at {p[0]:.6g}, {pair[1]} at {p[1]:.6g}: "
+                           f"{_why(sg, pair, p) or 'on the boundary'}")
+    raise NoRegraspSequence(f"the {what} ({pt[0]:.6g}, {pt[1]:.6g}) is force closure but no two "
+                            "fingers of this hand can hold it: " + "; ".join(reasons))
+
+
+def _fmt(named):
+    return "{" + ", ".join(f"finger {f} at {x:.6g}" for f, x in named.items()) + "}"
+
+
+def _unreachable(sg, sname, s, gname, g, weighted):
+    hand = sg.hand
+    if weighted:
+        raise NoRegraspSequence(f"the weight forbids every route from the start {_fmt(sname)} to "
+                                "the goal")
+    start = dict(sname)
+    goal = g if gname is None else dict(gname)
+    L = sg.perimeter
+    variants = []
+    reach = {f: [tuple(a) for a in hand.reach_of(f)] for f in FINGERS}
+    if hand.min_separation > 0:
+        variants.append(("the reach alone (no separation)", Hand(reach, perimeter=L)))
+    if not all(hand.reach_fraction(f) == 1.0 for f in FINGERS):
+        variants.append((f"the separation alone (every finger reaching everywhere, d = "
+                         f"{hand.min_separation:.6g})",
+                         Hand(min_separation=hand.min_separation, perimeter=L)))
+    variants.append(("free fingers", Hand.free(perimeter=L)))
+    solvable = []
+    for name, h in variants:
+        other = hand_switching_graph(sg.polygon, sg.half_angle_deg, hand=h,
+                                     tolerance=sg.grasps.tolerance)
+        try:
+            plan_with_hand(other, start, goal, explain=False)
+        except (NoRegraspSequence, NotForceClosure):
+            continue
+        solvable.append(name)
+    comp_s = sg.component_of(_locate(sg, tuple(sname), s)[0])
+    head = (f"no regrasp sequence: the start {_fmt(sname)} lies in component {comp_s} of the "
+            f"hand's switching graph and no goal node is in it")
+    if not solvable:
+        raise NoRegraspSequence(head + "; even free fingers cannot make this regrasp")
+    if "free fingers" in solvable and len(solvable) == 1:
+        cut = "reach and separation together cut the way" if len(variants) == 3 else (
+            "the reach cuts the way" if hand.min_separation == 0 else "the separation cuts the way")
+    elif solvable[0].startswith("the reach alone"):
+        cut = (f"the minimum separation d = {hand.min_separation:.6g} cuts the way (with the reach "
+               "alone a plan exists)")
+    else:
+        cut = "the fingers' reach cuts the way (with the separation alone a plan exists)"
+    raise NoRegraspSequence(head + "; " + cut)
+
+
+# --------------------------------------------------------------- switches
+def _adjacency(sg, weight):
+    key = ("adjacency", None if weight is None else (weight if isinstance(weight, str) else id(weight)))
+    cache = sg.cache("align")
+    if weight is None and key in cache:
+        return cache[key]
+    n = sg.num_nodes
+    rows, cols, vals = [], [], []
+    for a, b, d in sg.graph.edges(data=True):
+        if weight is None:
+            c = 1.0
+        else:
+            c = weight(a, b, d) if callable(weight) else d.get(weight, 1)
+            if c is None:
+                continue
+            try:
+                c = float(c)
+            except (TypeError, ValueError) as err:
+                raise InvalidInputError(f"weight of edge ({a}, {b}) is not a number: {c!r}") from err
+            if not (c >= 0 and np.isfinite(c)):
+                raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, "
+                                        f"got {c!r}")
+            c = max(c, np.finfo(float).tiny)
+        rows += [a, b]
+        cols += [b, a]
+        vals += [c, c]
+    if weight is not None and not (isinstance(weight, str) or callable(weight)):
+        raise InvalidInputError(f"weight must be an edge attribute name or a callable, got {weight!r}")
+    m = coo_matrix((np.asarray(vals, float), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
+                   shape=(n, n)).tocsr()
+    if weight is None:
+        cache[key] = m
+    return m
+
+
+def _witness(sg, a, b):
+    """``(c, x, y, piece_a, piece_b)`` of the edge (a < b): x is a's other finger, y b's."""
+    cache = sg.cache("witnesses")
+    if (a, b) in cache:
+        return cache[(a, b)]
+    d = sg.graph.edges[a, b]
+    if "witness" in d:
+        c, x, y = d["witness"]
+        out = (c, x, y, *d["witness_pieces"])
+    else:
+        f = d["keep"]
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = sg.spaces[p1], sg.spaces[p2]
+        A0 = np.asarray(S1.nodes.node_pieces[a - S1.offset])
+        B0 = np.asarray(S2.nodes.node_pieces[b - S2.offset])
+        A, B = np.repeat(A0, len(B0)), np.tile(B0, len(A0))
+        same = S1.grasps.cells[A, ax1] == S2.grasps.cells[B, ax2]
+        A, B = A[same], B[same]
+        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2,
+                                       sg.hand.min_separation)
+        length = np.nan_to_num(hi - lo, nan=-np.inf)
+        k = int(np.argmax(length)) if len(length) else -1
+        if k < 0 or not np.isfinite(length[k]):  # pragma: no cover - the sweep found the overlap
+            raise NoRegraspSequence(f"the switch between nodes {a} and {b} has no interior point")
+        out = (*wit[k].tolist(), int(A[k]), int(B[k]))
+    cache[(a, b)] = out
+    return out
+
+
+def _oriented(c, other, ax):
+    return np.array([c, other] if ax == 0 else [other, c], float)
+
+
+def _switch(sg, a, b):
+    """The switch from node a to node b: (piece, point) in a, (piece, point) in b, the step."""
+    lo, hi = min(a, b), max(a, b)
+    c, x, y, pl, ph = _witness(sg, lo, hi)
+    d = sg.graph.edges[lo, hi]
+    f = d["keep"]
+    (p1, ax1), (p2, ax2) = kept_axes(f)
+    pt_lo, pt_hi = _oriented(c, x, ax1), _oriented(c, y, ax2)
+    other_lo = [q for q in p1 if q != f][0]
+    other_hi = [q for q in p2 if q != f][0]
+    if a == lo:
+        release, place, at = other_lo, other_hi, y
+        ends = (pl, pt_lo), (ph, pt_hi)
+    else:
+        release, place, at = other_hi, other_lo, x
+        ends = (ph, pt_hi), (pl, pt_lo)
+    step = {"kind": "switch", "keep": int(f), "release": int(release), "place": int(place),
+            "at": float(np.mod(at, sg.perimeter)), "margin": None, "squares": None}
+    return ends[0], ends[1], step
+
+
+# ----------------------------------------------------------------- aligns
+def _piece_graph(sg, S):
+    """Centres, gates and the piece graph of one pair space (cached)."""
+    cache = sg.cache("align")
+    if S.pair in cache:
+        return cache[S.pair]
+    G, N = S.grasps, S.nodes
+    L = sg.perimeter
+    eps = G.tolerance.length(L)
+    P = G.num_pieces
+    centre = np.nanmean(G.vertices, axis=1) if P else np.zeros((0, 2))
+    pt = N.portals
+    a, b = pt[:, 0].astype(np.int64), pt[:, 1].astype(np.int64)
+    axis = pt[:, 2].astype(np.int64)
+    mid = 0.5 * (pt[:, 4] + pt[:, 5])
+    gate_a = np.where(axis[:, None] == 0, np.stack([pt[:, 3], mid], 1), np.stack([mid, pt[:, 3]], 1))
+    gate_b = gate_a.copy()
+    seam = pt[:, 3] >= L - eps
+    gate_b[seam, axis[seam]] -= L
+    wab = np.abs(gate_a - centre[a]).sum(1) + np.abs(gate_b - centre[b]).sum(1)
+    # one portal per ordered piece pair: the cheapest
+    rows, cols = np.r_[a, b], np.r_[b, a]
+    w = np.r_[wab, wab]
+    pid = np.r_[np.arange(len(a)), np.arange(len(a))]
+    order = np.lexsort((w, cols, rows))
+    rows, cols, w, pid = rows[order], cols[order], w[order], pid[order]
+    first = np.r_[True, (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])] if len(rows) else \
+        np.zeros(0, bool)
+    rows, cols, w, pid = rows[first], cols[first], w[first], pid[first]
+    m = csr_matrix((np.maximum(w, np.finfo(float).tiny), (rows, cols)), shape=(P, P))
+    which = {(int(r), int(c)): int(p) for r, c, p in zip(rows, cols, pid)}
+    out = cache[S.pair] = {"centre": centre, "gate_a": gate_a, "gate_b": gate_b, "a": a,
+                           "matrix": m, "which": which}
+    return out
+
+
+def _align(sg, node, k0, p0, k1, p1):
+    """The align step of ``node`` from point p0 (piece k0) to p1 (piece k1)."""
+    S = sg.space_of(node)
+    G = S.grasps
+    L = sg.perimeter
+    pg = _piece_graph(sg, S)
+    C = pg["centre"]
+    if k0 == k1:
+        chain = [k0]
+    else:
+        _d, pred = dijkstra(pg["matrix"], directed=True, indices=k0, return_predecessors=True)
+        chain = [k1]
+        while chain[-1] != k0:
+            nxt = int(pred[chain[-1]])
+            if nxt < 0:  # pragma: no cover - one node is one connected piece graph
+                raise NoRegraspSequence(f"no align path inside node {node}")
+            chain.append(nxt)
+        chain.reverse()
+    start = G.lift(np.array([k0]), np.asarray(p0, float)[None, :])[0]
+    shift = np.zeros(2)
+    pts = [start, C[k0].copy()]
+    for p, q in zip(chain[:-1], chain[1:]):
+        e = pg["which"][(p, q)]
+        if pg["a"][e] == p:
+            pts.append(pg["gate_a"][e] + shift)
+            shift = shift + pg["gate_a"][e] - pg["gate_b"][e]
+        else:
+            pts.append(pg["gate_b"][e] + shift)
+            shift = shift + pg["gate_b"][e] - pg["gate_a"][e]
+        pts.append(C[q] + shift)
+    end = G.lift(np.array([k1]), np.asarray(p1, float)[None, :])[0]
+    pts.append(end + shift)
+    path = np.asarray(pts, float)
+    keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
+    path = path[keep]
+    path = path - L * np.floor(path[0] / L)
+    return {"kind": "align", "fingers": [int(x) for x in S.pair], "path": path.tolist()}
