@@ -103,8 +103,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import PlanCheckError, PlanFormatError, TooLargeError
+from .errors import InvalidInputError, PlanCheckError, PlanFormatError, TooLargeError
 from .grasps import half_angle
+from .hand import Hand
+from .handcheck import HandCheck
 from .plan import Plan
 
 __all__ = ["CheckReport", "check_plan"]
@@ -157,7 +159,7 @@ class CheckReport:
         return "\n".join([head] + [f"  - {p}" for p in self.problems])
 
 
-def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckReport:
+def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False) -> CheckReport:
     """Check a regrasp plan exactly and independently of the planner.
 
     Every grasp of every align path (the whole straight segments, not
@@ -174,6 +176,10 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
         Friction-cone half-angle in degrees.
     plan : Plan, dict or str
         The plan (a :class:`~icr_regrasp.plan.Plan`, its dict, or JSON text).
+    hand : Hand, optional
+        Also check the hand's reach and separation on every contact of every
+        step (:mod:`icr_regrasp.handcheck` says what is exact).  Without it
+        the hand the plan records (format ``/2``) is used, if any.
     raise_on_error : bool, default False
         Raise :class:`PlanCheckError` listing the problems instead of returning.
 
@@ -224,6 +230,16 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
     geo = _Cones(polygon, alpha_rad)
     rep = CheckReport(ok=True, num_steps=len(p.steps))
     probs = rep.problems
+    if hand is None and p.hand is not None:
+        try:
+            hand = Hand.from_dict(p.hand, polygon, source="hand")
+        except InvalidInputError as err:
+            raise PlanFormatError(str(err)) from err
+    elif hand is not None:
+        if not isinstance(hand, Hand):
+            raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+        hand = hand.bind(polygon)
+    hc = None if hand is None else HandCheck(hand, L, tol)
 
     def fc(u, w):
         rep.num_grasps_tested += 1
@@ -237,12 +253,15 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
         probs.append(f"perimeter: the plan is for perimeter {p.perimeter!r}, the object has {L!r}")
     if not polygon.tolerance.same_value(p.half_angle_deg, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
-    pos = {1: p.start["1"], 2: p.start["2"]}            # finger -> arc length
-    grasp = [1, 2]
-    free = 3
-    if not fc(pos[1], pos[2]):
-        probs.append(f"start: the grasp (finger 1 at {pos[1]!r}, finger 2 at {pos[2]!r}) is not "
-                     "force closure")
+    pos = {int(k): v for k, v in sorted(p.start.items())}   # finger -> arc length
+    grasp = sorted(pos)
+    free = ({1, 2, 3} - set(grasp)).pop()
+    s1, s2 = grasp
+    if not fc(pos[s1], pos[s2]):
+        probs.append(f"start: the grasp (finger {s1} at {pos[s1]!r}, finger {s2} at {pos[s2]!r}) "
+                     "is not force closure")
+    if hc is not None:
+        _hand_points(hc, "start", [(s1, pos[s1]), (s2, pos[s2])], probs)
     margins = []
     for k, st in enumerate(p.steps):
         where = f"steps[{k}]"
@@ -260,6 +279,8 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
                              f"{f} is at {pos[f]!r} and finger {g} at {pos[g]!r}")
             tested, bad = geo.path(path)
             rep.num_grasps_tested += tested
+            if hc is not None:
+                _hand_path(hc, where, f, g, path, probs)
             if bad is not None:
                 seg, t, u, w, attained = bad
                 at = (f"path[{seg}]" if len(path) == 1 else f"path[{seg}]-path[{seg + 1}] t={t:.12g}")
@@ -290,12 +311,29 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
                 _check_squares(where, st, pos, kp, rl, at, geo, probs, rep, same, tol)
                 if m is not None:
                     margins.append(m)
+            if hc is not None:
+                _hand_points(hc, where, [(pl, at)], probs)
+                if kp in pos and rl in pos:
+                    for (x, fx), (y, fy) in (((pos[kp], kp), (at, pl)), ((pos[rl], rl), (at, pl)),
+                                             ((pos[kp], kp), (pos[rl], rl))):
+                        dist = hc.apart(x, y)
+                        if dist is not None:
+                            probs.append(f"{where}: fingers {fx} and {fy} are {dist:.12g} apart, "
+                                         f"less than the minimum separation {hc.d:.12g}")
             pos[pl] = float(at)
             pos.pop(rl, None)
             grasp, free = [kp, pl], rl
-    gu, gw = p.goal["u"], p.goal["w"]
+    named = set(p.goal) != {"u", "w"}
+    if named:
+        (g1, gu), (g2, gw) = ((int(k), v) for k, v in sorted(p.goal.items()))
+    else:
+        gu, gw = p.goal["u"], p.goal["w"]
     a, b = (pos.get(x) for x in grasp)
-    if a is None or b is None or not ((same(a, gu) and same(b, gw)) or (same(a, gw) and same(b, gu))):
+    if named:
+        if sorted(grasp) != [g1, g2] or not (same(pos[g1], gu) and same(pos[g2], gw)):
+            probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at "
+                         f"{b!r}, not with finger {g1} at {gu!r} and finger {g2} at {gw!r}")
+    elif a is None or b is None or not ((same(a, gu) and same(b, gw)) or (same(a, gw) and same(b, gu))):
         probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at {b!r}, "
                      f"not on the goal positions {gu!r} and {gw!r}")
     if not fc(gu, gw):
@@ -309,6 +347,50 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
     if raise_on_error and not rep.ok:
         raise PlanCheckError("the plan fails the check: " + "; ".join(probs))
     return rep
+
+
+# ----------------------------------------------------------------------- hand
+def _hand_points(hc, where, contacts, probs):
+    """Reach of each (finger, position) and the separation of the first two contacts."""
+    for f, x in contacts:
+        why = hc.point(f, x)
+        if why is not None:
+            probs.append(f"{where}: {why}")
+    if len(contacts) == 2:
+        (f, x), (g, y) = contacts
+        dist = hc.apart(x, y)
+        if dist is not None:
+            probs.append(f"{where}: fingers {f} and {g} are {dist:.12g} apart, less than the "
+                         f"minimum separation {hc.d:.12g}")
+
+
+def _hand_path(hc, where, f, g, path, probs):
+    """Reach at every path point (the kinematics for planar hands), along every segment
+    (the arcs, exact) and the separation along every segment (exact): first failure each.
+    """
+    for col, fin in ((0, f), (1, g)):
+        bad = next((m for m in range(len(path)) if hc.point(fin, path[m, col]) is not None), None)
+        if bad is not None:
+            probs.append(f"{where}: at path[{bad}] {hc.point(fin, path[bad, col])}")
+            continue
+        for m in range(len(path) - 1):
+            out = hc.segment(fin, float(path[m, col]), float(path[m + 1, col]))
+            if out is not None:
+                probs.append(f"{where}: finger {fin} leaves its reach at {out[0]:.12g} on "
+                             f"path[{m}]-path[{m + 1}] t={out[1]:.12g} (it reaches {hc._arcs(fin)})")
+                break
+    for m in range(len(path)):
+        dist = hc.apart(path[m, 0], path[m, 1])
+        if dist is not None:
+            probs.append(f"{where}: at path[{m}] fingers {f} and {g} are {dist:.12g} apart, less "
+                         f"than the minimum separation {hc.d:.12g}")
+            return
+    for m in range(len(path) - 1):
+        t = hc.separation_segment(*path[m], *path[m + 1])
+        if t is not None:
+            probs.append(f"{where}: on path[{m}]-path[{m + 1}] from t={t:.12g} fingers {f} and {g} "
+                         f"are closer than the minimum separation {hc.d:.12g}")
+            return
 
 
 # ---------------------------------------------------------------- work bounds
@@ -344,9 +426,9 @@ def _check_bounds(p, L):
 
     if len(p.steps) > MAX_STEPS:
         raise TooLargeError(f"steps: {len(p.steps)} steps, more than the checker's limit {MAX_STEPS}")
-    for key in ("1", "2"):
+    for key in sorted(p.start):
         position(p.start[key], f"start.{key}")
-    for key in ("u", "w"):
+    for key in sorted(p.goal):
         position(p.goal[key], f"goal.{key}")
     if p.robustness is not None:
         half_side(p.robustness, "robustness")

@@ -235,3 +235,179 @@ def test_separation_splits_and_removes_nodes():
         c, x, y = dd["witness"]
         assert min(abs(x - y) % L, L - abs(x - y) % L) >= 0.3 * L
     assert math.isfinite(sg.timings["edges"])
+
+
+# ------------------------------------------------------------------- plans
+def _queries(sg, rng, k):
+    """Random start/goal grasps: piece centres of random nodes, with their pairs."""
+    out = []
+    nodes = list(sg.graph.nodes)
+    for q in range(k):
+        a = int(rng.choice(nodes))
+        # mostly within a's component (a route exists), sometimes anywhere
+        b = int(rng.choice(sg.components[sg.component_of(a)] if q % 4 else nodes))
+        pts = []
+        for v in (a, b):
+            S = sg.space_of(int(v))
+            ks = sg.graph.nodes[int(v)]["pieces"]
+            G = S.grasps
+            k0 = ks[int(np.argmax(G.areas[ks]))]
+            pts.append((S.pair, np.nanmean(G.vertices[k0, :G.counts[k0]], axis=0)))
+        out.append(pts)
+    return out
+
+
+@pytest.mark.parametrize("name,alpha,seed", [("star-40", 15, 0), ("gear-48", 20, 1),
+                                             ("blob-60", 15, 2)])
+def test_random_queries_with_random_hands_pass_the_checker(name, alpha, seed):
+    P = ir.load_shape(f"builtin:{name}")
+    L = P.perimeter
+    rng = np.random.default_rng(seed)
+    reach, d = _random_hand(rng, L)
+    hand = Hand(reach, min_separation=d)
+    sg = ir.switching_graph(P, alpha, hand=hand)
+    solved = 0
+    for (sp, s), (gp, g) in _queries(sg, rng, 25):
+        start = {sp[0]: float(s[0]), sp[1]: float(s[1])}
+        for goal in ({gp[0]: float(g[0]), gp[1]: float(g[1])}, (float(g[0]), float(g[1]))):
+            try:
+                plan = ir.plan_regrasp(sg, start, goal)
+            except ir.NoRegraspSequence as err:
+                assert "component" in str(err) or "cannot" in str(err)
+                continue
+            solved += 1
+            rep = ir.check_plan(P, alpha, plan, hand=hand)
+            assert rep.ok, (start, goal, rep.problems)
+            # the plan records the hand; the checker reads it from the file too
+            again = ir.Plan.from_json(plan.to_json())
+            assert again.to_dict()["format"] == "icr-regrasp-plan/2"
+            assert ir.check_plan(P, alpha, again).ok
+    assert solved >= 5
+
+
+@pytest.mark.parametrize("name,alpha,seed", [("star-40", 15, 4), ("blob-60", 15, 5)])
+def test_fewest_switches_equal_a_bfs_over_the_oracle(name, alpha, seed):
+    import networkx as nx
+
+    P = ir.load_shape(f"builtin:{name}")
+    L = P.perimeter
+    rng = np.random.default_rng(seed)
+    reach, d = _random_hand(rng, L)
+    sg = ir.switching_graph(P, alpha, hand=Hand(reach, min_separation=d))
+    m = 500
+    labels, c = _oracle(P, alpha, reach, d, m)
+    og = nx.Graph()
+    for p1, la, p2, lb in _oracle_edges(labels, c, L, d):
+        og.add_edge((p1, la), (p2, lb))
+
+    def label(pair, pt):
+        i, j = (np.floor(np.mod(pt, L) / L * m - 0.3819660113 + 0.5).astype(int)) % m
+        return (pair, int(labels[pair][i, j]))
+
+    agree = total = 0
+    for (sp, s), (gp, g) in _queries(sg, rng, 40):
+        ls, lg = label(sp, s), label(gp, g)
+        if ls[1] == 0 or lg[1] == 0:
+            continue
+        try:
+            n_or = nx.shortest_path_length(og, ls, lg) if ls != lg else 0
+        except (nx.NetworkXNoPath, nx.NodeNotFound):
+            n_or = None
+        try:
+            plan = ir.plan_regrasp(sg, {sp[0]: s[0], sp[1]: s[1]}, {gp[0]: g[0], gp[1]: g[1]})
+            n = plan.num_switches
+        except ir.NoRegraspSequence:
+            n = None
+        total += 1
+        agree += n == n_or
+        if n_or is not None:   # a grid route is a real route: the plan never needs more
+            assert n is not None and n <= n_or
+        if n != n_or:
+            # fewer switches than the grid sees: through regions thinner than a grid cell
+            # (switches at nearly the separation d, slivers at reach ends) — the plan is real
+            assert ir.check_plan(P, alpha, plan, hand=sg.hand).ok
+    assert total >= 10 and agree >= 0.4 * total, (agree, total)
+
+
+def _one_switch_plan(name="star-40", alpha=15):
+    P = ir.load_shape(f"builtin:{name}")
+    sg = ir.switching_graph(P, alpha, hand=Hand.free())
+    rng = np.random.default_rng(0)
+    for (sp, s), (gp, g) in _queries(sg, rng, 200):
+        try:
+            plan = ir.plan_regrasp(sg, {sp[0]: s[0], sp[1]: s[1]}, {gp[0]: g[0], gp[1]: g[1]})
+        except ir.NoRegraspSequence:
+            continue
+        if plan.num_switches >= 1:
+            return P, plan
+    raise AssertionError("no plan with a switch")
+
+
+def test_checker_rejects_reach_and_separation_violations_naming_finger_and_step():
+    P, plan = _one_switch_plan()
+    L = P.perimeter
+    assert ir.check_plan(P, 15, plan, hand=Hand.free()).ok
+    k = next(i for i, st in enumerate(plan.steps) if st["kind"] == "switch")
+    sw = plan.steps[k]
+    # a hand whose placed finger cannot reach the switch point
+    at = sw["at"]
+    h = Hand({sw["place"]: [(np.mod(at + 0.01 * L, L), np.mod(at - 0.01 * L, L))]})
+    rep = ir.check_plan(P, 15, plan, hand=h)
+    assert not rep.ok
+    assert any(p.startswith(f"steps[{k}] (switch") and f"finger {sw['place']} cannot reach" in p
+               for p in rep.problems), rep.problems
+    # a hand whose first align leaves a finger's reach in mid-path
+    st0 = plan.steps[0]
+    path = np.asarray(st0["path"])
+    f = st0["fingers"][0]
+    lo, hi = sorted((path[0, 0], path[-1, 0]))
+    if hi - lo > 1e-6 * L:
+        cut = 0.5 * (lo + hi)
+        h = Hand({f: [(np.mod(path[0, 0] - 0.001 * L, L), np.mod(path[0, 0] + 0.001 * L, L))]})
+        rep = ir.check_plan(P, 15, plan, hand=h)
+        assert any(p.startswith("steps[0] (align") and f"finger {f}" in p for p in rep.problems), \
+            (cut, rep.problems)
+    # a separation the switch breaks: the three contacts at the switch
+    pos = {}
+    for st in plan.steps[:k]:
+        if st["kind"] == "align":
+            a, b = st["fingers"]
+            pos[a], pos[b] = st["path"][-1]
+    three = [pos[sw["keep"]], pos[sw["release"]], sw["at"]]
+    dmin = min(min(abs(x - y) % L, L - abs(x - y) % L) for i, x in enumerate(three)
+               for y in three[i + 1:])
+    h = Hand(min_separation=min(dmin * 1.5 + 1e-3 * L, 0.33 * L))
+    rep = ir.check_plan(P, 15, plan, hand=h)
+    assert any("steps[" in p and "minimum separation" in p for p in rep.problems), rep.problems
+
+
+def test_hand_plan_refusals_name_the_constraint():
+    P = ir.load_shape("builtin:rectangle")       # [0, 2] x [0, 1], L = 6
+    h = Hand({1: [(0.0, 1.0)], 3: [(3.0, 5.0)]})
+    sg = ir.switching_graph(P, 10, hand=h)
+    with pytest.raises(ir.NoRegraspSequence, match="finger 1 cannot reach 1.5"):
+        ir.plan_regrasp(sg, {1: 1.5, 2: 3.5}, (1.2, 3.8))
+    with pytest.raises(ir.NotForceClosure, match="not strictly force closure"):
+        ir.plan_regrasp(sg, {1: 0.5, 2: 1.0}, (1.2, 3.8))
+    with pytest.raises(ir.InvalidInputError, match="unknown finger"):
+        ir.plan_regrasp(sg, {1: 0.5, 4: 4.5}, (1.2, 3.8))
+    with pytest.raises(ir.InvalidInputError, match="two different fingers"):
+        ir.plan_regrasp(sg, {1: 0.5}, (1.2, 3.8))
+    with pytest.raises(ir.InvalidInputError, match="not available with a hand"):
+        ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, (0.6, 4.4), objective="robust")
+    # bottom-top grasps only; finger 1 on [0, 1], finger 3 on the top [3, 5]: a goal for 2 and 3
+    # on the sides is force closure but unreachable through switches (different components)
+    plan = ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, {1: 0.6, 3: 4.4})
+    assert plan.num_switches == 1 and ir.check_plan(P, 10, plan).ok
+    with pytest.raises(ir.NoRegraspSequence, match="no two fingers of this hand can hold it.*"
+                                                   "finger 3 cannot reach 5.5"):
+        ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, (2.5, 5.5))
+    # free fingers: bottom-top and side grasps are never joined on a rectangle
+    free = ir.switching_graph(P, 10, hand=Hand.free())
+    with pytest.raises(ir.NoRegraspSequence, match="component .* even free fingers cannot"):
+        ir.plan_regrasp(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))
+    # the separation cuts the way: with d = 1.5 the switch of finger 2 to 3 near 4.5 is gone
+    sep = ir.switching_graph(P, 10, hand=Hand({1: [(0.0, 1.0)], 3: [(3.0, 5.0)]},
+                                              min_separation=1.5))
+    with pytest.raises(ir.NoRegraspSequence, match="separation d = 1.5 cuts the way"):
+        ir.plan_regrasp(sep, {1: 0.5, 2: 4.5}, {1: 0.8, 3: 4.2})
