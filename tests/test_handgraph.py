@@ -411,3 +411,35 @@ def test_hand_plan_refusals_name_the_constraint():
                                               min_separation=1.5))
     with pytest.raises(ir.NoRegraspSequence, match="separation d = 1.5 cuts the way"):
         ir.plan_regrasp(sep, {1: 0.5, 2: 4.5}, {1: 0.8, 3: 4.2})
+
+
+def test_planar_hand_plans_pass_the_kinematic_checker():
+    P = ir.load_shape("builtin:star-128")
+    kw = {"pose": (10.0, 20.0, 0.3), "bases": [(0, -130), (140, 90), (-150, 80)],
+          "links": [(110, 90), (120, 60), (100, 100)],
+          "joint_limits": [[(0, math.pi), (-2.6, 2.6)], None, [None, (0.2, 3.0)]]}
+    hand = Hand.planar(P, resolution=256, min_separation=5.0, **kw)
+    sg = ir.switching_graph(P, 20, hand=hand)
+    rng = np.random.default_rng(5)
+    solved = 0
+    for (sp, s), (gp, g) in _queries(sg, rng, 12):
+        try:
+            plan = ir.plan_regrasp(sg, {sp[0]: s[0], sp[1]: s[1]}, (g[0], g[1]))
+        except ir.NoRegraspSequence:
+            continue
+        solved += 1
+        rep = ir.check_plan(P, 20, plan, hand=hand)
+        assert rep.ok, rep.problems
+        # the recorded planar hand is rebuilt from the plan file by the checker
+        assert plan.to_dict()["hand"]["kind"] == "planar"
+    assert solved >= 3
+    # a contact the kinematics cannot make is named by the checker
+    st = plan.steps[0]
+    f = st["fingers"][0]
+    bad = next(x for x in np.linspace(0, P.perimeter, 400) if not hand.reaches(f, x)
+               and hand.ik(f, x) is None)
+    doc = plan.to_dict()
+    doc["steps"][0]["path"][0][0] = float(bad)
+    doc["start"][str(f)] = float(bad)
+    rep = ir.check_plan(P, 20, doc)
+    assert any(f"finger {f} cannot reach" in p and "no joint solution" in p for p in rep.problems)
