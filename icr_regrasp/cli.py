@@ -22,12 +22,15 @@ from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
 from .experiments import sweep
 from .grasps import MAX_EDGES
+from .hand import Hand
+from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
 from .plot import animate_plan, plot_grasp_space, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
+    format_hand,
     format_margins,
     format_table,
     format_tables,
@@ -107,6 +110,34 @@ def _pair(text):
     return (_float(parts[0]), _float(parts[1]))
 
 
+def _fingers(text):
+    """``U,W`` (a pair) or ``F:U,G:W`` (two named fingers, for a hand)."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected U,W or F:U,G:W, got {text!r}")
+    if all(":" not in q for q in parts):
+        return (_float(parts[0]), _float(parts[1]))
+    out = {}
+    for q in parts:
+        f, _, x = q.partition(":")
+        if f.strip() not in ("1", "2", "3") or not x:
+            raise argparse.ArgumentTypeError(f"expected F:U with a finger 1, 2 or 3, got {q!r}")
+        out[int(f)] = _float(x)
+    if len(out) != 2:
+        raise argparse.ArgumentTypeError(f"two different fingers needed, got {text!r}")
+    return out
+
+
+def _add_hand(p):
+    p.add_argument("--hand", metavar="HAND.json",
+                   help="plan for this hand (icr-regrasp-hand/1): finger reach, separation")
+
+
+def _hand(args, poly):
+    path = getattr(args, "hand", None)
+    return None if path is None else Hand.from_file(path, poly)
+
+
 def _add_max_edges(p):
     p.add_argument("--max-edges", type=_max_edges, default=MAX_EDGES, metavar="N",
                    help=f"refuse polygons with more than N edges (default {MAX_EDGES})")
@@ -123,8 +154,17 @@ def _load(args):
 
 
 def _graph(args):
-    return switching_graph(_load(args), args.half_angle,
-                           max_edges=getattr(args, "max_edges", MAX_EDGES))
+    poly = _load(args)
+    hand = _hand(args, poly)
+    if hand is not None:
+        return hand_switching_graph(poly, args.half_angle, hand=hand,
+                                    max_edges=getattr(args, "max_edges", MAX_EDGES))
+    return switching_graph(poly, args.half_angle, max_edges=getattr(args, "max_edges", MAX_EDGES))
+
+
+def _no_hand(args, what):
+    if getattr(args, "hand", None) is not None:
+        raise InvalidInputError(f"{what} is not available with --hand yet")
 
 
 # ------------------------------------------------------------ commands
@@ -136,9 +176,11 @@ def _cmd_graph(args):
             json.dump(sg.to_dict(), fh, indent=1)
         print(f"wrote {args.json}")
     if args.graphml:
+        _no_hand(args, "--graphml")
         sg.to_graphml(args.graphml)
         print(f"wrote {args.graphml}")
     if getattr(args, "plot", None):
+        _no_hand(args, "--plot")
         _save_figure(plot_grasp_space(sg), args.plot)
     return EXIT_OK
 
@@ -180,7 +222,14 @@ def _demo_plan(sg):
 
 def _cmd_plan(args):
     sg = _graph(args)
-    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
+    start, goal = args.start, args.goal
+    if getattr(args, "hand", None) is None:   # named fingers need a hand, except 1 and 2
+        for what, x in (("--start", start), ("--goal", goal)):
+            if isinstance(x, dict) and (what == "--goal" or set(x) != {1, 2}):
+                raise InvalidInputError(f"{what} names fingers {sorted(x)}: without --hand the "
+                                        "start is fingers 1 and 2 (U,W) and the goal is U,W")
+        start = tuple(start.values()) if isinstance(start, dict) else start
+    plan = plan_regrasp(sg, start, goal, objective=args.objective)
     print(plan.describe(sg.polygon))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -200,8 +249,18 @@ def _read_plan_text(path):
         raise PlanFormatError(f"cannot read plan file {path!r}: {err}") from err
 
 
+def _cmd_hand(args):
+    poly = _load(args)
+    hand = Hand.from_file(args.hand_file, poly)
+    print(format_hand(hand, title=f"{poly.name}: hand ({hand.kind}) from {args.hand_file}, "
+                                  f"perimeter {poly.perimeter:.6g}, minimum separation "
+                                  f"{hand.min_separation:.6g}"))
+    return EXIT_OK
+
+
 def _cmd_check(args):
-    report = check_plan(_load(args), args.half_angle, _read_plan_text(args.plan))
+    poly = _load(args)
+    report = check_plan(poly, args.half_angle, _read_plan_text(args.plan), hand=_hand(args, poly))
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS
 
@@ -252,6 +311,7 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 
 def _cmd_margins(args):
+    _no_hand(args, "margins")
     sg = _graph(args)
     t0 = time.perf_counter()
     res = switch_margins(sg, method=args.method, solver=args.solver)
@@ -310,6 +370,7 @@ def _parser():
     g.add_argument("--json", metavar="FILE", help="write the graph as JSON")
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
     _add_max_edges(g)
+    _add_hand(g)
     g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node)")
     g.set_defaults(func=_cmd_graph)
 
@@ -328,20 +389,30 @@ def _parser():
 
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
-    pl.add_argument("--start", type=_pair, required=True, metavar="U,W",
-                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free)")
-    pl.add_argument("--goal", type=_pair, required=True, metavar="U,W",
-                    help="goal grasp (either finger on either position)")
+    pl.add_argument("--start", type=_fingers, required=True, metavar="U,W",
+                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free); "
+                         "with --hand also F:U,G:W (fingers F and G)")
+    pl.add_argument("--goal", type=_fingers, required=True, metavar="U,W",
+                    help="goal grasp (either finger on either position); with --hand also "
+                         "F:U,G:W")
+    _add_hand(pl)
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
-    pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
+    pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1, /2 with a hand)")
     pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
     pl.set_defaults(func=_cmd_plan)
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
-    ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
+    ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
     _add_shape(ck)
+    ck.add_argument("--hand", metavar="HAND.json",
+                    help="also check reach and separation for this hand (default: the plan's own)")
     ck.set_defaults(func=_cmd_check)
+
+    hd = sub.add_parser("hand", help="each finger's reachable arcs for a hand file")
+    hd.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    hd.add_argument("hand_file", metavar="HAND.json", help="hand file (icr-regrasp-hand/1)")
+    hd.set_defaults(func=_cmd_hand)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
@@ -359,6 +430,7 @@ def _parser():
     mg.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
                     help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
+    _add_hand(mg)
     mg.set_defaults(func=_cmd_margins)
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 import os
 
-__all__ = ["table_title", "format_table", "format_tables", "margin_rows", "format_margins",
+__all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows", "format_margins",
            "write_csv", "MARGIN_FIELDS"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
@@ -114,3 +114,28 @@ def write_csv(path, head, rows) -> None:
         w = csv.writer(fh)
         w.writerow(head)
         w.writerows(rows)
+
+
+def format_hand(hand, *, title=None) -> str:
+    """Each finger's reachable arcs and the fraction of the boundary it reaches (a bound hand).
+
+    Examples
+    --------
+    >>> from icr_regrasp.hand import Hand
+    >>> print(format_hand(Hand({1: [(5, 1)]}, min_separation=0.5, perimeter=6)))
+    hand (arcs), perimeter 6, minimum separation 0.5
+    finger  reach  arcs
+         1  0.333  [0, 1] [5, 6]
+         2  1.000  [0, 6]
+         3  1.000  [0, 6]
+    """
+    head = title or (f"hand ({hand.kind}), perimeter {hand.perimeter:.6g}, "
+                     f"minimum separation {hand.min_separation:.6g}")
+    lines = [head, "finger  reach  arcs"]
+    for f in (1, 2, 3):
+        arcs = " ".join(f"[{a:.6g}, {b:.6g}]" for a, b in hand.reach_of(f)) or "(none)"
+        lines.append(f"{f:>6}  {hand.reach_fraction(f):.3f}  {arcs}")
+    if len(hand.forbidden):
+        lines.append("forbidden: " + " ".join(f"[{a:.6g}, {b:.6g}]" for a, b in hand.forbidden))
+    return "\n".join(lines)
+

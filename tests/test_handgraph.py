@@ -443,3 +443,78 @@ def test_planar_hand_plans_pass_the_kinematic_checker():
     doc["start"][str(f)] = float(bad)
     rep = ir.check_plan(P, 20, doc)
     assert any(f"finger {f} cannot reach" in p and "no joint solution" in p for p in rep.problems)
+
+
+# --------------------------------------------------------------------- CLI
+def _cli(capsys, *argv):
+    from icr_regrasp.cli import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+HAND_JSON = ('{"format": "icr-regrasp-hand/1", "kind": "arcs", "reach": {"1": [[0, 300]], '
+             '"2": [[150, 500]], "3": [[400, 120]]}, "min_separation": 20}')
+
+
+def test_cli_hand_graph_plan_check(capsys, tmp_path):
+    hand = tmp_path / "hand.json"
+    hand.write_text(HAND_JSON)
+    code, out, _ = _cli(capsys, "hand", "builtin:star-40", hand)
+    assert code == 0 and "0.533  [0, 300]" in out and "[0, 120] [400, 563.092]" in out
+    gj = tmp_path / "g.json"
+    code, out, _ = _cli(capsys, "graph", "builtin:star-40", "--hand", hand, "--json", gj)
+    assert code == 0 and "star-40" in out
+    import json
+    d = json.loads(gj.read_text())
+    assert d["hand"]["min_separation"] == 20 and d["num_nodes"] == len(d["nodes"])
+    pj = tmp_path / "plan.json"
+    code, out, err = _cli(capsys, "plan", "builtin:star-40", "--hand", hand, "--start",
+                          "1:5.931,2:398.2519", "--goal", "3:479.2741,2:417.2603", "--json", pj)
+    assert code == 0, err
+    assert "goal reached: finger 2 at 417.26, finger 3 at 479.274" in out
+    assert json.loads(pj.read_text())["format"] == "icr-regrasp-plan/2"
+    code, out, _ = _cli(capsys, "check", pj, "builtin:star-40")
+    assert code == 0 and out.startswith("OK")
+    # a hand whose finger 3 reaches less rejects the plan, naming the finger and the step
+    small = tmp_path / "small.json"
+    small.write_text(HAND_JSON.replace('"3": [[400, 120]]', '"3": [[500, 120]]'))
+    code, out, _ = _cli(capsys, "check", pj, "builtin:star-40", "--hand", small)
+    assert code == 1 and "finger 3 cannot reach" in out and "steps[1] (switch" in out
+
+
+@pytest.mark.parametrize("text,message", [
+    ("{", "not valid JSON"),
+    ('{"format": "icr-regrasp-hand/1", "reach": {"4": []}}', "unknown finger '4'"),
+    ('{"format": "icr-regrasp-hand/1", "min_separation": -1}', "min_separation must be >= 0"),
+    ('{"format": "icr-regrasp-hand/1", "reach": {"1": [[0, 9999]]}}', "outside"),
+    ('{"format": "hand/0"}', "format must be"),
+])
+@pytest.mark.parametrize("cmd", ["graph", "plan", "check", "hand"])
+def test_cli_bad_hand_files_exit_2_with_one_line(capsys, tmp_path, text, message, cmd):
+    bad = tmp_path / "bad.json"
+    bad.write_text(text)
+    plan = tmp_path / "p.json"
+    plan.write_text('{"format": "icr-regrasp-plan/1", "perimeter": 563.091562869343, '
+                    '"half_angle_deg": 15, "objective": "fewest", "start": {"1": 1, "2": 2}, '
+                    '"goal": {"u": 1, "w": 2}, "robustness": null, "steps": [{"kind": "align", '
+                    '"fingers": [1, 2], "path": [[1, 2]]}]}')
+    argv = {"graph": ["graph", "builtin:star-40", "--hand", bad],
+            "plan": ["plan", "builtin:star-40", "--hand", bad, "--start", "1,2", "--goal", "3,4"],
+            "check": ["check", plan, "builtin:star-40", "--hand", bad],
+            "hand": ["hand", "builtin:star-40", bad]}[cmd]
+    code, out, err = _cli(capsys, *argv)
+    assert code == 2 and message in err and err.count("\n") == 1, err
+    assert err.startswith("icr-regrasp: error:")
+
+
+def test_cli_refuses_what_hands_do_not_have_yet(capsys, tmp_path):
+    hand = tmp_path / "hand.json"
+    hand.write_text(HAND_JSON)
+    code, _, err = _cli(capsys, "margins", "builtin:star-40", "--hand", hand)
+    assert code == 2 and "not available with --hand" in err
+    code, _, err = _cli(capsys, "plan", "builtin:star-40", "--start", "1:5,3:6", "--goal", "1,2")
+    assert code == 2 and "without --hand" in err
+    code, _, err = _cli(capsys, "plan", "builtin:star-40", "--start", "1:5,2:9", "--goal", "1,2")
+    assert code == 2 and "(u, w) = (5.0, 9.0) is not strictly force closure" in err
