@@ -3,11 +3,8 @@
 With a :class:`~icr_regrasp.hand.Hand` the fingers are no longer
 interchangeable.  For each pair of fingers ``f < g`` (``u`` = f's position,
 ``w`` = g's) the grasp space is
-
-    G_fg = {(u, w) ∈ G : u ∈ R_f, w ∈ R_g, |u − w|_circ ≥ d}.
-
-Every convex piece of ``G`` is clipped, exactly and for all pieces at once, by
-the rectangles ``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear
+``G_fg = {(u, w) ∈ G : u ∈ R_f, w ∈ R_g, |u − w|_circ ≥ d}``.  Every convex
+piece of ``G`` is clipped, exactly and for all pieces at once, by the rectangles ``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear
 cases of the separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``,
 which together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
 union of convex pieces: a :class:`PairGraspSet` (a :class:`GraspSet`), whose
@@ -75,8 +72,10 @@ def kept_axes(f):
 class PairGraspSet(GraspSet):
     """The pieces of ``G_fg``: pieces of ``G`` clipped by ``R_f × R_g`` and the band.
 
-    Attributes (besides those of :class:`GraspSet`)
-    -----------------------------------------------
+    Besides the attributes of :class:`GraspSet`:
+
+    Attributes
+    ----------
     pair : tuple of int
         ``(f, g)``.
     base : GraspSet
@@ -574,6 +573,15 @@ class HandSwitchingGraph:
         if "_component_of" not in self._cache:
             self._cache["_component_of"] = {v: k for k, c in enumerate(self.components) for v in c}
         return self._cache["_component_of"][node]
+
+    def free_graph(self):
+        """The unconstrained :class:`~icr_regrasp.switching.SwitchingGraph` of the same object
+        (built on first use and kept; a free hand's queries are answered on it).
+        """
+        if "_free" not in self._cache:
+            self._cache["_free"] = _free_switching_graph(
+                self.polygon, self.half_angle_deg, tolerance=self.grasps.tolerance, max_edges=None)
+        return self._cache["_free"]
 
     def space_of(self, node: int) -> PairSpace:
         """The pair space holding a global node id."""

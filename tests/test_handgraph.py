@@ -7,6 +7,7 @@ from oracle import force_closure, in_arcs, mask_components
 import icr_regrasp as ir
 from icr_regrasp.hand import Hand
 from icr_regrasp.handgraph import PAIRS, kept_axes, pair_grasp_set
+from icr_regrasp.planning.handplan import plan_with_hand
 
 
 def _random_hand(rng, L, *, d_frac=0.04):
@@ -67,6 +68,20 @@ def test_free_hand_reproduces_the_graph_once_per_pair(name, alpha, hand):
     assert got == expect
 
 
+@pytest.mark.parametrize("objective", ["fewest", "robust"])
+def test_free_hand_plans_are_todays_exactly(objective):
+    P = ir.load_shape("builtin:star-40")
+    sg0 = ir.switching_graph(P, 15)
+    sg = ir.switching_graph(P, 15, hand=Hand.free())
+    s, g = ir.example_query(sg0)
+    p0 = ir.plan_regrasp(sg0, s, g, objective=objective)
+    for start in (s, {1: s[0], 2: s[1]}):
+        p = ir.plan_regrasp(sg, start, g, objective=objective)
+        assert p.steps == p0.steps and p.robustness == p0.robustness
+        assert p.hand == Hand.free().bind(P).to_dict()
+        assert ir.check_plan(P, 15, p).ok
+
+
 def test_free_hand_fewest_counts_equal_todays():
     P = ir.load_shape("builtin:star-40")
     sg0 = ir.switching_graph(P, 15)
@@ -82,10 +97,11 @@ def test_free_hand_fewest_counts_equal_todays():
             p0 = ir.plan_regrasp(sg0, s, g)
         except ir.NoRegraspSequence:
             with pytest.raises(ir.NoRegraspSequence):
-                ir.plan_regrasp(sg, {1: s[0], 2: s[1]}, g)
+                plan_with_hand(sg, {1: s[0], 2: s[1]}, g)
             continue
-        p = ir.plan_regrasp(sg, {1: s[0], 2: s[1]}, g)
+        p = plan_with_hand(sg, {1: s[0], 2: s[1]}, g)   # the labelled planner itself
         assert p.num_switches == p0.num_switches
+        assert ir.check_plan(P, 15, p).ok
         done += 1
     assert done >= 10
 

@@ -96,7 +96,8 @@ def _finite(v, what):
     return v
 
 
-def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=True) -> Plan:
+def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=True,
+                   free_planner=None, **options) -> Plan:
     """Plan a regrasp on a labelled (hand) switching graph; see the module documentation.
 
     Examples
@@ -108,12 +109,25 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     (0, [1, 3])
 
     ``explain=False`` skips building the comparison graphs of the
-    :class:`NoRegraspSequence` message.
+    :class:`NoRegraspSequence` message.  With ``free_planner`` (the free
+    planner, :func:`~icr_regrasp.plan_regrasp`) a free hand's query from
+    fingers 1 and 2 to an unnamed goal without ``weight`` is answered by it on
+    :meth:`~icr_regrasp.handgraph.HandSwitchingGraph.free_graph` — the free
+    hand is the unconstrained case, so those plans are today's exactly, for
+    both objectives (``options`` go to it) — and recorded with the hand.
     """
     t0 = time.perf_counter()
+    if free_planner is not None and sg.hand.is_free and weight is None:
+        sname, s = parse_fingers(start, "start", named_only=True)
+        gname, g = parse_fingers(goal, "goal")
+        if tuple(sname) == (1, 2) and gname is None:
+            plan = free_planner(sg.free_graph(), s, g, objective=objective, **options)
+            plan.hand = sg.hand.to_dict()
+            return plan
     if objective != "fewest":
-        raise InvalidInputError(f"objective={objective!r} is not available with a hand; "
-                                "use objective='fewest'")
+        raise InvalidInputError(f"objective={objective!r} is not available with a hand (except "
+                                "a free hand from fingers 1, 2 to an unnamed goal); use "
+                                "objective='fewest'")
     L = sg.perimeter
     hand = sg.hand
     sname, s = parse_fingers(start, "start", named_only=True)

@@ -113,7 +113,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     t0 = time.perf_counter()
     check_option("objective", objective, OBJECTIVES)
     if isinstance(sg, HandSwitchingGraph):   # a hand: labelled fingers (planning/handplan.py)
-        return plan_with_hand(sg, start, goal, objective=objective, weight=weight)
+        return plan_with_hand(sg, start, goal, objective=objective, weight=weight,
+                              free_planner=plan_regrasp, margins=margins, aligns=aligns,
+                              method=method, solver=solver, **solver_opts)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
     if weight is not None and objective != "fewest":
