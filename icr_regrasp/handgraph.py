@@ -5,8 +5,9 @@ interchangeable.  For each pair of fingers ``f < g`` (``u`` = f's position,
 ``w`` = g's) the grasp space is
 ``G_fg = {(u, w) ∈ G : u ∈ R_f, w ∈ R_g, |u − w|_circ ≥ d}``.  Every convex
 piece of ``G`` is clipped, exactly and for all pieces at once, by the rectangles
-``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear cases of the separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``,
-which together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
+``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear cases of the
+separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``, which
+together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
 union of convex pieces: a :class:`PairGraspSet` (a :class:`GraspSet`), whose
 nodes come from the same portal rule (:class:`PairNodeSet`).  A node of the
 labelled graph is a pair and a connected set of ``G_fg``.
