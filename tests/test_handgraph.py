@@ -420,8 +420,10 @@ def test_hand_plan_refusals_name_the_constraint():
         ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, (2.5, 5.5))
     # free fingers: bottom-top and side grasps are never joined on a rectangle
     free = ir.switching_graph(P, 10, hand=Hand.free())
+    with pytest.raises(ir.NoRegraspSequence, match="component"):
+        ir.plan_regrasp(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))        # answered by the free planner
     with pytest.raises(ir.NoRegraspSequence, match="component .* even free fingers cannot"):
-        ir.plan_regrasp(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))
+        plan_with_hand(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))
     # the separation cuts the way: with d = 1.5 the switch of finger 2 to 3 near 4.5 is gone
     sep = ir.switching_graph(P, 10, hand=Hand({1: [(0.0, 1.0)], 3: [(3.0, 5.0)]},
                                               min_separation=1.5))
