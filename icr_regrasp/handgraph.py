@@ -54,7 +54,7 @@ PAIRS = ((1, 2), (1, 3), (2, 3))
 """The finger pairs ``(f, g)``, ``f < g``: in ``G_fg`` u is f's position and w is g's."""
 
 _MAXV = 16   # a piece (<= 8 vertices) clipped by 4 box lines and 2 band lines
-_CHUNK = 20000   # piece pairs examined at once by the switch intervals
+_CHUNK = 4000   # piece pairs examined at once by the exact switch intervals
 
 
 def kept_axes(f):
@@ -399,15 +399,64 @@ def _superlevel(cs, vals, m0):
     return lo, hi
 
 
-def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
+def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK, witness=True):
     """For piece pairs ``(A[k], B[k])``: the ``c`` interval of separated switches and a witness.
 
     ``A`` are pieces of ``GA`` with the kept finger on axis ``axA``, ``B`` of
     ``GB`` on ``axB``.  Returns ``(lo, hi, witness)``: the longest of the two
-    separation cases' intervals of ``c`` (NaN where empty) and, per pair,
-    ``(c, x, y)`` at its middle with ``x`` strictly inside ``A``'s cross-section,
-    ``y`` inside ``B``'s and ``d ≤ |x − y|_circ``.
+    separation cases' intervals of ``c`` (NaN where empty or not longer than
+    the tolerance) and, per pair, ``(c, x, y)`` at its middle with ``x``
+    strictly inside ``A``'s cross-section, ``y`` inside ``B``'s and
+    ``d ≤ |x − y|_circ``.
+
+    Pairs whose released and placed ranges (the pieces' bounding boxes) are
+    at least ``d`` apart everywhere need no cross-sections: their interval is
+    the whole overlap of the kept finger's ranges.  Pairs whose ranges are
+    never ``d`` apart have none.  Only the others are computed from the
+    break points (:func:`_exact_intervals`).  ``witness=False`` leaves the
+    witnesses of the first kind NaN (they cost a cross-section each).
     """
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    K = len(A)
+    lo, hi = np.full(K, np.nan), np.full(K, np.nan)
+    wit = np.full((K, 3), np.nan)
+    if K == 0:
+        return lo, hi, wit
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    # the range of x - y over the boxes, and the circular distances it takes
+    a = ba[:, 1 - axA] - bb[:, 3 - axB]
+    b = ba[:, 3 - axA] - bb[:, 1 - axB]
+
+    def circ(x):
+        r = np.mod(np.abs(x), L)
+        return np.minimum(r, L - r)
+
+    has_zero = np.floor(b / L) >= np.ceil(a / L)                 # some kL in [a, b]
+    has_half = np.floor(b / L - 0.5) >= np.ceil(a / L - 0.5)     # some kL + L/2 in [a, b]
+    cmin = np.where(has_zero, 0.0, np.minimum(circ(a), circ(b)))
+    cmax = np.where(has_half, L / 2, np.maximum(circ(a), circ(b)))
+    trivial = (cmin >= d + eps) | (d == 0)
+    trivial &= c_hi - c_lo > eps
+    mixed = ~trivial & (cmax >= d + eps) & (c_hi - c_lo > eps)
+    t = np.flatnonzero(trivial)
+    if len(t):
+        lo[t], hi[t] = c_lo[t], c_hi[t]
+    if len(t) and witness:
+        c = 0.5 * (c_lo[t] + c_hi[t])
+        x0, x1 = _cross(GA.vertices[A[t]], GA.counts[A[t]], axA, c[:, None])
+        y0, y1 = _cross(GB.vertices[B[t]], GB.counts[B[t]], axB, c[:, None])
+        wit[t] = np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+    m = np.flatnonzero(mixed)
+    if len(m):
+        lo[m], hi[m], wit[m] = _exact_intervals(GA, A[m], axA, GB, B[m], axB, d, chunk=chunk)
+    return lo, hi, wit
+
+
+def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
+    """:func:`switch_intervals` from the break points (concave piecewise-linear conditions)."""
     L = GA.polygon.perimeter
     eps = GA.tolerance.length(L)
     K = len(A)
@@ -415,8 +464,9 @@ def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
     wit = np.full((K, 3), np.nan)
     for k0 in range(0, K, chunk):
         a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
-        VA, VB = GA.vertices[a], GB.vertices[b]
         ca, cb = GA.counts[a], GB.counts[b]
+        M = int(max(ca.max(), cb.max()))
+        VA, VB = GA.vertices[a][:, :M], GB.vertices[b][:, :M]
         ba, bb = GA.bounds[a], GB.bounds[b]
         c_lo = np.maximum(ba[:, axA], bb[:, axB])
         c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
@@ -698,21 +748,26 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
                                    overlap=[list(x) for x in arcs])
             continue
         A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
-        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d)
+        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d, witness=False)
         good = np.flatnonzero(~np.isnan(lo))
         na = S1.nodes.piece_node[A[good]] + S1.offset
         nb = S2.nodes.piece_node[B[good]] + S2.offset
-        found = {}
-        for k, x, y in zip(good.tolist(), na.tolist(), nb.tolist()):
-            found.setdefault((x, y), []).append(k)
-        for (x, y), ks in sorted(found.items()):
-            ks = np.array(ks)
-            best = ks[np.argmax(hi[ks] - lo[ks])]
-            arcs = merge_on_circle([(float(lo[k]), float(hi[k])) for k in ks], L, eps)
-            c, wx, wy = wit[best].tolist()
+        key = na.astype(np.int64) * off + nb
+        order = np.lexsort((-(hi[good] - lo[good]), key))   # by node pair, longest first
+        good, key = good[order], key[order]
+        heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, int)
+        best = good[heads]
+        miss = best[np.isnan(wit[best, 0])]
+        if len(miss):
+            wit[miss] = switch_intervals(S1.grasps, A[miss], ax1, S2.grasps, B[miss], ax2, d)[2]
+        ends = np.r_[heads[1:], len(good)]
+        for h0, h1, k in zip(heads.tolist(), ends.tolist(), best.tolist()):
+            x, y = divmod(int(key[h0]), off)
+            ks = good[h0:h1]
+            arcs = merge_on_circle(list(zip(lo[ks].tolist(), hi[ks].tolist())), L, eps)
             graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
-                           overlap=[list(a) for a in arcs], witness=[c, wx, wy],
-                           witness_pieces=[int(A[best]), int(B[best])])
+                           overlap=[list(a) for a in arcs], witness=wit[k].tolist(),
+                           witness_pieces=[int(A[k]), int(B[k])])
     t2 = time.perf_counter()
     return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
 
