@@ -27,7 +27,7 @@ from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
-from .plot import animate_plan, plot_grasp_space, plot_storyboard
+from .plot import animate_plan, plot_grasp_space, plot_hand, plot_hand_storyboard, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
     format_hand,
@@ -237,7 +237,8 @@ def _cmd_plan(args):
         print(f"wrote {args.json}")
     if getattr(args, "plot", None):
         _need_matplotlib()
-        _save_figure(plot_storyboard(sg.polygon, plan), args.plot)
+        draw = plot_hand_storyboard if plan.hand is not None else plot_storyboard
+        _save_figure(draw(sg.polygon, plan), args.plot)
     return EXIT_OK
 
 
@@ -255,6 +256,9 @@ def _cmd_hand(args):
     print(format_hand(hand, title=f"{poly.name}: hand ({hand.kind}) from {args.hand_file}, "
                                   f"perimeter {poly.perimeter:.6g}, minimum separation "
                                   f"{hand.min_separation:.6g}"))
+    if args.plot:
+        _need_matplotlib()
+        _save_figure(plot_hand(poly, hand), args.plot)
     return EXIT_OK
 
 
@@ -412,6 +416,7 @@ def _parser():
     hd = sub.add_parser("hand", help="each finger's reachable arcs for a hand file")
     hd.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
     hd.add_argument("hand_file", metavar="HAND.json", help="hand file (icr-regrasp-hand/1)")
+    hd.add_argument("--plot", metavar="FILE.png", help="draw the object with the reachable arcs")
     hd.set_defaults(func=_cmd_hand)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")

@@ -536,3 +536,31 @@ def test_cli_refuses_what_hands_do_not_have_yet(capsys, tmp_path):
     assert code == 2 and "without --hand" in err
     code, _, err = _cli(capsys, "plan", "builtin:star-40", "--start", "1:5,2:9", "--goal", "1,2")
     assert code == 2 and "(u, w) = (5.0, 9.0) is not strictly force closure" in err
+
+
+# ---------------------------------------------------------------- pictures
+def test_storyboard_draws_the_hand(tmp_path):
+    pytest.importorskip("matplotlib")
+    from icr_regrasp.plot import plot_hand, plot_hand_storyboard
+
+    P = ir.load_shape("builtin:star-40")
+    hand = Hand.planar(P, bases=[(0, -80), (80, 50), (-80, 50)], links=[(60, 50)] * 3,
+                       min_separation=5)
+    sg = ir.switching_graph(P, 15, hand=hand)
+    comp = max(sg.components, key=len)
+    q = []
+    for v in (comp[0], comp[-1]):
+        S = sg.space_of(v)
+        k = sg.graph.nodes[v]["pieces"][0]
+        c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
+        q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+    plan = ir.plan_regrasp(sg, q[0], q[1])
+    fig = plot_hand_storyboard(P, plan)
+    gids = {ln.get_gid() for ax in fig.axes for ln in ax.lines}
+    assert {"base 1", "base 2", "base 3", "reach 1"} <= gids
+    assert any(g and g.startswith("links") for g in gids)
+    fig = plot_hand(P, Hand({1: [(0.0, 100.0)]}))
+    assert "reach 1" in {ln.get_gid() for ln in fig.axes[0].lines}
+    with pytest.raises(ir.InvalidInputError, match="records no hand"):
+        plot_hand_storyboard(P, ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
+            ir.switching_graph(P, 15))))

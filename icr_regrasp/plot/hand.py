@@ -1,0 +1,128 @@
+"""Pictures of a hand: reachable arcs per finger, bases and links in the pose of each step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..hand import Hand
+from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
+from .plans import _plan_dict, _states, plot_storyboard
+
+__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard"]
+
+
+def _to_object(hand, pts):
+    """Palm-frame points back into the object's own frame (the inverse of the pose)."""
+    x, y, th = hand.kinematics.pose
+    c, s = np.cos(-th), np.sin(-th)
+    q = np.asarray(pts, float) - [x, y]
+    return np.stack([c * q[..., 0] - s * q[..., 1], s * q[..., 0] + c * q[..., 1]], axis=-1)
+
+
+def draw_hand(ax, polygon, hand, contacts=None, *, arcs=True):
+    """Draw ``hand`` on an axes that shows ``polygon`` in its own frame.
+
+    Each finger's reachable arcs are drawn along the boundary in the finger's
+    colour (``gid="reach f"``).  For a planar hand the bases are drawn
+    (``"base f"``) and, for the fingers in ``contacts`` (``{finger: arc
+    length}``), the links in an inverse-kinematics pose touching there
+    (``"links f"``; a contact without a solution is marked ``"unreachable f"``).
+
+    Examples
+    --------
+    >>> import matplotlib.figure
+    >>> import icr_regrasp as ir
+    >>> P = ir.load_shape("builtin:rectangle")
+    >>> h = ir.Hand.planar(P, bases=[(1, -1), (3, 0.5), (1, 2)], links=[(1, 1)] * 3)
+    >>> ax = matplotlib.figure.Figure().subplots()
+    >>> draw_hand(ax, P, h, {1: 1.0})
+    >>> sorted(g for g in (ln.get_gid() for ln in ax.lines) if g and g.startswith("links"))
+    ['links 1']
+    """
+    polygon = _as_polygon(polygon)
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    hand = hand.bind(polygon)
+    L = polygon.perimeter
+    if arcs:
+        for f in (1, 2, 3):
+            r = hand.reach_of(f)
+            if len(r) == 1 and r[0, 0] == 0.0 and r[0, 1] == L:
+                continue                      # reaches everywhere: nothing to show
+            for a, b in r:
+                xy = _boundary_path(polygon, a, b)
+                ax.plot(xy[:, 0], xy[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=6 + 2 * f,
+                        alpha=0.18, solid_capstyle="butt", gid=f"reach {f}", zorder=1)
+    if hand.kind != "planar":
+        return
+    kin = hand.kinematics
+    pts = []
+    for f in (1, 2, 3):
+        base = _to_object(hand, kin.bases[f - 1])
+        pts.append(base[None])
+        ax.plot([base[0]], [base[1]], marker="s", markersize=7, color=FINGER_COLORS.get(f, "k"),
+                linestyle="none", gid=f"base {f}", zorder=6)
+        if contacts is None or f not in contacts:
+            continue
+        q = hand.ik(f, float(np.mod(contacts[f], L)))
+        if q is None:
+            p = polygon.point_at(contacts[f])
+            ax.plot([p[0]], [p[1]], marker="x", color="red", markersize=9, gid=f"unreachable {f}",
+                    zorder=7)
+            continue
+        chain = _to_object(hand, hand.forward(f, q))
+        pts.append(chain)
+        ax.plot(chain[:, 0], chain[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=2,
+                marker="o", markersize=3, alpha=0.8, gid=f"links {f}", zorder=6)
+    # keep the bases and links in view
+    allp = np.concatenate(pts + [polygon.vertices])
+    lo, hi = allp.min(0), allp.max(0)
+    pad = 0.05 * float(np.max(hi - lo))
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
+    ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+
+
+def plot_hand(polygon, hand, *, contacts=None, title=None):
+    """One panel: the object, each finger's reachable arcs and (planar hands) bases and links.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> h = ir.Hand({1: [(0.0, 1.0)]}, min_separation=0.5)
+    >>> fig = plot_hand("builtin:rectangle", h)
+    >>> [ln.get_gid() for ln in fig.axes[0].lines if ln.get_gid() == "reach 1"]
+    ['reach 1']
+    """
+    polygon = _as_polygon(polygon)
+    fig, axes = _grid(1)
+    ax = axes[0]
+    _draw_object(ax, polygon)
+    draw_hand(ax, polygon, hand, contacts)
+    h = hand.bind(polygon)
+    ax.set_title(title or (f"{polygon.name}: reach " + ", ".join(
+        f"{f}: {h.reach_fraction(f):.0%}" for f in (1, 2, 3))
+        + f"; d = {h.min_separation:.3g}"), fontsize=8)
+    return fig
+
+
+def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
+    """:func:`~icr_regrasp.plot.plot_storyboard` with the hand drawn in every panel.
+
+    ``hand`` defaults to the hand the plan records (format ``/2``); each
+    panel shows the reachable arcs and, for a planar hand, the links touching
+    the contacts the step ends in.  ``kwargs`` go to ``plot_storyboard``.
+    """
+    polygon = _as_polygon(polygon)
+    d = _plan_dict(plan, polygon)
+    if hand is None:
+        if d.get("hand") is None:
+            raise InvalidInputError("the plan records no hand: give hand=")
+        hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
+    fig = plot_storyboard(polygon, d, **kwargs)
+    states = _states(d)
+    for k, ax in enumerate(fig.axes[:len(d["steps"])]):
+        draw_hand(ax, polygon, hand, states[k + 1])
+    return fig
