@@ -27,6 +27,7 @@ from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
+from .planning.handplan import example_hand_query
 from .plot import animate_plan, plot_grasp_space, plot_hand, plot_hand_storyboard, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
@@ -199,10 +200,36 @@ def _cmd_demo(args):
     shape = args.shape
     poly = load_shape(shape)
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
+    hand = _hand(args, poly)
+    if hand is not None:
+        return _demo_hand(args, poly, hand)
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
     plan = _demo_plan(sg)
     _demo_pictures(sg, getattr(args, "out_dir", None) or ".", plan)
+    return EXIT_OK
+
+
+def _demo_hand(args, poly, hand):
+    """The demo with a hand: its arcs, the labelled graph, a plan, the check, the storyboard."""
+    print(format_hand(hand))
+    sg = hand_switching_graph(poly, args.half_angle, hand=hand)
+    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°, with the hand"))
+    query = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
+    if query is None:
+        print("no two grasps of this hand are joined by a switch: no demo plan")
+        return EXIT_OK
+    start, goal = query
+    print("\nregrasp from " + ", ".join(f"finger {f} at {x:.6g}" for f, x in start.items())
+          + " to " + ", ".join(f"finger {f} at {x:.6g}" for f, x in goal.items()))
+    plan = plan_regrasp(sg, start, goal)
+    print(plan.describe(poly))
+    print(f"independent check: {check_plan(poly, sg.half_angle_deg, plan)}")
+    if importlib.util.find_spec("matplotlib") is None:
+        print("(pictures skipped: pip install 'icr_regrasp[plot]' for the storyboard)")
+        return EXIT_OK
+    path = os.path.join(getattr(args, "out_dir", None) or ".", f"{poly.name}-hand-storyboard.png")
+    _save_figure(plot_hand_storyboard(poly, plan), path)
     return EXIT_OK
 
 
@@ -389,6 +416,7 @@ def _parser():
     d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
+    _add_hand(d)
     d.set_defaults(func=_cmd_demo)
 
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")

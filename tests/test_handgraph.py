@@ -1,3 +1,4 @@
+import importlib.util
 import math
 
 import numpy as np
@@ -564,3 +565,16 @@ def test_storyboard_draws_the_hand(tmp_path):
     with pytest.raises(ir.InvalidInputError, match="records no hand"):
         plot_hand_storyboard(P, ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
             ir.switching_graph(P, 15))))
+
+
+def test_cli_demo_with_a_hand(capsys, tmp_path):
+    hand = tmp_path / "hand.json"
+    hand.write_text('{"format": "icr-regrasp-hand/1", "kind": "planar", "pose": [0, 0, 0], '
+                    '"bases": [[0, -80], [80, 50], [-80, 50]], '
+                    '"links": [[60, 50], [60, 50], [60, 50]], "min_separation": 5}')
+    code, out, err = _cli(capsys, "demo", "--shape", "builtin:star-40", "--half-angle", "15",
+                          "--hand", hand, "--out-dir", tmp_path)
+    assert code == 0, err
+    assert "independent check: OK" in out and "with the hand" in out
+    if importlib.util.find_spec("matplotlib") is not None:
+        assert (tmp_path / "star-40-hand-storyboard.png").exists()

@@ -45,7 +45,7 @@ from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
 from ..plan import Plan
 
-__all__ = ["plan_with_hand", "parse_fingers"]
+__all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
 
 
 def parse_fingers(x, what, *, named_only=False):
@@ -442,3 +442,37 @@ def _align(sg, node, k0, p0, k1, p1):
     path = path[keep]
     path = path - L * np.floor(path[0] / L)
     return {"kind": "align", "fingers": [int(x) for x in S.pair], "path": path.tolist()}
+
+
+def example_hand_query(sg, *, min_switches=2):
+    """A start and a goal of a hand's graph that need at least ``min_switches`` switches.
+
+    The two ends of a longest shortest route (breadth first) of the graph,
+    each at the centre of its node's largest piece, as ``({f: u, g: w}, {f: u, g: w})``;
+    ``None`` if no route has that many switches.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15, hand=ir.Hand({1: [(0.0, 400.0)]}))
+    >>> s, g = example_hand_query(sg)
+    >>> plan_with_hand(sg, s, g).num_switches >= 2
+    True
+    """
+    if sg.num_nodes == 0:
+        return None
+    dist = dijkstra(_adjacency(sg, None), directed=False, unweighted=True)
+    dist[~np.isfinite(dist)] = -1
+    a, b = (int(x) for x in np.unravel_index(np.argmax(dist), dist.shape))
+    if dist[a, b] < min_switches:
+        return None
+    out = []
+    for v in (a, b):
+        S = sg.space_of(v)
+        ks = np.asarray(sg.graph.nodes[v]["pieces"])
+        k = int(ks[np.argmax(S.grasps.areas[ks])])
+        c = _piece_graph(sg, S)["centre"][k]
+        out.append({S.pair[0]: float(np.mod(c[0], sg.perimeter)),
+                    S.pair[1]: float(np.mod(c[1], sg.perimeter))})
+    return out[0], out[1]
+
