@@ -578,3 +578,33 @@ def test_cli_demo_with_a_hand(capsys, tmp_path):
     assert "independent check: OK" in out and "with the hand" in out
     if importlib.util.find_spec("matplotlib") is not None:
         assert (tmp_path / "star-40-hand-storyboard.png").exists()
+
+
+def test_weight_with_a_hand():
+    P = ir.load_shape("builtin:star-40")
+    L = P.perimeter
+    hand = Hand({1: [(0.0, 0.7 * L)]}, min_separation=0.02 * L)
+    sg = ir.switching_graph(P, 15, hand=hand)
+    rng = np.random.default_rng(2)
+    seen = 0
+    for (sp, s), (gp, g) in _queries(sg, rng, 30):
+        start, goal = {sp[0]: s[0], sp[1]: s[1]}, (g[0], g[1])
+        try:
+            p1 = ir.plan_regrasp(sg, start, goal)
+        except ir.NoRegraspSequence:
+            continue
+        # unit weights: the same count; forbidding switches that keep finger 3
+        pw = ir.plan_regrasp(sg, start, goal, weight=lambda a, b, d: 1.0)
+        assert pw.num_switches == p1.num_switches and pw.stats["cost"] == p1.num_switches
+        try:
+            p3 = ir.plan_regrasp(sg, start, goal, weight=lambda a, b, d: None if d["keep"] == 3
+                                 else 1.0)
+        except ir.NoRegraspSequence as err:
+            assert "weight forbids" in str(err)
+            continue
+        assert all(st["keep"] != 3 for st in p3.steps if st["kind"] == "switch")
+        assert p3.num_switches >= p1.num_switches and ir.check_plan(P, 15, p3).ok
+        seen += 1
+    assert seen >= 3
+    with pytest.raises(ir.InvalidInputError, match="must be finite and >= 0"):
+        ir.plan_regrasp(sg, start, goal, weight=lambda a, b, d: -1.0)
