@@ -608,3 +608,21 @@ def test_weight_with_a_hand():
     assert seen >= 3
     with pytest.raises(ir.InvalidInputError, match="must be finite and >= 0"):
         ir.plan_regrasp(sg, start, goal, weight=lambda a, b, d: -1.0)
+
+
+@pytest.mark.parametrize("name", ["star-40", "blob-60", "gear-48"])
+def test_locate_is_force_closure_and_reach_and_separation(name):
+    """Membership in G_fg equals the direct test on random grasps (some at vertices)."""
+    P = ir.load_shape(f"builtin:{name}")
+    L = P.perimeter
+    rng = np.random.default_rng(1)
+    reach, d = _random_hand(rng, L)
+    sg = ir.switching_graph(P, 15, hand=Hand(reach, min_separation=d))
+    U, W = rng.uniform(0, L, 100000), rng.uniform(0, L, 100000)
+    U[:2000] = rng.choice(P.cumulative[:-1], 2000)
+    fc = ir.is_force_closure(P, U, W, 15)
+    diff = np.mod(np.abs(U - W), L)
+    sep = np.minimum(diff, L - diff) >= d
+    for f, g in PAIRS:
+        truth = fc & in_arcs(reach[f], L, U) & in_arcs(reach[g], L, W) & sep
+        np.testing.assert_array_equal(sg.spaces[(f, g)].grasps.locate(U, W) >= 0, truth)
