@@ -78,7 +78,8 @@ class PairGraspSet(GraspSet):
     Attributes
     ----------
     pair : tuple of int
-        ``(f, g)``.
+        ``(f, g)``: the pair it was clipped for (pairs of a graph whose reach
+        rectangles are the same share one clipped set).
     base : GraspSet
         The unconstrained pieces.
     source : ndarray of int
@@ -219,12 +220,16 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
            rect[:, 3] < cellk[:, 3], band, band]
     loc = [(np.where(on, a, 0.0), np.where(on, b, 0.0), np.where(on, c, L))
            for on, (a, b, c) in zip(act, loc)]
-    for a_s, a_r, c in loc:
-        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly), np.stack([a_s, a_r], 1)) + c[:, None]
-        valid = np.arange(_MAXV)[None, :] < cnt[:, None]
-        cuts = np.any(valid & (val < 0), axis=1) & (cnt >= 3)
+    for on, (a_s, a_r, c) in zip(act, loc):
+        rows = np.flatnonzero(on & (cnt >= 3))          # only active rows can cut
+        if not len(rows):
+            continue
+        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows]),
+                        np.stack([a_s[rows], a_r[rows]], 1)) + c[rows, None]
+        valid = np.arange(_MAXV)[None, :] < cnt[rows, None]
+        cuts = np.any(valid & (val < 0), axis=1)
         if cuts.any():
-            sub = np.flatnonzero(cuts)
+            sub = rows[cuts]
             p2, c2 = _clip(poly[sub], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
             poly[sub], cnt[sub] = p2, c2
             changed[sub] = True
@@ -722,9 +727,13 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
     eps = G.tolerance.length(L)
     spaces, off = {}, 0
     graph = nx.Graph()
+    shared = {}   # pairs with the same reach rectangles share their pieces and nodes
     for pair in PAIRS:
-        PG = pair_grasp_set(G, hand, *pair)
-        N = PairNodeSet(PG)
+        key = hand.pair_boxes(*pair).tobytes()
+        if key not in shared:
+            PG = pair_grasp_set(G, hand, *pair)
+            shared[key] = (PG, PairNodeSet(PG))
+        PG, N = shared[key]
         S = spaces[pair] = PairSpace(pair, PG, N, off)
         areas, ua, wa = N.areas, N.u_arcs, N.w_arcs
         for v in range(N.num_nodes):
