@@ -8,8 +8,8 @@ piece of ``G`` is clipped, exactly and for all pieces at once, by the rectangles
 ``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear cases of the
 separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``, which
 together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
-union of convex pieces: a :class:`PairGraspSet` (a :class:`GraspSet`), whose
-nodes come from the same portal rule (:class:`PairNodeSet`).  A node of the
+union of convex pieces: a :class:`~icr_regrasp.handpieces.PairGraspSet`, whose
+nodes come from the same portal rule (:mod:`icr_regrasp.handpieces`).  A node of the
 labelled graph is a pair and a connected set of ``G_fg``.
 
 A switch keeps ``f`` at ``c``, releases ``g`` at ``x`` and places ``h`` at ``y``:
@@ -33,27 +33,23 @@ import time
 
 import networkx as nx
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ._torus import merge_on_circle
 from .errors import InternalError, InvalidInputError
-from .grasps import MAX_EDGES, GraspSet, _dedupe, _perimeters, _shoelace, grasp_set
+from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
-from .nodes import NodeSet, _side_intervals
+from .handpieces import PairNodeSet, PairSpace, pair_grasp_set
 from .polygon import Polygon
 from .shapeio import load_shape
 from .switching import sweep_overlaps
 from .switching import switching_graph as _free_switching_graph
 
-__all__ = ["PAIRS", "HandSwitchingGraph", "PairGraspSet", "PairNodeSet", "PairSpace",
-           "hand_switching_graph", "kept_axes", "pair_grasp_set", "switch_intervals",
+__all__ = ["PAIRS", "HandSwitchingGraph", "hand_switching_graph", "kept_axes", "switch_intervals",
            "switching_graph"]
 
 PAIRS = ((1, 2), (1, 3), (2, 3))
 """The finger pairs ``(f, g)``, ``f < g``: in ``G_fg`` u is f's position and w is g's."""
 
-_MAXV = 16   # a piece (<= 8 vertices) clipped by 4 box lines and 2 band lines
 _CHUNK = 4000   # piece pairs examined at once by the exact switch intervals
 
 
@@ -67,293 +63,6 @@ def kept_axes(f):
     """
     out = tuple((p, p.index(f)) for p in PAIRS if f in p)
     return out
-
-
-# ------------------------------------------------------------------ pieces
-class PairGraspSet(GraspSet):
-    """The pieces of ``G_fg``: pieces of ``G`` clipped by ``R_f × R_g`` and the band.
-
-    Besides the attributes of :class:`GraspSet`:
-
-    Attributes
-    ----------
-    pair : tuple of int
-        ``(f, g)``: the pair it was clipped for (pairs of a graph whose reach
-        rectangles are the same share one clipped set).
-    base : GraspSet
-        The unconstrained pieces.
-    source : ndarray of int
-        The piece of ``base`` each clipped piece comes from (sorted).
-    extra : ndarray, shape (P, 6, 3)
-        The hand's rows ``a u + b w + c ≥ 0`` (the reach rectangle, then the
-        separation case; rows ``(0, 0, L)`` where there is none).  The
-        ``halfplanes`` are the force-closure rows of the source piece.
-    """
-
-    def __init__(self, base, pair, source, local, counts, whole, extra):
-        super().__init__(base.polygon, base.alpha, base.tolerance, base.cells[source],
-                         base.kinds[source], local, counts, base.halfplanes[source], whole,
-                         half_angle_deg=base.half_angle_deg)
-        self.pair = tuple(pair)
-        self.base = base
-        self.source = source
-        self.extra = extra
-
-    def locate(self, u, w) -> np.ndarray:
-        """Index of the clipped piece holding each grasp, or -1 (vectorised).
-
-        Strictly force closure (as :meth:`GraspSet.locate`) and inside the
-        reach rectangle and the separation case of the piece (closed, to the
-        length tolerance).
-        """
-        P = self.polygon
-        L = P.perimeter
-        u = np.asarray(u, dtype=float)
-        w = np.asarray(w, dtype=float)
-        u, w = np.broadcast_arrays(u, w)
-        shape = u.shape
-        u, w = u.ravel(), w.ravel()
-        out = np.full(u.shape, -1, dtype=np.int64)
-        if self.num_pieces == 0:
-            return out.reshape(shape)
-        k0 = self.base.locate(u, w)
-        eps = self.tolerance.length(L)
-        lo = np.searchsorted(self.source, k0, side="left")
-        hi = np.searchsorted(self.source, k0, side="right")
-        top = int(np.max(hi - lo)) if len(lo) else 0
-        org = self.base.origins[np.maximum(k0, 0)]
-        uu = np.mod(u, L)
-        ww = np.mod(w, L)
-        uu = uu + L * np.round((org[:, 0] - uu) / L)
-        ww = ww + L * np.round((org[:, 1] - ww) / L)
-        for off in range(top):
-            k = lo + off
-            ok = (k0 >= 0) & (k < hi) & (out < 0)
-            kk = np.where(ok, k, 0)
-            E = self.extra[kk]
-            g = E[:, :, 0] * uu[:, None] + E[:, :, 1] * ww[:, None] + E[:, :, 2]
-            hit = ok & np.all(g >= -eps, axis=1)
-            out[hit] = kk[hit]
-        return out.reshape(shape)
-
-
-def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
-    """Clip every piece of ``G`` by ``R_f × R_g`` and the separation band (vectorised).
-
-    Examples
-    --------
-    >>> from icr_regrasp.shapeio import load_shape
-    >>> P = load_shape("builtin:rectangle")
-    >>> G = grasp_set(P, 10)
-    >>> pair_grasp_set(G, Hand.free(perimeter=P.perimeter), 1, 2).num_pieces == G.num_pieces
-    True
-    >>> h = Hand({1: [(0.0, 1.0)]}, perimeter=P.perimeter)
-    >>> pair_grasp_set(G, h, 1, 2).num_pieces    # finger 1 only on the left half of the bottom
-    1
-    """
-    P = G.polygon
-    L = P.perimeter
-    eps = G.tolerance.length(L)
-    d = hand.min_separation
-    cum = P.cumulative
-    boxes = hand.pair_boxes(f, g)
-    n_p = G.num_pieces
-    empty = PairGraspSet(G, (f, g), np.zeros(0, np.int64), np.zeros((0, _MAXV, 2)),
-                         np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 6, 3)))
-    if n_p == 0 or not len(boxes):
-        return empty
-    i, j = G.cells[:, 0], G.cells[:, 1]
-    cell = np.stack([cum[i], cum[i + 1], cum[j], cum[j + 1]], axis=1)
-    # (piece, box) candidates: the reach rectangle meets the cell in positive area
-    ks, bs = [], []
-    step = max(1, (1 << 22) // max(1, len(boxes)))
-    for k0 in range(0, n_p, step):
-        c = cell[k0:k0 + step, None, :]
-        b = boxes[None, :, :]
-        ulo, uhi = np.maximum(c[..., 0], b[..., 0]), np.minimum(c[..., 1], b[..., 1])
-        wlo, whi = np.maximum(c[..., 2], b[..., 2]), np.minimum(c[..., 3], b[..., 3])
-        kk, bb = np.nonzero((uhi - ulo > eps) & (whi - wlo > eps))
-        ks.append(kk + k0)
-        bs.append(bb)
-    ks, bs = np.concatenate(ks), np.concatenate(bs)
-    rect = np.stack([np.maximum(cell[ks, 0], boxes[bs, 0]), np.minimum(cell[ks, 1], boxes[bs, 1]),
-                     np.maximum(cell[ks, 2], boxes[bs, 2]), np.minimum(cell[ks, 3], boxes[bs, 3])],
-                    axis=1)
-    cases = [-1] if d == 0 else [0, 1]
-    rows_k, rows_rect, rows_case = [], [], []
-    for case in cases:
-        if case < 0:
-            keep = np.ones(len(ks), bool)
-        else:
-            lo_d, hi_d = rect[:, 0] - rect[:, 3], rect[:, 1] - rect[:, 2]   # range of u - w
-            if case == 1:
-                lo_d, hi_d = -hi_d, -lo_d
-            keep = (hi_d >= d) & (lo_d <= L - d)
-        rows_k.append(ks[keep])
-        rows_rect.append(rect[keep])
-        rows_case.append(np.full(int(keep.sum()), case))
-    ks = np.concatenate(rows_k)
-    rect = np.concatenate(rows_rect)
-    case = np.concatenate(rows_case)
-    order = np.lexsort((case, rect[:, 2], rect[:, 0], ks))
-    ks, rect, case = ks[order], rect[order], case[order]
-    m = len(ks)
-    if m == 0:
-        return empty
-    org = G.origins[ks]
-    poly = np.full((m, _MAXV, 2), np.nan)
-    poly[:, :G.local.shape[1]] = G.local[ks]
-    cnt = G.counts[ks].copy()
-    changed = np.zeros(m, bool)
-    # the rows in local coordinates (s, r) = (u, w) - origin: a_s s + a_r r + c >= 0
-    du = org[:, 0] - org[:, 1]
-    zeros, ones = np.zeros(m), np.ones(m)
-    loc = [(ones, zeros, -(rect[:, 0] - org[:, 0])), (-ones, zeros, rect[:, 1] - org[:, 0]),
-           (zeros, ones, -(rect[:, 2] - org[:, 1])), (zeros, -ones, rect[:, 3] - org[:, 1])]
-    sgn = np.where(case == 1, -1.0, 1.0)
-    band = case >= 0
-    loc += [(sgn, -sgn, np.where(band, sgn * du - d, L)), (-sgn, sgn, np.where(band, L - d - sgn * du, L))]
-    # a rectangle side on its cell's side cuts nothing (and cum[i + 1] - cum[i] may differ
-    # from the edge length in the last bit): only sides inside the cell are rows
-    cellk = cell[ks]
-    act = [rect[:, 0] > cellk[:, 0], rect[:, 1] < cellk[:, 1], rect[:, 2] > cellk[:, 2],
-           rect[:, 3] < cellk[:, 3], band, band]
-    loc = [(np.where(on, a, 0.0), np.where(on, b, 0.0), np.where(on, c, L))
-           for on, (a, b, c) in zip(act, loc)]
-    for on, (a_s, a_r, c) in zip(act, loc):
-        rows = np.flatnonzero(on & (cnt >= 3))          # only active rows can cut
-        if not len(rows):
-            continue
-        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows]),
-                        np.stack([a_s[rows], a_r[rows]], 1)) + c[rows, None]
-        valid = np.arange(_MAXV)[None, :] < cnt[rows, None]
-        cuts = np.any(valid & (val < 0), axis=1)
-        if cuts.any():
-            sub = rows[cuts]
-            p2, c2 = _clip(poly[sub], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
-            poly[sub], cnt[sub] = p2, c2
-            changed[sub] = True
-    ok = cnt >= 3
-    cl = np.flatnonzero(changed & ok)
-    if len(cl):
-        pc, cc = _dedupe(poly[cl], cnt[cl], eps)
-        poly[cl], cnt[cl] = pc, cc
-        area = _shoelace(pc, cc)
-        per = _perimeters(pc, cc)
-        ok[cl] = (cc >= 3) & (2 * area > eps * np.maximum(per, eps))
-    sel = np.flatnonzero(ok)
-    # global rows of the hand: reach rectangle, separation case
-    ex = np.zeros((m, 6, 3))
-    ex[:, 0] = np.stack([ones, zeros, -rect[:, 0]], 1)
-    ex[:, 1] = np.stack([-ones, zeros, rect[:, 1]], 1)
-    ex[:, 2] = np.stack([zeros, ones, -rect[:, 2]], 1)
-    ex[:, 3] = np.stack([zeros, -ones, rect[:, 3]], 1)
-    ex[:, 4] = np.where(band[:, None], np.stack([sgn, -sgn, np.full(m, -d)], 1), [0.0, 0.0, L])
-    ex[:, 5] = np.where(band[:, None], np.stack([-sgn, sgn, np.full(m, L - d)], 1), [0.0, 0.0, L])
-    whole = G.whole[ks] & ~changed
-    return PairGraspSet(G, (f, g), ks[sel], poly[sel], cnt[sel], whole[sel], ex[sel])
-
-
-def _clip(poly, cnt, a, c):
-    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
-    B, M, _ = poly.shape
-    k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
-    f = np.einsum("bmk,bk->bm", np.nan_to_num(poly), a) + c[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    fn = np.take_along_axis(f, nxt, axis=1)
-    pn = np.take_along_axis(poly, nxt[..., None], axis=1)
-    inside = valid & (f >= 0)
-    cross = valid & (((f > 0) & (fn < 0)) | ((f < 0) & (fn > 0)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(cross, f / (f - fn), 0.0)
-    ipt = poly + t[..., None] * (pn - poly)
-    emit = inside.astype(np.int64) + cross
-    if np.any(emit.sum(axis=1) > M):  # pragma: no cover - convexity bounds the count
-        raise InternalError("a clipped piece has more vertices than its padding")
-    start = np.cumsum(emit, axis=1) - emit
-    out = np.full((B, M, 2), np.nan)
-    b = np.broadcast_to(np.arange(B)[:, None], (B, M))
-    out[b[inside], start[inside]] = poly[inside]
-    pos = start + inside
-    out[b[cross], pos[cross]] = ipt[cross]
-    return out, emit.sum(axis=1)
-
-
-# ------------------------------------------------------------------- nodes
-class PairNodeSet(NodeSet):
-    """The nodes of ``G_fg``: the portal rule of :class:`NodeSet`, any number of pieces a cell."""
-
-    def __init__(self, grasps: PairGraspSet):
-        self.grasps = grasps
-        P = grasps.num_pieces
-        self.portals = _portals_any(grasps)
-        a = self.portals[:, 0].astype(np.int64)
-        b = self.portals[:, 1].astype(np.int64)
-        adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
-        ncomp, labels = connected_components(adj, directed=False)
-        first = np.full(ncomp, P, dtype=np.int64)
-        np.minimum.at(first, labels, np.arange(P))
-        rank = np.empty(ncomp, dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(ncomp)
-        self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
-        self.num_nodes = int(ncomp) if P else 0
-        self._adj = adj
-
-
-def _portals_any(G) -> np.ndarray:
-    """:func:`icr_regrasp.nodes._portals` for cells holding any number of pieces."""
-    right, left, top, bottom, P = _side_intervals(G)
-    if P == 0:
-        return np.zeros((0, 6))
-    n = G.polygon.n
-    cum = G.polygon.cumulative
-    keys = G.cells[:, 0] * n + G.cells[:, 1]
-    eps = G.tolerance.length(G.polygon.perimeter)
-    ukeys, mult = np.unique(keys, return_counts=True)
-    top_mult = int(mult.max())
-    rows = []
-    for axis, (mine, theirs) in enumerate(((right, left), (top, bottom))):
-        has = np.flatnonzero(~np.isnan(mine[0]))
-        i, j = G.cells[has, 0], G.cells[has, 1]
-        nk = ((i + 1) % n) * n + j if axis == 0 else i * n + (j + 1) % n
-        lo = np.searchsorted(keys, nk, side="left")
-        hi = np.searchsorted(keys, nk, side="right")
-        for off in range(top_mult):
-            q = lo + off
-            ok = q < hi
-            a, q = has[ok], q[ok]
-            good_side = ~np.isnan(theirs[0][q])
-            a, q = a[good_side], q[good_side]
-            olo = np.maximum(mine[0][a], theirs[0][q])
-            ohi = np.minimum(mine[1][a], theirs[1][q])
-            good = ohi - olo > eps
-            a, q, olo, ohi = a[good], q[good], olo[good], ohi[good]
-            if axis == 0:
-                line, base = cum[G.cells[a, 0] + 1], cum[G.cells[a, 1]]
-            else:
-                line, base = cum[G.cells[a, 1] + 1], cum[G.cells[a, 0]]
-            rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
-    return np.concatenate(rows) if rows else np.zeros((0, 6))
-
-
-class PairSpace:
-    """One finger pair's grasp space: pieces, nodes, and its first global node id."""
-
-    def __init__(self, pair, grasps, nodes, offset):
-        self.pair = tuple(pair)
-        self.grasps = grasps
-        self.nodes = nodes
-        self.offset = int(offset)
-
-    @property
-    def num_nodes(self) -> int:
-        return self.nodes.num_nodes
-
-    def nodes_at(self, u, w) -> np.ndarray:
-        """Global node ids holding grasps ``(u, w)`` of this pair, -1 where none."""
-        k = self.grasps.locate(u, w)
-        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)] + self.offset, -1)
 
 
 # ------------------------------------------------------------------- edges

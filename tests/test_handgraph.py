@@ -7,7 +7,8 @@ from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
 from icr_regrasp.hand import Hand
-from icr_regrasp.handgraph import PAIRS, kept_axes, pair_grasp_set
+from icr_regrasp.handgraph import PAIRS, kept_axes
+from icr_regrasp.handpieces import pair_grasp_set
 from icr_regrasp.planning.handplan import plan_with_hand
 
 
