@@ -71,16 +71,18 @@ def test_free_hand_reproduces_the_graph_once_per_pair(name, alpha, hand):
 
 
 @pytest.mark.parametrize("objective", ["fewest", "robust"])
-def test_free_hand_plans_are_todays_exactly(objective):
+@pytest.mark.parametrize("hand", ["free", "full"])
+def test_free_hand_plans_are_todays_exactly(objective, hand):
     P = ir.load_shape("builtin:star-40")
     sg0 = ir.switching_graph(P, 15)
-    sg = ir.switching_graph(P, 15, hand=Hand.free())
+    h = Hand.free() if hand == "free" else Hand({f: [(0.0, P.perimeter)] for f in (1, 2, 3)})
+    sg = ir.switching_graph(P, 15, hand=h)
     s, g = ir.example_query(sg0)
     p0 = ir.plan_regrasp(sg0, s, g, objective=objective)
     for start in (s, {1: s[0], 2: s[1]}):
         p = ir.plan_regrasp(sg, start, g, objective=objective)
         assert p.steps == p0.steps and p.robustness == p0.robustness
-        assert p.hand == Hand.free().bind(P).to_dict()
+        assert p.hand == h.bind(P).to_dict()
         assert ir.check_plan(P, 15, p).ok
 
 
