@@ -28,7 +28,14 @@ from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
 from .planning.handplan import example_hand_query
-from .plot import animate_plan, plot_grasp_space, plot_hand, plot_hand_storyboard, plot_storyboard
+from .plot import (
+    animate_plan,
+    plot_grasp_space,
+    plot_hand,
+    plot_hand_storyboard,
+    plot_pair_space,
+    plot_storyboard,
+)
 from .report import (
     MARGIN_FIELDS,
     format_hand,
@@ -181,8 +188,12 @@ def _cmd_graph(args):
         sg.to_graphml(args.graphml)
         print(f"wrote {args.graphml}")
     if getattr(args, "plot", None):
-        _no_hand(args, "--plot")
-        _save_figure(plot_grasp_space(sg), args.plot)
+        if getattr(args, "hand", None) is None:
+            _save_figure(plot_grasp_space(sg), args.plot)
+        else:   # one picture per finger pair: FILE-12.png, FILE-13.png, FILE-23.png
+            root, ext = os.path.splitext(args.plot)
+            for f, g in sg.spaces:
+                _save_figure(plot_pair_space(sg, (f, g)), f"{root}-{f}{g}{ext or '.png'}")
     return EXIT_OK
 
 
@@ -402,7 +413,8 @@ def _parser():
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
     _add_max_edges(g)
     _add_hand(g)
-    g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node)")
+    g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node); with "
+                   "--hand one picture per finger pair, FILE-12.png ...")
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")

@@ -629,3 +629,21 @@ def test_locate_is_force_closure_and_reach_and_separation(name):
     for f, g in PAIRS:
         truth = fc & in_arcs(reach[f], L, U) & in_arcs(reach[g], L, W) & sep
         np.testing.assert_array_equal(sg.spaces[(f, g)].grasps.locate(U, W) >= 0, truth)
+
+
+def test_cli_graph_plot_with_a_hand_draws_each_pair(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    hand = tmp_path / "hand.json"
+    hand.write_text(HAND_JSON)
+    code, out, err = _cli(capsys, "graph", "builtin:star-40", "--hand", hand, "--plot",
+                          tmp_path / "gs.png")
+    assert code == 0, err
+    for pair in ("12", "13", "23"):
+        assert (tmp_path / f"gs-{pair}.png").exists()
+    from icr_regrasp.plot import plot_pair_space
+    sg = ir.switching_graph("builtin:star-40", 15, hand=Hand.from_file(hand, "builtin:star-40"))
+    fig = plot_pair_space(sg, (1, 3))
+    pieces = [c for c in fig.axes[0].collections if c.get_gid() == "pieces"][0]
+    assert len(pieces.get_paths()) == sg.spaces[(1, 3)].grasps.num_pieces
+    with pytest.raises(ir.InvalidInputError, match="pair must be one of"):
+        plot_pair_space(sg, (3, 1))

@@ -23,9 +23,9 @@ Examples
 
 from ._base import FINGER_COLORS, use_pyplot
 from .figures import plot_grasp, plot_grasp_space, plot_grasps, plot_projections, plot_switching_graph
-from .hand import draw_hand, plot_hand, plot_hand_storyboard
+from .hand import draw_hand, plot_hand, plot_hand_storyboard, plot_pair_space
 from .plans import animate_plan, plan_frames, plot_storyboard
 
 __all__ = ["FINGER_COLORS", "use_pyplot", "plot_grasp", "plot_grasps", "plot_grasp_space",
            "plot_projections", "plot_switching_graph", "plot_storyboard", "animate_plan", "plan_frames",
-           "draw_hand", "plot_hand", "plot_hand_storyboard"]
+           "draw_hand", "plot_hand", "plot_hand_storyboard", "plot_pair_space"]

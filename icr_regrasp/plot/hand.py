@@ -7,9 +7,10 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..hand import Hand
 from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
+from .figures import _piece_verts, plot_grasp_space
 from .plans import _plan_dict, _states, plot_storyboard
 
-__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard"]
+__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard", "plot_pair_space"]
 
 
 def _to_object(hand, pts):
@@ -126,3 +127,45 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
     for k, ax in enumerate(fig.axes[:len(d["steps"])]):
         draw_hand(ax, polygon, hand, states[k + 1])
     return fig
+
+
+class _PairView:
+    """One pair space seen as a graph by :func:`plot_grasp_space` (grasps, nodes, polygon)."""
+
+    def __init__(self, sg, pair):
+        S = sg.spaces[pair]
+        self.grasps, self.nodes, self.polygon = S.grasps, S.nodes, sg.polygon
+
+
+def plot_pair_space(sg, pair, *, grasp=None, ax=None, title=None):
+    """The grasp space ``G_fg`` of one finger pair of a hand's graph.
+
+    The pieces kept for the pair are coloured by node (``gid="pieces"``);
+    what the hand removes from the free grasp set (unreachable for either
+    finger, or the fingers too close) is shaded grey and hatched
+    (``gid="removed"``, the free pieces drawn underneath).
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10, hand=ir.Hand({1: [(0.0, 1.0)]}))
+    >>> fig = plot_pair_space(sg, (1, 2))
+    >>> sorted(c.get_gid() for c in fig.axes[0].collections if c.get_gid() in ("pieces", "removed"))
+    ['pieces', 'removed']
+    """
+    from matplotlib.collections import PolyCollection
+
+    f, g = (int(x) for x in pair)
+    if (f, g) not in sg.spaces:
+        raise InvalidInputError(f"pair must be one of {sorted(sg.spaces)}, got {pair!r}")
+    view = _PairView(sg, (f, g))
+    fig = plot_grasp_space(view, grasp=grasp, ax=ax, title=title or (
+        f"{sg.polygon.name}: fingers {f} (u) and {g} (w), {view.nodes.num_nodes} nodes"))
+    a = fig.axes[0] if ax is None else ax
+    base = PolyCollection(_piece_verts(sg.grasps), facecolors="0.88", edgecolors="0.7",
+                          hatch="////", linewidths=0.3, gid="removed", zorder=1.5)
+    a.add_collection(base)
+    a.set_xlabel(f"u: finger {f} (arc length)")
+    a.set_ylabel(f"w: finger {g} (arc length)")
+    return fig
+
