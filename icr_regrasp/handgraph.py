@@ -490,12 +490,12 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
     return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
 
 
-def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
-                    max_edges=MAX_EDGES, hand=None):
+def switching_graph(polygon, half_angle_deg=None, *, hand=None, **options):
     """The switching graph; with ``hand`` the labelled graph of that hand.
 
     ``hand=None`` is :func:`icr_regrasp.switching.switching_graph` unchanged
-    (a :class:`~icr_regrasp.switching.SwitchingGraph`); a
+    (a :class:`~icr_regrasp.switching.SwitchingGraph`; ``options`` are its
+    keywords: ``mu``, ``tolerance``, ``max_edges``, ...); a
     :class:`~icr_regrasp.hand.Hand` gives a :class:`HandSwitchingGraph`
     (:func:`hand_switching_graph`), where ``Hand.free()`` has every node of
     the unconstrained graph once per finger pair.
@@ -509,8 +509,10 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
     6
     """
     if hand is None:
-        return _free_switching_graph(polygon, half_angle_deg, mu=mu, tolerance=tolerance,
-                                     max_edges=max_edges)
-    return hand_switching_graph(polygon, half_angle_deg, hand=hand, mu=mu, tolerance=tolerance,
-                                max_edges=max_edges)
+        return _free_switching_graph(polygon, half_angle_deg, **options)
+    extra = sorted(set(options) - {"mu", "tolerance", "max_edges"})
+    if extra:
+        raise InvalidInputError(f"with a hand, switching_graph takes mu, tolerance and max_edges; "
+                                f"not {extra}")
+    return hand_switching_graph(polygon, half_angle_deg, hand=hand, **options)
 
