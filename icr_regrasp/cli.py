@@ -27,12 +27,23 @@ from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanF
 from .experiments import sweep
 from .explore import add_parser as add_explore_parser
 from .grasps import MAX_EDGES, MAX_WORK, check_work, half_angle
+from .hand import Hand
+from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, plan_regrasp
-from .plot import animate_plan, plot_grasp_space, plot_storyboard
+from .planning.handplan import example_hand_query
+from .plot import (
+    animate_plan,
+    plot_grasp_space,
+    plot_hand,
+    plot_hand_storyboard,
+    plot_pair_space,
+    plot_storyboard,
+)
 from .report import (
     MARGIN_FIELDS,
+    format_hand,
     format_margins,
     format_table,
     format_tables,
@@ -263,6 +274,34 @@ def _pair(text):
     return (_float(parts[0]), _float(parts[1]))
 
 
+def _fingers(text):
+    """``U,W`` (a pair) or ``F:U,G:W`` (two named fingers, for a hand)."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected U,W or F:U,G:W, got {text!r}")
+    if all(":" not in q for q in parts):
+        return (_float(parts[0]), _float(parts[1]))
+    out = {}
+    for q in parts:
+        f, _, x = q.partition(":")
+        if f.strip() not in ("1", "2", "3") or not x:
+            raise argparse.ArgumentTypeError(f"expected F:U with a finger 1, 2 or 3, got {q!r}")
+        out[int(f)] = _float(x)
+    if len(out) != 2:
+        raise argparse.ArgumentTypeError(f"two different fingers needed, got {text!r}")
+    return out
+
+
+def _add_hand(p):
+    p.add_argument("--hand", metavar="HAND.json",
+                   help="plan for this hand (icr-regrasp-hand/1): finger reach, separation")
+
+
+def _hand(args, poly):
+    path = getattr(args, "hand", None)
+    return None if path is None else Hand.from_file(path, poly)
+
+
 def _add_max_edges(p):
     p.add_argument("--max-edges", type=_max_edges, default=MAX_EDGES, metavar="N",
                    help=f"refuse polygons with more than N edges (default {MAX_EDGES})")
@@ -287,7 +326,15 @@ def _graph(args):
     max_edges = getattr(args, "max_edges", MAX_EDGES)
     if max_edges is not None and poly.n <= max_edges:
         check_work(poly, args.half_angle, getattr(args, "max_work", MAX_WORK))
+    hand = _hand(args, poly)
+    if hand is not None:
+        return hand_switching_graph(poly, args.half_angle, hand=hand, max_edges=max_edges)
     return switching_graph(poly, args.half_angle, max_edges=max_edges)
+
+
+def _no_hand(args, what):
+    if getattr(args, "hand", None) is not None:
+        raise InvalidInputError(f"{what} is not available with --hand yet")
 
 
 # ------------------------------------------------------------ commands
@@ -301,10 +348,17 @@ def _cmd_graph(args):
             json.dump(sg.to_dict(timings=not args.no_timings), fh, indent=1)
         wrote.append(args.json)
     if args.graphml:
+        _no_hand(args, "--graphml")
         sg.to_graphml(args.graphml)
         wrote.append(args.graphml)
     if getattr(args, "plot", None):
-        wrote.append(_save_figure(plot_grasp_space(sg), args.plot, say=False))
+        if getattr(args, "hand", None) is None:
+            wrote.append(_save_figure(plot_grasp_space(sg), args.plot, say=False))
+        else:   # one picture per finger pair: FILE-12.png, FILE-13.png, FILE-23.png
+            root, ext = os.path.splitext(args.plot)
+            for f, g in sg.spaces:
+                wrote.append(_save_figure(plot_pair_space(sg, (f, g)),
+                                          f"{root}-{f}{g}{ext or '.png'}", say=False))
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
     for path in wrote:
         print(f"wrote {path}")
@@ -331,10 +385,36 @@ def _cmd_demo(args):
     poly = load_shape(shape, max_edges=MAX_EDGES)
     check_work(poly, args.half_angle, MAX_WORK)
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
+    hand = _hand(args, poly)
+    if hand is not None:
+        return _demo_hand(args, poly, hand)
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
     plan = _demo_plan(sg)
     _demo_pictures(sg, getattr(args, "out_dir", None) or ".", plan)
+    return EXIT_OK
+
+
+def _demo_hand(args, poly, hand):
+    """The demo with a hand: its arcs, the labelled graph, a plan, the check, the storyboard."""
+    print(format_hand(hand))
+    sg = hand_switching_graph(poly, args.half_angle, hand=hand)
+    print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°, with the hand"))
+    query = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
+    if query is None:
+        print("no two grasps of this hand are joined by a switch: no demo plan")
+        return EXIT_OK
+    start, goal = query
+    print("\nregrasp from " + ", ".join(f"finger {f} at {x:.6g}" for f, x in start.items())
+          + " to " + ", ".join(f"finger {f} at {x:.6g}" for f, x in goal.items()))
+    plan = plan_regrasp(sg, start, goal)
+    print(plan.describe(poly))
+    print(f"independent check: {check_plan(poly, sg.half_angle_deg, plan)}")
+    if importlib.util.find_spec("matplotlib") is None:
+        print("(pictures skipped: pip install 'icr_regrasp[plot]' for the storyboard)")
+        return EXIT_OK
+    path = os.path.join(getattr(args, "out_dir", None) or ".", f"{poly.name}-hand-storyboard.png")
+    _save_figure(plot_hand_storyboard(poly, plan), path)
     return EXIT_OK
 
 
@@ -357,18 +437,29 @@ def _cmd_plan(args):
         _need_matplotlib()
         _check_figure_path(args.plot)
     sg = _graph(args)
-    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
+    start, goal = args.start, args.goal
+    if getattr(args, "hand", None) is None:   # named fingers need a hand, except 1 and 2
+        for what, x in (("--start", start), ("--goal", goal)):
+            if isinstance(x, dict) and (what == "--goal" or set(x) != {1, 2}):
+                raise InvalidInputError(f"{what} names fingers {sorted(x)}: without --hand the "
+                                        "start is fingers 1 and 2 (U,W) and the goal is U,W")
+        start = tuple(start.values()) if isinstance(start, dict) else start
+    plan = plan_regrasp(sg, start, goal, objective=args.objective)
     wrote = []   # files first: a closed stdout never loses them
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             fh.write(plan.to_json())
         wrote.append(args.json)
     if getattr(args, "plot", None):
-        story = _save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False)
-        root, ext = os.path.splitext(story)
-        wrote.append(story)
-        wrote.append(_save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext}",
-                                  say=False))
+        if plan.hand is not None:
+            wrote.append(_save_figure(plot_hand_storyboard(sg.polygon, plan), args.plot,
+                                      say=False))
+        else:
+            story = _save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False)
+            root, ext = os.path.splitext(story)
+            wrote.append(story)
+            wrote.append(_save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext}",
+                                      say=False))
     print(plan.describe(sg.polygon))
     for path in wrote:
         print(f"wrote {path}")
@@ -380,8 +471,21 @@ def _read_plan_text(path):
     return read_text_file(path, "plan file", error=PlanFormatError)
 
 
+def _cmd_hand(args):
+    poly = _load(args)
+    hand = Hand.from_file(args.hand_file, poly)
+    print(format_hand(hand, title=f"{poly.name}: hand ({hand.kind}) from {args.hand_file}, "
+                                  f"perimeter {poly.perimeter:.6g}, minimum separation "
+                                  f"{hand.min_separation:.6g}"))
+    if args.plot:
+        _need_matplotlib()
+        _save_figure(plot_hand(poly, hand), args.plot)
+    return EXIT_OK
+
+
 def _cmd_check(args):
-    report = check_plan(_load(args), args.half_angle, _read_plan_text(args.plan))
+    poly = _load(args)
+    report = check_plan(poly, args.half_angle, _read_plan_text(args.plan), hand=_hand(args, poly))
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS
 
@@ -458,6 +562,7 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 
 def _cmd_margins(args):
+    _no_hand(args, "margins")
     sg = _graph(args)
     t0 = time.perf_counter()
     res = switch_margins(sg, method=args.method, solver=args.solver)
@@ -524,7 +629,9 @@ def _parser():
     g.add_argument("--no-timings", action="store_true",
                    help="leave the build times out of --json (byte-identical between runs)")
     g.add_argument("--graphml", metavar="FILE", help="write the graph as GraphML")
-    g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node)")
+    _add_hand(g)
+    g.add_argument("--plot", metavar="FILE.png", help="draw the grasp space (pieces by node); with "
+                   "--hand one picture per finger pair, FILE-12.png ...")
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
@@ -539,26 +646,39 @@ def _parser():
     d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
+    _add_hand(d)
     d.set_defaults(func=_cmd_demo)
 
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
-    pl.add_argument("--start", type=_pair, required=True, metavar="U,W",
-                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free)")
-    pl.add_argument("--goal", type=_pair, required=True, metavar="U,W",
-                    help="goal grasp (either finger on either position)")
+    pl.add_argument("--start", type=_fingers, required=True, metavar="U,W",
+                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free); "
+                         "with --hand also F:U,G:W (fingers F and G)")
+    pl.add_argument("--goal", type=_fingers, required=True, metavar="U,W",
+                    help="goal grasp (either finger on either position); with --hand also "
+                         "F:U,G:W")
+    _add_hand(pl)
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
-    pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
+    pl.add_argument("--json", metavar="FILE",
+                    help="write the plan (icr-regrasp-plan/1, /2 with a hand)")
     pl.add_argument("--plot", metavar="FILE.png",
-                    help="draw the plan: its storyboard in FILE.png and the plan over the grasp "
-                         "space in FILE-grasp-space.png")
+                    help="draw the plan: its storyboard in FILE.png and (without a hand) the plan "
+                         "over the grasp space in FILE-grasp-space.png")
     pl.set_defaults(func=_cmd_plan)
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
-    ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
+    ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
     _add_shape(ck)
+    ck.add_argument("--hand", metavar="HAND.json",
+                    help="also check reach and separation for this hand (default: the plan's own)")
     ck.set_defaults(func=_cmd_check)
+
+    hd = sub.add_parser("hand", help="each finger's reachable arcs for a hand file")
+    hd.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    hd.add_argument("hand_file", metavar="HAND.json", help="hand file (icr-regrasp-hand/1)")
+    hd.add_argument("--plot", metavar="FILE.png", help="draw the object with the reachable arcs")
+    hd.set_defaults(func=_cmd_hand)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
@@ -583,6 +703,7 @@ def _parser():
     mg.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
                     help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
+    _add_hand(mg)
     mg.set_defaults(func=_cmd_margins)
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")

@@ -1,0 +1,521 @@
+"""Hand-aware grasp sets and switching graph: fingers labelled, reach and separation exact.
+
+With a :class:`~icr_regrasp.hand.Hand` the fingers are no longer
+interchangeable.  For each pair of fingers ``f < g`` (``u`` = f's position,
+``w`` = g's) the grasp space is
+``G_fg = {(u, w) ∈ G : u ∈ R_f, w ∈ R_g, |u − w|_circ ≥ d}``.  Every convex
+piece of ``G`` is clipped, exactly and for all pieces at once, by the rectangles
+``R_f × R_g`` (:meth:`Hand.pair_boxes`) and by the two linear cases of the
+separation band (``d ≤ u − w ≤ L − d`` and ``d ≤ w − u ≤ L − d``, which
+together are ``|u − w|_circ ≥ d`` on ``[0, L]²``), so ``G_fg`` is again a
+union of convex pieces: a :class:`~icr_regrasp.handpieces.PairGraspSet`, whose
+nodes come from the same portal rule (:mod:`icr_regrasp.handpieces`).  A node of the
+labelled graph is a pair and a connected set of ``G_fg``.
+
+A switch keeps ``f`` at ``c``, releases ``g`` at ``x`` and places ``h`` at ``y``:
+``(c, x)`` in a node of ``{f, g}``, ``(c, y)`` in a node of ``{f, h}``, and
+``|x − y|_circ ≥ d``.  For two convex pieces ``A`` and ``B`` the cross-sections
+``[x_lo(c), x_hi(c)]`` and ``[y_lo(c), y_hi(c)]`` have concave upper and convex
+lower ends, piecewise linear with breaks at the pieces' vertices.  A separated
+choice with ``d ≤ x − y ≤ L − d`` exists at ``c`` iff ``x_hi − y_lo ≥ d`` and
+``x_lo − y_hi ≤ L − d``: two concave conditions, so the feasible ``c`` form one
+interval, found exactly from the values at the break points (linear in
+between; the other case likewise).  An edge exists iff, for some pair of
+pieces, that interval is longer than the length tolerance (with the conditions
+held by the tolerance margin, so that the witness switch is strictly inside
+both pieces).  With ``d = 0`` the separation is void and the edges are the
+projection overlaps of the unconstrained graph, found by the same sweep.
+"""
+
+from __future__ import annotations
+
+import time
+
+import networkx as nx
+import numpy as np
+
+from ._torus import merge_on_circle
+from .errors import InternalError, InvalidInputError
+from .grasps import MAX_EDGES, grasp_set
+from .hand import FINGERS, Hand
+from .handpieces import PairNodeSet, PairSpace, pair_grasp_set
+from .polygon import Polygon
+from .shapeio import load_shape
+from .switching import sweep_overlaps
+from .switching import switching_graph as _free_switching_graph
+
+__all__ = ["PAIRS", "HandSwitchingGraph", "hand_switching_graph", "kept_axes", "switch_intervals",
+           "switching_graph"]
+
+PAIRS = ((1, 2), (1, 3), (2, 3))
+"""The finger pairs ``(f, g)``, ``f < g``: in ``G_fg`` u is f's position and w is g's."""
+
+_CHUNK = 4000   # piece pairs examined at once by the exact switch intervals
+
+
+def kept_axes(f):
+    """The two pairs holding finger ``f`` and f's axis (0 = u, 1 = w) in each.
+
+    Examples
+    --------
+    >>> kept_axes(2)
+    (((1, 2), 1), ((2, 3), 0))
+    """
+    out = tuple((p, p.index(f)) for p in PAIRS if f in p)
+    return out
+
+
+# ------------------------------------------------------------------- edges
+def _cross(V, cnt, axis, c):
+    """Cross-sections ``[lo, hi]`` of padded convex polygons ``V`` (K, M, 2) at ``coord[axis] = c``.
+
+    ``c`` has shape (K, T); returns ``(lo, hi)`` of shape (K, T) (NaN where the line misses).
+    """
+    K, M, _ = V.shape
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    W = np.take_along_axis(V, nxt[..., None], axis=1)
+    xa, xb = V[:, None, :, axis], W[:, None, :, axis]
+    ya, yb = V[:, None, :, 1 - axis], W[:, None, :, 1 - axis]
+    cc = c[:, :, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (cc - xa) / (xb - xa)
+        ok = valid[:, None, :] & (xb != xa) & (t >= 0) & (t <= 1)
+        y = ya + np.clip(t, 0, 1) * (yb - ya)
+        on_v = valid[:, None, :] & (xa == cc)
+    lo = np.minimum(np.where(ok, y, np.inf).min(-1), np.where(on_v, ya, np.inf).min(-1))
+    hi = np.maximum(np.where(ok, y, -np.inf).max(-1), np.where(on_v, ya, -np.inf).max(-1))
+    bad = ~np.isfinite(lo)
+    lo[bad], hi[bad] = np.nan, np.nan
+    return lo, hi
+
+
+def _superlevel(cs, vals, m0):
+    """``[lo, hi]`` where a concave piecewise-linear function (values at sorted ``cs``) is >= m0."""
+    pos = vals >= m0
+    anyp = pos.any(axis=1)
+    T = cs.shape[1]
+    k1 = np.argmax(pos, axis=1)
+    k2 = T - 1 - np.argmax(pos[:, ::-1], axis=1)
+    r = np.arange(len(cs))
+
+    def cross(ka, kb):
+        ca, cb, va, vb = cs[r, ka], cs[r, kb], vals[r, ka], vals[r, kb]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(vb != va, (m0 - va) / (vb - va), 0.0)
+        return ca + np.clip(t, 0, 1) * (cb - ca)
+
+    lo = np.where(k1 > 0, cross(np.maximum(k1 - 1, 0), k1), cs[r, 0])
+    hi = np.where(k2 < T - 1, cross(k2, np.minimum(k2 + 1, T - 1)), cs[r, T - 1])
+    lo = np.where(anyp, lo, np.nan)
+    hi = np.where(anyp, hi, np.nan)
+    return lo, hi
+
+
+def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK, witness=True):
+    """For piece pairs ``(A[k], B[k])``: the ``c`` interval of separated switches and a witness.
+
+    ``A`` are pieces of ``GA`` with the kept finger on axis ``axA``, ``B`` of
+    ``GB`` on ``axB``.  Returns ``(lo, hi, witness)``: the longest of the two
+    separation cases' intervals of ``c`` (NaN where empty or not longer than
+    the tolerance) and, per pair, ``(c, x, y)`` at its middle with ``x``
+    strictly inside ``A``'s cross-section, ``y`` inside ``B``'s and
+    ``d ≤ |x − y|_circ``.
+
+    Pairs whose released and placed ranges (the pieces' bounding boxes) are
+    at least ``d`` apart everywhere need no cross-sections: their interval is
+    the whole overlap of the kept finger's ranges.  Pairs whose ranges are
+    never ``d`` apart have none.  Only the others are computed from the
+    break points (:func:`_exact_intervals`).  ``witness=False`` leaves the
+    witnesses of the first kind NaN (they cost a cross-section each).
+    """
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    K = len(A)
+    lo, hi = np.full(K, np.nan), np.full(K, np.nan)
+    wit = np.full((K, 3), np.nan)
+    if K == 0:
+        return lo, hi, wit
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    # the range of x - y over the boxes, and the circular distances it takes
+    a = ba[:, 1 - axA] - bb[:, 3 - axB]
+    b = ba[:, 3 - axA] - bb[:, 1 - axB]
+
+    def circ(x):
+        r = np.mod(np.abs(x), L)
+        return np.minimum(r, L - r)
+
+    has_zero = np.floor(b / L) >= np.ceil(a / L)                 # some kL in [a, b]
+    has_half = np.floor(b / L - 0.5) >= np.ceil(a / L - 0.5)     # some kL + L/2 in [a, b]
+    cmin = np.where(has_zero, 0.0, np.minimum(circ(a), circ(b)))
+    cmax = np.where(has_half, L / 2, np.maximum(circ(a), circ(b)))
+    trivial = (cmin >= d + eps) | (d == 0)
+    trivial &= c_hi - c_lo > eps
+    mixed = ~trivial & (cmax >= d + eps) & (c_hi - c_lo > eps)
+    t = np.flatnonzero(trivial)
+    if len(t):
+        lo[t], hi[t] = c_lo[t], c_hi[t]
+    if len(t) and witness:
+        c = 0.5 * (c_lo[t] + c_hi[t])
+        x0, x1 = _cross(GA.vertices[A[t]], GA.counts[A[t]], axA, c[:, None])
+        y0, y1 = _cross(GB.vertices[B[t]], GB.counts[B[t]], axB, c[:, None])
+        wit[t] = np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+    m = np.flatnonzero(mixed)
+    if len(m):
+        lo[m], hi[m], wit[m] = _exact_intervals(GA, A[m], axA, GB, B[m], axB, d, chunk=chunk)
+    return lo, hi, wit
+
+
+def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
+    """:func:`switch_intervals` from the break points (concave piecewise-linear conditions)."""
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    K = len(A)
+    out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
+    wit = np.full((K, 3), np.nan)
+    for k0 in range(0, K, chunk):
+        a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
+        ca, cb = GA.counts[a], GB.counts[b]
+        M = int(max(ca.max(), cb.max()))
+        VA, VB = GA.vertices[a][:, :M], GB.vertices[b][:, :M]
+        ba, bb = GA.bounds[a], GB.bounds[b]
+        c_lo = np.maximum(ba[:, axA], bb[:, axB])
+        c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+        brk = np.concatenate([VA[:, :, axA], VB[:, :, axB], c_lo[:, None], c_hi[:, None]], axis=1)
+        brk = np.where(np.isnan(brk), c_hi[:, None], brk)
+        brk = np.sort(np.clip(brk, c_lo[:, None], c_hi[:, None]), axis=1)
+        xlo, xhi = _cross(VA, ca, axA, brk)
+        ylo, yhi = _cross(VB, cb, axB, brk)
+        best_lo = np.full(len(a), np.nan)
+        best_hi = np.full(len(a), np.nan)
+        best_case = np.zeros(len(a), np.int64)
+        for case in (0, 1):
+            if case == 0:
+                g1, g2 = xhi - ylo - d, (L - d) - (xlo - yhi)
+            else:
+                g1, g2 = yhi - xlo - d, (L - d) - (ylo - xhi)
+            g1 = np.nan_to_num(g1, nan=-np.inf)
+            g2 = np.nan_to_num(g2, nan=-np.inf)
+            l1, h1 = _superlevel(brk, g1, eps)
+            l2, h2 = _superlevel(brk, g2, eps)
+            lo, hi = np.fmax(l1, l2), np.fmin(h1, h2)
+            lo = np.where(np.isnan(l1) | np.isnan(l2), np.nan, lo)
+            better = (hi - lo > np.nan_to_num(best_hi - best_lo, nan=-np.inf))
+            better &= ~np.isnan(lo)
+            best_lo = np.where(better, lo, best_lo)
+            best_hi = np.where(better, hi, best_hi)
+            best_case = np.where(better, case, best_case)
+        good = best_hi - best_lo > eps
+        best_lo[~good] = np.nan
+        best_hi[~good] = np.nan
+        sl = slice(k0, k0 + len(a))
+        out_lo[sl], out_hi[sl] = best_lo, best_hi
+        g = np.flatnonzero(good)
+        if len(g):
+            c = 0.5 * (best_lo[g] + best_hi[g])
+            x0, x1 = _cross(VA[g], ca[g], axA, c[:, None])
+            y0, y1 = _cross(VB[g], cb[g], axB, c[:, None])
+            x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
+            sg = np.where(best_case[g] == 0, 1.0, -1.0)
+            # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
+            dlo = np.where(sg > 0, x0 - y1, y0 - x1)
+            dhi = np.where(sg > 0, x1 - y0, y1 - x0)
+            delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
+            # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
+            xl = np.maximum(x0, y0 + sg * delta)
+            xh = np.minimum(x1, y1 + sg * delta)
+            x = 0.5 * (xl + xh)
+            wit[k0 + g] = np.stack([c, x, x - sg * delta], axis=1)
+    return out_lo, out_hi, wit
+
+
+def _candidate_pairs(SA, axA, SB, axB, eps):
+    """Piece pairs of two pair spaces whose kept-finger ranges overlap in positive length."""
+    GA, GB = SA.grasps, SB.grasps
+    ea, eb = GA.cells[:, axA], GB.cells[:, axB]
+    ob = np.argsort(eb, kind="stable")
+    lo = np.searchsorted(eb[ob], ea, side="left")
+    hi = np.searchsorted(eb[ob], ea, side="right")
+    cnt = hi - lo
+    A = np.repeat(np.arange(len(ea)), cnt)
+    start = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) if len(cnt) else np.zeros(0, int)
+    B = ob[np.arange(len(A)) + start] if len(A) else np.zeros(0, np.int64)
+    ba, bb = GA.bounds, GB.bounds
+    ov = np.minimum(ba[A, 2 + axA], bb[B, 2 + axB]) - np.maximum(ba[A, axA], bb[B, axB])
+    keep = ov > eps
+    return A[keep], B[keep]
+
+
+# ------------------------------------------------------------------- graph
+class HandSwitchingGraph:
+    """The labelled switching graph of a polygon for a hand.
+
+    Build it with :func:`switching_graph` (``hand=``) or :func:`hand_switching_graph`.
+
+    Attributes
+    ----------
+    polygon : Polygon
+    hand : Hand
+        Bound to the polygon.
+    grasps : GraspSet
+        The unconstrained pieces of ``G``.
+    spaces : dict
+        ``{(f, g): PairSpace}`` for the pairs of :data:`PAIRS`.
+    graph : networkx.Graph
+        Nodes ``0 … m-1`` (the pairs' nodes in the order of :data:`PAIRS`) with
+        ``pair`` (``[f, g]``), ``fingers`` (same), ``local`` (the node's id in
+        its pair space), ``area``, ``u_arcs``, ``w_arcs``, ``pieces``; edges with
+        ``keep`` (the kept finger), ``fingers`` (``{node: [f, g]}``: the pair
+        of each end), ``overlap`` (the arcs of the kept finger's position
+        where a separated switch exists) and, when decided from pieces,
+        ``witness`` (``[c, x, y]``: kept, the lower node's other finger,
+        the higher node's other finger).
+    timings : dict
+        ``{"nodes": seconds, "edges": seconds}``.
+    """
+
+    #: the keys of the declared cache and what each holds
+    CACHE_KEYS = {
+        "witnesses": "planning: one exact switch (c, x, y) and its pieces per labelled edge",
+        "align": "planning: per pair space, piece centres and the piece graph",
+    }
+
+    def __init__(self, polygon, hand, grasps, spaces, graph, timings):
+        self.polygon = polygon
+        self.hand = hand
+        self.grasps = grasps
+        self.spaces = spaces
+        self.graph = graph
+        self.timings = timings
+        self._cache = {}
+
+    def cache(self, key: str) -> dict:
+        """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`)."""
+        if key not in self.CACHE_KEYS:
+            raise InternalError(f"undeclared cache key {key!r}; declared: {sorted(self.CACHE_KEYS)}")
+        return self._cache.setdefault(key, {})
+
+    def clear_cache(self, key=None) -> None:
+        """Empty the cache (every key, or only ``key``)."""
+        if key is None:
+            self._cache.clear()
+        else:
+            self.cache(key).clear()
+
+    @property
+    def perimeter(self) -> float:
+        return self.polygon.perimeter
+
+    @property
+    def half_angle_deg(self) -> float:
+        return self.grasps.half_angle_deg
+
+    @property
+    def num_nodes(self) -> int:
+        return self.graph.number_of_nodes()
+
+    @property
+    def num_edges(self) -> int:
+        return self.graph.number_of_edges()
+
+    @property
+    def components(self) -> list:
+        """Connected components, as sorted lists of nodes."""
+        if "_components" not in self._cache:
+            self._cache["_components"] = sorted(
+                (sorted(c) for c in nx.connected_components(self.graph)), key=lambda c: c[0])
+        return self._cache["_components"]
+
+    @property
+    def num_components(self) -> int:
+        return len(self.components)
+
+    def component_of(self, node: int) -> int:
+        """Index (into :attr:`components`) of the component holding ``node``."""
+        if "_component_of" not in self._cache:
+            self._cache["_component_of"] = {v: k for k, c in enumerate(self.components) for v in c}
+        return self._cache["_component_of"][node]
+
+    def free_graph(self):
+        """The unconstrained :class:`~icr_regrasp.switching.SwitchingGraph` of the same object
+        (built on first use and kept; a free hand's queries are answered on it).
+        """
+        if "_free" not in self._cache:
+            self._cache["_free"] = _free_switching_graph(
+                self.polygon, self.half_angle_deg, tolerance=self.grasps.tolerance, max_edges=None)
+        return self._cache["_free"]
+
+    def space_of(self, node: int) -> PairSpace:
+        """The pair space holding a global node id."""
+        return self.spaces[tuple(self.graph.nodes[node]["pair"])]
+
+    def node_at(self, pair, u, w):
+        """The node of ``pair`` holding grasp ``(u, w)`` (u: the lower finger's position), or None.
+
+        Examples
+        --------
+        >>> sg = switching_graph("builtin:rectangle", 10, hand=Hand.free())
+        >>> sg.node_at((1, 3), 1.0, 4.0), sg.node_at((2, 3), 1.0, 4.5)
+        (4, None)
+        """
+        f, g = _check_pair(pair)
+        v = int(self.spaces[(f, g)].nodes_at(float(u), float(w)))
+        return None if v < 0 else v
+
+    def table_row(self) -> dict:
+        """The Table I row of the labelled graph (see :meth:`SwitchingGraph.table_row`)."""
+        return {"shape": self.polygon.name, "n": self.polygon.n,
+                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
+                "num_edges": self.num_edges, "num_components": self.num_components,
+                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
+
+    def to_dict(self, *, timings=True) -> dict:
+        """A JSON-ready description of the labelled graph (``timings=False``: without the times)."""
+        g = self.graph
+        out = {
+            "format": "icr-regrasp-graph/1",
+            "shape": self.polygon.name,
+            "perimeter": self.perimeter,
+            "half_angle_deg": self.half_angle_deg,
+            "hand": self.hand.to_dict(),
+            "num_vertices": self.polygon.n,
+            "num_pieces": {f"{f}{h}": s.grasps.num_pieces for (f, h), s in self.spaces.items()},
+            "num_nodes": self.num_nodes,
+            "num_edges": self.num_edges,
+            "num_components": self.num_components,
+            "time_nodes": self.timings["nodes"],
+            "time_edges": self.timings["edges"],
+            "nodes": [{"id": v, "pair": d["pair"], "area": d["area"], "u_arcs": d["u_arcs"],
+                       "w_arcs": d["w_arcs"], "num_pieces": len(d["pieces"]),
+                       "component": self.component_of(v)} for v, d in g.nodes(data=True)],
+            "edges": [{"a": a, "b": b, "keep": d["keep"], "pair_a": d["fingers"][a],
+                       "pair_b": d["fingers"][b], "overlap": d["overlap"]}
+                      for a, b, d in g.edges(data=True)],
+        }
+        if not timings:
+            del out["time_nodes"], out["time_edges"]
+        return out
+
+    def __repr__(self) -> str:
+        return (f"HandSwitchingGraph({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
+                f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components}, "
+                f"{self.hand!r})")
+
+
+def _check_pair(pair):
+    try:
+        f, g = (int(x) for x in pair)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"a finger pair is two fingers (f, g), got {pair!r}") from err
+    if f not in FINGERS or g not in FINGERS or f == g:
+        raise InvalidInputError(f"a finger pair is two different fingers of 1, 2, 3, got {pair!r}")
+    return (min(f, g), max(f, g))
+
+
+def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, tolerance=None,
+                         max_edges=MAX_EDGES) -> HandSwitchingGraph:
+    """Build the labelled pieces, nodes and switching graph for ``hand``.
+
+    Parameters are those of :func:`switching_graph`; ``hand`` is bound to
+    the polygon first (:meth:`Hand.bind`).
+
+    Examples
+    --------
+    >>> sg = hand_switching_graph("builtin:rectangle", 10, hand=Hand.free())
+    >>> sg.num_nodes, sg.num_edges   # the 4 free nodes once per pair; each joins its copies
+    (12, 12)
+    """
+    if not isinstance(polygon, Polygon):
+        polygon = load_shape(polygon)
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    hand = hand.bind(polygon)
+    t0 = time.perf_counter()
+    G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance, max_edges=max_edges)
+    L = polygon.perimeter
+    eps = G.tolerance.length(L)
+    spaces, off = {}, 0
+    graph = nx.Graph()
+    shared = {}   # pairs with the same reach rectangles share their pieces and nodes
+    for pair in PAIRS:
+        key = hand.pair_boxes(*pair).tobytes()
+        if key not in shared:
+            PG = pair_grasp_set(G, hand, *pair)
+            shared[key] = (PG, PairNodeSet(PG))
+        PG, N = shared[key]
+        S = spaces[pair] = PairSpace(pair, PG, N, off)
+        areas, ua, wa = N.areas, N.u_arcs, N.w_arcs
+        for v in range(N.num_nodes):
+            graph.add_node(off + v, pair=list(pair), fingers=list(pair), local=v,
+                           area=float(areas[v]), u_arcs=[list(a) for a in ua[v]],
+                           w_arcs=[list(a) for a in wa[v]], pieces=N.node_pieces[v].tolist())
+        off += S.num_nodes
+    t1 = time.perf_counter()
+    d = hand.min_separation
+    for f in FINGERS:
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = spaces[p1], spaces[p2]
+        if d == 0:
+            arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
+            arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
+            m1 = len(arcs1)
+            for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
+                if a < m1 <= b:
+                    ga, gb = S1.offset + a, S2.offset + (b - m1)
+                    graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
+                                   overlap=[list(x) for x in arcs])
+            continue
+        A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
+        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d, witness=False)
+        good = np.flatnonzero(~np.isnan(lo))
+        na = S1.nodes.piece_node[A[good]] + S1.offset
+        nb = S2.nodes.piece_node[B[good]] + S2.offset
+        key = na.astype(np.int64) * off + nb
+        order = np.lexsort((-(hi[good] - lo[good]), key))   # by node pair, longest first
+        good, key = good[order], key[order]
+        heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, int)
+        best = good[heads]
+        miss = best[np.isnan(wit[best, 0])]
+        if len(miss):
+            wit[miss] = switch_intervals(S1.grasps, A[miss], ax1, S2.grasps, B[miss], ax2, d)[2]
+        ends = np.r_[heads[1:], len(good)]
+        for h0, h1, k in zip(heads.tolist(), ends.tolist(), best.tolist()):
+            x, y = divmod(int(key[h0]), off)
+            ks = good[h0:h1]
+            arcs = merge_on_circle(list(zip(lo[ks].tolist(), hi[ks].tolist())), L, eps)
+            graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
+                           overlap=[list(a) for a in arcs], witness=wit[k].tolist(),
+                           witness_pieces=[int(A[k]), int(B[k])])
+    t2 = time.perf_counter()
+    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
+
+
+def switching_graph(polygon, half_angle_deg=None, *, hand=None, **options):
+    """The switching graph; with ``hand`` the labelled graph of that hand.
+
+    ``hand=None`` is :func:`icr_regrasp.switching.switching_graph` unchanged
+    (a :class:`~icr_regrasp.switching.SwitchingGraph`; ``options`` are its
+    keywords: ``mu``, ``tolerance``, ``max_edges``, ...); a
+    :class:`~icr_regrasp.hand.Hand` gives a :class:`HandSwitchingGraph`
+    (:func:`hand_switching_graph`), where ``Hand.free()`` has every node of
+    the unconstrained graph once per finger pair.
+
+    Examples
+    --------
+    >>> switching_graph("builtin:rectangle", 10).num_nodes
+    4
+    >>> h = Hand({1: [(0.0, 1.0)]}, min_separation=0.5)
+    >>> switching_graph("builtin:rectangle", 10, hand=h).num_nodes
+    6
+    """
+    if hand is None:
+        return _free_switching_graph(polygon, half_angle_deg, **options)
+    extra = sorted(set(options) - {"mu", "tolerance", "max_edges"})
+    if extra:
+        raise InvalidInputError(f"with a hand, switching_graph takes mu, tolerance and max_edges; "
+                                f"not {extra}")
+    return hand_switching_graph(polygon, half_angle_deg, hand=hand, **options)
+
