@@ -327,7 +327,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
 
     out = []
     rows = max(1, _CHUNK // n)
-    for r0 in range(0, n, rows):
+    for chunk, r0 in enumerate(range(0, n, rows)):
         sl = slice(r0, min(n, r0 + rows))
         # pre-filter: the angle between n_i and -n_j is at most 2α (widened by
         # tolerance.angle_slack so that rounding never drops a pair; clipping decides)
@@ -362,66 +362,79 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             # a constraint that fails at all four corners empties the cell;
             # one that fails at some corner cuts it
             if sign > 0:
-                cand = np.flatnonzero(~np.any(gmax <= 0, axis=1))
+                cand = np.flatnonzero(~_any4(gmax <= 0))
                 cutting = gmin[cand] < 0
             else:
-                cand = np.flatnonzero(~np.any(gmin >= 0, axis=1))
+                cand = np.flatnonzero(~_any4(gmin >= 0))
                 cutting = gmax[cand] > 0
             if len(cand) == 0:
                 continue
-            a_s, a_r, k0 = sign * A_s[cand], sign * A_r[cand], sign * K[cand]
-            poly = np.full((len(cand), _MAXV, 2), np.nan)
-            poly[:, 0] = 0.0
-            poly[:, 1, 0], poly[:, 1, 1] = li[cand], 0.0
-            poly[:, 2, 0], poly[:, 2, 1] = li[cand], lj[cand]
-            poly[:, 3, 0], poly[:, 3, 1] = 0.0, lj[cand]
-            cnt = np.full(len(cand), 4)
-            clipped = np.zeros(len(cand), bool)
-            for m in range(4):
-                cuts = cutting[:, m] & (cnt >= 3)
-                if cuts.any():
-                    sub = np.flatnonzero(cuts)
-                    p2, c2 = _clip(poly[sub], cnt[sub],
-                                   np.stack([a_s[sub, m], a_r[sub, m]], 1), k0[sub, m])
-                    poly[sub], cnt[sub] = p2, c2
-                    clipped[sub] = True
-            # whole cells need no clean-up; only clipped polygons are de-duplicated and measured
-            ok = np.ones(len(cand), bool)
-            cl = np.flatnonzero(clipped)
-            if len(cl):
-                pc, cc = _dedupe(poly[cl], cnt[cl], eps_len)
-                poly[cl], cnt[cl] = pc, cc
-                area = _shoelace(pc, cc)
-                per = _perimeters(pc, cc)
-                ok[cl] = (cc >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
-            sel = cand[ok]
-            if len(sel) == 0:
-                continue
+            # only the cut cells are clipped (the others are their whole rectangle)
+            is_cut = _any4(cutting)
+            cut = cand[is_cut]
+            keep = np.ones(len(cand), bool)
+            poly = cnt = None
+            if len(cut):
+                ccut = cutting[is_cut]
+                a_s, a_r, k0 = sign * A_s[cut], sign * A_r[cut], sign * K[cut]
+                lc, rc = li[cut], lj[cut]
+                poly = np.full((len(cut), _MAXV, 2), np.nan)
+                poly[:, 0] = 0.0
+                poly[:, 1, 0], poly[:, 1, 1] = lc, 0.0
+                poly[:, 2, 0], poly[:, 2, 1] = lc, rc
+                poly[:, 3, 0], poly[:, 3, 1] = 0.0, rc
+                cnt = np.full(len(cut), 4)
+                for m in range(4):
+                    cuts = ccut[:, m] & (cnt >= 3)
+                    if cuts.any():
+                        sub = np.flatnonzero(cuts)
+                        p2, c2 = _clip(poly[sub], cnt[sub],
+                                       np.stack([a_s[sub, m], a_r[sub, m]], 1), k0[sub, m])
+                        poly[sub], cnt[sub] = p2, c2
+                # clipped polygons are de-duplicated and measured; thin ones are dropped
+                poly, cnt = _dedupe(poly, cnt, eps_len)
+                area = _shoelace(poly, cnt)
+                per = _perimeters(poly, cnt)
+                good = (cnt >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
+                keep[is_cut] = good
+                poly, cnt = poly[good], cnt[good]
+            sel = cand[keep]
             # half-planes in global coordinates: a u + b w + c > 0
             Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
-            a_s, a_r, k0 = a_s[ok], a_r[ok], k0[ok]
-            H = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
-            out.append((ii[sel], jj[sel], np.full(len(sel), kind, np.int8), poly[ok], cnt[ok], H,
-                        ~clipped[ok]))
+            a_s, a_r, k0 = sign * A_s[sel], sign * A_r[sel], sign * K[sel]
+            hp = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
+            out.append((chunk * 2 * n * n + (sel * 2 + kind), ii[sel], jj[sel], kind,
+                        ~is_cut[keep], li[sel], lj[sel], poly, cnt, hp))
 
-    if out:
-        ci = np.concatenate([o[0] for o in out])
-        cj = np.concatenate([o[1] for o in out])
-        kd = np.concatenate([o[2] for o in out])
-        order = np.lexsort((kd, cj, ci))
-        cells = np.stack([ci, cj], axis=1)[order]
-        kinds = kd[order]
-        local = np.concatenate([o[3] for o in out])[order]
-        counts = np.concatenate([o[4] for o in out])[order]
-        H = np.concatenate([o[5] for o in out])[order]
-        whole = np.concatenate([o[6] for o in out])[order]
-    else:
-        cells = np.zeros((0, 2), np.int64)
-        kinds = np.zeros(0, np.int8)
-        local = np.zeros((0, _MAXV, 2))
-        counts = np.zeros(0, np.int64)
-        H = np.zeros((0, 4, 3))
-        whole = np.zeros(0, bool)
+    # assemble the pieces once, in (i, j, kind) order: whole cells are written as
+    # rectangles, the clipped ones and the half-planes copied
+    tot = sum(len(o[1]) for o in out)
+    cells = np.zeros((tot, 2), np.int64)
+    kinds = np.zeros(tot, np.int8)
+    local = np.full((tot, _MAXV, 2), np.nan)
+    counts = np.full(tot, 4, np.int64)
+    H = np.zeros((tot, 4, 3))
+    whole = np.zeros(tot, bool)
+    if tot:
+        # chunks ascend in i, pairs within a chunk are row-major: sort by (chunk, pair, kind)
+        rank = np.empty(tot, np.int64)
+        rank[np.argsort(np.concatenate([o[0] for o in out]), kind="stable")] = np.arange(tot)
+        pos = 0
+        for _key, ci, cj, kind, wh, lc, rc, poly, cnt, hp in out:
+            dst = rank[pos:pos + len(ci)]
+            pos += len(ci)
+            cells[dst, 0], cells[dst, 1] = ci, cj
+            kinds[dst] = kind
+            whole[dst] = wh
+            H[dst] = hp
+            dw = dst[wh]
+            local[dw, 0] = 0.0
+            local[dw, 1, 0], local[dw, 1, 1] = lc[wh], 0.0
+            local[dw, 2, 0], local[dw, 2, 1] = lc[wh], rc[wh]
+            local[dw, 3, 0], local[dw, 3, 1] = 0.0, rc[wh]
+            if poly is not None:
+                dc = dst[~wh]
+                local[dc], counts[dc] = poly, cnt
     return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole,
                     half_angle_deg=half_angle_deg)
 
@@ -519,6 +532,16 @@ def _as_float(x, what):
         raise InvalidInputError(f"{what} must be a number, got {x!r}") from err
 
 
+def _any4(mask):
+    """``mask.any(axis=1)`` of a C-contiguous (N, 4) bool array, read as one uint32 per row.
+
+    numpy's reduction along a short last axis is slow; the four bytes of a row
+    are non-zero exactly when one of them is True.
+    """
+    mask = np.ascontiguousarray(mask)
+    return mask.view(np.uint32).reshape(-1) != 0
+
+
 def _clip(poly, cnt, a, c):
     """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
     B, M, _ = poly.shape
@@ -550,7 +573,8 @@ def _dedupe(poly, cnt, eps):
     valid = k[None, :] < cnt[:, None]
     nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
     pn = np.take_along_axis(poly, nxt[..., None], axis=1)
-    close = valid & (np.abs(pn - poly).max(axis=2) <= eps) & (cnt[:, None] > 1)
+    gap = np.abs(pn - poly)
+    close = valid & (np.maximum(gap[..., 0], gap[..., 1]) <= eps) & (cnt[:, None] > 1)
     if not close.any():
         return poly, cnt
     keep = valid & ~close
