@@ -30,11 +30,30 @@ __all__ = ["main", "run"]
 
 
 def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=None,
-        erosion_sample=6, out=print):
-    """Run ``formulations`` on the edges of every (shape, angle); return the rows."""
+        erosion_sample=6, out=print, progress=False):
+    """Run ``formulations`` on the edges of every (shape, angle); return the rows.
+
+    ``progress``: a tqdm bar on stderr, one step per (shape, angle, formulation)
+    (never when stderr is not a terminal).
+    """
+    from tqdm.auto import tqdm
+
     import icr_regrasp as ir
 
     rows = []
+    bar = tqdm(total=len(shapes) * len(half_angles) * len(formulations), desc="compare",
+               unit="run", file=sys.stderr, disable=not progress or not sys.stderr.isatty(),
+               leave=False)
+    try:
+        _run(ir, shapes, half_angles, formulations, reference, sample, erosion_sample, out,
+             rows, bar)
+    finally:
+        bar.close()
+    return rows
+
+
+def _run(ir, shapes, half_angles, formulations, reference, sample, erosion_sample, out, rows,
+         bar):
     for spec in shapes:
         poly = ir.load_shape(spec)
         for alpha in half_angles:
@@ -43,6 +62,7 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
             edges = _evenly(edges, sample)
             if not edges:
                 out(f"{poly.name} at {alpha:g}°: no switching edges")
+                bar.update(len(formulations))
                 continue
             results = {}
             for f in formulations:
@@ -53,6 +73,8 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
                         results[f.name] = f.solve(sg, mine)
                 except Exception as err:  # a formulation failing is a result of the comparison
                     results[f.name] = {e: err for e in mine}
+                bar.set_postfix_str(f"{poly.name} {alpha:g}° {f.name}", refresh=False)
+                bar.update(1)
             ref = results.get(reference, {})
             L = sg.perimeter
             for f in formulations:
@@ -71,7 +93,6 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
                             row["error_rel"] = abs(r.value - rr.value) / L
                             row["disagrees"] = row["error_rel"] > max(f.tolerance_rel, 1e-9)
                     rows.append(row)
-    return rows
 
 
 def summary(rows, formulations) -> str:
@@ -166,6 +187,7 @@ def main(argv=None) -> int:
     p.add_argument("--erosion-sample", type=int, default=6,
                    help="edges per graph for the (slow) erosion bisection")
     p.add_argument("--out", default="compare-out", help="folder for compare.csv and the plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     args = p.parse_args(argv)
     from icr_regrasp.shapes import benchmark_names
 
@@ -177,7 +199,7 @@ def main(argv=None) -> int:
         return 2
     print(f"formulations: {', '.join(f.name for f in forms)}; reference {args.reference}")
     rows = run(shapes, args.half_angles, forms, reference=args.reference, sample=args.sample,
-               erosion_sample=args.erosion_sample)
+               erosion_sample=args.erosion_sample, progress=not args.no_progress)
     print(summary(rows, forms))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -24,7 +24,7 @@ from .experiments import sweep
 from .grasps import MAX_EDGES
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
-from .planning import example_query, plan_regrasp
+from .planning import ALIGNS, MARGINS, example_query, plan_regrasp
 from .plot import animate_plan, plot_grasp_space, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
@@ -178,9 +178,42 @@ def _demo_plan(sg):
     return plan
 
 
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _add_margin_options(p, *, plan=False):
+    """--method, --solver, --cache, --jobs and --no-progress (margins and robust plans)."""
+    what = "robust plans: " if plan else ""
+    p.add_argument("--method", choices=list(METHODS), default="lp",
+                   help=f"{what}exact method: block LPs (default) or the L-infinity Voronoi search")
+    p.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
+                   help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
+    p.add_argument("--cache", metavar="DIR",
+                   help="keep the margins in DIR and reuse them in later runs")
+    p.add_argument("--jobs", type=_jobs, default=1, metavar="N",
+                   help="solve the margins in N processes (default 1; same results)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on stderr (there is none when stderr is not a terminal)")
+
+
+def _margin_kwargs(args):
+    return {"method": args.method, "solver": args.solver, "cache": args.cache,
+            "jobs": args.jobs, "progress": not args.no_progress}
+
+
 def _cmd_plan(args):
     sg = _graph(args)
-    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
+    extra = {}
+    if args.objective == "robust":
+        extra = dict(_margin_kwargs(args), margins=args.margins, aligns=args.aligns)
+    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective, **extra)
     print(plan.describe(sg.polygon))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -254,7 +287,7 @@ def _demo_pictures(sg, out_dir, plan=None):
 def _cmd_margins(args):
     sg = _graph(args)
     t0 = time.perf_counter()
-    res = switch_margins(sg, method=args.method, solver=args.solver)
+    res = switch_margins(sg, **_margin_kwargs(args))
     total = time.perf_counter() - t0
     rows = margin_rows(res)
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
@@ -334,6 +367,13 @@ def _parser():
                     help="goal grasp (either finger on either position)")
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
+    pl.add_argument("--margins", choices=list(MARGINS), default="lazy",
+                    help="robust plans: exact margins of the edges the search needs (default) "
+                         "or of every edge first")
+    pl.add_argument("--aligns", choices=list(ALIGNS), default="medial",
+                    help="robust plans: align paths along the medial axis (default) or through "
+                         "piece centres and gates (faster)")
+    _add_margin_options(pl, plan=True)
     pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
     pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
     pl.set_defaults(func=_cmd_plan)
@@ -354,10 +394,7 @@ def _parser():
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
     _add_shape(mg)
-    mg.add_argument("--method", choices=list(METHODS), default="lp",
-                    help="exact method: block LPs (default) or the L-infinity Voronoi search")
-    mg.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
-                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
+    _add_margin_options(mg)
     mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
     mg.set_defaults(func=_cmd_margins)
 

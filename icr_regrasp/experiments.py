@@ -363,8 +363,8 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
 def _progress(total, show):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr, disable=not show,
-                dynamic_ncols=True)
+    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr,
+                disable=not show or not sys.stderr.isatty(), dynamic_ncols=True)
 
 
 def _describe(err, attempts):

@@ -22,6 +22,7 @@ from ..errors import InvalidInputError, check_option
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .lp import Task, solve_tasks
 from .result import AXES, SwitchResult, certify, infeasible
+from .store import CHUNK, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
 __all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
@@ -85,7 +86,8 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
     return max(out, key=lambda r: -np.inf if r.status == "infeasible" else r.value)
 
 
-def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solver_opts) -> dict:
+def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=None, jobs=1,
+                   progress=False, chunk=None, **solver_opts) -> dict:
     """Optimal switches of all (or the given) switching edges and their axes.
 
     Parameters
@@ -96,6 +98,17 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solv
     edges : iterable, optional
         Pairs ``(a, b)`` (every overlapping axis) or triples ``(a, b, axis)``;
         default all edges of ``sg.graph``.
+    cache : str or path, optional
+        A directory where the margins are kept across runs
+        (:mod:`icr_regrasp.margins.store`); only the missing ones are computed.
+    jobs : int, default 1
+        Worker processes; the margins do not depend on it.
+    progress : bool, default False
+        A progress bar on stderr (when stderr is a terminal).
+    chunk : int, optional
+        With ``cache``, ``jobs`` or ``progress``: edge-axes per solver call
+        (default :data:`icr_regrasp.margins.store.CHUNK`); giving it chunks the
+        work even without them.
 
     Returns
     -------
@@ -114,6 +127,12 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solv
     """
     check_option("method", method, METHODS)
     items = _items(sg, edges)
+    if cache is not None or jobs != 1 or progress or chunk is not None:  # see .store
+        if method == "lp" and isinstance(solver, str):
+            solver = solver.upper()
+        return stored_margins(sg, items, switch_margins, method=method, solver=solver,
+                              cache=cache, jobs=jobs, progress=progress,
+                              chunk=CHUNK if chunk is None else chunk, **solver_opts)
     if method == "voronoi":
         return voronoi_margins(sg, items)
     if not isinstance(solver, str) or not solver:

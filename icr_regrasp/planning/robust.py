@@ -11,50 +11,70 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 
 import numpy as np
 
 from .._graphs import widest_bottleneck
 from ..errors import InternalError
-from ..margins import optimal_switch, switch_margins
+from ..margins import switch_margins
 from ..voronoi import linf_voronoi
 from .routes import SwitchTable
 
-__all__ = ["robust_switches"]
+__all__ = ["robust_switches", "FIRST_BATCH"]
+
+#: exact margins solved together when the search first needs one (then twice as many)
+FIRST_BATCH = 64
 
 
-def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solver_opts):
+def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=None, jobs=1,
+                    progress=False, **solver_opts):
     """Widest path over the switching graph with exact margins, then the usable edges.
 
     Returns the switch table restricted to edges whose margin reaches the best
     bottleneck, the set of those edges (for the breadth-first layers) and stats.
+    Exact margins are computed in batches (:func:`icr_regrasp.switch_margins`),
+    ``cache``, ``jobs`` and ``progress`` are passed on to it.
     """
-    cache = sg.cache("margins")
+    mem = sg.cache("margins")
     tol = R.eps
     recs = []
     for a, b, d in sg.graph.edges(data=True):
         for ax in d["axes"]:
             recs.append((int(a), int(b), ax))
     stats = {"margins": margins}
-    before = len(cache)
+    before = len(mem)
+    bar = _bar(progress, sum(r not in mem for r in recs))
+
+    def solve(batch):
+        """Exact margins of the ``batch`` records not known yet, in one call."""
+        todo = [r for r in dict.fromkeys(batch) if r not in mem]
+        if todo:
+            res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
+                                 jobs=jobs, progress=bar if bar is not None else False,
+                                 **solver_opts)
+            for key, val in res.items():
+                mem[(int(key[0]), int(key[1]), key[2])] = val
 
     def margin(rec):
-        if rec not in cache:
-            a, b, ax = rec
-            cache[rec] = optimal_switch(sg, a, b, axis=ax, method=method, solver=solver,
-                                        **solver_opts)
-        return cache[rec]
+        if rec not in mem:
+            solve([rec])
+        return mem[rec]
 
+    try:
+        return _search(sg, R, recs, s_nodes, g_nodes, margins, mem, solve, margin, tol, stats,
+                       before)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, stats, before):
     if margins == "batch":
-        todo = [r for r in recs if r not in cache]
-        if todo:
-            res = switch_margins(sg, method=method, solver=solver,
-                                 edges=sorted({(a, b) for a, b, _ in todo}), **solver_opts)
-            for key, val in res.items():
-                cache[(int(key[0]), int(key[1]), key[2])] = val
-            # the robust align paths run on the nodes' Voronoi diagrams: build them too
-            for v in range(sg.num_nodes):
-                linf_voronoi(sg, v)
+        solve(recs)
+        # the robust align paths run on the nodes' Voronoi diagrams: build them too
+        for v in range(sg.num_nodes):
+            linf_voronoi(sg, v)
     bounds = sg.cache("margin_bounds")
     if "ub" not in bounds:
         bounds["ub"] = _margin_upper_bounds(sg, recs)
@@ -65,11 +85,13 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solve
         by_node.setdefault(rec[1], []).append((rec[0], rec))
     # widest path (max bottleneck) with lazy exact margins: an edge is weighed
     # exactly only when its upper bound reaches the top of the search's heap
-    B = widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda r: _value(margin(r)),
-                          bound=ub.__getitem__)
+    B = _bottleneck(by_node.get, s_nodes, g_nodes, recs, ub, cache, solve)
     if B is None:  # different components: let the caller raise
         return R.switch_points(), set(), stats
-    # edges usable at the bottleneck B: exact margins needed only where the bound allows
+    # edges usable at the bottleneck B: exact margins needed only where the bound
+    # allows, all solved in one batch (largest bounds first)
+    solve(sorted((r for r in recs if ub[r] >= B - tol and r not in cache),
+                 key=lambda r: -ub[r]))
     usable = []
     for rec in recs:
         if ub[rec] >= B - tol and _value(margin(rec)) >= B - tol:
@@ -90,6 +112,46 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, **solve
     R._static(full[1])                       # built once, shared by the masked copies
     table = dataclasses.replace(full[1], ok=np.array([r in use for r in recs], bool))
     return table, {(a, b) for a, b, _ in usable}, stats
+
+
+def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
+    """The widest bottleneck B, solving exact margins in batches of decreasing upper bounds.
+
+    Every edge with ``ub >= B`` is needed afterwards (the usable edges), so the
+    edges are solved in the order of their bounds: after each batch, the widest
+    path over the edges known exactly is the answer as soon as it reaches the
+    largest bound still unsolved (a path through an unsolved edge is no wider).
+    Batches grow by a quarter of what is solved (at least FIRST_BATCH), so at
+    most that many edges beyond the needed ones are solved, in few solver calls.
+    """
+    if widest_bottleneck(edges_of, s_nodes, g_nodes, ub.__getitem__) is None:
+        return None                                  # not joined at all
+    order = sorted(recs, key=lambda r: -ub[r])
+    pos = 0
+
+    def known(rec):
+        return _value(cache[rec]) if rec in cache else -math.inf
+
+    while True:
+        while pos < len(order) and order[pos] in cache:
+            pos += 1
+        theta = ub[order[pos]] if pos < len(order) else -math.inf
+        B = widest_bottleneck(edges_of, s_nodes, g_nodes, known)
+        if (B is not None and B >= theta) or pos == len(order):
+            return B
+        size = max(FIRST_BATCH, (len(order) - pos) and sum(r in cache for r in recs) // 4)
+        solve(order[pos:pos + size])
+        pos += size
+
+
+def _bar(progress, total):
+    """A tqdm bar on stderr for the margins of a query (``None``: none, or not a terminal)."""
+    if not progress or total == 0 or not sys.stderr.isatty():
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="robust query: margins", unit="edge", file=sys.stderr,
+                leave=False)
 
 
 def _value(res):

@@ -1,0 +1,241 @@
+"""Switch margins in chunks: on disk, in parallel processes, with a progress bar.
+
+:func:`stored_margins` is what :func:`icr_regrasp.switch_margins` runs when it
+is given ``cache=``, ``jobs=`` or ``progress=``.  The edges are cut into
+chunks of a fixed size (:data:`CHUNK` edge-axes, in the order given) and each
+chunk is solved by one call of the plain computation; the chunks do not
+depend on the number of processes, so the margins are the same, bit for bit,
+whatever ``jobs`` is.
+
+The disk cache holds one JSON file per key: the shape (a hash of its
+vertices and tolerance), the half-angle, the method, the solver and its
+options, and the library version.  A file is written to a temporary name and
+renamed into place (concurrent writers never leave a torn file; each merges
+what is on disk before writing); an unreadable or foreign file is ignored
+with a warning and rewritten.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+import warnings
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InvalidInputError
+from ..switching import switching_graph
+from .result import SwitchResult
+
+__all__ = ["stored_margins", "cache_key", "cache_path", "load_cached", "CHUNK", "FORMAT"]
+
+#: edge-axes solved by one call (one stacked batch of LPs)
+CHUNK = 128
+#: the format tag of a cache file
+FORMAT = "icr-regrasp-margins/1"
+
+
+def cache_key(sg, method, solver, solver_opts) -> dict:
+    """What a cached margin depends on, as a JSON-able dict.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> k = cache_key(ir.switching_graph("builtin:star-40", 15), "lp", "CLARABEL", {})
+    >>> sorted(k)
+    ['half_angle_deg', 'method', 'shape', 'solver', 'solver_opts', 'version']
+    """
+    P = sg.polygon
+    tol = sg.grasps.tolerance
+    h = hashlib.sha256(np.ascontiguousarray(P.vertices, dtype=float).tobytes())
+    h.update(repr(tol).encode())
+    return {"shape": h.hexdigest(), "half_angle_deg": repr(float(sg.half_angle_deg)),
+            "method": method, "solver": solver if method == "lp" else None,
+            "solver_opts": {str(k): repr(v) for k, v in sorted(solver_opts.items())},
+            "version": __version__}
+
+
+def cache_path(directory, key) -> str:
+    """The file of ``key`` in ``directory``."""
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+    return os.path.join(os.fspath(directory), f"margins-{digest}.json")
+
+
+def load_cached(path, key) -> dict:
+    """The results stored at ``path`` for ``key`` (``{}`` if absent; a warning if unreadable)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("key") != key:
+            raise ValueError("not a margins cache of this shape, angle, method and solver")
+        out = {}
+        for row in doc["results"]:
+            r = _from_row(row)
+            out[(r.a, r.b, r.axis)] = r
+        return out
+    except FileNotFoundError:
+        return {}
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as err:
+        warnings.warn(f"ignoring the unreadable margins cache {path}: {err}", RuntimeWarning,
+                      stacklevel=3)
+        return {}
+
+
+def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, progress=False,
+                   chunk=CHUNK, **solver_opts) -> dict:
+    """``{(a, b, axis): SwitchResult}`` for ``items``, through the cache, in chunks.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    items : list of (a, b, axis)
+    compute : callable
+        ``compute(sg, method=, solver=, edges=chunk, **solver_opts)`` → dict: the
+        plain computation (:func:`icr_regrasp.switch_margins` without these options).
+    cache : str or path, optional
+        A directory for the cache files (created if missing).
+    jobs : int, default 1
+        Worker processes (each rebuilds the graph once); ``1``: this process.
+    progress : bool or object
+        ``True``: a tqdm bar on stderr (not when stderr is not a terminal); or any
+        object with ``update(n)`` (e.g. a caller's bar).
+    chunk : int
+        Edge-axes per call.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir, tempfile
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> d = tempfile.mkdtemp()
+    >>> a = ir.switch_margins(sg, method="voronoi", cache=d)
+    >>> b = ir.switch_margins(sg, method="voronoi", cache=d)   # read back from the file
+    >>> all(a[k].value == b[k].value for k in a)
+    True
+    """
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise InvalidInputError(f"jobs must be a positive integer, got {jobs!r}")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InvalidInputError(f"chunk must be a positive integer, got {chunk!r}")
+    items = [(int(a), int(b), ax) for a, b, ax in items]
+    key = path = None
+    have = {}
+    if cache is not None:
+        try:
+            os.makedirs(os.fspath(cache), exist_ok=True)
+        except (OSError, TypeError) as err:
+            raise InvalidInputError(f"cannot use {cache!r} as a margins cache directory: "
+                                    f"{err}") from err
+        key = cache_key(sg, method, solver, solver_opts)
+        path = cache_path(cache, key)
+        have = load_cached(path, key)
+    todo = list(dict.fromkeys(it for it in items if it not in have))
+    bar, own = _bar(progress, len(todo), f"margins ({method})")
+    new = {}
+    try:
+        chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
+        for res, n in _run(sg, chunks, compute, method, solver, solver_opts, jobs):
+            new.update(res)
+            if bar is not None:
+                bar.update(n)
+    finally:
+        if own:
+            bar.close()
+    if path is not None and new:
+        _write(path, key, new)
+    have.update(new)
+    return {it: have[it] for it in items}
+
+
+# ---------------------------------------------------------------- helpers
+def _bar(progress, total, desc):
+    """``(bar, owned)``: a tqdm bar when asked for and stderr is a terminal, or the caller's."""
+    if progress is None or progress is False:
+        return None, False
+    if progress is not True:
+        return progress, False
+    if total == 0 or not sys.stderr.isatty():
+        return None, False
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="edge", file=sys.stderr, leave=False), True
+
+
+def _run(sg, chunks, compute, method, solver, opts, jobs):
+    """Yield ``(results, len(chunk))`` per chunk, in order."""
+    if jobs == 1 or len(chunks) <= 1:
+        for ch in chunks:
+            yield compute(sg, method=method, solver=solver, edges=ch, **opts), len(ch)
+        return
+    G = sg.grasps
+    init = (sg.polygon, float(sg.half_angle_deg), G.tolerance)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(jobs), len(chunks)),
+                                                initializer=_init, initargs=init) as ex:
+        futs = [ex.submit(_work, compute, method, solver, opts, ch) for ch in chunks]
+        for fut, ch in zip(futs, chunks):
+            yield fut.result(), len(ch)
+
+
+_WORKER = {}
+
+
+def _init(polygon, half_angle_deg, tolerance):  # pragma: no cover - runs in the workers
+    _WORKER["sg"] = switching_graph(polygon, half_angle_deg, tolerance=tolerance, max_edges=None)
+
+
+def _work(compute, method, solver, opts, ch):  # pragma: no cover - runs in the workers
+    return compute(_WORKER["sg"], method=method, solver=solver, edges=ch, **opts)
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else repr(x)
+
+
+def _unnum(x):
+    return float(x)
+
+
+def _to_row(r):
+    stats = {str(k): (v.item() if isinstance(v, np.generic) else v) for k, v in r.stats.items()}
+    return [int(r.a), int(r.b), r.axis, _num(r.value), _num(r.kept),
+            [_num(v) for v in r.center_a], [_num(v) for v in r.center_b], r.status, stats]
+
+
+def _from_row(row):
+    a, b, ax, value, kept, ca, cb, status, stats = row
+    if ax not in ("u", "w") or not isinstance(stats, dict):
+        raise ValueError(f"bad row {row!r}")
+    return SwitchResult(int(a), int(b), ax, _unnum(value), _unnum(kept),
+                        tuple(_unnum(v) for v in ca), tuple(_unnum(v) for v in cb),
+                        str(status), dict(stats, cached=True))
+
+
+def _write(path, key, new):
+    """Merge ``new`` into the file at ``path``: write a temporary file, then rename it."""
+    old = load_cached(path, key) if os.path.exists(path) else {}
+    old.update(new)
+    doc = {"format": FORMAT, "key": key, "results": [_to_row(r) for r in old.values()]}
+    folder = os.path.dirname(path) or "."
+    fd, tmp = tempfile.mkstemp(prefix=".margins-", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(doc, fh, default=_json_default)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, (tuple, set)):
+        return list(x)
+    return repr(x)

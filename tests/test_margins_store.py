@@ -1,0 +1,107 @@
+"""Margins on disk, in processes and in chunks (icr_regrasp.margins.store)."""
+
+import json
+import os
+
+import pytest
+
+import icr_regrasp as ir
+from icr_regrasp.margins import store
+
+
+@pytest.fixture(scope="module")
+def star():
+    return ir.switching_graph("builtin:star-40", 15)
+
+
+def _same(a, b):
+    assert list(a) == list(b)
+    for k in a:
+        ra, rb = a[k], b[k]
+        assert (ra.a, ra.b, ra.axis, ra.status) == (rb.a, rb.b, rb.axis, rb.status)
+        for x, y in ((ra.value, rb.value), (ra.kept, rb.kept), *zip(ra.center_a, rb.center_a),
+                     *zip(ra.center_b, rb.center_b)):
+            assert repr(float(x)) == repr(float(y))        # bit for bit (nan too)
+
+
+@pytest.mark.parametrize("method", ["lp", "voronoi"])
+def test_jobs_2_gives_the_margins_of_jobs_1(star, method):
+    one = ir.switch_margins(star, method=method, jobs=1, chunk=9)
+    two = ir.switch_margins(star, method=method, jobs=2, chunk=9)   # several chunks, 2 processes
+    _same(one, two)
+    plain = ir.switch_margins(star, method=method)
+    assert all(abs(one[k].value - plain[k].value) <= 1e-9 * star.perimeter
+               for k in one if one[k].status != "infeasible")
+
+
+def test_cache_round_trip(star, tmp_path):
+    first = ir.switch_margins(star, method="voronoi", cache=tmp_path)
+    files = list(tmp_path.iterdir())
+    assert len(files) == 1 and files[0].name.startswith("margins-")
+    again = ir.switch_margins(star, method="voronoi", cache=tmp_path)
+    _same(first, again)
+    assert all(r.stats.get("cached") for r in again.values())
+    # a subset is served from the file, in the order asked
+    keys = list(first)[::-3]
+    part = ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=keys)
+    assert list(part) == keys
+
+
+def test_cache_keys_separate_method_solver_and_angle(star, tmp_path):
+    edges = list(ir.switch_margins(star, method="voronoi"))[:3]
+    ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=edges)
+    ir.switch_margins(star, method="lp", cache=tmp_path, edges=edges)
+    ir.switch_margins(star, method="lp", solver="LINPROG", cache=tmp_path, edges=edges)
+    other = ir.switching_graph("builtin:star-40", 20)
+    e2 = list(ir.switch_margins(other, method="voronoi"))[:2]
+    ir.switch_margins(other, method="voronoi", cache=tmp_path, edges=e2)
+    assert len(list(tmp_path.glob("margins-*.json"))) == 4
+    k1 = store.cache_key(star, "lp", "CLARABEL", {})
+    assert k1 != store.cache_key(star, "lp", "CLARABEL", {"max_iter": 50})
+    assert k1 != store.cache_key(other, "lp", "CLARABEL", {})
+
+
+def test_writers_merge_and_leave_no_temporary_files(star, tmp_path):
+    allk = list(ir.switch_margins(star, method="voronoi"))
+    ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=allk[:5])
+    ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=allk[5:9])
+    (path,) = tmp_path.glob("margins-*.json")
+    doc = json.loads(path.read_text())
+    assert doc["format"] == store.FORMAT and len(doc["results"]) == 9
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]
+
+
+@pytest.mark.parametrize("garbage", ["{not json", '{"format": "other/1"}', "[]",
+                                     '{"format": "icr-regrasp-margins/1", "key": null}'])
+def test_corrupt_cache_file_is_ignored_with_a_warning(star, tmp_path, garbage):
+    edges = list(ir.switch_margins(star, method="voronoi"))[:4]
+    ref = ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=edges)
+    (path,) = tmp_path.glob("margins-*.json")
+    path.write_text(garbage)
+    with pytest.warns(RuntimeWarning, match="ignoring the unreadable margins cache"):
+        got = ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=edges)
+    _same(ref, got)
+    assert json.loads(path.read_text())["format"] == store.FORMAT     # rewritten
+
+
+def test_bad_options(star, tmp_path):
+    with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer, got 0"):
+        ir.switch_margins(star, jobs=0)
+    with pytest.raises(ir.InvalidInputError, match="chunk must be a positive integer"):
+        ir.switch_margins(star, progress=True, chunk=0)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ir.InvalidInputError, match="margins cache directory"):
+        ir.switch_margins(star, method="voronoi", cache=os.fspath(blocker))
+
+
+def test_progress_object_is_updated(star):
+    class Bar:
+        n = 0
+
+        def update(self, k):
+            self.n += k
+
+    bar = Bar()
+    res = ir.switch_margins(star, method="voronoi", progress=bar, chunk=7)
+    assert bar.n == len(res)
