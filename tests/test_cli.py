@@ -156,3 +156,49 @@ def test_check_unreadable_plan_file(capsys, tmp_path):
     code, _out, err = _run(capsys, "check", str(missing), "builtin:rectangle", "--half-angle", "10")
     assert code == 2
     _one_line_error(err, f"[Errno 2] No such file or directory: '{missing}'")
+
+
+# ------------------------------------------------------------ margins and robust-plan options
+@pytest.mark.parametrize("argv, message", [
+    (["margins", "builtin:star-40", "--jobs", "0"], "argument --jobs: must be at least 1, got 0"),
+    (["margins", "builtin:star-40", "--jobs", "x"], "argument --jobs: not an integer: 'x'"),
+    (["plan", "builtin:star-40", "--start", "1,2", "--goal", "3,4", "--margins", "some"],
+     "argument --margins: invalid choice: 'some' (choose from lazy, batch)"),
+])
+def test_margin_option_errors(capsys, argv, message):
+    code, _out, err = _run(capsys, *argv)
+    assert code == 2
+    assert err.startswith("icr-regrasp: error: ") and message.split("(")[0] in err
+
+
+def test_margins_jobs_and_cache(capsys, tmp_path):
+    cache = tmp_path / "cache"
+    rows = {}
+    for name, extra in [("one", ["--jobs", "1", "--cache", str(cache)]), ("two", ["--jobs", "2"]),
+                        ("cached", ["--cache", str(cache)])]:
+        csv = tmp_path / f"{name}.csv"
+        code, out, err = _run(capsys, "margins", "builtin:star-40", "--method", "voronoi",
+                              "--csv", str(csv), "--no-progress", *extra)
+        assert code == 0 and "Traceback" not in err and err == ""
+        rows[name] = [line.rsplit(",", 1)[0] for line in csv.read_text().splitlines()]
+    assert rows["one"] == rows["two"] == rows["cached"]          # seconds aside
+    assert len(list(cache.glob("margins-*.json"))) == 1
+
+
+def test_plan_robust_options(capsys, tmp_path):
+    import icr_regrasp as ir
+
+    sg = ir.switching_graph("builtin:star-40", 20)
+    s, g = ir.example_query(sg, min_switches=2)
+    base = ["plan", "builtin:star-40", "--half-angle", "20", "--start", f"{s[0]!r},{s[1]!r}",
+            "--goal", f"{g[0]!r},{g[1]!r}", "--objective", "robust", "--no-progress"]
+    robust = []
+    for extra in (["--method", "voronoi", "--margins", "batch", "--aligns", "graph"],
+                  ["--method", "voronoi", "--cache", str(tmp_path)],
+                  ["--method", "voronoi", "--cache", str(tmp_path), "--aligns", "graph"]):
+        out = tmp_path / "p.json"
+        code, _o, err = _run(capsys, *base, *extra, "--json", str(out))
+        assert code == 0 and err == ""
+        robust.append(json.loads(out.read_text())["robustness"])
+    assert robust[0] == pytest.approx(robust[1], abs=1e-9 * sg.perimeter) and robust[1] == robust[2]
+    assert list(tmp_path.glob("margins-*.json"))

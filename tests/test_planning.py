@@ -491,3 +491,32 @@ def test_weight_only_with_fewest():
     start, goal = ir.example_query(sg, min_switches=1)
     with pytest.raises(ir.InvalidInputError, match="weight= goes with objective='fewest'"):
         ir.plan_regrasp(sg, start, goal, objective="robust", weight="unit")
+
+
+def test_robust_margins_in_few_batches(graphs, monkeypatch, tmp_path):
+    """Lazy margins are solved in a few batches (largest upper bounds first), every edge at
+    most once; a disk cache gives the same plan on a fresh graph."""
+    from icr_regrasp.planning import robust
+
+    sg = ir.switching_graph("builtin:gear-48", 20.0)
+    start, goal = ir.example_query(sg, min_switches=2)
+    calls = []
+    real = robust.switch_margins
+
+    def counting(g, **kw):
+        calls.append(list(kw["edges"]))
+        return real(g, **kw)
+
+    monkeypatch.setattr(robust, "switch_margins", counting)
+    plan = ir.plan_regrasp(sg, start, goal, objective="robust", cache=tmp_path)
+    solved = [e for c in calls for e in c]
+    assert len(solved) == len(set(solved)) == plan.stats["margins_computed"]
+    total = sum(len(d["axes"]) for _, _, d in sg.graph.edges(data=True))
+    assert len(calls) <= 2 + math.ceil(math.log(max(total, 2)) / math.log(1.25))
+    ref = ir.plan_regrasp(ir.switching_graph("builtin:gear-48", 20.0), start, goal,
+                          objective="robust", margins="batch")
+    assert plan.robustness == pytest.approx(ref.robustness, abs=1e-9 * sg.perimeter)
+    calls.clear()
+    again = ir.plan_regrasp(ir.switching_graph("builtin:gear-48", 20.0), start, goal,
+                            objective="robust", cache=tmp_path)
+    assert again.robustness == plan.robustness
