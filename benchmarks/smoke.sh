@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 icr-regrasp bench --quick
 for b in benchmarks/bench_*.py; do
-  [ "$b" = benchmarks/bench_build.py ] && continue
+  case "$b" in benchmarks/bench_build.py|benchmarks/bench_targets.py) continue;; esac  # run by icr-regrasp bench
   echo "+ python $b --quick"
   python "$b" --quick
 done

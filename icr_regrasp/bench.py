@@ -7,20 +7,28 @@ exponent of the build time over n.  Benchmarks print; they never assert.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 import tracemalloc
 
 import numpy as np
 
 from .grasps import grasp_set
+from .margins import switch_margins
+from .planning import example_query
 from .polygon import Polygon
 from .shapeio import load_shape
-from .shapes import blob
+from .shapes import blob, star
 from .switching import switching_graph
 
-__all__ = ["run_bench", "reference_pieces", "median_time"]
+__all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "outline_300",
+           "end_to_end"]
 
 
 def median_time(fn, repeat: int) -> float:
@@ -94,8 +102,8 @@ def _clip_one(poly, a_s, a_r, k0):
     return out
 
 
-def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
-    """Run the build benchmark and print the figures."""
+def run_bench(*, quick=False, sizes=None, repeat=None, out=print, targets=True):
+    """Run the build benchmark and print the figures (then :func:`run_targets`)."""
     repeat = repeat or (3 if quick else 15)
     out("icr-regrasp bench — medians on this machine (no assertions)")
     out("")
@@ -142,6 +150,97 @@ def run_bench(*, quick=False, sizes=None, repeat=None, out=print):
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     out(f"peak traced memory of the n={big} build at 20°: {peak / 2**20:.0f} MiB")
+    if targets:
+        out("")
+        run_targets(quick=quick, repeat=None if repeat is None else max(1, min(repeat, 5)),
+                    out=out)
+
+
+def outline_300():
+    """The generated 300-vertex outline of the benchmarks: 15 arms, 2340 switching edges at 15°."""
+    return Polygon(star(300, arms=15), name="outline-300")
+
+
+def end_to_end(argv, repeat):
+    """Median wall-clock seconds and the largest peak RSS (MiB) of ``icr-regrasp ARGV``.
+
+    Each run is a fresh interpreter (``python -m icr_regrasp``), so the imports,
+    the graph build and everything the command does are counted.
+    """
+    ts, rss = [], 0.0
+    for _ in range(repeat):
+        t = time.perf_counter()
+        proc = subprocess.Popen([sys.executable, "-m", "icr_regrasp", *argv],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        _pid, status, usage = os.wait4(proc.pid, 0)
+        ts.append(time.perf_counter() - t)
+        err = proc.stderr.read().decode(errors="replace")
+        proc.stderr.close()
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            raise RuntimeError(f"icr-regrasp {' '.join(argv)} failed: {err.strip()}")
+        rss = max(rss, usage.ru_maxrss / 1024)
+    return statistics.median(ts), rss
+
+
+def run_targets(*, quick=False, repeat=None, out=print):
+    """The speed figures of the margins, robust queries and the build, one row each.
+
+    Margins and the robust query are timed end to end (a fresh ``icr-regrasp``
+    process per run, median of ``repeat`` runs, peak RSS of the process); the
+    builds in this process (median, peak traced memory).  LPs per edge are the
+    median over the edge-axes of an in-process run.
+    """
+    repeat = repeat or (1 if quick else 5)
+    angle = 15.0
+    with tempfile.TemporaryDirectory() as tmp:
+        shapes = ["builtin:star-40"] if quick else \
+            ["builtin:star-128", "builtin:gear-200", "builtin:blob-256", "builtin:blob-300"]
+        if not quick:
+            path = os.path.join(tmp, "outline-300.json")
+            with open(path, "w", encoding="utf-8") as fh:
+                json.dump(outline_300().vertices.tolist(), fh)
+            shapes.append(path)
+        out(f"{'what':<56}{'shape':<14}{'edges':>6}{'median s':>10}{'LPs/edge':>9}"
+            f"{'peak MiB':>10}")
+        for method in ("lp", "voronoi"):
+            for spec in shapes:
+                sg = switching_graph(load_shape(spec), angle)
+                name = "outline-300" if spec.endswith(".json") else sg.polygon.name
+                lps = "-"
+                if method == "lp":
+                    res = switch_margins(sg, method="lp")
+                    lps = f"{np.median([r.stats['num_lps'] for r in res.values()]):.0f}" \
+                        if res else "0"
+                t, rss = end_to_end(["margins", spec, "--half-angle", f"{angle:g}", "--method",
+                                     method, "--no-progress"], repeat)
+                out(f"{'margins --method ' + method + f' at {angle:g}°, end to end':<56}"
+                    f"{name:<14}{sg.num_edges:>6}{t:>10.2f}{lps:>9}{rss:>10.0f}")
+        # the first robust query on a fresh graph, end to end
+        spec, deg = ("builtin:star-40", 20.0) if quick else ("builtin:gear-200", 20.0)
+        sg = switching_graph(spec, deg)
+        s, g = example_query(sg, min_switches=2)
+        for method in ("lp", "voronoi"):
+            t, rss = end_to_end(["plan", spec, "--half-angle", f"{deg:g}", "--start",
+                                 f"{s[0]!r},{s[1]!r}", "--goal", f"{g[0]!r},{g[1]!r}",
+                                 "--objective", "robust", "--method", method, "--no-progress"],
+                                repeat)
+            out(f"{'plan --objective robust --method ' + method + ', first query (end to end)':<56}"
+                f"{sg.polygon.name:<14}{sg.num_edges:>6}{t:>10.2f}{'-':>9}{rss:>10.0f}")
+    # the builds, in this process
+    P = load_shape("builtin:blob-300")
+    t = median_time(lambda: switching_graph(P, 20.0), 5 if quick else 31)
+    out(f"{'switching-graph build at 20° (median)':<56}{'blob-300':<14}"
+        f"{switching_graph(P, 20.0).num_edges:>6}{t:>10.4f}{'-':>9}{'-':>10}")
+    n = 512 if quick else 2048
+    P = _family_blob(n)
+    t = median_time(lambda: switching_graph(P, 20.0, max_edges=None), 1 if quick else 5)
+    tracemalloc.start()
+    sg = switching_graph(P, 20.0, max_edges=None)
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    out(f"{f'n = {n} build at 20° (median; traced peak)':<56}{f'blob-{n}':<14}"
+        f"{sg.num_edges:>6}{t:>10.3f}{'-':>9}{peak:>10.0f}")
 
 
 def _family_blob(n):

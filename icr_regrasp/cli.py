@@ -17,7 +17,7 @@ import sys
 import time
 
 from . import __version__
-from .bench import run_bench
+from .bench import run_bench, run_targets
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
 from .experiments import sweep
@@ -300,7 +300,10 @@ def _cmd_margins(args):
 
 
 def _cmd_bench(args):
-    run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat)
+    if args.targets:
+        run_targets(quick=args.quick, repeat=args.repeat)
+    else:
+        run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat)
     return EXIT_OK
 
 
@@ -402,6 +405,8 @@ def _parser():
     b.add_argument("--quick", action="store_true", help="a short smoke run")
     b.add_argument("--sizes", nargs="*", type=int, default=None)
     b.add_argument("--repeat", type=int, default=None)
+    b.add_argument("--targets", action="store_true",
+                   help="only the rows of the speed targets (margins, robust query, builds)")
     b.set_defaults(func=_cmd_bench)
 
     sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")

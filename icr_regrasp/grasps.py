@@ -331,7 +331,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         sl = slice(r0, min(n, r0 + rows))
         # pre-filter: the angle between n_i and -n_j is at most 2α (widened by
         # tolerance.angle_slack so that rounding never drops a pair; clipping decides)
-        mask = -(nrm[sl] @ nrm.T) >= cos2a - tol.angle_slack
+        mask = nrm[sl] @ nrm.T <= -(cos2a - tol.angle_slack)   # -(n_i·n_j) >= cos 2α - slack
         diag = np.arange(sl.start, sl.stop)
         mask[diag - r0, diag] = False          # i = j is never force closure
         ii, jj = np.nonzero(mask)              # row-major, like mask-indexing below
@@ -348,25 +348,41 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         titj = b_tt[mask]                       # t_i·t_j
         # d·c = K + r (t_j·c) - s (t_i·c) for c in (c_i+, c_i-, c_j+, c_j-); columns
         # 2 and 3 carry the compressive sign (-d inside C_j); expansive is the negation
-        K = np.stack([sa * dni + ca * dti, sa * dni - ca * dti,
-                      -(sa * dnj + ca * dtj), -(sa * dnj - ca * dtj)], axis=1)
+        # the four constraints are kept as columns (1-D arrays): elementwise work on
+        # contiguous arrays, rows stacked only for the few pairs that need them
+        sdn, cdt = sa * dni, ca * dti
+        sdj, cdj = sa * dnj, ca * dtj
+        Kc = (sdn + cdt, sdn - cdt, -(sdj + cdj), -(sdj - cdj))
+        stn, ctt = sa * tinj, ca * titj
+        stj = sa * tjni
         ones = np.full(len(ii), ca)
-        A_s = np.stack([-ones, ones, sa * tinj + ca * titj, sa * tinj - ca * titj], axis=1)
-        A_r = np.stack([sa * tjni + ca * titj, sa * tjni - ca * titj, -ones, ones], axis=1)
+        mones = -ones
+        Asc = (mones, ones, stn + ctt, stn - ctt)
+        Arc = (stj + ctt, stj - ctt, mones, ones)
         li, lj = lens[ii], lens[jj]
         # extreme values of each constraint over the cell's corners
-        gs, gr = A_s * li[:, None], A_r * lj[:, None]
-        gmax = K + np.maximum(gs, 0) + np.maximum(gr, 0)
-        gmin = K + np.minimum(gs, 0) + np.minimum(gr, 0)
+        gmax, gmin = [], []
+        for m in range(4):
+            gs, gr = Asc[m] * li, Arc[m] * lj
+            gmax.append(Kc[m] + np.maximum(gs, 0) + np.maximum(gr, 0))
+            gmin.append(Kc[m] + np.minimum(gs, 0) + np.minimum(gr, 0))
+
+        def rows(cols, idx):
+            """Rows ``idx`` of the four columns (the constant ones ±cos α are not gathered)."""
+            return np.stack([np.full(len(idx), c[0]) if c is ones or c is mones else c[idx]
+                             for c in cols], axis=1)
+
         for kind, sign in ((COMPRESSIVE, 1.0), (EXPANSIVE, -1.0)):
             # a constraint that fails at all four corners empties the cell;
             # one that fails at some corner cuts it
             if sign > 0:
-                cand = np.flatnonzero(~_any4(gmax <= 0))
-                cutting = gmin[cand] < 0
+                empty = (gmax[0] <= 0) | (gmax[1] <= 0) | (gmax[2] <= 0) | (gmax[3] <= 0)
+                cand = np.flatnonzero(~empty)
+                cutting = np.stack([g[cand] < 0 for g in gmin], axis=1)
             else:
-                cand = np.flatnonzero(~_any4(gmin >= 0))
-                cutting = gmax[cand] > 0
+                empty = (gmin[0] >= 0) | (gmin[1] >= 0) | (gmin[2] >= 0) | (gmin[3] >= 0)
+                cand = np.flatnonzero(~empty)
+                cutting = np.stack([g[cand] > 0 for g in gmax], axis=1)
             if len(cand) == 0:
                 continue
             # only the cut cells are clipped (the others are their whole rectangle)
@@ -376,7 +392,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             poly = cnt = None
             if len(cut):
                 ccut = cutting[is_cut]
-                a_s, a_r, k0 = sign * A_s[cut], sign * A_r[cut], sign * K[cut]
+                a_s, a_r, k0 = sign * rows(Asc, cut), sign * rows(Arc, cut), sign * rows(Kc, cut)
                 lc, rc = li[cut], lj[cut]
                 poly = np.full((len(cut), _MAXV, 2), np.nan)
                 poly[:, 0] = 0.0
@@ -401,7 +417,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             sel = cand[keep]
             # half-planes in global coordinates: a u + b w + c > 0
             Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
-            a_s, a_r, k0 = sign * A_s[sel], sign * A_r[sel], sign * K[sel]
+            a_s, a_r, k0 = sign * rows(Asc, sel), sign * rows(Arc, sel), sign * rows(Kc, sel)
             hp = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
             out.append((chunk * 2 * n * n + (sel * 2 + kind), ii[sel], jj[sel], kind,
                         ~is_cut[keep], li[sel], lj[sel], poly, cnt, hp))
@@ -419,6 +435,18 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
         # chunks ascend in i, pairs within a chunk are row-major: sort by (chunk, pair, kind)
         rank = np.empty(tot, np.int64)
         rank[np.argsort(np.concatenate([o[0] for o in out]), kind="stable")] = np.arange(tot)
+        # every row starts as its whole cell; the clipped ones are overwritten below
+        li_all = np.empty(tot)
+        lj_all = np.empty(tot)
+        pos = 0
+        for o in out:
+            dst = rank[pos:pos + len(o[1])]
+            pos += len(o[1])
+            li_all[dst], lj_all[dst] = o[5], o[6]
+        local[:, 0] = 0.0
+        local[:, 1, 0], local[:, 1, 1] = li_all, 0.0
+        local[:, 2, 0], local[:, 2, 1] = li_all, lj_all
+        local[:, 3, 0], local[:, 3, 1] = 0.0, lj_all
         pos = 0
         for _key, ci, cj, kind, wh, lc, rc, poly, cnt, hp in out:
             dst = rank[pos:pos + len(ci)]
@@ -427,11 +455,6 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             kinds[dst] = kind
             whole[dst] = wh
             H[dst] = hp
-            dw = dst[wh]
-            local[dw, 0] = 0.0
-            local[dw, 1, 0], local[dw, 1, 1] = lc[wh], 0.0
-            local[dw, 2, 0], local[dw, 2, 1] = lc[wh], rc[wh]
-            local[dw, 3, 0], local[dw, 3, 1] = 0.0, rc[wh]
             if poly is not None:
                 dc = dst[~wh]
                 local[dc], counts[dc] = poly, cnt

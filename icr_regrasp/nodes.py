@@ -217,6 +217,7 @@ def _portals(G: GraspSet) -> np.ndarray:
     n = G.polygon.n
     cum = G.polygon.cumulative
     keys = G.cells[:, 0] * n + G.cells[:, 1]
+    padded = np.concatenate([keys, [-1, -1]])      # no cell key is negative
     eps = G.tolerance.length(G.polygon.perimeter)
     rows = []
     for axis, (mine, theirs) in enumerate(((right, left), (top, bottom))):
@@ -227,10 +228,10 @@ def _portals(G: GraspSet) -> np.ndarray:
         else:
             nk = i * n + (j + 1) % n
         lo = np.searchsorted(keys, nk, side="left")
-        hi = np.searchsorted(keys, nk, side="right")
         for off in (0, 1):
+            # a cell holds at most two pieces: the neighbour cell's are at lo and lo + 1
             q = lo + off
-            ok = q < hi
+            ok = padded[q] == nk
             a, q = has[ok], q[ok]
             olo = np.maximum(mine[0][a], theirs[0][q])
             ohi = np.minimum(mine[1][a], theirs[1][q])
