@@ -18,6 +18,7 @@ import numpy as np
 from .._graphs import widest_bottleneck
 from ..errors import InternalError
 from ..margins import switch_margins
+from ..margins.store import CHUNK
 from ..voronoi import linf_voronoi
 from .routes import SwitchTable
 
@@ -50,9 +51,10 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=N
         """Exact margins of the ``batch`` records not known yet, in one call."""
         todo = [r for r in dict.fromkeys(batch) if r not in mem]
         if todo:
+            # in the fixed chunks of the store, so a bar or a cache never changes a margin
             res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
                                  jobs=jobs, progress=bar if bar is not None else False,
-                                 **solver_opts)
+                                 chunk=CHUNK, **solver_opts)
             for key, val in res.items():
                 mem[(int(key[0]), int(key[1]), key[2])] = val
 
