@@ -162,25 +162,29 @@ def outline_300():
 
 
 def end_to_end(argv, repeat):
-    """Median wall-clock seconds and the largest peak RSS (MiB) of ``icr-regrasp ARGV``.
+    """Median wall-clock seconds, median CPU seconds and the largest peak RSS (MiB) of
+    ``icr-regrasp ARGV``.
 
     Each run is a fresh interpreter (``python -m icr_regrasp``), so the imports,
-    the graph build and everything the command does are counted.
+    the graph build and everything the command does are counted.  The CPU time
+    (user + system, of the process and its children) is the steadier figure on
+    a machine shared with other jobs.
     """
-    ts, rss = [], 0.0
+    ts, cpu, rss = [], [], 0.0
     for _ in range(repeat):
         t = time.perf_counter()
         proc = subprocess.Popen([sys.executable, "-m", "icr_regrasp", *argv],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         _pid, status, usage = os.wait4(proc.pid, 0)
         ts.append(time.perf_counter() - t)
+        cpu.append(usage.ru_utime + usage.ru_stime)
         err = proc.stderr.read().decode(errors="replace")
         proc.stderr.close()
         proc.returncode = os.waitstatus_to_exitcode(status)
         if proc.returncode != 0:
             raise RuntimeError(f"icr-regrasp {' '.join(argv)} failed: {err.strip()}")
         rss = max(rss, usage.ru_maxrss / 1024)
-    return statistics.median(ts), rss
+    return statistics.median(ts), statistics.median(cpu), rss
 
 
 def run_targets(*, quick=False, repeat=None, out=print):
@@ -201,7 +205,7 @@ def run_targets(*, quick=False, repeat=None, out=print):
             with open(path, "w", encoding="utf-8") as fh:
                 json.dump(outline_300().vertices.tolist(), fh)
             shapes.append(path)
-        out(f"{'what':<56}{'shape':<14}{'edges':>6}{'median s':>10}{'LPs/edge':>9}"
+        out(f"{'what':<68}{'shape':<14}{'edges':>6}{'median s':>10}{'LPs/edge':>9}"
             f"{'peak MiB':>10}")
         for method in ("lp", "voronoi"):
             for spec in shapes:
@@ -212,26 +216,26 @@ def run_targets(*, quick=False, repeat=None, out=print):
                     res = switch_margins(sg, method="lp")
                     lps = f"{np.median([r.stats['num_lps'] for r in res.values()]):.0f}" \
                         if res else "0"
-                t, rss = end_to_end(["margins", spec, "--half-angle", f"{angle:g}", "--method",
+                t, c, rss = end_to_end(["margins", spec, "--half-angle", f"{angle:g}", "--method",
                                      method, "--no-progress"], repeat)
-                out(f"{'margins --method ' + method + f' at {angle:g}°, end to end':<56}"
-                    f"{name:<14}{sg.num_edges:>6}{t:>10.2f}{lps:>9}{rss:>10.0f}")
+                out(f"{'margins --method ' + method + f' at {angle:g}°, end to end':<68}"
+                    f"{name:<14}{sg.num_edges:>6}{t:>10.2f}{c:>8.2f}{lps:>9}{rss:>10.0f}")
         # the first robust query on a fresh graph, end to end
         spec, deg = ("builtin:star-40", 20.0) if quick else ("builtin:gear-200", 20.0)
         sg = switching_graph(spec, deg)
         s, g = example_query(sg, min_switches=2)
         for method in ("lp", "voronoi"):
-            t, rss = end_to_end(["plan", spec, "--half-angle", f"{deg:g}", "--start",
+            t, c, rss = end_to_end(["plan", spec, "--half-angle", f"{deg:g}", "--start",
                                  f"{s[0]!r},{s[1]!r}", "--goal", f"{g[0]!r},{g[1]!r}",
                                  "--objective", "robust", "--method", method, "--no-progress"],
                                 repeat)
-            out(f"{'plan --objective robust --method ' + method + ', first query (end to end)':<56}"
-                f"{sg.polygon.name:<14}{sg.num_edges:>6}{t:>10.2f}{'-':>9}{rss:>10.0f}")
+            out(f"{'plan --objective robust --method ' + method + ', first query (end to end)':<68}"
+                f"{sg.polygon.name:<14}{sg.num_edges:>6}{t:>10.2f}{c:>8.2f}{'-':>9}{rss:>10.0f}")
     # the builds, in this process
     P = load_shape("builtin:blob-300")
     t = median_time(lambda: switching_graph(P, 20.0), 5 if quick else 31)
-    out(f"{'switching-graph build at 20° (median)':<56}{'blob-300':<14}"
-        f"{switching_graph(P, 20.0).num_edges:>6}{t:>10.4f}{'-':>9}{'-':>10}")
+    out(f"{'switching-graph build at 20° (median)':<68}{'blob-300':<14}"
+        f"{switching_graph(P, 20.0).num_edges:>6}{t:>10.4f}{'-':>8}{'-':>9}{'-':>10}")
     n = 512 if quick else 2048
     P = _family_blob(n)
     t = median_time(lambda: switching_graph(P, 20.0, max_edges=None), 1 if quick else 5)
@@ -239,8 +243,8 @@ def run_targets(*, quick=False, repeat=None, out=print):
     sg = switching_graph(P, 20.0, max_edges=None)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
-    out(f"{f'n = {n} build at 20° (median; traced peak)':<56}{f'blob-{n}':<14}"
-        f"{sg.num_edges:>6}{t:>10.3f}{'-':>9}{peak:>10.0f}")
+    out(f"{f'n = {n} build at 20° (median; traced peak)':<68}{f'blob-{n}':<14}"
+        f"{sg.num_edges:>6}{t:>10.3f}{'-':>8}{'-':>9}{peak:>10.0f}")
 
 
 def _family_blob(n):

@@ -105,3 +105,8 @@ def test_progress_object_is_updated(star):
     bar = Bar()
     res = ir.switch_margins(star, method="voronoi", progress=bar, chunk=7)
     assert bar.n == len(res)
+
+
+def test_no_progress_bar_when_stderr_is_not_a_terminal(star, capsys):
+    ir.switch_margins(star, method="voronoi", progress=True, chunk=5)
+    assert capsys.readouterr().err == ""
