@@ -367,7 +367,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             gmax.append(Kc[m] + np.maximum(gs, 0) + np.maximum(gr, 0))
             gmin.append(Kc[m] + np.minimum(gs, 0) + np.minimum(gr, 0))
 
-        def rows(cols, idx):
+        def gather(cols, idx):
             """Rows ``idx`` of the four columns (the constant ones ±cos α are not gathered)."""
             return np.stack([np.full(len(idx), c[0]) if c is ones or c is mones else c[idx]
                              for c in cols], axis=1)
@@ -392,7 +392,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             poly = cnt = None
             if len(cut):
                 ccut = cutting[is_cut]
-                a_s, a_r, k0 = sign * rows(Asc, cut), sign * rows(Arc, cut), sign * rows(Kc, cut)
+                a_s, a_r, k0 = sign * gather(Asc, cut), sign * gather(Arc, cut), sign * gather(Kc, cut)
                 lc, rc = li[cut], lj[cut]
                 poly = np.full((len(cut), _MAXV, 2), np.nan)
                 poly[:, 0] = 0.0
@@ -417,7 +417,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
             sel = cand[keep]
             # half-planes in global coordinates: a u + b w + c > 0
             Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
-            a_s, a_r, k0 = sign * rows(Asc, sel), sign * rows(Arc, sel), sign * rows(Kc, sel)
+            a_s, a_r, k0 = sign * gather(Asc, sel), sign * gather(Arc, sel), sign * gather(Kc, sel)
             hp = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
             out.append((chunk * 2 * n * n + (sel * 2 + kind), ii[sel], jj[sel], kind,
                         ~is_cut[keep], li[sel], lj[sel], poly, cnt, hp))

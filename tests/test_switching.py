@@ -1,4 +1,5 @@
 
+import numpy as np
 import pytest
 from conftest import ANGLES, BENCHMARK_SHAPES
 from oracle import brute_force_edges
@@ -57,3 +58,20 @@ def test_node_at_outside_is_none():
     assert sg.node_at(1.0, 1.5) is None
     assert sg.node_at(1.0, 4.0) is not None
     assert sg.node_at(1.0 + 6.0, 4.0 - 12.0) == sg.node_at(1.0, 4.0)  # taken mod L
+
+
+@pytest.mark.parametrize("spec,alpha", [("builtin:blob-60", 20.0), ("builtin:gear-48", 15.0)])
+def test_build_in_row_chunks_is_bit_identical(monkeypatch, spec, alpha):
+    """Large polygons are processed in chunks of edge rows; the pieces, nodes and graph
+    do not depend on the chunking."""
+    from icr_regrasp import grasps
+
+    ref = ir.switching_graph(spec, alpha)
+    monkeypatch.setattr(grasps, "_CHUNK", 7 * ir.load_shape(spec).n)   # 7 rows per chunk
+    new = ir.switching_graph(spec, alpha)
+    for name in ("cells", "kinds", "counts", "whole"):
+        assert np.array_equal(getattr(ref.grasps, name), getattr(new.grasps, name))
+    for name in ("local", "halfplanes"):
+        assert np.array_equal(getattr(ref.grasps, name), getattr(new.grasps, name), equal_nan=True)
+    assert np.array_equal(ref.nodes.piece_node, new.nodes.piece_node)
+    assert sorted(ref.graph.edges(data=True)) == sorted(new.graph.edges(data=True))
