@@ -512,7 +512,7 @@ def test_robust_margins_in_few_batches(graphs, monkeypatch, tmp_path):
     solved = [e for c in calls for e in c]
     assert len(solved) == len(set(solved)) == plan.stats["margins_computed"]
     total = sum(len(d["axes"]) for _, _, d in sg.graph.edges(data=True))
-    assert len(calls) <= 2 + math.ceil(math.log(max(total, 2)) / math.log(1.25))
+    assert len(calls) <= 2 + math.ceil(math.log(max(total, 2)) / math.log(1.5))
     ref = ir.plan_regrasp(ir.switching_graph("builtin:gear-48", 20.0), start, goal,
                           objective="robust", margins="batch")
     assert plan.robustness == pytest.approx(ref.robustness, abs=1e-9 * sg.perimeter)

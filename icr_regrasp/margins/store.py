@@ -36,7 +36,7 @@ from .result import SwitchResult
 __all__ = ["stored_margins", "cache_key", "cache_path", "load_cached", "CHUNK", "FORMAT"]
 
 #: edge-axes solved by one call (one stacked batch of LPs)
-CHUNK = 128
+CHUNK = 512
 #: the format tag of a cache file
 FORMAT = "icr-regrasp-margins/1"
 

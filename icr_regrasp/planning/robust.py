@@ -123,8 +123,8 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
     edges are solved in the order of their bounds: after each batch, the widest
     path over the edges known exactly is the answer as soon as it reaches the
     largest bound still unsolved (a path through an unsolved edge is no wider).
-    Batches grow by a quarter of what is solved (at least FIRST_BATCH), so at
-    most that many edges beyond the needed ones are solved, in few solver calls.
+    Batches grow by half of what is solved (at least FIRST_BATCH): a few large
+    solver calls, at the price of at most one batch of edges beyond those needed.
     """
     if widest_bottleneck(edges_of, s_nodes, g_nodes, ub.__getitem__) is None:
         return None                                  # not joined at all
@@ -141,7 +141,7 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
         B = widest_bottleneck(edges_of, s_nodes, g_nodes, known)
         if (B is not None and B >= theta) or pos == len(order):
             return B
-        size = max(FIRST_BATCH, (len(order) - pos) and sum(r in cache for r in recs) // 4)
+        size = max(FIRST_BATCH, sum(r in cache for r in recs) // 2)
         solve(order[pos:pos + size])
         pos += size
 
