@@ -21,7 +21,7 @@ import warnings
 
 from . import __version__
 from ._formats import read_text_file
-from .bench import run_bench
+from .bench import run_bench, run_targets
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
 from .experiments import sweep
@@ -31,7 +31,7 @@ from .hand import Hand
 from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
-from .planning import example_query, plan_regrasp
+from .planning import ALIGNS, MARGINS, example_query, plan_regrasp
 from .planning.handplan import example_hand_query
 from .plot import (
     animate_plan,
@@ -432,6 +432,36 @@ def _demo_plan(sg):
     return plan
 
 
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _add_margin_options(p, *, plan=False):
+    """--method, --solver, --cache, --jobs and --no-progress (margins and robust plans)."""
+    what = "robust plans: " if plan else ""
+    p.add_argument("--method", choices=list(METHODS), default="lp",
+                   help=f"{what}exact method: block LPs (default) or the L-infinity Voronoi search")
+    p.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
+                   help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
+    p.add_argument("--cache", metavar="DIR",
+                   help="keep the margins in DIR and reuse them in later runs")
+    p.add_argument("--jobs", type=_jobs, default=1, metavar="N",
+                   help="solve the margins in N processes (default 1; same results)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar on stderr (there is none when stderr is not a terminal)")
+
+
+def _margin_kwargs(args):
+    return {"method": args.method, "solver": args.solver, "cache": args.cache,
+            "jobs": args.jobs, "progress": not args.no_progress}
+
+
 def _cmd_plan(args):
     if getattr(args, "plot", None):
         _need_matplotlib()
@@ -444,7 +474,10 @@ def _cmd_plan(args):
                 raise InvalidInputError(f"{what} names fingers {sorted(x)}: without --hand the "
                                         "start is fingers 1 and 2 (U,W) and the goal is U,W")
         start = tuple(start.values()) if isinstance(start, dict) else start
-    plan = plan_regrasp(sg, start, goal, objective=args.objective)
+    extra = {}
+    if args.objective == "robust":
+        extra = dict(_margin_kwargs(args), margins=args.margins, aligns=args.aligns)
+    plan = plan_regrasp(sg, start, goal, objective=args.objective, **extra)
     wrote = []   # files first: a closed stdout never loses them
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -565,7 +598,7 @@ def _cmd_margins(args):
     _no_hand(args, "margins")
     sg = _graph(args)
     t0 = time.perf_counter()
-    res = switch_margins(sg, method=args.method, solver=args.solver)
+    res = switch_margins(sg, **_margin_kwargs(args))
     total = time.perf_counter() - t0
     rows = margin_rows(res)
     if args.csv:   # files first: a closed stdout never loses them
@@ -579,7 +612,10 @@ def _cmd_margins(args):
 
 
 def _cmd_bench(args):
-    run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat, max_work=args.max_work)
+    if args.targets:
+        run_targets(quick=args.quick, repeat=args.repeat)
+    else:
+        run_bench(quick=args.quick, sizes=args.sizes, repeat=args.repeat, max_work=args.max_work)
     return EXIT_OK
 
 
@@ -660,6 +696,13 @@ def _parser():
     _add_hand(pl)
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
+    pl.add_argument("--margins", choices=list(MARGINS), default="lazy",
+                    help="robust plans: exact margins of the edges the search needs (default) "
+                         "or of every edge first")
+    pl.add_argument("--aligns", choices=list(ALIGNS), default="medial",
+                    help="robust plans: align paths along the medial axis (default) or through "
+                         "piece centres and gates (faster)")
+    _add_margin_options(pl, plan=True)
     pl.add_argument("--json", metavar="FILE",
                     help="write the plan (icr-regrasp-plan/1, /2 with a hand)")
     pl.add_argument("--plot", metavar="FILE.png",
@@ -698,10 +741,7 @@ def _parser():
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
     _add_shape(mg)
-    mg.add_argument("--method", choices=list(METHODS), default="lp",
-                    help="exact method: block LPs (default) or the L-infinity Voronoi search")
-    mg.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
-                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
+    _add_margin_options(mg)
     mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
     _add_hand(mg)
     mg.set_defaults(func=_cmd_margins)
@@ -713,6 +753,8 @@ def _parser():
     b.add_argument("--repeat", type=_int_at_least(1), default=None, metavar="K")
     b.add_argument("--max-work", type=_int_at_least(1), default=MAX_WORK, metavar="PAIRS",
                    help=f"refuse --sizes whose build exceeds PAIRS candidate pairs (default {MAX_WORK})")
+    b.add_argument("--targets", action="store_true",
+                   help="only the rows of the speed targets (margins, robust query, builds)")
     b.set_defaults(func=_cmd_bench)
 
     sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")

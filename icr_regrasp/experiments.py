@@ -498,8 +498,8 @@ def _sweep_locked(pairs, out, resume, client, scheduler, workers, retries, margi
 def _progress(total, show):
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr, disable=not show,
-                dynamic_ncols=True)
+    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr,
+                disable=not show or not sys.stderr.isatty(), dynamic_ncols=True)
 
 
 def _describe(err, attempts):
