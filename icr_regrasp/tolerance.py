@@ -37,17 +37,21 @@ class Tolerance:
         Relative tolerance for comparing dimensionless numbers that are not
         lengths: a plan's half-angle against the one asked for, sums of
         switch costs in weighted queries (``|a - b| <= value_rel * max(1, |a|)``).
-    certify_rel : float, default 1e-8
-        Largest amount, as a fraction of ``L``, by which an LP's margin may
-        exceed the exact size of its own squares before it is reduced to the
-        certified value and flagged ``optimal_inaccurate``.
-    active_rel : float, default 1e-6
-        A constraint of a solved LP counts as active (for the vertex polish)
-        when its slack is at most ``active_rel * L``.
+    certify_rel : float, default 1e-10
+        The stated accuracy of a margin, as a fraction of ``L``: a result is
+        ``"optimal"`` only if its method's value and the exact size of its own
+        two squares differ by at most ``certify_rel * L`` (in either
+        direction); the reported value is always that exact size.
+    active_rel : float, default 1e-9
+        A row of a solved LP counts as active (for the vertex polish) when its
+        slack is at most ``active_rel * L`` times its dual (slack at most
+        ``active_rel * L`` when the solver gives no duals).
     solver_rel : float, default 1e-10
-        Gap and feasibility tolerances handed to the LP solver (Clarabel's
-        ``tol_gap_abs`` is ``solver_rel * L``; ``tol_gap_rel`` and
-        ``tol_feas`` are ``solver_rel``).
+        Tolerances handed to the LP solver: Clarabel's ``tol_gap_abs`` (ECOS's
+        ``abstol``) is ``solver_rel * L`` and its ``tol_feas`` (``feastol``)
+        ``solver_rel``; its relative gap tolerance is ``solver_rel / K`` for a
+        stacked solve of ``K`` LPs, so the stack's gap, which bounds the error
+        of each of its LPs, stays below ``solver_rel * L``.
     merge_rel : float, default 1e-8
         Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``
         are one vertex of its graph.
@@ -64,8 +68,8 @@ class Tolerance:
     geometry_rel: float = 1e-10
     angle_slack: float = 1e-12
     value_rel: float = 1e-9
-    certify_rel: float = 1e-8
-    active_rel: float = 1e-6
+    certify_rel: float = 1e-10
+    active_rel: float = 1e-9
     solver_rel: float = 1e-10
     merge_rel: float = 1e-8
 

@@ -464,7 +464,10 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     B = np.concatenate([PB[p], Bi, Bj], axis=1)
     athr = vtol / diam[p]
     t_lo, t_hi = _clip_line(A, B, v0, d, vtol, athr)
-    live = t_hi - t_lo > vtol
+    # a piece thinner than vtol / athr across the line leaves every constraint "parallel":
+    # the interval is unbounded or empty, and no edge of length > vtol lies there
+    live = np.isfinite(t_lo) & np.isfinite(t_hi)
+    live[live] = t_hi[live] - t_lo[live] > vtol
     if not live.any():
         return None
     sel = np.flatnonzero(live)

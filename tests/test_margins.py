@@ -13,6 +13,9 @@ from icr_regrasp.margins import backends
 # A "T": bottom edge y = 0 (x in [0, 4]); left shoulder y = 1 over x in [0, 1]; a tower of
 # height 3 over x in [1, 3]; right shoulder y = 1 over x in [3, 4].
 T_SHAPE = [[0, 0], [4, 0], [4, 1], [3, 1], [3, 3], [1, 3], [1, 1], [0, 1]]
+# a rectilinear shape (two steps)
+RECTI = [[0, 0], [0, 2], [1, 2], [1, 4], [2, 4], [2, 3], [4, 3], [4, 2], [3, 2], [3, 1], [1, 1],
+         [1, 0]]
 
 
 @pytest.fixture(scope="module")
@@ -208,7 +211,7 @@ def test_scs_is_certified(tee):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = ir.optimal_switch(tee, a, b, solver="SCS", eps_abs=1e-9, eps_rel=1e-9)
-    assert res.value <= res.stats["certified"] + 1e-8 * tee.perimeter
+    assert res.value == res.stats["certified"]
     assert res.value == pytest.approx(math.tan(math.radians(10)) / 2, abs=1e-6)
 
 
@@ -217,19 +220,125 @@ class _OvershootingStack(backends.LinprogStack):
 
     def _solve_chunk(self, probs):
         out = super()._solve_chunk(probs)
-        self.status = "optimal_inaccurate"
+        self.chunk_status = "optimal_inaccurate"
         return [z + np.r_[np.zeros(len(z) - 1), 1e-3] for z in out]
 
 
+class _SilentStack(backends.LinprogStack):
+    """A fake back-end: every t off by ``SHIFT`` (no duals), and still reported optimal."""
+
+    SHIFT = -1e-3
+
+    def _solve_chunk(self, probs):
+        out = super()._solve_chunk(probs)
+        self.chunk_duals = None
+        return [z + np.r_[np.zeros(len(z) - 1), self.SHIFT] for z in out]
+
+
+class _SilentOver(_SilentStack):
+    SHIFT = 1e-3
+
+
 backends.register_backend("FAKE_OVERSHOOT", _OvershootingStack)
+backends.register_backend("FAKE_UNDER", _SilentStack)
+backends.register_backend("FAKE_OVER", _SilentOver)
 
 
 def test_inaccurate_warns_and_is_verified(tee):
     a, b = _tee_nodes(tee)
-    with pytest.warns(RuntimeWarning, match="inaccurate"):
+    with pytest.warns(RuntimeWarning, match="FAKE_OVERSHOOT: 1 result.* flagged inaccurate"):
         res = ir.optimal_switch(tee, a, b, solver="FAKE_OVERSHOOT")
     assert res.status == "optimal_inaccurate"
-    assert res.value <= res.stats["certified"] + 1e-12
+    assert res.value == res.stats["certified"]
+    # the polished vertex certifies the exact answer even though the solver's t was off
+    assert res.value == pytest.approx(math.tan(math.radians(10)) / 2, abs=1e-12)
+
+
+@pytest.mark.parametrize("solver,sign", [("FAKE_UNDER", -1), ("FAKE_OVER", 1)])
+def test_certified_both_ways(tee, solver, sign, monkeypatch):
+    # a solver that says "optimal" while its t is below (or above) the exact size of its own
+    # squares is caught in either direction: status, a warning naming it, the certified value
+    from icr_regrasp.margins import lp
+
+    monkeypatch.setattr(lp, "_polish", lambda *args: None)     # (the polish would repair it)
+    a, b = _tee_nodes(tee)
+    with pytest.warns(RuntimeWarning, match=f"LP solver {solver}: 1 result.*differs"):
+        res = ir.optimal_switch(tee, a, b, axis="u", solver=solver)
+    assert res.status == "optimal_inaccurate"
+    assert sign * (res.stats["claimed"] - res.stats["certified"]) > 0.5e-3
+    assert res.value == res.stats["certified"]
+    sizes = ir.icr_size(tee, [res.center_a[0], res.center_b[0]], [res.center_a[1], res.center_b[1]])
+    assert res.value == min(sizes)
+
+
+@pytest.mark.parametrize("solver", ["FAKE_UNDER", "FAKE_OVER"])
+def test_polish_repairs_a_shifted_vertex(tee, solver):
+    # without duals the rows within active_rel·L of the point are made equalities; the
+    # polished vertex is kept only because its squares certify it
+    a, b = _tee_nodes(tee)
+    if solver == "FAKE_UNDER":        # below every row: no row is active, nothing to polish
+        with pytest.warns(RuntimeWarning, match="differs"):
+            res = ir.optimal_switch(tee, a, b, axis="u", solver=solver)
+    else:
+        res = ir.optimal_switch(tee, a, b, axis="u", solver=solver)
+        assert res.status == "optimal" and res.stats["polished"]
+        assert res.value == pytest.approx(math.tan(math.radians(10)) / 2, abs=1e-12)
+    assert res.value == res.stats["certified"]
+
+
+def test_optimal_means_certified(star40, star40_margins):
+    # "optimal" only when the method's own value and its squares' exact size agree to
+    # certify_rel * L; the value reported is that exact size
+    tol = star40.grasps.tolerance.certify_rel * star40.perimeter
+    for res in star40_margins.values():
+        assert res.status == "optimal"
+        assert abs(res.stats["claimed"] - res.stats["certified"]) <= tol
+        assert res.value == res.stats["certified"]
+
+
+def test_certified_sizes_outside_node(star40):
+    from icr_regrasp.margins.result import certified_sizes
+
+    a, b = next(iter(star40.graph.edges()))
+    out = certified_sizes(star40, [a, a], [b, b], [[0.0, 0.0], [np.nan, 1.0]], [[1.0, 1.0]] * 2)
+    assert out.tolist() == [0.0, 0.0]
+
+
+def test_stack_gap_scales_with_stack_size():
+    st = backends.make_stack("CLARABEL", {"tol_gap_abs": 1e-9}, 1e-10)
+    assert st.chunk_opts(1000)["tol_gap_rel"] == pytest.approx(1e-13)
+    st = backends.make_stack("CLARABEL", {"tol_gap_rel": 1e-6}, 1e-10)
+    assert st.chunk_opts(1000)["tol_gap_rel"] == 1e-6          # given explicitly: kept
+    assert "reltol" in backends.make_stack("ECOS", {}, 1e-10).chunk_opts(10)
+    assert backends.make_stack("HIGHS", {}, 1e-10).chunk_opts(10) == {}
+
+
+def test_polish_never_lowers_the_issue_example():
+    # a rectilinear shape with collinear vertices: the optimum of this switch is 0.5 exactly
+    # (a polish over rows that are not truly active used to lower it to 0.49999999822)
+    P = np.roll(np.array(RECTI, float), -5, axis=0)
+    sg = ir.switching_graph(ir.Polygon(P), 35)
+    for solver in ("CLARABEL", "HIGHS", "LINPROG", "ECOS"):
+        res = ir.switch_margins(sg, solver=solver, edges=[(7, 13, "w")])[(7, 13, "w")]
+        assert res.status == "optimal"
+        assert abs(res.value - 0.5) <= 1e-11 * sg.perimeter, solver
+
+
+def test_internal_errors_for_impossible_cells():
+    from icr_regrasp.margins import lp
+
+    with pytest.raises(ir.InternalError, match="all 5 rows"):
+        lp._runs(np.arange(5), 5)
+    assert lp._runs(np.array([0, 1, 3, 4]), 5) == [(3, 6)]
+
+    class TwoPieces:
+        n, L = 4, 4.0
+
+        def pieces_at(self, node, cols, rows):
+            return np.zeros(len(cols), np.int64), np.full(len(cols), 2)
+
+    with pytest.raises(ir.InternalError, match="holds 2 pieces"):
+        lp._block_rows(TwoPieces(), 0, 0, 0, 1, 1)
 
 
 def test_solver_error_names_solver(tee):

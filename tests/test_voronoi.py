@@ -1,5 +1,6 @@
 import importlib
 import math
+import warnings
 from functools import lru_cache
 
 import numpy as np
@@ -206,18 +207,78 @@ def test_switch_against_brute_force(name, alpha):
         assert bf >= r.value - 1e-6 * L
 
 
+AGREE_REL = 1e-11      # LP and Voronoi agree to this fraction of L on every switch
+
+
+def _agree(sg, edges=None):
+    """Both methods on every switch (one batch each): same value to AGREE_REL·L, both
+    "optimal", every value the exact size of its squares."""
+    L = sg.perimeter
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # no inaccurate result, no NumPy warning
+        lp = ir.switch_margins(sg, method="lp", edges=edges)
+        vo = ir.switch_margins(sg, method="voronoi", edges=edges)
+    assert set(lp) == set(vo)
+    tol = sg.grasps.tolerance.certify_rel * L
+    for key, r in lp.items():
+        v = vo[key]
+        assert r.status == v.status, key
+        if r.status == "infeasible":
+            continue
+        assert r.status == "optimal", key
+        assert abs(r.value - v.value) <= AGREE_REL * L, (key, r.value, v.value)
+        for x in (r, v):
+            assert x.value == x.stats["certified"]
+            assert abs(x.stats["claimed"] - x.value) <= tol
+    return lp, vo
+
+
 @pytest.mark.parametrize("name", BENCHMARK_SHAPES)
 @pytest.mark.parametrize("alpha", ANGLES)
-def test_switch_agrees_with_lp(name, alpha):
-    switch = importlib.import_module("icr_regrasp.margins")
+def test_switch_agrees_with_lp_on_every_edge(name, alpha):
     sg = graph(name, alpha)
-    L = sg.perimeter
-    edges = _sample_edges(sg, 2)
-    lp = switch.switch_margins(sg, method="lp", edges=edges)
-    for key in edges:
-        r = voronoi_switch(sg, *key)
-        assert abs(r.value - lp[key].value) <= 1e-9 * L, (key, r.value, lp[key].value)
-        _certify(sg, r)
+    lp, vo = _agree(sg)
+    assert len(lp) == sum(len(d["axes"]) for _, _, d in sg.graph.edges(data=True))
+    for key in _sample_edges(sg, 2):            # dense force-closure sample of a few
+        _certify(sg, vo[key])
+
+
+RECTI = [[0, 0], [0, 2], [1, 2], [1, 4], [2, 4], [2, 3], [4, 3], [4, 2], [3, 2], [3, 1], [1, 1],
+         [1, 0]]
+
+
+def _split(P, every):
+    """P with the midpoint of every ``every``-th edge inserted (a collinear split)."""
+    out = []
+    for k, p in enumerate(P):
+        out.append(p)
+        if k % every == 0:
+            out.append(0.5 * (np.asarray(p, float) + np.asarray(P[(k + 1) % len(P)], float)))
+    return np.array(out, float)
+
+
+@pytest.mark.parametrize("first,alpha,every", [(0, 10.0, 0), (5, 35.0, 0), (9, 60.0, 0),
+                                                (0, 35.0, 1), (5, 10.0, 3), (5, 35.0, 3),
+                                                (9, 20.0, 1)])
+def test_rectilinear_with_collinear_splits(first, alpha, every):
+    P = np.roll(np.array(RECTI, float), -first, axis=0)
+    if every:
+        P = _split(P, every)
+    sg = ir.switching_graph(ir.Polygon(P), alpha)
+    _agree(sg)
+
+
+def test_tiny_edges_no_numpy_warnings():
+    # a "C" bevelled at one corner by 1e-7: pieces thinner than the value tolerance
+    C = np.array([[0, 0], [5, 0], [5, 4], [0, 4], [0, 3], [4, 3], [4, 1], [0, 1]], float)
+    a, b, c = C[4], C[5], C[6]
+    P = np.r_[C[:5], [b + (a - b) / np.linalg.norm(a - b) * 1e-7,
+                      b + (c - b) / np.linalg.norm(c - b) * 1e-7], C[6:]]
+    sg = ir.switching_graph(ir.Polygon(P), 75)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = ir.switch_margins(sg, method="voronoi")
+    assert res and all(r.status in ("optimal", "infeasible") for r in res.values())
 
 
 def test_optimal_switch_dispatches_to_voronoi():

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InvalidInputError, check_option
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .lp import Task, solve_tasks
-from .result import AXES, SwitchResult, certify, infeasible
+from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
 from .voronoi_search import voronoi_margins, voronoi_switch
 
 __all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
@@ -131,9 +131,12 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solv
     stack = solve_tasks(sg, tasks, solver, opts) if tasks else None
     total = time.perf_counter() - t0
     share = total / max(len(items), 1)
-    out = {}
+    by_key = {}
+    for tk in tasks:
+        by_key.setdefault(tk.key, []).append(tk)
+    out, todo = {}, []
     for a, b, ax in items:
-        mine = [tk for tk in tasks if tk.key == (a, b, ax)]
+        mine = by_key.get((a, b, ax), [])
         best = max(mine, key=lambda tk: tk.best) if mine else None
         stats = {"method": "lp", "solver": solver, "num_lps": sum(tk.num_lps for tk in mine),
                  "num_solves": stack.solves if stack else 0, "blocks": sum(tk.blocks for tk in mine),
@@ -142,11 +145,39 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solv
         if best is None or best.z is None or not best.best > 0:
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
-        c, ya, yb, t = (float(v) for v in best.z)
-        ca = (c % L, ya % L) if ax == "u" else (ya % L, c % L)
-        cb = (c % L, yb % L) if ax == "u" else (yb % L, c % L)
-        out[(a, b, ax)] = certify(sg, SwitchResult(a, b, ax, t, c % L, ca, cb,
-                                                     stack.status, stats))
+        status = "optimal" if all(tk.status == "optimal" for tk in mine) else "optimal_inaccurate"
+        cands = [best.z] + ([best.polished] if best.polished is not None else [])
+        todo.append(((a, b, ax), [_result(a, b, ax, z, L, status, stats) for z in cands]))
+    out.update(_choose(sg, todo))
+    return {key: out[key] for key in items}
+
+
+def _result(a, b, ax, z, L, status, stats):
+    c, ya, yb, t = (float(v) for v in z)
+    ca = (c % L, ya % L) if ax == "u" else (ya % L, c % L)
+    cb = (c % L, yb % L) if ax == "u" else (yb % L, c % L)
+    stats = dict(stats, polished=False)
+    return SwitchResult(a, b, ax, t, c % L, ca, cb, status, stats)
+
+
+def _choose(sg, todo):
+    """Per switch, the solver's point or its polished vertex: the one whose squares certify
+    its value, and of those the larger certified size; then :func:`certify` once.
+    """
+    flat = [r for _, rs in todo for r in rs]
+    cert = certified_sizes(sg, [r.a for r in flat], [r.b for r in flat],
+                           [r.center_a for r in flat], [r.center_b for r in flat])
+    tol = sg.grasps.tolerance.certify_rel * sg.perimeter
+    out, k = {}, 0
+    for key, rs in todo:
+        cs = cert[k:k + len(rs)]
+        k += len(rs)
+        agree = np.abs(np.array([r.value for r in rs]) - cs) <= tol
+        score = np.where(agree, cs, cs - np.inf)
+        i = int(np.argmax(score)) if agree.any() else int(np.argmax(cs))
+        rs[i].stats["polished"] = i > 0
+        out[key] = rs[i]
+    certify(sg, list(out.values()), stacklevel=4)
     return out
 
 

@@ -1,7 +1,8 @@
 """LP solver back-ends: many small LPs stacked into one solve, through cvxpy or scipy.
 
 Every stacked LP is ``max t_k s.t. G_k z_k <= h_k``; a back-end takes a list of
-``(G_k, h_k)`` and returns the solutions ``z_k``.  :func:`make_stack` picks the
+``(G_k, h_k)`` and returns the solutions ``z_k`` (and, where the solver gives them,
+the duals ``y_k >= 0`` of the rows and each LP's status).  :func:`make_stack` picks the
 back-end for a solver name, cvxpy-style: any installed cvxpy LP solver
 (``"CLARABEL"`` by default), or ``"LINPROG"`` for :func:`scipy.optimize.linprog`
 (HiGHS) without cvxpy.  Solver statuses map to cvxpy's names
@@ -25,13 +26,32 @@ _CHUNK_ROWS = 60000     # rows per stacked solve (bounds the solver's memory)
 
 
 def solver_defaults(solver, tolerance, perimeter) -> dict:
-    """Default options of ``solver``: Clarabel's gap and feasibility tolerances from
+    """Default options of ``solver`` from
     :attr:`Tolerance.solver_rel <icr_regrasp.tolerance.Tolerance.solver_rel>`.
+
+    Clarabel and ECOS get an absolute duality-gap tolerance ``solver_rel * L`` and a
+    feasibility tolerance ``solver_rel``; their relative gap tolerance is set per
+    stacked solve to ``solver_rel / K`` for ``K`` stacked LPs (:meth:`Stack.chunk_opts`),
+    because the gap of the stack bounds the error of each of its LPs.  Other solvers
+    keep their own defaults; every result is certified afterwards.
+
+    Examples
+    --------
+    >>> from icr_regrasp.tolerance import Tolerance
+    >>> sorted(solver_defaults("CLARABEL", Tolerance(), 10.0))
+    ['tol_feas', 'tol_gap_abs']
+    >>> solver_defaults("HIGHS", Tolerance(), 10.0)
+    {}
     """
+    r = tolerance.solver_rel
     if solver == "CLARABEL":
-        r = tolerance.solver_rel
-        return {"tol_gap_abs": r * perimeter, "tol_gap_rel": r, "tol_feas": r}
+        return {"tol_gap_abs": r * perimeter, "tol_feas": r}
+    if solver == "ECOS":
+        return {"abstol": r * perimeter, "feastol": r}
     return {}
+
+
+_GAP_REL = {"CLARABEL": "tol_gap_rel", "ECOS": "reltol"}   # scaled by 1/K per stacked solve
 
 
 _BACKENDS = {}     # solver name -> Stack subclass; every other name goes to cvxpy
@@ -47,32 +67,58 @@ def register_backend(name, stack_class) -> None:
     _BACKENDS[str(name).upper()] = stack_class
 
 
-def make_stack(solver, opts):
-    """The back-end for ``solver`` (already upper-cased) with options ``opts``."""
-    return _BACKENDS.get(solver, CvxpyStack)(solver, opts)
+def make_stack(solver, opts, gap_rel=None):
+    """The back-end for ``solver`` (already upper-cased) with options ``opts``.
+
+    ``gap_rel``: the relative duality gap wanted of each stacked LP (see
+    :meth:`Stack.chunk_opts`).
+    """
+    return _BACKENDS.get(solver, CvxpyStack)(solver, opts, gap_rel)
 
 
 class Stack:
     """Many independent LPs max t_k s.t. G_k z_k <= h_k, stacked into few solves.
 
-    Subclasses implement :meth:`_solve_chunk`.
+    Subclasses implement :meth:`_solve_chunk`, which returns the solutions ``z_k`` of one
+    stacked solve and may set ``self.chunk_duals`` (the row duals ``y_k >= 0`` of each LP,
+    or ``None``) and ``self.chunk_status`` (``"optimal"`` or ``"optimal_inaccurate"``).
+    After :meth:`solve`, :attr:`duals` and :attr:`statuses` hold them per problem.
     """
 
-    def __init__(self, solver, opts):
-        self.solver, self.opts = solver, opts
+    def __init__(self, solver, opts, gap_rel=None):
+        self.solver, self.opts, self.gap_rel = solver, opts, gap_rel
         self.solves = 0
-        self.status = "optimal"
+        self.status = "optimal"          # the worst status of any stacked solve so far
+        self.duals, self.statuses = [], []
+        self.chunk_duals, self.chunk_status = None, "optimal"
+
+    def chunk_opts(self, k):
+        """The solver options for a stacked solve of ``k`` LPs: Clarabel's and ECOS's
+        relative gap tolerance is ``gap_rel / k`` unless it was given explicitly.
+        """
+        opts = dict(self.opts)
+        key = _GAP_REL.get(self.solver)
+        if key and key not in opts and self.gap_rel is not None:
+            opts[key] = self.gap_rel / max(int(k), 1)
+        return opts
 
     def solve(self, problems):
         """``problems``: list of (G, h) with t the last variable.  Returns list of z."""
-        out = []
+        out, self.duals, self.statuses = [], [], []
         start = 0
         while start < len(problems):
             rows, stop = 0, start
             while stop < len(problems) and (rows == 0 or rows + len(problems[stop][1]) <= _CHUNK_ROWS):
                 rows += len(problems[stop][1])
                 stop += 1
-            out.extend(self._solve_chunk(problems[start:stop]))
+            self.chunk_duals, self.chunk_status = None, "optimal"
+            zs = self._solve_chunk(problems[start:stop])
+            out.extend(zs)
+            self.duals.extend(self.chunk_duals if self.chunk_duals is not None
+                              else [None] * len(zs))
+            self.statuses.extend([self.chunk_status] * len(zs))
+            if self.chunk_status != "optimal":
+                self.status = self.chunk_status
             start = stop
         return out
 
@@ -89,8 +135,9 @@ class CvxpyStack(Stack):
         Gs, h, off = assemble(probs)
         z = cp.Variable(int(off[-1]))
         tidx = off[1:] - 1
-        prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [Gs @ z <= h])
-        opts = dict(self.opts)
+        con = Gs @ z <= h
+        prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [con])
+        opts = self.chunk_opts(len(probs))
         try:
             prob.solve(solver=self.solver, **opts)
         except cp.error.SolverError as err:
@@ -101,12 +148,17 @@ class CvxpyStack(Stack):
         self.solves += 1
         st = prob.status
         if st == cp.OPTIMAL_INACCURATE:
-            self.status = "optimal_inaccurate"
+            self.chunk_status = "optimal_inaccurate"
         elif st != cp.OPTIMAL or z.value is None:
             # every stacked LP is feasible and bounded by construction
             raise SolverError(f"LP solver {self.solver} returned status {st!r} on a feasible, "
                               f"bounded problem")
         zv = z.value
+        y = con.dual_value
+        if y is not None:
+            y = np.asarray(y, float).ravel()
+            roff = _row_offsets(probs)
+            self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
         return [zv[off[k]:off[k + 1]] for k in range(len(probs))]
 
 
@@ -135,7 +187,16 @@ class LinprogStack(Stack):
         if res.status != 0 or res.x is None:
             raise SolverError(f"LP solver LINPROG ({method}) returned status {res.status} "
                               f"({res.message}) on a feasible, bounded problem")
+        marg = getattr(getattr(res, "ineqlin", None), "marginals", None)
+        if marg is not None:
+            y = -np.asarray(marg, float)          # minimising -sum t: duals of <= rows are <= 0
+            roff = _row_offsets(probs)
+            self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
         return [res.x[off[k]:off[k + 1]] for k in range(len(probs))]
+
+
+def _row_offsets(probs):
+    return np.r_[0, np.cumsum([len(hh) for _, hh in probs])]
 
 
 def assemble(probs):

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..errors import InternalError
 from .backends import make_stack
 
 __all__ = ["Task", "solve_tasks"]
@@ -106,12 +107,16 @@ class _Context:
         return lo, hi - lo
 
 
-def _runs(rows, n, span):
-    """Maximal runs of consecutive rows on the circle of n rows, as unwrapped (start, end)."""
+def _runs(rows, n):
+    """Maximal runs of consecutive rows on the circle of n rows, as unwrapped (start, end).
+
+    ``rows`` never covers the whole circle: the diagonal cell of the column holds no
+    piece (a grasp with both fingers on one edge is never force closure).
+    """
     if len(rows) == 0:
         return []
-    if len(rows) == n:
-        return [(r, r + span) for r in range(n)]   # whole circle: every start, bounded length
+    if len(rows) >= n:
+        raise InternalError(f"a column holds pieces in all {n} rows, the diagonal cell included")
     brk = np.flatnonzero(np.diff(rows) != 1)
     starts = np.r_[rows[0], rows[brk + 1]]
     ends = np.r_[rows[brk], rows[-1]]
@@ -123,7 +128,11 @@ def _runs(rows, n, span):
 
 
 def _block_rows(ctx, node, i0, i1, j0, j1):
-    """Rows (G, h) with G @ (x, y, t) <= h for every piece choice of one block; [] if none."""
+    """Rows (G, h) with G @ (x, y, t) <= h for the block's LP; None if it admits no square.
+
+    A cell of a simple polygon holds at most one piece (docs/formulations.md), so the
+    block's pieces are determined by its cells.
+    """
     ii = np.arange(i0, i1 + 1)
     jj = np.arange(j0, j1 + 1)
     IX, IY = np.meshgrid(ii, jj, indexing="ij")
@@ -131,10 +140,11 @@ def _block_rows(ctx, node, i0, i1, j0, j1):
     n, L = ctx.n, ctx.L
     first, count = ctx.pieces_at(node, IX % n, IY % n)
     if np.any(count == 0):
-        return []
-    choices = [first]
-    for m in np.flatnonzero(count > 1):      # a cell with two pieces of the node: either one
-        choices = [np.where(np.arange(len(first)) == m, c + d, c) for c in choices for d in (0, 1)]
+        return None
+    if np.any(count > 1):
+        m = int(np.flatnonzero(count > 1)[0])
+        raise InternalError(f"cell ({IX[m] % n}, {IY[m] % n}) holds {count[m]} pieces of node "
+                            f"{node}; a cell of a simple polygon holds at most one")
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
@@ -143,27 +153,24 @@ def _block_rows(ctx, node, i0, i1, j0, j1):
     bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
     bh = np.array([-float(ctx.X(i0)), float(ctx.X(i1 + 1)), -float(ctx.X(j0)),
                    float(ctx.X(j1 + 1))])
-    out = []
-    for sel in choices:
-        p = ctx.order[sel]
-        hx, hy = ctx.hx[p], ctx.hy[p]
-        hc = ctx.hc[p] - hx * sx - hy * sy
-        xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
-        yvar = np.where(hy > 0, first_y, np.where(hy < 0, last_y, False))
-        xfix = np.where(hx > 0, X0, X1)
-        yfix = np.where(hy > 0, Y0, Y1)
-        cx = np.where(xvar, hx, 0.0)
-        cy = np.where(yvar, hy, 0.0)
-        ct = -(np.abs(cx) + np.abs(cy))
-        k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
-        keep = ~ctx.redundant[p]
-        const = keep & (ct == 0)
-        if np.any(k[const] < -ctx.tol):
-            continue                      # a fixed corner outside the piece: no square here
-        use = keep & (ct != 0)
-        Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
-        out.append((np.vstack([Gm, bound]), np.r_[k[use], bh]))
-    return out
+    p = ctx.order[first]
+    hx, hy = ctx.hx[p], ctx.hy[p]
+    hc = ctx.hc[p] - hx * sx - hy * sy
+    xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
+    yvar = np.where(hy > 0, first_y, np.where(hy < 0, last_y, False))
+    xfix = np.where(hx > 0, X0, X1)
+    yfix = np.where(hy > 0, Y0, Y1)
+    cx = np.where(xvar, hx, 0.0)
+    cy = np.where(yvar, hy, 0.0)
+    ct = -(np.abs(cx) + np.abs(cy))
+    k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
+    keep = ~ctx.redundant[p]
+    const = keep & (ct == 0)
+    if np.any(k[const] < -ctx.tol):
+        return None                       # a fixed corner outside the piece: no square here
+    use = keep & (ct != 0)
+    Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
+    return np.vstack([Gm, bound]), np.r_[k[use], bh]
 
 
 def _floor(G, h, z0):
@@ -175,19 +182,27 @@ def _floor(G, h, z0):
     return float(lim.min()) if len(lim) else 0.0
 
 
-def _polish(G, h, z, tol, active):
-    """Exact vertex from the active rows of a solved LP, if it is feasible and no worse."""
+def _polish(G, h, z, y, active, feas):
+    """The solved LP's point moved onto its active rows, or None.
+
+    A row is active when its slack is at most ``active`` times its dual
+    (``active = Tolerance.active_rel * L``): at an interior-point solution slack and
+    dual are complementary, at a simplex vertex the basis rows have zero slack.
+    Without duals, rows with slack at most ``active`` count.  The point moves by the
+    least-squares (minimum-norm) correction that makes those rows equalities: the
+    exact vertex when they determine one, else the nearest point of their face.  The
+    result must satisfy every row within ``feas``; whether it is kept is decided by
+    the exact size of its squares (:func:`~icr_regrasp.margins.result.certify`).
+    """
     slack = h - G @ z
-    act = slack <= active
-    if act.sum() < G.shape[1]:
-        return z
+    act = slack <= (active if y is None else active * np.maximum(y, 0.0))
+    if not act.any():
+        return None
     A = G[act]
-    if np.linalg.matrix_rank(A) < G.shape[1]:
-        return z
-    zz = np.linalg.lstsq(A, h[act], rcond=None)[0]
-    if np.all(G @ zz <= h + tol * 1e-3) and zz[-1] >= z[-1] - tol:
-        return zz
-    return z
+    zz = z + np.linalg.lstsq(A, h[act] - A @ z, rcond=None)[0]
+    if not np.all(np.isfinite(zz)) or np.max(G @ zz - h) > feas:
+        return None
+    return zz
 
 
 class Task:
@@ -202,6 +217,8 @@ class Task:
         self.blocks = 0
         self.rounds = 0
         self.done = False
+        self.status = "optimal"   # "optimal_inaccurate" if a solver flagged one of its LPs
+        self.G = self.h = self.y = self.polished = None
         self._v = {}            # block key -> (G, h, V)
 
 
@@ -239,9 +256,6 @@ def _node_blocks(ctx, task, node, i0, i1):
         rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
         if len(rows) == 0:
             return []
-    span = 1
-    while span < n and float(ctx.X(span) - ctx.X(1)) <= 2 * tau:
-        span += 1
     # the largest half-side a square centred in the arc fits into the columns
     xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
     xc = min(max(0.5 * (xl + xr), task.s), task.e)
@@ -250,10 +264,8 @@ def _node_blocks(ctx, task, node, i0, i1):
         rows, _common(ctx.full_rows_of(node, col % n) for col in range(i0, i1 + 1))).tolist())
     arc = (np.array([[-1.0, 0, 0], [1, 0, 0]]), np.array([-task.s, task.e]))
     out, seen = [], set()
-    for r0, r1 in _runs(rows, n, span):
+    for r0, r1 in _runs(rows, n):
         for j0 in range(r0, r1 + 1):
-            if j0 - r0 >= n:
-                break
             j1 = j0
             while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
                 # dominance: when the last row and the next one are whole force-closure
@@ -275,8 +287,9 @@ def _node_blocks(ctx, task, node, i0, i1):
                     continue
                 if key not in task._v:
                     box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
-                    task._v[key] = [[np.vstack([G, arc[0]]), np.r_[h, arc[1]], None, box]
-                                    for G, h in ctx.block(node, i0, i1, a0, a1)]
+                    rows_gh = ctx.block(node, i0, i1, a0, a1)
+                    task._v[key] = [] if rows_gh is None else [
+                        [np.vstack([rows_gh[0], arc[0]]), np.r_[rows_gh[1], arc[1]], None, box]]
                     task.blocks += len(task._v[key])
                 out.extend(task._v[key])
     return out
@@ -309,18 +322,22 @@ def _with_floor(G, h, z0, tol):
 def solve_tasks(sg, tasks, solver, opts):
     """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
     ctxs = {}
-    stack = make_stack(solver, opts)
+    tolerance = sg.grasps.tolerance
+    stack = make_stack(solver, opts, tolerance.solver_rel)
     poly = sg.polygon
-    tol = sg.grasps.tolerance.length(poly.perimeter)
-    active = sg.grasps.tolerance.active_rel * poly.perimeter
-    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
+    tol = tolerance.length(poly.perimeter)
+    active = tolerance.active_rel * poly.perimeter
+    # no square of half-side > L/4 lies in G (it would meet the diagonal), so tau = L/4
+    # covers every switch
+    tau_max = 0.25 * poly.perimeter
+    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - tolerance.rel)
     for tk in tasks:
-        tk.tau = min(tau0, 0.5 * poly.perimeter)
+        tk.tau = min(tau0, tau_max)
     pending = list(tasks)
     while pending:
         # 1. enumerate blocks, single-block LPs (upper bounds V)
         enum = {}
-        todo = []
+        todo, todo_owner = [], []
         for tk in pending:
             axis = tk.key[2]
             ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context(sg, axis))
@@ -331,12 +348,16 @@ def solve_tasks(sg, tasks, solver, opts):
                 for item in lst:
                     if item[2] is None:
                         todo.append(item)
+                        todo_owner.append(tk)
                         tk.num_lps += 1
         if todo:
             probs = [_with_floor(G, h, ((bx[0] + bx[1]) / 2, (bx[2] + bx[3]) / 2), tol)
                      for G, h, _, bx in todo]
-            for item, z in zip(todo, stack.solve(probs)):
+            for item, tk, z in zip(todo, todo_owner, stack.solve(probs)):
                 item[2] = float(z[-1])
+            for tk, st in zip(todo_owner, stack.statuses):
+                if st != "optimal":
+                    tk.status = st
         # 2. candidate pairs per task, sorted by the upper bound min(V_a, V_b)
         cands = {}
         for tk in pending:
@@ -367,22 +388,24 @@ def solve_tasks(sg, tasks, solver, opts):
                     owner.append(tk)
             if not batch:
                 continue
-            for tk, (G, h), z in zip(owner, batch, stack.solve(batch)):
+            zs = stack.solve(batch)
+            for tk, (G, h), z, y, st in zip(owner, batch, zs, stack.duals, stack.statuses):
                 tk.num_lps += 1
+                if st != "optimal":
+                    tk.status = st
                 if z[-1] > tk.best:
-                    tk.best, tk.z, tk.G, tk.h = float(z[-1]), z, G, h
+                    tk.best, tk.z, tk.G, tk.h, tk.y = float(z[-1]), z, G, h, y
         # 4. exactness: every pair of squares with t <= tau was enumerated
         nxt = []
         for tk in pending:
             tk.rounds += 1
-            if tk.best < tk.tau - tol or tk.tau >= 0.5 * poly.perimeter:
+            if tk.best < tk.tau - tol or tk.tau >= tau_max:
                 tk.done = True
             else:
-                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), 0.5 * poly.perimeter)
+                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), tau_max)
                 nxt.append(tk)
         pending = nxt
     for tk in tasks:
         if tk.z is not None:
-            tk.z = _polish(tk.G, tk.h, tk.z, ctxs[tk.key[2]].tol, active)
-            tk.best = float(tk.z[-1])
+            tk.polished = _polish(tk.G, tk.h, tk.z, tk.y, active, tol)
     return stack

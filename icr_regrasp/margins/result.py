@@ -10,7 +10,7 @@ import numpy as np
 
 from ..icr import icr_size
 
-__all__ = ["SwitchResult", "infeasible", "certify"]
+__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes"]
 
 AXES = ("u", "w")
 
@@ -69,25 +69,104 @@ def infeasible(a, b, axis, stats) -> SwitchResult:
                         "infeasible", dict(stats))
 
 
-def certify(sg, res):
-    """Check both squares with the exact size formula; warn when the solver was inaccurate."""
-    tol = sg.grasps.tolerance.certify_rel * sg.perimeter
-    sizes = icr_size(sg, np.array([res.center_a[0], res.center_b[0]]),
-                     np.array([res.center_a[1], res.center_b[1]]))
-    nodes = sg.nodes_at(np.array([res.center_a[0], res.center_b[0]]),
-                        np.array([res.center_a[1], res.center_b[1]]))
-    cert = float(sizes.min()) if nodes[0] == res.a and nodes[1] == res.b else 0.0
-    res.stats["certified"] = cert
-    if res.status == "optimal_inaccurate":
-        warnings.warn(f"LP solver {res.stats['solver']} reported an inaccurate solution for "
-                      f"edge ({res.a}, {res.b}) axis {res.axis}; the squares were checked with "
-                      f"the exact size formula", RuntimeWarning, stacklevel=3)
-    if cert < res.value - tol:
-        if res.status == "optimal":
-            warnings.warn(f"LP solver {res.stats['solver']}: squares of edge ({res.a}, {res.b}) "
-                          f"axis {res.axis} fail the exact size check ({cert:.6g} < "
-                          f"{res.value:.6g}); margin reduced to the certified value",
-                          RuntimeWarning, stacklevel=3)
-        res.status = "optimal_inaccurate"
-        res.value = cert
-    return res
+def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
+    """``min(size(center_a), size(center_b))`` by the exact size formula, 0 where a centre
+    is not in its node (vectorised over switches).
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    a, b : array_like of int, shape (N,)
+        The nodes the centres must lie in.
+    center_a, center_b : array_like, shape (N, 2)
+        Square centres ``(u, w)``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> certified_sizes(sg, [0], [1], [[0.0, 0.0]], [[0.0, 0.0]])   # a diagonal grasp
+    array([0.])
+    """
+    a = np.atleast_1d(np.asarray(a, np.int64))
+    b = np.atleast_1d(np.asarray(b, np.int64))
+    ca = np.asarray(center_a, float).reshape(-1, 2)
+    cb = np.asarray(center_b, float).reshape(-1, 2)
+    if len(a) == 0:
+        return np.zeros(0)
+    u = np.r_[ca[:, 0], cb[:, 0]]
+    w = np.r_[ca[:, 1], cb[:, 1]]
+    ok = np.isfinite(u) & np.isfinite(w)
+    sizes = np.zeros(len(u))
+    nodes = np.full(len(u), -1, np.int64)
+    if ok.any():
+        sizes[ok] = icr_size(sg, u[ok], w[ok])
+        nodes[ok] = sg.nodes_at(u[ok], w[ok])
+    N = len(a)
+    good = (nodes[:N] == a) & (nodes[N:] == b)
+    return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
+
+
+def certify(sg, results, *, stacklevel=3):
+    """Certify results both ways: their squares' exact size must equal their value.
+
+    For each result (``infeasible`` ones are skipped) the exact size formula gives
+    ``cert = min(size(center_a), size(center_b))`` (0 if a centre is outside its
+    node), stored as ``stats["certified"]``; the method's own value is kept as
+    ``stats["claimed"]``.  The value becomes ``cert``, the exact half-side of the
+    returned squares.  The status stays ``"optimal"`` only if the method reported
+    ``"optimal"`` and ``|claimed - cert| <= certify_rel * L``; otherwise it is
+    ``"optimal_inaccurate"`` and one :class:`RuntimeWarning` per call names the
+    solver, the number of such results and the worst of them.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    results : SwitchResult or list of SwitchResult
+        Changed in place.
+
+    Returns
+    -------
+    The ``results`` argument.
+    """
+    many = not isinstance(results, SwitchResult)
+    items = [r for r in (results if many else [results]) if r.status != "infeasible"]
+    if not items:
+        return results
+    L = sg.perimeter
+    tol = sg.grasps.tolerance.certify_rel * L
+    cert = certified_sizes(sg, [r.a for r in items], [r.b for r in items],
+                           [r.center_a for r in items], [r.center_b for r in items])
+    flagged, bad = [], []
+    for r, cv in zip(items, cert.tolist()):
+        claimed = float(r.value)
+        r.stats["claimed"] = claimed
+        r.stats["certified"] = cv
+        if r.status != "optimal":
+            flagged.append(r)
+        if not abs(claimed - cv) <= tol:
+            bad.append((abs(claimed - cv), r))
+            r.status = "optimal_inaccurate"
+        r.value = cv
+    if flagged or bad:
+        r0 = (flagged or [b for _, b in bad])[0]
+        who = _who(r0)
+        parts = []
+        if flagged:
+            parts.append(f"{len(flagged)} result(s) flagged inaccurate by the solver")
+        if bad:
+            d, rb = max(bad, key=lambda x: x[0])
+            parts.append(f"{len(bad)} result(s) whose squares' exact size differs from the "
+                         f"solver's value by more than {sg.grasps.tolerance.certify_rel:g}·L "
+                         f"(worst: edge ({rb.a}, {rb.b}) axis {rb.axis}, value "
+                         f"{rb.stats['claimed']:.12g}, certified {rb.stats['certified']:.12g})")
+        warnings.warn(f"{who}: {'; '.join(parts)}; these are reported optimal_inaccurate with "
+                      f"the certified size of their squares as the value", RuntimeWarning,
+                      stacklevel=stacklevel)
+    return results
+
+
+def _who(r):
+    method = r.stats.get("method", "lp")
+    solver = r.stats.get("solver")
+    return f"LP solver {solver}" if method == "lp" else f"{method} method"

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..voronoi import branch_values, envelope_at, linf_voronoi
-from .result import SwitchResult, infeasible
+from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins"]
 
@@ -53,6 +53,11 @@ def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
     >>> r.value > 0 and abs(float(sg.icr(*r.center_a)) - r.value) < 1e-9 * sg.perimeter
     True
     """
+    r = _switch(sg, a, b, axis)
+    return certify(sg, r)
+
+
+def _switch(sg, a, b, axis):
     t0 = time.perf_counter()
     if axis not in _AXIS_INDEX:
         raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
@@ -83,13 +88,16 @@ def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
 
 
 def voronoi_margins(sg, items) -> dict:
-    """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item."""
+    """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
+    in one batch).
+    """
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
-        r = voronoi_switch(sg, a, b, ax)
+        r = _switch(sg, a, b, ax)
         r.stats.setdefault("seconds", time.perf_counter() - t0)
         out[(a, b, ax)] = r
+    certify(sg, list(out.values()), stacklevel=4)
     return out
 
 
