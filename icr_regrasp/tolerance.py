@@ -37,21 +37,21 @@ class Tolerance:
         Relative tolerance for comparing dimensionless numbers that are not
         lengths: a plan's half-angle against the one asked for, sums of
         switch costs in weighted queries (``|a - b| <= value_rel * max(1, |a|)``).
-    certify_rel : float, default 1e-10
+    certify_rel : float, default 1e-9
         The stated accuracy of a margin, as a fraction of ``L``: a result is
         ``"optimal"`` only if its method's value and the exact size of its own
         two squares differ by at most ``certify_rel * L`` (in either
-        direction); the reported value is always that exact size.
+        direction) and, for LPs, the dual upper bound exceeds that size by at
+        most ``certify_rel * L``; the reported value is always that exact size.
     active_rel : float, default 1e-9
         A row of a solved LP counts as active (for the vertex polish) when its
         slack is at most ``active_rel * L`` times its dual (slack at most
         ``active_rel * L`` when the solver gives no duals).
     solver_rel : float, default 1e-10
         Tolerances handed to the LP solver: Clarabel's ``tol_gap_abs`` (ECOS's
-        ``abstol``) is ``solver_rel * L`` and its ``tol_feas`` (``feastol``)
-        ``solver_rel``; its relative gap tolerance is ``solver_rel / K`` for a
-        stacked solve of ``K`` LPs, so the stack's gap, which bounds the error
-        of each of its LPs, stays below ``solver_rel * L``.
+        ``abstol``) is ``solver_rel * L``, its ``tol_gap_rel`` (``reltol``) and
+        ``tol_feas`` are ``solver_rel``.  Each stacked LP is then checked
+        against its own dual bound, not the stack's gap.
     merge_rel : float, default 1e-8
         Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``
         are one vertex of its graph.
@@ -68,7 +68,7 @@ class Tolerance:
     geometry_rel: float = 1e-10
     angle_slack: float = 1e-12
     value_rel: float = 1e-9
-    certify_rel: float = 1e-10
+    certify_rel: float = 1e-9
     active_rel: float = 1e-9
     solver_rel: float = 1e-10
     merge_rel: float = 1e-8

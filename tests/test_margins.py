@@ -304,13 +304,22 @@ def test_certified_sizes_outside_node(star40):
     assert out.tolist() == [0.0, 0.0]
 
 
-def test_stack_gap_scales_with_stack_size():
-    st = backends.make_stack("CLARABEL", {"tol_gap_abs": 1e-9}, 1e-10)
-    assert st.chunk_opts(1000)["tol_gap_rel"] == pytest.approx(1e-13)
-    st = backends.make_stack("CLARABEL", {"tol_gap_rel": 1e-6}, 1e-10)
-    assert st.chunk_opts(1000)["tol_gap_rel"] == 1e-6          # given explicitly: kept
-    assert "reltol" in backends.make_stack("ECOS", {}, 1e-10).chunk_opts(10)
-    assert backends.make_stack("HIGHS", {}, 1e-10).chunk_opts(10) == {}
+def test_dual_bounds_hold_for_inexact_duals():
+    # max t s.t. t <= 1, x + t <= 3 on the box |x| <= 5, |t| <= 1: any y >= 0 bounds t* = 1
+    G = np.array([[0.0, 1.0], [1.0, 1.0]])
+    h = np.array([1.0, 3.0])
+    box = (np.array([-5.0, -1.0]), np.array([5.0, 1.0]))
+    ys = [np.array([1.0, 0.0]), np.array([0.9, 0.05]), np.array([0.0, 1.0]), np.array([-1.0, 2.0])]
+    U = backends.dual_bounds([(G, h)] * len(ys), ys, [box] * len(ys))
+    assert U[0] == 1.0 and np.all(U >= 1.0)
+
+
+def test_every_lp_has_its_dual_bound(star40, star40_margins):
+    # "optimal" results: the dual bound over every pair LP is within certify_rel·L of the value
+    tol = star40.grasps.tolerance.certify_rel * star40.perimeter
+    for res in star40_margins.values():
+        assert res.value <= res.stats["upper"] + 1e-15 * star40.perimeter
+        assert res.stats["upper"] - res.value <= tol
 
 
 def test_polish_never_lowers_the_issue_example():

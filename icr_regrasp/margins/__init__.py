@@ -146,6 +146,9 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, **solv
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
         status = "optimal" if all(tk.status == "optimal" for tk in mine) else "optimal_inaccurate"
+        # the dual bound of the edge: the largest over its arcs (nan if a solver gave no duals)
+        ups = [max(tk.upper, tk.best) for tk in mine]
+        stats["upper"] = float(max(ups)) if all(u == u for u in ups) else float("nan")
         cands = [best.z] + ([best.polished] if best.polished is not None else [])
         todo.append(((a, b, ax), [_result(a, b, ax, z, L, status, stats) for z in cands]))
     out.update(_choose(sg, todo))

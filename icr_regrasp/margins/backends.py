@@ -18,7 +18,7 @@ from scipy import sparse
 from ..errors import SolverError
 
 __all__ = ["LINPROG", "DEFAULT_SOLVER", "Stack", "CvxpyStack", "LinprogStack", "make_stack",
-           "register_backend", "assemble", "solver_defaults"]
+           "register_backend", "assemble", "solver_defaults", "dual_bounds"]
 
 LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
 DEFAULT_SOLVER = "CLARABEL"
@@ -29,29 +29,28 @@ def solver_defaults(solver, tolerance, perimeter) -> dict:
     """Default options of ``solver`` from
     :attr:`Tolerance.solver_rel <icr_regrasp.tolerance.Tolerance.solver_rel>`.
 
-    Clarabel and ECOS get an absolute duality-gap tolerance ``solver_rel * L`` and a
-    feasibility tolerance ``solver_rel``; their relative gap tolerance is set per
-    stacked solve to ``solver_rel / K`` for ``K`` stacked LPs (:meth:`Stack.chunk_opts`),
-    because the gap of the stack bounds the error of each of its LPs.  Other solvers
-    keep their own defaults; every result is certified afterwards.
+    Clarabel gets duality-gap and feasibility tolerances ``solver_rel * L`` (absolute)
+    and ``solver_rel`` (relative), ECOS the same gap tolerances; other solvers keep their
+    own defaults.  A stacked
+    solve's gap bounds only the sum of its LPs' errors, so each LP is checked against
+    its own dual bound instead (:func:`dual_bounds`), and every result is certified.
 
     Examples
     --------
     >>> from icr_regrasp.tolerance import Tolerance
     >>> sorted(solver_defaults("CLARABEL", Tolerance(), 10.0))
-    ['tol_feas', 'tol_gap_abs']
+    ['tol_feas', 'tol_gap_abs', 'tol_gap_rel']
     >>> solver_defaults("HIGHS", Tolerance(), 10.0)
     {}
     """
     r = tolerance.solver_rel
     if solver == "CLARABEL":
-        return {"tol_gap_abs": r * perimeter, "tol_feas": r}
+        return {"tol_gap_abs": r * perimeter, "tol_gap_rel": r, "tol_feas": r}
     if solver == "ECOS":
-        return {"abstol": r * perimeter, "feastol": r}
+        return {"abstol": r * perimeter, "reltol": r}
     return {}
 
 
-_GAP_REL = {"CLARABEL": "tol_gap_rel", "ECOS": "reltol"}   # scaled by 1/K per stacked solve
 
 
 _BACKENDS = {}     # solver name -> Stack subclass; every other name goes to cvxpy
@@ -67,13 +66,9 @@ def register_backend(name, stack_class) -> None:
     _BACKENDS[str(name).upper()] = stack_class
 
 
-def make_stack(solver, opts, gap_rel=None):
-    """The back-end for ``solver`` (already upper-cased) with options ``opts``.
-
-    ``gap_rel``: the relative duality gap wanted of each stacked LP (see
-    :meth:`Stack.chunk_opts`).
-    """
-    return _BACKENDS.get(solver, CvxpyStack)(solver, opts, gap_rel)
+def make_stack(solver, opts):
+    """The back-end for ``solver`` (already upper-cased) with options ``opts``."""
+    return _BACKENDS.get(solver, CvxpyStack)(solver, opts)
 
 
 class Stack:
@@ -85,26 +80,21 @@ class Stack:
     After :meth:`solve`, :attr:`duals` and :attr:`statuses` hold them per problem.
     """
 
-    def __init__(self, solver, opts, gap_rel=None):
-        self.solver, self.opts, self.gap_rel = solver, opts, gap_rel
+    def __init__(self, solver, opts):
+        self.solver, self.opts = solver, opts
         self.solves = 0
         self.status = "optimal"          # the worst status of any stacked solve so far
         self.duals, self.statuses = [], []
         self.chunk_duals, self.chunk_status = None, "optimal"
 
-    def chunk_opts(self, k):
-        """The solver options for a stacked solve of ``k`` LPs: Clarabel's and ECOS's
-        relative gap tolerance is ``gap_rel / k`` unless it was given explicitly.
-        """
-        opts = dict(self.opts)
-        key = _GAP_REL.get(self.solver)
-        if key and key not in opts and self.gap_rel is not None:
-            opts[key] = self.gap_rel / max(int(k), 1)
-        return opts
+    def solve(self, problems, boxes=None):
+        """``problems``: list of (G, h) with t the last variable.  Returns list of z.
 
-    def solve(self, problems):
-        """``problems``: list of (G, h) with t the last variable.  Returns list of z."""
-        out, self.duals, self.statuses = [], [], []
+        ``boxes``: optional list of ``(lo, hi)`` arrays bounding every feasible ``z_k``;
+        with them and the duals, :attr:`bounds` holds each LP's dual upper bound
+        (:func:`dual_bounds`), else ``nan``.
+        """
+        out, self.duals, self.statuses, self.bounds = [], [], [], []
         start = 0
         while start < len(problems):
             rows, stop = 0, start
@@ -114,6 +104,11 @@ class Stack:
             self.chunk_duals, self.chunk_status = None, "optimal"
             zs = self._solve_chunk(problems[start:stop])
             out.extend(zs)
+            if boxes is not None and self.chunk_duals is not None:
+                self.bounds.extend(dual_bounds(problems[start:stop], self.chunk_duals,
+                                               boxes[start:stop]).tolist())
+            else:
+                self.bounds.extend([np.nan] * len(zs))
             self.duals.extend(self.chunk_duals if self.chunk_duals is not None
                               else [None] * len(zs))
             self.statuses.extend([self.chunk_status] * len(zs))
@@ -137,7 +132,7 @@ class CvxpyStack(Stack):
         tidx = off[1:] - 1
         con = Gs @ z <= h
         prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [con])
-        opts = self.chunk_opts(len(probs))
+        opts = dict(self.opts)
         try:
             prob.solve(solver=self.solver, **opts)
         except cp.error.SolverError as err:
@@ -193,6 +188,31 @@ class LinprogStack(Stack):
             roff = _row_offsets(probs)
             self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
         return [res.x[off[k]:off[k + 1]] for k in range(len(probs))]
+
+
+def dual_bounds(probs, duals, boxes):
+    """Upper bounds on each LP's optimum from its duals (weak duality, any accuracy).
+
+    For ``max t s.t. G z <= h`` and any ``y >= 0`` with residual ``r = G^T y - e_t``,
+    every feasible ``z`` in the box ``[lo, hi]`` has
+    ``t = y^T G z - r^T z <= h^T y - r^T z0 + |r|^T w`` (``z0`` the box centre, ``w`` its
+    half-widths), so the bound holds however inaccurate the solver's duals are.
+
+    Examples
+    --------
+    >>> G = np.array([[0.0, 1.0], [1.0, 1.0]]); h = np.array([1.0, 3.0])   # t <= 1, x + t <= 3
+    >>> box = (np.array([-5.0, -1.0]), np.array([5.0, 1.0]))
+    >>> float(dual_bounds([(G, h)], [np.array([1.0, 0.0])], [box])[0])
+    1.0
+    """
+    out = np.empty(len(probs))
+    for k, ((G, h), y, (lo, hi)) in enumerate(zip(probs, duals, boxes)):
+        y = np.maximum(np.asarray(y, float), 0.0)
+        r = G.T @ y
+        r[-1] -= 1.0
+        z0, w = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        out[k] = h @ y - r @ z0 + np.abs(r) @ w
+    return out
 
 
 def _row_offsets(probs):

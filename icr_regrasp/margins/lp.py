@@ -219,6 +219,7 @@ class Task:
         self.done = False
         self.status = "optimal"   # "optimal_inaccurate" if a solver flagged one of its LPs
         self.G = self.h = self.y = self.polished = None
+        self.upper = -np.inf       # dual upper bound of every pair LP solved (nan: no duals)
         self._v = {}            # block key -> (G, h, V)
 
 
@@ -289,7 +290,8 @@ def _node_blocks(ctx, task, node, i0, i1):
                     box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
                     rows_gh = ctx.block(node, i0, i1, a0, a1)
                     task._v[key] = [] if rows_gh is None else [
-                        [np.vstack([rows_gh[0], arc[0]]), np.r_[rows_gh[1], arc[1]], None, box]]
+                        [np.vstack([rows_gh[0], arc[0]]), np.r_[rows_gh[1], arc[1]], None, box,
+                         None]]
                     task.blocks += len(task._v[key])
                 out.extend(task._v[key])
     return out
@@ -311,6 +313,22 @@ def _pair_problem(ga, ha, gb, hb):
     return np.vstack([A, B]), np.r_[ha, hb]
 
 
+def _box(ba, bb, fl):
+    """Bounds (lo, hi) on every feasible z of a block LP (bb None) or a pair LP, from the
+    block boxes (x0, x1, y0, y1) and the floor ``t >= fl``: ``x - t >= X(i0)`` and
+    ``t >= fl`` give ``x >= X(i0) + min(fl, 0)``, ``y +- t`` within the rows gives
+    ``2 t <= y1 - y0``."""
+    m = min(fl, 0.0)
+    if bb is None:
+        lo = np.array([ba[0] + m, ba[2] + m, fl])
+        hi = np.array([ba[1] - m, ba[3] - m, 0.5 * (ba[3] - ba[2])])
+    else:
+        lo = np.array([max(ba[0], bb[0]) + m, ba[2] + m, bb[2] + m, fl])
+        hi = np.array([min(ba[1], bb[1]) - m, ba[3] - m, bb[3] - m,
+                       0.5 * min(ba[3] - ba[2], bb[3] - bb[2])])
+    return lo, np.maximum(hi, lo)
+
+
 def _with_floor(G, h, z0, tol):
     """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
     fl = _floor(G, h, np.asarray(z0, float)) - tol
@@ -323,7 +341,7 @@ def solve_tasks(sg, tasks, solver, opts):
     """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
     ctxs = {}
     tolerance = sg.grasps.tolerance
-    stack = make_stack(solver, opts, tolerance.solver_rel)
+    stack = make_stack(solver, opts)
     poly = sg.polygon
     tol = tolerance.length(poly.perimeter)
     active = tolerance.active_rel * poly.perimeter
@@ -352,9 +370,11 @@ def solve_tasks(sg, tasks, solver, opts):
                         tk.num_lps += 1
         if todo:
             probs = [_with_floor(G, h, ((bx[0] + bx[1]) / 2, (bx[2] + bx[3]) / 2), tol)
-                     for G, h, _, bx in todo]
-            for item, tk, z in zip(todo, todo_owner, stack.solve(probs)):
+                     for G, h, _, bx, _ in todo]
+            boxes = [_box(item[3], None, -hh[-1]) for item, (_, hh) in zip(todo, probs)]
+            for item, z, U in zip(todo, stack.solve(probs, boxes), stack.bounds):
                 item[2] = float(z[-1])
+                item[4] = U if U == U else item[2]
             for tk, st in zip(todo_owner, stack.statuses):
                 if st != "optimal":
                     tk.status = st
@@ -365,8 +385,8 @@ def solve_tasks(sg, tasks, solver, opts):
             lst = []
             for rk in ea.keys() & eb.keys():
                 A, B = ea[rk], eb[rk]
-                va = np.array([it[2] for it in A])
-                vb = np.array([it[2] for it in B])
+                va = np.array([it[4] for it in A])
+                vb = np.array([it[4] for it in B])
                 ub = np.minimum(va[:, None], vb[None, :])
                 ia, ib = np.nonzero(ub > max(tk.best, 0.0))
                 for p, q in zip(ia.tolist(), ib.tolist()):
@@ -375,7 +395,7 @@ def solve_tasks(sg, tasks, solver, opts):
             cands[id(tk)] = lst
         # 3. the best few pairs of every task first, then all pairs above the incumbent
         for phase in (0, 1):
-            batch, owner = [], []
+            batch, owner, boxes = [], [], []
             for tk in pending:
                 lst = cands[id(tk)]
                 if phase == 0:
@@ -386,11 +406,14 @@ def solve_tasks(sg, tasks, solver, opts):
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
                     batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1]), z0, tol))
                     owner.append(tk)
+                    boxes.append(_box(A[3], B[3], -batch[-1][1][-1]))
             if not batch:
                 continue
-            zs = stack.solve(batch)
-            for tk, (G, h), z, y, st in zip(owner, batch, zs, stack.duals, stack.statuses):
+            zs = stack.solve(batch, boxes)
+            for tk, (G, h), z, y, st, U in zip(owner, batch, zs, stack.duals, stack.statuses,
+                                               stack.bounds):
                 tk.num_lps += 1
+                tk.upper = max(tk.upper, U) if U == U else np.nan
                 if st != "optimal":
                     tk.status = st
                 if z[-1] > tk.best:
@@ -399,7 +422,9 @@ def solve_tasks(sg, tasks, solver, opts):
         nxt = []
         for tk in pending:
             tk.rounds += 1
-            if tk.best < tk.tau - tol or tk.tau >= tau_max:
+            # with duals the test uses the upper bound of every pair (solved or pruned)
+            top = tk.best if tk.upper != tk.upper else max(tk.best, tk.upper)
+            if top < tk.tau - tol or tk.tau >= tau_max:
                 tk.done = True
             else:
                 tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), tau_max)

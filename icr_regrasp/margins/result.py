@@ -137,7 +137,7 @@ def certify(sg, results, *, stacklevel=3):
     tol = sg.grasps.tolerance.certify_rel * L
     cert = certified_sizes(sg, [r.a for r in items], [r.b for r in items],
                            [r.center_a for r in items], [r.center_b for r in items])
-    flagged, bad = [], []
+    flagged, bad, gap = [], [], []
     for r, cv in zip(items, cert.tolist()):
         claimed = float(r.value)
         r.stats["claimed"] = claimed
@@ -147,9 +147,13 @@ def certify(sg, results, *, stacklevel=3):
         if not abs(claimed - cv) <= tol:
             bad.append((abs(claimed - cv), r))
             r.status = "optimal_inaccurate"
+        up = r.stats.get("upper", math.nan)
+        if up == up and not up - cv <= tol:
+            gap.append((up - cv, r))
+            r.status = "optimal_inaccurate"
         r.value = cv
-    if flagged or bad:
-        r0 = (flagged or [b for _, b in bad])[0]
+    if flagged or bad or gap:
+        r0 = (flagged or [b for _, b in bad + gap])[0]
         who = _who(r0)
         parts = []
         if flagged:
@@ -160,6 +164,12 @@ def certify(sg, results, *, stacklevel=3):
                          f"solver's value by more than {sg.grasps.tolerance.certify_rel:g}·L "
                          f"(worst: edge ({rb.a}, {rb.b}) axis {rb.axis}, value "
                          f"{rb.stats['claimed']:.12g}, certified {rb.stats['certified']:.12g})")
+        if gap:
+            d, rb = max(gap, key=lambda x: x[0])
+            parts.append(f"{len(gap)} result(s) whose dual upper bound exceeds the certified "
+                         f"size by more than {sg.grasps.tolerance.certify_rel:g}·L (worst: edge "
+                         f"({rb.a}, {rb.b}) axis {rb.axis}, bound {rb.stats['upper']:.12g}, "
+                         f"certified {rb.stats['certified']:.12g})")
         warnings.warn(f"{who}: {'; '.join(parts)}; these are reported optimal_inaccurate with "
                       f"the certified size of their squares as the value", RuntimeWarning,
                       stacklevel=stacklevel)
