@@ -8,8 +8,9 @@ For each (shape, half-angle) it builds the switching graph once and runs
 every formulation on the same switching edges (all of them, or ``--sample``
 of them, taken evenly).  The reference value ``t*`` of an edge is that of
 ``--reference`` (``lp/CLARABEL`` by default).  It prints, per formulation:
-edges solved, failures, worst ``|t − t*|/L``, median and total seconds, LPs
-per edge; names every edge where a formulation disagrees with the reference
+edges solved, failures, results whose certificates disagree with their value
+(``uncert.``: flagged ``optimal_inaccurate``), worst ``|t − t*|/L``, median and total
+seconds, LPs per edge; names every edge where a formulation disagrees with the reference
 by more than its promised accuracy; and writes ``compare.csv`` plus two
 plots (time against n; error distribution) into ``--out``.
 """
@@ -65,7 +66,9 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
                     else:
                         row.update(status=r.status, t=r.value, c=r.kept,
                                    seconds=r.stats.get("seconds"), num_lps=r.stats.get("num_lps"),
-                                   certified=r.stats.get("certified"))
+                                   certified=r.stats.get("certified"),
+                                   claimed=r.stats.get("claimed"), upper=r.stats.get("upper"))
+                        row["uncertified"] = _uncertified(r, L, sg.grasps.tolerance.certify_rel)
                         rr = ref.get(e)
                         if rr is not None and not isinstance(rr, Exception) and _ok(r) and _ok(rr):
                             row["error_rel"] = abs(r.value - rr.value) / L
@@ -76,8 +79,8 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
 
 def summary(rows, formulations) -> str:
     """The comparison table and the list of disagreeing edges."""
-    head = (f"{'formulation':<16}{'accuracy':>9}{'edges':>7}{'failed':>8}{'worst |t-t*|/L':>16}"
-            f"{'median s':>11}{'total s':>10}{'LPs/edge':>10}")
+    head = (f"{'formulation':<16}{'accuracy':>9}{'edges':>7}{'failed':>8}{'uncert.':>8}"
+            f"{'worst |t-t*|/L':>16}{'median s':>11}{'total s':>10}{'LPs/edge':>10}")
     lines = [head, "-" * len(head)]
     for f in formulations:
         mine = [r for r in rows if r["formulation"] == f.name]
@@ -86,7 +89,9 @@ def summary(rows, formulations) -> str:
         secs = [r["seconds"] for r in ok if r.get("seconds") is not None]
         lps = [r["num_lps"] for r in ok if r.get("num_lps")]
         worst = f"{max(errs):.2e}" if errs else "-"
-        lines.append(f"{f.name:<16}{f.tolerance_rel:>9.0e}{len(ok):>7}{len(mine) - len(ok):>8}{worst:>16}"
+        unc = sum(bool(r.get("uncertified")) for r in mine)
+        lines.append(f"{f.name:<16}{f.tolerance_rel:>9.0e}{len(ok):>7}{len(mine) - len(ok):>8}"
+                     f"{unc:>8}{worst:>16}"
                      f"{(statistics.median(secs) if secs else math.nan):>11.4f}"
                      f"{sum(secs):>10.2f}{(statistics.median(lps) if lps else 0):>10.0f}")
     bad = [r for r in rows if r.get("disagrees")]
@@ -100,6 +105,11 @@ def summary(rows, formulations) -> str:
     else:
         lines.append("all formulations agree with the reference within their stated accuracy "
                      "(the 'accuracy' column, relative to L)")
+    unc = [r for r in rows if r.get("uncertified")]
+    if unc:
+        lines.append(f"{len(unc)} result(s) whose certificates disagree with their value "
+                     f"(reported optimal_inaccurate: the squares' exact size, the method's own "
+                     f"value or the dual bound differ by more than certify_rel·L)")
     for r in failed:
         lines.append(f"  not solved: {r['formulation']} {r['shape']} {r['half_angle_deg']:g}° "
                      f"edge ({r['a']}, {r['b']}) {r['axis']}: {r['status']} {r.get('error', '')}")
@@ -108,8 +118,8 @@ def summary(rows, formulations) -> str:
 
 def write_csv(rows, path):
     fields = ["shape", "n", "half_angle_deg", "perimeter", "formulation", "a", "b", "axis",
-              "status", "t", "c", "error_rel", "disagrees", "certified", "seconds", "num_lps",
-              "error"]
+              "status", "t", "c", "error_rel", "disagrees", "certified", "claimed", "upper",
+              "uncertified", "seconds", "num_lps", "error"]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
@@ -186,6 +196,19 @@ def main(argv=None) -> int:
     for q in [out / "compare.csv", *paths]:
         print(f"wrote {q.resolve()}")
     return 0
+
+
+def _uncertified(r, L, rel):
+    """Whether a solved result's certificates disagree with its value: flagged
+    ``optimal_inaccurate``, or its claimed value or dual bound off its squares' exact size."""
+    if r.status == "infeasible":
+        return False
+    if r.status != "optimal":
+        return True
+    cert, claimed, up = (r.stats.get(k) for k in ("certified", "claimed", "upper"))
+    tol = rel * L
+    return bool((cert is not None and claimed is not None and abs(claimed - cert) > tol)
+                or (cert is not None and up is not None and up == up and up - cert > tol))
 
 
 def _ok(r):

@@ -48,7 +48,25 @@ def test_compare_cli(tmp_path, capsys):
         assert name in out
     rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
     assert {r["formulation"] for r in rows} >= {"lp/CLARABEL", "voronoi", "erosion"}
+    assert "uncert." in out and "certificates disagree" not in out
+    assert {r["uncertified"] for r in rows if r["formulation"] == "lp/CLARABEL"} == {"False"}
     assert (tmp_path / "time_vs_n.png").stat().st_size > 1000
+
+
+def test_compare_counts_uncertified_results():
+    from formulations.compare import _uncertified
+
+    sg = ir.switching_graph("builtin:star-40", 20)
+    L = sg.perimeter
+    r = ir.optimal_switch(sg, *next(iter(sg.graph.edges())))
+    assert not _uncertified(r, L, 1e-9)
+    r.stats["claimed"] = r.value + 1e-6 * L          # a value its squares do not certify
+    assert _uncertified(r, L, 1e-9)
+    r.stats["claimed"] = r.value
+    r.stats["upper"] = r.value + 1e-6 * L            # a dual bound far above the value
+    assert _uncertified(r, L, 1e-9)
+    r.status = "optimal_inaccurate"
+    assert _uncertified(r, L, 1e-9)
 
 
 def test_compare_bad_reference(tmp_path, capsys):
