@@ -317,7 +317,8 @@ def _box(ba, bb, fl):
     """Bounds (lo, hi) on every feasible z of a block LP (bb None) or a pair LP, from the
     block boxes (x0, x1, y0, y1) and the floor ``t >= fl``: ``x - t >= X(i0)`` and
     ``t >= fl`` give ``x >= X(i0) + min(fl, 0)``, ``y +- t`` within the rows gives
-    ``2 t <= y1 - y0``."""
+    ``2 t <= y1 - y0``.
+    """
     m = min(fl, 0.0)
     if bb is None:
         lo = np.array([ba[0] + m, ba[2] + m, fl])
