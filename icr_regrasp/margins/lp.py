@@ -59,12 +59,37 @@ class _Context:
         self._rows = {}
         self._full_rows = {}
         self._blocks = {}
+        self._cols = {}
+        self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
 
     def X(self, k):
         if isinstance(k, (int, np.integer)):
             return self._cum[k % self.n] + (k // self.n) * self.L
         k = np.asarray(k)
         return self.cum[k % self.n] + (k // self.n) * self.L
+
+    def columns(self, node, i0, i1):
+        """Cached for the columns ``i0..i1``: the runs of rows where every column holds a
+        piece of ``node`` (unwrapped, within ``0 .. 2n-1``), and per unwrapped row whether
+        all its cells are whole force-closure cells; None if no row."""
+        key = (node, i0 % self.n, i1 - i0)
+        if key not in self._cols:
+            n = self.n
+            rows = None
+            for col in range(i0, i1 + 1):
+                r = self.rows_of(node, col % n)
+                rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
+                if len(rows) == 0:
+                    break
+            if len(rows) == 0:
+                self._cols[key] = None
+            else:
+                full = np.zeros(n, bool)
+                full[_common(self.full_rows_of(node, col % n) for col in range(i0, i1 + 1))] = True
+                full &= np.isin(np.arange(n), rows)
+                runs = _runs(rows, n)
+                self._cols[key] = (runs, full.tolist() * 2)   # unwrapped rows 0 .. 2n-1
+        return self._cols[key]
 
     def cell_of(self, x):
         """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x."""
@@ -127,16 +152,18 @@ def _runs(rows, n):
     return runs
 
 
+_BOUND = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
+
+
 def _block_rows(ctx, node, i0, i1, j0, j1):
     """Rows (G, h) with G @ (x, y, t) <= h for the block's LP; None if it admits no square.
 
     A cell of a simple polygon holds at most one piece (docs/formulations.md), so the
     block's pieces are determined by its cells.
     """
-    ii = np.arange(i0, i1 + 1)
-    jj = np.arange(j0, j1 + 1)
-    IX, IY = np.meshgrid(ii, jj, indexing="ij")
-    IX, IY = IX.ravel(), IY.ravel()
+    nj = j1 - j0 + 1
+    IX = np.repeat(np.arange(i0, i1 + 1), nj)
+    IY = np.tile(np.arange(j0, j1 + 1), i1 - i0 + 1)
     n, L = ctx.n, ctx.L
     first, count = ctx.pieces_at(node, IX % n, IY % n)
     if np.any(count == 0):
@@ -150,9 +177,7 @@ def _block_rows(ctx, node, i0, i1, j0, j1):
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
     first_x, last_x = (IX == i0)[:, None], (IX == i1)[:, None]
     first_y, last_y = (IY == j0)[:, None], (IY == j1)[:, None]
-    bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
-    bh = np.array([-float(ctx.X(i0)), float(ctx.X(i1 + 1)), -float(ctx.X(j0)),
-                   float(ctx.X(j1 + 1))])
+    bh = np.array([-ctx.X(i0), ctx.X(i1 + 1), -ctx.X(j0), ctx.X(j1 + 1)], float)
     p = ctx.order[first]
     hx, hy = ctx.hx[p], ctx.hy[p]
     hc = ctx.hc[p] - hx * sx - hy * sy
@@ -170,7 +195,7 @@ def _block_rows(ctx, node, i0, i1, j0, j1):
         return None                       # a fixed corner outside the piece: no square here
     use = keep & (ct != 0)
     Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
-    return np.vstack([Gm, bound]), np.r_[k[use], bh]
+    return np.concatenate([Gm, _BOUND]), np.concatenate([k[use], bh])
 
 
 def _floor(G, h, z0):
@@ -250,32 +275,29 @@ def _enumerate(ctx, task, node):
 
 
 def _node_blocks(ctx, task, node, i0, i1):
-    n, tau = ctx.n, task.tau
-    rows = None
-    for col in range(i0, i1 + 1):
-        r = ctx.rows_of(node, col % n)
-        rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
-        if len(rows) == 0:
-            return []
+    cols = ctx.columns(node, i0, i1)
+    if cols is None:
+        return []
+    runs, full = cols
+    X = ctx.Xrows                 # rows of runs lie in 0 .. 2n-1
+    two_tau = 2 * task.tau
     # the largest half-side a square centred in the arc fits into the columns
-    xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
+    xl, xr = ctx.X(i0), ctx.X(i1 + 1)
     xc = min(max(0.5 * (xl + xr), task.s), task.e)
     xfit = min(xc - xl, xr - xc)
-    full = set(np.intersect1d(
-        rows, _common(ctx.full_rows_of(node, col % n) for col in range(i0, i1 + 1))).tolist())
-    arc = (np.array([[-1.0, 0, 0], [1, 0, 0]]), np.array([-task.s, task.e]))
     out, seen = [], set()
-    for r0, r1 in _runs(rows, n):
+    for r0, r1 in runs:
         for j0 in range(r0, r1 + 1):
             j1 = j0
-            while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
+            xj = X[j0 + 1]
+            while j1 <= r1 and (j1 == j0 or X[j1] - xj <= two_tau):
                 # dominance: when the last row and the next one are whole force-closure
                 # cells, the block extended by that row allows every square of this one
                 # (no rows change but the looser bound); likewise downwards
                 a0, a1 = j0, j1
-                while a1 + 1 <= r1 and (a1 % n) in full and ((a1 + 1) % n) in full:
+                while a1 + 1 <= r1 and full[a1] and full[a1 + 1]:
                     a1 += 1
-                while a0 - 1 >= r0 and (a0 % n) in full and ((a0 - 1) % n) in full:
+                while a0 - 1 >= r0 and full[a0] and full[a0 - 1]:
                     a0 -= 1
                 j1 += 1
                 key = (node, i0, i1, a0, a1)
@@ -284,17 +306,22 @@ def _node_blocks(ctx, task, node, i0, i1):
                 seen.add(key)
                 # a square in the block is no larger than half the block: skip blocks that
                 # cannot beat the incumbent of an earlier round
-                if min(xfit, 0.5 * (ctx.X(a1 + 1) - ctx.X(a0))) <= task.best:
+                ya, yb = X[a0], X[a1 + 1]
+                if min(xfit, 0.5 * (yb - ya)) <= task.best:
                     continue
-                if key not in task._v:
-                    box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
+                lst = task._v.get(key)
+                if lst is None:
                     rows_gh = ctx.block(node, i0, i1, a0, a1)
-                    task._v[key] = [] if rows_gh is None else [
-                        [np.vstack([rows_gh[0], arc[0]]), np.r_[rows_gh[1], arc[1]], None, box,
-                         None]]
-                    task.blocks += len(task._v[key])
-                out.extend(task._v[key])
+                    lst = task._v[key] = [] if rows_gh is None else [
+                        [np.concatenate([rows_gh[0], _ARC_G]),
+                         np.concatenate([rows_gh[1], [-task.s, task.e]]), None,
+                         (max(xl, task.s), min(xr, task.e), ya, yb), None]]
+                    task.blocks += len(lst)
+                out.extend(lst)
     return out
+
+
+_ARC_G = np.array([[-1.0, 0, 0], [1, 0, 0]])
 
 
 def _common(arrays):
