@@ -27,15 +27,19 @@ class SwitchResult:
         ``"u"``: the kept finger is the first coordinate (shared ``u = c``);
         ``"w"``: the kept finger is the second coordinate (shared ``w = c``).
     value : float
-        The margin ``t*`` (half-side of both squares); ``nan`` if infeasible.
+        The margin ``t*`` (half-side of both squares): after :func:`certify`, the exact
+        size of the two squares; ``nan`` if infeasible.
     kept : float
         The shared coordinate ``c`` in ``[0, L)``.
     center_a, center_b : tuple of float
         Square centres ``(u, w)`` in grasp-space order in nodes ``a``, ``b``.
     status : {"optimal", "optimal_inaccurate", "infeasible"}
-        Solver status, as cvxpy reports it.
+        ``"optimal"`` only when the certificates agree with the value (see
+        :func:`certify`); cvxpy's names.
     stats : dict
-        ``method``, ``solver``, ``num_lps``, ``seconds`` and method extras.
+        ``method``, ``solver``, ``num_lps``, ``seconds``, ``certified`` (exact size of
+        the squares), ``claimed`` (the method's own value), for LPs ``upper`` (the dual
+        bound on the optimum) and ``polished``, and method extras.
 
     Examples
     --------
