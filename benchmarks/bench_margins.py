@@ -7,7 +7,8 @@ Target: all switching edges of a 300-edge shape at 15° (builtin:blob-300, 166 e
 Prints, per shape: total seconds (median of ``--repeat`` runs, 5 by default), median
 seconds per edge-axis, LPs per edge-axis (median, mean and max), solver calls, results
 not certified ``optimal``, and the ratio of the total to the target and to a reference
-run (builtin:star-128 at 15°) in the same process.  The cvxpy import and the switching graph are excluded (warm-up run first).
+run (builtin:star-128 at 15°) in the same process.  The cvxpy import and the switching
+graph are excluded (warm-up run first).
 
 Usage: ``python benchmarks/bench_margins.py [--quick] [--repeat N] [--solver NAME]``
 """

@@ -71,7 +71,8 @@ class _Context:
     def columns(self, node, i0, i1):
         """Cached for the columns ``i0..i1``: the runs of rows where every column holds a
         piece of ``node`` (unwrapped, within ``0 .. 2n-1``), and per unwrapped row whether
-        all its cells are whole force-closure cells; None if no row."""
+        all its cells are whole force-closure cells; None if no row.
+        """
         key = (node, i0 % self.n, i1 - i0)
         if key not in self._cols:
             n = self.n
