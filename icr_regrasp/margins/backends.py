@@ -206,12 +206,19 @@ def dual_bounds(probs, duals, boxes):
     1.0
     """
     out = np.empty(len(probs))
-    for k, ((G, h), y, (lo, hi)) in enumerate(zip(probs, duals, boxes)):
-        y = np.maximum(np.asarray(y, float), 0.0)
-        r = G.T @ y
-        r[-1] -= 1.0
-        z0, w = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        out[k] = h @ y - r @ z0 + np.abs(r) @ w
+    groups = {}
+    for k, (G, _) in enumerate(probs):
+        groups.setdefault(G.shape, []).append(k)
+    for idx in groups.values():           # problems of one shape at once
+        G = np.stack([probs[k][0] for k in idx])
+        h = np.stack([probs[k][1] for k in idx])
+        y = np.maximum(np.stack([np.asarray(duals[k], float) for k in idx]), 0.0)
+        lo = np.stack([boxes[k][0] for k in idx])
+        hi = np.stack([boxes[k][1] for k in idx])
+        r = np.einsum("kmv,km->kv", G, y)
+        r[:, -1] -= 1.0
+        out[idx] = (np.einsum("km,km->k", h, y) - np.einsum("kv,kv->k", r, 0.5 * (lo + hi))
+                    + np.einsum("kv,kv->k", np.abs(r), 0.5 * (hi - lo)))
     return out
 
 
