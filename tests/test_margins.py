@@ -347,7 +347,7 @@ def test_internal_errors_for_impossible_cells():
             return np.zeros(len(cols), np.int64), np.full(len(cols), 2)
 
     with pytest.raises(ir.InternalError, match="holds 2 pieces"):
-        lp._block_rows(TwoPieces(), 0, 0, 0, 1, 1)
+        lp._block_rows_batch(TwoPieces(), [(0, 0, 0, 1, 1)])
 
 
 def test_solver_error_names_solver(tee):

@@ -60,6 +60,7 @@ class _Context:
         self._full_rows = {}
         self._blocks = {}
         self._cols = {}
+        self.pending = []          # (item, task, block key) whose rows are still to build
         self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
 
     def X(self, k):
@@ -118,12 +119,27 @@ class _Context:
             self._full_rows[key] = np.unique(self.key[lo:hi][sel] - base)
         return self._full_rows[key]
 
-    def block(self, node, i0, i1, j0, j1):
-        """Cached rows of a block without the arc rows (see :func:`_block_rows`)."""
-        key = (node, i0, i1, j0, j1)
-        if key not in self._blocks:
-            self._blocks[key] = _block_rows(self, node, i0, i1, j0, j1)
-        return self._blocks[key]
+    def flush(self):
+        """Build the rows of every block waiting in :attr:`pending` in one vectorised
+        pass, fill their items; returns the items of blocks that admit no square."""
+        if not self.pending:
+            return set()
+        keys = list({key for _, _, key in self.pending if key not in self._blocks})
+        if keys:
+            for key, rows in zip(keys, _block_rows_batch(self, keys)):
+                self._blocks[key] = rows
+        dead = set()
+        for item, task, key in self.pending:
+            rows = self._blocks[key]
+            if rows is None:
+                dead.add(id(item))
+                task._v[key] = []
+                task.blocks -= 1
+            else:
+                item[0] = np.concatenate([rows[0], _ARC_G])
+                item[1] = np.concatenate([rows[1], [-task.s, task.e]])
+        self.pending = []
+        return dead
 
     def pieces_at(self, node, cols, rows):
         """Pieces of ``node`` in fundamental cells (cols, rows): (first, count) arrays."""
@@ -156,30 +172,34 @@ def _runs(rows, n):
 _BOUND = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
 
 
-def _block_rows(ctx, node, i0, i1, j0, j1):
-    """Rows (G, h) with G @ (x, y, t) <= h for the block's LP; None if it admits no square.
+def _block_rows_batch(ctx, keys):
+    """Rows (G, h) with G @ (x, y, t) <= h of each block ``(node, i0, i1, j0, j1)``'s LP,
+    or None where the block admits no square (vectorised over all blocks and cells).
 
-    A cell of a simple polygon holds at most one piece (docs/formulations.md), so the
+    A cell of a simple polygon holds at most one piece (docs/formulations.md), so a
     block's pieces are determined by its cells.
     """
-    nj = j1 - j0 + 1
-    IX = np.repeat(np.arange(i0, i1 + 1), nj)
-    IY = np.tile(np.arange(j0, j1 + 1), i1 - i0 + 1)
+    K = np.array(keys, dtype=np.int64).reshape(-1, 5)
+    node, i0, i1, j0, j1 = K.T
     n, L = ctx.n, ctx.L
-    first, count = ctx.pieces_at(node, IX % n, IY % n)
-    if np.any(count == 0):
-        return None
+    ni, nj = i1 - i0 + 1, j1 - j0 + 1
+    nc = ni * nj
+    b = np.repeat(np.arange(len(K)), nc)
+    q = np.arange(len(b)) - np.repeat(np.cumsum(nc) - nc, nc)
+    IX = i0[b] + q // nj[b]
+    IY = j0[b] + q % nj[b]
+    first, count = ctx.pieces_at(node[b], IX % n, IY % n)
     if np.any(count > 1):
         m = int(np.flatnonzero(count > 1)[0])
         raise InternalError(f"cell ({IX[m] % n}, {IY[m] % n}) holds {count[m]} pieces of node "
-                            f"{node}; a cell of a simple polygon holds at most one")
+                            f"{node[b[m]]}; a cell of a simple polygon holds at most one")
+    bad = np.bincount(b[count == 0], minlength=len(K)) > 0
+    p = ctx.order[np.minimum(first, len(ctx.order) - 1)]
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
-    first_x, last_x = (IX == i0)[:, None], (IX == i1)[:, None]
-    first_y, last_y = (IY == j0)[:, None], (IY == j1)[:, None]
-    bh = np.array([-ctx.X(i0), ctx.X(i1 + 1), -ctx.X(j0), ctx.X(j1 + 1)], float)
-    p = ctx.order[first]
+    first_x, last_x = (IX == i0[b])[:, None], (IX == i1[b])[:, None]
+    first_y, last_y = (IY == j0[b])[:, None], (IY == j1[b])[:, None]
     hx, hy = ctx.hx[p], ctx.hy[p]
     hc = ctx.hc[p] - hx * sx - hy * sy
     xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
@@ -191,12 +211,18 @@ def _block_rows(ctx, node, i0, i1, j0, j1):
     ct = -(np.abs(cx) + np.abs(cy))
     k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
     keep = ~ctx.redundant[p]
-    const = keep & (ct == 0)
-    if np.any(k[const] < -ctx.tol):
-        return None                       # a fixed corner outside the piece: no square here
+    viol = (keep & (ct == 0) & (k < -ctx.tol)).any(axis=1)
+    bad |= np.bincount(b[viol], minlength=len(K)) > 0
     use = keep & (ct != 0)
+    rb = np.broadcast_to(b[:, None], use.shape)[use]
     Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
-    return np.concatenate([Gm, _BOUND]), np.concatenate([k[use], bh])
+    km = k[use]
+    cut = np.cumsum(np.bincount(rb, minlength=len(K)))[:-1]
+    bh = np.stack([-ctx.X(i0), ctx.X(i1 + 1), -ctx.X(j0), ctx.X(j1 + 1)], axis=1)
+    out = []
+    for m, (g, kk) in enumerate(zip(np.split(Gm, cut), np.split(km, cut))):
+        out.append(None if bad[m] else (np.concatenate([g, _BOUND]), np.concatenate([kk, bh[m]])))
+    return out
 
 
 def _floor(G, h, z0):
@@ -312,12 +338,11 @@ def _node_blocks(ctx, task, node, i0, i1):
                     continue
                 lst = task._v.get(key)
                 if lst is None:
-                    rows_gh = ctx.block(node, i0, i1, a0, a1)
-                    lst = task._v[key] = [] if rows_gh is None else [
-                        [np.concatenate([rows_gh[0], _ARC_G]),
-                         np.concatenate([rows_gh[1], [-task.s, task.e]]), None,
-                         (max(xl, task.s), min(xr, task.e), ya, yb), None]]
-                    task.blocks += len(lst)
+                    # rows built later for all blocks at once (_Context.flush)
+                    item = [None, None, None, (max(xl, task.s), min(xr, task.e), ya, yb), None]
+                    ctx.pending.append((item, task, key))
+                    lst = task._v[key] = [item]
+                    task.blocks += 1
                 out.extend(lst)
     return out
 
@@ -339,6 +364,16 @@ def _pair_problem(ga, ha, gb, hb):
     B = np.zeros((len(hb), 4))
     B[:, 0], B[:, 2], B[:, 3] = gb[:, 0], gb[:, 1], gb[:, 2]
     return np.vstack([A, B]), np.r_[ha, hb]
+
+
+def _alive(blocks, dead):
+    """``{(i0, i1): items}`` without the items of blocks that admit no square."""
+    out = {}
+    for rk, lst in blocks.items():
+        keep = [it for it in lst if id(it) not in dead]
+        if keep:
+            out[rk] = keep
+    return out
 
 
 def _box(ba, bb, fl):
@@ -388,9 +423,15 @@ def solve_tasks(sg, tasks, solver, opts):
         for tk in pending:
             axis = tk.key[2]
             ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context(sg, axis))
-            ea = _enumerate(ctx, tk, tk.a)
-            eb = _enumerate(ctx, tk, tk.b)
-            enum[id(tk)] = (ea, eb)
+            enum[id(tk)] = (_enumerate(ctx, tk, tk.a), _enumerate(ctx, tk, tk.b))
+        dead = set()
+        for ctx in ctxs.values():
+            dead |= ctx.flush()
+        for tk in pending:
+            ea, eb = enum[id(tk)]
+            if dead:
+                ea, eb = _alive(ea, dead), _alive(eb, dead)
+                enum[id(tk)] = (ea, eb)
             for lst in list(ea.values()) + list(eb.values()):
                 for item in lst:
                     if item[2] is None:
