@@ -60,6 +60,7 @@ class _Context:
         self._full_rows = {}
         self._blocks = {}
         self._cols = {}
+        self._mask = {}
         self.pending = []          # (item, task, block key) whose rows are still to build
         self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
 
@@ -76,22 +77,29 @@ class _Context:
         """
         key = (node, i0 % self.n, i1 - i0)
         if key not in self._cols:
-            n = self.n
-            rows = None
-            for col in range(i0, i1 + 1):
-                r = self.rows_of(node, col % n)
-                rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
-                if len(rows) == 0:
-                    break
-            if len(rows) == 0:
-                self._cols[key] = None
-            else:
-                full = np.zeros(n, bool)
-                full[_common(self.full_rows_of(node, col % n) for col in range(i0, i1 + 1))] = True
-                full &= np.isin(np.arange(n), rows)
-                runs = _runs(rows, n)
-                self._cols[key] = (runs, full.tolist() * 2)   # unwrapped rows 0 .. 2n-1
+            rows, full = self._masks(node, i0 % self.n, i1 - i0)
+            r = np.flatnonzero(rows)
+            self._cols[key] = None if len(r) == 0 else (_runs(r, self.n), full.tolist() * 2)
         return self._cols[key]
+
+    def _masks(self, node, c0, w):
+        """Row masks of columns ``c0 .. c0 + w``: rows with a piece of ``node`` in every
+        column, and those whose cells are all whole (cached by prefix).
+        """
+        key = (node, c0, w)
+        if key not in self._mask:
+            n = self.n
+            col = (c0 + w) % n
+            rows = np.zeros(n, bool)
+            rows[self.rows_of(node, col)] = True
+            full = np.zeros(n, bool)
+            full[self.full_rows_of(node, col)] = True
+            if w > 0:
+                prow, pfull = self._masks(node, c0, w - 1)
+                rows &= prow
+                full &= pfull
+            self._mask[key] = (rows, full & rows)
+        return self._mask[key]
 
     def cell_of(self, x):
         """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x."""
@@ -121,7 +129,8 @@ class _Context:
 
     def flush(self):
         """Build the rows of every block waiting in :attr:`pending` in one vectorised
-        pass, fill their items; returns the items of blocks that admit no square."""
+        pass, fill their items; returns the items of blocks that admit no square.
+        """
         if not self.pending:
             return set()
         keys = list({key for _, _, key in self.pending if key not in self._blocks})
@@ -160,8 +169,8 @@ def _runs(rows, n):
     if len(rows) >= n:
         raise InternalError(f"a column holds pieces in all {n} rows, the diagonal cell included")
     brk = np.flatnonzero(np.diff(rows) != 1)
-    starts = np.r_[rows[0], rows[brk + 1]]
-    ends = np.r_[rows[brk], rows[-1]]
+    starts = np.concatenate([rows[:1], rows[brk + 1]])
+    ends = np.concatenate([rows[brk], rows[-1:]])
     runs = list(zip(starts.tolist(), ends.tolist()))
     if len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
         first = runs.pop(0)
@@ -350,13 +359,6 @@ def _node_blocks(ctx, task, node, i0, i1):
 _ARC_G = np.array([[-1.0, 0, 0], [1, 0, 0]])
 
 
-def _common(arrays):
-    out = None
-    for a in arrays:
-        out = a if out is None else np.intersect1d(out, a, assume_unique=True)
-    return out
-
-
 def _pair_problem(ga, ha, gb, hb):
     """Rows on (c, y_a, y_b, t) from two block row sets on (x, y, t)."""
     A = np.zeros((len(ha), 4))
@@ -398,7 +400,7 @@ def _with_floor(G, h, z0, tol):
     fl = _floor(G, h, np.asarray(z0, float)) - tol
     row = np.zeros((1, G.shape[1]))
     row[0, -1] = -1.0
-    return np.vstack([G, row]), np.r_[h, -fl]
+    return np.concatenate([G, row]), np.concatenate([h, [-fl]])
 
 
 def solve_tasks(sg, tasks, solver, opts):
