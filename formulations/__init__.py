@@ -20,8 +20,8 @@ LP_SOLVERS = ("CLARABEL", "HIGHS", "ECOS", "SCS", "SCIPY", "GLOP", "GLPK", "CBC"
               "MOSEK", "GUROBI", "CPLEX", "XPRESS", "COPT", "OSQP")
 _ON_REQUEST = {"OSQP"}
 # first-order (ADMM / PDHG) solvers promise less than the interior-point and
-# simplex ones: measured worst |t - t*| / L on the benchmark shapes is 7.7e-6 for
-# SCS at its default eps (and 2e-7 at eps 1e-10, 100x slower)
+# simplex ones: measured worst |t - t*| / L on the benchmark shapes is 9.3e-7 for
+# SCS at its default eps (its results beyond 1e-9 L are reported optimal_inaccurate)
 _FIRST_ORDER = {"SCS": 1e-5, "OSQP": 1e-5, "PDLP": 1e-5}
 
 
