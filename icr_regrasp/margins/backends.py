@@ -3,9 +3,10 @@
 Every stacked LP is ``max t_k s.t. G_k z_k <= h_k``; a back-end takes a list of
 ``(G_k, h_k)`` and returns the solutions ``z_k`` (and, where the solver gives them,
 the duals ``y_k >= 0`` of the rows and each LP's status).  :func:`make_stack` picks the
-back-end for a solver name, cvxpy-style: any installed cvxpy LP solver
-(``"CLARABEL"`` by default), or ``"LINPROG"`` for :func:`scipy.optimize.linprog`
-(HiGHS) without cvxpy.  Solver statuses map to cvxpy's names
+back-end for a solver name, cvxpy-style: ``"CLARABEL"`` (the default, its matrices
+assembled here and handed to Clarabel directly), any other installed cvxpy LP solver
+through cvxpy, or ``"LINPROG"`` for :func:`scipy.optimize.linprog` (HiGHS) without
+cvxpy.  Solver statuses map to cvxpy's names
 (:data:`STATUS`): ``"optimal"``, ``"optimal_inaccurate"``; anything else on
 these feasible, bounded problems is a :class:`~icr_regrasp.errors.SolverError`.
 """
@@ -17,7 +18,8 @@ from scipy import sparse
 
 from ..errors import SolverError
 
-__all__ = ["LINPROG", "DEFAULT_SOLVER", "Stack", "CvxpyStack", "LinprogStack", "make_stack",
+__all__ = ["LINPROG", "DEFAULT_SOLVER", "Stack", "CvxpyStack", "LinprogStack", "ClarabelStack",
+           "make_stack",
            "register_backend", "assemble", "solver_defaults", "dual_bounds"]
 
 LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
@@ -222,6 +224,50 @@ def dual_bounds(probs, duals, boxes):
     return out
 
 
+class ClarabelStack(Stack):
+    """The stacked LPs handed to Clarabel directly: the block-diagonal matrix is built
+    once (:func:`assemble`) and passed as Clarabel's ``A``, no cvxpy canonicalisation.
+
+    Chosen for ``solver="CLARABEL"``; ``**solver_opts`` are Clarabel settings
+    (``tol_gap_abs``, ``max_iter``, …).  The same solver through cvxpy gives the same
+    LPs; results are certified either way.
+    """
+
+    def _solve_chunk(self, probs):
+        import clarabel  # imported here: only this back-end needs it
+
+        Gs, h, off = assemble(probs)
+        nvar = int(off[-1])
+        q = np.zeros(nvar)
+        q[off[1:] - 1] = -1.0
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        opts = dict(self.opts)
+        opts.pop("verbose", None)
+        for key, val in opts.items():
+            try:
+                setattr(settings, key, val)
+            except (AttributeError, TypeError, ValueError) as err:
+                raise SolverError(f"LP solver CLARABEL rejected the option {key}={val!r}: "
+                                  f"{err}") from err
+        try:
+            sol = clarabel.DefaultSolver(sparse.csc_matrix((nvar, nvar)), q, Gs.tocsc(), h,
+                                         [clarabel.NonnegativeConeT(len(h))], settings).solve()
+        except (ValueError, TypeError, RuntimeError) as err:
+            raise SolverError(f"LP solver CLARABEL failed: {err}") from err
+        self.solves += 1
+        st = str(sol.status)
+        if st == "AlmostSolved":
+            self.chunk_status = "optimal_inaccurate"
+        elif st != "Solved":
+            raise SolverError(f"LP solver CLARABEL returned status {st!r} on a feasible, "
+                              f"bounded problem")
+        x, y = np.asarray(sol.x), np.asarray(sol.z)
+        roff = _row_offsets(probs)
+        self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
+        return [x[off[k]:off[k + 1]] for k in range(len(probs))]
+
+
 def _row_offsets(probs):
     return np.r_[0, np.cumsum([len(hh) for _, hh in probs])]
 
@@ -246,3 +292,4 @@ def assemble(probs):
 
 
 register_backend(LINPROG, LinprogStack)
+register_backend(DEFAULT_SOLVER, ClarabelStack)
