@@ -49,7 +49,8 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
         or ``"LINPROG"``: the same LPs solved by :func:`scipy.optimize.linprog`
         (HiGHS) directly, without cvxpy.
     **solver_opts
-        Passed to ``cvxpy.Problem.solve``.
+        Clarabel settings for ``"CLARABEL"`` (its matrices are assembled directly),
+        ``linprog`` options for ``"LINPROG"``, else passed to ``cvxpy.Problem.solve``.
 
     Returns
     -------
