@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..errors import InternalError
 from .backends import make_stack
 
 __all__ = ["Task", "solve_tasks"]
@@ -58,12 +59,47 @@ class _Context:
         self._rows = {}
         self._full_rows = {}
         self._blocks = {}
+        self._cols = {}
+        self._mask = {}
+        self.pending = []          # (item, task, block key) whose rows are still to build
+        self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
 
     def X(self, k):
         if isinstance(k, (int, np.integer)):
             return self._cum[k % self.n] + (k // self.n) * self.L
         k = np.asarray(k)
         return self.cum[k % self.n] + (k // self.n) * self.L
+
+    def columns(self, node, i0, i1):
+        """Cached for the columns ``i0..i1``: the runs of rows where every column holds a
+        piece of ``node`` (unwrapped, within ``0 .. 2n-1``), and per unwrapped row whether
+        all its cells are whole force-closure cells; None if no row.
+        """
+        key = (node, i0 % self.n, i1 - i0)
+        if key not in self._cols:
+            rows, full = self._masks(node, i0 % self.n, i1 - i0)
+            r = np.flatnonzero(rows)
+            self._cols[key] = None if len(r) == 0 else (_runs(r, self.n), full.tolist() * 2)
+        return self._cols[key]
+
+    def _masks(self, node, c0, w):
+        """Row masks of columns ``c0 .. c0 + w``: rows with a piece of ``node`` in every
+        column, and those whose cells are all whole (cached by prefix).
+        """
+        key = (node, c0, w)
+        if key not in self._mask:
+            n = self.n
+            col = (c0 + w) % n
+            rows = np.zeros(n, bool)
+            rows[self.rows_of(node, col)] = True
+            full = np.zeros(n, bool)
+            full[self.full_rows_of(node, col)] = True
+            if w > 0:
+                prow, pfull = self._masks(node, c0, w - 1)
+                rows &= prow
+                full &= pfull
+            self._mask[key] = (rows, full & rows)
+        return self._mask[key]
 
     def cell_of(self, x):
         """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x."""
@@ -91,12 +127,28 @@ class _Context:
             self._full_rows[key] = np.unique(self.key[lo:hi][sel] - base)
         return self._full_rows[key]
 
-    def block(self, node, i0, i1, j0, j1):
-        """Cached rows of a block without the arc rows (see :func:`_block_rows`)."""
-        key = (node, i0, i1, j0, j1)
-        if key not in self._blocks:
-            self._blocks[key] = _block_rows(self, node, i0, i1, j0, j1)
-        return self._blocks[key]
+    def flush(self):
+        """Build the rows of every block waiting in :attr:`pending` in one vectorised
+        pass, fill their items; returns the items of blocks that admit no square.
+        """
+        if not self.pending:
+            return set()
+        keys = list({key for _, _, key in self.pending if key not in self._blocks})
+        if keys:
+            for key, rows in zip(keys, _block_rows_batch(self, keys)):
+                self._blocks[key] = rows
+        dead = set()
+        for item, task, key in self.pending:
+            rows = self._blocks[key]
+            if rows is None:
+                dead.add(id(item))
+                task._v[key] = []
+                task.blocks -= 1
+            else:
+                item[0] = np.concatenate([rows[0], _ARC_G])
+                item[1] = np.concatenate([rows[1], [-task.s, task.e]])
+        self.pending = []
+        return dead
 
     def pieces_at(self, node, cols, rows):
         """Pieces of ``node`` in fundamental cells (cols, rows): (first, count) arrays."""
@@ -106,15 +158,19 @@ class _Context:
         return lo, hi - lo
 
 
-def _runs(rows, n, span):
-    """Maximal runs of consecutive rows on the circle of n rows, as unwrapped (start, end)."""
+def _runs(rows, n):
+    """Maximal runs of consecutive rows on the circle of n rows, as unwrapped (start, end).
+
+    ``rows`` never covers the whole circle: the diagonal cell of the column holds no
+    piece (a grasp with both fingers on one edge is never force closure).
+    """
     if len(rows) == 0:
         return []
-    if len(rows) == n:
-        return [(r, r + span) for r in range(n)]   # whole circle: every start, bounded length
+    if len(rows) >= n:
+        raise InternalError(f"a column holds pieces in all {n} rows, the diagonal cell included")
     brk = np.flatnonzero(np.diff(rows) != 1)
-    starts = np.r_[rows[0], rows[brk + 1]]
-    ends = np.r_[rows[brk], rows[-1]]
+    starts = np.concatenate([rows[:1], rows[brk + 1]])
+    ends = np.concatenate([rows[brk], rows[-1:]])
     runs = list(zip(starts.tolist(), ends.tolist()))
     if len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
         first = runs.pop(0)
@@ -122,47 +178,59 @@ def _runs(rows, n, span):
     return runs
 
 
-def _block_rows(ctx, node, i0, i1, j0, j1):
-    """Rows (G, h) with G @ (x, y, t) <= h for every piece choice of one block; [] if none."""
-    ii = np.arange(i0, i1 + 1)
-    jj = np.arange(j0, j1 + 1)
-    IX, IY = np.meshgrid(ii, jj, indexing="ij")
-    IX, IY = IX.ravel(), IY.ravel()
+_BOUND = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
+
+
+def _block_rows_batch(ctx, keys):
+    """Rows (G, h) with G @ (x, y, t) <= h of each block ``(node, i0, i1, j0, j1)``'s LP,
+    or None where the block admits no square (vectorised over all blocks and cells).
+
+    A cell of a simple polygon holds at most one piece (docs/formulations.md), so a
+    block's pieces are determined by its cells.
+    """
+    K = np.array(keys, dtype=np.int64).reshape(-1, 5)
+    node, i0, i1, j0, j1 = K.T
     n, L = ctx.n, ctx.L
-    first, count = ctx.pieces_at(node, IX % n, IY % n)
-    if np.any(count == 0):
-        return []
-    choices = [first]
-    for m in np.flatnonzero(count > 1):      # a cell with two pieces of the node: either one
-        choices = [np.where(np.arange(len(first)) == m, c + d, c) for c in choices for d in (0, 1)]
+    ni, nj = i1 - i0 + 1, j1 - j0 + 1
+    nc = ni * nj
+    b = np.repeat(np.arange(len(K)), nc)
+    q = np.arange(len(b)) - np.repeat(np.cumsum(nc) - nc, nc)
+    IX = i0[b] + q // nj[b]
+    IY = j0[b] + q % nj[b]
+    first, count = ctx.pieces_at(node[b], IX % n, IY % n)
+    if np.any(count > 1):
+        m = int(np.flatnonzero(count > 1)[0])
+        raise InternalError(f"cell ({IX[m] % n}, {IY[m] % n}) holds {count[m]} pieces of node "
+                            f"{node[b[m]]}; a cell of a simple polygon holds at most one")
+    bad = np.bincount(b[count == 0], minlength=len(K)) > 0
+    p = ctx.order[np.minimum(first, len(ctx.order) - 1)]
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
-    first_x, last_x = (IX == i0)[:, None], (IX == i1)[:, None]
-    first_y, last_y = (IY == j0)[:, None], (IY == j1)[:, None]
-    bound = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
-    bh = np.array([-float(ctx.X(i0)), float(ctx.X(i1 + 1)), -float(ctx.X(j0)),
-                   float(ctx.X(j1 + 1))])
+    first_x, last_x = (IX == i0[b])[:, None], (IX == i1[b])[:, None]
+    first_y, last_y = (IY == j0[b])[:, None], (IY == j1[b])[:, None]
+    hx, hy = ctx.hx[p], ctx.hy[p]
+    hc = ctx.hc[p] - hx * sx - hy * sy
+    xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
+    yvar = np.where(hy > 0, first_y, np.where(hy < 0, last_y, False))
+    xfix = np.where(hx > 0, X0, X1)
+    yfix = np.where(hy > 0, Y0, Y1)
+    cx = np.where(xvar, hx, 0.0)
+    cy = np.where(yvar, hy, 0.0)
+    ct = -(np.abs(cx) + np.abs(cy))
+    k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
+    keep = ~ctx.redundant[p]
+    viol = (keep & (ct == 0) & (k < -ctx.tol)).any(axis=1)
+    bad |= np.bincount(b[viol], minlength=len(K)) > 0
+    use = keep & (ct != 0)
+    rb = np.broadcast_to(b[:, None], use.shape)[use]
+    Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
+    km = k[use]
+    cut = np.cumsum(np.bincount(rb, minlength=len(K)))[:-1]
+    bh = np.stack([-ctx.X(i0), ctx.X(i1 + 1), -ctx.X(j0), ctx.X(j1 + 1)], axis=1)
     out = []
-    for sel in choices:
-        p = ctx.order[sel]
-        hx, hy = ctx.hx[p], ctx.hy[p]
-        hc = ctx.hc[p] - hx * sx - hy * sy
-        xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))
-        yvar = np.where(hy > 0, first_y, np.where(hy < 0, last_y, False))
-        xfix = np.where(hx > 0, X0, X1)
-        yfix = np.where(hy > 0, Y0, Y1)
-        cx = np.where(xvar, hx, 0.0)
-        cy = np.where(yvar, hy, 0.0)
-        ct = -(np.abs(cx) + np.abs(cy))
-        k = hc + np.where(xvar, 0.0, hx * xfix) + np.where(yvar, 0.0, hy * yfix)
-        keep = ~ctx.redundant[p]
-        const = keep & (ct == 0)
-        if np.any(k[const] < -ctx.tol):
-            continue                      # a fixed corner outside the piece: no square here
-        use = keep & (ct != 0)
-        Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
-        out.append((np.vstack([Gm, bound]), np.r_[k[use], bh]))
+    for m, (g, kk) in enumerate(zip(np.split(Gm, cut), np.split(km, cut))):
+        out.append(None if bad[m] else (np.concatenate([g, _BOUND]), np.concatenate([kk, bh[m]])))
     return out
 
 
@@ -175,19 +243,27 @@ def _floor(G, h, z0):
     return float(lim.min()) if len(lim) else 0.0
 
 
-def _polish(G, h, z, tol, active):
-    """Exact vertex from the active rows of a solved LP, if it is feasible and no worse."""
+def _polish(G, h, z, y, active, feas):
+    """The solved LP's point moved onto its active rows, or None.
+
+    A row is active when its slack is at most ``active`` times its dual
+    (``active = Tolerance.active_rel * L``): at an interior-point solution slack and
+    dual are complementary, at a simplex vertex the basis rows have zero slack.
+    Without duals, rows with slack at most ``active`` count.  The point moves by the
+    least-squares (minimum-norm) correction that makes those rows equalities: the
+    exact vertex when they determine one, else the nearest point of their face.  The
+    result must satisfy every row within ``feas``; whether it is kept is decided by
+    the exact size of its squares (:func:`~icr_regrasp.margins.result.certify`).
+    """
     slack = h - G @ z
-    act = slack <= active
-    if act.sum() < G.shape[1]:
-        return z
+    act = slack <= (active if y is None else active * np.maximum(y, 0.0))
+    if not act.any():
+        return None
     A = G[act]
-    if np.linalg.matrix_rank(A) < G.shape[1]:
-        return z
-    zz = np.linalg.lstsq(A, h[act], rcond=None)[0]
-    if np.all(G @ zz <= h + tol * 1e-3) and zz[-1] >= z[-1] - tol:
-        return zz
-    return z
+    zz = z + np.linalg.lstsq(A, h[act] - A @ z, rcond=None)[0]
+    if not np.all(np.isfinite(zz)) or np.max(G @ zz - h) > feas:
+        return None
+    return zz
 
 
 class Task:
@@ -202,6 +278,9 @@ class Task:
         self.blocks = 0
         self.rounds = 0
         self.done = False
+        self.status = "optimal"   # "optimal_inaccurate" if a solver flagged one of its LPs
+        self.G = self.h = self.y = self.polished = None
+        self.upper = -np.inf       # dual upper bound of every pair LP solved (nan: no duals)
         self._v = {}            # block key -> (G, h, V)
 
 
@@ -232,37 +311,29 @@ def _enumerate(ctx, task, node):
 
 
 def _node_blocks(ctx, task, node, i0, i1):
-    n, tau = ctx.n, task.tau
-    rows = None
-    for col in range(i0, i1 + 1):
-        r = ctx.rows_of(node, col % n)
-        rows = r if rows is None else np.intersect1d(rows, r, assume_unique=True)
-        if len(rows) == 0:
-            return []
-    span = 1
-    while span < n and float(ctx.X(span) - ctx.X(1)) <= 2 * tau:
-        span += 1
+    cols = ctx.columns(node, i0, i1)
+    if cols is None:
+        return []
+    runs, full = cols
+    X = ctx.Xrows                 # rows of runs lie in 0 .. 2n-1
+    two_tau = 2 * task.tau
     # the largest half-side a square centred in the arc fits into the columns
-    xl, xr = float(ctx.X(i0)), float(ctx.X(i1 + 1))
+    xl, xr = ctx.X(i0), ctx.X(i1 + 1)
     xc = min(max(0.5 * (xl + xr), task.s), task.e)
     xfit = min(xc - xl, xr - xc)
-    full = set(np.intersect1d(
-        rows, _common(ctx.full_rows_of(node, col % n) for col in range(i0, i1 + 1))).tolist())
-    arc = (np.array([[-1.0, 0, 0], [1, 0, 0]]), np.array([-task.s, task.e]))
     out, seen = [], set()
-    for r0, r1 in _runs(rows, n, span):
+    for r0, r1 in runs:
         for j0 in range(r0, r1 + 1):
-            if j0 - r0 >= n:
-                break
             j1 = j0
-            while j1 <= r1 and (j1 == j0 or float(ctx.X(j1) - ctx.X(j0 + 1)) <= 2 * tau):
+            xj = X[j0 + 1]
+            while j1 <= r1 and (j1 == j0 or X[j1] - xj <= two_tau):
                 # dominance: when the last row and the next one are whole force-closure
                 # cells, the block extended by that row allows every square of this one
                 # (no rows change but the looser bound); likewise downwards
                 a0, a1 = j0, j1
-                while a1 + 1 <= r1 and (a1 % n) in full and ((a1 + 1) % n) in full:
+                while a1 + 1 <= r1 and full[a1] and full[a1 + 1]:
                     a1 += 1
-                while a0 - 1 >= r0 and (a0 % n) in full and ((a0 - 1) % n) in full:
+                while a0 - 1 >= r0 and full[a0] and full[a0 - 1]:
                     a0 -= 1
                 j1 += 1
                 key = (node, i0, i1, a0, a1)
@@ -271,22 +342,21 @@ def _node_blocks(ctx, task, node, i0, i1):
                 seen.add(key)
                 # a square in the block is no larger than half the block: skip blocks that
                 # cannot beat the incumbent of an earlier round
-                if min(xfit, 0.5 * (ctx.X(a1 + 1) - ctx.X(a0))) <= task.best:
+                ya, yb = X[a0], X[a1 + 1]
+                if min(xfit, 0.5 * (yb - ya)) <= task.best:
                     continue
-                if key not in task._v:
-                    box = (max(xl, task.s), min(xr, task.e), float(ctx.X(a0)), float(ctx.X(a1 + 1)))
-                    task._v[key] = [[np.vstack([G, arc[0]]), np.r_[h, arc[1]], None, box]
-                                    for G, h in ctx.block(node, i0, i1, a0, a1)]
-                    task.blocks += len(task._v[key])
-                out.extend(task._v[key])
+                lst = task._v.get(key)
+                if lst is None:
+                    # rows built later for all blocks at once (_Context.flush)
+                    item = [None, None, None, (max(xl, task.s), min(xr, task.e), ya, yb), None]
+                    ctx.pending.append((item, task, key))
+                    lst = task._v[key] = [item]
+                    task.blocks += 1
+                out.extend(lst)
     return out
 
 
-def _common(arrays):
-    out = None
-    for a in arrays:
-        out = a if out is None else np.intersect1d(out, a, assume_unique=True)
-    return out
+_ARC_G = np.array([[-1.0, 0, 0], [1, 0, 0]])
 
 
 def _pair_problem(ga, ha, gb, hb):
@@ -298,45 +368,88 @@ def _pair_problem(ga, ha, gb, hb):
     return np.vstack([A, B]), np.r_[ha, hb]
 
 
+def _alive(blocks, dead):
+    """``{(i0, i1): items}`` without the items of blocks that admit no square."""
+    out = {}
+    for rk, lst in blocks.items():
+        keep = [it for it in lst if id(it) not in dead]
+        if keep:
+            out[rk] = keep
+    return out
+
+
+def _box(ba, bb, fl):
+    """Bounds (lo, hi) on every feasible z of a block LP (bb None) or a pair LP, from the
+    block boxes (x0, x1, y0, y1) and the floor ``t >= fl``: ``x - t >= X(i0)`` and
+    ``t >= fl`` give ``x >= X(i0) + min(fl, 0)``, ``y +- t`` within the rows gives
+    ``2 t <= y1 - y0``.
+    """
+    m = min(fl, 0.0)
+    if bb is None:
+        lo = np.array([ba[0] + m, ba[2] + m, fl])
+        hi = np.array([ba[1] - m, ba[3] - m, 0.5 * (ba[3] - ba[2])])
+    else:
+        lo = np.array([max(ba[0], bb[0]) + m, ba[2] + m, bb[2] + m, fl])
+        hi = np.array([min(ba[1], bb[1]) - m, ba[3] - m, bb[3] - m,
+                       0.5 * min(ba[3] - ba[2], bb[3] - bb[2])])
+    return lo, np.maximum(hi, lo)
+
+
 def _with_floor(G, h, z0, tol):
     """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
     fl = _floor(G, h, np.asarray(z0, float)) - tol
     row = np.zeros((1, G.shape[1]))
     row[0, -1] = -1.0
-    return np.vstack([G, row]), np.r_[h, -fl]
+    return np.concatenate([G, row]), np.concatenate([h, [-fl]])
 
 
 def solve_tasks(sg, tasks, solver, opts):
     """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
     ctxs = {}
+    tolerance = sg.grasps.tolerance
     stack = make_stack(solver, opts)
     poly = sg.polygon
-    tol = sg.grasps.tolerance.length(poly.perimeter)
-    active = sg.grasps.tolerance.active_rel * poly.perimeter
-    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - sg.grasps.tolerance.rel)
+    tol = tolerance.length(poly.perimeter)
+    active = tolerance.active_rel * poly.perimeter
+    # no square of half-side > L/4 lies in G (it would meet the diagonal), so tau = L/4
+    # covers every switch
+    tau_max = 0.25 * poly.perimeter
+    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - tolerance.rel)
     for tk in tasks:
-        tk.tau = min(tau0, 0.5 * poly.perimeter)
+        tk.tau = min(tau0, tau_max)
     pending = list(tasks)
     while pending:
         # 1. enumerate blocks, single-block LPs (upper bounds V)
         enum = {}
-        todo = []
+        todo, todo_owner = [], []
         for tk in pending:
             axis = tk.key[2]
             ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context(sg, axis))
-            ea = _enumerate(ctx, tk, tk.a)
-            eb = _enumerate(ctx, tk, tk.b)
-            enum[id(tk)] = (ea, eb)
+            enum[id(tk)] = (_enumerate(ctx, tk, tk.a), _enumerate(ctx, tk, tk.b))
+        dead = set()
+        for ctx in ctxs.values():
+            dead |= ctx.flush()
+        for tk in pending:
+            ea, eb = enum[id(tk)]
+            if dead:
+                ea, eb = _alive(ea, dead), _alive(eb, dead)
+                enum[id(tk)] = (ea, eb)
             for lst in list(ea.values()) + list(eb.values()):
                 for item in lst:
                     if item[2] is None:
                         todo.append(item)
+                        todo_owner.append(tk)
                         tk.num_lps += 1
         if todo:
             probs = [_with_floor(G, h, ((bx[0] + bx[1]) / 2, (bx[2] + bx[3]) / 2), tol)
-                     for G, h, _, bx in todo]
-            for item, z in zip(todo, stack.solve(probs)):
+                     for G, h, _, bx, _ in todo]
+            boxes = [_box(item[3], None, -hh[-1]) for item, (_, hh) in zip(todo, probs)]
+            for item, z, U in zip(todo, stack.solve(probs, boxes), stack.bounds):
                 item[2] = float(z[-1])
+                item[4] = U if U == U else item[2]
+            for tk, st in zip(todo_owner, stack.statuses):
+                if st != "optimal":
+                    tk.status = st
         # 2. candidate pairs per task, sorted by the upper bound min(V_a, V_b)
         cands = {}
         for tk in pending:
@@ -344,8 +457,8 @@ def solve_tasks(sg, tasks, solver, opts):
             lst = []
             for rk in ea.keys() & eb.keys():
                 A, B = ea[rk], eb[rk]
-                va = np.array([it[2] for it in A])
-                vb = np.array([it[2] for it in B])
+                va = np.array([it[4] for it in A])
+                vb = np.array([it[4] for it in B])
                 ub = np.minimum(va[:, None], vb[None, :])
                 ia, ib = np.nonzero(ub > max(tk.best, 0.0))
                 for p, q in zip(ia.tolist(), ib.tolist()):
@@ -354,7 +467,7 @@ def solve_tasks(sg, tasks, solver, opts):
             cands[id(tk)] = lst
         # 3. the best few pairs of every task first, then all pairs above the incumbent
         for phase in (0, 1):
-            batch, owner = [], []
+            batch, owner, boxes = [], [], []
             for tk in pending:
                 lst = cands[id(tk)]
                 if phase == 0:
@@ -365,24 +478,31 @@ def solve_tasks(sg, tasks, solver, opts):
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
                     batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1]), z0, tol))
                     owner.append(tk)
+                    boxes.append(_box(A[3], B[3], -batch[-1][1][-1]))
             if not batch:
                 continue
-            for tk, (G, h), z in zip(owner, batch, stack.solve(batch)):
+            zs = stack.solve(batch, boxes)
+            for tk, (G, h), z, y, st, U in zip(owner, batch, zs, stack.duals, stack.statuses,
+                                               stack.bounds):
                 tk.num_lps += 1
+                tk.upper = max(tk.upper, U) if U == U else np.nan
+                if st != "optimal":
+                    tk.status = st
                 if z[-1] > tk.best:
-                    tk.best, tk.z, tk.G, tk.h = float(z[-1]), z, G, h
+                    tk.best, tk.z, tk.G, tk.h, tk.y = float(z[-1]), z, G, h, y
         # 4. exactness: every pair of squares with t <= tau was enumerated
         nxt = []
         for tk in pending:
             tk.rounds += 1
-            if tk.best < tk.tau - tol or tk.tau >= 0.5 * poly.perimeter:
+            # with duals the test uses the upper bound of every pair (solved or pruned)
+            top = tk.best if tk.upper != tk.upper else max(tk.best, tk.upper)
+            if top < tk.tau - tol or tk.tau >= tau_max:
                 tk.done = True
             else:
-                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), 0.5 * poly.perimeter)
+                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), tau_max)
                 nxt.append(tk)
         pending = nxt
     for tk in tasks:
         if tk.z is not None:
-            tk.z = _polish(tk.G, tk.h, tk.z, ctxs[tk.key[2]].tol, active)
-            tk.best = float(tk.z[-1])
+            tk.polished = _polish(tk.G, tk.h, tk.z, tk.y, active, tol)
     return stack
