@@ -20,23 +20,28 @@ from . import __version__
 from .bench import run_bench
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
-from .experiments import sweep
+from .experiments import IMAGE_SUFFIXES, sweep
 from .grasps import MAX_EDGES
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
-from .planning import example_query, plan_regrasp
+from .planning import example_query, node_grasps, plan_regrasp
+from .polygon import grasp_at_points
 from .plot import animate_plan, plot_grasp_space, plot_storyboard
 from .report import (
     MARGIN_FIELDS,
+    NODE_FIELDS,
     format_margins,
+    format_nodes,
     format_table,
     format_tables,
     margin_rows,
+    node_rows,
     table_title,
     write_csv,
 )
 from .shapeio import load_shape
 from .shapes import benchmark_names
+from .tolerance import DEFAULT_TOLERANCE
 from .sweep_plots import write_plots
 from .switching import switching_graph
 
@@ -44,6 +49,7 @@ __all__ = ["main"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_SEQUENCE = 0, 2, 3
 EXIT_PROBLEMS = 1          # ``check``: the plan has problems
+_SHAPE_HELP = "shape file (JSON, CSV, WKT, SVG) or builtin:NAME"
 TABLE_ANGLES = (10.0, 15.0, 20.0)
 
 
@@ -52,10 +58,13 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        parser.print_help()
-        return EXIT_OK
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         return int(args.func(args) or EXIT_OK)
+    except BrokenPipeError:
+        _quiet_stdout()     # the reader (| head) has gone: stop quietly
+        return EXIT_OK
     except NoRegraspSequence as err:
         print(f"icr-regrasp: no regrasp sequence: {_one_line(err)}", file=sys.stderr)
         return EXIT_NO_SEQUENCE
@@ -71,6 +80,25 @@ def main(argv=None) -> int:
 
 
 # ------------------------------------------------------------ helpers
+def _quiet_stdout():
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - no real stdout
+        pass
+
+
+def _load_spec(spec):
+    """:func:`load_shape` with a clear word for images (outlines come from ``ir.from_image``)."""
+    if str(spec).lower().endswith(IMAGE_SUFFIXES):
+        raise InvalidInputError(
+            f"{spec!r} is an image; the command line reads outlines (JSON, CSV, WKT, SVG). "
+            "Trace it in Python with ir.from_image(path) and save the polygon as JSON, e.g. "
+            "json.dump(ir.from_image(path).to_dict(), open('shape.json', 'w'))")
+    return load_shape(spec)
+
+
 def _one_line(err) -> str:
     """An error message on one line, whatever the library that wrote it."""
     return " ".join(str(err).split())
@@ -107,19 +135,37 @@ def _pair(text):
     return (_float(parts[0]), _float(parts[1]))
 
 
+def _grasp_spec(text):
+    """``U,W`` (arc lengths) or ``node:N`` (that node's representative grasp)."""
+    if text.startswith("node:"):
+        try:
+            return ("node", int(text[len("node:"):]))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected node:N with an integer N, got {text!r}") from None
+    return _pair(text)
+
+
+def _points(text):
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"expected X1,Y1,X2,Y2 (four numbers), got {text!r}")
+    v = [_float(x) for x in parts]
+    return ((v[0], v[1]), (v[2], v[3]))
+
+
 def _add_max_edges(p):
     p.add_argument("--max-edges", type=_max_edges, default=MAX_EDGES, metavar="N",
                    help=f"refuse polygons with more than N edges (default {MAX_EDGES})")
 
 
 def _add_shape(p):
-    p.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    p.add_argument("shape", help=_SHAPE_HELP)
     p.add_argument("--half-angle", type=_float, default=15.0, metavar="DEG",
                    help="friction-cone half-angle in degrees (default 15)")
 
 
 def _load(args):
-    return load_shape(args.shape)
+    return _load_spec(args.shape)
 
 
 def _graph(args):
@@ -145,7 +191,7 @@ def _cmd_graph(args):
 
 def _cmd_tables(args):
     shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
-    polys = [load_shape(s) for s in shapes]
+    polys = [_load_spec(s) for s in shapes]
     for k, a in enumerate(args.half_angles):
         rows = [switching_graph(p, a, max_edges=args.max_edges).table_row() for p in polys]
         print(format_table(rows, title=table_title(k, a)))
@@ -155,7 +201,7 @@ def _cmd_tables(args):
 
 def _cmd_demo(args):
     shape = args.shape
-    poly = load_shape(shape)
+    poly = _load_spec(shape)
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     sg = switching_graph(poly, args.half_angle)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
@@ -178,9 +224,47 @@ def _demo_plan(sg):
     return plan
 
 
+def _resolve_grasp(sg, what, spec, xy):
+    """The grasp of ``--start``/``--goal`` (``U,W`` or ``node:N``) or ``--start-xy``/``--goal-xy``."""
+    if xy is not None:
+        g = grasp_at_points(sg.polygon, *xy)
+        print(f"{what}: contacts at arc lengths {g[0]:.6g} and {g[1]:.6g} "
+              f"({g.distance:.3g} from the given points)")
+        return g
+    if isinstance(spec, tuple) and spec and spec[0] == "node":
+        v = spec[1]
+        if not 0 <= v < sg.num_nodes:
+            raise InvalidInputError(f"--{what} node:{v}: the graph has nodes 0 to {sg.num_nodes - 1}"
+                                    if sg.num_nodes else f"--{what} node:{v}: the graph has no node")
+        g = node_grasps(sg)[v]
+        print(f"{what}: node {v}, grasp at arc lengths {g['u']:.6g} and {g['w']:.6g} "
+              f"(ICR size {g['size']:.3g})")
+        return (g["u"], g["w"])
+    return spec
+
+
 def _cmd_plan(args):
     sg = _graph(args)
-    plan = plan_regrasp(sg, args.start, args.goal, objective=args.objective)
+    if args.example:
+        if any(x is not None for x in (args.start, args.goal, args.start_xy, args.goal_xy)):
+            raise InvalidInputError("--example picks the start and the goal: leave out --start, "
+                                    "--goal, --start-xy and --goal-xy")
+        query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
+        if query is None:
+            raise NoRegraspSequence("no two grasps of this shape are joined by a switch")
+        start, goal = query
+        print(f"example: start {start[0]:.6g},{start[1]:.6g}  goal {goal[0]:.6g},{goal[1]:.6g}")
+    else:
+        for what in ("start", "goal"):
+            given = [getattr(args, what) is not None, getattr(args, f"{what}_xy") is not None]
+            if given == [False, False]:
+                raise InvalidInputError(f"give --{what} U,W, --{what} node:N or --{what}-xy "
+                                        f"X1,Y1,X2,Y2 (or --example)")
+            if all(given):
+                raise InvalidInputError(f"give --{what} or --{what}-xy, not both")
+        start = _resolve_grasp(sg, "start", args.start, args.start_xy)
+        goal = _resolve_grasp(sg, "goal", args.goal, args.goal_xy)
+    plan = plan_regrasp(sg, start, goal, objective=args.objective)
     print(plan.describe(sg.polygon))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
@@ -189,6 +273,22 @@ def _cmd_plan(args):
     if getattr(args, "plot", None):
         _need_matplotlib()
         _save_figure(plot_storyboard(sg.polygon, plan), args.plot)
+    return EXIT_OK
+
+
+def _cmd_nodes(args):
+    sg = _graph(args)
+    rows = node_rows(node_grasps(sg), sg.polygon)
+    print(format_nodes(rows, title=f"{sg.polygon.name}: {sg.num_nodes} nodes, {sg.num_edges} "
+                                   f"switching edges, {sg.num_components} component(s), "
+                                   f"half-angle {args.half_angle:g}°; lengths in the shape's "
+                                   "units (perimeter "
+                                   f"{sg.perimeter:.6g})"))
+    if sg.num_nodes:
+        print("plan from one node's grasp to another's with --start node:N --goal node:M")
+    if args.csv:
+        write_csv(args.csv, NODE_FIELDS, rows)
+        print(f"wrote {args.csv}")
     return EXIT_OK
 
 
@@ -201,7 +301,13 @@ def _read_plan_text(path):
 
 
 def _cmd_check(args):
-    report = check_plan(_load(args), args.half_angle, _read_plan_text(args.plan))
+    plan = read_plan(_read_plan_text(args.plan))
+    deg = plan.half_angle_deg
+    if args.half_angle is not None and not DEFAULT_TOLERANCE.same_value(args.half_angle, deg):
+        raise InvalidInputError(
+            f"--half-angle {args.half_angle:g} does not match the plan's half-angle {deg:g} deg; "
+            "leave --half-angle out to check the plan at its own angle")
+    report = check_plan(_load(args), deg, plan)
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS
 
@@ -252,14 +358,17 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 
 def _cmd_margins(args):
+    if args.method == "voronoi" and args.solver is not None:
+        print(f"icr-regrasp: warning: --solver {args.solver} is ignored by --method voronoi "
+              "(it solves no LP)", file=sys.stderr)
     sg = _graph(args)
     t0 = time.perf_counter()
-    res = switch_margins(sg, method=args.method, solver=args.solver)
+    res = switch_margins(sg, method=args.method, solver=args.solver or DEFAULT_SOLVER)
     total = time.perf_counter() - t0
     rows = margin_rows(res)
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
                                      f"half-angle {args.half_angle:g}°, method {args.method}, "
-                                     f"{total:.3f} s"))
+                                     f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:
         write_csv(args.csv, MARGIN_FIELDS, rows)
         print(f"wrote {args.csv}")
@@ -314,60 +423,86 @@ def _parser():
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
-    t.add_argument("--shapes", nargs="*", help="shape specs (default: the built-in benchmark shapes)")
-    t.add_argument("--half-angles", nargs="*", type=_float, default=list(TABLE_ANGLES), metavar="DEG")
+    t.add_argument("--shapes", nargs="*", metavar="SHAPE",
+                   help="shape files (JSON, CSV, WKT, SVG) or builtin:NAME (default: the built-in "
+                        "benchmark shapes)")
+    t.add_argument("--half-angles", nargs="*", type=_float, default=list(TABLE_ANGLES), metavar="DEG",
+                   help="one table per half-angle, numbered I, II, III … in this order "
+                        "(default 10 15 20)")
     _add_max_edges(t)
     t.set_defaults(func=_cmd_tables)
 
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
-    d.add_argument("--shape", default="builtin:star-128")
-    d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG")
+    d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
+                   help=_SHAPE_HELP + " (default builtin:star-128)")
+    d.add_argument("--half-angle", type=_float, default=20.0, metavar="DEG",
+                   help="friction-cone half-angle in degrees (default 20)")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
     d.set_defaults(func=_cmd_demo)
 
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
-    pl.add_argument("--start", type=_pair, required=True, metavar="U,W",
-                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free)")
-    pl.add_argument("--goal", type=_pair, required=True, metavar="U,W",
-                    help="goal grasp (either finger on either position)")
+    pl.add_argument("--start", type=_grasp_spec, metavar="U,W",
+                    help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free); "
+                         "or node:N for node N's representative grasp (see the nodes command)")
+    pl.add_argument("--goal", type=_grasp_spec, metavar="U,W",
+                    help="goal grasp, U,W or node:N (reached with either finger on either position)")
+    pl.add_argument("--start-xy", type=_points, metavar="X1,Y1,X2,Y2",
+                    help="start grasp by contact points: fingers 1 and 2 at the boundary points "
+                         "nearest to (X1, Y1) and (X2, Y2)")
+    pl.add_argument("--goal-xy", type=_points, metavar="X1,Y1,X2,Y2",
+                    help="goal grasp by contact points")
+    pl.add_argument("--example", action="store_true",
+                    help="pick a far-apart start and goal automatically (as the demo does)")
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
     pl.add_argument("--json", metavar="FILE", help="write the plan (icr-regrasp-plan/1)")
     pl.add_argument("--plot", metavar="FILE.png", help="draw the plan as a storyboard")
     pl.set_defaults(func=_cmd_plan)
 
+    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
+    _add_shape(nd)
+    _add_max_edges(nd)
+    nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
+    nd.set_defaults(func=_cmd_nodes)
+
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
     ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
-    _add_shape(ck)
+    ck.add_argument("shape", help=_SHAPE_HELP)
+    ck.add_argument("--half-angle", type=_float, default=None, metavar="DEG",
+                    help="friction-cone half-angle in degrees (default: the plan's; a different "
+                         "value is refused)")
     ck.set_defaults(func=_cmd_check)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
-    an.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    an.add_argument("shape", help=_SHAPE_HELP)
     an.add_argument("--half-angle", type=_float, default=None, metavar="DEG",
                     help="friction-cone half-angle (default: the plan's)")
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
-    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--fps", type=int, default=20, metavar="N", help="frames per second (default 20)")
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
     _add_shape(mg)
     mg.add_argument("--method", choices=list(METHODS), default="lp",
                     help="exact method: block LPs (default) or the L-infinity Voronoi search")
-    mg.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
+    mg.add_argument("--solver", default=None, metavar="NAME",
                     help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     mg.add_argument("--csv", metavar="FILE", help="write one row per edge and axis as CSV")
     mg.set_defaults(func=_cmd_margins)
 
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
     b.add_argument("--quick", action="store_true", help="a short smoke run")
-    b.add_argument("--sizes", nargs="*", type=int, default=None)
-    b.add_argument("--repeat", type=int, default=None)
+    b.add_argument("--sizes", nargs="*", type=int, default=None, metavar="N",
+                   help="polygon sizes n of the scaling run (default: the benchmark's own)")
+    b.add_argument("--repeat", type=int, default=None, metavar="K",
+                   help="timed repetitions per figure; medians are reported (default: the "
+                        "benchmark's own)")
     b.set_defaults(func=_cmd_bench)
 
-    sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")
+    sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles, in parallel")
     sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
                     help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
                          "builtin:FAMILY (regular, star, gear, blob, ellipse at --sizes)")
@@ -379,9 +514,11 @@ def _parser():
     sw.add_argument("--resume", action="store_true",
                     help="keep the ok rows already in --out and run only the rest")
     where = sw.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask cluster")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="an existing Dask cluster (needs pip install 'icr_regrasp[sweep]')")
     where.add_argument("--workers", type=int, metavar="N",
-                       help="workers of the local Dask cluster (default: the number of cores)")
+                       help="local worker processes: a Dask LocalCluster when Dask is installed, "
+                            "else a process pool (default: the number of cores)")
     where.add_argument("--synchronous", action="store_true",
                        help="no cluster: run the tasks one by one in this process")
     sw.add_argument("--retries", type=int, default=2, metavar="K",

@@ -1,16 +1,19 @@
-"""Experiments: Table I–III rows over many shapes and half-angles, on Dask.
+"""Experiments: Table I–III rows over many shapes and half-angles, in parallel.
 
 :func:`sweep` builds the switching graph of every (shape, half-angle) pair
 and returns one row per pair: ``#node``, ``#edge``, ``#CC``, the two build
 times and, with ``margins=True``, statistics of the optimal-switch margins
 (from :func:`icr_regrasp.margins.switch_margins`).
 
-* **One task per (shape, angle)**, run on dask.distributed: a
-  ``LocalCluster`` over the machine's cores by default (processes, one thread
-  each), an existing cluster with ``scheduler="tcp://HOST:PORT"`` or
-  ``client=``, or in this process with ``scheduler="synchronous"``.  A task
-  receives the shape's vertices, never a file path, so remote workers need no
-  files (only ``icr_regrasp`` installed).
+* **One task per (shape, angle)**, run in parallel on the machine's cores by
+  default: on a dask.distributed ``LocalCluster`` (processes, one thread each)
+  when Dask is installed (``pip install 'icr_regrasp[sweep]'``), else on a
+  process pool of the standard library (``scheduler="processes"`` asks for
+  the pool explicitly).  An existing Dask cluster is used with
+  ``scheduler="tcp://HOST:PORT"`` or ``client=``; ``scheduler="synchronous"``
+  runs the tasks in this process.  A task receives the shape's vertices,
+  never a file path, so remote workers need no files (only ``icr_regrasp``
+  installed).
 * **Nothing is lost**: rows are appended to the CSV ``out`` (and flushed) as
   they finish; ``resume=True`` keeps the finished rows of an existing CSV and
   runs only the missing and the failed pairs.
@@ -20,7 +23,9 @@ times and, with ``margins=True``, statistics of the optimal-switch margins
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import csv
+import importlib.util
 import logging
 import os
 import sys
@@ -38,7 +43,13 @@ from .shapes import FAMILIES, builtin, family_members
 from .switching import switching_graph
 from .tolerance import DEFAULT_TOLERANCE
 
-__all__ = ["ROW_FIELDS", "sweep", "resolve_shapes", "run_task", "read_results"]
+__all__ = ["ROW_FIELDS", "SCHEDULERS", "IMAGE_SUFFIXES", "sweep", "resolve_shapes", "run_task", "read_results"]
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp")
+"""Suffixes of raster images, which are traced with ``ir.from_image`` rather than read as shapes."""
+
+SCHEDULERS = ("synchronous", "processes")
+"""Named schedulers of :func:`sweep` (any other value is a Dask scheduler address)."""
 
 ROW_FIELDS = [
     "shape", "n", "perimeter", "half_angle_deg",
@@ -174,6 +185,10 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
                         jobs.append(_Job(f.stem, read_shape(f, name=f.stem, tolerance=tolerance).vertices))
                     except IcrRegraspError as err:
                         jobs.append(_Job(f.stem, error=f"{type(err).__name__}: {err}"))
+            elif s.lower().endswith(IMAGE_SUFFIXES):
+                raise InvalidInputError(
+                    f"{s!r} is an image; a sweep reads outlines (JSON, CSV, WKT, SVG): trace it "
+                    "with ir.from_image(path) and pass the polygon (or save it as JSON)")
             elif Path(s).exists():
                 P = read_shape(s, tolerance=tolerance)
                 jobs.append(_Job(P.name, P.vertices))
@@ -187,7 +202,10 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE) -> list:
     for j in jobs:
         (dups if j.name in seen else seen).add(j.name)
     if dups:
-        raise InvalidInputError(f"two shapes share the name(s) {sorted(dups)}; rows are keyed by name")
+        raise InvalidInputError(
+            f"two shapes share the name(s) {sorted(dups)}; rows are keyed by name: give each shape "
+            "once (e.g. leave out builtin:NAME when its family or a folder already has it, or "
+            "rename one of the files)")
     return [(j.name, None if j.vertices is None else np.asarray(j.vertices).tolist(), j.error)
             for j in jobs]
 
@@ -263,7 +281,7 @@ def _key(name, angle):
 def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler=None,
           workers=None, retries=2, margins=False, sizes=None, progress=False,
           tolerance=DEFAULT_TOLERANCE) -> list[dict]:
-    """Table I–III rows for every (shape, half-angle) pair, computed on Dask.
+    """Table I–III rows for every (shape, half-angle) pair, computed in parallel.
 
     Parameters
     ----------
@@ -280,11 +298,14 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     client : dask.distributed.Client, optional
         Use this client (it is not closed).
     scheduler : str, optional
-        ``"tcp://HOST:PORT"`` of a running cluster, or ``"synchronous"`` to
-        run every task in this process, one after the other.
+        ``"tcp://HOST:PORT"`` of a running Dask cluster (needs the ``sweep``
+        extra), ``"processes"`` for a local process pool of the standard
+        library, or ``"synchronous"`` to run every task in this process, one
+        after the other.  Default: a Dask ``LocalCluster`` when Dask is
+        installed, else the process pool.
     workers : int, optional
-        Workers of the LocalCluster started when neither ``client`` nor
-        ``scheduler`` is given (default: the number of cores).
+        Workers of the local cluster or pool started when neither ``client``
+        nor a scheduler address is given (default: the number of cores).
     retries : int, default 2
         Times a failed task is tried again before it is reported.
     margins : bool, default False
@@ -292,7 +313,8 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     sizes : list of int, optional
         The ``n`` of each family given as ``builtin:FAMILY``.
     progress : bool, default False
-        Show a tqdm progress bar on stderr.
+        Show a progress bar on stderr (tqdm's when it is installed, else a
+        plain counter).
 
     Returns
     -------
@@ -303,7 +325,9 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     Raises
     ------
     InvalidInputError
-        For bad specs, an angle outside (0°, 90°), or ``resume`` without ``out``.
+        For bad specs, an angle outside (0°, 90°), ``resume`` without
+        ``out``, or a Dask scheduler address or ``client`` without Dask
+        installed.
 
     Examples
     --------
@@ -322,6 +346,14 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
         raise InvalidInputError("resume needs the CSV file given as out")
     if scheduler is not None and client is not None:
         raise InvalidInputError("give either client or scheduler, not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InvalidInputError(f"workers must be an integer >= 1, got {workers!r}")
+    use_dask = client is not None or (scheduler not in SCHEDULERS and
+                                      (scheduler is not None or _have_dask()))
+    if use_dask and not _have_dask():
+        raise InvalidInputError(f"the Dask scheduler {scheduler!r} needs Dask: "
+                                "pip install 'icr_regrasp[sweep]'")
     jobs = resolve_shapes(shapes, sizes=sizes, tolerance=tolerance)
     pairs = [(name, verts, err, a) for name, verts, err in jobs for a in angles]
 
@@ -350,9 +382,11 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
         if runnable:
             if scheduler == "synchronous":
                 _run_synchronous(runnable, margins, retries, finish)
-            else:
+            elif use_dask:
                 _run_dask(runnable, margins, retries, finish, client=client,
                           scheduler=scheduler, workers=workers)
+            else:
+                _run_pool(runnable, margins, retries, finish, workers=workers)
     finally:
         bar.close()
         if writer is not None:
@@ -360,11 +394,39 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     return [results[_key(name, a)] for name, _v, _e, a in pairs]
 
 
-def _progress(total, show):
-    from tqdm.auto import tqdm
+def _have_dask():
+    """Whether dask.distributed can be imported (the ``sweep`` extra)."""
+    try:
+        return importlib.util.find_spec("dask.distributed") is not None
+    except (ImportError, ValueError):  # dask missing, or a stub without a spec
+        return False
 
-    return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr, disable=not show,
-                dynamic_ncols=True)
+
+def _progress(total, show):
+    """tqdm's bar when tqdm is installed, else a plain counter on stderr."""
+    if show:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            return _Counter(total)
+        return tqdm(total=total, desc="sweep", unit="task", file=sys.stderr, dynamic_ncols=True)
+    return _Counter(total, show=False)
+
+
+class _Counter:
+    """A progress counter for a terminal without tqdm (``sweep k/n`` on one line)."""
+
+    def __init__(self, total, *, show=True):
+        self.total, self.n, self.show = total, 0, show and total > 0
+
+    def update(self, k=1):
+        self.n += k
+        if self.show:
+            print(f"\rsweep {self.n}/{self.total}", end="", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.show and self.n:
+            print(file=sys.stderr, flush=True)
 
 
 def _describe(err, attempts):
@@ -385,6 +447,30 @@ def _run_synchronous(tasks, margins, retries, finish):
         finish(row)
 
 
+def _run_pool(tasks, margins, retries, finish, *, workers):
+    """The tasks on a local process pool (concurrent.futures), each retried ``retries`` times."""
+    n = int(workers) if workers else (os.cpu_count() or 1)
+    with cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(tasks)))) as pool:
+        futures = {pool.submit(run_task, name, verts, a, margins): (name, verts, a, 1)
+                   for name, verts, a in tasks}
+        try:
+            while futures:
+                done, _ = cf.wait(list(futures), return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    name, verts, a, attempt = futures.pop(fut)
+                    err = fut.exception()
+                    if err is None:
+                        finish(fut.result())
+                    elif attempt <= retries and not isinstance(err, cf.process.BrokenProcessPool):
+                        futures[pool.submit(run_task, name, verts, a, margins)] = \
+                            (name, verts, a, attempt + 1)
+                    else:
+                        finish(_failed_row(name, a, _describe(err, attempt), n=len(verts)))
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
 def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -395,8 +481,6 @@ def _run_dask(tasks, margins, retries, finish, *, client, scheduler, workers):
                 client = own_client = Client(scheduler)
             else:
                 n = int(workers) if workers else (os.cpu_count() or 1)
-                if n < 1:
-                    raise InvalidInputError(f"workers must be >= 1, got {workers!r}")
                 own_cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            dashboard_address=":0", silence_logs=logging.CRITICAL)
                 client = own_client = Client(own_cluster)

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import PlanFormatError
+from .tolerance import DEFAULT_TOLERANCE, LOW_CLEARANCE_REL
 
-__all__ = ["PLAN_FORMAT", "OBJECTIVES", "Plan", "read_plan"]
+__all__ = ["PLAN_FORMAT", "OBJECTIVES", "Plan", "read_plan", "same_grasp"]
 
 PLAN_FORMAT = "icr-regrasp-plan/1"
 OBJECTIVES = ("fewest", "robust")
@@ -42,7 +43,8 @@ class Plan:
         ``{"kind": "align", "fingers": [f, g], "path": [[x_f, x_g], ...],
         "clearance": s}`` or ``{"kind": "switch", "keep": k, "release": r,
         "place": p, "at": x, "margin": t | None, "squares": [[c, x_r, t],
-        [c, x, t]] | None}``.
+        [c, x, t]] | None}``.  Empty only when the start already is the goal
+        grasp (:func:`same_grasp`).
     stats : dict
         Query statistics (not written to JSON).
 
@@ -78,6 +80,38 @@ class Plan:
             if s["kind"] == "align" and len(s["path"]) > 1:
                 tot += float(np.abs(np.diff(np.asarray(s["path"], float), axis=0)).sum())
         return tot
+
+    @property
+    def min_clearance(self) -> float | None:
+        """The smallest clearance of the align steps (``None`` without one)."""
+        cs = [s["clearance"] for s in self.steps
+              if s["kind"] == "align" and s.get("clearance") is not None]
+        return float(min(cs)) if cs else None
+
+    def notes(self) -> list:
+        """Remarks a user should read with the plan (an empty list when there are none).
+
+        A fewest-switch plan whose smallest align clearance is below
+        ``LOW_CLEARANCE_REL * L`` (:mod:`icr_regrasp.tolerance`) runs close to
+        the edge of force closure; the note says so and suggests the robust
+        objective.
+
+        Examples
+        --------
+        >>> p = Plan(6.0, 10.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.5, "w": 3.5}, None,
+        ...          [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.5, 3.5]],
+        ...            "clearance": 1e-4}])
+        >>> print(p.notes()[0])
+        note: the smallest clearance 0.0001 is 1.7e-05 of the perimeter ...
+        """
+        out = []
+        clr = self.min_clearance
+        if self.objective == "fewest" and clr is not None and clr < LOW_CLEARANCE_REL * self.perimeter:
+            out.append(f"note: the smallest clearance {clr:.3g} is {clr / self.perimeter:.2g} of the "
+                       f"perimeter (below {LOW_CLEARANCE_REL:g}·L): the fingers pass close to the edge "
+                       "of force closure; --objective robust (objective='robust') keeps them further "
+                       "inside")
+        return out
 
     def to_dict(self) -> dict:
         """The JSON-ready plan (exactly the DESIGN.md fields, plus step extras)."""
@@ -134,6 +168,8 @@ class Plan:
                 + f"; perimeter {L:.6g}, half-angle {self.half_angle_deg:g} deg")
         lines = [head, f"start: finger 1 on {where(self.start['1'])}, finger 2 on "
                        f"{where(self.start['2'])}, finger 3 free"]
+        if not self.steps:
+            lines.append("already at the goal: nothing to do")
         for k, s in enumerate(self.steps, 1):
             if s["kind"] == "align":
                 f, g = s["fingers"]
@@ -150,8 +186,34 @@ class Plan:
                 lines.append(
                     f"{k:>3}. switch{extra}: keep finger {s['keep']}, place finger {s['place']} on "
                     f"{where(s['at'])}, then release finger {s['release']}")
-        lines.append(f"goal reached: grasp at arc lengths {self.goal['u']:.6g} and {self.goal['w']:.6g}")
+        if self.steps:
+            lines.append(f"goal reached: grasp at arc lengths {self.goal['u']:.6g} and "
+                         f"{self.goal['w']:.6g}")
+        lines += self.notes()
         return "\n".join(lines)
+
+
+def same_grasp(a, b, perimeter, *, tolerance=DEFAULT_TOLERANCE) -> bool:
+    """Whether grasps ``a`` and ``b`` (pairs of arc lengths) hold the same two points.
+
+    Either order counts (the goal is reached with either finger on either
+    position); positions are compared on the circle of length ``perimeter``
+    up to ``tolerance.length(perimeter)``.
+
+    Examples
+    --------
+    >>> same_grasp((1.0, 4.0), (4.0, 7.0), 6.0)
+    True
+    >>> same_grasp((1.0, 4.0), (1.0, 4.5), 6.0)
+    False
+    """
+    eps = tolerance.length(perimeter)
+
+    def same(x, y):
+        return abs(math.remainder(float(x) - float(y), perimeter)) <= eps
+
+    (a0, a1), (b0, b1) = a, b
+    return (same(a0, b0) and same(a1, b1)) or (same(a0, b1) and same(a1, b0))
 
 
 def read_plan(data) -> Plan:
@@ -208,8 +270,12 @@ def _parse_plan(data) -> Plan:
     rob = data["robustness"]
     rob = None if rob is None else _num(rob, "robustness")
     steps = data["steps"]
-    if not isinstance(steps, list) or not steps:
-        raise PlanFormatError("steps: expected a non-empty list of steps")
+    if not isinstance(steps, list):
+        raise PlanFormatError(f"steps: expected a list of steps, got {type(steps).__name__}")
+    if not steps and not same_grasp((start["1"], start["2"]), (goal["u"], goal["w"]), L):
+        raise PlanFormatError("steps: an empty list is allowed only when the start is the goal "
+                              f"grasp; start {start['1']:.12g}, {start['2']:.12g} differs from goal "
+                              f"{goal['u']:.12g}, {goal['w']:.12g}")
     out = []
     for k, st in enumerate(steps):
         w = f"steps[{k}]"

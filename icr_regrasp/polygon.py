@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from ._formats import format_of, parse_text
-from .errors import InvalidPolygonError, ShapeFileError
-from .tolerance import DEFAULT_TOLERANCE, Tolerance
+from .errors import InvalidInputError, InvalidPolygonError, ShapeFileError
+from .tolerance import DEFAULT_TOLERANCE, NEAR_BOUNDARY_REL, Tolerance
 
-__all__ = ["Polygon"]
+__all__ = ["Polygon", "GraspPoints", "grasp_at_points"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,6 +166,41 @@ class Polygon:
         x, y = self.vertices[int(i)] + float(s) * self.tangents[int(i)]
         return int(i), float(s / self.edge_lengths[int(i)]), float(x), float(y)
 
+    def nearest(self, points):
+        """Arc length of the boundary point nearest to each point, and the distance to it.
+
+        Parameters
+        ----------
+        points : array_like, shape (2,) or (k, 2)
+            Points ``x, y`` in the shape's units (inside, outside or on the boundary).
+
+        Returns
+        -------
+        u, distance : ndarray (or floats for one point)
+            ``u`` in ``[0, L)``; ``distance`` is the Euclidean distance to
+            ``point_at(u)``.
+
+        Examples
+        --------
+        >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+        >>> P.nearest([[1.0, -0.5], [2.2, 0.5]])
+        (array([1. , 2.5]), array([0.5, 0.2]))
+        """
+        q = np.asarray(points, dtype=float)
+        one = q.ndim == 1
+        q = np.atleast_2d(q)
+        if q.shape[-1] != 2 or q.ndim != 2 or not np.all(np.isfinite(q)):
+            raise InvalidInputError(f"points must be finite (x, y) pairs, got {points!r}")
+        d = q[:, None, :] - self.vertices[None, :, :]                  # (k, n, 2)
+        s = np.clip(np.einsum("kni,ni->kn", d, self.tangents), 0.0, self.edge_lengths[None, :])
+        foot = self.vertices[None] + s[..., None] * self.tangents[None]
+        dist = np.hypot(*np.moveaxis(q[:, None, :] - foot, -1, 0))
+        i = np.argmin(dist, axis=1)
+        k = np.arange(len(q))
+        u = np.mod(self.cumulative[i] + s[k, i], self.perimeter)
+        dd = dist[k, i]
+        return (float(u[0]), float(dd[0])) if one else (u, dd)
+
     # -------------------------------------------------------- transformations
     def transformed(self, *, angle=0.0, scale=1.0, shift=(0.0, 0.0), first=0) -> "Polygon":
         """A rotated (radians), scaled, shifted copy whose ``v_0`` is vertex ``first``."""
@@ -262,3 +297,77 @@ def _check_clearance(v: np.ndarray, eps: float) -> None:
         i, j = int(a[keep][0]), int(b[keep][0])
         raise InvalidPolygonError(f"the ring touches itself: edges {i} and {j} meet "
                                   f"(closer than {eps:.3g})")
+
+
+class GraspPoints(tuple):
+    """A grasp ``(u, w)`` chosen by contact points, with the distances it moved them.
+
+    A plain pair wherever a grasp is expected (``plan_regrasp(sg, start=...)``);
+    ``distances`` holds the distance from each given point to its contact on
+    the boundary, in the shape's units, and ``distance`` the larger one.
+    """
+
+    distances: tuple
+
+    def __new__(cls, u, w, distances):
+        self = super().__new__(cls, (float(u), float(w)))
+        self.distances = (float(distances[0]), float(distances[1]))
+        return self
+
+    @property
+    def distance(self) -> float:
+        """The larger of the two distances."""
+        return max(self.distances)
+
+    def __repr__(self) -> str:
+        return (f"GraspPoints(u={self[0]:.6g}, w={self[1]:.6g}, "
+                f"distances=({self.distances[0]:.3g}, {self.distances[1]:.3g}))")
+
+
+def grasp_at_points(polygon, p1, p2, *, max_distance=None) -> GraspPoints:
+    """The grasp whose two contacts are the boundary points nearest to ``p1`` and ``p2``.
+
+    Parameters
+    ----------
+    polygon : Polygon
+    p1, p2 : (float, float)
+        Where fingers 1 and 2 touch the object, ``x, y`` in the shape's units.
+    max_distance : float, optional
+        Refuse a point farther than this from the boundary (default
+        ``NEAR_BOUNDARY_REL * L``, 1 % of the perimeter).
+
+    Returns
+    -------
+    GraspPoints
+        ``(u, w)`` (arc lengths) with ``.distances``.
+
+    Raises
+    ------
+    InvalidInputError
+        If a point is farther than ``max_distance`` from the boundary, or the
+        two points have the same nearest contact.
+
+    Examples
+    --------
+    >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    >>> g = grasp_at_points(P, (1.0, 0.01), (1.0, 1.0))
+    >>> g, g.distance
+    (GraspPoints(u=1, w=4, distances=(0.01, 0)), 0.01)
+    >>> grasp_at_points(P, (1.0, 0.5), (1.0, 1.0))
+    Traceback (most recent call last):
+    ...
+    icr_regrasp.errors.InvalidInputError: point 1 (1, 0.5) is 0.5 from the boundary, farther than 0.06 ...
+    """
+    L = polygon.perimeter
+    limit = NEAR_BOUNDARY_REL * L if max_distance is None else float(max_distance)
+    u, d = polygon.nearest([p1, p2])
+    for k, (p, dk) in enumerate(zip((p1, p2), d), 1):
+        if dk > limit:
+            x, y = (float(v) for v in p)
+            raise InvalidInputError(
+                f"point {k} ({x:.6g}, {y:.6g}) is {dk:.3g} from the boundary, farther than "
+                f"{limit:.3g} (give contact points on the outline, or a larger max_distance)")
+    if abs(np.remainder(u[0] - u[1] + L / 2, L) - L / 2) <= polygon.tolerance.length(L):
+        raise InvalidInputError(f"points {tuple(map(float, p1))} and {tuple(map(float, p2))} have "
+                                "the same nearest contact: two fingers cannot share a point")
+    return GraspPoints(u[0], u[1], d)

@@ -10,7 +10,10 @@ import csv
 import os
 
 __all__ = ["table_title", "format_table", "format_tables", "margin_rows", "format_margins",
-           "write_csv", "MARGIN_FIELDS"]
+           "format_nodes", "node_rows", "write_csv", "MARGIN_FIELDS", "NODE_FIELDS"]
+
+#: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
+NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
 MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds"]
@@ -89,20 +92,65 @@ def margin_rows(results) -> list:
     return rows
 
 
-def format_margins(rows, *, title) -> str:
+def format_margins(rows, *, title, shared_time=False) -> str:
     """The margins table of :func:`margin_rows` under a title line.
 
-    ``ms`` is each switch's own time for the Voronoi method and its share of the
-    stacked solves for the LP method.
+    The last column is each switch's own time (``ms``, the Voronoi method), or
+    with ``shared_time`` (the LP method, whose LPs are stacked into few solver
+    calls) the batch's time divided evenly among its switches (``ms share``),
+    which a footnote says.  Lengths are in the shape's units.
+
+    Examples
+    --------
+    >>> rows = [[0, 1, "u", 0.5, 1.0, 2.0, 3.0, "optimal", 4, 0.002]]
+    >>> print(format_margins(rows, title="t", shared_time=True))  # doctest: +NORMALIZE_WHITESPACE
+    t
+        a    b axis           t*  square a [c, x_a, t]                square b [c, x_b, t]                   LPs ms share
+        0    1 u             0.5  [1, 2, 0.5]                         [1, 3, 0.5]                              4     2.00
+    ms share: the time of the stacked LP solves divided evenly among the switches
     """
+    label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5} {'axis':<5}{'t*':>12}  {'square a [c, x_a, t]':<36}"
-                  f"{'square b [c, x_b, t]':<36}{'LPs':>6}{'ms':>9}"]
+                  f"{'square b [c, x_b, t]':<36}{'LPs':>6}{label:>9}"]
     for a, b, axis, t, c, xa, xb, st, lps, sec in rows:
         sq_a = f"[{c:.6g}, {xa:.6g}, {t:.6g}]"
         sq_b = f"[{c:.6g}, {xb:.6g}, {t:.6g}]"
         ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
         flag = "" if st == "optimal" else f"  ({st})"
         out.append(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{lps!s:>6}{ms}{flag}")
+    if shared_time and rows:
+        out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
+    return "\n".join(out)
+
+
+def node_rows(grasps, polygon) -> list:
+    """Rows of :data:`NODE_FIELDS` from :func:`icr_regrasp.planning.node_grasps` (with x, y)."""
+    rows = []
+    for g in grasps:
+        (x1, y1), (x2, y2) = polygon.point_at([g["u"], g["w"]]).tolist()
+        rows.append([g["node"], g["component"], g["degree"], g["u"], g["w"], g["size"],
+                     x1, y1, x2, y2])
+    return rows
+
+
+def format_nodes(rows, *, title) -> str:
+    """The nodes table: each node's representative grasp, its ICR size, component and degree.
+
+    ``rows`` come from :func:`node_rows`.  Arc lengths ``u, w``, the size and
+    the contact points are in the shape's units.
+
+    Examples
+    --------
+    >>> print(format_nodes([[0, 0, 1, 1.0, 4.0, 0.088, 1.0, 0.0, 1.0, 1.0]], title="rect"))
+    rect
+     node  comp  deg           u           w      size   finger 1 (x, y)       finger 2 (x, y)
+        0     0    1           1           4     0.088   (1, 0)                (1, 1)
+    """
+    out = [title, f"{'node':>5}{'comp':>6}{'deg':>5}{'u':>12}{'w':>12}{'size':>10}   "
+                  f"{'finger 1 (x, y)':<22}{'finger 2 (x, y)'}"]
+    for v, c, deg, u, w, size, x1, y1, x2, y2 in rows:
+        p1, p2 = f"({x1:.6g}, {y1:.6g})", f"({x2:.6g}, {y2:.6g})"
+        out.append(f"{v:>5}{c:>6}{deg:>5}{u:>12.6g}{w:>12.6g}{size:>10.4g}   {p1:<22}{p2}".rstrip())
     return "\n".join(out)
 
 

@@ -10,7 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Tolerance", "DEFAULT_TOLERANCE"]
+__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL"]
+
+#: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
+#: carries a note suggesting the robust objective (:meth:`icr_regrasp.plan.Plan.notes`).
+LOW_CLEARANCE_REL = 1e-3
+
+#: :func:`icr_regrasp.polygon.grasp_at_points` refuses a contact point farther than
+#: ``NEAR_BOUNDARY_REL * L`` from the boundary (by default).
+NEAR_BOUNDARY_REL = 1e-2
 
 
 @dataclass(frozen=True)

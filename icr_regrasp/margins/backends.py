@@ -11,6 +11,10 @@ these feasible, bounded problems is a :class:`~icr_regrasp.errors.SolverError`.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+
 import numpy as np
 from scipy import sparse
 
@@ -80,6 +84,30 @@ class Stack:
         raise NotImplementedError
 
 
+@contextlib.contextmanager
+def _banner_off_stdout(active):
+    """Send what a C solver library prints on file descriptor 1 to stderr (HiGHS's banner).
+
+    Python-level ``sys.stdout`` is flushed first and untouched otherwise, so the
+    tables of the command line stay clean when piped.
+    """
+    if not active:
+        yield
+        return
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError, AttributeError):  # no real stdout (captured, closed)
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 class CvxpyStack(Stack):
     """The stacked LPs solved through cvxpy with any installed LP solver."""
 
@@ -92,7 +120,8 @@ class CvxpyStack(Stack):
         prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [Gs @ z <= h])
         opts = dict(self.opts)
         try:
-            prob.solve(solver=self.solver, **opts)
+            with _banner_off_stdout(self.solver == "HIGHS" and not opts.get("verbose")):
+                prob.solve(solver=self.solver, **opts)
         except cp.error.SolverError as err:
             raise SolverError(f"LP solver {self.solver} failed: {err}") from err
         except (ValueError, TypeError) as err:

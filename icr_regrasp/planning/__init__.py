@@ -5,6 +5,6 @@
 * :mod:`.robust` — the widest path with lazy exact switch margins.
 """
 
-from .query import ALIGNS, MARGINS, example_query, plan_regrasp
+from .query import ALIGNS, MARGINS, example_query, node_grasps, plan_regrasp
 
-__all__ = ["plan_regrasp", "example_query", "MARGINS", "ALIGNS"]
+__all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]

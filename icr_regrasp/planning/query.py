@@ -39,11 +39,11 @@ from scipy.sparse.csgraph import shortest_path
 from ..clearance import max_clearance_path
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..margins import DEFAULT_SOLVER
-from ..plan import OBJECTIVES, Plan
+from ..plan import OBJECTIVES, Plan, same_grasp
 from .robust import robust_switches
 from .routes import routes
 
-__all__ = ["plan_regrasp", "example_query", "MARGINS", "ALIGNS"]
+__all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
 
 MARGINS = ("lazy", "batch")
 ALIGNS = ("medial", "graph")
@@ -125,6 +125,10 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     pn = sg.nodes.piece_node
     s_nodes, g_nodes = [int(pn[k]) for k in sp], [int(pn[k]) for k in gp]
     stats = {"objective": objective}
+    if same_grasp(s, g, L, tolerance=sg.grasps.tolerance):     # already there: no steps
+        stats.update(num_switches=0, seconds=time.perf_counter() - t0)
+        return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
+                    {"u": g[0], "w": g[1]}, None, [], stats)
     if objective == "fewest":
         edge_ok = None
         sw = R.switch_points()
@@ -244,6 +248,41 @@ def example_query(sg, *, min_switches=2):
         if plan_regrasp(sg, sa, ga).num_switches >= min_switches:
             return sa, ga
     return None
+
+
+def node_grasps(sg) -> list:
+    """One representative grasp per node: its most robust piece centre.
+
+    For each node, the centre of its piece (the piece's L∞ Chebyshev centre)
+    with the largest ICR size is the node's representative grasp — a good
+    start or goal to give :func:`plan_regrasp` (``--start node:N`` on the
+    command line).
+
+    Returns
+    -------
+    list of dict
+        ``{"node", "u", "w", "size", "component", "degree"}`` per node, in
+        node order; ``u, w`` are arc lengths in ``[0, L)`` and ``size`` the
+        ICR size (half-side of the largest square of independent contact
+        regions) at that grasp, in the shape's units.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> rows = node_grasps(sg)
+    >>> len(rows) == sg.num_nodes, sorted(rows[0])
+    (True, ['component', 'degree', 'node', 'size', 'u', 'w'])
+    """
+    if sg.num_nodes == 0:
+        return []
+    R = routes(sg)
+    out = []
+    for v in range(sg.num_nodes):
+        u, w = R.best_point(v)
+        out.append({"node": v, "u": u, "w": w, "size": float(sg.icr(u, w)),
+                    "component": int(sg.component_of(v)), "degree": int(sg.graph.degree(v))})
+    return out
 
 
 def _grasp_arg(x, what):
