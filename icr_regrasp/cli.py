@@ -25,8 +25,8 @@ from .grasps import MAX_EDGES
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
 from .planning import example_query, node_grasps, plan_regrasp
-from .polygon import grasp_at_points
 from .plot import animate_plan, plot_grasp_space, plot_storyboard
+from .polygon import grasp_at_points
 from .report import (
     MARGIN_FIELDS,
     NODE_FIELDS,
@@ -41,9 +41,9 @@ from .report import (
 )
 from .shapeio import load_shape
 from .shapes import benchmark_names
-from .tolerance import DEFAULT_TOLERANCE
 from .sweep_plots import write_plots
 from .switching import switching_graph
+from .tolerance import DEFAULT_TOLERANCE
 
 __all__ = ["main"]
 

@@ -43,7 +43,8 @@ from .shapes import FAMILIES, builtin, family_members
 from .switching import switching_graph
 from .tolerance import DEFAULT_TOLERANCE
 
-__all__ = ["ROW_FIELDS", "SCHEDULERS", "IMAGE_SUFFIXES", "sweep", "resolve_shapes", "run_task", "read_results"]
+__all__ = ["ROW_FIELDS", "SCHEDULERS", "IMAGE_SUFFIXES", "sweep", "resolve_shapes", "run_task",
+           "read_results"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp")
 """Suffixes of raster images, which are traced with ``ir.from_image`` rather than read as shapes."""
