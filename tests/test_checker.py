@@ -21,7 +21,11 @@ def case():
     s, g = ir.example_query(sg)
     plan = ir.plan_regrasp(sg, s, g)
     assert plan.num_switches >= 2
-    return sg, plan.to_dict()
+    d = plan.to_dict()
+    for st in d["steps"]:       # straight align paths get their midpoint (the plan stays valid)
+        if st["kind"] == "align" and len(st["path"]) == 2:
+            st["path"].insert(1, [float(x) for x in np.mean(st["path"], axis=0)])
+    return sg, d
 
 
 def problems(sg, d):
@@ -333,7 +337,10 @@ def test_point_moved_a_little_outside(case):
     sg, d = case
     d = copy.deepcopy(d)
     L = d["perimeter"]
-    k, st = next((k, s) for k, s in enumerate(d["steps"]) if s["kind"] == "align" and len(s["path"]) >= 3)
+    k, st = max(((k, s) for k, s in enumerate(d["steps"]) if s["kind"] == "align"),
+                key=lambda ks: np.abs(np.diff(ks[1]["path"], axis=0)).sum())
+    if len(st["path"]) < 3:       # a straight align path: its midpoint becomes path[1]
+        st["path"].insert(1, list(np.mean(st["path"][:2], axis=0)))
     u, w = st["path"][1]
     o = boundary_offset(sg.polygon, 15, u, w, L)
     st["path"][1] = [u, w + o + 1e-7 * L]

@@ -254,7 +254,7 @@ def test_storyboard_accepts_objects_and_files_and_draws_empty_plans(star, star_p
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(star_plan))
     assert len(plot.plot_storyboard(star.polygon, path).axes) == 3
-    with pytest.raises(PlanFormatError, match="non-empty list of steps"):
+    with pytest.raises(PlanFormatError, match="empty list is allowed only when the start is the goal"):
         plot.plot_storyboard(star.polygon, dict(star_plan, steps=[]))
 
 

@@ -11,11 +11,20 @@ How a query is answered (``objective="fewest"``):
 1. Breadth-first search over the switching graph from the start's two nodes
    (the grasp ``(u, w)`` and its mirror ``(w, u)``) and from the goal's two
    nodes gives the fewest switches ``D`` and the nodes on some shortest route.
-2. Align paths run through piece centres and portal gates, switches happen at
-   sampled switch points (:mod:`.routes`).
+2. The candidate routes: align paths run through piece centres and portal
+   gates, switches happen at sampled points of each overlap arc (25 shared
+   coordinates ``c`` per arc, each with the best-clearance grasp on its line
+   in both nodes) (:mod:`.routes`).
 3. Dijkstra (scipy) over these points, restricted to the breadth-first
    layers, minimises the total finger travel (sum of ``|Δu| + |Δw|`` along
-   the align paths) among the routes with ``D`` switches.
+   the align paths) among the candidate routes with ``D`` switches; each
+   align path is then pulled tight (straight where the segment stays inside
+   the node), which only shortens it.
+
+The travel is the least over these candidate routes, not over every motion
+of the hand: a plan of another objective with as many switches can travel
+less when its switch points (the robust objective's optimal squares) happen
+to lie closer to the fingers' way.
 
 ``objective="robust"`` first maximises the smallest switch margin (widest
 path over the switching graph with the exact margins of
@@ -61,8 +70,11 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     goal : (float, float)
         The goal grasp; reached with either finger on either position.
     objective : {"fewest", "robust"}
-        ``"fewest"``: fewest switches, then least travel.  ``"robust"``: the
-        largest smallest switch margin, then fewest switches, then least travel.
+        ``"fewest"``: fewest switches, then least travel over the candidate
+        routes (module docstring: centres, gates and sampled switch points,
+        align paths pulled tight).  ``"robust"``: the largest smallest switch
+        margin, then fewest switches, then least travel.  A start equal to the
+        goal (either order) gives a plan without steps.
     weight : str or callable, optional
         ``"fewest"`` only, networkx-style: the cost of a switch along a
         switching edge is the edge attribute of that name (1 where missing),
@@ -156,8 +168,11 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     lifted = sg.grasps.lift(np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
-    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-    steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
+    if objective == "fewest":
+        steps = _least_travel(R, d_s, d_g, D, starts, goals, costs)
+    else:
+        chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
+        steps = R.steps(chain, sw, starts, goals, robust=True)
     rob = None
     if objective == "robust":
         if aligns == "medial":
@@ -170,6 +185,21 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _least_travel(R, d_s, d_g, D, starts, goals, costs):
+    """The fewest objective's steps: the least travel over the planner's candidate routes.
+
+    Dijkstra over the point graph (piece centres, portal gates and the
+    candidate switch points of :meth:`.routes.Routes.switch_points`, every
+    sampled point of each overlap arc with a grasp on both sides), restricted
+    to the shortest-route layers, gives the route of least travel; its align
+    paths are then pulled tight inside their node
+    (:meth:`.routes.Routes.shortcut`), which never adds travel.
+    """
+    sw = R.switch_points(candidates=True)
+    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
+    return R.steps(chain, sw, starts, goals, robust=False, shortcut=True)
 
 
 def _edge_costs(sg, weight):

@@ -31,6 +31,8 @@ __all__ = ["Routes", "SwitchTable", "routes"]
 
 # fractions of an overlap arc tried for the shared coordinate c (never its ends)
 _C_FRACTIONS = np.array([0.5, 0.375, 0.625, 0.25, 0.75, 0.125, 0.875])
+# the denser fractions of the candidate switch points (least-travel search)
+_C_CANDIDATES = np.linspace(0.02, 0.98, 25)
 # fractions of a portal segment tried for its gate
 _GATE_FRACTIONS = np.array([0.5, 0.3, 0.7, 0.15, 0.85])
 
@@ -98,13 +100,22 @@ class Routes:
         self.seconds = {"routes": time.perf_counter() - t0}
 
     # ------------------------------------------------------------ switches
-    def switch_points(self):
-        """Best-clearance switch points of every edge and axis (sampled), cached."""
+    def switch_points(self, *, candidates=False):
+        """Switch points of every edge and axis (sampled), cached.
+
+        One row per edge and axis, its best-clearance sampled point; with
+        ``candidates`` one row per sampled shared coordinate ``c`` (the
+        fractions :data:`_C_CANDIDATES` of each overlap arc) with a grasp on
+        both sides, so that a least-travel search can choose among them.
+        """
+        key = "candidates" if candidates else "best"
         if self._switch is None:
+            self._switch = {}
+        if key not in self._switch:
             t0 = time.perf_counter()
-            self._switch = SwitchTable.from_sampling(self)
-            self.seconds["switch_points"] = time.perf_counter() - t0
-        return self._switch
+            self._switch[key] = SwitchTable.from_sampling(self, candidates=candidates)
+            self.seconds[f"switch_points_{key}"] = time.perf_counter() - t0
+        return self._switch[key]
 
     def best_point(self, node):
         """The centre of the node's piece with the largest ICR size there."""
@@ -223,8 +234,12 @@ class Routes:
         chain.reverse()
         return chain
 
-    def steps(self, chain, sw, starts, goals, *, robust):
-        """Turn a vertex chain into align and switch steps (with their clearances)."""
+    def steps(self, chain, sw, starts, goals, *, robust, shortcut=False):
+        """Turn a vertex chain into align and switch steps (with their clearances).
+
+        With ``shortcut`` every align path is then pulled tight
+        (:meth:`shortcut`).
+        """
         st_ = self._static(sw)
         P, Q, L = self.P, self.Q, self.L
         S = len(sw.a)
@@ -263,7 +278,7 @@ class Routes:
                 e = s % S
                 va, vb, pb = st_["va"][s], st_["vb"][s], int(st_["pb"][s])
                 pts.append(va + shift)
-                steps.append(self._align(fingers, pts, cur, clr, ends))
+                steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
                 ax = int(sw.axis[e])
                 keep, release = (fingers[0], fingers[1]) if ax == 0 else (fingers[1], fingers[0])
                 oth = 1 - ax
@@ -285,10 +300,42 @@ class Routes:
             gv = next(v for k, v in goals if k == cur)
             pts.append(np.asarray(gv, float) + shift)
             ends.append((cur, self.centre[cur].copy(), np.asarray(gv, float)))
-        steps.append(self._align(fingers, pts, cur, clr, ends))
+        steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
         return steps
 
-    def _align(self, fingers, pts, piece, clr, ends):
+    def shortcut(self, node, path):
+        """Pull an align path tight inside its node: the least-travel sub-polyline.
+
+        Among the polylines through a subsequence of the path's points (first
+        and last kept) whose every segment stays inside the node (exact
+        clearance above the length tolerance), the one of least travel
+        (``sum |Δu| + |Δw|``) — a shortest path over the path's points
+        (scipy's Dijkstra).  Returns ``(points, clearance)``; the original
+        path is one of these polylines, so the travel never grows.
+        """
+        P = np.asarray(path, float)
+        k = len(P)
+        if k <= 2:
+            return P, None
+        node = np.array([int(node)])
+        straight = float(segment_clearance_by_node(self.sg, node, P[:1], P[-1:])[0])
+        if straight > self.eps:                      # the usual case: one straight segment
+            return P[[0, -1]], straight
+        i, j = np.triu_indices(k, 1)
+        clr = segment_clearance_by_node(self.sg, np.repeat(node, len(i)), P[i], P[j])
+        ok = (clr > self.eps) | (j == i + 1)        # the path's own segments are inside
+        w = np.abs(P[j] - P[i]).sum(1)
+        w = np.maximum(w, np.finfo(float).tiny)        # zero-length segments stay in the graph
+        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
+        _d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
+        chain = [k - 1]
+        while chain[-1] != 0:
+            chain.append(int(pred[chain[-1]]))
+        chain.reverse()
+        lookup = {(int(a), int(b)): float(c) for a, b, c in zip(i, j, clr)}
+        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
+
+    def _align(self, fingers, pts, piece, clr, ends, shortcut=False):
         """An align step; ``clr`` covers the static segments, ``ends`` are measured now."""
         if ends:
             nodes = np.full(len(ends), int(self.sg.nodes.piece_node[piece]))
@@ -298,6 +345,10 @@ class Routes:
         path = np.asarray(pts, float)
         keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
         path = path[keep]
+        if shortcut:
+            tight, c = self.shortcut(int(self.sg.nodes.piece_node[piece]), path)
+            if c is not None:
+                path, clr = tight, c
         path = path - self.L * np.floor(path[0] / self.L)
         return {"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
                 "path": path.tolist(), "clearance": float(clr)}
@@ -340,7 +391,7 @@ class SwitchTable:
     static: dict | None = None
 
     @classmethod
-    def from_sampling(cls, R):
+    def from_sampling(cls, R, *, candidates=False):
         sg = R.sg
         L = R.L
         recs = []
@@ -353,11 +404,12 @@ class SwitchTable:
             return cls(z, z, z, np.zeros((0, 2)), np.zeros((0, 2)), z, z, np.zeros(0),
                        centre=R.centre)
         # candidate shared coordinates c (away from the overlap ends and the vertices)
+        fractions = _C_CANDIDATES if candidates else _C_FRACTIONS
         rec_id, cs = [], []
         for r, (_a, _b, _ax, arcs) in enumerate(recs):
             for lo, hi in arcs:
-                cs.append(lo + _C_FRACTIONS * (hi - lo))
-                rec_id.append(np.full(len(_C_FRACTIONS), r))
+                cs.append(lo + fractions * (hi - lo))
+                rec_id.append(np.full(len(fractions), r))
         rec_id, cs = np.concatenate(rec_id), np.mod(np.concatenate(cs), L)
         cum = sg.polygon.cumulative
         near_v = np.abs(cs[:, None] - cum[None, :]).min(1) <= R.eps
@@ -370,6 +422,15 @@ class SwitchTable:
         score[near_v] = np.minimum(score[near_v], 0.5 * score[near_v])  # prefer off vertices
         order = np.lexsort((-score, rec_id))
         firsts = order[np.searchsorted(rec_id[order], np.arange(S))]
+        if candidates:   # every sample with a grasp on both sides (the best one at least)
+            keep = np.zeros(len(score), bool)
+            keep[firsts] = True
+            keep |= (score > R.eps) & ~near_v
+            firsts = np.flatnonzero(keep)
+            A, B, AX = A[rec_id[firsts]], B[rec_id[firsts]], AX[rec_id[firsts]]
+            firsts_ids = firsts
+        else:
+            firsts_ids = firsts
         va = best_a[1][firsts]
         vb = best_b[1][firsts]
         Gs = sg.grasps
@@ -377,7 +438,7 @@ class SwitchTable:
         pb = Gs.locate(vb[:, 0], vb[:, 1])
         va = sg.grasps.lift(pa, va)
         vb = sg.grasps.lift(pb, vb)
-        return cls(A, B, AX, va, vb, pa, pb, np.minimum(best_a[0], best_b[0])[firsts],
+        return cls(A, B, AX, va, vb, pa, pb, np.minimum(best_a[0], best_b[0])[firsts_ids],
                    centre=R.centre)
 
 
