@@ -4,8 +4,7 @@
 
 Plans a robust regrasp between two far-apart grasps of a built-in star,
 prints it step by step, checks it, and writes the plan JSON, a storyboard PNG
-and an animated GIF into OUT_DIR (default: the current folder).  Exits 0 with a
-message if this installation has no planner or no robust objective yet.
+and an animated GIF into OUT_DIR (default: the current folder).
 """
 
 import json
@@ -32,25 +31,14 @@ def far_apart_grasps(sg):
 
 
 def main(out_dir="."):
-    from icr_regrasp import plan_regrasp
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sg = ir.switching_graph("builtin:star-128", half_angle_deg=20)
     start, goal = far_apart_grasps(sg)
     print(f"start (u, w) = ({start[0]:.2f}, {start[1]:.2f}), goal ({goal[0]:.2f}, {goal[1]:.2f})")
-    try:
-        plan = plan_regrasp(sg, start=start, goal=goal, objective="robust")
-    except ImportError as err:  # the optimal switch it needs is not there yet
-        print(f"the robust objective is not available here ({err}): nothing to do")
-        return 0
-    except (ir.InvalidInputError, NotImplementedError) as err:
-        if "robust" not in str(err) and "objective" not in str(err):
-            raise
-        print(f"the robust objective is not available here ({err}): nothing to do")
-        return 0
+    plan = ir.plan_regrasp(sg, start=start, goal=goal, objective="robust")
     d = plan.to_dict()
-    fewest = plan_regrasp(sg, start=start, goal=goal, objective="fewest").to_dict()
+    fewest = ir.plan_regrasp(sg, start=start, goal=goal, objective="fewest").to_dict()
     switches = [s for s in d["steps"] if s["kind"] == "switch"]
     print(f"robust plan: {len(d['steps'])} steps, {len(switches)} switches, "
           f"robustness {d['robustness']}")
@@ -61,9 +49,7 @@ def main(out_dir="."):
         else:
             print(f"  {k}. switch: keep {st['keep']}, release {st['release']}, place "
                   f"{st['place']} at {st['at']:.2f} (margin {st['margin']})")
-    check = getattr(ir, "check_plan", None)
-    if check is not None:
-        print(f"independent check: {check(sg.polygon, sg.half_angle_deg, plan)}")
+    print(f"independent check: {ir.check_plan(sg.polygon, sg.half_angle_deg, plan)}")
 
     from icr_regrasp.plot import animate_plan, plot_storyboard
 

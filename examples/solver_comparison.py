@@ -2,14 +2,12 @@
 
     python examples/solver_comparison.py [OUT_DIR]
 
-Runs the ``formulations.compare`` workbench of this repository on a small
-shape at one half-angle (the full comparison: ``python -m formulations.compare``)
-with OUT_DIR (default: the current folder) as its working folder, so its
-table is printed and its CSV and plots land there.  Exits 0 with a message if
-the workbench is not there yet.
+Runs the ``formulations.compare`` workbench (installed with the package) on a
+small shape at one half-angle (the full comparison: ``python -m
+formulations.compare``) with OUT_DIR (default: the current folder) as its
+working folder, so its table is printed and its CSV and plots land there.
 """
 
-import importlib.util
 import os
 import subprocess
 import sys
@@ -19,15 +17,6 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(out_dir="."):
-    sys.path.insert(0, str(ROOT))
-    try:
-        found = importlib.util.find_spec("formulations.compare") is not None
-    except ImportError:
-        found = False
-    if not found:
-        print("the formulations workbench (formulations.compare) is not in this checkout yet: "
-              "nothing to do")
-        return 0
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(

@@ -4,20 +4,20 @@
 
 Runs :func:`icr_regrasp.experiments.sweep` over three shape sizes of two families at
 three half-angles, in this process (``scheduler="synchronous"``; leave it out
-to run on a local Dask cluster), writes ``sweep.csv`` and the sweep plots into
-OUT_DIR (default: the current folder) and prints the tables.  Exits 0 with a
-message if this installation has no ``icr_regrasp.experiments`` yet.
+to run in parallel on the machine's cores: a Dask local cluster with the
+``sweep`` extra, else a process pool), writes ``sweep.csv`` and the sweep plots
+into OUT_DIR (default: the current folder) and prints the tables.
 """
 
 import sys
 from pathlib import Path
 
+from icr_regrasp.experiments import sweep
+from icr_regrasp.report import format_tables
+from icr_regrasp.sweep_plots import write_plots
+
 
 def main(out_dir="."):
-    from icr_regrasp.experiments import sweep
-    from icr_regrasp.report import format_tables
-    from icr_regrasp.sweep_plots import write_plots
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     shapes = [f"builtin:{family}-{n}" for family in ("star", "blob") for n in (32, 64, 128)]

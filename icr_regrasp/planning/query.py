@@ -199,7 +199,8 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
     """
     sw = R.switch_points(candidates=True)
     chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-    return R.steps(chain, sw, starts, goals, robust=False, shortcut=True)
+    steps = R.steps(chain, sw, starts, goals, robust=False, shortcut=True)
+    return R.snap_switches(steps)
 
 
 def _edge_costs(sg, weight):

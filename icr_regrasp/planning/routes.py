@@ -31,6 +31,8 @@ __all__ = ["Routes", "SwitchTable", "routes"]
 
 # fractions of an overlap arc tried for the shared coordinate c (never its ends)
 _C_FRACTIONS = np.array([0.5, 0.375, 0.625, 0.25, 0.75, 0.125, 0.875])
+# grasps tried on a line when a switch is moved (the nearest to where the fingers are)
+_LINE_CANDIDATES = 6
 # the denser fractions of the candidate switch points (least-travel search)
 _C_CANDIDATES = np.linspace(0.02, 0.98, 25)
 # fractions of a portal segment tried for its gate
@@ -335,6 +337,171 @@ class Routes:
         lookup = {(int(a), int(b)): float(c) for a, b, c in zip(i, j, clr)}
         return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
 
+    def snap_switches(self, steps):
+        """Move each switch along its overlap to where it saves travel, keeping every grasp inside.
+
+        For a switch between align steps ``A`` and ``B`` the kept coordinate
+        ``c`` is tried at the kept finger's position one point before the
+        switch on ``A`` and one point after it on ``B`` (at the start or the
+        goal for the first and the last switch); on each such line a few
+        grasps of the two nodes are tried (the one nearest to where the other
+        finger comes from or goes to, and the middle and quarter points of
+        each piece's interval), both strictly inside their nodes.  ``A`` and
+        ``B`` are re-drawn as the least-travel polylines through their other
+        points (:meth:`tight`), and the candidate is kept when every segment
+        stays inside its node (exact clearance above the length tolerance) and
+        the travel decreases.  ``steps`` is changed in place and returned.
+        """
+        sg, L, eps = self.sg, self.L, self.eps
+        for k in range(1, len(steps) - 1):
+            A, S, B = steps[k - 1], steps[k], steps[k + 1]
+            if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
+                continue
+            PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
+            ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
+            bx = B["fingers"].index(S["keep"])          # and in B's frame
+            na = int(sg.nodes_at(PA[:1, 0], PA[:1, 1])[0])
+            nb = int(sg.nodes_at(PB[-1:, 0], PB[-1:, 1])[0])
+            if na < 0 or nb < 0:
+                continue
+            head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
+            tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
+            prev, nxt = head[-1], tail[0]
+            old = _travel(PA) + _travel(PB)
+            best = None
+            for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L)):
+                cb = PB[0][bx] + math.remainder(c - PA[-1][ax], L)    # the same line in B's frame
+                pa = self._best_end(na, ax, c, prev[1 - ax], head, at_end=True)
+                pb = self._best_end(nb, bx, cb, nxt[1 - bx], tail, at_end=False)
+                if pa is None or pb is None:
+                    continue
+                new = _travel(pa[0]) + _travel(pb[0])
+                if new < old - eps and (best is None or new < best[0]):
+                    best = (new, pa, pb)
+            if best is None:
+                continue
+            _new, (pa, ca), (pb, cbr) = best
+            steps[k - 1] = dict(A, path=pa.tolist(), clearance=ca)
+            steps[k + 1] = dict(B, path=pb.tolist(), clearance=cbr)
+            steps[k] = dict(S, at=float(np.mod(pb[0][1 - bx], L)))
+        return steps
+
+    def _best_end(self, node, axis, c, target, fixed, *, at_end):
+        """The least-travel tight polyline from ``fixed`` to a grasp of ``node`` on ``coord[axis] = c``.
+
+        ``at_end``: the new grasp ends the polyline (``fixed`` starts it), else it
+        starts it.  Returns ``(points, clearance)`` or ``None``.
+        """
+        ys = self._on_line(node, axis, c, target)
+        if not ys:
+            return None
+        F = np.asarray(fixed, float)
+        k, m = len(F), len(ys)
+        Q = np.empty((m, 2))
+        Q[:, axis], Q[:, 1 - axis] = c, ys
+        i, j = np.triu_indices(k, 1)
+        fi, qm = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
+        p0 = np.r_[F[i], F[fi]] if len(i) else F[fi]
+        p1 = np.r_[F[j], Q[qm]] if len(i) else Q[qm]
+        clr = segment_clearance_by_node(self.sg, np.full(len(p0), int(node)), p0, p1)
+        ff = dict(zip(zip(i.tolist(), j.tolist()), clr[:len(i)].tolist()))
+        fq = clr[len(i):].reshape(k, m)
+        best = None
+        for n in range(m):
+            got = self._dag_path(F, Q[n], ff, fq[:, n], at_end)
+            if got is not None and (best is None or _travel(got[0]) < _travel(best[0])):
+                best = got
+        return best
+
+    def _dag_path(self, F, q, ff, fq, at_end):
+        """Least-travel polyline over ``F`` (in order) ending (``at_end``) or starting at ``q``."""
+        k, eps = len(F), self.eps
+        P = np.vstack([F, q]) if at_end else np.vstack([q, F])
+        n = k + 1
+
+        def seg(a, b):          # clearance of P[a] P[b], a < b
+            if at_end:
+                return fq[a] if b == k else ff.get((a, b), 0.0)
+            return fq[b - 1] if a == 0 else ff.get((a - 1, b - 1), 0.0)
+
+        cost = [math.inf] * n
+        clr = [math.inf] * n
+        pred = [-1] * n
+        cost[0] = 0.0
+        for b in range(1, n):
+            for a in range(b):
+                if cost[a] == math.inf:
+                    continue
+                c = seg(a, b)
+                if c <= eps:
+                    continue
+                t = cost[a] + float(np.abs(P[b] - P[a]).sum())
+                if t < cost[b]:
+                    cost[b], clr[b], pred[b] = t, min(clr[a], c), a
+        if cost[-1] == math.inf:
+            return None
+        chain = [n - 1]
+        while chain[-1] != 0:
+            chain.append(pred[chain[-1]])
+        return P[chain[::-1]], float(clr[-1])
+
+    def _on_line(self, node, axis, c, target):
+        """Grasps of ``node`` on the line ``coord[axis] = c``, strictly inside: their other coordinates.
+
+        The point nearest to ``target`` (on the circle) and the middle and
+        quarter points of each piece's interval, lifted next to ``target``.
+        """
+        sg, L = self.sg, self.L
+        c0 = float(np.mod(c, L))
+        ks = sg.nodes.node_pieces[node]
+        lo, hi = _cross_sections(sg.grasps, ks, axis, np.array([c0]))
+        lo, hi = lo[0], hi[0]
+        good = np.isfinite(lo) & (hi - lo > 4 * self.eps)
+        if not good.any():
+            return []
+        lo, hi = lo[good], hi[good]
+        inset = 0.05 * (hi - lo)                       # keep off the pieces' ends
+        t = float(np.mod(target, L))
+        near = np.concatenate([np.clip(t + s, lo + inset, hi - inset) for s in (-L, 0.0, L)])
+        dist = np.abs(np.mod(near - t + L / 2, L) - L / 2)
+        ys = np.r_[near[int(np.argmin(dist))],
+                   (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
+        ys = target + np.remainder(ys - target + L / 2, L) - L / 2
+        ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
+        q = np.empty((len(ys), 2))
+        q[:, axis], q[:, 1 - axis] = c, ys
+        ok = (sg.nodes_at(q[:, 0], q[:, 1]) == node)
+        ok &= clearance_by_node(sg, np.full(len(q), node), q) > self.eps
+        return [float(y) for y in ys[ok]]
+
+    def tight(self, node, pts):
+        """The least-travel polyline through a subsequence of ``pts`` (ends kept) inside ``node``.
+
+        Every segment must stay inside the node (exact clearance above the
+        length tolerance).  Returns ``(points, clearance)``, or ``None`` when no
+        such polyline exists.
+        """
+        P = np.asarray(pts, float)
+        k = len(P)
+        if k == 1:
+            return P, float(clearance_by_node(self.sg, np.array([node]), P)[0])
+        i, j = np.triu_indices(k, 1)
+        clr = segment_clearance_by_node(self.sg, np.full(len(i), int(node)), P[i], P[j])
+        ok = clr > self.eps
+        if not ok.any():
+            return None
+        w = np.maximum(np.abs(P[j] - P[i]).sum(1), np.finfo(float).tiny)
+        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
+        d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
+        if not np.isfinite(d[k - 1]):
+            return None
+        chain = [k - 1]
+        while chain[-1] != 0:
+            chain.append(int(pred[chain[-1]]))
+        chain.reverse()
+        lookup = dict(zip(zip(i.tolist(), j.tolist()), clr.tolist()))
+        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
+
     def _align(self, fingers, pts, piece, clr, ends, shortcut=False):
         """An align step; ``clr`` covers the static segments, ``ends`` are measured now."""
         if ends:
@@ -352,6 +519,12 @@ class Routes:
         path = path - self.L * np.floor(path[0] / self.L)
         return {"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
                 "path": path.tolist(), "clearance": float(clr)}
+
+
+def _travel(path):
+    """``sum |Δu| + |Δw|`` along a polyline."""
+    P = np.asarray(path, float)
+    return float(np.abs(np.diff(P, axis=0)).sum()) if len(P) > 1 else 0.0
 
 
 def _bfs(nbrs, sources):
