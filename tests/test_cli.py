@@ -156,3 +156,132 @@ def test_check_unreadable_plan_file(capsys, tmp_path):
     code, _out, err = _run(capsys, "check", str(missing), "builtin:rectangle", "--half-angle", "10")
     assert code == 2
     _one_line_error(err, f"[Errno 2] No such file or directory: '{missing}'")
+
+
+# ------------------------------------------------------------ what a new user trips over
+def test_no_command_prints_help_and_exits_2(capsys):
+    code, out, err = _run(capsys)
+    assert code == 2 and "usage: icr-regrasp" in err and "COMMAND" in err and out == ""
+
+
+def test_every_option_has_help_text():
+    from icr_regrasp.cli import _parser
+
+    top = _parser()
+    sub = next(a for a in top._actions if a.__class__.__name__ == "_SubParsersAction")
+    for name, parser in sub.choices.items():
+        for action in parser._actions:
+            if action.dest == "help":
+                continue
+            assert action.help, f"{name} {action.option_strings or action.dest} has no help text"
+
+
+def test_image_given_to_the_cli_says_so(capsys, tmp_path):
+    png = tmp_path / "photo.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n\x00")
+    code, _out, err = _run(capsys, "graph", str(png))
+    assert code == 2 and "is an image" in err and "ir.from_image" in err and "utf-8" not in err
+    code, _out, err = _run(capsys, "sweep", "--shapes", str(png), "--synchronous")
+    assert code == 2 and "is an image" in err and err.count("\n") == 1
+
+
+def test_broken_pipe_is_quiet():
+    proc = subprocess.Popen([sys.executable, "-m", "icr_regrasp", "nodes", "builtin:gear-200",
+                             "--half-angle", "20"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            cwd=ROOT, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
+    proc.stdout.readline()
+    proc.stdout.close()           # the reader goes away, as `| head -1` does
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0
+    assert "Broken pipe" not in err and "Traceback" not in err, err
+
+
+def test_check_uses_the_plans_own_half_angle(capsys, tmp_path):
+    path = tmp_path / "p20.json"
+    code, _out, _err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20", "--example",
+                            "--json", str(path))
+    assert code == 0
+    code, out, _err = _run(capsys, "check", str(path), "builtin:star-40")
+    assert code == 0 and out.startswith("OK")
+    code, out, _err = _run(capsys, "check", str(path), "builtin:star-40", "--half-angle", "20")
+    assert code == 0 and out.startswith("OK")
+    code, _out, err = _run(capsys, "check", str(path), "builtin:star-40", "--half-angle", "15")
+    _one_line_error(err, "--half-angle 15 does not match the plan's half-angle 20 deg; leave "
+                         "--half-angle out to check the plan at its own angle")
+    assert code == 2
+
+
+def test_start_equal_to_goal_is_already_there(capsys, tmp_path):
+    path = tmp_path / "same.json"
+    code, out, _err = _run(capsys, "plan", "builtin:rectangle", "--half-angle", "10",
+                           "--start", "1,4", "--goal", "4,1", "--json", str(path))
+    assert code == 0 and "already at the goal" in out and "align" not in out
+    assert json.loads(path.read_text())["steps"] == []
+    code, out, _err = _run(capsys, "check", str(path), "builtin:rectangle")
+    assert code == 0 and out.startswith("OK: 0 steps")
+
+
+def test_margins_voronoi_warns_about_a_solver_and_lp_labels_its_times(capsys):
+    code, out, err = _run(capsys, "margins", "builtin:star-40", "--half-angle", "20",
+                          "--method", "voronoi", "--solver", "HIGHS")
+    assert code == 0 and "--solver HIGHS is ignored by --method voronoi" in err
+    assert "ms share" not in out
+    code, out, err = _run(capsys, "margins", "builtin:star-40", "--half-angle", "20")
+    assert code == 0 and err == "" and "ms share" in out
+    assert out.rstrip().endswith("divided evenly among the switches")
+
+
+def test_highs_banner_stays_off_stdout():
+    pytest.importorskip("highspy")
+    res = subprocess.run([sys.executable, "-m", "icr_regrasp", "margins", "builtin:star-32",
+                          "--half-angle", "20", "--solver", "HIGHS"], capture_output=True, text=True,
+                         cwd=ROOT, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)},
+                         timeout=300)
+    assert res.returncode == 0 and "HiGHS" not in res.stdout and "Running" not in res.stdout
+    assert res.stdout.startswith("star-32:")
+
+
+def test_nodes_lists_a_grasp_per_node_and_plans_use_them(capsys, tmp_path):
+    import icr_regrasp as ir
+
+    csv_path = tmp_path / "nodes.csv"
+    code, out, _err = _run(capsys, "nodes", "builtin:star-40", "--half-angle", "20",
+                           "--csv", str(csv_path))
+    sg = ir.switching_graph("builtin:star-40", 20)
+    lines = out.splitlines()
+    assert code == 0 and lines[0].startswith(f"star-40: {sg.num_nodes} nodes")
+    assert "shape's units" in lines[0]
+    rows = [ln.split() for ln in lines[2:2 + sg.num_nodes]]
+    assert [int(r[0]) for r in rows] == list(range(sg.num_nodes))
+    for r in rows:
+        v, comp, deg, u, w, size = int(r[0]), int(r[1]), int(r[2]), *map(float, r[3:6])
+        assert sg.node_at(u, w) == v and comp == sg.component_of(v) and deg == sg.graph.degree(v)
+        assert size == pytest.approx(sg.icr(u, w), rel=1e-3) and size > 0
+    assert csv_path.read_text().splitlines()[0] == "node,component,degree,u,w,size,x1,y1,x2,y2"
+    comp = max(sg.components, key=len)
+    a, b = comp[0], comp[-1]
+    code, out, _err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20",
+                           "--start", f"node:{a}", "--goal", f"node:{b}")
+    assert code == 0 and f"start: node {a}" in out and f"goal: node {b}" in out
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20",
+                           "--start", "node:999", "--goal", f"node:{b}")
+    assert code == 2 and f"the graph has nodes 0 to {sg.num_nodes - 1}" in err
+
+
+def test_start_by_contact_points(capsys):
+    import icr_regrasp as ir
+
+    sg = ir.switching_graph("builtin:star-40", 20)
+    s, g = ir.example_query(sg)
+    (x1, y1), (x2, y2) = sg.polygon.point_at([s[0], s[1]]) + 0.01
+    code, out, _err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20",
+                           "--start-xy", f"{x1},{y1},{x2},{y2}", "--goal", f"{g[0]},{g[1]}")
+    assert code == 0 and "start: contacts at arc lengths" in out and "from the given points" in out
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20",
+                           "--start-xy", "0,0,1,1", "--goal", f"{g[0]},{g[1]}")
+    assert code == 2 and "from the boundary, farther than" in err
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20")
+    assert code == 2 and "give --start U,W, --start node:N or --start-xy" in err
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20", "--example",
+                           "--start", "1,2")
+    assert code == 2 and "--example picks the start and the goal" in err

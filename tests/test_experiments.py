@@ -2,6 +2,7 @@
 
 import csv
 import importlib
+import json
 import types
 
 import pytest
@@ -279,3 +280,60 @@ def test_format_tables_shows_failures():
     text = format_tables(rows, margins=True)
     assert "square" in text and "bowtie" in text and "FAILED: InvalidPolygonError" in text
     assert "t*min/L" in text
+
+
+# ------------------------------------------------------------ a plain install: no Dask, no tqdm
+@pytest.fixture
+def no_dask_no_tqdm(monkeypatch):
+    """Make dask, distributed and tqdm unimportable, as after a plain ``pip install .``."""
+    for name in ("dask", "dask.distributed", "distributed", "tqdm", "tqdm.auto"):
+        monkeypatch.setitem(__import__("sys").modules, name, None)
+    assert not sw._have_dask()
+
+
+def test_sweep_runs_on_a_process_pool_without_dask(no_dask_no_tqdm, tmp_path, capsys):
+    shapes = ["builtin:square", "builtin:star-32", BOWTIE]
+    rows = ir.sweep(shapes, ANGLES, retries=1, progress=True, out=tmp_path / "p.csv")
+    sync = ir.sweep(shapes, ANGLES, scheduler="synchronous", retries=1)
+    assert [[r[k] for k in COUNTS + ("shape", "status")] for r in rows] == \
+        [[r[k] for k in COUNTS + ("shape", "status")] for r in sync]
+    bow = [r for r in rows if r["shape"] == "bowtie"]
+    assert all(r["status"] == "failed" and "after 2 attempts" in r["error"] for r in bow)
+    assert "sweep 6/6" in capsys.readouterr().err          # the plain counter stands in for tqdm
+    assert len(sw.read_results(tmp_path / "p.csv")) == len(rows)
+    again = ir.sweep(shapes, ANGLES, scheduler="processes", workers=1, retries=0)
+    assert [r["num_nodes"] for r in again] == [r["num_nodes"] for r in rows]
+
+
+def test_dask_scheduler_without_dask_says_what_to_install(no_dask_no_tqdm):
+    with pytest.raises(ir.InvalidInputError, match=r"needs Dask: pip install 'icr_regrasp\[sweep\]'"):
+        ir.sweep(["builtin:square"], [10.0], scheduler="tcp://127.0.0.1:8786")
+    with pytest.raises(ir.InvalidInputError, match="workers must be an integer >= 1"):
+        ir.sweep(["builtin:square"], [10.0], workers=0)
+
+
+def test_cli_sweep_without_dask(no_dask_no_tqdm, capsys, tmp_path):
+    rc = main(["sweep", "--shapes", "builtin:square", "builtin:star-32", "--half-angles", "10", "20",
+               "--no-progress", "--out", str(tmp_path / "s.csv")])
+    out, err = capsys.readouterr()
+    assert rc == 0 and "Table I: half-angle 10°" in out and "Table II: half-angle 20°" in out
+    assert "4 rows (4 ok, 0 failed)" in out and err == ""
+    rc = main(["sweep", "--shapes", "builtin:square", "--scheduler", "tcp://127.0.0.1:8786"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "pip install 'icr_regrasp[sweep]'" in err
+
+
+def test_name_clash_says_how_to_resolve_it(tmp_path):
+    (tmp_path / "star-32.json").write_text(json.dumps(ir.load_shape("builtin:star-32").to_dict()))
+    with pytest.raises(ir.InvalidInputError,
+                       match=r"share the name\(s\) \['star-32'\].*give each shape once"):
+        sw.resolve_shapes([str(tmp_path), "builtin:star"], sizes=[32])
+
+
+def test_tables_and_sweep_number_the_tables_alike(capsys):
+    assert main(["tables", "--shapes", "builtin:square", "--half-angles", "20", "10"]) == 0
+    tables = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("Table")]
+    assert main(["sweep", "--shapes", "builtin:square", "--half-angles", "20", "10",
+                 "--synchronous", "--no-progress"]) == 0
+    swept = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("Table")]
+    assert tables == swept == ["Table I: half-angle 20°", "Table II: half-angle 10°"]

@@ -491,3 +491,94 @@ def test_weight_only_with_fewest():
     start, goal = ir.example_query(sg, min_switches=1)
     with pytest.raises(ir.InvalidInputError, match="weight= goes with objective='fewest'"):
         ir.plan_regrasp(sg, start, goal, objective="robust", weight="unit")
+
+
+# ------------------------------------------------------------ start = goal, tie-break, grasps
+def test_start_equal_to_goal_gives_an_empty_plan(graphs):
+    sg = graphs("builtin:rectangle", 10.0)
+    for goal in [(1.0, 4.0), (4.0, 1.0), (1.0 + sg.perimeter, 4.0)]:
+        plan = ir.plan_regrasp(sg, (1.0, 4.0), goal)
+        assert plan.steps == [] and plan.num_switches == 0 and plan.travel == 0
+        assert "already at the goal" in plan.describe(sg.polygon)
+        assert ir.check_plan(sg.polygon, 10.0, plan).ok
+        assert ir.Plan.from_json(plan.to_json()) == plan
+    robust = ir.plan_regrasp(sg, (1.0, 4.0), (4.0, 1.0), objective="robust")
+    assert robust.steps == [] and robust.robustness is None
+    with pytest.raises(ir.NotForceClosure):          # still refused when not force closure
+        ir.plan_regrasp(sg, (1.0, 1.5), (1.0, 1.5))
+
+
+def test_plan_reader_allows_no_steps_only_at_the_goal(graphs):
+    sg = graphs("builtin:rectangle", 10.0)
+    d = ir.plan_regrasp(sg, (1.0, 4.0), (1.2, 3.8)).to_dict()
+    d["steps"] = []
+    with pytest.raises(ir.PlanFormatError, match="empty list is allowed only when the start is the goal"):
+        ir.Plan.from_dict(d)
+    d["goal"] = {"u": 4.0, "w": 1.0}
+    assert ir.Plan.from_dict(d).steps == []
+    with pytest.raises(ir.PlanFormatError, match="steps: expected a list"):
+        ir.Plan.from_dict(dict(d, steps={}))
+
+
+@pytest.mark.parametrize("spec, alpha", [("builtin:star-40", 20.0), ("builtin:gear-32", 20.0),
+                                         ("builtin:gear-32", 15.0)])
+def test_fewest_never_travels_more_than_robust_with_as_many_switches(graphs, spec, alpha):
+    sg = graphs(spec, alpha)
+    reps = ir.node_grasps(sg)
+    rng = np.random.default_rng(11)
+    L = sg.perimeter
+    compared = 0
+    for _ in range(40):
+        a, b = rng.choice(len(reps), 2, replace=False)
+        if reps[a]["component"] != reps[b]["component"]:
+            continue
+        s, g = (reps[a]["u"], reps[a]["w"]), (reps[b]["u"], reps[b]["w"])
+        fewest = ir.plan_regrasp(sg, s, g)
+        robust = ir.plan_regrasp(sg, s, g, objective="robust", margins="batch")
+        assert fewest.num_switches <= robust.num_switches
+        assert ir.check_plan(sg.polygon, alpha, fewest).ok
+        if fewest.num_switches == robust.num_switches:
+            compared += 1
+            assert fewest.travel <= robust.travel + 1e-9 * L, (s, g)
+    assert compared >= 3
+
+
+def test_readme_star_query_fewest_travels_least(graphs):
+    sg = graphs("builtin:star-128", 20.0)
+    fewest = ir.plan_regrasp(sg, (80, 444.5), (661, 296.5))
+    robust = ir.plan_regrasp(sg, (80, 444.5), (661, 296.5), objective="robust")
+    assert fewest.num_switches == robust.num_switches == 2
+    assert fewest.travel <= robust.travel
+    assert ir.check_plan(sg.polygon, 20.0, fewest).ok
+
+
+def test_tiny_clearance_is_noted():
+    plan = ir.Plan(10.0, 15.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.5, "w": 3.5}, None,
+                   [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.5, 3.5]],
+                     "clearance": 0.5e-3 * 10.0}])
+    assert "--objective robust" in plan.notes()[0] and "below 0.001·L" in plan.notes()[0]
+    assert plan.notes()[0] in plan.describe(ir.Polygon([[0, 0], [4, 0], [4, 1], [0, 1]]))
+    plan.steps[0]["clearance"] = 2e-3 * 10.0
+    assert plan.notes() == []
+    assert ir.Plan(10.0, 15.0, "robust", plan.start, plan.goal, None,
+                   [dict(plan.steps[0], clearance=1e-6)]).notes() == []
+
+
+def test_node_grasps_are_inside_their_nodes(graphs):
+    sg = graphs("builtin:gear-32", 20.0)
+    reps = ir.node_grasps(sg)
+    assert [r["node"] for r in reps] == list(range(sg.num_nodes))
+    for r in reps:
+        assert sg.node_at(r["u"], r["w"]) == r["node"]
+        assert r["size"] == pytest.approx(sg.icr(r["u"], r["w"])) and r["size"] > 0
+        assert r["component"] == sg.component_of(r["node"])
+        assert r["degree"] == sg.graph.degree(r["node"])
+
+
+def test_plan_from_contact_points(graphs):
+    sg = graphs("builtin:star-40", 15.0)
+    s, g = ir.example_query(sg)
+    start = ir.grasp_at_points(sg.polygon, *sg.polygon.point_at(list(s)))
+    plan = ir.plan_regrasp(sg, start=start, goal=g)
+    assert plan.start == {"1": pytest.approx(s[0]), "2": pytest.approx(s[1])}
+    assert ir.check_plan(sg.polygon, 15.0, plan).ok

@@ -59,3 +59,35 @@ def test_builtins():
     assert ir.load_shape("builtin:star-128").n == 128
     with pytest.raises(ir.InvalidInputError, match="unknown built-in shape 'nope'"):
         ir.load_shape("builtin:nope")
+
+
+# ------------------------------------------------------------ contacts from points
+def test_nearest_boundary_point_matches_shapely():
+    import shapely
+
+    P = ir.load_shape("builtin:star-40")
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-80, 80, (200, 2))
+    u, d = P.nearest(pts)
+    ring = shapely.LinearRing(P.vertices)
+    ref = np.array([ring.distance(shapely.Point(p)) for p in pts])
+    assert np.allclose(d, ref, atol=1e-9 * P.perimeter)
+    assert np.allclose(np.hypot(*(P.point_at(u) - pts).T), d, atol=1e-9 * P.perimeter)
+    assert np.all((u >= 0) & (u < P.perimeter))
+
+
+def test_grasp_at_points_round_trip_and_refusals():
+    P = ir.load_shape("builtin:star-40")
+    L = P.perimeter
+    g = ir.grasp_at_points(P, *P.point_at([10.0, 300.0]))
+    assert tuple(g) == pytest.approx((10.0, 300.0), abs=1e-9 * L) and g.distance < 1e-9 * L
+    u, w = g                                     # a plain pair wherever a grasp is expected
+    assert (u, w) == tuple(g)
+    with pytest.raises(ir.InvalidInputError, match=r"point 2 \(0, 0\) is .* from the boundary"):
+        ir.grasp_at_points(P, P.point_at(10.0), (0.0, 0.0))
+    far = ir.grasp_at_points(P, P.point_at(10.0), (0.0, 0.0), max_distance=1e3)
+    assert far.distances[1] > 1
+    with pytest.raises(ir.InvalidInputError, match="the same nearest contact"):
+        ir.grasp_at_points(P, P.point_at(10.0), P.point_at(10.0))
+    with pytest.raises(ir.InvalidInputError, match="finite"):
+        P.nearest([[np.nan, 0.0]])
