@@ -195,12 +195,18 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
     sampled point of each overlap arc with a grasp on both sides), restricted
     to the shortest-route layers, gives the route of least travel; its align
     paths are then pulled tight inside their node
-    (:meth:`.routes.Routes.shortcut`), which never adds travel.
+    (:meth:`.routes.Routes.shortcut`), which never adds travel, and each
+    switch is moved along its overlap where that saves travel
+    (:meth:`.routes.Routes.snap_switches`); align steps that no longer move
+    the fingers are left out.
     """
     sw = R.switch_points(candidates=True)
     chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-    steps = R.steps(chain, sw, starts, goals, robust=False, shortcut=True)
-    return R.snap_switches(steps)
+    steps = R.snap_switches(R.steps(chain, sw, starts, goals, robust=False, shortcut=True))
+    # an align step that no longer moves the fingers (a switch right at the start or the goal)
+    kept = [st for st in steps if st["kind"] != "align" or len(st["path"]) > 1 and
+            float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) > R.eps]
+    return kept or steps[:1]
 
 
 def _edge_costs(sg, weight):
