@@ -171,7 +171,12 @@ class Plan:
         if not self.steps:
             lines.append("already at the goal: nothing to do")
         for k, s in enumerate(self.steps, 1):
-            if s["kind"] == "align":
+            if s["kind"] == "align" and len(s["path"]) == 1:
+                f, g = s["fingers"]
+                clr = s.get("clearance")
+                extra = "" if clr is None else f" (clearance {clr:.3g})"
+                lines.append(f"{k:>3}. fingers {f} and {g} stay where they are{extra}")
+            elif s["kind"] == "align":
                 f, g = s["fingers"]
                 (a0, b0), (a1, b1) = s["path"][0], s["path"][-1]
                 clr = s.get("clearance")

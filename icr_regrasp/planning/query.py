@@ -197,16 +197,17 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
     paths are then pulled tight inside their node
     (:meth:`.routes.Routes.shortcut`), which never adds travel, and each
     switch is moved along its overlap where that saves travel
-    (:meth:`.routes.Routes.snap_switches`); align steps that no longer move
-    the fingers are left out.
+    (:meth:`.routes.Routes.snap_switches`); an align step that no longer
+    moves the fingers keeps its one point (steps still alternate).
     """
     sw = R.switch_points(candidates=True)
     chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
     steps = R.snap_switches(R.steps(chain, sw, starts, goals, robust=False, shortcut=True))
-    # an align step that no longer moves the fingers (a switch right at the start or the goal)
-    kept = [st for st in steps if st["kind"] != "align" or len(st["path"]) > 1 and
-            float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) > R.eps]
-    return kept or steps[:1]
+    for k, st in enumerate(steps):   # an align step that no longer moves keeps one point
+        if st["kind"] == "align" and len(st["path"]) > 1 and \
+                float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) <= R.eps:
+            steps[k] = dict(st, path=st["path"][:1])
+    return steps
 
 
 def _edge_costs(sg, weight):
