@@ -360,16 +360,20 @@ class Routes:
             PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
             ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
             bx = B["fingers"].index(S["keep"])          # and in B's frame
-            na = int(sg.nodes_at(PA[:1, 0], PA[:1, 1])[0])
-            nb = int(sg.nodes_at(PB[-1:, 0], PB[-1:, 1])[0])
-            if na < 0 or nb < 0:
-                continue
             head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
             tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
             prev, nxt = head[-1], tail[0]
+            cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
+                  if abs(c - PA[-1][ax]) > eps]
+            if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
+                continue                                # already where the fingers are
+            na, nb = (int(x) for x in sg.nodes_at(np.array([PA[0, 0], PB[-1, 0]]),
+                                                  np.array([PA[0, 1], PB[-1, 1]])))
+            if na < 0 or nb < 0:
+                continue
             old = _travel(PA) + _travel(PB)
             best = None
-            for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L)):
+            for c in cs:
                 cb = PB[0][bx] + math.remainder(c - PA[-1][ax], L)    # the same line in B's frame
                 pa = self._best_end(na, ax, c, prev[1 - ax], head, at_end=True)
                 pb = self._best_end(nb, bx, cb, nxt[1 - bx], tail, at_end=False)
@@ -470,8 +474,9 @@ class Routes:
         ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
         q = np.empty((len(ys), 2))
         q[:, axis], q[:, 1 - axis] = c, ys
-        ok = (sg.nodes_at(q[:, 0], q[:, 1]) == node)
-        ok &= clearance_by_node(sg, np.full(len(q), node), q) > self.eps
+        # each point lies inside one of the node's (closed) pieces: a positive
+        # clearance to the node's boundary makes it strictly inside
+        ok = clearance_by_node(sg, np.full(len(q), node), q) > self.eps
         return [float(y) for y in ys[ok]]
 
     def tight(self, node, pts):
