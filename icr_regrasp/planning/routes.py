@@ -373,10 +373,10 @@ class Routes:
                 continue
             old = _travel(PA) + _travel(PB)
             best = None
-            for c in cs:
-                cb = PB[0][bx] + math.remainder(c - PA[-1][ax], L)    # the same line in B's frame
-                pa = self._best_end(na, ax, c, prev[1 - ax], head, at_end=True)
-                pb = self._best_end(nb, bx, cb, nxt[1 - bx], tail, at_end=False)
+            cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
+            pas = self._best_ends(na, ax, cs, prev[1 - ax], head, at_end=True)
+            pbs = self._best_ends(nb, bx, cbs, nxt[1 - bx], tail, at_end=False)
+            for pa, pb in zip(pas, pbs):
                 if pa is None or pb is None:
                     continue
                 new = _travel(pa[0]) + _travel(pb[0])
@@ -390,32 +390,48 @@ class Routes:
             steps[k] = dict(S, at=float(np.mod(pb[0][1 - bx], L)))
         return steps
 
-    def _best_end(self, node, axis, c, target, fixed, *, at_end):
-        """The least-travel tight polyline from ``fixed`` to a grasp of ``node`` on ``coord[axis] = c``.
+    def _best_ends(self, node, axis, cs, target, fixed, *, at_end):
+        """For each ``c`` of ``cs``: the least-travel tight polyline from ``fixed`` to a grasp
+        of ``node`` on the line ``coord[axis] = c`` (``None`` where there is none).
 
         ``at_end``: the new grasp ends the polyline (``fixed`` starts it), else it
-        starts it.  Returns ``(points, clearance)`` or ``None``.
+        starts it.  Every segment clearance is computed in one exact call.
         """
-        ys = self._on_line(node, axis, c, target)
-        if not ys:
-            return None
         F = np.asarray(fixed, float)
-        k, m = len(F), len(ys)
-        Q = np.empty((m, 2))
-        Q[:, axis], Q[:, 1 - axis] = c, ys
+        k = len(F)
+        Qs = []
+        for c in cs:
+            ys = self._on_line(node, axis, c, target)
+            Q = np.empty((len(ys), 2))
+            Q[:, axis], Q[:, 1 - axis] = c, ys
+            Qs.append(Q)
+        if Qs:   # each point lies inside one of the node's (closed) pieces: a positive
+            # clearance to the node's boundary makes it strictly inside
+            inside = clearance_by_node(self.sg, np.full(sum(map(len, Qs)), node),
+                                       np.concatenate(Qs)) > self.eps
+            cuts = np.cumsum([len(Q) for Q in Qs])[:-1]
+            Qs = [Q[ok] for Q, ok in zip(Qs, np.split(inside, cuts))]
+        Qall = np.concatenate(Qs) if Qs else np.zeros((0, 2))
+        m = len(Qall)
+        if m == 0:
+            return [None] * len(cs)
         i, j = np.triu_indices(k, 1)
         fi, qm = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
-        p0 = np.r_[F[i], F[fi]] if len(i) else F[fi]
-        p1 = np.r_[F[j], Q[qm]] if len(i) else Q[qm]
+        p0 = np.r_[F[i], F[fi]]
+        p1 = np.r_[F[j], Qall[qm]]
         clr = segment_clearance_by_node(self.sg, np.full(len(p0), int(node)), p0, p1)
         ff = dict(zip(zip(i.tolist(), j.tolist()), clr[:len(i)].tolist()))
         fq = clr[len(i):].reshape(k, m)
-        best = None
-        for n in range(m):
-            got = self._dag_path(F, Q[n], ff, fq[:, n], at_end)
-            if got is not None and (best is None or _travel(got[0]) < _travel(best[0])):
-                best = got
-        return best
+        out, start = [], 0
+        for Q in Qs:
+            best = None
+            for n in range(start, start + len(Q)):
+                got = self._dag_path(F, Qall[n], ff, fq[:, n], at_end)
+                if got is not None and (best is None or _travel(got[0]) < _travel(best[0])):
+                    best = got
+            out.append(best)
+            start += len(Q)
+        return out
 
     def _dag_path(self, F, q, ff, fq, at_end):
         """Least-travel polyline over ``F`` (in order) ending (``at_end``) or starting at ``q``."""
@@ -450,10 +466,11 @@ class Routes:
         return P[chain[::-1]], float(clr[-1])
 
     def _on_line(self, node, axis, c, target):
-        """Grasps of ``node`` on the line ``coord[axis] = c``, strictly inside: their other coordinates.
+        """Grasps of ``node``'s pieces on the line ``coord[axis] = c``: their other coordinates.
 
         The point nearest to ``target`` (on the circle) and the middle and
-        quarter points of each piece's interval, lifted next to ``target``.
+        quarter points of each piece's interval, lifted next to ``target``
+        (the caller keeps those strictly inside the node).
         """
         sg, L = self.sg, self.L
         c0 = float(np.mod(c, L))
@@ -472,12 +489,7 @@ class Routes:
                    (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
         ys = target + np.remainder(ys - target + L / 2, L) - L / 2
         ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
-        q = np.empty((len(ys), 2))
-        q[:, axis], q[:, 1 - axis] = c, ys
-        # each point lies inside one of the node's (closed) pieces: a positive
-        # clearance to the node's boundary makes it strictly inside
-        ok = clearance_by_node(sg, np.full(len(q), node), q) > self.eps
-        return [float(y) for y in ys[ok]]
+        return [float(y) for y in ys]
 
     def tight(self, node, pts):
         """The least-travel polyline through a subsequence of ``pts`` (ends kept) inside ``node``.
