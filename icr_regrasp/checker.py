@@ -256,7 +256,8 @@ def check_plan(polygon, half_angle_deg, plan, *, raise_on_error=False) -> CheckR
                 grasp, free = [f, g], ({1, 2, 3} - {f, g}).pop()
             path = np.asarray(st["path"], float).reshape(-1, 2)
             if not (same(path[0, 0], pos[f]) and same(path[0, 1], pos[g])):
-                probs.append(f"{where}: the path starts at ({path[0, 0]!r}, {path[0, 1]!r}) but finger "
+                probs.append(f"{where}: the path starts at ({float(path[0, 0])!r}, {float(path[0, 1])!r}) "
+                             "but finger "
                              f"{f} is at {pos[f]!r} and finger {g} at {pos[g]!r}")
             tested, bad = geo.path(path)
             rep.num_grasps_tested += tested

@@ -285,3 +285,26 @@ def test_start_by_contact_points(capsys):
     code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20", "--example",
                            "--start", "1,2")
     assert code == 2 and "--example picks the start and the goal" in err
+
+
+def test_messages_show_plain_numbers(capsys, tmp_path):
+    import copy
+
+    import icr_regrasp as ir
+
+    sg = ir.switching_graph("builtin:star-40", 15)
+    d = ir.plan_regrasp(sg, *ir.example_query(sg)).to_dict()
+    for k, st in enumerate(d["steps"]):        # every kind of problem the checker reports
+        e = copy.deepcopy(d)
+        if st["kind"] == "align":
+            e["steps"][k]["path"][0][0] += 5.0
+            e["steps"][k]["path"][-1][1] += 50.0
+        else:
+            e["steps"][k].update(at=st["at"] + 30.0, margin=1.0, squares=[[1.0, 2.0, 1.0], [1.0, 3.0, 1.0]])
+        e["goal"]["u"] += 3.0
+        e["robustness"] = 2.0
+        path = tmp_path / f"bad{k}.json"
+        path.write_text(json.dumps(e))
+        code, out, err = _run(capsys, "check", str(path), "builtin:star-40")
+        assert code == 1 and "PROBLEMS" in out
+        assert "np." not in out + err and "float64" not in out + err, out
