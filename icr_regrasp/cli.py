@@ -24,14 +24,14 @@ from ._formats import read_text_file
 from .bench import run_bench, run_targets
 from .checker import check_plan
 from .errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, PlanFormatError
-from .experiments import sweep
+from .experiments import IMAGE_SUFFIXES, sweep
 from .explore import add_parser as add_explore_parser
 from .grasps import MAX_EDGES, MAX_WORK, check_work, half_angle
 from .hand import Hand
 from .handgraph import hand_switching_graph
 from .margins import DEFAULT_SOLVER, METHODS, switch_margins
 from .plan import OBJECTIVES, read_plan
-from .planning import ALIGNS, MARGINS, example_query, plan_regrasp
+from .planning import ALIGNS, MARGINS, example_query, node_grasps, plan_regrasp
 from .planning.handplan import example_hand_query
 from .plot import (
     animate_plan,
@@ -41,13 +41,17 @@ from .plot import (
     plot_pair_space,
     plot_storyboard,
 )
+from .polygon import grasp_at_points
 from .report import (
     MARGIN_FIELDS,
+    NODE_FIELDS,
     format_hand,
     format_margins,
+    format_nodes,
     format_table,
     format_tables,
     margin_rows,
+    node_rows,
     table_title,
     write_csv,
 )
@@ -61,6 +65,7 @@ __all__ = ["main"]
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_SEQUENCE = 0, 2, 3
 EXIT_PROBLEMS = 1          # ``check``: the plan has problems
 TABLE_ANGLES = (10.0, 15.0, 20.0)
+_SHAPE_HELP = "shape file (JSON, CSV, WKT, SVG) or builtin:NAME"
 
 
 DEBUG_ENV = "ICR_REGRASP_DEBUG"   # set to 1: unexpected exceptions propagate (tracebacks)
@@ -77,8 +82,8 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        parser.print_help()
-        return EXIT_OK
+        parser.print_help(sys.stderr)
+        return EXIT_BAD_INPUT
     real_stdout = sys.stdout
     sys.stdout = _PipeGuard(real_stdout)
     try:
@@ -310,15 +315,43 @@ def _add_max_edges(p):
                         f"(estimated before building; default {MAX_WORK})")
 
 
+def _load_spec(spec, **kw):
+    """:func:`load_shape` with a clear word for images (outlines come from ``ir.from_image``)."""
+    if str(spec).lower().endswith(IMAGE_SUFFIXES):
+        raise InvalidInputError(
+            f"{spec!r} is an image; the command line reads outlines (JSON, CSV, WKT, SVG). "
+            "Trace it in Python with ir.from_image(path) and save the polygon as JSON, e.g. "
+            "json.dump(ir.from_image(path).to_dict(), open('shape.json', 'w'))")
+    return load_shape(spec, **kw)
+
+
+def _grasp_spec(text):
+    """``U,W`` (arc lengths), ``F:U,G:W`` (named fingers) or ``node:N`` (a node's grasp)."""
+    if text.startswith("node:"):
+        try:
+            return ("node", int(text[len("node:"):]))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected node:N with an integer N, got {text!r}") from None
+    return _fingers(text)
+
+
+def _points(text):
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"expected X1,Y1,X2,Y2 (four numbers), got {text!r}")
+    v = [_float(x) for x in parts]
+    return ((v[0], v[1]), (v[2], v[3]))
+
+
 def _add_shape(p):
-    p.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    p.add_argument("shape", help=_SHAPE_HELP)
     p.add_argument("--half-angle", type=_half_angle, default=15.0, metavar="DEG",
                    help="friction-cone half-angle in degrees (default 15)")
     _add_max_edges(p)
 
 
 def _load(args):
-    return load_shape(args.shape, max_edges=getattr(args, "max_edges", MAX_EDGES))
+    return _load_spec(args.shape, max_edges=getattr(args, "max_edges", MAX_EDGES))
 
 
 def _graph(args):
@@ -367,7 +400,7 @@ def _cmd_graph(args):
 
 def _cmd_tables(args):
     shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
-    polys = [load_shape(s, max_edges=args.max_edges) for s in shapes]
+    polys = [_load_spec(s, max_edges=args.max_edges) for s in shapes]
     angles = _unique(args.half_angles)
     for p in polys:
         for a in angles:
@@ -382,7 +415,7 @@ def _cmd_tables(args):
 
 def _cmd_demo(args):
     shape = args.shape
-    poly = load_shape(shape, max_edges=MAX_EDGES)
+    poly = _load_spec(shape, max_edges=MAX_EDGES)
     check_work(poly, args.half_angle, MAX_WORK)
     print(f"icr-regrasp demo on {shape} ({poly.n} edges, perimeter {poly.perimeter:.4g})")
     hand = _hand(args, poly)
@@ -447,7 +480,7 @@ def _add_margin_options(p, *, plan=False):
     what = "robust plans: " if plan else ""
     p.add_argument("--method", choices=list(METHODS), default="lp",
                    help=f"{what}exact method: block LPs (default) or the L-infinity Voronoi search")
-    p.add_argument("--solver", default=DEFAULT_SOLVER, metavar="NAME",
+    p.add_argument("--solver", default=None, metavar="NAME",
                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the margins in DIR and reuse them in later runs")
@@ -458,8 +491,50 @@ def _add_margin_options(p, *, plan=False):
 
 
 def _margin_kwargs(args):
-    return {"method": args.method, "solver": args.solver, "cache": args.cache,
+    return {"method": args.method, "solver": args.solver or DEFAULT_SOLVER, "cache": args.cache,
             "jobs": args.jobs, "progress": not args.no_progress}
+
+
+def _resolve_grasp(sg, what, spec, xy):
+    """The grasp of ``--start``/``--goal`` (``U,W`` or ``node:N``) or ``--start-xy``/``--goal-xy``."""
+    if xy is not None:
+        g = grasp_at_points(sg.polygon, *xy)
+        print(f"{what}: contacts at arc lengths {g[0]:.6g} and {g[1]:.6g} "
+              f"({g.distance:.3g} from the given points)")
+        return g
+    if isinstance(spec, tuple) and spec and spec[0] == "node":
+        v = spec[1]
+        if not 0 <= v < sg.num_nodes:
+            raise InvalidInputError(f"--{what} node:{v}: the graph has nodes 0 to {sg.num_nodes - 1}"
+                                    if sg.num_nodes else f"--{what} node:{v}: the graph has no node")
+        g = node_grasps(sg)[v]
+        print(f"{what}: node {v}, grasp at arc lengths {g['u']:.6g} and {g['w']:.6g} "
+              f"(ICR size {g['size']:.3g})")
+        return (g["u"], g["w"])
+    return spec
+
+
+def _plan_ends(args, sg):
+    """Start and goal from --start/--goal, --start-xy/--goal-xy or --example."""
+    if args.example:
+        if any(x is not None for x in (args.start, args.goal, args.start_xy, args.goal_xy)):
+            raise InvalidInputError("--example picks the start and the goal: leave out --start, "
+                                    "--goal, --start-xy and --goal-xy")
+        query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
+        if query is None:
+            raise NoRegraspSequence("no two grasps of this shape are joined by a switch")
+        start, goal = query
+        print(f"example: start {start[0]:.6g},{start[1]:.6g}  goal {goal[0]:.6g},{goal[1]:.6g}")
+        return start, goal
+    for what in ("start", "goal"):
+        given = [getattr(args, what) is not None, getattr(args, f"{what}_xy") is not None]
+        if given == [False, False]:
+            raise InvalidInputError(f"give --{what} U,W, --{what} node:N or --{what}-xy "
+                                    f"X1,Y1,X2,Y2 (or --example)")
+        if all(given):
+            raise InvalidInputError(f"give --{what} or --{what}-xy, not both")
+    return (_resolve_grasp(sg, "start", args.start, args.start_xy),
+            _resolve_grasp(sg, "goal", args.goal, args.goal_xy))
 
 
 def _cmd_plan(args):
@@ -467,7 +542,12 @@ def _cmd_plan(args):
         _need_matplotlib()
         _check_figure_path(args.plot)
     sg = _graph(args)
-    start, goal = args.start, args.goal
+    if getattr(args, "hand", None) is not None and (args.example or args.start_xy or args.goal_xy
+                                                    or isinstance(args.start, tuple) and args.start
+                                                    and args.start[0] == "node"):
+        raise InvalidInputError("--example, --start-xy/--goal-xy and node:N are not available "
+                                "with --hand yet: give --start F:U,G:W --goal U,W")
+    start, goal = _plan_ends(args, sg)
     if getattr(args, "hand", None) is None:   # named fingers need a hand, except 1 and 2
         for what, x in (("--start", start), ("--goal", goal)):
             if isinstance(x, dict) and (what == "--goal" or set(x) != {1, 2}):
@@ -516,9 +596,31 @@ def _cmd_hand(args):
     return EXIT_OK
 
 
+def _cmd_nodes(args):
+    sg = _graph(args)
+    rows = node_rows(node_grasps(sg), sg.polygon)
+    if args.csv:   # files first: a closed stdout never loses them
+        write_csv(args.csv, NODE_FIELDS, rows)
+    print(format_nodes(rows, title=f"{sg.polygon.name}: {sg.num_nodes} nodes, {sg.num_edges} "
+                                   f"switching edges, {sg.num_components} component(s), "
+                                   f"half-angle {args.half_angle:g}°; lengths in the shape's "
+                                   f"units (perimeter {sg.perimeter:.6g})"))
+    if sg.num_nodes:
+        print("plan from one node's grasp to another's with --start node:N --goal node:M")
+    if args.csv:
+        print(f"wrote {args.csv}")
+    return EXIT_OK
+
+
 def _cmd_check(args):
     poly = _load(args)
-    report = check_plan(poly, args.half_angle, _read_plan_text(args.plan), hand=_hand(args, poly))
+    plan = read_plan(_read_plan_text(args.plan))
+    deg = plan.half_angle_deg
+    if args.half_angle is not None and not poly.tolerance.same_value(args.half_angle, deg):
+        raise InvalidInputError(
+            f"--half-angle {args.half_angle:g} does not match the plan's half-angle {deg:g} deg; "
+            "leave --half-angle out to check the plan at its own angle")
+    report = check_plan(poly, deg, plan, hand=_hand(args, poly))
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS
 
@@ -596,6 +698,9 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 def _cmd_margins(args):
     _no_hand(args, "margins")
+    if args.method == "voronoi" and args.solver is not None:
+        print(f"icr-regrasp: warning: --solver {args.solver} is ignored by --method voronoi "
+              "(it solves no LP)", file=sys.stderr)
     sg = _graph(args)
     t0 = time.perf_counter()
     res = switch_margins(sg, **_margin_kwargs(args))
@@ -605,7 +710,7 @@ def _cmd_margins(args):
         write_csv(args.csv, MARGIN_FIELDS, rows)
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
                                      f"half-angle {args.half_angle:g}°, method {args.method}, "
-                                     f"{total:.3f} s"))
+                                     f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:
         print(f"wrote {args.csv}")
     return EXIT_OK
@@ -671,15 +776,20 @@ def _parser():
     g.set_defaults(func=_cmd_graph)
 
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
-    t.add_argument("--shapes", nargs="*", help="shape specs (default: the built-in benchmark shapes)")
+    t.add_argument("--shapes", nargs="*", metavar="SHAPE",
+                   help="shape files (JSON, CSV, WKT, SVG) or builtin:NAME (default: the built-in "
+                        "benchmark shapes)")
     t.add_argument("--half-angles", nargs="+", type=_half_angle, default=list(TABLE_ANGLES),
-                   metavar="DEG")
+                   metavar="DEG", help="one table per half-angle, numbered I, II, III … in this "
+                                       "order (default 10 15 20)")
     _add_max_edges(t)
     t.set_defaults(func=_cmd_tables)
 
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
-    d.add_argument("--shape", default="builtin:star-128")
-    d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG")
+    d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
+                   help=_SHAPE_HELP + " (default builtin:star-128)")
+    d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG",
+                   help="friction-cone half-angle in degrees (default 20)")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
     _add_hand(d)
@@ -687,12 +797,20 @@ def _parser():
 
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
-    pl.add_argument("--start", type=_fingers, required=True, metavar="U,W",
+    pl.add_argument("--start", type=_grasp_spec, metavar="U,W",
                     help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free); "
+                         "or node:N for node N's representative grasp (see the nodes command); "
                          "with --hand also F:U,G:W (fingers F and G)")
-    pl.add_argument("--goal", type=_fingers, required=True, metavar="U,W",
-                    help="goal grasp (either finger on either position); with --hand also "
-                         "F:U,G:W")
+    pl.add_argument("--goal", type=_grasp_spec, metavar="U,W",
+                    help="goal grasp, U,W or node:N (reached with either finger on either "
+                         "position); with --hand also F:U,G:W")
+    pl.add_argument("--start-xy", type=_points, metavar="X1,Y1,X2,Y2",
+                    help="start grasp by contact points: fingers 1 and 2 at the boundary points "
+                         "nearest to (X1, Y1) and (X2, Y2)")
+    pl.add_argument("--goal-xy", type=_points, metavar="X1,Y1,X2,Y2",
+                    help="goal grasp by contact points")
+    pl.add_argument("--example", action="store_true",
+                    help="pick a far-apart start and goal automatically (as the demo does)")
     _add_hand(pl)
     pl.add_argument("--objective", choices=list(OBJECTIVES), default="fewest",
                     help="fewest switches (default) or the largest smallest switch margin")
@@ -710,26 +828,32 @@ def _parser():
                          "over the grasp space in FILE-grasp-space.png")
     pl.set_defaults(func=_cmd_plan)
 
+    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
+    _add_shape(nd)
+    nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
+    nd.set_defaults(func=_cmd_nodes)
+
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
     ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
     _add_shape(ck)
+    ck.set_defaults(half_angle=None)   # the plan's own angle unless --half-angle is given
     ck.add_argument("--hand", metavar="HAND.json",
                     help="also check reach and separation for this hand (default: the plan's own)")
     ck.set_defaults(func=_cmd_check)
 
     hd = sub.add_parser("hand", help="each finger's reachable arcs for a hand file")
-    hd.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    hd.add_argument("shape", help=_SHAPE_HELP)
     hd.add_argument("hand_file", metavar="HAND.json", help="hand file (icr-regrasp-hand/1)")
     hd.add_argument("--plot", metavar="FILE.png", help="draw the object with the reachable arcs")
     hd.set_defaults(func=_cmd_hand)
 
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
-    an.add_argument("shape", help="shape file (JSON, CSV, WKT) or builtin:NAME")
+    an.add_argument("shape", help=_SHAPE_HELP)
     an.add_argument("--half-angle", type=_half_angle, default=None, metavar="DEG",
                     help="friction-cone half-angle (default: the plan's)")
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
-    an.add_argument("--fps", type=_int_at_least(1), default=20,
+    an.add_argument("--fps", type=_int_at_least(1), default=20, metavar="N",
                     help="frames per second (default 20)")
     an.add_argument("--dpi", type=_int_at_least(10), default=100,
                     help="dots per inch (default 100)")
@@ -750,14 +874,16 @@ def _parser():
     b.add_argument("--quick", action="store_true", help="a short smoke run")
     b.add_argument("--sizes", nargs="+", type=_int_at_least(3), default=None, metavar="N",
                    help=f"polygon sizes n of the growth figure (3 … {MAX_EDGES})")
-    b.add_argument("--repeat", type=_int_at_least(1), default=None, metavar="K")
+    b.add_argument("--repeat", type=_int_at_least(1), default=None, metavar="K",
+                   help="timed repetitions per figure; medians are reported (default: the "
+                        "benchmark's own)")
     b.add_argument("--max-work", type=_int_at_least(1), default=MAX_WORK, metavar="PAIRS",
                    help=f"refuse --sizes whose build exceeds PAIRS candidate pairs (default {MAX_WORK})")
     b.add_argument("--targets", action="store_true",
                    help="only the rows of the speed targets (margins, robust query, builds)")
     b.set_defaults(func=_cmd_bench)
 
-    sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles (on Dask)")
+    sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles, in parallel")
     sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
                     help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
                          "builtin:FAMILY (regular, star, gear, blob, ellipse at --sizes)")
@@ -770,9 +896,10 @@ def _parser():
                     help="keep the ok rows already in --out and run only the rest")
     where = sw.add_mutually_exclusive_group()
     where.add_argument("--scheduler", type=_scheduler, metavar="tcp://HOST:PORT",
-                       help="an existing Dask cluster")
+                       help="an existing Dask cluster (needs pip install 'icr_regrasp[sweep]')")
     where.add_argument("--workers", type=_int_at_least(1), metavar="N",
-                       help="workers of the local Dask cluster (default: the number of cores)")
+                       help="local worker processes: a Dask LocalCluster when Dask is installed, "
+                            "else a process pool (default: the number of cores)")
     where.add_argument("--synchronous", action="store_true",
                        help="no cluster: run the tasks one by one in this process")
     sw.add_argument("--retries", type=_int_at_least(0), default=2, metavar="K",

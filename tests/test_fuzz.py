@@ -252,5 +252,5 @@ def test_cli_never_prints_a_traceback(argv):
     text = err.getvalue()
     assert code in (0, 1, 2, 3), (argv, code, text)
     assert "Traceback" not in text, (argv, text)
-    if code == 2:
+    if code == 2 and argv:           # no command at all: the usage help, on stderr
         assert text.count("\n") <= 1, (argv, text)

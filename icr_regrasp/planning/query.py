@@ -11,11 +11,20 @@ How a query is answered (``objective="fewest"``):
 1. Breadth-first search over the switching graph from the start's two nodes
    (the grasp ``(u, w)`` and its mirror ``(w, u)``) and from the goal's two
    nodes gives the fewest switches ``D`` and the nodes on some shortest route.
-2. Align paths run through piece centres and portal gates, switches happen at
-   sampled switch points (:mod:`.routes`).
+2. The candidate routes: align paths run through piece centres and portal
+   gates, switches happen at sampled points of each overlap arc (25 shared
+   coordinates ``c`` per arc, each with the best-clearance grasp on its line
+   in both nodes) (:mod:`.routes`).
 3. Dijkstra (scipy) over these points, restricted to the breadth-first
    layers, minimises the total finger travel (sum of ``|Δu| + |Δw|`` along
-   the align paths) among the routes with ``D`` switches.
+   the align paths) among the candidate routes with ``D`` switches; each
+   align path is then pulled tight (straight where the segment stays inside
+   the node), which only shortens it.
+
+The travel is the least over these candidate routes, not over every motion
+of the hand: a plan of another objective with as many switches can travel
+less when its switch points (the robust objective's optimal squares) happen
+to lie closer to the fingers' way.
 
 ``objective="robust"`` first maximises the smallest switch margin (widest
 path over the switching graph with the exact margins of
@@ -40,13 +49,13 @@ from ..clearance import max_clearance_path
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..handgraph import HandSwitchingGraph
 from ..margins import DEFAULT_SOLVER
-from ..plan import OBJECTIVES, Plan
+from ..plan import OBJECTIVES, Plan, same_grasp
 from ..switching import SwitchingGraph
 from .handplan import plan_with_hand
 from .robust import robust_switches
 from .routes import routes
 
-__all__ = ["plan_regrasp", "example_query", "MARGINS", "ALIGNS"]
+__all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
 
 MARGINS = ("lazy", "batch")
 ALIGNS = ("medial", "graph")
@@ -68,8 +77,11 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         The goal grasp; reached with either finger on either position (with
         a hand: any two fingers), or with a hand ``{f: u, g: w}`` naming them.
     objective : {"fewest", "robust"}
-        ``"fewest"``: fewest switches, then least travel.  ``"robust"``: the
-        largest smallest switch margin, then fewest switches, then least travel.
+        ``"fewest"``: fewest switches, then least travel over the candidate
+        routes (module docstring: centres, gates and sampled switch points,
+        align paths pulled tight).  ``"robust"``: the largest smallest switch
+        margin, then fewest switches, then least travel.  A start equal to the
+        goal (either order) gives a plan without steps.
     weight : str or callable, optional
         ``"fewest"`` only, networkx-style: the cost of a switch along a
         switching edge is the edge attribute of that name (1 where missing),
@@ -140,6 +152,10 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     pn = sg.nodes.piece_node
     s_nodes, g_nodes = [int(pn[k]) for k in sp], [int(pn[k]) for k in gp]
     stats = {"objective": objective}
+    if same_grasp(s, g, L, tolerance=sg.grasps.tolerance):     # already there: no steps
+        stats.update(num_switches=0, seconds=time.perf_counter() - t0)
+        return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
+                    {"u": g[0], "w": g[1]}, None, [], stats)
     if objective == "fewest":
         edge_ok = None
         sw = R.switch_points()
@@ -167,8 +183,11 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     lifted = sg.grasps.lift(np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
-    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-    steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
+    if objective == "fewest":
+        steps = _least_travel(R, d_s, d_g, D, starts, goals, costs)
+    else:
+        chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
+        steps = R.steps(chain, sw, starts, goals, robust=True)
     rob = None
     if objective == "robust":
         if aligns == "medial":
@@ -181,6 +200,29 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _least_travel(R, d_s, d_g, D, starts, goals, costs):
+    """The fewest objective's steps: the least travel over the planner's candidate routes.
+
+    Dijkstra over the point graph (piece centres, portal gates and the
+    candidate switch points of :meth:`.routes.Routes.switch_points`, every
+    sampled point of each overlap arc with a grasp on both sides), restricted
+    to the shortest-route layers, gives the route of least travel; its align
+    paths are then pulled tight inside their node
+    (:meth:`.routes.Routes.shortcut`), which never adds travel, and each
+    switch is moved along its overlap where that saves travel
+    (:meth:`.routes.Routes.snap_switches`); an align step that no longer
+    moves the fingers keeps its one point (steps still alternate).
+    """
+    sw = R.switch_points(candidates=True)
+    chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
+    steps = R.snap_switches(R.steps(chain, sw, starts, goals, robust=False, shortcut=True))
+    for k, st in enumerate(steps):   # an align step that no longer moves keeps one point
+        if st["kind"] == "align" and len(st["path"]) > 1 and \
+                float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) <= R.eps:
+            steps[k] = dict(st, path=st["path"][:1])
+    return steps
 
 
 def _edge_costs(sg, weight):
@@ -259,6 +301,41 @@ def example_query(sg, *, min_switches=2):
         if plan_regrasp(sg, sa, ga).num_switches >= min_switches:
             return sa, ga
     return None
+
+
+def node_grasps(sg) -> list:
+    """One representative grasp per node: its most robust piece centre.
+
+    For each node, the centre of its piece (the piece's L∞ Chebyshev centre)
+    with the largest ICR size is the node's representative grasp — a good
+    start or goal to give :func:`plan_regrasp` (``--start node:N`` on the
+    command line).
+
+    Returns
+    -------
+    list of dict
+        ``{"node", "u", "w", "size", "component", "degree"}`` per node, in
+        node order; ``u, w`` are arc lengths in ``[0, L)`` and ``size`` the
+        ICR size (half-side of the largest square of independent contact
+        regions) at that grasp, in the shape's units.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> rows = node_grasps(sg)
+    >>> len(rows) == sg.num_nodes, sorted(rows[0])
+    (True, ['component', 'degree', 'node', 'size', 'u', 'w'])
+    """
+    if sg.num_nodes == 0:
+        return []
+    R = routes(sg)
+    out = []
+    for v in range(sg.num_nodes):
+        u, w = R.best_point(v)
+        out.append({"node": v, "u": u, "w": w, "size": float(sg.icr(u, w)),
+                    "component": int(sg.component_of(v)), "degree": int(sg.graph.degree(v))})
+    return out
 
 
 def _grasp_arg(x, what):
