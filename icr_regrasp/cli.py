@@ -20,6 +20,9 @@ import time
 import warnings
 
 from . import __version__
+from ._cliargs import clip as _clip
+from ._cliargs import int_at_least as _int_at_least
+from ._cliargs import number as _float
 from ._formats import read_text_file
 from .bench import run_bench, run_targets
 from .checker import check_plan
@@ -218,17 +221,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {_one_line(message)}\n")
 
 
-def _float(text):
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {_clip(text)!r}") from None
-
-
-def _clip(text, limit=60):
-    return text if len(text) <= limit else text[:limit] + "…"
-
-
 def _half_angle(text):
     value = _float(text)
     try:
@@ -236,18 +228,6 @@ def _half_angle(text):
     except InvalidInputError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
     return value
-
-
-def _int_at_least(low, what="an integer"):
-    def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not {what}: {_clip(text)!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
-        return value
-    return parse
 
 
 def _scheduler(text):
@@ -260,16 +240,6 @@ def _scheduler(text):
 def _unique(values):
     """``values`` without repeats, in order (``--half-angles 10 10`` is one angle)."""
     return list(dict.fromkeys(values))
-
-
-def _max_edges(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 3:
-        raise argparse.ArgumentTypeError(f"must be at least 3, got {value}")
-    return value
 
 
 def _pair(text):
@@ -308,7 +278,7 @@ def _hand(args, poly):
 
 
 def _add_max_edges(p):
-    p.add_argument("--max-edges", type=_max_edges, default=MAX_EDGES, metavar="N",
+    p.add_argument("--max-edges", type=_int_at_least(3), default=MAX_EDGES, metavar="N",
                    help=f"refuse polygons with more than N edges (default {MAX_EDGES})")
     p.add_argument("--max-work", type=_int_at_least(1), default=MAX_WORK, metavar="PAIRS",
                    help="refuse builds that would examine more than PAIRS candidate edge pairs "
@@ -465,16 +435,6 @@ def _demo_plan(sg):
     return plan
 
 
-def _jobs(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
 def _add_margin_options(p, *, plan=False):
     """--method, --solver, --cache, --jobs and --no-progress (margins and robust plans)."""
     what = "robust plans: " if plan else ""
@@ -484,7 +444,7 @@ def _add_margin_options(p, *, plan=False):
                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the margins in DIR and reuse them in later runs")
-    p.add_argument("--jobs", type=_jobs, default=1, metavar="N",
+    p.add_argument("--jobs", type=_int_at_least(1), default=1, metavar="N",
                    help="solve the margins in N processes (default 1; same results)")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar on stderr (there is none when stderr is not a terminal)")

@@ -35,13 +35,13 @@ import networkx as nx
 import numpy as np
 
 from ._torus import merge_on_circle
-from .errors import InternalError, InvalidInputError
+from .errors import InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
 from .handpieces import PairNodeSet, PairSpace, pair_grasp_set
 from .polygon import Polygon
 from .shapeio import load_shape
-from .switching import sweep_overlaps
+from .switching import GraphBase, sweep_overlaps
 from .switching import switching_graph as _free_switching_graph
 
 __all__ = ["PAIRS", "HandSwitchingGraph", "hand_switching_graph", "kept_axes", "switch_intervals",
@@ -250,7 +250,7 @@ def _candidate_pairs(SA, axA, SB, axB, eps):
 
 
 # ------------------------------------------------------------------- graph
-class HandSwitchingGraph:
+class HandSwitchingGraph(GraphBase):
     """The labelled switching graph of a polygon for a hand.
 
     Build it with :func:`switching_graph` (``hand=``) or :func:`hand_switching_graph`.
@@ -281,6 +281,7 @@ class HandSwitchingGraph:
     CACHE_KEYS = {
         "witnesses": "planning: one exact switch (c, x, y) and its pieces per labelled edge",
         "align": "planning: per pair space, piece centres and the piece graph",
+        "free": "the unconstrained switching graph of the same object (free hands use it)",
     }
 
     def __init__(self, polygon, hand, grasps, spaces, graph, timings):
@@ -292,61 +293,15 @@ class HandSwitchingGraph:
         self.timings = timings
         self._cache = {}
 
-    def cache(self, key: str) -> dict:
-        """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`)."""
-        if key not in self.CACHE_KEYS:
-            raise InternalError(f"undeclared cache key {key!r}; declared: {sorted(self.CACHE_KEYS)}")
-        return self._cache.setdefault(key, {})
-
-    def clear_cache(self, key=None) -> None:
-        """Empty the cache (every key, or only ``key``)."""
-        if key is None:
-            self._cache.clear()
-        else:
-            self.cache(key).clear()
-
-    @property
-    def perimeter(self) -> float:
-        return self.polygon.perimeter
-
-    @property
-    def half_angle_deg(self) -> float:
-        return self.grasps.half_angle_deg
-
-    @property
-    def num_nodes(self) -> int:
-        return self.graph.number_of_nodes()
-
-    @property
-    def num_edges(self) -> int:
-        return self.graph.number_of_edges()
-
-    @property
-    def components(self) -> list:
-        """Connected components, as sorted lists of nodes."""
-        if "_components" not in self._cache:
-            self._cache["_components"] = sorted(
-                (sorted(c) for c in nx.connected_components(self.graph)), key=lambda c: c[0])
-        return self._cache["_components"]
-
-    @property
-    def num_components(self) -> int:
-        return len(self.components)
-
-    def component_of(self, node: int) -> int:
-        """Index (into :attr:`components`) of the component holding ``node``."""
-        if "_component_of" not in self._cache:
-            self._cache["_component_of"] = {v: k for k, c in enumerate(self.components) for v in c}
-        return self._cache["_component_of"][node]
-
     def free_graph(self):
         """The unconstrained :class:`~icr_regrasp.switching.SwitchingGraph` of the same object
         (built on first use and kept; a free hand's queries are answered on it).
         """
-        if "_free" not in self._cache:
-            self._cache["_free"] = _free_switching_graph(
+        cache = self.cache("free")
+        if "graph" not in cache:
+            cache["graph"] = _free_switching_graph(
                 self.polygon, self.half_angle_deg, tolerance=self.grasps.tolerance, max_edges=None)
-        return self._cache["_free"]
+        return cache["graph"]
 
     def space_of(self, node: int) -> PairSpace:
         """The pair space holding a global node id."""

@@ -11,8 +11,6 @@ connected sets a :class:`PairNodeSet` (the portal rule of
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .errors import InternalError
 from .grasps import GraspSet, _dedupe, _perimeters, _shoelace
@@ -239,21 +237,9 @@ def _clip(poly, cnt, a, c):
 class PairNodeSet(NodeSet):
     """The nodes of ``G_fg``: the portal rule of :class:`NodeSet`, any number of pieces a cell."""
 
-    def __init__(self, grasps: PairGraspSet):
-        self.grasps = grasps
-        P = grasps.num_pieces
-        self.portals = _portals_any(grasps)
-        a = self.portals[:, 0].astype(np.int64)
-        b = self.portals[:, 1].astype(np.int64)
-        adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
-        ncomp, labels = connected_components(adj, directed=False)
-        first = np.full(ncomp, P, dtype=np.int64)
-        np.minimum.at(first, labels, np.arange(P))
-        rank = np.empty(ncomp, dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(ncomp)
-        self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
-        self.num_nodes = int(ncomp) if P else 0
-        self._adj = adj
+    @staticmethod
+    def _find_portals(grasps) -> np.ndarray:
+        return _portals_any(grasps)
 
 
 def _portals_any(G) -> np.ndarray:

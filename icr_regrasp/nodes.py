@@ -61,7 +61,7 @@ class NodeSet:
     def __init__(self, grasps: GraspSet):
         self.grasps = grasps
         P = grasps.num_pieces
-        self.portals = _portals(grasps)
+        self.portals = self._find_portals(grasps)
         a = self.portals[:, 0].astype(np.int64)
         b = self.portals[:, 1].astype(np.int64)
         adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
@@ -74,6 +74,11 @@ class NodeSet:
         self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
         self.num_nodes = int(ncomp) if P else 0
         self._adj = adj
+
+    @staticmethod
+    def _find_portals(grasps) -> np.ndarray:
+        """The portal rows (subclasses with other piece layouts override this)."""
+        return _portals(grasps)
 
     # ----------------------------------------------------------- per node
     @cached_property

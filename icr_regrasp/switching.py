@@ -24,7 +24,7 @@ from .nodes import NodeSet
 from .polygon import Polygon
 from .shapeio import load_shape
 
-__all__ = ["SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
+__all__ = ["GraphBase", "SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
 
 AXES = ("u", "w")
 
@@ -80,55 +80,15 @@ def sweep_overlaps(arcs, L, eps):
     return out
 
 
-class SwitchingGraph:
-    """Grasp pieces, nodes and the switching graph of a polygon.
+class GraphBase:
+    """What every switching graph shares: the polygon, the graph, components, one declared cache.
 
-    Build it with :func:`switching_graph`.
-
-    Attributes
-    ----------
-    polygon : Polygon
-    grasps : GraspSet
-        The convex force-closure pieces.
-    nodes : NodeSet
-        The connected sets.
-    graph : networkx.Graph
-        Nodes ``0 … m-1`` with attributes ``area``, ``u_arcs``, ``w_arcs``,
-        ``pieces`` (``nodes.wraps`` tells which wind around the torus); edges with
-        ``axes`` (``["u"]``, ``["w"]`` or
-        both) and ``u_overlap`` / ``w_overlap`` (lists of arcs).
-    timings : dict
-        ``{"nodes": seconds, "edges": seconds}`` (pieces + nodes; the sweep).
-
-    Notes
-    -----
-    Results derived from the graph (node boundaries, Voronoi diagrams, the
-    planner's route data, switch margins …) are memoised in one declared
-    cache, :meth:`cache`, under the keys of :attr:`CACHE_KEYS`;
-    :meth:`clear_cache` empties it (e.g. to time a cold query).  The graph
-    itself is never changed after it is built.
+    Subclasses set :attr:`CACHE_KEYS` and the attributes ``polygon``,
+    ``grasps`` and ``graph`` (a :class:`networkx.Graph` on nodes ``0 … m-1``).
     """
 
-    #: the keys of the declared cache and what each holds
-    CACHE_KEYS = {
-        "boundaries": "icr: boundary segments of each node",
-        "voronoi": "voronoi: the L∞ Voronoi diagram of each node",
-        "node_geometry": "clearance: each node's boundary indexed for exact L∞ distances",
-        "clearance_paths": "clearance: maximum-clearance paths by node and end points (bounded)",
-        "clearance_networks": "clearance: each node's diagram as a weighted graph",
-        "routes": "planning: centres, gates, switch points and the point graph",
-        "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
-        "margin_bounds": "planning: cheap upper bounds of every switch margin",
-        "robust_table": "planning: the switch table with the known optimal squares",
-    }
-
-    def __init__(self, polygon, grasps, nodes, graph, timings):
-        self.polygon = polygon
-        self.grasps = grasps
-        self.nodes = nodes
-        self.graph = graph
-        self.timings = timings
-        self._cache = {}
+    #: the keys of the declared cache and what each holds (set by each subclass)
+    CACHE_KEYS: dict = {}
 
     def cache(self, key: str) -> dict:
         """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`), created empty on first use.
@@ -186,6 +146,58 @@ class SwitchingGraph:
     def component_of(self, node: int) -> int:
         """Index (into :attr:`components`) of the component holding ``node``."""
         return self._component_of[node]
+
+
+
+class SwitchingGraph(GraphBase):
+    """Grasp pieces, nodes and the switching graph of a polygon.
+
+    Build it with :func:`switching_graph`.
+
+    Attributes
+    ----------
+    polygon : Polygon
+    grasps : GraspSet
+        The convex force-closure pieces.
+    nodes : NodeSet
+        The connected sets.
+    graph : networkx.Graph
+        Nodes ``0 … m-1`` with attributes ``area``, ``u_arcs``, ``w_arcs``,
+        ``pieces`` (``nodes.wraps`` tells which wind around the torus); edges with
+        ``axes`` (``["u"]``, ``["w"]`` or
+        both) and ``u_overlap`` / ``w_overlap`` (lists of arcs).
+    timings : dict
+        ``{"nodes": seconds, "edges": seconds}`` (pieces + nodes; the sweep).
+
+    Notes
+    -----
+    Results derived from the graph (node boundaries, Voronoi diagrams, the
+    planner's route data, switch margins …) are memoised in one declared
+    cache, :meth:`cache`, under the keys of :attr:`CACHE_KEYS`;
+    :meth:`clear_cache` empties it (e.g. to time a cold query).  The graph
+    itself is never changed after it is built.
+    """
+
+    #: the keys of the declared cache and what each holds
+    CACHE_KEYS = {
+        "boundaries": "icr: boundary segments of each node",
+        "voronoi": "voronoi: the L∞ Voronoi diagram of each node",
+        "node_geometry": "clearance: each node's boundary indexed for exact L∞ distances",
+        "clearance_paths": "clearance: maximum-clearance paths by node and end points (bounded)",
+        "clearance_networks": "clearance: each node's diagram as a weighted graph",
+        "routes": "planning: centres, gates, switch points and the point graph",
+        "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
+        "margin_bounds": "planning: cheap upper bounds of every switch margin",
+        "robust_table": "planning: the switch table with the known optimal squares",
+    }
+
+    def __init__(self, polygon, grasps, nodes, graph, timings):
+        self.polygon = polygon
+        self.grasps = grasps
+        self.nodes = nodes
+        self.graph = graph
+        self.timings = timings
+        self._cache = {}
 
     def node_at(self, u, w):
         """The node holding grasp ``(u, w)``, or ``None`` if it is not force closure.

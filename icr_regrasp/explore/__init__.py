@@ -15,6 +15,7 @@ import logging
 import sys
 import webbrowser
 
+from .._cliargs import int_at_least, number
 from .api import DEFAULT_HALF_ANGLE, DEFAULT_SHAPE, MAX_EDGES, MAX_UPLOAD_BYTES, Explorer
 from .server import LOCAL_HOSTS, bind, create_app, serve
 
@@ -35,23 +36,6 @@ def _port(text):
     return value
 
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 3:
-        raise argparse.ArgumentTypeError(f"must be at least 3, got {value}")
-    return value
-
-
-def _degrees(text):
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-
-
 def add_parser(subparsers):
     """Register the ``explore`` sub-command on an argparse ``subparsers`` object."""
     p = subparsers.add_parser(
@@ -60,7 +44,7 @@ def add_parser(subparsers):
                     "switching graph and regrasp plans of a shape, and open it in the browser.")
     p.add_argument("shape", nargs="?", default=DEFAULT_SHAPE,
                    help=f"shape file (JSON, CSV, WKT, SVG) or builtin:NAME (default {DEFAULT_SHAPE})")
-    p.add_argument("--half-angle", type=_degrees, default=DEFAULT_HALF_ANGLE, metavar="DEG",
+    p.add_argument("--half-angle", type=number, default=DEFAULT_HALF_ANGLE, metavar="DEG",
                    help=f"friction-cone half-angle in degrees (default {DEFAULT_HALF_ANGLE:g})")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1: this machine only)")
@@ -68,9 +52,9 @@ def add_parser(subparsers):
                    help=f"port (default {DEFAULT_PORT}, or a free one if it is taken; "
                         "0 or 'auto': a free port)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser")
-    p.add_argument("--max-edges", type=_positive_int, default=MAX_EDGES, metavar="N",
+    p.add_argument("--max-edges", type=int_at_least(3), default=MAX_EDGES, metavar="N",
                    help=f"refuse shapes with more than N edges (default {MAX_EDGES})")
-    p.add_argument("--max-upload", type=_positive_int, default=MAX_UPLOAD_BYTES, metavar="BYTES",
+    p.add_argument("--max-upload", type=int_at_least(3), default=MAX_UPLOAD_BYTES, metavar="BYTES",
                    help=f"refuse uploads larger than this (default {MAX_UPLOAD_BYTES})")
     p.set_defaults(func=run)
     return p
