@@ -109,28 +109,24 @@ class _PipeGuard:
         self._closed = True
         _closed_stdout()
 
+    def _guarded(self, call, *args):
+        """``call(*args)`` unless the pipe is closed; a broken pipe closes it quietly."""
+        if self._closed:
+            return None
+        try:
+            return call(*args)
+        except OSError as err:
+            if not isinstance(err, BrokenPipeError) and err.errno != errno.EPIPE:
+                raise
+            self._quiet()
+            return None
+
     def write(self, text):
-        if not self._closed:
-            try:
-                return self._inner.write(text)
-            except BrokenPipeError:
-                self._quiet()
-            except OSError as err:
-                if err.errno != errno.EPIPE:
-                    raise
-                self._quiet()
-        return len(text)
+        out = self._guarded(self._inner.write, text)
+        return len(text) if out is None else out
 
     def flush(self):
-        if not self._closed:
-            try:
-                self._inner.flush()
-            except BrokenPipeError:
-                self._quiet()
-            except OSError as err:
-                if err.errno != errno.EPIPE:
-                    raise
-                self._quiet()
+        self._guarded(self._inner.flush)
 
     def __getattr__(self, name):
         return getattr(self._inner, name)

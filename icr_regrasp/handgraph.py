@@ -320,13 +320,6 @@ class HandSwitchingGraph(GraphBase):
         v = int(self.spaces[(f, g)].nodes_at(float(u), float(w)))
         return None if v < 0 else v
 
-    def table_row(self) -> dict:
-        """The Table I row of the labelled graph (see :meth:`SwitchingGraph.table_row`)."""
-        return {"shape": self.polygon.name, "n": self.polygon.n,
-                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
-                "num_edges": self.num_edges, "num_components": self.num_components,
-                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
-
     def to_dict(self, *, timings=True) -> dict:
         """A JSON-ready description of the labelled graph (``timings=False``: without the times)."""
         g = self.graph

@@ -147,6 +147,12 @@ class GraphBase:
         """Index (into :attr:`components`) of the component holding ``node``."""
         return self._component_of[node]
 
+    def table_row(self) -> dict:
+        """The paper's Table I row: #node, #edge, #CC and the two times (seconds)."""
+        return {"shape": self.polygon.name, "n": self.polygon.n,
+                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
+                "num_edges": self.num_edges, "num_components": self.num_components,
+                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
 
 
 class SwitchingGraph(GraphBase):
@@ -232,13 +238,6 @@ class SwitchingGraph(GraphBase):
         """
         out = icr_size(self, u, w)
         return float(out) if np.ndim(out) == 0 else out
-
-    def table_row(self) -> dict:
-        """The paper's Table I row: #node, #edge, #CC and the two times (seconds)."""
-        return {"shape": self.polygon.name, "n": self.polygon.n,
-                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
-                "num_edges": self.num_edges, "num_components": self.num_components,
-                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
 
     def to_dict(self, *, timings=True) -> dict:
         """A JSON-ready description of the graph (see the CLI's ``--json``).

@@ -44,6 +44,7 @@ from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
 from ..plan import Plan
+from .weights import edge_costs
 
 __all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
 
@@ -287,27 +288,13 @@ def _adjacency(sg, weight):
     if weight is None and key in cache:
         return cache[key]
     n = sg.num_nodes
-    rows, cols, vals = [], [], []
-    for a, b, d in sg.graph.edges(data=True):
-        if weight is None:
-            c = 1.0
-        else:
-            c = weight(a, b, d) if callable(weight) else d.get(weight, 1)
-            if c is None:
-                continue
-            try:
-                c = float(c)
-            except (TypeError, ValueError) as err:
-                raise InvalidInputError(f"weight of edge ({a}, {b}) is not a number: {c!r}") from err
-            if not (c >= 0 and np.isfinite(c)):
-                raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, "
-                                        f"got {c!r}")
-            c = max(c, np.finfo(float).tiny)
-        rows += [a, b]
-        cols += [b, a]
-        vals += [c, c]
-    if weight is not None and not (isinstance(weight, str) or callable(weight)):
-        raise InvalidInputError(f"weight must be an edge attribute name or a callable, got {weight!r}")
+    if weight is None:
+        costs = {key: 1.0 for a, b in sg.graph.edges() for key in ((a, b), (b, a))}
+    else:   # zero costs would vanish from a sparse matrix: a tiny positive stands in
+        costs = {k: max(c, np.finfo(float).tiny) for k, c in edge_costs(sg.graph, weight).items()}
+    rows = [a for a, _ in costs]
+    cols = [b for _, b in costs]
+    vals = list(costs.values())
     m = coo_matrix((np.asarray(vals, float), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
                    shape=(n, n)).tocsr()
     if weight is None:

@@ -54,6 +54,7 @@ from ..switching import SwitchingGraph
 from .handplan import plan_with_hand
 from .robust import robust_switches
 from .routes import routes
+from .weights import edge_costs
 
 __all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
 
@@ -165,7 +166,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         stats.update(rstats)
     costs = None
     if weight is not None:
-        costs = _edge_costs(sg, weight)
+        costs = edge_costs(sg.graph, weight)
         edge_ok = set(costs)
     d_s, d_g = R.layers(s_nodes, g_nodes, edge_ok, costs)
     D = float(np.min(d_s[g_nodes]))
@@ -223,30 +224,6 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
                 float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) <= R.eps:
             steps[k] = dict(st, path=st["path"][:1])
     return steps
-
-
-def _edge_costs(sg, weight):
-    """``{(a, b): cost}`` (both orders) from a networkx-style ``weight`` (name or callable)."""
-    if callable(weight):
-        fn = weight
-    elif isinstance(weight, str):
-        def fn(a, b, d):
-            return d.get(weight, 1)
-    else:
-        raise InvalidInputError(f"weight must be an edge attribute name or a callable, got {weight!r}")
-    out = {}
-    for a, b, d in sg.graph.edges(data=True):
-        c = fn(a, b, d)
-        if c is None:
-            continue
-        try:
-            c = float(c)
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"weight of edge ({a}, {b}) is not a number: {c!r}") from err
-        if not (c >= 0 and np.isfinite(c)):
-            raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, got {c!r}")
-        out[(a, b)] = out[(b, a)] = c
-    return out
 
 
 def _medial_aligns(sg, steps):
