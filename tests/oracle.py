@@ -52,28 +52,7 @@ def grid_components(vertices, alpha_deg, m):
     c = (np.arange(m) + 0.3819660113) * L / m  # irrational offset: never exactly on a vertex
     U, W = np.meshgrid(c, c, indexing="ij")
     fc = force_closure(v, U, W, alpha_deg)
-    lab, k = ndimage.label(fc, structure=np.ones((3, 3)))
-    # wrap-around: union labels across the seams
-    parent = list(range(k + 1))
-
-    def find(x):
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    def join(a, b):
-        if a and b:
-            ra, rb = find(a), find(b)
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-
-    for t in range(m):
-        for dt in (-1, 0, 1):
-            join(lab[m - 1, t], lab[0, (t + dt) % m])
-            join(lab[t, m - 1], lab[(t + dt) % m, 0])
-    roots = np.array([find(x) for x in range(k + 1)])
-    return roots[lab], c
+    return mask_components(fc), c   # wrap-around: labels joined across the seams
 
 
 def brute_force_edges(arcs_per_node, L, eps):
