@@ -29,15 +29,18 @@ _TOP_FIRST = 2          # pairs per task solved before pruning by the incumbent
 class _Context:
     """Per-(graph, axis) geometry: pieces seen with x = shared coordinate."""
 
-    def __init__(self, sg, axis):
-        gs, poly = sg.grasps, sg.polygon
+    def __init__(self, polygon, tolerance, cells, halfplanes, piece_node, axis):
+        """Pieces ``halfplanes`` (P, M, 3), at most one per grid cell ``cells`` (P, 2) of a
+        node ``piece_node`` (P,), on the polygon's edge grid; ``axis`` the shared one.
+        """
+        poly = polygon
         self.n, self.L = poly.n, poly.perimeter
         self.cum = poly.cumulative
         self._cum = self.cum.tolist()
-        self.tol = gs.tolerance.length(self.L)
+        self.tol = tolerance.length(self.L)
         swap = axis == "w"
-        cells = gs.cells[:, ::-1] if swap else gs.cells
-        H = gs.halfplanes
+        cells = cells[:, ::-1] if swap else cells
+        H = halfplanes
         hx, hy = (H[..., 1], H[..., 0]) if swap else (H[..., 0], H[..., 1])
         hc = H[..., 2]
         nrm = np.abs(hx) + np.abs(hy)
@@ -51,7 +54,7 @@ class _Context:
         self.redundant = np.all(vals >= 0, axis=0)          # (P, 4): holds on the whole cell
         self.full = self.redundant.all(axis=1)               # the piece is its whole cell
         self.cells = cells
-        node = sg.nodes.piece_node
+        node = np.asarray(piece_node)
         n = self.n
         key = (node.astype(np.int64) * n + cells[:, 0]) * n + cells[:, 1]
         order = np.argsort(key, kind="stable")
@@ -63,6 +66,12 @@ class _Context:
         self._mask = {}
         self.pending = []          # (item, task, block key) whose rows are still to build
         self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
+
+    @classmethod
+    def of_graph(cls, sg, axis):
+        """The context of a switching graph's own pieces and nodes."""
+        gs = sg.grasps
+        return cls(sg.polygon, gs.tolerance, gs.cells, gs.halfplanes, sg.nodes.piece_node, axis)
 
     def X(self, k):
         if isinstance(k, (int, np.integer)):
@@ -267,10 +276,18 @@ def _polish(G, h, z, y, active, feas):
 
 
 class Task:
-    """One switching edge, one axis, one overlap arc."""
+    """One switching edge, one axis, one overlap arc.
 
-    def __init__(self, key, a, b, s, e):
+    Two optional hooks let a caller pose the same branch and bound on other pieces:
+    ``ctx`` a :class:`_Context` of its own (default: the graph's, per axis), and
+    ``pair_rows`` a list of alternative row sets ``(G, h)`` on ``(c, y_a, y_b, t)``
+    (every ``t`` coefficient >= 0): each block pair is then solved once per
+    alternative with its rows added, and the task's optimum is the best of them.
+    """
+
+    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None):
         self.key, self.a, self.b, self.s, self.e = key, a, b, s, e
+        self.ctx, self.pair_rows = ctx, pair_rows
         self.tau = None
         self.best = -np.inf
         self.z = None
@@ -359,13 +376,15 @@ def _node_blocks(ctx, task, node, i0, i1):
 _ARC_G = np.array([[-1.0, 0, 0], [1, 0, 0]])
 
 
-def _pair_problem(ga, ha, gb, hb):
-    """Rows on (c, y_a, y_b, t) from two block row sets on (x, y, t)."""
+def _pair_problem(ga, ha, gb, hb, extra=None):
+    """Rows on (c, y_a, y_b, t) from two block row sets on (x, y, t) (and ``extra`` rows)."""
     A = np.zeros((len(ha), 4))
     A[:, 0], A[:, 1], A[:, 3] = ga[:, 0], ga[:, 1], ga[:, 2]
     B = np.zeros((len(hb), 4))
     B[:, 0], B[:, 2], B[:, 3] = gb[:, 0], gb[:, 1], gb[:, 2]
-    return np.vstack([A, B]), np.r_[ha, hb]
+    if extra is None:
+        return np.vstack([A, B]), np.r_[ha, hb]
+    return np.vstack([A, B, extra[0]]), np.r_[ha, hb, extra[1]]
 
 
 def _alive(blocks, dead):
@@ -423,8 +442,12 @@ def solve_tasks(sg, tasks, solver, opts):
         enum = {}
         todo, todo_owner = [], []
         for tk in pending:
-            axis = tk.key[2]
-            ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context(sg, axis))
+            ctx = tk.ctx
+            if ctx is None:
+                axis = tk.key[2]
+                ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context.of_graph(sg, axis))
+            else:
+                ctxs.setdefault(id(ctx), ctx)
             enum[id(tk)] = (_enumerate(ctx, tk, tk.a), _enumerate(ctx, tk, tk.b))
         dead = set()
         for ctx in ctxs.values():
@@ -476,9 +499,11 @@ def solve_tasks(sg, tasks, solver, opts):
                     take = [c for c in lst if c[0] > tk.best]
                 for ub, A, B in take:
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
-                    batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1]), z0, tol))
-                    owner.append(tk)
-                    boxes.append(_box(A[3], B[3], -batch[-1][1][-1]))
+                    for extra in tk.pair_rows or (None,):
+                        batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1], extra),
+                                                 z0, tol))
+                        owner.append(tk)
+                        boxes.append(_box(A[3], B[3], -batch[-1][1][-1]))
             if not batch:
                 continue
             zs = stack.solve(batch, boxes)
