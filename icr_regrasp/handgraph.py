@@ -39,13 +39,14 @@ from .errors import InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
 from .handpieces import PairNodeSet, PairSpace, pair_grasp_set
+from .icr import icr_size
 from .polygon import Polygon
 from .shapeio import load_shape
 from .switching import GraphBase, sweep_overlaps
 from .switching import switching_graph as _free_switching_graph
 
-__all__ = ["PAIRS", "HandSwitchingGraph", "hand_switching_graph", "kept_axes", "switch_intervals",
-           "switching_graph"]
+__all__ = ["PAIRS", "HandSwitchingGraph", "PairView", "hand_switching_graph", "kept_axes",
+           "switch_intervals", "switching_graph"]
 
 PAIRS = ((1, 2), (1, 3), (2, 3))
 """The finger pairs ``(f, g)``, ``f < g``: in ``G_fg`` u is f's position and w is g's."""
@@ -282,6 +283,7 @@ class HandSwitchingGraph(GraphBase):
         "witnesses": "planning: one exact switch (c, x, y) and its pieces per labelled edge",
         "align": "planning: per pair space, piece centres and the piece graph",
         "free": "the unconstrained switching graph of the same object (free hands use it)",
+        "views": "one PairView per finger pair (sizes, Voronoi diagrams, clearance per pair)",
     }
 
     def __init__(self, polygon, hand, grasps, spaces, graph, timings):
@@ -302,6 +304,29 @@ class HandSwitchingGraph(GraphBase):
             cache["graph"] = _free_switching_graph(
                 self.polygon, self.half_angle_deg, tolerance=self.grasps.tolerance, max_edges=None)
         return cache["graph"]
+
+    def pair_view(self, pair) -> "PairView":
+        """The grasp space of ``pair`` as a graph of its own (local) nodes, kept.
+
+        The size formula, the L∞ Voronoi diagram and the clearance of a node work on it
+        unchanged: ``view.icr(u, w)`` is the size of a grasp of the pair in ``G_fg``
+        (the largest square that stays reachable and separated), and local node
+        ``v`` of the view is the global node ``v + space.offset``.
+
+        Examples
+        --------
+        >>> sg = switching_graph("builtin:rectangle", 10, hand=Hand.free())
+        >>> v = sg.pair_view((1, 3))
+        >>> v.node_at(1.0, 4.0) + sg.spaces[(1, 3)].offset == sg.node_at((1, 3), 1.0, 4.0)
+        True
+        >>> bool(abs(v.icr(1.0, 4.0) - sg.free_graph().icr(1.0, 4.0)) < 1e-12)
+        True
+        """
+        f, g = _check_pair(pair)
+        views = self.cache("views")
+        if (f, g) not in views:
+            views[(f, g)] = PairView(self.polygon, self.spaces[(f, g)])
+        return views[(f, g)]
 
     def space_of(self, node: int) -> PairSpace:
         """The pair space holding a global node id."""
@@ -351,6 +376,49 @@ class HandSwitchingGraph(GraphBase):
         return (f"HandSwitchingGraph({self.polygon.name!r}, half_angle_deg={self.half_angle_deg:.6g}, "
                 f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components}, "
                 f"{self.hand!r})")
+
+
+class PairView(GraphBase):
+    """One pair space ``G_fg`` seen as a graph of its local nodes (no switching edges).
+
+    It has what the size formula (:func:`~icr_regrasp.icr.icr_size`), the L∞
+    Voronoi diagram and the clearance of a node read from a graph: ``polygon``,
+    ``grasps`` (the clipped pieces), ``nodes``, ``nodes_at``/``node_at`` (local
+    ids), ``icr`` and a declared cache.  Made by :meth:`HandSwitchingGraph.pair_view`.
+    """
+
+    CACHE_KEYS = {
+        "boundaries": "node boundary segments (icr.node_boundary)",
+        "voronoi": "L∞ Voronoi diagrams by local node",
+        "node_geometry": "clearance: node boundary geometry",
+        "clearance_networks": "clearance: Voronoi networks",
+        "clearance_paths": "clearance: max-clearance paths",
+    }
+
+    def __init__(self, polygon, space):
+        self.polygon = polygon
+        self.space = space
+        self.pair = space.pair
+        self.grasps = space.grasps
+        self.nodes = space.nodes
+        self.graph = nx.empty_graph(space.num_nodes)
+        self._cache = {}
+
+    def nodes_at(self, u, w) -> np.ndarray:
+        """Local node ids holding grasps ``(u, w)`` of the pair, -1 where none."""
+        u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
+        k = self.grasps.locate(u, w)
+        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
+
+    def node_at(self, u, w):
+        """The local node holding ``(u, w)``, or None."""
+        v = int(self.nodes_at(float(u), float(w)))
+        return None if v < 0 else v
+
+    def icr(self, u, w):
+        """Size of grasp(s) ``(u, w)`` in ``G_fg`` (0 outside)."""
+        out = icr_size(self, u, w)
+        return float(out) if np.ndim(out) == 0 else out
 
 
 def _check_pair(pair):
