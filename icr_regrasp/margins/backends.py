@@ -22,8 +22,8 @@ from scipy import sparse
 
 from ..errors import SolverError
 
-__all__ = ["LINPROG", "DEFAULT_SOLVER", "Stack", "CvxpyStack", "LinprogStack", "ClarabelStack",
-           "make_stack",
+__all__ = ["LINPROG", "DEFAULT_SOLVER", "Batch", "Stack", "CvxpyStack", "LinprogStack",
+           "ClarabelStack", "make_stack",
            "register_backend", "assemble", "solver_defaults", "dual_bounds"]
 
 LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
@@ -77,20 +77,80 @@ def make_stack(solver, opts):
     return _BACKENDS.get(solver, CvxpyStack)(solver, opts)
 
 
+class Batch:
+    """Many LPs ``max t_k s.t. G_k z_k <= h_k`` with the same number of variables, as flat
+    arrays: rows ``G`` (R, nv) and ``h`` (R,), problem ``k`` owning rows
+    ``off[k]:off[k+1]``; ``lo``, ``hi`` (K, nv) optionally bound every feasible ``z_k``
+    (for :func:`dual_bounds`).  ``t`` is the last variable.
+
+    Examples
+    --------
+    >>> G = np.array([[0.0, 1.0], [1.0, 1.0]]); h = np.array([1.0, 3.0])
+    >>> b = Batch.from_list([(G, h), (G, h)])
+    >>> b.size, b.nv, b.off.tolist()
+    (2, 2, [0, 2, 4])
+    """
+
+    def __init__(self, G, h, off, lo=None, hi=None):
+        self.G = np.asarray(G, float)
+        self.h = np.asarray(h, float)
+        self.off = np.asarray(off, np.int64)
+        self.lo, self.hi = lo, hi
+        self.nv = self.G.shape[1]
+        self.size = len(self.off) - 1
+
+    @classmethod
+    def from_list(cls, probs, boxes=None):
+        """A batch from a list of ``(G_k, h_k)`` (and boxes ``(lo_k, hi_k)``)."""
+        G = np.concatenate([np.asarray(g, float) for g, _ in probs])
+        h = np.concatenate([np.asarray(hh, float) for _, hh in probs])
+        off = np.r_[0, np.cumsum([len(hh) for _, hh in probs])]
+        lo = hi = None
+        if boxes is not None:
+            lo = np.stack([np.asarray(b[0], float) for b in boxes])
+            hi = np.stack([np.asarray(b[1], float) for b in boxes])
+        return cls(G, h, off, lo, hi)
+
+    def take(self, start, stop):
+        """Problems ``start .. stop - 1`` as a batch (views)."""
+        r0, r1 = self.off[start], self.off[stop]
+        sl = slice(start, stop)
+        return Batch(self.G[r0:r1], self.h[r0:r1], self.off[start:stop + 1] - r0,
+                     None if self.lo is None else self.lo[sl],
+                     None if self.hi is None else self.hi[sl])
+
+    def problems(self):
+        """The problems as a list of ``(G_k, h_k)``."""
+        return [(self.G[a:b], self.h[a:b]) for a, b in zip(self.off[:-1], self.off[1:])]
+
+    def sparse(self):
+        """The block-diagonal stack as one CSC matrix (variables of problem k at
+        ``k * nv .. k * nv + nv - 1``)."""
+        R, nv = self.G.shape
+        k = np.repeat(np.arange(self.size), np.diff(self.off))
+        rows = np.repeat(np.arange(R), nv)
+        cols = (k[:, None] * nv + np.arange(nv)).ravel()
+        vals = self.G.ravel()
+        nz = vals != 0
+        return sparse.csc_matrix((vals[nz], (rows[nz], cols[nz])), shape=(R, self.size * nv))
+
+
 class Stack:
     """Many independent LPs max t_k s.t. G_k z_k <= h_k, stacked into few solves.
 
-    Subclasses implement :meth:`_solve_chunk`, which returns the solutions ``z_k`` of one
-    stacked solve and may set ``self.chunk_duals`` (the row duals ``y_k >= 0`` of each LP,
-    or ``None``) and ``self.chunk_status`` (``"optimal"`` or ``"optimal_inaccurate"``).
-    After :meth:`solve`, :attr:`duals` and :attr:`statuses` hold them per problem.
+    Subclasses implement :meth:`_solve_chunk`, which gets a :class:`Batch` and returns
+    the solutions ``z_k`` of one stacked solve (an array (K, nv) or a list) and may set
+    ``self.chunk_duals`` (the row duals ``y >= 0``: one flat array over the batch's rows,
+    a list per problem, or ``None``) and ``self.chunk_status`` (``"optimal"`` or
+    ``"optimal_inaccurate"``).  After :meth:`solve_batch` (or :meth:`solve`),
+    :attr:`duals`, :attr:`statuses` and :attr:`bounds` hold them per problem.
     """
 
     def __init__(self, solver, opts):
         self.solver, self.opts = solver, opts
         self.solves = 0
         self.status = "optimal"          # the worst status of any stacked solve so far
-        self.duals, self.statuses = [], []
+        self.duals, self.statuses, self.bounds = [], [], []
         self.chunk_duals, self.chunk_status = None, "optimal"
 
     def solve(self, problems, boxes=None):
@@ -100,30 +160,64 @@ class Stack:
         with them and the duals, :attr:`bounds` holds each LP's dual upper bound
         (:func:`dual_bounds`), else ``nan``.
         """
-        out, self.duals, self.statuses, self.bounds = [], [], [], []
+        out, duals, statuses, bounds = [None] * len(problems), [None] * len(problems), \
+            [None] * len(problems), [None] * len(problems)
+        groups = {}
+        for k, (G, _) in enumerate(problems):
+            groups.setdefault(np.shape(G)[1], []).append(k)
+        for idx in groups.values():
+            batch = Batch.from_list([problems[k] for k in idx],
+                                    None if boxes is None else [boxes[k] for k in idx])
+            Z = self.solve_batch(batch)
+            y = self.duals
+            for m, k in enumerate(idx):
+                out[k] = Z[m]
+                duals[k] = None if y is None else y[batch.off[m]:batch.off[m + 1]]
+                statuses[k] = self.statuses[m]
+                bounds[k] = float(self.bounds[m])
+        self.duals, self.statuses, self.bounds = duals, statuses, bounds
+        return out
+
+    def solve_batch(self, batch):
+        """Solve a :class:`Batch` in chunks of at most ``_CHUNK_ROWS`` rows.
+
+        Returns the solutions (K, nv); sets :attr:`duals` (flat over the batch's rows, or
+        ``None`` if the solver gave none), :attr:`statuses` (K,) and :attr:`bounds` (K,)
+        (dual bounds with the batch's boxes, else ``nan``).
+        """
+        K = batch.size
+        Z = np.empty((K, batch.nv))
+        y = np.empty(len(batch.h))
+        have_y = True
+        statuses = np.empty(K, object)
         start = 0
-        while start < len(problems):
-            rows, stop = 0, start
-            while stop < len(problems) and (rows == 0 or rows + len(problems[stop][1]) <= _CHUNK_ROWS):
-                rows += len(problems[stop][1])
-                stop += 1
+        while start < K:
+            # as many problems as fit in _CHUNK_ROWS rows (at least one)
+            stop = int(np.searchsorted(batch.off, batch.off[start] + _CHUNK_ROWS, side="right")) - 1
+            stop = min(max(stop, start + 1), K)
+            chunk = batch.take(start, stop)
             self.chunk_duals, self.chunk_status = None, "optimal"
-            zs = self._solve_chunk(problems[start:stop])
-            out.extend(zs)
-            if boxes is not None and self.chunk_duals is not None:
-                self.bounds.extend(dual_bounds(problems[start:stop], self.chunk_duals,
-                                               boxes[start:stop]).tolist())
+            Z[start:stop] = np.asarray(self._solve_chunk(chunk), float).reshape(stop - start, -1)
+            cd = self.chunk_duals
+            if cd is None:
+                have_y = False
             else:
-                self.bounds.extend([np.nan] * len(zs))
-            self.duals.extend(self.chunk_duals if self.chunk_duals is not None
-                              else [None] * len(zs))
-            self.statuses.extend([self.chunk_status] * len(zs))
+                r0, r1 = batch.off[start], batch.off[stop]
+                y[r0:r1] = np.concatenate([np.ravel(v) for v in cd]) \
+                    if isinstance(cd, (list, tuple)) else np.ravel(cd)
+            statuses[start:stop] = self.chunk_status
             if self.chunk_status != "optimal":
                 self.status = self.chunk_status
             start = stop
-        return out
+        self.duals = y if have_y else None
+        self.statuses = statuses
+        if have_y and batch.lo is not None:
+            self.bounds = _dual_bounds(batch, y)
+        else:
+            self.bounds = np.full(K, np.nan)
+        return Z
 
-    def _solve_chunk(self, probs):  # pragma: no cover - abstract
+    def _solve_chunk(self, batch):  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -154,12 +248,13 @@ def _banner_off_stdout(active):
 class CvxpyStack(Stack):
     """The stacked LPs solved through cvxpy with any installed LP solver."""
 
-    def _solve_chunk(self, probs):
+    def _solve_chunk(self, batch):
         import cvxpy as cp  # imported here: cvxpy's first import costs ~1 s
 
-        Gs, h, off = assemble(probs)
-        z = cp.Variable(int(off[-1]))
-        tidx = off[1:] - 1
+        Gs, h = batch.sparse(), batch.h
+        nv = batch.nv
+        z = cp.Variable(batch.size * nv)
+        tidx = np.arange(batch.size) * nv + nv - 1
         con = Gs @ z <= h
         prob = cp.Problem(cp.Maximize(cp.sum(z[tidx])), [con])
         opts = dict(self.opts)
@@ -179,13 +274,10 @@ class CvxpyStack(Stack):
             # every stacked LP is feasible and bounded by construction
             raise SolverError(f"LP solver {self.solver} returned status {st!r} on a feasible, "
                               f"bounded problem")
-        zv = z.value
         y = con.dual_value
         if y is not None:
-            y = np.asarray(y, float).ravel()
-            roff = _row_offsets(probs)
-            self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
-        return [zv[off[k]:off[k + 1]] for k in range(len(probs))]
+            self.chunk_duals = np.asarray(y, float).ravel()
+        return np.asarray(z.value, float).reshape(batch.size, nv)
 
 
 class LinprogStack(Stack):
@@ -195,17 +287,17 @@ class LinprogStack(Stack):
     ``options`` (e.g. ``presolve=False``, ``dual_feasibility_tolerance=1e-10``).
     """
 
-    def _solve_chunk(self, probs):
+    def _solve_chunk(self, batch):
         from scipy.optimize import linprog  # imported here: only this back-end needs it
 
-        Gs, h, off = assemble(probs)
-        c = np.zeros(int(off[-1]))
-        c[off[1:] - 1] = -1.0
+        nv = batch.nv
+        c = np.zeros(batch.size * nv)
+        c[nv - 1::nv] = -1.0
         opts = dict(self.opts)
         method = opts.pop("method", "highs")
         try:
-            res = linprog(c, A_ub=Gs, b_ub=h, bounds=(None, None), method=method,
-                          options=opts or None)
+            res = linprog(c, A_ub=batch.sparse(), b_ub=batch.h, bounds=(None, None),
+                          method=method, options=opts or None)
         except (ValueError, TypeError) as err:
             raise SolverError(f"LP solver LINPROG ({method}) rejected the problem or its options "
                               f"{sorted(opts)}: {err}") from err
@@ -215,10 +307,8 @@ class LinprogStack(Stack):
                               f"({res.message}) on a feasible, bounded problem")
         marg = getattr(getattr(res, "ineqlin", None), "marginals", None)
         if marg is not None:
-            y = -np.asarray(marg, float)          # minimising -sum t: duals of <= rows are <= 0
-            roff = _row_offsets(probs)
-            self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
-        return [res.x[off[k]:off[k + 1]] for k in range(len(probs))]
+            self.chunk_duals = -np.asarray(marg, float)   # minimising -sum t: duals are <= 0
+        return np.asarray(res.x, float).reshape(batch.size, nv)
 
 
 def dual_bounds(probs, duals, boxes):
@@ -239,36 +329,42 @@ def dual_bounds(probs, duals, boxes):
     out = np.empty(len(probs))
     groups = {}
     for k, (G, _) in enumerate(probs):
-        groups.setdefault(G.shape, []).append(k)
-    for idx in groups.values():           # problems of one shape at once
-        G = np.stack([probs[k][0] for k in idx])
-        h = np.stack([probs[k][1] for k in idx])
-        y = np.maximum(np.stack([np.asarray(duals[k], float) for k in idx]), 0.0)
-        lo = np.stack([boxes[k][0] for k in idx])
-        hi = np.stack([boxes[k][1] for k in idx])
-        r = np.einsum("kmv,km->kv", G, y)
-        r[:, -1] -= 1.0
-        out[idx] = (np.einsum("km,km->k", h, y) - np.einsum("kv,kv->k", r, 0.5 * (lo + hi))
-                    + np.einsum("kv,kv->k", np.abs(r), 0.5 * (hi - lo)))
+        groups.setdefault(np.shape(G)[1], []).append(k)
+    for idx in groups.values():
+        batch = Batch.from_list([probs[k] for k in idx], [boxes[k] for k in idx])
+        y = np.concatenate([np.ravel(np.asarray(duals[k], float)) for k in idx])
+        out[idx] = _dual_bounds(batch, y)
     return out
+
+
+def _dual_bounds(batch, y):
+    """:func:`dual_bounds` of every problem of a :class:`Batch`, duals ``y`` flat."""
+    y = np.maximum(np.asarray(y, float), 0.0)
+    starts = batch.off[:-1]
+    r = np.add.reduceat(batch.G * y[:, None], starts, axis=0)
+    r[:, -1] -= 1.0
+    hy = np.add.reduceat(batch.h * y, starts)
+    z0 = 0.5 * (batch.lo + batch.hi)
+    w = 0.5 * (batch.hi - batch.lo)
+    return hy - np.einsum("kv,kv->k", r, z0) + np.einsum("kv,kv->k", np.abs(r), w)
 
 
 class ClarabelStack(Stack):
     """The stacked LPs handed to Clarabel directly: the block-diagonal matrix is built
-    once (:func:`assemble`) and passed as Clarabel's ``A``, no cvxpy canonicalisation.
+    once (:meth:`Batch.sparse`) and passed as Clarabel's ``A``, no cvxpy canonicalisation.
 
     Chosen for ``solver="CLARABEL"``; ``**solver_opts`` are Clarabel settings
     (``tol_gap_abs``, ``max_iter``, …).  The same solver through cvxpy gives the same
     LPs; results are certified either way.
     """
 
-    def _solve_chunk(self, probs):
+    def _solve_chunk(self, batch):
         import clarabel  # imported here: only this back-end needs it
 
-        Gs, h, off = assemble(probs)
-        nvar = int(off[-1])
+        nv = batch.nv
+        nvar = batch.size * nv
         q = np.zeros(nvar)
-        q[off[1:] - 1] = -1.0
+        q[nv - 1::nv] = -1.0
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         opts = dict(self.opts)
@@ -279,8 +375,9 @@ class ClarabelStack(Stack):
             except (AttributeError, TypeError, ValueError) as err:
                 raise SolverError(f"LP solver CLARABEL rejected the option {key}={val!r}: "
                                   f"{err}") from err
+        h = batch.h
         try:
-            sol = clarabel.DefaultSolver(sparse.csc_matrix((nvar, nvar)), q, Gs.tocsc(), h,
+            sol = clarabel.DefaultSolver(sparse.csc_matrix((nvar, nvar)), q, batch.sparse(), h,
                                          [clarabel.NonnegativeConeT(len(h))], settings).solve()
         except (ValueError, TypeError, RuntimeError) as err:
             raise SolverError(f"LP solver CLARABEL failed: {err}") from err
@@ -291,33 +388,23 @@ class ClarabelStack(Stack):
         elif st != "Solved":
             raise SolverError(f"LP solver CLARABEL returned status {st!r} on a feasible, "
                               f"bounded problem")
-        x, y = np.asarray(sol.x), np.asarray(sol.z)
-        roff = _row_offsets(probs)
-        self.chunk_duals = [y[roff[k]:roff[k + 1]] for k in range(len(probs))]
-        return [x[off[k]:off[k + 1]] for k in range(len(probs))]
-
-
-def _row_offsets(probs):
-    return np.r_[0, np.cumsum([len(hh) for _, hh in probs])]
+        self.chunk_duals = np.asarray(sol.z, float)
+        return np.asarray(sol.x, float).reshape(batch.size, nv)
 
 
 def assemble(probs):
-    """Block-diagonal stack of problems (G_k, h_k): one CSR matrix, the rhs, variable offsets."""
-    nv = np.array([G.shape[1] for G, _ in probs])
-    nr = np.array([len(hh) for _, hh in probs])
-    off = np.r_[0, np.cumsum(nv)]
-    roff = np.r_[0, np.cumsum(nr)]
-    # one COO matrix for the block-diagonal stack (scipy.sparse.block_diag is slow
-    # for many tiny blocks)
-    vals = np.concatenate([G.ravel() for G, _ in probs])
-    rows = np.concatenate([np.repeat(np.arange(roff[k], roff[k + 1]), nv[k])
-                           for k in range(len(probs))])
-    cols = np.concatenate([np.tile(np.arange(off[k], off[k + 1]), nr[k])
-                           for k in range(len(probs))])
-    nzm = vals != 0
-    Gs = sparse.csr_matrix((vals[nzm], (rows[nzm], cols[nzm])), shape=(roff[-1], off[-1]))
-    h = np.concatenate([hh for _, hh in probs])
-    return Gs, h, off
+    """Block-diagonal stack of problems (G_k, h_k) with equal numbers of variables: one
+    sparse matrix, the rhs, variable offsets.
+
+    Examples
+    --------
+    >>> G = np.array([[0.0, 1.0], [1.0, 1.0]]); h = np.array([1.0, 3.0])
+    >>> Gs, hs, off = assemble([(G, h), (G, h)])
+    >>> Gs.shape, off.tolist()
+    ((4, 4), [0, 2, 4])
+    """
+    batch = Batch.from_list(probs)
+    return batch.sparse(), batch.h, np.arange(batch.size + 1) * batch.nv
 
 
 register_backend(LINPROG, LinprogStack)

@@ -1,15 +1,18 @@
-"""The LP method: branch and bound over blocks of grid cells, one LP per block pair.
+"""The LP method: blocks of grid cells, one LP per block pair, exact bounds before any LP.
 
 For a switching edge (a, b) with a u-overlap, the optimal switch maximises the
 margin ``t`` over grasps ``v_a`` in node ``a`` and ``v_b`` in node ``b`` that
 share their first coordinate ``c``, such that both axis-aligned squares of
 half-side ``t`` centred at ``v_a`` and ``v_b`` lie in the grasp set (likewise
 with the second coordinate shared for a w-overlap).  A square meets a block of
-grid cells; for a fixed block the problem is one LP, and a branch and bound
-over blocks, with single-block LPs as upper bounds and an enumeration radius
-that is doubled until it exceeds the optimum, finds the exact optimum.
+grid cells; for a fixed pair of blocks the problem is one LP.  Its value has a
+closed form (the squares' other coordinates are independent once ``c`` is
+fixed), which bounds every pair before any solver call; an enumeration radius,
+doubled until it exceeds the optimum, makes the enumeration complete, and only
+the pairs that can hold the optimum are handed to the solver.
 ``docs/formulations.md`` states the formulation and proves it exact.
-Independent LPs are stacked into one solver call (:mod:`.backends`).
+Everything is vectorised over all tasks (edges) at once; the LPs are stacked
+into few solver calls (:mod:`.backends`).
 """
 
 from __future__ import annotations
@@ -19,11 +22,11 @@ import math
 import numpy as np
 
 from ..errors import InternalError
-from .backends import make_stack
+from .backends import Batch, make_stack
 
 __all__ = ["Task", "solve_tasks"]
 
-_TOP_FIRST = 2          # pairs per task solved before pruning by the incumbent
+_BIG = 1e6       # a vacuous line t <= _BIG * L + beta * c pads the line tables
 
 
 class _Context:
@@ -38,9 +41,11 @@ class _Context:
         self.cum = poly.cumulative
         self._cum = self.cum.tolist()
         self.tol = tolerance.length(self.L)
+        self.slack = tolerance.solver_rel * self.L
         swap = axis == "w"
+        cells = np.asarray(cells)
         cells = cells[:, ::-1] if swap else cells
-        H = halfplanes
+        H = np.asarray(halfplanes, float)
         hx, hy = (H[..., 1], H[..., 0]) if swap else (H[..., 0], H[..., 1])
         hc = H[..., 2]
         nrm = np.abs(hx) + np.abs(hy)
@@ -59,13 +64,15 @@ class _Context:
         key = (node.astype(np.int64) * n + cells[:, 0]) * n + cells[:, 1]
         order = np.argsort(key, kind="stable")
         self.order, self.key = order, key[order]
-        self._rows = {}
-        self._full_rows = {}
-        self._blocks = {}
-        self._cols = {}
-        self._mask = {}
-        self.pending = []          # (item, task, block key) whose rows are still to build
-        self.Xrows = self.X(np.arange(2 * n + 2)).tolist()     # X(k) for rows k in 0 .. 2n+1
+        # occupied cells per node (one code per cell) and whether the cell is whole
+        self.okey, first = np.unique(self.key, return_index=True)
+        self.ofull = np.logical_or.reduceat(self.full[order], first) if len(first) else \
+            np.zeros(0, bool)
+        # X(k) for unwrapped cell boundaries k in -n .. 3n + 1 (index k + n)
+        k = np.arange(-n, 3 * n + 2)
+        self.Xu = self.cum[k % n] + (k // n) * self.L
+        self._ids = {}          # block key -> row in the block table
+        self._tab = None        # the block table (_Blocks)
 
     @classmethod
     def of_graph(cls, sg, axis):
@@ -79,85 +86,18 @@ class _Context:
         k = np.asarray(k)
         return self.cum[k % self.n] + (k // self.n) * self.L
 
-    def columns(self, node, i0, i1):
-        """Cached for the columns ``i0..i1``: the runs of rows where every column holds a
-        piece of ``node`` (unwrapped, within ``0 .. 2n-1``), and per unwrapped row whether
-        all its cells are whole force-closure cells; None if no row.
-        """
-        key = (node, i0 % self.n, i1 - i0)
-        if key not in self._cols:
-            rows, full = self._masks(node, i0 % self.n, i1 - i0)
-            r = np.flatnonzero(rows)
-            self._cols[key] = None if len(r) == 0 else (_runs(r, self.n), full.tolist() * 2)
-        return self._cols[key]
-
-    def _masks(self, node, c0, w):
-        """Row masks of columns ``c0 .. c0 + w``: rows with a piece of ``node`` in every
-        column, and those whose cells are all whole (cached by prefix).
-        """
-        key = (node, c0, w)
-        if key not in self._mask:
-            n = self.n
-            col = (c0 + w) % n
-            rows = np.zeros(n, bool)
-            rows[self.rows_of(node, col)] = True
-            full = np.zeros(n, bool)
-            full[self.full_rows_of(node, col)] = True
-            if w > 0:
-                prow, pfull = self._masks(node, c0, w - 1)
-                rows &= prow
-                full &= pfull
-            self._mask[key] = (rows, full & rows)
-        return self._mask[key]
-
     def cell_of(self, x):
-        """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x."""
-        q = math.floor(x / self.L)
+        """Unwrapped index of the cell [X(k), X(k+1)) holding coordinate x (arrays too)."""
+        if np.ndim(x) == 0:
+            q = math.floor(x / self.L)
+            r = x - q * self.L
+            k = int(np.searchsorted(self.cum, r, side="right")) - 1
+            return min(max(k, 0), self.n - 1) + q * self.n
+        x = np.asarray(x, float)
+        q = np.floor(x / self.L)
         r = x - q * self.L
-        k = int(np.searchsorted(self.cum, r, side="right")) - 1
-        return min(max(k, 0), self.n - 1) + q * self.n
-
-    def rows_of(self, node, col):
-        """Sorted fundamental rows of the cells in column ``col`` holding a piece of ``node``."""
-        key = (node, col)
-        if key not in self._rows:
-            base = (np.int64(node) * self.n + col) * self.n
-            lo, hi = np.searchsorted(self.key, [base, base + self.n])
-            self._rows[key] = np.unique(self.key[lo:hi] - base)
-        return self._rows[key]
-
-    def full_rows_of(self, node, col):
-        """Rows of column ``col`` whose cell is entirely force closure (one full piece of ``node``)."""
-        key = (node, col)
-        if key not in self._full_rows:
-            base = (np.int64(node) * self.n + col) * self.n
-            lo, hi = np.searchsorted(self.key, [base, base + self.n])
-            sel = self.full[self.order[lo:hi]]
-            self._full_rows[key] = np.unique(self.key[lo:hi][sel] - base)
-        return self._full_rows[key]
-
-    def flush(self):
-        """Build the rows of every block waiting in :attr:`pending` in one vectorised
-        pass, fill their items; returns the items of blocks that admit no square.
-        """
-        if not self.pending:
-            return set()
-        keys = list({key for _, _, key in self.pending if key not in self._blocks})
-        if keys:
-            for key, rows in zip(keys, _block_rows_batch(self, keys)):
-                self._blocks[key] = rows
-        dead = set()
-        for item, task, key in self.pending:
-            rows = self._blocks[key]
-            if rows is None:
-                dead.add(id(item))
-                task._v[key] = []
-                task.blocks -= 1
-            else:
-                item[0] = np.concatenate([rows[0], _ARC_G])
-                item[1] = np.concatenate([rows[1], [-task.s, task.e]])
-        self.pending = []
-        return dead
+        k = np.searchsorted(self.cum, r, side="right") - 1
+        return np.clip(k, 0, self.n - 1) + q.astype(np.int64) * self.n
 
     def pieces_at(self, node, cols, rows):
         """Pieces of ``node`` in fundamental cells (cols, rows): (first, count) arrays."""
@@ -165,6 +105,27 @@ class _Context:
         lo = np.searchsorted(self.key, k, side="left")
         hi = np.searchsorted(self.key, k, side="right")
         return lo, hi - lo
+
+    def blocks(self, keys):
+        """Rows of the block table for block keys (K, 5) ``(node, i0, i1, j0, j1)``;
+        new blocks are built (:func:`_block_lines`), -1 for blocks admitting no square.
+        """
+        ids = np.empty(len(keys), np.int64)
+        uk, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        tup = list(map(tuple, uk.tolist()))
+        got = np.array([self._ids.get(t, -2) for t in tup], np.int64)
+        new = np.flatnonzero(got == -2)
+        if len(new):
+            tab = _block_lines(self, uk[new])
+            start = 0 if self._tab is None else self._tab.size
+            self._tab = tab if self._tab is None else self._tab.extend(tab)
+            nid = np.where(tab.ok, start + np.arange(len(new)), -1)
+            for i, v in zip(new.tolist(), nid.tolist()):
+                self._ids[tup[i]] = v
+            got[new] = nid
+        ids[:] = got[inv]
+        return ids
 
 
 def _runs(rows, n):
@@ -187,17 +148,236 @@ def _runs(rows, n):
     return runs
 
 
+# ---------------------------------------------------------------- ragged helpers
+def _expand(counts):
+    """For ragged groups of ``counts``: (group index, index within the group) per element."""
+    counts = np.asarray(counts, np.int64)
+    g = np.repeat(np.arange(len(counts)), counts)
+    start = np.cumsum(counts) - counts
+    return g, np.arange(len(g)) - start[g]
+
+
+def _last(pred, k, lo, hi):
+    """The largest integer ``k`` in [lo, hi] with ``pred(k)`` true, starting from a guess
+    (``pred`` monotone: true up to some point); ``lo`` where none holds beyond it.
+    """
+    k = np.clip(k, lo, hi)
+    while True:
+        up = (k < hi) & pred(np.minimum(k + 1, hi))
+        down = (k > lo) & ~pred(k)
+        if not (up.any() or down.any()):
+            return k
+        k = k + up - down
+
+
+def _first_rows(ctx, ok):
+    """Index of the first element of each group in a sorted group-id array ``ok``."""
+    return np.flatnonzero(np.r_[True, ok[1:] != ok[:-1]]) if len(ok) else np.zeros(0, np.int64)
+
+
+# ---------------------------------------------------------------- enumeration
+def _column_ranges(ctx, s, e, tau):
+    """Column ranges ``(unit, i0, i1)`` of every unit (arc [s, e], radius tau).
+
+    Exactly the ranges with ``X(i1) - X(i0+1) <= 2 tau``, ``i1 - i0 < n``, meeting the
+    arc (``X(i1+1) > s + tol``, ``X(i0) < e - tol``), starting no further left than a
+    block of that radius reaching past ``s`` allows (docs/formulations.md).
+    """
+    n, tol, Xu = ctx.n, ctx.tol, ctx.Xu
+    X = lambda k: Xu[k + n]  # noqa: E731
+    ks, ke = ctx.cell_of(s), ctx.cell_of(e)
+    two = 2 * tau
+    # i0 >= the largest k >= ks - n with X(ks) - X(k) > 2 tau (else ks - n)
+    guess = np.searchsorted(Xu, X(ks) - two, side="left") - 1 - n
+    a0 = _last(lambda k: X(ks) - X(k) > two, guess, ks - n, ks)
+    a0 = np.where(X(ks) - X(a0) > two, a0, ks - n)
+    # i0 < e - tol: up to the last k <= ke with X(k) < e - tol
+    last = _last(lambda k: X(k) < e - tol, np.searchsorted(Xu, e - tol) - 1 - n, a0, ke)
+    cnt = np.where(X(last) < e - tol, last - a0 + 1, 0)
+    u, d = _expand(cnt)
+    i0 = a0[u] + d
+    uu = np.repeat(u, 1)
+    # i1 from i0: X(i1) - X(i0 + 1) <= 2 tau (i1 = i0, i0 + 1 always), i1 - i0 < n
+    t2 = two[uu]
+    hi = i0 + n - 1
+    g = np.searchsorted(Xu, X(i0 + 1) + t2, side="right") - 1 - n
+    i1max = _last(lambda k: X(k) - X(i0 + 1) <= t2, g, np.minimum(i0 + 1, hi), hi)
+    # i1 with X(i1 + 1) > s + tol
+    su = s[uu] + tol
+    g = np.searchsorted(Xu, su, side="right") - 1 - n
+    i1min = _last(lambda k: X(k) <= su, g, i0, i1max + 1)        # X(i1min) <= s + tol
+    i1min = np.where(X(i0 + 1) > su, i0, i1min)
+    cnt = np.maximum(i1max - i1min + 1, 0)
+    r, d = _expand(cnt)
+    return uu[r], i0[r], i1min[r] + d
+
+
+def _row_blocks(ctx, node, c0, w, tau):
+    """Blocks of rows of queries (node, first column c0 (fundamental), last column c0 + w,
+    radius tau): (query index, j0, j1) arrays, unwrapped rows in 0 .. 2n - 1.
+
+    Rows of a block hold a piece of ``node`` in every column; blocks have
+    ``X(j1) - X(j0+1) <= 2 tau`` within a run of such rows, extended over whole
+    force-closure rows (dominance, docs/formulations.md).
+    """
+    n, Xu, okey = ctx.n, ctx.Xu, ctx.okey
+    X = lambda k: Xu[k + n]  # noqa: E731
+    Q = len(node)
+    base = (node.astype(np.int64) * n + c0) * n
+    lo = np.searchsorted(okey, base)
+    hi = np.searchsorted(okey, base + n)
+    q, d = _expand(hi - lo)                       # candidate rows: the first column's
+    pos = lo[q] + d
+    row = okey[pos] - base[q]
+    full = ctx.ofull[pos].copy()
+    ok = np.ones(len(q), bool)
+    for k in range(1, int(w.max(initial=0)) + 1):
+        sel = np.flatnonzero(ok & (w[q] >= k))
+        if not len(sel):
+            break
+        code = (node[q[sel]].astype(np.int64) * n + (c0[q[sel]] + k) % n) * n + row[sel]
+        at = np.minimum(np.searchsorted(okey, code), len(okey) - 1)
+        hit = okey[at] == code
+        ok[sel] &= hit
+        full[sel] &= hit & ctx.ofull[at]
+    q, row, full = q[ok], row[ok], full[ok]
+    if not len(q):
+        return q, row, row
+    # runs on the circle: a run through row n-1 continues with the run at row 0
+    cnt = np.bincount(q, minlength=Q)
+    if np.any(cnt >= n):
+        raise InternalError(f"a column holds pieces in all {n} rows, the diagonal cell included")
+    first = _first_rows(ctx, q)
+    start = np.zeros(len(q), bool)
+    start[first] = True
+    start[1:] |= (row[1:] != row[:-1] + 1)
+    rid = np.cumsum(start) - 1
+    has_last = np.zeros(Q, bool)
+    has_last[q[row == n - 1]] = True
+    wrap = has_last[q] & (rid == rid[first][np.searchsorted(first, np.arange(len(q)),
+                                                                side="right") - 1]) \
+        & (row[first][np.searchsorted(first, np.arange(len(q)), side="right") - 1] == 0)
+    row = np.where(wrap, row + n, row)
+    o = np.lexsort((row, q))
+    q, row, full = q[o], row[o], full[o]
+    start = np.zeros(len(q), bool)
+    start[_first_rows(ctx, q)] = True
+    start[1:] |= (row[1:] != row[:-1] + 1)
+    rid = np.cumsum(start) - 1
+    rs = np.flatnonzero(start)
+    re = np.r_[rs[1:], len(q)] - 1
+    r0, r1 = row[rs][rid], row[re][rid]            # run bounds per element
+    N = len(q)
+    idx = np.arange(N)
+    same_next = np.r_[rid[1:] == rid[:-1], False]
+    same_prev = np.r_[False, rid[1:] == rid[:-1]]
+    fp = full & np.r_[full[1:], False] & same_next
+    fd = full & np.r_[False, full[:-1]] & same_prev
+    up = np.minimum.accumulate(np.where(fp, N, idx)[::-1])[::-1]
+    dn = np.maximum.accumulate(np.where(fd, -1, idx))
+    # j1 from j0 while X(j1) - X(j0 + 1) <= 2 tau, within the run
+    t2 = 2 * tau[q]
+    g = np.searchsorted(Xu, X(row + 1) + t2, side="right") - 1 - n
+    jm = _last(lambda k: X(k) - X(row + 1) <= t2, g, np.minimum(row + 1, r1), r1)
+    cnt = jm - row + 1
+    i, dj = _expand(cnt)
+    j = i + dj
+    a0, a1 = row[dn[i]], row[up[j]]
+    qq = q[i]
+    code = np.unique((qq * (2 * n) + a0) * (2 * n) + a1)
+    a1 = code % (2 * n)
+    a0 = code // (2 * n) % (2 * n)
+    return code // (4 * n * n), a0, a1
+
+
+def _enumerate(ctx, node, s, e, tau, lb):
+    """Block instances of units (node, arc [s, e], radius tau, lower bound lb).
+
+    Returns ``(unit, key (K, 5), box (K, 4))``: the block ``(node, i0, i1, j0, j1)``
+    and the box ``(max(X(i0), s), min(X(i1+1), e), X(j0), X(j1+1))``; blocks that cannot
+    hold a square larger than ``lb`` (half their width or height) are left out.
+    """
+    n = ctx.n
+    u, i0, i1 = _column_ranges(ctx, s, e, tau)
+    if not len(u):
+        return u, np.zeros((0, 5), np.int64), np.zeros((0, 4))
+    # one query per (node, fundamental first column, width, radius)
+    tu = np.unique(tau, return_inverse=True)[1].ravel()
+    qkey = np.stack([node[u], i0 % n, i1 - i0, tu[u]], axis=1)
+    uq, qinv = np.unique(qkey, axis=0, return_inverse=True)
+    qinv = qinv.ravel()
+    taus = np.zeros(len(uq))
+    taus[qinv] = tau[u]
+    bq, bj0, bj1 = _row_blocks(ctx, uq[:, 0], uq[:, 1], uq[:, 2], taus)
+    # every column range gets the row blocks of its query
+    first = np.searchsorted(bq, np.arange(len(uq)))
+    num = np.searchsorted(bq, np.arange(len(uq)), side="right") - first
+    r, d = _expand(num[qinv])
+    b = first[qinv[r]] + d
+    u, i0, i1, j0, j1 = u[r], i0[r], i1[r], bj0[b], bj1[b]
+    xl, xr = ctx.Xu[i0 + n], ctx.Xu[i1 + 1 + n]
+    su, eu = s[u], e[u]
+    xc = np.minimum(np.maximum(0.5 * (xl + xr), su), eu)
+    ya, yb = ctx.Xu[j0 + n], ctx.Xu[j1 + 1 + n]
+    geo = np.minimum(np.minimum(xc - xl, xr - xc), 0.5 * (yb - ya))
+    keep = geo > lb[u]
+    key = np.stack([node[u], i0, i1, j0, j1], axis=1)[keep]
+    box = np.stack([np.maximum(xl, su), np.minimum(xr, eu), ya, yb], axis=1)[keep]
+    return u[keep], key, box
+
+
+# ---------------------------------------------------------------- block rows and lines
+class _Blocks:
+    """Per block: canonical rows of its LP and the lines of its value as a function of x.
+
+    Rows on (x, y, t): ``x - t >= lx``, ``x + t <= rx``, ``y - t >= ly``, ``y + t <= ry``
+    and the mixed rows ``gx x + gy y + t <= h`` (flat, ``moff`` offsets); lines
+    ``t <= alpha + beta x`` with ``beta >= 0`` (``inc``) and ``beta < 0`` (``dec``),
+    padded with vacuous lines.
+    """
+
+    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec):
+        self.ok, self.lx, self.rx, self.ly, self.ry = ok, lx, rx, ly, ry
+        self.moff, self.mg, self.mh = moff, mg, mh
+        self.inc, self.dec = inc, dec          # (K, W, 2) arrays of (alpha, beta)
+        self.size = len(lx)
+
+    def extend(self, other):
+        """The table followed by ``other`` (rows of ``other`` renumbered after these)."""
+        def cat_lines(A, B, pad):
+            w = max(A.shape[1], B.shape[1])
+            return np.concatenate([_pad_lines(A, w, pad), _pad_lines(B, w, pad)])
+        L = self.inc[..., 0].max(initial=0.0)
+        return _Blocks(np.r_[self.ok, other.ok], np.r_[self.lx, other.lx],
+                       np.r_[self.rx, other.rx], np.r_[self.ly, other.ly],
+                       np.r_[self.ry, other.ry],
+                       np.r_[self.moff[:-1], other.moff + self.moff[-1]],
+                       np.concatenate([self.mg, other.mg]), np.r_[self.mh, other.mh],
+                       cat_lines(self.inc, other.inc, (L, 1.0)),
+                       cat_lines(self.dec, other.dec, (L, -1.0)))
+
+
+def _pad_lines(A, w, pad):
+    if A.shape[1] == w:
+        return A
+    out = np.empty((A.shape[0], w, 2))
+    out[:, :A.shape[1]] = A
+    out[:, A.shape[1]:, 0], out[:, A.shape[1]:, 1] = pad
+    return out
+
+
 _BOUND = np.array([[-1.0, 0, 1], [1, 0, 1], [0, -1, 1], [0, 1, 1]])
 
 
-def _block_rows_batch(ctx, keys):
-    """Rows (G, h) with G @ (x, y, t) <= h of each block ``(node, i0, i1, j0, j1)``'s LP,
-    or None where the block admits no square (vectorised over all blocks and cells).
+def _cell_rows(ctx, keys):
+    """The force-closure rows of every cell of blocks ``keys`` (K, 5), vectorised.
 
-    A cell of a simple polygon holds at most one piece (docs/formulations.md), so a
-    block's pieces are determined by its cells.
+    Returns ``(bad, rb, G, k)``: blocks that admit no square (a cell without a piece, or a
+    row without ``t`` violated at fixed cell corners) and the rows ``G @ (x, y, t) <= k``
+    of the others, ``rb`` their block.  A cell of a simple polygon holds at most one piece
+    (docs/formulations.md), so a block's pieces are determined by its cells.
     """
-    K = np.array(keys, dtype=np.int64).reshape(-1, 5)
+    K = np.asarray(keys, dtype=np.int64).reshape(-1, 5)
     node, i0, i1, j0, j1 = K.T
     n, L = ctx.n, ctx.L
     ni, nj = i1 - i0 + 1, j1 - j0 + 1
@@ -233,14 +413,211 @@ def _block_rows_batch(ctx, keys):
     bad |= np.bincount(b[viol], minlength=len(K)) > 0
     use = keep & (ct != 0)
     rb = np.broadcast_to(b[:, None], use.shape)[use]
-    Gm = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
-    km = k[use]
+    G = np.stack([-cx[use], -cy[use], -ct[use]], axis=1)
+    return bad, rb, G, k[use]
+
+
+def _block_rows_batch(ctx, keys):
+    """Rows (G, h) with G @ (x, y, t) <= h of each block ``(node, i0, i1, j0, j1)``'s LP,
+    or None where the block admits no square (its cells' rows and the four bound rows).
+    """
+    K = np.asarray(keys, dtype=np.int64).reshape(-1, 5)
+    bad, rb, G, k = _cell_rows(ctx, K)
     cut = np.cumsum(np.bincount(rb, minlength=len(K)))[:-1]
+    _, i0, i1, j0, j1 = K.T
     bh = np.stack([-ctx.X(i0), ctx.X(i1 + 1), -ctx.X(j0), ctx.X(j1 + 1)], axis=1)
+    return [None if bad[m] else (np.concatenate([g, _BOUND]), np.concatenate([kk, bh[m]]))
+            for m, (g, kk) in enumerate(zip(np.split(G, cut), np.split(k, cut)))]
+
+
+def _block_lines(ctx, keys):
+    """The block table (:class:`_Blocks`) of blocks ``keys`` (K, 5).
+
+    Rows with one variable besides t fold into the four bounds; the others (a worst
+    corner moving in both x and y) are scaled to t-coefficient 1.  For fixed x, the best
+    (y, t) is the lowest crossing of a rising and a falling line in y; each such crossing
+    is a line in x (docs/formulations.md, *Closed form*).
+    """
+    K = np.asarray(keys, dtype=np.int64).reshape(-1, 5)
+    nb = len(K)
+    bad, rb, G, k = _cell_rows(ctx, K)
+    _, i0, i1, j0, j1 = K.T
+    lx, rx, ly, ry = ctx.X(i0), ctx.X(i1 + 1), ctx.X(j0), ctx.X(j1 + 1)
+    gx, gy, gt = G.T
+    xo = (gy == 0) & (gx != 0)
+    yo = (gx == 0) & (gy != 0)
+    # x-only rows -gx' x + |.| t <= k: x - t >= -k / cx (cx > 0) or x + t <= k / |cx|
+    v = k / np.where(xo, gt, 1.0)
+    np.maximum.at(lx, rb[xo & (gx < 0)], -v[xo & (gx < 0)])
+    np.minimum.at(rx, rb[xo & (gx > 0)], v[xo & (gx > 0)])
+    v = k / np.where(yo, gt, 1.0)
+    np.maximum.at(ly, rb[yo & (gy < 0)], -v[yo & (gy < 0)])
+    np.minimum.at(ry, rb[yo & (gy > 0)], v[yo & (gy > 0)])
+    mx = ~(xo | yo)
+    mb = rb[mx]
+    mg = np.stack([gx[mx] / gt[mx], gy[mx] / gt[mx]], axis=1)
+    mh = k[mx] / gt[mx]
+    mcnt = np.bincount(mb, minlength=nb)
+    moff = np.r_[0, np.cumsum(mcnt)]
+    # lines in y for fixed x: t <= a + b y, a = a0 - gx x
+    #   y - t >= ly: (a0, gx, b) = (-ly, 0, 1);  y + t <= ry: (ry, 0, -1);  mixed: (h, gx, -gy)
+    bm = -mg[:, 1]
+    rise = bm > 0
+    npos = np.bincount(mb[rise], minlength=nb) + 1
+    nneg = np.bincount(mb[~rise], minlength=nb) + 1
+    wp, wn = int(npos.max(initial=1)), int(nneg.max(initial=1))
+    P = np.zeros((nb, wp, 3))
+    N = np.zeros((nb, wn, 3))
+    P[:, :, 0] = _BIG * ctx.L     # vacuous padding: t <= BIG L + y
+    P[:, :, 2] = 1.0
+    N[:, :, 0] = _BIG * ctx.L
+    N[:, :, 2] = -1.0
+    P[:, 0] = np.stack([-ly, np.zeros(nb), np.ones(nb)], axis=1)
+    N[:, 0] = np.stack([ry, np.zeros(nb), -np.ones(nb)], axis=1)
+    for M, sel in ((P, rise), (N, ~rise)):
+        bb = mb[sel]
+        o = np.argsort(bb, kind="stable")
+        bb = bb[o]
+        slot = np.arange(len(bb)) - np.searchsorted(bb, bb) + 1
+        M[bb, slot] = np.stack([mh[sel][o], mg[sel, 0][o], bm[sel][o]], axis=1)
+    # crossings of rising p and falling q: weights wp = -b_q / (b_p - b_q), wq = b_p / (...)
+    bp, bq = P[:, :, None, 2], N[:, None, :, 2]
+    den = bp - bq
+    w1, w2 = -bq / den, bp / den
+    alpha = w1 * P[:, :, None, 0] + w2 * N[:, None, :, 0]
+    beta = -(w1 * P[:, :, None, 1] + w2 * N[:, None, :, 1])
+    alpha = alpha.reshape(nb, -1)
+    beta = beta.reshape(nb, -1)
+    # the two x bounds: t <= x - lx, t <= rx - x
+    alpha = np.concatenate([alpha, -lx[:, None], rx[:, None]], axis=1)
+    beta = np.concatenate([beta, np.ones((nb, 1)), -np.ones((nb, 1))], axis=1)
+    vac = alpha >= 0.5 * _BIG * ctx.L
+    inc, dec = _split_lines(alpha, beta, vac, ctx.L)
+    return _Blocks(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec)
+
+
+def _split_lines(alpha, beta, vac, L):
+    """Lines (K, m) as padded tables of rising (beta >= 0) and falling ones, without the
+    vacuous ones."""
     out = []
-    for m, (g, kk) in enumerate(zip(np.split(Gm, cut), np.split(km, cut))):
-        out.append(None if bad[m] else (np.concatenate([g, _BOUND]), np.concatenate([kk, bh[m]])))
+    for sel, pad in (((beta >= 0) & ~vac, 1.0), ((beta < 0) & ~vac, -1.0)):
+        cnt = sel.sum(axis=1)
+        w = max(int(cnt.max(initial=1)), 1)
+        T = np.empty((len(alpha), w, 2))
+        T[..., 0], T[..., 1] = _BIG * L, pad
+        r, c = np.nonzero(sel)
+        slot = np.arange(len(r)) - np.searchsorted(r, r)
+        T[r, slot, 0], T[r, slot, 1] = alpha[r, c], beta[r, c]
+        out.append(T)
     return out
+
+
+def _pair_bounds(tab, ia, ib, s, e, chunk=20000):
+    """The exact value of each pair LP (blocks ``ia``, ``ib`` of table ``tab``, arc
+    [s, e]) from the lines of both blocks: max over x in [s, e] of their lower envelope.
+    """
+    out = np.empty(len(ia))
+    for st in range(0, len(ia), chunk):
+        sl = slice(st, st + chunk)
+        inc = np.concatenate([tab.inc[ia[sl]], tab.inc[ib[sl]]], axis=1)
+        dec = np.concatenate([tab.dec[ia[sl]], tab.dec[ib[sl]]], axis=1)
+        ak, bk = inc[:, :, None, 0], inc[:, :, None, 1]
+        al, bl = dec[:, None, :, 0], dec[:, None, :, 1]
+        cross = (bk * al - bl * ak) / (bk - bl)
+        v = cross.min(axis=(1, 2))
+        v = np.minimum(v, (inc[:, :, 0] + inc[:, :, 1] * e[sl, None]).min(axis=1))
+        v = np.minimum(v, (dec[:, :, 0] + dec[:, :, 1] * s[sl, None]).min(axis=1))
+        out[sl] = v
+    return out
+
+
+def _pairs(unit, i0, i1):
+    """Compatible block pairs from block instances (``unit = 2 * task + side``, columns
+    ``i0 .. i1``): one block of each node with the same columns.  Returns the instance
+    indices (A, B) of every pair, grouped by task.
+    """
+    task, side = unit // 2, unit % 2
+    o = np.lexsort((side, i1, i0, task))
+    t, c0, c1, sd = task[o], i0[o], i1[o], side[o]
+    if not len(o):
+        return o, o
+    brk = np.r_[True, (t[1:] != t[:-1]) | (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1])]
+    gs = np.flatnonzero(brk)
+    ge = np.r_[gs[1:], len(o)]
+    na = np.add.reduceat((sd == 0).astype(np.int64), gs)
+    nb = ge - gs - na
+    g, p = _expand(na * nb)
+    return o[gs[g] + p // nb[g]], o[gs[g] + na[g] + p % nb[g]]
+
+
+_FIXED = np.array([[-1.0, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1],
+                   [0, 0, -1, 1], [0, 0, 1, 1], [-1, 0, 0, 0], [1, 0, 0, 0]])
+
+
+def _pair_lps(tab, ia, ib, boxa, boxb, s, e, extra, tol):
+    """The pair LPs on ``(c, y_a, y_b, t)`` as one :class:`~.backends.Batch`.
+
+    Rows: the shared x bounds of both blocks, the y bounds of each, the arc
+    ``s <= c <= e``, each block's mixed rows, the alternative's ``extra`` rows (a list
+    with ``(G, h)`` or None per LP) and the floor ``t >= t_floor`` with ``t_floor``
+    feasible at the centre of the blocks (docs/formulations.md, *Stacking*).  The box
+    of each LP bounds every feasible point (for the dual bounds).
+    """
+    K = len(ia)
+    mA = tab.moff[ia + 1] - tab.moff[ia]
+    mB = tab.moff[ib + 1] - tab.moff[ib]
+    mE = np.array([0 if x is None else len(x[1]) for x in extra], np.int64)
+    cnt = 9 + mA + mB + mE
+    off = np.r_[0, np.cumsum(cnt)]
+    base = off[:-1]
+    R = int(off[-1])
+    G = np.zeros((R, 4))
+    h = np.zeros(R)
+    fix = (base[:, None] + np.arange(8)).ravel()
+    G[fix] = np.tile(_FIXED, (K, 1))
+    h[fix] = np.stack([-np.maximum(tab.lx[ia], tab.lx[ib]), np.minimum(tab.rx[ia], tab.rx[ib]),
+                       -tab.ly[ia], tab.ry[ia], -tab.ly[ib], tab.ry[ib], -s, e], axis=1).ravel()
+    for blk, m, shift, col in ((ia, mA, 0, 1), (ib, mB, mA, 2)):
+        g, j = _expand(m)
+        src = tab.moff[blk[g]] + j
+        dst = base[g] + 8 + shift[g] + j if np.ndim(shift) else base[g] + 8 + j
+        G[dst, 0] = tab.mg[src, 0]
+        G[dst, col] = tab.mg[src, 1]
+        G[dst, 3] = 1.0
+        h[dst] = tab.mh[src]
+    for k in np.flatnonzero(mE):
+        r0 = base[k] + 8 + mA[k] + mB[k]
+        G[r0:r0 + mE[k]] = extra[k][0]
+        h[r0:r0 + mE[k]] = extra[k][1]
+    # the floor: t feasible at the centre of the blocks (every t coefficient >= 0)
+    z0 = np.stack([0.5 * (boxa[:, 0] + boxa[:, 1]), 0.5 * (boxa[:, 2] + boxa[:, 3]),
+                   0.5 * (boxb[:, 2] + boxb[:, 3])], axis=1)
+    lp = np.repeat(np.arange(K), cnt)
+    gt = G[:, 3]
+    rest = h - np.einsum("rv,rv->r", G[:, :3], z0[lp])
+    lim = np.where(gt > 0, rest / np.where(gt > 0, gt, 1.0), np.inf)
+    fl = np.minimum.reduceat(lim, base)
+    fl = np.where(np.isfinite(fl), fl, 0.0) - tol
+    last = off[1:] - 1
+    G[last, 3] = -1.0
+    h[last] = -fl
+    m = np.minimum(fl, 0.0)
+    lo = np.stack([np.maximum(boxa[:, 0], boxb[:, 0]) + m, boxa[:, 2] + m, boxb[:, 2] + m, fl],
+                  axis=1)
+    hi = np.stack([np.minimum(boxa[:, 1], boxb[:, 1]) - m, boxa[:, 3] - m, boxb[:, 3] - m,
+                   0.5 * np.minimum(boxa[:, 3] - boxa[:, 2], boxb[:, 3] - boxb[:, 2])], axis=1)
+    return Batch(G, h, off, lo, np.maximum(hi, lo))
+
+
+def _concat(batches):
+    """One :class:`~.backends.Batch` of several."""
+    if len(batches) == 1:
+        return batches[0]
+    shift = np.cumsum([0] + [len(b.h) for b in batches[:-1]])
+    return Batch(np.concatenate([b.G for b in batches]), np.concatenate([b.h for b in batches]),
+                 np.concatenate([b.off[:-1] + d for b, d in zip(batches, shift)]
+                                + [[shift[-1] + len(batches[-1].h)]]),
+                 np.concatenate([b.lo for b in batches]), np.concatenate([b.hi for b in batches]))
 
 
 def _floor(G, h, z0):
@@ -278,7 +655,7 @@ def _polish(G, h, z, y, active, feas):
 class Task:
     """One switching edge, one axis, one overlap arc.
 
-    Two optional hooks let a caller pose the same branch and bound on other pieces:
+    Two optional hooks let a caller pose the same problem on other pieces:
     ``ctx`` a :class:`_Context` of its own (default: the graph's, per axis), and
     ``pair_rows`` a list of alternative row sets ``(G, h)`` on ``(c, y_a, y_b, t)``
     (every ``t`` coefficient >= 0): each block pair is then solved once per
@@ -292,242 +669,207 @@ class Task:
         self.best = -np.inf
         self.z = None
         self.num_lps = 0
+        self.num_pairs = 0      # block pairs bounded (closed form) in the last round
         self.blocks = 0
         self.rounds = 0
         self.done = False
         self.status = "optimal"   # "optimal_inaccurate" if a solver flagged one of its LPs
         self.G = self.h = self.y = self.polished = None
         self.upper = -np.inf       # dual upper bound of every pair LP solved (nan: no duals)
-        self._v = {}            # block key -> (G, h, V)
 
 
-def _enumerate(ctx, task, node):
-    """Blocks of ``node`` for the task's arc and tau: {(i0, i1): [(jkey, G, h), ...]}."""
-    s, e, tau, tol = task.s, task.e, task.tau, ctx.tol
-    out = {}
-    ks, ke = ctx.cell_of(s), ctx.cell_of(e)
-    # i0 as far left as a block with X(i1) - X(i0+1) <= 2 tau reaching past s allows
-    i0 = ks
-    while i0 - 1 >= ks - ctx.n and float(ctx.X(ks) - ctx.X(i0)) <= 2 * tau:
-        i0 -= 1
-    for a0 in range(i0, ke + 1):
-        if float(ctx.X(a0)) >= e - tol:
-            break
-        a1 = a0
-        while True:
-            if a1 > a0 and float(ctx.X(a1) - ctx.X(a0 + 1)) > 2 * tau:
-                break
-            if a1 - a0 >= ctx.n:
-                break
-            if float(ctx.X(a1 + 1)) > s + tol:
-                lst = _node_blocks(ctx, task, node, a0, a1)
-                if lst:
-                    out[(a0, a1)] = lst
-            a1 += 1
-    return out
+def _round_pairs(ctx, tasks_idx, A, B, S, E, tau, lb):
+    """Enumerate the blocks of tasks ``tasks_idx`` (one context) and bound their pairs.
 
-
-def _node_blocks(ctx, task, node, i0, i1):
-    cols = ctx.columns(node, i0, i1)
-    if cols is None:
-        return []
-    runs, full = cols
-    X = ctx.Xrows                 # rows of runs lie in 0 .. 2n-1
-    two_tau = 2 * task.tau
-    # the largest half-side a square centred in the arc fits into the columns
-    xl, xr = ctx.X(i0), ctx.X(i1 + 1)
-    xc = min(max(0.5 * (xl + xr), task.s), task.e)
-    xfit = min(xc - xl, xr - xc)
-    out, seen = [], set()
-    for r0, r1 in runs:
-        for j0 in range(r0, r1 + 1):
-            j1 = j0
-            xj = X[j0 + 1]
-            while j1 <= r1 and (j1 == j0 or X[j1] - xj <= two_tau):
-                # dominance: when the last row and the next one are whole force-closure
-                # cells, the block extended by that row allows every square of this one
-                # (no rows change but the looser bound); likewise downwards
-                a0, a1 = j0, j1
-                while a1 + 1 <= r1 and full[a1] and full[a1 + 1]:
-                    a1 += 1
-                while a0 - 1 >= r0 and full[a0] and full[a0 - 1]:
-                    a0 -= 1
-                j1 += 1
-                key = (node, i0, i1, a0, a1)
-                if key in seen:
-                    continue
-                seen.add(key)
-                # a square in the block is no larger than half the block: skip blocks that
-                # cannot beat the incumbent of an earlier round
-                ya, yb = X[a0], X[a1 + 1]
-                if min(xfit, 0.5 * (yb - ya)) <= task.best:
-                    continue
-                lst = task._v.get(key)
-                if lst is None:
-                    # rows built later for all blocks at once (_Context.flush)
-                    item = [None, None, None, (max(xl, task.s), min(xr, task.e), ya, yb), None]
-                    ctx.pending.append((item, task, key))
-                    lst = task._v[key] = [item]
-                    task.blocks += 1
-                out.extend(lst)
-    return out
-
-
-_ARC_G = np.array([[-1.0, 0, 0], [1, 0, 0]])
-
-
-def _pair_problem(ga, ha, gb, hb, extra=None):
-    """Rows on (c, y_a, y_b, t) from two block row sets on (x, y, t) (and ``extra`` rows)."""
-    A = np.zeros((len(ha), 4))
-    A[:, 0], A[:, 1], A[:, 3] = ga[:, 0], ga[:, 1], ga[:, 2]
-    B = np.zeros((len(hb), 4))
-    B[:, 0], B[:, 2], B[:, 3] = gb[:, 0], gb[:, 1], gb[:, 2]
-    if extra is None:
-        return np.vstack([A, B]), np.r_[ha, hb]
-    return np.vstack([A, B, extra[0]]), np.r_[ha, hb, extra[1]]
-
-
-def _alive(blocks, dead):
-    """``{(i0, i1): items}`` without the items of blocks that admit no square."""
-    out = {}
-    for rk, lst in blocks.items():
-        keep = [it for it in lst if id(it) not in dead]
-        if keep:
-            out[rk] = keep
-    return out
-
-
-def _box(ba, bb, fl):
-    """Bounds (lo, hi) on every feasible z of a block LP (bb None) or a pair LP, from the
-    block boxes (x0, x1, y0, y1) and the floor ``t >= fl``: ``x - t >= X(i0)`` and
-    ``t >= fl`` give ``x >= X(i0) + min(fl, 0)``, ``y +- t`` within the rows gives
-    ``2 t <= y1 - y0``.
+    Returns a dict of arrays over pairs: ``task``, ``ia``, ``ib`` (block table rows),
+    ``boxa``, ``boxb``, ``bound``; and the number of block instances per task.
     """
-    m = min(fl, 0.0)
-    if bb is None:
-        lo = np.array([ba[0] + m, ba[2] + m, fl])
-        hi = np.array([ba[1] - m, ba[3] - m, 0.5 * (ba[3] - ba[2])])
-    else:
-        lo = np.array([max(ba[0], bb[0]) + m, ba[2] + m, bb[2] + m, fl])
-        hi = np.array([min(ba[1], bb[1]) - m, ba[3] - m, bb[3] - m,
-                       0.5 * min(ba[3] - ba[2], bb[3] - bb[2])])
-    return lo, np.maximum(hi, lo)
-
-
-def _with_floor(G, h, z0, tol):
-    """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
-    fl = _floor(G, h, np.asarray(z0, float)) - tol
-    row = np.zeros((1, G.shape[1]))
-    row[0, -1] = -1.0
-    return np.concatenate([G, row]), np.concatenate([h, [-fl]])
+    node = np.stack([A[tasks_idx], B[tasks_idx]], axis=1).ravel()
+    s2, e2 = np.repeat(S[tasks_idx], 2), np.repeat(E[tasks_idx], 2)
+    u, key, box = _enumerate(ctx, node, s2, e2, np.repeat(tau[tasks_idx], 2),
+                             np.repeat(lb[tasks_idx], 2))
+    ids = ctx.blocks(key) if len(u) else np.zeros(0, np.int64)
+    ok = ids >= 0
+    u, key, box, ids = u[ok], key[ok], box[ok], ids[ok]
+    nblk = np.bincount(u // 2, minlength=len(tasks_idx))
+    ia, ib = _pairs(u, key[:, 1], key[:, 2])
+    task = tasks_idx[u[ia] // 2]
+    bound = _pair_bounds(ctx._tab, ids[ia], ids[ib], S[task], E[task]) if len(ia) else \
+        np.zeros(0)
+    return {"task": task, "ia": ids[ia], "ib": ids[ib], "boxa": box[ia], "boxb": box[ib],
+            "bound": bound}, nblk
 
 
 def solve_tasks(sg, tasks, solver, opts):
-    """Branch and bound over blocks for many tasks at once (see docs/formulations.md)."""
-    ctxs = {}
-    tolerance = sg.grasps.tolerance
+    """Optimal switches of many tasks at once (see docs/formulations.md).
+
+    Per round: the blocks of every pending task's radius, and every compatible pair's
+    exact value from the closed form; a task whose best pair stays below its radius is
+    complete.  Then the pairs that can hold the optimum (largest value first; a pair
+    whose value does not exceed the incumbent by more than ``solver_rel * L`` is not
+    solved) go to the solver, stacked.  Tasks with ``pair_rows`` are solved in every
+    round, branch and bound on the same bounds.
+    """
     stack = make_stack(solver, opts)
+    tolerance = sg.grasps.tolerance
     poly = sg.polygon
-    tol = tolerance.length(poly.perimeter)
-    active = tolerance.active_rel * poly.perimeter
+    L = poly.perimeter
+    tol = tolerance.length(L)
+    slack = tolerance.solver_rel * L
+    active = tolerance.active_rel * L
     # no square of half-side > L/4 lies in G (it would meet the diagonal), so tau = L/4
     # covers every switch
-    tau_max = 0.25 * poly.perimeter
-    tau0 = 0.5 * float(poly.edge_lengths.min()) * (1 - tolerance.rel)
-    for tk in tasks:
-        tk.tau = min(tau0, tau_max)
-    pending = list(tasks)
-    while pending:
-        # 1. enumerate blocks, single-block LPs (upper bounds V)
-        enum = {}
-        todo, todo_owner = [], []
-        for tk in pending:
-            ctx = tk.ctx
-            if ctx is None:
-                axis = tk.key[2]
-                ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context.of_graph(sg, axis))
-            else:
-                ctxs.setdefault(id(ctx), ctx)
-            enum[id(tk)] = (_enumerate(ctx, tk, tk.a), _enumerate(ctx, tk, tk.b))
-        dead = set()
-        for ctx in ctxs.values():
-            dead |= ctx.flush()
-        for tk in pending:
-            ea, eb = enum[id(tk)]
-            if dead:
-                ea, eb = _alive(ea, dead), _alive(eb, dead)
-                enum[id(tk)] = (ea, eb)
-            for lst in list(ea.values()) + list(eb.values()):
-                for item in lst:
-                    if item[2] is None:
-                        todo.append(item)
-                        todo_owner.append(tk)
-                        tk.num_lps += 1
-        if todo:
-            probs = [_with_floor(G, h, ((bx[0] + bx[1]) / 2, (bx[2] + bx[3]) / 2), tol)
-                     for G, h, _, bx, _ in todo]
-            boxes = [_box(item[3], None, -hh[-1]) for item, (_, hh) in zip(todo, probs)]
-            for item, z, U in zip(todo, stack.solve(probs, boxes), stack.bounds):
-                item[2] = float(z[-1])
-                item[4] = U if U == U else item[2]
-            for tk, st in zip(todo_owner, stack.statuses):
-                if st != "optimal":
-                    tk.status = st
-        # 2. candidate pairs per task, sorted by the upper bound min(V_a, V_b)
-        cands = {}
-        for tk in pending:
-            ea, eb = enum[id(tk)]
-            lst = []
-            for rk in ea.keys() & eb.keys():
-                A, B = ea[rk], eb[rk]
-                va = np.array([it[4] for it in A])
-                vb = np.array([it[4] for it in B])
-                ub = np.minimum(va[:, None], vb[None, :])
-                ia, ib = np.nonzero(ub > max(tk.best, 0.0))
-                for p, q in zip(ia.tolist(), ib.tolist()):
-                    lst.append((float(ub[p, q]), A[p], B[q]))
-            lst.sort(key=lambda x: -x[0])
-            cands[id(tk)] = lst
-        # 3. the best few pairs of every task first, then all pairs above the incumbent
-        for phase in (0, 1):
-            batch, owner, boxes = [], [], []
-            for tk in pending:
-                lst = cands[id(tk)]
-                if phase == 0:
-                    take, cands[id(tk)] = lst[:_TOP_FIRST], lst[_TOP_FIRST:]
-                else:
-                    take = [c for c in lst if c[0] > tk.best]
-                for ub, A, B in take:
-                    z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
-                    for extra in tk.pair_rows or (None,):
-                        batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1], extra),
-                                                 z0, tol))
-                        owner.append(tk)
-                        boxes.append(_box(A[3], B[3], -batch[-1][1][-1]))
-            if not batch:
-                continue
-            zs = stack.solve(batch, boxes)
-            for tk, (G, h), z, y, st, U in zip(owner, batch, zs, stack.duals, stack.statuses,
-                                               stack.bounds):
-                tk.num_lps += 1
-                tk.upper = max(tk.upper, U) if U == U else np.nan
-                if st != "optimal":
-                    tk.status = st
-                if z[-1] > tk.best:
-                    tk.best, tk.z, tk.G, tk.h, tk.y = float(z[-1]), z, G, h, y
-        # 4. exactness: every pair of squares with t <= tau was enumerated
+    tau_max = 0.25 * L
+    tau0 = min(0.5 * float(poly.edge_lengths.min()) * (1 - tolerance.rel), tau_max)
+    T = len(tasks)
+    ctxs, clist, cidx = {}, [], np.empty(T, np.int64)
+    for i, tk in enumerate(tasks):
+        ctx = tk.ctx
+        if ctx is None:
+            axis = tk.key[2]
+            ctx = ctxs.get(axis) or ctxs.setdefault(axis, _Context.of_graph(sg, axis))
+        if not any(c is ctx for c in clist):
+            clist.append(ctx)
+        cidx[i] = next(j for j, c in enumerate(clist) if c is ctx)
+        tk.tau = tau0
+    A = np.array([tk.a for tk in tasks], np.int64)
+    B = np.array([tk.b for tk in tasks], np.int64)
+    S = np.array([tk.s for tk in tasks], float)
+    E = np.array([tk.e for tk in tasks], float)
+    tau = np.full(T, tau0)
+    lb = np.full(T, -np.inf)
+    alt = np.array([bool(tk.pair_rows) for tk in tasks], bool)
+    best = np.full(T, -np.inf)
+    upper = np.full(T, -np.inf)
+    seen = {}                     # task with pair_rows -> codes of the pairs solved
+    pending = np.arange(T)
+    while len(pending):
+        parts = []
+        for c in np.unique(cidx[pending]):
+            ti = pending[cidx[pending] == c]
+            pr, nblk = _round_pairs(clist[c], ti, A, B, S, E, tau, lb)
+            pr["ctx"] = np.full(len(pr["task"]), c)
+            parts.append(pr)
+            for j, nb in zip(ti.tolist(), nblk.tolist()):
+                tasks[j].blocks = nb
+        P = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        npair = np.bincount(P["task"], minlength=T)
+        bmax = np.full(T, -np.inf)
+        np.maximum.at(bmax, P["task"], P["bound"])
+        for j in pending.tolist():
+            tasks[j].rounds += 1
+            tasks[j].num_pairs = int(npair[j])
+        final = ~alt[pending] & ((bmax[pending] < tau[pending] - tol) | (tau[pending] >= tau_max))
+        now = np.zeros(T, bool)
+        now[pending[final | alt[pending]]] = True
+        sel = np.flatnonzero(now[P["task"]])
+        solved = _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol)
+        # exactness: every pair of squares with t <= tau was enumerated
+        unsolved = np.full(T, -np.inf)
+        rest = sel[~solved]
+        np.maximum.at(unsolved, P["task"][rest], P["bound"][rest])
         nxt = []
-        for tk in pending:
-            tk.rounds += 1
-            # with duals the test uses the upper bound of every pair (solved or pruned)
-            top = tk.best if tk.upper != tk.upper else max(tk.best, tk.upper)
-            if top < tk.tau - tol or tk.tau >= tau_max:
-                tk.done = True
+        for j in pending.tolist():
+            if alt[j]:
+                up = upper[j] if upper[j] != upper[j] else max(upper[j], unsolved[j])
+                top = best[j] if up != up else max(best[j], up)
+                if top < tau[j] - tol or tau[j] >= tau_max:
+                    upper[j] = up
+                    continue
+                tau[j] = min(max(2 * tau[j], 1.5 * best[j]), tau_max)
+                lb[j] = best[j]
+            elif now[j]:
+                if upper[j] == upper[j]:
+                    upper[j] = max(upper[j], unsolved[j])
+                continue
             else:
-                tk.tau = min(max(2 * tk.tau, 1.5 * tk.best), tau_max)
-                nxt.append(tk)
-        pending = nxt
-    for tk in tasks:
+                tau[j] = min(max(2 * tau[j], 1.5 * bmax[j]), tau_max)
+                lb[j] = bmax[j] - tol        # the best pair's exact value, less rounding
+            tasks[j].tau = float(tau[j])
+            nxt.append(j)
+        pending = np.array(nxt, np.int64)
+    for j, tk in enumerate(tasks):
+        tk.done = True
+        tk.best = float(best[j])
+        tk.upper = float(upper[j])
         if tk.z is not None:
             tk.polished = _polish(tk.G, tk.h, tk.z, tk.y, active, tol)
     return stack
+
+
+def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
+    """Branch and bound over the pairs ``sel`` of this round: per task the pair of the
+    largest bound first, then in growing batches every pair whose bound exceeds the
+    incumbent by more than ``slack``.  Updates ``best``, ``upper`` and the tasks' best
+    LP; returns which of ``sel`` were solved (or had been, in an earlier round).
+    """
+    task = P["task"][sel]
+    o = np.lexsort((np.arange(len(sel)), -P["bound"][sel], task))
+    sel, task = sel[o], task[o]
+    bound = P["bound"][sel]
+    done = np.zeros(len(sel), bool)
+    code = P["ia"][sel] * (1 << 31) + P["ib"][sel]
+    for j in np.unique(task).tolist():
+        if j in seen:
+            m = np.flatnonzero(task == j)
+            done[m] = np.isin(code[m], np.fromiter(seen[j], np.int64, len(seen[j])))
+    take_n, phase = 1, 0
+    while True:
+        thr = np.where(best == -np.inf, 0.0, np.maximum(best, 0.0) + slack)
+        cand = np.flatnonzero(~done & (bound > thr[task]))
+        if not len(cand):
+            break
+        ct = task[cand]
+        first = np.searchsorted(ct, ct)          # cand is grouped by task
+        take = cand[np.arange(len(cand)) - first < take_n]
+        done[take] = True
+        _solve_batch_of_pairs(stack, tasks, clist, P, sel[take], best, upper)
+        for j, cd in zip(task[take].tolist(), code[take].tolist()):
+            if tasks[j].pair_rows:
+                seen.setdefault(j, set()).add(cd)
+        phase += 1
+        take_n = 1 if phase == 1 else 2 * take_n          # 1, 1, 2, 4, ... pairs per task
+    out = np.zeros(len(sel), bool)
+    out[o] = done
+    return out
+
+
+def _solve_batch_of_pairs(stack, tasks, clist, P, idx, best, upper):
+    """Solve the pairs ``idx`` (once per alternative of their task), update the tasks."""
+    lp_pair, extra = [], []
+    for i, j in zip(idx.tolist(), P["task"][idx].tolist()):
+        alts = tasks[j].pair_rows or (None,)
+        for x in alts:
+            lp_pair.append(i)
+            extra.append(None if x is None else (np.atleast_2d(np.asarray(x[0], float)),
+                                                 np.atleast_1d(np.asarray(x[1], float))))
+    lp_pair = np.array(lp_pair, np.int64)
+    parts, order = [], []
+    for c in np.unique(P["ctx"][lp_pair]):
+        m = np.flatnonzero(P["ctx"][lp_pair] == c)
+        q = lp_pair[m]
+        t = P["task"][q]
+        parts.append(_pair_lps(clist[c]._tab, P["ia"][q], P["ib"][q], P["boxa"][q], P["boxb"][q],
+                               np.array([tasks[k].s for k in t.tolist()]),
+                               np.array([tasks[k].e for k in t.tolist()]),
+                               [extra[k] for k in m.tolist()], clist[c].tol))
+        order.append(m)
+    batch = _concat(parts)
+    order = np.concatenate(order)
+    Z = stack.solve_batch(batch)
+    y, st, U = stack.duals, stack.statuses, stack.bounds
+    lt = P["task"][lp_pair[order]]
+    tv = Z[:, -1]
+    for k, j in enumerate(lt.tolist()):
+        tk = tasks[j]
+        tk.num_lps += 1
+        u = U[k]
+        upper[j] = max(upper[j], u) if (u == u and upper[j] == upper[j]) else np.nan
+        if st[k] != "optimal":
+            tk.status = st[k]
+        if tv[k] > best[j]:
+            best[j] = tv[k]
+            r0, r1 = batch.off[k], batch.off[k + 1]
+            tk.z = Z[k].copy()
+            tk.G, tk.h = batch.G[r0:r1].copy(), batch.h[r0:r1].copy()
+            tk.y = None if y is None else y[r0:r1].copy()
