@@ -125,7 +125,8 @@ class Batch:
 
     def sparse(self):
         """The block-diagonal stack as one CSC matrix (variables of problem k at
-        ``k * nv .. k * nv + nv - 1``)."""
+        ``k * nv .. k * nv + nv - 1``).
+        """
         R, nv = self.G.shape
         k = np.repeat(np.arange(self.size), np.diff(self.off))
         rows = np.repeat(np.arange(R), nv)

@@ -71,7 +71,10 @@ class _Context:
         # X(k) for unwrapped cell boundaries k in -n .. 3n + 1 (index k + n)
         k = np.arange(-n, 3 * n + 2)
         self.Xu = self.cum[k % n] + (k // n) * self.L
-        self._ids = {}          # block key -> row in the block table
+        self._nn = int(node.max(initial=0)) + 1
+        self._ids = {}          # block key -> row in the block table (huge grids)
+        self._known = np.zeros(0, np.int64)      # block codes seen (sorted) and their rows
+        self._known_id = np.zeros(0, np.int64)
         self._tab = None        # the block table (_Blocks)
 
     @classmethod
@@ -106,26 +109,48 @@ class _Context:
         hi = np.searchsorted(self.key, k, side="right")
         return lo, hi - lo
 
+    def _code(self, keys):
+        """One int64 per block key (K, 5) ``(node, i0, i1, j0, j1)``, or None if the
+        codes would not fit.
+        """
+        n = self.n
+        if self._nn * 16 * n ** 4 >= 2 ** 62:
+            return None
+        node, i0, i1, j0, j1 = keys.T
+        return (((node * (4 * n) + i0 + n) * n + i1 - i0) * (2 * n) + j0) * (2 * n) + j1 - j0
+
     def blocks(self, keys):
         """Rows of the block table for block keys (K, 5) ``(node, i0, i1, j0, j1)``;
         new blocks are built (:func:`_block_lines`), -1 for blocks admitting no square.
         """
-        ids = np.empty(len(keys), np.int64)
-        uk, inv = np.unique(keys, axis=0, return_inverse=True)
+        keys = np.asarray(keys, np.int64).reshape(-1, 5)
+        code = self._code(keys)
+        if code is None:                                     # huge grids: tuples
+            uk, inv = np.unique(keys, axis=0, return_inverse=True)
+            tup = list(map(tuple, uk.tolist()))
+            got = np.array([self._ids.get(t, -2) for t in tup], np.int64)
+        else:
+            uc, first, inv = np.unique(code, return_index=True, return_inverse=True)
+            uk = keys[first]
+            pos = np.minimum(np.searchsorted(self._known, uc), len(self._known) - 1)
+            got = np.where(self._known[pos] == uc, self._known_id[pos], -2) \
+                if len(self._known) else np.full(len(uc), -2, np.int64)
         inv = inv.ravel()
-        tup = list(map(tuple, uk.tolist()))
-        got = np.array([self._ids.get(t, -2) for t in tup], np.int64)
         new = np.flatnonzero(got == -2)
         if len(new):
             tab = _block_lines(self, uk[new])
             start = 0 if self._tab is None else self._tab.size
             self._tab = tab if self._tab is None else self._tab.extend(tab)
             nid = np.where(tab.ok, start + np.arange(len(new)), -1)
-            for i, v in zip(new.tolist(), nid.tolist()):
-                self._ids[tup[i]] = v
             got[new] = nid
-        ids[:] = got[inv]
-        return ids
+            if code is None:
+                for i, v in zip(new.tolist(), nid.tolist()):
+                    self._ids[tup[i]] = v
+            else:
+                kc = np.r_[self._known, uc[new]]
+                o = np.argsort(kc, kind="stable")
+                self._known, self._known_id = kc[o], np.r_[self._known_id, nid][o]
+        return got[inv]
 
 
 def _runs(rows, n):
@@ -170,9 +195,18 @@ def _last(pred, k, lo, hi):
         k = k + up - down
 
 
-def _first_rows(ctx, ok):
+def _first_rows(ok):
     """Index of the first element of each group in a sorted group-id array ``ok``."""
     return np.flatnonzero(np.r_[True, ok[1:] != ok[:-1]]) if len(ok) else np.zeros(0, np.int64)
+
+
+def _starts(q, row, first):
+    """Run starts (rows consecutive within a group ``q``) and group starts, as masks."""
+    g = np.zeros(len(q), bool)
+    g[first] = True
+    start = g.copy()
+    start[1:] |= row[1:] != row[:-1] + 1
+    return start, g
 
 
 # ---------------------------------------------------------------- enumeration
@@ -247,26 +281,19 @@ def _row_blocks(ctx, node, c0, w, tau):
     cnt = np.bincount(q, minlength=Q)
     if np.any(cnt >= n):
         raise InternalError(f"a column holds pieces in all {n} rows, the diagonal cell included")
-    first = _first_rows(ctx, q)
-    start = np.zeros(len(q), bool)
-    start[first] = True
-    start[1:] |= (row[1:] != row[:-1] + 1)
+    first = _first_rows(q)
+    start, g = _starts(q, row, first)
+    f = first[np.cumsum(g) - 1]                    # the first element of each one's query
     rid = np.cumsum(start) - 1
     has_last = np.zeros(Q, bool)
     has_last[q[row == n - 1]] = True
-    wrap = has_last[q] & (rid == rid[first][np.searchsorted(first, np.arange(len(q)),
-                                                                side="right") - 1]) \
-        & (row[first][np.searchsorted(first, np.arange(len(q)), side="right") - 1] == 0)
-    row = np.where(wrap, row + n, row)
+    row = np.where(has_last[q] & (row[f] == 0) & (rid == rid[f]), row + n, row)
     o = np.lexsort((row, q))
     q, row, full = q[o], row[o], full[o]
-    start = np.zeros(len(q), bool)
-    start[_first_rows(ctx, q)] = True
-    start[1:] |= (row[1:] != row[:-1] + 1)
+    start, _ = _starts(q, row, _first_rows(q))
     rid = np.cumsum(start) - 1
     rs = np.flatnonzero(start)
-    re = np.r_[rs[1:], len(q)] - 1
-    r0, r1 = row[rs][rid], row[re][rid]            # run bounds per element
+    r1 = row[np.r_[rs[1:], len(q)] - 1][rid]            # last row of each one's run
     N = len(q)
     idx = np.arange(N)
     same_next = np.r_[rid[1:] == rid[:-1], False]
@@ -303,9 +330,10 @@ def _enumerate(ctx, node, s, e, tau, lb):
         return u, np.zeros((0, 5), np.int64), np.zeros((0, 4))
     # one query per (node, fundamental first column, width, radius)
     tu = np.unique(tau, return_inverse=True)[1].ravel()
-    qkey = np.stack([node[u], i0 % n, i1 - i0, tu[u]], axis=1)
-    uq, qinv = np.unique(qkey, axis=0, return_inverse=True)
+    qcode = ((tu[u] * (np.int64(node.max(initial=0)) + 1) + node[u]) * n + i0 % n) * n + i1 - i0
+    _, qf, qinv = np.unique(qcode, return_index=True, return_inverse=True)
     qinv = qinv.ravel()
+    uq = np.stack([node[u][qf], (i0 % n)[qf], (i1 - i0)[qf]], axis=1)
     taus = np.zeros(len(uq))
     taus[qinv] = tau[u]
     bq, bj0, bj1 = _row_blocks(ctx, uq[:, 0], uq[:, 1], uq[:, 2], taus)
@@ -336,8 +364,9 @@ class _Blocks:
     padded with vacuous lines.
     """
 
-    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec):
+    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad):
         self.ok, self.lx, self.rx, self.ly, self.ry = ok, lx, rx, ly, ry
+        self.pad = pad
         self.moff, self.mg, self.mh = moff, mg, mh
         self.inc, self.dec = inc, dec          # (K, W, 2) arrays of (alpha, beta)
         self.size = len(lx)
@@ -347,14 +376,13 @@ class _Blocks:
         def cat_lines(A, B, pad):
             w = max(A.shape[1], B.shape[1])
             return np.concatenate([_pad_lines(A, w, pad), _pad_lines(B, w, pad)])
-        L = self.inc[..., 0].max(initial=0.0)
         return _Blocks(np.r_[self.ok, other.ok], np.r_[self.lx, other.lx],
                        np.r_[self.rx, other.rx], np.r_[self.ly, other.ly],
                        np.r_[self.ry, other.ry],
                        np.r_[self.moff[:-1], other.moff + self.moff[-1]],
                        np.concatenate([self.mg, other.mg]), np.r_[self.mh, other.mh],
-                       cat_lines(self.inc, other.inc, (L, 1.0)),
-                       cat_lines(self.dec, other.dec, (L, -1.0)))
+                       cat_lines(self.inc, other.inc, (self.pad, 1.0)),
+                       cat_lines(self.dec, other.dec, (self.pad, -1.0)), self.pad)
 
 
 def _pad_lines(A, w, pad):
@@ -491,20 +519,40 @@ def _block_lines(ctx, keys):
     # the two x bounds: t <= x - lx, t <= rx - x
     alpha = np.concatenate([alpha, -lx[:, None], rx[:, None]], axis=1)
     beta = np.concatenate([beta, np.ones((nb, 1)), -np.ones((nb, 1))], axis=1)
-    vac = alpha >= 0.5 * _BIG * ctx.L
-    inc, dec = _split_lines(alpha, beta, vac, ctx.L)
-    return _Blocks(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec)
+    # only the lines on the lower envelope over [lx, rx] matter (outside, the two x
+    # bounds, always kept, make t negative)
+    keep = _envelope(alpha, beta, lx, rx) & (alpha < 0.5 * _BIG * ctx.L)
+    keep[:, -2:] = True
+    pad = _BIG * ctx.L
+    inc, dec = _split_lines(alpha, beta, keep, pad)
+    return _Blocks(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
 
 
-def _split_lines(alpha, beta, vac, L):
-    """Lines (K, m) as padded tables of rising (beta >= 0) and falling ones, without the
-    vacuous ones."""
+def _envelope(alpha, beta, lo, hi):
+    """Which lines ``t <= alpha + beta x`` (K, m) are the lowest somewhere on
+    ``[lo, hi]`` (K,) (of equal lines, the first).
+    """
+    ak, bk = alpha[:, :, None], beta[:, :, None]
+    d = bk - beta[:, None, :]
+    num = alpha[:, None, :] - ak
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = num / d
+    right = np.where(d > 0, x, np.inf).min(axis=2)          # line k is below l left of x
+    left = np.where(d < 0, x, -np.inf).max(axis=2)
+    m = alpha.shape[1]
+    below = (d == 0) & ((num < 0) | ((num == 0) & (np.arange(m)[None, None, :]
+                                                   < np.arange(m)[None, :, None])))
+    return (np.maximum(left, lo[:, None]) <= np.minimum(right, hi[:, None])) & ~below.any(axis=2)
+
+
+def _split_lines(alpha, beta, keep, pad):
+    """Lines ``keep`` of (K, m) as padded tables of rising (beta >= 0) and falling ones."""
     out = []
-    for sel, pad in (((beta >= 0) & ~vac, 1.0), ((beta < 0) & ~vac, -1.0)):
+    for sel, slope in ((keep & (beta >= 0), 1.0), (keep & (beta < 0), -1.0)):
         cnt = sel.sum(axis=1)
         w = max(int(cnt.max(initial=1)), 1)
         T = np.empty((len(alpha), w, 2))
-        T[..., 0], T[..., 1] = _BIG * L, pad
+        T[..., 0], T[..., 1] = pad, slope
         r, c = np.nonzero(sel)
         slot = np.arange(len(r)) - np.searchsorted(r, r)
         T[r, slot, 0], T[r, slot, 1] = alpha[r, c], beta[r, c]
@@ -512,11 +560,12 @@ def _split_lines(alpha, beta, vac, L):
     return out
 
 
-def _pair_bounds(tab, ia, ib, s, e, chunk=20000):
+def _pair_bounds(tab, ia, ib, s, e):
     """The exact value of each pair LP (blocks ``ia``, ``ib`` of table ``tab``, arc
     [s, e]) from the lines of both blocks: max over x in [s, e] of their lower envelope.
     """
     out = np.empty(len(ia))
+    chunk = max(1, 2_000_000 // (4 * tab.inc.shape[1] * tab.dec.shape[1]))
     for st in range(0, len(ia), chunk):
         sl = slice(st, st + chunk)
         inc = np.concatenate([tab.inc[ia[sl]], tab.inc[ib[sl]]], axis=1)
@@ -629,27 +678,44 @@ def _floor(G, h, z0):
     return float(lim.min()) if len(lim) else 0.0
 
 
-def _polish(G, h, z, y, active, feas):
-    """The solved LP's point moved onto its active rows, or None.
+def _polish(batch, Z, y, active, feas):
+    """The solved LPs' points moved onto their active rows: (K, nv), NaN rows where not.
 
     A row is active when its slack is at most ``active`` times its dual
     (``active = Tolerance.active_rel * L``): at an interior-point solution slack and
     dual are complementary, at a simplex vertex the basis rows have zero slack.
-    Without duals, rows with slack at most ``active`` count.  The point moves by the
-    least-squares (minimum-norm) correction that makes those rows equalities: the
-    exact vertex when they determine one, else the nearest point of their face.  The
-    result must satisfy every row within ``feas``; whether it is kept is decided by
-    the exact size of its squares (:func:`~icr_regrasp.margins.result.certify`).
+    Without duals (``y`` None), rows with slack at most ``active`` count.  The point
+    moves by the least-squares (minimum-norm) correction that makes those rows
+    equalities: the exact vertex when they determine one, else the nearest point of
+    their face.  The result must satisfy every row within ``feas``; whether it is kept
+    is decided by the exact size of its squares
+    (:func:`~icr_regrasp.margins.result.certify`).  Vectorised over the LPs of a
+    :class:`~.backends.Batch` (solutions ``Z``, flat duals ``y``).
     """
-    slack = h - G @ z
+    G, h, off = batch.G, batch.h, batch.off
+    K, nv = Z.shape
+    lp = np.repeat(np.arange(K), np.diff(off))
+    slack = h - np.einsum("rv,rv->r", G, Z[lp])
     act = slack <= (active if y is None else active * np.maximum(y, 0.0))
-    if not act.any():
-        return None
-    A = G[act]
-    zz = z + np.linalg.lstsq(A, h[act] - A @ z, rcond=None)[0]
-    if not np.all(np.isfinite(zz)) or np.max(G @ zz - h) > feas:
-        return None
-    return zz
+    m = np.bincount(lp[act], minlength=K)
+    out = np.full(Z.shape, np.nan)
+    eps = np.finfo(float).eps
+    for mm in np.unique(m[m > 0]).tolist():
+        ks = np.flatnonzero(m == mm)
+        rows = np.flatnonzero(act & (m[lp] == mm))          # grouped by LP, in order
+        A = G[rows].reshape(len(ks), mm, nv)
+        r = h[rows].reshape(len(ks), mm) - np.einsum("kmv,kv->km", A, Z[ks])
+        # minimum-norm least squares, singular values below eps * max(m, nv) * s_max cut
+        # (as numpy.linalg.lstsq)
+        U, sv, Vt = np.linalg.svd(A, full_matrices=False)
+        cut = eps * max(mm, nv) * sv[:, :1]
+        inv = np.where(sv > cut, 1.0 / np.where(sv > cut, sv, 1.0), 0.0)
+        out[ks] = Z[ks] + np.einsum("kiv,ki->kv", Vt, inv * np.einsum("kmi,km->ki", U, r))
+    viol = np.full(K, -np.inf)
+    good = np.isfinite(out).all(axis=1)
+    np.maximum.at(viol, lp, np.einsum("rv,rv->r", G, np.where(good[lp, None], out[lp], 0.0)) - h)
+    out[~good | (viol > feas)] = np.nan
+    return out
 
 
 class Task:
@@ -792,9 +858,23 @@ def solve_tasks(sg, tasks, solver, opts):
         tk.done = True
         tk.best = float(best[j])
         tk.upper = float(upper[j])
-        if tk.z is not None:
-            tk.polished = _polish(tk.G, tk.h, tk.z, tk.y, active, tol)
+    _polish_tasks([tk for tk in tasks if tk.z is not None], active, tol)
     return stack
+
+
+def _polish_tasks(tasks, active, tol):
+    """Set ``tk.polished`` of every task from its best LP (:func:`_polish`, batched by
+    whether the solver gave duals).
+    """
+    for with_y in (True, False):
+        group = [tk for tk in tasks if (tk.y is not None) == with_y]
+        if not group:
+            continue
+        batch = Batch.from_list([(tk.G, tk.h) for tk in group])
+        y = np.concatenate([tk.y for tk in group]) if with_y else None
+        out = _polish(batch, np.stack([tk.z for tk in group]), y, active, tol)
+        for tk, zz in zip(group, [None] * len(group) if out is None else out):
+            tk.polished = None if zz is None or not np.isfinite(zz).all() else zz
 
 
 def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
