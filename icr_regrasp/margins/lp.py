@@ -669,15 +669,6 @@ def _concat(batches):
                  np.concatenate([b.lo for b in batches]), np.concatenate([b.hi for b in batches]))
 
 
-def _floor(G, h, z0):
-    """A value of t feasible at (x, y...) = z0 for rows G z <= h (every t coefficient >= 0)."""
-    gt = G[:, -1]
-    rest = h - G[:, :-1] @ z0
-    pos = gt > 0
-    lim = rest[pos] / gt[pos]
-    return float(lim.min()) if len(lim) else 0.0
-
-
 def _polish(batch, Z, y, active, feas):
     """The solved LPs' points moved onto their active rows: (K, nv), NaN rows where not.
 
