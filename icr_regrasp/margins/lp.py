@@ -508,23 +508,37 @@ def _block_lines(ctx, keys):
         bb = bb[o]
         slot = np.arange(len(bb)) - np.searchsorted(bb, bb) + 1
         M[bb, slot] = np.stack([mh[sel][o], mg[sel, 0][o], bm[sel][o]], axis=1)
-    # crossings of rising p and falling q: weights wp = -b_q / (b_p - b_q), wq = b_p / (...)
-    bp, bq = P[:, :, None, 2], N[:, None, :, 2]
-    den = bp - bq
-    w1, w2 = -bq / den, bp / den
-    alpha = w1 * P[:, :, None, 0] + w2 * N[:, None, :, 0]
-    beta = -(w1 * P[:, :, None, 1] + w2 * N[:, None, :, 1])
-    alpha = alpha.reshape(nb, -1)
-    beta = beta.reshape(nb, -1)
-    # the two x bounds: t <= x - lx, t <= rx - x
-    alpha = np.concatenate([alpha, -lx[:, None], rx[:, None]], axis=1)
-    beta = np.concatenate([beta, np.ones((nb, 1)), -np.ones((nb, 1))], axis=1)
-    # only the lines on the lower envelope over [lx, rx] matter (outside, the two x
-    # bounds, always kept, make t negative)
-    keep = _envelope(alpha, beta, lx, rx) & (alpha < 0.5 * _BIG * ctx.L)
-    keep[:, -2:] = True
+    # crossings of rising p and falling q, per group of blocks with as many lines (so no
+    # block is padded to the largest); only the lines on the lower envelope over
+    # [lx, rx] are kept (outside, the two x bounds, always kept, make t negative)
     pad = _BIG * ctx.L
-    inc, dec = _split_lines(alpha, beta, keep, pad)
+    kb, ka, kbeta = [], [], []
+    grp = npos * (int(nneg.max(initial=1)) + 1) + nneg
+    for g in np.unique(grp).tolist():
+        ids = np.flatnonzero(grp == g)
+        p_, q_ = int(npos[ids[0]]), int(nneg[ids[0]])
+        W = p_ * q_ + 2
+        step = max(1, 1_000_000 // (W * W))
+        for st in range(0, len(ids), step):
+            bl = ids[st:st + step]
+            Pb, Nb = P[bl, :p_], N[bl, :q_]
+            bp, bq = Pb[:, :, None, 2], Nb[:, None, :, 2]
+            den = bp - bq
+            w1, w2 = -bq / den, bp / den          # weights of the rising and the falling row
+            alpha = (w1 * Pb[:, :, None, 0] + w2 * Nb[:, None, :, 0]).reshape(len(bl), -1)
+            beta = (-(w1 * Pb[:, :, None, 1] + w2 * Nb[:, None, :, 1])).reshape(len(bl), -1)
+            # the two x bounds: t <= x - lx, t <= rx - x
+            alpha = np.concatenate([alpha, -lx[bl, None], rx[bl, None]], axis=1)
+            beta = np.concatenate([beta, np.ones((len(bl), 1)), -np.ones((len(bl), 1))], axis=1)
+            keep = _envelope(alpha, beta, lx[bl], rx[bl])
+            keep[:, -2:] = True
+            r, c = np.nonzero(keep)
+            kb.append(bl[r])
+            ka.append(alpha[r, c])
+            kbeta.append(beta[r, c])
+    kb, ka, kbeta = (np.concatenate(x) for x in (kb, ka, kbeta))
+    o = np.argsort(kb, kind="stable")
+    inc, dec = _split_lines(nb, kb[o], ka[o], kbeta[o], pad)
     return _Blocks(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
 
 
@@ -545,17 +559,18 @@ def _envelope(alpha, beta, lo, hi):
     return (np.maximum(left, lo[:, None]) <= np.minimum(right, hi[:, None])) & ~below.any(axis=2)
 
 
-def _split_lines(alpha, beta, keep, pad):
-    """Lines ``keep`` of (K, m) as padded tables of rising (beta >= 0) and falling ones."""
+def _split_lines(nb, blk, alpha, beta, pad):
+    """Lines ``t <= alpha + beta x`` of blocks ``blk`` (sorted) as padded (nb, w, 2)
+    tables of the rising (beta >= 0) and the falling ones; padding is vacuous.
+    """
     out = []
-    for sel, slope in ((keep & (beta >= 0), 1.0), (keep & (beta < 0), -1.0)):
-        cnt = sel.sum(axis=1)
-        w = max(int(cnt.max(initial=1)), 1)
-        T = np.empty((len(alpha), w, 2))
-        T[..., 0], T[..., 1] = pad, slope
-        r, c = np.nonzero(sel)
+    for sel, slope in ((beta >= 0, 1.0), (beta < 0, -1.0)):
+        r = blk[sel]
         slot = np.arange(len(r)) - np.searchsorted(r, r)
-        T[r, slot, 0], T[r, slot, 1] = alpha[r, c], beta[r, c]
+        w = max(int(slot.max(initial=0)) + 1, 1)
+        T = np.empty((nb, w, 2))
+        T[..., 0], T[..., 1] = pad, slope
+        T[r, slot, 0], T[r, slot, 1] = alpha[sel], beta[sel]
         out.append(T)
     return out
 
