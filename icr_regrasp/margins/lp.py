@@ -364,12 +364,16 @@ class _Blocks:
     padded with vacuous lines.
     """
 
-    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad):
+    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad, top=None):
         self.ok, self.lx, self.rx, self.ly, self.ry = ok, lx, rx, ly, ry
         self.pad = pad
         self.moff, self.mg, self.mh = moff, mg, mh
         self.inc, self.dec = inc, dec          # (K, W, 2) arrays of (alpha, beta)
         self.size = len(lx)
+        # the block's own lowest crossing: its value without the arc
+        self.top = top if top is not None else np.concatenate(
+            [_crossings(inc[k:k + 100000], dec[k:k + 100000])
+             for k in range(0, max(self.size, 1), 100000)])
 
     def extend(self, other):
         """The table followed by ``other`` (rows of ``other`` renumbered after these)."""
@@ -382,7 +386,8 @@ class _Blocks:
                        np.r_[self.moff[:-1], other.moff + self.moff[-1]],
                        np.concatenate([self.mg, other.mg]), np.r_[self.mh, other.mh],
                        cat_lines(self.inc, other.inc, (self.pad, 1.0)),
-                       cat_lines(self.dec, other.dec, (self.pad, -1.0)), self.pad)
+                       cat_lines(self.dec, other.dec, (self.pad, -1.0)), self.pad,
+                       np.r_[self.top, other.top])
 
 
 def _pad_lines(A, w, pad):
@@ -575,23 +580,30 @@ def _split_lines(nb, blk, alpha, beta, pad):
     return out
 
 
+def _crossings(inc, dec):
+    """The lowest crossing of a rising line of ``inc`` (K, m, 2) and a falling one of
+    ``dec`` (K, m', 2): (K,).
+    """
+    ak, bk = inc[:, :, None, 0], inc[:, :, None, 1]
+    al, bl = dec[:, None, :, 0], dec[:, None, :, 1]
+    return ((bk * al - bl * ak) / (bk - bl)).min(axis=(1, 2))
+
+
 def _pair_bounds(tab, ia, ib, s, e):
     """The exact value of each pair LP (blocks ``ia``, ``ib`` of table ``tab``, arc
-    [s, e]) from the lines of both blocks: max over x in [s, e] of their lower envelope.
+    [s, e]) from the lines of both blocks: max over x in [s, e] of their lower envelope
+    (the crossings within one block are the block's own, :attr:`_Blocks.top`).
     """
-    out = np.empty(len(ia))
-    chunk = max(1, 2_000_000 // (4 * tab.inc.shape[1] * tab.dec.shape[1]))
+    out = np.minimum(tab.top[ia], tab.top[ib])
+    chunk = max(1, 1_000_000 // (tab.inc.shape[1] * tab.dec.shape[1]))
     for st in range(0, len(ia), chunk):
         sl = slice(st, st + chunk)
-        inc = np.concatenate([tab.inc[ia[sl]], tab.inc[ib[sl]]], axis=1)
-        dec = np.concatenate([tab.dec[ia[sl]], tab.dec[ib[sl]]], axis=1)
-        ak, bk = inc[:, :, None, 0], inc[:, :, None, 1]
-        al, bl = dec[:, None, :, 0], dec[:, None, :, 1]
-        cross = (bk * al - bl * ak) / (bk - bl)
-        v = cross.min(axis=(1, 2))
-        v = np.minimum(v, (inc[:, :, 0] + inc[:, :, 1] * e[sl, None]).min(axis=1))
-        v = np.minimum(v, (dec[:, :, 0] + dec[:, :, 1] * s[sl, None]).min(axis=1))
-        out[sl] = v
+        ia_, ib_ = ia[sl], ib[sl]
+        v = np.minimum(_crossings(tab.inc[ia_], tab.dec[ib_]), _crossings(tab.inc[ib_], tab.dec[ia_]))
+        for T, x in ((tab.inc, e[sl, None]), (tab.dec, s[sl, None])):
+            v = np.minimum(v, np.minimum((T[ia_, :, 0] + T[ia_, :, 1] * x).min(axis=1),
+                                         (T[ib_, :, 0] + T[ib_, :, 1] * x).min(axis=1)))
+        out[sl] = np.minimum(out[sl], v)
     return out
 
 
