@@ -1,14 +1,16 @@
 """LP solver back-ends: many small LPs stacked into one solve, through cvxpy or scipy.
 
-Every stacked LP is ``max t_k s.t. G_k z_k <= h_k``; a back-end takes a list of
-``(G_k, h_k)`` and returns the solutions ``z_k`` (and, where the solver gives them,
-the duals ``y_k >= 0`` of the rows and each LP's status).  :func:`make_stack` picks the
-back-end for a solver name, cvxpy-style: ``"CLARABEL"`` (the default, its matrices
-assembled here and handed to Clarabel directly), any other installed cvxpy LP solver
-through cvxpy, or ``"LINPROG"`` for :func:`scipy.optimize.linprog` (HiGHS) without
-cvxpy.  Solver statuses map to cvxpy's names
-(:data:`STATUS`): ``"optimal"``, ``"optimal_inaccurate"``; anything else on
-these feasible, bounded problems is a :class:`~icr_regrasp.errors.SolverError`.
+Every stacked LP is ``max t_k s.t. G_k z_k <= h_k``; a back-end takes a :class:`Batch`
+(the rows of all problems as flat arrays, or a list of ``(G_k, h_k)`` through
+:meth:`Stack.solve`) and returns the solutions ``z_k`` (and, where the solver gives
+them, the duals ``y_k >= 0`` of the rows and each LP's status).  The block-diagonal
+matrix of a batch is built once per solver call (:meth:`Batch.sparse`).
+:func:`make_stack` picks the back-end for a solver name, cvxpy-style: ``"CLARABEL"``
+(the default, its matrices handed to Clarabel directly), any other installed cvxpy LP
+solver through cvxpy, or ``"LINPROG"`` for :func:`scipy.optimize.linprog` (HiGHS)
+without cvxpy.  Solver statuses map to cvxpy's names: ``"optimal"``,
+``"optimal_inaccurate"``; anything else on these feasible, bounded problems is a
+:class:`~icr_regrasp.errors.SolverError`.
 """
 
 from __future__ import annotations
