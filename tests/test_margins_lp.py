@@ -172,6 +172,17 @@ def test_hook_pair_rows(star40, solver):
     assert np.allclose(_solve(star40, both, solver), ref, atol=1e-11 * L, rtol=0)
 
 
+def test_arc_shifted_by_the_perimeter(star40):
+    L = star40.perimeter
+    base = _tasks(star40)[:6]
+    ref = _solve(star40, base)
+    moved = [lp.Task(t.key, t.a, t.b, t.s + L, t.e + L) for t in base]
+    assert np.allclose(_solve(star40, moved), ref, atol=1e-11 * L, rtol=0)
+    for t, m in zip(base, moved):
+        assert m.z[0] == pytest.approx(t.z[0] + L, abs=1e-9 * L)
+        assert t.s + L - 1e-9 * L <= m.z[0] <= t.e + L + 1e-9 * L
+
+
 def test_no_pieces_is_infeasible(star40):
     # a context without pieces: no block, no LP, status stays, value -inf
     gs = star40.grasps

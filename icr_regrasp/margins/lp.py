@@ -228,9 +228,8 @@ def _column_ranges(ctx, s, e, tau):
     # i0 < e - tol: up to the last k <= ke with X(k) < e - tol
     last = _last(lambda k: X(k) < e - tol, np.searchsorted(Xu, e - tol) - 1 - n, a0, ke)
     cnt = np.where(X(last) < e - tol, last - a0 + 1, 0)
-    u, d = _expand(cnt)
-    i0 = a0[u] + d
-    uu = np.repeat(u, 1)
+    uu, d = _expand(cnt)
+    i0 = a0[uu] + d
     # i1 from i0: X(i1) - X(i0 + 1) <= 2 tau (i1 = i0, i0 + 1 always), i1 - i0 < n
     t2 = two[uu]
     hi = i0 + n - 1
@@ -781,7 +780,7 @@ def _round_pairs(ctx, tasks_idx, A, B, S, E, tau, lb):
     bound = _pair_bounds(ctx._tab, ids[ia], ids[ib], S[task], E[task]) if len(ia) else \
         np.zeros(0)
     return {"task": task, "ia": ids[ia], "ib": ids[ib], "boxa": box[ia], "boxb": box[ib],
-            "bound": bound}, nblk
+            "bound": bound, "s": S[task], "e": E[task]}, nblk
 
 
 def solve_tasks(sg, tasks, solver, opts):
@@ -820,6 +819,9 @@ def solve_tasks(sg, tasks, solver, opts):
     B = np.array([tk.b for tk in tasks], np.int64)
     S = np.array([tk.s for tk in tasks], float)
     E = np.array([tk.e for tk in tasks], float)
+    # arcs start in [0, L) (periodic: the same squares, c shifted by a multiple of L)
+    shift = np.floor(S / L) * L
+    S, E = S - shift, E - shift
     tau = np.full(T, tau0)
     lb = np.full(T, -np.inf)
     alt = np.array([bool(tk.pair_rows) for tk in tasks], bool)
@@ -877,6 +879,14 @@ def solve_tasks(sg, tasks, solver, opts):
         tk.best = float(best[j])
         tk.upper = float(upper[j])
     _polish_tasks([tk for tk in tasks if tk.z is not None], active, tol)
+    for j in np.flatnonzero(shift).tolist():       # back to the task's own arc
+        tk = tasks[j]
+        if tk.z is not None:
+            d = shift[j]
+            tk.z[0] += d
+            tk.h = tk.h + tk.G[:, 0] * d
+            if tk.polished is not None:
+                tk.polished[0] += d
     return stack
 
 
@@ -946,10 +956,8 @@ def _solve_batch_of_pairs(stack, tasks, clist, P, idx, best, upper):
     for c in np.unique(P["ctx"][lp_pair]):
         m = np.flatnonzero(P["ctx"][lp_pair] == c)
         q = lp_pair[m]
-        t = P["task"][q]
         parts.append(_pair_lps(clist[c]._tab, P["ia"][q], P["ib"][q], P["boxa"][q], P["boxb"][q],
-                               np.array([tasks[k].s for k in t.tolist()]),
-                               np.array([tasks[k].e for k in t.tolist()]),
+                               P["s"][q], P["e"][q],
                                [extra[k] for k in m.tolist()], clist[c].tol))
         order.append(m)
     batch = _concat(parts)
