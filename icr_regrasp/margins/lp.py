@@ -41,7 +41,6 @@ class _Context:
         self.cum = poly.cumulative
         self._cum = self.cum.tolist()
         self.tol = tolerance.length(self.L)
-        self.slack = tolerance.solver_rel * self.L
         swap = axis == "w"
         cells = np.asarray(cells)
         cells = cells[:, ::-1] if swap else cells
