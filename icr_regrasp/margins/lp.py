@@ -965,16 +965,24 @@ def _solve_batch_of_pairs(stack, tasks, clist, P, idx, best, upper):
     y, st, U = stack.duals, stack.statuses, stack.bounds
     lt = P["task"][lp_pair[order]]
     tv = Z[:, -1]
-    for k, j in enumerate(lt.tolist()):
+    cnt = np.bincount(lt, minlength=len(tasks))
+    nan = np.zeros(len(tasks), bool)
+    nan[lt[np.isnan(U)]] = True
+    np.maximum.at(upper, lt, np.where(np.isnan(U), -np.inf, U))
+    upper[nan] = np.nan
+    flagged = {int(j): s_ for j, s_ in zip(lt.tolist(), st.tolist()) if s_ != "optimal"}
+    # per task the first LP of the largest t (as solved in order), if it beats the incumbent
+    o = np.lexsort((np.arange(len(lt)), -tv, lt))
+    win = o[np.r_[True, lt[o][1:] != lt[o][:-1]]]
+    for k in win[tv[win] > best[lt[win]]].tolist():
+        j = int(lt[k])
         tk = tasks[j]
-        tk.num_lps += 1
-        u = U[k]
-        upper[j] = max(upper[j], u) if (u == u and upper[j] == upper[j]) else np.nan
-        if st[k] != "optimal":
-            tk.status = st[k]
-        if tv[k] > best[j]:
-            best[j] = tv[k]
-            r0, r1 = batch.off[k], batch.off[k + 1]
-            tk.z = Z[k].copy()
-            tk.G, tk.h = batch.G[r0:r1].copy(), batch.h[r0:r1].copy()
-            tk.y = None if y is None else y[r0:r1].copy()
+        best[j] = tv[k]
+        r0, r1 = batch.off[k], batch.off[k + 1]
+        tk.z = Z[k].copy()
+        tk.G, tk.h = batch.G[r0:r1].copy(), batch.h[r0:r1].copy()
+        tk.y = None if y is None else y[r0:r1].copy()
+    for j in np.flatnonzero(cnt).tolist():
+        tasks[j].num_lps += int(cnt[j])
+    for j, s_ in flagged.items():
+        tasks[j].status = s_
