@@ -46,6 +46,9 @@ def add_parser(subparsers):
                    help=f"shape file (JSON, CSV, WKT, SVG) or builtin:NAME (default {DEFAULT_SHAPE})")
     p.add_argument("--half-angle", type=number, default=DEFAULT_HALF_ANGLE, metavar="DEG",
                    help=f"friction-cone half-angle in degrees (default {DEFAULT_HALF_ANGLE:g})")
+    p.add_argument("--hand", metavar="HAND.json",
+                   help="open the page with this hand (icr-regrasp-hand/1): reachable arcs, "
+                        "finger links, plans for its fingers")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=_port, default=None, metavar="N",
@@ -62,7 +65,7 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     """Run ``icr-regrasp explore`` with parsed ``args``; returns the exit code."""
-    explorer = Explorer(args.shape, args.half_angle, max_edges=args.max_edges,
+    explorer = Explorer(args.shape, args.half_angle, hand=args.hand, max_edges=args.max_edges,
                         max_upload_bytes=args.max_upload)
     explorer.graph({"half_angle_deg": args.half_angle})      # fail now on a bad shape or angle
     local = args.host in LOCAL_HOSTS
@@ -82,8 +85,9 @@ def run(args) -> int:
     allowed = (["127.0.0.1", "localhost", "[::1]", "::1"] if local else None)
     app = create_app(explorer, allowed_hosts=allowed)
     logging.basicConfig(level=logging.INFO, format="icr-regrasp explore: %(message)s")
-    print(f"icr-regrasp explore: serving {args.shape} at {args.half_angle:g} deg on {url}  "
-          "(Ctrl-C stops)", flush=True)
+    with_hand = f" with the hand {args.hand}" if args.hand else ""
+    print(f"icr-regrasp explore: serving {args.shape} at {args.half_angle:g} deg{with_hand} on "
+          f"{url}  (Ctrl-C stops)", flush=True)
 
     def opened():
         if not args.no_browser:
