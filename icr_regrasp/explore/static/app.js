@@ -12,6 +12,10 @@ class App {
     this.grasp = null;          // {u, w, answer}
     this.pendingFirst = null;   // first click of a two-click grasp
     this.start = null; this.goal = null;
+    this.startPair = null; this.goalPair = null;   // with a hand: the fingers of start and goal
+    this.hand = null; this.handId = null;          // the graph's hand (its answer) and its id
+    this.pair = [1, 2];                            // with a hand: the pair shown in grasp space
+    this.hands = new Map();                        // hand_id -> name, for the hand menu
     this.plan = null; this.pos = 0; this.tau = 1; this.playing = null;
     this.hover = null; this.drawing = null;
     this.graspSeq = 0;
@@ -37,47 +41,128 @@ class App {
       sel.appendChild(new Option("(loaded shape)", ""));
       for (const b of this.info.builtins) sel.appendChild(new Option(b, b));
       this.angle = this.info.default.half_angle_deg;
+      if (this.info.hand) this.hands.set(this.info.hand.hand_id, this.info.hand.name);
+      this.handId = this.info.default.hand_id || null;
+      this.fillHands();
       $("angle").value = this.angle; $("angle-value").textContent = `${this.angle}°`;
       await this.load({ shape_id: this.info.default.shape_id });
       document.body.dataset.ready = "1";
     } catch (e) { this.fail(e); document.body.dataset.ready = "error"; }
   }
 
+  // the request's hand: an upload in spec.hand, else the current one (null: none)
+  withHand(spec) {
+    return "hand" in spec || "hand_id" in spec ? spec : Object.assign({ hand_id: this.handId }, spec);
+  }
+
+  handBody() { return { hand_id: this.handId }; }
+
+  fillHands() {
+    const sel = $("hand-select");
+    sel.textContent = "";
+    sel.appendChild(new Option("no hand", ""));
+    for (const [id, name] of this.hands) sel.appendChild(new Option(name, id));
+    sel.value = this.handId || "";
+  }
+
   async load(spec, keepGrasps = false) {
-    const body = Object.assign({ half_angle_deg: this.angle }, spec);
+    const body = Object.assign({ half_angle_deg: this.angle }, this.withHand(spec));
     const data = await call("graph", body);
+    const idOf = (x) => (x && x.hand ? x.hand.hand_id : null);
+    const handChanged = idOf(this.data) !== idOf(data);     // grasps name fingers of one hand
     this.data = data; this.shapeId = data.shape_id;
     this.angle = data.half_angle_deg;
+    this.hand = data.hand;
+    if (data.hand) {
+      this.handId = data.hand.hand_id;
+      this.hands.set(data.hand.hand_id, data.hand.name);
+    } else this.handId = null;
+    this.fillHands();
     this.shape = makeShape(data.polygon, this.angle);
+    this.shape.extra = data.hand ? data.hand.fingers.filter((f) => f.base).map((f) => f.base) : [];
     const sel = $("builtin");
     sel.value = this.info.builtins.includes(data.polygon.name) ? data.polygon.name : "";
-    this.object.setData(this.shape); this.space.setData(data); this.graph.setData(data);
-    this.object.renderHand(data.hand); this.space.renderHand(data.hand);
+    if (handChanged) keepGrasps = false;
+    if (!data.hand) this.pair = [1, 2];
+    this.object.setData(this.shape); this.space.setData(data, this.pair); this.graph.setData(data);
+    this.object.renderHand(data.hand);
+    this.showHand();
     const s = data.summary;
     $("summary").textContent = `${data.polygon.name}: ${s.n} edges, perimeter L = ${fmt(data.polygon.perimeter, 6)}, ` +
       `half-angle ${data.half_angle_deg}° · ${s.num_pieces} pieces, ${s.num_nodes} nodes, ${s.num_edges} switching edges, ` +
       `${s.num_components} component(s) · built in ${(1e3 * (s.time_nodes + s.time_edges)).toFixed(1)} ms`;
     this.clearPlan();
-    if (!keepGrasps) { this.grasp = null; this.start = null; this.goal = null; this.pendingFirst = null; }
+    if (!keepGrasps) {
+      this.grasp = null; this.start = null; this.goal = null; this.pendingFirst = null;
+      this.startPair = null; this.goalPair = null;
+    }
     this.showEndpoints();
-    if (this.grasp) await this.setGrasp(this.grasp.u, this.grasp.w);
+    if (this.grasp) await this.setGrasp(this.grasp.u, this.grasp.w, false, this.grasp.fingers);
     else this.refresh();
   }
 
   async loadGuarded(spec, keep = false, okText = null) {
-    try { await this.load(spec, keep); this.say(okText || ""); } catch (e) { this.fail(e); }
+    try { await this.load(spec, keep); this.say(okText || ""); } catch (e) {
+      // a new shape that the current hand does not fit: show the shape without the hand
+      if (this.handId && spec.shape && !("hand" in spec) && !("hand_id" in spec) && e.status === 422) {
+        const name = this.hands.get(this.handId);
+        try {
+          await this.load(Object.assign({ hand_id: null }, spec), keep);
+          this.say(`the hand ${name} does not fit this shape (${e.message}); showing it without a hand`, true);
+          return;
+        } catch (e2) { this.fail(e2); return; }
+      }
+      this.fail(e);
+    }
+  }
+
+  // the hand panel: legend and pair buttons
+  showHand() {
+    const h = this.hand, leg = $("hand-legend"), pairs = $("pair-tools");
+    pairs.hidden = !h;
+    document.body.classList.toggle("with-hand", !!h);
+    for (const b of pairs.querySelectorAll("button")) {
+      b.classList.toggle("on", b.dataset.pair === `${this.pair[0]}${this.pair[1]}`);
+    }
+    if (!h) { leg.textContent = ""; leg.hidden = true; return; }
+    leg.hidden = false;
+    const sw = (f) => `<span class="swatch f${f}"></span>`;
+    leg.innerHTML = `hand <b>${esc(h.name || h.kind)}</b> (${h.kind}) · reachable arcs: ` +
+      h.fingers.map((f) => `${sw(f.finger)}finger ${f.finger} ${Math.round(100 * f.fraction)} %` +
+                           (f.everywhere ? " (everywhere)" : "")).join(" ") +
+      ` · separation d = ${fmt(h.min_separation)}` +
+      (h.kind === "planar" ? " · squares: bases; lines: links in the inverse-kinematics pose" : "");
+  }
+
+  setPair(pair) {
+    if (!this.hand || !pair) return;
+    if (pair[0] === this.pair[0] && pair[1] === this.pair[1]) return;
+    this.pair = [pair[0], pair[1]];
+    const z = this.space.zoom > 1 ? this.space.box.slice() : null, zz = this.space.zoom;
+    this.space.setData(this.data, this.pair);
+    if (z) { this.space.box = z; this.space.zoom = zz; this.space.applyZoom(); }
+    this.showHand();
+    this.refresh();
   }
 
   // ------------------------------------------------------------ grasps
-  async setGrasp(u, w, quiet = false) {
+  async setGrasp(u, w, quiet = false, fingers = null) {
     if (this.plan && !quiet) this.stopPlayback();
+    if (this.hand && fingers) {
+      if (fingers[0] > fingers[1]) { fingers = [fingers[1], fingers[0]]; [u, w] = [w, u]; }
+      if (!quiet) this.setPair(fingers);
+    }
+    fingers = this.hand ? this.pair.slice() : [1, 2];
     const seq = ++this.graspSeq;
-    this.grasp = { u: mod(u, this.shape.L), w: mod(w, this.shape.L), answer: this.grasp && quiet ? this.grasp.answer : null };
+    this.grasp = { u: mod(u, this.shape.L), w: mod(w, this.shape.L), fingers,
+                   answer: this.grasp && quiet ? this.grasp.answer : null };
     this.pendingFirst = null;
     if (!quiet) this.viewGrasp();
     this.refresh();
     try {
-      const a = await call("grasp", { shape_id: this.shapeId, half_angle_deg: this.angle, u, w }, { quiet });
+      const body = { shape_id: this.shapeId, half_angle_deg: this.angle, u, w, hand_id: this.handId };
+      if (this.hand) body.fingers = fingers;
+      const a = await call("grasp", body, { quiet });
       if (seq !== this.graspSeq) return;       // a newer grasp was asked for meanwhile
       this.grasp.answer = a;
       this.refresh();
@@ -88,12 +173,13 @@ class App {
     if (this.plan && this.viewing) this.viewGrasp();
     if (this.pendingFirst === null) {
       this.pendingFirst = u; this.grasp = null;
-      this.say("finger 1 placed; click a second boundary point for finger 2");
+      const [f, g] = this.hand ? this.pair : [1, 2];
+      this.say(`finger ${f} placed; click a second boundary point for finger ${g}`);
       this.refresh();
     } else {
       const first = this.pendingFirst;
       this.say("");
-      this.setGrasp(first, u);
+      this.setGrasp(first, u, false, this.hand ? this.pair : null);
     }
   }
 
@@ -104,7 +190,7 @@ class App {
     const now = performance.now();
     if (done || !this.lastDrag || now - this.lastDrag > 40) {
       this.lastDrag = now;
-      this.setGrasp(nu, nw, !done);
+      this.setGrasp(nu, nw, !done, g.fingers);
     } else {
       this.grasp = Object.assign({}, g, { u: nu, w: nw });
       this.refresh();
@@ -127,9 +213,11 @@ class App {
     this.space.highlight(v);
     const nd = v === null ? null : this.data.geometry.nodes[v];
     this.object.showNodeArcs(nd ? nd.u_arcs : null);
+    const f = nd && nd.pair ? nd.pair[0] : 1;
     $("graph-info").textContent = nd
-      ? `node ${v}: ${nd.num_pieces} pieces, area ${fmt(nd.area)}, degree ${nd.degree}, component ${nd.component}` +
-        `${nd.wraps ? ", winds around the torus" : ""}; violet arcs on the object: where finger 1 can be (u projection)`
+      ? `node ${v}${nd.pair ? ` (fingers ${nd.pair[0]} and ${nd.pair[1]}${this.space.sameP(nd.pair) ? "" : "; click it to show its grasp space"})` : ""}: ` +
+        `${nd.num_pieces} pieces, area ${fmt(nd.area)}, degree ${nd.degree}, component ${nd.component}` +
+        `${nd.wraps ? ", winds around the torus" : ""}; violet arcs on the object: where finger ${f} can be (u projection)`
       : this.graph.legend;
     this.refresh();
   }
@@ -150,24 +238,33 @@ class App {
 
   // ------------------------------------------------------------ plans
   showEndpoints() {
-    const t = (p) => p ? `(${fmt(p[0], 5)}, ${fmt(p[1], 5)})` : "–";
-    $("start-value").textContent = t(this.start); $("goal-value").textContent = t(this.goal);
+    const t = (p, fp) => !p ? "–" : fp ? `finger ${fp[0]} at ${fmt(p[0], 5)}, finger ${fp[1]} at ${fmt(p[1], 5)}`
+                                       : `(${fmt(p[0], 5)}, ${fmt(p[1], 5)})`;
+    $("start-value").textContent = t(this.start, this.startPair);
+    $("goal-value").textContent = t(this.goal, this.goalPair);
   }
 
   setEndpoint(which) {
     if (!this.grasp) { this.say("set a grasp first: click two boundary points or a point of grasp space", true); return; }
     const a = this.grasp.answer;
-    if (a && !a.force_closure) { this.say(`the ${which} must be force closure: ${a.message}`, true); return; }
+    if (a && a.node === null) {
+      this.say(`the ${which} must be force closure${this.hand ? " and held by the hand" : ""}: ${a.message}`, true);
+      return;
+    }
     this[which] = [this.grasp.u, this.grasp.w];
+    this[`${which}Pair`] = this.hand ? this.grasp.fingers.slice() : null;
     this.showEndpoints(); this.refresh();
   }
 
   async example() {
     try {
-      const q = await call("example", { shape_id: this.shapeId, half_angle_deg: this.angle });
+      const q = await call("example", { shape_id: this.shapeId, half_angle_deg: this.angle, hand_id: this.handId });
       if (!q.start) { this.say("no two grasps of this shape are joined by a switch", true); return; }
-      this.start = q.start; this.goal = q.goal; this.showEndpoints();
-      await this.setGrasp(q.start[0], q.start[1]);
+      const named = (x) => Array.isArray(x) ? [x, null]
+        : [Object.keys(x).map(Number).sort().map((f) => x[String(f)]), Object.keys(x).map(Number).sort()];
+      [this.start, this.startPair] = named(q.start); [this.goal, this.goalPair] = named(q.goal);
+      this.showEndpoints();
+      await this.setGrasp(this.start[0], this.start[1], false, this.startPair);
     } catch (e) { this.fail(e); }
   }
 
@@ -177,8 +274,11 @@ class App {
     this.clearPlan();
     $("plan-steps").textContent = objective === "robust" ? "planning (robust: exact switch margins, may take a few seconds)…" : "planning…";
     try {
-      const a = await call("plan", { shape_id: this.shapeId, half_angle_deg: this.angle,
-                                     start: this.start, goal: this.goal, objective });
+      const grasp = (p, fp) => fp ? { [fp[0]]: p[0], [fp[1]]: p[1] } : p;
+      const anyGoal = this.hand && $("goal-any").checked;
+      const a = await call("plan", { shape_id: this.shapeId, half_angle_deg: this.angle, hand_id: this.handId,
+                                     start: grasp(this.start, this.startPair),
+                                     goal: anyGoal ? this.goal : grasp(this.goal, this.goalPair), objective });
       this.plan = a; this.pos = 0; this.tau = 1;
       this.buildStates();
       const v = $("verdict");
@@ -207,7 +307,8 @@ class App {
 
   buildStates() {
     const p = this.plan.plan;
-    this.states = [{ 1: p.start["1"], 2: p.start["2"], 3: null }];
+    const at = (x) => (x === undefined ? null : x);
+    this.states = [{ 1: at(p.start["1"]), 2: at(p.start["2"]), 3: at(p.start["3"]) }];
     for (const m of this.plan.moments) this.states.push({ 1: m.fingers["1"], 2: m.fingers["2"], 3: m.fingers["3"] });
   }
 
@@ -239,7 +340,16 @@ class App {
     if (!this.plan) return;
     const n = this.plan.plan.steps.length;
     this.pos = Math.max(0, Math.min(n, pos)); this.tau = tau; this.viewing = true;
+    if (this.hand) this.setPair(this.stepPair(this.pos));   // grasp space follows the holding pair
     this.showPlanText(); this.refresh();
+  }
+
+  // with a hand: the pair holding the object at step k (a switch: the pair after it)
+  stepPair(k) {
+    const P = this.plan.plan;
+    if (k === 0) return [1, 2, 3].filter((f) => P.start[String(f)] !== undefined);
+    const st = P.steps[k - 1];
+    return st.kind === "align" ? st.fingers : [Math.min(st.keep, st.place), Math.max(st.keep, st.place)];
   }
 
   stopPlayback() { if (this.playing) { cancelAnimationFrame(this.playing); this.playing = null; $("play").textContent = "play"; } }
@@ -266,25 +376,30 @@ class App {
 
   // ------------------------------------------------------------ what the views show
   display() {
-    const d = { fingers: [], actions: [], regions: [], squares: [], trajectory: [],
-                start: this.start, goal: this.goal, drawing: this.drawing, point: null, route: [] };
+    const d = { fingers: [], actions: [], regions: [], squares: [], trajectory: [], links: [],
+                start: this.start, goal: this.goal, startPair: this.startPair, goalPair: this.goalPair,
+                drawing: this.drawing, point: null, route: [] };
     if (this.drawing) return d;                 // only the polygon being drawn
     if (this.plan) d.trajectory = this.trajectory();
     if (this.plan && this.viewing) { this.planDisplay(d); return d; }
-    if (this.pendingFirst !== null) d.fingers.push({ id: 1, u: this.pendingFirst });
+    if (this.pendingFirst !== null) d.fingers.push({ id: this.hand ? this.pair[0] : 1, u: this.pendingFirst });
     const g = this.grasp;
     if (g) {
-      const a = g.answer, ok = a ? a.force_closure : true;
-      d.fingers.push({ id: 1, u: g.u, drag: "1" }, { id: 2, u: g.w, drag: "2" });
+      const a = g.answer, ok = a ? a.node !== null : true, [f1, f2] = g.fingers;
+      const pair = this.hand ? g.fingers : null;
+      d.fingers.push({ id: f1, u: g.u, drag: "1" }, { id: f2, u: g.w, drag: "2" });
       d.actions.push({ u: g.u, w: g.w, ok });
-      d.point = { u: g.u, w: g.w, ok };
+      d.point = { u: g.u, w: g.w, ok, pair };
       d.mirror = true;
       d.node = a ? a.node : null;
-      if (a && a.force_closure && Math.abs(a.u - g.u) < 1e-9 && Math.abs(a.w - g.w) < 1e-9) {
+      const eps = 1e-9 * this.shape.L;          // the answer is for this grasp (not an older one)
+      const same = a && Math.abs(a.u - g.u) < eps && Math.abs(a.w - g.w) < eps;
+      if (same && a.node !== null) {
         const s = a.icr_size;
-        d.regions.push({ id: 1, a: g.u - s, b: g.u + s }, { id: 2, a: g.w - s, b: g.w + s });
-        d.squares.push({ u: g.u, w: g.w, s });
+        d.regions.push({ id: f1, a: g.u - s, b: g.u + s }, { id: f2, a: g.w - s, b: g.w + s });
+        d.squares.push({ u: g.u, w: g.w, s, pair });
       }
+      if (same && a.hand) for (const f of g.fingers) d.links.push({ finger: f, chain: a.hand.links[String(f)] });
     }
     return d;
   }
@@ -292,13 +407,17 @@ class App {
   planDisplay(d) {
     const P = this.plan.plan, steps = P.steps, k = this.pos;
     d.route = this.planRoute();
+    const poses = this.plan.hand && this.plan.hand.poses;
+    const addLinks = (m) => { if (m) for (const [f, c] of Object.entries(m)) d.links.push({ finger: Number(f), chain: c }); };
     if (k === 0) {
-      const s = this.states[0];
-      d.fingers.push({ id: 1, u: s[1] }, { id: 2, u: s[2] });
-      d.actions.push({ u: s[1], w: s[2], ok: true });
-      d.point = { u: s[1], w: s[2], ok: true };
+      const s = this.states[0], fs = [1, 2, 3].filter((f) => s[f] !== null);
+      d.fingers.push({ id: fs[0], u: s[fs[0]] }, { id: fs[1], u: s[fs[1]] });
+      d.actions.push({ u: s[fs[0]], w: s[fs[1]], ok: true });
+      d.point = { u: s[fs[0]], w: s[fs[1]], ok: true, pair: this.hand ? fs : null };
+      if (poses) addLinks(poses.start);
       return;
     }
+    const pairOf = (a, xa, b, xb) => (a < b ? [[a, b], xa, xb] : [[b, a], xb, xa]);
     const st = steps[k - 1], m = this.plan.moments[k - 1];
     if (st.kind === "align") {
       const [f, g] = st.fingers;
@@ -306,11 +425,17 @@ class App {
       d.fingers.push({ id: f, u: xf }, { id: g, u: xg });
       for (const h of [1, 2, 3]) if (h !== f && h !== g) d.fingers.push({ id: h, u: null });
       d.actions.push({ u: xf, w: xg, ok: true });
-      d.point = { u: xf, w: xg, ok: true };
+      const pair = this.hand ? [f, g] : null;
+      d.point = { u: xf, w: xg, ok: true, pair };
       const c = st.clearance;
       if (c) {
         d.regions.push({ id: f, a: xf - c, b: xf + c }, { id: g, a: xg - c, b: xg + c });
-        d.squares.push({ u: xf, w: xg, s: c, cls: "clear" });
+        d.squares.push({ u: xf, w: xg, s: c, cls: "clear", pair });
+      }
+      if (poses) {
+        const P = poses.steps[k - 1];
+        if (this.tau >= 1 || !P.samples) addLinks(P.links);
+        else for (const h of [f, g]) d.links.push({ finger: h, chain: this.linksAt(h, P.samples, this.tau) });
       }
     } else {
       const kp = st.keep, rl = st.release, pl = st.place;
@@ -321,9 +446,33 @@ class App {
       if (st.squares) { s0 = st.squares[0][2]; s1 = st.squares[1][2]; }
       const s = Math.min(s0, s1);
       d.regions.push({ id: kp, a: c - s, b: c + s }, { id: rl, a: xr - s0, b: xr + s0 }, { id: pl, a: xp - s1, b: xp + s1 });
-      d.squares.push({ u: c, w: xr, s: s0 }, { u: c, w: xp, s: s1, cls: "after" });
-      d.point = { u: c, w: xp, ok: true };
+      if (this.hand) {
+        const [pb, ub, wb] = pairOf(kp, c, rl, xr), [pa, ua, wa] = pairOf(kp, c, pl, xp);
+        d.squares.push({ u: ub, w: wb, s: s0, pair: pb }, { u: ua, w: wa, s: s1, cls: "after", pair: pa });
+        d.point = { u: ua, w: wa, ok: true, pair: pa };
+        if (poses) addLinks(poses.steps[k - 1].links);
+      } else {
+        d.squares.push({ u: c, w: xr, s: s0 }, { u: c, w: xp, s: s1, cls: "after" });
+        d.point = { u: c, w: xp, ok: true };
+      }
     }
+  }
+
+  // a planar finger's links at fraction tau of an align step: the joint angles of the two
+  // nearest samples interpolated (the shorter way round), then forward kinematics
+  linksAt(f, samples, tau) {
+    let k = 0;
+    while (k + 1 < samples.length - 1 && samples[k + 1].tau <= tau) k++;
+    const s0 = samples[k], s1 = samples[Math.min(k + 1, samples.length - 1)];
+    const q0 = s0.angles[String(f)], q1 = s1.angles[String(f)];
+    if (!q0 || !q1) return null;
+    const t = s1.tau > s0.tau ? Math.min(1, Math.max(0, (tau - s0.tau) / (s1.tau - s0.tau))) : 0;
+    const q = q0.map((a, i) => { let dq = q1[i] - a; dq -= 2 * Math.PI * Math.round(dq / (2 * Math.PI)); return a + t * dq; });
+    const fi = this.hand.fingers[f - 1];
+    let [x, y] = fi.base, phi = -this.hand.theta;
+    const out = [[x, y]];
+    q.forEach((a, i) => { phi += a; x += fi.links[i] * Math.cos(phi); y += fi.links[i] * Math.sin(phi); out.push([x, y]); });
+    return out;
   }
 
   planRoute() {
@@ -340,8 +489,8 @@ class App {
     const out = [], P = this.plan.plan;
     for (let k = 0; k < P.steps.length; k++) {
       const st = P.steps[k];
-      if (st.kind === "align") out.push({ points: st.path });
-      else {
+      if (st.kind === "align") out.push({ points: st.path, pair: this.hand ? st.fingers : null });
+      else if (!this.hand) {         // with a hand the two grasps of a switch are in two pair spaces
         const m = this.plan.moments[k];
         out.push({ points: [[m.keep_at, m.release_at], [m.keep_at, m.place_at]], jump: true });
       }
@@ -354,6 +503,13 @@ class App {
     let html = "";
     if (this.plan && this.viewing) {
       html = `plan playback · ${$("step-label").textContent}<br>${this.momentText()}`;
+    } else if (g && g.answer && g.answer.hand) {
+      const a = g.answer, ok = a.node !== null;
+      const links = this.hand.kind === "planar"
+        ? " · " + g.fingers.map((f) => `finger ${f}: ${a.hand.links[String(f)] ? "links drawn in their IK pose" : "no IK pose"}`).join(", ")
+        : "";
+      html = `<b class="${ok ? "ok" : "bad"}">${ok ? "held by the hand" : a.force_closure ? "force closure, not for this hand" : "not force closure"}</b> · ` +
+        esc(a.message) + (ok ? ` · component ${a.component}, mirror: node ${a.mirror_node}` : "") + links;
     } else if (g && g.answer) {
       const a = g.answer;
       html = a.force_closure
@@ -362,7 +518,7 @@ class App {
           `finger 2 in [${fmt(a.regions[1][0], 5)}, ${fmt(a.regions[1][1], 5)}]`
         : `<b class="bad">not force closure</b> · (u, w) = (${fmt(a.u, 5)}, ${fmt(a.w, 5)}): the line between the contacts is not strictly inside both friction cones`;
     } else if (this.pendingFirst !== null) {
-      html = `finger 1 at u = ${fmt(this.pendingFirst, 5)}; click a second boundary point`;
+      html = `finger ${this.hand ? this.pair[0] : 1} at u = ${fmt(this.pendingFirst, 5)}; click a second boundary point`;
     } else {
       html = "click two boundary points (or a point of grasp space) to set a grasp";
     }
@@ -372,7 +528,10 @@ class App {
 
   momentText() {
     const k = this.pos, P = this.plan.plan;
-    if (k === 0) return `start: finger 1 at ${fmt(P.start["1"], 5)}, finger 2 at ${fmt(P.start["2"], 5)}, finger 3 free`;
+    if (k === 0) {
+      const fs = [1, 2, 3].filter((f) => P.start[String(f)] !== undefined), free = [1, 2, 3].find((f) => !fs.includes(f));
+      return `start: finger ${fs[0]} at ${fmt(P.start[String(fs[0])], 5)}, finger ${fs[1]} at ${fmt(P.start[String(fs[1])], 5)}, finger ${free} free`;
+    }
     const st = P.steps[k - 1], m = this.plan.moments[k - 1];
     if (st.kind === "align") {
       return `fingers ${st.fingers[0]} and ${st.fingers[1]} slide inside node ${m.node}; ` +
@@ -407,6 +566,24 @@ class App {
       const text = await f.text();
       await this.loadGuarded({ shape: { text, filename: f.name } }, false, `loaded ${f.name}`);
     });
+    $("hand-select").addEventListener("change", (e) => {
+      const id = e.target.value || null;
+      this.loadGuarded({ shape_id: this.shapeId, hand_id: id }, false,
+                       id ? `hand ${this.hands.get(id)}` : "no hand: three free fingers");
+    });
+    $("hand-upload").addEventListener("change", async (e) => {
+      const f = e.target.files[0];
+      e.target.value = "";
+      if (!f) return;
+      const limit = this.info.limits.max_upload_bytes;
+      if (f.size > limit) { this.say(`TooLarge: ${f.name} is ${f.size} bytes, more than the limit of ${limit}`, true); this.fillHands(); return; }
+      const text = await f.text();
+      await this.loadGuarded({ shape_id: this.shapeId, hand: { text, filename: f.name } }, false, `loaded the hand ${f.name}`);
+      this.fillHands();
+    });
+    for (const b of document.querySelectorAll("#pair-tools button")) {
+      b.addEventListener("click", () => this.setPair([Number(b.dataset.pair[0]), Number(b.dataset.pair[1])]));
+    }
     $("angle").addEventListener("input", (e) => { $("angle-value").textContent = `${e.target.value}°`; });
     $("angle").addEventListener("change", async (e) => {
       this.angle = Number(e.target.value);
@@ -433,6 +610,10 @@ class App {
       if (e.key === "ArrowLeft" && this.plan) this.go(this.pos - 1);
     });
   }
+}
+
+function esc(t) {
+  return String(t).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[c]);
 }
 
 const app = new App();

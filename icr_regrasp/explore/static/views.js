@@ -46,19 +46,26 @@ export class ObjectView {
     this.S = S;
     const svg = this.svg;
     clear(svg);
-    const [x0, y0, x1, y1] = S.bbox, m = 0.14 * S.diag;
+    let [x0, y0, x1, y1] = S.bbox;
+    for (const p of S.extra || []) {          // a planar hand's bases stay in view
+      x0 = Math.min(x0, p[0]); x1 = Math.max(x1, p[0]); y0 = Math.min(y0, p[1]); y1 = Math.max(y1, p[1]);
+    }
+    const m = 0.14 * Math.hypot(x1 - x0, y1 - y0);
     this.home = [x0 - m, -y1 - m, x1 - x0 + 2 * m, y1 - y0 + 2 * m];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
     svg.setAttribute("viewBox", this.box.join(" "));
-    this.U = S.diag / 100;
+    this.U = Math.hypot(x1 - x0, y1 - y0) / 100;
     this.base = el("g", { id: "object-base" }, svg);
     this.drawBase();
     this.nodeArcs = el("g", { id: "object-node-arcs" }, svg);
     this.regions = el("g", { id: "object-regions" }, svg);
     this.cones = el("g", { id: "object-cones" }, svg);
     this.actions = el("g", { id: "object-actions" }, svg);
+    this.handLayer = el("g", { id: "hand-layer" }, svg);   // the hand: reachable arcs, bases, links
+    this.handReach = el("g", { id: "hand-reach" }, this.handLayer);
+    this.handBases = el("g", { id: "hand-bases" }, this.handLayer);
+    this.handLinks = el("g", { id: "hand-links" }, this.handLayer);
     this.fingers = el("g", { id: "object-fingers" }, svg);
-    this.handLayer = el("g", { id: "hand-layer" }, svg);   // a hand overlay draws here
     this.hover = el("g", { id: "object-hover" }, svg);
     this.drawLayer = el("g", { id: "object-draw" }, svg);
   }
@@ -93,6 +100,7 @@ export class ObjectView {
     this.zoom = z;
     this.svg.setAttribute("viewBox", this.box.join(" "));
     this.drawBase();
+    this.drawHand();
     const reset = document.getElementById("object-reset");
     if (reset) { reset.hidden = z === 1; reset.textContent = `reset zoom (${z.toFixed(z < 10 ? 1 : 0)}×)`; }
     if (this.last) this.render(this.last);
@@ -128,12 +136,55 @@ export class ObjectView {
       el("text", { x: p[0] - 4.2 * U * nn[0] - 1.1 * U, y: -(p[1] - 4.2 * U * nn[1]) + 1.1 * U,
                    "font-size": 3.2 * U, class: `finger-label f${f.id}` }, this.fingers).textContent = `${f.id}`;
     }
+    this.renderLinks(d.links || []);
     this.renderDraw(d.drawing);
   }
 
-  // A hand overlay (reachable arcs per finger, finger links) draws into #hand-layer from the
-  // "hand" field of the answers; there is none yet, so the layer stays empty.
-  renderHand(hand) { clear(this.handLayer); if (!hand) return; }
+  // The hand: each finger's reachable arcs as a rail just outside the boundary (finger 1
+  // innermost), and a planar hand's bases.  The arcs are the server's boundary polylines.
+  renderHand(hand) { this.hand = hand || null; this.drawHand(); }
+
+  drawHand() {
+    if (!this.handReach) return;
+    clear(this.handReach); clear(this.handBases);
+    const hand = this.hand, U = this.u;
+    if (!hand) { clear(this.handLinks); return; }
+    for (const fi of hand.fingers) {
+      const off = (1.6 + 1.25 * (fi.finger - 1)) * U;
+      fi.polylines.forEach((pts, k) => {
+        const [a, b] = fi.reach[k];
+        el("path", { d: pathOf(offsetOutward(pts, off)), class: `reach f${fi.finger}`,
+                     "stroke-width": 0.95 * U, "data-finger": fi.finger, "data-a": a, "data-b": b,
+                     "data-offset": off }, this.handReach);
+      });
+      if (fi.base) {
+        const [x, y] = fi.base, r = 1.7 * U;
+        el("rect", { x: x - r, y: -y - r, width: 2 * r, height: 2 * r, class: `base f${fi.finger}`,
+                     "stroke-width": 0.3 * U, "data-finger": fi.finger }, this.handBases);
+        el("text", { x: x + 2.4 * U, y: -y + 1.1 * U, "font-size": 3 * U,
+                     class: `finger-label f${fi.finger}` }, this.handBases).textContent = `base ${fi.finger}`;
+      }
+    }
+  }
+
+  // links of a planar hand: base, joints and fingertip for each finger in contact
+  renderLinks(links) {
+    if (!this.handLinks) return;
+    clear(this.handLinks);
+    const U = this.u;
+    for (const { finger, chain } of links) {
+      if (!chain) continue;
+      el("path", { d: pathOf(chain), class: `link f${finger}`, "stroke-width": 0.8 * U,
+                   "data-finger": finger }, this.handLinks);
+      chain.forEach((p, k) => {
+        if (k === 0) return;
+        const tip = k === chain.length - 1;
+        el("circle", { cx: p[0], cy: -p[1], r: (tip ? 0.75 : 0.95) * U,
+                       class: `${tip ? "tip" : "joint"} f${finger}`, "stroke-width": 0.3 * U,
+                       "data-finger": finger }, this.handLinks);
+      });
+    }
+  }
 
   renderDraw(pts) {
     clear(this.drawLayer);
@@ -199,6 +250,26 @@ export class ObjectView {
   }
 }
 
+// a boundary polyline moved outward by off (the polygon is counter-clockwise: outside is to
+// the right of the direction of travel); at a vertex, along the bisector of the two normals
+export function offsetOutward(pts, off) {
+  const n = pts.length, segN = [];
+  for (let k = 0; k + 1 < n; k++) {
+    const dx = pts[k + 1][0] - pts[k][0], dy = pts[k + 1][1] - pts[k][1], l = Math.hypot(dx, dy);
+    segN.push(l > 0 ? [dy / l, -dx / l] : null);
+  }
+  for (let k = 1; k < segN.length; k++) if (!segN[k]) segN[k] = segN[k - 1];
+  for (let k = segN.length - 2; k >= 0; k--) if (!segN[k]) segN[k] = segN[k + 1];
+  return pts.map((p, k) => {
+    const a = segN[Math.max(0, k - 1)] || [0, 0], b = segN[Math.min(segN.length - 1, k)] || a;
+    let mx = a[0] + b[0], my = a[1] + b[1];
+    const ml = Math.hypot(mx, my);
+    if (ml < 1e-9) { mx = b[0]; my = b[1]; } else { mx /= ml; my /= ml; }
+    const c = Math.max(0.5, mx * b[0] + my * b[1]);      // the miter, limited at sharp vertices
+    return [p[0] + off * mx / c, p[1] + off * my / c];
+  });
+}
+
 function edgeIndex(S, u) {
   const x = mod(u, S.L);
   let lo = 0, hi = S.n - 1;
@@ -255,9 +326,11 @@ export class SpaceView {
     if (this.last) this.render(this.last);
   }
 
-  setData(data) {
+  // pair: the finger pair [f, g] whose grasp space G_fg is shown (with a hand); u is f's position
+  setData(data, pair = null) {
     const svg = this.svg, L = data.polygon.perimeter, U = L / 100;
-    this.L = L; this.U = U;
+    const hand = data.hand;
+    this.L = L; this.U = U; this.pair = hand ? (pair || [1, 2]) : null;
     clear(svg);
     this.home = [-9 * U, -3 * U, 113 * U];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
@@ -265,29 +338,25 @@ export class SpaceView {
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: "torus-clip" }, defs);
     el("rect", { x: 0, y: 0, width: L, height: L }, cp);
+    const hatch = el("pattern", { id: "removed-hatch", width: 2 * U, height: 2 * U,
+                                  patternUnits: "userSpaceOnUse", patternTransform: "rotate(45)" }, defs);
+    el("rect", { x: 0, y: 0, width: 2 * U, height: 2 * U, fill: "rgba(120, 126, 136, 0.16)" }, hatch);
+    el("line", { x1: 0, y1: 0, x2: 0, y2: 2 * U, stroke: "rgba(90, 96, 106, 0.45)", "stroke-width": 0.5 * U }, hatch);
     el("rect", { x: 0, y: 0, width: L, height: L, class: "torus", "stroke-width": 1 }, svg);
     const S = this.app.shape;
     if (S.n <= 80) {
       const grid = S.cum.slice(1, -1).map((c) => `M${c},0V${L}M0,${L - c}H${L}`).join("");
       el("path", { d: grid, class: "grid", "stroke-width": 0.6 }, svg);
     }
-    // pieces, one path per node
-    const P = data.geometry.pieces, per = new Map();
-    const raw = atob(P.coords), bytes = new Uint8Array(raw.length);
-    for (let k = 0; k < raw.length; k++) bytes[k] = raw.charCodeAt(k);
-    const xy = new Float32Array(bytes.buffer);       // little-endian float32 u, w pairs
-    let off = 0;
-    for (let k = 0; k < P.counts.length; k++) {
-      const c = P.counts[k];
-      let d = "";
-      for (let j = 0; j < c; j++) {
-        const x = xy[off + 2 * j], y = L - xy[off + 2 * j + 1];
-        d += `${j ? "L" : "M"}${x.toFixed(3)},${y.toFixed(3)}`;
-      }
-      off += 2 * c;
-      const v = P.node[k];
-      per.set(v, (per.get(v) || "") + d + "Z");
+    let P = data.geometry.pieces;
+    if (hand) {
+      // the unconstrained grasp set in grey, what the hand removes hatched, then G_fg by node
+      el("path", { d: [...piecePaths(data.geometry.free_pieces, L).values()].join(""), class: "free-pieces",
+                   id: "space-free" }, svg);
+      this.drawRemoved(el("g", { id: "space-removed", "clip-path": "url(#torus-clip)" }, svg), hand, L);
+      P = data.geometry.pairs.find((q) => q.pair[0] === this.pair[0] && q.pair[1] === this.pair[1]).pieces;
     }
+    const per = piecePaths(P, L);
     this.pieces = el("g", { class: "pieces", id: "space-pieces" }, svg);
     this.nodePaths = new Map();
     for (const [v, d] of [...per.entries()].sort((a, b) => a[0] - b[0])) {
@@ -297,7 +366,8 @@ export class SpaceView {
     }
     const labels = el("g", { id: "space-labels" }, svg);
     // label every node of a small graph; of a large one, the 60 largest (hover names the rest)
-    const nodes = data.geometry.nodes, fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
+    const nodes = data.geometry.nodes.filter((nd) => !hand || (nd.pair[0] === this.pair[0] && nd.pair[1] === this.pair[1]));
+    const fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
     const shown = nodes.length > 80 ? [...nodes].sort((a, b) => b.area - a.area).slice(0, 60) : nodes;
     this.labelSize = fs; this.labelEls = [];
     for (const nd of shown) {
@@ -306,19 +376,41 @@ export class SpaceView {
       t.textContent = nd.id;
       this.labelEls.push(t);
     }
+    const [fu, fw] = this.pair || [1, 2];
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
-    el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle" }, ax).textContent = "u: finger 1 (arc length)";
-    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = "w: finger 2";
+    el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle", id: "space-u-label" }, ax).textContent =
+      `u: finger ${fu} (arc length)` + (hand ? ` · grasp space G${fu}${fw} of the hand` : "");
+    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = `w: finger ${fw}`;
     el("text", { x: 0, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = "0";
     el("text", { x: L, y: L + 3.5 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
     el("text", { x: -1.2 * U, y: 0.8 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = "L";
     this.overlay = el("g", { id: "space-overlay", "clip-path": "url(#torus-clip)" }, svg);
     this.markers = el("g", { id: "space-markers" }, svg);
-    this.handLayer = el("g", { id: "space-hand-layer" }, svg);   // reachable rectangles of a hand
+    this.handLayer = el("g", { id: "space-hand-layer" }, svg);
   }
 
-  // the grasp space of a hand (reachable rectangles R_f × R_g) would draw here; none yet
-  renderHand(hand) { clear(this.handLayer); if (!hand) return; }
+  // what the hand removes from the pair's grasp space: u outside R_f, w outside R_g, and the
+  // band |u - w|_circ < d (with its two corners across the seam)
+  drawRemoved(g, hand, L) {
+    const [f, h] = this.pair, d = hand.min_separation;
+    const fu = hand.fingers[f - 1], fw = hand.fingers[h - 1];
+    for (const [a, b] of fu.unreach) {
+      el("rect", { x: a, y: 0, width: b - a, height: L, class: "removed reach", "data-finger": f, "data-a": a, "data-b": b }, g);
+    }
+    for (const [a, b] of fw.unreach) {
+      el("rect", { x: 0, y: L - b, width: L, height: b - a, class: "removed reach", "data-finger": h, "data-a": a, "data-b": b }, g);
+    }
+    if (d > 0) {
+      const pts = [[[0, 0], [d, 0], [L, L - d], [L, L], [L - d, L], [0, d]],
+                   [[L - d, 0], [L, 0], [L, d]], [[0, L - d], [0, L], [d, L]]];
+      for (const q of pts) {
+        el("path", { d: q.map(([u, w], k) => `${k ? "L" : "M"}${u},${L - w}`).join("") + "Z",
+                     class: "removed separation" }, g);
+      }
+    }
+  }
+
+  sameP(p) { return !this.pair || !p || (p[0] === this.pair[0] && p[1] === this.pair[1]); }
 
   highlight(node) {
     if (!this.pieces) return;
@@ -343,6 +435,7 @@ export class SpaceView {
     const L = this.L, U = this.U / this.zoom;     // marker sizes stay the same on screen
     clear(this.overlay); clear(this.markers);
     for (const t of d.trajectory || []) {
+      if (!this.sameP(t.pair)) continue;
       // draw the unwrapped polyline with every shift that makes part of it visible
       const sh = [-2 * L, -L, 0, L, 2 * L];
       for (const du of sh) for (const dw of sh) {
@@ -353,18 +446,19 @@ export class SpaceView {
       }
     }
     for (const q of d.squares || []) {
+      if (!this.sameP(q.pair)) continue;
       for (const [x, y] of this.copies(q.u, q.w, q.s)) {
         el("rect", { x: x - q.s, y: L - y - q.s, width: 2 * q.s, height: 2 * q.s,
                      class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U }, this.overlay);
       }
     }
-    for (const [key, p] of [["start", d.start], ["goal", d.goal]]) {
-      if (!p) continue;
+    for (const [key, p, fp] of [["start", d.start, d.startPair], ["goal", d.goal, d.goalPair]]) {
+      if (!p || !this.sameP(fp)) continue;
       const x = mod(p[0], L), y = L - mod(p[1], L);
       el("circle", { cx: x, cy: y, r: 1.3 * U, class: `endpoint ${key}`, "stroke-width": 0.3 * U, id: `space-${key}` }, this.markers);
       el("text", { x: x + 1.8 * U, y: y - 1.2 * U, "font-size": 3 * U, class: `endpoint-label` }, this.markers).textContent = key === "start" ? "S" : "G";
     }
-    if (d.point) {
+    if (d.point && this.sameP(d.point.pair)) {
       const x = mod(d.point.u, L), y = L - mod(d.point.w, L);
       if (d.mirror) {
         el("circle", { cx: mod(d.point.w, L), cy: L - mod(d.point.u, L), r: 0.8 * U, class: "marker mirror",
@@ -376,6 +470,28 @@ export class SpaceView {
                      "stroke-width": 0.25 * U, id: "space-grasp" }, this.markers);
     }
   }
+}
+
+// SVG path data of pieces (flat arrays, base64 float32 coordinates), one string per node
+// (all in one under the key -1 when the pieces carry no node)
+function piecePaths(P, L) {
+  const per = new Map();
+  const raw = atob(P.coords), bytes = new Uint8Array(raw.length);
+  for (let k = 0; k < raw.length; k++) bytes[k] = raw.charCodeAt(k);
+  const xy = new Float32Array(bytes.buffer);       // little-endian float32 u, w pairs
+  let off = 0;
+  for (let k = 0; k < P.counts.length; k++) {
+    const c = P.counts[k];
+    let d = "";
+    for (let j = 0; j < c; j++) {
+      const x = xy[off + 2 * j], y = L - xy[off + 2 * j + 1];
+      d += `${j ? "L" : "M"}${x.toFixed(3)},${y.toFixed(3)}`;
+    }
+    off += 2 * c;
+    const v = P.node ? P.node[k] : -1;
+    per.set(v, (per.get(v) || "") + d + "Z");
+  }
+  return per;
 }
 
 // ================================================================== switching graph
@@ -395,7 +511,7 @@ export class GraphView {
     this.edgeEls = new Map();
     for (const e of edges) {
       const a = this.pos[e.a], b = this.pos[e.b];
-      const cls = e.axes.length === 2 ? "uw" : e.axes[0];
+      const cls = e.keep ? `keep k${e.keep}` : e.axes.length === 2 ? "uw" : e.axes[0];
       this.edgeEls.set(`${Math.min(e.a, e.b)}-${Math.max(e.a, e.b)}`,
         el("line", { x1: a[0], y1: a[1], x2: b[0], y2: b[1], class: `gedge ${cls}`, "stroke-width": n > 200 ? 0.15 : 0.3 }, eg));
     }
@@ -407,9 +523,10 @@ export class GraphView {
                                "stroke-width": r * 0.25, "data-node": nd.id }, ng);
       c.addEventListener("mouseenter", () => this.app.hoverNode(nd.id));
       c.addEventListener("mouseleave", () => this.app.hoverNode(null));
-      c.addEventListener("click", () => this.app.setGrasp(nd.label[0], nd.label[1]));
+      c.addEventListener("click", () => this.app.setGrasp(nd.label[0], nd.label[1], false, nd.pair || null));
       const t = el("title", {}, c);
-      t.textContent = `node ${nd.id}: ${nd.num_pieces} pieces, degree ${nd.degree}, component ${nd.component}`;
+      t.textContent = `node ${nd.id}${nd.pair ? ` (fingers ${nd.pair[0]} and ${nd.pair[1]})` : ""}: ` +
+        `${nd.num_pieces} pieces, degree ${nd.degree}, component ${nd.component}`;
       this.nodeEls.set(nd.id, c);
     }
     if (n <= 120) {
@@ -420,7 +537,9 @@ export class GraphView {
       }
     }
     this.legend = `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
-      "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)";
+      (data.hand ? "a node: a finger pair and a connected set of its grasp space; an edge: a switch " +
+                   "keeping finger 1 (red), 2 (blue) or 3 (green), the placed finger at least d from the released one"
+                 : "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)");
     document.getElementById("graph-info").textContent = this.legend;
   }
 
