@@ -336,7 +336,7 @@ def test_explore_is_a_cli_command(capsys):
         main(["explore", "--help"])
     assert ex.value.code == 0
     out = capsys.readouterr().out
-    for opt in ("--half-angle", "--port", "--no-browser", "--host", "--max-edges", "[shape]"):
+    for opt in ("--half-angle", "--hand", "--port", "--no-browser", "--host", "--max-edges", "[shape]"):
         assert opt in out
     assert main(["explore", "missing-shape.json", "--no-browser"]) == 2
     assert capsys.readouterr().err == "icr-regrasp: error: shape file not found: 'missing-shape.json'\n"
@@ -685,3 +685,376 @@ def test_screenshots_of_every_view(page, artefacts):
     for p in paths:
         assert p.stat().st_size > 5000, p
     print(f"screenshots in {artefacts}")
+
+
+# ============================================================ with a hand
+def _planar_hand(P, *, pose=(0.0, 0.0, 0.0), d_frac=0.02):
+    """Three two-link fingers around the object (bases given in the object's frame, then placed)."""
+    V = P.vertices
+    c = V.mean(axis=0)
+    r = float(np.max(np.hypot(*(V - c).T)))
+    x, y, th = pose
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    obj = [c + 1.6 * r * np.array([np.cos(a), np.sin(a)]) for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
+    bases = [tuple(R @ b + [x, y]) for b in obj]
+    hand = ir.Hand.planar(P, pose=pose, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
+                          min_separation=d_frac * P.perimeter, resolution=1024)
+    d = hand.to_dict()
+    d.pop("perimeter")            # a file for the shape, not for one perimeter
+    return hand, d, np.array(obj)
+
+
+@pytest.fixture(scope="module")
+def planar():
+    P = ir.load_shape("builtin:star-128")
+    _, d, obj_bases = _planar_hand(P, pose=(12.0, -7.0, 0.4))
+    hand = ir.Hand.from_dict(d, P)            # the hand the file describes, read as the server does
+    return {"P": P, "hand": hand, "dict": d, "bases": obj_bases, "text": json.dumps(d),
+            "sg": ir.switching_graph(P, 20, hand=hand)}
+
+
+def _hand_body(planar, **kw):
+    return dict({"shape": "builtin:star-128", "half_angle_deg": 20,
+                 "hand": {"text": planar["text"], "filename": "planar-hand.json"}}, **kw)
+
+
+def test_hand_graph_answer_is_the_librarys_labelled_graph(client, planar):
+    g = client.post("/api/graph", json=_hand_body(planar)).json()
+    sg, hand, P = planar["sg"], planar["hand"], planar["P"]
+    L = P.perimeter
+    h = g["hand"]
+    assert h["name"] == "planar-hand.json" and h["kind"] == "planar" and h["hand_id"]
+    assert h["min_separation"] == pytest.approx(hand.min_separation, rel=1e-15)
+    s = g["summary"]
+    assert (s["num_nodes"], s["num_edges"], s["num_components"]) == \
+        (sg.num_nodes, sg.num_edges, sg.num_components)
+    assert s["free_pieces"] == sg.grasps.num_pieces
+    for fi in h["fingers"]:
+        f = fi["finger"]
+        assert fi["reach"] == hand.reach_of(f).tolist()                    # exactly the library's
+        assert fi["fraction"] == pytest.approx(hand.reach_fraction(f))
+        assert len(fi["polylines"]) == len(fi["reach"])
+        for (a, b), pts in zip(fi["reach"], fi["polylines"]):
+            assert np.allclose(pts[0], P.point_at(a), atol=1e-9 * L)
+            assert np.allclose(pts[-1], P.point_at(b), atol=1e-9 * L)
+            inner = [P.vertices[i % P.n] for i in np.flatnonzero((P.cumulative > a) & (P.cumulative < b))]
+            assert np.allclose(pts[1:-1], np.reshape(inner, (-1, 2)))
+        assert sum(b - a for a, b in fi["unreach"]) == pytest.approx(L * (1 - fi["fraction"]), abs=1e-9 * L)
+        # the bases in the object's frame (the pose undone), the links' lengths
+        assert np.allclose(fi["base"], planar["bases"][f - 1], atol=1e-9 * L)
+        assert fi["links"] == list(hand.kinematics.links[f - 1])
+    assert h["theta"] == pytest.approx(0.4)
+    # each pair's pieces are G_fg's, with global node ids; every label lies in its node
+    for q in g["geometry"]["pairs"]:
+        S = sg.spaces[tuple(q["pair"])]
+        assert q["offset"] == S.offset
+        assert q["pieces"]["node"] == (S.nodes.piece_node + S.offset).tolist()
+        assert q["pieces"]["counts"] == S.grasps.counts[: S.grasps.num_pieces].tolist()
+    assert g["geometry"]["pieces"] is None
+    for nd in g["geometry"]["nodes"]:
+        assert sg.graph.nodes[nd["id"]]["pair"] == nd["pair"]
+        assert sg.node_at(tuple(nd["pair"]), *nd["label"]) == nd["id"]
+    edges = {(e["a"], e["b"]): e["keep"] for e in g["geometry"]["edges"]}
+    assert edges == {(a, b): d["keep"] for a, b, d in sg.graph.edges(data=True)}
+    # a slider change keeps the hand (by its id): the graph at another angle, same hand
+    g15 = client.post("/api/graph", json={"shape_id": g["shape_id"], "half_angle_deg": 15,
+                                          "hand_id": h["hand_id"]}).json()
+    sg15 = ir.switching_graph(P, 15, hand=hand)
+    assert g15["hand"]["hand_id"] == h["hand_id"] and g15["summary"]["num_nodes"] == sg15.num_nodes
+    assert g15["summary"]["num_edges"] == sg15.num_edges
+    # "no hand" is the free graph again
+    free = client.post("/api/graph", json={"shape_id": g["shape_id"], "half_angle_deg": 20,
+                                           "hand_id": None}).json()
+    assert free["hand"] is None and free["summary"]["num_nodes"] == ir.switching_graph(P, 20).num_nodes
+
+
+def test_hand_grasp_answers_name_fingers_and_place_links(client, planar):
+    sg, hand, P = planar["sg"], planar["hand"], planar["P"]
+    L = P.perimeter
+    hid = client.post("/api/graph", json=_hand_body(planar)).json()["hand"]["hand_id"]
+    rng = np.random.default_rng(5)
+    grasps = []
+    for v in list(sg.graph.nodes)[:12]:                 # a grasp inside each of some nodes ...
+        d = sg.graph.nodes[v]
+        S = sg.spaces[tuple(d["pair"])]
+        k = d["pieces"][0]
+        grasps.append((tuple(d["pair"]), *np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], 0)))
+    grasps += [((1, 3), *rng.uniform(0, L, 2)) for _ in range(8)]     # ... and anywhere
+    held = 0
+    for pair, u, w in grasps:
+        body = {"shape": "builtin:star-128", "half_angle_deg": 20, "hand_id": hid, "u": u, "w": w,
+                "fingers": list(pair)}
+        a = client.post("/api/grasp", json=body).json()
+        assert a["fingers"] == list(pair) and a["node"] == sg.node_at(pair, u, w)
+        assert a["hand"]["reach"] == {str(pair[0]): bool(hand.reaches(pair[0], u)),
+                                      str(pair[1]): bool(hand.reaches(pair[1], w))}
+        assert a["hand"]["separated"] == bool(hand.separated(u, w))
+        if a["node"] is not None:
+            held += 1
+            assert a["icr_size"] == pytest.approx(sg.pair_view(pair).icr(u, w), rel=1e-12)
+            assert "held by the hand" in a["message"]
+        for f, x in zip(pair, (u, w)):
+            chain = a["hand"]["links"][str(f)]
+            if hand.ik(f, x) is None:
+                assert chain is None
+                continue
+            assert np.allclose(chain[0], planar["bases"][f - 1], atol=1e-9 * L)
+            assert np.allclose(chain[-1], P.point_at(x), atol=1e-7 * L)     # the tip on the contact
+            lens = np.hypot(*np.diff(np.asarray(chain), axis=0).T)
+            assert np.allclose(lens, hand.kinematics.links[f - 1])
+        # the fingers may come in either order: the answer is in the pair's order
+        b = client.post("/api/grasp", json=dict(body, u=w, w=u, fingers=list(pair[::-1]))).json()
+        assert (b["u"], b["w"], b["node"]) == (a["u"], a["w"], a["node"])
+    assert held >= 10
+
+
+def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(client, planar):
+    sg, hand, P = planar["sg"], planar["hand"], planar["P"]
+    L = P.perimeter
+    body = _hand_body(planar)
+    q = client.post("/api/example", json=body).json()
+    from icr_regrasp.planning.handplan import example_hand_query
+
+    s, g = example_hand_query(sg)
+    assert q["start"] == {str(f): x for f, x in s.items()} and q["goal"] == {str(f): x for f, x in g.items()}
+    a = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"])).json()
+    plan = ir.plan_regrasp(sg, s, g, objective="fewest")
+    assert a["plan"] == json.loads(plan.to_json()) and a["plan"]["format"] == "icr-regrasp-plan/2"
+    assert a["text"] == plan.describe(P)
+    report = ir.check_plan(P, 20, plan, hand=hand)
+    assert a["check"]["ok"] is report.ok is True and a["check"]["text"] == str(report)
+    assert a["num_switches"] == plan.num_switches >= 2
+    poses = a["hand"]["poses"]
+    assert len(poses["steps"]) == len(plan.steps)
+    for f, x in s.items():
+        assert np.allclose(poses["start"][str(f)][-1], P.point_at(x), atol=1e-7 * L)
+    for st, m, ps in zip(plan.steps, a["moments"], poses["steps"]):
+        if st["kind"] == "align":
+            f, g2 = st["fingers"]
+            assert m["node"] == sg.node_at((f, g2), *st["path"][len(st["path"]) // 2])
+            for h, x in zip((f, g2), st["path"][-1]):
+                assert np.allclose(ps["links"][str(h)][-1], P.point_at(x), atol=1e-7 * L)
+            assert ps["samples"][0]["tau"] == 0 and ps["samples"][-1]["tau"] == 1
+            q0 = hand.ik(f, np.mod(st["path"][0][0], L))
+            assert ps["samples"][0]["angles"][str(f)] == pytest.approx(q0)
+        else:
+            assert set(ps["links"]) == {"1", "2", "3"}
+            assert np.allclose(ps["links"][str(st["place"])][-1], P.point_at(st["at"]), atol=1e-7 * L)
+            k, r = st["keep"], st["release"]
+            pair = (min(k, r), max(k, r))
+            uw = (m["keep_at"], m["release_at"]) if k < r else (m["release_at"], m["keep_at"])
+            assert m["from_node"] == sg.node_at(pair, *uw)
+            assert m["size_before"] == pytest.approx(sg.pair_view(pair).icr(*uw))
+    # a goal held by any two fingers
+    b = client.post("/api/plan", json=dict(body, start=q["start"], goal=list(g.values()))).json()
+    assert b["plan"] == json.loads(ir.plan_regrasp(sg, s, tuple(g.values())).to_json())
+    # robust with a hand: the library's answer, or its message when it has none yet
+    try:
+        want = ir.plan_regrasp(sg, s, g, objective="robust")
+    except ir.InvalidInputError as err:
+        _err(client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"],
+                                                objective="robust")),
+             422, "InvalidInputError", "^" + re.escape(str(err)) + "$")
+    else:
+        r = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"],
+                                               objective="robust")).json()
+        assert r["plan"] == json.loads(want.to_json()) and r["check"]["ok"]
+    # the checker with the hand: a contact moved out of finger 1's reach is refused
+    d = plan.to_dict()
+    out = hand.reach_of(1)
+    gap = next(x for x in np.linspace(0, L, 400) if not hand.reaches(1, x))
+    broken = json.loads(json.dumps(d))
+    for st in broken["steps"]:
+        if st["kind"] == "switch" and st["place"] == 1:
+            st["at"] = float(gap)
+            break
+    else:
+        pytest.skip("no switch places finger 1")
+    c = client.post("/api/check", json=dict(body, plan=broken)).json()["check"]
+    assert c["ok"] is False and c["problems"] == ir.check_plan(P, 20, broken, hand=hand).problems
+    assert any("finger 1" in p for p in c["problems"]) and len(out)
+
+
+def test_bad_hands_get_one_clear_message(client, planar, tmp_path):
+    up = {"shape": "builtin:star-128", "half_angle_deg": 20}
+
+    def hand(text, name="bad-hand.json"):
+        return dict(up, hand={"text": text, "filename": name})
+
+    _err(client.post("/api/graph", json=hand("{not json")), 422, "InvalidInputError",
+         r"^bad-hand\.json: not valid JSON: Expecting property name")
+    _err(client.post("/api/graph", json=hand('{"format": "icr-regrasp-plan/1"}')), 422,
+         "InvalidInputError", r"^bad-hand\.json: .*format")
+    _err(client.post("/api/graph", json=hand('{"format": "icr-regrasp-hand/1", "min_separation": -2}')),
+         422, "InvalidInputError", r"^bad-hand\.json: min_separation must be >= 0, got -2")
+    _err(client.post("/api/graph", json=hand('[1, 2]')), 422, "InvalidInputError",
+         r"^bad-hand\.json: a hand file holds one JSON object")
+    bad_base = dict(planar["dict"], bases=[[0.0, 0.0]] + planar["dict"]["bases"][1:])
+    _err(client.post("/api/graph", json=hand(json.dumps(bad_base))), 422, "InvalidInputError",
+         r"^bad-hand\.json: .*base.*inside")
+    _err(client.post("/api/graph", json=hand(" " * 70_000)), 413, "TooLarge",
+         r"^the hand file is 68 kB, more than the limit of 64 kB$")
+    _err(client.post("/api/graph", json=dict(up, hand=5)), 400, "BadRequest", r"'hand' must be an object")
+    _err(client.post("/api/graph", json=dict(up, hand_id="feed")), 404, "UnknownHand",
+         r"unknown hand_id 'feed'")
+    # a hand made for one shape, asked for another that it does not fit
+    g = client.post("/api/graph", json=_hand_body(planar)).json()
+    _err(client.post("/api/graph", json={"shape": "builtin:rectangle", "hand_id": g["hand"]["hand_id"]}),
+         422, "InvalidInputError", r"^planar-hand\.json \(for rectangle\): min_separation must be < L/3")
+    _err(client.post("/api/grasp", json={"shape": "builtin:star-128", "half_angle_deg": 20, "u": 1,
+                                         "w": 2, "hand_id": g["hand"]["hand_id"], "fingers": [2, 2]}),
+         400, "BadRequest", r"'fingers' must name two different fingers of 1, 2, 3")
+    _err(client.post("/api/plan", json={"shape": "builtin:star-128", "half_angle_deg": 20,
+                                        "hand_id": g["hand"]["hand_id"], "start": {"1": 3.0, "4": 5.0},
+                                        "goal": [1, 2]}),
+         400, "BadRequest", r"'start' must name two different fingers")
+    assert client.get("/api/info").status_code == 200           # and the server keeps serving
+
+
+def test_explore_opens_with_a_hand_file(tmp_path, planar, capsys):
+    path = tmp_path / "hand.json"
+    path.write_text(planar["text"])
+    ex = Explorer("builtin:star-128", 20.0, hand=str(path))
+    info = ex.info()
+    assert info["hand"]["name"] == str(path) and info["default"]["hand_id"] == info["hand"]["hand_id"]
+    g = ex.graph({})                                     # no hand named: the server's
+    assert g["hand"]["hand_id"] == info["hand"]["hand_id"]
+    assert g["summary"]["num_nodes"] == planar["sg"].num_nodes
+    assert ex.graph({"hand_id": None})["hand"] is None
+    assert main(["explore", "--hand", str(tmp_path / "none.json"), "--no-browser"]) == 2
+    assert capsys.readouterr().err == f"icr-regrasp: error: hand file not found: '{tmp_path / 'none.json'}'\n"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "icr-regrasp-hand/1", "min_separation": 1e9}')
+    assert main(["explore", "--hand", str(bad), "--no-browser"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"icr-regrasp: error: {bad}: min_separation must be < L/3") and err.count("\n") == 1
+
+
+def _path_points(d):
+    """The points of an SVG path's ``d`` made of M/L commands (y back up: the views draw -y)."""
+    return [(float(x), -float(y)) for x, y in re.findall(r"[ML](-?[0-9.]+),(-?[0-9.]+)", d)]
+
+
+def _upload_hand(page, text, name):
+    page.set_input_files("#hand-upload", files=[{"name": name, "mimeType": "application/json",
+                                                 "buffer": text.encode()}])
+
+
+def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, artefacts):
+    P, hand, sg = planar["P"], planar["hand"], planar["sg"]
+    _upload_hand(page, planar["text"], "planar-hand.json")
+    page.wait_for_function("() => window.explore.data.hand !== null")
+    assert page.inner_text("#message") == "loaded the hand planar-hand.json"
+    assert page.input_value("#hand-select") == page.evaluate("() => window.explore.handId")
+    assert f"{sg.num_nodes} nodes, {sg.num_edges} switching edges" in page.inner_text("#summary")
+    legend = page.inner_text("#hand-legend")
+    assert legend.startswith("hand planar-hand.json (planar)")
+    for f in (1, 2, 3):
+        assert f"finger {f} {round(100 * hand.reach_fraction(f))} %" in legend
+    # the reachable arcs: one rail per arc of each finger, where the library puts them
+    rails = page.locator("#hand-reach path")
+    assert rails.count() == sum(len(hand.reach_of(f)) for f in (1, 2, 3))
+    for k in range(rails.count()):
+        el = rails.nth(k)
+        f, a, b = (float(el.get_attribute(x)) for x in ("data-finger", "data-a", "data-b"))
+        assert [a, b] in hand.reach_of(int(f)).tolist()
+        off = float(el.get_attribute("data-offset"))
+        pts = _path_points(el.get_attribute("d"))
+        for p, x in ((pts[0], a), (pts[-1], b)):       # each end: off outside the arc's end
+            assert np.hypot(*(np.subtract(p, P.point_at(x)))) == pytest.approx(off, rel=1e-3)
+    # the bases (object frame)
+    for f in (1, 2, 3):
+        bx = _box(page, f"#hand-bases rect[data-finger='{f}']")
+        sx, sy = shots.to_screen(page, "object-view", *(planar["bases"][f - 1] * [1, -1]))
+        assert abs(bx["x"] + bx["width"] / 2 - sx) < 1.5 and abs(bx["y"] + bx["height"] / 2 - sy) < 1.5
+    # the grasp space shows G_12 with the removed regions hatched; the pair buttons switch it
+    assert page.locator("#space-removed rect").count() == sum(
+        len(d["unreach"]) for d in page.evaluate("() => window.explore.hand.fingers.slice(0, 2)"))
+    assert page.locator("#space-pieces path").count() == sg.spaces[(1, 2)].num_nodes
+    page.click("#pair-tools button[data-pair='23']")
+    assert page.locator("#space-pieces path").count() == sg.spaces[(2, 3)].num_nodes
+    assert page.text_content("#space-u-label").startswith("u: finger 2")
+    # an example query, its start grasp with the links in their IK pose
+    page.click("#example")
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    a = page.evaluate("() => window.explore.grasp.answer")
+    assert a["node"] == sg.node_at(tuple(a["fingers"]), a["u"], a["w"]) is not None
+    assert page.inner_text("#grasp-info").startswith("held by the hand")
+    assert page.locator("#hand-links path").count() == 2
+    for f, x in zip(a["fingers"], (a["u"], a["w"])):
+        _assert_tip_at(page, P, f, x)
+    start = page.evaluate("() => [window.explore.start, window.explore.startPair]")
+    goal = page.evaluate("() => [window.explore.goal, window.explore.goalPair]")
+    s = dict(zip(start[1], start[0]))
+    g = dict(zip(goal[1], goal[0]))
+    assert page.inner_text("#start-value") == (f"finger {start[1][0]} at {_fmt(start[0][0])}, "
+                                               f"finger {start[1][1]} at {_fmt(start[0][1])}")
+    # a fewest plan: the steps name the fingers; the checker tests the hand too
+    page.check("input[name=objective][value=fewest]")
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    plan = ir.plan_regrasp(sg, s, g)
+    assert page.inner_text("#verdict") == f"independent check: {ir.check_plan(P, 20, plan, hand=hand)}"
+    assert page.get_attribute("#verdict", "class") == "ok"
+    assert page.inner_text("#plan-steps").rstrip("\n") == plan.describe(P)
+    n = len(plan.steps)
+    shot = False
+    for k in range(1, n + 1):
+        page.click("#forward")
+        st = plan.steps[k - 1]
+        assert page.inner_text("#step-label").startswith(f"step {k} / {n}: {st['kind']}")
+        if st["kind"] == "switch":
+            ends = {st["keep"]: None, st["release"]: None, st["place"]: st["at"]}
+            assert page.locator("#hand-links path").count() == 3
+            pair = sorted((st["keep"], st["place"]))
+            if not shot:
+                page.mouse.move(1, 1)
+                shots.save_views(page, artefacts, prefix="explore-hand")
+                shot = True
+        else:
+            ends = dict(zip(st["fingers"], st["path"][-1]))
+            assert page.locator("#hand-links path").count() == 2
+            pair = st["fingers"]
+        # grasp space follows the holding pair
+        assert page.evaluate("() => window.explore.space.pair") == list(pair)
+        for f, x in ends.items():
+            if x is not None:
+                _assert_tip_at(page, P, f, x)
+    assert shot
+    # play runs to the end (links interpolated between the samples)
+    page.click("#first")
+    page.click("#play")
+    page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing", timeout=90000)
+    # "no hand": the free page again
+    page.select_option("#hand-select", "")
+    page.wait_for_function("() => window.explore.data.hand === null")
+    free = ir.switching_graph("builtin:star-128", 20)
+    assert f"{free.num_nodes} nodes, {free.num_edges} switching edges" in page.inner_text("#summary")
+    assert page.locator("#hand-reach path").count() == 0 and page.locator("#pair-tools").is_hidden()
+
+
+def _assert_tip_at(page, P, f, x):
+    """Finger f's drawn fingertip is on the contact at arc length x (within 1.5 pixels)."""
+    tip = _box(page, f"#hand-links circle.tip[data-finger='{f}']")
+    sx, sy = shots.to_screen(page, "object-view", *(np.array(P.point_at(x)) * [1, -1]))
+    assert abs(tip["x"] + tip["width"] / 2 - sx) < 1.5 and abs(tip["y"] + tip["height"] / 2 - sy) < 1.5
+
+
+def _fmt(x):
+    return f"{x:.5g}"
+
+
+def test_a_bad_hand_file_shows_the_message_and_the_server_keeps_serving(page, served, artefacts):
+    _upload_hand(page, '{"format": "icr-regrasp-hand/1", "reach": {"4": [[0, 1]]}}', "broken-hand.json")
+    msg = page.locator("#message.error")
+    msg.wait_for()
+    assert msg.inner_text().startswith("InvalidInputError: broken-hand.json: ")
+    assert "finger" in msg.inner_text()
+    assert page.evaluate("() => window.explore.data.hand") is None          # still no hand
+    assert page.input_value("#hand-select") == ""
+    shots.save_views(page, artefacts, prefix="explore-bad-hand", panels=False)
+    import httpx
+
+    assert httpx.get(served[0].url + "api/info", timeout=10).status_code == 200
+    page.select_option("#builtin", "star-40")                      # and the page keeps working
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
