@@ -8,6 +8,12 @@ Prints medians:
 * a fewest-switch plan, warm (the graph built and queried once before): the
   planner alone and the whole ``/api/plan`` answer (plan, CLI text, independent
   check); target ≤ 20 ms;
+* with a planar hand (three two-link fingers around the object, ``d = 0.02 L``):
+  the rebuild (the labelled graph and the answer with the hand overlay; the
+  hand's reach is computed once per shape and kept) and a warm fewest plan
+  with named fingers: the planner alone, and the whole ``/api/plan`` answer
+  with its parts (the independent check with the hand's reach re-tested by
+  inverse kinematics, the links' poses for the playback); same targets;
 * first paint of the page in Chromium (Playwright's performance timing:
   first-contentful-paint, and the time until the first graph is drawn);
   target ≤ 1 s.  Skipped, with the reason, when no browser is available.
@@ -21,9 +27,12 @@ import os
 import statistics
 import time
 
+import numpy as np
+
 import icr_regrasp as ir
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer
+from icr_regrasp.planning.handplan import example_hand_query
 
 SHAPE = "builtin:blob-300"
 
@@ -60,6 +69,52 @@ def plans(repeat):
     lib = _median_ms(lambda: ir.plan_regrasp(sg, start, goal), repeat)
     api = _median_ms(lambda: json.dumps(ex.plan(body)), repeat)
     return lib, api, ir.plan_regrasp(sg, start, goal).num_switches
+
+
+def planar_hand(poly, d_frac=0.02):
+    """The hand file (``icr-regrasp-hand/1`` dict) of three two-link fingers around ``poly``."""
+    V = poly.vertices
+    c = V.mean(axis=0)
+    r = float(np.max(np.hypot(*(V - c).T)))
+    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
+             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
+    h = ir.Hand.planar(poly, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
+                       min_separation=d_frac * poly.perimeter, resolution=1024)
+    d = h.to_dict()
+    d.pop("perimeter")
+    return d
+
+
+def hand_rows(repeat):
+    poly = ir.load_shape(SHAPE)
+    spec = planar_hand(poly)
+    t0 = time.perf_counter()
+    ex = Explorer(SHAPE, 15.0, hand=spec, cache_size=2)
+    t_hand = 1e3 * (time.perf_counter() - t0)
+    ex.graph({"half_angle_deg": 15.0})
+    angles = iter([15.0 + 1e-4 * k for k in range(1, 4 * repeat + 2)])
+    api = _median_ms(lambda: ex.graph({"half_angle_deg": next(angles)}), repeat)
+    enc = _median_ms(lambda: json.dumps(ex.graph({"half_angle_deg": next(angles)})), repeat)
+    g = ex.graph({"half_angle_deg": 15.0})
+    sg = ir.switching_graph(poly, 15.0, hand=ir.Hand.from_dict(spec, poly))
+    start, goal = example_hand_query(sg)
+    ir.plan_regrasp(sg, start, goal)
+    body = {"half_angle_deg": 15.0, "start": {str(f): x for f, x in start.items()},
+            "goal": {str(f): x for f, x in goal.items()}, "objective": "fewest"}
+    ex.plan(body)
+    lib = _median_ms(lambda: ir.plan_regrasp(sg, start, goal), repeat)
+    answers = []
+
+    def whole():
+        answers.append(ex.plan(body))
+        json.dumps(answers[-1])
+
+    whole_ms = _median_ms(whole, repeat)
+    parts = {k: 1e3 * statistics.median(a["seconds"][k] for a in answers)
+             for k in ("plan", "check", "moments", "poses")}
+    return {"hand_ms": t_hand, "api": api, "enc": enc, "nodes": g["summary"]["num_nodes"],
+            "pieces": g["summary"]["num_pieces"], "lib": lib, "whole": whole_ms, "parts": parts,
+            "switches": answers[-1]["num_switches"], "steps": len(answers[-1]["plan"]["steps"])}
 
 
 def first_paint(repeat):
@@ -101,6 +156,16 @@ def main(argv=None):
     lib, api, k = plans(repeat)
     print(f"fewest plan, warm, {SHAPE} at 15° ({k} switches): planner {lib:.1f} ms, "
           f"whole /api/plan answer (text, check) {api:.1f} ms   (target <= 20 ms)")
+    h = hand_rows(repeat)
+    p = h["parts"]
+    print(f"with a planar hand, {SHAPE} at 15° (hand read in {h['hand_ms']:.0f} ms once; "
+          f"{h['nodes']} labelled nodes, {h['pieces']} pieces in the three pair spaces): "
+          f"graph rebuild API answer {h['api']:.1f} ms, with JSON encoding {h['enc']:.1f} ms   "
+          "(target <= 100 ms)")
+    print(f"  fewest plan with named fingers, warm ({h['switches']} switches, {h['steps']} steps): "
+          f"planner {h['lib']:.1f} ms; whole /api/plan answer {h['whole']:.1f} ms = plan "
+          f"{p['plan']:.1f} + check with the hand {p['check']:.1f} + moments {p['moments']:.1f} "
+          f"+ link poses {p['poses']:.1f} ms (+ text, JSON)   (target <= 20 ms)")
     fp = first_paint(max(2, repeat // 2))
     if isinstance(fp, str):
         print(f"first paint: skipped ({fp})")

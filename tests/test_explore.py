@@ -66,7 +66,8 @@ def _err(res, status, kind, pattern):
 # ============================================================ the API against the library
 def test_info_names_defaults_and_limits(client, explorer):
     info = client.get("/api/info").json()
-    assert info["default"] == {"shape_id": explorer.default_shape_id, "half_angle_deg": 20.0}
+    assert info["default"] == {"shape_id": explorer.default_shape_id, "half_angle_deg": 20.0,
+                               "hand_id": None}
     assert info["limits"] == {"max_edges": 1000, "max_upload_bytes": 64 * 1024}
     assert "star-128" in info["builtins"] and info["hand"] is None
 

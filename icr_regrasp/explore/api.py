@@ -402,10 +402,10 @@ def _pieces(G, node=None):
     return out
 
 
-def _label(G, ks):
+def _label(G, ks, areas=None):
     """A point strictly inside the largest of pieces ``ks`` (the mean of its vertices)."""
     ks = np.asarray(ks, int)
-    k = int(ks[np.argmax(G.areas[ks])])
+    k = int(ks[np.argmax((G.areas if areas is None else areas)[ks])])
     p = np.nanmean(G.vertices[k, : int(G.counts[k])], axis=0)
     return [float(p[0]), float(p[1])]
 
@@ -438,12 +438,13 @@ def graph_answer(sg, shape_id=None, hand=None) -> dict:
         return _hand_graph_answer(sg, shape_id, hand or {})
     P, G, N = sg.polygon, sg.grasps, sg.nodes
     nodes = []
+    wraps, node_pieces, areas = N.wraps, N.node_pieces, G.areas
     for v, d in sg.graph.nodes(data=True):
-        ks = N.node_pieces[v]
+        ks = node_pieces[v]
         nodes.append({"id": int(v), "area": float(d["area"]), "component": sg.component_of(v),
-                      "num_pieces": len(ks), "wraps": bool(N.wraps[v]),
+                      "num_pieces": len(ks), "wraps": bool(wraps[v]),
                       "u_arcs": d["u_arcs"], "w_arcs": d["w_arcs"],
-                      "degree": int(sg.graph.degree[v]), "label": _label(G, ks)})
+                      "degree": int(sg.graph.degree[v]), "label": _label(G, ks, areas)})
     edges = [{"a": int(a), "b": int(b), "axes": d["axes"], "u_overlap": d["u_overlap"],
               "w_overlap": d["w_overlap"]} for a, b, d in sg.graph.edges(data=True)]
     return {
@@ -466,15 +467,16 @@ def _hand_graph_answer(sg, shape_id, info):
         pairs.append({"pair": list(pair), "offset": S.offset, "num_nodes": S.num_nodes,
                       "num_pieces": int(S.grasps.num_pieces),
                       "pieces": _pieces(S.grasps, S.nodes.piece_node + S.offset)})
+        wraps, node_pieces, areas = S.nodes.wraps, S.nodes.node_pieces, S.grasps.areas
         for v in range(S.num_nodes):
             gv = S.offset + v
             d = sg.graph.nodes[gv]
-            ks = S.nodes.node_pieces[v]
+            ks = node_pieces[v]
             nodes.append({"id": gv, "pair": list(pair), "local": v, "area": float(d["area"]),
                           "component": sg.component_of(gv), "num_pieces": len(ks),
-                          "wraps": bool(S.nodes.wraps[v]), "u_arcs": d["u_arcs"],
+                          "wraps": bool(wraps[v]), "u_arcs": d["u_arcs"],
                           "w_arcs": d["w_arcs"], "degree": int(sg.graph.degree[gv]),
-                          "label": _label(S.grasps, ks)})
+                          "label": _label(S.grasps, ks, areas)})
     edges = []
     for a, b, d in sg.graph.edges(data=True):
         e = {"a": int(a), "b": int(b), "keep": int(d["keep"]), "axes": [],
@@ -606,7 +608,7 @@ SAMPLES = 9
 """Poses sent per align step of a planar hand's plan (at evenly spaced fractions of its length)."""
 
 
-def plan_answer(sg, start, goal, objective="fewest") -> dict:
+def plan_answer(sg, start, goal, objective="fewest", *, check=True) -> dict:
     """Plan a regrasp, describe it as the CLI prints it and check it independently.
 
     Returns ``plan`` (the ``icr-regrasp-plan/1`` dict), ``text``
@@ -614,7 +616,9 @@ def plan_answer(sg, start, goal, objective="fewest") -> dict:
     (the verdict of :func:`icr_regrasp.check_plan`: ``ok``, ``text``,
     ``problems``), ``moments`` (per step: the fingers' positions after it and,
     for a switch, the three contacts and the ICR sizes of the grasps before
-    and after) and ``seconds``.
+    and after) and ``seconds``.  ``check=False`` leaves the check out
+    (``check`` is null; ``POST /api/check`` gives it), so a page can show the
+    plan before the verdict.
 
     On a hand's graph the start and goal may name their fingers
     (``{1: u, 3: w}``), the plan is ``icr-regrasp-plan/2`` (it records the
@@ -629,14 +633,15 @@ def plan_answer(sg, start, goal, objective="fewest") -> dict:
     t0 = time.perf_counter()
     plan = ir.plan_regrasp(sg, start, goal, objective=objective)
     t1 = time.perf_counter()
-    report = ir.check_plan(sg.polygon, sg.half_angle_deg, plan, hand=hand)
+    report = ir.check_plan(sg.polygon, sg.half_angle_deg, plan, hand=hand) if check else None
     t2 = time.perf_counter()
     d = plan.to_dict()
     moments = _moments(sg, d)
     t3 = time.perf_counter()
     poses = _poses(hand, d, moments) if hand is not None and hand.kind == "planar" else None
     t4 = time.perf_counter()
-    return {"plan": d, "text": plan.describe(sg.polygon), "check": _report(report),
+    return {"plan": d, "text": plan.describe(sg.polygon),
+            "check": None if report is None else _report(report),
             "moments": moments, "num_switches": plan.num_switches,
             "travel": plan.travel,
             "seconds": {"plan": t1 - t0, "check": t2 - t1, "moments": t3 - t2, "poses": t4 - t3},
@@ -735,30 +740,40 @@ def _poses(hand, d, moments):
     """Links of a planar hand's fingers in contact: at the start and after every step.
 
     An align step gets joint angles at ``n + 1`` evenly spaced fractions of
-    its path, ``n`` growing with its length (one more per 2 % of L, at most
-    ``SAMPLES - 1``), so the page can play the links back smoothly.
+    its path, ``n`` growing with its length (one more per 4 % of L, at most
+    ``SAMPLES - 1``), so the page can play the links back smoothly.  Each
+    contact's inverse kinematics is solved once.
     """
     L = hand.perimeter
+    memo = {}
+
+    def angles(f, x):
+        key = (f, float(np.mod(x, L)))
+        if key not in memo:
+            memo[key] = _angles(hand, f, key[1])
+        return memo[key]
+
+    def chain(f, x):
+        return _links(hand, f, angles(f, x))
+
     start = {int(f): float(x) for f, x in d["start"].items()}
-    out = {"start": {str(f): _chain(hand, f, x) for f, x in start.items()}, "steps": []}
+    out = {"start": {str(f): chain(f, x) for f, x in start.items()}, "steps": []}
     for st, m in zip(d["steps"], moments):
         if st["kind"] == "align":
             f, g = st["fingers"]
             path = np.asarray(st["path"], float)
             length = float(np.abs(np.diff(path, axis=0)).sum()) if len(path) > 1 else 0.0
-            n = int(min(SAMPLES - 1, max(1, math.ceil(length / (0.02 * L)))))
+            n = int(min(SAMPLES - 1, max(1, math.ceil(length / (0.04 * L)))))
             samples = []
             for tau in np.linspace(0.0, 1.0, n + 1).tolist():
                 xf, xg = along_path(st["path"], tau)
-                samples.append({"tau": tau, "angles": {str(f): _angles(hand, f, xf),
-                                                       str(g): _angles(hand, g, xg)}})
-            end = samples[-1]["angles"]
-            out["steps"].append({"links": {str(f): _links(hand, f, end[str(f)]),
-                                           str(g): _links(hand, g, end[str(g)])},
+                samples.append({"tau": tau, "angles": {str(f): angles(f, xf),
+                                                       str(g): angles(g, xg)}})
+            xf, xg = st["path"][-1]
+            out["steps"].append({"links": {str(f): chain(f, xf), str(g): chain(g, xg)},
                                  "samples": samples})
         else:
-            out["steps"].append({"links": {h: _chain(hand, int(h), x)
-                                           for h, x in m["three"].items()}})
+            out["steps"].append({"links": {h: chain(int(h), x) for h, x in m["three"].items()}})
     return out
 
 
@@ -989,8 +1004,11 @@ class Explorer:
         objective = body.get("objective", "fewest")
         if objective not in ("fewest", "robust"):
             raise ExploreError(f"'objective' must be 'fewest' or 'robust', got {objective!r}"[:200])
+        check = body.get("check", True)
+        if not isinstance(check, bool):
+            raise ExploreError(f"'check' must be true or false, got {_type(check)}")
         with e.lock:
-            return dict(plan_answer(e.sg, start, goal, objective), shape_id=sid)
+            return dict(plan_answer(e.sg, start, goal, objective, check=check), shape_id=sid)
 
     def check(self, body) -> dict:
         """``POST /api/check``: the checker's verdict on ``plan`` (a plan dict)."""

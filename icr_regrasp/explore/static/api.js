@@ -13,6 +13,9 @@ function stop() {
   if (pending === 0) { clearTimeout(timer); busy().hidden = true; }
 }
 
+// one user action made of several requests (a plan, then its check) shows one busy period
+export const hold = start, release = stop;
+
 export class ApiError extends Error {
   constructor(kind, message, status) { super(message); this.kind = kind; this.status = status; }
 }

@@ -1,6 +1,6 @@
 // icr-regrasp explore: the page's state, its controls, the plan panel and the playback.
 
-import { call } from "./api.js";
+import { call, hold, release } from "./api.js";
 import { alongPath, fmt, makeShape, mod } from "./geom.js";
 import { GraphView, ObjectView, SpaceView } from "./views.js";
 
@@ -273,17 +273,19 @@ class App {
     const objective = document.querySelector("input[name=objective]:checked").value;
     this.clearPlan();
     $("plan-steps").textContent = objective === "robust" ? "planning (robust: exact switch margins, may take a few seconds)…" : "planning…";
+    hold();                         // busy from the plan request to the checker's verdict
     try {
       const grasp = (p, fp) => fp ? { [fp[0]]: p[0], [fp[1]]: p[1] } : p;
       const anyGoal = this.hand && $("goal-any").checked;
       const a = await call("plan", { shape_id: this.shapeId, half_angle_deg: this.angle, hand_id: this.handId,
                                      start: grasp(this.start, this.startPair),
-                                     goal: anyGoal ? this.goal : grasp(this.goal, this.goalPair), objective });
+                                     goal: anyGoal ? this.goal : grasp(this.goal, this.goalPair), objective,
+                                     check: false });
       this.plan = a; this.pos = 0; this.tau = 1;
       this.buildStates();
       const v = $("verdict");
-      v.className = a.check.ok ? "ok" : "bad";
-      v.textContent = `independent check: ${a.check.text}`;
+      v.className = ""; v.textContent = "independent check: running…";
+      this.requestCheck(a).finally(release);
       const blob = new Blob([JSON.stringify(a.plan, null, 1)], { type: "application/json" });
       const dl = $("download");
       if (this.blobUrl) URL.revokeObjectURL(this.blobUrl);
@@ -294,7 +296,21 @@ class App {
                (a.plan.robustness !== null ? `, robustness ${fmt(a.plan.robustness)}` : ""));
       this.viewing = true;
       this.showPlanText(); this.refresh();
-    } catch (e) { $("plan-steps").textContent = ""; this.fail(e); }
+    } catch (e) { $("plan-steps").textContent = ""; this.fail(e); release(); }
+  }
+
+  // the independent checker's verdict on the plan just shown (a second request, so the plan
+  // is drawn before the check, which re-tests a hand's reach by inverse kinematics, is done)
+  async requestCheck(a) {
+    const v = $("verdict");
+    try {
+      const c = await call("check", { shape_id: this.shapeId, half_angle_deg: this.angle,
+                                      hand_id: this.handId, plan: a.plan });
+      if (this.plan !== a) return;
+      a.check = c.check;
+      v.className = c.check.ok ? "ok" : "bad";
+      v.textContent = `independent check: ${c.check.text}`;
+    } catch (e) { if (this.plan === a) { v.className = "bad"; v.textContent = `independent check failed: ${e.message}`; } }
   }
 
   clearPlan() {
