@@ -810,6 +810,9 @@ class Explorer:
         here: the command line names it) or its JSON object; validated for the
         default shape.  Requests that name no hand (neither ``hand`` nor
         ``hand_id``) use it.
+    hand_name : str, optional
+        The name the page shows for ``hand`` (default: the file's path, or
+        ``"hand"`` for a JSON object).
     max_edges : int
         Refuse polygons with more edges.
     max_upload_bytes : int
@@ -819,7 +822,8 @@ class Explorer:
     """
 
     def __init__(self, default_shape=DEFAULT_SHAPE, default_half_angle=DEFAULT_HALF_ANGLE, *,
-                 hand=None, max_edges=MAX_EDGES, max_upload_bytes=MAX_UPLOAD_BYTES, cache_size=8):
+                 hand=None, hand_name=None, max_edges=MAX_EDGES, max_upload_bytes=MAX_UPLOAD_BYTES,
+                 cache_size=8):
         self.max_edges = int(max_edges)
         self.max_upload_bytes = int(max_upload_bytes)
         self.cache_size = int(cache_size)
@@ -835,11 +839,12 @@ class Explorer:
         self.default_hand_id = None
         if hand is not None:
             if isinstance(hand, dict):
-                spec = hand
+                spec = {"text": json.dumps(hand), "filename": hand_name or "hand"}
             else:
                 path = Path(os.fspath(hand))
                 try:
-                    spec = {"text": path.read_text(encoding="utf-8"), "filename": str(hand)}
+                    spec = {"text": path.read_text(encoding="utf-8"),
+                            "filename": hand_name or str(hand)}
                 except FileNotFoundError:
                     raise ir.InvalidInputError(f"hand file not found: {str(hand)!r}") from None
                 except (OSError, UnicodeDecodeError) as err:
