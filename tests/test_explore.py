@@ -959,10 +959,10 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
         el = rails.nth(k)
         f, a, b = (float(el.get_attribute(x)) for x in ("data-finger", "data-a", "data-b"))
         assert [a, b] in hand.reach_of(int(f)).tolist()
-        off = float(el.get_attribute("data-offset"))
-        pts = _path_points(el.get_attribute("d"))
-        for p, x in ((pts[0], a), (pts[-1], b)):       # each end: off outside the arc's end
-            assert np.hypot(*(np.subtract(p, P.point_at(x)))) == pytest.approx(off, rel=1e-3)
+        pts = _path_points(el.get_attribute("d"))     # the arc along the boundary (then masked
+        assert np.allclose(pts[0], P.point_at(a), atol=2e-3)      # to a rail just outside it)
+        assert np.allclose(pts[-1], P.point_at(b), atol=2e-3)
+        assert el.get_attribute("mask") == f"url(#reach-mask-{int(f)})"
     # the bases (object frame)
     for f in (1, 2, 3):
         bx = _box(page, f"#hand-bases rect[data-finger='{f}']")

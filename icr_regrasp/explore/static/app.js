@@ -80,6 +80,7 @@ class App {
     this.fillHands();
     this.shape = makeShape(data.polygon, this.angle);
     this.shape.extra = data.hand ? data.hand.fingers.filter((f) => f.base).map((f) => f.base) : [];
+    this.shape.rails = !!data.hand;
     const sel = $("builtin");
     sel.value = this.info.builtins.includes(data.polygon.name) ? data.polygon.name : "";
     if (handChanged) keepGrasps = false;

@@ -86,9 +86,10 @@ export class ObjectView {
     const v0 = S.V[0], na = S.normals[S.n - 1], nb = S.normals[0];
     let ox = -(na[0] + nb[0]), oy = -(na[1] + nb[1]);
     const on = Math.hypot(ox, oy) || 1; ox /= on; oy /= on;
-    el("line", { x1: v0[0], y1: -v0[1], x2: v0[0] + 3 * U * ox, y2: -(v0[1] + 3 * U * oy),
+    const t = S.rails ? 6.5 : 3;             // past a hand's reach rails
+    el("line", { x1: v0[0], y1: -v0[1], x2: v0[0] + t * U * ox, y2: -(v0[1] + t * U * oy),
                  stroke: "#555", "stroke-width": 0.3 * U }, this.base);
-    el("text", { x: v0[0] + 4 * U * ox, y: -(v0[1] + 4 * U * oy), "font-size": 2.6 * U, class: "axis-label",
+    el("text", { x: v0[0] + (t + 1) * U * ox, y: -(v0[1] + (t + 1) * U * oy), "font-size": 2.6 * U, class: "axis-label",
                  "text-anchor": ox > 0.3 ? "start" : ox < -0.3 ? "end" : "middle",
                  "dominant-baseline": "central" }, this.base).textContent = "u = 0";
   }
@@ -133,7 +134,8 @@ export class ObjectView {
       // the label sits outside the object, along the outward normal
       const [i] = edgeIndex(S, f.u);
       const nn = S.normals[i];
-      el("text", { x: p[0] - 4.2 * U * nn[0] - 1.1 * U, y: -(p[1] - 4.2 * U * nn[1]) + 1.1 * U,
+      const lo = S.rails ? 7.2 : 4.2;
+      el("text", { x: p[0] - lo * U * nn[0] - 1.1 * U, y: -(p[1] - lo * U * nn[1]) + 1.1 * U,
                    "font-size": 3.2 * U, class: `finger-label f${f.id}` }, this.fingers).textContent = `${f.id}`;
     }
     this.renderLinks(d.links || []);
@@ -147,23 +149,35 @@ export class ObjectView {
   drawHand() {
     if (!this.handReach) return;
     clear(this.handReach); clear(this.handBases);
-    const hand = this.hand, U = this.u;
+    const hand = this.hand, U = this.u, S = this.S;
     if (!hand) { clear(this.handLinks); return; }
+    // each rail is the finger's arcs stroked wide, masked to a band at distance off outside the
+    // boundary (the object and the inner part of the stroke cut away): exact at every corner
+    const defs = el("defs", {}, this.handReach);
+    const [hx, hy, hw, hh] = this.home, w = 0.95 * U;
     for (const fi of hand.fingers) {
-      const off = (1.6 + 1.25 * (fi.finger - 1)) * U;
+      const f = fi.finger, off = (1.6 + 1.25 * (f - 1)) * U;
+      const d = fi.polylines.map((pts) => pathOf(pts)).join("");
+      if (!d) continue;
+      const m = el("mask", { id: `reach-mask-${f}`, maskUnits: "userSpaceOnUse", x: hx - hw, y: hy - hh,
+                             width: 3 * hw, height: 3 * hh }, defs);
+      el("path", { d, fill: "none", stroke: "#fff", "stroke-width": 2 * (off + w / 2), "stroke-linejoin": "round" }, m);
+      el("path", { d, fill: "none", stroke: "#000", "stroke-width": 2 * (off - w / 2), "stroke-linejoin": "round" }, m);
+      el("path", { d: pathOf(S.V, true), fill: "#000" }, m);
       fi.polylines.forEach((pts, k) => {
         const [a, b] = fi.reach[k];
-        el("path", { d: pathOf(offsetOutward(pts, off)), class: `reach f${fi.finger}`,
-                     "stroke-width": 0.95 * U, "data-finger": fi.finger, "data-a": a, "data-b": b,
+        el("path", { d: pathOf(pts), class: `reach f${f}`, "stroke-width": 2 * (off + w / 2),
+                     mask: `url(#reach-mask-${f})`, "data-finger": f, "data-a": a, "data-b": b,
                      "data-offset": off }, this.handReach);
       });
-      if (fi.base) {
-        const [x, y] = fi.base, r = 1.7 * U;
-        el("rect", { x: x - r, y: -y - r, width: 2 * r, height: 2 * r, class: `base f${fi.finger}`,
-                     "stroke-width": 0.3 * U, "data-finger": fi.finger }, this.handBases);
-        el("text", { x: x + 2.4 * U, y: -y + 1.1 * U, "font-size": 3 * U,
-                     class: `finger-label f${fi.finger}` }, this.handBases).textContent = `base ${fi.finger}`;
-      }
+    }
+    for (const fi of hand.fingers) {
+      if (!fi.base) continue;
+      const [x, y] = fi.base, r = 1.7 * U;
+      el("rect", { x: x - r, y: -y - r, width: 2 * r, height: 2 * r, class: `base f${fi.finger}`,
+                   "stroke-width": 0.3 * U, "data-finger": fi.finger }, this.handBases);
+      el("text", { x: x + 2.4 * U, y: -y + 1.1 * U, "font-size": 3 * U,
+                   class: `finger-label f${fi.finger}` }, this.handBases).textContent = `base ${fi.finger}`;
     }
   }
 
@@ -248,26 +262,6 @@ export class ObjectView {
       this.drag = null;
     }
   }
-}
-
-// a boundary polyline moved outward by off (the polygon is counter-clockwise: outside is to
-// the right of the direction of travel); at a vertex, along the bisector of the two normals
-export function offsetOutward(pts, off) {
-  const n = pts.length, segN = [];
-  for (let k = 0; k + 1 < n; k++) {
-    const dx = pts[k + 1][0] - pts[k][0], dy = pts[k + 1][1] - pts[k][1], l = Math.hypot(dx, dy);
-    segN.push(l > 0 ? [dy / l, -dx / l] : null);
-  }
-  for (let k = 1; k < segN.length; k++) if (!segN[k]) segN[k] = segN[k - 1];
-  for (let k = segN.length - 2; k >= 0; k--) if (!segN[k]) segN[k] = segN[k + 1];
-  return pts.map((p, k) => {
-    const a = segN[Math.max(0, k - 1)] || [0, 0], b = segN[Math.min(segN.length - 1, k)] || a;
-    let mx = a[0] + b[0], my = a[1] + b[1];
-    const ml = Math.hypot(mx, my);
-    if (ml < 1e-9) { mx = b[0]; my = b[1]; } else { mx /= ml; my /= ml; }
-    const c = Math.max(0.5, mx * b[0] + my * b[1]);      // the miter, limited at sharp vertices
-    return [p[0] + off * mx / c, p[1] + off * my / c];
-  });
 }
 
 function edgeIndex(S, u) {
