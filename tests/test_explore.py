@@ -953,7 +953,7 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     for f in (1, 2, 3):
         assert f"finger {f} {round(100 * hand.reach_fraction(f))} %" in legend
     # the reachable arcs: one rail per arc of each finger, where the library puts them
-    rails = page.locator("#hand-reach path")
+    rails = page.locator("#hand-reach path.reach")
     assert rails.count() == sum(len(hand.reach_of(f)) for f in (1, 2, 3))
     for k in range(rails.count()):
         el = rails.nth(k)
@@ -1026,12 +1026,24 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     page.click("#first")
     page.click("#play")
     page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing", timeout=90000)
+    # robust with a hand: the planner's plan, or its message where it has none yet
+    page.check("input[name=objective][value=robust]")
+    page.click("#plan")
+    page.wait_for_function("() => document.getElementById('verdict').className === 'ok' || "
+                           "document.getElementById('message').className === 'error'", timeout=120000)
+    try:
+        robust = ir.plan_regrasp(sg, s, g, objective="robust")
+    except ir.InvalidInputError as err:
+        assert page.inner_text("#message") == f"InvalidInputError: {err}"
+        assert page.inner_text("#plan-steps") == ""
+    else:
+        assert page.inner_text("#plan-steps").rstrip("\n") == robust.describe(P)
     # "no hand": the free page again
     page.select_option("#hand-select", "")
     page.wait_for_function("() => window.explore.data.hand === null")
     free = ir.switching_graph("builtin:star-128", 20)
     assert f"{free.num_nodes} nodes, {free.num_edges} switching edges" in page.inner_text("#summary")
-    assert page.locator("#hand-reach path").count() == 0 and page.locator("#pair-tools").is_hidden()
+    assert page.locator("#hand-reach path.reach").count() == 0 and page.locator("#pair-tools").is_hidden()
 
 
 def _assert_tip_at(page, P, f, x):
