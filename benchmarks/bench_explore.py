@@ -11,9 +11,11 @@ Prints medians:
 * with a planar hand (three two-link fingers around the object, ``d = 0.02 L``):
   the rebuild (the labelled graph and the answer with the hand overlay; the
   hand's reach is computed once per shape and kept) and a warm fewest plan
-  with named fingers: the planner alone, and the whole ``/api/plan`` answer
+  with named fingers: the planner alone, the whole ``/api/plan`` answer
   with its parts (the independent check with the hand's reach re-tested by
-  inverse kinematics, the links' poses for the playback); same targets;
+  inverse kinematics, the links' poses for the playback) and the page's
+  request (``"check": false``: the page asks for the verdict separately);
+  same targets;
 * first paint of the page in Chromium (Playwright's performance timing:
   first-contentful-paint, and the time until the first graph is drawn);
   target ≤ 1 s.  Skipped, with the reason, when no browser is available.
@@ -110,10 +112,12 @@ def hand_rows(repeat):
         json.dumps(answers[-1])
 
     whole_ms = _median_ms(whole, repeat)
+    page_ms = _median_ms(lambda: json.dumps(ex.plan(dict(body, check=False))), repeat)
     parts = {k: 1e3 * statistics.median(a["seconds"][k] for a in answers)
              for k in ("plan", "check", "moments", "poses")}
     return {"hand_ms": t_hand, "api": api, "enc": enc, "nodes": g["summary"]["num_nodes"],
-            "pieces": g["summary"]["num_pieces"], "lib": lib, "whole": whole_ms, "parts": parts,
+            "pieces": g["summary"]["num_pieces"], "lib": lib, "whole": whole_ms, "page": page_ms,
+            "parts": parts,
             "switches": answers[-1]["num_switches"], "steps": len(answers[-1]["plan"]["steps"])}
 
 
@@ -165,7 +169,8 @@ def main(argv=None):
     print(f"  fewest plan with named fingers, warm ({h['switches']} switches, {h['steps']} steps): "
           f"planner {h['lib']:.1f} ms; whole /api/plan answer {h['whole']:.1f} ms = plan "
           f"{p['plan']:.1f} + check with the hand {p['check']:.1f} + moments {p['moments']:.1f} "
-          f"+ link poses {p['poses']:.1f} ms (+ text, JSON)   (target <= 20 ms)")
+          f"+ link poses {p['poses']:.1f} ms (+ text, JSON); the page's request (the plan "
+          f"first, the check in a second request) {h['page']:.1f} ms   (target <= 20 ms)")
     fp = first_paint(max(2, repeat // 2))
     if isinstance(fp, str):
         print(f"first paint: skipped ({fp})")
