@@ -876,6 +876,36 @@ def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(cli
     assert any("finger 1" in p for p in c["problems"]) and len(out)
 
 
+def test_an_arcs_hand_with_a_wrapping_arc_and_forbidden_places(client):
+    text = json.dumps({"format": "icr-regrasp-hand/1", "kind": "arcs",
+                       "reach": {"1": [[500.0, 60.0]], "2": [[40.0, 330.0]]},
+                       "forbidden": [[200.0, 215.0]], "min_separation": 4.0})
+    body = {"shape": "builtin:star-40", "half_angle_deg": 20, "hand": {"text": text, "filename": "arcs.json"}}
+    g = client.post("/api/graph", json=body).json()
+    P = ir.load_shape("builtin:star-40")
+    hand = ir.Hand.from_json(text, P)
+    sg = ir.switching_graph(P, 20, hand=hand)
+    assert g["hand"]["kind"] == "arcs" and g["hand"]["theta"] is None
+    assert g["summary"]["num_nodes"] == sg.num_nodes and g["summary"]["num_edges"] == sg.num_edges
+    fingers = g["hand"]["fingers"]
+    assert [f["reach"] for f in fingers] == [hand.reach_of(f).tolist() for f in (1, 2, 3)]
+    assert fingers[0]["reach"][0][0] == 0.0 and fingers[0]["reach"][-1][1] == P.perimeter  # split at the seam
+    assert [f["everywhere"] for f in fingers] == [False, False, False]        # 3: all but the forbidden arc
+    assert fingers[2]["unreach"] == [pytest.approx([200.0, 215.0])]
+    assert all(f["base"] is None and f["links"] is None for f in fingers)
+    assert g["hand"]["forbidden"] == [[200.0, 215.0]]
+    q = client.post("/api/example", json=body).json()
+    a = client.post("/api/grasp", json=dict(body, u=q["start"][min(q["start"])],
+                                            w=q["start"][max(q["start"])],
+                                            fingers=sorted(int(f) for f in q["start"]))).json()
+    assert a["node"] is not None and a["hand"]["links"] == {f: None for f in q["start"]}
+    p = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"])).json()
+    s = {int(f): x for f, x in q["start"].items()}
+    gl = {int(f): x for f, x in q["goal"].items()}
+    assert p["plan"] == json.loads(ir.plan_regrasp(sg, s, gl).to_json()) and p["check"]["ok"]
+    assert p["hand"] == {"poses": None}
+
+
 def test_bad_hands_get_one_clear_message(client, planar, tmp_path):
     up = {"shape": "builtin:star-128", "half_angle_deg": 20}
 
@@ -1022,6 +1052,18 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
             if x is not None:
                 _assert_tip_at(page, P, f, x)
     assert shot
+    # between an align step's ends the links come from interpolated joint angles: the links keep
+    # their lengths and the fingertip stays close to the sliding contact
+    k, st = max(((k, st) for k, st in enumerate(plan.steps) if st["kind"] == "align"),
+                key=lambda x: abs(np.diff(np.asarray(x[1]["path"]), axis=0)).sum())
+    page.evaluate(f"() => window.explore.go({k + 1}, 0.5)")
+    from icr_regrasp.explore.api import along_path
+
+    for f, x in zip(st["fingers"], along_path(st["path"], 0.5)):
+        chain = page.evaluate(f"() => window.explore.display().links.find(l => l.finger === {f}).chain")
+        lens = np.hypot(*np.diff(np.asarray(chain), axis=0).T)
+        assert np.allclose(lens, hand.kinematics.links[f - 1])
+        assert np.hypot(*np.subtract(chain[-1], P.point_at(x))) < 0.02 * P.perimeter
     # play runs to the end (links interpolated between the samples)
     page.click("#first")
     page.click("#play")

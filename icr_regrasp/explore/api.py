@@ -54,6 +54,7 @@ from icr_regrasp.planning.handplan import example_hand_query
 __all__ = [
     "BUILTINS",
     "SAMPLES",
+    "SAMPLE_STEP",
     "DEFAULT_HALF_ANGLE",
     "DEFAULT_SHAPE",
     "ExploreError",
@@ -605,7 +606,9 @@ def _hand_grasp_answer(sg, u, w, fingers):
 
 
 SAMPLES = 9
-"""Poses sent per align step of a planar hand's plan (at evenly spaced fractions of its length)."""
+"""At most this many poses per align step of a planar hand's plan (evenly spaced along it)."""
+SAMPLE_STEP = 0.03
+"""One more pose per this fraction of the perimeter an align path travels (L1)."""
 
 
 def plan_answer(sg, start, goal, objective="fewest", *, check=True) -> dict:
@@ -740,8 +743,8 @@ def _poses(hand, d, moments):
     """Links of a planar hand's fingers in contact: at the start and after every step.
 
     An align step gets joint angles at ``n + 1`` evenly spaced fractions of
-    its path, ``n`` growing with its length (one more per 4 % of L, at most
-    ``SAMPLES - 1``), so the page can play the links back smoothly.  Each
+    its path, ``n`` growing with its length (one more per ``SAMPLE_STEP``
+    of L, at most ``SAMPLES - 1``), so the page can play the links back smoothly.  Each
     contact's inverse kinematics is solved once.
     """
     L = hand.perimeter
@@ -763,7 +766,7 @@ def _poses(hand, d, moments):
             f, g = st["fingers"]
             path = np.asarray(st["path"], float)
             length = float(np.abs(np.diff(path, axis=0)).sum()) if len(path) > 1 else 0.0
-            n = int(min(SAMPLES - 1, max(1, math.ceil(length / (0.04 * L)))))
+            n = int(min(SAMPLES - 1, max(1, math.ceil(length / (SAMPLE_STEP * L)))))
             samples = []
             for tau in np.linspace(0.0, 1.0, n + 1).tolist():
                 xf, xg = along_path(st["path"], tau)
