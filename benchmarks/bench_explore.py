@@ -14,8 +14,8 @@ Prints medians:
   with named fingers: the planner alone, the whole ``/api/plan`` answer
   with its parts (the independent check with the hand's reach re-tested by
   inverse kinematics, the links' poses for the playback) and the page's
-  request (``"check": false``: the page asks for the verdict separately);
-  same targets;
+  request (``"check": false, "poses": false``: the page asks for the verdict
+  and the poses next, so the plan is drawn first); same targets;
 * first paint of the page in Chromium (Playwright's performance timing:
   first-contentful-paint, and the time until the first graph is drawn);
   target ≤ 1 s.  Skipped, with the reason, when no browser is available.
@@ -112,12 +112,15 @@ def hand_rows(repeat):
         json.dumps(answers[-1])
 
     whole_ms = _median_ms(whole, repeat)
-    page_ms = _median_ms(lambda: json.dumps(ex.plan(dict(body, check=False))), repeat)
+    lean = dict(body, check=False, poses=False)
+    page_ms = _median_ms(lambda: json.dumps(ex.plan(lean)), repeat)
+    d = ex.plan(lean)["plan"]
+    poses_ms = _median_ms(lambda: json.dumps(ex.poses({"half_angle_deg": 15.0, "plan": d})), repeat)
     parts = {k: 1e3 * statistics.median(a["seconds"][k] for a in answers)
              for k in ("plan", "check", "moments", "poses")}
     return {"hand_ms": t_hand, "api": api, "enc": enc, "nodes": g["summary"]["num_nodes"],
             "pieces": g["summary"]["num_pieces"], "lib": lib, "whole": whole_ms, "page": page_ms,
-            "parts": parts,
+            "poses": poses_ms, "parts": parts,
             "switches": answers[-1]["num_switches"], "steps": len(answers[-1]["plan"]["steps"])}
 
 
@@ -169,8 +172,9 @@ def main(argv=None):
     print(f"  fewest plan with named fingers, warm ({h['switches']} switches, {h['steps']} steps): "
           f"planner {h['lib']:.1f} ms; whole /api/plan answer {h['whole']:.1f} ms = plan "
           f"{p['plan']:.1f} + check with the hand {p['check']:.1f} + moments {p['moments']:.1f} "
-          f"+ link poses {p['poses']:.1f} ms (+ text, JSON); the page's request (the plan "
-          f"first, the check in a second request) {h['page']:.1f} ms   (target <= 20 ms)")
+          f"+ link poses {p['poses']:.1f} ms (+ text, JSON)")
+    print(f"  the page's plan request (without the check and the poses, which it asks for next) "
+          f"{h['page']:.1f} ms   (target <= 20 ms); /api/poses {h['poses']:.1f} ms")
     fp = first_paint(max(2, repeat // 2))
     if isinstance(fp, str):
         print(f"first paint: skipped ({fp})")

@@ -846,6 +846,11 @@ def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(cli
             uw = (m["keep_at"], m["release_at"]) if k < r else (m["release_at"], m["keep_at"])
             assert m["from_node"] == sg.node_at(pair, *uw)
             assert m["size_before"] == pytest.approx(sg.pair_view(pair).icr(*uw))
+    # the same poses from /api/poses (the page asks for the plan without them, then for them)
+    lean = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"], check=False,
+                                              poses=False)).json()
+    assert lean["check"] is None and lean["hand"] == {"poses": None} and lean["plan"] == a["plan"]
+    assert client.post("/api/poses", json=dict(body, plan=lean["plan"])).json()["hand"] == a["hand"]
     # a goal held by any two fingers
     b = client.post("/api/plan", json=dict(body, start=q["start"], goal=list(g.values()))).json()
     assert b["plan"] == json.loads(ir.plan_regrasp(sg, s, tuple(g.values())).to_json())
@@ -1024,6 +1029,7 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     page.check("input[name=objective][value=fewest]")
     page.click("#plan")
     page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    shots.wait_for_poses(page)
     plan = ir.plan_regrasp(sg, s, g)
     assert page.inner_text("#verdict") == f"independent check: {ir.check_plan(P, 20, plan, hand=hand)}"
     assert page.get_attribute("#verdict", "class") == "ok"

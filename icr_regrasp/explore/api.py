@@ -49,6 +49,7 @@ import icr_regrasp as ir
 from icr_regrasp.grasps import KIND_NAMES, check_size
 from icr_regrasp.hand import FINGERS, Hand
 from icr_regrasp.handgraph import PAIRS, HandSwitchingGraph
+from icr_regrasp.plan import read_plan
 from icr_regrasp.planning.handplan import example_hand_query
 
 __all__ = [
@@ -67,6 +68,7 @@ __all__ = [
     "hand_from_spec",
     "hand_id_of",
     "plan_answer",
+    "poses_answer",
     "polygon_from_spec",
     "shape_id_of",
 ]
@@ -611,7 +613,7 @@ SAMPLE_STEP = 0.03
 """One more pose per this fraction of the perimeter an align path travels (L1)."""
 
 
-def plan_answer(sg, start, goal, objective="fewest", *, check=True) -> dict:
+def plan_answer(sg, start, goal, objective="fewest", *, check=True, poses=True) -> dict:
     """Plan a regrasp, describe it as the CLI prints it and check it independently.
 
     Returns ``plan`` (the ``icr-regrasp-plan/1`` dict), ``text``
@@ -631,6 +633,8 @@ def plan_answer(sg, start, goal, objective="fewest", *, check=True) -> dict:
     contact at the end of the step, or at the switch's three-finger moment) and,
     for an align step, ``samples``: joint angles at up to ``SAMPLES`` evenly
     spaced fractions ``tau`` of its path (by L1 length, as the page plays it back).
+    ``poses=False`` leaves them out (``hand.poses`` is null; ``POST
+    /api/poses`` gives them: :func:`poses_answer`).
     """
     hand = sg.hand if isinstance(sg, HandSwitchingGraph) else None
     t0 = time.perf_counter()
@@ -641,14 +645,27 @@ def plan_answer(sg, start, goal, objective="fewest", *, check=True) -> dict:
     d = plan.to_dict()
     moments = _moments(sg, d)
     t3 = time.perf_counter()
-    poses = _poses(hand, d, moments) if hand is not None and hand.kind == "planar" else None
+    planar = hand is not None and hand.kind == "planar"
+    links = _poses(hand, d) if planar and poses else None
     t4 = time.perf_counter()
     return {"plan": d, "text": plan.describe(sg.polygon),
             "check": None if report is None else _report(report),
             "moments": moments, "num_switches": plan.num_switches,
             "travel": plan.travel,
             "seconds": {"plan": t1 - t0, "check": t2 - t1, "moments": t3 - t2, "poses": t4 - t3},
-            "hand": None if hand is None else {"poses": poses}}
+            "hand": None if hand is None else {"poses": links}}
+
+
+def poses_answer(sg, plan) -> dict:
+    """The links' poses of a planar hand along a plan (a dict or JSON text), as in :func:`plan_answer`.
+
+    ``{"hand": {"poses": ...}}``; null poses for an arcs hand, ``"hand": null``
+    without a hand.
+    """
+    if not isinstance(sg, HandSwitchingGraph):
+        return {"hand": None}
+    d = read_plan(plan).to_dict()
+    return {"hand": {"poses": _poses(sg.hand, d) if sg.hand.kind == "planar" else None}}
 
 
 def check_answer(sg, plan) -> dict:
@@ -739,7 +756,7 @@ def along_path(path, tau):
     return (P[k] + f * (P[k + 1] - P[k])).tolist()
 
 
-def _poses(hand, d, moments):
+def _poses(hand, d):
     """Links of a planar hand's fingers in contact: at the start and after every step.
 
     An align step gets joint angles at ``n + 1`` evenly spaced fractions of
@@ -759,9 +776,9 @@ def _poses(hand, d, moments):
     def chain(f, x):
         return _links(hand, f, angles(f, x))
 
-    start = {int(f): float(x) for f, x in d["start"].items()}
-    out = {"start": {str(f): chain(f, x) for f, x in start.items()}, "steps": []}
-    for st, m in zip(d["steps"], moments):
+    pos = {int(f): float(x) for f, x in d["start"].items()}
+    out = {"start": {str(f): chain(f, x) for f, x in pos.items()}, "steps": []}
+    for st in d["steps"]:
         if st["kind"] == "align":
             f, g = st["fingers"]
             path = np.asarray(st["path"], float)
@@ -773,10 +790,15 @@ def _poses(hand, d, moments):
                 samples.append({"tau": tau, "angles": {str(f): angles(f, xf),
                                                        str(g): angles(g, xg)}})
             xf, xg = st["path"][-1]
+            pos[f], pos[g] = float(xf), float(xg)
             out["steps"].append({"links": {str(f): chain(f, xf), str(g): chain(g, xg)},
                                  "samples": samples})
         else:
-            out["steps"].append({"links": {h: chain(int(h), x) for h, x in m["three"].items()}})
+            k, r, p = st["keep"], st["release"], st["place"]
+            three = {k: pos[k], r: pos[r], p: float(st["at"])}
+            out["steps"].append({"links": {str(h): chain(h, x) for h, x in three.items()}})
+            pos[p] = float(st["at"])
+            pos.pop(r, None)
     return out
 
 
@@ -1012,11 +1034,13 @@ class Explorer:
         objective = body.get("objective", "fewest")
         if objective not in ("fewest", "robust"):
             raise ExploreError(f"'objective' must be 'fewest' or 'robust', got {objective!r}"[:200])
-        check = body.get("check", True)
-        if not isinstance(check, bool):
-            raise ExploreError(f"'check' must be true or false, got {_type(check)}")
+        check, poses = body.get("check", True), body.get("poses", True)
+        for key, v in (("check", check), ("poses", poses)):
+            if not isinstance(v, bool):
+                raise ExploreError(f"'{key}' must be true or false, got {_type(v)}")
         with e.lock:
-            return dict(plan_answer(e.sg, start, goal, objective, check=check), shape_id=sid)
+            return dict(plan_answer(e.sg, start, goal, objective, check=check, poses=poses),
+                        shape_id=sid)
 
     def check(self, body) -> dict:
         """``POST /api/check``: the checker's verdict on ``plan`` (a plan dict)."""
@@ -1026,6 +1050,15 @@ class Explorer:
             raise ExploreError("'plan' must be an icr-regrasp-plan/1 object")
         with e.lock:
             return dict(check_answer(e.sg, plan), shape_id=sid)
+
+    def poses(self, body) -> dict:
+        """``POST /api/poses``: a planar hand's links along ``plan`` (:func:`poses_answer`)."""
+        sid, e = self._entry(body)
+        plan = body.get("plan")
+        if not isinstance(plan, (dict, str)):
+            raise ExploreError("'plan' must be an icr-regrasp-plan/2 object")
+        with e.lock:
+            return dict(poses_answer(e.sg, plan), shape_id=sid)
 
     def example(self, body) -> dict:
         """``POST /api/example``: a start and a goal a few switches apart (or null).

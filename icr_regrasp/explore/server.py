@@ -2,8 +2,8 @@
 
 Routes: ``GET /`` (the page), ``GET /static/...`` (its scripts and styles, all
 shipped in the package), ``GET /api/info`` and ``POST /api/graph``,
-``/api/grasp``, ``/api/plan``, ``/api/check``, ``/api/example`` (JSON in, JSON
-out).  A refused request answers ``{"error": {"type": ..., "message": ...}}``
+``/api/grasp``, ``/api/plan``, ``/api/check``, ``/api/poses``, ``/api/example``
+(JSON in, JSON out).  A refused request answers ``{"error": {"type": ..., "message": ...}}``
 with a 4xx status (5xx for a bug) and writes one log line; no traceback ever
 reaches the client.  The work runs in Starlette's thread pool.
 """
@@ -143,7 +143,7 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
 
     routes = [Route("/", index), Route("/api/info", info),
               *(Route(f"/api/{name}", endpoint(getattr(ex, name)), methods=["POST"])
-                for name in ("graph", "grasp", "plan", "check", "example")),
+                for name in ("graph", "grasp", "plan", "check", "poses", "example")),
               Mount("/static", app=StaticFiles(directory=STATIC), name="static")]
     middleware = ([Middleware(TrustedHostMiddleware, allowed_hosts=list(allowed_hosts))]
                   if allowed_hosts else [])

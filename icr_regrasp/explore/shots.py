@@ -22,6 +22,7 @@ __all__ = [
     "save_views",
     "show_plan",
     "to_screen",
+    "wait_for_poses",
 ]
 
 BROWSER_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -78,8 +79,16 @@ def show_plan(page, *, objective="robust", step=2, timeout=60000):
     page.check(f"input[name=objective][value={objective}]")
     page.click("#plan")
     page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=timeout)
+    wait_for_poses(page, timeout=timeout)
     for _ in range(step):
         page.click("#forward")
+
+
+def wait_for_poses(page, *, timeout=60000):
+    """Wait until a planar hand's links along the shown plan have arrived (no-op otherwise)."""
+    page.wait_for_function("() => { const e = window.explore; return !e.plan || !e.hand || "
+                           "e.hand.kind !== 'planar' || (e.plan.hand && e.plan.hand.poses); }",
+                           timeout=timeout)
 
 
 def save_views(page, folder, prefix="explore", *, panels=True):

@@ -281,12 +281,12 @@ class App {
       const a = await call("plan", { shape_id: this.shapeId, half_angle_deg: this.angle, hand_id: this.handId,
                                      start: grasp(this.start, this.startPair),
                                      goal: anyGoal ? this.goal : grasp(this.goal, this.goalPair), objective,
-                                     check: false });
+                                     check: false, poses: false });
       this.plan = a; this.pos = 0; this.tau = 1;
       this.buildStates();
       const v = $("verdict");
       v.className = ""; v.textContent = "independent check: running…";
-      this.requestCheck(a).finally(release);
+      Promise.all([this.requestCheck(a), this.requestPoses(a)]).finally(release);
       const blob = new Blob([JSON.stringify(a.plan, null, 1)], { type: "application/json" });
       const dl = $("download");
       if (this.blobUrl) URL.revokeObjectURL(this.blobUrl);
@@ -312,6 +312,18 @@ class App {
       v.className = c.check.ok ? "ok" : "bad";
       v.textContent = `independent check: ${c.check.text}`;
     } catch (e) { if (this.plan === a) { v.className = "bad"; v.textContent = `independent check failed: ${e.message}`; } }
+  }
+
+  // a planar hand's links along the plan (a third request: the plan is drawn first)
+  async requestPoses(a) {
+    if (!this.hand || this.hand.kind !== "planar") return;
+    try {
+      const p = await call("poses", { shape_id: this.shapeId, half_angle_deg: this.angle,
+                                      hand_id: this.handId, plan: a.plan });
+      if (this.plan !== a) return;
+      a.hand = p.hand;
+      this.refresh();
+    } catch (e) { if (this.plan === a) this.fail(e); }
   }
 
   clearPlan() {
