@@ -1092,6 +1092,17 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     free = ir.switching_graph("builtin:star-128", 20)
     assert f"{free.num_nodes} nodes, {free.num_edges} switching edges" in page.inner_text("#summary")
     assert page.locator("#hand-reach path.reach").count() == 0 and page.locator("#pair-tools").is_hidden()
+    # the hand again from the menu; a shape it does not fit is shown without it, with a message
+    hid = page.evaluate("() => [...window.explore.hands.keys()][0]")
+    page.select_option("#hand-select", hid)
+    page.wait_for_function("() => window.explore.data.hand !== null")
+    assert page.inner_text("#message") == "hand planar-hand.json"
+    page.select_option("#builtin", "rectangle")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'rectangle'")
+    assert page.evaluate("() => window.explore.data.hand") is None
+    assert page.inner_text("#message.error").startswith(
+        "the hand planar-hand.json does not fit this shape (planar-hand.json (for rectangle): ")
+    assert page.inner_text("#message").endswith("; showing it without a hand")
 
 
 def _assert_tip_at(page, P, f, x):
