@@ -49,6 +49,7 @@ from .report import (
     MARGIN_FIELDS,
     NODE_FIELDS,
     format_hand,
+    format_hand_tables,
     format_margins,
     format_nodes,
     format_table,
@@ -60,7 +61,7 @@ from .report import (
 )
 from .shapeio import load_shape
 from .shapes import benchmark_names
-from .sweep_plots import write_plots
+from .sweep_plots import write_hand_plots, write_plots
 from .switching import switching_graph
 
 __all__ = ["main"]
@@ -688,10 +689,16 @@ def _cmd_sweep(args):
     scheduler = "synchronous" if args.synchronous else args.scheduler
     t0 = time.perf_counter()
     try:
+        if args.hands is None and (args.queries is not None or args.seed is not None
+                                   or args.no_robust):
+            raise InvalidInputError("--queries, --seed and --no-robust go with --hands")
+        hands = {} if args.hands is None else {  # the hand-reach experiment
+            "hands": args.hands, "queries": 100 if args.queries is None else args.queries,
+            "seed": args.seed or 0, "robust": not args.no_robust}
         rows = sweep(args.shapes, _unique(args.half_angles), out=args.out, resume=args.resume,
                      scheduler=scheduler, workers=args.workers, retries=args.retries,
                      margins=args.margins, sizes=args.sizes, progress=not args.no_progress,
-                     max_edges=args.max_edges, max_work=args.max_work)
+                     max_edges=args.max_edges, max_work=args.max_work, **hands)
     except KeyboardInterrupt:
         if args.out:
             print(f"icr-regrasp: finished rows are in {args.out}; run again with --resume",
@@ -701,8 +708,12 @@ def _cmd_sweep(args):
     failed = [r for r in rows if r["status"] != "ok"]
     plots = []   # files first: a closed stdout never loses them
     if args.plots and len(failed) < len(rows):
-        plots = write_plots(rows, args.plots)
-    print(format_tables(rows, margins=args.margins))
+        plots = (write_plots if args.hands is None else write_hand_plots)(rows, args.plots)
+    print(format_tables(rows, margins=args.margins) if args.hands is None
+          else format_hand_tables(rows))
+    no_robust = [r for r in rows if r["status"] == "ok" and r.get("robust_status") == "error"]
+    if no_robust:
+        print(f"\nno robust plans for {len(no_robust)} row(s): {no_robust[0]['error']}")
     print(f"\n{len(rows)} rows ({len(rows) - len(failed)} ok, {len(failed)} failed) "
           f"in {seconds:.1f} s" + (f"; written to {args.out}" if args.out else ""))
     if args.plots:
@@ -863,6 +874,17 @@ def _parser():
     sw.add_argument("--margins", action="store_true",
                     help="add optimal-switch margin statistics")
     sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
+    sw.add_argument("--hands", nargs="+", metavar="KEY=V,...",
+                    help="the hand-reach experiment: planar hands with links=L1,L2,... (each link "
+                         "over the object's diameter), sep=D1,... (minimum separations over the "
+                         "perimeter, default 0), gap=G (bases outside the object, over the "
+                         "diameter, default 0.15), and the free hand")
+    sw.add_argument("--queries", type=_int_at_least(1), metavar="N",
+                    help="--hands: random start-goal queries per shape and half-angle (default 100)")
+    sw.add_argument("--seed", type=_int_at_least(0), metavar="S",
+                    help="--hands: the seed of the queries (default 0)")
+    sw.add_argument("--no-robust", action="store_true",
+                    help="--hands: no robust plans (only the fewest-switch plans)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_max_edges(sw)
     sw.set_defaults(func=_cmd_sweep)

@@ -11,7 +11,7 @@ import os
 
 __all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows",
            "format_margins", "format_nodes", "node_rows", "write_csv", "MARGIN_FIELDS",
-           "NODE_FIELDS"]
+           "NODE_FIELDS", "format_hand_table", "format_hand_tables"]
 
 #: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
 NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
@@ -185,3 +185,57 @@ def format_hand(hand, *, title=None) -> str:
         lines.append("forbidden: " + " ".join(f"[{a:.6g}, {b:.6g}]" for a, b in hand.forbidden))
     return "\n".join(lines)
 
+
+
+def format_hand_table(rows, *, title=None) -> str:
+    """Rows of the hand-reach experiment (``sweep(..., hands=)``) as one table.
+
+    Columns: the hand (``l/D``: each link over the object's diameter,
+    ``free`` for the free hand; ``d/L``: the minimum separation over the
+    perimeter), the mean reach fraction of the fingers, the labelled graph's
+    size, the fractions of the queries that are admissible (start and goal
+    can be held) and solvable, the median and mean fewest switches of the
+    solvable ones, the median bottleneck margin of the robust plans over
+    ``L`` (``-``: not asked for or not available) and the distribution of the
+    switches (``switches:queries``).
+
+    Examples
+    --------
+    >>> row = {"shape": "square", "link": 0.6, "separation": 0.0, "reach_mean": 0.5,
+    ...        "num_nodes": 12, "num_edges": 12, "queries": 20, "admissible": 10,
+    ...        "solvable": 8, "switches_median": 1.0, "switches_mean": 1.25,
+    ...        "robust_median": None, "switch_counts": "1:6 2:2", "status": "ok"}
+    >>> print(format_hand_table([row]))
+    shape            l/D   d/L  reach  #node  #edge   adm  solved  sw med  sw mean  t*med/L  switches
+    -------------------------------------------------------------------------------------------------
+    square           0.6     0    50%     12     12  0.50    0.40       1     1.25        -  1:6 2:2
+    """
+    head = (f"{'shape':<14}{'l/D':>6}{'d/L':>6}{'reach':>7}{'#node':>7}{'#edge':>7}{'adm':>6}"
+            f"{'solved':>8}{'sw med':>8}{'sw mean':>9}{'t*med/L':>9}  switches")
+    out = ([title] if title else []) + [head, "-" * len(head)]
+    for r in rows:
+        hand = "free" if r.get("link") is None else f"{r['link']:g}"
+        sep = "" if r.get("separation") is None else f"{r['separation']:g}"
+        if r.get("status", "ok") != "ok" and r.get("solvable") is None:
+            out.append(f"{r['shape']:<14}{hand:>6}{sep:>6}  FAILED: {r['error']}")
+            continue
+        q = r["queries"]
+        med = "-" if r.get("switches_median") is None else f"{r['switches_median']:g}"
+        mean = "-" if r.get("switches_mean") is None else f"{r['switches_mean']:.2f}"
+        rob = "-" if r.get("robust_median") is None else f"{r['robust_median']:.2e}"
+        out.append(f"{r['shape']:<14}{hand:>6}{sep:>6}{r['reach_mean']:>7.0%}{r['num_nodes']:>7}"
+                   f"{r['num_edges']:>7}{r['admissible'] / q:>6.2f}{r['solvable'] / q:>8.2f}"
+                   f"{med:>8}{mean:>9}{rob:>9}  {r.get('switch_counts') or '-'}")
+    return "\n".join(out)
+
+
+def format_hand_tables(rows) -> str:
+    """Hand-reach rows as one table per half-angle, with the number of queries in the title."""
+    angles = list(dict.fromkeys(r["half_angle_deg"] for r in rows))
+    parts = []
+    for k, a in enumerate(angles):
+        sel = [r for r in rows if r["half_angle_deg"] == a]
+        qs = sorted({r["queries"] for r in sel if r.get("queries")})
+        per = f", {'/'.join(map(str, qs))} random queries per shape" if qs else ""
+        parts.append(format_hand_table(sel, title=f"{table_title(k, a)}: hand reach{per}"))
+    return "\n\n".join(parts)

@@ -4,7 +4,10 @@
 * :func:`plot_counts_vs_n` — the same against n, one line per (family, half-angle);
 * :func:`plot_time_vs_n` — the node and edge build times against n on log–log axes, with the
   exponent ``k`` of the least-squares fit ``t ≈ c n^k`` in the legend;
-* :func:`write_plots` — all three into a folder.
+* :func:`write_plots` — all three into a folder;
+* :func:`plot_hand_reach`, :func:`plot_hand_reach_by_shape`, :func:`plot_hand_robustness` — the
+  hand-reach experiment (``sweep(..., hands=)``) against the link length; :func:`write_hand_plots`
+  writes them.
 
 Each plot function returns a :class:`matplotlib.figure.Figure` (no pyplot
 state; matplotlib is imported inside the functions).  Failed rows are left out.
@@ -21,7 +24,8 @@ from .errors import InvalidInputError
 from .shapes import family_of
 
 __all__ = ["fit_exponent", "plot_counts_vs_angle", "plot_counts_vs_n", "plot_time_vs_n",
-           "write_plots", "COUNTS"]
+           "write_plots", "COUNTS", "plot_hand_reach", "plot_hand_reach_by_shape",
+           "plot_hand_robustness", "write_hand_plots"]
 
 COUNTS = (("num_nodes", "#node"), ("num_edges", "#edge"), ("num_components", "#CC"))
 """The count columns that the count plots show, with their axis labels."""
@@ -251,6 +255,280 @@ def write_plots(rows, folder, *, fmt="png", dpi=120) -> list[Path]:
     paths = []
     for name, fn in (("counts_vs_angle", plot_counts_vs_angle), ("counts_vs_n", plot_counts_vs_n),
                      ("time_vs_n", plot_time_vs_n)):
+        fig = fn(rows)
+        p = out / f"{name}.{fmt}"
+        fig.savefig(p, dpi=dpi)
+        paths.append(p)
+    return paths
+
+
+# ---------------------------------------------------------------- the hand-reach experiment
+def _hand_rows(rows):
+    rows = [r for r in rows if r.get("hand") is not None and r.get("solvable") is not None
+            and r.get("queries")]
+    if not rows:
+        raise InvalidInputError("no hand-reach rows to plot (run the sweep with hands)")
+    if not any(r.get("link") is None for r in rows) and not any(r.get("link") for r in rows):
+        raise InvalidInputError("no hand-reach rows to plot (run the sweep with hands)")
+    return rows
+
+
+def _counts(text):
+    """``"0:3 2:1"`` -> the switch counts as a flat array ``[0, 0, 0, 2]``."""
+    out = []
+    for item in (text or "").split():
+        k, _, c = item.partition(":")
+        out += [int(k)] * int(c)
+    return out
+
+
+def _margins(text):
+    return [float(x) for x in (text or "").split()]
+
+
+def _pooled(rows):
+    """Totals over rows (shapes): queries, admissible, solvable, switch counts, robust margins."""
+    q = sum(r["queries"] for r in rows)
+    sw = np.array([k for r in rows for k in _counts(r.get("switch_counts"))], dtype=float)
+    rob = np.array([m for r in rows if r.get("robust_status") == "ok"
+                    for m in _margins(r.get("robust_margins"))], dtype=float)
+    has_rob = any(r.get("robust_status") == "ok" for r in rows)
+    return {"solved": sum(r["solvable"] for r in rows) / q,
+            "adm": sum(r["admissible"] for r in rows),
+            "sol": sum(r["solvable"] for r in rows),
+            "sw": sw, "rob": rob if has_rob else None}
+
+
+def _hand_series(rows):
+    """The pooled points: ``{(separation, angle): [(link, pooled), ...]}``, ``{angle: pooled}``.
+
+    The first for the planar hands, the second for the free hand; shapes are
+    pooled (each query counts once).
+    """
+    series, free = {}, {}
+    keys = sorted({(r["separation"], r["half_angle_deg"]) for r in rows if r.get("link")})
+    for sep, a in keys:
+        links = sorted({r["link"] for r in rows if r.get("link") and r["separation"] == sep
+                        and r["half_angle_deg"] == a})
+        series[(sep, a)] = [(lk, _pooled([r for r in rows if r.get("link") == lk
+                                          and r["separation"] == sep and r["half_angle_deg"] == a]))
+                            for lk in links]
+    for a in sorted({r["half_angle_deg"] for r in rows if r.get("link") is None}):
+        free[a] = _pooled([r for r in rows if r.get("link") is None and r["half_angle_deg"] == a])
+    return series, free
+
+
+def _sep_label(sep, a, many_angles):
+    return f"d = {sep:g} L" + (f", {a:g}°" if many_angles else "")
+
+
+def _link_axis(ax, rows):
+    links = sorted({r["link"] for r in rows if r.get("link")})
+    if 0 < len(links) <= 12:
+        ax.set_xticks(links, [f"{x:g}" for x in links])
+    ax.set_xlabel("link length l / object diameter D")
+    ax.grid(alpha=0.3)
+
+
+def _free_line(ax, free, value, many_angles, *, band=None):
+    for k, (a, p) in enumerate(free.items()):
+        y = value(p)
+        if y is None:
+            continue
+        ax.axhline(y, color="0.25", ls=(0, (5, 3)), lw=1.2, zorder=1,
+                   label="free fingers" + (f", {a:g}°" if many_angles else ""))
+        if band is not None and band(p) is not None:
+            lo, hi = band(p)
+            ax.axhspan(lo, hi, color="0.5", alpha=0.12, lw=0, zorder=0)
+
+
+def _quartiles(x):
+    return None if x is None or not len(x) else (float(np.percentile(x, 25)),
+                                                 float(np.percentile(x, 75)))
+
+
+def _median(x):
+    return None if x is None or not len(x) else float(np.median(x))
+
+
+def plot_hand_reach(rows):
+    """The hand-reach experiment: solvable queries and switches against the link length.
+
+    Three panels, shapes pooled (every query counts once), one line per
+    minimum separation, the free hand as a dashed reference line: the
+    fraction of all queries that are solvable; the fraction of the
+    admissible queries (start and goal can be held) that are solvable; the
+    median fewest switches of the solvable queries with their interquartile
+    range (shaded).
+
+    Examples
+    --------
+    >>> rows = [{"shape": "a", "hand": f"l={lk}", "link": lk, "separation": 0.0,
+    ...          "half_angle_deg": 15.0, "queries": 10, "admissible": 5, "solvable": s,
+    ...          "switch_counts": "1:2 2:1", "status": "ok"} for lk, s in ((0.4, 2), (0.6, 4))]
+    >>> rows.append({"shape": "a", "hand": "free", "link": None, "separation": 0.0,
+    ...              "half_angle_deg": 15.0, "queries": 10, "admissible": 10, "solvable": 10,
+    ...              "switch_counts": "2:10", "status": "ok"})
+    >>> fig = plot_hand_reach(rows)
+    >>> [ax.get_ylabel() for ax in fig.axes]
+    ['solvable (fraction of all queries)', 'solvable (fraction of admissible)', 'fewest switches']
+    """
+    rows = _hand_rows(rows)
+    series, free = _hand_series(rows)
+    many = len({a for _, a in series} | set(free)) > 1
+    fig, axes = _figure(3, width=4.2, height=3.6)
+    ax1, ax2, ax3 = axes
+    for k, ((sep, a), pts) in enumerate(series.items()):
+        colour, marker = f"C{k % 10}", "osD^v"[k % 5]
+        x = np.array([lk for lk, _ in pts])
+        lab = _sep_label(sep, a, many)
+        ax1.plot(x, [p["solved"] for _, p in pts], marker=marker, ms=4, lw=1.4, color=colour,
+                 label=lab)
+        cond = [(lk, p["sol"] / p["adm"]) for lk, p in pts if p["adm"]]
+        if cond:
+            ax2.plot(*zip(*cond), marker=marker, ms=4, lw=1.4, color=colour, label=lab)
+        med = [(lk, _median(p["sw"]), _quartiles(p["sw"])) for lk, p in pts if len(p["sw"])]
+        if med:
+            xs = np.array([m[0] for m in med])
+            ax3.plot(xs, [m[1] for m in med], marker=marker, ms=4, lw=1.4, color=colour, label=lab)
+            ax3.fill_between(xs, [m[2][0] for m in med], [m[2][1] for m in med], color=colour,
+                             alpha=0.12, lw=0)
+    _free_line(ax1, free, lambda p: p["solved"], many)
+    _free_line(ax2, free, lambda p: p["sol"] / p["adm"] if p["adm"] else None, many)
+    _free_line(ax3, free, lambda p: _median(p["sw"]), many, band=lambda p: _quartiles(p["sw"]))
+    for ax, label, title in ((ax1, "solvable (fraction of all queries)", "queries solved"),
+                             (ax2, "solvable (fraction of admissible)",
+                              "solved, when the hand can hold start and goal"),
+                             (ax3, "fewest switches", "switches needed (median, quartiles)")):
+        _link_axis(ax, rows)
+        ax.set_ylabel(label)
+        ax.set_title(title, fontsize="medium")
+    ax1.set_ylim(-0.02, 1.02)
+    ax2.set_ylim(-0.02, 1.02)
+    from matplotlib.ticker import MaxNLocator
+
+    ax3.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax3.set_ylim(bottom=0)
+    _legend(fig, ax1)
+    shapes = sorted({r["shape"] for r in rows})
+    qs = sorted({r["queries"] for r in rows})
+    fig.suptitle(f"How much reach does a regrasp need? {len(shapes)} shapes × "
+                 f"{'/'.join(map(str, qs))} random queries, planar two-link fingers")
+    return fig
+
+
+def plot_hand_reach_by_shape(rows):
+    """The fraction of queries solvable against the link length, one panel per shape.
+
+    One line per minimum separation; the free hand's fraction is the dashed
+    line.  At most four panels a row.
+
+    Examples
+    --------
+    >>> rows = [{"shape": s, "hand": "l=0.5", "link": 0.5, "separation": 0.0,
+    ...          "half_angle_deg": 15.0, "queries": 10, "admissible": 4, "solvable": 3,
+    ...          "status": "ok"} for s in ("a", "b")]
+    >>> [ax.get_title() for ax in plot_hand_reach_by_shape(rows).axes]
+    ['a', 'b']
+    """
+    from matplotlib.figure import Figure
+
+    rows = _hand_rows(rows)
+    shapes = list(dict.fromkeys(r["shape"] for r in rows))
+    ncols = min(4, len(shapes))
+    nrows = -(-len(shapes) // ncols)
+    fig = Figure(figsize=(3.1 * ncols + 1.6, 2.7 * nrows + 0.5), layout="constrained")
+    axes = fig.subplots(nrows, ncols, sharex=True, sharey=True, squeeze=False).ravel()
+    for ax, s in zip(axes, shapes):
+        sel = [r for r in rows if r["shape"] == s]
+        series, free = _hand_series(sel)
+        many = len({a for _, a in series} | set(free)) > 1
+        for k, ((sep, a), pts) in enumerate(series.items()):
+            ax.plot([lk for lk, _ in pts], [p["solved"] for _, p in pts], marker="osD^v"[k % 5],
+                    ms=3, lw=1.2, color=f"C{k % 10}", label=_sep_label(sep, a, many))
+        _free_line(ax, free, lambda p: p["solved"], many)
+        ax.set_title(s, fontsize="medium")
+        ax.set_ylim(-0.02, 1.02)
+        _link_axis(ax, rows)
+    for ax in axes[len(shapes):]:
+        ax.set_visible(False)
+    for k, ax in enumerate(axes[:len(shapes)]):
+        if k % ncols:
+            ax.set_ylabel("")
+        else:
+            ax.set_ylabel("solvable (fraction)")
+        if k < len(shapes) - ncols:
+            ax.set_xlabel("")
+    _legend(fig, axes[0])
+    fig.suptitle("Queries solved against the link length, per shape")
+    return fig
+
+
+def plot_hand_robustness(rows):
+    """The robust plans' bottleneck margin against the link length.
+
+    The median (marker and line) and the quartiles (shaded) over the robust
+    plans that switch, of the smallest switch margin over the perimeter,
+    shapes pooled; one line per minimum separation and the free hand as the
+    dashed reference line (its quartiles shaded grey).  Hands without robust
+    results are left out (a note says so).
+
+    Examples
+    --------
+    >>> rows = [{"shape": "a", "hand": "free", "link": None, "separation": 0.0,
+    ...          "half_angle_deg": 15.0, "queries": 4, "admissible": 4, "solvable": 4,
+    ...          "robust_status": "ok", "robust_margins": "0.01 0.02 0.03", "status": "ok"},
+    ...         {"shape": "a", "hand": "l=0.5", "link": 0.5, "separation": 0.0,
+    ...          "half_angle_deg": 15.0, "queries": 4, "admissible": 2, "solvable": 1,
+    ...          "robust_status": "error", "status": "ok"}]
+    >>> fig = plot_hand_robustness(rows)
+    >>> fig.axes[0].get_ylabel()
+    'bottleneck margin t* / L (median)'
+    """
+    rows = _hand_rows(rows)
+    series, free = _hand_series(rows)
+    many = len({a for _, a in series} | set(free)) > 1
+    fig, (ax,) = _figure(1, width=5.6, height=3.8)
+    missing = []
+    for k, ((sep, a), pts) in enumerate(series.items()):
+        colour = f"C{k % 10}"
+        med = [(lk, _median(p["rob"]), _quartiles(p["rob"])) for lk, p in pts
+               if p["rob"] is not None and len(p["rob"])]
+        if not any(p["rob"] is not None for _, p in pts):
+            missing.append(_sep_label(sep, a, many))
+        if med:
+            xs = [m[0] for m in med]
+            ax.plot(xs, [m[1] for m in med], marker="osD^v"[k % 5], ms=4, lw=1.4, color=colour,
+                    label=_sep_label(sep, a, many))
+            ax.fill_between(xs, [m[2][0] for m in med], [m[2][1] for m in med], color=colour,
+                            alpha=0.12, lw=0)
+    _free_line(ax, free, lambda p: _median(p["rob"]), many, band=lambda p: _quartiles(p["rob"]))
+    if missing:
+        ax.text(0.02, 0.03, "no robust plans for the planar hands" if len(missing) == len(series)
+                else "no robust plans for " + ", ".join(missing), transform=ax.transAxes,
+                fontsize="small", color="0.35")
+    _link_axis(ax, rows)
+    ax.set_ylim(bottom=0)
+    ax.set_ylabel("bottleneck margin t* / L (median)")
+    ax.set_title("Robust plans: the smallest switch margin", fontsize="medium")
+    handles, labels = ax.get_legend_handles_labels()
+    if labels:
+        ax.legend(fontsize="small", loc="upper left", frameon=False)
+    return fig
+
+
+def write_hand_plots(rows, folder, *, fmt="png", dpi=120) -> list[Path]:
+    """Write the hand-reach plots into ``folder`` (created); returns the paths.
+
+    ``hand_reach``, ``hand_reach_shapes`` and ``hand_robustness``
+    (:func:`plot_hand_reach`, :func:`plot_hand_reach_by_shape`,
+    :func:`plot_hand_robustness`).
+    """
+    out = Path(os.fspath(folder))
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fn in (("hand_reach", plot_hand_reach), ("hand_reach_shapes", plot_hand_reach_by_shape),
+                     ("hand_robustness", plot_hand_robustness)):
         fig = fn(rows)
         p = out / f"{name}.{fmt}"
         fig.savefig(p, dpi=dpi)
