@@ -319,13 +319,16 @@ def _hand_series(rows):
 
 
 def _sep_label(sep, a, many_angles):
-    return f"d = {sep:g} L" + (f", {a:g}°" if many_angles else "")
+    return ("d = 0" if sep == 0 else f"d = {sep:g} L") + (f", {a:g}°" if many_angles else "")
 
 
 def _link_axis(ax, rows):
     links = sorted({r["link"] for r in rows if r.get("link")})
     if 0 < len(links) <= 12:
         ax.set_xticks(links, [f"{x:g}" for x in links])
+    if links:
+        pad = 0.06 * max(links[-1] - links[0], links[0])
+        ax.set_xlim(links[0] - pad, links[-1] + pad)
     ax.set_xlabel("link length l / object diameter D")
     ax.grid(alpha=0.3)
 
@@ -408,7 +411,7 @@ def plot_hand_reach(rows):
     from matplotlib.ticker import MaxNLocator
 
     ax3.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax3.set_ylim(bottom=0)
+    ax3.set_ylim(0, max(2.0, ax3.get_ylim()[1] + 0.5))
     _legend(fig, ax1)
     shapes = sorted({r["shape"] for r in rows})
     qs = sorted({r["queries"] for r in rows})
@@ -488,7 +491,7 @@ def plot_hand_robustness(rows):
     rows = _hand_rows(rows)
     series, free = _hand_series(rows)
     many = len({a for _, a in series} | set(free)) > 1
-    fig, (ax,) = _figure(1, width=5.6, height=3.8)
+    fig, (ax,) = _figure(1, width=6.4, height=3.8)
     missing = []
     for k, ((sep, a), pts) in enumerate(series.items()):
         colour = f"C{k % 10}"
@@ -511,9 +514,7 @@ def plot_hand_robustness(rows):
     ax.set_ylim(bottom=0)
     ax.set_ylabel("bottleneck margin t* / L (median)")
     ax.set_title("Robust plans: the smallest switch margin", fontsize="medium")
-    handles, labels = ax.get_legend_handles_labels()
-    if labels:
-        ax.legend(fontsize="small", loc="upper left", frameon=False)
+    _legend(fig, ax)
     return fig
 
 

@@ -115,7 +115,18 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
 
     ``hand`` defaults to the hand the plan records (format ``/2``); each
     panel shows the reachable arcs and, for a planar hand, the links touching
-    the contacts the step ends in.  ``kwargs`` go to ``plot_storyboard``.
+    the contacts the step ends in; the legend names the reach arcs of each
+    finger, the bases and the links.  ``kwargs`` go to ``plot_storyboard``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> P = ir.load_shape("builtin:rectangle")          # 2 x 1, perimeter 6
+    >>> h = ir.Hand({1: [(0.5, 4.5)], 2: [(3.0, 5.5)]})
+    >>> plan = ir.plan_regrasp(ir.switching_graph(P, 10, hand=h), {1: 1.0, 2: 4.0}, (1.2, 3.8))
+    >>> fig = plot_hand_storyboard(P, plan)
+    >>> [t.get_text() for t in fig.legends[0].get_texts()][-3:]
+    ['reach of finger 1', 'reach of finger 2', 'finger 3: reaches everywhere']
     """
     polygon = _as_polygon(polygon)
     d = _plan_dict(plan, polygon)
@@ -127,7 +138,53 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
     states = _states(d)
     for k, ax in enumerate(fig.axes[:len(d["steps"])]):
         draw_hand(ax, polygon, hand, states[k + 1])
+    if fig.legends:
+        _add_hand_legend(fig, hand.bind(polygon))
     return fig
+
+
+def _hand_handles(fig, hand):
+    """Legend entries for what :func:`draw_hand` drew in ``fig``: reach arcs, bases, links."""
+    from matplotlib.lines import Line2D
+
+    gids = {ln.get_gid() for ax in fig.axes for ln in ax.lines}
+    out = []
+    for f in (1, 2, 3):
+        if f"reach {f}" in gids:
+            out.append(Line2D([], [], color=FINGER_COLORS.get(f, "k"), linewidth=6 + 2 * f,
+                              alpha=0.18, solid_capstyle="butt", label=f"reach of finger {f}"))
+    full = [f for f in (1, 2, 3) if f"reach {f}" not in gids and hand.reach_fraction(f) == 1.0]
+    if full and len(full) < 3:
+        out.append(Line2D([], [], color="none", label=f"finger{'s' * (len(full) > 1)} "
+                          f"{', '.join(map(str, full))}: reach{'es' * (len(full) == 1)} everywhere"))
+    if any(g and g.startswith("base") for g in gids):
+        out.append(Line2D([], [], color="0.3", marker="s", markersize=6, linestyle="none",
+                          label="finger base"))
+    if any(g and g.startswith("links") for g in gids):
+        out.append(Line2D([], [], color="0.3", linewidth=2, marker="o", markersize=3, alpha=0.8,
+                          label="links (a pose touching the contact)"))
+    if any(g and g.startswith("unreachable") for g in gids):
+        out.append(Line2D([], [], color="red", marker="x", markersize=8, linestyle="none",
+                          label="no inverse-kinematics pose"))
+    return out
+
+
+def _add_hand_legend(fig, hand):
+    """The storyboard's legend with the hand's entries added (rows made room for)."""
+    extra = _hand_handles(fig, hand)
+    if not extra:
+        return
+    old = fig.legends[0]
+    handles = list(old.legend_handles)
+    for h, t in zip(handles, old.get_texts()):
+        h.set_label(t.get_text())
+    ncols = old._ncols
+    old.remove()
+    rows = -(-len(handles) // ncols)
+    handles += extra
+    fig.set_figheight(fig.get_figheight() + 0.17 * (-(-len(handles) // ncols) - rows))
+    fig.legend(handles=handles, loc="outside lower center", ncols=ncols, fontsize=7,
+               frameon=False)
 
 
 class _PairView:
