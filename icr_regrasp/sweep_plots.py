@@ -292,11 +292,12 @@ def _pooled(rows):
     sw = np.array([k for r in rows for k in _counts(r.get("switch_counts"))], dtype=float)
     rob = np.array([m for r in rows if r.get("robust_status") == "ok"
                     for m in _margins(r.get("robust_margins"))], dtype=float)
-    has_rob = any(r.get("robust_status") == "ok" for r in rows)
+    # the margins pool only when every row with a plan has its robust plans
+    has_rob = all(r.get("robust_status") == "ok" for r in rows if r["solvable"])
     return {"solved": sum(r["solvable"] for r in rows) / q,
             "adm": sum(r["admissible"] for r in rows),
             "sol": sum(r["solvable"] for r in rows),
-            "sw": sw, "rob": rob if has_rob else None}
+            "q": q, "sw": sw, "rob": rob if has_rob else None}
 
 
 def _hand_series(rows):
@@ -316,6 +317,12 @@ def _hand_series(rows):
     for a in sorted({r["half_angle_deg"] for r in rows if r.get("link") is None}):
         free[a] = _pooled([r for r in rows if r.get("link") is None and r["half_angle_deg"] == a])
     return series, free
+
+
+def _style(k):
+    """Line style of the k-th series: later ones thinner, so lines that coincide all show."""
+    return dict(color=f"C{k % 10}", marker="osD^v"[k % 5], ms=max(3.0, 6.5 - 1.5 * k),
+                lw=max(0.9, 2.4 - 0.6 * k))
 
 
 def _sep_label(sep, a, many_angles):
@@ -342,7 +349,8 @@ def _free_line(ax, free, value, many_angles, *, band=None):
                    label="free fingers" + (f", {a:g}°" if many_angles else ""))
         if band is not None and band(p) is not None:
             lo, hi = band(p)
-            ax.axhspan(lo, hi, color="0.5", alpha=0.12, lw=0, zorder=0)
+            ax.axhspan(lo, hi, color="0.5", alpha=0.12, lw=0, zorder=0,
+                       label="free fingers: quartiles" + (f", {a:g}°" if many_angles else ""))
 
 
 def _quartiles(x):
@@ -373,36 +381,43 @@ def plot_hand_reach(rows):
     ...              "half_angle_deg": 15.0, "queries": 10, "admissible": 10, "solvable": 10,
     ...              "switch_counts": "2:10", "status": "ok"})
     >>> fig = plot_hand_reach(rows)
-    >>> [ax.get_ylabel() for ax in fig.axes]
-    ['solvable (fraction of all queries)', 'solvable (fraction of admissible)', 'fewest switches']
+    >>> [ax.get_ylabel() for ax in fig.axes][1:]
+    ['solvable (fraction of admissible)', 'fewest switches (solvable queries)']
     """
     rows = _hand_rows(rows)
     series, free = _hand_series(rows)
     many = len({a for _, a in series} | set(free)) > 1
-    fig, axes = _figure(3, width=4.2, height=3.6)
+    fig, axes = _figure(3, width=4.3, height=4.0)
     ax1, ax2, ax3 = axes
+    links = sorted({lk for pts in series.values() for lk, _ in pts})
+    dodge = 0.022 * (links[-1] - links[0] if len(links) > 1 else 1.0)
     for k, ((sep, a), pts) in enumerate(series.items()):
-        colour, marker = f"C{k % 10}", "osD^v"[k % 5]
+        st = _style(k)
         x = np.array([lk for lk, _ in pts])
         lab = _sep_label(sep, a, many)
-        ax1.plot(x, [p["solved"] for _, p in pts], marker=marker, ms=4, lw=1.4, color=colour,
-                 label=lab)
+        ax1.plot(x, [p["solved"] for _, p in pts], label=lab, **st)
         cond = [(lk, p["sol"] / p["adm"]) for lk, p in pts if p["adm"]]
         if cond:
-            ax2.plot(*zip(*cond), marker=marker, ms=4, lw=1.4, color=colour, label=lab)
+            ax2.plot(*zip(*cond), label=lab, **st)
         med = [(lk, _median(p["sw"]), _quartiles(p["sw"])) for lk, p in pts if len(p["sw"])]
         if med:
-            xs = np.array([m[0] for m in med])
-            ax3.plot(xs, [m[1] for m in med], marker=marker, ms=4, lw=1.4, color=colour, label=lab)
-            ax3.fill_between(xs, [m[2][0] for m in med], [m[2][1] for m in med], color=colour,
-                             alpha=0.12, lw=0)
+            xs = np.array([m[0] for m in med]) + (k - (len(series) - 1) / 2) * dodge
+            ys = np.array([m[1] for m in med])
+            err = np.array([[y - m[2][0], m[2][1] - y] for y, m in zip(ys, med)]).T
+            ax3.errorbar(xs, ys, yerr=err, capsize=2.5, elinewidth=1, label=lab, **st)
+    if series:   # what the hand can hold at all (the separation hardly changes it)
+        (sep, a), pts = next(iter(series.items()))
+        ax1.plot([lk for lk, _ in pts], [p["adm"] / p["q"] for _, p in pts], color="0.45", ls=":",
+                 lw=1.3, label="start and goal can be held" + (
+                     "" if len(series) == 1 else f" ({_sep_label(sep, a, many)})"))
     _free_line(ax1, free, lambda p: p["solved"], many)
     _free_line(ax2, free, lambda p: p["sol"] / p["adm"] if p["adm"] else None, many)
     _free_line(ax3, free, lambda p: _median(p["sw"]), many, band=lambda p: _quartiles(p["sw"]))
     for ax, label, title in ((ax1, "solvable (fraction of all queries)", "queries solved"),
                              (ax2, "solvable (fraction of admissible)",
                               "solved, when the hand can hold start and goal"),
-                             (ax3, "fewest switches", "switches needed (median, quartiles)")):
+                             (ax3, "fewest switches (solvable queries)",
+                              "switches needed (median, quartiles)")):
         _link_axis(ax, rows)
         ax.set_ylabel(label)
         ax.set_title(title, fontsize="medium")
@@ -412,7 +427,14 @@ def plot_hand_reach(rows):
 
     ax3.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax3.set_ylim(0, max(2.0, ax3.get_ylim()[1] + 0.5))
-    _legend(fig, ax1)
+    handles, labels = {}, []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in handles:
+                handles[lab] = h
+                labels.append(lab)
+    fig.legend([handles[lab] for lab in labels], labels, fontsize="small", frameon=False,
+               loc="outside lower center", ncols=min(len(labels), 6))
     shapes = sorted({r["shape"] for r in rows})
     qs = sorted({r["queries"] for r in rows})
     fig.suptitle(f"How much reach does a regrasp need? {len(shapes)} shapes × "
@@ -447,8 +469,8 @@ def plot_hand_reach_by_shape(rows):
         series, free = _hand_series(sel)
         many = len({a for _, a in series} | set(free)) > 1
         for k, ((sep, a), pts) in enumerate(series.items()):
-            ax.plot([lk for lk, _ in pts], [p["solved"] for _, p in pts], marker="osD^v"[k % 5],
-                    ms=3, lw=1.2, color=f"C{k % 10}", label=_sep_label(sep, a, many))
+            ax.plot([lk for lk, _ in pts], [p["solved"] for _, p in pts],
+                    label=_sep_label(sep, a, many), **_style(k))
         _free_line(ax, free, lambda p: p["solved"], many)
         ax.set_title(s, fontsize="medium")
         ax.set_ylim(-0.02, 1.02)
@@ -462,6 +484,8 @@ def plot_hand_reach_by_shape(rows):
             ax.set_ylabel("solvable (fraction)")
         if k < len(shapes) - ncols:
             ax.set_xlabel("")
+        else:
+            ax.tick_params(labelbottom=True)   # the lowest panel of its column
     _legend(fig, axes[0])
     fig.suptitle("Queries solved against the link length, per shape")
     return fig
@@ -493,23 +517,24 @@ def plot_hand_robustness(rows):
     many = len({a for _, a in series} | set(free)) > 1
     fig, (ax,) = _figure(1, width=6.4, height=3.8)
     missing = []
+    links = sorted({lk for pts in series.values() for lk, _ in pts})
+    dodge = 0.022 * (links[-1] - links[0] if len(links) > 1 else 1.0)
     for k, ((sep, a), pts) in enumerate(series.items()):
-        colour = f"C{k % 10}"
         med = [(lk, _median(p["rob"]), _quartiles(p["rob"])) for lk, p in pts
                if p["rob"] is not None and len(p["rob"])]
         if not any(p["rob"] is not None for _, p in pts):
             missing.append(_sep_label(sep, a, many))
         if med:
-            xs = [m[0] for m in med]
-            ax.plot(xs, [m[1] for m in med], marker="osD^v"[k % 5], ms=4, lw=1.4, color=colour,
-                    label=_sep_label(sep, a, many))
-            ax.fill_between(xs, [m[2][0] for m in med], [m[2][1] for m in med], color=colour,
-                            alpha=0.12, lw=0)
+            xs = np.array([m[0] for m in med]) + (k - (len(series) - 1) / 2) * dodge
+            ys = np.array([m[1] for m in med])
+            err = np.array([[y - m[2][0], m[2][1] - y] for y, m in zip(ys, med)]).T
+            ax.errorbar(xs, ys, yerr=err, capsize=2.5, elinewidth=1,
+                        label=_sep_label(sep, a, many), **_style(k))
     _free_line(ax, free, lambda p: _median(p["rob"]), many, band=lambda p: _quartiles(p["rob"]))
     if missing:
-        ax.text(0.02, 0.03, "no robust plans for the planar hands" if len(missing) == len(series)
-                else "no robust plans for " + ", ".join(missing), transform=ax.transAxes,
-                fontsize="small", color="0.35")
+        ax.text(0.02, 0.03, "planar hands: no robust plans in these results"
+                if len(missing) == len(series) else "no robust plans for " + ", ".join(missing),
+                transform=ax.transAxes, fontsize="small", color="0.35")
     _link_axis(ax, rows)
     ax.set_ylim(bottom=0)
     ax.set_ylabel("bottleneck margin t* / L (median)")

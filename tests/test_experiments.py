@@ -5,6 +5,7 @@ import importlib
 import json
 import types
 
+import numpy as np
 import pytest
 from conftest import L_SHAPE
 
@@ -479,3 +480,258 @@ def test_tables_and_sweep_number_the_tables_alike(capsys):
                  "--synchronous", "--no-progress"]) == 0
     swept = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("Table")]
     assert tables == swept == ["Table I: half-angle 20°", "Table II: half-angle 10°"]
+
+
+# ------------------------------------------------------------------ the hand-reach experiment
+HSHAPES = ["builtin:star-40", "builtin:rectangle"]
+HANDS = "links=0.4,0.7 sep=0,0.1"
+
+
+def _untimed(rows):
+    return [{k: v for k, v in r.items() if not k.startswith("time_")} for r in rows]
+
+
+def _hand_sweep(**kw):
+    args = dict(hands=HANDS, queries=24, seed=3, robust=False, scheduler="synchronous") | kw
+    return ir.sweep(args.pop("shapes", HSHAPES), args.pop("angles", [15.0]), **args)
+
+
+@pytest.mark.parametrize("spec", [
+    "links=0.4,0.7 sep=0,0.1", ["links=0.4,0.7", "sep=0,0.1"], "links=0.4,0.7;sep=0,0.1;gap=0.15",
+    {"links": [0.4, 0.7], "sep": [0, 0.1]}, {"links": ["0.4", 0.7, 0.4], "sep": "0,0.1".split(",")},
+])
+def test_hand_family_spellings(spec):
+    labels = [h.label for h in sw.hand_family(spec)]
+    assert labels == ["free", "l=0.4D d=0L gap=0.15D", "l=0.7D d=0L gap=0.15D",
+                      "l=0.4D d=0.1L gap=0.15D", "l=0.7D d=0.1L gap=0.15D"]
+    specs = sw.hand_family(spec)
+    assert sw.hand_family(specs) == specs and sw.hand_family(specs[1:]) == specs   # free added
+
+
+@pytest.mark.parametrize("spec, match", [
+    ("sep=0.1", "give the link lengths"),
+    ("links=0.4 foo=1", r"unknown key\(s\) \['foo'\]"),
+    ("links=0.4,x", "links must be numbers, got 'x'"),
+    ("links=0,0.4", "each links must be > 0, got '0'"),
+    ("links=nan", "each links must be > 0"),
+    ("links=0.4 sep=0.34", r"each sep must be in \[0, 1/3\), got '0.34'"),
+    ("links=0.4 sep=-0.1", r"each sep must be in \[0, 1/3\)"),
+    ("links=0.4 gap=0.1,0.2", "give one gap"),
+    ("links=0.4 links=0.5", "'links' is given twice"),
+    ("links", "is not KEY=V1,V2"),
+    ("links=", "is not KEY=V1,V2"),
+    (42, "hands must be a spec string"),
+    ({"links": []}, "give at least one links"),
+    ({"links": [True]}, "each links must be > 0"),
+])
+def test_bad_hand_family(spec, match):
+    with pytest.raises(ir.InvalidInputError, match=match):
+        sw.hand_family(spec)
+    with pytest.raises(ir.InvalidInputError, match=match):
+        ir.sweep(["builtin:square"], [15.0], hands=spec, scheduler="synchronous")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(queries=0), "queries must be an integer >= 1"),
+    (dict(queries=2.5), "queries must be an integer >= 1"),
+    (dict(seed=-1), "seed must be an integer >= 0"),
+    (dict(margins=True), "margins go with the graph sweep"),
+])
+def test_bad_hand_sweep_arguments(kwargs, match):
+    with pytest.raises(ir.InvalidInputError, match=match):
+        _hand_sweep(**kwargs)
+
+
+def test_hand_rows_count_the_queries_of_each_hand():
+    rows = _hand_sweep()
+    assert [(r["shape"], r["hand"]) for r in rows] == [
+        (s, h.label) for s in ("star-40", "rectangle") for h in sw.hand_family(HANDS)]
+    for r in rows:
+        assert r["status"] == "ok" and r["queries"] == 24 and r["seed"] == 3
+        assert 0 <= r["solvable"] <= r["admissible"] <= r["queries"]
+        assert r["robust_status"] == "" and r["robust_median"] is None   # not asked for
+        counts = [int(c) for k, c in (x.split(":") for x in r["switch_counts"].split())]
+        assert sum(counts) == r["solvable"]
+        if r["solvable"]:
+            assert r["switches_max"] == max(int(x.split(":")[0]) for x in r["switch_counts"].split())
+    free = [r for r in rows if r["hand"] == "free"]
+    assert all(r["admissible"] == r["queries"] and r["reach_mean"] == 1.0 and r["link"] is None
+               for r in free)
+    star = {r["hand"]: r for r in rows if r["shape"] == "star-40"}
+    # a longer link reaches more; a separation only removes grasps and switches
+    assert star["l=0.7D d=0L gap=0.15D"]["reach_mean"] > star["l=0.4D d=0L gap=0.15D"]["reach_mean"]
+    assert star["l=0.7D d=0.1L gap=0.15D"]["solvable"] <= star["l=0.7D d=0L gap=0.15D"]["solvable"]
+    assert star["l=0.7D d=0L gap=0.15D"]["solvable"] <= star["free"]["solvable"]
+    assert star["l=0.7D d=0L gap=0.15D"]["solvable"] > 0
+    assert _untimed(_hand_sweep()) == _untimed(rows)          # seeded: the same queries, the same answers
+    other = _hand_sweep(seed=4)
+    assert [r["switch_counts"] for r in other] != [r["switch_counts"] for r in rows]
+
+
+def test_hand_rows_agree_with_the_planner_query_by_query():
+    """Independent of the sweep's shortcut (components): plan every query and count the plans."""
+    P = ir.load_shape("builtin:star-40")
+    G = ir.switching_graph(P, 15.0).grasps
+    starts, goals = sw.draw_queries(G, 24, seed=3, name="star-40@15.0")
+    assert np.all(G.locate(starts[:, 0], starts[:, 1]) >= 0)
+    assert np.all(G.locate(goals[:, 0], goals[:, 1]) >= 0)
+    rows = {r["hand"]: r for r in _hand_sweep(shapes=["builtin:star-40"])}
+    for spec in sw.hand_family(HANDS):
+        hand = sw.make_hand(P, spec)
+        hg = ir.switching_graph(P, 15.0, hand=hand)
+        switches = []
+        for s, g in zip(starts, goals):
+            try:
+                switches.append(ir.plan_regrasp(hg, {1: s[0], 2: s[1]}, tuple(g)).num_switches)
+            except ir.NoRegraspSequence:
+                pass
+        r = rows[spec.label]
+        assert r["solvable"] == len(switches), spec.label
+        if switches:
+            assert r["switches_median"] == np.median(switches)
+            assert r["switches_mean"] == pytest.approx(np.mean(switches))
+        assert (r["num_nodes"], r["num_edges"]) == (hg.num_nodes, hg.num_edges)
+        assert r["reach_mean"] == pytest.approx(np.mean([hand.reach_fraction(f) for f in (1, 2, 3)]))
+
+
+def test_make_hand_places_the_bases_around_the_object():
+    P = ir.load_shape("builtin:star-40")
+    h = sw.make_hand(P, sw.HandSpec(0.5, 0.05, 0.2))
+    kin = h.kinematics
+    assert h.min_separation == pytest.approx(0.05 * P.perimeter)
+    assert all(np.allclose(lk, [0.5 * P.diameter] * 2) for lk in kin.links)
+    shp = P.to_shapely()
+    c = np.array(shp.centroid.coords[0])
+    R = np.max(np.linalg.norm(P.vertices - c, axis=1))
+    dist = np.linalg.norm(np.asarray(kin.bases) - c, axis=1)
+    assert np.allclose(dist, R + 0.2 * P.diameter)
+    ang = np.degrees(np.arctan2(*(np.asarray(kin.bases) - c)[:, ::-1].T))
+    assert np.allclose(ang, sw.BASE_ANGLES_DEG)
+    assert sw.make_hand(P, sw.HandSpec(None)).is_free
+
+
+def test_robust_column():
+    rows = _hand_sweep(shapes=["builtin:star-40"], hands="links=0.7", robust=True, queries=12)
+    free, planar = rows
+    assert free["robust_status"] == "ok" and free["robust_count"] > 0
+    P = ir.load_shape("builtin:star-40")
+    G = ir.switching_graph(P, 15.0).grasps
+    starts, goals = sw.draw_queries(G, 12, seed=3, name="star-40@15.0")
+    hg = ir.switching_graph(P, 15.0, hand=ir.Hand.free())
+    ms = []
+    for s, g in zip(starts, goals):
+        try:
+            plan = ir.plan_regrasp(hg, {1: s[0], 2: s[1]}, tuple(g), objective="robust")
+        except ir.NoRegraspSequence:
+            continue
+        if plan.robustness is not None:
+            ms.append(plan.robustness / P.perimeter)
+    assert free["robust_count"] == len(ms)
+    assert free["robust_median"] == pytest.approx(np.median(ms))
+    assert [float(x) for x in free["robust_margins"].split()] == pytest.approx(ms, rel=1e-5)
+    # a planar hand: the robust plans fill the column where the planner makes them; where it
+    # cannot, the row keeps its fewest-switch columns and says why
+    assert planar["status"] == "ok" and planar["solvable"] is not None
+    assert planar["robust_status"] in ("ok", "error")
+    if planar["robust_status"] == "error":
+        assert planar["error"].startswith("robust: ") and planar["robust_median"] is None
+
+
+def test_hand_sweep_resume(tmp_path, monkeypatch):
+    out = tmp_path / "hands.csv"
+    real = sw.run_hand_task
+    calls = []
+
+    def interrupt_fourth(*args, **kw):
+        calls.append((args[0], args[3]))
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(sw, "run_hand_task", interrupt_fourth)
+    with pytest.raises(KeyboardInterrupt):
+        _hand_sweep(out=out)
+    kept = sw.read_results(out)
+    assert len(kept) == 3 and all(r["hand"] for r in kept)
+
+    def counting(*args, **kw):
+        calls.append((args[0], args[3]))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(sw, "run_hand_task", counting)
+    calls.clear()
+    rows = _hand_sweep(out=out, resume=True)
+    assert len(calls) == 10 - 3 and len(rows) == 10
+    assert sorted(r["hand"] for r in sw.read_results(out)) == sorted(r["hand"] for r in rows)
+    assert _untimed(rows) == _untimed(_hand_sweep())  # resumed rows are the rows of one run
+    calls.clear()
+    _hand_sweep(out=out, resume=True)
+    assert calls == []                               # complete: nothing to run
+    _hand_sweep(out=out, resume=True, seed=5, shapes=["builtin:rectangle"])
+    assert len(calls) == 5                           # other queries: run again
+    calls.clear()
+    _hand_sweep(out=out, resume=True, seed=5, shapes=["builtin:rectangle"], robust=True)
+    assert len(calls) == 5                           # robust asked for: the rows without it again
+    # the two kinds of CSV are never mixed up
+    with pytest.raises(ir.ShapeFileError, match="hand-reach experiment's"):
+        ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
+    plain = tmp_path / "plain.csv"
+    ir.sweep(["builtin:square"], [10.0], out=plain, scheduler="synchronous")
+    with pytest.raises(ir.ShapeFileError, match="a graph sweep's"):
+        _hand_sweep(out=plain, resume=True)
+
+
+def test_hand_rows_of_bad_shapes_fail_once():
+    rows = _hand_sweep(shapes=["builtin:triangle", BOWTIE], hands="links=0.5", retries=2)
+    assert [r["status"] for r in rows] == ["failed"] * 4
+    tri = rows[0]
+    assert "force-closure set of triangle" in tri["error"] and "not retried" in tri["error"]
+    assert "not retried" in rows[2]["error"] and rows[2]["hand"] == "free"
+
+
+def test_hand_sweep_on_a_process_pool(tmp_path):
+    rows = _hand_sweep(scheduler="processes", workers=2, out=tmp_path / "p.csv")
+    assert _untimed(rows) == _untimed(_hand_sweep())
+
+
+def test_cli_hand_sweep(tmp_path, capsys):
+    out, plots = tmp_path / "h.csv", tmp_path / "plots"
+    rc = main(["sweep", "--shapes", *HSHAPES, "--half-angles", "15", "--hands", "links=0.4,0.7",
+               "sep=0,0.1", "--queries", "24", "--seed", "3", "--synchronous", "--out", str(out),
+               "--plots", str(plots), "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0 and "Table I: half-angle 15°: hand reach, 24 random queries per shape" in text
+    assert "10 rows (10 ok, 0 failed)" in text and "l/D" in text and "t*med/L" in text
+    assert len(sw.read_results(out)) == 10
+    assert sorted(p.name for p in plots.iterdir()) == ["hand_reach.png", "hand_reach_shapes.png",
+                                                       "hand_robustness.png"]
+    rows = sw.read_results(out)
+    free = [r for r in rows if r["hand"] == "free"]
+    assert all(r["robust_status"] == "ok" for r in free)
+    if any(r["robust_status"] == "error" for r in rows):
+        assert "no robust plans for" in text
+    rc = main(["sweep", "--shapes", "builtin:rectangle", "--half-angles", "15", "--hands",
+               "links=0.4,0.7", "sep=0,0.1", "--queries", "24", "--seed", "3", "--no-robust",
+               "--synchronous", "--out", str(out), "--resume", "--no-progress"])
+    assert rc == 0 and "5 rows (5 ok, 0 failed)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--hands", "links=0.4,x"], "hands: links must be numbers, got 'x'"),
+    (["--hands", "sep=0.1"], "hands: give the link lengths"),
+    (["--hands", "links=0.4", "gap=-1"], "each gap must be > 0"),
+    (["--hands", "links=0.4", "--margins"], "margins go with the graph sweep"),
+    (["--queries", "5"], "--queries, --seed and --no-robust go with --hands"),
+    (["--no-robust"], "go with --hands"),
+])
+def test_cli_hand_sweep_errors(argv, match, capsys):
+    assert main(["sweep", "--shapes", "builtin:square", "--synchronous", *argv,
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_hand_sweep_usage_errors(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", "--shapes", "builtin:square", "--hands", "links=0.4", "--queries", "0"])
+    assert exc.value.code == 2 and "--queries" in capsys.readouterr().err

@@ -153,3 +153,125 @@ def test_compare_time_plot_has_its_legend_outside(tmp_path):
     assert fig.legends and fig.axes[0].get_legend() is None
     paths = compare.write_plots(_compare_rows(), tmp_path)
     assert all(p.stat().st_size > 1000 for p in paths)
+
+
+# ---------------------------------------------------------------- the hand-reach experiment
+def _hand_rows(robust=False):
+    """Two shapes, links 0.4 / 0.8, separations 0 / 0.1, and the free hand."""
+    rows = []
+    for shape, q in (("a", 10), ("b", 30)):
+        rows.append({"shape": shape, "hand": "free", "link": None, "separation": 0.0,
+                     "half_angle_deg": 15.0, "queries": q, "admissible": q, "solvable": q,
+                     "switch_counts": f"1:{q // 2} 3:{q - q // 2}", "status": "ok",
+                     "robust_status": "ok", "robust_margins": "0.01 0.02 0.03"})
+        for lk in (0.4, 0.8):
+            for sep in (0.0, 0.1):
+                adm = int(q * lk)
+                sol = adm if sep == 0 else adm // 2
+                rows.append({"shape": shape, "hand": f"l={lk} d={sep}", "link": lk,
+                             "separation": sep, "half_angle_deg": 15.0, "queries": q,
+                             "admissible": adm, "solvable": sol,
+                             "switch_counts": f"0:{sol // 2} 2:{sol - sol // 2}" if sol else "",
+                             "status": "ok", "robust_status": "ok" if robust else "error",
+                             "robust_margins": "0.005 0.006" if robust and sol else ""})
+    rows.append({"shape": "c", "hand": "free", "status": "failed", "half_angle_deg": 15.0,
+                 "solvable": None, "queries": None})
+    return rows
+
+
+def _line(ax, label):
+    return {ln.get_label(): ln for ln in ax.get_lines()}[label]
+
+
+def test_hand_reach_pools_the_shapes_per_separation():
+    fig = sp.plot_hand_reach(_hand_rows())
+    solved, cond, switches = fig.axes
+    d0 = _line(solved, "d = 0")
+    assert d0.get_xdata().tolist() == [0.4, 0.8]
+    # every query counts once: (4 + 12) / 40 and (8 + 24) / 40
+    assert d0.get_ydata().tolist() == pytest.approx([16 / 40, 32 / 40])
+    assert _line(solved, "d = 0.1 L").get_ydata().tolist() == pytest.approx([8 / 40, 16 / 40])
+    assert _line(cond, "d = 0.1 L").get_ydata().tolist() == pytest.approx([8 / 16, 16 / 32])
+    assert _line(solved, "start and goal can be held (d = 0)").get_ydata().tolist() == \
+        pytest.approx([16 / 40, 32 / 40])
+    free = [ln for ln in solved.get_lines() if ln.get_label() == "free fingers"]
+    assert len(free) == 1 and free[0].get_ydata()[0] == pytest.approx(1.0)
+    # switches: the pooled median of 0, 0, 2, 2 ... and the free hand's (1 x 20, 3 x 20) median
+    bars = {c.get_label(): c for c in switches.containers}
+    assert sorted(bars) == ["d = 0", "d = 0.1 L"]
+    # d = 0: sol 16 at l = 0.4 -> 8 x 0, 8 x 2 switches: median 1; quartiles 0 and 2
+    assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([1.0, 1.0])
+    assert _line(switches, "free fingers").get_ydata()[0] == pytest.approx(2.0)
+    assert all(float(t).is_integer() for t in switches.get_yticks())
+    assert [ax.get_xlabel() for ax in fig.axes] == ["link length l / object diameter D"] * 3
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[:2] == ["d = 0", "d = 0.1 L"] and "free fingers: quartiles" in labels
+
+
+def test_hand_reach_by_shape_has_a_panel_per_shape():
+    fig = sp.plot_hand_reach_by_shape(_hand_rows())
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in visible] == ["a", "b"]
+    assert _line(visible[1], "d = 0").get_ydata().tolist() == pytest.approx([12 / 30, 24 / 30])
+
+
+def test_hand_robustness_with_and_without_robust_plans():
+    fig = sp.plot_hand_robustness(_hand_rows(robust=False))
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.texts] == ["planar hands: no robust plans in these results"]
+    assert _line(ax, "free fingers").get_ydata()[0] == pytest.approx(0.02)
+    fig = sp.plot_hand_robustness(_hand_rows(robust=True))
+    ax = fig.axes[0]
+    assert not ax.texts
+    bars = {c.get_label(): c for c in ax.containers}
+    assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([0.0055, 0.0055])
+    assert ax.get_ylabel() == "bottleneck margin t* / L (median)"
+
+
+@pytest.mark.parametrize("fn", [sp.plot_hand_reach, sp.plot_hand_reach_by_shape,
+                                sp.plot_hand_robustness])
+def test_hand_plot_legends_sit_outside_the_data_and_nothing_is_clipped(fn):
+    fig = fn(_hand_rows(robust=True))
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    r = fig.canvas.get_renderer()
+    page = fig.bbox
+    legends = list(fig.legends)
+    assert legends
+    for lg in legends:
+        box = lg.get_window_extent(r)
+        assert _inside(box, page)
+        for ax in fig.axes:
+            if ax.get_visible():
+                assert not box.overlaps(ax.get_window_extent(r))
+    for ax in fig.axes:
+        if ax.get_visible():
+            assert _inside(ax.get_tightbbox(r), page)
+
+
+def test_write_hand_plots(tmp_path):
+    paths = sp.write_hand_plots(_hand_rows(), tmp_path / "plots")
+    assert [p.name for p in paths] == ["hand_reach.png", "hand_reach_shapes.png",
+                                       "hand_robustness.png"]
+    from PIL import Image
+
+    for p in paths:
+        assert np.asarray(Image.open(p).convert("L")).std() > 5
+
+
+def test_no_hand_rows_to_plot():
+    with pytest.raises(ir.InvalidInputError, match="no hand-reach rows"):
+        sp.plot_hand_reach(_rows())
+    with pytest.raises(ir.InvalidInputError, match="no hand-reach rows"):
+        sp.plot_hand_robustness([{"shape": "x", "hand": "free", "status": "failed",
+                                  "solvable": None, "queries": None}])
+
+
+def test_plots_of_a_real_hand_sweep():
+    rows = ir.sweep(["builtin:star-40"], [15.0], hands="links=0.4,0.7 sep=0,0.1", queries=12,
+                    scheduler="synchronous")
+    fig = sp.plot_hand_reach(rows)
+    planar = [r for r in rows if r["link"] == 0.7 and r["separation"] == 0]
+    assert _line(fig.axes[0], "d = 0").get_ydata()[-1] == pytest.approx(planar[0]["solvable"] / 12)
+    sp.plot_hand_robustness(rows)
