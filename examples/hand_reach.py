@@ -1,0 +1,49 @@
+"""How much reach does a regrasp need?  Planar hands of growing link length against free fingers.
+
+    python examples/hand_reach.py [OUT_DIR] [--full]
+
+Runs the hand-reach experiment (:func:`icr_regrasp.experiments.sweep` with ``hands=``):
+for every shape, random start-goal queries drawn from its force-closure grasps are planned
+for the free hand and for planar hands whose two-link fingers stand around the object,
+with each link a fraction of the object's diameter and a few minimum separations between
+the fingers.  Prints the table and writes ``hand_reach.csv`` and the plots into OUT_DIR
+(default: the current folder).
+
+By default a small run (two shapes, 30 queries, in this process) that takes seconds;
+``--full`` runs the experiment of the documentation (seven shapes, 100 queries, in
+parallel), the same as::
+
+    icr-regrasp sweep --shapes builtin:blob-256 builtin:blob-300 builtin:gear-200 \\
+        builtin:star-128 builtin:star-64 builtin:gear-64 builtin:rectangle --half-angles 15 \\
+        --hands links=0.3,0.4,0.5,0.6,0.8,1 sep=0,0.05,0.1 --queries 100 --workers 2 \\
+        --out hand_reach.csv --plots OUT_DIR
+"""
+
+import sys
+from pathlib import Path
+
+from icr_regrasp.experiments import sweep
+from icr_regrasp.report import format_hand_tables
+from icr_regrasp.sweep_plots import write_hand_plots
+
+FULL = dict(shapes=["builtin:blob-256", "builtin:blob-300", "builtin:gear-200",
+                    "builtin:star-128", "builtin:star-64", "builtin:gear-64", "builtin:rectangle"],
+            hands="links=0.3,0.4,0.5,0.6,0.8,1 sep=0,0.05,0.1", queries=100, workers=2)
+QUICK = dict(shapes=["builtin:star-40", "builtin:blob-256"], hands="links=0.4,0.6,0.8 sep=0,0.1",
+             queries=30, scheduler="synchronous")
+
+
+def main(out_dir=".", *flags):
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    run = dict(FULL if "--full" in flags else QUICK)
+    rows = sweep(run.pop("shapes"), [15], out=out / "hand_reach.csv", **run)
+    print(format_hand_tables(rows))
+    print(f"wrote {out / 'hand_reach.csv'} ({len(rows)} rows)")
+    for path in write_hand_plots(rows, out):
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:]))
