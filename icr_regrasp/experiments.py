@@ -47,7 +47,7 @@ import numpy as np
 
 from ._formats import read_text_file
 from .errors import IcrRegraspError, InvalidInputError, OutputLockedError, ShapeFileError
-from .grasps import MAX_EDGES, check_work, grasp_set, half_angle
+from .grasps import MAX_EDGES, check_work, half_angle
 from .hand import Hand
 from .handgraph import PAIRS, hand_switching_graph
 from .margins import switch_margins
@@ -88,7 +88,8 @@ _INT = {"n", "num_nodes", "num_edges", "num_components", "num_switches", "margin
         "queries", "seed", "admissible", "solvable", "switches_max", "robust_count"}
 _FLOAT = {"perimeter", "half_angle_deg", "time_nodes", "time_edges", "margin_min",
           "margin_median", "margin_max", "time_margins", "link", "separation", "gap",
-          "reach_mean", "switches_median", "switches_mean", "robust_min", "robust_median",
+          "reach_mean", "switches_median", "switches_mean", "extra_median", "extra_mean",
+          "robust_min", "robust_median",
           "robust_max", "time_graph", "time_fewest", "time_robust"}
 _STATUSES = ("ok", "failed")
 
@@ -161,9 +162,9 @@ HAND_ROW_FIELDS = [
     "shape", "n", "perimeter", "half_angle_deg", "hand", "link", "separation", "gap",
     "reach_mean", "num_nodes", "num_edges", "num_components", "queries", "seed",
     "admissible", "solvable", "switches_median", "switches_mean", "switches_max",
-    "switch_counts", "robust_count", "robust_min", "robust_median", "robust_max",
-    "robust_margins", "time_graph", "time_fewest", "time_robust", "robust_status",
-    "status", "error",
+    "switch_counts", "extra_median", "extra_mean", "extra_counts", "robust_count", "robust_min",
+    "robust_median", "robust_max", "robust_margins", "time_graph", "time_fewest", "time_robust",
+    "robust_status", "status", "error",
 ]
 """Columns of a hand-reach row (:func:`run_hand_task`, ``sweep(..., hands=)``), in order.
 
@@ -175,7 +176,8 @@ fingers' reach fractions.  Of the ``queries`` random queries (drawn with
 ``seed``), ``admissible`` have a start and a goal the hand can hold and
 ``solvable`` have a plan.  ``switches_*`` describe the fewest-switch plans of
 the solvable queries, ``switch_counts`` their distribution (``"0:3 1:9 2:4"``:
-3 plans without a switch, ...).  ``robust_*`` are the bottleneck margins (the
+3 plans without a switch, ...); ``extra_*`` the switches each of them needs
+beyond what free fingers need for the same query.  ``robust_*`` are the bottleneck margins (the
 smallest switch margin, :attr:`~icr_regrasp.plan.Plan.robustness`) of the
 robust plans that switch, over ``L``; ``robust_count`` counts them and
 ``robust_margins`` lists them; ``robust_status`` is empty (not asked for),
@@ -394,8 +396,9 @@ def run_hand_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, rob
         if max_edges is None or poly.n <= max_edges:
             check_work(poly, float(half_angle_deg), max_work)
         t0 = time.perf_counter()
-        G = grasp_set(poly, float(half_angle_deg), max_edges=max_edges)
-        starts, goals = draw_queries(G, queries, seed=seed, name=f"{name}@{float(half_angle_deg)!r}")
+        free = switching_graph(poly, float(half_angle_deg), max_edges=max_edges)
+        starts, goals = draw_queries(free.grasps, queries, seed=seed,
+                                     name=f"{name}@{float(half_angle_deg)!r}")
         hand = make_hand(poly, spec)
         hg = hand_switching_graph(poly, float(half_angle_deg), hand=hand, max_edges=max_edges)
         t_graph = time.perf_counter() - t0
@@ -416,10 +419,11 @@ def run_hand_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, rob
                    for i in todo], dtype=int)
     row["time_fewest"] = time.perf_counter() - t0
     if len(sw):
-        counts = np.bincount(sw)
+        extra = sw - _free_switches(free, starts[todo], goals[todo])
         row.update(switches_median=float(np.median(sw)), switches_mean=float(sw.mean()),
-                   switches_max=int(sw.max()),
-                   switch_counts=" ".join(f"{k}:{c}" for k, c in enumerate(counts) if c))
+                   switches_max=int(sw.max()), switch_counts=_histogram(sw),
+                   extra_median=float(np.median(extra)), extra_mean=float(extra.mean()),
+                   extra_counts=_histogram(extra))
     row["status"] = "ok"
     if robust:
         try:
@@ -427,6 +431,41 @@ def run_hand_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, rob
         except Exception as err:  # reported in the row, never hidden
             row.update(robust_status="error", error=f"robust: {type(err).__name__}: {err}")
     return row
+
+
+def _histogram(values) -> str:
+    """``"0:3 2:1"``: the value 0 three times, 2 once (non-negative integers)."""
+    counts = np.bincount(np.asarray(values, dtype=int))
+    return " ".join(f"{k}:{c}" for k, c in enumerate(counts) if c)
+
+
+def _free_switches(sg, starts, goals) -> np.ndarray:
+    """The fewest switches of each query for free fingers: breadth-first distances on ``sg``.
+
+    The start ``(u, w)`` lies in the nodes of ``(u, w)`` and ``(w, u)``, the
+    goal likewise; the free planner's switch count is the least distance
+    between them (:func:`~icr_regrasp.plan_regrasp`, ``objective="fewest"``).
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import shortest_path
+
+    n = sg.num_nodes
+    ed = np.array(list(sg.graph.edges()), dtype=np.int64).reshape(-1, 2)
+    adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]], np.r_[ed[:, 1], ed[:, 0]])),
+                     shape=(n, n))
+    s_nodes = np.stack([sg.nodes_at(starts[:, 0], starts[:, 1]),
+                        sg.nodes_at(starts[:, 1], starts[:, 0])], axis=1)
+    g_nodes = np.stack([sg.nodes_at(goals[:, 0], goals[:, 1]),
+                        sg.nodes_at(goals[:, 1], goals[:, 0])], axis=1)
+    src = np.unique(s_nodes[s_nodes >= 0])
+    dist = shortest_path(adj, unweighted=True, directed=False, indices=src)
+    row = {int(v): k for k, v in enumerate(src)}
+    out = np.full(len(starts), np.inf)
+    for i, (ss, gg) in enumerate(zip(s_nodes, g_nodes)):
+        for a in ss[ss >= 0]:
+            for b in gg[gg >= 0]:
+                out[i] = min(out[i], dist[row[int(a)], b])
+    return out
 
 
 def _solvable(hg, starts, goals):
@@ -468,7 +507,7 @@ def _empty_hand_row(name, angle, spec) -> dict:
     row = dict.fromkeys(HAND_ROW_FIELDS)
     row.update(shape=name, half_angle_deg=float(angle), hand=spec.label, link=spec.link,
                separation=float(spec.separation), gap=None if spec.link is None else spec.gap,
-               switch_counts="", robust_margins="", robust_status="", error="")
+               switch_counts="", extra_counts="", robust_margins="", robust_status="", error="")
     return row
 
 

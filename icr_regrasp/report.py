@@ -195,23 +195,24 @@ def format_hand_table(rows, *, title=None) -> str:
     perimeter), the mean reach fraction of the fingers, the labelled graph's
     size, the fractions of the queries that are admissible (start and goal
     can be held) and solvable, the median and mean fewest switches of the
-    solvable ones, the median bottleneck margin of the robust plans over
-    ``L`` (``-``: not asked for or not available) and the distribution of the
-    switches (``switches:queries``).
+    solvable ones and (``+sw``) the mean of the switches they need beyond what
+    free fingers need for the same queries, the median bottleneck margin of
+    the robust plans over ``L`` (``-``: not asked for or not available) and
+    the distribution of the switches (``switches:queries``).
 
     Examples
     --------
     >>> row = {"shape": "square", "link": 0.6, "separation": 0.0, "reach_mean": 0.5,
     ...        "num_nodes": 12, "num_edges": 12, "queries": 20, "admissible": 10,
-    ...        "solvable": 8, "switches_median": 1.0, "switches_mean": 1.25,
+    ...        "solvable": 8, "switches_median": 1.0, "switches_mean": 1.25, "extra_mean": 0.25,
     ...        "robust_median": None, "switch_counts": "1:6 2:2", "status": "ok"}
     >>> print(format_hand_table([row]))
-    shape            l/D   d/L  reach  #node  #edge   adm  solved  sw med  sw mean  t*med/L  switches
-    -------------------------------------------------------------------------------------------------
-    square           0.6     0    50%     12     12  0.50    0.40       1     1.25        -  1:6 2:2
+    shape            l/D   d/L  reach  #node  #edge   adm  solved  sw med  sw mean   +sw   t*med/L  switches
+    --------------------------------------------------------------------------------------------------------
+    square           0.6     0    50%     12     12  0.50    0.40       1     1.25  0.25         -  1:6 2:2
     """
     head = (f"{'shape':<14}{'l/D':>6}{'d/L':>6}{'reach':>7}{'#node':>7}{'#edge':>7}{'adm':>6}"
-            f"{'solved':>8}{'sw med':>8}{'sw mean':>9}{'t*med/L':>9}  switches")
+            f"{'solved':>8}{'sw med':>8}{'sw mean':>9}{'+sw':>6}{'t*med/L':>10}  switches")
     out = ([title] if title else []) + [head, "-" * len(head)]
     for r in rows:
         hand = "free" if r.get("link") is None else f"{r['link']:g}"
@@ -222,10 +223,11 @@ def format_hand_table(rows, *, title=None) -> str:
         q = r["queries"]
         med = "-" if r.get("switches_median") is None else f"{r['switches_median']:g}"
         mean = "-" if r.get("switches_mean") is None else f"{r['switches_mean']:.2f}"
+        extra = "-" if r.get("extra_mean") is None else f"{r['extra_mean']:.2f}"
         rob = "-" if r.get("robust_median") is None else f"{r['robust_median']:.2e}"
         out.append(f"{r['shape']:<14}{hand:>6}{sep:>6}{r['reach_mean']:>7.0%}{r['num_nodes']:>7}"
                    f"{r['num_edges']:>7}{r['admissible'] / q:>6.2f}{r['solvable'] / q:>8.2f}"
-                   f"{med:>8}{mean:>9}{rob:>9}  {r.get('switch_counts') or '-'}")
+                   f"{med:>8}{mean:>9}{extra:>6}{rob:>10}  {r.get('switch_counts') or '-'}")
     return "\n".join(out)
 
 

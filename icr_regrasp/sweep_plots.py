@@ -290,6 +290,7 @@ def _pooled(rows):
     """Totals over rows (shapes): queries, admissible, solvable, switch counts, robust margins."""
     q = sum(r["queries"] for r in rows)
     sw = np.array([k for r in rows for k in _counts(r.get("switch_counts"))], dtype=float)
+    extra = np.array([k for r in rows for k in _counts(r.get("extra_counts"))], dtype=float)
     rob = np.array([m for r in rows if r.get("robust_status") == "ok"
                     for m in _margins(r.get("robust_margins"))], dtype=float)
     # the margins pool only when every row with a plan has its robust plans
@@ -297,7 +298,7 @@ def _pooled(rows):
     return {"solved": sum(r["solvable"] for r in rows) / q,
             "adm": sum(r["admissible"] for r in rows),
             "sol": sum(r["solvable"] for r in rows),
-            "q": q, "sw": sw, "rob": rob if has_rob else None}
+            "q": q, "sw": sw, "extra": extra, "rob": rob if has_rob else None}
 
 
 def _hand_series(rows):
@@ -365,12 +366,14 @@ def _median(x):
 def plot_hand_reach(rows):
     """The hand-reach experiment: solvable queries and switches against the link length.
 
-    Three panels, shapes pooled (every query counts once), one line per
-    minimum separation, the free hand as a dashed reference line: the
-    fraction of all queries that are solvable; the fraction of the
-    admissible queries (start and goal can be held) that are solvable; the
-    median fewest switches of the solvable queries with their interquartile
-    range (shaded).
+    Four panels, shapes pooled (every query counts once), one line per
+    minimum separation, the free hand as a dashed reference line: (a) the
+    fraction of all queries that are solvable (and, dotted, that the hand can
+    hold at start and goal); (b) the fraction of the admissible queries
+    (start and goal can be held) that are solvable; (c) the median fewest
+    switches of the solvable queries with their quartiles (bars; the free
+    hand's shaded); (d) the switches the hand needs beyond what free fingers
+    need for the same queries.
 
     Examples
     --------
@@ -381,14 +384,17 @@ def plot_hand_reach(rows):
     ...              "half_angle_deg": 15.0, "queries": 10, "admissible": 10, "solvable": 10,
     ...              "switch_counts": "2:10", "status": "ok"})
     >>> fig = plot_hand_reach(rows)
-    >>> [ax.get_ylabel() for ax in fig.axes][1:]
-    ['solvable (fraction of admissible)', 'fewest switches (solvable queries)']
+    >>> [ax.get_title() for ax in fig.axes][2:]
+    ['(c) switches needed (median, quartiles)', '(d) extra switches on the same queries (median, quartiles)']
     """
     rows = _hand_rows(rows)
     series, free = _hand_series(rows)
     many = len({a for _, a in series} | set(free)) > 1
-    fig, axes = _figure(3, width=4.3, height=4.0)
-    ax1, ax2, ax3 = axes
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10.0, 8.0), layout="constrained")
+    axes = list(fig.subplots(2, 2).ravel())
+    ax1, ax2, ax3, ax4 = axes
     links = sorted({lk for pts in series.values() for lk, _ in pts})
     dodge = 0.022 * (links[-1] - links[0] if len(links) > 1 else 1.0)
     for k, ((sep, a), pts) in enumerate(series.items()):
@@ -399,12 +405,13 @@ def plot_hand_reach(rows):
         cond = [(lk, p["sol"] / p["adm"]) for lk, p in pts if p["adm"]]
         if cond:
             ax2.plot(*zip(*cond), label=lab, **st)
-        med = [(lk, _median(p["sw"]), _quartiles(p["sw"])) for lk, p in pts if len(p["sw"])]
-        if med:
-            xs = np.array([m[0] for m in med]) + (k - (len(series) - 1) / 2) * dodge
-            ys = np.array([m[1] for m in med])
-            err = np.array([[y - m[2][0], m[2][1] - y] for y, m in zip(ys, med)]).T
-            ax3.errorbar(xs, ys, yerr=err, capsize=2.5, elinewidth=1, label=lab, **st)
+        for ax, key in ((ax3, "sw"), (ax4, "extra")):
+            med = [(lk, _median(p[key]), _quartiles(p[key])) for lk, p in pts if len(p[key])]
+            if med:
+                xs = np.array([m[0] for m in med]) + (k - (len(series) - 1) / 2) * dodge
+                ys = np.array([m[1] for m in med])
+                err = np.array([[y - m[2][0], m[2][1] - y] for y, m in zip(ys, med)]).T
+                ax.errorbar(xs, ys, yerr=err, capsize=2.5, elinewidth=1, label=lab, **st)
     if series:   # what the hand can hold at all (the separation hardly changes it)
         (sep, a), pts = next(iter(series.items()))
         ax1.plot([lk for lk, _ in pts], [p["adm"] / p["q"] for _, p in pts], color="0.45", ls=":",
@@ -413,11 +420,14 @@ def plot_hand_reach(rows):
     _free_line(ax1, free, lambda p: p["solved"], many)
     _free_line(ax2, free, lambda p: p["sol"] / p["adm"] if p["adm"] else None, many)
     _free_line(ax3, free, lambda p: _median(p["sw"]), many, band=lambda p: _quartiles(p["sw"]))
-    for ax, label, title in ((ax1, "solvable (fraction of all queries)", "queries solved"),
+    _free_line(ax4, free, lambda p: 0.0, many)
+    for ax, label, title in ((ax1, "solvable (fraction of all queries)", "(a) queries solved"),
                              (ax2, "solvable (fraction of admissible)",
-                              "solved, when the hand can hold start and goal"),
+                              "(b) solved, when the hand can hold start and goal"),
                              (ax3, "fewest switches (solvable queries)",
-                              "switches needed (median, quartiles)")):
+                              "(c) switches needed (median, quartiles)"),
+                             (ax4, "switches beyond the free fingers'",
+                              "(d) extra switches on the same queries (median, quartiles)")):
         _link_axis(ax, rows)
         ax.set_ylabel(label)
         ax.set_title(title, fontsize="medium")
@@ -425,8 +435,9 @@ def plot_hand_reach(rows):
     ax2.set_ylim(-0.02, 1.02)
     from matplotlib.ticker import MaxNLocator
 
-    ax3.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax3.set_ylim(0, max(2.0, ax3.get_ylim()[1] + 0.5))
+    for ax in (ax3, ax4):
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylim(-0.3, max(2.0, ax.get_ylim()[1] + 0.5))
     handles, labels = {}, []
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):

@@ -557,6 +557,9 @@ def test_hand_rows_count_the_queries_of_each_hand():
     free = [r for r in rows if r["hand"] == "free"]
     assert all(r["admissible"] == r["queries"] and r["reach_mean"] == 1.0 and r["link"] is None
                for r in free)
+    # the free fingers' plans need no switch beyond the free fingers' breadth-first count
+    assert all(r["extra_counts"] == f"0:{r['solvable']}" for r in free if r["solvable"])
+    assert all(r["extra_median"] >= 0 for r in rows if r["solvable"])
     star = {r["hand"]: r for r in rows if r["shape"] == "star-40"}
     # a longer link reaches more; a separation only removes grasps and switches
     assert star["l=0.7D d=0L gap=0.15D"]["reach_mean"] > star["l=0.4D d=0L gap=0.15D"]["reach_mean"]
@@ -576,20 +579,25 @@ def test_hand_rows_agree_with_the_planner_query_by_query():
     assert np.all(G.locate(starts[:, 0], starts[:, 1]) >= 0)
     assert np.all(G.locate(goals[:, 0], goals[:, 1]) >= 0)
     rows = {r["hand"]: r for r in _hand_sweep(shapes=["builtin:star-40"])}
+    free = ir.switching_graph(P, 15.0)
     for spec in sw.hand_family(HANDS):
         hand = sw.make_hand(P, spec)
         hg = ir.switching_graph(P, 15.0, hand=hand)
-        switches = []
+        switches, extra = [], []
         for s, g in zip(starts, goals):
             try:
-                switches.append(ir.plan_regrasp(hg, {1: s[0], 2: s[1]}, tuple(g)).num_switches)
+                k = ir.plan_regrasp(hg, {1: s[0], 2: s[1]}, tuple(g)).num_switches
             except ir.NoRegraspSequence:
-                pass
+                continue
+            switches.append(k)
+            extra.append(k - ir.plan_regrasp(free, tuple(s), tuple(g)).num_switches)
         r = rows[spec.label]
         assert r["solvable"] == len(switches), spec.label
         if switches:
             assert r["switches_median"] == np.median(switches)
             assert r["switches_mean"] == pytest.approx(np.mean(switches))
+            assert r["extra_mean"] == pytest.approx(np.mean(extra)) and min(extra) >= 0
+            assert r["extra_counts"] == sw._histogram(extra)
         assert (r["num_nodes"], r["num_edges"]) == (hg.num_nodes, hg.num_edges)
         assert r["reach_mean"] == pytest.approx(np.mean([hand.reach_fraction(f) for f in (1, 2, 3)]))
 

@@ -172,6 +172,7 @@ def _hand_rows(robust=False):
                              "separation": sep, "half_angle_deg": 15.0, "queries": q,
                              "admissible": adm, "solvable": sol,
                              "switch_counts": f"0:{sol // 2} 2:{sol - sol // 2}" if sol else "",
+                             "extra_counts": ("0:1 1:2" if lk == 0.4 else "0:3") if sol else "",
                              "status": "ok", "robust_status": "ok" if robust else "error",
                              "robust_margins": "0.005 0.006" if robust and sol else ""})
     rows.append({"shape": "c", "hand": "free", "status": "failed", "half_angle_deg": 15.0,
@@ -185,7 +186,7 @@ def _line(ax, label):
 
 def test_hand_reach_pools_the_shapes_per_separation():
     fig = sp.plot_hand_reach(_hand_rows())
-    solved, cond, switches = fig.axes
+    solved, cond, switches, extra = fig.axes
     d0 = _line(solved, "d = 0")
     assert d0.get_xdata().tolist() == [0.4, 0.8]
     # every query counts once: (4 + 12) / 40 and (8 + 24) / 40
@@ -203,7 +204,11 @@ def test_hand_reach_pools_the_shapes_per_separation():
     assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([1.0, 1.0])
     assert _line(switches, "free fingers").get_ydata()[0] == pytest.approx(2.0)
     assert all(float(t).is_integer() for t in switches.get_yticks())
-    assert [ax.get_xlabel() for ax in fig.axes] == ["link length l / object diameter D"] * 3
+    assert [ax.get_xlabel() for ax in fig.axes] == ["link length l / object diameter D"] * 4
+    # extra switches over the free fingers: 0, 1, 1 at l = 0.4 (pooled) -> median 1
+    bars = {c.get_label(): c for c in extra.containers}
+    assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([1.0, 0.0])
+    assert _line(extra, "free fingers").get_ydata()[0] == 0.0
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels[:2] == ["d = 0", "d = 0.1 L"] and "free fingers: quartiles" in labels
 

@@ -136,8 +136,15 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
         hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
     fig = plot_storyboard(polygon, d, **kwargs)
     states = _states(d)
-    for k, ax in enumerate(fig.axes[:len(d["steps"])]):
+    panels = fig.axes[:len(d["steps"])]
+    for k, ax in enumerate(panels):
         draw_hand(ax, polygon, hand, states[k + 1])
+    if hand.kind == "planar" and panels:   # one scale for every panel: the union of their views
+        xs = np.array([ax.get_xlim() for ax in panels])
+        ys = np.array([ax.get_ylim() for ax in panels])
+        for ax in panels:
+            ax.set_xlim(xs[:, 0].min(), xs[:, 1].max())
+            ax.set_ylim(ys[:, 0].min(), ys[:, 1].max())
     if fig.legends:
         _add_hand_legend(fig, hand.bind(polygon))
     return fig
