@@ -359,6 +359,13 @@ def _quartiles(x):
                                                  float(np.percentile(x, 75)))
 
 
+def _mean_se(x):
+    """The mean and ``(mean - se, mean + se)``, ``se`` the standard error of the mean."""
+    m = float(np.mean(x))
+    se = float(np.std(x, ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
+    return m, (m - se, m + se)
+
+
 def _median(x):
     return None if x is None or not len(x) else float(np.median(x))
 
@@ -372,8 +379,8 @@ def plot_hand_reach(rows):
     hold at start and goal); (b) the fraction of the admissible queries
     (start and goal can be held) that are solvable; (c) the median fewest
     switches of the solvable queries with their quartiles (bars; the free
-    hand's shaded); (d) the switches the hand needs beyond what free fingers
-    need for the same queries.
+    hand's shaded); (d) the mean (± its standard error) of the switches the
+    hand needs beyond what free fingers need for the same queries.
 
     Examples
     --------
@@ -385,7 +392,7 @@ def plot_hand_reach(rows):
     ...              "switch_counts": "2:10", "status": "ok"})
     >>> fig = plot_hand_reach(rows)
     >>> [ax.get_title() for ax in fig.axes][2:]
-    ['(c) switches needed (median, quartiles)', '(d) extra switches on the same queries (median, quartiles)']
+    ['(c) switches needed (median, quartiles)', '(d) extra switches on the same queries (mean ± s.e.)']
     """
     rows = _hand_rows(rows)
     series, free = _hand_series(rows)
@@ -406,7 +413,10 @@ def plot_hand_reach(rows):
         if cond:
             ax2.plot(*zip(*cond), label=lab, **st)
         for ax, key in ((ax3, "sw"), (ax4, "extra")):
-            med = [(lk, _median(p[key]), _quartiles(p[key])) for lk, p in pts if len(p[key])]
+            if key == "sw":
+                med = [(lk, _median(p[key]), _quartiles(p[key])) for lk, p in pts if len(p[key])]
+            else:   # mostly 0 with a tail: the mean and its standard error say more
+                med = [(lk, *_mean_se(p[key])) for lk, p in pts if len(p[key])]
             if med:
                 xs = np.array([m[0] for m in med]) + (k - (len(series) - 1) / 2) * dodge
                 ys = np.array([m[1] for m in med])
@@ -427,7 +437,7 @@ def plot_hand_reach(rows):
                              (ax3, "fewest switches (solvable queries)",
                               "(c) switches needed (median, quartiles)"),
                              (ax4, "switches beyond the free fingers'",
-                              "(d) extra switches on the same queries (median, quartiles)")):
+                              "(d) extra switches on the same queries (mean ± s.e.)")):
         _link_axis(ax, rows)
         ax.set_ylabel(label)
         ax.set_title(title, fontsize="medium")
@@ -437,7 +447,7 @@ def plot_hand_reach(rows):
 
     for ax in (ax3, ax4):
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_ylim(-0.3, max(2.0, ax.get_ylim()[1] + 0.5))
+        ax.set_ylim(-0.3 if ax is ax3 else -0.1, max(2.0, ax.get_ylim()[1] + 0.5))
     handles, labels = {}, []
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels()):

@@ -205,9 +205,9 @@ def test_hand_reach_pools_the_shapes_per_separation():
     assert _line(switches, "free fingers").get_ydata()[0] == pytest.approx(2.0)
     assert all(float(t).is_integer() for t in switches.get_yticks())
     assert [ax.get_xlabel() for ax in fig.axes] == ["link length l / object diameter D"] * 4
-    # extra switches over the free fingers: 0, 1, 1 at l = 0.4 (pooled) -> median 1
+    # extra switches over the free fingers: 0, 1, 1 twice at l = 0.4 (pooled) -> mean 2/3
     bars = {c.get_label(): c for c in extra.containers}
-    assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([1.0, 0.0])
+    assert bars["d = 0"].lines[0].get_ydata().tolist() == pytest.approx([2 / 3, 0.0])
     assert _line(extra, "free fingers").get_ydata()[0] == 0.0
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels[:2] == ["d = 0", "d = 0.1 L"] and "free fingers: quartiles" in labels
