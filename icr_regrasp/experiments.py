@@ -1,4 +1,4 @@
-"""Experiments: Table I–III rows over many shapes and half-angles, in parallel.
+"""Experiments: Table I–III rows over many shapes and half-angles, in parallel; the hand-reach experiment.
 
 :func:`sweep` builds the switching graph of every (shape, half-angle) pair
 and returns one row per pair: ``#node``, ``#edge``, ``#CC``, the two build
@@ -21,6 +21,12 @@ times and, with ``margins=True``, statistics of the optimal-switch margins
   then reported as a row with ``status="failed"`` and the error message.  Bad
   input (an invalid ring, a shape over ``max_edges`` or ``max_work``) fails the
   same way every time: it is reported at once, never retried.
+* **The hand-reach experiment**: with ``hands=`` (``icr-regrasp sweep --hands``)
+  one task per (shape, half-angle, hand) of a family of planar hands
+  (:func:`hand_family`, :func:`make_hand`) and the free hand: the fraction of
+  seeded random queries each solves, the switches they need and the robust
+  plans' margins (:func:`run_hand_task`, :data:`HAND_ROW_FIELDS`), with the
+  same parallelism, resume and failure rows.
 * **One writer per file**: the sweep holds a lock on ``out`` (the file
   ``out.lock`` beside it) from before ``resume`` reads it until the last row
   is written; a second sweep on the same ``out`` is refused
@@ -849,8 +855,9 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     Returns
     -------
     list of dict
-        One row per pair (fields :data:`ROW_FIELDS`), in the order shapes ×
-        angles (× hands); rows kept by ``resume`` included.
+        One row per pair (fields :data:`ROW_FIELDS`; with ``hands`` one per
+        (shape, angle, hand), fields :data:`HAND_ROW_FIELDS`), in the order
+        shapes × angles (× hands); rows kept by ``resume`` included.
 
     Raises
     ------
