@@ -46,4 +46,5 @@ def main(out_dir=".", *flags):
 
 
 if __name__ == "__main__":
-    sys.exit(main(*sys.argv[1:]))
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    sys.exit(main(*args[:1], *[a for a in sys.argv[1:] if a.startswith("--")]))

@@ -743,3 +743,9 @@ def test_cli_hand_sweep_usage_errors(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["sweep", "--shapes", "builtin:square", "--hands", "links=0.4", "--queries", "0"])
     assert exc.value.code == 2 and "--queries" in capsys.readouterr().err
+
+
+def test_hand_sweep_on_the_cluster(client, tmp_path):
+    rows = _hand_sweep(client=client, scheduler=None, out=tmp_path / "d.csv")
+    assert _untimed(rows) == _untimed(_hand_sweep())
+    assert _untimed(sw.read_results(tmp_path / "d.csv", fields=sw.HAND_ROW_FIELDS)) != []
