@@ -50,6 +50,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
 
 from ._formats import read_text_file
 from .errors import IcrRegraspError, InvalidInputError, OutputLockedError, ShapeFileError
@@ -425,7 +427,11 @@ def run_hand_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, rob
                    for i in todo], dtype=int)
     row["time_fewest"] = time.perf_counter() - t0
     if len(sw):
-        extra = sw - _free_switches(free, starts[todo], goals[todo])
+        free_sw = _free_switches(free, starts[todo], goals[todo])
+        if not np.all(np.isfinite(free_sw)):   # a hand's plan is a plan of free fingers
+            raise RuntimeError(f"{int(np.sum(~np.isfinite(free_sw)))} queries the hand solves are "
+                               "not solvable for free fingers")
+        extra = sw - free_sw.astype(int)
         row.update(switches_median=float(np.median(sw)), switches_mean=float(sw.mean()),
                    switches_max=int(sw.max()), switch_counts=_histogram(sw),
                    extra_median=float(np.median(extra)), extra_mean=float(extra.mean()),
@@ -452,9 +458,6 @@ def _free_switches(sg, starts, goals) -> np.ndarray:
     goal likewise; the free planner's switch count is the least distance
     between them (:func:`~icr_regrasp.plan_regrasp`, ``objective="fewest"``).
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import shortest_path
-
     n = sg.num_nodes
     ed = np.array(list(sg.graph.edges()), dtype=np.int64).reshape(-1, 2)
     adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]], np.r_[ed[:, 1], ed[:, 0]])),
