@@ -284,6 +284,8 @@ class HandSwitchingGraph(GraphBase):
         "align": "planning: per pair space, piece centres and the piece graph",
         "free": "the unconstrained switching graph of the same object (free hands use it)",
         "views": "one PairView per finger pair (sizes, Voronoi diagrams, clearance per pair)",
+        "margins_lp": "margins: per kept finger and reach case, the LP pieces and contexts",
+        "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
     }
 
     def __init__(self, polygon, hand, grasps, spaces, graph, timings):

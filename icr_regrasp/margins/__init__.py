@@ -19,7 +19,9 @@ import time
 import numpy as np
 
 from ..errors import InvalidInputError, check_option
+from ..handgraph import HandSwitchingGraph
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
+from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
 from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
 from .store import CHUNK, stored_margins
@@ -143,11 +145,15 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     opts.update(solver_opts)
     t0 = time.perf_counter()
     L = sg.perimeter
-    tasks = []
-    for a, b, ax in items:
-        d = sg.graph.edges[a, b]
-        for s, e in d[f"{ax}_overlap"]:
-            tasks.append(Task((a, b, ax), a, b, float(s), float(e)))
+    hand = isinstance(sg, HandSwitchingGraph)
+    if hand:
+        tasks = hand_tasks(sg, items)
+    else:
+        tasks = []
+        for a, b, ax in items:
+            d = sg.graph.edges[a, b]
+            for s, e in d[f"{ax}_overlap"]:
+                tasks.append(Task((a, b, ax), a, b, float(s), float(e)))
     stack = solve_tasks(sg, tasks, solver, opts) if tasks else None
     total = time.perf_counter() - t0
     share = total / max(len(items), 1)
@@ -162,6 +168,8 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
                  "num_solves": stack.solves if stack else 0, "blocks": sum(tk.blocks for tk in mine),
                  "rounds": max((tk.rounds for tk in mine), default=0), "seconds": share,
                  "batch_seconds": total}
+        if hand:
+            stats.update(_hand_stats(sg, a, b))
         if best is None or best.z is None or not best.best > 0:
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
@@ -175,10 +183,21 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     return {key: out[key] for key in items}
 
 
+def _hand_stats(sg, a, b):
+    """The fingers of a hand edge's switch (kept, released, placed) and b's kept axis."""
+    k = int(sg.graph.edges[a, b]["keep"])
+    pa, pb = sg.graph.nodes[a]["pair"], sg.graph.nodes[b]["pair"]
+    r = int(next(f for f in pa if f != k))
+    p = int(next(f for f in pb if f != k))
+    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
+            "axis_b": "u" if pb[0] == k else "w"}
+
+
 def _result(a, b, ax, z, L, status, stats):
     c, ya, yb, t = (float(v) for v in z)
     ca = (c % L, ya % L) if ax == "u" else (ya % L, c % L)
-    cb = (c % L, yb % L) if ax == "u" else (yb % L, c % L)
+    axb = stats.get("axis_b", ax)
+    cb = (c % L, yb % L) if axb == "u" else (yb % L, c % L)
     stats = dict(stats, polished=False)
     return SwitchResult(a, b, ax, t, c % L, ca, cb, status, stats)
 
@@ -211,7 +230,10 @@ def _edge_axes(sg, a, b, axis):
             raise InvalidInputError(f"nodes must be integers, got {v!r}")
     if not sg.graph.has_edge(a, b) or a == b:
         raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
-    axes = list(sg.graph.edges[a, b]["axes"])
+    if isinstance(sg, HandSwitchingGraph):     # one axis: the kept finger's in a's pair
+        axes = [edge_axis(sg, a, b)]
+    else:
+        axes = list(sg.graph.edges[a, b]["axes"])
     if axis is None:
         return axes
     check_option("axis", axis, AXES)
@@ -220,6 +242,8 @@ def _edge_axes(sg, a, b, axis):
 
 def _items(sg, edges):
     if edges is None:
+        if isinstance(sg, HandSwitchingGraph):
+            return [(a, b, edge_axis(sg, a, b)) for a, b in sg.graph.edges()]
         return [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
     items = []
     for e in edges:

@@ -414,6 +414,18 @@ def _box(ba, bb, fl):
     return lo, np.maximum(hi, lo)
 
 
+def _may_hold(rows, ba, bb, t0, tol):
+    """Whether extra rows ``(G, h)`` on ``(c, y_a, y_b, t)`` can hold in the block boxes
+    ``ba``, ``bb`` with ``t >= t0`` (each row's least value over that box; every ``t``
+    coefficient is >= 0, so its least value is at ``t0``).
+    """
+    G, h = rows
+    lo = np.array([max(ba[0], bb[0]), ba[2], bb[2], t0])
+    hi = np.array([min(ba[1], bb[1]), ba[3], bb[3], t0])
+    least = np.where(G > 0, G * lo, G * hi).sum(axis=1)
+    return bool(np.all(least <= h + tol))
+
+
 def _with_floor(G, h, z0, tol):
     """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
     fl = _floor(G, h, np.asarray(z0, float)) - tol
@@ -500,6 +512,9 @@ def solve_tasks(sg, tasks, solver, opts):
                 for ub, A, B in take:
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
                     for extra in tk.pair_rows or (None,):
+                        if extra is not None and not _may_hold(extra, A[3], B[3],
+                                                               max(tk.best, 0.0), tol):
+                            continue
                         batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1], extra),
                                                  z0, tol))
                         owner.append(tk)

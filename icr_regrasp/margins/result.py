@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..hand import circular_distance
+from ..handgraph import HandSwitchingGraph
 from ..icr import icr_size
 
 __all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes"]
@@ -61,9 +63,10 @@ class SwitchResult:
     def squares(self) -> list:
         """The two squares in the plan's kept-first format ``[[c, x_a, t], [c, x_b, t]]``."""
         other = 1 if self.axis == "u" else 0
+        other_b = 1 if self.stats.get("axis_b", self.axis) == "u" else 0   # hand edges
         t = float(self.value)
         c = float(self.kept)
-        return [[c, float(self.center_a[other]), t], [c, float(self.center_b[other]), t]]
+        return [[c, float(self.center_a[other]), t], [c, float(self.center_b[other_b]), t]]
 
 
 def infeasible(a, b, axis, stats) -> SwitchResult:
@@ -98,6 +101,8 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     cb = np.asarray(center_b, float).reshape(-1, 2)
     if len(a) == 0:
         return np.zeros(0)
+    if isinstance(sg, HandSwitchingGraph):
+        return _hand_sizes(sg, a, b, ca, cb)
     u = np.r_[ca[:, 0], cb[:, 0]]
     w = np.r_[ca[:, 1], cb[:, 1]]
     ok = np.isfinite(u) & np.isfinite(w)
@@ -109,6 +114,54 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     N = len(a)
     good = (nodes[:N] == a) & (nodes[N:] == b)
     return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
+
+
+def _hand_sizes(hsg, a, b, ca, cb):
+    """:func:`certified_sizes` on a hand's graph: each square's size in its own pair's
+    ``G_fg`` (0 unless its centre is in its node), and half the separation to spare,
+    ``(|x − y|_circ − d) / 2``; 0 where ``(a, b)`` is not an edge or the kept finger's
+    positions of the two centres differ.
+    """
+    g = hsg.graph
+    L = hsg.perimeter
+    d = float(hsg.hand.min_separation)
+    tol = hsg.grasps.tolerance.length(L)
+    N = len(a)
+    out = np.zeros(N)
+    size = np.zeros((2, N))
+    kept = np.full((2, N), np.nan)
+    other = np.full((2, N), np.nan)
+    edge = np.zeros(N, bool)
+    groups = {}
+    for m, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if x == y or not g.has_edge(x, y):
+            continue
+        edge[m] = True
+        k = g.edges[x, y]["keep"]
+        for side, v in ((0, x), (1, y)):
+            pair = tuple(g.nodes[v]["pair"])
+            groups.setdefault((pair, pair.index(k)), []).append((side, m, v))
+    for (pair, ik), lst in groups.items():
+        view = hsg.pair_view(pair)
+        off = hsg.spaces[pair].offset
+        side = np.array([s for s, _, _ in lst])
+        rows = np.array([m for _, m, _ in lst])
+        nodes = np.array([v for _, _, v in lst]) - off
+        pts = np.where(side[:, None] == 0, ca[rows], cb[rows])
+        ok = np.all(np.isfinite(pts), axis=1)
+        sz = np.zeros(len(lst))
+        if ok.any():
+            u, w = np.mod(pts[ok, 0], L), np.mod(pts[ok, 1], L)
+            inside = view.nodes_at(u, w) == nodes[ok]
+            sz[ok] = np.where(inside, view.icr(u, w), 0.0)
+        size[side, rows] = sz
+        kept[side, rows] = pts[:, ik]
+        other[side, rows] = pts[:, 1 - ik]
+    sep = 0.5 * (circular_distance(other[0], other[1], L) - d)
+    same = circular_distance(kept[0], kept[1], L) <= tol
+    good = edge & same & np.isfinite(sep)
+    out[good] = np.maximum(np.minimum(np.minimum(size[0], size[1]), sep)[good], 0.0)
+    return out
 
 
 def certify(sg, results, *, stacklevel=3):
