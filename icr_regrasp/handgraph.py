@@ -286,6 +286,7 @@ class HandSwitchingGraph(GraphBase):
         "views": "one PairView per finger pair (sizes, Voronoi diagrams, clearance per pair)",
         "margins_lp": "margins: per kept finger and reach case, the LP pieces and contexts",
         "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
+        "margin_bounds": "planning: cheap upper bounds of every switch margin",
     }
 
     def __init__(self, polygon, hand, grasps, spaces, graph, timings):

@@ -126,7 +126,9 @@ def hand_tasks(hsg, items):
         e = hsg.graph.edges[a, b]
         k = int(e["keep"])
         (p1, i1), (p2, i2) = kept_axes(k)
-        sides = cache.setdefault(("pieces", k), (_Pieces(hsg, p1, i1), _Pieces(hsg, p2, i2)))
+        if ("pieces", k) not in cache:
+            cache[("pieces", k)] = (_Pieces(hsg, p1, i1), _Pieces(hsg, p2, i2))
+        sides = cache[("pieces", k)]
         pa = tuple(hsg.graph.nodes[a]["pair"])
         A, B = sides if pa == p1 else sides[::-1]
         for gk, ga in sorted(A.cases.get(a, ())):

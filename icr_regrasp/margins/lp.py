@@ -414,16 +414,32 @@ def _box(ba, bb, fl):
     return lo, np.maximum(hi, lo)
 
 
-def _may_hold(rows, ba, bb, t0, tol):
-    """Whether extra rows ``(G, h)`` on ``(c, y_a, y_b, t)`` can hold in the block boxes
-    ``ba``, ``bb`` with ``t >= t0`` (each row's least value over that box; every ``t``
-    coefficient is >= 0, so its least value is at ``t0``).
+def _pair_bounds(pair_rows, ba, bb, tol):
+    """Upper bounds on ``t`` of every block pair under each alternative of ``pair_rows``.
+
+    ``ba`` (nA) and ``bb`` (nB) are the blocks' boxes ``(x0, x1, y0, y1)``; over the
+    pair's box (``c`` in both column ranges, ``y_a``, ``y_b`` in their rows) a row
+    ``g·z <= h`` gives ``t <= (h - least of g·(c, y_a, y_b)) / g_t`` (``g_t > 0``) or no
+    ``t`` at all (``g_t = 0`` and the least exceeds ``h``).  Returns (alternatives, nA, nB).
     """
-    G, h = rows
-    lo = np.array([max(ba[0], bb[0]), ba[2], bb[2], t0])
-    hi = np.array([min(ba[1], bb[1]), ba[3], bb[3], t0])
-    least = np.where(G > 0, G * lo, G * hi).sum(axis=1)
-    return bool(np.all(least <= h + tol))
+    ba = np.asarray(ba, float).reshape(-1, 4)
+    bb = np.asarray(bb, float).reshape(-1, 4)
+    clo = np.maximum(ba[:, None, 0], bb[None, :, 0])
+    chi = np.minimum(ba[:, None, 1], bb[None, :, 1])
+    out = []
+    for G, h in pair_rows:
+        bound = np.full(clo.shape, np.inf)
+        for g, hh in zip(np.asarray(G, float).tolist(), np.asarray(h, float).tolist()):
+            least = ((g[0] * clo if g[0] > 0 else g[0] * chi)
+                     + (g[1] * ba[:, None, 2] if g[1] > 0 else g[1] * ba[:, None, 3])
+                     + (g[2] * bb[None, :, 2] if g[2] > 0 else g[2] * bb[None, :, 3]))
+            room = hh + tol - least
+            if g[3] > 0:
+                bound = np.minimum(bound, room / g[3])
+            else:
+                bound = np.where(room >= 0, bound, -np.inf)
+        out.append(bound)
+    return np.stack(out)
 
 
 def _with_floor(G, h, z0, tol):
@@ -495,6 +511,14 @@ def solve_tasks(sg, tasks, solver, opts):
                 va = np.array([it[4] for it in A])
                 vb = np.array([it[4] for it in B])
                 ub = np.minimum(va[:, None], vb[None, :])
+                if tk.pair_rows:   # each alternative's own bound from the pair's box
+                    alt = _pair_bounds(tk.pair_rows, [it[3] for it in A], [it[3] for it in B],
+                                       tol)
+                    ub = np.minimum(ub, alt.max(axis=0))
+                    ia, ib = np.nonzero(ub > max(tk.best, 0.0))
+                    for p, q in zip(ia.tolist(), ib.tolist()):
+                        lst.append((float(ub[p, q]), A[p], B[q], alt[:, p, q].tolist()))
+                    continue
                 ia, ib = np.nonzero(ub > max(tk.best, 0.0))
                 for p, q in zip(ia.tolist(), ib.tolist()):
                     lst.append((float(ub[p, q]), A[p], B[q]))
@@ -509,12 +533,12 @@ def solve_tasks(sg, tasks, solver, opts):
                     take, cands[id(tk)] = lst[:_TOP_FIRST], lst[_TOP_FIRST:]
                 else:
                     take = [c for c in lst if c[0] > tk.best]
-                for ub, A, B in take:
+                for cand in take:
+                    A, B = cand[1], cand[2]
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
-                    for extra in tk.pair_rows or (None,):
-                        if extra is not None and not _may_hold(extra, A[3], B[3],
-                                                               max(tk.best, 0.0), tol):
-                            continue
+                    for m, extra in enumerate(tk.pair_rows or (None,)):
+                        if extra is not None and cand[3][m] <= max(tk.best, 0.0):
+                            continue          # this alternative cannot beat the incumbent
                         batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1], extra),
                                                  z0, tol))
                         owner.append(tk)

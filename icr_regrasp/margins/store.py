@@ -30,6 +30,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import InvalidInputError
+from ..handgraph import HandSwitchingGraph, hand_switching_graph
 from ..switching import switching_graph
 from .result import SwitchResult
 
@@ -55,10 +56,14 @@ def cache_key(sg, method, solver, solver_opts) -> dict:
     tol = sg.grasps.tolerance
     h = hashlib.sha256(np.ascontiguousarray(P.vertices, dtype=float).tobytes())
     h.update(repr(tol).encode())
-    return {"shape": h.hexdigest(), "half_angle_deg": repr(float(sg.half_angle_deg)),
-            "method": method, "solver": solver if method == "lp" else None,
-            "solver_opts": {str(k): repr(v) for k, v in sorted(solver_opts.items())},
-            "version": __version__}
+    out = {"shape": h.hexdigest(), "half_angle_deg": repr(float(sg.half_angle_deg)),
+           "method": method, "solver": solver if method == "lp" else None,
+           "solver_opts": {str(k): repr(v) for k, v in sorted(solver_opts.items())},
+           "version": __version__}
+    if isinstance(sg, HandSwitchingGraph):   # a hand's margins depend on the whole hand
+        doc = json.dumps(sg.hand.to_dict(), sort_keys=True, default=repr)
+        out["hand"] = hashlib.sha256(doc.encode()).hexdigest()
+    return out
 
 
 def cache_path(directory, key) -> str:
@@ -173,7 +178,8 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
             yield compute(sg, method=method, solver=solver, edges=ch, **opts), len(ch)
         return
     G = sg.grasps
-    init = (sg.polygon, float(sg.half_angle_deg), G.tolerance)
+    init = (sg.polygon, float(sg.half_angle_deg), G.tolerance,
+            sg.hand if isinstance(sg, HandSwitchingGraph) else None)
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(jobs), len(chunks)),
                                                 initializer=_init, initargs=init) as ex:
         futs = [ex.submit(_work, compute, method, solver, opts, ch) for ch in chunks]
@@ -184,8 +190,13 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
 _WORKER = {}
 
 
-def _init(polygon, half_angle_deg, tolerance):  # pragma: no cover - runs in the workers
-    _WORKER["sg"] = switching_graph(polygon, half_angle_deg, tolerance=tolerance, max_edges=None)
+def _init(polygon, half_angle_deg, tolerance, hand=None):  # pragma: no cover - in the workers
+    if hand is None:
+        _WORKER["sg"] = switching_graph(polygon, half_angle_deg, tolerance=tolerance,
+                                        max_edges=None)
+    else:   # the same labelled graph: the same pieces, node ids and edges
+        _WORKER["sg"] = hand_switching_graph(polygon, half_angle_deg, hand=hand,
+                                             tolerance=tolerance, max_edges=None)
 
 
 def _work(compute, method, solver, opts, ch):  # pragma: no cover - runs in the workers

@@ -40,11 +40,18 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure
+from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
-from ..plan import Plan
+from ..margins import DEFAULT_SOLVER, switch_margins
+from ..margins.handlp import edge_axis
+from ..margins.store import CHUNK
+from ..plan import OBJECTIVES, Plan
+from .robust import _bottleneck, _value
 from .weights import edge_costs
+
+_MARGINS = ("lazy", "batch")      # as plan_regrasp's margins= and aligns=
+_ALIGNS = ("medial", "graph")
 
 __all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
 
@@ -125,10 +132,12 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
             plan = free_planner(sg.free_graph(), s, g, objective=objective, **options)
             plan.hand = sg.hand.to_dict()
             return plan
-    if objective != "fewest":
-        raise InvalidInputError(f"objective={objective!r} is not available with a hand (except "
-                                "a free hand from fingers 1, 2 to an unnamed goal); use "
-                                "objective='fewest'")
+    check_option("objective", objective, OBJECTIVES)
+    if objective == "robust":
+        if weight is not None:
+            raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
+        check_option("margins", options.get("margins", "lazy"), _MARGINS)
+        check_option("aligns", options.get("aligns", "medial"), _ALIGNS)
     L = sg.perimeter
     hand = sg.hand
     sname, s = parse_fingers(start, "start", named_only=True)
@@ -152,8 +161,12 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
                     goals.append((k[0], k[1], np.array(pt, float)))
         if not goals:
             _refuse(sg, "goal", None, g)
-    adj = _adjacency(sg, weight)
     g_nodes = sorted({x[0] for x in goals})
+    rstats = {}
+    if objective == "robust":
+        adj, rstats = _robust_adjacency(sg, s_node, g_nodes, options)
+    else:
+        adj = _adjacency(sg, weight)
     if weight is None:
         dist, pred = dijkstra(adj, directed=False, indices=s_node, unweighted=True,
                               return_predecessors=True)
@@ -173,18 +186,23 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     steps = []
     cur_piece, cur_pt = s_piece, np.array(s, float)
     for a, b in zip(route[:-1], route[1:]):
-        (pa, xa), (pb, xb), sw = _switch(sg, a, b)
+        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b) if objective == "robust" else
+                                  _switch(sg, a, b))
         steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
         steps.append(sw)
         cur_piece, cur_pt = pb, xb
     steps.append(_align(sg, target, cur_piece, cur_pt, goal_piece, goal_pt))
-    stats = {"objective": objective, "num_switches": len(route) - 1,
+    stats = {"objective": objective, **rstats, "num_switches": len(route) - 1,
              "seconds": time.perf_counter() - t0}
     if weight is not None:
         stats["cost"] = float(D)
+    rob = None
+    if objective == "robust":
+        ms = [st["margin"] for st in steps if st["kind"] == "switch" and st["margin"] is not None]
+        rob = float(min(ms)) if ms else None
     gdict = ({"u": g[0], "w": g[1]} if gname is None else {str(f): x for f, x in gname.items()})
     return Plan(float(L), float(sg.half_angle_deg), objective,
-                {str(f): x for f, x in sname.items()}, gdict, None, steps, stats,
+                {str(f): x for f, x in sname.items()}, gdict, rob, steps, stats,
                 hand=hand.to_dict())
 
 
@@ -353,6 +371,108 @@ def _switch(sg, a, b):
         ends = (ph, pt_hi), (pl, pt_lo)
     step = {"kind": "switch", "keep": int(f), "release": int(release), "place": int(place),
             "at": float(np.mod(at, sg.perimeter)), "margin": None, "squares": None}
+    return ends[0], ends[1], step
+
+
+# ------------------------------------------------------------ robust plans
+def _recs(sg):
+    """Every edge as ``(a, b, axis)`` (the margins' keys) and, per node, its (neighbour, key)."""
+    recs = [(int(a), int(b), edge_axis(sg, a, b)) for a, b in sg.graph.edges()]
+    by_node = {}
+    for rec in recs:
+        by_node.setdefault(rec[0], []).append((rec[1], rec))
+        by_node.setdefault(rec[1], []).append((rec[0], rec))
+    return recs, by_node
+
+
+def _upper_bounds(sg, recs):
+    """Cheap upper bounds of a hand switch's margin: half its longest overlap arc (the kept
+    finger's square side lies in it), ``sqrt(area) / 2`` of both nodes, and half the
+    separation to spare, ``(L / 2 − d) / 2``.
+    """
+    bounds = sg.cache("margin_bounds")
+    if "ub" not in bounds:
+        g = sg.graph
+        L = sg.perimeter
+        eps = sg.grasps.tolerance.length(L)
+        sep = 0.5 * (0.5 * L - sg.hand.min_separation)
+        out = {}
+        for a, b, ax in recs:
+            half = max(e - s for s, e in g.edges[a, b]["overlap"]) / 2 + eps
+            out[(a, b, ax)] = min(half, math.sqrt(g.nodes[a]["area"]) / 2 + eps,
+                                  math.sqrt(g.nodes[b]["area"]) / 2 + eps, sep + eps)
+        bounds["ub"] = out
+    return bounds["ub"]
+
+
+def _robust_adjacency(sg, s_node, g_nodes, options):
+    """The widest bottleneck over the hand's graph with lazy (or batch) exact margins, and
+    the adjacency of the edges whose margin reaches it (for the fewest-switch route).
+    """
+    opts = dict(options)
+    margins = opts.pop("margins", "lazy")
+    opts.pop("aligns", None)
+    method = opts.pop("method", "lp")
+    solver = opts.pop("solver", DEFAULT_SOLVER)
+    cache, jobs, progress = opts.pop("cache", None), opts.pop("jobs", 1), opts.pop("progress", False)
+    mem = sg.cache("margins")
+    before = len(mem)
+    tol = sg.grasps.tolerance.length(sg.perimeter)
+    recs, by_node = _recs(sg)
+
+    def solve(batch):
+        todo = [r for r in dict.fromkeys(batch) if r not in mem]
+        if todo:
+            res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
+                                 jobs=jobs, progress=progress, chunk=CHUNK, **opts)
+            for key, val in res.items():
+                mem[(int(key[0]), int(key[1]), key[2])] = val
+
+    if margins == "batch":
+        solve(recs)
+    ub = _upper_bounds(sg, recs)
+    B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
+    stats = {"margins": margins}
+    n = sg.num_nodes
+    if B is None:       # not joined: the caller explains why
+        return csr_matrix((n, n)), stats
+    need = sorted((r for r in recs if ub[r] >= B - tol and r not in mem), key=lambda r: -ub[r])
+    solve(need)
+    use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
+    stats.update(bottleneck=None if B == math.inf else float(B),
+                 margins_computed=len(mem) - before, margins_cached=len(mem))
+    rows = [a for a, b, _ in use] + [b for a, b, _ in use]
+    cols = [b for a, b, _ in use] + [a for a, b, _ in use]
+    m = coo_matrix((np.ones(len(rows)), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
+                   shape=(n, n)).tocsr()
+    return m, stats
+
+
+def _robust_switch(sg, a, b):
+    """The switch from node a to node b at the optimal squares' centres (the witness where
+    the edge has no square of positive size).
+    """
+    rec = (a, b, edge_axis(sg, a, b)) if sg.graph.has_edge(a, b) else None
+    mem = sg.cache("margins")
+    res = mem.get(rec) or mem.get((b, a, edge_axis(sg, b, a)))
+    if res is None or not _value(res) > 0:
+        return _switch(sg, a, b)
+    ca, cb = (res.center_a, res.center_b) if res.a == a else (res.center_b, res.center_a)
+    k = int(sg.graph.edges[a, b]["keep"])
+    pa, pb = tuple(sg.graph.nodes[a]["pair"]), tuple(sg.graph.nodes[b]["pair"])
+    ia, ib = pa.index(k), pb.index(k)
+    c, x, y, t = float(res.kept), float(ca[1 - ia]), float(cb[1 - ib]), float(res.value)
+    ends = []
+    for v, pair, pt in ((a, pa, ca), (b, pb, cb)):
+        node, piece = _locate(sg, pair, pt)
+        if node != v:  # pragma: no cover - certified squares are centred in their nodes
+            raise NoRegraspSequence(f"the optimal switch square of node {v} is not centred in it")
+        ends.append((piece, np.asarray(pt, float)))
+    L = sg.perimeter
+    step = {"kind": "switch", "keep": k, "release": int(pa[1 - ia]), "place": int(pb[1 - ib]),
+            "at": float(np.mod(y, L)), "margin": t,
+            "squares": [[float(np.mod(c, L)), float(np.mod(x, L)), t],
+                        [float(np.mod(c, L)), float(np.mod(y, L)), t]]}
     return ends[0], ends[1], step
 
 
