@@ -37,6 +37,7 @@ from .plan import OBJECTIVES, read_plan
 from .planning import ALIGNS, MARGINS, example_query, node_grasps, plan_regrasp
 from .planning.handplan import example_hand_query
 from .plot import (
+    animate_hand_plan,
     animate_plan,
     plot_grasp_space,
     plot_hand,
@@ -46,13 +47,16 @@ from .plot import (
 )
 from .polygon import grasp_at_points
 from .report import (
+    HAND_MARGIN_FIELDS,
     MARGIN_FIELDS,
     NODE_FIELDS,
     format_hand,
+    format_hand_margins,
     format_margins,
     format_nodes,
     format_table,
     format_tables,
+    hand_margin_rows,
     margin_rows,
     node_rows,
     table_title,
@@ -586,8 +590,13 @@ def _cmd_animate(args):
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
-    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
-                 size=args.size)
+    hand = _hand(args, poly)
+    if hand is not None or plan.hand is not None:    # the hand drawn in every frame
+        animate_hand_plan(poly, plan, args.out, hand, fps=args.fps, half_angle_deg=deg,
+                          dpi=args.dpi, size=args.size)
+    else:
+        animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
+                     size=args.size)
     print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK
 
@@ -653,7 +662,6 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 
 def _cmd_margins(args):
-    _no_hand(args, "margins")
     if args.method == "voronoi" and args.solver is not None:
         print(f"icr-regrasp: warning: --solver {args.solver} is ignored by --method voronoi "
               "(it solves no LP)", file=sys.stderr)
@@ -661,12 +669,16 @@ def _cmd_margins(args):
     t0 = time.perf_counter()
     res = switch_margins(sg, **_margin_kwargs(args))
     total = time.perf_counter() - t0
-    rows = margin_rows(res)
+    hand = getattr(args, "hand", None) is not None
+    rows = hand_margin_rows(res) if hand else margin_rows(res)
     if args.csv:   # files first: a closed stdout never loses them
-        write_csv(args.csv, MARGIN_FIELDS, rows)
-    print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
-                                     f"half-angle {args.half_angle:g}°, method {args.method}, "
-                                     f"{total:.3f} s", shared_time=args.method == "lp"))
+        write_csv(args.csv, HAND_MARGIN_FIELDS if hand else MARGIN_FIELDS, rows)
+    fmt = format_hand_margins if hand else format_margins
+    what = (f"with the hand of {args.hand} (d = {sg.hand.min_separation:.6g})" if hand else
+            "(edge, axis)")
+    print(fmt(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
+                          f"half-angle {args.half_angle:g}°, method {args.method}, "
+                          f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:
         print(f"wrote {args.csv}")
     return EXIT_OK
@@ -817,6 +829,8 @@ def _parser():
                     help="frame size in inches (default: 4.5 wide, the height fitted to the "
                          "shape; pixels = inches x dpi)")
     _add_max_edges(an)
+    an.add_argument("--hand", metavar="HAND.json",
+                    help="draw this hand in every frame (default: the plan's own, if any)")
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")

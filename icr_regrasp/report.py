@@ -11,7 +11,7 @@ import os
 
 __all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows",
            "format_margins", "format_nodes", "node_rows", "write_csv", "MARGIN_FIELDS",
-           "NODE_FIELDS"]
+           "NODE_FIELDS", "HAND_MARGIN_FIELDS", "hand_margin_rows", "format_hand_margins"]
 
 #: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
 NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
@@ -91,6 +91,54 @@ def margin_rows(results) -> list:
         rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
                      r.stats.get("seconds", "")])
     return rows
+
+
+#: the columns of :func:`hand_margin_rows` (kept finger at c, released at x, placed at y)
+HAND_MARGIN_FIELDS = ["a", "b", "keep", "release", "place", "t", "c", "x", "y", "status",
+                      "num_lps", "seconds"]
+
+
+def hand_margin_rows(results) -> list:
+    """One row per switch of a hand's graph, columns :data:`HAND_MARGIN_FIELDS`.
+
+    Examples
+    --------
+    >>> from icr_regrasp.margins import SwitchResult
+    >>> r = SwitchResult(0, 5, "u", 0.5, 1.0, (1.0, 3.0), (4.0, 1.0), "optimal",
+    ...                  {"fingers": {"keep": 1, "release": 2, "place": 3}, "axis_b": "w"})
+    >>> hand_margin_rows({(0, 5, "u"): r})[0][:9]
+    [0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0]
+    """
+    rows = []
+    for (a, b, _axis), r in results.items():
+        (c, x, t), (_c, y, _t) = r.squares()
+        f = r.stats.get("fingers", {})
+        rows.append([a, b, f.get("keep", ""), f.get("release", ""), f.get("place", ""), t, c, x,
+                     y, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", "")])
+    return rows
+
+
+def format_hand_margins(rows, *, title, shared_time=False) -> str:
+    """The margins table of a hand's graph (:func:`hand_margin_rows`): which finger is kept
+    (at ``c``), released (at ``x``) and placed (at ``y``), and ``t*``.
+
+    Examples
+    --------
+    >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, "optimal", 4, 0.002]]
+    >>> print(format_hand_margins(rows, title="t").splitlines()[2])
+        0    5     1     2     3         0.5           1           3           4     4     2.00
+    """
+    label = "ms share" if shared_time else "ms"
+    out = [title, f"{'a':>5}{'b':>5}{'keep':>6}{'rel.':>6}{'place':>6}{'t*':>12}{'c (kept)':>12}"
+                  f"{'x (rel.)':>12}{'y (placed)':>12}{'LPs':>6}{label:>9}"]
+    for a, b, k, r, p, t, c, x, y, st, lps, sec in rows:
+        ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
+        flag = "" if st == "optimal" else f"  ({st})"
+        out.append(f"{a:>5}{b:>5}{k!s:>6}{r!s:>6}{p!s:>6}{t:>12.6g}{c:>12.6g}{x:>12.6g}"
+                   f"{y:>12.6g}{lps!s:>6}{ms}{flag}")
+    if shared_time and rows:
+        out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
+    return "\n".join(out)
 
 
 def format_margins(rows, *, title, shared_time=False) -> str:

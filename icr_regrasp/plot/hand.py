@@ -9,9 +9,10 @@ from ..errors import InvalidInputError
 from ..hand import Hand
 from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
 from .figures import _piece_verts, plot_grasp_space
-from .plans import _plan_dict, _states, plot_storyboard
+from .plans import _plan_dict, _states, animate_plan, plan_frames, plot_storyboard
 
-__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard", "plot_pair_space"]
+__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard", "plot_pair_space",
+           "animate_hand_plan"]
 
 
 def _to_object(hand, pts):
@@ -128,6 +129,66 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
     for k, ax in enumerate(fig.axes[:len(d["steps"])]):
         draw_hand(ax, polygon, hand, states[k + 1])
     return fig
+
+
+def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
+    """:func:`~icr_regrasp.plot.animate_plan` with the hand drawn in every frame.
+
+    ``hand`` defaults to the hand the plan records (format ``/2``); the
+    reachable arcs and (planar hands) the bases are drawn once, and the links
+    of every finger on the object follow it in an inverse-kinematics pose.
+    ``kwargs`` go to ``animate_plan``.
+    """
+    polygon = _as_polygon(polygon)
+    d = _plan_dict(plan, polygon)
+    if hand is None:
+        if d.get("hand") is None:
+            raise InvalidInputError("the plan records no hand: give hand=")
+        hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    hand = hand.bind(polygon)
+    L = polygon.perimeter
+    memo = {}    # (finger, contact) -> the links in the object's frame, or None
+
+    def chain_of(f, u):
+        key = (f, float(np.mod(u, L)))
+        if key not in memo:
+            q = hand.ik(f, key[1])
+            memo[key] = None if q is None else _to_object(hand, hand.forward(f, q))
+        return memo[key]
+
+    def overlay(ax):
+        draw_hand(ax, polygon, hand)
+        if hand.kind != "planar":
+            return lambda fr: []
+        # every pose of the animation in view
+        frames = plan_frames(polygon, d, frames_per_step=kwargs.get("frames_per_step", 16))
+        pts = [c for fr in frames for f in (1, 2, 3) if fr["on"][f]
+               for c in [chain_of(f, fr["u"][f])] if c is not None]
+        if pts:
+            allp = np.concatenate(pts)
+            lo, hi = allp.min(0), allp.max(0)
+            pad = 0.05 * float(np.max(hi - lo))
+            (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+            ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
+            ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+        links = {f: ax.plot([], [], color=FINGER_COLORS.get(f, "k"), linewidth=2, marker="o",
+                            markersize=3, alpha=0.8, gid=f"links {f}", zorder=5)[0]
+                 for f in (1, 2, 3)}
+
+        def update(fr):
+            for f, ln in links.items():
+                chain = chain_of(f, fr["u"][f]) if fr["on"][f] else None
+                if chain is None:
+                    ln.set_data([], [])
+                else:
+                    ln.set_data(chain[:, 0], chain[:, 1])
+            return list(links.values())
+
+        return update
+
+    return animate_plan(polygon, d, path, overlay=overlay, **kwargs)
 
 
 class _PairView:

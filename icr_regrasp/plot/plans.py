@@ -398,7 +398,7 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
 
 
 def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
-                 dpi=100, size=None):
+                 dpi=100, size=None, overlay=None):
     """Write an animation of a plan: the fingers slide along align paths and switch.
 
     Fingers on the object are filled and carry their friction cones; a finger
@@ -424,6 +424,11 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
         Width and height of the frames in inches (pixels = inches × dpi);
         default 4.5 inches wide (4.5 high for a tall object) with the
         height fitted to the object.
+    overlay : callable, optional
+        ``overlay(ax)`` draws extra artists once (after the object) and returns
+        ``update(frame)``, called for every frame of :func:`plan_frames`, which
+        returns the artists it changed (e.g. a hand's links,
+        :func:`~icr_regrasp.plot.animate_hand_plan`).
 
     Returns
     -------
@@ -469,6 +474,7 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
     top = 1.0 - min(0.5, 0.45 / height)  # room for a two-line caption
     ax = fig.add_axes((0.02, 0.02, 0.96, top - 0.03))
     _draw_object(ax, polygon)
+    update = overlay(ax) if overlay is not None else None
     deg = half_angle_deg if half_angle_deg is not None else plan.get("half_angle_deg")
     alpha = half_angle(deg) if deg is not None else None
     dots, labels, cones = {}, {}, {}
@@ -510,7 +516,8 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
             line.set_data([], [])
         head = f"{polygon.name}" + (f", α = {float(deg):g}°" if deg is not None else "")
         cap.set_text(f"{head}\n{fr['caption']}")
-        return [*dots.values(), *labels.values(), *cones.values(), line, cap]
+        extra = list(update(fr)) if update is not None else []
+        return [*dots.values(), *labels.values(), *cones.values(), line, cap, *extra]
 
     anim = animation.FuncAnimation(fig, draw, frames=len(frames), blit=False)
     writer = (animation.PillowWriter(fps=fps) if ext == ".gif"
