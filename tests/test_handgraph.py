@@ -413,8 +413,8 @@ def test_hand_plan_refusals_name_the_constraint():
         ir.plan_regrasp(sg, {1: 0.5, 4: 4.5}, (1.2, 3.8))
     with pytest.raises(ir.InvalidInputError, match="two different fingers"):
         ir.plan_regrasp(sg, {1: 0.5}, (1.2, 3.8))
-    with pytest.raises(ir.InvalidInputError, match="not available with a hand"):
-        ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, (0.6, 4.4), objective="robust")
+    with pytest.raises(ir.InvalidInputError, match="weight= goes with objective='fewest'"):
+        ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, (0.6, 4.4), objective="robust", weight="w")
     # bottom-top grasps only; finger 1 on [0, 1], finger 3 on the top [3, 5]: a goal for 2 and 3
     # on the sides is force closure but unreachable through switches (different components)
     plan = ir.plan_regrasp(sg, {1: 0.5, 2: 4.5}, {1: 0.6, 3: 4.4})
@@ -513,7 +513,7 @@ def test_cli_hand_graph_plan_check(capsys, tmp_path):
     ('{"format": "icr-regrasp-hand/1", "reach": {"1": [[0, 9999]]}}', "outside"),
     ('{"format": "hand/0"}', "format must be"),
 ])
-@pytest.mark.parametrize("cmd", ["graph", "plan", "check", "hand"])
+@pytest.mark.parametrize("cmd", ["graph", "plan", "check", "hand", "margins", "animate"])
 def test_cli_bad_hand_files_exit_2_with_one_line(capsys, tmp_path, text, message, cmd):
     bad = tmp_path / "bad.json"
     bad.write_text(text)
@@ -525,17 +525,18 @@ def test_cli_bad_hand_files_exit_2_with_one_line(capsys, tmp_path, text, message
     argv = {"graph": ["graph", "builtin:star-40", "--hand", bad],
             "plan": ["plan", "builtin:star-40", "--hand", bad, "--start", "1,2", "--goal", "3,4"],
             "check": ["check", plan, "builtin:star-40", "--hand", bad],
-            "hand": ["hand", "builtin:star-40", bad]}[cmd]
+            "hand": ["hand", "builtin:star-40", bad],
+            "margins": ["margins", "builtin:star-40", "--hand", bad],
+            "animate": ["animate", plan, "builtin:star-40", "--hand", bad, "--out",
+                        tmp_path / "a.gif"]}[cmd]
+    if cmd == "animate":
+        pytest.importorskip("matplotlib")
     code, out, err = _cli(capsys, *argv)
     assert code == 2 and message in err and err.count("\n") == 1, err
     assert err.startswith("icr-regrasp: error:")
 
 
 def test_cli_refuses_what_hands_do_not_have_yet(capsys, tmp_path):
-    hand = tmp_path / "hand.json"
-    hand.write_text(HAND_JSON)
-    code, _, err = _cli(capsys, "margins", "builtin:star-40", "--hand", hand)
-    assert code == 2 and "not available with --hand" in err
     code, _, err = _cli(capsys, "plan", "builtin:star-40", "--start", "1:5,3:6", "--goal", "1,2")
     assert code == 2 and "without --hand" in err
     code, _, err = _cli(capsys, "plan", "builtin:star-40", "--start", "1:5,2:9", "--goal", "1,2")

@@ -369,3 +369,77 @@ def test_robust_hand_plan_errors(solved):
         ir.plan_regrasp(hsg, s, s, objective="shortest")
     p = ir.plan_regrasp(hsg, s, s, objective="robust")
     assert p.num_switches == 0 and p.robustness is None
+
+
+# ------------------------------------------------------------ command line
+def _cli(capsys, *argv):
+    from icr_regrasp.cli import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
+    P = ir.load_shape("builtin:star-40")
+    hand = planar(P, 0.02)
+    hp = tmp_path / "hand.json"
+    hand.to_json(hp)
+    csv = tmp_path / "m.csv"
+    code, out, err = _cli(capsys, "margins", "builtin:star-40", "--hand", hp, "--csv", csv)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "switches with the hand of" in lines[0] and "keep" in lines[1] and "place" in lines[1]
+    hsg = ir.switching_graph(P, 15, hand=hand)
+    res = switch_margins(hsg)
+    rows = csv.read_text().splitlines()
+    assert rows[0] == "a,b,keep,release,place,t,c,x,y,status,num_lps,seconds"
+    assert len(rows) == 1 + len(res)
+    a, b, k, r, p, t = rows[1].split(",")[:6]
+    want = res[(int(a), int(b), edge_axis(hsg, int(a), int(b)))]
+    assert [int(k), int(r), int(p)] == [want.stats["fingers"][x] for x in ("keep", "release",
+                                                                          "place")]
+    assert float(t) == pytest.approx(want.value, abs=REL * P.perimeter)
+    code, out, err = _cli(capsys, "margins", "builtin:star-40", "--hand", hp, "--method", "lp",
+                          "--solver", "LINPROG")
+    assert code == 0 and len(out.splitlines()) >= 2 + len(res)
+    # a robust plan with the hand, checked and animated with the hand drawn
+    from icr_regrasp.planning.handplan import example_hand_query
+
+    s, g = example_hand_query(hsg)
+    spec = [",".join(f"{f}:{x!r}" for f, x in q.items()) for q in (s, g)]
+    pj = tmp_path / "plan.json"
+    code, out, err = _cli(capsys, "plan", "builtin:star-40", "--hand", hp, "--objective", "robust",
+                          "--start", spec[0], "--goal", spec[1], "--json", pj)
+    assert code == 0, err
+    assert "plan (robust)" in out and "robustness" in out
+    doc = json.loads(pj.read_text())
+    assert doc["robustness"] > 0 and doc["hand"] == hand.to_dict()
+    code, out, _ = _cli(capsys, "check", pj, "builtin:star-40")
+    assert code == 0 and out.startswith("OK")
+    pytest.importorskip("matplotlib")
+    gif = tmp_path / "a.gif"
+    code, out, err = _cli(capsys, "animate", pj, "builtin:star-40", "--hand", hp, "--out", gif,
+                          "--fps", "4", "--dpi", "30")
+    assert code == 0 and gif.stat().st_size > 0, err
+
+
+def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
+    pytest.importorskip("matplotlib")
+    from icr_regrasp.planning.handplan import example_hand_query
+    from icr_regrasp.plot import animate_hand_plan
+
+    P = ir.load_shape("builtin:star-40")
+    hand = planar(P, 0.02)
+    hsg = ir.switching_graph(P, 15, hand=hand)
+    plan = ir.plan_regrasp(hsg, *example_hand_query(hsg), objective="robust")
+    fig = animate_hand_plan(P, plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
+    gids = {ln.get_gid() for ln in fig.axes[0].lines}
+    assert {"base 1", "base 2", "base 3", "links 1", "links 2", "links 3"} <= gids
+    shown = [ln for ln in fig.axes[0].lines if (ln.get_gid() or "").startswith("links")
+             and len(ln.get_xdata())]
+    assert len(shown) == 2                         # the two fingers holding at the end
+    free_plan = ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
+        ir.switching_graph(P, 15)))
+    with pytest.raises(InvalidInputError, match="records no hand"):
+        animate_hand_plan(P, free_plan, tmp_path / "b.gif")
