@@ -1,7 +1,8 @@
 """Benchmark: the hand-aware graph build and fewest queries against the free build.
 
 Targets (on a 300-edge shape at 15 degrees with a planar hand): the labelled
-graph build at most 3x the free build; a fewest query at most 5 ms warm.
+graph build at most 3x the free build; a fewest query at most 5 ms warm; all-edge
+switch margins (LP method) at most 2x the free margins per edge.
 Prints medians; nothing is asserted.
 
 Run: ``python benchmarks/bench_hand.py [--shape builtin:blob-300] [--quick]``
@@ -75,6 +76,35 @@ def main(argv=None):
             sw.append(p.num_switches)
         print(f"    fewest query (warm): {1e3 * statistics.median(times):.2f} ms median over "
               f"{len(times)}, switches median {statistics.median(sw):g}, max {max(sw)}")
+    margins(poly, args.half_angle, hand, args.repeat)
+
+
+def margins(poly, half_angle, hand, repeat):
+    """All-edge switch margins per edge with the hand against the free margins per edge.
+
+    Runs alternate (free, hand) in this process; the hand's LP contexts are rebuilt in
+    every run, as the free path rebuilds its own.
+    """
+    sg = ir.switching_graph(poly, half_angle)
+    hsg = ir.switching_graph(poly, half_angle, hand=hand)
+    free = ir.switch_margins(sg)            # warm: node boundaries for the certification
+    mine = ir.switch_margins(hsg)
+    tf, th, ratio = [], [], []
+    for _ in range(max(repeat, 5)):
+        t0 = time.perf_counter()
+        ir.switch_margins(sg)
+        t1 = time.perf_counter()
+        hsg.clear_cache("margins_lp")
+        ir.switch_margins(hsg)
+        t2 = time.perf_counter()
+        tf.append((t1 - t0) / max(len(free), 1))
+        th.append((t2 - t1) / max(len(mine), 1))
+        ratio.append(th[-1] / tf[-1])
+    ok = sum(r.status == "optimal" for r in mine.values())
+    print(f"  margins (LP, all edges): free {1e3 * statistics.median(tf):.2f} ms per edge-axis "
+          f"({len(free)}), planar hand {1e3 * statistics.median(th):.2f} ms per edge "
+          f"({len(mine)}, {ok} optimal); ratio {statistics.median(ratio):.2f}x median of "
+          f"{len(ratio)} (target <= 2x)")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ linprog; ``"voronoi"``: the paper's Voronoi-edge search) and return
   result's squares by the exact size formula;
 * :mod:`.backends` — the solver back-ends (stacked LPs, status map);
 * :mod:`.lp` — the branch and bound over blocks of grid cells;
+* :mod:`.handlp` — the same LPs on a hand's grasp spaces (one context per reach case);
 * :mod:`.voronoi_search` — the Section VIII-B search.
 """
 
@@ -39,7 +40,12 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        With a hand's graph (:mod:`icr_regrasp.handgraph`) the squares lie in their
+        nodes' own pair spaces and the released and placed fingers' sides are at least
+        the hand's ``min_separation`` apart (:mod:`icr_regrasp.margins.handlp`); the
+        edge has one axis, the kept finger's in node ``a``'s pair, and
+        ``stats["fingers"]`` names the kept, released and placed fingers.
     a, b : int
         Nodes joined by a switching edge; ``center_a`` lies in ``a``.
     axis : {"u", "w"}, optional
@@ -95,7 +101,8 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        As in :func:`optimal_switch`.
     method, solver, **solver_opts
         As in :func:`optimal_switch`.
     edges : iterable, optional

@@ -139,7 +139,7 @@ def hand_tasks(hsg, items):
                 ctx = _context(hsg, cache, k, sides, gk, g1, g2)
                 for s, t in e["overlap"]:
                     tasks.append(Task((a, b, ax), a, b, float(s), float(t), ctx=ctx,
-                                      pair_rows=rows))
+                                      pair_rows=rows, common_only=True))
     return tasks
 
 

@@ -283,11 +283,14 @@ class Task:
     ``pair_rows`` a list of alternative row sets ``(G, h)`` on ``(c, y_a, y_b, t)``
     (every ``t`` coefficient >= 0): each block pair is then solved once per
     alternative with its rows added, and the task's optimum is the best of them.
+    ``common_only`` skips the single-block LPs of column ranges that only one of the
+    two nodes has (no pair can use them; they are solved if a later round pairs them).
     """
 
-    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None):
+    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None, common_only=False):
         self.key, self.a, self.b, self.s, self.e = key, a, b, s, e
         self.ctx, self.pair_rows = ctx, pair_rows
+        self.common_only = common_only
         self.tau = None
         self.best = -np.inf
         self.z = None
@@ -484,6 +487,11 @@ def solve_tasks(sg, tasks, solver, opts):
             ea, eb = enum[id(tk)]
             if dead:
                 ea, eb = _alive(ea, dead), _alive(eb, dead)
+                enum[id(tk)] = (ea, eb)
+            if tk.common_only:     # only column ranges that both nodes have can pair
+                common = ea.keys() & eb.keys()
+                ea = {k: v for k, v in ea.items() if k in common}
+                eb = {k: v for k, v in eb.items() if k in common}
                 enum[id(tk)] = (ea, eb)
             for lst in list(ea.values()) + list(eb.values()):
                 for item in lst:

@@ -80,9 +80,14 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     """``min(size(center_a), size(center_b))`` by the exact size formula, 0 where a centre
     is not in its node (vectorised over switches).
 
+    With a hand's graph the size of each centre is taken in its own node's pair space
+    (``hsg.pair_view(pair).icr``), and the separation to spare,
+    ``(|x − y|_circ − d) / 2`` (released finger at ``x``, placed at ``y``), is part of the
+    minimum; ``(a, b)`` must then be an edge.
+
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
     a, b : array_like of int, shape (N,)
         The nodes the centres must lie in.
     center_a, center_b : array_like, shape (N, 2)
@@ -178,7 +183,9 @@ def certify(sg, results, *, stacklevel=3):
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        For a hand's graph the certificate is that of :func:`certified_sizes` (each
+        square in its own pair space, and the separation).
     results : SwitchResult or list of SwitchResult
         Changed in place.
 
