@@ -443,3 +443,21 @@ def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
         ir.switching_graph(P, 15)))
     with pytest.raises(InvalidInputError, match="records no hand"):
         animate_hand_plan(P, free_plan, tmp_path / "b.gif")
+
+
+def test_robust_hand_plans_reuse_margins_and_take_the_margin_options(tmp_path):
+    from icr_regrasp.planning.handplan import example_hand_query
+
+    P = ir.load_shape("builtin:star-40")
+    hsg = ir.switching_graph(P, 15, hand=planar(P, 0.02))
+    s, g = example_hand_query(hsg)
+    p1 = ir.plan_regrasp(hsg, s, g, objective="robust")
+    assert p1.stats["margins_computed"] > 0 and p1.stats["margins"] == "lazy"
+    p2 = ir.plan_regrasp(hsg, s, g, objective="robust")        # the graph keeps its margins
+    assert p2.stats["margins_computed"] == 0 and p2.robustness == p1.robustness
+    other = ir.switching_graph(P, 15, hand=hsg.hand)
+    p3 = ir.plan_regrasp(other, s, g, objective="robust", solver="LINPROG", cache=tmp_path,
+                         progress=True)
+    assert p3.robustness == pytest.approx(p1.robustness, abs=REL * P.perimeter)
+    assert list(tmp_path.glob("margins-*.json"))
+    assert ir.check_plan(P, 15, p3).ok

@@ -47,7 +47,7 @@ from ..margins import DEFAULT_SOLVER, switch_margins
 from ..margins.handlp import edge_axis
 from ..margins.store import CHUNK
 from ..plan import OBJECTIVES, Plan
-from .robust import _bottleneck, _value
+from .robust import _bar, _bottleneck, _value
 from .weights import edge_costs
 
 _MARGINS = ("lazy", "batch")      # as plan_regrasp's margins= and aligns=
@@ -419,25 +419,30 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     before = len(mem)
     tol = sg.grasps.tolerance.length(sg.perimeter)
     recs, by_node = _recs(sg)
+    bar = _bar(progress, sum(r not in mem for r in recs))    # one bar for the whole query
 
     def solve(batch):
         todo = [r for r in dict.fromkeys(batch) if r not in mem]
         if todo:
             res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
-                                 jobs=jobs, progress=progress, chunk=CHUNK, **opts)
+                                 jobs=jobs, progress=bar if bar is not None else False,
+                                 chunk=CHUNK, **opts)
             for key, val in res.items():
                 mem[(int(key[0]), int(key[1]), key[2])] = val
 
-    if margins == "batch":
-        solve(recs)
-    ub = _upper_bounds(sg, recs)
-    B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
     stats = {"margins": margins}
     n = sg.num_nodes
-    if B is None:       # not joined: the caller explains why
-        return csr_matrix((n, n)), stats
-    need = sorted((r for r in recs if ub[r] >= B - tol and r not in mem), key=lambda r: -ub[r])
-    solve(need)
+    try:
+        if margins == "batch":
+            solve(recs)
+        ub = _upper_bounds(sg, recs)
+        B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
+        if B is None:       # not joined: the caller explains why
+            return csr_matrix((n, n)), stats
+        solve(sorted((r for r in recs if ub[r] >= B - tol and r not in mem), key=lambda r: -ub[r]))
+    finally:
+        if bar is not None:
+            bar.close()
     use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
     stats.update(bottleneck=None if B == math.inf else float(B),
                  margins_computed=len(mem) - before, margins_cached=len(mem))
