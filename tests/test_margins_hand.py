@@ -128,7 +128,7 @@ def test_every_hand_margin_is_certified_and_the_solvers_agree(shape, solved):
             assert cert == pytest.approx(r.value, abs=REL * L)
 
 
-def _sampled_lower_bound(hsg, a, b, n_c=24, n_xy=160):
+def _sampled_lower_bound(hsg, a, b, n_c=32, n_xy=240):
     """max over sampled (c, x, y) of min(size_a, size_b, (|x − y|_circ − d) / 2)."""
     L = hsg.perimeter
     d = hsg.hand.min_separation
@@ -173,7 +173,8 @@ def test_hand_margins_are_at_least_a_sampled_lower_bound(shape, solved):
             assert lb <= value + REL * L, (name, keys[i], lb, value)
             if r.status != "infeasible":
                 assert lb <= r.stats["upper"] + REL * L
-                assert lb > 0.5 * value, (name, keys[i], lb, value)   # the grid is fine enough
+                # and close to it: the grids come within a few percent of the optimum
+                assert lb > 0.85 * value, (name, keys[i], lb, value)
 
 
 def test_squares_and_fingers_of_a_hand_result(solved):
