@@ -23,6 +23,14 @@
 The travel is least inside each align step; across steps the switch points
 are the witnesses (not re-optimised).
 
+With ``objective="robust"`` step 2 first finds the widest path: the largest
+smallest switch margin from the start to a goal node (exact hand margins,
+:func:`~icr_regrasp.switch_margins`, computed lazily in the order of cheap upper
+bounds as :mod:`.robust` does for free fingers, or all first with
+``margins="batch"``), then the fewest switches over the edges whose margin
+reaches it; step 3 places every switch at its optimal squares' centres and
+records ``margin`` and ``squares``.
+
 When no plan exists, :class:`~icr_regrasp.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
 too close, or, when both are admissible but not connected, whether the
