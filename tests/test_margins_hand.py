@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
+from icr_regrasp.clearance import path_clearance
 from icr_regrasp.errors import InvalidInputError
 from icr_regrasp.hand import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins
@@ -353,6 +354,18 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
             fewest = ir.plan_regrasp(hsg, q[0], q[1])
             assert p.num_switches >= fewest.num_switches
             assert p.hand == hand.to_dict()
+            # medial aligns (the default) keep at least the clearance of the piece paths
+            g = ir.plan_regrasp(hsg, q[0], q[1], objective="robust", aligns="graph")
+            assert ir.check_plan(P, 15, g, hand=hand).ok and g.robustness == p.robustness
+            aligns = [st for st in p.steps if st["kind"] == "align" and len(st["path"]) > 1]
+            assert all(st["clearance"] > 0 for st in aligns)
+            for st, sg_ in zip(p.steps, g.steps):
+                if st["kind"] == "align" and len(sg_["path"]) > 1:
+                    view = hsg.pair_view(tuple(st["fingers"]))
+                    path = np.asarray(sg_["path"], float)
+                    v = view.node_at(*np.mod(path[0], P.perimeter))
+                    c = path_clearance(view, v, path)
+                    assert st["clearance"] >= c - REL * P.perimeter
 
 
 def test_robust_hand_plan_errors(solved):

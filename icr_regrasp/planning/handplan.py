@@ -29,7 +29,9 @@ smallest switch margin from the start to a goal node (exact hand margins,
 bounds as :mod:`.robust` does for free fingers, or all first with
 ``margins="batch"``), then the fewest switches over the edges whose margin
 reaches it; step 3 places every switch at its optimal squares' centres and
-records ``margin`` and ``squares``.
+records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
+align step is re-routed along its node's L∞ medial axis where that keeps more
+clearance, as for free fingers.
 
 When no plan exists, :class:`~icr_regrasp.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
@@ -48,6 +50,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..clearance import max_clearance_path, path_clearance
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
@@ -206,6 +209,8 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
         stats["cost"] = float(D)
     rob = None
     if objective == "robust":
+        if options.get("aligns", "medial") == "medial":
+            steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch" and st["margin"] is not None]
         rob = float(min(ms)) if ms else None
     gdict = ({"u": g[0], "w": g[1]} if gname is None else {str(f): x for f, x in gname.items()})
@@ -487,6 +492,29 @@ def _robust_switch(sg, a, b):
             "squares": [[float(np.mod(c, L)), float(np.mod(x, L)), t],
                         [float(np.mod(c, L)), float(np.mod(y, L)), t]]}
     return ends[0], ends[1], step
+
+
+def _medial_aligns(sg, steps):
+    """Re-route each align step along its node's L∞ medial axis where that keeps more
+    clearance (:func:`~icr_regrasp.clearance.max_clearance_path` on the pair's own grasp
+    space, so the path stays in ``G_fg``); every align step records its ``clearance``.
+    """
+    L = sg.perimeter
+    tol = sg.grasps.tolerance.length(L)
+    out = []
+    for st in steps:
+        if st["kind"] == "align" and len(st["path"]) > 1:
+            view = sg.pair_view(tuple(st["fingers"]))       # the path is in the pair's order
+            P = np.asarray(st["path"], float)
+            v = view.node_at(*np.mod(P[0], L))
+            if v is not None:
+                c0 = path_clearance(view, v, P)
+                st = dict(st, clearance=float(c0))
+                path, c1 = max_clearance_path(view, P[0], P[-1], node=v)
+                if path is not None and c1 > c0 + tol:
+                    st = dict(st, path=path.tolist(), clearance=float(c1))
+        out.append(st)
+    return out
 
 
 # ----------------------------------------------------------------- aligns
