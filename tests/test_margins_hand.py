@@ -205,6 +205,11 @@ def test_certification_of_hand_results_catches_bad_squares(solved):
     with pytest.warns(RuntimeWarning, match=r"differs from the solver's value"):
         certify(hsg, bad)
     assert bad.status == "optimal_inaccurate" and bad.value == pytest.approx(r.value)
+    # a method's result without the fingers gets them from certify (squares in b's order)
+    rb = next(x for x in res.values() if x.status == "optimal" and x.stats["axis_b"] != x.axis)
+    bare = ir.SwitchResult(rb.a, rb.b, rb.axis, rb.value, rb.kept, rb.center_a, rb.center_b)
+    certify(hsg, [bare])
+    assert bare.stats["fingers"] == rb.stats["fingers"] and bare.squares() == rb.squares()
     # a centre outside its node, and a pair of nodes that is no edge, certify as 0
     assert certified_sizes(hsg, [r.a], [r.b], [(np.nan, 0.0)], [r.center_b])[0] == 0.0
     other = next(v for v in hsg.graph.nodes if not hsg.graph.has_edge(r.a, v) and v != r.a)

@@ -24,7 +24,7 @@ from ..handgraph import HandSwitchingGraph
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
-from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
+from .result import AXES, SwitchResult, certified_sizes, certify, hand_switch_stats, infeasible
 from .store import CHUNK, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
@@ -176,7 +176,7 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
                  "rounds": max((tk.rounds for tk in mine), default=0), "seconds": share,
                  "batch_seconds": total}
         if hand:
-            stats.update(_hand_stats(sg, a, b))
+            stats.update(hand_switch_stats(sg, a, b))
         if best is None or best.z is None or not best.best > 0:
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
@@ -188,16 +188,6 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
         todo.append(((a, b, ax), [_result(a, b, ax, z, L, status, stats) for z in cands]))
     out.update(_choose(sg, todo))
     return {key: out[key] for key in items}
-
-
-def _hand_stats(sg, a, b):
-    """The fingers of a hand edge's switch (kept, released, placed) and b's kept axis."""
-    k = int(sg.graph.edges[a, b]["keep"])
-    pa, pb = sg.graph.nodes[a]["pair"], sg.graph.nodes[b]["pair"]
-    r = int(next(f for f in pa if f != k))
-    p = int(next(f for f in pb if f != k))
-    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
-            "axis_b": "u" if pb[0] == k else "w"}
 
 
 def _result(a, b, ax, z, L, status, stats):

@@ -12,7 +12,7 @@ from ..hand import circular_distance
 from ..handgraph import HandSwitchingGraph
 from ..icr import icr_size
 
-__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes"]
+__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "hand_switch_stats"]
 
 AXES = ("u", "w")
 
@@ -121,6 +121,20 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
 
 
+def hand_switch_stats(hsg, a, b) -> dict:
+    """The fingers of a hand edge's switch and the kept finger's axis in ``b``'s pair.
+
+    ``{"keep": k, "fingers": {"keep": k, "release": r, "place": p}, "axis_b": "u"|"w"}``
+    (the ``stats`` every hand result carries; :func:`certify` fills them in).
+    """
+    k = int(hsg.graph.edges[a, b]["keep"])
+    pa, pb = hsg.graph.nodes[a]["pair"], hsg.graph.nodes[b]["pair"]
+    r = int(next(f for f in pa if f != k))
+    p = int(next(f for f in pb if f != k))
+    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
+            "axis_b": "u" if pb[0] == k else "w"}
+
+
 def _hand_sizes(hsg, a, b, ca, cb):
     """:func:`certified_sizes` on a hand's graph: each square's size in its own pair's
     ``G_fg`` (0 unless its centre is in its node), and half the separation to spare,
@@ -185,7 +199,8 @@ def certify(sg, results, *, stacklevel=3):
     ----------
     sg : SwitchingGraph or HandSwitchingGraph
         For a hand's graph the certificate is that of :func:`certified_sizes` (each
-        square in its own pair space, and the separation).
+        square in its own pair space, and the separation), and every result's
+        ``stats`` get the switch's fingers (:func:`hand_switch_stats`) where missing.
     results : SwitchResult or list of SwitchResult
         Changed in place.
 
@@ -194,6 +209,11 @@ def certify(sg, results, *, stacklevel=3):
     The ``results`` argument.
     """
     many = not isinstance(results, SwitchResult)
+    if isinstance(sg, HandSwitchingGraph):      # the fingers of every hand switch
+        for r in (results if many else [results]):
+            if r.a != r.b and sg.graph.has_edge(r.a, r.b):
+                for key, val in hand_switch_stats(sg, r.a, r.b).items():
+                    r.stats.setdefault(key, val)
     items = [r for r in (results if many else [results]) if r.status != "infeasible"]
     if not items:
         return results
