@@ -76,7 +76,39 @@ def main(argv=None):
             sw.append(p.num_switches)
         print(f"    fewest query (warm): {1e3 * statistics.median(times):.2f} ms median over "
               f"{len(times)}, switches median {statistics.median(sw):g}, max {max(sw)}")
+        if name == "planar hand":
+            robust_queries(poly, args.half_angle, h, args.queries, args.quick)
     margins(poly, args.half_angle, hand, args.repeat)
+
+
+def robust_queries(poly, half_angle, hand, queries, quick):
+    """Robust queries with the hand: the first on a fresh graph (lazy margins), then warm."""
+    rng = np.random.default_rng(1)
+    sg = ir.switching_graph(poly, half_angle, hand=hand)
+    nodes = [v for c in sg.components if len(c) > 1 for v in c]
+    cold, warm, rob = [], [], []
+    for k in range(min(queries, 5 if quick else 20)):
+        a = int(rng.choice(nodes))
+        b = int(rng.choice(sg.components[sg.component_of(a)]))
+        q = []
+        for v in (a, b):
+            S = sg.space_of(v)
+            p = sg.graph.nodes[v]["pieces"][0]
+            c = np.nanmean(S.grasps.vertices[p, :S.grasps.counts[p]], axis=0)
+            q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+        fresh = ir.switching_graph(poly, half_angle, hand=hand) if k < 3 else None
+        if fresh is not None:
+            t0 = time.perf_counter()
+            ir.plan_regrasp(fresh, q[0], q[1], objective="robust")
+            cold.append(time.perf_counter() - t0)
+        ir.plan_regrasp(sg, q[0], q[1], objective="robust")
+        t0 = time.perf_counter()
+        p = ir.plan_regrasp(sg, q[0], q[1], objective="robust")
+        warm.append(time.perf_counter() - t0)
+        rob.append(p.robustness if p.robustness is not None else float("nan"))
+    print(f"    robust query: cold {1e3 * statistics.median(cold):.0f} ms median of {len(cold)} "
+          f"(lazy margins on a fresh graph), warm {1e3 * statistics.median(warm):.1f} ms median "
+          f"of {len(warm)}")
 
 
 def margins(poly, half_angle, hand, repeat):
