@@ -283,11 +283,14 @@ class Task:
     ``pair_rows`` a list of alternative row sets ``(G, h)`` on ``(c, y_a, y_b, t)``
     (every ``t`` coefficient >= 0): each block pair is then solved once per
     alternative with its rows added, and the task's optimum is the best of them.
+    ``common_only`` skips the single-block LPs of column ranges that only one of the
+    two nodes has (no pair can use them; they are solved if a later round pairs them).
     """
 
-    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None):
+    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None, common_only=False):
         self.key, self.a, self.b, self.s, self.e = key, a, b, s, e
         self.ctx, self.pair_rows = ctx, pair_rows
+        self.common_only = common_only
         self.tau = None
         self.best = -np.inf
         self.z = None
@@ -414,6 +417,34 @@ def _box(ba, bb, fl):
     return lo, np.maximum(hi, lo)
 
 
+def _pair_bounds(pair_rows, ba, bb, tol):
+    """Upper bounds on ``t`` of every block pair under each alternative of ``pair_rows``.
+
+    ``ba`` (nA) and ``bb`` (nB) are the blocks' boxes ``(x0, x1, y0, y1)``; over the
+    pair's box (``c`` in both column ranges, ``y_a``, ``y_b`` in their rows) a row
+    ``g·z <= h`` gives ``t <= (h - least of g·(c, y_a, y_b)) / g_t`` (``g_t > 0``) or no
+    ``t`` at all (``g_t = 0`` and the least exceeds ``h``).  Returns (alternatives, nA, nB).
+    """
+    ba = np.asarray(ba, float).reshape(-1, 4)
+    bb = np.asarray(bb, float).reshape(-1, 4)
+    clo = np.maximum(ba[:, None, 0], bb[None, :, 0])
+    chi = np.minimum(ba[:, None, 1], bb[None, :, 1])
+    out = []
+    for G, h in pair_rows:
+        bound = np.full(clo.shape, np.inf)
+        for g, hh in zip(np.asarray(G, float).tolist(), np.asarray(h, float).tolist()):
+            least = ((g[0] * clo if g[0] > 0 else g[0] * chi)
+                     + (g[1] * ba[:, None, 2] if g[1] > 0 else g[1] * ba[:, None, 3])
+                     + (g[2] * bb[None, :, 2] if g[2] > 0 else g[2] * bb[None, :, 3]))
+            room = hh + tol - least
+            if g[3] > 0:
+                bound = np.minimum(bound, room / g[3])
+            else:
+                bound = np.where(room >= 0, bound, -np.inf)
+        out.append(bound)
+    return np.stack(out)
+
+
 def _with_floor(G, h, z0, tol):
     """Append ``t >= floor`` with a floor feasible at ``z0`` (every t coefficient is >= 0)."""
     fl = _floor(G, h, np.asarray(z0, float)) - tol
@@ -457,6 +488,11 @@ def solve_tasks(sg, tasks, solver, opts):
             if dead:
                 ea, eb = _alive(ea, dead), _alive(eb, dead)
                 enum[id(tk)] = (ea, eb)
+            if tk.common_only:     # only column ranges that both nodes have can pair
+                common = ea.keys() & eb.keys()
+                ea = {k: v for k, v in ea.items() if k in common}
+                eb = {k: v for k, v in eb.items() if k in common}
+                enum[id(tk)] = (ea, eb)
             for lst in list(ea.values()) + list(eb.values()):
                 for item in lst:
                     if item[2] is None:
@@ -483,6 +519,14 @@ def solve_tasks(sg, tasks, solver, opts):
                 va = np.array([it[4] for it in A])
                 vb = np.array([it[4] for it in B])
                 ub = np.minimum(va[:, None], vb[None, :])
+                if tk.pair_rows:   # each alternative's own bound from the pair's box
+                    alt = _pair_bounds(tk.pair_rows, [it[3] for it in A], [it[3] for it in B],
+                                       tol)
+                    ub = np.minimum(ub, alt.max(axis=0))
+                    ia, ib = np.nonzero(ub > max(tk.best, 0.0))
+                    for p, q in zip(ia.tolist(), ib.tolist()):
+                        lst.append((float(ub[p, q]), A[p], B[q], alt[:, p, q].tolist()))
+                    continue
                 ia, ib = np.nonzero(ub > max(tk.best, 0.0))
                 for p, q in zip(ia.tolist(), ib.tolist()):
                     lst.append((float(ub[p, q]), A[p], B[q]))
@@ -497,9 +541,12 @@ def solve_tasks(sg, tasks, solver, opts):
                     take, cands[id(tk)] = lst[:_TOP_FIRST], lst[_TOP_FIRST:]
                 else:
                     take = [c for c in lst if c[0] > tk.best]
-                for ub, A, B in take:
+                for cand in take:
+                    A, B = cand[1], cand[2]
                     z0 = ((A[3][0] + A[3][1]) / 2, (A[3][2] + A[3][3]) / 2, (B[3][2] + B[3][3]) / 2)
-                    for extra in tk.pair_rows or (None,):
+                    for m, extra in enumerate(tk.pair_rows or (None,)):
+                        if extra is not None and cand[3][m] <= max(tk.best, 0.0):
+                            continue          # this alternative cannot beat the incumbent
                         batch.append(_with_floor(*_pair_problem(A[0], A[1], B[0], B[1], extra),
                                                  z0, tol))
                         owner.append(tk)

@@ -8,9 +8,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..hand import circular_distance
+from ..handgraph import HandSwitchingGraph
 from ..icr import icr_size
 
-__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes"]
+__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "hand_switch_stats"]
 
 AXES = ("u", "w")
 
@@ -61,9 +63,10 @@ class SwitchResult:
     def squares(self) -> list:
         """The two squares in the plan's kept-first format ``[[c, x_a, t], [c, x_b, t]]``."""
         other = 1 if self.axis == "u" else 0
+        other_b = 1 if self.stats.get("axis_b", self.axis) == "u" else 0   # hand edges
         t = float(self.value)
         c = float(self.kept)
-        return [[c, float(self.center_a[other]), t], [c, float(self.center_b[other]), t]]
+        return [[c, float(self.center_a[other]), t], [c, float(self.center_b[other_b]), t]]
 
 
 def infeasible(a, b, axis, stats) -> SwitchResult:
@@ -77,9 +80,14 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     """``min(size(center_a), size(center_b))`` by the exact size formula, 0 where a centre
     is not in its node (vectorised over switches).
 
+    With a hand's graph the size of each centre is taken in its own node's pair space
+    (``hsg.pair_view(pair).icr``), and the separation to spare,
+    ``(|x − y|_circ − d) / 2`` (released finger at ``x``, placed at ``y``), is part of the
+    minimum; ``(a, b)`` must then be an edge.
+
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
     a, b : array_like of int, shape (N,)
         The nodes the centres must lie in.
     center_a, center_b : array_like, shape (N, 2)
@@ -98,6 +106,8 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     cb = np.asarray(center_b, float).reshape(-1, 2)
     if len(a) == 0:
         return np.zeros(0)
+    if isinstance(sg, HandSwitchingGraph):
+        return _hand_sizes(sg, a, b, ca, cb)
     u = np.r_[ca[:, 0], cb[:, 0]]
     w = np.r_[ca[:, 1], cb[:, 1]]
     ok = np.isfinite(u) & np.isfinite(w)
@@ -109,6 +119,68 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     N = len(a)
     good = (nodes[:N] == a) & (nodes[N:] == b)
     return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
+
+
+def hand_switch_stats(hsg, a, b) -> dict:
+    """The fingers of a hand edge's switch and the kept finger's axis in ``b``'s pair.
+
+    ``{"keep": k, "fingers": {"keep": k, "release": r, "place": p}, "axis_b": "u"|"w"}``
+    (the ``stats`` every hand result carries; :func:`certify` fills them in).
+    """
+    k = int(hsg.graph.edges[a, b]["keep"])
+    pa, pb = hsg.graph.nodes[a]["pair"], hsg.graph.nodes[b]["pair"]
+    r = int(next(f for f in pa if f != k))
+    p = int(next(f for f in pb if f != k))
+    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
+            "axis_b": "u" if pb[0] == k else "w"}
+
+
+def _hand_sizes(hsg, a, b, ca, cb):
+    """:func:`certified_sizes` on a hand's graph: each square's size in its own pair's
+    ``G_fg`` (0 unless its centre is in its node), and half the separation to spare,
+    ``(|x − y|_circ − d) / 2``; 0 where ``(a, b)`` is not an edge or the kept finger's
+    positions of the two centres differ.
+    """
+    g = hsg.graph
+    L = hsg.perimeter
+    d = float(hsg.hand.min_separation)
+    tol = hsg.grasps.tolerance.length(L)
+    N = len(a)
+    out = np.zeros(N)
+    size = np.zeros((2, N))
+    kept = np.full((2, N), np.nan)
+    other = np.full((2, N), np.nan)
+    edge = np.zeros(N, bool)
+    groups = {}
+    for m, (x, y) in enumerate(zip(a.tolist(), b.tolist())):
+        if x == y or not g.has_edge(x, y):
+            continue
+        edge[m] = True
+        k = g.edges[x, y]["keep"]
+        for side, v in ((0, x), (1, y)):
+            pair = tuple(g.nodes[v]["pair"])
+            groups.setdefault((pair, pair.index(k)), []).append((side, m, v))
+    for (pair, ik), lst in groups.items():
+        view = hsg.pair_view(pair)
+        off = hsg.spaces[pair].offset
+        side = np.array([s for s, _, _ in lst])
+        rows = np.array([m for _, m, _ in lst])
+        nodes = np.array([v for _, _, v in lst]) - off
+        pts = np.where(side[:, None] == 0, ca[rows], cb[rows])
+        ok = np.all(np.isfinite(pts), axis=1)
+        sz = np.zeros(len(lst))
+        if ok.any():
+            u, w = np.mod(pts[ok, 0], L), np.mod(pts[ok, 1], L)
+            inside = view.nodes_at(u, w) == nodes[ok]
+            sz[ok] = np.where(inside, view.icr(u, w), 0.0)
+        size[side, rows] = sz
+        kept[side, rows] = pts[:, ik]
+        other[side, rows] = pts[:, 1 - ik]
+    sep = 0.5 * (circular_distance(other[0], other[1], L) - d)
+    same = circular_distance(kept[0], kept[1], L) <= tol
+    good = edge & same & np.isfinite(sep)
+    out[good] = np.maximum(np.minimum(np.minimum(size[0], size[1]), sep)[good], 0.0)
+    return out
 
 
 def certify(sg, results, *, stacklevel=3):
@@ -125,7 +197,10 @@ def certify(sg, results, *, stacklevel=3):
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        For a hand's graph the certificate is that of :func:`certified_sizes` (each
+        square in its own pair space, and the separation), and every result's
+        ``stats`` get the switch's fingers (:func:`hand_switch_stats`) where missing.
     results : SwitchResult or list of SwitchResult
         Changed in place.
 
@@ -134,6 +209,11 @@ def certify(sg, results, *, stacklevel=3):
     The ``results`` argument.
     """
     many = not isinstance(results, SwitchResult)
+    if isinstance(sg, HandSwitchingGraph):      # the fingers of every hand switch
+        for r in (results if many else [results]):
+            if r.a != r.b and sg.graph.has_edge(r.a, r.b):
+                for key, val in hand_switch_stats(sg, r.a, r.b).items():
+                    r.stats.setdefault(key, val)
     items = [r for r in (results if many else [results]) if r.status != "infeasible"]
     if not items:
         return results
