@@ -37,6 +37,7 @@ from .plan import OBJECTIVES, read_plan
 from .planning import ALIGNS, MARGINS, example_query, node_grasps, plan_regrasp
 from .planning.handplan import example_hand_query
 from .plot import (
+    animate_hand_plan,
     animate_plan,
     plot_grasp_space,
     plot_hand,
@@ -46,13 +47,17 @@ from .plot import (
 )
 from .polygon import grasp_at_points
 from .report import (
+    HAND_MARGIN_FIELDS,
     MARGIN_FIELDS,
     NODE_FIELDS,
     format_hand,
+    format_hand_margins,
+    format_hand_tables,
     format_margins,
     format_nodes,
     format_table,
     format_tables,
+    hand_margin_rows,
     margin_rows,
     node_rows,
     table_title,
@@ -60,7 +65,7 @@ from .report import (
 )
 from .shapeio import load_shape
 from .shapes import benchmark_names
-from .sweep_plots import write_plots
+from .sweep_plots import write_hand_plots, write_plots
 from .switching import switching_graph
 
 __all__ = ["main"]
@@ -586,8 +591,13 @@ def _cmd_animate(args):
     poly = _load(args)
     plan = read_plan(_read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
-    animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
-                 size=args.size)
+    hand = _hand(args, poly)
+    if hand is not None or plan.hand is not None:    # the hand drawn in every frame
+        animate_hand_plan(poly, plan, args.out, hand, fps=args.fps, half_angle_deg=deg,
+                          dpi=args.dpi, size=args.size)
+    else:
+        animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
+                     size=args.size)
     print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK
 
@@ -653,7 +663,6 @@ def _demo_pictures(sg, out_dir, plan=None):
 
 
 def _cmd_margins(args):
-    _no_hand(args, "margins")
     if args.method == "voronoi" and args.solver is not None:
         print(f"icr-regrasp: warning: --solver {args.solver} is ignored by --method voronoi "
               "(it solves no LP)", file=sys.stderr)
@@ -661,12 +670,16 @@ def _cmd_margins(args):
     t0 = time.perf_counter()
     res = switch_margins(sg, **_margin_kwargs(args))
     total = time.perf_counter() - t0
-    rows = margin_rows(res)
+    hand = getattr(args, "hand", None) is not None
+    rows = hand_margin_rows(res) if hand else margin_rows(res)
     if args.csv:   # files first: a closed stdout never loses them
-        write_csv(args.csv, MARGIN_FIELDS, rows)
-    print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches (edge, axis), "
-                                     f"half-angle {args.half_angle:g}°, method {args.method}, "
-                                     f"{total:.3f} s", shared_time=args.method == "lp"))
+        write_csv(args.csv, HAND_MARGIN_FIELDS if hand else MARGIN_FIELDS, rows)
+    fmt = format_hand_margins if hand else format_margins
+    what = (f"with the hand of {args.hand} (d = {sg.hand.min_separation:.6g})" if hand else
+            "(edge, axis)")
+    print(fmt(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
+                          f"half-angle {args.half_angle:g}°, method {args.method}, "
+                          f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:
         print(f"wrote {args.csv}")
     return EXIT_OK
@@ -688,10 +701,16 @@ def _cmd_sweep(args):
     scheduler = "synchronous" if args.synchronous else args.scheduler
     t0 = time.perf_counter()
     try:
+        if args.hands is None and (args.queries is not None or args.seed is not None
+                                   or args.no_robust):
+            raise InvalidInputError("--queries, --seed and --no-robust go with --hands")
+        hands = {} if args.hands is None else {  # the hand-reach experiment
+            "hands": args.hands, "queries": 100 if args.queries is None else args.queries,
+            "seed": args.seed or 0, "robust": not args.no_robust}
         rows = sweep(args.shapes, _unique(args.half_angles), out=args.out, resume=args.resume,
                      scheduler=scheduler, workers=args.workers, retries=args.retries,
                      margins=args.margins, sizes=args.sizes, progress=not args.no_progress,
-                     max_edges=args.max_edges, max_work=args.max_work)
+                     max_edges=args.max_edges, max_work=args.max_work, **hands)
     except KeyboardInterrupt:
         if args.out:
             print(f"icr-regrasp: finished rows are in {args.out}; run again with --resume",
@@ -701,8 +720,12 @@ def _cmd_sweep(args):
     failed = [r for r in rows if r["status"] != "ok"]
     plots = []   # files first: a closed stdout never loses them
     if args.plots and len(failed) < len(rows):
-        plots = write_plots(rows, args.plots)
-    print(format_tables(rows, margins=args.margins))
+        plots = (write_plots if args.hands is None else write_hand_plots)(rows, args.plots)
+    print(format_tables(rows, margins=args.margins) if args.hands is None
+          else format_hand_tables(rows))
+    no_robust = [r for r in rows if r["status"] == "ok" and r.get("robust_status") == "error"]
+    if no_robust:
+        print(f"\nno robust plans for {len(no_robust)} row(s): {no_robust[0]['error']}")
     print(f"\n{len(rows)} rows ({len(rows) - len(failed)} ok, {len(failed)} failed) "
           f"in {seconds:.1f} s" + (f"; written to {args.out}" if args.out else ""))
     if args.plots:
@@ -817,6 +840,8 @@ def _parser():
                     help="frame size in inches (default: 4.5 wide, the height fitted to the "
                          "shape; pixels = inches x dpi)")
     _add_max_edges(an)
+    an.add_argument("--hand", metavar="HAND.json",
+                    help="draw this hand in every frame (default: the plan's own, if any)")
     an.set_defaults(func=_cmd_animate)
 
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
@@ -863,6 +888,17 @@ def _parser():
     sw.add_argument("--margins", action="store_true",
                     help="add optimal-switch margin statistics")
     sw.add_argument("--plots", metavar="DIR", help="write the sweep plots (PNG) into DIR")
+    sw.add_argument("--hands", nargs="+", metavar="KEY=V,...",
+                    help="the hand-reach experiment: planar hands with links=L1,L2,... (each link "
+                         "over the object's diameter), sep=D1,... (minimum separations over the "
+                         "perimeter, default 0), gap=G (bases outside the object, over the "
+                         "diameter, default 0.15), and the free hand")
+    sw.add_argument("--queries", type=_int_at_least(1), metavar="N",
+                    help="--hands: random start-goal queries per shape and half-angle (default 100)")
+    sw.add_argument("--seed", type=_int_at_least(0), metavar="S",
+                    help="--hands: the seed of the queries (default 0)")
+    sw.add_argument("--no-robust", action="store_true",
+                    help="--hands: no robust plans (only the fewest-switch plans)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_max_edges(sw)
     sw.set_defaults(func=_cmd_sweep)

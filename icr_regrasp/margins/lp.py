@@ -742,11 +742,14 @@ class Task:
     ``pair_rows`` a list of alternative row sets ``(G, h)`` on ``(c, y_a, y_b, t)``
     (every ``t`` coefficient >= 0): each block pair is then solved once per
     alternative with its rows added, and the task's optimum is the best of them.
+    ``common_only`` is accepted for compatibility: blocks are only ever bounded in
+    pairs, so column ranges that only one of the two nodes has cost nothing.
     """
 
-    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None):
+    def __init__(self, key, a, b, s, e, *, ctx=None, pair_rows=None, common_only=False):
         self.key, self.a, self.b, self.s, self.e = key, a, b, s, e
         self.ctx, self.pair_rows = ctx, pair_rows
+        self.common_only = common_only
         self.tau = None
         self.best = -np.inf
         self.z = None
@@ -848,11 +851,8 @@ def solve_tasks(sg, tasks, solver, opts):
         now = np.zeros(T, bool)
         now[pending[final | alt[pending]]] = True
         sel = np.flatnonzero(now[P["task"]])
-        solved = _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol)
+        unsolved = _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol)
         # exactness: every pair of squares with t <= tau was enumerated
-        unsolved = np.full(T, -np.inf)
-        rest = sel[~solved]
-        np.maximum.at(unsolved, P["task"][rest], P["bound"][rest])
         nxt = []
         for j in pending.tolist():
             if alt[j]:
@@ -904,53 +904,100 @@ def _polish_tasks(tasks, active, tol):
             tk.polished = None if zz is None or not np.isfinite(zz).all() else zz
 
 
+def _alt_bounds(pair_rows, boxa, boxb, tol):
+    """Upper bounds on ``t`` of pairs (boxes ``boxa``, ``boxb`` (K, 4)) under each
+    alternative of ``pair_rows``: (alternatives, K).
+
+    Over the pair's box (``c`` in both column ranges and the arc, ``y_a``, ``y_b`` in
+    their rows: every point with ``t >= 0``) a row ``g·z <= h`` gives
+    ``t <= (h - least of g·(c, y_a, y_b)) / g_t`` (``g_t > 0``), or no ``t`` at all
+    (``g_t = 0`` and the least exceeds ``h``).
+    """
+    clo = np.maximum(boxa[:, 0], boxb[:, 0])
+    chi = np.minimum(boxa[:, 1], boxb[:, 1])
+    out = []
+    for G, h in pair_rows:
+        bound = np.full(len(clo), np.inf)
+        for g, hh in zip(np.atleast_2d(np.asarray(G, float)).tolist(),
+                         np.atleast_1d(np.asarray(h, float)).tolist()):
+            least = ((g[0] * clo if g[0] > 0 else g[0] * chi)
+                     + (g[1] * boxa[:, 2] if g[1] > 0 else g[1] * boxa[:, 3])
+                     + (g[2] * boxb[:, 2] if g[2] > 0 else g[2] * boxb[:, 3]))
+            room = hh + tol - least
+            if g[3] > 0:
+                bound = np.minimum(bound, room / g[3])
+            else:
+                bound = np.where(room >= 0, bound, -np.inf)
+        out.append(bound)
+    return np.stack(out) if out else np.zeros((0, len(clo)))
+
+
 def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
-    """Branch and bound over the pairs ``sel`` of this round: per task the pair of the
-    largest bound first, then in growing batches every pair whose bound exceeds the
-    incumbent by more than ``slack``.  Updates ``best``, ``upper`` and the tasks' best
-    LP; returns which of ``sel`` were solved (or had been, in an earlier round).
+    """Branch and bound over the pairs ``sel`` of this round, each once per alternative
+    of its task (``pair_rows``; one entry per pair without): per task the entry of the
+    largest bound first, then in growing batches every entry whose bound exceeds the
+    incumbent by more than ``slack``.  An entry's bound is its pair's exact value,
+    and, with an alternative, at most that alternative's bound over the pair's box
+    (:func:`_alt_bounds`).  Updates ``best``, ``upper`` and the tasks' best LP; returns
+    per task the largest bound of the entries not solved.
     """
     task = P["task"][sel]
-    o = np.lexsort((np.arange(len(sel)), -P["bound"][sel], task))
-    sel, task = sel[o], task[o]
-    bound = P["bound"][sel]
-    done = np.zeros(len(sel), bool)
-    code = P["ia"][sel] * (1 << 31) + P["ib"][sel]
-    for j in np.unique(task).tolist():
+    nalt = np.array([len(tasks[j].pair_rows) if tasks[j].pair_rows else 1
+                     for j in task.tolist()], np.int64)
+    ep, alt = _expand(nalt)                        # entry -> position in sel, alternative
+    etask = task[ep]
+    bound = P["bound"][sel][ep]
+    has = np.array([bool(tasks[j].pair_rows) for j in etask.tolist()], bool)
+    if has.any():                                  # per alternative: its own box bound
+        groups = {}
+        for k in np.flatnonzero(has).tolist():
+            groups.setdefault(id(tasks[etask[k]].pair_rows), []).append(k)
+        for ks in groups.values():
+            ks = np.array(ks)
+            rows = tasks[etask[ks[0]]].pair_rows
+            q = sel[ep[ks]]
+            ab = _alt_bounds(rows, P["boxa"][q], P["boxb"][q], tol)
+            bound[ks] = np.minimum(bound[ks], ab[alt[ks], np.arange(len(ks))])
+    o = np.lexsort((np.arange(len(ep)), -bound, etask))
+    ep, alt, etask, bound, has = ep[o], alt[o], etask[o], bound[o], has[o]
+    done = np.zeros(len(ep), bool)
+    code = [(int(a_), int(b_), int(m)) for a_, b_, m in
+            zip(P["ia"][sel][ep], P["ib"][sel][ep], alt)] if has.any() else None
+    for j in np.unique(etask[has]).tolist():
         if j in seen:
-            m = np.flatnonzero(task == j)
-            done[m] = np.isin(code[m], np.fromiter(seen[j], np.int64, len(seen[j])))
+            m = np.flatnonzero(etask == j)
+            done[m] = [code[k] in seen[j] for k in m.tolist()]
     take_n, phase = 1, 0
     while True:
         thr = np.where(best == -np.inf, 0.0, np.maximum(best, 0.0) + slack)
-        cand = np.flatnonzero(~done & (bound > thr[task]))
+        cand = np.flatnonzero(~done & (bound > thr[etask]))
         if not len(cand):
             break
-        ct = task[cand]
+        ct = etask[cand]
         first = np.searchsorted(ct, ct)          # cand is grouped by task
         take = cand[np.arange(len(cand)) - first < take_n]
         done[take] = True
-        _solve_batch_of_pairs(stack, tasks, clist, P, sel[take], best, upper)
-        for j, cd in zip(task[take].tolist(), code[take].tolist()):
-            if tasks[j].pair_rows:
-                seen.setdefault(j, set()).add(cd)
+        _solve_batch_of_pairs(stack, tasks, clist, P, sel[ep[take]], alt[take], best, upper)
+        for k in take[has[take]].tolist():
+            seen.setdefault(int(etask[k]), set()).add(code[k])
         phase += 1
-        take_n = 1 if phase == 1 else 2 * take_n          # 1, 1, 2, 4, ... pairs per task
-    out = np.zeros(len(sel), bool)
-    out[o] = done
-    return out
+        take_n = 1 if phase == 1 else 2 * take_n          # 1, 1, 2, 4, ... entries per task
+    unsolved = np.full(len(tasks), -np.inf)
+    rest = ~done
+    np.maximum.at(unsolved, etask[rest], bound[rest])
+    return unsolved
 
 
-def _solve_batch_of_pairs(stack, tasks, clist, P, idx, best, upper):
-    """Solve the pairs ``idx`` (once per alternative of their task), update the tasks."""
-    lp_pair, extra = [], []
-    for i, j in zip(idx.tolist(), P["task"][idx].tolist()):
-        alts = tasks[j].pair_rows or (None,)
-        for x in alts:
-            lp_pair.append(i)
-            extra.append(None if x is None else (np.atleast_2d(np.asarray(x[0], float)),
-                                                 np.atleast_1d(np.asarray(x[1], float))))
-    lp_pair = np.array(lp_pair, np.int64)
+def _solve_batch_of_pairs(stack, tasks, clist, P, idx, alt, best, upper):
+    """Solve the pairs ``idx``, each with alternative ``alt`` of its task's ``pair_rows``
+    (none without), stacked; update the tasks.
+    """
+    lp_pair = np.asarray(idx, np.int64)
+    extra = []
+    for j, m in zip(P["task"][lp_pair].tolist(), np.asarray(alt).tolist()):
+        x = tasks[j].pair_rows[m] if tasks[j].pair_rows else None
+        extra.append(None if x is None else (np.atleast_2d(np.asarray(x[0], float)),
+                                             np.atleast_1d(np.asarray(x[1], float))))
     parts, order = [], []
     for c in np.unique(P["ctx"][lp_pair]):
         m = np.flatnonzero(P["ctx"][lp_pair] == c)
