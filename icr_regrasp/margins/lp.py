@@ -57,6 +57,10 @@ class _Context:
                          for cx, cy in corners])
         self.redundant = np.all(vals >= 0, axis=0)          # (P, 4): holds on the whole cell
         self.full = self.redundant.all(axis=1)               # the piece is its whole cell
+        # inside a block, a cell's half-planes are checked at its worst corners only
+        worst = self.hc + self.hx * np.where(self.hx > 0, x0[:, None], x1[:, None]) \
+            + self.hy * np.where(self.hy > 0, y0[:, None], y1[:, None])
+        self.inner_ok = np.all(self.redundant | (worst >= -self.tol), axis=1)
         self.cells = cells
         node = np.asarray(piece_node)
         n = self.n
@@ -424,6 +428,11 @@ def _cell_rows(ctx, keys):
                             f"{node[b[m]]}; a cell of a simple polygon holds at most one")
     bad = np.bincount(b[count == 0], minlength=len(K)) > 0
     p = ctx.order[np.minimum(first, len(ctx.order) - 1)]
+    # a cell inside the block (not in its first or last column or row) gives no row with
+    # t, only the check of its piece's half-planes at the cell's worst corners
+    inner = (IX != i0[b]) & (IX != i1[b]) & (IY != j0[b]) & (IY != j1[b])
+    bad |= np.bincount(b[inner & (count > 0) & ~ctx.inner_ok[p]], minlength=len(K)) > 0
+    b, IX, IY, p = b[~inner], IX[~inner], IY[~inner], p[~inner]
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
