@@ -67,7 +67,7 @@ from ._torus import replicate, split_at_seam
 from .errors import InvalidInputError
 from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "max_min_along"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -129,10 +129,28 @@ class VoronoiDiagram:
     edge_vertices: np.ndarray
     stats: dict = field(default_factory=dict)
     eps: float = 0.0
+    _memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def num_edges(self) -> int:
         return len(self.edges)
+
+    def site_facets(self):
+        """Facets of the sites, kept: normals (F, 6, 2), offsets (F, 6), boxes (F, 2) and (F, 2).
+
+        ``f_k(v) = max(0, max_m normals[k, m]·v − offsets[k, m])`` is the L∞
+        distance from ``v`` to site ``k``; the boxes are the sites' bounding boxes.
+        """
+        if "facets" not in self._memo:
+            nrm, h = segment_facets(self.sites)
+            self._memo["facets"] = (nrm, h, self.sites.min(1), self.sites.max(1))
+        return self._memo["facets"]
+
+    def replicated_edges(self):
+        """The edges shifted by the nine ``L * SHIFTS`` (as the sites are): (9E, 2, 2), kept."""
+        if "edges9" not in self._memo:
+            self._memo["edges9"] = replicate(self.edges.reshape(-1, 2, 2), self.perimeter)
+        return self._memo["edges9"]
 
     def branches(self, axis: str = "u", arcs=None):
         """The edges as linear functions of the coordinate ``c`` on ``axis``.
@@ -274,6 +292,187 @@ def envelope_at(rows, c, eps):
         val[s:s + step] = np.where(ok, best, 0.0)
         oth[s:s + step] = np.where(ok, x[np.arange(len(cc)), j], np.nan)
     return val, oth
+
+
+def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
+    """``max over τ ∈ [0, 1] of min(a(τ), size(p(τ)))`` along segments, exactly (vectorised).
+
+    ``p(τ) = p0 + τ (p1 − p0)`` are segments in the plane of node ``vd.node``
+    of ``sg`` (any real coordinates, taken mod ``L``) and ``a(τ) = a0 + τ (a1 − a0)``
+    linear functions; ``size`` is the node's size (0 outside the node).
+
+    Along a segment the size is the lower envelope of the sites' distance
+    functions ``f_k`` (each convex and piecewise linear, the maximum of its six
+    facet planes), so ``min(a, size)`` is largest at an end of the range where
+    ``a > floor``, where ``a`` crosses a facet plane of a site (``a = f_k``
+    needs ``a = `` one of ``f_k``'s planes), or at a local maximum of the
+    envelope, which lies on a Voronoi edge of the node (where the minimal site
+    changes); a plateau of the envelope ends at such an edge or at the range's
+    end.  These candidates are evaluated by the exact distance to the sites
+    near the segment (a site farther, in L∞, than ``max a`` cannot lower
+    ``min(a, size)``) and by node membership.
+
+    Parameters
+    ----------
+    sg : graph
+        The graph of the node (``nodes_at``, ``grasps.tolerance``).
+    vd : VoronoiDiagram
+        The node's diagram (:func:`linf_voronoi`).
+    p0, p1 : array_like, shape (S, 2)
+    a0, a1 : array_like, shape (S,)
+    floor : float, default 0
+        Only values above ``floor`` are sought.
+
+    Returns
+    -------
+    value : ndarray, shape (S,)
+        The maximum (0 where it does not exceed ``floor``).
+    tau : ndarray, shape (S,)
+        Where it is attained (NaN where ``value`` is 0).
+    count : int
+        Candidates evaluated.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir, math
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> vd = linf_voronoi(sg, 0)
+    >>> # across the bottom–top band at u = 1: size peaks at tan(α)/2 on its centre line
+    >>> v, t, _ = max_min_along(sg, vd, [[1.0, 3.5]], [[1.0, 4.5]], [1.0], [1.0])
+    >>> bool(abs(v[0] - math.tan(math.radians(10)) / 2) < 1e-12), bool(abs(t[0] - 0.5) < 1e-9)
+    (True, True)
+    """
+    p0 = np.asarray(p0, float).reshape(-1, 2)
+    p1 = np.asarray(p1, float).reshape(-1, 2)
+    a0 = np.asarray(a0, float).ravel()
+    a1 = np.asarray(a1, float).ravel()
+    S = len(p0)
+    L = vd.perimeter
+    tol = sg.grasps.tolerance.length(L)
+    value = np.zeros(S)
+    tau = np.full(S, np.nan)
+    if S == 0 or len(vd.sites) == 0:
+        return value, tau, 0
+    da = a1 - a0
+    # the range of τ where a > floor
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (floor - a0) / da
+    ta = np.where(da > 0, r, 0.0)
+    tb = np.where(da < 0, r, 1.0)
+    ta, tb = np.clip(ta, 0.0, 1.0), np.clip(tb, 0.0, 1.0)
+    amax = np.maximum(a0 + ta * da, a0 + tb * da)
+    live = (tb >= ta) & (amax > floor)
+    sel = np.flatnonzero(live)
+    if not len(sel):
+        return value, tau, 0
+    # each segment moved by whole periods so that its middle is in [0, L)² (the sites
+    # are the node's boundary replicated by ±L around that square)
+    D = p1 - p0
+    mid = p0 + 0.5 * (ta + tb)[:, None] * D
+    p0 = p0 - L * np.floor(mid / L)
+    q0 = p0[sel] + ta[sel, None] * D[sel]
+    q1 = p0[sel] + tb[sel, None] * D[sel]
+    lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)
+    nrm, h, smin, smax = vd.site_facets()
+    F = len(nrm)
+    # sites near each segment: L∞ box gap at most max a
+    ps, pf = [], []
+    step = max(1, _CHUNK // (4 * F))
+    for s in range(0, len(sel), step):
+        l_, h_ = lo[s:s + step, None, :], hi[s:s + step, None, :]
+        gap = np.maximum(smin[None] - h_, l_ - smax[None]).max(-1)
+        i_, f_ = np.nonzero(gap <= amax[sel[s:s + step], None] + tol)
+        ps.append(i_ + s)
+        pf.append(f_)
+    ps, pf = np.concatenate(ps), np.concatenate(pf)        # ps sorted: index into sel
+    cnt = np.bincount(ps, minlength=len(sel))
+    K = max(int(cnt.max()), 1)
+    slot = np.arange(len(ps)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    near = np.full((len(sel), K), -1, np.int64)
+    near[ps, slot] = pf
+    # candidates (index into sel, τ): the range's ends
+    cs = [np.arange(len(sel)), np.arange(len(sel))]
+    ct = [ta[sel], tb[sel]]
+    # a crossing a facet plane of a near site
+    g = sel[ps]
+    num = np.einsum("nmx,nx->nm", nrm[pf], p0[g]) - h[pf] - a0[g, None]
+    den = da[g, None] - np.einsum("nmx,nx->nm", nrm[pf], D[g])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = num / den
+    ok = (den != 0) & (t >= ta[g, None]) & (t <= tb[g, None])
+    r_, m_ = np.nonzero(ok)
+    cs.append(ps[r_])
+    ct.append(t[r_, m_])
+    # the segment crossing a Voronoi edge of the node (local maxima of the envelope)
+    E9 = vd.replicated_edges()
+    if len(E9):
+        emin, emax = E9.min(1), E9.max(1)
+        step = max(1, _CHUNK // (4 * len(E9)))
+        for s in range(0, len(sel), step):
+            l_, h_ = lo[s:s + step, None, :], hi[s:s + step, None, :]
+            i_, e_ = np.nonzero(np.all((emin[None] <= h_ + tol) & (l_ - tol <= emax[None]),
+                                       axis=-1))
+            if not len(i_):
+                continue
+            i_ = i_ + s
+            i_ = np.r_[i_, i_]
+            tt = np.r_[_segment_params(p0[sel[i_[:len(e_)]]], D[sel[i_[:len(e_)]]], E9[e_], tol),
+                       _segment_params(p0[sel[i_[len(e_):]]], D[sel[i_[len(e_):]]],
+                                       E9[e_, ::-1], tol)]
+            ok = (tt >= ta[sel[i_]] - 1e-12) & (tt <= tb[sel[i_]] + 1e-12)
+            cs.append(i_[ok])
+            ct.append(np.clip(tt[ok], ta[sel[i_[ok]]], tb[sel[i_[ok]]]))
+    cs, ct = np.concatenate(cs), np.concatenate(ct)
+    # exact values: min(a, distance to the near sites), 0 outside the node
+    gi = sel[cs]
+    pts = p0[gi] + ct[:, None] * D[gi]
+    av = a0[gi] + ct * da[gi]
+    env = np.empty(len(cs))
+    step = max(1, _CHUNK // (6 * K))
+    for s in range(0, len(cs), step):
+        idx = near[cs[s:s + step]]
+        fv = np.einsum("nkmx,nx->nkm", nrm[np.maximum(idx, 0)], pts[s:s + step])
+        fv = np.maximum((fv - h[np.maximum(idx, 0)]).max(-1), 0.0)
+        env[s:s + step] = np.where(idx >= 0, fv, np.inf).min(-1)
+    val = np.minimum(av, env)
+    keep = val > floor
+    if keep.any():
+        k = np.flatnonzero(keep)
+        inside = sg.nodes_at(np.mod(pts[k, 0], L), np.mod(pts[k, 1], L)) == vd.node
+        val[k[~inside]] = 0.0
+    val[~keep] = 0.0
+    order = np.lexsort((-val, cs))
+    first = order[np.r_[True, cs[order][1:] != cs[order][:-1]]]
+    got = val[first] > 0
+    value[sel[cs[first[got]]]] = val[first[got]]
+    tau[sel[cs[first[got]]]] = ct[first[got]]
+    return value, tau, int(len(cs))
+
+
+def _segment_params(p0, D, E, tol):
+    """Parameters ``τ`` where segments ``p0 + τ D`` meet segments ``E`` (pairwise; NaN if not).
+
+    Collinear overlapping pairs give the parameter of ``E``'s first endpoint
+    on the segment (call it again with ``E`` reversed for the other).
+    """
+    q0 = E[:, 0]
+    F = E[:, 1] - q0
+    w = q0 - p0
+    cr = D[:, 0] * F[:, 1] - D[:, 1] * F[:, 0]
+    nD = np.abs(D).sum(1)
+    nF = np.abs(F).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[:, 0] * F[:, 1] - w[:, 1] * F[:, 0]) / cr
+        mu = (w[:, 0] * D[:, 1] - w[:, 1] * D[:, 0]) / cr
+        par = np.abs(cr) <= 1e-12 * nD * nF
+        # parallel: E's endpoints projected on the segment, if on its line
+        dd = np.einsum("kx,kx->k", D, D)
+        tp = np.einsum("kx,kx->k", w, D) / dd
+        off = np.abs(w[:, 0] * D[:, 1] - w[:, 1] * D[:, 0]) / np.sqrt(dd)
+    slack = tol / np.maximum(nF, tol)
+    hit = ~par & (mu >= -slack) & (mu <= 1 + slack)
+    on = par & (dd > 0) & (off <= tol)
+    return np.where(hit, t, np.where(on, tp, np.nan))
 
 
 def _facets(rep):

@@ -13,8 +13,10 @@ import time
 
 import numpy as np
 
+from .._torus import split_at_seam
 from ..errors import InvalidInputError
-from ..voronoi import branch_values, envelope_at, linf_voronoi
+from ..handgraph import HandSwitchingGraph
+from ..voronoi import branch_values, envelope_at, linf_voronoi, max_min_along
 from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins"]
@@ -23,7 +25,7 @@ _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
 
 
-def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
+def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
     """The optimal switch of edge ``(a, b)`` along ``axis`` by the Voronoi-edge search.
 
     Parameters
@@ -58,6 +60,10 @@ def voronoi_switch(sg, a: int, b: int, axis: str = "u", **kw):
 
 
 def _switch(sg, a, b, axis):
+    if isinstance(sg, HandSwitchingGraph):
+        return _hand_switch(sg, a, b, axis)
+    if axis is None:
+        axis = "u"
     t0 = time.perf_counter()
     if axis not in _AXIS_INDEX:
         raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
@@ -164,6 +170,242 @@ def _best_pair(ra, rb, L, eps):
             if mm[r, q] > best[0]:
                 best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
     return best[0], best[1], best[2], best[3], npairs
+
+
+# ------------------------------------------------------------------ hands
+
+def _circ(z, L):
+    """Circular distance of differences ``z`` on ``[0, L)``."""
+    r = np.mod(np.abs(z), L)
+    return np.minimum(r, L - r)
+
+
+def _hand_edge(hsg, a, b, axis):
+    """The fingers, pairs, views, local nodes and kept axes of hand edge ``(a, b)``."""
+    for v in (a, b):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InvalidInputError(f"nodes must be integers, got {v!r}")
+    a, b = int(a), int(b)
+    g = hsg.graph
+    if not g.has_edge(a, b):
+        raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
+    k = int(g.edges[a, b]["keep"])
+    pa, pb = tuple(g.nodes[a]["pair"]), tuple(g.nodes[b]["pair"])
+    ia, ib = pa.index(k), pb.index(k)
+    want = "u" if ia == 0 else "w"
+    if axis is None:
+        axis = want
+    if axis not in _AXIS_INDEX:
+        raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
+    if axis != want:
+        raise InvalidInputError(f"the switch of edge ({a}, {b}) keeps finger {k}, which is "
+                                f"{want} in node {a}'s pair {list(pa)}, not {axis}")
+    r = next(f for f in pa if f != k)
+    p = next(f for f in pb if f != k)
+    return {"a": a, "b": b, "keep": k, "release": int(r), "place": int(p), "axis": axis,
+            "axis_b": "u" if ib == 0 else "w", "ia": ia, "ib": ib,
+            "view_a": hsg.pair_view(pa), "view_b": hsg.pair_view(pb),
+            "la": a - hsg.spaces[pa].offset, "lb": b - hsg.spaces[pb].offset,
+            "arcs": [list(x) for x in g.edges[a, b]["overlap"]]}
+
+
+def _hand_switch(hsg, a, b, axis):
+    """The exact optimal switch of a hand edge (DESIGN.md "Hand constraints").
+
+    ``max t`` s.t. ``size_a(c, x) ≥ t``, ``size_b(c, y) ≥ t`` and
+    ``|x − y|_circ ≥ d + 2t``: the best of three candidate families (see
+    docs/formulations.md, "The Voronoi search with a hand"): pairs of branches
+    of both nodes with the separation evaluated along them, and, for each node,
+    its Voronoi edges with the other square placed at ``d + 2t`` on either side.
+    """
+    t0 = time.perf_counter()
+    E = _hand_edge(hsg, a, b, axis)
+    a, b = E["a"], E["b"]
+    va, vb = E["view_a"], E["view_b"]
+    Da, Db = linf_voronoi(va, E["la"]), linf_voronoi(vb, E["lb"])
+    L = hsg.perimeter
+    d = float(hsg.hand.min_separation)
+    eps = hsg.grasps.tolerance.fc(L)
+    pad = hsg.grasps.tolerance.length(L)
+    arcs = [(lo - pad, hi + pad) for lo, hi in E["arcs"]]
+    ra = Da.branches(E["axis"], arcs)
+    rb = Db.branches(E["axis_b"], arcs)
+    stats = {"method": "voronoi", "solver": None, "num_lps": 0,
+             "voronoi_edges": int(len(ra) + len(rb)), "keep": E["keep"],
+             "fingers": {"keep": E["keep"], "release": E["release"], "place": E["place"]},
+             "axis_b": E["axis_b"]}
+    # an upper bound: the best pair of branches without the separation; if its point is
+    # separated enough, it is the optimum
+    ub, c, x, y, npairs = _best_pair(ra, rb, L, eps)
+    best = (0.0, np.nan, np.nan, np.nan)
+    family = None
+    ncand = 0
+    if ub > 0 and 0.5 * (_circ(x - y, L) - d) >= ub:
+        best, family = (ub, c, x, y), "free"
+    elif ub > 0:
+        v, c, x, y, n2 = _best_pair_separated(ra, rb, L, eps, d)
+        npairs += n2
+        if v > 0:
+            best, family = (v, c, x, y), "branches"
+        if best[0] < ub - pad:
+            for side in ("a", "b"):
+                v, c, x, y, n3 = _best_on_edges(E, side, Da, Db, L, d, arcs, best[0])
+                ncand += n3
+                if v > best[0]:
+                    best, family = (v, c, x, y), f"edges_{side}"
+    stats.update(pairs=int(npairs), candidates=int(ncand), family=family)
+    value, c, x, y = best
+    if not value > 0:
+        stats["seconds"] = time.perf_counter() - t0
+        return infeasible(a, b, E["axis"], stats)
+    ia, ib = E["ia"], E["ib"]
+    c = float(np.mod(c, L))
+    ca, cb = [0.0, 0.0], [0.0, 0.0]
+    ca[ia], cb[ib] = c, c
+    ca[1 - ia], cb[1 - ib] = float(np.mod(x, L)), float(np.mod(y, L))
+    stats["separation_binding"] = bool(0.5 * (_circ(x - y, L) - d) <= value + pad)
+    stats["seconds"] = time.perf_counter() - t0
+    return SwitchResult(a, b, E["axis"], float(value), c, tuple(ca), tuple(cb),
+                        status="optimal", stats=stats)
+
+
+def _best_pair_separated(ra, rb, L, eps, d):
+    """``max_c min(A_i(c), B_j(c), σ(X_i(c) − Y_j(c)))`` over all branch pairs ``(i, j)``.
+
+    ``σ(z) = (|z|_circ − d) / 2`` is piecewise linear in ``c`` (its pieces change where
+    ``z ∈ (L/2)ℤ``; ``z = X − Y ∈ [−L, L]``).  For one pair on its common interval
+    the optimum is at an end, at a crossing of two of the three functions (each
+    crossing with ``σ`` computed for each of its four linear pieces on ``[−L, L]``),
+    or at a break of ``σ``.  Returns ``(value, c, x, y, pairs_evaluated)``.
+    """
+    if len(ra) == 0 or len(rb) == 0:
+        return 0.0, np.nan, np.nan, np.nan, 0
+    shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
+    ra = np.concatenate([ra, ra[ra[:, 0] <= eps] + shift])
+    rb = np.concatenate([rb, rb[rb[:, 0] <= eps] + shift])
+    best = (0.0, np.nan, np.nan, np.nan)
+    # incumbent: both envelopes at the ends of the top branches
+    top = 32
+    pts = []
+    for rows in (ra, rb):
+        mx = np.maximum(rows[:, 2], rows[:, 3])
+        sel = np.argsort(-mx)[:top]
+        pts.extend([rows[sel, 0], rows[sel, 1]])
+    pts = np.unique(np.concatenate(pts))
+    va, xa = envelope_at(ra, pts, eps)
+    vb, xb = envelope_at(rb, pts, eps)
+    m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
+    m = np.where(np.isfinite(m), m, 0.0)
+    i0 = int(np.argmax(m))
+    if m[i0] > 0:
+        best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
+    ia = np.flatnonzero(np.maximum(ra[:, 2], ra[:, 3]) > best[0])
+    ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
+    npairs = 0
+    if not (len(ia) and len(ib)):
+        return best + (0,)
+    A, B = ra[ia], rb[ib]
+    # the pieces of |z|_circ on [-L, L]: z + L, -z, z, L - z  (coefficient, constant)
+    pk = np.array([1.0, -1.0, 1.0, -1.0])
+    pc = np.array([L, 0.0, 0.0, L])
+    step = max(1, _CHUNK // (32 * len(B)))
+    for s in range(0, len(A), step):
+        Ai = A[s:s + step, None, :]
+        Bj = B[None, :, :]
+        lo = np.maximum(Ai[..., 0], Bj[..., 0])
+        hi = np.minimum(Ai[..., 1], Bj[..., 1])
+        ok = (lo <= hi + eps) & (np.minimum(np.maximum(Ai[..., 2], Ai[..., 3]),
+                                            np.maximum(Bj[..., 2], Bj[..., 3])) > best[0])
+        if not ok.any():
+            continue
+        ii, jj = np.nonzero(ok)
+        npairs += len(ii)
+        Ar, Br = A[s + ii], B[jj]
+        lo, hi = lo[ii, jj], hi[ii, jj]
+        lo = np.minimum(lo, hi)
+        al, xl = branch_values(Ar, lo)
+        ah, xh = branch_values(Ar, hi)
+        bl, yl = branch_values(Br, lo)
+        bh, yh = branch_values(Br, hi)
+        zl, zh = xl - yl, xh - yh
+        lam = [np.zeros(len(lo)), np.ones(len(lo)), _crossing(al - bl, ah - bh)]
+        for k_, c_ in zip(pk, pc):
+            sl, sh = 0.5 * (k_ * zl + c_ - d), 0.5 * (k_ * zh + c_ - d)
+            lam.append(_crossing(al - sl, ah - sh))
+            lam.append(_crossing(bl - sl, bh - sh))
+        for zk in (-0.5 * L, 0.5 * L):
+            lam.append(_crossing(zl - zk, zh - zk))
+        lam = np.stack(lam, axis=1)                                    # (n, 13)
+        cand = lo[:, None] + lam * (hi - lo)[:, None]
+        va_, xa_ = branch_values(Ar[:, None, :], cand)
+        vb_, xb_ = branch_values(Br[:, None, :], cand)
+        mm = np.minimum(np.minimum(va_, vb_), 0.5 * (_circ(xa_ - xb_, L) - d))
+        flat = int(np.argmax(mm))
+        r, q = divmod(flat, mm.shape[1])
+        if mm[r, q] > best[0]:
+            best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+    return best + (npairs,)
+
+
+def _crossing(dl, dh):
+    """Where a linear function with values ``dl``, ``dh`` at 0 and 1 is 0 (0 if it is not)."""
+    cross = dl * dh < 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(cross, dl / np.where(cross, dl - dh, 1.0), 0.0)
+
+
+def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
+    """The best switch with one square centred on a Voronoi edge of one node and the
+    other square at ``d + 2t`` from it, on either side, ``t`` the first square's size.
+
+    ``side="a"``: ``x`` on an edge of node a, ``y = x ∓ (d + 2 s_a)``; the other node's size
+    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  Returns
+    ``(value, c, x, y, candidates)``.
+    """
+    if side == "a":
+        D1, D2, v2, i1, i2 = Da, Db, E["view_b"], E["ia"], E["ib"]
+    else:
+        D1, D2, v2, i1, i2 = Db, Da, E["view_a"], E["ib"], E["ia"]
+    none = (0.0, np.nan, np.nan, np.nan, 0)
+    if D1.num_edges == 0 or D2.num_edges == 0:
+        return none
+    e, s = D1.edges, D1.sizes
+    c0, c1 = e[:, 0, i1], e[:, 1, i1]
+    keep = np.maximum(s[:, 0], s[:, 1]) > floor
+    clo, chi = np.minimum(c0, c1), np.maximum(c0, c1)
+    meet = np.zeros(len(e), bool)
+    for lo, hi in split_at_seam(arcs, L):
+        meet |= (chi >= lo) & (clo <= hi)
+    keep &= meet
+    k = np.flatnonzero(keep)
+    if not len(k):
+        return none
+    c0, c1, x0, x1 = c0[k], c1[k], e[k, 0, 1 - i1], e[k, 1, 1 - i1]
+    s0, s1 = s[k, 0], s[k, 1]
+    best = none[:4]
+    total = 0
+    for sgn in (1.0, -1.0):
+        y0, y1 = x0 - sgn * (d + 2 * s0), x1 - sgn * (d + 2 * s1)
+        q0 = np.zeros((len(k), 2))
+        q1 = np.zeros((len(k), 2))
+        q0[:, i2], q1[:, i2] = c0, c1
+        q0[:, 1 - i2], q1[:, 1 - i2] = y0, y1
+        val, tau, n = max_min_along(v2, D2, q0, q1, s0, s1, floor=max(best[0], floor))
+        total += n
+        if not (val > 0).any():
+            continue
+        j = np.flatnonzero(val > 0)
+        tj = tau[j]
+        c = c0[j] + tj * (c1[j] - c0[j])
+        x = x0[j] + tj * (x1[j] - x0[j])
+        y = y0[j] + tj * (y1[j] - y0[j])
+        v = np.minimum(val[j], 0.5 * (_circ(x - y, L) - d))
+        i = int(np.argmax(v))
+        if v[i] > max(best[0], floor):
+            best = (float(v[i]), float(c[i]), float(x[i]), float(y[i]))
+    if side == "b":   # (c, y on b's edge, x) -> (c, x, y)
+        best = (best[0], best[1], best[3], best[2])
+    return best + (total,)
 
 
 # --------------------------------------------------------------- the diagram
