@@ -152,6 +152,13 @@ class VoronoiDiagram:
             self._memo["edges9"] = replicate(self.edges.reshape(-1, 2, 2), self.perimeter)
         return self._memo["edges9"]
 
+    def replicated_edge_boxes(self):
+        """Bounding boxes ``(lo, hi)`` of :meth:`replicated_edges`, kept."""
+        if "boxes9" not in self._memo:
+            e = self.replicated_edges()
+            self._memo["boxes9"] = (e.min(1), e.max(1))
+        return self._memo["boxes9"]
+
     def branches(self, axis: str = "u", arcs=None):
         """The edges as linear functions of the coordinate ``c`` on ``axis``.
 
@@ -374,17 +381,8 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     q1 = p0[sel] + tb[sel, None] * D[sel]
     lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)
     nrm, h, smin, smax = vd.site_facets()
-    F = len(nrm)
     # sites near each segment: L∞ box gap at most max a
-    ps, pf = [], []
-    step = max(1, _CHUNK // (4 * F))
-    for s in range(0, len(sel), step):
-        l_, h_ = lo[s:s + step, None, :], hi[s:s + step, None, :]
-        gap = np.maximum(smin[None] - h_, l_ - smax[None]).max(-1)
-        i_, f_ = np.nonzero(gap <= amax[sel[s:s + step], None] + tol)
-        ps.append(i_ + s)
-        pf.append(f_)
-    ps, pf = np.concatenate(ps), np.concatenate(pf)        # ps sorted: index into sel
+    ps, pf = _near_boxes(lo, hi, amax[sel] + tol, smin, smax, L)     # ps sorted
     cnt = np.bincount(ps, minlength=len(sel))
     K = max(int(cnt.max()), 1)
     slot = np.arange(len(ps)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
@@ -406,15 +404,9 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     # the segment crossing a Voronoi edge of the node (local maxima of the envelope)
     E9 = vd.replicated_edges()
     if len(E9):
-        emin, emax = E9.min(1), E9.max(1)
-        step = max(1, _CHUNK // (4 * len(E9)))
-        for s in range(0, len(sel), step):
-            l_, h_ = lo[s:s + step, None, :], hi[s:s + step, None, :]
-            i_, e_ = np.nonzero(np.all((emin[None] <= h_ + tol) & (l_ - tol <= emax[None]),
-                                       axis=-1))
-            if not len(i_):
-                continue
-            i_ = i_ + s
+        emin, emax = vd.replicated_edge_boxes()
+        i_, e_ = _near_boxes(lo, hi, np.full(len(sel), tol), emin, emax, L)
+        if len(i_):
             i_ = np.r_[i_, i_]
             tt = np.r_[_segment_params(p0[sel[i_[:len(e_)]]], D[sel[i_[:len(e_)]]], E9[e_], tol),
                        _segment_params(p0[sel[i_[len(e_):]]], D[sel[i_[len(e_):]]],
@@ -447,6 +439,38 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     value[sel[cs[first[got]]]] = val[first[got]]
     tau[sel[cs[first[got]]]] = ct[first[got]]
     return value, tau, int(len(cs))
+
+
+def _near_boxes(lo, hi, margin, bmin, bmax, L, group=48):
+    """Pairs ``(i, k)``: box ``i`` (``lo``, ``hi``) within L∞ gap ``margin[i]`` of box ``k``.
+
+    Boxes ``i`` are grouped by place (a coarse grid of the square, then the
+    other coordinate), each group first against all boxes ``k`` by the
+    group's bounding box, then each member against the survivors: no
+    ``len(lo) × len(bmin)`` temporary.  The pairs come sorted by ``i``.
+    """
+    n = len(lo)
+    if n == 0 or len(bmin) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    mid = 0.5 * (lo + hi)
+    order = np.lexsort((mid[:, 1], np.floor(mid[:, 0] / (L / 32.0))))
+    out_i, out_k = [], []
+    for s in range(0, n, group):
+        g = order[s:s + group]
+        m = margin[g].max()
+        glo, ghi = lo[g].min(0) - m, hi[g].max(0) + m
+        cand = np.flatnonzero(np.all((bmin <= ghi) & (bmax >= glo), axis=1))
+        if not len(cand):
+            continue
+        gap = np.maximum(bmin[cand][None] - hi[g][:, None], lo[g][:, None] - bmax[cand][None])
+        i_, k_ = np.nonzero(gap.max(-1) <= margin[g][:, None])
+        out_i.append(g[i_])
+        out_k.append(cand[k_])
+    if not out_i:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    i_, k_ = np.concatenate(out_i), np.concatenate(out_k)
+    o = np.argsort(i_, kind="stable")
+    return i_[o], k_[o]
 
 
 def _segment_params(p0, D, E, tol):

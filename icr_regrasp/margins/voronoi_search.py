@@ -249,7 +249,9 @@ def _hand_switch(hsg, a, b, axis):
             best, family = (v, c, x, y), "branches"
         if best[0] < ub - pad:
             for side in ("a", "b"):
-                v, c, x, y, n3 = _best_on_edges(E, side, Da, Db, L, d, arcs, best[0])
+                other = rb if side == "a" else ra
+                v, c, x, y, n3 = _best_on_edges(E, side, Da, Db, other, L, d, eps, arcs,
+                                                best[0])
                 ncand += n3
                 if v > best[0]:
                     best, family = (v, c, x, y), f"edges_{side}"
@@ -347,6 +349,26 @@ def _best_pair_separated(ra, rb, L, eps, d):
     return best + (npairs,)
 
 
+def _line_upper(rows, lo, hi, L, eps):
+    """``max over c ∈ [lo_i, hi_i]`` of the branches' upper envelope ``g(c)``, per interval."""
+    out = np.zeros(len(lo))
+    if len(rows) == 0 or len(lo) == 0:
+        return out
+    shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
+    rows = np.concatenate([rows, rows[rows[:, 0] <= eps] + shift,
+                           rows[rows[:, 1] >= L - eps] - shift])
+    step = max(1, _CHUNK // (4 * len(rows)))
+    for s in range(0, len(lo), step):
+        a = np.maximum(lo[s:s + step, None], rows[None, :, 0])
+        b = np.minimum(hi[s:s + step, None], rows[None, :, 1])
+        ok = a <= b + eps
+        b = np.maximum(a, b)
+        va, _ = branch_values(rows[None], a)
+        vb, _ = branch_values(rows[None], b)
+        out[s:s + step] = np.where(ok, np.maximum(va, vb), 0.0).max(1)
+    return out
+
+
 def _crossing(dl, dh):
     """Where a linear function with values ``dl``, ``dh`` at 0 and 1 is 0 (0 if it is not)."""
     cross = dl * dh < 0
@@ -354,13 +376,15 @@ def _crossing(dl, dh):
         return np.where(cross, dl / np.where(cross, dl - dh, 1.0), 0.0)
 
 
-def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
+def _best_on_edges(E, side, Da, Db, rows, L, d, eps, arcs, floor):
     """The best switch with one square centred on a Voronoi edge of one node and the
     other square at ``d + 2t`` from it, on either side, ``t`` the first square's size.
 
     ``side="a"``: ``x`` on an edge of node a, ``y = x ∓ (d + 2 s_a)``; the other node's size
-    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  Returns
-    ``(value, c, x, y, candidates)``.
+    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  ``rows`` are the
+    other node's branches: the best size on the line ``c`` bounds the value, and edges
+    whose bound does not beat ``floor`` are skipped.  Returns ``(value, c, x, y,
+    candidates)``.
     """
     if side == "a":
         D1, D2, v2, i1, i2 = Da, Db, E["view_b"], E["ia"], E["ib"]
@@ -378,6 +402,8 @@ def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
         meet |= (chi >= lo) & (clo <= hi)
     keep &= meet
     k = np.flatnonzero(keep)
+    if len(k):
+        k = k[_line_upper(rows, clo[k], chi[k], L, eps) > floor]
     if not len(k):
         return none
     c0, c1, x0, x1 = c0[k], c1[k], e[k, 0, 1 - i1], e[k, 1, 1 - i1]
