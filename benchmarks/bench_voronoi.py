@@ -5,6 +5,8 @@ Usage::
     python benchmarks/bench_voronoi.py                # blob-300 at 15° (target: <= 5 s)
     python benchmarks/bench_voronoi.py --lp           # also the LP method, and the agreement
     python benchmarks/bench_voronoi.py --full --lp    # every benchmark shape at 10°, 15°, 20°
+    python benchmarks/bench_voronoi.py --hand         # with hands: time per edge against free
+    python benchmarks/bench_voronoi.py --hand --full --lp   # every benchmark shape, LP agreement
 
 Times are medians over ``--repeat`` runs, each on a fresh switching graph (so
 the diagrams are rebuilt).  As a yardstick of the machine's speed in this
@@ -92,18 +94,105 @@ def bench(name, alpha, repeat, with_lp):
     print(line, flush=True)
 
 
+def planar_hand(poly, d_frac=0.02):
+    """Three two-link fingers around the object, links reaching about its middle."""
+    V = poly.vertices
+    c = V.mean(axis=0)
+    r = float(np.max(np.hypot(*(V - c).T)))
+    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
+             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
+    return ir.Hand.planar(poly, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
+                          min_separation=d_frac * poly.perimeter, resolution=512)
+
+
+def arcs_hand(L, d_frac=0.03):
+    """Finger 1 on 70 % of the boundary, finger 2 on 60 % (across the seam), 3 everywhere."""
+    return ir.Hand({1: [(0.7 * L, 0.4 * L)], 2: [(0.5 * L, 0.1 * L)]}, min_separation=d_frac * L)
+
+
+def _all_margins(sg):
+    """Every margin by the Voronoi method, the boundaries first (untimed).
+
+    Returns ``(diagram seconds, search seconds, results)``: the diagrams of the nodes
+    with edges, then the search over all edges.
+    """
+    from icr_regrasp.handgraph import PAIRS, HandSwitchingGraph
+    from icr_regrasp.margins import switch_margins
+
+    if isinstance(sg, HandSwitchingGraph):
+        views = [(sg.pair_view(p), sg.spaces[p].offset) for p in PAIRS]
+    else:
+        views = [(sg, 0)]
+    used = {v for e in sg.graph.edges() for v in e}
+    for view, _ in views:
+        for n in range(view.num_nodes):
+            node_boundary(view, n)
+    t0 = time.perf_counter()
+    for view, off in views:
+        for n in range(view.num_nodes):
+            if n + off in used:
+                linf_voronoi(view, n)
+    t1 = time.perf_counter()
+    res = switch_margins(sg, method="voronoi")
+    return t1 - t0, time.perf_counter() - t1, res
+
+
+def bench_hand(name, alpha, repeat, with_lp):
+    P = ir.load_shape(f"builtin:{name}")
+    L = P.perimeter
+    hands = {"planar": planar_hand(P), "arcs": arcs_hand(L)}
+    per = {k: [] for k in ("free", *hands)}       # (total, search) per edge
+    sizes = {}
+    for _ in range(repeat):
+        sg = ir.switching_graph(P, alpha)
+        td, ts, rf = _all_margins(sg)
+        n = max(len(rf), 1)
+        per["free"].append(((td + ts) / n, ts / n))
+        sizes["free"] = len(rf)
+        for hn, h in hands.items():
+            hsg = ir.switching_graph(P, alpha, hand=h)
+            td, ts, rh = _all_margins(hsg)
+            n = max(len(rh), 1)
+            per[hn].append(((td + ts) / n, ts / n))
+            sizes[hn] = (len(rh), hsg)
+
+    def med(key, i):
+        return 1e3 * statistics.median(x[i] for x in per[key])
+
+    line = (f"{name:9s} {alpha:4.0f}°  free: {sizes['free']:5d} edges "
+            f"{med('free', 0):6.2f} ms/edge (search {med('free', 1):5.2f})")
+    for hn in hands:
+        n, hsg = sizes[hn]
+        r_tot = statistics.median(h[0] / f[0] for h, f in zip(per[hn], per["free"]))
+        r_s = statistics.median(h[1] / f[1] for h, f in zip(per[hn], per["free"]))
+        line += (f"  {hn}: {n:5d} edges {med(hn, 0):6.2f} ms/edge (search {med(hn, 1):5.2f})"
+                 f" hand/free {r_tot:4.2f} (search {r_s:4.2f})")
+        if with_lp:
+            from icr_regrasp.margins import switch_margins
+
+            vor = _all_margins(hsg)[2]
+            lp = switch_margins(hsg, method="lp")
+            diff = max((abs(lp[k].value - vor[k].value) for k in lp), default=0.0) / L
+            line += f" LP max|Δ|/L {diff:.1e}"
+    print(line, flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="every benchmark shape and angle")
     ap.add_argument("--lp", action="store_true", help="also run the LP method and compare")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="a short smoke run (CI): star-128 at 15°, once")
+    ap.add_argument("--hand", action="store_true",
+                    help="hand graphs (planar and arcs hands) against the free graph, per edge")
     args = ap.parse_args(argv)
     cases = [(s, a) for s in SHAPES for a in ANGLES] if args.full else [("blob-300", 15.0)]
+    if args.hand and args.full:
+        cases = [(s, 15.0) for s in SHAPES]
     if args.quick:
         cases, args.repeat = [("star-128", 15.0)], 1
     for name, alpha in cases:
-        bench(name, alpha, args.repeat, args.lp)
+        (bench_hand if args.hand else bench)(name, alpha, args.repeat, args.lp)
 
 
 if __name__ == "__main__":
