@@ -243,9 +243,13 @@ def _hand_switch(hsg, a, b, axis):
     if ub > 0 and 0.5 * (_circ(x - y, L) - d) >= ub:
         best, family = (ub, c, x, y), "free"
     elif ub > 0:
-        v, c, x, y, n2 = _best_pair_separated(ra, rb, L, eps, d)
+        # the free optimum's point is a feasible switch: its value seeds the incumbent
+        seed = min(ub, 0.5 * (_circ(x - y, L) - d))
+        if seed > 0:
+            best, family = (float(seed), c, x, y), "free"
+        v, c, x, y, n2 = _best_pair_separated(ra, rb, L, eps, d, best[0])
         npairs += n2
-        if v > 0:
+        if v > best[0]:
             best, family = (v, c, x, y), "branches"
         if best[0] < ub - pad:
             for side in ("a", "b"):
@@ -255,7 +259,7 @@ def _hand_switch(hsg, a, b, axis):
                 ncand += n3
                 if v > best[0]:
                     best, family = (v, c, x, y), f"edges_{side}"
-    stats.update(pairs=int(npairs), candidates=int(ncand), family=family)
+    stats.update(pairs=int(npairs), candidates=int(ncand), family=family, free_bound=float(ub))
     value, c, x, y = best
     if not value > 0:
         stats["seconds"] = time.perf_counter() - t0
@@ -271,14 +275,16 @@ def _hand_switch(hsg, a, b, axis):
                         status="optimal", stats=stats)
 
 
-def _best_pair_separated(ra, rb, L, eps, d):
+def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
     """``max_c min(A_i(c), B_j(c), σ(X_i(c) − Y_j(c)))`` over all branch pairs ``(i, j)``.
 
     ``σ(z) = (|z|_circ − d) / 2`` is piecewise linear in ``c`` (its pieces change where
     ``z ∈ (L/2)ℤ``; ``z = X − Y ∈ [−L, L]``).  For one pair on its common interval
     the optimum is at an end, at a crossing of two of the three functions (each
     crossing with ``σ`` computed for each of its four linear pieces on ``[−L, L]``),
-    or at a break of ``σ``.  Returns ``(value, c, x, y, pairs_evaluated)``.
+    or at a break of ``σ``.  Only values above ``floor`` are sought; a pair is evaluated
+    only if its peaks and the largest ``σ`` over it beat the incumbent.  Returns
+    ``(value, c, x, y, pairs_evaluated)``.
     """
     if len(ra) == 0 or len(rb) == 0:
         return 0.0, np.nan, np.nan, np.nan, 0
@@ -299,8 +305,10 @@ def _best_pair_separated(ra, rb, L, eps, d):
     m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
     m = np.where(np.isfinite(m), m, 0.0)
     i0 = int(np.argmax(m))
-    if m[i0] > 0:
+    if m[i0] > floor:
         best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
+    else:
+        best = (float(floor), np.nan, np.nan, np.nan)
     ia = np.flatnonzero(np.maximum(ra[:, 2], ra[:, 3]) > best[0])
     ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
     npairs = 0
@@ -321,7 +329,6 @@ def _best_pair_separated(ra, rb, L, eps, d):
         if not ok.any():
             continue
         ii, jj = np.nonzero(ok)
-        npairs += len(ii)
         Ar, Br = A[s + ii], B[jj]
         lo, hi = lo[ii, jj], hi[ii, jj]
         lo = np.minimum(lo, hi)
@@ -330,6 +337,17 @@ def _best_pair_separated(ra, rb, L, eps, d):
         bl, yl = branch_values(Br, lo)
         bh, yh = branch_values(Br, hi)
         zl, zh = xl - yl, xh - yh
+        # the largest σ over the pair: L/2 if z passes an odd multiple of L/2, else an end
+        z0, z1 = np.minimum(zl, zh), np.maximum(zl, zh)
+        half = np.floor(z1 / L - 0.5) >= np.ceil(z0 / L - 0.5)
+        smax = 0.5 * (np.where(half, 0.5 * L, np.maximum(_circ(zl, L), _circ(zh, L))) - d)
+        go = smax > best[0]
+        if not go.all():
+            Ar, Br, lo, hi = Ar[go], Br[go], lo[go], hi[go]
+            al, ah, bl, bh, zl, zh = al[go], ah[go], bl[go], bh[go], zl[go], zh[go]
+        npairs += len(lo)
+        if not len(lo):
+            continue
         lam = [np.zeros(len(lo)), np.ones(len(lo)), _crossing(al - bl, ah - bh)]
         for k_, c_ in zip(pk, pc):
             sl, sh = 0.5 * (k_ * zl + c_ - d), 0.5 * (k_ * zh + c_ - d)
