@@ -152,6 +152,52 @@ class VoronoiDiagram:
             self._memo["edges9"] = replicate(self.edges.reshape(-1, 2, 2), self.perimeter)
         return self._memo["edges9"]
 
+    def line_upper(self, axis, lo, hi, *, bins=1024):
+        """An upper bound of ``max over c ∈ [lo_i, hi_i]`` of :meth:`best_on_line` (vectorised).
+
+        The branches' maxima over ``bins`` equal slices of ``[0, L]`` are kept (per axis), and
+        a query takes the largest over the slices it meets (a sparse table: no loop over
+        branches); intervals that touch the seam also see the slice on its other side.
+        """
+        key = ("line_table", axis, bins)
+        L = self.perimeter
+        if key not in self._memo:
+            rows = self.branches(axis)
+            w = L / bins
+            top = np.zeros(bins)
+            if len(rows):
+                b0 = np.clip(np.floor(rows[:, 0] / w).astype(np.int64), 0, bins - 1)
+                b1 = np.clip(np.floor(rows[:, 1] / w).astype(np.int64), 0, bins - 1)
+                cnt = b1 - b0 + 1
+                r = np.repeat(np.arange(len(rows)), cnt)
+                b = b0[r] + (np.arange(len(r)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+                a_ = np.maximum(rows[r, 0], b * w)
+                z_ = np.maximum(a_, np.minimum(rows[r, 1], (b + 1) * w))
+                v = np.maximum(branch_values(rows[r], a_)[0], branch_values(rows[r], z_)[0])
+                np.maximum.at(top, b, v)
+            table = [top]
+            k = 1
+            while 2 * k <= bins:
+                table.append(np.maximum(table[-1][:-k], table[-1][k:]))
+                k *= 2
+            self._memo[key] = table
+        table = self._memo[key]
+        w = L / bins
+        lo = np.asarray(lo, float)
+        hi = np.asarray(hi, float)
+        i = np.clip(np.floor(lo / w).astype(np.int64), 0, bins - 1)
+        j = np.clip(np.floor(hi / w).astype(np.int64), 0, bins - 1)
+        j = np.maximum(i, j)
+        lev = np.floor(np.log2(j - i + 1)).astype(np.int64)
+        out = np.zeros(len(i))
+        for k in np.unique(lev):
+            m = lev == k
+            t = table[k]
+            out[m] = np.maximum(t[i[m]], t[j[m] - (1 << int(k)) + 1])
+        out = np.where(i == 0, np.maximum(out, table[0][-1]), out)
+        out = np.where(j == bins - 1, np.maximum(out, table[0][0]), out)
+        return out
+
     def replicated_edge_boxes(self):
         """Bounding boxes ``(lo, hi)`` of :meth:`replicated_edges`, kept."""
         if "boxes9" not in self._memo:
@@ -317,7 +363,9 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     changes); a plateau of the envelope ends at such an edge or at the range's
     end.  These candidates are evaluated by the exact distance to the sites
     near the segment (a site farther, in L∞, than ``max a`` cannot lower
-    ``min(a, size)``) and by node membership.
+    ``min(a, size)``) and by node membership.  Segments that come nowhere near an
+    edge of the diagram whose size beats ``floor`` by their distance are skipped
+    (``size(v) ≤ max over edges e of (s(e) − d∞(v, e))``).
 
     Parameters
     ----------
@@ -380,9 +428,27 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     q0 = p0[sel] + ta[sel, None] * D[sel]
     q1 = p0[sel] + tb[sel, None] * D[sel]
     lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)
+    # a segment must come within s(e) − floor of a Voronoi edge e with s(e) > floor: from a
+    # point of the node, steepest ascent (rate 1 per unit of L∞ length: ‖m‖₁ = 1) reaches
+    # an edge, so size(v) ≤ max over edges of (s(e) − d∞(v, e))
+    emin, emax = vd.replicated_edge_boxes()
+    es = np.tile(vd.sizes.max(1), 9) if vd.num_edges else np.zeros(0)
+    high = np.flatnonzero(es > floor)
+    grow = (es[high] - floor + tol)[:, None]
+    hit, _ = _near_boxes(lo, hi, np.zeros(len(sel)), emin[high] - grow, emax[high] + grow, L)
+    ok = np.zeros(len(sel), bool)
+    ok[hit] = True
+    sel, lo, hi = sel[ok], lo[ok], hi[ok]
+    if not len(sel):
+        return value, tau, 0
     nrm, h, smin, smax = vd.site_facets()
-    # sites near each segment: L∞ box gap at most max a
-    ps, pf = _near_boxes(lo, hi, amax[sel] + tol, smin, smax, L)     # ps sorted
+    # sites near each segment: L∞ box gap at most max a (no site beyond the node's
+    # largest size can be the nearest one inside the node)
+    reach = np.minimum(amax[sel], vd.sizes.max(initial=0.0)) + tol
+    glo, ghi = lo.min(0) - reach.max(), hi.max(0) + reach.max()
+    fin = np.flatnonzero(np.all((smin <= ghi) & (smax >= glo), axis=1))
+    ps, pf = _near_boxes(lo, hi, reach, smin[fin], smax[fin], L)     # ps sorted
+    pf = fin[pf]
     cnt = np.bincount(ps, minlength=len(sel))
     K = max(int(cnt.max()), 1)
     slot = np.arange(len(ps)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
@@ -405,7 +471,10 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     E9 = vd.replicated_edges()
     if len(E9):
         emin, emax = vd.replicated_edge_boxes()
-        i_, e_ = _near_boxes(lo, hi, np.full(len(sel), tol), emin, emax, L)
+        ein = np.flatnonzero(np.all((emin <= hi.max(0) + tol) & (emax >= lo.min(0) - tol),
+                                    axis=1))
+        i_, e_ = _near_boxes(lo, hi, np.full(len(sel), tol), emin[ein], emax[ein], L)
+        e_ = ein[e_]
         if len(i_):
             i_ = np.r_[i_, i_]
             tt = np.r_[_segment_params(p0[sel[i_[:len(e_)]]], D[sel[i_[:len(e_)]]], E9[e_], tol),

@@ -253,9 +253,7 @@ def _hand_switch(hsg, a, b, axis):
             best, family = (v, c, x, y), "branches"
         if best[0] < ub - pad:
             for side in ("a", "b"):
-                other = rb if side == "a" else ra
-                v, c, x, y, n3 = _best_on_edges(E, side, Da, Db, other, L, d, eps, arcs,
-                                                best[0])
+                v, c, x, y, n3 = _best_on_edges(E, side, Da, Db, L, d, arcs, best[0])
                 ncand += n3
                 if v > best[0]:
                     best, family = (v, c, x, y), f"edges_{side}"
@@ -318,19 +316,22 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
     # the pieces of |z|_circ on [-L, L]: z + L, -z, z, L - z  (coefficient, constant)
     pk = np.array([1.0, -1.0, 1.0, -1.0])
     pc = np.array([L, 0.0, 0.0, L])
-    step = max(1, _CHUNK // (32 * len(B)))
-    for s in range(0, len(A), step):
-        Ai = A[s:s + step, None, :]
-        Bj = B[None, :, :]
-        lo = np.maximum(Ai[..., 0], Bj[..., 0])
-        hi = np.minimum(Ai[..., 1], Bj[..., 1])
-        ok = (lo <= hi + eps) & (np.minimum(np.maximum(Ai[..., 2], Ai[..., 3]),
-                                            np.maximum(Bj[..., 2], Bj[..., 3])) > best[0])
-        if not ok.any():
+    # rows' ranges of the other coordinate: a pair whose x and y ranges are never
+    # d + 2·best apart is not evaluated
+    xr = np.stack([np.minimum(A[:, 4], A[:, 5]), np.maximum(A[:, 4], A[:, 5])], 1)
+    yr = np.stack([np.minimum(B[:, 4], B[:, 5]), np.maximum(B[:, 4], B[:, 5])], 1)
+    pa_, pb_ = np.maximum(A[:, 2], A[:, 3]), np.maximum(B[:, 2], B[:, 3])
+    for ii, jj in _overlapping(A[:, 0], A[:, 1], B[:, 0], B[:, 1], eps):
+        zlo, zhi = xr[ii, 0] - yr[jj, 1], xr[ii, 1] - yr[jj, 0]
+        half = np.floor(zhi / L - 0.5) >= np.ceil(zlo / L - 0.5)
+        far = np.where(half, 0.5 * L, np.maximum(_circ(zlo, L), _circ(zhi, L)))
+        ok = (np.minimum(pa_[ii], pb_[jj]) > best[0]) & (0.5 * (far - d) > best[0])
+        ii, jj = ii[ok], jj[ok]
+        if not len(ii):
             continue
-        ii, jj = np.nonzero(ok)
-        Ar, Br = A[s + ii], B[jj]
-        lo, hi = lo[ii, jj], hi[ii, jj]
+        Ar, Br = A[ii], B[jj]
+        lo = np.maximum(Ar[:, 0], Br[:, 0])
+        hi = np.minimum(Ar[:, 1], Br[:, 1])
         lo = np.minimum(lo, hi)
         al, xl = branch_values(Ar, lo)
         ah, xh = branch_values(Ar, hi)
@@ -367,24 +368,37 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
     return best + (npairs,)
 
 
-def _line_upper(rows, lo, hi, L, eps):
-    """``max over c ∈ [lo_i, hi_i]`` of the branches' upper envelope ``g(c)``, per interval."""
-    out = np.zeros(len(lo))
-    if len(rows) == 0 or len(lo) == 0:
-        return out
-    shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
-    rows = np.concatenate([rows, rows[rows[:, 0] <= eps] + shift,
-                           rows[rows[:, 1] >= L - eps] - shift])
-    step = max(1, _CHUNK // (4 * len(rows)))
-    for s in range(0, len(lo), step):
-        a = np.maximum(lo[s:s + step, None], rows[None, :, 0])
-        b = np.minimum(hi[s:s + step, None], rows[None, :, 1])
-        ok = a <= b + eps
-        b = np.maximum(a, b)
-        va, _ = branch_values(rows[None], a)
-        vb, _ = branch_values(rows[None], b)
-        out[s:s + step] = np.where(ok, np.maximum(va, vb), 0.0).max(1)
-    return out
+def _overlapping(a0, a1, b0, b1, eps, *, group=64, block=1 << 15):
+    """Index pairs ``(i, j)`` of intervals ``[a0_i, a1_i]`` and ``[b0_j, b1_j]`` that meet
+    (within ``eps``), in blocks of about ``block`` pairs.
+
+    The ``a`` intervals are sorted and taken ``group`` at a time; each group meets the
+    ``b`` intervals that start before its end (a sorted search) and end after its start.
+    """
+    if len(a0) == 0 or len(b0) == 0:
+        return
+    oa = np.argsort(0.5 * (a0 + a1), kind="stable")
+    ob = np.argsort(b0, kind="stable")
+    bs = b0[ob]
+    out_i, out_j, n = [], [], 0
+    for s in range(0, len(oa), group):
+        g = oa[s:s + group]
+        glo, ghi = a0[g].min() - eps, a1[g].max() + eps
+        cand = ob[:np.searchsorted(bs, ghi, side="right")]
+        cand = cand[b1[cand] >= glo]
+        if not len(cand):
+            continue
+        ok = (a0[g][:, None] <= b1[cand][None, :] + eps) & (b0[cand][None, :] <= a1[g][:, None]
+                                                            + eps)
+        i_, j_ = np.nonzero(ok)
+        out_i.append(g[i_])
+        out_j.append(cand[j_])
+        n += len(i_)
+        if n >= block:
+            yield np.concatenate(out_i), np.concatenate(out_j)
+            out_i, out_j, n = [], [], 0
+    if out_i:
+        yield np.concatenate(out_i), np.concatenate(out_j)
 
 
 def _crossing(dl, dh):
@@ -394,14 +408,15 @@ def _crossing(dl, dh):
         return np.where(cross, dl / np.where(cross, dl - dh, 1.0), 0.0)
 
 
-def _best_on_edges(E, side, Da, Db, rows, L, d, eps, arcs, floor):
+def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
     """The best switch with one square centred on a Voronoi edge of one node and the
     other square at ``d + 2t`` from it, on either side, ``t`` the first square's size.
 
     ``side="a"``: ``x`` on an edge of node a, ``y = x ∓ (d + 2 s_a)``; the other node's size
-    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  ``rows`` are the
-    other node's branches: the best size on the line ``c`` bounds the value, and edges
-    whose bound does not beat ``floor`` are skipped.  Returns ``(value, c, x, y,
+    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  The other node's
+    best size on the lines an edge spans bounds its value
+    (:meth:`~icr_regrasp.voronoi.VoronoiDiagram.line_upper`); edges whose bound does not
+    beat ``floor`` are skipped.  Returns ``(value, c, x, y,
     candidates)``.
     """
     if side == "a":
@@ -421,7 +436,7 @@ def _best_on_edges(E, side, Da, Db, rows, L, d, eps, arcs, floor):
     keep &= meet
     k = np.flatnonzero(keep)
     if len(k):
-        k = k[_line_upper(rows, clo[k], chi[k], L, eps) > floor]
+        k = k[D2.line_upper("u" if i2 == 0 else "w", clo[k], chi[k]) > floor]
     if not len(k):
         return none
     c0, c1, x0, x1 = c0[k], c1[k], e[k, 0, 1 - i1], e[k, 1, 1 - i1]
