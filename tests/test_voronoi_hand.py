@@ -316,6 +316,90 @@ def test_the_value_is_the_sampled_optimum_within_its_resolution(spec, kind):
         assert r.value <= G + 0.5 * h + REL * L, (key, r.value, G, h)
 
 
+def _eroded(hsg, v, t, k):
+    """``{size > t}`` of node ``v`` (shapely, erosion by the boundary's squares) in the
+    coordinates ``(kept, other)``: the node minus the hulls of its boundary segments'
+    corners ± t, replicated by ±L (independent of the diagram)."""
+    import shapely
+
+    from icr_regrasp._torus import replicate
+    from icr_regrasp.icr import node_boundary
+
+    L = hsg.perimeter
+    pair = tuple(hsg.graph.nodes[v]["pair"])
+    view, lv = hsg.pair_view(pair), v - hsg.spaces[pair].offset
+    segs = replicate(node_boundary(view, lv), L)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float) * t
+    pts = (segs[:, :, None, :] + corners[None, None]).reshape(len(segs), 8, 2)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    node = view.nodes.node_geometry(lv)
+    hulls = hulls[shapely.intersects(hulls, node)]
+    out = shapely.difference(node, shapely.union_all(hulls))
+    return out if k == 0 else shapely.transform(out, lambda xy: xy[:, ::-1])
+
+
+def _swept(geom, z0, z1):
+    """``geom ⊕ ({0} × [z0, z1])``: the translate by z0 and every boundary edge swept."""
+    import shapely
+
+    parts = [shapely.affinity.translate(geom, 0.0, z0)]
+    for poly in shapely.get_parts(geom):
+        for ring in [poly.exterior, *poly.interiors]:
+            c = np.asarray(ring.coords)
+            a, b = c[:-1], c[1:]
+            quads = np.stack([a + [0, z0], b + [0, z0], b + [0, z1], a + [0, z1]], axis=1)
+            parts.extend(shapely.polygons(quads))
+    return shapely.union_all(shapely.make_valid(np.array(parts, dtype=object)))
+
+
+def erosion_margin(hsg, a, b):
+    """The margin by bisection on t: some c has x in {size_a > t}, y in {size_b > t} and
+    |x − y|_circ ≥ d + 2t iff {size_a > t} meets {size_b > t} swept along the other axis by
+    the separated lifts ``x − y ∈ [D, L − D] ∪ [D − L, −D]`` (and moved by ±L along c)."""
+    import shapely
+    import shapely.affinity  # noqa: F401
+
+    L = hsg.perimeter
+    d = hsg.hand.min_separation
+    _, _, _, ia, ib = edge_info(hsg, a, b)
+
+    def feasible(t):
+        D = d + 2 * t
+        if D > L / 2:
+            return False
+        Ea, Eb = _eroded(hsg, a, t, ia), _eroded(hsg, b, t, ib)
+        if Ea.is_empty or Eb.is_empty:
+            return False
+        for z0, z1 in ((D, L - D), (D - L, -D)):
+            S = _swept(Eb, z0, z1)
+            for sc in (-L, 0.0, L):
+                if Ea.intersection(shapely.affinity.translate(S, sc, 0.0)).area > 0:
+                    return True
+        return False
+
+    lo, hi = 0.0, L / 4
+    while hi - lo > 1e-10 * L:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("spec,kind", [("builtin:rectangle", "full"), ("builtin:rectangle", "arcs-d"),
+                                       ("builtin:star-40", "arcs-wide"),
+                                       ("builtin:regular-9", "planar")])
+def test_the_value_is_the_erosion_optimum(spec, kind):
+    # an exact oracle independent of the diagrams: shapely erosion and sweeps, bisection on t
+    hsg = hand_graph(spec, kind)
+    L = hsg.perimeter
+    res = margins(spec, kind)
+    keys = sorted(res)
+    bind = [k for k in keys if res[k].stats.get("separation_binding")]
+    rest = [k for k in keys if k not in bind]
+    for key in (bind[:2] + rest[:1]):
+        t = erosion_margin(hsg, key[0], key[1])
+        assert abs(t - res[key].value) <= 1e-8 * L, (key, t, res[key].value)
+
+
 def test_the_separation_binds_between_copies_of_one_free_node():
     # d = 0, full reach: the copies of one free node in two pairs must place the released
     # and the placed finger's squares apart, so their margin is below the free node's best
