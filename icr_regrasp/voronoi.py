@@ -51,6 +51,13 @@ node's boundary replicated by ``±L`` in both coordinates — the same sites tha
 size formula's.  Edges are split where a piece ends; across a portal the
 envelope is continuous, so the split pieces join up.
 
+The diagram needs nothing but convex pieces and the node's boundary, so it is
+built unchanged on a hand's pair space (:meth:`HandSwitchingGraph.pair_view
+<icr_regrasp.handgraph.HandSwitchingGraph.pair_view>`), whose cells may hold
+several clipped pieces.  :func:`max_min_along` is the other tool of the
+search with a hand: the node's size along a segment against a linear
+function, exactly.
+
 This module is hand-written: no maintained Python package computes L∞
 segment Voronoi diagrams (CGAL's ``Segment_Delaunay_graph_Linf_2`` is C++).
 """

@@ -350,3 +350,39 @@ def test_erosion_bisection(name, alpha):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if overlap(mid) else (lo, mid)
         assert abs(lo - r.value) <= 1e-8 * L, (a, b, ax, lo, r.value)
+
+
+# ------------------------------------------------ helpers of the search with a hand
+
+@pytest.mark.parametrize("name, alpha", [("star-40", 15.0), ("lshape", 15.0)])
+def test_line_upper_bounds_the_envelope(name, alpha):
+    sg = graph_any(name, alpha)
+    L = sg.perimeter
+    rng = np.random.default_rng(1)
+    for v in range(min(sg.num_nodes, 6)):
+        vd = linf_voronoi(sg, v)
+        for axis in ("u", "w"):
+            lo = rng.uniform(0, L, 20)
+            hi = np.minimum(lo + rng.uniform(0, 0.2 * L, 20), L)
+            ub = vd.line_upper(axis, lo, hi)
+            for a, b, u in zip(lo, hi, ub):
+                g, _ = vd.best_on_line(np.linspace(a, b, 200), axis)
+                assert g.max() <= u + 1e-12 * L
+
+
+def test_max_min_along_known_answers():
+    from icr_regrasp.voronoi import max_min_along
+
+    sg = graph("rectangle", 10.0)
+    t = math.tan(math.radians(10.0))
+    vd = linf_voronoi(sg, 0)
+    # across the band |u + w − 5| < t at u = 1: the size is a tent of height t/2
+    v, tau, _ = max_min_along(sg, vd, [[1.0, 3.5], [1.0, 3.5]], [[1.0, 4.5], [1.0, 4.5]],
+                              [1.0, 0.25 * t], [1.0, 0.25 * t])
+    assert np.allclose(v, [t / 2, t / 4], atol=1e-12)
+    assert abs(tau[0] - 0.5) < 1e-9
+    # a segment outside the node gives nothing; a floor above the best gives nothing
+    v, tau, _ = max_min_along(sg, vd, [[1.0, 0.2]], [[1.0, 0.8]], [1.0], [1.0])
+    assert v[0] == 0 and np.isnan(tau[0])
+    v, _, _ = max_min_along(sg, vd, [[1.0, 3.5]], [[1.0, 4.5]], [1.0], [1.0], floor=t / 2 + 1e-12)
+    assert v[0] == 0
