@@ -30,11 +30,12 @@ def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
     a, b : int
         The nodes (``a`` left, ``b`` entered).
-    axis : {"u", "w"}
-        The shared (kept) coordinate.
+    axis : {"u", "w"}, optional
+        The shared (kept) coordinate; default ``"u"``.  With a hand's graph the
+        kept finger's axis in ``a``'s pair (the default; another axis is refused).
     **kw
         Accepted for interface compatibility with the LP method (ignored).
 
@@ -43,7 +44,17 @@ def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
     SwitchResult
         ``stats`` has ``method="voronoi"``, ``voronoi_edges`` (the branches
         of both nodes that cross the overlap), ``pairs`` (branch pairs
-        evaluated), ``num_lps`` 0 and ``seconds``.
+        evaluated), ``num_lps`` 0 and ``seconds``.  With a hand (the
+        separation ``|x − y|_circ ≥ d + 2t`` included, docs/formulations.md
+        "The Voronoi search with a hand"): ``center_a`` in ``a``'s pair
+        coordinates and ``center_b`` in ``b``'s, and ``keep``, ``fingers``,
+        ``axis_b``, ``family``, ``separation_binding``, ``free_bound``,
+        ``candidates``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``(a, b)`` is not a switching edge (on ``axis``).
 
     Examples
     --------
@@ -54,6 +65,11 @@ def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
     >>> r = voronoi_switch(sg, a, b, ax)
     >>> r.value > 0 and abs(float(sg.icr(*r.center_a)) - r.value) < 1e-9 * sg.perimeter
     True
+    >>> hsg = ir.switching_graph("builtin:star-40", 15, hand=ir.Hand(min_separation=5.0))
+    >>> a, b = next(iter(hsg.graph.edges))
+    >>> r = voronoi_switch(hsg, a, b)
+    >>> r.status, r.stats["fingers"]["keep"] == hsg.graph.edges[a, b]["keep"]
+    ('optimal', True)
     """
     r = _switch(sg, a, b, axis)
     return certify(sg, r)
@@ -95,7 +111,7 @@ def _switch(sg, a, b, axis):
 
 def voronoi_margins(sg, items) -> dict:
     """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
-    in one batch).
+    in one batch); ``sg`` may be a hand's graph (items ``(a, b, kept axis in a's pair)``).
     """
     out = {}
     for a, b, ax in items:
