@@ -72,6 +72,7 @@ import numpy as np
 from ._linf import segment_facets
 from ._torus import replicate, split_at_seam
 from .errors import InvalidInputError
+from .handpieces import PairGraspSet
 from .icr import node_boundary
 
 __all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "max_min_along"]
@@ -616,6 +617,8 @@ def _build(sg, node):
     # pieces as padded convex polygons (pad by repeating the first vertex)
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
+    if isinstance(G, PairGraspSet) and len(cnt):
+        V = V[:, :max(int(cnt.max()), 3)]     # clipped pieces are padded far beyond their size
     M = V.shape[1]
     valid = np.arange(M)[None, :] < cnt[:, None]
     V = np.where(valid[..., None], V, V[:, :1, :])
