@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
+from icr_regrasp.clearance import path_clearance
 from icr_regrasp.errors import InvalidInputError
 from icr_regrasp.hand import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins
@@ -128,7 +129,7 @@ def test_every_hand_margin_is_certified_and_the_solvers_agree(shape, solved):
             assert cert == pytest.approx(r.value, abs=REL * L)
 
 
-def _sampled_lower_bound(hsg, a, b, n_c=24, n_xy=160):
+def _sampled_lower_bound(hsg, a, b, n_c=32, n_xy=240):
     """max over sampled (c, x, y) of min(size_a, size_b, (|x − y|_circ − d) / 2)."""
     L = hsg.perimeter
     d = hsg.hand.min_separation
@@ -173,7 +174,8 @@ def test_hand_margins_are_at_least_a_sampled_lower_bound(shape, solved):
             assert lb <= value + REL * L, (name, keys[i], lb, value)
             if r.status != "infeasible":
                 assert lb <= r.stats["upper"] + REL * L
-                assert lb > 0.5 * value, (name, keys[i], lb, value)   # the grid is fine enough
+                # and close to it: the grids come within a few percent of the optimum
+                assert lb > 0.85 * value, (name, keys[i], lb, value)
 
 
 def test_squares_and_fingers_of_a_hand_result(solved):
@@ -203,6 +205,11 @@ def test_certification_of_hand_results_catches_bad_squares(solved):
     with pytest.warns(RuntimeWarning, match=r"differs from the solver's value"):
         certify(hsg, bad)
     assert bad.status == "optimal_inaccurate" and bad.value == pytest.approx(r.value)
+    # a method's result without the fingers gets them from certify (squares in b's order)
+    rb = next(x for x in res.values() if x.status == "optimal" and x.stats["axis_b"] != x.axis)
+    bare = ir.SwitchResult(rb.a, rb.b, rb.axis, rb.value, rb.kept, rb.center_a, rb.center_b)
+    certify(hsg, [bare])
+    assert bare.stats["fingers"] == rb.stats["fingers"] and bare.squares() == rb.squares()
     # a centre outside its node, and a pair of nodes that is no edge, certify as 0
     assert certified_sizes(hsg, [r.a], [r.b], [(np.nan, 0.0)], [r.center_b])[0] == 0.0
     other = next(v for v in hsg.graph.nodes if not hsg.graph.has_edge(r.a, v) and v != r.a)
@@ -352,6 +359,18 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
             fewest = ir.plan_regrasp(hsg, q[0], q[1])
             assert p.num_switches >= fewest.num_switches
             assert p.hand == hand.to_dict()
+            # medial aligns (the default) keep at least the clearance of the piece paths
+            g = ir.plan_regrasp(hsg, q[0], q[1], objective="robust", aligns="graph")
+            assert ir.check_plan(P, 15, g, hand=hand).ok and g.robustness == p.robustness
+            aligns = [st for st in p.steps if st["kind"] == "align" and len(st["path"]) > 1]
+            assert all(st["clearance"] > 0 for st in aligns)
+            for st, sg_ in zip(p.steps, g.steps):
+                if st["kind"] == "align" and len(sg_["path"]) > 1:
+                    view = hsg.pair_view(tuple(st["fingers"]))
+                    path = np.asarray(sg_["path"], float)
+                    v = view.node_at(*np.mod(path[0], P.perimeter))
+                    c = path_clearance(view, v, path)
+                    assert st["clearance"] >= c - REL * P.perimeter
 
 
 def test_robust_hand_plan_errors(solved):
@@ -443,3 +462,21 @@ def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
         ir.switching_graph(P, 15)))
     with pytest.raises(InvalidInputError, match="records no hand"):
         animate_hand_plan(P, free_plan, tmp_path / "b.gif")
+
+
+def test_robust_hand_plans_reuse_margins_and_take_the_margin_options(tmp_path):
+    from icr_regrasp.planning.handplan import example_hand_query
+
+    P = ir.load_shape("builtin:star-40")
+    hsg = ir.switching_graph(P, 15, hand=planar(P, 0.02))
+    s, g = example_hand_query(hsg)
+    p1 = ir.plan_regrasp(hsg, s, g, objective="robust")
+    assert p1.stats["margins_computed"] > 0 and p1.stats["margins"] == "lazy"
+    p2 = ir.plan_regrasp(hsg, s, g, objective="robust")        # the graph keeps its margins
+    assert p2.stats["margins_computed"] == 0 and p2.robustness == p1.robustness
+    other = ir.switching_graph(P, 15, hand=hsg.hand)
+    p3 = ir.plan_regrasp(other, s, g, objective="robust", solver="LINPROG", cache=tmp_path,
+                         progress=True)
+    assert p3.robustness == pytest.approx(p1.robustness, abs=REL * P.perimeter)
+    assert list(tmp_path.glob("margins-*.json"))
+    assert ir.check_plan(P, 15, p3).ok

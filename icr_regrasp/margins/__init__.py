@@ -9,6 +9,7 @@ linprog; ``"voronoi"``: the paper's Voronoi-edge search) and return
   result's squares by the exact size formula;
 * :mod:`.backends` — the solver back-ends (stacked LPs, status map);
 * :mod:`.lp` — the branch and bound over blocks of grid cells;
+* :mod:`.handlp` — the same LPs on a hand's grasp spaces (one context per reach case);
 * :mod:`.voronoi_search` — the Section VIII-B search.
 """
 
@@ -23,7 +24,7 @@ from ..handgraph import HandSwitchingGraph
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
-from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
+from .result import AXES, SwitchResult, certified_sizes, certify, hand_switch_stats, infeasible
 from .store import CHUNK, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
@@ -39,7 +40,12 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        With a hand's graph (:mod:`icr_regrasp.handgraph`) the squares lie in their
+        nodes' own pair spaces and the released and placed fingers' sides are at least
+        the hand's ``min_separation`` apart (:mod:`icr_regrasp.margins.handlp`); the
+        edge has one axis, the kept finger's in node ``a``'s pair, and
+        ``stats["fingers"]`` names the kept, released and placed fingers.
     a, b : int
         Nodes joined by a switching edge; ``center_a`` lies in ``a``.
     axis : {"u", "w"}, optional
@@ -95,7 +101,8 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        As in :func:`optimal_switch`.
     method, solver, **solver_opts
         As in :func:`optimal_switch`.
     edges : iterable, optional
@@ -169,7 +176,7 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
                  "rounds": max((tk.rounds for tk in mine), default=0), "seconds": share,
                  "batch_seconds": total}
         if hand:
-            stats.update(_hand_stats(sg, a, b))
+            stats.update(hand_switch_stats(sg, a, b))
         if best is None or best.z is None or not best.best > 0:
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
@@ -181,16 +188,6 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
         todo.append(((a, b, ax), [_result(a, b, ax, z, L, status, stats) for z in cands]))
     out.update(_choose(sg, todo))
     return {key: out[key] for key in items}
-
-
-def _hand_stats(sg, a, b):
-    """The fingers of a hand edge's switch (kept, released, placed) and b's kept axis."""
-    k = int(sg.graph.edges[a, b]["keep"])
-    pa, pb = sg.graph.nodes[a]["pair"], sg.graph.nodes[b]["pair"]
-    r = int(next(f for f in pa if f != k))
-    p = int(next(f for f in pb if f != k))
-    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
-            "axis_b": "u" if pb[0] == k else "w"}
 
 
 def _result(a, b, ax, z, L, status, stats):

@@ -12,7 +12,7 @@ from ..hand import circular_distance
 from ..handgraph import HandSwitchingGraph
 from ..icr import icr_size
 
-__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes"]
+__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "hand_switch_stats"]
 
 AXES = ("u", "w")
 
@@ -80,9 +80,14 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     """``min(size(center_a), size(center_b))`` by the exact size formula, 0 where a centre
     is not in its node (vectorised over switches).
 
+    With a hand's graph the size of each centre is taken in its own node's pair space
+    (``hsg.pair_view(pair).icr``), and the separation to spare,
+    ``(|x − y|_circ − d) / 2`` (released finger at ``x``, placed at ``y``), is part of the
+    minimum; ``(a, b)`` must then be an edge.
+
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
     a, b : array_like of int, shape (N,)
         The nodes the centres must lie in.
     center_a, center_b : array_like, shape (N, 2)
@@ -114,6 +119,20 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     N = len(a)
     good = (nodes[:N] == a) & (nodes[N:] == b)
     return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
+
+
+def hand_switch_stats(hsg, a, b) -> dict:
+    """The fingers of a hand edge's switch and the kept finger's axis in ``b``'s pair.
+
+    ``{"keep": k, "fingers": {"keep": k, "release": r, "place": p}, "axis_b": "u"|"w"}``
+    (the ``stats`` every hand result carries; :func:`certify` fills them in).
+    """
+    k = int(hsg.graph.edges[a, b]["keep"])
+    pa, pb = hsg.graph.nodes[a]["pair"], hsg.graph.nodes[b]["pair"]
+    r = int(next(f for f in pa if f != k))
+    p = int(next(f for f in pb if f != k))
+    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
+            "axis_b": "u" if pb[0] == k else "w"}
 
 
 def _hand_sizes(hsg, a, b, ca, cb):
@@ -178,7 +197,10 @@ def certify(sg, results, *, stacklevel=3):
 
     Parameters
     ----------
-    sg : SwitchingGraph
+    sg : SwitchingGraph or HandSwitchingGraph
+        For a hand's graph the certificate is that of :func:`certified_sizes` (each
+        square in its own pair space, and the separation), and every result's
+        ``stats`` get the switch's fingers (:func:`hand_switch_stats`) where missing.
     results : SwitchResult or list of SwitchResult
         Changed in place.
 
@@ -187,6 +209,11 @@ def certify(sg, results, *, stacklevel=3):
     The ``results`` argument.
     """
     many = not isinstance(results, SwitchResult)
+    if isinstance(sg, HandSwitchingGraph):      # the fingers of every hand switch
+        for r in (results if many else [results]):
+            if r.a != r.b and sg.graph.has_edge(r.a, r.b):
+                for key, val in hand_switch_stats(sg, r.a, r.b).items():
+                    r.stats.setdefault(key, val)
     items = [r for r in (results if many else [results]) if r.status != "infeasible"]
     if not items:
         return results

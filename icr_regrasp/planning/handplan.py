@@ -23,6 +23,16 @@
 The travel is least inside each align step; across steps the switch points
 are the witnesses (not re-optimised).
 
+With ``objective="robust"`` step 2 first finds the widest path: the largest
+smallest switch margin from the start to a goal node (exact hand margins,
+:func:`~icr_regrasp.switch_margins`, computed lazily in the order of cheap upper
+bounds as :mod:`.robust` does for free fingers, or all first with
+``margins="batch"``), then the fewest switches over the edges whose margin
+reaches it; step 3 places every switch at its optimal squares' centres and
+records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
+align step is re-routed along its node's L∞ medial axis where that keeps more
+clearance, as for free fingers.
+
 When no plan exists, :class:`~icr_regrasp.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
 too close, or, when both are admissible but not connected, whether the
@@ -40,6 +50,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..clearance import max_clearance_path, path_clearance
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
@@ -47,7 +58,7 @@ from ..margins import DEFAULT_SOLVER, switch_margins
 from ..margins.handlp import edge_axis
 from ..margins.store import CHUNK
 from ..plan import OBJECTIVES, Plan
-from .robust import _bottleneck, _value
+from .robust import _bar, _bottleneck, _value
 from .weights import edge_costs
 
 _MARGINS = ("lazy", "batch")      # as plan_regrasp's margins= and aligns=
@@ -198,6 +209,8 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
         stats["cost"] = float(D)
     rob = None
     if objective == "robust":
+        if options.get("aligns", "medial") == "medial":
+            steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch" and st["margin"] is not None]
         rob = float(min(ms)) if ms else None
     gdict = ({"u": g[0], "w": g[1]} if gname is None else {str(f): x for f, x in gname.items()})
@@ -419,25 +432,30 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     before = len(mem)
     tol = sg.grasps.tolerance.length(sg.perimeter)
     recs, by_node = _recs(sg)
+    bar = _bar(progress, sum(r not in mem for r in recs))    # one bar for the whole query
 
     def solve(batch):
         todo = [r for r in dict.fromkeys(batch) if r not in mem]
         if todo:
             res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
-                                 jobs=jobs, progress=progress, chunk=CHUNK, **opts)
+                                 jobs=jobs, progress=bar if bar is not None else False,
+                                 chunk=CHUNK, **opts)
             for key, val in res.items():
                 mem[(int(key[0]), int(key[1]), key[2])] = val
 
-    if margins == "batch":
-        solve(recs)
-    ub = _upper_bounds(sg, recs)
-    B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
     stats = {"margins": margins}
     n = sg.num_nodes
-    if B is None:       # not joined: the caller explains why
-        return csr_matrix((n, n)), stats
-    need = sorted((r for r in recs if ub[r] >= B - tol and r not in mem), key=lambda r: -ub[r])
-    solve(need)
+    try:
+        if margins == "batch":
+            solve(recs)
+        ub = _upper_bounds(sg, recs)
+        B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
+        if B is None:       # not joined: the caller explains why
+            return csr_matrix((n, n)), stats
+        solve(sorted((r for r in recs if ub[r] >= B - tol and r not in mem), key=lambda r: -ub[r]))
+    finally:
+        if bar is not None:
+            bar.close()
     use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
     stats.update(bottleneck=None if B == math.inf else float(B),
                  margins_computed=len(mem) - before, margins_cached=len(mem))
@@ -474,6 +492,29 @@ def _robust_switch(sg, a, b):
             "squares": [[float(np.mod(c, L)), float(np.mod(x, L)), t],
                         [float(np.mod(c, L)), float(np.mod(y, L)), t]]}
     return ends[0], ends[1], step
+
+
+def _medial_aligns(sg, steps):
+    """Re-route each align step along its node's L∞ medial axis where that keeps more
+    clearance (:func:`~icr_regrasp.clearance.max_clearance_path` on the pair's own grasp
+    space, so the path stays in ``G_fg``); every align step records its ``clearance``.
+    """
+    L = sg.perimeter
+    tol = sg.grasps.tolerance.length(L)
+    out = []
+    for st in steps:
+        if st["kind"] == "align" and len(st["path"]) > 1:
+            view = sg.pair_view(tuple(st["fingers"]))       # the path is in the pair's order
+            P = np.asarray(st["path"], float)
+            v = view.node_at(*np.mod(P[0], L))
+            if v is not None:
+                c0 = path_clearance(view, v, P)
+                st = dict(st, clearance=float(c0))
+                path, c1 = max_clearance_path(view, P[0], P[-1], node=v)
+                if path is not None and c1 > c0 + tol:
+                    st = dict(st, path=path.tolist(), clearance=float(c1))
+        out.append(st)
+    return out
 
 
 # ----------------------------------------------------------------- aligns
