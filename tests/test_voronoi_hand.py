@@ -430,6 +430,22 @@ def test_voronoi_and_lp_agree_on_hand_edges():
             assert abs(vor[key].value - lp[key].value) <= REL * L, (spec, kind, key)
 
 
+@pytest.mark.parametrize("spec,seed,d_frac", [("builtin:gear-48", 100, 0.0),
+                                              ("builtin:gear-48", 102, 0.05),
+                                              ("builtin:blob-60", 103, 0.1),
+                                              ("builtin:regular-40", 101, 0.01)])
+def test_voronoi_and_lp_agree_with_random_hands(spec, seed, d_frac):
+    P = shape(spec)
+    L = P.perimeter
+    hsg = ir.switching_graph(P, 15, hand=arc_hand(L, seed, d_frac))
+    vor = switch_margins(hsg, method="voronoi")
+    lp = switch_margins(hsg, method="lp")
+    assert vor.keys() == lp.keys() and len(lp) > 0
+    for key in lp:
+        assert vor[key].status == "optimal"
+        assert abs(vor[key].value - lp[key].value) <= REL * L, (key, vor[key].value, lp[key].value)
+
+
 # ------------------------------------------------------------------- the API
 def test_voronoi_switch_and_optimal_switch_take_hand_edges():
     hsg = hand_graph("builtin:star-40", "arcs-d")
