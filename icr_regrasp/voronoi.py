@@ -51,6 +51,13 @@ node's boundary replicated by ``±L`` in both coordinates — the same sites tha
 size formula's.  Edges are split where a piece ends; across a portal the
 envelope is continuous, so the split pieces join up.
 
+The diagram needs nothing but convex pieces and the node's boundary, so it is
+built unchanged on a hand's pair space (:meth:`HandSwitchingGraph.pair_view
+<icr_regrasp.handgraph.HandSwitchingGraph.pair_view>`), whose cells may hold
+several clipped pieces.  :func:`max_min_along` is the other tool of the
+search with a hand: the node's size along a segment against a linear
+function, exactly.
+
 This module is hand-written: no maintained Python package computes L∞
 segment Voronoi diagrams (CGAL's ``Segment_Delaunay_graph_Linf_2`` is C++).
 """
@@ -65,9 +72,10 @@ import numpy as np
 from ._linf import segment_facets
 from ._torus import replicate, split_at_seam
 from .errors import InvalidInputError
+from .handpieces import PairGraspSet
 from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "max_min_along"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -129,10 +137,81 @@ class VoronoiDiagram:
     edge_vertices: np.ndarray
     stats: dict = field(default_factory=dict)
     eps: float = 0.0
+    _memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def num_edges(self) -> int:
         return len(self.edges)
+
+    def site_facets(self):
+        """Facets of the sites, kept: normals (F, 6, 2), offsets (F, 6), boxes (F, 2) and (F, 2).
+
+        ``f_k(v) = max(0, max_m normals[k, m]·v − offsets[k, m])`` is the L∞
+        distance from ``v`` to site ``k``; the boxes are the sites' bounding boxes.
+        """
+        if "facets" not in self._memo:
+            nrm, h = segment_facets(self.sites)
+            self._memo["facets"] = (nrm, h, self.sites.min(1), self.sites.max(1))
+        return self._memo["facets"]
+
+    def replicated_edges(self):
+        """The edges shifted by the nine ``L * SHIFTS`` (as the sites are): (9E, 2, 2), kept."""
+        if "edges9" not in self._memo:
+            self._memo["edges9"] = replicate(self.edges.reshape(-1, 2, 2), self.perimeter)
+        return self._memo["edges9"]
+
+    def line_upper(self, axis, lo, hi, *, bins=1024):
+        """An upper bound of ``max over c ∈ [lo_i, hi_i]`` of :meth:`best_on_line` (vectorised).
+
+        The branches' maxima over ``bins`` equal slices of ``[0, L]`` are kept (per axis), and
+        a query takes the largest over the slices it meets (a sparse table: no loop over
+        branches); intervals that touch the seam also see the slice on its other side.
+        """
+        key = ("line_table", axis, bins)
+        L = self.perimeter
+        if key not in self._memo:
+            rows = self.branches(axis)
+            w = L / bins
+            top = np.zeros(bins)
+            if len(rows):
+                b0 = np.clip(np.floor(rows[:, 0] / w).astype(np.int64), 0, bins - 1)
+                b1 = np.clip(np.floor(rows[:, 1] / w).astype(np.int64), 0, bins - 1)
+                cnt = b1 - b0 + 1
+                r = np.repeat(np.arange(len(rows)), cnt)
+                b = b0[r] + (np.arange(len(r)) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+                a_ = np.maximum(rows[r, 0], b * w)
+                z_ = np.maximum(a_, np.minimum(rows[r, 1], (b + 1) * w))
+                v = np.maximum(branch_values(rows[r], a_)[0], branch_values(rows[r], z_)[0])
+                np.maximum.at(top, b, v)
+            table = [top]
+            k = 1
+            while 2 * k <= bins:
+                table.append(np.maximum(table[-1][:-k], table[-1][k:]))
+                k *= 2
+            self._memo[key] = table
+        table = self._memo[key]
+        w = L / bins
+        lo = np.asarray(lo, float)
+        hi = np.asarray(hi, float)
+        i = np.clip(np.floor(lo / w).astype(np.int64), 0, bins - 1)
+        j = np.clip(np.floor(hi / w).astype(np.int64), 0, bins - 1)
+        j = np.maximum(i, j)
+        lev = np.floor(np.log2(j - i + 1)).astype(np.int64)
+        out = np.zeros(len(i))
+        for k in np.unique(lev):
+            m = lev == k
+            t = table[k]
+            out[m] = np.maximum(t[i[m]], t[j[m] - (1 << int(k)) + 1])
+        out = np.where(i == 0, np.maximum(out, table[0][-1]), out)
+        out = np.where(j == bins - 1, np.maximum(out, table[0][0]), out)
+        return out
+
+    def replicated_edge_boxes(self):
+        """Bounding boxes ``(lo, hi)`` of :meth:`replicated_edges`, kept."""
+        if "boxes9" not in self._memo:
+            e = self.replicated_edges()
+            self._memo["boxes9"] = (e.min(1), e.max(1))
+        return self._memo["boxes9"]
 
     def branches(self, axis: str = "u", arcs=None):
         """The edges as linear functions of the coordinate ``c`` on ``axis``.
@@ -276,6 +355,227 @@ def envelope_at(rows, c, eps):
     return val, oth
 
 
+def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
+    """``max over τ ∈ [0, 1] of min(a(τ), size(p(τ)))`` along segments, exactly (vectorised).
+
+    ``p(τ) = p0 + τ (p1 − p0)`` are segments in the plane of node ``vd.node``
+    of ``sg`` (any real coordinates, taken mod ``L``) and ``a(τ) = a0 + τ (a1 − a0)``
+    linear functions; ``size`` is the node's size (0 outside the node).
+
+    Along a segment the size is the lower envelope of the sites' distance
+    functions ``f_k`` (each convex and piecewise linear, the maximum of its six
+    facet planes), so ``min(a, size)`` is largest at an end of the range where
+    ``a > floor``, where ``a`` crosses a facet plane of a site (``a = f_k``
+    needs ``a = `` one of ``f_k``'s planes), or at a local maximum of the
+    envelope, which lies on a Voronoi edge of the node (where the minimal site
+    changes); a plateau of the envelope ends at such an edge or at the range's
+    end.  These candidates are evaluated by the exact distance to the sites
+    near the segment (a site farther, in L∞, than ``max a`` cannot lower
+    ``min(a, size)``) and by node membership.  Segments that come nowhere near an
+    edge of the diagram whose size beats ``floor`` by their distance are skipped
+    (``size(v) ≤ max over edges e of (s(e) − d∞(v, e))``).
+
+    Parameters
+    ----------
+    sg : graph
+        The graph of the node (``nodes_at``, ``grasps.tolerance``).
+    vd : VoronoiDiagram
+        The node's diagram (:func:`linf_voronoi`).
+    p0, p1 : array_like, shape (S, 2)
+    a0, a1 : array_like, shape (S,)
+    floor : float, default 0
+        Only values above ``floor`` are sought.
+
+    Returns
+    -------
+    value : ndarray, shape (S,)
+        The maximum (0 where it does not exceed ``floor``).
+    tau : ndarray, shape (S,)
+        Where it is attained (NaN where ``value`` is 0).
+    count : int
+        Candidates evaluated.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir, math
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> vd = linf_voronoi(sg, 0)
+    >>> # across the bottom–top band at u = 1: size peaks at tan(α)/2 on its centre line
+    >>> v, t, _ = max_min_along(sg, vd, [[1.0, 3.5]], [[1.0, 4.5]], [1.0], [1.0])
+    >>> bool(abs(v[0] - math.tan(math.radians(10)) / 2) < 1e-12), bool(abs(t[0] - 0.5) < 1e-9)
+    (True, True)
+    """
+    p0 = np.asarray(p0, float).reshape(-1, 2)
+    p1 = np.asarray(p1, float).reshape(-1, 2)
+    a0 = np.asarray(a0, float).ravel()
+    a1 = np.asarray(a1, float).ravel()
+    S = len(p0)
+    L = vd.perimeter
+    tol = sg.grasps.tolerance.length(L)
+    value = np.zeros(S)
+    tau = np.full(S, np.nan)
+    if S == 0 or len(vd.sites) == 0:
+        return value, tau, 0
+    da = a1 - a0
+    # the range of τ where a > floor
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (floor - a0) / da
+    ta = np.where(da > 0, r, 0.0)
+    tb = np.where(da < 0, r, 1.0)
+    ta, tb = np.clip(ta, 0.0, 1.0), np.clip(tb, 0.0, 1.0)
+    amax = np.maximum(a0 + ta * da, a0 + tb * da)
+    live = (tb >= ta) & (amax > floor)
+    sel = np.flatnonzero(live)
+    if not len(sel):
+        return value, tau, 0
+    # each segment moved by whole periods so that its middle is in [0, L)² (the sites
+    # are the node's boundary replicated by ±L around that square)
+    D = p1 - p0
+    mid = p0 + 0.5 * (ta + tb)[:, None] * D
+    p0 = p0 - L * np.floor(mid / L)
+    q0 = p0[sel] + ta[sel, None] * D[sel]
+    q1 = p0[sel] + tb[sel, None] * D[sel]
+    lo, hi = np.minimum(q0, q1), np.maximum(q0, q1)
+    # a segment must come within s(e) − floor of a Voronoi edge e with s(e) > floor: from a
+    # point of the node, steepest ascent (rate 1 per unit of L∞ length: ‖m‖₁ = 1) reaches
+    # an edge, so size(v) ≤ max over edges of (s(e) − d∞(v, e))
+    emin, emax = vd.replicated_edge_boxes()
+    es = np.tile(vd.sizes.max(1), 9) if vd.num_edges else np.zeros(0)
+    high = np.flatnonzero(es > floor)
+    grow = (es[high] - floor + tol)[:, None]
+    hit, _ = _near_boxes(lo, hi, np.zeros(len(sel)), emin[high] - grow, emax[high] + grow, L)
+    ok = np.zeros(len(sel), bool)
+    ok[hit] = True
+    sel, lo, hi = sel[ok], lo[ok], hi[ok]
+    if not len(sel):
+        return value, tau, 0
+    nrm, h, smin, smax = vd.site_facets()
+    # sites near each segment: L∞ box gap at most max a (no site beyond the node's
+    # largest size can be the nearest one inside the node)
+    reach = np.minimum(amax[sel], vd.sizes.max(initial=0.0)) + tol
+    glo, ghi = lo.min(0) - reach.max(), hi.max(0) + reach.max()
+    fin = np.flatnonzero(np.all((smin <= ghi) & (smax >= glo), axis=1))
+    ps, pf = _near_boxes(lo, hi, reach, smin[fin], smax[fin], L)     # ps sorted
+    pf = fin[pf]
+    cnt = np.bincount(ps, minlength=len(sel))
+    K = max(int(cnt.max()), 1)
+    slot = np.arange(len(ps)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    near = np.full((len(sel), K), -1, np.int64)
+    near[ps, slot] = pf
+    # candidates (index into sel, τ): the range's ends
+    cs = [np.arange(len(sel)), np.arange(len(sel))]
+    ct = [ta[sel], tb[sel]]
+    # a crossing a facet plane of a near site
+    g = sel[ps]
+    num = np.einsum("nmx,nx->nm", nrm[pf], p0[g]) - h[pf] - a0[g, None]
+    den = da[g, None] - np.einsum("nmx,nx->nm", nrm[pf], D[g])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = num / den
+    ok = (den != 0) & (t >= ta[g, None]) & (t <= tb[g, None])
+    r_, m_ = np.nonzero(ok)
+    cs.append(ps[r_])
+    ct.append(t[r_, m_])
+    # the segment crossing a Voronoi edge of the node (local maxima of the envelope)
+    E9 = vd.replicated_edges()
+    if len(E9):
+        emin, emax = vd.replicated_edge_boxes()
+        ein = np.flatnonzero(np.all((emin <= hi.max(0) + tol) & (emax >= lo.min(0) - tol),
+                                    axis=1))
+        i_, e_ = _near_boxes(lo, hi, np.full(len(sel), tol), emin[ein], emax[ein], L)
+        e_ = ein[e_]
+        if len(i_):
+            i_ = np.r_[i_, i_]
+            tt = np.r_[_segment_params(p0[sel[i_[:len(e_)]]], D[sel[i_[:len(e_)]]], E9[e_], tol),
+                       _segment_params(p0[sel[i_[len(e_):]]], D[sel[i_[len(e_):]]],
+                                       E9[e_, ::-1], tol)]
+            ok = (tt >= ta[sel[i_]] - 1e-12) & (tt <= tb[sel[i_]] + 1e-12)
+            cs.append(i_[ok])
+            ct.append(np.clip(tt[ok], ta[sel[i_[ok]]], tb[sel[i_[ok]]]))
+    cs, ct = np.concatenate(cs), np.concatenate(ct)
+    # exact values: min(a, distance to the near sites), 0 outside the node
+    gi = sel[cs]
+    pts = p0[gi] + ct[:, None] * D[gi]
+    av = a0[gi] + ct * da[gi]
+    env = np.empty(len(cs))
+    step = max(1, _CHUNK // (6 * K))
+    for s in range(0, len(cs), step):
+        idx = near[cs[s:s + step]]
+        fv = np.einsum("nkmx,nx->nkm", nrm[np.maximum(idx, 0)], pts[s:s + step])
+        fv = np.maximum((fv - h[np.maximum(idx, 0)]).max(-1), 0.0)
+        env[s:s + step] = np.where(idx >= 0, fv, np.inf).min(-1)
+    val = np.minimum(av, env)
+    keep = val > floor
+    if keep.any():
+        k = np.flatnonzero(keep)
+        inside = sg.nodes_at(np.mod(pts[k, 0], L), np.mod(pts[k, 1], L)) == vd.node
+        val[k[~inside]] = 0.0
+    val[~keep] = 0.0
+    order = np.lexsort((-val, cs))
+    first = order[np.r_[True, cs[order][1:] != cs[order][:-1]]]
+    got = val[first] > 0
+    value[sel[cs[first[got]]]] = val[first[got]]
+    tau[sel[cs[first[got]]]] = ct[first[got]]
+    return value, tau, int(len(cs))
+
+
+def _near_boxes(lo, hi, margin, bmin, bmax, L, group=48):
+    """Pairs ``(i, k)``: box ``i`` (``lo``, ``hi``) within L∞ gap ``margin[i]`` of box ``k``.
+
+    Boxes ``i`` are grouped by place (a coarse grid of the square, then the
+    other coordinate), each group first against all boxes ``k`` by the
+    group's bounding box, then each member against the survivors: no
+    ``len(lo) × len(bmin)`` temporary.  The pairs come sorted by ``i``.
+    """
+    n = len(lo)
+    if n == 0 or len(bmin) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    mid = 0.5 * (lo + hi)
+    order = np.lexsort((mid[:, 1], np.floor(mid[:, 0] / (L / 32.0))))
+    out_i, out_k = [], []
+    for s in range(0, n, group):
+        g = order[s:s + group]
+        m = margin[g].max()
+        glo, ghi = lo[g].min(0) - m, hi[g].max(0) + m
+        cand = np.flatnonzero(np.all((bmin <= ghi) & (bmax >= glo), axis=1))
+        if not len(cand):
+            continue
+        gap = np.maximum(bmin[cand][None] - hi[g][:, None], lo[g][:, None] - bmax[cand][None])
+        i_, k_ = np.nonzero(gap.max(-1) <= margin[g][:, None])
+        out_i.append(g[i_])
+        out_k.append(cand[k_])
+    if not out_i:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    i_, k_ = np.concatenate(out_i), np.concatenate(out_k)
+    o = np.argsort(i_, kind="stable")
+    return i_[o], k_[o]
+
+
+def _segment_params(p0, D, E, tol):
+    """Parameters ``τ`` where segments ``p0 + τ D`` meet segments ``E`` (pairwise; NaN if not).
+
+    Collinear overlapping pairs give the parameter of ``E``'s first endpoint
+    on the segment (call it again with ``E`` reversed for the other).
+    """
+    q0 = E[:, 0]
+    F = E[:, 1] - q0
+    w = q0 - p0
+    cr = D[:, 0] * F[:, 1] - D[:, 1] * F[:, 0]
+    nD = np.abs(D).sum(1)
+    nF = np.abs(F).sum(1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[:, 0] * F[:, 1] - w[:, 1] * F[:, 0]) / cr
+        mu = (w[:, 0] * D[:, 1] - w[:, 1] * D[:, 0]) / cr
+        par = np.abs(cr) <= 1e-12 * nD * nF
+        # parallel: E's endpoints projected on the segment, if on its line
+        dd = np.einsum("kx,kx->k", D, D)
+        tp = np.einsum("kx,kx->k", w, D) / dd
+        off = np.abs(w[:, 0] * D[:, 1] - w[:, 1] * D[:, 0]) / np.sqrt(dd)
+    slack = tol / np.maximum(nF, tol)
+    hit = ~par & (mu >= -slack) & (mu <= 1 + slack)
+    on = par & (dd > 0) & (off <= tol)
+    return np.where(hit, t, np.where(on, tp, np.nan))
+
+
 def _facets(rep):
     """Facet normals (F, 6, 2), offsets (F, 6) and a mask of non-duplicate facets."""
     nrm, h = segment_facets(rep)
@@ -317,6 +617,8 @@ def _build(sg, node):
     # pieces as padded convex polygons (pad by repeating the first vertex)
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
+    if isinstance(G, PairGraspSet) and len(cnt):
+        V = V[:, :max(int(cnt.max()), 3)]     # clipped pieces are padded far beyond their size
     M = V.shape[1]
     valid = np.arange(M)[None, :] < cnt[:, None]
     V = np.where(valid[..., None], V, V[:, :1, :])
