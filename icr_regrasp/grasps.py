@@ -32,8 +32,9 @@ __all__ = [
 COMPRESSIVE, EXPANSIVE = 0, 1
 KIND_NAMES = ("compressive", "expansive")
 _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
-_CHUNK = 1 << 21   # edge pairs examined at once (bounds memory for large n)
+_CHUNK = 1 << 21   # edge pairs pre-filtered at once (bounds memory for large n)
 _DENSE_BYTES = 1 << 29  # up to this, the n × n pair products are made once (n <= 4096)
+_BLOCK = 1 << 15   # candidate pairs whose pieces are made at once (temporaries stay in cache)
 MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
 
@@ -298,169 +299,235 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
     alpha = half_angle(half_angle_deg, mu)
     check_size(polygon, max_edges)
     tol = tolerance or polygon.tolerance
-    n = polygon.n
-    nrm, tng, V = polygon.normals, polygon.tangents, polygon.vertices
     ca, sa = math.cos(alpha), math.sin(alpha)
     cos2a = math.cos(2 * alpha)
     L = polygon.perimeter
     lens = polygon.edge_lengths
     eps_len = tol.length(L)
 
-    # Pair quantities from dense (rows × n) products, gathered once through the
-    # pre-filter mask: cheaper than gathering per-pair vectors.  The four n × n
-    # products are made once while they fit in _DENSE_BYTES; beyond that (large
-    # n) each chunk of rows makes its own, so memory stays bounded by _CHUNK.
-    dense = 4 * 8 * n * n <= _DENSE_BYTES
-    if dense:
-        Vn, Vt = nrm @ V.T, tng @ V.T           # [i, j] = v_j·n_i, v_j·t_i
-        TN, TT = tng @ nrm.T, tng @ tng.T       # [i, j] = t_i·n_j, t_i·t_j
-        dVn, dVt = np.diag(Vn).copy(), np.diag(Vt).copy()
-    else:
-        dVn = np.einsum("ik,ik->i", nrm, V)     # v_i·n_i
-        dVt = np.einsum("ik,ik->i", tng, V)     # v_i·t_i
+    pairs = _pair_products(polygon, -(cos2a - tol.angle_slack))
+    cum = polygon.cumulative
+    parts = []
+    for p0 in range(0, len(pairs[0]), _BLOCK):
+        part = _block_pieces([x[p0:p0 + _BLOCK] for x in pairs], lens, ca, sa)
+        if part is not None:
+            parts.append(part)
+    del pairs
+    return GraspSet(polygon, alpha, tol, *_assemble(parts, lens, cum, eps_len),
+                    half_angle_deg=half_angle_deg)
 
-    def blocks(sl):
-        """Rows ``sl`` of v_j·n_i, v_j·t_i, v_i·n_j, v_i·t_j, t_i·n_j, t_j·n_i, t_i·t_j."""
-        if dense:
-            return Vn[sl], Vt[sl], Vn.T[sl], Vt.T[sl], TN[sl], TN.T[sl], TT[sl]
-        return (nrm[sl] @ V.T, tng[sl] @ V.T, V[sl] @ nrm.T, V[sl] @ tng.T,
-                tng[sl] @ nrm.T, nrm[sl] @ tng.T, tng[sl] @ tng.T)
 
-    out = []
+_TEMPLATE = np.full(2 * _MAXV, np.nan)   # a cell rectangle (0,0) (l_i,0) (l_i,l_j) (0,l_j),
+_TEMPLATE[[0, 1, 3, 6]] = 0.0            # NaN-padded; columns 2, 4 take l_i and 5, 7 l_j
+
+
+def _rectangles(li, lj):
+    """Cell rectangles ``(K, _MAXV, 2)`` of sides ``li`` × ``lj``, NaN-padded."""
+    out = np.empty((len(li), 2 * _MAXV))
+    out[:] = _TEMPLATE
+    out[:, 2], out[:, 4], out[:, 5], out[:, 7] = li, li, lj, lj
+    return out.reshape(len(li), _MAXV, 2)
+
+
+def _pair_products(polygon, thr):
+    """The candidate edge pairs ``(ii, jj)`` (row-major) and their dot products.
+
+    Returns ``ii, jj`` and ``(v_j - v_i)·n_i, (v_j - v_i)·t_i, (v_j - v_i)·n_j,
+    (v_j - v_i)·t_j, t_i·n_j, t_j·n_i, t_i·t_j`` per pair.  The products are
+    entries of BLAS matrix products (whose rounding depends on the matrices'
+    shapes and on BLAS's threads): the n × n products while they fit in
+    ``_DENSE_BYTES`` (one buffer, reused, from which each pair's entries are
+    gathered), otherwise rows × n blocks of ``_CHUNK`` entries, the blocks
+    of the pre-filter.
+    """
+    nrm, tng, V, n = polygon.normals, polygon.tangents, polygon.vertices, polygon.n
     rows = max(1, _CHUNK // n)
-    for chunk, r0 in enumerate(range(0, n, rows)):
-        sl = slice(r0, min(n, r0 + rows))
+    chunks = [(r0, min(n, r0 + rows)) for r0 in range(0, n, rows)]
+    flat = []
+    for r0, r1 in chunks:
         # pre-filter: the angle between n_i and -n_j is at most 2α (widened by
         # tolerance.angle_slack so that rounding never drops a pair; clipping decides)
-        mask = nrm[sl] @ nrm.T <= -(cos2a - tol.angle_slack)   # -(n_i·n_j) >= cos 2α - slack
-        diag = np.arange(sl.start, sl.stop)
-        mask[diag - r0, diag] = False          # i = j is never force closure
-        ii, jj = np.nonzero(mask)              # row-major, like mask-indexing below
-        ii += r0
-        if len(ii) == 0:
-            continue
-        b_vn, b_vt, b_vnT, b_vtT, b_tn, b_tnT, b_tt = blocks(sl)
-        dni = b_vn[mask] - dVn[ii]              # (v_j - v_i)·n_i
-        dti = b_vt[mask] - dVt[ii]              # (v_j - v_i)·t_i
-        dnj = dVn[jj] - b_vnT[mask]             # (v_j - v_i)·n_j
-        dtj = dVt[jj] - b_vtT[mask]             # (v_j - v_i)·t_j
-        tinj = b_tn[mask]                       # t_i·n_j
-        tjni = b_tnT[mask]                      # t_j·n_i
-        titj = b_tt[mask]                       # t_i·t_j
-        # d·c = K + r (t_j·c) - s (t_i·c) for c in (c_i+, c_i-, c_j+, c_j-); columns
-        # 2 and 3 carry the compressive sign (-d inside C_j); expansive is the negation
-        # the four constraints are kept as columns (1-D arrays): elementwise work on
-        # contiguous arrays, rows stacked only for the few pairs that need them
-        sdn, cdt = sa * dni, ca * dti
-        sdj, cdj = sa * dnj, ca * dtj
-        Kc = (sdn + cdt, sdn - cdt, -(sdj + cdj), -(sdj - cdj))
-        stn, ctt = sa * tinj, ca * titj
-        stj = sa * tjni
-        ones = np.full(len(ii), ca)
-        mones = -ones
-        Asc = (mones, ones, stn + ctt, stn - ctt)
-        Arc = (stj + ctt, stj - ctt, mones, ones)
-        li, lj = lens[ii], lens[jj]
-        # extreme values of each constraint over the cell's corners
-        gmax, gmin = [], []
-        for m in range(4):
-            gs, gr = Asc[m] * li, Arc[m] * lj
-            gmax.append(Kc[m] + np.maximum(gs, 0) + np.maximum(gr, 0))
-            gmin.append(Kc[m] + np.minimum(gs, 0) + np.minimum(gr, 0))
+        mask = nrm[r0:r1] @ nrm.T <= thr              # -(n_i·n_j) >= cos 2α - slack
+        diag = np.arange(r0, r1)
+        mask[diag - r0, diag] = False                 # i = j is never force closure
+        flat.append(np.flatnonzero(mask) + r0 * n)
+    f = np.concatenate(flat)                          # i n + j, row-major
+    ii, jj = np.divmod(f, n)
+    if 4 * 8 * n * n <= _DENSE_BYTES:
+        ft = jj * n + ii                              # the transposed entries
+        buf = np.empty((n, n))
+        out = buf.ravel()
+        np.matmul(nrm, V.T, out=buf)                  # [i, j] = v_j·n_i
+        dVn = buf.diagonal().copy()
+        dni, dnj = out.take(f), out.take(ft)
+        dni -= dVn[ii]
+        np.subtract(dVn[jj], dnj, out=dnj)
+        np.matmul(tng, V.T, out=buf)                  # [i, j] = v_j·t_i
+        dVt = buf.diagonal().copy()
+        dti, dtj = out.take(f), out.take(ft)
+        dti -= dVt[ii]
+        np.subtract(dVt[jj], dtj, out=dtj)
+        np.matmul(tng, nrm.T, out=buf)                # [i, j] = t_i·n_j
+        tinj, tjni = out.take(f), out.take(ft)
+        np.matmul(tng, tng.T, out=buf)                # [i, j] = t_i·t_j
+        titj = out.take(f)
+        return ii, jj, dni, dti, dnj, dtj, tinj, tjni, titj
+    dVn = np.einsum("ik,ik->i", nrm, V)               # v_i·n_i
+    dVt = np.einsum("ik,ik->i", tng, V)               # v_i·t_i
+    out = [np.empty(len(f)) for _ in range(7)]
+    p0 = 0
+    for (r0, r1), fc in zip(chunks, flat):
+        sl, g = slice(p0, p0 + len(fc)), fc - r0 * n
+        p0 += len(fc)
+        X = (nrm[r0:r1] @ V.T, tng[r0:r1] @ V.T, V[r0:r1] @ nrm.T, V[r0:r1] @ tng.T,
+             tng[r0:r1] @ nrm.T, nrm[r0:r1] @ tng.T, tng[r0:r1] @ tng.T)
+        for o, x in zip(out, X):
+            o[sl] = x.ravel().take(g)
+    dni, dti, dnj, dtj, tinj, tjni, titj = out
+    dni -= dVn[ii]
+    dti -= dVt[ii]
+    np.subtract(dVn[jj], dnj, out=dnj)
+    np.subtract(dVt[jj], dtj, out=dtj)
+    return ii, jj, dni, dti, dnj, dtj, tinj, tjni, titj
 
-        def gather(cols, idx):
-            """Rows ``idx`` of the four columns (the constant ones ±cos α are not gathered)."""
-            return np.stack([np.full(len(idx), c[0]) if c is ones or c is mones else c[idx]
-                             for c in cols], axis=1)
 
-        for kind, sign in ((COMPRESSIVE, 1.0), (EXPANSIVE, -1.0)):
-            # a constraint that fails at all four corners empties the cell;
-            # one that fails at some corner cuts it
-            if sign > 0:
-                empty = (gmax[0] <= 0) | (gmax[1] <= 0) | (gmax[2] <= 0) | (gmax[3] <= 0)
-                cand = np.flatnonzero(~empty)
-                cutting = np.stack([g[cand] < 0 for g in gmin], axis=1)
-            else:
-                empty = (gmin[0] >= 0) | (gmin[1] >= 0) | (gmin[2] >= 0) | (gmin[3] >= 0)
-                cand = np.flatnonzero(~empty)
-                cutting = np.stack([g[cand] > 0 for g in gmax], axis=1)
-            if len(cand) == 0:
-                continue
-            # only the cut cells are clipped (the others are their whole rectangle)
-            is_cut = _any4(cutting)
-            cut = cand[is_cut]
-            keep = np.ones(len(cand), bool)
-            poly = cnt = None
-            if len(cut):
-                ccut = cutting[is_cut]
-                a_s, a_r, k0 = sign * gather(Asc, cut), sign * gather(Arc, cut), sign * gather(Kc, cut)
-                lc, rc = li[cut], lj[cut]
-                poly = np.full((len(cut), _MAXV, 2), np.nan)
-                poly[:, 0] = 0.0
-                poly[:, 1, 0], poly[:, 1, 1] = lc, 0.0
-                poly[:, 2, 0], poly[:, 2, 1] = lc, rc
-                poly[:, 3, 0], poly[:, 3, 1] = 0.0, rc
-                cnt = np.full(len(cut), 4)
-                for m in range(4):
-                    cuts = ccut[:, m] & (cnt >= 3)
-                    if cuts.any():
-                        sub = np.flatnonzero(cuts)
-                        p2, c2 = _clip(poly[sub], cnt[sub],
-                                       np.stack([a_s[sub, m], a_r[sub, m]], 1), k0[sub, m])
-                        poly[sub], cnt[sub] = p2, c2
-                # clipped polygons are de-duplicated and measured; thin ones are dropped
-                poly, cnt = _dedupe(poly, cnt, eps_len)
-                area = _shoelace(poly, cnt)
-                per = _perimeters(poly, cnt)
-                good = (cnt >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
-                keep[is_cut] = good
-                poly, cnt = poly[good], cnt[good]
-            sel = cand[keep]
-            # half-planes in global coordinates: a u + b w + c > 0
-            Li, Lj = polygon.cumulative[ii[sel]], polygon.cumulative[jj[sel]]
-            a_s, a_r, k0 = sign * gather(Asc, sel), sign * gather(Arc, sel), sign * gather(Kc, sel)
-            hp = np.stack([a_s, a_r, k0 - a_s * Li[:, None] - a_r * Lj[:, None]], axis=2)
-            out.append((chunk * 2 * n * n + (sel * 2 + kind), ii[sel], jj[sel], kind,
-                        ~is_cut[keep], li[sel], lj[sel], poly, cnt, hp))
+def _block_pieces(pairs, lens, ca, sa):
+    """The candidate pieces of one block of pairs, in (i, j, kind) order (or None).
 
-    # assemble the pieces once, in (i, j, kind) order: whole cells are written as
-    # rectangles, the clipped ones and the half-planes copied
-    tot = sum(len(o[1]) for o in out)
-    cells = np.zeros((tot, 2), np.int64)
-    kinds = np.zeros(tot, np.int8)
-    local = np.full((tot, _MAXV, 2), np.nan)
-    counts = np.full(tot, 4, np.int64)
-    H = np.zeros((tot, 4, 3))
-    whole = np.zeros(tot, bool)
-    if tot:
-        # chunks ascend in i, pairs within a chunk are row-major: sort by (chunk, pair, kind)
-        rank = np.empty(tot, np.int64)
-        rank[np.argsort(np.concatenate([o[0] for o in out]), kind="stable")] = np.arange(tot)
-        # every row starts as its whole cell; the clipped ones are overwritten below
-        li_all = np.empty(tot)
-        lj_all = np.empty(tot)
-        pos = 0
-        for o in out:
-            dst = rank[pos:pos + len(o[1])]
-            pos += len(o[1])
-            li_all[dst], lj_all[dst] = o[5], o[6]
-        local[:, 0] = 0.0
-        local[:, 1, 0], local[:, 1, 1] = li_all, 0.0
-        local[:, 2, 0], local[:, 2, 1] = li_all, lj_all
-        local[:, 3, 0], local[:, 3, 1] = 0.0, lj_all
-        pos = 0
-        for _key, ci, cj, kind, wh, lc, rc, poly, cnt, hp in out:
-            dst = rank[pos:pos + len(ci)]
-            pos += len(ci)
-            cells[dst, 0], cells[dst, 1] = ci, cj
-            kinds[dst] = kind
-            whole[dst] = wh
-            H[dst] = hp
-            if poly is not None:
-                dc = dst[~wh]
-                local[dc], counts[dc] = poly, cnt
-    return GraspSet(polygon, alpha, tol, cells.astype(np.int64), kinds, local, counts, H, whole,
-                    half_angle_deg=half_angle_deg)
+    Returns a dict: ``pk`` (``2 * pair + kind`` of each candidate, i.e. the
+    kinds whose four constraints all hold somewhere in the cell), ``cut``
+    (True where some constraint cuts the cell), ``hp`` (3, 4, k): the
+    constraints ``a s + b r + c > 0`` in local coordinates with the kind's
+    sign, and ``ccut`` (4, #cut): which constraints cut.
+    """
+    ii, jj, dni, dti, dnj, dtj, tinj, tjni, titj = pairs
+    N = len(ii)
+    # d·c = K + r (t_j·c) - s (t_i·c) for c in (c_i+, c_i-, c_j+, c_j-); rows
+    # 2 and 3 carry the compressive sign (-d inside C_j); expansive is the negation.
+    # Constraint m of a compressive piece: K[m] + A[m] s + R[m] r > 0.
+    K, A, R = np.empty((4, N)), np.empty((4, N)), np.empty((4, N))
+    sdn, cdt, sdj, cdj = sa * dni, ca * dti, sa * dnj, ca * dtj
+    np.add(sdn, cdt, out=K[0])
+    np.subtract(sdn, cdt, out=K[1])
+    np.add(sdj, cdj, out=K[2])
+    np.subtract(sdj, cdj, out=K[3])
+    np.negative(K[2:], out=K[2:])
+    stn, ctt, stj = sa * tinj, ca * titj, sa * tjni
+    A[0], A[1] = -ca, ca
+    np.add(stn, ctt, out=A[2])
+    np.subtract(stn, ctt, out=A[3])
+    np.add(stj, ctt, out=R[0])
+    np.subtract(stj, ctt, out=R[1])
+    R[2], R[3] = -ca, ca
+    li, lj = lens[ii], lens[jj]
+    # extreme values of each constraint over the cell's corners
+    gs, gr = A * li, R * lj
+    gmax = np.maximum(gs, 0)
+    gmax += K
+    gmax += np.maximum(gr, 0)
+    gmin = np.minimum(gs, 0, out=gs)
+    gmin += K
+    gmin += np.minimum(gr, 0, out=gr)
+    # a constraint that fails at all four corners empties the cell; one that
+    # fails at some corner cuts it (compressive: gmin < 0; expansive: gmax > 0)
+    lo, hi = gmin < 0, gmax > 0
+    ok = np.empty((N, 2), bool)
+    np.logical_and.reduce(hi, axis=0, out=ok[:, 0])
+    np.logical_and.reduce(lo, axis=0, out=ok[:, 1])
+    pk = np.flatnonzero(ok)                             # (pair, kind), in order
+    if len(pk) == 0:
+        return None
+    cuts = np.empty((N, 2), bool)
+    np.logical_or.reduce(lo, axis=0, out=cuts[:, 0])
+    np.logical_or.reduce(hi, axis=0, out=cuts[:, 1])
+    p, kind = pk >> 1, pk & 1
+    sign = 1.0 - 2.0 * kind
+    hp = np.empty((3, 4, len(pk)))
+    np.multiply(A[:, p], sign, out=hp[0])
+    np.multiply(R[:, p], sign, out=hp[1])
+    np.multiply(K[:, p], sign, out=hp[2])
+    is_cut = cuts.ravel()[pk]
+    cut = np.flatnonzero(is_cut)
+    pc = p[cut]
+    return {"i": ii[p], "j": jj[p], "kind": kind.astype(np.int8), "cut": is_cut, "hp": hp,
+            "ccut": np.where(kind[cut].astype(bool), hi[:, pc], lo[:, pc]),
+            "clip": hp[:, :, cut]}
+
+
+def _clip_cells(hp, ccut, li, lj, eps_len):
+    """Clip the cells ``li × lj`` by their cutting constraints.
+
+    ``hp`` (3, 4, k) holds the constraints in local coordinates, ``ccut`` (4, k)
+    which of them cut; returns the polygons, their vertex counts and which are
+    not thin.
+    """
+    poly = _rectangles(li, lj)
+    cnt = np.full(len(li), 4)
+    for m in range(4):
+        todo = ccut[m] & (cnt >= 3)
+        if todo.any():
+            sub = np.flatnonzero(todo)
+            p2, c2 = _clip(poly[sub], cnt[sub], np.stack([hp[0, m, sub], hp[1, m, sub]], 1),
+                           hp[2, m, sub])
+            poly[sub], cnt[sub] = p2, c2
+    # clipped polygons are de-duplicated and measured; thin ones are dropped
+    poly, cnt = _dedupe(poly, cnt, eps_len)
+    area = _shoelace(poly, cnt)
+    per = _perimeters(poly, cnt)
+    good = (cnt >= 3) & (2 * area > eps_len * np.maximum(per, eps_len))
+    return poly, cnt, good
+
+
+def _assemble(parts, lens, cum, eps_len):
+    """The pieces of all blocks: cells, kinds, local, counts, halfplanes, whole.
+
+    The cut cells of every block are clipped together; the arrays are then
+    written once, block by block, dropping the thin clipped pieces.
+    """
+    if not parts:
+        return (np.zeros((0, 2), np.int64), np.zeros(0, np.int8), np.zeros((0, _MAXV, 2)),
+                np.zeros(0, np.int64), np.zeros((0, 4, 3)), np.zeros(0, bool))
+
+    def cat(key):
+        return np.concatenate([q[key] for q in parts], axis=-1) if len(parts) > 1 else parts[0][key]
+
+    ci, cj, cuts = cat("i"), cat("j"), cat("cut")
+    cut = np.flatnonzero(cuts)
+    keep = np.ones(len(ci), bool)
+    poly = cnt = None
+    if len(cut):
+        poly, cnt, good = _clip_cells(cat("clip"), cat("ccut"), lens[ci[cut]], lens[cj[cut]],
+                                      eps_len)
+        keep[cut] = good
+        poly, cnt = poly[good], cnt[good]
+    sel = np.flatnonzero(keep)
+    P = len(sel)
+    cells = np.empty((P, 2), np.int64)
+    cells[:, 0], cells[:, 1] = ci[sel], cj[sel]
+    kinds = cat("kind")[sel]
+    whole = ~cuts[sel]
+    local = _rectangles(lens[cells[:, 0]], lens[cells[:, 1]])
+    counts = np.full(P, 4, np.int64)
+    if poly is not None:
+        dc = np.flatnonzero(~whole)
+        local[dc], counts[dc] = poly, cnt
+    # half-planes in global coordinates: a u + b w + c > 0
+    H = np.empty((P, 4, 3))
+    pos = src = 0
+    for q in parts:
+        hp = q["hp"]
+        k = hp.shape[2]
+        kb = keep[src:src + k]
+        src += k
+        if not kb.all():
+            hp = hp[:, :, kb]
+        d = H[pos:pos + hp.shape[2]]
+        pos += hp.shape[2]
+        d[:, :, 0], d[:, :, 1] = hp[0].T, hp[1].T
+        Li, Lj = cum[cells[pos - len(d):pos, 0]], cum[cells[pos - len(d):pos, 1]]
+        d[:, :, 2] = (hp[2] - hp[0] * Li - hp[1] * Lj).T
+    parts.clear()
+    return cells, kinds, local, counts, H, whole
 
 
 def is_force_closure(polygon: Polygon, u, w, half_angle_deg=None, *, mu=None, tolerance=None):
