@@ -22,6 +22,8 @@ from .grasps import GraspSet
 
 __all__ = ["NodeSet", "Portal", "connected_nodes"]
 
+_DENSE_CELLS = 1 << 24   # up to this many cells, neighbours are found in a cell -> piece table
+
 
 @dataclass(frozen=True)
 class Portal:
@@ -96,16 +98,14 @@ class NodeSet:
     @cached_property
     def u_arcs(self) -> list:
         """Projection of each node on the u axis, as arcs ``(start, end)``."""
-        b = self.grasps.bounds
-        return merge_arcs(self.piece_node, b[:, 0], b[:, 2], self.num_nodes,
-                          self.grasps.polygon.perimeter, self._eps)
+        return merge_arcs(*_projection(self.grasps, self.piece_node, self.num_nodes, 0),
+                          self.num_nodes, self.grasps.polygon.perimeter, self._eps)
 
     @cached_property
     def w_arcs(self) -> list:
         """Projection of each node on the w axis, as arcs ``(start, end)``."""
-        b = self.grasps.bounds
-        return merge_arcs(self.piece_node, b[:, 1], b[:, 3], self.num_nodes,
-                          self.grasps.polygon.perimeter, self._eps)
+        return merge_arcs(*_projection(self.grasps, self.piece_node, self.num_nodes, 1),
+                          self.num_nodes, self.grasps.polygon.perimeter, self._eps)
 
     @property
     def _eps(self) -> float:
@@ -182,6 +182,33 @@ def connected_nodes(grasps: GraspSet) -> NodeSet:
     return NodeSet(grasps)
 
 
+def _projection(G: GraspSet, piece_node, num_nodes, axis):
+    """``(labels, lo, hi)``: intervals whose union per node is its projection on ``axis``.
+
+    A whole-cell piece projects onto its cell's whole column (``axis`` 0) or
+    row: one interval per node and column stands for all of them (the clipped
+    pieces of that column lie inside it, so the union is unchanged); the
+    clipped pieces give their own bounds, as :attr:`GraspSet.bounds` does.
+    """
+    n = G.polygon.n
+    cum = G.polygon.cumulative
+    whole = np.flatnonzero(G.whole)
+    cut = np.flatnonzero(~G.whole)
+    col = G.cells[whole, axis]
+    key = piece_node[whole] * n + col
+    if num_nodes * n <= 4 * len(key) + (1 << 16):
+        mark = np.zeros(num_nodes * n, bool)
+        mark[key] = True
+        key = np.flatnonzero(mark)
+    else:
+        key = np.unique(key)
+    lab, col = np.divmod(key, n)
+    v = G.local[cut, :, axis] + cum[G.cells[cut, axis]][:, None]  # NaN padding: fmin/fmax skip it
+    return (np.concatenate([lab, piece_node[cut]]),
+            np.concatenate([cum[col], np.fmin.reduce(v, axis=1)]),
+            np.concatenate([cum[col + 1], np.fmax.reduce(v, axis=1)]))
+
+
 def _side_intervals(G: GraspSet):
     """Each piece's interval on its four cell sides (NaN where it does not touch).
 
@@ -221,32 +248,62 @@ def _portals(G: GraspSet) -> np.ndarray:
         return np.zeros((0, 6))
     n = G.polygon.n
     cum = G.polygon.cumulative
-    keys = G.cells[:, 0] * n + G.cells[:, 1]
-    padded = np.concatenate([keys, [-1, -1]])      # no cell key is negative
+    ci, cj = G.cells[:, 0], G.cells[:, 1]
+    keys = ci * n + cj                             # sorted: pieces are in cell order
     eps = G.tolerance.length(G.polygon.perimeter)
-    rows = []
+    # a cell holds at most two pieces: ``pair`` where a piece's cell continues in the next
+    pair = np.zeros(P + 1, bool)
+    np.equal(keys[1:], keys[:-1], out=pair[:P - 1])
+    starts = np.flatnonzero(~pair[:P])             # last piece of each cell
+    starts[1:] = starts[:-1] + 1
+    starts[0] = 0                                  # first piece of each cell
+    if n * n <= _DENSE_CELLS:
+        first = np.full(n * n, P, np.int64)        # first piece of each cell, P if none
+        first[keys[starts]] = starts
+
+        def find(nk):
+            return first[nk]
+    else:
+        ukeys = keys[starts]
+
+        def find(nk):
+            q = np.searchsorted(ukeys, nk)
+            q = np.minimum(q, len(ukeys) - 1)
+            return np.where(ukeys[q] == nk, starts[q], P)
+    found = []
+    last_row = np.searchsorted(ci, n - 1)          # pieces of row i = n - 1 (u wraps)
+    last_col = cj == n - 1                         # pieces of column j = n - 1 (w wraps)
     for axis, (mine, theirs) in enumerate(((right, left), (top, bottom))):
         has = np.flatnonzero(~np.isnan(mine[0]))
-        i, j = G.cells[has, 0], G.cells[has, 1]
-        if axis == 0:
-            nk = ((i + 1) % n) * n + j
-        else:
-            nk = i * n + (j + 1) % n
-        lo = np.searchsorted(keys, nk, side="left")
+        if axis == 0:                              # the cell (i + 1, j)
+            nk = keys + n
+            nk[last_row:] -= n * n
+        else:                                      # the cell (i, j + 1)
+            nk = keys + 1
+            nk[last_col] -= n
+        if len(has) < P:
+            nk = nk[has]
+        q = find(nk)
+        hit = q < P
+        a = np.flatnonzero(hit) if len(has) == P else has[hit]
+        q = q[hit]
         for off in (0, 1):
-            # a cell holds at most two pieces: the neighbour cell's are at lo and lo + 1
-            q = lo + off
-            ok = padded[q] == nk
-            a, q = has[ok], q[ok]
+            if off:
+                two = pair[q]
+                a, q = a[two], q[two] + 1
             olo = np.maximum(mine[0][a], theirs[0][q])
             ohi = np.minimum(mine[1][a], theirs[1][q])
             good = ohi - olo > eps
-            a, q, olo, ohi = a[good], q[good], olo[good], ohi[good]
-            if axis == 0:
-                line = cum[G.cells[a, 0] + 1]
-                base = cum[G.cells[a, 1]]
-            else:
-                line = cum[G.cells[a, 1] + 1]
-                base = cum[G.cells[a, 0]]
-            rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
-    return np.concatenate(rows) if rows else np.zeros((0, 6))
+            found.append((axis, a[good], q[good], olo[good], ohi[good]))
+    out = np.empty((sum(len(f[1]) for f in found), 6))
+    pos = 0
+    for axis, a, q, olo, ohi in found:
+        rows = out[pos:pos + len(a)]
+        pos += len(a)
+        ca, cb = (ci[a], cj[a]) if axis == 0 else (cj[a], ci[a])
+        rows[:, 0], rows[:, 1], rows[:, 2] = a, q, axis
+        rows[:, 3] = cum[ca + 1]
+        base = cum[cb]
+        np.add(base, olo, out=rows[:, 4])
+        np.add(base, ohi, out=rows[:, 5])
+    return out
