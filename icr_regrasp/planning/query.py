@@ -54,6 +54,7 @@ from ..switching import SwitchingGraph
 from .handplan import plan_with_hand
 from .robust import robust_switches
 from .routes import routes
+from .tighten import snap_switches
 from .weights import edge_costs
 
 __all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
@@ -211,14 +212,14 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
     sampled point of each overlap arc with a grasp on both sides), restricted
     to the shortest-route layers, gives the route of least travel; its align
     paths are then pulled tight inside their node
-    (:meth:`.routes.Routes.shortcut`), which never adds travel, and each
+    (:func:`.tighten.shortcut`), which never adds travel, and each
     switch is moved along its overlap where that saves travel
-    (:meth:`.routes.Routes.snap_switches`); an align step that no longer
+    (:func:`.tighten.snap_switches`); an align step that no longer
     moves the fingers keeps its one point (steps still alternate).
     """
     sw = R.switch_points(candidates=True)
     chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-    steps = R.snap_switches(R.steps(chain, sw, starts, goals, robust=False, shortcut=True))
+    steps = snap_switches(R, R.steps(chain, sw, starts, goals, robust=False, shortcut=True))
     for k, st in enumerate(steps):   # an align step that no longer moves keeps one point
         if st["kind"] == "align" and len(st["path"]) > 1 and \
                 float(np.abs(np.diff(np.asarray(st["path"], float), axis=0)).sum()) <= R.eps:

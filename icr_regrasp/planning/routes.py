@@ -26,13 +26,13 @@ from ..clearance import clearance_by_node, segment_clearance_by_node
 from ..errors import InternalError
 from ..icr import piece_centres
 from ..switching import AXES
+from .tighten import cross_sections
+from .tighten import shortcut as pull_tight
 
 __all__ = ["Routes", "SwitchTable", "routes"]
 
 # fractions of an overlap arc tried for the shared coordinate c (never its ends)
 _C_FRACTIONS = np.array([0.5, 0.375, 0.625, 0.25, 0.75, 0.125, 0.875])
-# grasps tried on a line when a switch is moved (the nearest to where the fingers are)
-_LINE_CANDIDATES = 6
 # the denser fractions of the candidate switch points (least-travel search)
 _C_CANDIDATES = np.linspace(0.02, 0.98, 25)
 # fractions of a portal segment tried for its gate
@@ -240,7 +240,7 @@ class Routes:
         """Turn a vertex chain into align and switch steps (with their clearances).
 
         With ``shortcut`` every align path is then pulled tight
-        (:meth:`shortcut`).
+        (:func:`.tighten.shortcut`).
         """
         st_ = self._static(sw)
         P, Q, L = self.P, self.Q, self.L
@@ -249,7 +249,7 @@ class Routes:
         k0, fingers, v0 = next((k, f, v) for k, f, v in starts if k == first)
         free = ({1, 2, 3} - set(fingers)).pop()
         fingers = list(fingers)
-        steps = []
+        steps, aligns = [], []           # align steps are made together at the end
         cur, shift = k0, np.zeros(2)
         pts = [np.asarray(v0, float), self.centre[cur] + shift]
         ends = [(cur, np.asarray(v0, float), self.centre[cur].copy())]   # segments to measure
@@ -280,7 +280,8 @@ class Routes:
                 e = s % S
                 va, vb, pb = st_["va"][s], st_["vb"][s], int(st_["pb"][s])
                 pts.append(va + shift)
-                steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
+                aligns.append((len(steps), list(fingers), pts, cur, clr, ends))
+                steps.append(None)
                 ax = int(sw.axis[e])
                 keep, release = (fingers[0], fingers[1]) if ax == 0 else (fingers[1], fingers[0])
                 oth = 1 - ax
@@ -302,265 +303,44 @@ class Routes:
             gv = next(v for k, v in goals if k == cur)
             pts.append(np.asarray(gv, float) + shift)
             ends.append((cur, self.centre[cur].copy(), np.asarray(gv, float)))
-        steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
+        aligns.append((len(steps), list(fingers), pts, cur, clr, ends))
+        steps.append(None)
+        for k, step in zip((a[0] for a in aligns), self._aligns(aligns, shortcut)):
+            steps[k] = step
         return steps
 
-    def shortcut(self, node, path):
-        """Pull an align path tight inside its node: the least-travel sub-polyline.
+    def _aligns(self, aligns, shortcut=False):
+        """The align steps of ``(index, fingers, points, piece, clr, ends)``.
 
-        Among the polylines through a subsequence of the path's points (first
-        and last kept) whose every segment stays inside the node (exact
-        clearance above the length tolerance), the one of least travel
-        (``sum |Δu| + |Δw|``) — a shortest path over the path's points
-        (scipy's Dijkstra).  Returns ``(points, clearance)``; the original
-        path is one of these polylines, so the travel never grows.
+        ``clr`` covers the static segments; ``ends`` are measured now, and with
+        ``shortcut`` the paths pulled tight, each in one exact call for all steps.
         """
-        P = np.asarray(path, float)
-        k = len(P)
-        if k <= 2:
-            return P, None
-        node = np.array([int(node)])
-        straight = float(segment_clearance_by_node(self.sg, node, P[:1], P[-1:])[0])
-        if straight > self.eps:                      # the usual case: one straight segment
-            return P[[0, -1]], straight
-        i, j = np.triu_indices(k, 1)
-        clr = segment_clearance_by_node(self.sg, np.repeat(node, len(i)), P[i], P[j])
-        ok = (clr > self.eps) | (j == i + 1)        # the path's own segments are inside
-        w = np.abs(P[j] - P[i]).sum(1)
-        w = np.maximum(w, np.finfo(float).tiny)        # zero-length segments stay in the graph
-        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
-        _d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
-        chain = [k - 1]
-        while chain[-1] != 0:
-            chain.append(int(pred[chain[-1]]))
-        chain.reverse()
-        lookup = {(int(a), int(b)): float(c) for a, b, c in zip(i, j, clr)}
-        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
-
-    def snap_switches(self, steps):
-        """Move each switch along its overlap to where it saves travel, keeping every grasp inside.
-
-        For a switch between align steps ``A`` and ``B`` the kept coordinate
-        ``c`` is tried at the kept finger's position one point before the
-        switch on ``A`` and one point after it on ``B`` (at the start or the
-        goal for the first and the last switch); on each such line a few
-        grasps of the two nodes are tried (the one nearest to where the other
-        finger comes from or goes to, and the middle and quarter points of
-        each piece's interval), both strictly inside their nodes.  ``A`` and
-        ``B`` are re-drawn as the least-travel polylines through their other
-        points (:meth:`tight`), and the candidate is kept when every segment
-        stays inside its node (exact clearance above the length tolerance) and
-        the travel decreases.  ``steps`` is changed in place and returned.
-        """
-        sg, L, eps = self.sg, self.L, self.eps
-        for k in range(1, len(steps) - 1):
-            A, S, B = steps[k - 1], steps[k], steps[k + 1]
-            if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
-                continue
-            PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
-            ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
-            bx = B["fingers"].index(S["keep"])          # and in B's frame
-            head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
-            tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
-            prev, nxt = head[-1], tail[0]
-            cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
-                  if abs(c - PA[-1][ax]) > eps]
-            if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
-                continue                                # already where the fingers are
-            na, nb = (int(x) for x in sg.nodes_at(np.array([PA[0, 0], PB[-1, 0]]),
-                                                  np.array([PA[0, 1], PB[-1, 1]])))
-            if na < 0 or nb < 0:
-                continue
-            old = _travel(PA) + _travel(PB)
-            best = None
-            cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
-            pas = self._best_ends(na, ax, cs, prev[1 - ax], head, at_end=True)
-            pbs = self._best_ends(nb, bx, cbs, nxt[1 - bx], tail, at_end=False)
-            for pa, pb in zip(pas, pbs):
-                if pa is None or pb is None:
-                    continue
-                new = _travel(pa[0]) + _travel(pb[0])
-                if new < old - eps and (best is None or new < best[0]):
-                    best = (new, pa, pb)
-            if best is None:
-                continue
-            _new, (pa, ca), (pb, cbr) = best
-            steps[k - 1] = dict(A, path=pa.tolist(), clearance=ca)
-            steps[k + 1] = dict(B, path=pb.tolist(), clearance=cbr)
-            steps[k] = dict(S, at=float(np.mod(pb[0][1 - bx], L)))
-        return steps
-
-    def _best_ends(self, node, axis, cs, target, fixed, *, at_end):
-        """For each ``c`` of ``cs``: the least-travel tight polyline from ``fixed`` to a grasp
-        of ``node`` on the line ``coord[axis] = c`` (``None`` where there is none).
-
-        ``at_end``: the new grasp ends the polyline (``fixed`` starts it), else it
-        starts it.  Every segment clearance is computed in one exact call.
-        """
-        F = np.asarray(fixed, float)
-        k = len(F)
-        Qs = []
-        for c in cs:
-            ys = self._on_line(node, axis, c, target)
-            Q = np.empty((len(ys), 2))
-            Q[:, axis], Q[:, 1 - axis] = c, ys
-            Qs.append(Q)
-        if Qs:   # each point lies inside one of the node's (closed) pieces: a positive
-            # clearance to the node's boundary makes it strictly inside
-            inside = clearance_by_node(self.sg, np.full(sum(map(len, Qs)), node),
-                                       np.concatenate(Qs)) > self.eps
-            cuts = np.cumsum([len(Q) for Q in Qs])[:-1]
-            Qs = [Q[ok] for Q, ok in zip(Qs, np.split(inside, cuts))]
-        Qall = np.concatenate(Qs) if Qs else np.zeros((0, 2))
-        m = len(Qall)
-        if m == 0:
-            return [None] * len(cs)
-        i, j = np.triu_indices(k, 1)
-        fi, qm = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
-        p0 = np.r_[F[i], F[fi]]
-        p1 = np.r_[F[j], Qall[qm]]
-        clr = segment_clearance_by_node(self.sg, np.full(len(p0), int(node)), p0, p1)
-        ff = dict(zip(zip(i.tolist(), j.tolist()), clr[:len(i)].tolist()))
-        fq = clr[len(i):].reshape(k, m)
-        out, start = [], 0
-        for Q in Qs:
-            best = None
-            for n in range(start, start + len(Q)):
-                got = self._dag_path(F, Qall[n], ff, fq[:, n], at_end)
-                if got is not None and (best is None or _travel(got[0]) < _travel(best[0])):
-                    best = got
-            out.append(best)
-            start += len(Q)
-        return out
-
-    def _dag_path(self, F, q, ff, fq, at_end):
-        """Least-travel polyline over ``F`` (in order) ending (``at_end``) or starting at ``q``."""
-        k, eps = len(F), self.eps
-        P = np.vstack([F, q]) if at_end else np.vstack([q, F])
-        n = k + 1
-
-        def seg(a, b):          # clearance of P[a] P[b], a < b
-            if at_end:
-                return fq[a] if b == k else ff.get((a, b), 0.0)
-            return fq[b - 1] if a == 0 else ff.get((a - 1, b - 1), 0.0)
-
-        cost = [math.inf] * n
-        clr = [math.inf] * n
-        pred = [-1] * n
-        cost[0] = 0.0
-        for b in range(1, n):
-            for a in range(b):
-                if cost[a] == math.inf:
-                    continue
-                c = seg(a, b)
-                if c <= eps:
-                    continue
-                t = cost[a] + float(np.abs(P[b] - P[a]).sum())
-                if t < cost[b]:
-                    cost[b], clr[b], pred[b] = t, min(clr[a], c), a
-        if cost[-1] == math.inf:
-            return None
-        chain = [n - 1]
-        while chain[-1] != 0:
-            chain.append(pred[chain[-1]])
-        return P[chain[::-1]], float(clr[-1])
-
-    def _on_line(self, node, axis, c, target):
-        """Grasps of ``node``'s pieces on the line ``coord[axis] = c``: their other coordinates.
-
-        The point nearest to ``target`` (on the circle) and the middle and
-        quarter points of each piece's interval, lifted next to ``target``
-        (the caller keeps those strictly inside the node).
-        """
-        sg, L = self.sg, self.L
-        c0 = float(np.mod(c, L))
-        ks = sg.nodes.node_pieces[node]
-        lo, hi = _cross_sections(sg.grasps, ks, axis, np.array([c0]))
-        lo, hi = lo[0], hi[0]
-        good = np.isfinite(lo) & (hi - lo > 4 * self.eps)
-        if not good.any():
-            return []
-        lo, hi = lo[good], hi[good]
-        inset = 0.05 * (hi - lo)                       # keep off the pieces' ends
-        t = float(np.mod(target, L))
-        near = np.concatenate([np.clip(t + s, lo + inset, hi - inset) for s in (-L, 0.0, L)])
-        dist = np.abs(np.mod(near - t + L / 2, L) - L / 2)
-        ys = np.r_[near[int(np.argmin(dist))],
-                   (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
-        ys = target + np.remainder(ys - target + L / 2, L) - L / 2
-        ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
-        return [float(y) for y in ys]
-
-    def tight(self, node, pts):
-        """The least-travel polyline through a subsequence of ``pts`` (ends kept) inside ``node``.
-
-        Every segment must stay inside the node (exact clearance above the
-        length tolerance).  Returns ``(points, clearance)``, or ``None`` when no
-        such polyline exists.
-        """
-        P = np.asarray(pts, float)
-        k = len(P)
-        if k == 1:
-            return P, float(clearance_by_node(self.sg, np.array([node]), P)[0])
-        i, j = np.triu_indices(k, 1)
-        clr = segment_clearance_by_node(self.sg, np.full(len(i), int(node)), P[i], P[j])
-        ok = clr > self.eps
-        if not ok.any():
-            return None
-        w = np.maximum(np.abs(P[j] - P[i]).sum(1), np.finfo(float).tiny)
-        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
-        d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
-        if not np.isfinite(d[k - 1]):
-            return None
-        chain = [k - 1]
-        while chain[-1] != 0:
-            chain.append(int(pred[chain[-1]]))
-        chain.reverse()
-        lookup = dict(zip(zip(i.tolist(), j.tolist()), clr.tolist()))
-        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
-
-    def _align(self, fingers, pts, piece, clr, ends, shortcut=False):
-        """An align step; ``clr`` covers the static segments, ``ends`` are measured now."""
-        if ends:
-            nodes = np.full(len(ends), int(self.sg.nodes.piece_node[piece]))
-            p0 = np.array([e[1] for e in ends])
-            p1 = np.array([e[2] for e in ends])
-            clr = min(clr, float(segment_clearance_by_node(self.sg, nodes, p0, p1).min()))
-        path = np.asarray(pts, float)
-        keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
-        path = path[keep]
+        pn = self.sg.nodes.piece_node
+        segs = [(int(pn[piece]), e[1], e[2]) for _k, _f, _p, piece, _c, ends in aligns for e in ends]
+        if segs:
+            ec = segment_clearance_by_node(self.sg, np.array([x[0] for x in segs]),
+                                           np.array([x[1] for x in segs]),
+                                           np.array([x[2] for x in segs])).tolist()
+        paths, clrs, pos = [], [], 0
+        for _k, _f, pts, _piece, clr, ends in aligns:
+            if ends:
+                clr = min(clr, min(ec[pos:pos + len(ends)]))
+                pos += len(ends)
+            path = np.asarray(pts, float)
+            keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
+            paths.append(path[keep])
+            clrs.append(clr)
         if shortcut:
-            tight, c = self.shortcut(int(self.sg.nodes.piece_node[piece]), path)
-            if c is not None:
-                path, clr = tight, c
-        path = path - self.L * np.floor(path[0] / self.L)
-        return {"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
-                "path": path.tolist(), "clearance": float(clr)}
-
-
-def _travel(path):
-    """``sum |Δu| + |Δw|`` along a polyline."""
-    P = np.asarray(path, float)
-    return float(np.abs(np.diff(P, axis=0)).sum()) if len(P) > 1 else 0.0
-
-
-def _bfs(nbrs, sources):
-    """Breadth-first hop counts from a set of sources (inf where unreachable)."""
-    dist = np.full(len(nbrs), np.inf)
-    frontier = list(sources)
-    for v in frontier:
-        dist[v] = 0
-    d = 0
-    while frontier:
-        d += 1
-        nxt = []
-        for v in frontier:
-            for w in nbrs[v]:
-                if dist[w] == np.inf:
-                    dist[w] = d
-                    nxt.append(w)
-        frontier = nxt
-    return dist
+            tight = pull_tight(self, [int(pn[a[3]]) for a in aligns], paths)
+            for n, (t, c) in enumerate(tight):
+                if c is not None:
+                    paths[n], clrs[n] = t, c
+        out = []
+        for (_k, fingers, *_rest), path, clr in zip(aligns, paths, clrs):
+            path = path - self.L * np.floor(path[0] / self.L)
+            out.append({"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
+                        "path": path.tolist(), "clearance": float(clr)})
+        return out
 
 
 @dataclass
@@ -649,7 +429,7 @@ def _best_on_lines(R, nodes, axes, cs):
         sel = np.flatnonzero(keys == key)
         node, ax = int(key // 2), int(key % 2)
         ks = sg.nodes.node_pieces[node]
-        lo, hi = _cross_sections(G, ks, ax, cs[sel])           # (n_c, n_p)
+        lo, hi = cross_sections(G, ks, ax, cs[sel])           # (n_c, n_p)
         good = hi - lo > R.eps
         ci, pi = np.nonzero(good)
         if len(ci) == 0:
@@ -674,31 +454,6 @@ def _best_on_lines(R, nodes, axes, cs):
     out_c[q[idx]] = clr[idx]
     out_p[q[idx]] = pts[idx]
     return out_c, out_p
-
-
-def _cross_sections(G, pieces, axis, cs):
-    """Interval ``[lo, hi]`` of each piece on the line ``coord[axis] = c`` (NaN if none)."""
-    V = G.vertices[pieces]                    # (p, 8, 2)
-    cnt = G.counts[pieces]
-    M = V.shape[1]
-    k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    W = np.take_along_axis(V, nxt[..., None], axis=1)
-    xa, xb = V[..., axis][None], W[..., axis][None]
-    ya, yb = V[..., 1 - axis][None], W[..., 1 - axis][None]
-    c = cs[:, None, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (c - xa) / (xb - xa)
-        ok = valid[None] & (xb != xa) & (t >= 0) & (t <= 1)
-        y = ya + t * (yb - ya)
-    lo = np.where(ok, y, np.inf).min(-1)
-    hi = np.where(ok, y, -np.inf).max(-1)
-    bad = ~np.isfinite(lo)
-    lo[bad], hi[bad] = np.nan, np.nan
-    return lo, hi
-
-
 
 
 def _hops(adj, sources):
