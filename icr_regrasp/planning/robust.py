@@ -9,7 +9,6 @@ the edges the search reaches.  Margins are cached on the graph
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 
@@ -19,6 +18,7 @@ from .._graphs import widest_bottleneck
 from ..errors import InternalError
 from ..margins import switch_margins
 from ..margins.store import CHUNK
+from ..switching import AXES
 from ..voronoi import linf_voronoi
 from .routes import SwitchTable
 
@@ -26,6 +26,7 @@ __all__ = ["robust_switches", "FIRST_BATCH"]
 
 #: exact margins solved together when the search first needs one (then twice as many)
 FIRST_BATCH = 64
+_TABLES_KEPT = 8    # switch tables (with their point graphs) kept per graph, by usable set
 
 
 def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=None, jobs=1,
@@ -87,33 +88,98 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
         by_node.setdefault(rec[1], []).append((rec[0], rec))
     # widest path (max bottleneck) with lazy exact margins: an edge is weighed
     # exactly only when its upper bound reaches the top of the search's heap
-    B = _bottleneck(by_node.get, s_nodes, g_nodes, recs, ub, cache, solve)
+    # only the edges of the start's component can be on a path to the goal
+    comps = {sg.component_of(v) for v in s_nodes}
+    mine = [r for r in recs if sg.component_of(r[0]) in comps]
+    B = _bottleneck(by_node.get, s_nodes, g_nodes, mine, ub, cache, solve)
     if B is None:  # different components: let the caller raise
-        return R.switch_points(), set(), stats
+        return _usable_table(sg, R, recs, cache, []), set(), stats
     # edges usable at the bottleneck B: exact margins needed only where the bound
     # allows, all solved in one batch (largest bounds first)
-    solve(sorted((r for r in recs if ub[r] >= B - tol and r not in cache),
+    solve(sorted((r for r in mine if ub[r] >= B - tol and r not in cache),
                  key=lambda r: -ub[r]))
     usable = []
-    for rec in recs:
+    for rec in mine:
         if ub[rec] >= B - tol and _value(margin(rec)) >= B - tol:
             usable.append(rec)
     stats["bottleneck"] = None if B == math.inf else float(B)
     stats["margins_computed"] = len(cache) - before
     stats["margins_cached"] = len(cache)
-    # one table over every edge and axis (the exact squares where a margin is known,
-    # else the sampled switch points), rebuilt only when new margins arrive; the
-    # usable rows are selected by a mask so the point graph is built once
+    # the switch table of the usable rows (the exact squares where a margin is known,
+    # else the sampled switch points), kept per usable set with its point graph
+    return _usable_table(sg, R, recs, cache, usable), {(a, b) for a, b, _ in usable}, stats
+
+
+def _usable_table(sg, R, recs, cache, usable):
+    """The switch table of the ``usable`` records (in the order of ``recs``), cached.
+
+    Each row is where its switch happens: the optimal squares' centres of a
+    known positive margin, the sampled switch point otherwise; rows are kept
+    per record (``sg.cache("robust_table")["rows"]``) and the tables with
+    their point graphs per usable set (the last few).
+    """
     tables = sg.cache("robust_table")
-    full = tables.get("table")
-    if full is None or full[2] != len(cache):
-        known = frozenset(r for r in recs if r in cache and _value(cache[r]) > 0)
-        full = (known, _table_from_results(sg, R, recs, cache, known), len(cache))
-        tables["table"] = full
+    rows = tables.setdefault("rows", {})
     use = set(usable)
-    R._static(full[1])                       # built once, shared by the masked copies
-    table = dataclasses.replace(full[1], ok=np.array([r in use for r in recs], bool))
-    return table, {(a, b) for a, b, _ in usable}, stats
+    order = [r for r in recs if r in use]
+    key = tuple(order)
+    by_set = tables.setdefault("tables", {})
+    if key in by_set:
+        return by_set[key]
+    todo = [r for r in order if r not in rows or rows[r][5] != _value(cache[r])]
+    if todo:
+        known = [r for r in todo if _value(cache[r]) > 0]
+        sampled = [r for r in todo if _value(cache[r]) <= 0]
+        rows.update(_rows_from_results(sg, known, cache))
+        if sampled:
+            rows.update(_rows_from_sampling(R, sampled, cache))
+    ax = {name: k for k, name in enumerate(AXES)}
+    vals = [rows[r] for r in order]
+    t = np.array([v[4] for v in vals], float)
+    table = SwitchTable(np.array([r[0] for r in order], np.int64),
+                        np.array([r[1] for r in order], np.int64),
+                        np.array([ax[r[2]] for r in order], np.int64),
+                        np.array([v[0] for v in vals], float).reshape(-1, 2),
+                        np.array([v[1] for v in vals], float).reshape(-1, 2),
+                        np.array([v[2] for v in vals], np.int64),
+                        np.array([v[3] for v in vals], np.int64), t, margin=t, centre=R.centre)
+    R._static(table)
+    if len(by_set) >= _TABLES_KEPT:
+        by_set.pop(next(iter(by_set)))
+    by_set[key] = table
+    return table
+
+
+def _rows_from_results(sg, recs, cache):
+    """``{rec: (va, vb, pa, pb, margin, value)}`` at the optimal squares of known margins."""
+    if not recs:
+        return {}
+    Gs = sg.grasps
+    res = [cache[r] for r in recs]
+    ca = np.array([r.center_a for r in res], float)
+    cb = np.array([r.center_b for r in res], float)
+    swap = np.array([x.a != r[0] for x, r in zip(res, recs)])   # stored as (b, a)
+    ca[swap], cb[swap] = cb[swap].copy(), ca[swap].copy()
+    ka = Gs.locate(ca[:, 0], ca[:, 1])
+    kb = Gs.locate(cb[:, 0], cb[:, 1])
+    if np.any(ka < 0) or np.any(kb < 0):  # pragma: no cover - the solver certifies its squares
+        raise InternalError("an optimal switch square centre is not strictly force closure")
+    va, vb = Gs.lift(ka, ca), Gs.lift(kb, cb)
+    return {r: (va[n], vb[n], int(ka[n]), int(kb[n]), float(x.value), _value(x))
+            for n, (r, x) in enumerate(zip(recs, res))}
+
+
+def _rows_from_sampling(R, recs, cache):
+    """``{rec: (va, vb, pa, pb, margin, value)}`` at the sampled switch points (margin NaN)."""
+    base = R.switch_points()
+    ax = {name: k for k, name in enumerate(AXES)}
+    at = {(int(a), int(b), int(x)): n for n, (a, b, x) in enumerate(zip(base.a, base.b, base.axis))}
+    out = {}
+    for r in recs:
+        n = at[(r[0], r[1], ax[r[2]])]
+        out[r] = (base.va[n], base.vb[n], int(base.pa[n]), int(base.pb[n]), math.nan,
+                  _value(cache[r]))
+    return out
 
 
 def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
@@ -173,30 +239,3 @@ def _margin_upper_bounds(sg, recs):
         out[(a, b, ax)] = min(half, math.sqrt(g.nodes[a]["area"]) / 2,
                               math.sqrt(g.nodes[b]["area"]) / 2)
     return out
-
-
-def _table_from_results(sg, R, recs, cache, known):
-    """The switch table with the optimal squares of the ``known`` rows (sampled elsewhere)."""
-    Gs = sg.grasps
-    base = R.switch_points()
-    rows = [i for i, r in enumerate(recs) if r in known]
-    va, vb = base.va.copy(), base.vb.copy()
-    pa, pb = base.pa.copy(), base.pb.copy()
-    t = np.full(len(recs), np.nan)
-    if rows:
-        res = [cache[recs[i]] for i in rows]
-        ca = np.array([r.center_a for r in res], float)
-        cb = np.array([r.center_b for r in res], float)
-        swap = np.array([r.a != recs[i][0] for i, r in zip(rows, res)])   # stored as (b, a)
-        ca[swap], cb[swap] = cb[swap].copy(), ca[swap].copy()
-        ka = Gs.locate(ca[:, 0], ca[:, 1])
-        kb = Gs.locate(cb[:, 0], cb[:, 1])
-        if np.any(ka < 0) or np.any(kb < 0):  # pragma: no cover - the solver certifies its squares
-            raise InternalError("an optimal switch square centre is not strictly force closure")
-        rows = np.array(rows)
-        va[rows], vb[rows] = sg.grasps.lift(ka, ca), sg.grasps.lift(kb, cb)
-        pa[rows], pb[rows] = ka, kb
-        t[rows] = [float(r.value) for r in res]
-    return SwitchTable(base.a, base.b, base.axis, va, vb, pa, pb, t, margin=t, centre=R.centre)
-
-
