@@ -94,11 +94,9 @@ class Routes:
         self.adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]],
                                                        np.r_[ed[:, 1], ed[:, 0]])), shape=(m, m))
         self._switch = None
-        # exact clearance of the centre-gate segments (same order as base_w)
-        nodes_q = N.piece_node[self.pa].astype(np.int64)
-        ca = segment_clearance_by_node(sg, nodes_q, C[self.pa], self.gate_a)
-        cb = segment_clearance_by_node(sg, nodes_q, C[self.pb], self.gate_b)
-        self.gate_seg_clear = np.r_[ca, ca, cb, cb]
+        # exact clearance of the centre-gate segments, measured when a plan uses them:
+        # segment q is (centre of pa, gate_a), segment Q + q (centre of pb, gate_b)
+        self._gate_seg_clear = np.full(2 * self.Q, np.nan)
         self.seconds = {"routes": time.perf_counter() - t0}
 
     # ------------------------------------------------------------ switches
@@ -175,14 +173,11 @@ class Routes:
         cols = np.r_[self.base_c, vid, pb, ks, np.full(P, snk)]
         w = np.r_[self.base_w, np.abs(va - C[pa]).sum(1), np.abs(vb - C[pb]).sum(1),
                   np.full(2 * P, np.inf)]
-        # exact clearance of the static segments
-        nodes = self.sg.nodes.piece_node
-        sw_p0 = np.r_[C[sw.pa], C[sw.pb]].reshape(-1, 2)
-        sw_p1 = np.r_[sw.va, sw.vb].reshape(-1, 2)
-        sw_n = nodes[np.r_[sw.pa, sw.pb]].astype(np.int64)
-        sclr = segment_clearance_by_node(self.sg, sw_n, sw_p0, sw_p1)
-        sa_, sb_ = sclr[:S], sclr[S:]
-        clr = np.r_[self.gate_seg_clear, np.r_[sa_, sb_], np.r_[sb_, sa_], np.full(2 * P, np.inf)]
+        # the static segment of each entry (-1: none), its exact clearance measured when
+        # a plan uses it (:meth:`_pair_clearance`): q < Q (centre of pa, gate_a), Q + q
+        # (centre of pb, gate_b), 2Q + s (centre of sw.pa, va), 2Q + S + s (centre of sw.pb, vb)
+        q, s_ = np.arange(Q), 2 * Q + np.arange(S)
+        seg = np.r_[q, q, Q + q, Q + q, s_, S + s_, S + s_, s_, np.full(2 * P, -1)]
         m = coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                        shape=(V + 2, V + 2)).tocsr()
         m.sort_indices()
@@ -190,7 +185,8 @@ class Routes:
         row_of = np.repeat(np.arange(V + 2), np.diff(m.indptr))
         vnode = np.r_[self.vnode, np.zeros(2 * S + 2, np.int64)]
         st = {"V": V, "indptr": m.indptr, "indices": m.indices, "data": w[perm],
-              "clear": clr[perm], "rows": row_of, "cols": m.indices.astype(np.int64),
+              "seg": seg[perm], "seg_clear": np.full(2 * S, np.nan), "rows": row_of,
+              "cols": m.indices.astype(np.int64),
               "vnode": vnode, "src_pos": m.indptr[src] + np.arange(P),
               "snk_pos": None, "va": va, "vb": vb, "pa": pa, "pb": pb}
         # position of entry (k -> sink) for each centre k: the last entry of row k
@@ -198,6 +194,37 @@ class Routes:
         st["keys"] = row_of * (V + 2) + st["cols"]     # sorted: CSR order
         sw.static = st
         return st
+
+    def _pair_clearance(self, sw, st, pos):
+        """Exact clearance of the static segments of CSR entries ``pos`` (inf where none).
+
+        Measured on first use (one call for all the missing ones) and kept: the
+        centre-gate segments on the routes, the switch segments on their table.
+        """
+        Q, C, pn = self.Q, self.centre, self.sg.nodes.piece_node
+        seg = st["seg"][pos]
+        gate, swi = self._gate_seg_clear, st["seg_clear"]
+        known = np.r_[gate, swi]                  # both halves, by segment id
+        todo = np.unique(seg[seg >= 0])
+        todo = todo[np.isnan(known[todo])]
+        if len(todo):
+            S = len(sw.a)
+            g, w = todo[todo < 2 * Q], todo[todo >= 2 * Q] - 2 * Q
+            qa, qb = g[g < Q], g[g >= Q] - Q
+            sa, sb = w[w < S], w[w >= S] - S
+            piece = np.r_[self.pa[qa], self.pa[qb], sw.pa[sa], sw.pb[sb]]
+            p0 = np.r_[C[self.pa[qa]], C[self.pb[qb]], C[sw.pa[sa]], C[sw.pb[sb]]].reshape(-1, 2)
+            p1 = np.r_[self.gate_a[qa], self.gate_b[qb], sw.va[sa], sw.vb[sb]].reshape(-1, 2)
+            clr = segment_clearance_by_node(self.sg, pn[piece].astype(np.int64), p0, p1)
+            n1, n2, n3 = len(qa), len(qa) + len(qb), len(qa) + len(qb) + len(sa)
+            gate[qa], gate[Q + qb] = clr[:n1], clr[n1:n2]
+            swi[sa], swi[S + sb] = clr[n2:n3], clr[n3:]
+        out = np.full(len(seg), np.inf)
+        g = (seg >= 0) & (seg < 2 * Q)
+        out[g] = gate[seg[g]]
+        w = seg >= 2 * Q
+        out[w] = swi[seg[w] - 2 * Q]
+        return out
 
     def shortest(self, d_s, d_g, D, sw, starts, goals, costs=None):
         """Least-travel vertex chain with exactly ``D`` switches (Dijkstra on the layers).
@@ -257,7 +284,7 @@ class Routes:
         # static clearance of every consecutive pair of the chain (one lookup for all)
         ch = np.asarray(chain[1:], np.int64)
         pos = np.searchsorted(st_["keys"], ch[:-1] * (st_["V"] + 2) + ch[1:])
-        pair_clr = st_["clear"][np.minimum(pos, len(st_["keys"]) - 1)].tolist()
+        pair_clr = self._pair_clearance(sw, st_, np.minimum(pos, len(st_["keys"]) - 1)).tolist()
         for i, x in enumerate(chain[2:]):
             if x < P + Q + 2 * S:
                 clr = min(clr, pair_clr[i])
