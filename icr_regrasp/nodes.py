@@ -258,8 +258,8 @@ def _portals(G: GraspSet) -> np.ndarray:
     starts[1:] = starts[:-1] + 1
     starts[0] = 0                                  # first piece of each cell
     if n * n <= _DENSE_CELLS:
-        first = np.full(n * n, P, np.int64)        # first piece of each cell, P if none
-        first[keys[starts]] = starts
+        first = np.full(n * n, P, np.int32 if P < 2**31 else np.int64)   # first piece of
+        first[keys[starts]] = starts                                       # each cell, P: none
 
         def find(nk):
             return first[nk]
