@@ -174,10 +174,12 @@ def snap_switches(R, steps):
                               np.array([x[1][1] for x in ends] + [x[2][1] for x in ends]))
         first_node = dict(zip((x[0] for x in ends), ends_at[:len(ends)].tolist()))
         last_node = dict(zip((x[0] for x in ends), ends_at[len(ends):].tolist()))
-    for k in range(1, len(steps) - 1):
+
+    def setup(k):
+        """The candidates of switch ``k`` as they stand: ``(sides, old travel, bx)``, or None."""
         A, S, B = steps[k - 1], steps[k], steps[k + 1]
         if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
-            continue
+            return None
         PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
         ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
         bx = B["fingers"].index(S["keep"])          # and in B's frame
@@ -187,15 +189,35 @@ def snap_switches(R, steps):
         cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
               if abs(c - PA[-1][ax]) > eps]
         if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
-            continue                                # already where the fingers are
+            return None                             # already where the fingers are
         na, nb = first_node[k - 1], last_node[k + 1]
         if na < 0 or nb < 0:
-            continue
-        old = travel(PA) + travel(PB)
-        best = None
+            return None
         cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
-        pas, pbs = _best_ends(R, [(na, ax, cs, prev[1 - ax], head, True),
-                                  (nb, bx, cbs, nxt[1 - bx], tail, False)])
+        return ([(na, ax, cs, prev[1 - ax], head, True), (nb, bx, cbs, nxt[1 - bx], tail, False)],
+                travel(PA) + travel(PB), bx)
+
+    # every switch's candidates in one batch, as if no switch moved; a switch after a
+    # moved one (its align step changed) is set up and searched again
+    todo = {k: setup(k) for k in range(1, len(steps) - 1)}
+    todo = {k: v for k, v in todo.items() if v is not None}
+    ks = sorted(todo)
+    found = _best_ends(R, [side for k in ks for side in todo[k][0]]) if ks else []
+    ahead = {k: (found[2 * n], found[2 * n + 1]) for n, k in enumerate(ks)}
+    moved = set()
+    for k in range(1, len(steps) - 1):
+        if k - 2 in moved:                          # its align step A was re-drawn
+            got = setup(k)
+            if got is None:
+                continue
+            todo[k] = got
+            pas, pbs = _best_ends(R, got[0])
+        elif k in todo:
+            pas, pbs = ahead[k]
+        else:
+            continue
+        sides, old, bx = todo[k]
+        best = None
         for pa, pb in zip(pas, pbs):
             if pa is None or pb is None:
                 continue
@@ -205,10 +227,11 @@ def snap_switches(R, steps):
         if best is None:
             continue
         _new, pa, pb = best
-        ca, cbr = _polyline_clearance(sg, [(na, pa, True), (nb, pb, False)])
-        steps[k - 1] = dict(A, path=pa.tolist(), clearance=ca)
-        steps[k + 1] = dict(B, path=pb.tolist(), clearance=cbr)
-        steps[k] = dict(S, at=float(np.mod(pb[0][1 - bx], L)))
+        ca, cbr = _polyline_clearance(sg, [(sides[0][0], pa, True), (sides[1][0], pb, False)])
+        steps[k - 1] = dict(steps[k - 1], path=pa.tolist(), clearance=ca)
+        steps[k + 1] = dict(steps[k + 1], path=pb.tolist(), clearance=cbr)
+        steps[k] = dict(steps[k], at=float(np.mod(pb[0][1 - bx], L)))
+        moved.add(k)
     return steps
 
 
@@ -257,6 +280,14 @@ def _best_ends(R, sides):
         res, start = [None] * len(sides[s][2]), 0
         for t, n, Q in lines:
             if t != s:
+                continue
+            if k == 1:         # one fixed point: the straight segment to each grasp, if inside
+                d = np.where(fq[0, start:start + len(Q)],
+                             np.abs(Qall[start:start + len(Q)] - F[0]).sum(1), np.inf)
+                if len(d) and np.isfinite(d.min()):
+                    q = Qall[start + int(np.argmin(d))]
+                    res[n] = np.vstack([F, q]) if sides[s][5] else np.vstack([q, F])
+                start += len(Q)
                 continue
             best = None
             for q in range(start, start + len(Q)):
@@ -330,8 +361,11 @@ def _on_lines(R, node, axis, cs, target):
     (the caller keeps those strictly inside the node); one list per ``c``.
     """
     sg, L = R.sg, R.L
+    c0 = np.mod(np.asarray(cs, float), L)
     ks = sg.nodes.node_pieces[node]
-    LO, HI = cross_sections(sg.grasps, ks, axis, np.mod(np.asarray(cs, float), L))
+    b = sg.grasps.bounds[ks]          # only pieces reaching some line can cross it
+    ks = ks[(b[:, axis] <= c0.max() + R.eps) & (b[:, axis + 2] >= c0.min() - R.eps)]
+    LO, HI = cross_sections(sg.grasps, ks, axis, c0)
     t = float(np.mod(target, L))
     out = []
     for lo, hi in zip(LO, HI):
