@@ -2,6 +2,7 @@
 
 * :mod:`.query` — :func:`plan_regrasp` and :func:`example_query`;
 * :mod:`.routes` — piece centres, portal gates, switch points, the point graph;
+* :mod:`.tighten` — fewest-switch plans tightened: align paths pulled tight, switches moved;
 * :mod:`.robust` — the widest path with lazy exact switch margins.
 """
 
