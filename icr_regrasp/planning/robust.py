@@ -91,7 +91,7 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
     # only the edges of the start's component can be on a path to the goal
     comps = {sg.component_of(v) for v in s_nodes}
     mine = [r for r in recs if sg.component_of(r[0]) in comps]
-    B = _bottleneck(by_node.get, s_nodes, g_nodes, mine, ub, cache, solve)
+    B = _bottleneck(by_node.get, s_nodes, g_nodes, mine, ub, cache, solve, tol)
     if B is None:  # different components: let the caller raise
         return _usable_table(sg, R, recs, cache, []), set(), stats
     # edges usable at the bottleneck B: exact margins needed only where the bound
@@ -182,7 +182,7 @@ def _rows_from_sampling(R, recs, cache):
     return out
 
 
-def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
+def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
     """The widest bottleneck B, solving exact margins in batches of decreasing upper bounds.
 
     Every edge with ``ub >= B`` is needed afterwards (the usable edges), so the
@@ -190,7 +190,9 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
     path over the edges known exactly is the answer as soon as it reaches the
     largest bound still unsolved (a path through an unsolved edge is no wider).
     Batches grow by half of what is solved (at least FIRST_BATCH): a few large
-    solver calls, at the price of at most one batch of edges beyond those needed.
+    solver calls, at the price of at most one batch of edges beyond those needed;
+    a batch leaves out the edges whose bound is below the widest path known
+    (less ``tol``): no path through them can be wider, and they are never usable.
     """
     if widest_bottleneck(edges_of, s_nodes, g_nodes, ub.__getitem__) is None:
         return None                                  # not joined at all
@@ -208,7 +210,10 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve):
         if (B is not None and B >= theta) or pos == len(order):
             return B
         size = max(FIRST_BATCH, sum(r in cache for r in recs) // 2)
-        solve(order[pos:pos + size])
+        batch = order[pos:pos + size]
+        if B is not None:
+            batch = [r for r in batch if ub[r] >= B - tol]
+        solve(batch)
         pos += size
 
 
