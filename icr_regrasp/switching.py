@@ -194,7 +194,8 @@ class SwitchingGraph(GraphBase):
         "routes": "planning: centres, gates, switch points and the point graph",
         "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
         "margin_bounds": "planning: cheap upper bounds of every switch margin",
-        "robust_table": "planning: the switch table with the known optimal squares",
+        "robust_table": "planning: switch-table rows at the known optimal squares, and the "
+                        "tables (with their point graphs) of the last usable sets",
     }
 
     def __init__(self, polygon, grasps, nodes, graph, timings):
