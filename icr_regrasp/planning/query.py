@@ -159,8 +159,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                     {"u": g[0], "w": g[1]}, None, [], stats)
     if objective == "fewest":
-        edge_ok = None
-        sw = R.switch_points()
+        edge_ok = sw = None       # the candidate switch points come with the least travel
     else:
         sw, edge_ok, rstats = robust_switches(sg, R, s_nodes, g_nodes, margins=margins,
                                                method=method, solver=solver, **solver_opts)

@@ -113,7 +113,11 @@ class Routes:
             self._switch = {}
         if key not in self._switch:
             t0 = time.perf_counter()
-            self._switch[key] = SwitchTable.from_sampling(self, candidates=candidates)
+            table = SwitchTable.from_sampling(self, candidates=candidates)
+            if candidates:   # every query uses it: its segments are measured once, now
+                st = self._static(table)
+                self._pair_clearance(table, st, np.arange(len(st["seg"])))
+            self._switch[key] = table
             self.seconds[f"switch_points_{key}"] = time.perf_counter() - t0
         return self._switch[key]
 

@@ -204,7 +204,7 @@ def snap_switches(R, steps):
     ks = sorted(todo)
     found = _best_ends(R, [side for k in ks for side in todo[k][0]]) if ks else []
     ahead = {k: (found[2 * n], found[2 * n + 1]) for n, k in enumerate(ks)}
-    moved = set()
+    moved, redrawn = set(), {}
     for k in range(1, len(steps) - 1):
         if k - 2 in moved:                          # its align step A was re-drawn
             got = setup(k)
@@ -227,11 +227,15 @@ def snap_switches(R, steps):
         if best is None:
             continue
         _new, pa, pb = best
-        ca, cbr = _polyline_clearance(sg, [(sides[0][0], pa, True), (sides[1][0], pb, False)])
-        steps[k - 1] = dict(steps[k - 1], path=pa.tolist(), clearance=ca)
-        steps[k + 1] = dict(steps[k + 1], path=pb.tolist(), clearance=cbr)
+        steps[k - 1] = dict(steps[k - 1], path=pa.tolist())
+        steps[k + 1] = dict(steps[k + 1], path=pb.tolist())
         steps[k] = dict(steps[k], at=float(np.mod(pb[0][1 - bx], L)))
+        redrawn[k - 1], redrawn[k + 1] = (sides[0][0], pa, True), (sides[1][0], pb, False)
         moved.add(k)
+    if redrawn:      # the exact clearance of every re-drawn align step, in one call
+        ks = sorted(redrawn)
+        for k, c in zip(ks, _polyline_clearance(sg, [redrawn[k] for k in ks])):
+            steps[k] = dict(steps[k], clearance=c)
     return steps
 
 
