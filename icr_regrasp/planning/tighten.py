@@ -250,8 +250,8 @@ def _best_ends(R, sides):
     """
     sg = R.sg
     lines = []                                  # (side, c index, candidate grasps)
-    for s, (node, axis, cs, target, _fixed, _end) in enumerate(sides):
-        for n, ys in enumerate(_on_lines(R, node, axis, cs, target)):
+    for s, ((node, axis, cs, target, _fixed, _end), found) in enumerate(zip(sides, _on_lines(R, sides))):
+        for n, ys in enumerate(found):
             Q = np.empty((len(ys), 2))
             Q[:, axis], Q[:, 1 - axis] = cs[n], ys
             lines.append((s, n, Q))
@@ -357,36 +357,78 @@ def _dag_path(F, q, ff, fq, at_end):
     return P[chain[::-1]]
 
 
-def _on_lines(R, node, axis, cs, target):
-    """Grasps of ``node``'s pieces on each line ``coord[axis] = c``: their other coordinates.
+def _on_lines(R, sides):
+    """Grasps on each line ``coord[axis] = c`` of each side ``(node, axis, cs, target, ...)``.
 
-    The point nearest to ``target`` (on the circle) and the middle and
-    quarter points of each piece's interval, lifted next to ``target``
-    (the caller keeps those strictly inside the node); one list per ``c``.
+    On each line, the pieces of the node crossing it give the point nearest
+    to ``target`` (on the circle) and the middle and quarter points of each
+    piece's interval, lifted next to ``target`` (the caller keeps those
+    strictly inside the node); one list of other coordinates per side and
+    ``c``.  The cross-sections of every side are computed in one call per axis.
     """
-    sg, L = R.sg, R.L
-    c0 = np.mod(np.asarray(cs, float), L)
-    ks = sg.nodes.node_pieces[node]
-    b = sg.grasps.bounds[ks]          # only pieces reaching some line can cross it
-    ks = ks[(b[:, axis] <= c0.max() + R.eps) & (b[:, axis + 2] >= c0.min() - R.eps)]
-    LO, HI = cross_sections(sg.grasps, ks, axis, c0)
-    t = float(np.mod(target, L))
+    sg, L, eps = R.sg, R.L, R.eps
+    bounds = sg.grasps.bounds
+    by_axis = {0: [], 1: []}                 # (side, c index, pieces, c)
+    for s, (node, axis, cs, _target, *_rest) in enumerate(sides):
+        ks = sg.nodes.node_pieces[node]
+        b = bounds[ks]                       # only pieces reaching the line can cross it
+        for n, c in enumerate(np.mod(np.asarray(cs, float), L)):
+            by_axis[axis].append((s, n, ks[(b[:, axis] <= c + eps) & (b[:, axis + 2] >= c - eps)], c))
+    cut = {}
+    for axis, items in by_axis.items():
+        if items:
+            lo, hi = _cross_pairs(sg.grasps, np.concatenate([it[2] for it in items]), axis,
+                                  np.concatenate([np.full(len(it[2]), it[3]) for it in items]))
+            pos = 0
+            for s, n, ks, _c in items:
+                cut[s, n] = lo[pos:pos + len(ks)], hi[pos:pos + len(ks)]
+                pos += len(ks)
     out = []
-    for lo, hi in zip(LO, HI):
-        good = np.isfinite(lo) & (hi - lo > 4 * R.eps)
-        if not good.any():
-            out.append([])
-            continue
-        lo, hi = lo[good], hi[good]
-        inset = 0.05 * (hi - lo)                       # keep off the pieces' ends
-        near = np.concatenate([np.clip(t + s, lo + inset, hi - inset) for s in (-L, 0.0, L)])
-        dist = np.abs(np.mod(near - t + L / 2, L) - L / 2)
-        ys = np.r_[near[int(np.argmin(dist))],
-                   (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
-        ys = target + np.remainder(ys - target + L / 2, L) - L / 2
-        ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
-        out.append([float(y) for y in ys])
+    for s, (_node, _axis, cs, target, *_rest) in enumerate(sides):
+        t = float(np.mod(target, L))
+        found = []
+        for n in range(len(cs)):
+            lo, hi = cut[s, n]
+            good = np.isfinite(lo) & (hi - lo > 4 * eps)
+            if not good.any():
+                found.append([])
+                continue
+            lo, hi = lo[good], hi[good]
+            inset = 0.05 * (hi - lo)                       # keep off the pieces' ends
+            near = np.concatenate([np.clip(t + d, lo + inset, hi - inset) for d in (-L, 0.0, L)])
+            dist = np.abs(np.mod(near - t + L / 2, L) - L / 2)
+            ys = np.r_[near[int(np.argmin(dist))],
+                       (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
+            ys = target + np.remainder(ys - target + L / 2, L) - L / 2
+            ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
+            found.append([float(y) for y in ys])
+        out.append(found)
     return out
+
+
+def _cross_pairs(G, pieces, axis, c):
+    """Interval ``[lo, hi]`` of piece ``pieces[k]`` on the line ``coord[axis] = c[k]`` (NaN if
+    none): :func:`cross_sections` for given (piece, line) pairs, with the same arithmetic.
+    """
+    V = G.vertices[pieces]                    # (p, 8, 2)
+    cnt = G.counts[pieces]
+    M = V.shape[1]
+    k = np.arange(M)
+    valid = k[None, :] < cnt[:, None]
+    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
+    W = np.take_along_axis(V, nxt[..., None], axis=1)
+    xa, xb = V[..., axis], W[..., axis]
+    ya, yb = V[..., 1 - axis], W[..., 1 - axis]
+    c = np.asarray(c, float)[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (c - xa) / (xb - xa)
+        ok = valid & (xb != xa) & (t >= 0) & (t <= 1)
+        y = ya + t * (yb - ya)
+    lo = np.where(ok, y, np.inf).min(-1)
+    hi = np.where(ok, y, -np.inf).max(-1)
+    bad = ~np.isfinite(lo)
+    lo[bad], hi[bad] = np.nan, np.nan
+    return lo, hi
 
 
 def cross_sections(G, pieces, axis, cs):
