@@ -65,10 +65,31 @@ def inside_segments(sg, nodes, p0, p1) -> np.ndarray:
     return out
 
 
-def _inside(g, p0, p1):
-    """:func:`inside_segments` for one node's geometry ``g`` (``_NodeGeom``)."""
+def _inside_pairs(sg, node, P, i, j):
+    """:func:`inside_segments` of the segments ``P[i] P[j]`` of one node's points.
+
+    The same decisions, with each point's distance to the boundary's vertices
+    looked up once (a segment ends in the copy of its first point).
+    """
+    g = _node_geom(sg, node)
+    b = base_copy(P, sg.perimeter)
+    Pb = P - b
+    rp = g.kd.query(Pb, p=np.inf)[0]
+    p0, p1 = Pb[i], P[j] - b[i]
+    same = np.all(b[i] == b[j], axis=1)
+    r1 = rp[j]
+    if not same.all():
+        r1[~same] = g.kd.query(p1[~same], p=np.inf)[0]
+    return _inside(g, p0, p1, np.minimum(rp[i], r1))
+
+
+def _inside(g, p0, p1, r=None):
+    """:func:`inside_segments` for one node's geometry ``g`` (``_NodeGeom``); ``r``: the
+    segments' smaller endpoint distance to the boundary's vertices, if known.
+    """
     eps = g.eps
-    r = np.minimum(g.kd.query(p0, p=np.inf)[0], g.kd.query(p1, p=np.inf)[0])
+    if r is None:
+        r = np.minimum(g.kd.query(p0, p=np.inf)[0], g.kd.query(p1, p=np.inf)[0])
     ok = r > eps
     idx = np.flatnonzero(ok)
     if len(idx) == 0:
@@ -136,7 +157,7 @@ def _shortcut(sg, node, P):
     ok = j == i + 1                              # the path's own segments are inside
     test = np.flatnonzero(~ok)
     test = test[test != k - 2]                   # pair k - 2 is (0, k - 1): not inside
-    ok[test] = inside_segments(sg, np.full(len(test), node), P[i[test]], P[j[test]])
+    ok[test] = _inside_pairs(sg, node, P, i[test], j[test])
     w = np.abs(P[j] - P[i]).sum(1)
     w = np.maximum(w, np.finfo(float).tiny)      # zero-length segments stay in the graph
     m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
