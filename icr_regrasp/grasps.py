@@ -317,6 +317,7 @@ def grasp_set(polygon: Polygon, half_angle_deg=None, *, mu=None,
                     half_angle_deg=half_angle_deg)
 
 
+_RECT_ROWS = 1 << 13                      # rectangles written at once
 _TEMPLATE = np.full(2 * _MAXV, np.nan)   # a cell rectangle (0,0) (l_i,0) (l_i,l_j) (0,l_j),
 _TEMPLATE[[0, 1, 3, 6]] = 0.0            # NaN-padded; columns 2, 4 take l_i and 5, 7 l_j
 
@@ -324,8 +325,11 @@ _TEMPLATE[[0, 1, 3, 6]] = 0.0            # NaN-padded; columns 2, 4 take l_i and
 def _rectangles(li, lj):
     """Cell rectangles ``(K, _MAXV, 2)`` of sides ``li`` × ``lj``, NaN-padded."""
     out = np.empty((len(li), 2 * _MAXV))
-    out[:] = _TEMPLATE
-    out[:, 2], out[:, 4], out[:, 5], out[:, 7] = li, li, lj, lj
+    for s in range(0, len(li), _RECT_ROWS):      # row blocks, written in cache
+        o = out[s:s + _RECT_ROWS]
+        o[:] = _TEMPLATE
+        o[:, 2], o[:, 4], o[:, 5], o[:, 7] = li[s:s + _RECT_ROWS], li[s:s + _RECT_ROWS], \
+            lj[s:s + _RECT_ROWS], lj[s:s + _RECT_ROWS]
     return out.reshape(len(li), _MAXV, 2)
 
 

@@ -23,6 +23,7 @@ from .grasps import GraspSet
 __all__ = ["NodeSet", "Portal", "connected_nodes"]
 
 _DENSE_CELLS = 1 << 24   # up to this many cells, neighbours are found in a cell -> piece table
+_ROWS = 1 << 14          # portal rows written at once
 
 
 @dataclass(frozen=True)
@@ -298,12 +299,14 @@ def _portals(G: GraspSet) -> np.ndarray:
     out = np.empty((sum(len(f[1]) for f in found), 6))
     pos = 0
     for axis, a, q, olo, ohi in found:
-        rows = out[pos:pos + len(a)]
-        pos += len(a)
         ca, cb = (ci[a], cj[a]) if axis == 0 else (cj[a], ci[a])
-        rows[:, 0], rows[:, 1], rows[:, 2] = a, q, axis
-        rows[:, 3] = cum[ca + 1]
-        base = cum[cb]
-        np.add(base, olo, out=rows[:, 4])
-        np.add(base, ohi, out=rows[:, 5])
+        for s in range(0, len(a), _ROWS):     # row blocks: the six columns written in cache
+            e = min(len(a), s + _ROWS)
+            rows = out[pos + s:pos + e]
+            rows[:, 0], rows[:, 1], rows[:, 2] = a[s:e], q[s:e], axis
+            rows[:, 3] = cum[ca[s:e] + 1]
+            base = cum[cb[s:e]]
+            np.add(base, olo[s:e], out=rows[:, 4])
+            np.add(base, ohi[s:e], out=rows[:, 5])
+        pos += len(a)
     return out
