@@ -26,13 +26,13 @@ from ..clearance import clearance_by_node, segment_clearance_by_node
 from ..errors import InternalError
 from ..icr import piece_centres
 from ..switching import AXES
+from .tighten import cross_sections
+from .tighten import shortcut as pull_tight
 
 __all__ = ["Routes", "SwitchTable", "routes"]
 
 # fractions of an overlap arc tried for the shared coordinate c (never its ends)
 _C_FRACTIONS = np.array([0.5, 0.375, 0.625, 0.25, 0.75, 0.125, 0.875])
-# grasps tried on a line when a switch is moved (the nearest to where the fingers are)
-_LINE_CANDIDATES = 6
 # the denser fractions of the candidate switch points (least-travel search)
 _C_CANDIDATES = np.linspace(0.02, 0.98, 25)
 # fractions of a portal segment tried for its gate
@@ -94,11 +94,9 @@ class Routes:
         self.adj = csr_matrix((np.ones(2 * len(ed)), (np.r_[ed[:, 0], ed[:, 1]],
                                                        np.r_[ed[:, 1], ed[:, 0]])), shape=(m, m))
         self._switch = None
-        # exact clearance of the centre-gate segments (same order as base_w)
-        nodes_q = N.piece_node[self.pa].astype(np.int64)
-        ca = segment_clearance_by_node(sg, nodes_q, C[self.pa], self.gate_a)
-        cb = segment_clearance_by_node(sg, nodes_q, C[self.pb], self.gate_b)
-        self.gate_seg_clear = np.r_[ca, ca, cb, cb]
+        # exact clearance of the centre-gate segments, measured when a plan uses them:
+        # segment q is (centre of pa, gate_a), segment Q + q (centre of pb, gate_b)
+        self._gate_seg_clear = np.full(2 * self.Q, np.nan)
         self.seconds = {"routes": time.perf_counter() - t0}
 
     # ------------------------------------------------------------ switches
@@ -115,7 +113,11 @@ class Routes:
             self._switch = {}
         if key not in self._switch:
             t0 = time.perf_counter()
-            self._switch[key] = SwitchTable.from_sampling(self, candidates=candidates)
+            table = SwitchTable.from_sampling(self, candidates=candidates)
+            if candidates:   # every query uses it: its segments are measured once, now
+                st = self._static(table)
+                self._pair_clearance(table, st, np.arange(len(st["seg"])))
+            self._switch[key] = table
             self.seconds[f"switch_points_{key}"] = time.perf_counter() - t0
         return self._switch[key]
 
@@ -175,14 +177,11 @@ class Routes:
         cols = np.r_[self.base_c, vid, pb, ks, np.full(P, snk)]
         w = np.r_[self.base_w, np.abs(va - C[pa]).sum(1), np.abs(vb - C[pb]).sum(1),
                   np.full(2 * P, np.inf)]
-        # exact clearance of the static segments
-        nodes = self.sg.nodes.piece_node
-        sw_p0 = np.r_[C[sw.pa], C[sw.pb]].reshape(-1, 2)
-        sw_p1 = np.r_[sw.va, sw.vb].reshape(-1, 2)
-        sw_n = nodes[np.r_[sw.pa, sw.pb]].astype(np.int64)
-        sclr = segment_clearance_by_node(self.sg, sw_n, sw_p0, sw_p1)
-        sa_, sb_ = sclr[:S], sclr[S:]
-        clr = np.r_[self.gate_seg_clear, np.r_[sa_, sb_], np.r_[sb_, sa_], np.full(2 * P, np.inf)]
+        # the static segment of each entry (-1: none), its exact clearance measured when
+        # a plan uses it (:meth:`_pair_clearance`): q < Q (centre of pa, gate_a), Q + q
+        # (centre of pb, gate_b), 2Q + s (centre of sw.pa, va), 2Q + S + s (centre of sw.pb, vb)
+        q, s_ = np.arange(Q), 2 * Q + np.arange(S)
+        seg = np.r_[q, q, Q + q, Q + q, s_, S + s_, S + s_, s_, np.full(2 * P, -1)]
         m = coo_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                        shape=(V + 2, V + 2)).tocsr()
         m.sort_indices()
@@ -190,7 +189,8 @@ class Routes:
         row_of = np.repeat(np.arange(V + 2), np.diff(m.indptr))
         vnode = np.r_[self.vnode, np.zeros(2 * S + 2, np.int64)]
         st = {"V": V, "indptr": m.indptr, "indices": m.indices, "data": w[perm],
-              "clear": clr[perm], "rows": row_of, "cols": m.indices.astype(np.int64),
+              "seg": seg[perm], "seg_clear": np.full(2 * S, np.nan), "rows": row_of,
+              "cols": m.indices.astype(np.int64),
               "vnode": vnode, "src_pos": m.indptr[src] + np.arange(P),
               "snk_pos": None, "va": va, "vb": vb, "pa": pa, "pb": pb}
         # position of entry (k -> sink) for each centre k: the last entry of row k
@@ -198,6 +198,37 @@ class Routes:
         st["keys"] = row_of * (V + 2) + st["cols"]     # sorted: CSR order
         sw.static = st
         return st
+
+    def _pair_clearance(self, sw, st, pos):
+        """Exact clearance of the static segments of CSR entries ``pos`` (inf where none).
+
+        Measured on first use (one call for all the missing ones) and kept: the
+        centre-gate segments on the routes, the switch segments on their table.
+        """
+        Q, C, pn = self.Q, self.centre, self.sg.nodes.piece_node
+        seg = st["seg"][pos]
+        gate, swi = self._gate_seg_clear, st["seg_clear"]
+        known = np.r_[gate, swi]                  # both halves, by segment id
+        todo = np.unique(seg[seg >= 0])
+        todo = todo[np.isnan(known[todo])]
+        if len(todo):
+            S = len(sw.a)
+            g, w = todo[todo < 2 * Q], todo[todo >= 2 * Q] - 2 * Q
+            qa, qb = g[g < Q], g[g >= Q] - Q
+            sa, sb = w[w < S], w[w >= S] - S
+            piece = np.r_[self.pa[qa], self.pa[qb], sw.pa[sa], sw.pb[sb]]
+            p0 = np.r_[C[self.pa[qa]], C[self.pb[qb]], C[sw.pa[sa]], C[sw.pb[sb]]].reshape(-1, 2)
+            p1 = np.r_[self.gate_a[qa], self.gate_b[qb], sw.va[sa], sw.vb[sb]].reshape(-1, 2)
+            clr = segment_clearance_by_node(self.sg, pn[piece].astype(np.int64), p0, p1)
+            n1, n2, n3 = len(qa), len(qa) + len(qb), len(qa) + len(qb) + len(sa)
+            gate[qa], gate[Q + qb] = clr[:n1], clr[n1:n2]
+            swi[sa], swi[S + sb] = clr[n2:n3], clr[n3:]
+        out = np.full(len(seg), np.inf)
+        g = (seg >= 0) & (seg < 2 * Q)
+        out[g] = gate[seg[g]]
+        w = seg >= 2 * Q
+        out[w] = swi[seg[w] - 2 * Q]
+        return out
 
     def shortest(self, d_s, d_g, D, sw, starts, goals, costs=None):
         """Least-travel vertex chain with exactly ``D`` switches (Dijkstra on the layers).
@@ -240,7 +271,7 @@ class Routes:
         """Turn a vertex chain into align and switch steps (with their clearances).
 
         With ``shortcut`` every align path is then pulled tight
-        (:meth:`shortcut`).
+        (:func:`.tighten.shortcut`).
         """
         st_ = self._static(sw)
         P, Q, L = self.P, self.Q, self.L
@@ -249,7 +280,7 @@ class Routes:
         k0, fingers, v0 = next((k, f, v) for k, f, v in starts if k == first)
         free = ({1, 2, 3} - set(fingers)).pop()
         fingers = list(fingers)
-        steps = []
+        steps, aligns = [], []           # align steps are made together at the end
         cur, shift = k0, np.zeros(2)
         pts = [np.asarray(v0, float), self.centre[cur] + shift]
         ends = [(cur, np.asarray(v0, float), self.centre[cur].copy())]   # segments to measure
@@ -257,7 +288,7 @@ class Routes:
         # static clearance of every consecutive pair of the chain (one lookup for all)
         ch = np.asarray(chain[1:], np.int64)
         pos = np.searchsorted(st_["keys"], ch[:-1] * (st_["V"] + 2) + ch[1:])
-        pair_clr = st_["clear"][np.minimum(pos, len(st_["keys"]) - 1)].tolist()
+        pair_clr = self._pair_clearance(sw, st_, np.minimum(pos, len(st_["keys"]) - 1)).tolist()
         for i, x in enumerate(chain[2:]):
             if x < P + Q + 2 * S:
                 clr = min(clr, pair_clr[i])
@@ -280,7 +311,8 @@ class Routes:
                 e = s % S
                 va, vb, pb = st_["va"][s], st_["vb"][s], int(st_["pb"][s])
                 pts.append(va + shift)
-                steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
+                aligns.append((len(steps), list(fingers), pts, cur, clr, ends))
+                steps.append(None)
                 ax = int(sw.axis[e])
                 keep, release = (fingers[0], fingers[1]) if ax == 0 else (fingers[1], fingers[0])
                 oth = 1 - ax
@@ -302,265 +334,44 @@ class Routes:
             gv = next(v for k, v in goals if k == cur)
             pts.append(np.asarray(gv, float) + shift)
             ends.append((cur, self.centre[cur].copy(), np.asarray(gv, float)))
-        steps.append(self._align(fingers, pts, cur, clr, ends, shortcut))
+        aligns.append((len(steps), list(fingers), pts, cur, clr, ends))
+        steps.append(None)
+        for k, step in zip((a[0] for a in aligns), self._aligns(aligns, shortcut)):
+            steps[k] = step
         return steps
 
-    def shortcut(self, node, path):
-        """Pull an align path tight inside its node: the least-travel sub-polyline.
+    def _aligns(self, aligns, shortcut=False):
+        """The align steps of ``(index, fingers, points, piece, clr, ends)``.
 
-        Among the polylines through a subsequence of the path's points (first
-        and last kept) whose every segment stays inside the node (exact
-        clearance above the length tolerance), the one of least travel
-        (``sum |Δu| + |Δw|``) — a shortest path over the path's points
-        (scipy's Dijkstra).  Returns ``(points, clearance)``; the original
-        path is one of these polylines, so the travel never grows.
+        ``clr`` covers the static segments; ``ends`` are measured now, and with
+        ``shortcut`` the paths pulled tight, each in one exact call for all steps.
         """
-        P = np.asarray(path, float)
-        k = len(P)
-        if k <= 2:
-            return P, None
-        node = np.array([int(node)])
-        straight = float(segment_clearance_by_node(self.sg, node, P[:1], P[-1:])[0])
-        if straight > self.eps:                      # the usual case: one straight segment
-            return P[[0, -1]], straight
-        i, j = np.triu_indices(k, 1)
-        clr = segment_clearance_by_node(self.sg, np.repeat(node, len(i)), P[i], P[j])
-        ok = (clr > self.eps) | (j == i + 1)        # the path's own segments are inside
-        w = np.abs(P[j] - P[i]).sum(1)
-        w = np.maximum(w, np.finfo(float).tiny)        # zero-length segments stay in the graph
-        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
-        _d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
-        chain = [k - 1]
-        while chain[-1] != 0:
-            chain.append(int(pred[chain[-1]]))
-        chain.reverse()
-        lookup = {(int(a), int(b)): float(c) for a, b, c in zip(i, j, clr)}
-        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
-
-    def snap_switches(self, steps):
-        """Move each switch along its overlap to where it saves travel, keeping every grasp inside.
-
-        For a switch between align steps ``A`` and ``B`` the kept coordinate
-        ``c`` is tried at the kept finger's position one point before the
-        switch on ``A`` and one point after it on ``B`` (at the start or the
-        goal for the first and the last switch); on each such line a few
-        grasps of the two nodes are tried (the one nearest to where the other
-        finger comes from or goes to, and the middle and quarter points of
-        each piece's interval), both strictly inside their nodes.  ``A`` and
-        ``B`` are re-drawn as the least-travel polylines through their other
-        points (:meth:`tight`), and the candidate is kept when every segment
-        stays inside its node (exact clearance above the length tolerance) and
-        the travel decreases.  ``steps`` is changed in place and returned.
-        """
-        sg, L, eps = self.sg, self.L, self.eps
-        for k in range(1, len(steps) - 1):
-            A, S, B = steps[k - 1], steps[k], steps[k + 1]
-            if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
-                continue
-            PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
-            ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
-            bx = B["fingers"].index(S["keep"])          # and in B's frame
-            head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
-            tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
-            prev, nxt = head[-1], tail[0]
-            cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
-                  if abs(c - PA[-1][ax]) > eps]
-            if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
-                continue                                # already where the fingers are
-            na, nb = (int(x) for x in sg.nodes_at(np.array([PA[0, 0], PB[-1, 0]]),
-                                                  np.array([PA[0, 1], PB[-1, 1]])))
-            if na < 0 or nb < 0:
-                continue
-            old = _travel(PA) + _travel(PB)
-            best = None
-            cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
-            pas = self._best_ends(na, ax, cs, prev[1 - ax], head, at_end=True)
-            pbs = self._best_ends(nb, bx, cbs, nxt[1 - bx], tail, at_end=False)
-            for pa, pb in zip(pas, pbs):
-                if pa is None or pb is None:
-                    continue
-                new = _travel(pa[0]) + _travel(pb[0])
-                if new < old - eps and (best is None or new < best[0]):
-                    best = (new, pa, pb)
-            if best is None:
-                continue
-            _new, (pa, ca), (pb, cbr) = best
-            steps[k - 1] = dict(A, path=pa.tolist(), clearance=ca)
-            steps[k + 1] = dict(B, path=pb.tolist(), clearance=cbr)
-            steps[k] = dict(S, at=float(np.mod(pb[0][1 - bx], L)))
-        return steps
-
-    def _best_ends(self, node, axis, cs, target, fixed, *, at_end):
-        """For each ``c`` of ``cs``: the least-travel tight polyline from ``fixed`` to a grasp
-        of ``node`` on the line ``coord[axis] = c`` (``None`` where there is none).
-
-        ``at_end``: the new grasp ends the polyline (``fixed`` starts it), else it
-        starts it.  Every segment clearance is computed in one exact call.
-        """
-        F = np.asarray(fixed, float)
-        k = len(F)
-        Qs = []
-        for c in cs:
-            ys = self._on_line(node, axis, c, target)
-            Q = np.empty((len(ys), 2))
-            Q[:, axis], Q[:, 1 - axis] = c, ys
-            Qs.append(Q)
-        if Qs:   # each point lies inside one of the node's (closed) pieces: a positive
-            # clearance to the node's boundary makes it strictly inside
-            inside = clearance_by_node(self.sg, np.full(sum(map(len, Qs)), node),
-                                       np.concatenate(Qs)) > self.eps
-            cuts = np.cumsum([len(Q) for Q in Qs])[:-1]
-            Qs = [Q[ok] for Q, ok in zip(Qs, np.split(inside, cuts))]
-        Qall = np.concatenate(Qs) if Qs else np.zeros((0, 2))
-        m = len(Qall)
-        if m == 0:
-            return [None] * len(cs)
-        i, j = np.triu_indices(k, 1)
-        fi, qm = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
-        p0 = np.r_[F[i], F[fi]]
-        p1 = np.r_[F[j], Qall[qm]]
-        clr = segment_clearance_by_node(self.sg, np.full(len(p0), int(node)), p0, p1)
-        ff = dict(zip(zip(i.tolist(), j.tolist()), clr[:len(i)].tolist()))
-        fq = clr[len(i):].reshape(k, m)
-        out, start = [], 0
-        for Q in Qs:
-            best = None
-            for n in range(start, start + len(Q)):
-                got = self._dag_path(F, Qall[n], ff, fq[:, n], at_end)
-                if got is not None and (best is None or _travel(got[0]) < _travel(best[0])):
-                    best = got
-            out.append(best)
-            start += len(Q)
-        return out
-
-    def _dag_path(self, F, q, ff, fq, at_end):
-        """Least-travel polyline over ``F`` (in order) ending (``at_end``) or starting at ``q``."""
-        k, eps = len(F), self.eps
-        P = np.vstack([F, q]) if at_end else np.vstack([q, F])
-        n = k + 1
-
-        def seg(a, b):          # clearance of P[a] P[b], a < b
-            if at_end:
-                return fq[a] if b == k else ff.get((a, b), 0.0)
-            return fq[b - 1] if a == 0 else ff.get((a - 1, b - 1), 0.0)
-
-        cost = [math.inf] * n
-        clr = [math.inf] * n
-        pred = [-1] * n
-        cost[0] = 0.0
-        for b in range(1, n):
-            for a in range(b):
-                if cost[a] == math.inf:
-                    continue
-                c = seg(a, b)
-                if c <= eps:
-                    continue
-                t = cost[a] + float(np.abs(P[b] - P[a]).sum())
-                if t < cost[b]:
-                    cost[b], clr[b], pred[b] = t, min(clr[a], c), a
-        if cost[-1] == math.inf:
-            return None
-        chain = [n - 1]
-        while chain[-1] != 0:
-            chain.append(pred[chain[-1]])
-        return P[chain[::-1]], float(clr[-1])
-
-    def _on_line(self, node, axis, c, target):
-        """Grasps of ``node``'s pieces on the line ``coord[axis] = c``: their other coordinates.
-
-        The point nearest to ``target`` (on the circle) and the middle and
-        quarter points of each piece's interval, lifted next to ``target``
-        (the caller keeps those strictly inside the node).
-        """
-        sg, L = self.sg, self.L
-        c0 = float(np.mod(c, L))
-        ks = sg.nodes.node_pieces[node]
-        lo, hi = _cross_sections(sg.grasps, ks, axis, np.array([c0]))
-        lo, hi = lo[0], hi[0]
-        good = np.isfinite(lo) & (hi - lo > 4 * self.eps)
-        if not good.any():
-            return []
-        lo, hi = lo[good], hi[good]
-        inset = 0.05 * (hi - lo)                       # keep off the pieces' ends
-        t = float(np.mod(target, L))
-        near = np.concatenate([np.clip(t + s, lo + inset, hi - inset) for s in (-L, 0.0, L)])
-        dist = np.abs(np.mod(near - t + L / 2, L) - L / 2)
-        ys = np.r_[near[int(np.argmin(dist))],
-                   (lo[:, None] + np.array([0.5, 0.25, 0.75])[None, :] * (hi - lo)[:, None]).ravel()]
-        ys = target + np.remainder(ys - target + L / 2, L) - L / 2
-        ys = ys[np.argsort(np.abs(ys - target), kind="stable")[:_LINE_CANDIDATES]]
-        return [float(y) for y in ys]
-
-    def tight(self, node, pts):
-        """The least-travel polyline through a subsequence of ``pts`` (ends kept) inside ``node``.
-
-        Every segment must stay inside the node (exact clearance above the
-        length tolerance).  Returns ``(points, clearance)``, or ``None`` when no
-        such polyline exists.
-        """
-        P = np.asarray(pts, float)
-        k = len(P)
-        if k == 1:
-            return P, float(clearance_by_node(self.sg, np.array([node]), P)[0])
-        i, j = np.triu_indices(k, 1)
-        clr = segment_clearance_by_node(self.sg, np.full(len(i), int(node)), P[i], P[j])
-        ok = clr > self.eps
-        if not ok.any():
-            return None
-        w = np.maximum(np.abs(P[j] - P[i]).sum(1), np.finfo(float).tiny)
-        m = coo_matrix((w[ok], (i[ok], j[ok])), shape=(k, k)).tocsr()
-        d, pred = dijkstra(m, directed=True, indices=0, return_predecessors=True)
-        if not np.isfinite(d[k - 1]):
-            return None
-        chain = [k - 1]
-        while chain[-1] != 0:
-            chain.append(int(pred[chain[-1]]))
-        chain.reverse()
-        lookup = dict(zip(zip(i.tolist(), j.tolist()), clr.tolist()))
-        return P[chain], min(lookup[(a, b)] for a, b in zip(chain[:-1], chain[1:]))
-
-    def _align(self, fingers, pts, piece, clr, ends, shortcut=False):
-        """An align step; ``clr`` covers the static segments, ``ends`` are measured now."""
-        if ends:
-            nodes = np.full(len(ends), int(self.sg.nodes.piece_node[piece]))
-            p0 = np.array([e[1] for e in ends])
-            p1 = np.array([e[2] for e in ends])
-            clr = min(clr, float(segment_clearance_by_node(self.sg, nodes, p0, p1).min()))
-        path = np.asarray(pts, float)
-        keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
-        path = path[keep]
+        pn = self.sg.nodes.piece_node
+        segs = [(int(pn[piece]), e[1], e[2]) for _k, _f, _p, piece, _c, ends in aligns for e in ends]
+        if segs:
+            ec = segment_clearance_by_node(self.sg, np.array([x[0] for x in segs]),
+                                           np.array([x[1] for x in segs]),
+                                           np.array([x[2] for x in segs])).tolist()
+        paths, clrs, pos = [], [], 0
+        for _k, _f, pts, _piece, clr, ends in aligns:
+            if ends:
+                clr = min(clr, min(ec[pos:pos + len(ends)]))
+                pos += len(ends)
+            path = np.asarray(pts, float)
+            keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 0, axis=1)]
+            paths.append(path[keep])
+            clrs.append(clr)
         if shortcut:
-            tight, c = self.shortcut(int(self.sg.nodes.piece_node[piece]), path)
-            if c is not None:
-                path, clr = tight, c
-        path = path - self.L * np.floor(path[0] / self.L)
-        return {"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
-                "path": path.tolist(), "clearance": float(clr)}
-
-
-def _travel(path):
-    """``sum |Δu| + |Δw|`` along a polyline."""
-    P = np.asarray(path, float)
-    return float(np.abs(np.diff(P, axis=0)).sum()) if len(P) > 1 else 0.0
-
-
-def _bfs(nbrs, sources):
-    """Breadth-first hop counts from a set of sources (inf where unreachable)."""
-    dist = np.full(len(nbrs), np.inf)
-    frontier = list(sources)
-    for v in frontier:
-        dist[v] = 0
-    d = 0
-    while frontier:
-        d += 1
-        nxt = []
-        for v in frontier:
-            for w in nbrs[v]:
-                if dist[w] == np.inf:
-                    dist[w] = d
-                    nxt.append(w)
-        frontier = nxt
-    return dist
+            tight = pull_tight(self, [int(pn[a[3]]) for a in aligns], paths)
+            for n, (t, c) in enumerate(tight):
+                if c is not None:
+                    paths[n], clrs[n] = t, c
+        out = []
+        for (_k, fingers, *_rest), path, clr in zip(aligns, paths, clrs):
+            path = path - self.L * np.floor(path[0] / self.L)
+            out.append({"kind": "align", "fingers": [int(fingers[0]), int(fingers[1])],
+                        "path": path.tolist(), "clearance": float(clr)})
+        return out
 
 
 @dataclass
@@ -649,7 +460,7 @@ def _best_on_lines(R, nodes, axes, cs):
         sel = np.flatnonzero(keys == key)
         node, ax = int(key // 2), int(key % 2)
         ks = sg.nodes.node_pieces[node]
-        lo, hi = _cross_sections(G, ks, ax, cs[sel])           # (n_c, n_p)
+        lo, hi = cross_sections(G, ks, ax, cs[sel])           # (n_c, n_p)
         good = hi - lo > R.eps
         ci, pi = np.nonzero(good)
         if len(ci) == 0:
@@ -674,31 +485,6 @@ def _best_on_lines(R, nodes, axes, cs):
     out_c[q[idx]] = clr[idx]
     out_p[q[idx]] = pts[idx]
     return out_c, out_p
-
-
-def _cross_sections(G, pieces, axis, cs):
-    """Interval ``[lo, hi]`` of each piece on the line ``coord[axis] = c`` (NaN if none)."""
-    V = G.vertices[pieces]                    # (p, 8, 2)
-    cnt = G.counts[pieces]
-    M = V.shape[1]
-    k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    W = np.take_along_axis(V, nxt[..., None], axis=1)
-    xa, xb = V[..., axis][None], W[..., axis][None]
-    ya, yb = V[..., 1 - axis][None], W[..., 1 - axis][None]
-    c = cs[:, None, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (c - xa) / (xb - xa)
-        ok = valid[None] & (xb != xa) & (t >= 0) & (t <= 1)
-        y = ya + t * (yb - ya)
-    lo = np.where(ok, y, np.inf).min(-1)
-    hi = np.where(ok, y, -np.inf).max(-1)
-    bad = ~np.isfinite(lo)
-    lo[bad], hi[bad] = np.nan, np.nan
-    return lo, hi
-
-
 
 
 def _hops(adj, sources):
