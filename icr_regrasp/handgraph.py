@@ -34,7 +34,6 @@ import time
 import networkx as nx
 import numpy as np
 
-from ._torus import merge_on_circle
 from .errors import InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
@@ -71,22 +70,34 @@ def _cross(V, cnt, axis, c):
     """Cross-sections ``[lo, hi]`` of padded convex polygons ``V`` (K, M, 2) at ``coord[axis] = c``.
 
     ``c`` has shape (K, T); returns ``(lo, hi)`` of shape (K, T) (NaN where the line misses).
+    Every edge whose parameter ``t = (c − x_a) / (x_b − x_a)`` lies in ``[0, 1]`` gives
+    ``y_a + t (y_b − y_a)``; a vertex on the line gives its own ``y`` (which only adds
+    something when its outgoing edge lies on the line).
     """
     K, M, _ = V.shape
     k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
+    valid = (k[None, :] < cnt[:, None]).T                      # (M, K)
     nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
     W = np.take_along_axis(V, nxt[..., None], axis=1)
-    xa, xb = V[:, None, :, axis], W[:, None, :, axis]
-    ya, yb = V[:, None, :, 1 - axis], W[:, None, :, 1 - axis]
-    cc = c[:, :, None]
+    Vt, Wt = V.transpose(1, 0, 2), W.transpose(1, 0, 2)       # (M, K, 2): one edge a slice
+    xa, xb = Vt[..., axis, None], Wt[..., axis, None]           # (M, K, 1)
+    ya = Vt[..., 1 - axis, None]
+    dx, dy = xb - xa, Wt[..., 1 - axis, None] - ya
+    vert = valid[..., None] & (dx == 0)                          # edges on a line c = const
+    any_vert = vert.any(axis=(1, 2))
+    lo = np.full(c.shape, np.inf)
+    hi = np.full(c.shape, -np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = (cc - xa) / (xb - xa)
-        ok = valid[:, None, :] & (xb != xa) & (t >= 0) & (t <= 1)
-        y = ya + np.clip(t, 0, 1) * (yb - ya)
-        on_v = valid[:, None, :] & (xa == cc)
-    lo = np.minimum(np.where(ok, y, np.inf).min(-1), np.where(on_v, ya, np.inf).min(-1))
-    hi = np.maximum(np.where(ok, y, -np.inf).max(-1), np.where(on_v, ya, -np.inf).max(-1))
+        for m in range(M):
+            t = (c - xa[m]) / dx[m]
+            ok = (t >= 0) & (t <= 1) & valid[m, :, None]   # a vertical edge has t = ±inf or NaN
+            y = ya[m] + t * dy[m]
+            np.minimum(lo, np.where(ok, y, np.inf), out=lo)
+            np.maximum(hi, np.where(ok, y, -np.inf), out=hi)
+            if any_vert[m]:
+                on_v = vert[m] & (xa[m] == c)
+                np.minimum(lo, np.where(on_v, ya[m], np.inf), out=lo)
+                np.maximum(hi, np.where(on_v, ya[m], -np.inf), out=hi)
     bad = ~np.isfinite(lo)
     lo[bad], hi[bad] = np.nan, np.nan
     return lo, hi
@@ -248,6 +259,43 @@ def _candidate_pairs(SA, axA, SB, axB, eps):
     ov = np.minimum(ba[A, 2 + axA], bb[B, 2 + axB]) - np.maximum(ba[A, axA], bb[B, axB])
     keep = ov > eps
     return A[keep], B[keep]
+
+
+def _merge_by_key(key, lo, hi, heads, L, eps):
+    """Per run of equal ``key`` (runs start at ``heads``): the union of its intervals ``[lo, hi]``
+    as arcs ``[start, end]`` — :func:`~icr_regrasp._torus.merge_on_circle` for every run at once.
+
+    Within a run the intervals are taken sorted (by ``lo``, then ``hi``) and an interval
+    starting at most ``eps`` after the running end joins it; the running end is a prefix
+    maximum, taken exactly on the ranks of the ``hi`` values.  The first and last arcs of
+    a run join across the seam as in ``merge_on_circle``.
+    """
+    n = len(key)
+    if n == 0:
+        return []
+    mark = np.zeros(n, np.int64)
+    mark[heads] = 1
+    grp = np.cumsum(mark) - 1
+    order = np.lexsort((hi, lo, grp))
+    lo, hi, grp = lo[order], hi[order], grp[order]
+    vals, rank = np.unique(hi, return_inverse=True)
+    big = np.int64(len(vals))
+    run_end = vals[np.maximum.accumulate(grp * big + rank) - grp * big]   # per-run prefix max
+    new = np.ones(n, bool)
+    new[1:] = (grp[1:] != grp[:-1]) | (lo[1:] > run_end[:-1] + eps)
+    starts = np.flatnonzero(new)
+    ends = np.r_[starts[1:], n] - 1
+    a_all, b_all = lo[starts].tolist(), run_end[ends].tolist()
+    owner = grp[starts]
+    cut = np.searchsorted(owner, np.arange(len(heads) + 1)).tolist()
+    out = []
+    for g in range(len(heads)):
+        a, b = a_all[cut[g]:cut[g + 1]], b_all[cut[g]:cut[g + 1]]
+        if len(a) > 1 and a[0] <= eps and b[-1] >= L - eps:
+            b[-1] = b[0] + L
+            a, b = a[1:], b[1:]
+        out.append([[x, min(y, x + L)] for x, y in zip(a, b)])
+    return out
 
 
 # ------------------------------------------------------------------- graph
@@ -500,13 +548,11 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         miss = best[np.isnan(wit[best, 0])]
         if len(miss):
             wit[miss] = switch_intervals(S1.grasps, A[miss], ax1, S2.grasps, B[miss], ax2, d)[2]
-        ends = np.r_[heads[1:], len(good)]
-        for h0, h1, k in zip(heads.tolist(), ends.tolist(), best.tolist()):
+        overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)
+        for h0, k, arcs in zip(heads.tolist(), best.tolist(), overlaps):
             x, y = divmod(int(key[h0]), off)
-            ks = good[h0:h1]
-            arcs = merge_on_circle(list(zip(lo[ks].tolist(), hi[ks].tolist())), L, eps)
             graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
-                           overlap=[list(a) for a in arcs], witness=wit[k].tolist(),
+                           overlap=arcs, witness=wit[k].tolist(),
                            witness_pieces=[int(A[k]), int(B[k])])
     t2 = time.perf_counter()
     return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
