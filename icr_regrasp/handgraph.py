@@ -71,33 +71,37 @@ def _cross(V, cnt, axis, c):
 
     ``c`` has shape (K, T); returns ``(lo, hi)`` of shape (K, T) (NaN where the line misses).
     Every edge whose parameter ``t = (c − x_a) / (x_b − x_a)`` lies in ``[0, 1]`` gives
-    ``y_a + t (y_b − y_a)``; a vertex on the line gives its own ``y`` (which only adds
-    something when its outgoing edge lies on the line).
+    ``y_a + t (y_b − y_a)``; a vertex on the line gives its own ``y`` (which adds
+    something only when its outgoing edge lies on the line: otherwise that edge gives
+    the same value at ``t = 0``).  Padding (NaN) and edges on a line ``c = const``
+    (``t`` infinite or NaN) give nothing.
     """
     K, M, _ = V.shape
     k = np.arange(M)
-    valid = (k[None, :] < cnt[:, None]).T                      # (M, K)
     nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    W = np.take_along_axis(V, nxt[..., None], axis=1)
+    W = V[np.arange(K)[:, None], nxt]
     Vt, Wt = V.transpose(1, 0, 2), W.transpose(1, 0, 2)       # (M, K, 2): one edge a slice
-    xa, xb = Vt[..., axis, None], Wt[..., axis, None]           # (M, K, 1)
+    xa = Vt[..., axis, None]                                     # (M, K, 1)
     ya = Vt[..., 1 - axis, None]
-    dx, dy = xb - xa, Wt[..., 1 - axis, None] - ya
-    vert = valid[..., None] & (dx == 0)                          # edges on a line c = const
+    dx, dy = Wt[..., axis, None] - xa, Wt[..., 1 - axis, None] - ya
+    vert = dx == 0                                               # edges on a line c = const
     any_vert = vert.any(axis=(1, 2))
     lo = np.full(c.shape, np.inf)
     hi = np.full(c.shape, -np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
         for m in range(M):
-            t = (c - xa[m]) / dx[m]
-            ok = (t >= 0) & (t <= 1) & valid[m, :, None]   # a vertical edge has t = ±inf or NaN
-            y = ya[m] + t * dy[m]
-            np.minimum(lo, np.where(ok, y, np.inf), out=lo)
-            np.maximum(hi, np.where(ok, y, -np.inf), out=hi)
+            t = c - xa[m]
+            t /= dx[m]
+            ok = t >= 0
+            ok &= t <= 1
+            t *= dy[m]
+            t += ya[m]                                           # y = y_a + t (y_b - y_a)
+            np.minimum(lo, t, out=lo, where=ok)
+            np.maximum(hi, t, out=hi, where=ok)
             if any_vert[m]:
                 on_v = vert[m] & (xa[m] == c)
-                np.minimum(lo, np.where(on_v, ya[m], np.inf), out=lo)
-                np.maximum(hi, np.where(on_v, ya[m], -np.inf), out=hi)
+                np.minimum(lo, ya[m], out=lo, where=on_v)
+                np.maximum(hi, ya[m], out=hi, where=on_v)
     bad = ~np.isfinite(lo)
     lo[bad], hi[bad] = np.nan, np.nan
     return lo, hi
@@ -142,43 +146,54 @@ def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK, witness=True):
     break points (:func:`_exact_intervals`).  ``witness=False`` leaves the
     witnesses of the first kind NaN (they cost a cross-section each).
     """
-    L = GA.polygon.perimeter
-    eps = GA.tolerance.length(L)
     K = len(A)
     lo, hi = np.full(K, np.nan), np.full(K, np.nan)
     wit = np.full((K, 3), np.nan)
     if K == 0:
         return lo, hi, wit
-    ba, bb = GA.bounds[A], GB.bounds[B]
-    c_lo = np.maximum(ba[:, axA], bb[:, axB])
-    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
-    # the range of x - y over the boxes, and the circular distances it takes
-    a = ba[:, 1 - axA] - bb[:, 3 - axB]
-    b = ba[:, 3 - axA] - bb[:, 1 - axB]
-
-    def circ(x):
-        r = np.mod(np.abs(x), L)
-        return np.minimum(r, L - r)
-
-    has_zero = np.floor(b / L) >= np.ceil(a / L)                 # some kL in [a, b]
-    has_half = np.floor(b / L - 0.5) >= np.ceil(a / L - 0.5)     # some kL + L/2 in [a, b]
-    cmin = np.where(has_zero, 0.0, np.minimum(circ(a), circ(b)))
-    cmax = np.where(has_half, L / 2, np.maximum(circ(a), circ(b)))
-    trivial = (cmin >= d + eps) | (d == 0)
-    trivial &= c_hi - c_lo > eps
-    mixed = ~trivial & (cmax >= d + eps) & (c_hi - c_lo > eps)
+    c_lo, c_hi, trivial, mixed = _classify(GA, A, axA, GB, B, axB, d)
     t = np.flatnonzero(trivial)
     if len(t):
         lo[t], hi[t] = c_lo[t], c_hi[t]
     if len(t) and witness:
-        c = 0.5 * (c_lo[t] + c_hi[t])
-        x0, x1 = _cross(GA.vertices[A[t]], GA.counts[A[t]], axA, c[:, None])
-        y0, y1 = _cross(GB.vertices[B[t]], GB.counts[B[t]], axB, c[:, None])
-        wit[t] = np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+        wit[t] = _middle_witness(GA, A[t], axA, GB, B[t], axB, c_lo[t], c_hi[t])
     m = np.flatnonzero(mixed)
     if len(m):
         lo[m], hi[m], wit[m] = _exact_intervals(GA, A[m], axA, GB, B[m], axB, d, chunk=chunk)
     return lo, hi, wit
+
+
+def _classify(GA, A, axA, GB, B, axB, d):
+    """``(c_lo, c_hi, trivial, mixed)`` of :func:`switch_intervals` from the bounding boxes."""
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    long = c_hi - c_lo > eps
+    if d == 0:
+        return c_lo, c_hi, long, np.zeros(len(A), bool)
+    # the range of x - y over the boxes, and the circular distances it takes
+    a = ba[:, 1 - axA] - bb[:, 3 - axB]
+    b = ba[:, 3 - axA] - bb[:, 1 - axB]
+    a_l, b_l = a / L, b / L
+    has_zero = np.floor(b_l) >= np.ceil(a_l)                 # some kL in [a, b]
+    has_half = np.floor(b_l - 0.5) >= np.ceil(a_l - 0.5)     # some kL + L/2 in [a, b]
+    ra, rb = np.mod(np.abs(a), L), np.mod(np.abs(b), L)
+    ra, rb = np.minimum(ra, L - ra), np.minimum(rb, L - rb)  # circular distances of a, b
+    cmin = np.where(has_zero, 0.0, np.minimum(ra, rb))
+    cmax = np.where(has_half, L / 2, np.maximum(ra, rb))
+    trivial = (cmin >= d + eps) & long
+    mixed = ~trivial & (cmax >= d + eps) & long
+    return c_lo, c_hi, trivial, mixed
+
+
+def _middle_witness(GA, A, axA, GB, B, axB, c_lo, c_hi):
+    """Witnesses ``(c, x, y)`` of pairs whose whole kept range is separated: the middles."""
+    c = 0.5 * (c_lo + c_hi)
+    x0, x1 = _cross(GA.vertices[A], GA.counts[A], axA, c[:, None])
+    y0, y1 = _cross(GB.vertices[B], GB.counts[B], axB, c[:, None])
+    return np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
 
 
 def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
@@ -536,7 +551,13 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
                                    overlap=[list(x) for x in arcs])
             continue
         A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
-        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d, witness=False)
+        G1, G2 = S1.grasps, S2.grasps
+        c_lo, c_hi, trivial, mixed = _classify(G1, A, ax1, G2, B, ax2, d)
+        lo, hi = np.where(trivial, c_lo, np.nan), np.where(trivial, c_hi, np.nan)
+        wit = np.full((len(A), 3), np.nan)
+        m = np.flatnonzero(mixed)
+        if len(m):
+            lo[m], hi[m], wit[m] = _exact_intervals(G1, A[m], ax1, G2, B[m], ax2, d)
         good = np.flatnonzero(~np.isnan(lo))
         na = S1.nodes.piece_node[A[good]] + S1.offset
         nb = S2.nodes.piece_node[B[good]] + S2.offset
@@ -547,7 +568,7 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         best = good[heads]
         miss = best[np.isnan(wit[best, 0])]
         if len(miss):
-            wit[miss] = switch_intervals(S1.grasps, A[miss], ax1, S2.grasps, B[miss], ax2, d)[2]
+            wit[miss] = _middle_witness(G1, A[miss], ax1, G2, B[miss], ax2, c_lo[miss], c_hi[miss])
         overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)
         for h0, k, arcs in zip(heads.tolist(), best.tolist(), overlaps):
             x, y = divmod(int(key[h0]), off)
