@@ -177,14 +177,15 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
         rows = np.flatnonzero(on & (cnt >= 3))          # only active rows can cut
         if not len(rows):
             continue
-        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows]),
+        width = int(cnt[rows].max())                    # the columns past it are padding
+        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows, :width]),
                         np.stack([a_s[rows], a_r[rows]], 1)) + c[rows, None]
-        valid = np.arange(_MAXV)[None, :] < cnt[rows, None]
+        valid = np.arange(width)[None, :] < cnt[rows, None]
         cuts = np.any(valid & (val < 0), axis=1)
         if cuts.any():
             sub = rows[cuts]
-            p2, c2 = _clip(poly[sub], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
-            poly[sub], cnt[sub] = p2, c2
+            p2, c2 = _clip(poly[sub, :width], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
+            poly[sub, :p2.shape[1]], cnt[sub] = p2, c2
             changed[sub] = True
     ok = cnt >= 3
     cl = np.flatnonzero(changed & ok)
@@ -208,7 +209,10 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
 
 
 def _clip(poly, cnt, a, c):
-    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
+    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H).
+
+    Returns ``(out, counts)``; ``out`` has M columns, or one more when a piece gains a vertex.
+    """
     B, M, _ = poly.shape
     k = np.arange(M)
     valid = k[None, :] < cnt[:, None]
@@ -222,15 +226,17 @@ def _clip(poly, cnt, a, c):
         t = np.where(cross, f / (f - fn), 0.0)
     ipt = poly + t[..., None] * (pn - poly)
     emit = inside.astype(np.int64) + cross
-    if np.any(emit.sum(axis=1) > M):  # pragma: no cover - convexity bounds the count
+    n_out = emit.sum(axis=1)
+    M_out = max(M, int(n_out.max())) if B else M     # one more vertex than given, at most
+    if M_out > _MAXV:  # pragma: no cover - convexity bounds the count
         raise InternalError("a clipped piece has more vertices than its padding")
     start = np.cumsum(emit, axis=1) - emit
-    out = np.full((B, M, 2), np.nan)
+    out = np.full((B, M_out, 2), np.nan)
     b = np.broadcast_to(np.arange(B)[:, None], (B, M))
     out[b[inside], start[inside]] = poly[inside]
     pos = start + inside
     out[b[cross], pos[cross]] = ipt[cross]
-    return out, emit.sum(axis=1)
+    return out, n_out
 
 
 # ------------------------------------------------------------------- nodes
