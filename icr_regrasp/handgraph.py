@@ -191,23 +191,36 @@ def _classify(GA, A, axA, GB, B, axB, d):
 def _middle_witness(GA, A, axA, GB, B, axB, c_lo, c_hi):
     """Witnesses ``(c, x, y)`` of pairs whose whole kept range is separated: the middles."""
     c = 0.5 * (c_lo + c_hi)
-    x0, x1 = _cross(GA.vertices[A], GA.counts[A], axA, c[:, None])
-    y0, y1 = _cross(GB.vertices[B], GB.counts[B], axB, c[:, None])
+    x0, x1 = _cross(*_polygons(GA, A), axA, c[:, None])
+    y0, y1 = _cross(*_polygons(GB, B), axB, c[:, None])
     return np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+
+
+def _polygons(G, idx):
+    """The vertices (padded to the largest count among them) and counts of pieces ``idx``."""
+    cnt = G.counts[idx]
+    M = int(cnt.max()) if len(idx) else 1
+    return G.vertices[idx, :M], cnt
 
 
 def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
     """:func:`switch_intervals` from the break points (concave piecewise-linear conditions)."""
+    lo, hi, case = _exact_only(GA, A, axA, GB, B, axB, d, chunk=chunk)
+    return lo, hi, _exact_witness(GA, A, axA, GB, B, axB, d, lo, hi, case)
+
+
+def _exact_only(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
+    """The intervals of :func:`_exact_intervals` and the separation case each comes from."""
     L = GA.polygon.perimeter
     eps = GA.tolerance.length(L)
     K = len(A)
     out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
-    wit = np.full((K, 3), np.nan)
+    out_case = np.zeros(K, np.int64)
     for k0 in range(0, K, chunk):
         a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
         ca, cb = GA.counts[a], GB.counts[b]
         M = int(max(ca.max(), cb.max()))
-        VA, VB = GA.vertices[a][:, :M], GB.vertices[b][:, :M]
+        VA, VB = GA.vertices[a, :M], GB.vertices[b, :M]
         ba, bb = GA.bounds[a], GB.bounds[b]
         c_lo = np.maximum(ba[:, axA], bb[:, axB])
         c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
@@ -239,24 +252,32 @@ def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
         best_lo[~good] = np.nan
         best_hi[~good] = np.nan
         sl = slice(k0, k0 + len(a))
-        out_lo[sl], out_hi[sl] = best_lo, best_hi
-        g = np.flatnonzero(good)
-        if len(g):
-            c = 0.5 * (best_lo[g] + best_hi[g])
-            x0, x1 = _cross(VA[g], ca[g], axA, c[:, None])
-            y0, y1 = _cross(VB[g], cb[g], axB, c[:, None])
-            x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
-            sg = np.where(best_case[g] == 0, 1.0, -1.0)
-            # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
-            dlo = np.where(sg > 0, x0 - y1, y0 - x1)
-            dhi = np.where(sg > 0, x1 - y0, y1 - x0)
-            delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
-            # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
-            xl = np.maximum(x0, y0 + sg * delta)
-            xh = np.minimum(x1, y1 + sg * delta)
-            x = 0.5 * (xl + xh)
-            wit[k0 + g] = np.stack([c, x, x - sg * delta], axis=1)
-    return out_lo, out_hi, wit
+        out_lo[sl], out_hi[sl], out_case[sl] = best_lo, best_hi, best_case
+    return out_lo, out_hi, out_case
+
+
+def _exact_witness(GA, A, axA, GB, B, axB, d, lo, hi, case):
+    """Witnesses ``(c, x, y)`` of :func:`_exact_intervals` (NaN where the interval is)."""
+    L = GA.polygon.perimeter
+    wit = np.full((len(A), 3), np.nan)
+    g = np.flatnonzero(~np.isnan(lo))
+    if not len(g):
+        return wit
+    c = 0.5 * (lo[g] + hi[g])
+    x0, x1 = _cross(*_polygons(GA, A[g]), axA, c[:, None])
+    y0, y1 = _cross(*_polygons(GB, B[g]), axB, c[:, None])
+    x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
+    sg = np.where(case[g] == 0, 1.0, -1.0)
+    # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
+    dlo = np.where(sg > 0, x0 - y1, y0 - x1)
+    dhi = np.where(sg > 0, x1 - y0, y1 - x0)
+    delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
+    # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
+    xl = np.maximum(x0, y0 + sg * delta)
+    xh = np.minimum(x1, y1 + sg * delta)
+    x = 0.5 * (xl + xh)
+    wit[g] = np.stack([c, x, x - sg * delta], axis=1)
+    return wit
 
 
 def _candidate_pairs(SA, axA, SB, axB, eps):
@@ -554,10 +575,10 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         G1, G2 = S1.grasps, S2.grasps
         c_lo, c_hi, trivial, mixed = _classify(G1, A, ax1, G2, B, ax2, d)
         lo, hi = np.where(trivial, c_lo, np.nan), np.where(trivial, c_hi, np.nan)
-        wit = np.full((len(A), 3), np.nan)
+        case = np.zeros(len(A), np.int64)
         m = np.flatnonzero(mixed)
         if len(m):
-            lo[m], hi[m], wit[m] = _exact_intervals(G1, A[m], ax1, G2, B[m], ax2, d)
+            lo[m], hi[m], case[m] = _exact_only(G1, A[m], ax1, G2, B[m], ax2, d)
         good = np.flatnonzero(~np.isnan(lo))
         na = S1.nodes.piece_node[A[good]] + S1.offset
         nb = S2.nodes.piece_node[B[good]] + S2.offset
@@ -566,9 +587,15 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         good, key = good[order], key[order]
         heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, int)
         best = good[heads]
-        miss = best[np.isnan(wit[best, 0])]
-        if len(miss):
-            wit[miss] = _middle_witness(G1, A[miss], ax1, G2, B[miss], ax2, c_lo[miss], c_hi[miss])
+        wit = np.full((len(A), 3), np.nan)           # witnesses of the longest pair per edge
+        for sel, exact in ((best[mixed[best]], True), (best[~mixed[best]], False)):
+            if not len(sel):
+                continue
+            if exact:
+                wit[sel] = _exact_witness(G1, A[sel], ax1, G2, B[sel], ax2, d, lo[sel], hi[sel],
+                                          case[sel])
+            else:
+                wit[sel] = _middle_witness(G1, A[sel], ax1, G2, B[sel], ax2, c_lo[sel], c_hi[sel])
         overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)
         for h0, k, arcs in zip(heads.tolist(), best.tolist(), overlaps):
             x, y = divmod(int(key[h0]), off)
