@@ -188,59 +188,75 @@ def _classify(GA, A, axA, GB, B, axB, d):
     return c_lo, c_hi, trivial, mixed
 
 
+def _kept_first(G, idx, ax, M):
+    """Vertices of pieces ``idx`` (padded to ``M``) with the kept finger's coordinate first."""
+    V = G.vertices[idx, :M]
+    return V if ax == 0 else V[..., ::-1]
+
+
+def _width(*counts):
+    return max([int(c.max()) for c in counts if len(c)] or [1])
+
+
 def _middle_witness(GA, A, axA, GB, B, axB, c_lo, c_hi):
     """Witnesses ``(c, x, y)`` of pairs whose whole kept range is separated: the middles."""
+    ca, cb = GA.counts[A], GB.counts[B]
+    M = _width(ca, cb)
+    return _middle_arrays(_kept_first(GA, A, axA, M), ca, _kept_first(GB, B, axB, M), cb,
+                          c_lo, c_hi)
+
+
+def _middle_arrays(VA, ca, VB, cb, c_lo, c_hi):
+    """:func:`_middle_witness` on polygons given with the kept coordinate first."""
     c = 0.5 * (c_lo + c_hi)
-    x0, x1 = _cross(*_polygons(GA, A), axA, c[:, None])
-    y0, y1 = _cross(*_polygons(GB, B), axB, c[:, None])
+    x0, x1 = _cross(VA, ca, 0, c[:, None])
+    y0, y1 = _cross(VB, cb, 0, c[:, None])
     return np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
-
-
-def _polygons(G, idx):
-    """The vertices (padded to the largest count among them) and counts of pieces ``idx``."""
-    cnt = G.counts[idx]
-    M = int(cnt.max()) if len(idx) else 1
-    return G.vertices[idx, :M], cnt
 
 
 def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
     """:func:`switch_intervals` from the break points (concave piecewise-linear conditions)."""
-    lo, hi, case = _exact_only(GA, A, axA, GB, B, axB, d, chunk=chunk)
-    return lo, hi, _exact_witness(GA, A, axA, GB, B, axB, d, lo, hi, case)
-
-
-def _exact_only(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
-    """The intervals of :func:`_exact_intervals` and the separation case each comes from."""
     L = GA.polygon.perimeter
     eps = GA.tolerance.length(L)
-    K = len(A)
+    ca, cb = GA.counts[A], GB.counts[B]
+    M = _width(ca, cb)
+    VA, VB = _kept_first(GA, A, axA, M), _kept_first(GB, B, axB, M)
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    lo, hi, case = _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, chunk=chunk)
+    return lo, hi, _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case)
+
+
+def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, *, chunk=_CHUNK):
+    """The intervals of :func:`_exact_intervals` and the separation case each comes from.
+
+    ``VA`` (K, M, 2), ``VB`` the pieces of each pair with the kept finger's coordinate
+    first, ``ca``, ``cb`` their vertex counts, ``[c_lo, c_hi]`` the overlap of their kept
+    ranges.  Both pieces are cut at the same break points, in one batch.
+    """
+    K = len(ca)
     out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
     out_case = np.zeros(K, np.int64)
     for k0 in range(0, K, chunk):
-        a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
-        ca, cb = GA.counts[a], GB.counts[b]
-        M = int(max(ca.max(), cb.max()))
-        VA, VB = GA.vertices[a, :M], GB.vertices[b, :M]
-        ba, bb = GA.bounds[a], GB.bounds[b]
-        c_lo = np.maximum(ba[:, axA], bb[:, axB])
-        c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
-        brk = np.concatenate([VA[:, :, axA], VB[:, :, axB], c_lo[:, None], c_hi[:, None]], axis=1)
-        brk = np.where(np.isnan(brk), c_hi[:, None], brk)
-        brk = np.sort(np.clip(brk, c_lo[:, None], c_hi[:, None]), axis=1)
-        xlo, xhi = _cross(VA, ca, axA, brk)
-        ylo, yhi = _cross(VB, cb, axB, brk)
-        best_lo = np.full(len(a), np.nan)
-        best_hi = np.full(len(a), np.nan)
-        best_case = np.zeros(len(a), np.int64)
+        sl = slice(k0, k0 + chunk)
+        n = len(ca[sl])
+        VA_, VB_, lo_, hi_ = VA[sl], VB[sl], c_lo[sl, None], c_hi[sl, None]
+        brk = np.concatenate([VA_[:, :, 0], VB_[:, :, 0], lo_, hi_], axis=1)
+        brk = np.where(np.isnan(brk), hi_, brk)
+        brk = np.sort(np.clip(brk, lo_, hi_), axis=1)
+        x01 = _cross(np.concatenate([VA_, VB_]), np.concatenate([ca[sl], cb[sl]]), 0,
+                     np.concatenate([brk, brk]))
+        (xlo, ylo), (xhi, yhi) = (np.split(v, 2) for v in x01)
+        g = np.stack([xhi - ylo - d, (L - d) - (xlo - yhi), yhi - xlo - d, (L - d) - (ylo - xhi)])
+        g = np.nan_to_num(g, nan=-np.inf).reshape(4 * n, -1)
+        sup_lo, sup_hi = (v.reshape(4, n) for v in _superlevel(np.tile(brk, (4, 1)), g, eps))
+        best_lo = np.full(n, np.nan)
+        best_hi = np.full(n, np.nan)
+        best_case = np.zeros(n, np.int64)
         for case in (0, 1):
-            if case == 0:
-                g1, g2 = xhi - ylo - d, (L - d) - (xlo - yhi)
-            else:
-                g1, g2 = yhi - xlo - d, (L - d) - (ylo - xhi)
-            g1 = np.nan_to_num(g1, nan=-np.inf)
-            g2 = np.nan_to_num(g2, nan=-np.inf)
-            l1, h1 = _superlevel(brk, g1, eps)
-            l2, h2 = _superlevel(brk, g2, eps)
+            l1, l2 = sup_lo[2 * case], sup_lo[2 * case + 1]
+            h1, h2 = sup_hi[2 * case], sup_hi[2 * case + 1]
             lo, hi = np.fmax(l1, l2), np.fmin(h1, h2)
             lo = np.where(np.isnan(l1) | np.isnan(l2), np.nan, lo)
             better = (hi - lo > np.nan_to_num(best_hi - best_lo, nan=-np.inf))
@@ -251,21 +267,19 @@ def _exact_only(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
         good = best_hi - best_lo > eps
         best_lo[~good] = np.nan
         best_hi[~good] = np.nan
-        sl = slice(k0, k0 + len(a))
         out_lo[sl], out_hi[sl], out_case[sl] = best_lo, best_hi, best_case
     return out_lo, out_hi, out_case
 
 
-def _exact_witness(GA, A, axA, GB, B, axB, d, lo, hi, case):
-    """Witnesses ``(c, x, y)`` of :func:`_exact_intervals` (NaN where the interval is)."""
-    L = GA.polygon.perimeter
-    wit = np.full((len(A), 3), np.nan)
+def _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case):
+    """Witnesses ``(c, x, y)`` of :func:`_exact_arrays`' intervals (NaN where there is none)."""
+    wit = np.full((len(ca), 3), np.nan)
     g = np.flatnonzero(~np.isnan(lo))
     if not len(g):
         return wit
     c = 0.5 * (lo[g] + hi[g])
-    x0, x1 = _cross(*_polygons(GA, A[g]), axA, c[:, None])
-    y0, y1 = _cross(*_polygons(GB, B[g]), axB, c[:, None])
+    x0, x1 = _cross(VA[g], ca[g], 0, c[:, None])
+    y0, y1 = _cross(VB[g], cb[g], 0, c[:, None])
     x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
     sg = np.where(case[g] == 0, 1.0, -1.0)
     # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
@@ -301,7 +315,7 @@ def _merge_by_key(key, lo, hi, heads, L, eps):
     """Per run of equal ``key`` (runs start at ``heads``): the union of its intervals ``[lo, hi]``
     as arcs ``[start, end]`` — :func:`~icr_regrasp._torus.merge_on_circle` for every run at once.
 
-    Within a run the intervals are taken sorted (by ``lo``, then ``hi``) and an interval
+    Within a run the intervals are taken sorted by ``lo`` and an interval
     starting at most ``eps`` after the running end joins it; the running end is a prefix
     maximum, taken exactly on the ranks of the ``hi`` values.  The first and last arcs of
     a run join across the seam as in ``merge_on_circle``.
@@ -312,11 +326,12 @@ def _merge_by_key(key, lo, hi, heads, L, eps):
     mark = np.zeros(n, np.int64)
     mark[heads] = 1
     grp = np.cumsum(mark) - 1
-    order = np.lexsort((hi, lo, grp))
+    order = np.lexsort((lo, grp))     # the order of equal starts does not change the union
     lo, hi, grp = lo[order], hi[order], grp[order]
-    vals, rank = np.unique(hi, return_inverse=True)
-    big = np.int64(len(vals))
-    run_end = vals[np.maximum.accumulate(grp * big + rank) - grp * big]   # per-run prefix max
+    by_hi = np.argsort(hi, kind="stable")
+    rank = np.empty(n, np.int64)
+    rank[by_hi] = np.arange(n)
+    run_end = hi[by_hi[np.maximum.accumulate(grp * n + rank) - grp * n]]   # per-run prefix max
     new = np.ones(n, bool)
     new[1:] = (grp[1:] != grp[:-1]) | (lo[1:] > run_end[:-1] + eps)
     starts = np.flatnonzero(new)
@@ -558,52 +573,101 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         off += S.num_nodes
     t1 = time.perf_counter()
     d = hand.min_separation
+    if d == 0:
+        _free_edges(graph, spaces, L, eps)
+    else:
+        _separated_edges(graph, spaces, d, off, L, eps)
+    t2 = time.perf_counter()
+    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
+
+
+def _free_edges(graph, spaces, L, eps):
+    """Switching edges without a separation: the overlaps of the kept finger's projections."""
     for f in FINGERS:
         (p1, ax1), (p2, ax2) = kept_axes(f)
         S1, S2 = spaces[p1], spaces[p2]
-        if d == 0:
-            arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
-            arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
-            m1 = len(arcs1)
-            for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
-                if a < m1 <= b:
-                    ga, gb = S1.offset + a, S2.offset + (b - m1)
-                    graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
-                                   overlap=[list(x) for x in arcs])
-            continue
+        arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
+        arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
+        m1 = len(arcs1)
+        for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
+            if a < m1 <= b:
+                ga, gb = S1.offset + a, S2.offset + (b - m1)
+                graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
+                               overlap=[list(x) for x in arcs])
+
+
+def _separated_edges(graph, spaces, d, num_nodes, L, eps):
+    """Switching edges with a separation ``d > 0``: every piece pair of every kept finger,
+    the undecided ones (:func:`_classify`) computed exactly in one batch for all fingers.
+    """
+    per = []
+    for f in FINGERS:
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = spaces[p1], spaces[p2]
         A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
-        G1, G2 = S1.grasps, S2.grasps
-        c_lo, c_hi, trivial, mixed = _classify(G1, A, ax1, G2, B, ax2, d)
+        c_lo, c_hi, trivial, mixed = _classify(S1.grasps, A, ax1, S2.grasps, B, ax2, d)
+        per.append((f, S1, ax1, S2, ax2, A, B, c_lo, c_hi, trivial, mixed))
+    # the undecided pairs of all fingers at once, the kept coordinate first
+    mixed_idx = [np.flatnonzero(x[10]) for x in per]
+    M = _width(*[x[1].grasps.counts[x[5][m]] for x, m in zip(per, mixed_idx)],
+               *[x[3].grasps.counts[x[6][m]] for x, m in zip(per, mixed_idx)])
+
+    def gather(sel, M):
+        VA = np.concatenate([_kept_first(x[1].grasps, x[5][s], x[2], M) for x, s in zip(per, sel)])
+        VB = np.concatenate([_kept_first(x[3].grasps, x[6][s], x[4], M) for x, s in zip(per, sel)])
+        ca = np.concatenate([x[1].grasps.counts[x[5][s]] for x, s in zip(per, sel)])
+        cb = np.concatenate([x[3].grasps.counts[x[6][s]] for x, s in zip(per, sel)])
+        return VA, ca, VB, cb
+
+    def split(values, sel):
+        cuts = np.cumsum([len(s) for s in sel])[:-1]
+        return np.split(values, cuts)
+
+    VA, ca, VB, cb = gather(mixed_idx, M)
+    lo_m, hi_m, case_m = _exact_arrays(VA, ca, VB, cb,
+                                       np.concatenate([x[7][m] for x, m in zip(per, mixed_idx)]),
+                                       np.concatenate([x[8][m] for x, m in zip(per, mixed_idx)]),
+                                       d, L, eps)
+    rows = []
+    for x, m, lm, hm, cm in zip(per, mixed_idx, split(lo_m, mixed_idx), split(hi_m, mixed_idx),
+                                split(case_m, mixed_idx)):
+        f, S1, ax1, S2, ax2, A, B, c_lo, c_hi, trivial, mixed = x
         lo, hi = np.where(trivial, c_lo, np.nan), np.where(trivial, c_hi, np.nan)
         case = np.zeros(len(A), np.int64)
-        m = np.flatnonzero(mixed)
-        if len(m):
-            lo[m], hi[m], case[m] = _exact_only(G1, A[m], ax1, G2, B[m], ax2, d)
+        lo[m], hi[m], case[m] = lm, hm, cm
         good = np.flatnonzero(~np.isnan(lo))
         na = S1.nodes.piece_node[A[good]] + S1.offset
         nb = S2.nodes.piece_node[B[good]] + S2.offset
-        key = na.astype(np.int64) * off + nb
+        key = na.astype(np.int64) * num_nodes + nb
         order = np.lexsort((-(hi[good] - lo[good]), key))   # by node pair, longest first
         good, key = good[order], key[order]
         heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, int)
-        best = good[heads]
-        wit = np.full((len(A), 3), np.nan)           # witnesses of the longest pair per edge
-        for sel, exact in ((best[mixed[best]], True), (best[~mixed[best]], False)):
-            if not len(sel):
-                continue
-            if exact:
-                wit[sel] = _exact_witness(G1, A[sel], ax1, G2, B[sel], ax2, d, lo[sel], hi[sel],
-                                          case[sel])
-            else:
-                wit[sel] = _middle_witness(G1, A[sel], ax1, G2, B[sel], ax2, c_lo[sel], c_hi[sel])
+        rows.append((lo, hi, case, good, key, heads, good[heads]))
+    # witnesses of the longest pair of each edge, for all fingers at once
+    wit_of = [np.full((len(x[5]), 3), np.nan) for x in per]
+    for exact in (True, False):
+        sel = [r[6][per[i][10][r[6]] == exact] for i, r in enumerate(rows)]
+        if not sum(len(s) for s in sel):
+            continue
+        VA, ca, VB, cb = gather(sel, _width(*[x[1].grasps.counts[x[5][s]] for x, s in zip(per, sel)],
+                                            *[x[3].grasps.counts[x[6][s]] for x, s in zip(per, sel)]))
+        if exact:
+            w = _exact_witness(VA, ca, VB, cb, d, L,
+                               *(np.concatenate([r[j][s] for r, s in zip(rows, sel)]) for j in range(3)))
+        else:
+            w = _middle_arrays(VA, ca, VB, cb, np.concatenate([x[7][s] for x, s in zip(per, sel)]),
+                               np.concatenate([x[8][s] for x, s in zip(per, sel)]))
+        for wo, s, part in zip(wit_of, sel, split(w, sel)):
+            wo[s] = part
+    for x, (lo, hi, case, good, key, heads, best), wit in zip(per, rows, wit_of):
+        f, S1, ax1, S2, ax2, A, B = x[:7]
+        p1, p2 = S1.pair, S2.pair
         overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)
         for h0, k, arcs in zip(heads.tolist(), best.tolist(), overlaps):
-            x, y = divmod(int(key[h0]), off)
-            graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
+            a, b = divmod(int(key[h0]), num_nodes)
+            graph.add_edge(a, b, keep=f, fingers={a: list(p1), b: list(p2)},
                            overlap=arcs, witness=wit[k].tolist(),
                            witness_pieces=[int(A[k]), int(B[k])])
-    t2 = time.perf_counter()
-    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
 
 
 def switching_graph(polygon, half_angle_deg=None, *, hand=None, **options):
