@@ -238,10 +238,17 @@ def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, *, chunk=_CHUNK):
     K = len(ca)
     out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
     out_case = np.zeros(K, np.int64)
-    for k0 in range(0, K, chunk):
-        sl = slice(k0, k0 + chunk)
-        n = len(ca[sl])
-        VA_, VB_, lo_, hi_ = VA[sl], VB[sl], c_lo[sl, None], c_hi[sl, None]
+    # many pairs of pieces with at most four vertices each (most) are padded to four only:
+    # padding adds break points at c_hi, which changes no result
+    small = np.maximum(ca, cb) <= 4
+    if small.sum() < 512 or small.all():      # not worth a second block
+        small[:] = VA.shape[1] <= 4
+    parts = [np.flatnonzero(small), np.flatnonzero(~small)]
+    blocks = [(p[k0:k0 + chunk], 4 if i == 0 else VA.shape[1])
+              for i, p in enumerate(parts) for k0 in range(0, len(p), chunk)]
+    for sl, M in blocks:
+        n = len(sl)
+        VA_, VB_, lo_, hi_ = VA[sl, :M], VB[sl, :M], c_lo[sl, None], c_hi[sl, None]
         brk = np.concatenate([VA_[:, :, 0], VB_[:, :, 0], lo_, hi_], axis=1)
         brk = np.where(np.isnan(brk), hi_, brk)
         brk = np.sort(np.clip(brk, lo_, hi_), axis=1)
