@@ -243,7 +243,7 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
         if not isinstance(hand, Hand):
             raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
         hand = hand.bind(polygon)
-    hc = None if hand is None else HandCheck(hand, L, tol)
+    hc = None if hand is None else HandCheck(hand, L, tol, plan=p)
 
     def fc(u, w):
         rep.num_grasps_tested += 1

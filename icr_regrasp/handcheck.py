@@ -10,7 +10,10 @@ What is tested, and how exactly:
   :meth:`~icr_regrasp.hand.Hand.reach_of` (to the length tolerance); for a
   planar hand, the inverse kinematics itself: :meth:`~icr_regrasp.hand.Hand.ik`
   must find a joint solution within the joint limits whose links, tested
-  with shapely, stay out of the object's interior.
+  with shapely, stay out of the object's interior.  Given the plan, every
+  contact of it is tested at once per finger (the same candidates and the
+  same test, numpy and shapely over arrays: the verdicts are those of
+  ``Hand.ik`` point by point).
 * **Reach along align segments**: a finger moves linearly in unwrapped arc
   length, so the positions it takes form one interval; it must lie inside
   one arc of R_f repeated with period L (arcs meeting across the seam
@@ -31,28 +34,86 @@ import math
 
 import numpy as np
 
+from .kinematics import FINGERS, PlanarChains
+
 __all__ = ["HandCheck"]
 
 
 class HandCheck:
-    """Reach and separation tests of one hand on one object; problems as text."""
+    """Reach and separation tests of one hand on one object; problems as text.
 
-    def __init__(self, hand, L, eps):
+    With ``plan`` (a :class:`~icr_regrasp.plan.Plan`) and a planar hand, the
+    kinematic reach of every contact the plan makes (its start, every path
+    point, every placed finger) is computed up front, all contacts of a finger
+    in one vectorised test; :meth:`point` then looks it up.
+    """
+
+    def __init__(self, hand, L, eps, *, plan=None):
         self.hand = hand
         self.L = float(L)
         self.eps = float(eps)
         self.d = hand.min_separation
         self.num_ik = 0
+        self._reach = {}
+        self._merged = {}      # R_f repeated over periods k0..k1, merged: (f, k0, k1) -> arcs
+        if plan is not None and hand.kind == "planar":
+            self._prefetch(plan)
+
+    def _chains(self):
+        import shapely
+
+        h = self.hand
+        eps = h.tolerance.length(h.perimeter)
+        shrunk = h.palm_polygon.to_shapely().buffer(-eps)   # as Hand.planar makes it
+        shapely.prepare(shrunk)
+        return PlanarChains(h.kinematics, h.palm_polygon, shrunk, eps)
+
+    def _prefetch(self, plan):
+        """The kinematic reach of every contact of ``plan``, one batch per finger."""
+        at = {f: [] for f in FINGERS}
+
+        def add(f, xs):
+            if f in at:
+                at[f].extend(float(x) for x in np.ravel(np.asarray(xs, dtype=float)))
+
+        try:
+            for f, x in plan.start.items():
+                add(int(f), [x])
+            for st in plan.steps:
+                if st.get("kind") == "align":
+                    path = np.asarray(st["path"], dtype=float).reshape(-1, 2)
+                    f, g = (int(v) for v in st["fingers"])
+                    add(f, path[:, 0])
+                    add(g, path[:, 1])
+                else:
+                    add(int(st["place"]), [st["at"]])
+        except (KeyError, TypeError, ValueError):   # a malformed step: tested point by point
+            pass
+        chains = None
+        for f, xs in at.items():
+            xs = np.unique([x for x in xs if math.isfinite(x)])
+            if not len(xs):
+                continue
+            chains = chains or self._chains()
+            self.num_ik += len(xs)
+            ok = chains.ik_exists(f, np.mod(xs, self.L))
+            self._reach.update(zip(((f, x) for x in xs.tolist()), ok.tolist()))
 
     def _arcs(self, f):
         return "; ".join(f"[{a:.6g}, {b:.6g}]" for a, b in self.hand.reach_of(f)) or "nothing"
+
+    def _ik_reaches(self, f, x):
+        known = self._reach.get((f, float(x)))
+        if known is not None:
+            return known
+        self.num_ik += 1
+        return self.hand.ik(f, float(np.mod(x, self.L))) is not None
 
     def point(self, f, x):
         """A phrase if finger ``f`` cannot touch arc length ``x``, else None."""
         h = self.hand
         if h.kind == "planar":
-            self.num_ik += 1
-            if h.ik(f, float(np.mod(x, self.L))) is None:
+            if not self._ik_reaches(f, x):
                 return (f"finger {f} cannot reach {x:.12g}: no joint solution within the limits "
                         "whose links stay out of the object")
             return None
@@ -69,13 +130,16 @@ class HandCheck:
         if not len(arcs):
             return x0
         k0, k1 = math.floor(lo / L) - 1, math.floor(hi / L) + 1
-        rep = np.concatenate([arcs + k * L for k in range(k0, k1 + 1)])
-        merged = []
-        for a, b in rep:
-            if merged and a <= merged[-1][1] + eps:
-                merged[-1][1] = max(merged[-1][1], b)
-            else:
-                merged.append([a, b])
+        merged = self._merged.get((f, k0, k1))
+        if merged is None:
+            rep = np.concatenate([arcs + k * L for k in range(k0, k1 + 1)])
+            merged = []
+            for a, b in rep.tolist():
+                if merged and a <= merged[-1][1] + eps:
+                    merged[-1][1] = max(merged[-1][1], b)
+                else:
+                    merged.append([a, b])
+            self._merged[(f, k0, k1)] = merged
         up = x0 <= lo + 0.5 * (hi - lo)   # moving up from lo, or down from hi
         for a, b in merged:
             if a - eps <= x0 <= b + eps:

@@ -113,6 +113,38 @@ class PlanarChains:
             return None
         return tuple(float(a) for a in q[0])
 
+    def ik_exists(self, f, u) -> np.ndarray:
+        """Whether :meth:`ik` finds a solution at each arc length of ``u`` (vectorised).
+
+        The same candidates as :meth:`ik` (``refine=IK_REFINE``) and the same test; a
+        point is reachable when any candidate within the limits is collision-free,
+        which does not depend on the order the candidates are tried in.  The
+        collision tests run for all points at once, best margins first, in growing
+        batches of columns (most points are settled by their first candidates).
+        """
+        u = np.asarray(u, dtype=float).reshape(-1)
+        if not len(u):
+            return np.zeros(0, dtype=bool)
+        p = self.palm.point_at(u)
+        cand, ok, margin = self.candidates(f, p, refine=IK_REFINE)
+        if not self.kin.link_collision:
+            return ok.any(axis=1)
+        order = np.argsort(-np.where(ok, margin, -np.inf), axis=1, kind="stable")
+        ok = np.take_along_axis(ok, order, axis=1)
+        found = np.zeros(len(u), dtype=bool)
+        C = cand.shape[1]
+        c0, step = 0, 2
+        while c0 < C:
+            rows, cols = np.nonzero(ok[:, c0:c0 + step] & ~found[:, None])
+            if not len(rows):
+                if not (ok[:, c0:] & ~found[:, None]).any():
+                    break
+            else:
+                q = cand[rows, order[rows, c0 + cols]]
+                found[rows[self.clear(f, q)]] = True
+            c0, step = c0 + step, min(2 * step, 32)
+        return found
+
     def annulus(self, f):
         """The arcs where the fingertip of ``f`` is within its workspace annulus."""
         links = self.kin.links[f - 1]

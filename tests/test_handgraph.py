@@ -648,3 +648,102 @@ def test_cli_graph_plot_with_a_hand_draws_each_pair(capsys, tmp_path):
     assert len(pieces.get_paths()) == sg.spaces[(1, 3)].grasps.num_pieces
     with pytest.raises(ir.InvalidInputError, match="pair must be one of"):
         plot_pair_space(sg, (3, 1))
+
+
+# ------------------------------------------------- the batched build's parts, against plain code
+def _cross_reference(V, cnt, axis, c):
+    """Cross-sections of convex polygons, one polygon and one line at a time (plain Python)."""
+    lo, hi = np.full(c.shape, np.nan), np.full(c.shape, np.nan)
+    for k in range(len(V)):
+        n = int(cnt[k])
+        P = V[k, :n]
+        for j, cc in enumerate(c[k]):
+            ys = []
+            for m in range(n):
+                (xa, ya), (xb, yb) = (P[m, axis], P[m, 1 - axis]), (P[(m + 1) % n, axis],
+                                                                     P[(m + 1) % n, 1 - axis])
+                if xa == cc:
+                    ys.append(ya)
+                if xb != xa:
+                    t = (cc - xa) / (xb - xa)
+                    if 0 <= t <= 1:
+                        ys.append(ya + t * (yb - ya))
+            if ys:
+                lo[k, j], hi[k, j] = min(ys), max(ys)
+    return lo, hi
+
+
+@pytest.mark.parametrize("name,alpha,d_frac", [("star-40", 15, 0.03), ("blob-60", 15, 0.05)])
+def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
+    from icr_regrasp.handgraph import _cross
+
+    P = ir.load_shape(f"builtin:{name}")
+    rng = np.random.default_rng(3)
+    reach, d = _random_hand(rng, P.perimeter, d_frac=d_frac)
+    sg = ir.switching_graph(P, alpha, hand=Hand(reach, min_separation=d))
+    G = sg.spaces[(1, 2)].grasps
+    cnt = G.counts
+    V = G.vertices[:, :int(cnt.max())]
+    for axis in (0, 1):
+        b = G.bounds
+        span = b[:, [axis]] + (b[:, [2 + axis]] - b[:, [axis]]) * rng.random((len(V), 5))
+        # the pieces' own vertex coordinates (lines through vertices, vertical edges) too
+        c = np.concatenate([span, np.nan_to_num(V[:, :, axis], nan=b[0, axis])], axis=1)
+        got = _cross(V, cnt, axis, c)
+        want = _cross_reference(V, cnt, axis, c)
+        for g, w in zip(got, want):
+            np.testing.assert_array_equal(g, w)
+
+
+def test_merged_overlaps_equal_merge_on_circle():
+    from icr_regrasp._torus import merge_on_circle
+    from icr_regrasp.handgraph import _merge_by_key
+
+    rng = np.random.default_rng(7)
+    L, eps = 10.0, 1e-9
+    for _ in range(200):
+        groups = int(rng.integers(1, 6))
+        key, lo, hi = [], [], []
+        for g in range(groups):
+            for _ in range(int(rng.integers(1, 8))):
+                a = float(rng.choice([0.0, rng.uniform(0, L), float(rng.integers(0, 10))]))
+                b = min(L, a + float(rng.choice([rng.uniform(0, 3), 1.0, L - a])))
+                if b - a > eps:
+                    key.append(g)
+                    lo.append(a)
+                    hi.append(b)
+        key, lo, hi = np.array(key), np.array(lo), np.array(hi)
+        heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        got = _merge_by_key(key, lo, hi, heads, L, eps)
+        ends = np.r_[heads[1:], len(key)]
+        want = [[list(a) for a in merge_on_circle(list(zip(lo[s:e].tolist(), hi[s:e].tolist())),
+                                                  L, eps)] for s, e in zip(heads, ends)]
+        assert got == want
+
+
+@pytest.mark.parametrize("name,alpha,seed", [("star-40", 15, 1), ("gear-48", 20, 2)])
+def test_edges_equal_switch_intervals_per_finger(name, alpha, seed):
+    """The batched build against the public per-pair function, one finger at a time."""
+    from icr_regrasp._torus import merge_on_circle
+    from icr_regrasp.handgraph import _candidate_pairs, switch_intervals
+
+    P = ir.load_shape(f"builtin:{name}")
+    L = P.perimeter
+    reach, d = _random_hand(np.random.default_rng(seed), L)
+    sg = ir.switching_graph(P, alpha, hand=Hand(reach, min_separation=d))
+    eps = sg.grasps.tolerance.length(L)
+    want = {}
+    for f in (1, 2, 3):
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = sg.spaces[p1], sg.spaces[p2]
+        A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
+        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d)
+        for k in np.flatnonzero(~np.isnan(lo)):
+            e = (int(S1.nodes.piece_node[A[k]] + S1.offset), int(S2.nodes.piece_node[B[k]] + S2.offset))
+            want.setdefault(e, []).append((lo[k], hi[k], k, wit[k], int(A[k]), int(B[k])))
+    assert {tuple(sorted(e)) for e in want} == {tuple(sorted(e)) for e in sg.graph.edges}
+    for (a, b), rows in want.items():
+        data = sg.graph.edges[a, b]
+        assert data["overlap"] == [list(x) for x in merge_on_circle([r[:2] for r in rows], L, eps)]
+        best = max(rows, key=lambda r: (r[1] - r[0], -r[2]))          # longest, first on ties
+        assert data["witness"] == best[3].tolist() and data["witness_pieces"] == list(best[4:])

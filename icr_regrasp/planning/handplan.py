@@ -42,6 +42,7 @@ fingers (each such graph built only for this message).
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 import time
@@ -595,9 +596,12 @@ def _align(sg, node, k0, p0, k1, p1):
 def example_hand_query(sg, *, min_switches=2):
     """A start and a goal of a hand's graph that need at least ``min_switches`` switches.
 
-    The two ends of a longest shortest route (breadth first) of the graph,
-    each at the centre of its node's largest piece, as ``({f: u, g: w}, {f: u, g: w})``;
-    ``None`` if no route has that many switches.
+    The two ends of a longest shortest route (breadth first) of the graph, each
+    at the centre of the largest axis-aligned square inside one piece of its
+    node (the piece with the largest such square, :func:`_chebyshev_centres`;
+    the first on ties), so that the grasp keeps a margin at least that square's
+    half-side in ``G_fg``; as ``({f: u, g: w}, {f: u, g: w})``; ``None`` if no
+    route has that many switches.
 
     Examples
     --------
@@ -605,6 +609,8 @@ def example_hand_query(sg, *, min_switches=2):
     >>> sg = ir.switching_graph("builtin:star-40", 15, hand=ir.Hand({1: [(0.0, 400.0)]}))
     >>> s, g = example_hand_query(sg)
     >>> plan_with_hand(sg, s, g).num_switches >= 2
+    True
+    >>> bool(sg.pair_view((1, 2)).icr(s[1], s[2]) > 1e-3 * sg.perimeter)   # no sliver
     True
     """
     if sg.num_nodes == 0:
@@ -618,9 +624,54 @@ def example_hand_query(sg, *, min_switches=2):
     for v in (a, b):
         S = sg.space_of(v)
         ks = np.asarray(sg.graph.nodes[v]["pieces"])
-        k = int(ks[np.argmax(S.grasps.areas[ks])])
-        c = _piece_graph(sg, S)["centre"][k]
+        centre, half = _chebyshev_centres(S.grasps, ks)
+        c = centre[int(np.argmax(half))]
         out.append({S.pair[0]: float(np.mod(c[0], sg.perimeter)),
                     S.pair[1]: float(np.mod(c[1], sg.perimeter))})
     return out[0], out[1]
 
+
+def _chebyshev_centres(G, ks):
+    """L∞ Chebyshev centres of pieces ``ks`` of ``G``: the centre and half-side of the
+    largest axis-aligned square inside each piece (as stored: clipped pieces included).
+
+    The LP ``max t`` s.t. ``a·v + c − t‖a‖₁ ≥ 0`` over the piece's edges is solved
+    by enumerating its vertices (triples of tight rows, Cramer's rule), for all
+    pieces at once, as :func:`icr_regrasp.icr.piece_centres` does for the
+    unconstrained pieces.  Padding (and zero-length edges) repeat a real edge.
+    """
+    cnt = G.counts[ks]
+    P = len(ks)
+    M = int(cnt.max()) if P else 3
+    V = G.vertices[ks, :M]
+    k = np.arange(M)
+    W = V[np.arange(P)[:, None], (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]]
+    e = W - V                                     # CCW edges: inside is to their left
+    a = np.stack([-e[..., 1], e[..., 0]], axis=-1)
+    n1 = np.abs(a).sum(-1)
+    ok = (k[None, :] < cnt[:, None]) & (n1 > 0)
+    c = -np.einsum("pmk,pmk->pm", a, np.nan_to_num(V))
+    a, c = a / np.where(ok, n1, 1.0)[..., None], c / np.where(ok, n1, 1.0)
+    first = np.argmax(ok, axis=1)
+    src = np.where(ok, k[None, :], first[:, None])
+    a, c = np.take_along_axis(a, src[..., None], 1), np.take_along_axis(c, src, 1)
+    rows = np.concatenate([a, -np.ones((P, M, 1))], axis=-1)          # a·v − t = −c when tight
+    tri = np.array(list(itertools.combinations(range(M), 3)), dtype=np.int64).reshape(-1, 3)
+    Ms, bs = rows[:, tri], -c[:, tri]                                  # (P, T, 3, 3), (P, T, 3)
+    c0, c1, c2 = Ms[..., 0], Ms[..., 1], Ms[..., 2]
+    det = np.einsum("...k,...k->...", c0, np.cross(c1, c2))
+    okd = det != 0          # singular triples are no vertex; near-singular ones fail `feas`
+    dd = np.where(okd, det, 1.0)
+    x = np.stack([np.einsum("...k,...k->...", bs, np.cross(c1, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(bs, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(c1, bs))], axis=-1) / dd[..., None]
+    slack = np.einsum("pmk,ptk->ptm", a, x[..., :2]) + c[:, None, :] - x[..., 2:3]
+    tol = G.tolerance.length(G.polygon.perimeter)
+    feas = okd & np.all(slack >= -tol, axis=-1) & (x[..., 2] >= 0)
+    score = np.where(feas, x[..., 2], -np.inf)
+    best = np.argmax(score, axis=1) if P else np.zeros(0, np.int64)
+    out = x[np.arange(P), best]
+    bad = ~np.isfinite(score[np.arange(P), best])
+    out[bad, :2] = np.nanmean(V[bad], axis=1)    # degenerate: the vertex mean, half-side 0
+    out[bad, 2] = 0.0
+    return out[:, :2], out[:, 2]

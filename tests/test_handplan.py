@@ -1,0 +1,58 @@
+"""example_hand_query: the ends of a long route, at the roomiest piece of their nodes."""
+
+import numpy as np
+import pytest
+
+import icr_regrasp as ir
+from icr_regrasp.planning.handplan import _chebyshev_centres, example_hand_query
+
+
+def _planar(P, d_frac):
+    V = P.vertices
+    c = V.mean(axis=0)
+    r = float(np.max(np.hypot(*(V - c).T)))
+    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
+             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
+    return ir.Hand.planar(P, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
+                          min_separation=d_frac * P.perimeter, resolution=256)
+
+
+@pytest.mark.parametrize("name,alpha", [("star-128", 20), ("star-40", 15)])
+def test_example_query_starts_in_the_roomiest_piece_not_a_sliver(name, alpha):
+    P = ir.load_shape(f"builtin:{name}")
+    sg = ir.switching_graph(P, alpha, hand=_planar(P, 0.02))
+    q = example_hand_query(sg)
+    assert q == example_hand_query(sg)                       # deterministic
+    for grasp in q:
+        (f, u), (g, w) = sorted(grasp.items())
+        v = sg.node_at((f, g), u, w)
+        S = sg.space_of(v)
+        ks = np.asarray(sg.graph.nodes[v]["pieces"])
+        _, half = _chebyshev_centres(S.grasps, ks)
+        size = sg.pair_view((f, g)).icr(u, w)
+        assert size >= half.max() - S.grasps.tolerance.length(P.perimeter) > 0
+    assert ir.plan_regrasp(sg, *q).num_switches >= 2
+
+
+def test_chebyshev_centres_are_the_largest_squares_inside_the_pieces():
+    """Against scipy's LP: max t s.t. the square of half-side t about (u, w) is in the piece."""
+    from scipy.optimize import linprog
+
+    P = ir.load_shape("builtin:blob-60")
+    sg = ir.switching_graph(P, 15, hand=_planar(P, 0.03))
+    G = sg.spaces[(1, 3)].grasps
+    ks = np.arange(G.num_pieces)
+    centre, half = _chebyshev_centres(G, ks)
+    eps = G.tolerance.length(P.perimeter)
+    for k in np.random.default_rng(0).choice(ks, size=min(40, len(ks)), replace=False):
+        poly = G.vertices[k, :G.counts[k]]
+        e = np.roll(poly, -1, axis=0) - poly
+        a = np.stack([-e[:, 1], e[:, 0]], 1)                  # inside: a·x >= a·p (CCW)
+        # -a·x + |a|_1 t <= -a·p
+        A_ub = np.concatenate([-a, np.abs(a).sum(1, keepdims=True)], axis=1)
+        b_ub = -np.einsum("ij,ij->i", a, poly)
+        res = linprog([0, 0, -1], A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * 3,
+                      method="highs")
+        assert res.status == 0
+        assert half[k] == pytest.approx(res.x[2], abs=eps)
+        assert np.all(A_ub @ np.r_[centre[k], half[k]] <= b_ub + eps * np.abs(a).sum(1))
