@@ -2,8 +2,12 @@
 
 Targets (on a 300-edge shape at 15 degrees with a planar hand): the labelled
 graph build at most 3x the free build; a fewest query at most 5 ms warm; all-edge
-switch margins (LP method) at most 2x the free margins per edge.
-Prints medians; nothing is asserted.
+switch margins (LP method) at most 2x the free margins per edge.  Also timed: the
+checker with the hand (every contact's inverse kinematics and link collisions)
+on an example plan.
+Prints medians; nothing is asserted.  The builds alternate (free, hand) in this
+process and the ratio is the median of the per-run ratios, wall clock and CPU
+time, so that other load on the machine cancels out.
 
 Run: ``python benchmarks/bench_hand.py [--shape builtin:blob-300] [--quick]``
 """
@@ -18,6 +22,7 @@ import numpy as np
 
 import icr_regrasp as ir
 from icr_regrasp.bench import median_time
+from icr_regrasp.plan import read_plan
 
 
 def planar_hand(poly, d_frac):
@@ -50,12 +55,12 @@ def main(argv=None):
           f"{1e3 * t_hand:.0f} ms, reach fractions "
           + ", ".join(f"{hand.reach_fraction(f):.2f}" for f in (1, 2, 3))
           + f", d = {hand.min_separation:.4g}")
-    free = median_time(lambda: ir.switching_graph(poly, args.half_angle), args.repeat)
     for name, h in (("free hand", ir.Hand.free()), ("planar hand", hand)):
-        tb = median_time(lambda h=h: ir.switching_graph(poly, args.half_angle, hand=h), args.repeat)
+        b = builds(poly, args.half_angle, h, max(args.repeat, 5))
         sg = ir.switching_graph(poly, args.half_angle, hand=h)
-        print(f"  {name}: build {1e3 * tb:.1f} ms median ({tb / free:.2f}x the free build "
-              f"{1e3 * free:.1f} ms); {sg.num_nodes} nodes, {sg.num_edges} edges, "
+        print(f"  {name}: build {1e3 * b['hand']:.1f} ms median, {b['ratio']:.2f}x the free build "
+              f"{1e3 * b['free']:.1f} ms (CPU time {b['ratio_cpu']:.2f}x; medians of {b['runs']} "
+              f"alternating runs, target <= 3x); {sg.num_nodes} nodes, {sg.num_edges} edges, "
               f"{sg.num_components} components")
         rng = np.random.default_rng(0)
         nodes = list(sg.graph.nodes)
@@ -77,8 +82,51 @@ def main(argv=None):
         print(f"    fewest query (warm): {1e3 * statistics.median(times):.2f} ms median over "
               f"{len(times)}, switches median {statistics.median(sw):g}, max {max(sw)}")
         if name == "planar hand":
+            checks(poly, args.half_angle, sg, max(args.repeat, 5))
             robust_queries(poly, args.half_angle, h, args.queries, args.quick)
     margins(poly, args.half_angle, hand, args.repeat)
+
+
+def builds(poly, half_angle, hand, repeat):
+    """Median wall and CPU seconds of the free and the hand-aware builds, run alternately."""
+    runs = {"free": lambda: ir.switching_graph(poly, half_angle),
+            "hand": lambda: ir.switching_graph(poly, half_angle, hand=hand)}
+    for fn in runs.values():
+        fn()
+    wall = {k: [] for k in runs}
+    cpu = {k: [] for k in runs}
+    for _ in range(repeat):
+        for k, fn in runs.items():
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    med = statistics.median
+    return {"free": med(wall["free"]), "hand": med(wall["hand"]), "runs": repeat,
+            "ratio": med([h / f for h, f in zip(wall["hand"], wall["free"])]),
+            "ratio_cpu": med([h / max(f, 1e-9) for h, f in zip(cpu["hand"], cpu["free"])])}
+
+
+def checks(poly, half_angle, sg, repeat):
+    """The checker on an example plan: with the hand (reach by inverse kinematics) and without."""
+    from icr_regrasp.planning.handplan import example_hand_query
+
+    q = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
+    if q is None:
+        print("    checker: no example plan (no switch)")
+        return
+    plan = ir.plan_regrasp(sg, *q)
+    try:                                  # the same plan without its hand: force closure only
+        bare = read_plan(dict(plan.to_dict(), hand=None))
+    except ir.PlanFormatError:
+        bare = None
+    with_hand = median_time(lambda: ir.check_plan(poly, half_angle, plan, hand=sg.hand), repeat)
+    line = (f"    checker with the hand: {1e3 * with_hand:.1f} ms median on a {len(plan.steps)}-step "
+            f"plan ({plan.num_switches} switches)")
+    if bare is not None:
+        alone = median_time(lambda: ir.check_plan(poly, half_angle, bare), repeat)
+        line += f"; without the hand {1e3 * alone:.1f} ms"
+    print(line)
 
 
 def robust_queries(poly, half_angle, hand, queries, quick):

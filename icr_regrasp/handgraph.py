@@ -566,9 +566,10 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
     graph = nx.Graph()
     shared = {}   # pairs with the same reach rectangles share their pieces and nodes
     for pair in PAIRS:
-        key = hand.pair_boxes(*pair).tobytes()
+        boxes = hand.pair_boxes(*pair)
+        key = boxes.tobytes()
         if key not in shared:
-            PG = pair_grasp_set(G, hand, *pair)
+            PG = pair_grasp_set(G, hand, *pair, boxes=boxes)
             shared[key] = (PG, PairNodeSet(PG))
         PG, N = shared[key]
         S = spaces[pair] = PairSpace(pair, PG, N, off)

@@ -10,6 +10,8 @@ connected sets a :class:`PairNodeSet` (the portal rule of
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from .errors import InternalError
@@ -51,6 +53,21 @@ class PairGraspSet(GraspSet):
         self.source = source
         self.extra = extra
 
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """``(umin, wmin, umax, wmax)`` of each piece, shape (P, 4) (as :class:`GraspSet`'s,
+        over the used columns only: the padding is NaN, which the minima skip anyway).
+        """
+        L = self.polygon.cumulative
+        i, j = self.cells[:, 0], self.cells[:, 1]
+        out = np.stack([L[i], L[j], L[i + 1], L[j + 1]], axis=1)
+        cut = np.flatnonzero(~self.whole)
+        if len(cut):
+            M = int(self.counts[cut].max())
+            v = self.local[cut, :M] + self.origins[cut, None, :]
+            out[cut] = np.concatenate([np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)], axis=1)
+        return out
+
     def locate(self, u, w) -> np.ndarray:
         """Index of the clipped piece holding each grasp, or -1 (vectorised).
 
@@ -89,8 +106,10 @@ class PairGraspSet(GraspSet):
         return out.reshape(shape)
 
 
-def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
+def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> PairGraspSet:
     """Clip every piece of ``G`` by ``R_f × R_g`` and the separation band (vectorised).
+
+    ``boxes`` is ``hand.pair_boxes(f, g)`` when the caller has it already.
 
     Examples
     --------
@@ -109,7 +128,7 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
     eps = G.tolerance.length(L)
     d = hand.min_separation
     cum = P.cumulative
-    boxes = hand.pair_boxes(f, g)
+    boxes = hand.pair_boxes(f, g) if boxes is None else boxes
     n_p = G.num_pieces
     empty = PairGraspSet(G, (f, g), np.zeros(0, np.int64), np.zeros((0, _MAXV, 2)),
                          np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 6, 3)))
