@@ -34,7 +34,6 @@ import time
 import networkx as nx
 import numpy as np
 
-from ._torus import merge_on_circle
 from .errors import InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
@@ -71,22 +70,38 @@ def _cross(V, cnt, axis, c):
     """Cross-sections ``[lo, hi]`` of padded convex polygons ``V`` (K, M, 2) at ``coord[axis] = c``.
 
     ``c`` has shape (K, T); returns ``(lo, hi)`` of shape (K, T) (NaN where the line misses).
+    Every edge whose parameter ``t = (c − x_a) / (x_b − x_a)`` lies in ``[0, 1]`` gives
+    ``y_a + t (y_b − y_a)``; a vertex on the line gives its own ``y`` (which adds
+    something only when its outgoing edge lies on the line: otherwise that edge gives
+    the same value at ``t = 0``).  Padding (NaN) and edges on a line ``c = const``
+    (``t`` infinite or NaN) give nothing.
     """
     K, M, _ = V.shape
     k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
     nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    W = np.take_along_axis(V, nxt[..., None], axis=1)
-    xa, xb = V[:, None, :, axis], W[:, None, :, axis]
-    ya, yb = V[:, None, :, 1 - axis], W[:, None, :, 1 - axis]
-    cc = c[:, :, None]
+    W = V[np.arange(K)[:, None], nxt]
+    Vt, Wt = V.transpose(1, 0, 2), W.transpose(1, 0, 2)       # (M, K, 2): one edge a slice
+    xa = Vt[..., axis, None]                                     # (M, K, 1)
+    ya = Vt[..., 1 - axis, None]
+    dx, dy = Wt[..., axis, None] - xa, Wt[..., 1 - axis, None] - ya
+    vert = dx == 0                                               # edges on a line c = const
+    any_vert = vert.any(axis=(1, 2))
+    lo = np.full(c.shape, np.inf)
+    hi = np.full(c.shape, -np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
-        t = (cc - xa) / (xb - xa)
-        ok = valid[:, None, :] & (xb != xa) & (t >= 0) & (t <= 1)
-        y = ya + np.clip(t, 0, 1) * (yb - ya)
-        on_v = valid[:, None, :] & (xa == cc)
-    lo = np.minimum(np.where(ok, y, np.inf).min(-1), np.where(on_v, ya, np.inf).min(-1))
-    hi = np.maximum(np.where(ok, y, -np.inf).max(-1), np.where(on_v, ya, -np.inf).max(-1))
+        for m in range(M):
+            t = c - xa[m]
+            t /= dx[m]
+            ok = t >= 0
+            ok &= t <= 1
+            t *= dy[m]
+            t += ya[m]                                           # y = y_a + t (y_b - y_a)
+            np.minimum(lo, t, out=lo, where=ok)
+            np.maximum(hi, t, out=hi, where=ok)
+            if any_vert[m]:
+                on_v = vert[m] & (xa[m] == c)
+                np.minimum(lo, ya[m], out=lo, where=on_v)
+                np.maximum(hi, ya[m], out=hi, where=on_v)
     bad = ~np.isfinite(lo)
     lo[bad], hi[bad] = np.nan, np.nan
     return lo, hi
@@ -131,77 +146,124 @@ def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK, witness=True):
     break points (:func:`_exact_intervals`).  ``witness=False`` leaves the
     witnesses of the first kind NaN (they cost a cross-section each).
     """
-    L = GA.polygon.perimeter
-    eps = GA.tolerance.length(L)
     K = len(A)
     lo, hi = np.full(K, np.nan), np.full(K, np.nan)
     wit = np.full((K, 3), np.nan)
     if K == 0:
         return lo, hi, wit
-    ba, bb = GA.bounds[A], GB.bounds[B]
-    c_lo = np.maximum(ba[:, axA], bb[:, axB])
-    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
-    # the range of x - y over the boxes, and the circular distances it takes
-    a = ba[:, 1 - axA] - bb[:, 3 - axB]
-    b = ba[:, 3 - axA] - bb[:, 1 - axB]
-
-    def circ(x):
-        r = np.mod(np.abs(x), L)
-        return np.minimum(r, L - r)
-
-    has_zero = np.floor(b / L) >= np.ceil(a / L)                 # some kL in [a, b]
-    has_half = np.floor(b / L - 0.5) >= np.ceil(a / L - 0.5)     # some kL + L/2 in [a, b]
-    cmin = np.where(has_zero, 0.0, np.minimum(circ(a), circ(b)))
-    cmax = np.where(has_half, L / 2, np.maximum(circ(a), circ(b)))
-    trivial = (cmin >= d + eps) | (d == 0)
-    trivial &= c_hi - c_lo > eps
-    mixed = ~trivial & (cmax >= d + eps) & (c_hi - c_lo > eps)
+    c_lo, c_hi, trivial, mixed = _classify(GA, A, axA, GB, B, axB, d)
     t = np.flatnonzero(trivial)
     if len(t):
         lo[t], hi[t] = c_lo[t], c_hi[t]
     if len(t) and witness:
-        c = 0.5 * (c_lo[t] + c_hi[t])
-        x0, x1 = _cross(GA.vertices[A[t]], GA.counts[A[t]], axA, c[:, None])
-        y0, y1 = _cross(GB.vertices[B[t]], GB.counts[B[t]], axB, c[:, None])
-        wit[t] = np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+        wit[t] = _middle_witness(GA, A[t], axA, GB, B[t], axB, c_lo[t], c_hi[t])
     m = np.flatnonzero(mixed)
     if len(m):
         lo[m], hi[m], wit[m] = _exact_intervals(GA, A[m], axA, GB, B[m], axB, d, chunk=chunk)
     return lo, hi, wit
 
 
+def _classify(GA, A, axA, GB, B, axB, d):
+    """``(c_lo, c_hi, trivial, mixed)`` of :func:`switch_intervals` from the bounding boxes."""
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    long = c_hi - c_lo > eps
+    if d == 0:
+        return c_lo, c_hi, long, np.zeros(len(A), bool)
+    # the range of x - y over the boxes, and the circular distances it takes
+    a = ba[:, 1 - axA] - bb[:, 3 - axB]
+    b = ba[:, 3 - axA] - bb[:, 1 - axB]
+    a_l, b_l = a / L, b / L
+    has_zero = np.floor(b_l) >= np.ceil(a_l)                 # some kL in [a, b]
+    has_half = np.floor(b_l - 0.5) >= np.ceil(a_l - 0.5)     # some kL + L/2 in [a, b]
+    ra, rb = np.mod(np.abs(a), L), np.mod(np.abs(b), L)
+    ra, rb = np.minimum(ra, L - ra), np.minimum(rb, L - rb)  # circular distances of a, b
+    cmin = np.where(has_zero, 0.0, np.minimum(ra, rb))
+    cmax = np.where(has_half, L / 2, np.maximum(ra, rb))
+    trivial = (cmin >= d + eps) & long
+    mixed = ~trivial & (cmax >= d + eps) & long
+    return c_lo, c_hi, trivial, mixed
+
+
+def _kept_first(G, idx, ax, M):
+    """Vertices of pieces ``idx`` (padded to ``M``) with the kept finger's coordinate first."""
+    V = G.vertices[idx, :M]
+    return V if ax == 0 else V[..., ::-1]
+
+
+def _width(*counts):
+    return max([int(c.max()) for c in counts if len(c)] or [1])
+
+
+def _middle_witness(GA, A, axA, GB, B, axB, c_lo, c_hi):
+    """Witnesses ``(c, x, y)`` of pairs whose whole kept range is separated: the middles."""
+    ca, cb = GA.counts[A], GB.counts[B]
+    M = _width(ca, cb)
+    return _middle_arrays(_kept_first(GA, A, axA, M), ca, _kept_first(GB, B, axB, M), cb,
+                          c_lo, c_hi)
+
+
+def _middle_arrays(VA, ca, VB, cb, c_lo, c_hi):
+    """:func:`_middle_witness` on polygons given with the kept coordinate first."""
+    c = 0.5 * (c_lo + c_hi)
+    x0, x1 = _cross(VA, ca, 0, c[:, None])
+    y0, y1 = _cross(VB, cb, 0, c[:, None])
+    return np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+
+
 def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
     """:func:`switch_intervals` from the break points (concave piecewise-linear conditions)."""
     L = GA.polygon.perimeter
     eps = GA.tolerance.length(L)
-    K = len(A)
+    ca, cb = GA.counts[A], GB.counts[B]
+    M = _width(ca, cb)
+    VA, VB = _kept_first(GA, A, axA, M), _kept_first(GB, B, axB, M)
+    ba, bb = GA.bounds[A], GB.bounds[B]
+    c_lo = np.maximum(ba[:, axA], bb[:, axB])
+    c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
+    lo, hi, case = _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, chunk=chunk)
+    return lo, hi, _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case)
+
+
+def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, *, chunk=_CHUNK):
+    """The intervals of :func:`_exact_intervals` and the separation case each comes from.
+
+    ``VA`` (K, M, 2), ``VB`` the pieces of each pair with the kept finger's coordinate
+    first, ``ca``, ``cb`` their vertex counts, ``[c_lo, c_hi]`` the overlap of their kept
+    ranges.  Both pieces are cut at the same break points, in one batch.
+    """
+    K = len(ca)
     out_lo, out_hi = np.full(K, np.nan), np.full(K, np.nan)
-    wit = np.full((K, 3), np.nan)
-    for k0 in range(0, K, chunk):
-        a, b = A[k0:k0 + chunk], B[k0:k0 + chunk]
-        ca, cb = GA.counts[a], GB.counts[b]
-        M = int(max(ca.max(), cb.max()))
-        VA, VB = GA.vertices[a][:, :M], GB.vertices[b][:, :M]
-        ba, bb = GA.bounds[a], GB.bounds[b]
-        c_lo = np.maximum(ba[:, axA], bb[:, axB])
-        c_hi = np.minimum(ba[:, 2 + axA], bb[:, 2 + axB])
-        brk = np.concatenate([VA[:, :, axA], VB[:, :, axB], c_lo[:, None], c_hi[:, None]], axis=1)
-        brk = np.where(np.isnan(brk), c_hi[:, None], brk)
-        brk = np.sort(np.clip(brk, c_lo[:, None], c_hi[:, None]), axis=1)
-        xlo, xhi = _cross(VA, ca, axA, brk)
-        ylo, yhi = _cross(VB, cb, axB, brk)
-        best_lo = np.full(len(a), np.nan)
-        best_hi = np.full(len(a), np.nan)
-        best_case = np.zeros(len(a), np.int64)
+    out_case = np.zeros(K, np.int64)
+    # many pairs of pieces with at most four vertices each (most) are padded to four only:
+    # padding adds break points at c_hi, which changes no result
+    small = np.maximum(ca, cb) <= 4
+    if small.sum() < 512 or small.all():      # not worth a second block
+        small[:] = VA.shape[1] <= 4
+    parts = [np.flatnonzero(small), np.flatnonzero(~small)]
+    blocks = [(p[k0:k0 + chunk], 4 if i == 0 else VA.shape[1])
+              for i, p in enumerate(parts) for k0 in range(0, len(p), chunk)]
+    for sl, M in blocks:
+        n = len(sl)
+        VA_, VB_, lo_, hi_ = VA[sl, :M], VB[sl, :M], c_lo[sl, None], c_hi[sl, None]
+        brk = np.concatenate([VA_[:, :, 0], VB_[:, :, 0], lo_, hi_], axis=1)
+        brk = np.where(np.isnan(brk), hi_, brk)
+        brk = np.sort(np.clip(brk, lo_, hi_), axis=1)
+        x01 = _cross(np.concatenate([VA_, VB_]), np.concatenate([ca[sl], cb[sl]]), 0,
+                     np.concatenate([brk, brk]))
+        (xlo, ylo), (xhi, yhi) = (np.split(v, 2) for v in x01)
+        g = np.stack([xhi - ylo - d, (L - d) - (xlo - yhi), yhi - xlo - d, (L - d) - (ylo - xhi)])
+        g = np.nan_to_num(g, nan=-np.inf).reshape(4 * n, -1)
+        sup_lo, sup_hi = (v.reshape(4, n) for v in _superlevel(np.tile(brk, (4, 1)), g, eps))
+        best_lo = np.full(n, np.nan)
+        best_hi = np.full(n, np.nan)
+        best_case = np.zeros(n, np.int64)
         for case in (0, 1):
-            if case == 0:
-                g1, g2 = xhi - ylo - d, (L - d) - (xlo - yhi)
-            else:
-                g1, g2 = yhi - xlo - d, (L - d) - (ylo - xhi)
-            g1 = np.nan_to_num(g1, nan=-np.inf)
-            g2 = np.nan_to_num(g2, nan=-np.inf)
-            l1, h1 = _superlevel(brk, g1, eps)
-            l2, h2 = _superlevel(brk, g2, eps)
+            l1, l2 = sup_lo[2 * case], sup_lo[2 * case + 1]
+            h1, h2 = sup_hi[2 * case], sup_hi[2 * case + 1]
             lo, hi = np.fmax(l1, l2), np.fmin(h1, h2)
             lo = np.where(np.isnan(l1) | np.isnan(l2), np.nan, lo)
             better = (hi - lo > np.nan_to_num(best_hi - best_lo, nan=-np.inf))
@@ -212,25 +274,31 @@ def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
         good = best_hi - best_lo > eps
         best_lo[~good] = np.nan
         best_hi[~good] = np.nan
-        sl = slice(k0, k0 + len(a))
-        out_lo[sl], out_hi[sl] = best_lo, best_hi
-        g = np.flatnonzero(good)
-        if len(g):
-            c = 0.5 * (best_lo[g] + best_hi[g])
-            x0, x1 = _cross(VA[g], ca[g], axA, c[:, None])
-            y0, y1 = _cross(VB[g], cb[g], axB, c[:, None])
-            x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
-            sg = np.where(best_case[g] == 0, 1.0, -1.0)
-            # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
-            dlo = np.where(sg > 0, x0 - y1, y0 - x1)
-            dhi = np.where(sg > 0, x1 - y0, y1 - x0)
-            delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
-            # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
-            xl = np.maximum(x0, y0 + sg * delta)
-            xh = np.minimum(x1, y1 + sg * delta)
-            x = 0.5 * (xl + xh)
-            wit[k0 + g] = np.stack([c, x, x - sg * delta], axis=1)
-    return out_lo, out_hi, wit
+        out_lo[sl], out_hi[sl], out_case[sl] = best_lo, best_hi, best_case
+    return out_lo, out_hi, out_case
+
+
+def _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case):
+    """Witnesses ``(c, x, y)`` of :func:`_exact_arrays`' intervals (NaN where there is none)."""
+    wit = np.full((len(ca), 3), np.nan)
+    g = np.flatnonzero(~np.isnan(lo))
+    if not len(g):
+        return wit
+    c = 0.5 * (lo[g] + hi[g])
+    x0, x1 = _cross(VA[g], ca[g], 0, c[:, None])
+    y0, y1 = _cross(VB[g], cb[g], 0, c[:, None])
+    x0, x1, y0, y1 = x0[:, 0], x1[:, 0], y0[:, 0], y1[:, 0]
+    sg = np.where(case[g] == 0, 1.0, -1.0)
+    # delta = sg * (x - y) in [max(d, lo_delta), min(L - d, hi_delta)]
+    dlo = np.where(sg > 0, x0 - y1, y0 - x1)
+    dhi = np.where(sg > 0, x1 - y0, y1 - x0)
+    delta = 0.5 * (np.maximum(d, dlo) + np.minimum(L - d, dhi))
+    # x - y = sg * delta: x in [x0, x1] and [y0 + sg*delta, y1 + sg*delta]
+    xl = np.maximum(x0, y0 + sg * delta)
+    xh = np.minimum(x1, y1 + sg * delta)
+    x = 0.5 * (xl + xh)
+    wit[g] = np.stack([c, x, x - sg * delta], axis=1)
+    return wit
 
 
 def _candidate_pairs(SA, axA, SB, axB, eps):
@@ -248,6 +316,44 @@ def _candidate_pairs(SA, axA, SB, axB, eps):
     ov = np.minimum(ba[A, 2 + axA], bb[B, 2 + axB]) - np.maximum(ba[A, axA], bb[B, axB])
     keep = ov > eps
     return A[keep], B[keep]
+
+
+def _merge_by_key(key, lo, hi, heads, L, eps):
+    """Per run of equal ``key`` (runs start at ``heads``): the union of its intervals ``[lo, hi]``
+    as arcs ``[start, end]`` — :func:`~icr_regrasp._torus.merge_on_circle` for every run at once.
+
+    Within a run the intervals are taken sorted by ``lo`` and an interval
+    starting at most ``eps`` after the running end joins it; the running end is a prefix
+    maximum, taken exactly on the ranks of the ``hi`` values.  The first and last arcs of
+    a run join across the seam as in ``merge_on_circle``.
+    """
+    n = len(key)
+    if n == 0:
+        return []
+    mark = np.zeros(n, np.int64)
+    mark[heads] = 1
+    grp = np.cumsum(mark) - 1
+    order = np.lexsort((lo, grp))     # the order of equal starts does not change the union
+    lo, hi, grp = lo[order], hi[order], grp[order]
+    by_hi = np.argsort(hi, kind="stable")
+    rank = np.empty(n, np.int64)
+    rank[by_hi] = np.arange(n)
+    run_end = hi[by_hi[np.maximum.accumulate(grp * n + rank) - grp * n]]   # per-run prefix max
+    new = np.ones(n, bool)
+    new[1:] = (grp[1:] != grp[:-1]) | (lo[1:] > run_end[:-1] + eps)
+    starts = np.flatnonzero(new)
+    ends = np.r_[starts[1:], n] - 1
+    a_all, b_all = lo[starts].tolist(), run_end[ends].tolist()
+    owner = grp[starts]
+    cut = np.searchsorted(owner, np.arange(len(heads) + 1)).tolist()
+    out = []
+    for g in range(len(heads)):
+        a, b = a_all[cut[g]:cut[g + 1]], b_all[cut[g]:cut[g + 1]]
+        if len(a) > 1 and a[0] <= eps and b[-1] >= L - eps:
+            b[-1] = b[0] + L
+            a, b = a[1:], b[1:]
+        out.append([[x, min(y, x + L)] for x, y in zip(a, b)])
+    return out
 
 
 # ------------------------------------------------------------------- graph
@@ -460,9 +566,10 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
     graph = nx.Graph()
     shared = {}   # pairs with the same reach rectangles share their pieces and nodes
     for pair in PAIRS:
-        key = hand.pair_boxes(*pair).tobytes()
+        boxes = hand.pair_boxes(*pair)
+        key = boxes.tobytes()
         if key not in shared:
-            PG = pair_grasp_set(G, hand, *pair)
+            PG = pair_grasp_set(G, hand, *pair, boxes=boxes)
             shared[key] = (PG, PairNodeSet(PG))
         PG, N = shared[key]
         S = spaces[pair] = PairSpace(pair, PG, N, off)
@@ -474,42 +581,101 @@ def hand_switching_graph(polygon, half_angle_deg=None, *, hand, mu=None, toleran
         off += S.num_nodes
     t1 = time.perf_counter()
     d = hand.min_separation
+    if d == 0:
+        _free_edges(graph, spaces, L, eps)
+    else:
+        _separated_edges(graph, spaces, d, off, L, eps)
+    t2 = time.perf_counter()
+    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
+
+
+def _free_edges(graph, spaces, L, eps):
+    """Switching edges without a separation: the overlaps of the kept finger's projections."""
     for f in FINGERS:
         (p1, ax1), (p2, ax2) = kept_axes(f)
         S1, S2 = spaces[p1], spaces[p2]
-        if d == 0:
-            arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
-            arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
-            m1 = len(arcs1)
-            for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
-                if a < m1 <= b:
-                    ga, gb = S1.offset + a, S2.offset + (b - m1)
-                    graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
-                                   overlap=[list(x) for x in arcs])
-            continue
+        arcs1 = S1.nodes.u_arcs if ax1 == 0 else S1.nodes.w_arcs
+        arcs2 = S2.nodes.u_arcs if ax2 == 0 else S2.nodes.w_arcs
+        m1 = len(arcs1)
+        for (a, b), arcs in sweep_overlaps(list(arcs1) + list(arcs2), L, eps).items():
+            if a < m1 <= b:
+                ga, gb = S1.offset + a, S2.offset + (b - m1)
+                graph.add_edge(ga, gb, keep=f, fingers={ga: list(p1), gb: list(p2)},
+                               overlap=[list(x) for x in arcs])
+
+
+def _separated_edges(graph, spaces, d, num_nodes, L, eps):
+    """Switching edges with a separation ``d > 0``: every piece pair of every kept finger,
+    the undecided ones (:func:`_classify`) computed exactly in one batch for all fingers.
+    """
+    per = []
+    for f in FINGERS:
+        (p1, ax1), (p2, ax2) = kept_axes(f)
+        S1, S2 = spaces[p1], spaces[p2]
         A, B = _candidate_pairs(S1, ax1, S2, ax2, eps)
-        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2, d, witness=False)
+        c_lo, c_hi, trivial, mixed = _classify(S1.grasps, A, ax1, S2.grasps, B, ax2, d)
+        per.append((f, S1, ax1, S2, ax2, A, B, c_lo, c_hi, trivial, mixed))
+    # the undecided pairs of all fingers at once, the kept coordinate first
+    mixed_idx = [np.flatnonzero(x[10]) for x in per]
+    M = _width(*[x[1].grasps.counts[x[5][m]] for x, m in zip(per, mixed_idx)],
+               *[x[3].grasps.counts[x[6][m]] for x, m in zip(per, mixed_idx)])
+
+    def gather(sel, M):
+        VA = np.concatenate([_kept_first(x[1].grasps, x[5][s], x[2], M) for x, s in zip(per, sel)])
+        VB = np.concatenate([_kept_first(x[3].grasps, x[6][s], x[4], M) for x, s in zip(per, sel)])
+        ca = np.concatenate([x[1].grasps.counts[x[5][s]] for x, s in zip(per, sel)])
+        cb = np.concatenate([x[3].grasps.counts[x[6][s]] for x, s in zip(per, sel)])
+        return VA, ca, VB, cb
+
+    def split(values, sel):
+        cuts = np.cumsum([len(s) for s in sel])[:-1]
+        return np.split(values, cuts)
+
+    VA, ca, VB, cb = gather(mixed_idx, M)
+    lo_m, hi_m, case_m = _exact_arrays(VA, ca, VB, cb,
+                                       np.concatenate([x[7][m] for x, m in zip(per, mixed_idx)]),
+                                       np.concatenate([x[8][m] for x, m in zip(per, mixed_idx)]),
+                                       d, L, eps)
+    rows = []
+    for x, m, lm, hm, cm in zip(per, mixed_idx, split(lo_m, mixed_idx), split(hi_m, mixed_idx),
+                                split(case_m, mixed_idx)):
+        f, S1, ax1, S2, ax2, A, B, c_lo, c_hi, trivial, mixed = x
+        lo, hi = np.where(trivial, c_lo, np.nan), np.where(trivial, c_hi, np.nan)
+        case = np.zeros(len(A), np.int64)
+        lo[m], hi[m], case[m] = lm, hm, cm
         good = np.flatnonzero(~np.isnan(lo))
         na = S1.nodes.piece_node[A[good]] + S1.offset
         nb = S2.nodes.piece_node[B[good]] + S2.offset
-        key = na.astype(np.int64) * off + nb
+        key = na.astype(np.int64) * num_nodes + nb
         order = np.lexsort((-(hi[good] - lo[good]), key))   # by node pair, longest first
         good, key = good[order], key[order]
         heads = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, int)
-        best = good[heads]
-        miss = best[np.isnan(wit[best, 0])]
-        if len(miss):
-            wit[miss] = switch_intervals(S1.grasps, A[miss], ax1, S2.grasps, B[miss], ax2, d)[2]
-        ends = np.r_[heads[1:], len(good)]
-        for h0, h1, k in zip(heads.tolist(), ends.tolist(), best.tolist()):
-            x, y = divmod(int(key[h0]), off)
-            ks = good[h0:h1]
-            arcs = merge_on_circle(list(zip(lo[ks].tolist(), hi[ks].tolist())), L, eps)
-            graph.add_edge(x, y, keep=f, fingers={x: list(p1), y: list(p2)},
-                           overlap=[list(a) for a in arcs], witness=wit[k].tolist(),
+        rows.append((lo, hi, case, good, key, heads, good[heads]))
+    # witnesses of the longest pair of each edge, for all fingers at once
+    wit_of = [np.full((len(x[5]), 3), np.nan) for x in per]
+    for exact in (True, False):
+        sel = [r[6][per[i][10][r[6]] == exact] for i, r in enumerate(rows)]
+        if not sum(len(s) for s in sel):
+            continue
+        VA, ca, VB, cb = gather(sel, _width(*[x[1].grasps.counts[x[5][s]] for x, s in zip(per, sel)],
+                                            *[x[3].grasps.counts[x[6][s]] for x, s in zip(per, sel)]))
+        if exact:
+            w = _exact_witness(VA, ca, VB, cb, d, L,
+                               *(np.concatenate([r[j][s] for r, s in zip(rows, sel)]) for j in range(3)))
+        else:
+            w = _middle_arrays(VA, ca, VB, cb, np.concatenate([x[7][s] for x, s in zip(per, sel)]),
+                               np.concatenate([x[8][s] for x, s in zip(per, sel)]))
+        for wo, s, part in zip(wit_of, sel, split(w, sel)):
+            wo[s] = part
+    for x, (lo, hi, case, good, key, heads, best), wit in zip(per, rows, wit_of):
+        f, S1, ax1, S2, ax2, A, B = x[:7]
+        p1, p2 = S1.pair, S2.pair
+        overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)
+        for h0, k, arcs in zip(heads.tolist(), best.tolist(), overlaps):
+            a, b = divmod(int(key[h0]), num_nodes)
+            graph.add_edge(a, b, keep=f, fingers={a: list(p1), b: list(p2)},
+                           overlap=arcs, witness=wit[k].tolist(),
                            witness_pieces=[int(A[k]), int(B[k])])
-    t2 = time.perf_counter()
-    return HandSwitchingGraph(polygon, hand, G, spaces, graph, {"nodes": t1 - t0, "edges": t2 - t1})
 
 
 def switching_graph(polygon, half_angle_deg=None, *, hand=None, **options):

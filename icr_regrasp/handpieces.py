@@ -10,6 +10,8 @@ connected sets a :class:`PairNodeSet` (the portal rule of
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from .errors import InternalError
@@ -51,6 +53,21 @@ class PairGraspSet(GraspSet):
         self.source = source
         self.extra = extra
 
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """``(umin, wmin, umax, wmax)`` of each piece, shape (P, 4) (as :class:`GraspSet`'s,
+        over the used columns only: the padding is NaN, which the minima skip anyway).
+        """
+        L = self.polygon.cumulative
+        i, j = self.cells[:, 0], self.cells[:, 1]
+        out = np.stack([L[i], L[j], L[i + 1], L[j + 1]], axis=1)
+        cut = np.flatnonzero(~self.whole)
+        if len(cut):
+            M = int(self.counts[cut].max())
+            v = self.local[cut, :M] + self.origins[cut, None, :]
+            out[cut] = np.concatenate([np.fmin.reduce(v, axis=1), np.fmax.reduce(v, axis=1)], axis=1)
+        return out
+
     def locate(self, u, w) -> np.ndarray:
         """Index of the clipped piece holding each grasp, or -1 (vectorised).
 
@@ -89,8 +106,10 @@ class PairGraspSet(GraspSet):
         return out.reshape(shape)
 
 
-def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
+def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> PairGraspSet:
     """Clip every piece of ``G`` by ``R_f × R_g`` and the separation band (vectorised).
+
+    ``boxes`` is ``hand.pair_boxes(f, g)`` when the caller has it already.
 
     Examples
     --------
@@ -109,7 +128,7 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
     eps = G.tolerance.length(L)
     d = hand.min_separation
     cum = P.cumulative
-    boxes = hand.pair_boxes(f, g)
+    boxes = hand.pair_boxes(f, g) if boxes is None else boxes
     n_p = G.num_pieces
     empty = PairGraspSet(G, (f, g), np.zeros(0, np.int64), np.zeros((0, _MAXV, 2)),
                          np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 6, 3)))
@@ -177,14 +196,15 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
         rows = np.flatnonzero(on & (cnt >= 3))          # only active rows can cut
         if not len(rows):
             continue
-        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows]),
+        width = int(cnt[rows].max())                    # the columns past it are padding
+        val = np.einsum("bmk,bk->bm", np.nan_to_num(poly[rows, :width]),
                         np.stack([a_s[rows], a_r[rows]], 1)) + c[rows, None]
-        valid = np.arange(_MAXV)[None, :] < cnt[rows, None]
+        valid = np.arange(width)[None, :] < cnt[rows, None]
         cuts = np.any(valid & (val < 0), axis=1)
         if cuts.any():
             sub = rows[cuts]
-            p2, c2 = _clip(poly[sub], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
-            poly[sub], cnt[sub] = p2, c2
+            p2, c2 = _clip(poly[sub, :width], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
+            poly[sub, :p2.shape[1]], cnt[sub] = p2, c2
             changed[sub] = True
     ok = cnt >= 3
     cl = np.flatnonzero(changed & ok)
@@ -208,7 +228,10 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int) -> PairGraspSet:
 
 
 def _clip(poly, cnt, a, c):
-    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
+    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H).
+
+    Returns ``(out, counts)``; ``out`` has M columns, or one more when a piece gains a vertex.
+    """
     B, M, _ = poly.shape
     k = np.arange(M)
     valid = k[None, :] < cnt[:, None]
@@ -222,15 +245,17 @@ def _clip(poly, cnt, a, c):
         t = np.where(cross, f / (f - fn), 0.0)
     ipt = poly + t[..., None] * (pn - poly)
     emit = inside.astype(np.int64) + cross
-    if np.any(emit.sum(axis=1) > M):  # pragma: no cover - convexity bounds the count
+    n_out = emit.sum(axis=1)
+    M_out = max(M, int(n_out.max())) if B else M     # one more vertex than given, at most
+    if M_out > _MAXV:  # pragma: no cover - convexity bounds the count
         raise InternalError("a clipped piece has more vertices than its padding")
     start = np.cumsum(emit, axis=1) - emit
-    out = np.full((B, M, 2), np.nan)
+    out = np.full((B, M_out, 2), np.nan)
     b = np.broadcast_to(np.arange(B)[:, None], (B, M))
     out[b[inside], start[inside]] = poly[inside]
     pos = start + inside
     out[b[cross], pos[cross]] = ipt[cross]
-    return out, emit.sum(axis=1)
+    return out, n_out
 
 
 # ------------------------------------------------------------------- nodes
