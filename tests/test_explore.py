@@ -577,10 +577,17 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     px = 2 * L / _box(page, "#space-view")["height"]        # two pixels of grasp space
     assert np.allclose(s, start, atol=px) and np.allclose(g, goal, atol=px)
     page.check("input[name=objective][value=robust]")
+
+    def slow(route):      # the busy badge shows for requests over ~0.2 s: make this one slow
+        threading.Event().wait(0.8)
+        route.continue_()
+
+    page.route("**/api/plan", slow)
     page.click("#plan")
-    page.wait_for_selector("#busy:not([hidden])", timeout=5000)   # the margins take > 0.2 s
+    page.wait_for_selector("#busy:not([hidden])", timeout=5000)
     page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
     assert page.locator("#busy").is_hidden()
+    page.unroute("**/api/plan")
     plan = ir.plan_regrasp(sg, tuple(s), tuple(g), objective="robust")
     report = ir.check_plan(sg.polygon, 20, plan)
     assert page.inner_text("#verdict") == f"independent check: {report}"
