@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import networkx as nx
 import numpy as np
 
 from ..errors import InvalidInputError
@@ -255,18 +254,6 @@ def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
     return animate_plan(polygon, d, path, overlay=overlay, **kwargs)
 
 
-class _PairView:
-    """One pair space seen as a graph by :func:`plot_grasp_space` (grasps, nodes, polygon)."""
-
-    def __init__(self, sg, pair):
-        S = sg.spaces[pair]
-        self.grasps, self.nodes, self.polygon = S.grasps, S.nodes, sg.polygon
-        self.perimeter, self.half_angle_deg = sg.polygon.perimeter, sg.half_angle_deg
-        self.num_nodes = S.nodes.num_nodes
-        # switches always change the holding pair: no switching edge inside one pair space
-        self.graph = nx.empty_graph(self.num_nodes)
-
-
 def plot_pair_space(sg, pair, *, grasp=None, ax=None, title=None):
     """The grasp space ``G_fg`` of one finger pair of a hand's graph.
 
@@ -288,7 +275,7 @@ def plot_pair_space(sg, pair, *, grasp=None, ax=None, title=None):
     f, g = (int(x) for x in pair)
     if (f, g) not in sg.spaces:
         raise InvalidInputError(f"pair must be one of {sorted(sg.spaces)}, got {pair!r}")
-    view = _PairView(sg, (f, g))
+    view = sg.pair_view((f, g))
     fig = plot_grasp_space(view, grasp=grasp, ax=ax, title=title or (
         f"{sg.polygon.name}: fingers {f} (u) and {g} (w), {view.nodes.num_nodes} nodes"))
     a = fig.axes[0] if ax is None else ax
