@@ -10,12 +10,15 @@ cross a seam, so the boundary is replicated by ``±L`` in both coordinates.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from ._linf import linf_distance_to_segments
 from ._torus import replicate
 
-__all__ = ["node_boundary", "linf_distance_to_segments", "icr_size", "piece_centres"]
+__all__ = ["node_boundary", "linf_distance_to_segments", "icr_size", "piece_centres",
+           "square_vertices"]
 
 
 def node_boundary(sg, node: int) -> np.ndarray:
@@ -96,24 +99,8 @@ def piece_centres(G):
     A = np.concatenate([H, box], axis=1)               # (P, 8, 3)
     n1 = np.abs(A[..., :2]).sum(-1, keepdims=True)
     A = np.where(n1 > 0, A / np.where(n1 > 0, n1, 1.0), A)
-    # rows of the equality system: α·v − t = −β   (variables u, w, t)
-    M = np.concatenate([A[..., :2], -np.ones((P, 8, 1))], axis=-1)
-    rhs = -A[..., 2]
-    tri = np.array([(p, q, r) for p in range(8) for q in range(p + 1, 8) for r in range(q + 1, 8)])
-    Ms = M[:, tri]                                     # (P, 56, 3, 3)
-    bs = rhs[:, tri]                                   # (P, 56, 3)
-    # Cramer's rule on all triples at once (rows are normalised, so |det| is O(1))
-    c0, c1, c2 = Ms[..., 0], Ms[..., 1], Ms[..., 2]    # columns, each (P, 56, 3)
-    det = np.einsum("...k,...k->...", c0, np.cross(c1, c2))
-    okd = det != 0          # singular triples are no vertex; near-singular ones fail `feas`
-    dd = np.where(okd, det, 1.0)
-    x = np.stack([np.einsum("...k,...k->...", bs, np.cross(c1, c2)),
-                  np.einsum("...k,...k->...", c0, np.cross(bs, c2)),
-                  np.einsum("...k,...k->...", c0, np.cross(c1, bs))], axis=-1) / dd[..., None]
-    slack = np.einsum("pmk,ptk->ptm", A[..., :2], x[..., :2]) + A[..., 2][:, None, :] \
-        - x[..., 2:3]
-    tol = G.tolerance.length(G.polygon.perimeter)
-    feas = okd & np.all(slack >= -tol, axis=-1) & (x[..., 2] > 0)
+    x, feas = square_vertices(A[..., :2], A[..., 2], G.tolerance.length(G.polygon.perimeter))
+    feas &= x[..., 2] > 0
     score = np.where(feas, x[..., 2], -np.inf)
     k = np.argmax(score, axis=1)
     best = x[np.arange(P), k]
@@ -123,6 +110,51 @@ def piece_centres(G):
         best[bad, :2] = np.nanmean(v, axis=1)
         best[bad, 2] = 0.0
     return best[:, :2].copy(), best[:, 2].copy()
+
+
+def square_vertices(a, c, tol):
+    """Every vertex of the LPs ``max t`` s.t. ``a_m·v + c_m − t ≥ 0`` (rows normalised,
+    ``‖a_m‖₁ = 1``), one LP per piece: the largest axis-aligned square in a convex piece.
+
+    Vertices are the triples of tight rows, solved by Cramer's rule for all pieces and
+    triples at once (written by hand: no library solves thousands of tiny LPs in one
+    call); rows are normalised, so ``|det|`` is O(1).
+
+    Parameters
+    ----------
+    a : ndarray, shape (P, M, 2)
+    c : ndarray, shape (P, M)
+    tol : float
+        Slack allowed on every row.
+
+    Returns
+    -------
+    x : ndarray, shape (P, T, 3)
+        ``(u, w, t)`` of every triple (``T = M choose 3``).
+    feasible : ndarray of bool, shape (P, T)
+        The triple is regular and its point satisfies every row within ``tol``.
+
+    Examples
+    --------
+    >>> a = np.array([[[1.0, 0], [-1, 0], [0, 1], [0, -1]]])     # the square [0, 2]²
+    >>> c = np.array([[0.0, 2, 0, 2]])
+    >>> x, ok = square_vertices(a, c, 1e-12)
+    >>> x[ok][np.argmax(x[ok][:, 2])].tolist()
+    [1.0, 1.0, 1.0]
+    """
+    P, M = c.shape
+    rows = np.concatenate([a, -np.ones((P, M, 1))], axis=-1)      # a·v − t = −c when tight
+    tri = np.array(list(itertools.combinations(range(M), 3)), dtype=np.int64).reshape(-1, 3)
+    Ms, bs = rows[:, tri], -c[:, tri]                               # (P, T, 3, 3), (P, T, 3)
+    c0, c1, c2 = Ms[..., 0], Ms[..., 1], Ms[..., 2]                 # columns, each (P, T, 3)
+    det = np.einsum("...k,...k->...", c0, np.cross(c1, c2))
+    okd = det != 0          # singular triples are no vertex; near-singular ones fail `feas`
+    dd = np.where(okd, det, 1.0)
+    x = np.stack([np.einsum("...k,...k->...", bs, np.cross(c1, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(bs, c2)),
+                  np.einsum("...k,...k->...", c0, np.cross(c1, bs))], axis=-1) / dd[..., None]
+    slack = np.einsum("pmk,ptk->ptm", a, x[..., :2]) + c[:, None, :] - x[..., 2:3]
+    return x, okd & np.all(slack >= -tol, axis=-1)
 
 
 def _all_boundaries(sg) -> dict:

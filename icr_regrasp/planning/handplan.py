@@ -42,7 +42,6 @@ fingers (each such graph built only for this message).
 
 from __future__ import annotations
 
-import itertools
 import math
 import numbers
 import time
@@ -55,6 +54,7 @@ from ..clearance import max_clearance_path, path_clearance
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
+from ..icr import square_vertices
 from ..margins import DEFAULT_SOLVER, switch_margins
 from ..margins.handlp import edge_axis
 from ..margins.store import CHUNK
@@ -655,19 +655,8 @@ def _chebyshev_centres(G, ks):
     first = np.argmax(ok, axis=1)
     src = np.where(ok, k[None, :], first[:, None])
     a, c = np.take_along_axis(a, src[..., None], 1), np.take_along_axis(c, src, 1)
-    rows = np.concatenate([a, -np.ones((P, M, 1))], axis=-1)          # a·v − t = −c when tight
-    tri = np.array(list(itertools.combinations(range(M), 3)), dtype=np.int64).reshape(-1, 3)
-    Ms, bs = rows[:, tri], -c[:, tri]                                  # (P, T, 3, 3), (P, T, 3)
-    c0, c1, c2 = Ms[..., 0], Ms[..., 1], Ms[..., 2]
-    det = np.einsum("...k,...k->...", c0, np.cross(c1, c2))
-    okd = det != 0          # singular triples are no vertex; near-singular ones fail `feas`
-    dd = np.where(okd, det, 1.0)
-    x = np.stack([np.einsum("...k,...k->...", bs, np.cross(c1, c2)),
-                  np.einsum("...k,...k->...", c0, np.cross(bs, c2)),
-                  np.einsum("...k,...k->...", c0, np.cross(c1, bs))], axis=-1) / dd[..., None]
-    slack = np.einsum("pmk,ptk->ptm", a, x[..., :2]) + c[:, None, :] - x[..., 2:3]
-    tol = G.tolerance.length(G.polygon.perimeter)
-    feas = okd & np.all(slack >= -tol, axis=-1) & (x[..., 2] >= 0)
+    x, feas = square_vertices(a, c, G.tolerance.length(G.polygon.perimeter))
+    feas &= x[..., 2] >= 0
     score = np.where(feas, x[..., 2], -np.inf)
     best = np.argmax(score, axis=1) if P else np.zeros(0, np.int64)
     out = x[np.arange(P), best]
