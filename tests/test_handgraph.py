@@ -1,8 +1,11 @@
+import functools
 import importlib.util
 import math
 
 import numpy as np
 import pytest
+from _hand_oracle import HandOracle
+from conftest import C_SHAPE
 from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
@@ -193,6 +196,79 @@ def test_labelled_graph_agrees_with_the_grid_oracle(name, alpha, seed):
             assert (a, b) in mapped, (a, b, dd)
 
 
+# ------------------------------------------------------------ exact oracle
+_EXACT_CASES = [("star-40", 15, 0, 0.04), ("star-40", 15, 0, 0.0), ("gear-48", 20, 1, 0.04),
+                ("gear-48", 20, 1, 0.0), ("blob-60", 15, 2, 0.04), ("blob-60", 15, 2, 0.0),
+                ("star-40", 20, 3, 0.15), ("blob-60", 15, 6, 0.3),
+                ("cshape", 25, 4, 0.04), ("cshape", 25, 4, 0.0)]   # with expansive pieces
+_EXACT_IDS = [f"{n}-{a}-{s}-d{f}" for n, a, s, f in _EXACT_CASES]
+
+
+@functools.lru_cache(maxsize=None)
+def _exact(name, alpha, seed, d_frac):
+    """The library's labelled graph and the exact oracle's, for one random hand."""
+    P = ir.Polygon(C_SHAPE, name=name) if name == "cshape" else ir.load_shape(f"builtin:{name}")
+    reach, d = _random_hand(np.random.default_rng(seed), P.perimeter, d_frac=max(d_frac, 0.01))
+    d = d if d_frac > 0 else 0.0
+    sg = ir.switching_graph(P, alpha, hand=Hand(reach, min_separation=d))
+    return P, sg, HandOracle(P.vertices, alpha, reach, d)
+
+
+@pytest.mark.parametrize("name,alpha,seed,d_frac", _EXACT_CASES, ids=_EXACT_IDS)
+def test_labelled_graph_equals_the_exact_oracle(name, alpha, seed, d_frac):
+    """Nodes (a bijection, every piece of a component in its node) and edges, exactly."""
+    P, sg, O = _exact(name, alpha, seed, d_frac)
+    assert (O.d > 0) == (d_frac > 0) and sg.hand.min_separation == O.d
+    for po in O.pairs.values():       # the oracle's two routes to the components agree
+        uc = po.union_components().tolist() if po.polys else []
+        assert len(set(zip(po.comp.tolist(), uc))) == len(set(uc)) == po.num_components
+    mapping, problems = O.match(sg)
+    assert problems == []
+    assert set(mapping) == set(O.graph.nodes)               # every component seen
+    assert sorted(mapping.values()) == list(range(sg.num_nodes))   # one component per node
+    for (pair, c), v in mapping.items():
+        assert sg.graph.nodes[v]["pair"] == list(pair)
+        po = O.pairs[pair]      # the same set: the same area
+        area = sum(p.area for p, k in zip(po.polys, po.comp) if k == c)
+        assert abs(area - sg.graph.nodes[v]["area"]) <= 1e-12 * P.perimeter ** 2
+    want = {tuple(sorted((mapping[a], mapping[b]))) for a, b in O.graph.edges}
+    got = {tuple(sorted(e)) for e in sg.graph.edges}
+    assert got == want, (sorted(got - want), sorted(want - got))
+    for a, b, data in O.graph.edges(data=True):
+        assert sg.graph.edges[mapping[a], mapping[b]]["keep"] == data["keep"]
+    assert sg.num_edges > 0 and O.lps > 0
+
+
+@pytest.mark.parametrize("name,alpha,seed,d_frac", _EXACT_CASES, ids=_EXACT_IDS)
+def test_fewest_switches_equal_a_bfs_over_the_exact_oracle(name, alpha, seed, d_frac):
+    """Every query: the plan's switch count is the BFS distance in the oracle's graph
+    (labelled goals, and unlabelled goals: the nearest of the six placements), and no
+    plan exactly when the oracle has no route."""
+    P, sg, O = _exact(name, alpha, seed, d_frac)
+    rng = np.random.default_rng(100 + seed)
+    routed = unrouted = 0
+    for (sp, s), (gp, g) in _queries(sg, rng, 30):
+        a = O.node_of(sp, *s)
+        assert a is not None
+        start = {sp[0]: float(s[0]), sp[1]: float(s[1])}
+        labelled = O.node_of(gp, *g)
+        assert labelled is not None
+        anywhere = [v for p in PAIRS for uw in ((g[0], g[1]), (g[1], g[0]))
+                    if (v := O.node_of(p, *uw)) is not None]
+        for goal, targets in (({gp[0]: float(g[0]), gp[1]: float(g[1])}, [labelled]),
+                              ((float(g[0]), float(g[1])), anywhere)):
+            dist = [n for n in (O.switches(a, b) for b in targets) if n is not None]
+            try:
+                n = ir.plan_regrasp(sg, start, goal).num_switches
+            except ir.NoRegraspSequence:
+                n = None
+            assert n == (min(dist) if dist else None), (start, goal, n, dist)
+            routed += n is not None
+            unrouted += n is None
+    assert routed >= 20
+
+
+
 def test_clipped_pieces_obey_reach_and_separation():
     P = ir.load_shape("builtin:blob-60")
     L = P.perimeter
@@ -324,6 +400,7 @@ def test_fewest_switches_equal_a_bfs_over_the_oracle(name, alpha, seed):
         i, j = (np.floor(np.mod(pt, L) / L * m - 0.3819660113 + 0.5).astype(int)) % m
         return (pair, int(labels[pair][i, j]))
 
+    exact = HandOracle(P.vertices, alpha, reach, d)
     agree = total = 0
     for (sp, s), (gp, g) in _queries(sg, rng, 40):
         ls, lg = label(sp, s), label(gp, g)
@@ -342,6 +419,9 @@ def test_fewest_switches_equal_a_bfs_over_the_oracle(name, alpha, seed):
         agree += n == n_or
         if n_or is not None:   # a grid route is a real route: the plan never needs more
             assert n is not None and n <= n_or
+        # the exact oracle (test_fewest_switches_equal_a_bfs_over_the_exact_oracle) agrees
+        # with the plan on every query: where the grid does not, the grid is off
+        assert n == exact.switches(exact.node_of(sp, *s), exact.node_of(gp, *g))
         if n != n_or:
             # fewer switches than the grid sees: through regions thinner than a grid cell
             # (switches at nearly the separation d, slivers at reach ends) — the plan is real
