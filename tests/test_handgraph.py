@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from _hand_oracle import HandOracle
+from _hand_oracle import HandOracle, fc_pieces
 from conftest import C_SHAPE
 from oracle import force_closure, in_arcs, mask_components
 
@@ -214,11 +214,10 @@ def _exact(name, alpha, seed, d_frac):
     return P, sg, HandOracle(P.vertices, alpha, reach, d)
 
 
-@pytest.mark.parametrize("name,alpha,seed,d_frac", _EXACT_CASES, ids=_EXACT_IDS)
-def test_labelled_graph_equals_the_exact_oracle(name, alpha, seed, d_frac):
-    """Nodes (a bijection, every piece of a component in its node) and edges, exactly."""
-    P, sg, O = _exact(name, alpha, seed, d_frac)
-    assert (O.d > 0) == (d_frac > 0) and sg.hand.min_separation == O.d
+def _assert_equal_graphs(P, sg, O):
+    """The oracle's components are the library's nodes (a bijection, every fat piece of a
+    component in its node, the same areas) and its switches the library's edges."""
+    assert sg.hand.min_separation == O.d
     for po in O.pairs.values():       # the oracle's two routes to the components agree
         uc = po.union_components().tolist() if po.polys else []
         assert len(set(zip(po.comp.tolist(), uc))) == len(set(uc)) == po.num_components
@@ -236,7 +235,27 @@ def test_labelled_graph_equals_the_exact_oracle(name, alpha, seed, d_frac):
     assert got == want, (sorted(got - want), sorted(want - got))
     for a, b, data in O.graph.edges(data=True):
         assert sg.graph.edges[mapping[a], mapping[b]]["keep"] == data["keep"]
+
+
+@pytest.mark.parametrize("name,alpha,seed,d_frac", _EXACT_CASES, ids=_EXACT_IDS)
+def test_labelled_graph_equals_the_exact_oracle(name, alpha, seed, d_frac):
+    """Nodes (a bijection, every piece of a component in its node) and edges, exactly."""
+    P, sg, O = _exact(name, alpha, seed, d_frac)
+    assert (O.d > 0) == (d_frac > 0)
+    _assert_equal_graphs(P, sg, O)
     assert sg.num_edges > 0 and O.lps > 0
+
+
+@pytest.mark.parametrize("name,alpha,seeds,d_frac", [("gear-48", 20, range(8), 0.3),
+                                                     ("star-40", 15, range(6, 12), 0.04)])
+def test_labelled_graph_equals_the_exact_oracle_for_many_hands(name, alpha, seeds, d_frac):
+    """More hands, the graphs only (large separations make more edges marginal)."""
+    P = ir.load_shape(f"builtin:{name}")
+    fc = fc_pieces(P.vertices, alpha)      # the force-closure pieces once for all hands
+    for seed in seeds:
+        reach, d = _random_hand(np.random.default_rng(seed), P.perimeter, d_frac=d_frac)
+        sg = ir.switching_graph(P, alpha, hand=Hand(reach, min_separation=d))
+        _assert_equal_graphs(P, sg, HandOracle(P.vertices, alpha, reach, d, fc=fc))
 
 
 @pytest.mark.parametrize("name,alpha,seed,d_frac", _EXACT_CASES, ids=_EXACT_IDS)
