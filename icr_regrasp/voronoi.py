@@ -79,6 +79,7 @@ __all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "ma
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+_OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
 
 @dataclass
@@ -633,6 +634,11 @@ def _build(sg, node):
     rad = np.abs(V - cen[:, None, :]).max(axis=(1, 2))
     diam = np.maximum(2.0 * np.linalg.norm(V - cen[:, None, :], axis=-1).max(1), tol)
     bmin, bmax = V.min(1), V.max(1)
+    # columns past the largest vertex count repeat vertex 0 (their rows of PA are null):
+    # dropping them changes no minimum, maximum or clipped interval
+    if len(cnt):
+        M = max(int(cnt.max()), 3)
+        V, PA, PB = V[:, :M], PA[:, :M], PB[:, :M]
     # sites: the boundary replicated by ±L, those within reach of the node
     rep = replicate(segs, L)
     smin, smax = rep.min(1), rep.max(1)
@@ -643,6 +649,10 @@ def _build(sg, node):
     Rmin, Rmax = smin[near], smax[near]
     nrm, h, fok = _facets(R)
     F = len(R)
+    # the facet-cone rows of (site f, facet m): l_{f,m'} - l_{f,m} <= 0 for m' != m
+    # (the row m' = m is null and is left out)
+    cone_a = nrm[:, _OTHER, :] - nrm[:, :, None, :]                  # (F, 6, 5, 2)
+    cone_b = h[:, _OTHER] - h[:, :, None]                            # (F, 6, 5)
     n = len(pieces)
     empty = _empty(node, L, rep, t_start, n, vtol)
     if F == 0 or n == 0:
@@ -705,7 +715,7 @@ def _build(sg, node):
         g = int(size[qp[i[min(ncand - 1, s + 4096)]]])
         e = min(ncand, s + max(4096, _CHUNK // (12 * g)))
         out.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
-                            PA, PB, cen, diam, start, size, vtol))
+                            PA, PB, cen, diam, start, size, vtol, cone_a, cone_b))
         s = e
     edges = [o for o in out if o is not None and len(o[0])]
     if not edges:
@@ -720,15 +730,33 @@ def _build(sg, node):
     # pairs of the same sites on one line, or both sides of a portal) is kept once
     ends = E.reshape(-1, 2)
     key = np.round(ends / max(tol, np.finfo(float).tiny)).astype(np.int64)
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, inv = _unique_rows(key)
     inv = inv.reshape(-1, 2)
-    _, once = np.unique(np.sort(inv, axis=1), axis=0, return_index=True)
+    si = np.sort(inv, axis=1)
+    once, _ = _unique_rows(si)
     once = np.sort(once)
     E, S, ES, EP, inv = E[once], S[once], ES[once], EP[once], inv[once]
     verts = ends[first]
     stats = {"pieces": n, "sites_per_piece": Q / n, "candidates": int(ncand),
              "seconds": time.perf_counter() - t_start}
     return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats, vtol)
+
+
+def _unique_rows(key):
+    """``np.unique(key, axis=0, return_index=True, return_inverse=True)[1:]`` for (n, 2) ints.
+
+    The same lexicographic order and the first occurrence of each row (a stable sort),
+    without the structured view.
+    """
+    o = np.lexsort((key[:, 1], key[:, 0]))
+    ks = key[o]
+    new = np.empty(len(o), bool)
+    new[:1] = True
+    np.not_equal(ks[1:, 0], ks[:-1, 0], out=new[1:])
+    new[1:] |= ks[1:, 1] != ks[:-1, 1]
+    inv = np.empty(len(o), np.intp)
+    inv[o] = np.cumsum(new) - 1
+    return o[new], inv
 
 
 def _empty(node, L, rep, t_start, n, vtol):
@@ -740,7 +768,7 @@ def _empty(node, L, rep, t_start, n, vtol):
 
 
 def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
-             vtol):
+             vtol, cone_a, cone_b):
     """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
     fi, fj, p = qf[i], qf[j], qp[i]
     npl, hp = nrm[fi, mi], h[fi, mi]
@@ -758,23 +786,37 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     v0 = g * ((hp - hq[sel]) / gn ** 2)[:, None]
     v0 = v0 + np.einsum("cx,cx->c", cen[p] - v0, d)[:, None] * d      # foot of the centroid
     # constraints: inside the piece; facet mi active for f_i, mj for f_j
-    Ai = nrm[fi] - nrm[fi, mi][:, None, :]
-    Bi = h[fi] - h[fi, mi][:, None]
-    Aj = nrm[fj] - nrm[fj, mj][:, None, :]
-    Bj = h[fj] - h[fj, mj][:, None]
-    A = np.concatenate([PA[p], Ai, Aj], axis=1)
-    B = np.concatenate([PB[p], Bi, Bj], axis=1)
     athr = vtol / diam[p]
-    t_lo, t_hi = _clip_line(A, B, v0, d, vtol, athr)
-    # a piece thinner than vtol / athr across the line leaves every constraint "parallel":
-    # the interval is unbounded or empty, and no edge of length > vtol lies there
-    live = np.isfinite(t_lo) & np.isfinite(t_hi)
-    live[live] = t_hi[live] - t_lo[live] > vtol
-    if not live.any():
-        return None
-    sel = np.flatnonzero(live)
-    i, j, fi, fj, p, athr = i[sel], j[sel], fi[sel], fj[sel], p[sel], athr[sel]
-    npl, hp, v0, d, t_lo, t_hi = npl[sel], hp[sel], v0[sel], d[sel], t_lo[sel], t_hi[sel]
+    # the three blocks of rows clipped one after the other, each on the candidates still
+    # alive (the interval is the intersection: it only shrinks, so a candidate whose
+    # interval is already no longer than vtol, or empty, or NaN, is dropped at once)
+    sel = np.arange(len(p))
+    t_lo = np.full(len(p), -np.inf)
+    t_hi = np.full(len(p), np.inf)
+    for blk in range(3):
+        if blk == 0:
+            A_, B_ = cone_a[fi, mi], cone_b[fi, mi]
+        elif blk == 1:
+            A_, B_ = cone_a[fj, mj], cone_b[fj, mj]
+        else:
+            A_, B_ = PA[p], PB[p]
+        lo_, hi_ = _clip_line(A_, B_, v0, d, vtol, athr)
+        t_lo, t_hi = np.maximum(t_lo, lo_), np.minimum(t_hi, hi_)
+        with np.errstate(invalid="ignore"):       # inf - inf: a "bad" (empty) interval
+            go = t_hi - t_lo > vtol
+        if blk == 2:
+            # a piece thinner than vtol / athr across the line leaves every constraint
+            # "parallel": the interval is unbounded or empty, and no edge of length > vtol
+            # lies there
+            go &= np.isfinite(t_lo) & np.isfinite(t_hi)
+        if not go.all():
+            k = np.flatnonzero(go)
+            if not len(k):
+                return None
+            sel, t_lo, t_hi, v0, d, athr = sel[k], t_lo[k], t_hi[k], v0[k], d[k], athr[k]
+            fi, fj, mi, mj, p = fi[k], fj[k], mi[k], mj[k], p[k]
+    i, j = i[sel], j[sel]
+    npl, hp = npl[sel], hp[sel]
     C = len(sel)
     # subtract the open intervals where another site of the piece is strictly smaller;
     # a site whose distance bound on the segment exceeds the crease's top cannot be
