@@ -79,6 +79,7 @@ __all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "ma
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+_LOW = 4                  # sites per piece tried first against each crease segment
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
 
@@ -608,14 +609,12 @@ def _clip_line(A, B, v0, d, vtol, athr):
 
 
 def _build(sg, node):
-    t_start = time.perf_counter()
-    G, N = sg.grasps, sg.nodes
-    L = sg.perimeter
-    tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
-    vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
-    segs = node_boundary(sg, node)
-    pieces = np.asarray(N.node_pieces[node], dtype=np.int64)
-    # pieces as padded convex polygons (pad by repeating the first vertex)
+    return _build_many(sg, [node])[node]
+
+
+def _piece_geometry(G, pieces, tol):
+    """The pieces as padded convex polygons (pad by repeating the first vertex), their rows
+    ``PA x <= PB``, centroids, L∞ radii, diameters and bounding boxes."""
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
     if isinstance(G, PairGraspSet) and len(cnt):
@@ -633,31 +632,27 @@ def _build(sg, node):
     cen = np.einsum("pk,pkx->px", valid, V) / cnt[:, None]             # inside the piece
     rad = np.abs(V - cen[:, None, :]).max(axis=(1, 2))
     diam = np.maximum(2.0 * np.linalg.norm(V - cen[:, None, :], axis=-1).max(1), tol)
-    bmin, bmax = V.min(1), V.max(1)
-    # columns past the largest vertex count repeat vertex 0 (their rows of PA are null):
-    # dropping them changes no minimum, maximum or clipped interval
-    if len(cnt):
-        M = max(int(cnt.max()), 3)
-        V, PA, PB = V[:, :M], PA[:, :M], PB[:, :M]
+    return V, PA, PB, cen, rad, diam, V.min(1), V.max(1)
+
+
+def _node_sites(sg, node, geo, sl, L, tol):
+    """The sites of a node near its pieces and, per piece, those within the bound ``U_p``
+    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``."""
+    _, _, _, cen, rad, _, bmin, bmax = geo
+    cen, rad, bmin, bmax = cen[sl], rad[sl], bmin[sl], bmax[sl]
+    n = len(cen)
     # sites: the boundary replicated by ±L, those within reach of the node
-    rep = replicate(segs, L)
+    rep = replicate(node_boundary(sg, node), L)
     smin, smax = rep.min(1), rep.max(1)
     reach = L / 2
     near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)
     site_id = np.flatnonzero(near)
     R = rep[near]
-    Rmin, Rmax = smin[near], smax[near]
-    nrm, h, fok = _facets(R)
     F = len(R)
-    # the facet-cone rows of (site f, facet m): l_{f,m'} - l_{f,m} <= 0 for m' != m
-    # (the row m' = m is null and is left out)
-    cone_a = nrm[:, _OTHER, :] - nrm[:, :, None, :]                  # (F, 6, 5, 2)
-    cone_b = h[:, _OTHER] - h[:, :, None]                            # (F, 6, 5)
-    n = len(pieces)
-    empty = _empty(node, L, rep, t_start, n, vtol)
     if F == 0 or n == 0:
-        return empty
-    # --- per piece: sites within the bound U_p (bbox gaps, then exact vertex values)
+        return rep, site_id, R, None
+    Rmin, Rmax = smin[near], smax[near]
+    nrm, h = segment_facets(R)
     rows_p, rows_f = [], []
     step = max(1, _CHUNK // (4 * F))
     for s in range(0, n, step):
@@ -673,8 +668,81 @@ def _build(sg, node):
         p_, f_ = np.nonzero(gap <= U0[:, None] + tol)
         rows_p.append(p_ + s)
         rows_f.append(f_)
-    qp = np.concatenate(rows_p)
-    qf = np.concatenate(rows_f)
+    return rep, site_id, R, (np.concatenate(rows_p), np.concatenate(rows_f))
+
+
+def _pad_columns(arrs, M, fill_first):
+    """Concatenate ``(n_k, M_k, ...)`` arrays padded to ``M`` columns (with column 0, or 0)."""
+    out = []
+    for a in arrs:
+        if a.shape[1] < M:
+            pad = (np.repeat(a[:, :1], M - a.shape[1], axis=1) if fill_first
+                   else np.zeros((a.shape[0], M - a.shape[1]) + a.shape[2:]))
+            a = np.concatenate([a, pad], axis=1)
+        out.append(a)
+    return np.concatenate(out)
+
+
+def _build_many(sg, nodes):
+    """The diagrams of ``nodes`` (distinct ints) in one vectorised pass: ``{node: diagram}``.
+
+    Every step after the per-node choice of sites works on the rows (piece, site) of all
+    the nodes at once; the diagrams are those of building each node alone, bit for bit
+    (every operation is row-wise, and the rows of each node keep their order).
+    """
+    t_start = time.perf_counter()
+    G, N = sg.grasps, sg.nodes
+    L = sg.perimeter
+    tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
+    vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
+    nodes = [int(v) for v in nodes]
+    pieces = [np.asarray(N.node_pieces[v], dtype=np.int64) for v in nodes]
+    npc = np.array([len(p) for p in pieces], dtype=np.int64)
+    allp = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
+    if isinstance(G, PairGraspSet):       # per node: its pieces trimmed to their own size
+        geos = [_piece_geometry(G, p, tol) for p in pieces]
+        sls = [slice(None)] * len(nodes)
+    else:                                 # one padded width: all the pieces at once
+        geo = _piece_geometry(G, allp, tol)
+        off = np.r_[0, np.cumsum(npc)]
+        geos = [geo] * len(nodes)
+        sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
+    out = {}
+    live = []                     # (k, rep, site_id, R, qp, qf, geometry rows)
+    for k, v in enumerate(nodes):
+        rep, site_id, R, rows = _node_sites(sg, v, geos[k], sls[k], L, tol)
+        if rows is None:
+            out[v] = _empty(v, L, rep, t_start, len(pieces[k]), vtol)
+        else:
+            live.append((k, rep, site_id, R, rows))
+    if not live:
+        return out
+    # --- all live nodes at once: global piece and site indices
+    ks = [x[0] for x in live]
+    geo_rows = [tuple(g[sls[k]] for g in geos[k]) for k in ks]
+    # columns past a piece's vertex count repeat vertex 0 (their rows of PA are null):
+    # padding or dropping them changes no minimum, maximum or clipped interval
+    Mk = [max(int(G.counts[pieces[k]].max()), 3) for k in ks]
+    Mg = max(Mk)
+    V = _pad_columns([g[0][:, :m] for g, m in zip(geo_rows, Mk)], Mg, True)
+    PA = _pad_columns([g[1][:, :m] for g, m in zip(geo_rows, Mk)], Mg, False)
+    PB = _pad_columns([g[2][:, :m] for g, m in zip(geo_rows, Mk)], Mg, False)
+    cen = np.concatenate([g[3] for g in geo_rows])
+    diam = np.concatenate([g[5] for g in geo_rows])
+    pnode = np.repeat(np.arange(len(live)), [len(pieces[k]) for k in ks])   # piece -> live
+    poff = np.r_[0, np.cumsum([len(pieces[k]) for k in ks])]
+    Fs = [len(x[3]) for x in live]
+    soff = np.r_[0, np.cumsum(Fs)]
+    R = np.concatenate([x[3] for x in live])
+    qp = np.concatenate([x[4][0] + poff[t] for t, x in enumerate(live)])
+    qf = np.concatenate([x[4][1] + soff[t] for t, x in enumerate(live)])
+    n = int(poff[-1])
+    Rmin, Rmax = R.min(1), R.max(1)
+    nrm, h, fok = _facets(R)
+    # the facet-cone rows of (site f, facet m): l_{f,m'} - l_{f,m} <= 0 for m' != m
+    # (the row m' = m is null and is left out)
+    cone_a = nrm[:, _OTHER, :] - nrm[:, :, None, :]                  # (F, 6, 5, 2)
+    cone_b = h[:, _OTHER] - h[:, :, None]                            # (F, 6, 5)
     vals = np.einsum("qmx,qvx->qmv", nrm[qf], V[qp]) - h[qf][:, :, None]     # (Q, 6, M)
     fv = np.maximum(vals.max(1), 0.0)                                       # f at vertices
     ub = fv.max(1)                                                          # max of f on piece
@@ -705,55 +773,84 @@ def _build(sg, node):
     good = ((diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
             & (vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol))
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
-    ncand = len(i)
-    # group the candidates by the number of sites of their piece (less padding)
-    order = np.argsort(size[qp[i]], kind="stable")
+    ncand = np.bincount(pnode[qp[i]], minlength=len(live))
+    # per piece, its _LOW sites of smallest maximum (rows into qp; -1 pads)
+    o = np.lexsort((ub, qp))
+    rk = np.arange(Q) - start[qp[o]]
+    low = np.full((n, _LOW), -1, np.int64)
+    w = rk < _LOW
+    low[qp[o[w]], rk[w]] = o[w]
+    # per node, the candidates grouped by the number of sites of their piece (less padding)
+    order = np.lexsort((size[qp[i]], pnode[qp[i]]))
     i, j, mi, mj = i[order], j[order], mi[order], mj[order]
-    out = []
-    s = 0
-    while s < ncand:
-        g = int(size[qp[i[min(ncand - 1, s + 4096)]]])
-        e = min(ncand, s + max(4096, _CHUNK // (12 * g)))
-        out.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
-                            PA, PB, cen, diam, start, size, vtol, cone_a, cone_b))
+    res = []
+    s, nc = 0, len(i)
+    while s < nc:
+        g = int(size[qp[i[min(nc - 1, s + 4096)]]])
+        e = min(nc, s + max(4096, _CHUNK // (12 * g)))
+        res.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
+                            PA, PB, cen, diam, start, size, vtol, cone_a, cone_b, low))
         s = e
-    edges = [o for o in out if o is not None and len(o[0])]
-    if not edges:
-        return empty
-    E = np.concatenate([o[0] for o in edges])
-    S = np.concatenate([o[1] for o in edges])
-    ES = np.concatenate([o[2] for o in edges])
-    EP = np.concatenate([o[3] for o in edges])
-    ES = site_id[ES]
-    EP = pieces[EP]
-    # vertices: endpoints merged on a tol grid; an edge found twice (two facet
+    res = [o for o in res if o is not None and len(o[0])]
+    Qn = np.bincount(pnode[qp], minlength=len(live))
+    seconds = (time.perf_counter() - t_start) / len(nodes)
+    if res:
+        E = np.concatenate([o[0] for o in res])
+        S = np.concatenate([o[1] for o in res])
+        ES = np.concatenate([o[2] for o in res])
+        EP = np.concatenate([o[3] for o in res])
+    else:
+        E, S = np.zeros((0, 2, 2)), np.zeros((0, 2))
+        ES, EP = np.zeros((0, 2), np.int64), np.zeros(0, np.int64)
+    en = pnode[EP]                              # the live node of each edge (sorted)
+    # vertices: endpoints merged on a tol grid, per node; an edge found twice (two facet
     # pairs of the same sites on one line, or both sides of a portal) is kept once
     ends = E.reshape(-1, 2)
     key = np.round(ends / max(tol, np.finfo(float).tiny)).astype(np.int64)
-    first, inv = _unique_rows(key)
+    first, inv = _unique_rows(key, np.repeat(en, 2))
+    vn = en[first // 2] if len(first) else np.zeros(0, np.int64)   # node of each vertex
+    vstart = np.searchsorted(vn, np.arange(len(live)))
     inv = inv.reshape(-1, 2)
-    si = np.sort(inv, axis=1)
-    once, _ = _unique_rows(si)
+    inv = inv - vstart[en][:, None]             # local vertex numbers
+    once, _ = _unique_rows(np.sort(inv, axis=1), en)
     once = np.sort(once)
-    E, S, ES, EP, inv = E[once], S[once], ES[once], EP[once], inv[once]
+    E, S, ES, EP, inv, en = E[once], S[once], ES[once], EP[once], inv[once], en[once]
     verts = ends[first]
-    stats = {"pieces": n, "sites_per_piece": Q / n, "candidates": int(ncand),
-             "seconds": time.perf_counter() - t_start}
-    return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats, vtol)
+    eb = np.searchsorted(en, np.arange(len(live) + 1))
+    vb = np.r_[vstart, len(first)]
+    for t, (k, rep, site_id, _, _) in enumerate(live):
+        v = nodes[k]
+        a, b = eb[t], eb[t + 1]
+        npk = len(pieces[k])
+        stats = {"pieces": npk, "sites_per_piece": Qn[t] / npk, "candidates": int(ncand[t]),
+                 "seconds": seconds}
+        if a == b:
+            out[v] = _empty(v, L, rep, t_start, npk, vtol)
+            out[v].stats.update(stats)
+            continue
+        out[v] = VoronoiDiagram(v, L, rep, E[a:b], S[a:b], site_id[ES[a:b] - soff[t]],
+                                pieces[k][EP[a:b] - poff[t]], verts[vb[t]:vb[t + 1]],
+                                inv[a:b], stats, vtol)
+    return out
 
 
-def _unique_rows(key):
-    """``np.unique(key, axis=0, return_index=True, return_inverse=True)[1:]`` for (n, 2) ints.
+def _unique_rows(key, group=None):
+    """``np.unique(key, axis=0, return_index=True, return_inverse=True)[1:]`` for (n, 2) ints,
+    within each ``group`` (sorted ints; the inverse numbers the rows of all groups in turn).
 
     The same lexicographic order and the first occurrence of each row (a stable sort),
     without the structured view.
     """
-    o = np.lexsort((key[:, 1], key[:, 0]))
+    if group is None:
+        group = np.zeros(len(key), np.int64)
+    o = np.lexsort((key[:, 1], key[:, 0], group))
     ks = key[o]
+    gs = group[o]
     new = np.empty(len(o), bool)
     new[:1] = True
     np.not_equal(ks[1:, 0], ks[:-1, 0], out=new[1:])
     new[1:] |= ks[1:, 1] != ks[:-1, 1]
+    new[1:] |= gs[1:] != gs[:-1]
     inv = np.empty(len(o), np.intp)
     inv[o] = np.cumsum(new) - 1
     return o[new], inv
@@ -767,8 +864,33 @@ def _empty(node, L, rep, t_start, n, vtol):
                            "seconds": time.perf_counter() - t_start}, vtol)
 
 
+def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h,
+             smin, smax, vtol):
+    """The open intervals ``(lo, hi)`` of the crease segments ``cc`` where the site of row ``gq``
+    is strictly smaller (the non-empty ones, in the order of the pairs)."""
+    gf = qf[gq]
+    lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
+    gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
+    near = (np.maximum(gap, lbq[gq]) < top[cc] + vtol) & (gf != fi[cc]) & (gf != fj[cc])
+    cc, gf = cc[near], gf[near]
+    dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
+    dh = h[gf] - hp[cc][:, None]
+    alpha = np.einsum("nmx,nx->nm", dn, d[cc])
+    beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
+    par = np.abs(alpha) <= athr[cc][:, None]
+    never = np.any(par & (beta <= vtol), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = beta / np.where(par, 1.0, alpha)
+    hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
+    lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
+    lo = np.maximum(lo, t_lo[cc])
+    hi = np.minimum(hi, t_hi[cc])
+    live = ~never & (lo < hi)
+    return cc[live], lo[live], hi[live]
+
+
 def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
-             vtol, cone_a, cone_b):
+             vtol, cone_a, cone_b, low):
     """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
     fi, fj, p = qf[i], qf[j], qp[i]
     npl, hp = nrm[fi, mi], h[fi, mi]
@@ -823,27 +945,29 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     pa = v0 + t_lo[:, None] * d
     pb = v0 + t_hi[:, None] * d
     top = np.maximum(np.einsum("cx,cx->c", npl, pa), np.einsum("cx,cx->c", npl, pb)) - hp
+    args = (pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h, smin, smax,
+            vtol)
+    # first against the piece's few lowest sites: a candidate covered by one of their
+    # intervals has no gap left (whatever the other intervals), so it is dropped before
+    # the full pass
+    K = low.shape[1]
+    cc = np.repeat(np.arange(C), K)
+    gq = low[p].ravel()
+    cc, lo, hi = _removed(cc[gq >= 0], gq[gq >= 0], *args)
+    covered = (lo == t_lo[cc]) & (hi == t_hi[cc])
+    if covered.any():
+        k = np.flatnonzero(np.bincount(cc[covered], minlength=C) == 0)
+        if not len(k):
+            return None
+        i, j, fi, fj, p, athr = i[k], j[k], fi[k], fj[k], p[k], athr[k]
+        npl, hp, v0, d, t_lo, t_hi = npl[k], hp[k], v0[k], d[k], t_lo[k], t_hi[k]
+        pa, pb, top = pa[k], pb[k], top[k]
+        C = len(k)
+        args = (pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h, smin,
+                smax, vtol)
     cc = np.repeat(np.arange(C), size[p])
     gq = start[p][cc] + (np.arange(len(cc)) - np.repeat(np.cumsum(size[p]) - size[p], size[p]))
-    gf = qf[gq]
-    lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
-    gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
-    near = (np.maximum(gap, lbq[gq]) < top[cc] + vtol) & (gf != fi[cc]) & (gf != fj[cc])
-    cc, gf = cc[near], gf[near]
-    dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
-    dh = h[gf] - hp[cc][:, None]
-    alpha = np.einsum("nmx,nx->nm", dn, d[cc])
-    beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    par = np.abs(alpha) <= athr[cc][:, None]
-    never = np.any(par & (beta <= vtol), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / np.where(par, 1.0, alpha)
-    hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
-    lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
-    lo = np.maximum(lo, t_lo[cc])
-    hi = np.minimum(hi, t_hi[cc])
-    live = ~never & (lo < hi)
-    cc, lo, hi = cc[live], lo[live], hi[live]
+    cc, lo, hi = _removed(cc, gq, *args)
     # per candidate: the removed intervals sorted, the running max of their ends, the gaps
     cnt = np.bincount(cc, minlength=C)
     kmax = int(cnt.max()) if C else 0
