@@ -75,7 +75,7 @@ from .errors import InvalidInputError
 from .handpieces import PairGraspSet
 from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "max_min_along"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at", "max_min_along"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -234,7 +234,18 @@ class VoronoiDiagram:
             ``x0`` to ``x1`` as ``c`` goes from ``c0`` to ``c1``.  An edge
             with ``c0 == c1`` is a point carrying its larger size.
         """
-        k = _axis(axis)
+        key = ("branches", axis)
+        if key not in self._memo:
+            self._memo[key] = self._branches(_axis(axis))
+        rows = self._memo[key]
+        if arcs is None:
+            return rows.copy()
+        keep = np.zeros(len(rows), bool)
+        for lo, hi in split_at_seam(arcs, self.perimeter):
+            keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
+        return rows[keep]
+
+    def _branches(self, k):
         e, s = self.edges, self.sizes
         c0, c1 = e[:, 0, k], e[:, 1, k]
         x0, x1 = e[:, 0, 1 - k], e[:, 1, 1 - k]
@@ -248,11 +259,6 @@ class VoronoiDiagram:
             top = np.maximum(rows[point, 2], rows[point, 3])
             rows[point, 2], rows[point, 3] = top, top
             rows[point, 4], rows[point, 5] = hi, hi
-        if arcs is not None:
-            keep = np.zeros(len(rows), bool)
-            for lo, hi in split_at_seam(arcs, self.perimeter):
-                keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
-            rows = rows[keep]
         return rows
 
     def best_on_line(self, c, axis: str = "u"):
@@ -312,6 +318,42 @@ def linf_voronoi(sg, node: int) -> VoronoiDiagram:
     return cache[node]
 
 
+def linf_voronoi_many(sg, nodes) -> dict:
+    """The diagrams of several nodes, built in one vectorised pass (cached on ``sg``).
+
+    The same diagrams as :func:`linf_voronoi` node by node, bit for bit; nodes already
+    cached are not rebuilt.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    nodes : iterable of int
+
+    Returns
+    -------
+    dict
+        ``{node: VoronoiDiagram}``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> d = linf_voronoi_many(sg, range(sg.num_nodes))
+    >>> d[0] is linf_voronoi(sg, 0)
+    True
+    """
+    nodes = sorted({int(v) for v in nodes})
+    for v in nodes:
+        if not 0 <= v < sg.num_nodes:
+            raise InvalidInputError(f"node {v} does not exist (the graph has {sg.num_nodes} "
+                                    f"nodes)")
+    cache = sg.cache("voronoi")
+    todo = [v for v in nodes if v not in cache]
+    if todo:
+        cache.update(_build_many(sg, todo))
+    return {v: cache[v] for v in nodes}
+
+
 # ---------------------------------------------------------------- the search
 
 def _axis(axis):
@@ -324,9 +366,11 @@ def branch_values(rows, c):
     """Value and other coordinate of branch rows at ``c`` (broadcasting, clipped)."""
     c0, c1 = rows[..., 0], rows[..., 1]
     span = c1 - c0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        lam = np.where(span > 0, (c - c0) / np.where(span > 0, span, 1.0), 0.0)
-    lam = np.clip(lam, 0.0, 1.0)
+    num = np.subtract(c, c0)
+    lam = np.zeros(np.broadcast_shapes(num.shape, span.shape))
+    np.divide(num, span, out=lam, where=span > 0)
+    np.maximum(lam, 0.0, out=lam)
+    np.minimum(lam, 1.0, out=lam)
     return (rows[..., 2] + lam * (rows[..., 3] - rows[..., 2]),
             rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
 

@@ -16,7 +16,8 @@ import numpy as np
 from .._torus import split_at_seam
 from ..errors import InvalidInputError
 from ..handgraph import HandSwitchingGraph
-from ..voronoi import branch_values, envelope_at, linf_voronoi, max_min_along
+from ..voronoi import (branch_values, envelope_at, linf_voronoi, linf_voronoi_many,
+                       max_min_along)
 from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins"]
@@ -113,6 +114,8 @@ def voronoi_margins(sg, items) -> dict:
     """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
     in one batch); ``sg`` may be a hand's graph (items ``(a, b, kept axis in a's pair)``).
     """
+    items = list(items)
+    _prebuild(sg, items)
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
@@ -121,6 +124,24 @@ def voronoi_margins(sg, items) -> dict:
         out[(a, b, ax)] = r
     certify(sg, list(out.values()), stacklevel=4)
     return out
+
+
+def _prebuild(sg, items):
+    """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view)."""
+    if not isinstance(sg, HandSwitchingGraph):
+        nodes = {int(v) for a, b, _ in items for v in (a, b) if 0 <= int(v) < sg.num_nodes}
+        linf_voronoi_many(sg, nodes)
+        return
+    views = {}
+    g = sg.graph
+    for a, b, _ in items:
+        if not g.has_edge(a, b):
+            continue                      # the search reports it
+        for v in (a, b):
+            pair = tuple(g.nodes[v]["pair"])
+            views.setdefault(pair, set()).add(int(v) - sg.spaces[pair].offset)
+    for pair, local in views.items():
+        linf_voronoi_many(sg.pair_view(pair), local)
 
 
 def _best_pair(ra, rb, L, eps):
