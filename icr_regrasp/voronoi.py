@@ -75,7 +75,8 @@ from .errors import InvalidInputError
 from .handpieces import PairGraspSet
 from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at", "max_min_along"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at",
+           "max_min_along"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -658,7 +659,8 @@ def _build(sg, node):
 
 def _piece_geometry(G, pieces, tol):
     """The pieces as padded convex polygons (pad by repeating the first vertex), their rows
-    ``PA x <= PB``, centroids, L∞ radii, diameters and bounding boxes."""
+    ``PA x <= PB``, centroids, L∞ radii, diameters and bounding boxes.
+    """
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
     if isinstance(G, PairGraspSet) and len(cnt):
@@ -681,7 +683,8 @@ def _piece_geometry(G, pieces, tol):
 
 def _node_sites(sg, node, geo, sl, L, tol):
     """The sites of a node near its pieces and, per piece, those within the bound ``U_p``
-    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``."""
+    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``.
+    """
     _, _, _, cen, rad, _, bmin, bmax = geo
     cen, rad, bmin, bmax = cen[sl], rad[sl], bmin[sl], bmax[sl]
     n = len(cen)
@@ -911,7 +914,8 @@ def _empty(node, L, rep, t_start, n, vtol):
 def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h,
              smin, smax, vtol):
     """The open intervals ``(lo, hi)`` of the crease segments ``cc`` where the site of row ``gq``
-    is strictly smaller (the non-empty ones, in the order of the pairs)."""
+    is strictly smaller (the non-empty ones, in the order of the pairs).
+    """
     gf = qf[gq]
     lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
     gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)

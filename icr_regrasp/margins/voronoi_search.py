@@ -16,8 +16,7 @@ import numpy as np
 from .._torus import split_at_seam
 from ..errors import InvalidInputError
 from ..handgraph import HandSwitchingGraph
-from ..voronoi import (branch_values, envelope_at, linf_voronoi, linf_voronoi_many,
-                       max_min_along)
+from ..voronoi import branch_values, envelope_at, linf_voronoi, linf_voronoi_many, max_min_along
 from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins"]
