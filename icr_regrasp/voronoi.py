@@ -816,9 +816,10 @@ def _build_many(sg, nodes):
     # facet pairs whose crease meets the piece at a level in [max lb, U]
     pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
     i, j = I[pi_], J[pi_]
+    good = vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol              # the cheap test first
+    i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     diff = vals[i, mi] - vals[j, mj]                                    # (n, M)
-    good = ((diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
-            & (vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol))
+    good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     ncand = np.bincount(pnode[qp[i]], minlength=len(live))
     # per piece, its _LOW sites of smallest maximum (rows into qp; -1 pads)
