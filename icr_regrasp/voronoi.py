@@ -80,7 +80,7 @@ __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
-_LOW = 4                  # sites per piece tried first against each crease segment
+_LOW = 2                  # sites per piece tried first against each crease segment
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
 
@@ -389,16 +389,27 @@ def envelope_at(rows, c, eps):
     if len(rows) == 0 or len(c) == 0:
         return val, oth
     step = max(1, _CHUNK // len(rows))
+    c0, c1, s0, s1, x0, x1 = rows.T
+    span = c1 - c0
+    pos = span > 0
+    ds, dx = s1 - s0, x1 - x0
     for s in range(0, len(c), step):
         cc = c[s:s + step, None]
-        inside = (rows[None, :, 0] <= cc + eps) & (cc - eps <= rows[None, :, 1])
-        v, x = branch_values(rows[None], cc)
-        v = np.where(inside, v, -np.inf)
+        inside = (c0 <= cc + eps) & (cc - eps <= c1)
+        # branch_values, the other coordinate only where the value is largest
+        num = cc - c0
+        lam = np.zeros(num.shape)
+        np.divide(num, span, out=lam, where=pos)
+        np.maximum(lam, 0.0, out=lam)
+        np.minimum(lam, 1.0, out=lam)
+        v = s0 + lam * ds
+        v[~inside] = -np.inf
         j = np.argmax(v, axis=1)
-        best = v[np.arange(len(cc)), j]
+        r = np.arange(len(cc))
+        best = v[r, j]
         ok = best > 0
         val[s:s + step] = np.where(ok, best, 0.0)
-        oth[s:s + step] = np.where(ok, x[np.arange(len(cc)), j], np.nan)
+        oth[s:s + step] = np.where(ok, x0[j] + lam[r, j] * dx[j], np.nan)
     return val, oth
 
 
@@ -642,14 +653,15 @@ def _clip_line(A, B, v0, d, vtol, athr):
     """
     alpha = np.einsum("ckx,cx->ck", A, d)
     beta = B - np.einsum("ckx,cx->ck", A, v0)
-    par = np.abs(alpha) <= athr[:, None]
+    th = athr[:, None]
+    par = np.abs(alpha) <= th
     # the slack only decides lines along a constraint (a crease on the piece's side)
     bad = np.any(par & (beta < -vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / np.where(par, 1.0, alpha)
-    t_hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
-    t_lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
-    t_lo = np.where(bad, np.inf, t_lo)
+        r = beta / alpha                  # used only where the row is not parallel
+    t_hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
+    t_lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
+    t_lo[bad] = np.inf
     return t_lo, t_hi
 
 
@@ -801,7 +813,8 @@ def _build_many(sg, nodes):
     vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
-    fmask &= np.all((vals[:, :, None, :] - vals[:, None, :, :]).max(-1) >= -tol, axis=2)
+    qq, mm = np.nonzero(fmask)
+    fmask[qq, mm] = np.all((vals[qq, mm][:, None, :] - vals[qq]).max(-1) >= -tol, axis=1)
     Q = len(qp)
     # --- pairs of sites in the same piece (qp is sorted by piece)
     start = np.searchsorted(qp, np.arange(n))
@@ -926,12 +939,12 @@ def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, 
     dh = h[gf] - hp[cc][:, None]
     alpha = np.einsum("nmx,nx->nm", dn, d[cc])
     beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    par = np.abs(alpha) <= athr[cc][:, None]
-    never = np.any(par & (beta <= vtol), axis=1)
+    th = athr[cc][:, None]
+    never = np.any((np.abs(alpha) <= th) & (beta <= vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / np.where(par, 1.0, alpha)
-    hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
-    lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
+        r = beta / alpha                  # used only where the row is not parallel
+    hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
+    lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
     lo = np.maximum(lo, t_lo[cc])
     hi = np.minimum(hi, t_hi[cc])
     live = ~never & (lo < hi)
