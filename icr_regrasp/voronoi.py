@@ -376,13 +376,35 @@ def branch_values(rows, c):
             rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
 
 
-def envelope_at(rows, c, eps):
+def envelope_at(rows, c, eps, *, split=None):
     """Upper envelope of the branches at points ``c``: (value, other).
 
     A branch counts at ``c`` when ``c`` is within ``eps`` of its interval (it
     is then evaluated at its nearer end: a point within ``eps`` of the line,
-    whose size differs by at most ``eps`` — size is 1-Lipschitz).
+    whose size differs by at most ``eps`` — size is 1-Lipschitz).  With
+    ``split=k`` the envelopes of ``rows[:k]`` and ``rows[k:]`` are returned
+    (``(value, other, value, other)``), computed in one pass.
     """
+    if split is not None:
+        k = int(split)
+        if k == 0 or k == len(rows):
+            return (*envelope_at(rows[:k], c, eps), *envelope_at(rows[k:], c, eps))
+        c = np.asarray(c, float)
+        out = [np.zeros(len(c)), np.full(len(c), np.nan), np.zeros(len(c)),
+               np.full(len(c), np.nan)]
+        step = max(1, _CHUNK // len(rows))
+        for s in range(0, len(c), step):
+            v, lam = _branch_matrix(rows, c[s:s + step, None], eps)
+            r = np.arange(v.shape[0])
+            for t, sl in ((0, slice(0, k)), (2, slice(k, None))):
+                j = np.argmax(v[:, sl], axis=1)
+                best = v[:, sl][r, j]
+                ok = best > 0
+                rw = rows[sl]
+                out[t][s:s + step] = np.where(ok, best, 0.0)
+                out[t + 1][s:s + step] = np.where(
+                    ok, rw[j, 4] + lam[:, sl][r, j] * (rw[j, 5] - rw[j, 4]), np.nan)
+        return tuple(out)
     c = np.asarray(c, float)
     val = np.zeros(len(c))
     oth = np.full(len(c), np.nan)
@@ -411,6 +433,22 @@ def envelope_at(rows, c, eps):
         val[s:s + step] = np.where(ok, best, 0.0)
         oth[s:s + step] = np.where(ok, x0[j] + lam[r, j] * dx[j], np.nan)
     return val, oth
+
+
+def _branch_matrix(rows, cc, eps):
+    """Values of every branch at points ``cc`` (column), ``-inf`` where a branch does not
+    count (:func:`envelope_at`), and the interpolation parameters.
+    """
+    c0, c1 = rows[:, 0], rows[:, 1]
+    span = c1 - c0
+    num = cc - c0
+    lam = np.zeros(num.shape)
+    np.divide(num, span, out=lam, where=span > 0)
+    np.maximum(lam, 0.0, out=lam)
+    np.minimum(lam, 1.0, out=lam)
+    v = rows[:, 2] + lam * (rows[:, 3] - rows[:, 2])
+    v[~((c0 <= cc + eps) & (cc - eps <= c1))] = -np.inf
+    return v, lam
 
 
 def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
@@ -813,8 +851,8 @@ def _build_many(sg, nodes):
     vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
-    qq, mm = np.nonzero(fmask)
-    fmask[qq, mm] = np.all((vals[qq, mm][:, None, :] - vals[qq]).max(-1) >= -tol, axis=1)
+    qs = np.flatnonzero(fmask.any(1))
+    fmask[qs] &= np.all((vals[qs, :, None, :] - vals[qs, None, :, :]).max(-1) >= -tol, axis=2)
     Q = len(qp)
     # --- pairs of sites in the same piece (qp is sorted by piece)
     start = np.searchsorted(qp, np.arange(n))
@@ -829,7 +867,9 @@ def _build_many(sg, nodes):
     # facet pairs whose crease meets the piece at a level in [max lb, U]
     pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
     i, j = I[pi_], J[pi_]
-    good = vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol              # the cheap test first
+    # the cheap tests first (the second is implied by the vertex test: rounding is monotone)
+    a0, a1, b0, b1 = vmin[i, mi], vmax[i, mi], vmin[j, mj], vmax[j, mj]
+    good = ((a1 >= np.maximum(lb[i], lb[j]) - tol) & (a0 - b1 <= tol) & (a1 - b0 >= -tol))
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     diff = vals[i, mi] - vals[j, mj]                                    # (n, M)
     good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)

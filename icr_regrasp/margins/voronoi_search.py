@@ -143,6 +143,15 @@ def _prebuild(sg, items):
         linf_voronoi_many(sg.pair_view(pair), local)
 
 
+def _unique(x):
+    """``np.unique`` of a 1-d float array without NaN (sorted, first of equal values)."""
+    x = np.sort(x)
+    keep = np.empty(len(x), bool)
+    keep[:1] = True
+    np.not_equal(x[1:], x[:-1], out=keep[1:])
+    return x[keep]
+
+
 def _best_pair(ra, rb, L, eps):
     """``max_c min(g_a(c), g_b(c))`` over all branch pairs, with its point.
 
@@ -162,9 +171,8 @@ def _best_pair(ra, rb, L, eps):
         sel = np.argsort(-mx)[:top]
         pts.append(rows[sel, 0])
         pts.append(rows[sel, 1])
-    pts = np.unique(np.concatenate(pts))
-    va, xa = envelope_at(ra, pts, eps)
-    vb, xb = envelope_at(rb, pts, eps)
+    pts = _unique(np.concatenate(pts))
+    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
     m = np.minimum(va, vb)
     i0 = int(np.argmax(m))
     best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
@@ -333,9 +341,8 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
         mx = np.maximum(rows[:, 2], rows[:, 3])
         sel = np.argsort(-mx)[:top]
         pts.extend([rows[sel, 0], rows[sel, 1]])
-    pts = np.unique(np.concatenate(pts))
-    va, xa = envelope_at(ra, pts, eps)
-    vb, xb = envelope_at(rb, pts, eps)
+    pts = _unique(np.concatenate(pts))
+    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
     m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
     m = np.where(np.isfinite(m), m, 0.0)
     i0 = int(np.argmax(m))
