@@ -3,15 +3,17 @@
 Usage::
 
     python benchmarks/bench_voronoi.py                # blob-300 at 15° (target: <= 5 s)
+    python benchmarks/bench_voronoi.py --outline      # the generated 300-vertex outline at 15°
     python benchmarks/bench_voronoi.py --lp           # also the LP method, and the agreement
     python benchmarks/bench_voronoi.py --full --lp    # every benchmark shape at 10°, 15°, 20°
     python benchmarks/bench_voronoi.py --hand         # with hands: time per edge against free
     python benchmarks/bench_voronoi.py --hand --full --lp   # every benchmark shape, LP agreement
 
 Times are medians over ``--repeat`` runs, each on a fresh switching graph (so
-the diagrams are rebuilt).  As a yardstick of the machine's speed in this
-process, the reference run evaluates ``icr_size`` at 20 000 points of the same
-graph; the ratio margins / reference makes runs on a loaded machine comparable.
+the diagrams are rebuilt, all nodes in one pass as ``switch_margins`` does).  As a
+yardstick of the machine's speed in this process, the reference run evaluates
+``icr_size`` at 20 000 points of the same graph; the ratio margins / reference makes
+runs on a loaded machine comparable.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import icr_regrasp as ir  # noqa: E402
 from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
 from icr_regrasp.margins import voronoi_switch  # noqa: E402
-from icr_regrasp.voronoi import linf_voronoi  # noqa: E402
+from icr_regrasp.voronoi import linf_voronoi_many  # noqa: E402
 
 SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
 ANGLES = [10.0, 15.0, 20.0]
@@ -39,13 +41,20 @@ def _items(sg):
     return [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
 
 
+def _shape(name):
+    if name == "outline-300":
+        from icr_regrasp.bench import outline_300
+
+        return outline_300()
+    return ir.load_shape(f"builtin:{name}")
+
+
 def run_voronoi(spec, alpha):
     sg = ir.switching_graph(spec, alpha)
     for v in range(sg.num_nodes):          # the boundaries belong to the graph, not the method
         node_boundary(sg, v)
     t0 = time.perf_counter()
-    for v in range(sg.num_nodes):
-        linf_voronoi(sg, v)
+    linf_voronoi_many(sg, range(sg.num_nodes))
     t1 = time.perf_counter()
     res = {key: voronoi_switch(sg, *key) for key in _items(sg)}
     t2 = time.perf_counter()
@@ -61,7 +70,7 @@ def reference(sg, m=20000):
 
 
 def bench(name, alpha, repeat, with_lp):
-    spec = f"builtin:{name}"
+    spec = _shape(name)
     builds, searches, refs = [], [], []
     for _ in range(repeat):
         sg, res, tb, ts = run_voronoi(spec, alpha)
@@ -78,7 +87,7 @@ def bench(name, alpha, repeat, with_lp):
                      np.array([r.center_a[1], r.center_b[1]]))
         certified += bool(s.min() >= r.value - 1e-9 * L)
     tot, tb, ts = (statistics.median(x) for x in (total, builds, searches))
-    line = (f"{name:9s} {alpha:4.0f}°  items {len(res):5d}  total {tot:6.3f} s"
+    line = (f"{name:11s} {alpha:4.0f}°  items {len(res):5d}  total {tot:6.3f} s"
             f"  (diagrams {tb:6.3f} s, search {ts:6.3f} s)"
             f"  median/edge {1e3 * per_edge:6.2f} ms  branches/edge {edges:6.0f}"
             f"  certified {certified}/{len(res)}"
@@ -129,16 +138,14 @@ def _all_margins(sg):
             node_boundary(view, n)
     t0 = time.perf_counter()
     for view, off in views:
-        for n in range(view.num_nodes):
-            if n + off in used:
-                linf_voronoi(view, n)
+        linf_voronoi_many(view, [n for n in range(view.num_nodes) if n + off in used])
     t1 = time.perf_counter()
     res = switch_margins(sg, method="voronoi")
     return t1 - t0, time.perf_counter() - t1, res
 
 
 def bench_hand(name, alpha, repeat, with_lp):
-    P = ir.load_shape(f"builtin:{name}")
+    P = _shape(name)
     L = P.perimeter
     hands = {"planar": planar_hand(P), "arcs": arcs_hand(L)}
     per = {k: [] for k in ("free", *hands)}       # (total, search) per edge
@@ -159,7 +166,7 @@ def bench_hand(name, alpha, repeat, with_lp):
     def med(key, i):
         return 1e3 * statistics.median(x[i] for x in per[key])
 
-    line = (f"{name:9s} {alpha:4.0f}°  free: {sizes['free']:5d} edges "
+    line = (f"{name:11s} {alpha:4.0f}°  free: {sizes['free']:5d} edges "
             f"{med('free', 0):6.2f} ms/edge (search {med('free', 1):5.2f})")
     for hn in hands:
         n, hsg = sizes[hn]
@@ -185,8 +192,12 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="a short smoke run (CI): star-128 at 15°, once")
     ap.add_argument("--hand", action="store_true",
                     help="hand graphs (planar and arcs hands) against the free graph, per edge")
+    ap.add_argument("--outline", action="store_true",
+                    help="the generated 300-vertex outline (icr_regrasp.bench.outline_300) at 15°")
     args = ap.parse_args(argv)
     cases = [(s, a) for s in SHAPES for a in ANGLES] if args.full else [("blob-300", 15.0)]
+    if args.outline:
+        cases = [("outline-300", 15.0)]
     if args.hand and args.full:
         cases = [(s, 15.0) for s in SHAPES]
     if args.quick:
