@@ -868,10 +868,13 @@ def _build_many(sg, nodes):
     pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
     i, j = I[pi_], J[pi_]
     # the cheap tests first (the second is implied by the vertex test: rounding is monotone)
-    a0, a1, b0, b1 = vmin[i, mi], vmax[i, mi], vmin[j, mj], vmax[j, mj]
+    im, jm = 6 * i + mi, 6 * j + mj                   # rows of the (Q * 6, ...) flat views
+    vmin_f, vmax_f = vmin.reshape(-1), vmax.reshape(-1)
+    a0, a1, b0, b1 = vmin_f[im], vmax_f[im], vmin_f[jm], vmax_f[jm]
     good = ((a1 >= np.maximum(lb[i], lb[j]) - tol) & (a0 - b1 <= tol) & (a1 - b0 >= -tol))
-    i, j, mi, mj = i[good], j[good], mi[good], mj[good]
-    diff = vals[i, mi] - vals[j, mj]                                    # (n, M)
+    i, j, mi, mj, im, jm = i[good], j[good], mi[good], mj[good], im[good], jm[good]
+    vals_f = vals.reshape(len(vals) * 6, -1)
+    diff = vals_f[im] - vals_f[jm]                                      # (n, M)
     good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     ncand = np.bincount(pnode[qp[i]], minlength=len(live))
@@ -995,8 +998,10 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
              vtol, cone_a, cone_b, low):
     """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
     fi, fj, p = qf[i], qf[j], qp[i]
-    npl, hp = nrm[fi, mi], h[fi, mi]
-    nq, hq = nrm[fj, mj], h[fj, mj]
+    fim, fjm = 6 * fi + mi, 6 * fj + mj               # rows of the (F * 6, ...) flat views
+    nrm_f, h_f = nrm.reshape(-1, 2), h.reshape(-1)
+    npl, hp = nrm_f[fim], h_f[fim]
+    nq, hq = nrm_f[fjm], h_f[fjm]
     g = npl - nq
     gn = np.linalg.norm(g, axis=1)
     # planes that differ by less than vtol over the piece: no crease there
@@ -1004,7 +1009,7 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     if not ok.any():
         return None
     sel = np.flatnonzero(ok)
-    i, j, mi, mj, fi, fj, p = i[sel], j[sel], mi[sel], mj[sel], fi[sel], fj[sel], p[sel]
+    i, j, fim, fjm, fi, fj, p = i[sel], j[sel], fim[sel], fjm[sel], fi[sel], fj[sel], p[sel]
     npl, hp, g, gn = npl[sel], hp[sel], g[sel], gn[sel]
     d = np.stack([-g[:, 1], g[:, 0]], axis=1) / gn[:, None]
     v0 = g * ((hp - hq[sel]) / gn ** 2)[:, None]
@@ -1019,9 +1024,9 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     t_hi = np.full(len(p), np.inf)
     for blk in range(3):
         if blk == 0:
-            A_, B_ = cone_a[fi, mi], cone_b[fi, mi]
+            A_, B_ = cone_a.reshape(-1, 5, 2)[fim], cone_b.reshape(-1, 5)[fim]
         elif blk == 1:
-            A_, B_ = cone_a[fj, mj], cone_b[fj, mj]
+            A_, B_ = cone_a.reshape(-1, 5, 2)[fjm], cone_b.reshape(-1, 5)[fjm]
         else:
             A_, B_ = PA[p], PB[p]
         lo_, hi_ = _clip_line(A_, B_, v0, d, vtol, athr)
@@ -1038,7 +1043,7 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
             if not len(k):
                 return None
             sel, t_lo, t_hi, v0, d, athr = sel[k], t_lo[k], t_hi[k], v0[k], d[k], athr[k]
-            fi, fj, mi, mj, p = fi[k], fj[k], mi[k], mj[k], p[k]
+            fi, fj, fim, fjm, p = fi[k], fj[k], fim[k], fjm[k], p[k]
     i, j = i[sel], j[sel]
     npl, hp = npl[sel], hp[sel]
     C = len(sel)
