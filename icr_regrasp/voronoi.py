@@ -390,6 +390,16 @@ def envelope_at(rows, c, eps, *, split=None):
         if k == 0 or k == len(rows):
             return (*envelope_at(rows[:k], c, eps), *envelope_at(rows[k:], c, eps))
         c = np.asarray(c, float)
+        # rows that count at no point are -inf everywhere: leaving them out changes no
+        # maximum nor which row attains it first (a superset is kept: slack 2 eps)
+        cs = np.sort(c)
+        hit = (np.searchsorted(cs, rows[:, 1] + 2 * eps, side="right")
+               > np.searchsorted(cs, rows[:, 0] - 2 * eps, side="left"))
+        if not hit.all():
+            ka, kb = hit[:k], hit[k:]
+            if not ka.any() or not kb.any():
+                return (*envelope_at(rows[:k][ka], c, eps), *envelope_at(rows[k:][kb], c, eps))
+            rows, k = rows[hit], int(ka.sum())
         out = [np.zeros(len(c)), np.full(len(c), np.nan), np.zeros(len(c)),
                np.full(len(c), np.nan)]
         step = max(1, _CHUNK // len(rows))
