@@ -80,6 +80,7 @@ __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+_PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
 _LOW = 2                  # sites per piece tried first against each crease segment
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
@@ -764,8 +765,12 @@ def _node_sites(sg, node, geo, sl, L, tol):
     step = max(1, _CHUNK // (4 * F))
     for s in range(0, n, step):
         lo, hi = bmin[s:s + step, :, None], bmax[s:s + step, :, None]
-        gap = np.maximum(np.maximum(Rmin[None, :, 0] - hi[:, 0], lo[:, 0] - Rmax[None, :, 0]),
-                         np.maximum(Rmin[None, :, 1] - hi[:, 1], lo[:, 1] - Rmax[None, :, 1]))
+        # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate (in place)
+        gap = np.subtract(Rmin[None, :, 0], hi[:, 0])
+        tmp = np.empty_like(gap)
+        for a_, b_ in ((lo[:, 0], Rmax[None, :, 0]), (Rmin[None, :, 1], hi[:, 1]),
+                       (lo[:, 1], Rmax[None, :, 1])):
+            np.maximum(gap, np.subtract(a_, b_, out=tmp), out=gap)
         np.maximum(gap, 0.0, out=gap)
         kk = min(4, F)
         nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
@@ -861,8 +866,14 @@ def _build_many(sg, nodes):
     vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
+    # (each unordered pair of facets once: b - a is exactly -(a - b))
     qs = np.flatnonzero(fmask.any(1))
-    fmask[qs] &= np.all((vals[qs, :, None, :] - vals[qs, None, :, :]).max(-1) >= -tol, axis=2)
+    dv = vals[qs][:, _PAIR_A, :] - vals[qs][:, _PAIR_B, :]               # (n, 15, M)
+    up, dn_ = dv.max(-1) >= -tol, dv.min(-1) <= tol                     # a beats b, b beats a
+    beats = np.ones((len(qs), 6, 6), bool)
+    beats[:, _PAIR_A, _PAIR_B] = up
+    beats[:, _PAIR_B, _PAIR_A] = dn_
+    fmask[qs] &= beats.all(2)
     Q = len(qp)
     # --- pairs of sites in the same piece (qp is sorted by piece)
     start = np.searchsorted(qp, np.arange(n))
