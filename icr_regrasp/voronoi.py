@@ -455,10 +455,12 @@ def _branch_matrix(rows, cc, eps):
     num = cc - c0
     lam = np.zeros(num.shape)
     np.divide(num, span, out=lam, where=span > 0)
-    np.maximum(lam, 0.0, out=lam)
-    np.minimum(lam, 1.0, out=lam)
-    v = rows[:, 2] + lam * (rows[:, 3] - rows[:, 2])
-    v[~((c0 <= cc + eps) & (cc - eps <= c1))] = -np.inf
+    np.clip(lam, 0.0, 1.0, out=lam)
+    v = np.multiply(lam, rows[:, 3] - rows[:, 2])
+    v += rows[:, 2]
+    out = c0 > cc + eps
+    out |= cc - eps > c1
+    np.copyto(v, -np.inf, where=out)
     return v, lam
 
 
