@@ -10,7 +10,8 @@ Usage::
     python benchmarks/bench_voronoi.py --hand --full --lp   # every benchmark shape, LP agreement
 
 Times are medians over ``--repeat`` runs, each on a fresh switching graph (so
-the diagrams are rebuilt, all nodes in one pass as ``switch_margins`` does).  As a
+the diagrams are rebuilt, all nodes in one pass, then the search of every edge
+certified in one batch, as ``switch_margins`` does).  As a
 yardstick of the machine's speed in this process, the reference run evaluates
 ``icr_size`` at 20 000 points of the same graph; the ratio margins / reference makes
 runs on a loaded machine comparable.
@@ -30,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
 from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
-from icr_regrasp.margins import voronoi_switch  # noqa: E402
+from icr_regrasp.margins.voronoi_search import voronoi_margins  # noqa: E402
 from icr_regrasp.voronoi import linf_voronoi_many  # noqa: E402
 
 SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
@@ -56,7 +57,7 @@ def run_voronoi(spec, alpha):
     t0 = time.perf_counter()
     linf_voronoi_many(sg, range(sg.num_nodes))
     t1 = time.perf_counter()
-    res = {key: voronoi_switch(sg, *key) for key in _items(sg)}
+    res = voronoi_margins(sg, _items(sg))       # the search, certified in one batch
     t2 = time.perf_counter()
     return sg, res, t1 - t0, t2 - t1
 

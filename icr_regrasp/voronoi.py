@@ -116,7 +116,8 @@ class VoronoiDiagram:
         Indices of each edge's endpoints into ``vertices``.
     stats : dict
         ``pieces``, ``sites_per_piece`` (mean after pruning), ``candidates``
-        (crease lines clipped), ``seconds``.
+        (crease lines clipped), ``seconds`` (for diagrams built together by
+        :func:`linf_voronoi_many`, the batch's time shared equally).
     eps : float
         The value tolerance of the construction (``Tolerance.fc(L)``); an edge
         counts on the line ``c`` when its ``c``-interval is within ``eps``.
