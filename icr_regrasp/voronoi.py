@@ -81,6 +81,7 @@ __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
 _PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
+_BATCH_PIECES = 128       # pieces per vectorised pass of linf_voronoi_many
 _LOW = 2                  # sites per piece tried first against each crease segment
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
@@ -352,8 +353,16 @@ def linf_voronoi_many(sg, nodes) -> dict:
                                     f"nodes)")
     cache = sg.cache("voronoi")
     todo = [v for v in nodes if v not in cache]
-    if todo:
-        cache.update(_build_many(sg, todo))
+    # in batches of about _BATCH_PIECES pieces: the temporaries stay bounded
+    npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
+    s = 0
+    while s < len(todo):
+        e, tot = s, 0
+        while e < len(todo) and (e == s or tot + npieces[e] <= _BATCH_PIECES):
+            tot += npieces[e]
+            e += 1
+        cache.update(_build_many(sg, todo[s:e]))
+        s = e
     return {v: cache[v] for v in nodes}
 
 
