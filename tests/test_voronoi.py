@@ -11,7 +11,7 @@ from oracle import force_closure
 import icr_regrasp as ir
 from icr_regrasp.icr import icr_size, linf_distance_to_segments
 from icr_regrasp.margins import voronoi_switch
-from icr_regrasp.voronoi import linf_voronoi
+from icr_regrasp.voronoi import linf_voronoi, linf_voronoi_many
 
 
 @lru_cache(maxsize=None)
@@ -296,6 +296,37 @@ def test_diagram_is_cached_and_reused():
     assert linf_voronoi(sg, 1) is linf_voronoi(sg, 1)
 
 
+_DIAGRAM_FIELDS = ("sites", "edges", "sizes", "edge_sites", "edge_piece", "vertices",
+                   "edge_vertices")
+
+
+@pytest.mark.parametrize("spec, alpha, hand", [("builtin:star-128", 15.0, None),
+                                               ("builtin:gear-48", 20.0, None),
+                                               ("builtin:star-40", 15.0, "arcs")])
+def test_many_nodes_in_one_pass_equal_node_by_node(spec, alpha, hand):
+    """linf_voronoi_many (batches of nodes) gives the node-by-node diagrams, bit for bit."""
+    def views():
+        if hand is None:
+            return [ir.switching_graph(spec, alpha)]
+        L = ir.load_shape(spec).perimeter
+        h = ir.Hand({1: [(0.7 * L, 0.4 * L)], 2: [(0.5 * L, 0.1 * L)]}, min_separation=0.03 * L)
+        hsg = ir.switching_graph(spec, alpha, hand=h)
+        return [hsg.pair_view(p) for p in hsg.spaces]
+
+    for one, many in zip(views(), views()):
+        assert one is not many
+        got = linf_voronoi_many(many, range(many.num_nodes))
+        assert sorted(got) == list(range(many.num_nodes))
+        for v in range(one.num_nodes):
+            a, b = linf_voronoi(one, v), got[v]
+            assert b is linf_voronoi(many, v)
+            assert a.stats["candidates"] == b.stats["candidates"]
+            for f in _DIAGRAM_FIELDS:
+                x, y = getattr(a, f), getattr(b, f)
+                assert x.dtype == y.dtype and x.shape == y.shape
+                np.testing.assert_array_equal(x, y)
+
+
 def test_bad_input():
     sg = graph("rectangle", 10.0)      # four nodes, no switching edges
     with pytest.raises(ir.InvalidInputError, match="no u-overlap"):
@@ -304,6 +335,8 @@ def test_bad_input():
         voronoi_switch(sg, 0, 1, "x")
     with pytest.raises(ir.InvalidInputError, match="node 9 does not exist"):
         linf_voronoi(sg, 9)
+    with pytest.raises(ir.InvalidInputError, match="node -1 does not exist"):
+        linf_voronoi_many(sg, [0, -1])
 
 
 def _eroded_intervals(sg, v, t, axis):
