@@ -75,10 +75,15 @@ from .errors import InvalidInputError
 from .handpieces import PairGraspSet
 from .icr import node_boundary
 
-__all__ = ["VoronoiDiagram", "linf_voronoi", "branch_values", "envelope_at", "max_min_along"]
+__all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at",
+           "max_min_along"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+_PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
+_BATCH_PIECES = 128       # pieces per vectorised pass of linf_voronoi_many
+_LOW = 2                  # sites per piece tried first against each crease segment
+_OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
 
 @dataclass
@@ -112,7 +117,8 @@ class VoronoiDiagram:
         Indices of each edge's endpoints into ``vertices``.
     stats : dict
         ``pieces``, ``sites_per_piece`` (mean after pruning), ``candidates``
-        (crease lines clipped), ``seconds``.
+        (crease lines clipped), ``seconds`` (for diagrams built together by
+        :func:`linf_voronoi_many`, the batch's time shared equally).
     eps : float
         The value tolerance of the construction (``Tolerance.fc(L)``); an edge
         counts on the line ``c`` when its ``c``-interval is within ``eps``.
@@ -232,7 +238,18 @@ class VoronoiDiagram:
             ``x0`` to ``x1`` as ``c`` goes from ``c0`` to ``c1``.  An edge
             with ``c0 == c1`` is a point carrying its larger size.
         """
-        k = _axis(axis)
+        key = ("branches", axis)
+        if key not in self._memo:
+            self._memo[key] = self._branches(_axis(axis))
+        rows = self._memo[key]
+        if arcs is None:
+            return rows.copy()
+        keep = np.zeros(len(rows), bool)
+        for lo, hi in split_at_seam(arcs, self.perimeter):
+            keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
+        return rows[keep]
+
+    def _branches(self, k):
         e, s = self.edges, self.sizes
         c0, c1 = e[:, 0, k], e[:, 1, k]
         x0, x1 = e[:, 0, 1 - k], e[:, 1, 1 - k]
@@ -246,11 +263,6 @@ class VoronoiDiagram:
             top = np.maximum(rows[point, 2], rows[point, 3])
             rows[point, 2], rows[point, 3] = top, top
             rows[point, 4], rows[point, 5] = hi, hi
-        if arcs is not None:
-            keep = np.zeros(len(rows), bool)
-            for lo, hi in split_at_seam(arcs, self.perimeter):
-                keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
-            rows = rows[keep]
         return rows
 
     def best_on_line(self, c, axis: str = "u"):
@@ -310,6 +322,50 @@ def linf_voronoi(sg, node: int) -> VoronoiDiagram:
     return cache[node]
 
 
+def linf_voronoi_many(sg, nodes) -> dict:
+    """The diagrams of several nodes, built in one vectorised pass (cached on ``sg``).
+
+    The same diagrams as :func:`linf_voronoi` node by node, bit for bit; nodes already
+    cached are not rebuilt.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+    nodes : iterable of int
+
+    Returns
+    -------
+    dict
+        ``{node: VoronoiDiagram}``.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> d = linf_voronoi_many(sg, range(sg.num_nodes))
+    >>> d[0] is linf_voronoi(sg, 0)
+    True
+    """
+    nodes = sorted({int(v) for v in nodes})
+    for v in nodes:
+        if not 0 <= v < sg.num_nodes:
+            raise InvalidInputError(f"node {v} does not exist (the graph has {sg.num_nodes} "
+                                    f"nodes)")
+    cache = sg.cache("voronoi")
+    todo = [v for v in nodes if v not in cache]
+    # in batches of about _BATCH_PIECES pieces: the temporaries stay bounded
+    npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
+    s = 0
+    while s < len(todo):
+        e, tot = s, 0
+        while e < len(todo) and (e == s or tot + npieces[e] <= _BATCH_PIECES):
+            tot += npieces[e]
+            e += 1
+        cache.update(_build_many(sg, todo[s:e]))
+        s = e
+    return {v: cache[v] for v in nodes}
+
+
 # ---------------------------------------------------------------- the search
 
 def _axis(axis):
@@ -322,37 +378,100 @@ def branch_values(rows, c):
     """Value and other coordinate of branch rows at ``c`` (broadcasting, clipped)."""
     c0, c1 = rows[..., 0], rows[..., 1]
     span = c1 - c0
-    with np.errstate(invalid="ignore", divide="ignore"):
-        lam = np.where(span > 0, (c - c0) / np.where(span > 0, span, 1.0), 0.0)
-    lam = np.clip(lam, 0.0, 1.0)
+    num = np.subtract(c, c0)
+    lam = np.zeros(np.broadcast_shapes(num.shape, span.shape))
+    np.divide(num, span, out=lam, where=span > 0)
+    np.maximum(lam, 0.0, out=lam)
+    np.minimum(lam, 1.0, out=lam)
     return (rows[..., 2] + lam * (rows[..., 3] - rows[..., 2]),
             rows[..., 4] + lam * (rows[..., 5] - rows[..., 4]))
 
 
-def envelope_at(rows, c, eps):
+def envelope_at(rows, c, eps, *, split=None):
     """Upper envelope of the branches at points ``c``: (value, other).
 
     A branch counts at ``c`` when ``c`` is within ``eps`` of its interval (it
     is then evaluated at its nearer end: a point within ``eps`` of the line,
-    whose size differs by at most ``eps`` — size is 1-Lipschitz).
+    whose size differs by at most ``eps`` — size is 1-Lipschitz).  With
+    ``split=k`` the envelopes of ``rows[:k]`` and ``rows[k:]`` are returned
+    (``(value, other, value, other)``), computed in one pass.
     """
+    if split is not None:
+        k = int(split)
+        if k == 0 or k == len(rows):
+            return (*envelope_at(rows[:k], c, eps), *envelope_at(rows[k:], c, eps))
+        c = np.asarray(c, float)
+        # rows that count at no point are -inf everywhere: leaving them out changes no
+        # maximum nor which row attains it first (a superset is kept: slack 2 eps)
+        cs = np.sort(c)
+        hit = (np.searchsorted(cs, rows[:, 1] + 2 * eps, side="right")
+               > np.searchsorted(cs, rows[:, 0] - 2 * eps, side="left"))
+        if not hit.all():
+            ka, kb = hit[:k], hit[k:]
+            if not ka.any() or not kb.any():
+                return (*envelope_at(rows[:k][ka], c, eps), *envelope_at(rows[k:][kb], c, eps))
+            rows, k = rows[hit], int(ka.sum())
+        out = [np.zeros(len(c)), np.full(len(c), np.nan), np.zeros(len(c)),
+               np.full(len(c), np.nan)]
+        step = max(1, _CHUNK // len(rows))
+        for s in range(0, len(c), step):
+            v, lam = _branch_matrix(rows, c[s:s + step, None], eps)
+            r = np.arange(v.shape[0])
+            for t, sl in ((0, slice(0, k)), (2, slice(k, None))):
+                j = np.argmax(v[:, sl], axis=1)
+                best = v[:, sl][r, j]
+                ok = best > 0
+                rw = rows[sl]
+                out[t][s:s + step] = np.where(ok, best, 0.0)
+                out[t + 1][s:s + step] = np.where(
+                    ok, rw[j, 4] + lam[:, sl][r, j] * (rw[j, 5] - rw[j, 4]), np.nan)
+        return tuple(out)
     c = np.asarray(c, float)
     val = np.zeros(len(c))
     oth = np.full(len(c), np.nan)
     if len(rows) == 0 or len(c) == 0:
         return val, oth
     step = max(1, _CHUNK // len(rows))
+    c0, c1, s0, s1, x0, x1 = rows.T
+    span = c1 - c0
+    pos = span > 0
+    ds, dx = s1 - s0, x1 - x0
     for s in range(0, len(c), step):
         cc = c[s:s + step, None]
-        inside = (rows[None, :, 0] <= cc + eps) & (cc - eps <= rows[None, :, 1])
-        v, x = branch_values(rows[None], cc)
-        v = np.where(inside, v, -np.inf)
+        inside = (c0 <= cc + eps) & (cc - eps <= c1)
+        # branch_values, the other coordinate only where the value is largest
+        num = cc - c0
+        lam = np.zeros(num.shape)
+        np.divide(num, span, out=lam, where=pos)
+        np.maximum(lam, 0.0, out=lam)
+        np.minimum(lam, 1.0, out=lam)
+        v = s0 + lam * ds
+        v[~inside] = -np.inf
         j = np.argmax(v, axis=1)
-        best = v[np.arange(len(cc)), j]
+        r = np.arange(len(cc))
+        best = v[r, j]
         ok = best > 0
         val[s:s + step] = np.where(ok, best, 0.0)
-        oth[s:s + step] = np.where(ok, x[np.arange(len(cc)), j], np.nan)
+        oth[s:s + step] = np.where(ok, x0[j] + lam[r, j] * dx[j], np.nan)
     return val, oth
+
+
+def _branch_matrix(rows, cc, eps):
+    """Values of every branch at points ``cc`` (column), ``-inf`` where a branch does not
+    count (:func:`envelope_at`), and the interpolation parameters.
+    """
+    c0, c1 = rows[:, 0], rows[:, 1]
+    span = c1 - c0
+    num = cc - c0
+    lam = np.zeros(num.shape)
+    np.divide(num, span, out=lam, where=span > 0)
+    np.clip(lam, 0.0, 1.0, out=lam)
+    v = np.multiply(lam, rows[:, 3] - rows[:, 2])
+    v += rows[:, 2]
+    out = c0 > cc + eps
+    out |= cc - eps > c1
+    np.copyto(v, -np.inf, where=out)
+    return v, lam
 
 
 def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
@@ -595,26 +714,26 @@ def _clip_line(A, B, v0, d, vtol, athr):
     """
     alpha = np.einsum("ckx,cx->ck", A, d)
     beta = B - np.einsum("ckx,cx->ck", A, v0)
-    par = np.abs(alpha) <= athr[:, None]
+    th = athr[:, None]
+    par = np.abs(alpha) <= th
     # the slack only decides lines along a constraint (a crease on the piece's side)
     bad = np.any(par & (beta < -vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / np.where(par, 1.0, alpha)
-    t_hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
-    t_lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
-    t_lo = np.where(bad, np.inf, t_lo)
+        r = beta / alpha                  # used only where the row is not parallel
+    t_hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
+    t_lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
+    t_lo[bad] = np.inf
     return t_lo, t_hi
 
 
 def _build(sg, node):
-    t_start = time.perf_counter()
-    G, N = sg.grasps, sg.nodes
-    L = sg.perimeter
-    tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
-    vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
-    segs = node_boundary(sg, node)
-    pieces = np.asarray(N.node_pieces[node], dtype=np.int64)
-    # pieces as padded convex polygons (pad by repeating the first vertex)
+    return _build_many(sg, [node])[node]
+
+
+def _piece_geometry(G, pieces, tol):
+    """The pieces as padded convex polygons (pad by repeating the first vertex), their rows
+    ``PA x <= PB``, centroids, L∞ radii, diameters and bounding boxes.
+    """
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
     if isinstance(G, PairGraspSet) and len(cnt):
@@ -632,28 +751,38 @@ def _build(sg, node):
     cen = np.einsum("pk,pkx->px", valid, V) / cnt[:, None]             # inside the piece
     rad = np.abs(V - cen[:, None, :]).max(axis=(1, 2))
     diam = np.maximum(2.0 * np.linalg.norm(V - cen[:, None, :], axis=-1).max(1), tol)
-    bmin, bmax = V.min(1), V.max(1)
+    return V, PA, PB, cen, rad, diam, V.min(1), V.max(1)
+
+
+def _node_sites(sg, node, geo, sl, L, tol):
+    """The sites of a node near its pieces and, per piece, those within the bound ``U_p``
+    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``.
+    """
+    _, _, _, cen, rad, _, bmin, bmax = geo
+    cen, rad, bmin, bmax = cen[sl], rad[sl], bmin[sl], bmax[sl]
+    n = len(cen)
     # sites: the boundary replicated by ±L, those within reach of the node
-    rep = replicate(segs, L)
+    rep = replicate(node_boundary(sg, node), L)
     smin, smax = rep.min(1), rep.max(1)
     reach = L / 2
     near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)
     site_id = np.flatnonzero(near)
     R = rep[near]
-    Rmin, Rmax = smin[near], smax[near]
-    nrm, h, fok = _facets(R)
     F = len(R)
-    n = len(pieces)
-    empty = _empty(node, L, rep, t_start, n, vtol)
     if F == 0 or n == 0:
-        return empty
-    # --- per piece: sites within the bound U_p (bbox gaps, then exact vertex values)
+        return rep, site_id, R, None
+    Rmin, Rmax = smin[near], smax[near]
+    nrm, h = segment_facets(R)
     rows_p, rows_f = [], []
     step = max(1, _CHUNK // (4 * F))
     for s in range(0, n, step):
         lo, hi = bmin[s:s + step, :, None], bmax[s:s + step, :, None]
-        gap = np.maximum(np.maximum(Rmin[None, :, 0] - hi[:, 0], lo[:, 0] - Rmax[None, :, 0]),
-                         np.maximum(Rmin[None, :, 1] - hi[:, 1], lo[:, 1] - Rmax[None, :, 1]))
+        # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate (in place)
+        gap = np.subtract(Rmin[None, :, 0], hi[:, 0])
+        tmp = np.empty_like(gap)
+        for a_, b_ in ((lo[:, 0], Rmax[None, :, 0]), (Rmin[None, :, 1], hi[:, 1]),
+                       (lo[:, 1], Rmax[None, :, 1])):
+            np.maximum(gap, np.subtract(a_, b_, out=tmp), out=gap)
         np.maximum(gap, 0.0, out=gap)
         kk = min(4, F)
         nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
@@ -663,8 +792,81 @@ def _build(sg, node):
         p_, f_ = np.nonzero(gap <= U0[:, None] + tol)
         rows_p.append(p_ + s)
         rows_f.append(f_)
-    qp = np.concatenate(rows_p)
-    qf = np.concatenate(rows_f)
+    return rep, site_id, R, (np.concatenate(rows_p), np.concatenate(rows_f))
+
+
+def _pad_columns(arrs, M, fill_first):
+    """Concatenate ``(n_k, M_k, ...)`` arrays padded to ``M`` columns (with column 0, or 0)."""
+    out = []
+    for a in arrs:
+        if a.shape[1] < M:
+            pad = (np.repeat(a[:, :1], M - a.shape[1], axis=1) if fill_first
+                   else np.zeros((a.shape[0], M - a.shape[1]) + a.shape[2:]))
+            a = np.concatenate([a, pad], axis=1)
+        out.append(a)
+    return np.concatenate(out)
+
+
+def _build_many(sg, nodes):
+    """The diagrams of ``nodes`` (distinct ints) in one vectorised pass: ``{node: diagram}``.
+
+    Every step after the per-node choice of sites works on the rows (piece, site) of all
+    the nodes at once; the diagrams are those of building each node alone, bit for bit
+    (every operation is row-wise, and the rows of each node keep their order).
+    """
+    t_start = time.perf_counter()
+    G, N = sg.grasps, sg.nodes
+    L = sg.perimeter
+    tol = G.tolerance.length(L)           # generous slack for pruning, merging vertices
+    vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
+    nodes = [int(v) for v in nodes]
+    pieces = [np.asarray(N.node_pieces[v], dtype=np.int64) for v in nodes]
+    npc = np.array([len(p) for p in pieces], dtype=np.int64)
+    allp = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
+    if isinstance(G, PairGraspSet):       # per node: its pieces trimmed to their own size
+        geos = [_piece_geometry(G, p, tol) for p in pieces]
+        sls = [slice(None)] * len(nodes)
+    else:                                 # one padded width: all the pieces at once
+        geo = _piece_geometry(G, allp, tol)
+        off = np.r_[0, np.cumsum(npc)]
+        geos = [geo] * len(nodes)
+        sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
+    out = {}
+    live = []                     # (k, rep, site_id, R, qp, qf, geometry rows)
+    for k, v in enumerate(nodes):
+        rep, site_id, R, rows = _node_sites(sg, v, geos[k], sls[k], L, tol)
+        if rows is None:
+            out[v] = _empty(v, L, rep, t_start, len(pieces[k]), vtol)
+        else:
+            live.append((k, rep, site_id, R, rows))
+    if not live:
+        return out
+    # --- all live nodes at once: global piece and site indices
+    ks = [x[0] for x in live]
+    geo_rows = [tuple(g[sls[k]] for g in geos[k]) for k in ks]
+    # columns past a piece's vertex count repeat vertex 0 (their rows of PA are null):
+    # padding or dropping them changes no minimum, maximum or clipped interval
+    Mk = [max(int(G.counts[pieces[k]].max()), 3) for k in ks]
+    Mg = max(Mk)
+    V = _pad_columns([g[0][:, :m] for g, m in zip(geo_rows, Mk)], Mg, True)
+    PA = _pad_columns([g[1][:, :m] for g, m in zip(geo_rows, Mk)], Mg, False)
+    PB = _pad_columns([g[2][:, :m] for g, m in zip(geo_rows, Mk)], Mg, False)
+    cen = np.concatenate([g[3] for g in geo_rows])
+    diam = np.concatenate([g[5] for g in geo_rows])
+    pnode = np.repeat(np.arange(len(live)), [len(pieces[k]) for k in ks])   # piece -> live
+    poff = np.r_[0, np.cumsum([len(pieces[k]) for k in ks])]
+    Fs = [len(x[3]) for x in live]
+    soff = np.r_[0, np.cumsum(Fs)]
+    R = np.concatenate([x[3] for x in live])
+    qp = np.concatenate([x[4][0] + poff[t] for t, x in enumerate(live)])
+    qf = np.concatenate([x[4][1] + soff[t] for t, x in enumerate(live)])
+    n = int(poff[-1])
+    Rmin, Rmax = R.min(1), R.max(1)
+    nrm, h, fok = _facets(R)
+    # the facet-cone rows of (site f, facet m): l_{f,m'} - l_{f,m} <= 0 for m' != m
+    # (the row m' = m is null and is left out)
+    cone_a = nrm[:, _OTHER, :] - nrm[:, :, None, :]                  # (F, 6, 5, 2)
+    cone_b = h[:, _OTHER] - h[:, :, None]                            # (F, 6, 5)
     vals = np.einsum("qmx,qvx->qmv", nrm[qf], V[qp]) - h[qf][:, :, None]     # (Q, 6, M)
     fv = np.maximum(vals.max(1), 0.0)                                       # f at vertices
     ub = fv.max(1)                                                          # max of f on piece
@@ -676,7 +878,14 @@ def _build(sg, node):
     vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
-    fmask &= np.all((vals[:, :, None, :] - vals[:, None, :, :]).max(-1) >= -tol, axis=2)
+    # (each unordered pair of facets once: b - a is exactly -(a - b))
+    qs = np.flatnonzero(fmask.any(1))
+    dv = vals[qs][:, _PAIR_A, :] - vals[qs][:, _PAIR_B, :]               # (n, 15, M)
+    up, dn_ = dv.max(-1) >= -tol, dv.min(-1) <= tol                     # a beats b, b beats a
+    beats = np.ones((len(qs), 6, 6), bool)
+    beats[:, _PAIR_A, _PAIR_B] = up
+    beats[:, _PAIR_B, _PAIR_A] = dn_
+    fmask[qs] &= beats.all(2)
     Q = len(qp)
     # --- pairs of sites in the same piece (qp is sorted by piece)
     start = np.searchsorted(qp, np.arange(n))
@@ -691,44 +900,97 @@ def _build(sg, node):
     # facet pairs whose crease meets the piece at a level in [max lb, U]
     pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
     i, j = I[pi_], J[pi_]
-    diff = vals[i, mi] - vals[j, mj]                                    # (n, M)
-    good = ((diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
-            & (vmax[i, mi] >= np.maximum(lb[i], lb[j]) - tol))
+    # the cheap tests first (the second is implied by the vertex test: rounding is monotone)
+    im, jm = 6 * i + mi, 6 * j + mj                   # rows of the (Q * 6, ...) flat views
+    vmin_f, vmax_f = vmin.reshape(-1), vmax.reshape(-1)
+    a0, a1, b0, b1 = vmin_f[im], vmax_f[im], vmin_f[jm], vmax_f[jm]
+    good = ((a1 >= np.maximum(lb[i], lb[j]) - tol) & (a0 - b1 <= tol) & (a1 - b0 >= -tol))
+    i, j, mi, mj, im, jm = i[good], j[good], mi[good], mj[good], im[good], jm[good]
+    vals_f = vals.reshape(len(vals) * 6, -1)
+    diff = vals_f[im] - vals_f[jm]                                      # (n, M)
+    good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
-    ncand = len(i)
-    # group the candidates by the number of sites of their piece (less padding)
-    order = np.argsort(size[qp[i]], kind="stable")
+    ncand = np.bincount(pnode[qp[i]], minlength=len(live))
+    # per piece, its _LOW sites of smallest maximum (rows into qp; -1 pads)
+    o = np.lexsort((ub, qp))
+    rk = np.arange(Q) - start[qp[o]]
+    low = np.full((n, _LOW), -1, np.int64)
+    w = rk < _LOW
+    low[qp[o[w]], rk[w]] = o[w]
+    # per node, the candidates grouped by the number of sites of their piece (less padding)
+    order = np.lexsort((size[qp[i]], pnode[qp[i]]))
     i, j, mi, mj = i[order], j[order], mi[order], mj[order]
-    out = []
-    s = 0
-    while s < ncand:
-        g = int(size[qp[i[min(ncand - 1, s + 4096)]]])
-        e = min(ncand, s + max(4096, _CHUNK // (12 * g)))
-        out.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
-                            PA, PB, cen, diam, start, size, vtol))
+    res = []
+    s, nc = 0, len(i)
+    while s < nc:
+        g = int(size[qp[i[min(nc - 1, s + 4096)]]])
+        e = min(nc, s + max(4096, _CHUNK // (12 * g)))
+        res.append(_creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,
+                            PA, PB, cen, diam, start, size, vtol, cone_a, cone_b, low))
         s = e
-    edges = [o for o in out if o is not None and len(o[0])]
-    if not edges:
-        return empty
-    E = np.concatenate([o[0] for o in edges])
-    S = np.concatenate([o[1] for o in edges])
-    ES = np.concatenate([o[2] for o in edges])
-    EP = np.concatenate([o[3] for o in edges])
-    ES = site_id[ES]
-    EP = pieces[EP]
-    # vertices: endpoints merged on a tol grid; an edge found twice (two facet
+    res = [o for o in res if o is not None and len(o[0])]
+    Qn = np.bincount(pnode[qp], minlength=len(live))
+    seconds = (time.perf_counter() - t_start) / len(nodes)
+    if res:
+        E = np.concatenate([o[0] for o in res])
+        S = np.concatenate([o[1] for o in res])
+        ES = np.concatenate([o[2] for o in res])
+        EP = np.concatenate([o[3] for o in res])
+    else:
+        E, S = np.zeros((0, 2, 2)), np.zeros((0, 2))
+        ES, EP = np.zeros((0, 2), np.int64), np.zeros(0, np.int64)
+    en = pnode[EP]                              # the live node of each edge (sorted)
+    # vertices: endpoints merged on a tol grid, per node; an edge found twice (two facet
     # pairs of the same sites on one line, or both sides of a portal) is kept once
     ends = E.reshape(-1, 2)
     key = np.round(ends / max(tol, np.finfo(float).tiny)).astype(np.int64)
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, inv = _unique_rows(key, np.repeat(en, 2))
+    vn = en[first // 2] if len(first) else np.zeros(0, np.int64)   # node of each vertex
+    vstart = np.searchsorted(vn, np.arange(len(live)))
     inv = inv.reshape(-1, 2)
-    _, once = np.unique(np.sort(inv, axis=1), axis=0, return_index=True)
+    inv = inv - vstart[en][:, None]             # local vertex numbers
+    once, _ = _unique_rows(np.sort(inv, axis=1), en)
     once = np.sort(once)
-    E, S, ES, EP, inv = E[once], S[once], ES[once], EP[once], inv[once]
+    E, S, ES, EP, inv, en = E[once], S[once], ES[once], EP[once], inv[once], en[once]
     verts = ends[first]
-    stats = {"pieces": n, "sites_per_piece": Q / n, "candidates": int(ncand),
-             "seconds": time.perf_counter() - t_start}
-    return VoronoiDiagram(node, L, rep, E, S, ES, EP, verts, inv, stats, vtol)
+    eb = np.searchsorted(en, np.arange(len(live) + 1))
+    vb = np.r_[vstart, len(first)]
+    for t, (k, rep, site_id, _, _) in enumerate(live):
+        v = nodes[k]
+        a, b = eb[t], eb[t + 1]
+        npk = len(pieces[k])
+        stats = {"pieces": npk, "sites_per_piece": Qn[t] / npk, "candidates": int(ncand[t]),
+                 "seconds": seconds}
+        if a == b:
+            out[v] = _empty(v, L, rep, t_start, npk, vtol)
+            out[v].stats.update(stats)
+            continue
+        out[v] = VoronoiDiagram(v, L, rep, E[a:b], S[a:b], site_id[ES[a:b] - soff[t]],
+                                pieces[k][EP[a:b] - poff[t]], verts[vb[t]:vb[t + 1]],
+                                inv[a:b], stats, vtol)
+    return out
+
+
+def _unique_rows(key, group=None):
+    """``np.unique(key, axis=0, return_index=True, return_inverse=True)[1:]`` for (n, 2) ints,
+    within each ``group`` (sorted ints; the inverse numbers the rows of all groups in turn).
+
+    The same lexicographic order and the first occurrence of each row (a stable sort),
+    without the structured view.
+    """
+    if group is None:
+        group = np.zeros(len(key), np.int64)
+    o = np.lexsort((key[:, 1], key[:, 0], group))
+    ks = key[o]
+    gs = group[o]
+    new = np.empty(len(o), bool)
+    new[:1] = True
+    np.not_equal(ks[1:, 0], ks[:-1, 0], out=new[1:])
+    new[1:] |= ks[1:, 1] != ks[:-1, 1]
+    new[1:] |= gs[1:] != gs[:-1]
+    inv = np.empty(len(o), np.intp)
+    inv[o] = np.cumsum(new) - 1
+    return o[new], inv
 
 
 def _empty(node, L, rep, t_start, n, vtol):
@@ -739,50 +1001,11 @@ def _empty(node, L, rep, t_start, n, vtol):
                            "seconds": time.perf_counter() - t_start}, vtol)
 
 
-def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
-             vtol):
-    """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
-    fi, fj, p = qf[i], qf[j], qp[i]
-    npl, hp = nrm[fi, mi], h[fi, mi]
-    nq, hq = nrm[fj, mj], h[fj, mj]
-    g = npl - nq
-    gn = np.linalg.norm(g, axis=1)
-    # planes that differ by less than vtol over the piece: no crease there
-    ok = gn * diam[p] > vtol
-    if not ok.any():
-        return None
-    sel = np.flatnonzero(ok)
-    i, j, mi, mj, fi, fj, p = i[sel], j[sel], mi[sel], mj[sel], fi[sel], fj[sel], p[sel]
-    npl, hp, g, gn = npl[sel], hp[sel], g[sel], gn[sel]
-    d = np.stack([-g[:, 1], g[:, 0]], axis=1) / gn[:, None]
-    v0 = g * ((hp - hq[sel]) / gn ** 2)[:, None]
-    v0 = v0 + np.einsum("cx,cx->c", cen[p] - v0, d)[:, None] * d      # foot of the centroid
-    # constraints: inside the piece; facet mi active for f_i, mj for f_j
-    Ai = nrm[fi] - nrm[fi, mi][:, None, :]
-    Bi = h[fi] - h[fi, mi][:, None]
-    Aj = nrm[fj] - nrm[fj, mj][:, None, :]
-    Bj = h[fj] - h[fj, mj][:, None]
-    A = np.concatenate([PA[p], Ai, Aj], axis=1)
-    B = np.concatenate([PB[p], Bi, Bj], axis=1)
-    athr = vtol / diam[p]
-    t_lo, t_hi = _clip_line(A, B, v0, d, vtol, athr)
-    # a piece thinner than vtol / athr across the line leaves every constraint "parallel":
-    # the interval is unbounded or empty, and no edge of length > vtol lies there
-    live = np.isfinite(t_lo) & np.isfinite(t_hi)
-    live[live] = t_hi[live] - t_lo[live] > vtol
-    if not live.any():
-        return None
-    sel = np.flatnonzero(live)
-    i, j, fi, fj, p, athr = i[sel], j[sel], fi[sel], fj[sel], p[sel], athr[sel]
-    npl, hp, v0, d, t_lo, t_hi = npl[sel], hp[sel], v0[sel], d[sel], t_lo[sel], t_hi[sel]
-    C = len(sel)
-    # subtract the open intervals where another site of the piece is strictly smaller;
-    # a site whose distance bound on the segment exceeds the crease's top cannot be
-    pa = v0 + t_lo[:, None] * d
-    pb = v0 + t_hi[:, None] * d
-    top = np.maximum(np.einsum("cx,cx->c", npl, pa), np.einsum("cx,cx->c", npl, pb)) - hp
-    cc = np.repeat(np.arange(C), size[p])
-    gq = start[p][cc] + (np.arange(len(cc)) - np.repeat(np.cumsum(size[p]) - size[p], size[p]))
+def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h,
+             smin, smax, vtol):
+    """The open intervals ``(lo, hi)`` of the crease segments ``cc`` where the site of row ``gq``
+    is strictly smaller (the non-empty ones, in the order of the pairs).
+    """
     gf = qf[gq]
     lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
     gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
@@ -792,16 +1015,99 @@ def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, s
     dh = h[gf] - hp[cc][:, None]
     alpha = np.einsum("nmx,nx->nm", dn, d[cc])
     beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    par = np.abs(alpha) <= athr[cc][:, None]
-    never = np.any(par & (beta <= vtol), axis=1)
+    th = athr[cc][:, None]
+    never = np.any((np.abs(alpha) <= th) & (beta <= vtol), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / np.where(par, 1.0, alpha)
-    hi = np.where(~par & (alpha > 0), r, np.inf).min(axis=1)
-    lo = np.where(~par & (alpha < 0), r, -np.inf).max(axis=1)
+        r = beta / alpha                  # used only where the row is not parallel
+    hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
+    lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
     lo = np.maximum(lo, t_lo[cc])
     hi = np.minimum(hi, t_hi[cc])
     live = ~never & (lo < hi)
-    cc, lo, hi = cc[live], lo[live], hi[live]
+    return cc[live], lo[live], hi[live]
+
+
+def _creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
+             vtol, cone_a, cone_b, low):
+    """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
+    fi, fj, p = qf[i], qf[j], qp[i]
+    fim, fjm = 6 * fi + mi, 6 * fj + mj               # rows of the (F * 6, ...) flat views
+    nrm_f, h_f = nrm.reshape(-1, 2), h.reshape(-1)
+    npl, hp = nrm_f[fim], h_f[fim]
+    nq, hq = nrm_f[fjm], h_f[fjm]
+    g = npl - nq
+    gn = np.linalg.norm(g, axis=1)
+    # planes that differ by less than vtol over the piece: no crease there
+    ok = gn * diam[p] > vtol
+    if not ok.any():
+        return None
+    sel = np.flatnonzero(ok)
+    i, j, fim, fjm, fi, fj, p = i[sel], j[sel], fim[sel], fjm[sel], fi[sel], fj[sel], p[sel]
+    npl, hp, g, gn = npl[sel], hp[sel], g[sel], gn[sel]
+    d = np.stack([-g[:, 1], g[:, 0]], axis=1) / gn[:, None]
+    v0 = g * ((hp - hq[sel]) / gn ** 2)[:, None]
+    v0 = v0 + np.einsum("cx,cx->c", cen[p] - v0, d)[:, None] * d      # foot of the centroid
+    # constraints: inside the piece; facet mi active for f_i, mj for f_j
+    athr = vtol / diam[p]
+    # the three blocks of rows clipped one after the other, each on the candidates still
+    # alive (the interval is the intersection: it only shrinks, so a candidate whose
+    # interval is already no longer than vtol, or empty, or NaN, is dropped at once)
+    sel = np.arange(len(p))
+    t_lo = np.full(len(p), -np.inf)
+    t_hi = np.full(len(p), np.inf)
+    for blk in range(3):
+        if blk == 0:
+            A_, B_ = cone_a.reshape(-1, 5, 2)[fim], cone_b.reshape(-1, 5)[fim]
+        elif blk == 1:
+            A_, B_ = cone_a.reshape(-1, 5, 2)[fjm], cone_b.reshape(-1, 5)[fjm]
+        else:
+            A_, B_ = PA[p], PB[p]
+        lo_, hi_ = _clip_line(A_, B_, v0, d, vtol, athr)
+        t_lo, t_hi = np.maximum(t_lo, lo_), np.minimum(t_hi, hi_)
+        with np.errstate(invalid="ignore"):       # inf - inf: a "bad" (empty) interval
+            go = t_hi - t_lo > vtol
+        if blk == 2:
+            # a piece thinner than vtol / athr across the line leaves every constraint
+            # "parallel": the interval is unbounded or empty, and no edge of length > vtol
+            # lies there
+            go &= np.isfinite(t_lo) & np.isfinite(t_hi)
+        if not go.all():
+            k = np.flatnonzero(go)
+            if not len(k):
+                return None
+            sel, t_lo, t_hi, v0, d, athr = sel[k], t_lo[k], t_hi[k], v0[k], d[k], athr[k]
+            fi, fj, fim, fjm, p = fi[k], fj[k], fim[k], fjm[k], p[k]
+    i, j = i[sel], j[sel]
+    npl, hp = npl[sel], hp[sel]
+    C = len(sel)
+    # subtract the open intervals where another site of the piece is strictly smaller;
+    # a site whose distance bound on the segment exceeds the crease's top cannot be
+    pa = v0 + t_lo[:, None] * d
+    pb = v0 + t_hi[:, None] * d
+    top = np.maximum(np.einsum("cx,cx->c", npl, pa), np.einsum("cx,cx->c", npl, pb)) - hp
+    args = (pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h, smin, smax,
+            vtol)
+    # first against the piece's few lowest sites: a candidate covered by one of their
+    # intervals has no gap left (whatever the other intervals), so it is dropped before
+    # the full pass
+    K = low.shape[1]
+    cc = np.repeat(np.arange(C), K)
+    gq = low[p].ravel()
+    cc, lo, hi = _removed(cc[gq >= 0], gq[gq >= 0], *args)
+    covered = (lo == t_lo[cc]) & (hi == t_hi[cc])
+    if covered.any():
+        k = np.flatnonzero(np.bincount(cc[covered], minlength=C) == 0)
+        if not len(k):
+            return None
+        i, j, fi, fj, p, athr = i[k], j[k], fi[k], fj[k], p[k], athr[k]
+        npl, hp, v0, d, t_lo, t_hi = npl[k], hp[k], v0[k], d[k], t_lo[k], t_hi[k]
+        pa, pb, top = pa[k], pb[k], top[k]
+        C = len(k)
+        args = (pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h, smin,
+                smax, vtol)
+    cc = np.repeat(np.arange(C), size[p])
+    gq = start[p][cc] + (np.arange(len(cc)) - np.repeat(np.cumsum(size[p]) - size[p], size[p]))
+    cc, lo, hi = _removed(cc, gq, *args)
     # per candidate: the removed intervals sorted, the running max of their ends, the gaps
     cnt = np.bincount(cc, minlength=C)
     kmax = int(cnt.max()) if C else 0

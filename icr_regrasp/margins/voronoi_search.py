@@ -16,7 +16,7 @@ import numpy as np
 from .._torus import split_at_seam
 from ..errors import InvalidInputError
 from ..handgraph import HandSwitchingGraph
-from ..voronoi import branch_values, envelope_at, linf_voronoi, max_min_along
+from ..voronoi import branch_values, envelope_at, linf_voronoi, linf_voronoi_many, max_min_along
 from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins"]
@@ -113,6 +113,8 @@ def voronoi_margins(sg, items) -> dict:
     """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
     in one batch); ``sg`` may be a hand's graph (items ``(a, b, kept axis in a's pair)``).
     """
+    items = list(items)
+    _prebuild(sg, items)
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
@@ -121,6 +123,33 @@ def voronoi_margins(sg, items) -> dict:
         out[(a, b, ax)] = r
     certify(sg, list(out.values()), stacklevel=4)
     return out
+
+
+def _prebuild(sg, items):
+    """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view)."""
+    if not isinstance(sg, HandSwitchingGraph):
+        nodes = {int(v) for a, b, _ in items for v in (a, b) if 0 <= int(v) < sg.num_nodes}
+        linf_voronoi_many(sg, nodes)
+        return
+    views = {}
+    g = sg.graph
+    for a, b, _ in items:
+        if not g.has_edge(a, b):
+            continue                      # the search reports it
+        for v in (a, b):
+            pair = tuple(g.nodes[v]["pair"])
+            views.setdefault(pair, set()).add(int(v) - sg.spaces[pair].offset)
+    for pair, local in views.items():
+        linf_voronoi_many(sg.pair_view(pair), local)
+
+
+def _unique(x):
+    """``np.unique`` of a 1-d float array without NaN (sorted, first of equal values)."""
+    x = np.sort(x)
+    keep = np.empty(len(x), bool)
+    keep[:1] = True
+    np.not_equal(x[1:], x[:-1], out=keep[1:])
+    return x[keep]
 
 
 def _best_pair(ra, rb, L, eps):
@@ -142,9 +171,8 @@ def _best_pair(ra, rb, L, eps):
         sel = np.argsort(-mx)[:top]
         pts.append(rows[sel, 0])
         pts.append(rows[sel, 1])
-    pts = np.unique(np.concatenate(pts))
-    va, xa = envelope_at(ra, pts, eps)
-    vb, xb = envelope_at(rb, pts, eps)
+    pts = _unique(np.concatenate(pts))
+    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
     m = np.minimum(va, vb)
     i0 = int(np.argmax(m))
     best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
@@ -313,9 +341,8 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
         mx = np.maximum(rows[:, 2], rows[:, 3])
         sel = np.argsort(-mx)[:top]
         pts.extend([rows[sel, 0], rows[sel, 1]])
-    pts = np.unique(np.concatenate(pts))
-    va, xa = envelope_at(ra, pts, eps)
-    vb, xb = envelope_at(rb, pts, eps)
+    pts = _unique(np.concatenate(pts))
+    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
     m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
     m = np.where(np.isfinite(m), m, 0.0)
     i0 = int(np.argmax(m))
