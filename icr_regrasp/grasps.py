@@ -471,9 +471,10 @@ def _clip_cells(hp, ccut, li, lj, eps_len):
         todo = ccut[m] & (cnt >= 3)
         if todo.any():
             sub = np.flatnonzero(todo)
+            M = poly.shape[1]
             p2, c2 = _clip(poly[sub], cnt[sub], np.stack([hp[0, m, sub], hp[1, m, sub]], 1),
-                           hp[2, m, sub])
-            poly[sub], cnt[sub] = p2, c2
+                           hp[2, m, sub], width=M if M >= _MAXV else M + 1)
+            poly[sub], cnt[sub] = p2[:, :_MAXV], c2
     # clipped polygons are de-duplicated and measured; thin ones are dropped
     poly, cnt = _dedupe(poly, cnt, eps_len)
     area = _shoelace(poly, cnt)
@@ -710,8 +711,13 @@ def _any4(mask):
     return mask.view(np.uint32).reshape(-1) != 0
 
 
-def _clip(poly, cnt, a, c):
-    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H)."""
+def _clip(poly, cnt, a, c, *, width=None):
+    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H).
+
+    Returns ``(out, counts)``.  ``out`` has ``width`` columns (default: ``M``, or one
+    more when a piece gains a vertex); :func:`grasp_set`'s pieces use ``M + 1`` up to
+    :data:`_MAXV` (a clipped rectangle never needs more).
+    """
     B, M, _ = poly.shape
     k = np.arange(M)
     valid = k[None, :] < cnt[:, None]
@@ -725,13 +731,16 @@ def _clip(poly, cnt, a, c):
         t = np.where(cross, f / (f - fn), 0.0)
     ipt = poly + t[..., None] * (pn - poly)
     emit = inside.astype(np.int64) + cross
+    n_out = emit.sum(axis=1)
+    if width is None:
+        width = max(M, int(n_out.max())) if B else M     # one more vertex than given, at most
     start = np.cumsum(emit, axis=1) - emit
-    out = np.full((B, M if M >= _MAXV else M + 1, 2), np.nan)
+    out = np.full((B, width, 2), np.nan)
     b = np.broadcast_to(np.arange(B)[:, None], (B, M))
     out[b[inside], start[inside]] = poly[inside]
     pos = start + inside
     out[b[cross], pos[cross]] = ipt[cross]
-    return out[:, :_MAXV], emit.sum(axis=1)
+    return out, n_out
 
 
 def _dedupe(poly, cnt, eps):

@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import InternalError
-from .grasps import GraspSet, _dedupe, _perimeters, _shoelace
+from .grasps import GraspSet, _clip, _dedupe, _perimeters, _shoelace
 from .hand import Hand
 from .nodes import NodeSet, _side_intervals
 
@@ -204,6 +204,8 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
         if cuts.any():
             sub = rows[cuts]
             p2, c2 = _clip(poly[sub, :width], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
+            if p2.shape[1] > _MAXV:  # pragma: no cover - convexity bounds the count
+                raise InternalError("a clipped piece has more vertices than its padding")
             poly[sub, :p2.shape[1]], cnt[sub] = p2, c2
             changed[sub] = True
     ok = cnt >= 3
@@ -225,37 +227,6 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     ex[:, 5] = np.where(band[:, None], np.stack([-sgn, sgn, np.full(m, L - d)], 1), [0.0, 0.0, L])
     whole = G.whole[ks] & ~changed
     return PairGraspSet(G, (f, g), ks[sel], poly[sel], cnt[sel], whole[sel], ex[sel])
-
-
-def _clip(poly, cnt, a, c):
-    """Clip convex polygons (B, M, 2) by half-planes ``a·x + c >= 0`` (vectorised S–H).
-
-    Returns ``(out, counts)``; ``out`` has M columns, or one more when a piece gains a vertex.
-    """
-    B, M, _ = poly.shape
-    k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
-    f = np.einsum("bmk,bk->bm", np.nan_to_num(poly), a) + c[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    fn = np.take_along_axis(f, nxt, axis=1)
-    pn = np.take_along_axis(poly, nxt[..., None], axis=1)
-    inside = valid & (f >= 0)
-    cross = valid & (((f > 0) & (fn < 0)) | ((f < 0) & (fn > 0)))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(cross, f / (f - fn), 0.0)
-    ipt = poly + t[..., None] * (pn - poly)
-    emit = inside.astype(np.int64) + cross
-    n_out = emit.sum(axis=1)
-    M_out = max(M, int(n_out.max())) if B else M     # one more vertex than given, at most
-    if M_out > _MAXV:  # pragma: no cover - convexity bounds the count
-        raise InternalError("a clipped piece has more vertices than its padding")
-    start = np.cumsum(emit, axis=1) - emit
-    out = np.full((B, M_out, 2), np.nan)
-    b = np.broadcast_to(np.arange(B)[:, None], (B, M))
-    out[b[inside], start[inside]] = poly[inside]
-    pos = start + inside
-    out[b[cross], pos[cross]] = ipt[cross]
-    return out, n_out
 
 
 # ------------------------------------------------------------------- nodes
