@@ -38,10 +38,9 @@ from .errors import InvalidInputError
 from .grasps import MAX_EDGES, grasp_set
 from .hand import FINGERS, Hand
 from .handpieces import PairNodeSet, PairSpace, pair_grasp_set
-from .icr import icr_size
 from .polygon import Polygon
 from .shapeio import load_shape
-from .switching import GraphBase, sweep_overlaps
+from .switching import GraphBase, NodeLookup, sweep_overlaps
 from .switching import switching_graph as _free_switching_graph
 
 __all__ = ["PAIRS", "HandSwitchingGraph", "PairView", "hand_switching_graph", "kept_axes",
@@ -487,7 +486,7 @@ class HandSwitchingGraph(GraphBase):
                 f"{self.hand!r})")
 
 
-class PairView(GraphBase):
+class PairView(NodeLookup, GraphBase):
     """One pair space ``G_fg`` seen as a graph of its local nodes (no switching edges).
 
     It has what the size formula (:func:`~icr_regrasp.icr.icr_size`), the L∞
@@ -512,22 +511,6 @@ class PairView(GraphBase):
         self.nodes = space.nodes
         self.graph = nx.empty_graph(space.num_nodes)
         self._cache = {}
-
-    def nodes_at(self, u, w) -> np.ndarray:
-        """Local node ids holding grasps ``(u, w)`` of the pair, -1 where none."""
-        u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
-        k = self.grasps.locate(u, w)
-        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
-
-    def node_at(self, u, w):
-        """The local node holding ``(u, w)``, or None."""
-        v = int(self.nodes_at(float(u), float(w)))
-        return None if v < 0 else v
-
-    def icr(self, u, w):
-        """Size of grasp(s) ``(u, w)`` in ``G_fg`` (0 outside)."""
-        out = icr_size(self, u, w)
-        return float(out) if np.ndim(out) == 0 else out
 
 
 def _check_pair(pair):

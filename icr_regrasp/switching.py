@@ -24,7 +24,7 @@ from .nodes import NodeSet
 from .polygon import Polygon
 from .shapeio import load_shape
 
-__all__ = ["GraphBase", "SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
+__all__ = ["GraphBase", "NodeLookup", "SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
 
 AXES = ("u", "w")
 
@@ -155,7 +155,51 @@ class GraphBase:
                 "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
 
 
-class SwitchingGraph(GraphBase):
+class NodeLookup:
+    """Node lookup and sizes of a graph whose nodes are connected sets of pieces.
+
+    For classes with ``grasps`` (a :class:`~icr_regrasp.grasps.GraspSet`) and
+    ``nodes`` (a :class:`~icr_regrasp.nodes.NodeSet`): :class:`SwitchingGraph`
+    and the per-pair views of a hand's graph.
+    """
+
+    def node_at(self, u, w):
+        """The node holding grasp ``(u, w)``, or ``None`` if it is not force closure.
+
+        Examples
+        --------
+        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+        >>> sg.node_at(1.0, 4.0), sg.node_at(1.0, 4.5)
+        (0, None)
+        """
+        k = int(self.grasps.locate(_scalar(u, "u"), _scalar(w, "w")))
+        return None if k < 0 else int(self.nodes.piece_node[k])
+
+    def nodes_at(self, u, w) -> np.ndarray:
+        """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
+        try:
+            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
+        except (TypeError, ValueError) as err:
+            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
+                                    f"{err}") from err
+        k = self.grasps.locate(u, w)
+        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
+
+    def icr(self, u, w):
+        """ICR size at grasp(s) ``(u, w)``: half-side of the largest square in the grasp set
+        (``G``; ``G_fg`` for a hand's pair view), 0 outside.
+
+        Examples
+        --------
+        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+        >>> round(float(sg.icr(1.0, 4.0)), 6)
+        0.088163
+        """
+        out = icr_size(self, u, w)
+        return float(out) if np.ndim(out) == 0 else out
+
+
+class SwitchingGraph(NodeLookup, GraphBase):
     """Grasp pieces, nodes and the switching graph of a polygon.
 
     Build it with :func:`switching_graph`.
@@ -205,40 +249,6 @@ class SwitchingGraph(GraphBase):
         self.graph = graph
         self.timings = timings
         self._cache = {}
-
-    def node_at(self, u, w):
-        """The node holding grasp ``(u, w)``, or ``None`` if it is not force closure.
-
-        Examples
-        --------
-        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
-        >>> sg.node_at(1.0, 4.0), sg.node_at(1.0, 4.5)
-        (0, None)
-        """
-        k = int(self.grasps.locate(_scalar(u, "u"), _scalar(w, "w")))
-        return None if k < 0 else int(self.nodes.piece_node[k])
-
-    def nodes_at(self, u, w) -> np.ndarray:
-        """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
-        try:
-            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
-                                    f"{err}") from err
-        k = self.grasps.locate(u, w)
-        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
-
-    def icr(self, u, w):
-        """ICR size at grasp(s) ``(u, w)``: half-side of the largest square in G (0 outside).
-
-        Examples
-        --------
-        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
-        >>> round(float(sg.icr(1.0, 4.0)), 6)
-        0.088163
-        """
-        out = icr_size(self, u, w)
-        return float(out) if np.ndim(out) == 0 else out
 
     def to_dict(self, *, timings=True) -> dict:
         """A JSON-ready description of the graph (see the CLI's ``--json``).
