@@ -55,11 +55,10 @@ from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, chec
 from ..hand import FINGERS, Hand
 from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
 from ..icr import square_vertices
-from ..margins import DEFAULT_SOLVER, switch_margins
+from ..margins import DEFAULT_SOLVER
 from ..margins.handlp import edge_axis
-from ..margins.store import CHUNK
 from ..plan import OBJECTIVES, Plan
-from .robust import _bar, _bottleneck, _value
+from .robust import _bottleneck, _value, margin_solver
 from .weights import edge_costs
 
 _MARGINS = ("lazy", "batch")      # as plan_regrasp's margins= and aligns=
@@ -433,16 +432,8 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     before = len(mem)
     tol = sg.grasps.tolerance.length(sg.perimeter)
     recs, by_node = _recs(sg)
-    bar = _bar(progress, sum(r not in mem for r in recs))    # one bar for the whole query
-
-    def solve(batch):
-        todo = [r for r in dict.fromkeys(batch) if r not in mem]
-        if todo:
-            res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
-                                 jobs=jobs, progress=bar if bar is not None else False,
-                                 chunk=CHUNK, **opts)
-            for key, val in res.items():
-                mem[(int(key[0]), int(key[1]), key[2])] = val
+    solve, bar = margin_solver(sg, recs, method=method, solver=solver, cache=cache, jobs=jobs,
+                               progress=progress, **opts)    # one bar for the whole query
 
     stats = {"margins": margins}
     n = sg.num_nodes

@@ -46,18 +46,8 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=N
             recs.append((int(a), int(b), ax))
     stats = {"margins": margins}
     before = len(mem)
-    bar = _bar(progress, sum(r not in mem for r in recs))
-
-    def solve(batch):
-        """Exact margins of the ``batch`` records not known yet, in one call."""
-        todo = [r for r in dict.fromkeys(batch) if r not in mem]
-        if todo:
-            # in the fixed chunks of the store, so a bar or a cache never changes a margin
-            res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
-                                 jobs=jobs, progress=bar if bar is not None else False,
-                                 chunk=CHUNK, **solver_opts)
-            for key, val in res.items():
-                mem[(int(key[0]), int(key[1]), key[2])] = val
+    solve, bar = margin_solver(sg, recs, method=method, solver=solver, cache=cache, jobs=jobs,
+                               progress=progress, **solver_opts)
 
     def margin(rec):
         if rec not in mem:
@@ -215,6 +205,28 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
             batch = [r for r in batch if ub[r] >= B - tol]
         solve(batch)
         pos += size
+
+
+def margin_solver(sg, recs, *, method, solver, cache=None, jobs=1, progress=False,
+                  **solver_opts):
+    """``(solve, bar)``: ``solve(batch)`` puts the exact margins of the ``batch`` records
+    not known yet into ``sg.cache("margins")``, in one :func:`~icr_regrasp.switch_margins`
+    call; ``bar`` is the query's progress bar over ``recs`` (None: none; close it).
+    """
+    mem = sg.cache("margins")
+    bar = _bar(progress, sum(r not in mem for r in recs))
+
+    def solve(batch):
+        todo = [r for r in dict.fromkeys(batch) if r not in mem]
+        if todo:
+            # in the fixed chunks of the store, so a bar or a cache never changes a margin
+            res = switch_margins(sg, method=method, solver=solver, edges=todo, cache=cache,
+                                 jobs=jobs, progress=bar if bar is not None else False,
+                                 chunk=CHUNK, **solver_opts)
+            for key, val in res.items():
+                mem[(int(key[0]), int(key[1]), key[2])] = val
+
+    return solve, bar
 
 
 def _bar(progress, total):
