@@ -431,6 +431,18 @@ def _cross_pairs(G, pieces, axis, c):
     """Interval ``[lo, hi]`` of piece ``pieces[k]`` on the line ``coord[axis] = c[k]`` (NaN if
     none): :func:`cross_sections` for given (piece, line) pairs, with the same arithmetic.
     """
+    return _sections(G, pieces, axis, np.asarray(c, float)[:, None])
+
+
+def cross_sections(G, pieces, axis, cs):
+    """Interval ``[lo, hi]`` of each piece on the line ``coord[axis] = c`` (NaN if none)."""
+    return _sections(G, pieces, axis, cs[:, None, None])
+
+
+def _sections(G, pieces, axis, c):
+    """The intervals of pieces on lines ``coord[axis] = c``, ``c`` shaped to broadcast
+    against the pieces' edges (p, M): (p, 1) for one line a piece, (n, 1, 1) for all.
+    """
     V = G.vertices[pieces]                    # (p, 8, 2)
     cnt = G.counts[pieces]
     M = V.shape[1]
@@ -440,33 +452,9 @@ def _cross_pairs(G, pieces, axis, c):
     W = np.take_along_axis(V, nxt[..., None], axis=1)
     xa, xb = V[..., axis], W[..., axis]
     ya, yb = V[..., 1 - axis], W[..., 1 - axis]
-    c = np.asarray(c, float)[:, None]
     with np.errstate(invalid="ignore", divide="ignore"):
         t = (c - xa) / (xb - xa)
         ok = valid & (xb != xa) & (t >= 0) & (t <= 1)
-        y = ya + t * (yb - ya)
-    lo = np.where(ok, y, np.inf).min(-1)
-    hi = np.where(ok, y, -np.inf).max(-1)
-    bad = ~np.isfinite(lo)
-    lo[bad], hi[bad] = np.nan, np.nan
-    return lo, hi
-
-
-def cross_sections(G, pieces, axis, cs):
-    """Interval ``[lo, hi]`` of each piece on the line ``coord[axis] = c`` (NaN if none)."""
-    V = G.vertices[pieces]                    # (p, 8, 2)
-    cnt = G.counts[pieces]
-    M = V.shape[1]
-    k = np.arange(M)
-    valid = k[None, :] < cnt[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]
-    W = np.take_along_axis(V, nxt[..., None], axis=1)
-    xa, xb = V[..., axis][None], W[..., axis][None]
-    ya, yb = V[..., 1 - axis][None], W[..., 1 - axis][None]
-    c = cs[:, None, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (c - xa) / (xb - xa)
-        ok = valid[None] & (xb != xa) & (t >= 0) & (t <= 1)
         y = ya + t * (yb - ya)
     lo = np.where(ok, y, np.inf).min(-1)
     hi = np.where(ok, y, -np.inf).max(-1)
