@@ -130,10 +130,7 @@ def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
     """
     polygon = _as_polygon(polygon)
     d = _plan_dict(plan, polygon)
-    if hand is None:
-        if d.get("hand") is None:
-            raise InvalidInputError("the plan records no hand: give hand=")
-        hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
+    hand = _plan_hand(d, polygon, hand)
     fig = plot_storyboard(polygon, d, **kwargs)
     states = _states(d)
     panels = fig.axes[:len(d["steps"])]
@@ -194,6 +191,17 @@ def _add_hand_legend(fig, hand):
                frameon=False)
 
 
+def _plan_hand(d, polygon, hand):
+    """``hand``, or by default the hand the plan dict ``d`` records."""
+    if hand is None:
+        if d.get("hand") is None:
+            raise InvalidInputError("the plan records no hand: give hand=")
+        hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    return hand
+
+
 def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
     """:func:`~icr_regrasp.plot.animate_plan` with the hand drawn in every frame.
 
@@ -204,13 +212,7 @@ def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
     """
     polygon = _as_polygon(polygon)
     d = _plan_dict(plan, polygon)
-    if hand is None:
-        if d.get("hand") is None:
-            raise InvalidInputError("the plan records no hand: give hand=")
-        hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
-    if not isinstance(hand, Hand):
-        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-    hand = hand.bind(polygon)
+    hand = _plan_hand(d, polygon, hand).bind(polygon)
     L = polygon.perimeter
     memo = {}    # (finger, contact) -> the links in the object's frame, or None
 
