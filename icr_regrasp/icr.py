@@ -158,74 +158,116 @@ def square_vertices(a, c, tol):
 
 
 def _all_boundaries(sg) -> dict:
-    """Boundary segments of every node, computed for all pieces at once."""
+    """Boundary segments of every node, computed for all pieces at once.
+
+    A piece edge on none of its cell's sides is a boundary segment as it is; a
+    side edge (0 right, 1 left, 2 top, 3 bottom: the first side both ends lie
+    on within ``eps``) is cut by the portals on that side (:func:`_side_cuts`,
+    :func:`_subtract_cuts`), its parts ordered along the increasing coordinate.
+    Per node: the free edges, then the side parts, each in piece and edge order.
+    """
     G, N = sg.grasps, sg.nodes
     eps = G.tolerance.length(sg.perimeter)
     P = G.num_pieces
     M = G.local.shape[1]
-    k = np.arange(M)
-    valid = k[None, :] < G.counts[:, None]
-    nxt = (k[None, :] + 1) % np.maximum(G.counts, 1)[:, None]
     A = G.vertices
-    B = np.take_along_axis(A, nxt[..., None], axis=1)
-    li = sg.polygon.cumulative[G.cells[:, 0] + 1][:, None]
-    lj = sg.polygon.cumulative[G.cells[:, 1] + 1][:, None]
-    u0 = G.origins[:, 0][:, None]
-    w0 = G.origins[:, 1][:, None]
-    # which cell side each edge lies on: 0 right, 1 left, 2 top, 3 bottom, -1 none
-    on = [(np.abs(A[..., 0] - li) <= eps) & (np.abs(B[..., 0] - li) <= eps),
-          (np.abs(A[..., 0] - u0) <= eps) & (np.abs(B[..., 0] - u0) <= eps),
-          (np.abs(A[..., 1] - lj) <= eps) & (np.abs(B[..., 1] - lj) <= eps),
-          (np.abs(A[..., 1] - w0) <= eps) & (np.abs(B[..., 1] - w0) <= eps)]
-    side = np.full((P, M), -1)
-    for sd in range(4):
-        side[valid & on[sd] & (side < 0)] = sd
-    segs, owner = [], []
-    free = valid & (side < 0)
-    segs.append(np.stack([A[free], B[free]], axis=1))
-    owner.append(np.broadcast_to(np.arange(P)[:, None], (P, M))[free])
-    # side edges: subtract the portal intervals (at most two per side)
-    pt = N.portals
-    cuts = {}
-    for a, b, axis, _line, lo, hi in pt:
-        a, b, axis = int(a), int(b), int(axis)
-        # a's right/top side, b's left/bottom side; b's coordinates shift by the seam
-        sa, sb = (0, 1) if axis == 0 else (2, 3)
-        cuts.setdefault((a, sa), []).append((lo, hi))
-        base_shift = 0.0
-        if axis == 0:
-            base_shift = G.origins[b, 1] - G.origins[a, 1]
-        else:
-            base_shift = G.origins[b, 0] - G.origins[a, 0]
-        cuts.setdefault((b, sb), []).append((lo + base_shift, hi + base_shift))
-    pi, ki = np.nonzero(valid & (side >= 0))
-    for p_, k_ in zip(pi.tolist(), ki.tolist()):
-        sd = int(side[p_, k_])
-        a_, b_ = A[p_, k_], B[p_, k_]
-        c = 1 if sd < 2 else 0          # the coordinate that varies along the side
-        lo, hi = sorted((a_[c], b_[c]))
-        pieces = [(lo, hi)]
-        for clo, chi in cuts.get((p_, sd), []):
-            nxt_pieces = []
-            for x0, x1 in pieces:
-                if chi <= x0 or clo >= x1:
-                    nxt_pieces.append((x0, x1))
-                    continue
-                if clo > x0 + eps:
-                    nxt_pieces.append((x0, clo))
-                if chi < x1 - eps:
-                    nxt_pieces.append((chi, x1))
-            pieces = nxt_pieces
-        for x0, x1 in pieces:
-            if x1 - x0 <= eps:
-                continue
-            s0, s1 = a_.copy(), a_.copy()
-            s0[c], s1[c] = x0, x1
-            segs.append(np.stack([s0, s1])[None])
-            owner.append(np.array([p_]))
-    segs = np.concatenate(segs)
-    owner = np.concatenate(owner)
-    node_of = N.piece_node[owner]
+    valid = np.arange(M)[None, :] < G.counts[:, None]
+    B = np.concatenate([A[:, 1:], A[:, :1]], axis=1)      # each edge's end; the last edge closes
+    B[np.arange(P), np.maximum(G.counts, 1) - 1] = A[:, 0]
+    pe = np.nonzero(valid)[0]                             # the piece of every edge
+    A, B = A[valid], B[valid]
+    cum = sg.polygon.cumulative
+    lines = np.stack([cum[G.cells[pe, 0] + 1], G.origins[pe, 0],
+                      cum[G.cells[pe, 1] + 1], G.origins[pe, 1]], axis=1)
+    coord = np.array([0, 0, 1, 1])
+    on = (np.abs(A[:, coord] - lines) <= eps) & (np.abs(B[:, coord] - lines) <= eps)
+    side = np.where(on.any(axis=1), np.argmax(on, axis=1), -1)
+    free = side < 0
+    free_segs = np.stack([A[free], B[free]], axis=1)
+    # side edges: each side edge less the portal intervals cut from it
+    es = np.flatnonzero(~free)
+    ps, sd = pe[es], side[es]
+    c = (sd < 2).astype(np.int64)          # the coordinate that varies along the side
+    a_ = A[es]
+    rows = np.arange(len(es))
+    ea, eb = a_[rows, c], B[es, c]
+    flip = eb < ea
+    cut_at, cut_lo, cut_hi = _side_cuts(G, N.portals, ps * 4 + sd)
+    edge, x0, x1 = _subtract_cuts(np.where(flip, eb, ea), np.where(flip, ea, eb),
+                                  cut_at, cut_lo, cut_hi, eps)
+    keep = ~(x1 - x0 <= eps)
+    edge, x0, x1 = edge[keep], x0[keep], x1[keep]
+    side_segs = np.repeat(a_[edge][:, None, :], 2, axis=1)
+    rows = np.arange(len(edge))
+    side_segs[rows, 0, c[edge]] = x0
+    side_segs[rows, 1, c[edge]] = x1
+    segs = np.concatenate([free_segs, side_segs])
+    node_of = N.piece_node[np.concatenate([pe[free], ps[edge]])]
     order = np.argsort(node_of, kind="stable")
+    segs = segs[order]
     cut = np.searchsorted(node_of[order], np.arange(1, N.num_nodes))
-    return {v: segs[idx] for v, idx in enumerate(np.split(order, cut))}
+    ends = np.concatenate([[0], cut, [len(segs)]]).tolist()
+    return {v: segs[s:e].copy() for v, (s, e) in enumerate(zip(ends[:-1], ends[1:]))}
+
+
+def _side_cuts(G, portals, keys):
+    """The portal intervals cut from each side edge, in portal order.
+
+    ``keys`` are ``4 * piece + side`` of the side edges (sides: 0 right,
+    1 left, 2 top, 3 bottom).  A portal cuts ``(lo, hi)`` from its first
+    piece's right/top side and the same interval, shifted into the second
+    piece's coordinates, from that piece's left/bottom side.  Returns
+    ``(at, lo, hi)``: ``at`` (E, K) indexes the cut arrays ``lo``, ``hi``
+    with the k-th cut of edge ``e`` (-1 where the edge has fewer than
+    ``k + 1`` cuts).
+    """
+    a = portals[:, 0].astype(np.int64)
+    b = portals[:, 1].astype(np.int64)
+    axis = portals[:, 2].astype(np.int64)
+    lo, hi = portals[:, 4], portals[:, 5]
+    shift = np.where(axis == 0, G.origins[b, 1] - G.origins[a, 1],
+                     G.origins[b, 0] - G.origins[a, 0])
+    ckey = np.concatenate([a * 4 + 2 * axis, b * 4 + 2 * axis + 1])
+    clo = np.concatenate([lo, lo + shift])
+    chi = np.concatenate([hi, hi + shift])
+    # the cuts of one side in portal order: a side is only ever a first or only a second piece's
+    order = np.argsort(ckey, kind="stable")
+    count = np.bincount(ckey, minlength=4 * G.num_pieces)
+    first = np.cumsum(count) - count
+    first, count = first[keys], count[keys]
+    K = int(count.max()) if len(count) else 0
+    k = np.arange(K)
+    at = np.where(k[None, :] < count[:, None], first[:, None] + k[None, :], -1)
+    return at, clo[order], chi[order]
+
+
+def _subtract_cuts(lo, hi, at, clo, chi, eps):
+    """Each interval ``[lo_e, hi_e]`` less its cuts, applied one after another.
+
+    A cut ``(cl, ch)`` leaves a part ``(x0, x1)`` alone when it misses it
+    (``ch <= x0`` or ``cl >= x1``); otherwise it keeps ``(x0, cl)`` when
+    ``cl > x0 + eps`` and ``(ch, x1)`` when ``ch < x1 - eps``.  Returns the
+    remaining parts ``(edge, x0, x1)``, by edge, left to right.
+
+    Examples
+    --------
+    >>> at = np.array([[0, 1]])
+    >>> _subtract_cuts(np.array([0.0]), np.array([10.0]), at, np.array([2.0, 6.0]),
+    ...                np.array([3.0, 7.0]), 1e-9)[1:]
+    (array([0., 3., 7.]), array([ 2.,  6., 10.]))
+    """
+    edge = np.arange(len(lo))
+    x0, x1 = lo, hi
+    for k in range(at.shape[1]):
+        q = at[edge, k]
+        cut = q >= 0
+        cl, ch = clo[q], chi[q]
+        miss = ~cut | (ch <= x0) | (cl >= x1)
+        left = miss | (cl > x0 + eps)
+        right = ~miss & (ch < x1 - eps)
+        parts = np.stack([np.stack([x0, np.where(miss, x1, cl)], 1),
+                          np.stack([ch, x1], 1)], 1)               # (n, 2 parts, 2 ends)
+        ok = np.stack([left, right], 1)
+        edge = np.repeat(edge, 2)[ok.ravel()]
+        x0, x1 = parts[ok][:, 0], parts[ok][:, 1]
+    return edge, x0, x1
