@@ -83,6 +83,7 @@ _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memo
 _PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
 _BATCH_PIECES = 128       # pieces per vectorised pass of linf_voronoi_many
 _LOW = 2                  # sites per piece tried first against each crease segment
+_CELLS = 16               # boxes per piece in the cover that prunes sites and facet pairs
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
 
@@ -886,6 +887,15 @@ def _build_many(sg, nodes):
     beats[:, _PAIR_A, _PAIR_B] = up
     beats[:, _PAIR_B, _PAIR_A] = dn_
     fmask[qs] &= beats.all(2)
+    # a cover of each piece by _CELLS boxes: a site never near the envelope in any box is
+    # never minimal there (dropped); two sites, and two facets, must be near it in a common box
+    bmin = np.concatenate([g[6] for g in geo_rows])
+    bmax = np.concatenate([g[7] for g in geo_rows])
+    nmb, actb = _cell_bits(qp, qf, nrm, h, bmin, bmax, fmask, tol, n)
+    size0 = np.bincount(qp, minlength=n)          # the candidates' order (see below)
+    keep = nmb != 0
+    qp, qf, vals, ub, lb = qp[keep], qf[keep], vals[keep], ub[keep], lb[keep]
+    vmin, vmax, fmask, nmb, actb = vmin[keep], vmax[keep], fmask[keep], nmb[keep], actb[keep]
     Q = len(qp)
     # --- pairs of sites in the same piece (qp is sorted by piece)
     start = np.searchsorted(qp, np.arange(n))
@@ -895,10 +905,11 @@ def _build_many(sg, nodes):
     I = np.repeat(np.arange(Q), npart)
     J = I + 1 + (np.arange(len(I)) - np.repeat(np.cumsum(npart) - npart, npart))
     # the two sites must be able to tie: neither is above the other on the whole piece
-    ok = (lb[I] <= ub[J] + tol) & (lb[J] <= ub[I] + tol)
+    ok = (lb[I] <= ub[J] + tol) & (lb[J] <= ub[I] + tol) & (nmb[I] & nmb[J] != 0)
     I, J = I[ok], J[ok]
-    # facet pairs whose crease meets the piece at a level in [max lb, U]
-    pi_, mi, mj = np.nonzero(fmask[I][:, :, None] & fmask[J][:, None, :])
+    # facet pairs near the envelope in a common box (whose crease may meet the piece at a
+    # level in [max lb, U])
+    pi_, mi, mj = np.nonzero(actb[I][:, :, None] & actb[J][:, None, :] != 0)
     i, j = I[pi_], J[pi_]
     # the cheap tests first (the second is implied by the vertex test: rounding is monotone)
     im, jm = 6 * i + mi, 6 * j + mj                   # rows of the (Q * 6, ...) flat views
@@ -917,8 +928,9 @@ def _build_many(sg, nodes):
     low = np.full((n, _LOW), -1, np.int64)
     w = rk < _LOW
     low[qp[o[w]], rk[w]] = o[w]
-    # per node, the candidates grouped by the number of sites of their piece (less padding)
-    order = np.lexsort((size[qp[i]], pnode[qp[i]]))
+    # per node, the candidates grouped by the number of sites of their piece (less padding;
+    # counted before the cover's pruning, which keeps the edges' order)
+    order = np.lexsort((size0[qp[i]], pnode[qp[i]]))
     i, j, mi, mj = i[order], j[order], mi[order], mj[order]
     res = []
     s, nc = 0, len(i)
@@ -969,6 +981,48 @@ def _build_many(sg, nodes):
                                 pieces[k][EP[a:b] - poff[t]], verts[vb[t]:vb[t + 1]],
                                 inv[a:b], stats, vtol)
     return out
+
+
+def _cell_bits(qp, qf, nrm, h, bmin, bmax, fmask, tol, n):
+    """Which boxes of a cover of its piece each row (piece, site) and each of its facets is
+    near the envelope in, as bit masks: ``(near (Q,), facets (Q, 6))``, ints.
+
+    The bounding box of piece ``p`` is cut into ``_CELLS`` boxes of L∞ radius ``r_p``
+    around centres ``s``.  Every ``f`` and every facet plane is 1-Lipschitz in L∞
+    (``‖m‖₁ = 1``), and so is the envelope ``env = min_f f`` of the piece's rows (the
+    sites left out exceed it in the piece).  Where site ``f`` is minimal, at ``v`` in
+    box ``s``: ``f(s) ≤ env(s) + 2 r``; where its facet ``m`` is active there too:
+    ``l_m(s) ≥ f(s) − 2 r``.  A Voronoi edge point of sites ``i, j`` with facets
+    ``mi, mj`` passes both tests for both sites in the same box; a point of the crease
+    where ``i`` is not minimal is removed by the site minimal there, which passes the
+    first test.  Bounds, not samples: the filter is exact.
+    """
+    Q = len(qp)
+    if Q == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 6), np.int64)
+    w = bmax - bmin
+    K = _CELLS
+    # about square boxes: kx * ky <= K, kx / ky near the box's aspect
+    with np.errstate(divide="ignore", invalid="ignore"):
+        asp = np.where(w[:, 1] > 0, w[:, 0] / w[:, 1], float(K))
+    kx = np.clip(np.round(np.sqrt(K * asp)), 1, K).astype(np.int64)
+    ky = np.maximum(1, K // kx)
+    r = np.maximum(w[:, 0] / (2 * kx), w[:, 1] / (2 * ky))
+    c = np.arange(K)[None, :]
+    used = c < (kx * ky)[:, None]                   # unused slots repeat box 0
+    cx = np.where(used, c % kx[:, None], 0)
+    cy = np.where(used, c // kx[:, None], 0)
+    S = np.stack([bmin[:, :1] + (cx + 0.5) * (w[:, :1] / kx[:, None]),
+                  bmin[:, 1:] + (cy + 0.5) * (w[:, 1:] / ky[:, None])], axis=-1)   # (n, K, 2)
+    lc = np.einsum("qmx,qcx->qmc", nrm[qf], S[qp]) - h[qf][:, :, None]         # (Q, 6, K)
+    fq = np.maximum(lc.max(1), 0.0)                                          # (Q, K)
+    env = np.full((n, K), np.inf)
+    np.minimum.at(env, qp, fq)
+    slack = (2.0 * r)[qp][:, None] + tol
+    near = fq <= env[qp] + slack                                             # (Q, K)
+    act = near[:, None, :] & (lc >= fq[:, None, :] - slack[:, :, None]) & fmask[:, :, None]
+    bits = np.left_shift(np.int64(1), np.arange(K, dtype=np.int64))
+    return near @ bits, act @ bits
 
 
 def _unique_rows(key, group=None):
