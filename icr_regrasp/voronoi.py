@@ -19,7 +19,11 @@ by one-dimensional clipping — no sampling.  Size is linear along each edge
 bounds: ``max_piece size <= U = min_e max_vertices f_e`` (``f_e`` is convex,
 so its maximum over a convex piece is at a vertex), and a feature whose
 lower bound ``max_m min_vertices l_{e,m}`` exceeds ``U`` is never minimal
-in the piece.
+in the piece.  A cover of each piece by a few boxes sharpens this (every ``f_e``
+and every facet plane is 1-Lipschitz in L∞, so values at a box's centre bound
+them in the box): a feature never within ``2r`` of the envelope at any box centre
+is never minimal, and a pair of features, or of facets, must be near the envelope
+in a common box to tie on it.
 
 Degenerate L∞ bisectors (two points sharing a coordinate, a segment and its
 own endpoint) are 2-dimensional because two features share a *plane*; no
