@@ -54,6 +54,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from ._formats import read_text_file
+from ._options import IMAGE_SUFFIXES
 from .errors import IcrRegraspError, InvalidInputError, OutputLockedError, ShapeFileError
 from .grasps import MAX_EDGES, check_work, half_angle
 from .hand import Hand
@@ -70,8 +71,6 @@ __all__ = ["ROW_FIELDS", "HAND_ROW_FIELDS", "SCHEDULERS", "IMAGE_SUFFIXES", "swe
            "resolve_shapes", "run_task", "run_hand_task", "read_results", "HandSpec", "hand_family",
            "make_hand", "draw_queries", "HAND_KEYS", "BASE_ANGLES_DEG"]
 
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp")
-"""Suffixes of raster images, which are traced with ``ir.from_image`` rather than read as shapes."""
 
 SCHEDULERS = ("synchronous", "processes")
 """Named schedulers of :func:`sweep` (any other value is a Dask scheduler address)."""

@@ -18,6 +18,8 @@ from functools import cached_property
 
 import numpy as np
 
+from ._options import MAX_EDGES, MAX_WORK, half_angle_degrees
+from ._options import as_float as _as_float
 from ._torus import lift_near
 from .errors import InvalidInputError, TooLargeError
 from .polygon import Polygon
@@ -35,7 +37,6 @@ _MAXV = 8          # a rectangle clipped by 4 half-planes has at most 8 vertices
 _CHUNK = 1 << 21   # edge pairs pre-filtered at once (bounds memory for large n)
 _DENSE_BYTES = 1 << 29  # up to this, the n × n pair products are made once (n <= 4096)
 _BLOCK = 1 << 15   # candidate pairs whose pieces are made at once (temporaries stay in cache)
-MAX_EDGES = 5000   # default size limit of grasp_set / switching_graph (``max_edges``)
 
 
 def half_angle(half_angle_deg=None, mu=None) -> float:
@@ -54,10 +55,7 @@ def half_angle(half_angle_deg=None, mu=None) -> float:
     if (half_angle_deg is None) == (mu is None):
         raise InvalidInputError("give exactly one of half_angle_deg and mu")
     if half_angle_deg is not None:
-        a = _as_float(half_angle_deg, "half_angle_deg")
-        if not 0.0 < a < 90.0:
-            raise InvalidInputError(f"half_angle_deg must be in (0, 90) degrees, got {a!r}")
-        return math.radians(a)
+        return math.radians(half_angle_degrees(half_angle_deg))
     m = _as_float(mu, "mu")
     if not (m > 0.0 and math.isfinite(m)):
         raise InvalidInputError(f"mu must be a positive finite number, got {m!r}")
@@ -618,16 +616,6 @@ def check_size(polygon: Polygon, max_edges=MAX_EDGES) -> None:
                             f"pass max_edges={polygon.n} or more (CLI: --max-edges) to allow it")
 
 
-MAX_WORK = 400_000
-"""Default work limit of the command line: candidate edge pairs after the 2α pre-filter.
-
-About 1 s per 100,000 pairs on smooth outlines and up to 15 s (and 1 GB) per
-100,000 on outlines with many sharp corners such as gears, whose many nodes
-give many switching edges.  ``builtin:blob-300`` at 20° has 20,078 pairs,
-``builtin:gear-1000`` at 20° 222,250 and ``builtin:gear-2000`` 890,000.
-"""
-
-
 def estimate_work(polygon: Polygon, half_angle_deg) -> dict:
     """The size of a build, estimated from the edge normals before any building.
 
@@ -692,15 +680,6 @@ def check_work(polygon: Polygon, half_angle_deg, max_work=MAX_WORK) -> dict:
 
 
 # ---------------------------------------------------------------- helpers
-def _as_float(x, what):
-    if isinstance(x, bool):
-        raise InvalidInputError(f"{what} must be a number, got {x!r}")
-    try:
-        return float(x)
-    except (TypeError, ValueError) as err:
-        raise InvalidInputError(f"{what} must be a number, got {x!r}") from err
-
-
 def _any4(mask):
     """``mask.any(axis=1)`` of a C-contiguous (N, 4) bool array, read as one uint32 per row.
 

@@ -5,7 +5,8 @@ segment of positive length on the common cell line (``u = L_{i+1}`` or
 ``w = L_{j+1}``, seams included).  The decision uses the pieces' own
 intervals on that line, computed in exact local coordinates (clipping keeps
 ``s = l_i`` bit-exact on the cell side), so it never depends on a polygon
-union.  Components come from :func:`scipy.sparse.csgraph.connected_components`.
+union.  Components come from a vectorised union-find (:func:`_component_roots`;
+no scipy on the way from a shape to its switching graph).
 """
 
 from __future__ import annotations
@@ -14,8 +15,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ._torus import merge_arcs
 from .grasps import GraspSet
@@ -67,16 +66,10 @@ class NodeSet:
         self.portals = self._find_portals(grasps)
         a = self.portals[:, 0].astype(np.int64)
         b = self.portals[:, 1].astype(np.int64)
-        adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(P, P)).tocsr()
-        ncomp, labels = connected_components(adj, directed=False)
-        # renumber by first piece so ids are deterministic
-        first = np.full(ncomp, P, dtype=np.int64)
-        np.minimum.at(first, labels, np.arange(P))
-        rank = np.empty(ncomp, dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(ncomp)
-        self.piece_node = rank[labels] if P else np.zeros(0, np.int64)
-        self.num_nodes = int(ncomp) if P else 0
-        self._adj = adj
+        # each set is named by its first piece, so ids follow the first pieces' order
+        firsts, piece_node = np.unique(_component_roots(P, a, b), return_inverse=True)
+        self.piece_node = piece_node.astype(np.int64, copy=False)
+        self.num_nodes = len(firsts)
 
     @staticmethod
     def _find_portals(grasps) -> np.ndarray:
@@ -120,6 +113,9 @@ class NodeSet:
         first piece of every node), then the seam shifts summed along the tree
         by pointer doubling, so no Python loop runs over the pieces.
         """
+        from scipy.sparse import coo_matrix  # imported here: scipy.sparse's first import costs ~0.3 s
+        from scipy.sparse.csgraph import breadth_first_order
+
         P = self.grasps.num_pieces
         L = self.grasps.polygon.perimeter
         wraps = np.zeros(self.num_nodes, dtype=bool)
@@ -176,6 +172,35 @@ class NodeSet:
     def portal(self, k: int) -> Portal:
         a, b, axis, line, lo, hi = self.portals[k]
         return Portal(int(a), int(b), int(axis), float(line), float(lo), float(hi))
+
+
+def _component_roots(n, a, b) -> np.ndarray:
+    """The smallest vertex of each vertex's connected component (vertices ``0 … n-1``, edges ``a[k]-b[k]``).
+
+    A vectorised union-find: each round hooks the larger root of every edge
+    whose ends have different roots onto the smaller one, then jumps pointers
+    until every vertex points at its root; a vertex never points above
+    itself, so the roots are the components' smallest vertices.
+
+    Examples
+    --------
+    >>> _component_roots(6, np.array([4, 1, 5]), np.array([3, 2, 1])).tolist()
+    [0, 1, 1, 3, 3, 1]
+    """
+    parent = np.arange(n, dtype=np.int64)
+    a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
+    while True:
+        ra, rb = parent[a], parent[b]
+        split = ra != rb
+        if not split.any():
+            return parent
+        ra, rb = ra[split], rb[split]
+        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
+        while True:
+            up = parent[parent]
+            if np.array_equal(up, parent):
+                break
+            parent = up
 
 
 def connected_nodes(grasps: GraspSet) -> NodeSet:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._options import OBJECTIVES
 from .errors import PlanFormatError
 from .tolerance import DEFAULT_TOLERANCE, LOW_CLEARANCE_REL
 
@@ -30,7 +31,6 @@ __all__ = ["PLAN_FORMAT", "PLAN_FORMAT_HAND", "PLAN_FORMATS", "OBJECTIVES", "Pla
 PLAN_FORMAT = "icr-regrasp-plan/1"
 PLAN_FORMAT_HAND = "icr-regrasp-plan/2"
 PLAN_FORMATS = (PLAN_FORMAT, PLAN_FORMAT_HAND)
-OBJECTIVES = ("fewest", "robust")
 
 
 @dataclass

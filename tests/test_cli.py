@@ -360,7 +360,7 @@ def test_runtime_warnings_are_not_an_exit_0(capsys, monkeypatch):
         warnings.warn("overflow encountered in multiply", RuntimeWarning)
         return 0
 
-    monkeypatch.setattr("icr_regrasp.cli._cmd_graph", noisy)
+    monkeypatch.setattr("icr_regrasp.cli._graph.cmd_graph", noisy)
     err = _err_line(capsys, "graph", "builtin:square")
     assert "numerical problem (overflow encountered in multiply)" in err
 
@@ -369,7 +369,7 @@ def test_unexpected_exception_is_one_line(capsys, monkeypatch):
     def broken(args):
         raise ZeroDivisionError("division by zero")
 
-    monkeypatch.setattr("icr_regrasp.cli._cmd_graph", broken)
+    monkeypatch.setattr("icr_regrasp.cli._graph.cmd_graph", broken)
     monkeypatch.delenv("ICR_REGRASP_DEBUG", raising=False)
     err = _err_line(capsys, "graph", "builtin:square")
     assert err.startswith("icr-regrasp: internal error: ZeroDivisionError: division by zero")

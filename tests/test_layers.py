@@ -75,3 +75,88 @@ def test_import_is_cheap():
     code = "import sys, icr_regrasp; print(sorted(m for m in sys.modules if m.startswith('icr_regrasp')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.stdout.strip() == "['icr_regrasp']", out.stdout + out.stderr
+
+
+def _import_module_calls(path):
+    """``import_module(...)`` / ``importlib.import_module(...)`` / ``__import__(...)`` calls in a file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", None)
+            if name in ("import_module", "__import__"):
+                out.append((path.relative_to(PKG).as_posix(), ast.unparse(node)))
+    return out
+
+
+def test_import_module_only_in_the_cli_dispatcher():
+    """Modules are imported by name only where the names are the package's own and fixed: the
+    command line's dispatcher (its submodules) and the PEP 562 names of ``icr_regrasp``."""
+    calls = sorted(c for f in PKG.rglob("*.py") for c in _import_module_calls(f))
+    assert calls == [("__init__.py", "import_module(f'.{mod}', __name__)"),
+                     ("cli/__init__.py", "importlib.import_module(f'{__name__}.{module}')")], calls
+
+
+def _commands():
+    import argparse
+
+    from icr_regrasp.cli import _parser
+
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {name: p.get_default("command") for name, p in sub.choices.items()}
+
+
+def test_every_command_is_a_function_of_a_cli_submodule():
+    import importlib
+
+    commands = _commands()
+    assert {"graph", "margins", "plan", "explore", "sweep"} <= set(commands)
+    for name, (module, func) in commands.items():
+        assert module.startswith("_") and (PKG / "cli" / f"{module}.py").is_file(), (name, module)
+        mod = importlib.import_module(f"icr_regrasp.cli.{module}")
+        assert func in mod.__all__ and callable(getattr(mod, func)), (name, module, func)
+
+
+def _loaded_after(argv):
+    """The modules loaded by a fresh interpreter that runs ``icr_regrasp.cli.main(argv)``."""
+    code = ("import sys, io, contextlib\n"
+            "import icr_regrasp.cli as cli\n"
+            "out = io.StringIO()\n"
+            "try:\n"
+            "    with contextlib.redirect_stdout(out):\n"
+            f"        code = cli.main({argv!r})\n"
+            "except SystemExit as e:\n"
+            "    code = e.code\n"
+            "print(code)\n"
+            "print(' '.join(sorted(sys.modules)))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    code, mods = res.stdout.splitlines()[-2:]
+    return int(code or 0), set(mods.split())
+
+
+HEAVY = ("cvxpy", "clarabel", "matplotlib", "starlette", "uvicorn", "anyio", "dask", "distributed",
+         "tqdm", "scipy", "PIL", "httpx", "asyncio")
+NOT_FOR_MARGINS = ("bench", "experiments", "explore.api", "explore.server", "explore.command",
+                   "plot", "sweep_plots", "planning", "checker", "clearance")
+
+
+def test_margins_command_loads_only_what_it_uses():
+    code, mods = _loaded_after(["margins", "builtin:star-40", "--method", "voronoi", "--no-progress"])
+    assert code == 0
+    heavy = sorted(m for m in mods if m.split(".")[0] in HEAVY)
+    assert not heavy, heavy
+    ours = sorted(m for m in mods if m.removeprefix("icr_regrasp.").startswith(NOT_FOR_MARGINS))
+    assert not ours, ours
+    assert "icr_regrasp.cli._margins" in mods and "icr_regrasp.cli._graph" not in mods
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["margins", "--help"], []])
+def test_help_and_version_load_no_numpy(argv):
+    code, mods = _loaded_after(argv)
+    assert code in (0, 2)
+    assert "numpy" not in mods
+    ours = {m for m in mods if m.startswith("icr_regrasp")}
+    assert ours == {"icr_regrasp", "icr_regrasp.cli", "icr_regrasp._cliargs", "icr_regrasp._options",
+                    "icr_regrasp.errors", "icr_regrasp.explore"}, ours

@@ -52,6 +52,8 @@ from icr_regrasp.handgraph import PAIRS, HandSwitchingGraph
 from icr_regrasp.plan import read_plan
 from icr_regrasp.planning.handplan import example_hand_query
 
+from . import DEFAULT_HALF_ANGLE, DEFAULT_SHAPE, MAX_EDGES, MAX_UPLOAD_BYTES
+
 __all__ = [
     "BUILTINS",
     "SAMPLES",
@@ -73,10 +75,6 @@ __all__ = [
     "shape_id_of",
 ]
 
-DEFAULT_SHAPE = "builtin:star-128"
-DEFAULT_HALF_ANGLE = 20.0
-MAX_EDGES = 1000             # polygons larger than this are refused (``--max-edges``)
-MAX_UPLOAD_BYTES = 1 << 20   # shape uploads and request bodies (``--max-upload``)
 BUILTINS = ["star-128", "blob-256", "blob-300", "gear-200", "star-40", "gear-48", "blob-60",
             "ellipse-40", "regular-8", "rectangle", "square", "triangle"]
 """The built-in shapes the page offers (any ``builtin:NAME`` is accepted)."""

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from .._options import METHODS
 from ..errors import InvalidInputError, check_option
 from ..handgraph import HandSwitchingGraph
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
@@ -31,7 +32,6 @@ from .voronoi_search import voronoi_margins, voronoi_switch
 __all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
            "LINPROG", "DEFAULT_SOLVER"]
 
-METHODS = ("lp", "voronoi")
 
 
 def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT_SOLVER,

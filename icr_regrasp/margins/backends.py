@@ -20,8 +20,8 @@ import os
 import sys
 
 import numpy as np
-from scipy import sparse
 
+from .._options import DEFAULT_SOLVER
 from ..errors import SolverError
 
 __all__ = ["LINPROG", "DEFAULT_SOLVER", "Batch", "Stack", "CvxpyStack", "LinprogStack",
@@ -29,7 +29,6 @@ __all__ = ["LINPROG", "DEFAULT_SOLVER", "Batch", "Stack", "CvxpyStack", "Linprog
            "register_backend", "assemble", "solver_defaults", "dual_bounds"]
 
 LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
-DEFAULT_SOLVER = "CLARABEL"
 _CHUNK_ROWS = 60000     # rows per stacked solve (bounds the solver's memory)
 
 
@@ -129,6 +128,8 @@ class Batch:
         """The block-diagonal stack as one CSC matrix (variables of problem k at
         ``k * nv .. k * nv + nv - 1``).
         """
+        from scipy import sparse  # imported here: the Voronoi method needs no scipy
+
         R, nv = self.G.shape
         k = np.repeat(np.arange(self.size), np.diff(self.off))
         rows = np.repeat(np.arange(R), nv)
@@ -363,6 +364,7 @@ class ClarabelStack(Stack):
 
     def _solve_chunk(self, batch):
         import clarabel  # imported here: only this back-end needs it
+        from scipy import sparse
 
         nv = batch.nv
         nvar = batch.size * nv

@@ -50,6 +50,7 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from .._options import ALIGNS, MARGINS
 from ..clearance import max_clearance_path, path_clearance
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..hand import FINGERS, Hand
@@ -60,9 +61,6 @@ from ..margins.handlp import edge_axis
 from ..plan import OBJECTIVES, Plan
 from .robust import _bottleneck, _value, margin_solver
 from .weights import edge_costs
-
-_MARGINS = ("lazy", "batch")      # as plan_regrasp's margins= and aligns=
-_ALIGNS = ("medial", "graph")
 
 __all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
 
@@ -147,8 +145,8 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     if objective == "robust":
         if weight is not None:
             raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
-        check_option("margins", options.get("margins", "lazy"), _MARGINS)
-        check_option("aligns", options.get("aligns", "medial"), _ALIGNS)
+        check_option("margins", options.get("margins", "lazy"), MARGINS)
+        check_option("aligns", options.get("aligns", "medial"), ALIGNS)
     L = sg.perimeter
     hand = sg.hand
     sname, s = parse_fingers(start, "start", named_only=True)

@@ -45,6 +45,7 @@ import time
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
+from .._options import ALIGNS, MARGINS
 from ..clearance import max_clearance_path
 from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..handgraph import HandSwitchingGraph
@@ -59,8 +60,6 @@ from .weights import edge_costs
 
 __all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
 
-MARGINS = ("lazy", "batch")
-ALIGNS = ("medial", "graph")
 
 
 def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="lazy",

@@ -1,0 +1,44 @@
+"""``margins``: the optimal switch margins of every switching edge."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..margins import switch_margins
+from ..report import (
+    HAND_MARGIN_FIELDS,
+    MARGIN_FIELDS,
+    format_hand_margins,
+    format_margins,
+    hand_margin_rows,
+    margin_rows,
+    write_csv,
+)
+from . import EXIT_OK
+from ._common import build_graph, margin_kwargs
+
+__all__ = ["cmd_margins"]
+
+
+def cmd_margins(args):
+    if args.method == "voronoi" and args.solver is not None:
+        print(f"icr-regrasp: warning: --solver {args.solver} is ignored by --method voronoi "
+              "(it solves no LP)", file=sys.stderr)
+    sg = build_graph(args)
+    t0 = time.perf_counter()
+    res = switch_margins(sg, **margin_kwargs(args))
+    total = time.perf_counter() - t0
+    hand = getattr(args, "hand", None) is not None
+    rows = hand_margin_rows(res) if hand else margin_rows(res)
+    if args.csv:   # files first: a closed stdout never loses them
+        write_csv(args.csv, HAND_MARGIN_FIELDS if hand else MARGIN_FIELDS, rows)
+    fmt = format_hand_margins if hand else format_margins
+    what = (f"with the hand of {args.hand} (d = {sg.hand.min_separation:.6g})" if hand else
+            "(edge, axis)")
+    print(fmt(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
+                          f"half-angle {args.half_angle:g}°, method {args.method}, "
+                          f"{total:.3f} s", shared_time=args.method == "lp"))
+    if args.csv:
+        print(f"wrote {args.csv}")
+    return EXIT_OK

@@ -1,0 +1,115 @@
+"""``plan`` (a regrasp plan from a start to a goal) and ``nodes`` (the nodes and their grasps)."""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import InvalidInputError, NoRegraspSequence
+from ..planning import example_query, node_grasps, plan_regrasp
+from ..plot import plot_grasp_space, plot_hand_storyboard, plot_storyboard
+from ..polygon import grasp_at_points
+from ..report import NODE_FIELDS, format_nodes, node_rows, write_csv
+from . import EXIT_OK
+from ._common import build_graph, check_figure_path, margin_kwargs, need_matplotlib, save_figure
+
+__all__ = ["cmd_plan", "cmd_nodes"]
+
+
+def _resolve_grasp(sg, what, spec, xy):
+    """The grasp of ``--start``/``--goal`` (``U,W`` or ``node:N``) or ``--start-xy``/``--goal-xy``."""
+    if xy is not None:
+        g = grasp_at_points(sg.polygon, *xy)
+        print(f"{what}: contacts at arc lengths {g[0]:.6g} and {g[1]:.6g} "
+              f"({g.distance:.3g} from the given points)")
+        return g
+    if isinstance(spec, tuple) and spec and spec[0] == "node":
+        v = spec[1]
+        if not 0 <= v < sg.num_nodes:
+            raise InvalidInputError(f"--{what} node:{v}: the graph has nodes 0 to {sg.num_nodes - 1}"
+                                    if sg.num_nodes else f"--{what} node:{v}: the graph has no node")
+        g = node_grasps(sg)[v]
+        print(f"{what}: node {v}, grasp at arc lengths {g['u']:.6g} and {g['w']:.6g} "
+              f"(ICR size {g['size']:.3g})")
+        return (g["u"], g["w"])
+    return spec
+
+
+def _plan_ends(args, sg):
+    """Start and goal from --start/--goal, --start-xy/--goal-xy or --example."""
+    if args.example:
+        if any(x is not None for x in (args.start, args.goal, args.start_xy, args.goal_xy)):
+            raise InvalidInputError("--example picks the start and the goal: leave out --start, "
+                                    "--goal, --start-xy and --goal-xy")
+        query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
+        if query is None:
+            raise NoRegraspSequence("no two grasps of this shape are joined by a switch")
+        start, goal = query
+        print(f"example: start {start[0]:.6g},{start[1]:.6g}  goal {goal[0]:.6g},{goal[1]:.6g}")
+        return start, goal
+    for what in ("start", "goal"):
+        given = [getattr(args, what) is not None, getattr(args, f"{what}_xy") is not None]
+        if given == [False, False]:
+            raise InvalidInputError(f"give --{what} U,W, --{what} node:N or --{what}-xy "
+                                    f"X1,Y1,X2,Y2 (or --example)")
+        if all(given):
+            raise InvalidInputError(f"give --{what} or --{what}-xy, not both")
+    return (_resolve_grasp(sg, "start", args.start, args.start_xy),
+            _resolve_grasp(sg, "goal", args.goal, args.goal_xy))
+
+
+def cmd_plan(args):
+    if getattr(args, "plot", None):
+        need_matplotlib()
+        check_figure_path(args.plot)
+    sg = build_graph(args)
+    if getattr(args, "hand", None) is not None and (args.example or args.start_xy or args.goal_xy
+                                                    or isinstance(args.start, tuple) and args.start
+                                                    and args.start[0] == "node"):
+        raise InvalidInputError("--example, --start-xy/--goal-xy and node:N are not available "
+                                "with --hand yet: give --start F:U,G:W --goal U,W")
+    start, goal = _plan_ends(args, sg)
+    if getattr(args, "hand", None) is None:   # named fingers need a hand, except 1 and 2
+        for what, x in (("--start", start), ("--goal", goal)):
+            if isinstance(x, dict) and (what == "--goal" or set(x) != {1, 2}):
+                raise InvalidInputError(f"{what} names fingers {sorted(x)}: without --hand the "
+                                        "start is fingers 1 and 2 (U,W) and the goal is U,W")
+        start = tuple(start.values()) if isinstance(start, dict) else start
+    extra = {}
+    if args.objective == "robust":
+        extra = dict(margin_kwargs(args), margins=args.margins, aligns=args.aligns)
+    plan = plan_regrasp(sg, start, goal, objective=args.objective, **extra)
+    wrote = []   # files first: a closed stdout never loses them
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            fh.write(plan.to_json())
+        wrote.append(args.json)
+    if getattr(args, "plot", None):
+        if plan.hand is not None:
+            wrote.append(save_figure(plot_hand_storyboard(sg.polygon, plan), args.plot,
+                                      say=False))
+        else:
+            story = save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False)
+            root, ext = os.path.splitext(story)
+            wrote.append(story)
+            wrote.append(save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext}",
+                                      say=False))
+    print(plan.describe(sg.polygon))
+    for path in wrote:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_nodes(args):
+    sg = build_graph(args)
+    rows = node_rows(node_grasps(sg), sg.polygon)
+    if args.csv:   # files first: a closed stdout never loses them
+        write_csv(args.csv, NODE_FIELDS, rows)
+    print(format_nodes(rows, title=f"{sg.polygon.name}: {sg.num_nodes} nodes, {sg.num_edges} "
+                                   f"switching edges, {sg.num_components} component(s), "
+                                   f"half-angle {args.half_angle:g}°; lengths in the shape's "
+                                   f"units (perimeter {sg.perimeter:.6g})"))
+    if sg.num_nodes:
+        print("plan from one node's grasp to another's with --start node:N --goal node:M")
+    if args.csv:
+        print(f"wrote {args.csv}")
+    return EXIT_OK
