@@ -3,11 +3,11 @@
 This module holds :func:`main`, the parser and the error handling, and
 imports only light modules (no numpy), so ``icr-regrasp --help`` answers at
 once.  Every sub-command is a function ``cmd_NAME(args)`` in a submodule
-grouped by concern (:mod:`._graph`, :mod:`._plan`, :mod:`._check`,
-:mod:`._margins`, :mod:`._pictures`, :mod:`._demo`, :mod:`._sweep`,
-:mod:`._bench`, :mod:`._explore`), registered in :func:`_parser` by module
-and function name and loaded only when it runs, so each command imports what
-it uses.  The work is done by the library, the tables are printed by
+(``_graph``, ``_tables``, ``_nodes``, ``_plan``, ``_check``, ``_margins``,
+``_pictures``, ``_demo``, ``_sweep``, ``_bench``, ``_explore``; shared helpers
+in ``_common`` and ``_build``), registered in :func:`_parser` by module and
+function name and imported only when it runs, so each command imports what it
+uses.  The work is done by the library, the tables are printed by
 :mod:`icr_regrasp.report`.  Errors from the package become a one-line message
 on stderr and exit code 2 (bad input) or 3 (no regrasp sequence), never a
 traceback.
@@ -325,7 +325,7 @@ def _parser():
                    metavar="DEG", help="one table per half-angle, numbered I, II, III … in this "
                                        "order (default 10 15 20)")
     _add_max_edges(t)
-    _register(t, "_graph", "cmd_tables")
+    _register(t, "_tables", "cmd_tables")
 
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
@@ -373,7 +373,7 @@ def _parser():
     nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
     _add_shape(nd)
     nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
-    _register(nd, "_plan", "cmd_nodes")
+    _register(nd, "_nodes", "cmd_nodes")
 
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
     ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")

@@ -1,4 +1,4 @@
-"""What the commands share: the shape, the hand and the graph of the options; pictures."""
+"""What the commands share: the shape and the hand of the options, plan files, pictures."""
 
 from __future__ import annotations
 
@@ -7,15 +7,12 @@ import os
 import re
 
 from .._formats import read_text_file
-from .._options import DEFAULT_SOLVER, IMAGE_SUFFIXES, MAX_EDGES, MAX_WORK
+from .._options import DEFAULT_SOLVER, IMAGE_SUFFIXES, MAX_EDGES
 from ..errors import InvalidInputError, PlanFormatError
-from ..grasps import check_work
 from ..hand import Hand
-from ..handgraph import hand_switching_graph
 from ..shapeio import load_shape
-from ..switching import switching_graph
 
-__all__ = ["unique", "hand_of", "load_spec", "load", "build_graph", "no_hand", "margin_kwargs",
+__all__ = ["unique", "hand_of", "load_spec", "load", "no_hand", "margin_kwargs",
            "read_plan_text", "need_matplotlib", "check_figure_path", "FIGURE_TYPES", "save_figure",
            "safe_name"]
 
@@ -42,17 +39,6 @@ def load_spec(spec, **kw):
 
 def load(args):
     return load_spec(args.shape, max_edges=getattr(args, "max_edges", MAX_EDGES))
-
-
-def build_graph(args):
-    poly = load(args)
-    max_edges = getattr(args, "max_edges", MAX_EDGES)
-    if max_edges is not None and poly.n <= max_edges:
-        check_work(poly, args.half_angle, getattr(args, "max_work", MAX_WORK))
-    hand = hand_of(args, poly)
-    if hand is not None:
-        return hand_switching_graph(poly, args.half_angle, hand=hand, max_edges=max_edges)
-    return switching_graph(poly, args.half_angle, max_edges=max_edges)
 
 
 def no_hand(args, what):

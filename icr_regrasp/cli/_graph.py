@@ -1,19 +1,17 @@
-"""``graph`` (one switching graph, its files and picture) and ``tables`` (Tables I-III)."""
+"""``graph``: one switching graph, its table row, its files and its picture."""
 
 from __future__ import annotations
 
 import json
 import os
 
-from ..grasps import check_work
 from ..plot import plot_grasp_space, plot_pair_space
-from ..report import format_table, table_title
-from ..shapes import benchmark_names
-from ..switching import switching_graph
+from ..report import format_table
 from . import EXIT_OK
-from ._common import build_graph, check_figure_path, load_spec, no_hand, save_figure, unique
+from ._build import build_graph
+from ._common import check_figure_path, no_hand, save_figure
 
-__all__ = ["cmd_graph", "cmd_tables"]
+__all__ = ["cmd_graph"]
 
 
 def cmd_graph(args):
@@ -40,19 +38,4 @@ def cmd_graph(args):
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°"))
     for path in wrote:
         print(f"wrote {path}")
-    return EXIT_OK
-
-
-def cmd_tables(args):
-    shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
-    polys = [load_spec(s, max_edges=args.max_edges) for s in shapes]
-    angles = unique(args.half_angles)
-    for p in polys:
-        for a in angles:
-            if p.n <= args.max_edges:
-                check_work(p, a, args.max_work)
-    for k, a in enumerate(angles):
-        rows = [switching_graph(p, a, max_edges=args.max_edges).table_row() for p in polys]
-        print(format_table(rows, title=table_title(k, a)))
-        print()
     return EXIT_OK

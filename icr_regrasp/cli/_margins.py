@@ -16,7 +16,8 @@ from ..report import (
     write_csv,
 )
 from . import EXIT_OK
-from ._common import build_graph, margin_kwargs
+from ._build import build_graph
+from ._common import margin_kwargs
 
 __all__ = ["cmd_margins"]
 

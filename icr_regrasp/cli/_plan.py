@@ -1,4 +1,4 @@
-"""``plan`` (a regrasp plan from a start to a goal) and ``nodes`` (the nodes and their grasps)."""
+"""``plan``: a regrasp plan from a start grasp to a goal grasp (printed, written, drawn)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ from ..errors import InvalidInputError, NoRegraspSequence
 from ..planning import example_query, node_grasps, plan_regrasp
 from ..plot import plot_grasp_space, plot_hand_storyboard, plot_storyboard
 from ..polygon import grasp_at_points
-from ..report import NODE_FIELDS, format_nodes, node_rows, write_csv
 from . import EXIT_OK
-from ._common import build_graph, check_figure_path, margin_kwargs, need_matplotlib, save_figure
+from ._build import build_graph
+from ._common import check_figure_path, margin_kwargs, need_matplotlib, save_figure
 
-__all__ = ["cmd_plan", "cmd_nodes"]
+__all__ = ["cmd_plan"]
 
 
 def _resolve_grasp(sg, what, spec, xy):
@@ -96,20 +96,4 @@ def cmd_plan(args):
     print(plan.describe(sg.polygon))
     for path in wrote:
         print(f"wrote {path}")
-    return EXIT_OK
-
-
-def cmd_nodes(args):
-    sg = build_graph(args)
-    rows = node_rows(node_grasps(sg), sg.polygon)
-    if args.csv:   # files first: a closed stdout never loses them
-        write_csv(args.csv, NODE_FIELDS, rows)
-    print(format_nodes(rows, title=f"{sg.polygon.name}: {sg.num_nodes} nodes, {sg.num_edges} "
-                                   f"switching edges, {sg.num_components} component(s), "
-                                   f"half-angle {args.half_angle:g}°; lengths in the shape's "
-                                   f"units (perimeter {sg.perimeter:.6g})"))
-    if sg.num_nodes:
-        print("plan from one node's grasp to another's with --start node:N --goal node:M")
-    if args.csv:
-        print(f"wrote {args.csv}")
     return EXIT_OK
