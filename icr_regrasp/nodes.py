@@ -67,9 +67,10 @@ class NodeSet:
         a = self.portals[:, 0].astype(np.int64)
         b = self.portals[:, 1].astype(np.int64)
         # each set is named by its first piece, so ids follow the first pieces' order
-        firsts, piece_node = np.unique(_component_roots(P, a, b), return_inverse=True)
-        self.piece_node = piece_node.astype(np.int64, copy=False)
-        self.num_nodes = len(firsts)
+        roots = _component_roots(P, a, b)
+        first = roots == np.arange(P)
+        self.piece_node = (np.cumsum(first) - 1)[roots]
+        self.num_nodes = int(np.count_nonzero(first))
 
     @staticmethod
     def _find_portals(grasps) -> np.ndarray:
@@ -180,27 +181,28 @@ def _component_roots(n, a, b) -> np.ndarray:
     A vectorised union-find: each round hooks the larger root of every edge
     whose ends have different roots onto the smaller one, then jumps pointers
     until every vertex points at its root; a vertex never points above
-    itself, so the roots are the components' smallest vertices.
+    itself, so the roots are the components' smallest vertices.  Only the
+    edges still joining two roots go on to the next round.
 
     Examples
     --------
     >>> _component_roots(6, np.array([4, 1, 5]), np.array([3, 2, 1])).tolist()
     [0, 1, 1, 3, 3, 1]
     """
-    parent = np.arange(n, dtype=np.int64)
-    a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
-    while True:
-        ra, rb = parent[a], parent[b]
-        split = ra != rb
-        if not split.any():
-            return parent
-        ra, rb = ra[split], rb[split]
-        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
+    dt = np.int32 if n < np.iinfo(np.int32).max else np.int64
+    parent = np.arange(n, dtype=dt)
+    lo, hi = np.minimum(a, b).astype(dt), np.maximum(a, b).astype(dt)
+    while len(lo):
+        np.minimum.at(parent, hi, lo)
         while True:
             up = parent[parent]
             if np.array_equal(up, parent):
                 break
             parent = up
+        ra, rb = parent[lo], parent[hi]
+        keep = ra != rb
+        lo, hi = np.minimum(ra[keep], rb[keep]), np.maximum(ra[keep], rb[keep])
+    return parent.astype(np.int64)
 
 
 def connected_nodes(grasps: GraspSet) -> NodeSet:
