@@ -114,7 +114,7 @@ class NodeSet:
         first piece of every node), then the seam shifts summed along the tree
         by pointer doubling, so no Python loop runs over the pieces.
         """
-        from scipy.sparse import coo_matrix  # imported here: scipy.sparse's first import costs ~0.3 s
+        from scipy.sparse import coo_matrix  # imported here: scipy.sparse costs ~0.2 s to import
         from scipy.sparse.csgraph import breadth_first_order
 
         P = self.grasps.num_pieces

@@ -1,0 +1,7 @@
+"""``python -m icr_regrasp.cli``: the same as ``icr-regrasp``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
