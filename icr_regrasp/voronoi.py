@@ -759,45 +759,69 @@ def _piece_geometry(G, pieces, tol):
     return V, PA, PB, cen, rad, diam, V.min(1), V.max(1)
 
 
-def _node_sites(sg, node, geo, sl, L, tol):
-    """The sites of a node near its pieces and, per piece, those within the bound ``U_p``
-    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``.
+def _batch_sites(sg, nodes, geos, sls, L, tol):
+    """The sites of each node near its pieces and the rows (piece, site) within the bound
+    ``U_p`` (bbox gaps, then exact values at the centroid), for all the nodes at once.
+
+    Returns ``(reps, site_ids, R, F, qp, qf)``: per node its boundary replicated by ``±L``
+    and the indices into it of the sites within reach of the node (``L / 2`` of its
+    pieces' bounding box); ``R`` those sites of all the nodes in turn, ``F`` their count
+    per node; the rows (sorted by piece, then site) index the pieces and the sites of
+    the nodes that have both, in turn.
     """
-    _, _, _, cen, rad, _, bmin, bmax = geo
-    cen, rad, bmin, bmax = cen[sl], rad[sl], bmin[sl], bmax[sl]
-    n = len(cen)
-    # sites: the boundary replicated by ±L, those within reach of the node
-    rep = replicate(node_boundary(sg, node), L)
+    reps = [replicate(node_boundary(sg, v), L) for v in nodes]
+    cen = np.concatenate([g[3][sl] for g, sl in zip(geos, sls)])
+    rad = np.concatenate([g[4][sl] for g, sl in zip(geos, sls)])
+    bmin = np.concatenate([g[6][sl] for g, sl in zip(geos, sls)])
+    bmax = np.concatenate([g[7][sl] for g, sl in zip(geos, sls)])
+    npc = np.array([len(g[3][sl]) for g, sl in zip(geos, sls)], dtype=np.int64)
+    nsite = np.array([len(r) for r in reps], dtype=np.int64)
+    rep = np.concatenate(reps) if reps else np.zeros((0, 2, 2))
+    snode = np.repeat(np.arange(len(nodes)), nsite)
     smin, smax = rep.min(1), rep.max(1)
+    # per node the bounding box of its pieces, grown by the reach
+    pend = np.cumsum(npc)
+    has = npc > 0
+    nlo = np.full((len(nodes), 2), np.inf)
+    nhi = np.full((len(nodes), 2), -np.inf)
+    if has.any():
+        nlo[has] = np.minimum.reduceat(bmin, (pend - npc)[has], axis=0)
+        nhi[has] = np.maximum.reduceat(bmax, (pend - npc)[has], axis=0)
     reach = L / 2
-    near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)
-    site_id = np.flatnonzero(near)
+    near = np.all((smax >= nlo[snode] - reach) & (smin <= nhi[snode] + reach), axis=1)
+    F = np.bincount(snode[near], minlength=len(nodes))
+    sbase = np.cumsum(nsite) - nsite
+    site_ids = np.split(np.flatnonzero(near) - sbase[snode[near]], np.cumsum(F)[:-1])
     R = rep[near]
-    F = len(R)
-    if F == 0 or n == 0:
-        return rep, site_id, R, None
     Rmin, Rmax = smin[near], smax[near]
+    # the live nodes (pieces and sites): every (piece, site) pair of each
+    live = (F > 0) & has
+    pl = np.concatenate([np.arange(pend[k] - npc[k], pend[k]) for k in np.flatnonzero(live)]
+                        or [np.zeros(0, np.int64)])
+    Fl = np.repeat(F[live], npc[live])                  # sites per live piece
+    sb = np.repeat((np.cumsum(F) - F)[live], npc[live])  # its node's first site in R
+    T = int(Fl.sum())
+    pr = np.repeat(np.arange(len(pl)), Fl)
+    fr = np.repeat(sb, Fl) + (np.arange(T) - np.repeat(np.cumsum(Fl) - Fl, Fl))
+    p_ = pl[pr]
+    # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate
+    gap = np.maximum(np.maximum(Rmin[fr] - bmax[p_], bmin[p_] - Rmax[fr]).max(1), 0.0)
+    # U0 >= the envelope on the piece: the least value at the centroid, plus the radius
     nrm, h = segment_facets(R)
-    rows_p, rows_f = [], []
-    step = max(1, _CHUNK // (4 * F))
-    for s in range(0, n, step):
-        lo, hi = bmin[s:s + step, :, None], bmax[s:s + step, :, None]
-        # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate (in place)
-        gap = np.subtract(Rmin[None, :, 0], hi[:, 0])
-        tmp = np.empty_like(gap)
-        for a_, b_ in ((lo[:, 0], Rmax[None, :, 0]), (Rmin[None, :, 1], hi[:, 1]),
-                       (lo[:, 1], Rmax[None, :, 1])):
-            np.maximum(gap, np.subtract(a_, b_, out=tmp), out=gap)
-        np.maximum(gap, 0.0, out=gap)
-        kk = min(4, F)
-        nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
-        c = cen[s:s + step]
-        fc = (np.einsum("pkmx,px->pkm", nrm[nearest], c) - h[nearest]).max(-1)
-        U0 = np.maximum(fc, 0.0).min(1) + rad[s:s + step]
-        p_, f_ = np.nonzero(gap <= U0[:, None] + tol)
-        rows_p.append(p_ + s)
-        rows_f.append(f_)
-    return rep, site_id, R, (np.concatenate(rows_p), np.concatenate(rows_f))
+    fc = np.maximum((np.einsum("tmx,tx->tm", nrm[fr], cen[p_]) - h[fr]).max(1), 0.0)
+    U0 = np.full(len(pl), np.inf)
+    if T:
+        U0[Fl > 0] = np.minimum.reduceat(fc, (np.cumsum(Fl) - Fl)[Fl > 0])
+    U0 = U0 + rad[pl]
+    keep = gap <= U0[pr] + tol
+    # rows in the live nodes' own numbering of pieces and sites
+    lsoff = np.cumsum(np.where(live, F, 0)) - np.where(live, F, 0)
+    lpoff = np.cumsum(np.where(live, npc, 0)) - np.where(live, npc, 0)
+    pnode = np.repeat(np.arange(len(nodes)), npc)
+    qp = (p_ - (pend - npc)[pnode[p_]] + lpoff[pnode[p_]])[keep]
+    qf = (fr - (np.cumsum(F) - F)[pnode[p_]] + lsoff[pnode[p_]])[keep]
+    Rl = R[np.repeat(live, F)]
+    return reps, site_ids, Rl, F, qp, qf
 
 
 def _pad_columns(arrs, M, fill_first):
@@ -837,17 +861,16 @@ def _build_many(sg, nodes):
         geos = [geo] * len(nodes)
         sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
     out = {}
-    live = []                     # (k, rep, site_id, R, qp, qf, geometry rows)
+    reps, site_ids, R, Fs, qp, qf = _batch_sites(sg, nodes, geos, sls, L, tol)
+    ks = [k for k in range(len(nodes)) if Fs[k] and len(pieces[k])]
     for k, v in enumerate(nodes):
-        rep, site_id, R, rows = _node_sites(sg, v, geos[k], sls[k], L, tol)
-        if rows is None:
-            out[v] = _empty(v, L, rep, t_start, len(pieces[k]), vtol)
-        else:
-            live.append((k, rep, site_id, R, rows))
-    if not live:
+        if not (Fs[k] and len(pieces[k])):
+            out[v] = _empty(v, L, reps[k], t_start, len(pieces[k]), vtol)
+    if not ks:
         return out
-    # --- all live nodes at once: global piece and site indices
-    ks = [x[0] for x in live]
+    live = [(k, reps[k], site_ids[k]) for k in ks]
+    # --- all live nodes at once: global piece and site indices (qp, qf count the live
+    # nodes' pieces and sites only: the others have none)
     geo_rows = [tuple(g[sls[k]] for g in geos[k]) for k in ks]
     # columns past a piece's vertex count repeat vertex 0 (their rows of PA are null):
     # padding or dropping them changes no minimum, maximum or clipped interval
@@ -860,11 +883,7 @@ def _build_many(sg, nodes):
     diam = np.concatenate([g[5] for g in geo_rows])
     pnode = np.repeat(np.arange(len(live)), [len(pieces[k]) for k in ks])   # piece -> live
     poff = np.r_[0, np.cumsum([len(pieces[k]) for k in ks])]
-    Fs = [len(x[3]) for x in live]
-    soff = np.r_[0, np.cumsum(Fs)]
-    R = np.concatenate([x[3] for x in live])
-    qp = np.concatenate([x[4][0] + poff[t] for t, x in enumerate(live)])
-    qf = np.concatenate([x[4][1] + soff[t] for t, x in enumerate(live)])
+    soff = np.r_[0, np.cumsum([Fs[k] for k in ks])]
     n = int(poff[-1])
     Rmin, Rmax = R.min(1), R.max(1)
     nrm, h, fok = _facets(R)
@@ -971,7 +990,7 @@ def _build_many(sg, nodes):
     verts = ends[first]
     eb = np.searchsorted(en, np.arange(len(live) + 1))
     vb = np.r_[vstart, len(first)]
-    for t, (k, rep, site_id, _, _) in enumerate(live):
+    for t, (k, rep, site_id) in enumerate(live):
         v = nodes[k]
         a, b = eb[t], eb[t + 1]
         npk = len(pieces[k])
