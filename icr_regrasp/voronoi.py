@@ -717,16 +717,22 @@ def _clip_line(A, B, v0, d, vtol, athr):
     (``|alpha| <= athr``) is parallel to the line: it holds if it holds within
     ``vtol`` (so a crease on the piece's side is kept).
     """
-    alpha = np.einsum("ckx,cx->ck", A, d)
-    beta = B - np.einsum("ckx,cx->ck", A, v0)
-    th = athr[:, None]
-    par = np.abs(alpha) <= th
-    # the slack only decides lines along a constraint (a crease on the piece's side)
-    bad = np.any(par & (beta < -vtol), axis=1)
+    # one constraint at a time over all the lines (the constraints are few: reductions
+    # along a short axis cost more than these passes)
+    t_lo = np.full(len(d), -np.inf)
+    t_hi = np.full(len(d), np.inf)
+    bad = np.zeros(len(d), bool)
+    dx, dy, vx, vy = d[:, 0], d[:, 1], v0[:, 0], v0[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / alpha                  # used only where the row is not parallel
-    t_hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
-    t_lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
+        for k in range(A.shape[1]):
+            ax, ay = A[:, k, 0], A[:, k, 1]
+            alpha = ax * dx + ay * dy
+            beta = B[:, k] - (ax * vx + ay * vy)
+            # the slack only decides lines along a constraint (a crease on the piece's side)
+            bad |= (np.abs(alpha) <= athr) & (beta < -vtol)
+            r = beta / alpha              # used only where the row is not parallel
+            np.minimum(t_hi, np.where(alpha > athr, r, np.inf), out=t_hi)
+            np.maximum(t_lo, np.where(alpha < -athr, r, -np.inf), out=t_lo)
     t_lo[bad] = np.inf
     return t_lo, t_hi
 
@@ -1084,22 +1090,29 @@ def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, 
     is strictly smaller (the non-empty ones, in the order of the pairs).
     """
     gf = qf[gq]
-    lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
-    gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
+    # the L∞ gap between the segment's box and the site's (one coordinate at a time)
+    lo_box, hi_box = np.minimum(pa, pb), np.maximum(pa, pb)
+    gap = np.zeros(len(cc))
+    for x in (0, 1):
+        np.maximum(gap, smin[gf, x] - hi_box[cc, x], out=gap)
+        np.maximum(gap, lo_box[cc, x] - smax[gf, x], out=gap)
     near = (np.maximum(gap, lbq[gq]) < top[cc] + vtol) & (gf != fi[cc]) & (gf != fj[cc])
     cc, gf = cc[near], gf[near]
-    dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
-    dh = h[gf] - hp[cc][:, None]
-    alpha = np.einsum("nmx,nx->nm", dn, d[cc])
-    beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    th = athr[cc][:, None]
-    never = np.any((np.abs(alpha) <= th) & (beta <= vtol), axis=1)
+    # want alpha t < beta for every facet of the site (one facet at a time: few of them)
+    nx, ny, hh = npl[cc, 0], npl[cc, 1], hp[cc]
+    dx, dy, vx, vy = d[cc, 0], d[cc, 1], v0[cc, 0], v0[cc, 1]
+    th = athr[cc]
+    never = np.zeros(len(cc), bool)
+    lo, hi = t_lo[cc], t_hi[cc]
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / alpha                  # used only where the row is not parallel
-    hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
-    lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
-    lo = np.maximum(lo, t_lo[cc])
-    hi = np.minimum(hi, t_hi[cc])
+        for m in range(6):
+            ex, ey = nrm[gf, m, 0] - nx, nrm[gf, m, 1] - ny
+            alpha = ex * dx + ey * dy
+            beta = (h[gf, m] - hh) - (ex * vx + ey * vy)
+            never |= (np.abs(alpha) <= th) & (beta <= vtol)
+            r = beta / alpha              # used only where the row is not parallel
+            np.minimum(hi, np.where(alpha > th, r, np.inf), out=hi)
+            np.maximum(lo, np.where(alpha < -th, r, -np.inf), out=lo)
     live = ~never & (lo < hi)
     return cc[live], lo[live], hi[live]
 
