@@ -830,6 +830,22 @@ def _batch_sites(sg, nodes, geos, sls, L, tol):
     return reps, site_ids, Rl, F, qp, qf
 
 
+def _last_min(x):
+    """``x.min(-1)`` for a short last axis (one pass per column: faster, the same values)."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.minimum(out, x[..., k], out=out)
+    return out
+
+
+def _last_max(x):
+    """``x.max(-1)`` for a short last axis (see :func:`_last_min`)."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.maximum(out, x[..., k], out=out)
+    return out
+
+
 def _pad_columns(arrs, M, fill_first):
     """Concatenate ``(n_k, M_k, ...)`` arrays padded to ``M`` columns (with column 0, or 0)."""
     out = []
@@ -902,16 +918,17 @@ def _build_many(sg, nodes):
     ub = fv.max(1)                                                          # max of f on piece
     U = np.full(n, np.inf)
     np.minimum.at(U, qp, ub)
-    lb = np.maximum(vals.min(2).max(1), 0.0)
+    vmin, vmax = _last_min(vals), _last_max(vals)                           # (Q, 6)
+    lb = np.maximum(vmin.max(1), 0.0)
     keep = lb <= U[qp] + tol
     qp, qf, vals, ub, lb = qp[keep], qf[keep], vals[keep], ub[keep], lb[keep]
-    vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
+    vmin, vmax = vmin[keep], vmax[keep]
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
     # (each unordered pair of facets once: b - a is exactly -(a - b))
     qs = np.flatnonzero(fmask.any(1))
     dv = vals[qs][:, _PAIR_A, :] - vals[qs][:, _PAIR_B, :]               # (n, 15, M)
-    up, dn_ = dv.max(-1) >= -tol, dv.min(-1) <= tol                     # a beats b, b beats a
+    up, dn_ = _last_max(dv) >= -tol, _last_min(dv) <= tol               # a beats b, b beats a
     beats = np.ones((len(qs), 6, 6), bool)
     beats[:, _PAIR_A, _PAIR_B] = up
     beats[:, _PAIR_B, _PAIR_A] = dn_
@@ -948,7 +965,7 @@ def _build_many(sg, nodes):
     i, j, mi, mj, im, jm = i[good], j[good], mi[good], mj[good], im[good], jm[good]
     vals_f = vals.reshape(len(vals) * 6, -1)
     diff = vals_f[im] - vals_f[jm]                                      # (n, M)
-    good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
+    good = (_last_min(diff) <= tol) & (_last_max(diff) >= -tol)
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     ncand = np.bincount(pnode[qp[i]], minlength=len(live))
     # per piece, its _LOW sites of smallest maximum (rows into qp; -1 pads)
