@@ -717,16 +717,22 @@ def _clip_line(A, B, v0, d, vtol, athr):
     (``|alpha| <= athr``) is parallel to the line: it holds if it holds within
     ``vtol`` (so a crease on the piece's side is kept).
     """
-    alpha = np.einsum("ckx,cx->ck", A, d)
-    beta = B - np.einsum("ckx,cx->ck", A, v0)
-    th = athr[:, None]
-    par = np.abs(alpha) <= th
-    # the slack only decides lines along a constraint (a crease on the piece's side)
-    bad = np.any(par & (beta < -vtol), axis=1)
+    # one constraint at a time over all the lines (the constraints are few: reductions
+    # along a short axis cost more than these passes)
+    t_lo = np.full(len(d), -np.inf)
+    t_hi = np.full(len(d), np.inf)
+    bad = np.zeros(len(d), bool)
+    dx, dy, vx, vy = d[:, 0], d[:, 1], v0[:, 0], v0[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / alpha                  # used only where the row is not parallel
-    t_hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
-    t_lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
+        for k in range(A.shape[1]):
+            ax, ay = A[:, k, 0], A[:, k, 1]
+            alpha = ax * dx + ay * dy
+            beta = B[:, k] - (ax * vx + ay * vy)
+            # the slack only decides lines along a constraint (a crease on the piece's side)
+            bad |= (np.abs(alpha) <= athr) & (beta < -vtol)
+            r = beta / alpha              # used only where the row is not parallel
+            np.minimum(t_hi, np.where(alpha > athr, r, np.inf), out=t_hi)
+            np.maximum(t_lo, np.where(alpha < -athr, r, -np.inf), out=t_lo)
     t_lo[bad] = np.inf
     return t_lo, t_hi
 
@@ -759,45 +765,85 @@ def _piece_geometry(G, pieces, tol):
     return V, PA, PB, cen, rad, diam, V.min(1), V.max(1)
 
 
-def _node_sites(sg, node, geo, sl, L, tol):
-    """The sites of a node near its pieces and, per piece, those within the bound ``U_p``
-    (bbox gaps, then exact values at the centroid): ``(rep, site_id, R, (qp, qf))``.
+def _batch_sites(sg, nodes, geos, sls, L, tol):
+    """The sites of each node near its pieces and the rows (piece, site) within the bound
+    ``U_p`` (bbox gaps, then exact values at the centroid), for all the nodes at once.
+
+    Returns ``(reps, site_ids, R, F, qp, qf)``: per node its boundary replicated by ``±L``
+    and the indices into it of the sites within reach of the node (``L / 2`` of its
+    pieces' bounding box); ``R`` those sites of all the nodes in turn, ``F`` their count
+    per node; the rows (sorted by piece, then site) index the pieces and the sites of
+    the nodes that have both, in turn.
     """
-    _, _, _, cen, rad, _, bmin, bmax = geo
-    cen, rad, bmin, bmax = cen[sl], rad[sl], bmin[sl], bmax[sl]
-    n = len(cen)
-    # sites: the boundary replicated by ±L, those within reach of the node
-    rep = replicate(node_boundary(sg, node), L)
+    reps = [replicate(node_boundary(sg, v), L) for v in nodes]
+    cen = np.concatenate([g[3][sl] for g, sl in zip(geos, sls)])
+    rad = np.concatenate([g[4][sl] for g, sl in zip(geos, sls)])
+    bmin = np.concatenate([g[6][sl] for g, sl in zip(geos, sls)])
+    bmax = np.concatenate([g[7][sl] for g, sl in zip(geos, sls)])
+    npc = np.array([len(g[3][sl]) for g, sl in zip(geos, sls)], dtype=np.int64)
+    nsite = np.array([len(r) for r in reps], dtype=np.int64)
+    rep = np.concatenate(reps) if reps else np.zeros((0, 2, 2))
+    snode = np.repeat(np.arange(len(nodes)), nsite)
     smin, smax = rep.min(1), rep.max(1)
+    # per node the bounding box of its pieces, grown by the reach
+    pend = np.cumsum(npc)
+    has = npc > 0
+    nlo = np.full((len(nodes), 2), np.inf)
+    nhi = np.full((len(nodes), 2), -np.inf)
+    if has.any():
+        nlo[has] = np.minimum.reduceat(bmin, (pend - npc)[has], axis=0)
+        nhi[has] = np.maximum.reduceat(bmax, (pend - npc)[has], axis=0)
     reach = L / 2
-    near = np.all((smax >= bmin.min(0) - reach) & (smin <= bmax.max(0) + reach), axis=1)
-    site_id = np.flatnonzero(near)
+    near = np.all((smax >= nlo[snode] - reach) & (smin <= nhi[snode] + reach), axis=1)
+    F = np.bincount(snode[near], minlength=len(nodes))
+    sbase = np.cumsum(nsite) - nsite
+    site_ids = np.split(np.flatnonzero(near) - sbase[snode[near]], np.cumsum(F)[:-1])
     R = rep[near]
-    F = len(R)
-    if F == 0 or n == 0:
-        return rep, site_id, R, None
     Rmin, Rmax = smin[near], smax[near]
+    # the live nodes (pieces and sites): every (piece, site) pair of each
+    live = (F > 0) & has
+    pl = np.concatenate([np.arange(pend[k] - npc[k], pend[k]) for k in np.flatnonzero(live)]
+                        or [np.zeros(0, np.int64)])
+    Fl = np.repeat(F[live], npc[live])                  # sites per live piece
+    sb = np.repeat((np.cumsum(F) - F)[live], npc[live])  # its node's first site in R
+    T = int(Fl.sum())
+    pr = np.repeat(np.arange(len(pl)), Fl)
+    fr = np.repeat(sb, Fl) + (np.arange(T) - np.repeat(np.cumsum(Fl) - Fl, Fl))
+    p_ = pl[pr]
+    # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate
+    gap = np.maximum(np.maximum(Rmin[fr] - bmax[p_], bmin[p_] - Rmax[fr]).max(1), 0.0)
+    # U0 >= the envelope on the piece: the least value at the centroid, plus the radius
     nrm, h = segment_facets(R)
-    rows_p, rows_f = [], []
-    step = max(1, _CHUNK // (4 * F))
-    for s in range(0, n, step):
-        lo, hi = bmin[s:s + step, :, None], bmax[s:s + step, :, None]
-        # the L∞ box gaps, max(Rmin - hi, lo - Rmax, 0) per coordinate (in place)
-        gap = np.subtract(Rmin[None, :, 0], hi[:, 0])
-        tmp = np.empty_like(gap)
-        for a_, b_ in ((lo[:, 0], Rmax[None, :, 0]), (Rmin[None, :, 1], hi[:, 1]),
-                       (lo[:, 1], Rmax[None, :, 1])):
-            np.maximum(gap, np.subtract(a_, b_, out=tmp), out=gap)
-        np.maximum(gap, 0.0, out=gap)
-        kk = min(4, F)
-        nearest = np.argpartition(gap, kk - 1, axis=1)[:, :kk]
-        c = cen[s:s + step]
-        fc = (np.einsum("pkmx,px->pkm", nrm[nearest], c) - h[nearest]).max(-1)
-        U0 = np.maximum(fc, 0.0).min(1) + rad[s:s + step]
-        p_, f_ = np.nonzero(gap <= U0[:, None] + tol)
-        rows_p.append(p_ + s)
-        rows_f.append(f_)
-    return rep, site_id, R, (np.concatenate(rows_p), np.concatenate(rows_f))
+    fc = np.maximum((np.einsum("tmx,tx->tm", nrm[fr], cen[p_]) - h[fr]).max(1), 0.0)
+    U0 = np.full(len(pl), np.inf)
+    if T:
+        U0[Fl > 0] = np.minimum.reduceat(fc, (np.cumsum(Fl) - Fl)[Fl > 0])
+    U0 = U0 + rad[pl]
+    keep = gap <= U0[pr] + tol
+    # rows in the live nodes' own numbering of pieces and sites
+    lsoff = np.cumsum(np.where(live, F, 0)) - np.where(live, F, 0)
+    lpoff = np.cumsum(np.where(live, npc, 0)) - np.where(live, npc, 0)
+    pnode = np.repeat(np.arange(len(nodes)), npc)
+    qp = (p_ - (pend - npc)[pnode[p_]] + lpoff[pnode[p_]])[keep]
+    qf = (fr - (np.cumsum(F) - F)[pnode[p_]] + lsoff[pnode[p_]])[keep]
+    Rl = R[np.repeat(live, F)]
+    return reps, site_ids, Rl, F, qp, qf
+
+
+def _last_min(x):
+    """``x.min(-1)`` for a short last axis (one pass per column: faster, the same values)."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.minimum(out, x[..., k], out=out)
+    return out
+
+
+def _last_max(x):
+    """``x.max(-1)`` for a short last axis (see :func:`_last_min`)."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.maximum(out, x[..., k], out=out)
+    return out
 
 
 def _pad_columns(arrs, M, fill_first):
@@ -837,17 +883,16 @@ def _build_many(sg, nodes):
         geos = [geo] * len(nodes)
         sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
     out = {}
-    live = []                     # (k, rep, site_id, R, qp, qf, geometry rows)
+    reps, site_ids, R, Fs, qp, qf = _batch_sites(sg, nodes, geos, sls, L, tol)
+    ks = [k for k in range(len(nodes)) if Fs[k] and len(pieces[k])]
     for k, v in enumerate(nodes):
-        rep, site_id, R, rows = _node_sites(sg, v, geos[k], sls[k], L, tol)
-        if rows is None:
-            out[v] = _empty(v, L, rep, t_start, len(pieces[k]), vtol)
-        else:
-            live.append((k, rep, site_id, R, rows))
-    if not live:
+        if not (Fs[k] and len(pieces[k])):
+            out[v] = _empty(v, L, reps[k], t_start, len(pieces[k]), vtol)
+    if not ks:
         return out
-    # --- all live nodes at once: global piece and site indices
-    ks = [x[0] for x in live]
+    live = [(k, reps[k], site_ids[k]) for k in ks]
+    # --- all live nodes at once: global piece and site indices (qp, qf count the live
+    # nodes' pieces and sites only: the others have none)
     geo_rows = [tuple(g[sls[k]] for g in geos[k]) for k in ks]
     # columns past a piece's vertex count repeat vertex 0 (their rows of PA are null):
     # padding or dropping them changes no minimum, maximum or clipped interval
@@ -860,11 +905,7 @@ def _build_many(sg, nodes):
     diam = np.concatenate([g[5] for g in geo_rows])
     pnode = np.repeat(np.arange(len(live)), [len(pieces[k]) for k in ks])   # piece -> live
     poff = np.r_[0, np.cumsum([len(pieces[k]) for k in ks])]
-    Fs = [len(x[3]) for x in live]
-    soff = np.r_[0, np.cumsum(Fs)]
-    R = np.concatenate([x[3] for x in live])
-    qp = np.concatenate([x[4][0] + poff[t] for t, x in enumerate(live)])
-    qf = np.concatenate([x[4][1] + soff[t] for t, x in enumerate(live)])
+    soff = np.r_[0, np.cumsum([Fs[k] for k in ks])]
     n = int(poff[-1])
     Rmin, Rmax = R.min(1), R.max(1)
     nrm, h, fok = _facets(R)
@@ -877,16 +918,17 @@ def _build_many(sg, nodes):
     ub = fv.max(1)                                                          # max of f on piece
     U = np.full(n, np.inf)
     np.minimum.at(U, qp, ub)
-    lb = np.maximum(vals.min(2).max(1), 0.0)
+    vmin, vmax = _last_min(vals), _last_max(vals)                           # (Q, 6)
+    lb = np.maximum(vmin.max(1), 0.0)
     keep = lb <= U[qp] + tol
     qp, qf, vals, ub, lb = qp[keep], qf[keep], vals[keep], ub[keep], lb[keep]
-    vmin, vmax = vals.min(2), vals.max(2)                                   # (Q, 6)
+    vmin, vmax = vmin[keep], vmax[keep]
     fmask = fok[qf] & (vmin <= U[qp][:, None] + tol)
     # a facet can be active in the piece only if it beats each other facet somewhere
     # (each unordered pair of facets once: b - a is exactly -(a - b))
     qs = np.flatnonzero(fmask.any(1))
     dv = vals[qs][:, _PAIR_A, :] - vals[qs][:, _PAIR_B, :]               # (n, 15, M)
-    up, dn_ = dv.max(-1) >= -tol, dv.min(-1) <= tol                     # a beats b, b beats a
+    up, dn_ = _last_max(dv) >= -tol, _last_min(dv) <= tol               # a beats b, b beats a
     beats = np.ones((len(qs), 6, 6), bool)
     beats[:, _PAIR_A, _PAIR_B] = up
     beats[:, _PAIR_B, _PAIR_A] = dn_
@@ -923,7 +965,7 @@ def _build_many(sg, nodes):
     i, j, mi, mj, im, jm = i[good], j[good], mi[good], mj[good], im[good], jm[good]
     vals_f = vals.reshape(len(vals) * 6, -1)
     diff = vals_f[im] - vals_f[jm]                                      # (n, M)
-    good = (diff.min(-1) <= tol) & (diff.max(-1) >= -tol)
+    good = (_last_min(diff) <= tol) & (_last_max(diff) >= -tol)
     i, j, mi, mj = i[good], j[good], mi[good], mj[good]
     ncand = np.bincount(pnode[qp[i]], minlength=len(live))
     # per piece, its _LOW sites of smallest maximum (rows into qp; -1 pads)
@@ -971,7 +1013,7 @@ def _build_many(sg, nodes):
     verts = ends[first]
     eb = np.searchsorted(en, np.arange(len(live) + 1))
     vb = np.r_[vstart, len(first)]
-    for t, (k, rep, site_id, _, _) in enumerate(live):
+    for t, (k, rep, site_id) in enumerate(live):
         v = nodes[k]
         a, b = eb[t], eb[t + 1]
         npk = len(pieces[k])
@@ -1065,22 +1107,29 @@ def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, 
     is strictly smaller (the non-empty ones, in the order of the pairs).
     """
     gf = qf[gq]
-    lo_box, hi_box = np.minimum(pa, pb)[cc], np.maximum(pa, pb)[cc]
-    gap = np.maximum(np.maximum(smin[gf] - hi_box, lo_box - smax[gf]), 0.0).max(-1)
+    # the L∞ gap between the segment's box and the site's (one coordinate at a time)
+    lo_box, hi_box = np.minimum(pa, pb), np.maximum(pa, pb)
+    gap = np.zeros(len(cc))
+    for x in (0, 1):
+        np.maximum(gap, smin[gf, x] - hi_box[cc, x], out=gap)
+        np.maximum(gap, lo_box[cc, x] - smax[gf, x], out=gap)
     near = (np.maximum(gap, lbq[gq]) < top[cc] + vtol) & (gf != fi[cc]) & (gf != fj[cc])
     cc, gf = cc[near], gf[near]
-    dn = nrm[gf] - npl[cc][:, None, :]                                  # (n, 6, 2)
-    dh = h[gf] - hp[cc][:, None]
-    alpha = np.einsum("nmx,nx->nm", dn, d[cc])
-    beta = dh - np.einsum("nmx,nx->nm", dn, v0[cc])                     # want alpha t < beta
-    th = athr[cc][:, None]
-    never = np.any((np.abs(alpha) <= th) & (beta <= vtol), axis=1)
+    # want alpha t < beta for every facet of the site (one facet at a time: few of them)
+    nx, ny, hh = npl[cc, 0], npl[cc, 1], hp[cc]
+    dx, dy, vx, vy = d[cc, 0], d[cc, 1], v0[cc, 0], v0[cc, 1]
+    th = athr[cc]
+    never = np.zeros(len(cc), bool)
+    lo, hi = t_lo[cc], t_hi[cc]
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = beta / alpha                  # used only where the row is not parallel
-    hi = np.min(r, axis=1, where=alpha > th, initial=np.inf)
-    lo = np.max(r, axis=1, where=alpha < -th, initial=-np.inf)
-    lo = np.maximum(lo, t_lo[cc])
-    hi = np.minimum(hi, t_hi[cc])
+        for m in range(6):
+            ex, ey = nrm[gf, m, 0] - nx, nrm[gf, m, 1] - ny
+            alpha = ex * dx + ey * dy
+            beta = (h[gf, m] - hh) - (ex * vx + ey * vy)
+            never |= (np.abs(alpha) <= th) & (beta <= vtol)
+            r = beta / alpha              # used only where the row is not parallel
+            np.minimum(hi, np.where(alpha > th, r, np.inf), out=hi)
+            np.maximum(lo, np.where(alpha < -th, r, -np.inf), out=lo)
     live = ~never & (lo < hi)
     return cc[live], lo[live], hi[live]
 
