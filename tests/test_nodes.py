@@ -1,8 +1,11 @@
 import numpy as np
 import pytest
 from oracle import grid_components
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 import icr_regrasp as ir
+from icr_regrasp.nodes import _component_roots
 
 
 def _partition_agrees(sg, labels, centres):
@@ -55,3 +58,19 @@ def test_node_geometry_area():
     sg = ir.switching_graph(ir.load_shape("builtin:star-40"), 15)
     for v in range(sg.num_nodes):
         assert sg.nodes.node_geometry(v).area == pytest.approx(sg.nodes.areas[v], rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_component_roots_against_scipy(seed):
+    """The vectorised union-find gives scipy's components (an independent oracle), each
+    labelled by its smallest vertex."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 400))
+    m = int(rng.integers(0, 2 * n))
+    a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+    roots = _component_roots(n, a, b)
+    k, lab = connected_components(coo_matrix((np.ones(m), (a, b)), shape=(n, n)), directed=False)
+    # the same partition, and each label is the component's smallest vertex
+    first = np.full(k, n)
+    np.minimum.at(first, lab, np.arange(n))
+    assert np.array_equal(roots, first[lab])
