@@ -68,6 +68,9 @@ segment Voronoi diagrams (CGAL's ``Segment_Delaunay_graph_Linf_2`` is C++).
 
 from __future__ import annotations
 
+import concurrent.futures
+import multiprocessing
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -87,6 +90,7 @@ _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memo
 _PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
 _BATCH_PIECES = 128       # pieces per vectorised pass of linf_voronoi_many
 _LOW = 2                  # sites per piece tried first against each crease segment
+_FORK_PIECES = 512        # fewer pieces than this are built in this process whatever jobs is
 _CELLS = 16               # boxes per piece in the cover that prunes sites and facet pairs
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
@@ -327,7 +331,7 @@ def linf_voronoi(sg, node: int) -> VoronoiDiagram:
     return cache[node]
 
 
-def linf_voronoi_many(sg, nodes) -> dict:
+def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
     """The diagrams of several nodes, built in one vectorised pass (cached on ``sg``).
 
     The same diagrams as :func:`linf_voronoi` node by node, bit for bit; nodes already
@@ -337,11 +341,21 @@ def linf_voronoi_many(sg, nodes) -> dict:
     ----------
     sg : SwitchingGraph
     nodes : iterable of int
+    jobs : int, default 1
+        Processes: with ``jobs > 1`` the nodes are shared out between this process and
+        ``jobs - 1`` forked workers (on platforms whose processes fork cheaply and
+        safely, such as Linux; elsewhere, or for a few pieces, they are built here).
+        The diagrams do not depend on it.
 
     Returns
     -------
     dict
         ``{node: VoronoiDiagram}``.
+
+    Raises
+    ------
+    InvalidInputError
+        If a node does not exist or ``jobs`` is not a positive integer.
 
     Examples
     --------
@@ -351,6 +365,8 @@ def linf_voronoi_many(sg, nodes) -> dict:
     >>> d[0] is linf_voronoi(sg, 0)
     True
     """
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise InvalidInputError(f"jobs must be a positive integer, got {jobs!r}")
     nodes = sorted({int(v) for v in nodes})
     for v in nodes:
         if not 0 <= v < sg.num_nodes:
@@ -358,17 +374,68 @@ def linf_voronoi_many(sg, nodes) -> dict:
                                     f"nodes)")
     cache = sg.cache("voronoi")
     todo = [v for v in nodes if v not in cache]
-    # in batches of about _BATCH_PIECES pieces: the temporaries stay bounded
     npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
+    if jobs > 1 and sum(npieces) >= _FORK_PIECES and _can_fork():
+        cache.update(_build_forked(sg, todo, npieces, int(jobs)))
+    else:
+        cache.update(_build_batches(sg, todo, npieces))
+    return {v: cache[v] for v in nodes}
+
+
+def _build_batches(sg, todo, npieces):
+    """The diagrams of ``todo`` in batches of about ``_BATCH_PIECES`` pieces (the temporaries
+    stay bounded).
+    """
+    out = {}
     s = 0
     while s < len(todo):
         e, tot = s, 0
         while e < len(todo) and (e == s or tot + npieces[e] <= _BATCH_PIECES):
             tot += npieces[e]
             e += 1
-        cache.update(_build_many(sg, todo[s:e]))
+        out.update(_build_many(sg, todo[s:e]))
         s = e
-    return {v: cache[v] for v in nodes}
+    return out
+
+
+def _can_fork():
+    # fork is cheap and inherits the graph; macOS's fork is unsafe with system libraries
+    return "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
+
+
+_FORKED = {}        # the graph a forked worker builds on (set just before the fork)
+
+
+def _build_forked(sg, todo, npieces, jobs):
+    """:func:`_build_batches` shared out by pieces: the first share here, the others in
+    forked workers (which inherit ``sg``); the diagrams come back without their sites,
+    which are rebuilt here from the same boundaries.
+    """
+    node_boundary(sg, todo[0])                    # computed once, before the fork
+    cum = np.cumsum(npieces)
+    cut = np.searchsorted(cum, cum[-1] * np.arange(1, jobs) / jobs, side="right")
+    cut = np.unique(np.r_[0, cut, len(todo)])
+    parts = [(todo[a:b], npieces[a:b]) for a, b in zip(cut[:-1], cut[1:]) if b > a]
+    _FORKED["sg"] = sg
+    try:
+        ctx = multiprocessing.get_context("fork")
+        with concurrent.futures.ProcessPoolExecutor(len(parts) - 1, mp_context=ctx) as ex:
+            futs = [ex.submit(_build_part, *p) for p in parts[1:]]
+            out = _build_batches(sg, *parts[0])
+            for fut in futs:
+                for v, fields in fut.result().items():
+                    out[v] = VoronoiDiagram(v, sg.perimeter,
+                                            replicate(node_boundary(sg, v), sg.perimeter),
+                                            *fields)
+    finally:
+        _FORKED.clear()
+    return out
+
+
+def _build_part(todo, npieces):  # pragma: no cover - runs in a forked worker
+    out = _build_batches(_FORKED["sg"], todo, npieces)
+    return {v: (d.edges, d.sizes, d.edge_sites, d.edge_piece, d.vertices, d.edge_vertices,
+                d.stats, d.eps) for v, d in out.items()}
 
 
 # ---------------------------------------------------------------- the search

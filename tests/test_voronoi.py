@@ -9,6 +9,7 @@ from conftest import ANGLES, BENCHMARK_SHAPES
 from oracle import force_closure
 
 import icr_regrasp as ir
+from icr_regrasp import voronoi
 from icr_regrasp.icr import icr_size, linf_distance_to_segments
 from icr_regrasp.margins import voronoi_switch
 from icr_regrasp.voronoi import linf_voronoi, linf_voronoi_many
@@ -419,3 +420,26 @@ def test_max_min_along_known_answers():
     assert v[0] == 0 and np.isnan(tau[0])
     v, _, _ = max_min_along(sg, vd, [[1.0, 3.5]], [[1.0, 4.5]], [1.0], [1.0], floor=t / 2 + 1e-12)
     assert v[0] == 0
+
+
+@pytest.mark.parametrize("spec, deg", [("builtin:star-128", 15.0), ("builtin:gear-200", 20.0)])
+def test_many_with_jobs_is_the_same(spec, deg, monkeypatch):
+    """Diagrams built in forked workers are the serial ones, bit for bit."""
+    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    a = ir.switching_graph(spec, deg)
+    b = ir.switching_graph(spec, deg)
+    da = voronoi.linf_voronoi_many(a, range(a.num_nodes))
+    db = voronoi.linf_voronoi_many(b, range(b.num_nodes), jobs=3)
+    assert sorted(da) == sorted(db)
+    for v in da:
+        for f in ("sites", "edges", "sizes", "edge_sites", "edge_piece", "vertices",
+                  "edge_vertices"):
+            assert np.array_equal(getattr(da[v], f), getattr(db[v], f)), (v, f)
+        assert da[v].eps == db[v].eps
+
+
+@pytest.mark.parametrize("jobs", [0, -1, 1.5, True, "2"])
+def test_many_rejects_bad_jobs(jobs):
+    sg = ir.switching_graph("builtin:rectangle", 10)
+    with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer"):
+        voronoi.linf_voronoi_many(sg, [0], jobs=jobs)
