@@ -83,7 +83,7 @@ from .handpieces import PairGraspSet
 from .icr import node_boundary
 
 __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at",
-           "max_min_along"]
+           "max_min_along", "parallel_build_available"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -375,7 +375,7 @@ def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
     cache = sg.cache("voronoi")
     todo = [v for v in nodes if v not in cache]
     npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
-    if jobs > 1 and sum(npieces) >= _FORK_PIECES and _can_fork():
+    if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
         cache.update(_build_forked(sg, todo, npieces, int(jobs)))
     else:
         cache.update(_build_batches(sg, todo, npieces))
@@ -398,8 +398,16 @@ def _build_batches(sg, todo, npieces):
     return out
 
 
-def _can_fork():
-    # fork is cheap and inherits the graph; macOS's fork is unsafe with system libraries
+def parallel_build_available() -> bool:
+    """Whether :func:`linf_voronoi_many` can share its work out with ``jobs > 1``: processes
+    fork (cheap, and the workers inherit the graph; not on macOS, where forking is unsafe
+    with the system's libraries, nor on Windows).
+
+    Examples
+    --------
+    >>> isinstance(parallel_build_available(), bool)
+    True
+    """
     return "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
 
 

@@ -406,7 +406,7 @@ def test_stdout_closed_midway_still_writes_the_files(tmp_path):
 # ------------------------------------------------------------ margins and robust-plan options
 @pytest.mark.parametrize("argv, message", [
     (["margins", "builtin:star-40", "--jobs", "0"], "argument --jobs: must be at least 1, got 0"),
-    (["margins", "builtin:star-40", "--jobs", "x"], "argument --jobs: not an integer: 'x'"),
+    (["margins", "builtin:star-40", "--jobs", "x"], "argument --jobs: not an integer: 'x' (or auto)"),
     (["plan", "builtin:star-40", "--start", "1,2", "--goal", "3,4", "--margins", "some"],
      "argument --margins: invalid choice: 'some' (choose from lazy, batch)"),
 ])
@@ -420,13 +420,13 @@ def test_margins_jobs_and_cache(capsys, tmp_path):
     cache = tmp_path / "cache"
     rows = {}
     for name, extra in [("one", ["--jobs", "1", "--cache", str(cache)]), ("two", ["--jobs", "2"]),
-                        ("cached", ["--cache", str(cache)])]:
+                        ("auto", ["--jobs", "auto"]), ("cached", ["--cache", str(cache)])]:
         csv = tmp_path / f"{name}.csv"
         code, out, err = _run(capsys, "margins", "builtin:star-40", "--method", "voronoi",
                               "--csv", str(csv), "--no-progress", *extra)
         assert code == 0 and "Traceback" not in err and err == ""
         rows[name] = [line.rsplit(",", 1)[0] for line in csv.read_text().splitlines()]
-    assert rows["one"] == rows["two"] == rows["cached"]          # seconds aside
+    assert rows["one"] == rows["two"] == rows["auto"] == rows["cached"]   # seconds aside
     assert len(list(cache.glob("margins-*.json"))) == 1
 
 

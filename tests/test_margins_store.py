@@ -6,6 +6,7 @@ import os
 import pytest
 
 import icr_regrasp as ir
+from icr_regrasp import voronoi
 from icr_regrasp.margins import store
 
 
@@ -32,6 +33,28 @@ def test_jobs_2_gives_the_margins_of_jobs_1(star, method):
     plain = ir.switch_margins(star, method=method)
     assert all(abs(one[k].value - plain[k].value) <= 1e-9 * star.perimeter
                for k in one if one[k].status != "infeasible")
+
+
+@pytest.mark.parametrize("extra", [{}, {"chunk": 50}])
+def test_voronoi_diagrams_in_forked_workers(extra, monkeypatch):
+    """With several processes the Voronoi method shares the node diagrams out (forked
+    workers) and searches here: the margins are those of one process, bit for bit."""
+    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    one = ir.switch_margins(ir.switching_graph("builtin:star-128", 15), method="voronoi")
+    for jobs in (2, "auto"):
+        sg = ir.switching_graph("builtin:star-128", 15)
+        _same(one, ir.switch_margins(sg, method="voronoi", jobs=jobs, **extra))
+        if voronoi.parallel_build_available():
+            assert len(sg.cache("voronoi")) == sg.num_nodes      # built for this graph
+
+
+def test_resolve_jobs():
+    assert store.resolve_jobs("auto", "lp") == 1
+    assert store.resolve_jobs("auto", "voronoi") >= 1
+    assert store.resolve_jobs(4, "lp") == 4
+    for bad in (0, -2, 1.5, True, "all", None):
+        with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer or 'auto'"):
+            store.resolve_jobs(bad, "voronoi")
 
 
 def test_cache_round_trip(star, tmp_path):
@@ -85,7 +108,7 @@ def test_corrupt_cache_file_is_ignored_with_a_warning(star, tmp_path, garbage):
 
 
 def test_bad_options(star, tmp_path):
-    with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer, got 0"):
+    with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer or 'auto', got 0"):
         ir.switch_margins(star, jobs=0)
     with pytest.raises(ir.InvalidInputError, match="chunk must be a positive integer"):
         ir.switch_margins(star, progress=True, chunk=0)

@@ -285,6 +285,16 @@ def _add_shape(p):
     _add_max_edges(p)
 
 
+def _jobs(text):
+    """``--jobs``: ``auto`` or an integer >= 1."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return _int_at_least(1)(text)
+    except argparse.ArgumentTypeError as err:
+        raise argparse.ArgumentTypeError(f"{err} (or auto)") from err
+
+
 def _add_margin_options(p, *, plan=False):
     """--method, --solver, --cache, --jobs and --no-progress (margins and robust plans)."""
     what = "robust plans: " if plan else ""
@@ -294,8 +304,10 @@ def _add_margin_options(p, *, plan=False):
                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the margins in DIR and reuse them in later runs")
-    p.add_argument("--jobs", type=_int_at_least(1), default=1, metavar="N",
-                   help="solve the margins in N processes (default 1; same results)")
+    p.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
+                   help="processes for the margins: a number, or auto (the default: every "
+                        "core for the Voronoi method's node diagrams, one process for the "
+                        "LPs); the results do not depend on it")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar on stderr (there is none when stderr is not a terminal)")
 

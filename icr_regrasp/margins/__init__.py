@@ -26,7 +26,7 @@ from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
 from .result import AXES, SwitchResult, certified_sizes, certify, hand_switch_stats, infeasible
-from .store import CHUNK, stored_margins
+from .store import CHUNK, resolve_jobs, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
 __all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
@@ -111,8 +111,10 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     cache : str or path, optional
         A directory where the margins are kept across runs
         (:mod:`icr_regrasp.margins.store`); only the missing ones are computed.
-    jobs : int, default 1
-        Worker processes; the margins do not depend on it.
+    jobs : int or "auto", default 1
+        Processes; the margins do not depend on it.  ``"auto"``: every core for the
+        Voronoi method's node diagrams (forked workers, on Linux), one process for the
+        LP method (:func:`icr_regrasp.margins.store.resolve_jobs`).
     progress : bool, default False
         A progress bar on stderr (when stderr is a terminal).
     chunk : int, optional
@@ -137,6 +139,9 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     """
     check_option("method", method, METHODS)
     items = _items(sg, edges)
+    jobs = resolve_jobs(jobs, method)
+    if method == "voronoi" and jobs > 1 and cache is None and not progress and chunk is None:
+        return voronoi_margins(sg, items, jobs=jobs)
     if cache is not None or jobs != 1 or progress or chunk is not None:  # see .store
         if method == "lp" and isinstance(solver, str):
             solver = solver.upper()

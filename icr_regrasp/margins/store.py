@@ -32,14 +32,48 @@ from .. import __version__
 from ..errors import InvalidInputError
 from ..handgraph import HandSwitchingGraph, hand_switching_graph
 from ..switching import switching_graph
+from ..voronoi import parallel_build_available
 from .result import SwitchResult
+from .voronoi_search import prebuild
 
-__all__ = ["stored_margins", "cache_key", "cache_path", "load_cached", "CHUNK", "FORMAT"]
+__all__ = ["stored_margins", "resolve_jobs", "cache_key", "cache_path", "load_cached", "CHUNK",
+           "FORMAT"]
 
 #: edge-axes solved by one call (one stacked batch of LPs)
 CHUNK = 512
 #: the format tag of a cache file
 FORMAT = "icr-regrasp-margins/1"
+
+
+def resolve_jobs(jobs, method) -> int:
+    """The number of processes ``jobs`` asks for.
+
+    ``"auto"``: the cores this process may run on with the Voronoi method (its node
+    diagrams are shared out between forked processes), 1 with the LP method (its
+    stacked solves gain nothing from more processes at these sizes).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``jobs`` is neither a positive integer nor ``"auto"``.
+
+    Examples
+    --------
+    >>> resolve_jobs(3, "lp"), resolve_jobs("auto", "lp")
+    (3, 1)
+    >>> resolve_jobs("auto", "voronoi") >= 1
+    True
+    """
+    if isinstance(jobs, str) and jobs == "auto":
+        if method != "voronoi":
+            return 1
+        try:
+            return max(1, len(os.sched_getaffinity(0)))
+        except AttributeError:                 # no sched_getaffinity (macOS, Windows)
+            return max(1, os.cpu_count() or 1)
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise InvalidInputError(f"jobs must be a positive integer or 'auto', got {jobs!r}")
+    return int(jobs)
 
 
 def cache_key(sg, method, solver, solver_opts) -> dict:
@@ -105,8 +139,11 @@ def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, pr
         plain computation (:func:`icr_regrasp.switch_margins` without these options).
     cache : str or path, optional
         A directory for the cache files (created if missing).
-    jobs : int, default 1
-        Worker processes (each rebuilds the graph once); ``1``: this process.
+    jobs : int or "auto", default 1
+        Processes (:func:`resolve_jobs`).  With the Voronoi method on a platform that
+        forks (Linux) the node diagrams are shared out between this process and forked
+        workers and the search runs here; otherwise each worker process rebuilds the
+        graph once and solves whole chunks.  ``1``: this process.
     progress : bool or object
         ``True``: a tqdm bar on stderr (not when stderr is not a terminal); or any
         object with ``update(n)`` (e.g. a caller's bar).
@@ -123,8 +160,7 @@ def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, pr
     >>> all(a[k].value == b[k].value for k in a)
     True
     """
-    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
-        raise InvalidInputError(f"jobs must be a positive integer, got {jobs!r}")
+    jobs = resolve_jobs(jobs, method)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise InvalidInputError(f"chunk must be a positive integer, got {chunk!r}")
     items = [(int(a), int(b), ax) for a, b, ax in items]
@@ -144,6 +180,9 @@ def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, pr
     new = {}
     try:
         chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
+        if method == "voronoi" and jobs > 1 and parallel_build_available():
+            prebuild(sg, todo, jobs=jobs)       # the diagrams in parallel, the search here
+            jobs = 1
         for res, n in _run(sg, chunks, compute, method, solver, solver_opts, jobs):
             new.update(res)
             if bar is not None:

@@ -19,7 +19,7 @@ from ..handgraph import HandSwitchingGraph
 from ..voronoi import branch_values, envelope_at, linf_voronoi, linf_voronoi_many, max_min_along
 from .result import SwitchResult, certify, infeasible
 
-__all__ = ["voronoi_switch", "voronoi_margins"]
+__all__ = ["voronoi_switch", "voronoi_margins", "prebuild"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -109,12 +109,13 @@ def _switch(sg, a, b, axis):
                         stats=stats)
 
 
-def voronoi_margins(sg, items) -> dict:
+def voronoi_margins(sg, items, *, jobs=1) -> dict:
     """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
     in one batch); ``sg`` may be a hand's graph (items ``(a, b, kept axis in a's pair)``).
+    ``jobs`` processes build the node diagrams (:func:`prebuild`).
     """
     items = list(items)
-    _prebuild(sg, items)
+    prebuild(sg, items, jobs=jobs)
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
@@ -125,11 +126,13 @@ def voronoi_margins(sg, items) -> dict:
     return out
 
 
-def _prebuild(sg, items):
-    """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view)."""
+def prebuild(sg, items, *, jobs=1):
+    """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view),
+    by ``jobs`` processes (:func:`icr_regrasp.voronoi.linf_voronoi_many`); cached on ``sg``.
+    """
     if not isinstance(sg, HandSwitchingGraph):
         nodes = {int(v) for a, b, _ in items for v in (a, b) if 0 <= int(v) < sg.num_nodes}
-        linf_voronoi_many(sg, nodes)
+        linf_voronoi_many(sg, nodes, jobs=jobs)
         return
     views = {}
     g = sg.graph
@@ -140,7 +143,7 @@ def _prebuild(sg, items):
             pair = tuple(g.nodes[v]["pair"])
             views.setdefault(pair, set()).add(int(v) - sg.spaces[pair].offset)
     for pair, local in views.items():
-        linf_voronoi_many(sg.pair_view(pair), local)
+        linf_voronoi_many(sg.pair_view(pair), local, jobs=jobs)
 
 
 def _unique(x):
