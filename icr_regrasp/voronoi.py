@@ -90,7 +90,7 @@ _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memo
 _PAIR_A, _PAIR_B = np.triu_indices(6, 1)        # the 15 unordered pairs of facets
 _BATCH_PIECES = 128       # pieces per vectorised pass of linf_voronoi_many
 _LOW = 2                  # sites per piece tried first against each crease segment
-_FORK_PIECES = 512        # fewer pieces than this are built in this process whatever jobs is
+_FORK_PIECES = 1500       # fewer pieces than this are built in this process whatever jobs is
 _CELLS = 16               # boxes per piece in the cover that prunes sites and facet pairs
 _OTHER = np.array([[k for k in range(6) if k != m] for m in range(6)])   # facets m' != m
 
