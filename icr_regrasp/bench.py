@@ -232,7 +232,7 @@ def run_targets(*, quick=False, repeat=None, out=print):
             with open(path, "w", encoding="utf-8") as fh:
                 json.dump(outline_300().vertices.tolist(), fh)
             shapes.append(path)
-        out(f"{'what':<68}{'shape':<14}{'edges':>6}{'median s':>10}{'LPs/edge':>9}"
+        out(f"{'what':<68}{'shape':<14}{'edges':>6}{'median s':>10}{'CPU s':>8}{'LPs/edge':>9}"
             f"{'peak MiB':>10}")
         for method in ("lp", "voronoi"):
             for spec in shapes:
@@ -243,10 +243,15 @@ def run_targets(*, quick=False, repeat=None, out=print):
                     res = switch_margins(sg, method="lp")
                     lps = f"{np.median([r.stats['num_lps'] for r in res.values()]):.0f}" \
                         if res else "0"
-                t, c, rss = end_to_end(["margins", spec, "--half-angle", f"{angle:g}", "--method",
-                                     method, "--no-progress"], repeat)
-                out(f"{'margins --method ' + method + f' at {angle:g}°, end to end':<68}"
-                    f"{name:<14}{sg.num_edges:>6}{t:>10.2f}{c:>8.2f}{lps:>9}{rss:>10.0f}")
+                # the default (--jobs auto: every core for the Voronoi diagrams), and one process
+                for jobs in (("auto", "1") if method == "voronoi" else ("auto",)):
+                    t, c, rss = end_to_end(["margins", spec, "--half-angle", f"{angle:g}",
+                                            "--method", method, "--no-progress", "--jobs", jobs],
+                                           repeat)
+                    what = f"margins --method {method} at {angle:g}°" + \
+                        (", --jobs 1" if jobs == "1" else "") + ", end to end"
+                    out(f"{what:<68}{name:<14}{sg.num_edges:>6}{t:>10.2f}{c:>8.2f}{lps:>9}"
+                        f"{rss:>10.0f}")
         # the first robust query on a fresh graph, end to end
         spec, deg = ("builtin:star-40", 20.0) if quick else ("builtin:gear-200", 20.0)
         sg = switching_graph(spec, deg)
