@@ -115,6 +115,10 @@ def voronoi_margins(sg, items) -> dict:
     """
     items = list(items)
     _prebuild(sg, items)
+    if not isinstance(sg, HandSwitchingGraph):
+        out = _free_margins(sg, items)
+        certify(sg, list(out.values()), stacklevel=4)
+        return out
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
@@ -214,6 +218,365 @@ def _best_pair(ra, rb, L, eps):
             if mm[r, q] > best[0]:
                 best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
     return best[0], best[1], best[2], best[3], npairs
+
+
+# ------------------------------------------------------ many free edges at once
+
+_TOP = 32                 # branches per node whose ends seed the incumbent (as _best_pair)
+_BINS_MAX = 1 << 16       # at most this many slices of c ∈ [0, 2L] for the envelopes
+_SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def _free_margins(sg, items):
+    """``{(a, b, axis): SwitchResult}`` of :func:`_switch` for many edges of a free graph,
+    uncertified, in a few vectorised passes over all of them.
+
+    The same results as :func:`_switch` item by item, bit for bit: every number is
+    computed by the same floating-point operations, and ties are broken as there
+    (the first branch in the node's order for the envelopes, the first best point
+    for the incumbent, the first best pair in the order ``_best_pair`` evaluates
+    them); ``stats["pairs"]`` counts the same pairs and ``stats["seconds"]`` is the
+    edge's share of the batch.
+    """
+    t0 = time.perf_counter()
+    L = sg.perimeter
+    eps = sg.grasps.tolerance.fc(L)
+    g = sg.graph
+    keys, edges, blocks, bkeys, ivals = [], [], {}, [], []
+    seen = set()
+    for key in items:
+        if key in seen:
+            continue
+        seen.add(key)
+        a, b, axis = key
+        if axis is None:
+            axis = "u"
+        if axis not in _AXIS_INDEX:
+            raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
+        a, b = int(a), int(b)
+        if not g.has_edge(a, b) or axis not in g.edges[a, b]["axes"]:
+            raise InvalidInputError(f"nodes {a} and {b} have no {axis}-overlap (not a "
+                                    f"switching edge on that axis)")
+        ga = blocks.setdefault((a, axis), len(blocks))
+        gb = blocks.setdefault((b, axis), len(blocks))
+        keys.append(key)
+        edges.append((a, b, axis, ga, gb))
+        ivals.append(split_at_seam(g.edges[a, b][f"{axis}_overlap"], L))
+    out = {}
+    if not keys:
+        return out
+    T = len(keys)
+    bkeys = list(blocks)
+    res = _batch_best_pairs(sg, bkeys, np.array([e[3:] for e in edges], np.int64), ivals, L,
+                            eps)
+    value, c, xa, xb, npairs, nedges = res
+    c = np.mod(c, L)
+    xa, xb = np.mod(xa, L), np.mod(xb, L)
+    share = (time.perf_counter() - t0) / T
+    for t, (key, (a, b, axis, _, _)) in enumerate(zip(keys, edges)):
+        stats = {"method": "voronoi", "solver": None, "num_lps": 0,
+                 "voronoi_edges": int(nedges[t]), "pairs": int(npairs[t]), "seconds": share}
+        v = float(value[t])
+        if not v > 0:
+            out[key] = infeasible(a, b, axis, stats)
+            continue
+        ct = float(c[t])
+        if axis == "u":
+            ca, cb = (ct, float(xa[t])), (ct, float(xb[t]))
+        else:
+            ca, cb = (float(xa[t]), ct), (float(xb[t]), ct)
+        out[key] = SwitchResult(a, b, axis, v, ct, ca, cb, status="optimal", stats=stats)
+    return out
+
+
+def _block_rows(sg, bkeys):
+    """``linf_voronoi(sg, v).branches(axis)`` of every ``(v, axis)`` in ``bkeys``, stacked
+    (the same rows, built for all blocks at once), and the number of rows of each.
+    """
+    built = sg.cache("voronoi")
+    ds = [built[v] if v in built else linf_voronoi(sg, v) for v, _ in bkeys]
+    n = np.array([d.num_edges for d in ds], np.int64)
+    if not n.sum():
+        return np.zeros((0, 6)), n
+    e = np.concatenate([d.edges.reshape(-1, 2, 2) for d in ds])
+    s = np.concatenate([d.sizes.reshape(-1, 2) for d in ds])
+    k = np.repeat(np.array([_AXIS_INDEX[ax] for _, ax in bkeys], np.int64), n)
+    i = np.arange(len(e))
+    c0, c1 = e[i, 0, k], e[i, 1, k]
+    x0, x1 = e[i, 0, 1 - k], e[i, 1, 1 - k]
+    flip = c1 < c0
+    rows = np.stack([np.where(flip, c1, c0), np.where(flip, c0, c1),
+                     np.where(flip, s[:, 1], s[:, 0]), np.where(flip, s[:, 0], s[:, 1]),
+                     np.where(flip, x1, x0), np.where(flip, x0, x1)], axis=1)
+    point = rows[:, 1] <= rows[:, 0]          # a point carries its larger size
+    if point.any():
+        hi = np.where(rows[point, 3] > rows[point, 2], rows[point, 5], rows[point, 4])
+        top = np.maximum(rows[point, 2], rows[point, 3])
+        rows[point, 2], rows[point, 3] = top, top
+        rows[point, 4], rows[point, 5] = hi, hi
+    return rows, n
+
+
+def _ragged(counts):
+    """``(owner, local)`` of a ragged layout: for every slot, its group and its index in it."""
+    counts = np.asarray(counts, np.int64)
+    owner = np.repeat(np.arange(len(counts)), counts)
+    start = np.cumsum(counts) - counts
+    return owner, np.arange(len(owner)) - start[owner]
+
+
+def _first_max(vals, owner, n):
+    """Per group (``owner`` sorted): the largest value (``-inf`` if empty) and the index of
+    its first occurrence (-1 if empty).
+    """
+    best = np.full(n, -np.inf)
+    first = np.full(n, -1, np.int64)
+    if not len(vals):
+        return best, first
+    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+    gid = owner[starts]
+    best[gid] = np.maximum.reduceat(vals, starts)
+    idx = np.where(vals == best[owner], np.arange(len(vals)), len(vals))
+    first[gid] = np.minimum.reduceat(idx, starts)
+    return best, first
+
+
+def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
+    """:func:`_best_pair` of many edges at once.
+
+    ``bkeys``: the ``(node, axis)`` of the branch blocks; ``eg`` (T, 2): the blocks of each
+    edge's two nodes; ``ivals``: each edge's overlap as closed intervals of ``[0, L]``.
+    Returns ``(value, c, x_a, x_b, pairs, voronoi_edges)`` arrays of length T.
+    """
+    T = len(eg)
+    # --- the branch rows of every block: the node's rows, then the seam copies (c + L) of
+    # those starting at the seam, as _best_pair orders them
+    F, n0 = _block_rows(sg, bkeys)
+    nblk = len(bkeys)
+    fb = np.repeat(np.arange(nblk), n0)
+    seam = np.flatnonzero(F[:, 0] <= eps)
+    src = np.r_[np.arange(len(F)), seam]
+    eb = np.r_[fb, fb[seam]]
+    cp = np.r_[np.zeros(len(F), bool), np.ones(len(seam), bool)]
+    order = np.lexsort((cp, eb))
+    src, eb, cp = src[order], eb[order], cp[order]
+    E = F[src]
+    E[cp] = F[src[cp]] + L * _SHIFT
+    ne = np.bincount(eb, minlength=nblk)
+    estart = np.cumsum(ne) - ne
+    pos = np.arange(len(E)) - estart[eb]
+    peak = np.maximum(E[:, 2], E[:, 3])
+    # --- groups 2t (node a of edge t) and 2t + 1 (node b): every row of the block, kept
+    # if the original row meets the edge's overlap (VoronoiDiagram.branches)
+    gblk = eg.reshape(-1)
+    G = len(gblk)
+    gi, loc = _ragged(ne[gblk])
+    gstart = np.cumsum(ne[gblk]) - ne[gblk]
+    er = estart[gblk][gi] + loc
+    M = max(len(v) for v in ivals)
+    ilo = np.full((T, M), np.inf)
+    ihi = np.full((T, M), -np.inf)
+    for t, iv in enumerate(ivals):
+        for m, (lo, hi) in enumerate(iv):
+            ilo[t, m], ihi[t, m] = lo, hi
+    oc0, oc1 = F[src[er], 0], F[src[er], 1]
+    it = gi // 2
+    keep = np.zeros(len(er), bool)
+    for m in range(M):
+        keep |= (oc1 >= ilo[it, m]) & (oc0 <= ihi[it, m])
+    kk = np.flatnonzero(keep)
+    kg, krow = gi[kk], er[kk]
+    ncnt = np.bincount(kg, minlength=G)
+    norig = np.bincount(kg[~cp[krow]], minlength=G)
+    nedges = norig[0::2] + norig[1::2]
+    feas = (ncnt[0::2] > 0) & (ncnt[1::2] > 0)
+    value = np.zeros(T)
+    c = np.full(T, np.nan)
+    xa = np.full(T, np.nan)
+    xb = np.full(T, np.nan)
+    npairs = np.zeros(T, np.int64)
+    # --- the incumbent's points: both ends of each group's _TOP highest branches
+    kstart = np.cumsum(ncnt) - ncnt
+    kl = np.arange(len(kg)) - kstart[kg]
+    mx = peak[krow]
+    sel = np.ones(len(kg), bool)
+    big = np.flatnonzero(ncnt > _TOP)
+    if len(big):
+        bi = np.full(G, -1, np.int64)
+        bi[big] = np.arange(len(big))
+        inb = bi[kg] >= 0
+        W = np.full((len(big), int(ncnt[big].max())), -np.inf)
+        W[bi[kg[inb]], kl[inb]] = mx[inb]
+        W.sort(axis=1)
+        v32 = W[:, -_TOP]
+        sel[inb] = mx[inb] >= v32[bi[kg[inb]]]
+        cnt = np.bincount(bi[kg[inb]], weights=sel[inb], minlength=len(big))
+        for q in np.flatnonzero(cnt != _TOP):     # ties across the cut: argsort's choice
+            gq = int(big[q])
+            s0, n = int(kstart[gq]), int(ncnt[gq])
+            pick = np.zeros(n, bool)
+            pick[np.argsort(-mx[s0:s0 + n])[:_TOP]] = True
+            sel[s0:s0 + n] = pick
+    ks = np.flatnonzero(sel & feas[kg // 2])
+    pt_t = np.repeat(kg[ks] // 2, 2)                     # sorted: groups are in edge order
+    pr = krow[ks]
+    pt_v = np.stack([E[pr, 0], E[pr, 1]], axis=1).reshape(-1)
+    P = np.bincount(pt_t, minlength=T)
+    if not P.any():
+        return value, c, xa, xb, npairs, nedges
+    _, pl = _ragged(P)
+    Pm = np.full((T, int(P.max())), np.inf)
+    Pm[pt_t, pl] = pt_v
+    Pm.sort(axis=1)
+    uq = np.isfinite(Pm)
+    uq[:, 1:] &= Pm[:, 1:] != Pm[:, :-1]
+    qt, qj = np.nonzero(uq)                    # the points, by edge then increasing
+    qp = Pm[qt, qj]
+    # --- the envelopes of both groups at every point (envelope_at), by stabbing queries
+    # into fine c-slices of each block; a point is evaluated only if the slices' largest
+    # peaks on both sides reach a lower bound of the incumbent (the envelopes at each
+    # edge's point of largest bound): the others are below the maximum, so neither it
+    # nor its first occurrence changes
+    # slices [edges_k, edges_k+1) (searchsorted: exact), the first and last unbounded
+    # slices about a quarter of a typical branch wide
+    span = E[:, 1] - E[:, 0]
+    typical = np.median(span[span > 0]) if (span > 0).any() else L
+    nb = int(np.clip(2 ** np.ceil(np.log2(4.0 * L / max(typical, L / _BINS_MAX))), 16,
+                     _BINS_MAX))
+    edges = np.arange(nb + 1) * (2.0 * L / nb)
+    edges[0], edges[-1] = -np.inf, np.inf
+    b0 = np.clip(np.searchsorted(edges, E[:, 0] - 4 * eps, side="right") - 1, 0, nb - 1)
+    b1 = np.clip(np.searchsorted(edges, E[:, 1] + 4 * eps, side="right") - 1, 0, nb - 1)
+    rr, rl = _ragged(b1 - b0 + 1)
+    bk = b0[rr] + rl
+    slot = eb[rr] * nb + bk
+    o = np.argsort(slot, kind="stable")                 # within a slot: the block's order
+    slot, srow, bk = slot[o], rr[o], bk[o]
+    ustart = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
+    ukey = slot[ustart]
+    ucount = np.diff(np.r_[ustart, len(slot)])
+    # a branch's value (as computed below: monotone in c) at any point of a slice is at
+    # most its value at one of the slice's ends
+    ds, dx = E[:, 3] - E[:, 2], E[:, 5] - E[:, 4]
+    cols = (E[:, 0].copy(), E[:, 1].copy(), span, E[:, 2].copy(), ds, E[:, 4].copy(), dx)
+    upeak = np.maximum.reduceat(np.maximum(_values(cols, srow, edges[bk]),
+                                           _values(cols, srow, edges[bk + 1])), ustart)
+    qb = np.clip(np.searchsorted(edges, qp, side="right") - 1, 0, nb - 1)
+    nq = len(qp)
+    qg = np.r_[2 * qt, 2 * qt + 1]                      # queries: both sides of each point
+    qk = gblk[qg] * nb + np.r_[qb, qb]
+    qu = np.minimum(np.searchsorted(ukey, qk), len(ukey) - 1)
+    hit = ukey[qu] == qk
+    ub = np.where(hit, upeak[qu], 0.0)
+    ub = np.minimum(ub[:nq], ub[nq:])
+
+    qpp = np.r_[qp, qp]
+    gq = gstart[qg]
+
+    def envelope(q):
+        return _envelope(q, hit, ucount, qu, ustart, srow, qpp, gq, keep, pos, cols, eps)
+
+    _, p1 = _first_max(ub, qt, T)
+    p1 = p1[p1 >= 0]
+    v1, _ = envelope(np.r_[p1, p1 + nq])
+    lb = np.full(T, np.inf)
+    lb[qt[p1]] = np.minimum(v1[:len(p1)], v1[len(p1):])
+    keepq = np.flatnonzero(ub >= lb[qt])
+    vv, xx = envelope(np.r_[keepq, keepq + nq])
+    nk = len(keepq)
+    m0, i0 = _first_max(np.minimum(vv[:nk], vv[nk:]), qt[keepq], T)
+    has = i0 >= 0
+    k0 = i0[has]
+    value[has] = m0[has]
+    c[has], xa[has], xb[has] = qp[keepq[k0]], xx[k0], xx[nk + k0]
+    # --- pairs whose peaks both beat the incumbent, all edges at once
+    above = (mx > value[kg // 2]) & feas[kg // 2]
+    A = np.flatnonzero(above & (kg % 2 == 0))
+    B = np.flatnonzero(above & (kg % 2 == 1))
+    nB = np.bincount(kg[B] // 2, minlength=T)
+    bstart = np.cumsum(nB) - nB
+    reps = nB[kg[A] // 2]
+    pbest = np.full(T, -np.inf)
+    pval = np.full((T, 3), np.nan)
+    step_pairs = _CHUNK // 8
+    cum = np.cumsum(reps)
+    s = 0
+    while s < len(A):
+        e = int(np.searchsorted(cum, (cum[s - 1] if s else 0) + step_pairs, side="right"))
+        e = max(e, s + 1)
+        ai = A[s:e]
+        oi, ol = _ragged(reps[s:e])
+        ia = ai[oi]
+        ta = kg[ia] // 2
+        ib = B[bstart[ta] + ol]
+        s = e
+        ra_, rb_ = krow[ia], krow[ib]
+        lo = np.maximum(E[ra_, 0], E[rb_, 0])
+        hi = np.minimum(E[ra_, 1], E[rb_, 1])
+        ok = lo <= hi + eps
+        npairs += np.bincount(ta[ok], minlength=T)
+        if not ok.any():
+            continue
+        Ar, Br, lo, hi, ta = E[ra_[ok]], E[rb_[ok]], lo[ok], hi[ok], ta[ok]
+        lo = np.minimum(lo, hi)
+        al, _ = branch_values(Ar, lo)
+        ah, _ = branch_values(Ar, hi)
+        bl, _ = branch_values(Br, lo)
+        bh, _ = branch_values(Br, hi)
+        dl, dh = al - bl, ah - bh
+        cross = (dl * dh < 0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
+        cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
+        va_, xa_ = branch_values(Ar[:, None, :], cand)
+        vb_, xb_ = branch_values(Br[:, None, :], cand)
+        mm = np.minimum(va_, vb_).reshape(-1)
+        bm, bf = _first_max(mm, np.repeat(ta, 3), T)
+        up = bm > pbest                      # strictly: an earlier chunk keeps its tie
+        r = bf[up]
+        pbest[up] = bm[up]
+        pval[up] = np.stack([cand.reshape(-1)[r], xa_.reshape(-1)[r], xb_.reshape(-1)[r]], 1)
+    win = pbest > value
+    value[win] = pbest[win]
+    c[win], xa[win], xb[win] = pval[win, 0], pval[win, 1], pval[win, 2]
+    return value, c, xa, xb, npairs, nedges
+
+
+def _values(cols, row, p, *, lam=False):
+    """Values of branches ``row`` at ``p`` (:func:`~icr_regrasp.voronoi.branch_values`'s
+    operations, from the columns ``(c0, c1, c1 − c0, s0, s1 − s0, x0, x1 − x0)``).
+    """
+    c0, _, span, s0, ds = cols[:5]
+    sp = span[row]
+    t = np.zeros(len(row))
+    np.divide(p - c0[row], sp, out=t, where=sp > 0)
+    np.clip(t, 0.0, 1.0, out=t)
+    v = np.multiply(t, ds[row])
+    v += s0[row]
+    return (v, t) if lam else v
+
+
+def _envelope(q, hit, ucount, qu, ustart, srow, qp, gq, keep, pos, cols, eps):
+    """:func:`~icr_regrasp.voronoi.envelope_at` of queries ``q``: the rows of each query's
+    slice that count at its point (kept in its group, within ``eps``), the first largest.
+    """
+    c0, c1, span, s0, ds, x0, dx = cols
+    qi, ql = _ragged(np.where(hit[q], ucount[qu[q]], 0))
+    row = srow[ustart[qu[q]][qi] + ql]
+    p = qp[q][qi]
+    c0r = c0[row]
+    ok = keep[gq[q][qi] + pos[row]]
+    ok &= c0r <= p + eps
+    ok &= p - eps <= c1[row]
+    v, lam = _values(cols, row, p, lam=True)
+    v[~ok] = -np.inf
+    best, first = _first_max(v, qi, len(q))
+    good = best > 0
+    f = first[good]
+    rf = row[f]
+    x = np.full(len(q), np.nan)
+    x[good] = x0[rf] + lam[f] * dx[rf]
+    return np.where(good, best, 0.0), x
 
 
 # ------------------------------------------------------------------ hands
