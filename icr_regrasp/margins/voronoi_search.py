@@ -242,13 +242,13 @@ def _free_margins(sg, items):
     L = sg.perimeter
     eps = sg.grasps.tolerance.fc(L)
     g = sg.graph
-    keys, edges, blocks, bkeys, ivals = [], [], {}, [], []
+    keys, edges, blocks, ivals = [], [], {}, []
     seen = set()
-    for key in items:
+    for a, b, axis in items:
+        key = (a, b, axis)
         if key in seen:
             continue
         seen.add(key)
-        a, b, axis = key
         if axis is None:
             axis = "u"
         if axis not in _AXIS_INDEX:
@@ -273,19 +273,17 @@ def _free_margins(sg, items):
     c = np.mod(c, L)
     xa, xb = np.mod(xa, L), np.mod(xb, L)
     share = (time.perf_counter() - t0) / T
-    for t, (key, (a, b, axis, _, _)) in enumerate(zip(keys, edges)):
-        stats = {"method": "voronoi", "solver": None, "num_lps": 0,
-                 "voronoi_edges": int(nedges[t]), "pairs": int(npairs[t]), "seconds": share}
-        v = float(value[t])
+    for key, (a, b, axis, _, _), v, ct, x, y, ne, npr in zip(
+            keys, edges, value.tolist(), c.tolist(), xa.tolist(), xb.tolist(), nedges.tolist(),
+            npairs.tolist()):
+        stats = {"method": "voronoi", "solver": None, "num_lps": 0, "voronoi_edges": ne,
+                 "pairs": npr, "seconds": share}
         if not v > 0:
             out[key] = infeasible(a, b, axis, stats)
-            continue
-        ct = float(c[t])
-        if axis == "u":
-            ca, cb = (ct, float(xa[t])), (ct, float(xb[t]))
+        elif axis == "u":
+            out[key] = SwitchResult(a, b, axis, v, ct, (ct, x), (ct, y), "optimal", stats)
         else:
-            ca, cb = (float(xa[t]), ct), (float(xb[t]), ct)
-        out[key] = SwitchResult(a, b, axis, v, ct, ca, cb, status="optimal", stats=stats)
+            out[key] = SwitchResult(a, b, axis, v, ct, (x, ct), (y, ct), "optimal", stats)
     return out
 
 
@@ -325,19 +323,26 @@ def _ragged(counts):
     return owner, np.arange(len(owner)) - start[owner]
 
 
-def _first_max(vals, owner, n):
-    """Per group (``owner`` sorted): the largest value (``-inf`` if empty) and the index of
-    its first occurrence (-1 if empty).
+def _first_max(vals, owner, n, *, counts=None):
+    """Per group (``owner`` sorted; or ``counts`` values of each group in turn): the largest
+    value (``-inf`` if empty) and the index of its first occurrence (-1 if empty).
     """
     best = np.full(n, -np.inf)
     first = np.full(n, -1, np.int64)
     if not len(vals):
         return best, first
-    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
-    gid = owner[starts]
+    if counts is None:
+        starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        gid = owner[starts]
+    else:
+        gid = np.flatnonzero(counts)
+        starts = (np.cumsum(counts) - counts)[gid]
     best[gid] = np.maximum.reduceat(vals, starts)
-    idx = np.where(vals == best[owner], np.arange(len(vals)), len(vals))
-    first[gid] = np.minimum.reduceat(idx, starts)
+    at = np.flatnonzero(vals == best[owner])      # every group has one; the first of each
+    lead = np.ones(len(at), bool)
+    o = owner[at]
+    np.not_equal(o[1:], o[:-1], out=lead[1:])
+    first[o[lead]] = at[lead]
     return best, first
 
 
@@ -379,7 +384,7 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     for t, iv in enumerate(ivals):
         for m, (lo, hi) in enumerate(iv):
             ilo[t, m], ihi[t, m] = lo, hi
-    oc0, oc1 = F[src[er], 0], F[src[er], 1]
+    oc0, oc1 = F[src, 0][er], F[src, 1][er]
     it = gi // 2
     keep = np.zeros(len(er), bool)
     for m in range(M):
@@ -407,16 +412,18 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
         inb = bi[kg] >= 0
         W = np.full((len(big), int(ncnt[big].max())), -np.inf)
         W[bi[kg[inb]], kl[inb]] = mx[inb]
-        W.sort(axis=1)
-        v32 = W[:, -_TOP]
+        v32 = np.partition(W, W.shape[1] - _TOP, axis=1)[:, -_TOP]
         sel[inb] = mx[inb] >= v32[bi[kg[inb]]]
         cnt = np.bincount(bi[kg[inb]], weights=sel[inb], minlength=len(big))
-        for q in np.flatnonzero(cnt != _TOP):     # ties across the cut: argsort's choice
-            gq = int(big[q])
-            s0, n = int(kstart[gq]), int(ncnt[gq])
-            pick = np.zeros(n, bool)
-            pick[np.argsort(-mx[s0:s0 + n])[:_TOP]] = True
-            sel[s0:s0 + n] = pick
+        # ties across the cut: the rows _best_pair's argsort picks (argsort along the rows
+        # of a 2-d array sorts each row as the 1-d argsort of that row does)
+        tie = big[cnt != _TOP]
+        for n in np.unique(ncnt[tie]):
+            gq = tie[ncnt[tie] == n]
+            idx = kstart[gq][:, None] + np.arange(n)
+            pick = np.argsort(-mx[idx], axis=1)[:, :_TOP]
+            sel[idx] = False
+            sel[np.take_along_axis(idx, pick, axis=1)] = True
     ks = np.flatnonzero(sel & feas[kg // 2])
     pt_t = np.repeat(kg[ks] // 2, 2)                     # sorted: groups are in edge order
     pr = krow[ks]
@@ -455,12 +462,13 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     ustart = np.flatnonzero(np.r_[True, slot[1:] != slot[:-1]])
     ukey = slot[ustart]
     ucount = np.diff(np.r_[ustart, len(slot)])
+    # the slices' rows, in slice order: (c0, c1, c1 − c0, s0, s1 − s0, position, row)
+    S = (E[srow, 0], E[srow, 1], span[srow], E[srow, 2], (E[:, 3] - E[:, 2])[srow], pos[srow],
+         srow)
     # a branch's value (as computed below: monotone in c) at any point of a slice is at
     # most its value at one of the slice's ends
-    ds, dx = E[:, 3] - E[:, 2], E[:, 5] - E[:, 4]
-    cols = (E[:, 0].copy(), E[:, 1].copy(), span, E[:, 2].copy(), ds, E[:, 4].copy(), dx)
-    upeak = np.maximum.reduceat(np.maximum(_values(cols, srow, edges[bk]),
-                                           _values(cols, srow, edges[bk + 1])), ustart)
+    upeak = np.maximum.reduceat(np.maximum(_line(S, edges[bk])[0], _line(S, edges[bk + 1])[0]),
+                                ustart)
     qb = np.clip(np.searchsorted(edges, qp, side="right") - 1, 0, nb - 1)
     nq = len(qp)
     qg = np.r_[2 * qt, 2 * qt + 1]                      # queries: both sides of each point
@@ -469,15 +477,17 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     hit = ukey[qu] == qk
     ub = np.where(hit, upeak[qu], 0.0)
     ub = np.minimum(ub[:nq], ub[nq:])
-
+    qcount = np.where(hit, ucount[qu], 0)
+    qstart = ustart[qu]
     qpp = np.r_[qp, qp]
     gq = gstart[qg]
+    xcol = (E[:, 4].copy(), E[:, 5] - E[:, 4])
 
     def envelope(q):
-        return _envelope(q, hit, ucount, qu, ustart, srow, qpp, gq, keep, pos, cols, eps)
+        return _envelope(qcount[q], qstart[q], qpp[q], gq[q], S, keep, xcol, eps)
 
-    _, p1 = _first_max(ub, qt, T)
-    p1 = p1[p1 >= 0]
+    _, p1 = _first_max(ub, qt, T)                       # a lower bound of each incumbent:
+    p1 = p1[p1 >= 0]                                    # its point of largest bound
     v1, _ = envelope(np.r_[p1, p1 + nq])
     lb = np.full(T, np.inf)
     lb[qt[p1]] = np.minimum(v1[:len(p1)], v1[len(p1):])
@@ -542,40 +552,45 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     return value, c, xa, xb, npairs, nedges
 
 
-def _values(cols, row, p, *, lam=False):
-    """Values of branches ``row`` at ``p`` (:func:`~icr_regrasp.voronoi.branch_values`'s
-    operations, from the columns ``(c0, c1, c1 − c0, s0, s1 − s0, x0, x1 − x0)``).
+def _line(S, p):
+    """Values and interpolation parameters of slice rows ``S`` (all, or gathered) at ``p``:
+    :func:`~icr_regrasp.voronoi.branch_values`'s operations.
     """
-    c0, _, span, s0, ds = cols[:5]
-    sp = span[row]
-    t = np.zeros(len(row))
-    np.divide(p - c0[row], sp, out=t, where=sp > 0)
+    c0, _, span, s0, ds = S[:5]
+    t = np.subtract(p, c0)
+    point = np.flatnonzero(span <= 0)
+    if len(point):                                 # 0 there, as branch_values
+        t[point] = 0.0
+        span = span.copy()
+        span[point] = 1.0
+    t /= span
     np.clip(t, 0.0, 1.0, out=t)
-    v = np.multiply(t, ds[row])
-    v += s0[row]
-    return (v, t) if lam else v
+    v = np.multiply(t, ds)
+    v += s0
+    return v, t
 
 
-def _envelope(q, hit, ucount, qu, ustart, srow, qp, gq, keep, pos, cols, eps):
-    """:func:`~icr_regrasp.voronoi.envelope_at` of queries ``q``: the rows of each query's
-    slice that count at its point (kept in its group, within ``eps``), the first largest.
+def _envelope(count, start, p, gq, S, keep, xcol, eps):
+    """:func:`~icr_regrasp.voronoi.envelope_at` of queries: ``count`` rows of the slice rows
+    ``S`` from ``start`` at points ``p`` in the groups starting at ``gq``; a row counts
+    where it is kept in the group and within ``eps``; the first largest value wins.
     """
-    c0, c1, span, s0, ds, x0, dx = cols
-    qi, ql = _ragged(np.where(hit[q], ucount[qu[q]], 0))
-    row = srow[ustart[qu[q]][qi] + ql]
-    p = qp[q][qi]
-    c0r = c0[row]
-    ok = keep[gq[q][qi] + pos[row]]
-    ok &= c0r <= p + eps
-    ok &= p - eps <= c1[row]
-    v, lam = _values(cols, row, p, lam=True)
+    qi = np.repeat(np.arange(len(count)), count)
+    cs = np.cumsum(count) - count
+    j = np.arange(len(qi)) + (start - cs)[qi]
+    rows = tuple(col[j] for col in S[:6])
+    pi = p[qi]
+    ok = keep[gq[qi] + rows[5]]
+    ok &= rows[0] <= pi + eps
+    ok &= pi - eps <= rows[1]
+    v, lam = _line(rows, pi)
     v[~ok] = -np.inf
-    best, first = _first_max(v, qi, len(q))
+    best, first = _first_max(v, qi, len(count), counts=count)
     good = best > 0
     f = first[good]
-    rf = row[f]
-    x = np.full(len(q), np.nan)
-    x[good] = x0[rf] + lam[f] * dx[rf]
+    rf = S[6][j[f]]
+    x = np.full(len(count), np.nan)
+    x[good] = xcol[0][rf] + lam[f] * xcol[1][rf]
     return np.where(good, best, 0.0), x
 
 
