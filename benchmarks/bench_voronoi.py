@@ -8,6 +8,7 @@ Usage::
     python benchmarks/bench_voronoi.py --full --lp    # every benchmark shape at 10°, 15°, 20°
     python benchmarks/bench_voronoi.py --hand         # with hands: time per edge against free
     python benchmarks/bench_voronoi.py --hand --full --lp   # every benchmark shape, LP agreement
+    python benchmarks/bench_voronoi.py --search --outline   # the search alone: batched / per edge
 
 Times are medians over ``--repeat`` runs, each on a fresh switching graph (so
 the diagrams are rebuilt, all nodes in one pass, then the search of every edge
@@ -31,7 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
 from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
-from icr_regrasp.margins.voronoi_search import voronoi_margins  # noqa: E402
+from icr_regrasp.margins.result import certify  # noqa: E402
+from icr_regrasp.margins.voronoi_search import _switch, voronoi_margins  # noqa: E402
 from icr_regrasp.voronoi import linf_voronoi_many  # noqa: E402
 
 SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
@@ -185,6 +187,41 @@ def bench_hand(name, alpha, repeat, with_lp):
     print(line, flush=True)
 
 
+def bench_search(name, alpha, repeat):
+    """The search alone, over diagrams already built: ``voronoi_margins`` (all edges batched,
+    certified) against the search one edge at a time certified in one batch (the same
+    results), interleaved; CPU seconds (``time.process_time``), medians."""
+    sg = ir.switching_graph(_shape(name), alpha)
+    diagrams = linf_voronoi_many(sg, range(sg.num_nodes))
+    items = _items(sg)
+
+    def per_edge():
+        out = {k: _switch(sg, *k) for k in items}
+        certify(sg, list(out.values()))
+        return out
+
+    def cold():            # the branch rows are derived per run, as in a fresh process
+        for d in diagrams.values():
+            for k in [k for k in d._memo if k[0] == "branches"]:
+                del d._memo[k]
+
+    times = {"per_edge": [], "batched": [], "certify": []}
+    for _ in range(max(repeat, 1)):
+        for key, f in (("per_edge", per_edge), ("batched", lambda: voronoi_margins(sg, items))):
+            cold()
+            t0 = time.process_time()
+            res = f()
+            times[key].append(time.process_time() - t0)
+        t0 = time.process_time()
+        certify(sg, list(res.values()))
+        times["certify"].append(time.process_time() - t0)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"{name:11s} {alpha:4.0f}°  items {len(items):5d}  search + certify: per edge "
+          f"{med['per_edge']:6.3f} s, batched {med['batched']:6.3f} s (of which certify "
+          f"{med['certify']:6.3f} s), batched/per edge {med['batched'] / med['per_edge']:5.3f}"
+          f"  (CPU, median of {len(times['batched'])})", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="every benchmark shape and angle")
@@ -195,6 +232,8 @@ def main(argv=None):
                     help="hand graphs (planar and arcs hands) against the free graph, per edge")
     ap.add_argument("--outline", action="store_true",
                     help="the generated 300-vertex outline (icr_regrasp.bench.outline_300) at 15°")
+    ap.add_argument("--search", action="store_true",
+                    help="the search alone over built diagrams: batched against one edge at a time")
     args = ap.parse_args(argv)
     cases = [(s, a) for s in SHAPES for a in ANGLES] if args.full else [("blob-300", 15.0)]
     if args.outline:
@@ -204,7 +243,10 @@ def main(argv=None):
     if args.quick:
         cases, args.repeat = [("star-128", 15.0)], 1
     for name, alpha in cases:
-        (bench_hand if args.hand else bench)(name, alpha, args.repeat, args.lp)
+        if args.search:
+            bench_search(name, alpha, args.repeat)
+        else:
+            (bench_hand if args.hand else bench)(name, alpha, args.repeat, args.lp)
 
 
 if __name__ == "__main__":

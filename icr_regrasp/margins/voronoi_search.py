@@ -224,6 +224,7 @@ def _best_pair(ra, rb, L, eps):
 
 _TOP = 32                 # branches per node whose ends seed the incumbent (as _best_pair)
 _BINS_MAX = 1 << 16       # at most this many slices of c ∈ [0, 2L] for the envelopes
+_ROWS = 1 << 19           # branch rows (of both nodes, over the edges) per batch
 _SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
 
 
@@ -266,10 +267,25 @@ def _free_margins(sg, items):
     if not keys:
         return out
     T = len(keys)
-    bkeys = list(blocks)
-    res = _batch_best_pairs(sg, bkeys, np.array([e[3:] for e in edges], np.int64), ivals, L,
-                            eps)
-    value, c, xa, xb, npairs, nedges = res
+    # in chunks of edges with about _ROWS branch rows in all (bounded temporaries); the
+    # edges are independent, so the chunks change nothing but the memory
+    built = sg.cache("voronoi")
+    nrows = np.array([built[v].num_edges if v in built else linf_voronoi(sg, v).num_edges
+                      for v, _ in blocks], np.int64)
+    eg = np.array([e[3:] for e in edges], np.int64)
+    cum = np.cumsum(nrows[eg].sum(axis=1))
+    parts = []
+    s0 = 0
+    while s0 < T:
+        s1 = max(s0 + 1, int(np.searchsorted(cum, (cum[s0 - 1] if s0 else 0) + _ROWS,
+                                             side="right")))
+        sub = eg[s0:s1]
+        used, local = np.unique(sub, return_inverse=True)
+        bk = list(blocks)
+        parts.append(_batch_best_pairs(sg, [bk[i] for i in used], local.reshape(sub.shape),
+                                       ivals[s0:s1], L, eps))
+        s0 = s1
+    value, c, xa, xb, npairs, nedges = (np.concatenate(x) for x in zip(*parts))
     c = np.mod(c, L)
     xa, xb = np.mod(xa, L), np.mod(xb, L)
     share = (time.perf_counter() - t0) / T
