@@ -67,10 +67,12 @@ def test_batched_subsets_order_and_duplicates():
     assert list(got) == pick
     want = _per_edge(sg, pick)
     assert all(_same(got[k], want[k]) for k in pick)
-    # each edge alone gives the same as in the batch
+    # each edge alone gives the same as in the batch (a few edges: one by one)
     for k in pick[:6]:
-        one = vs.voronoi_margins(sg, [k])
+        one = vs._free_margins(sg, [k])
+        certify(sg, list(one.values()))
         assert _same(one[k], got[k])
+        assert _same(vs.voronoi_margins(sg, [k])[k], got[k])
         assert _same(vs.voronoi_switch(sg, *k), got[k])
 
 
@@ -82,7 +84,8 @@ def test_batched_reversed_and_default_axis():
     want = _per_edge(sg, flipped)
     assert all(_same(got[k], want[k]) for k in flipped)
     a, b, ax = next(k for k in items if k[2] == "u")
-    r = vs.voronoi_margins(sg, [(a, b, None)])[(a, b, None)]
+    r = vs._free_margins(sg, [(a, b, None)])[(a, b, None)]
+    certify(sg, r)
     assert r.axis == "u" and _same(r, vs.voronoi_switch(sg, a, b, "u"))
 
 
@@ -99,20 +102,22 @@ def test_batched_empty_and_infeasible_items():
             assert math.isnan(r.value) and r.stats["pairs"] >= 0
 
 
-def test_batched_errors_as_per_edge():
+@pytest.mark.parametrize("search", [vs.voronoi_margins, vs._free_margins])
+def test_batched_errors_as_per_edge(search):
     sg = graph("star-40", 15.0)
-    a, b, ax = _items(sg)[0]
+    items = _items(sg)
+    a, b, ax = items[0]
     with pytest.raises(InvalidInputError, match="axis must be 'u' or 'w', not 'x'"):
-        vs.voronoi_margins(sg, [(a, b, ax), (a, b, "x")])
+        search(sg, items + [(a, b, "x")])
     non = next((x, y) for x in range(sg.num_nodes) for y in range(sg.num_nodes)
                if x != y and not sg.graph.has_edge(x, y))
     with pytest.raises(InvalidInputError, match=f"nodes {non[0]} and {non[1]} have no u-overlap"):
-        vs.voronoi_margins(sg, [(non[0], non[1], "u")])
+        search(sg, items + [(non[0], non[1], "u")])
     other = next(((x, y, z) for x, y, d in sg.graph.edges(data=True) for z in "uw"
                   if z not in d["axes"]), None)
     if other is not None:
         with pytest.raises(InvalidInputError, match=f"have no {other[2]}-overlap"):
-            vs.voronoi_margins(sg, [other])
+            search(sg, items + [other])
 
 
 @pytest.mark.parametrize("name,alpha", [("star-40", 15.0), ("gear-200", 20.0)])
@@ -144,3 +149,13 @@ def test_hand_graph_keeps_the_per_edge_search():
         q = vs.voronoi_switch(hsg, a, b)
         assert (r.value, r.center_a, r.center_b, r.status) == (q.value, q.center_a,
                                                                 q.center_b, q.status)
+
+
+def test_batched_in_small_chunks(monkeypatch):
+    sg = graph("gear-200", 10.0)
+    items = _items(sg)
+    whole = vs.voronoi_margins(sg, items)
+    monkeypatch.setattr(vs, "_ROWS", 64)            # a few edges per chunk
+    parts = vs.voronoi_margins(sg, items)
+    assert list(parts) == list(whole)
+    assert all(_same(parts[k], whole[k]) for k in items)

@@ -23,6 +23,7 @@ __all__ = ["voronoi_switch", "voronoi_margins"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
+_TOP = 32                 # the branches of each node whose ends seed the incumbent
 
 
 def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
@@ -112,10 +113,27 @@ def _switch(sg, a, b, axis):
 def voronoi_margins(sg, items) -> dict:
     """``{(a, b, axis): SwitchResult}`` by :func:`voronoi_switch` for each item (certified
     in one batch); ``sg`` may be a hand's graph (items ``(a, b, kept axis in a's pair)``).
+
+    On a free graph the edges are searched together, in a few vectorised passes over
+    all of them (the branch rows of each node and axis once, the incumbents' envelopes
+    and the branch pairs of every edge at once), with the same results as
+    :func:`voronoi_switch` edge by edge, bit for bit: the same values, points, ties and
+    ``stats["pairs"]``; ``stats["seconds"]`` is then the edge's share of the batch.
+    A hand's graph, and fewer than a few edges, are searched edge by edge.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> items = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+    >>> m = voronoi_margins(sg, items)
+    >>> r = voronoi_switch(sg, *items[0])
+    >>> (m[items[0]].value, m[items[0]].center_a) == (r.value, r.center_a)
+    True
     """
     items = list(items)
     _prebuild(sg, items)
-    if not isinstance(sg, HandSwitchingGraph):
+    if not isinstance(sg, HandSwitchingGraph) and len(items) >= _FEW:
         out = _free_margins(sg, items)
         certify(sg, list(out.values()), stacklevel=4)
         return out
@@ -168,7 +186,7 @@ def _best_pair(ra, rb, L, eps):
     ra = np.concatenate([ra, ra[ra[:, 0] <= eps] + shift])
     rb = np.concatenate([rb, rb[rb[:, 0] <= eps] + shift])
     # incumbent (a valid lower bound): both envelopes at the ends of the top branches
-    top = 32
+    top = _TOP
     pts = []
     for rows in (ra, rb):
         mx = np.maximum(rows[:, 2], rows[:, 3])
@@ -222,8 +240,8 @@ def _best_pair(ra, rb, L, eps):
 
 # ------------------------------------------------------ many free edges at once
 
-_TOP = 32                 # branches per node whose ends seed the incumbent (as _best_pair)
 _BINS_MAX = 1 << 16       # at most this many slices of c ∈ [0, 2L] for the envelopes
+_FEW = 8                  # fewer edges are searched one by one (faster so)
 _ROWS = 1 << 19           # branch rows (of both nodes, over the edges) per batch
 _SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
 
