@@ -353,8 +353,7 @@ def _ragged(counts):
     """``(owner, local)`` of a ragged layout: for every slot, its group and its index in it."""
     counts = np.asarray(counts, np.int64)
     owner = np.repeat(np.arange(len(counts)), counts)
-    start = np.cumsum(counts) - counts
-    return owner, np.arange(len(owner)) - start[owner]
+    return owner, np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def _first_max(vals, owner, n, *, counts=None):
