@@ -203,44 +203,55 @@ def _best_pair(ra, rb, L, eps):
     ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
     npairs = 0
     if len(ia) and len(ib):
-        A, B = ra[ia], rb[ib]
-        step = max(1, _CHUNK // (8 * len(B)))
-        for s in range(0, len(A), step):
-            Ai = A[s:s + step, None, :]
-            Bj = B[None, :, :]
-            lo = np.maximum(Ai[..., 0], Bj[..., 0])
-            hi = np.minimum(Ai[..., 1], Bj[..., 1])
-            ok = lo <= hi + eps
-            if not ok.any():
-                continue
-            ii, jj = np.nonzero(ok)
-            npairs += len(ii)
-            Ar, Br = A[s + ii], B[jj]
-            lo, hi = lo[ii, jj], hi[ii, jj]
-            lo = np.minimum(lo, hi)
-            # the five rules for linear pieces: the two ends, the crossing
-            al, _ = branch_values(Ar, lo)
-            ah, _ = branch_values(Ar, hi)
-            bl, _ = branch_values(Br, lo)
-            bh, _ = branch_values(Br, hi)
-            dl, dh = al - bl, ah - bh
-            cross = (dl * dh < 0)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
-            cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
-            va_, xa_ = branch_values(Ar[:, None, :], cand)
-            vb_, xb_ = branch_values(Br[:, None, :], cand)
-            mm = np.minimum(va_, vb_)
-            flat = int(np.argmax(mm))
-            r, q = divmod(flat, 3)
-            if mm[r, q] > best[0]:
-                best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+        best, npairs = _dense_pairs(ra[ia], rb[ib], eps, best)
     return best[0], best[1], best[2], best[3], npairs
+
+
+def _dense_pairs(A, B, eps, best):
+    """The five rules over every pair of branch rows of ``A`` × ``B`` (``A``-major), in
+    bounded chunks: ``best = (value, c, x_a, x_b)`` improved where a pair beats it strictly.
+
+    Returns ``(best, pairs_evaluated)``.
+    """
+    npairs = 0
+    step = max(1, _CHUNK // (8 * len(B)))
+    for s in range(0, len(A), step):
+        Ai = A[s:s + step, None, :]
+        Bj = B[None, :, :]
+        lo = np.maximum(Ai[..., 0], Bj[..., 0])
+        hi = np.minimum(Ai[..., 1], Bj[..., 1])
+        ok = lo <= hi + eps
+        if not ok.any():
+            continue
+        ii, jj = np.nonzero(ok)
+        npairs += len(ii)
+        Ar, Br = A[s + ii], B[jj]
+        lo, hi = lo[ii, jj], hi[ii, jj]
+        lo = np.minimum(lo, hi)
+        # the five rules for linear pieces: the two ends, the crossing
+        al, _ = branch_values(Ar, lo)
+        ah, _ = branch_values(Ar, hi)
+        bl, _ = branch_values(Br, lo)
+        bh, _ = branch_values(Br, hi)
+        dl, dh = al - bl, ah - bh
+        cross = (dl * dh < 0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
+        cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
+        va_, xa_ = branch_values(Ar[:, None, :], cand)
+        vb_, xb_ = branch_values(Br[:, None, :], cand)
+        mm = np.minimum(va_, vb_)
+        flat = int(np.argmax(mm))
+        r, q = divmod(flat, 3)
+        if mm[r, q] > best[0]:
+            best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+    return best, npairs
 
 
 # ------------------------------------------------------ many free edges at once
 
 _BINS_MAX = 1 << 16       # at most this many slices of c ∈ [0, 2L] for the envelopes
+_DENSE = 1024             # edges with more branch pairs are paired densely, one by one
 _FEW = 8                  # fewer edges are searched one by one (faster so)
 _ROWS = 1 << 19           # branch rows (of both nodes, over the edges) per batch
 _SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
@@ -536,7 +547,21 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     above = (mx > value[kg // 2]) & feas[kg // 2]
     A = np.flatnonzero(above & (kg % 2 == 0))
     B = np.flatnonzero(above & (kg % 2 == 1))
+    nA = np.bincount(kg[A] // 2, minlength=T)
     nB = np.bincount(kg[B] // 2, minlength=T)
+    # edges with many pairs: _best_pair's own dense pass (broadcast, not gathered)
+    dense = np.flatnonzero(nA * nB > _DENSE)
+    if len(dense):
+        a0, b0 = np.cumsum(nA) - nA, np.cumsum(nB) - nB
+        for t in dense.tolist():
+            best = (float(value[t]), float(c[t]), float(xa[t]), float(xb[t]))
+            best, n = _dense_pairs(E[krow[A[a0[t]:a0[t] + nA[t]]]],
+                                   E[krow[B[b0[t]:b0[t] + nB[t]]]], eps, best)
+            value[t], c[t], xa[t], xb[t] = best
+            npairs[t] = n
+        A = A[nB[kg[A] // 2] * nA[kg[A] // 2] <= _DENSE]
+        B = B[nA[kg[B] // 2] * nB[kg[B] // 2] <= _DENSE]
+        nB = np.bincount(kg[B] // 2, minlength=T)
     bstart = np.cumsum(nB) - nB
     reps = nB[kg[A] // 2]
     pbest = np.full(T, -np.inf)
