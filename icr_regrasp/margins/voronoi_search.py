@@ -496,10 +496,15 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
                      _BINS_MAX))
     edges = np.arange(nb + 1) * (2.0 * L / nb)
     edges[0], edges[-1] = -np.inf, np.inf
-    b0 = np.clip(np.searchsorted(edges, E[:, 0] - 4 * eps, side="right") - 1, 0, nb - 1)
-    b1 = np.clip(np.searchsorted(edges, E[:, 1] + 4 * eps, side="right") - 1, 0, nb - 1)
+    # the rows kept by some edge (the others count nowhere), in the slices they reach
+    used = np.zeros(len(E), bool)
+    used[krow] = True
+    used = np.flatnonzero(used)
+    b0 = np.clip(np.searchsorted(edges, E[used, 0] - 4 * eps, side="right") - 1, 0, nb - 1)
+    b1 = np.clip(np.searchsorted(edges, E[used, 1] + 4 * eps, side="right") - 1, 0, nb - 1)
     rr, rl = _ragged(b1 - b0 + 1)
-    bk = b0[rr] + rl
+    rr = used[rr]
+    bk = np.repeat(b0, b1 - b0 + 1) + rl
     slot = eb[rr] * nb + bk
     o = np.argsort(slot, kind="stable")                 # within a slot: the block's order
     slot, srow, bk = slot[o], rr[o], bk[o]
