@@ -419,9 +419,10 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     # if the original row meets the edge's overlap (VoronoiDiagram.branches)
     gblk = eg.reshape(-1)
     G = len(gblk)
-    gi, loc = _ragged(ne[gblk])
-    gstart = np.cumsum(ne[gblk]) - ne[gblk]
-    er = estart[gblk][gi] + loc
+    gn = ne[gblk]
+    gi = np.repeat(np.arange(G), gn)
+    gstart = np.cumsum(gn) - gn
+    er = np.arange(len(gi)) + np.repeat(estart[gblk] - gstart, gn)
     M = max(len(v) for v in ivals)
     ilo = np.full((T, M), np.inf)
     ihi = np.full((T, M), -np.inf)
@@ -429,10 +430,10 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
         for m, (lo, hi) in enumerate(iv):
             ilo[t, m], ihi[t, m] = lo, hi
     oc0, oc1 = F[src, 0][er], F[src, 1][er]
-    it = gi // 2
     keep = np.zeros(len(er), bool)
     for m in range(M):
-        keep |= (oc1 >= ilo[it, m]) & (oc0 <= ihi[it, m])
+        keep |= ((oc1 >= np.repeat(np.repeat(ilo[:, m], 2), gn))
+                 & (oc0 <= np.repeat(np.repeat(ihi[:, m], 2), gn)))
     kk = np.flatnonzero(keep)
     kg, krow = gi[kk], er[kk]
     ncnt = np.bincount(kg, minlength=G)
