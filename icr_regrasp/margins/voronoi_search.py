@@ -284,14 +284,15 @@ def _free_margins(sg, items):
         if axis not in _AXIS_INDEX:
             raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
         a, b = int(a), int(b)
-        if not g.has_edge(a, b) or axis not in g.edges[a, b]["axes"]:
+        d = g.get_edge_data(a, b)
+        if d is None or axis not in d["axes"]:
             raise InvalidInputError(f"nodes {a} and {b} have no {axis}-overlap (not a "
                                     f"switching edge on that axis)")
         ga = blocks.setdefault((a, axis), len(blocks))
         gb = blocks.setdefault((b, axis), len(blocks))
         keys.append(key)
         edges.append((a, b, axis, ga, gb))
-        ivals.append(split_at_seam(g.edges[a, b][f"{axis}_overlap"], L))
+        ivals.append(split_at_seam(d[f"{axis}_overlap"], L))
     out = {}
     if not keys:
         return out
