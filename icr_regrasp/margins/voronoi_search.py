@@ -253,7 +253,7 @@ def _dense_pairs(A, B, eps, best):
 _BINS_MAX = 1 << 16       # at most this many slices of c ∈ [0, 2L] for the envelopes
 _DENSE = 1024             # edges with more branch pairs are paired densely, one by one
 _FEW = 8                  # fewer edges are searched one by one (faster so)
-_ROWS = 1 << 19           # branch rows (of both nodes, over the edges) per batch
+_ROWS = 1 << 15           # branch rows (both nodes, over the edges) per batch: cache-sized
 _SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
 
 
