@@ -485,13 +485,13 @@ def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
     uq[:, 1:] &= Pm[:, 1:] != Pm[:, :-1]
     qt, qj = np.nonzero(uq)                    # the points, by edge then increasing
     qp = Pm[qt, qj]
-    # --- the envelopes of both groups at every point (envelope_at), by stabbing queries
-    # into fine c-slices of each block; a point is evaluated only if the slices' largest
-    # peaks on both sides reach a lower bound of the incumbent (the envelopes at each
-    # edge's point of largest bound): the others are below the maximum, so neither it
-    # nor its first occurrence changes
-    # slices [edges_k, edges_k+1) (searchsorted: exact), the first and last unbounded
-    # slices about a quarter of a typical branch wide
+    # --- the envelopes of both groups at the points (envelope_at), by stabbing queries
+    # into c-slices of each block.  A point is evaluated only if the bounds of its slices
+    # on both sides reach a lower bound of the edge's incumbent (its value at the point of
+    # largest bound): the others are below the maximum, so neither the maximum nor its
+    # first occurrence changes.  Slices [edges_k, edges_k+1) (found by searchsorted, so a
+    # point is in its slice exactly; the first and last unbounded), about a quarter of a
+    # typical branch wide
     span = E[:, 1] - E[:, 0]
     typical = np.median(span[span > 0]) if (span > 0).any() else L
     nb = int(np.clip(2 ** np.ceil(np.log2(4.0 * L / max(typical, L / _BINS_MAX))), 16,
