@@ -297,11 +297,10 @@ def _free_margins(sg, items):
     if not keys:
         return out
     T = len(keys)
-    # in chunks of edges with about _ROWS branch rows in all (bounded temporaries); the
-    # edges are independent, so the chunks change nothing but the memory
-    built = sg.cache("voronoi")
-    nrows = np.array([built[v].num_edges if v in built else linf_voronoi(sg, v).num_edges
-                      for v, _ in blocks], np.int64)
+    # in chunks of edges with about _ROWS branch rows in all (cache-sized temporaries);
+    # the edges are independent, so the chunks change nothing but the memory
+    rows, nrows = _block_rows(sg, list(blocks))
+    rstart = np.cumsum(nrows) - nrows
     eg = np.array([e[3:] for e in edges], np.int64)
     cum = np.cumsum(nrows[eg].sum(axis=1))
     parts = []
@@ -311,9 +310,10 @@ def _free_margins(sg, items):
                                              side="right")))
         sub = eg[s0:s1]
         used, local = np.unique(sub, return_inverse=True)
-        bk = list(blocks)
-        parts.append(_batch_best_pairs(sg, [bk[i] for i in used], local.reshape(sub.shape),
-                                       ivals[s0:s1], L, eps))
+        n = nrows[used]
+        take = np.arange(n.sum()) + np.repeat(rstart[used] - (np.cumsum(n) - n), n)
+        parts.append(_batch_best_pairs(rows[take], n, local.reshape(sub.shape), ivals[s0:s1],
+                                       L, eps))
         s0 = s1
     value, c, xa, xb, npairs, nedges = (np.concatenate(x) for x in zip(*parts))
     c = np.mod(c, L)
@@ -391,18 +391,18 @@ def _first_max(vals, owner, n, *, counts=None):
     return best, first
 
 
-def _batch_best_pairs(sg, bkeys, eg, ivals, L, eps):
+def _batch_best_pairs(F, n0, eg, ivals, L, eps):
     """:func:`_best_pair` of many edges at once.
 
-    ``bkeys``: the ``(node, axis)`` of the branch blocks; ``eg`` (T, 2): the blocks of each
-    edge's two nodes; ``ivals``: each edge's overlap as closed intervals of ``[0, L]``.
-    Returns ``(value, c, x_a, x_b, pairs, voronoi_edges)`` arrays of length T.
+    ``F``: the branch rows of the blocks (node and axis), ``n0[k]`` rows of block ``k``
+    after those of the blocks before it (:func:`_block_rows`); ``eg`` (T, 2): the blocks
+    of each edge's two nodes; ``ivals``: each edge's overlap as closed intervals of
+    ``[0, L]``.  Returns ``(value, c, x_a, x_b, pairs, voronoi_edges)`` arrays of length T.
     """
     T = len(eg)
     # --- the branch rows of every block: the node's rows, then the seam copies (c + L) of
     # those starting at the seam, as _best_pair orders them
-    F, n0 = _block_rows(sg, bkeys)
-    nblk = len(bkeys)
+    nblk = len(n0)
     fb = np.repeat(np.arange(nblk), n0)
     seam = np.flatnonzero(F[:, 0] <= eps)
     src = np.r_[np.arange(len(F)), seam]
