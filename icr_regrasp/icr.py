@@ -14,7 +14,7 @@ import itertools
 
 import numpy as np
 
-from ._linf import linf_distance_to_segments
+from ._linf import linf_distance_to_segments, segment_facets
 from ._torus import replicate
 
 __all__ = ["node_boundary", "linf_distance_to_segments", "icr_size", "piece_centres",
@@ -41,6 +41,9 @@ def node_boundary(sg, node: int) -> np.ndarray:
     return cache[node]
 
 
+_DENSE = 1 << 14     # points × copies of a node above which it gets a dense pass of its own
+
+
 def icr_size(sg, u, w) -> np.ndarray:
     """``size(v)`` for grasps ``(u, w)`` (vectorised); 0 where not force closure.
 
@@ -61,17 +64,50 @@ def icr_size(sg, u, w) -> np.ndarray:
     uu, ww = np.mod(u.ravel(), L), np.mod(w.ravel(), L)
     nodes = sg.nodes_at(uu, ww)
     out = np.zeros(len(uu))
-    for v in np.unique(nodes[nodes >= 0]):
-        sel = nodes == v
-        segs = node_boundary(sg, int(v))
-        pts = np.stack([uu[sel], ww[sel]], axis=1)
-        rep = replicate(segs, L)
-        # only copies near the points matter; keep those within reach of the box
-        lo, hi = pts.min(0), pts.max(0)
-        smin, smax = rep.min(1), rep.max(1)
-        reach = L / 2
-        near = np.all((smax >= lo - reach) & (smin <= hi + reach), axis=1)
-        out[sel] = linf_distance_to_segments(pts, rep[near])
+    inside = np.flatnonzero(nodes >= 0)
+    if not len(inside):
+        return out.reshape(shape)
+    # the points grouped by node; per node its boundary replicated by ±L, the copies within
+    # reach of its points' box; then every (point, copy) pair of a node at once
+    order = inside[np.argsort(nodes[inside], kind="stable")]
+    nv, first, count = np.unique(nodes[order], return_index=True, return_counts=True)
+    pts = np.stack([uu[order], ww[order]], axis=1)
+    lo = np.minimum.reduceat(pts, first, axis=0)
+    hi = np.maximum.reduceat(pts, first, axis=0)
+    reps = [replicate(node_boundary(sg, int(v)), L) for v in nv]
+    nrep = np.array([len(r) for r in reps], dtype=np.int64)
+    rep = np.concatenate(reps)
+    rnode = np.repeat(np.arange(len(nv)), nrep)
+    smin, smax = rep.min(1), rep.max(1)
+    reach = L / 2
+    near = np.all((smax >= lo[rnode] - reach) & (smin <= hi[rnode] + reach), axis=1)
+    d = np.full(len(order), np.inf)            # no copy within reach: infinitely far
+    # nodes with many points: one dense (points × copies) pass each, as the work is large
+    nsite = np.bincount(rnode[near], minlength=len(nv))
+    dense = count * nsite > _DENSE
+    for k in np.flatnonzero(dense):
+        sl = slice(first[k], first[k] + count[k])
+        d[sl] = linf_distance_to_segments(pts[sl], reps[k][near[rnode == k]])
+    # the others together: each point against its node's near copies (points in node order)
+    near &= ~dense[rnode]
+    nsite[dense] = 0
+    sites = np.flatnonzero(near)
+    normals, h = segment_facets(rep[sites])
+    per_pt = np.repeat(nsite, count)
+    sbase = np.repeat(np.cumsum(nsite) - nsite, count)
+    T = int(per_pt.sum())
+    pi = np.repeat(np.arange(len(order)), per_pt)
+    si = np.repeat(sbase, per_pt) + (np.arange(T) - np.repeat(np.cumsum(per_pt) - per_pt, per_pt))
+    dist = np.empty(T)
+    step = 1 << 18                            # bounds the temporary (pairs × 6)
+    for k in range(0, T, step):
+        g = np.einsum("tmk,tk->tm", normals[si[k:k + step]], pts[pi[k:k + step]]) \
+            - h[si[k:k + step]]
+        dist[k:k + step] = np.maximum(g.max(axis=1), 0.0)
+    some = per_pt > 0
+    if some.any():
+        d[some] = np.minimum.reduceat(dist, (np.cumsum(per_pt) - per_pt)[some])
+    out[order] = d
     return out.reshape(shape)
 
 

@@ -183,6 +183,8 @@ class NodeLookup:
             raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
                                     f"{err}") from err
         k = self.grasps.locate(u, w)
+        if not len(self.nodes.piece_node):       # no force-closure grasp at all
+            return np.full(np.shape(k), -1, dtype=np.int64)
         return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
 
     def icr(self, u, w):

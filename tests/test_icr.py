@@ -1,4 +1,4 @@
-"""Node boundaries (icr.node_boundary) against a straightforward per-edge oracle, bit for bit."""
+"""Node boundaries and the size formula (icr) against straightforward oracles, bit for bit."""
 
 from types import SimpleNamespace
 
@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.icr import _all_boundaries, _subtract_cuts, node_boundary
+from icr_regrasp._linf import linf_distance_to_segments
+from icr_regrasp._torus import replicate
+from icr_regrasp.icr import _all_boundaries, _subtract_cuts, icr_size, node_boundary
 
 
 def _subtract_one(lo, hi, cuts, eps):
@@ -134,3 +136,37 @@ def test_node_boundary_cached():
     b = node_boundary(sg, 0)
     assert node_boundary(sg, 0) is b
     assert set(sg.cache("boundaries")) == set(range(sg.nodes.num_nodes))
+
+
+def _icr_size_by_node(sg, u, w):
+    """The size formula node by node (the straightforward loop: an oracle)."""
+    L = sg.perimeter
+    uu, ww = np.mod(np.ravel(u), L), np.mod(np.ravel(w), L)
+    nodes = sg.nodes_at(uu, ww)
+    out = np.zeros(len(uu))
+    for v in np.unique(nodes[nodes >= 0]):
+        sel = nodes == v
+        pts = np.stack([uu[sel], ww[sel]], axis=1)
+        rep = replicate(node_boundary(sg, int(v)), L)
+        lo, hi = pts.min(0), pts.max(0)
+        near = np.all((rep.max(1) >= lo - L / 2) & (rep.min(1) <= hi + L / 2), axis=1)
+        out[sel] = linf_distance_to_segments(pts, rep[near])
+    return out
+
+
+@pytest.mark.parametrize("spec, deg", [("builtin:star-40", 15), ("builtin:gear-200", 20),
+                                       ("builtin:blob-300", 20), ("builtin:regular-9", 10)])
+@pytest.mark.parametrize("n", [1, 50, 5000])
+def test_icr_size_matches_the_node_by_node_formula(spec, deg, n):
+    sg = ir.switching_graph(spec, deg)
+    L = sg.perimeter
+    rng = np.random.default_rng(n)
+    u, w = rng.uniform(-L, 2 * L, n), rng.uniform(0, L, n)
+    assert np.array_equal(icr_size(sg, u, w), _icr_size_by_node(sg, u, w))
+
+
+def test_nodes_at_without_grasps():
+    sg = ir.switching_graph("builtin:regular-9", 10)       # no force-closure grasp at 10°
+    assert sg.grasps.num_pieces == 0
+    assert sg.nodes_at([1.0, 2.0], [3.0, 4.0]).tolist() == [-1, -1]
+    assert icr_size(sg, [1.0], [3.0]).tolist() == [0.0]
