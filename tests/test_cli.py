@@ -599,3 +599,23 @@ def test_messages_show_plain_numbers(capsys, tmp_path):
         code, out, err = _run(capsys, "check", str(path), "builtin:star-40")
         assert code == 1 and "PROBLEMS" in out
         assert "np." not in out + err and "float64" not in out + err, out
+
+
+def test_real_entry_point_output_and_exit_codes(capsys, tmp_path):
+    """The program ends without the interpreter's teardown, yet prints and writes all of
+    what main() does, and exits with its code."""
+    argv = ["margins", "builtin:star-40", "--half-angle", "20", "--method", "voronoi",
+            "--no-progress", "--jobs", "1"]
+    csv = tmp_path / "m.csv"
+    r = subprocess.run([sys.executable, "-m", "icr_regrasp", *argv, "--csv", str(csv)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
+    code, out, err = _run(capsys, *argv, "--csv", str(tmp_path / "m2.csv"))
+    strip = re.compile(r"[0-9.]+ s$|\s+\S+$", re.M)      # the timing columns, the paths
+
+    assert r.returncode == code == 0 and r.stderr == err == ""
+    assert strip.sub("", r.stdout) == strip.sub("", out)
+    assert csv.read_text().count("\n") == (tmp_path / "m2.csv").read_text().count("\n") > 10
+    for extra, want in ((["--half-angle", "x"], 2), (["--method", "nope"], 2)):
+        r = subprocess.run([sys.executable, "-m", "icr_regrasp", "margins", "builtin:star-40",
+                            *extra], capture_output=True, text=True, cwd=ROOT, timeout=120)
+        assert r.returncode == want and r.stderr.startswith("icr-regrasp: error: ")

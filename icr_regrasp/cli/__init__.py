@@ -21,6 +21,7 @@ import importlib
 import os
 import re
 import sys
+import threading
 import warnings
 
 from .. import __version__
@@ -40,7 +41,7 @@ from .._options import (
 from ..errors import IcrRegraspError, InvalidInputError, NoRegraspSequence
 from ..explore import add_parser as add_explore_parser
 
-__all__ = ["main"]
+__all__ = ["main", "run"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_NO_SEQUENCE = 0, 2, 3
 EXIT_PROBLEMS = 1          # ``check``: the plan has problems
@@ -49,6 +50,28 @@ _SHAPE_HELP = "shape file (JSON, CSV, WKT, SVG) or builtin:NAME"
 
 
 DEBUG_ENV = "ICR_REGRASP_DEBUG"   # set to 1: unexpected exceptions propagate (tracebacks)
+
+
+def run(argv=None):
+    """The ``icr-regrasp`` program: :func:`main`, then exit with its code.
+
+    When the command leaves no other thread and no child process behind, the
+    interpreter's teardown is skipped (the streams are flushed and the process
+    ends at once): freeing every graph, diagram and array a large command built
+    takes about a tenth of a second, which a user waits for for nothing.
+    """
+    code = main(argv)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):     # a closed pipe or stream: nothing more to say
+            pass
+    mp = sys.modules.get("multiprocessing")
+    if threading.active_count() == 1 and (mp is None or not mp.active_children()):
+        if "logging" in sys.modules:
+            sys.modules["logging"].shutdown()
+        os._exit(code)
+    sys.exit(code)
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,5 @@
 """``python -m icr_regrasp.cli``: the same as ``icr-regrasp``."""
 
-import sys
+from . import run
 
-from . import main
-
-sys.exit(main())
+run()
