@@ -195,23 +195,50 @@ def end_to_end(argv, repeat):
     Each run is a fresh interpreter (``python -m icr_regrasp``), so the imports,
     the graph build and everything the command does are counted.  The CPU time
     (user + system, of the process and its children) is the steadier figure on
-    a machine shared with other jobs.
+    a machine shared with other jobs.  The peak RSS is the process's own high-water
+    mark (``VmHWM``, read while it runs; where there is no ``/proc``, ``ru_maxrss``,
+    which also counts what this process held when it started the child).
     """
     ts, cpu, rss = [], [], 0.0
     for _ in range(repeat):
         t = time.perf_counter()
         proc = subprocess.Popen([sys.executable, "-m", "icr_regrasp", *argv],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        _pid, status, usage = os.wait4(proc.pid, 0)
+        hwm, status = _watch(proc.pid)
         ts.append(time.perf_counter() - t)
+        _pid, status, usage = status
         cpu.append(usage.ru_utime + usage.ru_stime)
         err = proc.stderr.read().decode(errors="replace")
         proc.stderr.close()
         proc.returncode = os.waitstatus_to_exitcode(status)
         if proc.returncode != 0:
             raise RuntimeError(f"icr-regrasp {' '.join(argv)} failed: {err.strip()}")
-        rss = max(rss, usage.ru_maxrss / 1024)
+        rss = max(rss, (hwm if hwm else usage.ru_maxrss) / 1024)
     return statistics.median(ts), statistics.median(cpu), rss
+
+
+def _watch(pid):
+    """Wait for ``pid``: its last ``VmHWM`` (KiB, 0 if unknown) and ``os.wait4``'s answer.
+
+    The high-water mark is read every few milliseconds while the process lives (it
+    only grows, so a late read holds the peak); the child's stderr is a pipe it
+    may fill, so the reads never block on it.
+    """
+    path = f"/proc/{pid}/status"
+    hwm = 0
+    while True:
+        got = os.wait4(pid, os.WNOHANG)
+        if got[0] == pid:
+            return hwm, got
+        try:
+            with open(path, encoding="ascii") as fh:
+                for line in fh:
+                    if line.startswith("VmHWM:"):
+                        hwm = max(hwm, int(line.split()[1]))
+                        break
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.004)
 
 
 def run_targets(*, quick=False, repeat=None, out=print):
