@@ -234,6 +234,8 @@ class SwitchingGraph(NodeLookup, GraphBase):
     CACHE_KEYS = {
         "boundaries": "icr: boundary segments of each node",
         "voronoi": "voronoi: the L∞ Voronoi diagram of each node",
+        "voronoi_pieces": "voronoi: diagrams of nodes restricted to some of their pieces "
+                          "(with those pieces), for the switch search",
         "node_geometry": "clearance: each node's boundary indexed for exact L∞ distances",
         "clearance_paths": "clearance: maximum-clearance paths by node and end points (bounded)",
         "clearance_networks": "clearance: each node's diagram as a weighted graph",

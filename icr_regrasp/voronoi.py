@@ -83,7 +83,7 @@ from .handpieces import PairGraspSet
 from .icr import node_boundary
 
 __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at",
-           "max_min_along", "parallel_build_available"]
+           "max_min_along", "parallel_build_available", "voronoi_restricted"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -131,6 +131,10 @@ class VoronoiDiagram:
     eps : float
         The value tolerance of the construction (``Tolerance.fc(L)``); an edge
         counts on the line ``c`` when its ``c``-interval is within ``eps``.
+    pieces : ndarray of int or None
+        ``None`` for the full diagram; for a diagram restricted to some of the
+        node's pieces (:func:`linf_voronoi_many` with ``pieces=``), those pieces:
+        its edges are then the full diagram's edges in them, in the same order.
 
     Examples
     --------
@@ -153,6 +157,7 @@ class VoronoiDiagram:
     stats: dict = field(default_factory=dict)
     eps: float = 0.0
     _memo: dict = field(default_factory=dict, repr=False, compare=False)
+    pieces: object = None
 
     @property
     def num_edges(self) -> int:
@@ -331,11 +336,12 @@ def linf_voronoi(sg, node: int) -> VoronoiDiagram:
     return cache[node]
 
 
-def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
+def linf_voronoi_many(sg, nodes, *, jobs=1, pieces=None) -> dict:
     """The diagrams of several nodes, built in one vectorised pass (cached on ``sg``).
 
     The same diagrams as :func:`linf_voronoi` node by node, bit for bit; nodes already
-    cached are not rebuilt.
+    cached are not rebuilt.  With ``pieces``, the diagrams of the nodes it names are
+    restricted to those of their pieces (cheaper when a search only reads some of them).
 
     Parameters
     ----------
@@ -346,6 +352,14 @@ def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
         ``jobs - 1`` forked workers (on platforms whose processes fork cheaply and
         safely, such as Linux; elsewhere, or for a few pieces, they are built here).
         The diagrams do not depend on it.
+    pieces : dict, optional
+        ``{node: piece ids}`` (some of ``sg.nodes.node_pieces[node]``): that node's
+        diagram restricted to those pieces, the edges of the full diagram whose
+        ``edge_piece`` is among them, bit for bit and in the same order (its ``pieces``
+        attribute says which).  Restricted diagrams are cached apart from the full ones
+        (under ``"voronoi_pieces"``, with their pieces: a later request for pieces
+        outside them gets the full diagram); a node whose full diagram is cached, or
+        that needs all its pieces, gets the full diagram.
 
     Returns
     -------
@@ -364,6 +378,14 @@ def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
     >>> d = linf_voronoi_many(sg, range(sg.num_nodes))
     >>> d[0] is linf_voronoi(sg, 0)
     True
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> full = linf_voronoi(sg, 0)
+    >>> sg.clear_cache()
+    >>> some = np.asarray(sg.nodes.node_pieces[0])[::2]
+    >>> r = linf_voronoi_many(sg, [0], pieces={0: some})[0]
+    >>> in_some = np.isin(full.edge_piece, some)
+    >>> np.array_equal(r.edges, full.edges[in_some]), len(sg.cache("voronoi"))
+    (True, 0)
     """
     if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
         raise InvalidInputError(f"jobs must be a positive integer, got {jobs!r}")
@@ -372,6 +394,8 @@ def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
         if not 0 <= v < sg.num_nodes:
             raise InvalidInputError(f"node {v} does not exist (the graph has {sg.num_nodes} "
                                     f"nodes)")
+    if pieces is not None:
+        return _restricted_many(sg, nodes, pieces, int(jobs))
     cache = sg.cache("voronoi")
     todo = [v for v in nodes if v not in cache]
     npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
@@ -382,9 +406,74 @@ def linf_voronoi_many(sg, nodes, *, jobs=1) -> dict:
     return {v: cache[v] for v in nodes}
 
 
-def _build_batches(sg, todo, npieces):
+def _restricted_many(sg, nodes, pieces, jobs):
+    """:func:`linf_voronoi_many` with ``pieces``: the full diagrams of the nodes it does
+    not restrict, the restricted ones of the others (cached with their pieces).
+    """
+    full = sg.cache("voronoi")
+    part = sg.cache("voronoi_pieces")
+    out, sel = {}, {}
+    plain = []
+    for v in nodes:
+        if v in full or v not in pieces:
+            plain.append(v)
+            continue
+        own = np.asarray(sg.nodes.node_pieces[v], dtype=np.int64)
+        want = np.isin(own, np.asarray(pieces[v], dtype=np.int64))
+        if want.all():
+            plain.append(v)
+            continue
+        d = part.get(v)
+        if d is not None:
+            if np.isin(own[want], d.pieces).all():
+                out[v] = d
+            else:                         # asked again for more: the full diagram, once
+                plain.append(v)
+            continue
+        sel[v] = own[want]                # in the node's order of pieces
+    if plain:
+        out.update(linf_voronoi_many(sg, plain, jobs=jobs))
+    if sel:
+        todo = sorted(sel)
+        npieces = [len(sel[v]) for v in todo]
+        if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
+            built = _build_forked(sg, todo, npieces, jobs, sel)
+        else:
+            built = _build_batches(sg, todo, npieces, sel)
+        for v, d in built.items():
+            part[v] = out[v] = _only_pieces(d, sel[v])
+    return {v: out[v] for v in nodes}
+
+
+def voronoi_restricted(sg, node: int, pieces=None) -> VoronoiDiagram:
+    """The cached diagram of ``node`` that holds every edge in ``pieces`` (all the node's
+    pieces if ``None``): the full one if it is cached, else a restricted one (from
+    :func:`linf_voronoi_many` with ``pieces=``) whose pieces include them, else the
+    full one, built.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> own = sg.nodes.node_pieces[0]
+    >>> d = linf_voronoi_many(sg, [0], pieces={0: own[:1]})[0]
+    >>> voronoi_restricted(sg, 0, own[:1]) is d, voronoi_restricted(sg, 0).pieces is None
+    (True, True)
+    """
+    node = int(node)
+    full = sg.cache("voronoi")
+    if node in full:
+        return full[node]
+    if pieces is not None:
+        d = sg.cache("voronoi_pieces").get(node)
+        if d is not None and np.isin(np.asarray(pieces, dtype=np.int64), d.pieces).all():
+            return d
+    return linf_voronoi(sg, node)
+
+
+def _build_batches(sg, todo, npieces, sel=None):
     """The diagrams of ``todo`` in batches of about ``_BATCH_PIECES`` pieces (the temporaries
-    stay bounded).
+    stay bounded); ``sel``: ``{node: pieces}`` of restricted diagrams (:func:`_build_many`).
     """
     out = {}
     s = 0
@@ -393,7 +482,7 @@ def _build_batches(sg, todo, npieces):
         while e < len(todo) and (e == s or tot + npieces[e] <= _BATCH_PIECES):
             tot += npieces[e]
             e += 1
-        out.update(_build_many(sg, todo[s:e]))
+        out.update(_build_many(sg, todo[s:e], sel))
         s = e
     return out
 
@@ -414,7 +503,7 @@ def parallel_build_available() -> bool:
 _FORKED = {}        # the graph a forked worker builds on (set just before the fork)
 
 
-def _build_forked(sg, todo, npieces, jobs):
+def _build_forked(sg, todo, npieces, jobs, sel=None):
     """:func:`_build_batches` shared out by pieces: the first share here, the others in
     forked workers (which inherit ``sg``); the diagrams come back without their sites,
     which are rebuilt here from the same boundaries.
@@ -428,8 +517,8 @@ def _build_forked(sg, todo, npieces, jobs):
     try:
         ctx = multiprocessing.get_context("fork")
         with concurrent.futures.ProcessPoolExecutor(len(parts) - 1, mp_context=ctx) as ex:
-            futs = [ex.submit(_build_part, *p) for p in parts[1:]]
-            out = _build_batches(sg, *parts[0])
+            futs = [ex.submit(_build_part, *p, sel) for p in parts[1:]]
+            out = _build_batches(sg, *parts[0], sel)
             for fut in futs:
                 for v, fields in fut.result().items():
                     out[v] = VoronoiDiagram(v, sg.perimeter,
@@ -440,8 +529,8 @@ def _build_forked(sg, todo, npieces, jobs):
     return out
 
 
-def _build_part(todo, npieces):  # pragma: no cover - runs in a forked worker
-    out = _build_batches(_FORKED["sg"], todo, npieces)
+def _build_part(todo, npieces, sel):  # pragma: no cover - runs in a forked worker
+    out = _build_batches(_FORKED["sg"], todo, npieces, sel)
     return {v: (d.edges, d.sizes, d.edge_sites, d.edge_piece, d.vertices, d.edge_vertices,
                 d.stats, d.eps) for v, d in out.items()}
 
@@ -840,7 +929,56 @@ def _piece_geometry(G, pieces, tol):
     return V, PA, PB, cen, rad, diam, V.min(1), V.max(1)
 
 
-def _batch_sites(sg, nodes, geos, sls, L, tol):
+def _near_pieces(G, own, want, tol):
+    """``want`` and the pieces of ``own`` whose bounding box is within ``2 tol`` of one of
+    theirs, in the order of ``own``: every copy of an edge of ``want`` found in another
+    piece (its ends on the same ``tol`` grid) is in these.
+    """
+    keep = np.isin(own, want)
+    if keep.all() or not keep.any():
+        return own[keep]
+    V = G.vertices[own]
+    valid = (np.arange(V.shape[1])[None, :] < G.counts[own][:, None])[..., None]
+    lo = np.where(valid, V, np.inf).min(1)
+    hi = np.where(valid, V, -np.inf).max(1)
+    klo, khi = lo[keep] - 2 * tol, hi[keep] + 2 * tol
+    rest = np.flatnonzero(~keep)
+    step = max(1, _CHUNK // (4 * len(klo)))
+    near = np.zeros(len(rest), bool)
+    for s in range(0, len(rest), step):
+        r = rest[s:s + step]
+        near[s:s + step] = np.all((lo[r, None, :] <= khi[None]) & (hi[r, None, :] >= klo[None]),
+                                  axis=2).any(1)
+    keep[rest[near]] = True
+    return own[keep]
+
+
+def _only_pieces(d, pieces):
+    """Diagram ``d`` restricted to its edges in ``pieces`` (the vertices they use, in
+    order), with ``pieces`` recorded.
+    """
+    pieces = np.asarray(pieces, dtype=np.int64)
+    k = np.isin(d.edge_piece, pieces)
+    used, ev = np.unique(d.edge_vertices[k], return_inverse=True)
+    stats = dict(d.stats, pieces=len(pieces))
+    return VoronoiDiagram(d.node, d.perimeter, d.sites, d.edges[k], d.sizes[k],
+                          d.edge_sites[k], d.edge_piece[k], d.vertices[used],
+                          ev.reshape(-1, 2).astype(d.edge_vertices.dtype), stats, d.eps,
+                          pieces=pieces)
+
+
+def _pieces_box(G, pieces):
+    """The bounding box ``(lo, hi)`` of the vertices of ``pieces`` (as the pieces' boxes of
+    :func:`_piece_geometry` reduce to; ``±inf`` for none).
+    """
+    if not len(pieces):
+        return np.full(2, np.inf), np.full(2, -np.inf)
+    V = G.vertices[pieces]
+    valid = (np.arange(V.shape[1])[None, :] < G.counts[pieces][:, None])[..., None]
+    return (np.where(valid, V, np.inf).min((0, 1)), np.where(valid, V, -np.inf).max((0, 1)))
+
+
+def _batch_sites(sg, nodes, geos, sls, L, tol, nbox=None):
     """The sites of each node near its pieces and the rows (piece, site) within the bound
     ``U_p`` (bbox gaps, then exact values at the centroid), for all the nodes at once.
 
@@ -868,6 +1006,9 @@ def _batch_sites(sg, nodes, geos, sls, L, tol):
     if has.any():
         nlo[has] = np.minimum.reduceat(bmin, (pend - npc)[has], axis=0)
         nhi[has] = np.maximum.reduceat(bmax, (pend - npc)[has], axis=0)
+    if nbox is not None:                  # given: the box of all of each node's pieces
+        nlo = np.array([b[0] for b in nbox]).reshape(-1, 2)
+        nhi = np.array([b[1] for b in nbox]).reshape(-1, 2)
     reach = L / 2
     near = np.all((smax >= nlo[snode] - reach) & (smin <= nhi[snode] + reach), axis=1)
     F = np.bincount(snode[near], minlength=len(nodes))
@@ -933,12 +1074,17 @@ def _pad_columns(arrs, M, fill_first):
     return np.concatenate(out)
 
 
-def _build_many(sg, nodes):
+def _build_many(sg, nodes, sel=None):
     """The diagrams of ``nodes`` (distinct ints) in one vectorised pass: ``{node: diagram}``.
 
     Every step after the per-node choice of sites works on the rows (piece, site) of all
     the nodes at once; the diagrams are those of building each node alone, bit for bit
-    (every operation is row-wise, and the rows of each node keep their order).
+    (every operation is row-wise, and the rows of each node keep their order).  ``sel``:
+    ``{node: pieces}`` (in the node's order) builds those nodes' diagrams on those pieces
+    and the pieces near them (:func:`_near_pieces`) only, with the sites chosen for all
+    the node's pieces, and keeps the edges in those pieces: the rows of each piece, and
+    so its edges, are those of the full build, and an edge found in two pieces (both
+    sides of a portal) is kept from the same one as there.
     """
     t_start = time.perf_counter()
     G, N = sg.grasps, sg.nodes
@@ -947,6 +1093,11 @@ def _build_many(sg, nodes):
     vtol = G.tolerance.fc(L)              # strict comparisons of values (ties)
     nodes = [int(v) for v in nodes]
     pieces = [np.asarray(N.node_pieces[v], dtype=np.int64) for v in nodes]
+    nbox = None
+    if sel:                               # the sites within reach of all the node's pieces
+        nbox = [_pieces_box(G, p) for p in pieces]
+        pieces = [_near_pieces(G, p, sel[v], tol) if v in sel else p
+                  for v, p in zip(nodes, pieces)]
     npc = np.array([len(p) for p in pieces], dtype=np.int64)
     allp = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
     if isinstance(G, PairGraspSet):       # per node: its pieces trimmed to their own size
@@ -958,7 +1109,7 @@ def _build_many(sg, nodes):
         geos = [geo] * len(nodes)
         sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
     out = {}
-    reps, site_ids, R, Fs, qp, qf = _batch_sites(sg, nodes, geos, sls, L, tol)
+    reps, site_ids, R, Fs, qp, qf = _batch_sites(sg, nodes, geos, sls, L, tol, nbox)
     ks = [k for k in range(len(nodes)) if Fs[k] and len(pieces[k])]
     for k, v in enumerate(nodes):
         if not (Fs[k] and len(pieces[k])):

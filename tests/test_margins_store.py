@@ -45,7 +45,9 @@ def test_voronoi_diagrams_in_forked_workers(extra, monkeypatch):
         sg = ir.switching_graph("builtin:star-128", 15)
         _same(one, ir.switch_margins(sg, method="voronoi", jobs=jobs, **extra))
         if voronoi.parallel_build_available():
-            assert len(sg.cache("voronoi")) == sg.num_nodes      # built for this graph
+            # built for this graph (some nodes on the pieces the search reads only)
+            built = set(sg.cache("voronoi")) | set(sg.cache("voronoi_pieces"))
+            assert len(built) == sg.num_nodes
 
 
 def test_resolve_jobs():

@@ -159,3 +159,41 @@ def test_batched_in_small_chunks(monkeypatch):
     parts = vs.voronoi_margins(sg, items)
     assert list(parts) == list(whole)
     assert all(_same(parts[k], whole[k]) for k in items)
+
+
+@pytest.mark.parametrize("name,alpha", [("blob-256", 10.0), ("star-40", 15.0)])
+def test_restricted_diagrams_give_the_same_margins(name, alpha, monkeypatch):
+    """Building only the pieces the search reads changes no result, batched or edge by edge."""
+    on = ir.switching_graph(f"builtin:{name}", alpha)
+    items = _items(on)
+    got = vs.voronoi_margins(on, items)
+    few = vs.voronoi_margins(ir.switching_graph(f"builtin:{name}", alpha), items[:3])
+    monkeypatch.setattr(vs, "_RESTRICT", False)
+    off = ir.switching_graph(f"builtin:{name}", alpha)
+    want = vs.voronoi_margins(off, items)
+    assert off.cache("voronoi_pieces") == {}
+    if name == "blob-256":                  # some nodes need only some of their pieces
+        assert on.cache("voronoi_pieces")
+        assert all(d.pieces is not None for d in on.cache("voronoi_pieces").values())
+    assert list(got) == list(want)
+    assert all(_same(got[k], want[k]) for k in items)
+    assert all(_same(few[k], want[k]) for k in items[:3])
+
+
+def test_needed_pieces_meet_the_overlaps():
+    sg = ir.switching_graph("builtin:blob-256", 10.0)
+    items = _items(sg)
+    need = vs.needed_pieces(sg, items)
+    assert set(need) == {int(v) for a, b, _ in items for v in (a, b)}
+    assert sum(map(len, need.values())) < sum(len(sg.nodes.node_pieces[v]) for v in need)
+    # every branch the search reads lies in a needed piece
+    for a, b, ax in items:
+        arcs = sg.graph.edges[a, b][f"{ax}_overlap"]
+        for v in (a, b):
+            full = linf_voronoi(sg, v)
+            rows = full.branches(ax)
+            keep = np.zeros(len(rows), bool)
+            for lo, hi in vs.split_at_seam(arcs, sg.perimeter):
+                keep |= (rows[:, 1] >= lo) & (rows[:, 0] <= hi)
+            assert np.isin(full.edge_piece[keep], need[v]).all()
+    assert vs.needed_pieces(sg, [(0, 0, "u"), (items[0][0], items[0][1], "x")]) == {}

@@ -443,3 +443,69 @@ def test_many_rejects_bad_jobs(jobs):
     sg = ir.switching_graph("builtin:rectangle", 10)
     with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer"):
         voronoi.linf_voronoi_many(sg, [0], jobs=jobs)
+
+
+_FIELDS = ("edges", "sizes", "edge_sites", "edge_piece")
+
+
+def _same_restricted(full, part, pieces):
+    keep = np.isin(full.edge_piece, pieces)
+    for f in _FIELDS:
+        a, b = getattr(full, f)[keep], getattr(part, f)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), f
+    assert np.array_equal(part.sites, full.sites) and part.eps == full.eps
+
+
+@pytest.mark.parametrize("spec, deg, jobs", [("builtin:star-128", 15.0, 1),
+                                             ("builtin:gear-200", 20.0, 3)])
+def test_restricted_is_the_full_restricted(spec, deg, jobs, monkeypatch):
+    """A diagram built on some pieces is the full one's edges in them, bit for bit and in
+    order (serial and forked)."""
+    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    a = ir.switching_graph(spec, deg)
+    b = ir.switching_graph(spec, deg)
+    rng = np.random.default_rng(7)
+    sel = {}
+    for v in range(b.num_nodes):
+        own = np.asarray(b.nodes.node_pieces[v])
+        if len(own) > 1:
+            sel[v] = rng.choice(own, size=max(1, len(own) // 3), replace=False)
+    sel[min(sel)] = np.zeros(0, np.int64)                   # no piece at all
+    full = linf_voronoi_many(a, sel)
+    part = linf_voronoi_many(b, sel, pieces=sel, jobs=jobs)
+    assert sorted(part) == sorted(sel)
+    for v, p in sel.items():
+        assert part[v].pieces is not None and set(part[v].pieces) == set(p)
+        assert part[v].num_edges < full[v].num_edges or not full[v].num_edges
+        _same_restricted(full[v], part[v], p)
+
+
+def test_restricted_cache():
+    sg = ir.switching_graph("builtin:star-128", 15.0)
+    v = max(range(sg.num_nodes), key=lambda k: len(sg.nodes.node_pieces[k]))
+    own = np.asarray(sg.nodes.node_pieces[v])
+    assert len(own) > 2
+    d = linf_voronoi_many(sg, [v], pieces={v: own[:2]})[v]
+    assert sg.cache("voronoi") == {} and sg.cache("voronoi_pieces")[v] is d
+    assert "voronoi_pieces" in type(sg).CACHE_KEYS
+    # served again for a subset; the full diagram for pieces outside it
+    assert linf_voronoi_many(sg, [v], pieces={v: own[1:2]})[v] is d
+    assert voronoi.voronoi_restricted(sg, v, own[:1]) is d
+    assert voronoi.voronoi_restricted(sg, v, own[1:3]).pieces is None
+    sg.clear_cache("voronoi")
+    e = linf_voronoi_many(sg, [v], pieces={v: own[1:3]})[v]
+    assert e.pieces is None and sg.cache("voronoi")[v] is e
+    # all the pieces: the full diagram, in the full cache
+    sg.clear_cache()
+    f = linf_voronoi_many(sg, [v], pieces={v: own})[v]
+    assert f.pieces is None and sg.cache("voronoi")[v] is f and sg.cache("voronoi_pieces") == {}
+    # a full request is full; once cached it serves every restricted request
+    sg.clear_cache()
+    linf_voronoi_many(sg, [v], pieces={v: own[:2]})
+    full = linf_voronoi(sg, v)
+    assert full.pieces is None and sg.cache("voronoi")[v] is full
+    assert linf_voronoi_many(sg, [v])[v] is full
+    assert linf_voronoi_many(sg, [v], pieces={v: own[:1]})[v] is full
+    assert voronoi.voronoi_restricted(sg, v, own[:1]) is full
+    fresh = linf_voronoi(ir.switching_graph("builtin:star-128", 15.0), v)
+    assert full.edges.tobytes() == fresh.edges.tobytes()

@@ -183,6 +183,8 @@ def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, pr
         if method == "voronoi" and jobs > 1 and parallel_build_available():
             prebuild(sg, todo, jobs=jobs)       # the diagrams in parallel, the search here
             jobs = 1
+        elif method == "voronoi" and jobs == 1:
+            prebuild(sg, todo)                  # the pieces every chunk reads, built once
         for res, n in _run(sg, chunks, compute, method, solver, solver_opts, jobs):
             new.update(res)
             if bar is not None:

@@ -16,14 +16,23 @@ import numpy as np
 from .._torus import split_at_seam
 from ..errors import InvalidInputError
 from ..handgraph import HandSwitchingGraph
-from ..voronoi import branch_values, envelope_at, linf_voronoi, linf_voronoi_many, max_min_along
+from ..voronoi import (
+    branch_values,
+    envelope_at,
+    linf_voronoi,
+    linf_voronoi_many,
+    max_min_along,
+    voronoi_restricted,
+)
 from .result import SwitchResult, certify, infeasible
 
-__all__ = ["voronoi_switch", "voronoi_margins", "prebuild"]
+__all__ = ["voronoi_switch", "voronoi_margins", "prebuild", "needed_pieces"]
 
 _AXIS_INDEX = {"u": 0, "w": 1}
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
 _TOP = 32                 # the branches of each node whose ends seed the incumbent
+_SLACK = 4                # pieces within this many length tolerances of an arc are built
+_RESTRICT = True           # build only the pieces whose c-range meets an overlap (free graphs)
 
 
 def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
@@ -76,7 +85,74 @@ def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
     return certify(sg, r)
 
 
-def _switch(sg, a, b, axis):
+def needed_pieces(sg, items) -> dict:
+    """``{node: piece ids}``: per node of the free graph's ``items`` ``(a, b, axis)``, its
+    pieces whose range of the coordinate on ``axis`` meets the edge's overlap (within a
+    few length tolerances), over all the items that use it: every Voronoi edge lies in
+    one piece, so only these pieces hold branches the search reads.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> items = [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+    >>> need = needed_pieces(sg, items[:1])
+    >>> sorted(need) == sorted(items[0][:2])
+    True
+    >>> all(set(p) <= set(sg.nodes.node_pieces[v]) for v, p in need.items())
+    True
+    """
+    G, g = sg.grasps, sg.graph
+    L = sg.perimeter
+    slack = _SLACK * G.tolerance.length(L)
+    iv = []                               # (node, axis index, lo, hi) of every overlap interval
+    for a, b, axis in items:
+        axis = "u" if axis is None else axis
+        d = g.get_edge_data(int(a), int(b))
+        if axis not in _AXIS_INDEX or d is None or axis not in d["axes"]:
+            continue                      # the search reports it
+        k = _AXIS_INDEX[axis]
+        for lo, hi in split_at_seam(d[f"{axis}_overlap"], L):
+            iv.append((int(a), k, lo, hi))
+            iv.append((int(b), k, lo, hi))
+    if not iv:
+        return {}
+    inode = np.array([t[0] for t in iv], np.int64)
+    iax = np.array([t[1] for t in iv], np.int64)
+    ilo = np.array([t[2] for t in iv]) - slack
+    ihi = np.array([t[3] for t in iv]) + slack
+    o = np.argsort(inode, kind="stable")
+    inode, iax, ilo, ihi = inode[o], iax[o], ilo[o], ihi[o]
+    nodes = np.unique(inode)
+    own = [np.asarray(sg.nodes.node_pieces[v], dtype=np.int64) for v in nodes.tolist()]
+    npc = np.array([len(p) for p in own], np.int64)
+    allp = np.concatenate(own)
+    V = G.vertices[allp]
+    valid = (np.arange(V.shape[1])[None, :] < G.counts[allp][:, None])[..., None]
+    plo = np.where(valid, V, np.inf).min(1)
+    phi = np.where(valid, V, -np.inf).max(1)
+    # every (piece, interval of its node) pair
+    ni = np.bincount(np.searchsorted(nodes, inode), minlength=len(nodes))
+    istart = np.cumsum(ni) - ni
+    pn = np.repeat(np.arange(len(nodes)), npc)                # the node of each piece
+    cnt = ni[pn]
+    pp = np.repeat(np.arange(len(allp)), cnt)
+    qi = np.repeat(istart[pn] - (np.cumsum(cnt) - cnt), cnt) + np.arange(int(cnt.sum()))
+    k = iax[qi]
+    meet = (phi[pp, k] >= ilo[qi]) & (plo[pp, k] <= ihi[qi])
+    keep = np.bincount(pp[meet], minlength=len(allp)) > 0
+    return {int(v): p[m] for v, p, m in zip(nodes.tolist(), own,
+                                             np.split(keep, np.cumsum(npc)[:-1]))}
+
+
+def _diagram(sg, v, need):
+    """The diagram of node ``v`` the search reads: one holding the pieces ``need[v]``
+    (restricted, if :func:`prebuild` built it so), else the full one.
+    """
+    return voronoi_restricted(sg, v, None if need is None else need.get(int(v)))
+
+
+def _switch(sg, a, b, axis, need=None):
     if isinstance(sg, HandSwitchingGraph):
         return _hand_switch(sg, a, b, axis)
     if axis is None:
@@ -91,8 +167,10 @@ def _switch(sg, a, b, axis):
                                 f"on that axis)")
     L = sg.perimeter
     arcs = sg.graph.edges[a, b][f"{axis}_overlap"]
-    ra = linf_voronoi(sg, a).branches(axis, arcs)
-    rb = linf_voronoi(sg, b).branches(axis, arcs)
+    if need is None and _RESTRICT:
+        need = needed_pieces(sg, [(a, b, axis)])
+    ra = _diagram(sg, a, need).branches(axis, arcs)
+    rb = _diagram(sg, b, need).branches(axis, arcs)
     eps = sg.grasps.tolerance.fc(L)
     value, c, xa, xb, npairs = _best_pair(ra, rb, L, eps)
     stats = {"method": "voronoi", "solver": None, "num_lps": 0,
@@ -133,15 +211,16 @@ def voronoi_margins(sg, items, *, jobs=1) -> dict:
     True
     """
     items = list(items)
-    prebuild(sg, items, jobs=jobs)
+    need = prebuild(sg, items, jobs=jobs)
     if not isinstance(sg, HandSwitchingGraph) and len(items) >= _FEW:
-        out = _free_margins(sg, items)
+        out = _free_margins(sg, items, need)
         certify(sg, list(out.values()), stacklevel=4)
         return out
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
-        r = _switch(sg, a, b, ax)
+        r = (_switch(sg, a, b, ax) if isinstance(sg, HandSwitchingGraph)
+             else _switch(sg, a, b, ax, need))
         r.stats.setdefault("seconds", time.perf_counter() - t0)
         out[(a, b, ax)] = r
     certify(sg, list(out.values()), stacklevel=4)
@@ -151,11 +230,16 @@ def voronoi_margins(sg, items, *, jobs=1) -> dict:
 def prebuild(sg, items, *, jobs=1):
     """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view),
     by ``jobs`` processes (:func:`icr_regrasp.voronoi.linf_voronoi_many`); cached on ``sg``.
+
+    On a free graph only the pieces the search of these items reads are built
+    (:func:`needed_pieces`; the full diagram of a node that needs them all).  Returns
+    those pieces by node (``None`` for a hand's graph: full diagrams).
     """
     if not isinstance(sg, HandSwitchingGraph):
         nodes = {int(v) for a, b, _ in items for v in (a, b) if 0 <= int(v) < sg.num_nodes}
-        linf_voronoi_many(sg, nodes, jobs=jobs)
-        return
+        need = needed_pieces(sg, items) if _RESTRICT else None
+        linf_voronoi_many(sg, nodes, jobs=jobs, pieces=need)
+        return need
     views = {}
     g = sg.graph
     for a, b, _ in items:
@@ -166,6 +250,7 @@ def prebuild(sg, items, *, jobs=1):
             views.setdefault(pair, set()).add(int(v) - sg.spaces[pair].offset)
     for pair, local in views.items():
         linf_voronoi_many(sg.pair_view(pair), local, jobs=jobs)
+    return None
 
 
 def _unique(x):
@@ -260,7 +345,7 @@ _ROWS = 1 << 15           # branch rows (both nodes, over the edges) per batch: 
 _SHIFT = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
 
 
-def _free_margins(sg, items):
+def _free_margins(sg, items, need=None):
     """``{(a, b, axis): SwitchResult}`` of :func:`_switch` for many edges of a free graph,
     uncertified, in a few vectorised passes over all of them.
 
@@ -302,7 +387,7 @@ def _free_margins(sg, items):
     T = len(keys)
     # in chunks of edges with about _ROWS branch rows in all (cache-sized temporaries);
     # the edges are independent, so the chunks change nothing but the memory
-    rows, nrows = _block_rows(sg, list(blocks))
+    rows, nrows = _block_rows(sg, list(blocks), need)
     rstart = np.cumsum(nrows) - nrows
     eg = np.array([e[3:] for e in edges], np.int64)
     cum = np.cumsum(nrows[eg].sum(axis=1))
@@ -336,12 +421,11 @@ def _free_margins(sg, items):
     return out
 
 
-def _block_rows(sg, bkeys):
-    """``linf_voronoi(sg, v).branches(axis)`` of every ``(v, axis)`` in ``bkeys``, stacked
+def _block_rows(sg, bkeys, need=None):
+    """``_diagram(sg, v, need).branches(axis)`` of every ``(v, axis)`` in ``bkeys``, stacked
     (the same rows, built for all blocks at once), and the number of rows of each.
     """
-    built = sg.cache("voronoi")
-    ds = [built[v] if v in built else linf_voronoi(sg, v) for v, _ in bkeys]
+    ds = [_diagram(sg, v, need) for v, _ in bkeys]
     n = np.array([d.num_edges for d in ds], np.int64)
     if not n.sum():
         return np.zeros((0, 6)), n
