@@ -262,6 +262,28 @@ def _unique(x):
     return x[keep]
 
 
+def _pair_points(Ar, Br, lo, hi):
+    """The candidate points of branch pairs on their common intervals ``[lo, hi]`` and both
+    branches' values and other coordinates there: ``(cand (n, 3), va, xa, vb, xb)``.
+
+    The five rules for linear pieces: the optimum of ``min(A, B)`` over the interval is
+    at one of its ends or where the two cross.
+    """
+    lo = np.minimum(lo, hi)
+    al, _ = branch_values(Ar, lo)
+    ah, _ = branch_values(Ar, hi)
+    bl, _ = branch_values(Br, lo)
+    bh, _ = branch_values(Br, hi)
+    dl, dh = al - bl, ah - bh
+    cross = (dl * dh < 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
+    cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
+    va, xa = branch_values(Ar[:, None, :], cand)
+    vb, xb = branch_values(Br[:, None, :], cand)
+    return cand, va, xa, vb, xb
+
+
 def _best_pair(ra, rb, L, eps):
     """``max_c min(g_a(c), g_b(c))`` over all branch pairs, with its point.
 
@@ -315,19 +337,7 @@ def _dense_pairs(A, B, eps, best):
         npairs += len(ii)
         Ar, Br = A[s + ii], B[jj]
         lo, hi = lo[ii, jj], hi[ii, jj]
-        lo = np.minimum(lo, hi)
-        # the five rules for linear pieces: the two ends, the crossing
-        al, _ = branch_values(Ar, lo)
-        ah, _ = branch_values(Ar, hi)
-        bl, _ = branch_values(Br, lo)
-        bh, _ = branch_values(Br, hi)
-        dl, dh = al - bl, ah - bh
-        cross = (dl * dh < 0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
-        cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
-        va_, xa_ = branch_values(Ar[:, None, :], cand)
-        vb_, xb_ = branch_values(Br[:, None, :], cand)
+        cand, va_, xa_, vb_, xb_ = _pair_points(Ar, Br, lo, hi)
         mm = np.minimum(va_, vb_)
         flat = int(np.argmax(mm))
         r, q = divmod(flat, 3)
@@ -680,18 +690,7 @@ def _batch_best_pairs(F, n0, eg, ivals, L, eps):
         if not ok.any():
             continue
         Ar, Br, lo, hi, ta = E[ra_[ok]], E[rb_[ok]], lo[ok], hi[ok], ta[ok]
-        lo = np.minimum(lo, hi)
-        al, _ = branch_values(Ar, lo)
-        ah, _ = branch_values(Ar, hi)
-        bl, _ = branch_values(Br, lo)
-        bh, _ = branch_values(Br, hi)
-        dl, dh = al - bl, ah - bh
-        cross = (dl * dh < 0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cx = np.where(cross, lo + (hi - lo) * dl / np.where(cross, dl - dh, 1.0), lo)
-        cand = np.stack([lo, hi, np.clip(cx, lo, hi)], axis=1)      # (n, 3)
-        va_, xa_ = branch_values(Ar[:, None, :], cand)
-        vb_, xb_ = branch_values(Br[:, None, :], cand)
+        cand, va_, xa_, vb_, xb_ = _pair_points(Ar, Br, lo, hi)
         mm = np.minimum(va_, vb_).reshape(-1)
         bm, bf = _first_max(mm, np.repeat(ta, 3), T)
         up = bm > pbest                      # strictly: an earlier chunk keeps its tie
