@@ -29,9 +29,8 @@ import os
 import statistics
 import time
 
-import numpy as np
-
 import icr_regrasp as ir
+from icr_regrasp.bench import planar_hand
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer
 from icr_regrasp.planning.handplan import example_hand_query
@@ -73,23 +72,16 @@ def plans(repeat):
     return lib, api, ir.plan_regrasp(sg, start, goal).num_switches
 
 
-def planar_hand(poly, d_frac=0.02):
+def hand_file(poly, d_frac=0.02):
     """The hand file (``icr-regrasp-hand/1`` dict) of three two-link fingers around ``poly``."""
-    V = poly.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
-             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
-    h = ir.Hand.planar(poly, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
-                       min_separation=d_frac * poly.perimeter, resolution=1024)
-    d = h.to_dict()
+    d = planar_hand(poly, d_frac, resolution=1024).to_dict()
     d.pop("perimeter")
     return d
 
 
 def hand_rows(repeat):
     poly = ir.load_shape(SHAPE)
-    spec = planar_hand(poly)
+    spec = hand_file(poly)
     t0 = time.perf_counter()
     ex = Explorer(SHAPE, 15.0, hand=spec, cache_size=2)
     t_hand = 1e3 * (time.perf_counter() - t0)

@@ -21,20 +21,8 @@ import time
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.bench import median_time
+from icr_regrasp.bench import median_time, planar_hand
 from icr_regrasp.plan import read_plan
-
-
-def planar_hand(poly, d_frac):
-    """Three two-link fingers around the object, links reaching about its middle."""
-    V = poly.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    bases = [c + 1.6 * r * np.array([np.cos(a), np.sin(a)]) for a in (-np.pi / 2, np.pi / 6,
-                                                                     5 * np.pi / 6)]
-    links = [(1.1 * r, 0.9 * r)] * 3
-    return ir.Hand.planar(poly, bases=[tuple(b) for b in bases], links=links,
-                          min_separation=d_frac * poly.perimeter, resolution=1024)
 
 
 def main(argv=None):
@@ -49,7 +37,7 @@ def main(argv=None):
         args.shape, args.repeat, args.queries = "builtin:star-40", 2, 10
     poly = ir.load_shape(args.shape)
     t0 = time.perf_counter()
-    hand = planar_hand(poly, 0.02)
+    hand = planar_hand(poly, 0.02, resolution=1024)
     t_hand = time.perf_counter() - t0
     print(f"{args.shape} at {args.half_angle:g} deg, {poly.n} edges; planar hand in "
           f"{1e3 * t_hand:.0f} ms, reach fractions "

@@ -31,6 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
+from icr_regrasp.bench import planar_hand  # noqa: E402
 from icr_regrasp.icr import icr_size, node_boundary  # noqa: E402
 from icr_regrasp.margins.result import certify  # noqa: E402
 from icr_regrasp.margins.voronoi_search import _switch, voronoi_margins  # noqa: E402
@@ -106,17 +107,6 @@ def bench(name, alpha, repeat, with_lp):
     print(line, flush=True)
 
 
-def planar_hand(poly, d_frac=0.02):
-    """Three two-link fingers around the object, links reaching about its middle."""
-    V = poly.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
-             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
-    return ir.Hand.planar(poly, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
-                          min_separation=d_frac * poly.perimeter, resolution=512)
-
-
 def arcs_hand(L, d_frac=0.03):
     """Finger 1 on 70 % of the boundary, finger 2 on 60 % (across the seam), 3 everywhere."""
     return ir.Hand({1: [(0.7 * L, 0.4 * L)], 2: [(0.5 * L, 0.1 * L)]}, min_separation=d_frac * L)
@@ -150,7 +140,7 @@ def _all_margins(sg):
 def bench_hand(name, alpha, repeat, with_lp):
     P = _shape(name)
     L = P.perimeter
-    hands = {"planar": planar_hand(P), "arcs": arcs_hand(L)}
+    hands = {"planar": planar_hand(P, 0.02), "arcs": arcs_hand(L)}
     per = {k: [] for k in ("free", *hands)}       # (total, search) per edge
     sizes = {}
     for _ in range(repeat):

@@ -21,6 +21,7 @@ import numpy as np
 
 from .errors import InvalidInputError, TooLargeError
 from .grasps import MAX_EDGES, check_work, grasp_set
+from .hand import Hand
 from .margins import switch_margins
 from .planning import example_query
 from .polygon import Polygon
@@ -29,7 +30,10 @@ from .shapes import blob, star
 from .switching import switching_graph
 
 __all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "outline_300",
-           "end_to_end"]
+           "end_to_end", "hand_bases", "planar_hand", "HAND_BASE_ANGLES"]
+
+#: directions (radians) of the reference hand's three finger bases from the object's middle
+HAND_BASE_ANGLES = (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)
 
 
 def median_time(fn, repeat: int) -> float:
@@ -186,6 +190,42 @@ def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print,
 def outline_300():
     """The generated 300-vertex outline of the benchmarks: 15 arms, 2340 switching edges at 15°."""
     return Polygon(star(300, arms=15), name="outline-300")
+
+
+def hand_bases(polygon, scale=1.6):
+    """``(bases, r)``: three finger bases around ``polygon`` in its own frame, at
+    ``scale * r`` from its vertices' mean in the directions :data:`HAND_BASE_ANGLES`
+    (``r`` the largest distance of a vertex from that mean).
+
+    Examples
+    --------
+    >>> from icr_regrasp.shapeio import load_shape
+    >>> bases, r = hand_bases(load_shape("builtin:square"))
+    >>> len(bases), round(r, 6)
+    (3, 0.707107)
+    """
+    V = polygon.vertices
+    c = V.mean(axis=0)
+    r = float(np.max(np.hypot(*(V - c).T)))
+    return [c + scale * r * np.array([np.cos(a), np.sin(a)]) for a in HAND_BASE_ANGLES], r
+
+
+def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512):
+    """The benchmarks' and tests' reference hand: three two-link fingers standing at
+    :func:`hand_bases`, links ``1.1 r · spread`` and ``0.9 r · spread`` (they reach about
+    the object's middle), separation ``d_frac · L``.
+
+    Examples
+    --------
+    >>> from icr_regrasp.shapeio import load_shape
+    >>> h = planar_hand(load_shape("builtin:star-40"), 0.02, resolution=64)
+    >>> h.kind
+    'planar'
+    """
+    bases, r = hand_bases(polygon)
+    return Hand.planar(polygon, bases=[tuple(b) for b in bases],
+                       links=[(1.1 * r * spread, 0.9 * r * spread)] * 3,
+                       min_separation=d_frac * polygon.perimeter, resolution=resolution)
 
 
 def end_to_end(argv, repeat):

@@ -28,6 +28,7 @@ with warnings.catch_warnings():      # starlette's note on httpx versions is not
     from starlette.testclient import TestClient
 
 import icr_regrasp as ir
+from icr_regrasp.bench import hand_bases
 from icr_regrasp.cli import main
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer, polygon_from_spec
@@ -698,12 +699,9 @@ def test_screenshots_of_every_view(page, artefacts):
 # ============================================================ with a hand
 def _planar_hand(P, *, pose=(0.0, 0.0, 0.0), d_frac=0.02):
     """Three two-link fingers around the object (bases given in the object's frame, then placed)."""
-    V = P.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
+    obj, r = hand_bases(P)
     x, y, th = pose
     R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-    obj = [c + 1.6 * r * np.array([np.cos(a), np.sin(a)]) for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
     bases = [tuple(R @ b + [x, y]) for b in obj]
     hand = ir.Hand.planar(P, pose=pose, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
                           min_separation=d_frac * P.perimeter, resolution=1024)

@@ -5,19 +5,17 @@ import pytest
 import shapely
 
 import icr_regrasp as ir
+from icr_regrasp.bench import hand_bases, planar_hand
 from icr_regrasp.handcheck import HandCheck
 from icr_regrasp.kinematics import PlanarChains
 from icr_regrasp.planning.handplan import example_hand_query
 
 
 def _hands(P):
-    V = P.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    around = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
-              for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
-    yield ir.Hand.planar(P, bases=around, links=[(1.1 * r, 0.9 * r)] * 3,
-                         min_separation=0.02 * P.perimeter, resolution=256)
+    yield planar_hand(P, 0.02, resolution=256)
+    bases, r = hand_bases(P)
+    around = [tuple(b) for b in bases]
+    c = P.vertices.mean(axis=0)
     tilted = [tuple(c + 1.5 * r * np.array([np.cos(a), np.sin(a)])) for a in (-1.2, 0.7, 2.6)]
     yield ir.Hand.planar(P, bases=tilted, links=[(1.0 * r, 0.9 * r), (1.0 * r, 0.8 * r),
                                                  (0.8 * r, 0.6 * r, 0.5 * r)],

@@ -4,17 +4,12 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
+from icr_regrasp.bench import planar_hand
 from icr_regrasp.planning.handplan import _chebyshev_centres, example_hand_query
 
 
 def _planar(P, d_frac):
-    V = P.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
-             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
-    return ir.Hand.planar(P, bases=bases, links=[(1.1 * r, 0.9 * r)] * 3,
-                          min_separation=d_frac * P.perimeter, resolution=256)
+    return planar_hand(P, d_frac, resolution=256)
 
 
 @pytest.mark.parametrize("name,alpha", [("star-128", 20), ("star-40", 15)])

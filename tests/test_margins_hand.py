@@ -6,8 +6,10 @@ import warnings
 import networkx as nx
 import numpy as np
 import pytest
+from conftest import arc_hand
 
 import icr_regrasp as ir
+from icr_regrasp.bench import planar_hand
 from icr_regrasp.clearance import path_clearance
 from icr_regrasp.errors import InvalidInputError
 from icr_regrasp.hand import Hand, circular_distance
@@ -19,29 +21,7 @@ from icr_regrasp.margins.store import cache_key
 REL = 1e-9
 
 
-def planar(poly, d_frac=0.0, spread=1.0):
-    """Three two-link fingers around the object, links reaching about its middle."""
-    V = poly.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    bases = [tuple(c + 1.6 * r * np.array([np.cos(a), np.sin(a)]))
-             for a in (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)]
-    return Hand.planar(poly, bases=bases, links=[(1.1 * r * spread, 0.9 * r * spread)] * 3,
-                       min_separation=d_frac * poly.perimeter, resolution=512)
-
-
-def arc_hand(L, seed, d_frac):
-    """Random reach: one or two arcs per finger (some across the seam), separation d."""
-    rng = np.random.default_rng(seed)
-    reach = {}
-    for f in (1, 2, 3):
-        s = rng.uniform(0, L)
-        arcs = [(s, (s + rng.uniform(0.35, 0.6) * L) % L)]
-        if rng.random() < 0.5:
-            t = (s + rng.uniform(0.65, 0.75) * L) % L
-            arcs.append((t, (t + 0.15 * L) % L))
-        reach[f] = arcs
-    return Hand(reach, min_separation=d_frac * L)
+planar = planar_hand       # three two-link fingers around the object (icr_regrasp.bench)
 
 
 SHAPES = ["builtin:star-40", "builtin:rectangle", "builtin:regular-9", "builtin:star-128"]
