@@ -180,11 +180,10 @@ def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, pr
     new = {}
     try:
         chunks = [todo[k:k + chunk] for k in range(0, len(todo), chunk)]
-        if method == "voronoi" and jobs > 1 and parallel_build_available():
-            prebuild(sg, todo, jobs=jobs)       # the diagrams in parallel, the search here
+        if method == "voronoi" and (jobs == 1 or parallel_build_available()):
+            # the pieces every chunk reads, built once (by jobs processes); the search here
+            prebuild(sg, todo, jobs=jobs)
             jobs = 1
-        elif method == "voronoi" and jobs == 1:
-            prebuild(sg, todo)                  # the pieces every chunk reads, built once
         for res, n in _run(sg, chunks, compute, method, solver, solver_opts, jobs):
             new.update(res)
             if bar is not None:
