@@ -399,10 +399,7 @@ def linf_voronoi_many(sg, nodes, *, jobs=1, pieces=None) -> dict:
     cache = sg.cache("voronoi")
     todo = [v for v in nodes if v not in cache]
     npieces = [len(sg.nodes.node_pieces[v]) for v in todo]
-    if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
-        cache.update(_build_forked(sg, todo, npieces, int(jobs)))
-    else:
-        cache.update(_build_batches(sg, todo, npieces))
+    cache.update(_build_shared(sg, todo, npieces, int(jobs)))
     return {v: cache[v] for v in nodes}
 
 
@@ -436,11 +433,7 @@ def _restricted_many(sg, nodes, pieces, jobs):
     if sel:
         todo = sorted(sel)
         npieces = [len(sel[v]) for v in todo]
-        if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
-            built = _build_forked(sg, todo, npieces, jobs, sel)
-        else:
-            built = _build_batches(sg, todo, npieces, sel)
-        for v, d in built.items():
+        for v, d in _build_shared(sg, todo, npieces, jobs, sel).items():
             part[v] = out[v] = _only_pieces(d, sel[v])
     return {v: out[v] for v in nodes}
 
@@ -469,6 +462,15 @@ def voronoi_restricted(sg, node: int, pieces=None) -> VoronoiDiagram:
         if d is not None and np.isin(np.asarray(pieces, dtype=np.int64), d.pieces).all():
             return d
     return linf_voronoi(sg, node)
+
+
+def _build_shared(sg, todo, npieces, jobs, sel=None):
+    """:func:`_build_batches`, shared out with forked workers (:func:`_build_forked`) when
+    ``jobs > 1``, there are at least ``_FORK_PIECES`` pieces and processes fork.
+    """
+    if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
+        return _build_forked(sg, todo, npieces, jobs, sel)
+    return _build_batches(sg, todo, npieces, sel)
 
 
 def _build_batches(sg, todo, npieces, sel=None):
@@ -513,6 +515,8 @@ def _build_forked(sg, todo, npieces, jobs, sel=None):
     cut = np.searchsorted(cum, cum[-1] * np.arange(1, jobs) / jobs, side="right")
     cut = np.unique(np.r_[0, cut, len(todo)])
     parts = [(todo[a:b], npieces[a:b]) for a, b in zip(cut[:-1], cut[1:]) if b > a]
+    if len(parts) < 2:                  # one node, or one outweighing the others: no share
+        return _build_batches(sg, todo, npieces, sel)
     _FORKED["sg"] = sg
     try:
         ctx = multiprocessing.get_context("fork")

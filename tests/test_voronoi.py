@@ -509,3 +509,13 @@ def test_restricted_cache():
     assert voronoi.voronoi_restricted(sg, v, own[:1]) is full
     fresh = linf_voronoi(ir.switching_graph("builtin:star-128", 15.0), v)
     assert full.edges.tobytes() == fresh.edges.tobytes()
+
+
+def test_many_with_jobs_and_one_large_node(monkeypatch):
+    """A build whose pieces cannot be shared out (one node) is made here, not refused."""
+    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    a = ir.switching_graph("builtin:star-40", 15)
+    b = ir.switching_graph("builtin:star-40", 15)
+    da = voronoi.linf_voronoi_many(a, [0])
+    db = voronoi.linf_voronoi_many(b, [0], jobs=2)
+    assert np.array_equal(da[0].edges, db[0].edges) and np.array_equal(da[0].sizes, db[0].sizes)
