@@ -50,9 +50,12 @@ def test_voronoi_diagrams_in_forked_workers(extra, monkeypatch):
             assert len(built) == sg.num_nodes
 
 
-def test_resolve_jobs():
+def test_resolve_jobs(monkeypatch):
     assert store.resolve_jobs("auto", "lp") == 1
     assert store.resolve_jobs("auto", "voronoi") >= 1
+    monkeypatch.setattr(store, "parallel_build_available", lambda: False)
+    assert store.resolve_jobs("auto", "voronoi") == 1       # no fork: no workers by default
+    monkeypatch.undo()
     assert store.resolve_jobs(4, "lp") == 4
     for bad in (0, -2, 1.5, True, "all", None):
         with pytest.raises(ir.InvalidInputError, match="jobs must be a positive integer or 'auto'"):

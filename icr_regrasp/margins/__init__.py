@@ -22,6 +22,7 @@ import numpy as np
 from .._options import METHODS
 from ..errors import InvalidInputError, check_option
 from ..handgraph import HandSwitchingGraph
+from ..voronoi import parallel_build_available
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
@@ -113,8 +114,8 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
         (:mod:`icr_regrasp.margins.store`); only the missing ones are computed.
     jobs : int or "auto", default 1
         Processes; the margins do not depend on it.  ``"auto"``: every core for the
-        Voronoi method's node diagrams (forked workers, on Linux), one process for the
-        LP method (:func:`icr_regrasp.margins.store.resolve_jobs`).
+        Voronoi method's node diagrams where processes fork (Linux), else one process
+        (:func:`icr_regrasp.margins.store.resolve_jobs`).
     progress : bool, default False
         A progress bar on stderr (when stderr is a terminal).
     chunk : int, optional
@@ -140,7 +141,8 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     check_option("method", method, METHODS)
     items = _items(sg, edges)
     jobs = resolve_jobs(jobs, method)
-    if method == "voronoi" and jobs > 1 and cache is None and not progress and chunk is None:
+    if (method == "voronoi" and jobs > 1 and parallel_build_available() and cache is None
+            and not progress and chunk is None):
         return voronoi_margins(sg, items, jobs=jobs)
     if cache is not None or jobs != 1 or progress or chunk is not None:  # see .store
         if method == "lp" and isinstance(solver, str):

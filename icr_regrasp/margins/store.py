@@ -48,9 +48,10 @@ FORMAT = "icr-regrasp-margins/1"
 def resolve_jobs(jobs, method) -> int:
     """The number of processes ``jobs`` asks for.
 
-    ``"auto"``: the cores this process may run on with the Voronoi method (its node
-    diagrams are shared out between forked processes), 1 with the LP method (its
-    stacked solves gain nothing from more processes at these sizes).
+    ``"auto"``: the cores this process may run on with the Voronoi method where
+    processes fork (its node diagrams are shared out between forked processes), else 1
+    (the LP method's stacked solves gain nothing from more processes at these sizes,
+    and workers that rebuild the graph cost more than they save).
 
     Raises
     ------
@@ -65,7 +66,7 @@ def resolve_jobs(jobs, method) -> int:
     True
     """
     if isinstance(jobs, str) and jobs == "auto":
-        if method != "voronoi":
+        if method != "voronoi" or not parallel_build_available():
             return 1
         try:
             return max(1, len(os.sched_getaffinity(0)))
