@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.bench import median_time, planar_hand
+from icr_regrasp.bench import hand_node_grasp, median_time, planar_hand
 from icr_regrasp.plan import read_plan
 
 
@@ -56,12 +56,7 @@ def main(argv=None):
         for _ in range(args.queries):
             a = int(rng.choice(nodes))
             b = int(rng.choice(sg.components[sg.component_of(a)]))
-            q = []
-            for v in (a, b):
-                S = sg.space_of(v)
-                k = sg.graph.nodes[v]["pieces"][0]
-                c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
-                q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+            q = [hand_node_grasp(sg, v) for v in (a, b)]
             ir.plan_regrasp(sg, q[0], q[1])           # warm: caches of these nodes
             t0 = time.perf_counter()
             p = ir.plan_regrasp(sg, q[0], q[1])
@@ -126,12 +121,7 @@ def robust_queries(poly, half_angle, hand, queries, quick):
     for k in range(min(queries, 5 if quick else 20)):
         a = int(rng.choice(nodes))
         b = int(rng.choice(sg.components[sg.component_of(a)]))
-        q = []
-        for v in (a, b):
-            S = sg.space_of(v)
-            p = sg.graph.nodes[v]["pieces"][0]
-            c = np.nanmean(S.grasps.vertices[p, :S.grasps.counts[p]], axis=0)
-            q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+        q = [hand_node_grasp(sg, v) for v in (a, b)]
         fresh = ir.switching_graph(poly, half_angle, hand=hand) if k < 3 else None
         if fresh is not None:
             t0 = time.perf_counter()

@@ -30,7 +30,7 @@ from .shapes import blob, star
 from .switching import switching_graph
 
 __all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "outline_300",
-           "end_to_end", "hand_bases", "planar_hand", "HAND_BASE_ANGLES"]
+           "end_to_end", "hand_bases", "planar_hand", "hand_node_grasp", "HAND_BASE_ANGLES"]
 
 #: directions (radians) of the reference hand's three finger bases from the object's middle
 HAND_BASE_ANGLES = (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)
@@ -226,6 +226,26 @@ def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512):
     return Hand.planar(polygon, bases=[tuple(b) for b in bases],
                        links=[(1.1 * r * spread, 0.9 * r * spread)] * 3,
                        min_separation=d_frac * polygon.perimeter, resolution=resolution)
+
+
+def hand_node_grasp(hsg, v) -> dict:
+    """A grasp ``{finger: arc length}`` inside node ``v`` of a hand's graph: the mean of the
+    vertices of its first piece (a convex piece holds it).
+
+    Examples
+    --------
+    >>> from icr_regrasp.handgraph import hand_switching_graph
+    >>> from icr_regrasp.shapeio import load_shape
+    >>> P = load_shape("builtin:star-40")
+    >>> hsg = hand_switching_graph(P, 15, hand=Hand(min_separation=1.0))
+    >>> g = hand_node_grasp(hsg, 0)
+    >>> hsg.node_at(tuple(g), *g.values())
+    0
+    """
+    S = hsg.space_of(v)
+    k = hsg.graph.nodes[v]["pieces"][0]
+    c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
+    return {S.pair[0]: float(c[0]), S.pair[1]: float(c[1])}
 
 
 def end_to_end(argv, repeat):

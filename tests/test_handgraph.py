@@ -9,6 +9,7 @@ from conftest import C_SHAPE
 from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
+from icr_regrasp.bench import hand_node_grasp
 from icr_regrasp.hand import Hand
 from icr_regrasp.handgraph import PAIRS, kept_axes
 from icr_regrasp.handpieces import pair_grasp_set
@@ -652,12 +653,7 @@ def test_storyboard_draws_the_hand(tmp_path):
                        min_separation=5)
     sg = ir.switching_graph(P, 15, hand=hand)
     comp = max(sg.components, key=len)
-    q = []
-    for v in (comp[0], comp[-1]):
-        S = sg.space_of(v)
-        k = sg.graph.nodes[v]["pieces"][0]
-        c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
-        q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+    q = [hand_node_grasp(sg, v) for v in (comp[0], comp[-1])]
     plan = ir.plan_regrasp(sg, q[0], q[1])
     fig = plot_hand_storyboard(P, plan)
     gids = {ln.get_gid() for ax in fig.axes for ln in ax.lines}

@@ -9,7 +9,7 @@ import pytest
 from conftest import arc_hand
 
 import icr_regrasp as ir
-from icr_regrasp.bench import planar_hand
+from icr_regrasp.bench import hand_node_grasp, planar_hand
 from icr_regrasp.clearance import path_clearance
 from icr_regrasp.errors import InvalidInputError
 from icr_regrasp.hand import Hand, circular_distance
@@ -320,12 +320,7 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
         for _ in range(3):
             comp = comps[rng.integers(len(comps))]
             a, b = (int(x) for x in rng.choice(comp, size=2, replace=False))
-            q = []
-            for v in (a, b):
-                S = hsg.space_of(v)
-                k = hsg.graph.nodes[v]["pieces"][0]
-                c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
-                q.append({S.pair[0]: float(c[0]), S.pair[1]: float(c[1])})
+            q = [hand_node_grasp(hsg, v) for v in (a, b)]
             p = ir.plan_regrasp(hsg, q[0], q[1], objective="robust", margins=margins)
             rep = ir.check_plan(P, 15, p, hand=hand)
             assert rep.ok, rep.problems
@@ -356,10 +351,7 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
 def test_robust_hand_plan_errors(solved):
     hsg, _, _ = solved[("builtin:star-40", "planar")]
     v = next(iter(hsg.graph.nodes))
-    S = hsg.space_of(v)
-    k = hsg.graph.nodes[v]["pieces"][0]
-    c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
-    s = {S.pair[0]: float(c[0]), S.pair[1]: float(c[1])}
+    s = hand_node_grasp(hsg, v)
     with pytest.raises(InvalidInputError, match=r"weight= goes with objective='fewest'"):
         ir.plan_regrasp(hsg, s, s, objective="robust", weight="w")
     with pytest.raises(InvalidInputError, match=r"margins must be one of"):
