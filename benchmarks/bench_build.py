@@ -16,13 +16,13 @@ import tracemalloc
 
 import numpy as np
 
-from icr_regrasp.bench import run_bench
-from icr_regrasp.grasps import grasp_set
-from icr_regrasp.nodes import NodeSet
-from icr_regrasp.polygon import Polygon
-from icr_regrasp.shapeio import load_shape
-from icr_regrasp.shapes import blob
-from icr_regrasp.switching import switching_graph
+from icr_regrasp.experiments.bench import run_bench
+from icr_regrasp.geometry.polygon import Polygon
+from icr_regrasp.geometry.shapes import blob
+from icr_regrasp.graph.free import switching_graph
+from icr_regrasp.grasp.nodes import NodeSet
+from icr_regrasp.grasp.pieces import grasp_set
+from icr_regrasp.io.shapefiles import load_shape
 
 
 def _times(fn, repeat):

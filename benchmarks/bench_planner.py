@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.bench import median_time
+from icr_regrasp.experiments.bench import median_time
 from icr_regrasp.margins import switch_margins
 
 

@@ -9,7 +9,7 @@ benchmark shapes and a generated 300-vertex outline (2340 switching edges at
 """
 import argparse
 
-from icr_regrasp.bench import run_targets
+from icr_regrasp.experiments.bench import run_targets
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -46,7 +46,7 @@ numpydoc_xref_param_type = False
 
 intersphinx_mapping = {}  # offline builds: no inventories are fetched
 
-plot_pre_code = "import icr_regrasp.plot\nicr_regrasp.plot.use_pyplot(True)\n"
+plot_pre_code = "import icr_regrasp.viz\nicr_regrasp.viz.use_pyplot(True)\n"
 plot_html_show_source_link = False
 plot_html_show_formats = False
 plot_include_source = True
@@ -135,9 +135,9 @@ class GraphTable(Directive):
     required_arguments = 1
 
     def run(self):
-        from icr_regrasp.report import format_table
-        from icr_regrasp.shapes import benchmark_names
-        from icr_regrasp.switching import switching_graph
+        from icr_regrasp.geometry.shapes import benchmark_names
+        from icr_regrasp.graph.free import switching_graph
+        from icr_regrasp.viz.report import format_table
 
         deg = float(self.arguments[0])
         rows = [switching_graph(f"builtin:{n}", deg).table_row() for n in benchmark_names()]

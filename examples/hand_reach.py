@@ -2,7 +2,7 @@
 
     python examples/hand_reach.py [OUT_DIR] [--full]
 
-Runs the hand-reach experiment (:func:`icr_regrasp.experiments.sweep` with ``hands=``):
+Runs the hand-reach experiment (:func:`icr_regrasp.experiments.sweep.sweep` with ``hands=``):
 for every shape, random start-goal queries drawn from its force-closure grasps are planned
 for the free hand and for planar hands whose two-link fingers stand around the object,
 with each link a fraction of the object's diameter and a few minimum separations between
@@ -22,9 +22,9 @@ parallel), the same as::
 import sys
 from pathlib import Path
 
-from icr_regrasp.experiments import sweep
-from icr_regrasp.report import format_hand_tables
-from icr_regrasp.sweep_plots import write_hand_plots
+from icr_regrasp.experiments.sweep import sweep
+from icr_regrasp.viz.report import format_hand_tables
+from icr_regrasp.viz.sweeps import write_hand_plots
 
 FULL = dict(shapes=["builtin:blob-256", "builtin:blob-300", "builtin:gear-200",
                     "builtin:star-128", "builtin:star-64", "builtin:gear-64", "builtin:rectangle"],

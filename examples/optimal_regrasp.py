@@ -51,7 +51,7 @@ def main(out_dir="."):
                   f"{st['place']} at {st['at']:.2f} (margin {st['margin']})")
     print(f"independent check: {ir.check_plan(sg.polygon, sg.half_angle_deg, plan)}")
 
-    from icr_regrasp.plot import animate_plan, plot_storyboard
+    from icr_regrasp.viz import animate_plan, plot_storyboard
 
     (out / "robust-plan.json").write_text(json.dumps(d, indent=1), encoding="utf-8")
     plot_storyboard(sg.polygon, d).savefig(out / "robust-storyboard.png", dpi=90)

@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 import icr_regrasp as ir
-from icr_regrasp.plot import plot_grasp_space, plot_switching_graph
-from icr_regrasp.report import format_table
+from icr_regrasp.viz import plot_grasp_space, plot_switching_graph
+from icr_regrasp.viz.report import format_table
 
 
 def main(out_dir="."):

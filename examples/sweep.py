@@ -2,7 +2,7 @@
 
     python examples/sweep.py [OUT_DIR]
 
-Runs :func:`icr_regrasp.experiments.sweep` over three shape sizes of two families at
+Runs :func:`icr_regrasp.experiments.sweep.sweep` over three shape sizes of two families at
 three half-angles, in this process (``scheduler="synchronous"``; leave it out
 to run in parallel on the machine's cores: a Dask local cluster with the
 ``sweep`` extra, else a process pool), writes ``sweep.csv`` and the sweep plots
@@ -12,9 +12,9 @@ into OUT_DIR (default: the current folder) and prints the tables.
 import sys
 from pathlib import Path
 
-from icr_regrasp.experiments import sweep
-from icr_regrasp.report import format_tables
-from icr_regrasp.sweep_plots import write_plots
+from icr_regrasp.experiments.sweep import sweep
+from icr_regrasp.viz.report import format_tables
+from icr_regrasp.viz.sweeps import write_plots
 
 
 def main(out_dir="."):

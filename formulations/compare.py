@@ -253,7 +253,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", default="compare-out", help="folder for compare.csv and the plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     args = p.parse_args(argv)
-    from icr_regrasp.shapes import benchmark_names
+    from icr_regrasp.geometry.shapes import benchmark_names
 
     shapes = args.shapes or [f"builtin:{n}" for n in benchmark_names()]
     include = tuple(args.formulations or ("lp", "linprog", "voronoi", "erosion"))

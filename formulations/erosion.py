@@ -6,7 +6,7 @@ the region within L∞ distance ``t`` of the boundary.  ``t*`` is the largest
 ``t`` for which the projections of the eroded ``P_a`` and ``P_b`` on the shared
 axis overlap; it is found by bisection (shapely does the polygon algebra),
 then the centres are recovered at the final ``t`` and certified by
-:func:`icr_regrasp.icr.icr_size`.  Shapely's negative buffer is a Euclidean
+:func:`icr_regrasp.grasp.icr.icr_size`.  Shapely's negative buffer is a Euclidean
 offset, not this erosion, so the Minkowski sums are built by hand.
 """
 

@@ -191,7 +191,7 @@ def test_raise_on_error_and_bad_input(case):
 
 def test_vertex_crossings_are_found():
     """The split points of a segment: every vertex and vertex-zone line it crosses, once."""
-    from icr_regrasp._cones import Cones as _Cones
+    from icr_regrasp.check.cones import Cones as _Cones
 
     P = ir.load_shape("builtin:regular-6")
     L = P.perimeter
@@ -515,7 +515,7 @@ def test_exact_squares_agree_with_dense_oracle(name):
 
 
 def test_uncovered_interval_union():
-    from icr_regrasp._cones import _uncovered
+    from icr_regrasp.check.cones import _uncovered
 
     one = np.ones(4)
     # row 0 positive on (-inf, 0.6), row 1 on (0.4, inf): together they cover (0, 1)
@@ -563,7 +563,7 @@ def test_travel_limits(case):
 
 
 def test_count_limits(monkeypatch):
-    import icr_regrasp.checker as ck
+    import icr_regrasp.check.checker as ck
 
     P = ir.load_shape("builtin:rectangle")
     d = one_align(6.0, 10, [(1.0, 4.0)] * 11)

@@ -1,11 +1,11 @@
-"""Maximum-clearance align paths (icr_regrasp.clearance), checked independently."""
+"""Maximum-clearance align paths (icr_regrasp.medial.clearance), checked independently."""
 
 import numpy as np
 import pytest
 from oracle import force_closure
 
 import icr_regrasp as ir
-from icr_regrasp.clearance import max_clearance_path
+from icr_regrasp.medial.clearance import max_clearance_path
 
 
 def _pairs_in_one_node(sg, rng, count):

@@ -15,7 +15,7 @@ import pytest
 from oracle import contact, force_closure
 
 import icr_regrasp as ir
-from icr_regrasp.shapes import rectangle, regular
+from icr_regrasp.geometry.shapes import rectangle, regular
 
 DECISIVE = 1e-9   # oracle margin (fraction of L) below which a grasp is marginal
 AT_VERTEX = ir.DEFAULT_TOLERANCE.rel   # the documented snap distance to a vertex (fraction of L)
@@ -270,7 +270,7 @@ def test_far_from_the_origin(small_shapes, shift):
 def test_bounded_memory_path_agrees(small_shapes, monkeypatch):
     # Large n computes the pair products per chunk of rows instead of n × n at once;
     # force that path (and tiny chunks) on small shapes: the pieces are identical.
-    import icr_regrasp.grasps as grasps
+    import icr_regrasp.grasp.pieces as grasps
 
     for name in ("gear-48", "cshape", "blob-60"):
         P = small_shapes[name]

@@ -11,9 +11,9 @@ from conftest import L_SHAPE
 
 import icr_regrasp as ir
 from icr_regrasp.cli import main
-from icr_regrasp.report import format_tables
+from icr_regrasp.viz.report import format_tables
 
-sw = importlib.import_module("icr_regrasp.experiments")
+sw = importlib.import_module("icr_regrasp.experiments.sweep")
 
 BOWTIE = ("bowtie", [[0, 0], [1, 1], [1, 0], [0, 1]])
 SHAPES = ["builtin:square", "builtin:star-32", ("lshape", L_SHAPE), "builtin:gear-32"]

@@ -28,8 +28,8 @@ with warnings.catch_warnings():      # starlette's note on httpx versions is not
     from starlette.testclient import TestClient
 
 import icr_regrasp as ir
-from icr_regrasp.bench import hand_bases
 from icr_regrasp.cli import main
+from icr_regrasp.experiments.bench import hand_bases
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer, polygon_from_spec
 from icr_regrasp.explore.server import ServerThread, create_app

@@ -9,10 +9,10 @@ from conftest import C_SHAPE
 from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
-from icr_regrasp.bench import hand_node_grasp
-from icr_regrasp.hand import Hand
-from icr_regrasp.handgraph import PAIRS, kept_axes
-from icr_regrasp.handpieces import pair_grasp_set
+from icr_regrasp.experiments.bench import hand_node_grasp
+from icr_regrasp.graph.labelled import PAIRS, kept_axes
+from icr_regrasp.grasp.pairs import pair_grasp_set
+from icr_regrasp.hand.model import Hand
 from icr_regrasp.planning.handplan import plan_with_hand
 
 
@@ -646,7 +646,7 @@ def test_cli_refuses_what_hands_do_not_have_yet(capsys, tmp_path):
 # ---------------------------------------------------------------- pictures
 def test_storyboard_draws_the_hand(tmp_path):
     pytest.importorskip("matplotlib")
-    from icr_regrasp.plot import plot_hand, plot_hand_storyboard
+    from icr_regrasp.viz import plot_hand, plot_hand_storyboard
 
     P = ir.load_shape("builtin:star-40")
     hand = Hand.planar(P, bases=[(0, -80), (80, 50), (-80, 50)], links=[(60, 50)] * 3,
@@ -736,7 +736,7 @@ def test_cli_graph_plot_with_a_hand_draws_each_pair(capsys, tmp_path):
     assert code == 0, err
     for pair in ("12", "13", "23"):
         assert (tmp_path / f"gs-{pair}.png").exists()
-    from icr_regrasp.plot import plot_pair_space
+    from icr_regrasp.viz import plot_pair_space
     sg = ir.switching_graph("builtin:star-40", 15, hand=Hand.from_file(hand, "builtin:star-40"))
     fig = plot_pair_space(sg, (1, 3))
     pieces = [c for c in fig.axes[0].collections if c.get_gid() == "pieces"][0]
@@ -770,7 +770,7 @@ def _cross_reference(V, cnt, axis, c):
 
 @pytest.mark.parametrize("name,alpha,d_frac", [("star-40", 15, 0.03), ("blob-60", 15, 0.05)])
 def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
-    from icr_regrasp.handgraph import _cross
+    from icr_regrasp.graph.labelled import _cross
 
     P = ir.load_shape(f"builtin:{name}")
     rng = np.random.default_rng(3)
@@ -791,8 +791,8 @@ def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
 
 
 def test_merged_overlaps_equal_merge_on_circle():
-    from icr_regrasp._torus import merge_on_circle
-    from icr_regrasp.handgraph import _merge_by_key
+    from icr_regrasp.geometry.torus import merge_on_circle
+    from icr_regrasp.graph.labelled import _merge_by_key
 
     rng = np.random.default_rng(7)
     L, eps = 10.0, 1e-9
@@ -819,8 +819,8 @@ def test_merged_overlaps_equal_merge_on_circle():
 @pytest.mark.parametrize("name,alpha,seed", [("star-40", 15, 1), ("gear-48", 20, 2)])
 def test_edges_equal_switch_intervals_per_finger(name, alpha, seed):
     """The batched build against the public per-pair function, one finger at a time."""
-    from icr_regrasp._torus import merge_on_circle
-    from icr_regrasp.handgraph import _candidate_pairs, switch_intervals
+    from icr_regrasp.geometry.torus import merge_on_circle
+    from icr_regrasp.graph.labelled import _candidate_pairs, switch_intervals
 
     P = ir.load_shape(f"builtin:{name}")
     L = P.perimeter

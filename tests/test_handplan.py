@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.bench import planar_hand
+from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.planning.handplan import _chebyshev_centres, example_hand_query
 
 

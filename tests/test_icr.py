@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp._linf import linf_distance_to_segments
-from icr_regrasp._torus import replicate
-from icr_regrasp.icr import _all_boundaries, _subtract_cuts, icr_size, node_boundary
+from icr_regrasp.geometry.linf import linf_distance_to_segments
+from icr_regrasp.geometry.torus import replicate
+from icr_regrasp.grasp.icr import _all_boundaries, _subtract_cuts, icr_size, node_boundary
 
 
 def _subtract_one(lo, hi, cuts, eps):

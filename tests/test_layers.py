@@ -158,5 +158,6 @@ def test_help_and_version_load_no_numpy(argv):
     assert code in (0, 2)
     assert "numpy" not in mods
     ours = {m for m in mods if m.startswith("icr_regrasp")}
-    assert ours == {"icr_regrasp", "icr_regrasp.cli", "icr_regrasp._cliargs", "icr_regrasp._options",
-                    "icr_regrasp.errors", "icr_regrasp.explore"}, ours
+    assert ours == {"icr_regrasp", "icr_regrasp.cli", "icr_regrasp.core", "icr_regrasp.core.cliargs",
+                    "icr_regrasp.core.options",
+                    "icr_regrasp.core.errors", "icr_regrasp.explore"}, ours

@@ -9,19 +9,19 @@ import pytest
 from conftest import arc_hand
 
 import icr_regrasp as ir
-from icr_regrasp.bench import hand_node_grasp, planar_hand
-from icr_regrasp.clearance import path_clearance
-from icr_regrasp.errors import InvalidInputError
-from icr_regrasp.hand import Hand, circular_distance
+from icr_regrasp.core.errors import InvalidInputError
+from icr_regrasp.experiments.bench import hand_node_grasp, planar_hand
+from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins
 from icr_regrasp.margins.handlp import edge_axis, reach_groups, separation_rows
 from icr_regrasp.margins.result import certified_sizes, certify
 from icr_regrasp.margins.store import cache_key
+from icr_regrasp.medial.clearance import path_clearance
 
 REL = 1e-9
 
 
-planar = planar_hand       # three two-link fingers around the object (icr_regrasp.bench)
+planar = planar_hand       # three two-link fingers around the object (icr_regrasp.experiments.bench)
 
 
 SHAPES = ["builtin:star-40", "builtin:rectangle", "builtin:regular-9", "builtin:star-128"]
@@ -418,7 +418,7 @@ def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
 def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
     pytest.importorskip("matplotlib")
     from icr_regrasp.planning.handplan import example_hand_query
-    from icr_regrasp.plot import animate_hand_plan
+    from icr_regrasp.viz import animate_hand_plan
 
     P = ir.load_shape("builtin:star-40")
     hand = planar(P, 0.02)

@@ -6,8 +6,8 @@ import os
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp import voronoi
 from icr_regrasp.margins import store
+from icr_regrasp.medial import voronoi
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.errors import InvalidInputError
+from icr_regrasp.core.errors import InvalidInputError
 from icr_regrasp.margins import voronoi_search as vs
 from icr_regrasp.margins.result import certify
-from icr_regrasp.voronoi import linf_voronoi, linf_voronoi_many
+from icr_regrasp.medial.voronoi import linf_voronoi, linf_voronoi_many
 
 
 @lru_cache(maxsize=None)

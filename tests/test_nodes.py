@@ -5,7 +5,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 import icr_regrasp as ir
-from icr_regrasp.nodes import _component_roots
+from icr_regrasp.grasp.nodes import _component_roots
 
 
 def _partition_agrees(sg, labels, centres):

@@ -11,9 +11,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import icr_regrasp as ir  # noqa: E402
-from icr_regrasp import plot  # noqa: E402
-from icr_regrasp.errors import InvalidInputError, PlanFormatError  # noqa: E402
-from icr_regrasp.plot import _base, figures, plans  # noqa: E402
+from icr_regrasp import viz as plot  # noqa: E402
+from icr_regrasp.core.errors import InvalidInputError, PlanFormatError  # noqa: E402
+from icr_regrasp.viz import _base, figures, plans  # noqa: E402
 
 
 def hand_plan(sg, *, robust=True):
@@ -390,7 +390,7 @@ def test_import_is_cheap():
     import subprocess
     import sys
 
-    code = ("import sys, icr_regrasp.plot; "
+    code = ("import sys, icr_regrasp.viz; "
             "print(any(m.startswith('matplotlib') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.polygon import SIZE_RANGE
+from icr_regrasp.geometry.polygon import SIZE_RANGE
 
 
 def test_rectangle_arclength():

@@ -8,7 +8,7 @@ import pytest
 import shapely
 
 import icr_regrasp as ir
-from icr_regrasp import shapeio
+from icr_regrasp.io import shapefiles as shapeio
 
 SQUARE_UP = [[0.0, 0.0], [2.0, 0.0], [2.0, -1.0], [0.0, -1.0]]  # y flipped, as given
 
@@ -225,7 +225,7 @@ def test_csv_header_only_without_numbers():
 
 
 def test_svg_nesting_of_any_depth():
-    from icr_regrasp.shapeio import read_svg
+    from icr_regrasp.io.shapefiles import read_svg
 
     svg = "<svg>" + '<g transform="translate(1 0)">' * 5000 + '<rect width="2" height="1"/>' \
         + "</g>" * 5000 + "</svg>"

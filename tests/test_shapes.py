@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import icr_regrasp as ir
-from icr_regrasp import shapes
+from icr_regrasp.geometry import shapes
 
 FAMILIES = ["regular", "star", "gear", "blob", "ellipse"]
 SIZES = [3, 4, 5, 7, 8, 16, 31, 48, 64, 100, 127, 256, 1000]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp import sweep_plots as sp
+from icr_regrasp.viz import sweeps as sp
 
 
 def _rows():

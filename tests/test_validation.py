@@ -10,7 +10,7 @@ import pytest
 from oracle import force_closure
 
 import icr_regrasp as ir
-from icr_regrasp.grasps import MAX_EDGES, check_size
+from icr_regrasp.grasp.pieces import MAX_EDGES, check_size
 
 
 def _exact(message):
@@ -174,7 +174,7 @@ def test_too_many_edges():
 
 def test_default_limit_is_5000():
     assert MAX_EDGES == 5000
-    from icr_regrasp.shapes import regular
+    from icr_regrasp.geometry.shapes import regular
 
     big = ir.Polygon(regular(5001))
     msg = ("polygon has 5001 edges, more than max_edges=5000; "
@@ -363,7 +363,7 @@ def test_plan_regrasp_refuses_grasps_that_are_not_two_numbers(rect_graph, start)
 
 
 def test_check_plan_needs_a_polygon():
-    from icr_regrasp.checker import check_plan
+    from icr_regrasp.check.checker import check_plan
 
     with pytest.raises(ir.InvalidInputError, match="polygon must be a Polygon"):
         check_plan(None, 10, {"format": "icr-regrasp-plan/1"})
@@ -384,7 +384,7 @@ def test_nodes_at_refuses_non_numbers(rect_graph):
 
 def test_work_estimate_is_exact_for_the_pre_filter():
     """The estimate counts exactly the pairs the build's 2α pre-filter keeps."""
-    from icr_regrasp.grasps import estimate_work
+    from icr_regrasp.grasp.pieces import estimate_work
 
     for spec, deg in (("builtin:star-128", 20), ("builtin:gear-200", 10), ("builtin:blob-300", 15),
                       ("builtin:rectangle", 10)):
@@ -396,7 +396,7 @@ def test_work_estimate_is_exact_for_the_pre_filter():
 
 
 def test_check_work_refuses_early_with_what_to_change():
-    from icr_regrasp.grasps import check_work
+    from icr_regrasp.grasp.pieces import check_work
 
     P = ir.load_shape("builtin:gear-2000")
     with pytest.raises(ir.TooLargeError, match=r"pass max_work=890000 or more \(CLI: --max-work\)"):
@@ -405,7 +405,7 @@ def test_check_work_refuses_early_with_what_to_change():
 
 
 def test_bench_arguments_fail_fast():
-    from icr_regrasp.bench import run_bench
+    from icr_regrasp.experiments.bench import run_bench
 
     with pytest.raises(ir.InvalidInputError, match="repeat must be an integer >= 1"):
         run_bench(repeat=-1)

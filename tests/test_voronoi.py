@@ -9,10 +9,10 @@ from conftest import ANGLES, BENCHMARK_SHAPES
 from oracle import force_closure
 
 import icr_regrasp as ir
-from icr_regrasp import voronoi
-from icr_regrasp.icr import icr_size, linf_distance_to_segments
+from icr_regrasp.grasp.icr import icr_size, linf_distance_to_segments
 from icr_regrasp.margins import voronoi_switch
-from icr_regrasp.voronoi import linf_voronoi, linf_voronoi_many
+from icr_regrasp.medial import voronoi
+from icr_regrasp.medial.voronoi import linf_voronoi, linf_voronoi_many
 
 
 @lru_cache(maxsize=None)
@@ -348,8 +348,8 @@ def _eroded_intervals(sg, v, t, axis):
     """
     import shapely
 
-    from icr_regrasp._torus import replicate
-    from icr_regrasp.icr import node_boundary
+    from icr_regrasp.geometry.torus import replicate
+    from icr_regrasp.grasp.icr import node_boundary
 
     L = sg.perimeter
     segs = replicate(node_boundary(sg, v), L)
@@ -405,7 +405,7 @@ def test_line_upper_bounds_the_envelope(name, alpha):
 
 
 def test_max_min_along_known_answers():
-    from icr_regrasp.voronoi import max_min_along
+    from icr_regrasp.medial.voronoi import max_min_along
 
     sg = graph("rectangle", 10.0)
     t = math.tan(math.radians(10.0))

@@ -8,7 +8,7 @@ once.  Every sub-command is a function ``cmd_NAME(args)`` in a submodule
 in ``_common`` and ``_build``), registered in :func:`_parser` by module and
 function name and imported only when it runs, so each command imports what it
 uses.  The work is done by the library, the tables are printed by
-:mod:`icr_regrasp.report`.  Errors from the package become a one-line message
+:mod:`icr_regrasp.viz.report`.  Errors from the package become a one-line message
 on stderr and exit code 2 (bad input) or 3 (no regrasp sequence), never a
 traceback.
 """
@@ -25,10 +25,11 @@ import threading
 import warnings
 
 from .. import __version__
-from .._cliargs import clip as _clip
-from .._cliargs import int_at_least as _int_at_least
-from .._cliargs import number as _float
-from .._options import (
+from ..core.cliargs import clip as _clip
+from ..core.cliargs import int_at_least as _int_at_least
+from ..core.cliargs import number as _float
+from ..core.errors import IcrRegraspError, InvalidInputError, NoRegraspSequence
+from ..core.options import (
     ALIGNS,
     DEFAULT_SOLVER,
     MARGINS,
@@ -38,7 +39,6 @@ from .._options import (
     OBJECTIVES,
     half_angle_degrees,
 )
-from ..errors import IcrRegraspError, InvalidInputError, NoRegraspSequence
 from ..explore import add_parser as add_explore_parser
 
 __all__ = ["main", "run"]

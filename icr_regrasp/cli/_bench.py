@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..bench import run_bench, run_targets
+from ..experiments.bench import run_bench, run_targets
 from . import EXIT_OK
 
 __all__ = ["cmd_bench"]

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from .._options import MAX_EDGES, MAX_WORK
-from ..grasps import check_work
-from ..handgraph import hand_switching_graph
-from ..switching import switching_graph
+from ..core.options import MAX_EDGES, MAX_WORK
+from ..graph.free import switching_graph
+from ..graph.labelled import hand_switching_graph
+from ..grasp.pieces import check_work
 from ._common import hand_of, load
 
 __all__ = ["build_graph"]

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..checker import check_plan
-from ..errors import InvalidInputError
-from ..plan import read_plan
+from ..check.checker import check_plan
+from ..core.errors import InvalidInputError
+from ..io.plan import read_plan
 from . import EXIT_OK, EXIT_PROBLEMS
 from ._common import hand_of, load, read_plan_text
 

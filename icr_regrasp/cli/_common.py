@@ -6,11 +6,11 @@ import importlib.util
 import os
 import re
 
-from .._formats import read_text_file
-from .._options import DEFAULT_SOLVER, IMAGE_SUFFIXES, MAX_EDGES
-from ..errors import InvalidInputError, PlanFormatError
-from ..hand import Hand
-from ..shapeio import load_shape
+from ..core.errors import InvalidInputError, PlanFormatError
+from ..core.formats import read_text_file
+from ..core.options import DEFAULT_SOLVER, IMAGE_SUFFIXES, MAX_EDGES
+from ..hand.model import Hand
+from ..io.shapefiles import load_shape
 
 __all__ = ["unique", "hand_of", "load_spec", "load", "no_hand", "margin_kwargs",
            "read_plan_text", "need_matplotlib", "check_figure_path", "FIGURE_TYPES", "save_figure",

@@ -5,15 +5,15 @@ from __future__ import annotations
 import importlib.util
 import os
 
-from .._options import MAX_EDGES, MAX_WORK
-from ..checker import check_plan
-from ..grasps import check_work
-from ..handgraph import hand_switching_graph
+from ..check.checker import check_plan
+from ..core.options import MAX_EDGES, MAX_WORK
+from ..graph.free import switching_graph
+from ..graph.labelled import hand_switching_graph
+from ..grasp.pieces import check_work
 from ..planning import example_query, plan_regrasp
 from ..planning.handplan import example_hand_query
-from ..plot import plot_grasp_space, plot_hand_storyboard, plot_storyboard
-from ..report import format_hand, format_table
-from ..switching import switching_graph
+from ..viz import plot_grasp_space, plot_hand_storyboard, plot_storyboard
+from ..viz.report import format_hand, format_table
 from . import EXIT_OK
 from ._common import hand_of, load_spec, safe_name, save_figure
 

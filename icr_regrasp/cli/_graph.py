@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 import os
 
-from ..plot import plot_grasp_space, plot_pair_space
-from ..report import format_table
+from ..viz import plot_grasp_space, plot_pair_space
+from ..viz.report import format_table
 from . import EXIT_OK
 from ._build import build_graph
 from ._common import check_figure_path, no_hand, save_figure

@@ -6,7 +6,7 @@ import sys
 import time
 
 from ..margins import switch_margins
-from ..report import (
+from ..viz.report import (
     HAND_MARGIN_FIELDS,
     MARGIN_FIELDS,
     format_hand_margins,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..planning import node_grasps
-from ..report import NODE_FIELDS, format_nodes, node_rows, write_csv
+from ..viz.report import NODE_FIELDS, format_nodes, node_rows, write_csv
 from . import EXIT_OK
 from ._build import build_graph
 

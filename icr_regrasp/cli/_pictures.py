@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from ..hand import Hand
-from ..plan import read_plan
-from ..plot import animate_hand_plan, animate_plan, plot_hand
-from ..report import format_hand
+from ..hand.model import Hand
+from ..io.plan import read_plan
+from ..viz import animate_hand_plan, animate_plan, plot_hand
+from ..viz.report import format_hand
 from . import EXIT_OK
 from ._common import hand_of, load, need_matplotlib, read_plan_text, save_figure
 

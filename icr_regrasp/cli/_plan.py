@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import os
 
-from ..errors import InvalidInputError, NoRegraspSequence
+from ..core.errors import InvalidInputError, NoRegraspSequence
+from ..geometry.polygon import grasp_at_points
 from ..planning import example_query, node_grasps, plan_regrasp
-from ..plot import plot_grasp_space, plot_hand_storyboard, plot_storyboard
-from ..polygon import grasp_at_points
+from ..viz import plot_grasp_space, plot_hand_storyboard, plot_storyboard
 from . import EXIT_OK
 from ._build import build_graph
 from ._common import check_figure_path, margin_kwargs, need_matplotlib, save_figure

@@ -6,10 +6,10 @@ import os
 import sys
 import time
 
-from ..errors import InvalidInputError
-from ..experiments import sweep
-from ..report import format_hand_tables, format_tables
-from ..sweep_plots import write_hand_plots, write_plots
+from ..core.errors import InvalidInputError
+from ..experiments.sweep import sweep
+from ..viz.report import format_hand_tables, format_tables
+from ..viz.sweeps import write_hand_plots, write_plots
 from . import EXIT_OK
 from ._common import unique
 

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from ..grasps import check_work
-from ..report import format_table, table_title
-from ..shapes import benchmark_names
-from ..switching import switching_graph
+from ..geometry.shapes import benchmark_names
+from ..graph.free import switching_graph
+from ..grasp.pieces import check_work
+from ..viz.report import format_table, table_title
 from . import EXIT_OK
 from ._common import load_spec, unique
 

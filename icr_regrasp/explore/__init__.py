@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from .._cliargs import int_at_least, number
+from ..core.cliargs import int_at_least, number
 
 __all__ = ["add_parser", "DEFAULT_SHAPE", "DEFAULT_HALF_ANGLE", "DEFAULT_PORT", "MAX_EDGES",
            "MAX_UPLOAD_BYTES"]

@@ -7,14 +7,14 @@ other's state: a cached graph is never modified by a request, and every
 computation on one graph runs under that graph's lock (the library fills its
 per-graph caches lazily).  The methods take the decoded JSON body of a
 request (a dict) and return a JSON-ready dict; bad input raises
-:class:`ExploreError` (or an :class:`~icr_regrasp.errors.IcrRegraspError`),
+:class:`ExploreError` (or an :class:`~icr_regrasp.core.errors.IcrRegraspError`),
 whose message is what the page shows.
 
 The pure functions :func:`graph_answer`, :func:`grasp_answer` and
-:func:`plan_answer` turn a :class:`~icr_regrasp.switching.SwitchingGraph` into
-those answers.  With a hand (:class:`~icr_regrasp.hand.Hand`, given on the
+:func:`plan_answer` turn a :class:`~icr_regrasp.graph.free.SwitchingGraph` into
+those answers.  With a hand (:class:`~icr_regrasp.hand.model.Hand`, given on the
 command line or uploaded as an ``icr-regrasp-hand/1`` file) the graph is the
-labelled :class:`~icr_regrasp.handgraph.HandSwitchingGraph` and the answers
+labelled :class:`~icr_regrasp.graph.labelled.HandSwitchingGraph` and the answers
 carry a ``"hand"`` object (:func:`hand_answer`: reachable arcs per finger as
 boundary polylines, bases and links of planar hands, the fingers' poses);
 without one ``"hand"`` is null.
@@ -46,10 +46,10 @@ from pathlib import Path
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.grasps import KIND_NAMES, check_size
-from icr_regrasp.hand import FINGERS, Hand
-from icr_regrasp.handgraph import PAIRS, HandSwitchingGraph
-from icr_regrasp.plan import read_plan
+from icr_regrasp.graph.labelled import PAIRS, HandSwitchingGraph
+from icr_regrasp.grasp.pieces import KIND_NAMES, check_size
+from icr_regrasp.hand.model import FINGERS, Hand
+from icr_regrasp.io.plan import read_plan
 from icr_regrasp.planning.handplan import example_hand_query
 
 from . import DEFAULT_HALF_ANGLE, DEFAULT_SHAPE, MAX_EDGES, MAX_UPLOAD_BYTES
@@ -107,7 +107,7 @@ def shape_id_of(polygon) -> str:
 
 
 def polygon_from_spec(spec, *, max_edges=MAX_EDGES, max_bytes=MAX_UPLOAD_BYTES):
-    r"""A :class:`~icr_regrasp.polygon.Polygon` from a client's shape description.
+    r"""A :class:`~icr_regrasp.geometry.polygon.Polygon` from a client's shape description.
 
     ``spec`` is ``"builtin:NAME"``, ``{"builtin": NAME}``, ``{"vertices": [[x, y], ...]}``
     or ``{"text": CONTENT, "format": "json" | "csv" | "wkt" | "svg", "name": ...}``
@@ -263,7 +263,7 @@ def hand_from_spec(spec, polygon, *, max_bytes=MAX_UPLOAD_BYTES):
     ...                 "filename": "bad.json"}, P)
     Traceback (most recent call last):
     ...
-    icr_regrasp.errors.InvalidInputError: bad.json: min_separation must be ...
+    icr_regrasp.core.errors.InvalidInputError: bad.json: min_separation must be ...
     """
     if not isinstance(spec, dict):
         raise ExploreError(f"'hand' must be an object (a hand file's content as 'text', or the "
@@ -426,7 +426,7 @@ def graph_answer(sg, shape_id=None, hand=None) -> dict:
     projections (``u_arcs``, ``w_arcs``), component, area and a ``label``
     point strictly inside it; ``edges`` the switching edges with their overlaps.
 
-    For a :class:`~icr_regrasp.handgraph.HandSwitchingGraph`, ``geometry.pairs``
+    For a :class:`~icr_regrasp.graph.labelled.HandSwitchingGraph`, ``geometry.pairs``
     holds each finger pair's pieces of ``G_fg`` (``pair``, ``offset`` (its
     first node id), ``pieces`` as above with global node ids),
     ``geometry.free_pieces`` the unconstrained pieces (``counts``, ``coords``)

@@ -19,10 +19,10 @@ import time
 
 import numpy as np
 
-from .._options import METHODS
-from ..errors import InvalidInputError, check_option
-from ..handgraph import HandSwitchingGraph
-from ..voronoi import parallel_build_available
+from ..core.errors import InvalidInputError, check_option
+from ..core.options import METHODS
+from ..graph.labelled import HandSwitchingGraph
+from ..medial.voronoi import parallel_build_available
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks
@@ -42,7 +42,7 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
     Parameters
     ----------
     sg : SwitchingGraph or HandSwitchingGraph
-        With a hand's graph (:mod:`icr_regrasp.handgraph`) the squares lie in their
+        With a hand's graph (:mod:`icr_regrasp.graph.labelled`) the squares lie in their
         nodes' own pair spaces and the released and placed fingers' sides are at least
         the hand's ``min_separation`` apart (:mod:`icr_regrasp.margins.handlp`); the
         edge has one axis, the kept finger's in node ``a``'s pair, and

@@ -10,7 +10,7 @@ matrix of a batch is built once per solver call (:meth:`Batch.sparse`).
 solver through cvxpy, or ``"LINPROG"`` for :func:`scipy.optimize.linprog` (HiGHS)
 without cvxpy.  Solver statuses map to cvxpy's names: ``"optimal"``,
 ``"optimal_inaccurate"``; anything else on these feasible, bounded problems is a
-:class:`~icr_regrasp.errors.SolverError`.
+:class:`~icr_regrasp.core.errors.SolverError`.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import sys
 
 import numpy as np
 
-from .._options import DEFAULT_SOLVER
-from ..errors import SolverError
+from ..core.errors import SolverError
+from ..core.options import DEFAULT_SOLVER
 
 __all__ = ["LINPROG", "DEFAULT_SOLVER", "Batch", "Stack", "CvxpyStack", "LinprogStack",
            "ClarabelStack", "make_stack",
@@ -34,7 +34,7 @@ _CHUNK_ROWS = 60000     # rows per stacked solve (bounds the solver's memory)
 
 def solver_defaults(solver, tolerance, perimeter) -> dict:
     """Default options of ``solver`` from
-    :attr:`Tolerance.solver_rel <icr_regrasp.tolerance.Tolerance.solver_rel>`.
+    :attr:`Tolerance.solver_rel <icr_regrasp.core.tolerance.Tolerance.solver_rel>`.
 
     Clarabel gets duality-gap and feasibility tolerances ``solver_rel * L`` (absolute)
     and ``solver_rel`` (relative), ECOS the same gap tolerances; other solvers keep their
@@ -44,7 +44,7 @@ def solver_defaults(solver, tolerance, perimeter) -> dict:
 
     Examples
     --------
-    >>> from icr_regrasp.tolerance import Tolerance
+    >>> from icr_regrasp.core.tolerance import Tolerance
     >>> sorted(solver_defaults("CLARABEL", Tolerance(), 10.0))
     ['tol_feas', 'tol_gap_abs', 'tol_gap_rel']
     >>> solver_defaults("HIGHS", Tolerance(), 10.0)

@@ -1,6 +1,6 @@
 """The LP method on a hand's grasp spaces: the free branch and bound, posed per reach case.
 
-For a switch of a :class:`~icr_regrasp.handgraph.HandSwitchingGraph` edge
+For a switch of a :class:`~icr_regrasp.graph.labelled.HandSwitchingGraph` edge
 ``(a, b)`` (kept finger ``k`` at ``c``, released finger ``r`` at ``x``, placed
 finger ``p`` at ``y``) the margin is the largest ``t`` such that the square of
 half-side ``t`` around ``(c, x)`` lies in node ``a`` of ``G_{kr}``, the square
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..handgraph import kept_axes
+from ..graph.labelled import kept_axes
 from .lp import Task, _Context
 
 __all__ = ["hand_tasks", "reach_groups", "edge_axis", "separation_rows"]

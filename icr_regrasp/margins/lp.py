@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ..errors import InternalError
+from ..core.errors import InternalError
 from .backends import Batch, make_stack
 
 __all__ = ["Task", "solve_tasks"]

@@ -29,10 +29,10 @@ import warnings
 import numpy as np
 
 from .. import __version__
-from ..errors import InvalidInputError
-from ..handgraph import HandSwitchingGraph, hand_switching_graph
-from ..switching import switching_graph
-from ..voronoi import parallel_build_available
+from ..core.errors import InvalidInputError
+from ..graph.free import switching_graph
+from ..graph.labelled import HandSwitchingGraph, hand_switching_graph
+from ..medial.voronoi import parallel_build_available
 from .result import SwitchResult
 from .voronoi_search import prebuild
 

@@ -4,7 +4,7 @@ Along the shared coordinate ``c`` the best square of a node is centred on a
 Voronoi edge, where size is linear; the optimum over an edge pair is at a
 subinterval end, at the crossing of the two linear functions, or where one of
 them peaks below the other (the five rules).  The exactness argument is in
-:mod:`icr_regrasp.voronoi`.
+:mod:`icr_regrasp.medial.voronoi`.
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ import time
 
 import numpy as np
 
-from .._torus import split_at_seam
-from ..errors import InvalidInputError
-from ..handgraph import HandSwitchingGraph
-from ..voronoi import (
+from ..core.errors import InvalidInputError
+from ..geometry.torus import split_at_seam
+from ..graph.labelled import HandSwitchingGraph
+from ..medial.voronoi import (
     branch_values,
     envelope_at,
     linf_voronoi,
@@ -229,7 +229,7 @@ def voronoi_margins(sg, items, *, jobs=1) -> dict:
 
 def prebuild(sg, items, *, jobs=1):
     """The diagrams of the items' nodes, in one vectorised pass per graph (or pair view),
-    by ``jobs`` processes (:func:`icr_regrasp.voronoi.linf_voronoi_many`); cached on ``sg``.
+    by ``jobs`` processes (:func:`icr_regrasp.medial.voronoi.linf_voronoi_many`); cached on ``sg``.
 
     On a free graph only the pieces the search of these items reads are built
     (:func:`needed_pieces`; the full diagram of a node that needs them all).  Returns
@@ -705,7 +705,7 @@ def _batch_best_pairs(F, n0, eg, ivals, L, eps):
 
 def _line(S, p):
     """Values and interpolation parameters of slice rows ``S`` (all, or gathered) at ``p``:
-    :func:`~icr_regrasp.voronoi.branch_values`'s operations.
+    :func:`~icr_regrasp.medial.voronoi.branch_values`'s operations.
     """
     c0, _, span, s0, ds = S[:5]
     t = np.subtract(p, c0)
@@ -722,7 +722,7 @@ def _line(S, p):
 
 
 def _envelope(count, start, p, gq, S, keep, xcol, eps):
-    """:func:`~icr_regrasp.voronoi.envelope_at` of queries: ``count`` rows of the slice rows
+    """:func:`~icr_regrasp.medial.voronoi.envelope_at` of queries: ``count`` rows of the slice rows
     ``S`` from ``start`` at points ``p`` in the groups starting at ``gq``; a row counts
     where it is kept in the group and within ``eps``; the first largest value wins.
     """
@@ -985,9 +985,9 @@ def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
     other square at ``d + 2t`` from it, on either side, ``t`` the first square's size.
 
     ``side="a"``: ``x`` on an edge of node a, ``y = x ∓ (d + 2 s_a)``; the other node's size
-    along that segment by :func:`icr_regrasp.voronoi.max_min_along`.  The other node's
+    along that segment by :func:`icr_regrasp.medial.voronoi.max_min_along`.  The other node's
     best size on the lines an edge spans bounds its value
-    (:meth:`~icr_regrasp.voronoi.VoronoiDiagram.line_upper`); edges whose bound does not
+    (:meth:`~icr_regrasp.medial.voronoi.VoronoiDiagram.line_upper`); edges whose bound does not
     beat ``floor`` are skipped.  Returns ``(value, c, x, y,
     candidates)``.
     """

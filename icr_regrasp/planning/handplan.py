@@ -1,7 +1,7 @@
 """Regrasp plans for a hand: labelled fingers, reach and separation (the ``hand=`` graphs).
 
 :func:`plan_with_hand` answers :func:`~icr_regrasp.plan_regrasp` on a
-:class:`~icr_regrasp.handgraph.HandSwitchingGraph`:
+:class:`~icr_regrasp.graph.labelled.HandSwitchingGraph`:
 
 1. The start names its two fingers (``{1: u, 3: w}``; a pair ``(u, w)`` is
    fingers 1 and 2); it is located in the pair space of those fingers.  The
@@ -10,7 +10,7 @@
 2. Breadth-first search (or Dijkstra with ``weight=``) over the labelled graph
    gives the fewest switches (least total cost) and one shortest route.
 3. Every switch of the route happens at an exact witness ``(c, x, y)`` of its
-   edge (:func:`icr_regrasp.handgraph.switch_intervals`): the kept finger at
+   edge (:func:`icr_regrasp.graph.labelled.switch_intervals`): the kept finger at
    ``c``, the released one at ``x`` and the placed one at ``y``, strictly
    inside both pieces and at least ``d`` apart.
 4. Every align path runs from its entry to its exit through piece centres
@@ -33,7 +33,7 @@ records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
 align step is re-routed along its node's L∞ medial axis where that keeps more
 clearance, as for free fingers.
 
-When no plan exists, :class:`~icr_regrasp.errors.NoRegraspSequence` says
+When no plan exists, :class:`~icr_regrasp.core.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
 too close, or, when both are admissible but not connected, whether the
 same query is solvable with the reach only, the separation only, or free
@@ -50,15 +50,15 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .._options import ALIGNS, MARGINS
-from ..clearance import max_clearance_path, path_clearance
-from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
-from ..hand import FINGERS, Hand
-from ..handgraph import PAIRS, hand_switching_graph, kept_axes, switch_intervals
-from ..icr import square_vertices
+from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
+from ..core.options import ALIGNS, MARGINS
+from ..graph.labelled import PAIRS, hand_switching_graph, kept_axes, switch_intervals
+from ..grasp.icr import square_vertices
+from ..hand.model import FINGERS, Hand
+from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
 from ..margins.handlp import edge_axis
-from ..plan import OBJECTIVES, Plan
+from ..medial.clearance import max_clearance_path, path_clearance
 from .robust import _bottleneck, _value, margin_solver
 from .weights import edge_costs
 
@@ -129,7 +129,7 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     :class:`NoRegraspSequence` message.  With ``free_planner`` (the free
     planner, :func:`~icr_regrasp.plan_regrasp`) a free hand's query from
     fingers 1 and 2 to an unnamed goal without ``weight`` is answered by it on
-    :meth:`~icr_regrasp.handgraph.HandSwitchingGraph.free_graph` — the free
+    :meth:`~icr_regrasp.graph.labelled.HandSwitchingGraph.free_graph` — the free
     hand is the unconstrained case, so those plans are today's exactly, for
     both objectives (``options`` go to it) — and recorded with the hand.
     """
@@ -486,7 +486,7 @@ def _robust_switch(sg, a, b):
 
 def _medial_aligns(sg, steps):
     """Re-route each align step along its node's L∞ medial axis where that keeps more
-    clearance (:func:`~icr_regrasp.clearance.max_clearance_path` on the pair's own grasp
+    clearance (:func:`~icr_regrasp.medial.clearance.max_clearance_path` on the pair's own grasp
     space, so the path stays in ``G_fg``); every align step records its ``clearance``.
     """
     L = sg.perimeter
@@ -626,7 +626,7 @@ def _chebyshev_centres(G, ks):
 
     The LP ``max t`` s.t. ``a·v + c − t‖a‖₁ ≥ 0`` over the piece's edges is solved
     by enumerating its vertices (triples of tight rows, Cramer's rule), for all
-    pieces at once, as :func:`icr_regrasp.icr.piece_centres` does for the
+    pieces at once, as :func:`icr_regrasp.grasp.icr.piece_centres` does for the
     unconstrained pieces.  Padding (and zero-length edges) repeat a real edge.
     """
     cnt = G.counts[ks]

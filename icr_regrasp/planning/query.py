@@ -45,13 +45,13 @@ import time
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from .._options import ALIGNS, MARGINS
-from ..clearance import max_clearance_path
-from ..errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
-from ..handgraph import HandSwitchingGraph
+from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
+from ..core.options import ALIGNS, MARGINS
+from ..graph.free import SwitchingGraph
+from ..graph.labelled import HandSwitchingGraph
+from ..io.plan import OBJECTIVES, Plan, same_grasp
 from ..margins import DEFAULT_SOLVER
-from ..plan import OBJECTIVES, Plan, same_grasp
-from ..switching import SwitchingGraph
+from ..medial.clearance import max_clearance_path
 from .handplan import plan_with_hand
 from .robust import robust_switches
 from .routes import routes
@@ -228,7 +228,7 @@ def _least_travel(R, d_s, d_g, D, starts, goals, costs):
 def _medial_aligns(sg, steps):
     """Re-route each align step along the L∞ medial axis where that keeps more clearance.
 
-    :func:`icr_regrasp.clearance.max_clearance_path` retracts both ends onto
+    :func:`icr_regrasp.medial.clearance.max_clearance_path` retracts both ends onto
     the node's Voronoi diagram and takes the widest path there; its exact
     clearance is compared with the step's and the better path is kept.
     """

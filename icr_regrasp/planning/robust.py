@@ -1,7 +1,7 @@
 """Robust queries: the widest path over the switching graph with exact switch margins.
 
 The bottleneck (the largest smallest switch margin from start to goal) is
-found by :func:`icr_regrasp._graphs.widest_bottleneck` with lazy margins:
+found by :func:`icr_regrasp.core.widest.widest_bottleneck` with lazy margins:
 cheap upper bounds first, exact margins (:mod:`icr_regrasp.margins`) only for
 the edges the search reaches.  Margins are cached on the graph
 (``sg.cache("margins")``) and reused by later queries.
@@ -14,12 +14,12 @@ import sys
 
 import numpy as np
 
-from .._graphs import widest_bottleneck
-from ..errors import InternalError
+from ..core.errors import InternalError
+from ..core.widest import widest_bottleneck
+from ..graph.free import AXES
 from ..margins import switch_margins
 from ..margins.store import CHUNK
-from ..switching import AXES
-from ..voronoi import linf_voronoi
+from ..medial.voronoi import linf_voronoi
 from .routes import SwitchTable
 
 __all__ = ["robust_switches", "FIRST_BATCH"]

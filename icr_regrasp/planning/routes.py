@@ -22,10 +22,10 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from ..clearance import clearance_by_node, segment_clearance_by_node
-from ..errors import InternalError
-from ..icr import piece_centres
-from ..switching import AXES
+from ..core.errors import InternalError
+from ..graph.free import AXES
+from ..grasp.icr import piece_centres
+from ..medial.clearance import clearance_by_node, segment_clearance_by_node
 from .tighten import cross_sections
 from .tighten import shortcut as pull_tight
 

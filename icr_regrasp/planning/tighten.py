@@ -1,7 +1,7 @@
 """Tightening a fewest-switch plan: align paths pulled tight, switches moved to the fingers.
 
 Both passes keep every grasp strictly inside its node: a segment is kept
-only when its exact L∞ clearance (:mod:`icr_regrasp.clearance`) is above the
+only when its exact L∞ clearance (:mod:`icr_regrasp.medial.clearance`) is above the
 length tolerance.  Most candidate segments only need that yes/no answer, so
 :func:`inside_segments` decides it with the boundary pieces near the segment
 (those within the tolerance of its bounding box), stopping at the first one
@@ -22,9 +22,9 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .._linf import point_segment_distance, segments_cross
-from .._torus import base_copy
-from ..clearance import _node_geom, clearance_by_node, segment_clearance_by_node
+from ..geometry.linf import point_segment_distance, segments_cross
+from ..geometry.torus import base_copy
+from ..medial.clearance import _node_geom, clearance_by_node, segment_clearance_by_node
 
 __all__ = ["inside_segments", "shortcut", "snap_switches", "cross_sections", "travel"]
 

@@ -1,0 +1,97 @@
+"""One documented tolerance object, relative to the object's size.
+
+All geometric comparisons in icr_regrasp go through a :class:`Tolerance`.
+Lengths in grasp space are arc lengths, so the natural scale is the
+perimeter ``L`` of the polygon: a tolerance ``rel`` means an absolute
+length ``rel * L``.  Nothing else in the package uses a literal epsilon.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL"]
+
+#: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
+#: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
+LOW_CLEARANCE_REL = 1e-3
+
+#: :func:`icr_regrasp.geometry.polygon.grasp_at_points` refuses a contact point farther than
+#: ``NEAR_BOUNDARY_REL * L`` from the boundary (by default).
+NEAR_BOUNDARY_REL = 1e-2
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Tolerances, each relative to the perimeter ``L`` of the object.
+
+    Parameters
+    ----------
+    rel : float, default 1e-9
+        Length tolerance as a fraction of ``L``.  Two interval endpoints closer
+        than ``rel * L`` are the same point; an overlap shorter than that has
+        no positive length; a piece thinner than that is empty.
+    fc_rel : float, default 1e-12
+        Margin, as a fraction of ``L``, by which the force-closure
+        inequalities must hold to count as *strict* in the direct test.
+    geometry_rel : float, default 1e-10
+        Tolerance for validating the polygon itself (coincident vertices,
+        zero-length edges, touching edges), as a fraction of its diameter.
+    angle_slack : float, default 1e-12
+        Slack on the cosine of the 2α normal pre-filter (dimensionless): a
+        pair of edges within it of the limit is still clipped, so rounding
+        never drops a piece; the exact clipping decides.
+    value_rel : float, default 1e-9
+        Relative tolerance for comparing dimensionless numbers that are not
+        lengths: a plan's half-angle against the one asked for, sums of
+        switch costs in weighted queries (``|a - b| <= value_rel * max(1, |a|)``).
+    certify_rel : float, default 1e-9
+        The stated accuracy of a margin, as a fraction of ``L``: a result is
+        ``"optimal"`` only if its method's value and the exact size of its own
+        two squares differ by at most ``certify_rel * L`` (in either
+        direction) and, for LPs, the dual upper bound exceeds that size by at
+        most ``certify_rel * L``; the reported value is always that exact size.
+    active_rel : float, default 1e-9
+        A row of a solved LP counts as active (for the vertex polish) when its
+        slack is at most ``active_rel * L`` times its dual (slack at most
+        ``active_rel * L`` when the solver gives no duals).
+    solver_rel : float, default 1e-10
+        Tolerances handed to the LP solver: Clarabel's ``tol_gap_abs`` (ECOS's
+        ``abstol``) is ``solver_rel * L``, its ``tol_gap_rel`` (``reltol``) and
+        ``tol_feas`` are ``solver_rel``.  Each stacked LP is then checked
+        against its own dual bound, not the stack's gap.
+    merge_rel : float, default 1e-8
+        Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``
+        are one vertex of its graph.
+
+    Examples
+    --------
+    >>> tol = Tolerance()
+    >>> tol.length(812.4)
+    8.124e-07
+    """
+
+    rel: float = 1e-9
+    fc_rel: float = 1e-12
+    geometry_rel: float = 1e-10
+    angle_slack: float = 1e-12
+    value_rel: float = 1e-9
+    certify_rel: float = 1e-9
+    active_rel: float = 1e-9
+    solver_rel: float = 1e-10
+    merge_rel: float = 1e-8
+
+    def length(self, perimeter: float) -> float:
+        """Absolute length tolerance for an object of perimeter ``perimeter``."""
+        return self.rel * perimeter
+
+    def fc(self, perimeter: float) -> float:
+        """Absolute margin for the strict force-closure inequalities."""
+        return self.fc_rel * perimeter
+
+    def same_value(self, a: float, b: float) -> bool:
+        """Whether two dimensionless values agree within ``value_rel``."""
+        return abs(a - b) <= self.value_rel * max(1.0, abs(a))
+
+
+DEFAULT_TOLERANCE = Tolerance()
