@@ -19,7 +19,7 @@ import numpy as np
 from icr_regrasp.experiments.bench import run_bench
 from icr_regrasp.geometry.polygon import Polygon
 from icr_regrasp.geometry.shapes import blob
-from icr_regrasp.graph.free import switching_graph
+from icr_regrasp.graph.build import switching_graph
 from icr_regrasp.grasp.nodes import NodeSet
 from icr_regrasp.grasp.pieces import grasp_set
 from icr_regrasp.io.shapefiles import load_shape

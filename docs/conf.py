@@ -136,7 +136,7 @@ class GraphTable(Directive):
 
     def run(self):
         from icr_regrasp.geometry.shapes import benchmark_names
-        from icr_regrasp.graph.free import switching_graph
+        from icr_regrasp.graph.build import switching_graph
         from icr_regrasp.viz.report import format_table
 
         deg = float(self.arguments[0])

@@ -759,7 +759,7 @@ def test_hand_graph_answer_is_the_librarys_labelled_graph(client, planar):
     assert g["geometry"]["pieces"] is None
     for nd in g["geometry"]["nodes"]:
         assert sg.graph.nodes[nd["id"]]["pair"] == nd["pair"]
-        assert sg.node_at(tuple(nd["pair"]), *nd["label"]) == nd["id"]
+        assert sg.node_at(*nd["label"], pair=tuple(nd["pair"])) == nd["id"]
     edges = {(e["a"], e["b"]): e["keep"] for e in g["geometry"]["edges"]}
     assert edges == {(a, b): d["keep"] for a, b, d in sg.graph.edges(data=True)}
     # a slider change keeps the hand (by its id): the graph at another angle, same hand
@@ -791,7 +791,7 @@ def test_hand_grasp_answers_name_fingers_and_place_links(client, planar):
         body = {"shape": "builtin:star-128", "half_angle_deg": 20, "hand_id": hid, "u": u, "w": w,
                 "fingers": list(pair)}
         a = client.post("/api/grasp", json=body).json()
-        assert a["fingers"] == list(pair) and a["node"] == sg.node_at(pair, u, w)
+        assert a["fingers"] == list(pair) and a["node"] == sg.node_at(u, w, pair=pair)
         assert a["hand"]["reach"] == {str(pair[0]): bool(hand.reaches(pair[0], u)),
                                       str(pair[1]): bool(hand.reaches(pair[1], w))}
         assert a["hand"]["separated"] == bool(hand.separated(u, w))
@@ -837,7 +837,7 @@ def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(cli
     for st, m, ps in zip(plan.steps, a["moments"], poses["steps"]):
         if st["kind"] == "align":
             f, g2 = st["fingers"]
-            assert m["node"] == sg.node_at((f, g2), *st["path"][len(st["path"]) // 2])
+            assert m["node"] == sg.node_at(*st["path"][len(st["path"]) // 2], pair=(f, g2))
             for h, x in zip((f, g2), st["path"][-1]):
                 assert np.allclose(ps["links"][str(h)][-1], P.point_at(x), atol=1e-7 * L)
             assert ps["samples"][0]["tau"] == 0 and ps["samples"][-1]["tau"] == 1
@@ -849,7 +849,7 @@ def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(cli
             k, r = st["keep"], st["release"]
             pair = (min(k, r), max(k, r))
             uw = (m["keep_at"], m["release_at"]) if k < r else (m["release_at"], m["keep_at"])
-            assert m["from_node"] == sg.node_at(pair, *uw)
+            assert m["from_node"] == sg.node_at(*uw, pair=pair)
             assert m["size_before"] == pytest.approx(sg.pair_view(pair).icr(*uw))
     # the same poses from /api/poses (the page asks for the plan without them, then for them)
     lean = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"], check=False,
@@ -1019,7 +1019,7 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     page.click("#example")
     page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
     a = page.evaluate("() => window.explore.grasp.answer")
-    assert a["node"] == sg.node_at(tuple(a["fingers"]), a["u"], a["w"]) is not None
+    assert a["node"] == sg.node_at(a["u"], a["w"], pair=tuple(a["fingers"])) is not None
     assert page.inner_text("#grasp-info").startswith("held by the hand")
     assert page.locator("#hand-links path").count() == 2
     for f, x in zip(a["fingers"], (a["u"], a["w"])):

@@ -10,7 +10,8 @@ from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
 from icr_regrasp.experiments.bench import hand_node_grasp
-from icr_regrasp.graph.labelled import PAIRS, kept_axes
+from icr_regrasp.graph.base import PAIRS
+from icr_regrasp.graph.labelled_edges import kept_axes
 from icr_regrasp.grasp.pairs import pair_grasp_set
 from icr_regrasp.hand.model import Hand
 from icr_regrasp.planning.handplan import plan_with_hand
@@ -324,7 +325,7 @@ def test_witnesses_are_valid_switches():
         g, hh = [q for q in pa if q != f][0], [q for q in pb if q != f][0]
         pos = {f: c, g: x, hh: y}
         for pair, node in ((pa, a), (pb, b)):
-            assert sg.node_at(pair, pos[pair[0]], pos[pair[1]]) == node
+            assert sg.node_at(pos[pair[0]], pos[pair[1]], pair=pair) == node
         diff = abs(x - y) % L
         assert min(diff, L - diff) >= d
         assert force_closure(P.vertices, pos[pa[0]], pos[pa[1]], 15)
@@ -334,7 +335,7 @@ def test_witnesses_are_valid_switches():
 def test_bad_pairs_and_hands():
     sg = ir.switching_graph("builtin:rectangle", 10, hand=Hand.free())
     with pytest.raises(ir.InvalidInputError, match="two different fingers"):
-        sg.node_at((1, 1), 0.0, 1.0)
+        sg.node_at(0.0, 1.0, pair=(1, 1))
     with pytest.raises(ir.InvalidInputError, match="hand must be a Hand"):
         ir.switching_graph("builtin:rectangle", 10, hand={"1": []})
     with pytest.raises(ir.InvalidInputError, match="min_separation must be <"):
@@ -770,7 +771,7 @@ def _cross_reference(V, cnt, axis, c):
 
 @pytest.mark.parametrize("name,alpha,d_frac", [("star-40", 15, 0.03), ("blob-60", 15, 0.05)])
 def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
-    from icr_regrasp.graph.labelled import _cross
+    from icr_regrasp.graph.labelled_edges import _cross
 
     P = ir.load_shape(f"builtin:{name}")
     rng = np.random.default_rng(3)
@@ -792,7 +793,7 @@ def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
 
 def test_merged_overlaps_equal_merge_on_circle():
     from icr_regrasp.geometry.torus import merge_on_circle
-    from icr_regrasp.graph.labelled import _merge_by_key
+    from icr_regrasp.graph.labelled_edges import _merge_by_key
 
     rng = np.random.default_rng(7)
     L, eps = 10.0, 1e-9
@@ -820,7 +821,7 @@ def test_merged_overlaps_equal_merge_on_circle():
 def test_edges_equal_switch_intervals_per_finger(name, alpha, seed):
     """The batched build against the public per-pair function, one finger at a time."""
     from icr_regrasp.geometry.torus import merge_on_circle
-    from icr_regrasp.graph.labelled import _candidate_pairs, switch_intervals
+    from icr_regrasp.graph.labelled_edges import _candidate_pairs, switch_intervals
 
     P = ir.load_shape(f"builtin:{name}")
     L = P.perimeter

@@ -20,7 +20,7 @@ def test_example_query_starts_in_the_roomiest_piece_not_a_sliver(name, alpha):
     assert q == example_hand_query(sg)                       # deterministic
     for grasp in q:
         (f, u), (g, w) = sorted(grasp.items())
-        v = sg.node_at((f, g), u, w)
+        v = sg.node_at(u, w, pair=(f, g))
         S = sg.space_of(v)
         ks = np.asarray(sg.graph.nodes[v]["pieces"])
         _, half = _chebyshev_centres(S.grasps, ks)

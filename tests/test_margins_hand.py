@@ -13,7 +13,7 @@ from icr_regrasp.core.errors import InvalidInputError
 from icr_regrasp.experiments.bench import hand_node_grasp, planar_hand
 from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins
-from icr_regrasp.margins.handlp import edge_axis, reach_groups, separation_rows
+from icr_regrasp.margins.handlp import reach_groups, separation_rows
 from icr_regrasp.margins.result import certified_sizes, certify
 from icr_regrasp.margins.store import cache_key
 from icr_regrasp.medial.clearance import path_clearance
@@ -97,7 +97,7 @@ def test_every_hand_margin_is_certified_and_the_solvers_agree(shape, solved):
         if s != shape:
             continue
         L = hsg.perimeter
-        assert set(a) == {(x, y, edge_axis(hsg, x, y)) for x, y in hsg.graph.edges()}
+        assert set(a) == {(x, y, hsg.edge_axes(x, y)[0]) for x, y in hsg.graph.edges()}
         for key, r in a.items():
             assert r.status in ("optimal", "infeasible"), (name, key, r.status)
             if r.status == "infeasible":
@@ -243,7 +243,7 @@ def test_optimal_switch_on_a_hand_graph_and_errors(solved):
     hsg, res, _ = solved[("builtin:star-40", "planar")]
     a, b = next(iter(hsg.graph.edges()))
     r = optimal_switch(hsg, a, b)
-    assert r.axis == edge_axis(hsg, a, b) and r.value == pytest.approx(res[(a, b, r.axis)].value)
+    assert r.axis == hsg.edge_axes(a, b)[0] and r.value == pytest.approx(res[(a, b, r.axis)].value)
     other = "w" if r.axis == "u" else "u"
     assert optimal_switch(hsg, a, b, axis=other).status == "infeasible"
     assert switch_margins(hsg, edges=[(a, b)]).keys() == {(a, b, r.axis)}
@@ -387,7 +387,7 @@ def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
     assert rows[0] == "a,b,keep,release,place,t,c,x,y,status,num_lps,seconds"
     assert len(rows) == 1 + len(res)
     a, b, k, r, p, t = rows[1].split(",")[:6]
-    want = res[(int(a), int(b), edge_axis(hsg, int(a), int(b)))]
+    want = res[(int(a), int(b), hsg.edge_axes(int(a), int(b))[0])]
     assert [int(k), int(r), int(p)] == [want.stats["fingers"][x] for x in ("keep", "release",
                                                                           "place")]
     assert float(t) == pytest.approx(want.value, abs=REL * P.perimeter)

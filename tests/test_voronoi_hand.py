@@ -10,7 +10,7 @@ from conftest import arc_hand as _arc_hand
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
 from icr_regrasp.experiments.bench import planar_hand
-from icr_regrasp.graph.labelled import PAIRS
+from icr_regrasp.graph.base import PAIRS
 from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins, voronoi_switch
 from icr_regrasp.medial.voronoi import linf_voronoi, max_min_along
@@ -70,7 +70,7 @@ def independent_value(hsg, r):
     L = hsg.perimeter
     k, pa, pb, ia, ib = edge_info(hsg, r.a, r.b)
     va, vb = hsg.pair_view(pa), hsg.pair_view(pb)
-    if hsg.node_at(pa, *r.center_a) != r.a or hsg.node_at(pb, *r.center_b) != r.b:
+    if hsg.node_at(*r.center_a, pair=pa) != r.a or hsg.node_at(*r.center_b, pair=pb) != r.b:
         return 0.0
     if circular_distance(r.center_a[ia], r.center_b[ib], L) > 1e-12 * L:
         return 0.0

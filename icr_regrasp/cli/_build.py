@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from ..core.options import MAX_EDGES, MAX_WORK
-from ..graph.free import switching_graph
-from ..graph.labelled import hand_switching_graph
+from ..graph.build import switching_graph
 from ..grasp.pieces import check_work
 from ._common import hand_of, load
 
@@ -18,5 +17,5 @@ def build_graph(args):
         check_work(poly, args.half_angle, getattr(args, "max_work", MAX_WORK))
     hand = hand_of(args, poly)
     if hand is not None:
-        return hand_switching_graph(poly, args.half_angle, hand=hand, max_edges=max_edges)
+        return switching_graph(poly, args.half_angle, hand=hand, max_edges=max_edges)
     return switching_graph(poly, args.half_angle, max_edges=max_edges)

@@ -7,8 +7,7 @@ import os
 
 from ..check.checker import check_plan
 from ..core.options import MAX_EDGES, MAX_WORK
-from ..graph.free import switching_graph
-from ..graph.labelled import hand_switching_graph
+from ..graph.build import switching_graph
 from ..grasp.pieces import check_work
 from ..planning import example_query, plan_regrasp
 from ..planning.handplan import example_hand_query
@@ -38,7 +37,7 @@ def cmd_demo(args):
 def _demo_hand(args, poly, hand):
     """The demo with a hand: its arcs, the labelled graph, a plan, the check, the storyboard."""
     print(format_hand(hand))
-    sg = hand_switching_graph(poly, args.half_angle, hand=hand)
+    sg = switching_graph(poly, args.half_angle, hand=hand)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°, with the hand"))
     query = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
     if query is None:

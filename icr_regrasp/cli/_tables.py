@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..geometry.shapes import benchmark_names
-from ..graph.free import switching_graph
+from ..graph.build import switching_graph
 from ..grasp.pieces import check_work
 from ..viz.report import format_table, table_title
 from . import EXIT_OK

@@ -22,7 +22,7 @@ import numpy as np
 from ..core.errors import InvalidInputError, TooLargeError
 from ..geometry.polygon import Polygon
 from ..geometry.shapes import blob, star
-from ..graph.free import switching_graph
+from ..graph.build import switching_graph
 from ..grasp.pieces import MAX_EDGES, check_work, grasp_set
 from ..hand.model import Hand
 from ..io.shapefiles import load_shape
@@ -234,12 +234,12 @@ def hand_node_grasp(hsg, v) -> dict:
 
     Examples
     --------
-    >>> from icr_regrasp.graph.labelled import hand_switching_graph
+    >>> from icr_regrasp import switching_graph
     >>> from icr_regrasp.io.shapefiles import load_shape
     >>> P = load_shape("builtin:star-40")
-    >>> hsg = hand_switching_graph(P, 15, hand=Hand(min_separation=1.0))
+    >>> hsg = switching_graph(P, 15, hand=Hand(min_separation=1.0))
     >>> g = hand_node_grasp(hsg, 0)
-    >>> hsg.node_at(tuple(g), *g.values())
+    >>> hsg.node_at(*g.values(), pair=tuple(g))
     0
     """
     S = hsg.space_of(v)

@@ -59,8 +59,8 @@ from ..core.options import IMAGE_SUFFIXES
 from ..core.tolerance import DEFAULT_TOLERANCE
 from ..geometry.polygon import Polygon
 from ..geometry.shapes import FAMILIES, builtin, family_members
-from ..graph.free import switching_graph
-from ..graph.labelled import PAIRS, hand_switching_graph
+from ..graph.base import PAIRS
+from ..graph.build import switching_graph
 from ..grasp.pieces import MAX_EDGES, check_work, half_angle
 from ..hand.model import Hand
 from ..io.shapefiles import read_shape, shape_files
@@ -407,7 +407,7 @@ def run_hand_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, rob
         starts, goals = draw_queries(free.grasps, queries, seed=seed,
                                      name=f"{name}@{float(half_angle_deg)!r}")
         hand = make_hand(poly, spec)
-        hg = hand_switching_graph(poly, float(half_angle_deg), hand=hand, max_edges=max_edges)
+        hg = switching_graph(poly, float(half_angle_deg), hand=hand, max_edges=max_edges)
         t_graph = time.perf_counter() - t0
     except IcrRegraspError as err:  # deterministic: retrying gives the same answer
         return _failed_hand_row(name, half_angle_deg, spec, f"{type(err).__name__}: {err} (not "

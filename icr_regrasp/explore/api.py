@@ -569,8 +569,8 @@ def _hand_grasp_answer(sg, u, w, fingers):
     if f > g:
         f, g, u, w = g, f, w, u
     pair = (f, g)
-    node = sg.node_at(pair, u, w)
-    mirror = sg.node_at(pair, w, u)
+    node = sg.node_at(u, w, pair=pair)
+    mirror = sg.node_at(w, u, pair=pair)
     direct = bool(ir.is_force_closure(P, u, w, sg.half_angle_deg))
     k = int(sg.grasps.locate(u, w))
     size = float(sg.pair_view(pair).icr(u, w)) if node is not None else 0.0

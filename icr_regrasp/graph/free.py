@@ -11,22 +11,16 @@ from __future__ import annotations
 
 import heapq
 import time
-from functools import cached_property
 
 import networkx as nx
-import numpy as np
 
-from ..core.errors import InternalError, InvalidInputError
-from ..geometry.polygon import Polygon
+from ..core.errors import InvalidInputError
 from ..geometry.torus import merge_on_circle
-from ..grasp.icr import icr_size
 from ..grasp.nodes import NodeSet
 from ..grasp.pieces import MAX_EDGES, grasp_set
-from ..io.shapefiles import load_shape
+from .base import AXES, GraphBase, GraspSpace, Switch, check_pair
 
-__all__ = ["GraphBase", "NodeLookup", "SwitchingGraph", "switching_graph", "sweep_overlaps", "AXES"]
-
-AXES = ("u", "w")
+__all__ = ["SwitchingGraph", "build_free_graph", "sweep_overlaps"]
 
 
 def sweep_overlaps(arcs, L, eps):
@@ -80,131 +74,10 @@ def sweep_overlaps(arcs, L, eps):
     return out
 
 
-class GraphBase:
-    """What every switching graph shares: the polygon, the graph, components, one declared cache.
-
-    Subclasses set :attr:`CACHE_KEYS` and the attributes ``polygon``,
-    ``grasps`` and ``graph`` (a :class:`networkx.Graph` on nodes ``0 … m-1``).
-    """
-
-    #: the keys of the declared cache and what each holds (set by each subclass)
-    CACHE_KEYS: dict = {}
-
-    def cache(self, key: str) -> dict:
-        """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`), created empty on first use.
-
-        Examples
-        --------
-        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
-        >>> sg.cache("voronoi")
-        {}
-        >>> sg.cache("nonsense")
-        Traceback (most recent call last):
-        ...
-        icr_regrasp.core.errors.InternalError: undeclared cache key 'nonsense'; declared: ...
-        """
-        if key not in self.CACHE_KEYS:
-            raise InternalError(f"undeclared cache key {key!r}; declared: {sorted(self.CACHE_KEYS)}")
-        return self._cache.setdefault(key, {})
-
-    def clear_cache(self, key=None) -> None:
-        """Empty the cache (every key, or only ``key``)."""
-        if key is None:
-            self._cache.clear()
-        else:
-            self.cache(key).clear()
-
-    @property
-    def perimeter(self) -> float:
-        return self.polygon.perimeter
-
-    @property
-    def half_angle_deg(self) -> float:
-        return self.grasps.half_angle_deg
-
-    @property
-    def num_nodes(self) -> int:
-        return self.graph.number_of_nodes()
-
-    @property
-    def num_edges(self) -> int:
-        return self.graph.number_of_edges()
-
-    @cached_property
-    def components(self) -> list:
-        """Connected components of the switching graph, as sorted lists of nodes."""
-        return sorted((sorted(c) for c in nx.connected_components(self.graph)), key=lambda c: c[0])
-
-    @property
-    def num_components(self) -> int:
-        return len(self.components)
-
-    @cached_property
-    def _component_of(self) -> dict:
-        return {v: k for k, comp in enumerate(self.components) for v in comp}
-
-    def component_of(self, node: int) -> int:
-        """Index (into :attr:`components`) of the component holding ``node``."""
-        return self._component_of[node]
-
-    def table_row(self) -> dict:
-        """The paper's Table I row: #node, #edge, #CC and the two times (seconds)."""
-        return {"shape": self.polygon.name, "n": self.polygon.n,
-                "half_angle_deg": self.half_angle_deg, "num_nodes": self.num_nodes,
-                "num_edges": self.num_edges, "num_components": self.num_components,
-                "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
-
-
-class NodeLookup:
-    """Node lookup and sizes of a graph whose nodes are connected sets of pieces.
-
-    For classes with ``grasps`` (a :class:`~icr_regrasp.grasp.pieces.GraspSet`) and
-    ``nodes`` (a :class:`~icr_regrasp.grasp.nodes.NodeSet`): :class:`SwitchingGraph`
-    and the per-pair views of a hand's graph.
-    """
-
-    def node_at(self, u, w):
-        """The node holding grasp ``(u, w)``, or ``None`` if it is not force closure.
-
-        Examples
-        --------
-        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
-        >>> sg.node_at(1.0, 4.0), sg.node_at(1.0, 4.5)
-        (0, None)
-        """
-        k = int(self.grasps.locate(_scalar(u, "u"), _scalar(w, "w")))
-        return None if k < 0 else int(self.nodes.piece_node[k])
-
-    def nodes_at(self, u, w) -> np.ndarray:
-        """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
-        try:
-            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
-                                    f"{err}") from err
-        k = self.grasps.locate(u, w)
-        if not len(self.nodes.piece_node):       # no force-closure grasp at all
-            return np.full(np.shape(k), -1, dtype=np.int64)
-        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)], -1)
-
-    def icr(self, u, w):
-        """ICR size at grasp(s) ``(u, w)``: half-side of the largest square in the grasp set
-        (``G``; ``G_fg`` for a hand's pair view), 0 outside.
-
-        Examples
-        --------
-        >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
-        >>> round(float(sg.icr(1.0, 4.0)), 6)
-        0.088163
-        """
-        out = icr_size(self, u, w)
-        return float(out) if np.ndim(out) == 0 else out
-
-
-class SwitchingGraph(NodeLookup, GraphBase):
+class SwitchingGraph(GraphBase):
     """Grasp pieces, nodes and the switching graph of a polygon.
 
-    Build it with :func:`switching_graph`.
+    Build it with :func:`icr_regrasp.switching_graph`.
 
     Attributes
     ----------
@@ -230,21 +103,8 @@ class SwitchingGraph(NodeLookup, GraphBase):
     itself is never changed after it is built.
     """
 
-    #: the keys of the declared cache and what each holds
-    CACHE_KEYS = {
-        "boundaries": "icr: boundary segments of each node",
-        "voronoi": "voronoi: the L∞ Voronoi diagram of each node",
-        "voronoi_pieces": "voronoi: diagrams of nodes restricted to some of their pieces "
-                          "(with those pieces), for the switch search",
-        "node_geometry": "clearance: each node's boundary indexed for exact L∞ distances",
-        "clearance_paths": "clearance: maximum-clearance paths by node and end points (bounded)",
-        "clearance_networks": "clearance: each node's diagram as a weighted graph",
-        "routes": "planning: centres, gates, switch points and the point graph",
-        "margins": "planning: exact switch margins by (a, b, axis), filled lazily or in batch",
-        "margin_bounds": "planning: cheap upper bounds of every switch margin",
-        "robust_table": "planning: switch-table rows at the known optimal squares, and the "
-                        "tables (with their point graphs) of the last usable sets",
-    }
+    #: the tag of :meth:`to_dict`'s output
+    FORMAT = "icr-regrasp-graph/1"
 
     def __init__(self, polygon, grasps, nodes, graph, timings):
         self.polygon = polygon
@@ -253,6 +113,35 @@ class SwitchingGraph(NodeLookup, GraphBase):
         self.graph = graph
         self.timings = timings
         self._cache = {}
+        self._spaces = {None: GraspSpace(None, grasps, nodes, 0)}
+
+    @property
+    def spaces(self) -> dict:
+        """``{None: GraspSpace}``: the one grasp space of free fingers."""
+        return self._spaces
+
+    def space_of(self, node: int) -> GraspSpace:
+        return self._spaces[None]
+
+    def _space(self, pair) -> GraspSpace:
+        if pair is not None:
+            check_pair(pair)          # any pair: the fingers are interchangeable
+        return self._spaces[None]
+
+    def node_view(self, node: int):
+        return self, int(node)
+
+    def edge_axes(self, a: int, b: int) -> list:
+        if a == b or not self.graph.has_edge(a, b):
+            raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
+        return list(self.graph.edges[a, b]["axes"])
+
+    def _switch(self, a, b, axis) -> Switch:
+        d = self.graph.edges[a, b] if self.graph.has_edge(a, b) else {"axes": ()}
+        if axis not in d["axes"]:
+            raise InvalidInputError(f"nodes {a} and {b} have no {axis}-overlap (not a switching "
+                                    f"edge on that axis)")
+        return Switch(a, b, axis, axis, d[f"{axis}_overlap"])
 
     def to_dict(self, *, timings=True) -> dict:
         """A JSON-ready description of the graph (see the CLI's ``--json``).
@@ -263,7 +152,7 @@ class SwitchingGraph(NodeLookup, GraphBase):
         """
         g = self.graph
         out = {
-            "format": "icr-regrasp-graph/1",
+            "format": self.FORMAT,
             "shape": self.polygon.name,
             "perimeter": self.perimeter,
             "half_angle_deg": self.half_angle_deg,
@@ -303,25 +192,15 @@ class SwitchingGraph(NodeLookup, GraphBase):
                 f"nodes={self.num_nodes}, edges={self.num_edges}, components={self.num_components})")
 
 
-def _scalar(x, what) -> float:
-    """``x`` as a float for :meth:`SwitchingGraph.node_at` (one grasp; arrays go to ``nodes_at``)."""
-    if isinstance(x, (bool, np.bool_, str, bytes)) or np.ndim(x) != 0:
-        raise InvalidInputError(f"node_at takes one grasp: {what} must be a number, got "
-                                f"{type(x).__name__} (use nodes_at for arrays)")
-    try:
-        return float(x)
-    except (TypeError, ValueError, OverflowError) as err:
-        raise InvalidInputError(f"node_at: {what} must be a number, got {type(x).__name__}") from err
+def build_free_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
+                     max_edges=MAX_EDGES) -> SwitchingGraph:
+    """Build the pieces, the nodes and the switching graph of a polygon (free fingers).
 
-
-def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
-                    max_edges=MAX_EDGES) -> SwitchingGraph:
-    """Build the pieces, the nodes and the switching graph of a polygon.
+    Called by :func:`icr_regrasp.graph.build.switching_graph`.
 
     Parameters
     ----------
-    polygon : Polygon or str
-        The object, or a shape spec (file path or ``builtin:NAME``).
+    polygon : Polygon
     half_angle_deg : float, optional
         Friction-cone half-angle α in degrees.
     mu : float, optional
@@ -337,12 +216,11 @@ def switching_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
 
     Examples
     --------
-    >>> sg = switching_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
+    >>> from icr_regrasp.io.shapefiles import load_shape
+    >>> sg = build_free_graph(load_shape("builtin:rectangle"), half_angle_deg=10)
     >>> sg.num_nodes, sg.num_edges, sg.num_components
     (4, 0, 4)
     """
-    if not isinstance(polygon, Polygon):
-        polygon = load_shape(polygon)
     t0 = time.perf_counter()
     G = grasp_set(polygon, half_angle_deg, mu=mu, tolerance=tolerance, max_edges=max_edges)
     N = NodeSet(G)

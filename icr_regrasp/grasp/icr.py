@@ -14,8 +14,12 @@ import itertools
 
 import numpy as np
 
+from ..core.caches import declare_cache
 from ..geometry.linf import linf_distance_to_segments, segment_facets
 from ..geometry.torus import replicate
+
+# the cache keys this module owns on every switching graph
+declare_cache("boundaries", "grasp: boundary segments of each node")
 
 __all__ = ["node_boundary", "linf_distance_to_segments", "icr_size", "piece_centres",
            "square_vertices"]

@@ -19,7 +19,7 @@ from ..hand.model import Hand
 from .nodes import NodeSet, _side_intervals
 from .pieces import GraspSet, _clip, _dedupe, _perimeters, _shoelace
 
-__all__ = ["PairGraspSet", "PairNodeSet", "PairSpace", "pair_grasp_set"]
+__all__ = ["PairGraspSet", "PairNodeSet", "pair_grasp_set"]
 
 _MAXV = 16   # a piece (<= 8 vertices) clipped by 4 box lines and 2 band lines
 
@@ -272,22 +272,3 @@ def _portals_any(G) -> np.ndarray:
                 line, base = cum[G.cells[a, 1] + 1], cum[G.cells[a, 0]]
             rows.append(np.stack([a, q, np.full(len(a), axis), line, base + olo, base + ohi], 1))
     return np.concatenate(rows) if rows else np.zeros((0, 6))
-
-
-class PairSpace:
-    """One finger pair's grasp space: pieces, nodes, and its first global node id."""
-
-    def __init__(self, pair, grasps, nodes, offset):
-        self.pair = tuple(pair)
-        self.grasps = grasps
-        self.nodes = nodes
-        self.offset = int(offset)
-
-    @property
-    def num_nodes(self) -> int:
-        return self.nodes.num_nodes
-
-    def nodes_at(self, u, w) -> np.ndarray:
-        """Global node ids holding grasps ``(u, w)`` of this pair, -1 where none."""
-        k = self.grasps.locate(u, w)
-        return np.where(k >= 0, self.nodes.piece_node[np.maximum(k, 0)] + self.offset, -1)

@@ -21,12 +21,11 @@ import numpy as np
 
 from ..core.errors import InvalidInputError, check_option
 from ..core.options import METHODS
-from ..graph.labelled import HandSwitchingGraph
 from ..medial.voronoi import parallel_build_available
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
-from .handlp import edge_axis, hand_tasks
+from .handlp import hand_tasks
 from .lp import Task, solve_tasks
-from .result import AXES, SwitchResult, certified_sizes, certify, hand_switch_stats, infeasible
+from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
 from .store import CHUNK, resolve_jobs, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
@@ -41,8 +40,8 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
 
     Parameters
     ----------
-    sg : SwitchingGraph or HandSwitchingGraph
-        With a hand's graph (:mod:`icr_regrasp.graph.labelled`) the squares lie in their
+    sg : switching graph
+        Free or with a hand (:func:`icr_regrasp.switching_graph`). With a hand's graph (:mod:`icr_regrasp.graph.labelled`) the squares lie in their
         nodes' own pair spaces and the released and placed fingers' sides are at least
         the hand's ``min_separation`` apart (:mod:`icr_regrasp.margins.handlp`); the
         edge has one axis, the kept finger's in node ``a``'s pair, and
@@ -159,15 +158,12 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     opts.update(solver_opts)
     t0 = time.perf_counter()
     L = sg.perimeter
-    hand = isinstance(sg, HandSwitchingGraph)
-    if hand:
-        tasks = hand_tasks(sg, items)
-    else:
-        tasks = []
-        for a, b, ax in items:
-            d = sg.graph.edges[a, b]
-            for s, e in d[f"{ax}_overlap"]:
-                tasks.append(Task((a, b, ax), a, b, float(s), float(e)))
+    switches = list(sg.switches(items))
+    # a separated switch (a hand's) is posed per reach case with the separation rows
+    tasks = hand_tasks(sg, [sw for sw in switches if sw.separation is not None])
+    for sw in switches:
+        if sw.separation is None:
+            tasks.extend(Task(sw.key, sw.a, sw.b, float(s), float(e)) for s, e in sw.arcs)
     stack = solve_tasks(sg, tasks, solver, opts) if tasks else None
     total = time.perf_counter() - t0
     share = total / max(len(items), 1)
@@ -175,15 +171,15 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
     for tk in tasks:
         by_key.setdefault(tk.key, []).append(tk)
     out, todo = {}, []
-    for a, b, ax in items:
-        mine = by_key.get((a, b, ax), [])
+    for sw in switches:
+        a, b, ax = sw.key
+        mine = by_key.get(sw.key, [])
         best = max(mine, key=lambda tk: tk.best) if mine else None
         stats = {"method": "lp", "solver": solver, "num_lps": sum(tk.num_lps for tk in mine),
                  "num_solves": stack.solves if stack else 0, "blocks": sum(tk.blocks for tk in mine),
                  "rounds": max((tk.rounds for tk in mine), default=0), "seconds": share,
                  "batch_seconds": total}
-        if hand:
-            stats.update(hand_switch_stats(sg, a, b))
+        stats.update(sw.stats())
         if best is None or best.z is None or not best.best > 0:
             out[(a, b, ax)] = infeasible(a, b, ax, stats)
             continue
@@ -234,10 +230,7 @@ def _edge_axes(sg, a, b, axis):
             raise InvalidInputError(f"nodes must be integers, got {v!r}")
     if not sg.graph.has_edge(a, b) or a == b:
         raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
-    if isinstance(sg, HandSwitchingGraph):     # one axis: the kept finger's in a's pair
-        axes = [edge_axis(sg, a, b)]
-    else:
-        axes = list(sg.graph.edges[a, b]["axes"])
+    axes = sg.edge_axes(a, b)       # with a hand one axis: the kept finger's in a's pair
     if axis is None:
         return axes
     check_option("axis", axis, AXES)
@@ -246,9 +239,7 @@ def _edge_axes(sg, a, b, axis):
 
 def _items(sg, edges):
     if edges is None:
-        if isinstance(sg, HandSwitchingGraph):
-            return [(a, b, edge_axis(sg, a, b)) for a, b in sg.graph.edges()]
-        return [(a, b, ax) for a, b, d in sg.graph.edges(data=True) for ax in d["axes"]]
+        return [sw.key for sw in sg.switches()]
     items = []
     for e in edges:
         e = tuple(e)

@@ -27,10 +27,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..graph.labelled import kept_axes
+from ..core.caches import declare_cache
+from ..graph.labelled_edges import kept_axes
 from .lp import Task, _Context
 
-__all__ = ["hand_tasks", "reach_groups", "edge_axis", "separation_rows"]
+# the cache keys this module owns on every switching graph
+declare_cache("margins_lp", "margins: per kept finger and reach case, the LP pieces and contexts")
+
+__all__ = ["hand_tasks", "reach_groups", "separation_rows"]
 
 
 def reach_groups(arcs, L):
@@ -48,12 +52,6 @@ def reach_groups(arcs, L):
     if len(arcs) > 1 and arcs[0, 0] <= 0.0 and arcs[-1, 1] >= L:
         g[-1] = 0
     return g
-
-
-def edge_axis(hsg, a, b):
-    """The kept finger's axis (``"u"``/``"w"``) in node ``a``'s pair for the edge ``(a, b)``."""
-    k = hsg.graph.edges[a, b]["keep"]
-    return "u" if hsg.graph.nodes[a]["pair"][0] == k else "w"
 
 
 def separation_rows(d, L, lifts=(-2, -1, 0, 1)):
@@ -111,25 +109,28 @@ class _Pieces:
         return np.flatnonzero((self.gk == gk) & (self.go == go))
 
 
-def hand_tasks(hsg, items):
-    """LP tasks of the hand edge-axes ``items`` (``(a, b, axis)``): one per overlap arc and case.
+def hand_tasks(hsg, switches):
+    """LP tasks of the separated switches ``switches`` (:class:`~icr_regrasp.graph.base.Switch`
+    records of a hand's graph): one per overlap arc and reach case.
 
     Every task carries the :class:`~icr_regrasp.margins.lp._Context` of its case
     (shared by the tasks of that case) and the separation alternatives.
     """
+    if not switches:
+        return []
     L = hsg.perimeter
     d = float(hsg.hand.min_separation)
     cache = hsg.cache("margins_lp")
     rows = separation_rows(d, L)
     tasks = []
-    for a, b, ax in items:
-        e = hsg.graph.edges[a, b]
-        k = int(e["keep"])
+    for sw in switches:
+        a, b = sw.a, sw.b
+        k = int(sw.fingers["keep"])
         (p1, i1), (p2, i2) = kept_axes(k)
         if ("pieces", k) not in cache:
             cache[("pieces", k)] = (_Pieces(hsg, p1, i1), _Pieces(hsg, p2, i2))
         sides = cache[("pieces", k)]
-        pa = tuple(hsg.graph.nodes[a]["pair"])
+        pa = hsg.pair_of(a)
         A, B = sides if pa == p1 else sides[::-1]
         for gk, ga in sorted(A.cases.get(a, ())):
             for gk2, gb in sorted(B.cases.get(b, ())):
@@ -137,8 +138,8 @@ def hand_tasks(hsg, items):
                     continue
                 g1, g2 = (ga, gb) if pa == p1 else (gb, ga)
                 ctx = _context(hsg, cache, k, sides, gk, g1, g2)
-                for s, t in e["overlap"]:
-                    tasks.append(Task((a, b, ax), a, b, float(s), float(t), ctx=ctx,
+                for s, t in sw.arcs:
+                    tasks.append(Task(sw.key, a, b, float(s), float(t), ctx=ctx,
                                       pair_rows=rows, common_only=True))
     return tasks
 

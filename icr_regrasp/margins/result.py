@@ -8,11 +8,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..graph.labelled import HandSwitchingGraph
 from ..grasp.icr import icr_size
 from ..hand.model import circular_distance
 
-__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "hand_switch_stats"]
+__all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "switch_stats"]
 
 AXES = ("u", "w")
 
@@ -106,7 +105,7 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     cb = np.asarray(center_b, float).reshape(-1, 2)
     if len(a) == 0:
         return np.zeros(0)
-    if isinstance(sg, HandSwitchingGraph):
+    if sg.hand is not None:         # each square in its own pair space, and the separation
         return _hand_sizes(sg, a, b, ca, cb)
     u = np.r_[ca[:, 0], cb[:, 0]]
     w = np.r_[ca[:, 1], cb[:, 1]]
@@ -121,18 +120,14 @@ def certified_sizes(sg, a, b, center_a, center_b) -> np.ndarray:
     return np.where(good, np.minimum(sizes[:N], sizes[N:]), 0.0)
 
 
-def hand_switch_stats(hsg, a, b) -> dict:
-    """The fingers of a hand edge's switch and the kept finger's axis in ``b``'s pair.
-
+def switch_stats(sg, a, b) -> dict:
+    """What a result records of the switch of edge ``(a, b)``: on a hand's graph
     ``{"keep": k, "fingers": {"keep": k, "release": r, "place": p}, "axis_b": "u"|"w"}``
-    (the ``stats`` every hand result carries; :func:`certify` fills them in).
+    (:meth:`~icr_regrasp.graph.base.Switch.stats`), nothing on a free graph or off an edge.
     """
-    k = int(hsg.graph.edges[a, b]["keep"])
-    pa, pb = hsg.graph.nodes[a]["pair"], hsg.graph.nodes[b]["pair"]
-    r = int(next(f for f in pa if f != k))
-    p = int(next(f for f in pb if f != k))
-    return {"keep": k, "fingers": {"keep": k, "release": r, "place": p},
-            "axis_b": "u" if pb[0] == k else "w"}
+    if a == b or not sg.graph.has_edge(a, b):
+        return {}
+    return sg.switch(a, b, sg.edge_axes(a, b)[0]).stats()
 
 
 def _hand_sizes(hsg, a, b, ca, cb):
@@ -200,7 +195,7 @@ def certify(sg, results, *, stacklevel=3):
     sg : SwitchingGraph or HandSwitchingGraph
         For a hand's graph the certificate is that of :func:`certified_sizes` (each
         square in its own pair space, and the separation), and every result's
-        ``stats`` get the switch's fingers (:func:`hand_switch_stats`) where missing.
+        ``stats`` get the switch's fingers (:func:`switch_stats`) where missing.
     results : SwitchResult or list of SwitchResult
         Changed in place.
 
@@ -209,11 +204,9 @@ def certify(sg, results, *, stacklevel=3):
     The ``results`` argument.
     """
     many = not isinstance(results, SwitchResult)
-    if isinstance(sg, HandSwitchingGraph):      # the fingers of every hand switch
-        for r in (results if many else [results]):
-            if r.a != r.b and sg.graph.has_edge(r.a, r.b):
-                for key, val in hand_switch_stats(sg, r.a, r.b).items():
-                    r.stats.setdefault(key, val)
+    for r in (results if many else [results]):     # the fingers of every hand switch
+        for key, val in switch_stats(sg, r.a, r.b).items():
+            r.stats.setdefault(key, val)
     items = [r for r in (results if many else [results]) if r.status != "infeasible"]
     if not items:
         return results

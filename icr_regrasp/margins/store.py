@@ -30,8 +30,7 @@ import numpy as np
 
 from .. import __version__
 from ..core.errors import InvalidInputError
-from ..graph.free import switching_graph
-from ..graph.labelled import HandSwitchingGraph, hand_switching_graph
+from ..graph.build import switching_graph
 from ..medial.voronoi import parallel_build_available
 from .result import SwitchResult
 from .voronoi_search import prebuild
@@ -95,7 +94,7 @@ def cache_key(sg, method, solver, solver_opts) -> dict:
            "method": method, "solver": solver if method == "lp" else None,
            "solver_opts": {str(k): repr(v) for k, v in sorted(solver_opts.items())},
            "version": __version__}
-    if isinstance(sg, HandSwitchingGraph):   # a hand's margins depend on the whole hand
+    if sg.hand is not None:   # a hand's margins depend on the whole hand
         doc = json.dumps(sg.hand.to_dict(), sort_keys=True, default=repr)
         out["hand"] = hashlib.sha256(doc.encode()).hexdigest()
     return out
@@ -219,8 +218,7 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
             yield compute(sg, method=method, solver=solver, edges=ch, **opts), len(ch)
         return
     G = sg.grasps
-    init = (sg.polygon, float(sg.half_angle_deg), G.tolerance,
-            sg.hand if isinstance(sg, HandSwitchingGraph) else None)
+    init = (sg.polygon, float(sg.half_angle_deg), G.tolerance, sg.hand)
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(jobs), len(chunks)),
                                                 initializer=_init, initargs=init) as ex:
         futs = [ex.submit(_work, compute, method, solver, opts, ch) for ch in chunks]
@@ -232,12 +230,9 @@ _WORKER = {}
 
 
 def _init(polygon, half_angle_deg, tolerance, hand=None):  # pragma: no cover - in the workers
-    if hand is None:
-        _WORKER["sg"] = switching_graph(polygon, half_angle_deg, tolerance=tolerance,
-                                        max_edges=None)
-    else:   # the same labelled graph: the same pieces, node ids and edges
-        _WORKER["sg"] = hand_switching_graph(polygon, half_angle_deg, hand=hand,
-                                             tolerance=tolerance, max_edges=None)
+    # the same graph (with a hand, the same labelled pieces, node ids and edges)
+    _WORKER["sg"] = switching_graph(polygon, half_angle_deg, hand=hand, tolerance=tolerance,
+                                    max_edges=None)
 
 
 def _work(compute, method, solver, opts, ch):  # pragma: no cover - runs in the workers

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..geometry.torus import split_at_seam
-from ..graph.labelled import HandSwitchingGraph
 from ..medial.voronoi import (
     branch_values,
     envelope_at,
@@ -40,7 +39,7 @@ def voronoi_switch(sg, a: int, b: int, axis=None, **kw):
 
     Parameters
     ----------
-    sg : SwitchingGraph or HandSwitchingGraph
+    sg : switching graph (free or with a hand)
     a, b : int
         The nodes (``a`` left, ``b`` entered).
     axis : {"u", "w"}, optional
@@ -153,7 +152,7 @@ def _diagram(sg, v, need):
 
 
 def _switch(sg, a, b, axis, need=None):
-    if isinstance(sg, HandSwitchingGraph):
+    if sg.hand is not None:        # separated switches between two pair spaces
         return _hand_switch(sg, a, b, axis)
     if axis is None:
         axis = "u"
@@ -212,15 +211,14 @@ def voronoi_margins(sg, items, *, jobs=1) -> dict:
     """
     items = list(items)
     need = prebuild(sg, items, jobs=jobs)
-    if not isinstance(sg, HandSwitchingGraph) and len(items) >= _FEW:
+    if sg.hand is None and len(items) >= _FEW:     # the batched search (one grasp space)
         out = _free_margins(sg, items, need)
         certify(sg, list(out.values()), stacklevel=4)
         return out
     out = {}
     for a, b, ax in items:
         t0 = time.perf_counter()
-        r = (_switch(sg, a, b, ax) if isinstance(sg, HandSwitchingGraph)
-             else _switch(sg, a, b, ax, need))
+        r = _switch(sg, a, b, ax, need)
         r.stats.setdefault("seconds", time.perf_counter() - t0)
         out[(a, b, ax)] = r
     certify(sg, list(out.values()), stacklevel=4)
@@ -235,7 +233,7 @@ def prebuild(sg, items, *, jobs=1):
     (:func:`needed_pieces`; the full diagram of a node that needs them all).  Returns
     those pieces by node (``None`` for a hand's graph: full diagrams).
     """
-    if not isinstance(sg, HandSwitchingGraph):
+    if sg.hand is None:            # one grasp space: diagrams restricted to the pieces read
         nodes = {int(v) for a, b, _ in items for v in (a, b) if 0 <= int(v) < sg.num_nodes}
         need = needed_pieces(sg, items) if _RESTRICT else None
         linf_voronoi_many(sg, nodes, jobs=jobs, pieces=need)
@@ -246,10 +244,10 @@ def prebuild(sg, items, *, jobs=1):
         if not g.has_edge(a, b):
             continue                      # the search reports it
         for v in (a, b):
-            pair = tuple(g.nodes[v]["pair"])
-            views.setdefault(pair, set()).add(int(v) - sg.spaces[pair].offset)
-    for pair, local in views.items():
-        linf_voronoi_many(sg.pair_view(pair), local, jobs=jobs)
+            view, local = sg.node_view(v)
+            views.setdefault(sg.pair_of(v), (view, set()))[1].add(local)
+    for view, local in views.values():
+        linf_voronoi_many(view, local, jobs=jobs)
     return None
 
 
@@ -754,32 +752,26 @@ def _circ(z, L):
 
 
 def _hand_edge(hsg, a, b, axis):
-    """The fingers, pairs, views, local nodes and kept axes of hand edge ``(a, b)``."""
+    """The fingers, views, local nodes and kept axes of hand edge ``(a, b)``."""
     for v in (a, b):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
             raise InvalidInputError(f"nodes must be integers, got {v!r}")
     a, b = int(a), int(b)
-    g = hsg.graph
-    if not g.has_edge(a, b):
-        raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
-    k = int(g.edges[a, b]["keep"])
-    pa, pb = tuple(g.nodes[a]["pair"]), tuple(g.nodes[b]["pair"])
-    ia, ib = pa.index(k), pb.index(k)
-    want = "u" if ia == 0 else "w"
+    want = hsg.edge_axes(a, b)[0]          # refuses a non-edge
     if axis is None:
         axis = want
     if axis not in _AXIS_INDEX:
         raise InvalidInputError(f"axis must be 'u' or 'w', not {axis!r}")
+    sw = hsg.switch(a, b, want)
+    k = sw.fingers["keep"]
     if axis != want:
         raise InvalidInputError(f"the switch of edge ({a}, {b}) keeps finger {k}, which is "
-                                f"{want} in node {a}'s pair {list(pa)}, not {axis}")
-    r = next(f for f in pa if f != k)
-    p = next(f for f in pb if f != k)
-    return {"a": a, "b": b, "keep": k, "release": int(r), "place": int(p), "axis": axis,
-            "axis_b": "u" if ib == 0 else "w", "ia": ia, "ib": ib,
-            "view_a": hsg.pair_view(pa), "view_b": hsg.pair_view(pb),
-            "la": a - hsg.spaces[pa].offset, "lb": b - hsg.spaces[pb].offset,
-            "arcs": [list(x) for x in g.edges[a, b]["overlap"]]}
+                                f"{want} in node {a}'s pair {list(hsg.pair_of(a))}, not {axis}")
+    (va, la), (vb, lb) = hsg.node_view(a), hsg.node_view(b)
+    return {"a": a, "b": b, "keep": k, "release": sw.fingers["release"],
+            "place": sw.fingers["place"], "axis": axis, "axis_b": sw.axis_b,
+            "ia": _AXIS_INDEX[axis], "ib": _AXIS_INDEX[sw.axis_b],
+            "view_a": va, "view_b": vb, "la": la, "lb": lb, "arcs": [list(x) for x in sw.arcs]}
 
 
 def _hand_switch(hsg, a, b, axis):

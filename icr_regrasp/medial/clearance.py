@@ -20,11 +20,17 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
+from ..core.caches import declare_cache
 from ..core.widest import widest_bottleneck
 from ..geometry.linf import point_segment_distance, segment_facets, segment_segment_distance
 from ..geometry.torus import base_copy, replicate, wrap_diff
 from ..grasp.icr import node_boundary
 from .voronoi import linf_voronoi
+
+# the cache keys this module owns on every switching graph
+declare_cache("node_geometry", "medial: each node's boundary indexed for exact L∞ distances")
+declare_cache("clearance_paths", "medial: maximum-clearance paths by node and end points (bounded)")
+declare_cache("clearance_networks", "medial: each node's diagram as a weighted graph")
 
 __all__ = ["max_clearance_path", "path_clearance", "segment_clearance", "clearance_by_node",
            "segment_clearance_by_node"]

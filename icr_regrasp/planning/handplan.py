@@ -50,17 +50,23 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..core.caches import declare_cache
 from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..core.options import ALIGNS, MARGINS
-from ..graph.labelled import PAIRS, hand_switching_graph, kept_axes, switch_intervals
+from ..graph.base import PAIRS
+from ..graph.build import switching_graph
+from ..graph.labelled_edges import kept_axes, switch_intervals
 from ..grasp.icr import square_vertices
 from ..hand.model import FINGERS, Hand
 from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
-from ..margins.handlp import edge_axis
 from ..medial.clearance import max_clearance_path, path_clearance
 from .robust import _bottleneck, _value, margin_solver
 from .weights import edge_costs
+
+# the cache keys this module owns on every switching graph
+declare_cache("witnesses", "planning: one exact switch (c, x, y) and its pieces per labelled edge")
+declare_cache("align", "planning: per pair space, piece centres and the piece graph")
 
 __all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
 
@@ -287,7 +293,7 @@ def _unreachable(sg, sname, s, gname, g, weighted):
     variants.append(("free fingers", Hand.free(perimeter=L)))
     solvable = []
     for name, h in variants:
-        other = hand_switching_graph(sg.polygon, sg.half_angle_deg, hand=h,
+        other = switching_graph(sg.polygon, sg.half_angle_deg, hand=h,
                                      tolerance=sg.grasps.tolerance)
         try:
             plan_with_hand(other, start, goal, explain=False)
@@ -388,7 +394,7 @@ def _switch(sg, a, b):
 # ------------------------------------------------------------ robust plans
 def _recs(sg):
     """Every edge as ``(a, b, axis)`` (the margins' keys) and, per node, its (neighbour, key)."""
-    recs = [(int(a), int(b), edge_axis(sg, a, b)) for a, b in sg.graph.edges()]
+    recs = [sw.key for sw in sg.switches()]
     by_node = {}
     for rec in recs:
         by_node.setdefault(rec[0], []).append((rec[1], rec))
@@ -460,9 +466,9 @@ def _robust_switch(sg, a, b):
     """The switch from node a to node b at the optimal squares' centres (the witness where
     the edge has no square of positive size).
     """
-    rec = (a, b, edge_axis(sg, a, b)) if sg.graph.has_edge(a, b) else None
+    rec = (a, b, sg.edge_axes(a, b)[0]) if sg.graph.has_edge(a, b) else None
     mem = sg.cache("margins")
-    res = mem.get(rec) or mem.get((b, a, edge_axis(sg, b, a)))
+    res = mem.get(rec) or mem.get((b, a, sg.edge_axes(b, a)[0]))
     if res is None or not _value(res) > 0:
         return _switch(sg, a, b)
     ca, cb = (res.center_a, res.center_b) if res.a == a else (res.center_b, res.center_a)

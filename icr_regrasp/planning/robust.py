@@ -14,13 +14,21 @@ import sys
 
 import numpy as np
 
+from ..core.caches import declare_cache
 from ..core.errors import InternalError
 from ..core.widest import widest_bottleneck
-from ..graph.free import AXES
+from ..graph.base import AXES
 from ..margins import switch_margins
 from ..margins.store import CHUNK
 from ..medial.voronoi import linf_voronoi
 from .routes import SwitchTable
+
+# the cache keys this module owns on every switching graph
+declare_cache("margins", "planning: exact switch margins by method and solver, then (a, b, axis); "
+              "filled lazily or in batch")
+declare_cache("margin_bounds", "planning: cheap upper bounds of every switch margin")
+declare_cache("robust_table", "planning: switch-table rows at the known optimal squares, and the "
+              "tables (with their point graphs) of the last usable sets")
 
 __all__ = ["robust_switches", "FIRST_BATCH"]
 

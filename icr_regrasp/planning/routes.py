@@ -22,12 +22,16 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..core.caches import declare_cache
 from ..core.errors import InternalError
-from ..graph.free import AXES
+from ..graph.base import AXES
 from ..grasp.icr import piece_centres
 from ..medial.clearance import clearance_by_node, segment_clearance_by_node
 from .tighten import cross_sections
 from .tighten import shortcut as pull_tight
+
+# the cache keys this module owns on every switching graph
+declare_cache("routes", "planning: centres, gates, switch points and the point graph")
 
 __all__ = ["Routes", "SwitchTable", "routes"]
 

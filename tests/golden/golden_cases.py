@@ -24,7 +24,7 @@ Normalised before hashing:
 
 * graph dicts of a *hand* graph (``HandSwitchingGraph.to_dict`` and ``graph --hand
   --json``): the ``"format"`` key is dropped (the refactor gives hand graphs a tag of their
-  own); it must exist and be a string starting with ``icr-regrasp-graph``.  Free graph
+  own); it must be ``icr-regrasp-hand-graph/1``, distinct from the free graph's tag.  Free graph
   dicts are hashed whole (the CLI's file as its raw bytes);
 * switch margins: only ``a, b, axis, value, kept (= c), center_a, center_b, status`` and
   the stats keys in :data:`MARGIN_STATS` (``stats`` otherwise holds timings and
@@ -134,9 +134,9 @@ def strip_timings(obj):
 def without_graph_format(d: dict, where: str) -> dict:
     """A hand graph's dict without its ``format`` key, which must be an icr-regrasp-graph tag."""
     fmt = d.get("format")
-    if not isinstance(fmt, str) or not fmt.startswith("icr-regrasp-graph"):
+    if fmt != "icr-regrasp-hand-graph/1":
         raise GoldenError(f"{where}: 'format' should be a string starting with "
-                          f"'icr-regrasp-graph', got {fmt!r}")
+                          f"'icr-regrasp-hand-graph/1', got {fmt!r}")
     return {k: v for k, v in d.items() if k != "format"}
 
 
