@@ -33,7 +33,7 @@ import icr_regrasp as ir
 from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer
-from icr_regrasp.planning.handplan import example_hand_query
+from icr_regrasp.planning import example_query
 
 SHAPE = "builtin:blob-300"
 
@@ -91,7 +91,7 @@ def hand_rows(repeat):
     enc = _median_ms(lambda: json.dumps(ex.graph({"half_angle_deg": next(angles)})), repeat)
     g = ex.graph({"half_angle_deg": 15.0})
     sg = ir.switching_graph(poly, 15.0, hand=ir.Hand.from_dict(spec, poly))
-    start, goal = example_hand_query(sg)
+    start, goal = example_query(sg)
     ir.plan_regrasp(sg, start, goal)
     body = {"half_angle_deg": 15.0, "start": {str(f): x for f, x in start.items()},
             "goal": {str(f): x for f, x in goal.items()}, "objective": "fewest"}

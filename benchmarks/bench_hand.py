@@ -92,9 +92,9 @@ def builds(poly, half_angle, hand, repeat):
 
 def checks(poly, half_angle, sg, repeat):
     """The checker on an example plan: with the hand (reach by inverse kinematics) and without."""
-    from icr_regrasp.planning.handplan import example_hand_query
+    from icr_regrasp.planning import example_query
 
-    q = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
+    q = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
     if q is None:
         print("    checker: no example plan (no switch)")
         return

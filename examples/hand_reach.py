@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from icr_regrasp.experiments.sweep import sweep
-from icr_regrasp.viz.report import format_hand_tables
+from icr_regrasp.viz.report import format_tables
 from icr_regrasp.viz.sweeps import write_hand_plots
 
 FULL = dict(shapes=["builtin:blob-256", "builtin:blob-300", "builtin:gear-200",
@@ -38,7 +38,7 @@ def main(out_dir=".", *flags):
     out.mkdir(parents=True, exist_ok=True)
     run = dict(FULL if "--full" in flags else QUICK)
     rows = sweep(run.pop("shapes"), [15], out=out / "hand_reach.csv", **run)
-    print(format_hand_tables(rows))
+    print(format_tables(rows))
     print(f"wrote {out / 'hand_reach.csv'} ({len(rows)} rows)")
     for path in write_hand_plots(rows, out):
         print(f"wrote {path}")

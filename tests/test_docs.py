@@ -41,7 +41,7 @@ def test_api_reference_documents_every_module(built):
     for m in pkgutil.iter_modules(icr_regrasp.__path__):
         if not m.name.startswith("_"):
             assert f'id="module-icr_regrasp.{m.name}"' in html, m.name
-    assert 'id="icr_regrasp.viz.plans.plot_storyboard"' in html
+    assert 'id="icr_regrasp.viz.storyboard.plot_storyboard"' in html
     assert 'id="icr_regrasp.graph.free.switching_graph"' in html
 
 

@@ -819,9 +819,9 @@ def test_hand_plan_is_the_librarys_with_named_fingers_and_the_checker_agrees(cli
     L = P.perimeter
     body = _hand_body(planar)
     q = client.post("/api/example", json=body).json()
-    from icr_regrasp.planning.handplan import example_hand_query
+    from icr_regrasp.planning import example_query
 
-    s, g = example_hand_query(sg)
+    s, g = example_query(sg)
     assert q["start"] == {str(f): x for f, x in s.items()} and q["goal"] == {str(f): x for f, x in g.items()}
     a = client.post("/api/plan", json=dict(body, start=q["start"], goal=q["goal"])).json()
     plan = ir.plan_regrasp(sg, s, g, objective="fewest")

@@ -8,7 +8,7 @@ import icr_regrasp as ir
 from icr_regrasp.experiments.bench import hand_bases, planar_hand
 from icr_regrasp.hand.checks import HandCheck
 from icr_regrasp.hand.kinematics import PlanarChains
-from icr_regrasp.planning.handplan import example_hand_query
+from icr_regrasp.planning import example_query
 
 
 def _hands(P):
@@ -46,7 +46,7 @@ def test_checking_with_the_plan_up_front_gives_the_same_report():
     P = ir.load_shape("builtin:star-40")
     hand = next(_hands(P))
     sg = ir.switching_graph(P, 15, hand=hand)
-    plan = ir.plan_regrasp(sg, *example_hand_query(sg))
+    plan = ir.plan_regrasp(sg, *example_query(sg))
     L, eps = P.perimeter, P.tolerance.length(P.perimeter)
     ahead, alone = HandCheck(hand.bind(P), L, eps, plan=plan), HandCheck(hand.bind(P), L, eps)
     assert ahead.num_ik > 0 and alone.num_ik == 0

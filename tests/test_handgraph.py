@@ -14,7 +14,7 @@ from icr_regrasp.graph.base import PAIRS
 from icr_regrasp.graph.labelled_edges import kept_axes
 from icr_regrasp.grasp.pairs import pair_grasp_set
 from icr_regrasp.hand.model import Hand
-from icr_regrasp.planning.handplan import plan_with_hand
+from icr_regrasp.planning.labelled import plan_labelled
 
 
 def _random_hand(rng, L, *, d_frac=0.04):
@@ -106,9 +106,9 @@ def test_free_hand_fewest_counts_equal_todays():
             p0 = ir.plan_regrasp(sg0, s, g)
         except ir.NoRegraspSequence:
             with pytest.raises(ir.NoRegraspSequence):
-                plan_with_hand(sg, {1: s[0], 2: s[1]}, g)
+                plan_labelled(sg, {1: s[0], 2: s[1]}, g)
             continue
-        p = plan_with_hand(sg, {1: s[0], 2: s[1]}, g)   # the labelled planner itself
+        p = plan_labelled(sg, {1: s[0], 2: s[1]}, g)   # the labelled planner itself
         assert p.num_switches == p0.num_switches
         assert ir.check_plan(P, 15, p).ok
         done += 1
@@ -528,7 +528,7 @@ def test_hand_plan_refusals_name_the_constraint():
     with pytest.raises(ir.NoRegraspSequence, match="component"):
         ir.plan_regrasp(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))        # answered by the free planner
     with pytest.raises(ir.NoRegraspSequence, match="component .* even free fingers cannot"):
-        plan_with_hand(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))
+        plan_labelled(free, {1: 0.5, 2: 4.5}, (2.5, 5.5))
     # the separation cuts the way: with d = 1.5 the switch of finger 2 to 3 near 4.5 is gone
     sep = ir.switching_graph(P, 10, hand=Hand({1: [(0.0, 1.0)], 3: [(3.0, 5.0)]},
                                               min_separation=1.5))
@@ -647,7 +647,7 @@ def test_cli_refuses_what_hands_do_not_have_yet(capsys, tmp_path):
 # ---------------------------------------------------------------- pictures
 def test_storyboard_draws_the_hand(tmp_path):
     pytest.importorskip("matplotlib")
-    from icr_regrasp.viz import plot_hand, plot_hand_storyboard
+    from icr_regrasp.viz import plot_hand, plot_storyboard
 
     P = ir.load_shape("builtin:star-40")
     hand = Hand.planar(P, bases=[(0, -80), (80, 50), (-80, 50)], links=[(60, 50)] * 3,
@@ -656,15 +656,23 @@ def test_storyboard_draws_the_hand(tmp_path):
     comp = max(sg.components, key=len)
     q = [hand_node_grasp(sg, v) for v in (comp[0], comp[-1])]
     plan = ir.plan_regrasp(sg, q[0], q[1])
-    fig = plot_hand_storyboard(P, plan)
+    fig = plot_storyboard(P, plan)
     gids = {ln.get_gid() for ax in fig.axes for ln in ax.lines}
     assert {"base 1", "base 2", "base 3", "reach 1"} <= gids
     assert any(g and g.startswith("links") for g in gids)
     fig = plot_hand(P, Hand({1: [(0.0, 100.0)]}))
     assert "reach 1" in {ln.get_gid() for ln in fig.axes[0].lines}
-    with pytest.raises(ir.InvalidInputError, match="records no hand"):
-        plot_hand_storyboard(P, ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
-            ir.switching_graph(P, 15))))
+    free = plot_storyboard(P, ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
+        ir.switching_graph(P, 15))))                  # a free plan: no hand drawn
+    assert not any((ln.get_gid() or "").startswith(("base", "reach"))
+                   for ax in free.axes for ln in ax.lines)
+    # every folded panel draws the links of the fingers its last step ends in
+    from icr_regrasp.viz.plans import storyboard_figure
+    _, ends = storyboard_figure(P, plan)
+    for ax, contacts in zip(fig.axes, ends):
+        drawn = {int(ln.get_gid().split()[1]) for ln in ax.lines
+                 if (ln.get_gid() or "").startswith("links") and len(ln.get_xdata())}
+        assert drawn <= set(contacts)
 
 
 def test_cli_demo_with_a_hand(capsys, tmp_path):

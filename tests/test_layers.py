@@ -161,3 +161,36 @@ def test_help_and_version_load_no_numpy(argv):
     assert ours == {"icr_regrasp", "icr_regrasp.cli", "icr_regrasp.core", "icr_regrasp.core.cliargs",
                     "icr_regrasp.core.options",
                     "icr_regrasp.core.errors", "icr_regrasp.explore"}, ours
+
+
+_GRAPH_CLASSES = ("SwitchingGraph", "HandSwitchingGraph", "GraphBase", "PairView", "PairGraspSet")
+
+
+def test_no_isinstance_on_graph_classes_outside_the_builder():
+    """Code above the graph asks the graph (``sg.hand``, ``sg.switches()`` …); only the one
+    builder, :mod:`icr_regrasp.graph.build`, tests a graph's class."""
+    hits = []
+    for f in sorted(PKG.rglob("*.py")):
+        if f.relative_to(PKG).as_posix() == "graph/build.py":
+            continue
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Call) and getattr(node.func, "id", None) == "isinstance"
+                    and len(node.args) == 2):
+                names = {n.id for n in ast.walk(node.args[1]) if isinstance(n, ast.Name)}
+                names |= {n.attr for n in ast.walk(node.args[1]) if isinstance(n, ast.Attribute)}
+                if names & set(_GRAPH_CLASSES):
+                    hits.append(f"{f.relative_to(PKG)}:{node.lineno}")
+    assert not hits, hits
+
+
+def test_no_twin_hand_functions_in_the_public_api():
+    """One function per job, with and without a hand: no public ``*_hand_*`` twin of a
+    function that exists without the hand."""
+    public = set()
+    for f in sorted(PKG.rglob("*.py")):
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        public |= {n.name for n in tree.body if isinstance(n, ast.FunctionDef)
+                   and not n.name.startswith("_")}
+    twins = sorted(n for n in public if "hand" in n.split("_")
+                   and "_".join(p for p in n.split("_") if p != "hand") in public)
+    assert not twins, twins

@@ -395,9 +395,9 @@ def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
                           "--solver", "LINPROG")
     assert code == 0 and len(out.splitlines()) >= 2 + len(res)
     # a robust plan with the hand, checked and animated with the hand drawn
-    from icr_regrasp.planning.handplan import example_hand_query
+    from icr_regrasp.planning import example_query
 
-    s, g = example_hand_query(hsg)
+    s, g = example_query(hsg)
     spec = [",".join(f"{f}:{x!r}" for f, x in q.items()) for q in (s, g)]
     pj = tmp_path / "plan.json"
     code, out, err = _cli(capsys, "plan", "builtin:star-40", "--hand", hp, "--objective", "robust",
@@ -415,16 +415,16 @@ def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
     assert code == 0 and gif.stat().st_size > 0, err
 
 
-def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
+def test_animate_plan_draws_a_hands_links_in_every_frame(tmp_path):
     pytest.importorskip("matplotlib")
-    from icr_regrasp.planning.handplan import example_hand_query
-    from icr_regrasp.viz import animate_hand_plan
+    from icr_regrasp.planning import example_query
+    from icr_regrasp.viz import animate_plan
 
     P = ir.load_shape("builtin:star-40")
     hand = planar(P, 0.02)
     hsg = ir.switching_graph(P, 15, hand=hand)
-    plan = ir.plan_regrasp(hsg, *example_hand_query(hsg), objective="robust")
-    fig = animate_hand_plan(P, plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
+    plan = ir.plan_regrasp(hsg, *example_query(hsg), objective="robust")
+    fig = animate_plan(P, plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
     gids = {ln.get_gid() for ln in fig.axes[0].lines}
     assert {"base 1", "base 2", "base 3", "links 1", "links 2", "links 3"} <= gids
     shown = [ln for ln in fig.axes[0].lines if (ln.get_gid() or "").startswith("links")
@@ -432,16 +432,18 @@ def test_animate_hand_plan_draws_links_in_every_frame(tmp_path):
     assert len(shown) == 2                         # the two fingers holding at the end
     free_plan = ir.plan_regrasp(ir.switching_graph(P, 15), *ir.example_query(
         ir.switching_graph(P, 15)))
-    with pytest.raises(InvalidInputError, match="records no hand"):
-        animate_hand_plan(P, free_plan, tmp_path / "b.gif")
+    fig = animate_plan(P, free_plan, tmp_path / "b.gif", frames_per_step=2, dpi=30)
+    assert not any((ln.get_gid() or "").startswith(("base", "reach")) for ln in fig.axes[0].lines)
+    with pytest.raises(InvalidInputError, match="hand must be a Hand"):
+        animate_plan(P, free_plan, tmp_path / "c.gif", hand="planar")
 
 
 def test_robust_hand_plans_reuse_margins_and_take_the_margin_options(tmp_path):
-    from icr_regrasp.planning.handplan import example_hand_query
+    from icr_regrasp.planning import example_query
 
     P = ir.load_shape("builtin:star-40")
     hsg = ir.switching_graph(P, 15, hand=planar(P, 0.02))
-    s, g = example_hand_query(hsg)
+    s, g = example_query(hsg)
     p1 = ir.plan_regrasp(hsg, s, g, objective="robust")
     assert p1.stats["margins_computed"] > 0 and p1.stats["margins"] == "lazy"
     p2 = ir.plan_regrasp(hsg, s, g, objective="robust")        # the graph keeps its margins

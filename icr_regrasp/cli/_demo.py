@@ -10,8 +10,7 @@ from ..core.options import MAX_EDGES, MAX_WORK
 from ..graph.build import switching_graph
 from ..grasp.pieces import check_work
 from ..planning import example_query, plan_regrasp
-from ..planning.handplan import example_hand_query
-from ..viz import plot_grasp_space, plot_hand_storyboard, plot_storyboard
+from ..viz import plot_grasp_space, plot_storyboard
 from ..viz.report import format_hand, format_table
 from . import EXIT_OK
 from ._common import hand_of, load_spec, safe_name, save_figure
@@ -39,7 +38,7 @@ def _demo_hand(args, poly, hand):
     print(format_hand(hand))
     sg = switching_graph(poly, args.half_angle, hand=hand)
     print(format_table([sg.table_row()], title=f"half-angle {args.half_angle:g}°, with the hand"))
-    query = example_hand_query(sg, min_switches=2) or example_hand_query(sg, min_switches=1)
+    query = example_query(sg, min_switches=2) or example_query(sg, min_switches=1)
     if query is None:
         print("no two grasps of this hand are joined by a switch: no demo plan")
         return EXIT_OK
@@ -53,7 +52,7 @@ def _demo_hand(args, poly, hand):
         print("(pictures skipped: pip install 'icr_regrasp[plot]' for the storyboard)")
         return EXIT_OK
     path = os.path.join(getattr(args, "out_dir", None) or ".", f"{poly.name}-hand-storyboard.png")
-    save_figure(plot_hand_storyboard(poly, plan), path)
+    save_figure(plot_storyboard(poly, plan), path)
     return EXIT_OK
 
 

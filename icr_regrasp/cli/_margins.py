@@ -6,15 +6,7 @@ import sys
 import time
 
 from ..margins import switch_margins
-from ..viz.report import (
-    HAND_MARGIN_FIELDS,
-    MARGIN_FIELDS,
-    format_hand_margins,
-    format_margins,
-    hand_margin_rows,
-    margin_rows,
-    write_csv,
-)
+from ..viz.report import HAND_MARGIN_FIELDS, format_margins, margin_fields, margin_rows, write_csv
 from . import EXIT_OK
 from ._build import build_graph
 from ._common import margin_kwargs
@@ -30,14 +22,13 @@ def cmd_margins(args):
     t0 = time.perf_counter()
     res = switch_margins(sg, **margin_kwargs(args))
     total = time.perf_counter() - t0
-    hand = getattr(args, "hand", None) is not None
-    rows = hand_margin_rows(res) if hand else margin_rows(res)
+    hand = sg.hand is not None
+    rows = margin_rows(res)
     if args.csv:   # files first: a closed stdout never loses them
-        write_csv(args.csv, HAND_MARGIN_FIELDS if hand else MARGIN_FIELDS, rows)
-    fmt = format_hand_margins if hand else format_margins
+        write_csv(args.csv, margin_fields(res) if res or not hand else HAND_MARGIN_FIELDS, rows)
     what = (f"with the hand of {args.hand} (d = {sg.hand.min_separation:.6g})" if hand else
             "(edge, axis)")
-    print(fmt(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
+    print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
                           f"half-angle {args.half_angle:g}°, method {args.method}, "
                           f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..hand.model import Hand
 from ..io.plan import read_plan
-from ..viz import animate_hand_plan, animate_plan, plot_hand
+from ..viz import animate_plan, plot_hand
 from ..viz.report import format_hand
 from . import EXIT_OK
 from ._common import hand_of, load, need_matplotlib, read_plan_text, save_figure
@@ -30,11 +30,8 @@ def cmd_animate(args):
     plan = read_plan(read_plan_text(args.plan))
     deg = args.half_angle if args.half_angle is not None else plan.half_angle_deg
     hand = hand_of(args, poly)
-    if hand is not None or plan.hand is not None:    # the hand drawn in every frame
-        animate_hand_plan(poly, plan, args.out, hand, fps=args.fps, half_angle_deg=deg,
-                          dpi=args.dpi, size=args.size)
-    else:
-        animate_plan(poly, plan, args.out, fps=args.fps, half_angle_deg=deg, dpi=args.dpi,
-                     size=args.size)
+    # with a hand (--hand, or the plan's) the hand is drawn in every frame
+    animate_plan(poly, plan, args.out, hand=hand, fps=args.fps, half_angle_deg=deg,
+                 dpi=args.dpi, size=args.size)
     print(f"wrote {args.out} ({len(plan.steps)} steps)")
     return EXIT_OK

@@ -7,7 +7,7 @@ import os
 from ..core.errors import InvalidInputError, NoRegraspSequence
 from ..geometry.polygon import grasp_at_points
 from ..planning import example_query, node_grasps, plan_regrasp
-from ..viz import plot_grasp_space, plot_hand_storyboard, plot_storyboard
+from ..viz import plot_grasp_space, plot_storyboard
 from . import EXIT_OK
 from ._build import build_graph
 from ._common import check_figure_path, margin_kwargs, need_matplotlib, save_figure
@@ -84,9 +84,8 @@ def cmd_plan(args):
             fh.write(plan.to_json())
         wrote.append(args.json)
     if getattr(args, "plot", None):
-        if plan.hand is not None:
-            wrote.append(save_figure(plot_hand_storyboard(sg.polygon, plan), args.plot,
-                                      say=False))
+        if plan.hand is not None:       # the storyboard draws the plan's hand
+            wrote.append(save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False))
         else:
             story = save_figure(plot_storyboard(sg.polygon, plan), args.plot, say=False)
             root, ext = os.path.splitext(story)

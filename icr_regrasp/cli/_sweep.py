@@ -8,7 +8,7 @@ import time
 
 from ..core.errors import InvalidInputError
 from ..experiments.sweep import sweep
-from ..viz.report import format_hand_tables, format_tables
+from ..viz.report import format_tables
 from ..viz.sweeps import write_hand_plots, write_plots
 from . import EXIT_OK
 from ._common import unique
@@ -44,8 +44,7 @@ def cmd_sweep(args):
     plots = []   # files first: a closed stdout never loses them
     if args.plots and len(failed) < len(rows):
         plots = (write_plots if args.hands is None else write_hand_plots)(rows, args.plots)
-    print(format_tables(rows, margins=args.margins) if args.hands is None
-          else format_hand_tables(rows))
+    print(format_tables(rows, margins=args.margins))
     no_robust = [r for r in rows if r["status"] == "ok" and r.get("robust_status") == "error"]
     if no_robust:
         print(f"\nno robust plans for {len(no_robust)} row(s): {no_robust[0]['error']}")

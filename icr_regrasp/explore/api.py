@@ -46,11 +46,11 @@ from pathlib import Path
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.graph.labelled import PAIRS, HandSwitchingGraph
+from icr_regrasp.graph.base import PAIRS
 from icr_regrasp.grasp.pieces import KIND_NAMES, check_size
 from icr_regrasp.hand.model import FINGERS, Hand
 from icr_regrasp.io.plan import read_plan
-from icr_regrasp.planning.handplan import example_hand_query
+from icr_regrasp.planning import example_query
 
 from . import DEFAULT_HALF_ANGLE, DEFAULT_SHAPE, MAX_EDGES, MAX_UPLOAD_BYTES
 
@@ -435,7 +435,7 @@ def graph_answer(sg, shape_id=None, hand=None) -> dict:
     ``hand`` is :func:`hand_answer` (pass ``hand={"name": ..., "hand_id": ...}``
     to name it).
     """
-    if isinstance(sg, HandSwitchingGraph):
+    if sg.hand is not None:              # pairs, reach and separation to show
         return _hand_graph_answer(sg, shape_id, hand or {})
     P, G, N = sg.polygon, sg.grasps, sg.nodes
     nodes = []
@@ -522,7 +522,7 @@ def grasp_answer(sg, u, w, fingers=None) -> dict:
     and ``hand`` says which finger reaches its contact, whether the two are
     separated, and (planar hands) the links in the inverse-kinematics pose.
     """
-    if isinstance(sg, HandSwitchingGraph):
+    if sg.hand is not None:              # a grasp of named fingers, in their pair space
         return _hand_grasp_answer(sg, u, w, fingers)
     P = sg.polygon
     L = P.perimeter
@@ -634,7 +634,7 @@ def plan_answer(sg, start, goal, objective="fewest", *, check=True, poses=True) 
     ``poses=False`` leaves them out (``hand.poses`` is null; ``POST
     /api/poses`` gives them: :func:`poses_answer`).
     """
-    hand = sg.hand if isinstance(sg, HandSwitchingGraph) else None
+    hand = sg.hand
     t0 = time.perf_counter()
     plan = ir.plan_regrasp(sg, start, goal, objective=objective)
     t1 = time.perf_counter()
@@ -660,7 +660,7 @@ def poses_answer(sg, plan) -> dict:
     ``{"hand": {"poses": ...}}``; null poses for an arcs hand, ``"hand": null``
     without a hand.
     """
-    if not isinstance(sg, HandSwitchingGraph):
+    if sg.hand is None:
         return {"hand": None}
     d = read_plan(plan).to_dict()
     return {"hand": {"poses": _poses(sg.hand, d) if sg.hand.kind == "planar" else None}}
@@ -668,8 +668,7 @@ def poses_answer(sg, plan) -> dict:
 
 def check_answer(sg, plan) -> dict:
     """The independent checker's verdict on a plan (a dict or JSON text); with the graph's hand."""
-    hand = sg.hand if isinstance(sg, HandSwitchingGraph) else None
-    return {"check": _report(ir.check_plan(sg.polygon, sg.half_angle_deg, plan, hand=hand))}
+    return {"check": _report(ir.check_plan(sg.polygon, sg.half_angle_deg, plan, hand=sg.hand))}
 
 
 def _report(r):
@@ -679,7 +678,7 @@ def _report(r):
 
 
 def _moments(sg, d):
-    hand = isinstance(sg, HandSwitchingGraph)
+    hand = sg.hand is not None
     pos = {f: None for f in FINGERS}
     for f, x in d["start"].items():
         pos[int(f)] = float(x)
@@ -1027,7 +1026,7 @@ class Explorer:
     def plan(self, body) -> dict:
         """``POST /api/plan``: ``start``, ``goal``, ``objective`` → :func:`plan_answer`."""
         sid, e = self._entry(body)
-        named = isinstance(e.sg, HandSwitchingGraph)
+        named = e.sg.hand is not None     # a hand's grasps name their fingers
         start, goal = _grasp_arg(body, "start", named), _grasp_arg(body, "goal", named)
         objective = body.get("objective", "fewest")
         if objective not in ("fewest", "robust"):
@@ -1065,9 +1064,9 @@ class Explorer:
         """
         sid, e = self._entry(body)
         with e.lock:
-            if isinstance(e.sg, HandSwitchingGraph):
-                q = example_hand_query(e.sg, min_switches=2) or \
-                    example_hand_query(e.sg, min_switches=1)
+            if e.sg.hand is not None:
+                q = example_query(e.sg, min_switches=2) or \
+                    example_query(e.sg, min_switches=1)
                 if q is None:
                     return {"shape_id": sid, "start": None, "goal": None}
                 return {"shape_id": sid,

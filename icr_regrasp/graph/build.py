@@ -14,7 +14,7 @@ from ..hand.model import Hand
 from ..io.shapefiles import load_shape
 from .base import GraphBase
 from .free import build_free_graph
-from .labelled import build_hand_graph
+from .labelled import build_labelled_graph
 
 __all__ = ["switching_graph", "is_switching_graph"]
 
@@ -63,7 +63,7 @@ def switching_graph(polygon, half_angle_deg=None, *, hand=None, mu=None, toleran
         return build_free_graph(polygon, half_angle_deg, **options)
     if not isinstance(hand, Hand):
         raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-    return build_hand_graph(polygon, half_angle_deg, hand=hand.bind(polygon), **options)
+    return build_labelled_graph(polygon, half_angle_deg, hand=hand.bind(polygon), **options)
 
 
 def is_switching_graph(sg) -> bool:

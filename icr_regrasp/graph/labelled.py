@@ -30,7 +30,7 @@ from .base import PAIRS, GraphBase, GraspSpace, NodeLookup, Switch, check_pair
 from .free import build_free_graph
 from .labelled_edges import free_edges, separated_edges
 
-__all__ = ["HandSwitchingGraph", "PairView", "build_hand_graph"]
+__all__ = ["HandSwitchingGraph", "PairView", "build_labelled_graph"]
 
 #: the cache keys of the graph layer
 _FREE = declare_cache("free", "graph: the unconstrained switching graph of the same "
@@ -204,7 +204,7 @@ class PairView(NodeLookup, GraphBase):
         self._cache = {}
 
 
-def build_hand_graph(polygon, half_angle_deg=None, *, hand, mu=None, tolerance=None,
+def build_labelled_graph(polygon, half_angle_deg=None, *, hand, mu=None, tolerance=None,
                      max_edges=MAX_EDGES) -> HandSwitchingGraph:
     """Build the labelled pieces, nodes and switching graph of ``polygon`` for ``hand``.
 

@@ -41,7 +41,8 @@ def optimal_switch(sg, a: int, b: int, *, axis=None, method="lp", solver=DEFAULT
     Parameters
     ----------
     sg : switching graph
-        Free or with a hand (:func:`icr_regrasp.switching_graph`). With a hand's graph (:mod:`icr_regrasp.graph.labelled`) the squares lie in their
+        Free or with a hand (:func:`icr_regrasp.switching_graph`).  With a hand's graph
+        (:mod:`icr_regrasp.graph.labelled`) the squares lie in their
         nodes' own pair spaces and the released and placed fingers' sides are at least
         the hand's ``min_separation`` apart (:mod:`icr_regrasp.margins.handlp`); the
         edge has one axis, the kept finger's in node ``a``'s pair, and
@@ -101,7 +102,7 @@ def switch_margins(sg, *, method="lp", solver=DEFAULT_SOLVER, edges=None, cache=
 
     Parameters
     ----------
-    sg : SwitchingGraph or HandSwitchingGraph
+    sg : switching graph (free or with a hand)
         As in :func:`optimal_switch`.
     method, solver, **solver_opts
         As in :func:`optimal_switch`.

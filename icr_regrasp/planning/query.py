@@ -43,23 +43,20 @@ import math
 import time
 
 import numpy as np
-from scipy.sparse.csgraph import shortest_path
 
 from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..core.options import ALIGNS, MARGINS
-from ..graph.free import SwitchingGraph
-from ..graph.labelled import HandSwitchingGraph
+from ..graph.build import is_switching_graph
 from ..io.plan import OBJECTIVES, Plan, same_grasp
 from ..margins import DEFAULT_SOLVER
 from ..medial.clearance import max_clearance_path
-from .handplan import plan_with_hand
+from .labelled import parse_fingers, plan_labelled
 from .robust import robust_switches
 from .routes import routes
 from .tighten import snap_switches
 from .weights import edge_costs
 
-__all__ = ["plan_regrasp", "example_query", "node_grasps", "MARGINS", "ALIGNS"]
-
+__all__ = ["plan_regrasp", "MARGINS", "ALIGNS"]
 
 
 def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="lazy",
@@ -68,9 +65,10 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
 
     Parameters
     ----------
-    sg : SwitchingGraph or HandSwitchingGraph
-        With a hand's graph (``switching_graph(..., hand=)``) the plan is
-        made by :func:`~icr_regrasp.planning.handplan.plan_with_hand`.
+    sg : switching graph
+        Free or with a hand (``switching_graph(..., hand=)``): then fingers are labelled,
+        and reach and separation hold along the whole plan
+        (:mod:`icr_regrasp.planning.labelled`).
     start : (float, float) or dict
         ``(u, w)``: finger 1 at arc length ``u``, finger 2 at ``w``, finger 3
         free; with a hand also ``{f: u, g: w}`` naming the two fingers.
@@ -125,15 +123,23 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     (0, ['align'])
     """
     t0 = time.perf_counter()
-    if not isinstance(sg, (SwitchingGraph, HandSwitchingGraph)):
+    if not is_switching_graph(sg):
         hint = (" (build it with icr_regrasp.switching_graph(polygon, half_angle_deg))"
                 if hasattr(sg, "vertices") else "")
         raise InvalidInputError(f"sg must be a SwitchingGraph, got {type(sg).__name__}{hint}")
     check_option("objective", objective, OBJECTIVES)
-    if isinstance(sg, HandSwitchingGraph):   # a hand: labelled fingers (planning/handplan.py)
-        return plan_with_hand(sg, start, goal, objective=objective, weight=weight,
-                              free_planner=plan_regrasp, margins=margins, aligns=aligns,
-                              method=method, solver=solver, **solver_opts)
+    if sg.hand is not None:
+        options = dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts)
+        if sg.hand.is_free and weight is None:
+            # a free hand is the unconstrained case: a query from fingers 1 and 2 to an
+            # unnamed goal is the free graph's plan exactly, recorded with the hand
+            sname, s = parse_fingers(start, "start", named_only=True)
+            gname, g = parse_fingers(goal, "goal")
+            if tuple(sname) == (1, 2) and gname is None:
+                plan = plan_regrasp(sg.free_graph(), s, g, objective=objective, **options)
+                plan.hand = sg.hand.to_dict()
+                return plan
+        return plan_labelled(sg, start, goal, objective=objective, weight=weight, **options)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
     if weight is not None and objective != "fewest":
@@ -245,72 +251,6 @@ def _medial_aligns(sg, steps):
                 if path is not None and clr > st["clearance"] + tol:
                     st = dict(st, path=path.tolist(), clearance=float(clr))
         out.append(st)
-    return out
-
-
-def example_query(sg, *, min_switches=2):
-    """A start and a goal in one component needing at least ``min_switches`` switches.
-
-    Picks the component with the longest breadth-first distance, a node at
-    each end, and the best-clearance piece centre of each node; returns
-    ``(start, goal)`` or ``None`` if no pair is that far apart.
-
-    Examples
-    --------
-    >>> import icr_regrasp as ir
-    >>> sg = ir.switching_graph("builtin:star-40", 15)
-    >>> s, g = example_query(sg)
-    >>> plan_regrasp(sg, s, g).num_switches >= 2
-    True
-    """
-    R = routes(sg)
-    if sg.num_nodes == 0:
-        return None
-    dist = shortest_path(R.adj, unweighted=True, directed=False)
-    dist[~np.isfinite(dist)] = -1
-    a = int(np.unravel_index(np.argmax(dist), dist.shape)[0])
-    sa = R.best_point(a)
-    for x in np.argsort(-dist[a], kind="stable")[:10]:   # the farthest nodes first
-        if dist[a, x] < min_switches:
-            break
-        ga = R.best_point(int(x))
-        if plan_regrasp(sg, sa, ga).num_switches >= min_switches:
-            return sa, ga
-    return None
-
-
-def node_grasps(sg) -> list:
-    """One representative grasp per node: its most robust piece centre.
-
-    For each node, the centre of its piece (the piece's L∞ Chebyshev centre)
-    with the largest ICR size is the node's representative grasp — a good
-    start or goal to give :func:`plan_regrasp` (``--start node:N`` on the
-    command line).
-
-    Returns
-    -------
-    list of dict
-        ``{"node", "u", "w", "size", "component", "degree"}`` per node, in
-        node order; ``u, w`` are arc lengths in ``[0, L)`` and ``size`` the
-        ICR size (half-side of the largest square of independent contact
-        regions) at that grasp, in the shape's units.
-
-    Examples
-    --------
-    >>> import icr_regrasp as ir
-    >>> sg = ir.switching_graph("builtin:rectangle", 10)
-    >>> rows = node_grasps(sg)
-    >>> len(rows) == sg.num_nodes, sorted(rows[0])
-    (True, ['component', 'degree', 'node', 'size', 'u', 'w'])
-    """
-    if sg.num_nodes == 0:
-        return []
-    R = routes(sg)
-    out = []
-    for v in range(sg.num_nodes):
-        u, w = R.best_point(v)
-        out.append({"node": v, "u": u, "w": w, "size": float(sg.icr(u, w)),
-                    "component": int(sg.component_of(v)), "degree": int(sg.graph.degree(v))})
     return out
 
 

@@ -4,7 +4,8 @@ The bottleneck (the largest smallest switch margin from start to goal) is
 found by :func:`icr_regrasp.core.widest.widest_bottleneck` with lazy margins:
 cheap upper bounds first, exact margins (:mod:`icr_regrasp.margins`) only for
 the edges the search reaches.  Margins are cached on the graph
-(``sg.cache("margins")``) and reused by later queries.
+(``sg.cache("margins")``, one memo per method, solver and solver options:
+:func:`margin_memo`) and reused by later queries.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ declare_cache("margin_bounds", "planning: cheap upper bounds of every switch mar
 declare_cache("robust_table", "planning: switch-table rows at the known optimal squares, and the "
               "tables (with their point graphs) of the last usable sets")
 
-__all__ = ["robust_switches", "FIRST_BATCH"]
+__all__ = ["margin_memo", "robust_switches", "FIRST_BATCH"]
 
 #: exact margins solved together when the search first needs one (then twice as many)
 FIRST_BATCH = 64
@@ -46,7 +47,7 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=N
     Exact margins are computed in batches (:func:`icr_regrasp.switch_margins`),
     ``cache``, ``jobs`` and ``progress`` are passed on to it.
     """
-    mem = sg.cache("margins")
+    mem = margin_memo(sg, method, solver, solver_opts)
     tol = R.eps
     recs = []
     for a, b, d in sg.graph.edges(data=True):
@@ -64,13 +65,14 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=N
 
     try:
         return _search(sg, R, recs, s_nodes, g_nodes, margins, mem, solve, margin, tol, stats,
-                       before)
+                       before, _memo_key(method, solver, solver_opts))
     finally:
         if bar is not None:
             bar.close()
 
 
-def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, stats, before):
+def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, stats, before,
+            mkey):
     if margins == "batch":
         solve(recs)
         # the robust align paths run on the nodes' Voronoi diagrams: build them too
@@ -91,7 +93,7 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
     mine = [r for r in recs if sg.component_of(r[0]) in comps]
     B = _bottleneck(by_node.get, s_nodes, g_nodes, mine, ub, cache, solve, tol)
     if B is None:  # different components: let the caller raise
-        return _usable_table(sg, R, recs, cache, []), set(), stats
+        return (_usable_table(sg, R, recs, cache, [], mkey), set(), stats)
     # edges usable at the bottleneck B: exact margins needed only where the bound
     # allows, all solved in one batch (largest bounds first)
     solve(sorted((r for r in mine if ub[r] >= B - tol and r not in cache),
@@ -105,18 +107,19 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
     stats["margins_cached"] = len(cache)
     # the switch table of the usable rows (the exact squares where a margin is known,
     # else the sampled switch points), kept per usable set with its point graph
-    return _usable_table(sg, R, recs, cache, usable), {(a, b) for a, b, _ in usable}, stats
+    return _usable_table(sg, R, recs, cache, usable, mkey), {(a, b) for a, b, _ in usable}, stats
 
 
-def _usable_table(sg, R, recs, cache, usable):
+def _usable_table(sg, R, recs, cache, usable, mkey):
     """The switch table of the ``usable`` records (in the order of ``recs``), cached.
 
     Each row is where its switch happens: the optimal squares' centres of a
     known positive margin, the sampled switch point otherwise; rows are kept
-    per record (``sg.cache("robust_table")["rows"]``) and the tables with
+    per record (``sg.cache("robust_table")[mkey]["rows"]``, ``mkey`` the margins' method
+    and solver) and the tables with
     their point graphs per usable set (the last few).
     """
-    tables = sg.cache("robust_table")
+    tables = sg.cache("robust_table").setdefault(mkey, {})   # of these margins
     rows = tables.setdefault("rows", {})
     use = set(usable)
     order = [r for r in recs if r in use]
@@ -218,10 +221,11 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
 def margin_solver(sg, recs, *, method, solver, cache=None, jobs=1, progress=False,
                   **solver_opts):
     """``(solve, bar)``: ``solve(batch)`` puts the exact margins of the ``batch`` records
-    not known yet into ``sg.cache("margins")``, in one :func:`~icr_regrasp.switch_margins`
-    call; ``bar`` is the query's progress bar over ``recs`` (None: none; close it).
+    not known yet into their memo (:func:`margin_memo`), in one
+    :func:`~icr_regrasp.switch_margins` call; ``bar`` is the query's progress bar over
+    ``recs`` (None: none; close it).
     """
-    mem = sg.cache("margins")
+    mem = margin_memo(sg, method, solver, solver_opts)
     bar = _bar(progress, sum(r not in mem for r in recs))
 
     def solve(batch):
@@ -235,6 +239,28 @@ def margin_solver(sg, recs, *, method, solver, cache=None, jobs=1, progress=Fals
                 mem[(int(key[0]), int(key[1]), key[2])] = val
 
     return solve, bar
+
+
+def margin_memo(sg, method, solver, solver_opts) -> dict:
+    """The exact margins known on ``sg`` for one method, solver and set of solver options,
+    ``{(a, b, axis): SwitchResult}`` (a query with another method or solver never reads
+    them).
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:star-40", 15)
+    >>> margin_memo(sg, "lp", "clarabel", {}) is margin_memo(sg, "lp", "CLARABEL", {})
+    True
+    >>> margin_memo(sg, "voronoi", None, {}) is margin_memo(sg, "lp", "CLARABEL", {})
+    False
+    """
+    return sg.cache("margins").setdefault(_memo_key(method, solver, solver_opts), {})
+
+
+def _memo_key(method, solver, solver_opts):
+    solver = str(solver).upper() if method == "lp" else None     # the Voronoi method has none
+    return (method, solver, tuple(sorted((str(k), repr(v)) for k, v in solver_opts.items())))
 
 
 def _bar(progress, total):

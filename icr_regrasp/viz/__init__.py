@@ -32,10 +32,11 @@ from .figures import (
            plot_projections,
            plot_switching_graph,
 )
-from .hand import animate_hand_plan, draw_hand, plot_hand, plot_hand_storyboard, plot_pair_space
-from .plans import animate_plan, plan_frames, plot_storyboard
+from .hand import draw_hand, plot_hand, plot_pair_space
+from .plans import plan_frames
+from .storyboard import animate_plan, plot_storyboard
 
 __all__ = ["FINGER_COLORS", "LINE_OF_ACTION", "use_pyplot", "plot_grasp", "plot_grasps",
            "plot_grasp_space", "node_colouring", "plot_projections", "plot_switching_graph",
            "plot_storyboard", "animate_plan", "plan_frames", "draw_hand", "plot_hand",
-           "plot_hand_storyboard", "plot_pair_space", "animate_hand_plan"]
+           "plot_pair_space"]

@@ -8,10 +8,10 @@ from ..core.errors import InvalidInputError
 from ..hand.model import Hand
 from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
 from .figures import _piece_verts, plot_grasp_space
-from .plans import _plan_dict, _states, animate_plan, plan_frames, plot_storyboard
+from .plans import plan_frames
 
-__all__ = ["draw_hand", "plot_hand", "plot_hand_storyboard", "plot_pair_space",
-           "animate_hand_plan"]
+__all__ = ["draw_hand", "plot_hand", "plot_pair_space", "draw_storyboard_hand", "hand_overlay",
+           "plan_hand"]
 
 
 def _to_object(hand, pts):
@@ -110,32 +110,16 @@ def plot_hand(polygon, hand, *, contacts=None, title=None):
     return fig
 
 
-def plot_hand_storyboard(polygon, plan, hand=None, **kwargs):
-    """:func:`~icr_regrasp.viz.plot_storyboard` with the hand drawn in every panel.
+def draw_storyboard_hand(fig, polygon, hand, ends):
+    """Draw ``hand`` into a storyboard's panels (:func:`~icr_regrasp.viz.plot_storyboard`).
 
-    ``hand`` defaults to the hand the plan records (format ``/2``); each
-    panel shows the reachable arcs and, for a planar hand, the links touching
-    the contacts the step ends in; the legend names the reach arcs of each
-    finger, the bases and the links.  ``kwargs`` go to ``plot_storyboard``.
-
-    Examples
-    --------
-    >>> import icr_regrasp as ir
-    >>> P = ir.load_shape("builtin:rectangle")          # 2 x 1, perimeter 6
-    >>> h = ir.Hand({1: [(0.5, 4.5)], 2: [(3.0, 5.5)]})
-    >>> plan = ir.plan_regrasp(ir.switching_graph(P, 10, hand=h), {1: 1.0, 2: 4.0}, (1.2, 3.8))
-    >>> fig = plot_hand_storyboard(P, plan)
-    >>> [t.get_text() for t in fig.legends[0].get_texts()][-3:]
-    ['reach of finger 1', 'reach of finger 2', 'finger 3: reaches everywhere']
+    Each panel gets the reachable arcs and, for a planar hand, the links touching the
+    contacts ``ends[k]`` its last (folded) step ends in; the legend names the reach
+    arcs of each finger, the bases and the links.
     """
-    polygon = _as_polygon(polygon)
-    d = _plan_dict(plan, polygon)
-    hand = _plan_hand(d, polygon, hand)
-    fig = plot_storyboard(polygon, d, **kwargs)
-    states = _states(d)
-    panels = fig.axes[:len(d["steps"])]
-    for k, ax in enumerate(panels):
-        draw_hand(ax, polygon, hand, states[k + 1])
+    panels = fig.axes[:len(ends)]
+    for ax, contacts in zip(panels, ends):
+        draw_hand(ax, polygon, hand, contacts)
     if hand.kind == "planar" and panels:   # one scale for every panel: the union of their views
         xs = np.array([ax.get_xlim() for ax in panels])
         ys = np.array([ax.get_ylim() for ax in panels])
@@ -191,28 +175,26 @@ def _add_hand_legend(fig, hand):
                frameon=False)
 
 
-def _plan_hand(d, polygon, hand):
-    """``hand``, or by default the hand the plan dict ``d`` records."""
+def plan_hand(d, polygon, hand):
+    """The hand to draw a plan dict ``d`` with: ``hand``, or by default the one the plan
+    records (format ``/2``), or ``None`` for a plan of free fingers.
+    """
     if hand is None:
         if d.get("hand") is None:
-            raise InvalidInputError("the plan records no hand: give hand=")
+            return None
         hand = Hand.from_dict(d["hand"], polygon, source="the plan's hand")
     if not isinstance(hand, Hand):
         raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
     return hand
 
 
-def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
-    """:func:`~icr_regrasp.viz.animate_plan` with the hand drawn in every frame.
+def hand_overlay(polygon, d, hand, *, frames_per_step=16):
+    """The ``overlay`` of :func:`~icr_regrasp.viz.plans.write_animation` that draws ``hand``.
 
-    ``hand`` defaults to the hand the plan records (format ``/2``); the
-    reachable arcs and (planar hands) the bases are drawn once, and the links
-    of every finger on the object follow it in an inverse-kinematics pose.
-    ``kwargs`` go to ``animate_plan``.
+    The reachable arcs and (planar hands) the bases are drawn once, and the links of
+    every finger on the object follow it in an inverse-kinematics pose.
     """
-    polygon = _as_polygon(polygon)
-    d = _plan_dict(plan, polygon)
-    hand = _plan_hand(d, polygon, hand).bind(polygon)
+    hand = hand.bind(polygon)
     L = polygon.perimeter
     memo = {}    # (finger, contact) -> the links in the object's frame, or None
 
@@ -228,7 +210,7 @@ def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
         if hand.kind != "planar":
             return lambda fr: []
         # every pose of the animation in view
-        frames = plan_frames(polygon, d, frames_per_step=kwargs.get("frames_per_step", 16))
+        frames = plan_frames(polygon, d, frames_per_step=frames_per_step)
         pts = [c for fr in frames for f in (1, 2, 3) if fr["on"][f]
                for c in [chain_of(f, fr["u"][f])] if c is not None]
         if pts:
@@ -253,7 +235,7 @@ def animate_hand_plan(polygon, plan, path, hand=None, **kwargs):
 
         return update
 
-    return animate_plan(polygon, d, path, overlay=overlay, **kwargs)
+    return overlay
 
 
 def plot_pair_space(sg, pair, *, grasp=None, ax=None, title=None):

@@ -29,7 +29,7 @@ from ._base import (
     _states,
 )
 
-__all__ = ["plot_storyboard", "plan_frames", "animate_plan"]
+__all__ = ["storyboard_figure", "plan_frames", "write_animation"]
 
 
 def _step_title(k, st):
@@ -194,9 +194,9 @@ def _legend_handles(kinds, robust, cones, fingers=(1, 2, 3)):
     return h
 
 
-def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=None, legend=True,
-                    fold=True):
-    """A regrasp plan as a storyboard: one panel per step.
+def storyboard_figure(polygon, plan, *, half_angle_deg=None, ncols=None, title=None,
+                      legend=True, fold=True):
+    """A regrasp plan as a storyboard (the drawing of :func:`~icr_regrasp.viz.plot_storyboard`).
 
     Align panels show the paths of the two contacts along the boundary (hollow
     marker: where they start, filled: where they end) and the free finger off
@@ -233,9 +233,11 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
 
     Returns
     -------
-    matplotlib.figure.Figure
+    fig : matplotlib.figure.Figure
         With one axes per panel (one axes showing the start if there are no
         steps); the legend is ``fig.legends[0]``.
+    ends : list of dict
+        Per panel, the contacts ``{finger: arc length}`` its last (folded) step ends in.
 
     Raises
     ------
@@ -252,8 +254,9 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
     ...         "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.2, 3.8]]},
     ...                   {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 3.9,
     ...                    "margin": None, "squares": None}]}
-    >>> len(plot_storyboard(P, plan).axes)
-    2
+    >>> fig, ends = storyboard_figure(P, plan)
+    >>> len(fig.axes), ends[-1]
+    (2, {1: 1.2, 3: 3.9})
     """
     polygon = _as_polygon(polygon)
     plan = _plan_dict(plan, polygon)
@@ -281,10 +284,12 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         for f, x in states[0].items():
             _draw_finger(ax, polygon.point_at(x), f, outward=_outward(polygon, x))
         ax.set_title("the start is the goal: nothing to do", fontsize=8)
+    ends = []
     for ax, (main, folded) in zip(axes, panels):
         st = steps[main]
         last = max([main, *folded])
         _draw_step(ax, polygon, st, states[main], states[main + 1], alpha, states[last + 1])
+        ends.append(states[last + 1])
     titles = [_step_title(m, steps[m]) + _fold_note(m, folded, steps) for m, folded in panels]
     lines = max((t.count("\n") for t in titles), default=0)
     if lines:  # room for the extra title lines of every row
@@ -304,7 +309,7 @@ def plot_storyboard(polygon, plan, *, half_angle_deg=None, ncols=None, title=Non
         if plan.get("robustness") is not None:
             title += f", robustness {float(plan['robustness']):.3g}"
     fig.suptitle(title, fontsize=10)
-    return fig
+    return fig, ends
 
 
 # --------------------------------------------------------------- animation
@@ -397,8 +402,8 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
     return out
 
 
-def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
-                 dpi=100, size=None, overlay=None):
+def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
+                    dpi=100, size=None, overlay=None):
     """Write an animation of a plan: the fingers slide along align paths and switch.
 
     Fingers on the object are filled and carry their friction cones; a finger
@@ -428,7 +433,7 @@ def animate_plan(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per
         ``overlay(ax)`` draws extra artists once (after the object) and returns
         ``update(frame)``, called for every frame of :func:`plan_frames`, which
         returns the artists it changed (e.g. a hand's links,
-        :func:`~icr_regrasp.viz.animate_hand_plan`).
+        :func:`~icr_regrasp.viz.hand.hand_overlay`).
 
     Returns
     -------

@@ -10,9 +10,8 @@ import csv
 import os
 
 __all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows",
-           "format_margins", "format_nodes", "node_rows", "write_csv", "MARGIN_FIELDS",
-           "NODE_FIELDS", "format_hand_table", "format_hand_tables", "HAND_MARGIN_FIELDS",
-           "hand_margin_rows", "format_hand_margins"]
+           "margin_fields", "format_margins", "format_nodes", "node_rows", "write_csv",
+           "MARGIN_FIELDS", "NODE_FIELDS", "HAND_MARGIN_FIELDS"]
 
 #: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
 NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
@@ -76,7 +75,13 @@ def format_table(rows, *, title=None, margins=False) -> str:
 
 
 def format_tables(rows, *, margins=False) -> str:
-    """Rows as Tables I, II, III …: one table per half-angle, in the order the angles come."""
+    """Rows as Tables I, II, III …: one table per half-angle, in the order the angles come.
+
+    Rows of the hand-reach experiment (``sweep(..., hands=)``, with ``reach_mean``) are
+    laid out as its own tables (:func:`_reach_table`).
+    """
+    if rows and all("link" in r for r in rows):
+        return _reach_tables(rows)
     angles = list(dict.fromkeys(r["half_angle_deg"] for r in rows))
     parts = [format_table([r for r in rows if r["half_angle_deg"] == a],
                           title=table_title(k, a), margins=margins)
@@ -84,49 +89,61 @@ def format_tables(rows, *, margins=False) -> str:
     return "\n\n".join(parts)
 
 
-def margin_rows(results) -> list:
-    """One row per (edge, axis) of ``{(a, b, axis): SwitchResult}``, columns :data:`MARGIN_FIELDS`."""
-    rows = []
-    for (a, b, axis), r in results.items():
-        (c, xa, t), (_c, xb, _t) = r.squares()
-        rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
-                     r.stats.get("seconds", "")])
-    return rows
-
-
-#: the columns of :func:`hand_margin_rows` (kept finger at c, released at x, placed at y)
+#: the columns of :func:`margin_rows` of a hand's switches (kept finger at c, released at x,
+#: placed at y)
 HAND_MARGIN_FIELDS = ["a", "b", "keep", "release", "place", "t", "c", "x", "y", "status",
                       "num_lps", "seconds"]
 
 
-def hand_margin_rows(results) -> list:
-    """One row per switch of a hand's graph, columns :data:`HAND_MARGIN_FIELDS`.
+def _labelled(results) -> bool:
+    """Whether ``results`` are the switches of a hand's graph (they name their fingers)."""
+    return any("fingers" in r.stats for r in results.values())
+
+
+def margin_fields(results) -> list:
+    """The columns of :func:`margin_rows` for ``results``: :data:`MARGIN_FIELDS`, or
+    :data:`HAND_MARGIN_FIELDS` for a hand's switches.
+    """
+    return HAND_MARGIN_FIELDS if _labelled(results) else MARGIN_FIELDS
+
+
+def margin_rows(results) -> list:
+    """One row per switch of ``{(a, b, axis): SwitchResult}``, columns :func:`margin_fields`.
+
+    Free switches give ``a, b, axis, t, c, x_a, x_b, status, num_lps, seconds``; a hand's
+    switches (their results name the fingers) give ``a, b, keep, release, place, t, c
+    (kept), x (released), y (placed), status, num_lps, seconds``.
 
     Examples
     --------
     >>> from icr_regrasp.margins import SwitchResult
     >>> r = SwitchResult(0, 5, "u", 0.5, 1.0, (1.0, 3.0), (4.0, 1.0), "optimal",
     ...                  {"fingers": {"keep": 1, "release": 2, "place": 3}, "axis_b": "w"})
-    >>> hand_margin_rows({(0, 5, "u"): r})[0][:9]
+    >>> margin_rows({(0, 5, "u"): r})[0][:9]
     [0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0]
     """
     rows = []
-    for (a, b, _axis), r in results.items():
-        (c, x, t), (_c, y, _t) = r.squares()
-        f = r.stats.get("fingers", {})
-        rows.append([a, b, f.get("keep", ""), f.get("release", ""), f.get("place", ""), t, c, x,
-                     y, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", "")])
+    labelled = _labelled(results)
+    for (a, b, axis), r in results.items():
+        (c, xa, t), (_c, xb, _t) = r.squares()
+        if labelled:
+            f = r.stats.get("fingers", {})
+            rows.append([a, b, f.get("keep", ""), f.get("release", ""), f.get("place", ""), t, c,
+                         xa, xb, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", "")])
+        else:
+            rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
+                         r.stats.get("seconds", "")])
     return rows
 
 
-def format_hand_margins(rows, *, title, shared_time=False) -> str:
-    """The margins table of a hand's graph (:func:`hand_margin_rows`): which finger is kept
-    (at ``c``), released (at ``x``) and placed (at ``y``), and ``t*``.
+def _hand_margins(rows, *, title, shared_time=False) -> str:
+    """The margins table of a hand's switches: which finger is kept (at ``c``), released
+    (at ``x``) and placed (at ``y``), and ``t*``.
 
     Examples
     --------
     >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, "optimal", 4, 0.002]]
-    >>> print(format_hand_margins(rows, title="t").splitlines()[2])
+    >>> print(format_margins(rows, title="t").splitlines()[2])
         0    5     1     2     3         0.5           1           3           4     4     2.00
     """
     label = "ms share" if shared_time else "ms"
@@ -148,7 +165,8 @@ def format_margins(rows, *, title, shared_time=False) -> str:
     The last column is each switch's own time (``ms``, the Voronoi method), or
     with ``shared_time`` (the LP method, whose LPs are stacked into few solver
     calls) the batch's time divided evenly among its switches (``ms share``),
-    which a footnote says.  Lengths are in the shape's units.
+    which a footnote says.  Lengths are in the shape's units.  Rows of a hand's
+    switches (:data:`HAND_MARGIN_FIELDS`) are shown with their fingers.
 
     Examples
     --------
@@ -156,6 +174,8 @@ def format_margins(rows, *, title, shared_time=False) -> str:
     >>> print(format_margins(rows, title="t", shared_time=True).splitlines()[-1])
     ms share: the time of the stacked LP solves divided evenly among the switches
     """
+    if rows and len(rows[0]) == len(HAND_MARGIN_FIELDS):
+        return _hand_margins(rows, title=title, shared_time=shared_time)
     label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5} {'axis':<5}{'t*':>12}  {'square a [c, x_a, t]':<36}"
                   f"{'square b [c, x_b, t]':<36}{'LPs':>6}{label:>9}"]
@@ -236,7 +256,7 @@ def format_hand(hand, *, title=None) -> str:
 
 
 
-def format_hand_table(rows, *, title=None) -> str:
+def _reach_table(rows, *, title=None) -> str:
     """Rows of the hand-reach experiment (``sweep(..., hands=)``) as one table.
 
     Columns: the hand (``l/D``: each link over the object's diameter,
@@ -255,7 +275,7 @@ def format_hand_table(rows, *, title=None) -> str:
     ...        "num_nodes": 12, "num_edges": 12, "queries": 20, "admissible": 10,
     ...        "solvable": 8, "switches_median": 1.0, "switches_mean": 1.25, "extra_mean": 0.25,
     ...        "robust_median": None, "switch_counts": "1:6 2:2", "status": "ok"}
-    >>> print(format_hand_table([row]))
+    >>> print(_reach_table([row]))
     shape            l/D   d/L  reach  #node  #edge   adm  solved  sw med  sw mean   +sw   t*med/L  switches
     --------------------------------------------------------------------------------------------------------
     square           0.6     0    50%     12     12  0.50    0.40       1     1.25  0.25         -  1:6 2:2
@@ -280,7 +300,7 @@ def format_hand_table(rows, *, title=None) -> str:
     return "\n".join(out)
 
 
-def format_hand_tables(rows) -> str:
+def _reach_tables(rows) -> str:
     """Hand-reach rows as one table per half-angle, with the number of queries in the title."""
     angles = list(dict.fromkeys(r["half_angle_deg"] for r in rows))
     parts = []
@@ -288,5 +308,5 @@ def format_hand_tables(rows) -> str:
         sel = [r for r in rows if r["half_angle_deg"] == a]
         qs = sorted({r["queries"] for r in sel if r.get("queries")})
         per = f", {'/'.join(map(str, qs))} random queries per shape" if qs else ""
-        parts.append(format_hand_table(sel, title=f"{table_title(k, a)}: hand reach{per}"))
+        parts.append(_reach_table(sel, title=f"{table_title(k, a)}: hand reach{per}"))
     return "\n\n".join(parts)

@@ -1,11 +1,11 @@
-"""example_hand_query: the ends of a long route, at the roomiest piece of their nodes."""
+"""example_query on a hand's graph: the ends of a long route, at the roomiest piece of their nodes."""
 
 import numpy as np
 import pytest
 
 import icr_regrasp as ir
 from icr_regrasp.experiments.bench import planar_hand
-from icr_regrasp.planning.handplan import _chebyshev_centres, example_hand_query
+from icr_regrasp.planning.examples import chebyshev_centres, example_query
 
 
 def _planar(P, d_frac):
@@ -16,20 +16,20 @@ def _planar(P, d_frac):
 def test_example_query_starts_in_the_roomiest_piece_not_a_sliver(name, alpha):
     P = ir.load_shape(f"builtin:{name}")
     sg = ir.switching_graph(P, alpha, hand=_planar(P, 0.02))
-    q = example_hand_query(sg)
-    assert q == example_hand_query(sg)                       # deterministic
+    q = example_query(sg)
+    assert q == example_query(sg)                       # deterministic
     for grasp in q:
         (f, u), (g, w) = sorted(grasp.items())
         v = sg.node_at(u, w, pair=(f, g))
         S = sg.space_of(v)
         ks = np.asarray(sg.graph.nodes[v]["pieces"])
-        _, half = _chebyshev_centres(S.grasps, ks)
+        _, half = chebyshev_centres(S.grasps, ks)
         size = sg.pair_view((f, g)).icr(u, w)
         assert size >= half.max() - S.grasps.tolerance.length(P.perimeter) > 0
     assert ir.plan_regrasp(sg, *q).num_switches >= 2
 
 
-def test_chebyshev_centres_are_the_largest_squares_inside_the_pieces():
+def testchebyshev_centres_are_the_largest_squares_inside_the_pieces():
     """Against scipy's LP: max t s.t. the square of half-side t about (u, w) is in the piece."""
     from scipy.optimize import linprog
 
@@ -37,7 +37,7 @@ def test_chebyshev_centres_are_the_largest_squares_inside_the_pieces():
     sg = ir.switching_graph(P, 15, hand=_planar(P, 0.03))
     G = sg.spaces[(1, 3)].grasps
     ks = np.arange(G.num_pieces)
-    centre, half = _chebyshev_centres(G, ks)
+    centre, half = chebyshev_centres(G, ks)
     eps = G.tolerance.length(P.perimeter)
     for k in np.random.default_rng(0).choice(ks, size=min(40, len(ks)), replace=False):
         poly = G.vertices[k, :G.counts[k]]

@@ -1,6 +1,6 @@
 """Regrasp plans for a hand: labelled fingers, reach and separation (the ``hand=`` graphs).
 
-:func:`plan_with_hand` answers :func:`~icr_regrasp.plan_regrasp` on a
+:func:`plan_labelled` answers :func:`~icr_regrasp.plan_regrasp` on a
 :class:`~icr_regrasp.graph.labelled.HandSwitchingGraph`:
 
 1. The start names its two fingers (``{1: u, 3: w}``; a pair ``(u, w)`` is
@@ -56,19 +56,18 @@ from ..core.options import ALIGNS, MARGINS
 from ..graph.base import PAIRS
 from ..graph.build import switching_graph
 from ..graph.labelled_edges import kept_axes, switch_intervals
-from ..grasp.icr import square_vertices
 from ..hand.model import FINGERS, Hand
 from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
 from ..medial.clearance import max_clearance_path, path_clearance
-from .robust import _bottleneck, _value, margin_solver
+from .robust import _bottleneck, _value, margin_memo, margin_solver
 from .weights import edge_costs
 
 # the cache keys this module owns on every switching graph
 declare_cache("witnesses", "planning: one exact switch (c, x, y) and its pieces per labelled edge")
 declare_cache("align", "planning: per pair space, piece centres and the piece graph")
 
-__all__ = ["plan_with_hand", "parse_fingers", "example_hand_query"]
+__all__ = ["plan_labelled", "parse_fingers", "adjacency"]
 
 
 def parse_fingers(x, what, *, named_only=False):
@@ -119,34 +118,22 @@ def _finite(v, what):
     return v
 
 
-def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=True,
-                   free_planner=None, **options) -> Plan:
+def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=True,
+                  **options) -> Plan:
     """Plan a regrasp on a labelled (hand) switching graph; see the module documentation.
 
     Examples
     --------
     >>> import icr_regrasp as ir
     >>> sg = ir.switching_graph("builtin:rectangle", 10, hand=ir.Hand.free())
-    >>> p = plan_with_hand(sg, {1: 1.0, 3: 4.0}, (1.2, 3.8))
+    >>> p = plan_labelled(sg, {1: 1.0, 3: 4.0}, (1.2, 3.8))
     >>> p.num_switches, p.steps[0]["fingers"]
     (0, [1, 3])
 
     ``explain=False`` skips building the comparison graphs of the
-    :class:`NoRegraspSequence` message.  With ``free_planner`` (the free
-    planner, :func:`~icr_regrasp.plan_regrasp`) a free hand's query from
-    fingers 1 and 2 to an unnamed goal without ``weight`` is answered by it on
-    :meth:`~icr_regrasp.graph.labelled.HandSwitchingGraph.free_graph` — the free
-    hand is the unconstrained case, so those plans are today's exactly, for
-    both objectives (``options`` go to it) — and recorded with the hand.
+    :class:`NoRegraspSequence` message.
     """
     t0 = time.perf_counter()
-    if free_planner is not None and sg.hand.is_free and weight is None:
-        sname, s = parse_fingers(start, "start", named_only=True)
-        gname, g = parse_fingers(goal, "goal")
-        if tuple(sname) == (1, 2) and gname is None:
-            plan = free_planner(sg.free_graph(), s, g, objective=objective, **options)
-            plan.hand = sg.hand.to_dict()
-            return plan
     check_option("objective", objective, OBJECTIVES)
     if objective == "robust":
         if weight is not None:
@@ -181,7 +168,7 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     if objective == "robust":
         adj, rstats = _robust_adjacency(sg, s_node, g_nodes, options)
     else:
-        adj = _adjacency(sg, weight)
+        adj = adjacency(sg, weight)
     if weight is None:
         dist, pred = dijkstra(adj, directed=False, indices=s_node, unweighted=True,
                               return_predecessors=True)
@@ -201,7 +188,7 @@ def plan_with_hand(sg, start, goal, *, objective="fewest", weight=None, explain=
     steps = []
     cur_piece, cur_pt = s_piece, np.array(s, float)
     for a, b in zip(route[:-1], route[1:]):
-        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b) if objective == "robust" else
+        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
                                   _switch(sg, a, b))
         steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
         steps.append(sw)
@@ -296,7 +283,7 @@ def _unreachable(sg, sname, s, gname, g, weighted):
         other = switching_graph(sg.polygon, sg.half_angle_deg, hand=h,
                                      tolerance=sg.grasps.tolerance)
         try:
-            plan_with_hand(other, start, goal, explain=False)
+            plan_labelled(other, start, goal, explain=False)
         except (NoRegraspSequence, NotForceClosure):
             continue
         solvable.append(name)
@@ -317,7 +304,8 @@ def _unreachable(sg, sname, s, gname, g, weighted):
 
 
 # --------------------------------------------------------------- switches
-def _adjacency(sg, weight):
+def adjacency(sg, weight):
+    """The labelled graph's edges as a sparse matrix: 1 per edge, or ``weight``'s costs."""
     key = ("adjacency", None if weight is None else (weight if isinstance(weight, str) else id(weight)))
     cache = sg.cache("align")
     if weight is None and key in cache:
@@ -422,6 +410,13 @@ def _upper_bounds(sg, recs):
     return bounds["ub"]
 
 
+def _memo_of(sg, options):
+    """The margins memo of the query ``options`` (method, solver and solver options)."""
+    opts = {k: v for k, v in options.items()
+            if k not in ("margins", "aligns", "method", "solver", "cache", "jobs", "progress")}
+    return margin_memo(sg, options.get("method", "lp"), options.get("solver", DEFAULT_SOLVER), opts)
+
+
 def _robust_adjacency(sg, s_node, g_nodes, options):
     """The widest bottleneck over the hand's graph with lazy (or batch) exact margins, and
     the adjacency of the edges whose margin reaches it (for the fewest-switch route).
@@ -432,7 +427,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     method = opts.pop("method", "lp")
     solver = opts.pop("solver", DEFAULT_SOLVER)
     cache, jobs, progress = opts.pop("cache", None), opts.pop("jobs", 1), opts.pop("progress", False)
-    mem = sg.cache("margins")
+    mem = margin_memo(sg, method, solver, opts)
     before = len(mem)
     tol = sg.grasps.tolerance.length(sg.perimeter)
     recs, by_node = _recs(sg)
@@ -462,12 +457,12 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     return m, stats
 
 
-def _robust_switch(sg, a, b):
+def _robust_switch(sg, a, b, options):
     """The switch from node a to node b at the optimal squares' centres (the witness where
     the edge has no square of positive size).
     """
     rec = (a, b, sg.edge_axes(a, b)[0]) if sg.graph.has_edge(a, b) else None
-    mem = sg.cache("margins")
+    mem = _memo_of(sg, options)
     res = mem.get(rec) or mem.get((b, a, sg.edge_axes(b, a)[0]))
     if res is None or not _value(res) > 0:
         return _switch(sg, a, b)
@@ -586,76 +581,3 @@ def _align(sg, node, k0, p0, k1, p1):
     path = path[keep]
     path = path - L * np.floor(path[0] / L)
     return {"kind": "align", "fingers": [int(x) for x in S.pair], "path": path.tolist()}
-
-
-def example_hand_query(sg, *, min_switches=2):
-    """A start and a goal of a hand's graph that need at least ``min_switches`` switches.
-
-    The two ends of a longest shortest route (breadth first) of the graph, each
-    at the centre of the largest axis-aligned square inside one piece of its
-    node (the piece with the largest such square, :func:`_chebyshev_centres`;
-    the first on ties), so that the grasp keeps a margin at least that square's
-    half-side in ``G_fg``; as ``({f: u, g: w}, {f: u, g: w})``; ``None`` if no
-    route has that many switches.
-
-    Examples
-    --------
-    >>> import icr_regrasp as ir
-    >>> sg = ir.switching_graph("builtin:star-40", 15, hand=ir.Hand({1: [(0.0, 400.0)]}))
-    >>> s, g = example_hand_query(sg)
-    >>> plan_with_hand(sg, s, g).num_switches >= 2
-    True
-    >>> bool(sg.pair_view((1, 2)).icr(s[1], s[2]) > 1e-3 * sg.perimeter)   # no sliver
-    True
-    """
-    if sg.num_nodes == 0:
-        return None
-    dist = dijkstra(_adjacency(sg, None), directed=False, unweighted=True)
-    dist[~np.isfinite(dist)] = -1
-    a, b = (int(x) for x in np.unravel_index(np.argmax(dist), dist.shape))
-    if dist[a, b] < min_switches:
-        return None
-    out = []
-    for v in (a, b):
-        S = sg.space_of(v)
-        ks = np.asarray(sg.graph.nodes[v]["pieces"])
-        centre, half = _chebyshev_centres(S.grasps, ks)
-        c = centre[int(np.argmax(half))]
-        out.append({S.pair[0]: float(np.mod(c[0], sg.perimeter)),
-                    S.pair[1]: float(np.mod(c[1], sg.perimeter))})
-    return out[0], out[1]
-
-
-def _chebyshev_centres(G, ks):
-    """L∞ Chebyshev centres of pieces ``ks`` of ``G``: the centre and half-side of the
-    largest axis-aligned square inside each piece (as stored: clipped pieces included).
-
-    The LP ``max t`` s.t. ``a·v + c − t‖a‖₁ ≥ 0`` over the piece's edges is solved
-    by enumerating its vertices (triples of tight rows, Cramer's rule), for all
-    pieces at once, as :func:`icr_regrasp.grasp.icr.piece_centres` does for the
-    unconstrained pieces.  Padding (and zero-length edges) repeat a real edge.
-    """
-    cnt = G.counts[ks]
-    P = len(ks)
-    M = int(cnt.max()) if P else 3
-    V = G.vertices[ks, :M]
-    k = np.arange(M)
-    W = V[np.arange(P)[:, None], (k[None, :] + 1) % np.maximum(cnt, 1)[:, None]]
-    e = W - V                                     # CCW edges: inside is to their left
-    a = np.stack([-e[..., 1], e[..., 0]], axis=-1)
-    n1 = np.abs(a).sum(-1)
-    ok = (k[None, :] < cnt[:, None]) & (n1 > 0)
-    c = -np.einsum("pmk,pmk->pm", a, np.nan_to_num(V))
-    a, c = a / np.where(ok, n1, 1.0)[..., None], c / np.where(ok, n1, 1.0)
-    first = np.argmax(ok, axis=1)
-    src = np.where(ok, k[None, :], first[:, None])
-    a, c = np.take_along_axis(a, src[..., None], 1), np.take_along_axis(c, src, 1)
-    x, feas = square_vertices(a, c, G.tolerance.length(G.polygon.perimeter))
-    feas &= x[..., 2] >= 0
-    score = np.where(feas, x[..., 2], -np.inf)
-    best = np.argmax(score, axis=1) if P else np.zeros(0, np.int64)
-    out = x[np.arange(P), best]
-    bad = ~np.isfinite(score[np.arange(P), best])
-    out[bad, :2] = np.nanmean(V[bad], axis=1)    # degenerate: the vertex mean, half-side 0
-    out[bad, 2] = 0.0
-    return out[:, :2], out[:, 2]
