@@ -30,10 +30,10 @@ import statistics
 import time
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer
 from icr_regrasp.planning.handplan import example_hand_query
+from icr_regrasp.testing import planar_hand
 
 SHAPE = "builtin:blob-300"
 

@@ -21,8 +21,9 @@ import time
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import hand_node_grasp, median_time, planar_hand
+from icr_regrasp.experiments.bench import median_time
 from icr_regrasp.io.plan import read_plan
+from icr_regrasp.testing import hand_node_grasp, planar_hand
 
 
 def main(argv=None):

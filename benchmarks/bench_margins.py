@@ -2,7 +2,7 @@
 
 One row per target shape: ``builtin:blob-300`` at 15° (176 edge-axes),
 ``builtin:gear-200`` at 20° (1504) and the generated 300-vertex outline
-(:func:`icr_regrasp.experiments.bench.outline_300`, 2340 at 15°; target: ``icr-regrasp margins
+(:func:`icr_regrasp.testing.outline_300`, 2340 at 15°; target: ``icr-regrasp margins
 … --method lp`` end to end in at most 3 s on the 2-core machine).
 
 Per row: ``switch_margins`` in this process, median of ``--repeat`` runs (5 by
@@ -30,7 +30,8 @@ import tracemalloc
 import numpy as np
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import end_to_end, outline_300
+from icr_regrasp.experiments.bench import end_to_end
+from icr_regrasp.testing import outline_300
 
 TARGETS = [("builtin:blob-300", 15.0), ("builtin:gear-200", 20.0), ("outline-300", 15.0)]
 REFERENCE = ("builtin:star-128", 15.0)

@@ -31,11 +31,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import icr_regrasp as ir  # noqa: E402
-from icr_regrasp.experiments.bench import planar_hand  # noqa: E402
 from icr_regrasp.grasp.icr import icr_size, node_boundary  # noqa: E402
 from icr_regrasp.margins.result import certify  # noqa: E402
 from icr_regrasp.margins.voronoi_search import _switch, voronoi_margins  # noqa: E402
 from icr_regrasp.medial.voronoi import linf_voronoi_many  # noqa: E402
+from icr_regrasp.testing import planar_hand  # noqa: E402
 
 SHAPES = ["star-128", "blob-256", "blob-300", "gear-200"]
 ANGLES = [10.0, 15.0, 20.0]
@@ -47,7 +47,7 @@ def _items(sg):
 
 def _shape(name):
     if name == "outline-300":
-        from icr_regrasp.experiments.bench import outline_300
+        from icr_regrasp.testing import outline_300
 
         return outline_300()
     return ir.load_shape(f"builtin:{name}")
@@ -221,7 +221,7 @@ def main(argv=None):
     ap.add_argument("--hand", action="store_true",
                     help="hand graphs (planar and arcs hands) against the free graph, per edge")
     ap.add_argument("--outline", action="store_true",
-                    help="the generated 300-vertex outline (experiments.bench.outline_300) at 15°")
+                    help="the generated 300-vertex outline (icr_regrasp.testing.outline_300) at 15°")
     ap.add_argument("--search", action="store_true",
                     help="the search alone over built diagrams: batched against one edge at a time")
     args = ap.parse_args(argv)

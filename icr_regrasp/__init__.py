@@ -31,7 +31,8 @@ _EXPORTS = {
     "io.plan": ["Plan"],
     "planning": ["plan_regrasp", "example_query", "node_grasps"],
     "check.checker": ["CheckReport", "check_plan"],
-    "experiments.sweep": ["sweep", "read_results"],
+    "experiments.sweep": ["sweep"],
+    "experiments.results": ["read_results"],
     "io.shapefiles": ["load_shape", "load_folder", "read_svg", "from_image"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}

@@ -11,8 +11,12 @@ from conftest import L_SHAPE
 
 import icr_regrasp as ir
 from icr_regrasp.cli import main
+from icr_regrasp.experiments import hand_reach, hand_specs, inputs, schedulers, tasks
+from icr_regrasp.experiments import results as res
 from icr_regrasp.viz.report import format_tables
 
+# the sweep module: run_task and run_hand_task are looked up there when a sweep makes its tasks,
+# so a test replaces them on it
 sw = importlib.import_module("icr_regrasp.experiments.sweep")
 
 BOWTIE = ("bowtie", [[0, 0], [1, 1], [1, 0], [0, 1]])
@@ -57,7 +61,7 @@ def test_cluster_and_synchronous_agree_and_failures_are_reported(client, tmp_pat
             ref = _expected(spec, d["half_angle_deg"])
             assert [d[k] for k in COUNTS] == [ref[k] for k in COUNTS] and d["status"] == "ok"
             assert d["time_nodes"] > 0 and d["time_edges"] > 0
-    on_disk = sw.read_results(tmp_path / "d.csv")
+    on_disk = res.read_results(tmp_path / "d.csv")
     assert sorted((r["shape"], r["half_angle_deg"], r["num_edges"], r["status"]) for r in on_disk) == \
         sorted((r["shape"], r["half_angle_deg"], r["num_edges"], r["status"]) for r in dist)
 
@@ -209,7 +213,7 @@ def _fake_switch(monkeypatch, values=None, error=None):
             raise error
         return {(0, k, "u"): types.SimpleNamespace(value=v, status=st) for k, (v, st) in enumerate(values)}
 
-    monkeypatch.setattr(sw, "switch_margins", switch_margins)
+    monkeypatch.setattr(tasks, "switch_margins", switch_margins)
 
 
 def test_margin_statistics(monkeypatch):
@@ -247,7 +251,7 @@ def test_cli_sweep(tmp_path, capsys):
     text = capsys.readouterr().out
     assert rc == 0 and "Table I: half-angle 10°" in text and "Table II: half-angle 20°" in text
     assert "6 rows (6 ok, 0 failed)" in text
-    assert len(sw.read_results(out)) == 6
+    assert len(res.read_results(out)) == 6
     assert sorted(p.name for p in plots.iterdir()) == ["counts_vs_angle.png", "counts_vs_n.png",
                                                        "time_vs_n.png"]
     rc = main(["sweep", "--shapes", "builtin:square", "--half-angles", "10", "--synchronous",
@@ -286,7 +290,7 @@ def test_format_tables_shows_failures():
 # ---------------------------------------------------------------- hardening
 def test_a_second_writer_on_one_out_is_refused(tmp_path, capsys):
     out = tmp_path / "r.csv"
-    first = sw._Lock(out)              # a sweep is running on r.csv
+    first = res.OutputLock(out)              # a sweep is running on r.csv
     try:
         with pytest.raises(ir.OutputLockedError, match="another sweep is writing"):
             ir.sweep(["builtin:square"], [10.0], out=out, scheduler="synchronous")
@@ -319,7 +323,7 @@ def test_two_concurrent_sweeps_never_lose_rows(tmp_path):
         assert "Traceback" not in err
         if c == 2:
             assert "another sweep is writing" in err and err.count("\n") == 1
-    assert len(sw.read_results(out)) == 12
+    assert len(res.read_results(out)) == 12
 
 
 @pytest.mark.parametrize("content, match", [
@@ -340,7 +344,7 @@ def test_resume_of_an_empty_file_runs_everything(tmp_path):
     out = tmp_path / "r.csv"
     out.write_text("")
     rows = ir.sweep(["builtin:square"], [10.0], out=out, resume=True, scheduler="synchronous")
-    assert rows[0]["status"] == "ok" and len(sw.read_results(out)) == 1
+    assert rows[0]["status"] == "ok" and len(res.read_results(out)) == 1
 
 
 def test_resume_survives_bad_rows_and_huge_fields(tmp_path):
@@ -355,18 +359,18 @@ def test_resume_survives_bad_rows_and_huge_fields(tmp_path):
         rows = ir.sweep(["builtin:square", "builtin:triangle", "builtin:star-32"], [10.0],
                         out=out, resume=True, scheduler="synchronous")
         assert [r["status"] for r in rows] == ["ok", "ok", "ok"]
-    assert sorted(r["shape"] for r in sw.read_results(out)) == ["square", "star-32", "triangle"]
+    assert sorted(r["shape"] for r in res.read_results(out)) == ["square", "star-32", "triangle"]
 
 
 def test_bad_input_is_not_retried(monkeypatch):
     calls = []
-    real = sw.switching_graph
+    real = tasks.switching_graph
 
     def counting(*a, **k):
         calls.append(1)
         return real(*a, **k)
 
-    monkeypatch.setattr(sw, "switching_graph", counting)
+    monkeypatch.setattr(tasks, "switching_graph", counting)
     big = ("big", ir.load_shape("builtin:star-40").vertices.tolist())
     rows = ir.sweep([BOWTIE, big], [10.0],
                     scheduler="synchronous", retries=2, max_edges=30)
@@ -392,7 +396,7 @@ def no_dask_no_tqdm(monkeypatch):
     """Make dask, distributed and tqdm unimportable, as after a plain ``pip install .``."""
     for name in ("dask", "dask.distributed", "distributed", "tqdm", "tqdm.auto"):
         monkeypatch.setitem(__import__("sys").modules, name, None)
-    assert not sw._have_dask()
+    assert not schedulers.have_dask()
 
 
 def test_sweep_runs_on_a_process_pool_without_dask(no_dask_no_tqdm, tmp_path, capsys,
@@ -408,7 +412,7 @@ def test_sweep_runs_on_a_process_pool_without_dask(no_dask_no_tqdm, tmp_path, ca
     bow = [r for r in rows if r["shape"] == "bowtie"]
     assert all(r["status"] == "failed" and "not retried" in r["error"] for r in bow)
     assert "sweep 6/6" in capsys.readouterr().err          # the plain counter stands in for tqdm
-    assert len(sw.read_results(tmp_path / "p.csv")) == len(rows)
+    assert len(res.read_results(tmp_path / "p.csv")) == len(rows)
     again = ir.sweep(shapes, ANGLES, scheduler="processes", workers=1, retries=0)
     assert [r["num_nodes"] for r in again] == [r["num_nodes"] for r in rows]
 
@@ -452,7 +456,7 @@ def test_dask_sweep_interrupted_by_sigint_to_the_parent_is_quiet(tmp_path):
     assert "Traceback" not in err, err
     if proc.returncode == 130:
         assert err.splitlines()[-1] == "icr-regrasp: interrupted" and len(err.splitlines()) <= 2
-    assert sw.read_results(out)   # the finished rows are kept
+    assert res.read_results(out)   # the finished rows are kept
 
 
 def test_cli_sweep_without_dask(no_dask_no_tqdm, capsys, tmp_path):
@@ -470,7 +474,7 @@ def test_name_clash_says_how_to_resolve_it(tmp_path):
     (tmp_path / "star-32.json").write_text(json.dumps(ir.load_shape("builtin:star-32").to_dict()))
     with pytest.raises(ir.InvalidInputError,
                        match=r"share the name\(s\) \['star-32'\].*give each shape once"):
-        sw.resolve_shapes([str(tmp_path), "builtin:star"], sizes=[32])
+        inputs.resolve_shapes([str(tmp_path), "builtin:star"], sizes=[32])
 
 
 def test_tables_and_sweep_number_the_tables_alike(capsys):
@@ -501,11 +505,12 @@ def _hand_sweep(**kw):
     {"links": [0.4, 0.7], "sep": [0, 0.1]}, {"links": ["0.4", 0.7, 0.4], "sep": "0,0.1".split(",")},
 ])
 def test_hand_family_spellings(spec):
-    labels = [h.label for h in sw.hand_family(spec)]
+    labels = [h.label for h in hand_specs.hand_family(spec)]
     assert labels == ["free", "l=0.4D d=0L gap=0.15D", "l=0.7D d=0L gap=0.15D",
                       "l=0.4D d=0.1L gap=0.15D", "l=0.7D d=0.1L gap=0.15D"]
-    specs = sw.hand_family(spec)
-    assert sw.hand_family(specs) == specs and sw.hand_family(specs[1:]) == specs   # free added
+    specs = hand_specs.hand_family(spec)
+    assert hand_specs.hand_family(specs) == specs
+    assert hand_specs.hand_family(specs[1:]) == specs   # the free hand is added
 
 
 @pytest.mark.parametrize("spec, match", [
@@ -526,7 +531,7 @@ def test_hand_family_spellings(spec):
 ])
 def test_bad_hand_family(spec, match):
     with pytest.raises(ir.InvalidInputError, match=match):
-        sw.hand_family(spec)
+        hand_specs.hand_family(spec)
     with pytest.raises(ir.InvalidInputError, match=match):
         ir.sweep(["builtin:square"], [15.0], hands=spec, scheduler="synchronous")
 
@@ -545,7 +550,7 @@ def test_bad_hand_sweep_arguments(kwargs, match):
 def test_hand_rows_count_the_queries_of_each_hand():
     rows = _hand_sweep()
     assert [(r["shape"], r["hand"]) for r in rows] == [
-        (s, h.label) for s in ("star-40", "rectangle") for h in sw.hand_family(HANDS)]
+        (s, h.label) for s in ("star-40", "rectangle") for h in hand_specs.hand_family(HANDS)]
     for r in rows:
         assert r["status"] == "ok" and r["queries"] == 24 and r["seed"] == 3
         assert 0 <= r["solvable"] <= r["admissible"] <= r["queries"]
@@ -575,13 +580,13 @@ def test_hand_rows_agree_with_the_planner_query_by_query():
     """Independent of the sweep's shortcut (components): plan every query and count the plans."""
     P = ir.load_shape("builtin:star-40")
     G = ir.switching_graph(P, 15.0).grasps
-    starts, goals = sw.draw_queries(G, 24, seed=3, name="star-40@15.0")
+    starts, goals = hand_reach.draw_queries(G, 24, seed=3, name="star-40@15.0")
     assert np.all(G.locate(starts[:, 0], starts[:, 1]) >= 0)
     assert np.all(G.locate(goals[:, 0], goals[:, 1]) >= 0)
     rows = {r["hand"]: r for r in _hand_sweep(shapes=["builtin:star-40"])}
     free = ir.switching_graph(P, 15.0)
-    for spec in sw.hand_family(HANDS):
-        hand = sw.make_hand(P, spec)
+    for spec in hand_specs.hand_family(HANDS):
+        hand = hand_specs.make_hand(P, spec)
         hg = ir.switching_graph(P, 15.0, hand=hand)
         switches, extra = [], []
         for s, g in zip(starts, goals):
@@ -597,14 +602,14 @@ def test_hand_rows_agree_with_the_planner_query_by_query():
             assert r["switches_median"] == np.median(switches)
             assert r["switches_mean"] == pytest.approx(np.mean(switches))
             assert r["extra_mean"] == pytest.approx(np.mean(extra)) and min(extra) >= 0
-            assert r["extra_counts"] == sw._histogram(extra)
+            assert r["extra_counts"] == hand_reach._histogram(extra)
         assert (r["num_nodes"], r["num_edges"]) == (hg.num_nodes, hg.num_edges)
         assert r["reach_mean"] == pytest.approx(np.mean([hand.reach_fraction(f) for f in (1, 2, 3)]))
 
 
 def test_make_hand_places_the_bases_around_the_object():
     P = ir.load_shape("builtin:star-40")
-    h = sw.make_hand(P, sw.HandSpec(0.5, 0.05, 0.2))
+    h = hand_specs.make_hand(P, hand_specs.HandSpec(0.5, 0.05, 0.2))
     kin = h.kinematics
     assert h.min_separation == pytest.approx(0.05 * P.perimeter)
     assert all(np.allclose(lk, [0.5 * P.diameter] * 2) for lk in kin.links)
@@ -614,8 +619,8 @@ def test_make_hand_places_the_bases_around_the_object():
     dist = np.linalg.norm(np.asarray(kin.bases) - c, axis=1)
     assert np.allclose(dist, R + 0.2 * P.diameter)
     ang = np.degrees(np.arctan2(*(np.asarray(kin.bases) - c)[:, ::-1].T))
-    assert np.allclose(ang, sw.BASE_ANGLES_DEG)
-    assert sw.make_hand(P, sw.HandSpec(None)).is_free
+    assert np.allclose(ang, hand_specs.BASE_ANGLES_DEG)
+    assert hand_specs.make_hand(P, hand_specs.HandSpec(None)).is_free
 
 
 def test_robust_column():
@@ -624,7 +629,7 @@ def test_robust_column():
     assert free["robust_status"] == "ok" and free["robust_count"] > 0
     P = ir.load_shape("builtin:star-40")
     G = ir.switching_graph(P, 15.0).grasps
-    starts, goals = sw.draw_queries(G, 12, seed=3, name="star-40@15.0")
+    starts, goals = hand_reach.draw_queries(G, 12, seed=3, name="star-40@15.0")
     hg = ir.switching_graph(P, 15.0, hand=ir.Hand.free())
     ms = []
     for s, g in zip(starts, goals):
@@ -659,7 +664,7 @@ def test_hand_sweep_resume(tmp_path, monkeypatch):
     monkeypatch.setattr(sw, "run_hand_task", interrupt_fourth)
     with pytest.raises(KeyboardInterrupt):
         _hand_sweep(out=out)
-    kept = sw.read_results(out)
+    kept = res.read_results(out)
     assert len(kept) == 3 and all(r["hand"] for r in kept)
 
     def counting(*args, **kw):
@@ -670,7 +675,7 @@ def test_hand_sweep_resume(tmp_path, monkeypatch):
     calls.clear()
     rows = _hand_sweep(out=out, resume=True)
     assert len(calls) == 10 - 3 and len(rows) == 10
-    assert sorted(r["hand"] for r in sw.read_results(out)) == sorted(r["hand"] for r in rows)
+    assert sorted(r["hand"] for r in res.read_results(out)) == sorted(r["hand"] for r in rows)
     assert _untimed(rows) == _untimed(_hand_sweep())  # resumed rows are the rows of one run
     calls.clear()
     _hand_sweep(out=out, resume=True)
@@ -710,10 +715,10 @@ def test_cli_hand_sweep(tmp_path, capsys):
     text = capsys.readouterr().out
     assert rc == 0 and "Table I: half-angle 15°: hand reach, 24 random queries per shape" in text
     assert "10 rows (10 ok, 0 failed)" in text and "l/D" in text and "t*med/L" in text
-    assert len(sw.read_results(out)) == 10
+    assert len(res.read_results(out)) == 10
     assert sorted(p.name for p in plots.iterdir()) == ["hand_reach.png", "hand_reach_shapes.png",
                                                        "hand_robustness.png"]
-    rows = sw.read_results(out)
+    rows = res.read_results(out)
     free = [r for r in rows if r["hand"] == "free"]
     assert all(r["robust_status"] == "ok" for r in free)
     if any(r["robust_status"] == "error" for r in rows):
@@ -748,4 +753,4 @@ def test_cli_hand_sweep_usage_errors(capsys):
 def test_hand_sweep_on_the_cluster(client, tmp_path):
     rows = _hand_sweep(client=client, scheduler=None, out=tmp_path / "d.csv")
     assert _untimed(rows) == _untimed(_hand_sweep())
-    assert _untimed(sw.read_results(tmp_path / "d.csv", fields=sw.HAND_ROW_FIELDS)) != []
+    assert _untimed(res.read_results(tmp_path / "d.csv", fields=hand_reach.HAND_ROW_FIELDS)) != []

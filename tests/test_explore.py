@@ -29,10 +29,10 @@ with warnings.catch_warnings():      # starlette's note on httpx versions is not
 
 import icr_regrasp as ir
 from icr_regrasp.cli import main
-from icr_regrasp.experiments.bench import hand_bases
 from icr_regrasp.explore import shots
 from icr_regrasp.explore.api import Explorer, polygon_from_spec
 from icr_regrasp.explore.server import ServerThread, create_app
+from icr_regrasp.testing import hand_bases
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCAL = ["127.0.0.1", "localhost"]

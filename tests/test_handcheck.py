@@ -5,10 +5,10 @@ import pytest
 import shapely
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import hand_bases, planar_hand
 from icr_regrasp.hand.checks import HandCheck
 from icr_regrasp.hand.kinematics import PlanarChains
 from icr_regrasp.planning.handplan import example_hand_query
+from icr_regrasp.testing import hand_bases, planar_hand
 
 
 def _hands(P):

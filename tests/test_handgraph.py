@@ -9,11 +9,11 @@ from conftest import C_SHAPE
 from oracle import force_closure, in_arcs, mask_components
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import hand_node_grasp
 from icr_regrasp.graph.labelled import PAIRS, kept_axes
 from icr_regrasp.grasp.pairs import pair_grasp_set
 from icr_regrasp.hand.model import Hand
 from icr_regrasp.planning.handplan import plan_with_hand
+from icr_regrasp.testing import hand_node_grasp
 
 
 def _random_hand(rng, L, *, d_frac=0.04):

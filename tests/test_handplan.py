@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.planning.handplan import _chebyshev_centres, example_hand_query
+from icr_regrasp.testing import planar_hand
 
 
 def _planar(P, d_frac):

@@ -10,18 +10,18 @@ from conftest import arc_hand
 
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
-from icr_regrasp.experiments.bench import hand_node_grasp, planar_hand
 from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins
 from icr_regrasp.margins.handlp import edge_axis, reach_groups, separation_rows
 from icr_regrasp.margins.result import certified_sizes, certify
 from icr_regrasp.margins.store import cache_key
 from icr_regrasp.medial.clearance import path_clearance
+from icr_regrasp.testing import hand_node_grasp, planar_hand
 
 REL = 1e-9
 
 
-planar = planar_hand       # three two-link fingers around the object (icr_regrasp.experiments.bench)
+planar = planar_hand       # three two-link fingers around the object (icr_regrasp.testing)
 
 
 SHAPES = ["builtin:star-40", "builtin:rectangle", "builtin:regular-9", "builtin:star-128"]

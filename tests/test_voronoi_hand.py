@@ -9,11 +9,11 @@ from conftest import arc_hand as _arc_hand
 
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
-from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.graph.labelled import PAIRS
 from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins, voronoi_switch
 from icr_regrasp.medial.voronoi import linf_voronoi, max_min_along
+from icr_regrasp.testing import planar_hand
 
 REL = 1e-9
 
@@ -24,7 +24,7 @@ def arc_hand(L, seed, d_frac):
     return _arc_hand(L, seed, d_frac, first=(0.35, 0.65), second=(0.7, 0.8), width=0.12)
 
 
-planar = planar_hand       # three two-link fingers around the object (icr_regrasp.experiments.bench)
+planar = planar_hand       # three two-link fingers around the object (icr_regrasp.testing)
 
 
 def make_hand(P, kind):

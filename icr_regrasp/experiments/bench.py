@@ -3,6 +3,8 @@
 Prints medians, ratios against a plain per-pair reference implementation run
 in the same process, the peak memory of a large build, and the growth
 exponent of the build time over n.  Benchmarks print; they never assert.
+The fixtures the benchmarks share with the tests (the 300-vertex outline,
+the reference hand) are in :mod:`icr_regrasp.testing`.
 """
 
 from __future__ import annotations
@@ -21,19 +23,15 @@ import numpy as np
 
 from ..core.errors import InvalidInputError, TooLargeError
 from ..geometry.polygon import Polygon
-from ..geometry.shapes import blob, star
+from ..geometry.shapes import blob
 from ..graph.free import switching_graph
 from ..grasp.pieces import MAX_EDGES, check_work, grasp_set
-from ..hand.model import Hand
 from ..io.shapefiles import load_shape
 from ..margins import switch_margins
 from ..planning import example_query
+from ..testing import outline_300
 
-__all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "outline_300",
-           "end_to_end", "hand_bases", "planar_hand", "hand_node_grasp", "HAND_BASE_ANGLES"]
-
-#: directions (radians) of the reference hand's three finger bases from the object's middle
-HAND_BASE_ANGLES = (-np.pi / 2, np.pi / 6, 5 * np.pi / 6)
+__all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "end_to_end"]
 
 
 def median_time(fn, repeat: int) -> float:
@@ -185,67 +183,6 @@ def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print,
         out("")
         run_targets(quick=quick, repeat=None if repeat is None else max(1, min(repeat, 5)),
                     out=out)
-
-
-def outline_300():
-    """The generated 300-vertex outline of the benchmarks: 15 arms, 2340 switching edges at 15°."""
-    return Polygon(star(300, arms=15), name="outline-300")
-
-
-def hand_bases(polygon, scale=1.6):
-    """``(bases, r)``: three finger bases around ``polygon`` in its own frame, at
-    ``scale * r`` from its vertices' mean in the directions :data:`HAND_BASE_ANGLES`
-    (``r`` the largest distance of a vertex from that mean).
-
-    Examples
-    --------
-    >>> from icr_regrasp.io.shapefiles import load_shape
-    >>> bases, r = hand_bases(load_shape("builtin:square"))
-    >>> len(bases), round(r, 6)
-    (3, 0.707107)
-    """
-    V = polygon.vertices
-    c = V.mean(axis=0)
-    r = float(np.max(np.hypot(*(V - c).T)))
-    return [c + scale * r * np.array([np.cos(a), np.sin(a)]) for a in HAND_BASE_ANGLES], r
-
-
-def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512):
-    """The benchmarks' and tests' reference hand: three two-link fingers standing at
-    :func:`hand_bases`, links ``1.1 r · spread`` and ``0.9 r · spread`` (they reach about
-    the object's middle), separation ``d_frac · L``.
-
-    Examples
-    --------
-    >>> from icr_regrasp.io.shapefiles import load_shape
-    >>> h = planar_hand(load_shape("builtin:star-40"), 0.02, resolution=64)
-    >>> h.kind
-    'planar'
-    """
-    bases, r = hand_bases(polygon)
-    return Hand.planar(polygon, bases=[tuple(b) for b in bases],
-                       links=[(1.1 * r * spread, 0.9 * r * spread)] * 3,
-                       min_separation=d_frac * polygon.perimeter, resolution=resolution)
-
-
-def hand_node_grasp(hsg, v) -> dict:
-    """A grasp ``{finger: arc length}`` inside node ``v`` of a hand's graph: the mean of the
-    vertices of its first piece (a convex piece holds it).
-
-    Examples
-    --------
-    >>> from icr_regrasp.graph.labelled import hand_switching_graph
-    >>> from icr_regrasp.io.shapefiles import load_shape
-    >>> P = load_shape("builtin:star-40")
-    >>> hsg = hand_switching_graph(P, 15, hand=Hand(min_separation=1.0))
-    >>> g = hand_node_grasp(hsg, 0)
-    >>> hsg.node_at(tuple(g), *g.values())
-    0
-    """
-    S = hsg.space_of(v)
-    k = hsg.graph.nodes[v]["pieces"][0]
-    c = np.nanmean(S.grasps.vertices[k, :S.grasps.counts[k]], axis=0)
-    return {S.pair[0]: float(c[0]), S.pair[1]: float(c[1])}
 
 
 def end_to_end(argv, repeat):
