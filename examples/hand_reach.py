@@ -24,7 +24,7 @@ from pathlib import Path
 
 from icr_regrasp.experiments.sweep import sweep
 from icr_regrasp.viz.report import format_tables
-from icr_regrasp.viz.sweeps import write_hand_plots
+from icr_regrasp.viz.sweeps import write_reach_plots
 
 FULL = dict(shapes=["builtin:blob-256", "builtin:blob-300", "builtin:gear-200",
                     "builtin:star-128", "builtin:star-64", "builtin:gear-64", "builtin:rectangle"],
@@ -40,7 +40,7 @@ def main(out_dir=".", *flags):
     rows = sweep(run.pop("shapes"), [15], out=out / "hand_reach.csv", **run)
     print(format_tables(rows))
     print(f"wrote {out / 'hand_reach.csv'} ({len(rows)} rows)")
-    for path in write_hand_plots(rows, out):
+    for path in write_reach_plots(rows, out):
         print(f"wrote {path}")
     return 0
 

@@ -255,8 +255,8 @@ def test_hand_plot_legends_sit_outside_the_data_and_nothing_is_clipped(fn):
             assert _inside(ax.get_tightbbox(r), page)
 
 
-def test_write_hand_plots(tmp_path):
-    paths = sp.write_hand_plots(_hand_rows(), tmp_path / "plots")
+def test_write_reach_plots(tmp_path):
+    paths = sp.write_reach_plots(_hand_rows(), tmp_path / "plots")
     assert [p.name for p in paths] == ["hand_reach.png", "hand_reach_shapes.png",
                                        "hand_robustness.png"]
     from PIL import Image

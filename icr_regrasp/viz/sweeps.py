@@ -6,7 +6,7 @@
   exponent ``k`` of the least-squares fit ``t ≈ c n^k`` in the legend;
 * :func:`write_plots` — all three into a folder;
 * :func:`plot_hand_reach`, :func:`plot_hand_reach_by_shape`, :func:`plot_hand_robustness` — the
-  hand-reach experiment (``sweep(..., hands=)``) against the link length; :func:`write_hand_plots`
+  hand-reach experiment (``sweep(..., hands=)``) against the link length; :func:`write_reach_plots`
   writes them.
 
 Each plot function returns a :class:`matplotlib.figure.Figure` (no pyplot
@@ -25,7 +25,7 @@ from ..geometry.shapes import family_of
 
 __all__ = ["fit_exponent", "plot_counts_vs_angle", "plot_counts_vs_n", "plot_time_vs_n",
            "write_plots", "COUNTS", "plot_hand_reach", "plot_hand_reach_by_shape",
-           "plot_hand_robustness", "write_hand_plots"]
+           "plot_hand_robustness", "write_reach_plots"]
 
 COUNTS = (("num_nodes", "#node"), ("num_edges", "#edge"), ("num_components", "#CC"))
 """The count columns that the count plots show, with their axis labels."""
@@ -564,7 +564,7 @@ def plot_hand_robustness(rows):
     return fig
 
 
-def write_hand_plots(rows, folder, *, fmt="png", dpi=120) -> list[Path]:
+def write_reach_plots(rows, folder, *, fmt="png", dpi=120) -> list[Path]:
     """Write the hand-reach plots into ``folder`` (created); returns the paths.
 
     ``hand_reach``, ``hand_reach_shapes`` and ``hand_robustness``
