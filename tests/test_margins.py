@@ -258,9 +258,9 @@ def test_inaccurate_warns_and_is_verified(tee):
 def test_certified_both_ways(tee, solver, sign, monkeypatch):
     # a solver that says "optimal" while its t is below (or above) the exact size of its own
     # squares is caught in either direction: status, a warning naming it, the certified value
-    from icr_regrasp.margins import lp
+    from icr_regrasp.margins import polish
 
-    monkeypatch.setattr(lp, "_polish", lambda *args: None)     # (the polish would repair it)
+    monkeypatch.setattr(polish, "polish_vertices", lambda *args: None)  # (the polish would repair it)
     a, b = _tee_nodes(tee)
     with pytest.warns(RuntimeWarning, match=f"LP solver {solver}: 1 result.*differs"):
         res = ir.optimal_switch(tee, a, b, axis="u", solver=solver)
@@ -334,11 +334,11 @@ def test_polish_never_lowers_the_issue_example():
 
 
 def test_internal_errors_for_impossible_cells():
-    from icr_regrasp.margins import lp
+    from icr_regrasp.margins import blocks, enumeration
 
     with pytest.raises(ir.InternalError, match="all 5 rows"):
-        lp._runs(np.arange(5), 5)
-    assert lp._runs(np.array([0, 1, 3, 4]), 5) == [(3, 6)]
+        enumeration.circular_runs(np.arange(5), 5)
+    assert enumeration.circular_runs(np.array([0, 1, 3, 4]), 5) == [(3, 6)]
 
     class TwoPieces:
         n, L = 4, 4.0
@@ -347,7 +347,7 @@ def test_internal_errors_for_impossible_cells():
             return np.zeros(len(cols), np.int64), np.full(len(cols), 2)
 
     with pytest.raises(ir.InternalError, match="holds 2 pieces"):
-        lp._block_rows_batch(TwoPieces(), [(0, 0, 0, 1, 1)])
+        blocks.block_rows(TwoPieces(), [(0, 0, 0, 1, 1)])
 
 
 def test_solver_error_names_solver(tee):

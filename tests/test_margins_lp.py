@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.margins import backends, lp
+from icr_regrasp.margins import backends, blocks, enumeration, lp, pair_lp
+from icr_regrasp.margins.context import Context
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def _loop_blocks(ctx, node, s, e, tau):
                 cols = [(a0 + d) % n for d in range(a1 - a0 + 1)]
                 rows = [r for r in range(n) if all((c, r) in mine for c in cols)]
                 isfull = {r: all((c, r) in full_mine for c in cols) for r in rows}
-                for r0, r1 in lp._runs(np.array(rows, np.int64), n):
+                for r0, r1 in enumeration.circular_runs(np.array(rows, np.int64), n):
                     F = lambda r: isfull[r % n]  # noqa: E731
                     for j0 in range(r0, r1 + 1):
                         j1 = j0
@@ -81,13 +82,13 @@ def test_enumeration_matches_loops(blob60, mult):
     sg = blob60
     tau = mult * 0.5 * float(sg.polygon.edge_lengths.min())
     for ax in ("u", "w"):
-        ctx = lp._Context.of_graph(sg, ax)
+        ctx = Context.of_graph(sg, ax)
         tasks = [t for t in _tasks(sg) if t.key[2] == ax]
         node = np.array([[t.a, t.b] for t in tasks], np.int64).ravel()
         s2 = np.repeat([t.s for t in tasks], 2)
         e2 = np.repeat([t.e for t in tasks], 2)
-        u, key, _ = lp._enumerate(ctx, node, s2, e2, np.full(len(node), tau),
-                                  np.full(len(node), -np.inf))
+        u, key, _ = enumeration.enumerate_blocks(ctx, node, s2, e2, np.full(len(node), tau),
+                                                 np.full(len(node), -np.inf))
         for k, (nd, s, e) in enumerate(zip(node.tolist(), s2, e2)):
             got = {tuple(x) for x in key[u == k].tolist()}
             assert got == _loop_blocks(ctx, nd, s, e, tau)
@@ -99,7 +100,7 @@ def test_pair_bound_is_the_lp_value(star40):
     sg = star40
     L = sg.perimeter
     tasks = _tasks(sg)
-    ctx = lp._Context.of_graph(sg, "u")
+    ctx = Context.of_graph(sg, "u")
     ti = np.array([k for k, t in enumerate(tasks) if t.key[2] == "u"])
     A = np.array([t.a for t in tasks])
     B = np.array([t.b for t in tasks])
@@ -108,8 +109,8 @@ def test_pair_bound_is_the_lp_value(star40):
     tau = np.full(len(tasks), 2.0 * float(sg.polygon.edge_lengths.min()))
     P, _ = lp._round_pairs(ctx, ti, A, B, S, E, tau, np.full(len(tasks), -np.inf))
     assert len(P["task"]) > 50
-    batch = lp._pair_lps(ctx._tab, P["ia"], P["ib"], P["boxa"], P["boxb"], S[P["task"]],
-                         E[P["task"]], [None] * len(P["task"]), ctx.tol)
+    batch = pair_lp.pair_lps(ctx.table, P["ia"], P["ib"], P["boxa"], P["boxb"], S[P["task"]],
+                             E[P["task"]], [None] * len(P["task"]), ctx.tol)
     for solver in ("CLARABEL", "LINPROG"):
         st = backends.make_stack(solver, _opts(sg, solver))
         t = st.solve_batch(batch)[:, -1]
@@ -123,7 +124,7 @@ def test_envelope_known_lines():
     # t <= x, t <= 2 - x, t <= 0.9 (the roof), t <= 5 - x (never lowest on [0, 2])
     alpha = np.array([[0.0, 2.0, 0.9, 5.0, 0.9]])
     beta = np.array([[1.0, -1.0, 0.0, -1.0, 0.0]])
-    keep = lp._envelope(alpha, beta, np.array([0.0]), np.array([2.0]))
+    keep = blocks.envelope(alpha, beta, np.array([0.0]), np.array([2.0]))
     assert keep.tolist() == [[True, True, True, False, False]]    # equal lines: the first
 
 
@@ -135,7 +136,7 @@ def _solve(sg, tasks, solver="CLARABEL"):
 
 def test_hook_explicit_context(star40):
     ref = _solve(star40, _tasks(star40))
-    ctxs = {ax: lp._Context.of_graph(star40, ax) for ax in ("u", "w")}
+    ctxs = {ax: Context.of_graph(star40, ax) for ax in ("u", "w")}
     tasks = _tasks(star40)
     for t in tasks:
         t.ctx = ctxs[t.key[2]]
@@ -143,8 +144,8 @@ def test_hook_explicit_context(star40):
     assert np.array_equal(got, ref)
     # contexts built from the piece arrays directly
     gs = star40.grasps
-    ctx = lp._Context(star40.polygon, gs.tolerance, gs.cells, gs.halfplanes,
-                      star40.nodes.piece_node, "u")
+    ctx = Context(star40.polygon, gs.tolerance, gs.cells, gs.halfplanes,
+                  star40.nodes.piece_node, "u")
     one = [t for t in _tasks(star40) if t.key[2] == "u"][:5]
     again = [lp.Task(t.key, t.a, t.b, t.s, t.e, ctx=ctx) for t in one]
     assert np.array_equal(_solve(star40, again), _solve(star40, one))
@@ -186,8 +187,8 @@ def test_arc_shifted_by_the_perimeter(star40):
 def test_no_pieces_is_infeasible(star40):
     # a context without pieces: no block, no LP, status stays, value -inf
     gs = star40.grasps
-    ctx = lp._Context(star40.polygon, gs.tolerance, gs.cells[:0], gs.halfplanes[:0],
-                      star40.nodes.piece_node[:0], "u")
+    ctx = Context(star40.polygon, gs.tolerance, gs.cells[:0], gs.halfplanes[:0],
+                  star40.nodes.piece_node[:0], "u")
     t = _tasks(star40)[0]
     task = lp.Task(t.key, t.a, t.b, t.s, t.e, ctx=ctx)
     lp.solve_tasks(star40, [task], "CLARABEL", _opts(star40))

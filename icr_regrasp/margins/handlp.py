@@ -28,7 +28,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..graph.labelled import kept_axes
-from .lp import Task, _Context
+from .context import Context as _Context
+from .lp import Task
 
 __all__ = ["hand_tasks", "reach_groups", "edge_axis", "separation_rows"]
 
