@@ -14,7 +14,7 @@ of ``R_r`` and one of ``R_p``.  Within a case every grid cell holds at most one
 clipped piece of a node (one free piece, one reach box, one side of the
 separation band: an off-diagonal cell meets only one of its two linear
 cases), which is exactly what the free branch and bound
-(:mod:`icr_regrasp.margins.lp`) needs: a :class:`~icr_regrasp.margins.lp._Context`
+(:mod:`icr_regrasp.margins.lp`) needs: a :class:`~icr_regrasp.margins.context.Context`
 per case, holding both pair spaces' pieces with the kept finger's coordinate
 first.  The separation is one of the linear alternatives
 ``d + 2t + mL ≤ x − y ≤ L − d − 2t + mL`` for the lifts ``m`` that unwrapped
@@ -29,7 +29,8 @@ import numpy as np
 
 from ..core.caches import declare_cache
 from ..graph.labelled_edges import kept_axes
-from .lp import Task, _Context
+from .context import Context
+from .lp import Task
 
 # the cache keys this module owns on every switching graph
 declare_cache("margins_lp", "margins: per kept finger and reach case, the LP pieces and contexts")
@@ -113,7 +114,7 @@ def hand_tasks(hsg, switches):
     """LP tasks of the separated switches ``switches`` (:class:`~icr_regrasp.graph.base.Switch`
     records of a hand's graph): one per overlap arc and reach case.
 
-    Every task carries the :class:`~icr_regrasp.margins.lp._Context` of its case
+    Every task carries the :class:`~icr_regrasp.margins.context.Context` of its case
     (shared by the tasks of that case) and the separation alternatives.
     """
     if not switches:
@@ -152,5 +153,5 @@ def _context(hsg, cache, k, sides, gk, g1, g2):
         cells = np.concatenate([S1.cells[s1], S2.cells[s2]])
         H = np.concatenate([S1.H[s1], S2.H[s2]])
         node = np.concatenate([S1.node[s1], S2.node[s2]])
-        cache[key] = _Context(hsg.polygon, hsg.grasps.tolerance, cells, H, node, "u")
+        cache[key] = Context(hsg.polygon, hsg.grasps.tolerance, cells, H, node, "u")
     return cache[key]
