@@ -18,14 +18,12 @@ def _run(cmd):
     return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
 
 
-@pytest.mark.skipif(shutil.which("lint-imports") is None, reason="import-linter not installed")
 def test_import_layers_are_kept():
     res = _run(["lint-imports", "--config", str(ROOT / "pyproject.toml")])
     assert res.returncode == 0, res.stdout + res.stderr
     assert "broken" in res.stdout and "0 broken" in res.stdout
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None, reason="ruff not installed")
 def test_ruff_is_clean():
     res = _run([shutil.which("ruff"), "check", "icr_regrasp", "formulations", "tests", "benchmarks",
                 "examples", "docs/conf.py"])

@@ -237,11 +237,7 @@ class GraphBase:
 
     def nodes_at(self, u, w, *, pair=None) -> np.ndarray:
         """Vectorised :meth:`node_at`: node ids, -1 where not force closure."""
-        try:
-            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
-                                    f"{err}") from err
+        u, w = _grasp_arrays(u, w)
         return self._space(pair).nodes_at(u, w)
 
     def icr(self, u, w, *, pair=None):
@@ -306,11 +302,7 @@ class NodeLookup:
         return None if k < 0 else int(self.nodes.piece_node[k])
 
     def nodes_at(self, u, w, *, pair=None) -> np.ndarray:
-        try:
-            u, w = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
-        except (TypeError, ValueError) as err:
-            raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
-                                    f"{err}") from err
+        u, w = _grasp_arrays(u, w)
         k = self.grasps.locate(u, w)
         if not len(self.nodes.piece_node):       # no force-closure grasp at all
             return np.full(np.shape(k), -1, dtype=np.int64)
@@ -340,6 +332,15 @@ def check_pair(pair):
     if f not in (1, 2, 3) or g not in (1, 2, 3) or f == g:
         raise InvalidInputError(f"a finger pair is two different fingers of 1, 2, 3, got {pair!r}")
     return (min(f, g), max(f, g))
+
+
+def _grasp_arrays(u, w):
+    """``u, w`` as float arrays of one shape (for ``nodes_at``)."""
+    try:
+        return np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(w, dtype=float))
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"nodes_at needs numbers or arrays of numbers of one shape: "
+                                f"{err}") from err
 
 
 def _scalar(x, what) -> float:

@@ -196,19 +196,8 @@ def build_free_graph(polygon, half_angle_deg=None, *, mu=None, tolerance=None,
                      max_edges=MAX_EDGES) -> SwitchingGraph:
     """Build the pieces, the nodes and the switching graph of a polygon (free fingers).
 
-    Called by :func:`icr_regrasp.graph.build.switching_graph`.
-
-    Parameters
-    ----------
-    polygon : Polygon
-    half_angle_deg : float, optional
-        Friction-cone half-angle α in degrees.
-    mu : float, optional
-        Friction coefficient μ = tan α (instead of ``half_angle_deg``).
-    tolerance : Tolerance, optional
-    max_edges : int or None, default 5000
-        Refuse polygons with more edges than this before any work is done
-        (raises :class:`~icr_regrasp.core.errors.TooLargeError`); ``None``: no limit.
+    Called by :func:`icr_regrasp.graph.build.switching_graph`, whose parameters (but
+    ``hand``) these are, with ``polygon`` a :class:`~icr_regrasp.geometry.polygon.Polygon`.
 
     Returns
     -------

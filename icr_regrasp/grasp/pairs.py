@@ -44,6 +44,9 @@ class PairGraspSet(GraspSet):
         ``halfplanes`` are the force-closure rows of the source piece.
     """
 
+    #: clipped pieces are stored padded far beyond their vertex counts (trim before use)
+    padded = True
+
     def __init__(self, base, pair, source, local, counts, whole, extra):
         super().__init__(base.polygon, base.alpha, base.tolerance, base.cells[source],
                          base.kinds[source], local, counts, base.halfplanes[source], whole,

@@ -113,6 +113,9 @@ class GraspSet:
     objects (``pieces``).  Pieces are sorted by cell ``(i, j)`` then kind.
     """
 
+    #: whether the pieces are stored padded far beyond their vertex counts (clipped pieces)
+    padded = False
+
     def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes,
                  whole=None, *, half_angle_deg=None):
         self.polygon = polygon

@@ -80,7 +80,6 @@ from ..core.errors import InvalidInputError
 from ..geometry.linf import segment_facets
 from ..geometry.torus import replicate, split_at_seam
 from ..grasp.icr import node_boundary
-from ..grasp.pairs import PairGraspSet
 
 __all__ = ["VoronoiDiagram", "linf_voronoi", "linf_voronoi_many", "branch_values", "envelope_at",
            "max_min_along", "parallel_build_available", "voronoi_restricted"]
@@ -915,7 +914,7 @@ def _piece_geometry(G, pieces, tol):
     """
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
-    if isinstance(G, PairGraspSet) and len(cnt):
+    if G.padded and len(cnt):
         V = V[:, :max(int(cnt.max()), 3)]     # clipped pieces are padded far beyond their size
     M = V.shape[1]
     valid = np.arange(M)[None, :] < cnt[:, None]
@@ -1104,7 +1103,7 @@ def _build_many(sg, nodes, sel=None):
                   for v, p in zip(nodes, pieces)]
     npc = np.array([len(p) for p in pieces], dtype=np.int64)
     allp = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
-    if isinstance(G, PairGraspSet):       # per node: its pieces trimmed to their own size
+    if G.padded:                          # per node: its pieces trimmed to their own size
         geos = [_piece_geometry(G, p, tol) for p in pieces]
         sls = [slice(None)] * len(nodes)
     else:                                 # one padded width: all the pieces at once

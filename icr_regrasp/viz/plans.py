@@ -404,31 +404,12 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
 
 def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
                     dpi=100, size=None, overlay=None):
-    """Write an animation of a plan: the fingers slide along align paths and switch.
-
-    Fingers on the object are filled and carry their friction cones; a finger
-    off the object is hollow (it approaches and leaves its contact along the
-    normal, see :func:`plan_frames`); the line of action joins the two
-    grasping fingers.
+    """Write an animation of a plan (the drawing of :func:`~icr_regrasp.viz.animate_plan`).
 
     Parameters
     ----------
-    polygon : Polygon or str
-    plan : dict or Plan or path
-        A plan in the ``icr-regrasp-plan/1`` format.
-    path : str or Path
-        Output file: ``.gif`` (Pillow) or ``.mp4`` (needs ``ffmpeg`` on PATH).
-    fps : int, optional
-        Frames per second.
-    half_angle_deg : float, optional
-        Cone half-angle (default: the plan's).
-    frames_per_step : int, optional
-    dpi : int, optional
-        Dots per inch of the frames.
-    size : (float, float), optional
-        Width and height of the frames in inches (pixels = inches × dpi);
-        default 4.5 inches wide (4.5 high for a tall object) with the
-        height fitted to the object.
+    polygon, plan, path, fps, half_angle_deg, frames_per_step, dpi, size
+        As in :func:`~icr_regrasp.viz.animate_plan`.
     overlay : callable, optional
         ``overlay(ax)`` draws extra artists once (after the object) and returns
         ``update(frame)``, called for every frame of :func:`plan_frames`, which
