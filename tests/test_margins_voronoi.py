@@ -9,6 +9,7 @@ import pytest
 
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
+from icr_regrasp.margins import voronoi_batch as vb
 from icr_regrasp.margins import voronoi_search as vs
 from icr_regrasp.margins.result import certify
 from icr_regrasp.medial.voronoi import linf_voronoi, linf_voronoi_many
@@ -69,7 +70,7 @@ def test_batched_subsets_order_and_duplicates():
     assert all(_same(got[k], want[k]) for k in pick)
     # each edge alone gives the same as in the batch (a few edges: one by one)
     for k in pick[:6]:
-        one = vs._free_margins(sg, [k])
+        one = vb.free_margins(sg, [k])
         certify(sg, list(one.values()))
         assert _same(one[k], got[k])
         assert _same(vs.voronoi_margins(sg, [k])[k], got[k])
@@ -84,7 +85,7 @@ def test_batched_reversed_and_default_axis():
     want = _per_edge(sg, flipped)
     assert all(_same(got[k], want[k]) for k in flipped)
     a, b, ax = next(k for k in items if k[2] == "u")
-    r = vs._free_margins(sg, [(a, b, None)])[(a, b, None)]
+    r = vb.free_margins(sg, [(a, b, None)])[(a, b, None)]
     certify(sg, r)
     assert r.axis == "u" and _same(r, vs.voronoi_switch(sg, a, b, "u"))
 
@@ -102,7 +103,7 @@ def test_batched_empty_and_infeasible_items():
             assert math.isnan(r.value) and r.stats["pairs"] >= 0
 
 
-@pytest.mark.parametrize("search", [vs.voronoi_margins, vs._free_margins])
+@pytest.mark.parametrize("search", [vs.voronoi_margins, vb.free_margins])
 def test_batched_errors_as_per_edge(search):
     sg = graph("star-40", 15.0)
     items = _items(sg)
@@ -124,7 +125,7 @@ def test_batched_errors_as_per_edge(search):
 def test_block_rows_are_the_branches(name, alpha):
     sg = graph(name, alpha)
     keys = [(v, ax) for v in range(sg.num_nodes) for ax in "uw"]
-    rows, n = vs._block_rows(sg, keys)
+    rows, n = vb._block_rows(sg, keys)
     want = [linf_voronoi(sg, v).branches(ax) for v, ax in keys]
     assert n.tolist() == [len(w) for w in want]
     assert np.array_equal(rows, np.concatenate(want)) and rows.tobytes() == \
@@ -132,12 +133,12 @@ def test_block_rows_are_the_branches(name, alpha):
 
 
 def test_first_max_and_ragged():
-    owner, local = vs._ragged([2, 0, 3])
+    owner, local = vb._ragged([2, 0, 3])
     assert owner.tolist() == [0, 0, 2, 2, 2] and local.tolist() == [0, 1, 0, 1, 2]
-    best, first = vs._first_max(np.array([1.0, 3.0, 3.0, -np.inf, 2.0]),
+    best, first = vb._first_max(np.array([1.0, 3.0, 3.0, -np.inf, 2.0]),
                                 np.array([0, 0, 0, 2, 2]), 3)
     assert best.tolist() == [3.0, -np.inf, 2.0] and first.tolist() == [1, -1, 4]
-    b, f = vs._first_max(np.zeros(0), np.zeros(0, np.int64), 2)
+    b, f = vb._first_max(np.zeros(0), np.zeros(0, np.int64), 2)
     assert b.tolist() == [-np.inf, -np.inf] and f.tolist() == [-1, -1]
 
 
@@ -155,7 +156,7 @@ def test_batched_in_small_chunks(monkeypatch):
     sg = graph("gear-200", 10.0)
     items = _items(sg)
     whole = vs.voronoi_margins(sg, items)
-    monkeypatch.setattr(vs, "_ROWS", 64)            # a few edges per chunk
+    monkeypatch.setattr(vb, "_ROWS", 64)            # a few edges per chunk
     parts = vs.voronoi_margins(sg, items)
     assert list(parts) == list(whole)
     assert all(_same(parts[k], whole[k]) for k in items)

@@ -51,3 +51,21 @@ def testchebyshev_centres_are_the_largest_squares_inside_the_pieces():
         assert res.status == 0
         assert half[k] == pytest.approx(res.x[2], abs=eps)
         assert np.all(A_ub @ np.r_[centre[k], half[k]] <= b_ub + eps * np.abs(a).sum(1))
+
+
+def test_example_query_and_node_grasps_work_on_every_graph():
+    P = ir.load_shape("builtin:star-40")
+    for hand in (None, ir.Hand.free(), ir.Hand({1: [(0.0, 400.0)]}, min_separation=2.0),
+                 planar_hand(P, 0.01, resolution=128)):
+        sg = ir.switching_graph(P, 15, hand=hand)
+        q = ir.example_query(sg, min_switches=1)
+        assert q is not None
+        assert ir.plan_regrasp(sg, *q).num_switches >= 1
+        rows = ir.node_grasps(sg)
+        assert [r["node"] for r in rows] == list(range(sg.num_nodes))
+        for r in rows[::5]:
+            pair = r.get("fingers")
+            assert (pair is None) == (hand is None)
+            assert sg.node_at(r["u"], r["w"], pair=pair) == r["node"]
+            assert r["size"] == pytest.approx(sg.icr(r["u"], r["w"], pair=pair), abs=0.0)
+            assert r["size"] > 0

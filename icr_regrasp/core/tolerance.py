@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL"]
+__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK",
+           "PROBE_REL", "SCORE_TIE"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -19,6 +20,18 @@ LOW_CLEARANCE_REL = 1e-3
 #: :func:`icr_regrasp.geometry.polygon.grasp_at_points` refuses a contact point farther than
 #: ``NEAR_BOUNDARY_REL * L`` from the boundary (by default).
 NEAR_BOUNDARY_REL = 1e-2
+
+#: Slack, in length tolerances, around an interval whose candidates are kept: the pieces
+#: the Voronoi switch search builds around an overlap, the branches it looks up around a
+#: piece's c-range, and the feasible intervals of a tightened switch (``SLACK * length``).
+SLACK = 4
+
+#: Probe distance, a fraction of the object's diameter, telling on which side of the
+#: boundary a ray from a contact starts (pictures: the room for a friction cone).
+PROBE_REL = 1e-6
+
+#: Scores closer than this (dimensionless) are a tie (the storyboard's panel layout).
+SCORE_TIE = 1e-12
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ the graph layer reads the interface of :class:`~icr_regrasp.graph.base.GraphBase
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..core.errors import InvalidInputError
 from ..geometry.polygon import Polygon
 from ..grasp.pieces import MAX_EDGES
@@ -37,6 +39,9 @@ def switching_graph(polygon, half_angle_deg=None, *, hand=None, mu=None, toleran
     mu : float, optional
         Friction coefficient μ = tan α (instead of ``half_angle_deg``).
     tolerance : Tolerance, optional
+        The tolerances (default: the polygon's).  The graph's polygon carries the same
+        tolerance (``sg.polygon.tolerance is sg.tolerance``), so the plan checker, given
+        ``sg.polygon``, tests with the tolerance the graph was built with.
     max_edges : int or None, default 5000
         Refuse polygons with more edges than this before any work is done
         (raises :class:`~icr_regrasp.core.errors.TooLargeError`); ``None``: no limit.
@@ -58,6 +63,9 @@ def switching_graph(polygon, half_angle_deg=None, *, hand=None, mu=None, toleran
     """
     if not isinstance(polygon, Polygon):
         polygon = load_shape(polygon)
+    if tolerance is not None and tolerance != polygon.tolerance:
+        # one tolerance for the graph and all that reads its polygon (the checker too)
+        polygon = dataclasses.replace(polygon, tolerance=tolerance)
     options = {"mu": mu, "tolerance": tolerance, "max_edges": max_edges}
     if hand is None:
         return build_free_graph(polygon, half_angle_deg, **options)

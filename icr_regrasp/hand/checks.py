@@ -56,7 +56,7 @@ class HandCheck:
         self.num_ik = 0
         self._reach = {}
         self._merged = {}      # R_f repeated over periods k0..k1, merged: (f, k0, k1) -> arcs
-        if plan is not None and hand.kind == "planar":
+        if plan is not None and hand.kinematics is not None:
             self._prefetch(plan)
 
     def _chains(self):
@@ -112,7 +112,7 @@ class HandCheck:
     def point(self, f, x):
         """A phrase if finger ``f`` cannot touch arc length ``x``, else None."""
         h = self.hand
-        if h.kind == "planar":
+        if h.kinematics is not None:
             if not self._ik_reaches(f, x):
                 return (f"finger {f} cannot reach {x:.12g}: no joint solution within the limits "
                         "whose links stay out of the object")

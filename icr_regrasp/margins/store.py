@@ -22,7 +22,6 @@ import hashlib
 import json
 import math
 import os
-import sys
 import tempfile
 import warnings
 
@@ -30,6 +29,7 @@ import numpy as np
 
 from .. import __version__
 from ..core.errors import InvalidInputError
+from ..core.progress import progress_bar
 from ..graph.build import switching_graph
 from ..medial.voronoi import parallel_build_available
 from .result import SwitchResult
@@ -204,11 +204,8 @@ def _bar(progress, total, desc):
         return None, False
     if progress is not True:
         return progress, False
-    if total == 0 or not sys.stderr.isatty():
-        return None, False
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, unit="edge", file=sys.stderr, leave=False), True
+    bar = progress_bar(total, desc)
+    return bar, bar is not None
 
 
 def _run(sg, chunks, compute, method, solver, opts, jobs):

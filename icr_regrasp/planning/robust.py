@@ -11,12 +11,12 @@ the edges the search reaches.  Margins are cached on the graph
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
 from ..core.caches import declare_cache
 from ..core.errors import InternalError
+from ..core.progress import progress_bar
 from ..core.widest import widest_bottleneck
 from ..graph.base import AXES
 from ..margins import switch_margins
@@ -265,12 +265,7 @@ def _memo_key(method, solver, solver_opts):
 
 def _bar(progress, total):
     """A tqdm bar on stderr for the margins of a query (``None``: none, or not a terminal)."""
-    if not progress or total == 0 or not sys.stderr.isatty():
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc="robust query: margins", unit="edge", file=sys.stderr,
-                leave=False)
+    return progress_bar(total, "robust query: margins") if progress else None
 
 
 def _value(res):

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..core.tolerance import SLACK
 from ..geometry.linf import point_segment_distance, segments_cross
 from ..geometry.torus import base_copy
 from ..medial.clearance import _node_geom, clearance_by_node, segment_clearance_by_node
@@ -410,7 +411,7 @@ def _on_lines(R, sides):
         found = []
         for n in range(len(cs)):
             lo, hi = cut[s, n]
-            good = np.isfinite(lo) & (hi - lo > 4 * eps)
+            good = np.isfinite(lo) & (hi - lo > SLACK * eps)
             if not good.any():
                 found.append([])
                 continue

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import PlanFormatError
+from ..core.tolerance import PROBE_REL, SCORE_TIE
 from ..geometry.polygon import Polygon
 from ..io.plan import Plan, read_plan
 from ..io.shapefiles import load_shape
@@ -185,7 +186,7 @@ def _fit_columns(n, aspect):
         shape = abs(math.log(ncols * aspect / (nrows * (1 + 0.35 / 3.2)) / _PAGE_ASPECT))
         empty = (nrows * ncols - n) / n
         score = shape + 1.5 * empty
-        if best is None or score < best[0] - 1e-12:
+        if best is None or score < best[0] - SCORE_TIE:
             best = (score, ncols)
     return best[1]
 
@@ -231,7 +232,7 @@ def _normal_at(polygon, u):
 
 #: Probe distance (a fraction of the diameter) telling on which side of the boundary a ray
 #: from a contact starts.
-_PROBE = 1e-6
+_PROBE = PROBE_REL
 
 
 def _ray_room(polygon, p, d, reach, *, inside=True):

@@ -56,7 +56,7 @@ def draw_hand(ax, polygon, hand, contacts=None, *, arcs=True):
                 xy = _boundary_path(polygon, a, b)
                 ax.plot(xy[:, 0], xy[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=6 + 2 * f,
                         alpha=0.18, solid_capstyle="butt", gid=f"reach {f}", zorder=1)
-    if hand.kind != "planar":
+    if hand.kinematics is None:
         return
     kin = hand.kinematics
     pts = []
@@ -120,7 +120,7 @@ def draw_storyboard_hand(fig, polygon, hand, ends):
     panels = fig.axes[:len(ends)]
     for ax, contacts in zip(panels, ends):
         draw_hand(ax, polygon, hand, contacts)
-    if hand.kind == "planar" and panels:   # one scale for every panel: the union of their views
+    if hand.kinematics is not None and panels:   # one scale for every panel: the union of their views
         xs = np.array([ax.get_xlim() for ax in panels])
         ys = np.array([ax.get_ylim() for ax in panels])
         for ax in panels:
@@ -207,7 +207,7 @@ def hand_overlay(polygon, d, hand, *, frames_per_step=16):
 
     def overlay(ax):
         draw_hand(ax, polygon, hand)
-        if hand.kind != "planar":
+        if hand.kinematics is None:
             return lambda fr: []
         # every pose of the animation in view
         frames = plan_frames(polygon, d, frames_per_step=frames_per_step)

@@ -1,0 +1,44 @@
+"""One storyboard and one animation, with and without a hand."""
+
+import pytest
+
+import icr_regrasp as ir
+from icr_regrasp.testing import planar_hand
+
+pytest.importorskip("matplotlib")
+
+
+@pytest.fixture(scope="module")
+def hand_plan():
+    P = ir.load_shape("builtin:star-40")
+    sg = ir.switching_graph(P, 15, hand=planar_hand(P, 0.01, resolution=128))
+    return P, ir.plan_regrasp(sg, *ir.example_query(sg, min_switches=1))
+
+
+def _gids(fig):
+    return {ln.get_gid() for ax in fig.axes for ln in ax.lines}
+
+
+def test_a_hand_plans_storyboard_draws_the_hand(hand_plan):
+    P, plan = hand_plan
+    fig = ir.plot_storyboard(P, plan)
+    assert {"base 1", "base 2", "base 3"} <= _gids(fig)
+    assert any(g and g.startswith("links") for g in _gids(fig))
+
+
+def test_a_free_plans_storyboard_draws_no_hand_unless_given_one(hand_plan):
+    P, _ = hand_plan
+    sg = ir.switching_graph(P, 15)
+    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+    assert not any(g and g.startswith(("base", "reach")) for g in _gids(ir.plot_storyboard(P, plan)))
+    h = ir.Hand({1: [(0.0, 300.0)]})
+    assert "reach 1" in _gids(ir.plot_storyboard(P, plan, hand=h))
+    with pytest.raises(ir.InvalidInputError, match="hand must be a Hand, got str"):
+        ir.plot_storyboard(P, plan, hand="planar")
+
+
+def test_a_hand_plans_animation_draws_the_hand(hand_plan, tmp_path):
+    P, plan = hand_plan
+    fig = ir.animate_plan(P, plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
+    assert (tmp_path / "a.gif").stat().st_size > 0
+    assert {"base 1", "links 1"} <= {ln.get_gid() for ln in fig.axes[0].lines}
