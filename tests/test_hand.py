@@ -12,7 +12,9 @@ from hypothesis import strategies as st
 
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
-from icr_regrasp.hand.model import HAND_FORMAT, Hand, circular_distance
+from icr_regrasp.geometry.arcs import circular_distance
+from icr_regrasp.hand.files import HAND_FORMAT
+from icr_regrasp.hand.model import Hand
 
 L_SHAPE = [[0, 0], [4, 0], [4, 1], [1, 1], [1, 3], [0, 3]]   # perimeter 14
 

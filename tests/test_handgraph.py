@@ -791,7 +791,7 @@ def test_cross_sections_equal_plain_code_bit_for_bit(name, alpha, d_frac):
 
 
 def test_merged_overlaps_equal_merge_on_circle():
-    from icr_regrasp.geometry.torus import merge_on_circle
+    from icr_regrasp.geometry.arcs import merge_on_circle
     from icr_regrasp.graph.labelled import _merge_by_key
 
     rng = np.random.default_rng(7)
@@ -819,7 +819,7 @@ def test_merged_overlaps_equal_merge_on_circle():
 @pytest.mark.parametrize("name,alpha,seed", [("star-40", 15, 1), ("gear-48", 20, 2)])
 def test_edges_equal_switch_intervals_per_finger(name, alpha, seed):
     """The batched build against the public per-pair function, one finger at a time."""
-    from icr_regrasp.geometry.torus import merge_on_circle
+    from icr_regrasp.geometry.arcs import merge_on_circle
     from icr_regrasp.graph.labelled import _candidate_pairs, switch_intervals
 
     P = ir.load_shape(f"builtin:{name}")

@@ -11,7 +11,8 @@ from conftest import arc_hand
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
 from icr_regrasp.experiments.bench import hand_node_grasp, planar_hand
-from icr_regrasp.hand.model import Hand, circular_distance
+from icr_regrasp.geometry.arcs import circular_distance
+from icr_regrasp.hand.model import Hand
 from icr_regrasp.margins import optimal_switch, switch_margins
 from icr_regrasp.margins.handlp import edge_axis, reach_groups, separation_rows
 from icr_regrasp.margins.result import certified_sizes, certify

@@ -10,8 +10,9 @@ from conftest import arc_hand as _arc_hand
 import icr_regrasp as ir
 from icr_regrasp.core.errors import InvalidInputError
 from icr_regrasp.experiments.bench import planar_hand
+from icr_regrasp.geometry.arcs import circular_distance
 from icr_regrasp.graph.labelled import PAIRS
-from icr_regrasp.hand.model import Hand, circular_distance
+from icr_regrasp.hand.model import Hand
 from icr_regrasp.margins import optimal_switch, switch_margins, voronoi_switch
 from icr_regrasp.medial.voronoi import linf_voronoi, max_min_along
 

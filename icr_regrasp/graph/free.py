@@ -17,8 +17,8 @@ import networkx as nx
 import numpy as np
 
 from ..core.errors import InternalError, InvalidInputError
+from ..geometry.arcs import merge_on_circle
 from ..geometry.polygon import Polygon
-from ..geometry.torus import merge_on_circle
 from ..grasp.icr import icr_size
 from ..grasp.nodes import NodeSet
 from ..grasp.pieces import MAX_EDGES, grasp_set

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..geometry.torus import merge_arcs
+from ..geometry.arcs import merge_arcs
 from .pieces import GraspSet
 
 __all__ = ["NodeSet", "Portal", "connected_nodes"]

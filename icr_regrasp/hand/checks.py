@@ -34,7 +34,9 @@ import math
 
 import numpy as np
 
+from ..geometry.arcs import circular_distance, merge_sorted
 from .kinematics import FINGERS, PlanarChains
+from .planar import shrunk_interior
 
 __all__ = ["HandCheck"]
 
@@ -60,13 +62,9 @@ class HandCheck:
             self._prefetch(plan)
 
     def _chains(self):
-        import shapely
-
         h = self.hand
         eps = h.tolerance.length(h.perimeter)
-        shrunk = h.palm_polygon.to_shapely().buffer(-eps)   # as Hand.planar makes it
-        shapely.prepare(shrunk)
-        return PlanarChains(h.kinematics, h.palm_polygon, shrunk, eps)
+        return PlanarChains(h.kinematics, h.palm_polygon, shrunk_interior(h.palm_polygon, eps), eps)
 
     def _prefetch(self, plan):
         """The kinematic reach of every contact of ``plan``, one batch per finger."""
@@ -133,12 +131,7 @@ class HandCheck:
         merged = self._merged.get((f, k0, k1))
         if merged is None:
             rep = np.concatenate([arcs + k * L for k in range(k0, k1 + 1)])
-            merged = []
-            for a, b in rep.tolist():
-                if merged and a <= merged[-1][1] + eps:
-                    merged[-1][1] = max(merged[-1][1], b)
-                else:
-                    merged.append([a, b])
+            merged = merge_sorted(rep.tolist(), eps)
             self._merged[(f, k0, k1)] = merged
         up = x0 <= lo + 0.5 * (hi - lo)   # moving up from lo, or down from hi
         for a, b in merged:
@@ -161,8 +154,7 @@ class HandCheck:
 
     def apart(self, a, b):
         """The circular distance of ``a`` and ``b`` if it is below d (to the tolerance), else None."""
-        r = abs(a - b) % self.L
-        dist = min(r, self.L - r)
+        dist = circular_distance(a, b, self.L)
         return dist if dist < self.d - self.eps else None
 
     def separation_segment(self, u0, w0, u1, w1):

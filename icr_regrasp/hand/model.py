@@ -6,7 +6,8 @@ boundary.  Two optional parts shrink every R_f or the grasps made of them:
 
 * **forbidden arcs** (fragile or slippery places), removed from every R_f;
 * a **minimum separation** d ≥ 0: two fingers in contact at the same time are
-  at least d apart along the boundary (:func:`circular_distance`).
+  at least d apart along the boundary
+  (:func:`~icr_regrasp.geometry.arcs.circular_distance`).
 
 A hand is made either from arcs (:class:`Hand`, :meth:`Hand.free`) or from a
 planar kinematic model (:meth:`Hand.planar`): three serial fingers of two or
@@ -18,48 +19,30 @@ R_f × R_g is a union of axis-aligned rectangles of the grasp space
 (:meth:`Hand.pair_boxes`).
 
 Angles are radians in Python and degrees in the ``icr-regrasp-hand/1`` JSON
-format (:meth:`Hand.to_dict`).
+format (:meth:`Hand.to_dict`).  The arc algebra is
+:mod:`icr_regrasp.geometry.arcs`, the file format :mod:`icr_regrasp.hand.files`,
+the planar kinematics :mod:`icr_regrasp.hand.kinematics` and
+:mod:`icr_regrasp.hand.planar`.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import numbers
-import os
-from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.tolerance import DEFAULT_TOLERANCE, Tolerance
+from ..geometry.arcs import circular_distance, in_arcs, normalise_arcs, subtract_arcs
 from ..io.shapefiles import load_shape
-from .kinematics import FINGERS, PlanarChains, PlanarKinematics, check_kinematics, finite_number, is_number
+from . import files
+from .files import check_arc_list, check_finger, check_reach_mapping
+from .kinematics import FINGERS, PlanarChains, check_kinematics, finite_number
+from .planar import finger_reach, joint_positions, place
 
-__all__ = ["FINGERS", "HAND_FORMAT", "Hand", "PlanarKinematics", "circular_distance"]
-
-HAND_FORMAT = "icr-regrasp-hand/1"
-"""The ``format`` field of a hand file."""
-
-
-
-def circular_distance(a, b, perimeter):
-    """Distance along the circle of length ``perimeter`` between arc lengths ``a`` and ``b``.
-
-    Vectorised (numpy broadcasting); the result lies in ``[0, perimeter / 2]``.
-
-    Examples
-    --------
-    >>> circular_distance(1.0, 9.0, 10.0)
-    2.0
-    >>> circular_distance([0.0, 2.5], [5.0, 12.5], 10.0).tolist()
-    [5.0, 0.0]
-    """
-    L = float(perimeter)
-    r = np.mod(np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)), L)
-    out = np.minimum(r, L - r)
-    return float(out) if out.ndim == 0 else out
+__all__ = ["FINGERS", "Hand"]      # FINGERS: defined in .kinematics, the names a Hand takes
 
 
 class Hand:
@@ -116,8 +99,8 @@ class Hand:
 
     def __init__(self, reach=None, *, forbidden=(), min_separation=0.0, perimeter=None,
                  tolerance=DEFAULT_TOLERANCE):
-        given = _check_reach_mapping(reach)
-        given_forbidden = _check_arc_list(forbidden, "forbidden arcs")
+        given = check_reach_mapping(reach)
+        given_forbidden = check_arc_list(forbidden, "forbidden arcs")
         self._setup(given, given_forbidden, min_separation, perimeter, tolerance)
 
     # ----------------------------------------------------------- construction
@@ -156,15 +139,15 @@ class Hand:
         base = {}
         for f in FINGERS:
             if kin_reach is not None:
-                base[f] = _frozen(_normalise(kin_reach[f], L, eps, f"finger {f}", check=False))
+                base[f] = _frozen(normalise_arcs(kin_reach[f], L, eps, f"finger {f}", check=False))
             elif given.get(f) is None:
                 base[f] = _frozen(np.array([[0.0, L]]))
             else:
-                base[f] = _frozen(_normalise(given[f], L, eps, f"finger {f}"))
-        forb = _frozen(_normalise(given_forbidden, L, eps, "forbidden arcs"))
+                base[f] = _frozen(normalise_arcs(given[f], L, eps, f"finger {f}"))
+        forb = _frozen(normalise_arcs(given_forbidden, L, eps, "forbidden arcs"))
         s(self, "_base", MappingProxyType(base))
         s(self, "_forb", forb)
-        s(self, "_reach", MappingProxyType({f: _frozen(_subtract(base[f], forb, eps))
+        s(self, "_reach", MappingProxyType({f: _frozen(subtract_arcs(base[f], forb, eps))
                                             for f in FINGERS}))
 
     def __setattr__(self, name, value):
@@ -322,34 +305,16 @@ class Hand:
             raise InvalidInputError(f"tolerance must be a Tolerance, got {type(tol).__name__}")
         kin = check_kinematics(pose, bases, links, joint_limits, link_collision, resolution,
                                 redundancy_samples)
-        given_forbidden = _check_arc_list(forbidden, "forbidden arcs")
+        given_forbidden = check_arc_list(forbidden, "forbidden arcs")
         return cls._planar_from_kinematics(poly, kin, given_forbidden, min_separation, tol)
 
     @classmethod
     def _planar_from_kinematics(cls, poly, kin, given_forbidden, d, tol):
-        import shapely
-
-        x, y, theta = kin.pose
-        palm = poly.transformed(angle=theta, shift=(x, y))
+        palm, shrunk = place(poly, kin, tol)
         L = poly.perimeter  # arc lengths of the object itself (the palm copy agrees to rounding)
         eps = tol.length(L)
-        shp = palm.to_shapely()
-        for f, b in zip(FINGERS, kin.bases):
-            pt = shapely.Point(b)
-            if shp.distance(pt) <= eps or shp.contains(pt):
-                raise InvalidInputError(
-                    f"the base of finger {f} {list(b)} is inside the object (in the palm frame, "
-                    f"object pose {list(kin.pose)})")
-        shrunk = shp.buffer(-eps)
-        shapely.prepare(shrunk)
+        kin_reach = {f: finger_reach(kin, palm, shrunk, L, eps, f) for f in FINGERS}
         self = cls.__new__(cls)
-        # a provisional set-up gives the helpers access to the palm polygon
-        object.__setattr__(self, "_palm", palm)
-        object.__setattr__(self, "_shrunk", shrunk)
-        object.__setattr__(self, "_kin", kin)
-        object.__setattr__(self, "_tol", tol)
-        object.__setattr__(self, "_L", L)
-        kin_reach = {f: self._kinematic_reach(f) for f in FINGERS}
         self._setup({}, given_forbidden, d, L, tol, kin=kin, polygon=poly, palm=palm,
                     kin_reach=kin_reach, shrunk=shrunk)
         return self
@@ -399,6 +364,20 @@ class Hand:
         return self._palm
 
     @property
+    def given_reach(self):
+        """The reach as given, before normalisation: ``{finger: arcs or None}`` (read-only).
+
+        The fingers the constructor was given, each with its ``(start, end)`` arcs (a
+        tuple) or None (reaches everywhere); empty for a planar hand.
+        """
+        return self._given
+
+    @property
+    def given_forbidden(self) -> tuple:
+        """The forbidden arcs as given, before normalisation: a tuple of ``(start, end)``."""
+        return self._given_forbidden
+
+    @property
     def forbidden(self) -> np.ndarray:
         """The normalised forbidden arcs, shape (k, 2) (bound hands)."""
         self._need_bound("forbidden")
@@ -425,13 +404,13 @@ class Hand:
             [0, L] with positive length (read-only).  An arc across the seam
             appears as ``[a, L]`` and ``[0, b]``.
         """
-        f = _check_finger(finger)
+        f = check_finger(finger)
         self._need_bound("reach_of")
         return self._reach[f]
 
     def base_reach_of(self, finger) -> np.ndarray:
         """The arcs of ``finger`` before the forbidden arcs are removed (same layout)."""
-        f = _check_finger(finger)
+        f = check_finger(finger)
         self._need_bound("base_reach_of")
         return self._base[f]
 
@@ -447,7 +426,7 @@ class Hand:
         """
         arcs = self.reach_of(finger)
         u = np.mod(np.asarray(u, dtype=float), self._L)
-        out = _in_arcs(arcs, u)
+        out = in_arcs(arcs, u)
         if len(arcs) and arcs[-1, 1] == self._L:  # u = 0 is also u = L
             out |= (u == 0.0)
         return bool(out) if out.ndim == 0 else out
@@ -497,16 +476,8 @@ class Hand:
             The base, each joint, and the fingertip last.
         """
         self._need_planar("forward")
-        f = _check_finger(finger)
-        links = self._kin.links[f - 1]
-        q = np.asarray(angles, dtype=float)
-        if q.shape != (len(links),) or not np.all(np.isfinite(q)):
-            raise InvalidInputError(
-                f"finger {f} has {len(links)} joints; expected {len(links)} finite angles, "
-                f"got {angles!r}")
-        phi = np.cumsum(q)
-        steps = np.asarray(links)[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        return np.vstack([self._kin.bases[f - 1], self._kin.bases[f - 1] + np.cumsum(steps, 0)])
+        f = check_finger(finger)
+        return joint_positions(self._kin, f, angles)
 
     def ik(self, finger, u):
         """A joint solution placing the fingertip of ``finger`` at arc length ``u``, or None.
@@ -534,20 +505,12 @@ class Hand:
             limit (in (-π, π] for an unlimited joint).
         """
         self._need_planar("ik")
-        f = _check_finger(finger)
+        f = check_finger(finger)
         u = finite_number(u, "u")
         return self._chains().ik(f, u)
 
     def _chains(self) -> PlanarChains:
         return PlanarChains(self._kin, self._palm, self._shrunk, self._tol.length(self._L))
-
-    def _kinematic_reach(self, f):
-        """R_f of a planar finger before forbidden arcs: annulus arcs, then bracketing."""
-        chains = self._chains()
-        arcs = _normalise(chains.annulus(f), self._L, chains.eps, f"finger {f}", check=False)
-        if not self._kin.needs_bracketing or not len(arcs):
-            return arcs
-        return chains.bracketed(f, arcs)
 
     # --------------------------------------------------------------------- JSON
     def to_dict(self) -> dict:
@@ -558,38 +521,7 @@ class Hand:
         >>> Hand({2: [(5, 1)]}, min_separation=0.5, perimeter=6).to_dict()["reach"]
         {'2': [[0.0, 1.0], [5.0, 6.0]]}
         """
-        out = {"format": HAND_FORMAT, "kind": self.kind}
-        if self._kin is None:
-            if self._L is None:
-                reach = {str(f): [list(a) for a in arcs]
-                         for f, arcs in sorted(self._given.items()) if arcs is not None}
-                forbidden = [list(a) for a in self._given_forbidden]
-            else:
-                reach = {str(f): self._base[f].tolist()
-                         for f in FINGERS if self._given.get(f) is not None}
-                forbidden = self._forb.tolist()
-            out["reach"] = reach
-        else:
-            k = self._kin
-            x, y, th = k.pose
-            out["angle_unit"] = "degrees"
-            out["pose"] = [x, y, math.degrees(th)]
-            out["bases"] = [list(b) for b in k.bases]
-            out["links"] = [list(ls) for ls in k.links]
-            lims = [None if all(lj is None for lj in fl) else
-                    [None if lj is None else [math.degrees(lj[0]), math.degrees(lj[1])]
-                     for lj in fl] for fl in k.joint_limits]
-            out["joint_limits"] = None if all(fl is None for fl in lims) else lims
-            out["link_collision"] = k.link_collision
-            out["resolution"] = k.resolution
-            out["redundancy_samples"] = k.redundancy_samples
-            forbidden = ([list(a) for a in self._given_forbidden] if self._forb is None
-                         else self._forb.tolist())
-        out["forbidden"] = forbidden
-        out["min_separation"] = self._d
-        if self._L is not None:
-            out["perimeter"] = self._L
-        return out
+        return files.to_dict(self)
 
     def to_json(self, path=None) -> str:
         """The hand as JSON text (one field a line); also written to ``path`` when given.
@@ -606,11 +538,7 @@ class Hand:
           "perimeter": 6.0
         }
         """
-        fields = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in self.to_dict().items()]
-        text = "{\n" + ",\n".join(fields) + "\n}"
-        if path is not None:
-            Path(os.fspath(path)).write_text(text + "\n", encoding="utf-8")
-        return text
+        return files.to_json(self, path)
 
     @classmethod
     def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None) -> Hand:
@@ -619,31 +547,17 @@ class Hand:
         A planar hand needs ``polygon``.  A ``perimeter`` recorded in the data
         must match the polygon's.
         """
-        return _from_dict(cls, data, polygon, source, tolerance)
+        return files.from_dict(cls, data, polygon, source=source, tolerance=tolerance)
 
     @classmethod
     def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None) -> Hand:
         """Parse an ``icr-regrasp-hand/1`` JSON text (see :meth:`from_dict`)."""
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise InvalidInputError(f"{source}: not valid JSON: {' '.join(str(err).split())}") \
-                from err
-        except RecursionError as err:
-            raise InvalidInputError(f"{source}: not valid JSON: nested too deeply") from err
-        return cls.from_dict(data, polygon, source=source, tolerance=tolerance)
+        return files.from_json(cls, text, polygon, source=source, tolerance=tolerance)
 
     @classmethod
     def from_file(cls, path, polygon=None, *, tolerance=None) -> Hand:
         """Read a hand file (``icr-regrasp-hand/1`` JSON; see :meth:`from_dict`)."""
-        p = Path(os.fspath(path))
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError as err:
-            raise InvalidInputError(f"hand file not found: {str(p)!r}") from err
-        except (OSError, UnicodeDecodeError) as err:
-            raise InvalidInputError(f"cannot read hand file {str(p)!r}: {err}") from err
-        return cls.from_json(text, polygon, source=str(p), tolerance=tolerance)
+        return files.from_file(cls, path, polygon, tolerance=tolerance)
 
     def __eq__(self, other):
         """Hands are equal when their ``to_dict()`` descriptions are."""
@@ -662,175 +576,7 @@ class Hand:
                 f"min_separation={self._d:.6g}, reach fraction {{{frac}}})")
 
 
-# ------------------------------------------------------------------ validation
-def _check_finger(f) -> int:
-    if isinstance(f, (bool, np.bool_)) or not isinstance(f, numbers.Integral) or int(f) not in FINGERS:
-        raise InvalidInputError(f"unknown finger {f!r}; the fingers are 1, 2, 3")
-    return int(f)
-
-
-def _check_arc_list(arcs, what):
-    if arcs is None:
-        return ()
-    if isinstance(arcs, (str, bytes)) or not hasattr(arcs, "__iter__"):
-        raise InvalidInputError(f"{what} must be a list of (start, end) pairs, got {arcs!r}")
-    out = []
-    for k, a in enumerate(list(arcs)):
-        if isinstance(a, (str, bytes)) or not hasattr(a, "__len__") or len(a) != 2:
-            raise InvalidInputError(f"arc {k} of {what} must be a (start, end) pair, got {a!r}")
-        s = finite_number(a[0], f"the start of arc {k} of {what}")
-        e = finite_number(a[1], f"the end of arc {k} of {what}")
-        out.append((s, e))
-    return tuple(out)
-
-
-def _check_reach_mapping(reach):
-    if reach is None:
-        return {}
-    if not hasattr(reach, "items"):
-        raise InvalidInputError(
-            f"reach must be a mapping {{finger: [(start, end), ...]}}, got {type(reach).__name__}")
-    out = {}
-    for f, arcs in reach.items():
-        f = _check_finger(f)
-        out[f] = None if arcs is None else _check_arc_list(arcs, f"finger {f}")
-    return out
-
-
-# --------------------------------------------------------------- arc algebra
 def _frozen(a):
     a = np.array(a, dtype=float).reshape(-1, 2)
     a.setflags(write=False)
     return a
-
-
-def _normalise(arcs, L, eps, what, *, check=True):
-    """Sorted, merged, non-wrapping closed intervals of [0, L], each longer than ``eps``."""
-    pieces = []
-    for k, (s, e) in enumerate(arcs):
-        if check:
-            for v in (s, e):
-                if v < -eps or v > L + eps:
-                    raise InvalidInputError(
-                        f"arc {k} of {what} [{s!r}, {e!r}] is outside [0, L] = [0, {L:.6g}]")
-        s, e = min(max(s, 0.0), L), min(max(e, 0.0), L)
-        if s <= e:
-            pieces.append((s, e))
-        else:
-            pieces += [(s, L), (0.0, e)]
-    pieces.sort()
-    merged = []
-    for s, e in pieces:
-        if merged and s <= merged[-1][1] + eps:
-            merged[-1][1] = max(merged[-1][1], e)
-        else:
-            merged.append([s, e])
-    out = []
-    for s, e in merged:
-        s = 0.0 if s <= eps else s
-        e = L if e >= L - eps else e
-        if e - s > eps:
-            out.append([s, e])
-    return np.array(out, dtype=float).reshape(-1, 2)
-
-
-def _subtract(arcs, forb, eps):
-    """Closure of ``arcs`` minus ``forb`` (both normalised), pieces longer than ``eps``."""
-    out = []
-    for s, e in arcs:
-        cur = [(s, e)]
-        for c, d in forb:
-            nxt = []
-            for a, b in cur:
-                if d <= a or c >= b:
-                    nxt.append((a, b))
-                    continue
-                if c - a > eps:
-                    nxt.append((a, c))
-                if b - d > eps:
-                    nxt.append((d, b))
-            cur = nxt
-        out += cur
-    return np.array(out, dtype=float).reshape(-1, 2)
-
-
-def _in_arcs(arcs, u):
-    if not len(arcs):
-        return np.zeros(np.shape(u), dtype=bool)
-    k = np.searchsorted(arcs[:, 0], u, side="right") - 1
-    kk = np.clip(k, 0, len(arcs) - 1)
-    return (k >= 0) & (u <= arcs[kk, 1])
-
-
-# ---------------------------------------------------------------------- JSON
-def _from_dict(cls, data, polygon, source, tolerance):
-    def bad(msg):
-        return InvalidInputError(f"{source}: {msg}")
-
-    if not isinstance(data, dict):
-        raise bad(f"a hand file holds a JSON object, got {type(data).__name__}")
-    fmt = data.get("format")
-    if fmt != HAND_FORMAT:
-        raise bad(f"format must be {HAND_FORMAT!r}, got {fmt!r}")
-    kind = data.get("kind", "arcs")
-    known = {"format", "kind", "forbidden", "min_separation", "perimeter"}
-    if kind == "arcs":
-        known |= {"reach"}
-    elif kind == "planar":
-        known |= {"angle_unit", "pose", "bases", "links", "joint_limits", "link_collision",
-                  "resolution", "redundancy_samples"}
-    else:
-        raise bad(f"kind must be 'arcs' or 'planar', got {kind!r}")
-    extra = sorted(set(data) - known)
-    if extra:
-        raise bad(f"unknown keys for a {kind!r} hand: {extra}")
-    poly = None if polygon is None else load_shape(polygon)
-    tol = tolerance if tolerance is not None else (poly.tolerance if poly is not None
-                                                   else DEFAULT_TOLERANCE)
-    recorded = data.get("perimeter")
-    if recorded is not None and poly is not None and (
-            not is_number(recorded)
-            or abs(float(recorded) - poly.perimeter) > tol.length(poly.perimeter)):
-        raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
-                  f"this object's is {poly.perimeter:.12g}")
-    try:
-        if kind == "arcs":
-            reach = data.get("reach", {})
-            if not isinstance(reach, dict):
-                raise bad(f"reach must be an object {{\"1\": [[start, end], ...]}}, got {reach!r}")
-            mapping = {}
-            for key, arcs in reach.items():
-                if key not in ("1", "2", "3"):
-                    raise bad(f"unknown finger {key!r} in reach; the fingers are \"1\", \"2\", \"3\"")
-                mapping[int(key)] = arcs
-            L = poly.perimeter if poly is not None else (
-                recorded if is_number(recorded) else None)
-            return cls(mapping, forbidden=data.get("forbidden", ()),
-                       min_separation=data.get("min_separation", 0.0), perimeter=L, tolerance=tol)
-        if poly is None:
-            raise bad("a planar hand needs the object: from_file(path, polygon)")
-        unit = data.get("angle_unit", "degrees")
-        if unit not in ("degrees", "radians"):
-            raise bad(f"angle_unit must be 'degrees' or 'radians', got {unit!r}")
-        conv = math.radians if unit == "degrees" else float
-        for key in ("pose", "bases", "links"):
-            if key not in data:
-                raise bad(f"a planar hand needs {key!r}")
-        pose = data["pose"]
-        if isinstance(pose, list) and len(pose) == 3 and all(is_number(v) for v in pose):
-            pose = [pose[0], pose[1], conv(pose[2])]
-        lims = data.get("joint_limits")
-        if isinstance(lims, list):
-            lims = [[(conv(lj[0]), conv(lj[1]))
-                     if isinstance(lj, list) and len(lj) == 2 and all(is_number(v) for v in lj)
-                     else lj for lj in fl] if isinstance(fl, list) else fl for fl in lims]
-        return cls.planar(poly, pose=pose, bases=data["bases"], links=data["links"],
-                          joint_limits=lims, link_collision=data.get("link_collision", True),
-                          forbidden=data.get("forbidden", ()),
-                          min_separation=data.get("min_separation", 0.0),
-                          resolution=data.get("resolution", 2048),
-                          redundancy_samples=data.get("redundancy_samples", 16), tolerance=tol)
-    except InvalidInputError as err:
-        if str(err).startswith(f"{source}:"):
-            raise
-        raise bad(str(err)) from err

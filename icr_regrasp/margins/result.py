@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..geometry.arcs import circular_distance
 from ..graph.labelled import HandSwitchingGraph
 from ..grasp.icr import icr_size
-from ..hand.model import circular_distance
 
 __all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "hand_switch_stats"]
 

@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from ..core.errors import InvalidInputError
-from ..geometry.torus import split_at_seam
+from ..geometry.arcs import split_at_seam
 from ..graph.labelled import HandSwitchingGraph
 from ..medial.voronoi import (
     branch_values,

@@ -77,8 +77,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..geometry.arcs import split_at_seam
 from ..geometry.linf import segment_facets
-from ..geometry.torus import replicate, split_at_seam
+from ..geometry.torus import replicate
 from ..grasp.icr import node_boundary
 from ..grasp.pairs import PairGraspSet
 
