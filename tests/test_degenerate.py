@@ -270,7 +270,7 @@ def test_far_from_the_origin(small_shapes, shift):
 def test_bounded_memory_path_agrees(small_shapes, monkeypatch):
     # Large n computes the pair products per chunk of rows instead of n × n at once;
     # force that path (and tiny chunks) on small shapes: the pieces are identical.
-    import icr_regrasp.grasp.pieces as grasps
+    import icr_regrasp.grasp.construction as grasps
 
     for name in ("gear-48", "cshape", "blob-60"):
         P = small_shapes[name]

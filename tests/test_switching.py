@@ -64,7 +64,7 @@ def test_node_at_outside_is_none():
 def test_build_in_row_chunks_is_bit_identical(monkeypatch, spec, alpha):
     """Large polygons are processed in chunks of edge rows; the pieces, nodes and graph
     do not depend on the chunking."""
-    from icr_regrasp.grasp import pieces as grasps
+    from icr_regrasp.grasp import construction as grasps
 
     ref = ir.switching_graph(spec, alpha)
     monkeypatch.setattr(grasps, "_CHUNK", 7 * ir.load_shape(spec).n)   # 7 rows per chunk

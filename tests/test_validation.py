@@ -10,7 +10,8 @@ import pytest
 from oracle import force_closure
 
 import icr_regrasp as ir
-from icr_regrasp.grasp.pieces import MAX_EDGES, check_size
+from icr_regrasp.core.options import MAX_EDGES
+from icr_regrasp.grasp.construction import check_size
 
 
 def _exact(message):
@@ -384,7 +385,7 @@ def test_nodes_at_refuses_non_numbers(rect_graph):
 
 def test_work_estimate_is_exact_for_the_pre_filter():
     """The estimate counts exactly the pairs the build's 2α pre-filter keeps."""
-    from icr_regrasp.grasp.pieces import estimate_work
+    from icr_regrasp.grasp.construction import estimate_work
 
     for spec, deg in (("builtin:star-128", 20), ("builtin:gear-200", 10), ("builtin:blob-300", 15),
                       ("builtin:rectangle", 10)):
@@ -396,7 +397,7 @@ def test_work_estimate_is_exact_for_the_pre_filter():
 
 
 def test_check_work_refuses_early_with_what_to_change():
-    from icr_regrasp.grasp.pieces import check_work
+    from icr_regrasp.grasp.construction import check_work
 
     P = ir.load_shape("builtin:gear-2000")
     with pytest.raises(ir.TooLargeError, match=r"pass max_work=890000 or more \(CLI: --max-work\)"):

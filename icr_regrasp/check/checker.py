@@ -60,7 +60,7 @@ place and is rejected at once.
 is used in exactly three places, all forced by floating point:
 
 * *Vertices* — a contact at a vertex has no unique normal; the convention is
-  that of :func:`icr_regrasp.grasp.pieces.is_force_closure`: a finger within
+  that of :func:`icr_regrasp.grasp.closure.is_force_closure`: a finger within
   ``δ = Tolerance.length(L)`` of a vertex (on either side, across the seam
   too) may use either incident edge's cone, so an arc length that rounds to
   just past a vertex is not misread.  On paths it is applied at every point
@@ -105,7 +105,7 @@ import numpy as np
 
 from ..core.errors import InvalidInputError, PlanCheckError, PlanFormatError, TooLargeError
 from ..geometry.polygon import Polygon
-from ..grasp.pieces import half_angle
+from ..grasp.closure import half_angle
 from ..hand.checks import HandCheck
 from ..hand.model import Hand
 from ..io.plan import Plan

@@ -50,7 +50,7 @@ class Cones:
     def locate(self, x):
         """Edge, offset on it and zone partner edge of unwrapped arc lengths ``x``.
 
-        The rule of :func:`icr_regrasp.grasp.pieces.is_force_closure`: within the
+        The rule of :func:`icr_regrasp.grasp.closure.is_force_closure`: within the
         zone after ``v_i`` the partner is ``i - 1``, within the zone before
         ``v_{i+1}`` it is ``i + 1``, elsewhere the edge itself.
         """

@@ -9,7 +9,7 @@ from ..check.checker import check_plan
 from ..core.options import MAX_EDGES, MAX_WORK
 from ..graph.free import switching_graph
 from ..graph.labelled import hand_switching_graph
-from ..grasp.pieces import check_work
+from ..grasp.construction import check_work
 from ..planning import example_query, plan_regrasp
 from ..planning.handplan import example_hand_query
 from ..viz import plot_grasp_space, plot_hand_storyboard, plot_storyboard

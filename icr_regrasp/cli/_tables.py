@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..geometry.shapes import benchmark_names
 from ..graph.free import switching_graph
-from ..grasp.pieces import check_work
+from ..grasp.construction import check_work
 from ..viz.report import format_table, table_title
 from . import EXIT_OK
 from ._common import load_spec, unique

@@ -16,8 +16,9 @@ import numpy as np
 
 from ..core.errors import InternalError
 from ..hand.model import Hand
+from .clipping import clip, dedupe, perimeters, shoelace
 from .nodes import NodeSet, _side_intervals
-from .pieces import GraspSet, _clip, _dedupe, _perimeters, _shoelace
+from .pieces import GraspSet
 
 __all__ = ["PairGraspSet", "PairNodeSet", "PairSpace", "pair_grasp_set"]
 
@@ -203,7 +204,7 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
         cuts = np.any(valid & (val < 0), axis=1)
         if cuts.any():
             sub = rows[cuts]
-            p2, c2 = _clip(poly[sub, :width], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
+            p2, c2 = clip(poly[sub, :width], cnt[sub], np.stack([a_s[sub], a_r[sub]], 1), c[sub])
             if p2.shape[1] > _MAXV:  # pragma: no cover - convexity bounds the count
                 raise InternalError("a clipped piece has more vertices than its padding")
             poly[sub, :p2.shape[1]], cnt[sub] = p2, c2
@@ -211,10 +212,10 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     ok = cnt >= 3
     cl = np.flatnonzero(changed & ok)
     if len(cl):
-        pc, cc = _dedupe(poly[cl], cnt[cl], eps)
+        pc, cc = dedupe(poly[cl], cnt[cl], eps)
         poly[cl], cnt[cl] = pc, cc
-        area = _shoelace(pc, cc)
-        per = _perimeters(pc, cc)
+        area = shoelace(pc, cc)
+        per = perimeters(pc, cc)
         ok[cl] = (cc >= 3) & (2 * area > eps * np.maximum(per, eps))
     sel = np.flatnonzero(ok)
     # global rows of the hand: reach rectangle, separation case

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..core.errors import InvalidInputError
-from ..grasp.pieces import half_angle, is_force_closure
+from ..grasp.closure import half_angle, is_force_closure
 from ._base import (
     FINGER_COLORS,
     LINE_OF_ACTION,

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InvalidInputError
-from ..grasp.pieces import half_angle
+from ..grasp.closure import half_angle
 from ._base import (
     _FINGER_POINTS,
     _FREE,
