@@ -8,7 +8,7 @@ import os
 from ..check.checker import check_plan
 from ..core.options import MAX_EDGES, MAX_WORK
 from ..graph.build import switching_graph
-from ..grasp.pieces import check_work
+from ..grasp.construction import check_work
 from ..planning import example_query, plan_regrasp
 from ..viz import plot_grasp_space, plot_storyboard
 from ..viz.report import format_hand, format_table

@@ -111,7 +111,7 @@ def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print,
     ``sizes`` (the n of the growth figure, each in 3 … ``MAX_EDGES``) and
     ``repeat`` (>= 1) are checked before anything runs; with ``max_work``,
     a size whose build would examine more candidate edge pairs (see
-    :func:`~icr_regrasp.grasp.pieces.estimate_work`) is refused before the build.
+    :func:`~icr_regrasp.grasp.construction.estimate_work`) is refused before the build.
 
     Raises
     ------

@@ -114,7 +114,7 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
         Shapes with more edges give failed rows (``builtin:FAMILY-N`` sizes
         beyond it are refused before anything is generated).
     max_work : int or None
-        Pairs whose :func:`~icr_regrasp.grasp.pieces.estimate_work` exceeds this
+        Pairs whose :func:`~icr_regrasp.grasp.construction.estimate_work` exceeds this
         many candidate edge pairs give failed rows (``None``: no limit).
     hands : str, list of str, dict or list of HandSpec, optional
         The hand family of the hand-reach experiment

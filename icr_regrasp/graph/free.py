@@ -15,7 +15,7 @@ import time
 import networkx as nx
 
 from ..core.errors import InvalidInputError
-from ..geometry.torus import merge_on_circle
+from ..geometry.arcs import merge_on_circle
 from ..grasp.nodes import NodeSet
 from ..grasp.pieces import MAX_EDGES, grasp_set
 from .base import AXES, GraphBase, GraspSpace, Switch, check_pair
@@ -29,7 +29,7 @@ def sweep_overlaps(arcs, L, eps):
     Parameters
     ----------
     arcs : list of list of (start, end)
-        Arcs per label, as returned by :func:`icr_regrasp.geometry.torus.merge_arcs`.
+        Arcs per label, as returned by :func:`icr_regrasp.geometry.arcs.merge_arcs`.
     L : float
         Circumference of the circle.
     eps : float

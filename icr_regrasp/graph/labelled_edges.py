@@ -293,7 +293,7 @@ def _candidate_pairs(SA, axA, SB, axB, eps):
 
 def _merge_by_key(key, lo, hi, heads, L, eps):
     """Per run of equal ``key`` (runs start at ``heads``): the union of its intervals ``[lo, hi]``
-    as arcs ``[start, end]`` — :func:`~icr_regrasp.geometry.torus.merge_on_circle` for every run at once.
+    as arcs ``[start, end]`` — :func:`~icr_regrasp.geometry.arcs.merge_on_circle` for every run at once.
 
     Within a run the intervals are taken sorted by ``lo`` and an interval
     starting at most ``eps`` after the running end joins it; the running end is a prefix

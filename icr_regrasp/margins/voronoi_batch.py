@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.tolerance import SLACK
-from ..geometry.torus import split_at_seam
+from ..geometry.arcs import split_at_seam
 from .result import SwitchResult, infeasible
 from .voronoi_pairs import AXIS_INDEX, CHUNK, TOP, dense_pairs, pair_points, search_diagram
 

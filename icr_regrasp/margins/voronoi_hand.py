@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from ..core.errors import InvalidInputError
-from ..geometry.torus import split_at_seam
+from ..geometry.arcs import split_at_seam
 from ..medial.voronoi import branch_values, envelope_at, linf_voronoi, max_min_along
 from .result import SwitchResult, infeasible
 from .voronoi_pairs import AXIS_INDEX, best_pair, unique

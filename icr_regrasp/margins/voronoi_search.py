@@ -15,7 +15,7 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.tolerance import SLACK
-from ..geometry.torus import split_at_seam
+from ..geometry.arcs import split_at_seam
 from ..medial.voronoi import linf_voronoi_many
 from .result import SwitchResult, certify, infeasible
 from .voronoi_batch import free_margins
