@@ -42,7 +42,7 @@ def test_api_reference_documents_every_module(built):
         if not m.name.startswith("_"):
             assert f'id="module-icr_regrasp.{m.name}"' in html, m.name
     assert 'id="icr_regrasp.viz.storyboard.plot_storyboard"' in html
-    assert 'id="icr_regrasp.graph.free.switching_graph"' in html
+    assert 'id="icr_regrasp.graph.build.switching_graph"' in html
 
 
 def test_pictures_are_drawn_and_cli_help_is_included(built):
