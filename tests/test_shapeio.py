@@ -2,12 +2,14 @@
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
 
 import icr_regrasp as ir
+from icr_regrasp.core.formats import format_of
 from icr_regrasp.io import shapefiles as shapeio
 
 SQUARE_UP = [[0.0, 0.0], [2.0, 0.0], [2.0, -1.0], [0.0, -1.0]]  # y flipped, as given
@@ -121,6 +123,39 @@ def test_svg_id_chooses_and_bad_rings_are_refused(tmp_path):
         ir.read_svg(tmp_path / "bad.svg")
     with pytest.raises(ir.ShapeFileError, match="not found"):
         ir.read_svg(tmp_path / "missing.svg")
+
+
+# ------------------------------------------------------------------ one format rule
+@pytest.mark.parametrize("text, suffix, fmt", [
+    ("0,0\n1,0\n0,1", ".csv", "csv"), ("0,0\n1,0\n0,1", ".TXT", "csv"),
+    ("0,0\n1,0\n0,1", ".xy", "csv"), ("[[0, 0]]", ".Json", "json"),
+    ("POLYGON ((0 0, 1 0, 0 1, 0 0))", ".wkt", "wkt"), ("0,0", ".svg", "svg"),
+    ("<svg/>", ".csv", "csv"),                     # a known ending decides, whatever the content
+    ("  <svg/>", "", "svg"), ("<svg/>", ".dat", "svg"),      # else the first characters do
+    ('{"vertices": []}', "", "json"), ("[[0, 0]]", ".dat", "json"),
+    ("linearring (0 0, 1 0, 0 1, 0 0)", "", "wkt"), ("MULTIPOLYGON (((0 0, 1 0, 0 1)))", "", "wkt"),
+    ("0 0\n1 0", "", "csv"), ("", "", "csv"),
+])
+def test_shape_format_is_one_rule(text, suffix, fmt):
+    assert shapeio.shape_format(text, suffix) == fmt
+    if fmt != "svg":       # the library's JSON/CSV/WKT rule, with the SVG rule put first
+        assert format_of(Path("shape" + suffix), text) == fmt
+
+
+def test_files_are_read_in_the_format_the_rule_names(tmp_path):
+    svg = _svg('<rect x="0" y="0" width="2" height="1"/>')
+    for name in ("card", "card.dat", "card.SVG"):       # SVG content: no or an unknown ending
+        (tmp_path / name).write_text(svg)
+        for P in (ir.load_shape(tmp_path / name), shapeio.read_shape(tmp_path / name)):
+            assert P.name == Path(name).stem and _same_ring(P, SQUARE_UP), name
+    (tmp_path / "tri").write_text('{"vertices": [[0, 0], [3, 0], [0, 2]]}')
+    assert ir.load_shape(tmp_path / "tri").vertices.tolist() == [[0, 0], [3, 0], [0, 2]]
+    (tmp_path / "bad").write_text("<svg><path d='M0 0'")
+    with pytest.raises(ir.ShapeFileError, match=r"bad: not valid SVG/XML"):
+        ir.load_shape(tmp_path / "bad")
+    (tmp_path / "svg.csv").write_text(svg)                 # the ending wins: not CSV rows
+    with pytest.raises(ir.ShapeFileError, match=r"svg\.csv: line 1: expected 'x,y'"):
+        ir.load_shape(tmp_path / "svg.csv")
 
 
 # ------------------------------------------------------------------ folders

@@ -1,5 +1,6 @@
 """More ways to get a polygon: a folder of shape files, SVG, a silhouette image.
 
+* :func:`shape_format` names a shape file's format (by its name's ending, else its content);
 * :func:`load_folder` reads every JSON, CSV, WKT and SVG file of a folder;
 * :func:`read_svg` takes the one closed outline of an SVG file: a ``<path>``
   (``M L H V Z`` absolute and relative, with ``C S Q T A`` curves flattened
@@ -27,13 +28,16 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InvalidInputError, InvalidPolygonError, ShapeFileError
-from ..core.formats import read_text_file
+from ..core.formats import FORMATS, format_of, read_text_file
 from ..core.tolerance import DEFAULT_TOLERANCE
 from ..geometry.polygon import Polygon
 from ..geometry.shapes import builtin
 
-__all__ = ["SHAPE_SUFFIXES", "load_shape", "shape_files", "read_shape", "load_folder", "read_svg",
-           "svg_path_rings", "from_image", "resample_ring"]
+__all__ = ["SHAPE_FORMATS", "SHAPE_SUFFIXES", "load_shape", "shape_format", "shape_files",
+           "read_shape", "load_folder", "read_svg", "svg_path_rings", "from_image", "resample_ring"]
+
+SHAPE_FORMATS = (*FORMATS, "svg")
+"""The formats of a shape file's content: ``json``, ``csv``, ``wkt`` and ``svg``."""
 
 SHAPE_SUFFIXES = (".json", ".csv", ".txt", ".xy", ".wkt", ".svg")
 """File name endings that :func:`load_folder` reads (other files are ignored)."""
@@ -42,6 +46,7 @@ SHAPE_SUFFIXES = (".json", ".csv", ".txt", ".xy", ".wkt", ".svg")
 def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE, max_edges=None) -> Polygon:
     """Load a shape given as a file path, ``builtin:NAME`` or a :class:`Polygon`.
 
+    A file is read by :func:`read_shape` (its format by :func:`shape_format`).
     ``max_edges`` refuses a ``builtin:FAMILY-N`` with more edges before it is
     generated (files are refused above 64 MiB, see
     :data:`~icr_regrasp.core.formats.MAX_FILE_BYTES`).
@@ -60,9 +65,28 @@ def load_shape(spec, *, tolerance=DEFAULT_TOLERANCE, max_edges=None) -> Polygon:
             f"a shape is a file path, 'builtin:NAME' or a Polygon, got {type(spec).__name__}") from err
     if s.startswith("builtin:"):
         return builtin(s[len("builtin:"):], tolerance=tolerance, max_edges=max_edges)
-    if s.lower().endswith(".svg"):
-        return read_svg(s, tolerance=tolerance)
-    return Polygon.from_file(s, tolerance=tolerance)
+    return read_shape(s, tolerance=tolerance)
+
+
+def shape_format(text, suffix="") -> str:
+    r"""The format (``json``, ``csv``, ``wkt`` or ``svg``) of a shape file's content.
+
+    The one rule of every reader (:func:`read_shape`, :func:`load_shape`, the explorer's
+    uploads): a known name ending ``suffix`` (one of :data:`SHAPE_SUFFIXES`, any case, with
+    its dot) decides; else the first characters do: ``<`` is SVG, the rest is as
+    :func:`~icr_regrasp.core.formats.format_of` says (``{`` or ``[`` JSON, a WKT keyword,
+    anything else CSV).
+
+    Examples
+    --------
+    >>> shape_format("0,0\n1,0", ".TXT"), shape_format("<svg/>", ".csv"), shape_format(" <svg/>")
+    ('csv', 'csv', 'svg')
+    """
+    ext = suffix.lower()
+    known = ext in SHAPE_SUFFIXES
+    if ext == ".svg" or (not known and text.lstrip().startswith("<")):
+        return "svg"
+    return format_of(Path("shape" + ext if known else "shape"), text)
 
 
 # ---------------------------------------------------------------- folders
@@ -82,11 +106,18 @@ def shape_files(path) -> list[Path]:
 
 
 def read_shape(path, *, name=None, tolerance=DEFAULT_TOLERANCE) -> Polygon:
-    """Read one shape file: SVG by :func:`read_svg`, the rest by :meth:`Polygon.from_file`."""
+    """Read one shape file in the format :func:`shape_format` names.
+
+    SVG as :func:`read_svg` reads it, JSON, CSV and WKT as :meth:`Polygon.from_file`
+    does (with its errors); the polygon is named ``name``, else as the file names it,
+    else after the file.
+    """
     p = Path(os.fspath(path))
-    if p.suffix.lower() == ".svg":
-        return read_svg(p, name=name, tolerance=tolerance)
-    return Polygon.from_file(p, name=name, tolerance=tolerance)
+    text = read_text_file(p, "shape file")
+    fmt = shape_format(text, p.suffix)
+    if fmt == "svg":
+        return _svg_polygon(text, str(p), name=name, tolerance=tolerance)
+    return Polygon.from_text(text, fmt=fmt, name=name or p.stem, tolerance=tolerance, source=str(p))
 
 
 def load_folder(path, *, tolerance=DEFAULT_TOLERANCE) -> list[Polygon]:
@@ -265,6 +296,12 @@ def read_svg(source, *, id=None, name=None, curve_segments=16,
     12.0
     """
     text, label = _svg_text(source)
+    return _svg_polygon(text, label, id=id, name=name, curve_segments=curve_segments, tolerance=tolerance)
+
+
+def _svg_polygon(text, label, *, id=None, name=None, curve_segments=16,
+                 tolerance=DEFAULT_TOLERANCE) -> Polygon:
+    """:func:`read_svg` on SVG text; ``label`` names it in messages (a path, or ``<svg text>``)."""
     try:
         root = ET.fromstring(text)
     except ET.ParseError as err:
