@@ -175,11 +175,27 @@ def test_example_query_is_the_librarys(client, star):
     ({"text": '{"vertices": [[0,0],[3,0],[0,2]]}', "format": "json"}, "uploaded", 3),
     ({"text": "POLYGON ((0 0, 4 0, 4 1, 0 1, 0 0))", "filename": "bar.wkt"}, "bar", 4),
     ({"text": '<svg><path d="M 0 0 h 3 v 2 h -3 z"/></svg>', "filename": "card.svg"}, "card", 4),
+    ({"text": ' <svg><path d="M 0 0 h 5 v 2 h -5 z"/></svg>'}, "uploaded", 4),
+    ({"text": "0,0\n7,0\n7,1\n0,1\n", "filename": "box"}, "box", 4),
     ({"vertices": [[0, 0], [2, 0], [1, 1.5]], "name": "tri"}, "tri", 3),
 ])
 def test_uploads_are_content_in_any_format(client, spec, name, n):
     g = client.post("/api/graph", json={"shape": spec, "half_angle_deg": 15}).json()
     assert g["polygon"]["name"] == name and g["summary"]["n"] == n
+
+
+@pytest.mark.parametrize("text, filename", [
+    ("0,0\n2,0\n2,1\n0,1\n", "box.txt"), ("0,0\n2,0\n2,1\n0,1\n", "box"),
+    ('{"vertices": [[0,0],[3,0],[0,2]], "name": "inner"}', "tri"),
+    ("POLYGON ((0 0, 4 0, 4 1, 0 1, 0 0))", "bar"),
+    ('<svg><rect width="3" height="2"/></svg>', "card"),
+    ('<svg><rect width="3" height="2"/></svg>', "card.SVG"),
+])
+def test_an_upload_is_read_as_its_file_would_be(tmp_path, text, filename):
+    """One format rule (the library's shape_format) for uploads and files: same polygon, name."""
+    (tmp_path / filename).write_text(text)
+    P, Q = polygon_from_spec({"text": text, "filename": filename}), ir.load_shape(tmp_path / filename)
+    assert (P.name, P.vertices.tolist()) == (Q.name, Q.vertices.tolist())
 
 
 # ============================================================ bad input: one clear message
@@ -196,6 +212,8 @@ def test_bad_upload_says_why(client):
         "format": "svg"}}), 422, "ShapeFileError", r"DOCTYPE or ENTITY declaration is refused")
     _err(client.post("/api/graph", json={"shape": {"text": "x", "format": "docx"}}),
          400, "BadRequest", r"unknown shape format 'docx'")
+    _err(client.post("/api/graph", json={"shape": {"text": "0,0\n1,0\n0,1", "filename": "x.docx"}}),
+         400, "BadRequest", r"unknown shape format 'docx'")    # an ending no shape file has
 
 
 def test_huge_uploads_and_polygons_are_refused(client):
