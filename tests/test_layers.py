@@ -90,10 +90,12 @@ def _import_module_calls(path):
 
 def test_import_module_only_in_the_cli_dispatcher():
     """Modules are imported by name only where the names are the package's own and fixed: the
-    command line's dispatcher (its submodules) and the PEP 562 names of ``icr_regrasp``."""
+    command line's dispatcher (its submodules) and the PEP 562 names of ``icr_regrasp`` and
+    of ``icr_regrasp.viz``."""
     calls = sorted(c for f in PKG.rglob("*.py") for c in _import_module_calls(f))
     assert calls == [("__init__.py", "import_module(f'.{mod}', __name__)"),
-                     ("cli/__init__.py", "importlib.import_module(f'{__name__}.{module}')")], calls
+                     ("cli/__init__.py", "importlib.import_module(f'{__name__}.{module}')"),
+                     ("viz/__init__.py", "import_module(f'.{mod}', __name__)")], calls
 
 
 def _commands():
@@ -136,8 +138,9 @@ def _loaded_after(argv):
 
 HEAVY = ("cvxpy", "clarabel", "matplotlib", "starlette", "uvicorn", "anyio", "dask", "distributed",
          "tqdm", "scipy", "PIL", "httpx", "asyncio")
-NOT_FOR_MARGINS = ("bench", "experiments", "explore.api", "explore.server", "explore.command",
-                   "plot", "sweep_plots", "planning", "checker", "clearance")
+NOT_FOR_MARGINS = ("experiments", "testing", "explore.", "viz._base", "viz.figures", "viz.hand",
+                   "viz.plans", "viz.storyboard", "viz.sweeps", "planning", "check",
+                   "medial.clearance", "sim")
 
 
 def test_margins_command_loads_only_what_it_uses():
@@ -147,6 +150,7 @@ def test_margins_command_loads_only_what_it_uses():
     assert not heavy, heavy
     ours = sorted(m for m in mods if m.removeprefix("icr_regrasp.").startswith(NOT_FOR_MARGINS))
     assert not ours, ours
+    assert "icr_regrasp.margins.voronoi_search" in mods      # the names above are real modules
     assert "icr_regrasp.cli._margins" in mods and "icr_regrasp.cli._graph" not in mods
 
 

@@ -53,7 +53,7 @@ def hand_answer(hand, polygon, name=None, hand_id=None) -> dict:
     P = polygon
     hand = hand.bind(P)
     L = hand.perimeter
-    planar = hand.kind == "planar"
+    planar = hand.kinematics is not None
     kin = hand.kinematics if planar else None
     eps = hand.tolerance.length(L)
     fingers = []
@@ -183,7 +183,7 @@ def _to_object(hand, pts):
 
 def _angles(hand, f, x):
     """A joint solution (radians) of finger ``f`` touching arc length ``x``, or None."""
-    if hand.kind != "planar" or x is None:
+    if hand.kinematics is None or x is None:
         return None
     q = hand.ik(f, float(np.mod(x, hand.perimeter)))
     return None if q is None else [float(v) for v in q]

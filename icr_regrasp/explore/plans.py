@@ -64,7 +64,7 @@ def plan_answer(sg, start, goal, objective="fewest", *, check=True, poses=True) 
     d = plan.to_dict()
     moments = _moments(sg, d)
     t3 = time.perf_counter()
-    planar = hand is not None and hand.kind == "planar"
+    planar = hand is not None and hand.kinematics is not None
     links = plan_poses(hand, d) if planar and poses else None
     t4 = time.perf_counter()
     return {"plan": d, "text": plan.describe(sg.polygon),
@@ -84,7 +84,7 @@ def poses_answer(sg, plan) -> dict:
     if sg.hand is None:
         return {"hand": None}
     d = read_plan(plan).to_dict()
-    return {"hand": {"poses": plan_poses(sg.hand, d) if sg.hand.kind == "planar" else None}}
+    return {"hand": {"poses": plan_poses(sg.hand, d) if sg.hand.kinematics is not None else None}}
 
 
 def check_answer(sg, plan) -> dict:

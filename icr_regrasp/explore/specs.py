@@ -30,7 +30,8 @@ import numpy as np
 from ..core.errors import InvalidInputError, ShapeFileError, TooLargeError
 from ..geometry.polygon import Polygon
 from ..grasp.pieces import check_size
-from ..hand.model import HAND_FORMAT, Hand
+from ..hand.files import HAND_FORMAT
+from ..hand.model import Hand
 from ..io.shapefiles import SHAPE_FORMATS, SHAPE_SUFFIXES, load_shape, read_svg, shape_format
 from . import MAX_EDGES, MAX_UPLOAD_BYTES
 from .fields import ExploreError, is_number, size_text, type_name

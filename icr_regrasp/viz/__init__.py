@@ -23,20 +23,31 @@ Examples
 ['pieces']
 """
 
-from ._base import FINGER_COLORS, LINE_OF_ACTION, use_pyplot
-from .figures import (
-           node_colouring,
-           plot_grasp,
-           plot_grasp_space,
-           plot_grasps,
-           plot_projections,
-           plot_switching_graph,
-)
-from .hand import draw_hand, plot_hand, plot_pair_space
-from .plans import plan_frames
-from .storyboard import animate_plan, plot_storyboard
+from importlib import import_module
 
-__all__ = ["FINGER_COLORS", "LINE_OF_ACTION", "use_pyplot", "plot_grasp", "plot_grasps",
-           "plot_grasp_space", "node_colouring", "plot_projections", "plot_switching_graph",
-           "plot_storyboard", "animate_plan", "plan_frames", "draw_hand", "plot_hand",
-           "plot_pair_space"]
+# public name -> the module of this package that defines it (loaded on first use, PEP 562,
+# so that a command printing a table never loads the plotting modules)
+_EXPORTS = {
+    "_base": ["FINGER_COLORS", "LINE_OF_ACTION", "use_pyplot"],
+    "figures": ["plot_grasp", "plot_grasps", "plot_grasp_space", "node_colouring",
+                "plot_projections", "plot_switching_graph"],
+    "storyboard": ["plot_storyboard", "animate_plan"],
+    "plans": ["plan_frames"],
+    "hand": ["draw_hand", "plot_hand", "plot_pair_space"],
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+
+__all__ = [name for names in _EXPORTS.values() for name in names]
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)
