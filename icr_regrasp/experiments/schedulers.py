@@ -14,6 +14,7 @@ import os
 import time
 
 from ..core.errors import InvalidInputError
+from ..core.parallel import process_pool
 
 __all__ = ["SCHEDULERS", "Task", "have_dask", "run_synchronous", "run_pool", "run_dask"]
 
@@ -106,7 +107,7 @@ def run_pool(tasks, retries, finish, *, workers):
     broken pool (a worker killed) is not retried.
     """
     n = int(workers) if workers else (os.cpu_count() or 1)
-    with cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(tasks)))) as pool:
+    with process_pool(max(1, min(n, len(tasks)))) as pool:
         futures = {pool.submit(t.fn, *t.args, **t.kwargs): (t, 1) for t in tasks}
         try:
             while futures:

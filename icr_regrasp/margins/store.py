@@ -17,7 +17,6 @@ with a warning and rewritten.
 
 from __future__ import annotations
 
-import concurrent.futures
 import hashlib
 import json
 import math
@@ -29,6 +28,7 @@ import numpy as np
 
 from .. import __version__
 from ..core.errors import InvalidInputError
+from ..core.parallel import process_pool, worker_state
 from ..core.progress import progress_bar
 from ..graph.build import switching_graph
 from ..medial.voronoi import parallel_build_available
@@ -216,24 +216,20 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
         return
     G = sg.grasps
     init = (sg.polygon, float(sg.half_angle_deg), G.tolerance, sg.hand)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=min(int(jobs), len(chunks)),
-                                                initializer=_init, initargs=init) as ex:
+    with process_pool(min(int(jobs), len(chunks)), initializer=_init, initargs=init) as ex:
         futs = [ex.submit(_work, compute, method, solver, opts, ch) for ch in chunks]
         for fut, ch in zip(futs, chunks):
             yield fut.result(), len(ch)
 
 
-_WORKER = {}
-
-
 def _init(polygon, half_angle_deg, tolerance, hand=None):  # pragma: no cover - in the workers
     # the same graph (with a hand, the same labelled pieces, node ids and edges)
-    _WORKER["sg"] = switching_graph(polygon, half_angle_deg, hand=hand, tolerance=tolerance,
+    worker_state()["sg"] = switching_graph(polygon, half_angle_deg, hand=hand, tolerance=tolerance,
                                     max_edges=None)
 
 
 def _work(compute, method, solver, opts, ch):  # pragma: no cover - runs in the workers
-    return compute(_WORKER["sg"], method=method, solver=solver, edges=ch, **opts)
+    return compute(worker_state()["sg"], method=method, solver=solver, edges=ch, **opts)
 
 
 def _num(x):
