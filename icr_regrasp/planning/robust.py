@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..core.caches import declare_cache
-from ..core.errors import InternalError
+from ..core.errors import InternalError, NoRegraspSequence
 from ..core.progress import progress_bar
 from ..core.widest import widest_bottleneck
 from ..graph.base import AXES
@@ -194,6 +194,9 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
     solver calls, at the price of at most one batch of edges beyond those needed;
     a batch leaves out the edges whose bound is below the widest path known
     (less ``tol``): no path through them can be wider, and they are never usable.
+    Returns ``None`` when the nodes are not joined at all; raises
+    :class:`~icr_regrasp.core.errors.NoRegraspSequence` when they are joined but every
+    exact margin on the way is zero (or not a number).
     """
     if widest_bottleneck(edges_of, s_nodes, g_nodes, ub.__getitem__) is None:
         return None                                  # not joined at all
@@ -208,14 +211,18 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
             pos += 1
         theta = ub[order[pos]] if pos < len(order) else -math.inf
         B = widest_bottleneck(edges_of, s_nodes, g_nodes, known)
-        if (B is not None and B >= theta) or pos == len(order):
+        if B is not None and B >= theta:
             return B
+        if pos >= len(order):          # every margin known: no path of positive margins
+            raise NoRegraspSequence(
+                "no robust plan: every switch that joins the start to the goal has margin zero "
+                "(no pair of squares of positive size); objective='fewest' plans one")
         size = max(FIRST_BATCH, sum(r in cache for r in recs) // 2)
         batch = order[pos:pos + size]
         if B is not None:
             batch = [r for r in batch if ub[r] >= B - tol]
         solve(batch)
-        pos += size
+        pos = min(pos + size, len(order))
 
 
 def margin_solver(sg, recs, *, method, solver, cache=None, jobs=1, progress=False,
