@@ -7,7 +7,7 @@ import pytest
 
 import icr_regrasp as ir
 from icr_regrasp.margins import store
-from icr_regrasp.medial import voronoi
+from icr_regrasp.medial import parallel
 
 
 @pytest.fixture(scope="module")
@@ -39,12 +39,12 @@ def test_jobs_2_gives_the_margins_of_jobs_1(star, method):
 def test_voronoi_diagrams_in_forked_workers(extra, monkeypatch):
     """With several processes the Voronoi method shares the node diagrams out (forked
     workers) and searches here: the margins are those of one process, bit for bit."""
-    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    monkeypatch.setattr(parallel, "_FORK_PIECES", 1)
     one = ir.switch_margins(ir.switching_graph("builtin:star-128", 15), method="voronoi")
     for jobs in (2, "auto"):
         sg = ir.switching_graph("builtin:star-128", 15)
         _same(one, ir.switch_margins(sg, method="voronoi", jobs=jobs, **extra))
-        if voronoi.parallel_build_available():
+        if parallel.parallel_build_available():
             # built for this graph (some nodes on the pieces the search reads only)
             built = set(sg.cache("voronoi")) | set(sg.cache("voronoi_pieces"))
             assert len(built) == sg.num_nodes

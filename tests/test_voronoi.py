@@ -11,7 +11,8 @@ from oracle import force_closure
 import icr_regrasp as ir
 from icr_regrasp.grasp.icr import icr_size, linf_distance_to_segments
 from icr_regrasp.margins import voronoi_switch
-from icr_regrasp.medial import voronoi
+from icr_regrasp.medial import parallel, voronoi
+from icr_regrasp.medial.along import max_min_along
 from icr_regrasp.medial.voronoi import linf_voronoi, linf_voronoi_many
 
 
@@ -405,8 +406,6 @@ def test_line_upper_bounds_the_envelope(name, alpha):
 
 
 def test_max_min_along_known_answers():
-    from icr_regrasp.medial.voronoi import max_min_along
-
     sg = graph("rectangle", 10.0)
     t = math.tan(math.radians(10.0))
     vd = linf_voronoi(sg, 0)
@@ -425,7 +424,7 @@ def test_max_min_along_known_answers():
 @pytest.mark.parametrize("spec, deg", [("builtin:star-128", 15.0), ("builtin:gear-200", 20.0)])
 def test_many_with_jobs_is_the_same(spec, deg, monkeypatch):
     """Diagrams built in forked workers are the serial ones, bit for bit."""
-    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    monkeypatch.setattr(parallel, "_FORK_PIECES", 1)
     a = ir.switching_graph(spec, deg)
     b = ir.switching_graph(spec, deg)
     da = voronoi.linf_voronoi_many(a, range(a.num_nodes))
@@ -461,7 +460,7 @@ def _same_restricted(full, part, pieces):
 def test_restricted_is_the_full_restricted(spec, deg, jobs, monkeypatch):
     """A diagram built on some pieces is the full one's edges in them, bit for bit and in
     order (serial and forked)."""
-    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    monkeypatch.setattr(parallel, "_FORK_PIECES", 1)
     a = ir.switching_graph(spec, deg)
     b = ir.switching_graph(spec, deg)
     rng = np.random.default_rng(7)
@@ -513,7 +512,7 @@ def test_restricted_cache():
 
 def test_many_with_jobs_and_one_large_node(monkeypatch):
     """A build whose pieces cannot be shared out (one node) is made here, not refused."""
-    monkeypatch.setattr(voronoi, "_FORK_PIECES", 1)
+    monkeypatch.setattr(parallel, "_FORK_PIECES", 1)
     a = ir.switching_graph("builtin:star-40", 15)
     b = ir.switching_graph("builtin:star-40", 15)
     da = voronoi.linf_voronoi_many(a, [0])

@@ -13,7 +13,8 @@ from icr_regrasp.experiments.bench import planar_hand
 from icr_regrasp.graph.labelled import PAIRS
 from icr_regrasp.hand.model import Hand, circular_distance
 from icr_regrasp.margins import optimal_switch, switch_margins, voronoi_switch
-from icr_regrasp.medial.voronoi import linf_voronoi, max_min_along
+from icr_regrasp.medial.along import max_min_along
+from icr_regrasp.medial.voronoi import linf_voronoi
 
 REL = 1e-9
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..core.errors import InvalidInputError, check_option
 from ..core.options import METHODS
 from ..graph.labelled import HandSwitchingGraph
-from ..medial.voronoi import parallel_build_available
+from ..medial.parallel import parallel_build_available
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
 from .handlp import edge_axis, hand_tasks
 from .lp import Task, solve_tasks

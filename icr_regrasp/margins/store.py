@@ -32,7 +32,7 @@ from .. import __version__
 from ..core.errors import InvalidInputError
 from ..graph.free import switching_graph
 from ..graph.labelled import HandSwitchingGraph, hand_switching_graph
-from ..medial.voronoi import parallel_build_available
+from ..medial.parallel import parallel_build_available
 from .result import SwitchResult
 from .voronoi_search import prebuild
 

@@ -16,14 +16,9 @@ import numpy as np
 from ..core.errors import InvalidInputError
 from ..geometry.torus import split_at_seam
 from ..graph.labelled import HandSwitchingGraph
-from ..medial.voronoi import (
-    branch_values,
-    envelope_at,
-    linf_voronoi,
-    linf_voronoi_many,
-    max_min_along,
-    voronoi_restricted,
-)
+from ..medial.along import max_min_along
+from ..medial.branches import branch_values, envelope_at
+from ..medial.voronoi import linf_voronoi, linf_voronoi_many, voronoi_restricted
 from .result import SwitchResult, certify, infeasible
 
 __all__ = ["voronoi_switch", "voronoi_margins", "prebuild", "needed_pieces"]

@@ -1,0 +1,84 @@
+"""Diagrams built by forked worker processes.
+
+:func:`build_shared` decides, for :func:`icr_regrasp.medial.voronoi.linf_voronoi_many`,
+between this process and ``jobs - 1`` forked workers: the workers inherit the graph
+(set in a module global just before the fork), build their share of the nodes and
+send the diagrams back without their sites, which are rebuilt here from the same
+boundaries.  The diagrams do not depend on where they were built.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import sys
+
+import numpy as np
+
+from ..geometry.torus import replicate
+from ..grasp.icr import node_boundary
+from ._construct import build_batches
+from .diagram import VoronoiDiagram
+
+__all__ = ["parallel_build_available", "build_shared"]
+
+_FORK_PIECES = 1500       # fewer pieces than this are built in this process whatever jobs is
+
+
+def parallel_build_available() -> bool:
+    """Whether :func:`linf_voronoi_many` can share its work out with ``jobs > 1``: processes
+    fork (cheap, and the workers inherit the graph; not on macOS, where forking is unsafe
+    with the system's libraries, nor on Windows).
+
+    Examples
+    --------
+    >>> isinstance(parallel_build_available(), bool)
+    True
+    """
+    return "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin"
+
+
+def build_shared(sg, todo, npieces, jobs, sel=None):
+    """:func:`~._construct.build_batches`, shared out with forked workers (:func:`_build_forked`) when
+    ``jobs > 1``, there are at least ``_FORK_PIECES`` pieces and processes fork.
+    """
+    if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
+        return _build_forked(sg, todo, npieces, jobs, sel)
+    return build_batches(sg, todo, npieces, sel)
+
+
+_FORKED = {}        # the graph a forked worker builds on (set just before the fork)
+
+
+def _build_forked(sg, todo, npieces, jobs, sel=None):
+    """:func:`~._construct.build_batches` shared out by pieces: the first share here, the others in
+    forked workers (which inherit ``sg``); the diagrams come back without their sites,
+    which are rebuilt here from the same boundaries.
+    """
+    node_boundary(sg, todo[0])                    # computed once, before the fork
+    cum = np.cumsum(npieces)
+    cut = np.searchsorted(cum, cum[-1] * np.arange(1, jobs) / jobs, side="right")
+    cut = np.unique(np.r_[0, cut, len(todo)])
+    parts = [(todo[a:b], npieces[a:b]) for a, b in zip(cut[:-1], cut[1:]) if b > a]
+    if len(parts) < 2:                  # one node, or one outweighing the others: no share
+        return build_batches(sg, todo, npieces, sel)
+    _FORKED["sg"] = sg
+    try:
+        ctx = multiprocessing.get_context("fork")
+        with concurrent.futures.ProcessPoolExecutor(len(parts) - 1, mp_context=ctx) as ex:
+            futs = [ex.submit(_build_part, *p, sel) for p in parts[1:]]
+            out = build_batches(sg, *parts[0], sel)
+            for fut in futs:
+                for v, fields in fut.result().items():
+                    out[v] = VoronoiDiagram(v, sg.perimeter,
+                                            replicate(node_boundary(sg, v), sg.perimeter),
+                                            *fields)
+    finally:
+        _FORKED.clear()
+    return out
+
+
+def _build_part(todo, npieces, sel):  # pragma: no cover - runs in a forked worker
+    out = build_batches(_FORKED["sg"], todo, npieces, sel)
+    return {v: (d.edges, d.sizes, d.edge_sites, d.edge_piece, d.vertices, d.edge_vertices,
+                d.stats, d.eps) for v, d in out.items()}
