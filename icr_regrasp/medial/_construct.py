@@ -10,7 +10,6 @@ import time
 
 import numpy as np
 
-from ..grasp.pairs import PairGraspSet
 from ._kernels import cell_bits, creases, facets, last_max, last_min, unique_rows
 from ._pieces import batch_sites, near_pieces, pad_columns, piece_geometry, pieces_box
 from .diagram import VoronoiDiagram
@@ -66,16 +65,10 @@ def build_many(sg, nodes, sel=None):
                   for v, p in zip(nodes, pieces)]
     npc = np.array([len(p) for p in pieces], dtype=np.int64)
     allp = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
-    if isinstance(G, PairGraspSet):       # per node: its pieces trimmed to their own size
-        geos = [piece_geometry(G, p, tol) for p in pieces]
-        sls = [slice(None)] * len(nodes)
-    else:                                 # one padded width: all the pieces at once
-        geo = piece_geometry(G, allp, tol)
-        off = np.r_[0, np.cumsum(npc)]
-        geos = [geo] * len(nodes)
-        sls = [slice(off[k], off[k + 1]) for k in range(len(nodes))]
+    geo = piece_geometry(G, allp, tol)    # all the pieces at once, as wide as the largest
+    off = np.r_[0, np.cumsum(npc)]
     out = {}
-    reps, site_ids, R, Fs, qp, qf = batch_sites(sg, nodes, geos, sls, L, tol, nbox)
+    reps, site_ids, R, Fs, qp, qf = batch_sites(sg, nodes, geo, npc, L, tol, nbox)
     ks = [k for k in range(len(nodes)) if Fs[k] and len(pieces[k])]
     for k, v in enumerate(nodes):
         if not (Fs[k] and len(pieces[k])):
@@ -85,7 +78,7 @@ def build_many(sg, nodes, sel=None):
     live = [(k, reps[k], site_ids[k]) for k in ks]
     # --- all live nodes at once: global piece and site indices (qp, qf count the live
     # nodes' pieces and sites only: the others have none)
-    geo_rows = [tuple(g[sls[k]] for g in geos[k]) for k in ks]
+    geo_rows = [tuple(g[off[k]:off[k + 1]] for g in geo) for k in ks]
     # columns past a piece's vertex count repeat vertex 0 (their rows of PA are null):
     # padding or dropping them changes no minimum, maximum or clipped interval
     Mk = [max(int(G.counts[pieces[k]].max()), 3) for k in ks]

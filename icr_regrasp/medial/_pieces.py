@@ -10,7 +10,6 @@ import numpy as np
 from ..geometry.linf import segment_facets
 from ..geometry.torus import replicate
 from ..grasp.icr import node_boundary
-from ..grasp.pairs import PairGraspSet
 
 __all__ = ["piece_geometry", "near_pieces", "pieces_box", "batch_sites", "pad_columns"]
 
@@ -20,11 +19,17 @@ _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memo
 def piece_geometry(G, pieces, tol):
     """The pieces as padded convex polygons (pad by repeating the first vertex), their rows
     ``PA x <= PB``, centroids, L∞ radii, diameters and bounding boxes.
+
+    The polygons keep as many columns as the largest of these pieces has vertices (at
+    least 3): the columns past that are padding (a hand's clipped pieces are padded far
+    beyond their size), and no output but the width depends on them — a padded column
+    repeats vertex 0, so it changes no extreme, adds zeros at the end of the centroid's
+    sum, and gives a null row of ``PA``.
     """
     V = G.vertices[pieces]
     cnt = G.counts[pieces]
-    if isinstance(G, PairGraspSet) and len(cnt):
-        V = V[:, :max(int(cnt.max()), 3)]     # clipped pieces are padded far beyond their size
+    if len(cnt):
+        V = V[:, :max(int(cnt.max()), 3)]
     M = V.shape[1]
     valid = np.arange(M)[None, :] < cnt[:, None]
     V = np.where(valid[..., None], V, V[:, :1, :])
@@ -76,9 +81,12 @@ def pieces_box(G, pieces):
     return (np.where(valid, V, np.inf).min((0, 1)), np.where(valid, V, -np.inf).max((0, 1)))
 
 
-def batch_sites(sg, nodes, geos, sls, L, tol, nbox=None):
+def batch_sites(sg, nodes, geo, npc, L, tol, nbox=None):
     """The sites of each node near its pieces and the rows (piece, site) within the bound
     ``U_p`` (bbox gaps, then exact values at the centroid), for all the nodes at once.
+
+    ``geo`` is the :func:`piece_geometry` of the nodes' pieces in turn, ``npc`` their
+    number per node.
 
     Returns ``(reps, site_ids, R, F, qp, qf)``: per node its boundary replicated by ``±L``
     and the indices into it of the sites within reach of the node (``L / 2`` of its
@@ -87,11 +95,7 @@ def batch_sites(sg, nodes, geos, sls, L, tol, nbox=None):
     the nodes that have both, in turn.
     """
     reps = [replicate(node_boundary(sg, v), L) for v in nodes]
-    cen = np.concatenate([g[3][sl] for g, sl in zip(geos, sls)])
-    rad = np.concatenate([g[4][sl] for g, sl in zip(geos, sls)])
-    bmin = np.concatenate([g[6][sl] for g, sl in zip(geos, sls)])
-    bmax = np.concatenate([g[7][sl] for g, sl in zip(geos, sls)])
-    npc = np.array([len(g[3][sl]) for g, sl in zip(geos, sls)], dtype=np.int64)
+    cen, rad, bmin, bmax = geo[3], geo[4], geo[6], geo[7]
     nsite = np.array([len(r) for r in reps], dtype=np.int64)
     rep = np.concatenate(reps) if reps else np.zeros((0, 2, 2))
     snode = np.repeat(np.arange(len(nodes)), nsite)
