@@ -63,6 +63,15 @@ class Tolerance:
     merge_rel : float, default 1e-8
         Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``
         are one vertex of its graph.
+    param_slack : float, default 1e-12
+        Slack on the parameter ``τ ∈ [0, 1]`` of a point along a segment
+        (dimensionless): where a segment crosses a Voronoi edge within it of an end
+        of the range searched, the crossing still counts, clipped to the range
+        (:func:`icr_regrasp.medial.along.max_min_along`).
+    parallel_rel : float, default 1e-12
+        Two segments with directions ``D`` and ``F`` are parallel when
+        ``|D × F| <= parallel_rel * ‖D‖₁ ‖F‖₁`` (dimensionless); they then meet
+        only if collinear (:func:`icr_regrasp.medial.along.max_min_along`).
 
     Examples
     --------
@@ -80,6 +89,8 @@ class Tolerance:
     active_rel: float = 1e-9
     solver_rel: float = 1e-10
     merge_rel: float = 1e-8
+    param_slack: float = 1e-12
+    parallel_rel: float = 1e-12
 
     def length(self, perimeter: float) -> float:
         """Absolute length tolerance for an object of perimeter ``perimeter``."""

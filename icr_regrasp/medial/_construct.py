@@ -184,7 +184,8 @@ def build_many(sg, nodes, sel=None):
         ES, EP = np.zeros((0, 2), np.int64), np.zeros(0, np.int64)
     en = pnode[EP]                              # the live node of each edge (sorted)
     # vertices: endpoints merged on a tol grid, per node; an edge found twice (two facet
-    # pairs of the same sites on one line, or both sides of a portal) is kept once
+    # pairs of the same sites on one line, or both sides of a portal) is kept once (tiny
+    # only guards the division against a zero tol: it is not a tolerance)
     ends = E.reshape(-1, 2)
     key = np.round(ends / max(tol, np.finfo(float).tiny)).astype(np.int64)
     first, inv = unique_rows(key, np.repeat(en, 2))

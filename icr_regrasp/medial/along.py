@@ -62,6 +62,7 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     >>> sg = ir.switching_graph("builtin:rectangle", 10)
     >>> vd = ir.linf_voronoi(sg, 0)
     >>> # across the bottom–top band at u = 1: size peaks at tan(α)/2 on its centre line
+    >>> # (the literals are this example's checks, not tolerances of the code)
     >>> v, t, _ = max_min_along(sg, vd, [[1.0, 3.5]], [[1.0, 4.5]], [1.0], [1.0])
     >>> bool(abs(v[0] - math.tan(math.radians(10)) / 2) < 1e-12), bool(abs(t[0] - 0.5) < 1e-9)
     (True, True)
@@ -72,7 +73,8 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
     a1 = np.asarray(a1, float).ravel()
     S = len(p0)
     L = vd.perimeter
-    tol = sg.grasps.tolerance.length(L)
+    tolerance = sg.grasps.tolerance
+    tol = tolerance.length(L)
     value = np.zeros(S)
     tau = np.full(S, np.nan)
     if S == 0 or len(vd.sites) == 0:
@@ -146,10 +148,12 @@ def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
         e_ = ein[e_]
         if len(i_):
             i_ = np.r_[i_, i_]
-            tt = np.r_[_segment_params(p0[sel[i_[:len(e_)]]], D[sel[i_[:len(e_)]]], E9[e_], tol),
-                       _segment_params(p0[sel[i_[len(e_):]]], D[sel[i_[len(e_):]]],
-                                       E9[e_, ::-1], tol)]
-            ok = (tt >= ta[sel[i_]] - 1e-12) & (tt <= tb[sel[i_]] + 1e-12)
+            rel = tolerance.parallel_rel
+            a_, b_ = i_[:len(e_)], i_[len(e_):]
+            tt = np.r_[_segment_params(p0[sel[a_]], D[sel[a_]], E9[e_], tol, rel),
+                       _segment_params(p0[sel[b_]], D[sel[b_]], E9[e_, ::-1], tol, rel)]
+            slack = tolerance.param_slack
+            ok = (tt >= ta[sel[i_]] - slack) & (tt <= tb[sel[i_]] + slack)
             cs.append(i_[ok])
             ct.append(np.clip(tt[ok], ta[sel[i_[ok]]], tb[sel[i_[ok]]]))
     cs, ct = np.concatenate(cs), np.concatenate(ct)
@@ -211,11 +215,13 @@ def _near_boxes(lo, hi, margin, bmin, bmax, L, group=48):
     return i_[o], k_[o]
 
 
-def _segment_params(p0, D, E, tol):
+def _segment_params(p0, D, E, tol, parallel_rel):
     """Parameters ``τ`` where segments ``p0 + τ D`` meet segments ``E`` (pairwise; NaN if not).
 
     Collinear overlapping pairs give the parameter of ``E``'s first endpoint
-    on the segment (call it again with ``E`` reversed for the other).
+    on the segment (call it again with ``E`` reversed for the other).  ``tol`` is the
+    length tolerance, ``parallel_rel`` the relative one of parallel directions
+    (:class:`~icr_regrasp.core.tolerance.Tolerance`).
     """
     q0 = E[:, 0]
     F = E[:, 1] - q0
@@ -226,7 +232,7 @@ def _segment_params(p0, D, E, tol):
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (w[:, 0] * F[:, 1] - w[:, 1] * F[:, 0]) / cr
         mu = (w[:, 0] * D[:, 1] - w[:, 1] * D[:, 0]) / cr
-        par = np.abs(cr) <= 1e-12 * nD * nF
+        par = np.abs(cr) <= parallel_rel * nD * nF
         # parallel: E's endpoints projected on the segment, if on its line
         dd = np.einsum("kx,kx->k", D, D)
         tp = np.einsum("kx,kx->k", w, D) / dd

@@ -60,6 +60,7 @@ def max_clearance_path(sg, p, q, *, node=None):
     >>> import icr_regrasp as ir
     >>> sg = ir.switching_graph("builtin:rectangle", 10)
     >>> path, c = max_clearance_path(sg, (0.2, 4.75), (1.8, 3.15))
+    >>> # at least its ends' clearance (the literal is the example's check, not a tolerance)
     >>> bool(c >= min(sg.icr(0.2, 4.75), sg.icr(1.8, 3.15)) - 1e-12)
     True
     """
@@ -251,7 +252,8 @@ def _retract_point(sg, vd, net, x0, L, eps):
     hit = ~never.any(axis=1) & (lo < hi)
     s_tie = min(float(lo[hit].min()) if hit.any() else 0.5 * L, 0.5 * L)
     x = x0 + s_tie * step
-    # the diagram's edge nearest to the point reached
+    # the diagram's edge nearest to the point reached (tiny guards the division for a
+    # zero-length edge: not a tolerance)
     A, B = vd.edges[:, 0], vd.edges[:, 1]
     ab = B - A
     ax_ = wrap_diff(x[None, :] - A, L)
@@ -290,6 +292,7 @@ def path_clearance(sg, node, path) -> float:
     >>> import icr_regrasp as ir
     >>> sg = ir.switching_graph("builtin:rectangle", 10)
     >>> c = path_clearance(sg, 0, [[1.0, 4.0], [1.0, 4.0]])
+    >>> # a point's clearance is its size (the literal is the example's check, not a tolerance)
     >>> abs(c - sg.icr(1.0, 4.0)) < 1e-12
     True
     """

@@ -220,6 +220,7 @@ class VoronoiDiagram:
         >>> import icr_regrasp as ir, math
         >>> sg = ir.switching_graph("builtin:rectangle", 10)
         >>> g, w = ir.linf_voronoi(sg, 0).best_on_line([1.0], "u")
+        >>> # tan(α)/2 on the band's centre line (the literal is the example's check, not a tolerance)
         >>> bool(abs(g[0] - math.tan(math.radians(10)) / 2) < 1e-12)
         True
         """
