@@ -26,7 +26,8 @@ _FORK_PIECES = 1500       # fewer pieces than this are built in this process wha
 
 
 def parallel_build_available() -> bool:
-    """Whether :func:`linf_voronoi_many` can share its work out with ``jobs > 1``: processes
+    """Whether :func:`~icr_regrasp.medial.voronoi.linf_voronoi_many` can share its work out
+    with ``jobs > 1``: processes
     fork (cheap, and the workers inherit the graph; not on macOS, where forking is unsafe
     with the system's libraries, nor on Windows).
 
@@ -39,8 +40,26 @@ def parallel_build_available() -> bool:
 
 
 def build_shared(sg, todo, npieces, jobs, sel=None):
-    """:func:`~._construct.build_batches`, shared out with forked workers (:func:`_build_forked`) when
-    ``jobs > 1``, there are at least ``_FORK_PIECES`` pieces and processes fork.
+    """The diagrams of the nodes ``todo``, built here or shared out: ``{node: VoronoiDiagram}``.
+
+    With ``jobs > 1``, at least ``_FORK_PIECES`` pieces in all and processes that fork
+    (:func:`parallel_build_available`), this process and ``jobs - 1`` forked workers
+    each build a share of about as many pieces; otherwise all are built here.  The
+    diagrams are the same either way.
+
+    Parameters
+    ----------
+    sg : SwitchingGraph
+        The graph, or a pair view of a hand's graph.
+    todo : list of int
+        Distinct nodes.
+    npieces : list of int
+        The number of pieces built for each node (its weight in the shares).
+    jobs : int
+        Processes, this one included.
+    sel : dict, optional
+        ``{node: pieces}``: those nodes are built on those pieces (and the pieces near
+        them), for :func:`~icr_regrasp.medial.voronoi.linf_voronoi_many` to restrict.
     """
     if jobs > 1 and sum(npieces) >= _FORK_PIECES and parallel_build_available():
         return _build_forked(sg, todo, npieces, jobs, sel)
@@ -51,8 +70,8 @@ _FORKED = {}        # the graph a forked worker builds on (set just before the f
 
 
 def _build_forked(sg, todo, npieces, jobs, sel=None):
-    """:func:`~._construct.build_batches` shared out by pieces: the first share here, the others in
-    forked workers (which inherit ``sg``); the diagrams come back without their sites,
+    """:func:`~._construct.build_batches` shared out by pieces: the first share here, the
+    others in forked workers (which inherit ``sg``); the diagrams come back without their sites,
     which are rebuilt here from the same boundaries.
     """
     node_boundary(sg, todo[0])                    # computed once, before the fork
