@@ -60,9 +60,10 @@ def process_pool(workers, *, initializer=None, initargs=(), fork=False) -> cf.Pr
                                   initializer=_start, initargs=(initializer, tuple(initargs)))
 
 
-def map_forked(fn, shared, parts) -> list:
-    """``[fn(shared, part) for part in parts]``: the first part in this process, the others in
-    forked workers that inherit ``shared`` (it is never pickled; ``fn`` and the parts are).
+def map_forked(fn, shared, parts, *, local=None) -> list:
+    """``[fn(shared, part) for part in parts]``: the first part in this process (by ``local``
+    if given: e.g. a result that need not be sent back), the others in forked workers that
+    inherit ``shared`` (it is never pickled; ``fn``, the parts and the results are).
 
     Examples
     --------
@@ -70,13 +71,14 @@ def map_forked(fn, shared, parts) -> list:
     [8, 16, 32]
     """
     parts = list(parts)
+    local = fn if local is None else local
     if len(parts) < 2 or not can_fork():
-        return [fn(shared, p) for p in parts]
+        return [local(shared, p) for p in parts[:1]] + [fn(shared, p) for p in parts[1:]]
     _STATE["shared"] = shared
     try:
         with process_pool(len(parts) - 1, fork=True) as ex:
             futs = [ex.submit(_forked_call, fn, p) for p in parts[1:]]
-            first = fn(shared, parts[0])
+            first = local(shared, parts[0])
             return [first] + [f.result() for f in futs]
     finally:
         _STATE.pop("shared", None)

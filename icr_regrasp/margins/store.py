@@ -31,7 +31,7 @@ from ..core.errors import InvalidInputError
 from ..core.parallel import process_pool, worker_state
 from ..core.progress import progress_bar
 from ..graph.build import switching_graph
-from ..medial.voronoi import parallel_build_available
+from ..medial.parallel import parallel_build_available
 from .result import SwitchResult
 from .voronoi_search import prebuild
 

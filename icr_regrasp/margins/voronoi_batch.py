@@ -376,7 +376,7 @@ def _batch_best_pairs(F, n0, eg, ivals, L, eps):
 
 def _line(S, p):
     """Values and interpolation parameters of slice rows ``S`` (all, or gathered) at ``p``:
-    :func:`~icr_regrasp.medial.voronoi.branch_values`'s operations.
+    :func:`~icr_regrasp.medial.branches.branch_values`'s operations.
     """
     c0, _, span, s0, ds = S[:5]
     t = np.subtract(p, c0)
@@ -393,7 +393,7 @@ def _line(S, p):
 
 
 def _envelope(count, start, p, gq, S, keep, xcol, eps):
-    """:func:`~icr_regrasp.medial.voronoi.envelope_at` of queries: ``count`` rows of the slice rows
+    """:func:`~icr_regrasp.medial.branches.envelope_at` of queries: ``count`` rows of the slice rows
     ``S`` from ``start`` at points ``p`` in the groups starting at ``gq``; a row counts
     where it is kept in the group and within ``eps``; the first largest value wins.
     """

@@ -13,7 +13,9 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..geometry.arcs import split_at_seam
-from ..medial.voronoi import branch_values, envelope_at, linf_voronoi, max_min_along
+from ..medial.along import max_min_along
+from ..medial.branches import branch_values, envelope_at
+from ..medial.voronoi import linf_voronoi
 from .result import SwitchResult, infeasible
 from .voronoi_pairs import AXIS_INDEX, best_pair, unique
 
@@ -251,9 +253,9 @@ def _best_on_edges(E, side, Da, Db, L, d, arcs, floor):
     other square at ``d + 2t`` from it, on either side, ``t`` the first square's size.
 
     ``side="a"``: ``x`` on an edge of node a, ``y = x ∓ (d + 2 s_a)``; the other node's size
-    along that segment by :func:`icr_regrasp.medial.voronoi.max_min_along`.  The other node's
+    along that segment by :func:`icr_regrasp.medial.along.max_min_along`.  The other node's
     best size on the lines an edge spans bounds its value
-    (:meth:`~icr_regrasp.medial.voronoi.VoronoiDiagram.line_upper`); edges whose bound does not
+    (:meth:`~icr_regrasp.medial.diagram.VoronoiDiagram.line_upper`); edges whose bound does not
     beat ``floor`` are skipped.  Returns ``(value, c, x, y,
     candidates)``.
     """

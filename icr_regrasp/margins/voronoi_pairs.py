@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..medial.voronoi import branch_values, envelope_at, voronoi_restricted
+from ..medial.branches import branch_values, envelope_at
+from ..medial.voronoi import voronoi_restricted
 
 __all__ = ["AXIS_INDEX", "CHUNK", "TOP", "search_diagram", "unique", "pair_points", "best_pair",
            "dense_pairs"]

@@ -1,4 +1,4 @@
-
+"""The medial axis of the nodes: the exact L∞ Voronoi diagram and clearance."""
 
 from ..core.caches import declare_cache
 
