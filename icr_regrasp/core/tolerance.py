@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK",
+__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
            "PROBE_REL", "SCORE_TIE"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
@@ -25,6 +25,11 @@ NEAR_BOUNDARY_REL = 1e-2
 #: the Voronoi switch search builds around an overlap, the branches it looks up around a
 #: piece's c-range, and the feasible intervals of a tightened switch (``SLACK * length``).
 SLACK = 4
+
+#: A looser slack, in tolerances, for keeping a superset where leaving out too much would be
+#: wrong and keeping too much only costs time: the pieces near a restricted Voronoi diagram's
+#: own pieces, and the branches an envelope evaluates (``NEAR * tol``).
+NEAR = 2
 
 #: Probe distance, a fraction of the object's diameter, telling on which side of the
 #: boundary a ray from a contact starts (pictures: the room for a friction cone).

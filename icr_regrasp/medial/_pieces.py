@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.tolerance import NEAR
 from ..geometry.linf import segment_facets
 from ..geometry.torus import replicate
 from ..grasp.icr import node_boundary
@@ -58,7 +59,7 @@ def near_pieces(G, own, want, tol):
     valid = (np.arange(V.shape[1])[None, :] < G.counts[own][:, None])[..., None]
     lo = np.where(valid, V, np.inf).min(1)
     hi = np.where(valid, V, -np.inf).max(1)
-    klo, khi = lo[keep] - 2 * tol, hi[keep] + 2 * tol
+    klo, khi = lo[keep] - NEAR * tol, hi[keep] + NEAR * tol
     rest = np.flatnonzero(~keep)
     step = max(1, _CHUNK // (4 * len(klo)))
     near = np.zeros(len(rest), bool)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.tolerance import NEAR
+
 __all__ = ["branch_values", "envelope_at"]
 
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
@@ -47,8 +49,8 @@ def envelope_at(rows, c, eps, *, split=None):
         # rows that count at no point are -inf everywhere: leaving them out changes no
         # maximum nor which row attains it first (a superset is kept: slack 2 eps)
         cs = np.sort(c)
-        hit = (np.searchsorted(cs, rows[:, 1] + 2 * eps, side="right")
-               > np.searchsorted(cs, rows[:, 0] - 2 * eps, side="left"))
+        hit = (np.searchsorted(cs, rows[:, 1] + NEAR * eps, side="right")
+               > np.searchsorted(cs, rows[:, 0] - NEAR * eps, side="left"))
         if not hit.all():
             ka, kb = hit[:k], hit[k:]
             if not ka.any() or not kb.any():
