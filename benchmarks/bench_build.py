@@ -55,13 +55,13 @@ def stages(quick=False, out=print):
     for name, P, repeat in cases:
         G = grasp_set(P, 20.0, max_edges=None)
 
-        def nodes():
+        def nodes(G=G):
             N = NodeSet(G)
             return N.u_arcs, N.w_arcs, N.areas
 
-        rows = [("pieces", lambda: grasp_set(P, 20.0, max_edges=None)),
+        rows = [("pieces", lambda P=P: grasp_set(P, 20.0, max_edges=None)),
                 ("nodes + projections", nodes),
-                ("whole build", lambda: switching_graph(P, 20.0, max_edges=None))]
+                ("whole build", lambda P=P: switching_graph(P, 20.0, max_edges=None))]
         for stage, fn in rows:
             c, w = _times(fn, repeat)
             out(f"{name:<12}{stage:<22}{1e3 * c:>9.1f}{1e3 * w:>9.1f}{c / ref_cpu:>8.2f}")

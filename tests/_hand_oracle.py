@@ -78,7 +78,7 @@ def fc_pieces(vertices, alpha_deg):
             # q - p = Q0 + w t_j - u t_i; cross(e, q - p) = cross(e, Q0) + w cross(e, t_j) - u cross(e, t_i)
             Q0 = V[j] - V[i] - cum[j] * t[j] + cum[i] * t[i]
 
-            def row(e, sign):
+            def row(e, sign, i=i, j=j, Q0=Q0):
                 return sign * np.array([-_cross(e, t[i]), _cross(e, t[j]), _cross(e, Q0)])
 
             comp = np.array([row(lo[i], 1), row(hi[i], -1), row(lo[j], -1), row(hi[j], 1)])

@@ -60,7 +60,7 @@ def test_convex_piece_reaches_the_end_sizes():
 def test_never_worse_than_the_fewest_plan(rng):
     sg = ir.switching_graph("builtin:blob-300", 15)
     better = 0
-    for v, p, q in _pairs_in_one_node(sg, rng, 10):
+    for _v, p, q in _pairs_in_one_node(sg, rng, 10):
         plan = ir.plan_regrasp(sg, tuple(p), tuple(q))
         st = plan.steps[0]
         P = np.asarray(st["path"])

@@ -357,7 +357,7 @@ def test_runtime_warnings_are_not_an_exit_0(capsys, monkeypatch):
     import warnings
 
     def noisy(args):
-        warnings.warn("overflow encountered in multiply", RuntimeWarning)
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=2)
         return 0
 
     monkeypatch.setattr("icr_regrasp.cli._graph.cmd_graph", noisy)

@@ -502,7 +502,7 @@ def _hand_sweep(**kw):
 
 @pytest.mark.parametrize("spec", [
     "links=0.4,0.7 sep=0,0.1", ["links=0.4,0.7", "sep=0,0.1"], "links=0.4,0.7;sep=0,0.1;gap=0.15",
-    {"links": [0.4, 0.7], "sep": [0, 0.1]}, {"links": ["0.4", 0.7, 0.4], "sep": "0,0.1".split(",")},
+    {"links": [0.4, 0.7], "sep": [0, 0.1]}, {"links": ["0.4", 0.7, 0.4], "sep": ["0", "0.1"]},
 ])
 def test_hand_family_spellings(spec):
     labels = [h.label for h in hand_specs.hand_family(spec)]

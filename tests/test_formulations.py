@@ -46,7 +46,8 @@ def test_compare_cli(tmp_path, capsys):
     assert "all formulations agree" in out
     for name in ("lp/CLARABEL", "lp/HIGHS", "linprog/HIGHS", "voronoi", "erosion"):
         assert name in out
-    rows = list(csv.DictReader(open(tmp_path / "compare.csv")))
+    with open(tmp_path / "compare.csv") as fh:
+        rows = list(csv.DictReader(fh))
     assert {r["formulation"] for r in rows} >= {"lp/CLARABEL", "voronoi", "erosion"}
     assert "uncert." in out and "certificates disagree" not in out
     assert {r["uncertified"] for r in rows if r["formulation"] == "lp/CLARABEL"} == {"False"}

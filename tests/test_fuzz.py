@@ -1,6 +1,7 @@
 """Fuzzing the shape readers (hypothesis): any input gives a Polygon, a ShapeFileError or
 an InvalidPolygonError, never another exception."""
 
+import contextlib
 import json
 
 import numpy as np
@@ -44,10 +45,8 @@ def test_random_bytes_decoded(raw, fmt):
 def test_random_files(tmp_path_factory, raw, suffix):
     p = tmp_path_factory.mktemp("fuzz") / f"shape{suffix}"
     p.write_bytes(raw)
-    try:
+    with contextlib.suppress(ALLOWED):
         ir.load_shape(p)
-    except ALLOWED:
-        pass
 
 
 # ----------------------------------------------- structured, near-valid input
@@ -115,7 +114,6 @@ def test_wkt_like(points, head, close, tail):
 # with an exit code in {0, 1, 2, 3}, never a traceback, and at most one line on
 # stderr for exit 2.  Unexpected exceptions propagate (ICR_REGRASP_DEBUG=1), so
 # the test sees them instead of the CLI's last-resort one-line message.
-import contextlib  # noqa: E402
 import io  # noqa: E402
 import os  # noqa: E402
 import tempfile  # noqa: E402

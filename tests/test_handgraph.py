@@ -348,7 +348,7 @@ def test_separation_splits_and_removes_nodes():
     n0 = ir.switching_graph(P, 15, hand=Hand.free()).num_nodes
     sg = ir.switching_graph(P, 15, hand=Hand(min_separation=0.3 * L))
     assert sg.num_nodes != n0
-    for a, b, dd in sg.graph.edges(data=True):
+    for _a, _b, dd in sg.graph.edges(data=True):
         c, x, y = dd["witness"]
         assert min(abs(x - y) % L, L - abs(x - y) % L) >= 0.3 * L
     assert math.isfinite(sg.timings["edges"])
@@ -545,7 +545,7 @@ def test_planar_hand_plans_pass_the_kinematic_checker():
     sg = ir.switching_graph(P, 20, hand=hand)
     rng = np.random.default_rng(5)
     solved = 0
-    for (sp, s), (gp, g) in _queries(sg, rng, 12):
+    for (sp, s), (_gp, g) in _queries(sg, rng, 12):
         try:
             plan = ir.plan_regrasp(sg, {sp[0]: s[0], sp[1]: s[1]}, (g[0], g[1]))
         except ir.NoRegraspSequence:
@@ -695,7 +695,7 @@ def test_weight_with_a_hand():
     sg = ir.switching_graph(P, 15, hand=hand)
     rng = np.random.default_rng(2)
     seen = 0
-    for (sp, s), (gp, g) in _queries(sg, rng, 30):
+    for (sp, s), (_gp, g) in _queries(sg, rng, 30):
         start, goal = {sp[0]: s[0], sp[1]: s[1]}, (g[0], g[1])
         try:
             p1 = ir.plan_regrasp(sg, start, goal)

@@ -62,7 +62,7 @@ def _loop_blocks(ctx, node, s, e, tau):
                 rows = [r for r in range(n) if all((c, r) in mine for c in cols)]
                 isfull = {r: all((c, r) in full_mine for c in cols) for r in rows}
                 for r0, r1 in enumeration.circular_runs(np.array(rows, np.int64), n):
-                    F = lambda r: isfull[r % n]  # noqa: E731
+                    F = lambda r, isfull=isfull: isfull[r % n]  # noqa: E731
                     for j0 in range(r0, r1 + 1):
                         j1 = j0
                         while j1 <= r1 and (j1 == j0 or X(j1) - X(j0 + 1) <= 2 * tau):

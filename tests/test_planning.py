@@ -435,7 +435,7 @@ def test_weight_attribute_and_callable():
     sg = ir.switching_graph("builtin:star-128", 20)
     start, goal = ir.example_query(sg, min_switches=2)
     base = ir.plan_regrasp(sg, start, goal)
-    for a, b, d in sg.graph.edges(data=True):
+    for _a, _b, d in sg.graph.edges(data=True):
         d["unit"] = 1.0
     same = ir.plan_regrasp(sg, start, goal, weight="unit")
     assert same.num_switches == base.num_switches

@@ -374,7 +374,7 @@ def test_erosion_bisection(name, alpha):
     for a, b, ax in _sample_edges(sg, 2):
         r = voronoi_switch(sg, a, b, ax)
 
-        def overlap(t):
+        def overlap(t, a=a, b=b, ax=ax):
             A, B = _eroded_intervals(sg, a, t, ax), _eroded_intervals(sg, b, t, ax)
             return any(max(p[0], q[0]) <= min(p[1], q[1]) for p in A for q in B)
 

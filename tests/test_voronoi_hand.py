@@ -230,10 +230,10 @@ def test_full_reach_without_separation_has_the_free_margins(spec):
     G = hsg.grasps
     res = margins(spec, "full")
     compared = same = 0
-    for (a, b, ax), r in res.items():
+    for (a, b, _ax), r in res.items():
         k, pa, pb, ia, ib = edge_info(hsg, a, b)
         pts = []
-        for v, pair in ((a, pa), (b, pb)):
+        for v, _pair in ((a, pa), (b, pb)):
             S = hsg.space_of(v)
             q = S.grasps.source[S.nodes.node_pieces[v - S.offset][0]]
             c = np.nanmean(G.vertices[q, :G.counts[q]], axis=0)

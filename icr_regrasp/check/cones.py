@@ -107,7 +107,7 @@ class Cones:
             z = ~ok & ((ou != iu) | (ow != iw))      # in a vertex zone: the other cones too
             if z.any():
                 F = self.values(iu[z], su[z], ou[z], iw[z], sw[z], ow[z])
-                ok[z] = (F > self.eps).all(-1).any((-1, -2, -3))
+                ok[z] = (self.eps < F).all(-1).any((-1, -2, -3))
             out[a:b] = ok
         return out
 

@@ -16,6 +16,7 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import importlib
 import os
@@ -62,10 +63,8 @@ def run(argv=None):
     """
     code = main(argv)
     for stream in (sys.stdout, sys.stderr):
-        try:
+        with contextlib.suppress(OSError, ValueError):   # a closed pipe or stream: nothing more to say
             stream.flush()
-        except (OSError, ValueError):     # a closed pipe or stream: nothing more to say
-            pass
     mp = sys.modules.get("multiprocessing")
     if threading.active_count() == 1 and (mp is None or not mp.active_children()):
         if "logging" in sys.modules:
@@ -183,10 +182,8 @@ def _register(p, module, name):
 
 
 def _fail(message):
-    try:
+    with contextlib.suppress(OSError, ValueError):   # stderr closed too
         print(f"icr-regrasp: {message}", file=sys.stderr)
-    except (OSError, ValueError):  # stderr closed too
-        pass
 
 
 def _closed_stdout():

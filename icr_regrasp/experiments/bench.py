@@ -142,7 +142,7 @@ def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print,
     for name in names:
         P = load_shape(f"builtin:{name}")
         for alpha in (10.0, 15.0, 20.0):
-            t = median_time(lambda: switching_graph(P, alpha), repeat)
+            t = median_time(lambda P=P, alpha=alpha: switching_graph(P, alpha), repeat)
             npieces = switching_graph(P, alpha).grasps.num_pieces
             out(f"{name:<12}{P.n:>6}{alpha:>7g}{npieces:>9}{1e3 * t:>10.2f}")
     out("")
@@ -165,7 +165,7 @@ def run_bench(*, quick=False, sizes=None, repeat=None, max_work=None, out=print,
     out(f"{'n':>6}{'#pieces':>10}{'build s':>10}")
     for n in sizes:
         P = load_shape(f"builtin:blob-{n}") if n not in (256, 300) else _family_blob(n)
-        t = median_time(lambda: switching_graph(P, 20.0, max_edges=None), 1 if n >= 1024 else 3)
+        t = median_time(lambda P=P: switching_graph(P, 20.0, max_edges=None), 1 if n >= 1024 else 3)
         ts.append(t)
         out(f"{n:>6}{switching_graph(P, 20.0, max_edges=None).grasps.num_pieces:>10}{t:>10.3f}")
     if len(sizes) >= 2:

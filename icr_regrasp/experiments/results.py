@@ -11,6 +11,7 @@ hand-reach experiment's
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import os
@@ -134,10 +135,8 @@ class OutputLock:
     def release(self):
         """Remove the lock file and unlock (again: nothing)."""
         if self.fd is not None:
-            try:
+            with contextlib.suppress(FileNotFoundError):
                 os.unlink(self.path)
-            except FileNotFoundError:
-                pass
             os.close(self.fd)
             self.fd = None
 
@@ -164,7 +163,8 @@ class RowWriter:
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
-        self.fh = open(self.path, "a", newline="", encoding="utf-8")
+        # the file stays open for the writer's lifetime (write appends, close closes it)
+        self.fh = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
         self.w = csv.DictWriter(self.fh, fieldnames=fields, extrasaction="ignore")
 
     def write(self, row):

@@ -407,7 +407,7 @@ def separated_edges(graph, spaces, d, num_nodes, L, eps):
                                np.concatenate([x[8][s] for x, s in zip(per, sel)]))
         for wo, s, part in zip(wit_of, sel, split(w, sel)):
             wo[s] = part
-    for x, (lo, hi, case, good, key, heads, best), wit in zip(per, rows, wit_of):
+    for x, (lo, hi, _case, good, key, heads, best), wit in zip(per, rows, wit_of):
         f, S1, ax1, S2, ax2, A, B = x[:7]
         p1, p2 = S1.pair, S2.pair
         overlaps = _merge_by_key(key, lo[good], hi[good], heads, L, eps)

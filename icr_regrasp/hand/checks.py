@@ -170,10 +170,7 @@ class HandCheck:
             if b <= lo or a >= hi or a >= b:
                 continue
             # the first point of [lo, hi] ∩ (a, b) met going from s0 towards s1
-            if s1 >= s0:
-                x = max(a, s0)
-            else:
-                x = min(b, s0)
+            x = max(a, s0) if s1 >= s0 else min(b, s0)
             t = 0.0 if s1 == s0 else (x - s0) / (s1 - s0)
             best = t if best is None else min(best, t)
         return None if best is None else min(max(best, 0.0), 1.0)

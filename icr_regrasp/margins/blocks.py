@@ -230,14 +230,14 @@ def _cell_rows(ctx, keys):
     p = ctx.order[np.minimum(first, len(ctx.order) - 1)]
     # a cell inside the block (not in its first or last column or row) gives no row with
     # t, only the check of its piece's half-planes at the cell's worst corners
-    inner = (IX != i0[b]) & (IX != i1[b]) & (IY != j0[b]) & (IY != j1[b])
+    inner = (i0[b] != IX) & (i1[b] != IX) & (j0[b] != IY) & (j1[b] != IY)
     bad |= np.bincount(b[inner & (count > 0) & ~ctx.inner_ok[p]], minlength=len(K)) > 0
     b, IX, IY, p = b[~inner], IX[~inner], IY[~inner], p[~inner]
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
-    first_x, last_x = (IX == i0[b])[:, None], (IX == i1[b])[:, None]
-    first_y, last_y = (IY == j0[b])[:, None], (IY == j1[b])[:, None]
+    first_x, last_x = (i0[b] == IX)[:, None], (i1[b] == IX)[:, None]
+    first_y, last_y = (j0[b] == IY)[:, None], (j1[b] == IY)[:, None]
     hx, hy = ctx.hx[p], ctx.hy[p]
     hc = ctx.hc[p] - hx * sx - hy * sy
     xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))

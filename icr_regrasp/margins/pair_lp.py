@@ -107,9 +107,6 @@ def alternative_bounds(pair_rows, boxa, boxb, tol):
                      + (g[1] * boxa[:, 2] if g[1] > 0 else g[1] * boxa[:, 3])
                      + (g[2] * boxb[:, 2] if g[2] > 0 else g[2] * boxb[:, 3]))
             room = hh + tol - least
-            if g[3] > 0:
-                bound = np.minimum(bound, room / g[3])
-            else:
-                bound = np.where(room >= 0, bound, -np.inf)
+            bound = np.minimum(bound, room / g[3]) if g[3] > 0 else np.where(room >= 0, bound, -np.inf)
         out.append(bound)
     return np.stack(out) if out else np.zeros((0, len(clo)))

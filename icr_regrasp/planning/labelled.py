@@ -448,7 +448,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
         if bar is not None:
             bar.close()
     use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
-    stats.update(bottleneck=None if B == math.inf else float(B),
+    stats.update(bottleneck=None if math.inf == B else float(B),
                  margins_computed=len(mem) - before, margins_cached=len(mem))
     rows = [a for a, b, _ in use] + [b for a, b, _ in use]
     cols = [b for a, b, _ in use] + [a for a, b, _ in use]

@@ -102,7 +102,7 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
     for rec in mine:
         if ub[rec] >= B - tol and _value(margin(rec)) >= B - tol:
             usable.append(rec)
-    stats["bottleneck"] = None if B == math.inf else float(B)
+    stats["bottleneck"] = None if math.inf == B else float(B)
     stats["margins_computed"] = len(cache) - before
     stats["margins_cached"] = len(cache)
     # the switch table of the usable rows (the exact squares where a margin is known,
@@ -208,7 +208,7 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
             pos += 1
         theta = ub[order[pos]] if pos < len(order) else -math.inf
         B = widest_bottleneck(edges_of, s_nodes, g_nodes, known)
-        if (B is not None and B >= theta) or pos == len(order):
+        if (B is not None and theta <= B) or pos == len(order):
             return B
         size = max(FIRST_BATCH, sum(r in cache for r in recs) // 2)
         batch = order[pos:pos + size]

@@ -272,7 +272,7 @@ def _best_ends(R, sides):
     """
     sg = R.sg
     lines = []                                  # (side, c index, candidate grasps)
-    for s, ((node, axis, cs, target, _fixed, _end), found) in enumerate(zip(sides, _on_lines(R, sides))):
+    for s, ((_node, axis, cs, _target, _fixed, _end), found) in enumerate(zip(sides, _on_lines(R, sides))):
         for n, ys in enumerate(found):
             Q = np.empty((len(ys), 2))
             Q[:, axis], Q[:, 1 - axis] = cs[n], ys

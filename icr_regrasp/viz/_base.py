@@ -247,7 +247,7 @@ def _ray_room(polygon, p, d, reach, *, inside=True):
 
     d = np.asarray(d, float) / np.linalg.norm(d)
     probe = p + _PROBE * polygon.diameter * d
-    if not shapely.Polygon(polygon.vertices).covers(shapely.Point(probe)) == inside:
+    if shapely.Polygon(polygon.vertices).covers(shapely.Point(probe)) != inside:
         return 0.0  # the ray leaves on the wrong side at once (a contact at a corner)
     ray = shapely.LineString([p, p + reach * d])
     hit = ray.intersection(shapely.LinearRing(polygon.vertices))

@@ -342,7 +342,7 @@ def _link_axis(ax, rows):
 
 
 def _free_line(ax, free, value, many_angles, *, band=None):
-    for k, (a, p) in enumerate(free.items()):
+    for _k, (a, p) in enumerate(free.items()):
         y = value(p)
         if y is None:
             continue
