@@ -218,14 +218,7 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     if not isinstance(polygon, Polygon):
         raise InvalidInputError(f"polygon must be a Polygon (icr_regrasp.load_shape gives one), "
                                 f"got {type(polygon).__name__}")
-    if isinstance(plan, Plan):
-        p = plan
-    elif isinstance(plan, (str, bytes, bytearray)):
-        p = Plan.from_json(plan)
-    elif isinstance(plan, dict):
-        p = Plan.from_dict(plan)
-    else:
-        raise PlanFormatError(f"plan: expected a Plan, a dict or JSON text, got {type(plan).__name__}")
+    p = _as_plan(plan)
     alpha_rad = half_angle(half_angle_deg)             # validates the angle
     alpha = float(half_angle_deg)
     L = polygon.perimeter
@@ -234,124 +227,218 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     geo = Cones(polygon, alpha_rad)
     rep = CheckReport(ok=True, num_steps=len(p.steps))
     probs = rep.problems
-    if hand is None and p.hand is not None:
-        try:
-            hand = Hand.from_dict(p.hand, polygon, source="hand")
-        except InvalidInputError as err:
-            raise PlanFormatError(str(err)) from err
-    elif hand is not None:
-        if not isinstance(hand, Hand):
-            raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-        hand = hand.bind(polygon)
+    hand = _plan_hand(hand, p, polygon)
     hc = None if hand is None else HandCheck(hand, L, tol, plan=p)
-
-    def fc(u, w):
-        rep.num_grasps_tested += 1
-        return bool(geo.points(np.array([float(u)]), np.array([float(w)]))[0])
-
-    def same(x, y):
-        d = abs(math.remainder(float(x) - float(y), L))
-        return d <= tol
-
+    walk = _Walk(geo, hc, rep, L, tol)
     if abs(p.perimeter - L) > tol:
         probs.append(f"perimeter: the plan is for perimeter {p.perimeter!r}, the object has {L!r}")
     if not polygon.tolerance.same_value(p.half_angle_deg, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
-    pos = {int(k): v for k, v in sorted(p.start.items())}   # finger -> arc length
-    grasp = sorted(pos)
-    free = ({1, 2, 3} - set(grasp)).pop()
-    s1, s2 = grasp
-    if not fc(pos[s1], pos[s2]):
-        probs.append(f"start: the grasp (finger {s1} at {pos[s1]!r}, finger {s2} at {pos[s2]!r}) "
-                     "is not force closure")
-    if hc is not None:
-        _hand_points(hc, "start", [(s1, pos[s1]), (s2, pos[s2])], probs)
-    margins = []
+    walk.start(p.start)
     for k, st in enumerate(p.steps):
-        where = f"steps[{k}]"
         if st["kind"] == "align":
-            rep.num_aligns += 1
-            f, g = st["fingers"]
-            where += f" (align fingers {f}, {g})"
-            if {f, g} != set(grasp):
-                probs.append(f"{where}: fingers {f} and {g} are not the grasping fingers {sorted(grasp)}")
-                pos.update({f: st["path"][0][0], g: st["path"][0][1]})
-                grasp, free = [f, g], ({1, 2, 3} - {f, g}).pop()
-            path = np.asarray(st["path"], float).reshape(-1, 2)
-            if not (same(path[0, 0], pos[f]) and same(path[0, 1], pos[g])):
-                probs.append(f"{where}: the path starts at ({float(path[0, 0])!r}, {float(path[0, 1])!r}) "
-                             "but finger "
-                             f"{f} is at {pos[f]!r} and finger {g} at {pos[g]!r}")
-            tested, bad = geo.path(path)
-            rep.num_grasps_tested += tested
-            if hc is not None:
-                _hand_path(hc, where, f, g, path, probs)
-            if bad is not None:
-                seg, t, u, w, attained = bad
-                at = (f"path[{seg}]" if len(path) == 1 else f"path[{seg}]-path[{seg + 1}] t={t:.12g}")
-                if attained:
-                    probs.append(f"{where}: the grasp ({u:.12g}, {w:.12g}) at {at} is not force "
-                                 "closure (the first such point of the path)")
-                else:
-                    probs.append(f"{where}: the grasps just after ({u:.12g}, {w:.12g}) at {at} are "
-                                 "not force closure (the first such stretch of the path)")
-            pos[f], pos[g] = float(path[-1, 0]), float(path[-1, 1])
+            walk.align(f"steps[{k}]", st)
         else:
-            rep.num_switches += 1
-            kp, rl, pl = st["keep"], st["release"], st["place"]
-            where += f" (switch keep {kp}, release {rl}, place {pl})"
-            if kp not in grasp:
-                probs.append(f"{where}: the kept finger {kp} is not grasping (grasping: {sorted(grasp)})")
-            if rl not in grasp:
-                probs.append(f"{where}: the released finger {rl} is not grasping "
-                             f"(grasping: {sorted(grasp)})")
-            if pl != free:
-                probs.append(f"{where}: the placed finger {pl} is not the free finger {free}")
-            at = st["at"]
-            if kp in pos and not fc(pos[kp], at):
-                probs.append(f"{where}: the new grasp (finger {kp} at {pos[kp]!r}, finger {pl} at "
-                             f"{at!r}) is not force closure")
-            sq, m = st.get("squares"), st.get("margin")
-            if sq is not None or m is not None:
-                _check_squares(where, st, pos, kp, rl, at, geo, probs, rep, same, tol)
-                if m is not None:
-                    margins.append(m)
-            if hc is not None:
-                _hand_points(hc, where, [(pl, at)], probs)
-                if kp in pos and rl in pos:
-                    for (x, fx), (y, fy) in (((pos[kp], kp), (at, pl)), ((pos[rl], rl), (at, pl)),
-                                             ((pos[kp], kp), (pos[rl], rl))):
-                        dist = hc.apart(x, y)
-                        if dist is not None:
-                            probs.append(f"{where}: fingers {fx} and {fy} are {dist:.12g} apart, "
-                                         f"less than the minimum separation {hc.d:.12g}")
-            pos[pl] = float(at)
-            pos.pop(rl, None)
-            grasp, free = [kp, pl], rl
-    named = set(p.goal) != {"u", "w"}
-    if named:
-        (g1, gu), (g2, gw) = ((int(k), v) for k, v in sorted(p.goal.items()))
-    else:
-        gu, gw = p.goal["u"], p.goal["w"]
-    a, b = (pos.get(x) for x in grasp)
-    if named:
-        if sorted(grasp) != [g1, g2] or not (same(pos[g1], gu) and same(pos[g2], gw)):
-            probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at "
-                         f"{b!r}, not with finger {g1} at {gu!r} and finger {g2} at {gw!r}")
-    elif a is None or b is None or not ((same(a, gu) and same(b, gw)) or (same(a, gw) and same(b, gu))):
-        probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at {b!r}, "
-                     f"not on the goal positions {gu!r} and {gw!r}")
-    if not fc(gu, gw):
-        probs.append(f"goal: the grasp ({gu!r}, {gw!r}) is not force closure")
-    if p.robustness is not None:
-        if not margins:
-            probs.append(f"robustness: {p.robustness!r} given but no switch has a margin")
-        elif abs(min(margins) - p.robustness) > tol:
-            probs.append(f"robustness: {p.robustness!r} is not the smallest margin {min(margins)!r}")
+            walk.switch(f"steps[{k}]", st)
+    walk.goal(p.goal)
+    walk.robustness(p.robustness)
     rep.ok = not probs
     if raise_on_error and not rep.ok:
         raise PlanCheckError("the plan fails the check: " + "; ".join(probs))
     return rep
+
+
+def _as_plan(plan):
+    """``plan`` (a :class:`Plan`, its dict or JSON text) as a :class:`Plan`."""
+    if isinstance(plan, Plan):
+        return plan
+    if isinstance(plan, (str, bytes, bytearray)):
+        return Plan.from_json(plan)
+    if isinstance(plan, dict):
+        return Plan.from_dict(plan)
+    raise PlanFormatError(f"plan: expected a Plan, a dict or JSON text, got {type(plan).__name__}")
+
+
+def _plan_hand(hand, p, polygon):
+    """The hand to check with, bound to ``polygon``: ``hand``, else the plan's own, else None."""
+    if hand is None and p.hand is not None:
+        try:
+            return Hand.from_dict(p.hand, polygon, source="hand")
+        except InvalidInputError as err:
+            raise PlanFormatError(str(err)) from err
+    if hand is not None:
+        if not isinstance(hand, Hand):
+            raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+        return hand.bind(polygon)
+    return hand
+
+
+class _Walk:
+    """The fingers along a plan, step by step: where they are, which grasp, the problems found.
+
+    ``pos`` maps each finger in contact to its arc length, ``grasp`` lists the two
+    grasping fingers and ``free`` is the third; ``margins`` collects the switches' margins.
+    """
+
+    def __init__(self, geo, hc, rep, L, tol):
+        self.geo, self.hc, self.rep, self.L, self.tol = geo, hc, rep, L, tol
+        self.probs = rep.problems
+        self.pos, self.grasp, self.free = {}, [], None
+        self.margins = []
+
+    def fc(self, u, w):
+        """The exact force-closure test of the grasp ``(u, w)`` (counted)."""
+        self.rep.num_grasps_tested += 1
+        return bool(self.geo.points(np.array([float(u)]), np.array([float(w)]))[0])
+
+    def same(self, x, y):
+        """Whether two arc lengths are one place (mod L, within the length tolerance)."""
+        d = abs(math.remainder(float(x) - float(y), self.L))
+        return d <= self.tol
+
+    def start(self, start):
+        pos = {int(k): v for k, v in sorted(start.items())}   # finger -> arc length
+        self.pos = pos
+        self.grasp = sorted(pos)
+        self.free = ({1, 2, 3} - set(self.grasp)).pop()
+        s1, s2 = self.grasp
+        if not self.fc(pos[s1], pos[s2]):
+            self.probs.append(f"start: the grasp (finger {s1} at {pos[s1]!r}, finger {s2} at "
+                              f"{pos[s2]!r}) is not force closure")
+        if self.hc is not None:
+            _hand_points(self.hc, "start", [(s1, pos[s1]), (s2, pos[s2])], self.probs)
+
+    def align(self, where, st):
+        pos, probs = self.pos, self.probs
+        self.rep.num_aligns += 1
+        f, g = st["fingers"]
+        where += f" (align fingers {f}, {g})"
+        if {f, g} != set(self.grasp):
+            probs.append(f"{where}: fingers {f} and {g} are not the grasping fingers {sorted(self.grasp)}")
+            pos.update({f: st["path"][0][0], g: st["path"][0][1]})
+            self.grasp, self.free = [f, g], ({1, 2, 3} - {f, g}).pop()
+        path = np.asarray(st["path"], float).reshape(-1, 2)
+        if not (self.same(path[0, 0], pos[f]) and self.same(path[0, 1], pos[g])):
+            probs.append(f"{where}: the path starts at ({float(path[0, 0])!r}, {float(path[0, 1])!r}) "
+                         "but finger "
+                         f"{f} is at {pos[f]!r} and finger {g} at {pos[g]!r}")
+        tested, bad = self.geo.path(path)
+        self.rep.num_grasps_tested += tested
+        if self.hc is not None:
+            _hand_path(self.hc, where, f, g, path, probs)
+        if bad is not None:
+            probs.append(_path_problem(where, path, bad))
+        pos[f], pos[g] = float(path[-1, 0]), float(path[-1, 1])
+
+    def switch(self, where, st):
+        pos, probs, grasp = self.pos, self.probs, self.grasp
+        self.rep.num_switches += 1
+        kp, rl, pl = st["keep"], st["release"], st["place"]
+        where += f" (switch keep {kp}, release {rl}, place {pl})"
+        if kp not in grasp:
+            probs.append(f"{where}: the kept finger {kp} is not grasping (grasping: {sorted(grasp)})")
+        if rl not in grasp:
+            probs.append(f"{where}: the released finger {rl} is not grasping "
+                         f"(grasping: {sorted(grasp)})")
+        if pl != self.free:
+            probs.append(f"{where}: the placed finger {pl} is not the free finger {self.free}")
+        at = st["at"]
+        if kp in pos and not self.fc(pos[kp], at):
+            probs.append(f"{where}: the new grasp (finger {kp} at {pos[kp]!r}, finger {pl} at "
+                         f"{at!r}) is not force closure")
+        sq, m = st.get("squares"), st.get("margin")
+        if sq is not None or m is not None:
+            self.squares(where, st, kp, rl, at)
+            if m is not None:
+                self.margins.append(m)
+        if self.hc is not None:
+            self.switch_hand(where, kp, rl, pl, at)
+        pos[pl] = float(at)
+        pos.pop(rl, None)
+        self.grasp, self.free = [kp, pl], rl
+
+    def switch_hand(self, where, kp, rl, pl, at):
+        """The hand's reach of the placed finger and the three fingers' separations."""
+        pos, hc = self.pos, self.hc
+        _hand_points(hc, where, [(pl, at)], self.probs)
+        if kp in pos and rl in pos:
+            for (x, fx), (y, fy) in (((pos[kp], kp), (at, pl)), ((pos[rl], rl), (at, pl)),
+                                     ((pos[kp], kp), (pos[rl], rl))):
+                dist = hc.apart(x, y)
+                if dist is not None:
+                    self.probs.append(f"{where}: fingers {fx} and {fy} are {dist:.12g} apart, "
+                                      f"less than the minimum separation {hc.d:.12g}")
+
+    def squares(self, where, st, kp, rl, at):
+        """A switch's two squares: given with the margin, centred where the fingers are,
+        of the margin's size, and force closure at every point (exactly).
+        """
+        pos, probs, same = self.pos, self.probs, self.same
+        sq, m = st.get("squares"), st.get("margin")
+        if sq is None or m is None:
+            probs.append(f"{where}: margin and squares must be given together")
+            return
+        if m <= 0:
+            probs.append(f"{where}: margin {m!r} is not positive")
+            return
+        (c0, xa, ta), (c1, xb, tb) = sq
+        if not (same(c0, c1) and kp in pos and same(c0, pos[kp])):
+            probs.append(f"{where}: squares' kept coordinate ({c0!r}, {c1!r}) is not where the kept finger "
+                         f"{kp} is ({pos.get(kp)!r})")
+        if rl in pos and not same(xa, pos[rl]):
+            probs.append(f"{where}: squares[0] is centred at {xa!r}, not at the released finger {rl} "
+                         f"({pos[rl]!r})")
+        if not same(xb, at):
+            probs.append(f"{where}: squares[1] is centred at {xb!r}, not where the placed finger goes "
+                         f"({at!r})")
+        if not (same(ta, m) and same(tb, m)):
+            probs.append(f"{where}: square half-sides ({ta!r}, {tb!r}) differ from the margin {m!r}")
+        for i, (c, x, t) in enumerate(((c0, xa, ta), (c1, xb, tb))):
+            tested, bad = self.geo.square(float(c), float(x), float(t) - self.tol)
+            self.rep.num_square_points += tested
+            if bad is not None:
+                u, w, what = bad
+                probs.append(f"{where}: squares[{i}] (centre ({c!r}, {x!r}), half-side {t!r}) holds grasps "
+                             f"that are not force closure: {what} ({u:.12g}, {w:.12g})")
+
+    def goal(self, goal):
+        """The plan ends on the goal (named fingers, or either finger on either position)."""
+        pos, grasp, same = self.pos, self.grasp, self.same
+        named = set(goal) != {"u", "w"}
+        if named:
+            (g1, gu), (g2, gw) = ((int(k), v) for k, v in sorted(goal.items()))
+        else:
+            gu, gw = goal["u"], goal["w"]
+        a, b = (pos.get(x) for x in grasp)
+        if named:
+            if sorted(grasp) != [g1, g2] or not (same(pos[g1], gu) and same(pos[g2], gw)):
+                self.probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at "
+                                  f"{b!r}, not with finger {g1} at {gu!r} and finger {g2} at {gw!r}")
+        elif a is None or b is None or not ((same(a, gu) and same(b, gw))
+                                            or (same(a, gw) and same(b, gu))):
+            self.probs.append(f"goal: the plan ends with fingers {grasp[0]} at {a!r} and {grasp[1]} at "
+                              f"{b!r}, not on the goal positions {gu!r} and {gw!r}")
+        if not self.fc(gu, gw):
+            self.probs.append(f"goal: the grasp ({gu!r}, {gw!r}) is not force closure")
+
+    def robustness(self, rob):
+        """The plan's robustness is its smallest switch margin."""
+        if rob is not None:
+            if not self.margins:
+                self.probs.append(f"robustness: {rob!r} given but no switch has a margin")
+            elif abs(min(self.margins) - rob) > self.tol:
+                self.probs.append(f"robustness: {rob!r} is not the smallest margin {min(self.margins)!r}")
+
+
+def _path_problem(where, path, bad):
+    """The problem line of an align path's first failing point or stretch."""
+    seg, t, u, w, attained = bad
+    at = (f"path[{seg}]" if len(path) == 1 else f"path[{seg}]-path[{seg + 1}] t={t:.12g}")
+    if attained:
+        return (f"{where}: the grasp ({u:.12g}, {w:.12g}) at {at} is not force "
+                "closure (the first such point of the path)")
+    return (f"{where}: the grasps just after ({u:.12g}, {w:.12g}) at {at} are "
+            "not force closure (the first such stretch of the path)")
 
 
 # ----------------------------------------------------------------------- hand
@@ -413,93 +500,77 @@ def _number(x, where):
 
 def _check_bounds(p, L):
     """Refuse, before any geometry, a plan whose numbers would make the check unbounded."""
-    far = MAX_COORDINATE * L
-
-    def position(x, where):
-        v = _number(x, where)
-        if abs(v) > far:
-            raise TooLargeError(f"{where}: {v!r} is farther than {MAX_COORDINATE}·L = {far:.6g} from 0, "
-                                "the checker's limit: the rounding of so large an arc length approaches "
-                                "the strictness margin (give positions mod L, or unwrapped by a few L)")
-        return v
-
-    def half_side(x, where):
-        v = _number(x, where)
-        if abs(v) > L:
-            raise PlanFormatError(f"{where}: {v!r} is larger than the perimeter {L!r}")
-        return v
-
     if len(p.steps) > MAX_STEPS:
         raise TooLargeError(f"steps: {len(p.steps)} steps, more than the checker's limit {MAX_STEPS}")
     for key in sorted(p.start):
-        position(p.start[key], f"start.{key}")
+        _position(p.start[key], f"start.{key}", L)
     for key in sorted(p.goal):
-        position(p.goal[key], f"goal.{key}")
+        _position(p.goal[key], f"goal.{key}", L)
     if p.robustness is not None:
-        half_side(p.robustness, "robustness")
+        _half_side(p.robustness, "robustness", L)
     points = 0
     total = 0.0
     for k, st in enumerate(p.steps):
         where = f"steps[{k}]"
         if st["kind"] == "align":
-            path = st["path"]
-            points += len(path)
+            points += len(st["path"])
             if points > MAX_PATH_POINTS:
                 raise TooLargeError(f"{where}.path: the plan has more than {MAX_PATH_POINTS} path points, "
                                     "the checker's limit")
-            try:
-                P = np.asarray(path, float)
-            except (TypeError, ValueError, OverflowError) as err:
-                raise PlanFormatError(f"{where}.path: expected a list of [u, w] numbers") from err
-            if P.ndim != 2 or P.shape[1] != 2 or len(P) == 0:
-                raise PlanFormatError(f"{where}.path: expected a non-empty list of [u, w] points")
-            bad = ~np.isfinite(P) | (np.abs(P) > far)
-            if bad.any():
-                i, j = np.argwhere(bad)[0]
-                position(P[i, j], f"{where}.path[{i}][{j}]")
-            travel = float(np.abs(np.diff(P, axis=0)).sum()) if len(P) > 1 else 0.0
-            if travel > MAX_STEP_TRAVEL * L:
-                raise TooLargeError(f"{where}.path: the fingers travel {travel:.6g} = {travel / L:.4g}·L, "
-                                    f"more than the checker's limit of {MAX_STEP_TRAVEL}·L per align step")
-            total += travel
+            total += _align_travel(st["path"], where, L)
             if total > MAX_PLAN_TRAVEL * L:
                 raise TooLargeError(f"{where}.path: the plan's fingers travel more than the checker's "
                                     f"limit of {MAX_PLAN_TRAVEL}·L = {MAX_PLAN_TRAVEL * L:.6g} in all")
         else:
-            position(st["at"], f"{where}.at")
+            _position(st["at"], f"{where}.at", L)
             if st.get("margin") is not None:
-                half_side(st["margin"], f"{where}.margin")
-            sq = st.get("squares")
-            if sq is not None:
-                for i, s in enumerate(sq):
-                    position(s[0], f"{where}.squares[{i}][0]")
-                    position(s[1], f"{where}.squares[{i}][1]")
-                    half_side(s[2], f"{where}.squares[{i}][2]")
+                _half_side(st["margin"], f"{where}.margin", L)
+            _square_bounds(st.get("squares"), where, L)
 
 
-def _check_squares(where, st, pos, kp, rl, at, geo, probs, rep, same, tol):
-    sq, m = st.get("squares"), st.get("margin")
-    if sq is None or m is None:
-        probs.append(f"{where}: margin and squares must be given together")
-        return
-    if m <= 0:
-        probs.append(f"{where}: margin {m!r} is not positive")
-        return
-    (c0, xa, ta), (c1, xb, tb) = sq
-    if not (same(c0, c1) and kp in pos and same(c0, pos[kp])):
-        probs.append(f"{where}: squares' kept coordinate ({c0!r}, {c1!r}) is not where the kept finger "
-                     f"{kp} is ({pos.get(kp)!r})")
-    if rl in pos and not same(xa, pos[rl]):
-        probs.append(f"{where}: squares[0] is centred at {xa!r}, not at the released finger {rl} "
-                     f"({pos[rl]!r})")
-    if not same(xb, at):
-        probs.append(f"{where}: squares[1] is centred at {xb!r}, not where the placed finger goes ({at!r})")
-    if not (same(ta, m) and same(tb, m)):
-        probs.append(f"{where}: square half-sides ({ta!r}, {tb!r}) differ from the margin {m!r}")
-    for i, (c, x, t) in enumerate(((c0, xa, ta), (c1, xb, tb))):
-        tested, bad = geo.square(float(c), float(x), float(t) - tol)
-        rep.num_square_points += tested
-        if bad is not None:
-            u, w, what = bad
-            probs.append(f"{where}: squares[{i}] (centre ({c!r}, {x!r}), half-side {t!r}) holds grasps "
-                         f"that are not force closure: {what} ({u:.12g}, {w:.12g})")
+def _position(x, where, L):
+    """A position within ``MAX_COORDINATE · L`` of 0."""
+    far = MAX_COORDINATE * L
+    v = _number(x, where)
+    if abs(v) > far:
+        raise TooLargeError(f"{where}: {v!r} is farther than {MAX_COORDINATE}·L = {far:.6g} from 0, "
+                            "the checker's limit: the rounding of so large an arc length approaches "
+                            "the strictness margin (give positions mod L, or unwrapped by a few L)")
+    return v
+
+
+def _half_side(x, where, L):
+    """A margin, half-side or robustness no larger than the perimeter."""
+    v = _number(x, where)
+    if abs(v) > L:
+        raise PlanFormatError(f"{where}: {v!r} is larger than the perimeter {L!r}")
+    return v
+
+
+def _square_bounds(sq, where, L):
+    """A switch's squares (if any): centres within the positions' limit, half-sides within L."""
+    if sq is not None:
+        for i, s in enumerate(sq):
+            _position(s[0], f"{where}.squares[{i}][0]", L)
+            _position(s[1], f"{where}.squares[{i}][1]", L)
+            _half_side(s[2], f"{where}.squares[{i}][2]", L)
+
+
+def _align_travel(path, where, L):
+    """Both fingers' travel ``sum |Δ|`` along an align step's path, checked against the limits."""
+    far = MAX_COORDINATE * L
+    try:
+        P = np.asarray(path, float)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise PlanFormatError(f"{where}.path: expected a list of [u, w] numbers") from err
+    if P.ndim != 2 or P.shape[1] != 2 or len(P) == 0:
+        raise PlanFormatError(f"{where}.path: expected a non-empty list of [u, w] points")
+    bad = ~np.isfinite(P) | (np.abs(P) > far)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        _position(P[i, j], f"{where}.path[{i}][{j}]", L)
+    travel = float(np.abs(np.diff(P, axis=0)).sum()) if len(P) > 1 else 0.0
+    if travel > MAX_STEP_TRAVEL * L:
+        raise TooLargeError(f"{where}.path: the fingers travel {travel:.6g} = {travel / L:.4g}·L, "
+                            f"more than the checker's limit of {MAX_STEP_TRAVEL}·L per align step")
+    return travel

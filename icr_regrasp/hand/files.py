@@ -138,6 +138,28 @@ def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None):
     def bad(msg):
         return InvalidInputError(f"{source}: {msg}")
 
+    kind = _check_keys(data, bad)
+    poly = None if polygon is None else load_shape(polygon)
+    tol = tolerance if tolerance is not None else (poly.tolerance if poly is not None
+                                                   else DEFAULT_TOLERANCE)
+    recorded = data.get("perimeter")
+    if recorded is not None and poly is not None and (
+            not is_number(recorded)
+            or abs(float(recorded) - poly.perimeter) > tol.length(poly.perimeter)):
+        raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
+                  f"this object's is {poly.perimeter:.12g}")
+    try:
+        if kind == "arcs":
+            return _arcs_hand(cls, data, poly, recorded, tol, bad)
+        return _planar_hand(cls, data, poly, tol, bad)
+    except InvalidInputError as err:
+        if str(err).startswith(f"{source}:"):
+            raise
+        raise bad(str(err)) from err
+
+
+def _check_keys(data, bad):
+    """The kind of hand ``data`` describes, after checking its format and keys."""
     if not isinstance(data, dict):
         raise bad(f"a hand file holds a JSON object, got {type(data).__name__}")
     fmt = data.get("format")
@@ -155,56 +177,50 @@ def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None):
     extra = sorted(set(data) - known)
     if extra:
         raise bad(f"unknown keys for a {kind!r} hand: {extra}")
-    poly = None if polygon is None else load_shape(polygon)
-    tol = tolerance if tolerance is not None else (poly.tolerance if poly is not None
-                                                   else DEFAULT_TOLERANCE)
-    recorded = data.get("perimeter")
-    if recorded is not None and poly is not None and (
-            not is_number(recorded)
-            or abs(float(recorded) - poly.perimeter) > tol.length(poly.perimeter)):
-        raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
-                  f"this object's is {poly.perimeter:.12g}")
-    try:
-        if kind == "arcs":
-            reach = data.get("reach", {})
-            if not isinstance(reach, dict):
-                raise bad(f"reach must be an object {{\"1\": [[start, end], ...]}}, got {reach!r}")
-            mapping = {}
-            for key, arcs in reach.items():
-                if key not in ("1", "2", "3"):
-                    raise bad(f"unknown finger {key!r} in reach; the fingers are \"1\", \"2\", \"3\"")
-                mapping[int(key)] = arcs
-            L = poly.perimeter if poly is not None else (
-                recorded if is_number(recorded) else None)
-            return cls(mapping, forbidden=data.get("forbidden", ()),
-                       min_separation=data.get("min_separation", 0.0), perimeter=L, tolerance=tol)
-        if poly is None:
-            raise bad("a planar hand needs the object: from_file(path, polygon)")
-        unit = data.get("angle_unit", "degrees")
-        if unit not in ("degrees", "radians"):
-            raise bad(f"angle_unit must be 'degrees' or 'radians', got {unit!r}")
-        conv = math.radians if unit == "degrees" else float
-        for key in ("pose", "bases", "links"):
-            if key not in data:
-                raise bad(f"a planar hand needs {key!r}")
-        pose = data["pose"]
-        if isinstance(pose, list) and len(pose) == 3 and all(is_number(v) for v in pose):
-            pose = [pose[0], pose[1], conv(pose[2])]
-        lims = data.get("joint_limits")
-        if isinstance(lims, list):
-            lims = [[(conv(lj[0]), conv(lj[1]))
-                     if isinstance(lj, list) and len(lj) == 2 and all(is_number(v) for v in lj)
-                     else lj for lj in fl] if isinstance(fl, list) else fl for fl in lims]
-        return cls.planar(poly, pose=pose, bases=data["bases"], links=data["links"],
-                          joint_limits=lims, link_collision=data.get("link_collision", True),
-                          forbidden=data.get("forbidden", ()),
-                          min_separation=data.get("min_separation", 0.0),
-                          resolution=data.get("resolution", 2048),
-                          redundancy_samples=data.get("redundancy_samples", 16), tolerance=tol)
-    except InvalidInputError as err:
-        if str(err).startswith(f"{source}:"):
-            raise
-        raise bad(str(err)) from err
+    return kind
+
+
+def _arcs_hand(cls, data, poly, recorded, tol, bad):
+    """The arcs hand of ``data`` (bound to ``poly``, else to the recorded perimeter if any)."""
+    reach = data.get("reach", {})
+    if not isinstance(reach, dict):
+        raise bad(f"reach must be an object {{\"1\": [[start, end], ...]}}, got {reach!r}")
+    mapping = {}
+    for key, arcs in reach.items():
+        if key not in ("1", "2", "3"):
+            raise bad(f"unknown finger {key!r} in reach; the fingers are \"1\", \"2\", \"3\"")
+        mapping[int(key)] = arcs
+    L = poly.perimeter if poly is not None else (
+        recorded if is_number(recorded) else None)
+    return cls(mapping, forbidden=data.get("forbidden", ()),
+               min_separation=data.get("min_separation", 0.0), perimeter=L, tolerance=tol)
+
+
+def _planar_hand(cls, data, poly, tol, bad):
+    """The planar hand of ``data`` on ``poly`` (angles in the file's unit)."""
+    if poly is None:
+        raise bad("a planar hand needs the object: from_file(path, polygon)")
+    unit = data.get("angle_unit", "degrees")
+    if unit not in ("degrees", "radians"):
+        raise bad(f"angle_unit must be 'degrees' or 'radians', got {unit!r}")
+    conv = math.radians if unit == "degrees" else float
+    for key in ("pose", "bases", "links"):
+        if key not in data:
+            raise bad(f"a planar hand needs {key!r}")
+    pose = data["pose"]
+    if isinstance(pose, list) and len(pose) == 3 and all(is_number(v) for v in pose):
+        pose = [pose[0], pose[1], conv(pose[2])]
+    lims = data.get("joint_limits")
+    if isinstance(lims, list):
+        lims = [[(conv(lj[0]), conv(lj[1]))
+                 if isinstance(lj, list) and len(lj) == 2 and all(is_number(v) for v in lj)
+                 else lj for lj in fl] if isinstance(fl, list) else fl for fl in lims]
+    return cls.planar(poly, pose=pose, bases=data["bases"], links=data["links"],
+                      joint_limits=lims, link_collision=data.get("link_collision", True),
+                      forbidden=data.get("forbidden", ()),
+                      min_separation=data.get("min_separation", 0.0),
+                      resolution=data.get("resolution", 2048),
+                      redundancy_samples=data.get("redundancy_samples", 16), tolerance=tol)
 
 
 def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None):

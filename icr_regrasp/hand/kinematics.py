@@ -329,46 +329,10 @@ def check_kinematics(pose, bases, links, joint_limits, link_collision, resolutio
     if isinstance(pose, (str, bytes)) or not hasattr(pose, "__len__") or len(pose) != 3:
         raise InvalidInputError(f"pose must be (x, y, theta), got {pose!r}")
     pose = tuple(finite_number(v, f"pose[{k}]") for k, v in enumerate(pose))
-
-    def three(x, what):
-        if isinstance(x, (str, bytes)) or not hasattr(x, "__len__") or len(x) != 3:
-            raise InvalidInputError(f"{what} must list 3 fingers, got {x!r}")
-        return list(x)
-
-    bases = tuple(_pair(b, f"the base of finger {f}") for f, b in zip(FINGERS, three(bases, "bases")))
-    lks = []
-    for f, ls in zip(FINGERS, three(links, "links")):
-        if isinstance(ls, (str, bytes)) or not hasattr(ls, "__len__") or len(ls) not in (2, 3):
-            raise InvalidInputError(f"finger {f} must have 2 or 3 link lengths, got {ls!r}")
-        vals = tuple(finite_number(v, f"link {k + 1} of finger {f}") for k, v in enumerate(ls))
-        for k, v in enumerate(vals):
-            if v <= 0:
-                raise InvalidInputError(f"link {k + 1} of finger {f} must have a positive length, "
-                                        f"got {v!r}")
-        lks.append(vals)
-    lims = []
-    per_finger = [None] * 3 if joint_limits is None else three(joint_limits, "joint_limits")
-    for f, fl in zip(FINGERS, per_finger):
-        nj = len(lks[f - 1])
-        if fl is None:
-            lims.append((None,) * nj)
-            continue
-        if isinstance(fl, (str, bytes)) or not hasattr(fl, "__len__") or len(fl) != nj:
-            raise InvalidInputError(f"finger {f} has {nj} joints; its joint limits must list {nj} "
-                                    f"(lo, hi) pairs or None, got {fl!r}")
-        row = []
-        for k, lj in enumerate(fl):
-            if lj is None:
-                row.append(None)
-                continue
-            what = f"the limit of joint {k + 1} of finger {f}"
-            if isinstance(lj, (str, bytes)) or not hasattr(lj, "__len__") or len(lj) != 2:
-                raise InvalidInputError(f"{what} must be a (lo, hi) pair, got {lj!r}")
-            lo, hi = finite_number(lj[0], what), finite_number(lj[1], what)
-            if lo > hi:
-                raise InvalidInputError(f"{what} has lo > hi: {[lo, hi]}")
-            row.append((lo, hi))
-        lims.append(tuple(row))
+    bases = tuple(_pair(b, f"the base of finger {f}") for f, b in zip(FINGERS, _three(bases, "bases")))
+    lks = [_finger_links(f, ls) for f, ls in zip(FINGERS, _three(links, "links"))]
+    per_finger = [None] * 3 if joint_limits is None else _three(joint_limits, "joint_limits")
+    lims = [_finger_limits(f, fl, len(lks[f - 1])) for f, fl in zip(FINGERS, per_finger)]
     if not isinstance(link_collision, (bool, np.bool_)):
         raise InvalidInputError(f"link_collision must be True or False, got {link_collision!r}")
     for v, what, least in ((resolution, "resolution", 16), (samples, "redundancy_samples", 1)):
@@ -377,6 +341,47 @@ def check_kinematics(pose, bases, links, joint_limits, link_collision, resolutio
     return PlanarKinematics(pose=pose, bases=bases, links=tuple(lks), joint_limits=tuple(lims),
                             link_collision=bool(link_collision), resolution=int(resolution),
                             redundancy_samples=int(samples))
+
+
+def _three(x, what):
+    """``x`` as a list of one entry per finger."""
+    if isinstance(x, (str, bytes)) or not hasattr(x, "__len__") or len(x) != 3:
+        raise InvalidInputError(f"{what} must list 3 fingers, got {x!r}")
+    return list(x)
+
+
+def _finger_links(f, ls):
+    """Finger ``f``'s 2 or 3 link lengths, positive, as a tuple of floats."""
+    if isinstance(ls, (str, bytes)) or not hasattr(ls, "__len__") or len(ls) not in (2, 3):
+        raise InvalidInputError(f"finger {f} must have 2 or 3 link lengths, got {ls!r}")
+    vals = tuple(finite_number(v, f"link {k + 1} of finger {f}") for k, v in enumerate(ls))
+    for k, v in enumerate(vals):
+        if v <= 0:
+            raise InvalidInputError(f"link {k + 1} of finger {f} must have a positive length, "
+                                    f"got {v!r}")
+    return vals
+
+
+def _finger_limits(f, fl, nj):
+    """Finger ``f``'s joint limits: per joint of its ``nj`` a ``(lo, hi)`` pair or None."""
+    if fl is None:
+        return (None,) * nj
+    if isinstance(fl, (str, bytes)) or not hasattr(fl, "__len__") or len(fl) != nj:
+        raise InvalidInputError(f"finger {f} has {nj} joints; its joint limits must list {nj} "
+                                f"(lo, hi) pairs or None, got {fl!r}")
+    row = []
+    for k, lj in enumerate(fl):
+        if lj is None:
+            row.append(None)
+            continue
+        what = f"the limit of joint {k + 1} of finger {f}"
+        if isinstance(lj, (str, bytes)) or not hasattr(lj, "__len__") or len(lj) != 2:
+            raise InvalidInputError(f"{what} must be a (lo, hi) pair, got {lj!r}")
+        lo, hi = finite_number(lj[0], what), finite_number(lj[1], what)
+        if lo > hi:
+            raise InvalidInputError(f"{what} has lo > hi: {[lo, hi]}")
+        row.append((lo, hi))
+    return tuple(row)
 
 
 # ---------------------------------------------------------------- kinematics

@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import numbers
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
@@ -43,6 +44,18 @@ from .kinematics import FINGERS, PlanarChains, check_kinematics, finite_number
 from .planar import finger_reach, joint_positions, place
 
 __all__ = ["FINGERS", "Hand"]      # FINGERS: defined in .kinematics, the names a Hand takes
+
+
+class _PlanarParts(NamedTuple):
+    """A planar hand's parts: its kinematics, the object, the object placed in the palm frame,
+    each finger's reachable arcs by the kinematics and the shrunk object of the collision tests.
+    """
+
+    kin: object
+    polygon: object
+    palm: object
+    reach: dict
+    shrunk: object
 
 
 class Hand:
@@ -104,8 +117,9 @@ class Hand:
         self._setup(given, given_forbidden, min_separation, perimeter, tolerance)
 
     # ----------------------------------------------------------- construction
-    def _setup(self, given, given_forbidden, d, perimeter, tolerance, *, kin=None, polygon=None,
-               palm=None, kin_reach=None, shrunk=None):
+    def _setup(self, given, given_forbidden, d, perimeter, tolerance, planar=None):
+        """Check and store the hand's parts; ``planar`` (:class:`_PlanarParts`) for a planar hand."""
+        kin, polygon, palm, kin_reach, shrunk = (None,) * 5 if planar is None else planar
         if not isinstance(tolerance, Tolerance):
             raise InvalidInputError(f"tolerance must be a Tolerance, got {type(tolerance).__name__}")
         d = finite_number(d, "min_separation")
@@ -225,9 +239,10 @@ class Hand:
 
     # ------------------------------------------------------------- planar hand
     @classmethod
-    def planar(cls, polygon, *, bases, links, pose=(0.0, 0.0, 0.0), joint_limits=None,
-               link_collision=True, forbidden=(), min_separation=0.0, resolution=2048,
-               redundancy_samples=16, tolerance=None) -> Hand:
+    def planar(cls, polygon, *, bases, links,  # noqa: PLR0913  # keyword-only options
+               pose=(0.0, 0.0, 0.0), joint_limits=None, link_collision=True, forbidden=(),
+               min_separation=0.0, resolution=2048, redundancy_samples=16,
+               tolerance=None) -> Hand:
         """Three planar serial fingers of two or three links, with bases in the palm frame.
 
         Parameters
@@ -315,8 +330,7 @@ class Hand:
         eps = tol.length(L)
         kin_reach = {f: finger_reach(kin, palm, shrunk, L, eps, f) for f in FINGERS}
         self = cls.__new__(cls)
-        self._setup({}, given_forbidden, d, L, tol, kin=kin, polygon=poly, palm=palm,
-                    kin_reach=kin_reach, shrunk=shrunk)
+        self._setup({}, given_forbidden, d, L, tol, _PlanarParts(kin, poly, palm, kin_reach, shrunk))
         return self
 
     # ------------------------------------------------------------------ queries

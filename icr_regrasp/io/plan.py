@@ -295,6 +295,32 @@ def _finger(x, where):
 
 
 def _parse_plan(data) -> Plan:
+    fmt = _check_header(data)
+    L = _num(data["perimeter"], "perimeter", positive=True)
+    a = _num(data["half_angle_deg"], "half_angle_deg", positive=True)
+    if a >= 90:
+        raise PlanFormatError(f"half_angle_deg: expected a value in (0, 90), got {_shown(a)}")
+    obj = data["objective"]
+    if obj not in OBJECTIVES:
+        raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {_shown(obj)}")
+    start, goal, hand = _check_ends(fmt, data)
+    start = {k: _num(start[k], f"start.{k}") for k in sorted(start)}
+    goal = {k: _num(goal[k], f"goal.{k}") for k in sorted(goal)}
+    rob = data["robustness"]
+    rob = None if rob is None else _num(rob, "robustness")
+    steps = data["steps"]
+    if not isinstance(steps, list):
+        raise PlanFormatError(f"steps: expected a list of steps, got {type(steps).__name__}")
+    if not steps and not same_grasp((start["1"], start["2"]), (goal["u"], goal["w"]), L):
+        raise PlanFormatError("steps: an empty list is allowed only when the start is the goal "
+                              f"grasp; start {start['1']:.12g}, {start['2']:.12g} differs from goal "
+                              f"{goal['u']:.12g}, {goal['w']:.12g}")
+    out = [_parse_step(st, f"steps[{k}]") for k, st in enumerate(steps)]
+    return Plan(L, a, obj, start, goal, rob, out, hand=hand)
+
+
+def _check_header(data):
+    """The plan's format, after checking that ``data`` is an object with every key of a plan."""
     if not isinstance(data, dict):
         raise PlanFormatError(f"plan: expected a JSON object, got {type(data).__name__}")
     fmt = data.get("format")
@@ -304,13 +330,13 @@ def _parse_plan(data) -> Plan:
     for key in ("perimeter", "half_angle_deg", "objective", "start", "goal", "robustness", "steps"):
         if key not in data:
             raise PlanFormatError(f"{key}: missing")
-    L = _num(data["perimeter"], "perimeter", positive=True)
-    a = _num(data["half_angle_deg"], "half_angle_deg", positive=True)
-    if a >= 90:
-        raise PlanFormatError(f"half_angle_deg: expected a value in (0, 90), got {_shown(a)}")
-    obj = data["objective"]
-    if obj not in OBJECTIVES:
-        raise PlanFormatError(f"objective: expected one of {list(OBJECTIVES)}, got {_shown(obj)}")
+    return fmt
+
+
+def _check_ends(fmt, data):
+    """``(start, goal, hand)`` of a plan, their keys checked for its format (``/1``: fingers 1
+    and 2 and no hand; ``/2``: any two fingers and a hand dict or None).
+    """
     start, goal = data["start"], data["goal"]
     hand = None
     if fmt == PLAN_FORMAT:
@@ -331,64 +357,61 @@ def _parse_plan(data) -> Plan:
         hand = data["hand"]
         if hand is not None and not isinstance(hand, dict):
             raise PlanFormatError(f"hand: expected a hand object or null, got {_shown(hand)}")
-    start = {k: _num(start[k], f"start.{k}") for k in sorted(start)}
-    goal = {k: _num(goal[k], f"goal.{k}") for k in sorted(goal)}
-    rob = data["robustness"]
-    rob = None if rob is None else _num(rob, "robustness")
-    steps = data["steps"]
-    if not isinstance(steps, list):
-        raise PlanFormatError(f"steps: expected a list of steps, got {type(steps).__name__}")
-    if not steps and not same_grasp((start["1"], start["2"]), (goal["u"], goal["w"]), L):
-        raise PlanFormatError("steps: an empty list is allowed only when the start is the goal "
-                              f"grasp; start {start['1']:.12g}, {start['2']:.12g} differs from goal "
-                              f"{goal['u']:.12g}, {goal['w']:.12g}")
-    out = []
-    for k, st in enumerate(steps):
-        w = f"steps[{k}]"
-        if not isinstance(st, dict):
-            raise PlanFormatError(f"{w}: expected an object, got {_shown(st)}")
-        kind = st.get("kind")
-        if kind == "align":
-            f = st.get("fingers")
-            if not isinstance(f, list) or len(f) != 2:
-                raise PlanFormatError(f"{w}.fingers: expected two fingers, got {_shown(f)}")
-            f = [_finger(f[0], f"{w}.fingers[0]"), _finger(f[1], f"{w}.fingers[1]")]
-            if f[0] == f[1]:
-                raise PlanFormatError(f"{w}.fingers: two different fingers needed, got {_shown(f)}")
-            path = st.get("path")
-            if not isinstance(path, list) or not path:
-                raise PlanFormatError(f"{w}.path: expected a non-empty list of [u, w] points")
-            pts = []
-            for m, p in enumerate(path):
-                if not isinstance(p, list) or len(p) != 2:
-                    raise PlanFormatError(f"{w}.path[{m}]: expected [u, w], got {_shown(p)}")
-                pts.append([_num(p[0], f"{w}.path[{m}][0]"), _num(p[1], f"{w}.path[{m}][1]")])
-            new = dict(st)
-            new.update(fingers=f, path=pts)
-            if "clearance" in st and st["clearance"] is not None:
-                new["clearance"] = _num(st["clearance"], f"{w}.clearance")
-            out.append(new)
-        elif kind == "switch":
-            for key in ("keep", "release", "place", "at", "margin", "squares"):
-                if key not in st:
-                    raise PlanFormatError(f"{w}.{key}: missing")
-            ks = [_finger(st[key], f"{w}.{key}") for key in ("keep", "release", "place")]
-            if len(set(ks)) != 3:
-                raise PlanFormatError(f"{w}: keep, release and place must be three different "
-                                      f"fingers, got {ks}")
-            new = dict(st)
-            new.update(keep=ks[0], release=ks[1], place=ks[2], at=_num(st["at"], f"{w}.at"))
-            new["margin"] = None if st["margin"] is None else _num(st["margin"], f"{w}.margin")
-            sq = st["squares"]
-            if sq is not None:
-                if not isinstance(sq, list) or len(sq) != 2 or not all(
-                        isinstance(s, list) and len(s) == 3 for s in sq):
-                    raise PlanFormatError(f"{w}.squares: expected [[c, x_a, t], [c, x_b, t]], "
-                                          f"got {_shown(sq)}")
-                sq = [[_num(v, f"{w}.squares[{i}][{j}]") for j, v in enumerate(s)]
-                      for i, s in enumerate(sq)]
-            new["squares"] = sq
-            out.append(new)
-        else:
-            raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {_shown(kind)}")
-    return Plan(L, a, obj, start, goal, rob, out, hand=hand)
+    return start, goal, hand
+
+
+def _parse_step(st, w):
+    """One step of a plan (``w`` names it), checked, with its numbers as floats."""
+    if not isinstance(st, dict):
+        raise PlanFormatError(f"{w}: expected an object, got {_shown(st)}")
+    kind = st.get("kind")
+    if kind == "align":
+        return _parse_align(st, w)
+    if kind == "switch":
+        return _parse_switch(st, w)
+    raise PlanFormatError(f"{w}.kind: expected 'align' or 'switch', got {_shown(kind)}")
+
+
+def _parse_align(st, w):
+    f = st.get("fingers")
+    if not isinstance(f, list) or len(f) != 2:
+        raise PlanFormatError(f"{w}.fingers: expected two fingers, got {_shown(f)}")
+    f = [_finger(f[0], f"{w}.fingers[0]"), _finger(f[1], f"{w}.fingers[1]")]
+    if f[0] == f[1]:
+        raise PlanFormatError(f"{w}.fingers: two different fingers needed, got {_shown(f)}")
+    path = st.get("path")
+    if not isinstance(path, list) or not path:
+        raise PlanFormatError(f"{w}.path: expected a non-empty list of [u, w] points")
+    pts = []
+    for m, p in enumerate(path):
+        if not isinstance(p, list) or len(p) != 2:
+            raise PlanFormatError(f"{w}.path[{m}]: expected [u, w], got {_shown(p)}")
+        pts.append([_num(p[0], f"{w}.path[{m}][0]"), _num(p[1], f"{w}.path[{m}][1]")])
+    new = dict(st)
+    new.update(fingers=f, path=pts)
+    if "clearance" in st and st["clearance"] is not None:
+        new["clearance"] = _num(st["clearance"], f"{w}.clearance")
+    return new
+
+
+def _parse_switch(st, w):
+    for key in ("keep", "release", "place", "at", "margin", "squares"):
+        if key not in st:
+            raise PlanFormatError(f"{w}.{key}: missing")
+    ks = [_finger(st[key], f"{w}.{key}") for key in ("keep", "release", "place")]
+    if len(set(ks)) != 3:
+        raise PlanFormatError(f"{w}: keep, release and place must be three different "
+                              f"fingers, got {ks}")
+    new = dict(st)
+    new.update(keep=ks[0], release=ks[1], place=ks[2], at=_num(st["at"], f"{w}.at"))
+    new["margin"] = None if st["margin"] is None else _num(st["margin"], f"{w}.margin")
+    sq = st["squares"]
+    if sq is not None:
+        if not isinstance(sq, list) or len(sq) != 2 or not all(
+                isinstance(s, list) and len(s) == 3 for s in sq):
+            raise PlanFormatError(f"{w}.squares: expected [[c, x_a, t], [c, x_b, t]], "
+                                  f"got {_shown(sq)}")
+        sq = [[_num(v, f"{w}.squares[{i}][{j}]") for j, v in enumerate(s)]
+              for i, s in enumerate(sq)]
+    new["squares"] = sq
+    return new

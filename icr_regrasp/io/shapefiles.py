@@ -152,6 +152,31 @@ def svg_path_rings(d: str, *, curve_segments=16, source="<path>") -> list[np.nda
     segs = int(curve_segments)
     if segs < 1:
         raise InvalidInputError(f"curve_segments must be >= 1, got {curve_segments!r}")
+    tokens = _path_tokens(d, source)
+    pen = _Pen(segs)
+    k, cmd = 0, None
+    while k < len(tokens):
+        if isinstance(tokens[k], str):
+            cmd = tokens[k]
+            k += 1
+        elif cmd is None:
+            raise ShapeFileError(f"{source}: path data must start with a command (M), got a number")
+        nargs = _ARGS[cmd.upper()]
+        if cmd.upper() == "Z":
+            pen.close_path()
+            cmd = None
+            continue
+        args = tokens[k:k + nargs]
+        if len(args) < nargs or any(isinstance(a, str) for a in args):
+            raise ShapeFileError(f"{source}: command {cmd!r} needs {nargs} numbers")
+        k += nargs
+        cmd = pen.draw(cmd, args)
+    pen.close()
+    return pen.rings
+
+
+def _path_tokens(d, source):
+    """The commands (letters) and numbers (floats) of an SVG path ``d`` string."""
     tokens = []
     for m in _TOKEN.finditer(d or ""):
         cmd, num, _space, other = m.groups()
@@ -161,76 +186,91 @@ def svg_path_rings(d: str, *, curve_segments=16, source="<path>") -> list[np.nda
             tokens.append(cmd)
         elif num:
             tokens.append(float(num))
-    rings, ring = [], []
-    cur = np.zeros(2)
-    start = np.zeros(2)
-    prev_ctrl, prev_cmd = None, ""
-    k, cmd = 0, None
+    return tokens
 
-    def close():
-        nonlocal ring
-        if len(ring) > 1:
-            rings.append(np.array(ring, dtype=float))
-        ring = []
 
-    while k < len(tokens):
-        if isinstance(tokens[k], str):
-            cmd = tokens[k]
-            k += 1
-        elif cmd is None:
-            raise ShapeFileError(f"{source}: path data must start with a command (M), got a number")
+class _Pen:
+    """Draws an SVG path command by command: the rings so far, the ring being drawn, the
+    current point, the subpath's start and the last command's control point.
+    """
+
+    def __init__(self, segs):
+        self.segs = segs
+        self.rings, self.ring = [], []
+        self.cur = np.zeros(2)
+        self.start = np.zeros(2)
+        self.prev_ctrl, self.prev_cmd = None, ""
+
+    def close(self):
+        """End the ring being drawn (kept if it has two points or more)."""
+        if len(self.ring) > 1:
+            self.rings.append(np.array(self.ring, dtype=float))
+        self.ring = []
+
+    def close_path(self):
+        """``Z``: end the ring; the current point goes back to the subpath's start."""
+        self.close()
+        self.cur = self.start.copy()
+        self.prev_ctrl, self.prev_cmd = None, "Z"
+
+    def draw(self, cmd, args):
+        """Draw one command (not ``Z``) with its numbers; returns the command that further
+        numbers repeat (a move-to's are line-tos).
+        """
         up, rel = cmd.upper(), cmd.islower()
-        nargs = _ARGS[up]
-        if up == "Z":
-            close()
-            cur = start.copy()
-            prev_ctrl, prev_cmd, cmd = None, "Z", None
-            continue
-        args = tokens[k:k + nargs]
-        if len(args) < nargs or any(isinstance(a, str) for a in args):
-            raise ShapeFileError(f"{source}: command {cmd!r} needs {nargs} numbers")
-        k += nargs
-        base = cur if rel else np.zeros(2)
+        base = self.cur if rel else np.zeros(2)
         ctrl = None
-        if up != "M" and not ring:  # drawing right after Z continues from the subpath start
-            ring = [cur.copy()]
+        if up != "M" and not self.ring:  # drawing right after Z continues from the subpath start
+            self.ring = [self.cur.copy()]
         if up == "M":
-            close()
-            cur = base + args
-            start = cur.copy()
-            ring = [cur.copy()]
+            self.close()
+            self.cur = base + args
+            self.start = self.cur.copy()
+            self.ring = [self.cur.copy()]
             cmd = "l" if rel else "L"  # further pairs are implicit line-tos
         elif up in ("L", "H", "V", "T"):
-            if up == "H":
-                cur = np.array([args[0] + (cur[0] if rel else 0.0), cur[1]])
-            elif up == "V":
-                cur = np.array([cur[0], args[0] + (cur[1] if rel else 0.0)])
-            elif up == "L":
-                cur = base + args
-            else:  # T: quadratic with the reflected control point
-                q = 2 * cur - prev_ctrl if prev_cmd in ("Q", "T") else cur.copy()
-                end = base + args
-                ring.extend(_bezier([cur, q, end], segs))
-                cur, ctrl = end, q
-            if up != "T":
-                ring.append(cur.copy())
+            ctrl = self._line(up, rel, args, base)
         elif up in ("C", "S", "Q"):
-            a = np.asarray(args, dtype=float).reshape(-1, 2) + base
-            if up == "S":
-                c1 = 2 * cur - prev_ctrl if prev_cmd in ("C", "S") else cur.copy()
-                pts = [cur, c1, a[0], a[1]]
-            else:
-                pts = [cur, *a]
-            ring.extend(_bezier(pts, segs))
-            cur, ctrl = pts[-1], pts[-2]
+            ctrl = self._curve(up, args, base)
         else:  # A
             rx, ry, phi, large, sweep = args[:5]
             end = base + args[5:7]
-            ring.extend(_arc(cur, end, rx, ry, phi, large, sweep, segs))
-            cur = end
-        prev_ctrl, prev_cmd = ctrl, up
-    close()
-    return rings
+            self.ring.extend(_arc(self.cur, end, rx, ry, phi, large, sweep, self.segs))
+            self.cur = end
+        self.prev_ctrl, self.prev_cmd = ctrl, up
+        return cmd
+
+    def _line(self, up, rel, args, base):
+        """``L H V`` (a point) and ``T`` (a quadratic with the reflected control point)."""
+        cur, ctrl = self.cur, None
+        if up == "H":
+            cur = np.array([args[0] + (cur[0] if rel else 0.0), cur[1]])
+        elif up == "V":
+            cur = np.array([cur[0], args[0] + (cur[1] if rel else 0.0)])
+        elif up == "L":
+            cur = base + args
+        else:  # T: quadratic with the reflected control point
+            q = 2 * cur - self.prev_ctrl if self.prev_cmd in ("Q", "T") else cur.copy()
+            end = base + args
+            self.ring.extend(_bezier([cur, q, end], self.segs))
+            cur, ctrl = end, q
+        if up != "T":
+            self.ring.append(cur.copy())
+        self.cur = cur
+        return ctrl
+
+    def _curve(self, up, args, base):
+        """``C S Q``: a cubic or quadratic Bézier, flattened."""
+        cur = self.cur
+        a = np.asarray(args, dtype=float).reshape(-1, 2) + base
+        if up == "S":
+            c1 = 2 * cur - self.prev_ctrl if self.prev_cmd in ("C", "S") else cur.copy()
+            pts = [cur, c1, a[0], a[1]]
+        else:
+            pts = [cur, *a]
+        self.ring.extend(_bezier(pts, self.segs))
+        self.cur = pts[-1]
+        return pts[-2]
 
 
 def read_svg(source, *, id=None, name=None, curve_segments=16,

@@ -134,12 +134,7 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     :class:`NoRegraspSequence` message.
     """
     t0 = time.perf_counter()
-    check_option("objective", objective, OBJECTIVES)
-    if objective == "robust":
-        if weight is not None:
-            raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
-        check_option("margins", options.get("margins", "lazy"), MARGINS)
-        check_option("aligns", options.get("aligns", "medial"), ALIGNS)
+    _check_options(objective, weight, options)
     L = sg.perimeter
     hand = sg.hand
     sname, s = parse_fingers(start, "start", named_only=True)
@@ -148,21 +143,7 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     s_node, s_piece = _locate(sg, spair, s)
     if s_node < 0:
         _refuse(sg, "start", sname, s)
-    goals = []   # (node, piece, point in the pair's (u, w))
-    if gname is not None:
-        gpair = tuple(gname)
-        k = _locate(sg, gpair, g)
-        if k[0] < 0:
-            _refuse(sg, "goal", gname, g)
-        goals.append((k[0], k[1], np.array(g, float)))
-    else:
-        for pair in PAIRS:
-            for pt in (g, g[::-1]):
-                k = _locate(sg, pair, pt)
-                if k[0] >= 0:
-                    goals.append((k[0], k[1], np.array(pt, float)))
-        if not goals:
-            _refuse(sg, "goal", None, g)
+    goals = _goals(sg, gname, g)   # (node, piece, point in the pair's (u, w))
     g_nodes = sorted({x[0] for x in goals})
     rstats = {}
     if objective == "robust":
@@ -185,15 +166,8 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
         route.append(int(pred[route[-1]]))
     route.reverse()
     goal_piece, goal_pt = next((k, p) for v, k, p in goals if v == target)
-    steps = []
-    cur_piece, cur_pt = s_piece, np.array(s, float)
-    for a, b in zip(route[:-1], route[1:]):
-        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
-                                  _switch(sg, a, b))
-        steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
-        steps.append(sw)
-        cur_piece, cur_pt = pb, xb
-    steps.append(_align(sg, target, cur_piece, cur_pt, goal_piece, goal_pt))
+    steps = _steps(sg, route, (s_piece, np.array(s, float)), (goal_piece, goal_pt), objective,
+                   options)
     stats = {"objective": objective, **rstats, "num_switches": len(route) - 1,
              "seconds": time.perf_counter() - t0}
     if weight is not None:
@@ -208,6 +182,54 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     return Plan(float(L), float(sg.half_angle_deg), objective,
                 {str(f): x for f, x in sname.items()}, gdict, rob, steps, stats,
                 hand=hand.to_dict())
+
+
+def _check_options(objective, weight, options):
+    """The objective, and with the robust one no weight and known margins and aligns."""
+    check_option("objective", objective, OBJECTIVES)
+    if objective == "robust":
+        if weight is not None:
+            raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
+        check_option("margins", options.get("margins", "lazy"), MARGINS)
+        check_option("aligns", options.get("aligns", "medial"), ALIGNS)
+
+
+def _goals(sg, gname, g):
+    """The goal's ``(node, piece, point in the pair's (u, w))``: of the named fingers, else of
+    every pair of fingers holding it in either order.
+    """
+    goals = []
+    if gname is not None:
+        gpair = tuple(gname)
+        k = _locate(sg, gpair, g)
+        if k[0] < 0:
+            _refuse(sg, "goal", gname, g)
+        goals.append((k[0], k[1], np.array(g, float)))
+    else:
+        for pair in PAIRS:
+            for pt in (g, g[::-1]):
+                k = _locate(sg, pair, pt)
+                if k[0] >= 0:
+                    goals.append((k[0], k[1], np.array(pt, float)))
+        if not goals:
+            _refuse(sg, "goal", None, g)
+    return goals
+
+
+def _steps(sg, route, first, last, objective, options):
+    """The align and switch steps along ``route`` from ``first`` to ``last`` (each a piece and
+    a point); robust switches at their optimal squares.
+    """
+    steps = []
+    cur_piece, cur_pt = first
+    for a, b in zip(route[:-1], route[1:]):
+        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
+                                  _switch(sg, a, b))
+        steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
+        steps.append(sw)
+        cur_piece, cur_pt = pb, xb
+    steps.append(_align(sg, route[-1], cur_piece, cur_pt, *last))
+    return steps
 
 
 # ------------------------------------------------------------- locating

@@ -59,8 +59,9 @@ from .weights import edge_costs
 __all__ = ["plan_regrasp", "MARGINS", "ALIGNS"]
 
 
-def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="lazy",
-                 aligns="medial", method="lp", solver=DEFAULT_SOLVER, **solver_opts) -> Plan:
+def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # keyword-only options
+                 weight=None, margins="lazy", aligns="medial", method="lp", solver=DEFAULT_SOLVER,
+                 **solver_opts) -> Plan:
     """Plan a regrasp from ``start`` to ``goal`` on a switching graph.
 
     Parameters
@@ -123,23 +124,11 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     (0, ['align'])
     """
     t0 = time.perf_counter()
-    if not is_switching_graph(sg):
-        hint = (" (build it with icr_regrasp.switching_graph(polygon, half_angle_deg))"
-                if hasattr(sg, "vertices") else "")
-        raise InvalidInputError(f"sg must be a SwitchingGraph, got {type(sg).__name__}{hint}")
+    _check_graph(sg)
     check_option("objective", objective, OBJECTIVES)
     if sg.hand is not None:
         options = dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts)
-        if sg.hand.is_free and weight is None:
-            # a free hand is the unconstrained case: a query from fingers 1 and 2 to an
-            # unnamed goal is the free graph's plan exactly, recorded with the hand
-            sname, s = parse_fingers(start, "start", named_only=True)
-            gname, g = parse_fingers(goal, "goal")
-            if tuple(sname) == (1, 2) and gname is None:
-                plan = plan_regrasp(sg.free_graph(), s, g, objective=objective, **options)
-                plan.hand = sg.hand.to_dict()
-                return plan
-        return plan_labelled(sg, start, goal, objective=objective, weight=weight, **options)
+        return _hand_plan(sg, start, goal, objective, weight, options)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
     if weight is not None and objective != "fewest":
@@ -148,14 +137,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     g = _grasp_arg(goal, "goal")
     R = routes(sg)
     L = sg.perimeter
-    found = sg.grasps.locate([s[0], s[1], g[0], g[1]], [s[1], s[0], g[1], g[0]])
-    sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
-    if sp[0] < 0:
-        raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
-                              "force closure")
-    if gp[0] < 0:
-        raise NotForceClosure(f"the goal grasp (u, w) = ({g[0]!r}, {g[1]!r}) is not strictly "
-                              "force closure")
+    sp, gp = _pieces_of(sg, s, g)
     pn = sg.nodes.piece_node
     s_nodes, g_nodes = [int(pn[k]) for k in sp], [int(pn[k]) for k in gp]
     stats = {"objective": objective}
@@ -176,16 +158,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
     d_s, d_g = R.layers(s_nodes, g_nodes, edge_ok, costs)
     D = float(np.min(d_s[g_nodes]))
     if not np.isfinite(D):
-        cs = sorted({sg.component_of(v) for v in s_nodes})
-        cg = sorted({sg.component_of(v) for v in g_nodes})
-        if costs is not None and set(cs) & set(cg):
-            raise NoRegraspSequence(
-                f"the start ({s[0]:.6g}, {s[1]:.6g}) and the goal ({g[0]:.6g}, {g[1]:.6g}) are "
-                "in one component, but the weight forbids every route between them")
-        raise NoRegraspSequence(
-            f"the start ({s[0]:.6g}, {s[1]:.6g}) lies in node(s) {sorted(set(s_nodes))} of "
-            f"component(s) {cs} and the goal ({g[0]:.6g}, {g[1]:.6g}) in node(s) "
-            f"{sorted(set(g_nodes))} of component(s) {cg} of the switching graph")
+        _no_sequence(sg, s, g, s_nodes, g_nodes, weighted=costs is not None)
     lifted = sg.grasps.lift(np.array(sp + gp), np.array([s, s[::-1], g, g[::-1]], float))
     starts = [(sp[0], (1, 2), lifted[0]), (sp[1], (2, 1), lifted[1])]
     goals = [(gp[0], lifted[2]), (gp[1], lifted[3])]
@@ -206,6 +179,54 @@ def plan_regrasp(sg, start, goal, *, objective="fewest", weight=None, margins="l
         stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def _check_graph(sg):
+    if not is_switching_graph(sg):
+        hint = (" (build it with icr_regrasp.switching_graph(polygon, half_angle_deg))"
+                if hasattr(sg, "vertices") else "")
+        raise InvalidInputError(f"sg must be a SwitchingGraph, got {type(sg).__name__}{hint}")
+
+
+def _hand_plan(sg, start, goal, objective, weight, options):
+    """The plan on a graph with a hand (:func:`~.labelled.plan_labelled`)."""
+    if sg.hand.is_free and weight is None:
+        # a free hand is the unconstrained case: a query from fingers 1 and 2 to an
+        # unnamed goal is the free graph's plan exactly, recorded with the hand
+        sname, s = parse_fingers(start, "start", named_only=True)
+        gname, g = parse_fingers(goal, "goal")
+        if tuple(sname) == (1, 2) and gname is None:
+            plan = plan_regrasp(sg.free_graph(), s, g, objective=objective, **options)
+            plan.hand = sg.hand.to_dict()
+            return plan
+    return plan_labelled(sg, start, goal, objective=objective, weight=weight, **options)
+
+
+def _pieces_of(sg, s, g):
+    """The pieces holding the start ``(u, w)`` and ``(w, u)`` and the goal's two orders."""
+    found = sg.grasps.locate([s[0], s[1], g[0], g[1]], [s[1], s[0], g[1], g[0]])
+    sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
+    if sp[0] < 0:
+        raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
+                              "force closure")
+    if gp[0] < 0:
+        raise NotForceClosure(f"the goal grasp (u, w) = ({g[0]!r}, {g[1]!r}) is not strictly "
+                              "force closure")
+    return sp, gp
+
+
+def _no_sequence(sg, s, g, s_nodes, g_nodes, *, weighted):
+    """Raise :class:`NoRegraspSequence`: the components of the start and the goal, or the weight."""
+    cs = sorted({sg.component_of(v) for v in s_nodes})
+    cg = sorted({sg.component_of(v) for v in g_nodes})
+    if weighted and set(cs) & set(cg):
+        raise NoRegraspSequence(
+            f"the start ({s[0]:.6g}, {s[1]:.6g}) and the goal ({g[0]:.6g}, {g[1]:.6g}) are "
+            "in one component, but the weight forbids every route between them")
+    raise NoRegraspSequence(
+        f"the start ({s[0]:.6g}, {s[1]:.6g}) lies in node(s) {sorted(set(s_nodes))} of "
+        f"component(s) {cs} and the goal ({g[0]:.6g}, {g[1]:.6g}) in node(s) "
+        f"{sorted(set(g_nodes))} of component(s) {cg} of the switching graph")
 
 
 def _least_travel(R, d_s, d_g, D, starts, goals, costs):

@@ -38,8 +38,8 @@ FIRST_BATCH = 64
 _TABLES_KEPT = 8    # switch tables (with their point graphs) kept per graph, by usable set
 
 
-def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=None, jobs=1,
-                    progress=False, **solver_opts):
+def robust_switches(sg, R, s_nodes, g_nodes, *, margins,  # noqa: PLR0913  # keyword-only options
+                    method, solver, cache=None, jobs=1, progress=False, **solver_opts):
     """Widest path over the switching graph with exact margins, then the usable edges.
 
     Returns the switch table restricted to edges whose margin reaches the best
@@ -48,31 +48,40 @@ def robust_switches(sg, R, s_nodes, g_nodes, *, margins, method, solver, cache=N
     ``cache``, ``jobs`` and ``progress`` are passed on to it.
     """
     mem = margin_memo(sg, method, solver, solver_opts)
-    tol = R.eps
     recs = []
     for a, b, d in sg.graph.edges(data=True):
         for ax in d["axes"]:
             recs.append((int(a), int(b), ax))
-    stats = {"margins": margins}
     before = len(mem)
     solve, bar = margin_solver(sg, recs, method=method, solver=solver, cache=cache, jobs=jobs,
                                progress=progress, **solver_opts)
-
-    def margin(rec):
-        if rec not in mem:
-            solve([rec])
-        return mem[rec]
-
+    exact = _Exact(mem, solve, before, _memo_key(method, solver, solver_opts))
     try:
-        return _search(sg, R, recs, s_nodes, g_nodes, margins, mem, solve, margin, tol, stats,
-                       before, _memo_key(method, solver, solver_opts))
+        return _search(sg, R, recs, s_nodes, g_nodes, margins, exact)
     finally:
         if bar is not None:
             bar.close()
 
 
-def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, stats, before,
-            mkey):
+class _Exact:
+    """The exact margins of one query: ``memo`` (record -> result, :func:`margin_memo`),
+    ``solve(batch)`` fills it, ``before`` its size when the query began and ``key`` its
+    method and solver (:func:`_memo_key`); ``exact(rec)`` is one record's margin.
+    """
+
+    def __init__(self, memo, solve, before, key):
+        self.memo, self.solve, self.before, self.key = memo, solve, before, key
+
+    def __call__(self, rec):
+        if rec not in self.memo:
+            self.solve([rec])
+        return self.memo[rec]
+
+
+def _search(sg, R, recs, s_nodes, g_nodes, margins, exact):
+    tol = R.eps
+    stats = {"margins": margins}
+    cache, solve, mkey = exact.memo, exact.solve, exact.key
     if margins == "batch":
         solve(recs)
         # the robust align paths run on the nodes' Voronoi diagrams: build them too
@@ -100,10 +109,10 @@ def _search(sg, R, recs, s_nodes, g_nodes, margins, cache, solve, margin, tol, s
                  key=lambda r: -ub[r]))
     usable = []
     for rec in mine:
-        if ub[rec] >= B - tol and _value(margin(rec)) >= B - tol:
+        if ub[rec] >= B - tol and _value(exact(rec)) >= B - tol:
             usable.append(rec)
     stats["bottleneck"] = None if math.inf == B else float(B)
-    stats["margins_computed"] = len(cache) - before
+    stats["margins_computed"] = len(cache) - exact.before
     stats["margins_cached"] = len(cache)
     # the switch table of the usable rows (the exact squares where a margin is known,
     # else the sampled switch points), kept per usable set with its point graph

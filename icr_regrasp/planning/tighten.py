@@ -189,35 +189,10 @@ def snap_switches(R, steps):
     """
     sg, L, eps = R.sg, R.L, R.eps
     # the node of each align step: its start and its end stay where they are
-    ends = [(k, st["path"][0], st["path"][-1]) for k, st in enumerate(steps)
-            if st["kind"] == "align"]
-    if ends:
-        ends_at = sg.nodes_at(np.array([x[1][0] for x in ends] + [x[2][0] for x in ends]),
-                              np.array([x[1][1] for x in ends] + [x[2][1] for x in ends]))
-        first_node = dict(zip((x[0] for x in ends), ends_at[:len(ends)].tolist()))
-        last_node = dict(zip((x[0] for x in ends), ends_at[len(ends):].tolist()))
+    first_node, last_node = _end_nodes(sg, steps)
 
     def setup(k):
-        """The candidates of switch ``k`` as they stand: ``(sides, old travel, bx)``, or None."""
-        A, S, B = steps[k - 1], steps[k], steps[k + 1]
-        if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
-            return None
-        PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
-        ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
-        bx = B["fingers"].index(S["keep"])          # and in B's frame
-        head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
-        tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
-        prev, nxt = head[-1], tail[0]
-        cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
-              if abs(c - PA[-1][ax]) > eps]
-        if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
-            return None                             # already where the fingers are
-        na, nb = first_node[k - 1], last_node[k + 1]
-        if na < 0 or nb < 0:
-            return None
-        cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
-        return ([(na, ax, cs, prev[1 - ax], head, True), (nb, bx, cbs, nxt[1 - bx], tail, False)],
-                travel(PA) + travel(PB), bx)
+        return _switch_sides(steps, k, first_node, last_node, L, eps)
 
     # every switch's candidates in one batch, as if no switch moved; a switch after a
     # moved one (its align step changed) is set up and searched again
@@ -239,13 +214,7 @@ def snap_switches(R, steps):
         else:
             continue
         sides, old, bx = todo[k]
-        best = None
-        for pa, pb in zip(pas, pbs):
-            if pa is None or pb is None:
-                continue
-            new = travel(pa) + travel(pb)
-            if new < old - eps and (best is None or new < best[0]):
-                best = (new, pa, pb)
+        best = _least_travel_pair(pas, pbs, old, eps)
         if best is None:
             continue
         _new, pa, pb = best
@@ -259,6 +228,56 @@ def snap_switches(R, steps):
         for k, c in zip(ks, _polyline_clearance(sg, [redrawn[k] for k in ks])):
             steps[k] = dict(steps[k], clearance=c)
     return steps
+
+
+def _end_nodes(sg, steps):
+    """``({k: node}, {k: node})``: the nodes of the first and the last point of each align step ``k``."""
+    ends = [(k, st["path"][0], st["path"][-1]) for k, st in enumerate(steps)
+            if st["kind"] == "align"]
+    if not ends:
+        return {}, {}
+    ends_at = sg.nodes_at(np.array([x[1][0] for x in ends] + [x[2][0] for x in ends]),
+                          np.array([x[1][1] for x in ends] + [x[2][1] for x in ends]))
+    first_node = dict(zip((x[0] for x in ends), ends_at[:len(ends)].tolist()))
+    last_node = dict(zip((x[0] for x in ends), ends_at[len(ends):].tolist()))
+    return first_node, last_node
+
+
+def _switch_sides(steps, k, first_node, last_node, L, eps):
+    """The candidates of switch ``k`` as they stand: ``(sides, old travel, bx)``, or None."""
+    A, S, B = steps[k - 1], steps[k], steps[k + 1]
+    if A["kind"] != "align" or S["kind"] != "switch" or B["kind"] != "align":
+        return None
+    PA, PB = np.asarray(A["path"], float), np.asarray(B["path"], float)
+    ax = A["fingers"].index(S["keep"])          # shared axis in A's frame
+    bx = B["fingers"].index(S["keep"])          # and in B's frame
+    head = PA[:-1] if len(PA) > 1 else PA       # A's fixed points (its start first)
+    tail = PB[1:] if len(PB) > 1 else PB        # B's fixed points (its end last)
+    prev, nxt = head[-1], tail[0]
+    cs = [c for c in (prev[ax], PA[-1][ax] + math.remainder(nxt[bx] - PB[0][bx], L))
+          if abs(c - PA[-1][ax]) > eps]
+    if not cs or np.abs(PA[-1] - prev).sum() + np.abs(nxt - PB[0]).sum() <= eps:
+        return None                             # already where the fingers are
+    na, nb = first_node[k - 1], last_node[k + 1]
+    if na < 0 or nb < 0:
+        return None
+    cbs = [PB[0][bx] + math.remainder(c - PA[-1][ax], L) for c in cs]   # B's frame
+    return ([(na, ax, cs, prev[1 - ax], head, True), (nb, bx, cbs, nxt[1 - bx], tail, False)],
+            travel(PA) + travel(PB), bx)
+
+
+def _least_travel_pair(pas, pbs, old, eps):
+    """``(travel, pa, pb)`` of the candidate polylines of least travel, when it is less than
+    ``old`` by more than ``eps`` (the first of equal ones), else None.
+    """
+    best = None
+    for pa, pb in zip(pas, pbs):
+        if pa is None or pb is None:
+            continue
+        new = travel(pa) + travel(pb)
+        if new < old - eps and (best is None or new < best[0]):
+            best = (new, pa, pb)
+    return best
 
 
 def _best_ends(R, sides):
