@@ -46,7 +46,8 @@ class BlockTable:
         The number of blocks ``K``.
     """
 
-    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad, top=None):
+    def __init__(self, ok, lx, rx, ly, ry,  # noqa: PLR0913, PLR0917  # the arrays are the data
+                 moff, mg, mh, inc, dec, pad, top=None):
         self.ok, self.lx, self.rx, self.ly, self.ry = ok, lx, rx, ly, ry
         self.pad = pad
         self.moff, self.mg, self.mh = moff, mg, mh
@@ -126,6 +127,17 @@ def block_table(ctx, keys):
     # block is padded to the largest); only the lines on the lower envelope over
     # [lx, rx] are kept (outside, the two x bounds, always kept, make t negative)
     pad = _BIG * ctx.L
+    kb, ka, kbeta = _lower_lines(P, N, npos, nneg, lx, rx)
+    o = np.argsort(kb, kind="stable")
+    inc, dec = _split_lines(nb, kb[o], ka[o], kbeta[o], pad)
+    return BlockTable(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
+
+
+def _lower_lines(P, N, npos, nneg, lx, rx):
+    """``(block, alpha, beta)`` of the lines ``t <= alpha + beta x`` on each block's lower
+    envelope over ``[lx, rx]``: the crossings of its rising lines ``P`` (``npos`` of them)
+    and falling lines ``N`` (``nneg``), and the two x bounds.
+    """
     kb, ka, kbeta = [], [], []
     grp = npos * (int(nneg.max(initial=1)) + 1) + nneg
     for g in np.unique(grp).tolist():
@@ -150,10 +162,7 @@ def block_table(ctx, keys):
             kb.append(bl[r])
             ka.append(alpha[r, c])
             kbeta.append(beta[r, c])
-    kb, ka, kbeta = (np.concatenate(x) for x in (kb, ka, kbeta))
-    o = np.argsort(kb, kind="stable")
-    inc, dec = _split_lines(nb, kb[o], ka[o], kbeta[o], pad)
-    return BlockTable(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
+    return (np.concatenate(x) for x in (kb, ka, kbeta))
 
 
 def block_rows(ctx, keys):

@@ -87,16 +87,7 @@ def solve_tasks(sg, tasks, solver, opts):
     tau_max = 0.25 * L
     tau0 = min(0.5 * float(poly.edge_lengths.min()) * (1 - tolerance.rel), tau_max)
     T = len(tasks)
-    ctxs, clist, cidx = {}, [], np.empty(T, np.int64)
-    for i, tk in enumerate(tasks):
-        ctx = tk.ctx
-        if ctx is None:
-            axis = tk.key[2]
-            ctx = ctxs.get(axis) or ctxs.setdefault(axis, Context.of_graph(sg, axis))
-        if not any(c is ctx for c in clist):
-            clist.append(ctx)
-        cidx[i] = next(j for j, c in enumerate(clist) if c is ctx)
-        tk.tau = tau0
+    clist, cidx = _contexts(sg, tasks, tau0)
     A = np.array([tk.a for tk in tasks], np.int64)
     B = np.array([tk.b for tk in tasks], np.int64)
     S = np.array([tk.s for tk in tasks], float)
@@ -110,17 +101,10 @@ def solve_tasks(sg, tasks, solver, opts):
     best = np.full(T, -np.inf)
     upper = np.full(T, -np.inf)
     seen = {}                     # task with pair_rows -> codes of the pairs solved
+    sv = _Solver(stack, tasks, clist, best, upper)
     pending = np.arange(T)
     while len(pending):
-        parts = []
-        for c in np.unique(cidx[pending]):
-            ti = pending[cidx[pending] == c]
-            pr, nblk = _round_pairs(clist[c], ti, A, B, S, E, tau, lb)
-            pr["ctx"] = np.full(len(pr["task"]), c)
-            parts.append(pr)
-            for j, nb in zip(ti.tolist(), nblk.tolist()):
-                tasks[j].blocks = nb
-        P = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        P = _pending_pairs(clist, cidx, tasks, pending, (A, B, S, E), tau, lb)
         npair = np.bincount(P["task"], minlength=T)
         bmax = np.full(T, -np.inf)
         np.maximum.at(bmax, P["task"], P["bound"])
@@ -131,7 +115,7 @@ def solve_tasks(sg, tasks, solver, opts):
         now = np.zeros(T, bool)
         now[pending[final | alt[pending]]] = True
         sel = np.flatnonzero(now[P["task"]])
-        unsolved = _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol)
+        unsolved = _solve_pairs(sv, P, sel, seen, slack, tol)
         # exactness: every pair of squares with t <= tau was enumerated
         nxt = []
         for j in pending.tolist():
@@ -153,6 +137,31 @@ def solve_tasks(sg, tasks, solver, opts):
             tasks[j].tau = float(tau[j])
             nxt.append(j)
         pending = np.array(nxt, np.int64)
+    _finish(tasks, best, upper, shift, active, tol)
+    return stack
+
+
+def _contexts(sg, tasks, tau0):
+    """The distinct contexts of the tasks (their own, else the graph's of their axis) and
+    each task's index in that list; every task's radius starts at ``tau0``.
+    """
+    ctxs, clist, cidx = {}, [], np.empty(len(tasks), np.int64)
+    for i, tk in enumerate(tasks):
+        ctx = tk.ctx
+        if ctx is None:
+            axis = tk.key[2]
+            ctx = ctxs.get(axis) or ctxs.setdefault(axis, Context.of_graph(sg, axis))
+        if not any(c is ctx for c in clist):
+            clist.append(ctx)
+        cidx[i] = next(j for j, c in enumerate(clist) if c is ctx)
+        tk.tau = tau0
+    return clist, cidx
+
+
+def _finish(tasks, best, upper, shift, active, tol):
+    """Mark the tasks done with their values, polish their best points and move them back
+    by the ``shift`` of their arcs.
+    """
     for j, tk in enumerate(tasks):
         tk.done = True
         tk.best = float(best[j])
@@ -166,7 +175,34 @@ def solve_tasks(sg, tasks, solver, opts):
             tk.h = tk.h + tk.G[:, 0] * d
             if tk.polished is not None:
                 tk.polished[0] += d
-    return stack
+
+
+class _Solver:
+    """What the solver calls of the branch and bound share: the LP ``stack``, the ``tasks``
+    and their contexts ``clist``, and per task the ``best`` value found and the dual
+    ``upper`` bound of its LPs (both arrays updated in place).
+    """
+
+    __slots__ = ("stack", "tasks", "clist", "best", "upper")
+
+    def __init__(self, stack, tasks, clist, best, upper):
+        self.stack, self.tasks, self.clist, self.best, self.upper = stack, tasks, clist, best, upper
+
+
+def _pending_pairs(clist, cidx, tasks, pending, arcs, tau, lb):
+    """The pairs of this round of the ``pending`` tasks (:func:`_round_pairs`, per context),
+    with the context of each; sets each task's number of blocks.  ``arcs``: the tasks'
+    nodes ``A``, ``B`` and arcs ``[S, E]``.
+    """
+    parts = []
+    for c in np.unique(cidx[pending]):
+        ti = pending[cidx[pending] == c]
+        pr, nblk = _round_pairs(clist[c], ti, *arcs, tau, lb)
+        pr["ctx"] = np.full(len(pr["task"]), c)
+        parts.append(pr)
+        for j, nb in zip(ti.tolist(), nblk.tolist()):
+            tasks[j].blocks = nb
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def _round_pairs(ctx, tasks_idx, A, B, S, E, tau, lb):
@@ -191,7 +227,7 @@ def _round_pairs(ctx, tasks_idx, A, B, S, E, tau, lb):
             "bound": bound, "s": S[task], "e": E[task]}, nblk
 
 
-def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
+def _solve_pairs(sv, P, sel, seen, slack, tol):
     """Branch and bound over the pairs ``sel`` of this round, each once per alternative
     of its task (``pair_rows``; one entry per pair without): per task the entry of the
     largest bound first, then in growing batches every entry whose bound exceeds the
@@ -201,6 +237,7 @@ def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
     ``upper`` and the tasks' best LP; returns per task the largest bound of the entries
     not solved.
     """
+    tasks, best = sv.tasks, sv.best
     task = P["task"][sel]
     nalt = np.array([len(tasks[j].pair_rows) if tasks[j].pair_rows else 1
                      for j in task.tolist()], np.int64)
@@ -237,7 +274,7 @@ def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
         first = np.searchsorted(ct, ct)          # cand is grouped by task
         take = cand[np.arange(len(cand)) - first < take_n]
         done[take] = True
-        _solve_batch_of_pairs(stack, tasks, clist, P, sel[ep[take]], alt[take], best, upper)
+        _solve_batch_of_pairs(sv, P, sel[ep[take]], alt[take])
         for k in take[has[take]].tolist():
             seen.setdefault(int(etask[k]), set()).add(code[k])
         phase += 1
@@ -248,10 +285,11 @@ def _solve_pairs(stack, tasks, clist, P, sel, seen, best, upper, slack, tol):
     return unsolved
 
 
-def _solve_batch_of_pairs(stack, tasks, clist, P, idx, alt, best, upper):
+def _solve_batch_of_pairs(sv, P, idx, alt):
     """Solve the pairs ``idx``, each with alternative ``alt`` of its task's ``pair_rows``
     (none without), stacked; update the tasks.
     """
+    stack, tasks, clist, best, upper = sv.stack, sv.tasks, sv.clist, sv.best, sv.upper
     lp_pair = np.asarray(idx, np.int64)
     extra = []
     for j, m in zip(P["task"][lp_pair].tolist(), np.asarray(alt).tolist()):

@@ -21,7 +21,8 @@ _FIXED = np.array([[-1.0, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1],
                    [0, 0, -1, 1], [0, 0, 1, 1], [-1, 0, 0, 0], [1, 0, 0, 0]])
 
 
-def pair_lps(tab, ia, ib, boxa, boxb, s, e, extra, tol):
+def pair_lps(tab, ia, ib, boxa, boxb,  # noqa: PLR0913, PLR0917  # the arrays are the data
+             s, e, extra, tol):
     """The pair LPs on ``(c, y_a, y_b, t)`` as one :class:`~.backends.Batch`.
 
     Rows: the shared x bounds of both blocks, the y bounds of each, the arc

@@ -126,8 +126,8 @@ def load_cached(path, key) -> dict:
         return {}
 
 
-def stored_margins(sg, items, compute, *, method, solver, cache=None, jobs=1, progress=False,
-                   chunk=CHUNK, **solver_opts) -> dict:
+def stored_margins(sg, items, compute, *, method,  # noqa: PLR0913  # keyword-only options
+                   solver, cache=None, jobs=1, progress=False, chunk=CHUNK, **solver_opts) -> dict:
     """``{(a, b, axis): SwitchResult}`` for ``items``, through the cache, in chunks.
 
     Parameters

@@ -159,7 +159,7 @@ def _first_max(vals, owner, n, *, counts=None):
     return best, first
 
 
-def _batch_best_pairs(F, n0, eg, ivals, L, eps):
+def _batch_best_pairs(F, n0, eg, ivals, L, eps):  # noqa: PLR0915  # one pass, stages share arrays
     """:func:`best_pair` of many edges at once.
 
     ``F``: the branch rows of the blocks (node and axis), ``n0[k]`` rows of block ``k``

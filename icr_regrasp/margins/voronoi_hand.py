@@ -128,32 +128,13 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
     shift = np.array([L, L, 0.0, 0.0, 0.0, 0.0])
     ra = np.concatenate([ra, ra[ra[:, 0] <= eps] + shift])
     rb = np.concatenate([rb, rb[rb[:, 0] <= eps] + shift])
-    best = (0.0, np.nan, np.nan, np.nan)
-    # incumbent: both envelopes at the ends of the top branches
-    top = 32
-    pts = []
-    for rows in (ra, rb):
-        mx = np.maximum(rows[:, 2], rows[:, 3])
-        sel = np.argsort(-mx)[:top]
-        pts.extend([rows[sel, 0], rows[sel, 1]])
-    pts = unique(np.concatenate(pts))
-    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
-    m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
-    m = np.where(np.isfinite(m), m, 0.0)
-    i0 = int(np.argmax(m))
-    if m[i0] > floor:
-        best = (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
-    else:
-        best = (float(floor), np.nan, np.nan, np.nan)
+    best = _separated_incumbent(ra, rb, L, eps, d, floor)
     ia = np.flatnonzero(np.maximum(ra[:, 2], ra[:, 3]) > best[0])
     ib = np.flatnonzero(np.maximum(rb[:, 2], rb[:, 3]) > best[0])
     npairs = 0
     if not (len(ia) and len(ib)):
         return best + (0,)
     A, B = ra[ia], rb[ib]
-    # the pieces of |z|_circ on [-L, L]: z + L, -z, z, L - z  (coefficient, constant)
-    pk = np.array([1.0, -1.0, 1.0, -1.0])
-    pc = np.array([L, 0.0, 0.0, L])
     # rows' ranges of the other coordinate: a pair whose x and y ranges are never
     # d + 2·best apart is not evaluated
     xr = np.stack([np.minimum(A[:, 4], A[:, 5]), np.maximum(A[:, 4], A[:, 5])], 1)
@@ -167,43 +148,74 @@ def _best_pair_separated(ra, rb, L, eps, d, floor=0.0):
         ii, jj = ii[ok], jj[ok]
         if not len(ii):
             continue
-        Ar, Br = A[ii], B[jj]
-        lo = np.maximum(Ar[:, 0], Br[:, 0])
-        hi = np.minimum(Ar[:, 1], Br[:, 1])
-        lo = np.minimum(lo, hi)
-        al, xl = branch_values(Ar, lo)
-        ah, xh = branch_values(Ar, hi)
-        bl, yl = branch_values(Br, lo)
-        bh, yh = branch_values(Br, hi)
-        zl, zh = xl - yl, xh - yh
-        # the largest σ over the pair: L/2 if z passes an odd multiple of L/2, else an end
-        z0, z1 = np.minimum(zl, zh), np.maximum(zl, zh)
-        half = np.floor(z1 / L - 0.5) >= np.ceil(z0 / L - 0.5)
-        smax = 0.5 * (np.where(half, 0.5 * L, np.maximum(_circ(zl, L), _circ(zh, L))) - d)
-        go = smax > best[0]
-        if not go.all():
-            Ar, Br, lo, hi = Ar[go], Br[go], lo[go], hi[go]
-            al, ah, bl, bh, zl, zh = al[go], ah[go], bl[go], bh[go], zl[go], zh[go]
-        npairs += len(lo)
-        if not len(lo):
-            continue
-        lam = [np.zeros(len(lo)), np.ones(len(lo)), _crossing(al - bl, ah - bh)]
-        for k_, c_ in zip(pk, pc):
-            sl, sh = 0.5 * (k_ * zl + c_ - d), 0.5 * (k_ * zh + c_ - d)
-            lam.append(_crossing(al - sl, ah - sh))
-            lam.append(_crossing(bl - sl, bh - sh))
-        for zk in (-0.5 * L, 0.5 * L):
-            lam.append(_crossing(zl - zk, zh - zk))
-        lam = np.stack(lam, axis=1)                                    # (n, 13)
-        cand = lo[:, None] + lam * (hi - lo)[:, None]
-        va_, xa_ = branch_values(Ar[:, None, :], cand)
-        vb_, xb_ = branch_values(Br[:, None, :], cand)
-        mm = np.minimum(np.minimum(va_, vb_), 0.5 * (_circ(xa_ - xb_, L) - d))
-        flat = int(np.argmax(mm))
-        r, q = divmod(flat, mm.shape[1])
-        if mm[r, q] > best[0]:
-            best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+        best, n = _separated_pairs(A[ii], B[jj], L, d, best)
+        npairs += n
     return best + (npairs,)
+
+
+def _separated_incumbent(ra, rb, L, eps, d, floor):
+    """The incumbent of :func:`_best_pair_separated`: both envelopes at the ends of the top
+    branches, ``(value, c, x, y)`` (``(floor, nan, nan, nan)`` if none beats ``floor``).
+    """
+    top = 32
+    pts = []
+    for rows in (ra, rb):
+        mx = np.maximum(rows[:, 2], rows[:, 3])
+        sel = np.argsort(-mx)[:top]
+        pts.extend([rows[sel, 0], rows[sel, 1]])
+    pts = unique(np.concatenate(pts))
+    va, xa, vb, xb = envelope_at(np.concatenate([ra, rb]), pts, eps, split=len(ra))
+    m = np.minimum(np.minimum(va, vb), 0.5 * (_circ(xa - xb, L) - d))
+    m = np.where(np.isfinite(m), m, 0.0)
+    i0 = int(np.argmax(m))
+    if m[i0] > floor:
+        return (float(m[i0]), float(pts[i0]), float(xa[i0]), float(xb[i0]))
+    return (float(floor), np.nan, np.nan, np.nan)
+
+
+def _separated_pairs(Ar, Br, L, d, best):
+    """The branch pairs ``(Ar[k], Br[k])`` of :func:`_best_pair_separated` on their common
+    intervals: the best ``(value, c, x, y)`` (``best`` unless one beats it) and the number
+    of pairs evaluated (those whose largest ``σ`` beats ``best``).
+    """
+    # the pieces of |z|_circ on [-L, L]: z + L, -z, z, L - z  (coefficient, constant)
+    pk = np.array([1.0, -1.0, 1.0, -1.0])
+    pc = np.array([L, 0.0, 0.0, L])
+    lo = np.maximum(Ar[:, 0], Br[:, 0])
+    hi = np.minimum(Ar[:, 1], Br[:, 1])
+    lo = np.minimum(lo, hi)
+    al, xl = branch_values(Ar, lo)
+    ah, xh = branch_values(Ar, hi)
+    bl, yl = branch_values(Br, lo)
+    bh, yh = branch_values(Br, hi)
+    zl, zh = xl - yl, xh - yh
+    # the largest σ over the pair: L/2 if z passes an odd multiple of L/2, else an end
+    z0, z1 = np.minimum(zl, zh), np.maximum(zl, zh)
+    half = np.floor(z1 / L - 0.5) >= np.ceil(z0 / L - 0.5)
+    smax = 0.5 * (np.where(half, 0.5 * L, np.maximum(_circ(zl, L), _circ(zh, L))) - d)
+    go = smax > best[0]
+    if not go.all():
+        Ar, Br, lo, hi = Ar[go], Br[go], lo[go], hi[go]
+        al, ah, bl, bh, zl, zh = al[go], ah[go], bl[go], bh[go], zl[go], zh[go]
+    if not len(lo):
+        return best, 0
+    lam = [np.zeros(len(lo)), np.ones(len(lo)), _crossing(al - bl, ah - bh)]
+    for k_, c_ in zip(pk, pc):
+        sl, sh = 0.5 * (k_ * zl + c_ - d), 0.5 * (k_ * zh + c_ - d)
+        lam.append(_crossing(al - sl, ah - sh))
+        lam.append(_crossing(bl - sl, bh - sh))
+    for zk in (-0.5 * L, 0.5 * L):
+        lam.append(_crossing(zl - zk, zh - zk))
+    lam = np.stack(lam, axis=1)                                    # (n, 13)
+    cand = lo[:, None] + lam * (hi - lo)[:, None]
+    va_, xa_ = branch_values(Ar[:, None, :], cand)
+    vb_, xb_ = branch_values(Br[:, None, :], cand)
+    mm = np.minimum(np.minimum(va_, vb_), 0.5 * (_circ(xa_ - xb_, L) - d))
+    flat = int(np.argmax(mm))
+    r, q = divmod(flat, mm.shape[1])
+    if mm[r, q] > best[0]:
+        best = (float(mm[r, q]), float(cand[r, q]), float(xa_[r, q]), float(xb_[r, q]))
+    return best, len(lo)
 
 
 def _overlapping(a0, a1, b0, b1, eps, *, group=64, block=1 << 15):
