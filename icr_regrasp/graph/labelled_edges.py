@@ -102,7 +102,8 @@ def _superlevel(cs, vals, m0):
     return lo, hi
 
 
-def switch_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK, witness=True):
+def switch_intervals(GA, A, axA, GB, B, axB, d, *,  # noqa: PLR0913  # the arrays are the data
+                     chunk=_CHUNK, witness=True):
     """For piece pairs ``(A[k], B[k])``: the ``c`` interval of separated switches and a witness.
 
     ``A`` are pieces of ``GA`` with the kept finger on axis ``axA``, ``B`` of
@@ -201,7 +202,8 @@ def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
     return lo, hi, _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case)
 
 
-def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, *, chunk=_CHUNK):
+def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi,  # noqa: PLR0913, PLR0917  # the arrays are the data
+                  d, L, eps, *, chunk=_CHUNK):
     """The intervals of :func:`_exact_intervals` and the separation case each comes from.
 
     ``VA`` (K, M, 2), ``VB`` the pieces of each pair with the kept finger's coordinate
@@ -251,7 +253,8 @@ def _exact_arrays(VA, ca, VB, cb, c_lo, c_hi, d, L, eps, *, chunk=_CHUNK):
     return out_lo, out_hi, out_case
 
 
-def _exact_witness(VA, ca, VB, cb, d, L, lo, hi, case):
+def _exact_witness(VA, ca, VB, cb, d, L,  # noqa: PLR0913, PLR0917  # the arrays are the data
+                   lo, hi, case):
     """Witnesses ``(c, x, y)`` of :func:`_exact_arrays`' intervals (NaN where there is none)."""
     wit = np.full((len(ca), 3), np.nan)
     g = np.flatnonzero(~np.isnan(lo))

@@ -140,7 +140,24 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
         return empty
     i, j = G.cells[:, 0], G.cells[:, 1]
     cell = np.stack([cum[i], cum[i + 1], cum[j], cum[j + 1]], axis=1)
-    # (piece, box) candidates: the reach rectangle meets the cell in positive area
+    ks, rect = _reach_rectangles(cell, boxes, n_p, eps)
+    ks, rect, case = _separation_cases(ks, rect, d, L)
+    m = len(ks)
+    if m == 0:
+        return empty
+    sgn = np.where(case == 1, -1.0, 1.0)
+    band = case >= 0
+    poly, cnt, changed, ok = _clip_pieces(G, ks, rect, cell[ks], sgn, band, d, eps)
+    sel = np.flatnonzero(ok)
+    ex = _hand_rows(rect, sgn, band, d, L)
+    whole = G.whole[ks] & ~changed
+    return PairGraspSet(G, (f, g), ks[sel], poly[sel], cnt[sel], whole[sel], ex[sel])
+
+
+def _reach_rectangles(cell, boxes, n_p, eps):
+    """``(ks, rect)``: the (piece, box) candidates, where the reach rectangle meets the cell
+    of piece ``ks`` in positive area, and that intersection ``(u_lo, u_hi, w_lo, w_hi)``.
+    """
     ks, bs = [], []
     step = max(1, (1 << 22) // max(1, len(boxes)))
     for k0 in range(0, n_p, step):
@@ -155,6 +172,14 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     rect = np.stack([np.maximum(cell[ks, 0], boxes[bs, 0]), np.minimum(cell[ks, 1], boxes[bs, 1]),
                      np.maximum(cell[ks, 2], boxes[bs, 2]), np.minimum(cell[ks, 3], boxes[bs, 3])],
                     axis=1)
+    return ks, rect
+
+
+def _separation_cases(ks, rect, d, L):
+    """The candidates once per separation case that can hold in their rectangle (case -1:
+    no separation; 0: ``u - w`` in ``[d, L - d]``, 1: ``w - u`` there), sorted by piece,
+    rectangle and case: ``(ks, rect, case)``.
+    """
     cases = [-1] if d == 0 else [0, 1]
     rows_k, rows_rect, rows_case = [], [], []
     for case in cases:
@@ -172,10 +197,16 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     rect = np.concatenate(rows_rect)
     case = np.concatenate(rows_case)
     order = np.lexsort((case, rect[:, 2], rect[:, 0], ks))
-    ks, rect, case = ks[order], rect[order], case[order]
+    return ks[order], rect[order], case[order]
+
+
+def _clip_pieces(G, ks, rect, cellk, sgn, band, d, eps):
+    """The pieces ``ks`` clipped by their rectangles ``rect`` (the sides inside their cells
+    ``cellk``) and separation bands (``band``, on the side ``sgn``): ``(poly, cnt,
+    changed, ok)``, ``ok`` where a piece of positive area is left.
+    """
+    L = G.polygon.perimeter
     m = len(ks)
-    if m == 0:
-        return empty
     org = G.origins[ks]
     poly = np.full((m, _MAXV, 2), np.nan)
     poly[:, :G.local.shape[1]] = G.local[ks]
@@ -186,12 +217,9 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     zeros, ones = np.zeros(m), np.ones(m)
     loc = [(ones, zeros, -(rect[:, 0] - org[:, 0])), (-ones, zeros, rect[:, 1] - org[:, 0]),
            (zeros, ones, -(rect[:, 2] - org[:, 1])), (zeros, -ones, rect[:, 3] - org[:, 1])]
-    sgn = np.where(case == 1, -1.0, 1.0)
-    band = case >= 0
     loc += [(sgn, -sgn, np.where(band, sgn * du - d, L)), (-sgn, sgn, np.where(band, L - d - sgn * du, L))]
     # a rectangle side on its cell's side cuts nothing (and cum[i + 1] - cum[i] may differ
     # from the edge length in the last bit): only sides inside the cell are rows
-    cellk = cell[ks]
     act = [rect[:, 0] > cellk[:, 0], rect[:, 1] < cellk[:, 1], rect[:, 2] > cellk[:, 2],
            rect[:, 3] < cellk[:, 3], band, band]
     loc = [(np.where(on, a, 0.0), np.where(on, b, 0.0), np.where(on, c, L))
@@ -220,8 +248,13 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
         area = shoelace(pc, cc)
         per = perimeters(pc, cc)
         ok[cl] = (cc >= 3) & (2 * area > eps * np.maximum(per, eps))
-    sel = np.flatnonzero(ok)
-    # global rows of the hand: reach rectangle, separation case
+    return poly, cnt, changed, ok
+
+
+def _hand_rows(rect, sgn, band, d, L):
+    """The global rows of the hand of each candidate: its reach rectangle and separation case."""
+    m = len(rect)
+    zeros, ones = np.zeros(m), np.ones(m)
     ex = np.zeros((m, 6, 3))
     ex[:, 0] = np.stack([ones, zeros, -rect[:, 0]], 1)
     ex[:, 1] = np.stack([-ones, zeros, rect[:, 1]], 1)
@@ -229,8 +262,7 @@ def pair_grasp_set(G: GraspSet, hand: Hand, f: int, g: int, *, boxes=None) -> Pa
     ex[:, 3] = np.stack([zeros, -ones, rect[:, 3]], 1)
     ex[:, 4] = np.where(band[:, None], np.stack([sgn, -sgn, np.full(m, -d)], 1), [0.0, 0.0, L])
     ex[:, 5] = np.where(band[:, None], np.stack([-sgn, sgn, np.full(m, L - d)], 1), [0.0, 0.0, L])
-    whole = G.whole[ks] & ~changed
-    return PairGraspSet(G, (f, g), ks[sel], poly[sel], cnt[sel], whole[sel], ex[sel])
+    return ex
 
 
 # ------------------------------------------------------------------- nodes

@@ -92,8 +92,8 @@ class GraspSet:
     #: whether the pieces are stored padded far beyond their vertex counts (clipped pieces)
     padded = False
 
-    def __init__(self, polygon, alpha, tolerance, cells, kinds, local, counts, halfplanes,
-                 whole=None, *, half_angle_deg=None):
+    def __init__(self, polygon, alpha, tolerance,  # noqa: PLR0913, PLR0917  # the arrays are the data
+                 cells, kinds, local, counts, halfplanes, whole=None, *, half_angle_deg=None):
         self.polygon = polygon
         self.alpha = float(alpha)
         # the angle as given, when given in degrees (not recomputed through radians)
