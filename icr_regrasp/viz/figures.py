@@ -264,8 +264,9 @@ def _draw_plan(ax, plan, L):
     return n_sw
 
 
-def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, plan=None,
-                     labels=None, ax=None, title=None):
+def plot_grasp_space(sg, *, grasp=None,  # noqa: PLR0913  # keyword-only options
+                     squares=None, voronoi=None, cells=None, plan=None, labels=None, ax=None,
+                     title=None):
     """Grasp space ``[0, L)²``: the force-closure pieces coloured by node.
 
     As the paper's Fig. 2.  The square's sides are the seams (``u = 0 ≡ L``,
@@ -315,13 +316,55 @@ def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, 
     >>> len(pieces.get_paths()) == sg.grasps.num_pieces
     True
     """
-    import matplotlib.patheffects as pe
-    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.collections import LineCollection
     from matplotlib.patches import Rectangle
 
-    G, N, P = sg.grasps, sg.nodes, sg.polygon
+    G, P = sg.grasps, sg.polygon
     L = P.perimeter
     fig, ax = _figure(ax, figsize=(6.0, 6.0))
+    _draw_nodes(ax, sg, labels)
+    if cells is None:
+        cells = P.n <= 40
+    if cells:
+        cum = P.cumulative[1:-1]
+        segs = [[(c, 0), (c, L)] for c in cum] + [[(0, c), (L, c)] for c in cum]
+        ax.add_collection(LineCollection(segs, colors="0.8", linewidths=0.4, gid="cells",
+                                         zorder=1))
+    ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="0.2", linewidth=1.0,
+                           gid="seams", zorder=3))
+    if squares is not None:
+        _draw_squares(ax, squares, L)
+    if voronoi is not None:
+        _draw_segments(ax, voronoi)
+    if grasp is not None:
+        u, w = float(grasp[0]) % L, float(grasp[1]) % L
+        ax.plot([u], [w], marker="*", ms=12, color="k", markerfacecolor="gold", gid="grasp",
+                zorder=6, linestyle="none")
+    n_sw = None
+    if plan is not None:
+        n_sw = _draw_plan(ax, _plan_dict(plan, P), L)
+    ax.set_xlim(-0.01 * L, 1.01 * L)
+    ax.set_ylim(-0.01 * L, 1.01 * L)
+    ax.set_aspect("equal")
+    ax.set_xlabel("u: arc length of the first finger")
+    ax.set_ylabel("w: arc length of the second finger")
+    if title is None:
+        title = (f"{P.name}, α = {sg.half_angle_deg:g}°: {_count(G.num_pieces, 'piece')}, "
+                 f"{_count(sg.num_nodes, 'node')}")
+        if n_sw is not None:
+            title += f"; the plan ({_count(n_sw, 'switch', 'switches')})"
+    ax.set_title(title, fontsize=9)
+    return fig
+
+
+def _draw_nodes(ax, sg, labels):
+    """The pieces coloured by node, a dot for each node too small to see, and (``labels``,
+    default: up to 150 nodes) each node's id on its largest piece.
+    """
+    import matplotlib.patheffects as pe
+    from matplotlib.collections import PolyCollection
+
+    G, N, L = sg.grasps, sg.nodes, sg.polygon.perimeter
     colour, _ = node_colouring(sg)
     palette = _node_palette(int(colour.max()) + 1 if len(colour) else 1)
     colors = [palette[colour[v]] for v in N.piece_node] if G.num_pieces else []
@@ -347,51 +390,33 @@ def plot_grasp_space(sg, *, grasp=None, squares=None, voronoi=None, cells=None, 
                             textcoords="offset points", fontsize=6, ha="center", va="center",
                             zorder=6, gid="node label", path_effects=halo,
                             annotation_clip=True)
-    if cells is None:
-        cells = P.n <= 40
-    if cells:
-        cum = P.cumulative[1:-1]
-        segs = [[(c, 0), (c, L)] for c in cum] + [[(0, c), (L, c)] for c in cum]
-        ax.add_collection(LineCollection(segs, colors="0.8", linewidths=0.4, gid="cells",
-                                         zorder=1))
-    ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="0.2", linewidth=1.0,
-                           gid="seams", zorder=3))
-    if squares is not None:
-        sq = np.asarray(squares, dtype=float).reshape(-1, 3)
-        for u, w, t in sq:
-            u, w = u % L, w % L
-            for du, dw in _torus_copies(u, w, t, L):
-                ax.add_patch(Rectangle((u + du - t, w + dw - t), 2 * t, 2 * t, fill=False,
-                                       edgecolor="k", linewidth=1.2, gid="squares", zorder=5))
-            ax.plot([u], [w], marker="+", color="k", ms=6, gid="square centre", zorder=5)
-    if voronoi is not None:
-        if hasattr(voronoi, "edges"):  # a VoronoiDiagram
-            voronoi = voronoi.edges
-        elif isinstance(voronoi, (list, tuple)) and voronoi and hasattr(voronoi[0], "edges"):
-            voronoi = np.concatenate([np.asarray(d.edges, float).reshape(-1, 2, 2)
-                                      for d in voronoi])
-        seg = np.asarray(voronoi, dtype=float).reshape(-1, 2, 2)
-        ax.add_collection(LineCollection(seg, colors="tab:red", linewidths=0.8, gid="voronoi",
-                                         zorder=4))
-    if grasp is not None:
-        u, w = float(grasp[0]) % L, float(grasp[1]) % L
-        ax.plot([u], [w], marker="*", ms=12, color="k", markerfacecolor="gold", gid="grasp",
-                zorder=6, linestyle="none")
-    n_sw = None
-    if plan is not None:
-        n_sw = _draw_plan(ax, _plan_dict(plan, P), L)
-    ax.set_xlim(-0.01 * L, 1.01 * L)
-    ax.set_ylim(-0.01 * L, 1.01 * L)
-    ax.set_aspect("equal")
-    ax.set_xlabel("u: arc length of the first finger")
-    ax.set_ylabel("w: arc length of the second finger")
-    if title is None:
-        title = (f"{P.name}, α = {sg.half_angle_deg:g}°: {_count(G.num_pieces, 'piece')}, "
-                 f"{_count(sg.num_nodes, 'node')}")
-        if n_sw is not None:
-            title += f"; the plan ({_count(n_sw, 'switch', 'switches')})"
-    ax.set_title(title, fontsize=9)
-    return fig
+
+
+def _draw_squares(ax, squares, L):
+    """ICR squares ``(u, w, t)`` on the torus (a square across a seam reappears opposite)."""
+    from matplotlib.patches import Rectangle
+
+    sq = np.asarray(squares, dtype=float).reshape(-1, 3)
+    for u, w, t in sq:
+        u, w = u % L, w % L
+        for du, dw in _torus_copies(u, w, t, L):
+            ax.add_patch(Rectangle((u + du - t, w + dw - t), 2 * t, 2 * t, fill=False,
+                                   edgecolor="k", linewidth=1.2, gid="squares", zorder=5))
+        ax.plot([u], [w], marker="+", color="k", ms=6, gid="square centre", zorder=5)
+
+
+def _draw_segments(ax, voronoi):
+    """Segments (an array, or Voronoi diagrams' ``edges``, one or a list) in red."""
+    from matplotlib.collections import LineCollection
+
+    if hasattr(voronoi, "edges"):  # a VoronoiDiagram
+        voronoi = voronoi.edges
+    elif isinstance(voronoi, (list, tuple)) and voronoi and hasattr(voronoi[0], "edges"):
+        voronoi = np.concatenate([np.asarray(d.edges, float).reshape(-1, 2, 2)
+                                  for d in voronoi])
+    seg = np.asarray(voronoi, dtype=float).reshape(-1, 2, 2)
+    ax.add_collection(LineCollection(seg, colors="tab:red", linewidths=0.8, gid="voronoi",
+                                     zorder=4))
 
 
 def _count(k, one, many=None):

@@ -402,8 +402,8 @@ def plan_frames(polygon, plan, *, frames_per_step=16, hold=4):
     return out
 
 
-def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_per_step=16,
-                    dpi=100, size=None, overlay=None):
+def write_animation(polygon, plan, path, *, fps=20,  # noqa: PLR0913  # keyword-only options
+                    half_angle_deg=None, frames_per_step=16, dpi=100, size=None, overlay=None):
     """Write an animation of a plan (the drawing of :func:`~icr_regrasp.viz.animate_plan`).
 
     Parameters
@@ -429,7 +429,6 @@ def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_
         If the plan is malformed.
     """
     from matplotlib import animation
-    from matplotlib.patches import Polygon as MplPolygon
 
     path = Path(path)
     ext = path.suffix.lower()
@@ -437,15 +436,7 @@ def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_
         raise InvalidInputError(f"cannot write an animation as {ext or 'a file without suffix'!r};"
                                 " use .gif or .mp4")
     polygon = _as_polygon(polygon)
-    if size is None:
-        aspect = _panel_aspect(polygon)
-        size = (4.5, 4.5 / aspect + 0.5) if aspect >= 1 else (4.5 * aspect, 5.0)
-    try:
-        width, height = (float(x) for x in size)
-    except (TypeError, ValueError) as err:
-        raise InvalidInputError(f"size must be (width, height) in inches, got {size!r}") from err
-    if not (width > 0 and height > 0 and float(dpi) > 0):
-        raise InvalidInputError(f"size and dpi must be positive, got size {size!r}, dpi {dpi!r}")
+    width, height = _frame_size(polygon, size, dpi)
     if ext == ".mp4" and (shutil.which("ffmpeg") is None
                           or not animation.writers.is_available("ffmpeg")):
         raise InvalidInputError("writing .mp4 needs ffmpeg on PATH (not found); write a .gif "
@@ -463,15 +454,7 @@ def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_
     update = overlay(ax) if overlay is not None else None
     deg = half_angle_deg if half_angle_deg is not None else plan.get("half_angle_deg")
     alpha = half_angle(deg) if deg is not None else None
-    dots, labels, cones = {}, {}, {}
-    for f in (1, 2, 3):
-        (dots[f],) = ax.plot([], [], marker="o", ms=10, linestyle="none", zorder=6,
-                             color=FINGER_COLORS[f], markeredgewidth=1.5, gid=f"finger {f}")
-        labels[f] = ax.text(0, 0, str(f), fontsize=8, color=FINGER_COLORS[f], zorder=7)
-        cones[f] = ax.add_patch(MplPolygon(np.zeros((3, 2)), closed=True,
-                                           facecolor=FINGER_COLORS[f], alpha=0.25,
-                                           edgecolor=FINGER_COLORS[f], linewidth=0.8,
-                                           gid="cone", zorder=3, visible=False))
+    dots, labels, cones = _finger_artists(ax)
     (line,) = ax.plot([], [], color=LINE_OF_ACTION, linewidth=1, zorder=3, gid="line of action")
     cap = ax.set_title("", fontsize=8)
     off = 0.03 * polygon.diameter
@@ -511,3 +494,35 @@ def write_animation(polygon, plan, path, *, fps=20, half_angle_deg=None, frames_
     path.parent.mkdir(parents=True, exist_ok=True)
     anim.save(str(path), writer=writer, dpi=dpi)
     return fig
+
+
+def _frame_size(polygon, size, dpi):
+    """``(width, height)`` of the frames in inches: ``size``, by default 4.5 wide (or 5 high)
+    with the height fitted to the shape; checked positive, and ``dpi`` too.
+    """
+    if size is None:
+        aspect = _panel_aspect(polygon)
+        size = (4.5, 4.5 / aspect + 0.5) if aspect >= 1 else (4.5 * aspect, 5.0)
+    try:
+        width, height = (float(x) for x in size)
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"size must be (width, height) in inches, got {size!r}") from err
+    if not (width > 0 and height > 0 and float(dpi) > 0):
+        raise InvalidInputError(f"size and dpi must be positive, got size {size!r}, dpi {dpi!r}")
+    return width, height
+
+
+def _finger_artists(ax):
+    """Each finger's dot, label and friction cone (hidden), as dicts by finger."""
+    from matplotlib.patches import Polygon as MplPolygon
+
+    dots, labels, cones = {}, {}, {}
+    for f in (1, 2, 3):
+        (dots[f],) = ax.plot([], [], marker="o", ms=10, linestyle="none", zorder=6,
+                             color=FINGER_COLORS[f], markeredgewidth=1.5, gid=f"finger {f}")
+        labels[f] = ax.text(0, 0, str(f), fontsize=8, color=FINGER_COLORS[f], zorder=7)
+        cones[f] = ax.add_patch(MplPolygon(np.zeros((3, 2)), closed=True,
+                                           facecolor=FINGER_COLORS[f], alpha=0.25,
+                                           edgecolor=FINGER_COLORS[f], linewidth=0.8,
+                                           gid="cone", zorder=3, visible=False))
+    return dots, labels, cones

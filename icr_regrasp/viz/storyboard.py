@@ -83,8 +83,8 @@ def plot_storyboard(polygon, plan, *, hand=None, half_angle_deg=None, ncols=None
     return fig
 
 
-def animate_plan(polygon, plan, path, *, hand=None, fps=20, half_angle_deg=None,
-                 frames_per_step=16, dpi=100, size=None):
+def animate_plan(polygon, plan, path, *, hand=None,  # noqa: PLR0913  # keyword-only options
+                 fps=20, half_angle_deg=None, frames_per_step=16, dpi=100, size=None):
     """Write an animation of a plan: the fingers slide along align paths and switch.
 
     Fingers on the object are filled and carry their friction cones; a finger off
