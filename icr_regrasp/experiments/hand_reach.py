@@ -55,8 +55,8 @@ robust plans that switch, over ``L``; ``robust_count`` counts them and
 """
 
 
-def run_reach_task(name, vertices, half_angle_deg, spec, queries=100, seed=0, robust=True, *,
-                  max_edges=MAX_EDGES, max_work=None) -> dict:
+def run_reach_task(name, vertices, half_angle_deg, spec, *,  # noqa: PLR0913  # keyword-only options
+                   queries=100, seed=0, robust=True, max_edges=MAX_EDGES, max_work=None) -> dict:
     """One hand-reach row: the queries of one shape and half-angle, planned for one hand.
 
     The queries (:func:`draw_queries`, the same for every hand) start with

@@ -52,35 +52,47 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE, max_edges
         elif isinstance(spec, (tuple, list)) and len(spec) == 2 and isinstance(spec[0], str):
             jobs.append(_Job(spec[0], np.asarray(spec[1], dtype=float).tolist()))
         elif isinstance(spec, (str, os.PathLike)):
-            s = os.fsdecode(spec)
-            if s.startswith("builtin:"):
-                key = s[len("builtin:"):]
-                names = (family_members(key, sizes, max_edges=max_edges) if key in FAMILIES
-                         else [key])
-                jobs += [_Job(nm, builtin(nm, tolerance=tolerance, max_edges=max_edges).vertices)
-                         for nm in names]
-            elif Path(s).is_dir():
-                files = shape_files(s)
-                if not files:
-                    raise InvalidInputError(f"no shape files in folder {s!r}")
-                for f in files:
-                    try:
-                        jobs.append(_Job(f.stem, read_shape(f, name=f.stem, tolerance=tolerance).vertices))
-                    except IcrRegraspError as err:
-                        jobs.append(_Job(f.stem, error=f"{type(err).__name__}: {err}"))
-            elif s.lower().endswith(IMAGE_SUFFIXES):
-                raise InvalidInputError(
-                    f"{s!r} is an image; a sweep reads outlines (JSON, CSV, WKT, SVG): trace it "
-                    "with ir.from_image(path) and pass the polygon (or save it as JSON)")
-            elif Path(s).exists():
-                P = read_shape(s, tolerance=tolerance)
-                jobs.append(_Job(P.name, P.vertices))
-            else:
-                raise InvalidInputError(f"no such shape file or folder: {s!r} "
-                                        "(use builtin:NAME or builtin:FAMILY for built-in shapes)")
+            jobs += _path_jobs(os.fsdecode(spec), sizes, tolerance, max_edges)
         else:
             raise InvalidInputError(f"a sweep shape is a spec string, a Polygon or (name, vertices), "
                                     f"got {type(spec).__name__}")
+    _check_names(jobs)
+    return [(j.name, None if j.vertices is None else np.asarray(j.vertices).tolist(), j.error)
+            for j in jobs]
+
+
+def _path_jobs(s, sizes, tolerance, max_edges):
+    """The jobs of a spec string: ``builtin:`` names and families, a folder, or a file."""
+    if s.startswith("builtin:"):
+        key = s[len("builtin:"):]
+        names = (family_members(key, sizes, max_edges=max_edges) if key in FAMILIES
+                 else [key])
+        return [_Job(nm, builtin(nm, tolerance=tolerance, max_edges=max_edges).vertices)
+                for nm in names]
+    if Path(s).is_dir():
+        files = shape_files(s)
+        if not files:
+            raise InvalidInputError(f"no shape files in folder {s!r}")
+        jobs = []
+        for f in files:
+            try:
+                jobs.append(_Job(f.stem, read_shape(f, name=f.stem, tolerance=tolerance).vertices))
+            except IcrRegraspError as err:
+                jobs.append(_Job(f.stem, error=f"{type(err).__name__}: {err}"))
+        return jobs
+    if s.lower().endswith(IMAGE_SUFFIXES):
+        raise InvalidInputError(
+            f"{s!r} is an image; a sweep reads outlines (JSON, CSV, WKT, SVG): trace it "
+            "with ir.from_image(path) and pass the polygon (or save it as JSON)")
+    if Path(s).exists():
+        P = read_shape(s, tolerance=tolerance)
+        return [_Job(P.name, P.vertices)]
+    raise InvalidInputError(f"no such shape file or folder: {s!r} "
+                            "(use builtin:NAME or builtin:FAMILY for built-in shapes)")
+
+
+def _check_names(jobs):
+    """Refuse two shapes with one name (rows are keyed by name)."""
     seen, dups = set(), set()
     for j in jobs:
         (dups if j.name in seen else seen).add(j.name)
@@ -89,8 +101,6 @@ def resolve_shapes(shapes, *, sizes=None, tolerance=DEFAULT_TOLERANCE, max_edges
             f"two shapes share the name(s) {sorted(dups)}; rows are keyed by name: give each shape "
             "once (e.g. leave out builtin:NAME when its family or a folder already has it, or "
             "rename one of the files)")
-    return [(j.name, None if j.vertices is None else np.asarray(j.vertices).tolist(), j.error)
-            for j in jobs]
 
 
 class _Job:

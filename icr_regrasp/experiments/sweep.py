@@ -67,8 +67,9 @@ from .tasks import ROW_FIELDS, failed_row, run_task
 __all__ = ["sweep"]
 
 
-def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler=None,
-          workers=None, retries=2, margins=False, sizes=None, progress=False,
+def sweep(shapes, half_angles, *, out=None,  # noqa: PLR0913  # keyword-only options
+          resume=False, client=None, scheduler=None, workers=None, retries=2, margins=False,
+          sizes=None, progress=False,
           tolerance=DEFAULT_TOLERANCE, max_edges=MAX_EDGES, max_work=None, hands=None,
           queries=100, seed=0, robust=True) -> list[dict]:
     """Table I–III rows for every (shape, half-angle) pair, computed in parallel.
@@ -154,25 +155,8 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
     >>> [(r["shape"], r["half_angle_deg"], r["num_components"]) for r in rows]
     [('square', 10.0, 4), ('square', 20.0, 4), ('star-32', 10.0, 18), ('star-32', 20.0, 6)]
     """
-    try:
-        angles = list(dict.fromkeys(float(a) for a in half_angles))  # a repeat is one angle
-    except (TypeError, ValueError) as err:
-        raise InvalidInputError(f"half_angles must be numbers: {err}") from err
-    if not angles:
-        raise InvalidInputError("give at least one half-angle")
-    for a in angles:
-        half_angle(a)  # validates (0, 90)
-    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise InvalidInputError(f"retries must be an integer >= 0, got {retries!r}")
-    if resume and out is None:
-        raise InvalidInputError("resume needs the CSV file given as out")
-    if scheduler is not None and client is not None:
-        raise InvalidInputError("give either client or scheduler, not both")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise InvalidInputError(f"workers must be an integer >= 1, got {workers!r}")
-    if out is not None and Path(out).is_dir():
-        raise InvalidInputError(f"out must be a file, {os.fspath(out)!r} is a folder")
+    angles = _angles(half_angles)
+    _check_run(retries, resume, out, client, scheduler, workers)
     family = None
     if hands is not None:
         if margins:
@@ -187,6 +171,56 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
                                 "pip install 'icr_regrasp[sweep]'")
     jobs = resolve_shapes(shapes, sizes=sizes, tolerance=tolerance, max_edges=max_edges)
     limits = {"max_edges": max_edges, "max_work": max_work}
+    reach = {"queries": queries, "seed": seed, "robust": robust}
+    tasks, errors = _make_tasks(jobs, angles, family, margins, limits, reach)
+    fields = ROW_FIELDS if family is None else HAND_ROW_FIELDS
+
+    def keep(row):   # a finished row is kept by resume when it answers this sweep's question
+        return row["status"] == "ok" and (family is None or (
+            row["queries"] == queries and row["seed"] == seed
+            and (not robust or row["robust_status"] == "ok")))
+
+    runner = _Runner(client, scheduler, workers, retries, use_dask)
+    lock = OutputLock(out) if out is not None else None
+    try:
+        return _sweep_locked(tasks, errors, out, resume, runner, progress, fields, keep)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _angles(half_angles):
+    """The half-angles as floats, each once, in order; checked to lie in (0°, 90°)."""
+    try:
+        angles = list(dict.fromkeys(float(a) for a in half_angles))  # a repeat is one angle
+    except (TypeError, ValueError) as err:
+        raise InvalidInputError(f"half_angles must be numbers: {err}") from err
+    if not angles:
+        raise InvalidInputError("give at least one half-angle")
+    for a in angles:
+        half_angle(a)  # validates (0, 90)
+    return angles
+
+
+def _check_run(retries, resume, out, client, scheduler, workers):
+    """The options of how a sweep runs and where it writes."""
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise InvalidInputError(f"retries must be an integer >= 0, got {retries!r}")
+    if resume and out is None:
+        raise InvalidInputError("resume needs the CSV file given as out")
+    if scheduler is not None and client is not None:
+        raise InvalidInputError("give either client or scheduler, not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InvalidInputError(f"workers must be an integer >= 1, got {workers!r}")
+    if out is not None and Path(out).is_dir():
+        raise InvalidInputError(f"out must be a file, {os.fspath(out)!r} is a folder")
+
+
+def _make_tasks(jobs, angles, family, margins, limits, reach):
+    """The tasks of every (shape, angle) (× hand of ``family``) in order, and ``{key: error}``
+    of the shapes that could not be read.  ``reach``: the hand-reach tasks' options.
+    """
     tasks, errors = [], {}
     for name, verts, err in jobs:
         for a in angles:
@@ -199,25 +233,29 @@ def sweep(shapes, half_angles, *, out=None, resume=False, client=None, scheduler
                 continue
             for spec in family:
                 t = Task(result_key(name, a, spec.label), f"{name}-{a!r}-{spec.label}",
-                         run_reach_task, (name, verts, a, tuple(spec), queries, seed, robust),
-                         limits, _failer(failed_reach_row, name, a, verts, spec))
+                         run_reach_task, (name, verts, a, tuple(spec)), {**reach, **limits},
+                         _failer(failed_reach_row, name, a, verts, spec))
                 tasks.append(t)
                 if err is not None:
                     errors[t.key] = err
-    fields = ROW_FIELDS if family is None else HAND_ROW_FIELDS
+    return tasks, errors
 
-    def keep(row):   # a finished row is kept by resume when it answers this sweep's question
-        return row["status"] == "ok" and (family is None or (
-            row["queries"] == queries and row["seed"] == seed
-            and (not robust or row["robust_status"] == "ok")))
 
-    lock = OutputLock(out) if out is not None else None
-    try:
-        return _sweep_locked(tasks, errors, out, resume, client, scheduler, workers, retries,
-                             progress, use_dask, fields, keep)
-    finally:
-        if lock is not None:
-            lock.release()
+class _Runner:
+    """How a sweep's tasks run: in this process, on Dask or on a process pool."""
+
+    def __init__(self, client, scheduler, workers, retries, use_dask):
+        self.client, self.scheduler, self.workers = client, scheduler, workers
+        self.retries, self.use_dask = retries, use_dask
+
+    def __call__(self, runnable, finish):
+        if self.scheduler == "synchronous":
+            run_synchronous(runnable, self.retries, finish)
+        elif self.use_dask:
+            run_dask(runnable, self.retries, finish, client=self.client, scheduler=self.scheduler,
+                     workers=self.workers)
+        else:
+            run_pool(runnable, self.retries, finish, workers=self.workers)
 
 
 def _count(x, what, low):
@@ -234,8 +272,7 @@ def _failer(make, name, angle, verts, *extra):
     return failed
 
 
-def _sweep_locked(tasks, errors, out, resume, client, scheduler, workers, retries, progress,
-                  use_dask, fields, keep):
+def _sweep_locked(tasks, errors, out, resume, runner, progress, fields, keep):
     done = {}
     if resume and Path(out).exists():
         done = {row_key(r): r for r in read_results(out, fields=fields) if keep(r)}
@@ -258,13 +295,7 @@ def _sweep_locked(tasks, errors, out, resume, client, scheduler, workers, retrie
             else:
                 runnable.append(t)
         if runnable:
-            if scheduler == "synchronous":
-                run_synchronous(runnable, retries, finish)
-            elif use_dask:
-                run_dask(runnable, retries, finish, client=client, scheduler=scheduler,
-                         workers=workers)
-            else:
-                run_pool(runnable, retries, finish, workers=workers)
+            runner(runnable, finish)
     finally:
         bar.close()
         if writer is not None:
