@@ -133,19 +133,7 @@ class _PipeGuard:
 
 def _run(args):
     try:
-        command = _command_of(args)    # its module is imported here, outside the warnings record
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", RuntimeWarning)
-            code = int(command(args) or EXIT_OK)
-        numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
-        for w in caught:
-            if w not in numeric:
-                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-        if numeric:
-            _fail(f"error: numerical problem ({numeric[0].message}); the numbers of the input "
-                  "are out of range for a reliable answer")
-            return EXIT_BAD_INPUT
-        return code
+        return _run_command(args)
     except NoRegraspSequence as err:
         _fail(f"no regrasp sequence: {_one_line(err)}")
         return EXIT_NO_SEQUENCE
@@ -168,6 +156,23 @@ def _run(args):
         _fail(f"internal error: {type(err).__name__}: {_one_line(err)} "
               f"(please report it with the input; {DEBUG_ENV}=1 shows the traceback)")
         return EXIT_BAD_INPUT
+
+
+def _run_command(args):
+    """Run the sub-command; a numerical warning (RuntimeWarning) makes it a failure."""
+    command = _command_of(args)    # its module is imported here, outside the warnings record
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        code = int(command(args) or EXIT_OK)
+    numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    for w in caught:
+        if w not in numeric:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    if numeric:
+        _fail(f"error: numerical problem ({numeric[0].message}); the numbers of the input "
+              "are out of range for a reliable answer")
+        return EXIT_BAD_INPUT
+    return code
 
 
 def _command_of(args):
@@ -337,7 +342,16 @@ def _parser():
                 description="Regrasp planning for a three-fingered hand on planar polygons.")
     p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(parser_class=_Parser, metavar="COMMAND")
+    for add in (_add_graph_command, _add_tables_command, _add_demo_command, _add_plan_command,
+                _add_nodes_command, _add_check_command, _add_hand_command, _add_animate_command,
+                _add_margins_command, _add_bench_command, _add_sweep_command):
+        add(sub)           # in this order in the help
+    _register(add_explore_parser(sub), "_explore", "cmd_explore")   # the interactive page
+    return p
 
+
+def _add_graph_command(sub):
+    """The ``graph`` sub-command."""
     g = sub.add_parser("graph", help="build the switching graph; print a Table I row")
     _add_shape(g)
     g.add_argument("--json", metavar="FILE", help="write the graph as JSON")
@@ -349,6 +363,9 @@ def _parser():
                    "--hand one picture per finger pair, FILE-12.png ...")
     _register(g, "_graph", "cmd_graph")
 
+
+def _add_tables_command(sub):
+    """The ``tables`` sub-command."""
     t = sub.add_parser("tables", help="Tables I-III (10, 15, 20 degrees) for the benchmark shapes")
     t.add_argument("--shapes", nargs="*", metavar="SHAPE",
                    help="shape files (JSON, CSV, WKT, SVG) or builtin:NAME (default: the built-in "
@@ -359,6 +376,9 @@ def _parser():
     _add_max_edges(t)
     _register(t, "_tables", "cmd_tables")
 
+
+def _add_demo_command(sub):
+    """The ``demo`` sub-command."""
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
                    help=_SHAPE_HELP + " (default builtin:star-128)")
@@ -369,6 +389,9 @@ def _parser():
     _add_hand(d)
     _register(d, "_demo", "cmd_demo")
 
+
+def _add_plan_command(sub):
+    """The ``plan`` sub-command."""
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
     pl.add_argument("--start", type=_grasp_spec, metavar="U,W",
@@ -402,11 +425,17 @@ def _parser():
                          "over the grasp space in FILE-grasp-space.png")
     _register(pl, "_plan", "cmd_plan")
 
+
+def _add_nodes_command(sub):
+    """The ``nodes`` sub-command."""
     nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
     _add_shape(nd)
     nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     _register(nd, "_nodes", "cmd_nodes")
 
+
+def _add_check_command(sub):
+    """The ``check`` sub-command."""
     ck = sub.add_parser("check", help="check a plan independently (exit 0 ok, 1 problems)")
     ck.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
     _add_shape(ck)
@@ -415,12 +444,18 @@ def _parser():
                     help="also check reach and separation for this hand (default: the plan's own)")
     _register(ck, "_check", "cmd_check")
 
+
+def _add_hand_command(sub):
+    """The ``hand`` sub-command."""
     hd = sub.add_parser("hand", help="each finger's reachable arcs for a hand file")
     hd.add_argument("shape", help=_SHAPE_HELP)
     hd.add_argument("hand_file", metavar="HAND.json", help="hand file (icr-regrasp-hand/1)")
     hd.add_argument("--plot", metavar="FILE.png", help="draw the object with the reachable arcs")
     _register(hd, "_pictures", "cmd_hand")
 
+
+def _add_animate_command(sub):
+    """The ``animate`` sub-command."""
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
     an.add_argument("shape", help=_SHAPE_HELP)
@@ -439,6 +474,9 @@ def _parser():
                     help="draw this hand in every frame (default: the plan's own, if any)")
     _register(an, "_pictures", "cmd_animate")
 
+
+def _add_margins_command(sub):
+    """The ``margins`` sub-command."""
     mg = sub.add_parser("margins", help="optimal switch margins t* of every switching edge")
     _add_shape(mg)
     _add_margin_options(mg)
@@ -446,6 +484,9 @@ def _parser():
     _add_hand(mg)
     _register(mg, "_margins", "cmd_margins")
 
+
+def _add_bench_command(sub):
+    """The ``bench`` sub-command."""
     b = sub.add_parser("bench", help="benchmark the graph build (medians, ratios, scaling)")
     b.add_argument("--quick", action="store_true", help="a short smoke run")
     b.add_argument("--sizes", nargs="+", type=_int_at_least(3), default=None, metavar="N",
@@ -459,6 +500,9 @@ def _parser():
                    help="only the rows of the speed targets (margins, robust query, builds)")
     _register(b, "_bench", "cmd_bench")
 
+
+def _add_sweep_command(sub):
+    """The ``sweep`` sub-command."""
     sw = sub.add_parser("sweep", help="Table I-III rows over many shapes and half-angles, in parallel")
     sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
                     help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
@@ -497,8 +541,6 @@ def _parser():
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_max_edges(sw)
     _register(sw, "_sweep", "cmd_sweep")
-    _register(add_explore_parser(sub), "_explore", "cmd_explore")   # the interactive page
-    return p
 
 
 def _version():
