@@ -39,22 +39,20 @@ def run(shapes, half_angles, formulations, *, reference="lp/CLARABEL", sample=No
     """
     from tqdm.auto import tqdm
 
-    import icr_regrasp as ir
-
-    rows = []
     bar = tqdm(total=len(shapes) * len(half_angles) * len(formulations), desc="compare",
                unit="run", file=sys.stderr, disable=not progress or not sys.stderr.isatty(),
                leave=False)
     try:
-        _run(ir, shapes, half_angles, formulations, reference, sample, erosion_sample, out,
-             rows, bar)
+        return _run(shapes, half_angles, formulations, bar, reference=reference, sample=sample,
+                    erosion_sample=erosion_sample, out=out)
     finally:
         bar.close()
-    return rows
 
 
-def _run(ir, shapes, half_angles, formulations, reference, sample, erosion_sample, out, rows,
-         bar):
+def _run(shapes, half_angles, formulations, bar, *, reference, sample, erosion_sample, out):
+    import icr_regrasp as ir
+
+    rows = []
     for spec in shapes:
         poly = ir.load_shape(spec)
         for alpha in half_angles:
@@ -96,6 +94,7 @@ def _run(ir, shapes, half_angles, formulations, reference, sample, erosion_sampl
                             row["error_rel"] = abs(r.value - rr.value) / L
                             row["disagrees"] = row["error_rel"] > max(f.tolerance_rel, 1e-9)
                     rows.append(row)
+    return rows
 
 
 def summary(rows, formulations) -> str:

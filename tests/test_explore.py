@@ -566,29 +566,13 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     sg = ir.switching_graph("builtin:star-40", 20)
     L = sg.perimeter
     start, goal = ir.example_query(sg)
-    for which, (u, w) in (("start", start), ("goal", goal)):
-        page.mouse.click(*shots.to_screen(page, "space-view", u, L - w))
-        page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
-        if which == "start":
-            page.click("#set-start")
-        else:
-            page.keyboard.press("g")                     # the goal by its key
+    _click_start_and_goal(page, L, start, goal)
     s = page.evaluate("() => window.explore.start")
     g = page.evaluate("() => window.explore.goal")
     px = 2 * L / _box(page, "#space-view")["height"]        # two pixels of grasp space
     assert np.allclose(s, start, atol=px) and np.allclose(g, goal, atol=px)
     page.check("input[name=objective][value=robust]")
-
-    def slow(route):      # the busy badge shows for requests over ~0.2 s: make this one slow
-        threading.Event().wait(0.8)
-        route.continue_()
-
-    page.route("**/api/plan", slow)
-    page.click("#plan")
-    page.wait_for_selector("#busy:not([hidden])", timeout=5000)
-    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
-    assert page.locator("#busy").is_hidden()
-    page.unroute("**/api/plan")
+    _plan_with_the_busy_badge(page)
     plan = ir.plan_regrasp(sg, tuple(s), tuple(g), objective="robust")
     report = ir.check_plan(sg.polygon, 20, plan)
     assert page.inner_text("#verdict") == f"independent check: {report}"
@@ -603,34 +587,7 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     for k in range(n):          # every step's line starts at the left, none pushed off-screen
         assert heads.nth(k).bounding_box()["x"] < pre["x"] + 40
     page.click("#first")
-    shown_switch = False
-    for k in range(1, n + 1):
-        page.click("#forward")
-        st = plan.steps[k - 1]
-        label = page.inner_text("#step-label")
-        assert label.startswith(f"step {k} / {n}: {st['kind']}")
-        assert page.inner_text("#plan-steps .cur").lstrip().startswith(f"{k}. {st['kind']}")
-        fingers = page.locator("#object-fingers circle")
-        if st["kind"] == "switch":
-            assert fingers.count() == 3                   # the three-finger moment
-            assert page.locator("#object-cones path").count() == 3
-            assert page.locator("#space-overlay rect.square").count() >= 2
-            # the placed finger is drawn at the switch's contact
-            px, py = sg.polygon.point_at(st["at"])
-            sx, sy = shots.to_screen(page, "object-view", px, -py)
-            b = _box(page, f"#object-fingers circle[data-finger='{st['place']}']")
-            assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
-            if not shown_switch:
-                shots.save_views(page, artefacts, prefix="explore-robust-switch")
-                shown_switch = True
-        else:
-            assert fingers.count() == 2
-            f = st["fingers"][0]
-            px, py = sg.polygon.point_at(st["path"][-1][0])
-            sx, sy = shots.to_screen(page, "object-view", px, -py)
-            b = _box(page, f"#object-fingers circle[data-finger='{f}']")
-            assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
-    assert shown_switch
+    _step_through_the_robust_plan(page, sg, plan, artefacts)
     page.click("#forward")                                  # stays on the last step
     assert page.inner_text("#step-label").startswith(f"step {n} / {n}")
     page.click("#back")
@@ -649,6 +606,67 @@ def test_robust_plan_clicked_stepped_checked_and_downloaded(page, artefacts):
     page.click("#play")
     page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing",
                            timeout=60000)
+
+
+def _click_start_and_goal(page, L, start, goal):
+    """Click the start grasp in grasp space (set by the button) and the goal (by its key)."""
+    for which, (u, w) in (("start", start), ("goal", goal)):
+        page.mouse.click(*shots.to_screen(page, "space-view", u, L - w))
+        page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+        if which == "start":
+            page.click("#set-start")
+        else:
+            page.keyboard.press("g")                     # the goal by its key
+
+
+def _plan_with_the_busy_badge(page):
+    """Ask for the plan, slowed down so that the busy badge shows, and wait for the verdict."""
+    def slow(route):      # the busy badge shows for requests over ~0.2 s: make this one slow
+        threading.Event().wait(0.8)
+        route.continue_()
+
+    page.route("**/api/plan", slow)
+    page.click("#plan")
+    page.wait_for_selector("#busy:not([hidden])", timeout=5000)
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    assert page.locator("#busy").is_hidden()
+    page.unroute("**/api/plan")
+
+
+def _step_through_the_robust_plan(page, sg, plan, artefacts):
+    """Step forward through every step: the label, the current line and the fingers drawn
+    where the step leaves them (three at a switch, with their cones and squares).
+    """
+    n = len(plan.steps)
+    shown_switch = False
+    for k in range(1, n + 1):
+        page.click("#forward")
+        st = plan.steps[k - 1]
+        label = page.inner_text("#step-label")
+        assert label.startswith(f"step {k} / {n}: {st['kind']}")
+        assert page.inner_text("#plan-steps .cur").lstrip().startswith(f"{k}. {st['kind']}")
+        fingers = page.locator("#object-fingers circle")
+        if st["kind"] == "switch":
+            assert fingers.count() == 3                   # the three-finger moment
+            assert page.locator("#object-cones path").count() == 3
+            assert page.locator("#space-overlay rect.square").count() >= 2
+            # the placed finger is drawn at the switch's contact
+            _assert_finger_at(page, sg.polygon, st["place"], st["at"])
+            if not shown_switch:
+                shots.save_views(page, artefacts, prefix="explore-robust-switch")
+                shown_switch = True
+        else:
+            assert fingers.count() == 2
+            _assert_finger_at(page, sg.polygon, st["fingers"][0], st["path"][-1][0])
+    assert shown_switch
+
+
+def _assert_finger_at(page, P, f, x):
+    """Finger f's drawn dot is on the contact at arc length x (within 2 pixels)."""
+    px, py = P.point_at(x)
+    sx, sy = shots.to_screen(page, "object-view", px, -py)
+    b = _box(page, f"#object-fingers circle[data-finger='{f}']")
+    assert abs(b["x"] + b["width"] / 2 - sx) < 2 and abs(b["y"] + b["height"] / 2 - sy) < 2
 
 
 def test_bad_upload_shows_the_message_and_the_page_keeps_working(page, artefacts):
@@ -988,6 +1006,42 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     assert page.inner_text("#message") == "loaded the hand planar-hand.json"
     assert page.input_value("#hand-select") == page.evaluate("() => window.explore.handId")
     assert f"{sg.num_nodes} nodes, {sg.num_edges} switching edges" in page.inner_text("#summary")
+    _assert_the_hand_is_drawn(page, planar)
+    s, g = _example_with_the_links(page, P, sg)
+    # a fewest plan: the steps name the fingers; the checker tests the hand too
+    page.check("input[name=objective][value=fewest]")
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    shots.wait_for_poses(page)
+    plan = ir.plan_regrasp(sg, s, g)
+    assert page.inner_text("#verdict") == f"independent check: {ir.check_plan(P, 20, plan, hand=hand)}"
+    assert page.get_attribute("#verdict", "class") == "ok"
+    assert page.inner_text("#plan-steps").rstrip("\n") == plan.describe(P)
+    n = len(plan.steps)
+    _step_through_the_hand_plan(page, P, plan, artefacts)
+    _assert_links_between_the_ends(page, P, hand, plan)
+    # play runs to the end (links interpolated between the samples)
+    page.click("#first")
+    page.click("#play")
+    page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing", timeout=90000)
+    # robust with a hand: the planner's plan, or its message where it has none yet
+    page.check("input[name=objective][value=robust]")
+    page.click("#plan")
+    page.wait_for_function("() => document.getElementById('verdict').className === 'ok' || "
+                           "document.getElementById('message').className === 'error'", timeout=120000)
+    try:
+        robust = ir.plan_regrasp(sg, s, g, objective="robust")
+    except ir.InvalidInputError as err:
+        assert page.inner_text("#message") == f"InvalidInputError: {err}"
+        assert page.inner_text("#plan-steps") == ""
+    else:
+        assert page.inner_text("#plan-steps").rstrip("\n") == robust.describe(P)
+    _no_hand_then_the_hand_again(page)
+
+
+def _assert_the_hand_is_drawn(page, planar):
+    """The legend, the reachable arcs, the bases and the hand's grasp space with its pairs."""
+    P, hand, sg = planar["P"], planar["hand"], planar["sg"]
     legend = page.inner_text("#hand-legend")
     assert legend.startswith("hand planar-hand.json (planar)")
     for f in (1, 2, 3):
@@ -1015,7 +1069,12 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     page.click("#pair-tools button[data-pair='23']")
     assert page.locator("#space-pieces path").count() == sg.spaces[(2, 3)].num_nodes
     assert page.text_content("#space-u-label").startswith("u: finger 2")
-    # an example query, its start grasp with the links in their IK pose
+
+
+def _example_with_the_links(page, P, sg):
+    """An example query, its start grasp drawn with the links in their IK pose; the start
+    and the goal as ``{finger: position}``.
+    """
     page.click("#example")
     page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
     a = page.evaluate("() => window.explore.grasp.answer")
@@ -1030,15 +1089,13 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     g = dict(zip(goal[1], goal[0]))
     assert page.inner_text("#start-value") == (f"finger {start[1][0]} at {_fmt(start[0][0])}, "
                                                f"finger {start[1][1]} at {_fmt(start[0][1])}")
-    # a fewest plan: the steps name the fingers; the checker tests the hand too
-    page.check("input[name=objective][value=fewest]")
-    page.click("#plan")
-    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
-    shots.wait_for_poses(page)
-    plan = ir.plan_regrasp(sg, s, g)
-    assert page.inner_text("#verdict") == f"independent check: {ir.check_plan(P, 20, plan, hand=hand)}"
-    assert page.get_attribute("#verdict", "class") == "ok"
-    assert page.inner_text("#plan-steps").rstrip("\n") == plan.describe(P)
+    return s, g
+
+
+def _step_through_the_hand_plan(page, P, plan, artefacts):
+    """Every step: the label, the links (three at a switch), the holding pair's grasp space
+    and the fingertips where the step leaves them.
+    """
     n = len(plan.steps)
     shot = False
     for k in range(1, n + 1):
@@ -1063,41 +1120,33 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
             if x is not None:
                 _assert_tip_at(page, P, f, x)
     assert shot
-    # between an align step's ends the links come from interpolated joint angles: the links keep
-    # their lengths and the fingertip stays close to the sliding contact
+
+
+def _assert_links_between_the_ends(page, P, hand, plan):
+    """Between an align step's ends the links come from interpolated joint angles: the links
+    keep their lengths and the fingertip stays close to the sliding contact.
+    """
+    from icr_regrasp.explore.api import along_path
+
     k, st = max(((k, st) for k, st in enumerate(plan.steps) if st["kind"] == "align"),
                 key=lambda x: abs(np.diff(np.asarray(x[1]["path"]), axis=0)).sum())
     page.evaluate(f"() => window.explore.go({k + 1}, 0.5)")
-    from icr_regrasp.explore.api import along_path
-
     for f, x in zip(st["fingers"], along_path(st["path"], 0.5)):
         chain = page.evaluate(f"() => window.explore.display().links.find(l => l.finger === {f}).chain")
         lens = np.hypot(*np.diff(np.asarray(chain), axis=0).T)
         assert np.allclose(lens, hand.kinematics.links[f - 1])
         assert np.hypot(*np.subtract(chain[-1], P.point_at(x))) < 0.02 * P.perimeter
-    # play runs to the end (links interpolated between the samples)
-    page.click("#first")
-    page.click("#play")
-    page.wait_for_function(f"() => window.explore.pos === {n} && !window.explore.playing", timeout=90000)
-    # robust with a hand: the planner's plan, or its message where it has none yet
-    page.check("input[name=objective][value=robust]")
-    page.click("#plan")
-    page.wait_for_function("() => document.getElementById('verdict').className === 'ok' || "
-                           "document.getElementById('message').className === 'error'", timeout=120000)
-    try:
-        robust = ir.plan_regrasp(sg, s, g, objective="robust")
-    except ir.InvalidInputError as err:
-        assert page.inner_text("#message") == f"InvalidInputError: {err}"
-        assert page.inner_text("#plan-steps") == ""
-    else:
-        assert page.inner_text("#plan-steps").rstrip("\n") == robust.describe(P)
-    # "no hand": the free page again
+
+
+def _no_hand_then_the_hand_again(page):
+    """"No hand" gives the free page again; the hand again from the menu; a shape it does not
+    fit is shown without it, with a message.
+    """
     page.select_option("#hand-select", "")
     page.wait_for_function("() => window.explore.data.hand === null")
     free = ir.switching_graph("builtin:star-128", 20)
     assert f"{free.num_nodes} nodes, {free.num_edges} switching edges" in page.inner_text("#summary")
     assert page.locator("#hand-reach path.reach").count() == 0 and page.locator("#pair-tools").is_hidden()
-    # the hand again from the menu; a shape it does not fit is shown without it, with a message
     hid = page.evaluate("() => [...window.explore.hands.keys()][0]")
     page.select_option("#hand-select", hid)
     page.wait_for_function("() => window.explore.data.hand !== null")

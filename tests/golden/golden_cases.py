@@ -412,10 +412,20 @@ def case_explore(name):
 def _cases() -> dict:
     """``{case name: function returning (text, summary)}``, in a fixed order."""
     c = {}
+    for add in (_hand_cases, _graph_cases, _margins_cases, _plan_cases, _hand_plan_cases,
+                _explore_cases):
+        add(c)
+    return c
+
+
+def _hand_cases(c):
     for h in HAND_FILES:
         shapes = [PLANAR_SHAPE] if h == "planar" else ["star-128", "blob-300"]
         for s in shapes:
             c[f"hand/{h}/{s}"] = functools.partial(case_hand, h, s)
+
+
+def _graph_cases(c):
     for s in BENCHMARK_SHAPES:
         for a in ANGLES:
             c[f"graph/free/{s}/{a}"] = functools.partial(case_graph, s, a)
@@ -423,6 +433,9 @@ def _cases() -> dict:
     for h, s, a in HAND_GRAPHS:
         c[f"graph/hand-{h}/{s}/{a}"] = functools.partial(case_hand_graph, h, s, a)
         c[f"cli-graph/hand-{h}/{s}/{a}"] = functools.partial(case_cli_hand_graph, h, s, a)
+
+
+def _margins_cases(c):
     for s, a in MARGINS_LP:
         c[f"margins/lp/free/{s}/{a}"] = functools.partial(case_margins, s, a, "lp")
     for s, a in MARGINS_VORONOI:
@@ -430,6 +443,9 @@ def _cases() -> dict:
     for h, s, a in MARGINS_HAND:
         for m in ("lp", "voronoi"):
             c[f"margins/{m}/hand-{h}/{s}/{a}"] = functools.partial(case_margins, s, a, m, h)
+
+
+def _plan_cases(c):
     for s, a in PLAN_CASES:
         c[f"example/free/{s}/{a}"] = functools.partial(case_example, s, a)
         for o in OBJECTIVES:
@@ -437,6 +453,9 @@ def _cases() -> dict:
             c[f"plan/{o}/free/{s}/{a}/text"] = functools.partial(case_plan_text, s, a, o)
             c[f"cli-plan/{o}/free/{s}/{a}/json"] = functools.partial(case_cli_plan_json, s, a, o)
             c[f"cli-plan/{o}/free/{s}/{a}/stdout"] = functools.partial(case_cli_plan_stdout, s, a, o)
+
+
+def _hand_plan_cases(c):
     for h in HAND_QUERIES:
         s, a = "star-128", 20
         for o in OBJECTIVES:
@@ -446,11 +465,13 @@ def _cases() -> dict:
                 functools.partial(case_cli_plan_json, s, a, o, h)
             c[f"cli-plan/{o}/hand-{h}/{s}/{a}/stdout"] = \
                 functools.partial(case_cli_plan_stdout, s, a, o, h)
+
+
+def _explore_cases(c):
     for h in EXPLORE_HANDS:
         tag = h or "free"
         for route in ("graph", "example", "grasp", "plan-fewest", "plan-robust"):
             c[f"explore/{tag}/{route}"] = functools.partial(case_explore, f"{tag}/{route}")
-    return c
 
 
 CASES = _cases()
