@@ -65,10 +65,6 @@ def test_pool_workers_die_with_their_parent(sig):
             os.kill(worker, 0)
         except ProcessLookupError:
             break
-        try:                                         # reap it if it is our zombie (it is not)
-            os.waitpid(worker, os.WNOHANG)
-        except ChildProcessError:
-            pass
         time.sleep(0.05)
     else:
         os.kill(worker, signal.SIGKILL)

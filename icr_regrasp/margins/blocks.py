@@ -46,7 +46,8 @@ class BlockTable:
         The number of blocks ``K``.
     """
 
-    def __init__(self, ok, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad, top=None):
+    def __init__(self, ok, lx, rx, ly, ry,  # noqa: PLR0913, PLR0917  # the arrays are the data
+                 moff, mg, mh, inc, dec, pad, top=None):
         self.ok, self.lx, self.rx, self.ly, self.ry = ok, lx, rx, ly, ry
         self.pad = pad
         self.moff, self.mg, self.mh = moff, mg, mh
@@ -126,6 +127,17 @@ def block_table(ctx, keys):
     # block is padded to the largest); only the lines on the lower envelope over
     # [lx, rx] are kept (outside, the two x bounds, always kept, make t negative)
     pad = _BIG * ctx.L
+    kb, ka, kbeta = _lower_lines(P, N, npos, nneg, lx, rx)
+    o = np.argsort(kb, kind="stable")
+    inc, dec = _split_lines(nb, kb[o], ka[o], kbeta[o], pad)
+    return BlockTable(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
+
+
+def _lower_lines(P, N, npos, nneg, lx, rx):
+    """``(block, alpha, beta)`` of the lines ``t <= alpha + beta x`` on each block's lower
+    envelope over ``[lx, rx]``: the crossings of its rising lines ``P`` (``npos`` of them)
+    and falling lines ``N`` (``nneg``), and the two x bounds.
+    """
     kb, ka, kbeta = [], [], []
     grp = npos * (int(nneg.max(initial=1)) + 1) + nneg
     for g in np.unique(grp).tolist():
@@ -150,10 +162,7 @@ def block_table(ctx, keys):
             kb.append(bl[r])
             ka.append(alpha[r, c])
             kbeta.append(beta[r, c])
-    kb, ka, kbeta = (np.concatenate(x) for x in (kb, ka, kbeta))
-    o = np.argsort(kb, kind="stable")
-    inc, dec = _split_lines(nb, kb[o], ka[o], kbeta[o], pad)
-    return BlockTable(~bad, lx, rx, ly, ry, moff, mg, mh, inc, dec, pad)
+    return (np.concatenate(x) for x in (kb, ka, kbeta))
 
 
 def block_rows(ctx, keys):
@@ -230,14 +239,14 @@ def _cell_rows(ctx, keys):
     p = ctx.order[np.minimum(first, len(ctx.order) - 1)]
     # a cell inside the block (not in its first or last column or row) gives no row with
     # t, only the check of its piece's half-planes at the cell's worst corners
-    inner = (IX != i0[b]) & (IX != i1[b]) & (IY != j0[b]) & (IY != j1[b])
+    inner = (i0[b] != IX) & (i1[b] != IX) & (j0[b] != IY) & (j1[b] != IY)
     bad |= np.bincount(b[inner & (count > 0) & ~ctx.inner_ok[p]], minlength=len(K)) > 0
     b, IX, IY, p = b[~inner], IX[~inner], IY[~inner], p[~inner]
     X0, X1 = ctx.X(IX)[:, None], ctx.X(IX + 1)[:, None]
     Y0, Y1 = ctx.X(IY)[:, None], ctx.X(IY + 1)[:, None]
     sx, sy = (IX // n)[:, None] * L, (IY // n)[:, None] * L
-    first_x, last_x = (IX == i0[b])[:, None], (IX == i1[b])[:, None]
-    first_y, last_y = (IY == j0[b])[:, None], (IY == j1[b])[:, None]
+    first_x, last_x = (i0[b] == IX)[:, None], (i1[b] == IX)[:, None]
+    first_y, last_y = (j0[b] == IY)[:, None], (j1[b] == IY)[:, None]
     hx, hy = ctx.hx[p], ctx.hy[p]
     hc = ctx.hc[p] - hx * sx - hy * sy
     xvar = np.where(hx > 0, first_x, np.where(hx < 0, last_x, False))

@@ -21,7 +21,8 @@ _FIXED = np.array([[-1.0, 0, 0, 1], [1, 0, 0, 1], [0, -1, 0, 1], [0, 1, 0, 1],
                    [0, 0, -1, 1], [0, 0, 1, 1], [-1, 0, 0, 0], [1, 0, 0, 0]])
 
 
-def pair_lps(tab, ia, ib, boxa, boxb, s, e, extra, tol):
+def pair_lps(tab, ia, ib, boxa, boxb,  # noqa: PLR0913, PLR0917  # the arrays are the data
+             s, e, extra, tol):
     """The pair LPs on ``(c, y_a, y_b, t)`` as one :class:`~.backends.Batch`.
 
     Rows: the shared x bounds of both blocks, the y bounds of each, the arc
@@ -107,9 +108,6 @@ def alternative_bounds(pair_rows, boxa, boxb, tol):
                      + (g[1] * boxa[:, 2] if g[1] > 0 else g[1] * boxa[:, 3])
                      + (g[2] * boxb[:, 2] if g[2] > 0 else g[2] * boxb[:, 3]))
             room = hh + tol - least
-            if g[3] > 0:
-                bound = np.minimum(bound, room / g[3])
-            else:
-                bound = np.where(room >= 0, bound, -np.inf)
+            bound = np.minimum(bound, room / g[3]) if g[3] > 0 else np.where(room >= 0, bound, -np.inf)
         out.append(bound)
     return np.stack(out) if out else np.zeros((0, len(clo)))

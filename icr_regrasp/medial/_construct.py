@@ -39,7 +39,7 @@ def build_batches(sg, todo, npieces, sel=None):
     return out
 
 
-def build_many(sg, nodes, sel=None):
+def build_many(sg, nodes, sel=None):  # noqa: PLR0915  # one vectorised pass, stages share arrays
     """The diagrams of ``nodes`` (distinct ints) in one vectorised pass: ``{node: diagram}``.
 
     Every step after the per-node choice of sites works on the rows (piece, site) of all

@@ -26,7 +26,7 @@ def facets(rep):
     return nrm, h, ok
 
 
-def creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,
+def creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, start, size,  # noqa: PLR0913, PLR0915, PLR0917  # the arrays are the data
              vtol, cone_a, cone_b, low):
     """Voronoi edge pieces on the creases ``l_{f_i, mi} = l_{f_j, mj}`` (vectorised)."""
     fi, fj, p = qf[i], qf[j], qp[i]
@@ -133,7 +133,7 @@ def creases(i, j, mi, mj, qp, qf, lbq, nrm, h, smin, smax, PA, PB, cen, diam, st
     return E, sz, np.stack([fi[rr], fj[rr]], axis=1), p[rr]
 
 
-def cell_bits(qp, qf, nrm, h, bmin, bmax, fmask, tol, n):
+def cell_bits(qp, qf, nrm, h, bmin, bmax, fmask, tol, n):  # noqa: PLR0913, PLR0917  # the arrays are the data
     """Which boxes of a cover of its piece each row (piece, site) and each of its facets is
     near the envelope in, as bit masks: ``(near (Q,), facets (Q, 6))``, ints.
 
@@ -240,7 +240,7 @@ def _clip_line(A, B, v0, d, vtol, athr):
     return t_lo, t_hi
 
 
-def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h,
+def _removed(cc, gq, pa, pb, top, fi, fj, npl, hp, v0, d, athr, t_lo, t_hi, qf, lbq, nrm, h,  # noqa: PLR0913, PLR0917  # the arrays are the data
              smin, smax, vtol):
     """The open intervals ``(lo, hi)`` of the crease segments ``cc`` where the site of row ``gq``
     is strictly smaller (the non-empty ones, in the order of the pairs).

@@ -16,7 +16,7 @@ __all__ = ["max_min_along"]
 _CHUNK = 1 << 21          # elements per vectorised block (bounds temporary memory)
 
 
-def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):
+def max_min_along(sg, vd, p0, p1, a0, a1, *, floor=0.0):  # noqa: PLR0915  # one vectorised pass
     """``max over τ ∈ [0, 1] of min(a(τ), size(p(τ)))`` along segments, exactly (vectorised).
 
     ``p(τ) = p0 + τ (p1 − p0)`` are segments in the plane of node ``vd.node``
