@@ -52,3 +52,22 @@ def test_pictures_are_drawn_and_cli_help_is_included(built):
     assert "icr-regrasp animate" in cli and "--plot" in cli
     perf = (built / "performance.html").read_text(encoding="utf-8")
     assert "star-128" in perf and "#node" in perf
+
+
+def test_the_architecture_page_lists_every_module():
+    import pathlib
+
+    import icr_regrasp
+
+    pkg = pathlib.Path(icr_regrasp.__file__).parent
+    text = (pathlib.Path(__file__).parent.parent / "docs" / "architecture.rst").read_text(
+        encoding="utf-8")
+    missing = []
+    for f in sorted(pkg.rglob("*.py")):
+        rel = f.relative_to(pkg).with_suffix("")
+        parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+        if not parts or parts[-1] == "__main__":
+            continue
+        if f"``{'.'.join(parts)}``" not in text:
+            missing.append(".".join(parts))
+    assert not missing, missing
