@@ -109,9 +109,10 @@ class GraspSpace:
 class GraphBase:
     """What every switching graph is and answers (see the module docstring).
 
-    Subclasses set :attr:`CACHE_KEYS` and the attributes ``polygon``, ``grasps``,
-    ``graph`` (a :class:`networkx.Graph` on nodes ``0 … m-1``), ``timings`` and
-    ``_cache``, and implement :attr:`spaces`, :meth:`node_view` and :meth:`_switch`.
+    Made with the polygon, the unconstrained pieces ``grasps``, ``graph`` (a
+    :class:`networkx.Graph` on nodes ``0 … m-1``), ``timings``, the grasp spaces and the
+    hand; subclasses implement :meth:`space_of`, :meth:`node_view`, :meth:`edge_axes` and
+    :meth:`_switch`.
     """
 
     #: the declared cache keys, each with what it holds (:mod:`icr_regrasp.core.caches`:
@@ -120,6 +121,20 @@ class GraphBase:
 
     #: the hand (``None``: free fingers)
     hand = None
+
+    def __init__(self, polygon, grasps, graph, timings, spaces, hand=None):
+        self.polygon = polygon
+        self.grasps = grasps
+        self.graph = graph
+        self.timings = timings
+        self.hand = hand
+        self._spaces = spaces
+        self._cache = {}
+
+    @property
+    def spaces(self) -> dict:
+        """``{pair: GraspSpace}``: one space per finger pair, or ``{None: space}`` when free."""
+        return self._spaces
 
     def cache(self, key: str) -> dict:
         """The cache dict of ``key`` (one of :attr:`CACHE_KEYS`), created empty on first use.
@@ -191,11 +206,6 @@ class GraphBase:
                 "time_nodes": self.timings["nodes"], "time_edges": self.timings["edges"]}
 
     # ------------------------------------------------------------ spaces
-    @property
-    def spaces(self) -> dict:
-        """``{pair: GraspSpace}``: one space per finger pair, or ``{None: space}`` when free."""
-        raise NotImplementedError
-
     def pair_of(self, node: int):
         """The finger pair ``(f, g)`` of a node's space, ``None`` when free."""
         return self.space_of(node).pair

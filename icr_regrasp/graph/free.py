@@ -107,18 +107,8 @@ class SwitchingGraph(GraphBase):
     FORMAT = "icr-regrasp-graph/1"
 
     def __init__(self, polygon, grasps, nodes, graph, timings):
-        self.polygon = polygon
-        self.grasps = grasps
+        super().__init__(polygon, grasps, graph, timings, {None: GraspSpace(None, grasps, nodes, 0)})
         self.nodes = nodes
-        self.graph = graph
-        self.timings = timings
-        self._cache = {}
-        self._spaces = {None: GraspSpace(None, grasps, nodes, 0)}
-
-    @property
-    def spaces(self) -> dict:
-        """``{None: GraspSpace}``: the one grasp space of free fingers."""
-        return self._spaces
 
     def space_of(self, node: int) -> GraspSpace:
         return self._spaces[None]

@@ -70,18 +70,7 @@ class HandSwitchingGraph(GraphBase):
     FORMAT = "icr-regrasp-hand-graph/1"
 
     def __init__(self, polygon, hand, grasps, spaces, graph, timings):
-        self.polygon = polygon
-        self.hand = hand
-        self.grasps = grasps
-        self._spaces = spaces
-        self.graph = graph
-        self.timings = timings
-        self._cache = {}
-
-    @property
-    def spaces(self) -> dict:
-        """``{(f, g): GraspSpace}``: one grasp space per finger pair."""
-        return self._spaces
+        super().__init__(polygon, grasps, graph, timings, spaces, hand)
 
     def space_of(self, node: int) -> GraspSpace:
         return self._spaces[tuple(self.graph.nodes[node]["pair"])]

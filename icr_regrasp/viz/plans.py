@@ -416,17 +416,7 @@ def write_animation(polygon, plan, path, *, fps=20,  # noqa: PLR0913  # keyword-
         returns the artists it changed (e.g. a hand's links,
         :func:`~icr_regrasp.viz.hand.hand_overlay`).
 
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure the frames were drawn in (showing the last frame).
-
-    Raises
-    ------
-    InvalidInputError
-        For an unsupported file type, a bad size or dpi, or ``.mp4`` without ffmpeg.
-    PlanFormatError
-        If the plan is malformed.
+    Returns and raises as :func:`~icr_regrasp.viz.animate_plan`.
     """
     from matplotlib import animation
 
