@@ -500,8 +500,46 @@ def _parser():
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_max_edges(sw)
     _register(sw, "_sweep", "cmd_sweep")
+    _add_simulate(sub)
     _register(add_explore_parser(sub), "_explore", "cmd_explore")   # the interactive page
     return p
+
+
+def _add_simulate(sub):
+    """``simulate``: a plan executed in MuJoCo (free fingertips; exit 0 held, 1 dropped)."""
+    sm = sub.add_parser("simulate", help="run a plan in a physics engine (MuJoCo): exit 0 held, "
+                                         "1 dropped")
+    sm.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
+    sm.add_argument("shape", help=_SHAPE_HELP)
+    sm.add_argument("--hand", metavar="HAND.json",
+                    help="not simulated yet: only free fingertips are (the option is refused)")
+    sm.add_argument("--support", choices=["palm", "vertical"], default="palm",
+                    help="the object lies on a palm (default) or hangs in a vertical plane")
+    sm.add_argument("--mu", type=_float, default=None, metavar="MU",
+                    help="fingertip friction (default: tan of the plan's half-angle)")
+    sm.add_argument("--mu-palm", type=_float, default=0.5, metavar="MU",
+                    help="palm friction (default 0.5)")
+    sm.add_argument("--squeeze", type=_float, default=None, metavar="N",
+                    help="normal force of each holding finger in newtons (default: vertical twice "
+                         "m g / (2 mu), palm half of mu_palm m g / (2 mu))")
+    sm.add_argument("--noise", type=_float, default=0.0, metavar="SIGMA",
+                    help="placement noise: standard deviation of each placement over the perimeter")
+    sm.add_argument("--trials", type=_int_at_least(1), default=1, metavar="K",
+                    help="runs with seeds S, S+1, ... (default 1)")
+    sm.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                    help="seed of the noise and the disturbances (default 0)")
+    sm.add_argument("--open-loop", action="store_true",
+                    help="targets fixed in the world (default: from the measured object pose)")
+    sm.add_argument("--no-disturb", action="store_true",
+                    help="no disturbance pulses after the switches")
+    sm.add_argument("--video", metavar="FILE.gif", help="write a video of the run (.gif, or .mp4 "
+                                                       "with ffmpeg)")
+    sm.add_argument("--csv", metavar="FILE", help="write the per-step metrics as CSV")
+    sm.add_argument("--trajectory", metavar="FILE.csv", help="write the fingertip trajectory "
+                                                             "(.csv or .json)")
+    sm.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_max_edges(sm)
+    _register(sm, "_simulate", "cmd_simulate")
 
 
 def _version():
