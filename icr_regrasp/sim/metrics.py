@@ -14,8 +14,9 @@ step, the final hold):
 * ``lost_s``: the time with fewer than two load-carrying contacts (normal force
   above ``Thresholds.load`` × squeeze);
 * ``penetration_mm``: the largest penetration of any contact;
-* ``withstood``: after a switch, the largest disturbance pulse withstood, per
-  unit squeeze (:data:`~icr_regrasp.sim.run.DISTURBANCE`).
+* ``withstood``: for the start grasp and after a switch, the largest
+  disturbance pulse the two-finger grasp withstood, per unit squeeze
+  (:data:`~icr_regrasp.sim.run.DISTURBANCE`).
 
 The verdict is **dropped** when, in any step after the start grasp, the
 contacts were lost for longer than ``Thresholds.lost`` seconds, or the object
@@ -113,8 +114,8 @@ class SimResult:
 
     @property
     def withstood(self) -> float | None:
-        """The smallest disturbance withstood over the switches (per unit squeeze), or None."""
-        vals = [p["withstood"] for p in self.disturbances]
+        """The smallest disturbance withstood after the switches (per unit squeeze), or None."""
+        vals = [p["withstood"] for p in self.disturbances if p["step"] >= 0]
         return min(vals) if vals else None
 
     def step_rows(self) -> list:
@@ -157,9 +158,10 @@ class SimResult:
                  f"slip {worst['slip_mm']:.3g} mm, contacts lost {worst['lost_s']:.3g} s, "
                  f"penetration {worst['penetration_mm']:.3g} mm"
                  + (f"; smallest holding force {min(forces):.3g} N" if forces else "")]
-        if self.disturbances:
+        if self.withstood is not None:
             lines.append(f"disturbance withstood after the switches: min {self.withstood:.3g}, per "
-                         "switch " + ", ".join(f"{p['withstood']:.3g}" for p in self.disturbances)
+                         "switch " + ", ".join(f"{p['withstood']:.3g}" for p in self.disturbances
+                                            if p["step"] >= 0)
                          + " (x squeeze)")
         lines.append(f"simulated {self.sim_time:.3g} s in {self.wall_time:.3g} s "
                      f"({self.real_time_factor:.3g}x real time)")

@@ -79,8 +79,8 @@ class Trajectory:
     gravity : ndarray, shape (K,)
         Scale of gravity (0 to 1; ramped in after the start grasp in ``vertical``).
     probes : list of (int, int)
-        ``(sample, step)`` where the two-finger grasp after a switch is probed
-        with disturbance pulses.
+        ``(sample, step)`` where a two-finger grasp is probed with disturbance
+        pulses: the start grasp (step -1) and the grasp after each switch.
     offsets : dict
         The placement errors drawn (arc length per placement, shape units).
     """
@@ -171,9 +171,9 @@ def contact_targets(scene, u):
     """Fingertip centres and inward normals (object frame) of contacts at arc lengths ``u``.
 
     The centre is ``p(u) + r n_out`` on the offset curve of the boundary at
-    distance ``r``.  Round a convex vertex the normal turns from one edge's
-    to the next while ``u`` crosses a window of half a radius (at most a
-    quarter of the edge), so the centre goes round the vertex on the arc; at a
+    distance ``r``.  Round a convex vertex the centre goes round the vertex
+    on the arc of radius ``r`` while ``u`` crosses a window of a quarter
+    radius (at most a quarter of the edge) on either side; at a
     reflex vertex the centre stays in the notch (touching both edges, the
     normal their bisector) for the contacts closer to the vertex than a
     fingertip can reach.
@@ -201,7 +201,7 @@ def contact_targets(scene, u):
         dist = s if side == 0 else lengths[i] - s       # along the edge to that vertex
         cross = t[a, 0] * t[b, 1] - t[a, 1] * t[b, 0]
         turn = np.arctan2(cross, (t[a] * t[b]).sum(-1))
-        w = np.minimum(0.5 * r, lengths[i] / 4)
+        w = np.minimum(0.25 * r, lengths[i] / 4)
         convex = (turn > 0) & (dist < w)
         lam = np.where(side == 0, 0.5 - 0.5 * dist / w, 0.5 + 0.5 * dist / w)[..., None]
         blend = (1 - lam) * n[a] + lam * n[b]
@@ -212,7 +212,7 @@ def contact_targets(scene, u):
         reflex = (turn < 0) & (dist < reach)
         notch = v - r * (n[a] + n[b]) / (1 + (n[a] * n[b]).sum(-1))[..., None]
         nn = np.where(convex[..., None], blend, np.where(reflex[..., None], bis, nn))
-        centre = np.where(convex[..., None], p - r * blend, np.where(reflex[..., None], notch, centre))
+        centre = np.where(convex[..., None], v - r * blend, np.where(reflex[..., None], notch, centre))
     return (centre - scene.centroid) * scene.scale, nn
 
 
@@ -343,6 +343,7 @@ class _Builder:
         if self.sc.support == "vertical":
             self.emit(self.tm["gravity"], -1, "start", gravity=lambda s: s)
         self.emit(self.tm["settle"], -1, "settle")
+        self.probes.append((self.k - 1, -1))
 
     def _approach(self, f, u):
         c, n = self.touch(u)
