@@ -12,14 +12,17 @@ step, the final hold):
 * ``slip_mm``: the largest tangential sliding (integrated relative speed) of a
   contact that should stick (every holding contact outside an align);
 * ``lost_s``: the time with fewer than two load-carrying contacts (normal force
-  above ``Thresholds.load`` × squeeze);
+  above ``Thresholds.load`` × squeeze), and ``lost_run_s`` its longest
+  uninterrupted stretch (MuJoCo's sphere–mesh test misses a sliding contact
+  for single steps now and then; such blinks add to ``lost_s`` only);
 * ``penetration_mm``: the largest penetration of any contact;
 * ``withstood``: for the start grasp and after a switch, the largest
   disturbance pulse the two-finger grasp withstood, per unit squeeze
   (:data:`~icr_regrasp.sim.run.DISTURBANCE`).
 
 The verdict is **dropped** when, in any step after the start grasp, the
-contacts were lost for longer than ``Thresholds.lost`` seconds, or the object
+contacts were lost for longer than ``Thresholds.lost`` seconds in one
+stretch, or the object
 moved more than ``Thresholds.moved`` × its size or turned more than
 ``Thresholds.turned`` degrees from its pose after the start grasp; else
 **held**.  States are sampled every
@@ -42,7 +45,7 @@ from .trajectory import PHASES
 __all__ = ["Thresholds", "SimResult", "measure", "STEP_FIELDS"]
 
 STEP_FIELDS = ("index", "kind", "duration_s", "moved_mm", "turned_deg", "moved_rel", "min_force",
-               "slip_mm", "lost_s", "penetration_mm", "withstood")
+               "slip_mm", "lost_s", "lost_run_s", "penetration_mm", "withstood")
 """The columns of :meth:`SimResult.step_rows` (and of ``icr-regrasp simulate --csv``)."""
 
 
@@ -53,7 +56,7 @@ class Thresholds:
     Attributes
     ----------
     lost : float
-        Longest time (s) with fewer than two load-carrying contacts in one step.
+        Longest uninterrupted time (s) with fewer than two load-carrying contacts.
     moved : float
         Largest displacement from the pose after the start grasp, over the size.
     turned : float
@@ -206,6 +209,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
                "min_force": float(force[sel][f_ok].min()) if f_ok.any() else None,
                "slip_mm": float((rec["slip_speed"][sel] * stick[sel]).sum(0).max() * drec) * 1e3,
                "lost_s": float((loaded[sel] < 2).sum() * drec) if s >= 0 else 0.0,
+               "lost_run_s": _longest_run(loaded[sel] < 2) * drec if s >= 0 else 0.0,
                "penetration_mm": float(rec["penetration"][sel].max()) * 1e3,
                "withstood": withstood.get(s)}
         row["moved_rel"] = row["moved_mm"] / 1e3 / scene.size
@@ -214,9 +218,9 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
             far = np.hypot(*(pose[sel, :2] - ref[:2]).T) / scene.size
             turn = np.degrees(np.abs(np.remainder(pose[sel, 2] - ref[2] + np.pi, 2 * np.pi) - np.pi))
             where = f"step {s + 1} ({kind})" if s < len(plan.steps) else "the final hold"
-            if row["lost_s"] > th.lost:
-                reason = (f"in {where} fewer than two contacts carried load for {row['lost_s']:.3g} s "
-                          f"(more than {th.lost:g} s)")
+            if row["lost_run_s"] > th.lost:
+                reason = (f"in {where} fewer than two contacts carried load for "
+                          f"{row['lost_run_s']:.3g} s (more than {th.lost:g} s)")
             elif far.max() > th.moved:
                 reason = (f"in {where} the object moved {far.max():.3g} of its size from its pose "
                           f"after the start grasp (more than {th.moved:g})")
@@ -226,6 +230,21 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
     return SimResult(verdict="dropped" if reason else "held", reason=reason, steps=rows,
                      disturbances=list(probes), states=states, trajectory=traj, options=options,
                      sim_time=traj.duration, wall_time=wall)
+
+
+def _longest_run(flags) -> int:
+    """Length of the longest stretch of True values.
+
+    Examples
+    --------
+    >>> _longest_run(np.array([1, 1, 0, 1, 1, 1, 0], bool))
+    3
+    """
+    best = run = 0
+    for f in flags.tolist():
+        run = run + 1 if f else 0
+        best = max(best, run)
+    return best
 
 
 def _world(fingers, scene):

@@ -280,11 +280,13 @@ class _Sim:
             return nf, 0.0
         con = d.contact
         geom = np.asarray(con.geom[:n])
-        force = np.asarray(d.efc_force)[np.asarray(con.efc_address[:n])]
+        addr = np.asarray(con.efc_address[:n])
+        efc = np.r_[np.asarray(d.efc_force), 0.0]          # a contact left out of the solve: 0
+        force = efc[np.where(addr >= 0, addr, -1)]
         for i, tip in enumerate(self.tips):
             hit = (geom[:, 0] == tip) | (geom[:, 1] == tip)
             nf[i] = float(force[hit].sum())
-        pen = float(max(0.0, -np.min(np.asarray(con.dist[:n]))))
+        pen = float(max(0.0, -np.min(np.asarray(con.dist[:n]))))   # contacts within the margin: > 0
         return nf, pen
 
     def slip_speed(self, traj, k):

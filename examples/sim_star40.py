@@ -1,0 +1,39 @@
+"""The small simulation run of docs/simulation.md: star-40 plans (fewest vs robust) under
+placement noise, in MuJoCo, and the figure docs/img/sim_star40.png.
+
+Run: ``python examples/sim_star40.py [--trials 5] [--out docs/img/sim_star40.png]``
+"""
+
+import argparse
+import statistics
+
+import icr_regrasp as ir
+from icr_regrasp.viz.sim import plot_run
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--trials", type=int, default=5)
+ap.add_argument("--out", default="docs/img/sim_star40.png")
+args = ap.parse_args()
+
+sg = ir.switching_graph("builtin:star-40", 20)
+start, goal = ir.example_query(sg)
+plans = {obj: ir.plan_regrasp(sg, start, goal, objective=obj) for obj in ("fewest", "robust")}
+print("| plan | noise σ/L | loop | held | median withstood (× squeeze) | median largest step move (mm) |")
+print("|---|---|---|---|---|---|")
+first = {}
+for obj, plan in plans.items():
+    for loop in (True, False):
+        for noise in (0.0, 1e-3, 3e-3):
+            runs = [ir.simulate_plan("builtin:star-40", plan, noise=noise, seed=s, closed_loop=loop)
+                    for s in range(args.trials if noise > 0 else 1)]
+            first.setdefault((obj, loop), runs[0])
+            held = sum(r.held for r in runs)
+            ws = [r.withstood for r in runs if r.withstood is not None]
+            mv = [max(s["moved_mm"] for s in r.steps[1:]) for r in runs]
+            print(f"| {obj} | {noise:g} | {'closed' if loop else 'open'} | {held}/{len(runs)} | "
+                  f"{statistics.median(ws):.3g} | {statistics.median(mv):.3g} |", flush=True)
+fig = plot_run([first[("fewest", True)], first[("robust", True)], first[("robust", False)]],
+               ["fewest, closed loop", "robust, closed loop", "robust, open loop"],
+               title="star-40, palm, default squeeze: object drift and holding force")
+fig.savefig(args.out, dpi=80)
+print("wrote", args.out)
