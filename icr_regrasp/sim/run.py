@@ -35,7 +35,7 @@ from ..hand.model import Hand
 from ..io.plan import Plan, read_plan
 from ..io.shapefiles import load_shape
 from .metrics import SimResult, Thresholds, measure
-from .scene import FINGERS, SUPPORTS, build_scene, import_mujoco
+from .scene import FINGERS, build_scene, import_mujoco
 from .trajectory import PHASES, plan_trajectory
 
 __all__ = ["simulate_plan", "default_squeeze", "DISTURBANCE", "GAINS", "RECORD_EVERY",
@@ -154,7 +154,7 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", mu=None, mu_palm=
     if mu is None:
         mu = math.tan(math.radians(plan.half_angle_deg))
     noise = _finite("noise", noise, zero=True)
-    scene = build_scene(polygon, mu=mu, support=support if support in SUPPORTS else support,
+    scene = build_scene(polygon, mu=mu, support=support,
                         mu_palm=mu_palm, size=size, thickness=thickness, density=density,
                         radius=radius, timestep=timestep, gravity_dir=gravity_dir)
     if squeeze is None:
