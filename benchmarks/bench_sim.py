@@ -23,7 +23,10 @@ def main(argv=None):
     ap.add_argument("--shape", default="builtin:star-40")
     ap.add_argument("--half-angle", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="a short smoke run (CI): one run of each")
     args = ap.parse_args(argv)
+    if args.quick:
+        args.repeat = 1
     sg = ir.switching_graph(args.shape, args.half_angle)
     plan = ir.plan_regrasp(sg, *ir.example_query(sg))
     print(f"{args.shape} at {args.half_angle:g} deg: {len(plan.steps)} steps, "
