@@ -24,8 +24,9 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.tolerance import DEFAULT_TOLERANCE
+from ..core.validate import finite_number, is_number
 from ..io.shapefiles import load_shape
-from .kinematics import FINGERS, finite_number, is_number
+from .kinematics import FINGERS
 
 __all__ = ["HAND_FORMAT", "check_finger", "check_arc_list", "check_reach_mapping", "to_dict",
            "to_json", "from_dict", "from_json", "from_file"]

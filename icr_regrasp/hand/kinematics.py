@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..core.validate import finite_number
 
 __all__ = ["FINGERS", "IK_REFINE", "PlanarChains", "PlanarKinematics", "annulus_arcs",
-           "bracket", "check_kinematics", "finite_number", "is_number"]
+           "bracket", "check_kinematics"]
 
 FINGERS = (1, 2, 3)
 """The names of the three fingers."""
@@ -304,19 +305,6 @@ class PlanarChains:
         out.append(_circle_crossings(palm, centres, [l2] * len(centres)))
         out.append(_circle_crossings(palm, [b] * len(radii), radii))
         return np.concatenate(out)
-
-
-def is_number(x) -> bool:
-    return isinstance(x, numbers.Real) and not isinstance(x, bool)
-
-
-def finite_number(x, what) -> float:
-    if not is_number(x):
-        raise InvalidInputError(f"{what} must be a number, got {x!r}")
-    v = float(x)
-    if not math.isfinite(v):
-        raise InvalidInputError(f"{what} must be finite, got {v!r}")
-    return v
 
 
 def _pair(x, what):

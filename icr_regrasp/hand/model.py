@@ -36,11 +36,12 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.tolerance import DEFAULT_TOLERANCE, Tolerance
+from ..core.validate import finite_number
 from ..geometry.arcs import circular_distance, in_arcs, normalise_arcs, subtract_arcs
 from ..io.shapefiles import load_shape
 from . import files
 from .files import check_arc_list, check_finger, check_reach_mapping
-from .kinematics import FINGERS, PlanarChains, check_kinematics, finite_number
+from .kinematics import FINGERS, PlanarChains, check_kinematics
 from .planar import finger_reach, joint_positions, place
 
 __all__ = ["FINGERS", "Hand"]      # FINGERS: defined in .kinematics, the names a Hand takes

@@ -43,7 +43,6 @@ fingers (each such graph built only for this message).
 from __future__ import annotations
 
 import math
-import numbers
 import time
 
 import numpy as np
@@ -53,6 +52,7 @@ from scipy.sparse.csgraph import dijkstra
 from ..core.caches import declare_cache
 from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..core.options import ALIGNS, MARGINS
+from ..core.validate import finite_number
 from ..graph.base import PAIRS
 from ..graph.build import switching_graph
 from ..graph.labelled_edges import kept_axes, switch_intervals
@@ -93,7 +93,7 @@ def parse_fingers(x, what, *, named_only=False):
                     from err
             if isinstance(k, bool) or f not in FINGERS or str(k).strip() != str(f):
                 raise InvalidInputError(f"{what}: unknown finger {k!r}; the fingers are 1, 2, 3")
-            out[f] = _finite(v, f"{what} position of finger {f}")
+            out[f] = finite_number(v, f"{what} position of finger {f}")
         if len(out) != 2:
             raise InvalidInputError(f"{what} must name two different fingers, got {x!r}")
         out = dict(sorted(out.items()))
@@ -103,19 +103,10 @@ def parse_fingers(x, what, *, named_only=False):
     except (TypeError, ValueError) as err:
         raise InvalidInputError(f"{what} must be a pair (u, w) or {{finger: position}}, "
                                 f"got {x!r}") from err
-    u, w = _finite(u, what), _finite(w, what)
+    u, w = finite_number(u, what), finite_number(w, what)
     if named_only:
         return {1: u, 2: w}, (u, w)
     return None, (u, w)
-
-
-def _finite(v, what):
-    if isinstance(v, bool) or not isinstance(v, numbers.Real):
-        raise InvalidInputError(f"{what} must be a number, got {v!r}")
-    v = float(v)
-    if not math.isfinite(v):
-        raise InvalidInputError(f"{what} must be finite, got {v!r}")
-    return v
 
 
 def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=True,
