@@ -9,11 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry.arcs import circular_distance
+from ..graph.base import AXES
 from ..grasp.icr import icr_size
 
 __all__ = ["SwitchResult", "infeasible", "certify", "certified_sizes", "switch_stats"]
 
-AXES = ("u", "w")
 
 
 @dataclass
@@ -151,10 +151,9 @@ def _hand_sizes(hsg, a, b, ca, cb):
         if x == y or not g.has_edge(x, y):
             continue
         edge[m] = True
-        k = g.edges[x, y]["keep"]
-        for side, v in ((0, x), (1, y)):
-            pair = tuple(g.nodes[v]["pair"])
-            groups.setdefault((pair, pair.index(k)), []).append((side, m, v))
+        sw = hsg.switch(x, y, hsg.edge_axes(x, y)[0])      # the kept finger's axis on each side
+        for side, v, ax in ((0, x, sw.axis), (1, y, sw.axis_b)):
+            groups.setdefault((hsg.pair_of(v), AXES.index(ax)), []).append((side, m, v))
     for (pair, ik), lst in groups.items():
         view = hsg.pair_view(pair)
         off = hsg.spaces[pair].offset
