@@ -430,6 +430,37 @@ def test_margins_jobs_and_cache(capsys, tmp_path):
     assert len(list(cache.glob("margins-*.json"))) == 1
 
 
+@pytest.mark.parametrize("garbage", ["{not json", '{"format": "icr-regrasp-margins/1", "key"', "[1, 2]",
+                                     '{"format": "other/1", "key": {}, "results": []}'])
+def test_a_bad_cache_file_is_a_warning_and_the_run_succeeds(capsys, tmp_path, garbage):
+    argv = ("margins", "builtin:star-40", "--method", "voronoi", "--no-progress",
+            "--cache", str(tmp_path))
+    code, ref, _ = _run(capsys, *argv)
+    (path,) = tmp_path.glob("margins-*.json")
+    path.write_text(garbage)
+    code, out, err = _run(capsys, *argv)
+    strip = re.compile(r"\s+[\d.e+-]+( s)?\s*$")           # the seconds aside
+    assert code == 0
+    assert [strip.sub("", ln) for ln in out.splitlines()] == [strip.sub("", ln) for ln in ref.splitlines()]
+    assert re.fullmatch(r"icr-regrasp: warning: ignoring the unreadable margins cache \S+: .*\n", err)
+    assert json.loads(path.read_text())["results"]                    # rewritten
+
+
+def test_a_tampered_cache_does_not_change_the_table(capsys, tmp_path):
+    argv = ("margins", "builtin:star-40", "--no-progress", "--cache", str(tmp_path))
+    _code, ref, _ = _run(capsys, *argv)
+    (path,) = tmp_path.glob("margins-*.json")
+    doc = json.loads(path.read_text())
+    for row in doc["results"]:
+        row[3] = 50.0
+    path.write_text(json.dumps(doc))
+    code, out, err = _run(capsys, *argv)
+    assert code == 0 and "fail their certificate" in err and str(path) in err
+    assert len(err.splitlines()) == 1
+    strip = re.compile(r"\s+[\d.e+-]+( s)?\s*$")           # the seconds aside
+    assert [strip.sub("", ln) for ln in out.splitlines()] == [strip.sub("", ln) for ln in ref.splitlines()]
+
+
 def test_plan_robust_options(capsys, tmp_path):
     import icr_regrasp as ir
 

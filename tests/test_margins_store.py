@@ -106,7 +106,7 @@ def test_corrupt_cache_file_is_ignored_with_a_warning(star, tmp_path, garbage):
     ref = ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=edges)
     (path,) = tmp_path.glob("margins-*.json")
     path.write_text(garbage)
-    with pytest.warns(RuntimeWarning, match="ignoring the unreadable margins cache"):
+    with pytest.warns(ir.CacheWarning, match="ignoring the unreadable margins cache"):
         got = ir.switch_margins(star, method="voronoi", cache=tmp_path, edges=edges)
     _same(ref, got)
     assert json.loads(path.read_text())["format"] == store.FORMAT     # rewritten
@@ -138,3 +138,87 @@ def test_progress_object_is_updated(star):
 def test_no_progress_bar_when_stderr_is_not_a_terminal(star, capsys):
     ir.switch_margins(star, method="voronoi", progress=True, chunk=5)
     assert capsys.readouterr().err == ""
+
+
+# ------------------------------------------------------------ a cached value is a claim
+TAMPER = {"up 10 %": lambda v: 1.1 * v, "down 100x": lambda v: v / 100, "all 50": lambda v: 50.0,
+          "nan": lambda v: float("nan"), "negative": lambda v: -1.0}
+
+
+def _tamper(path, edit, field=3):
+    doc = json.loads(path.read_text())
+    for row in doc["results"]:
+        if isinstance(row[field], float):
+            row[field] = edit(row[field])
+    path.write_text(json.dumps(doc))
+
+
+@pytest.mark.parametrize("method", ["lp", "voronoi"])
+@pytest.mark.parametrize("how", list(TAMPER))
+def test_tampered_cache_never_changes_a_margin(star, tmp_path, method, how):
+    ref = ir.switch_margins(star, method=method, cache=tmp_path)
+    (path,) = tmp_path.glob("margins-*.json")
+    _tamper(path, TAMPER[how])
+    with pytest.warns(ir.CacheWarning, match=r"the margins cache .*margins-.*\.json holds \d+ "
+                      r"result\(s\) that fail their certificate"):
+        got = ir.switch_margins(star, method=method, cache=tmp_path)
+    _same(ref, got)
+    _same(ref, ir.switch_margins(star, method=method, cache=tmp_path))   # the file repaired
+
+
+def test_tampered_dual_bound_or_kept_finger_is_recomputed(star, tmp_path):
+    ref = ir.switch_margins(star, method="lp", cache=tmp_path)
+    (path,) = tmp_path.glob("margins-*.json")
+    doc = json.loads(path.read_text())
+    for row in doc["results"][:3]:
+        row[8]["upper"] = 2.0 * row[3]        # a dual bound above the value: not optimal
+    for row in doc["results"][3:6]:
+        row[4] = row[4] + 0.5                 # the kept finger moved
+    path.write_text(json.dumps(doc))
+    with pytest.warns(ir.CacheWarning, match="holds 6 result"):
+        got = ir.switch_margins(star, method="lp", cache=tmp_path)
+    # the six solved again in a smaller batch: the same optimum, to the solver's accuracy
+    assert all(abs(got[k].value - ref[k].value) <= 1e-9 * star.perimeter for k in ref)
+    assert sum(not got[k].stats.get("cached") for k in got) == 6
+
+
+def test_foreign_version_or_code_is_not_served(star, tmp_path, monkeypatch):
+    ref = ir.switch_margins(star, method="voronoi", cache=tmp_path)
+    (path,) = tmp_path.glob("margins-*.json")
+    doc = json.loads(path.read_text())
+    doc["key"]["version"] = "0.0.1"
+    _tamper(path, TAMPER["all 50"])
+    bad = json.loads(path.read_text())
+    bad["key"] = doc["key"]
+    path.write_text(json.dumps(bad))
+    with pytest.warns(ir.CacheWarning, match="not a margins cache of this shape"):
+        _same(ref, ir.switch_margins(star, method="voronoi", cache=tmp_path))
+    # other code (same version): another key, another file
+    monkeypatch.setattr(store, "code_fingerprint", lambda: "0" * 16)
+    assert store.cache_key(star, "lp", "CLARABEL", {})["code"] == "0" * 16
+    other = store.cache_path(tmp_path, store.cache_key(star, "voronoi", None, {}))
+    assert other != str(path)
+
+
+def test_cache_rows_off_the_graph_are_dropped(star, tmp_path):
+    ref = ir.switch_margins(star, method="voronoi", cache=tmp_path)
+    (path,) = tmp_path.glob("margins-*.json")
+    doc = json.loads(path.read_text())
+    doc["results"][0][0] = 10 ** 400          # a node that does not exist
+    path.write_text(json.dumps(doc))
+    _same(ref, ir.switch_margins(star, method="voronoi", cache=tmp_path))
+
+
+def test_tampered_cache_never_changes_a_robust_plan(tmp_path):
+    sg = ir.switching_graph("builtin:star-40", 20)
+    s, g = ir.example_query(sg, min_switches=2)
+    ref = ir.plan_regrasp(sg, s, g, objective="robust", method="voronoi", cache=tmp_path)
+    (path,) = tmp_path.glob("margins-*.json")
+    for how in ("up 10 %", "down 100x", "all 50"):
+        _tamper(path, TAMPER[how])
+        fresh = ir.switching_graph("builtin:star-40", 20)
+        with pytest.warns(ir.CacheWarning, match="fail their certificate"):
+            got = ir.plan_regrasp(fresh, s, g, objective="robust", method="voronoi",
+                                  cache=tmp_path)
+        assert got.robustness == ref.robustness
+        assert ir.check_plan(fresh.polygon, 20, got).ok

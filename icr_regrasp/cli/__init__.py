@@ -29,7 +29,7 @@ from .. import __version__
 from ..core.cliargs import clip as _clip
 from ..core.cliargs import int_at_least as _int_at_least
 from ..core.cliargs import number as _float
-from ..core.errors import IcrRegraspError, InvalidInputError, NoRegraspSequence
+from ..core.errors import CacheWarning, IcrRegraspError, InvalidInputError, NoRegraspSequence
 from ..core.options import (
     ALIGNS,
     DEFAULT_SOLVER,
@@ -159,14 +159,20 @@ def _run(args):
 
 
 def _run_command(args):
-    """Run the sub-command; a numerical warning (RuntimeWarning) makes it a failure."""
+    """Run the sub-command; a numerical warning (RuntimeWarning) makes it a failure.
+
+    A cache warning (:class:`~icr_regrasp.core.errors.CacheWarning`) is one line on
+    stderr and the command succeeds.
+    """
     command = _command_of(args)    # its module is imported here, outside the warnings record
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
         code = int(command(args) or EXIT_OK)
     numeric = [w for w in caught if issubclass(w.category, RuntimeWarning)]
     for w in caught:
-        if w not in numeric:
+        if issubclass(w.category, CacheWarning):
+            _fail(f"warning: {_one_line(w.message)}")
+        elif w not in numeric:
             warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     if numeric:
         _fail(f"error: numerical problem ({numeric[0].message}); the numbers of the input "

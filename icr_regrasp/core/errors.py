@@ -21,6 +21,7 @@ __all__ = [
     "InternalError",
     "TooLargeError",
     "OutputLockedError",
+    "CacheWarning",
 ]
 
 
@@ -66,6 +67,15 @@ class TooLargeError(InvalidInputError):
 
 class OutputLockedError(InvalidInputError):
     """Another process is writing the same output file (e.g. two sweeps on one ``--out``)."""
+
+
+class CacheWarning(UserWarning):
+    """A cache file could not be used (unreadable, foreign, or failing its certificate).
+
+    The run goes on: what the file could not give is computed afresh and the file is
+    rewritten.  It is not a :class:`RuntimeWarning`, so the command line reports it
+    and still succeeds.
+    """
 
 
 class InternalError(IcrRegraspError, RuntimeError):

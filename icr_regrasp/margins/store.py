@@ -9,39 +9,50 @@ whatever ``jobs`` is.
 
 The disk cache holds one JSON file per key: the shape (a hash of its
 vertices and tolerance), the half-angle, the method, the solver and its
-options, and the library version.  A file is written to a temporary name and
-renamed into place (concurrent writers never leave a torn file; each merges
-what is on disk before writing); an unreadable or foreign file is ignored
-with a warning and rewritten.
+options, the library version and a fingerprint of the code that computes
+margins (:func:`code_fingerprint`; a cache written by other code is never
+served).  A file is written to a temporary name and renamed into place
+(concurrent writers never leave a torn file; each merges what is on disk
+before writing); an unreadable or foreign file is ignored with a
+:class:`~icr_regrasp.core.errors.CacheWarning` and rewritten.
+
+A value read from disk is a claim, not a fact: every cached result is
+certified on load as a fresh one is (:func:`certified_rows`: the exact size of
+its squares must be its value and, for LPs, the dual bound must not exceed
+it); what fails is recomputed, with a ``CacheWarning`` naming the file.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
 import os
+import pathlib
 import tempfile
 import warnings
 
 import numpy as np
 
 from .. import __version__
-from ..core.errors import InvalidInputError
+from ..core.errors import CacheWarning, InvalidInputError
 from ..core.parallel import process_pool, worker_state
 from ..core.progress import progress_bar
 from ..graph.build import switching_graph
 from ..medial.parallel import parallel_build_available
-from .result import SwitchResult
+from .result import SwitchResult, certified_sizes, switch_stats
 from .voronoi_search import prebuild
 
 __all__ = ["stored_margins", "resolve_jobs", "cache_key", "cache_path", "load_cached", "CHUNK",
-           "FORMAT"]
+           "FORMAT", "code_fingerprint", "certified_rows"]
 
 #: edge-axes solved by one call (one stacked batch of LPs)
 CHUNK = 512
 #: the format tag of a cache file
 FORMAT = "icr-regrasp-margins/1"
+#: the subpackages whose code decides a margin (their sources make the fingerprint)
+MARGIN_CODE = ("core", "geometry", "grasp", "graph", "hand", "margins", "medial")
 
 
 def resolve_jobs(jobs, method) -> int:
@@ -84,7 +95,7 @@ def cache_key(sg, method, solver, solver_opts) -> dict:
     >>> import icr_regrasp as ir
     >>> k = cache_key(ir.switching_graph("builtin:star-40", 15), "lp", "CLARABEL", {})
     >>> sorted(k)
-    ['half_angle_deg', 'method', 'shape', 'solver', 'solver_opts', 'version']
+    ['code', 'half_angle_deg', 'method', 'shape', 'solver', 'solver_opts', 'version']
     """
     P = sg.polygon
     tol = sg.grasps.tolerance
@@ -93,10 +104,92 @@ def cache_key(sg, method, solver, solver_opts) -> dict:
     out = {"shape": h.hexdigest(), "half_angle_deg": repr(float(sg.half_angle_deg)),
            "method": method, "solver": solver if method == "lp" else None,
            "solver_opts": {str(k): repr(v) for k, v in sorted(solver_opts.items())},
-           "version": __version__}
+           "version": __version__, "code": code_fingerprint()}
     if sg.hand is not None:   # a hand's margins depend on the whole hand
         doc = json.dumps(sg.hand.to_dict(), sort_keys=True, default=repr)
         out["hand"] = hashlib.sha256(doc.encode()).hexdigest()
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """A hash of the source of the code that computes margins (:data:`MARGIN_CODE`).
+
+    Part of every cache key, so that a cache written by other code (an older or a
+    patched copy of the same version) is never served.
+
+    Examples
+    --------
+    >>> len(code_fingerprint())
+    16
+    """
+    root = pathlib.Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for sub in MARGIN_CODE:
+        for f in sorted((root / sub).glob("*.py")):
+            h.update(f"{sub}/{f.name}\0".encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def certified_rows(sg, results) -> list:
+    """Which of ``results`` (read from a cache) carry a valid certificate, as booleans.
+
+    The certificate of a fresh result (:func:`~icr_regrasp.margins.result.certify`):
+    the status is ``"optimal"``, the value is finite and equals the exact size of the
+    two squares (:func:`~icr_regrasp.margins.result.certified_sizes`) within
+    ``certify_rel * L``, and an LP's dual bound ``stats["upper"]`` exceeds that size by at
+    most as much.  Infeasible results carry no certificate and are recomputed.
+    """
+    results = list(results)
+    if not results:
+        return []
+    tol = sg.grasps.tolerance.certify_rel * sg.perimeter
+    nan2 = (math.nan, math.nan)
+    ok_c = [_finite(r.center_a) and _finite(r.center_b) for r in results]
+    cert = certified_sizes(sg, [r.a for r in results], [r.b for r in results],
+                           [r.center_a if ok else nan2 for r, ok in zip(results, ok_c)],
+                           [r.center_b if ok else nan2 for r, ok in zip(results, ok_c)])
+    out = []
+    for r, cv, ok in zip(results, cert.tolist(), ok_c):
+        value = r.value if isinstance(r.value, float) else math.nan
+        up = r.stats.get("upper", math.nan)
+        up = up if isinstance(up, (int, float)) and not isinstance(up, bool) else math.inf
+        kept = r.center_a[0 if r.axis == "u" else 1] if ok else math.nan
+        out.append(r.status == "optimal" and math.isfinite(value) and cv > 0
+                   and abs(value - cv) <= tol and (up != up or up - cv <= tol)
+                   and r.kept == kept)
+    return out
+
+
+def _finite(c):
+    return (isinstance(c, tuple) and len(c) == 2
+            and all(isinstance(v, float) and math.isfinite(v) for v in c))
+
+
+def _on_graph(sg, key):
+    a, b, _ = key
+    return 0 <= a < sg.num_nodes and 0 <= b < sg.num_nodes
+
+
+def _trusted(sg, path, have) -> dict:
+    """``have`` without the results that fail their certificate (a warning names the file).
+
+    Results not reported ``"optimal"`` when they were written are recomputed quietly.
+    """
+    have = {k: r for k, r in have.items() if _on_graph(sg, k)}
+    good = certified_rows(sg, have.values())
+    out = {}
+    for (k, r), ok in zip(have.items(), good):
+        if ok:
+            r.stats.update(switch_stats(sg, r.a, r.b))    # the fingers: the graph's, not the file's
+            out[k] = r
+    bad = [(k, r) for (k, r), ok in zip(have.items(), good) if not ok and r.status == "optimal"]
+    if bad:
+        (a, b, ax), r = bad[0]
+        warnings.warn(f"the margins cache {path} holds {len(bad)} result(s) that fail their "
+                      f"certificate (e.g. edge ({a}, {b}) axis {ax}: value {r.value!r}); "
+                      "they are computed afresh", CacheWarning, stacklevel=4)
     return out
 
 
@@ -120,8 +213,8 @@ def load_cached(path, key) -> dict:
         return out
     except FileNotFoundError:
         return {}
-    except (OSError, ValueError, KeyError, TypeError, IndexError) as err:
-        warnings.warn(f"ignoring the unreadable margins cache {path}: {err}", RuntimeWarning,
+    except (OSError, ValueError, KeyError, TypeError, IndexError, OverflowError) as err:
+        warnings.warn(f"ignoring the unreadable margins cache {path}: {err}", CacheWarning,
                       stacklevel=3)
         return {}
 
@@ -174,7 +267,7 @@ def stored_margins(sg, items, compute, *, method,  # noqa: PLR0913  # keyword-on
                                     f"{err}") from err
         key = cache_key(sg, method, solver, solver_opts)
         path = cache_path(cache, key)
-        have = load_cached(path, key)
+        have = _trusted(sg, path, load_cached(path, key))
     todo = list(dict.fromkeys(it for it in items if it not in have))
     bar, own = _bar(progress, len(todo), f"margins ({method})")
     new = {}
@@ -258,7 +351,9 @@ def _from_row(row):
 
 def _write(path, key, new):
     """Merge ``new`` into the file at ``path``: write a temporary file, then rename it."""
-    old = load_cached(path, key) if os.path.exists(path) else {}
+    with warnings.catch_warnings():      # the reader has been warned already
+        warnings.simplefilter("ignore", CacheWarning)
+        old = load_cached(path, key) if os.path.exists(path) else {}
     old.update(new)
     doc = {"format": FORMAT, "key": key, "results": [_to_row(r) for r in old.values()]}
     folder = os.path.dirname(path) or "."
