@@ -608,3 +608,31 @@ def test_hands_pickle_and_copy(planar_hands):
 
 def test_hand_is_exported():
     assert ir.Hand is Hand and ir.circular_distance is circular_distance
+
+
+# ------------------------------------------------------------------ one hand, one object
+def test_a_hand_made_for_another_object_is_refused_everywhere(rect, lshape):
+    """Issue 22 item 2: a bound hand is never re-bound silently."""
+    hand = Hand({1: [(0.5, 1.5)]}, perimeter=200)
+    with pytest.raises(InvalidInputError, match=r"the hand was made for an object of perimeter "
+                       r"200, this object's is 6 \(move it with hand.bind\(polygon\)\)"):
+        ir.switching_graph(rect, 15, hand=hand)
+    sg = ir.switching_graph(rect, 15, hand=Hand.free(perimeter=6))
+    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+    with pytest.raises(InvalidInputError, match="made for an object of perimeter 200"):
+        ir.check_plan(rect, 15, plan, hand=hand)
+    assert ir.switching_graph(rect, 15, hand=hand.bind(rect)).hand.perimeter == 6   # explicit
+    assert ir.switching_graph(rect, 15, hand=Hand({1: [(0.5, 1.5)]})).hand.perimeter == 6
+
+
+def test_a_planar_hand_made_for_another_shape_is_refused(rect):
+    square = ir.Polygon([[0, 0], [1.5, 0], [1.5, 1.5], [0, 1.5]], name="square")   # L = 6 too
+    kw = {"bases": [(1, -1), (3, 0.5), (1, 2)], "links": [(1, 1), (1, 1), (1, 1)],
+          "link_collision": False}
+    hand = Hand.planar(rect, **kw)
+    with pytest.raises(InvalidInputError, match="the planar hand was made for another shape"):
+        ir.switching_graph(square, 15, hand=hand)
+    same = ir.switching_graph(ir.load_shape("builtin:rectangle"), 15, hand=hand)
+    assert same.hand is hand                                   # the same object, loaded again
+    moved = hand.bind(square)                                  # explicit: recomputed
+    assert ir.switching_graph(square, 15, hand=moved).hand is moved

@@ -106,6 +106,7 @@ import numpy as np
 from ..core.errors import InvalidInputError, PlanCheckError, PlanFormatError, TooLargeError
 from ..geometry.polygon import Polygon
 from ..grasp.closure import half_angle
+from ..hand.binding import hand_for
 from ..hand.checks import HandCheck
 from ..hand.model import Hand
 from ..io.plan import Plan
@@ -269,7 +270,7 @@ def _plan_hand(hand, p, polygon):
     if hand is not None:
         if not isinstance(hand, Hand):
             raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-        return hand.bind(polygon)
+        return hand_for(hand, polygon)
     return hand
 
 

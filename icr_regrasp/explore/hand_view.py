@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..hand.binding import hand_for
 from ..hand.model import FINGERS
 
 __all__ = ["SAMPLES", "SAMPLE_STEP", "along_path", "finger_links", "hand_answer", "plan_poses"]
@@ -51,7 +52,7 @@ def hand_answer(hand, polygon, name=None, hand_id=None) -> dict:
     (True, 0.5)
     """
     P = polygon
-    hand = hand.bind(P)
+    hand = hand_for(hand, P)
     L = hand.perimeter
     planar = hand.kinematics is not None
     kin = hand.kinematics if planar else None

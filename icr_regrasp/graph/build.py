@@ -12,6 +12,7 @@ import dataclasses
 from ..core.errors import InvalidInputError
 from ..geometry.polygon import Polygon
 from ..grasp.pieces import MAX_EDGES
+from ..hand.binding import hand_for
 from ..hand.model import Hand
 from ..io.shapefiles import load_shape
 from .base import GraphBase
@@ -71,7 +72,7 @@ def switching_graph(polygon, half_angle_deg=None, *, hand=None, mu=None, toleran
         return build_free_graph(polygon, half_angle_deg, **options)
     if not isinstance(hand, Hand):
         raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-    return build_labelled_graph(polygon, half_angle_deg, hand=hand.bind(polygon), **options)
+    return build_labelled_graph(polygon, half_angle_deg, hand=hand_for(hand, polygon), **options)
 
 
 def is_switching_graph(sg) -> bool:

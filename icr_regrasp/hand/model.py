@@ -208,7 +208,9 @@ class Hand:
         An arcs hand is normalised and validated against the perimeter L; a
         planar hand is recomputed for a different polygon (its kinematics
         needs the shape, not only L).  Binding to the same object returns
-        ``self``.
+        ``self``.  This is the explicit call that moves a hand to another
+        object; every other entry point refuses a hand made for another object
+        (:func:`~icr_regrasp.hand.binding.hand_for`).
 
         Examples
         --------

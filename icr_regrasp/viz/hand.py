@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..hand.binding import hand_for
 from ..hand.model import Hand
 from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
 from .figures import _piece_verts, plot_grasp_space
@@ -45,7 +46,7 @@ def draw_hand(ax, polygon, hand, contacts=None, *, arcs=True):
     polygon = _as_polygon(polygon)
     if not isinstance(hand, Hand):
         raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
-    hand = hand.bind(polygon)
+    hand = hand_for(hand, polygon)
     L = polygon.perimeter
     if arcs:
         for f in (1, 2, 3):
@@ -103,7 +104,7 @@ def plot_hand(polygon, hand, *, contacts=None, title=None):
     ax = axes[0]
     _draw_object(ax, polygon)
     draw_hand(ax, polygon, hand, contacts)
-    h = hand.bind(polygon)
+    h = hand_for(hand, polygon)
     ax.set_title(title or (f"{polygon.name}: reach " + ", ".join(
         f"{f}: {h.reach_fraction(f):.0%}" for f in (1, 2, 3))
         + f"; d = {h.min_separation:.3g}"), fontsize=8)
@@ -127,7 +128,7 @@ def draw_storyboard_hand(fig, polygon, hand, ends):
             ax.set_xlim(xs[:, 0].min(), xs[:, 1].max())
             ax.set_ylim(ys[:, 0].min(), ys[:, 1].max())
     if fig.legends:
-        _add_hand_legend(fig, hand.bind(polygon))
+        _add_hand_legend(fig, hand_for(hand, polygon))
     return fig
 
 
@@ -194,7 +195,7 @@ def hand_overlay(polygon, d, hand, *, frames_per_step=16):
     The reachable arcs and (planar hands) the bases are drawn once, and the links of
     every finger on the object follow it in an inverse-kinematics pose.
     """
-    hand = hand.bind(polygon)
+    hand = hand_for(hand, polygon)
     L = polygon.perimeter
     memo = {}    # (finger, contact) -> the links in the object's frame, or None
 
