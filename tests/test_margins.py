@@ -221,7 +221,7 @@ class _OvershootingStack(backends.LinprogStack):
     def _solve_chunk(self, probs):
         out = super()._solve_chunk(probs)
         self.chunk_status = "optimal_inaccurate"
-        return [z + np.r_[np.zeros(len(z) - 1), 1e-3] for z in out]
+        return [z + np.r_[np.zeros(len(z) - 1), 1e-3 / self.scale] for z in out]   # object units
 
 
 class _SilentStack(backends.LinprogStack):
@@ -232,7 +232,7 @@ class _SilentStack(backends.LinprogStack):
     def _solve_chunk(self, probs):
         out = super()._solve_chunk(probs)
         self.chunk_duals = None
-        return [z + np.r_[np.zeros(len(z) - 1), self.SHIFT] for z in out]
+        return [z + np.r_[np.zeros(len(z) - 1), self.SHIFT / self.scale] for z in out]   # object units
 
 
 class _SilentOver(_SilentStack):

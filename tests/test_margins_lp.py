@@ -1,5 +1,7 @@
 """The LP method's internals: enumeration, closed-form pair values, the Task hooks."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -204,3 +206,47 @@ def test_batch_round_trip():
     st = backends.make_stack("LINPROG", {})
     z = st.solve([(G, h), (G[:, 1:], h[:1])])          # mixed numbers of variables
     assert [len(v) for v in z] == [2, 1] and z[1][0] == pytest.approx(1.0)
+
+
+# ------------------------------------------------------------ margins scale with the shape
+def _nearly_degenerate(seed):
+    """A random star-shaped outline with edges of 1e-6·L and near-collinear triples."""
+    rng = np.random.default_rng(seed)
+    n = 18
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = rng.uniform(0.6, 1.0, n)
+    P = np.c_[r * np.cos(ang), r * np.sin(ang)]
+    L = np.sum(np.linalg.norm(np.roll(P, -1, 0) - P, axis=1))
+    out = []
+    for i in range(n):
+        p, q = P[i], P[(i + 1) % n]
+        d = (q - p) / np.linalg.norm(q - p)
+        out.append(p)
+        if i % 4 == 0:
+            out.append(p + 1e-6 * L * d)                                   # an edge of 1e-6·L
+        elif i % 4 == 2:
+            out.append(0.5 * (p + q) + 1e-7 * L * np.array([-d[1], d[0]]))   # nearly collinear
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_lp_margins_are_invariant_under_scaling(seed):
+    """Issue 22 item 3: at 1e-4 the LPs were solved with absolute tolerances (262 inaccurate
+    statuses, up to 5.7e-8·L off); every LP is now posed at one size."""
+    V = _nearly_degenerate(seed)
+    rel = {}
+    for s in (1e-4, 1e-2, 1.0, 1e2, 1e4):
+        P = ir.Polygon(V * s, name=f"scaled-{s:g}")
+        sg = ir.switching_graph(P, 20)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                 # no inaccurate result, no warning
+            lp = ir.switch_margins(sg, method="lp")
+        vor = ir.switch_margins(sg, method="voronoi")
+        L = P.perimeter
+        assert [r.status for r in lp.values()] == [vor[k].status for k in lp]
+        for k, r in lp.items():
+            if r.status != "infeasible":
+                assert abs(r.value - vor[k].value) <= 1e-12 * L, (s, k)
+        rel[s] = [r.value / L for r in lp.values()]
+    for s, vals in rel.items():
+        np.testing.assert_allclose(vals, rel[1.0], rtol=0, atol=1e-12, err_msg=f"scale {s:g}")

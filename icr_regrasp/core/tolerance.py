@@ -75,8 +75,9 @@ class Tolerance:
         ``active_rel * L`` when the solver gives no duals).
     solver_rel : float, default 1e-10
         Tolerances handed to the LP solver: Clarabel's ``tol_gap_abs`` (ECOS's
-        ``abstol``) is ``solver_rel * L``, its ``tol_gap_rel`` (``reltol``) and
-        ``tol_feas`` are ``solver_rel``.  Each stacked LP is then checked
+        ``abstol``) is ``solver_rel * L'``, its ``tol_gap_rel`` (``reltol``) and
+        ``tol_feas`` are ``solver_rel``, with every LP posed at a perimeter ``L'``
+        in ``[512, 1024)`` (its lengths divided by a power of two).  Each stacked LP is then checked
         against its own dual bound, not the stack's gap.
     merge_rel : float, default 1e-8
         Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``

@@ -16,6 +16,7 @@ without cvxpy.  Solver statuses map to cvxpy's names: ``"optimal"``,
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 
@@ -26,38 +27,69 @@ from ..core.options import DEFAULT_SOLVER
 
 __all__ = ["LINPROG", "DEFAULT_SOLVER", "Batch", "Stack", "CvxpyStack", "LinprogStack",
            "ClarabelStack", "make_stack",
-           "register_backend", "assemble", "solver_defaults", "dual_bounds"]
+           "register_backend", "assemble", "solver_defaults", "unit_scale", "dual_bounds"]
 
 LINPROG = "LINPROG"   # solver name: scipy.optimize.linprog (HiGHS) directly, no cvxpy
 _CHUNK_ROWS = 60000     # rows per stacked solve (bounds the solver's memory)
+
+
+#: every LP is posed at a perimeter in [2**POSED_OCTAVE, 2**(POSED_OCTAVE + 1)) (:func:`unit_scale`)
+POSED_OCTAVE = 9
 
 
 def solver_defaults(solver, tolerance, perimeter) -> dict:
     """Default options of ``solver`` from
     :attr:`Tolerance.solver_rel <icr_regrasp.core.tolerance.Tolerance.solver_rel>`.
 
-    Clarabel gets duality-gap and feasibility tolerances ``solver_rel * L`` (absolute)
-    and ``solver_rel`` (relative), ECOS the same gap tolerances; other solvers keep their
-    own defaults.  A stacked
-    solve's gap bounds only the sum of its LPs' errors, so each LP is checked against
-    its own dual bound instead (:func:`dual_bounds`), and every result is certified.
+    Every LP is posed at a perimeter of the same size, whatever the object's
+    (:func:`unit_scale`), so these tolerances are relative to the object: Clarabel gets
+    duality-gap and feasibility tolerances ``solver_rel * L'`` (absolute, ``L'`` the posed
+    perimeter) and ``solver_rel`` (relative), ECOS the same gap tolerances; other solvers
+    keep their own defaults.  A stacked solve's gap bounds only the sum of its LPs'
+    errors, so each LP is checked against its own dual bound instead (:func:`dual_bounds`),
+    and every result is certified.
+
+    Parameters
+    ----------
+    solver : str
+    tolerance : Tolerance
+    perimeter : float
+        The object's perimeter L.
 
     Examples
     --------
     >>> from icr_regrasp.core.tolerance import Tolerance
     >>> sorted(solver_defaults("CLARABEL", Tolerance(), 10.0))
     ['tol_feas', 'tol_gap_abs', 'tol_gap_rel']
+    >>> solver_defaults("CLARABEL", Tolerance(), 600.0) == solver_defaults("CLARABEL", Tolerance(), 600.0 / 2**20)
+    True
     >>> solver_defaults("HIGHS", Tolerance(), 10.0)
     {}
     """
     r = tolerance.solver_rel
+    posed = float(perimeter) / unit_scale(perimeter)
     if solver == "CLARABEL":
-        return {"tol_gap_abs": r * perimeter, "tol_gap_rel": r, "tol_feas": r}
+        return {"tol_gap_abs": r * posed, "tol_gap_rel": r, "tol_feas": r}
     if solver == "ECOS":
-        return {"abstol": r * perimeter, "reltol": r}
+        return {"abstol": r * posed, "reltol": r}
     return {}
 
 
+def unit_scale(perimeter) -> float:
+    """The power of two the lengths of an LP are divided by before it is solved.
+
+    The posed perimeter ``L / unit_scale(L)`` lies in ``[512, 1024)``
+    (:data:`POSED_OCTAVE`) whatever L, so that an object scaled by any factor gives
+    the solver LPs of the same size and the solver's tolerances are relative to the
+    object.  A power of two, so that dividing the data by it and multiplying the
+    solution back rounds nothing (and objects of that size are solved as given).
+
+    Examples
+    --------
+    >>> unit_scale(563.09), unit_scale(0.0563), unit_scale(5.6e6)
+    (1.0, 6.103515625e-05, 8192.0)
+    """
+    return float(2.0 ** (math.floor(math.log2(float(perimeter))) - POSED_OCTAVE))
 
 
 _BACKENDS = {}     # solver name -> Stack subclass; every other name goes to cvxpy
@@ -156,6 +188,9 @@ class Stack:
         self.status = "optimal"          # the worst status of any stacked solve so far
         self.duals, self.statuses, self.bounds = [], [], []
         self.chunk_duals, self.chunk_status = None, "optimal"
+        #: lengths are divided by this before a solve and multiplied back after
+        #: (:func:`unit_scale`); the duals and dual bounds are those of the given LPs
+        self.scale = 1.0
 
     def solve(self, problems, boxes=None):
         """``problems``: list of (G, h) with t the last variable.  Returns list of z.
@@ -200,8 +235,10 @@ class Stack:
             stop = int(np.searchsorted(batch.off, batch.off[start] + _CHUNK_ROWS, side="right")) - 1
             stop = min(max(stop, start + 1), K)
             chunk = batch.take(start, stop)
+            posed = chunk if self.scale == 1.0 else Batch(chunk.G, chunk.h / self.scale, chunk.off)
             self.chunk_duals, self.chunk_status = None, "optimal"
-            Z[start:stop] = np.asarray(self._solve_chunk(chunk), float).reshape(stop - start, -1)
+            Z[start:stop] = self.scale * np.asarray(self._solve_chunk(posed),
+                                                    float).reshape(stop - start, -1)
             cd = self.chunk_duals
             if cd is None:
                 have_y = False

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .backends import make_stack
+from .backends import make_stack, unit_scale
 from .blocks import pair_bounds
 from .context import Context
 from .enumeration import block_pairs, enumerate_blocks
@@ -79,6 +79,7 @@ def solve_tasks(sg, tasks, solver, opts):
     tolerance = sg.grasps.tolerance
     poly = sg.polygon
     L = poly.perimeter
+    stack.scale = unit_scale(L)      # every LP posed at one size: the solver's tolerances are relative
     tol = tolerance.length(L)
     slack = tolerance.solver_rel * L
     active = tolerance.active_rel * L
