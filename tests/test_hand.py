@@ -473,8 +473,8 @@ def test_planar_hand_with_forbidden_arcs_and_separation(lshape):
     ({"joint_limits": [None, [None, (0, float("nan"))], None]},
      r"the limit of joint 2 of finger 2 must be finite"),
     ({"link_collision": "yes"}, r"link_collision must be True or False"),
-    ({"resolution": 4}, r"resolution must be an integer >= 16, got 4"),
-    ({"redundancy_samples": 0}, r"redundancy_samples must be an integer >= 1"),
+    ({"resolution": 4}, r"resolution must be an integer in \[16, 65536\], got 4"),
+    ({"redundancy_samples": 0}, r"redundancy_samples must be an integer in \[1, 256\]"),
     ({"min_separation": 2.0}, r"min_separation must be < L/3 = 2"),
     ({"min_separation": -1.0}, r"min_separation must be >= 0"),
     ({"forbidden": [(0, 7)]}, r"arc 0 of forbidden arcs \[0.0, 7.0\] is outside"),
@@ -636,3 +636,86 @@ def test_a_planar_hand_made_for_another_shape_is_refused(rect):
     assert same.hand is hand                                   # the same object, loaded again
     moved = hand.bind(square)                                  # explicit: recomputed
     assert ir.switching_graph(square, 15, hand=moved).hand is moved
+
+
+# ------------------------------------------------------------------ bounded, one-line input
+PLANAR_KW = {"bases": [(1, -1), (3, 0.5), (1, 2)], "links": [(1, 1), (1, 1), (1, 1)],
+             "link_collision": False}
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"resolution": 10**7}, r"resolution must be an integer in \[16, 65536\], got 10000000"),
+    ({"redundancy_samples": 10**9}, r"redundancy_samples must be an integer in \[1, 256\]"),
+    ({"links": [(1e300, 1)] * 3}, r"link 1 of finger 1 must be at most 1e\+09 in size"),
+    ({"links": [(10**400, 1)] * 3}, r"link 1 of finger 1 must be finite, got an integer of 401 digits"),
+    ({"bases": [(1e300, 0)] * 3}, r"the base of finger 1 must be at most 1e\+09 in size"),
+])
+def test_every_planar_parameter_is_bounded_before_work_starts(rect, change, message):
+    """Issue 22 items 6 and 11: unbounded parameters cost minutes and gigabytes, or crashed."""
+    with pytest.raises(InvalidInputError, match=message):
+        Hand.planar(rect, **{**PLANAR_KW, **change})
+
+
+def _hand_file(tmp_path, text):
+    p = tmp_path / "hand.json"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"format": "icr-regrasp-hand/1", "min_separation": 1, "min_separation": 2}',
+     "the key 'min_separation' is given twice"),
+    ('{"format": "icr-regrasp-hand/1", "perimeter": NaN}', "perimeter must be finite, got nan"),
+    ('{"format": "icr-regrasp-hand/1", "min_separation": 1' + "0" * 400 + "}",
+     "min_separation must be finite"),
+])
+def test_hand_file_values_are_refused_in_one_line(rect, tmp_path, text, message):
+    p = _hand_file(tmp_path, text)
+    with pytest.raises(InvalidInputError, match=message) as info:
+        Hand.from_file(p, rect)
+    assert str(info.value).startswith(str(p)) and "\n" not in str(info.value)
+
+
+def test_hand_files_obey_the_input_size_cap(rect, tmp_path, monkeypatch):
+    """Issue 22 item 7: a 66 MB hand file was read whole."""
+    p = _hand_file(tmp_path, '{"format": "icr-regrasp-hand/1"' + " " * 5000 + "}")
+    monkeypatch.setenv("ICR_REGRASP_MAX_FILE_BYTES", "1000")
+    with pytest.raises(ir.TooLargeError, match=r"hand file .* is larger than the limit of 1000 bytes"):
+        Hand.from_file(p, rect)
+    monkeypatch.delenv("ICR_REGRASP_MAX_FILE_BYTES")
+    assert Hand.from_file(p, rect).perimeter == 6
+
+
+def test_an_arc_typed_from_the_printed_perimeter_is_accepted():
+    P = ir.load_shape("builtin:star-40")
+    L = P.perimeter
+    printed = float(f"{L:.6g}")
+    assert printed > L + P.tolerance.length(L)          # the case the issue met
+    h = Hand({1: [(0.0, printed)]}).bind(P)
+    assert h.reach_of(1).tolist() == [[0.0, L]]
+    with pytest.raises(InvalidInputError, match=r"is outside \[0, L\] = \[0, 563\.09\d+\]"):
+        Hand({1: [(0.0, 1.01 * L)]}).bind(P)
+
+
+def test_reaches_refuses_what_is_not_an_arc_length(rect):
+    h = Hand({1: [(0.5, 1.5)]}).bind(rect)
+    with pytest.raises(InvalidInputError, match="arc length must be a number or an array of "
+                       "numbers, got 'a'"):
+        h.reaches(1, "a")
+
+
+@pytest.mark.parametrize("reach", [{1: [], 2: [], 3: []}, "tiny links"])
+def test_a_hand_that_reaches_nothing_has_an_empty_graph(reach):
+    """Issue 22 item 9: an empty hand is a valid hand with an empty graph, never IndexError."""
+    P = ir.load_shape("builtin:star-40")
+    if reach == "tiny links":
+        hand = Hand.planar(P, bases=[(0, -400), (400, 0), (0, 400)], links=[(1e-300, 1e-300)] * 3)
+    else:
+        hand = Hand(reach)
+    sg = ir.switching_graph(P, 15, hand=hand)
+    assert (sg.num_nodes, sg.num_edges) == (0, 0)
+    assert ir.switch_margins(sg) == {}
+    assert ir.example_query(sg) is None
+    assert sg.nodes_at([1.0], [50.0], pair=(1, 2)).tolist() == [-1]
+    with pytest.raises(ir.NotForceClosure, match="not strictly force closure"):
+        ir.plan_regrasp(sg, (1.0, 100.0), (50.0, 200.0))

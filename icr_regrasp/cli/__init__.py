@@ -316,14 +316,21 @@ def _add_shape(p):
     _add_max_edges(p)
 
 
+#: the most processes ``--jobs`` may ask for
+MAX_JOBS = 1024
+
+
 def _jobs(text):
-    """``--jobs``: ``auto`` or an integer >= 1."""
+    """``--jobs``: ``auto`` or an integer in [1, :data:`MAX_JOBS`]."""
     if text.strip().lower() == "auto":
         return "auto"
     try:
-        return _int_at_least(1)(text)
+        value = _int_at_least(1)(text)
     except argparse.ArgumentTypeError as err:
         raise argparse.ArgumentTypeError(f"{err} (or auto)") from err
+    if value > MAX_JOBS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_JOBS}, got {_clip(text)} (or auto)")
+    return value
 
 
 def _add_margin_options(p, *, plan=False):

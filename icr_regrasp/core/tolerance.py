@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
-           "PROBE_REL", "SCORE_TIE"]
+           "TYPED_REL", "PROBE_REL", "SCORE_TIE"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -34,6 +34,10 @@ NEAR = 2
 #: Probe distance, a fraction of the object's diameter, telling on which side of the
 #: boundary a ray from a contact starts (pictures: the room for a friction cone).
 PROBE_REL = 1e-6
+
+#: An arc endpoint up to this fraction of L beyond [0, L] is put at the end: a perimeter
+#: printed to six significant digits (the ``hand`` command's table) and typed back in.
+TYPED_REL = 5e-6
 
 #: Scores closer than this (dimensionless) are a tie (the storyboard's panel layout).
 SCORE_TIE = 1e-12

@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..core.tolerance import TYPED_REL
 
 __all__ = ["circular_distance", "split_at_seam", "merge_sorted", "merge_on_circle", "merge_arcs",
            "normalise_arcs", "subtract_arcs", "in_arcs"]
@@ -142,8 +143,9 @@ def normalise_arcs(arcs, L, eps, what, *, check=True) -> np.ndarray:
 
     Sorted, merged, non-wrapping closed intervals of ``[0, L]``, each longer than
     ``eps``; ends within ``eps`` of 0 or ``L`` are put there.  With ``check``, an
-    endpoint outside ``[-eps, L + eps]`` raises :class:`InvalidInputError` naming arc
-    ``k`` of ``what``.
+    endpoint outside ``[-s, L + s]``, ``s = max(eps, TYPED_REL * L)`` (a perimeter
+    printed to six digits and typed back in is L), raises :class:`InvalidInputError`
+    naming arc ``k`` of ``what``.
 
     Examples
     --------
@@ -151,12 +153,13 @@ def normalise_arcs(arcs, L, eps, what, *, check=True) -> np.ndarray:
     [[0.0, 2.0], [5.0, 6.0]]
     """
     pieces = []
+    slack = max(eps, TYPED_REL * L)
     for k, (s, e) in enumerate(arcs):
         if check:
             for v in (s, e):
-                if v < -eps or v > L + eps:
+                if not -slack <= v <= L + slack:
                     raise InvalidInputError(
-                        f"arc {k} of {what} [{s!r}, {e!r}] is outside [0, L] = [0, {L:.6g}]")
+                        f"arc {k} of {what} [{s!r}, {e!r}] is outside [0, L] = [0, {L:.12g}]")
         s, e = min(max(s, 0.0), L), min(max(e, 0.0), L)
         if s <= e:
             pieces.append((s, e))

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..core.formats import read_text_file
 from ..core.tolerance import DEFAULT_TOLERANCE
 from ..io.shapefiles import load_shape
 from .kinematics import FINGERS, finite_number, is_number
@@ -143,9 +144,12 @@ def from_dict(cls, data, polygon=None, *, source="<dict>", tolerance=None):
     tol = tolerance if tolerance is not None else (poly.tolerance if poly is not None
                                                    else DEFAULT_TOLERANCE)
     recorded = data.get("perimeter")
+    if recorded is not None:
+        recorded = finite_number(recorded, f"{source}: perimeter")
+        if not recorded > 0:
+            raise bad(f"perimeter must be > 0, got {recorded!r}")
     if recorded is not None and poly is not None and (
-            not is_number(recorded)
-            or abs(float(recorded) - poly.perimeter) > tol.length(poly.perimeter)):
+            abs(recorded - poly.perimeter) > tol.length(poly.perimeter)):
         raise bad(f"the hand was made for an object of perimeter {recorded!r}, "
                   f"this object's is {poly.perimeter:.12g}")
     try:
@@ -226,22 +230,38 @@ def _planar_hand(cls, data, poly, tol, bad):
 def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None):
     """The hand (made by ``cls``) an ``icr-regrasp-hand/1`` JSON text describes (see :func:`from_dict`)."""
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicates)
     except json.JSONDecodeError as err:
         raise InvalidInputError(f"{source}: not valid JSON: {' '.join(str(err).split())}") \
             from err
     except RecursionError as err:
         raise InvalidInputError(f"{source}: not valid JSON: nested too deeply") from err
+    except InvalidInputError as err:             # a key given twice
+        raise InvalidInputError(f"{source}: {err}") from err
     return cls.from_dict(data, polygon, source=source, tolerance=tolerance)
 
 
+def _no_duplicates(pairs):
+    """A JSON object as a dict; a key given twice is an error (not "the last one wins")."""
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise InvalidInputError(f"the key {k!r} is given twice")
+        out[k] = v
+    return out
+
+
 def from_file(cls, path, polygon=None, *, tolerance=None):
-    """The hand (made by ``cls``) a hand file describes (see :func:`from_dict`)."""
+    """The hand (made by ``cls``) a hand file describes (see :func:`from_dict`).
+
+    The file is refused beyond the input size limit (``ICR_REGRASP_MAX_FILE_BYTES``,
+    :data:`~icr_regrasp.core.formats.MAX_FILE_BYTES`) before it is read.
+    """
     p = Path(os.fspath(path))
+    text = read_text_file(p, "hand file", error=InvalidInputError)
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as err:
-        raise InvalidInputError(f"hand file not found: {str(p)!r}") from err
-    except (OSError, UnicodeDecodeError) as err:
-        raise InvalidInputError(f"cannot read hand file {str(p)!r}: {err}") from err
-    return cls.from_json(text, polygon, source=str(p), tolerance=tolerance)
+        return cls.from_json(text, polygon, source=str(p), tolerance=tolerance)
+    except InvalidInputError as err:
+        if str(err).startswith(f"{p}:"):
+            raise
+        raise InvalidInputError(f"{p}: {err}") from err

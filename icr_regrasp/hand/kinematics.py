@@ -310,34 +310,62 @@ def is_number(x) -> bool:
     return isinstance(x, numbers.Real) and not isinstance(x, bool)
 
 
-def finite_number(x, what) -> float:
+#: the largest coordinate or length of a planar hand (pose, bases, links), in the object's units
+MAX_LENGTH = 1e9
+#: the largest ``resolution`` (grid cells per perimeter) and ``redundancy_samples``
+MAX_RESOLUTION = 2**16
+MAX_REDUNDANCY_SAMPLES = 256
+
+
+def finite_number(x, what, bound=None) -> float:
+    """``x`` as a finite float (``|x| <= bound`` when given), else :class:`InvalidInputError`."""
     if not is_number(x):
         raise InvalidInputError(f"{what} must be a number, got {x!r}")
-    v = float(x)
+    try:
+        v = float(x)
+    except OverflowError:
+        raise InvalidInputError(f"{what} must be finite, got an integer of "
+                                f"{len(str(abs(int(x))))} digits") from None
     if not math.isfinite(v):
         raise InvalidInputError(f"{what} must be finite, got {v!r}")
+    if bound is not None and abs(v) > bound:
+        raise InvalidInputError(f"{what} must be at most {bound:g} in size, got {v!r}")
     return v
+
+
+def positions(u, what="arc length") -> np.ndarray:
+    """``u`` as a float array of finite arc lengths, else :class:`InvalidInputError`."""
+    try:
+        out = np.asarray(u, dtype=float)
+    except (TypeError, ValueError, OverflowError) as err:
+        raise InvalidInputError(f"{what} must be a number or an array of numbers, "
+                                f"got {u!r}") from err
+    if not np.all(np.isfinite(out)):
+        raise InvalidInputError(f"{what} must be finite, got {u!r}")
+    return out
 
 
 def _pair(x, what):
     if isinstance(x, (str, bytes)) or not hasattr(x, "__len__") or len(x) != 2:
         raise InvalidInputError(f"{what} must be an (x, y) pair, got {x!r}")
-    return (finite_number(x[0], what), finite_number(x[1], what))
+    return (finite_number(x[0], what, MAX_LENGTH), finite_number(x[1], what, MAX_LENGTH))
 
 
 def check_kinematics(pose, bases, links, joint_limits, link_collision, resolution, samples):
     if isinstance(pose, (str, bytes)) or not hasattr(pose, "__len__") or len(pose) != 3:
         raise InvalidInputError(f"pose must be (x, y, theta), got {pose!r}")
-    pose = tuple(finite_number(v, f"pose[{k}]") for k, v in enumerate(pose))
+    pose = tuple(finite_number(v, f"pose[{k}]", MAX_LENGTH) for k, v in enumerate(pose))
     bases = tuple(_pair(b, f"the base of finger {f}") for f, b in zip(FINGERS, _three(bases, "bases")))
     lks = [_finger_links(f, ls) for f, ls in zip(FINGERS, _three(links, "links"))]
     per_finger = [None] * 3 if joint_limits is None else _three(joint_limits, "joint_limits")
     lims = [_finger_limits(f, fl, len(lks[f - 1])) for f, fl in zip(FINGERS, per_finger)]
     if not isinstance(link_collision, (bool, np.bool_)):
         raise InvalidInputError(f"link_collision must be True or False, got {link_collision!r}")
-    for v, what, least in ((resolution, "resolution", 16), (samples, "redundancy_samples", 1)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < least:
-            raise InvalidInputError(f"{what} must be an integer >= {least}, got {v!r}")
+    for v, what, least, most in ((resolution, "resolution", 16, MAX_RESOLUTION),
+                                 (samples, "redundancy_samples", 1, MAX_REDUNDANCY_SAMPLES)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not least <= v <= most:
+            shown = v if not isinstance(v, numbers.Integral) or abs(v) < 10**30 else "a huge integer"
+            raise InvalidInputError(f"{what} must be an integer in [{least}, {most}], got {shown!r}")
     return PlanarKinematics(pose=pose, bases=bases, links=tuple(lks), joint_limits=tuple(lims),
                             link_collision=bool(link_collision), resolution=int(resolution),
                             redundancy_samples=int(samples))
@@ -354,7 +382,7 @@ def _finger_links(f, ls):
     """Finger ``f``'s 2 or 3 link lengths, positive, as a tuple of floats."""
     if isinstance(ls, (str, bytes)) or not hasattr(ls, "__len__") or len(ls) not in (2, 3):
         raise InvalidInputError(f"finger {f} must have 2 or 3 link lengths, got {ls!r}")
-    vals = tuple(finite_number(v, f"link {k + 1} of finger {f}") for k, v in enumerate(ls))
+    vals = tuple(finite_number(v, f"link {k + 1} of finger {f}", MAX_LENGTH) for k, v in enumerate(ls))
     for k, v in enumerate(vals):
         if v <= 0:
             raise InvalidInputError(f"link {k + 1} of finger {f} must have a positive length, "

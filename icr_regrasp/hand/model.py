@@ -40,7 +40,7 @@ from ..geometry.arcs import circular_distance, in_arcs, normalise_arcs, subtract
 from ..io.shapefiles import load_shape
 from . import files
 from .files import check_arc_list, check_finger, check_reach_mapping
-from .kinematics import FINGERS, PlanarChains, check_kinematics, finite_number
+from .kinematics import FINGERS, PlanarChains, check_kinematics, finite_number, positions
 from .planar import finger_reach, joint_positions, place
 
 __all__ = ["FINGERS", "Hand"]      # FINGERS: defined in .kinematics, the names a Hand takes
@@ -441,7 +441,7 @@ class Hand:
         Vectorised: returns a bool for a scalar, else a bool array of ``u``'s shape.
         """
         arcs = self.reach_of(finger)
-        u = np.mod(np.asarray(u, dtype=float), self._L)
+        u = np.mod(positions(u), self._L)
         out = in_arcs(arcs, u)
         if len(arcs) and arcs[-1, 1] == self._L:  # u = 0 is also u = L
             out |= (u == 0.0)

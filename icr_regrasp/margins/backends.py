@@ -61,7 +61,8 @@ def solver_defaults(solver, tolerance, perimeter) -> dict:
     >>> from icr_regrasp.core.tolerance import Tolerance
     >>> sorted(solver_defaults("CLARABEL", Tolerance(), 10.0))
     ['tol_feas', 'tol_gap_abs', 'tol_gap_rel']
-    >>> solver_defaults("CLARABEL", Tolerance(), 600.0) == solver_defaults("CLARABEL", Tolerance(), 600.0 / 2**20)
+    >>> d = solver_defaults("CLARABEL", Tolerance(), 600.0)
+    >>> d == solver_defaults("CLARABEL", Tolerance(), 600.0 / 2**20)
     True
     >>> solver_defaults("HIGHS", Tolerance(), 10.0)
     {}
