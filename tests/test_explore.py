@@ -1202,3 +1202,40 @@ def test_a_bad_hand_file_shows_the_message_and_the_server_keeps_serving(page, se
     assert httpx.get(served[0].url + "api/info", timeout=10).status_code == 200
     page.select_option("#builtin", "star-40")                      # and the page keeps working
     page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+
+
+# ------------------------------------------------------------ other pages may not call the server
+def test_cross_origin_and_non_json_posts_are_refused(client):
+    """Issue 25 item 11: a "simple request" from any web page was answered 200."""
+    body = json.dumps({"shape": "builtin:star-40", "half_angle_deg": 15})
+    _err(client.post("/api/graph", content=body, headers={"origin": "http://evil.example",
+                                                          "content-type": "application/json"}),
+         403, "CrossOrigin", r"^requests from http://evil.example are refused")
+    _err(client.post("/api/graph", content=body, headers={"content-type": "text/plain"}),
+         415, "UnsupportedMediaType", r"Content-Type: application/json, got 'text/plain'")
+    ok = client.post("/api/graph", content=body, headers={"origin": "http://127.0.0.1",
+                                                          "content-type": "application/json"})
+    assert ok.status_code == 200
+
+
+def test_a_nan_half_angle_must_be_finite(client):
+    body = '{"shape": "builtin:star-40", "half_angle_deg": NaN}'
+    _err(client.post("/api/graph", content=body, headers={"content-type": "application/json"}),
+         400, "BadRequest", r"'half_angle_deg' must be finite, got nan")
+
+
+def test_a_client_disconnect_is_logged_as_such(explorer, caplog, monkeypatch):
+    from starlette.requests import ClientDisconnect
+
+    from icr_regrasp.explore import server
+
+    async def gone(request, limit):
+        raise ClientDisconnect()
+
+    monkeypatch.setattr(server, "_body", gone)
+    from starlette.testclient import TestClient
+    with TestClient(server.create_app(explorer), base_url="http://127.0.0.1") as c, \
+            caplog.at_level("INFO", logger="icr_regrasp.explore"):
+        r = c.post("/api/graph", json={"shape": "builtin:star-40"})
+    assert r.status_code == 499
+    assert "the client disconnected" in caplog.text and "InternalError" not in caplog.text

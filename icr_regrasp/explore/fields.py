@@ -165,6 +165,8 @@ def angle_field(body, default) -> float:
         Unless it is a number in (0, 90).
     """
     a = body.get("half_angle_deg", default)
+    if isinstance(a, float) and not math.isfinite(a):
+        raise ExploreError(f"'half_angle_deg' must be finite, got {a!r}")
     if not is_number(a):
         raise ExploreError(f"'half_angle_deg' must be a number, got {type_name(a)}")
     a = float(a)

@@ -6,10 +6,17 @@ shipped in the package), ``GET /api/info`` and ``POST /api/graph``,
 (JSON in, JSON out).  A refused request answers ``{"error": {"type": ..., "message": ...}}``
 with a 4xx status (5xx for a bug) and writes one log line; no traceback ever
 reaches the client.  The work runs in Starlette's thread pool.
+
+Requests from other web pages are refused: a request whose ``Origin`` header is not
+the server's own answers 403, and a POST must say ``Content-Type: application/json``
+(else 415; a page of another site can send other types without asking first).  A
+body that does not arrive within :data:`BODY_TIMEOUT` seconds answers 408, and a
+client that goes away is logged as a disconnect, not as an error.
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
 import math
@@ -21,6 +28,7 @@ from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
 from starlette.middleware import Middleware
 from starlette.middleware.trustedhost import TrustedHostMiddleware
+from starlette.requests import ClientDisconnect
 from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
@@ -34,6 +42,9 @@ __all__ = ["LOCAL_HOSTS", "STATIC", "ServerThread", "create_app", "free_port", "
 STATIC = Path(__file__).resolve().parent / "static"
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 log = logging.getLogger("icr_regrasp.explore")
+
+#: seconds a request's body may take to arrive
+BODY_TIMEOUT = 10.0
 
 _STATUS = [(ir.TooLargeError, 413), (ir.NotForceClosure, 422), (ir.NoRegraspSequence, 409),
            (ir.IcrRegraspError, 422)]
@@ -69,8 +80,32 @@ def _error(request, status, kind, message) -> JSONResponse:
     return _JSON({"error": {"type": kind, "message": message}}, status_code=status)
 
 
+def _same_origin(request):
+    """Refuse (403) a request sent by another origin, (415) a POST not of JSON."""
+    origin = request.headers.get("origin")
+    own = f"{request.url.scheme}://{request.headers.get('host', '')}"
+    if origin is not None and origin != own:
+        raise ExploreError(f"requests from {_one_line(origin)[:100]} are refused: only the "
+                           f"page served at {own} may call this server", status=403,
+                           kind="CrossOrigin")
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if request.method == "POST" and kind != "application/json":
+        raise ExploreError(f"a POST must have Content-Type: application/json, got "
+                           f"{kind[:60] or 'none'!r}", status=415, kind="UnsupportedMediaType")
+
+
 async def _body(request, limit):
-    """The decoded JSON object of a request, refusing bodies over ``limit`` bytes."""
+    """The decoded JSON object of a request, refusing bodies over ``limit`` bytes or
+    slower than :data:`BODY_TIMEOUT`.
+    """
+    try:
+        return await asyncio.wait_for(_read_body(request, limit), BODY_TIMEOUT)
+    except asyncio.TimeoutError:
+        raise ExploreError(f"the request body did not arrive within {BODY_TIMEOUT:g} s",
+                           status=408, kind="Timeout") from None
+
+
+async def _read_body(request, limit):
     size = request.headers.get("content-length")
     if size is not None and size.isdigit() and int(size) > limit:
         raise ExploreError(f"the request is {int(size)} bytes, more than the limit of {limit}",
@@ -113,9 +148,13 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
     def endpoint(method):
         async def handle(request):
             try:
+                _same_origin(request)
                 body = await _body(request, limit)
                 out = await run_in_threadpool(method, body)
                 return _JSON(out)
+            except ClientDisconnect:
+                log.info("%s %s: the client disconnected", request.method, request.url.path)
+                return Response(status_code=499)
             except ExploreError as err:
                 return _error(request, err.status, err.kind, err)
             except ir.IcrRegraspError as err:
