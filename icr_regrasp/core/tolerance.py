@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
-           "PROBE_REL", "SCORE_TIE"]
+           "TYPED_REL", "PROBE_REL", "SCORE_TIE"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -34,6 +34,10 @@ NEAR = 2
 #: Probe distance, a fraction of the object's diameter, telling on which side of the
 #: boundary a ray from a contact starts (pictures: the room for a friction cone).
 PROBE_REL = 1e-6
+
+#: An arc endpoint up to this fraction of L beyond [0, L] is put at the end: a perimeter
+#: printed to six significant digits (the ``hand`` command's table) and typed back in.
+TYPED_REL = 5e-6
 
 #: Scores closer than this (dimensionless) are a tie (the storyboard's panel layout).
 SCORE_TIE = 1e-12
@@ -75,8 +79,9 @@ class Tolerance:
         ``active_rel * L`` when the solver gives no duals).
     solver_rel : float, default 1e-10
         Tolerances handed to the LP solver: Clarabel's ``tol_gap_abs`` (ECOS's
-        ``abstol``) is ``solver_rel * L``, its ``tol_gap_rel`` (``reltol``) and
-        ``tol_feas`` are ``solver_rel``.  Each stacked LP is then checked
+        ``abstol``) is ``solver_rel * L'``, its ``tol_gap_rel`` (``reltol``) and
+        ``tol_feas`` are ``solver_rel``, with every LP posed at a perimeter ``L'``
+        in ``[512, 1024)`` (its lengths divided by a power of two).  Each stacked LP is then checked
         against its own dual bound, not the stack's gap.
     merge_rel : float, default 1e-8
         Two vertices of an L∞ Voronoi diagram closer than ``merge_rel * L``

@@ -21,8 +21,9 @@ def is_number(x) -> bool:
     return isinstance(x, numbers.Real) and not isinstance(x, bool)
 
 
-def finite_number(x, what) -> float:
-    """``x`` as a float, refused unless it is a finite real number (``what`` names it).
+def finite_number(x, what, bound=None) -> float:
+    """``x`` as a float, refused unless it is a finite real number (``what`` names it) and,
+    with ``bound``, at most ``bound`` in size.
 
     Examples
     --------
@@ -35,7 +36,13 @@ def finite_number(x, what) -> float:
     """
     if not is_number(x):
         raise InvalidInputError(f"{what} must be a number, got {x!r}")
-    v = float(x)
+    try:
+        v = float(x)
+    except OverflowError:
+        raise InvalidInputError(f"{what} must be finite, got an integer of "
+                                f"{len(str(abs(int(x))))} digits") from None
     if not math.isfinite(v):
         raise InvalidInputError(f"{what} must be finite, got {v!r}")
+    if bound is not None and abs(v) > bound:
+        raise InvalidInputError(f"{what} must be at most {bound:g} in size, got {v!r}")
     return v
