@@ -3,7 +3,9 @@
 import csv
 import importlib
 import json
+import sys
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -754,3 +756,38 @@ def test_hand_sweep_on_the_cluster(client, tmp_path):
     rows = _hand_sweep(client=client, scheduler=None, out=tmp_path / "d.csv")
     assert _untimed(rows) == _untimed(_hand_sweep())
     assert _untimed(res.read_results(tmp_path / "d.csv", fields=hand_reach.HAND_ROW_FIELDS)) != []
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers end with their parent")
+@pytest.mark.parametrize("how, sig", [("pool", "SIGTERM"), ("pool", "SIGKILL"), ("dask", "SIGKILL")])
+def test_a_sweep_killed_by_a_signal_resumes_without_lost_or_doubled_rows(tmp_path, how, sig):
+    import signal
+    import subprocess
+    import time
+
+    sizes = [200, 300, 400, 500, 600]
+    angles = [10.0, 15.0, 20.0]
+    out = tmp_path / "r.csv"
+    if how == "pool":
+        cmd = [sys.executable, "-c",
+               "import icr_regrasp as ir; ir.sweep(['builtin:blob'], %r, sizes=%r, out=%r, "
+               "scheduler='processes', workers=2, margins=True)" % (angles, sizes, str(out))]
+    else:
+        cmd = [sys.executable, "-m", "icr_regrasp", "sweep", "--shapes", "builtin:blob", "--sizes",
+               *map(str, sizes), "--half-angles", *map(str, angles), "--workers", "2",
+               "--no-progress", "--margins", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            cwd=str(Path(__file__).resolve().parent.parent))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if out.exists() and len(out.read_text().splitlines()) >= 2:   # a row is written
+            break
+        time.sleep(0.1)
+    proc.send_signal(getattr(signal, sig))          # the parent only: its workers end with it
+    proc.communicate(timeout=60)
+    assert len(res.read_results(out)) < 15           # it was stopped before the end
+    rows = ir.sweep(["builtin:blob"], angles, sizes=sizes, out=out, resume=True, margins=True,
+                    scheduler="synchronous")         # the lock is not held by orphans
+    keys = [(r["shape"], float(r["half_angle_deg"])) for r in res.read_results(out)]
+    assert len(keys) == len(set(keys)) == 15         # none lost, none doubled
+    assert len(rows) == 15 and all(r["status"] == "ok" for r in rows)

@@ -15,6 +15,7 @@ import contextlib
 import csv
 import io
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -113,9 +114,7 @@ class OutputLock:
             return
         for _ in range(100):
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
+            if not _flock(fcntl, fd, self.path):
                 os.close(fd)
                 raise OutputLockedError(
                     f"another sweep is writing {str(path)!r} (it holds {str(self.path)!r}); "
@@ -139,6 +138,44 @@ class OutputLock:
                 os.unlink(self.path)
             os.close(self.fd)
             self.fd = None
+
+
+#: how long a lock whose owner has ended may stay held by its last workers (they end with it)
+_STALE_WAIT = 10.0
+
+
+def _flock(fcntl, fd, path) -> bool:
+    """Lock ``fd``; a lock whose owner (the pid in the lock file) has ended is waited for a
+    little (its pool workers end with it, then the operating system frees the lock).
+    """
+    deadline = None
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except OSError:
+            if deadline is None:
+                if _owner_alive(path):
+                    return False
+                deadline = time.monotonic() + _STALE_WAIT
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.05)
+
+
+def _owner_alive(path) -> bool:
+    """Whether the process named in the lock file still runs (True when it cannot be told)."""
+    try:
+        pid = int(Path(path).read_text(encoding="utf-8").split()[0])
+    except (OSError, ValueError, IndexError):
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class RowWriter:
