@@ -1,19 +1,23 @@
 """The small simulation run of docs/simulation.md: star-40 plans (fewest vs robust) under
 placement noise, in MuJoCo, and the figure docs/img/sim_star40.png.
 
-Run: ``python examples/sim_star40.py [--trials 5] [--out docs/img/sim_star40.png]``
+Run: ``python examples/sim_star40.py [OUT_DIR] [--trials 5]`` (the figure goes to
+``OUT_DIR/sim_star40.png``, by default ``docs/img``).
 """
 
 import argparse
 import statistics
+from pathlib import Path
 
 import icr_regrasp as ir
 from icr_regrasp.viz.sim import plot_run
 
 ap = argparse.ArgumentParser()
-ap.add_argument("--trials", type=int, default=5)
-ap.add_argument("--out", default="docs/img/sim_star40.png")
+ap.add_argument("out_dir", nargs="?", default="docs/img")
+ap.add_argument("--trials", type=int, default=3, help="noisy runs per case (default 3)")
 args = ap.parse_args()
+out = Path(args.out_dir) / "sim_star40.png"
+out.parent.mkdir(parents=True, exist_ok=True)
 
 sg = ir.switching_graph("builtin:star-40", 20)
 start, goal = ir.example_query(sg)
@@ -35,5 +39,5 @@ for obj, plan in plans.items():
 fig = plot_run([first[("fewest", True)], first[("robust", True)], first[("robust", False)]],
                ["fewest, closed loop", "robust, closed loop", "robust, open loop"],
                title="star-40, palm, default squeeze: object drift and holding force")
-fig.savefig(args.out, dpi=80)
-print("wrote", args.out)
+fig.savefig(out, dpi=80)
+print("wrote", out)
