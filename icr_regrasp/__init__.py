@@ -22,6 +22,7 @@ _EXPORTS = {
     "hand.kinematics": ["PlanarKinematics"],
     "grasp.pieces": ["GraspSet", "Piece", "grasp_set"],
     "grasp.closure": ["half_angle", "is_force_closure"],
+    "grasp.quality": ["epsilon_quality", "epsilon_field"],
     "grasp.nodes": ["NodeSet", "connected_nodes"],
     "graph.free": ["SwitchingGraph"],
     "graph.labelled": ["HandSwitchingGraph"],

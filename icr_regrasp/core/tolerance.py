@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
-           "PROBE_REL", "SCORE_TIE"]
+           "PROBE_REL", "SCORE_TIE", "EPSILON_ZERO"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -37,6 +37,12 @@ PROBE_REL = 1e-6
 
 #: Scores closer than this (dimensionless) are a tie (the storyboard's panel layout).
 SCORE_TIE = 1e-12
+
+#: A Ferrari–Canny ε at most this (a fraction of the unit contact force) is 0: the origin is
+#: on the boundary of the grasp wrench space or the generators are flat; a candidate facet
+#: normal shorter than this times the product of its two edges' lengths is no facet
+#: (:func:`icr_regrasp.grasp.quality.epsilon_quality`).
+EPSILON_ZERO = 1e-12
 
 
 @dataclass(frozen=True)
