@@ -223,8 +223,8 @@ def _grasps(u, w):
     bad = ~(np.isfinite(u) & np.isfinite(w))
     if bad.any():
         k = np.argwhere(bad)[0] if bad.ndim else ()
-        raise InvalidInputError(f"grasps must be finite, got (u, w) = ({u[tuple(k)]!r}, "
-                                f"{w[tuple(k)]!r})")
+        raise InvalidInputError(f"grasps must be finite, got (u, w) = ({float(u[tuple(k)])!r}, "
+                                f"{float(w[tuple(k)])!r})")
     return u, w
 
 
