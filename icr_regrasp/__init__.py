@@ -28,7 +28,7 @@ _EXPORTS = {
     "graph.labelled": ["HandSwitchingGraph"],
     "graph.build": ["switching_graph"],
     "viz": ["plot_grasp", "plot_grasps", "plot_grasp_space", "plot_projections",
-             "plot_switching_graph", "plot_storyboard", "animate_plan"],
+             "plot_switching_graph", "plot_storyboard", "animate_plan", "plot_epsilon_field"],
     "grasp.icr": ["icr_size", "node_boundary", "linf_distance_to_segments"],
     "margins": ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch"],
     "medial.diagram": ["VoronoiDiagram"],

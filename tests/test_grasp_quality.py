@@ -230,3 +230,12 @@ def test_error_grasps_and_angle():
         ir.epsilon_quality(P, 95, 2.0, 8.0)
     with pytest.raises(ir.InvalidInputError, match=r"resolution must be a positive integer, got 2.5"):
         epsilon_grid(P, 30, resolution=2.5)
+
+
+def test_epsilon_picture():
+    sg = ir.switching_graph("builtin:rectangle", 10)
+    fig = ir.plot_epsilon_field(sg, resolution=40)
+    gids = [a.get_gid() for a in fig.axes]
+    assert gids[:3] == ["icr map", "epsilon map", "icr vs epsilon"]
+    u, w, icr, eps = ir.viz.icr_epsilon_grids(sg, resolution=40)
+    assert np.array_equal(icr > 0, eps > 0)

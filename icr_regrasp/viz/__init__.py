@@ -34,6 +34,7 @@ _EXPORTS = {
     "storyboard": ["plot_storyboard", "animate_plan"],
     "plans": ["plan_frames"],
     "hand": ["draw_hand", "plot_hand", "plot_pair_space"],
+    "quality": ["plot_epsilon_field", "icr_epsilon_grids"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 
