@@ -12,7 +12,7 @@ __all__ = ["cmd_nodes"]
 
 def cmd_nodes(args):
     sg = build_graph(args)
-    rows = node_rows(node_grasps(sg), sg.polygon)
+    rows = node_rows(node_grasps(sg), sg.polygon, sg.half_angle_deg)
     if args.csv:   # files first: a closed stdout never loses them
         write_csv(args.csv, NODE_FIELDS, rows)
     print(format_nodes(rows, title=f"{sg.polygon.name}: {sg.num_nodes} nodes, {sg.num_edges} "

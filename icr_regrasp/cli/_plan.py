@@ -93,6 +93,9 @@ def cmd_plan(args):
             wrote.append(save_figure(plot_grasp_space(sg, plan=plan), f"{root}-grasp-space{ext}",
                                       say=False))
     print(plan.describe(sg.polygon))
+    if plan.stats.get("epsilon_switches"):
+        print(f"smallest switch ε (L1): {min(plan.stats['epsilon_switches']):.4g} (the widest path "
+              "over sampled switch grasps: a lower bound of the best plan's)")
     for path in wrote:
         print(f"wrote {path}")
     return EXIT_OK

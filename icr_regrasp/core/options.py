@@ -27,7 +27,7 @@ give many switching edges.  ``builtin:blob-300`` at 20° has 20,078 pairs,
 
 METHODS = ("lp", "voronoi")           # exact switch-margin methods (``method=``)
 DEFAULT_SOLVER = "CLARABEL"           # the LP solver of ``method="lp"`` (``solver=``)
-OBJECTIVES = ("fewest", "robust")     # plan objectives (``objective=``)
+OBJECTIVES = ("fewest", "robust", "epsilon")   # plan objectives (``objective=``)
 MARGINS = ("lazy", "batch")           # robust plans: margins of the needed edges or of all first
 ALIGNS = ("medial", "graph")          # robust plans: align paths along the medial axis or the graph
 

@@ -47,10 +47,12 @@ import numpy as np
 from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..core.options import ALIGNS, MARGINS
 from ..graph.build import is_switching_graph
+from ..grasp.quality import epsilon_quality
 from ..io.plan import OBJECTIVES, Plan, same_grasp
 from ..margins import DEFAULT_SOLVER
 from ..medial.clearance import max_clearance_path
 from .labelled import parse_fingers, plan_labelled
+from .quality import epsilon_switches
 from .robust import robust_switches
 from .routes import routes
 from .tighten import snap_switches
@@ -76,11 +78,15 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
     goal : (float, float) or dict
         The goal grasp; reached with either finger on either position (with
         a hand: any two fingers), or with a hand ``{f: u, g: w}`` naming them.
-    objective : {"fewest", "robust"}
+    objective : {"fewest", "robust", "epsilon"}
         ``"fewest"``: fewest switches, then least travel over the candidate
         routes (module docstring: centres, gates and sampled switch points,
         align paths pulled tight).  ``"robust"``: the largest smallest switch
-        margin, then fewest switches, then least travel.  A start equal to the
+        margin, then fewest switches, then least travel.  ``"epsilon"`` (graphs
+        without a hand): the largest smallest Ferrari–Canny ε of a switch grasp
+        over sampled switch grasps (a lower bound, :mod:`.quality`), then fewest
+        switches, then least travel; ``stats["epsilon_switches"]`` holds each
+        switch's ε.  A start equal to the
         goal (either order) gives a plan without steps.
     weight : str or callable, optional
         ``"fewest"`` only, networkx-style: the cost of a switch along a
@@ -126,6 +132,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
     t0 = time.perf_counter()
     _check_graph(sg)
     check_option("objective", objective, OBJECTIVES)
+    if objective == "epsilon" and sg.hand is not None:
+        raise InvalidInputError("objective='epsilon' plans on graphs without a hand only (not "
+                                "yet with a hand)")
     if sg.hand is not None:
         options = dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts)
         return _hand_plan(sg, start, goal, objective, weight, options)
@@ -147,6 +156,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
                     {"u": g[0], "w": g[1]}, None, [], stats)
     if objective == "fewest":
         edge_ok = sw = None       # the candidate switch points come with the least travel
+    elif objective == "epsilon":
+        sw, edge_ok, rstats = epsilon_switches(sg, R, s_nodes, g_nodes)
+        stats.update(rstats)
     else:
         sw, edge_ok, rstats = robust_switches(sg, R, s_nodes, g_nodes, margins=margins,
                                                method=method, solver=solver, **solver_opts)
@@ -166,7 +178,9 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
         steps = _least_travel(R, d_s, d_g, D, starts, goals, costs)
     else:
         chain = R.shortest(d_s, d_g, D, sw, starts, goals, costs)
-        steps = R.steps(chain, sw, starts, goals, robust=True)
+        steps = R.steps(chain, sw, starts, goals, robust=objective == "robust")
+    if objective == "epsilon":
+        stats["epsilon_switches"] = switch_epsilons(sg, steps)
     rob = None
     if objective == "robust":
         if aligns == "medial":
@@ -179,6 +193,23 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
         stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
+
+
+def switch_epsilons(sg, steps, *, norm="L1") -> list:
+    """The ε of each switch of ``steps``: the smaller of the grasps before and after it.
+
+    The grasp before a switch is the last point of the align step before it,
+    the grasp after it the first point of the next (:func:`icr_regrasp.epsilon_quality`).
+    """
+    out = []
+    for k, st in enumerate(steps):
+        if st["kind"] != "switch":
+            continue
+        before, after = steps[k - 1]["path"][-1], steps[k + 1]["path"][0]
+        e = epsilon_quality(sg.polygon, sg.half_angle_deg, [before[0], after[0]],
+                            [before[1], after[1]], norm=norm)
+        out.append(float(e.min()))
+    return out
 
 
 def _check_graph(sg):

@@ -9,12 +9,14 @@ from __future__ import annotations
 import csv
 import os
 
+from ..grasp.quality import epsilon_quality
+
 __all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows",
            "margin_fields", "format_margins", "format_nodes", "node_rows", "write_csv",
            "MARGIN_FIELDS", "NODE_FIELDS", "HAND_MARGIN_FIELDS"]
 
 #: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
-NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
+NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "epsilon", "x1", "y1", "x2", "y2"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
 MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds"]
@@ -190,34 +192,43 @@ def format_margins(rows, *, title, shared_time=False) -> str:
     return "\n".join(out)
 
 
-def node_rows(grasps, polygon) -> list:
-    """Rows of :data:`NODE_FIELDS` from :func:`icr_regrasp.planning.node_grasps` (with x, y)."""
+def node_rows(grasps, polygon, half_angle_deg) -> list:
+    """Rows of :data:`NODE_FIELDS` from :func:`icr_regrasp.planning.node_grasps` (with x, y).
+
+    ``epsilon`` is the Ferrari–Canny ε (L1, :func:`icr_regrasp.epsilon_quality`) of the
+    node's representative grasp.
+    """
+    grasps = list(grasps)
+    eps = epsilon_quality(polygon, half_angle_deg, [g["u"] for g in grasps],
+                          [g["w"] for g in grasps]) if grasps else []
     rows = []
-    for g in grasps:
+    for g, e in zip(grasps, eps):
         (x1, y1), (x2, y2) = polygon.point_at([g["u"], g["w"]]).tolist()
         rows.append([g["node"], g["component"], g["degree"], g["u"], g["w"], g["size"],
-                     x1, y1, x2, y2])
+                     float(e), x1, y1, x2, y2])
     return rows
 
 
 def format_nodes(rows, *, title) -> str:
-    """The nodes table: each node's representative grasp, its ICR size, component and degree.
+    """The nodes table: each node's representative grasp, its ICR size, ε, component and degree.
 
     ``rows`` come from :func:`node_rows`.  Arc lengths ``u, w``, the size and
-    the contact points are in the shape's units.
+    the contact points are in the shape's units; ``eps`` is the grasp's
+    Ferrari–Canny ε (L1, dimensionless).
 
     Examples
     --------
-    >>> print(format_nodes([[0, 0, 1, 1.0, 4.0, 0.088, 1.0, 0.0, 1.0, 1.0]], title="rect"))
+    >>> print(format_nodes([[0, 0, 1, 1.0, 4.0, 0.088, 0.1, 1.0, 0.0, 1.0, 1.0]], title="rect"))
     rect
-     node  comp  deg           u           w      size   finger 1 (x, y)       finger 2 (x, y)
-        0     0    1           1           4     0.088   (1, 0)                (1, 1)
+     node  comp  deg           u           w      size       eps   finger 1 (x, y)       finger 2 (x, y)
+        0     0    1           1           4     0.088       0.1   (1, 0)                (1, 1)
     """
-    out = [title, f"{'node':>5}{'comp':>6}{'deg':>5}{'u':>12}{'w':>12}{'size':>10}   "
+    out = [title, f"{'node':>5}{'comp':>6}{'deg':>5}{'u':>12}{'w':>12}{'size':>10}{'eps':>10}   "
                   f"{'finger 1 (x, y)':<22}{'finger 2 (x, y)'}"]
-    for v, c, deg, u, w, size, x1, y1, x2, y2 in rows:
+    for v, c, deg, u, w, size, eps, x1, y1, x2, y2 in rows:
         p1, p2 = f"({x1:.6g}, {y1:.6g})", f"({x2:.6g}, {y2:.6g})"
-        out.append(f"{v:>5}{c:>6}{deg:>5}{u:>12.6g}{w:>12.6g}{size:>10.4g}   {p1:<22}{p2}".rstrip())
+        out.append(f"{v:>5}{c:>6}{deg:>5}{u:>12.6g}{w:>12.6g}{size:>10.4g}{eps:>10.4g}   "
+                   f"{p1:<22}{p2}".rstrip())
     return "\n".join(out)
 
 
