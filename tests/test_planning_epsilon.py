@@ -72,19 +72,9 @@ def test_epsilon_plan_json_round_trip(star, tmp_path):
 
 
 def test_hand_graphs_refuse_epsilon():
-    sg = ir.switching_graph("builtin:rectangle", 10, hand="free") if _has_hand() else None
-    if sg is None:
-        pytest.skip("no free hand")
+    sg = ir.switching_graph("builtin:rectangle", 10, hand=ir.Hand.free())
     with pytest.raises(ir.InvalidInputError, match="objective='epsilon' plans on graphs without a hand"):
         ir.plan_regrasp(sg, {1: 1.0, 2: 4.0}, (1.2, 3.8), objective="epsilon")
-
-
-def _has_hand():
-    try:
-        ir.switching_graph("builtin:rectangle", 10, hand="free")
-    except (ir.IcrRegraspError, TypeError, ValueError):
-        return False
-    return True
 
 
 def test_cli_objective_epsilon(tmp_path):
