@@ -257,13 +257,31 @@ def _least_support(normals, scale, points):
 
 
 def _eps_l1(a, b):
-    """ε of the hull of the four edge wrenches (a tetrahedron's four facets)."""
+    """ε of the hull of the four edge wrenches: the least signed distance to a facet plane.
+
+    Facet ``k`` of the tetrahedron is the triangle of the other three points; its
+    normal oriented away from point ``k`` is outward, and the origin's signed
+    distance to its plane is ``±n·P_a / ‖n‖`` (any of its points ``P_a``).  All
+    four are positive exactly when the origin is strictly inside; then the
+    least is the ball radius.  A point within ``EPSILON_ZERO`` of the plane of
+    the other three (or a facet whose normal is shorter than ``EPSILON_ZERO``
+    times its edges) makes the generators flat: ε = 0.
+    """
     P = np.concatenate([a, b], axis=-2)                        # (..., 4, 3)
     tri = np.array([[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]])
-    e1 = P[..., tri[:, 1], :] - P[..., tri[:, 0], :]
-    e2 = P[..., tri[:, 2], :] - P[..., tri[:, 0], :]
-    scale = np.linalg.norm(e1, axis=-1) * np.linalg.norm(e2, axis=-1)
-    return _least_support(np.cross(e1, e2), scale, [P])
+    pa = P[..., tri[:, 0], :]
+    e1 = P[..., tri[:, 1], :] - pa
+    e2 = P[..., tri[:, 2], :] - pa
+    n = np.cross(e1, e2)
+    ln = np.sqrt((n * n).sum(-1))
+    scale = np.sqrt((e1 * e1).sum(-1) * (e2 * e2).sum(-1))
+    da = (n * pa).sum(-1)
+    height = da - (n * P).sum(-1)                 # ‖n‖ × height of point k above facet k
+    flat = (ln <= EPSILON_ZERO * scale) | (np.abs(height) <= EPSILON_ZERO * ln)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dist = np.where(height > 0, da, -da) / ln
+    eps = np.where(flat.any(-1), 0.0, dist.min(-1))
+    return np.where(eps > EPSILON_ZERO, eps, 0.0)
 
 
 def _eps_linf(a, b):
