@@ -158,8 +158,9 @@ def main():
 def plot_comparison(res, path):
     """Per shape: each query's bottleneck ε against its bottleneck ICR, one colour per objective."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
-    names = [n for n in res if n != "speed"]
+    names = [n for n in res if "rows" in res[n]]
     fig = Figure(figsize=(4.0 * len(names), 3.8), layout="constrained")
     axes = fig.subplots(1, len(names), squeeze=False)[0]
     for ax, name in zip(axes, names):
@@ -168,6 +169,7 @@ def plot_comparison(res, path):
             y = [r[obj]["eps"] for r in res[name]["rows"]]
             ax.plot(x, y, "o^s"[k], ms=5, alpha=0.7, label=obj, color=f"C{k}")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("bottleneck ICR / L (least over the switch grasps)")
         ax.set_ylabel("bottleneck ε (L1)")
         ax.set_title(f"{name}: {res[name]['summary']['n']} queries", fontsize=9)

@@ -29,7 +29,8 @@ Conventions
   and every facet normal is a candidate: for L1 the normals of the four
   triangles of the tetrahedron, for the Minkowski sum the normals of the two
   triangles and the nine cross products of an edge of one with an edge of the
-  other.  Where the origin is not strictly inside ``W`` (not force closure) the
+  other (for L1 the same value in closed form: the least signed distance from
+  the origin to a facet plane).  Where the origin is not strictly inside ``W`` (not force closure) the
   least value is ``≤ 0`` and ε = 0; flat generators (a candidate normal shorter
   than :data:`~icr_regrasp.core.tolerance.EPSILON_ZERO` times its edges) and
   values at most ``EPSILON_ZERO`` are 0 as well.  Everything is closed form
