@@ -548,7 +548,7 @@ def test_nodes_lists_a_grasp_per_node_and_plans_use_them(capsys, tmp_path):
         v, comp, deg, u, w, size = int(r[0]), int(r[1]), int(r[2]), *map(float, r[3:6])
         assert sg.node_at(u, w) == v and comp == sg.component_of(v) and deg == sg.graph.degree(v)
         assert size == pytest.approx(sg.icr(u, w), rel=1e-3) and size > 0
-    assert csv_path.read_text().splitlines()[0] == "node,component,degree,u,w,size,x1,y1,x2,y2"
+    assert csv_path.read_text().splitlines()[0] == "node,component,degree,u,w,size,epsilon,x1,y1,x2,y2"
     comp = max(sg.components, key=len)
     a, b = comp[0], comp[-1]
     code, out, _err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "20",

@@ -84,7 +84,7 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
         align paths pulled tight).  ``"robust"``: the largest smallest switch
         margin, then fewest switches, then least travel.  ``"epsilon"`` (graphs
         without a hand): the largest smallest Ferrari–Canny ε of a switch grasp
-        over sampled switch grasps (a lower bound, :mod:`.quality`), then fewest
+        over sampled switch grasps (a lower bound, :mod:`icr_regrasp.planning.quality`), then fewest
         switches, then least travel; ``stats["epsilon_switches"]`` holds each
         switch's ε.  A start equal to the
         goal (either order) gives a plan without steps.
