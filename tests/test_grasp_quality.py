@@ -182,7 +182,8 @@ def test_property_matches_qhull_and_symmetric(P, alpha, x, y, norm):
     assert 0 <= e <= 1
     if e > 1e-9:
         assert e == pytest.approx(_hull_eps(_generators(P, alpha, u, w, norm)), abs=1e-12)
-    assert (e > 0) <= bool(ir.is_force_closure(P, [u], [w], alpha)[0]) or e < 1e-9
+    if e > 1e-9:          # clearly positive: force closure
+        assert bool(ir.is_force_closure(P, [u], [w], alpha)[0])
 
 
 @given(P=star_polygons(), alpha=st.floats(5, 60), x=st.floats(0, 1), y=st.floats(0, 1))
