@@ -176,10 +176,12 @@ def angle_field(body, default) -> float:
 
 
 def objective_field(body) -> str:
-    """The plan objective ``body["objective"]``: ``fewest`` (the default) or ``robust``."""
+    """The plan objective ``body["objective"]``: one of the planner's objectives (default
+    ``fewest``)."""
     objective = body.get("objective", "fewest")
     if objective not in OBJECTIVES:
-        raise ExploreError(f"'objective' must be 'fewest' or 'robust', got {objective!r}"[:200])
+        names = ", ".join(repr(o) for o in OBJECTIVES)
+        raise ExploreError(f"'objective' must be one of {names}, got {objective!r}"[:200])
     return objective
 
 
