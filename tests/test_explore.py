@@ -270,7 +270,7 @@ def test_bad_plan_requests(client):
     _err(client.post("/api/plan", json={"start": [1, 2], "goal": [1, "x"]}), 400, "BadRequest",
          r"'goal' must be a grasp \[u, w\]")
     _err(client.post("/api/plan", json={"start": [1, 2], "goal": [3, 4], "objective": "fast"}),
-         400, "BadRequest", r"'objective' must be 'fewest' or 'robust'")
+         400, "BadRequest", r"'objective' must be one of 'fewest', 'robust'")
     _err(client.post("/api/check", json={"plan": {"format": "x"}}), 422, "PlanFormatError", r"format")
 
 

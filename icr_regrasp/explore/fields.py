@@ -177,7 +177,8 @@ def angle_field(body, default) -> float:
 
 def objective_field(body) -> str:
     """The plan objective ``body["objective"]``: one of the planner's objectives (default
-    ``fewest``)."""
+    ``fewest``).
+    """
     objective = body.get("objective", "fewest")
     if objective not in OBJECTIVES:
         names = ", ".join(repr(o) for o in OBJECTIVES)
