@@ -650,3 +650,11 @@ def test_real_entry_point_output_and_exit_codes(capsys, tmp_path):
         r = subprocess.run([sys.executable, "-m", "icr_regrasp", "margins", "builtin:star-40",
                             *extra], capture_output=True, text=True, cwd=ROOT, timeout=120)
         assert r.returncode == want and r.stderr.startswith("icr-regrasp: error: ")
+
+
+@pytest.mark.parametrize("jobs", ["99999999999999999999", "1025", "0"])
+def test_jobs_beyond_the_limit_is_one_line_of_bad_input(capsys, jobs):
+    with pytest.raises(SystemExit) as exc:
+        main(["margins", "builtin:star-40", "--half-angle", "15", "--jobs", jobs])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "argument --jobs: must be at" in err and "Traceback" not in err

@@ -969,6 +969,14 @@ def test_bad_hands_get_one_clear_message(client, planar, tmp_path):
     bad_base = dict(planar["dict"], bases=[[0.0, 0.0]] + planar["dict"]["bases"][1:])
     _err(client.post("/api/graph", json=hand(json.dumps(bad_base))), 422, "InvalidInputError",
          r"^bad-hand\.json: .*base.*inside")
+    # every numeric hand parameter is bounded before any work (a 250-byte upload cannot cost
+    # minutes or gigabytes)
+    for key, value, match in (("resolution", 10**7, r"resolution must be an integer in \[16, 65536\]"),
+                              ("redundancy_samples", 10**9,
+                               r"redundancy_samples must be an integer in \[1, 256\]")):
+        big = dict(planar["dict"], **{key: value})
+        _err(client.post("/api/graph", json=hand(json.dumps(big))), 422, "InvalidInputError",
+             r"^bad-hand\.json: .*" + match)
     _err(client.post("/api/graph", json=hand(" " * 70_000)), 413, "TooLarge",
          r"^the hand file is 68 kB, more than the limit of 64 kB$")
     _err(client.post("/api/graph", json=dict(up, hand=5)), 400, "BadRequest", r"'hand' must be an object")
