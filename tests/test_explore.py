@@ -1247,3 +1247,23 @@ def test_a_client_disconnect_is_logged_as_such(explorer, caplog, monkeypatch):
         r = c.post("/api/graph", json={"shape": "builtin:star-40"})
     assert r.status_code == 499
     assert "the client disconnected" in caplog.text and "InternalError" not in caplog.text
+
+
+def test_a_slow_client_is_closed_after_the_header_timeout(explorer, monkeypatch):
+    import socket
+    import time
+
+    from icr_regrasp.explore import server
+
+    monkeypatch.setattr(server, "HEADER_TIMEOUT", 0.5)
+    with ServerThread(create_app(explorer, allowed_hosts=LOCAL)) as srv:
+        slow = socket.create_connection((srv.host, srv.port), timeout=5)
+        slow.sendall(b"GET /api/shapes HTTP/1.1\r\nHost: 127.0.0.1\r\n")   # never ends its head
+        t0 = time.monotonic()
+        assert slow.recv(1024) == b""                  # closed by the server
+        assert time.monotonic() - t0 < 4
+        slow.close()
+        ok = socket.create_connection((srv.host, srv.port), timeout=5)   # others are served
+        ok.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+        assert ok.recv(64).startswith(b"HTTP/1.1 200")
+        ok.close()

@@ -45,6 +45,10 @@ log = logging.getLogger("icr_regrasp.explore")
 
 #: seconds a request's body may take to arrive
 BODY_TIMEOUT = 10.0
+#: seconds a connection may take to send its request line and headers (then it is closed)
+HEADER_TIMEOUT = 10.0
+#: the most connections served at once (more are answered 503 at once)
+MAX_CONNECTIONS = 64
 
 _STATUS = [(ir.TooLargeError, 413), (ir.NotForceClosure, 422), (ir.NoRegraspSequence, 409),
            (ir.IcrRegraspError, 422)]
@@ -217,7 +221,31 @@ def _config(app, host, log_level):
     import uvicorn
 
     return uvicorn.Config(app, host=host, log_level=log_level, access_log=False,
-                          lifespan="off", timeout_graceful_shutdown=2)
+                          lifespan="off", timeout_graceful_shutdown=2, http=_header_timeout_h11(),
+                          limit_concurrency=MAX_CONNECTIONS, timeout_keep_alive=5)
+
+
+def _header_timeout_h11():
+    """uvicorn's h11 protocol with a header timeout: a connection that has not sent a whole
+    request head within :data:`HEADER_TIMEOUT` seconds is closed (uvicorn has no such
+    setting; a slow client would otherwise hold its connection for as long as it likes).
+    """
+    from uvicorn.protocols.http.h11_impl import H11Protocol
+
+    class HeaderTimeoutH11(H11Protocol):
+        def connection_made(self, transport):
+            super().connection_made(transport)
+            self._head_timer = self.loop.call_later(HEADER_TIMEOUT, self._head_timeout)
+
+        def _head_timeout(self):
+            if self.cycle is None and not self.transport.is_closing():
+                self.transport.close()          # no request head in time
+
+        def connection_lost(self, exc):
+            self._head_timer.cancel()
+            super().connection_lost(exc)
+
+    return HeaderTimeoutH11
 
 
 def serve(app, sock, *, log_level="info", on_started=None) -> None:
