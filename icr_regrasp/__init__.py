@@ -40,7 +40,9 @@ _EXPORTS = {
     "experiments.sweep": ["sweep"],
     "sim": ["simulate_plan", "SimResult"],
     "experiments.results": ["read_results"],
-    "io.shapefiles": ["load_shape", "load_folder", "read_svg", "from_image"],
+    "io.shapefiles": ["load_shape", "load_folder"],
+    "io.svg": ["read_svg"],
+    "io.images": ["from_image"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 

@@ -167,7 +167,7 @@ def test_node_colouring_separates_nodes_that_come_close_in_the_picture():
     sg = ir.switching_graph("builtin:star-40", 20)
     colour, _ = figures.node_colouring(sg, gap=0.02)
     G, N = sg.grasps, sg.nodes
-    union = [shapely.unary_union([shapely.Polygon(q) for q in figures._piece_verts(G, N.node_pieces[v])])
+    union = [shapely.unary_union([shapely.Polygon(q) for q in figures.piece_verts(G, N.node_pieces[v])])
              for v in range(sg.num_nodes)]
     for a in range(sg.num_nodes):
         for b in range(a + 1, sg.num_nodes):

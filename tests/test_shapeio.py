@@ -10,6 +10,7 @@ import shapely
 
 import icr_regrasp as ir
 from icr_regrasp.core.formats import format_of
+from icr_regrasp.io import images, svg
 from icr_regrasp.io import shapefiles as shapeio
 
 SQUARE_UP = [[0.0, 0.0], [2.0, 0.0], [2.0, -1.0], [0.0, -1.0]]  # y flipped, as given
@@ -66,19 +67,19 @@ def test_svg_cubic_circle_is_flattened_onto_the_circle():
 
 
 def test_svg_quadratic_points_lie_on_the_parabola():
-    rings = shapeio.svg_path_rings("M 0 0 Q 1 2 2 0 Z", curve_segments=10)
+    rings = svg.svg_path_rings("M 0 0 Q 1 2 2 0 Z", curve_segments=10)
     x, y = rings[0].T
     assert len(x) == 11 and np.allclose(y, x * (2 - x))  # B(t) = (2t, 4t(1-t))
 
 
 def test_svg_smooth_curves_reflect_the_control_point():
-    s = shapeio.svg_path_rings("M0 0 C 0 1 1 1 1 0 S 2 -1 2 0 Z")
-    c = shapeio.svg_path_rings("M0 0 C 0 1 1 1 1 0 C 1 -1 2 -1 2 0 Z")
+    s = svg.svg_path_rings("M0 0 C 0 1 1 1 1 0 S 2 -1 2 0 Z")
+    c = svg.svg_path_rings("M0 0 C 0 1 1 1 1 0 C 1 -1 2 -1 2 0 Z")
     assert np.allclose(s[0], c[0])
-    t = shapeio.svg_path_rings("M0 0 Q 1 1 2 0 T 4 0 Z")
-    q = shapeio.svg_path_rings("M0 0 Q 1 1 2 0 Q 3 -1 4 0 Z")
+    t = svg.svg_path_rings("M0 0 Q 1 1 2 0 T 4 0 Z")
+    q = svg.svg_path_rings("M0 0 Q 1 1 2 0 Q 3 -1 4 0 Z")
     assert np.allclose(t[0], q[0])
-    rel = shapeio.svg_path_rings("m0 0 c 0 1 1 1 1 0 s 1 -1 1 0 z")
+    rel = svg.svg_path_rings("m0 0 c 0 1 1 1 1 0 s 1 -1 1 0 z")
     assert np.allclose(rel[0], s[0])
 
 
@@ -88,11 +89,11 @@ def test_svg_arcs():
     assert np.allclose(np.hypot(*P.vertices.T), 10)
     assert P.to_shapely().area == pytest.approx(np.pi * 100, rel=0.01)
     # a half-disc: the large-arc/sweep flags choose which half
-    up = shapeio.svg_path_rings("M -5 0 A 5 5 0 0 1 5 0 Z")[0]
-    down = shapeio.svg_path_rings("M -5 0 A 5 5 0 0 0 5 0 Z")[0]
+    up = svg.svg_path_rings("M -5 0 A 5 5 0 0 1 5 0 Z")[0]
+    down = svg.svg_path_rings("M -5 0 A 5 5 0 0 0 5 0 Z")[0]
     assert up[:, 1].min() < -4.9 and down[:, 1].max() > 4.9
     # radii too small are scaled up (SVG rule): still a half circle of radius 5
-    small = shapeio.svg_path_rings("M -5 0 a 1 1 0 0 1 10 0 z")[0]
+    small = svg.svg_path_rings("M -5 0 a 1 1 0 0 1 10 0 z")[0]
     assert np.allclose(np.hypot(*small.T), 5)
 
 
@@ -244,7 +245,7 @@ def test_image_errors(tmp_path):
 
 
 def test_resample_ring_is_even_in_arc_length():
-    pts = shapeio.resample_ring([[0, 0], [4, 0], [4, 2], [0, 2], [0, 0]], 12)
+    pts = images.resample_ring([[0, 0], [4, 0], [4, 2], [0, 2], [0, 0]], 12)
     assert np.allclose(np.hypot(*np.diff(np.vstack([pts, pts[:1]]), axis=0).T), 1.0)
 
 
@@ -260,7 +261,7 @@ def test_csv_header_only_without_numbers():
 
 
 def test_svg_nesting_of_any_depth():
-    from icr_regrasp.io.shapefiles import read_svg
+    from icr_regrasp.io.svg import read_svg
 
     svg = "<svg>" + '<g transform="translate(1 0)">' * 5000 + '<rect width="2" height="1"/>' \
         + "</g>" * 5000 + "</svg>"

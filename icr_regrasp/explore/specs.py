@@ -32,7 +32,8 @@ from ..geometry.polygon import Polygon
 from ..grasp.pieces import check_size
 from ..hand.files import HAND_FORMAT
 from ..hand.model import Hand
-from ..io.shapefiles import SHAPE_FORMATS, SHAPE_SUFFIXES, load_shape, read_svg, shape_format
+from ..io.shapefiles import SHAPE_FORMATS, SHAPE_SUFFIXES, load_shape, shape_format
+from ..io.svg import read_svg
 from . import MAX_EDGES, MAX_UPLOAD_BYTES
 from .fields import ExploreError, is_number, size_text, type_name
 

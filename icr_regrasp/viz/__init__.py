@@ -29,8 +29,8 @@ from importlib import import_module
 # so that a command printing a table never loads the plotting modules)
 _EXPORTS = {
     "_base": ["FINGER_COLORS", "LINE_OF_ACTION", "use_pyplot"],
-    "figures": ["plot_grasp", "plot_grasps", "plot_grasp_space", "node_colouring",
-                "plot_projections", "plot_switching_graph"],
+    "grasps": ["plot_grasp", "plot_grasps"],
+    "figures": ["plot_grasp_space", "node_colouring", "plot_projections", "plot_switching_graph"],
     "storyboard": ["plot_storyboard", "animate_plan"],
     "plans": ["plan_frames"],
     "hand": ["draw_hand", "plot_hand", "plot_pair_space"],

@@ -8,7 +8,7 @@ from ..core.errors import InvalidInputError
 from ..hand.binding import hand_for
 from ..hand.model import Hand
 from ._base import FINGER_COLORS, _as_polygon, _boundary_path, _draw_object, _grid
-from .figures import _piece_verts, plot_grasp_space
+from .figures import piece_verts, plot_grasp_space
 from .plans import plan_frames
 
 __all__ = ["draw_hand", "plot_hand", "plot_pair_space", "draw_storyboard_hand", "hand_overlay",
@@ -264,7 +264,7 @@ def plot_pair_space(sg, pair, *, grasp=None, ax=None, title=None):
     fig = plot_grasp_space(view, grasp=grasp, ax=ax, title=title or (
         f"{sg.polygon.name}: fingers {f} (u) and {g} (w), {view.nodes.num_nodes} nodes"))
     a = fig.axes[0] if ax is None else ax
-    base = PolyCollection(_piece_verts(sg.grasps), facecolors="0.88", edgecolors="0.7",
+    base = PolyCollection(piece_verts(sg.grasps), facecolors="0.88", edgecolors="0.7",
                           hatch="////", linewidths=0.3, gid="removed", zorder=1.5)
     a.add_collection(base)
     a.set_xlabel(f"u: finger {f} (arc length)")
