@@ -196,3 +196,10 @@ def test_no_twin_hand_functions_in_the_public_api():
     twins = sorted(n for n in public if "hand" in n.split("_")
                    and "_".join(p for p in n.split("_") if p != "hand") in public)
     assert not twins, twins
+
+
+def test_every_module_has_at_most_600_lines():
+    """Modules of one concern stay small enough to read (docs/architecture.rst)."""
+    big = {f.relative_to(PKG).as_posix(): n for f in PKG.rglob("*.py")
+           if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
+    assert not big, big
