@@ -136,24 +136,25 @@ def test_squares_are_certified():
             "robustness": None,
             "steps": [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0]]}]}
     assert ir.check_plan(sg.polygon, 10, base).ok
-    # a made-up switch on the rectangle: keep finger 1 at u = 1 and place finger 3 at w = 4
-    # (the same point: a degenerate but valid switch), with a square that is small enough
+    # a made-up switch on the rectangle: keep finger 1 at u = 1, release finger 2 at w = 4
+    # and place finger 3 just beside it, with squares that are small enough
     t_ok = 0.5 * sg.icr(1.0, 4.0)
-    sw = {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": 4.0, "margin": t_ok,
-          "squares": [[1.0, 4.0, t_ok], [1.0, 4.0, t_ok]]}
+    x3 = 4.0 + 0.25 * t_ok
+    sw = {"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": x3, "margin": t_ok,
+          "squares": [[1.0, 4.0, t_ok], [1.0, x3, t_ok]]}
     d = copy.deepcopy(base)
     d["steps"].append(sw)
-    d["robustness"] = t_ok
+    d["robustness"], d["goal"] = t_ok, {"u": 1.0, "w": x3}
     rep = ir.check_plan(sg.polygon, 10, d)
     assert rep.ok, rep.problems
     assert rep.num_square_points > 0
     # too large: the square leaves the grasp set
     big = 3 * sg.icr(1.0, 4.0)
-    d["steps"][1] = dict(sw, margin=big, squares=[[1.0, 4.0, big], [1.0, 4.0, big]])
+    d["steps"][1] = dict(sw, margin=big, squares=[[1.0, 4.0, big], [1.0, x3, big]])
     d["robustness"] = big
     assert any("not force closure" in x and "squares[0]" in x for x in problems_at(sg, d))
     # squares not at the fingers
-    d["steps"][1] = dict(sw, squares=[[1.1, 4.0, t_ok], [1.1, 4.0, t_ok]])
+    d["steps"][1] = dict(sw, squares=[[1.1, 4.0, t_ok], [1.1, x3, t_ok]])
     d["robustness"] = t_ok
     assert any("kept coordinate" in x for x in problems_at(sg, d))
     # robustness that is not the smallest margin
@@ -225,12 +226,19 @@ def one_align(L, alpha, path, *, goal=None):
 
 
 def one_switch(L, alpha, c, x, t):
-    """Hold (c, x), then switch in place with squares of half-side t (a degenerate valid switch)."""
+    """Hold (c, x), then switch in place with squares of half-side t: a vehicle for the square
+    test (placing on the released contact is itself a problem, :func:`square_problems` skips it).
+    """
     d = one_align(L, alpha, [(c, x)])
     d["objective"], d["robustness"] = "robust", t
     d["steps"].append({"kind": "switch", "keep": 1, "release": 2, "place": 3, "at": x, "margin": t,
                        "squares": [[c, x, t], [c, x, t]]})
     return d
+
+
+def square_problems(P, alpha, d):
+    """The problems of a :func:`one_switch` plan but its switch in place."""
+    return [x for x in ir.check_plan(P, alpha, d).problems if "cannot share one point" not in x]
 
 
 def step_problems(P, alpha, d, k=0):
@@ -412,9 +420,9 @@ def test_seam_crossing_path_and_square():
     assert 0 < reported_t(msg) < 0.2
     # the square at (0, 3) wraps across the seam; its exact size is tan(10°) / 2
     size = math.tan(math.radians(10)) / 2
-    assert ir.check_plan(P, 10, one_switch(L, 10, 0.0, 3.0, size)).ok
-    assert ir.check_plan(P, 10, one_switch(L, 10, L, 3.0 - L, size - 1e-6)).ok
-    p = ir.check_plan(P, 10, one_switch(L, 10, 0.0, 3.0, size + 1e-6 * L)).problems
+    assert not square_problems(P, 10, one_switch(L, 10, 0.0, 3.0, size))
+    assert not square_problems(P, 10, one_switch(L, 10, L, 3.0 - L, size - 1e-6))
+    p = square_problems(P, 10, one_switch(L, 10, 0.0, 3.0, size + 1e-6 * L))
     assert len(p) == 2 and all("holds grasps that are not force closure" in x for x in p)
 
 

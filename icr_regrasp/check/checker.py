@@ -4,7 +4,8 @@
 force-closure conditions from the polygon's edges (vertices, tangents,
 normals, arc lengths and the cone definition of DESIGN.md) and never uses the
 planner's pieces, nodes, switching graph or code.  Besides force closure it
-checks that switches keep the kept finger still, place the free finger and
+checks that switches keep the kept finger still, place the free finger
+apart from both fingers in contact (never on one of their contacts) and
 release a grasping one, that consecutive steps agree on where the fingers
 are, that the plan starts at its start and ends at its goal (either finger on
 either goal position) and that ``robustness`` is the smallest margin.
@@ -346,6 +347,10 @@ class _Walk:
         if kp in pos and not self.fc(pos[kp], at):
             probs.append(f"{where}: the new grasp (finger {kp} at {pos[kp]!r}, finger {pl} at "
                          f"{at!r}) is not force closure")
+        for q in (kp, rl):
+            if q in pos and self.same(at, pos[q]):
+                probs.append(f"{where}: the placed finger {pl} at {at!r} is on finger {q}'s contact "
+                             f"({pos[q]!r}); two fingertips cannot share one point")
         sq, m = st.get("squares"), st.get("margin")
         if sq is not None or m is not None:
             self.squares(where, st, kp, rl, at)

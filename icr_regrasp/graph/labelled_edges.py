@@ -177,15 +177,58 @@ def _middle_witness(GA, A, axA, GB, B, axB, c_lo, c_hi):
     ca, cb = GA.counts[A], GB.counts[B]
     M = _width(ca, cb)
     return _middle_arrays(_kept_first(GA, A, axA, M), ca, _kept_first(GB, B, axB, M), cb,
-                          c_lo, c_hi)
+                          c_lo, c_hi, GA.polygon.perimeter)
 
 
-def _middle_arrays(VA, ca, VB, cb, c_lo, c_hi):
-    """:func:`_middle_witness` on polygons given with the kept coordinate first."""
+def _middle_arrays(VA, ca, VB, cb, c_lo, c_hi, L):  # noqa: PLR0913, PLR0917  # the arrays
+    """:func:`_middle_witness` on polygons given with the kept coordinate first.
+
+    ``c`` and ``x`` are the middles; ``y`` is the middle of the longest part of
+    ``B``'s cross-section once cut at every copy (mod ``L``) of ``x`` and ``c``
+    (:func:`apart_middle`), so the placed finger is strictly apart from both
+    fingers in contact even where the two pieces' cross-sections coincide
+    (no minimum separation).
+    """
     c = 0.5 * (c_lo + c_hi)
     x0, x1 = _cross(VA, ca, 0, c[:, None])
     y0, y1 = _cross(VB, cb, 0, c[:, None])
-    return np.stack([c, 0.5 * (x0[:, 0] + x1[:, 0]), 0.5 * (y0[:, 0] + y1[:, 0])], axis=1)
+    x = 0.5 * (x0[:, 0] + x1[:, 0])
+    y = apart_middle(y0[:, 0], y1[:, 0], np.stack([x, c], axis=1), L)
+    return np.stack([c, x, y], axis=1)
+
+
+def apart_middle(lo, hi, points, L):
+    """The middle of the longest part of each ``(lo, hi)`` cut at every copy of ``points``.
+
+    Parameters
+    ----------
+    lo, hi : ndarray, shape (K,)
+        Open intervals (``hi - lo < L``).
+    points : ndarray, shape (K, P)
+        Positions to keep away from, taken mod ``L``.
+    L : float
+        The period (the perimeter).
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        A point strictly inside each interval and strictly apart from every copy
+        ``points + kL``: half the longest free part away from the nearest.
+
+    Examples
+    --------
+    >>> apart_middle(np.array([0.0]), np.array([4.0]), np.array([[2.0, 11.0]]), 10.0)
+    array([3.])
+    """
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    pts = np.asarray(points, float)
+    first = pts + L * np.ceil((lo[:, None] - pts) / L)           # the first copy >= lo
+    cuts = np.concatenate([first, first + L], axis=1)
+    cuts = np.where((cuts > lo[:, None]) & (cuts < hi[:, None]), cuts, hi[:, None])
+    ends = np.sort(np.concatenate([lo[:, None], cuts, hi[:, None]], axis=1), axis=1)
+    k = np.argmax(np.diff(ends, axis=1), axis=1)
+    rows = np.arange(len(lo))
+    return 0.5 * (ends[rows, k] + ends[rows, k + 1])
 
 
 def _exact_intervals(GA, A, axA, GB, B, axB, d, *, chunk=_CHUNK):
@@ -407,7 +450,7 @@ def separated_edges(graph, spaces, d, num_nodes, L, eps):
                                *(np.concatenate([r[j][s] for r, s in zip(rows, sel)]) for j in range(3)))
         else:
             w = _middle_arrays(VA, ca, VB, cb, np.concatenate([x[7][s] for x, s in zip(per, sel)]),
-                               np.concatenate([x[8][s] for x, s in zip(per, sel)]))
+                               np.concatenate([x[8][s] for x, s in zip(per, sel)]), L)
         for wo, s, part in zip(wit_of, sel, split(w, sel)):
             wo[s] = part
     for x, (lo, hi, _case, good, key, heads, best), wit in zip(per, rows, wit_of):
