@@ -14,7 +14,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "core.errors": ["IcrRegraspError", "InvalidInputError", "InvalidPolygonError", "NoRegraspSequence",
                "NotForceClosure", "PlanFormatError", "PlanCheckError", "ShapeFileError",
-               "SolverError", "TooLargeError", "OutputLockedError", "InternalError"],
+               "ShapeMismatchError", "SolverError", "TooLargeError", "OutputLockedError", "InternalError"],
     "core.tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
     "geometry.polygon": ["Polygon", "GraspPoints", "grasp_at_points"],
     "geometry.arcs": ["circular_distance"],

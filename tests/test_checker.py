@@ -170,10 +170,28 @@ def problems_at(sg, d):
 def test_mismatched_object_and_angle(case):
     sg, d = case
     other = ir.load_shape("builtin:gear-48")
-    p = ir.check_plan(other, 15, d).problems
-    assert any(x.startswith("perimeter") for x in p)
+    with pytest.raises(ir.ShapeMismatchError, match=r"the plan is for another shape: .*perimeter"):
+        ir.check_plan(other, 15, d)
     p = ir.check_plan(sg.polygon, 10, d).problems
     assert any(x.startswith("half_angle_deg") for x in p)
+
+
+def test_a_plan_records_its_shape_and_refuses_another():
+    """Issue 25, item 5: the fingerprint travels with the plan (optional: old files read)."""
+    P = ir.load_shape("builtin:star-40")
+    sg = ir.switching_graph(P, 15)
+    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+    d = plan.to_dict()
+    assert d["format"] == "icr-regrasp-plan/1" and d["shape"] == P.fingerprint
+    assert ir.Plan.from_dict(d).shape == P.fingerprint
+    assert ir.check_plan(P.transformed(angle=1.0, shift=(3.0, -2.0)), 15, d).ok
+    # the same outline from another first vertex: same perimeter and vertex count, other plan
+    with pytest.raises(ir.ShapeMismatchError, match=r"sha256 [0-9a-f]{16}; .* sha256"):
+        ir.check_plan(P.transformed(first=1), 15, d)
+    old = {k: v for k, v in d.items() if k != "shape"}         # files without it: as before
+    assert ir.Plan.from_dict(old).shape is None and ir.check_plan(P, 15, old).ok
+    with pytest.raises(ir.PlanFormatError, match=r"shape.vertices: expected an integer >= 3, got 2"):
+        ir.Plan.from_dict(dict(d, shape=dict(d["shape"], vertices=2)))
 
 
 def test_raise_on_error_and_bad_input(case):

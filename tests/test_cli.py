@@ -619,3 +619,16 @@ def test_real_entry_point_output_and_exit_codes(capsys, tmp_path):
         r = subprocess.run([sys.executable, "-m", "icr_regrasp", "margins", "builtin:star-40",
                             *extra], capture_output=True, text=True, cwd=ROOT, timeout=120)
         assert r.returncode == want and r.stderr.startswith("icr-regrasp: error: ")
+
+
+def test_check_refuses_a_plan_for_another_shape(capsys, tmp_path):
+    """Issue 25, item 5: a star-40 plan checked against star-64 is bad input, not 8 problems."""
+    path = tmp_path / "p.json"
+    assert _run(capsys, "plan", "builtin:star-40", "--half-angle", "20", "--example",
+                "--json", str(path))[0] == 0
+    code, out, err = _run(capsys, "check", str(path), "builtin:star-64")
+    assert code == 2 and out == ""
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert re.match(r"icr-regrasp: error: the plan is for another shape: it was made for "
+                    r"vertices 40, perimeter [0-9.]+, sha256 [0-9a-f]{16}; star-64 has vertices 64",
+                    err), err

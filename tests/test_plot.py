@@ -307,7 +307,7 @@ def test_storyboard_follows_a_path_across_the_seam():
 
 @pytest.mark.parametrize("change,match", [
     ({"format": "other"}, "format: expected 'icr-regrasp-plan/1'"),
-    ({"perimeter": 1.0}, "wrong shape"),
+    ({"perimeter": 1.0}, "the plan is for another shape"),
     ({"steps": [{"kind": "hop"}]}, "kind: expected 'align' or 'switch'"),
     ({"steps": [{"kind": "switch", "keep": 1}]}, r"steps\[0\].release: missing"),
     ({"steps": [{"kind": "switch", "keep": 1, "release": 3, "place": 2, "at": 1.0, "margin": None,
@@ -415,7 +415,7 @@ def test_cli_animate_writes_a_gif_and_reports_bad_plans(star, star_plan, tmp_pat
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(out), "--fps", "5"]) == 0
     assert out.exists() and "3 steps" in capsys.readouterr().out
     assert main(["animate", str(plan), "builtin:star-128", "--out", str(out)]) == 2
-    assert "wrong shape" in capsys.readouterr().err
+    assert "the plan is for another shape" in capsys.readouterr().err
     plan.write_text("{not json")
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(out)]) == 2
     assert "not valid JSON" in capsys.readouterr().err

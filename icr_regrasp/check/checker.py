@@ -194,6 +194,10 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     PlanFormatError
         If the plan does not match the ``icr-regrasp-plan/1`` format, or a
         margin, square half-side or robustness exceeds the perimeter.
+    ShapeMismatchError
+        If the plan is for another shape (:meth:`Plan.check_shape
+        <icr_regrasp.io.plan.Plan.check_shape>`: its perimeter, or the fingerprint
+        it records, differs); checked before any other work but the bounds.
     TooLargeError
         If the plan exceeds the checker's work bounds (positions beyond
         ``1000 L``, an align step travelling more than ``100 L``, the plan
@@ -224,6 +228,7 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     alpha = float(half_angle_deg)
     L = polygon.perimeter
     _check_bounds(p, L)
+    p.check_shape(polygon)
     tol = polygon.tolerance.length(L)
     geo = Cones(polygon, alpha_rad)
     rep = CheckReport(ok=True, num_steps=len(p.steps))
@@ -231,8 +236,6 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     hand = _plan_hand(hand, p, polygon)
     hc = None if hand is None else HandCheck(hand, L, tol, plan=p)
     walk = _Walk(geo, hc, rep, L, tol)
-    if abs(p.perimeter - L) > tol:
-        probs.append(f"perimeter: the plan is for perimeter {p.perimeter!r}, the object has {L!r}")
     if not polygon.tolerance.same_value(p.half_angle_deg, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
     walk.start(p.start)

@@ -18,6 +18,7 @@ __all__ = [
     "PlanFormatError",
     "PlanCheckError",
     "SolverError",
+    "ShapeMismatchError",
     "InternalError",
     "TooLargeError",
     "OutputLockedError",
@@ -50,6 +51,10 @@ class NoRegraspSequence(IcrRegraspError):
 
 class PlanFormatError(InvalidInputError):
     """A plan file does not match the ``icr-regrasp-plan/1`` format."""
+
+
+class ShapeMismatchError(PlanFormatError):
+    """A plan was made for another shape (its recorded fingerprint or perimeter differs)."""
 
 
 class PlanCheckError(InvalidInputError):

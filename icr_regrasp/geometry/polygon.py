@@ -6,6 +6,7 @@ polygon → grasp pieces → nodes → switching graph → margins → plans.
 
 from __future__ import annotations
 
+import hashlib
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -111,6 +112,32 @@ class Polygon:
     def n(self) -> int:
         """Number of vertices (= number of edges)."""
         return len(self.vertices)
+
+    @cached_property
+    def fingerprint(self) -> dict:
+        """What identifies the shape a plan is for: ``{"vertices", "perimeter", "sha256"}``.
+
+        ``sha256`` is the first 16 hex digits of the SHA-256 of the edge lengths
+        (relative to ``L``) and the turning angles at the vertices, from vertex 0,
+        each rounded to 9 decimals: the same for a moved, turned or re-read copy
+        of the shape (arc lengths and force closure are the same there), different
+        for another shape or another first vertex.
+
+        Examples
+        --------
+        >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+        >>> fp = P.fingerprint
+        >>> fp["vertices"], fp["perimeter"], len(fp["sha256"])
+        (4, 6.0, 16)
+        >>> P.transformed(angle=30.0, shift=(5.0, 1.0)).fingerprint["sha256"] == fp["sha256"]
+        True
+        """
+        e = self.edge_vectors
+        heading = np.arctan2(e[:, 1], e[:, 0])
+        turn = np.mod(heading - np.roll(heading, 1) + np.pi, 2 * np.pi) - np.pi
+        data = np.round(np.concatenate([self.edge_lengths / self.perimeter, turn]), 9) + 0.0
+        digest = hashlib.sha256(np.ascontiguousarray(data).tobytes()).hexdigest()[:16]
+        return {"vertices": int(self.n), "perimeter": self.perimeter, "sha256": digest}
 
     @cached_property
     def edge_vectors(self) -> np.ndarray:

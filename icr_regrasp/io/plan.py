@@ -11,6 +11,11 @@ may name its fingers (``{"2": u, "3": w}``) instead of ``{"u": u, "w": w}``.  A
 plan that records a hand is written as ``/2``; one without a hand, starting
 with fingers 1 and 2 and an unnamed goal, is written as ``/1`` (it is one),
 so that readers of ``/1`` keep reading it.  Both are read.
+
+Both formats may carry ``"shape"``, the fingerprint of the shape the plan was
+made for (:attr:`~icr_regrasp.geometry.polygon.Polygon.fingerprint`): optional,
+so plans without it (older files) read as before, and readers that do not know
+it ignore it.  :meth:`Plan.check_shape` refuses a plan for another shape.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.errors import PlanFormatError
+from ..core.errors import PlanFormatError, ShapeMismatchError
 from ..core.options import OBJECTIVES
 from ..core.tolerance import DEFAULT_TOLERANCE, LOW_CLEARANCE_REL
 
@@ -59,6 +64,10 @@ class Plan:
         Query statistics (not written to JSON).
     hand : dict or None
         The hand the plan was made for (``icr-regrasp-hand/1`` dict), format ``/2``.
+    shape : dict or None
+        The fingerprint of the shape the plan was made for (``{"vertices": n,
+        "perimeter": L, "sha256": ...}``, :attr:`Polygon.fingerprint
+        <icr_regrasp.geometry.polygon.Polygon.fingerprint>`), or ``None`` (not recorded).
 
     Examples
     --------
@@ -79,6 +88,7 @@ class Plan:
     steps: list
     stats: dict = field(default_factory=dict, compare=False, repr=False)
     hand: dict | None = None
+    shape: dict | None = None
 
     @property
     def num_switches(self) -> int:
@@ -137,7 +147,39 @@ class Plan:
                "steps": [dict(s) for s in self.steps]}
         if not v1:
             out["hand"] = self.hand
+        if self.shape is not None:
+            out["shape"] = dict(self.shape)
         return out
+
+    def check_shape(self, polygon) -> None:
+        """Refuse a plan made for another shape than ``polygon`` (one line, the values).
+
+        The perimeter must agree (within the polygon's tolerance), and when the
+        plan records its shape's fingerprint, also the vertex count and hash.
+
+        Raises
+        ------
+        ShapeMismatchError
+            If the plan is for another shape.
+
+        Examples
+        --------
+        >>> import icr_regrasp as ir
+        >>> sg = ir.switching_graph("builtin:star-40", 15)
+        >>> plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+        >>> plan.check_shape(sg.polygon)
+        >>> plan.check_shape(ir.load_shape("builtin:star-64"))
+        Traceback (most recent call last):
+        ...
+        icr_regrasp.core.errors.ShapeMismatchError: the plan is for another shape: ...
+        """
+        fp = polygon.fingerprint
+        mine = self.shape or {"perimeter": self.perimeter}
+        same_l = polygon.tolerance.same_value(float(mine["perimeter"]), fp["perimeter"])
+        if same_l and all(mine.get(k, fp[k]) == fp[k] for k in ("vertices", "sha256")):
+            return
+        raise ShapeMismatchError(f"the plan is for another shape: it was made for {_told(mine)}; "
+                                 f"{getattr(polygon, 'name', 'this shape')} has {_told(fp)}")
 
     def to_json(self, *, indent=1) -> str:
         """The plan as JSON text."""
@@ -316,7 +358,30 @@ def _parse_plan(data) -> Plan:
                               f"grasp; start {start['1']:.12g}, {start['2']:.12g} differs from goal "
                               f"{goal['u']:.12g}, {goal['w']:.12g}")
     out = [_parse_step(st, f"steps[{k}]") for k, st in enumerate(steps)]
-    return Plan(L, a, obj, start, goal, rob, out, hand=hand)
+    return Plan(L, a, obj, start, goal, rob, out, hand=hand, shape=_parse_shape(data))
+
+
+def _told(fp):
+    """A fingerprint in words: ``vertices 128, perimeter 1234.5, sha256 …``."""
+    return ", ".join(f"{k} {fp[k]:.12g}" if k == "perimeter" else f"{k} {fp[k]}"
+                     for k in ("vertices", "perimeter", "sha256") if k in fp)
+
+
+def _parse_shape(data):
+    """The optional ``"shape"`` fingerprint of a plan (None when absent or null)."""
+    shape = data.get("shape")
+    if shape is None:
+        return None
+    if not isinstance(shape, dict) or set(shape) != {"vertices", "perimeter", "sha256"}:
+        raise PlanFormatError('shape: expected {"vertices": n, "perimeter": L, "sha256": hex} or '
+                              f"null, got {_shown(shape)}")
+    n, h = shape["vertices"], shape["sha256"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 3:
+        raise PlanFormatError(f"shape.vertices: expected an integer >= 3, got {_shown(n)}")
+    if not isinstance(h, str) or not h or len(h) > 64:
+        raise PlanFormatError(f"shape.sha256: expected a hex digest, got {_shown(h)}")
+    return {"vertices": n, "perimeter": _num(shape["perimeter"], "shape.perimeter", positive=True),
+            "sha256": h}
 
 
 def _check_header(data):

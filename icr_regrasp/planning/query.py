@@ -122,12 +122,25 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
     >>> plan = plan_regrasp(sg, (1.0, 4.0), (1.2, 3.8))
     >>> plan.num_switches, [s["kind"] for s in plan.steps]
     (0, ['align'])
+    >>> plan.shape["vertices"]       # the shape it is for (Plan.check_shape)
+    4
     """
-    t0 = time.perf_counter()
     _check_graph(sg)
+    plan = _plan(sg, start, goal, objective, weight,
+                 dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts))
+    plan.shape = dict(sg.polygon.fingerprint)
+    return plan
+
+
+def _plan(sg, start, goal, objective, weight, options):
+    """:func:`plan_regrasp` once the graph is checked: the plan, without its shape."""
+    t0 = time.perf_counter()
+    margins, aligns = options["margins"], options["aligns"]
+    method, solver = options["method"], options["solver"]
+    solver_opts = {k: v for k, v in options.items()
+                   if k not in ("margins", "aligns", "method", "solver")}
     check_option("objective", objective, OBJECTIVES)
     if sg.hand is not None:
-        options = dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts)
         return _hand_plan(sg, start, goal, objective, weight, options)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)

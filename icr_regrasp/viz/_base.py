@@ -37,13 +37,10 @@ def _plan_dict(plan, polygon=None) -> dict:
             raise PlanFormatError(f"cannot read plan {str(plan)!r}: {err}") from err
     if hasattr(plan, "to_dict") and not isinstance(plan, Plan):
         plan = plan.to_dict()          # plan-like objects
-    plan = read_plan(plan).to_dict()
+    plan = read_plan(plan)
     if polygon is not None:
-        L = polygon.perimeter
-        if not polygon.tolerance.same_value(float(plan["perimeter"]), L):
-            raise PlanFormatError(f"the plan is for a perimeter of {float(plan['perimeter']):.6g},"
-                                  f" this shape has {L:.6g}: wrong shape?")
-    return plan
+        plan.check_shape(polygon)
+    return plan.to_dict()
 
 
 def _states(plan):
