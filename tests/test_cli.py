@@ -632,3 +632,15 @@ def test_check_refuses_a_plan_for_another_shape(capsys, tmp_path):
     assert re.match(r"icr-regrasp: error: the plan is for another shape: it was made for "
                     r"vertices 40, perimeter [0-9.]+, sha256 [0-9a-f]{16}; star-64 has vertices 64",
                     err), err
+
+
+def test_force_closure_messages_name_the_angle_and_the_default(capsys):
+    """Issue 25, item 13: leaving --half-angle off is no longer a silent trap."""
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--start", "1,2", "--goal", "3,4")
+    assert code == 2
+    _one_line_error(err, "the start grasp (u, w) = (1.0, 2.0) is not strictly force closure at "
+                         "half-angle 15 deg (--half-angle 15 is the default: give --half-angle DEG "
+                         "for another angle, e.g. --half-angle 20 as in the README's examples)")
+    code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "15",
+                           "--start", "1,2", "--goal", "3,4")
+    assert code == 2 and err.endswith("is not strictly force closure at half-angle 15 deg\n")

@@ -79,3 +79,13 @@ def test_apart_middle_keeps_away_from_every_copy():
     y = apart_middle(np.array([0.0, 5.0, 0.0]), np.array([4.0, 9.0, 1.0]),
                      np.array([[2.0, 2.0], [17.0, 26.0], [5.0, 6.0]]), 10.0)
     np.testing.assert_allclose(y, [1.0, 8.0, 0.5])
+
+
+@pytest.mark.parametrize("hand", [None, "free"])
+def test_not_force_closure_names_the_angle(hand):
+    """Issue 25, item 13 (the library's messages)."""
+    h = None if hand is None else ir.Hand.free()
+    sg = ir.switching_graph("builtin:star-40", 20, hand=h)
+    start = (1.0, 2.0) if h is None else {2: 1.0, 3: 2.0}
+    with pytest.raises(ir.NotForceClosure, match=r"not strictly force closure at half-angle 20 deg"):
+        ir.plan_regrasp(sg, start, (3.0, 4.0))

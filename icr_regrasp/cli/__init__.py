@@ -29,7 +29,7 @@ from .. import __version__
 from ..core.cliargs import clip as _clip
 from ..core.cliargs import int_at_least as _int_at_least
 from ..core.cliargs import number as _float
-from ..core.errors import IcrRegraspError, InvalidInputError, NoRegraspSequence
+from ..core.errors import IcrRegraspError, InvalidInputError, NoRegraspSequence, NotForceClosure
 from ..core.options import (
     ALIGNS,
     DEFAULT_SOLVER,
@@ -138,7 +138,8 @@ def _run(args):
         _fail(f"no regrasp sequence: {_one_line(err)}")
         return EXIT_NO_SEQUENCE
     except IcrRegraspError as err:
-        _fail(f"error: {_one_line(err)}")
+        hint = _default_hint(args) if isinstance(err, NotForceClosure) else ""
+        _fail(f"error: {_one_line(err)}{hint}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return _closed_stdout()
@@ -231,6 +232,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {_one_line(message)}\n")
 
 
+class DefaultAngle(float):
+    """A ``--half-angle`` the user did not give: the option's default (messages say so)."""
+
+
+def _default_hint(args):
+    """`` (the default …)`` when the command ran at the default half-angle, else ``""``."""
+    deg = getattr(args, "half_angle", None)
+    if not isinstance(deg, DefaultAngle):
+        return ""
+    return (f" (--half-angle {deg:g} is the default: give --half-angle DEG for another angle, "
+            "e.g. --half-angle 20 as in the README's examples)")
+
+
 def _half_angle(text):
     value = _float(text)
     try:
@@ -305,7 +319,7 @@ def _points(text):
 
 def _add_shape(p):
     p.add_argument("shape", help=_SHAPE_HELP)
-    p.add_argument("--half-angle", type=_half_angle, default=15.0, metavar="DEG",
+    p.add_argument("--half-angle", type=_half_angle, default=DefaultAngle(15.0), metavar="DEG",
                    help="friction-cone half-angle in degrees (default 15)")
     _add_max_edges(p)
 
@@ -382,7 +396,7 @@ def _add_demo_command(sub):
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
                    help=_SHAPE_HELP + " (default builtin:star-128)")
-    d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG",
+    d.add_argument("--half-angle", type=_half_angle, default=DefaultAngle(20.0), metavar="DEG",
                    help="friction-cone half-angle in degrees (default 20)")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")

@@ -265,7 +265,8 @@ def _arcs(arcs):
 
 def _refuse(sg, what, named, pt):
     if sg.grasps.locate(float(pt[0]), float(pt[1])) < 0:
-        raise NotForceClosure(f"the {what} grasp ({pt[0]!r}, {pt[1]!r}) is not strictly force closure")
+        raise NotForceClosure(f"the {what} grasp ({pt[0]!r}, {pt[1]!r}) is not strictly force closure "
+                              f"at half-angle {sg.half_angle_deg:g} deg")
     if named is not None:
         pair = tuple(named)
         why = _why(sg, pair, pt) or "it lies on the boundary of the hand's grasp set"

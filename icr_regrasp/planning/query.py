@@ -221,10 +221,10 @@ def _pieces_of(sg, s, g):
     sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
     if sp[0] < 0:
         raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
-                              "force closure")
+                              f"force closure at half-angle {sg.half_angle_deg:g} deg")
     if gp[0] < 0:
         raise NotForceClosure(f"the goal grasp (u, w) = ({g[0]!r}, {g[1]!r}) is not strictly "
-                              "force closure")
+                              f"force closure at half-angle {sg.half_angle_deg:g} deg")
     return sp, gp
 
 
