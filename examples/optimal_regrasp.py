@@ -39,16 +39,10 @@ def main(out_dir="."):
     plan = ir.plan_regrasp(sg, start=start, goal=goal, objective="robust")
     d = plan.to_dict()
     fewest = ir.plan_regrasp(sg, start=start, goal=goal, objective="fewest").to_dict()
-    switches = [s for s in d["steps"] if s["kind"] == "switch"]
-    print(f"robust plan: {len(d['steps'])} steps, {len(switches)} switches, "
-          f"robustness {d['robustness']}")
+    print(f"robust plan: {len(d['steps'])} steps, {plan.num_switches} switches, "
+          f"robustness {plan.robustness:.4g}")
     print(f"fewest-switch plan: {sum(s['kind'] == 'switch' for s in fewest['steps'])} switches")
-    for k, st in enumerate(d["steps"], 1):
-        if st["kind"] == "align":
-            print(f"  {k}. align fingers {st['fingers']} along {len(st['path'])} points")
-        else:
-            print(f"  {k}. switch: keep {st['keep']}, release {st['release']}, place "
-                  f"{st['place']} at {st['at']:.2f} (margin {st['margin']})")
+    print(plan.describe(sg.polygon))
     print(f"independent check: {ir.check_plan(sg.polygon, sg.half_angle_deg, plan)}")
 
     from icr_regrasp.viz import animate_plan, plot_storyboard

@@ -89,3 +89,17 @@ def test_not_force_closure_names_the_angle(hand):
     start = (1.0, 2.0) if h is None else {2: 1.0, 3: 2.0}
     with pytest.raises(ir.NotForceClosure, match=r"not strictly force closure at half-angle 20 deg"):
         ir.plan_regrasp(sg, start, (3.0, 4.0))
+
+
+def test_wording_for_people():
+    """Issue 25, item 15: str(plan) is its text, a still finger stays, no Python parameter in a
+    command-line message."""
+    sg = ir.switching_graph("builtin:rectangle", 10)
+    plan = ir.plan_regrasp(sg, (1.0, 4.0), (1.1, 4.0))
+    text = str(plan)
+    assert text.startswith("plan (fewest): 0 switch(es)") and "Plan(" not in text
+    assert "finger 2 stays on arc length 4" in text and "slides from arc length 4" not in text
+    assert "finger 2 stays on edge" in plan.describe(sg.polygon)
+    with pytest.raises(ir.InvalidInputError, match=r"farther than .* \(1% of the perimeter\): "
+                                                   r"give contact points on the outline$"):
+        ir.grasp_at_points(sg.polygon, (-5.0, -5.0), (1.0, 1.0))

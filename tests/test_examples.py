@@ -1,6 +1,7 @@
 """Every script in examples/ runs (a smoke test, each in a fresh temporary folder)."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -43,3 +44,12 @@ def test_quick_start_writes_its_pictures(tmp_path):
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "star-128-grasp-space.png").stat().st_size > 1000
     assert "star-128" in res.stdout and "#node" in res.stdout
+
+
+def test_optimal_regrasp_prints_for_people(tmp_path):
+    """Issue 25, item 15: rounded numbers and the plan's text, not reprs and Python lists."""
+    res = _run(ROOT / "examples" / "optimal_regrasp.py", tmp_path, "out")
+    assert res.returncode == 0, res.stderr
+    line = next(x for x in res.stdout.splitlines() if x.startswith("robust plan:"))
+    assert re.fullmatch(r"robust plan: \d+ steps, \d+ switches, robustness [0-9.e-]{1,9}", line), line
+    assert "[" not in res.stdout and re.search(r"align fingers [123] and [123] \(", res.stdout)

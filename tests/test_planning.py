@@ -216,7 +216,8 @@ def test_plan_json_roundtrip_and_format(graphs):
     assert plan.num_switches >= 2
     d = json.loads(plan.to_json())
     assert set(d) == {"format", "perimeter", "half_angle_deg", "objective", "start", "goal",
-                      "robustness", "steps"}
+                      "robustness", "steps", "shape"}      # "shape": optional (issue 25, item 5)
+    assert d["shape"] == sg.polygon.fingerprint
     assert d["format"] == "icr-regrasp-plan/1" and d["objective"] == "fewest"
     assert d["start"] == {"1": s[0], "2": s[1]} and d["goal"] == {"u": g[0], "w": g[1]}
     assert d["robustness"] is None

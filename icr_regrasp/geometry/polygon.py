@@ -382,6 +382,13 @@ class GraspPoints(tuple):
                 f"distances=({self.distances[0]:.3g}, {self.distances[1]:.3g}))")
 
 
+def _limit_words(max_distance):
+    """What the distance limit of :func:`grasp_at_points` is, in words (no parameter names)."""
+    if max_distance is None:
+        return f"{NEAR_BOUNDARY_REL:.0%} of the perimeter"
+    return "the limit asked for"
+
+
 def grasp_at_points(polygon, p1, p2, *, max_distance=None) -> GraspPoints:
     """The grasp whose two contacts are the boundary points nearest to ``p1`` and ``p2``.
 
@@ -424,7 +431,7 @@ def grasp_at_points(polygon, p1, p2, *, max_distance=None) -> GraspPoints:
             x, y = (float(v) for v in p)
             raise InvalidInputError(
                 f"point {k} ({x:.6g}, {y:.6g}) is {dk:.3g} from the boundary, farther than "
-                f"{limit:.3g} (give contact points on the outline, or a larger max_distance)")
+                f"{limit:.3g} ({_limit_words(max_distance)}): give contact points on the outline")
     if abs(np.remainder(u[0] - u[1] + L / 2, L) - L / 2) <= polygon.tolerance.length(L):
         raise InvalidInputError(f"points {tuple(map(float, p1))} and {tuple(map(float, p2))} have "
                                 "the same nearest contact: two fingers cannot share a point")

@@ -215,11 +215,39 @@ class Plan:
             raise PlanFormatError(f"not valid JSON: {_short(err)}") from err
         return read_plan(data)
 
+    def __str__(self) -> str:
+        """The plan's text (:meth:`describe` without the shape: contacts as arc lengths)."""
+        return self.describe(None)
+
     def describe(self, polygon) -> str:
-        """A numbered list a person can follow (contacts as edge + fraction and x, y)."""
+        """A numbered list a person can follow (contacts as edge + fraction and x, y).
+
+        With ``polygon=None`` the contacts are given as arc lengths.  A finger that
+        does not move during an align step "stays on" its contact.
+
+        Examples
+        --------
+        >>> p = Plan(6.0, 10.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.5, "w": 4.0}, None,
+        ...          [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.5, 4.0]]}])
+        >>> print(p)
+        plan (fewest): 0 switch(es), travel 0.5; perimeter 6, half-angle 10 deg
+        start: finger 1 on arc length 1, finger 2 on arc length 4, finger 3 free
+          1. align fingers 1 and 2 (2 path points):
+               finger 1 slides from arc length 1 to arc length 1.5
+               finger 2 stays on arc length 4
+        goal reached: grasp at arc lengths 1.5 and 4
+        """
         def where(x):
+            if polygon is None:
+                return f"arc length {x:.6g}"
             e, f, px, py = polygon.contact(x)
             return f"edge {e} at {f:.3f} (x={px:.4g}, y={py:.4g})"
+
+        def moves(path, i, name):
+            col = [q[i] for q in path]
+            if min(col) == max(col):
+                return f"       finger {name} stays on {where(col[0])}"
+            return f"       finger {name} slides from {where(col[0])} to {where(col[-1])}"
 
         L = self.perimeter
         head = (f"plan ({self.objective}): {self.num_switches} switch(es), travel {self.travel:.4g}"
@@ -239,13 +267,11 @@ class Plan:
                 lines.append(f"{k:>3}. fingers {f} and {g} stay where they are{extra}")
             elif s["kind"] == "align":
                 f, g = s["fingers"]
-                (a0, b0), (a1, b1) = s["path"][0], s["path"][-1]
                 clr = s.get("clearance")
                 extra = "" if clr is None else f", clearance {clr:.3g}"
                 lines.append(
                     f"{k:>3}. align fingers {f} and {g} ({len(s['path'])} path points{extra}):\n"
-                    f"       finger {f} slides from {where(a0)} to {where(a1)}\n"
-                    f"       finger {g} slides from {where(b0)} to {where(b1)}")
+                    + moves(s["path"], 0, f) + "\n" + moves(s["path"], 1, g))
             else:
                 m = s.get("margin")
                 extra = "" if m is None else f" (margin {m:.3g})"
