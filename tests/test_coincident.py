@@ -100,6 +100,10 @@ def test_wording_for_people():
     assert text.startswith("plan (fewest): 0 switch(es)") and "Plan(" not in text
     assert "finger 2 stays on arc length 4" in text and "slides from arc length 4" not in text
     assert "finger 2 stays on edge" in plan.describe(sg.polygon)
+    back = ir.Plan(6.0, 10.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.1, "w": 4.0}, None,
+                   [{"kind": "align", "fingers": [1, 2], "path": [[1.0, 4.0], [1.05, 4.05],
+                                                                  [1.1, 4.0]]}])
+    assert "finger 2 slides away and back to arc length 4\n" in str(back) + "\n"
     with pytest.raises(ir.InvalidInputError, match=r"farther than .* \(1% of the perimeter\): "
                                                    r"give contact points on the outline$"):
         ir.grasp_at_points(sg.polygon, (-5.0, -5.0), (1.0, 1.0))

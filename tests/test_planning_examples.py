@@ -69,3 +69,28 @@ def test_example_query_and_node_grasps_work_on_every_graph():
             assert sg.node_at(r["u"], r["w"], pair=pair) == r["node"]
             assert r["size"] == pytest.approx(sg.icr(r["u"], r["w"], pair=pair), abs=0.0)
             assert r["size"] > 0
+
+
+def _docs_hand(P):
+    """The planar hand of docs/hand.md (and of docs/explore.md's example)."""
+    return ir.Hand.planar(P, pose=(0.0, 0.0, 0.0), bases=[(0, -160), (150, 90), (-150, 90)],
+                          links=[(110, 90), (110, 90), (100, 80, 40)],
+                          joint_limits=[[(0, np.pi), np.radians([-150, 150])], None, None],
+                          link_collision=True, forbidden=[(730.0, 10.0)], min_separation=5.0)
+
+
+def test_the_docs_hand_example_is_comfortable_and_its_rounded_numbers_work():
+    """Issue 25, item 4: the example started on a vertex (ICR size 8.4e-7) and the values
+    shown rounded were not force closure."""
+    P = ir.load_shape("builtin:star-128")
+    L = P.perimeter
+    sg = ir.switching_graph(P, 20, hand=_docs_hand(P))
+    s, g = example_query(sg)
+    for grasp in (s, g):
+        (f, u), (h, w) = sorted(grasp.items())
+        assert sg.icr(u, w, pair=(f, h)) >= 1e-3 * L, grasp
+        for x in (u, w):       # away from every vertex
+            assert np.abs(np.remainder(x - P.cumulative[:-1] + L / 2, L) - L / 2).min() > 1e-3 * L
+    rounded = [{f: round(x, 2) for f, x in q.items()} for q in (s, g)]
+    plan = ir.plan_regrasp(sg, *rounded)
+    assert plan.num_switches >= 2 and ir.check_plan(P, 20, plan).ok

@@ -223,7 +223,8 @@ class Plan:
         """A numbered list a person can follow (contacts as edge + fraction and x, y).
 
         With ``polygon=None`` the contacts are given as arc lengths.  A finger that
-        does not move during an align step "stays on" its contact.
+        does not move during an align step "stays on" its contact; one that ends
+        where it started (as shown) "slides away and back to" it.
 
         Examples
         --------
@@ -247,7 +248,10 @@ class Plan:
             col = [q[i] for q in path]
             if min(col) == max(col):
                 return f"       finger {name} stays on {where(col[0])}"
-            return f"       finger {name} slides from {where(col[0])} to {where(col[-1])}"
+            a, b = where(col[0]), where(col[-1])
+            if a == b:         # it moves out of the way and back (the same place when shown)
+                return f"       finger {name} slides away and back to {a}"
+            return f"       finger {name} slides from {a} to {b}"
 
         L = self.perimeter
         head = (f"plan ({self.objective}): {self.num_switches} switch(es), travel {self.travel:.4g}"

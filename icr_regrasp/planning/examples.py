@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import dijkstra, shortest_path
 
+from ..core.tolerance import LOW_CLEARANCE_REL
 from ..grasp.icr import square_vertices
 from .labelled import adjacency
 from .query import plan_regrasp
@@ -24,11 +25,14 @@ def example_query(sg, *, min_switches=2):
     Free fingers: picks the component with the longest breadth-first distance, a
     node at each end, and the best-clearance piece centre of each node; returns
     ``(start, goal)`` as ``(u, w)`` pairs.  With a hand: the two ends of a longest
-    shortest route of the labelled graph, each at the centre of the largest
-    axis-aligned square inside one piece of its node (the piece with the largest such
-    square; the first on ties), so that the grasp keeps a margin at least that
-    square's half-side in ``G_fg``; as ``({f: u, g: w}, {f: u, g: w})``.  ``None`` if
-    no pair is that far apart.
+    shortest route of the labelled graph between *comfortable* nodes (whose largest
+    square has a half-side of at least ``LOW_CLEARANCE_REL * L``; sliver nodes only
+    when no pair of roomy ones is ``min_switches`` apart), each at the centre of the
+    largest axis-aligned square inside one piece of its node (the piece with the
+    largest such square; the first on ties), so that the grasp keeps a margin at
+    least that square's half-side in ``G_fg`` — away from vertices and boundaries,
+    and still a valid query when its numbers are rounded to a few digits; as
+    ``({f: u, g: w}, {f: u, g: w})``.  ``None`` if no pair is that far apart.
 
     Examples
     --------
@@ -107,28 +111,41 @@ def node_grasps(sg) -> list:
 
 def _roomiest(sg, v):
     """The centre (in the node's pair coordinates, on [0, L)) and half-side of the largest
-    axis-aligned square inside one piece of node ``v``'s space.
+    axis-aligned square inside one piece of node ``v``'s space: ``(u, w, half)``.
     """
     S = sg.space_of(v)
     ks = np.asarray(sg.graph.nodes[v]["pieces"])
     centre, half = chebyshev_centres(S.grasps, ks)
     i = int(np.argmax(half))
     c = centre[i]
-    return float(np.mod(c[0], sg.perimeter)), float(np.mod(c[1], sg.perimeter))
+    return float(np.mod(c[0], sg.perimeter)), float(np.mod(c[1], sg.perimeter)), float(half[i])
 
 
 def _labelled_query(sg, min_switches):
-    if sg.num_nodes == 0:
+    """The ends of the example query on a hand's graph: comfortable nodes first.
+
+    A node is comfortable when its roomiest square has a half-side of at least
+    ``LOW_CLEARANCE_REL * L``; among the node pairs at least ``min_switches`` apart
+    the pair of two comfortable nodes farthest apart wins (then the roomier), else
+    the roomiest pair farthest apart: never a sliver node when a roomy one will do.
+    """
+    n = sg.num_nodes
+    if n == 0:
         return None
     dist = dijkstra(adjacency(sg, None), directed=False, unweighted=True)
     dist[~np.isfinite(dist)] = -1
-    a, b = (int(x) for x in np.unravel_index(np.argmax(dist), dist.shape))
+    rooms = [_roomiest(sg, v) for v in range(n)]
+    half = np.array([r[2] for r in rooms])
+    room = np.minimum.outer(half, half).ravel()
+    comfy = (room >= LOW_CLEARANCE_REL * sg.perimeter) & (dist.ravel() >= min_switches)
+    order = np.lexsort((-np.arange(n * n), room, dist.ravel(), comfy))   # the last key first
+    a, b = divmod(int(order[-1]), n)
     if dist[a, b] < min_switches:
         return None
     out = []
     for v in (a, b):
         pair = sg.pair_of(v)
-        u, w = _roomiest(sg, v)
+        u, w, _ = rooms[v]
         out.append({pair[0]: u, pair[1]: w})
     return out[0], out[1]
 
@@ -137,7 +154,7 @@ def _labelled_rows(sg):
     out = []
     for v in range(sg.num_nodes):
         pair = sg.pair_of(v)
-        u, w = _roomiest(sg, v)
+        u, w, _ = _roomiest(sg, v)
         out.append({"node": v, "fingers": pair, "u": u, "w": w,
                     "size": float(sg.icr(u, w, pair=pair)),
                     "component": int(sg.component_of(v)), "degree": int(sg.graph.degree(v))})
