@@ -644,3 +644,39 @@ def test_force_closure_messages_name_the_angle_and_the_default(capsys):
     code, _out, err = _run(capsys, "plan", "builtin:star-40", "--half-angle", "15",
                            "--start", "1,2", "--goal", "3,4")
     assert code == 2 and err.endswith("is not strictly force closure at half-angle 15 deg\n")
+
+
+@pytest.fixture(scope="module")
+def hand_file(tmp_path_factory):
+    """The planar hand of docs/hand.md on star-128, as a file."""
+    import numpy as np
+
+    import icr_regrasp as ir
+    P = ir.load_shape("builtin:star-128")
+    hand = ir.Hand.planar(P, pose=(0.0, 0.0, 0.0), bases=[(0, -160), (150, 90), (-150, 90)],
+                          links=[(110, 90), (110, 90), (100, 80, 40)],
+                          joint_limits=[[(0, np.pi), np.radians([-150, 150])], None, None],
+                          link_collision=True, forbidden=[(730.0, 10.0)], min_separation=5.0)
+    path = tmp_path_factory.mktemp("hand") / "hand.json"
+    hand.to_json(path)
+    return str(path)
+
+
+def test_a_hand_user_picks_start_and_goal_like_a_free_user(capsys, hand_file):
+    """Issue 25, item 6: nodes --hand, --example, node:N and --start-xy with --hand."""
+    base = ("builtin:star-128", "--half-angle", "20", "--hand", hand_file)
+    code, out, _err = _run(capsys, "nodes", *base)
+    assert code == 0 and "with the hand" in out
+    row = next(x for x in out.splitlines()[2:] if x.split()[0] == "3").split()
+    assert row[1] in ("1,2", "1,3", "2,3") and re.fullmatch(r"\d:[0-9.]+,\d:[0-9.]+", row[-1])
+    code, out, _err = _run(capsys, "plan", *base, "--start", "node:3", "--goal", "node:20")
+    assert code == 0 and f"start: node 3, fingers {row[-1]} (ICR size" in out
+    code, out, _err = _run(capsys, "plan", *base, "--example")
+    assert code == 0
+    m = re.match(r"example: start (\S+)  goal (\S+)\n", out)
+    assert m, out
+    code, again, _err = _run(capsys, "plan", *base, "--start", m[1], "--goal", m[2])
+    assert code == 0 and again == out[out.index("\n") + 1:]       # the shown numbers are the query
+    code, out, _err = _run(capsys, "plan", *base, "--start-xy", "24.7,-47.7,54.86,-10.2",
+                           "--goal", "node:20")
+    assert code == 0 and "start: contacts at arc lengths" in out and "finger 1 on" in out

@@ -442,8 +442,10 @@ def _add_plan_command(sub):
 
 def _add_nodes_command(sub):
     """The ``nodes`` sub-command."""
-    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
+    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each (with "
+                                      "--hand: each node's fingers and a grasp as --start takes it)")
     _add_shape(nd)
+    _add_hand(nd)
     nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     _register(nd, "_nodes", "cmd_nodes")
 

@@ -28,10 +28,22 @@ def _resolve_grasp(sg, what, spec, xy):
             raise InvalidInputError(f"--{what} node:{v}: the graph has nodes 0 to {sg.num_nodes - 1}"
                                     if sg.num_nodes else f"--{what} node:{v}: the graph has no node")
         g = node_grasps(sg)[v]
+        if "fingers" in g:          # a hand's node names its two fingers
+            f, h = g["fingers"]
+            print(f"{what}: node {v}, fingers {f}:{g['u']!r},{h}:{g['w']!r} "
+                  f"(ICR size {g['size']:.3g})")
+            return {int(f): g["u"], int(h): g["w"]}
         print(f"{what}: node {v}, grasp at arc lengths {g['u']:.6g} and {g['w']:.6g} "
               f"(ICR size {g['size']:.3g})")
         return (g["u"], g["w"])
     return spec
+
+
+def _shown(grasp):
+    """A grasp as ``--start``/``--goal`` take it: ``U,W`` or ``F:U,G:W``."""
+    if isinstance(grasp, dict):      # a hand's example: the digits to paste it back exactly
+        return ",".join(f"{f}:{float(x)!r}" for f, x in sorted(grasp.items()))
+    return f"{grasp[0]:.6g},{grasp[1]:.6g}"     # free examples are comfortable at 6 digits
 
 
 def _plan_ends(args, sg):
@@ -44,7 +56,7 @@ def _plan_ends(args, sg):
         if query is None:
             raise NoRegraspSequence("no two grasps of this shape are joined by a switch")
         start, goal = query
-        print(f"example: start {start[0]:.6g},{start[1]:.6g}  goal {goal[0]:.6g},{goal[1]:.6g}")
+        print(f"example: start {_shown(start)}  goal {_shown(goal)}")
         return start, goal
     for what in ("start", "goal"):
         given = [getattr(args, what) is not None, getattr(args, f"{what}_xy") is not None]
@@ -62,11 +74,6 @@ def cmd_plan(args):
         need_matplotlib()
         check_figure_path(args.plot)
     sg = build_graph(args)
-    if getattr(args, "hand", None) is not None and (args.example or args.start_xy or args.goal_xy
-                                                    or isinstance(args.start, tuple) and args.start
-                                                    and args.start[0] == "node"):
-        raise InvalidInputError("--example, --start-xy/--goal-xy and node:N are not available "
-                                "with --hand yet: give --start F:U,G:W --goal U,W")
     start, goal = _plan_ends(args, sg)
     if getattr(args, "hand", None) is None:   # named fingers need a hand, except 1 and 2
         for what, x in (("--start", start), ("--goal", goal)):

@@ -11,10 +11,13 @@ import os
 
 __all__ = ["format_hand", "table_title", "format_table", "format_tables", "margin_rows",
            "margin_fields", "format_margins", "format_nodes", "node_rows", "write_csv",
-           "MARGIN_FIELDS", "NODE_FIELDS", "HAND_MARGIN_FIELDS"]
+           "MARGIN_FIELDS", "NODE_FIELDS", "HAND_NODE_FIELDS", "HAND_MARGIN_FIELDS"]
 
 #: columns of :func:`format_nodes`'s rows (and of ``icr-regrasp nodes --csv``)
 NODE_FIELDS = ["node", "component", "degree", "u", "w", "size", "x1", "y1", "x2", "y2"]
+#: the same with a hand (``nodes --hand``): ``fingers`` is ``"F,G"``, ``u`` finger F's position
+HAND_NODE_FIELDS = ["node", "fingers", "component", "degree", "u", "w", "size",
+                    "x1", "y1", "x2", "y2"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
 MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds"]
@@ -191,11 +194,14 @@ def format_margins(rows, *, title, shared_time=False) -> str:
 
 
 def node_rows(grasps, polygon) -> list:
-    """Rows of :data:`NODE_FIELDS` from :func:`icr_regrasp.planning.node_grasps` (with x, y)."""
+    """Rows of :data:`NODE_FIELDS` from :func:`icr_regrasp.planning.node_grasps` (with x, y);
+    of :data:`HAND_NODE_FIELDS` when the grasps name their fingers (a hand's graph).
+    """
     rows = []
     for g in grasps:
         (x1, y1), (x2, y2) = polygon.point_at([g["u"], g["w"]]).tolist()
-        rows.append([g["node"], g["component"], g["degree"], g["u"], g["w"], g["size"],
+        fingers = [] if "fingers" not in g else [",".join(str(int(f)) for f in g["fingers"])]
+        rows.append([g["node"], *fingers, g["component"], g["degree"], g["u"], g["w"], g["size"],
                      x1, y1, x2, y2])
     return rows
 
@@ -212,7 +218,24 @@ def format_nodes(rows, *, title) -> str:
     rect
      node  comp  deg           u           w      size   finger 1 (x, y)       finger 2 (x, y)
         0     0    1           1           4     0.088   (1, 0)                (1, 1)
+
+    With a hand (rows of :data:`HAND_NODE_FIELDS`) a ``fingers`` column names the
+    node's two fingers, ``u`` is the first one's position and ``w`` the second's, and
+    the ``grasp`` column is what ``--start``/``--goal`` take (``F:U,G:W``).
+
+    >>> print(format_nodes([[0, "1,3", 0, 1, 1.0, 4.0, 0.088, 1.0, 0.0, 1.0, 1.0]], title="h"))
+    h
+     node  fingers  comp  deg           u           w      size   grasp (--start/--goal)
+        0      1,3     0    1           1           4     0.088   1:1.0,3:4.0
     """
+    if rows and len(rows[0]) == len(HAND_NODE_FIELDS):
+        out = [title, f"{'node':>5}{'fingers':>9}{'comp':>6}{'deg':>5}{'u':>12}{'w':>12}"
+                      f"{'size':>10}   grasp (--start/--goal)"]
+        for v, fs, c, deg, u, w, size, *_xy in rows:
+            f, g = fs.split(",")
+            out.append(f"{v:>5}{fs:>9}{c:>6}{deg:>5}{u:>12.6g}{w:>12.6g}{size:>10.4g}   "
+                       f"{f}:{float(u)!r},{g}:{float(w)!r}")
+        return "\n".join(out)
     out = [title, f"{'node':>5}{'comp':>6}{'deg':>5}{'u':>12}{'w':>12}{'size':>10}   "
                   f"{'finger 1 (x, y)':<22}{'finger 2 (x, y)'}"]
     for v, c, deg, u, w, size, x1, y1, x2, y2 in rows:
