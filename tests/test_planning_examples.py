@@ -94,3 +94,15 @@ def test_the_docs_hand_example_is_comfortable_and_its_rounded_numbers_work():
     rounded = [{f: round(x, 2) for f, x in q.items()} for q in (s, g)]
     plan = ir.plan_regrasp(sg, *rounded)
     assert plan.num_switches >= 2 and ir.check_plan(P, 20, plan).ok
+
+
+def test_node_grasps_on_a_hand_graph_name_the_fingers():
+    """Issue 25, item 3: ``ir.node_grasps`` and ``ir.example_query`` on a hand's graph answer
+    (they raised "undeclared cache key 'routes'")."""
+    P = ir.load_shape("builtin:star-128")
+    sg = ir.switching_graph(P, 20, hand=planar_hand(P))
+    rows = ir.node_grasps(sg)
+    assert len(rows) == sg.num_nodes
+    for r in rows:
+        assert sg.node_at(r["u"], r["w"], pair=tuple(r["fingers"])) == r["node"]
+    assert ir.example_query(sg) is not None

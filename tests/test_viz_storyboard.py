@@ -42,3 +42,26 @@ def test_a_hand_plans_animation_draws_the_hand(hand_plan, tmp_path):
     fig = ir.animate_plan(P, plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
     assert (tmp_path / "a.gif").stat().st_size > 0
     assert {"base 1", "links 1"} <= {ln.get_gid() for ln in fig.axes[0].lines}
+
+
+def test_every_folded_panel_draws_the_links_of_its_own_fingers():
+    """Issue 25, item 2: each panel's links are the fingers its last step ends in, each chain
+    ending on that finger's contact (panels used to index states without the folding)."""
+    import numpy as np
+
+    from icr_regrasp.viz.plans import storyboard_figure
+
+    P = ir.load_shape("builtin:star-128")
+    hand = planar_hand(P)
+    sg = ir.switching_graph(P, 20, hand=hand)
+    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+    _, ends = storyboard_figure(P, plan.to_dict())
+    fig = ir.plot_storyboard(P, plan)
+    panels = [ax for ax in fig.axes if ax.has_data()]
+    assert len(panels) == len(ends) < len(plan.steps)          # some steps are folded
+    for ax, contacts in zip(panels, ends):
+        links = {ln.get_gid(): ln for ln in ax.lines if (ln.get_gid() or "").startswith("links")}
+        assert set(links) == {f"links {f}" for f in contacts}, (ax.get_title(), contacts)
+        for f, x in contacts.items():
+            tip = links[f"links {f}"].get_xydata()[-1]
+            assert np.allclose(tip, P.point_at(x), atol=1e-6 * P.perimeter), (ax.get_title(), f)
