@@ -161,7 +161,8 @@ class CheckReport:
         return "\n".join([head] + [f"  - {p}" for p in self.problems])
 
 
-def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False) -> CheckReport:
+def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False,
+               finger_links=False) -> CheckReport:
     """Check a regrasp plan exactly and independently of the planner.
 
     Every grasp of every align path (the whole straight segments, not
@@ -184,6 +185,10 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
         the hand the plan records (format ``/2``) is used, if any.
     raise_on_error : bool, default False
         Raise :class:`PlanCheckError` listing the problems instead of returning.
+    finger_links : bool, default False
+        With a planar hand, also test that the fingers in contact at once can hold
+        poses whose links do not cross (at path points and switches; see
+        :mod:`icr_regrasp.hand.checks`).
 
     Returns
     -------
@@ -234,7 +239,7 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     rep = CheckReport(ok=True, num_steps=len(p.steps))
     probs = rep.problems
     hand = _plan_hand(hand, p, polygon)
-    hc = None if hand is None else HandCheck(hand, L, tol, plan=p)
+    hc = None if hand is None else HandCheck(hand, L, tol, plan=p, finger_links=finger_links)
     walk = _Walk(geo, hc, rep, L, tol)
     if not polygon.tolerance.same_value(p.half_angle_deg, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
@@ -369,6 +374,10 @@ class _Walk:
         """The hand's reach of the placed finger and the three fingers' separations."""
         pos, hc = self.pos, self.hc
         _hand_points(hc, where, [(pl, at)], self.probs)
+        for q in (kp, rl):
+            why = hc.links(pl, at, q, pos[q]) if q in pos else None
+            if why is not None:
+                self.probs.append(f"{where}: {why}")
         if kp in pos and rl in pos:
             for (x, fx), (y, fy) in (((pos[kp], kp), (at, pl)), ((pos[rl], rl), (at, pl)),
                                      ((pos[kp], kp), (pos[rl], rl))):
@@ -479,6 +488,10 @@ def _hand_path(hc, where, f, g, path, probs):
                 probs.append(f"{where}: finger {fin} leaves its reach at {out[0]:.12g} on "
                              f"path[{m}]-path[{m + 1}] t={out[1]:.12g} (it reaches {hc._arcs(fin)})")
                 break
+    why = next(((m, w) for m in range(len(path))
+                if (w := hc.links(f, float(path[m, 0]), g, float(path[m, 1]))) is not None), None)
+    if why is not None:
+        probs.append(f"{where}: at path[{why[0]}] {why[1]}")
     for m in range(len(path)):
         dist = hc.apart(path[m, 0], path[m, 1])
         if dist is not None:

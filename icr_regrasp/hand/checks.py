@@ -26,6 +26,12 @@ What is tested, and how exactly:
   is linear, so the positions it takes form an interval, and it fails iff
   the interval meets some ``(kL − d, kL + d)``: exact.  At a switch all
   three contacts are tested pairwise.
+* **Finger–finger links** (planar hands, only with ``finger_links=True``): at every
+  path point the two holding fingers, and at every switch the placed finger with
+  each of the two others, must have poses whose links do not cross
+  (:func:`~icr_regrasp.hand.fingers.links_clear`: exact segment distances, rounded
+  inward).  Between path points it is not tested.  Off by default: the planner
+  does not avoid these collisions yet (docs/hand.md).
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ import math
 import numpy as np
 
 from ..geometry.arcs import circular_distance, merge_sorted
+from .fingers import links_clear
 from .kinematics import FINGERS, PlanarChains
 from .planar import shrunk_interior
 
@@ -50,8 +57,9 @@ class HandCheck:
     in one vectorised test; :meth:`point` then looks it up.
     """
 
-    def __init__(self, hand, L, eps, *, plan=None):
+    def __init__(self, hand, L, eps, *, plan=None, finger_links=False):
         self.hand = hand
+        self.finger_links = bool(finger_links) and hand.kinematics is not None
         self.L = float(L)
         self.eps = float(eps)
         self.d = hand.min_separation
@@ -151,6 +159,15 @@ class HandCheck:
             return None
         t = 0.0 if b == a else (x - a) / (b - a)
         return x, min(max(t, 0.0), 1.0)
+
+    def links(self, f, x, g, y):
+        """A phrase if fingers ``f`` at ``x`` and ``g`` at ``y`` cannot touch at once without
+        their links crossing (only with ``finger_links``), else None.
+        """
+        if not self.finger_links or links_clear(self.hand, f, x, g, y):
+            return None
+        return (f"the links of finger {f} at {x:.12g} and finger {g} at {y:.12g} cross "
+                "(no pair of poses keeps them apart)")
 
     def apart(self, a, b):
         """The circular distance of ``a`` and ``b`` if it is below d (to the tolerance), else None."""

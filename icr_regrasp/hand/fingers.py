@@ -1,0 +1,126 @@
+"""Finger–finger link collisions of a planar hand: can two fingers touch two points at once?
+
+Two fingers of a planar hand in contact at the same time (the holding pair, and during a
+switch the placed finger with each of the two holding ones) must have poses whose links do
+not cross.  :func:`links_clear` decides it for one pair of contacts:
+
+* the poses of each finger are the admissible candidates of its inverse kinematics (within
+  the joint limits and, with ``link_collision``, out of the object) — the candidates
+  :meth:`~icr_regrasp.hand.model.Hand.ik` draws from (both elbow solutions of a two-link
+  finger; for a three-link finger the sampled redundant first joint);
+* two poses are clear when every link of one is farther than the length tolerance from
+  every link of the other (exact segment–segment distances).  Links closer than the
+  tolerance count as crossing: the test is rounded inward, it never accepts a colliding
+  pose (a pair it accepts is at least the tolerance apart);
+* the contacts are compatible when some pose of one finger and some pose of the other are
+  clear.  For a three-link finger this is decided over the sampled redundant joint only,
+  so a compatible pair may be missed (never a colliding one accepted).
+
+The fingertips touch the object at distinct points (a switch never places a finger on a
+contact), so the last links of two fingers meet only if they truly cross.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import IK_REFINE, PlanarChains
+from .planar import shrunk_interior
+
+__all__ = ["links_clear", "segment_distances", "admissible_poses"]
+
+
+def _chains(hand) -> PlanarChains:
+    eps = hand.tolerance.length(hand.perimeter)
+    return PlanarChains(hand.kinematics, hand.palm_polygon, shrunk_interior(hand.palm_polygon, eps),
+                        eps)
+
+
+def admissible_poses(chains, f, u) -> np.ndarray:
+    """The joint positions ``(k, J + 1, 2)`` of every admissible pose of finger ``f`` at ``u``.
+
+    Admissible: a candidate of the inverse kinematics (``refine=IK_REFINE``, as
+    :meth:`~icr_regrasp.hand.model.Hand.ik`) within the joint limits whose links, with
+    ``link_collision``, stay out of the object.
+    """
+    p = chains.palm.point_at(np.array([float(u)]))
+    cand, ok, _ = chains.candidates(f, p, refine=IK_REFINE)
+    q = cand[0, ok[0]]
+    if len(q) and chains.kin.link_collision:
+        q = q[chains.clear(f, q)]
+    return chains.chain_points(f, q)
+
+
+def _cross(o, a, b):
+    """The z of ``(a − o) × (b − o)``, broadcast."""
+    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - \
+        (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+
+
+def _point_segment(p, a, b):
+    """Distances from points ``p`` to segments ``ab`` (broadcast)."""
+    d = b - a
+    dd = np.einsum("...k,...k->...", d, d)
+    t = np.einsum("...k,...k->...", p - a, d) / np.where(dd > 0, dd, 1.0)
+    t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
+    e = p - (a + t[..., None] * d)
+    return np.hypot(e[..., 0], e[..., 1])
+
+
+def segment_distances(a0, a1, b0, b1) -> np.ndarray:
+    """Exact distances between segments ``a0a1`` and ``b0b1`` (arrays ``(..., 2)``, broadcast).
+
+    Zero where they intersect (orientation tests, touching included), else the
+    smallest of the four endpoint-to-segment distances.
+
+    Examples
+    --------
+    >>> segment_distances(np.array([0.0, 0.0]), np.array([2.0, 0.0]),
+    ...                   np.array([1.0, 1.0]), np.array([1.0, 3.0]))
+    array(1.)
+    >>> float(segment_distances(np.array([0.0, 0.0]), np.array([2.0, 2.0]),
+    ...                         np.array([0.0, 2.0]), np.array([2.0, 0.0])))
+    0.0
+    """
+    a0, a1, b0, b1 = np.broadcast_arrays(*(np.asarray(x, float) for x in (a0, a1, b0, b1)))
+    d1, d2 = _cross(b0, b1, a0), _cross(b0, b1, a1)
+    d3, d4 = _cross(a0, a1, b0), _cross(a0, a1, b1)
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+    ends = np.minimum(np.minimum(_point_segment(a0, b0, b1), _point_segment(a1, b0, b1)),
+                      np.minimum(_point_segment(b0, a0, a1), _point_segment(b1, a0, a1)))
+    return np.where(proper, 0.0, ends)
+
+
+def _pose_pairs_clear(P, Q, eps) -> bool:
+    """Whether some pose of ``P`` (k, J + 1, 2) and some of ``Q`` (m, K + 1, 2) are clear."""
+    if not len(P) or not len(Q):
+        return False
+    a0, a1 = P[:, None, :-1, None], P[:, None, 1:, None]           # (k, 1, J, 1, 2)
+    b0, b1 = Q[None, :, None, :-1], Q[None, :, None, 1:]           # (1, m, 1, K, 2)
+    d = segment_distances(a0, a1, b0, b1)                          # (k, m, J, K)
+    return bool((d.min(axis=(2, 3)) > eps).any())
+
+
+def links_clear(hand, f, u, g, w) -> bool:
+    """Whether finger ``f`` at arc length ``u`` and finger ``g`` at ``w`` can touch at once
+    with links that do not cross (see the module documentation).
+
+    A hand without kinematics (an arcs hand) has no links: always True.  A contact no
+    admissible pose reaches gives False.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> P = ir.load_shape("builtin:square")
+    >>> h = ir.Hand.planar(P, bases=[(-2, 0), (2, 0), (0, 2)], links=[(1.5, 1.5)] * 3,
+    ...                    link_collision=False)
+    >>> links_clear(h, 1, 0.5, 2, 2.5)
+    True
+    """
+    if hand.kinematics is None:
+        return True
+    chains = _chains(hand)
+    L = hand.perimeter
+    P = admissible_poses(chains, int(f), float(np.mod(u, L)))
+    Q = admissible_poses(chains, int(g), float(np.mod(w, L)))
+    return _pose_pairs_clear(P, Q, chains.eps)
