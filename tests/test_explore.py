@@ -1202,3 +1202,31 @@ def test_a_bad_hand_file_shows_the_message_and_the_server_keeps_serving(page, se
     assert httpx.get(served[0].url + "api/info", timeout=10).status_code == 200
     page.select_option("#builtin", "star-40")                      # and the page keeps working
     page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+
+
+def _css_rgb(page, sel, prop):
+    return page.evaluate("([s, p]) => getComputedStyle(document.querySelector(s))[p]", [sel, prop])
+
+
+def test_one_colour_per_finger_on_the_page_and_in_the_pictures(page, star):
+    """Issue 25, item 12: the page's fingers and line of action have the pictures' colours."""
+    from matplotlib.colors import to_rgb
+
+    from icr_regrasp.viz._base import FINGER_COLORS, LINE_OF_ACTION
+
+    def rgb(c):
+        return "rgb({}, {}, {})".format(*(round(255 * x) for x in to_rgb(c)))
+
+    (u, w), _ = ir.example_query(star)
+    for x in (u, w):
+        px, py = star.polygon.point_at(x)
+        page.mouse.click(*shots.to_screen(page, "object-view", px, -py))
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    for f in (1, 2):
+        assert _css_rgb(page, f"#object-fingers circle[data-finger='{f}']", "fill") == \
+            rgb(FINGER_COLORS[f])
+    style = page.evaluate("() => getComputedStyle(document.documentElement)"
+                          ".getPropertyValue('--f3').trim()")
+    assert style == "#2ca02c" and rgb(FINGER_COLORS[3]) == "rgb(44, 160, 44)"
+    assert page.locator("#object-actions line.bad").count() == 0
+    assert _css_rgb(page, "#object-actions line", "stroke") == rgb(LINE_OF_ACTION)

@@ -532,7 +532,7 @@ export class GraphView {
     }
     this.legend = `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
       (data.hand ? "a node: a finger pair and a connected set of its grasp space; an edge: a switch " +
-                   "keeping finger 1 (red), 2 (blue) or 3 (green), the placed finger at least d from the released one"
+                   "keeping finger 1 (blue), 2 (orange) or 3 (green), the placed finger at least d from the released one"
                  : "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)");
     document.getElementById("graph-info").textContent = this.legend;
   }
