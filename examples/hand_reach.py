@@ -9,7 +9,8 @@ with each link a fraction of the object's diameter and a few minimum separations
 the fingers.  Prints the table and writes ``hand_reach.csv`` and the plots into OUT_DIR
 (default: the current folder).
 
-By default a small run (two shapes, 30 queries, in this process) that takes seconds;
+By default a small run (two shapes, 30 queries, in this process) that takes one to two
+minutes on one core (it says so when it starts and shows a progress bar on a terminal);
 ``--full`` runs the experiment of the documentation (seven shapes, 100 queries, in
 parallel), the same as::
 
@@ -37,7 +38,11 @@ def main(out_dir=".", *flags):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run = dict(FULL if "--full" in flags else QUICK)
-    rows = sweep(run.pop("shapes"), [15], out=out / "hand_reach.csv", **run)
+    shapes = run.pop("shapes")
+    print(f"hand reach: {len(shapes)} shapes, hands {run['hands']}, {run['queries']} queries each; "
+          + ("this takes tens of minutes" if "--full" in flags else "this takes a minute or two"),
+          flush=True)
+    rows = sweep(shapes, [15], out=out / "hand_reach.csv", progress=True, **run)
     print(format_tables(rows))
     print(f"wrote {out / 'hand_reach.csv'} ({len(rows)} rows)")
     for path in write_reach_plots(rows, out):

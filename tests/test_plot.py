@@ -705,3 +705,22 @@ def test_cli_animate_dpi_and_size(star, star_plan, tmp_path):
                  "--size", "5,4"]) == 0
     with Image.open(out) as im:
         assert im.size == (200, 160)
+
+
+def test_writing_an_animation_reports_progress(star, star_plan, tmp_path, monkeypatch):
+    """Issue 25, item 14: one bar update per frame (on a terminal; here a stand-in bar)."""
+    from icr_regrasp.viz import plans
+
+    seen = []
+
+    class Bar:
+        def update(self, k):
+            seen.append(k)
+
+        def close(self):
+            seen.append("closed")
+
+    monkeypatch.setattr(plans, "progress_bar", lambda total, desc, unit: seen.append(total) or Bar())
+    ir.animate_plan(star.polygon, star_plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
+    total = seen[0]
+    assert total > 0 and seen[1:] == [1] * total + ["closed"]

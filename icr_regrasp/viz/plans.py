@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..core.progress import progress_bar
 from ..grasp.closure import half_angle
 from ._base import (
     _FINGER_POINTS,
@@ -492,7 +493,13 @@ def write_animation(polygon, plan, path, *, fps=20,  # noqa: PLR0913  # keyword-
     writer = (animation.PillowWriter(fps=fps) if ext == ".gif"
               else animation.FFMpegWriter(fps=fps))
     path.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(path), writer=writer, dpi=dpi)
+    bar = progress_bar(len(frames), f"writing {path.name}", unit="frame")   # on a terminal only
+    try:
+        anim.save(str(path), writer=writer, dpi=dpi,
+                  progress_callback=None if bar is None else (lambda i, n: bar.update(1)))
+    finally:
+        if bar is not None:
+            bar.close()
     return fig
 
 
