@@ -1230,3 +1230,23 @@ def test_one_colour_per_finger_on_the_page_and_in_the_pictures(page, star):
     assert style == "#2ca02c" and rgb(FINGER_COLORS[3]) == "rgb(44, 160, 44)"
     assert page.locator("#object-actions line.bad").count() == 0
     assert _css_rgb(page, "#object-actions line", "stroke") == rgb(LINE_OF_ACTION)
+
+
+def test_drawing_ends_on_a_short_finish_and_on_a_shape_change(page):
+    """Issue 25, item 8: finish with fewer than 3 vertices leaves the drawing mode (it used to
+    stay, adding vertices on every click); choosing a shape ends it too."""
+    page.click("#draw")
+    for x, y in [(-40, -30), (40, -30)]:
+        page.mouse.click(*shots.to_screen(page, "object-view", x, -y))
+    page.click("#draw-finish")
+    assert page.inner_text("#message") == ("a polygon needs at least 3 vertices, got 2: drawing "
+                                           "cancelled")
+    assert page.evaluate("() => window.explore.drawing") is None
+    assert page.locator("#draw-tools").is_hidden()
+    assert page.locator("#object-draw circle").count() == 0
+    page.click("#draw")
+    page.mouse.click(*shots.to_screen(page, "object-view", -40, 30))
+    page.select_option("#builtin", "star-40")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+    assert page.evaluate("() => window.explore.drawing") is None
+    assert page.locator("#draw-tools").is_hidden()

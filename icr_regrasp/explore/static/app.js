@@ -66,6 +66,7 @@ class App {
   }
 
   async load(spec, keepGrasps = false) {
+    if (this.drawing && spec.shape) this.stopDrawing();   // a new shape ends the drawing mode
     const body = Object.assign({ half_angle_deg: this.angle }, this.withHand(spec));
     const data = await call("graph", body);
     const idOf = (x) => (x && x.hand ? x.hand.hand_id : null);
@@ -232,7 +233,11 @@ class App {
     $("object-view").classList.remove("drawing"); this.refresh(); }
   async finishDrawing() {
     const v = this.drawing || [];
-    if (v.length < 3) { this.say("a polygon needs at least 3 vertices", true); return; }
+    if (v.length < 3) {       // nothing to build: leave the mode (finish/cancel go, clicks set grasps)
+      this.stopDrawing();
+      this.say(`a polygon needs at least 3 vertices, got ${v.length}: drawing cancelled`, true);
+      return;
+    }
     this.stopDrawing();
     await this.loadGuarded({ shape: { vertices: v, name: "drawn" } }, false, `drew a polygon with ${v.length} vertices`);
   }
