@@ -243,7 +243,8 @@ def test_no_file_path_is_ever_read(client, tmp_path):
 def test_not_force_closure_and_no_sequence_are_clear(client, explorer):
     sid = explorer.default_shape_id
     _err(client.post("/api/plan", json={"shape_id": sid, "start": [1.0, 2.0], "goal": [3.0, 4.0]}),
-         422, "NotForceClosure", r"^the start grasp \(u, w\) = \(1\.0, 2\.0\) is not strictly force closure$")
+         422, "NotForceClosure",
+         r"^the start grasp \(u, w\) = \(1\.0, 2\.0\) is not strictly force closure at half-angle 20 deg$")
     # the rectangle's bottom-top and left-right grasps: no switch joins them
     _err(client.post("/api/plan", json={"shape": "builtin:rectangle", "half_angle_deg": 10,
                                         "start": [1.0, 4.0], "goal": [2.5, 5.5]}),
@@ -692,11 +693,12 @@ def test_bad_upload_shows_the_message_and_the_page_keeps_working(page, artefacts
                                             "buffer": b'{"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}'}])
     msg = page.locator("#message.error")
     msg.wait_for()
-    assert msg.inner_text().startswith("InvalidPolygonError: ")
+    assert msg.inner_text().startswith("not a valid polygon: ")      # words, not class names
     page.set_input_files("#upload", files=[{"name": "junk.csv", "mimeType": "text/csv",
                                             "buffer": b"a;b\nc;d\n"}])
     page.wait_for_function("() => document.getElementById('message').textContent.includes('junk.csv')")
-    assert page.inner_text("#message").startswith("ShapeFileError: junk.csv: ")
+    assert page.inner_text("#message").startswith("cannot read the shape: junk.csv: ")
+    assert "Error" not in page.inner_text("#message")
     shots.save_views(page, artefacts, prefix="explore-bad-upload")
     assert page.inner_text("#summary").startswith("star-128: 128 edges")    # still the old shape
     page.set_input_files("#upload", files=[{"name": "card.svg", "mimeType": "image/svg+xml",
@@ -1050,7 +1052,7 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     try:
         robust = ir.plan_regrasp(sg, s, g, objective="robust")
     except ir.InvalidInputError as err:
-        assert page.inner_text("#message") == f"InvalidInputError: {err}"
+        assert page.inner_text("#message") == str(err)
         assert page.inner_text("#plan-steps") == ""
     else:
         assert page.inner_text("#plan-steps").rstrip("\n") == robust.describe(P)
@@ -1192,7 +1194,7 @@ def test_a_bad_hand_file_shows_the_message_and_the_server_keeps_serving(page, se
     _upload_hand(page, '{"format": "icr-regrasp-hand/1", "reach": {"4": [[0, 1]]}}', "broken-hand.json")
     msg = page.locator("#message.error")
     msg.wait_for()
-    assert msg.inner_text().startswith("InvalidInputError: broken-hand.json: ")
+    assert msg.inner_text().startswith("broken-hand.json: ")
     assert "finger" in msg.inner_text()
     assert page.evaluate("() => window.explore.data.hand") is None          # still no hand
     assert page.input_value("#hand-select") == ""

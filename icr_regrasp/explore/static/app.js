@@ -4,6 +4,12 @@ import { call, hold, release } from "./api.js";
 import { alongPath, fmt, makeShape, mod } from "./geom.js";
 import { GraphView, ObjectView, SpaceView } from "./views.js";
 
+// the words an error banner starts with, by the server's error type (the others: the message)
+const ERROR_WORDS = {
+  InvalidPolygonError: "not a valid polygon", ShapeFileError: "cannot read the shape",
+  TooLargeError: "too large", NetworkError: "no answer from the server", HTTPError: "server error",
+};
+
 const $ = (id) => document.getElementById(id);
 
 class App {
@@ -31,7 +37,8 @@ class App {
     m.textContent = text || "";
     m.className = error ? "error" : "";
   }
-  fail(e) { this.say(`${e.kind}: ${e.message}`, true); }
+  // an error in words: no Python class names (the message says what is wrong)
+  fail(e) { const w = ERROR_WORDS[e.kind]; this.say(w ? `${w}: ${e.message}` : e.message, true); }
 
   // ------------------------------------------------------------ loading
   async boot() {
