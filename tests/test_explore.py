@@ -1252,3 +1252,25 @@ def test_drawing_ends_on_a_short_finish_and_on_a_shape_change(page):
     page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
     assert page.evaluate("() => window.explore.drawing") is None
     assert page.locator("#draw-tools").is_hidden()
+
+
+def test_a_shape_change_leaves_no_stale_zoom_button_or_hover_text(page, star):
+    """Issue 25, item 10 (stale state): the reset-zoom buttons and hover texts belong to the
+    graph that was shown."""
+    box = _box(page, "#space-view")
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.space.zoom > 1.9")
+    assert page.locator("#space-reset").is_visible()
+    assert page.inner_text("#space-info").startswith("(u, w) = ")
+    ob = _box(page, "#object-view")
+    page.mouse.move(ob["x"] + ob["width"] / 2, ob["y"] + ob["height"] / 2)
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.object.zoom > 1.9")
+    page.select_option("#builtin", "star-40")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+    assert page.locator("#space-reset").is_hidden() and page.locator("#object-reset").is_hidden()
+    assert page.inner_text("#space-info") == ""
+    assert "hover:" not in page.inner_text("#grasp-info")

@@ -94,6 +94,7 @@ class App {
     if (handChanged) keepGrasps = false;
     if (!data.hand) this.pair = [1, 2];
     this.object.setData(this.shape); this.space.setData(data, this.pair); this.graph.setData(data);
+    this.contactText = ""; this.spaceText = ""; this.hover = null;   // no hover text of the old graph
     this.object.renderHand(data.hand);
     this.showHand();
     const s = data.summary;

@@ -53,6 +53,8 @@ export class ObjectView {
     const m = 0.14 * Math.hypot(x1 - x0, y1 - y0);
     this.home = [x0 - m, -y1 - m, x1 - x0 + 2 * m, y1 - y0 + 2 * m];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
+    const reset = document.getElementById("object-reset");
+    if (reset) reset.hidden = true;                 // a new shape starts unzoomed
     svg.setAttribute("viewBox", this.box.join(" "));
     this.U = Math.hypot(x1 - x0, y1 - y0) / 100;
     this.base = el("g", { id: "object-base" }, svg);
@@ -328,6 +330,8 @@ export class SpaceView {
     clear(svg);
     this.home = [-9 * U, -3 * U, 113 * U];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
+    const reset = document.getElementById("space-reset");
+    if (reset) reset.hidden = true;                 // a new graph starts unzoomed: no stale button
     svg.setAttribute("viewBox", `${-9 * U} ${-3 * U} ${113 * U} ${113 * U}`);
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: "torus-clip" }, defs);
