@@ -274,8 +274,8 @@ def test_storyboard_one_panel_per_step(star, star_plan):
         __import__("shapely").Point(free.get_xydata()[0]))
     # cones at the grasp each step ends in
     assert all(len(_by_gid(ax, "cone", "patches")) == 2 for ax in fig.axes)
-    # no marker of v0 in a storyboard
-    assert not any(_by_gid(ax, "v0", "lines") for ax in fig.axes)
+    # every panel marks u = 0 (issue 25, item 16: where arc lengths start)
+    assert all(_by_gid(ax, "v0", "lines") for ax in fig.axes)
     _not_blank(fig)
 
 

@@ -25,12 +25,23 @@ def test_fit_exponent_recovers_a_power_law():
     noise = np.exp(np.array([0.01, -0.02, 0.015, -0.01, 0.0]))
     k, c = sp.fit_exponent(n, 2e-4 * n ** 1.7 * noise)
     assert k == pytest.approx(1.7, abs=0.02) and c == pytest.approx(2e-4, rel=0.1)
-    # the slope by hand from two points is the same as the fit on two points
-    assert sp.fit_exponent([3, 12], [5, 80])[0] == pytest.approx(np.log(16) / np.log(4))
-    with pytest.raises(ir.InvalidInputError, match="two distinct n"):
+    # the slope by hand from three points on a line is the fit's
+    assert sp.fit_exponent([3, 12, 48], [5, 80, 1280])[0] == pytest.approx(np.log(16) / np.log(4))
+    with pytest.raises(ir.InvalidInputError, match="at least 3 distinct n with time > 0, got 1"):
         sp.fit_exponent([8, 8, 8], [1, 2, 3])
-    with pytest.raises(ir.InvalidInputError, match="two distinct n"):
-        sp.fit_exponent([8, 16], [1, 0])
+    # issue 25, item 16: two sizes are refused (a line always passes through two points)
+    with pytest.raises(ir.InvalidInputError, match="at least 3 distinct n with time > 0, got 2"):
+        sp.fit_exponent([3, 12], [5, 80])
+    with pytest.raises(ir.InvalidInputError, match="got 2"):
+        sp.fit_exponent([8, 16, 32], [1, 2, 0])
+
+
+def test_time_vs_n_flags_two_sizes():
+    rows = [{"shape": f"s-{n}", "n": n, "half_angle_deg": 15.0, "time_nodes": 1e-4 * n ** 2,
+             "time_edges": 1e-5 * n, "status": "ok"} for n in (16, 32)]
+    fig = sp.plot_time_vs_n(rows)
+    assert [ax.get_legend_handles_labels()[1] for ax in fig.axes] == \
+        [["15°: no fit (fewer than 3 sizes)"]] * 2
 
 
 def test_counts_vs_angle_draws_one_line_per_shape():

@@ -65,3 +65,33 @@ def test_every_folded_panel_draws_the_links_of_its_own_fingers():
         for f, x in contacts.items():
             tip = links[f"links {f}"].get_xydata()[-1]
             assert np.allclose(tip, P.point_at(x), atol=1e-6 * P.perimeter), (ax.get_title(), f)
+
+
+def test_hand_pictures_have_a_legend_separate_rails_and_mark_u0():
+    """Issue 25, item 16: plot_hand has a legend; the reach arcs are opaque rails outside the
+    boundary, each finger at its own distance (no translucent bands mixing colours); the
+    storyboard marks u = 0."""
+    import numpy as np
+    import shapely
+
+    P = ir.load_shape("builtin:star-128")
+    hand = planar_hand(P)
+    from icr_regrasp.viz import plot_hand
+
+    fig = plot_hand(P, hand)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert {"reach of finger 1", "reach of finger 2", "finger base"} <= set(labels)
+    outline = shapely.Polygon(P.vertices).exterior
+    dist = {}
+    for ln in fig.axes[0].lines:
+        gid = ln.get_gid() or ""
+        if gid.startswith("reach"):
+            assert ln.get_alpha() is None
+            d = [outline.distance(shapely.Point(p)) for p in ln.get_xydata()]
+            dist.setdefault(int(gid[-1]), []).append(np.median(d))
+    assert sorted(dist) == [1, 2, 3]
+    med = {f: np.median(v) for f, v in dist.items()}
+    assert med[1] < med[2] < med[3] and med[1] > 0.01 * P.diameter
+    sg = ir.switching_graph(P, 20, hand=hand)
+    story = ir.plot_storyboard(P, ir.plan_regrasp(sg, *ir.example_query(sg)))
+    assert all("v0" in {ln.get_gid() for ln in ax.lines} for ax in story.axes if ax.has_data())

@@ -53,9 +53,9 @@ def draw_hand(ax, polygon, hand, contacts=None, *, arcs=True):
             if len(r) == 1 and r[0, 0] == 0.0 and r[0, 1] == L:
                 continue                      # reaches everywhere: nothing to show
             for a, b in r:
-                xy = _boundary_path(polygon, a, b)
-                ax.plot(xy[:, 0], xy[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=6 + 2 * f,
-                        alpha=0.18, solid_capstyle="butt", gid=f"reach {f}", zorder=1)
+                xy = _rail(polygon, a, b, f)
+                ax.plot(xy[:, 0], xy[:, 1], color=FINGER_COLORS.get(f, "k"), linewidth=2.2,
+                        solid_capstyle="butt", gid=f"reach {f}", zorder=1)
     if hand.kinematics is None:
         return
     kin = hand.kinematics
@@ -87,6 +87,29 @@ def draw_hand(ax, polygon, hand, contacts=None, *, arcs=True):
     ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
 
 
+#: the rails of the reachable arcs: finger f's runs outside the boundary at f times this
+#: fraction of the object's diameter (separate rails, so no colours mix where reaches overlap)
+RAIL_STEP = 0.022
+
+
+def _rail(polygon, a, b, f):
+    """The reachable arc ``[a, b]`` of finger ``f`` as its rail: the boundary path offset
+    outward by ``f * RAIL_STEP`` of the diameter (shapely's offset curve, mitred).
+    """
+    import shapely
+
+    xy = _boundary_path(polygon, a, b)
+    if len(xy) < 2:
+        return xy
+    line = shapely.LineString(xy)
+    # the polygon is counter-clockwise: outside is on the right, a negative offset
+    off = line.offset_curve(-f * RAIL_STEP * polygon.diameter, join_style="mitre", mitre_limit=3.0)
+    if off.is_empty:
+        return xy
+    parts = list(getattr(off, "geoms", [off]))
+    return np.asarray(max(parts, key=lambda g: g.length).coords)
+
+
 def plot_hand(polygon, hand, *, contacts=None, title=None):
     """One panel: the object, each finger's reachable arcs and (planar hands) bases and links.
 
@@ -101,12 +124,17 @@ def plot_hand(polygon, hand, *, contacts=None, title=None):
     polygon = _as_polygon(polygon)
     fig, axes = _grid(1)
     ax = axes[0]
-    _draw_object(ax, polygon)
+    _draw_object(ax, polygon, origin=True)
     draw_hand(ax, polygon, hand, contacts)
     h = hand.bind(polygon)
     ax.set_title(title or (f"{polygon.name}: reach " + ", ".join(
         f"{f}: {h.reach_fraction(f):.0%}" for f in (1, 2, 3))
         + f"; d = {h.min_separation:.3g}"), fontsize=8)
+    handles = _hand_handles(fig, h)
+    if handles:       # one entry a row, the figure taller by the rows
+        fig.set_figheight(fig.get_figheight() + 0.16 * len(handles))
+        fig.legend(handles=handles, loc="outside lower center", ncols=1, fontsize=7,
+                   frameon=False)
     return fig
 
 
@@ -139,8 +167,8 @@ def _hand_handles(fig, hand):
     out = []
     for f in (1, 2, 3):
         if f"reach {f}" in gids:
-            out.append(Line2D([], [], color=FINGER_COLORS.get(f, "k"), linewidth=6 + 2 * f,
-                              alpha=0.18, solid_capstyle="butt", label=f"reach of finger {f}"))
+            out.append(Line2D([], [], color=FINGER_COLORS.get(f, "k"), linewidth=2.2,
+                              solid_capstyle="butt", label=f"reach of finger {f}"))
     full = [f for f in (1, 2, 3) if f"reach {f}" not in gids and hand.reach_fraction(f) == 1.0]
     if full and len(full) < 3:
         out.append(Line2D([], [], color="none", label=f"finger{'s' * (len(full) > 1)} "

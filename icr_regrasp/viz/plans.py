@@ -116,7 +116,7 @@ def _draw_step(ax, polygon, st, before, after, alpha, end):
     """One storyboard panel: the step ``st`` from ``before`` to ``after``; cones at ``end``."""
     from matplotlib.patches import FancyArrowPatch
 
-    _draw_object(ax, polygon)
+    _draw_object(ax, polygon, origin=True)
     park = _parking(polygon)
     if st["kind"] == "align":
         f1, f2 = (int(f) for f in st["fingers"])
@@ -281,7 +281,7 @@ def storyboard_figure(polygon, plan, *, half_angle_deg=None, ncols=None, title=N
         fig.set_figheight(fig.get_figheight() + 0.17 * -(-len(handles) // ncol_legend) + 0.1)
     if not steps:
         ax = axes[0]
-        _draw_object(ax, polygon)
+        _draw_object(ax, polygon, origin=True)
         for f, x in states[0].items():
             _draw_finger(ax, polygon.point_at(x), f, outward=_outward(polygon, x))
         ax.set_title("the start is the goal: nothing to do", fontsize=8)

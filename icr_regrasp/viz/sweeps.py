@@ -31,6 +31,10 @@ COUNTS = (("num_nodes", "#node"), ("num_edges", "#edge"), ("num_components", "#C
 """The count columns that the count plots show, with their axis labels."""
 
 
+#: the fewest distinct sizes a power law is fitted through (two points always fit exactly)
+MIN_FIT_SIZES = 3
+
+
 def fit_exponent(n, t):
     """Least-squares fit of ``log t = k log n + log c``; returns ``(k, c)``.
 
@@ -39,7 +43,8 @@ def fit_exponent(n, t):
     Raises
     ------
     InvalidInputError
-        If fewer than two distinct ``n`` remain.
+        If fewer than :data:`MIN_FIT_SIZES` (three) distinct ``n`` remain: a line
+        through two points is no evidence of a power law.
 
     Examples
     --------
@@ -51,8 +56,10 @@ def fit_exponent(n, t):
     n = np.asarray(n, dtype=float)
     t = np.asarray(t, dtype=float)
     ok = np.isfinite(n) & np.isfinite(t) & (n > 0) & (t > 0)
-    if len(np.unique(n[ok])) < 2:
-        raise InvalidInputError("fitting an exponent needs at least two distinct n with time > 0")
+    sizes = len(np.unique(n[ok]))
+    if sizes < MIN_FIT_SIZES:
+        raise InvalidInputError(f"fitting an exponent needs at least {MIN_FIT_SIZES} distinct n "
+                                f"with time > 0, got {sizes}")
     k, logc = np.polyfit(np.log(n[ok]), np.log(t[ok]), 1)
     return float(k), float(np.exp(logc))
 
@@ -209,7 +216,8 @@ def plot_time_vs_n(rows):
     """Node and edge build times against n (log–log), fitted exponent per half-angle.
 
     The legend of each line reads ``α: t ∝ n^k`` with ``k`` from
-    :func:`fit_exponent` over all successful rows at that half-angle.
+    :func:`fit_exponent` over all successful rows at that half-angle; with fewer
+    than three sizes the points are drawn unfitted and the legend says "no fit".
 
     Examples
     --------
@@ -232,7 +240,8 @@ def plot_time_vs_n(rows):
             try:
                 ex, c = fit_exponent(n, t)
             except InvalidInputError:
-                ax.scatter(n, t, s=10, color=colour, label=f"{a:g}°")
+                ax.scatter(n, t, s=10, color=colour,
+                           label=f"{a:g}°: no fit (fewer than {MIN_FIT_SIZES} sizes)")
                 continue
             ax.scatter(n, t, s=10, color=colour)
             xs = np.geomspace(n[n > 0].min(), n.max(), 50)
