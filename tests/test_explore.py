@@ -10,6 +10,7 @@ into ``$ICR_EXPLORE_ARTIFACTS`` (default: a pytest temporary folder).
 import base64
 import json
 import logging
+import math
 import os
 import re
 import subprocess
@@ -1274,3 +1275,25 @@ def test_a_shape_change_leaves_no_stale_zoom_button_or_hover_text(page, star):
     assert page.locator("#space-reset").is_hidden() and page.locator("#object-reset").is_hidden()
     assert page.inner_text("#space-info") == ""
     assert "hover:" not in page.inner_text("#grasp-info")
+
+
+def test_a_free_plan_is_one_connected_path_in_grasp_space(page, star):
+    """Issue 25, item 9: every piece of the drawn plan starts where the previous one ended (an
+    align path whose fingers come in the other order used to be drawn mirrored, as a second,
+    disconnected piece); the axes name the grasping fingers, not fingers 1 and 2."""
+    L = star.perimeter
+    start, goal = ir.example_query(star)
+    _click_start_and_goal(page, L, start, goal)
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    pieces = page.evaluate("() => window.explore.trajectory()")
+    plan = page.evaluate("() => window.explore.plan.plan")
+    assert sum(st["kind"] == "switch" for st in plan["steps"]) >= 2
+
+    def gap(a, b):
+        return max(abs(math.remainder(x - y, L)) for x, y in zip(a, b))
+
+    for prev, cur in zip(pieces[:-1], pieces[1:]):
+        assert gap(prev["points"][-1], cur["points"][0]) < 1e-6 * L, (prev, cur)
+    assert page.text_content("#space-u-label") == "u: one grasping finger (arc length)"
+    assert page.text_content("#space-w-label") == "w: the other grasping finger"

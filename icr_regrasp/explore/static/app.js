@@ -527,14 +527,30 @@ class App {
     return out;
   }
 
+  // the plan in grasp space.  Free fingers: one connected path, as the CLI's picture draws it —
+  // the kept finger stays on the axis it was on, and an align path whose fingers come in the
+  // other order is mirrored (G is symmetric), so every piece starts where the last one ended
   trajectory() {
-    const out = [], P = this.plan.plan;
+    const out = [], P = this.plan.plan, L = this.shape.L, eps = 1e-6 * L;
+    const near = (a, b) => Math.abs(mod(a - b + L / 2, L) - L / 2) <= eps;
+    let end = null;
     for (let k = 0; k < P.steps.length; k++) {
       const st = P.steps[k];
-      if (st.kind === "align") out.push({ points: st.path, pair: this.hand ? st.fingers : null });
-      else if (!this.hand) {         // with a hand the two grasps of a switch are in two pair spaces
+      if (st.kind === "align") {
+        if (this.hand) { out.push({ points: st.path, pair: st.fingers }); continue; }
+        const p0 = st.path[0];
+        const swap = end && !(near(p0[0], end[0]) && near(p0[1], end[1]))
+          && near(p0[1], end[0]) && near(p0[0], end[1]);
+        const points = swap ? st.path.map((q) => [q[1], q[0]]) : st.path;
+        out.push({ points, pair: null });
+        end = points[points.length - 1];
+      } else if (!this.hand) {       // with a hand the two grasps of a switch are in two pair spaces
         const m = this.plan.moments[k];
-        out.push({ points: [[m.keep_at, m.release_at], [m.keep_at, m.place_at]], jump: true });
+        const keptOnW = end && !near(end[0], m.keep_at) && near(end[1], m.keep_at);
+        const points = keptOnW ? [[m.release_at, m.keep_at], [m.place_at, m.keep_at]]
+          : [[m.keep_at, m.release_at], [m.keep_at, m.place_at]];
+        out.push({ points, jump: true });
+        end = points[1];
       }
     }
     return out;

@@ -376,9 +376,13 @@ export class SpaceView {
     }
     const [fu, fw] = this.pair || [1, 2];
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
+    // free fingers: the axes are the two grasping fingers, whichever they are (after a switch
+    // the kept finger and the placed one); with a hand, the pair shown
     el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle", id: "space-u-label" }, ax).textContent =
-      `u: finger ${fu} (arc length)` + (hand ? ` · grasp space G${fu}${fw} of the hand` : "");
-    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = `w: finger ${fw}`;
+      hand ? `u: finger ${fu} (arc length) · grasp space G${fu}${fw} of the hand`
+        : "u: one grasping finger (arc length)";
+    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})`,
+                 id: "space-w-label" }, ax).textContent = hand ? `w: finger ${fw}` : "w: the other grasping finger";
     el("text", { x: 0, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = "0";
     el("text", { x: L, y: L + 3.5 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
     el("text", { x: -1.2 * U, y: 0.8 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = "L";
