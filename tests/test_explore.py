@@ -1297,3 +1297,23 @@ def test_a_free_plan_is_one_connected_path_in_grasp_space(page, star):
         assert gap(prev["points"][-1], cur["points"][0]) < 1e-6 * L, (prev, cur)
     assert page.text_content("#space-u-label") == "u: one grasping finger (arc length)"
     assert page.text_content("#space-w-label") == "w: the other grasping finger"
+
+
+def test_a_tiny_icr_square_is_framed_visibly(page, star):
+    """Issue 25, item 10: an ICR square of a few hundredths of a pixel gets a frame of a fixed
+    screen size around it, centred on the grasp."""
+    L = star.perimeter
+    rows = ir.node_grasps(star)
+    tiny = min(rows, key=lambda r: r["size"])
+    page.evaluate("([u, w]) => window.explore.setGrasp(u, w)", [tiny["u"], tiny["w"]])
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    a = page.evaluate("() => window.explore.grasp.answer")
+    assert a["node"] is not None
+    px = _box(page, "#space-view")["width"] / (1.13 * L)        # screen pixels per unit
+    if 2 * a["icr_size"] * px >= 8:
+        pytest.skip("the smallest node's square is large enough to see")
+    frames = page.locator("#space-overlay rect.square-marker")
+    assert frames.count() >= 1
+    b = frames.first.bounding_box()
+    gx, gy = shots.to_screen(page, "space-view", a["u"], L - a["w"])
+    assert b["width"] >= 8 and abs(b["x"] + b["width"] / 2 - gx) < 2

@@ -449,9 +449,15 @@ export class SpaceView {
     }
     for (const q of d.squares || []) {
       if (!this.sameP(q.pair)) continue;
+      // a square smaller than a few pixels also gets a frame of fixed screen size around it
+      const m = 1.2 * U / this.zoom;
       for (const [x, y] of this.copies(q.u, q.w, q.s)) {
         el("rect", { x: x - q.s, y: L - y - q.s, width: 2 * q.s, height: 2 * q.s,
-                     class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U }, this.overlay);
+                     class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U / this.zoom }, this.overlay);
+        if (q.s < m) {
+          el("rect", { x: x - m, y: L - y - m, width: 2 * m, height: 2 * m,
+                       class: `square-marker ${q.cls || ""}`, "stroke-width": 0.3 * U / this.zoom }, this.overlay);
+        }
       }
     }
     for (const [key, p, fp] of [["start", d.start, d.startPair], ["goal", d.goal, d.goalPair]]) {
