@@ -52,3 +52,11 @@ def test_pictures_are_drawn_and_cli_help_is_included(built):
     assert "icr-regrasp animate" in cli and "--plot" in cli
     perf = (built / "performance.html").read_text(encoding="utf-8")
     assert "star-128" in perf and "#node" in perf
+
+
+def test_math_renders_offline(built):
+    """Issue 25, item 17: the pages load MathJax from the built docs, not from the web."""
+    pytest.importorskip("sphinx-mathjax-offline")
+    html = (built / "concepts.html").read_text(encoding="utf-8")
+    assert "_static/mathjax/tex-chtml.js" in html and "cdn.jsdelivr" not in html
+    assert (built / "_static" / "mathjax" / "tex-chtml.js").stat().st_size > 100_000
