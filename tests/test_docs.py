@@ -71,3 +71,11 @@ def test_the_architecture_page_lists_every_module():
         if f"``{'.'.join(parts)}``" not in text:
             missing.append(".".join(parts))
     assert not missing, missing
+
+
+def test_math_renders_offline(built):
+    """Issue 25, item 17: the pages load MathJax from the built docs, not from the web."""
+    pytest.importorskip("sphinx-mathjax-offline")
+    html = (built / "concepts.html").read_text(encoding="utf-8")
+    assert "_static/mathjax/tex-chtml.js" in html and "cdn.jsdelivr" not in html
+    assert (built / "_static" / "mathjax" / "tex-chtml.js").stat().st_size > 100_000

@@ -10,6 +10,7 @@ into ``$ICR_EXPLORE_ARTIFACTS`` (default: a pytest temporary folder).
 import base64
 import json
 import logging
+import math
 import os
 import re
 import subprocess
@@ -243,7 +244,8 @@ def test_no_file_path_is_ever_read(client, tmp_path):
 def test_not_force_closure_and_no_sequence_are_clear(client, explorer):
     sid = explorer.default_shape_id
     _err(client.post("/api/plan", json={"shape_id": sid, "start": [1.0, 2.0], "goal": [3.0, 4.0]}),
-         422, "NotForceClosure", r"^the start grasp \(u, w\) = \(1\.0, 2\.0\) is not strictly force closure$")
+         422, "NotForceClosure",
+         r"^the start grasp \(u, w\) = \(1\.0, 2\.0\) is not strictly force closure at half-angle 20 deg$")
     # the rectangle's bottom-top and left-right grasps: no switch joins them
     _err(client.post("/api/plan", json={"shape": "builtin:rectangle", "half_angle_deg": 10,
                                         "start": [1.0, 4.0], "goal": [2.5, 5.5]}),
@@ -692,11 +694,12 @@ def test_bad_upload_shows_the_message_and_the_page_keeps_working(page, artefacts
                                             "buffer": b'{"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}'}])
     msg = page.locator("#message.error")
     msg.wait_for()
-    assert msg.inner_text().startswith("InvalidPolygonError: ")
+    assert msg.inner_text().startswith("not a valid polygon: ")      # words, not class names
     page.set_input_files("#upload", files=[{"name": "junk.csv", "mimeType": "text/csv",
                                             "buffer": b"a;b\nc;d\n"}])
     page.wait_for_function("() => document.getElementById('message').textContent.includes('junk.csv')")
-    assert page.inner_text("#message").startswith("ShapeFileError: junk.csv: ")
+    assert page.inner_text("#message").startswith("cannot read the shape: junk.csv: ")
+    assert "Error" not in page.inner_text("#message")
     shots.save_views(page, artefacts, prefix="explore-bad-upload")
     assert page.inner_text("#summary").startswith("star-128: 128 edges")    # still the old shape
     page.set_input_files("#upload", files=[{"name": "card.svg", "mimeType": "image/svg+xml",
@@ -1058,7 +1061,7 @@ def test_hand_arcs_links_and_a_fewest_plan_with_named_fingers(page, planar, arte
     try:
         robust = ir.plan_regrasp(sg, s, g, objective="robust")
     except ir.InvalidInputError as err:
-        assert page.inner_text("#message") == f"InvalidInputError: {err}"
+        assert page.inner_text("#message") == str(err)
         assert page.inner_text("#plan-steps") == ""
     else:
         assert page.inner_text("#plan-steps").rstrip("\n") == robust.describe(P)
@@ -1200,7 +1203,7 @@ def test_a_bad_hand_file_shows_the_message_and_the_server_keeps_serving(page, se
     _upload_hand(page, '{"format": "icr-regrasp-hand/1", "reach": {"4": [[0, 1]]}}', "broken-hand.json")
     msg = page.locator("#message.error")
     msg.wait_for()
-    assert msg.inner_text().startswith("InvalidInputError: broken-hand.json: ")
+    assert msg.inner_text().startswith("broken-hand.json: ")
     assert "finger" in msg.inner_text()
     assert page.evaluate("() => window.explore.data.hand") is None          # still no hand
     assert page.input_value("#hand-select") == ""
@@ -1267,3 +1270,115 @@ def test_a_slow_client_is_closed_after_the_header_timeout(explorer, monkeypatch)
         ok.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
         assert ok.recv(64).startswith(b"HTTP/1.1 200")
         ok.close()
+
+
+def _css_rgb(page, sel, prop):
+    return page.evaluate("([s, p]) => getComputedStyle(document.querySelector(s))[p]", [sel, prop])
+
+
+def test_one_colour_per_finger_on_the_page_and_in_the_pictures(page, star):
+    """Issue 25, item 12: the page's fingers and line of action have the pictures' colours."""
+    from matplotlib.colors import to_rgb
+
+    from icr_regrasp.viz._base import FINGER_COLORS, LINE_OF_ACTION
+
+    def rgb(c):
+        return "rgb({}, {}, {})".format(*(round(255 * x) for x in to_rgb(c)))
+
+    (u, w), _ = ir.example_query(star)
+    for x in (u, w):
+        px, py = star.polygon.point_at(x)
+        page.mouse.click(*shots.to_screen(page, "object-view", px, -py))
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    for f in (1, 2):
+        assert _css_rgb(page, f"#object-fingers circle[data-finger='{f}']", "fill") == \
+            rgb(FINGER_COLORS[f])
+    style = page.evaluate("() => getComputedStyle(document.documentElement)"
+                          ".getPropertyValue('--f3').trim()")
+    assert style == "#2ca02c" and rgb(FINGER_COLORS[3]) == "rgb(44, 160, 44)"
+    assert page.locator("#object-actions line.bad").count() == 0
+    assert _css_rgb(page, "#object-actions line", "stroke") == rgb(LINE_OF_ACTION)
+
+
+def test_drawing_ends_on_a_short_finish_and_on_a_shape_change(page):
+    """Issue 25, item 8: finish with fewer than 3 vertices leaves the drawing mode (it used to
+    stay, adding vertices on every click); choosing a shape ends it too."""
+    page.click("#draw")
+    for x, y in [(-40, -30), (40, -30)]:
+        page.mouse.click(*shots.to_screen(page, "object-view", x, -y))
+    page.click("#draw-finish")
+    assert page.inner_text("#message") == ("a polygon needs at least 3 vertices, got 2: drawing "
+                                           "cancelled")
+    assert page.evaluate("() => window.explore.drawing") is None
+    assert page.locator("#draw-tools").is_hidden()
+    assert page.locator("#object-draw circle").count() == 0
+    page.click("#draw")
+    page.mouse.click(*shots.to_screen(page, "object-view", -40, 30))
+    page.select_option("#builtin", "star-40")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+    assert page.evaluate("() => window.explore.drawing") is None
+    assert page.locator("#draw-tools").is_hidden()
+
+
+def test_a_shape_change_leaves_no_stale_zoom_button_or_hover_text(page, star):
+    """Issue 25, item 10 (stale state): the reset-zoom buttons and hover texts belong to the
+    graph that was shown."""
+    box = _box(page, "#space-view")
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.space.zoom > 1.9")
+    assert page.locator("#space-reset").is_visible()
+    assert page.inner_text("#space-info").startswith("(u, w) = ")
+    ob = _box(page, "#object-view")
+    page.mouse.move(ob["x"] + ob["width"] / 2, ob["y"] + ob["height"] / 2)
+    for _ in range(3):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.object.zoom > 1.9")
+    page.select_option("#builtin", "star-40")
+    page.wait_for_function("() => window.explore.data.polygon.name === 'star-40'")
+    assert page.locator("#space-reset").is_hidden() and page.locator("#object-reset").is_hidden()
+    assert page.inner_text("#space-info") == ""
+    assert "hover:" not in page.inner_text("#grasp-info")
+
+
+def test_a_free_plan_is_one_connected_path_in_grasp_space(page, star):
+    """Issue 25, item 9: every piece of the drawn plan starts where the previous one ended (an
+    align path whose fingers come in the other order used to be drawn mirrored, as a second,
+    disconnected piece); the axes name the grasping fingers, not fingers 1 and 2."""
+    L = star.perimeter
+    start, goal = ir.example_query(star)
+    _click_start_and_goal(page, L, start, goal)
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok, #verdict.bad", timeout=60000)
+    pieces = page.evaluate("() => window.explore.trajectory()")
+    plan = page.evaluate("() => window.explore.plan.plan")
+    assert sum(st["kind"] == "switch" for st in plan["steps"]) >= 2
+
+    def gap(a, b):
+        return max(abs(math.remainder(x - y, L)) for x, y in zip(a, b))
+
+    for prev, cur in zip(pieces[:-1], pieces[1:]):
+        assert gap(prev["points"][-1], cur["points"][0]) < 1e-6 * L, (prev, cur)
+    assert page.text_content("#space-u-label") == "u: one grasping finger (arc length)"
+    assert page.text_content("#space-w-label") == "w: the other grasping finger"
+
+
+def test_a_tiny_icr_square_is_framed_visibly(page, star):
+    """Issue 25, item 10: an ICR square of a few hundredths of a pixel gets a frame of a fixed
+    screen size around it, centred on the grasp."""
+    L = star.perimeter
+    rows = ir.node_grasps(star)
+    tiny = min(rows, key=lambda r: r["size"])
+    page.evaluate("([u, w]) => window.explore.setGrasp(u, w)", [tiny["u"], tiny["w"]])
+    page.wait_for_function("() => window.explore.grasp && window.explore.grasp.answer")
+    a = page.evaluate("() => window.explore.grasp.answer")
+    assert a["node"] is not None
+    px = _box(page, "#space-view")["width"] / (1.13 * L)        # screen pixels per unit
+    if 2 * a["icr_size"] * px >= 8:
+        pytest.skip("the smallest node's square is large enough to see")
+    frames = page.locator("#space-overlay rect.square-marker")
+    assert frames.count() >= 1
+    b = frames.first.bounding_box()
+    gx, gy = shots.to_screen(page, "space-view", a["u"], L - a["w"])
+    assert b["width"] >= 8 and abs(b["x"] + b["width"] / 2 - gx) < 2

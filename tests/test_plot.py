@@ -274,8 +274,8 @@ def test_storyboard_one_panel_per_step(star, star_plan):
         __import__("shapely").Point(free.get_xydata()[0]))
     # cones at the grasp each step ends in
     assert all(len(_by_gid(ax, "cone", "patches")) == 2 for ax in fig.axes)
-    # no marker of v0 in a storyboard
-    assert not any(_by_gid(ax, "v0", "lines") for ax in fig.axes)
+    # every panel marks u = 0 (issue 25, item 16: where arc lengths start)
+    assert all(_by_gid(ax, "v0", "lines") for ax in fig.axes)
     _not_blank(fig)
 
 
@@ -307,7 +307,7 @@ def test_storyboard_follows_a_path_across_the_seam():
 
 @pytest.mark.parametrize("change,match", [
     ({"format": "other"}, "format: expected 'icr-regrasp-plan/1'"),
-    ({"perimeter": 1.0}, "wrong shape"),
+    ({"perimeter": 1.0}, "the plan is for another shape"),
     ({"steps": [{"kind": "hop"}]}, "kind: expected 'align' or 'switch'"),
     ({"steps": [{"kind": "switch", "keep": 1}]}, r"steps\[0\].release: missing"),
     ({"steps": [{"kind": "switch", "keep": 1, "release": 3, "place": 2, "at": 1.0, "margin": None,
@@ -415,7 +415,7 @@ def test_cli_animate_writes_a_gif_and_reports_bad_plans(star, star_plan, tmp_pat
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(out), "--fps", "5"]) == 0
     assert out.exists() and "3 steps" in capsys.readouterr().out
     assert main(["animate", str(plan), "builtin:star-128", "--out", str(out)]) == 2
-    assert "wrong shape" in capsys.readouterr().err
+    assert "the plan is for another shape" in capsys.readouterr().err
     plan.write_text("{not json")
     assert main(["animate", str(plan), "builtin:star-40", "--out", str(out)]) == 2
     assert "not valid JSON" in capsys.readouterr().err
@@ -705,3 +705,22 @@ def test_cli_animate_dpi_and_size(star, star_plan, tmp_path):
                  "--size", "5,4"]) == 0
     with Image.open(out) as im:
         assert im.size == (200, 160)
+
+
+def test_writing_an_animation_reports_progress(star, star_plan, tmp_path, monkeypatch):
+    """Issue 25, item 14: one bar update per frame (on a terminal; here a stand-in bar)."""
+    from icr_regrasp.viz import plans
+
+    seen = []
+
+    class Bar:
+        def update(self, k):
+            seen.append(k)
+
+        def close(self):
+            seen.append("closed")
+
+    monkeypatch.setattr(plans, "progress_bar", lambda total, desc, unit: seen.append(total) or Bar())
+    ir.animate_plan(star.polygon, star_plan, tmp_path / "a.gif", frames_per_step=2, dpi=30)
+    total = seen[0]
+    assert total > 0 and seen[1:] == [1] * total + ["closed"]

@@ -4,7 +4,8 @@
 force-closure conditions from the polygon's edges (vertices, tangents,
 normals, arc lengths and the cone definition of DESIGN.md) and never uses the
 planner's pieces, nodes, switching graph or code.  Besides force closure it
-checks that switches keep the kept finger still, place the free finger and
+checks that switches keep the kept finger still, place the free finger
+apart from both fingers in contact (never on one of their contacts) and
 release a grasping one, that consecutive steps agree on where the fingers
 are, that the plan starts at its start and ends at its goal (either finger on
 either goal position) and that ``robustness`` is the smallest margin.
@@ -161,7 +162,8 @@ class CheckReport:
         return "\n".join([head] + [f"  - {p}" for p in self.problems])
 
 
-def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False) -> CheckReport:
+def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False,
+               finger_links=False) -> CheckReport:
     """Check a regrasp plan exactly and independently of the planner.
 
     Every grasp of every align path (the whole straight segments, not
@@ -184,6 +186,10 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
         the hand the plan records (format ``/2``) is used, if any.
     raise_on_error : bool, default False
         Raise :class:`PlanCheckError` listing the problems instead of returning.
+    finger_links : bool, default False
+        With a planar hand, also test that the fingers in contact at once can hold
+        poses whose links do not cross (at path points and switches; see
+        :mod:`icr_regrasp.hand.checks`).
 
     Returns
     -------
@@ -194,6 +200,10 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     PlanFormatError
         If the plan does not match the ``icr-regrasp-plan/1`` format, or a
         margin, square half-side or robustness exceeds the perimeter.
+    ShapeMismatchError
+        If the plan is for another shape (:meth:`Plan.check_shape
+        <icr_regrasp.io.plan.Plan.check_shape>`: its perimeter, or the fingerprint
+        it records, differs); checked before any other work but the bounds.
     TooLargeError
         If the plan exceeds the checker's work bounds (positions beyond
         ``1000 L``, an align step travelling more than ``100 L``, the plan
@@ -224,15 +234,14 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
     alpha = float(half_angle_deg)
     L = polygon.perimeter
     _check_bounds(p, L)
+    p.check_shape(polygon)
     tol = polygon.tolerance.length(L)
     geo = Cones(polygon, alpha_rad)
     rep = CheckReport(ok=True, num_steps=len(p.steps))
     probs = rep.problems
     hand = _plan_hand(hand, p, polygon)
-    hc = None if hand is None else HandCheck(hand, L, tol, plan=p)
+    hc = None if hand is None else HandCheck(hand, L, tol, plan=p, finger_links=finger_links)
     walk = _Walk(geo, hc, rep, L, tol)
-    if abs(p.perimeter - L) > tol:
-        probs.append(f"perimeter: the plan is for perimeter {p.perimeter!r}, the object has {L!r}")
     if not polygon.tolerance.same_value(p.half_angle_deg, alpha):
         probs.append(f"half_angle_deg: the plan is for {p.half_angle_deg!r} deg, checked with {alpha!r}")
     walk.start(p.start)
@@ -347,6 +356,10 @@ class _Walk:
         if kp in pos and not self.fc(pos[kp], at):
             probs.append(f"{where}: the new grasp (finger {kp} at {pos[kp]!r}, finger {pl} at "
                          f"{at!r}) is not force closure")
+        for q in (kp, rl):
+            if q in pos and self.same(at, pos[q]):
+                probs.append(f"{where}: the placed finger {pl} at {at!r} is on finger {q}'s contact "
+                             f"({pos[q]!r}); two fingertips cannot share one point")
         sq, m = st.get("squares"), st.get("margin")
         if sq is not None or m is not None:
             self.squares(where, st, kp, rl, at)
@@ -362,6 +375,10 @@ class _Walk:
         """The hand's reach of the placed finger and the three fingers' separations."""
         pos, hc = self.pos, self.hc
         _hand_points(hc, where, [(pl, at)], self.probs)
+        for q in (kp, rl):
+            why = hc.links(pl, at, q, pos[q]) if q in pos else None
+            if why is not None:
+                self.probs.append(f"{where}: {why}")
         if kp in pos and rl in pos:
             for (x, fx), (y, fy) in (((pos[kp], kp), (at, pl)), ((pos[rl], rl), (at, pl)),
                                      ((pos[kp], kp), (pos[rl], rl))):
@@ -472,6 +489,10 @@ def _hand_path(hc, where, f, g, path, probs):
                 probs.append(f"{where}: finger {fin} leaves its reach at {out[0]:.12g} on "
                              f"path[{m}]-path[{m + 1}] t={out[1]:.12g} (it reaches {hc._arcs(fin)})")
                 break
+    why = next(((m, w) for m in range(len(path))
+                if (w := hc.links(f, float(path[m, 0]), g, float(path[m, 1]))) is not None), None)
+    if why is not None:
+        probs.append(f"{where}: at path[{why[0]}] {why[1]}")
     for m in range(len(path)):
         dist = hc.apart(path[m, 0], path[m, 1])
         if dist is not None:

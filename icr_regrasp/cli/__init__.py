@@ -26,10 +26,17 @@ import threading
 import warnings
 
 from .. import __version__
-from ..core.cliargs import clip as _clip
+from ..core.cliargs import (
+    contact_points,
+    grasp_pair,
+    grasp_spec,
+    half_angle,
+    jobs,
+    scheduler_address,
+)
 from ..core.cliargs import int_at_least as _int_at_least
 from ..core.cliargs import number as _float
-from ..core.errors import CacheWarning, IcrRegraspError, InvalidInputError, NoRegraspSequence
+from ..core.errors import CacheWarning, IcrRegraspError, NoRegraspSequence, NotForceClosure
 from ..core.options import (
     ALIGNS,
     DEFAULT_SOLVER,
@@ -38,7 +45,6 @@ from ..core.options import (
     MAX_WORK,
     METHODS,
     OBJECTIVES,
-    half_angle_degrees,
 )
 from ..explore import add_parser as add_explore_parser
 
@@ -138,7 +144,8 @@ def _run(args):
         _fail(f"no regrasp sequence: {_one_line(err)}")
         return EXIT_NO_SEQUENCE
     except IcrRegraspError as err:
-        _fail(f"error: {_one_line(err)}")
+        hint = _default_hint(args) if isinstance(err, NotForceClosure) else ""
+        _fail(f"error: {_one_line(err)}{hint}")
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return _closed_stdout()
@@ -237,45 +244,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"icr-regrasp: error: {_one_line(message)}\n")
 
 
-def _half_angle(text):
-    value = _float(text)
-    try:
-        half_angle_degrees(value)
-    except InvalidInputError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-    return value
+class DefaultAngle(float):
+    """A ``--half-angle`` the user did not give: the option's default (messages say so)."""
 
 
-def _scheduler(text):
-    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?", text):
-        raise argparse.ArgumentTypeError(f"expected a Dask scheduler address like "
-                                         f"tcp://HOST:PORT, got {_clip(text)!r}")
-    return text
+def _default_hint(args):
+    """`` (the default …)`` when the command ran at the default half-angle, else ``""``."""
+    deg = getattr(args, "half_angle", None)
+    if not isinstance(deg, DefaultAngle):
+        return ""
+    return (f" (--half-angle {deg:g} is the default: give --half-angle DEG for another angle, "
+            "e.g. --half-angle 20 as in the README's examples)")
 
 
-def _pair(text):
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"expected U,W (two numbers), got {text!r}")
-    return (_float(parts[0]), _float(parts[1]))
 
 
-def _fingers(text):
-    """``U,W`` (a pair) or ``F:U,G:W`` (two named fingers, for a hand)."""
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"expected U,W or F:U,G:W, got {text!r}")
-    if all(":" not in q for q in parts):
-        return (_float(parts[0]), _float(parts[1]))
-    out = {}
-    for q in parts:
-        f, _, x = q.partition(":")
-        if f.strip() not in ("1", "2", "3") or not x:
-            raise argparse.ArgumentTypeError(f"expected F:U with a finger 1, 2 or 3, got {q!r}")
-        out[int(f)] = _float(x)
-    if len(out) != 2:
-        raise argparse.ArgumentTypeError(f"two different fingers needed, got {text!r}")
-    return out
 
 
 def _add_hand(p):
@@ -291,46 +274,16 @@ def _add_max_edges(p):
                         f"(estimated before building; default {MAX_WORK})")
 
 
-def _grasp_spec(text):
-    """``U,W`` (arc lengths), ``F:U,G:W`` (named fingers) or ``node:N`` (a node's grasp)."""
-    if text.startswith("node:"):
-        try:
-            return ("node", int(text[len("node:"):]))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected node:N with an integer N, got {text!r}") from None
-    return _fingers(text)
-
-
-def _points(text):
-    parts = text.split(",")
-    if len(parts) != 4:
-        raise argparse.ArgumentTypeError(f"expected X1,Y1,X2,Y2 (four numbers), got {text!r}")
-    v = [_float(x) for x in parts]
-    return ((v[0], v[1]), (v[2], v[3]))
 
 
 def _add_shape(p):
     p.add_argument("shape", help=_SHAPE_HELP)
-    p.add_argument("--half-angle", type=_half_angle, default=15.0, metavar="DEG",
+    p.add_argument("--half-angle", type=half_angle, default=DefaultAngle(15.0), metavar="DEG",
                    help="friction-cone half-angle in degrees (default 15)")
     _add_max_edges(p)
 
 
-#: the most processes ``--jobs`` may ask for
-MAX_JOBS = 1024
 
-
-def _jobs(text):
-    """``--jobs``: ``auto`` or an integer in [1, :data:`MAX_JOBS`]."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        value = _int_at_least(1)(text)
-    except argparse.ArgumentTypeError as err:
-        raise argparse.ArgumentTypeError(f"{err} (or auto)") from err
-    if value > MAX_JOBS:
-        raise argparse.ArgumentTypeError(f"must be at most {MAX_JOBS}, got {_clip(text)} (or auto)")
-    return value
 
 
 def _add_margin_options(p, *, plan=False):
@@ -342,7 +295,7 @@ def _add_margin_options(p, *, plan=False):
                    help=f"cvxpy LP solver for --method lp, or LINPROG (default {DEFAULT_SOLVER})")
     p.add_argument("--cache", metavar="DIR",
                    help="keep the margins in DIR and reuse them in later runs")
-    p.add_argument("--jobs", type=_jobs, default="auto", metavar="N",
+    p.add_argument("--jobs", type=jobs, default="auto", metavar="N",
                    help="processes for the margins: a number, or auto (the default: every "
                         "core for the Voronoi method's node diagrams, one process for the "
                         "LPs); the results do not depend on it")
@@ -383,7 +336,7 @@ def _add_tables_command(sub):
     t.add_argument("--shapes", nargs="*", metavar="SHAPE",
                    help="shape files (JSON, CSV, WKT, SVG) or builtin:NAME (default: the built-in "
                         "benchmark shapes)")
-    t.add_argument("--half-angles", nargs="+", type=_half_angle, default=list(TABLE_ANGLES),
+    t.add_argument("--half-angles", nargs="+", type=half_angle, default=list(TABLE_ANGLES),
                    metavar="DEG", help="one table per half-angle, numbered I, II, III … in this "
                                        "order (default 10 15 20)")
     _add_max_edges(t)
@@ -395,7 +348,7 @@ def _add_demo_command(sub):
     d = sub.add_parser("demo", help="run the main job on a built-in shape")
     d.add_argument("--shape", default="builtin:star-128", metavar="SHAPE",
                    help=_SHAPE_HELP + " (default builtin:star-128)")
-    d.add_argument("--half-angle", type=_half_angle, default=20.0, metavar="DEG",
+    d.add_argument("--half-angle", type=half_angle, default=DefaultAngle(20.0), metavar="DEG",
                    help="friction-cone half-angle in degrees (default 20)")
     d.add_argument("--out-dir", default=".", metavar="DIR",
                    help="where to write the storyboard picture (default: here)")
@@ -407,17 +360,17 @@ def _add_plan_command(sub):
     """The ``plan`` sub-command."""
     pl = sub.add_parser("plan", help="plan a regrasp from a start grasp to a goal grasp")
     _add_shape(pl)
-    pl.add_argument("--start", type=_grasp_spec, metavar="U,W",
+    pl.add_argument("--start", type=grasp_spec, metavar="U,W",
                     help="start grasp: finger 1 at arc length U, finger 2 at W (finger 3 free); "
                          "or node:N for node N's representative grasp (see the nodes command); "
                          "with --hand also F:U,G:W (fingers F and G)")
-    pl.add_argument("--goal", type=_grasp_spec, metavar="U,W",
+    pl.add_argument("--goal", type=grasp_spec, metavar="U,W",
                     help="goal grasp, U,W or node:N (reached with either finger on either "
                          "position); with --hand also F:U,G:W")
-    pl.add_argument("--start-xy", type=_points, metavar="X1,Y1,X2,Y2",
+    pl.add_argument("--start-xy", type=contact_points, metavar="X1,Y1,X2,Y2",
                     help="start grasp by contact points: fingers 1 and 2 at the boundary points "
                          "nearest to (X1, Y1) and (X2, Y2)")
-    pl.add_argument("--goal-xy", type=_points, metavar="X1,Y1,X2,Y2",
+    pl.add_argument("--goal-xy", type=contact_points, metavar="X1,Y1,X2,Y2",
                     help="goal grasp by contact points")
     pl.add_argument("--example", action="store_true",
                     help="pick a far-apart start and goal automatically (as the demo does)")
@@ -441,8 +394,10 @@ def _add_plan_command(sub):
 
 def _add_nodes_command(sub):
     """The ``nodes`` sub-command."""
-    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each")
+    nd = sub.add_parser("nodes", help="list the nodes with a representative grasp each (with "
+                                      "--hand: each node's fingers and a grasp as --start takes it)")
     _add_shape(nd)
+    _add_hand(nd)
     nd.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     _register(nd, "_nodes", "cmd_nodes")
 
@@ -472,14 +427,14 @@ def _add_animate_command(sub):
     an = sub.add_parser("animate", help="animate a plan (GIF, or MP4 with ffmpeg)")
     an.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1)")
     an.add_argument("shape", help=_SHAPE_HELP)
-    an.add_argument("--half-angle", type=_half_angle, default=None, metavar="DEG",
+    an.add_argument("--half-angle", type=half_angle, default=None, metavar="DEG",
                     help="friction-cone half-angle (default: the plan's)")
     an.add_argument("--out", required=True, metavar="FILE.gif", help="output .gif or .mp4")
     an.add_argument("--fps", type=_int_at_least(1), default=20, metavar="N",
                     help="frames per second (default 20)")
     an.add_argument("--dpi", type=_int_at_least(10), default=100,
                     help="dots per inch (default 100)")
-    an.add_argument("--size", type=_pair, default=None, metavar="W,H",
+    an.add_argument("--size", type=grasp_pair, default=None, metavar="W,H",
                     help="frame size in inches (default: 4.5 wide, the height fitted to the "
                          "shape; pixels = inches x dpi)")
     _add_max_edges(an)
@@ -520,7 +475,7 @@ def _add_sweep_command(sub):
     sw.add_argument("--shapes", nargs="+", required=True, metavar="SPEC",
                     help="folders, shape files (JSON, CSV, WKT, SVG), builtin:NAME or "
                          "builtin:FAMILY (regular, star, gear, blob, ellipse at --sizes)")
-    sw.add_argument("--half-angles", nargs="+", type=_half_angle, default=list(TABLE_ANGLES),
+    sw.add_argument("--half-angles", nargs="+", type=half_angle, default=list(TABLE_ANGLES),
                     metavar="DEG", help="half-angles in degrees (default 10 15 20)")
     sw.add_argument("--sizes", nargs="+", type=_int_at_least(3), default=None, metavar="N",
                     help="n for each builtin:FAMILY (default 32 64 128 256)")
@@ -528,7 +483,7 @@ def _add_sweep_command(sub):
     sw.add_argument("--resume", action="store_true",
                     help="keep the ok rows already in --out and run only the rest")
     where = sw.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", type=_scheduler, metavar="tcp://HOST:PORT",
+    where.add_argument("--scheduler", type=scheduler_address, metavar="tcp://HOST:PORT",
                        help="an existing Dask cluster (needs pip install 'icr_regrasp[sweep]')")
     where.add_argument("--workers", type=_int_at_least(1), metavar="N",
                        help="local worker processes: a Dask LocalCluster when Dask is installed, "

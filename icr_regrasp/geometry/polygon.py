@@ -6,6 +6,7 @@ polygon → grasp pieces → nodes → switching graph → margins → plans.
 
 from __future__ import annotations
 
+import hashlib
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -111,6 +112,32 @@ class Polygon:
     def n(self) -> int:
         """Number of vertices (= number of edges)."""
         return len(self.vertices)
+
+    @cached_property
+    def fingerprint(self) -> dict:
+        """What identifies the shape a plan is for: ``{"vertices", "perimeter", "sha256"}``.
+
+        ``sha256`` is the first 16 hex digits of the SHA-256 of the edge lengths
+        (relative to ``L``) and the turning angles at the vertices, from vertex 0,
+        each rounded to 9 decimals: the same for a moved, turned or re-read copy
+        of the shape (arc lengths and force closure are the same there), different
+        for another shape or another first vertex.
+
+        Examples
+        --------
+        >>> P = Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+        >>> fp = P.fingerprint
+        >>> fp["vertices"], fp["perimeter"], len(fp["sha256"])
+        (4, 6.0, 16)
+        >>> P.transformed(angle=30.0, shift=(5.0, 1.0)).fingerprint["sha256"] == fp["sha256"]
+        True
+        """
+        e = self.edge_vectors
+        heading = np.arctan2(e[:, 1], e[:, 0])
+        turn = np.mod(heading - np.roll(heading, 1) + np.pi, 2 * np.pi) - np.pi
+        data = np.round(np.concatenate([self.edge_lengths / self.perimeter, turn]), 9) + 0.0
+        digest = hashlib.sha256(np.ascontiguousarray(data).tobytes()).hexdigest()[:16]
+        return {"vertices": int(self.n), "perimeter": self.perimeter, "sha256": digest}
 
     @cached_property
     def edge_vectors(self) -> np.ndarray:
@@ -355,6 +382,13 @@ class GraspPoints(tuple):
                 f"distances=({self.distances[0]:.3g}, {self.distances[1]:.3g}))")
 
 
+def _limit_words(max_distance):
+    """What the distance limit of :func:`grasp_at_points` is, in words (no parameter names)."""
+    if max_distance is None:
+        return f"{NEAR_BOUNDARY_REL:.0%} of the perimeter"
+    return "the limit asked for"
+
+
 def grasp_at_points(polygon, p1, p2, *, max_distance=None) -> GraspPoints:
     """The grasp whose two contacts are the boundary points nearest to ``p1`` and ``p2``.
 
@@ -397,7 +431,7 @@ def grasp_at_points(polygon, p1, p2, *, max_distance=None) -> GraspPoints:
             x, y = (float(v) for v in p)
             raise InvalidInputError(
                 f"point {k} ({x:.6g}, {y:.6g}) is {dk:.3g} from the boundary, farther than "
-                f"{limit:.3g} (give contact points on the outline, or a larger max_distance)")
+                f"{limit:.3g} ({_limit_words(max_distance)}): give contact points on the outline")
     if abs(np.remainder(u[0] - u[1] + L / 2, L) - L / 2) <= polygon.tolerance.length(L):
         raise InvalidInputError(f"points {tuple(map(float, p1))} and {tuple(map(float, p2))} have "
                                 "the same nearest contact: two fingers cannot share a point")

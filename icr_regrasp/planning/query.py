@@ -128,15 +128,28 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
     >>> plan = plan_regrasp(sg, (1.0, 4.0), (1.2, 3.8))
     >>> plan.num_switches, [s["kind"] for s in plan.steps]
     (0, ['align'])
+    >>> plan.shape["vertices"]       # the shape it is for (Plan.check_shape)
+    4
     """
-    t0 = time.perf_counter()
     _check_graph(sg)
+    plan = _plan(sg, start, goal, objective, weight,
+                 dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts))
+    plan.shape = dict(sg.polygon.fingerprint)
+    return plan
+
+
+def _plan(sg, start, goal, objective, weight, options):
+    """:func:`plan_regrasp` once the graph is checked: the plan, without its shape."""
+    t0 = time.perf_counter()
+    margins, aligns = options["margins"], options["aligns"]
+    method, solver = options["method"], options["solver"]
+    solver_opts = {k: v for k, v in options.items()
+                   if k not in ("margins", "aligns", "method", "solver")}
     check_option("objective", objective, OBJECTIVES)
     if objective == "epsilon" and sg.hand is not None:
         raise InvalidInputError("objective='epsilon' plans on graphs without a hand only (not "
                                 "yet with a hand)")
     if sg.hand is not None:
-        options = dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts)
         return _hand_plan(sg, start, goal, objective, weight, options)
     check_option("margins", margins, MARGINS)
     check_option("aligns", aligns, ALIGNS)
@@ -239,10 +252,10 @@ def _pieces_of(sg, s, g):
     sp, gp = [int(k) for k in found[:2]], [int(k) for k in found[2:]]
     if sp[0] < 0:
         raise NotForceClosure(f"the start grasp (u, w) = ({s[0]!r}, {s[1]!r}) is not strictly "
-                              "force closure")
+                              f"force closure at half-angle {sg.half_angle_deg:g} deg")
     if gp[0] < 0:
         raise NotForceClosure(f"the goal grasp (u, w) = ({g[0]!r}, {g[1]!r}) is not strictly "
-                              "force closure")
+                              f"force closure at half-angle {sg.half_angle_deg:g} deg")
     return sp, gp
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import InvalidInputError
+from ..core.progress import progress_bar
 from ..grasp.closure import half_angle
 from ._base import (
     _FINGER_POINTS,
@@ -115,7 +116,7 @@ def _draw_step(ax, polygon, st, before, after, alpha, end):
     """One storyboard panel: the step ``st`` from ``before`` to ``after``; cones at ``end``."""
     from matplotlib.patches import FancyArrowPatch
 
-    _draw_object(ax, polygon)
+    _draw_object(ax, polygon, origin=True)
     park = _parking(polygon)
     if st["kind"] == "align":
         f1, f2 = (int(f) for f in st["fingers"])
@@ -280,7 +281,7 @@ def storyboard_figure(polygon, plan, *, half_angle_deg=None, ncols=None, title=N
         fig.set_figheight(fig.get_figheight() + 0.17 * -(-len(handles) // ncol_legend) + 0.1)
     if not steps:
         ax = axes[0]
-        _draw_object(ax, polygon)
+        _draw_object(ax, polygon, origin=True)
         for f, x in states[0].items():
             _draw_finger(ax, polygon.point_at(x), f, outward=_outward(polygon, x))
         ax.set_title("the start is the goal: nothing to do", fontsize=8)
@@ -482,7 +483,13 @@ def write_animation(polygon, plan, path, *, fps=20,  # noqa: PLR0913  # keyword-
     writer = (animation.PillowWriter(fps=fps) if ext == ".gif"
               else animation.FFMpegWriter(fps=fps))
     path.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(path), writer=writer, dpi=dpi)
+    bar = progress_bar(len(frames), f"writing {path.name}", unit="frame")   # on a terminal only
+    try:
+        anim.save(str(path), writer=writer, dpi=dpi,
+                  progress_callback=None if bar is None else (lambda i, n: bar.update(1)))
+    finally:
+        if bar is not None:
+            bar.close()
     return fig
 
 

@@ -4,6 +4,12 @@ import { call, hold, release } from "./api.js";
 import { alongPath, fmt, makeShape, mod } from "./geom.js";
 import { GraphView, ObjectView, SpaceView } from "./views.js";
 
+// the words an error banner starts with, by the server's error type (the others: the message)
+const ERROR_WORDS = {
+  InvalidPolygonError: "not a valid polygon", ShapeFileError: "cannot read the shape",
+  TooLargeError: "too large", NetworkError: "no answer from the server", HTTPError: "server error",
+};
+
 const $ = (id) => document.getElementById(id);
 
 class App {
@@ -31,7 +37,8 @@ class App {
     m.textContent = text || "";
     m.className = error ? "error" : "";
   }
-  fail(e) { this.say(`${e.kind}: ${e.message}`, true); }
+  // an error in words: no Python class names (the message says what is wrong)
+  fail(e) { const w = ERROR_WORDS[e.kind]; this.say(w ? `${w}: ${e.message}` : e.message, true); }
 
   // ------------------------------------------------------------ loading
   async boot() {
@@ -66,6 +73,7 @@ class App {
   }
 
   async load(spec, keepGrasps = false) {
+    if (this.drawing && spec.shape) this.stopDrawing();   // a new shape ends the drawing mode
     const body = Object.assign({ half_angle_deg: this.angle }, this.withHand(spec));
     const data = await call("graph", body);
     const idOf = (x) => (x && x.hand ? x.hand.hand_id : null);
@@ -86,6 +94,7 @@ class App {
     if (handChanged) keepGrasps = false;
     if (!data.hand) this.pair = [1, 2];
     this.object.setData(this.shape); this.space.setData(data, this.pair); this.graph.setData(data);
+    this.contactText = ""; this.spaceText = ""; this.hover = null;   // no hover text of the old graph
     this.object.renderHand(data.hand);
     this.showHand();
     const s = data.summary;
@@ -232,7 +241,11 @@ class App {
     $("object-view").classList.remove("drawing"); this.refresh(); }
   async finishDrawing() {
     const v = this.drawing || [];
-    if (v.length < 3) { this.say("a polygon needs at least 3 vertices", true); return; }
+    if (v.length < 3) {       // nothing to build: leave the mode (finish/cancel go, clicks set grasps)
+      this.stopDrawing();
+      this.say(`a polygon needs at least 3 vertices, got ${v.length}: drawing cancelled`, true);
+      return;
+    }
     this.stopDrawing();
     await this.loadGuarded({ shape: { vertices: v, name: "drawn" } }, false, `drew a polygon with ${v.length} vertices`);
   }
@@ -514,14 +527,30 @@ class App {
     return out;
   }
 
+  // the plan in grasp space.  Free fingers: one connected path, as the CLI's picture draws it —
+  // the kept finger stays on the axis it was on, and an align path whose fingers come in the
+  // other order is mirrored (G is symmetric), so every piece starts where the last one ended
   trajectory() {
-    const out = [], P = this.plan.plan;
+    const out = [], P = this.plan.plan, L = this.shape.L, eps = 1e-6 * L;
+    const near = (a, b) => Math.abs(mod(a - b + L / 2, L) - L / 2) <= eps;
+    let end = null;
     for (let k = 0; k < P.steps.length; k++) {
       const st = P.steps[k];
-      if (st.kind === "align") out.push({ points: st.path, pair: this.hand ? st.fingers : null });
-      else if (!this.hand) {         // with a hand the two grasps of a switch are in two pair spaces
+      if (st.kind === "align") {
+        if (this.hand) { out.push({ points: st.path, pair: st.fingers }); continue; }
+        const p0 = st.path[0];
+        const swap = end && !(near(p0[0], end[0]) && near(p0[1], end[1]))
+          && near(p0[1], end[0]) && near(p0[0], end[1]);
+        const points = swap ? st.path.map((q) => [q[1], q[0]]) : st.path;
+        out.push({ points, pair: null });
+        end = points[points.length - 1];
+      } else if (!this.hand) {       // with a hand the two grasps of a switch are in two pair spaces
         const m = this.plan.moments[k];
-        out.push({ points: [[m.keep_at, m.release_at], [m.keep_at, m.place_at]], jump: true });
+        const keptOnW = end && !near(end[0], m.keep_at) && near(end[1], m.keep_at);
+        const points = keptOnW ? [[m.release_at, m.keep_at], [m.place_at, m.keep_at]]
+          : [[m.keep_at, m.release_at], [m.keep_at, m.place_at]];
+        out.push({ points, jump: true });
+        end = points[1];
       }
     }
     return out;

@@ -53,6 +53,8 @@ export class ObjectView {
     const m = 0.14 * Math.hypot(x1 - x0, y1 - y0);
     this.home = [x0 - m, -y1 - m, x1 - x0 + 2 * m, y1 - y0 + 2 * m];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
+    const reset = document.getElementById("object-reset");
+    if (reset) reset.hidden = true;                 // a new shape starts unzoomed
     svg.setAttribute("viewBox", this.box.join(" "));
     this.U = Math.hypot(x1 - x0, y1 - y0) / 100;
     this.base = el("g", { id: "object-base" }, svg);
@@ -328,6 +330,8 @@ export class SpaceView {
     clear(svg);
     this.home = [-9 * U, -3 * U, 113 * U];
     this.box = this.home.slice(); this.zoom = 1; this.last = null;
+    const reset = document.getElementById("space-reset");
+    if (reset) reset.hidden = true;                 // a new graph starts unzoomed: no stale button
     svg.setAttribute("viewBox", `${-9 * U} ${-3 * U} ${113 * U} ${113 * U}`);
     const defs = el("defs", {}, svg);
     const cp = el("clipPath", { id: "torus-clip" }, defs);
@@ -372,9 +376,13 @@ export class SpaceView {
     }
     const [fu, fw] = this.pair || [1, 2];
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
+    // free fingers: the axes are the two grasping fingers, whichever they are (after a switch
+    // the kept finger and the placed one); with a hand, the pair shown
     el("text", { x: L / 2, y: L + 6.5 * U, "text-anchor": "middle", id: "space-u-label" }, ax).textContent =
-      `u: finger ${fu} (arc length)` + (hand ? ` · grasp space G${fu}${fw} of the hand` : "");
-    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})` }, ax).textContent = `w: finger ${fw}`;
+      hand ? `u: finger ${fu} (arc length) · grasp space G${fu}${fw} of the hand`
+        : "u: one grasping finger (arc length)";
+    el("text", { x: -5.5 * U, y: L / 2, "text-anchor": "middle", transform: `rotate(-90 ${-5.5 * U} ${L / 2})`,
+                 id: "space-w-label" }, ax).textContent = hand ? `w: finger ${fw}` : "w: the other grasping finger";
     el("text", { x: 0, y: L + 3.5 * U, "text-anchor": "middle", "font-size": 2.4 * U }, ax).textContent = "0";
     el("text", { x: L, y: L + 3.5 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = `L = ${fmt(L, 5)}`;
     el("text", { x: -1.2 * U, y: 0.8 * U, "text-anchor": "end", "font-size": 2.4 * U }, ax).textContent = "L";
@@ -441,9 +449,15 @@ export class SpaceView {
     }
     for (const q of d.squares || []) {
       if (!this.sameP(q.pair)) continue;
+      // a square smaller than a few pixels also gets a frame of fixed screen size around it
+      const m = 1.2 * U / this.zoom;
       for (const [x, y] of this.copies(q.u, q.w, q.s)) {
         el("rect", { x: x - q.s, y: L - y - q.s, width: 2 * q.s, height: 2 * q.s,
-                     class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U }, this.overlay);
+                     class: `square ${q.cls || ""}`, "stroke-width": 0.25 * U / this.zoom }, this.overlay);
+        if (q.s < m) {
+          el("rect", { x: x - m, y: L - y - m, width: 2 * m, height: 2 * m,
+                       class: `square-marker ${q.cls || ""}`, "stroke-width": 0.3 * U / this.zoom }, this.overlay);
+        }
       }
     }
     for (const [key, p, fp] of [["start", d.start, d.startPair], ["goal", d.goal, d.goalPair]]) {
@@ -532,7 +546,7 @@ export class GraphView {
     }
     this.legend = `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
       (data.hand ? "a node: a finger pair and a connected set of its grasp space; an edge: a switch " +
-                   "keeping finger 1 (red), 2 (blue) or 3 (green), the placed finger at least d from the released one"
+                   "keeping finger 1 (blue), 2 (orange) or 3 (green), the placed finger at least d from the released one"
                  : "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)");
     document.getElementById("graph-info").textContent = this.legend;
   }
