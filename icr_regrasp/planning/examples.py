@@ -45,7 +45,8 @@ def example_query(sg, *, min_switches=2):
     >>> s, g = example_query(hg)
     >>> plan_regrasp(hg, s, g).num_switches >= 2
     True
-    >>> bool(hg.icr(s[1], s[2], pair=(1, 2)) > 1e-3 * hg.perimeter)   # no sliver
+    >>> (f, u), (g, w) = sorted(s.items())
+    >>> bool(hg.icr(u, w, pair=(f, g)) > 1e-3 * hg.perimeter)   # no sliver
     True
     """
     if sg.hand is not None:
