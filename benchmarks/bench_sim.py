@@ -32,7 +32,8 @@ def main(argv=None):
     print(f"{args.shape} at {args.half_angle:g} deg: {len(plan.steps)} steps, "
           f"{plan.num_switches} switches")
     for disturb in (False, True):
-        runs = [ir.simulate_plan(args.shape, plan, disturb=disturb) for _ in range(args.repeat)]
+        cfg = ir.SimConfig(disturb=disturb)
+        runs = [ir.simulate_plan(args.shape, plan, config=cfg) for _ in range(args.repeat)]
         rtf = statistics.median(r.real_time_factor for r in runs)
         wall = statistics.median(r.wall_time for r in runs)
         print(f"  disturbances {'on ' if disturb else 'off'}: simulated {runs[0].sim_time:.3g} s in "

@@ -28,7 +28,8 @@ first = {}
 for obj, plan in plans.items():
     for loop in (True, False):
         for noise in (0.0, 1e-3, 3e-3):
-            runs = [ir.simulate_plan("builtin:star-40", plan, noise=noise, seed=s, closed_loop=loop)
+            runs = [ir.simulate_plan("builtin:star-40", plan, noise=noise, seed=s,
+                                      config=ir.SimConfig(closed_loop=loop))
                     for s in range(args.trials if noise > 0 else 1)]
             first.setdefault((obj, loop), runs[0])
             held = sum(r.held for r in runs)

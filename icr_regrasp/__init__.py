@@ -38,7 +38,7 @@ _EXPORTS = {
     "planning": ["plan_regrasp", "example_query", "node_grasps"],
     "check.checker": ["CheckReport", "check_plan"],
     "experiments.sweep": ["sweep"],
-    "sim": ["simulate_plan", "SimResult"],
+    "sim": ["simulate_plan", "SimConfig", "SimResult"],
     "experiments.results": ["read_results"],
     "io.shapefiles": ["load_shape", "load_folder", "read_svg", "from_image"],
 }

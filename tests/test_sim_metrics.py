@@ -5,7 +5,7 @@ import math
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.sim import Thresholds, simulate_plan
+from icr_regrasp.sim import SimConfig, Thresholds, simulate_plan
 from icr_regrasp.sim.metrics import STEP_FIELDS
 
 SQUARE = ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
@@ -13,7 +13,7 @@ PLAN = ir.Plan(4.0, 20.0, "fewest", {"1": 1.5, "2": 3.5}, {"u": 1.5, "w": 3.5}, 
 
 
 def test_rows_and_csv_have_the_documented_fields():
-    r = simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5, disturb=False)
+    r = simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5, config=SimConfig(disturb=False))
     assert [s["kind"] for s in r.steps] == ["start", "hold"]
     assert list(r.step_rows()[0]) == list(STEP_FIELDS)
     head = r.to_csv().splitlines()[0]
@@ -26,13 +26,15 @@ def test_rows_and_csv_have_the_documented_fields():
 
 def test_the_verdict_follows_its_thresholds():
     weak = 0.5 * 0.1 * 9.81 / (2 * math.tan(math.radians(20)))
-    r = simulate_plan(SQUARE, PLAN, support="vertical", squeeze=weak, disturb=False)
+    r = simulate_plan(SQUARE, PLAN, support="vertical", squeeze=weak, config=SimConfig(disturb=False))
     assert r.verdict == "dropped" and r.reason.startswith("in the final hold")
     lax = Thresholds(lost=10.0, moved=100.0, turned=180.0)
-    r2 = simulate_plan(SQUARE, PLAN, support="vertical", squeeze=weak, disturb=False, thresholds=lax)
+    r2 = simulate_plan(SQUARE, PLAN, support="vertical", squeeze=weak,
+                       config=SimConfig(disturb=False, thresholds=lax))
     assert r2.verdict == "held"
 
 
 def test_open_loop_is_reported():
-    r = simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5, disturb=False, closed_loop=False)
+    r = simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5,
+                      config=SimConfig(disturb=False, closed_loop=False))
     assert r.options["closed_loop"] is False and "open loop" in r.summary()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.sim import simulate_plan
+from icr_regrasp.sim import SimConfig, simulate_plan
 from icr_regrasp.sim.scene import GRAVITY
 
 SQUARE = ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]])     # 0.1 m, 0.1 kg with the defaults
@@ -30,7 +30,7 @@ def test_vertical_square_holds_iff_two_mu_n_reaches_m_g(factor, held):
     # horizontal squeeze across the square, gravity along -y: friction 2 mu N must carry m g
     threshold = 0.1 * GRAVITY / (2 * MU)
     r = simulate_plan(SQUARE, hold_plan(1.5, 3.5), support="vertical", squeeze=factor * threshold,
-                      disturb=False)
+                      config=SimConfig(disturb=False))
     assert r.held is held, r.summary()
     if held:
         assert max(s["moved_mm"] for s in r.steps[1:]) < 0.5
@@ -40,7 +40,7 @@ def test_vertical_square_holds_iff_two_mu_n_reaches_m_g(factor, held):
 
 def test_grasp_outside_the_cones_slips_where_force_closure_holds():
     # the line of action of (y=0.8 right, y=0.2 left) is 31 deg from the normals, beyond 20 deg
-    kw = dict(support="palm", squeeze=1.0, mu_palm=0.05, seed=0)
+    kw = dict(support="palm", squeeze=1.0, config=SimConfig(mu_palm=0.05), seed=0)
     fc = simulate_plan(SQUARE, hold_plan(1.5, 3.5), **kw)
     out = simulate_plan(SQUARE, hold_plan(1.8, 3.8), **kw)
     assert ir.is_force_closure(SQUARE, 1.5, 3.5, 20.0) and not ir.is_force_closure(SQUARE, 1.8, 3.8, 20.0)
@@ -53,8 +53,8 @@ def test_grasp_outside_the_cones_slips_where_force_closure_holds():
 @pytest.mark.parametrize("squeeze, drags", [(0.3, False), (1.5, True)])
 def test_palm_align_drifts_only_above_the_palm_friction(squeeze, drags):
     # mu_p m g = 0.49 N; 2 mu N = 0.22 N (below) or 1.09 N (well above)
-    r = simulate_plan(SQUARE, align_plan(0.3), support="palm", mu_palm=0.5, squeeze=squeeze,
-                      disturb=False)
+    r = simulate_plan(SQUARE, align_plan(0.3), support="palm", squeeze=squeeze,
+                      config=SimConfig(mu_palm=0.5, disturb=False))
     drift = r.steps[1]["moved_mm"]
     assert r.steps[1]["kind"] == "align"
     if drags:
@@ -79,7 +79,7 @@ def test_a_checked_star_plan_is_held(star_plan):
 
 
 def test_same_inputs_and_seed_give_identical_results():
-    kw = dict(support="palm", squeeze=1.0, noise=3e-3, disturb=True)
+    kw = dict(support="palm", squeeze=1.0, noise=3e-3, config=SimConfig(disturb=True))
     a = simulate_plan(SQUARE, align_plan(0.1), seed=7, **kw)
     b = simulate_plan(SQUARE, align_plan(0.1), seed=7, **kw)
     c = simulate_plan(SQUARE, align_plan(0.1), seed=8, **kw)
@@ -101,3 +101,15 @@ def test_bad_inputs_are_refused():
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), hand=ir.Hand({1: [(0.0, 2.0)]}))
     with pytest.raises(ir.InvalidInputError, match="support must be one of"):
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), support="wall")
+
+
+def test_the_config_gives_the_numbers_of_the_keyword_options_it_replaced():
+    # recorded with the keyword options before SimConfig grouped them (same machine, same seed):
+    # support="palm", squeeze=1.0, noise=3e-3, seed=7, mu_palm=0.4, speed=0.03
+    plan = align_plan(0.1)
+    r = simulate_plan(SQUARE, plan, support="palm", squeeze=1.0, noise=3e-3, seed=7,
+                      config=SimConfig(mu_palm=0.4, speed=0.03))
+    assert r.states["pose"][-1].tolist() == pytest.approx(
+        [-0.005861141653452904, 0.171479096562031, 0.05952907639749571], rel=1e-9, abs=1e-12)
+    assert float(r.states["force"].sum()) == pytest.approx(320.68775807836323, rel=1e-9)
+    assert [p["withstood"] for p in r.disturbances] == pytest.approx([0.8542968750000001])

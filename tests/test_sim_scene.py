@@ -5,6 +5,7 @@ import pytest
 import shapely
 
 import icr_regrasp as ir
+from icr_regrasp.sim import SimConfig
 from icr_regrasp.sim.scene import build_scene, convex_parts
 
 
@@ -21,7 +22,8 @@ def test_convex_parts_tile_the_polygon(spec):
 
 def test_mass_and_size_in_metres_and_mujoco_agrees():
     P = ir.load_shape("builtin:star-40")
-    sc = build_scene(P, mu=0.3, support="palm", size=0.1, thickness=0.02, density=500.0)
+    sc = build_scene(P, mu=0.3, support="palm",
+                     config=SimConfig(size=0.1, thickness=0.02, density=500.0))
     area = P.to_shapely().area * sc.scale ** 2
     assert sc.size == pytest.approx(0.1)
     assert sc.mass == pytest.approx(area * 0.02 * 500.0)
@@ -34,7 +36,8 @@ def test_mass_and_size_in_metres_and_mujoco_agrees():
 
 
 def test_friction_is_set_per_pair_with_elliptic_cones():
-    sc = build_scene(ir.load_shape("builtin:rectangle"), mu=0.36, mu_palm=0.7, support="palm")
+    sc = build_scene(ir.load_shape("builtin:rectangle"), mu=0.36, support="palm",
+                     config=SimConfig(mu_palm=0.7))
     m = sc.model()
     import mujoco
 
@@ -55,10 +58,20 @@ def test_vertical_mode_has_gravity_in_the_plane_and_no_palm():
 
 @pytest.mark.parametrize("kw, message", [
     ({"mu": 0.0}, "mu must be a finite positive number, got 0.0"),
-    ({"mu": 0.3, "thickness": float("inf")}, "thickness must be a finite positive number"),
-    ({"mu": 0.3, "mu_palm": -1}, "mu_palm must be a finite number >= 0"),
     ({"mu": 0.3, "support": "ceiling"}, "support must be one of"),
 ])
 def test_bad_scene_options(kw, message):
     with pytest.raises(ir.InvalidInputError, match=message):
         build_scene(ir.load_shape("builtin:rectangle"), **kw)
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"thickness": float("inf")}, "thickness must be a finite positive number"),
+    ({"mu_palm": -1}, "mu_palm must be a finite number >= 0"),
+    ({"mu": 0.0}, "mu must be a finite positive number"),
+    ({"mu_ratio": float("nan")}, "mu_ratio must be a finite positive number"),
+    ({"gravity_dir": (0.0, 0.0)}, "gravity_dir must be a non-zero"),
+])
+def test_bad_config_options(kw, message):
+    with pytest.raises(ir.InvalidInputError, match=message):
+        SimConfig(**kw)

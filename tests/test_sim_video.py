@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import icr_regrasp as ir
-from icr_regrasp.sim import simulate_plan
+from icr_regrasp.sim import SimConfig, simulate_plan
 from icr_regrasp.sim.scene import build_scene
 from icr_regrasp.sim.video import RenderUnavailable, frame_indices, render_frames
 from icr_regrasp.viz.sim import check_video_path, draw_frames, plot_run, write_frames
@@ -16,7 +16,7 @@ PLAN = ir.Plan(4.0, 20.0, "fewest", {"1": 1.5, "2": 3.5}, {"u": 1.5, "w": 3.5}, 
 
 @pytest.fixture(scope="module")
 def run():
-    return simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5, disturb=False)
+    return simulate_plan(SQUARE, PLAN, support="palm", squeeze=0.5, config=SimConfig(disturb=False))
 
 
 def test_frames_from_states_show_the_object(run, tmp_path):

@@ -8,6 +8,7 @@ import os
 from ..core.errors import InvalidInputError
 from ..core.progress import progress_bar
 from ..io.plan import read_plan
+from ..sim.config import SimConfig
 from ..sim.run import check_plan_shape, simulate_plan
 from ..sim.scene import build_scene
 from ..sim.video import RenderUnavailable, frame_indices, render_frames
@@ -34,8 +35,9 @@ def cmd_simulate(args):
     poly = load(args)
     plan = read_plan(read_plan_text(args.plan))
     check_plan_shape(poly, plan)
-    kw = dict(support=args.support, mu=args.mu, mu_palm=args.mu_palm, squeeze=args.squeeze,
-              noise=args.noise, closed_loop=not args.open_loop, disturb=not args.no_disturb)
+    cfg = SimConfig(mu=args.mu, mu_palm=args.mu_palm, closed_loop=not args.open_loop,
+                    disturb=not args.no_disturb)
+    kw = dict(support=args.support, squeeze=args.squeeze, noise=args.noise, config=cfg)
     results = []
     bar = None if args.no_progress or args.trials < 2 else progress_bar(args.trials, "trials",
                                                                         unit="trial")
@@ -53,7 +55,7 @@ def cmd_simulate(args):
     if args.trajectory:
         first.trajectory.write(args.trajectory)
     if args.video:
-        _write_video(args.video, poly, first)
+        _write_video(args.video, poly, first, cfg)
     print(first.summary())
     if len(results) > 1:
         held = sum(r.held for r in results)
@@ -89,10 +91,9 @@ def _write_csv(path, results):
         fh.write("\n".join(rows) + "\n")
 
 
-def _write_video(path, poly, result, fps=25):
+def _write_video(path, poly, result, cfg, fps=25):
     o = result.options
-    scene = build_scene(poly, mu=o["mu"], support=o["support"], mu_palm=o["mu_palm"], size=o["size"],
-                        thickness=o["thickness"], density=o["density"], radius=o["radius"])
+    scene = build_scene(poly, mu=o["mu"], support=o["support"], config=cfg)
     try:
         frames = render_frames(scene, result, fps=fps)
     except RenderUnavailable:

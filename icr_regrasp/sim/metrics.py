@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .config import Thresholds
 from .trajectory import PHASES
 
 __all__ = ["Thresholds", "SimResult", "measure", "STEP_FIELDS"]
@@ -47,28 +48,6 @@ __all__ = ["Thresholds", "SimResult", "measure", "STEP_FIELDS"]
 STEP_FIELDS = ("index", "kind", "duration_s", "moved_mm", "turned_deg", "moved_rel", "min_force",
                "slip_mm", "lost_s", "lost_run_s", "penetration_mm", "withstood")
 """The columns of :meth:`SimResult.step_rows` (and of ``icr-regrasp simulate --csv``)."""
-
-
-@dataclass(frozen=True)
-class Thresholds:
-    """The documented thresholds of the verdict.
-
-    Attributes
-    ----------
-    lost : float
-        Longest uninterrupted time (s) with fewer than two load-carrying contacts.
-    moved : float
-        Largest displacement from the pose after the start grasp, over the size.
-    turned : float
-        Largest rotation from that pose (degrees).
-    load : float
-        A contact carries load when its normal force exceeds ``load`` × squeeze.
-    """
-
-    lost: float = 0.1
-    moved: float = 0.25
-    turned: float = 45.0
-    load: float = 0.1
 
 
 @dataclass

@@ -34,7 +34,8 @@ from ..core.errors import InvalidInputError
 from ..hand.model import Hand
 from ..io.plan import Plan, read_plan
 from ..io.shapefiles import load_shape
-from .metrics import SimResult, Thresholds, measure
+from .config import SimConfig
+from .metrics import SimResult, measure
 from .scene import FINGERS, build_scene, import_mujoco
 from .trajectory import PHASES, plan_trajectory
 
@@ -86,10 +87,8 @@ def check_plan_shape(polygon, plan) -> None:
             f"{polygon.name!r} (perimeter {L:.6g})")
 
 
-def simulate_plan(polygon, plan, *, hand=None, support="palm", mu=None, mu_palm=0.5, squeeze=None,  # noqa: PLR0913  # keyword-only options
-                  noise=0.0, seed=0, closed_loop=True, speed=0.02, disturb=True, size=0.1,
-                  thickness=0.02, density=500.0, radius=0.004, standoff=0.005, timestep=0.001,
-                  gravity_dir=(0.0, -1.0), thresholds=None) -> SimResult:
+def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noise=0.0, seed=0,
+                  config=None) -> SimResult:
     """Execute ``plan`` on ``polygon`` in MuJoCo and measure whether the hand holds the object.
 
     Parameters
@@ -101,10 +100,6 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", mu=None, mu_palm=
     hand : Hand, optional
         Only free fingers are simulated so far: a hand that is not free is refused.
     support : {"palm", "vertical"}
-    mu : float, optional
-        Fingertip–object friction (default ``tan`` of the plan's half-angle).
-    mu_palm : float
-        Object–palm friction (``palm`` only).
     squeeze : float, optional
         Normal force of each holding finger (N); default :func:`default_squeeze`.
     noise : float
@@ -112,19 +107,13 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", mu=None, mu_palm=
     seed : int
         Seeds the placement noise and the disturbance directions: the same
         inputs and seed give identical results.
-    closed_loop : bool
-        Targets from the measured object pose (True) or fixed in the world (False).
-    speed : float
-        Align speed (m/s).
-    disturb : bool
-        Probe each switch's two-finger grasp with disturbance pulses
-        (:data:`DISTURBANCE`).
-    size, thickness, density, radius, timestep, gravity_dir
-        Scene options (:func:`~icr_regrasp.sim.scene.build_scene`).
-    standoff : float
-        Approach distance (m).
-    thresholds : Thresholds, optional
-        The verdict's thresholds (:class:`~icr_regrasp.sim.metrics.Thresholds`).
+    config : SimConfig, optional
+        The physical set-up and the controller
+        (:class:`~icr_regrasp.sim.config.SimConfig`: fingertip friction
+        ``mu`` — default ``tan`` of the plan's half-angle — and ``mu_ratio``,
+        palm friction, size, thickness, density, fingertip radius, step, force
+        limit, align speed, stand-off, closed or open loop, disturbance
+        probes, the verdict's thresholds); default ``SimConfig()``.
 
     Returns
     -------
@@ -134,49 +123,47 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", mu=None, mu_palm=
     ------
     InvalidInputError
         For a plan made for another shape, a hand that is not free, a negative
-        or non-finite squeeze, noise or friction.
+        or non-finite squeeze or noise.
 
     Examples
     --------
     >>> import icr_regrasp as ir
     >>> sq = ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
     >>> plan = ir.Plan(4.0, 20.0, "fewest", {"1": 0.5, "2": 2.5}, {"u": 0.5, "w": 2.5}, None, [])
-    >>> r = simulate_plan(sq, plan, support="vertical", disturb=False)
+    >>> r = simulate_plan(sq, plan, support="vertical", config=ir.SimConfig(disturb=False))
     >>> r.held, r.verdict
     (True, 'held')
     """
+    cfg = config or SimConfig()
     polygon = load_shape(polygon)
     plan = read_plan(plan) if not isinstance(plan, Plan) else plan
     check_plan_shape(polygon, plan)
     if hand is not None and not (isinstance(hand, Hand) and hand.is_free):
         raise InvalidInputError("only free fingers are simulated so far; the planar hand's links "
                                 "are not in the scene yet (simulate without a hand)")
-    if mu is None:
-        mu = math.tan(math.radians(plan.half_angle_deg))
+    mu = cfg.mu_ratio * (math.tan(math.radians(plan.half_angle_deg)) if cfg.mu is None else cfg.mu)
     noise = _finite("noise", noise, zero=True)
-    scene = build_scene(polygon, mu=mu, support=support,
-                        mu_palm=mu_palm, size=size, thickness=thickness, density=density,
-                        radius=radius, timestep=timestep, gravity_dir=gravity_dir)
+    scene = build_scene(polygon, mu=mu, support=support, config=cfg)
     if squeeze is None:
         squeeze = default_squeeze(scene)
     squeeze = _finite("squeeze", squeeze)
-    if squeeze >= scene.options["force_limit"]:
+    if squeeze >= cfg.force_limit:
         raise InvalidInputError(f"squeeze {squeeze:g} N must be below the actuators' force limit "
-                                f"{scene.options['force_limit']:g} N")
-    speed = _finite("speed", speed)
+                                f"{cfg.force_limit:g} N")
     rng = np.random.default_rng([int(seed), 0])
-    traj = plan_trajectory(scene, plan, squeeze=squeeze, speed=speed, standoff=standoff,
+    traj = plan_trajectory(scene, plan, squeeze=squeeze, speed=cfg.speed, standoff=cfg.standoff,
                            noise=noise, rng=rng)
-    rec, probes, wall = _simulate(scene, traj, closed_loop=bool(closed_loop), disturb=bool(disturb),
+    rec, probes, wall = _simulate(scene, traj, closed_loop=bool(cfg.closed_loop),
+                                  disturb=bool(cfg.disturb),
                                   rng=np.random.default_rng([int(seed), 1]), squeeze=squeeze)
     options = {"support": scene.support, "mu": scene.mu, "mu_palm": scene.mu_palm,
-               "squeeze": squeeze, "noise": noise, "seed": int(seed), "closed_loop": bool(closed_loop),
-               "speed": speed, "size": scene.size, "thickness": scene.thickness,
-               "density": scene.density, "mass": scene.mass, "radius": scene.radius,
-               "standoff": standoff, "timestep": scene.options["timestep"],
-               "num_parts": scene.num_parts, "gains": dict(GAINS)}
+               "squeeze": squeeze, "noise": noise, "seed": int(seed),
+               "closed_loop": bool(cfg.closed_loop), "speed": cfg.speed, "size": scene.size,
+               "thickness": scene.thickness, "density": scene.density, "mass": scene.mass,
+               "radius": scene.radius, "standoff": cfg.standoff, "timestep": cfg.timestep,
+               "num_parts": scene.num_parts, "gains": dict(GAINS), "config": cfg.to_dict()}
     return measure(scene, plan, traj, rec, probes, options=options, wall=wall,
-                   thresholds=thresholds or Thresholds())
+                   thresholds=cfg.thresholds)
 
 
 # ---------------------------------------------------------------- the loop

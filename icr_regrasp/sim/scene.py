@@ -28,8 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
-from ..core.errors import InvalidInputError, check_option
+from ..core.errors import check_option
 from ..geometry.polygon import Polygon
+from .config import SimConfig, check_positive
 
 __all__ = ["SUPPORTS", "GRAVITY", "Scene", "build_scene", "convex_parts", "object_frame",
            "import_mujoco"]
@@ -68,6 +69,8 @@ class Scene:
         Height of the object's mid-plane (the fingertips' plane), m.
     num_parts : int
         Convex collision parts of the prism.
+    config : SimConfig
+        The set-up the scene was built with.
     options : dict
         The remaining build options (timestep, gains, force limit).
     """
@@ -86,6 +89,7 @@ class Scene:
     support: str
     z_mid: float
     num_parts: int
+    config: SimConfig = field(default_factory=SimConfig)
     options: dict = field(default_factory=dict)
 
     @property
@@ -173,9 +177,7 @@ def convex_parts(vertices) -> list:
     return [np.asarray(p.exterior.coords)[:-1] for p in parts]
 
 
-def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness=0.02,  # noqa: PLR0913  # keyword-only options
-                density=500.0, radius=0.004, finger_mass=0.02, timestep=0.001,
-                force_limit=20.0, gravity_dir=(0.0, -1.0), contact_time=0.01) -> Scene:
+def build_scene(polygon, *, mu, support="palm", config=None) -> Scene:
     """The MJCF scene of ``polygon`` with three fingertips.
 
     Parameters
@@ -183,31 +185,16 @@ def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness
     polygon : Polygon
     mu : float
         Fingertip–object friction (``tan α`` of the plan by default in
-        :func:`~icr_regrasp.sim.run.simulate_plan`).
+        :func:`~icr_regrasp.sim.run.simulate_plan`; ``config.mu`` is not read here).
     support : {"palm", "vertical"}
-        ``palm``: the object lies on a horizontal palm (friction ``mu_palm``),
-        gravity into the palm.  ``vertical``: no palm, gravity in the object's
-        plane along ``gravity_dir``; the object moves in its plane only
-        (``x``, ``y``, rotation).
-    mu_palm : float
-    size : float
-        The polygon's diameter in metres (default 0.1).
-    thickness, density : float
-        Prism height (m, default 0.02) and density (kg/m³, default 500): a
-        0.1 m square weighs 0.1 kg.
-    radius : float
-        Fingertip radius (m, default 0.004).
-    finger_mass : float
-        Mass of each fingertip body (kg); gravity on it is compensated.
-    timestep : float
-        Simulation step (s).
-    force_limit : float
-        Largest actuator force per axis (N).
-    gravity_dir : (float, float)
-        ``vertical`` only: the direction of gravity in the object's plane.
-    contact_time : float
-        Time constant of the contacts' soft constraint (s, MuJoCo's ``solref``;
-        at least twice the step): smaller is stiffer.
+        ``palm``: the object lies on a horizontal palm (friction
+        ``config.mu_palm``), gravity into the palm.  ``vertical``: no palm,
+        gravity in the object's plane along ``config.gravity_dir``; the object
+        moves in its plane only (``x``, ``y``, rotation).
+    config : SimConfig, optional
+        The physical set-up (:class:`~icr_regrasp.sim.config.SimConfig`: size,
+        thickness, density, fingertip radius and mass, step, force limit,
+        contact stiffness); default ``SimConfig()``.
 
     Returns
     -------
@@ -216,7 +203,7 @@ def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness
     Raises
     ------
     InvalidInputError
-        If a number is not finite and positive (``mu_palm`` may be 0).
+        If ``mu`` is not finite and positive, or ``support`` is unknown.
 
     Examples
     --------
@@ -228,23 +215,20 @@ def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness
     ...
     icr_regrasp.core.errors.InvalidInputError: mu must be a finite positive number, got nan
     """
+    cfg = config or SimConfig()
     check_option("support", support, SUPPORTS)
-    for name, value in (("mu", mu), ("size", size), ("thickness", thickness), ("density", density),
-                        ("radius", radius), ("finger_mass", finger_mass), ("timestep", timestep),
-                        ("force_limit", force_limit), ("contact_time", contact_time)):
-        _positive(name, value)
-    _positive("mu_palm", mu_palm, zero=True)
+    check_positive("mu", mu)
+    mu_palm, size, thickness, density = cfg.mu_palm, cfg.size, cfg.thickness, cfg.density
+    radius, finger_mass, timestep = cfg.radius, cfg.finger_mass, cfg.timestep
+    force_limit, contact_time = cfg.force_limit, cfg.contact_time
     centroid, scale = object_frame(polygon, size)
     parts = convex_parts(polygon.vertices)
     area = float(shapely.Polygon(polygon.vertices).area) * scale ** 2
     mass = area * thickness * density
     palm = support == "palm"
     z_mid = thickness / 2 if palm else 0.0
-    g = np.asarray(gravity_dir, float)
-    if not palm:
-        if g.shape != (2,) or not np.all(np.isfinite(g)) or np.hypot(*g) == 0:
-            raise InvalidInputError(f"gravity_dir must be a non-zero (x, y) direction, got {gravity_dir!r}")
-        g = g / np.hypot(*g) * GRAVITY
+    g = np.asarray(cfg.gravity_dir, float)
+    g = g / np.hypot(*g) * GRAVITY
     gravity = f"0 0 {-GRAVITY:g}" if palm else f"{g[0]:.12g} {g[1]:.12g} 0"
     meshes, geoms, pairs = [], [], []
     soft = f'solref="{contact_time:.12g} 1" solimp="0.95 0.99 0.0005"'
@@ -296,6 +280,7 @@ def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness
                  size=polygon.diameter * scale, thickness=float(thickness), density=float(density),
                  mass=mass, radius=float(radius), mu=float(mu), mu_palm=float(mu_palm),
                  support=support, z_mid=z_mid, num_parts=len(parts),
+                 config=cfg,
                  options={"timestep": float(timestep), "force_limit": float(force_limit),
                           "contact_time": float(contact_time),
                           "finger_mass": float(finger_mass),
@@ -303,16 +288,6 @@ def build_scene(polygon, *, mu, support="palm", mu_palm=0.5, size=0.1, thickness
 
 
 # ---------------------------------------------------------------- helpers
-def _positive(name, value, *, zero=False):
-    try:
-        ok = math.isfinite(value) and (value >= 0 if zero else value > 0)
-    except TypeError:
-        ok = False
-    if not ok:
-        what = "a finite number >= 0" if zero else "a finite positive number"
-        raise InvalidInputError(f"{name} must be {what}, got {value!r}")
-
-
 def _is_convex(poly) -> bool:
     hull = poly.convex_hull
     return abs(hull.area - poly.area) <= 1e-9 * max(hull.area, 1e-300)

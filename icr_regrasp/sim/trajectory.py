@@ -182,7 +182,8 @@ def contact_targets(scene, u):
     --------
     >>> import icr_regrasp as ir
     >>> from icr_regrasp.sim.scene import build_scene
-    >>> sc = build_scene(ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]]), mu=0.4, radius=0.005)
+    >>> sc = build_scene(ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]]), mu=0.4,
+    ...                  config=ir.SimConfig(radius=0.005))
     >>> c, n = contact_targets(sc, [0.5, 1.0])
     >>> np.round(c * 1000, 3).tolist(), np.round(n, 3).tolist()
     ([[0.0, -55.0], [53.536, -53.536]], [[0.0, 1.0], [-0.707, 0.707]])
