@@ -4,7 +4,9 @@ import json
 
 import pytest
 
+import icr_regrasp as ir
 from icr_regrasp.cli import main
+from icr_regrasp.testing import planar_hand
 
 SQUARE_PLAN = {"format": "icr-regrasp-plan/1", "perimeter": 4.0, "half_angle_deg": 20.0,
                "objective": "fewest", "start": {"1": 1.5, "2": 3.5}, "goal": {"u": 1.5, "w": 3.5},
@@ -16,6 +18,11 @@ def files(tmp_path):
     (tmp_path / "square.csv").write_text("0,0\n1,0\n1,1\n0,1\n")
     (tmp_path / "plan.json").write_text(json.dumps(SQUARE_PLAN))
     (tmp_path / "other.json").write_text(json.dumps(dict(SQUARE_PLAN, perimeter=5.0)))
+    square = ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
+    ir.Hand({1: [(0.0, 2.0)]}).to_json(tmp_path / "arcs_hand.json")
+    planar_hand(square).to_json(tmp_path / "hand.json")
+    (tmp_path / "hand_plan.json").write_text(json.dumps(dict(
+        SQUARE_PLAN, start={"1": 0.5, "2": 2.5}, goal={"u": 0.5, "w": 2.5})))
     return tmp_path
 
 
@@ -59,7 +66,7 @@ def test_trials_with_noise(files, capsys):
     (["--mu", "inf"], "--mu must be a finite positive number, got inf"),
     (["--video", "{d}/v.avi"], "--video needs a .gif or .mp4 file name, got '{d}/v.avi'"),
     (["--trajectory", "{d}/t.txt"], "--trajectory needs a .csv or .json file name, got '{d}/t.txt'"),
-    (["--hand", "{d}/hand.json"], "--hand: only free fingers are simulated so far"),
+    (["--hand", "{d}/arcs_hand.json"], "an arcs hand (reach arcs, no links) cannot be simulated"),
 ])
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(files, capsys, extra, message):
     extra = [e.format(d=files) for e in extra]
@@ -86,3 +93,19 @@ def test_bad_options_from_argparse(files, capsys):
     assert code == 2 and "invalid choice: 'wall'" in err
     code, _, err = _run(capsys, "simulate", files / "plan.json", files / "square.csv", "--trials", "0")
     assert code == 2 and "must be at least 1" in err
+
+
+def test_a_planar_hand_file_drives_the_fingers(files, capsys):
+    traj = files / "t.csv"
+    code, out, err = _run(capsys, "simulate", files / "hand_plan.json", files / "square.csv",
+                          "--hand", files / "hand.json", "--no-disturb", "--trajectory", traj)
+    assert code == 0, err
+    assert out.startswith("held") and "planar hand" in out
+    assert "q1_1" in traj.read_text().splitlines()[0]
+
+
+def test_a_plan_the_hand_cannot_follow_exits_1(files, capsys):
+    # finger 2 of the reference hand does not reach the left edge (arc length 3.5)
+    code, out, _ = _run(capsys, "simulate", files / "plan.json", files / "square.csv",
+                        "--hand", files / "hand.json", "--no-disturb")
+    assert code == 1 and out.startswith("unreachable: the hand cannot follow the start grasp")

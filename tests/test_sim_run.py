@@ -97,7 +97,7 @@ def test_bad_inputs_are_refused():
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), squeeze=-1.0)
     with pytest.raises(ir.InvalidInputError, match="noise must be"):
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), noise=float("nan"))
-    with pytest.raises(ir.InvalidInputError, match="only free fingers"):
+    with pytest.raises(ir.InvalidInputError, match="an arcs hand"):
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), hand=ir.Hand({1: [(0.0, 2.0)]}))
     with pytest.raises(ir.InvalidInputError, match="support must be one of"):
         simulate_plan(SQUARE, hold_plan(1.5, 3.5), support="wall")

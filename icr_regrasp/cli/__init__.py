@@ -557,13 +557,14 @@ def _add_sweep_command(sub):
 
 
 def _add_simulate(sub):
-    """``simulate``: a plan executed in MuJoCo (free fingertips; exit 0 held, 1 dropped)."""
+    """``simulate``: a plan executed in MuJoCo (exit 0 held, 1 dropped or unreachable)."""
     sm = sub.add_parser("simulate", help="run a plan in a physics engine (MuJoCo): exit 0 held, "
                                          "1 dropped")
     sm.add_argument("plan", help="plan JSON file (icr-regrasp-plan/1 or /2)")
     sm.add_argument("shape", help=_SHAPE_HELP)
     sm.add_argument("--hand", metavar="HAND.json",
-                    help="not simulated yet: only free fingertips are (the option is refused)")
+                    help="a planar hand file (Hand.planar, two-link fingers): its fingers carry the "
+                         "fingertips (default: free fingertips)")
     sm.add_argument("--support", choices=["palm", "vertical"], default="palm",
                     help="the object lies on a palm (default) or hangs in a vertical plane")
     sm.add_argument("--mu", type=_float, default=None, metavar="MU",

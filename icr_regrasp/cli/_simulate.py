@@ -9,12 +9,12 @@ from ..core.errors import InvalidInputError
 from ..core.progress import progress_bar
 from ..io.plan import read_plan
 from ..sim.config import SimConfig
-from ..sim.run import check_plan_shape, simulate_plan
+from ..sim.run import check_plan_shape, check_sim_hand, simulate_plan
 from ..sim.scene import build_scene
 from ..sim.video import RenderUnavailable, frame_indices, render_frames
 from ..viz.sim import check_video_path, draw_frames, write_frames
 from . import EXIT_OK, EXIT_PROBLEMS
-from ._common import load, read_plan_text
+from ._common import hand_of, load, read_plan_text
 
 __all__ = ["cmd_simulate"]
 
@@ -29,15 +29,13 @@ def cmd_simulate(args):
         path = getattr(args, opt)
         if path and os.path.isdir(path):
             raise InvalidInputError(f"--{opt} needs a file name, {path!r} is a folder")
-    if args.hand is not None:
-        raise InvalidInputError("--hand: only free fingers are simulated so far (the planar hand's "
-                                "links are not in the scene yet); leave --hand out")
     poly = load(args)
     plan = read_plan(read_plan_text(args.plan))
     check_plan_shape(poly, plan)
+    hand = check_sim_hand(poly, hand_of(args, poly))
     cfg = SimConfig(mu=args.mu, mu_palm=args.mu_palm, closed_loop=not args.open_loop,
                     disturb=not args.no_disturb)
-    kw = dict(support=args.support, squeeze=args.squeeze, noise=args.noise, config=cfg)
+    kw = dict(hand=hand, support=args.support, squeeze=args.squeeze, noise=args.noise, config=cfg)
     results = []
     bar = None if args.no_progress or args.trials < 2 else progress_bar(args.trials, "trials",
                                                                         unit="trial")
@@ -54,8 +52,8 @@ def cmd_simulate(args):
         _write_csv(args.csv, results)
     if args.trajectory:
         first.trajectory.write(args.trajectory)
-    if args.video:
-        _write_video(args.video, poly, first, cfg)
+    if args.video and first.states:
+        _write_video(args.video, poly, first, cfg, hand)
     print(first.summary())
     if len(results) > 1:
         held = sum(r.held for r in results)
@@ -64,7 +62,7 @@ def cmd_simulate(args):
               f"{args.seed}..{args.seed + len(results) - 1})"
               + (f"; disturbance withstood: median {sorted(ws)[len(ws) // 2]:.3g} x squeeze" if ws else ""))
     for path, what in ((args.csv, "step metrics"), (args.trajectory, "trajectory"),
-                       (args.video, "video")):
+                       (args.video if first.states else None, "video")):
         if path:
             print(f"wrote {what} to {path}")
     return EXIT_OK if all(r.held for r in results) else EXIT_PROBLEMS
@@ -91,9 +89,9 @@ def _write_csv(path, results):
         fh.write("\n".join(rows) + "\n")
 
 
-def _write_video(path, poly, result, cfg, fps=25):
+def _write_video(path, poly, result, cfg, hand, fps=25):
     o = result.options
-    scene = build_scene(poly, mu=o["mu"], support=o["support"], config=cfg)
+    scene = build_scene(poly, mu=o["mu"], support=o["support"], config=cfg, hand=hand)
     try:
         frames = render_frames(scene, result, fps=fps)
     except RenderUnavailable:

@@ -56,7 +56,9 @@ class SimResult:
 
     Attributes
     ----------
-    verdict : {"held", "dropped"}
+    verdict : {"held", "dropped", "unreachable"}
+        ``unreachable``: a planar hand cannot follow the plan (nothing was simulated;
+        :func:`~icr_regrasp.sim.run.unreachable`).
     reason : str
         Why it was dropped (empty when held).
     steps : list of dict
@@ -66,7 +68,9 @@ class SimResult:
     states : dict of ndarray
         ``time`` (K,), ``pose`` (K, 3: x, y in m, θ in rad), ``fingers`` (K, 3, 3:
         fingertip centres, world), ``force`` (K, 3: normal force per finger),
-        ``step``, ``phase`` (K,).
+        ``step``, ``phase`` (K,), ``finger_qpos`` (K, 3, 3: the fingers' joints, ``x, y, z``
+        slides of free fingertips or a planar hand's lift and hinges ``z, q1, q2``);
+        empty for an ``"unreachable"`` plan.
     trajectory : Trajectory
     options : dict
         Everything the run used (support, friction, squeeze, closed loop …).
@@ -135,7 +139,8 @@ class SimResult:
                  f"support {o.get('support')}, mu {o.get('mu', 0):.3g}"
                  + (f", mu_palm {o.get('mu_palm', 0):.3g}" if o.get("support") == "palm" else "")
                  + f", squeeze {o.get('squeeze', 0):.3g} N, mass {o.get('mass', 0):.3g} kg, "
-                   f"size {o.get('size', 0) * 1e3:.3g} mm, {loop}",
+                   f"size {o.get('size', 0) * 1e3:.3g} mm, "
+                   + ("planar hand, " if o.get("hand") == "planar" else "free fingertips, ") + loop,
                  f"largest step: moved {worst['moved_mm']:.3g} mm, turned {worst['turned_deg']:.3g} deg, "
                  f"slip {worst['slip_mm']:.3g} mm, contacts lost {worst['lost_s']:.3g} s, "
                  f"penetration {worst['penetration_mm']:.3g} mm"
@@ -163,7 +168,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
     pose = rec["pose"]
     force = rec["force"]
     states = {"time": k * dt, "pose": pose, "fingers": _world(rec["fingers"], scene),
-              "force": force, "step": step, "phase": phase}
+              "force": force, "step": step, "phase": phase, "finger_qpos": rec["qpos"]}
     loaded = (force > th.load * N).sum(1)
     full = traj.press[k] & traj.contact[k] & (traj.squeeze[k] >= N * (1 - 1e-9))
     stick = traj.stick[k] & traj.press[k]

@@ -35,12 +35,13 @@ from ..hand.model import Hand
 from ..io.plan import Plan, read_plan
 from ..io.shapefiles import load_shape
 from .config import SimConfig
+from .hand import HandDrive, joint_targets
 from .metrics import SimResult, measure
 from .scene import FINGERS, build_scene, import_mujoco
-from .trajectory import PHASES, plan_trajectory
+from .trajectory import PHASES, lift_height, plan_trajectory
 
 __all__ = ["simulate_plan", "default_squeeze", "DISTURBANCE", "GAINS", "RECORD_EVERY",
-           "check_plan_shape"]
+           "check_plan_shape", "check_sim_hand", "unreachable"]
 
 GAINS = {"kp": 3000.0, "kp_normal": 300.0}
 """Controller stiffnesses (N/m): position and tangential ``kp``, normal ``kp_normal``."""
@@ -98,7 +99,11 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noi
     plan : Plan, dict, str
         The plan (validated with :func:`~icr_regrasp.io.plan.read_plan`).
     hand : Hand, optional
-        Only free fingers are simulated so far: a hand that is not free is refused.
+        A two-link planar hand (:meth:`~icr_regrasp.hand.model.Hand.planar`):
+        its fingers carry the fingertips, joint targets from :meth:`Hand.ik`
+        on one branch per contact (:mod:`~icr_regrasp.sim.hand`).  None or a
+        free hand: free fingertips.  A plan the hand cannot follow gets the
+        verdict ``"unreachable"`` (nothing is simulated).
     support : {"palm", "vertical"}
     squeeze : float, optional
         Normal force of each holding finger (N); default :func:`default_squeeze`.
@@ -122,8 +127,8 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noi
     Raises
     ------
     InvalidInputError
-        For a plan made for another shape, a hand that is not free, a negative
-        or non-finite squeeze or noise.
+        For a plan made for another shape, an arcs hand that is not free, a
+        planar hand of another shape, a negative or non-finite squeeze or noise.
 
     Examples
     --------
@@ -138,12 +143,10 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noi
     polygon = load_shape(polygon)
     plan = read_plan(plan) if not isinstance(plan, Plan) else plan
     check_plan_shape(polygon, plan)
-    if hand is not None and not (isinstance(hand, Hand) and hand.is_free):
-        raise InvalidInputError("only free fingers are simulated so far; the planar hand's links "
-                                "are not in the scene yet (simulate without a hand)")
+    hand = check_sim_hand(polygon, hand)
     mu = cfg.mu_ratio * (math.tan(math.radians(plan.half_angle_deg)) if cfg.mu is None else cfg.mu)
     noise = _finite("noise", noise, zero=True)
-    scene = build_scene(polygon, mu=mu, support=support, config=cfg)
+    scene = build_scene(polygon, mu=mu, support=support, config=cfg, hand=hand)
     if squeeze is None:
         squeeze = default_squeeze(scene)
     squeeze = _finite("squeeze", squeeze)
@@ -153,17 +156,62 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noi
     rng = np.random.default_rng([int(seed), 0])
     traj = plan_trajectory(scene, plan, squeeze=squeeze, speed=cfg.speed, standoff=cfg.standoff,
                            noise=noise, rng=rng)
-    rec, probes, wall = _simulate(scene, traj, closed_loop=bool(cfg.closed_loop),
-                                  disturb=bool(cfg.disturb),
-                                  rng=np.random.default_rng([int(seed), 1]), squeeze=squeeze)
     options = {"support": scene.support, "mu": scene.mu, "mu_palm": scene.mu_palm,
                "squeeze": squeeze, "noise": noise, "seed": int(seed),
                "closed_loop": bool(cfg.closed_loop), "speed": cfg.speed, "size": scene.size,
                "thickness": scene.thickness, "density": scene.density, "mass": scene.mass,
                "radius": scene.radius, "standoff": cfg.standoff, "timestep": cfg.timestep,
-               "num_parts": scene.num_parts, "gains": dict(GAINS), "config": cfg.to_dict()}
+               "num_parts": scene.num_parts, "gains": dict(GAINS), "config": cfg.to_dict(),
+               "hand": "free" if scene.hand is None else "planar"}
+    if scene.hand is not None:
+        traj.joints, failure = joint_targets(scene.hand, traj, lift_height(scene))
+        if failure is not None:
+            return unreachable(plan, traj, failure, options)
+    rec, probes, wall = _simulate(scene, traj, closed_loop=bool(cfg.closed_loop),
+                                  disturb=bool(cfg.disturb),
+                                  rng=np.random.default_rng([int(seed), 1]), squeeze=squeeze)
     return measure(scene, plan, traj, rec, probes, options=options, wall=wall,
                    thresholds=cfg.thresholds)
+
+
+def check_sim_hand(polygon, hand):
+    """The hand a run simulates: None (free fingertips) or a two-link planar hand of ``polygon``.
+
+    Raises
+    ------
+    InvalidInputError
+        For an arcs hand that is not free (it has reach arcs but no links),
+        or a planar hand made for another shape.
+    """
+    if hand is None:
+        return None
+    if not isinstance(hand, Hand):
+        raise InvalidInputError(f"hand must be a Hand, got {type(hand).__name__}")
+    if hand.kind != "planar":
+        if hand.is_free:
+            return None
+        raise InvalidInputError("an arcs hand (reach arcs, no links) cannot be simulated: use free "
+                                "fingers (no hand) or a planar hand (Hand.planar)")
+    L = polygon.perimeter
+    if abs(hand.perimeter - L) > polygon.tolerance.length(L) * 1e3:
+        raise InvalidInputError(f"the planar hand was made for a shape of perimeter "
+                                f"{hand.perimeter:.6g}, not for {polygon.name!r} (perimeter {L:.6g})")
+    return hand
+
+
+def unreachable(plan, traj, failure, options) -> SimResult:
+    """The result of a plan the planar hand cannot follow (nothing is simulated).
+
+    The verdict is ``"unreachable"``; the reason names the step, its kind and
+    the finger (:func:`~icr_regrasp.sim.hand.joint_targets`).
+    """
+    k, finger, why = failure
+    s = int(traj.step[k])
+    kind = "the start grasp" if s < 0 else (
+        "the final hold" if s >= len(plan.steps) else f"step {s + 1} ({plan.steps[s]['kind']})")
+    reason = f"the hand cannot follow {kind}: finger {finger}: {why}"
+    return SimResult(verdict="unreachable", reason=reason, steps=[], disturbances=[], states={},
+                     trajectory=traj, options=options, sim_time=0.0, wall_time=0.0)
 
 
 # ---------------------------------------------------------------- the loop
@@ -188,7 +236,9 @@ class _Sim:
         self.d = mujoco.MjData(self.m)
         self.sc, self.closed = scene, closed_loop
         m = self.m
-        jid = [[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"f{f}{a}") for a in "xyz"]
+        self.drive = None if scene.hand is None else HandDrive(mujoco, m, scene.hand)
+        names = "xyz" if self.drive is None else "zab"
+        jid = [[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"f{f}{a}") for a in names]
                for f in FINGERS]
         self.fq = np.array([[m.jnt_qposadr[j] for j in row] for row in jid])
         self.fv = np.array([[m.jnt_dofadr[j] for j in row] for row in jid])
@@ -220,10 +270,23 @@ class _Sim:
             self.m.opt.gravity[:] = self.g0 * s
             self.gscale = s
 
+    def tip_states(self, q, v):
+        """Per finger ``(x, y, z, vx, vy, vz, …)`` of the fingertip centre (world, z from the mid-plane)."""
+        if self.drive is not None:
+            return self.drive.tips(q, v)
+        return [(q[a], q[b], q[c], v[va], v[vb], v[vc])
+                for (a, b, c), (va, vb, vc) in zip(self.fq_list, self.fv_list, strict=True)]
+
+    def tip_arrays(self):
+        """Fingertip centres and velocities, arrays (3, 3) each."""
+        st = np.array([t[:6] for t in self.tip_states(self.d.qpos.tolist(), self.d.qvel.tolist())])
+        return st[:, :3], st[:, 3:]
+
     def control(self, traj, k):
         """Actuator forces for sample ``k`` of the trajectory (plain floats: this runs every step)."""
         d = self.d
         q, v = d.qpos.tolist(), d.qvel.tolist()
+        tips = self.tip_states(q, v)
         if self.palm:
             w, x, y, z = q[3:7]
             meas = (q[0], q[1], math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
@@ -243,9 +306,8 @@ class _Sim:
             tx, ty, tz = tgt[i]
             wx = ref[0] + c * tx - s * ty
             wy = ref[1] + s * tx + c * ty
-            qa, qb, qc = self.fq_list[i]
-            ex, ey, ez = wx - q[qa], wy - q[qb], tz - q[qc]
-            vx, vy, vz = v[self.fv_list[i][0]], v[self.fv_list[i][1]], v[self.fv_list[i][2]]
+            px, py, pz, vx, vy, vz = tips[i][:6]
+            ex, ey, ez = wx - px, wy - py, tz - pz
             fx, fy, fz = kp * ex - kd * vx, kp * ey - kd * vy, kp * ez - kd * vz
             if press[i]:
                 nx, ny = cn * nl[i][0] - sn * nl[i][1], sn * nl[i][0] + cn * nl[i][1]
@@ -255,8 +317,8 @@ class _Sim:
             norm = math.sqrt(fx * fx + fy * fy + fz * fz)
             if norm > lim:
                 fx, fy, fz = fx * lim / norm, fy * lim / norm, fz * lim / norm
-            out += (fx, fy, fz)
-        d.ctrl[:] = out
+            out.append((fx, fy, fz))
+        d.ctrl[:] = [c for f in out for c in f] if self.drive is None else self.drive.torques(tips, out)
 
     def finger_contacts(self):
         """Normal force (N) on each fingertip and the largest penetration (m) of any contact."""
@@ -278,11 +340,10 @@ class _Sim:
 
     def slip_speed(self, traj, k):
         """Tangential speed of each fingertip relative to the object's surface under it (m/s)."""
-        d = self.d
         p = self.pose()
         tw = self.twist()
-        pos = d.qpos[self.fq][:, :2]
-        vel = d.qvel[self.fv][:, :2]
+        pos, vel = self.tip_arrays()
+        pos, vel = pos[:, :2], vel[:, :2]
         r = pos - p[None, :2]
         vo = tw[None, :2] + tw[2] * np.stack([-r[:, 1], r[:, 0]], axis=1)
         rel = vel - vo
@@ -297,12 +358,16 @@ def _simulate(scene, traj, *, closed_loop, disturb, rng, squeeze):
     sim = _Sim(scene, closed_loop)
     mj, m, d = sim.mj, sim.m, sim.d
     # the fingers start at their first targets
-    d.qpos[sim.fq] = traj.target[0]
+    if sim.drive is None:
+        d.qpos[sim.fq] = traj.target[0]
+    else:
+        sim.drive.set_joints(d, traj.joints[0], traj.target[0, :, 2])
     mj.mj_forward(m, d)
     K = len(traj)
     nrec = (K + RECORD_EVERY - 1) // RECORD_EVERY
     rec = {"k": np.zeros(nrec, int), "pose": np.zeros((nrec, 3)), "fingers": np.zeros((nrec, 3, 3)),
-           "force": np.zeros((nrec, 3)), "slip_speed": np.zeros((nrec, 3)), "penetration": np.zeros(nrec)}
+           "force": np.zeros((nrec, 3)), "qpos": np.zeros((nrec, 3, 3)),
+           "slip_speed": np.zeros((nrec, 3)), "penetration": np.zeros(nrec)}
     probes = []
     probe_at = dict(traj.probes) if disturb else {}
     wall = time.perf_counter()
@@ -323,7 +388,8 @@ def _simulate(scene, traj, *, closed_loop, disturb, rng, squeeze):
             f, pen = sim.finger_contacts()
             rec["k"][j] = k
             rec["pose"][j] = sim.pose()
-            rec["fingers"][j] = d.qpos[sim.fq]
+            rec["fingers"][j] = sim.tip_arrays()[0]
+            rec["qpos"][j] = d.qpos[sim.fq]
             rec["force"][j] = f
             rec["slip_speed"][j] = sim.slip_speed(traj, k)
             rec["penetration"][j] = pen

@@ -31,6 +31,7 @@ import shapely
 from ..core.errors import check_option
 from ..geometry.polygon import Polygon
 from .config import SimConfig, check_positive
+from .hand import HandGeometry, hand_geometry
 
 __all__ = ["SUPPORTS", "GRAVITY", "Scene", "build_scene", "convex_parts", "object_frame",
            "import_mujoco"]
@@ -71,6 +72,9 @@ class Scene:
         Convex collision parts of the prism.
     config : SimConfig
         The set-up the scene was built with.
+    hand : HandGeometry or None
+        The planar hand's fingers in the world (:mod:`~icr_regrasp.sim.hand`),
+        None for free fingertips.
     options : dict
         The remaining build options (timestep, gains, force limit).
     """
@@ -90,6 +94,7 @@ class Scene:
     z_mid: float
     num_parts: int
     config: SimConfig = field(default_factory=SimConfig)
+    hand: HandGeometry | None = None
     options: dict = field(default_factory=dict)
 
     @property
@@ -177,8 +182,8 @@ def convex_parts(vertices) -> list:
     return [np.asarray(p.exterior.coords)[:-1] for p in parts]
 
 
-def build_scene(polygon, *, mu, support="palm", config=None) -> Scene:
-    """The MJCF scene of ``polygon`` with three fingertips.
+def build_scene(polygon, *, mu, support="palm", config=None, hand=None) -> Scene:
+    """The MJCF scene of ``polygon`` with three fingertips, free or on a planar hand.
 
     Parameters
     ----------
@@ -195,6 +200,10 @@ def build_scene(polygon, *, mu, support="palm", config=None) -> Scene:
         The physical set-up (:class:`~icr_regrasp.sim.config.SimConfig`: size,
         thickness, density, fingertip radius and mass, step, force limit,
         contact stiffness); default ``SimConfig()``.
+    hand : Hand, optional
+        A planar hand (:meth:`~icr_regrasp.hand.model.Hand.planar`, two-link
+        fingers) whose fingers carry the fingertips
+        (:mod:`~icr_regrasp.sim.hand`); None or a free hand: free fingertips.
 
     Returns
     -------
@@ -248,18 +257,11 @@ def build_scene(polygon, *, mu, support="palm", config=None) -> Scene:
     joints = ('<freejoint name="object"/>' if palm else
               '<joint name="ox" type="slide" axis="1 0 0"/><joint name="oy" type="slide" axis="0 1 0"/>'
               '<joint name="oz" type="hinge" axis="0 0 1"/>')
-    fingers, actuators = [], []
-    kd = 2.0 * math.sqrt(finger_mass)   # joint damping scale; the controller adds its own
-    for f in FINGERS:
-        rgba = {1: "0.85 0.2 0.2 1", 2: "0.2 0.45 0.85 1", 3: "0.2 0.65 0.3 1"}[f]
-        fingers.append(
-            f'<body name="finger{f}" pos="0 0 {z_mid:.12g}" gravcomp="1">'
-            + "".join(f'<joint name="f{f}{a}" type="slide" axis="{ax}" damping="{kd:.6g}"/>'
-                      for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1")))
-            + f'<geom name="tip{f}" type="sphere" size="{radius:.12g}" mass="{finger_mass:.12g}" '
-              f'contype="0" conaffinity="0" rgba="{rgba}"/></body>')
-        actuators += [f'<motor name="m{f}{a}" joint="f{f}{a}" ctrllimited="true" '
-                      f'ctrlrange="{-force_limit:.12g} {force_limit:.12g}"/>' for a in "xyz"]
+    geo = None if hand is None or hand.is_free else hand_geometry(hand, centroid, scale)
+    if geo is not None:
+        fingers, actuators = _hand_fingers(geo, z_mid, cfg)
+    else:
+        fingers, actuators = _free_fingers(z_mid, cfg)
     ground = ('<geom name="palm" type="plane" size="1 1 0.01" contype="0" conaffinity="0" '
               'rgba="0.45 0.5 0.55 1"/>' if palm else "")
     xml = (
@@ -279,12 +281,65 @@ def build_scene(polygon, *, mu, support="palm", config=None) -> Scene:
     return Scene(xml=xml, polygon=polygon, scale=scale, centroid=centroid,
                  size=polygon.diameter * scale, thickness=float(thickness), density=float(density),
                  mass=mass, radius=float(radius), mu=float(mu), mu_palm=float(mu_palm),
-                 support=support, z_mid=z_mid, num_parts=len(parts),
-                 config=cfg,
+                 support=support, z_mid=z_mid, num_parts=len(parts), config=cfg, hand=geo,
                  options={"timestep": float(timestep), "force_limit": float(force_limit),
                           "contact_time": float(contact_time),
                           "finger_mass": float(finger_mass),
                           "gravity_dir": None if palm else (g / GRAVITY).tolist()})
+
+
+_RGBA = {1: "0.85 0.2 0.2 1", 2: "0.2 0.45 0.85 1", 3: "0.2 0.65 0.3 1"}
+
+
+def _free_fingers(z_mid, cfg):
+    """Fingertip bodies on three slide joints each, driven by force-limited motors."""
+    radius, finger_mass, force_limit = cfg.radius, cfg.finger_mass, cfg.force_limit
+    fingers, actuators = [], []
+    kd = 2.0 * math.sqrt(finger_mass)   # joint damping scale; the controller adds its own
+    for f in FINGERS:
+        fingers.append(
+            f'<body name="finger{f}" pos="0 0 {z_mid:.12g}" gravcomp="1">'
+            + "".join(f'<joint name="f{f}{a}" type="slide" axis="{ax}" damping="{kd:.6g}"/>'
+                      for a, ax in (("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1")))
+            + f'<geom name="tip{f}" type="sphere" size="{radius:.12g}" mass="{finger_mass:.12g}" '
+              f'contype="0" conaffinity="0" rgba="{_RGBA[f]}"/></body>')
+        actuators += [f'<motor name="m{f}{a}" joint="f{f}{a}" ctrllimited="true" '
+                      f'ctrlrange="{-force_limit:.12g} {force_limit:.12g}"/>' for a in "xyz"]
+    return fingers, actuators
+
+
+def _hand_fingers(geo, z_mid, cfg):
+    """Two-link fingers of a planar hand: a lifting slide, two hinges, the fingertip at the end."""
+    radius, finger_mass, force_limit = cfg.radius, cfg.finger_mass, cfg.force_limit
+    fingers, actuators = [], []
+    thin = 0.3 * radius
+    for f in FINGERS:
+        i = f - 1
+        (bx, by), (la, lb) = geo.bases[i], geo.links[i]
+        lim = geo.limits[i] or (None, None)
+        rng = ['' if lj is None else f' limited="true" range="{lj[0]:.12g} {lj[1]:.12g}"'
+               for lj in lim]
+        hinge = 'type="hinge" axis="0 0 1" damping="1e-4" armature="1e-5"'
+        link = f'contype="0" conaffinity="0" mass="{0.25 * finger_mass:.12g}" rgba="0.3 0.3 0.35 1"'
+        fingers.append(
+            f'<body name="finger{f}" pos="{bx:.12g} {by:.12g} {z_mid:.12g}" '
+            f'euler="0 0 {geo.rotation:.12g}" gravcomp="1">'
+            f'<joint name="f{f}z" type="slide" axis="0 0 1" damping="1e-3"/>'
+            f'<geom type="cylinder" size="{2 * radius:.12g} {thin:.12g}" {link}/>'
+            f'<body name="link{f}a" gravcomp="1"><joint name="f{f}a" {hinge}{rng[0]}/>'
+            f'<geom type="capsule" fromto="0 0 0 {la:.12g} 0 0" size="{thin:.12g}" {link}/>'
+            f'<body name="link{f}b" pos="{la:.12g} 0 0" gravcomp="1">'
+            f'<joint name="f{f}b" {hinge}{rng[1]}/>'
+            f'<geom type="capsule" fromto="0 0 0 {lb:.12g} 0 0" size="{thin:.12g}" {link}/>'
+            f'<geom name="tip{f}" type="sphere" pos="{lb:.12g} 0 0" size="{radius:.12g}" '
+            f'mass="{finger_mass:.12g}" contype="0" conaffinity="0" rgba="{_RGBA[f]}"/>'
+            '</body></body></body>')
+        torque = force_limit * (la + lb)
+        actuators.append(f'<motor name="m{f}z" joint="f{f}z" ctrllimited="true" '
+                         f'ctrlrange="{-force_limit:.12g} {force_limit:.12g}"/>')
+        actuators += [f'<motor name="m{f}{a}" joint="f{f}{a}" ctrllimited="true" '
+                      f'ctrlrange="{-torque:.12g} {torque:.12g}"/>' for a in "ab"]
+    return fingers, actuators
 
 
 # ---------------------------------------------------------------- helpers

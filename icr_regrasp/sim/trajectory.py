@@ -37,7 +37,7 @@ import numpy as np
 from ..core.errors import InvalidInputError
 from .scene import FINGERS
 
-__all__ = ["PHASES", "Trajectory", "plan_trajectory", "contact_targets", "TIMING"]
+__all__ = ["PHASES", "Trajectory", "plan_trajectory", "contact_targets", "TIMING", "lift_height"]
 
 PHASES = ("start", "settle", "travel", "descend", "approach", "press", "release", "retract",
           "lift", "align", "hold")
@@ -83,6 +83,10 @@ class Trajectory:
         pulses: the start grasp (step -1) and the grasp after each switch.
     offsets : dict
         The placement errors drawn (arc length per placement, shape units).
+    joints : ndarray, shape (K, 3, 2), or None
+        A planar hand's joint targets ``q1, q2`` (radians, the hand's
+        convention) per finger (:func:`~icr_regrasp.sim.hand.joint_targets`);
+        None for free fingertips.
     """
 
     dt: float
@@ -99,6 +103,7 @@ class Trajectory:
     gravity: np.ndarray
     probes: list = field(default_factory=list)
     offsets: list = field(default_factory=list)
+    joints: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -110,6 +115,9 @@ class Trajectory:
 
     def rows(self, every=10, *, origin=(0.0, 0.0, 0.0)):
         """Export rows: time, then per finger ``x, y, z`` and the contact flag.
+
+        With a planar hand (:attr:`joints`) each finger's joint targets
+        ``q1_f, q2_f`` (radians) and its lift ``z_f`` come too.
 
         Positions are world coordinates for the object at ``origin`` (its
         nominal pose ``(x, y, θ)``, the open-loop frame).
@@ -141,6 +149,9 @@ class Trajectory:
                 row[f"y{f}"] = float(wy[j, i])
                 row[f"z{f}"] = float(t[j, i, 2])
                 row[f"contact{f}"] = int(self.contact[kk, i])
+                if self.joints is not None:
+                    row[f"q1_{f}"] = float(self.joints[kk, i, 0])
+                    row[f"q2_{f}"] = float(self.joints[kk, i, 1])
             row["step"] = int(self.step[kk])
             row["phase"] = PHASES[int(self.phase[kk])]
             out.append(row)
@@ -165,6 +176,19 @@ class Trajectory:
         w.writeheader()
         w.writerows(rows)
         return buf.getvalue()
+
+
+def lift_height(scene) -> float:
+    """Height (m above the mid-plane) of a lifted fingertip: clear of the object's top by 5 mm.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> from icr_regrasp.sim.scene import build_scene
+    >>> round(lift_height(build_scene(ir.load_shape("builtin:rectangle"), mu=0.4)), 6)
+    0.019
+    """
+    return scene.thickness / 2 + scene.radius + 0.005
 
 
 def contact_targets(scene, u):
@@ -282,7 +306,7 @@ class _Builder:
     def __init__(self, scene, squeeze, standoff, tm):
         self.sc, self.N, self.d, self.tm = scene, float(squeeze), float(standoff), tm
         self.dt = scene.options["timestep"]
-        self.lift_z = scene.thickness / 2 + scene.radius + 0.005
+        self.lift_z = lift_height(scene)
         self.blocks, self.probes, self.offsets = [], [], []
         self.k = 0
         self.pos = np.zeros((3, 3))

@@ -74,9 +74,7 @@ def render_frames(scene, result, *, fps=25, width=480, height=360):
                                            math.sin(th / 2))
             else:
                 d.qpos[q_obj:q_obj + 3] = (x, y, th)
-            fingers = np.asarray(st["fingers"][j], float).copy()
-            fingers[:, 2] -= scene.z_mid
-            d.qpos[q_f] = fingers
+            d.qpos[q_f] = st["finger_qpos"][j]
             mujoco.mj_forward(m, d)
             renderer.update_scene(d, camera=cam)
             frames.append(renderer.render().copy())
@@ -92,5 +90,5 @@ def _addresses(m, scene):
     else:
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ox")
     fq = np.array([[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"f{f}{a}")]
-                    for a in "xyz"] for f in FINGERS])
+                    for a in ("xyz" if scene.hand is None else "zab")] for f in FINGERS])
     return int(m.jnt_qposadr[j]), fq
