@@ -28,10 +28,13 @@ from ..graph.build import switching_graph
 from ..grasp.pieces import MAX_EDGES, check_work, grasp_set
 from ..io.shapefiles import load_shape
 from ..margins import switch_margins
-from ..planning import example_query
+from ..planning import example_query, plan_regrasp
+from ..sim.config import SimConfig
+from ..sim.run import simulate_plan
 from ..testing import outline_300
 
-__all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "end_to_end"]
+__all__ = ["run_bench", "run_targets", "reference_pieces", "median_time", "end_to_end",
+           "sim_speed"]
 
 
 def median_time(fn, repeat: int) -> float:
@@ -301,6 +304,37 @@ def run_targets(*, quick=False, repeat=None, out=print):
     tracemalloc.stop()
     out(f"{f'n = {n} build at 20° (median; traced peak)':<68}{f'blob-{n}':<14}"
         f"{sg.num_edges:>6}{t:>10.3f}{'-':>8}{'-':>9}{peak:>10.0f}")
+    # the simulation of a plan (MuJoCo, this process, one core)
+    for disturb, (rtf, wall, steps) in sim_speed(repeat=1 if quick else 3).items():
+        what = (f"simulate a {steps}-step plan, palm, probes {'on' if disturb else 'off'}: "
+                f"{rtf:.1f}x real time")
+        out(f"{what:<68}{'star-40':<14}{'-':>6}{wall:>10.2f}{'-':>8}{'-':>9}{'-':>10}")
+
+
+def sim_speed(*, repeat=3, spec="builtin:star-40", half_angle=20.0) -> dict:
+    """Real-time factor of simulating the fewest plan of :func:`example_query` (MuJoCo).
+
+    On ``builtin:star-40`` at 20° that plan has 11 steps (5 switches, 6
+    aligns).  The figure is simulated seconds per elapsed second of the
+    stepping loop (the model build is left out; the disturbance probes' own
+    simulated time is not counted as simulated), the median of ``repeat``
+    runs, with the probes off and on.  A figure, not an assertion (the
+    issue's target is 10x without the probes).
+
+    Returns
+    -------
+    dict
+        ``{disturb: (real-time factor, median wall seconds, plan steps)}``.
+    """
+    sg = switching_graph(spec, half_angle)
+    plan = plan_regrasp(sg, *example_query(sg))
+    out = {}
+    for disturb in (False, True):
+        cfg = SimConfig(disturb=disturb)
+        runs = [simulate_plan(sg.polygon, plan, config=cfg) for _ in range(max(int(repeat), 1))]
+        out[disturb] = (statistics.median(r.real_time_factor for r in runs),
+                        statistics.median(r.wall_time for r in runs), len(plan.steps))
+    return out
 
 
 def _family_blob(n):
