@@ -38,6 +38,7 @@ _EXPORTS = {
     "planning": ["plan_regrasp", "example_query", "node_grasps"],
     "check.checker": ["CheckReport", "check_plan"],
     "experiments.sweep": ["sweep"],
+    "experiments.sim_study": ["sim_sweep", "SimStudy"],
     "sim": ["simulate_plan", "SimConfig", "SimResult"],
     "experiments.results": ["read_results"],
     "io.shapefiles": ["load_shape", "load_folder", "read_svg", "from_image"],

@@ -76,6 +76,10 @@ class SimResult:
         Everything the run used (support, friction, squeeze, closed loop …).
     sim_time, wall_time : float
         Simulated and elapsed seconds (``wall_time`` excludes building the model).
+    failed_step : int or None
+        The plan step (0-based; ``len(plan.steps)`` for the final hold, -1 for
+        the start grasp) where the object was dropped or the hand could not
+        follow; None when held.
     """
 
     verdict: str
@@ -87,6 +91,7 @@ class SimResult:
     options: dict = field(default_factory=dict, repr=False)
     sim_time: float = 0.0
     wall_time: float = 0.0
+    failed_step: int | None = None
 
     @property
     def held(self) -> bool:
@@ -177,7 +182,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
         (step == -1) & (phase == settle)) else 0
     ref = pose[ref_i]
     withstood = {p["step"]: p["withstood"] for p in probes}
-    rows, reason = [], ""
+    rows, reason, failed = [], "", None
     ids = [-1] + list(range(len(plan.steps))) + [len(plan.steps)]
     for s in ids:
         sel = np.flatnonzero(step == s)
@@ -202,6 +207,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
             far = np.hypot(*(pose[sel, :2] - ref[:2]).T) / scene.size
             turn = np.degrees(np.abs(np.remainder(pose[sel, 2] - ref[2] + np.pi, 2 * np.pi) - np.pi))
             where = f"step {s + 1} ({kind})" if s < len(plan.steps) else "the final hold"
+            failed = s
             if row["lost_run_s"] > th.lost:
                 reason = (f"in {where} fewer than two contacts carried load for "
                           f"{row['lost_run_s']:.3g} s (more than {th.lost:g} s)")
@@ -211,9 +217,11 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
             elif turn.max() > th.turned:
                 reason = (f"in {where} the object turned {turn.max():.3g} deg (more than "
                           f"{th.turned:g})")
+            else:
+                failed = None
     return SimResult(verdict="dropped" if reason else "held", reason=reason, steps=rows,
                      disturbances=list(probes), states=states, trajectory=traj, options=options,
-                     sim_time=traj.duration, wall_time=wall)
+                     sim_time=traj.duration, wall_time=wall, failed_step=failed)
 
 
 def _longest_run(flags) -> int:

@@ -211,7 +211,8 @@ def unreachable(plan, traj, failure, options) -> SimResult:
         "the final hold" if s >= len(plan.steps) else f"step {s + 1} ({plan.steps[s]['kind']})")
     reason = f"the hand cannot follow {kind}: finger {finger}: {why}"
     return SimResult(verdict="unreachable", reason=reason, steps=[], disturbances=[], states={},
-                     trajectory=traj, options=options, sim_time=0.0, wall_time=0.0)
+                     trajectory=traj, options=options, sim_time=0.0, wall_time=0.0,
+                     failed_step=s)
 
 
 # ---------------------------------------------------------------- the loop
