@@ -8,7 +8,9 @@ import pytest
 
 import icr_regrasp as ir
 from icr_regrasp.sim import SimConfig, simulate_plan
-from icr_regrasp.sim.scene import build_scene
+from icr_regrasp.sim.hand import forward_tip, joint_targets
+from icr_regrasp.sim.scene import build_scene, import_mujoco
+from icr_regrasp.sim.trajectory import lift_height, plan_trajectory
 from icr_regrasp.testing import planar_hand
 
 SQUARE = ir.Polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
@@ -24,14 +26,13 @@ def _palm_to_world(sc, pose, p):
 
 
 def test_the_fingertip_is_the_last_links_end_of_the_hands_kinematics():
-    import mujoco
-
     pose = (0.3, -0.2, 0.4)
     h = ir.Hand.planar(ir.load_shape("builtin:rectangle"), bases=[(1, -1.5), (4, 1), (1, 3)],
                        links=[(1.2, 1.0), (1.5, 0.8), (1.1, 1.1)], pose=pose,
                        joint_limits=[[None, (0.1, 2.5)], None, [(-3.0, 3.0), None]],
                        link_collision=False)
     sc = build_scene(h.polygon, mu=0.3, hand=h)
+    mujoco = import_mujoco()
     m = sc.model()
     d = mujoco.MjData(m)
     rng = np.random.default_rng(3)
@@ -68,19 +69,14 @@ def test_a_checked_star_plan_with_the_planar_hand_is_held(star_hand_plan):
     traj = r.trajectory
     for f in (1, 2, 3):
         on = np.flatnonzero(traj.contact[:, f - 1])[::500]
+        geo = build_scene(P, mu=r.options["mu"], hand=h).hand
         for k in on:
-            geo = build_scene(P, mu=r.options["mu"], hand=h).hand
-            from icr_regrasp.sim.hand import forward_tip
-
             np.testing.assert_allclose(forward_tip(geo, f - 1, traj.joints[k, f - 1])[0],
                                        traj.target[k, f - 1, :2], atol=1e-9)
 
 
 def test_the_joint_targets_stay_on_one_branch_while_in_contact(star_hand_plan):
     P, h, plan = star_hand_plan
-    from icr_regrasp.sim.hand import joint_targets
-    from icr_regrasp.sim.trajectory import lift_height, plan_trajectory
-
     sc = build_scene(P, mu=0.36, hand=h)
     traj = plan_trajectory(sc, plan, squeeze=0.15)
     q, failure = joint_targets(sc.hand, traj, lift_height(sc))
