@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 import icr_regrasp as ir
 from icr_regrasp.sim import SimConfig, simulate_plan
@@ -73,6 +74,23 @@ def test_a_checked_star_plan_with_the_planar_hand_is_held(star_hand_plan):
         for k in on:
             np.testing.assert_allclose(forward_tip(geo, f - 1, traj.joints[k, f - 1])[0],
                                        traj.target[k, f - 1, :2], atol=1e-9)
+
+
+def test_no_link_enters_the_object_while_its_fingertip_is_in_contact(star_hand_plan):
+    P, h, plan = star_hand_plan
+    sc = build_scene(P, mu=0.36, hand=h)
+    traj = plan_trajectory(sc, plan, squeeze=0.15)
+    q, _ = joint_targets(sc.hand, traj, lift_height(sc))
+    geo = sc.hand
+    inner = shapely.Polygon((P.vertices - sc.centroid) * sc.scale).buffer(-1e-4)
+    for i in range(3):
+        k = np.flatnonzero(traj.contact[:, i])[::25]
+        a = q[k, i, 0] + geo.rotation
+        elbow = geo.bases[i] + geo.links[i][0] * np.stack([np.cos(a), np.sin(a)], axis=1)
+        tip = forward_tip(geo, i, q[k, i])
+        links = shapely.linestrings(np.stack([np.broadcast_to(geo.bases[i], elbow.shape), elbow,
+                                              tip], axis=1))
+        assert not shapely.intersects(links, inner).any(), i + 1
 
 
 def test_the_joint_targets_stay_on_one_branch_while_in_contact(star_hand_plan):
