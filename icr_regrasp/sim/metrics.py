@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .config import Thresholds
 from .trajectory import PHASES
 
 __all__ = ["Thresholds", "SimResult", "measure", "STEP_FIELDS"]
@@ -49,35 +50,15 @@ STEP_FIELDS = ("index", "kind", "duration_s", "moved_mm", "turned_deg", "moved_r
 """The columns of :meth:`SimResult.step_rows` (and of ``icr-regrasp simulate --csv``)."""
 
 
-@dataclass(frozen=True)
-class Thresholds:
-    """The documented thresholds of the verdict.
-
-    Attributes
-    ----------
-    lost : float
-        Longest uninterrupted time (s) with fewer than two load-carrying contacts.
-    moved : float
-        Largest displacement from the pose after the start grasp, over the size.
-    turned : float
-        Largest rotation from that pose (degrees).
-    load : float
-        A contact carries load when its normal force exceeds ``load`` × squeeze.
-    """
-
-    lost: float = 0.1
-    moved: float = 0.25
-    turned: float = 45.0
-    load: float = 0.1
-
-
 @dataclass
 class SimResult:
     """A simulated run of a plan: verdict, per-step metrics and the recorded states.
 
     Attributes
     ----------
-    verdict : {"held", "dropped"}
+    verdict : {"held", "dropped", "unreachable"}
+        ``unreachable``: a planar hand cannot follow the plan (nothing was simulated;
+        :func:`~icr_regrasp.sim.run.unreachable`).
     reason : str
         Why it was dropped (empty when held).
     steps : list of dict
@@ -87,12 +68,18 @@ class SimResult:
     states : dict of ndarray
         ``time`` (K,), ``pose`` (K, 3: x, y in m, θ in rad), ``fingers`` (K, 3, 3:
         fingertip centres, world), ``force`` (K, 3: normal force per finger),
-        ``step``, ``phase`` (K,).
+        ``step``, ``phase`` (K,), ``finger_qpos`` (K, 3, 3: the fingers' joints, ``x, y, z``
+        slides of free fingertips or a planar hand's lift and hinges ``z, q1, q2``);
+        empty for an ``"unreachable"`` plan.
     trajectory : Trajectory
     options : dict
         Everything the run used (support, friction, squeeze, closed loop …).
     sim_time, wall_time : float
         Simulated and elapsed seconds (``wall_time`` excludes building the model).
+    failed_step : int or None
+        The plan step (0-based; ``len(plan.steps)`` for the final hold, -1 for
+        the start grasp) where the object was dropped or the hand could not
+        follow; None when held.
     """
 
     verdict: str
@@ -104,6 +91,7 @@ class SimResult:
     options: dict = field(default_factory=dict, repr=False)
     sim_time: float = 0.0
     wall_time: float = 0.0
+    failed_step: int | None = None
 
     @property
     def held(self) -> bool:
@@ -156,7 +144,8 @@ class SimResult:
                  f"support {o.get('support')}, mu {o.get('mu', 0):.3g}"
                  + (f", mu_palm {o.get('mu_palm', 0):.3g}" if o.get("support") == "palm" else "")
                  + f", squeeze {o.get('squeeze', 0):.3g} N, mass {o.get('mass', 0):.3g} kg, "
-                   f"size {o.get('size', 0) * 1e3:.3g} mm, {loop}",
+                   f"size {o.get('size', 0) * 1e3:.3g} mm, "
+                   + ("planar hand, " if o.get("hand") == "planar" else "free fingertips, ") + loop,
                  f"largest step: moved {worst['moved_mm']:.3g} mm, turned {worst['turned_deg']:.3g} deg, "
                  f"slip {worst['slip_mm']:.3g} mm, contacts lost {worst['lost_s']:.3g} s, "
                  f"penetration {worst['penetration_mm']:.3g} mm"
@@ -184,7 +173,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
     pose = rec["pose"]
     force = rec["force"]
     states = {"time": k * dt, "pose": pose, "fingers": _world(rec["fingers"], scene),
-              "force": force, "step": step, "phase": phase}
+              "force": force, "step": step, "phase": phase, "finger_qpos": rec["qpos"]}
     loaded = (force > th.load * N).sum(1)
     full = traj.press[k] & traj.contact[k] & (traj.squeeze[k] >= N * (1 - 1e-9))
     stick = traj.stick[k] & traj.press[k]
@@ -193,7 +182,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
         (step == -1) & (phase == settle)) else 0
     ref = pose[ref_i]
     withstood = {p["step"]: p["withstood"] for p in probes}
-    rows, reason = [], ""
+    rows, reason, failed = [], "", None
     ids = [-1] + list(range(len(plan.steps))) + [len(plan.steps)]
     for s in ids:
         sel = np.flatnonzero(step == s)
@@ -218,6 +207,7 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
             far = np.hypot(*(pose[sel, :2] - ref[:2]).T) / scene.size
             turn = np.degrees(np.abs(np.remainder(pose[sel, 2] - ref[2] + np.pi, 2 * np.pi) - np.pi))
             where = f"step {s + 1} ({kind})" if s < len(plan.steps) else "the final hold"
+            failed = s
             if row["lost_run_s"] > th.lost:
                 reason = (f"in {where} fewer than two contacts carried load for "
                           f"{row['lost_run_s']:.3g} s (more than {th.lost:g} s)")
@@ -227,9 +217,11 @@ def measure(scene, plan, traj, rec, probes, *, options, wall, thresholds) -> Sim
             elif turn.max() > th.turned:
                 reason = (f"in {where} the object turned {turn.max():.3g} deg (more than "
                           f"{th.turned:g})")
+            else:
+                failed = None
     return SimResult(verdict="dropped" if reason else "held", reason=reason, steps=rows,
                      disturbances=list(probes), states=states, trajectory=traj, options=options,
-                     sim_time=traj.duration, wall_time=wall)
+                     sim_time=traj.duration, wall_time=wall, failed_step=failed)
 
 
 def _longest_run(flags) -> int:
