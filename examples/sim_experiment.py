@@ -1,7 +1,9 @@
 """The simulation experiment, reduced: fewest vs robust plans under placement noise and friction
 mismatch, on the sweep's schedulers (icr_regrasp.experiments.sim_study), and its figures.
 
-Run: ``python examples/sim_experiment.py [OUT_DIR] [--queries 10] [--workers 2] [--plots-only]``
+Run: ``python examples/sim_experiment.py [OUT_DIR] [--queries 20] [--workers 2] [--plots-only]``
+(the figures of docs/simulation.md come from ``--queries 20``; the default, 1 query per shape,
+is a smoke run).
 (writes ``OUT_DIR/sim_experiment.csv``, resumable, and the PNG figures).
 """
 
@@ -13,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-import icr_regrasp as ir
 from icr_regrasp.experiments.sim_study import SimStudy, read_sim_results, sim_sweep, wilson_interval
 
 SHAPES = ["builtin:star-40", "builtin:star-128"]
@@ -147,7 +148,7 @@ def summary(rows):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out_dir", nargs="?", default="docs/img")
-    ap.add_argument("--queries", type=int, default=10)
+    ap.add_argument("--queries", type=int, default=1, help="queries per shape (default 1: a smoke run)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--plots-only", action="store_true")
     args = ap.parse_args(argv)
@@ -158,7 +159,8 @@ def main(argv=None):
     summary(rows)
     success_vs_noise(rows, out / "sim_success_vs_noise.png")
     success_vs_sigma_t(rows, out / "sim_success_vs_sigma_t.png")
-    print(f"wrote {out}/sim_success_vs_noise.png, {out}/sim_success_vs_sigma_t.png ({ir.__name__})")
+    for name in ("sim_success_vs_noise.png", "sim_success_vs_sigma_t.png"):
+        print(f"wrote {out}/{name}")
 
 
 if __name__ == "__main__":
