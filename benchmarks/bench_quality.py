@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 import time
 from pathlib import Path
 
@@ -131,12 +132,18 @@ def main():
     ap.add_argument("--deg", type=float, default=20.0)
     ap.add_argument("--out", default="docs/img")
     ap.add_argument("--shapes", nargs="*", default=SHAPES)
+    ap.add_argument("--quick", action="store_true",
+                    help="a short smoke run (CI): one shape, 2 queries, coarse grids, into a temp folder")
     a = ap.parse_args()
+    resolution, n_speed = 400, 10**6
+    if a.quick:
+        a.shapes, a.queries, resolution, n_speed = a.shapes[:1], 2, 60, 10**4
+        a.out = tempfile.mkdtemp()
     res = {}
     for name in a.shapes:
         t0 = time.perf_counter()
         sg, rows = compare(name, a.deg, a.queries)
-        _, _, icr, eps = icr_epsilon_grids(sg, resolution=400)
+        _, _, icr, eps = icr_epsilon_grids(sg, resolution=resolution)
         fc = eps > 0
         res[name] = {"summary": summary(rows), "rows": rows,
                      "spearman": float(spearmanr(icr[fc], eps[fc]).statistic),
@@ -146,10 +153,10 @@ def main():
         print(name, json.dumps({k: v for k, v in res[name].items() if k != "rows"}, indent=1),
               flush=True)
         if name == a.shapes[0]:
-            fig = plot_epsilon_field(sg, resolution=400)
+            fig = plot_epsilon_field(sg, resolution=resolution)
             fig.savefig(Path(a.out) / f"quality_{name}.png", dpi=80)
     sg = ir.switching_graph("builtin:blob-300", a.deg)
-    res["speed"] = speed(sg)
+    res["speed"] = speed(sg, n_speed)
     print("speed", res["speed"], flush=True)
     Path("/tmp/bench_quality.json").write_text(json.dumps(res, indent=1))
     plot_comparison(res, Path(a.out) / "quality_plans.png")

@@ -203,3 +203,12 @@ def test_every_module_has_at_most_600_lines():
     big = {f.relative_to(PKG).as_posix(): n for f in PKG.rglob("*.py")
            if (n := len(f.read_text(encoding="utf-8").splitlines())) > 600}
     assert not big, big
+
+
+def test_every_benchmark_has_the_quick_mode_the_ci_smoke_runs():
+    smoke = (ROOT / "benchmarks" / "smoke.sh").read_text(encoding="utf-8")
+    skipped = {"bench_build.py", "bench_targets.py"}          # run by icr-regrasp bench
+    assert all(name in smoke for name in skipped)
+    missing = [b.name for b in sorted((ROOT / "benchmarks").glob("bench_*.py"))
+               if b.name not in skipped and "--quick" not in b.read_text(encoding="utf-8")]
+    assert not missing, missing
