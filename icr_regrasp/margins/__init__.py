@@ -229,9 +229,7 @@ def _edge_axes(sg, a, b, axis):
     for v in (a, b):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
             raise InvalidInputError(f"nodes must be integers, got {v!r}")
-    if not sg.graph.has_edge(a, b) or a == b:
-        raise InvalidInputError(f"({a}, {b}) is not a switching edge of this graph")
-    axes = sg.edge_axes(a, b)       # with a hand one axis: the kept finger's in a's pair
+    axes = sg.edge_axes(a, b)       # refuses a non-edge; with a hand one axis, the kept finger's
     if axis is None:
         return axes
     check_option("axis", axis, AXES)

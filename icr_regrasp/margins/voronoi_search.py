@@ -24,7 +24,6 @@ from .voronoi_pairs import AXIS_INDEX, best_pair, search_diagram
 
 __all__ = ["voronoi_switch", "voronoi_margins", "prebuild", "needed_pieces"]
 
-_SLACK = SLACK            # pieces within this many length tolerances of an arc are built
 _RESTRICT = True           # build only the pieces whose c-range meets an overlap (free graphs)
 _FEW = 8                  # fewer edges are searched one by one (faster so)
 
@@ -98,7 +97,7 @@ def needed_pieces(sg, items) -> dict:
     """
     G, g = sg.grasps, sg.graph
     L = sg.perimeter
-    slack = _SLACK * G.tolerance.length(L)
+    slack = SLACK * G.tolerance.length(L)   # pieces this near an arc are built
     iv = []                               # (node, axis index, lo, hi) of every overlap interval
     for a, b, axis in items:
         axis = "u" if axis is None else axis
