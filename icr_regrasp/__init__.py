@@ -15,7 +15,7 @@ _EXPORTS = {
     "core.errors": ["IcrRegraspError", "InvalidInputError", "InvalidPolygonError", "NoRegraspSequence",
                "NotForceClosure", "PlanFormatError", "PlanCheckError", "ShapeFileError",
                "ShapeMismatchError", "SolverError", "TooLargeError", "OutputLockedError", "InternalError",
-               "CacheWarning"],
+               "CacheWarning", "Cancelled"],
     "core.tolerance": ["Tolerance", "DEFAULT_TOLERANCE"],
     "geometry.polygon": ["Polygon", "GraspPoints", "grasp_at_points"],
     "geometry.arcs": ["circular_distance"],

@@ -1382,3 +1382,60 @@ def test_a_tiny_icr_square_is_framed_visibly(page, star):
     b = frames.first.bounding_box()
     gx, gy = shots.to_screen(page, "space-view", a["u"], L - a["w"])
     assert b["width"] >= 8 and abs(b["x"] + b["width"] / 2 - gx) < 2
+
+
+class _SlowExplorer(Explorer):
+    """An explorer whose plan runs long, in checkpointed blocks, and says how it ended."""
+
+    def __init__(self):
+        super().__init__()
+        self.ended = threading.Event()
+        self.how = None
+
+    def plan(self, body):
+        import time
+
+        from icr_regrasp.core.cancel import checkpoint
+        try:
+            for _ in range(3000):                       # 30 s unless abandoned
+                time.sleep(0.01)
+                checkpoint()
+            self.how = "finished"
+        except ir.Cancelled:
+            self.how = "cancelled"
+            raise
+        finally:
+            self.ended.set()
+        return {}
+
+
+def test_the_work_of_a_client_that_disconnects_is_abandoned(caplog):
+    import socket
+    import time
+
+    ex = _SlowExplorer()
+    with ServerThread(create_app(ex, allowed_hosts=LOCAL)) as srv, \
+            caplog.at_level("INFO", logger="icr_regrasp.explore"):
+        body = b'{"shape": "builtin:square"}'
+        c = socket.create_connection((srv.host, srv.port), timeout=5)
+        c.sendall(b"POST /api/plan HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                  b"Content-Length: %d\r\n\r\n%s" % (len(body), body))
+        time.sleep(0.3)                                  # the work has started
+        c.close()                                        # the page was closed
+        t0 = time.monotonic()
+        assert ex.ended.wait(10), "the work went on after the client left"
+        assert ex.how == "cancelled" and time.monotonic() - t0 < 5
+        # the server goes on serving
+        import urllib.request
+        with urllib.request.urlopen(f"http://127.0.0.1:{srv.port}/api/info", timeout=10) as r:
+            assert r.status == 200
+    assert "its work is abandoned" in caplog.text and "InternalError" not in caplog.text
+
+
+def test_a_client_that_waits_gets_its_answer_from_checkpointed_work(explorer):
+    from starlette.testclient import TestClient
+
+    from icr_regrasp.explore import server
+    with TestClient(server.create_app(explorer), base_url="http://127.0.0.1") as c:
+        r = c.post("/api/graph", json={"shape": "builtin:star-40", "half_angle_deg": 20})
+    assert r.status_code == 200 and r.json()["summary"]

@@ -22,6 +22,7 @@ __all__ = [
     "InternalError",
     "TooLargeError",
     "OutputLockedError",
+    "Cancelled",
     "CacheWarning",
 ]
 
@@ -80,6 +81,12 @@ class CacheWarning(UserWarning):
     The run goes on: what the file could not give is computed afresh and the file is
     rewritten.  It is not a :class:`RuntimeWarning`, so the command line reports it
     and still succeeds.
+    """
+
+
+class Cancelled(IcrRegraspError):
+    """The work was abandoned because whoever asked for it no longer waits for it
+    (:mod:`icr_regrasp.core.cancel`; e.g. the explorer's client disconnected).
     """
 
 

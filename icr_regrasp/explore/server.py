@@ -11,12 +11,16 @@ Requests from other web pages are refused: a request whose ``Origin`` header is 
 the server's own answers 403, and a POST must say ``Content-Type: application/json``
 (else 415; a page of another site can send other types without asking first).  A
 body that does not arrive within :data:`BODY_TIMEOUT` seconds answers 408, and a
-client that goes away is logged as a disconnect, not as an error.
+client that goes away is logged as a disconnect, not as an error.  Work whose
+client disconnects is abandoned: the request runs under
+:func:`~icr_regrasp.core.cancel.cancellable`, and the library's long loops stop
+at their next checkpoint.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import logging
 import math
@@ -35,6 +39,7 @@ from starlette.staticfiles import StaticFiles
 
 import icr_regrasp as ir
 
+from ..core.cancel import cancellable
 from .api import ExploreError, Explorer
 
 __all__ = ["LOCAL_HOSTS", "STATIC", "ServerThread", "create_app", "free_port", "serve"]
@@ -134,6 +139,35 @@ async def _read_body(request, limit):
     return data
 
 
+async def _disconnected(request) -> None:
+    """Return when the client has gone (the body is read: the next message is the disconnect)."""
+    while (await request.receive())["type"] != "http.disconnect":
+        pass
+
+
+async def _watched(request, method, body):
+    """``method(body)`` in the thread pool, abandoned at its next checkpoint
+    (:mod:`icr_regrasp.core.cancel`) when the client disconnects first.
+    """
+    event = threading.Event()
+
+    def work():
+        with cancellable(event):
+            return method(body)
+    job = asyncio.ensure_future(run_in_threadpool(work))
+    gone = asyncio.ensure_future(_disconnected(request))
+    done, _ = await asyncio.wait({job, gone}, return_when=asyncio.FIRST_COMPLETED)
+    if job in done:
+        gone.cancel()
+        return job.result()
+    event.set()
+    log.info("%s %s: the client disconnected; its work is abandoned", request.method,
+             request.url.path)
+    with contextlib.suppress(Exception):   # Cancelled, or whatever it ended with: nobody waits
+        await job
+    raise ClientDisconnect
+
+
 def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starlette:
     """The ASGI app.
 
@@ -154,7 +188,7 @@ def create_app(explorer: Explorer | None = None, *, allowed_hosts=None) -> Starl
             try:
                 _same_origin(request)
                 body = await _body(request, limit)
-                out = await run_in_threadpool(method, body)
+                out = await _watched(request, method, body)
                 return _JSON(out)
             except ClientDisconnect:
                 log.info("%s %s: the client disconnected", request.method, request.url.path)

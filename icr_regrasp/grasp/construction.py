@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from ..core.errors import InvalidInputError, TooLargeError
 from ..core.options import MAX_EDGES, MAX_WORK
 from ..geometry.polygon import Polygon
@@ -55,6 +56,7 @@ def build_pieces(polygon: Polygon, alpha, tolerance):
     cum = polygon.cumulative
     parts = []
     for p0 in range(0, len(pairs[0]), _BLOCK):
+        checkpoint()
         part = _block_pieces([x[p0:p0 + _BLOCK] for x in pairs], lens, ca, sa)
         if part is not None:
             parts.append(part)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from ..core.errors import InvalidInputError
 from ..core.validate import finite_number
 
@@ -136,6 +137,7 @@ class PlanarChains:
         C = cand.shape[1]
         c0, step = 0, 2
         while c0 < C:
+            checkpoint()
             rows, cols = np.nonzero(ok[:, c0:c0 + step] & ~found[:, None])
             if not len(rows):
                 if not (ok[:, c0:] & ~found[:, None]).any():
@@ -252,6 +254,7 @@ class PlanarChains:
         C = cand.shape[1]
         c0, step = 0, 1
         while c0 < C:  # columns in growing batches: most points are settled by the first ones
+            checkpoint()
             sub = ok[:, c0:c0 + step] & ~found[:, None]
             rows, cols = np.nonzero(sub)
             if len(rows):

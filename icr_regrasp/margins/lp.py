@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from .backends import make_stack, unit_scale
 from .blocks import pair_bounds
 from .context import Context
@@ -105,6 +106,7 @@ def solve_tasks(sg, tasks, solver, opts):
     sv = _Solver(stack, tasks, clist, best, upper)
     pending = np.arange(T)
     while len(pending):
+        checkpoint()
         P = _pending_pairs(clist, cidx, tasks, pending, (A, B, S, E), tau, lb)
         npair = np.bincount(P["task"], minlength=T)
         bmax = np.full(T, -np.inf)

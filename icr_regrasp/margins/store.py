@@ -36,6 +36,7 @@ import warnings
 import numpy as np
 
 from .. import __version__
+from ..core.cancel import checkpoint
 from ..core.errors import CacheWarning, InvalidInputError
 from ..core.parallel import process_pool, worker_state
 from ..core.progress import progress_bar
@@ -305,6 +306,7 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
     """Yield ``(results, len(chunk))`` per chunk, in order."""
     if jobs == 1 or len(chunks) <= 1:
         for ch in chunks:
+            checkpoint()
             yield compute(sg, method=method, solver=solver, edges=ch, **opts), len(ch)
         return
     G = sg.grasps
@@ -312,6 +314,7 @@ def _run(sg, chunks, compute, method, solver, opts, jobs):
     with process_pool(min(int(jobs), len(chunks)), initializer=_init, initargs=init) as ex:
         futs = [ex.submit(_work, compute, method, solver, opts, ch) for ch in chunks]
         for fut, ch in zip(futs, chunks):
+            checkpoint()
             yield fut.result(), len(ch)
 
 

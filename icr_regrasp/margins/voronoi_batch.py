@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from ..core.errors import InvalidInputError
 from ..core.tolerance import SLACK
 from ..geometry.arcs import split_at_seam
@@ -75,6 +76,7 @@ def free_margins(sg, items, need=None):
     parts = []
     s0 = 0
     while s0 < T:
+        checkpoint()
         s1 = max(s0 + 1, int(np.searchsorted(cum, (cum[s0 - 1] if s0 else 0) + _ROWS,
                                              side="right")))
         sub = eg[s0:s1]

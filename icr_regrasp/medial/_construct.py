@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from ._kernels import cell_bits, creases, facets, last_max, last_min, unique_rows
 from ._pieces import batch_sites, near_pieces, pad_columns, piece_geometry, pieces_box
 from .diagram import VoronoiDiagram
@@ -30,6 +31,7 @@ def build_batches(sg, todo, npieces, sel=None):
     out = {}
     s = 0
     while s < len(todo):
+        checkpoint()
         e, tot = s, 0
         while e < len(todo) and (e == s or tot + npieces[e] <= _BATCH_PIECES):
             tot += npieces[e]
@@ -166,6 +168,7 @@ def build_many(sg, nodes, sel=None):  # noqa: PLR0915  # one vectorised pass, st
     res = []
     s, nc = 0, len(i)
     while s < nc:
+        checkpoint()
         g = int(size[qp[i[min(nc - 1, s + 4096)]]])
         e = min(nc, s + max(4096, _CHUNK // (12 * g)))
         res.append(creases(i[s:e], j[s:e], mi[s:e], mj[s:e], qp, qf, lb, nrm, h, Rmin, Rmax,

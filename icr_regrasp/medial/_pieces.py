@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.cancel import checkpoint
 from ..core.tolerance import NEAR
 from ..geometry.linf import segment_facets
 from ..geometry.torus import replicate
@@ -64,6 +65,7 @@ def near_pieces(G, own, want, tol):
     step = max(1, _CHUNK // (4 * len(klo)))
     near = np.zeros(len(rest), bool)
     for s in range(0, len(rest), step):
+        checkpoint()
         r = rest[s:s + step]
         near[s:s + step] = np.all((lo[r, None, :] <= khi[None]) & (hi[r, None, :] >= klo[None]),
                                   axis=2).any(1)

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from ..core.caches import declare_cache
+from ..core.cancel import checkpoint
 from ..core.errors import InternalError, NoRegraspSequence
 from ..core.progress import progress_bar
 from ..core.widest import widest_bottleneck
@@ -216,6 +217,7 @@ def _bottleneck(edges_of, s_nodes, g_nodes, recs, ub, cache, solve, tol=0.0):
         return _value(cache[rec]) if rec in cache else -math.inf
 
     while True:
+        checkpoint()
         while pos < len(order) and order[pos] in cache:
             pos += 1
         theta = ub[order[pos]] if pos < len(order) else -math.inf
