@@ -49,10 +49,10 @@ def hand_bases(polygon, scale=1.6):
     return [c + scale * r * np.array([np.cos(a), np.sin(a)]) for a in HAND_BASE_ANGLES], r
 
 
-def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512):
+def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512, tip_radius=0.0):
     """The benchmarks' and tests' reference hand: three two-link fingers standing at
     :func:`hand_bases`, links ``1.1 r · spread`` and ``0.9 r · spread`` (they reach about
-    the object's middle), separation ``d_frac · L``.
+    the object's middle), separation ``d_frac · L``, fingertips of radius ``tip_radius``.
 
     Examples
     --------
@@ -64,7 +64,8 @@ def planar_hand(polygon, d_frac=0.0, *, spread=1.0, resolution=512):
     bases, r = hand_bases(polygon)
     return Hand.planar(polygon, bases=[tuple(b) for b in bases],
                        links=[(1.1 * r * spread, 0.9 * r * spread)] * 3,
-                       min_separation=d_frac * polygon.perimeter, resolution=resolution)
+                       min_separation=d_frac * polygon.perimeter, resolution=resolution,
+                       tip_radius=tip_radius)
 
 
 def hand_node_grasp(hsg, v) -> dict:

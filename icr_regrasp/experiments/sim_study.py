@@ -330,7 +330,10 @@ def _fixed(err):
 
 def _plans(poly, sg, angle, hname, query, study):
     """The hand, the plans by objective and the query of one hand's runs."""
-    hand = None if hname == "free" else planar_hand(poly)
+    # the reference hand with the simulated fingertips' radius (in shape units): its reach
+    # is computed for the fingertip centres the simulation drives
+    tip = study.config.radius * poly.diameter / study.config.size
+    hand = None if hname == "free" else planar_hand(poly, tip_radius=tip)
     hg = sg if hand is None else switching_graph(poly, angle, hand=hand)
     starts, goals = solvable_queries(hg, study.queries, seed=study.seed,
                                      name=f"{poly.name}@{angle!r}", grasps=sg.grasps)

@@ -109,6 +109,8 @@ def to_dict(hand) -> dict:
         out["link_collision"] = k.link_collision
         out["resolution"] = k.resolution
         out["redundancy_samples"] = k.redundancy_samples
+        if k.tip_radius:                     # written only when set: older files stay the same
+            out["tip_radius"] = k.tip_radius
         forbidden = (hand.forbidden.tolist() if hand.is_bound
                      else [list(a) for a in hand.given_forbidden])
     out["forbidden"] = forbidden
@@ -176,7 +178,7 @@ def _check_keys(data, bad):
         known |= {"reach"}
     elif kind == "planar":
         known |= {"angle_unit", "pose", "bases", "links", "joint_limits", "link_collision",
-                  "resolution", "redundancy_samples"}
+                  "resolution", "redundancy_samples", "tip_radius"}
     else:
         raise bad(f"kind must be 'arcs' or 'planar', got {kind!r}")
     extra = sorted(set(data) - known)
@@ -225,7 +227,8 @@ def _planar_hand(cls, data, poly, tol, bad):
                       forbidden=data.get("forbidden", ()),
                       min_separation=data.get("min_separation", 0.0),
                       resolution=data.get("resolution", 2048),
-                      redundancy_samples=data.get("redundancy_samples", 16), tolerance=tol)
+                      redundancy_samples=data.get("redundancy_samples", 16),
+                      tip_radius=data.get("tip_radius", 0.0), tolerance=tol)
 
 
 def from_json(cls, text, polygon=None, *, source="<json>", tolerance=None):

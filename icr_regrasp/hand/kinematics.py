@@ -19,6 +19,7 @@ import numpy as np
 from ..core.cancel import checkpoint
 from ..core.errors import InvalidInputError
 from ..core.validate import finite_number
+from .tips import tip_path
 
 __all__ = ["FINGERS", "IK_REFINE", "PlanarChains", "PlanarKinematics", "annulus_arcs",
            "bracket", "check_kinematics"]
@@ -55,6 +56,9 @@ class PlanarKinematics:
     redundancy_samples : int
         Samples of the first joint per branch in the inverse kinematics of a
         three-link finger.
+    tip_radius : float
+        The fingertip disc's radius: touching at ``p(u)`` the chain ends at
+        ``p(u) + r·n_out`` (:mod:`~icr_regrasp.hand.tips`); 0: a point tip.
     """
 
     pose: tuple
@@ -64,6 +68,7 @@ class PlanarKinematics:
     link_collision: bool
     resolution: int
     redundancy_samples: int
+    tip_radius: float = 0.0
 
     @property
     def needs_bracketing(self) -> bool:
@@ -90,6 +95,7 @@ class PlanarChains:
     def __init__(self, kin, palm, shrunk, eps):
         self.kin = kin
         self.palm = palm
+        self.tip = tip_path(palm, kin.tip_radius)     # where the chain ends when touching
         self.shrunk = shrunk
         self.eps = float(eps)
 
@@ -99,7 +105,7 @@ class PlanarChains:
 
     def ik(self, f, u):
         """The best admissible joint solution at arc length ``u`` (see ``Hand.ik``), or None."""
-        p = self.palm.point_at(np.array([u]))
+        p = self.tip.point_at(np.array([u]))
         cand, ok, margin = self.candidates(f, p, refine=IK_REFINE)
         order = np.argsort(-np.where(ok[0], margin[0], -np.inf), kind="stable")
         order = order[ok[0, order]]
@@ -127,7 +133,7 @@ class PlanarChains:
         u = np.asarray(u, dtype=float).reshape(-1)
         if not len(u):
             return np.zeros(0, dtype=bool)
-        p = self.palm.point_at(u)
+        p = self.tip.point_at(u)
         cand, ok, margin = self.candidates(f, p, refine=IK_REFINE)
         if not self.kin.link_collision:
             return ok.any(axis=1)
@@ -153,7 +159,7 @@ class PlanarChains:
         links = self.kin.links[f - 1]
         r_max = float(sum(links))
         r_min = max(0.0, 2 * max(links) - r_max)
-        return annulus_arcs(self.palm, np.asarray(self.kin.bases[f - 1], float), r_min, r_max,
+        return annulus_arcs(self.tip, np.asarray(self.kin.bases[f - 1], float), r_min, r_max,
                             self.eps)
 
     def bracketed(self, f, arcs):
@@ -246,7 +252,7 @@ class PlanarChains:
 
     def feasible(self, f, u):
         """Point-wise reachability of arc lengths ``u`` by finger ``f`` (limits and collisions)."""
-        p = self.palm.point_at(np.asarray(u, dtype=float))
+        p = self.tip.point_at(np.asarray(u, dtype=float))
         cand, ok, _ = self.candidates(f, p)
         if not self.kin.link_collision:
             return ok.any(axis=1)
@@ -302,11 +308,11 @@ class PlanarChains:
             angles += np.arctan2(e[:, 1], e[:, 0]).tolist()
             out.append(palm.cumulative[:-1])
             for sgn in (1.0, -1.0):
-                out.append(_circle_crossings(palm, b + sgn * l2 * palm.tangents,
+                out.append(_circle_crossings(self.tip, b + sgn * l2 * palm.tangents,
                                              np.full(palm.n, l1), own_edge=True))
         centres = [b + l1 * np.array([math.cos(th), math.sin(th)]) for th in angles]
-        out.append(_circle_crossings(palm, centres, [l2] * len(centres)))
-        out.append(_circle_crossings(palm, [b] * len(radii), radii))
+        out.append(_circle_crossings(self.tip, centres, [l2] * len(centres)))   # tip events
+        out.append(_circle_crossings(self.tip, [b] * len(radii), radii))
         return np.concatenate(out)
 
 
@@ -335,7 +341,8 @@ def _pair(x, what):
     return (finite_number(x[0], what, MAX_LENGTH), finite_number(x[1], what, MAX_LENGTH))
 
 
-def check_kinematics(pose, bases, links, joint_limits, link_collision, resolution, samples):
+def check_kinematics(pose, bases, links, joint_limits, link_collision, resolution, samples,  # noqa: PLR0913
+                     tip_radius=0.0):
     if isinstance(pose, (str, bytes)) or not hasattr(pose, "__len__") or len(pose) != 3:
         raise InvalidInputError(f"pose must be (x, y, theta), got {pose!r}")
     pose = tuple(finite_number(v, f"pose[{k}]", MAX_LENGTH) for k, v in enumerate(pose))
@@ -350,9 +357,12 @@ def check_kinematics(pose, bases, links, joint_limits, link_collision, resolutio
         if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not least <= v <= most:
             shown = v if not isinstance(v, numbers.Integral) or abs(v) < 10**30 else "a huge integer"
             raise InvalidInputError(f"{what} must be an integer in [{least}, {most}], got {shown!r}")
+    r = finite_number(tip_radius, "tip_radius", MAX_LENGTH)
+    if r < 0:
+        raise InvalidInputError(f"tip_radius must be >= 0, got {r!r}")
     return PlanarKinematics(pose=pose, bases=bases, links=tuple(lks), joint_limits=tuple(lims),
                             link_collision=bool(link_collision), resolution=int(resolution),
-                            redundancy_samples=int(samples))
+                            redundancy_samples=int(samples), tip_radius=r)
 
 
 def _three(x, what):

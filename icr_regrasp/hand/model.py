@@ -19,10 +19,8 @@ R_f × R_g is a union of axis-aligned rectangles of the grasp space
 (:meth:`Hand.pair_boxes`).
 
 Angles are radians in Python and degrees in the ``icr-regrasp-hand/1`` JSON
-format (:meth:`Hand.to_dict`).  The arc algebra is
-:mod:`icr_regrasp.geometry.arcs`, the file format :mod:`icr_regrasp.hand.files`,
-the planar kinematics :mod:`icr_regrasp.hand.kinematics` and
-:mod:`icr_regrasp.hand.planar`.
+format (:meth:`Hand.to_dict`).  See also :mod:`icr_regrasp.geometry.arcs`,
+:mod:`~icr_regrasp.hand.files` and the planar :mod:`~icr_regrasp.hand.kinematics`.
 """
 
 from __future__ import annotations
@@ -244,7 +242,7 @@ class Hand:
     @classmethod
     def planar(cls, polygon, *, bases, links,  # noqa: PLR0913  # keyword-only options
                pose=(0.0, 0.0, 0.0), joint_limits=None, link_collision=True, forbidden=(),
-               min_separation=0.0, resolution=2048, redundancy_samples=16,
+               min_separation=0.0, resolution=2048, redundancy_samples=16, tip_radius=0.0,
                tolerance=None) -> Hand:
         """Three planar serial fingers of two or three links, with bases in the palm frame.
 
@@ -276,6 +274,11 @@ class Hand:
             limits and collisions add (each workspace arc gets at least 8).
         redundancy_samples : int, default 16
             Samples of the first joint per branch for three-link fingers.
+        tip_radius : float, default 0
+            Each fingertip is a disc of this radius at the end of its last link:
+            touching at ``p(u)``, the links reach ``p(u) + r·n_out``
+            (:mod:`~icr_regrasp.hand.tips`); reach, :meth:`ik` and the checker
+            use that point.  0: a point fingertip.
         tolerance : Tolerance, optional
             Defaults to the polygon's tolerance.
 
@@ -322,7 +325,7 @@ class Hand:
         if not isinstance(tol, Tolerance):
             raise InvalidInputError(f"tolerance must be a Tolerance, got {type(tol).__name__}")
         kin = check_kinematics(pose, bases, links, joint_limits, link_collision, resolution,
-                                redundancy_samples)
+                                redundancy_samples, tip_radius)
         given_forbidden = check_arc_list(forbidden, "forbidden arcs")
         return cls._planar_from_kinematics(poly, kin, given_forbidden, min_separation, tol)
 
@@ -475,9 +478,8 @@ class Hand:
 
     def _need_bound(self, what):
         if self._L is None:
-            raise InvalidInputError(
-                f"{what} needs a hand bound to an object: use hand.bind(polygon) or "
-                "Hand(..., perimeter=L)")
+            raise InvalidInputError(f"{what} needs a hand bound to an object: use "
+                                    "hand.bind(polygon) or Hand(..., perimeter=L)")
 
     # -------------------------------------------------------------- kinematics
     def _need_planar(self, what):
@@ -487,10 +489,8 @@ class Hand:
     def forward(self, finger, angles) -> np.ndarray:
         """Joint positions of ``finger`` for joint ``angles`` (radians), in the palm frame.
 
-        Returns
-        -------
-        numpy.ndarray, shape (k + 1, 2)
-            The base, each joint, and the fingertip last.
+        Returns an array of shape (k + 1, 2): the base, each joint, the fingertip's
+        end (its centre for a round fingertip) last.
         """
         self._need_planar("forward")
         f = check_finger(finger)
@@ -499,9 +499,10 @@ class Hand:
     def ik(self, finger, u):
         """A joint solution placing the fingertip of ``finger`` at arc length ``u``, or None.
 
-        The solution is within the joint limits and, with ``link_collision``,
-        its links stay out of the object's interior.  Forbidden arcs are not
-        considered (they are not kinematics).
+        The chain ends at the contact (at ``p(u) + r·n_out`` for a fingertip of
+        radius ``r``, ``tip_radius``), within the joint limits and, with
+        ``link_collision``, out of the object's interior.  Forbidden arcs are
+        not considered (they are not kinematics).
 
         Two links: the two elbow solutions of the analytic inverse
         kinematics.  Three links: the first joint is redundant; the angles it

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -204,6 +204,9 @@ def build_scene(polygon, *, mu, support="palm", config=None, hand=None) -> Scene
         A planar hand (:meth:`~icr_regrasp.hand.model.Hand.planar`, two-link
         fingers) whose fingers carry the fingertips
         (:mod:`~icr_regrasp.sim.hand`); None or a free hand: free fingertips.
+        A planar hand with a ``tip_radius`` sets the fingertips' radius (the
+        config's ``radius`` is replaced), so that the fingertips simulated are
+        those the hand's reach was computed for.
 
     Returns
     -------
@@ -231,6 +234,10 @@ def build_scene(polygon, *, mu, support="palm", config=None, hand=None) -> Scene
     radius, finger_mass, timestep = cfg.radius, cfg.finger_mass, cfg.timestep
     force_limit, contact_time = cfg.force_limit, cfg.contact_time
     centroid, scale = object_frame(polygon, size)
+    kin = None if hand is None or hand.is_free else hand.kinematics
+    if kin is not None and kin.tip_radius > 0:     # the hand's own round fingertips, in metres
+        cfg = replace(cfg, radius=kin.tip_radius * scale)
+        radius = cfg.radius
     parts = convex_parts(polygon.vertices)
     area = float(shapely.Polygon(polygon.vertices).area) * scale ** 2
     mass = area * thickness * density

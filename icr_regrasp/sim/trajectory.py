@@ -348,19 +348,38 @@ class _Builder:
         c, n = contact_targets(self.sc, np.atleast_1d(u))
         return np.c_[c, np.zeros(len(c))], n
 
+    def stand(self, f, c, n):
+        """The stand-off point of finger ``f`` before touching at centre ``c`` (inward normal
+        ``n``): ``standoff`` out along the normal, or — for a planar hand's finger whose
+        workspace annulus that point leaves — the farthest of ``standoff / 2^k`` (k ≤ 4)
+        inside it, else the contact centre itself (it then comes down from above).
+        """
+        out = c - self.d * np.r_[n, 0]
+        geo = self.sc.hand
+        if geo is None:
+            return out
+        b, (la, lb) = np.asarray(geo.bases[f - 1], float), geo.links[f - 1]
+        lo, hi = abs(la - lb), la + lb
+        for k in range(5):
+            p = c - self.d * 0.5 ** k * np.r_[n, 0]
+            r = float(np.hypot(*(p[:2] - b)))
+            if lo < r < hi:
+                return p
+        return c.copy()
+
     # -- the start grasp
     def begin(self, start, first):
         for f in FINGERS:
             i = f - 1
             if f in start:
                 c, n = self.touch(start[f])
-                self.pos[i] = c[0] - self.d * np.r_[n[0], 0]
+                self.pos[i] = self.stand(f, c[0], n[0])
                 self.nrm[i] = n[0]
                 self.u[i] = start[f]
             else:
                 x = first.get(f)
                 c, n = self.touch(x) if x is not None else (np.zeros((1, 3)), np.zeros((1, 2)))
-                self.pos[i] = c[0] - self.d * np.r_[n[0], 0]
+                self.pos[i] = self.stand(f, c[0], n[0]) if x is not None else c[0]
                 self.pos[i, 2] = self.lift_z
         moves = {f: self._approach(f, start[f]) for f in start}
         self.emit(self.tm["approach"], -1, "start", moves)
@@ -383,7 +402,7 @@ class _Builder:
     def switch(self, k, keep, rel, place, at):
         tm, i = self.tm, place - 1
         c, n = self.touch(at)
-        stand = c[0] - self.d * np.r_[n[0], 0]
+        stand = self.stand(place, c[0], n[0])
         above = stand + np.r_[0.0, 0.0, self.lift_z]
         a = self.pos[i].copy()
         dist = float(np.linalg.norm(above - a))
@@ -400,7 +419,7 @@ class _Builder:
         self.emit(tm["release"], k, "release", {rel: self._ramp(rel, self.N, 0.0, stick=False)})
         j = rel - 1
         r0 = self.pos[j].copy()
-        out = r0 - self.d * np.r_[self.nrm[j], 0]
+        out = self.stand(rel, r0, self.nrm[j])
         self.emit(tm["retract"], k, "retract",
                   {rel: lambda s: {"target": r0 + s[:, None] * (out - r0), "press": False,
                                    "squeeze": 0.0, "contact": False, "holding": False,
