@@ -18,22 +18,13 @@ import numpy as np
 from icr_regrasp.experiments.sim_study import SimStudy, read_sim_results, sim_sweep, wilson_interval
 
 SHAPES = ["builtin:star-40", "builtin:star-128"]
-FULL_SHAPES = ["builtin:star-128", "builtin:gear-200", "builtin:blob-256", "builtin:blob-300"]
 
 
-def study_of(queries, full, hands=("free", "planar")):
-    if not full:
-        return SimStudy(queries=queries, seed=0, noises=(0.0, 1e-3, 3e-3, 1e-2), ratios=(1.0, 0.8),
-                        supports=("palm",))
-    # one factor at a time from the baseline (σ = 0, μ ratio 1, palm); probes on the baseline only
-    return SimStudy(queries=queries, seed=0, noises=(0.0, 1e-3, 3e-3, 1e-2, 3e-2),
-                    ratios=(1.0, 0.8, 0.6), supports=("palm", "vertical"),
-                    hands=tuple(hands), design="one-factor", probes="baseline")
-
-
-def run(out, queries, workers, full=False, hands=("free", "planar")):
-    return sim_sweep(FULL_SHAPES if full else SHAPES, [20.0], study=study_of(queries, full, hands),
-                     out=out, resume=True, scheduler="processes", workers=workers)
+def run(out, queries, workers):
+    study = SimStudy(queries=queries, seed=0, noises=(0.0, 1e-3, 3e-3, 1e-2), ratios=(1.0, 0.8),
+                     supports=("palm",))
+    return sim_sweep(SHAPES, [20.0], study=study, out=out, resume=True, scheduler="processes",
+                     workers=workers)
 
 
 def success_vs_noise(rows, path):
