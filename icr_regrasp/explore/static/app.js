@@ -2,7 +2,8 @@
 
 import { call, hold, release } from "./api.js";
 import { alongPath, fmt, makeShape, mod } from "./geom.js";
-import { GraphView, ObjectView, SpaceView } from "./views.js";
+import { GraphView } from "./graph.js";
+import { ObjectView, SpaceView } from "./views.js";
 
 // the words an error banner starts with, by the server's error type (the others: the message)
 const ERROR_WORDS = {
