@@ -1382,3 +1382,68 @@ def test_a_tiny_icr_square_is_framed_visibly(page, star):
     b = frames.first.bounding_box()
     gx, gy = shots.to_screen(page, "space-view", a["u"], L - a["w"])
     assert b["width"] >= 8 and abs(b["x"] + b["width"] / 2 - gx) < 2
+
+
+def _load(page, shape, deg):
+    page.evaluate("([s, a]) => { window.explore.angle = a; "
+                  "return window.explore.loadGuarded({ shape: { builtin: s } }); }", [shape, deg])
+    page.wait_for_function("([s, a]) => window.explore.data.polygon.name === s && "
+                           "window.explore.data.half_angle_deg === a", arg=[shape, deg])
+
+
+def _graph_circles(page):
+    """``(node, component, cx, cy, r)`` of every node the graph view shows."""
+    return page.evaluate(
+        "() => [...document.querySelectorAll('#graph-nodes circle')]"
+        ".filter(c => getComputedStyle(c).display !== 'none')"
+        ".map(c => [Number(c.dataset.node), Number(c.dataset.component), Number(c.getAttribute('cx')),"
+        " Number(c.getAttribute('cy')), Number(c.getAttribute('r'))])")
+
+
+@pytest.mark.parametrize("shape, deg", [("gear-120", 20), ("gear-200", 6)])
+def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
+    sg = ir.switching_graph(f"builtin:{shape}", deg)      # 330 nodes in 3 components; 196 in 49
+    _load(page, shape, deg)
+    c = _graph_circles(page)
+    assert len(c) == sg.num_nodes
+    assert all(k == sg.component_of(v) for v, k, *_ in c)
+    # each component's box (its nodes' discs) is disjoint from every other's
+    boxes = {}
+    for _, k, x, y, r in c:
+        b = boxes.get(k, [np.inf, np.inf, -np.inf, -np.inf])
+        boxes[k] = [min(b[0], x - r), min(b[1], y - r), max(b[2], x + r), max(b[3], y + r)]
+    assert len(boxes) == sg.num_components
+    B = np.array(list(boxes.values()))
+    apart = ((B[:, None, 2] < B[None, :, 0]) | (B[None, :, 2] < B[:, None, 0])
+             | (B[:, None, 3] < B[None, :, 1]) | (B[None, :, 3] < B[:, None, 1]))
+    np.fill_diagonal(apart, True)
+    assert apart.all()
+    # the discs stay inside the view box, a few pixels across on screen
+    x0, y0, w, h = map(float, page.get_attribute("#graph-view", "viewBox").split())
+    assert all(x0 <= x - r and x + r <= x0 + w and y0 <= y - r and y + r <= y0 + h for *_, x, y, r in c)
+    ppu = _box(page, "#graph-view")["height"] / h
+    assert 2 <= c[0][4] * ppu <= 10
+    # the filter: the selected node's component, then the plan's nodes
+    v = next(v for v, k, *_ in c if k == c[0][1])
+    page.dispatch_event(f"#graph-nodes circle[data-node='{v}']", "click")
+    page.wait_for_function(f"() => window.explore.grasp && window.explore.grasp.answer "
+                           f"&& window.explore.grasp.answer.node === {v}")
+    page.select_option("#graph-filter", "component")
+    shown = _graph_circles(page)
+    size = sum(1 for u in range(sg.num_nodes) if sg.component_of(u) == sg.component_of(v))
+    assert len(shown) == size < sg.num_nodes
+    assert {k for _, k, *_ in shown} == {sg.component_of(v)}
+    assert page.inner_text("#graph-info").startswith(f"component {sg.component_of(v)} of node {v}: "
+                                                     f"{size} of {sg.num_nodes} nodes shown")
+    page.select_option("#graph-filter", "plan")
+    assert len(_graph_circles(page)) == sg.num_nodes         # no plan yet: every node
+    assert page.inner_text("#graph-info").startswith("no plan yet: all nodes shown")
+    page.click("#example")
+    page.wait_for_function("() => window.explore.start && window.explore.goal")
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok", timeout=20000)
+    route = page.evaluate("() => window.explore.planRoute()")
+    shown = _graph_circles(page)
+    assert {v for v, *_ in shown} == set(route) and len(shown) < sg.num_nodes
+    page.select_option("#graph-filter", "all")
+    assert len(_graph_circles(page)) == sg.num_nodes
