@@ -1447,3 +1447,44 @@ def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
     assert {v for v, *_ in shown} == set(route) and len(shown) < sg.num_nodes
     page.select_option("#graph-filter", "all")
     assert len(_graph_circles(page)) == sg.num_nodes
+
+
+_OVERFLOW = """() => {
+  const panel = document.getElementById("panel-plan"), box = panel.getBoundingClientRect();
+  const bad = [];
+  for (const e of [panel, ...panel.querySelectorAll("*")]) {
+    if (getComputedStyle(e).display !== "inline" && e.scrollWidth > e.clientWidth) {
+      bad.push(`${e.id || e.tagName} scrolls sideways: ${e.scrollWidth} > ${e.clientWidth}`);
+    }
+    for (const r of e.getClientRects()) {           // every line box of every element
+      if (r.width && (r.left < box.left - 0.5 || r.right > box.right + 0.5)) {
+        bad.push(`${e.id || e.tagName} "${e.textContent.slice(0, 40)}" at ${r.left}..${r.right}`);
+      }
+    }
+  }
+  return bad;
+}"""
+
+
+@pytest.mark.parametrize("width, height", [(900, 700), (1280, 800), (720, 700)])
+def test_a_long_hand_plan_stays_inside_the_plan_panel(served, planar, width, height):
+    srv, browser = served
+    page = shots.open_page(browser, srv.url, width=width, height=height)
+    try:
+        _upload_hand(page, planar["text"], "a-planar-hand-with-three-two-link-fingers.json")
+        page.wait_for_function("() => window.explore.data.hand !== null")
+        page.click("#example")
+        page.wait_for_function("() => window.explore.start && window.explore.goal")
+        page.check("input[name=objective][value=fewest]")
+        page.click("#plan")
+        page.wait_for_selector("#verdict.ok", timeout=20000)
+        n = page.evaluate("() => window.explore.plan.plan.steps.length")
+        lines = page.inner_text("#plan-steps").splitlines()
+        assert n >= 9 and max(map(len, lines)) >= 100             # many steps, long lines
+        for _ in range(2):
+            page.click("#forward")
+        assert page.evaluate(_OVERFLOW) == []
+        # the steps' text is the plan's, every line's start at the panel's left
+        assert page.locator("#plan-steps span").count() == len(lines)
+    finally:
+        page.close()
