@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..core.errors import InvalidInputError
@@ -12,6 +10,7 @@ from ._base import (
     _plan_dict,
     _plan_trace,
 )
+from .placement import component_layout, place_labels
 
 __all__ = ["plot_grasp_space", "plot_projections", "plot_switching_graph", "node_colouring",
            "piece_verts"]
@@ -196,7 +195,10 @@ def plot_grasp_space(sg, *, grasp=None,  # noqa: PLR0913  # keyword-only options
         either finger order are drawn where they belong.  A switch is a jump,
         drawn the short way round the torus.
     labels : bool, optional
-        Write each node's id on its largest piece (default: up to 150 nodes).
+        Write each node's id on its largest piece (default: up to 400 nodes),
+        largest node first, where the text overlaps no other label (or a little
+        aside, still in the node's box); the nodes left out are named under
+        the x axis.
     ax : matplotlib.axes.Axes, optional
     title : str, optional
 
@@ -221,7 +223,7 @@ def plot_grasp_space(sg, *, grasp=None,  # noqa: PLR0913  # keyword-only options
     G, P = sg.grasps, sg.polygon
     L = P.perimeter
     fig, ax = _figure(ax, figsize=(6.0, 6.0))
-    _draw_nodes(ax, sg, labels)
+    where = _draw_nodes(ax, sg, labels)
     if cells is None:
         cells = P.n <= 40
     if cells:
@@ -253,14 +255,16 @@ def plot_grasp_space(sg, *, grasp=None,  # noqa: PLR0913  # keyword-only options
         if n_sw is not None:
             title += f"; the plan ({_count(n_sw, 'switch', 'switches')})"
     ax.set_title(title, fontsize=9)
+    if where is not None:
+        _label_nodes(ax, sg, where)
     return fig
 
 
 def _draw_nodes(ax, sg, labels):
-    """The pieces coloured by node, a dot for each node too small to see, and (``labels``,
-    default: up to 150 nodes) each node's id on its largest piece.
+    """The pieces coloured by node and a dot for each node too small to see; with ``labels``
+    (default: up to 400 nodes) what :func:`_label_nodes` needs: each node's label point (its
+    largest piece's centroid), its box and the pieces' areas.
     """
-    import matplotlib.patheffects as pe
     from matplotlib.collections import PolyCollection
 
     G, N, L = sg.grasps, sg.nodes, sg.polygon.perimeter
@@ -271,7 +275,7 @@ def _draw_nodes(ax, sg, labels):
                         gid="pieces", zorder=2)
     ax.add_collection(pc)
     if labels is None:
-        labels = sg.num_nodes <= 150
+        labels = sg.num_nodes <= 400
     if sg.num_nodes:
         area = np.asarray(G.areas, float)
         centre = np.array([_centroid(G.vertices[k, : G.counts[k]]) for k in
@@ -283,12 +287,61 @@ def _draw_nodes(ax, sg, labels):
             ax.scatter(centre[small, 0], centre[small, 1], s=14, zorder=3, linewidths=0,
                        c=[palette[colour[v]] for v in small], gid="small nodes")
         if labels:
-            halo = [pe.withStroke(linewidth=2, foreground="white")]
-            for v in range(sg.num_nodes):
-                ax.annotate(str(v), centre[v], xytext=(0, 5 if v in set(small) else 0),
-                            textcoords="offset points", fontsize=6, ha="center", va="center",
-                            zorder=6, gid="node label", path_effects=halo,
-                            annotation_clip=True)
+            return centre, bx, area, small
+    return None
+
+
+#: How many unlabelled nodes the note under grasp space names.
+_NOTE_NAMES = 8
+#: A node whose pieces cover fewer square pixels than this (and no dot) gets no label.
+_SEEN_PX2 = 30.0
+#: How far (points) a small node's label may sit from its dot.
+_ASIDE_PT = 10.0
+
+
+def _label_nodes(ax, sg, where):
+    """Each node's id at a point of its largest piece, largest node first, where it overlaps
+    no other label (else a little aside, still inside the node's box); the nodes left
+    out are named in a second line of the x label.
+    """
+    import matplotlib.patheffects as pe
+
+    centre, bx, area, small = where
+    N = sg.nodes
+    size = np.array([area[N.node_pieces[v]].sum() for v in range(sg.num_nodes)])
+    ax.figure.draw_without_rendering()
+    k = float(np.diff(ax.transData.transform([(0, 0), (1, 0)]), axis=0)[0, 0])   # pixels per unit
+    dot = np.zeros(sg.num_nodes, bool)
+    dot[small] = True
+    # a node too thin to see (and not drawn as a dot) is named in the note, not labelled
+    seen = dot | (size * k * k >= _SEEN_PX2)
+    aside = _ASIDE_PT * ax.figure.dpi / 72 / k        # a dot's label may sit this far from it
+    within = np.where(dot[:, None], bx + np.array([-aside, -aside, aside, aside]), bx)
+    order = [int(v) for v in np.argsort(-size, kind="stable") if seen[v]]
+    hidden = [int(v) for v in np.flatnonzero(~seen)]
+    halo = [pe.withStroke(linewidth=2, foreground="white")]
+    base = ax.get_xlabel()
+    note = ""
+    for _ in range(2):      # the note changes the layout once: place again on the final one
+        for t in [t for t in ax.texts if t.get_gid() == "node label"]:
+            t.remove()
+        _, skipped = place_labels(ax, centre, [str(v) for v in range(sg.num_nodes)], order=order,
+                                  within=within, aside=dot, gid="node label", zorder=6, path_effects=halo)
+        new = _skipped_note(sorted(skipped + hidden))
+        if new == note:
+            break
+        note = new
+        ax.set_xlabel(base + (f"\n{note}" if note else ""))
+    return note
+
+
+def _skipped_note(skipped):
+    """``"not labelled (small or crowded): 3, 7, … (+5)"``, or ``""``."""
+    if not skipped:
+        return ""
+    names = ", ".join(map(str, skipped[:_NOTE_NAMES]))
+    more = f", … (+{len(skipped) - _NOTE_NAMES})" if len(skipped) > _NOTE_NAMES else ""
+    return f"not labelled (small or crowded): {names}{more}"
 
 
 def _draw_squares(ax, squares, L):
@@ -447,12 +500,16 @@ def plot_projections(sg, a, b, *, ax=None, title=None):
 def plot_switching_graph(sg, *, ax=None, seed=0, title=None):
     """The switching graph, nodes coloured by component, size ~ area.
 
+    Each connected component is laid out on its own and the components are
+    packed in rows, largest first (:func:`~icr_regrasp.viz.placement.component_layout`),
+    so they never overlap; node sizes shrink as the count grows.
+
     Parameters
     ----------
     sg : SwitchingGraph
     ax : matplotlib.axes.Axes, optional
     seed : int, optional
-        Seed of the spring layout (the picture is reproducible).
+        Seed of the spring layouts (the picture is reproducible).
     title : str, optional
 
     Returns
@@ -479,12 +536,13 @@ def plot_switching_graph(sg, *, ax=None, seed=0, title=None):
                 transform=ax.transAxes)
         ax.set_axis_off()
         return fig
-    pos = nx.spring_layout(g, seed=seed, k=1.5 / math.sqrt(g.number_of_nodes()))
+    pos = component_layout(g, seed=seed)
     nodes = list(g.nodes)
     cmap = colormaps["tab10"]
     comp = [sg.component_of(v) for v in nodes]
     area = np.array([g.nodes[v]["area"] for v in nodes], dtype=float)
-    size = 20 + 380 * np.sqrt(area / area.max()) if area.max() > 0 else np.full(len(nodes), 60)
+    top = min(400.0, 3e4 / len(nodes))     # a node's disc stays within its share of the picture
+    size = top * (0.05 + 0.95 * np.sqrt(area / area.max())) if area.max() > 0 else np.full(len(nodes), top / 6)
     if g.number_of_edges():
         ec = nx.draw_networkx_edges(g, pos, ax=ax, edge_color="0.6", width=0.6)
         ec.set_gid("graph edges")
