@@ -65,7 +65,8 @@ def test_switching_graph_picture_keeps_components_apart():
 
 def test_place_labels_skips_what_would_overlap_and_moves_within_the_box():
     fig, ax = _figure(None, figsize=(3, 3))
-    ax.set_xlim(0, 10); ax.set_ylim(0, 10)
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
     pts = [(5, 5), (5, 5), (5, 5), (1, 9)]
     boxes = [(4, 4, 6, 6), (0, 0, 10, 10), (5, 5, 5, 5), (0, 0, 10, 10)]
     placed, skipped = place_labels(ax, pts, ["1", "2", "3", "4"], within=boxes, fontsize=6)

@@ -542,7 +542,8 @@ def plot_switching_graph(sg, *, ax=None, seed=0, title=None):
     comp = [sg.component_of(v) for v in nodes]
     area = np.array([g.nodes[v]["area"] for v in nodes], dtype=float)
     top = min(400.0, 3e4 / len(nodes))     # a node's disc stays within its share of the picture
-    size = top * (0.05 + 0.95 * np.sqrt(area / area.max())) if area.max() > 0 else np.full(len(nodes), top / 6)
+    size = (top * (0.05 + 0.95 * np.sqrt(area / area.max())) if area.max() > 0
+            else np.full(len(nodes), top / 6))
     if g.number_of_edges():
         ec = nx.draw_networkx_edges(g, pos, ax=ax, edge_color="0.6", width=0.6)
         ec.set_gid("graph edges")
