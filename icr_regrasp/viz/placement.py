@@ -26,7 +26,7 @@ def component_layout(g, *, seed=0):
 
     Each component gets a spring layout of its own, scaled into a square box
     whose side grows like the square root of its node count; the boxes are
-    packed in rows, largest component first, into roughly a square.  Boxes
+    packed in rows from the top, largest component first, into roughly a square.  Boxes
     never overlap, so neither do the components.
 
     Parameters
@@ -74,7 +74,7 @@ def component_layout(g, *, seed=0):
             lo, span = xy.min(axis=0), float(np.ptp(xy, axis=0).max()) or 1.0
             unit = (xy - lo) / span + (1 - np.ptp(xy, axis=0) / span) / 2
             unit = _PAD + (1 - 2 * _PAD) * unit
-        xy = (np.array([cx, cy]) + s * unit) / extent
+        xy = (np.array([cx, extent - cy - s]) + s * unit) / extent   # first row on top
         pos.update(zip(c, xy))
     return pos
 
