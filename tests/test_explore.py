@@ -1488,3 +1488,36 @@ def test_a_long_hand_plan_stays_inside_the_plan_panel(served, planar, width, hei
         assert page.locator("#plan-steps span").count() == len(lines)
     finally:
         page.close()
+
+
+_LABEL_BOXES = """() => [...document.querySelectorAll('#space-labels text')]
+  .filter(t => getComputedStyle(t).display !== 'none')
+  .map(t => { const r = t.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; })"""
+
+
+def _disjoint(B):
+    B = np.asarray(B, float).reshape(-1, 4)
+    ok = ((B[:, None, 2] <= B[None, :, 0]) | (B[None, :, 2] <= B[:, None, 0])
+          | (B[:, None, 3] <= B[None, :, 1]) | (B[None, :, 3] <= B[:, None, 1]))
+    np.fill_diagonal(ok, True)
+    return bool(ok.all())
+
+
+def test_grasp_space_labels_do_not_overlap_at_any_zoom(page):
+    sg = ir.switching_graph("builtin:gear-200", 6)        # 196 nodes, many small and close
+    _load(page, "gear-200", 6)
+    assert page.locator("#space-labels text").count() == sg.num_nodes
+    B = page.evaluate(_LABEL_BOXES)
+    assert 0.3 * sg.num_nodes <= len(B) < sg.num_nodes and _disjoint(B)
+    # the largest nodes are labelled first
+    big = max(range(sg.num_nodes), key=lambda v: sg.graph.nodes[v]["area"])
+    assert page.locator(f"#space-labels text[data-node='{big}']").is_visible()
+    view = _box(page, "#space-view")
+    page.mouse.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    for _ in range(4):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.space.zoom > 2.4")
+    inside = [b for b in page.evaluate(_LABEL_BOXES) if _inside(
+        {"x": b[0], "y": b[1], "width": b[2] - b[0], "height": b[3] - b[1]}, view)]
+    assert _disjoint(page.evaluate(_LABEL_BOXES))
+    assert len(page.evaluate(_LABEL_BOXES)) > len(B) and inside     # zoomed in: more room

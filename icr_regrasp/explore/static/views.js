@@ -317,6 +317,7 @@ export class SpaceView {
       t.setAttribute("font-size", this.labelSize / z);
       t.setAttribute("stroke-width", 0.5 * this.U / z);
     }
+    this.placeLabels();
     const reset = document.getElementById("space-reset");
     if (reset) { reset.hidden = z === 1; reset.textContent = `reset zoom (${z.toFixed(z < 10 ? 1 : 0)}×)`; }
     if (this.last) this.render(this.last);
@@ -363,17 +364,19 @@ export class SpaceView {
                                          "stroke-width": 1.2 }, this.pieces));
     }
     const labels = el("g", { id: "space-labels" }, svg);
-    // label every node of a small graph; of a large one, the 60 largest (hover names the rest)
+    // a label on every node (at its label point, inside it), shown largest node first where
+    // it overlaps no label shown before (placeLabels, again at every zoom); hover names the rest
     const nodes = data.geometry.nodes.filter((nd) => !hand || (nd.pair[0] === this.pair[0] && nd.pair[1] === this.pair[1]));
     const fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
-    const shown = nodes.length > 80 ? [...nodes].sort((a, b) => b.area - a.area).slice(0, 60) : nodes;
     this.labelSize = fs; this.labelEls = [];
-    for (const nd of shown) {
+    for (const nd of [...nodes].sort((a, b) => b.area - a.area || a.id - b.id)) {
       const t = el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
-                             "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels);
+                             "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U,
+                             "data-node": nd.id }, labels);
       t.textContent = nd.id;
       this.labelEls.push(t);
     }
+    this.placeLabels();
     const [fu, fw] = this.pair || [1, 2];
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
     // free fingers: the axes are the two grasping fingers, whichever they are (after a switch
@@ -389,6 +392,19 @@ export class SpaceView {
     this.overlay = el("g", { id: "space-overlay", "clip-path": "url(#torus-clip)" }, svg);
     this.markers = el("g", { id: "space-markers" }, svg);
     this.handLayer = el("g", { id: "space-hand-layer" }, svg);
+  }
+
+  // show each label (largest node first) unless its box overlaps one already shown
+  placeLabels() {
+    const shown = [], pad = 0.15 * this.labelSize / this.zoom;
+    for (const t of this.labelEls) {
+      t.classList.remove("off");
+      const b = t.getBBox();
+      const box = [b.x - pad, b.y - pad, b.x + b.width + pad, b.y + b.height + pad];
+      const hit = shown.some((q) => q[0] < box[2] && box[0] < q[2] && q[1] < box[3] && box[1] < q[3]);
+      if (hit) t.classList.add("off"); else shown.push(box);
+    }
+    this.labelsShown = shown.length;
   }
 
   // what the hand removes from the pair's grasp space: u outside R_f, w outside R_g, and the
