@@ -45,8 +45,9 @@ def component_layout(g, *, seed=0):
     >>> import networkx as nx
     >>> g = nx.disjoint_union(nx.cycle_graph(6), nx.path_graph(3))
     >>> pos = component_layout(g)
-    >>> big = np.array([pos[v] for v in range(6)]); small = np.array([pos[v] for v in range(6, 9)])
-    >>> bool(big[:, 0].max() < small[:, 0].min() or big[:, 1].max() < small[:, 1].min())
+    >>> big = np.array([pos[v] for v in range(6)])
+    >>> small = np.array([pos[v] for v in range(6, 9)])
+    >>> bool((big.max(0) < small.min(0)).any() or (small.max(0) < big.min(0)).any())   # apart
     True
     """
     import networkx as nx
