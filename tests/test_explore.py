@@ -19,6 +19,7 @@ import threading
 import warnings
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 import pytest
 
@@ -1424,7 +1425,7 @@ def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
     ppu = _box(page, "#graph-view")["height"] / h
     assert 2 <= c[0][4] * ppu <= 10
     # the filter: the selected node's component, then the plan's nodes
-    v = next(v for v, k, *_ in c if k == c[0][1])
+    v = min(max(nx.connected_components(sg.graph), key=len))      # a node of the largest
     page.dispatch_event(f"#graph-nodes circle[data-node='{v}']", "click")
     page.wait_for_function(f"() => window.explore.grasp && window.explore.grasp.answer "
                            f"&& window.explore.grasp.answer.node === {v}")
@@ -1435,8 +1436,16 @@ def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
     assert {k for _, k, *_ in shown} == {sg.component_of(v)}
     assert page.inner_text("#graph-info").startswith(f"component {sg.component_of(v)} of node {v}: "
                                                      f"{size} of {sg.num_nodes} nodes shown")
+    # the view fits the component: its nodes get labels, and no two labels overlap
+    labels = page.evaluate(_LABEL_BOXES.replace("#space-labels", "#graph-labels"))
+    assert len(labels) >= min(size, 20) and _disjoint(labels)
+    page.select_option("#graph-filter", "all")
+    assert len(_graph_circles(page)) == sg.num_nodes
+
+
+def test_the_graph_filter_shows_the_plans_nodes(page, star):
     page.select_option("#graph-filter", "plan")
-    assert len(_graph_circles(page)) == sg.num_nodes         # no plan yet: every node
+    assert len(_graph_circles(page)) == star.num_nodes       # no plan yet: every node
     assert page.inner_text("#graph-info").startswith("no plan yet: all nodes shown")
     page.click("#example")
     page.wait_for_function("() => window.explore.start && window.explore.goal")
@@ -1444,9 +1453,11 @@ def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
     page.wait_for_selector("#verdict.ok", timeout=20000)
     route = page.evaluate("() => window.explore.planRoute()")
     shown = _graph_circles(page)
-    assert {v for v, *_ in shown} == set(route) and len(shown) < sg.num_nodes
+    assert len(route) >= 2 and {v for v, *_ in shown} == set(route)
+    assert page.inner_text("#graph-info").startswith(f"the plan's {len(set(route))} nodes of "
+                                                     f"{star.num_nodes} shown")
     page.select_option("#graph-filter", "all")
-    assert len(_graph_circles(page)) == sg.num_nodes
+    assert len(_graph_circles(page)) == star.num_nodes
 
 
 _OVERFLOW = """() => {

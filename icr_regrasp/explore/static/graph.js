@@ -9,7 +9,7 @@ import { el } from "./views.js";
 function clear(g) { while (g.firstChild) g.removeChild(g.firstChild); }
 
 // on-screen sizes (pixels) of a node's radius and of a label's font
-const R_PX = [2.5, 9], LABEL_PX = 7.5;
+const R_PX = [2.5, 9], LABEL_PX = 7.5, MAX_LABELS = 250;
 
 const FILTERS = {
   all: "all nodes",
@@ -113,19 +113,44 @@ export class GraphView {
     const typical = nn.length ? nn.sort((a, b) => a - b)[Math.floor(0.5 * (nn.length - 1))] : s;
     const r = Math.min(R_PX[1] / ppu, Math.max(R_PX[0] / ppu, 0.45 * typical));
     this.r = r; this.ppu = ppu;
-    const fs = 1.05 * r;
-    this.labels = fs * ppu >= LABEL_PX;        // a label only where it is legible and fits its node
     for (const [v, c] of this.nodeEls) {
       const on = !vs || vs.has(v);
       c.classList.toggle("off", !on);
       c.setAttribute("stroke-width", (0.25 * r).toFixed(4));
-      const t = this.labelEls.get(v);
-      t.classList.toggle("off", !on || !this.labels);
-      t.setAttribute("font-size", (fs * (String(v).length > 2 ? 0.8 : 1)).toFixed(4));
     }
+    this.placeLabels(ids, r, ppu);
     for (const ln of this.edgeEls.values()) {
       ln.classList.toggle("off", !!vs && !(vs.has(Number(ln.dataset.a)) && vs.has(Number(ln.dataset.b))));
     }
+  }
+
+  // labels of the shown nodes, highest degree first, each where its box overlaps no label
+  // placed before: in its node when the node is large enough on screen to hold it, else
+  // beside it at a legible size (up to MAX_LABELS nodes shown; hover names the rest)
+  placeLabels(ids, r, ppu) {
+    const on = new Set(ids.length <= MAX_LABELS || 1.05 * r * ppu >= LABEL_PX ? ids : []);
+    const fs = Math.max(1.05 * r, LABEL_PX / ppu), inside = 1.05 * r * ppu >= LABEL_PX;
+    const deg = new Map(this.data.geometry.nodes.map((nd) => [nd.id, nd.degree]));
+    const order = [...on].sort((a, b) => deg.get(b) - deg.get(a) || a - b);
+    for (const [v, t] of this.labelEls) if (!on.has(v)) t.classList.add("off");
+    for (const v of order) {           // all writes first, then all reads: one layout
+      const t = this.labelEls.get(v), [x, y] = this.pos[v];
+      t.classList.remove("off");
+      t.setAttribute("font-size", (fs * (inside && String(v).length > 2 ? 0.8 : 1)).toFixed(4));
+      t.setAttribute("x", (inside ? x : x + 1.2 * r).toFixed(4));
+      t.setAttribute("y", (inside ? y : y - 1.1 * r).toFixed(4));
+      t.setAttribute("text-anchor", inside ? "middle" : "start");
+      t.setAttribute("stroke-width", (0.22 * fs).toFixed(4));
+    }
+    const boxes = order.map((v) => { const b = this.labelEls.get(v).getBBox(); return [b.x, b.y, b.x + b.width, b.y + b.height]; });
+    const placed = [], hidden = [];
+    order.forEach((v, k) => {
+      const box = boxes[k];
+      if (placed.some((q) => q[0] < box[2] && box[0] < q[2] && q[1] < box[3] && box[1] < q[3])) hidden.push(v);
+      else placed.push(box);
+    });
+    for (const v of hidden) this.labelEls.get(v).classList.add("off");
+    this.labelsShown = placed.length;
   }
 
   render(d) {

@@ -397,13 +397,13 @@ export class SpaceView {
   // show each label (largest node first) unless its box overlaps one already shown
   placeLabels() {
     const shown = [], pad = 0.15 * this.labelSize / this.zoom;
-    for (const t of this.labelEls) {
-      t.classList.remove("off");
-      const b = t.getBBox();
-      const box = [b.x - pad, b.y - pad, b.x + b.width + pad, b.y + b.height + pad];
+    for (const t of this.labelEls) t.classList.remove("off");
+    const boxes = this.labelEls.map((t) => t.getBBox());     // all reads after the writes
+    this.labelEls.forEach((t, k) => {
+      const b = boxes[k], box = [b.x - pad, b.y - pad, b.x + b.width + pad, b.y + b.height + pad];
       const hit = shown.some((q) => q[0] < box[2] && box[0] < q[2] && q[1] < box[3] && box[1] < q[3]);
       if (hit) t.classList.add("off"); else shown.push(box);
-    }
+    });
     this.labelsShown = shown.length;
   }
 
