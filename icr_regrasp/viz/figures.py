@@ -322,16 +322,20 @@ def _label_nodes(ax, sg, where):
     halo = [pe.withStroke(linewidth=2, foreground="white")]
     base = ax.get_xlabel()
     note = ""
-    for _ in range(2):      # the note changes the layout once: place again on the final one
-        for t in [t for t in ax.texts if t.get_gid() == "node label"]:
-            t.remove()
-        _, skipped = place_labels(ax, centre, [str(v) for v in range(sg.num_nodes)], order=order,
-                                  within=within, aside=dot, gid="node label", zorder=6, path_effects=halo)
+    for attempt in range(3):    # the note changes the layout: place again on the new one
+        placed, skipped = place_labels(ax, centre, [str(v) for v in range(sg.num_nodes)],
+                                       order=order, within=within, aside=dot, settle=False,
+                                       gid="node label", zorder=6, path_effects=halo)
         new = _skipped_note(sorted(skipped + hidden))
-        if new == note:
+        if new == note or attempt == 2:
             break
         note = new
+        for t in placed:        # lay out again without them (labels are slow to draw)
+            t.remove()
         ax.set_xlabel(base + (f"\n{note}" if note else ""))
+        ax.figure.draw_without_rendering()
+    note = new
+    ax.set_xlabel(base + (f"\n{note}" if note else ""))
     return note
 
 

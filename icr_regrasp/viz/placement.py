@@ -80,7 +80,8 @@ def component_layout(g, *, seed=0):
     return pos
 
 
-def place_labels(ax, points, texts, *, order=None, within=None, aside=None, fontsize=6, **kw):
+def place_labels(ax, points, texts, *, order=None, within=None, aside=None, fontsize=6,  # noqa: PLR0913
+                 settle=True, **kw):
     """Write ``texts[i]`` at ``points[i]`` unless its box would overlap a label written before.
 
     The labels are taken in ``order`` (default: as given).  Each is tried at its
@@ -101,6 +102,8 @@ def place_labels(ax, points, texts, *, order=None, within=None, aside=None, font
     aside : array_like of bool, shape (k,), optional
         Labels that never cover their point (a dot's label): offsets only.
     fontsize : float, optional
+    settle : bool, optional
+        Lay the figure out first (default); ``False`` when the caller just did.
     **kw
         More :meth:`~matplotlib.axes.Axes.annotate` options (``gid``, ``zorder``, …).
 
@@ -121,29 +124,31 @@ def place_labels(ax, points, texts, *, order=None, within=None, aside=None, font
     pts = np.asarray(points, float).reshape(-1, 2)
     order = range(len(pts)) if order is None else order
     fig = ax.figure
-    fig.draw_without_rendering()                   # settle the layout: transforms are final
+    if settle:
+        fig.draw_without_rendering()               # settle the layout: transforms are final
     renderer = fig.canvas.get_renderer()
-    to_px = ax.transData
+    to_px, px = ax.transData, fig.dpi / 72.0
     boxes = np.empty((0, 4))
     placed, skipped = [], []
     for i in order:
+        t = ax.annotate(texts[i], tuple(pts[i]), xytext=(0, 0), textcoords="offset points",
+                        fontsize=fontsize, ha="center", va="center", annotation_clip=True, **kw)
+        t.set_in_layout(False)
+        e = t.get_window_extent(renderer)          # measured once; an offset only shifts it
         for dx, dy in _OFFSETS[1:] if aside is not None and aside[i] else _OFFSETS:
             if (dx or dy) and not _offset_within(to_px, fig.dpi, pts[i], (dx, dy),
                                                  None if within is None else within[i]):
                 continue
-            t = ax.annotate(texts[i], tuple(pts[i]), xytext=(dx, dy), textcoords="offset points",
-                            fontsize=fontsize, ha="center", va="center", annotation_clip=True, **kw)
-            t.set_in_layout(False)
-            e = t.get_window_extent(renderer)
-            b = np.array([e.x0, e.y0, e.x1, e.y1])
+            b = np.array([e.x0 + dx * px, e.y0 + dy * px, e.x1 + dx * px, e.y1 + dy * px])
             hit = ((boxes[:, 0] < b[2]) & (b[0] < boxes[:, 2]) & (boxes[:, 1] < b[3])
                    & (b[1] < boxes[:, 3]))
             if not hit.any():
+                t.xyann = (dx, dy)
                 boxes = np.vstack([boxes, b])
                 placed.append(t)
                 break
-            t.remove()
         else:
+            t.remove()
             skipped.append(int(i))
     return placed, skipped
 
