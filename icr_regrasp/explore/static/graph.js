@@ -1,5 +1,5 @@
-// The switching graph view: each connected component laid out on its own (graph.js's
-// layout), the components packed in rows, largest first; a filter shows one component or
+// The switching graph view: each connected component laid out on its own (layout, below),
+// the components packed in rows, largest first; a filter shows one component or
 // the plan's nodes, and the view fits what it shows: node radius and labels follow the
 // spacing of the shown nodes on screen.
 
