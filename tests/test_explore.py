@@ -19,6 +19,7 @@ import threading
 import warnings
 from pathlib import Path
 
+import networkx as nx
 import numpy as np
 import pytest
 
@@ -1439,3 +1440,152 @@ def test_a_client_that_waits_gets_its_answer_from_checkpointed_work(explorer):
     with TestClient(server.create_app(explorer), base_url="http://127.0.0.1") as c:
         r = c.post("/api/graph", json={"shape": "builtin:star-40", "half_angle_deg": 20})
     assert r.status_code == 200 and r.json()["summary"]
+
+
+def _load(page, shape, deg):
+    page.evaluate("([s, a]) => { window.explore.angle = a; "
+                  "return window.explore.loadGuarded({ shape: { builtin: s } }); }", [shape, deg])
+    page.wait_for_function("([s, a]) => window.explore.data.polygon.name === s && "
+                           "window.explore.data.half_angle_deg === a", arg=[shape, deg])
+
+
+def _graph_circles(page):
+    """``(node, component, cx, cy, r)`` of every node the graph view shows."""
+    return page.evaluate(
+        "() => [...document.querySelectorAll('#graph-nodes circle')]"
+        ".filter(c => getComputedStyle(c).display !== 'none')"
+        ".map(c => [Number(c.dataset.node), Number(c.dataset.component), Number(c.getAttribute('cx')),"
+        " Number(c.getAttribute('cy')), Number(c.getAttribute('r'))])")
+
+
+@pytest.mark.parametrize("shape, deg", [("gear-120", 20), ("gear-200", 6)])
+def test_a_large_graph_lays_components_apart_and_filters_them(page, shape, deg):
+    sg = ir.switching_graph(f"builtin:{shape}", deg)      # 330 nodes in 3 components; 196 in 49
+    _load(page, shape, deg)
+    c = _graph_circles(page)
+    assert len(c) == sg.num_nodes
+    assert all(k == sg.component_of(v) for v, k, *_ in c)
+    # each component's box (its nodes' discs) is disjoint from every other's
+    boxes = {}
+    for _, k, x, y, r in c:
+        b = boxes.get(k, [np.inf, np.inf, -np.inf, -np.inf])
+        boxes[k] = [min(b[0], x - r), min(b[1], y - r), max(b[2], x + r), max(b[3], y + r)]
+    assert len(boxes) == sg.num_components
+    B = np.array(list(boxes.values()))
+    apart = ((B[:, None, 2] < B[None, :, 0]) | (B[None, :, 2] < B[:, None, 0])
+             | (B[:, None, 3] < B[None, :, 1]) | (B[None, :, 3] < B[:, None, 1]))
+    np.fill_diagonal(apart, True)
+    assert apart.all()
+    # the discs stay inside the view box, a few pixels across on screen
+    x0, y0, w, h = map(float, page.get_attribute("#graph-view", "viewBox").split())
+    assert all(x0 <= x - r and x + r <= x0 + w and y0 <= y - r and y + r <= y0 + h for *_, x, y, r in c)
+    ppu = _box(page, "#graph-view")["height"] / h
+    assert 2 <= c[0][4] * ppu <= 10
+    # the filter: the selected node's component, then the plan's nodes
+    v = min(max(nx.connected_components(sg.graph), key=len))      # a node of the largest
+    page.dispatch_event(f"#graph-nodes circle[data-node='{v}']", "click")
+    page.wait_for_function(f"() => window.explore.grasp && window.explore.grasp.answer "
+                           f"&& window.explore.grasp.answer.node === {v}")
+    page.select_option("#graph-filter", "component")
+    shown = _graph_circles(page)
+    size = sum(1 for u in range(sg.num_nodes) if sg.component_of(u) == sg.component_of(v))
+    assert len(shown) == size < sg.num_nodes
+    assert {k for _, k, *_ in shown} == {sg.component_of(v)}
+    assert page.inner_text("#graph-info").startswith(f"component {sg.component_of(v)} of node {v}: "
+                                                     f"{size} of {sg.num_nodes} nodes shown")
+    # the view fits the component: its nodes get labels, and no two labels overlap
+    labels = page.evaluate(_LABEL_BOXES.replace("#space-labels", "#graph-labels"))
+    assert len(labels) >= min(size, 20) and _disjoint(labels)
+    page.select_option("#graph-filter", "all")
+    assert len(_graph_circles(page)) == sg.num_nodes
+
+
+def test_the_graph_filter_shows_the_plans_nodes(page, star):
+    page.select_option("#graph-filter", "plan")
+    assert len(_graph_circles(page)) == star.num_nodes       # no plan yet: every node
+    assert page.inner_text("#graph-info").startswith("no plan yet: all nodes shown")
+    page.click("#example")
+    page.wait_for_function("() => window.explore.start && window.explore.goal")
+    page.click("#plan")
+    page.wait_for_selector("#verdict.ok", timeout=20000)
+    route = page.evaluate("() => window.explore.planRoute()")
+    shown = _graph_circles(page)
+    assert len(route) >= 2 and {v for v, *_ in shown} == set(route)
+    assert page.inner_text("#graph-info").startswith(f"the plan's {len(set(route))} nodes of "
+                                                     f"{star.num_nodes} shown")
+    page.select_option("#graph-filter", "all")
+    assert len(_graph_circles(page)) == star.num_nodes
+
+
+_OVERFLOW = """() => {
+  const panel = document.getElementById("panel-plan"), box = panel.getBoundingClientRect();
+  const bad = [];
+  for (const e of [panel, ...panel.querySelectorAll("*")]) {
+    if (getComputedStyle(e).display !== "inline" && e.scrollWidth > e.clientWidth) {
+      bad.push(`${e.id || e.tagName} scrolls sideways: ${e.scrollWidth} > ${e.clientWidth}`);
+    }
+    for (const r of e.getClientRects()) {           // every line box of every element
+      if (r.width && (r.left < box.left - 0.5 || r.right > box.right + 0.5)) {
+        bad.push(`${e.id || e.tagName} "${e.textContent.slice(0, 40)}" at ${r.left}..${r.right}`);
+      }
+    }
+  }
+  return bad;
+}"""
+
+
+@pytest.mark.parametrize("width, height", [(900, 700), (1280, 800), (720, 700)])
+def test_a_long_hand_plan_stays_inside_the_plan_panel(served, planar, width, height):
+    srv, browser = served
+    page = shots.open_page(browser, srv.url, width=width, height=height)
+    try:
+        _upload_hand(page, planar["text"], "a-planar-hand-with-three-two-link-fingers.json")
+        page.wait_for_function("() => window.explore.data.hand !== null")
+        page.click("#example")
+        page.wait_for_function("() => window.explore.start && window.explore.goal")
+        page.check("input[name=objective][value=fewest]")
+        page.click("#plan")
+        page.wait_for_selector("#verdict.ok", timeout=20000)
+        n = page.evaluate("() => window.explore.plan.plan.steps.length")
+        lines = page.inner_text("#plan-steps").splitlines()
+        assert n >= 9 and max(map(len, lines)) >= 100             # many steps, long lines
+        for _ in range(2):
+            page.click("#forward")
+        assert page.evaluate(_OVERFLOW) == []
+        # the steps' text is the plan's, every line's start at the panel's left
+        assert page.locator("#plan-steps span").count() == len(lines)
+    finally:
+        page.close()
+
+
+_LABEL_BOXES = """() => [...document.querySelectorAll('#space-labels text')]
+  .filter(t => getComputedStyle(t).display !== 'none')
+  .map(t => { const r = t.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; })"""
+
+
+def _disjoint(B):
+    B = np.asarray(B, float).reshape(-1, 4)
+    ok = ((B[:, None, 2] <= B[None, :, 0]) | (B[None, :, 2] <= B[:, None, 0])
+          | (B[:, None, 3] <= B[None, :, 1]) | (B[None, :, 3] <= B[:, None, 1]))
+    np.fill_diagonal(ok, True)
+    return bool(ok.all())
+
+
+def test_grasp_space_labels_do_not_overlap_at_any_zoom(page):
+    sg = ir.switching_graph("builtin:gear-200", 6)        # 196 nodes, many small and close
+    _load(page, "gear-200", 6)
+    assert page.locator("#space-labels text").count() == sg.num_nodes
+    B = page.evaluate(_LABEL_BOXES)
+    assert 0.3 * sg.num_nodes <= len(B) < sg.num_nodes and _disjoint(B)
+    # the largest nodes are labelled first
+    big = max(range(sg.num_nodes), key=lambda v: sg.graph.nodes[v]["area"])
+    assert page.locator(f"#space-labels text[data-node='{big}']").is_visible()
+    view = _box(page, "#space-view")
+    page.mouse.move(view["x"] + view["width"] / 2, view["y"] + view["height"] / 2)
+    for _ in range(4):
+        page.mouse.wheel(0, -100)
+    page.wait_for_function("() => window.explore.space.zoom > 2.4")
+    inside = [b for b in page.evaluate(_LABEL_BOXES) if _inside(
+        {"x": b[0], "y": b[1], "width": b[2] - b[0], "height": b[3] - b[1]}, view)]
+    assert _disjoint(page.evaluate(_LABEL_BOXES))
+    assert len(page.evaluate(_LABEL_BOXES)) > len(B) and inside     # zoomed in: more room

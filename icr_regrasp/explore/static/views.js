@@ -1,4 +1,4 @@
-// The three linked SVG views: the object, grasp space and the switching graph.
+// Two of the three linked SVG views: the object and grasp space (the switching graph: graph.js).
 // Each view draws its static layers when a graph arrives (setData) and its overlay from
 // the app's "display" description on every change (render).
 
@@ -317,6 +317,7 @@ export class SpaceView {
       t.setAttribute("font-size", this.labelSize / z);
       t.setAttribute("stroke-width", 0.5 * this.U / z);
     }
+    this.placeLabels();
     const reset = document.getElementById("space-reset");
     if (reset) { reset.hidden = z === 1; reset.textContent = `reset zoom (${z.toFixed(z < 10 ? 1 : 0)}×)`; }
     if (this.last) this.render(this.last);
@@ -363,17 +364,19 @@ export class SpaceView {
                                          "stroke-width": 1.2 }, this.pieces));
     }
     const labels = el("g", { id: "space-labels" }, svg);
-    // label every node of a small graph; of a large one, the 60 largest (hover names the rest)
+    // a label on every node (at its label point, inside it), shown largest node first where
+    // it overlaps no label shown before (placeLabels, again at every zoom); hover names the rest
     const nodes = data.geometry.nodes.filter((nd) => !hand || (nd.pair[0] === this.pair[0] && nd.pair[1] === this.pair[1]));
     const fs = nodes.length > 80 ? 2.0 * U : 2.6 * U;
-    const shown = nodes.length > 80 ? [...nodes].sort((a, b) => b.area - a.area).slice(0, 60) : nodes;
     this.labelSize = fs; this.labelEls = [];
-    for (const nd of shown) {
+    for (const nd of [...nodes].sort((a, b) => b.area - a.area || a.id - b.id)) {
       const t = el("text", { x: nd.label[0], y: L - nd.label[1], "font-size": fs, "text-anchor": "middle",
-                             "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U }, labels);
+                             "dominant-baseline": "central", class: "node-label", "stroke-width": 0.5 * U,
+                             "data-node": nd.id }, labels);
       t.textContent = nd.id;
       this.labelEls.push(t);
     }
+    this.placeLabels();
     const [fu, fw] = this.pair || [1, 2];
     const ax = el("g", { class: "axis-label", "font-size": 3.2 * U }, svg);
     // free fingers: the axes are the two grasping fingers, whichever they are (after a switch
@@ -389,6 +392,19 @@ export class SpaceView {
     this.overlay = el("g", { id: "space-overlay", "clip-path": "url(#torus-clip)" }, svg);
     this.markers = el("g", { id: "space-markers" }, svg);
     this.handLayer = el("g", { id: "space-hand-layer" }, svg);
+  }
+
+  // show each label (largest node first) unless its box overlaps one already shown
+  placeLabels() {
+    const shown = [], pad = 0.15 * this.labelSize / this.zoom;
+    for (const t of this.labelEls) t.classList.remove("off");
+    const boxes = this.labelEls.map((t) => t.getBBox());     // all reads after the writes
+    this.labelEls.forEach((t, k) => {
+      const b = boxes[k], box = [b.x - pad, b.y - pad, b.x + b.width + pad, b.y + b.height + pad];
+      const hit = shown.some((q) => q[0] < box[2] && box[0] < q[2] && q[1] < box[3] && box[1] < q[3]);
+      if (hit) t.classList.add("off"); else shown.push(box);
+    });
+    this.labelsShown = shown.length;
   }
 
   // what the hand removes from the pair's grasp space: u outside R_f, w outside R_g, and the
@@ -500,150 +516,4 @@ function piecePaths(P, L) {
     per.set(v, (per.get(v) || "") + d + "Z");
   }
   return per;
-}
-
-// ================================================================== switching graph
-export class GraphView {
-  constructor(svg, app) { this.svg = svg; this.app = app; this.pos = null; }
-
-  setData(data) {
-    const svg = this.svg;
-    clear(svg);
-    svg.setAttribute("viewBox", "-4 -4 108 108");
-    const nodes = data.geometry.nodes, edges = data.geometry.edges, L = data.polygon.perimeter;
-    this.pos = layout(nodes, edges, L);
-    const n = nodes.length;
-    const r = n > 200 ? 0.9 : n > 80 ? 1.4 : 2.2;
-    this.r = r;
-    const eg = el("g", { id: "graph-edges" }, svg);
-    this.edgeEls = new Map();
-    for (const e of edges) {
-      const a = this.pos[e.a], b = this.pos[e.b];
-      const cls = e.keep ? `keep k${e.keep}` : e.axes.length === 2 ? "uw" : e.axes[0];
-      this.edgeEls.set(`${Math.min(e.a, e.b)}-${Math.max(e.a, e.b)}`,
-        el("line", { x1: a[0], y1: a[1], x2: b[0], y2: b[1], class: `gedge ${cls}`, "stroke-width": n > 200 ? 0.15 : 0.3 }, eg));
-    }
-    const ng = el("g", { id: "graph-nodes" }, svg);
-    this.nodeEls = new Map();
-    for (const nd of nodes) {
-      const p = this.pos[nd.id];
-      const c = el("circle", { cx: p[0], cy: p[1], r, fill: nodeColour(nd.id), class: "gnode",
-                               "stroke-width": r * 0.25, "data-node": nd.id }, ng);
-      c.addEventListener("mouseenter", () => this.app.hoverNode(nd.id));
-      c.addEventListener("mouseleave", () => this.app.hoverNode(null));
-      c.addEventListener("click", () => this.app.setGrasp(nd.label[0], nd.label[1], false, nd.pair || null));
-      const t = el("title", {}, c);
-      t.textContent = `node ${nd.id}${nd.pair ? ` (fingers ${nd.pair[0]} and ${nd.pair[1]})` : ""}: ` +
-        `${nd.num_pieces} pieces, degree ${nd.degree}, component ${nd.component}`;
-      this.nodeEls.set(nd.id, c);
-    }
-    if (n <= 120) {
-      const lg = el("g", { id: "graph-labels" }, svg);
-      for (const nd of nodes) {
-        const p = this.pos[nd.id];
-        el("text", { x: p[0], y: p[1], "font-size": r * 1.05, class: "glabel" }, lg).textContent = nd.id;
-      }
-    }
-    this.legend = `${n} nodes, ${edges.length} edges, ${data.summary.num_components} component(s) · ` +
-      (data.hand ? "a node: a finger pair and a connected set of its grasp space; an edge: a switch " +
-                   "keeping finger 1 (blue), 2 (orange) or 3 (green), the placed finger at least d from the released one"
-                 : "an edge: the nodes' projections overlap on u (red), w (blue) or both (violet)");
-    document.getElementById("graph-info").textContent = this.legend;
-  }
-
-  render(d) {
-    if (!this.nodeEls) return;
-    const route = new Set(d.route || []);
-    for (const [v, c] of this.nodeEls) {
-      c.classList.toggle("cur", v === d.node);
-      c.classList.toggle("route", route.has(v));
-      c.classList.toggle("hl", v === d.hover);
-      c.setAttribute("r", v === d.node || v === d.hover ? this.r * 1.5 : this.r);
-    }
-    const redges = new Set();
-    const rr = d.route || [];
-    for (let k = 1; k < rr.length; k++) redges.add(`${Math.min(rr[k - 1], rr[k])}-${Math.max(rr[k - 1], rr[k])}`);
-    for (const [key, e] of this.edgeEls) e.classList.toggle("route", redges.has(key));
-  }
-}
-
-// A deterministic force-directed layout (Fruchterman–Reingold) of each component, started
-// from the nodes' places in grasp space; the components are packed in rows, larger first.
-function layout(nodes, edges, L) {
-  const comps = new Map();
-  for (const nd of nodes) {
-    if (!comps.has(nd.component)) comps.set(nd.component, []);
-    comps.get(nd.component).push(nd);
-  }
-  const groups = [...comps.values()].sort((a, b) => b.length - a.length || a[0].id - b[0].id);
-  const boxes = groups.map((g) => {
-    const ids = new Set(g.map((nd) => nd.id));
-    const es = edges.filter((e) => ids.has(e.a) && ids.has(e.b));
-    return { nodes: g, pos: relax(g, es, L), size: Math.sqrt(g.length) };
-  });
-  // rows of boxes whose side grows like sqrt(#nodes)
-  const total = boxes.reduce((s, b) => s + b.size * b.size, 0);
-  const width = Math.max(boxes[0] ? boxes[0].size : 1, Math.sqrt(total) * 1.15);
-  let x = 0, y = 0, rowH = 0;
-  const placed = [];
-  for (const b of boxes) {
-    if (x > 0 && x + b.size > width + 1e-9) { x = 0; y += rowH; rowH = 0; }
-    placed.push([b, x, y]); x += b.size; rowH = Math.max(rowH, b.size);
-  }
-  const H = y + rowH, W = Math.max(...placed.map(([b, bx]) => bx + b.size));
-  const sc = 100 / Math.max(W, H);
-  const offx = (100 - sc * W) / 2, offy = (100 - sc * H) / 2;
-  const pos = {};
-  for (const [b, bx, by] of placed) {
-    const pad = b.nodes.length === 1 ? 0.5 : 0.08;
-    for (const nd of b.nodes) {
-      const [px, py] = b.pos.get(nd.id);
-      pos[nd.id] = [offx + sc * (bx + b.size * (pad + (1 - 2 * pad) * px)),
-                    offy + sc * (by + b.size * (pad + (1 - 2 * pad) * py))];
-    }
-  }
-  return pos;
-}
-
-// positions in [0, 1]² of one component's nodes
-function relax(nodes, edges, L) {
-  const n = nodes.length;
-  const idx = new Map(nodes.map((nd, k) => [nd.id, k]));
-  const x = new Float64Array(n), y = new Float64Array(n);
-  nodes.forEach((nd, k) => { x[k] = nd.label[0] / L; y[k] = 1 - nd.label[1] / L; });
-  const out = new Map();
-  if (n === 1) { out.set(nodes[0].id, [0.5, 0.5]); return out; }
-  const E = edges.map((e) => [idx.get(e.a), idx.get(e.b)]);
-  const kk = Math.sqrt(1 / n), iters = n > 300 ? 120 : 250;
-  const dx = new Float64Array(n), dy = new Float64Array(n);
-  let temp = 0.1;
-  for (let it = 0; it < iters; it++) {
-    dx.fill(0); dy.fill(0);
-    for (let i = 0; i < n; i++) {
-      for (let j = i + 1; j < n; j++) {
-        let ex = x[i] - x[j], ey = y[i] - y[j];
-        let d2 = ex * ex + ey * ey;
-        if (d2 < 1e-12) { ex = 1e-3 * ((i * 7 + j) % 5 - 2); ey = 1e-3; d2 = ex * ex + ey * ey; }
-        const f = (kk * kk) / d2;
-        dx[i] += ex * f; dy[i] += ey * f; dx[j] -= ex * f; dy[j] -= ey * f;
-      }
-      dx[i] += (0.5 - x[i]) * 0.3 * kk; dy[i] += (0.5 - y[i]) * 0.3 * kk;   // a weak pull inward
-    }
-    for (const [a, b] of E) {
-      const ex = x[a] - x[b], ey = y[a] - y[b];
-      const d = Math.sqrt(ex * ex + ey * ey) + 1e-9, f = d / kk;
-      dx[a] -= ex * f; dy[a] -= ey * f; dx[b] += ex * f; dy[b] += ey * f;
-    }
-    for (let i = 0; i < n; i++) {
-      const d = Math.sqrt(dx[i] * dx[i] + dy[i] * dy[i]) + 1e-12, s = Math.min(d, temp) / d;
-      x[i] += dx[i] * s; y[i] += dy[i] * s;
-    }
-    temp *= 0.985;
-  }
-  let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
-  for (let i = 0; i < n; i++) { x0 = Math.min(x0, x[i]); x1 = Math.max(x1, x[i]); y0 = Math.min(y0, y[i]); y1 = Math.max(y1, y[i]); }
-  const sc = 1 / Math.max(x1 - x0, y1 - y0, 1e-9);
-  const ox = (1 - sc * (x1 - x0)) / 2, oy = (1 - sc * (y1 - y0)) / 2;
-  nodes.forEach((nd, k) => out.set(nd.id, [ox + sc * (x[k] - x0), oy + sc * (y[k] - y0)]));
-  return out;
 }
