@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InvalidInputError
 from .kinematics import IK_REFINE, PlanarChains
 from .planar import shrunk_interior
 
-__all__ = ["links_clear", "segment_distances", "admissible_poses"]
+__all__ = ["links_clear", "links_clear_many", "segment_distances", "admissible_poses",
+           "admissible_pose_sets"]
 
 
 def _chains(hand) -> PlanarChains:
@@ -36,19 +38,32 @@ def _chains(hand) -> PlanarChains:
                         eps)
 
 
-def admissible_poses(chains, f, u) -> np.ndarray:
-    """The joint positions ``(k, J + 1, 2)`` of every admissible pose of finger ``f`` at ``u``.
+def admissible_pose_sets(chains, f, u):
+    """Every admissible pose of finger ``f`` at each arc length of ``u`` (vectorised).
 
-    Admissible: a candidate of the inverse kinematics (``refine=IK_REFINE``, as
-    :meth:`~icr_regrasp.hand.model.Hand.ik`) within the joint limits whose links, with
-    ``link_collision``, stay out of the object.
+    Returns ``(points (n, C, J + 1, 2), ok (n, C))``: the joint positions of the ``C``
+    inverse-kinematics candidates of each point (``refine=IK_REFINE``, as
+    :meth:`~icr_regrasp.hand.model.Hand.ik`) and whether each is admissible — within the
+    joint limits and, with ``link_collision``, with links out of the object.
     """
-    p = chains.palm.point_at(np.array([float(u)]))
+    u = np.asarray(u, dtype=float).reshape(-1)
+    p = chains.palm.point_at(u)
     cand, ok, _ = chains.candidates(f, p, refine=IK_REFINE)
-    q = cand[0, ok[0]]
-    if len(q) and chains.kin.link_collision:
-        q = q[chains.clear(f, q)]
-    return chains.chain_points(f, q)
+    n, C, J = cand.shape
+    if chains.kin.link_collision and ok.any():
+        rows, cols = np.nonzero(ok)
+        hit = ~chains.clear(f, cand[rows, cols])
+        ok[rows[hit], cols[hit]] = False
+    pts = chains.chain_points(f, np.nan_to_num(cand.reshape(n * C, J))).reshape(n, C, J + 1, 2)
+    return pts, ok
+
+
+def admissible_poses(chains, f, u) -> np.ndarray:
+    """The joint positions ``(k, J + 1, 2)`` of every admissible pose of finger ``f`` at ``u``
+    (one point of :func:`admissible_pose_sets`).
+    """
+    pts, ok = admissible_pose_sets(chains, f, np.array([float(u)]))
+    return pts[0, ok[0]]
 
 
 def _cross(o, a, b):
@@ -91,14 +106,46 @@ def segment_distances(a0, a1, b0, b1) -> np.ndarray:
     return np.where(proper, 0.0, ends)
 
 
-def _pose_pairs_clear(P, Q, eps) -> bool:
-    """Whether some pose of ``P`` (k, J + 1, 2) and some of ``Q`` (m, K + 1, 2) are clear."""
-    if not len(P) or not len(Q):
-        return False
-    a0, a1 = P[:, None, :-1, None], P[:, None, 1:, None]           # (k, 1, J, 1, 2)
-    b0, b1 = Q[None, :, None, :-1], Q[None, :, None, 1:]           # (1, m, 1, K, 2)
-    d = segment_distances(a0, a1, b0, b1)                          # (k, m, J, K)
-    return bool((d.min(axis=(2, 3)) > eps).any())
+_CHUNK = 128   # contact pairs per batch of segment distances (memory: C² J K per pair)
+
+
+def _pose_sets_clear(P, okP, Q, okQ, eps) -> np.ndarray:
+    """Per row: whether some admissible pose of ``P`` (n, C, J + 1, 2) and some of ``Q``
+    (n, D, K + 1, 2) are clear (every link pair farther apart than ``eps``)."""
+    a0, a1 = P[:, :, None, :-1, None], P[:, :, None, 1:, None]    # (n, C, 1, J, 1, 2)
+    b0, b1 = Q[:, None, :, None, :-1], Q[:, None, :, None, 1:]    # (n, 1, D, 1, K, 2)
+    d = segment_distances(a0, a1, b0, b1).min(axis=(3, 4))        # (n, C, D)
+    return ((d > eps) & okP[:, :, None] & okQ[:, None, :]).any(axis=(1, 2))
+
+
+def links_clear_many(hand, f, u, g, w) -> np.ndarray:
+    """:func:`links_clear` of finger ``f`` at each arc length of ``u`` with finger ``g`` at the
+    matching one of ``w`` (arrays of one length), vectorised: the same poses, the same test.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> P = ir.load_shape("builtin:square")
+    >>> h = ir.Hand.planar(P, bases=[(-2, 0), (2, 0), (0, 2)], links=[(1.5, 1.5)] * 3,
+    ...                    link_collision=False)
+    >>> links_clear_many(h, 1, [0.5, 0.5], 2, [2.5, 0.5]).tolist()   # one point: tips touch
+    [True, False]
+    """
+    u = np.asarray(u, dtype=float).reshape(-1)
+    w = np.asarray(w, dtype=float).reshape(-1)
+    if len(u) != len(w):
+        raise InvalidInputError(f"links_clear_many: {len(u)} positions of finger {f} but "
+                                f"{len(w)} of finger {g}")
+    out = np.ones(len(u), dtype=bool)
+    if hand.kinematics is None or not len(u):
+        return out
+    chains = _chains(hand)
+    L = hand.perimeter
+    for k in range(0, len(u), _CHUNK):
+        P, okP = admissible_pose_sets(chains, int(f), np.mod(u[k:k + _CHUNK], L))
+        Q, okQ = admissible_pose_sets(chains, int(g), np.mod(w[k:k + _CHUNK], L))
+        out[k:k + _CHUNK] = _pose_sets_clear(P, okP, Q, okQ, chains.eps)
+    return out
 
 
 def links_clear(hand, f, u, g, w) -> bool:
@@ -106,7 +153,7 @@ def links_clear(hand, f, u, g, w) -> bool:
     with links that do not cross (see the module documentation).
 
     A hand without kinematics (an arcs hand) has no links: always True.  A contact no
-    admissible pose reaches gives False.
+    admissible pose reaches gives False.  One pair of :func:`links_clear_many`.
 
     Examples
     --------
@@ -117,10 +164,4 @@ def links_clear(hand, f, u, g, w) -> bool:
     >>> links_clear(h, 1, 0.5, 2, 2.5)
     True
     """
-    if hand.kinematics is None:
-        return True
-    chains = _chains(hand)
-    L = hand.perimeter
-    P = admissible_poses(chains, int(f), float(np.mod(u, L)))
-    Q = admissible_poses(chains, int(g), float(np.mod(w, L)))
-    return _pose_pairs_clear(P, Q, chains.eps)
+    return bool(links_clear_many(hand, f, [float(u)], g, [float(w)])[0])
