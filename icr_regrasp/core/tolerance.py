@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
-           "TYPED_REL", "PROBE_REL", "SCORE_TIE", "EPSILON_ZERO"]
+           "TYPED_REL", "PROBE_REL", "SCORE_TIE", "EPSILON_ZERO", "LINK_STEP_REL"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -34,6 +34,11 @@ NEAR = 2
 #: Probe distance, a fraction of the object's diameter, telling on which side of the
 #: boundary a ray from a contact starts (pictures: the room for a friction cone).
 PROBE_REL = 1e-6
+
+#: The hand planner tests a planar hand's finger–finger links along an align segment at
+#: points where neither finger has moved more than ``LINK_STEP_REL * L`` since the last
+#: (:mod:`icr_regrasp.planning.links`): a sampling step, not a tolerance.
+LINK_STEP_REL = 1 / 1024
 
 #: An arc endpoint up to this fraction of L beyond [0, L] is put at the end: a perimeter
 #: printed to six significant digits (the ``hand`` command's table) and typed back in.

@@ -22,9 +22,13 @@ from ..hand.model import FINGERS
 from .base import PAIRS
 from .free import sweep_overlaps
 
-__all__ = ["kept_axes", "switch_intervals", "free_edges", "separated_edges"]
+__all__ = ["kept_axes", "switch_intervals", "switch_points", "free_edges", "separated_edges",
+           "SWITCH_FRACTIONS"]
 
 _CHUNK = 4000   # piece pairs examined at once by the exact switch intervals
+
+#: where :func:`switch_points` puts candidates inside each interval (never its ends)
+SWITCH_FRACTIONS = (0.5, 0.25, 0.75, 0.125, 0.875)
 
 
 def kept_axes(f):
@@ -135,6 +139,49 @@ def switch_intervals(GA, A, axA, GB, B, axB, d, *,  # noqa: PLR0913  # the array
     if len(m):
         lo[m], hi[m], wit[m] = _exact_intervals(GA, A[m], axA, GB, B[m], axB, d, chunk=chunk)
     return lo, hi, wit
+
+
+def switch_points(GA, A, axA, GB, B, axB, d, lo, hi, *,  # noqa: PLR0913, PLR0917  # arrays
+                  fractions=SWITCH_FRACTIONS):
+    """Candidate switches ``(c, x, y)`` of piece pairs ``(A[k], B[k])`` inside their ``c``
+    intervals ``[lo, hi]`` (from :func:`switch_intervals`; NaN rows give none).
+
+    ``c`` at each of ``fractions`` (strictly between 0 and 1) of ``[lo, hi]``; ``x`` and
+    ``y`` at each fraction of ``A``'s and ``B``'s cross-sections there, so every candidate
+    is strictly inside both pieces; kept are those with ``|x − y|_circ ≥ d`` and ``y``
+    apart from ``x`` and ``c`` (more than the tolerance).  Returns ``(points (n, 3),
+    pair (n,))``, in the order of the pairs, then of ``fractions`` (``c``, ``x``, ``y``).
+    """
+    L = GA.polygon.perimeter
+    eps = GA.tolerance.length(L)
+    fr = np.asarray(fractions, dtype=float)
+    idx = np.flatnonzero(np.isfinite(lo) & np.isfinite(hi) & (hi - lo > eps))
+    if not len(idx):
+        return np.zeros((0, 3)), np.zeros(0, np.int64)
+    A, B = np.asarray(A)[idx], np.asarray(B)[idx]
+    ca, cb = GA.counts[A], GB.counts[B]
+    M = _width(ca, cb)
+    c = lo[idx, None] + (hi - lo)[idx, None] * fr[None, :]                    # (K, T)
+    x0, x1 = _cross(_kept_first(GA, A, axA, M), ca, 0, c)
+    y0, y1 = _cross(_kept_first(GB, B, axB, M), cb, 0, c)
+    K, T = c.shape
+    X = x0[..., None] + (x1 - x0)[..., None] * fr                             # (K, T, F)
+    Y = y0[..., None] + (y1 - y0)[..., None] * fr
+    F = len(fr)
+    C = np.broadcast_to(c[:, :, None, None], (K, T, F, F))
+    X = np.broadcast_to(X[:, :, :, None], (K, T, F, F))
+    Y = np.broadcast_to(Y[:, :, None, :], (K, T, F, F))
+
+    def circ(a, b):
+        r = np.mod(a - b, L)
+        return np.minimum(r, L - r)
+
+    with np.errstate(invalid="ignore"):
+        ok = (x1 - x0 > eps)[..., None, None] & (y1 - y0 > eps)[..., None, None] \
+            & (circ(X, Y) >= d) & (circ(X, Y) > eps) & (circ(Y, C) > eps)
+    pts = np.stack([C[ok], X[ok], Y[ok]], axis=1)
+    pair = np.broadcast_to(idx[:, None, None, None], (K, T, F, F))[ok]
+    return pts, pair
 
 
 def _classify(GA, A, axA, GB, B, axB, d):

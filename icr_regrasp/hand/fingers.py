@@ -111,7 +111,8 @@ _CHUNK = 128   # contact pairs per batch of segment distances (memory: C² J K p
 
 def _pose_sets_clear(P, okP, Q, okQ, eps) -> np.ndarray:
     """Per row: whether some admissible pose of ``P`` (n, C, J + 1, 2) and some of ``Q``
-    (n, D, K + 1, 2) are clear (every link pair farther apart than ``eps``)."""
+    (n, D, K + 1, 2) are clear (every link pair farther apart than ``eps``).
+    """
     a0, a1 = P[:, :, None, :-1, None], P[:, :, None, 1:, None]    # (n, C, 1, J, 1, 2)
     b0, b1 = Q[:, None, :, None, :-1], Q[:, None, :, None, 1:]    # (n, 1, D, 1, K, 2)
     d = segment_distances(a0, a1, b0, b1).min(axis=(3, 4))        # (n, C, D)

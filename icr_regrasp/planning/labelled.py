@@ -10,7 +10,7 @@
 2. Breadth-first search (or Dijkstra with ``weight=``) over the labelled graph
    gives the fewest switches (least total cost) and one shortest route.
 3. Every switch of the route happens at an exact witness ``(c, x, y)`` of its
-   edge (:func:`icr_regrasp.graph.labelled.switch_intervals`): the kept finger at
+   edge (:func:`icr_regrasp.graph.labelled_edges.switch_intervals`): the kept finger at
    ``c``, the released one at ``x`` and the placed one at ``y``, strictly
    inside both pieces and at least ``d`` apart.
 4. Every align path runs from its entry to its exit through piece centres
@@ -19,6 +19,10 @@
    straight segment joins two points of one closed convex piece of ``G_fg``,
    one of them inside it, so every point of it is strictly force closure,
    reachable by both fingers and separated.
+
+5. With a planar hand the plan's states are tested for crossing finger links
+   (:mod:`.links`); a crossing switch, or the switch leaving a crossing align, is
+   excluded and the route planned again (a bounded number of rounds).
 
 The travel is least inside each align step; across steps the switch points
 are the witnesses (not re-optimised).
@@ -55,16 +59,24 @@ from ..core.options import ALIGNS, MARGINS
 from ..core.validate import finite_number
 from ..graph.base import PAIRS
 from ..graph.build import switching_graph
-from ..graph.labelled_edges import kept_axes, switch_intervals
+from ..graph.labelled_edges import kept_axes
 from ..hand.model import FINGERS, Hand
 from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
-from ..medial.clearance import max_clearance_path, path_clearance
-from .robust import _bottleneck, _value, margin_memo, margin_solver
+from .links import MAX_REROUTES, blame, crossing_message, describe, plan_collisions, without_edges
+from .robust import (
+    _bottleneck,
+    _value,
+    labelled_recs,
+    labelled_upper_bounds,
+    margin_memo,
+    margin_solver,
+    medial_aligns,
+)
 from .weights import edge_costs
+from .witnesses import clear_witnesses, witness
 
 # the cache keys this module owns on every switching graph
-declare_cache("witnesses", "planning: one exact switch (c, x, y) and its pieces per labelled edge")
 declare_cache("align", "planning: per pair space, piece centres and the piece graph")
 
 __all__ = ["plan_labelled", "parse_fingers", "adjacency"]
@@ -135,44 +147,92 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     if s_node < 0:
         _refuse(sg, "start", sname, s)
     goals = _goals(sg, gname, g)   # (node, piece, point in the pair's (u, w))
-    g_nodes = sorted({x[0] for x in goals})
-    rstats = {}
-    if objective == "robust":
-        adj, rstats = _robust_adjacency(sg, s_node, g_nodes, options)
-    else:
-        adj = adjacency(sg, weight)
-    if weight is None:
-        dist, pred = dijkstra(adj, directed=False, indices=s_node, unweighted=True,
-                              return_predecessors=True)
-    else:
-        dist, pred = dijkstra(adj, directed=True, indices=s_node, return_predecessors=True)
-    D = min(dist[v] for v in g_nodes)
-    if not np.isfinite(D):
-        if not explain:
-            raise NoRegraspSequence(f"no regrasp sequence from the start {_fmt(sname)}")
-        _unreachable(sg, sname, s, gname, g, weight is not None)
-    target = min(g_nodes, key=lambda v: (dist[v], v))
-    route = [target]
-    while route[-1] != s_node:
-        route.append(int(pred[route[-1]]))
-    route.reverse()
-    goal_piece, goal_pt = next((k, p) for v, k, p in goals if v == target)
-    steps = _steps(sg, route, (s_piece, np.array(s, float)), (goal_piece, goal_pt), objective,
-                   options)
+    q = {"sname": sname, "s": s, "gname": gname, "g": g, "s_node": s_node, "s_piece": s_piece,
+         "goals": goals}
+    route, steps, D, rstats, lstats = _clear_plan(sg, q, objective, weight, explain, options)
     stats = {"objective": objective, **rstats, "num_switches": len(route) - 1,
              "seconds": time.perf_counter() - t0}
     if weight is not None:
         stats["cost"] = float(D)
+    if hand.kinematics is not None:
+        stats.update(lstats)
     rob = None
     if objective == "robust":
-        if options.get("aligns", "medial") == "medial":
-            steps = _medial_aligns(sg, steps)
         ms = [st["margin"] for st in steps if st["kind"] == "switch" and st["margin"] is not None]
         rob = float(min(ms)) if ms else None
     gdict = ({"u": g[0], "w": g[1]} if gname is None else {str(f): x for f, x in gname.items()})
     return Plan(float(L), float(sg.half_angle_deg), objective,
                 {str(f): x for f, x in sname.items()}, gdict, rob, steps, stats,
                 hand=hand.to_dict())
+
+
+def _clear_plan(sg, q, objective, weight, explain, options):  # noqa: PLR0913, PLR0917
+    """``(route, steps, distance, robust stats, link stats)`` of a plan whose links never
+    cross: plan, test its states (:mod:`.links`), move or exclude what crosses, plan again.
+    """
+    # crossing links are avoided lazily (.links: plan, test the states, exclude, plan again)
+    # (a crossing switch first moves to a clear alternative inside its interval, fewest only:
+    # a robust switch stays at its certified squares' centres; then its edge is excluded)
+    excluded, dropped, memo, found, choice = set(), set(), {}, [], {}
+    sname, s, gname, g, s_node, s_piece, goals = (q[k] for k in (
+        "sname", "s", "gname", "g", "s_node", "s_piece", "goals"))
+    g_nodes = sorted({x[0] for x in goals})
+    for rounds in range(MAX_REROUTES + 1):
+        live = [v for v in g_nodes if v not in dropped]
+        rstats = {}
+        if objective == "robust":
+            adj, rstats = _robust_adjacency(sg, s_node, live, options, excluded)
+        else:
+            adj = without_edges(adjacency(sg, weight), excluded)
+        D, route = _route(adj, s_node, live, weight)
+        if route is None:
+            if found:
+                raise NoRegraspSequence(crossing_message(_fmt(sname), excluded, found))
+            if not explain:
+                raise NoRegraspSequence(f"no regrasp sequence from the start {_fmt(sname)}")
+            _unreachable(sg, sname, s, gname, g, weight is not None)
+        goal_piece, goal_pt = next((k, p) for v, k, p in goals if v == route[-1])
+        steps = _steps(sg, route, (s_piece, np.array(s, float)), (goal_piece, goal_pt),
+                       objective, options, choice)
+        if objective == "robust" and options.get("aligns", "medial") == "medial":
+            steps = medial_aligns(sg, steps)
+        hits = plan_collisions(sg.hand, steps, memo=memo)
+        if not hits:
+            return route, steps, D, rstats, {"link_reroutes": rounds,
+                                             "links_excluded": len(excluded) + len(dropped)}
+        found.extend(describe(c, steps) for c in hits)
+        for c in hits:
+            if blame(route, c)[0] == "start":
+                raise NoRegraspSequence(f"the start {_fmt(sname)} cannot be held with clear "
+                                        f"links: {describe(c, steps)}")
+        for kind, what in dict.fromkeys(blame(route, c) for c in hits):
+            if kind == "goal":
+                dropped.add(what)
+            elif objective == "robust" or choice.get(what, 0) >= len(clear_witnesses(sg, *what)):
+                excluded.add(what)
+            else:
+                choice[what] = choice.get(what, 0) + 1
+    raise NoRegraspSequence(crossing_message(_fmt(sname), excluded, found, rounds=MAX_REROUTES))
+
+
+def _route(adj, s_node, g_nodes, weight):
+    """``(distance, node list)`` of a shortest route from ``s_node`` to the nearest of
+    ``g_nodes`` over ``adj``, or ``(inf, None)``.
+    """
+    if not g_nodes:
+        return math.inf, None
+    if weight is None:
+        dist, pred = dijkstra(adj, directed=False, indices=s_node, unweighted=True,
+                              return_predecessors=True)
+    else:
+        dist, pred = dijkstra(adj, directed=True, indices=s_node, return_predecessors=True)
+    target = min(g_nodes, key=lambda v: (dist[v], v))
+    if not np.isfinite(dist[target]):
+        return math.inf, None
+    route = [target]
+    while route[-1] != s_node:
+        route.append(int(pred[route[-1]]))
+    return float(dist[target]), route[::-1]
 
 
 def _check_options(objective, weight, options):
@@ -207,15 +267,15 @@ def _goals(sg, gname, g):
     return goals
 
 
-def _steps(sg, route, first, last, objective, options):
+def _steps(sg, route, first, last, objective, options, choice):  # noqa: PLR0913
     """The align and switch steps along ``route`` from ``first`` to ``last`` (each a piece and
-    a point); robust switches at their optimal squares.
+    a point); robust switches at their optimal squares, the others where ``choice`` says.
     """
     steps = []
     cur_piece, cur_pt = first
     for a, b in zip(route[:-1], route[1:]):
         (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
-                                  _switch(sg, a, b))
+                                  _switch(sg, a, b, choice.get((min(a, b), max(a, b)), 0)))
         steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
         steps.append(sw)
         cur_piece, cur_pt = pb, xb
@@ -339,43 +399,16 @@ def adjacency(sg, weight):
     return m
 
 
-def _witness(sg, a, b):
-    """``(c, x, y, piece_a, piece_b)`` of the edge (a < b): x is a's other finger, y b's."""
-    cache = sg.cache("witnesses")
-    if (a, b) in cache:
-        return cache[(a, b)]
-    d = sg.graph.edges[a, b]
-    if "witness" in d:
-        c, x, y = d["witness"]
-        out = (c, x, y, *d["witness_pieces"])
-    else:
-        f = d["keep"]
-        (p1, ax1), (p2, ax2) = kept_axes(f)
-        S1, S2 = sg.spaces[p1], sg.spaces[p2]
-        A0 = np.asarray(S1.nodes.node_pieces[a - S1.offset])
-        B0 = np.asarray(S2.nodes.node_pieces[b - S2.offset])
-        A, B = np.repeat(A0, len(B0)), np.tile(B0, len(A0))
-        same = S1.grasps.cells[A, ax1] == S2.grasps.cells[B, ax2]
-        A, B = A[same], B[same]
-        lo, hi, wit = switch_intervals(S1.grasps, A, ax1, S2.grasps, B, ax2,
-                                       sg.hand.min_separation)
-        length = np.nan_to_num(hi - lo, nan=-np.inf)
-        k = int(np.argmax(length)) if len(length) else -1
-        if k < 0 or not np.isfinite(length[k]):  # pragma: no cover - the sweep found the overlap
-            raise NoRegraspSequence(f"the switch between nodes {a} and {b} has no interior point")
-        out = (*wit[k].tolist(), int(A[k]), int(B[k]))
-    cache[(a, b)] = out
-    return out
-
-
 def _oriented(c, other, ax):
     return np.array([c, other] if ax == 0 else [other, c], float)
 
 
-def _switch(sg, a, b):
-    """The switch from node a to node b: (piece, point) in a, (piece, point) in b, the step."""
+def _switch(sg, a, b, pick=0):
+    """The switch from node a to node b: (piece, point) in a, (piece, point) in b, the step;
+    at the witness, or (``pick`` ≥ 1) at the edge's ``pick``-th clear alternative.
+    """
     lo, hi = min(a, b), max(a, b)
-    c, x, y, pl, ph = _witness(sg, lo, hi)
+    c, x, y, pl, ph = witness(sg, lo, hi) if pick == 0 else clear_witnesses(sg, lo, hi)[pick - 1]
     d = sg.graph.edges[lo, hi]
     f = d["keep"]
     (p1, ax1), (p2, ax2) = kept_axes(f)
@@ -394,36 +427,6 @@ def _switch(sg, a, b):
 
 
 # ------------------------------------------------------------ robust plans
-def _recs(sg):
-    """Every edge as ``(a, b, axis)`` (the margins' keys) and, per node, its (neighbour, key)."""
-    recs = [sw.key for sw in sg.switches()]
-    by_node = {}
-    for rec in recs:
-        by_node.setdefault(rec[0], []).append((rec[1], rec))
-        by_node.setdefault(rec[1], []).append((rec[0], rec))
-    return recs, by_node
-
-
-def _upper_bounds(sg, recs):
-    """Cheap upper bounds of a hand switch's margin: half its longest overlap arc (the kept
-    finger's square side lies in it), ``sqrt(area) / 2`` of both nodes, and half the
-    separation to spare, ``(L / 2 − d) / 2``.
-    """
-    bounds = sg.cache("margin_bounds")
-    if "ub" not in bounds:
-        g = sg.graph
-        L = sg.perimeter
-        eps = sg.grasps.tolerance.length(L)
-        sep = 0.5 * (0.5 * L - sg.hand.min_separation)
-        out = {}
-        for a, b, ax in recs:
-            half = max(e - s for s, e in g.edges[a, b]["overlap"]) / 2 + eps
-            out[(a, b, ax)] = min(half, math.sqrt(g.nodes[a]["area"]) / 2 + eps,
-                                  math.sqrt(g.nodes[b]["area"]) / 2 + eps, sep + eps)
-        bounds["ub"] = out
-    return bounds["ub"]
-
-
 def _memo_of(sg, options):
     """The margins memo of the query ``options`` (method, solver and solver options)."""
     opts = {k: v for k, v in options.items()
@@ -431,7 +434,7 @@ def _memo_of(sg, options):
     return margin_memo(sg, options.get("method", "lp"), options.get("solver", DEFAULT_SOLVER), opts)
 
 
-def _robust_adjacency(sg, s_node, g_nodes, options):
+def _robust_adjacency(sg, s_node, g_nodes, options, excluded=()):
     """The widest bottleneck over the hand's graph with lazy (or batch) exact margins, and
     the adjacency of the edges whose margin reaches it (for the fewest-switch route).
     """
@@ -444,7 +447,14 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     mem = margin_memo(sg, method, solver, opts)
     before = len(mem)
     tol = sg.grasps.tolerance.length(sg.perimeter)
-    recs, by_node = _recs(sg)
+    every, by_node = labelled_recs(sg)
+    recs = every
+    if excluded:          # excluded switches drop out of the widest path
+        recs = [r for r in recs if (min(r[:2]), max(r[:2])) not in excluded]
+        by_node = {}
+        for rec in recs:
+            by_node.setdefault(rec[0], []).append((rec[1], rec))
+            by_node.setdefault(rec[1], []).append((rec[0], rec))
     solve, bar = margin_solver(sg, recs, method=method, solver=solver, cache=cache, jobs=jobs,
                                progress=progress, **opts)    # one bar for the whole query
 
@@ -453,7 +463,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     try:
         if margins == "batch":
             solve(recs)
-        ub = _upper_bounds(sg, recs)
+        ub = labelled_upper_bounds(sg, every)      # cached for every edge
         B = _bottleneck(by_node.get, [s_node], g_nodes, recs, ub, mem, solve)
         if B is None:       # not joined: the caller explains why
             return csr_matrix((n, n)), stats
@@ -497,29 +507,6 @@ def _robust_switch(sg, a, b, options):
             "squares": [[float(np.mod(c, L)), float(np.mod(x, L)), t],
                         [float(np.mod(c, L)), float(np.mod(y, L)), t]]}
     return ends[0], ends[1], step
-
-
-def _medial_aligns(sg, steps):
-    """Re-route each align step along its node's L∞ medial axis where that keeps more
-    clearance (:func:`~icr_regrasp.medial.clearance.max_clearance_path` on the pair's own grasp
-    space, so the path stays in ``G_fg``); every align step records its ``clearance``.
-    """
-    L = sg.perimeter
-    tol = sg.grasps.tolerance.length(L)
-    out = []
-    for st in steps:
-        if st["kind"] == "align" and len(st["path"]) > 1:
-            view = sg.pair_view(tuple(st["fingers"]))       # the path is in the pair's order
-            P = np.asarray(st["path"], float)
-            v = view.node_at(*np.mod(P[0], L))
-            if v is not None:
-                c0 = path_clearance(view, v, P)
-                st = dict(st, clearance=float(c0))
-                path, c1 = max_clearance_path(view, P[0], P[-1], node=v)
-                if path is not None and c1 > c0 + tol:
-                    st = dict(st, path=path.tolist(), clearance=float(c1))
-        out.append(st)
-    return out
 
 
 # ----------------------------------------------------------------- aligns

@@ -21,6 +21,7 @@ from ..core.widest import widest_bottleneck
 from ..graph.base import AXES
 from ..margins import switch_margins
 from ..margins.store import CHUNK
+from ..medial.clearance import max_clearance_path, path_clearance
 from ..medial.voronoi import linf_voronoi
 from .routes import SwitchTable
 
@@ -31,7 +32,8 @@ declare_cache("margin_bounds", "planning: cheap upper bounds of every switch mar
 declare_cache("robust_table", "planning: switch-table rows at the known optimal squares, and the "
               "tables (with their point graphs) of the last usable sets")
 
-__all__ = ["margin_memo", "robust_switches", "FIRST_BATCH"]
+__all__ = ["margin_memo", "robust_switches", "FIRST_BATCH", "labelled_recs", "labelled_upper_bounds",
+           "medial_aligns"]
 
 #: exact margins solved together when the search first needs one (then twice as many)
 FIRST_BATCH = 64
@@ -300,4 +302,58 @@ def _margin_upper_bounds(sg, recs):
         half = max(e - s for s, e in arcs) / 2
         out[(a, b, ax)] = min(half, math.sqrt(g.nodes[a]["area"]) / 2,
                               math.sqrt(g.nodes[b]["area"]) / 2)
+    return out
+
+
+# ------------------------------------------------ hand (labelled) graphs
+def labelled_recs(sg):
+    """Every edge as ``(a, b, axis)`` (the margins' keys) and, per node, its (neighbour, key)."""
+    recs = [sw.key for sw in sg.switches()]
+    by_node = {}
+    for rec in recs:
+        by_node.setdefault(rec[0], []).append((rec[1], rec))
+        by_node.setdefault(rec[1], []).append((rec[0], rec))
+    return recs, by_node
+
+
+def labelled_upper_bounds(sg, recs):
+    """Cheap upper bounds of a hand switch's margin: half its longest overlap arc (the kept
+    finger's square side lies in it), ``sqrt(area) / 2`` of both nodes, and half the
+    separation to spare, ``(L / 2 − d) / 2``.
+    """
+    bounds = sg.cache("margin_bounds")
+    if "ub" not in bounds:
+        g = sg.graph
+        L = sg.perimeter
+        eps = sg.grasps.tolerance.length(L)
+        sep = 0.5 * (0.5 * L - sg.hand.min_separation)
+        out = {}
+        for a, b, ax in recs:
+            half = max(e - s for s, e in g.edges[a, b]["overlap"]) / 2 + eps
+            out[(a, b, ax)] = min(half, math.sqrt(g.nodes[a]["area"]) / 2 + eps,
+                                  math.sqrt(g.nodes[b]["area"]) / 2 + eps, sep + eps)
+        bounds["ub"] = out
+    return bounds["ub"]
+
+
+def medial_aligns(sg, steps):
+    """Re-route each align step along its node's L∞ medial axis where that keeps more
+    clearance (:func:`~icr_regrasp.medial.clearance.max_clearance_path` on the pair's own grasp
+    space, so the path stays in ``G_fg``); every align step records its ``clearance``.
+    """
+    L = sg.perimeter
+    tol = sg.grasps.tolerance.length(L)
+    out = []
+    for st in steps:
+        if st["kind"] == "align" and len(st["path"]) > 1:
+            view = sg.pair_view(tuple(st["fingers"]))       # the path is in the pair's order
+            P = np.asarray(st["path"], float)
+            v = view.node_at(*np.mod(P[0], L))
+            if v is not None:
+                c0 = path_clearance(view, v, P)
+                st = dict(st, clearance=float(c0))
+                path, c1 = max_clearance_path(view, P[0], P[-1], node=v)
+                if path is not None and c1 > c0 + tol:
+                    st = dict(st, path=path.tolist(), clearance=float(c1))
+        out.append(st)
     return out
