@@ -52,13 +52,16 @@ def test_links_clear_agrees_with_the_brute_force_oracle(star_hand, rng):
 
 
 def test_a_crossing_pose_is_never_accepted(star_hand):
-    """Where the oracle sees every pose pair within the tolerance, the test says so too, and
-    the checker (finger_links=True) reports the switch that makes such a pair."""
+    """At every switch of a plan made without the link test, links_clear agrees with the
+    oracle, and the checker (by default) reports exactly the crossing switches."""
     P, hand = star_hand
     sg = ir.switching_graph(P, 15, hand=hand)
-    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
-    assert ir.check_plan(P, 15, plan).ok               # the default check does not test links
-    rep = ir.check_plan(P, 15, plan, finger_links=True)
+    twin = ir.Hand({f: [tuple(a) for a in hand.reach_of(f)] for f in (1, 2, 3)},
+                   min_separation=hand.min_separation, perimeter=P.perimeter)
+    # the same reach as arcs: the switching graph alone, no links tested by the planner
+    plan = ir.plan_regrasp(ir.switching_graph(P, 15, hand=twin), *ir.example_query(sg))
+    assert ir.check_plan(P, 15, plan, hand=hand, finger_links=False).ok
+    rep = ir.check_plan(P, 15, plan, hand=hand)
     pos = {int(k): v for k, v in plan.start.items()}
     crossing = 0
     for st in plan.steps:
@@ -72,7 +75,7 @@ def test_a_crossing_pose_is_never_accepted(star_hand):
         pos[st["place"]] = st["at"]
         pos.pop(st["release"])
     found = [p for p in rep.problems if "cross" in p and "switch" in p]
-    assert len(found) == crossing
+    assert len(found) == crossing > 0
 
 
 def test_an_arcs_hand_has_no_links():

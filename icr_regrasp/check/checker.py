@@ -163,7 +163,7 @@ class CheckReport:
 
 
 def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False,
-               finger_links=False) -> CheckReport:
+               finger_links=True) -> CheckReport:
     """Check a regrasp plan exactly and independently of the planner.
 
     Every grasp of every align path (the whole straight segments, not
@@ -186,10 +186,11 @@ def check_plan(polygon, half_angle_deg, plan, *, hand=None, raise_on_error=False
         the hand the plan records (format ``/2``) is used, if any.
     raise_on_error : bool, default False
         Raise :class:`PlanCheckError` listing the problems instead of returning.
-    finger_links : bool, default False
+    finger_links : bool, default True
         With a planar hand, also test that the fingers in contact at once can hold
         poses whose links do not cross (at path points and switches; see
-        :mod:`icr_regrasp.hand.checks`).
+        :mod:`icr_regrasp.hand.checks`); ``False`` skips it.  Hands without
+        kinematics have no links: nothing to test.
 
     Returns
     -------

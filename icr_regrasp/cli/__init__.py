@@ -410,6 +410,9 @@ def _add_check_command(sub):
     ck.set_defaults(half_angle=None)   # the plan's own angle unless --half-angle is given
     ck.add_argument("--hand", metavar="HAND.json",
                     help="also check reach and separation for this hand (default: the plan's own)")
+    ck.add_argument("--no-finger-links", dest="finger_links", action="store_false",
+                    help="with a planar hand, skip the test that fingers in contact at once have "
+                         "links that do not cross (tested by default)")
     _register(ck, "_check", "cmd_check")
 
 

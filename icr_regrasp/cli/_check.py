@@ -19,6 +19,7 @@ def cmd_check(args):
         raise InvalidInputError(
             f"--half-angle {args.half_angle:g} does not match the plan's half-angle {deg:g} deg; "
             "leave --half-angle out to check the plan at its own angle")
-    report = check_plan(poly, deg, plan, hand=hand_of(args, poly))
+    report = check_plan(poly, deg, plan, hand=hand_of(args, poly),
+                        finger_links=getattr(args, "finger_links", True))
     print(report)
     return EXIT_OK if report.ok else EXIT_PROBLEMS

@@ -26,12 +26,12 @@ What is tested, and how exactly:
   is linear, so the positions it takes form an interval, and it fails iff
   the interval meets some ``(kL − d, kL + d)``: exact.  At a switch all
   three contacts are tested pairwise.
-* **Finger–finger links** (planar hands, only with ``finger_links=True``): at every
+* **Finger–finger links** (planar hands; ``finger_links``, on by default): at every
   path point the two holding fingers, and at every switch the placed finger with
   each of the two others, must have poses whose links do not cross
   (:func:`~icr_regrasp.hand.fingers.links_clear`: exact segment distances, rounded
-  inward).  Between path points it is not tested.  Off by default: the planner
-  does not avoid these collisions yet (docs/hand.md).
+  inward).  Between path points it is not tested (the planner also tests points
+  subdividing each segment, :mod:`icr_regrasp.planning.links`).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ class HandCheck:
     in one vectorised test; :meth:`point` then looks it up.
     """
 
-    def __init__(self, hand, L, eps, *, plan=None, finger_links=False):
+    def __init__(self, hand, L, eps, *, plan=None, finger_links=True):
         self.hand = hand
         self.finger_links = bool(finger_links) and hand.kinematics is not None
         self.L = float(L)

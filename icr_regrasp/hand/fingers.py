@@ -106,17 +106,34 @@ def segment_distances(a0, a1, b0, b1) -> np.ndarray:
     return np.where(proper, 0.0, ends)
 
 
-_CHUNK = 128   # contact pairs per batch of segment distances (memory: C² J K per pair)
+_BUDGET = 1 << 21   # segment distances computed at once (memory: a few arrays of this many)
+
+
+def _packed(pts, ok):
+    """The admissible poses of each row first, trimmed to the most any row has."""
+    order = np.argsort(~ok, axis=1, kind="stable")
+    k = max(int(ok.sum(axis=1).max()), 1) if len(ok) else 1
+    order = order[:, :k]
+    return np.take_along_axis(pts, order[:, :, None, None], 1), np.take_along_axis(ok, order, 1)
 
 
 def _pose_sets_clear(P, okP, Q, okQ, eps) -> np.ndarray:
     """Per row: whether some admissible pose of ``P`` (n, C, J + 1, 2) and some of ``Q``
     (n, D, K + 1, 2) are clear (every link pair farther apart than ``eps``).
     """
-    a0, a1 = P[:, :, None, :-1, None], P[:, :, None, 1:, None]    # (n, C, 1, J, 1, 2)
-    b0, b1 = Q[:, None, :, None, :-1], Q[:, None, :, None, 1:]    # (n, 1, D, 1, K, 2)
-    d = segment_distances(a0, a1, b0, b1).min(axis=(3, 4))        # (n, C, D)
-    return ((d > eps) & okP[:, :, None] & okQ[:, None, :]).any(axis=(1, 2))
+    P, okP = _packed(P, okP)
+    Q, okQ = _packed(Q, okQ)
+    out = np.zeros(len(P), dtype=bool)
+    per = P.shape[1] * Q.shape[1] * (P.shape[2] - 1) * (Q.shape[2] - 1)
+    step = max(1, _BUDGET // per)
+    for k in range(0, len(P), step):
+        p, q = P[k:k + step], Q[k:k + step]
+        a0, a1 = p[:, :, None, :-1, None], p[:, :, None, 1:, None]    # (n, C, 1, J, 1, 2)
+        b0, b1 = q[:, None, :, None, :-1], q[:, None, :, None, 1:]    # (n, 1, D, 1, K, 2)
+        d = segment_distances(a0, a1, b0, b1).min(axis=(3, 4))        # (n, C, D)
+        good = (d > eps) & okP[k:k + step, :, None] & okQ[k:k + step, None, :]
+        out[k:k + step] = good.any(axis=(1, 2))
+    return out
 
 
 def links_clear_many(hand, f, u, g, w) -> np.ndarray:
@@ -142,10 +159,11 @@ def links_clear_many(hand, f, u, g, w) -> np.ndarray:
         return out
     chains = _chains(hand)
     L = hand.perimeter
-    for k in range(0, len(u), _CHUNK):
-        P, okP = admissible_pose_sets(chains, int(f), np.mod(u[k:k + _CHUNK], L))
-        Q, okQ = admissible_pose_sets(chains, int(g), np.mod(w[k:k + _CHUNK], L))
-        out[k:k + _CHUNK] = _pose_sets_clear(P, okP, Q, okQ, chains.eps)
+    chunk = 256      # contacts whose poses are computed at once
+    for k in range(0, len(u), chunk):
+        P, okP = admissible_pose_sets(chains, int(f), np.mod(u[k:k + chunk], L))
+        Q, okQ = admissible_pose_sets(chains, int(g), np.mod(w[k:k + chunk], L))
+        out[k:k + chunk] = _pose_sets_clear(P, okP, Q, okQ, chains.eps)
     return out
 
 
