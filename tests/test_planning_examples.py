@@ -26,10 +26,7 @@ def test_example_query_starts_in_the_roomiest_piece_not_a_sliver(name, alpha):
         _, half = chebyshev_centres(S.grasps, ks)
         size = sg.pair_view((f, g)).icr(u, w)
         assert size >= half.max() - S.grasps.tolerance.length(P.perimeter) > 0
-    try:
-        assert ir.plan_regrasp(sg, *q).num_switches >= 2
-    except ir.NoRegraspSequence as err:    # the example query does not look at the links
-        assert "clear finger links" in str(err)
+    assert ir.plan_regrasp(sg, *q).num_switches >= 2
 
 
 def testchebyshev_centres_are_the_largest_squares_inside_the_pieces():

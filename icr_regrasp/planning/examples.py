@@ -10,13 +10,17 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.csgraph import dijkstra, shortest_path
 
+from ..core.errors import NoRegraspSequence
 from ..core.tolerance import LOW_CLEARANCE_REL
 from ..grasp.icr import square_vertices
-from .labelled import adjacency
+from .labelled import adjacency, plan_labelled
 from .query import plan_regrasp
 from .routes import routes
 
-__all__ = ["example_query", "node_grasps", "chebyshev_centres"]
+__all__ = ["example_query", "node_grasps", "chebyshev_centres", "EXAMPLE_TRIES"]
+
+#: a planar hand's example query: how many of the best node pairs are tried with the planner
+EXAMPLE_TRIES = 12
 
 
 def example_query(sg, *, min_switches=2):
@@ -32,7 +36,9 @@ def example_query(sg, *, min_switches=2):
     largest such square; the first on ties), so that the grasp keeps a margin at
     least that square's half-side in ``G_fg`` — away from vertices and boundaries,
     and still a valid query when its numbers are rounded to a few digits; as
-    ``({f: u, g: w}, {f: u, g: w})``.  ``None`` if no pair is that far apart.
+    ``({f: u, g: w}, {f: u, g: w})``.  ``None`` if no pair is that far apart.  For a
+    planar hand the first of the :data:`EXAMPLE_TRIES` best pairs that the planner can
+    join with clear finger links (the best pair when none can).
 
     Examples
     --------
@@ -143,12 +149,27 @@ def _labelled_query(sg, min_switches):
     a, b = divmod(int(order[-1]), n)
     if dist[a, b] < min_switches:
         return None
-    out = []
-    for v in (a, b):
-        pair = sg.pair_of(v)
-        u, w, _ = rooms[v]
-        out.append({pair[0]: u, pair[1]: w})
-    return out[0], out[1]
+
+    def query(a, b):
+        out = []
+        for v in (a, b):
+            pair = sg.pair_of(v)
+            u, w, _ = rooms[v]
+            out.append({pair[0]: u, pair[1]: w})
+        return out[0], out[1]
+
+    if sg.hand.kinematics is None:
+        return query(a, b)
+    for k in order[::-1][:EXAMPLE_TRIES]:      # links may cut the way: the first plannable
+        x, y = divmod(int(k), n)
+        if dist[x, y] < min_switches:
+            break
+        try:
+            plan_labelled(sg, *query(x, y), explain=False)
+        except NoRegraspSequence:
+            continue
+        return query(x, y)
+    return query(a, b)
 
 
 def _labelled_rows(sg):
