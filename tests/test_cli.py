@@ -706,10 +706,11 @@ def test_a_hand_user_picks_start_and_goal_like_a_free_user(capsys, hand_file):
     base = ("builtin:star-128", "--half-angle", "20", "--hand", hand_file)
     code, out, _err = _run(capsys, "nodes", *base)
     assert code == 0 and "with the hand" in out
-    row = next(x for x in out.splitlines()[2:] if x.split()[0] == "3").split()
+    # node 2, not 3: node 3's only switch out makes the links cross (no plan from there)
+    row = next(x for x in out.splitlines()[2:] if x.split()[0] == "2").split()
     assert row[1] in ("1,2", "1,3", "2,3") and re.fullmatch(r"\d:[0-9.]+,\d:[0-9.]+", row[-1])
-    code, out, _err = _run(capsys, "plan", *base, "--start", "node:3", "--goal", "node:20")
-    assert code == 0 and f"start: node 3, fingers {row[-1]} (ICR size" in out
+    code, out, _err = _run(capsys, "plan", *base, "--start", "node:2", "--goal", "node:20")
+    assert code == 0 and f"start: node 2, fingers {row[-1]} (ICR size" in out
     code, out, _err = _run(capsys, "plan", *base, "--example")
     assert code == 0
     m = re.match(r"example: start (\S+)  goal (\S+)\n", out)
