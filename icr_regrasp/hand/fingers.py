@@ -16,6 +16,9 @@ not cross.  :func:`links_clear` decides it for one pair of contacts:
   clear.  For a three-link finger this is decided over the sampled redundant joint only,
   so a compatible pair may be missed (never a colliding one accepted).
 
+:func:`links_clear_many` is the same test for many contact pairs at once (the planner
+tests every state of a plan with it, :mod:`icr_regrasp.planning.links`).
+
 The fingertips touch the object at distinct points (a switch never places a finger on a
 contact), so the last links of two fingers meet only if they truly cross.
 """

@@ -2,8 +2,11 @@
 
 The hand planner (:func:`~icr_regrasp.planning.labelled.plan_labelled`) avoids the
 collisions lazily, as a lazy PRM does: it plans on the switching graph (reach and
-separation), tests the plan's states with :func:`plan_collisions`, excludes what
-:func:`blame` names — a switch edge, or a goal node — and plans again, for at most
+separation), tests the plan's states with :func:`plan_collisions` and handles what
+:func:`blame` names — a switch edge: moved to its next clear alternative
+(:func:`~icr_regrasp.planning.witnesses.clear_witnesses`, fewest-switch plans), or
+excluded when none is left (always for robust plans, whose switches stay at their
+certified squares); a goal node: dropped — and plans again, for at most
 :data:`MAX_REROUTES` rounds.  Lazy, rather than screening every edge up front: the graph
 has many edges and a plan uses few, a plan that is already clear comes back unchanged (no
 test of an unused edge, no moved switch), and the widest path of a robust plan simply
