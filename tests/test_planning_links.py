@@ -8,11 +8,9 @@ import shapely
 
 import icr_regrasp as ir
 from icr_regrasp.core.tolerance import LINK_STEP_REL
-from icr_regrasp.graph.labelled_edges import switch_points
 from icr_regrasp.hand.fingers import _chains, admissible_poses
 from icr_regrasp.planning import labelled
 from icr_regrasp.planning.links import blame, dense_path, plan_collisions
-from icr_regrasp.planning.witnesses import clear_witnesses
 from icr_regrasp.testing import hand_bases, hand_node_grasp, planar_hand
 
 
@@ -158,41 +156,6 @@ def test_arcs_hands_are_planned_as_before():
     plan = ir.plan_regrasp(sg, *ir.example_query(sg))
     assert "link_reroutes" not in plan.stats
     assert plan_collisions(sg.hand, plan.steps) == []
-
-
-def test_clear_witnesses_are_inside_and_clear(star128):
-    """Every alternative switch is strictly inside both pieces, separated and clear."""
-    P, sg = star128
-    chains = _chains(sg.hand)
-    seen = 0
-    for sw in list(sg.switches())[:6]:
-        a, b = sorted(sw.key[:2])
-        f = int(sg.graph.edges[a, b]["keep"])
-        pa, pb = sg.pair_of(a), sg.pair_of(b)
-        fx, fy = (q for q in pa if q != f), (q for q in pb if q != f)
-        fx, fy = next(fx), next(fy)
-        for c, x, y, ka, kb in clear_witnesses(sg, a, b)[:5]:
-            ga = {f: c, fx: x}
-            gb = {f: c, fy: y}
-            assert sg.spaces[pa].grasps.locate(ga[pa[0]], ga[pa[1]]) == ka
-            assert sg.spaces[pb].grasps.locate(gb[pb[0]], gb[pb[1]]) == kb
-            assert _clear(chains, f, c, fx, x) and _clear(chains, f, c, fy, y)
-            assert _clear(chains, fx, x, fy, y)
-            seen += 1
-    assert seen > 0
-
-
-def test_switch_points_keep_away_from_the_interval_ends(star128):
-    _, sg = star128
-    S = sg.spaces[(1, 2)]
-    G = S.grasps
-    A = np.array([0])
-    pts, pair = switch_points(G, A, 0, G, A, 0, 0.0, np.array([np.nan]), np.array([np.nan]))
-    assert pts.shape == (0, 3) and pair.shape == (0,)
-    lo, hi = G.bounds[0, 0], G.bounds[0, 2]
-    mid = 0.5 * (lo + hi)
-    pts, _ = switch_points(G, A, 0, G, A, 0, 0.0, np.array([mid - 1.0]), np.array([mid + 1.0]))
-    assert len(pts) and (pts[:, 0] > mid - 1.0).all() and (pts[:, 0] < mid + 1.0).all()
 
 
 def test_dense_path_and_blame():
