@@ -50,7 +50,7 @@ def admissible_pose_sets(chains, f, u):
     joint limits and, with ``link_collision``, with links out of the object.
     """
     u = np.asarray(u, dtype=float).reshape(-1)
-    p = chains.palm.point_at(u)
+    p = chains.tip.point_at(u)
     cand, ok, _ = chains.candidates(f, p, refine=IK_REFINE)
     n, C, J = cand.shape
     if chains.kin.link_collision and ok.any():
