@@ -49,7 +49,7 @@ from ..core.tolerance import EPSILON_ZERO
 from ..geometry.polygon import Polygon
 from .closure import half_angle
 
-__all__ = ["NORMS", "epsilon_quality", "edge_wrenches", "mass_frame", "epsilon_grid", "epsilon_field"]
+__all__ = ["NORMS", "epsilon_quality", "cell_epsilon", "edge_wrenches", "mass_frame", "epsilon_grid", "epsilon_field"]
 
 NORMS = ("L1", "Linf")   # the norms of the contact forces (``norm=``)
 
@@ -102,12 +102,17 @@ def edge_wrenches(polygon: Polygon, half_angle_deg, u, *, torque_scale=None) -> 
     """
     alpha = half_angle(half_angle_deg)
     rho = _torque_scale(polygon, torque_scale)
-    _, c, _ = mass_frame(polygon)
     u = np.asarray(u, dtype=float)
     i, _ = polygon.edge_of(u)
-    r = polygon.point_at(u) - c
+    return _wrenches(polygon, alpha, rho, i, polygon.point_at(u))
+
+
+def _wrenches(polygon, alpha, rho, i, points):
+    """The two edge wrenches of contacts at ``points`` (..., 2) with edge ``i``'s normal."""
+    _, c, _ = mass_frame(polygon)
+    r = points - c
     n, t = polygon.normals[i], polygon.tangents[i]
-    out = np.empty(u.shape + (2, 3))
+    out = np.empty(np.shape(i) + (2, 3))
     for k, sign in enumerate((1.0, -1.0)):
         f = math.cos(alpha) * n + sign * math.sin(alpha) * t
         out[..., k, :2] = f
@@ -163,6 +168,42 @@ def epsilon_quality(polygon: Polygon, half_angle_deg, u, w, *, norm="L1", torque
     u, w = _grasps(u, w)
     a = edge_wrenches(polygon, half_angle_deg, u, torque_scale=torque_scale)
     b = edge_wrenches(polygon, half_angle_deg, w, torque_scale=torque_scale)
+    eps = _eps_l1(a, b) if norm == "L1" else _eps_linf(a, b)
+    return float(eps) if eps.ndim == 0 else eps
+
+
+def cell_epsilon(polygon: Polygon, half_angle_deg, i, j, u, w, *, norm="L1", torque_scale=None):
+    """ε of grasps with the contacts on the *lines* of edges ``i`` and ``j`` (vectorised).
+
+    The contact of arc length ``u`` is put at ``V_i + (u − L_i) t_i`` (``L_i`` the
+    arc length where edge ``i`` starts, ``t_i`` its unit tangent) with edge
+    ``i``'s friction cone, also where ``u`` lies beyond the edge's ends; the
+    same for ``w`` and edge ``j``.  Inside cell ``(i, j)`` this is
+    :func:`epsilon_quality`.  Within a cell it is ``k/ρ``-Lipschitz in the L∞
+    distance of grasp space (``k = 1`` for ``"L1"``, ``2`` for ``"Linf"``):
+    moving a contact by ``Δ`` along its line moves its wrenches by at most
+    ``|Δ|/ρ`` (only the torque changes), the wrench space by as much in the
+    Hausdorff distance (each contact's, for the Minkowski sum), and the ball
+    radius about the origin by no more (:mod:`icr_regrasp.planning.quality`).
+
+    Examples
+    --------
+    >>> P = Polygon([[-2, -1], [2, -1], [2, 1], [-2, 1]])
+    >>> round(float(cell_epsilon(P, 30, 0, 2, 2.0, 8.0)), 12)     # inside the cell
+    0.288675134595
+    >>> bool(cell_epsilon(P, 30, 0, 2, 4.2, 6.0) > 0)              # beyond edge 0's end
+    True
+    """
+    check_option("norm", norm, NORMS)
+    u, w = _grasps(u, w)
+    alpha = half_angle(half_angle_deg)
+    rho = _torque_scale(polygon, torque_scale)
+    i, j = np.broadcast_to(np.asarray(i), u.shape), np.broadcast_to(np.asarray(j), u.shape)
+    V, cum, T = polygon.vertices, polygon.cumulative, polygon.tangents
+    pu = V[i] + (u - cum[i])[..., None] * T[i]
+    pw = V[j] + (w - cum[j])[..., None] * T[j]
+    a = _wrenches(polygon, alpha, rho, i, pu)
+    b = _wrenches(polygon, alpha, rho, j, pw)
     eps = _eps_l1(a, b) if norm == "L1" else _eps_linf(a, b)
     return float(eps) if eps.ndim == 0 else eps
 
