@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Tolerance", "DEFAULT_TOLERANCE", "LOW_CLEARANCE_REL", "NEAR_BOUNDARY_REL", "SLACK", "NEAR",
-           "TYPED_REL", "PROBE_REL", "SCORE_TIE", "EPSILON_ZERO"]
+           "TYPED_REL", "PROBE_REL", "SCORE_TIE", "EPSILON_ZERO",
+           "EPSILON_GAP"]
 
 #: A fewest-switch plan whose smallest clearance is below ``LOW_CLEARANCE_REL * L``
 #: carries a note suggesting the robust objective (:meth:`icr_regrasp.io.plan.Plan.notes`).
@@ -47,6 +48,11 @@ SCORE_TIE = 1e-12
 #: normal shorter than this times the product of its two edges' lengths is no facet
 #: (:func:`icr_regrasp.grasp.quality.epsilon_quality`).
 EPSILON_ZERO = 1e-12
+
+#: The default gap ``δ`` (absolute, in ε, a fraction of the unit contact force) to which the
+#: ε-robust objective certifies each switching edge's best switch ε: its lower value (a real
+#: switch grasp) and its upper bound differ by at most this (:mod:`icr_regrasp.planning.quality`).
+EPSILON_GAP = 1e-3
 
 
 @dataclass(frozen=True)
