@@ -121,7 +121,7 @@ def epsilon_edge_values(sg, *, norm="L1", gap=EPSILON_GAP):
     >>> import icr_regrasp as ir
     >>> sg = ir.switching_graph("builtin:rectangle", 10)
     >>> v = epsilon_edge_values(sg)
-    >>> all(0 < v["lower"][k] <= v["upper"][k] <= v["lower"][k] + 1e-3 for k in v["lower"])
+    >>> all(0 < v["lower"][k] <= v["upper"][k] <= v["lower"][k] + 1e-4 for k in v["lower"])
     True
     """
     from_cache = sg.cache("epsilon")
@@ -220,16 +220,29 @@ class _PieceTable:
         self.counts = np.concatenate(counts).astype(np.int64)
         self.cells = np.concatenate(cells).astype(np.int64)
         self.space = np.concatenate(space).astype(np.int64)
-        starts, lens, flat = [], [], []
+        # each node's pieces by the edge of the contact on each axis: key (node, axis, edge)
+        n = sg.polygon.n
+        node_of, piece = [], []
         for v in range(sg.num_nodes):
             Sp = sg.space_of(v)
             ks = np.asarray(Sp.nodes.node_pieces[v - Sp.offset], np.int64) + self.base[Sp.pair]
-            starts.append(sum(lens))
-            lens.append(len(ks))
-            flat.append(ks)
-        self.start = np.asarray(starts, np.int64)
-        self.len = np.asarray(lens, np.int64)
-        self.flat = np.concatenate(flat) if flat else np.zeros(0, np.int64)
+            node_of.append(np.full(len(ks), v, np.int64))
+            piece.append(ks)
+        node_of = np.concatenate(node_of) if node_of else np.zeros(0, np.int64)
+        piece = np.concatenate(piece) if piece else np.zeros(0, np.int64)
+        key = np.r_[node_of * 2 * n + self.cells[piece, 0], node_of * 2 * n + n + self.cells[piece, 1]]
+        order = np.argsort(key, kind="stable")
+        self.n = n
+        self.keys = key[order]
+        self.flat = np.r_[piece, piece][order]
+
+    def pieces_of(self, node, axis, edge):
+        """``(start, count)`` in :attr:`flat` of the pieces of ``node`` whose contact on ``axis``
+        lies on ``edge`` (vectorised)."""
+        key = node * 2 * self.n + axis * self.n + edge
+        lo = np.searchsorted(self.keys, key, side="left")
+        hi = np.searchsorted(self.keys, key, side="right")
+        return lo, hi - lo
 
 
 def _start(sg, T, sws):
@@ -260,12 +273,13 @@ def _start(sg, T, sws):
     iv = np.repeat(np.arange(n_iv), 2)
     side = np.tile([0, 1], n_iv)
     nd = node[ivs["rec"][iv], side]
-    cnt = T.len[nd]
+    ax = axis[ivs["rec"][iv], side]
+    edge = sg.polygon.edge_of(0.5 * (ivs["c0"] + ivs["c1"])[iv])[0]
+    start, cnt = T.pieces_of(nd, ax, edge)
     row = np.repeat(np.arange(len(iv)), cnt)
     first = np.cumsum(cnt) - cnt
-    piece = T.flat[T.start[nd][row] + np.arange(len(row)) - first[row]]
-    boxes = {"iv": iv[row], "side": side[row], "piece": piece,
-             "axis": axis[ivs["rec"][iv[row]], side[row]], "node": nd[row],
+    piece = T.flat[start[row] + np.arange(len(row)) - first[row]]
+    boxes = {"iv": iv[row], "side": side[row], "piece": piece, "axis": ax[row], "node": nd[row],
              "y0": np.full(len(row), -np.inf), "y1": np.full(len(row), np.inf),
              "c0": ivs["c0"][iv[row]], "c1": ivs["c1"][iv[row]]}
     return ivs, _clip(T, ivs, boxes)
