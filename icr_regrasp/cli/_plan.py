@@ -101,8 +101,12 @@ def cmd_plan(args):
                                       say=False))
     print(plan.describe(sg.polygon))
     if plan.stats.get("epsilon_switches"):
-        print(f"smallest switch ε (L1): {min(plan.stats['epsilon_switches']):.4g} (the widest path "
-              "over sampled switch grasps: a lower bound of the best plan's)")
+        st = plan.stats
+        line = f"smallest switch ε (L1): {min(st['epsilon_switches']):.4g}"
+        if st.get("epsilon_upper_bound") is not None:
+            line += (f"; no plan's exceeds {st['epsilon_upper_bound']:.4g} (gap "
+                     f"{st['epsilon_gap']:.2g}, {st['epsilon_method']})")
+        print(line)
     for path in wrote:
         print(f"wrote {path}")
     return EXIT_OK

@@ -49,7 +49,8 @@ from ..core.tolerance import EPSILON_ZERO
 from ..geometry.polygon import Polygon
 from .closure import half_angle
 
-__all__ = ["NORMS", "epsilon_quality", "cell_epsilon", "edge_wrenches", "mass_frame", "epsilon_grid", "epsilon_field"]
+__all__ = ["NORMS", "epsilon_quality", "cell_epsilon", "edge_wrenches", "mass_frame", "epsilon_grid",
+           "epsilon_field"]
 
 NORMS = ("L1", "Linf")   # the norms of the contact forces (``norm=``)
 

@@ -31,7 +31,9 @@ bounds as :mod:`.robust` does for free fingers, or all first with
 reaches it; step 3 places every switch at its optimal squares' centres and
 records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
 align step is re-routed along its node's L∞ medial axis where that keeps more
-clearance, as for free fingers.
+clearance, as for free fingers.  With ``objective="epsilon"`` it finds the widest path
+over the certified per-edge best switch ε (:mod:`.quality`) and places every switch at
+the switch grasp that attains its edge's value.
 
 When no plan exists, :class:`~icr_regrasp.core.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
@@ -46,7 +48,7 @@ import math
 import time
 
 import numpy as np
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from ..core.caches import declare_cache
@@ -60,8 +62,9 @@ from ..hand.model import FINGERS, Hand
 from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
 from ..medial.clearance import max_clearance_path, path_clearance
+from .quality import epsilon_adjacency, epsilon_switch, switch_epsilons
 from .robust import _bottleneck, _value, margin_memo, margin_solver
-from .weights import edge_costs
+from .weights import edge_costs, edge_matrix
 
 # the cache keys this module owns on every switching graph
 declare_cache("witnesses", "planning: one exact switch (c, x, y) and its pieces per labelled edge")
@@ -139,6 +142,8 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     rstats = {}
     if objective == "robust":
         adj, rstats = _robust_adjacency(sg, s_node, g_nodes, options)
+    elif objective == "epsilon":
+        adj, rstats = epsilon_adjacency(sg, [s_node], g_nodes, gap=options.get("epsilon_gap"))
     else:
         adj = adjacency(sg, weight)
     if weight is None:
@@ -159,8 +164,10 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     goal_piece, goal_pt = next((k, p) for v, k, p in goals if v == target)
     steps = _steps(sg, route, (s_piece, np.array(s, float)), (goal_piece, goal_pt), objective,
                    options)
-    stats = {"objective": objective, **rstats, "num_switches": len(route) - 1,
-             "seconds": time.perf_counter() - t0}
+    stats = {"objective": objective, **rstats, "num_switches": len(route) - 1}
+    if objective == "epsilon":
+        stats["epsilon_switches"] = switch_epsilons(sg, steps)
+    stats["seconds"] = time.perf_counter() - t0
     if weight is not None:
         stats["cost"] = float(D)
     rob = None
@@ -214,8 +221,10 @@ def _steps(sg, route, first, last, objective, options):
     steps = []
     cur_piece, cur_pt = first
     for a, b in zip(route[:-1], route[1:]):
-        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
-                                  _switch(sg, a, b))
+        (pa, xa), (pb, xb), sw = (
+            _robust_switch(sg, a, b, options) if objective == "robust" else
+            epsilon_switch(sg, a, b, gap=options.get("epsilon_gap"))
+            if objective == "epsilon" else _switch(sg, a, b))
         steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
         steps.append(sw)
         cur_piece, cur_pt = pb, xb
@@ -329,11 +338,7 @@ def adjacency(sg, weight):
         costs = {key: 1.0 for a, b in sg.graph.edges() for key in ((a, b), (b, a))}
     else:   # zero costs would vanish from a sparse matrix: a tiny positive stands in
         costs = {k: max(c, np.finfo(float).tiny) for k, c in edge_costs(sg.graph, weight).items()}
-    rows = [a for a, _ in costs]
-    cols = [b for _, b in costs]
-    vals = list(costs.values())
-    m = coo_matrix((np.asarray(vals, float), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
-                   shape=(n, n)).tocsr()
+    m = edge_matrix(n, costs)
     if weight is None:
         cache[key] = m
     return m
@@ -464,11 +469,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
     stats.update(bottleneck=None if math.inf == B else float(B),
                  margins_computed=len(mem) - before, margins_cached=len(mem))
-    rows = [a for a, b, _ in use] + [b for a, b, _ in use]
-    cols = [b for a, b, _ in use] + [a for a, b, _ in use]
-    m = coo_matrix((np.ones(len(rows)), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
-                   shape=(n, n)).tocsr()
-    return m, stats
+    return edge_matrix(n, {k: 1.0 for a, b, _ in use for k in ((a, b), (b, a))}), stats
 
 
 def _robust_switch(sg, a, b, options):

@@ -46,24 +46,24 @@ import numpy as np
 
 from ..core.errors import InvalidInputError, NoRegraspSequence, NotForceClosure, check_option
 from ..core.options import ALIGNS, MARGINS
+from ..core.tolerance import EPSILON_GAP
 from ..graph.build import is_switching_graph
-from ..grasp.quality import epsilon_quality
 from ..io.plan import OBJECTIVES, Plan, same_grasp
 from ..margins import DEFAULT_SOLVER
 from ..medial.clearance import max_clearance_path
 from .labelled import parse_fingers, plan_labelled
-from .quality import epsilon_switches
+from .quality import check_gap, epsilon_switches, switch_epsilons
 from .robust import robust_switches
 from .routes import routes
 from .tighten import snap_switches
 from .weights import edge_costs
 
-__all__ = ["plan_regrasp", "MARGINS", "ALIGNS"]
+__all__ = ["plan_regrasp", "switch_epsilons", "MARGINS", "ALIGNS"]
 
 
 def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # keyword-only options
                  weight=None, margins="lazy", aligns="medial", method="lp", solver=DEFAULT_SOLVER,
-                 **solver_opts) -> Plan:
+                 epsilon_gap=EPSILON_GAP, **solver_opts) -> Plan:
     """Plan a regrasp from ``start`` to ``goal`` on a switching graph.
 
     Parameters
@@ -82,11 +82,12 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
         ``"fewest"``: fewest switches, then least travel over the candidate
         routes (module docstring: centres, gates and sampled switch points,
         align paths pulled tight).  ``"robust"``: the largest smallest switch
-        margin, then fewest switches, then least travel.  ``"epsilon"`` (graphs
-        without a hand): the largest smallest Ferrari–Canny ε of a switch grasp
-        over sampled switch grasps (a lower bound, :mod:`icr_regrasp.planning.quality`), then fewest
-        switches, then least travel; ``stats["epsilon_switches"]`` holds each
-        switch's ε.  A start equal to the
+        margin, then fewest switches, then least travel.  ``"epsilon"``: the
+        largest smallest Ferrari–Canny ε of a switch grasp, certified to within
+        ``stats["epsilon_gap"]`` (``epsilon_bottleneck``, the plan's, and
+        ``epsilon_upper_bound``, no plan's is larger;
+        :mod:`icr_regrasp.planning.quality`), then fewest switches, then least
+        travel; ``stats["epsilon_switches"]`` holds each switch's ε.  A start equal to the
         goal (either order) gives a plan without steps.
     weight : str or callable, optional
         ``"fewest"`` only, networkx-style: the cost of a switch along a
@@ -105,6 +106,10 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
         where that keeps more clearance — a maximum-clearance path;
         ``"graph"`` keeps the faster route through piece centres and portal
         gates (about 4 ms instead of about 9 ms per query on blob-300).
+    epsilon_gap : float, default :data:`~icr_regrasp.core.tolerance.EPSILON_GAP`
+        Epsilon objective only: the gap ``δ`` (absolute, in ε) to which each
+        switching edge's best switch ε is certified; the plan's bottleneck is
+        then within ``stats["epsilon_gap"]`` (at most about δ) of the optimum.
     method, solver, **solver_opts
         Passed to :func:`icr_regrasp.optimal_switch` (robust objective).
 
@@ -133,7 +138,8 @@ def plan_regrasp(sg, start, goal, *, objective="fewest",  # noqa: PLR0913  # key
     """
     _check_graph(sg)
     plan = _plan(sg, start, goal, objective, weight,
-                 dict(margins=margins, aligns=aligns, method=method, solver=solver, **solver_opts))
+                 dict(margins=margins, aligns=aligns, method=method, solver=solver,
+                      epsilon_gap=epsilon_gap, **solver_opts))
     plan.shape = dict(sg.polygon.fingerprint)
     return plan
 
@@ -144,11 +150,9 @@ def _plan(sg, start, goal, objective, weight, options):
     margins, aligns = options["margins"], options["aligns"]
     method, solver = options["method"], options["solver"]
     solver_opts = {k: v for k, v in options.items()
-                   if k not in ("margins", "aligns", "method", "solver")}
+                   if k not in ("margins", "aligns", "method", "solver", "epsilon_gap")}
     check_option("objective", objective, OBJECTIVES)
-    if objective == "epsilon" and sg.hand is not None:
-        raise InvalidInputError("objective='epsilon' plans on graphs without a hand only (not "
-                                "yet with a hand)")
+    check_gap(options["epsilon_gap"])
     if sg.hand is not None:
         return _hand_plan(sg, start, goal, objective, weight, options)
     check_option("margins", margins, MARGINS)
@@ -170,7 +174,8 @@ def _plan(sg, start, goal, objective, weight, options):
     if objective == "fewest":
         edge_ok = sw = None       # the candidate switch points come with the least travel
     elif objective == "epsilon":
-        sw, edge_ok, rstats = epsilon_switches(sg, R, s_nodes, g_nodes)
+        sw, edge_ok, rstats = epsilon_switches(sg, R, s_nodes, g_nodes,
+                                               gap=options["epsilon_gap"])
         stats.update(rstats)
     else:
         sw, edge_ok, rstats = robust_switches(sg, R, s_nodes, g_nodes, margins=margins,
@@ -206,23 +211,6 @@ def _plan(sg, start, goal, objective, weight, options):
         stats["cost"] = D
     return Plan(float(L), float(sg.half_angle_deg), objective, {"1": s[0], "2": s[1]},
                 {"u": g[0], "w": g[1]}, rob, steps, stats)
-
-
-def switch_epsilons(sg, steps, *, norm="L1") -> list:
-    """The ε of each switch of ``steps``: the smaller of the grasps before and after it.
-
-    The grasp before a switch is the last point of the align step before it,
-    the grasp after it the first point of the next (:func:`icr_regrasp.epsilon_quality`).
-    """
-    out = []
-    for k, st in enumerate(steps):
-        if st["kind"] != "switch":
-            continue
-        before, after = steps[k - 1]["path"][-1], steps[k + 1]["path"][0]
-        e = epsilon_quality(sg.polygon, sg.half_angle_deg, [before[0], after[0]],
-                            [before[1], after[1]], norm=norm)
-        out.append(float(e.min()))
-    return out
 
 
 def _check_graph(sg):

@@ -1,12 +1,15 @@
-"""Switch costs from a networkx-style ``weight=`` (an edge attribute name or a callable)."""
+"""Switch costs from a networkx-style ``weight=`` (an edge attribute name or a callable), and
+the sparse matrix of a set of edges' costs.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
 
 from ..core.errors import InvalidInputError
 
-__all__ = ["edge_costs"]
+__all__ = ["edge_costs", "edge_matrix"]
 
 
 def edge_costs(graph, weight) -> dict:
@@ -49,3 +52,16 @@ def edge_costs(graph, weight) -> dict:
             raise InvalidInputError(f"weight of edge ({a}, {b}) must be finite and >= 0, got {c!r}")
         out[(a, b)] = out[(b, a)] = c
     return out
+
+
+def edge_matrix(n, costs):
+    """The ``n × n`` sparse (CSR) matrix of ``{(a, b): cost}`` (directed entries).
+
+    Examples
+    --------
+    >>> edge_matrix(3, {(0, 1): 2.0, (1, 0): 2.0}).toarray().tolist()
+    [[0.0, 2.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    """
+    rows = np.asarray([a for a, _ in costs], np.int64)
+    cols = np.asarray([b for _, b in costs], np.int64)
+    return coo_matrix((np.asarray(list(costs.values()), float), (rows, cols)), shape=(n, n)).tocsr()
