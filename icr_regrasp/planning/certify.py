@@ -52,7 +52,7 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.options import as_float
-from ..core.tolerance import EPSILON_GAP, EPSILON_ZERO
+from ..core.tolerance import EPSILON_GAP, EPSILON_ZERO, SLACK
 from ..graph.base import AXES
 from ..grasp.quality import NORMS, cell_epsilon, epsilon_quality, mass_frame
 
@@ -64,7 +64,8 @@ START_INTERVALS = 4
 MAX_ROUNDS = 60
 #: ... or when more boxes than this are live
 MAX_BOXES = 400_000
-# the best grasps per interval and side tried in pairs when the hand's separation binds
+# the best grasps per interval and side tried in pairs (the released and the placed finger
+# must be apart: with a hand at least its separation, and never at one point)
 _PAIR_CANDIDATES = 4
 
 
@@ -315,7 +316,7 @@ def _improve(sg, ivs, boxes, real, ok, sep, low, best):  # noqa: PLR0913, PLR091
     cand, e, key = cand[order], e[order], key[order]
     head = np.r_[True, key[1:] != key[:-1]]
     rank = np.arange(len(key)) - np.maximum.accumulate(np.where(head, np.arange(len(key)), 0))
-    top = rank < (_PAIR_CANDIDATES if (sep > 0).any() else 1)
+    top = rank < _PAIR_CANDIDATES
     cand, e = cand[top], e[top]
     side = boxes["side"][cand]
     ia, ib = np.flatnonzero(side == 0), np.flatnonzero(side == 1)
@@ -334,7 +335,8 @@ def _improve(sg, ivs, boxes, real, ok, sep, low, best):  # noqa: PLR0913, PLR091
     iv = boxes["iv"][cand[A]]
     rec = ivs["rec"][iv]
     d = np.abs(np.mod(ya - yb, L))
-    apart = np.minimum(d, L - d) >= sep[rec]
+    d = np.minimum(d, L - d)
+    apart = (d >= sep[rec]) & (d > SLACK * sg.tolerance.length(L))   # never one point
     val = np.where(apart, np.minimum(e[A], e[B]), 0.0)
     order = np.lexsort((-val, rec))
     headr = np.r_[True, rec[order][1:] != rec[order][:-1]]
