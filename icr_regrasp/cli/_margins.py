@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..margins import switch_margins
+from ..margins import certify_switches, switch_margins
 from ..viz.report import HAND_MARGIN_FIELDS, format_margins, margin_fields, margin_rows, write_csv
 from . import EXIT_OK
 from ._build import build_graph
@@ -23,14 +23,16 @@ def cmd_margins(args):
     res = switch_margins(sg, **margin_kwargs(args))
     total = time.perf_counter() - t0
     hand = sg.hand is not None
-    rows = margin_rows(res)
+    rows = margin_rows(res, epsilon=certify_switches(sg))
     if args.csv:   # files first: a closed stdout never loses them
         write_csv(args.csv, margin_fields(res) if res or not hand else HAND_MARGIN_FIELDS, rows)
     what = (f"with the hand of {args.hand} (d = {sg.hand.min_separation:.6g})" if hand else
             "(edge, axis)")
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
                           f"half-angle {args.half_angle:g}°, method {args.method}, "
-                          f"{total:.3f} s", shared_time=args.method == "lp"))
+                          f"{total:.3f} s (margins)", shared_time=args.method == "lp"))
+    print("ε: the certified best switch Ferrari–Canny ε (L1) of a real switch grasp; ε ≤: no "
+          "switch grasp's is larger")
     if args.csv:
         print(f"wrote {args.csv}")
     return EXIT_OK

@@ -51,7 +51,7 @@ EPSILON_ZERO = 1e-12
 
 #: The default gap ``δ`` (absolute, in ε, a fraction of the unit contact force) to which the
 #: ε-robust objective certifies each switching edge's best switch ε: its lower value (a real
-#: switch grasp) and its upper bound differ by at most this (:mod:`icr_regrasp.planning.quality`).
+#: switch grasp) and its upper bound differ by at most this (:mod:`icr_regrasp.margins.epsilon`).
 EPSILON_GAP = 1e-4
 
 

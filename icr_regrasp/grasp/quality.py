@@ -185,7 +185,7 @@ def cell_epsilon(polygon: Polygon, half_angle_deg, i, j, u, w, *, norm="L1", tor
     moving a contact by ``Δ`` along its line moves its wrenches by at most
     ``|Δ|/ρ`` (only the torque changes), the wrench space by as much in the
     Hausdorff distance (each contact's, for the Minkowski sum), and the ball
-    radius about the origin by no more (:mod:`icr_regrasp.planning.quality`).
+    radius about the origin by no more (:mod:`icr_regrasp.margins.epsilon`).
 
     Examples
     --------

@@ -10,7 +10,9 @@ linprog; ``"voronoi"``: the paper's Voronoi-edge search) and return
 * :mod:`.backends` — the solver back-ends (stacked LPs, status map);
 * :mod:`.lp` — the branch and bound over blocks of grid cells;
 * :mod:`.handlp` — the same LPs on a hand's grasp spaces (one context per reach case);
-* :mod:`.voronoi_search` — the Section VIII-B search.
+* :mod:`.voronoi_search` — the Section VIII-B search;
+* :mod:`.epsilon` — the certified best switch Ferrari–Canny ε of every switch
+  (:func:`certify_switches`, branch and bound; the ε-robust planner's edge values).
 """
 
 from __future__ import annotations
@@ -23,14 +25,15 @@ from ..core.errors import InvalidInputError, check_option
 from ..core.options import METHODS
 from ..medial.parallel import parallel_build_available
 from .backends import DEFAULT_SOLVER, LINPROG, solver_defaults
+from .epsilon import certify_switches
 from .handlp import hand_tasks
 from .lp import Task, solve_tasks
 from .result import AXES, SwitchResult, certified_sizes, certify, infeasible
 from .store import CHUNK, resolve_jobs, stored_margins
 from .voronoi_search import voronoi_margins, voronoi_switch
 
-__all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "METHODS",
-           "LINPROG", "DEFAULT_SOLVER"]
+__all__ = ["SwitchResult", "optimal_switch", "switch_margins", "voronoi_switch", "certify_switches",
+           "METHODS", "LINPROG", "DEFAULT_SOLVER"]
 
 
 

@@ -13,7 +13,7 @@ closure, in node ``s``), the edge's value is ``max_c min(f_a(c), f_b(c))`` over
 its axes and arcs.
 
 The per-edge value is certified by branch and bound over grasp space
-(:mod:`.certify`): a lower value attained by real switch grasps and an upper
+(:mod:`icr_regrasp.margins.epsilon`): a lower value attained by real switch grasps and an upper
 bound of every switch grasp's ε, at most the gap ``δ`` apart
 (``epsilon_gap=``, default :data:`~icr_regrasp.core.tolerance.EPSILON_GAP`).
 
@@ -36,7 +36,7 @@ from ..core.tolerance import EPSILON_GAP
 from ..core.widest import widest_bottleneck
 from ..graph.base import AXES
 from ..grasp.quality import epsilon_quality
-from .certify import certify_switches, check_gap
+from ..margins.epsilon import certify_switches, check_gap
 from .routes import SwitchTable
 from .weights import edge_matrix
 

@@ -22,7 +22,8 @@ HAND_NODE_FIELDS = ["node", "fingers", "component", "degree", "u", "w", "size", 
                     "x1", "y1", "x2", "y2"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
-MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds"]
+MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds", "epsilon",
+                 "epsilon_upper"]
 _ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X")
 
 
@@ -97,7 +98,7 @@ def format_tables(rows, *, margins=False) -> str:
 #: the columns of :func:`margin_rows` of a hand's switches (kept finger at c, released at x,
 #: placed at y)
 HAND_MARGIN_FIELDS = ["a", "b", "keep", "release", "place", "t", "c", "x", "y", "status",
-                      "num_lps", "seconds"]
+                      "num_lps", "seconds", "epsilon", "epsilon_upper"]
 
 
 def _labelled(results) -> bool:
@@ -112,12 +113,15 @@ def margin_fields(results) -> list:
     return HAND_MARGIN_FIELDS if _labelled(results) else MARGIN_FIELDS
 
 
-def margin_rows(results) -> list:
+def margin_rows(results, *, epsilon=None) -> list:
     """One row per switch of ``{(a, b, axis): SwitchResult}``, columns :func:`margin_fields`.
 
     Free switches give ``a, b, axis, t, c, x_a, x_b, status, num_lps, seconds``; a hand's
     switches (their results name the fingers) give ``a, b, keep, release, place, t, c
-    (kept), x (released), y (placed), status, num_lps, seconds``.
+    (kept), x (released), y (placed), status, num_lps, seconds``.  Both end with
+    ``epsilon, epsilon_upper``: the switch's certified best switch ε (the ε of a real
+    switch grasp, and an upper bound of every switch grasp's) from ``epsilon``, a
+    :func:`icr_regrasp.margins.certify_switches` result (empty without it).
 
     Examples
     --------
@@ -129,16 +133,30 @@ def margin_rows(results) -> list:
     """
     rows = []
     labelled = _labelled(results)
+    eps = {}
+    if epsilon is not None:
+        for sw, lo, up in zip(epsilon["switches"], epsilon["lower"].tolist(),
+                              epsilon["upper"].tolist()):
+            eps[sw.key] = eps[(sw.b, sw.a, sw.axis_b)] = (lo, up)
     for (a, b, axis), r in results.items():
         (c, xa, t), (_c, xb, _t) = r.squares()
+        e = list(eps.get((a, b, axis), ("", "")))
         if labelled:
             f = r.stats.get("fingers", {})
             rows.append([a, b, f.get("keep", ""), f.get("release", ""), f.get("place", ""), t, c,
-                         xa, xb, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", "")])
+                         xa, xb, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", ""),
+                         *e])
         else:
             rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
-                         r.stats.get("seconds", "")])
+                         r.stats.get("seconds", ""), *e])
     return rows
+
+
+def _eps_cells(lo, up) -> str:
+    """The ``ε`` and ``ε ≤`` cells of a margins row (blank where not computed)."""
+    if lo == "":
+        return f"{'':>9}{'':>9}"
+    return f"{lo:>9.4g}{up:>9.4g}"
 
 
 def _hand_margins(rows, *, title, shared_time=False) -> str:
@@ -147,18 +165,18 @@ def _hand_margins(rows, *, title, shared_time=False) -> str:
 
     Examples
     --------
-    >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, "optimal", 4, 0.002]]
+    >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, "optimal", 4, 0.002, 0.05, 0.0501]]
     >>> print(format_margins(rows, title="t").splitlines()[2])
-        0    5     1     2     3         0.5           1           3           4     4     2.00
+        0    5     1     2     3         0.5           1           3           4     4     2.00     0.05   0.0501
     """
     label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5}{'keep':>6}{'rel.':>6}{'place':>6}{'t*':>12}{'c (kept)':>12}"
-                  f"{'x (rel.)':>12}{'y (placed)':>12}{'LPs':>6}{label:>9}"]
-    for a, b, k, r, p, t, c, x, y, st, lps, sec in rows:
+                  f"{'x (rel.)':>12}{'y (placed)':>12}{'LPs':>6}{label:>9}{'ε':>9}{'ε ≤':>9}"]
+    for a, b, k, r, p, t, c, x, y, st, lps, sec, lo, up in rows:
         ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
         flag = "" if st == "optimal" else f"  ({st})"
         out.append(f"{a:>5}{b:>5}{k!s:>6}{r!s:>6}{p!s:>6}{t:>12.6g}{c:>12.6g}{x:>12.6g}"
-                   f"{y:>12.6g}{lps!s:>6}{ms}{flag}")
+                   f"{y:>12.6g}{lps!s:>6}{ms}{_eps_cells(lo, up)}{flag}")
     if shared_time and rows:
         out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
     return "\n".join(out)
@@ -175,7 +193,10 @@ def format_margins(rows, *, title, shared_time=False) -> str:
 
     Examples
     --------
-    >>> rows = [[0, 1, "u", 0.5, 1.0, 2.0, 3.0, "optimal", 4, 0.002]]
+    The last two columns are the switch's certified best switch Ferrari–Canny ε
+    (``ε``, attained by a real switch grasp) and its upper bound (``ε ≤``).
+
+    >>> rows = [[0, 1, "u", 0.5, 1.0, 2.0, 3.0, "optimal", 4, 0.002, 0.05, 0.0501]]
     >>> print(format_margins(rows, title="t", shared_time=True).splitlines()[-1])
     ms share: the time of the stacked LP solves divided evenly among the switches
     """
@@ -183,13 +204,14 @@ def format_margins(rows, *, title, shared_time=False) -> str:
         return _hand_margins(rows, title=title, shared_time=shared_time)
     label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5} {'axis':<5}{'t*':>12}  {'square a [c, x_a, t]':<36}"
-                  f"{'square b [c, x_b, t]':<36}{'LPs':>6}{label:>9}"]
-    for a, b, axis, t, c, xa, xb, st, lps, sec in rows:
+                  f"{'square b [c, x_b, t]':<36}{'LPs':>6}{label:>9}{'ε':>9}{'ε ≤':>9}"]
+    for a, b, axis, t, c, xa, xb, st, lps, sec, lo, up in rows:
         sq_a = f"[{c:.6g}, {xa:.6g}, {t:.6g}]"
         sq_b = f"[{c:.6g}, {xb:.6g}, {t:.6g}]"
         ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
         flag = "" if st == "optimal" else f"  ({st})"
-        out.append(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{lps!s:>6}{ms}{flag}")
+        out.append(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{lps!s:>6}{ms}"
+                   f"{_eps_cells(lo, up)}{flag}")
     if shared_time and rows:
         out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
     return "\n".join(out)
