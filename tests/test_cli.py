@@ -553,6 +553,27 @@ def test_margins_voronoi_warns_about_a_solver_and_lp_labels_its_times(capsys):
     assert out.rstrip().endswith("divided evenly among the switches")
 
 
+def test_margins_lists_the_certified_switch_epsilon(capsys, tmp_path):
+    import icr_regrasp as ir
+
+    path = tmp_path / "m.csv"
+    code, out, _err = _run(capsys, "margins", "builtin:star-40", "--half-angle", "15",
+                           "--method", "voronoi", "--no-progress", "--csv", str(path))
+    assert code == 0 and "ε ≤" in out.splitlines()[1]
+    head, *rows = path.read_text().splitlines()
+    fields = head.split(",")
+    assert fields[-5:-3] == ["epsilon", "epsilon_upper"]
+    sg = ir.switching_graph("builtin:star-40", 15)
+    want = ir.margins.certify_switches(sg)
+    by_key = {(sw.a, sw.b, sw.axis): (lo, up)
+              for sw, lo, up in zip(want["switches"], want["lower"], want["upper"])}
+    for row in rows:
+        cells = row.split(",")
+        lo, up = float(cells[-5]), float(cells[-4])
+        assert (lo, up) == pytest.approx(by_key[(int(cells[0]), int(cells[1]), cells[2])])
+        assert 0 < lo <= up <= lo + want["gap"]
+
+
 def test_highs_banner_stays_off_stdout():
     pytest.importorskip("highspy")
     res = subprocess.run([sys.executable, "-m", "icr_regrasp", "margins", "builtin:star-32",

@@ -30,9 +30,7 @@ def cmd_margins(args):
             "(edge, axis)")
     print(format_margins(rows, title=f"{sg.polygon.name}: {len(rows)} switches {what}, "
                           f"half-angle {args.half_angle:g}°, method {args.method}, "
-                          f"{total:.3f} s (margins)", shared_time=args.method == "lp"))
-    print("ε: the certified best switch Ferrari–Canny ε (L1) of a real switch grasp; ε ≤: no "
-          "switch grasp's is larger")
+                          f"{total:.3f} s", shared_time=args.method == "lp"))
     if args.csv:
         print(f"wrote {args.csv}")
     return EXIT_OK

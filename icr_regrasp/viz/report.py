@@ -22,8 +22,8 @@ HAND_NODE_FIELDS = ["node", "fingers", "component", "degree", "u", "w", "size", 
                     "x1", "y1", "x2", "y2"]
 
 #: columns of :func:`margin_rows` (and of ``icr-regrasp margins --csv``)
-MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "status", "num_lps", "seconds", "epsilon",
-                 "epsilon_upper"]
+MARGIN_FIELDS = ["a", "b", "axis", "t", "c", "x_a", "x_b", "epsilon", "epsilon_upper", "status",
+                 "num_lps", "seconds"]
 _ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X")
 
 
@@ -97,8 +97,8 @@ def format_tables(rows, *, margins=False) -> str:
 
 #: the columns of :func:`margin_rows` of a hand's switches (kept finger at c, released at x,
 #: placed at y)
-HAND_MARGIN_FIELDS = ["a", "b", "keep", "release", "place", "t", "c", "x", "y", "status",
-                      "num_lps", "seconds", "epsilon", "epsilon_upper"]
+HAND_MARGIN_FIELDS = ["a", "b", "keep", "release", "place", "t", "c", "x", "y", "epsilon",
+                      "epsilon_upper", "status", "num_lps", "seconds"]
 
 
 def _labelled(results) -> bool:
@@ -116,12 +116,13 @@ def margin_fields(results) -> list:
 def margin_rows(results, *, epsilon=None) -> list:
     """One row per switch of ``{(a, b, axis): SwitchResult}``, columns :func:`margin_fields`.
 
-    Free switches give ``a, b, axis, t, c, x_a, x_b, status, num_lps, seconds``; a hand's
-    switches (their results name the fingers) give ``a, b, keep, release, place, t, c
-    (kept), x (released), y (placed), status, num_lps, seconds``.  Both end with
-    ``epsilon, epsilon_upper``: the switch's certified best switch ε (the ε of a real
-    switch grasp, and an upper bound of every switch grasp's) from ``epsilon``, a
-    :func:`icr_regrasp.margins.certify_switches` result (empty without it).
+    Free switches give ``a, b, axis, t, c, x_a, x_b, epsilon, epsilon_upper, status,
+    num_lps, seconds``; a hand's switches (their results name the fingers) give ``a, b,
+    keep, release, place, t, c (kept), x (released), y (placed), epsilon, epsilon_upper,
+    status, num_lps, seconds``.  ``epsilon`` and ``epsilon_upper`` are the switch's
+    certified best switch ε (the ε of a real switch grasp, and an upper bound of every
+    switch grasp's) from ``epsilon=``, a :func:`icr_regrasp.margins.certify_switches`
+    result (empty without it).
 
     Examples
     --------
@@ -144,11 +145,11 @@ def margin_rows(results, *, epsilon=None) -> list:
         if labelled:
             f = r.stats.get("fingers", {})
             rows.append([a, b, f.get("keep", ""), f.get("release", ""), f.get("place", ""), t, c,
-                         xa, xb, r.status, r.stats.get("num_lps", ""), r.stats.get("seconds", ""),
-                         *e])
+                         xa, xb, *e, r.status, r.stats.get("num_lps", ""),
+                         r.stats.get("seconds", "")])
         else:
-            rows.append([a, b, axis, t, c, xa, xb, r.status, r.stats.get("num_lps", ""),
-                         r.stats.get("seconds", ""), *e])
+            rows.append([a, b, axis, t, c, xa, xb, *e, r.status, r.stats.get("num_lps", ""),
+                         r.stats.get("seconds", "")])
     return rows
 
 
@@ -165,18 +166,18 @@ def _hand_margins(rows, *, title, shared_time=False) -> str:
 
     Examples
     --------
-    >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, "optimal", 4, 0.002, 0.05, 0.0501]]
-    >>> print(format_margins(rows, title="t").splitlines()[2])
-        0    5     1     2     3         0.5           1           3           4     4     2.00     0.05   0.0501
+    >>> rows = [[0, 5, 1, 2, 3, 0.5, 1.0, 3.0, 4.0, 0.05, 0.0501, "optimal", 4, 0.002]]
+    >>> format_margins(rows, title="t").splitlines()[2].split()
+    ['0', '5', '1', '2', '3', '0.5', '1', '3', '4', '0.05', '0.0501', '4', '2.00']
     """
     label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5}{'keep':>6}{'rel.':>6}{'place':>6}{'t*':>12}{'c (kept)':>12}"
-                  f"{'x (rel.)':>12}{'y (placed)':>12}{'LPs':>6}{label:>9}{'ε':>9}{'ε ≤':>9}"]
-    for a, b, k, r, p, t, c, x, y, st, lps, sec, lo, up in rows:
+                  f"{'x (rel.)':>12}{'y (placed)':>12}{'ε':>9}{'ε ≤':>9}{'LPs':>6}{label:>9}"]
+    for a, b, k, r, p, t, c, x, y, lo, up, st, lps, sec in rows:
         ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
         flag = "" if st == "optimal" else f"  ({st})"
         out.append(f"{a:>5}{b:>5}{k!s:>6}{r!s:>6}{p!s:>6}{t:>12.6g}{c:>12.6g}{x:>12.6g}"
-                   f"{y:>12.6g}{lps!s:>6}{ms}{_eps_cells(lo, up)}{flag}")
+                   f"{y:>12.6g}{_eps_cells(lo, up)}{lps!s:>6}{ms}{flag}")
     if shared_time and rows:
         out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
     return "\n".join(out)
@@ -193,10 +194,11 @@ def format_margins(rows, *, title, shared_time=False) -> str:
 
     Examples
     --------
-    The last two columns are the switch's certified best switch Ferrari–Canny ε
-    (``ε``, attained by a real switch grasp) and its upper bound (``ε ≤``).
+    The columns ``ε`` and ``ε ≤`` are the switch's certified best switch Ferrari–Canny
+    ε (L1; attained by a real switch grasp) and its upper bound (no switch grasp's
+    ε is larger).
 
-    >>> rows = [[0, 1, "u", 0.5, 1.0, 2.0, 3.0, "optimal", 4, 0.002, 0.05, 0.0501]]
+    >>> rows = [[0, 1, "u", 0.5, 1.0, 2.0, 3.0, 0.05, 0.0501, "optimal", 4, 0.002]]
     >>> print(format_margins(rows, title="t", shared_time=True).splitlines()[-1])
     ms share: the time of the stacked LP solves divided evenly among the switches
     """
@@ -204,14 +206,14 @@ def format_margins(rows, *, title, shared_time=False) -> str:
         return _hand_margins(rows, title=title, shared_time=shared_time)
     label = "ms share" if shared_time else "ms"
     out = [title, f"{'a':>5}{'b':>5} {'axis':<5}{'t*':>12}  {'square a [c, x_a, t]':<36}"
-                  f"{'square b [c, x_b, t]':<36}{'LPs':>6}{label:>9}{'ε':>9}{'ε ≤':>9}"]
-    for a, b, axis, t, c, xa, xb, st, lps, sec, lo, up in rows:
+                  f"{'square b [c, x_b, t]':<36}{'ε':>9}{'ε ≤':>9}{'LPs':>6}{label:>9}"]
+    for a, b, axis, t, c, xa, xb, lo, up, st, lps, sec in rows:
         sq_a = f"[{c:.6g}, {xa:.6g}, {t:.6g}]"
         sq_b = f"[{c:.6g}, {xb:.6g}, {t:.6g}]"
         ms = f"{1e3 * sec:9.2f}" if sec != "" else f"{'':>9}"
         flag = "" if st == "optimal" else f"  ({st})"
-        out.append(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{lps!s:>6}{ms}"
-                   f"{_eps_cells(lo, up)}{flag}")
+        out.append(f"{a:>5}{b:>5} {axis:<5}{t:>12.6g}  {sq_a:<36}{sq_b:<36}{_eps_cells(lo, up)}"
+                   f"{lps!s:>6}{ms}{flag}")
     if shared_time and rows:
         out.append("ms share: the time of the stacked LP solves divided evenly among the switches")
     return "\n".join(out)
