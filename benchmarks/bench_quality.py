@@ -10,8 +10,9 @@ switch apart) planned with the fewest, robust and epsilon objectives; for each
 plan its switches, travel, bottleneck ICR (the least ICR size of a switch grasp,
 as a fraction of L, measured the same way for every objective) and bottleneck ε
 (the least ε of a switch grasp, L1); then the rank correlation of ICR size and ε
-over grasp space, the sampling gap of the per-edge ε (against 4× denser
-sampling), and the speed of ε against the exact force-closure test.
+over grasp space, the certified per-edge ε's achieved gap and time (branch and
+bound, :mod:`icr_regrasp.margins.epsilon`), and the speed of ε against the exact
+force-closure test.
 """
 
 from __future__ import annotations
@@ -26,9 +27,8 @@ import numpy as np
 from scipy.stats import pearsonr, spearmanr
 
 import icr_regrasp as ir
-from icr_regrasp.planning import quality as pq
+from icr_regrasp.margins.epsilon import certify_switches
 from icr_regrasp.planning.query import switch_epsilons
-from icr_regrasp.planning.routes import routes
 from icr_regrasp.viz.quality import icr_epsilon_grids, plot_epsilon_field
 
 SHAPES = ["star-128", "gear-200", "blob-256", "blob-300"]
@@ -76,22 +76,15 @@ def compare(name, deg, nq):
     return sg, rows
 
 
-def sampling_gap(sg):
-    R = routes(sg)
-    _, base = pq.epsilon_edge_values(sg, R)
-    keep = pq.C_FRACTIONS, pq.Y_FRACTIONS
-    try:
-        pq.C_FRACTIONS = (np.arange(96) + 0.5) / 96
-        pq.Y_FRACTIONS = (np.arange(32) + 0.5) / 32
-        sg.clear_cache("epsilon")
-        _, dense = pq.epsilon_edge_values(sg, R)
-    finally:
-        pq.C_FRACTIONS, pq.Y_FRACTIONS = keep
-        sg.clear_cache("epsilon")
-    gaps = [dense.get(k, 0.0) - v for k, v in base.items()]
-    rel = [(dense.get(k, 0.0) - v) / dense[k] for k, v in base.items() if dense.get(k, 0) > 0]
-    return {"edges": len(base), "max_gap": max(gaps), "median_gap": float(np.median(gaps)),
-            "max_rel_gap": max(rel), "denser_lower": int(sum(x < -1e-15 for x in gaps))}
+def certified_gap(sg):
+    """The per-edge certificate: its time, rounds, boxes and the achieved gap (upper − lower)."""
+    t0 = time.perf_counter()
+    r = certify_switches(sg)
+    dt = time.perf_counter() - t0
+    gaps = r["upper"] - r["lower"]
+    return {"switches": len(gaps), "seconds": dt, "rounds": r["rounds"], "boxes": r["boxes"],
+            "converged": r["converged"], "max_gap": float(gaps.max()) if len(gaps) else 0.0,
+            "median_gap": float(np.median(gaps)) if len(gaps) else 0.0}
 
 
 def speed(sg, n=10**6):
@@ -148,7 +141,7 @@ def main():
         res[name] = {"summary": summary(rows), "rows": rows,
                      "spearman": float(spearmanr(icr[fc], eps[fc]).statistic),
                      "pearson": float(pearsonr(icr[fc], eps[fc]).statistic),
-                     "fc_cells": int(fc.sum()), "gap": sampling_gap(sg),
+                     "fc_cells": int(fc.sum()), "gap": certified_gap(sg),
                      "seconds": time.perf_counter() - t0}
         print(name, json.dumps({k: v for k, v in res[name].items() if k != "rows"}, indent=1),
               flush=True)
