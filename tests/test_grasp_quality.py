@@ -240,3 +240,30 @@ def test_epsilon_picture():
     assert gids[:3] == ["icr map", "epsilon map", "icr vs epsilon"]
     u, w, icr, eps = ir.viz.icr_epsilon_grids(sg, resolution=40)
     assert np.array_equal(icr > 0, eps > 0)
+
+
+# ------------------------------------------------------------ cell_epsilon
+@pytest.mark.parametrize("norm, k", [("L1", 1.0), ("Linf", 2.0)])
+def test_cell_epsilon_is_epsilon_inside_and_lipschitz_along_the_edge_lines(norm, k):
+    """Inside its cell cell_epsilon is epsilon_quality; moved along the edges' lines (also
+    beyond their ends) it changes by at most k/ρ times the L∞ distance (the branch and bound's
+    bound, icr_regrasp.margins.epsilon)."""
+    from icr_regrasp.grasp.quality import cell_epsilon, mass_frame
+
+    P = ir.load_shape("builtin:star-40")
+    rho = mass_frame(P)[2]
+    rng = np.random.default_rng(7)
+    cum, lens = P.cumulative, P.edge_lengths
+    i, j = rng.integers(0, P.n, 4000), rng.integers(0, P.n, 4000)
+    u = cum[i] + rng.uniform(0, 1, 4000) * lens[i]
+    w = cum[j] + rng.uniform(0, 1, 4000) * lens[j]
+    inside = ir.epsilon_quality(P, 20, u, w, norm=norm)
+    assert np.allclose(cell_epsilon(P, 20, i, j, u, w, norm=norm), inside, rtol=0, atol=1e-14)
+    du, dw = rng.uniform(-3, 3, (2, 4000))                 # off the edges' ends too
+    a = cell_epsilon(P, 20, i, j, u, w, norm=norm)
+    b = cell_epsilon(P, 20, i, j, u + du, w + dw, norm=norm)
+    assert (inside > 0).sum() > 100
+    assert (np.abs(a - b) <= k * np.maximum(np.abs(du), np.abs(dw)) / rho + 1e-12).all()
+    # and the bound is not loose by orders of magnitude: some pair comes within 20 %
+    ratio = np.abs(a - b) / (k * np.maximum(np.abs(du), np.abs(dw)) / rho)
+    assert ratio.max() > 0.2
