@@ -170,3 +170,9 @@ def test_cli_nodes_has_epsilon(tmp_path):
     k = head.split(",").index("epsilon")
     vals = np.array([float(row.split(",")[k]) for row in rows])
     assert (vals > 0).all()
+
+
+def test_a_weight_goes_with_the_fewest_objective_only_with_a_hand_too():
+    hg = ir.switching_graph("builtin:rectangle", 10, hand=ir.Hand(min_separation=0.5))
+    with pytest.raises(ir.InvalidInputError, match="weight= goes with objective='fewest', not 'epsilon'"):
+        ir.plan_regrasp(hg, {1: 1.0, 3: 4.0}, (1.2, 3.8), objective="epsilon", weight="w")

@@ -183,11 +183,12 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
 
 
 def _check_options(objective, weight, options):
-    """The objective, and with the robust one no weight and known margins and aligns."""
+    """The objective, a weight only with the fewest one, and with the robust one known margins
+    and aligns."""
     check_option("objective", objective, OBJECTIVES)
+    if weight is not None and objective != "fewest":
+        raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
     if objective == "robust":
-        if weight is not None:
-            raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
         check_option("margins", options.get("margins", "lazy"), MARGINS)
         check_option("aligns", options.get("aligns", "medial"), ALIGNS)
 
@@ -432,7 +433,8 @@ def _upper_bounds(sg, recs):
 def _memo_of(sg, options):
     """The margins memo of the query ``options`` (method, solver and solver options)."""
     opts = {k: v for k, v in options.items()
-            if k not in ("margins", "aligns", "method", "solver", "cache", "jobs", "progress")}
+            if k not in ("margins", "aligns", "method", "solver", "cache", "jobs", "progress",
+                         "epsilon_gap")}
     return margin_memo(sg, options.get("method", "lp"), options.get("solver", DEFAULT_SOLVER), opts)
 
 
@@ -442,7 +444,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options):
     """
     opts = dict(options)
     margins = opts.pop("margins", "lazy")
-    opts.pop("aligns", None)
+    opts.pop("aligns", None), opts.pop("epsilon_gap", None)
     method = opts.pop("method", "lp")
     solver = opts.pop("solver", DEFAULT_SOLVER)
     cache, jobs, progress = opts.pop("cache", None), opts.pop("jobs", 1), opts.pop("progress", False)
