@@ -32,7 +32,7 @@ reaches it; step 3 places every switch at its optimal squares' centres and
 records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
 align step is re-routed along its node's L∞ medial axis where that keeps more
 clearance, as for free fingers.  With ``objective="epsilon"`` it finds the widest path
-over the certified per-edge best switch ε (:mod:`.quality`) and places every switch at
+over the certified per-edge best switch ε (:mod:`icr_regrasp.planning.quality`) and places every switch at
 the switch grasp that attains its edge's value.
 
 When no plan exists, :class:`~icr_regrasp.core.errors.NoRegraspSequence` says
@@ -183,8 +183,7 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
 
 
 def _check_options(objective, weight, options):
-    """The objective, a weight only with the fewest one, and with the robust one known margins
-    and aligns."""
+    """The objective, a weight only with the fewest one, the robust one's margins and aligns."""
     check_option("objective", objective, OBJECTIVES)
     if weight is not None and objective != "fewest":
         raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
