@@ -27,19 +27,25 @@ edges at once).  Each switch record ``(a, b, axis)`` starts with
 polygon's vertices (so that the kept contact's edge is one all over an interval:
 ``ε`` jumps where it passes a vertex); an interval holds, for each
 side, boxes ``(piece, y-interval)`` covering the piece's slab ``{coord ∈ I}``
-(its y-range from the cross sections at the interval's ends and the piece's
-vertices inside it).  A side's bound on the interval is the largest bound of
+(its y-range from the cross sections at the ends of ``I`` cut to the piece's own
+c-range and the piece's vertices inside it; a piece meeting ``I`` in a single
+``c`` gives no box).  A side's bound on the interval is the largest bound of
 its boxes and the interval's upper bound the smaller of the two sides'.  The
 record's lower value is the best ``min(ε_a, ε_b)`` of real switch grasps found
 so far: at each interval's midpoint ``c`` the box centres are evaluated with
 :func:`~icr_regrasp.epsilon_quality` and count only where strictly force
 closure in their node (``nodes_at``), with a hand only pairs that are
 separated.  Boxes and intervals whose bound is at most the lower value plus
-the gap ``δ`` are dropped (the largest dropped bound is remembered); the others
-are split, an interval in half in ``c`` when it is wider than its tallest box,
-else its tall boxes in half in ``y``.  The record's upper bound is the larger of
-the largest dropped bound and its live intervals' bounds: every switch grasp of
-the record has ε at most that.  It stops when no interval is left (then
+the gap ``δ`` are dropped (the largest dropped bound ``D`` is remembered: where
+a side's best grasp lies in a dropped box, that side's ε, and so the switch's,
+is at most ``D``); the others are split on their *binding* sides (the side of the
+smaller bound and the side of the smaller real ε at the midpoint; the other
+side's boxes stay valid, only looser): an interval in half in ``c`` when it is
+wider than the binding sides' tallest box, else their tall boxes in half in
+``y``.  The record's upper bound is the larger of ``D`` and its live intervals'
+bounds: every switch grasp of the record has ε at most that.  With a hand the
+bound ignores the separation (a relaxation: still an upper bound), so where the
+separation binds the gap need not close.  It stops when no interval is left (then
 ``upper − lower ≤ δ`` for every record) or after :data:`MAX_ROUNDS` rounds or
 :data:`MAX_BOXES` live boxes; the achieved gaps are reported either way.
 """
@@ -58,9 +64,9 @@ from ..grasp.quality import NORMS, cell_epsilon, epsilon_quality, mass_frame
 
 __all__ = ["START_INTERVALS", "MAX_ROUNDS", "MAX_BOXES", "certify_switches", "check_gap"]
 
-#: c-intervals each overlap arc starts with
+#: c-intervals each vertex-free piece of an overlap arc starts with
 START_INTERVALS = 4
-#: the branch and bound stops after this many rounds (each splits every live box once) ...
+#: the branch and bound stops after this many rounds (each evaluates every live box) ...
 MAX_ROUNDS = 60
 #: ... or when more boxes than this are live
 MAX_BOXES = 400_000
