@@ -108,6 +108,13 @@ def test_a_hand_keeps_the_released_and_the_placed_finger_apart():
     dist = np.abs(np.remainder(y[:, 0] - y[:, 1] + L / 2, L) - L / 2)
     assert (dist >= d).all()
     assert (r["upper"] >= r["lower"]).all()
+    # the upper bound ignores the separation, so it is above the unseparated grid's best too
+    ys = (np.arange(600) + 0.5) * (L / 600)
+    for k in range(0, len(r["switches"]), 15):
+        sw = r["switches"][k]
+        cs = np.concatenate([np.linspace(lo, hi, 20)[1:-1] for lo, hi in sw.arcs]) % L
+        assert _brute(sg, sw, cs, ys) <= r["upper"][k] + 1e-12
+    assert r["converged"] or (r["upper"] - r["lower"]).max() > r["gap"]   # reported honestly
 
 
 def test_bad_options():
