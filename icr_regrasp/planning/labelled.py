@@ -35,7 +35,9 @@ bounds as :mod:`.robust` does for free fingers, or all first with
 reaches it; step 3 places every switch at its optimal squares' centres and
 records ``margin`` and ``squares``; with ``aligns="medial"`` (the default) each
 align step is re-routed along its node's L∞ medial axis where that keeps more
-clearance, as for free fingers.
+clearance, as for free fingers.  With ``objective="epsilon"`` it finds the widest path
+over the certified per-edge best switch ε (:mod:`icr_regrasp.planning.quality`) and places every switch at
+the switch grasp that attains its edge's value.
 
 When no plan exists, :class:`~icr_regrasp.core.errors.NoRegraspSequence` says
 which constraint cut the way: the start or goal outside a finger's reach or
@@ -50,7 +52,7 @@ import math
 import time
 
 import numpy as np
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from ..core.caches import declare_cache
@@ -64,6 +66,7 @@ from ..hand.model import FINGERS, Hand
 from ..io.plan import OBJECTIVES, Plan
 from ..margins import DEFAULT_SOLVER
 from .links import MAX_REROUTES, blame, crossing_message, describe, plan_collisions, without_edges
+from .quality import epsilon_adjacency, epsilon_switch, switch_epsilons
 from .robust import (
     _bottleneck,
     _value,
@@ -73,7 +76,7 @@ from .robust import (
     margin_solver,
     medial_aligns,
 )
-from .weights import edge_costs
+from .weights import edge_costs, edge_matrix
 from .witnesses import clear_witnesses, witness
 
 # the cache keys this module owns on every switching graph
@@ -150,8 +153,10 @@ def plan_labelled(sg, start, goal, *, objective="fewest", weight=None, explain=T
     q = {"sname": sname, "s": s, "gname": gname, "g": g, "s_node": s_node, "s_piece": s_piece,
          "goals": goals}
     route, steps, D, rstats, lstats = _clear_plan(sg, q, objective, weight, explain, options)
-    stats = {"objective": objective, **rstats, "num_switches": len(route) - 1,
-             "seconds": time.perf_counter() - t0}
+    stats = {"objective": objective, **rstats, "num_switches": len(route) - 1}
+    if objective == "epsilon":
+        stats["epsilon_switches"] = switch_epsilons(sg, steps)
+    stats["seconds"] = time.perf_counter() - t0
     if weight is not None:
         stats["cost"] = float(D)
     if hand.kinematics is not None:
@@ -172,7 +177,7 @@ def _clear_plan(sg, q, objective, weight, explain, options):  # noqa: PLR0913, P
     """
     # crossing links are avoided lazily (.links: plan, test the states, exclude, plan again)
     # (a crossing switch first moves to a clear alternative inside its interval, fewest only:
-    # a robust switch stays at its certified squares' centres; then its edge is excluded)
+    # a robust or ε switch stays at its certified grasps; then its edge is excluded)
     excluded, dropped, memo, found, choice = set(), set(), {}, [], {}
     sname, s, gname, g, s_node, s_piece, goals = (q[k] for k in (
         "sname", "s", "gname", "g", "s_node", "s_piece", "goals"))
@@ -182,6 +187,9 @@ def _clear_plan(sg, q, objective, weight, explain, options):  # noqa: PLR0913, P
         rstats = {}
         if objective == "robust":
             adj, rstats = _robust_adjacency(sg, s_node, live, options, excluded)
+        elif objective == "epsilon":
+            adj, rstats = epsilon_adjacency(sg, [s_node], live, gap=options.get("epsilon_gap"),
+                                            excluded=excluded)
         else:
             adj = without_edges(adjacency(sg, weight), excluded)
         D, route = _route(adj, s_node, live, weight)
@@ -208,7 +216,7 @@ def _clear_plan(sg, q, objective, weight, explain, options):  # noqa: PLR0913, P
         for kind, what in dict.fromkeys(blame(route, c) for c in hits):
             if kind == "goal":
                 dropped.add(what)
-            elif objective == "robust" or choice.get(what, 0) >= len(clear_witnesses(sg, *what)):
+            elif objective != "fewest" or choice.get(what, 0) >= len(clear_witnesses(sg, *what)):
                 excluded.add(what)
             else:
                 choice[what] = choice.get(what, 0) + 1
@@ -236,11 +244,11 @@ def _route(adj, s_node, g_nodes, weight):
 
 
 def _check_options(objective, weight, options):
-    """The objective, and with the robust one no weight and known margins and aligns."""
+    """The objective, a weight only with the fewest one, the robust one's margins and aligns."""
     check_option("objective", objective, OBJECTIVES)
+    if weight is not None and objective != "fewest":
+        raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
     if objective == "robust":
-        if weight is not None:
-            raise InvalidInputError(f"weight= goes with objective='fewest', not {objective!r}")
         check_option("margins", options.get("margins", "lazy"), MARGINS)
         check_option("aligns", options.get("aligns", "medial"), ALIGNS)
 
@@ -274,8 +282,10 @@ def _steps(sg, route, first, last, objective, options, choice):  # noqa: PLR0913
     steps = []
     cur_piece, cur_pt = first
     for a, b in zip(route[:-1], route[1:]):
-        (pa, xa), (pb, xb), sw = (_robust_switch(sg, a, b, options) if objective == "robust" else
-                                  _switch(sg, a, b, choice.get((min(a, b), max(a, b)), 0)))
+        (pa, xa), (pb, xb), sw = (
+            _robust_switch(sg, a, b, options) if objective == "robust" else
+            epsilon_switch(sg, a, b, gap=options.get("epsilon_gap"))
+            if objective == "epsilon" else _switch(sg, a, b, choice.get((min(a, b), max(a, b)), 0)))
         steps.append(_align(sg, a, cur_piece, cur_pt, pa, xa))
         steps.append(sw)
         cur_piece, cur_pt = pb, xb
@@ -389,11 +399,7 @@ def adjacency(sg, weight):
         costs = {key: 1.0 for a, b in sg.graph.edges() for key in ((a, b), (b, a))}
     else:   # zero costs would vanish from a sparse matrix: a tiny positive stands in
         costs = {k: max(c, np.finfo(float).tiny) for k, c in edge_costs(sg.graph, weight).items()}
-    rows = [a for a, _ in costs]
-    cols = [b for _, b in costs]
-    vals = list(costs.values())
-    m = coo_matrix((np.asarray(vals, float), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
-                   shape=(n, n)).tocsr()
+    m = edge_matrix(n, costs)
     if weight is None:
         cache[key] = m
     return m
@@ -430,7 +436,8 @@ def _switch(sg, a, b, pick=0):
 def _memo_of(sg, options):
     """The margins memo of the query ``options`` (method, solver and solver options)."""
     opts = {k: v for k, v in options.items()
-            if k not in ("margins", "aligns", "method", "solver", "cache", "jobs", "progress")}
+            if k not in ("margins", "aligns", "method", "solver", "cache", "jobs", "progress",
+                         "epsilon_gap")}
     return margin_memo(sg, options.get("method", "lp"), options.get("solver", DEFAULT_SOLVER), opts)
 
 
@@ -440,7 +447,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options, excluded=()):
     """
     opts = dict(options)
     margins = opts.pop("margins", "lazy")
-    opts.pop("aligns", None)
+    opts.pop("aligns", None), opts.pop("epsilon_gap", None)
     method = opts.pop("method", "lp")
     solver = opts.pop("solver", DEFAULT_SOLVER)
     cache, jobs, progress = opts.pop("cache", None), opts.pop("jobs", 1), opts.pop("progress", False)
@@ -474,11 +481,7 @@ def _robust_adjacency(sg, s_node, g_nodes, options, excluded=()):
     use = [r for r in recs if ub[r] >= B - tol and _value(mem[r]) >= B - tol]
     stats.update(bottleneck=None if math.inf == B else float(B),
                  margins_computed=len(mem) - before, margins_cached=len(mem))
-    rows = [a for a, b, _ in use] + [b for a, b, _ in use]
-    cols = [b for a, b, _ in use] + [a for a, b, _ in use]
-    m = coo_matrix((np.ones(len(rows)), (np.asarray(rows, np.int64), np.asarray(cols, np.int64))),
-                   shape=(n, n)).tocsr()
-    return m, stats
+    return edge_matrix(n, {k: 1.0 for a, b, _ in use for k in ((a, b), (b, a))}), stats
 
 
 def _robust_switch(sg, a, b, options):

@@ -1,30 +1,27 @@
-"""ε-robust queries: the widest path over the switching graph with a per-edge best ε.
+"""ε-robust queries: the widest path over the switching graph with a certified per-edge best ε.
 
 ``objective="epsilon"`` finds the plan whose worst switch grasp has the largest
-Ferrari–Canny ε (:func:`icr_regrasp.epsilon_quality`) **among sampled switch
-grasps**.  A switch along edge ``(a, b)`` and axis ``x`` keeps one finger at the
-shared coordinate ``c`` of an overlap arc and passes from a grasp of node ``a``
-to one of node ``b`` on the line ``coord[x] = c``; its ε is the smaller of the two
-grasps' ε (between them the hand holds with three contacts, never worse than
-either pair).
+Ferrari–Canny ε (:func:`icr_regrasp.epsilon_quality`).  A switch along edge
+``(a, b)`` keeps one finger at a shared coordinate ``c`` of an overlap arc and
+passes from a grasp of node ``a`` on the line ``coord[x] = c`` to one of node
+``b`` on its line (with a hand: the kept finger's coordinate in each node's own
+pair space, and the released and the placed finger at least the hand's
+separation apart); its ε is the smaller of the two grasps' ε (between them
+the hand holds with three contacts, never worse than either pair).  With
+``f_s(c)`` the largest ε of a grasp of node ``s`` on its line (strictly force
+closure, in node ``s``), the edge's value is ``max_c min(f_a(c), f_b(c))`` over
+its axes and arcs.
 
-The per-edge value is computed by sampling, not optimised:
-:data:`C_FRACTIONS` of each overlap arc for ``c`` (never its ends), and on each
-line :data:`Y_FRACTIONS` of every piece's cross-section interval for the other
-finger; a sample counts only where it is strictly force closure in its node.
-The value is therefore a **lower bound** of the best ε over the edge's switch
-grasps, and the plan's ε bottleneck (``stats["epsilon_bottleneck"]``) a lower
-bound of the best plan's.  What is exact: the widest path over these per-edge
-values (:func:`icr_regrasp.core.widest.widest_bottleneck`), i.e. the plan is
-optimal among plans whose switches use the sampled grasps.  Error bound:
-within one cell (both contacts on fixed edges) every wrench moves by at most
-``|Δu| / ρ`` when a contact moves by ``|Δu|`` (only its torque changes), so ε is
-``1/ρ``-Lipschitz in the L∞ distance of grasp space for ``norm="L1"`` (in the L1
-distance for ``"Linf"``); a switch grasp within distance ``h`` of a sample of its
-cell has ε at most the sample's plus ``h / ρ``.  The sampling's covering radius
-``h`` over a whole overlap is not computed (a piece's cross-section moves with
-``c``), so no a-priori bound is claimed; ``docs/quality.md`` measures the gap
-against a denser sampling.
+The per-edge value is certified by branch and bound over grasp space
+(:mod:`icr_regrasp.margins.epsilon`): a lower value attained by real switch grasps and an upper
+bound of every switch grasp's ε, at most the gap ``δ`` apart
+(``epsilon_gap=``, default :data:`~icr_regrasp.core.tolerance.EPSILON_GAP`).
+
+The plan is the widest path over the lower values (exact,
+:func:`icr_regrasp.core.widest.widest_bottleneck`), its switches the grasps that
+attain them; the widest path over the upper values bounds every plan's
+bottleneck, so the plan is optimal within their difference
+(``stats["epsilon_gap"]``).
 """
 
 from __future__ import annotations
@@ -35,143 +32,209 @@ import numpy as np
 
 from ..core.caches import declare_cache
 from ..core.errors import NoRegraspSequence
+from ..core.tolerance import EPSILON_GAP
 from ..core.widest import widest_bottleneck
 from ..graph.base import AXES
 from ..grasp.quality import epsilon_quality
+from ..margins.epsilon import certify_switches, check_gap
 from .routes import SwitchTable
-from .tighten import cross_sections
+from .weights import edge_matrix
 
 # the cache key this module owns on every switching graph
-declare_cache("epsilon", "planning: sampled switch grasps with their Ferrari–Canny ε, by norm")
+declare_cache("epsilon", "planning: certified per-edge best switch ε and its switch grasps, "
+                         "by norm and gap")
 
-__all__ = ["C_FRACTIONS", "Y_FRACTIONS", "epsilon_switches", "epsilon_edge_values"]
-
-#: fractions of an overlap arc sampled for the shared coordinate c
-C_FRACTIONS = (np.arange(24) + 0.5) / 24
-#: fractions of a piece's cross-section interval sampled for the other finger
-Y_FRACTIONS = (np.arange(8) + 0.5) / 8
+__all__ = ["EPSILON_GAP", "check_gap", "epsilon_edge_values", "epsilon_switches", "switch_rows",
+           "epsilon_bottlenecks", "epsilon_stats", "epsilon_adjacency", "epsilon_switch",
+           "switch_epsilons"]
 
 
-def epsilon_edge_values(sg, R, *, norm="L1"):
-    """The sampled switch grasps with their ε, cached on the graph.
+def epsilon_edge_values(sg, *, norm="L1", gap=EPSILON_GAP):
+    """The certified per-edge best switch ε, cached on the graph (by norm and gap).
+
+    ``gap=None`` is the default gap.
 
     Returns
     -------
-    table : SwitchTable
-        One row per sampled ``c`` with a force-closure grasp on both sides:
-        the best-ε grasp of each side (``margin`` holds the switch's ε, the
-        smaller of the two).
-    values : dict
-        ``{(a, b): best ε over the rows of the edge}`` (both axes), a lower bound.
+    dict
+        ``"records"``: the :func:`certify_switches` result; ``"lower"``,
+        ``"upper"``: ``{(a, b): value}`` per switching edge (both axes, every
+        arc), the best ε of a found switch grasp and an upper bound of every
+        switch grasp's ε.
+
+    Examples
+    --------
+    >>> import icr_regrasp as ir
+    >>> sg = ir.switching_graph("builtin:rectangle", 10)
+    >>> v = epsilon_edge_values(sg)
+    >>> all(0 < v["lower"][k] <= v["upper"][k] <= v["lower"][k] + 1e-4 for k in v["lower"])
+    True
     """
-    cache = sg.cache("epsilon")
-    if norm not in cache:
-        cache[norm] = _sample(sg, R, norm)
-    return cache[norm]
+    from_cache = sg.cache("epsilon")
+    key = (norm, check_gap(EPSILON_GAP if gap is None else gap))
+    if key not in from_cache:
+        rec = certify_switches(sg, norm=norm, gap=key[1])
+        lower, upper = {}, {}
+        for (a, b), lo, up in zip(rec["edges"], rec["lower"].tolist(), rec["upper"].tolist()):
+            lower[(a, b)] = max(lower.get((a, b), 0.0), lo)
+            upper[(a, b)] = max(upper.get((a, b), 0.0), up)
+        from_cache[key] = {"records": rec, "lower": lower, "upper": upper}
+    return from_cache[key]
 
 
-def _sample(sg, R, norm):
-    L = R.L
-    recs = []
-    for a, b, d in sg.graph.edges(data=True):
-        for ax in d["axes"]:
-            recs.append((int(a), int(b), AXES.index(ax), d[f"{ax}_overlap"]))
-    rec_id, cs = [], []
-    for r, (_a, _b, _ax, arcs) in enumerate(recs):
-        for lo, hi in arcs:
-            cs.append(lo + C_FRACTIONS * (hi - lo))
-            rec_id.append(np.full(len(C_FRACTIONS), r))
-    if not cs:
-        z = np.zeros(0, np.int64)
-        return SwitchTable(z, z, z, np.zeros((0, 2)), np.zeros((0, 2)), z, z, np.zeros(0),
-                           margin=np.zeros(0), centre=R.centre), {}
-    rec_id, cs = np.concatenate(rec_id), np.mod(np.concatenate(cs), L)
-    A = np.array([r[0] for r in recs])[rec_id]
-    B = np.array([r[1] for r in recs])[rec_id]
-    AX = np.array([r[2] for r in recs])[rec_id]
-    ea, pa_pts = _best_on_lines(sg, R, A, AX, cs, norm)
-    eb, pb_pts = _best_on_lines(sg, R, B, AX, cs, norm)
-    score = np.minimum(ea, eb)
-    keep = np.flatnonzero(score > 0)
+# ------------------------------------------------------------ planning
+def switch_rows(sg, R, vals):
+    """The switch table of a free graph's records: one row per record with a switch grasp."""
+    rec = vals["records"]
+    g = rec["grasp"]
+    keep = np.flatnonzero(np.isfinite(g[:, 0]) & (rec["lower"] > 0))
+    sws = [rec["switches"][k] for k in keep]
+    A = np.array([sw.a for sw in sws], np.int64)
+    B = np.array([sw.b for sw in sws], np.int64)
+    AX = np.array([AXES.index(sw.axis) for sw in sws], np.int64)
+    c, ya, yb = g[keep, 0], g[keep, 1], g[keep, 2]
+    va = np.where(AX[:, None] == 0, np.stack([c, ya], 1), np.stack([ya, c], 1))
+    vb = np.where(AX[:, None] == 0, np.stack([c, yb], 1), np.stack([yb, c], 1))
+    va, vb = va.reshape(-1, 2), vb.reshape(-1, 2)
     G = sg.grasps
-    va, vb = pa_pts[keep], pb_pts[keep]
     pa, pb = G.locate(va[:, 0], va[:, 1]), G.locate(vb[:, 0], vb[:, 1])
-    table = SwitchTable(A[keep], B[keep], AX[keep], G.lift(pa, va), G.lift(pb, vb), pa, pb,
-                        score[keep], margin=score[keep], centre=R.centre)
-    values = {}
-    for a, b, s in zip(A[keep].tolist(), B[keep].tolist(), score[keep].tolist()):
-        values[(a, b)] = max(values.get((a, b), 0.0), s)
-    return table, values
+    m = rec["lower"][keep]
+    return SwitchTable(A, B, AX, G.lift(pa, va), G.lift(pb, vb), pa, pb, m, margin=m,
+                       centre=R.centre)
 
 
-def _best_on_lines(sg, R, nodes, axes, cs, norm):
-    """For each (node, axis, c): the best-ε force-closure grasp of the node on its line."""
-    G = sg.grasps
-    K = len(cs)
-    best = np.zeros(K)
-    pts_out = np.zeros((K, 2))
-    q_all, p_all = [], []
-    keys = nodes * 2 + axes
-    for key in np.unique(keys):
-        sel = np.flatnonzero(keys == key)
-        node, ax = int(key // 2), int(key % 2)
-        lo, hi = cross_sections(G, sg.nodes.node_pieces[node], ax, cs[sel])
-        ci, pi = np.nonzero(hi - lo > R.eps)
-        if len(ci) == 0:
-            continue
-        y = lo[ci, pi][:, None] + Y_FRACTIONS[None, :] * (hi - lo)[ci, pi][:, None]
-        x = np.broadcast_to(cs[sel][ci][:, None], y.shape)
-        pts = np.stack([x, y], axis=-1) if ax == 0 else np.stack([y, x], axis=-1)
-        q_all.append(np.repeat(sel[ci], len(Y_FRACTIONS)))
-        p_all.append(pts.reshape(-1, 2))
-    if not q_all:
-        return best, pts_out
-    q, pts = np.concatenate(q_all), np.mod(np.concatenate(p_all), R.L)
-    eps = epsilon_quality(sg.polygon, sg.half_angle_deg, pts[:, 0], pts[:, 1], norm=norm)
-    eps = np.where(sg.nodes_at(pts[:, 0], pts[:, 1]) == nodes[q], eps, 0.0)
-    order = np.lexsort((-eps, q))
-    head = np.r_[True, q[order][1:] != q[order][:-1]]
-    idx = order[head]
-    best[q[idx]] = eps[idx]
-    pts_out[q[idx]] = pts[idx]
-    return best, pts_out
+def epsilon_bottlenecks(s_nodes, g_nodes, vals):
+    """``(lower, upper)``: the widest paths over the per-edge lower values and upper bounds."""
+    by_node = {}
+    for a, b in vals["upper"]:
+        by_node.setdefault(a, []).append((b, (a, b)))
+        by_node.setdefault(b, []).append((a, (a, b)))
+    lo = widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda k: vals["lower"].get(k, 0.0))
+    up = widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda k: vals["upper"].get(k, 0.0))
+    return lo, up, by_node
 
 
-def epsilon_switches(sg, R, s_nodes, g_nodes, *, norm="L1"):
-    """Widest path over the sampled per-edge ε, then the usable switch rows.
+def epsilon_stats(vals, lo, up, norm):
+    """The plan's ε stats: the bottleneck, its certified upper bound and the method."""
+    rec = vals["records"]
+    fin = lo is not None and math.isfinite(lo)
+    out = {"epsilon_norm": norm,
+           "epsilon_method": (f"branch and bound, gap {rec['gap']:.3g} "
+                              + ("(converged)" if rec["converged"] else
+                                 f"(stopped after {rec['rounds']} rounds)")),
+           "epsilon_bottleneck": float(lo) if fin else None,
+           "epsilon_upper_bound": float(up) if fin and up is not None else None}
+    out["epsilon_gap"] = (out["epsilon_upper_bound"] - out["epsilon_bottleneck"]) if fin else None
+    return out
+
+
+def epsilon_switches(sg, R, s_nodes, g_nodes, *, norm="L1", gap=EPSILON_GAP):
+    """Widest path over the certified per-edge lower values, then the usable switch rows.
 
     Returns ``(table, edge_ok, stats)`` like :func:`.robust.robust_switches`:
-    the switch table restricted to rows whose ε reaches the bottleneck, the
-    edges of those rows and stats (``epsilon_bottleneck``, a lower bound, and the
-    sampling).
+    the switch rows whose ε reaches the bottleneck, their edges and stats
+    (``epsilon_bottleneck``, ``epsilon_upper_bound``, ``epsilon_gap``,
+    ``epsilon_method``, ``epsilon_norm``).
 
     Raises
     ------
     NoRegraspSequence
-        When the start and the goal are joined but no path has a sampled switch
-        grasp of positive ε on every edge.
+        When the start and the goal are joined but no path has a switch grasp
+        of positive ε on every edge.
     """
-    table, values = epsilon_edge_values(sg, R, norm=norm)
-    by_node = {}
-    for a, b in sg.graph.edges():
-        by_node.setdefault(int(a), []).append((int(b), (int(a), int(b))))
-        by_node.setdefault(int(b), []).append((int(a), (int(a), int(b))))
-    stats = {"epsilon_norm": norm,
-             "epsilon_sampling": f"{len(C_FRACTIONS)} c per overlap arc x {len(Y_FRACTIONS)} "
-                                 "per cross-section interval (a lower bound)"}
-    B = widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda k: values.get(k, 0.0))
-    if B is None:
+    vals = epsilon_edge_values(sg, norm=norm, gap=gap)
+    lo, up, by_node = epsilon_bottlenecks(s_nodes, g_nodes, vals)
+    stats = epsilon_stats(vals, lo, up, norm)
+    table = switch_rows(sg, R, vals)
+    if lo is None:
         if widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda k: 1.0) is not None:
             raise NoRegraspSequence(
                 "no ε-robust plan: every route from the start to the goal has a switch with no "
-                "sampled switch grasp of positive ε; objective='fewest' plans one")
+                "switch grasp of positive ε; objective='fewest' plans one")
         z = np.zeros(0, np.int64)
         return (SwitchTable(z, z, z, np.zeros((0, 2)), np.zeros((0, 2)), z, z, np.zeros(0),
                             margin=np.zeros(0), centre=R.centre), set(), stats)
-    tol = sg.tolerance.value_rel * max(1.0, abs(B)) if math.isfinite(B) else 0.0
-    ok = table.margin >= B - tol
+    tol = sg.tolerance.value_rel * max(1.0, abs(lo)) if math.isfinite(lo) else 0.0
+    ok = table.margin >= lo - tol
     use = SwitchTable(table.a[ok], table.b[ok], table.axis[ok], table.va[ok], table.vb[ok],
                       table.pa[ok], table.pb[ok], table.clearance[ok], margin=table.margin[ok],
                       centre=R.centre)
-    stats["epsilon_bottleneck"] = None if math.isinf(B) else float(B)
     return use, {(int(a), int(b)) for a, b in zip(use.a, use.b)}, stats
+
+
+# ------------------------------------------------------------ a hand's graph
+def epsilon_adjacency(sg, s_nodes, g_nodes, *, norm="L1", gap=EPSILON_GAP, excluded=()):
+    """The widest path over the certified lower values of a hand's graph, and the adjacency
+    (sparse, 1 per edge) of the edges whose value reaches it; ``(adjacency, stats)``.
+    Edges in ``excluded`` (``(a, b)``, a < b: switches whose finger links cross) drop out.
+
+    Raises
+    ------
+    NoRegraspSequence
+        When the start and a goal are joined but no route has a switch grasp of
+        positive ε on every edge.
+    """
+    vals = epsilon_edge_values(sg, norm=norm, gap=gap)
+    if excluded:
+        drop = {(min(e), max(e)) for e in excluded}
+        vals = dict(vals, **{side: {k: v for k, v in vals[side].items()
+                                    if (min(k), max(k)) not in drop} for side in ("lower", "upper")})
+    lo, up, by_node = epsilon_bottlenecks(s_nodes, g_nodes, vals)
+    stats = epsilon_stats(vals, lo, up, norm)
+    n = sg.num_nodes
+    if lo is None:
+        if widest_bottleneck(by_node.get, s_nodes, g_nodes, lambda k: 1.0) is not None:
+            raise NoRegraspSequence(
+                "no ε-robust plan: every route from the start to the goal has a switch with no "
+                "switch grasp of positive ε; objective='fewest' plans one")
+        keep = []
+    else:
+        tol = sg.tolerance.value_rel * max(1.0, abs(lo)) if math.isfinite(lo) else 0.0
+        keep = [k for k, v in vals["lower"].items() if v > 0 and v >= lo - tol]
+    return edge_matrix(n, {k: 1.0 for a, b in keep for k in ((a, b), (b, a))}), stats
+
+
+def epsilon_switch(sg, a, b, *, norm="L1", gap=EPSILON_GAP):
+    """The switch from node ``a`` to node ``b`` of a hand's graph at its best switch grasp.
+
+    Returns ``((piece, point) in a, (piece, point) in b, step)``: points in each node's
+    pair space, the step a plan's switch record (``keep``, ``release``, ``place``, ``at``).
+    """
+    rec = epsilon_edge_values(sg, norm=norm, gap=gap)["records"]
+    k = max((i for i, sw in enumerate(rec["switches"]) if {sw.a, sw.b} == {a, b}),
+            key=lambda i: rec["lower"][i])
+    sw = rec["switches"][k]
+    c, y_a, y_b = rec["grasp"][k].tolist()
+    ends = []
+    for node, ax, y in ((sw.a, sw.axis, y_a), (sw.b, sw.axis_b, y_b)):
+        pt = np.array([c, y] if ax == "u" else [y, c], float)
+        S = sg.space_of(node)
+        ends.append((int(S.grasps.locate(pt[0], pt[1])), pt))
+    f = sw.fingers
+    if sw.a == a:
+        release, place, at = f["release"], f["place"], y_b
+    else:
+        ends.reverse()
+        release, place, at = f["place"], f["release"], y_a
+    step = {"kind": "switch", "keep": int(f["keep"]), "release": int(release),
+            "place": int(place), "at": float(np.mod(at, sg.perimeter)), "margin": None,
+            "squares": None}
+    return ends[0], ends[1], step
+
+
+def switch_epsilons(sg, steps, *, norm="L1") -> list:
+    """The ε of each switch of ``steps``: the smaller of the grasps before and after it.
+
+    The grasp before a switch is the last point of the align step before it,
+    the grasp after it the first point of the next (:func:`icr_regrasp.epsilon_quality`;
+    ε depends only on the two contact positions, so a hand's pair order does not matter).
+    """
+    out = []
+    for k, st in enumerate(steps):
+        if st["kind"] != "switch":
+            continue
+        before, after = steps[k - 1]["path"][-1], steps[k + 1]["path"][0]
+        e = epsilon_quality(sg.polygon, sg.half_angle_deg, [before[0], after[0]],
+                            [before[1], after[1]], norm=norm)
+        out.append(float(e.min()))
+    return out
