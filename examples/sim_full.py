@@ -268,6 +268,38 @@ def summary(rows, arows):
         print(f"align window mu_p={mp:g}: clean {lo:.3g}–{hi:.3g} N, predicted limit {lim:.3g} N")
 
 
+def tables(rows):
+    """Markdown tables for docs/simulation.md: held per σ/L (palm, μ ratio 1) and per condition."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    for hand in sorted({r["hand"] for r in ok}):
+        print(f"\n{hand}: held / runs (unreachable runs left out)")
+        print("| shape | plan | " + " | ".join(f"σ/L = {n:g}" for n in NOISES)
+              + " | μ 0.8 | μ 0.6 | vertical |")
+        print("|---" * (5 + len(NOISES)) + "|")
+        for shape in sorted({r["shape"] for r in ok}):
+            for obj in ("fewest", "robust"):
+                sel = [r for r in ok if r["hand"] == hand and r["shape"] == shape
+                       and r["objective"] == obj and r["verdict"] != "unreachable"]
+                cells = []
+                for keep in ([lambda r, n=n: baseline(r) and r["noise"] == n for n in NOISES]
+                             + [lambda r, q=q: r["noise"] == 0 and r["support"] == "palm"
+                                and r["mu_ratio"] == q for q in RATIOS[1:]]
+                             + [lambda r: r["support"] == "vertical"]):
+                    c = [r for r in sel if keep(r)]
+                    cells.append(f"{sum(r['held'] for r in c)}/{len(c)}" if c else "–")
+                print(f"| {shape} | {obj} | " + " | ".join(cells) + " |")
+        fails = {}
+        for r in ok:
+            if r["hand"] == hand and not r["held"] and r["verdict"] != "unreachable":
+                fails.setdefault(r["shape"], {}).setdefault(r["failed_kind"], 0)
+                fails[r["shape"]][r["failed_kind"]] += 1
+        print("first failing primitive by shape:", fails)
+        b = {o: [r["bottleneck"] for r in ok if r["hand"] == hand and r["objective"] == o
+                 and r["bottleneck"] is not None and baseline(r) and r["noise"] == 0]
+             for o in ("fewest", "robust")}
+        print("median bottleneck t/L:", {o: float(np.median(v)) for o, v in b.items() if v})
+
+
 def _write_csv(rows, path, fields):
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
@@ -302,6 +334,7 @@ def main(argv=None):
         arows = align_window(MU_PALMS if args.full else (0.5,), _squeezes(args.full))
         _write_csv(arows, align_path, ALIGN_FIELDS)
     summary(rows, arows)
+    tables(rows)
     figs = {"sim_full_noise.png": lambda p: success_vs_noise(rows, p),
             "sim_full_sigma_t.png": lambda p: success_vs_sigma_t(rows, p),
             "sim_full_conditions.png": lambda p: conditions(rows, p),
