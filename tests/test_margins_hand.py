@@ -322,7 +322,11 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
             comp = comps[rng.integers(len(comps))]
             a, b = (int(x) for x in rng.choice(comp, size=2, replace=False))
             q = [hand_node_grasp(hsg, v) for v in (a, b)]
-            p = ir.plan_regrasp(hsg, q[0], q[1], objective="robust", margins=margins)
+            try:
+                p = ir.plan_regrasp(hsg, q[0], q[1], objective="robust", margins=margins)
+            except ir.NoRegraspSequence as err:   # a planar hand's links may cross on every route
+                assert hand.kinematics is not None and "clear finger links" in str(err)
+                continue
             rep = ir.check_plan(P, 15, p, hand=hand)
             assert rep.ok, rep.problems
             sws = [st for st in p.steps if st["kind"] == "switch"]
@@ -330,8 +334,11 @@ def test_robust_hand_plans_are_widest_and_pass_the_checker(shape, name, solved):
             assert p.robustness == (min(st["margin"] for st in sws) if sws else None)
             want = _widest(hsg, res, a, [b])
             got = np.inf if p.robustness is None else p.robustness
-            assert got == pytest.approx(want, abs=REL * P.perimeter)
-            assert p.stats["bottleneck"] == (None if want == np.inf else pytest.approx(want))
+            if p.stats.get("links_excluded"):     # switches whose links cross drop out: narrower
+                assert got <= want + REL * P.perimeter
+            else:
+                assert got == pytest.approx(want, abs=REL * P.perimeter)
+                assert p.stats["bottleneck"] == (None if want == np.inf else pytest.approx(want))
             fewest = ir.plan_regrasp(hsg, q[0], q[1])
             assert p.num_switches >= fewest.num_switches
             assert p.hand == hand.to_dict()
@@ -385,7 +392,7 @@ def test_cli_margins_robust_plan_and_animation_with_a_hand(capsys, tmp_path):
     hsg = ir.switching_graph(P, 15, hand=hand)
     res = switch_margins(hsg)
     rows = csv.read_text().splitlines()
-    assert rows[0] == "a,b,keep,release,place,t,c,x,y,status,num_lps,seconds"
+    assert rows[0] == "a,b,keep,release,place,t,c,x,y,epsilon,epsilon_upper,status,num_lps,seconds"
     assert len(rows) == 1 + len(res)
     a, b, k, r, p, t = rows[1].split(",")[:6]
     want = res[(int(a), int(b), hsg.edge_axes(int(a), int(b))[0])]
@@ -444,7 +451,8 @@ def test_robust_hand_plans_reuse_margins_and_take_the_margin_options(tmp_path):
 
     P = ir.load_shape("builtin:star-40")
     hsg = ir.switching_graph(P, 15, hand=planar(P, 0.02))
-    s, g = example_query(hsg)
+    s, g = example_query(hsg)                 # it tries robust plans: margins on this graph
+    hsg = ir.switching_graph(P, 15, hand=hsg.hand)                  # fresh caches
     p1 = ir.plan_regrasp(hsg, s, g, objective="robust")
     assert p1.stats["margins_computed"] > 0 and p1.stats["margins"] == "lazy"
     p2 = ir.plan_regrasp(hsg, s, g, objective="robust")        # the graph keeps its margins

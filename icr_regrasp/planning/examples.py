@@ -38,7 +38,8 @@ def example_query(sg, *, min_switches=2):
     and still a valid query when its numbers are rounded to a few digits; as
     ``({f: u, g: w}, {f: u, g: w})``.  ``None`` if no pair is that far apart.  For a
     planar hand the first of the :data:`EXAMPLE_TRIES` best pairs that the planner can
-    join with clear finger links (the best pair when none can).
+    join with clear finger links with both objectives, fewest and robust (else the first
+    it joins with the fewest objective, else the best pair).
 
     Examples
     --------
@@ -160,16 +161,20 @@ def _labelled_query(sg, min_switches):
 
     if sg.hand.kinematics is None:
         return query(a, b)
+    fewest_only = None
     for k in order[::-1][:EXAMPLE_TRIES]:      # links may cut the way: the first plannable
         x, y = divmod(int(k), n)
         if dist[x, y] < min_switches:
             break
-        try:
-            plan_labelled(sg, *query(x, y), explain=False)
-        except NoRegraspSequence:
-            continue
-        return query(x, y)
-    return query(a, b)
+        for objective in ("fewest", "robust"):   # robust switches are excluded, never moved
+            try:
+                plan_labelled(sg, *query(x, y), objective=objective, explain=False)
+            except NoRegraspSequence:
+                break
+            fewest_only = fewest_only or query(x, y)
+        else:
+            return query(x, y)
+    return fewest_only or query(a, b)
 
 
 def _labelled_rows(sg):
