@@ -55,7 +55,9 @@ def star_hand_plan():
     P = ir.load_shape("builtin:star-40")
     h = planar_hand(P)
     sg = ir.switching_graph(P, 20, hand=h)
-    plan = ir.plan_regrasp(sg, *ir.example_query(sg))
+    # a fixed query (not example_query, which may change): 19 steps, 9 switches
+    plan = ir.plan_regrasp(sg, {1: 342.7876884248953, 2: 184.5502978037124},
+                           {1: 447.5702083342317, 2: 115.52135453511121})
     assert ir.check_plan(P, 20, plan).ok
     return P, h, plan
 
@@ -112,8 +114,8 @@ def test_the_joint_targets_stay_on_one_branch_while_in_contact(star_hand_plan):
 
 def test_a_plan_the_hand_cannot_follow_is_unreachable_not_a_crash():
     h = planar_hand(SQUARE)                  # finger 2 reaches arc lengths [1, 2.93] only
-    plan = ir.Plan(4.0, 20.0, "fewest", {"1": 0.5, "2": 2.5}, {"u": 0.2, "w": 2.99}, None,
-                   [{"kind": "align", "fingers": [1, 2], "path": [[0.5, 2.5], [0.2, 2.99]]}])
+    plan = ir.Plan(4.0, 20.0, "fewest", {"1": 0.5, "2": 2.5}, {"u": 0.5, "w": 2.99}, None,
+                   [{"kind": "align", "fingers": [1, 2], "path": [[0.5, 2.5], [0.5, 2.99]]}])
     r = simulate_plan(SQUARE, plan, hand=h, config=QUIET)
     assert r.verdict == "unreachable" and not r.held
     assert r.reason.startswith("the hand cannot follow step 1 (align): finger 2")
@@ -144,3 +146,20 @@ def test_hands_that_cannot_be_simulated_are_refused():
                            links=[(0.5, 0.5, 0.5)] * 3, link_collision=False)
     with pytest.raises(ir.InvalidInputError, match="only two-link fingers"):
         simulate_plan(SQUARE, plan, hand=three)
+
+
+def test_links_that_would_sweep_through_the_object_make_a_plan_unreachable():
+    """A hand made without link collisions reaches the top of the rectangle from below only
+    through the object: the simulation refuses to drive it there (it tests the links at every
+    in-plane joint sample); the same contacts the links can reach from outside are held."""
+    R = ir.Polygon([[0, 0], [2, 0], [2, 1], [0, 1]])
+    kw = dict(bases=[(1, -1), (3, 0.5), (-1, 0.5)], links=[(1.5, 1.5)] * 3)
+    through = ir.Hand.planar(R, link_collision=False, **kw)
+    assert through.reaches(1, 4.0) and through.ik(1, 4.0) is not None
+    plan = ir.Plan(6.0, 20.0, "fewest", {"1": 4.0, "2": 1.0}, {"u": 4.0, "w": 1.0}, None, [])
+    r = ir.simulate_plan(R, plan, hand=through, config=ir.SimConfig(disturb=False))
+    assert r.verdict == "unreachable" and r.failed_step == -1
+    assert "finger 1: link 1 would sweep through the object" in r.reason
+    ok = ir.Hand.planar(R, **kw)
+    plan = ir.Plan(6.0, 20.0, "fewest", {"1": 1.0, "2": 4.0}, {"u": 1.0, "w": 4.0}, None, [])
+    assert ir.simulate_plan(R, plan, hand=ok, config=ir.SimConfig(disturb=False)).verdict == "held"

@@ -140,7 +140,7 @@ def _in_limits(q, lim):
     return rep, np.isfinite(q) & (rep <= hi + 1e-12)
 
 
-def joint_targets(geo, traj, lift_z):
+def joint_targets(geo, traj, lift_z, *, obstacle=None):
     """Joint targets of every finger along ``traj`` and the first sample it cannot follow.
 
     Parameters
@@ -151,6 +151,11 @@ def joint_targets(geo, traj, lift_z):
         by the forward kinematics of the interpolated joints.
     lift_z : float
         The lifted height of the trajectory.
+    obstacle : shapely geometry, optional
+        The object's interior (world, nominal pose): a sample of a stretch in
+        the object's plane whose links meet it cannot be followed either (the
+        links would sweep through the object; tested exactly at every distinct
+        joint sample of those stretches).
 
     Returns
     -------
@@ -175,11 +180,39 @@ def joint_targets(geo, traj, lift_z):
                 if failure is None or bad < failure[0]:
                     failure = (bad, i + 1, why)
                 out[a:b, i] = np.where(np.isfinite(q), q, _first_finite(q))
+        if obstacle is not None and runs:
+            hit = _link_hit(geo, i, out[:, i], runs, obstacle)
+            if hit is not None and (failure is None or hit[0] < failure[0]):
+                failure = (hit[0], i + 1, hit[1])
         _fill_lifted(geo, i, out[:, i], runs, traj, lift_z)
         for j in range(2):                       # an unlimited joint turns on, not back by 2π
             if geo.limits[i] is None or geo.limits[i][j] is None:
                 out[:, i, j] = np.unwrap(out[:, i, j])
     return out, failure
+
+
+def _link_hit(geo, i, q, runs, obstacle):
+    """``(sample, why)`` of the first in-plane sample of finger ``i`` whose links meet the
+    object, or None.
+    """
+    import shapely
+
+    idx = np.concatenate([np.arange(a, b) for a, b in runs])
+    idx = idx[np.all(np.isfinite(q[idx]), axis=1)]
+    if not len(idx):
+        return None
+    rows, first = np.unique(q[idx], axis=0, return_index=True)     # holds repeat their joints
+    la = geo.links[i][0]
+    a = rows[:, 0] + geo.rotation
+    elbow = geo.bases[i] + la * np.stack([np.cos(a), np.sin(a)], axis=1)
+    tip = forward_tip(geo, i, rows)
+    base = np.broadcast_to(geo.bases[i], elbow.shape)
+    for j, (p0, p1) in enumerate(((base, elbow), (elbow, tip))):
+        meet = shapely.intersects(shapely.linestrings(np.stack([p0, p1], axis=1)), obstacle)
+        if meet.any():
+            k = int(idx[first[meet]].min())
+            return k, f"link {j + 1} would sweep through the object"
+    return None
 
 
 def _runs(flags):

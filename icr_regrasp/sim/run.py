@@ -73,6 +73,17 @@ def default_squeeze(scene) -> float:
     return 0.5 * scene.mu_palm * w / (2.0 * scene.mu)
 
 
+def object_interior(scene):
+    """The object's interior at its nominal pose (world, metres), shrunk by the polygon's
+    length tolerance: what a planar hand's links must not enter.
+    """
+    import shapely
+
+    P = scene.polygon
+    eps = P.tolerance.length(P.perimeter) * scene.scale
+    return shapely.Polygon((P.vertices - scene.centroid) * scene.scale).buffer(-eps)
+
+
 def check_plan_shape(polygon, plan) -> None:
     """Refuse a plan made for another shape (its perimeter differs from the shape's).
 
@@ -164,7 +175,8 @@ def simulate_plan(polygon, plan, *, hand=None, support="palm", squeeze=None, noi
                "num_parts": scene.num_parts, "gains": dict(GAINS), "config": cfg.to_dict(),
                "hand": "free" if scene.hand is None else "planar"}
     if scene.hand is not None:
-        traj.joints, failure = joint_targets(scene.hand, traj, lift_height(scene))
+        traj.joints, failure = joint_targets(scene.hand, traj, lift_height(scene),
+                                             obstacle=object_interior(scene))
         if failure is not None:
             return unreachable(plan, traj, failure, options)
     rec, probes, wall = _simulate(scene, traj, closed_loop=bool(cfg.closed_loop),
