@@ -213,7 +213,7 @@ def quality_vs_withstood(rows, path):
 
 def align_figure(rows, path):
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(5.8, 3.4))
+    fig, ax = plt.subplots(figsize=(6.6, 3.4))
     marks = {"clean": ("o", "C2"), "drags": ("x", "C3"), "lost": ("s", "k")}
     mus = sorted({r["mu_palm"] for r in rows})
     for j, mp in enumerate(mus):
@@ -227,7 +227,7 @@ def align_figure(rows, path):
     ax.set_yticks(range(len(mus)), [f"μ_p = {m:g}" for m in mus])
     ax.set_xlabel("squeeze / predicted limit μ_p m g / (2 μ)")
     ax.set_title("align window: a 30 mm two-finger slide on the palm", fontsize=9)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
