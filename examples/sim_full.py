@@ -73,7 +73,7 @@ def success_vs_noise(rows, path):
                     continue
                 st = [_rate([r for r in sel if r["noise"] == n]) for n in noises]
                 p = np.array([s[0] for s in st])
-                err = [p - [s[1] for s in st], [s[2] for s in st] - p]
+                err = np.maximum([p - [s[1] for s in st], [s[2] for s in st] - p], 0.0)
                 ax.errorbar(np.maximum(noises, 3e-4) * dx, p, yerr=err, fmt="-o", color=color,
                             capsize=3, label=obj)
             ax.set_xscale("log")
@@ -165,13 +165,14 @@ def conditions(rows, path):
                 p.append(a)
                 lo.append(a - b)
                 hi.append(c - a)
-            ax.bar(xs, p, width, yerr=[lo, hi], color=color, capsize=2,
+            ax.bar(xs, p, width, yerr=np.maximum([lo, hi], 0.0), color=color, capsize=2,
                    alpha=1.0 if hand == "free" else 0.5, label=f"{obj}, {hand}")
             k += 1
     ax.set_xticks(range(len(conds)), [c[0] for c in conds])
     ax.set_ylabel("fraction held, σ = 0 (95 % Wilson)")
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=7, ncol=2)
+    ax.set_ylim(0, 1.3)
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
+    ax.legend(fontsize=7, ncol=4, loc="upper center")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
