@@ -369,8 +369,9 @@ def _simulate_plans(poly, sg, hand, plans, case, study):   # noqa: PLR0913 - one
                               seed=study.seed + query, config=cfg)
             out = _outcome(r, plan)
             got = {int(d["step"]): d["withstood"] for d in r.disturbances}
+            probed = cfg.disturb and r.verdict != "unreachable"    # unreachable: not simulated
             out["switch_withstood"] = (" ".join(f"{got.get(k, math.nan):.6g}" for k, _ in margins)
-                                       if cfg.disturb else "")
+                                       if probed else "")
             rows.append(dict(base, **out, noise=noise, mu_ratio=ratio, support=support))
     return rows
 
