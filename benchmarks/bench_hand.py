@@ -53,18 +53,24 @@ def main(argv=None):
               f"{sg.num_components} components")
         rng = np.random.default_rng(0)
         nodes = list(sg.graph.nodes)
-        times, sw = [], []
+        times, sw, refused = [], [], 0
         for _ in range(args.queries):
             a = int(rng.choice(nodes))
             b = int(rng.choice(sg.components[sg.component_of(a)]))
             q = [hand_node_grasp(sg, v) for v in (a, b)]
-            ir.plan_regrasp(sg, q[0], q[1])           # warm: caches of these nodes
+            try:                                      # a planar hand's links may cross on every route
+                ir.plan_regrasp(sg, q[0], q[1])       # warm: caches of these nodes
+            except ir.NoRegraspSequence:
+                refused += 1
+                continue
             t0 = time.perf_counter()
             p = ir.plan_regrasp(sg, q[0], q[1])
             times.append(time.perf_counter() - t0)
             sw.append(p.num_switches)
-        print(f"    fewest query (warm): {1e3 * statistics.median(times):.2f} ms median over "
-              f"{len(times)}, switches median {statistics.median(sw):g}, max {max(sw)}")
+        if times:
+            print(f"    fewest query (warm): {1e3 * statistics.median(times):.2f} ms median over "
+                  f"{len(times)}, switches median {statistics.median(sw):g}, max {max(sw)}; "
+                  f"{refused} refused (crossing links on every route)")
         if name == "planar hand":
             checks(poly, args.half_angle, sg, max(args.repeat, 5))
             robust_queries(poly, args.half_angle, h, args.queries, args.quick)
@@ -119,20 +125,26 @@ def robust_queries(poly, half_angle, hand, queries, quick):
     sg = ir.switching_graph(poly, half_angle, hand=hand)
     nodes = [v for c in sg.components if len(c) > 1 for v in c]
     cold, warm, rob = [], [], []
-    for k in range(min(queries, 5 if quick else 20)):
+    for _ in range(min(queries, 5 if quick else 20)):
         a = int(rng.choice(nodes))
         b = int(rng.choice(sg.components[sg.component_of(a)]))
         q = [hand_node_grasp(sg, v) for v in (a, b)]
-        fresh = ir.switching_graph(poly, half_angle, hand=hand) if k < 3 else None
+        fresh = ir.switching_graph(poly, half_angle, hand=hand) if len(cold) < 3 else None
+        try:                                          # a planar hand's links may cross everywhere
+            ir.plan_regrasp(sg, q[0], q[1], objective="robust")
+        except ir.NoRegraspSequence:
+            continue
         if fresh is not None:
             t0 = time.perf_counter()
             ir.plan_regrasp(fresh, q[0], q[1], objective="robust")
             cold.append(time.perf_counter() - t0)
-        ir.plan_regrasp(sg, q[0], q[1], objective="robust")
         t0 = time.perf_counter()
         p = ir.plan_regrasp(sg, q[0], q[1], objective="robust")
         warm.append(time.perf_counter() - t0)
         rob.append(p.robustness if p.robustness is not None else float("nan"))
+    if not warm:
+        print("    robust query: every query refused (crossing links)")
+        return
     print(f"    robust query: cold {1e3 * statistics.median(cold):.0f} ms median of {len(cold)} "
           f"(lazy margins on a fresh graph), warm {1e3 * statistics.median(warm):.1f} ms median "
           f"of {len(warm)}")
