@@ -131,13 +131,13 @@ def robust_queries(poly, half_angle, hand, queries, quick):
         q = [hand_node_grasp(sg, v) for v in (a, b)]
         fresh = ir.switching_graph(poly, half_angle, hand=hand) if len(cold) < 3 else None
         try:                                          # a planar hand's links may cross everywhere
+            if fresh is not None:
+                t0 = time.perf_counter()
+                ir.plan_regrasp(fresh, q[0], q[1], objective="robust")
+                cold.append(time.perf_counter() - t0)
             ir.plan_regrasp(sg, q[0], q[1], objective="robust")
         except ir.NoRegraspSequence:
             continue
-        if fresh is not None:
-            t0 = time.perf_counter()
-            ir.plan_regrasp(fresh, q[0], q[1], objective="robust")
-            cold.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         p = ir.plan_regrasp(sg, q[0], q[1], objective="robust")
         warm.append(time.perf_counter() - t0)
